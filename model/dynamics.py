@@ -1,0 +1,173 @@
+"""Dynamics of the skid-steered vehicle in wheel coordinates (chapter section 3, eqs 6-8, 20,
+23, 25, 26): ``M qdd + C(qd) + G = tau`` with ``q = (theta_l, theta_r)``.
+
+The chapter sets ``G = 0`` for planar motion. For travel on a grade along the heading
+(``pitch`` nose-up positive) this module adds ``G = r m g sin(pitch)/2`` on each side and
+reduces every normal load (hence sliding friction and rolling resistance) by ``cos(pitch)``.
+
+All torques are at the wheel [N m]; speeds are wheel speeds [rad/s].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .backend import Backend, backend_of
+from .friction import DEFAULT_QUADRATURE, FrictionLaw, Quadrature, sliding_friction_side
+from .params import G, Terrain, Vehicle
+
+
+@dataclass(frozen=True)
+class Loads:
+    """Normal-load distribution over the four patches, as fractions of the vehicle weight
+    (the chapter: CG at the centre, 1/4 each). Effects such as a CG offset change it."""
+
+    front_left: Any = 0.25
+    rear_left: Any = 0.25
+    front_right: Any = 0.25
+    rear_right: Any = 0.25
+
+
+EVEN_LOADS = Loads()
+
+
+def patch_area(vehicle: Vehicle) -> float:
+    """Area of one contact patch [m^2]: width b times length (L - C)/2."""
+    return vehicle.b * (vehicle.L - vehicle.C) / 2.0
+
+
+def mass_matrix(vehicle: Vehicle, alpha: float) -> np.ndarray:
+    """Eq (7): the 2x2 mass matrix in wheel coordinates [kg m^2]."""
+    m, I, r, B = vehicle.m, vehicle.I, vehicle.r, vehicle.B
+    a = m * r**2 / 4.0
+    c = r**2 * I / (alpha * B**2)
+    return np.array([[a + c, a - c], [a - c, a + c]])
+
+
+def rolling_resistance(
+    omega: Any, vehicle: Vehicle, c_rr: Any, load_fraction: Any = 0.5, cos_pitch: Any = 1.0, xp: Backend | None = None
+) -> Any:
+    """Rolling resistance f_r [N] of one side: ``c_rr * (load_fraction * m g cos(pitch))``
+    opposing the wheel's rotation (zero for a wheel at rest, where static friction holds)."""
+    xp = xp or backend_of(omega, c_rr, load_fraction, cos_pitch)
+    return c_rr * load_fraction * vehicle.m * G * cos_pitch * xp.sign(omega)
+
+
+def resistance_torques(
+    omega_l: Any,
+    omega_r: Any,
+    vehicle: Vehicle,
+    terrain: Terrain,
+    *,
+    pitch: Any = 0.0,
+    law: FrictionLaw = "exponential",
+    loads: Loads = EVEN_LOADS,
+    quadrature: Quadrature = DEFAULT_QUADRATURE,
+    terrain_right: Terrain | None = None,
+) -> tuple[Any, Any]:
+    """Eqs (20), (23), (25): resistance torques (tau_l_Res, tau_r_Res) [N m] at the wheels.
+
+    ``r (F_f + f_r)`` per side: sliding friction from the shear-displacement integral plus
+    rolling resistance, both scaled by the normal load ``m g cos(pitch)``. Gravity along the
+    grade is *not* included here (see ``gravity_torques``).
+
+    Parameters
+    ----------
+    omega_l, omega_r : array_like (N,) or CasADi scalar
+        Wheel speeds [rad/s].
+    pitch : float or array_like (N,)
+        Grade along the heading [rad], nose-up positive.
+    terrain_right : Terrain, optional
+        A different terrain under the right wheels (mu, K, c_rr); alpha is always the
+        left terrain's (one kinematic model per vehicle).
+    """
+    xp = backend_of(omega_l, omega_r, pitch)
+    tl, tr = terrain, terrain_right or terrain
+    cp = xp.cos(pitch) if xp.name != "numpy" else np.cos(np.asarray(pitch, float))
+    weight = vehicle.m * G * cp
+    area = patch_area(vehicle)
+    geo = dict(r=vehicle.r, B=vehicle.B, b=vehicle.b, L=vehicle.L, C=vehicle.C, alpha=terrain.alpha, law=law, quadrature=quadrature, xp=xp)
+    F_l = sliding_friction_side(
+        omega_l, omega_r, -1, mu=tl.mu, K=tl.K, p_front=loads.front_left * weight / area, p_rear=loads.rear_left * weight / area, **geo
+    )
+    F_r = sliding_friction_side(
+        omega_l, omega_r, +1, mu=tr.mu, K=tr.K, p_front=loads.front_right * weight / area, p_rear=loads.rear_right * weight / area, **geo
+    )
+    f_l = rolling_resistance(omega_l, vehicle, tl.c_rr, loads.front_left + loads.rear_left, cp, xp)
+    f_r = rolling_resistance(omega_r, vehicle, tr.c_rr, loads.front_right + loads.rear_right, cp, xp)
+    r = vehicle.r
+    return r * (F_l + f_l), r * (F_r + f_r)
+
+
+def gravity_torques(vehicle: Vehicle, pitch: Any) -> tuple[Any, Any]:
+    """G(q) for a grade along the heading [N m per side]: ``r m g sin(pitch) / 2``."""
+    xp = backend_of(pitch)
+    s = xp.sin(pitch) if xp.name != "numpy" else np.sin(np.asarray(pitch, float))
+    g = vehicle.r * vehicle.m * G * s / 2.0
+    return g, g
+
+
+def inverse_dynamics(
+    omega_l: Any,
+    omega_r: Any,
+    domega_l: Any,
+    domega_r: Any,
+    vehicle: Vehicle,
+    terrain: Terrain,
+    *,
+    pitch: Any = 0.0,
+    law: FrictionLaw = "exponential",
+    loads: Loads = EVEN_LOADS,
+    quadrature: Quadrature = DEFAULT_QUADRATURE,
+) -> tuple[Any, Any]:
+    """Eq (26) plus gravity: the motor torques (tau_l, tau_r) [N m at the wheel] that
+    produce wheel accelerations ``domega`` [rad/s^2] at wheel speeds ``omega``."""
+    M = mass_matrix(vehicle, terrain.alpha)
+    res_l, res_r = resistance_torques(omega_l, omega_r, vehicle, terrain, pitch=pitch, law=law, loads=loads, quadrature=quadrature)
+    g_l, g_r = gravity_torques(vehicle, pitch)
+    tau_l = M[0, 0] * domega_l + M[0, 1] * domega_r + res_l + g_l
+    tau_r = M[1, 0] * domega_l + M[1, 1] * domega_r + res_r + g_r
+    return tau_l, tau_r
+
+
+def forward_dynamics(
+    omega_l: Any,
+    omega_r: Any,
+    tau_l: Any,
+    tau_r: Any,
+    vehicle: Vehicle,
+    terrain: Terrain,
+    *,
+    pitch: Any = 0.0,
+    law: FrictionLaw = "exponential",
+    loads: Loads = EVEN_LOADS,
+    quadrature: Quadrature = DEFAULT_QUADRATURE,
+    resistance: tuple[Any, Any] | None = None,
+) -> tuple[Any, Any]:
+    """Eq (26) solved for the wheel accelerations [rad/s^2] under motor torques ``tau``.
+
+    ``resistance`` may pass precomputed (tau_l_Res, tau_r_Res), e.g. from the fast path.
+    """
+    Minv = np.linalg.inv(mass_matrix(vehicle, terrain.alpha))
+    if resistance is None:
+        resistance = resistance_torques(omega_l, omega_r, vehicle, terrain, pitch=pitch, law=law, loads=loads, quadrature=quadrature)
+    g_l, g_r = gravity_torques(vehicle, pitch)
+    nl = tau_l - resistance[0] - g_l
+    nr = tau_r - resistance[1] - g_r
+    return Minv[0, 0] * nl + Minv[0, 1] * nr, Minv[1, 0] * nl + Minv[1, 1] * nr
+
+
+__all__ = [
+    "Loads",
+    "EVEN_LOADS",
+    "patch_area",
+    "mass_matrix",
+    "rolling_resistance",
+    "resistance_torques",
+    "gravity_torques",
+    "inverse_dynamics",
+    "forward_dynamics",
+]

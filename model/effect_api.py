@@ -1,0 +1,106 @@
+"""The contract between measured-log prediction (``compare``, ``fit``) and model *effects*.
+
+An *effect* is a named, physically meaningful addition to the chapter's model (a CG offset,
+a speed-dependent loss, a drive's current limit, ...). ``skidsteer.model.effects`` implements
+concrete effects; ``skidsteer.model.compare.one_step`` and the closed-loop simulation consume
+them through the three optional hooks below. An effect implements only the hooks it needs.
+
+Protocol (duck-typed; ``Effect`` below is a ``typing.Protocol`` for type checkers)
+-------------------------------------------------------------------------------
+``name : str``
+    Short identifier (``"cg_offset"``), used in ``--effects`` lists and reports.
+``params : dict[str, Parameter]``
+    The effect's own parameters (start value, unit, bounds, ``vary``), with names that do
+    not collide with the chapter's symbols (prefix them, e.g. ``cg_dx``). ``fit`` frees
+    them together with the chosen chapter parameters.
+``explain : str``
+    One line for reports: what the effect models and why.
+
+Hooks, all optional. ``values`` is a mapping ``{name: float}`` holding *every* parameter
+value in use (the chapter's symbols and all effects' parameters), so an effect reads its own
+parameters by name; ``ctx`` is a ``StepContext``. All arrays have shape (N,).
+
+``torques(ctx, values) -> (dtau_l, dtau_r)``
+    Additive resistance torque [N m at the wheel] on each side, added to the chapter's
+    ``M domega + tau_Res + G`` (e.g. viscous or speed-dependent losses).
+``loads(ctx, values) -> Loads``
+    A replacement for the normal-load split (``skidsteer.model.dynamics.Loads``; fractions
+    of the weight on the four patches), used when computing ``tau_Res``. When several
+    effects return loads, the last one wins (combine them inside one effect instead).
+``electrical(ctx, values, i_l, i_r, u_l, u_r) -> (i_l, i_r, u_l, u_r)``
+    Maps the motor model's currents [A] and voltages [V] to what the drive reports
+    (e.g. a no-load current, a controller's quiescent draw, a current limit). Applied in
+    the order given, after the torques are converted to currents.
+
+Hooks are applied in this order for one-step prediction: ``loads`` -> resistance torque ->
+``torques`` -> motor currents/voltages (eqs 36, 45) -> ``electrical``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Mapping, Protocol, runtime_checkable
+
+import numpy as np
+
+from .params import Parameter, Terrain, Vehicle
+
+
+@dataclass(frozen=True)
+class StepContext:
+    """The measured state at the samples of one log where a prediction is made.
+
+    Attributes
+    ----------
+    t : ndarray (N,)
+        Time [s].
+    omega_l, omega_r : ndarray (N,)
+        Wheel speeds [rad/s] (smoothed by the derivative filter).
+    domega_l, domega_r : ndarray (N,)
+        Wheel accelerations [rad/s^2] from the derivative filter.
+    pitch : ndarray (N,)
+        Grade along the heading [rad], nose-up positive (zeros when not logged).
+    vehicle : Vehicle
+    terrain : Terrain
+        The chapter's parameters in use (already including any fitted values).
+    extra : mapping
+        Other logged columns by name (``cmd_v``, ``roll``, ...), arrays (N,), for effects that
+        need them; empty when not logged.
+    """
+
+    t: np.ndarray
+    omega_l: np.ndarray
+    omega_r: np.ndarray
+    domega_l: np.ndarray
+    domega_r: np.ndarray
+    pitch: np.ndarray
+    vehicle: Vehicle
+    terrain: Terrain
+    extra: Mapping[str, np.ndarray] = None  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        if self.extra is None:
+            object.__setattr__(self, "extra", {})
+
+
+@runtime_checkable
+class Effect(Protocol):
+    """Structural type of an effect (see the module docstring for the optional hooks)."""
+
+    name: str
+    params: dict[str, Parameter]
+    explain: str
+
+
+def effect_params(effects: Any) -> dict[str, Parameter]:
+    """All parameters of a sequence of effects, by name (a name used twice is an error)."""
+    out: dict[str, Parameter] = {}
+    for e in effects or ():
+        for k, p in dict(getattr(e, "params", {}) or {}).items():
+            if k in out:
+                raise ValueError(f"effect parameter {k!r} is defined by two effects")
+            out[k] = p
+    return out
+
+
+__all__ = ["StepContext", "Effect", "effect_params"]

@@ -1,0 +1,233 @@
+"""A fast path for callers that evaluate millions of operating points (the planner).
+
+Why a one-dimensional table is exact in structure: the shear displacement (14)-(18) depends
+on the wheel speeds only through the rotation since entry, ``phi = phidot*s/(r|omega|)``, and
+the sliding direction only through the sign of ``phidot`` (see ``friction``), so scaling both
+wheel speeds by ``lambda > 0`` leaves the sliding friction unchanged: it is a function of the
+direction ``theta = atan2(omega_r, omega_l)`` of the wheel-speed vector alone (equivalently
+of the commanded curvature and the direction of travel). Normal load scales it by
+``cos(pitch)``; rolling resistance is ``c_rr m g cos(pitch)/2 sign(omega)`` per side, exact.
+
+``FastModel.build`` tabulates the sliding friction of each side over ``theta`` in
+(-pi, pi] with piecewise cubic Hermite interpolation (PCHIP) on graded nodes between the
+special directions (straight, wheel at rest, point turn), where the law may have kinks or
+jumps, and measures its own error against the exact model on points between the nodes.
+"""
+
+from __future__ import annotations
+
+import math
+from bisect import bisect_right
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.interpolate import PchipInterpolator
+
+from .dynamics import EVEN_LOADS, resistance_torques
+from .friction import DEFAULT_QUADRATURE, FrictionLaw, Quadrature
+from .params import G, Terrain, Vehicle
+
+# Directions of the wheel-speed vector where the friction law has kinks or jumps:
+# right wheel at rest (0, pi), left wheel at rest (+-pi/2), straight (pi/4, -3pi/4),
+# point turns (3pi/4, -pi/4).
+_BREAKS = np.linspace(-math.pi, math.pi, 9)
+
+
+@dataclass(frozen=True)
+class ArcPower:
+    """Steady per-motor quantities on an arc, numpy arrays of one shape (SI, wheel side)."""
+
+    omega_l: np.ndarray
+    omega_r: np.ndarray
+    tau_l: np.ndarray
+    tau_r: np.ndarray
+    i_l: np.ndarray
+    i_r: np.ndarray
+    u_l: np.ndarray
+    u_r: np.ndarray
+    P_l: np.ndarray
+    P_r: np.ndarray
+
+
+@dataclass(frozen=True)
+class FastModel:
+    """Tabulated resistance torques of one vehicle on one terrain.
+
+    Use ``FastModel.build(vehicle, terrain)``; then ``resistance`` (vectorised),
+    ``arc`` (vectorised steady arcs) or ``arc_scalar`` (one arc, plain floats, a few us).
+    ``max_rel_error`` is the error measured at build time against the exact model.
+    """
+
+    vehicle: Vehicle
+    terrain: Terrain
+    law: str
+    breaks: np.ndarray  # (K+1,) polynomial breakpoints in theta
+    coef_l: np.ndarray  # (4, K) cubic coefficients of the left side's friction torque [N m]
+    coef_r: np.ndarray
+    rolling_torque: float  # r c_rr m g / 2 [N m] at zero pitch
+    max_rel_error: float = math.nan
+    max_abs_error: float = math.nan
+    _py: tuple = field(default=(), repr=False, compare=False)
+
+    # ------------------------------------------------------------------ build
+    @classmethod
+    def build(
+        cls,
+        vehicle: Vehicle,
+        terrain: Terrain,
+        *,
+        law: FrictionLaw = "exponential",
+        nodes_per_interval: int = 384,
+        quadrature: Quadrature = DEFAULT_QUADRATURE,
+        check_points: int = 4000,
+    ) -> "FastModel":
+        th_nodes = []
+        for a, b in zip(_BREAKS[:-1], _BREAKS[1:]):
+            # cosine grading: dense near the special directions at the interval ends
+            u = (1 - np.cos(np.linspace(0.0, math.pi, nodes_per_interval))) / 2
+            th_nodes.append(a + (b - a) * u)
+        # one-sided evaluation at each end: nudge the end nodes inside their interval so a
+        # jump at a break (Coulomb at straight motion) is represented on both sides
+        eps = 1e-9
+        polys_l, polys_r = [], []
+        for th in th_nodes:
+            th = th.copy()
+            th[0] += eps
+            th[-1] -= eps
+            Fl, Fr = cls._friction(vehicle, terrain, th, law, quadrature)
+            polys_l.append(PchipInterpolator(th, Fl))
+            polys_r.append(PchipInterpolator(th, Fr))
+        # one global table: the pieces of all intervals, ends stretched to -pi and pi
+        x_all = np.append(np.concatenate([p.x[:-1] for p in polys_l]), math.pi)
+        x_all[0] = -math.pi
+        cl = np.concatenate([p.c for p in polys_l], axis=1)
+        cr = np.concatenate([p.c for p in polys_r], axis=1)
+        # the first piece now starts eps earlier: re-expand its polynomial about -pi
+        for c in (cl, cr):
+            c[:, 0] = _shift_cubic(c[:, 0], -eps)
+        rolling = vehicle.r * terrain.c_rr * vehicle.m * G / 2.0
+        fm = cls(vehicle, terrain, law, x_all, cl, cr, rolling)
+        fm = fm._with_python_tables()
+        if check_points:
+            rel, ab = fm.measure_error(check_points, quadrature=quadrature)
+            fm = _replace(fm, max_rel_error=rel, max_abs_error=ab)
+        return fm
+
+    @staticmethod
+    def _friction(vehicle: Vehicle, terrain: Terrain, theta: np.ndarray, law: str, quadrature: Quadrature):
+        """Sliding-friction torque r*F_f of each side at unit wheel-speed direction theta."""
+        wl, wr = np.cos(theta), np.sin(theta)
+        tl, tr = resistance_torques(wl, wr, vehicle, terrain, law=law, quadrature=quadrature)  # type: ignore[arg-type]
+        rolling = vehicle.r * terrain.c_rr * vehicle.m * G / 2.0
+        return tl - rolling * np.sign(wl), tr - rolling * np.sign(wr)
+
+    def _with_python_tables(self) -> "FastModel":
+        py = (
+            self.breaks.tolist(),
+            [tuple(col) for col in self.coef_l.T.tolist()],
+            [tuple(col) for col in self.coef_r.T.tolist()],
+        )
+        return _replace(self, _py=py)
+
+    # ------------------------------------------------------------------ evaluate
+    def friction_torques(self, omega_l: Any, omega_r: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Sliding-friction torques r*F_f [N m] (zero pitch), vectorised."""
+        wl = np.asarray(omega_l, float)
+        wr = np.asarray(omega_r, float)
+        th = np.arctan2(wr, wl)
+        k = np.clip(np.searchsorted(self.breaks, th, side="right") - 1, 0, self.coef_l.shape[1] - 1)
+        d = th - self.breaks[k]
+        cl, cr = self.coef_l[:, k], self.coef_r[:, k]
+        Fl = ((cl[0] * d + cl[1]) * d + cl[2]) * d + cl[3]
+        Fr = ((cr[0] * d + cr[1]) * d + cr[2]) * d + cr[3]
+        rest = (wl == 0) & (wr == 0)
+        return np.where(rest, 0.0, Fl), np.where(rest, 0.0, Fr)
+
+    def resistance(self, omega_l: Any, omega_r: Any, pitch: Any = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """Resistance torques (tau_l_Res, tau_r_Res) [N m], as ``dynamics.resistance_torques``."""
+        wl = np.asarray(omega_l, float)
+        wr = np.asarray(omega_r, float)
+        Fl, Fr = self.friction_torques(wl, wr)
+        cp = np.cos(np.asarray(pitch, float))
+        return cp * (Fl + self.rolling_torque * np.sign(wl)), cp * (Fr + self.rolling_torque * np.sign(wr))
+
+    def arc(self, speed: Any, curvature: Any, pitch: Any = 0.0) -> ArcPower:
+        """Steady arcs at commanded speed [m/s] and commanded curvature 1/r_c [1/m]."""
+        v = self.vehicle
+        speed, curvature, pitch = np.broadcast_arrays(*(np.asarray(a, float) for a in (speed, curvature, pitch)))
+        wl = speed * (1.0 - curvature * v.B / 2.0) / v.r
+        wr = speed * (1.0 + curvature * v.B / 2.0) / v.r
+        tl, tr = self.resistance(wl, wr, pitch)
+        g = v.r * v.m * G * np.sin(pitch) / 2.0
+        tl, tr = tl + g, tr + g
+        km = v.motor_constant
+        il, ir = tl / km, tr / km
+        ke = v.K_T * v.gear
+        ul, ur = ke * wl + v.R_e * il, ke * wr + v.R_e * ir
+        return ArcPower(wl, wr, tl, tr, il, ir, ul, ur, ul * il, ur * ir)
+
+    def arc_scalar(self, speed: float, curvature: float, pitch: float = 0.0) -> tuple[float, float, float, float, float, float]:
+        """One steady arc, plain floats: (P_l, P_r, i_l, i_r, u_l, u_r)."""
+        v = self.vehicle
+        wl = speed * (1.0 - curvature * v.B / 2.0) / v.r
+        wr = speed * (1.0 + curvature * v.B / 2.0) / v.r
+        brk, cl, cr = self._py
+        if wl == 0.0 and wr == 0.0:
+            Fl = Fr = 0.0
+        else:
+            th = math.atan2(wr, wl)
+            k = bisect_right(brk, th) - 1
+            if k >= len(cl):
+                k = len(cl) - 1
+            elif k < 0:
+                k = 0
+            d = th - brk[k]
+            a0, a1, a2, a3 = cl[k]
+            Fl = ((a0 * d + a1) * d + a2) * d + a3
+            a0, a1, a2, a3 = cr[k]
+            Fr = ((a0 * d + a1) * d + a2) * d + a3
+        cp = math.cos(pitch)
+        rt = self.rolling_torque
+        g = v.r * v.m * G * math.sin(pitch) / 2.0
+        tl = cp * (Fl + (rt if wl > 0 else -rt if wl < 0 else 0.0)) + g
+        tr = cp * (Fr + (rt if wr > 0 else -rt if wr < 0 else 0.0)) + g
+        km = v.motor_constant
+        il, ir = tl / km, tr / km
+        ke = v.K_T * v.gear
+        ul, ur = ke * wl + v.R_e * il, ke * wr + v.R_e * ir
+        return ul * il, ur * ir, il, ir, ul, ur
+
+    # ------------------------------------------------------------------ accuracy
+    def measure_error(self, n: int = 4000, seed: int = 12345, quadrature: Quadrature = DEFAULT_QUADRATURE, pitch_max: float = 0.3) -> tuple[float, float]:
+        """Max relative and absolute error of the resistance torques against the exact model
+        over random operating points of the envelope (all directions of travel and turning,
+        |pitch| <= pitch_max). The relative error is taken against
+        ``max(|tau_exact|, 1 % of the largest |tau| seen)`` so that zero crossings of the inner
+        wheel's torque do not divide by zero."""
+        rng = np.random.default_rng(seed)
+        th = rng.uniform(-math.pi, math.pi, n)
+        lam = rng.uniform(0.05, max(self.vehicle.omega_max, 1.0) if math.isfinite(self.vehicle.omega_max) else 10.0, n)
+        pitch = rng.uniform(-pitch_max, pitch_max, n)
+        wl, wr = lam * np.cos(th), lam * np.sin(th)
+        exact = resistance_torques(wl, wr, self.vehicle, self.terrain, pitch=pitch, law=self.law, loads=EVEN_LOADS, quadrature=quadrature)  # type: ignore[arg-type]
+        fast = self.resistance(wl, wr, pitch)
+        scale = 0.01 * max(np.max(np.abs(exact[0])), np.max(np.abs(exact[1])))
+        rel = max(float(np.max(np.abs(f - e) / np.maximum(np.abs(e), scale))) for f, e in zip(fast, exact))
+        ab = max(float(np.max(np.abs(f - e))) for f, e in zip(fast, exact))
+        return rel, ab
+
+
+def _shift_cubic(c: np.ndarray, h: float) -> np.ndarray:
+    """Coefficients of p(d + h) for p(d) = c0 d^3 + c1 d^2 + c2 d + c3."""
+    c0, c1, c2, c3 = c
+    return np.array([c0, 3 * c0 * h + c1, 3 * c0 * h * h + 2 * c1 * h + c2, ((c0 * h + c1) * h + c2) * h + c3])
+
+
+def _replace(fm: FastModel, **kw: Any) -> FastModel:
+    from dataclasses import replace
+
+    return replace(fm, **kw)
+
+
+__all__ = ["FastModel", "ArcPower"]

@@ -1,0 +1,200 @@
+"""Least-squares fitting of named parameters, lmfit-style: each parameter has a value,
+bounds and a free/fixed flag; the result carries standard errors and correlations from the
+Jacobian, and warns about itself (a parameter at its bound, a poorly identified one).
+
+Problem and algorithm are apart: the caller supplies a residual function of a dict of
+values; the algorithm is ``scipy.optimize.least_squares`` (trust-region reflective with
+bounds).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any, Callable, Mapping
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from .params import Parameter
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """The outcome of a fit.
+
+    Attributes
+    ----------
+    status : str
+        ``"converged"``, ``"max-evaluations"`` or ``"failed"``.
+    params : dict of Parameter
+        All parameters, the free ones with fitted value and ``stderr``.
+    residuals : ndarray (n,)
+        Final residual vector (in the caller's units).
+    cost : float
+        0.5 * sum(residuals**2).
+    correlations : dict
+        ``{(a, b): rho}`` for pairs of free parameters.
+    warnings : list of str
+    n_data, n_free : int
+    """
+
+    status: str
+    params: dict[str, Parameter]
+    residuals: np.ndarray
+    cost: float
+    correlations: dict[tuple[str, str], float]
+    warnings: list[str]
+    n_data: int
+    n_free: int
+    message: str = ""
+    nfev: int = 0
+    initial_residuals: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def values(self) -> dict[str, float]:
+        return {k: p.value for k, p in self.params.items()}
+
+    @property
+    def free(self) -> list[str]:
+        return [k for k, p in self.params.items() if p.vary]
+
+    @property
+    def rss(self) -> float:
+        return float(np.sum(self.residuals**2))
+
+    def bic(self, sigma: float | None = None) -> float:
+        """Bayesian information criterion for Gaussian residuals (sigma unknown unless given)."""
+        n, k = self.n_data, self.n_free
+        if sigma is None:
+            return n * math.log(max(self.rss / max(n, 1), 1e-300)) + k * math.log(max(n, 1))
+        return self.rss / sigma**2 + k * math.log(max(n, 1))
+
+    def aic(self) -> float:
+        n, k = self.n_data, self.n_free
+        return n * math.log(max(self.rss / max(n, 1), 1e-300)) + 2 * k
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "status": self.status,
+            "message": self.message,
+            "params": {k: p.to_dict() | {"vary": p.vary} for k, p in self.params.items()},
+            "correlations": {f"{a},{b}": rho for (a, b), rho in self.correlations.items()},
+            "warnings": list(self.warnings),
+            "n_data": self.n_data,
+            "n_free": self.n_free,
+            "rss": self.rss,
+            "nfev": self.nfev,
+        }
+
+    def report(self) -> str:
+        lines = [f"fit {self.status}: {self.n_free} free parameter(s), {self.n_data} residuals, rss {self.rss:.6g}"]
+        for k, p in self.params.items():
+            if p.vary:
+                se = "" if p.stderr is None else (f" +- {p.stderr:.3g}" if math.isfinite(p.stderr) else " +- (not identified)")
+                rel = ""
+                if p.stderr is not None and math.isfinite(p.stderr) and p.value != 0:
+                    rel = f" ({100 * p.stderr / abs(p.value):.1f} %)"
+                lines.append(f"  {k:8s} = {p.value:.6g}{se}{rel} {p.unit}  [{p.min:g}, {p.max:g}]")
+        strong = [(a, b, r) for (a, b), r in self.correlations.items() if abs(r) > 0.9]
+        for a, b, r in strong:
+            lines.append(f"  correlation {a}-{b}: {r:+.3f}")
+        for w in self.warnings:
+            lines.append(f"  warning: {w}")
+        return "\n".join(lines)
+
+
+def fit(
+    residual: Callable[[dict[str, float]], np.ndarray],
+    params: Mapping[str, Parameter],
+    *,
+    max_nfev: int | None = 200,
+    x_scale: str | np.ndarray = "jac",
+    loss: str = "linear",
+    rel_stderr_warn: float = 0.5,
+    diff_step: float | None = 1e-6,
+) -> FitResult:
+    """Minimise ``sum(residual(values)**2)`` over the free parameters.
+
+    Parameters
+    ----------
+    residual : callable
+        Maps a dict ``{name: value}`` of *all* parameters to a 1-D residual array.
+    params : mapping of Parameter
+        Starting values, bounds and ``vary`` flags.
+    rel_stderr_warn : float
+        Warn when a parameter's standard error exceeds this fraction of its value.
+    """
+    params = dict(params)
+    free = [k for k, p in params.items() if p.vary]
+    base = {k: p.value for k, p in params.items()}
+
+    def values_of(x: np.ndarray) -> dict[str, float]:
+        d = dict(base)
+        d.update({k: float(v) for k, v in zip(free, x)})
+        return d
+
+    r0 = np.asarray(residual(base), float)
+    if not free:
+        return FitResult("converged", params, r0, 0.5 * float(r0 @ r0), {}, [], r0.size, 0, "nothing to fit", 1, r0)
+    lo = np.array([params[k].min for k in free])
+    hi = np.array([params[k].max for k in free])
+    x0 = np.clip([params[k].value for k in free], lo, hi)
+    # keep the start strictly inside the bounds (TRF requires it)
+    span = np.where(np.isfinite(hi - lo), hi - lo, np.maximum(np.abs(x0), 1.0))
+    x0 = np.minimum(np.maximum(x0, lo + 1e-9 * span), hi - 1e-9 * span)
+
+    def fun(x: np.ndarray) -> np.ndarray:
+        r = np.asarray(residual(values_of(x)), float)
+        return np.where(np.isfinite(r), r, 1e6)
+
+    try:
+        sol = least_squares(fun, x0, bounds=(lo, hi), x_scale=x_scale, loss=loss, max_nfev=max_nfev, diff_step=diff_step)
+    except Exception as e:  # numerical failure inside scipy: report, don't crash
+        return FitResult("failed", params, r0, 0.5 * float(r0 @ r0), {}, [f"solver failed: {e}"], r0.size, len(free), str(e), 0, r0)
+    status = "converged" if sol.status > 0 else ("max-evaluations" if sol.status == 0 else "failed")
+    res = sol.fun
+    n, k = res.size, len(free)
+    J = sol.jac
+    dof = max(n - k, 1)
+    s2 = float(res @ res) / dof
+    warnings: list[str] = []
+    try:
+        # pseudo-inverse via SVD: a rank-deficient Jacobian means unidentified directions
+        U, S, Vt = np.linalg.svd(J, full_matrices=False)
+        tol = S.max() * max(J.shape) * np.finfo(float).eps if S.size else 0.0
+        inv = np.where(S > tol, 1.0 / np.where(S > tol, S, 1.0) ** 2, np.inf)
+        cov = (Vt.T * np.where(np.isfinite(inv), inv, 0.0)) @ Vt * s2
+        unident = ~np.isfinite(inv)
+        if unident.any():
+            for idx in np.flatnonzero(unident):
+                names = [free[j] for j in np.flatnonzero(np.abs(Vt[idx]) > 0.3)]
+                warnings.append(f"not identified by these data: {', '.join(names) or 'a combination of parameters'}")
+        stderr = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+        if unident.any():
+            bad = np.abs(Vt[unident]).max(axis=0) > 0.3
+            stderr = np.where(bad, math.inf, stderr)
+    except np.linalg.LinAlgError:
+        cov = np.full((k, k), np.nan)
+        stderr = np.full(k, math.inf)
+    out = dict(params)
+    for j, name in enumerate(free):
+        p = replace(params[name], value=float(sol.x[j]), stderr=float(stderr[j]))
+        out[name] = p
+        if p.at_bound(1e-4):
+            warnings.append(f"{name} = {p.value:.6g} is at its bound [{p.min:g}, {p.max:g}]: the data push it beyond")
+        elif math.isfinite(p.stderr) and p.value != 0 and p.stderr > rel_stderr_warn * abs(p.value):
+            warnings.append(f"{name} is poorly identified: stderr {p.stderr:.3g} is {100 * p.stderr / abs(p.value):.0f} % of its value")
+    corr: dict[tuple[str, str], float] = {}
+    d = np.sqrt(np.abs(np.diag(cov)))
+    for a in range(k):
+        for b in range(a + 1, k):
+            if d[a] > 0 and d[b] > 0 and np.isfinite(cov[a, b]):
+                rho = float(cov[a, b] / (d[a] * d[b]))
+                corr[(free[a], free[b])] = rho
+                if abs(rho) > 0.95:
+                    warnings.append(f"{free[a]} and {free[b]} are strongly correlated (rho = {rho:+.3f}): the data fix a combination of them")
+    return FitResult(status, out, res, float(sol.cost), corr, warnings, n, k, sol.message, int(sol.nfev), r0)
+
+
+__all__ = ["FitResult", "fit"]

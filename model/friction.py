@@ -1,0 +1,232 @@
+"""Longitudinal sliding friction of each side: the shear-stress / shear-displacement law (9)
+integrated over the four contact patches (10-23), and the Coulomb alternative (24).
+
+This module is the one place where the shear-displacement integral lives.
+
+Geometry (chapter Fig. 3). Body frame x to the right, y forward, origin at the centre. Each
+side has a front patch ``C/2 <= y <= L/2`` and a rear patch ``-L/2 <= y <= -C/2``, each of
+width ``b`` centred on the wheel line ``x = +-B/2``. The tread moves backward relative to the
+body at speed ``w = r*omega``; a tread element enters the patch at its leading edge (the front
+edge when ``w > 0``, the rear edge for a reversing wheel) and has been in contact for
+``t = s/|w|`` where ``s`` is its distance from that edge.
+
+Stable closed form. With the yaw rate ``phidot`` and ``phi = phidot*t`` the rotation since
+entry, the chapter's displacements (14)-(15), (17)-(18) are rewritten without the turning
+radius ``R`` (which is infinite on a straight line and makes ``R*(cos(phi)-1)`` cancel):
+
+    j_X = sgn(w) s (cos(phi)-1)/phi - 2 (X - X_icr) sin^2(phi/2) - y sin(phi)
+    j_Y = (X - X_icr) sin(phi) + sgn(w) s (sin(phi)/phi - 1) - 2 y sin^2(phi/2)
+
+where ``X`` is the element's lateral coordinate and ``X_icr = +-alpha*B/2`` the lateral
+coordinate of that side's tread ICR (eq 2 for a symmetric vehicle). Expanding R*(...) with
+``v_y = R*phidot`` recovers (14)-(15) exactly. The sliding velocity of the element is
+``phidot*(-y, X - X_icr)`` (eq 11), so the friction direction is R-free too.
+
+Wheel at rest. When ``w = 0`` and the body turns, an element never leaves the patch: the shear
+displacement grows without bound and the friction is fully developed (``1 - exp(-j/K) = 1``).
+Likewise when an element has been in contact for more than half a revolution of the body
+(``|phi| > pi``), the closed-form displacement, which measures a chord, would shrink again;
+the friction is taken as fully developed there (the displacement then exceeds ``2*(|X - X_icr|)``,
+hundreds of K on any real vehicle). This is the only place where the chapter's formula is
+extended, and only for an almost stationary tread.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any, Literal
+
+import numpy as np
+
+from .backend import Backend, backend_of, safe_div
+
+FrictionLaw = Literal["exponential", "coulomb"]
+FRICTION_LAWS = ("exponential", "coulomb")
+
+
+@dataclass(frozen=True)
+class Quadrature:
+    """Tensor Gauss-Legendre rule on each patch: ``nx`` nodes across the tread width and
+    ``ny`` along the patch. The along-patch rule is graded towards the leading edge (where
+    the shear stress builds up over a few K) by the substitution ``s = S*u**grade``."""
+
+    nx: int = 3
+    ny: int = 8
+    grade: float = 2.0
+
+    def __post_init__(self) -> None:
+        if self.nx < 1 or self.ny < 1:
+            raise ValueError("quadrature needs at least one node in each direction")
+
+
+DEFAULT_QUADRATURE = Quadrature()
+FINE_QUADRATURE = Quadrature(nx=12, ny=160)
+
+
+@lru_cache(maxsize=64)
+def _unit_rule(q: Quadrature) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Nodes on the unit square: (xi in [-1/2, 1/2], u in [0, 1] graded, weights)."""
+    gx, wx = np.polynomial.legendre.leggauss(q.nx)
+    gy, wy = np.polynomial.legendre.leggauss(q.ny)
+    xi = gx / 2.0
+    u = (gy + 1.0) / 2.0  # in (0, 1)
+    # s/S = u**grade, ds = grade*u**(grade-1) du
+    s = u**q.grade
+    ws = wy / 2.0 * q.grade * u ** (q.grade - 1.0)
+    XI, S = np.meshgrid(xi, s, indexing="ij")
+    W = np.outer(wx / 2.0, ws)
+    return XI.ravel(), S.ravel(), W.ravel()
+
+
+def patch_nodes(B: float, b: float, L: float, C: float, side: int, leading_front: bool, q: Quadrature):
+    """Quadrature nodes of one side's two patches for one direction of tread motion.
+
+    Returns arrays (X, y, s, weight, is_front) of shape (M,), where ``s`` is the distance
+    from the leading edge and weights integrate over area [m^2].
+    """
+    xi, su, w = _unit_rule(q)
+    S = (L - C) / 2.0  # patch length along y
+    X = side * B / 2.0 + xi * b
+    out = []
+    for front in (True, False):
+        lo, hi = (C / 2.0, L / 2.0) if front else (-L / 2.0, -C / 2.0)
+        # leading edge: the front edge of each patch for a forward-moving tread
+        y = hi - su * S if leading_front else lo + su * S
+        out.append((X, y, su * S, w * b * S, np.full(X.shape, front)))
+    return tuple(np.concatenate([o[i] for o in out]) for i in range(5))
+
+
+def sliding_friction_side(
+    omega_l: Any,
+    omega_r: Any,
+    side: int,
+    *,
+    r: float,
+    B: float,
+    b: float,
+    L: float,
+    C: float,
+    alpha: float,
+    mu: Any,
+    K: Any,
+    p_front: Any,
+    p_rear: Any,
+    law: FrictionLaw = "exponential",
+    quadrature: Quadrature = DEFAULT_QUADRATURE,
+    xp: Backend | None = None,
+) -> Any:
+    """Longitudinal sliding friction F_f [N] on one side (eq 19 right, eq 22 left).
+
+    Positive F_f resists forward rotation of that side's wheels (it enters the resistance
+    torque as ``r*(F_f + f_r)``, eqs 20 and 23).
+
+    Parameters
+    ----------
+    omega_l, omega_r : array_like (N,) or CasADi scalar
+        Wheel angular speeds [rad/s].
+    side : {-1, +1}
+        -1 left, +1 right.
+    r, B, b, L, C : float
+        Wheel radius, vehicle width, tread width and patch distances [m].
+    alpha : float
+        Expansion factor (eq 2).
+    mu, K : float
+        Friction coefficient and shear deformation modulus [m] of this side.
+    p_front, p_rear : float or array_like (N,)
+        Normal pressure on the front and rear patch [Pa].
+    law : {"exponential", "coulomb"}
+        Shear stress ``p mu (1 - exp(-j/K))`` (9) or ``p mu`` (24).
+
+    Returns
+    -------
+    F_f : ndarray (N,) or CasADi expression
+    """
+    if law not in FRICTION_LAWS:
+        raise ValueError(f"unknown friction law {law!r}; use one of {FRICTION_LAWS}")
+    xp = xp or backend_of(omega_l, omega_r, mu, K, p_front, p_rear)
+    args = dict(side=side, r=r, B=B, b=b, L=L, C=C, alpha=alpha, law=law, quadrature=quadrature, xp=xp)
+    if xp.name != "numpy":
+        return _friction_block(omega_l, omega_r, mu, K, p_front, p_rear, **args)
+    # numpy: blocks of points keep the (points x nodes) temporaries in cache
+    arrs = np.broadcast_arrays(*(np.asarray(a, float) for a in (omega_l, omega_r, mu, K, p_front, p_rear)))
+    shape = arrs[0].shape
+    flat = [a.ravel() for a in arrs]
+    n = flat[0].size
+    if n <= _BLOCK:
+        return _friction_block(*flat, **args).reshape(shape)
+    out = np.empty(n)
+    for k in range(0, n, _BLOCK):
+        out[k : k + _BLOCK] = _friction_block(*(a[k : k + _BLOCK] for a in flat), **args)
+    return out.reshape(shape)
+
+
+_BLOCK = 192
+
+
+def _friction_block(omega_l, omega_r, mu, K, p_front, p_rear, *, side, r, B, b, L, C, alpha, law, quadrature, xp):
+    P = xp.points
+    wl, wr = P(omega_l), P(omega_r)
+    w = r * (wr if side > 0 else wl)  # tread speed of this side [m/s]
+    phidot = r * (wr - wl) / (alpha * B)  # eq (3)
+    x_icr = side * alpha * B / 2.0
+    mu_, K_, pf, pr = P(mu), P(K), P(p_front), P(p_rear)
+
+    # Forward and reversing treads have different leading edges: the node sets share their
+    # (X, s, weight) and differ only in y, chosen per operating point.
+    X, y_fwd, s, wgt, front = patch_nodes(B, b, L, C, side, True, quadrature)
+    _, y_rev, _, _, _ = patch_nodes(B, b, L, C, side, False, quadrature)
+    dX = X - x_icr
+    # Sliding velocity phidot*(-y, dX) (eq 11); the longitudinal friction opposes its y part.
+    # The direction depends on the nodes only: precompute it for both leading edges.
+    N = xp.nodes
+    fwd = w >= 0
+    yn = xp.where(fwd, N(y_fwd), N(y_rev))
+    ey = xp.where(fwd, N(dX / np.hypot(y_fwd, dX)), N(dX / np.hypot(y_rev, dX)))
+    # pressure x area weight of each node
+    pw = xp.where(N(front.astype(float)) > 0.5, pf, pr) * N(wgt)
+    if law == "coulomb":
+        factor = 1.0
+    else:
+        sn = N(s)
+        aw = xp.fabs(w)
+        sg_s = xp.sign(w) * sn  # signed distance travelled by the tread since entry [m]
+        phi = safe_div(xp, phidot, aw) * sn  # body rotation since the element entered
+        h = xp.sin(phi / 2.0)
+        c = xp.cos(phi / 2.0)
+        sin_phi = 2.0 * h * c
+        hh = 2.0 * h * h  # 1 - cos(phi)
+        dXn = N(dX)
+        # (cos(phi) - 1)/phi = -h sinc(phi/2) and sin(phi)/phi - 1, both finite at phi = 0
+        small = xp.fabs(phi) < 1e-2
+        phi_s = xp.where(small, 1.0, phi)
+        p2 = phi * phi
+        c1 = xp.where(small, -phi / 2.0 * (1.0 - p2 / 12.0 + p2 * p2 / 360.0), -hh / phi_s)
+        s1 = xp.where(small, -p2 / 6.0 + p2 * p2 / 120.0, sin_phi / phi_s - 1.0)
+        jX = sg_s * c1 - dXn * hh - yn * sin_phi
+        jY = dXn * sin_phi + sg_s * s1 - yn * hh
+        # the 1e-30 m^2 floor keeps d(sqrt)/dj finite for CasADi on a straight line
+        j = xp.sqrt(jX * jX + jY * jY + 1e-30)
+        developed = _or(xp, aw == 0, xp.fabs(phi) > math.pi)
+        factor = xp.where(developed, 1.0, 1.0 - xp.exp(-j / K_))
+    # F_f = -sum p mu factor sign(phidot) e_y dA over the nodes
+    return xp.sum_nodes((-xp.sign(phidot) * mu_) * (pw * factor * ey))
+
+
+def _or(xp: Backend, a: Any, b: Any) -> Any:
+    if xp.name == "numpy":
+        return a | b
+    import casadi as ca
+
+    return ca.logic_or(a, b)
+
+
+__all__ = [
+    "Quadrature",
+    "DEFAULT_QUADRATURE",
+    "FINE_QUADRATURE",
+    "FRICTION_LAWS",
+    "sliding_friction_side",
+    "patch_nodes",
+]

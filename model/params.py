@@ -1,0 +1,401 @@
+"""Vehicle and terrain parameters: small frozen dataclasses of SI floats, plus first-class
+``Parameter`` objects (value, unit, bounds, free or fixed, source, standard error) for files,
+fitting and reports.
+
+Field names are the chapter's symbols, the same in TOML files, ``--json`` output,
+``--free`` lists and code: ``m``, ``I``, ``B``, ``b``, ``r``, ``L``, ``C``, ``R_e``, ``K_T``,
+``gear``, ``eta``, ``P_max`` (vehicle) and ``mu``, ``K``, ``c_rr``, ``alpha`` (terrain).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from importlib import resources
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+from .errors import InputError
+
+G = 9.80665  # standard gravity [m/s^2]
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One physical parameter as a user sees it.
+
+    Attributes
+    ----------
+    name : str
+        The chapter's symbol (``mu``, ``K``, ...).
+    value : float
+        Value in SI ``unit``.
+    unit : str
+    min, max : float
+        Bounds used by fitting (``-inf``/``inf`` when open).
+    vary : bool
+        Free in a fit (True) or fixed (False).
+    source : str
+        Where the value comes from (publication, measurement, fit).
+    stderr : float or None
+        Standard error after a fit.
+    """
+
+    name: str
+    value: float
+    unit: str = ""
+    min: float = -math.inf
+    max: float = math.inf
+    vary: bool = False
+    source: str = ""
+    stderr: float | None = None
+    description: str = ""
+
+    def at_bound(self, rtol: float = 1e-6) -> bool:
+        span = max(abs(self.value), 1.0) * rtol
+        return (math.isfinite(self.min) and self.value - self.min <= span) or (
+            math.isfinite(self.max) and self.max - self.value <= span
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        d = {"value": self.value, "unit": self.unit, "source": self.source}
+        if math.isfinite(self.min):
+            d["min"] = self.min
+        if math.isfinite(self.max):
+            d["max"] = self.max
+        if self.stderr is not None:
+            d["stderr"] = self.stderr
+        return d
+
+
+# (unit, lower bound, upper bound, description): physical admissibility of each symbol.
+_VEHICLE_SPEC: dict[str, tuple[str, float, float, str]] = {
+    "m": ("kg", 0.0, math.inf, "vehicle mass"),
+    "I": ("kg m^2", 0.0, math.inf, "yaw moment of inertia about the centre"),
+    "B": ("m", 0.0, math.inf, "vehicle width (distance between left and right wheel centres)"),
+    "b": ("m", 0.0, math.inf, "wheel (tread) width"),
+    "r": ("m", 0.0, math.inf, "wheel radius"),
+    "L": ("m", 0.0, math.inf, "distance between the outer ends of the front and rear patches"),
+    "C": ("m", 0.0, math.inf, "distance between the inner ends of the front and rear patches"),
+    "R_e": ("ohm", 0.0, math.inf, "motor armature (electrical) resistance"),
+    "K_T": ("N m/A", 0.0, math.inf, "motor torque constant"),
+    "gear": ("1", 0.0, math.inf, "gear ratio motor:wheel"),
+    "eta": ("1", 0.0, 1.0, "motor and drive efficiency"),
+    "P_max": ("W", 0.0, math.inf, "power limit of each side's drive"),
+    "U_max": ("V", 0.0, math.inf, "voltage limit of each side's drive"),
+    "i_max": ("A", 0.0, math.inf, "current limit of each side's drive"),
+    "v_max": ("m/s", 0.0, math.inf, "top linear speed of a wheel"),
+}
+_TERRAIN_SPEC: dict[str, tuple[str, float, float, str]] = {
+    "mu": ("1", 0.0, math.inf, "coefficient of friction"),
+    "K": ("m", 0.0, math.inf, "shear deformation modulus"),
+    "c_rr": ("1", 0.0, math.inf, "rolling-resistance coefficient: f_r = c_rr x side weight"),
+    "alpha": ("1", 1.0, math.inf, "kinematic expansion factor (eq 2)"),
+}
+# Fields a file may leave out, with their defaults.
+_VEHICLE_DEFAULTS = {"U_max": math.inf, "i_max": math.inf, "v_max": math.inf}
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """A skid-steered vehicle, SI units (see ``_VEHICLE_SPEC`` for each field's meaning).
+
+    ``recover_regen``: whether power a motor generates flows back to the battery (False on
+    the chapter's robot, eq 47). ``P_total_max``: the whole vehicle's drive limit (102 W on
+    the chapter's robot; by default twice ``P_max``).
+    """
+
+    name: str
+    m: float
+    I: float
+    B: float
+    b: float
+    r: float
+    L: float
+    C: float
+    R_e: float
+    K_T: float
+    gear: float
+    eta: float
+    P_max: float
+    U_max: float = math.inf
+    i_max: float = math.inf
+    v_max: float = math.inf
+    recover_regen: bool = False
+    P_total_max: float | None = None
+    sources: Mapping[str, str] = field(default_factory=dict, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        _validate(self, _VEHICLE_SPEC, f"vehicle {self.name!r}")
+        if not self.L > self.C:
+            raise InputError(
+                f"vehicle {self.name!r}: L ({self.L}) must exceed C ({self.C}): the patches "
+                "lie between C/2 and L/2 from the axle midpoint"
+            )
+
+    @property
+    def omega_max(self) -> float:
+        """Top wheel angular speed [rad/s] from ``v_max``."""
+        return self.v_max / self.r
+
+    @property
+    def total_power_limit(self) -> float:
+        return 2.0 * self.P_max if self.P_total_max is None else self.P_total_max
+
+    @property
+    def motor_constant(self) -> float:
+        """K_T * gear * eta [N m/A at the wheel]: wheel torque per ampere (eq 36)."""
+        return self.K_T * self.gear * self.eta
+
+
+@dataclass(frozen=True)
+class Terrain:
+    """Terrain-dependent parameters of one vehicle on one surface."""
+
+    name: str
+    mu: float
+    K: float
+    c_rr: float
+    alpha: float
+    sources: Mapping[str, str] = field(default_factory=dict, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        _validate(self, _TERRAIN_SPEC, f"terrain {self.name!r}")
+
+
+def _validate(obj: Any, spec: Mapping[str, tuple[str, float, float, str]], what: str) -> None:
+    for key, (unit, lo, hi, _desc) in spec.items():
+        v = getattr(obj, key)
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise InputError(f"{what}: {key} must be a number [{unit}], got {v!r}")
+        if math.isnan(v):
+            raise InputError(f"{what}: {key} is NaN")
+        if key in _VEHICLE_DEFAULTS and v == math.inf:
+            continue
+        if not math.isfinite(v):
+            raise InputError(f"{what}: {key} must be finite, got {v}")
+        strict_lo = lo == 0.0 and key not in ("c_rr",)
+        if (strict_lo and v <= lo) or v < lo or v > hi:
+            rng = f"({lo}, {hi}]" if strict_lo else f"[{lo}, {hi}]"
+            raise InputError(f"{what}: {key} = {v} [{unit}] is outside its physical range {rng}")
+
+
+# ---------------------------------------------------------------------------------------
+# Parameter sets (for files, fitting and reports)
+
+
+def vehicle_parameters(v: Vehicle) -> dict[str, Parameter]:
+    return {
+        k: Parameter(k, float(getattr(v, k)), u, lo, hi, False, v.sources.get(k, ""), None, d)
+        for k, (u, lo, hi, d) in _VEHICLE_SPEC.items()
+    }
+
+
+def terrain_parameters(t: Terrain) -> dict[str, Parameter]:
+    return {
+        k: Parameter(k, float(getattr(t, k)), u, lo, hi, False, t.sources.get(k, ""), None, d)
+        for k, (u, lo, hi, d) in _TERRAIN_SPEC.items()
+    }
+
+
+def parameters_dict(vehicle: Vehicle, terrain: Terrain) -> dict[str, float]:
+    """Every value used, SI, under the chapter's symbols (the ``parameters`` JSON object)."""
+    d: dict[str, Any] = {"vehicle": vehicle.name, "terrain": terrain.name}
+    for k in _VEHICLE_SPEC:
+        d[k] = getattr(vehicle, k)
+    for k in _TERRAIN_SPEC:
+        d[k] = getattr(terrain, k)
+    d["recover_regen"] = vehicle.recover_regen
+    d["P_total_max"] = vehicle.total_power_limit
+    return d
+
+
+def with_values(vehicle: Vehicle, terrain: Terrain, values: Mapping[str, float]) -> tuple[Vehicle, Terrain]:
+    """Return copies with the named symbols replaced (unknown names are an InputError)."""
+    vk = {k: float(v) for k, v in values.items() if k in _VEHICLE_SPEC}
+    tk = {k: float(v) for k, v in values.items() if k in _TERRAIN_SPEC}
+    unknown = set(values) - set(vk) - set(tk)
+    if unknown:
+        raise InputError(
+            f"unknown parameter(s) {', '.join(sorted(unknown))}; known: "
+            f"{', '.join(list(_VEHICLE_SPEC) + list(_TERRAIN_SPEC))}"
+        )
+    return (replace(vehicle, **vk) if vk else vehicle, replace(terrain, **tk) if tk else terrain)
+
+
+PARAMETER_NAMES = tuple(_VEHICLE_SPEC) + tuple(_TERRAIN_SPEC)
+PARAMETER_SPEC = {**_VEHICLE_SPEC, **_TERRAIN_SPEC}
+
+
+# ---------------------------------------------------------------------------------------
+# TOML files
+
+
+def _read_toml(path: Path) -> dict[str, Any]:
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except tomllib.TOMLDecodeError as e:
+        raise InputError(f"{path}: not valid TOML: {e}") from None
+    except OSError as e:
+        raise InputError(f"{path}: cannot read: {e.strerror}") from None
+
+
+def _entry_value(path: Path, key: str, entry: Any, unit: str) -> tuple[float, str]:
+    if isinstance(entry, Mapping):
+        if "value" not in entry:
+            raise InputError(f"{path}: field {key!r} has no 'value'")
+        val, src = entry["value"], str(entry.get("source", ""))
+        file_unit = entry.get("unit")
+        if file_unit is not None and unit and str(file_unit).replace(" ", "") != unit.replace(" ", ""):
+            raise InputError(f"{path}: field {key!r} is in {file_unit!r}; expected {unit!r}")
+    else:
+        val, src = entry, ""
+    if isinstance(val, bool) or not isinstance(val, (int, float)):
+        raise InputError(f"{path}: field {key!r} must be a number [{unit}], got {val!r}")
+    if isinstance(val, str) and val == "inf":
+        val = math.inf
+    return float(val), src
+
+
+def _load_section(path: Path, data: Mapping[str, Any], spec, defaults, what: str):
+    values: dict[str, float] = {}
+    sources: dict[str, str] = {}
+    for key, (unit, *_rest) in spec.items():
+        if key not in data:
+            if key in defaults:
+                values[key] = defaults[key]
+                continue
+            raise InputError(f"{path}: missing field {key!r} ({_rest[-1]}, {unit})")
+        values[key], sources[key] = _entry_value(path, key, data[key], unit)
+    known = set(spec) | {"name", "description", "recover_regen", "P_total_max", "limits", "source", "sources", "notes", "calibration"}
+    unknown = [k for k in data if k not in known]
+    if unknown:
+        raise InputError(f"{path}: unknown field(s) {', '.join(unknown)} in {what}")
+    return values, sources
+
+
+def load_vehicle(path: str | Path) -> Vehicle:
+    path = Path(path)
+    data = _read_toml(path)
+    values, sources = _load_section(path, data, _VEHICLE_SPEC, _VEHICLE_DEFAULTS, "vehicle")
+    extra: dict[str, Any] = {}
+    if "recover_regen" in data:
+        if not isinstance(data["recover_regen"], bool):
+            raise InputError(f"{path}: field 'recover_regen' must be true or false")
+        extra["recover_regen"] = data["recover_regen"]
+    if "P_total_max" in data:
+        extra["P_total_max"], sources["P_total_max"] = _entry_value(path, "P_total_max", data["P_total_max"], "W")
+    name = str(data.get("name", path.stem))
+    try:
+        return Vehicle(name=name, sources=sources, **values, **extra)
+    except InputError as e:
+        raise InputError(f"{path}: {e}") from None
+
+
+def load_terrain(path: str | Path) -> Terrain:
+    path = Path(path)
+    data = _read_toml(path)
+    values, sources = _load_section(path, data, _TERRAIN_SPEC, {}, "terrain")
+    name = str(data.get("name", path.stem))
+    try:
+        return Terrain(name=name, sources=sources, **values)
+    except InputError as e:
+        raise InputError(f"{path}: {e}") from None
+
+
+def _scenario_dir(kind: str) -> Path:
+    return Path(str(resources.files("skidsteer.scenarios").joinpath(kind)))
+
+
+def available(kind: str) -> list[str]:
+    """Names of the embedded ``vehicles``, ``terrains`` or ``maps``."""
+    d = _scenario_dir(kind)
+    return sorted(p.stem for p in d.glob("*.toml")) if d.is_dir() else []
+
+
+def resolve(kind: str, name_or_path: str | Path) -> Path:
+    """An embedded scenario file by name, or a path to a user's file."""
+    p = Path(name_or_path)
+    if p.suffix == ".toml" or p.exists():
+        if not p.exists():
+            raise InputError(f"{p}: no such file")
+        return p
+    cand = _scenario_dir(kind) / f"{name_or_path}.toml"
+    if not cand.exists():
+        singular = kind.rstrip("s")
+        raise InputError(
+            f"unknown {singular} {str(name_or_path)!r}; known: {', '.join(available(kind)) or 'none'}"
+        )
+    return cand
+
+
+def vehicle(name_or_path: str | Path = "pioneer3at") -> Vehicle:
+    """Load an embedded vehicle by name (``pioneer3at``, ``husky-a200``) or a TOML file."""
+    return load_vehicle(resolve("vehicles", name_or_path))
+
+
+def terrain(name_or_path: str | Path = "vinyl") -> Terrain:
+    """Load an embedded terrain by name (``vinyl``, ...) or a TOML file."""
+    return load_terrain(resolve("terrains", name_or_path))
+
+
+def load_params_file(path: str | Path) -> dict[str, Parameter]:
+    """Read a parameter file written by ``skidsteer fit`` (or by hand): ``[parameters]``
+    with one table per symbol. Returns the parameters by symbol."""
+    path = Path(path)
+    data = _read_toml(path)
+    table = data.get("parameters")
+    if not isinstance(table, Mapping):
+        raise InputError(f"{path}: missing table [parameters]")
+    out: dict[str, Parameter] = {}
+    for key, entry in table.items():
+        if key not in PARAMETER_SPEC:
+            raise InputError(f"{path}: unknown parameter {key!r} in [parameters]")
+        unit = PARAMETER_SPEC[key][0]
+        val, src = _entry_value(path, key, entry, unit)
+        stderr = entry.get("stderr") if isinstance(entry, Mapping) else None
+        out[key] = Parameter(key, val, unit, source=src or str(path), stderr=stderr)
+    return out
+
+
+def apply_params_file(vehicle: Vehicle, terrain: Terrain, path: str | Path | None) -> tuple[Vehicle, Terrain]:
+    """Vehicle and terrain with the values of a ``--params`` file replaced (no-op for None)."""
+    if path is None:
+        return vehicle, terrain
+    params = load_params_file(path)
+    try:
+        return with_values(vehicle, terrain, {k: p.value for k, p in params.items()})
+    except InputError as e:
+        raise InputError(f"{path}: {e}") from None
+
+
+def iter_fields(obj: Any) -> Iterable[str]:
+    return (f.name for f in fields(obj) if f.name not in ("name", "sources"))
+
+
+__all__ = [
+    "G",
+    "Parameter",
+    "Vehicle",
+    "Terrain",
+    "vehicle",
+    "terrain",
+    "load_vehicle",
+    "load_terrain",
+    "available",
+    "resolve",
+    "parameters_dict",
+    "with_values",
+    "vehicle_parameters",
+    "terrain_parameters",
+    "load_params_file",
+    "apply_params_file",
+    "PARAMETER_NAMES",
+    "PARAMETER_SPEC",
+]
+_ = dataclasses

@@ -1,0 +1,128 @@
+"""Per-motor electrical model and power (chapter section 4, eqs 27-47).
+
+For each side, from the wheel torque ``tau`` [N m] and wheel speed ``omega`` [rad/s]:
+
+    i   = tau / (K_T gear eta)                  (37)   motor current [A]
+    E   = K_T gear omega                         back-EMF [V] (so that E i = tau omega / eta)
+    U   = E + R_e i                             (27)   drive output voltage [V]
+    P_m = tau omega / eta                       (34, 41) mechanical part [W]
+    P_e = R_e i^2                               (35, 42) electrical (copper) part [W]
+    P   = U i = P_m + P_e                       (33, 39, 40, 45)
+
+and for the vehicle ``P = sigma(P_l) + sigma(P_r)`` (46-47), where sigma drops generated
+power unless the vehicle recovers it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .backend import Backend, backend_of
+from .params import Vehicle
+
+
+def current(tau: Any, vehicle: Vehicle) -> Any:
+    """Eq (37): motor current [A] for a wheel torque [N m]."""
+    return tau / vehicle.motor_constant
+
+
+def torque_from_current(i: Any, vehicle: Vehicle) -> Any:
+    """Eq (36): wheel torque [N m] delivered by a motor current [A]."""
+    return i * vehicle.motor_constant
+
+
+def back_emf(omega: Any, vehicle: Vehicle) -> Any:
+    """Back-EMF [V] at wheel speed ``omega`` [rad/s]: K_T x motor speed (gear x omega)."""
+    return vehicle.K_T * vehicle.gear * omega
+
+
+def voltage(tau: Any, omega: Any, vehicle: Vehicle) -> Any:
+    """Eq (27): drive output voltage U = E + R_e i [V]."""
+    return back_emf(omega, vehicle) + vehicle.R_e * current(tau, vehicle)
+
+
+def mechanical_power(tau: Any, omega: Any, vehicle: Vehicle) -> Any:
+    """Eqs (34), (41): tau omega / eta [W]."""
+    return tau * omega / vehicle.eta
+
+
+def electrical_power(tau: Any, vehicle: Vehicle) -> Any:
+    """Eqs (35), (38), (42), (44): R_e i^2 [W]."""
+    i = current(tau, vehicle)
+    return vehicle.R_e * i * i
+
+
+def motor_power(tau: Any, omega: Any, vehicle: Vehicle) -> Any:
+    """Eqs (39), (45): the power a side's drive supplies, P = P_m + P_e [W] (negative when
+    the motor generates)."""
+    return mechanical_power(tau, omega, vehicle) + electrical_power(tau, vehicle)
+
+
+def sigma(P: Any, xp: Backend | None = None) -> Any:
+    """Eq (46): P where P >= 0, else 0."""
+    xp = xp or backend_of(P)
+    return xp.fmax(P, 0.0)
+
+
+def drawn_power(P: Any, vehicle: Vehicle, xp: Backend | None = None) -> Any:
+    """Power drawn from the battery by one side: sigma(P) (eq 47), or P itself when the
+    vehicle recovers generated power."""
+    return P if vehicle.recover_regen else sigma(P, xp)
+
+
+def total_power(P_l: Any, P_r: Any, vehicle: Vehicle) -> Any:
+    """Eq (47): vehicle power drawn [W], sigma(P_l) + sigma(P_r) unless regen is recovered."""
+    return drawn_power(P_l, vehicle) + drawn_power(P_r, vehicle)
+
+
+@dataclass(frozen=True)
+class MotorState:
+    """Electrical state of one side, arrays of one shape (SI units)."""
+
+    tau: Any  # wheel torque [N m]
+    omega: Any  # wheel speed [rad/s]
+    i: Any  # current [A]
+    U: Any  # voltage [V]
+    E: Any  # back-EMF [V]
+    P: Any  # power supplied by the drive [W]
+    P_m: Any  # mechanical part [W]
+    P_e: Any  # electrical part [W]
+
+
+def motor_state(tau: Any, omega: Any, vehicle: Vehicle) -> MotorState:
+    """Everything electrical about one side at wheel torque ``tau`` and speed ``omega``."""
+    i = current(tau, vehicle)
+    E = back_emf(omega, vehicle)
+    P_m = mechanical_power(tau, omega, vehicle)
+    P_e = vehicle.R_e * i * i
+    return MotorState(tau=tau, omega=omega, i=i, U=E + vehicle.R_e * i, E=E, P=P_m + P_e, P_m=P_m, P_e=P_e)
+
+
+def regime(P: Any, tau: Any, omega: Any) -> np.ndarray:
+    """The chapter's case of a motor (section 4.1): ``"consuming"`` (P > 0 and tau omega >= 0,
+    case 1 / outer motor), ``"generating"`` (P < 0, case 2) or ``"consuming-braking"``
+    (P > 0 while the shaft returns mechanical power, tau omega < 0, case 3)."""
+    P = np.asarray(P, float)
+    mech = np.asarray(tau, float) * np.asarray(omega, float)
+    out = np.where(P < 0, "generating", np.where(mech < 0, "consuming-braking", "consuming"))
+    return out
+
+
+__all__ = [
+    "current",
+    "torque_from_current",
+    "back_emf",
+    "voltage",
+    "mechanical_power",
+    "electrical_power",
+    "motor_power",
+    "sigma",
+    "drawn_power",
+    "total_power",
+    "MotorState",
+    "motor_state",
+    "regime",
+]

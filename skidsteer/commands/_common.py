@@ -1,0 +1,150 @@
+"""Helpers shared by the sub-commands: model loading, --json / text output, plots, progress."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from skidsteer.model import params as P
+from skidsteer.model.errors import InputError
+
+
+def add_model_arguments(p: argparse.ArgumentParser, vehicle: str | None = "pioneer3at", terrain: str | None = "vinyl") -> None:
+    p.add_argument("--vehicle", default=vehicle, help=f"embedded vehicle name or TOML file (default {vehicle}); known: {', '.join(P.available('vehicles'))}")
+    p.add_argument("--terrain", default=terrain, help=f"embedded terrain name or TOML file (default {terrain}); known: {', '.join(P.available('terrains'))}")
+    p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit` (overrides vehicle/terrain values)")
+
+
+def add_output_arguments(p: argparse.ArgumentParser, out_default: str | None = None) -> None:
+    p.add_argument("--json", action="store_true", help="print one JSON object for machines instead of text")
+    p.add_argument("--out", default=out_default, help="directory for PNG plots" + (f" (default {out_default})" if out_default else " (none by default)"))
+
+
+def load_model(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain]:
+    v = P.vehicle(args.vehicle)
+    t = P.terrain(args.terrain)
+    return P.apply_params_file(v, t, getattr(args, "params", None))
+
+
+def jsonable(x: Any) -> Any:
+    """Plain JSON values: numpy scalars and arrays to Python, non-finite floats to strings."""
+    if isinstance(x, dict):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return jsonable(x.tolist())
+    if isinstance(x, (np.floating, float)):
+        f = float(x)
+        if math.isnan(f):
+            return None
+        if math.isinf(f):
+            return "inf" if f > 0 else "-inf"
+        return f
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, (np.bool_,)):
+        return bool(x)
+    if hasattr(x, "to_dict"):
+        return jsonable(x.to_dict())
+    return x
+
+
+def emit(args: argparse.Namespace, report: dict[str, Any], text: str | Callable[[], str]) -> None:
+    """Print the report: JSON with --json, else the readable text."""
+    if getattr(args, "json", False):
+        json.dump(jsonable(report), sys.stdout, indent=2, allow_nan=False)
+        sys.stdout.write("\n")
+    else:
+        sys.stdout.write((text() if callable(text) else text).rstrip() + "\n")
+
+
+def out_dir(args: argparse.Namespace) -> Path | None:
+    d = getattr(args, "out", None)
+    if not d:
+        return None
+    path = Path(d)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InputError(f"--out {d}: cannot create directory: {e.strerror}") from None
+    return path
+
+
+def parse_float_list(text: str, name: str) -> list[float]:
+    out = []
+    for tok in str(text).split(","):
+        tok = tok.strip()
+        if not tok:
+            continue
+        low = tok.lower()
+        if low in ("inf", "+inf", "straight"):
+            out.append(math.inf)
+            continue
+        if low == "-inf":
+            out.append(-math.inf)
+            continue
+        try:
+            x = float(tok)
+        except ValueError:
+            raise InputError(f"{name}: {tok!r} is not a number") from None
+        if math.isnan(x):
+            raise InputError(f"{name}: NaN is not a value")
+        out.append(x)
+    if not out:
+        raise InputError(f"{name}: no values given")
+    return out
+
+
+def finite_arg(value: str, name: str) -> float:
+    vals = parse_float_list(value, name)
+    if len(vals) != 1 or not math.isfinite(vals[0]):
+        raise InputError(f"{name}: expected one finite number, got {value!r}")
+    return vals[0]
+
+
+class Progress:
+    """A one-line progress report on stderr for anything longer than a few seconds
+    (silent when stderr is not a terminal unless ``force``)."""
+
+    def __init__(self, label: str, total: int, force: bool = False) -> None:
+        self.label, self.total = label, max(total, 1)
+        self.enabled = force or sys.stderr.isatty()
+        self.t0 = time.monotonic()
+        self.last = 0.0
+
+    def update(self, done: int, note: str = "") -> None:
+        if not self.enabled:
+            return
+        now = time.monotonic()
+        if now - self.last < 0.5 and done < self.total:
+            return
+        self.last = now
+        sys.stderr.write(f"\r{self.label}: {done}/{self.total} {note} ({now - self.t0:.0f} s)   ")
+        sys.stderr.flush()
+
+    def done(self) -> None:
+        if self.enabled:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+
+
+def savefig(fig: Any, path: Path) -> str:
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return str(path)
+
+
+def use_agg() -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
