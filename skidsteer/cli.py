@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import pkgutil
 import sys
 from typing import Sequence
@@ -51,6 +52,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except InputError as e:
         print(f"skidsteer {args.command}: error: {e}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into `head` and closed: not an error of ours
+        try:
+            sys.stdout = open(os.devnull, "w")
+        except OSError:
+            pass
+        return 0
     except KeyboardInterrupt:
         print(f"skidsteer {args.command}: interrupted", file=sys.stderr)
         return 130

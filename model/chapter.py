@@ -1,0 +1,209 @@
+"""The chapter's characteristic numbers (section 4.1 and 5.2), computed from the model, and
+the calibration of unpublished parameters to them.
+
+Published (Yu, Collins & Chuy 2011, modified Pioneer 3-AT on lab vinyl):
+
+* at 0.2 m/s the inner motor consumes power above r_upper ~ 10^1.1 m, generates between
+  r_lower ~ 10^0 m and r_upper, and consumes again below r_lower (Figs. 8, 11);
+* the outer motor's power at very large radius is ~ 3 W with the exponential friction
+  model and ~ 35 W with Coulomb friction (Fig. 8);
+* at 0.7 m/s and 1.2 m the outer motor needs ~ 58 W > 51 W, the total ~ 58 W (Fig. 17).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any, Sequence
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .fitting import FitResult, fit
+from .params import Parameter, Terrain, Vehicle, with_values
+from .steady import steady_state
+
+# (value, tolerance) of each published characteristic
+PUBLISHED = {
+    "log10_r_lower": (0.0, 0.1),  # decades
+    "log10_r_upper": (1.1, 0.1),
+    "outer_power_large_radius_exponential_w": (3.0, 0.10),  # relative
+    "outer_power_large_radius_coulomb_w": (35.0, 0.10),
+    "arc_0p7_1p2_outer_w": (58.0, 0.10),
+    "arc_0p7_1p2_total_w": (58.0, 0.10),
+}
+LARGE_RADIUS_M = 1e4  # the chapter's largest commanded radius (Figs. 6-12)
+SWEEP_SPEED = 0.2  # m/s, Figs. 6-12
+ARC_SPEED, ARC_RADIUS = 0.7, 1.2  # Fig. 17
+
+
+def inner_power(vehicle: Vehicle, terrain: Terrain, radius: Any, speed: float = SWEEP_SPEED, law: str = "exponential") -> np.ndarray:
+    """Inner (left, CCW) motor power P_l [W] at commanded radius ``radius`` [m]."""
+    return steady_state(vehicle, terrain, speed, radius, law=law).left.P  # type: ignore[arg-type]
+
+
+def inner_transition_radii(vehicle: Vehicle, terrain: Terrain, speed: float = SWEEP_SPEED, lo: float = -0.7, hi: float = 4.0) -> tuple[float, float]:
+    """(r_lower, r_upper) [m]: commanded radii where the inner motor's power changes sign.
+
+    r_upper is the largest radius below which the inner motor generates; r_lower the
+    smallest radius above which it generates. NaN where the model has no such crossing.
+    """
+    e = np.linspace(lo, hi, 471)
+    P = inner_power(vehicle, terrain, 10.0**e, speed)
+    s = np.sign(P)
+    idx = np.flatnonzero(s[:-1] * s[1:] < 0)
+    if idx.size == 0:
+        return math.nan, math.nan
+
+    def f(x: float) -> float:
+        return float(inner_power(vehicle, terrain, np.array([10.0**x]), speed)[0])
+
+    roots = [brentq(f, e[k], e[k + 1], xtol=1e-6) for k in idx]
+    neg_to_pos = [r for r, k in zip(roots, idx) if s[k] < 0]  # P < 0 below, > 0 above: r_upper
+    pos_to_neg = [r for r, k in zip(roots, idx) if s[k] > 0]  # P > 0 below, < 0 above: r_lower
+    r_upper = 10.0 ** max(neg_to_pos) if neg_to_pos else math.nan
+    r_lower = 10.0 ** min(pos_to_neg) if pos_to_neg else math.nan
+    return r_lower, r_upper
+
+
+@dataclass(frozen=True)
+class Characteristics:
+    """The model's values of the chapter's characteristic numbers."""
+
+    r_lower_m: float
+    r_upper_m: float
+    outer_large_exponential_w: float
+    outer_large_coulomb_w: float
+    arc_outer_w: float
+    arc_inner_w: float
+    arc_total_w: float
+    limit_w: float
+    total_limit_w: float
+    arc_feasible: bool
+
+    def as_targets(self) -> dict[str, float]:
+        return {
+            "log10_r_lower": math.log10(self.r_lower_m) if self.r_lower_m > 0 else math.nan,
+            "log10_r_upper": math.log10(self.r_upper_m) if self.r_upper_m > 0 else math.nan,
+            "outer_power_large_radius_exponential_w": self.outer_large_exponential_w,
+            "outer_power_large_radius_coulomb_w": self.outer_large_coulomb_w,
+            "arc_0p7_1p2_outer_w": self.arc_outer_w,
+            "arc_0p7_1p2_total_w": self.arc_total_w,
+        }
+
+    def comparison(self) -> list[dict[str, Any]]:
+        """Published value, model value, error and whether within the target tolerance."""
+        rows = []
+        for key, model in self.as_targets().items():
+            pub, tol = PUBLISHED[key]
+            if key.startswith("log10"):
+                err = model - pub
+                ok = abs(err) <= tol + 1e-12
+                rows.append({"quantity": key, "published": pub, "model": model, "error": err, "unit": "decade", "tolerance": tol, "within": bool(ok)})
+            else:
+                err = model / pub - 1.0
+                ok = abs(err) <= tol + 1e-12
+                rows.append({"quantity": key, "published": pub, "model": model, "error": err, "unit": "relative", "tolerance": tol, "within": bool(ok)})
+        return rows
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "inner_transition_radii_m": [self.r_lower_m, self.r_upper_m],
+            "outer_power_large_radius_w": {"exponential": self.outer_large_exponential_w, "coulomb": self.outer_large_coulomb_w},
+            "arc_0p7_1p2": {
+                "outer_w": self.arc_outer_w,
+                "inner_w": self.arc_inner_w,
+                "total_w": self.arc_total_w,
+                "limit_w": self.limit_w,
+                "total_limit_w": self.total_limit_w,
+                "feasible": self.arc_feasible,
+            },
+        }
+
+
+def characteristics(vehicle: Vehicle, terrain: Terrain) -> Characteristics:
+    r_lo, r_hi = inner_transition_radii(vehicle, terrain)
+    big = steady_state(vehicle, terrain, SWEEP_SPEED, LARGE_RADIUS_M)
+    big_c = steady_state(vehicle, terrain, SWEEP_SPEED, LARGE_RADIUS_M, law="coulomb")
+    arc = steady_state(vehicle, terrain, ARC_SPEED, ARC_RADIUS)
+    return Characteristics(
+        r_lower_m=r_lo,
+        r_upper_m=r_hi,
+        outer_large_exponential_w=float(big.right.P[0]),
+        outer_large_coulomb_w=float(big_c.right.P[0]),
+        arc_outer_w=float(arc.right.P[0]),
+        arc_inner_w=float(arc.left.P[0]),
+        arc_total_w=float(arc.P_total[0]),
+        limit_w=vehicle.P_max,
+        total_limit_w=vehicle.total_power_limit,
+        arc_feasible=not arc.violations(0),
+    )
+
+
+def _residuals(ch: Characteristics, weights: dict[str, float] | None = None) -> np.ndarray:
+    out = []
+    for key, model in ch.as_targets().items():
+        pub, tol = PUBLISHED[key]
+        w = 1.0 if weights is None else weights.get(key, 1.0)
+        if not math.isfinite(model):
+            out.append(10.0 * w)  # the crossing is missing: a large, finite penalty
+        elif key.startswith("log10"):
+            out.append(w * (model - pub) / tol)
+        else:
+            out.append(w * (model / pub - 1.0) / tol)
+    return np.asarray(out)
+
+
+DEFAULT_FREE: dict[str, tuple[float, float]] = {
+    "mu": (0.1, 1.5),
+    "K": (2e-4, 0.05),
+    "c_rr": (0.005, 0.3),
+    "L": (0.2, 0.7),
+    "C": (0.0, 0.19),
+}
+
+
+@dataclass(frozen=True)
+class Calibration:
+    fit: FitResult
+    vehicle: Vehicle
+    terrain: Terrain
+    before: Characteristics
+    after: Characteristics
+    notes: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "fit": self.fit.to_dict(),
+            "before": self.before.comparison(),
+            "after": self.after.comparison(),
+            "notes": self.notes,
+        }
+
+
+def calibrate(vehicle: Vehicle, terrain: Terrain, free: Sequence[str] | dict[str, tuple[float, float]] = tuple(DEFAULT_FREE), max_nfev: int = 60) -> Calibration:
+    """Fit the unpublished parameters to the chapter's characteristic numbers.
+
+    Each residual is the model's error over its published tolerance (0.1 decade for the
+    transition radii, 10 % for the powers), so a residual within [-1, 1] meets the target.
+    """
+    bounds = free if isinstance(free, dict) else {k: DEFAULT_FREE.get(k, (0.0, math.inf)) for k in free}
+    from .params import PARAMETER_SPEC
+
+    start = {**{k: getattr(vehicle, k) for k in PARAMETER_SPEC if hasattr(vehicle, k)}, **{k: getattr(terrain, k) for k in PARAMETER_SPEC if hasattr(terrain, k)}}
+    params = {k: Parameter(k, float(v), PARAMETER_SPEC[k][0], *bounds.get(k, (-math.inf, math.inf)), vary=k in bounds) for k, v in start.items()}
+
+    def residual(values: dict[str, float]) -> np.ndarray:
+        try:
+            v, t = with_values(vehicle, terrain, {k: values[k] for k in bounds})
+        except Exception:
+            return np.full(len(PUBLISHED), 10.0)
+        return _residuals(characteristics(v, t))
+
+    res = fit(residual, params, max_nfev=max_nfev, diff_step=1e-4)
+    v, t = with_values(vehicle, terrain, {k: res.params[k].value for k in bounds})
+    return Calibration(res, v, t, characteristics(vehicle, terrain), characteristics(v, t))
+
+
+__all__ = ["PUBLISHED", "Characteristics", "characteristics", "inner_transition_radii", "calibrate", "Calibration"]
+_ = replace

@@ -1,0 +1,618 @@
+"""Reading measurement logs (``shared/spec/measurement-log.md``) with explicit bad-data rules.
+
+The reader never guesses silently. For every problem it either **refuses** (raises
+``InputError`` naming the file, the column and the first bad line) or **repairs** and records
+a ``Repair`` saying exactly what it did (rule, column, how many rows, which time ranges),
+which every command prints and puts in its ``--json`` report.
+
+Rules (each is tested with a fixture in ``tests/data/badlogs``):
+
+============================  =========================================================
+problem                       what the reader does
+============================  =========================================================
+empty file / no header        refuse
+no data rows                  refuse
+missing required column       refuse, naming the missing column(s)
+duplicate column name         refuse
+row with a wrong field count  refuse, naming the line
+text in a number column       refuse, naming line, column and value
+time decreases (unsorted)     refuse, naming the line (sort the file; we do not reorder)
+repeated time stamp           repair: keep the first row of each time, drop the others
+                              (count and times reported)
+NaN / empty in a required     repair: drop those rows (count and time ranges reported);
+column (t, omega, i)          the derivative filter never bridges the hole
+NaN / empty in an optional    keep the row; that channel is excluded at those samples
+column                        (count reported); empty ``cmd_radius`` means straight
+gap in time (> 2.5 dt)        note: the log is split into segments there
+``heading`` in degrees        repair: convert to rad when the values exceed 2 pi and the
+                              log's own turning (heading rate vs wheel-speed yaw rate, or
+                              wrap jumps of 360) confirms degrees; refuse when neither fits
+``pitch``/``roll`` in degrees repair: |value| > pi/2 rad is not a slope a wheeled vehicle
+                              drives; values <= 90 are converted from degrees, others refused
+``omega`` in rpm              repair: convert to rad/s when the pose (x, y) speed is 60/2pi
+                              times slower than ``r*omega``, or when ``|omega|`` exceeds 3x
+                              the vehicle's top wheel speed but ``|omega| 2pi/60`` does not;
+                              refuse when implausible either way
+wrong current sign            repair: a signed current that opposes its wheel's motion in
+                              more than 80 % of the moving samples is the opposite
+                              convention; its sign is flipped (reported)
+negative current in a         refuse (a magnitude cannot be negative)
+``current: magnitude`` log
+============================  =========================================================
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from .errors import InputError
+
+REQUIRED = ("t", "omega_l", "omega_r", "i_l", "i_r")
+NUMERIC = REQUIRED + ("u_l", "u_r", "cmd_v", "cmd_radius", "x", "y", "heading", "pitch", "roll")
+LABELS = ("terrain",)
+UNITS = {
+    "t": "s", "omega_l": "rad/s", "omega_r": "rad/s", "i_l": "A", "i_r": "A", "u_l": "V", "u_r": "V",
+    "cmd_v": "m/s", "cmd_radius": "m", "x": "m", "y": "m", "heading": "rad", "pitch": "rad", "roll": "rad",
+}
+GAP_FACTOR = 2.5  # a step longer than this many median steps splits the log
+RPM = 2.0 * math.pi / 60.0
+DEG = math.pi / 180.0
+
+
+@dataclass(frozen=True)
+class Repair:
+    """One thing the reader did to the data (or noticed), for the report.
+
+    Attributes
+    ----------
+    rule : str
+        ``"repeated-time"``, ``"nan-rows"``, ``"nan-cells"``, ``"gap"``, ``"degrees"``,
+        ``"rpm"``, ``"current-sign"``, ``"note"``.
+    column : str or None
+    count : int
+        Rows (samples) affected.
+    action : str
+        ``"dropped"``, ``"converted"``, ``"flipped"``, ``"excluded"``, ``"split"``, ``"noted"``.
+    detail : str
+        One line for people.
+    ranges : tuple of (float, float)
+        Time ranges [s] affected (first and last affected sample of each run).
+    """
+
+    rule: str
+    column: str | None
+    count: int
+    action: str
+    detail: str
+    ranges: tuple[tuple[float, float], ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "rule": self.rule, "column": self.column, "count": self.count, "action": self.action,
+            "detail": self.detail, "ranges": [list(r) for r in self.ranges],
+        }
+
+
+@dataclass(frozen=True)
+class MeasurementLog:
+    """One run, after the bad-data rules.
+
+    Attributes
+    ----------
+    path : str
+    meta : mapping of str
+        ``# key: value`` lines (unknown keys kept).
+    data : mapping of ndarray (N,)
+        Numeric columns, SI units, rows in time order.
+    text : mapping of tuple of str
+        Label columns (``terrain``) and columns that are not numbers.
+    current_magnitude : bool
+        True when the log declares ``current: magnitude``: compare magnitudes.
+    repairs : tuple of Repair
+        Everything the reader changed or noticed.
+    segments : tuple of (int, int)
+        Index ranges ``[start, stop)`` of contiguous data (split at dropped rows and gaps).
+    lines : ndarray (N,) of int
+        The file line number of each kept row (for messages).
+    n_rows_file : int
+        Data rows in the file before any repair.
+    """
+
+    path: str
+    meta: Mapping[str, str]
+    data: Mapping[str, np.ndarray]
+    text: Mapping[str, tuple[str, ...]]
+    current_magnitude: bool
+    repairs: tuple[Repair, ...]
+    segments: tuple[tuple[int, int], ...]
+    lines: np.ndarray
+    n_rows_file: int
+    columns: tuple[str, ...] = field(default=())
+
+    def __len__(self) -> int:
+        return int(self.data["t"].size)
+
+    def has(self, column: str) -> bool:
+        """True when ``column`` is logged and has at least one finite value."""
+        a = self.data.get(column)
+        return a is not None and bool(np.any(np.isfinite(a) if column != "cmd_radius" else ~np.isnan(a)))
+
+    def __getitem__(self, column: str) -> np.ndarray:
+        return self.data[column]
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.data["t"]
+
+    @property
+    def dt_median(self) -> float:
+        d = np.diff(self.t)
+        return float(np.median(d)) if d.size else math.nan
+
+    @property
+    def rate_hz(self) -> float:
+        return 1.0 / self.dt_median if self.dt_median > 0 else math.nan
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1] - self.t[0]) if len(self) else 0.0
+
+    @property
+    def vehicle_name(self) -> str | None:
+        return self.meta.get("vehicle") or None
+
+    @property
+    def terrain_name(self) -> str | None:
+        if self.meta.get("terrain"):
+            return self.meta["terrain"]
+        labels = self.text.get("terrain")
+        if labels:
+            names = sorted({s for s in labels if s})
+            if len(names) == 1:
+                return names[0]
+        return None
+
+    @property
+    def name(self) -> str:
+        p = Path(self.path)
+        return f"{p.parent.name}/{p.name}" if p.parent.name else p.name
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "file": self.path,
+            "rows_in_file": self.n_rows_file,
+            "rows_used": len(self),
+            "duration_s": self.duration,
+            "rate_hz": self.rate_hz,
+            "columns": list(self.columns),
+            "meta": dict(self.meta),
+            "current": "magnitude" if self.current_magnitude else "signed",
+            "segments": len(self.segments),
+            "repairs": [r.to_dict() for r in self.repairs],
+        }
+
+    def repairs_text(self) -> list[str]:
+        return [f"{r.rule}{'/' + r.column if r.column else ''}: {r.detail}" for r in self.repairs]
+
+
+# ---------------------------------------------------------------------------------------
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """Index ranges [a, b) where ``mask`` is True."""
+    m = np.concatenate([[False], np.asarray(mask, bool), [False]])
+    d = np.diff(m.astype(int))
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1)))
+
+
+def _time_ranges(t: np.ndarray, mask: np.ndarray, limit: int = 20) -> tuple[tuple[float, float], ...]:
+    return tuple((float(t[a]), float(t[b - 1])) for a, b in _runs(mask)[:limit])
+
+
+def _fmt_ranges(ranges: Sequence[tuple[float, float]], n_total_runs: int | None = None) -> str:
+    parts = [f"{a:g} s" if a == b else f"{a:g}-{b:g} s" for a, b in ranges[:6]]
+    more = (n_total_runs or len(ranges)) - len(parts)
+    return ", ".join(parts) + (f" and {more} more" if more > 0 else "")
+
+
+def _parse_number(cell: str) -> float:
+    s = cell.strip()
+    if s == "":
+        return math.nan
+    low = s.lower()
+    if low in ("nan", "na", "null", "none"):
+        return math.nan
+    return float(s)  # ValueError for text; 'inf' parses
+
+
+def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
+    """Read one measurement log, applying the bad-data rules of the module docstring.
+
+    Parameters
+    ----------
+    path : str or Path
+    vehicle : Vehicle, optional
+        Used only to judge the unit of the wheel speeds (rpm vs rad/s) from the vehicle's
+        wheel radius and top speed; without it an absolute bound of 60 rad/s is used.
+
+    Returns
+    -------
+    MeasurementLog
+
+    Raises
+    ------
+    InputError
+        For a refusal: one line naming the file, the column and the first bad line.
+    """
+    path = Path(path)
+    where = str(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise InputError(f"{where}: no such file") from None
+    except IsADirectoryError:
+        raise InputError(f"{where}: is a directory, not a log file") from None
+    except OSError as e:
+        raise InputError(f"{where}: cannot read: {e.strerror}") from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise InputError(f"{where}: not UTF-8 text (byte {e.start}); the log format is UTF-8 CSV") from None
+    if not text.strip():
+        raise InputError(f"{where}: empty file (expected '# key: value' lines, a header line and data rows)")
+
+    meta: dict[str, str] = {}
+    lines = text.splitlines()
+    k = 0
+    while k < len(lines) and (not lines[k].strip() or lines[k].lstrip().startswith("#")):
+        s = lines[k].lstrip()[1:].strip() if lines[k].strip() else ""
+        if ":" in s:
+            key, val = s.split(":", 1)
+            meta[key.strip().lower()] = val.strip()
+        k += 1
+    if k >= len(lines):
+        raise InputError(f"{where}: no header line (only metadata comments); expected columns {', '.join(REQUIRED)}")
+    header_line = k + 1
+    reader = csv.reader(io.StringIO("\n".join(lines[k:])))
+    try:
+        header = [h.strip() for h in next(reader)]
+    except (StopIteration, csv.Error) as e:
+        raise InputError(f"{where}: line {header_line}: cannot read the header: {e}") from None
+    seen: set[str] = set()
+    for h in header:
+        if h in seen:
+            raise InputError(f"{where}: line {header_line}: column {h!r} appears twice in the header")
+        seen.add(h)
+    missing = [c for c in REQUIRED if c not in header]
+    if missing:
+        hint = ""
+        if any(h.lower() in ("time", "timestamp", "stamp") for h in header) and "t" in missing:
+            hint = " (the time column must be named 't', in seconds)"
+        raise InputError(
+            f"{where}: line {header_line}: missing required column(s) {', '.join(missing)}{hint}; "
+            f"the header has {', '.join(header) or 'nothing'}"
+        )
+
+    cols: dict[str, list[str]] = {h: [] for h in header}
+    rows_line: list[int] = []
+    try:
+        for j, row in enumerate(reader):
+            line_no = header_line + 1 + j
+            if not row or all(not c.strip() for c in row):
+                continue
+            if len(row) != len(header):
+                raise InputError(f"{where}: line {line_no}: {len(row)} fields, the header has {len(header)}")
+            for h, c in zip(header, row):
+                cols[h].append(c)
+            rows_line.append(line_no)
+    except csv.Error as e:
+        raise InputError(f"{where}: cannot parse CSV: {e}") from None
+    n_file = len(rows_line)
+    if n_file == 0:
+        raise InputError(f"{where}: no data rows after the header (line {header_line})")
+    line_arr = np.asarray(rows_line)
+
+    data: dict[str, np.ndarray] = {}
+    labels: dict[str, tuple[str, ...]] = {}
+    for h in header:
+        cells = cols[h]
+        if h in LABELS:
+            labels[h] = tuple(c.strip() for c in cells)
+            continue
+        vals = np.empty(len(cells))
+        bad = None
+        for j, c in enumerate(cells):
+            try:
+                vals[j] = _parse_number(c)
+            except ValueError:
+                bad = (j, c)
+                break
+        if bad is not None:
+            if h in NUMERIC:
+                j, c = bad
+                raise InputError(
+                    f"{where}: line {line_arr[j]}: column {h!r} has {c.strip()!r}, not a number [{UNITS[h]}]"
+                )
+            labels[h] = tuple(c.strip() for c in cells)  # an unknown text column: kept, ignored
+            continue
+        if h == "cmd_radius":
+            vals = np.where(np.isnan(vals), math.inf, vals)  # empty means straight
+        elif h in NUMERIC and np.any(np.isinf(vals)):
+            j = int(np.flatnonzero(np.isinf(vals))[0])
+            raise InputError(f"{where}: line {line_arr[j]}: column {h!r} is infinite ({cols[h][j].strip()!r})")
+        data[h] = vals
+
+    mag_raw = meta.get("current", "signed").strip().lower()
+    mag_word = mag_raw.split()[0].strip("(),;") if mag_raw else "signed"
+    if mag_word not in ("signed", "magnitude"):
+        raise InputError(f"{where}: metadata 'current: {meta['current']}' must be 'signed' or 'magnitude'")
+    magnitude = mag_word == "magnitude"
+
+    repairs: list[Repair] = []
+    t_all = data["t"]
+    keep = np.ones(n_file, bool)
+
+    # NaN in required columns: drop those rows, report the runs
+    nan_req = np.zeros(n_file, bool)
+    for c in REQUIRED:
+        nan_req |= np.isnan(data[c])
+    if nan_req.all():
+        raise InputError(f"{where}: every row has an empty or NaN value in a required column ({', '.join(REQUIRED)})")
+    if nan_req.any():
+        per_col = {c: int(np.isnan(data[c]).sum()) for c in REQUIRED if np.isnan(data[c]).any()}
+        runs = _runs(nan_req)
+        # time ranges: use the neighbouring valid times when t itself is NaN
+        t_fill = _fill_nan_time(t_all)
+        ranges = tuple((float(t_fill[a]), float(t_fill[b - 1])) for a, b in runs[:20])
+        repairs.append(Repair(
+            "nan-rows", ",".join(per_col), int(nan_req.sum()), "dropped",
+            f"dropped {int(nan_req.sum())} of {n_file} rows with empty/NaN "
+            f"{', '.join(f'{c} ({n})' for c, n in per_col.items())} in {len(runs)} run(s) at "
+            f"{_fmt_ranges(ranges, len(runs))}; the derivative filter does not bridge them",
+            ranges,
+        ))
+        keep &= ~nan_req
+
+    idx = np.flatnonzero(keep)
+    t = t_all[idx]
+    dt = np.diff(t)
+    if np.any(dt < 0):
+        j = int(np.flatnonzero(dt < 0)[0])
+        raise InputError(
+            f"{where}: line {line_arr[idx[j + 1]]}: column 't' decreases ({t[j + 1]:g} s after {t[j]:g} s): "
+            "the rows are not in time order; sort the file by t (the reader does not reorder samples)"
+        )
+    rep = np.concatenate([[False], dt == 0])
+    if rep.any():
+        dup_rows = idx[rep]
+        same = all(
+            np.array_equal(data[c][idx[np.flatnonzero(rep)]], data[c][idx[np.flatnonzero(rep) - 1]], equal_nan=True)
+            for c in data
+        )
+        ranges = _time_ranges(t, rep)
+        repairs.append(Repair(
+            "repeated-time", "t", int(rep.sum()), "dropped",
+            f"dropped {int(rep.sum())} row(s) whose time repeats the previous row's "
+            f"({'identical copies' if same else 'with different values; the first of each time was kept'}) "
+            f"at {_fmt_ranges(ranges, len(_runs(rep)))}, first at line {line_arr[dup_rows[0]]}",
+            ranges,
+        ))
+        keep[dup_rows] = False
+        idx = np.flatnonzero(keep)
+        t = t_all[idx]
+    if idx.size < 3:
+        raise InputError(f"{where}: only {idx.size} usable row(s) after the bad-data rules; at least 3 are needed")
+
+    data = {c: v[idx] for c, v in data.items()}
+    labels = {c: tuple(v[i] for i in idx) for c, v in labels.items()}
+    kept_lines = line_arr[idx]
+
+    # segments: split where rows were dropped (NaN runs) or the time step jumps
+    dt = np.diff(t)
+    med = float(np.median(dt))
+    hole = np.diff(idx) > 1
+    hole_nan = hole & nan_req[np.minimum(idx[:-1] + 1, n_file - 1)]
+    long_gap = dt > GAP_FACTOR * med
+    cut = np.flatnonzero(hole_nan | long_gap) + 1
+    bounds = [0, *cut.tolist(), t.size]
+    segments = tuple((a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b > a)
+    if long_gap.any():
+        gaps = np.flatnonzero(long_gap)
+        ranges = tuple((float(t[g]), float(t[g + 1])) for g in gaps[:20])
+        repairs.append(Repair(
+            "gap", "t", int(long_gap.sum()), "split",
+            f"{int(long_gap.sum())} time step(s) longer than {GAP_FACTOR} x the median {med:.4g} s "
+            f"(at {_fmt_ranges(ranges, gaps.size)}): the log is split there, nothing is interpolated",
+            ranges,
+        ))
+    rate_meta = meta.get("rate_hz")
+    if rate_meta:
+        try:
+            rm = float(rate_meta.split()[0])
+            if rm > 0 and abs(rm * med - 1.0) > 0.1:
+                repairs.append(Repair("note", "t", 0, "noted", f"metadata rate_hz {rm:g} but the median time step is {med:.4g} s ({1 / med:.3g} Hz); the time column is used"))
+        except ValueError:
+            repairs.append(Repair("note", None, 0, "noted", f"metadata rate_hz {rate_meta!r} is not a number; ignored"))
+
+    for c in NUMERIC:
+        if c in data and c not in REQUIRED and c != "cmd_radius":
+            nn = np.isnan(data[c])
+            if nn.any() and not nn.all():
+                ranges = _time_ranges(t, nn)
+                repairs.append(Repair(
+                    "nan-cells", c, int(nn.sum()), "excluded",
+                    f"{int(nn.sum())} empty/NaN value(s) of {c} at {_fmt_ranges(ranges, len(_runs(nn)))}: "
+                    f"the rows are kept; {c} is excluded at those samples",
+                    ranges,
+                ))
+            elif nn.all():
+                repairs.append(Repair("nan-cells", c, int(nn.size), "excluded", f"column {c} is empty throughout: treated as not logged"))
+
+    where_line = lambda j: int(kept_lines[j])  # noqa: E731
+    _check_wheel_units(where, data, t, vehicle, repairs, where_line)
+    _check_angles(where, data, t, vehicle, repairs, where_line)
+    _check_currents(where, data, t, magnitude, repairs, where_line)
+
+    return MeasurementLog(
+        path=str(path), meta=meta, data=data, text=labels, current_magnitude=magnitude,
+        repairs=tuple(repairs), segments=segments, lines=kept_lines, n_rows_file=n_file, columns=tuple(header),
+    )
+
+
+def _fill_nan_time(t: np.ndarray) -> np.ndarray:
+    ok = np.isfinite(t)
+    if ok.all() or not ok.any():
+        return t
+    i = np.arange(t.size)
+    return np.interp(i, i[ok], t[ok])
+
+
+def _check_wheel_units(where, data, t, vehicle, repairs, line) -> None:
+    wl, wr = data["omega_l"], data["omega_r"]
+    peak = float(max(np.max(np.abs(wl)), np.max(np.abs(wr))))
+    r = getattr(vehicle, "r", None)
+    omega_max = getattr(vehicle, "omega_max", math.inf) if vehicle is not None else math.inf
+    # independent evidence: the pose speed, if logged
+    if r and "x" in data and "y" in data and np.isfinite(data["x"]).sum() > 10:
+        ok = np.isfinite(data["x"]) & np.isfinite(data["y"])
+        path_len = float(np.sum(np.hypot(np.diff(data["x"][ok]), np.diff(data["y"][ok]))))
+        wheel_len = float(np.sum(np.abs((wl + wr)[ok][:-1] / 2.0 * r * np.diff(t[ok]))))
+        if path_len > 0.5 and wheel_len > 0:
+            ratio = wheel_len / path_len
+            if 6.0 < ratio < 14.0:
+                _convert_rpm(data, t, repairs, f"the wheels travel {ratio:.1f} x the pose's path length (60/2pi = 9.55 for rpm)")
+            return
+    limit = 3.0 * omega_max if math.isfinite(omega_max) else 60.0
+    if peak > limit:
+        if peak * RPM <= limit:
+            why = (f"|omega| reaches {peak:.4g}, more than {limit:.3g} rad/s "
+                   f"({'3 x the vehicle top wheel speed' if math.isfinite(omega_max) else 'any wheel of this class'}), "
+                   f"and {peak * RPM:.3g} rad/s as rpm")
+            _convert_rpm(data, t, repairs, why)
+        else:
+            col = "omega_l" if np.max(np.abs(wl)) >= np.max(np.abs(wr)) else "omega_r"
+            j = int(np.argmax(np.abs(data[col])))
+            raise InputError(
+                f"{where}: line {line(j)}: column {col!r} = {data[col][j]:g} is implausible in rad/s and in rpm "
+                f"(limit {limit:.3g} rad/s)"
+            )
+
+
+def _convert_rpm(data, t, repairs, why: str) -> None:
+    for c in ("omega_l", "omega_r"):
+        data[c] = data[c] * RPM
+    repairs.append(Repair(
+        "rpm", "omega_l,omega_r", int(t.size), "converted",
+        f"wheel speeds are in rpm ({why}): multiplied by 2pi/60 at all {t.size} rows", ((float(t[0]), float(t[-1])),),
+    ))
+
+
+def _wheel_yaw_rate(data, vehicle) -> np.ndarray | None:
+    if vehicle is None:
+        return None
+    return vehicle.r * (data["omega_r"] - data["omega_l"]) / vehicle.B  # alpha = 1 bound on the yaw rate
+
+
+def _check_angles(where, data, t, vehicle, repairs, line) -> None:
+    if "heading" in data and np.isfinite(data["heading"]).any():
+        h = data["heading"]
+        ok = np.isfinite(h)
+        peak = float(np.nanmax(np.abs(h)))
+        if peak > 2.0 * math.pi + 0.05:
+            hv = h[ok]
+            steps = np.diff(hv)
+            wraps360 = np.sum(np.abs(np.abs(steps) - 360.0) < 30.0)
+            evidence = None
+            if wraps360 > 0:
+                evidence = f"{wraps360} wrap jump(s) of 360"
+            else:
+                yaw = _wheel_yaw_rate(data, vehicle)
+                if yaw is not None:
+                    rate = np.gradient(hv, t[ok])
+                    yw = yaw[ok]
+                    moving = np.abs(yw) > 0.05
+                    if moving.sum() > 10:
+                        # heading rate per wheel yaw rate: alpha^-1 in rad (0.2..1.2), 57.3/alpha in degrees
+                        s = float(np.sum(rate[moving] * yw[moving]) / np.sum(yw[moving] ** 2))
+                        if 8.0 < s < 80.0:
+                            evidence = f"its rate is {s:.1f} x the wheel-speed yaw rate (degrees: 57.3/alpha)"
+                        elif 0.1 < s < 1.5:
+                            evidence = None  # radians, unwrapped over several turns: fine
+                            return
+                if evidence is None and peak <= 360.0 + 1e-9:
+                    evidence = f"it stays within +-360 while exceeding 2 pi"
+            if evidence is None:
+                j = int(np.nanargmax(np.abs(h)))
+                raise InputError(f"{where}: line {line(j)}: column 'heading' = {h[j]:g} exceeds 2 pi and its unit cannot be told; give it in rad")
+            data["heading"] = h * DEG
+            repairs.append(Repair(
+                "degrees", "heading", int(ok.sum()), "converted",
+                f"heading reaches {peak:.4g} > 2 pi and {evidence}: read as degrees, multiplied by pi/180 at {int(ok.sum())} rows",
+                ((float(t[0]), float(t[-1])),),
+            ))
+    for c in ("pitch", "roll"):
+        if c in data and np.isfinite(data[c]).any():
+            a = data[c]
+            peak = float(np.nanmax(np.abs(a)))
+            if peak > math.pi / 2:
+                j = int(np.nanargmax(np.abs(a)))
+                if peak <= 90.0:
+                    n = int(np.isfinite(a).sum())
+                    data[c] = a * DEG
+                    repairs.append(Repair(
+                        "degrees", c, n, "converted",
+                        f"{c} reaches {peak:.4g}, more than pi/2 rad (no wheeled vehicle drives that slope): read as degrees, multiplied by pi/180 at {n} rows",
+                        ((float(t[0]), float(t[-1])),),
+                    ))
+                else:
+                    raise InputError(f"{where}: line {line(j)}: column {c!r} = {a[j]:g} is not an angle in rad or degrees")
+
+
+def _check_currents(where, data, t, magnitude: bool, repairs, line) -> None:
+    for side in ("l", "r"):
+        i, w = data[f"i_{side}"], data[f"omega_{side}"]
+        col = f"i_{side}"
+        if magnitude:
+            if np.any(i < 0):
+                j = int(np.flatnonzero(i < 0)[0])
+                raise InputError(
+                    f"{where}: line {line(j)}: column {col!r} = {i[j]:g} is negative but the log declares "
+                    "'# current: magnitude' (remove that line if the current is signed)"
+                )
+            continue
+        moving = (np.abs(w) > 0.05 * max(np.max(np.abs(w)), 1e-9)) & (np.abs(i) > 0.05 * max(np.max(np.abs(i)), 1e-9))
+        n = int(moving.sum())
+        if n < 20:
+            continue
+        agree = float(np.mean(np.sign(i[moving]) == np.sign(w[moving])))
+        if agree < 0.2:
+            data[col] = -i
+            repairs.append(Repair(
+                "current-sign", col, int(i.size), "flipped",
+                f"{col} opposes its wheel's motion in {100 * (1 - agree):.0f} % of {n} moving samples "
+                "(the log's sign convention is the opposite of 'positive pushes forward'): sign flipped at all rows",
+                ((float(t[0]), float(t[-1])),),
+            ))
+        elif np.all(i >= 0) and np.mean(w[moving] < 0) > 0.1:
+            repairs.append(Repair(
+                "note", col, int(np.sum(moving & (w < 0))), "noted",
+                f"{col} is never negative although its wheel turns backwards in {int(np.sum(moving & (w < 0)))} moving samples: "
+                "if the drive reports magnitudes, add '# current: magnitude' to the log",
+            ))
+
+
+def read_logs(paths: Sequence[str | Path], *, vehicle: Any = None) -> list[MeasurementLog]:
+    """Read several logs (``read_log`` on each)."""
+    if not paths:
+        raise InputError("no log files given")
+    return [read_log(p, vehicle=vehicle) for p in paths]
+
+
+__all__ = ["REQUIRED", "NUMERIC", "Repair", "MeasurementLog", "read_log", "read_logs"]

@@ -1,0 +1,125 @@
+"""The chapter's Figs. 4, 6-12 and 17 regenerated from the model (matplotlib, PNG)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from skidsteer.model.chapter import ARC_RADIUS, ARC_SPEED, SWEEP_SPEED
+from skidsteer.model.params import Terrain, Vehicle
+from skidsteer.model.steady import steady_state
+
+
+def _sweep(vehicle: Vehicle, terrain: Terrain, speed: float, law: str = "exponential"):
+    e = np.linspace(-0.7, 4.0, 236)
+    return e, steady_state(vehicle, terrain, speed, 10.0**e, law=law)  # type: ignore[arg-type]
+
+
+def make_figures(vehicle: Vehicle, terrain: Terrain, out: Path, r_lower: float | None = None, r_upper: float | None = None) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    files: list[str] = []
+    e, st = _sweep(vehicle, terrain, SWEEP_SPEED)
+    _, sc = _sweep(vehicle, terrain, SWEEP_SPEED, "coulomb")
+    xl = r"commanded turning radius $\log_{10} r_c$ [m]"
+    sub = f"{vehicle.name} on {terrain.name}, {SWEEP_SPEED} m/s CCW steady state"
+
+    def save(fig, name: str) -> None:
+        p = out / name
+        fig.savefig(p, dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        files.append(str(p))
+
+    def marks(ax) -> None:
+        for r, lab in ((r_lower, r"$\underline{r}$"), (r_upper, r"$\bar{r}$")):
+            if r and np.isfinite(r):
+                ax.axvline(np.log10(r), color="0.6", ls=":", lw=1)
+                ax.text(np.log10(r), ax.get_ylim()[1], lab, ha="center", va="bottom")
+
+    # Fig 4: resistance torque, exponential (9) vs Coulomb (24)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(e, st.left.tau, "b-", label="inner, exponential (9)")
+    ax.plot(e, st.right.tau, "r-", label="outer, exponential (9)")
+    ax.plot(e, sc.left.tau, "b--", label="inner, Coulomb (24)")
+    ax.plot(e, sc.right.tau, "r--", label="outer, Coulomb (24)")
+    ax.set(xlabel=xl, ylabel="resistance torque [N m]", title="Fig. 4 resistance torque\n" + sub)
+    ax.axhline(0, color="k", lw=0.5)
+    ax.legend(fontsize=8)
+    save(fig, "fig04_resistance_torque.png")
+
+    # Fig 6: wheel torques
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(e, st.left.tau, "b-", label=r"inner $\tau_l$")
+    ax.plot(e, st.right.tau, "r-", label=r"outer $\tau_r$")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set(xlabel=xl, ylabel="wheel torque [N m]", title="Fig. 6 steady-state wheel torques\n" + sub)
+    ax.legend()
+    save(fig, "fig06_torques.png")
+
+    # Fig 7: wheel angular velocities
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(e, st.left.omega, "b-", label=r"inner $\omega_l$")
+    ax.plot(e, st.right.omega, "r-", label=r"outer $\omega_r$")
+    ax.set(xlabel=xl, ylabel="wheel angular velocity [rad/s]", title="Fig. 7 wheel angular velocities\n" + sub)
+    ax.legend()
+    save(fig, "fig07_wheel_speeds.png")
+
+    # Fig 8: per-motor power, exponential vs Coulomb
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(e, st.left.P, "b-", label="inner, exponential")
+    ax.plot(e, st.right.P, "r-", label="outer, exponential")
+    ax.plot(e, sc.left.P, "b--", label="inner, Coulomb")
+    ax.plot(e, sc.right.P, "r--", label="outer, Coulomb")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set(xlabel=xl, ylabel="motor power [W]", title="Fig. 8 motor power (39), (45)\n" + sub)
+    ax.legend(fontsize=8)
+    marks(ax)
+    save(fig, "fig08_motor_power.png")
+
+    # Fig 9: vehicle power (47)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(e, st.P_total, "k-", label="exponential")
+    ax.plot(e, sc.P_total, "k--", label="Coulomb")
+    ax.set(xlabel=xl, ylabel=r"$P = \sigma(P_l) + \sigma(P_r)$ [W]", title="Fig. 9 vehicle power (47)\n" + sub)
+    ax.legend()
+    save(fig, "fig09_vehicle_power.png")
+
+    # Figs 10, 11: total, mechanical, electrical parts per motor
+    for num, side, name in ((10, st.right, "outer"), (11, st.left, "inner")):
+        fig, ax = plt.subplots(figsize=(6, 4))
+        ax.plot(e, side.P, "k-", label="total")
+        ax.plot(e, side.P_m, "g--", label=r"mechanical $\tau\omega/\eta$")
+        ax.plot(e, side.P_e, "m-.", label=r"electrical $R_e i^2$")
+        ax.axhline(0, color="k", lw=0.5)
+        ax.set(xlabel=xl, ylabel="power [W]", title=f"Fig. {num} {name} motor power parts\n" + sub)
+        ax.legend()
+        if num == 11:
+            marks(ax)
+        save(fig, f"fig{num}_{name}_power_parts.png")
+
+    # Fig 12: mechanical and electrical percentages of the vehicle's power
+    fig, ax = plt.subplots(figsize=(6, 4))
+    tot = st.left.P + st.right.P
+    ax.plot(e, 100 * (st.left.P_m + st.right.P_m) / tot, "g-", label="mechanical")
+    ax.plot(e, 100 * (st.left.P_e + st.right.P_e) / tot, "m-", label="electrical")
+    ax.set(xlabel=xl, ylabel="share of P_l + P_r [%]", title="Fig. 12 mechanical vs electrical power\n" + sub)
+    ax.legend()
+    save(fig, "fig12_power_percentages.png")
+
+    # Fig 17: per-motor power at 0.7 m/s against the 51 W limit
+    e17, s17 = _sweep(vehicle, terrain, ARC_SPEED)
+    a = steady_state(vehicle, terrain, ARC_SPEED, ARC_RADIUS)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(e17, s17.left.P, "b-", label="inner")
+    ax.plot(e17, s17.right.P, "r-", label="outer")
+    ax.axhline(vehicle.P_max, color="k", ls="--", label=f"per-side limit {vehicle.P_max:g} W")
+    ax.plot([np.log10(ARC_RADIUS)] * 2, [a.left.P[0], a.right.P[0]], "ks", mfc="none", ms=8, label=f"{ARC_RADIUS} m")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set(xlabel=xl, ylabel="motor power [W]", title=f"Fig. 17 power at {ARC_SPEED} m/s vs drive limit\n{vehicle.name} on {terrain.name}")
+    ax.legend(fontsize=8)
+    save(fig, "fig17_power_limit_0p7.png")
+    return files

@@ -1,0 +1,86 @@
+"""`skidsteer reproduce`: the chapter's figures and characteristic numbers from the model."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from skidsteer.model.chapter import PUBLISHED, characteristics
+
+from ._common import add_model_arguments, add_output_arguments, emit, load_model, out_dir
+
+NAME = "reproduce"
+HELP = "regenerate the chapter's Figs. 4, 6-12 and 17 and print its characteristic numbers beside the model's"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_model_arguments(p)
+    add_output_arguments(p, out_default="out/reproduce")
+
+
+def run(args: argparse.Namespace) -> int:
+    vehicle, terrain = load_model(args)
+    ch = characteristics(vehicle, terrain)
+    files: list[str] = []
+    d = out_dir(args)
+    if d is not None:
+        from skidsteer.chapter_figures import make_figures
+
+        files = make_figures(vehicle, terrain, d, ch.r_lower_m, ch.r_upper_m)
+    rows = ch.comparison()
+    unmet = [r["quantity"] for r in rows if not r["within"]]
+    report = ch.to_dict() | {
+        "vehicle": vehicle.name,
+        "terrain": terrain.name,
+        "comparison": rows,
+        "targets_met": not unmet,
+        "unmet": unmet,
+        "notes": _notes(unmet),
+        "figures": files,
+    }
+    emit(args, report, lambda: _text(report, ch))
+    return 0
+
+
+def _notes(unmet: list[str]) -> list[str]:
+    notes = []
+    if "log10_r_lower" in unmet:
+        notes.append(
+            "r_lower cannot be brought within 0.1 decade of 10^0 m together with the other numbers: with the "
+            "published motor constants (K_T, gear, eta, R_e) the inner motor stops generating where "
+            "omega_l = eta R_e |tau_l| / (K_T gear eta)^2, and the friction that gives 3 W / 35 W / 58 W puts that "
+            "crossing near 10^0.13 m; the best fit is shown (scenarios/CALIBRATION.md)."
+        )
+    if any(k.startswith("arc_0p7") for k in unmet):
+        notes.append("the 0.7 m/s, 1.2 m arc power is outside 10 % of the published 58 W; see scenarios/CALIBRATION.md")
+    return notes
+
+
+def _fmt(x: float) -> str:
+    return "n/a" if not math.isfinite(x) else f"{x:.3g}"
+
+
+def _text(report: dict, ch) -> str:
+    lines = [f"Chapter characteristics: {report['vehicle']} on {report['terrain']}", ""]
+    lines.append(f"{'quantity':44s} {'chapter':>9s} {'model':>9s} {'error':>9s}  target")
+    for r in report["comparison"]:
+        err = f"{r['error']:+.3f} dec" if r["unit"] == "decade" else f"{100 * r['error']:+.1f} %"
+        tol = f"{r['tolerance']} dec" if r["unit"] == "decade" else f"{100 * r['tolerance']:.0f} %"
+        lines.append(f"{r['quantity']:44s} {r['published']:9.3g} {r['model']:9.3g} {err:>9s}  {'ok' if r['within'] else 'MISSED'} (within {tol})")
+    lo, hi = ch.r_lower_m, ch.r_upper_m
+    lines += [
+        "",
+        f"inner motor at 0.2 m/s: consumes above r_upper = {_fmt(hi)} m (10^{_fmt(math.log10(hi)) if hi > 0 else 'n/a'}),",
+        f"  generates between r_lower = {_fmt(lo)} m (10^{_fmt(math.log10(lo)) if lo > 0 else 'n/a'}) and r_upper, consumes again below r_lower",
+        f"outer motor at 10^4 m: {ch.outer_large_exponential_w:.2f} W exponential vs {ch.outer_large_coulomb_w:.2f} W Coulomb",
+        f"0.7 m/s, 1.2 m: outer {ch.arc_outer_w:.1f} W, inner {ch.arc_inner_w:.1f} W, total {ch.arc_total_w:.1f} W;"
+        f" per-side limit {ch.limit_w:g} W, total limit {ch.total_limit_w:g} W -> {'feasible' if ch.arc_feasible else 'INFEASIBLE (outer motor over its limit although the total is within)'}",
+    ]
+    for n in report["notes"]:
+        lines.append(f"note: {n}")
+    if report["figures"]:
+        lines.append(f"figures: {len(report['figures'])} PNG files in {report['figures'][0].rsplit('/', 1)[0]}")
+    return "\n".join(lines)
+
+
+_ = PUBLISHED

@@ -1,0 +1,57 @@
+"""`skidsteer steady`: steady-state operating points at commanded speed and radii."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from skidsteer.model.errors import InputError
+from skidsteer.model.friction import FRICTION_LAWS
+from skidsteer.model.steady import steady_state
+
+from ._common import add_model_arguments, emit, finite_arg, load_model, parse_float_list
+
+NAME = "steady"
+HELP = "wheel speeds, torques, currents, voltages and per-motor power of steady arcs"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_model_arguments(p)
+    p.add_argument("--speed", required=True, help="commanded linear speed [m/s]")
+    p.add_argument("--radius", required=True, help="commanded radius r1[,r2,...] [m]; negative = CW, inf = straight")
+    p.add_argument("--pitch", default="0", help="grade along the heading [rad], nose-up positive (default 0)")
+    p.add_argument("--friction", default="exponential", choices=FRICTION_LAWS, help="shear-stress law: exponential (9) or coulomb (24)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def run(args: argparse.Namespace) -> int:
+    vehicle, terrain = load_model(args)
+    speed = finite_arg(args.speed, "--speed")
+    radii = parse_float_list(args.radius, "--radius")
+    pitch = finite_arg(args.pitch, "--pitch")
+    if abs(pitch) >= math.pi / 2:
+        raise InputError(f"--pitch {pitch} rad: a grade must lie within (-pi/2, pi/2)")
+    if any(r == 0 for r in radii):
+        raise InputError("--radius 0: a point turn has no commanded linear speed; use a small radius such as 0.01")
+    st = steady_state(vehicle, terrain, speed, radii, pitch=pitch, law=args.friction)
+    report = {"parameters": st.parameters(), "points": st.points()}
+    emit(args, report, lambda: _text(report))
+    return 0
+
+
+def _text(report: dict) -> str:
+    p = report["parameters"]
+    lines = [f"{p['vehicle']} on {p['terrain']} ({p['friction']} friction); wheel-side SI units; limits: {p['P_max']:g} W per side, {p['U_max']:g} V"]
+    hdr = f"{'radius':>8s} {'w_l':>7s} {'w_r':>7s} {'tau_l':>7s} {'tau_r':>7s} {'i_l':>7s} {'i_r':>7s} {'u_l':>6s} {'u_r':>6s} {'P_l':>7s} {'(mech':>7s} {'elec)':>6s} {'P_r':>7s} {'(mech':>7s} {'elec)':>6s} {'P_tot':>7s}  limits"
+    lines.append(hdr)
+    for q in report["points"]:
+        r = q["radius_m"]
+        rs = f"{r:8.3g}" if isinstance(r, float) else f"{r:>8s}"
+        viol = "; ".join(
+            f"{v['motor']}{'/' + v['role'] if v['role'] else ''} {v['quantity']} {v['required']:.3g} > {v['limit']:.3g} {v['unit']}" for v in q["violations"]
+        )
+        lines.append(
+            f"{rs} {q['omega_l']:7.3f} {q['omega_r']:7.3f} {q['tau_l']:7.3f} {q['tau_r']:7.3f} {q['i_l']:7.3f} {q['i_r']:7.3f} {q['u_l']:6.2f} {q['u_r']:6.2f} "
+            f"{q['P_l']:7.2f} {q['P_l_mech']:7.2f} {q['P_l_elec']:6.2f} {q['P_r']:7.2f} {q['P_r_mech']:7.2f} {q['P_r_elec']:6.2f} {q['P_total']:7.2f}  {viol or 'ok'}"
+        )
+    return "\n".join(lines)
