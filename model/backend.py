@@ -28,6 +28,7 @@ class Backend:
     sin: Callable
     cos: Callable
     exp: Callable
+    expm1: Callable  # exp(x) - 1 without cancellation for small x
     sqrt: Callable
     fabs: Callable
     sign: Callable
@@ -50,6 +51,7 @@ NUMPY = Backend(
     sin=np.sin,
     cos=np.cos,
     exp=np.exp,
+    expm1=np.expm1,
     sqrt=np.sqrt,
     fabs=np.abs,
     sign=np.sign,
@@ -72,6 +74,7 @@ def _make_casadi() -> Backend:
         sin=ca.sin,
         cos=ca.cos,
         exp=ca.exp,
+        expm1=ca.expm1,
         sqrt=ca.sqrt,
         fabs=ca.fabs,
         sign=ca.sign,

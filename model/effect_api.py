@@ -25,8 +25,9 @@ parameters by name; ``ctx`` is a ``StepContext``. All arrays have shape (N,).
     ``M domega + tau_Res + G`` (e.g. viscous or speed-dependent losses).
 ``loads(ctx, values) -> Loads``
     A replacement for the normal-load split (``skidsteer.model.dynamics.Loads``; fractions
-    of the weight on the four patches), used when computing ``tau_Res``. When several
-    effects return loads, the last one wins (combine them inside one effect instead).
+    of the weight on the four patches; scalars or arrays (N,)), used when computing
+    ``tau_Res``. When several effects return loads, their deviations from the even split
+    add (``skidsteer.model.effects.combined_loads``).
 ``electrical(ctx, values, i_l, i_r, u_l, u_r) -> (i_l, i_r, u_l, u_r)``
     Maps the motor model's currents [A] and voltages [V] to what the drive reports
     (e.g. a no-load current, a controller's quiescent draw, a current limit). Applied in

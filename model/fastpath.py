@@ -141,8 +141,10 @@ class FastModel:
         cl, cr = self.coef_l[:, k], self.coef_r[:, k]
         Fl = ((cl[0] * d + cl[1]) * d + cl[2]) * d + cl[3]
         Fr = ((cr[0] * d + cr[1]) * d + cr[2]) * d + cr[3]
-        rest = (wl == 0) & (wr == 0)
-        return np.where(rest, 0.0, Fl), np.where(rest, 0.0, Fr)
+        # straight motion (including rest): no sliding, no sliding friction, whatever the law
+        # (the table's pieces meet there and, for Coulomb, jump)
+        straight = wl == wr
+        return np.where(straight, 0.0, Fl), np.where(straight, 0.0, Fr)
 
     def resistance(self, omega_l: Any, omega_r: Any, pitch: Any = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """Resistance torques (tau_l_Res, tau_r_Res) [N m], as ``dynamics.resistance_torques``."""
@@ -173,7 +175,7 @@ class FastModel:
         wl = speed * (1.0 - curvature * v.B / 2.0) / v.r
         wr = speed * (1.0 + curvature * v.B / 2.0) / v.r
         brk, cl, cr = self._py
-        if wl == 0.0 and wr == 0.0:
+        if wl == wr:  # straight motion: no sliding friction
             Fl = Fr = 0.0
         else:
             th = math.atan2(wr, wl)

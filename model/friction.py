@@ -206,10 +206,12 @@ def _friction_block(omega_l, omega_r, mu, K, p_front, p_rear, *, side, r, B, b, 
         s1 = xp.where(small, -p2 / 6.0 + p2 * p2 / 120.0, sin_phi / phi_s - 1.0)
         jX = sg_s * c1 - dXn * hh - yn * sin_phi
         jY = dXn * sin_phi + sg_s * s1 - yn * hh
-        # the 1e-30 m^2 floor keeps d(sqrt)/dj finite for CasADi on a straight line
-        j = xp.sqrt(jX * jX + jY * jY + 1e-30)
+        # a 1e-200 m^2 floor keeps d(sqrt)/dj finite for CasADi on a straight line, far below
+        # any displacement that matters (j ~ 1e-16 m at R ~ 1e15 m)
+        j = xp.sqrt(jX * jX + jY * jY + 1e-200)
         developed = _or(xp, aw == 0, xp.fabs(phi) > math.pi)
-        factor = xp.where(developed, 1.0, 1.0 - xp.exp(-j / K_))
+        # 1 - exp(-j/K) as -expm1(-j/K): j/K ~ 1e-11 near straight motion would lose digits
+        factor = xp.where(developed, 1.0, -xp.expm1(-j / K_))
     # F_f = -sum p mu factor sign(phidot) e_y dA over the nodes
     return xp.sum_nodes((-xp.sign(phidot) * mu_) * (pw * factor * ey))
 

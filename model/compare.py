@@ -1,0 +1,530 @@
+"""The model against a measurement log: one-step (inverse-dynamics) prediction and metrics.
+
+**One-step** prediction ("one-step" in every report): from the *measured* wheel speeds and
+their derivatives (the documented filter of ``signals``), the chapter's inverse dynamics
+(eq 26 plus gravity on a logged grade) gives the motor torques, the motor model (eqs 36,
+27, 45) the currents, voltages and per-motor power. Nothing is integrated, so errors do not
+accumulate; it tests the resistance and motor models sample by sample. **Rollout** (the
+closed-loop simulation from the logged commands) lives in ``skidsteer.model.simulate``;
+``compare_log`` calls it when the log has commands and that module is installed.
+
+The two traps of real logs are handled explicitly, and every report counts them:
+
+* **standstill**: when both wheel surface speeds are below ``v_still`` (0.03 m/s by default)
+  static friction holds whatever torque is applied and the sliding-friction model does not
+  determine the torque; those samples are *excluded*, and so are the samples within half a
+  filter window of a standstill (breakaway, and the window would straddle the stop);
+* **noisy, quantised speeds**: speeds and accelerations are estimated by a local polynomial
+  (Savitzky-Golay) fit; every used sample is *smoothed* (count reported), samples in a
+  segment shorter than the window are *excluded*.
+
+Metrics per channel (on the included samples): NRMSE fit % = 100 (1 - ||y - yhat|| /
+||y - mean(y)||), RMSE, bias = mean(yhat - y). When the log's currents are magnitudes the
+predicted currents are compared as ``|i|``. Charge error = relative error of the integral
+of ``|i_l| + |i_r|`` over the included samples; energy error (when voltages are logged) of
+the integral of the power drawn (``sigma(u_l i_l) + sigma(u_r i_r)``, eq 47).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from functools import lru_cache
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from . import dynamics as D
+from . import power as PW
+from .effect_api import StepContext
+from .errors import InputError
+from .fastpath import FastModel
+from .logs import MeasurementLog
+from .params import PARAMETER_SPEC, Terrain, Vehicle, with_values
+from .signals import DerivativeFilter, quantum, smooth_derivative
+
+V_STILL = 0.03  # [m/s] wheel surface speed below which a side is at standstill
+CHANNELS = ("i_l", "i_r", "u_l", "u_r", "P_l", "P_r", "omega_l", "omega_r")
+
+
+@dataclass(frozen=True)
+class Exclusion:
+    """Samples a rule excluded from (or smoothed for) the comparison, and why."""
+
+    rule: str
+    count: int
+    action: str  # "excluded" or "smoothed"
+    reason: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"rule": self.rule, "count": self.count, "action": self.action, "reason": self.reason}
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """The parameter-independent part of a one-step prediction for one log.
+
+    Arrays (N,) over all rows of the log; ``mask`` marks the samples that are predicted.
+    """
+
+    log: MeasurementLog
+    t: np.ndarray
+    omega_l: np.ndarray
+    omega_r: np.ndarray
+    domega_l: np.ndarray
+    domega_r: np.ndarray
+    pitch: np.ndarray
+    mask: np.ndarray
+    exclusions: tuple[Exclusion, ...]
+    filter_text: str
+    window: int
+    weights: np.ndarray  # time each sample represents [s] (0 outside the mask)
+
+    @property
+    def n_used(self) -> int:
+        return int(self.mask.sum())
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """Predicted channels for one log, arrays (N,) over the log's rows (NaN where excluded).
+
+    Attributes
+    ----------
+    kind : str
+        ``"one-step"`` or ``"rollout"``.
+    tau_l, tau_r : wheel torques [N m]; i_l, i_r : currents [A]; u_l, u_r : voltages [V];
+    P_l, P_r : per-motor power [W]; omega_l, omega_r : wheel speeds [rad/s] used (one-step:
+        smoothed measurement; rollout: simulated).
+    mask : bool array, samples predicted.
+    exclusions : tuple of Exclusion, with counts and reasons.
+    """
+
+    kind: str
+    t: np.ndarray
+    omega_l: np.ndarray
+    omega_r: np.ndarray
+    tau_l: np.ndarray
+    tau_r: np.ndarray
+    i_l: np.ndarray
+    i_r: np.ndarray
+    u_l: np.ndarray
+    u_r: np.ndarray
+    P_l: np.ndarray
+    P_r: np.ndarray
+    mask: np.ndarray
+    exclusions: tuple[Exclusion, ...] = ()
+    filter_text: str = ""
+
+    def channel(self, name: str) -> np.ndarray:
+        return getattr(self, name)
+
+
+# ---------------------------------------------------------------------------------------
+# one-step prediction
+
+
+def prepare(log: MeasurementLog, vehicle: Vehicle, *, filt: DerivativeFilter = DerivativeFilter(), v_still: float = V_STILL) -> Prepared:
+    """Smooth and differentiate the wheel speeds, and decide which samples are predicted.
+
+    Parameters
+    ----------
+    log : MeasurementLog
+    vehicle : Vehicle
+        Its wheel radius turns ``v_still`` [m/s] into a wheel speed.
+    filt : DerivativeFilter
+    v_still : float
+        Standstill threshold on the wheel surface speed [m/s].
+    """
+    t = log.t
+    N = t.size
+    sl = smooth_derivative(t, log["omega_l"], log.segments, filt)
+    sr = smooth_derivative(t, log["omega_r"], log.segments, filt)
+    valid = sl.valid & sr.valid
+    exclusions: list[Exclusion] = []
+    dt = log.dt_median
+    ftext = filt.describe(dt)
+    q = [quantum(log[c]) for c in ("omega_l", "omega_r")]
+    qtext = (f"; speeds are quantised to {np.nanmean(q):.4g} rad/s ({np.nanmean(q) * vehicle.r:.4g} m/s)"
+             if any(np.isfinite(q)) else "")
+    exclusions.append(Exclusion(
+        "derivative-filter", int(valid.sum()), "smoothed",
+        f"wheel speeds smoothed and differentiated by a {ftext}{qtext}",
+    ))
+    short = ~valid
+    if short.any():
+        exclusions.append(Exclusion(
+            "short-segment", int(short.sum()), "excluded",
+            f"in segments shorter than the {sl.window}-sample filter window: no derivative estimate",
+        ))
+    w_still = v_still / vehicle.r
+    still = (np.abs(log["omega_l"]) < w_still) & (np.abs(log["omega_r"]) < w_still)
+    near = np.zeros(N, bool)
+    if still.any():
+        half = sl.window // 2
+        k = np.flatnonzero(still)
+        for s in range(-half, half + 1):
+            j = k + s
+            near[j[(j >= 0) & (j < N)]] = True
+        near &= ~still
+    n_still = int((still & valid).sum())
+    n_near = int((near & valid).sum())
+    if n_still:
+        exclusions.append(Exclusion(
+            "standstill", n_still, "excluded",
+            f"both wheel surface speeds below {v_still:g} m/s: static friction holds whatever torque is applied, "
+            "the sliding-friction model does not determine it",
+        ))
+    if n_near:
+        exclusions.append(Exclusion(
+            "near-standstill", n_near, "excluded",
+            f"within {sl.window // 2} samples of a standstill: breakaway from static friction, and the filter window straddles the stop",
+        ))
+    mask = valid & ~still & ~near
+    pitch = np.zeros(N)
+    if log.has("pitch"):
+        pitch = log["pitch"].copy()
+        bad = np.isnan(pitch) & mask
+        if bad.any():
+            exclusions.append(Exclusion("pitch-missing", int(bad.sum()), "excluded", "pitch is logged but empty at these samples"))
+        mask &= ~np.isnan(pitch)
+        pitch = np.where(np.isnan(pitch), 0.0, pitch)
+    # time each sample stands for (half the steps to its neighbours, within the segment)
+    wts = np.zeros(N)
+    for a, b in log.segments:
+        tt = t[a:b]
+        if tt.size > 1:
+            wts[a:b] = np.gradient(tt) if tt.size > 2 else np.full(tt.size, (tt[-1] - tt[0]) / 2)
+            wts[a] *= 0.5 if tt.size > 2 else 1.0
+            wts[b - 1] *= 0.5 if tt.size > 2 else 1.0
+    wts = np.where(mask, wts, 0.0)
+    wl = np.where(valid, sl.y, log["omega_l"])
+    wr = np.where(valid, sr.y, log["omega_r"])
+    return Prepared(log, t, wl, wr, np.nan_to_num(sl.dy), np.nan_to_num(sr.dy), pitch, mask, tuple(exclusions), ftext, sl.window, wts)
+
+
+@lru_cache(maxsize=32)
+def _unit_friction(vehicle: Vehicle, terrain_mu1: Terrain) -> FastModel:
+    return FastModel.build(vehicle, terrain_mu1, nodes_per_interval=192, check_points=0)
+
+
+def resistance(
+    omega_l: np.ndarray, omega_r: np.ndarray, pitch: np.ndarray, vehicle: Vehicle, terrain: Terrain, loads: D.Loads | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Resistance torques [N m] at the wheels for arrays (N,) of wheel speeds.
+
+    With even loads the sliding friction is a function of the wheel-speed direction alone and
+    linear in mu (see ``fastpath``): it is tabulated once per (vehicle, K, alpha) at mu = 1
+    and scaled, so a fit that varies mu or c_rr costs no quadrature. Other load splits use
+    the exact quadrature (``dynamics.resistance_torques``).
+    """
+    if loads is not None and loads is not D.EVEN_LOADS:
+        return D.resistance_torques(omega_l, omega_r, vehicle, terrain, pitch=pitch, loads=loads)
+    fm = _unit_friction(vehicle, replace(terrain, mu=1.0, c_rr=0.0, sources={}))
+    Fl, Fr = fm.friction_torques(omega_l, omega_r)
+    cp = np.cos(pitch)
+    rl = vehicle.r * D.rolling_resistance(omega_l, vehicle, terrain.c_rr, 0.5, 1.0)
+    rr = vehicle.r * D.rolling_resistance(omega_r, vehicle, terrain.c_rr, 0.5, 1.0)
+    return cp * (terrain.mu * Fl + rl), cp * (terrain.mu * Fr + rr)
+
+
+def split_values(values: Mapping[str, float] | None, vehicle: Vehicle, terrain: Terrain) -> tuple[Vehicle, Terrain, dict[str, float]]:
+    """Apply the chapter's symbols in ``values`` to the vehicle/terrain; return all values
+    (chapter symbols filled from the models, effect parameters as given)."""
+    values = dict(values or {})
+    chapter = {k: v for k, v in values.items() if k in PARAMETER_SPEC}
+    if chapter:
+        vehicle, terrain = with_values(vehicle, terrain, chapter)
+    full = {k: float(getattr(vehicle, k)) for k in PARAMETER_SPEC if hasattr(vehicle, k)}
+    full.update({k: float(getattr(terrain, k)) for k in PARAMETER_SPEC if hasattr(terrain, k)})
+    full.update(values)
+    return vehicle, terrain, full
+
+
+def one_step(
+    log: MeasurementLog | Prepared,
+    vehicle: Vehicle,
+    terrain: Terrain,
+    effects: Sequence[Any] = (),
+    values: Mapping[str, float] | None = None,
+    *,
+    filt: DerivativeFilter = DerivativeFilter(),
+    v_still: float = V_STILL,
+) -> Prediction:
+    """One-step (inverse-dynamics) prediction of currents, torques, voltages and power.
+
+    Parameters
+    ----------
+    log : MeasurementLog or Prepared
+        A log, or the result of ``prepare`` (reused across a fit's evaluations).
+    vehicle, terrain : the chapter's parameters.
+    effects : sequence of effects (``effect_api``), applied in order.
+    values : mapping, optional
+        Parameter values overriding the vehicle/terrain (chapter symbols) and giving the
+        effects' parameters (defaults: each effect parameter's ``value``).
+
+    Returns
+    -------
+    Prediction
+        ``kind="one-step"``; arrays (N,), NaN outside ``mask``.
+    """
+    prep = log if isinstance(log, Prepared) else prepare(log, vehicle, filt=filt, v_still=v_still)
+    defaults = {k: p.value for e in effects for k, p in dict(getattr(e, "params", {}) or {}).items()}
+    vehicle, terrain, vals = split_values({**defaults, **dict(values or {})}, vehicle, terrain)
+    m = prep.mask
+    extra = {c: prep.log[c][m] for c in prep.log.data if c not in ("t", "omega_l", "omega_r", "pitch")}
+    ctx = StepContext(prep.t[m], prep.omega_l[m], prep.omega_r[m], prep.domega_l[m], prep.domega_r[m], prep.pitch[m], vehicle, terrain, extra)
+    # the effects' hooks, through the same helpers as the closed-loop simulator
+    from .effects import apply_electrical, combined_loads, extra_torques
+
+    loads = combined_loads(effects, ctx, vals)
+    res_l, res_r = resistance(ctx.omega_l, ctx.omega_r, ctx.pitch, vehicle, terrain, loads)
+    M = D.mass_matrix(vehicle, terrain.alpha)
+    g_l, g_r = D.gravity_torques(vehicle, ctx.pitch)
+    dl, dr = extra_torques(effects, ctx, vals)
+    tau_l = M[0, 0] * ctx.domega_l + M[0, 1] * ctx.domega_r + res_l + g_l + dl
+    tau_r = M[1, 0] * ctx.domega_l + M[1, 1] * ctx.domega_r + res_r + g_r + dr
+    i_l, i_r = PW.current(tau_l, vehicle), PW.current(tau_r, vehicle)
+    u_l, u_r = PW.voltage(tau_l, ctx.omega_l, vehicle), PW.voltage(tau_r, ctx.omega_r, vehicle)
+    i_l, i_r, u_l, u_r = apply_electrical(effects, ctx, vals, i_l, i_r, u_l, u_r)
+
+    def full(a: Any) -> np.ndarray:
+        out = np.full(m.size, np.nan)
+        out[m] = np.broadcast_to(np.asarray(a, float), (int(m.sum()),))
+        return out
+
+    return Prediction(
+        "one-step", prep.t, prep.omega_l, prep.omega_r, full(tau_l), full(tau_r), full(i_l), full(i_r),
+        full(u_l), full(u_r), full(u_l * i_l), full(u_r * i_r), m.copy(), prep.exclusions, prep.filter_text,
+    )
+
+
+# ---------------------------------------------------------------------------------------
+# metrics
+
+
+@dataclass(frozen=True)
+class ChannelMetrics:
+    """Agreement of one channel: NRMSE fit % (100 (1 - ||y - yhat||/||y - mean y||)),
+    RMSE and bias (mean of predicted minus measured), in the channel's unit, over ``n``
+    samples."""
+
+    fit_pct: float
+    rmse: float
+    bias: float
+    n: int
+    unit: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"fit_pct": self.fit_pct, "rmse": self.rmse, "bias": self.bias, "n": self.n, "unit": self.unit}
+
+
+def channel_metrics(y: np.ndarray, yhat: np.ndarray, unit: str = "") -> ChannelMetrics:
+    """Metrics of prediction ``yhat`` against measurement ``y`` over their finite samples."""
+    y = np.asarray(y, float)
+    yhat = np.asarray(yhat, float)
+    ok = np.isfinite(y) & np.isfinite(yhat)
+    n = int(ok.sum())
+    if n == 0:
+        return ChannelMetrics(math.nan, math.nan, math.nan, 0, unit)
+    e = yhat[ok] - y[ok]
+    spread = float(np.linalg.norm(y[ok] - y[ok].mean()))
+    fit = 100.0 * (1.0 - float(np.linalg.norm(e)) / spread) if spread > 0 else math.nan
+    return ChannelMetrics(fit, float(np.sqrt(np.mean(e**2))), float(np.mean(e)), n, unit)
+
+
+def measured_channels(log: MeasurementLog) -> dict[str, np.ndarray]:
+    """Measured channels of a log by name (power only where voltages are logged)."""
+    out = {"i_l": log["i_l"], "i_r": log["i_r"], "omega_l": log["omega_l"], "omega_r": log["omega_r"]}
+    for s in ("l", "r"):
+        if log.has(f"u_{s}"):
+            out[f"u_{s}"] = log[f"u_{s}"]
+            out[f"P_{s}"] = log[f"u_{s}"] * log[f"i_{s}"]
+    return out
+
+
+def predicted_for_comparison(pred: Prediction, log: MeasurementLog, name: str) -> np.ndarray:
+    """A predicted channel as the log measures it (magnitudes for ``current: magnitude``)."""
+    y = pred.channel(name)
+    if log.current_magnitude and name in ("i_l", "i_r", "P_l", "P_r"):
+        return np.abs(y)
+    return y
+
+
+def _integral_error(meas: np.ndarray, pred: np.ndarray, w: np.ndarray) -> float:
+    Q = float(np.sum(w * meas))
+    Qh = float(np.sum(w * pred))
+    return 100.0 * (Qh - Q) / Q if Q > 0 else math.nan
+
+
+@dataclass(frozen=True)
+class LogComparison:
+    """One log's comparison (one-step, and rollout when available)."""
+
+    log: MeasurementLog
+    vehicle: Vehicle
+    terrain: Terrain
+    one_step: Prediction
+    channels: dict[str, ChannelMetrics]
+    charge_error_pct: float
+    charge_excluded_pct: float
+    energy_error_pct: float | None
+    windows: dict[str, Any]
+    rollout: Prediction | None = None
+    rollout_channels: dict[str, ChannelMetrics] = field(default_factory=dict)
+    rollout_note: str = ""
+    effects: tuple[str, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {
+            "file": self.log.path,
+            "vehicle": self.vehicle.name,
+            "terrain": self.terrain.name,
+            "kind": "one-step",
+            "channels": {k: m.to_dict() for k, m in self.channels.items()},
+            "charge_error_pct": self.charge_error_pct,
+            "charge_excluded_pct": self.charge_excluded_pct,
+            "energy_error_pct": self.energy_error_pct,
+            "windows": self.windows,
+            "samples": {"rows": len(self.log), "used": int(self.one_step.mask.sum())},
+            "filter": self.one_step.filter_text,
+            "exclusions": [e.to_dict() for e in self.one_step.exclusions],
+            "repairs": [r.to_dict() for r in self.log.repairs],
+            "current": "magnitude" if self.log.current_magnitude else "signed",
+            "effects": list(self.effects),
+        }
+        if self.rollout is not None:
+            d["rollout"] = {"kind": "rollout", "channels": {k: m.to_dict() for k, m in self.rollout_channels.items()}}
+        elif self.rollout_note:
+            d["rollout"] = {"kind": "rollout", "skipped": self.rollout_note}
+        return d
+
+
+UNIT = {"i_l": "A", "i_r": "A", "u_l": "V", "u_r": "V", "P_l": "W", "P_r": "W", "omega_l": "rad/s", "omega_r": "rad/s"}
+
+
+def charge_error(pred: Prediction, log: MeasurementLog, weights: np.ndarray) -> tuple[float, float]:
+    """(relative error % of the integral of |i_l| + |i_r| over the predicted samples,
+    share % of the measured charge that lies in excluded samples)."""
+    m = pred.mask
+    meas = np.abs(log["i_l"]) + np.abs(log["i_r"])
+    predq = np.abs(pred.i_l) + np.abs(pred.i_r)
+    err = _integral_error(np.where(m, meas, 0.0), np.where(m, predq, 0.0), weights)
+    wall = np.zeros(len(log))
+    for a, b in log.segments:
+        if b - a > 1:
+            wall[a:b] = np.gradient(log.t[a:b]) if b - a > 2 else (log.t[b - 1] - log.t[a]) / 2
+    tot = float(np.sum(wall * meas))
+    excl = 100.0 * (1.0 - float(np.sum(np.where(m, wall * meas, 0.0))) / tot) if tot > 0 else math.nan
+    return err, excl
+
+
+def window_errors(pred: Prediction, log: MeasurementLog, weights: np.ndarray, window_s: float) -> dict[str, Any]:
+    """Charge (and energy) error % over consecutive windows of ``window_s`` seconds that are
+    at least half covered by predicted samples."""
+    t = log.t
+    meas = np.abs(log["i_l"]) + np.abs(log["i_r"])
+    predq = np.abs(pred.i_l) + np.abs(pred.i_r)
+    edges = np.arange(t[0], t[-1] + window_s, window_s)
+    errs, starts = [], []
+    for a, b in zip(edges[:-1], edges[1:]):
+        sel = (t >= a) & (t < b)
+        cover = float(np.sum(weights[sel]))
+        if cover < 0.5 * window_s:
+            continue
+        w = np.where(sel & pred.mask, weights, 0.0)
+        e = _integral_error(np.where(pred.mask, meas, 0.0), np.nan_to_num(np.where(pred.mask, predq, 0.0)), w)
+        if math.isfinite(e):
+            errs.append(e)
+            starts.append(float(a))
+    arr = np.asarray(errs)
+    return {
+        "window_s": window_s,
+        "count": int(arr.size),
+        "charge_error_pct_rms": float(np.sqrt(np.mean(arr**2))) if arr.size else None,
+        "charge_error_pct_max_abs": float(np.max(np.abs(arr))) if arr.size else None,
+        "start_s": starts,
+        "charge_error_pct": errs,
+    }
+
+
+def compare_log(
+    log: MeasurementLog,
+    vehicle: Vehicle,
+    terrain: Terrain,
+    effects: Sequence[Any] = (),
+    values: Mapping[str, float] | None = None,
+    *,
+    filt: DerivativeFilter = DerivativeFilter(),
+    v_still: float = V_STILL,
+    window_s: float = 10.0,
+    rollout: bool = True,
+) -> LogComparison:
+    """Compare the model with one log: one-step metrics, charge/energy errors, windows, and a
+    rollout when the log has commands (``cmd_v``) and ``skidsteer.model.simulate`` exists."""
+    prep = prepare(log, vehicle, filt=filt, v_still=v_still)
+    pred = one_step(prep, vehicle, terrain, effects, values)
+    veh, ter, _ = split_values({k: v for k, v in dict(values or {}).items() if k in PARAMETER_SPEC}, vehicle, terrain)
+    meas = measured_channels(log)
+    chans: dict[str, ChannelMetrics] = {}
+    for name in CHANNELS:
+        if name not in meas or name.startswith("omega"):
+            continue  # one-step uses the measured speeds: no omega prediction to score
+        yhat = predicted_for_comparison(pred, log, name)
+        chans[name] = channel_metrics(np.where(pred.mask, meas[name], np.nan), yhat, UNIT[name])
+    q_err, q_excl = charge_error(pred, log, prep.weights)
+    e_err = None
+    if "P_l" in meas and "P_r" in meas:
+        Pm = np.fmax(meas["P_l"], 0) + np.fmax(meas["P_r"], 0)
+        Ph = np.fmax(pred.P_l, 0) + np.fmax(pred.P_r, 0)
+        ok = pred.mask & np.isfinite(Pm) & np.isfinite(Ph)
+        e_err = _integral_error(np.where(ok, Pm, 0.0), np.where(ok, Ph, 0.0), np.where(ok, prep.weights, 0.0))
+    win = window_errors(pred, log, prep.weights, window_s)
+    ro, ro_ch, note = None, {}, ""
+    if rollout:
+        ro, ro_ch, note = _rollout(log, veh, ter, effects, values, meas)
+    return LogComparison(log, veh, ter, pred, chans, q_err, q_excl, e_err, win, ro, ro_ch, note, tuple(getattr(e, "name", str(e)) for e in effects))
+
+
+def _rollout(log, vehicle, terrain, effects, values, meas):
+    """Closed-loop simulation from the logged commands, via ``skidsteer.model.simulate``."""
+    if not log.has("cmd_v"):
+        return None, {}, "no commands (cmd_v) logged"
+    try:
+        from . import simulate as S  # part of the model package when installed
+    except ImportError:
+        return None, {}, "skidsteer.model.simulate is not available"
+    fn = getattr(S, "rollout_log", None) or getattr(S, "simulate_log", None)
+    if fn is None:
+        return None, {}, "skidsteer.model.simulate has no rollout_log(log, vehicle, terrain, effects, values)"
+    try:
+        sim = fn(log, vehicle, terrain, effects=effects, values=values)
+    except InputError:
+        raise
+    except Exception as e:  # a failing simulation is reported, not hidden
+        return None, {}, f"rollout failed: {type(e).__name__}: {e}"
+    pred = _as_prediction(sim, log)
+    ch: dict[str, ChannelMetrics] = {}
+    for name in CHANNELS:
+        if name in meas:
+            ch[name] = channel_metrics(np.where(pred.mask, meas[name], np.nan), predicted_for_comparison(pred, log, name), UNIT[name])
+    return pred, ch, ""
+
+
+def _as_prediction(sim: Any, log: MeasurementLog) -> Prediction:
+    if isinstance(sim, Prediction):
+        return sim
+    t = log.t
+    get = lambda k: np.interp(t, np.asarray(sim.t, float), np.asarray(getattr(sim, k), float)) if hasattr(sim, k) else np.full(t.size, np.nan)  # noqa: E731
+    ch = {k: get(k) for k in ("omega_l", "omega_r", "tau_l", "tau_r", "i_l", "i_r", "u_l", "u_r")}
+    P_l = get("P_l") if hasattr(sim, "P_l") else ch["u_l"] * ch["i_l"]
+    P_r = get("P_r") if hasattr(sim, "P_r") else ch["u_r"] * ch["i_r"]
+    mask = np.isfinite(ch["i_l"]) & (t >= float(np.min(sim.t))) & (t <= float(np.max(sim.t)))
+    return Prediction("rollout", t, ch["omega_l"], ch["omega_r"], ch["tau_l"], ch["tau_r"], ch["i_l"], ch["i_r"], ch["u_l"], ch["u_r"], P_l, P_r, mask)
+
+
+__all__ = [
+    "V_STILL", "CHANNELS", "Exclusion", "Prepared", "Prediction", "prepare", "resistance", "one_step",
+    "ChannelMetrics", "channel_metrics", "measured_channels", "charge_error", "window_errors", "LogComparison", "compare_log",
+    "split_values",
+]

@@ -1,0 +1,463 @@
+"""A library of candidate physical effects that the chapter's model leaves out, and the way a
+user adds one of their own.
+
+Each effect is a small plug-in following ``skidsteer.model.effect_api``: a ``name``, its
+``params`` (``Parameter`` with value, unit and bounds; ``vary=True`` for those a fit frees),
+a one-line ``explain``, a ``physics`` formula for reports, and one or more hooks:
+``torques(ctx, values)`` (additive resistance torques [N m] per side), ``loads(ctx, values)``
+(the normal-load split) and ``electrical(ctx, values, i_l, i_r, u_l, u_r)`` (what the drive
+reports). ``typical`` gives the values ``skidsteer simulate --effect NAME`` uses when no
+value is given.
+
+Writing your own effect
+-----------------------
+Put a class in a Python file and pass the file to ``diagnose``/``simulate`` with
+``--effects-from FILE.py``: every ``EffectBase`` subclass (or any object with ``name``,
+``params``, ``explain`` and a hook) defined in it becomes a candidate::
+
+    import numpy as np
+    from skidsteer.model.effects import EffectBase, param
+
+    class BrakeDrag(EffectBase):
+        name = "brake-drag"
+        explain = "a dragging brake: a constant torque against the rotation of each wheel"
+        physics = "dtau = tau_b sign(omega)"
+        params = {"tau_b": param(0.1, "N m", 0.0, 5.0)}
+        typical = {"tau_b": 0.5}
+
+        def torques(self, ctx, values):
+            tb = values["tau_b"]
+            return tb * np.tanh(ctx.omega_l / 0.05), tb * np.tanh(ctx.omega_r / 0.05)
+
+Time-dependent (stateful) effects
+---------------------------------
+An effect whose state evolves over the run (``winding-temperature``) also defines
+``advance(memory, dt, values, vehicle, i_l, i_r)`` for the closed-loop simulator, which
+calls it once per integration step with the true currents and passes ``memory`` to the
+hooks in ``ctx.extra["memory"]``. Over a measured log the same hook computes the state
+causally from the logged currents (``ctx.extra["i_l"]``, ``ctx.extra["i_r"]``).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import inspect
+import math
+import sys
+from dataclasses import replace
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from .dynamics import EVEN_LOADS, Loads
+from .effect_api import StepContext, effect_params
+from .errors import InputError
+from .params import G, Parameter
+
+#: smoothing speed [rad/s] of sign(omega) in effects that act against the rotation
+SIGN_SPEED = 0.05
+
+
+def param(value: float, unit: str, min: float = -math.inf, max: float = math.inf, description: str = "", vary: bool = True) -> Parameter:
+    """A fit parameter of an effect (its name is filled in by ``EffectBase``)."""
+    return Parameter("", float(value), unit, float(min), float(max), vary, "effect", None, description)
+
+
+def _sgn(x: Any) -> Any:
+    return np.tanh(np.asarray(x, float) / SIGN_SPEED)
+
+
+class EffectBase:
+    """Convenience base class: fills in the parameter names from the ``params`` keys and
+    gives every instance its own copy. Subclasses define ``name``, ``explain``, ``physics``,
+    ``params`` and the hooks they need (``torques``, ``loads``, ``electrical``)."""
+
+    name: str = ""
+    explain: str = ""
+    physics: str = ""
+    params: dict[str, Parameter] = {}
+    typical: dict[str, float] = {}
+
+    def __init__(self) -> None:
+        self.params = {k: replace(p, name=k) if not p.name else p for k, p in type(self).params.items()}
+        self.typical = dict(type(self).typical)
+
+    def __repr__(self) -> str:
+        return f"<effect {self.name}>"
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "effect": self.name,
+            "explain": self.explain,
+            "physics": self.physics,
+            "params": {k: p.to_dict() | {"vary": p.vary, "description": p.description} for k, p in self.params.items()},
+        }
+
+
+def rolling_torque(ctx: StepContext) -> float:
+    """r c_rr m g / 2 [N m]: the chapter's rolling-resistance torque of one side on flat ground."""
+    v, t = ctx.vehicle, ctx.terrain
+    return v.r * t.c_rr * v.m * G / 2.0
+
+
+# ---------------------------------------------------------------------------------------
+# The library
+
+
+class Grade(EffectBase):
+    name = "grade"
+    explain = "the ground is not flat: gravity along the heading from the logged pitch"
+    physics = "dtau = k r m g sin(pitch) / 2 per side (k = 1: the IMU's pitch acts in full)"
+    params = {"grade_k": param(1.0, "1", 0.0, 3.0, "fraction of the logged pitch's gravity that acts")}
+    typical = {"grade_k": 1.0}
+
+    def torques(self, ctx: StepContext, values: Mapping[str, float]):
+        v = ctx.vehicle
+        g = values["grade_k"] * v.r * v.m * G * np.sin(np.asarray(ctx.pitch, float)) / 2.0
+        return g, g
+
+
+class Viscous(EffectBase):
+    name = "viscous"
+    explain = "a speed-proportional loss at each side's wheels (bearings, gearbox oil, tyre damping)"
+    physics = "dtau = c omega per side"
+    params = {"visc_c": param(0.02, "N m s/rad", 0.0, 5.0, "viscous coefficient at the wheel")}
+    typical = {"visc_c": 0.25}
+
+    def torques(self, ctx: StepContext, values: Mapping[str, float]):
+        c = values["visc_c"]
+        return c * np.asarray(ctx.omega_l, float), c * np.asarray(ctx.omega_r, float)
+
+
+class RollingSpeed(EffectBase):
+    name = "rolling-speed"
+    explain = "rolling resistance growing with the square of the wheel's ground speed (tyre hysteresis)"
+    physics = "f_r = c_rr m g/2 (1 + k (r omega)^2) sign(omega) per side"
+    params = {"crr_v2": param(0.1, "s^2/m^2", 0.0, 50.0, "relative growth of rolling resistance per (m/s)^2")}
+    typical = {"crr_v2": 2.0}
+
+    def torques(self, ctx: StepContext, values: Mapping[str, float]):
+        k, r, tr = values["crr_v2"], ctx.vehicle.r, rolling_torque(ctx)
+        out = []
+        for w in (ctx.omega_l, ctx.omega_r):
+            w = np.asarray(w, float)
+            out.append(tr * k * (r * w) ** 2 * _sgn(w))
+        return out[0], out[1]
+
+
+def _patch_arm(ctx: StepContext) -> float:
+    """Distance [m] from the centre to the centroid of a front (or rear) patch: (L + C)/4."""
+    return (ctx.vehicle.L + ctx.vehicle.C) / 4.0
+
+
+class LoadSplit(EffectBase):
+    name = "load-split"
+    explain = "front and rear normal loads are not equal: the centre of gravity is ahead of (or behind) the centre"
+    physics = "front share of the weight = 1/2 + dy / (L + C) * 2, rear the rest (moment balance)"
+    params = {"cg_dy": param(0.0, "m", -0.1, 0.1, "CG offset forward of the centre")}
+    typical = {"cg_dy": 0.05}
+
+    def loads(self, ctx: StepContext, values: Mapping[str, float]) -> Loads:
+        front = 0.5 + values["cg_dy"] / (2.0 * _patch_arm(ctx))
+        n = np.shape(ctx.omega_l)
+        f = np.full(n, front / 2.0)
+        r = np.full(n, (1.0 - front) / 2.0)
+        return Loads(front_left=f, rear_left=r, front_right=f, rear_right=r)
+
+
+class LoadTransfer(EffectBase):
+    name = "load-transfer"
+    explain = "normal load shifts with acceleration: rearward when speeding up, outward in a turn (CG height)"
+    physics = "front share = 1/2 - h a_x / (g (L+C)/2); right share = 1/2 + h v yaw_rate / (g B)"
+    params = {"cg_h": param(0.05, "m", 0.0, 0.6, "height of the centre of gravity above the ground")}
+    typical = {"cg_h": 0.25}
+
+    def loads(self, ctx: StepContext, values: Mapping[str, float]) -> Loads:
+        v, t = ctx.vehicle, ctx.terrain
+        h = values["cg_h"]
+        wl, wr = np.asarray(ctx.omega_l, float), np.asarray(ctx.omega_r, float)
+        a_x = v.r * (np.asarray(ctx.domega_l, float) + np.asarray(ctx.domega_r, float)) / 2.0
+        speed = v.r * (wl + wr) / 2.0
+        yaw = v.r * (wr - wl) / (t.alpha * v.B)
+        front = 0.5 - h * a_x / (G * 2.0 * _patch_arm(ctx))
+        right = 0.5 + h * speed * yaw / (G * v.B)
+        left = 1.0 - right
+        return Loads(front_left=left * front, rear_left=left * (1 - front), front_right=right * front, rear_right=right * (1 - front))
+
+
+class WindingTemperature(EffectBase):
+    name = "winding-temperature"
+    explain = "the armature resistance rises as the windings heat up with I^2 t (first-order thermal lag)"
+    physics = "R = R_e (1 + k T), dT/dt = (R_e i^2 - T) / tau_th (T in watts of copper loss, filtered)"
+    params = {
+        "wt_k": param(0.002, "1/W", 0.0, 0.5, "relative rise of R_e per watt of steady copper loss"),
+        "wt_tau": param(20.0, "s", 1.0, 3600.0, "thermal time constant of the winding", vary=False),
+    }
+    typical = {"wt_k": 0.03, "wt_tau": 20.0}
+
+    def advance(self, memory: dict, dt: float, values: Mapping[str, float], vehicle: Any, i_l: float, i_r: float) -> None:
+        a = 1.0 - math.exp(-dt / values["wt_tau"])
+        for side, i in (("l", i_l), ("r", i_r)):
+            key = "wt_heat_" + side
+            x = memory.get(key, 0.0)
+            memory[key] = x + a * (vehicle.R_e * i * i - x)
+
+    def heat(self, ctx: StepContext, values: Mapping[str, float], i_l: Any, i_r: Any) -> tuple[Any, Any]:
+        """Filtered copper loss [W] of each side, causal over the log (from the logged
+        currents when present, else from ``i_l``, ``i_r``)."""
+        mem = ctx.extra.get("memory") if ctx.extra else None
+        if mem is not None:
+            return mem.get("wt_heat_l", 0.0), mem.get("wt_heat_r", 0.0)
+        t = np.asarray(ctx.t, float)
+        il = np.asarray(ctx.extra.get("i_l", i_l), float)
+        ir = np.asarray(ctx.extra.get("i_r", i_r), float)
+        if il.shape != t.shape:
+            il, ir = np.asarray(i_l, float), np.asarray(i_r, float)
+        R = ctx.vehicle.R_e
+        return causal_lowpass(t, R * il * il, values["wt_tau"]), causal_lowpass(t, R * ir * ir, values["wt_tau"])
+
+    def electrical(self, ctx: StepContext, values: Mapping[str, float], i_l, i_r, u_l, u_r):
+        hl, hr = self.heat(ctx, values, i_l, i_r)
+        dR = ctx.vehicle.R_e * values["wt_k"]
+        return i_l, i_r, u_l + dR * hl * i_l, u_r + dR * hr * i_r
+
+
+def causal_lowpass(t: np.ndarray, x: np.ndarray, tau: float) -> np.ndarray:
+    """First-order low-pass of ``x`` sampled at ``t`` [s], time constant ``tau`` [s], started
+    at zero, exact for a zero-order hold of each sample over its interval (causal)."""
+    t = np.asarray(t, float)
+    x = np.asarray(x, float)
+    out = np.zeros_like(x)
+    if x.size < 2:
+        return out
+    dt = np.diff(t)
+    a = 1.0 - np.exp(-dt / tau)
+    if np.allclose(dt, dt[0], rtol=1e-6, atol=0.0):
+        from scipy.signal import lfilter
+
+        # y[k+1] = y[k] + a (x[k] - y[k])  ->  y[k+1] = (1-a) y[k] + a x[k]
+        out[1:] = lfilter([a[0]], [1.0, -(1.0 - a[0])], x[:-1])
+        return out
+    y = 0.0
+    for k in range(x.size - 1):
+        y += a[k] * (x[k] - y)
+        out[k + 1] = y
+    return out
+
+
+class RegenEfficiency(EffectBase):
+    name = "regen-efficiency"
+    explain = "when a motor generates, its efficiency multiplies the mechanical power instead of dividing it"
+    physics = "i = tau eta_g / (K_T gear) when tau omega < 0 (the chapter: i = tau / (K_T gear eta))"
+    params = {"eta_gen": param(0.76, "1", 0.05, 1.0, "efficiency of a generating motor")}
+    typical = {"eta_gen": 0.6}
+
+    def electrical(self, ctx: StepContext, values: Mapping[str, float], i_l, i_r, u_l, u_r):
+        eta, R = ctx.vehicle.eta, ctx.vehicle.R_e
+        k = eta * values["eta_gen"]
+        out = []
+        for w, i, u in ((ctx.omega_l, i_l, u_l), (ctx.omega_r, i_r, u_r)):
+            gen = np.asarray(i, float) * np.asarray(w, float) < 0
+            i2 = np.where(gen, i * k, i)
+            out += [i2, u + R * (i2 - i)]
+        return out[0], out[2], out[1], out[3]
+
+
+class NoLoadCurrent(EffectBase):
+    name = "no-load-current"
+    explain = "a running motor draws a constant current even unloaded (brush and bearing friction inside the motor)"
+    physics = "i = i_model + i_0 sign(omega), U = U_model + R_e i_0 sign(omega)"
+    params = {"i_0": param(0.05, "A", 0.0, 5.0, "no-load current of a running motor")}
+    typical = {"i_0": 0.4}
+
+    def electrical(self, ctx: StepContext, values: Mapping[str, float], i_l, i_r, u_l, u_r):
+        i0, R = values["i_0"], ctx.vehicle.R_e
+        dl, dr = i0 * _sgn(ctx.omega_l), i0 * _sgn(ctx.omega_r)
+        return i_l + dl, i_r + dr, u_l + R * dl, u_r + R * dr
+
+
+class SideAsymmetry(EffectBase):
+    name = "side-asymmetry"
+    explain = "left and right differ: the right side rolls (1 + k) times and the left (1 - k) times as hard (tyres, a dragging brake)"
+    physics = "dtau_l = -k r c_rr m g/2 sign(omega_l), dtau_r = +k r c_rr m g/2 sign(omega_r)"
+    params = {"asym_k": param(0.0, "1", -0.9, 0.9, "relative difference of the rolling resistance, right minus left")}
+    typical = {"asym_k": 0.3}
+
+    def torques(self, ctx: StepContext, values: Mapping[str, float]):
+        d = values["asym_k"] * rolling_torque(ctx)
+        return -d * _sgn(ctx.omega_l), d * _sgn(ctx.omega_r)
+
+
+LIBRARY_CLASSES = (Grade, Viscous, RollingSpeed, LoadSplit, LoadTransfer, WindingTemperature, RegenEfficiency, NoLoadCurrent, SideAsymmetry)
+
+
+def library() -> dict[str, Any]:
+    """Fresh instances of every effect of the library, by name."""
+    return {c.name: c() for c in LIBRARY_CLASSES}
+
+
+# ---------------------------------------------------------------------------------------
+# User effects
+
+
+_HOOKS = ("torques", "loads", "electrical")
+
+
+def is_effect(obj: Any) -> bool:
+    return all(hasattr(obj, a) for a in ("name", "params", "explain")) and any(callable(getattr(obj, h, None)) for h in _HOOKS)
+
+
+def load_effects_file(path: str | Path) -> list[Any]:
+    """Every effect a user's Python file defines: ``EffectBase`` subclasses (instantiated),
+    effect instances, or a module-level list ``EFFECTS``."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"--effects-from {path}: no such file")
+    mod_name = f"skidsteer_user_effects_{abs(hash(str(path.resolve())))}"
+    spec = importlib.util.spec_from_file_location(mod_name, path)
+    if spec is None or spec.loader is None:
+        raise InputError(f"--effects-from {path}: not a Python file")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[mod_name] = mod
+    try:
+        spec.loader.exec_module(mod)
+    except Exception as e:  # a user's file: report its error on one line
+        raise InputError(f"--effects-from {path}: cannot import: {type(e).__name__}: {e}") from None
+    found: list[Any] = []
+    cands = list(getattr(mod, "EFFECTS", [])) or list(vars(mod).values())
+    for obj in cands:
+        if inspect.isclass(obj):
+            if obj is EffectBase or obj.__module__ != mod_name:
+                continue
+            if issubclass(obj, EffectBase) or is_effect(obj):
+                try:
+                    obj = obj()
+                except Exception as e:
+                    raise InputError(f"--effects-from {path}: cannot create {obj.__name__}(): {e}") from None
+            else:
+                continue
+        if is_effect(obj) and obj not in found:
+            found.append(obj)
+    if not found:
+        raise InputError(f"--effects-from {path}: defines no effect (a class with name, params, explain and a torques/loads/electrical hook)")
+    for e in found:
+        _validate_effect(e, str(path))
+    return found
+
+
+def _validate_effect(e: Any, where: str) -> None:
+    if not isinstance(e.name, str) or not e.name:
+        raise InputError(f"{where}: an effect has no name")
+    for k, p in dict(e.params).items():
+        if not isinstance(p, Parameter):
+            raise InputError(f"{where}: effect {e.name!r} parameter {k!r} is not a Parameter (use skidsteer.model.effects.param)")
+        if not (p.min <= p.value <= p.max):
+            raise InputError(f"{where}: effect {e.name!r} parameter {k!r} = {p.value} is outside its bounds [{p.min}, {p.max}]")
+    from .params import PARAMETER_SPEC
+
+    clash = set(e.params) & set(PARAMETER_SPEC)
+    if clash:
+        raise InputError(f"{where}: effect {e.name!r} parameter(s) {', '.join(sorted(clash))} collide with the chapter's symbols")
+
+
+def candidates(extra_files: Sequence[str | Path] = ()) -> dict[str, Any]:
+    """The library plus the effects of the given files, by name (a duplicate name is an error)."""
+    out = library()
+    for f in extra_files or ():
+        for e in load_effects_file(f):
+            if e.name in out:
+                raise InputError(f"--effects-from {f}: effect name {e.name!r} is already defined")
+            out[e.name] = e
+    effect_params(out.values())  # parameter names must be unique across effects
+    return out
+
+
+def parse_effect_specs(specs: Iterable[str], known: Mapping[str, Any]) -> tuple[list[Any], dict[str, float]]:
+    """``NAME[=VALUE][,NAME...]`` (VALUE sets the effect's first parameter; ``NAME.PARAM=VALUE``
+    any parameter) -> (effects, values). Without a value an effect uses its ``typical``."""
+    effects: list[Any] = []
+    values: dict[str, float] = {}
+    for spec in specs or ():
+        for tok in str(spec).split(","):
+            tok = tok.strip()
+            if not tok:
+                continue
+            key, _, val = tok.partition("=")
+            name, _, pname = key.strip().partition(".")
+            if name not in known:
+                raise InputError(f"--effect {tok!r}: unknown effect {name!r}; known: {', '.join(known)}")
+            e = known[name]
+            if e not in effects:
+                effects.append(e)
+                for k, p in e.params.items():
+                    values.setdefault(k, float(getattr(e, "typical", {}).get(k, p.value)))
+            if val:
+                pname = pname or next(iter(e.params))
+                if pname not in e.params:
+                    raise InputError(f"--effect {tok!r}: effect {name!r} has no parameter {pname!r}; it has {', '.join(e.params)}")
+                try:
+                    x = float(val)
+                except ValueError:
+                    raise InputError(f"--effect {tok!r}: {val!r} is not a number") from None
+                p = e.params[pname]
+                if not (math.isfinite(x) and p.min <= x <= p.max):
+                    raise InputError(f"--effect {tok!r}: {pname} = {val} is outside [{p.min:g}, {p.max:g}] {p.unit}")
+                values[pname] = x
+    return effects, values
+
+
+# ---------------------------------------------------------------------------------------
+# Applying a set of effects (shared by the one-step predictor and the simulator)
+
+
+def combined_loads(effects: Sequence[Any], ctx: StepContext, values: Mapping[str, float]) -> Loads:
+    """The normal-load split with every ``loads`` hook applied: each effect's deviation from
+    the even split is added (so a CG offset and a load transfer combine)."""
+    out = None
+    for e in effects:
+        f = getattr(e, "loads", None)
+        if f is None:
+            continue
+        ld = f(ctx, values)
+        if out is None:
+            out = ld
+        else:
+            out = Loads(*(getattr(out, k) + getattr(ld, k) - getattr(EVEN_LOADS, k) for k in ("front_left", "rear_left", "front_right", "rear_right")))
+    return EVEN_LOADS if out is None else out
+
+
+def extra_torques(effects: Sequence[Any], ctx: StepContext, values: Mapping[str, float]) -> tuple[Any, Any]:
+    tl: Any = 0.0
+    tr: Any = 0.0
+    for e in effects:
+        f = getattr(e, "torques", None)
+        if f is not None:
+            a, b = f(ctx, values)
+            tl = tl + a
+            tr = tr + b
+    return tl, tr
+
+
+def apply_electrical(effects: Sequence[Any], ctx: StepContext, values: Mapping[str, float], i_l, i_r, u_l, u_r):
+    for e in effects:
+        f = getattr(e, "electrical", None)
+        if f is not None:
+            i_l, i_r, u_l, u_r = f(ctx, values, i_l, i_r, u_l, u_r)
+    return i_l, i_r, u_l, u_r
+
+
+__all__ = [
+    "EffectBase",
+    "param",
+    "library",
+    "LIBRARY_CLASSES",
+    "candidates",
+    "load_effects_file",
+    "parse_effect_specs",
+    "combined_loads",
+    "extra_torques",
+    "apply_electrical",
+    "causal_lowpass",
+    "is_effect",
+]

@@ -1,0 +1,380 @@
+"""Calibrating the model on measurement logs: least squares over one or many logs, with a
+held-out score, and the parameter file that carries the result to the other commands.
+
+The fit minimises the one-step current residuals ``(i_hat - i)`` [A] over the included
+samples of every training log (``|i_hat| - i`` for logs whose currents are magnitudes),
+with ``skidsteer.model.fitting.fit`` (trust-region least squares with bounds; standard
+errors and correlations from the Jacobian; warnings for parameters at a bound or poorly
+identified). The derivative filter and the exclusion mask are computed once per log from
+the starting parameters (so freeing the wheel radius ``r`` does not move the standstill
+threshold).
+
+Parameter file (``skidsteer fit --out``), read by ``params.load_params_file`` for the
+chapter's symbols and by ``read_params_effects`` for effects::
+
+    # comments: what was fitted on which logs, and the held-out score
+    [parameters]
+    mu = { value = 0.52, unit = "1", source = "fit: ...", stderr = 0.003 }
+
+    [effects]
+    names = ["no-load-current"]
+    [effects.values]
+    i_0 = { value = 1.3, unit = "A", source = "fit: ...", stderr = 0.01 }
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import math
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from . import params as P
+from .compare import LogComparison, Prepared, V_STILL, compare_log, one_step, prepare
+from .effect_api import effect_params
+from .errors import InputError
+from .fitting import FitResult, fit
+from .logs import MeasurementLog
+from .signals import DerivativeFilter
+
+# Practical search bounds for the chapter's symbols (the physical ranges of PARAMETER_SPEC
+# are open-ended); a symbol not listed is searched within [value/20, 20 value].
+FIT_BOUNDS: dict[str, tuple[float, float]] = {
+    "mu": (1e-3, 3.0),
+    "K": (1e-5, 0.5),
+    "c_rr": (0.0, 0.5),
+    "alpha": (1.0, 10.0),
+    "eta": (0.05, 1.0),
+}
+DEFAULT_FREE = ("mu", "K", "c_rr")
+
+
+@dataclass(frozen=True)
+class LogFitResult:
+    """A calibration over logs.
+
+    Attributes
+    ----------
+    fit : FitResult
+        The least-squares result (values, stderr, correlations, warnings).
+    vehicle, terrain : the models with the fitted values.
+    effects : tuple of effects used; values : all parameter values after the fit.
+    train, held_out : tuple of LogComparison
+        Scores of the fitted model on the training logs and on the held-out logs.
+    exclusions : dict
+        Samples excluded/smoothed over the training logs, by rule.
+    """
+
+    fit: FitResult
+    free: tuple[str, ...]
+    vehicle: P.Vehicle
+    terrain: P.Terrain
+    effects: tuple[Any, ...]
+    values: dict[str, float]
+    train: tuple[LogComparison, ...]
+    held_out: tuple[LogComparison, ...] = ()
+    exclusions: dict[str, int] = field(default_factory=dict)
+    initial_train: tuple[LogComparison, ...] = ()
+
+    @property
+    def status(self) -> str:
+        return self.fit.status
+
+    @staticmethod
+    def _current_fit(cs: Sequence[LogComparison]) -> float | None:
+        """Pooled one-step current fit % over logs (both sides, all included samples)."""
+        y, yh = [], []
+        for c in cs:
+            for s in ("l", "r"):
+                m = c.one_step.mask
+                y.append(c.log[f"i_{s}"][m])
+                pred = c.one_step.channel(f"i_{s}")[m]
+                yh.append(np.abs(pred) if c.log.current_magnitude else pred)
+        if not y:
+            return None
+        y, yh = np.concatenate(y), np.concatenate(yh)
+        spread = np.linalg.norm(y - y.mean())
+        return float(100 * (1 - np.linalg.norm(yh - y) / spread)) if spread > 0 else None
+
+    def summary(self) -> dict[str, Any]:
+        return {
+            "train_current_fit_pct": self._current_fit(self.train),
+            "held_out_current_fit_pct": self._current_fit(self.held_out),
+            "initial_train_current_fit_pct": self._current_fit(self.initial_train),
+        }
+
+    def to_dict(self) -> dict[str, Any]:
+        f = self.fit
+        return {
+            "status": f.status,
+            "message": f.message,
+            "free": list(self.free),
+            "params": {k: f.params[k].to_dict() | {"vary": True} for k in self.free},
+            "correlations": [{"a": a, "b": b, "rho": r} for (a, b), r in f.correlations.items()],
+            "warnings": list(f.warnings),
+            "n_data": f.n_data,
+            "rss": f.rss,
+            "nfev": f.nfev,
+            "effects": [getattr(e, "name", str(e)) for e in self.effects],
+            "summary": self.summary(),
+            "train": [c.to_dict() for c in self.train],
+            "held_out": [c.to_dict() for c in self.held_out],
+            "exclusions": dict(self.exclusions),
+        }
+
+
+def fit_parameters(
+    vehicle: P.Vehicle, terrain: P.Terrain, free: Sequence[str], effects: Sequence[Any] = (), values: Mapping[str, float] | None = None
+) -> dict[str, P.Parameter]:
+    """All parameters (chapter and effects) as ``Parameter`` with ``vary`` set for ``free``.
+
+    A name in ``free`` that is neither a chapter symbol nor an effect's parameter is an
+    ``InputError``; effect parameters are free only when named (or ``vary`` in the effect
+    and ``free`` names the effect itself)."""
+    ps = {**P.vehicle_parameters(vehicle), **P.terrain_parameters(terrain)}
+    eff = effect_params(effects)
+    names = {getattr(e, "name", ""): e for e in effects}
+    want: set[str] = set()
+    for k in free:
+        if k in ps or k in eff:
+            want.add(k)
+        elif k in names:
+            want |= {n for n, p in names[k].params.items() if p.vary}
+        else:
+            known = list(ps) + list(eff)
+            raise InputError(f"--free: {k!r} is not a parameter; known: {', '.join(known)}")
+    for k in ("U_max", "i_max", "v_max", "P_max"):
+        if k in want:
+            raise InputError(f"--free: {k} is a limit, not a model parameter; the logs do not identify it")
+    out: dict[str, P.Parameter] = {}
+    vals = dict(values or {})
+    for k, p in {**ps, **{n: replace(q, name=n) for n, q in eff.items()}}.items():
+        v = float(vals.get(k, p.value))
+        lo, hi = p.min, p.max
+        if k in FIT_BOUNDS:
+            lo, hi = max(lo, FIT_BOUNDS[k][0]), min(hi, FIT_BOUNDS[k][1])
+        elif k in ps and (not math.isfinite(lo) or not math.isfinite(hi) or lo == 0.0):
+            lo, hi = max(lo, abs(v) / 20.0), min(hi, max(abs(v) * 20.0, 1e-9))
+        out[k] = replace(p, value=v, min=lo, max=hi, vary=k in want)
+    if "L" in want or "C" in want:
+        # the patches lie between C/2 and L/2: keep L > C inside the search
+        if "L" in want and "C" not in want:
+            out["L"] = replace(out["L"], min=max(out["L"].min, vehicle.C * 1.02))
+        elif "C" in want and "L" not in want:
+            out["C"] = replace(out["C"], max=min(out["C"].max, vehicle.L * 0.98))
+    return out
+
+
+def _residuals(preps: Sequence[Prepared], vehicle, terrain, effects, vals: Mapping[str, float]) -> np.ndarray:
+    parts = []
+    for prep in preps:
+        pred = one_step(prep, vehicle, terrain, effects, vals)
+        m = pred.mask
+        for s in ("l", "r"):
+            ih = pred.channel(f"i_{s}")[m]
+            if prep.log.current_magnitude:
+                ih = np.abs(ih)
+            parts.append(ih - prep.log[f"i_{s}"][m])
+    return np.concatenate(parts) if parts else np.zeros(0)
+
+
+def fit_logs(
+    train_logs: Sequence[MeasurementLog],
+    vehicle: P.Vehicle,
+    terrain: P.Terrain,
+    free: Sequence[str] = DEFAULT_FREE,
+    effects: Sequence[Any] = (),
+    values: Mapping[str, float] | None = None,
+    *,
+    held_out: Sequence[MeasurementLog] = (),
+    filt: DerivativeFilter = DerivativeFilter(),
+    v_still: float = V_STILL,
+    max_nfev: int = 200,
+    progress: Any = None,
+) -> LogFitResult:
+    """Least-squares calibration of ``free`` parameters over the training logs, scored on
+    the training logs and on ``held_out`` logs.
+
+    Parameters
+    ----------
+    train_logs : sequence of MeasurementLog
+    vehicle, terrain : starting models (all logs share them: one vehicle, one terrain).
+    free : names of chapter symbols and/or effect parameters to fit.
+    effects : effects (``effect_api``) included in the model.
+    values : starting values overriding the models and the effects' defaults.
+    held_out : logs not used by the fit, only scored.
+
+    Returns
+    -------
+    LogFitResult
+    """
+    if not train_logs:
+        raise InputError("fit: no training logs")
+    effects = tuple(effects)
+    params = fit_parameters(vehicle, terrain, free, effects, values)
+    if not any(p.vary for p in params.values()):
+        raise InputError("--free: no parameter to fit")
+    preps = [prepare(L, vehicle, filt=filt, v_still=v_still) for L in train_logs]
+    n_used = sum(p.n_used for p in preps)
+    if n_used < 10 * max(1, sum(p.vary for p in params.values())):
+        raise InputError(f"fit: only {n_used} usable samples in the training logs for {sum(p.vary for p in params.values())} free parameter(s)")
+    calls = [0]
+
+    def residual(vals: dict[str, float]) -> np.ndarray:
+        calls[0] += 1
+        if progress is not None:
+            progress.update(calls[0], "model evaluations")
+        try:
+            return _residuals(preps, vehicle, terrain, effects, vals)
+        except InputError:
+            # parameters outside the model's admissible set (e.g. L <= C): a large residual
+            return np.full(2 * n_used, 1e3)
+
+    initial = {k: p.value for k, p in params.items()}
+    res = fit(residual, params, max_nfev=max_nfev)
+    vals = res.values
+    chapter = {k: v for k, v in vals.items() if k in P.PARAMETER_SPEC}
+    veh, ter = P.with_values(vehicle, terrain, chapter)
+    eff_vals = {k: v for k, v in vals.items() if k not in P.PARAMETER_SPEC}
+    train = tuple(compare_log(L, veh, ter, effects, eff_vals, filt=filt, v_still=v_still, rollout=False) for L in train_logs)
+    init_eff = {k: v for k, v in initial.items() if k not in P.PARAMETER_SPEC}
+    v0, t0 = P.with_values(vehicle, terrain, {k: v for k, v in initial.items() if k in P.PARAMETER_SPEC})
+    initial_train = tuple(compare_log(L, v0, t0, effects, init_eff, filt=filt, v_still=v_still, rollout=False) for L in train_logs)
+    test = tuple(compare_log(L, veh, ter, effects, eff_vals, filt=filt, v_still=v_still, rollout=False) for L in held_out)
+    excl: dict[str, int] = {}
+    for p in preps:
+        for e in p.exclusions:
+            excl[f"{e.rule} ({e.action})"] = excl.get(f"{e.rule} ({e.action})", 0) + e.count
+    free_names = tuple(k for k, p in params.items() if p.vary)
+    return LogFitResult(res, free_names, veh, ter, effects, dict(vals), train, test, excl, initial_train)
+
+
+def split_holdout(logs: Sequence[MeasurementLog], holdout: int | None) -> tuple[list[MeasurementLog], list[MeasurementLog]]:
+    """Training and held-out logs: the last ``holdout`` logs in the given order are held out
+    (default: a third of them, at least one, when two or more logs are given)."""
+    n = len(logs)
+    if holdout is None:
+        holdout = max(1, n // 3) if n >= 2 else 0
+    if holdout < 0 or holdout >= max(n, 1) and n > 0:
+        raise InputError(f"--holdout {holdout}: must be between 0 and {n - 1} for {n} log(s)")
+    return list(logs[: n - holdout]), list(logs[n - holdout:])
+
+
+# ---------------------------------------------------------------------------------------
+# parameter files
+
+
+def _toml_value(x: float) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "nan"
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    return repr(float(x))
+
+
+def _toml_str(s: str) -> str:
+    return '"' + str(s).replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def params_file_text(result: LogFitResult, *, train_files: Sequence[str], held_out_files: Sequence[str] = ()) -> str:
+    """The TOML text of a parameter file for ``result`` (see the module docstring)."""
+    f = result.fit
+    s = result.summary()
+    when = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    src = "fit: skidsteer fit on " + ", ".join(Path(p).name if len(train_files) > 3 else str(p) for p in train_files)
+    lines = [
+        f"# Calibrated by `skidsteer fit` on {when}: vehicle {result.vehicle.name}, terrain {result.terrain.name}.",
+        f"# Training logs: {', '.join(map(str, train_files))}",
+    ]
+    if held_out_files:
+        ho = s["held_out_current_fit_pct"]
+        lines.append(f"# Held-out logs: {', '.join(map(str, held_out_files))} (one-step current fit {ho:.1f} %)" if ho is not None else f"# Held-out logs: {', '.join(map(str, held_out_files))}")
+    tr = s["train_current_fit_pct"]
+    if tr is not None:
+        lines.append(f"# Training one-step current fit {tr:.1f} %; status {f.status}")
+    for w in f.warnings:
+        lines.append(f"# warning: {w}")
+    lines.append("")
+    lines.append("[parameters]")
+    eff_lines = []
+    for k in result.free:
+        p = f.params[k]
+        entry = f"{k} = {{ value = {_toml_value(p.value)}, unit = {_toml_str(p.unit)}, source = {_toml_str(src)}"
+        if p.stderr is not None:
+            entry += f", stderr = {_toml_value(p.stderr)}"
+        entry += " }"
+        (lines if k in P.PARAMETER_SPEC else eff_lines).append(entry)
+    if result.effects:
+        lines += ["", "[effects]", f"names = [{', '.join(_toml_str(getattr(e, 'name', '')) for e in result.effects)}]", "", "[effects.values]"]
+        lines += eff_lines
+        # effect parameters that were not fitted: record the values used
+        fitted = set(result.free)
+        for k, p in effect_params(result.effects).items():
+            if k not in fitted:
+                lines.append(f"{k} = {{ value = {_toml_value(result.values.get(k, p.value))}, unit = {_toml_str(p.unit)}, source = \"fixed\" }}")
+    return "\n".join(lines) + "\n"
+
+
+def write_params_file(path: str | Path, result: LogFitResult, *, train_files: Sequence[str], held_out_files: Sequence[str] = ()) -> str:
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(params_file_text(result, train_files=train_files, held_out_files=held_out_files), encoding="utf-8")
+    except OSError as e:
+        raise InputError(f"--out {path}: cannot write: {e.strerror}") from None
+    return str(path)
+
+
+def read_params_effects(path: str | Path | None) -> tuple[list[str], dict[str, float]]:
+    """The ``[effects]`` of a parameter file: (effect names, parameter values); empty when
+    the file has none (or ``path`` is None)."""
+    if path is None:
+        return [], {}
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError(f"{p}: no such file") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise InputError(f"{p}: not valid TOML: {e}") from None
+    eff = data.get("effects")
+    if eff is None:
+        return [], {}
+    if not isinstance(eff, Mapping):
+        raise InputError(f"{p}: [effects] must be a table")
+    names = eff.get("names", [])
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise InputError(f"{p}: [effects] names must be a list of effect names")
+    vals: dict[str, float] = {}
+    for k, v in dict(eff.get("values", {})).items():
+        x = v.get("value") if isinstance(v, Mapping) else v
+        if isinstance(x, bool) or not isinstance(x, (int, float)):
+            raise InputError(f"{p}: [effects.values] {k!r} must be a number or {{ value = ... }}")
+        vals[k] = float(x)
+    return names, vals
+
+
+def effects_from_names(names: Sequence[str], effects_from: Sequence[str] = ()) -> list[Any]:
+    """Effect objects for names from the library (and users' files)."""
+    if not names:
+        return []
+    from .effects import candidates
+
+    known = candidates(effects_from)
+    out = []
+    for n in names:
+        if n not in known:
+            raise InputError(f"unknown effect {n!r}; known: {', '.join(known)}")
+        if known[n] not in out:
+            out.append(known[n])
+    return out
+
+
+__all__ = [
+    "DEFAULT_FREE", "FIT_BOUNDS", "LogFitResult", "fit_parameters", "fit_logs", "split_holdout",
+    "params_file_text", "write_params_file", "read_params_effects", "effects_from_names",
+]

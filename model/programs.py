@@ -1,0 +1,178 @@
+"""Command programs for the closed-loop simulation: commanded linear speed and commanded
+turning radius over time, as a planner or a joystick would send them.
+
+A program is a list of segments (duration [s], target speed [m/s], commanded radius [m],
+signed, ``inf`` straight). The speed command ramps towards each target at ``accel``
+[m/s^2]; the radius switches at the start of its segment. Programs come from TOML files
+(``scenarios/programs/*.toml`` by name, or a path)::
+
+    name = "fig18"
+    accel = 1.0                   # m/s^2
+    segments = [
+      { duration = 12.0, speed = 0.7, radius = 1.2 },
+      { duration = 2.0,  speed = 0.0, radius = inf },
+    ]
+
+or are drawn at random (``[random]`` table: ``duration``, ``seed``, ``speed_min``,
+``speed_max``, ``radius_min``, ``radius_max``), like the practice logs' commands.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from .errors import InputError
+
+
+@dataclass(frozen=True)
+class Segment:
+    duration: float  # [s]
+    speed: float  # target commanded linear speed [m/s]
+    radius: float  # commanded radius r_c [m], signed, inf straight
+
+
+@dataclass(frozen=True)
+class Program:
+    """A command program (see the module docstring)."""
+
+    name: str
+    segments: tuple[Segment, ...]
+    accel: float = 1.0  # ramp rate of the speed command [m/s^2]
+    description: str = field(default="", compare=False)
+
+    @property
+    def duration(self) -> float:
+        return float(sum(s.duration for s in self.segments))
+
+    def commands(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Commanded speed [m/s] and radius [m] at times ``t`` [s] (arrays (N,), increasing)."""
+        t = np.asarray(t, float)
+        starts = np.cumsum([0.0] + [s.duration for s in self.segments])
+        idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.segments) - 1)
+        radius = np.array([s.radius for s in self.segments])[idx]
+        target = np.array([s.speed for s in self.segments])[idx]
+        # speed ramp: integrate the rate-limited command exactly on the segment boundaries
+        v = np.empty_like(t)
+        v_start = np.empty(len(self.segments))
+        cur = 0.0
+        for k, s in enumerate(self.segments):
+            v_start[k] = cur
+            cur = _ramp(cur, s.speed, self.accel, s.duration)
+        dt = t - starts[idx]
+        v0 = v_start[idx]
+        step = np.minimum(np.abs(target - v0), self.accel * dt)
+        v = v0 + np.sign(target - v0) * step
+        return v, radius
+
+
+def _ramp(v0: float, target: float, accel: float, dt: float) -> float:
+    return v0 + math.copysign(min(abs(target - v0), accel * dt), target - v0)
+
+
+def random_program(
+    duration: float = 90.0,
+    seed: int = 0,
+    speed_min: float = 0.2,
+    speed_max: float = 0.6,
+    radius_min: float = 0.6,
+    radius_max: float = 20.0,
+    accel: float = 1.0,
+    name: str = "random",
+) -> Program:
+    """Random circles (log-uniform |radius| in [radius_min, radius_max], either direction)
+    and straight runs at random speeds, 3-8 s each, starting and ending at rest."""
+    rng = np.random.default_rng(seed)
+    segs: list[Segment] = []
+    total = 0.0
+    end = duration - 2.0
+    while total < end:
+        d = float(min(rng.uniform(3.0, 8.0), end - total))
+        if d < 1.0:
+            break
+        v = float(np.round(rng.uniform(speed_min, speed_max), 2))
+        if rng.uniform() < 0.25:
+            rad = math.inf
+        else:
+            rad = float(np.round(math.exp(rng.uniform(math.log(radius_min), math.log(radius_max))), 2))
+            rad *= 1 if rng.uniform() < 0.5 else -1
+        segs.append(Segment(d, v, rad))
+        total += d
+    segs.append(Segment(duration - total, 0.0, math.inf))
+    return Program(name, tuple(segs), accel, f"random circles and straights, seed {seed}")
+
+
+def _programs_dir() -> Path:
+    return Path(str(resources.files("skidsteer.scenarios").joinpath("programs")))
+
+
+def available_programs() -> list[str]:
+    d = _programs_dir()
+    return sorted(p.stem for p in d.glob("*.toml")) if d.is_dir() else []
+
+
+def _num(path: Any, key: str, v: Any, lo: float = -math.inf, hi: float = math.inf, finite: bool = True) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise InputError(f"{path}: field {key!r} must be a number, got {v!r}")
+    x = float(v)
+    if math.isnan(x) or (finite and not math.isfinite(x)) or not (lo <= x <= hi):
+        raise InputError(f"{path}: field {key!r} = {v!r} is outside [{lo:g}, {hi:g}]")
+    return x
+
+
+def program_from_dict(data: Mapping[str, Any], where: str = "program", seed: int | None = None) -> Program:
+    name = str(data.get("name", where))
+    accel = _num(where, "accel", data.get("accel", 1.0), 1e-6, 100.0)
+    if "random" in data:
+        r = data["random"]
+        if not isinstance(r, Mapping):
+            raise InputError(f"{where}: field 'random' must be a table")
+        kw = {k: _num(where, f"random.{k}", r[k], 0.0) for k in ("duration", "speed_min", "speed_max", "radius_min", "radius_max") if k in r}
+        s = int(seed if seed is not None else r.get("seed", 0))
+        return random_program(seed=s, accel=accel, name=name, **kw)
+    segs_raw = data.get("segments")
+    if not isinstance(segs_raw, list) or not segs_raw:
+        raise InputError(f"{where}: needs a non-empty 'segments' list or a [random] table")
+    segs = []
+    for k, s in enumerate(segs_raw):
+        if not isinstance(s, Mapping):
+            raise InputError(f"{where}: segments[{k}] must be a table")
+        for key in ("duration", "speed"):
+            if key not in s:
+                raise InputError(f"{where}: segments[{k}] has no {key!r}")
+        rad = s.get("radius", math.inf)
+        if isinstance(rad, str) and rad.lower() in ("inf", "straight"):
+            rad = math.inf
+        radv = _num(where, f"segments[{k}].radius", rad, finite=False)
+        if radv == 0:
+            raise InputError(f"{where}: segments[{k}].radius = 0 (a point turn) is not a (v, radius) command")
+        segs.append(Segment(_num(where, f"segments[{k}].duration", s["duration"], 1e-3), _num(where, f"segments[{k}].speed", s["speed"], -5.0, 5.0), radv))
+    return Program(name, tuple(segs), accel, str(data.get("description", "")))
+
+
+def program(name_or_path: str | Path, seed: int | None = None) -> Program:
+    """An embedded program by name (``fig18``, ``straight``, ``mixed``, ...) or a TOML file.
+    ``seed`` overrides a random program's seed."""
+    p = Path(name_or_path)
+    if not (p.suffix == ".toml" or p.exists()):
+        cand = _programs_dir() / f"{name_or_path}.toml"
+        if not cand.exists():
+            raise InputError(f"unknown program {str(name_or_path)!r}; known: {', '.join(available_programs())} (or a TOML file)")
+        p = cand
+    if not p.exists():
+        raise InputError(f"{p}: no such file")
+    try:
+        with open(p, "rb") as fh:
+            data = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as e:
+        raise InputError(f"{p}: not valid TOML: {e}") from None
+    return program_from_dict(data, str(p), seed)
+
+
+__all__ = ["Segment", "Program", "random_program", "program", "program_from_dict", "available_programs"]

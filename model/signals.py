@@ -1,0 +1,143 @@
+"""Smoothing and differentiating measured wheel speeds (the derivative filter of ``compare``).
+
+Wheel accelerations of a real log come from noisy, often quantised speeds (the Husky's are
+steps of 1/127 m/s at 6.5 Hz). Finite differences of such a signal are mostly quantisation
+noise, so ``smooth_derivative`` uses a **local polynomial (Savitzky-Golay) fit on the actual
+sample times**: at every sample a polynomial of degree ``order`` is fitted by least squares
+to the samples within the window around it, and its value and slope there are the smoothed
+speed and the acceleration. On uniform samples this is exactly the Savitzky-Golay filter; it
+also copes with jittered time stamps. Windows never cross a segment boundary (a dropped run
+of rows or a time gap); near an end the window is shifted inside the segment (as
+``scipy.signal.savgol_filter(mode="interp")``). A segment shorter than the window gives no
+estimate: those samples are *excluded*, and counted.
+
+The window is ``max(window_s, min_points samples)``: 0.1 s or 5 samples by default, which is
+5 samples (0.1 s) at 50 Hz and 5 samples (0.62 s) on the Husky's 6.5 Hz logs. A quadratic through 5
+points leaves a derivative noise of ``q / (sqrt(12) dt sqrt(10))`` for quantisation step
+``q``: about 0.03 rad/s^2 on the Husky, well under the 1-6 rad/s^2 of its manoeuvres.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class DerivativeFilter:
+    """Local polynomial smoothing/differentiation settings.
+
+    Attributes
+    ----------
+    window_s : float
+        Window length [s] (at least ``min_points`` samples are used regardless).
+    order : int
+        Polynomial degree (2: quadratic).
+    min_points : int
+        Smallest window in samples (odd).
+    """
+
+    window_s: float = 0.1
+    order: int = 2
+    min_points: int = 5
+
+    def points(self, dt: float) -> int:
+        """Window length in samples (odd) at sample time ``dt`` [s]."""
+        n = max(self.min_points, int(round(self.window_s / dt)) if dt > 0 else self.min_points)
+        n = max(n, self.order + 2)
+        return n if n % 2 == 1 else n + 1
+
+    def describe(self, dt: float) -> str:
+        n = self.points(dt)
+        return (f"local degree-{self.order} polynomial (Savitzky-Golay) fit over {n} samples "
+                f"({n * dt:.3g} s at {1 / dt:.3g} Hz)")
+
+
+@dataclass(frozen=True)
+class Smoothed:
+    """Result of ``smooth_derivative``: arrays (N,); ``valid`` is False where the segment is
+    shorter than the window (no estimate)."""
+
+    y: np.ndarray
+    dy: np.ndarray
+    valid: np.ndarray
+    window: int
+
+
+def _local_fit(t: np.ndarray, y: np.ndarray, n: int, order: int) -> tuple[np.ndarray, np.ndarray]:
+    """Value and slope of the local polynomial fit at each sample of one segment (len >= n)."""
+    N = t.size
+    half = n // 2
+    # window start for every sample, shifted inside the segment near its ends
+    start = np.clip(np.arange(N) - half, 0, N - n)
+    idx = start[:, None] + np.arange(n)[None, :]  # (N, n)
+    tc = t[idx] - t[:, None]  # times relative to the evaluation sample
+    scale = max(float(np.median(np.abs(np.diff(t)))) * half, 1e-12)
+    x = tc / scale
+    V = x[:, :, None] ** np.arange(order + 1)[None, None, :]  # (N, n, p+1)
+    A = np.einsum("nki,nkj->nij", V, V)
+    b = np.einsum("nki,nk->ni", V, y[idx])
+    c = np.linalg.solve(A, b[..., None])[..., 0]
+    return c[:, 0], c[:, 1] / scale
+
+
+def smooth_derivative(
+    t: np.ndarray, y: np.ndarray, segments: Sequence[tuple[int, int]], filt: DerivativeFilter = DerivativeFilter()
+) -> Smoothed:
+    """Smoothed signal and its time derivative by local polynomial fits within segments.
+
+    Parameters
+    ----------
+    t : ndarray (N,)
+        Sample times [s], increasing.
+    y : ndarray (N,)
+        Signal (e.g. wheel speed [rad/s]).
+    segments : sequence of (start, stop)
+        Contiguous index ranges; windows never cross their boundaries.
+    filt : DerivativeFilter
+
+    Returns
+    -------
+    Smoothed
+        ``y`` smoothed, ``dy`` [unit of y per s], ``valid`` mask, window in samples.
+    """
+    t = np.asarray(t, float)
+    y = np.asarray(y, float)
+    ys = np.full_like(y, np.nan)
+    dys = np.full_like(y, np.nan)
+    valid = np.zeros(y.size, bool)
+    dt = float(np.median(np.diff(t))) if t.size > 1 else math.nan
+    n = filt.points(dt)
+    for a, b in segments:
+        if b - a < n:
+            continue
+        ys[a:b], dys[a:b] = _local_fit(t[a:b], y[a:b], n, filt.order)
+        valid[a:b] = True
+    return Smoothed(ys, dys, valid, n)
+
+
+def quantum(y: np.ndarray, tol: float = 0.01) -> float:
+    """The grid step of a quantised signal (``nan`` when it is not on a grid).
+
+    The step is the median difference between neighbouring distinct values, accepted when
+    every such difference is a whole number of steps within ``tol`` of a step (which allows
+    the rounding of a file's decimals) and the signal takes few distinct values."""
+    y = np.asarray(y, float)
+    y = y[np.isfinite(y)]
+    v = np.unique(y)
+    if v.size < 3 or v.size > 0.5 * y.size:
+        return math.nan
+    d = np.diff(v)
+    q = float(np.median(d))
+    if q <= 0:
+        return math.nan
+    k = d / q
+    if np.all(np.round(k) >= 1) and np.max(np.abs(k - np.round(k))) < tol:
+        return float(np.mean(d[np.round(k) == 1]))
+    return math.nan
+
+
+__all__ = ["DerivativeFilter", "Smoothed", "smooth_derivative", "quantum"]

@@ -1,0 +1,569 @@
+"""Closed-loop simulation of the skid-steered vehicle: commanded (v, radius) over time ->
+per-side PI(D) wheel-speed loops on the drive voltage, saturated by the drive's voltage and
+power limits -> the motors (quasi-static electrics, eqs 27, 36) -> the dynamics (eq 26) ->
+wheel speeds, currents, voltages and pose (eq 3).
+
+Model of one step (fixed step ``dt``, 1 kHz by default like the chapter's controller):
+
+* controller: ``U = kp e + ki integral(e) + kd de/dt`` per side, ``e = omega_cmd - omega``,
+  computed from the state at the start of the step and held over it (a sampled controller);
+  anti-windup by conditional integration (the integral stops while the output is clipped
+  and the error would push it further);
+* drive: ``|U| <= U_max`` and ``U i <= P_max``; with ``i = (U - E)/R_e`` the admissible
+  voltages are ``(E - sqrt(E^2 + 4 R_e P_max))/2 <= U <= (E + sqrt(E^2 + 4 R_e P_max))/2``;
+  effects that change what the drive sees (``electrical`` hooks) are handled by solving for
+  the motor torque whose reported voltage equals the drive's output (the hooks are affine
+  in the torque between kinks; evaluated at two torques per step);
+* motor torque ``tau = K_T gear eta i`` (eq 36) at the wheel;
+* mechanics: ``M domega = tau - tau_Res - dtau_effects`` with the sliding friction from a
+  per-patch table over the direction of the wheel-speed vector (exact in structure, see
+  ``skidsteer.model.fastpath``), integrated by a linearly implicit Euler step in the
+  friction (the friction torque is rate-independent, so its stiffness grows as 1/|omega|
+  near rest);
+* static friction: a wheel at rest stays at rest while the torque needed to hold it is below
+  its breakaway (rolling-resistance) torque, and a wheel whose speed would change sign in a
+  step stops at zero first (Karnopp's stick-slip treatment; no regularisation of sign);
+* pose: exact integration of eq (3) over each step.
+"""
+
+from __future__ import annotations
+
+import math
+from bisect import bisect_right
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from .dynamics import EVEN_LOADS, Loads, mass_matrix, patch_area
+from .effect_api import StepContext
+from .effects import apply_electrical, combined_loads, extra_torques
+from .errors import InputError
+from .friction import DEFAULT_QUADRATURE, Quadrature, sliding_friction_side
+from .kinematics import commanded_wheel_speeds
+from .params import G, Terrain, Vehicle
+from .programs import Program
+
+
+# ---------------------------------------------------------------------------------------
+# Configuration
+
+
+@dataclass(frozen=True)
+class Controller:
+    """Per-side wheel-speed loop on the drive voltage: gains in V/(rad/s), V/rad, V s/rad."""
+
+    kp: float = 4.0
+    ki: float = 40.0
+    kd: float = 0.0
+
+    def __post_init__(self) -> None:
+        for k in ("kp", "ki", "kd"):
+            v = getattr(self, k)
+            if not (math.isfinite(v) and v >= 0):
+                raise InputError(f"controller gain {k} = {v} must be finite and >= 0")
+
+
+@dataclass(frozen=True)
+class Ground:
+    """Ground height ``h(x, y)`` [m]: a Gaussian hill plus a planar ramp. ``pitch`` is the
+    grade along the heading, ``atan(grad h . (cos heading, sin heading))``, nose-up positive."""
+
+    hill_height: float = 0.0  # [m]
+    hill_x: float = 0.0
+    hill_y: float = 3.0
+    hill_sigma: float = 2.0  # [m]
+    ramp_x: float = 0.0  # slope dh/dx [1]
+    ramp_y: float = 0.0
+
+    @property
+    def flat(self) -> bool:
+        return self.hill_height == 0.0 and self.ramp_x == 0.0 and self.ramp_y == 0.0
+
+    def pitch(self, x: float, y: float, heading: float) -> float:
+        if self.flat:
+            return 0.0
+        dx, dy = x - self.hill_x, y - self.hill_y
+        s2 = self.hill_sigma**2
+        g = self.hill_height * math.exp(-(dx * dx + dy * dy) / (2 * s2))
+        gx = -g * dx / s2 + self.ramp_x
+        gy = -g * dy / s2 + self.ramp_y
+        return math.atan(gx * math.cos(heading) + gy * math.sin(heading))
+
+
+#: the hilly ground used when the ``grade`` effect is switched on without a ground of its own
+HILLY = Ground(hill_height=0.4, hill_x=1.5, hill_y=2.0, hill_sigma=2.0, ramp_x=0.04, ramp_y=0.02)
+
+
+# ---------------------------------------------------------------------------------------
+# Friction table
+
+
+@dataclass(frozen=True)
+class _Table:
+    theta: list  # nodes in [-pi, pi]
+    # sliding friction torque r*F per unit pressure [N m / Pa] of each patch:
+    fl: list  # left front
+    rl: list  # left rear
+    fr: list  # right front
+    rr: list  # right rear
+
+
+_BREAKS = np.linspace(-math.pi, math.pi, 9)
+
+
+@lru_cache(maxsize=16)
+def _friction_table(vehicle: Vehicle, terrain: Terrain, nodes: int = 400, quadrature: Quadrature = DEFAULT_QUADRATURE) -> _Table:
+    th = []
+    for a, b in zip(_BREAKS[:-1], _BREAKS[1:]):
+        u = (1 - np.cos(np.linspace(0.0, math.pi, nodes))) / 2
+        th.append(a + (b - a) * u[:-1])
+    theta = np.append(np.concatenate(th), math.pi)
+    wl, wr = np.cos(theta), np.sin(theta)
+    geo = dict(r=vehicle.r, B=vehicle.B, b=vehicle.b, L=vehicle.L, C=vehicle.C, alpha=terrain.alpha, mu=terrain.mu, K=terrain.K, quadrature=quadrature)
+    out = []
+    for side in (-1, 1):
+        for pf, pr in ((1.0, 0.0), (0.0, 1.0)):
+            out.append((vehicle.r * sliding_friction_side(wl, wr, side, p_front=pf, p_rear=pr, **geo)).tolist())
+    return _Table(theta.tolist(), *out)
+
+
+def friction_table_error(vehicle: Vehicle, terrain: Terrain, n: int = 2000, seed: int = 0) -> float:
+    """Largest error [N m] of the tabulated sliding friction against the exact integral, on
+    random directions between the nodes (even loads)."""
+    from .dynamics import resistance_torques
+
+    tab = _friction_table(vehicle, terrain)
+    rng = np.random.default_rng(seed)
+    th = rng.uniform(-math.pi, math.pi, n)
+    wl, wr = np.cos(th), np.sin(th)
+    el, er = resistance_torques(wl, wr, vehicle, terrain)
+    roll = vehicle.r * terrain.c_rr * vehicle.m * G / 2
+    el, er = el - roll * np.sign(wl), er - roll * np.sign(wr)
+    p = 0.25 * vehicle.m * G / patch_area(vehicle)
+    err = 0.0
+    for k in range(n):
+        j, f = _locate(tab.theta, float(th[k]))
+        Fl = p * (_lerp(tab.fl, j, f) + _lerp(tab.rl, j, f))
+        Fr = p * (_lerp(tab.fr, j, f) + _lerp(tab.rr, j, f))
+        err = max(err, abs(Fl - el[k]), abs(Fr - er[k]))
+    return err
+
+
+def _locate(nodes: list, th: float) -> tuple[int, float]:
+    j = bisect_right(nodes, th) - 1
+    if j < 0:
+        j = 0
+    elif j >= len(nodes) - 1:
+        j = len(nodes) - 2
+    return j, (th - nodes[j]) / (nodes[j + 1] - nodes[j])
+
+
+def _lerp(vals: list, j: int, f: float) -> float:
+    return vals[j] + f * (vals[j + 1] - vals[j])
+
+
+# ---------------------------------------------------------------------------------------
+# Result
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """A closed-loop run sampled at the log rate; arrays (N,), SI units.
+
+    ``i_*``, ``u_*`` are what the drive reports (after any effect's ``electrical`` hook);
+    ``tau_*`` the motor torque at the wheel; ``P_* = u_* i_*``; ``sat_*`` True where that
+    side's drive was at its voltage or power limit (``sat_power_*``, ``sat_voltage_*``).
+    ``energy`` holds step-rate integrals over the run [J] for bookkeeping.
+    """
+
+    status: str
+    t: np.ndarray
+    cmd_v: np.ndarray
+    cmd_radius: np.ndarray
+    cmd_omega_l: np.ndarray
+    cmd_omega_r: np.ndarray
+    omega_l: np.ndarray
+    omega_r: np.ndarray
+    domega_l: np.ndarray
+    domega_r: np.ndarray
+    tau_l: np.ndarray
+    tau_r: np.ndarray
+    i_l: np.ndarray
+    i_r: np.ndarray
+    u_l: np.ndarray
+    u_r: np.ndarray
+    P_l: np.ndarray
+    P_r: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray
+    pitch: np.ndarray
+    sat_l: np.ndarray
+    sat_r: np.ndarray
+    sat_power_l: np.ndarray
+    sat_power_r: np.ndarray
+    sat_voltage_l: np.ndarray
+    sat_voltage_r: np.ndarray
+    energy: dict = field(default_factory=dict)
+    vehicle: Vehicle | None = field(default=None, repr=False)
+    terrain: Terrain | None = field(default=None, repr=False)
+    program: Program | None = field(default=None, repr=False)
+    effects: tuple = field(default=(), repr=False)
+    values: dict = field(default_factory=dict, repr=False)
+    dt: float = 1e-3
+    messages: tuple = ()
+
+    def summary(self) -> dict[str, Any]:
+        def stats(a):
+            return {"mean": float(np.mean(a)), "max": float(np.max(a)), "min": float(np.min(a))}
+
+        return {
+            "status": self.status,
+            "duration_s": float(self.t[-1] - self.t[0]) if self.t.size else 0.0,
+            "samples": int(self.t.size),
+            "rate_hz": float(1.0 / np.median(np.diff(self.t))) if self.t.size > 1 else math.nan,
+            "step_s": self.dt,
+            "saturated_fraction": {"left": float(np.mean(self.sat_l)), "right": float(np.mean(self.sat_r))},
+            "power_saturated_fraction": {"left": float(np.mean(self.sat_power_l)), "right": float(np.mean(self.sat_power_r))},
+            "P_l": stats(self.P_l),
+            "P_r": stats(self.P_r),
+            "distance_m": float(np.sum(np.hypot(np.diff(self.x), np.diff(self.y)))),
+            "energy_J": dict(self.energy),
+            "messages": list(self.messages),
+        }
+
+
+# ---------------------------------------------------------------------------------------
+# Simulation
+
+
+def simulate(
+    vehicle: Vehicle,
+    terrain: Terrain,
+    program: Program,
+    *,
+    effects: Sequence[Any] = (),
+    values: Mapping[str, float] | None = None,
+    controller: Controller = Controller(),
+    dt: float = 1e-3,
+    rate_hz: float = 50.0,
+    ground: Ground | None = None,
+    duration: float | None = None,
+) -> SimResult:
+    """Run ``program`` in closed loop.
+
+    Parameters
+    ----------
+    vehicle, terrain : the chapter's parameters of the plant.
+    program : Program
+        Commanded speed and radius over time.
+    effects : sequence of effects
+        Effects acting in the plant (``skidsteer.model.effects``).
+    values : mapping
+        Values of the effects' parameters (default: each parameter's ``value``).
+    controller : Controller
+        PI(D) gains of each side's speed loop.
+    dt : float
+        Integration and control step [s] (1 ms: the chapter's 1 kHz controller).
+    rate_hz : float
+        Output (log) rate [Hz]; ``1/rate_hz`` must be a multiple of ``dt``.
+    ground : Ground, optional
+        Ground shape (pitch along the path); the hilly ``HILLY`` when the ``grade`` effect
+        is on and no ground is given, else flat.
+    """
+    if not (dt > 0 and math.isfinite(dt)):
+        raise InputError(f"step dt = {dt} must be positive")
+    n_sub = int(round(1.0 / (rate_hz * dt)))
+    if n_sub < 1 or abs(n_sub * dt * rate_hz - 1.0) > 1e-9:
+        raise InputError(f"log rate {rate_hz} Hz is not a whole number of {dt} s steps")
+    effects = tuple(effects)
+    vals: dict[str, float] = {}
+    for e in effects:
+        for k, p in e.params.items():
+            vals[k] = float(p.value)
+    vals.update(values or {})
+    if ground is None:
+        ground = HILLY if any(e.name == "grade" for e in effects) else Ground()
+    T = program.duration if duration is None else float(duration)
+    n_steps = int(round(T / dt))
+    t_steps = np.arange(n_steps + 1) * dt
+    v_cmd, r_cmd = program.commands(t_steps)
+    wl_cmd_a, wr_cmd_a = commanded_wheel_speeds(v_cmd, r_cmd, vehicle.r, vehicle.B)
+    wl_cmd_a, wr_cmd_a = wl_cmd_a.tolist(), wr_cmd_a.tolist()
+
+    tab = _friction_table(vehicle, terrain)
+    M = mass_matrix(vehicle, terrain.alpha)
+    m11, m12, m22 = float(M[0, 0]), float(M[0, 1]), float(M[1, 1])
+    r, B, alpha = vehicle.r, vehicle.B, terrain.alpha
+    Kc = vehicle.motor_constant
+    Ke = vehicle.K_T * vehicle.gear
+    Re = vehicle.R_e
+    Umax, Pmax = vehicle.U_max, vehicle.P_max
+    weight = vehicle.m * G
+    p_unit = weight / patch_area(vehicle)  # pressure [Pa] per unit load fraction of a patch
+    roll_unit = r * terrain.c_rr * weight  # rolling torque [N m] per unit side load fraction
+    kp, ki, kd = controller.kp, controller.ki, controller.kd
+
+    has_torques = any(hasattr(e, "torques") for e in effects)
+    has_loads = any(hasattr(e, "loads") for e in effects)
+    elec = [e for e in effects if hasattr(e, "electrical")]
+    stateful = [e for e in effects if hasattr(e, "advance")]
+    memory: dict[str, float] = {}
+    extra = {"memory": memory}
+
+    # state
+    wl = wr = 0.0
+    Il = Ir = 0.0
+    el_prev = er_prev = 0.0
+    x = y = h = 0.0
+    dwl = dwr = 0.0
+    tau_l_prev = tau_r_prev = 0.0
+    E_elec = E_mech = E_cu = W_motor = W_res = 0.0
+    KE0 = 0.0
+    n_out = n_steps // n_sub + 1
+    rec = np.zeros((n_out, 23))
+    messages: list[str] = []
+    loads = EVEN_LOADS
+
+    for k in range(n_steps + 1):
+        t = k * dt
+        pitch = ground.pitch(x, y, h)
+        cl, cr = wl_cmd_a[k], wr_cmd_a[k]
+        # --- controller (sampled, held over the step)
+        e_l, e_r = cl - wl, cr - wr
+        U_pi_l = kp * e_l + ki * Il + (kd * (e_l - el_prev) / dt if k else 0.0)
+        U_pi_r = kp * e_r + ki * Ir + (kd * (e_r - er_prev) / dt if k else 0.0)
+        el_prev, er_prev = e_l, e_r
+        # --- context for the effects at this instant
+        ctx = None
+        if effects:
+            ctx = StepContext(t=t, omega_l=wl, omega_r=wr, domega_l=dwl, domega_r=dwr, pitch=pitch, vehicle=vehicle, terrain=terrain, extra=extra)
+        # --- drive: map torque -> reported (i, U), affine per side
+        El, Er = Ke * wl, Ke * wr
+        if elec:
+            ctx2 = StepContext(
+                t=np.array([t, t]), omega_l=np.array([wl, wl]), omega_r=np.array([wr, wr]), domega_l=np.array([dwl, dwl]),
+                domega_r=np.array([dwr, dwr]), pitch=np.array([pitch, pitch]), vehicle=vehicle, terrain=terrain, extra=extra,
+            )
+            tl_a = np.array([tau_l_prev, tau_l_prev + 1.0])
+            tr_a = np.array([tau_r_prev, tau_r_prev + 1.0])
+            il_m, ir_m = tl_a / Kc, tr_a / Kc
+            il_o, ir_o, ul_o, ur_o = apply_electrical(elec, ctx2, vals, il_m, ir_m, El + Re * il_m, Er + Re * ir_m)
+            il_o, ir_o, ul_o, ur_o = (np.broadcast_to(np.asarray(a, float), (2,)) for a in (il_o, ir_o, ul_o, ur_o))
+            affl = (float(ul_o[0] - tau_l_prev * (ul_o[1] - ul_o[0])), float(ul_o[1] - ul_o[0]), float(il_o[0] - tau_l_prev * (il_o[1] - il_o[0])), float(il_o[1] - il_o[0]))
+            affr = (float(ur_o[0] - tau_r_prev * (ur_o[1] - ur_o[0])), float(ur_o[1] - ur_o[0]), float(ir_o[0] - tau_r_prev * (ir_o[1] - ir_o[0])), float(ir_o[1] - ir_o[0]))
+        else:
+            affl = (El, Re / Kc, 0.0, 1.0 / Kc)
+            affr = (Er, Re / Kc, 0.0, 1.0 / Kc)
+        tau_l, sat_v_l, sat_p_l = _drive(U_pi_l, affl, Umax, Pmax)
+        tau_r, sat_v_r, sat_p_r = _drive(U_pi_r, affr, Umax, Pmax)
+        # conditional integration (anti-windup)
+        sl, sr = sat_v_l or sat_p_l, sat_v_r or sat_p_r
+        if not (sl and e_l * (U_pi_l - (affl[0] + affl[1] * tau_l)) > 0):
+            Il += e_l * dt
+        if not (sr and e_r * (U_pi_r - (affr[0] + affr[1] * tau_r)) > 0):
+            Ir += e_r * dt
+        i_l = affl[2] + affl[3] * tau_l
+        i_r = affr[2] + affr[3] * tau_r
+        u_l = affl[0] + affl[1] * tau_l
+        u_r = affr[0] + affr[1] * tau_r
+        tau_l_prev, tau_r_prev = tau_l, tau_r
+
+        # --- resistance
+        if has_loads:
+            loads = combined_loads(effects, ctx, vals)
+        lfl, lrl, lfr, lrr = (float(loads.front_left), float(loads.rear_left), float(loads.front_right), float(loads.rear_right))
+        dtl = dtr = 0.0
+        if has_torques:
+            a, b = extra_torques(effects, ctx, vals)
+            dtl, dtr = float(a), float(b)
+        # sliding friction at the direction of motion (none when both wheels are at rest)
+        moving = wl != 0.0 or wr != 0.0
+        Fl = Fr = 0.0
+        J11 = J12 = J21 = J22 = 0.0
+        if moving:
+            th = math.atan2(wr, wl)
+            j, f = _locate(tab.theta, th)
+            Fl = p_unit * (lfl * _lerp(tab.fl, j, f) + lrl * _lerp(tab.rl, j, f))
+            Fr = p_unit * (lfr * _lerp(tab.fr, j, f) + lrr * _lerp(tab.rr, j, f))
+            if wl != 0.0 and wr != 0.0:
+                dth = tab.theta[j + 1] - tab.theta[j]
+                sFl = p_unit * (lfl * (tab.fl[j + 1] - tab.fl[j]) + lrl * (tab.rl[j + 1] - tab.rl[j])) / dth
+                sFr = p_unit * (lfr * (tab.fr[j + 1] - tab.fr[j]) + lrr * (tab.rr[j + 1] - tab.rr[j])) / dth
+                q = wl * wl + wr * wr
+                J11, J12 = -sFl * wr / q, sFl * wl / q
+                J21, J22 = -sFr * wr / q, sFr * wl / q
+        Rl_mag = roll_unit * (lfl + lrl)
+        Rr_mag = roll_unit * (lfr + lrr)
+        # net torque without rolling resistance
+        nl = tau_l - Fl - dtl
+        nr = tau_r - Fr - dtr
+        dwl, dwr, rl_t, rr_t = _accelerations(wl, wr, nl, nr, Rl_mag, Rr_mag, m11, m12, m22)
+
+        # --- record (at the log rate), before the state advances
+        if k % n_sub == 0:
+            rec[k // n_sub] = (t, cl, cr, wl, wr, dwl, dwr, tau_l, tau_r, i_l, i_r, u_l, u_r, x, y, h, pitch, sl, sr, sat_p_l, sat_p_r, sat_v_l, sat_v_r)
+        if k == n_steps:
+            break
+
+        # --- energy bookkeeping over the step (rectangle rule at the step's start)
+        E_elec += (u_l * i_l + u_r * i_r) * dt
+        E_mech += (tau_l * wl + tau_r * wr) / vehicle.eta * dt
+        E_cu += Re * (i_l * i_l + i_r * i_r) * dt
+
+        # --- advance: linearly implicit in the friction, then the stick-slip rule
+        wl_old, wr_old = wl, wr
+        if moving and wl != 0.0 and wr != 0.0:
+            a11, a12, a21, a22 = m11 + dt * J11, m12 + dt * J12, m12 + dt * J21, m22 + dt * J22
+            bl = dt * (m11 * dwl + m12 * dwr)  # = dt * net torque
+            br = dt * (m12 * dwl + m22 * dwr)
+            det = a11 * a22 - a12 * a21
+            dl = (a22 * bl - a12 * br) / det
+            dr = (-a21 * bl + a11 * br) / det
+        else:
+            dl, dr = dt * dwl, dt * dwr
+        wl_new, wr_new = wl + dl, wr + dr
+        # a wheel whose speed changes sign within the step stops at zero (static friction
+        # decides next step whether it breaks away)
+        if wl != 0.0 and wl_new * wl < 0.0:
+            wl_new = 0.0
+        if wr != 0.0 and wr_new * wr < 0.0:
+            wr_new = 0.0
+        wl, wr = wl_new, wr_new
+        # work of the motors and of the resistances over the step (trapezoid in speed)
+        wml, wmr = 0.5 * (wl_old + wl), 0.5 * (wr_old + wr)
+        W_motor += (tau_l * wml + tau_r * wmr) * dt
+        W_res += ((Fl + dtl + rl_t) * wml + (Fr + dtr + rr_t) * wmr) * dt
+        # pose: exact arc of eq (3) over the step with the mean speeds
+        v = r * (wml + wmr) / 2.0
+        yaw = r * (wmr - wml) / (alpha * B)
+        dh = yaw * dt
+        if abs(dh) < 1e-12:
+            x += v * dt * math.cos(h)
+            y += v * dt * math.sin(h)
+        else:
+            rad = v / yaw
+            x += rad * (math.sin(h + dh) - math.sin(h))
+            y -= rad * (math.cos(h + dh) - math.cos(h))
+        h += dh
+        for e in stateful:
+            e.advance(memory, dt, vals, vehicle, i_l, i_r)
+        if not (math.isfinite(wl) and math.isfinite(wr)):
+            messages.append(f"the state diverged at t = {t:.3f} s")
+            rec = rec[: k // n_sub + 1]
+            break
+
+    KE = 0.5 * (m11 * wl * wl + 2 * m12 * wl * wr + m22 * wr * wr) - KE0
+    energy = {"electrical": E_elec, "mechanical": E_mech, "copper": E_cu, "motor_work": W_motor, "resistance_work": W_res, "kinetic_final": KE}
+    R = rec.T
+    status = "diverged" if messages else "ok"
+    return SimResult(
+        status=status,
+        t=R[0],
+        cmd_v=program.commands(R[0])[0],
+        cmd_radius=program.commands(R[0])[1],
+        cmd_omega_l=R[1],
+        cmd_omega_r=R[2],
+        omega_l=R[3],
+        omega_r=R[4],
+        domega_l=R[5],
+        domega_r=R[6],
+        tau_l=R[7],
+        tau_r=R[8],
+        i_l=R[9],
+        i_r=R[10],
+        u_l=R[11],
+        u_r=R[12],
+        P_l=R[11] * R[9],
+        P_r=R[12] * R[10],
+        x=R[13],
+        y=R[14],
+        heading=R[15],
+        pitch=R[16],
+        sat_l=R[17] > 0.5,
+        sat_r=R[18] > 0.5,
+        sat_power_l=R[19] > 0.5,
+        sat_power_r=R[20] > 0.5,
+        sat_voltage_l=R[21] > 0.5,
+        sat_voltage_r=R[22] > 0.5,
+        energy=energy,
+        vehicle=vehicle,
+        terrain=terrain,
+        program=program,
+        effects=effects,
+        values=vals,
+        dt=dt,
+        messages=tuple(messages),
+    )
+
+
+def _drive(U_cmd: float, aff: tuple[float, float, float, float], Umax: float, Pmax: float) -> tuple[float, bool, bool]:
+    """The motor torque [N m] the drive delivers for a voltage command, with its limits.
+
+    ``aff = (a_u, b_u, a_i, b_i)``: reported voltage ``a_u + b_u tau`` and current
+    ``a_i + b_i tau`` as functions of the torque. Returns (tau, voltage-limited, power-limited).
+    """
+    a_u, b_u, a_i, b_i = aff
+    tau = (U_cmd - a_u) / b_u
+    sat_v = sat_p = False
+    if math.isfinite(Umax):
+        t_hi, t_lo = (Umax - a_u) / b_u, (-Umax - a_u) / b_u
+        if tau > t_hi:
+            tau, sat_v = t_hi, True
+        elif tau < t_lo:
+            tau, sat_v = t_lo, True
+    if math.isfinite(Pmax):
+        # P(tau) = (a_u + b_u tau)(a_i + b_i tau) <= Pmax: a convex quadratic in tau
+        A = b_u * b_i
+        Bq = a_u * b_i + a_i * b_u
+        Cq = a_u * a_i - Pmax
+        if (a_u + b_u * tau) * (a_i + b_i * tau) > Pmax and A > 0:
+            disc = math.sqrt(max(Bq * Bq - 4 * A * Cq, 0.0))
+            lo, hi = (-Bq - disc) / (2 * A), (-Bq + disc) / (2 * A)
+            tau = min(max(tau, lo), hi)
+            sat_p, sat_v = True, False
+    return tau, sat_v, sat_p
+
+
+def _accelerations(wl: float, wr: float, nl: float, nr: float, Rl: float, Rr: float, m11: float, m12: float, m22: float):
+    """Wheel accelerations under net torques ``nl``, ``nr`` (without rolling resistance) and
+    rolling resistance of breakaway magnitude ``Rl``, ``Rr``; a wheel at rest sticks while
+    the holding torque is within its breakaway torque. Returns (dwl, dwr, roll_l, roll_r)
+    with the rolling (or static) torque that acts."""
+    det = m11 * m22 - m12 * m12
+    stuck_l, stuck_r = wl == 0.0, wr == 0.0
+    # rolling resistance of a moving wheel opposes its rotation
+    rl = math.copysign(Rl, wl) if not stuck_l else 0.0
+    rr = math.copysign(Rr, wr) if not stuck_r else 0.0
+    for _ in range(3):
+        if stuck_l and stuck_r:
+            # holding torques = the net drive torques
+            if abs(nl) <= Rl and abs(nr) <= Rr:
+                return 0.0, 0.0, nl, nr
+            if abs(nl) > Rl:
+                stuck_l, rl = False, math.copysign(Rl, nl)
+            if abs(nr) > Rr:
+                stuck_r, rr = False, math.copysign(Rr, nr)
+            continue
+        if stuck_l:
+            dwr = (nr - rr) / m22
+            hold = nl - m12 * dwr  # static torque the ground must supply to keep omega_l = 0
+            if abs(hold) <= Rl:
+                return 0.0, dwr, hold, rr
+            stuck_l, rl = False, math.copysign(Rl, hold)
+            continue
+        if stuck_r:
+            dwl = (nl - rl) / m11
+            hold = nr - m12 * dwl
+            if abs(hold) <= Rr:
+                return dwl, 0.0, rl, hold
+            stuck_r, rr = False, math.copysign(Rr, hold)
+            continue
+        break
+    bl, br = nl - rl, nr - rr
+    return (m22 * bl - m12 * br) / det, (-m12 * bl + m11 * br) / det, rl, rr
+
+
+__all__ = ["Controller", "Ground", "HILLY", "SimResult", "simulate", "friction_table_error"]

@@ -1,0 +1,78 @@
+"""One source of truth: numpy and CasADi evaluate the same functions; the fast path."""
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from skidsteer.model import power as pw
+from skidsteer.model.dynamics import inverse_dynamics, resistance_torques
+from skidsteer.model.fastpath import FastModel
+from skidsteer.model.steady import steady_state
+
+
+@pytest.fixture(scope="module")
+def casadi_model(p3at, vinyl):
+    wl, wr, al, ar, th = (ca.SX.sym(n) for n in ("wl", "wr", "al", "ar", "th"))
+    tl, tr = inverse_dynamics(wl, wr, al, ar, p3at, vinyl, pitch=th)
+    Pl, Pr = pw.motor_power(tl, wl, p3at), pw.motor_power(tr, wr, p3at)
+    cl, cr = resistance_torques(wl, wr, p3at, vinyl, law="coulomb")
+    return ca.Function("m", [wl, wr, al, ar, th], [tl, tr, Pl, Pr, cl, cr])
+
+
+@settings(max_examples=80, deadline=None)
+@given(wl=st.floats(-9, 9), wr=st.floats(-9, 9), al=st.floats(-3, 3), ar=st.floats(-3, 3), th=st.floats(-0.4, 0.4))
+def test_numpy_and_casadi_agree(p3at, vinyl, casadi_model, wl, wr, al, ar, th):
+    out = [float(x) for x in casadi_model(wl, wr, al, ar, th)]
+    tl, tr = inverse_dynamics(np.array([wl]), np.array([wr]), al, ar, p3at, vinyl, pitch=th)
+    cl, cr = resistance_torques(np.array([wl]), np.array([wr]), p3at, vinyl, law="coulomb")
+    ref = [tl[0], tr[0], pw.motor_power(tl, wl, p3at)[0], pw.motor_power(tr, wr, p3at)[0], cl[0], cr[0]]
+    for a, b in zip(out, ref):
+        assert a == pytest.approx(b, rel=1e-9, abs=1e-9)
+
+
+def test_casadi_gradient_matches_finite_differences(p3at, vinyl, casadi_model):
+    wl, wr = ca.SX.sym("wl"), ca.SX.sym("wr")
+    tl, tr = resistance_torques(wl, wr, p3at, vinyl)
+    J = ca.Function("J", [wl, wr], [ca.jacobian(ca.vertcat(tl, tr), ca.vertcat(wl, wr))])
+    x = np.array([2.0, 5.0])
+    h = 1e-6
+    f = lambda z: np.array(resistance_torques(z[:1], z[1:], p3at, vinyl)).ravel()
+    fd = np.column_stack([(f(x + h * e) - f(x - h * e)) / (2 * h) for e in np.eye(2)])
+    assert np.array(J(*x)) == pytest.approx(fd, rel=1e-5, abs=1e-7)
+
+
+@pytest.fixture(scope="module")
+def fast(p3at, vinyl):
+    return FastModel.build(p3at, vinyl)
+
+
+def test_fast_path_within_half_a_percent_over_the_envelope(p3at, vinyl, fast):
+    assert fast.max_rel_error < 5e-3
+    # independent check on a fresh grid: all radii both ways, reversing, point turns, grades
+    rc = np.concatenate([10 ** np.linspace(-1.5, 5, 200), -(10 ** np.linspace(-1.5, 5, 200))])
+    v = np.linspace(-0.93, 0.93, 7)
+    V, RC, TH = np.meshgrid(v[v != 0], rc, [-0.2, 0.0, 0.25], indexing="ij")
+    exact = steady_state(p3at, vinyl, V.ravel(), RC.ravel(), pitch=TH.ravel())
+    arc = fast.arc(V.ravel(), 1 / RC.ravel(), TH.ravel())
+    scale = 0.01 * np.max(np.abs(exact.right.tau))
+    for e, f in ((exact.left, (arc.tau_l, arc.i_l, arc.P_l)), (exact.right, (arc.tau_r, arc.i_r, arc.P_r))):
+        assert np.max(np.abs(f[0] - e.tau) / np.maximum(np.abs(e.tau), scale)) < 5e-3
+    assert np.max(np.abs(arc.P_r - exact.right.P)) < 0.01  # W
+
+
+def test_fast_scalar_call_equals_vector_call(fast):
+    for v, k, th in [(0.7, 1 / 1.2, 0.0), (0.3, -2.0, 0.1), (0.5, 0.0, -0.05), (-0.4, 0.7, 0.0), (0.0, 0.0, 0.0)]:
+        s = fast.arc_scalar(v, k, th)
+        a = fast.arc(v, k, th)
+        assert s == pytest.approx((a.P_l, a.P_r, a.i_l, a.i_r, a.u_l, a.u_r), rel=1e-12, abs=1e-12)
+
+
+def test_fast_path_coulomb_and_straight_line(p3at, vinyl):
+    fc = FastModel.build(p3at, vinyl, law="coulomb")
+    assert fc.max_rel_error < 1e-9
+    w = np.array([3.0])
+    assert fc.resistance(w, w)[0][0] == pytest.approx(resistance_torques(w, w, p3at, vinyl)[0][0], rel=1e-12)

@@ -1,0 +1,179 @@
+"""The shear-displacement integral against physics: the chapter's own formulas evaluated
+independently, symmetries, limits (straight line, large radius, wheel at rest, reversing),
+Coulomb's radius independence and quadrature convergence."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.integrate import dblquad
+
+from skidsteer.model.dynamics import patch_area, resistance_torques
+from skidsteer.model.friction import DEFAULT_QUADRATURE, FINE_QUADRATURE, Quadrature, sliding_friction_side
+from skidsteer.model.kinematics import commanded_wheel_speeds
+from skidsteer.model.params import G
+
+
+def _side(wl, wr, side, veh, ter, law="exponential", q=DEFAULT_QUADRATURE):
+    p = veh.m * G / 4 / patch_area(veh)
+    return sliding_friction_side(
+        np.atleast_1d(wl), np.atleast_1d(wr), side, r=veh.r, B=veh.B, b=veh.b, L=veh.L, C=veh.C,
+        alpha=ter.alpha, mu=ter.mu, K=ter.K, p_front=p, p_rear=p, law=law, quadrature=q,
+    )
+
+
+def chapter_friction(wl, wr, side, veh, ter):
+    """Eqs (10)-(19), (22) exactly as printed (explicit R, arctan angles), by adaptive
+    cubature: an evaluation independent of the project's closed form and quadrature."""
+    r, B, alpha, L, C, b = veh.r, veh.B, ter.alpha, veh.L, veh.C, veh.b
+    vy = r * (wl + wr) / 2
+    phidot = r * (wr - wl) / (alpha * B)
+    R = vy / phidot
+    w = wr if side > 0 else wl
+    off = B / 2 if side > 0 else -B / 2  # the right wheels sit at R + B/2, the left at R - B/2
+    p = veh.m * G / 4 / patch_area(veh)
+
+    def stress(x, y, front):
+        rho = R + off + x
+        ye = L / 2 if front else -C / 2
+        phi = (ye - y) * phidot / (r * w)
+        jX = rho * (math.cos(phi) - 1) - y * math.sin(phi)  # (14), (17)
+        jY = rho * math.sin(phi) - ye + y * math.cos(phi)  # (15), (18)
+        j = math.hypot(jX, jY)
+        vx_s = -y * phidot  # (11)
+        vy_s = rho * phidot - r * w
+        gamma = math.pi + math.atan(vy_s / vx_s) if front else math.atan(vy_s / vx_s)  # (12), (16)
+        return p * ter.mu * (1 - math.exp(-j / ter.K)) * math.sin(math.pi + gamma)
+
+    front = dblquad(lambda x, y: stress(x, y, True), C / 2, L / 2, -b / 2, b / 2, epsabs=1e-9, epsrel=1e-7)[0]
+    rear = dblquad(lambda x, y: stress(x, y, False), -L / 2, -C / 2, -b / 2, b / 2, epsabs=1e-9, epsrel=1e-7)[0]
+    return front + rear
+
+
+@pytest.mark.parametrize("rc", [0.6, 1.0, 3.0, 12.0, 100.0])
+def test_matches_the_chapter_equations_evaluated_independently(p3at, vinyl, rc):
+    wl, wr = commanded_wheel_speeds(0.3, rc, p3at.r, p3at.B)
+    for side in (-1, 1):
+        ref = chapter_friction(wl, wr, side, p3at, vinyl)
+        ours = _side(wl, wr, side, p3at, vinyl, q=FINE_QUADRATURE)[0]
+        assert ours == pytest.approx(ref, rel=2e-4, abs=1e-6)
+        # and the default rule is within 0.1 % of it
+        assert _side(wl, wr, side, p3at, vinyl)[0] == pytest.approx(ref, rel=1e-3, abs=1e-3 * abs(ref) + 1e-6)
+
+
+def test_signs_outer_resists_inner_is_dragged(p3at, vinyl):
+    wl, wr = commanded_wheel_speeds(0.2, 2.0, p3at.r, p3at.B)  # CCW: left inner, right outer
+    assert _side(wl, wr, +1, p3at, vinyl)[0] > 0  # outer tread slips back: friction resists
+    assert _side(wl, wr, -1, p3at, vinyl)[0] < 0  # inner tread skids forward: friction drives
+
+
+@settings(max_examples=60, deadline=None)
+@given(v=st.floats(0.01, 1.0), rc=st.floats(0.01, 1e5), pitch=st.floats(-0.4, 0.4), law=st.sampled_from(["exponential", "coulomb"]))
+def test_mirror_symmetry_cw_equals_ccw_with_sides_swapped(p3at, vinyl, v, rc, pitch, law):
+    wl, wr = commanded_wheel_speeds(v, rc, p3at.r, p3at.B)
+    ccw = resistance_torques(np.array([wl]), np.array([wr]), p3at, vinyl, pitch=pitch, law=law)
+    cw = resistance_torques(np.array([wr]), np.array([wl]), p3at, vinyl, pitch=pitch, law=law)
+    assert cw[0][0] == pytest.approx(ccw[1][0], rel=1e-12, abs=1e-12)
+    assert cw[1][0] == pytest.approx(ccw[0][0], rel=1e-12, abs=1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(wl=st.floats(-10, 10), wr=st.floats(-10, 10))
+def test_driving_backwards_reverses_every_torque(p3at, vinyl, wl, wr):
+    # (omega_l, omega_r) -> (-omega_l, -omega_r): the front and rear patches swap roles
+    f = resistance_torques(np.array([wl]), np.array([wr]), p3at, vinyl)
+    b = resistance_torques(np.array([-wl]), np.array([-wr]), p3at, vinyl)
+    assert b[0][0] == pytest.approx(-f[0][0], rel=1e-9, abs=1e-12)
+    assert b[1][0] == pytest.approx(-f[1][0], rel=1e-9, abs=1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(wl=st.floats(-10, 10), wr=st.floats(-10, 10), lam=st.floats(0.01, 100))
+def test_friction_depends_on_radius_not_speed(p3at, vinyl, wl, wr, lam):
+    if abs(wl) + abs(wr) < 1e-3:
+        return
+    for side in (-1, 1):
+        a = _side(wl, wr, side, p3at, vinyl)[0]
+        b = _side(lam * wl, lam * wr, side, p3at, vinyl)[0]
+        assert b == pytest.approx(a, rel=1e-9, abs=1e-12)
+
+
+def test_straight_line_has_no_sliding_friction(p3at, vinyl):
+    for w in (0.5, 3.0, -2.0):
+        for law in ("exponential", "coulomb"):
+            assert _side(w, w, 1, p3at, vinyl, law)[0] == 0.0
+            assert _side(w, w, -1, p3at, vinyl, law)[0] == 0.0
+    # only rolling resistance remains, opposing the motion
+    tl, tr = resistance_torques(np.array([2.0]), np.array([2.0]), p3at, vinyl)
+    assert tl[0] == tr[0] == pytest.approx(p3at.r * vinyl.c_rr * p3at.m * G / 2, rel=1e-12)
+
+
+def test_large_radius_limit_without_loss_of_digits(p3at, vinyl):
+    # Near straight motion F is linear in the wheel-speed difference (the curvature): F/delta
+    # must converge to a constant, to the last digits, down to differences where the chapter's
+    # R*(cos(phi) - 1) would have cancelled to nothing. delta = 2**-k keeps the inputs exact.
+    k = np.arange(10, 50, 5)
+    delta = 2.0 ** -k
+    wl, wr = np.ones_like(delta), 1.0 + delta  # R = alpha*B/2*(2 + delta)/delta, up to ~1e15 m
+    for side in (-1, 1):
+        slope = _side(wl, wr, side, p3at, vinyl) / delta
+        assert np.all(np.isfinite(slope)) and abs(slope[-1]) > 0
+        # O(delta) linearisation error from k = 25 on; beyond k = 35 agreement to 1e-9
+        assert slope[3:] == pytest.approx(np.full(slope.size - 3, slope[-1]), rel=1e-6)
+        assert slope[5:] == pytest.approx(np.full(slope.size - 5, slope[-1]), rel=1e-9)
+    # the inner and outer sides are equal and opposite in that limit
+    a = _side(wl, wr, 1, p3at, vinyl)[-1]
+    b = _side(wl, wr, -1, p3at, vinyl)[-1]
+    assert a == pytest.approx(-b, rel=1e-9)
+
+
+def test_coulomb_torque_is_independent_of_radius(p3at, vinyl):
+    radii = 10.0 ** np.linspace(-0.6, 8, 50)
+    wl, wr = commanded_wheel_speeds(0.2, radii, p3at.r, p3at.B)
+    tl, tr = resistance_torques(wl, wr, p3at, vinyl, law="coulomb")
+    # whenever the inner wheel turns forward (r_c > B/2) the sliding direction field is fixed
+    assert np.ptp(tl) < 1e-9 and np.ptp(tr) < 1e-9
+    # and the exponential law tends to Coulomb as the shear displacement grows (K -> 0)
+    from dataclasses import replace
+
+    stiff = replace(vinyl, K=1e-9)
+    el, er = resistance_torques(wl[:5], wr[:5], p3at, stiff)
+    assert el == pytest.approx(tl[:5], rel=1e-4)
+    assert er == pytest.approx(tr[:5], rel=1e-4)
+
+
+def test_wheel_at_rest_is_fully_developed_and_continuous(p3at, vinyl):
+    # inner wheel at rest: r_c = B/2 exactly; its treads never leave the patch
+    wl, wr = 0.0, 5.0
+    at_rest = _side(wl, wr, -1, p3at, vinyl)[0]
+    coulomb = _side(wl, wr, -1, p3at, vinyl, "coulomb")[0]
+    assert at_rest == pytest.approx(coulomb, rel=1e-12)
+    # approaching rest from either side gives the same limit
+    for eps in (1e-4, -1e-4):
+        assert _side(eps, wr, -1, p3at, vinyl)[0] == pytest.approx(at_rest, rel=2e-3)
+    # both wheels at rest: no sliding, no friction (static friction is not determined)
+    assert _side(0.0, 0.0, 1, p3at, vinyl)[0] == 0.0
+
+
+def test_point_turn_is_antisymmetric(p3at, vinyl):
+    tl, tr = resistance_torques(np.array([-3.0]), np.array([3.0]), p3at, vinyl)
+    assert tl[0] == pytest.approx(-tr[0], rel=1e-12)
+    assert tr[0] > 0
+
+
+def test_quadrature_converges_over_the_envelope(p3at, vinyl):
+    rc = np.concatenate([10 ** np.linspace(-2, 5, 300), -(10 ** np.linspace(-2, 5, 300)), [0.0]])
+    v = np.where(rc == 0, 0.0, 0.5)
+    wl, wr = commanded_wheel_speeds(v, np.where(rc == 0, np.inf, rc), p3at.r, p3at.B)
+    wl = np.append(wl, [-2.0, 0.0, 1.0])
+    wr = np.append(wr, [2.0, 3.0, -0.5])
+    finer = resistance_torques(wl, wr, p3at, vinyl, quadrature=Quadrature(nx=20, ny=320))
+    fine = resistance_torques(wl, wr, p3at, vinyl, quadrature=FINE_QUADRATURE)
+    default = resistance_torques(wl, wr, p3at, vinyl)
+    scale = max(np.max(np.abs(finer[0])), np.max(np.abs(finer[1])))
+    for k in (0, 1):
+        floor = 0.05 * scale  # relative error, except near the inner torque's zero crossing
+        assert np.max(np.abs(fine[k] - finer[k]) / np.maximum(np.abs(finer[k]), floor)) < 1e-4
+        assert np.max(np.abs(default[k] - finer[k]) / np.maximum(np.abs(finer[k]), floor)) < 1e-3
