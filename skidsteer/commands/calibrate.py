@@ -1,0 +1,42 @@
+"""`skidsteer calibrate`: fit unpublished parameters to the chapter's characteristic numbers."""
+
+from __future__ import annotations
+
+import argparse
+
+from skidsteer.model.chapter import DEFAULT_FREE, calibrate
+from skidsteer.model.errors import InputError
+
+from ._common import add_model_arguments, emit, load_model
+
+NAME = "calibrate"
+HELP = "fit unpublished vehicle/terrain parameters (default mu,K,c_rr) to the chapter's published characteristics"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_model_arguments(p)
+    p.add_argument("--free", default="mu,K,c_rr", help=f"comma-separated parameters to fit (default mu,K,c_rr; any of {','.join(DEFAULT_FREE)},b)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def run(args: argparse.Namespace) -> int:
+    vehicle, terrain = load_model(args)
+    free = [f.strip() for f in args.free.split(",") if f.strip()]
+    allowed = set(DEFAULT_FREE) | {"b"}
+    bad = [f for f in free if f not in allowed]
+    if bad or not free:
+        raise InputError(f"--free: {', '.join(bad) or '(empty)'} cannot be calibrated to the chapter's numbers; choose from {', '.join(sorted(allowed))}")
+    bounds = {k: DEFAULT_FREE.get(k, (0.05, 0.25)) for k in free}
+    cal = calibrate(vehicle, terrain, bounds)
+    report = cal.to_dict() | {"vehicle": vehicle.name, "terrain": terrain.name, "free": free}
+
+    def text() -> str:
+        lines = [f"calibration of {', '.join(free)} for {vehicle.name} on {terrain.name} to the chapter's numbers", cal.fit.report(), ""]
+        lines.append(f"{'quantity':44s} {'chapter':>8s} {'before':>9s} {'after':>9s} {'residual':>9s}")
+        for b, a, res in zip(cal.before.comparison(), cal.after.comparison(), cal.fit.residuals):
+            lines.append(f"{a['quantity']:44s} {a['published']:8.3g} {b['model']:9.4g} {a['model']:9.4g} {res:+9.3f}  {'ok' if a['within'] else 'MISSED'}")
+        lines.append("(residual = error / published tolerance: |residual| <= 1 meets the target)")
+        return "\n".join(lines)
+
+    emit(args, report, text)
+    return 0
