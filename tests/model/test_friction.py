@@ -177,3 +177,31 @@ def test_quadrature_converges_over_the_envelope(p3at, vinyl):
         floor = 0.05 * scale  # relative error, except near the inner torque's zero crossing
         assert np.max(np.abs(fine[k] - finer[k]) / np.maximum(np.abs(finer[k]), floor)) < 1e-4
         assert np.max(np.abs(default[k] - finer[k]) / np.maximum(np.abs(finer[k]), floor)) < 1e-3
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    mu=st.floats(0.05, 1.2),
+    K=st.floats(1e-4, 0.05),
+    dalpha=st.floats(0.01, 2.0),
+    v=st.floats(0.05, 1.0),
+    rc=st.floats(0.05, 1e4),
+    sign=st.sampled_from([-1.0, 1.0]),
+)
+def test_terrain_properties_bounded_by_coulomb_and_monotone_in_K(p3at, vinyl, mu, K, dalpha, v, rc, sign):
+    from dataclasses import replace
+
+    # with each tread ICR outside its patch (alpha > 1 + b/B) the sliding direction has one
+    # sign over a patch, so the developing shear stress can never exceed Coulomb's p*mu
+    ter = replace(vinyl, mu=mu, K=K, alpha=1.0 + p3at.b / p3at.B + dalpha)
+    wl, wr = commanded_wheel_speeds(v, sign * rc, p3at.r, p3at.B)
+    for side in (-1, 1):
+        exp_ = _side(wl, wr, side, p3at, ter)[0]
+        coul = _side(wl, wr, side, p3at, ter, "coulomb")[0]
+        assert abs(exp_) <= abs(coul) * (1 + 1e-12) + 1e-12
+        assert exp_ * coul >= 0  # same direction
+        # a stiffer shear response (smaller K) develops more friction
+        softer = _side(wl, wr, side, p3at, replace(ter, K=2 * K))[0]
+        assert abs(softer) <= abs(exp_) * (1 + 1e-12) + 1e-12
+        # friction scales with mu exactly
+        assert _side(wl, wr, side, p3at, replace(ter, mu=2 * mu))[0] == pytest.approx(2 * exp_, rel=1e-12, abs=1e-14)

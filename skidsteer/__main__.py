@@ -1,0 +1,5 @@
+import sys
+
+from skidsteer.cli import main
+
+sys.exit(main())

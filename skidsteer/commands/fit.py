@@ -1,0 +1,112 @@
+"""`skidsteer fit`: calibrate chosen parameters by least squares over measurement logs.
+
+Minimises the one-step current residuals over the training logs; reports standard errors
+and correlations from the Jacobian, warns about parameters at a bound or poorly identified,
+scores the fitted model on held-out logs, and writes a parameter file that `compare`,
+`diagnose`, `check`, `plan` and `profile` accept through `--params`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+from skidsteer.model import params as P
+from skidsteer.model.errors import InputError
+from skidsteer.model.logfit import DEFAULT_FREE, LogFitResult, fit_logs, split_holdout, write_params_file
+
+from ._common import Progress, emit, out_dir, use_agg
+from .compare import _fmt, add_log_model_arguments, effects_and_values, filter_from, models_for, plot_comparison, read_log_meta
+from skidsteer.model.logs import read_log
+
+NAME = "fit"
+HELP = "calibrate parameters (mu, K, c_rr, alpha, effects' ...) by least squares over logs, with a held-out score"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("logs", nargs="+", metavar="LOG", help="measurement log(s) of one vehicle on one terrain")
+    add_log_model_arguments(p)
+    p.add_argument("--free", default=",".join(DEFAULT_FREE), help=f"parameters to fit, comma-separated: the chapter's symbols (mu, K, c_rr, alpha, m, I, b, L, C, R_e, K_T, eta, ...) and effects' parameters or effect names (default {','.join(DEFAULT_FREE)})")
+    p.add_argument("--holdout", type=int, default=None, help="how many of the last logs (in the order given) are held out and only scored (default: a third, at least one, when 2 or more logs are given; 0 for none)")
+    p.add_argument("--max-nfev", type=int, default=200, help="largest number of model evaluations of the least-squares solver (default 200)")
+    p.add_argument("--out", default=None, help="write the fitted parameters to this TOML file (for --params)")
+    p.add_argument("--plots", default=None, help="directory for PNG plots of the fitted model on every log")
+    p.add_argument("--json", action="store_true", help="print one JSON object for machines instead of text")
+
+
+def run(args: argparse.Namespace) -> int:
+    filt, v_still = filter_from(args)
+    if args.max_nfev is not None and args.max_nfev < 1:
+        raise InputError(f"--max-nfev {args.max_nfev}: must be at least 1")
+    free = [s.strip() for s in str(args.free).split(",") if s.strip()]
+    if not free:
+        raise InputError("--free: no parameter named")
+    effects, vals = effects_and_values(args)
+    # one vehicle and one terrain for all logs
+    metas = [read_log_meta(p) for p in args.logs]
+    if not args.terrain:
+        names = sorted({m.get("terrain", "") for m in metas} - {""})
+        if len(names) > 1:
+            raise InputError(f"the logs are on different terrains ({', '.join(names)}): fit one terrain at a time, or pass --terrain")
+    if not args.vehicle:
+        names = sorted({m.get("vehicle", "") for m in metas} - {""})
+        if len(names) > 1:
+            raise InputError(f"the logs are of different vehicles ({', '.join(names)}): fit one vehicle at a time, or pass --vehicle")
+    vehicle, terrain = models_for(args, metas[0], args.logs[0])
+    logs = [read_log(p, vehicle=vehicle) for p in args.logs]
+    train, held = split_holdout(logs, args.holdout)
+    prog = Progress("fit", args.max_nfev * (1 + len(free)))
+    res = fit_logs(train, vehicle, terrain, free, effects, vals, held_out=held, filt=filt, v_still=v_still, max_nfev=args.max_nfev, progress=prog)
+    prog.done()
+    written = None
+    if args.out:
+        written = write_params_file(args.out, res, train_files=[L.path for L in train], held_out_files=[L.path for L in held])
+    plots: list[str] = []
+    if args.plots:
+        d = out_dir(argparse.Namespace(out=args.plots))
+        use_agg()
+        for c in res.train + res.held_out:
+            plots += plot_comparison(c, d)
+    report = res.to_dict() | {
+        "command": "fit",
+        "vehicle": res.vehicle.name,
+        "terrain": res.terrain.name,
+        "train_files": [L.path for L in train],
+        "held_out_files": [L.path for L in held],
+        "params_file": written,
+        "plots": plots,
+        "parameters": P.parameters_dict(res.vehicle, res.terrain),
+    }
+    emit(args, report, lambda: _text(res, written, plots))
+    return 0
+
+
+def _run_line(c: Any) -> str:
+    ch = c.channels
+    return (f"    {c.log.name:28s} i_l {_fmt(ch['i_l'].fit_pct):>6s} %  i_r {_fmt(ch['i_r'].fit_pct):>6s} %  "
+            f"charge error {_fmt(c.charge_error_pct, '+.1f'):>6s} %  ({int(c.one_step.mask.sum())} samples)")
+
+
+def _text(res: LogFitResult, written: str | None, plots: list[str]) -> str:
+    lines = [f"fit of {', '.join(res.free)} for {res.vehicle.name} on {res.terrain.name}"
+             + (f" with effects {', '.join(e.name for e in res.effects)}" if res.effects else "")
+             + " (one-step current residuals)"]
+    lines.append(res.fit.report())
+    for k, n in res.exclusions.items():
+        lines.append(f"  training samples {k}: {n}")
+    s = res.summary()
+    lines.append(f"  one-step current fit over the training logs: {_fmt(s['initial_train_current_fit_pct'])} % before, {_fmt(s['train_current_fit_pct'])} % after")
+    for c in res.train:
+        lines.append(_run_line(c))
+    if res.held_out:
+        lines.append(f"  held out (not used by the fit): current fit {_fmt(s['held_out_current_fit_pct'])} %")
+        for c in res.held_out:
+            lines.append(_run_line(c))
+    else:
+        lines.append("  no held-out logs (give two or more logs for a held-out score)")
+    if written:
+        lines.append(f"  wrote {written} (use with --params)")
+    for p in plots:
+        lines.append(f"  plot: {p}")
+    return "\n".join(lines)

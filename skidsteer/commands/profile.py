@@ -1,0 +1,181 @@
+"""skidsteer profile: the speed along a path that minimises time, energy, or a weighted sum,
+under each motor's power, current and voltage limits (CasADi + Ipopt)."""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import json
+import math
+from pathlib import Path as FsPath
+from typing import Any
+
+import numpy as np
+
+from skidsteer.model import params as P
+from skidsteer.model.errors import InputError
+
+from . import _common as C
+
+NAME = "profile"
+HELP = "optimal speed profile along a path (minimum time, minimum energy, weighted, deadline)"
+
+
+def add_path_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("path", metavar="PATHFILE|SCENARIO", help="`skidsteer plan --json` output, a CSV of x,y[,heading] waypoints, or a map scenario name (planned with `skidsteer plan`)")
+    p.add_argument("--nodes", type=int, default=None, help="number of nodes along the path (default: one per 5 cm, 50..400)")
+    p.add_argument("--v-start", type=float, default=0.0, help="speed at the start [m/s] (default 0)")
+    p.add_argument("--v-end", type=float, default=0.0, help="speed at the end [m/s] (default 0)")
+    p.add_argument("--accel-max", type=float, default=math.inf, help="linear acceleration bound [m/s^2] (default none: the motors limit it)")
+    p.add_argument("--decel-max", type=float, default=math.inf, help="linear deceleration bound [m/s^2] (default none)")
+    p.add_argument("--v-cap", type=float, default=math.inf, help="extra cap on the linear speed [m/s] (default: only the wheel-speed limit v_max)")
+    p.add_argument("--transition", type=float, default=None, help="curvature ramp between the plan's constant-curvature pieces [m] (default 0.2)")
+    p.add_argument("--smoothing", type=float, default=0.0, help="smoothing of a waypoint spline (scipy splprep s, m^2; default 0: interpolate)")
+    p.add_argument("--friction", choices=("exponential", "coulomb"), default="exponential", help="friction law (default exponential, eq 9)")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_path_arguments(p)
+    p.add_argument("--objective", choices=("time", "energy", "weighted"), default="time", help="what to minimise (default time); weighted: energy + TIME_COST x time")
+    p.add_argument("--deadline", type=float, default=None, help="upper bound on the total time [s] (with --objective energy: minimum energy under a deadline)")
+    p.add_argument("--time-cost", type=float, default=10.0, help="price of time for --objective weighted [J/s = W] (default 10)")
+    C.add_model_arguments(p)
+    C.add_output_arguments(p)
+
+
+def resolve_path(args: argparse.Namespace, terrain_name: str) -> Any:
+    """The path of the command's PATHFILE|SCENARIO argument."""
+    from skidsteer.planner import paths as pp
+
+    trans = pp.DEFAULT_TRANSITION_M if args.transition is None else args.transition
+    arg = args.path
+    fs = FsPath(arg)
+    if fs.exists():
+        if fs.is_dir():
+            raise InputError(f"{arg}: is a directory, not a path file")
+        return pp.load_path(fs, terrain=terrain_name, smoothing=args.smoothing, transition_m=trans)
+    maps = P.available("maps")
+    if arg in maps or fs.suffix == ".toml":
+        return _plan_scenario(arg, args, trans)
+    raise InputError(f"{arg}: no such path file, and not a map scenario (known: {', '.join(maps) or 'none yet'})")
+
+
+def _plan_scenario(name: str, args: argparse.Namespace, transition: float) -> Any:
+    """Plan a route through ``skidsteer plan NAME --json`` (its documented contract)."""
+    from skidsteer import cli
+    from skidsteer.planner import paths as pp
+
+    argv = ["plan", name, "--json", "--vehicle", args.vehicle, "--terrain", args.terrain]
+    out, err = io.StringIO(), io.StringIO()
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = cli.main(argv)
+    except SystemExit as e:  # argparse refused our arguments
+        code = int(e.code or 2)
+    if code == 1:
+        raise InputError(f"scenario {name}: `skidsteer plan` found no route")
+    if code != 0:
+        msg = err.getvalue().strip().splitlines()
+        raise InputError(f"scenario {name}: `skidsteer plan` failed: {msg[-1] if msg else f'exit {code}'}")
+    try:
+        data = json.loads(out.getvalue())
+    except json.JSONDecodeError:
+        raise InputError(f"scenario {name}: `skidsteer plan --json` did not print JSON") from None
+    return pp.from_plan(data, source=f"scenario {name} (skidsteer plan)", transition_m=transition)
+
+
+def problem_from_args(args: argparse.Namespace, objective: str | None = None, deadline: float | None = None) -> Any:
+    from skidsteer.planner import profile as pr
+
+    vehicle, terrain = C.load_model(args)
+    path = resolve_path(args, terrain.name)
+    terrains = {terrain.name: terrain}
+    return pr.ProfileProblem(
+        path=path,
+        vehicle=vehicle,
+        terrains=terrains,
+        objective=objective or getattr(args, "objective", "time"),
+        nodes=args.nodes,
+        deadline_s=deadline,
+        time_cost_W=getattr(args, "time_cost", 10.0),
+        v_start=args.v_start,
+        v_end=args.v_end,
+        accel_max=args.accel_max,
+        decel_max=args.decel_max,
+        v_cap=args.v_cap,
+        law=args.friction,
+    )
+
+
+def summary_text(res: Any) -> str:
+    lines = [f"objective: {res.objective}   status: {res.status}"]
+    if not res.success:
+        lines.append(res.message)
+        for v in res.violations:
+            lines.append(f"  {v.motor} {v.quantity}: required {v.required:.4g}, limit {v.limit:.4g}, at s = {v.at:.3f} m")
+        return "\n".join(lines)
+    pb = res.problem
+    lines.append(f"path: {pb.path.source if hasattr(pb.path, 'source') else 'grid'}  length {res.s[-1]:.3f} m, {res.n} nodes")
+    lines.append(f"total time   {res.total_time_s:.4f} s" + (f"   (minimum time {res.min_time_s:.4f} s)" if res.min_time_s and res.objective != "time" else ""))
+    if res.deadline_s is not None:
+        lines.append(f"deadline     {res.deadline_s:.4f} s")
+    lines.append(f"total energy {res.total_energy_J:.3f} J   ({res.total_energy_J / max(res.s[-1], 1e-12):.2f} J/m)")
+    ep = res.energy_parts
+    lines.append(
+        f"  = copper {ep['copper']:.2f} J + work against resistance {ep['resistance']:.2f} J + inertia {ep['inertia']:.2f} J"
+        f" + generated-and-discarded {ep['discarded_generation']:.2f} J"
+    )
+    lines.append(f"peak power   left {np.max(res.P_l):.2f} W, right {np.max(res.P_r):.2f} W (limit {pb.vehicle.P_max:g} W each)")
+    lines.append(f"solve time   {res.solve_time_s * 1e3:.1f} ms, {res.iterations} Ipopt iterations (model build {res.build_time_s * 1e3:.0f} ms, cached)")
+    if res.active:
+        lines.append("active limits:")
+        for a in res.active:
+            who = "" if a.motor == "both" else f"{a.motor}{' (' + a.role + ')' if a.role else ''} "
+            lines.append(f"  {who}{a.constraint:<12s} s = {a.s_from:.3f} .. {a.s_to:.3f} m")
+    if hasattr(pb.path, "notes") and pb.path.notes:
+        lines.append("notes: " + "; ".join(pb.path.notes))
+    return "\n".join(lines)
+
+
+def plot_profiles(results: list[Any], labels: list[str], path: FsPath) -> str:
+    C.use_agg()
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
+    veh = results[0].problem.vehicle
+    for res, lab in zip(results, labels):
+        axes[0].plot(res.s, res.v, label=lab)
+        for side, ax, name in (("l", axes[1], "left"), ("r", axes[2], "right")):
+            ax.plot(res.eval_s, res.arrays[f"P_{side}"], label=f"{lab}")
+        dt = res.arrays["dt"]
+        e = []
+        for side in ("l", "r"):
+            Pp = res.arrays[f"P_{side}"] if veh.recover_regen else np.maximum(res.arrays[f"P_{side}"], 0)
+            e.append(dt * (Pp[0::2] + Pp[1::2]) / 2)
+        axes[3].plot(res.s, np.concatenate([[0.0], np.cumsum(e[0] + e[1])]), label=lab)
+    nd = results[0].nodes
+    axes[0].plot(nd.s, np.minimum(nd.v_wheel_cap, 2 * np.max(results[0].v) + 0.1), "k:", lw=1, label="wheel-speed limit")
+    axes[0].set_ylabel("speed [m/s]")
+    for ax, name in ((axes[1], "left"), (axes[2], "right")):
+        ax.axhline(veh.P_max, color="r", ls="--", lw=1, label=f"limit {veh.P_max:g} W")
+        ax.set_ylabel(f"{name} motor power [W]")
+    axes[3].set_ylabel("cumulative energy [J]")
+    axes[3].set_xlabel("arc length s [m]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="best")
+    return C.savefig(fig, path)
+
+
+def run(args: argparse.Namespace) -> int:
+    from skidsteer.planner import profile as pr
+
+    pb = problem_from_args(args, deadline=args.deadline)
+    res = pr.solve_profile(pb)
+    report = res.to_dict()
+    d = C.out_dir(args)
+    if d is not None and res.success:
+        report["plots"] = [plot_profiles([res], [res.objective], d / f"profile_{res.objective}.png")]
+    C.emit(args, report, lambda: summary_text(res) + ("\nplots: " + ", ".join(report.get("plots", [])) if report.get("plots") else ""))
+    return 0 if res.success else 1
