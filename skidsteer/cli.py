@@ -26,7 +26,7 @@ class _Parser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     import skidsteer.commands as pkg
 
-    parser = _Parser(prog="skidsteer", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="skidsteer", description="skidsteer: energy and time costs for skid-steered wheeled robots (Yu, Collins & Chuy power model).")
     from skidsteer import __version__
 
     parser.add_argument("--version", action="version", version=f"skidsteer {__version__}")
@@ -35,7 +35,9 @@ def build_parser() -> argparse.ArgumentParser:
         if info.name.startswith("_"):
             continue
         mod = importlib.import_module(f"skidsteer.commands.{info.name}")
-        p = sub.add_parser(mod.NAME, help=mod.HELP, description=mod.HELP)
+        # argparse formats help strings with %: a literal "fit %" must not break --help
+        text = mod.HELP.replace("%", "%%")
+        p = sub.add_parser(mod.NAME, help=text, description=text)
         mod.add_arguments(p)
         p.set_defaults(_run=mod.run)
     return parser

@@ -1,0 +1,331 @@
+"""Curvature pieces and their physics: straight and circular pieces of known signed
+curvature, sampled along their length, with the terrain and grade under each sample; the
+speed each piece is planned at; and the route's energy, time and per-motor power by the
+model's fast path (for the planner's callbacks) or by the exact model (for the report).
+
+Geometry vs command. A piece's curvature is *geometric*: the path the vehicle's centre
+follows on the ground. The wheels are commanded the differential-drive curvature
+``alpha * kappa`` (chapter eq 3: the actual radius is ``alpha`` times the commanded one),
+with the ``alpha`` of the terrain under each sample.
+
+Speed. On a steady arc the wheel torques do not depend on the speed (friction is
+rate-independent), so each motor's current is fixed and its power ``P = a v + c`` is affine
+in the speed ``v``, with ``c = R_e i^2 >= 0`` (copper) and ``a v = tau omega/eta``
+(mechanical). Every limit is then an affine inequality in ``v``: per-motor power (and, when
+the vehicle recovers power, ``-P <= P_max``), voltage ``|K_T gear omega + R_e i| <= U_max``,
+current (speed-independent: infeasible at any speed or never binding), wheel speed, and the
+whole vehicle's ``sigma(P_l) + sigma(P_r) <= P_total_max``, which equals the three affine
+inequalities ``P_l, P_r, P_l + P_r <= P_total_max`` because
+``max(x, 0) + max(y, 0) = max(0, x, y, x + y)``. The feasible speeds of a sample are thus an
+interval ``[lo, hi]`` (empty: infeasible at any speed).
+
+Energy-optimal speed (derived, not assumed): the energy per metre of one motor is
+``sigma(a v + c)/v = max(a + c/v, 0)`` (or ``a + c/v`` with recovery), non-increasing in
+``v`` because ``c >= 0``. So the energy per metre of a piece is minimised by the highest
+feasible speed, the same speed the time objective wants; the objectives differ in the
+route and the radius they choose, not in the speed. ``tests/planner/test_arcs.py`` checks
+this against a brute-force minimisation with the exact model.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+
+from skidsteer.model import power as PW
+from skidsteer.model.fastpath import FastModel
+from skidsteer.model.limits import Violation, check_limits, roles_from_speeds
+from skidsteer.model.params import G, Vehicle
+from skidsteer.model.steady import steady_state
+
+from .maps import TerrainMap
+
+DEFAULT_DS_M = 0.1  # sample spacing along pieces [m]
+DEFAULT_CHUNK_M = 1.0  # longest stretch planned at one speed [m]
+DEFAULT_MARGIN = 0.02  # fraction of every limit kept in reserve by the planner
+MIN_SPEED = 0.05  # slowest speed a piece may be planned at [m/s]
+
+
+@dataclass(frozen=True)
+class Piece:
+    """A constant-curvature piece: start pose (x [m], y [m], heading [rad]), signed
+    geometric curvature [1/m] (left positive, 0 straight) and length [m]."""
+
+    start: tuple[float, float, float]
+    curvature: float
+    length_m: float
+
+    @property
+    def radius_m(self) -> float:
+        """Signed geometric radius [m] (``inf`` straight)."""
+        return math.inf if self.curvature == 0 else 1.0 / self.curvature
+
+    def end(self) -> tuple[float, float, float]:
+        from .dubins import propagate
+
+        return propagate(self.start, self.curvature, self.length_m)
+
+
+@dataclass
+class Samples:
+    """Midpoint samples of pieces, arrays of shape (N,)."""
+
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray
+    curvature: np.ndarray  # geometric [1/m]
+    ds: np.ndarray  # length each sample stands for [m]
+    s: np.ndarray  # arc length of the sample from the start of the first piece [m]
+    piece: np.ndarray  # index of the piece
+    chunk_starts: np.ndarray  # index of the first sample of each chunk
+    chunk_piece: np.ndarray  # piece of each chunk
+    end_x: np.ndarray = field(default_factory=lambda: np.zeros(0))  # piece end points
+    end_y: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+def sample_pieces(pieces: Sequence[Piece], ds: float = DEFAULT_DS_M, chunk_m: float = DEFAULT_CHUNK_M) -> Samples:
+    """Sample pieces at the midpoints of equal sub-intervals no longer than ``ds`` [m];
+    group consecutive samples of one piece into chunks no longer than ``chunk_m``."""
+    n_per = [max(1, math.ceil(p.length_m / ds - 1e-9)) for p in pieces]
+    chunks_per = [max(1, math.ceil(p.length_m / chunk_m - 1e-9)) for p in pieces]
+    # samples per chunk: split n_per as evenly as possible
+    xs, ys, hs, ks, dss, ss, pid, cstart, cpiece = [], [], [], [], [], [], [], [], []
+    s0 = 0.0
+    count = 0
+    for k, (p, n, nc) in enumerate(zip(pieces, n_per, chunks_per)):
+        nc = min(nc, n)
+        h = p.length_m / n
+        loc = (np.arange(n) + 0.5) * h
+        x0, y0, h0 = p.start
+        kap = p.curvature
+        hh = h0 + kap * loc
+        if abs(kap) < 1e-12:
+            xs.append(x0 + loc * math.cos(h0))
+            ys.append(y0 + loc * math.sin(h0))
+        else:
+            xs.append(x0 + (np.sin(hh) - math.sin(h0)) / kap)
+            ys.append(y0 - (np.cos(hh) - math.cos(h0)) / kap)
+        hs.append(hh)
+        ks.append(np.full(n, kap))
+        dss.append(np.full(n, h))
+        ss.append(s0 + loc)
+        pid.append(np.full(n, k))
+        bounds = np.linspace(0, n, nc + 1).round().astype(int)[:-1]
+        cstart.extend((count + bounds).tolist())
+        cpiece.extend([k] * nc)
+        count += n
+        s0 += p.length_m
+    ends = [p.end() for p in pieces]
+    return Samples(
+        np.concatenate(xs), np.concatenate(ys), np.concatenate(hs), np.concatenate(ks), np.concatenate(dss),
+        np.concatenate(ss), np.concatenate(pid), np.asarray(cstart, dtype=np.intp), np.asarray(cpiece, dtype=np.intp),
+        np.array([e[0] for e in ends]), np.array([e[1] for e in ends]),
+    )
+
+
+@dataclass(frozen=True)
+class SampleLines:
+    """Per-sample affine motor model ``P = a v + c`` etc. at unit speed (arrays (N,))."""
+
+    terrain: np.ndarray  # terrain index
+    pitch: np.ndarray  # [rad]
+    kappa_cmd: np.ndarray  # commanded curvature alpha*kappa [1/m]
+    w1_l: np.ndarray  # wheel speed per unit linear speed [rad/m]
+    w1_r: np.ndarray
+    tau_l: np.ndarray  # wheel torques [N m], speed independent
+    tau_r: np.ndarray
+    lo: np.ndarray  # feasible speeds [m/s] (lo > hi: infeasible at any speed)
+    hi: np.ndarray
+
+
+class ArcModel:
+    """The vehicle on one map: fast per-sample motor model and exact re-evaluation.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    tmap : TerrainMap
+    margin : float
+        Fraction of every limit the planner keeps in reserve (so that the exact
+        re-evaluation, at other sample points, stays within the limits).
+    """
+
+    def __init__(self, vehicle: Vehicle, tmap: TerrainMap, margin: float = DEFAULT_MARGIN) -> None:
+        self.vehicle = vehicle
+        self.map = tmap
+        self.margin = margin
+        self.fast = [FastModel.build(vehicle, t, check_points=0) for t in tmap.terrains]
+        self.alpha = np.array([t.alpha for t in tmap.terrains])
+
+    # ------------------------------------------------------------------ fast path
+    def lines(self, smp: Samples, margin: float | None = None) -> SampleLines:
+        veh = self.vehicle
+        m = self.margin if margin is None else margin
+        tid = self.map.terrain_index(smp.x, smp.y)
+        pitch = self.map.pitch(smp.x, smp.y, smp.heading)
+        kc = self.alpha[tid] * smp.curvature
+        w1l = (1.0 - kc * veh.B / 2.0) / veh.r
+        w1r = (1.0 + kc * veh.B / 2.0) / veh.r
+        if len(self.fast) == 1:
+            tl, tr = self.fast[0].resistance(w1l, w1r, pitch)
+        else:
+            tl = np.empty_like(w1l)
+            tr = np.empty_like(w1r)
+            for k in np.unique(tid):
+                sel = tid == k
+                tl[sel], tr[sel] = self.fast[k].resistance(w1l[sel], w1r[sel], pitch[sel])
+        g = veh.r * veh.m * G * np.sin(pitch) / 2.0
+        tl = tl + g
+        tr = tr + g
+        lo, hi = speed_interval(veh, w1l, w1r, tl, tr, 1.0 - m)
+        return SampleLines(tid, pitch, kc, w1l, w1r, tl, tr, lo, hi)
+
+    def energy_time(self, ln: SampleLines, v: np.ndarray, ds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Energy [J] (with sigma unless the vehicle recovers power) and time [s] of each
+        sample at speeds ``v`` [m/s], by the fast affine model."""
+        veh = self.vehicle
+        km = veh.motor_constant
+        il, ir = ln.tau_l / km, ln.tau_r / km
+        Pl = ln.tau_l * ln.w1_l * v / veh.eta + veh.R_e * il * il
+        Pr = ln.tau_r * ln.w1_r * v / veh.eta + veh.R_e * ir * ir
+        if not veh.recover_regen:
+            Pl = np.maximum(Pl, 0.0)
+            Pr = np.maximum(Pr, 0.0)
+        t = ds / v
+        return (Pl + Pr) * t, t
+
+    # ------------------------------------------------------------------ exact model
+    def exact(self, pieces: Sequence[Piece], speeds: Sequence[float], ds: float = 0.05, chunk_m: float = DEFAULT_CHUNK_M) -> "ExactEvaluation":
+        """Re-evaluate a route with the exact model (``steady_state``: the shear-displacement
+        integral, not the table), every ``ds`` metres, at the planned chunk speeds.
+
+        ``speeds`` has one entry per chunk of ``sample_pieces(pieces, chunk_m=chunk_m)``.
+        """
+        smp = sample_pieces(pieces, ds=ds, chunk_m=chunk_m)
+        n_chunks = len(smp.chunk_starts)
+        if len(speeds) != n_chunks:
+            raise ValueError(f"{len(speeds)} speeds for {n_chunks} chunks")
+        chunk_of = np.searchsorted(smp.chunk_starts, np.arange(len(smp.x)), side="right") - 1
+        v = np.asarray(speeds, float)[chunk_of]
+        tid = self.map.terrain_index(smp.x, smp.y)
+        pitch = self.map.pitch(smp.x, smp.y, smp.heading)
+        n = len(v)
+        Pl, Pr, il, ir, ul, ur, wl, wr = (np.empty(n) for _ in range(8))
+        viol: list[Violation] = []
+        for k in np.unique(tid):
+            sel = np.flatnonzero(tid == k)
+            terr = self.map.terrains[k]
+            rc = np.where(smp.curvature[sel] == 0, math.inf, 1.0 / (terr.alpha * np.where(smp.curvature[sel] == 0, 1.0, smp.curvature[sel])))
+            st = steady_state(self.vehicle, terr, v[sel], rc, pitch=pitch[sel])
+            Pl[sel], Pr[sel] = st.left.P, st.right.P
+            il[sel], ir[sel] = st.left.i, st.right.i
+            ul[sel], ur[sel] = st.left.U, st.right.U
+            wl[sel], wr[sel] = st.left.omega, st.right.omega
+            viol += check_limits(st.left, st.right, self.vehicle, at=smp.s[sel], roles=roles_from_speeds(st.left.omega, st.right.omega))
+        drawn = PW.total_power(Pl, Pr, self.vehicle)
+        dt = smp.ds / v
+        return ExactEvaluation(
+            s=smp.s, x=smp.x, y=smp.y, heading=smp.heading, curvature=smp.curvature, speed=v, terrain=tid, pitch=pitch,
+            P_l=Pl, P_r=Pr, i_l=il, i_r=ir, u_l=ul, u_r=ur, omega_l=wl, omega_r=wr,
+            energy_j=float(np.sum(drawn * dt)), time_s=float(np.sum(dt)), length_m=float(np.sum(smp.ds)),
+            chunk_energy_j=np.add.reduceat(drawn * dt, smp.chunk_starts), chunk_time_s=np.add.reduceat(dt, smp.chunk_starts),
+            violations=tuple(viol),
+        )
+
+
+def speed_interval(veh: Vehicle, w1l: np.ndarray, w1r: np.ndarray, tl: np.ndarray, tr: np.ndarray, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Feasible speeds [lo, hi] [m/s] per sample from the affine motor model (see module
+    docstring); limits multiplied by ``scale`` (< 1 keeps a reserve). lo > hi: infeasible at
+    any speed."""
+    km = veh.motor_constant
+    ke = veh.K_T * veh.gear
+    il, ir = tl / km, tr / km
+    lo = np.zeros_like(w1l)
+    hi = np.full_like(w1l, np.inf)
+
+    def affine(a: np.ndarray, c: np.ndarray, lim: float) -> None:
+        # a v + c <= lim, v >= 0
+        nonlocal lo, hi
+        if not math.isfinite(lim):
+            return
+        room = lim - c
+        with np.errstate(divide="ignore", invalid="ignore"):
+            bound = room / a
+        hi = np.where(a > 0, np.minimum(hi, bound), hi)
+        lo = np.where(a < 0, np.maximum(lo, bound), lo)
+        hi = np.where((a == 0) & (room < 0), -np.inf, hi)
+
+    P_lim = veh.P_max * scale
+    al, ar = tl * w1l / veh.eta, tr * w1r / veh.eta
+    cl, cr = veh.R_e * il * il, veh.R_e * ir * ir
+    affine(al, cl, P_lim)
+    affine(ar, cr, P_lim)
+    if veh.recover_regen:
+        affine(-al, -cl, P_lim)
+        affine(-ar, -cr, P_lim)
+    U = veh.U_max * scale
+    for w1, i in ((w1l, il), (w1r, ir)):
+        affine(ke * w1, veh.R_e * i, U)
+        affine(-ke * w1, -veh.R_e * i, U)
+    I = veh.i_max * scale
+    if math.isfinite(I):
+        hi = np.where((np.abs(il) > I) | (np.abs(ir) > I), -np.inf, hi)
+    W = veh.omega_max * scale
+    if math.isfinite(W):
+        hi = np.minimum(hi, W / np.maximum(np.maximum(np.abs(w1l), np.abs(w1r)), 1e-300))
+    T = veh.total_power_limit * scale
+    if veh.recover_regen:
+        affine(al + ar, cl + cr, T)
+    else:
+        affine(al, cl, T)
+        affine(ar, cr, T)
+        affine(al + ar, cl + cr, T)
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class ExactEvaluation:
+    """A route re-evaluated with the exact model at samples every ``ds`` metres.
+
+    Arrays (N,) per sample, SI units; ``P_l``/``P_r`` the power each drive supplies
+    (negative when generating), ``energy_j`` drawn from the battery (sigma unless the
+    vehicle recovers power), ``violations`` every limit exceeded (empty: feasible).
+    """
+
+    s: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray
+    curvature: np.ndarray
+    speed: np.ndarray
+    terrain: np.ndarray
+    pitch: np.ndarray
+    P_l: np.ndarray
+    P_r: np.ndarray
+    i_l: np.ndarray
+    i_r: np.ndarray
+    u_l: np.ndarray
+    u_r: np.ndarray
+    omega_l: np.ndarray
+    omega_r: np.ndarray
+    energy_j: float
+    time_s: float
+    length_m: float
+    chunk_energy_j: np.ndarray
+    chunk_time_s: np.ndarray
+    violations: tuple[Violation, ...]
+
+    @property
+    def feasible(self) -> bool:
+        return not self.violations
+
+    @property
+    def peak_power_w(self) -> dict[str, float]:
+        return {"left": float(np.max(self.P_l)), "right": float(np.max(self.P_r))}
+
+
+__all__ = ["Piece", "Samples", "sample_pieces", "ArcModel", "SampleLines", "speed_interval", "ExactEvaluation", "DEFAULT_DS_M", "DEFAULT_CHUNK_M", "MIN_SPEED"]
+_: Any = None

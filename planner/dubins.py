@@ -1,0 +1,112 @@
+"""Dubins words (shortest forward paths of bounded curvature, Dubins 1957) computed in
+Python, because OMPL's Python path objects do not expose the segment types.
+
+A word is three pieces ``L``/``S``/``R`` (left arc, straight, right arc) at one turning
+radius. ``dubins_words`` returns all admissible words between two poses, shortest first;
+the tests check the shortest against OMPL's own ``DubinsStateSpace.distance`` and every
+word by integrating it to the goal pose. Formulas: Shkel & Lumelsky (2001), in the
+normalised frame where the start is at the origin and the goal at distance ``d`` on the x
+axis (lengths in units of the radius).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+TWO_PI = 2.0 * math.pi
+
+
+def mod2pi(a: float) -> float:
+    return a - TWO_PI * math.floor(a / TWO_PI)
+
+
+@dataclass(frozen=True)
+class DubinsWord:
+    """One Dubins word at ``radius_m``: piece types and their lengths [m]."""
+
+    types: str  # e.g. "LSR"
+    lengths_m: tuple[float, float, float]
+    radius_m: float
+
+    @property
+    def length_m(self) -> float:
+        return sum(self.lengths_m)
+
+    def curvatures(self) -> tuple[float, float, float]:
+        """Signed geometric curvature of each piece [1/m] (left positive)."""
+        k = 1.0 / self.radius_m
+        return tuple(k if t == "L" else -k if t == "R" else 0.0 for t in self.types)  # type: ignore[return-value]
+
+
+def _words(d: float, a: float, b: float) -> list[tuple[str, float, float, float]]:
+    sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
+    cab = math.cos(a - b)
+    out = []
+    # LSL
+    tmp = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sa - sb)
+    if tmp >= 0.0:
+        th = math.atan2(cb - ca, d + sa - sb)
+        out.append(("LSL", mod2pi(-a + th), math.sqrt(tmp), mod2pi(b - th)))
+    # RSR
+    tmp = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sb - sa)
+    if tmp >= 0.0:
+        th = math.atan2(ca - cb, d - sa + sb)
+        out.append(("RSR", mod2pi(a - th), math.sqrt(tmp), mod2pi(-b + th)))
+    # LSR
+    tmp = -2.0 + d * d + 2.0 * cab + 2.0 * d * (sa + sb)
+    if tmp >= 0.0:
+        p = math.sqrt(tmp)
+        th = math.atan2(-ca - cb, d + sa + sb) - math.atan2(-2.0, p)
+        out.append(("LSR", mod2pi(-a + th), p, mod2pi(-mod2pi(b) + th)))
+    # RSL
+    tmp = -2.0 + d * d + 2.0 * cab - 2.0 * d * (sa + sb)
+    if tmp >= 0.0:
+        p = math.sqrt(tmp)
+        th = math.atan2(ca + cb, d - sa - sb) - math.atan2(2.0, p)
+        out.append(("RSL", mod2pi(a - th), p, mod2pi(b - th)))
+    # RLR
+    tmp = (6.0 - d * d + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0
+    if abs(tmp) <= 1.0:
+        p = mod2pi(TWO_PI - math.acos(tmp))
+        t = mod2pi(a - math.atan2(ca - cb, d - sa + sb) + p / 2.0)
+        out.append(("RLR", t, p, mod2pi(a - b - t + p)))
+    # LRL
+    tmp = (6.0 - d * d + 2.0 * cab + 2.0 * d * (sb - sa)) / 8.0
+    if abs(tmp) <= 1.0:
+        p = mod2pi(TWO_PI - math.acos(tmp))
+        t = mod2pi(-a - math.atan2(ca - cb, d + sa - sb) + p / 2.0)
+        out.append(("LRL", t, p, mod2pi(mod2pi(b) - a - t + p)))
+    return out
+
+
+def dubins_words(start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float) -> list[DubinsWord]:
+    """All Dubins words from ``start`` to ``goal`` (x [m], y [m], heading [rad]) at
+    ``radius_m``, shortest first."""
+    dx, dy = goal[0] - start[0], goal[1] - start[1]
+    d = math.hypot(dx, dy) / radius_m
+    th = mod2pi(math.atan2(dy, dx)) if d > 0 else 0.0
+    a = mod2pi(start[2] - th)
+    b = mod2pi(goal[2] - th)
+    words = [DubinsWord(w, (t * radius_m, p * radius_m, q * radius_m), radius_m) for w, t, p, q in _words(d, a, b)]
+    words.sort(key=lambda w: w.length_m)
+    return words
+
+
+def shortest_word(start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float) -> DubinsWord:
+    words = dubins_words(start, goal, radius_m)
+    if not words:  # cannot happen for Dubins (LSL or RSR always exists for finite d)
+        raise ValueError("no Dubins word")
+    return words[0]
+
+
+def propagate(pose: tuple[float, float, float], curvature: float, length: float) -> tuple[float, float, float]:
+    """Pose after driving ``length`` [m] at constant geometric curvature [1/m]."""
+    x, y, h = pose
+    if abs(curvature) < 1e-12:
+        return x + length * math.cos(h), y + length * math.sin(h), h
+    h1 = h + curvature * length
+    return x + (math.sin(h1) - math.sin(h)) / curvature, y - (math.cos(h1) - math.cos(h)) / curvature, h1
+
+
+__all__ = ["DubinsWord", "dubins_words", "shortest_word", "propagate", "mod2pi"]

@@ -1,0 +1,482 @@
+"""Terrain maps for planning: bounds, obstacles, no-go areas, terrain regions and an
+elevation field, read from TOML scenario files (``scenarios/maps/*.toml``).
+
+A map answers, for points (vectorised numpy arrays of shape (N,)):
+
+- ``is_free(x, y)``: inside the bounds and clear of every obstacle and no-go area by the
+  robot's radius (the robot is a disc of ``robot_radius_m`` for collision checking);
+- ``terrain_index(x, y)``: which of ``terrains`` is under the point (later regions win;
+  ``default_terrain`` elsewhere);
+- ``elevation(x, y)`` [m] and ``gradient(x, y)`` [1]: a sum of Gaussian hills plus an
+  optional grid (bilinear interpolation);
+- ``pitch(x, y, heading)`` [rad]: the grade along the heading, nose-up positive, which
+  enters the model through its gravity term (``dynamics.gravity_torques``) and the
+  ``cos(pitch)`` reduction of every normal load. Cross-slope (roll) is not modelled.
+
+File format (all lengths in metres, headings in degrees)::
+
+    name = "outdoor"
+    vehicle = "pioneer3at"            # embedded vehicle name or TOML path
+    bounds_m = [0, 0, 30, 20]         # x_min, y_min, x_max, y_max
+    robot_radius_m = 0.3
+    default_terrain = "concrete"
+    radii_m = [0.6, 1.0, 1.8, 3.0]    # candidate turning radii of the local planner
+    start = { x = 2, y = 10, heading_deg = 0 }
+    goal  = { x = 28, y = 10, heading_deg = 0 }
+    [terrains.concrete]               # inline terrain (else an embedded terrain by name)
+    mu = 0.6; K = 0.004; c_rr = 0.08; alpha = 2.1; source = "..."
+    [[regions]]   terrain = "grass"; rect = [x0, y0, x1, y1]   # or polygon = [[x, y], ...]
+    [[obstacles]] circle = [cx, cy, r]                          # or rect / polygon
+    [[nogo]]      rect = [...]; label = "pond"
+    [[elevation.hills]] x = 15; y = 10; height_m = 1.2; sigma_m = 3
+    [elevation.grid] origin_m = [0, 0]; spacing_m = 5; z_m = [[...], ...]   # rows along y
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from skidsteer.model import params as P
+from skidsteer.model.errors import InputError
+
+DEFAULT_MAP = "outdoor"
+
+
+# ---------------------------------------------------------------------------------------
+# shapes
+
+
+@dataclass(frozen=True)
+class Shape:
+    """A rectangle, circle or simple polygon in the plane [m].
+
+    ``kind`` is ``"rect"`` (``data`` = x0, y0, x1, y1), ``"circle"`` (cx, cy, r) or
+    ``"polygon"`` (flattened vertices x0, y0, x1, y1, ...).
+    """
+
+    kind: str
+    data: tuple[float, ...]
+    label: str = ""
+
+    def signed_distance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Signed distance [m] from points to the shape's boundary: negative inside."""
+        x = np.asarray(x, float)
+        y = np.asarray(y, float)
+        if self.kind == "circle":
+            cx, cy, r = self.data
+            return np.hypot(x - cx, y - cy) - r
+        if self.kind == "rect":
+            x0, y0, x1, y1 = self.data
+            cx, cy, hx, hy = (x0 + x1) / 2, (y0 + y1) / 2, (x1 - x0) / 2, (y1 - y0) / 2
+            qx, qy = np.abs(x - cx) - hx, np.abs(y - cy) - hy
+            outside = np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0))
+            return outside + np.minimum(np.maximum(qx, qy), 0.0)
+        v = np.asarray(self.data, float).reshape(-1, 2)
+        a, b = v, np.roll(v, -1, axis=0)
+        px, py = x[..., None], y[..., None]
+        ex, ey = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
+        t = np.clip(((px - a[:, 0]) * ex + (py - a[:, 1]) * ey) / (ex * ex + ey * ey), 0.0, 1.0)
+        d = np.min(np.hypot(px - a[:, 0] - t * ex, py - a[:, 1] - t * ey), axis=-1)
+        # even-odd rule for inside
+        cond = (a[:, 1] > py) != (b[:, 1] > py)
+        xs = a[:, 0] + (py - a[:, 1]) * ex / np.where(ey == 0, 1.0, ey)
+        inside = np.sum(cond & (px < xs), axis=-1) % 2 == 1
+        return np.where(inside, -d, d)
+
+    def contains(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        return self.signed_distance(x, y) <= 0.0
+
+    def outline(self) -> np.ndarray:
+        """Closed outline (M, 2) for plotting."""
+        if self.kind == "circle":
+            cx, cy, r = self.data
+            t = np.linspace(0, 2 * math.pi, 65)
+            return np.column_stack([cx + r * np.cos(t), cy + r * np.sin(t)])
+        if self.kind == "rect":
+            x0, y0, x1, y1 = self.data
+            return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]])
+        v = np.asarray(self.data, float).reshape(-1, 2)
+        return np.vstack([v, v[:1]])
+
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"kind": self.kind}
+        if self.kind == "polygon":
+            d["polygon"] = np.asarray(self.data).reshape(-1, 2).tolist()
+        else:
+            d[self.kind] = list(self.data)
+        if self.label:
+            d["label"] = self.label
+        return d
+
+
+@dataclass(frozen=True)
+class Hill:
+    """A Gaussian bump ``height_m * exp(-|p - c|^2 / (2 sigma_m^2))`` (negative: a hollow)."""
+
+    x: float
+    y: float
+    height_m: float
+    sigma_m: float
+
+
+@dataclass(frozen=True)
+class ElevationGrid:
+    """Heights ``z_m[j][i]`` [m] at ``(origin_x + i*spacing, origin_y + j*spacing)``;
+    bilinear inside, clamped to the edge values outside."""
+
+    origin_x: float
+    origin_y: float
+    spacing_m: float
+    z_m: np.ndarray  # (ny, nx)
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Planar pose: position [m] and heading [rad] from the world x axis, CCW positive."""
+
+    x: float
+    y: float
+    heading: float
+
+    def to_dict(self) -> dict[str, float]:
+        return {"x": self.x, "y": self.y, "heading": self.heading, "heading_deg": math.degrees(self.heading)}
+
+
+@dataclass(frozen=True)
+class TerrainMap:
+    """A planning scenario: the ground, what is in the way, and the default query.
+
+    ``terrains[k]`` is the model's :class:`~skidsteer.model.params.Terrain` of index ``k``;
+    index 0 is the default terrain. ``regions`` pairs a shape with a terrain index.
+    """
+
+    name: str
+    bounds: tuple[float, float, float, float]
+    terrains: tuple[P.Terrain, ...]
+    regions: tuple[tuple[Shape, int], ...] = ()
+    obstacles: tuple[Shape, ...] = ()
+    nogo: tuple[Shape, ...] = ()
+    hills: tuple[Hill, ...] = ()
+    grid: ElevationGrid | None = None
+    robot_radius_m: float = 0.3
+    radii_m: tuple[float, ...] = (0.5, 1.0, 2.0, 3.5)
+    vehicle_name: str = "pioneer3at"
+    start: Pose | None = None
+    goal: Pose | None = None
+    description: str = ""
+    source: str = ""
+    max_slope: float = field(default=0.0)  # largest |grade| on the map [rad], set by build
+
+    # -------------------------------------------------------------- geometry queries
+    def is_free(self, x: Any, y: Any) -> np.ndarray:
+        """Robot disc centred at (x, y) inside the bounds and clear of obstacles and no-go."""
+        x = np.asarray(x, float)
+        y = np.asarray(y, float)
+        r = self.robot_radius_m
+        x0, y0, x1, y1 = self.bounds
+        ok = (x >= x0 + r) & (x <= x1 - r) & (y >= y0 + r) & (y <= y1 - r)
+        for s in self.obstacles + self.nogo:
+            ok &= s.signed_distance(x, y) > r
+        return ok
+
+    def blocked_by(self, x: float, y: float) -> str | None:
+        """Why a point is not free (for messages), or None."""
+        r = self.robot_radius_m
+        x0, y0, x1, y1 = self.bounds
+        if not (x0 + r <= x <= x1 - r and y0 + r <= y <= y1 - r):
+            return f"outside the map (bounds {list(self.bounds)} m less the robot radius {r} m)"
+        for kind, shapes in (("obstacle", self.obstacles), ("no-go area", self.nogo)):
+            for k, s in enumerate(shapes):
+                if float(s.signed_distance(np.array([x]), np.array([y]))[0]) <= r:
+                    lab = f" {s.label!r}" if s.label else f" #{k}"
+                    return f"in {kind}{lab} (within the robot radius {r} m)"
+        return None
+
+    def terrain_index(self, x: Any, y: Any) -> np.ndarray:
+        x = np.asarray(x, float)
+        idx = np.zeros(x.shape, dtype=np.intp)
+        for shape, k in self.regions:
+            idx = np.where(shape.contains(x, y), k, idx)
+        return idx
+
+    def elevation(self, x: Any, y: Any) -> np.ndarray:
+        x = np.asarray(x, float)
+        y = np.asarray(y, float)
+        z = np.zeros(np.broadcast(x, y).shape)
+        for h in self.hills:
+            z = z + h.height_m * np.exp(-((x - h.x) ** 2 + (y - h.y) ** 2) / (2 * h.sigma_m**2))
+        if self.grid is not None:
+            z = z + _bilinear(self.grid, x, y)[0]
+        return z
+
+    def gradient(self, x: Any, y: Any) -> tuple[np.ndarray, np.ndarray]:
+        """(dz/dx, dz/dy) [1], analytic for hills, piecewise for the grid."""
+        x = np.asarray(x, float)
+        y = np.asarray(y, float)
+        gx = np.zeros(np.broadcast(x, y).shape)
+        gy = np.zeros_like(gx)
+        for h in self.hills:
+            e = h.height_m * np.exp(-((x - h.x) ** 2 + (y - h.y) ** 2) / (2 * h.sigma_m**2))
+            gx = gx - e * (x - h.x) / h.sigma_m**2
+            gy = gy - e * (y - h.y) / h.sigma_m**2
+        if self.grid is not None:
+            _, dx, dy = _bilinear(self.grid, x, y)
+            gx, gy = gx + dx, gy + dy
+        return gx, gy
+
+    def pitch(self, x: Any, y: Any, heading: Any) -> np.ndarray:
+        """Grade along the heading [rad], nose-up positive: ``atan(grad z . (cos h, sin h))``."""
+        if not self.hills and self.grid is None:
+            return np.zeros(np.broadcast(np.asarray(x), np.asarray(heading)).shape)
+        gx, gy = self.gradient(x, y)
+        return np.arctan(gx * np.cos(heading) + gy * np.sin(heading))
+
+    @property
+    def has_elevation(self) -> bool:
+        return bool(self.hills) or self.grid is not None
+
+    def terrain_names(self) -> list[str]:
+        return [t.name for t in self.terrains]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "bounds_m": list(self.bounds),
+            "terrains": self.terrain_names(),
+            "robot_radius_m": self.robot_radius_m,
+            "radii_m": list(self.radii_m),
+            "max_slope_rad": self.max_slope,
+            "obstacles": [s.to_dict() for s in self.obstacles],
+            "nogo": [s.to_dict() for s in self.nogo],
+        }
+
+
+def _bilinear(g: ElevationGrid, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    ny, nx = g.z_m.shape
+    u = np.clip((x - g.origin_x) / g.spacing_m, 0.0, nx - 1 - 1e-12)
+    v = np.clip((y - g.origin_y) / g.spacing_m, 0.0, ny - 1 - 1e-12)
+    inside_x = ((x - g.origin_x) / g.spacing_m >= 0) & ((x - g.origin_x) / g.spacing_m <= nx - 1)
+    inside_y = ((y - g.origin_y) / g.spacing_m >= 0) & ((y - g.origin_y) / g.spacing_m <= ny - 1)
+    i = np.floor(u).astype(int)
+    j = np.floor(v).astype(int)
+    fu, fv = u - i, v - j
+    z00, z10 = g.z_m[j, i], g.z_m[j, i + 1]
+    z01, z11 = g.z_m[j + 1, i], g.z_m[j + 1, i + 1]
+    z = z00 * (1 - fu) * (1 - fv) + z10 * fu * (1 - fv) + z01 * (1 - fu) * fv + z11 * fu * fv
+    dzdu = (z10 - z00) * (1 - fv) + (z11 - z01) * fv
+    dzdv = (z01 - z00) * (1 - fu) + (z11 - z10) * fu
+    # clamped outside: flat there
+    return z, np.where(inside_x, dzdu / g.spacing_m, 0.0), np.where(inside_y, dzdv / g.spacing_m, 0.0)
+
+
+# ---------------------------------------------------------------------------------------
+# files
+
+
+def available() -> list[str]:
+    """Names of the embedded maps."""
+    return P.available("maps")
+
+
+def _num(path: Path, where: str, v: Any, positive: bool = False) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise InputError(f"{path}: {where} must be a number, got {v!r}")
+    f = float(v)
+    if not math.isfinite(f):
+        raise InputError(f"{path}: {where} must be finite, got {v!r}")
+    if positive and f <= 0:
+        raise InputError(f"{path}: {where} must be > 0, got {v!r}")
+    return f
+
+
+def _shape(path: Path, where: str, d: Any) -> Shape:
+    if not isinstance(d, Mapping):
+        raise InputError(f"{path}: {where} must be a table with rect, circle or polygon")
+    label = str(d.get("label", ""))
+    kinds = [k for k in ("rect", "circle", "polygon") if k in d]
+    if len(kinds) != 1:
+        raise InputError(f"{path}: {where} needs exactly one of rect, circle, polygon (got {kinds or 'none'})")
+    kind = kinds[0]
+    raw = d[kind]
+    if kind == "polygon":
+        if not isinstance(raw, list) or len(raw) < 3 or not all(isinstance(p, list) and len(p) == 2 for p in raw):
+            raise InputError(f"{path}: {where}.polygon must be a list of at least 3 [x, y] points")
+        vals = tuple(_num(path, f"{where}.polygon", c) for p in raw for c in p)
+        return Shape("polygon", vals, label)
+    n = 4 if kind == "rect" else 3
+    if not isinstance(raw, list) or len(raw) != n:
+        raise InputError(f"{path}: {where}.{kind} must be a list of {n} numbers")
+    vals = tuple(_num(path, f"{where}.{kind}", c) for c in raw)
+    if kind == "rect" and not (vals[2] > vals[0] and vals[3] > vals[1]):
+        raise InputError(f"{path}: {where}.rect = {list(vals)} must be [x_min, y_min, x_max, y_max] with x_max > x_min, y_max > y_min")
+    if kind == "circle" and vals[2] <= 0:
+        raise InputError(f"{path}: {where}.circle radius must be > 0, got {vals[2]}")
+    return Shape(kind, vals, label)
+
+
+def _pose(path: Path, where: str, d: Any) -> Pose:
+    if not isinstance(d, Mapping) or "x" not in d or "y" not in d:
+        raise InputError(f"{path}: {where} must be a table {{ x = .., y = .., heading_deg = .. }}")
+    unknown = set(d) - {"x", "y", "heading_deg"}
+    if unknown:
+        raise InputError(f"{path}: {where}: unknown key(s) {', '.join(sorted(unknown))} (use x, y, heading_deg)")
+    return Pose(_num(path, f"{where}.x", d["x"]), _num(path, f"{where}.y", d["y"]), math.radians(_num(path, f"{where}.heading_deg", d.get("heading_deg", 0.0))))
+
+
+def _terrain(path: Path, name: str, d: Any) -> P.Terrain:
+    if isinstance(d, str):
+        return P.terrain(d)
+    if not isinstance(d, Mapping):
+        raise InputError(f"{path}: terrains.{name} must be a table of mu, K, c_rr, alpha")
+    values, sources = {}, {}
+    for key in ("mu", "K", "c_rr", "alpha"):
+        if key not in d:
+            raise InputError(f"{path}: terrains.{name} is missing {key!r}")
+        values[key] = _num(path, f"terrains.{name}.{key}", d[key])
+    unknown = set(d) - {"mu", "K", "c_rr", "alpha", "source", "description"}
+    if unknown:
+        raise InputError(f"{path}: terrains.{name}: unknown field(s) {', '.join(sorted(unknown))}")
+    src = str(d.get("source", f"{path.name}"))
+    sources = {k: src for k in values}
+    try:
+        return P.Terrain(name=name, sources=sources, **values)
+    except InputError as e:
+        raise InputError(f"{path}: {e}") from None
+
+
+_KNOWN = {
+    "name", "description", "source", "vehicle", "bounds_m", "robot_radius_m", "default_terrain", "radii_m",
+    "start", "goal", "terrains", "regions", "obstacles", "nogo", "elevation",
+}
+
+
+def load_map(name_or_path: str | Path = DEFAULT_MAP) -> TerrainMap:
+    """Load an embedded map by name (``lab``, ``outdoor``, ``narrow``) or a TOML file.
+
+    Raises :class:`InputError` naming the file and field for anything malformed.
+    """
+    path = P.resolve("maps", name_or_path)
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as e:
+        raise InputError(f"{path}: not valid TOML: {e}") from None
+    except OSError as e:
+        raise InputError(f"{path}: cannot read: {e.strerror}") from None
+    return map_from_dict(data, path)
+
+
+def map_from_dict(data: Mapping[str, Any], path: Path | str = "<map>") -> TerrainMap:
+    path = Path(path)
+    unknown = set(data) - _KNOWN
+    if unknown:
+        raise InputError(f"{path}: unknown field(s) {', '.join(sorted(unknown))}; known: {', '.join(sorted(_KNOWN))}")
+    b = data.get("bounds_m")
+    if not isinstance(b, list) or len(b) != 4:
+        raise InputError(f"{path}: bounds_m must be [x_min, y_min, x_max, y_max] in metres")
+    bounds = tuple(_num(path, "bounds_m", v) for v in b)
+    if not (bounds[2] > bounds[0] and bounds[3] > bounds[1]):
+        raise InputError(f"{path}: bounds_m = {list(bounds)} must have x_max > x_min and y_max > y_min")
+    inline = data.get("terrains", {})
+    if not isinstance(inline, Mapping):
+        raise InputError(f"{path}: terrains must be a table of terrain tables")
+    default = data.get("default_terrain")
+    if not isinstance(default, str):
+        raise InputError(f"{path}: default_terrain must be a terrain name")
+    names: list[str] = [default]
+    regions_raw = data.get("regions", [])
+    if not isinstance(regions_raw, list):
+        raise InputError(f"{path}: regions must be an array of tables ([[regions]])")
+    for k, r in enumerate(regions_raw):
+        if not isinstance(r, Mapping) or not isinstance(r.get("terrain"), str):
+            raise InputError(f"{path}: regions[{k}] needs terrain = \"name\"")
+        if r["terrain"] not in names:
+            names.append(r["terrain"])
+    terrains = []
+    for n in names:
+        try:
+            terrains.append(_terrain(path, n, inline[n]) if n in inline else P.terrain(n))
+        except InputError as e:
+            msg = str(e)
+            raise InputError(msg if msg.startswith(str(path)) else f"{path}: terrain {n!r}: {msg}") from None
+    regions = tuple((_shape(path, f"regions[{k}]", r), names.index(r["terrain"])) for k, r in enumerate(regions_raw))
+    obstacles = tuple(_shape(path, f"obstacles[{k}]", o) for k, o in enumerate(_list(path, data, "obstacles")))
+    nogo = tuple(_shape(path, f"nogo[{k}]", o) for k, o in enumerate(_list(path, data, "nogo")))
+    elev = data.get("elevation", {})
+    if not isinstance(elev, Mapping):
+        raise InputError(f"{path}: elevation must be a table")
+    hills = []
+    for k, h in enumerate(elev.get("hills", [])):
+        if not isinstance(h, Mapping):
+            raise InputError(f"{path}: elevation.hills[{k}] must be a table x, y, height_m, sigma_m")
+        for key in ("x", "y", "height_m", "sigma_m"):
+            if key not in h:
+                raise InputError(f"{path}: elevation.hills[{k}] is missing {key!r}")
+        hills.append(Hill(_num(path, f"elevation.hills[{k}].x", h["x"]), _num(path, f"elevation.hills[{k}].y", h["y"]),
+                          _num(path, f"elevation.hills[{k}].height_m", h["height_m"]), _num(path, f"elevation.hills[{k}].sigma_m", h["sigma_m"], positive=True)))
+    grid = None
+    if "grid" in elev:
+        g = elev["grid"]
+        try:
+            z = np.asarray(g["z_m"], float)
+            origin = [float(v) for v in g.get("origin_m", [bounds[0], bounds[1]])]
+            spacing = _num(path, "elevation.grid.spacing_m", g["spacing_m"], positive=True)
+        except (KeyError, TypeError, ValueError) as e:
+            raise InputError(f"{path}: elevation.grid needs spacing_m and a rectangular z_m table of numbers ({e})") from None
+        if z.ndim != 2 or min(z.shape) < 2 or not np.all(np.isfinite(z)):
+            raise InputError(f"{path}: elevation.grid.z_m must be a rectangular table (>= 2 x 2) of finite heights")
+        grid = ElevationGrid(origin[0], origin[1], spacing, z)
+    radii = data.get("radii_m", [0.5, 1.0, 2.0, 3.5])
+    if not isinstance(radii, list) or not radii:
+        raise InputError(f"{path}: radii_m must be a non-empty list of turning radii [m]")
+    radii_t = tuple(sorted(_num(path, "radii_m", r, positive=True) for r in radii))
+    start = _pose(path, "start", data["start"]) if "start" in data else None
+    goal = _pose(path, "goal", data["goal"]) if "goal" in data else None
+    rr = _num(path, "robot_radius_m", data.get("robot_radius_m", 0.3))
+    if rr < 0:
+        raise InputError(f"{path}: robot_radius_m must be >= 0, got {rr}")
+    vname = data.get("vehicle", "pioneer3at")
+    if not isinstance(vname, str):
+        raise InputError(f"{path}: vehicle must be a vehicle name or path")
+    m = TerrainMap(
+        name=str(data.get("name", path.stem)), bounds=bounds, terrains=tuple(terrains), regions=regions,
+        obstacles=obstacles, nogo=nogo, hills=tuple(hills), grid=grid, robot_radius_m=rr, radii_m=radii_t,
+        vehicle_name=vname, start=start, goal=goal, description=str(data.get("description", "")), source=str(path),
+    )
+    return _with_max_slope(m)
+
+
+def _list(path: Path, data: Mapping[str, Any], key: str) -> list[Any]:
+    v = data.get(key, [])
+    if not isinstance(v, list):
+        raise InputError(f"{path}: {key} must be an array of tables ([[{key}]])")
+    return v
+
+
+def _with_max_slope(m: TerrainMap) -> TerrainMap:
+    """The steepest grade on the map, sampled finely (used by the admissible heuristic)."""
+    if not m.has_elevation:
+        return m
+    x0, y0, x1, y1 = m.bounds
+    xs, ys = np.meshgrid(np.linspace(x0, x1, 241), np.linspace(y0, y1, 241))
+    gx, gy = m.gradient(xs.ravel(), ys.ravel())
+    slope = float(np.arctan(np.max(np.hypot(gx, gy))))
+    from dataclasses import replace
+
+    # 5 % head-room: the sampled maximum can miss the true one between grid points
+    return replace(m, max_slope=min(slope * 1.05 + 1e-4, math.pi / 2 - 1e-3))
+
+
+def maps_dir() -> Path:
+    return Path(str(resources.files("skidsteer.scenarios").joinpath("maps")))
+
+
+__all__ = ["TerrainMap", "Shape", "Hill", "ElevationGrid", "Pose", "load_map", "map_from_dict", "available", "DEFAULT_MAP"]
+_: Sequence[Any] = ()

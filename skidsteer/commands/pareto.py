@@ -1,0 +1,88 @@
+"""skidsteer pareto: the time-versus-energy trade-off along one path (minimum energy under a
+sweep of deadlines), as a table and a PNG."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from . import _common as C
+from .profile import add_path_arguments, plot_profiles, problem_from_args
+
+NAME = "pareto"
+HELP = "time-versus-energy Pareto front of speed profiles along a path (table and PNG)"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_path_arguments(p)
+    p.add_argument("--points", type=int, default=8, help="number of deadlines on the front (default 8)")
+    C.add_model_arguments(p)
+    C.add_output_arguments(p)
+
+
+def _plot(front, path) -> str:
+    C.use_agg()
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 1, figsize=(8, 8))
+    T = [r.total_time_s for r in front.points if r.success]
+    E = [r.total_energy_J for r in front.points if r.success]
+    axes[0].plot(T, E, "o-", label="minimum energy under a deadline")
+    axes[0].plot([front.min_time.total_time_s], [front.min_time.total_energy_J], "rs", label="minimum time")
+    axes[0].plot([front.min_energy.total_time_s], [front.min_energy.total_energy_J], "g^", label="minimum energy")
+    axes[0].set_xlabel("total time [s]")
+    axes[0].set_ylabel("energy drawn [J]")
+    axes[0].grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    mid = front.points[len(front.points) // 2]
+    for r, lab in ((front.min_time, "minimum time"), (mid, f"T <= {mid.deadline_s:.2f} s"), (front.min_energy, "minimum energy")):
+        if r.success:
+            axes[1].plot(r.s, r.v, label=lab)
+    axes[1].set_xlabel("arc length s [m]")
+    axes[1].set_ylabel("speed [m/s]")
+    axes[1].grid(alpha=0.3)
+    axes[1].legend(fontsize=8)
+    return C.savefig(fig, path)
+
+
+def run(args: argparse.Namespace) -> int:
+    from skidsteer.planner.profile_pareto import pareto_front
+
+    pb = problem_from_args(args, objective="energy")
+    prog = C.Progress("pareto", args.points)
+    front = pareto_front(pb, points=args.points, progress=lambda k, n: prog.update(k))
+    prog.done()
+    report = front.to_dict()
+    if front.status != "ok":
+        C.emit(args, report, f"no front: {front.min_time.message or front.min_energy.message}")
+        return 1
+    d = C.out_dir(args)
+    if d is not None:
+        report["plots"] = [_plot(front, d / "pareto.png"), plot_profiles([front.min_time, front.min_energy], ["minimum time", "minimum energy"], d / "pareto_profiles.png")]
+
+    def text() -> str:
+        lines = [f"{'time limit [s]':>14s} {'time [s]':>9s} {'energy [J]':>10s} {'copper [J]':>10s} {'discarded [J]':>13s} {'peak P l/r [W]':>15s}"]
+        for row in front.table():
+            if row["status"] not in ("optimal", "acceptable"):
+                lines.append(f"{row['time_limit_s']:14.4f}  {row['status']}")
+                continue
+            lines.append(
+                f"{row['time_limit_s']:14.4f} {row['total_time_s']:9.4f} {row['total_energy_J']:10.3f} {row['copper_J']:10.3f} {row['discarded_generation_J']:13.3f} {row['peak_P_l_W']:7.2f}/{row['peak_P_r_W']:<7.2f}"
+            )
+        df = front.differences
+        saving = report["energy_saving_fraction"]
+        lines.append("")
+        lines.append(f"minimum time {front.min_time.total_time_s:.4f} s at {front.min_time.total_energy_J:.2f} J; minimum energy {front.min_energy.total_energy_J:.2f} J at {front.min_energy.total_time_s:.4f} s ({100 * saving:.1f} % less energy, {100 * (front.min_energy.total_time_s / front.min_time.total_time_s - 1):.1f} % more time)")
+        lines.append("where the minimum-time profile spends the extra energy (by what it is doing there):")
+        for k, v in df["gap_by_phase_J"].items():
+            lines.append(f"  {k:<18s} {v:8.3f} J")
+        lines.append(f"both profiles at the same speed on {100 * df['fraction_of_path_same_speed']:.0f} % of the path (shared limits: power on turns, wheel speed)")
+        rw = df["resistance_work_per_m_J"]
+        lines.append(f"work against resistance: {rw['min']:.1f} .. {rw['max']:.1f} J/m along this path, whatever the speed; the route sets this, the profile cannot change it")
+        if report.get("plots"):
+            lines.append("plots: " + ", ".join(report["plots"]))
+        return "\n".join(lines)
+
+    C.emit(args, report, text)
+    return 0

@@ -1,0 +1,218 @@
+"""`skidsteer simulate`: a closed-loop run written as a measurement log, with effects of the
+library acting in the plant and hidden from the file."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from skidsteer.model import params as P
+from skidsteer.model.effects import candidates, parse_effect_specs
+from skidsteer.model.errors import InputError
+from skidsteer.model.programs import available_programs, program
+from skidsteer.model.simulate import HILLY, Controller, Ground, Noise, SimResult, simulate, write_log
+
+from ._common import emit, finite_arg, savefig, use_agg
+
+NAME = "simulate"
+HELP = "closed-loop run (PI speed loops, voltage and power limits) written as a measurement log; effects hidden in the plant"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "scenario", nargs="?", default=None, metavar="SCENARIO",
+        help="VEHICLE[/TERRAIN] (e.g. pioneer3at/vinyl) or a scenario TOML file with vehicle, terrain, [ground], [controller] (default pioneer3at/vinyl)",
+    )
+    p.add_argument("--program", required=True, help=f"command program: an embedded name ({', '.join(available_programs())}) or a TOML file")
+    p.add_argument("--effect", action="append", default=[], metavar="NAME[=VALUE],...", help="effects acting in the plant (VALUE sets the first parameter, NAME.PARAM=VALUE any); hidden from the log")
+    p.add_argument("--effects-from", action="append", default=[], metavar="FILE.py", help="Python file defining more effects")
+    p.add_argument("--noise", default="none", help="measurement noise: none, realistic (the practice logs' levels) or omega=..,i=..,u=..,pitch=.. (SI)")
+    p.add_argument("--seed", default="0", help="seed of the noise and of a random program (default 0)")
+    p.add_argument("--vehicle", default=None, help="vehicle name or TOML file (overrides SCENARIO)")
+    p.add_argument("--terrain", default=None, help="terrain name or TOML file (overrides SCENARIO)")
+    p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit` (chapter values of the plant)")
+    p.add_argument("--ground", default=None, choices=["flat", "hilly"], help="ground shape (default: hilly when the grade effect is on, else flat)")
+    p.add_argument("--kp", default="4", help="speed-loop proportional gain [V/(rad/s)] (default 4)")
+    p.add_argument("--ki", default="40", help="speed-loop integral gain [V/rad] (default 40)")
+    p.add_argument("--kd", default="0", help="speed-loop derivative gain [V s/rad] (default 0)")
+    p.add_argument("--dt", default="0.001", help="control and integration step [s] (default 0.001: 1 kHz)")
+    p.add_argument("--rate", default="50", help="log rate [Hz] (default 50)")
+    p.add_argument("--duration", default=None, help="simulated time [s] (default: the program's)")
+    p.add_argument("--out", required=True, metavar="LOG.csv", help="measurement log to write")
+    p.add_argument("--plots", default=None, metavar="DIR", help="directory for PNG plots of the run")
+    p.add_argument("--json", action="store_true", help="print one JSON object for machines instead of text")
+
+
+def _scenario(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain, Ground | None, Controller | None]:
+    vname, tname, ground, ctrl = "pioneer3at", "vinyl", None, None
+    sc = args.scenario
+    if sc:
+        path = Path(sc)
+        if path.suffix == ".toml":
+            if not path.exists():
+                raise InputError(f"{path}: no such file")
+            try:
+                with open(path, "rb") as fh:
+                    data = tomllib.load(fh)
+            except tomllib.TOMLDecodeError as e:
+                raise InputError(f"{path}: not valid TOML: {e}") from None
+            known = {"vehicle", "terrain", "ground", "controller", "name", "description"}
+            bad = [k for k in data if k not in known]
+            if bad:
+                raise InputError(f"{path}: unknown field(s) {', '.join(bad)}; a scenario has {', '.join(sorted(known))}")
+            vname = str(data.get("vehicle", vname))
+            tname = str(data.get("terrain", tname))
+            if "ground" in data:
+                ground = _ground_from(path, data["ground"])
+            if "controller" in data:
+                c = data["controller"]
+                if not isinstance(c, dict) or any(k not in ("kp", "ki", "kd") for k in c):
+                    raise InputError(f"{path}: [controller] takes kp, ki, kd")
+                ctrl = Controller(**{k: float(v) for k, v in c.items()})
+        else:
+            vname, _, t2 = str(sc).partition("/")
+            tname = t2 or tname
+    vehicle = P.vehicle(args.vehicle or vname)
+    terrain = P.terrain(args.terrain or tname)
+    vehicle, terrain = P.apply_params_file(vehicle, terrain, args.params)
+    return vehicle, terrain, ground, ctrl
+
+
+def _ground_from(path: Path, g: Any) -> Ground:
+    if not isinstance(g, dict):
+        raise InputError(f"{path}: [ground] must be a table")
+    fields = ("hill_height", "hill_x", "hill_y", "hill_sigma", "ramp_x", "ramp_y")
+    bad = [k for k in g if k not in fields]
+    if bad:
+        raise InputError(f"{path}: [ground] unknown field(s) {', '.join(bad)}; known: {', '.join(fields)}")
+    vals = {}
+    for k, v in g.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise InputError(f"{path}: [ground] {k} must be a finite number, got {v!r}")
+        vals[k] = float(v)
+    if vals.get("hill_sigma", 1.0) <= 0:
+        raise InputError(f"{path}: [ground] hill_sigma must be positive")
+    return Ground(**vals)
+
+
+def run(args: argparse.Namespace) -> int:
+    vehicle, terrain, ground, ctrl = _scenario(args)
+    try:
+        seed = int(args.seed)
+    except ValueError:
+        raise InputError(f"--seed {args.seed!r}: not an integer") from None
+    prog = program(args.program, seed=seed)
+    known = candidates(args.effects_from)
+    effects, values = parse_effect_specs(args.effect, known)
+    noise = Noise.parse(args.noise)
+    if ctrl is None:
+        ctrl = Controller(finite_arg(args.kp, "--kp"), finite_arg(args.ki, "--ki"), finite_arg(args.kd, "--kd"))
+    if args.ground == "flat":
+        ground = Ground()
+    elif args.ground == "hilly":
+        ground = HILLY
+    dt = finite_arg(args.dt, "--dt")
+    rate = finite_arg(args.rate, "--rate")
+    if dt <= 0 or dt > 0.05:
+        raise InputError(f"--dt {args.dt}: must be in (0, 0.05] s")
+    if rate <= 0:
+        raise InputError(f"--rate {args.rate}: must be positive")
+    duration = None
+    if args.duration is not None:
+        duration = finite_arg(args.duration, "--duration")
+        if duration <= 0:
+            raise InputError(f"--duration {args.duration}: must be positive")
+    res = simulate(vehicle, terrain, prog, effects=effects, values=values, controller=ctrl, dt=dt, rate_hz=rate, ground=ground, duration=duration)
+    write_log(args.out, res, noise, seed=seed)
+    plots: list[str] = []
+    if args.plots:
+        d = Path(args.plots)
+        try:
+            d.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise InputError(f"--plots {d}: cannot create directory: {e.strerror}") from None
+        plots = plot_run(res, d, Path(args.out).stem)
+    summ = res.summary()
+    report = {
+        "status": res.status,
+        "log": str(args.out),
+        "program": prog.name,
+        "vehicle": vehicle.name,
+        "terrain": terrain.name,
+        "controller": {"kp": ctrl.kp, "ki": ctrl.ki, "kd": ctrl.kd},
+        "effects": [e.name for e in effects],
+        "effect_values": {k: values[k] for e in effects for k in e.params},
+        "noise": noise.to_dict(),
+        "seed": seed,
+        "summary": summ,
+        "plots": plots,
+        "note": "the effects and the noise are not written to the log",
+    }
+    emit(args, report, lambda: _text(report, res))
+    return 0 if res.status == "ok" else 1
+
+
+def _text(rep: dict, res: SimResult) -> str:
+    s = rep["summary"]
+    L = [
+        f"simulated {s['duration_s']:.1f} s of program {rep['program']!r} on {rep['vehicle']}/{rep['terrain']}: {s['samples']} samples at {s['rate_hz']:.3g} Hz (step {1e3 * s['step_s']:.3g} ms) -> {rep['log']}",
+        f"  PI gains kp {rep['controller']['kp']:g} V/(rad/s), ki {rep['controller']['ki']:g} V/rad; distance {s['distance_m']:.1f} m",
+        f"  drive at its limit: left {100 * s['saturated_fraction']['left']:.1f} % of the time (power {100 * s['power_saturated_fraction']['left']:.1f} %),"
+        f" right {100 * s['saturated_fraction']['right']:.1f} % (power {100 * s['power_saturated_fraction']['right']:.1f} %)",
+        f"  power per side: left max {s['P_l']['max']:.1f} W, right max {s['P_r']['max']:.1f} W (limit {res.vehicle.P_max:g} W)",
+    ]
+    if rep["effects"]:
+        L.append("  effects in the plant (not in the log): " + ", ".join(f"{e}" for e in rep["effects"]) + "; " + ", ".join(f"{k} = {v:g}" for k, v in rep["effect_values"].items()))
+    n = rep["noise"]
+    L.append(f"  noise: omega {n['omega']:g} rad/s, i {n['i']:g} A, u {n['u']:g} V, pitch {n['pitch']:g} rad (seed {rep['seed']}; not in the log)")
+    for m in s["messages"]:
+        L.append(f"  warning: {m}")
+    for p in rep["plots"]:
+        L.append(f"  plot: {p}")
+    return "\n".join(L)
+
+
+def plot_run(res: SimResult, d: Path, stem: str) -> list[str]:
+    use_agg()
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
+    t = res.t
+    ax[0].plot(t, res.cmd_omega_l, "C0--", lw=1, label="left commanded")
+    ax[0].plot(t, res.omega_l, "C0", label="left")
+    ax[0].plot(t, res.cmd_omega_r, "C1--", lw=1, label="right commanded")
+    ax[0].plot(t, res.omega_r, "C1", label="right")
+    ax[0].set_ylabel("wheel speed [rad/s]")
+    ax[0].legend(fontsize=8, ncol=2)
+    ax[1].plot(t, res.i_l, "C0", label="left")
+    ax[1].plot(t, res.i_r, "C1", label="right")
+    ax[1].set_ylabel("current [A]")
+    ax[2].plot(t, res.P_l, "C0", label="left")
+    ax[2].plot(t, res.P_r, "C1", label="right")
+    if res.vehicle is not None and math.isfinite(res.vehicle.P_max):
+        ax[2].axhline(res.vehicle.P_max, color="k", ls=":", lw=1, label=f"P_max {res.vehicle.P_max:g} W")
+    sat = res.sat_l | res.sat_r
+    if sat.any():
+        ax[2].fill_between(t, 0, 1, where=sat, transform=ax[2].get_xaxis_transform(), color="r", alpha=0.1, label="a drive at its limit")
+    ax[2].set_ylabel("power U i [W]")
+    ax[2].legend(fontsize=8)
+    ax[3].plot(t, res.u_l, "C0", label="left")
+    ax[3].plot(t, res.u_r, "C1", label="right")
+    ax[3].set_ylabel("voltage [V]")
+    ax[3].set_xlabel("t [s]")
+    fig.suptitle(f"closed-loop run: {res.program.name if res.program else ''}")
+    out = [savefig(fig, d / f"{stem}_signals.png")]
+    fig, axp = plt.subplots(figsize=(6, 6))
+    axp.plot(res.x, res.y)
+    axp.set_aspect("equal")
+    axp.set_xlabel("x [m]")
+    axp.set_ylabel("y [m]")
+    axp.set_title("path (eq 3 integrated)")
+    out.append(savefig(fig, d / f"{stem}_path.png"))
+    _ = np
+    return out

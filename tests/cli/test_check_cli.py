@@ -1,0 +1,76 @@
+"""`skidsteer check`: the JSON contract, exit statuses 0/1/2, and the file kinds."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from skidsteer.cli import main
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_chapter_arc_is_infeasible_on_the_outer_motor(capsys):
+    code, out, _ = run(capsys, "check", "--speed", "0.7", "--radius", "1.2", "--json")
+    assert code == 1
+    d = json.loads(out)
+    assert d["feasible"] is False
+    for v in d["violations"]:
+        assert {"motor", "quantity", "required", "limit", "at"} <= set(v)
+    p = [v for v in d["violations"] if v["quantity"] == "power"]
+    assert p and p[0]["motor"] == "right" and p[0]["role"] == "outer" and p[0]["required"] > p[0]["limit"] == 51.0
+    assert 0 < d["max_feasible_speed_mps"] < 0.7 and d["min_feasible_radius_m"] > 1.2
+    # below the reported maximum speed it is feasible: exit 0
+    code, out, _ = run(capsys, "check", "--speed", f"{0.99 * d['max_feasible_speed_mps']}", "--radius", "1.2", "--json")
+    assert code == 0 and json.loads(out)["feasible"] is True
+
+
+def test_text_output_names_the_motor(capsys):
+    code, out, _ = run(capsys, "check", "--speed", "0.7", "--radius", "1.2")
+    assert code == 1 and "right (outer) power" in out and "INFEASIBLE" in out
+
+
+@pytest.mark.parametrize(
+    "argv,match",
+    [
+        (["check", "--speed", "0.7"], "both --speed and --radius"),
+        (["check", "--speed", "nan", "--radius", "1"], "NaN"),
+        (["check", "--speed", "0.5", "--radius", "0"], "point turn"),
+        (["check", "/no/such/file.csv"], "no such file"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(capsys, argv, match):
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and match in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_timed_files(tmp_path, capsys):
+    f = tmp_path / "tvr.csv"
+    f.write_text("t,v,radius\n0,0.7,1.2\n2,0.7,1.2\n")
+    code, out, _ = run(capsys, "check", str(f), "--json")
+    d = json.loads(out)
+    assert code == 1 and d["violations"][0]["at"] is not None
+    f.write_text("t,v,radius\n0,0.3,inf\n2,0.3,inf\n")
+    assert run(capsys, "check", str(f))[0] == 0
+    g = tmp_path / "poses.csv"
+    g.write_text("t,x,y\n0,0,0\n1,0.3,0\n2,0.6,0\n3,0.9,0\n")
+    assert run(capsys, "check", str(g))[0] == 0
+    g.write_text("t,x,y\n0,0,0\n1,nan,0\n2,0.6,0\n")
+    code, _, err = run(capsys, "check", str(g))
+    assert code == 2 and "line 3" in err
+
+
+def test_log_commands(tmp_path, capsys):
+    f = tmp_path / "log.csv"
+    rows = ["# vehicle: pioneer3at", "t,omega_l,omega_r,i_l,i_r,cmd_v,cmd_radius"]
+    for k in range(11):
+        rows.append(f"{0.1 * k:.1f},2.0,3.0,1.0,2.0,0.7,1.2")
+    f.write_text("\n".join(rows) + "\n")
+    code, out, _ = run(capsys, "check", str(f), "--json")
+    d = json.loads(out)
+    assert code == 1 and any(v["motor"] == "right" and v["quantity"] == "power" for v in d["violations"])

@@ -1,0 +1,84 @@
+"""`skidsteer profile` and `skidsteer pareto`: contract, round trip through `check`, bad input."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from skidsteer.cli import main
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+@pytest.fixture()
+def waypoints(tmp_path):
+    th = np.linspace(0, math.pi, 7)
+    pts = [(-1.5, 0.0), (-0.7, 0.0)] + [(math.sin(a), 1 - math.cos(a)) for a in th] + [(-0.7, 2.0), (-1.5, 2.0)]
+    f = tmp_path / "wp.csv"
+    f.write_text("x,y\n" + "\n".join(f"{x:.5f},{y:.5f}" for x, y in pts) + "\n")
+    return f
+
+
+def test_profile_json_then_check_round_trip(tmp_path, capsys, waypoints):
+    code, out, _ = run(capsys, "profile", str(waypoints), "--objective", "energy", "--nodes", "80", "--json", "--out", str(tmp_path / "plots"))
+    assert code == 0
+    d = json.loads(out)
+    for k in ("status", "total_time_s", "total_energy_J", "active", "solve_time_s", "profile", "samples"):
+        assert k in d
+    assert d["success"] and d["objective"] == "energy" and d["total_time_s"] >= d["min_time_s"]
+    assert (tmp_path / "plots" / "profile_energy.png").stat().st_size > 0
+    f = tmp_path / "prof.json"
+    f.write_text(out)
+    code, out, _ = run(capsys, "check", str(f), "--json")
+    assert code == 0 and json.loads(out)["feasible"] is True
+
+
+def test_deadline_shorter_than_minimum_time(capsys, waypoints):
+    code, _, err = run(capsys, "profile", str(waypoints), "--objective", "energy", "--deadline", "1", "--nodes", "60")
+    assert code == 2 and "minimum time" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    "content,match",
+    [("", "empty"), ("x,y\n0,0\n", "only one waypoint"), ("x,y\n0,0\nnan,1\n2,2\n", "NaN"), ("x,y\n", "no waypoints")],
+)
+def test_bad_path_files_exit_2(tmp_path, capsys, content, match):
+    f = tmp_path / "p.csv"
+    f.write_text(content)
+    for cmd in ("profile", "pareto"):
+        code, _, err = run(capsys, cmd, str(f))
+        assert code == 2 and match in err and len(err.strip().splitlines()) == 1
+
+
+def test_unknown_scenario_exits_2(capsys):
+    code, _, err = run(capsys, "profile", "no-such-scenario-or-file")
+    assert code == 2 and "no such path file" in err
+
+
+def test_infeasible_profile_exits_1(tmp_path, capsys):
+    f = tmp_path / "p.csv"
+    f.write_text("x,y\n0,0\n1,0\n")
+    code, out, _ = run(capsys, "profile", str(f), "--nodes", "30", "--v-end", "0.9", "--accel-max", "0.1", "--json")
+    d = json.loads(out)
+    assert code == 1 and d["status"] == "infeasible" and d["violations"][0]["quantity"] == "acceleration"
+
+
+def test_pareto_table_and_png(tmp_path, capsys, waypoints):
+    code, out, _ = run(capsys, "pareto", str(waypoints), "--points", "3", "--nodes", "60", "--json", "--out", str(tmp_path))
+    assert code == 0
+    d = json.loads(out)
+    pts = d["points"]
+    assert len(pts) == 3
+    T = [p["total_time_s"] for p in pts]
+    E = [p["total_energy_J"] for p in pts]
+    # a front: more time allowed never costs more energy
+    assert all(e2 <= e1 * (1 + 1e-6) for e1, e2 in zip(E, E[1:])) and T == sorted(T)
+    assert d["min_energy_J"] <= d["energy_at_min_time_J"]
+    assert (tmp_path / "pareto.png").stat().st_size > 0

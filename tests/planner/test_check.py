@@ -1,0 +1,112 @@
+"""Feasibility checks: the chapter's 0.7 m/s, 1.2 m arc, closed-form limits against brute
+force on the model, mirror symmetry, arcs infeasible at any speed, timed trajectories."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from skidsteer.model import params as P
+from skidsteer.model.errors import InputError
+from skidsteer.model.steady import steady_state
+from skidsteer.planner import check as K
+
+VEH = P.vehicle("pioneer3at")
+TER = P.terrain("vinyl")
+
+
+def test_chapter_example_outer_motor_over_its_limit_while_total_is_below():
+    res = K.check_arc(VEH, TER, 0.7, 1.2)
+    assert not res.feasible
+    power = [v for v in res.violations if v.quantity == "power"]
+    assert len(power) == 1
+    v = power[0]
+    assert v.motor == "right" and v.role == "outer"  # CCW turn: the right side is outer
+    assert 51.0 < v.required < 60.0 and v.limit == 51.0  # chapter: ~58 W > 51 W
+    assert res.state["P_total"] < VEH.total_power_limit  # the total alone would pass
+    vmax = res.max_feasible_speed_mps
+    assert vmax is not None and vmax < 0.7
+    assert K.check_arc(VEH, TER, 0.999 * vmax, 1.2).feasible
+    assert not K.check_arc(VEH, TER, 1.001 * vmax, 1.2).feasible
+
+
+def test_max_speed_agrees_with_brute_force_on_the_model():
+    # independent: a fine speed sweep through steady_state + limits, no closed form
+    for radius in (0.3, 1.2, 5.0, math.inf, -0.8):
+        vmax = K.arc_speed_interval(VEH, TER, radius).hi
+        speeds = np.linspace(0.001, 1.2, 4000)
+        st = steady_state(VEH, TER, speeds, radius)
+        ok = np.array([not st.violations(k) for k in range(speeds.size)])
+        brute = speeds[ok].max()
+        assert brute <= vmax + 1e-9 and vmax - brute <= speeds[1] - speeds[0]
+
+
+def test_min_radius_is_the_feasibility_boundary():
+    res = K.check_arc(VEH, TER, 0.7, 1.2)
+    rmin = res.min_feasible_radius_m
+    assert rmin is not None and rmin > 1.2
+    assert K.check_arc(VEH, TER, 0.7, 1.001 * rmin).feasible
+    assert not K.check_arc(VEH, TER, 0.7, 0.999 * rmin).feasible
+    # and at the highest feasible speed for 1.2 m, 1.2 m is (just) the smallest radius
+    vmax = res.max_feasible_speed_mps
+    r2 = K.check_arc(VEH, TER, vmax * (1 - 1e-6), 1.2).min_feasible_radius_m
+    assert r2 == pytest.approx(1.2, rel=1e-3)
+
+
+def test_mirror_turn_swaps_the_motors():
+    a, b = K.check_arc(VEH, TER, 0.7, 1.2), K.check_arc(VEH, TER, 0.7, -1.2)
+    assert [v.motor for v in b.violations] == ["left" for _ in a.violations]
+    assert b.max_feasible_speed_mps == pytest.approx(a.max_feasible_speed_mps, rel=1e-12)
+    assert b.min_feasible_radius_m == pytest.approx(a.min_feasible_radius_m, rel=1e-5)
+
+
+def test_a_current_limit_makes_tight_arcs_infeasible_at_any_speed():
+    weak = dataclasses.replace(VEH, i_max=3.0)
+    res = K.check_arc(weak, TER, 0.05, 0.3)
+    assert not res.feasible and res.max_feasible_speed_mps is None
+    assert any(v.quantity == "current" for v in res.violations)
+    # at zero speed the current is the same: the resistance torque depends on the radius only
+    st = steady_state(weak, TER, [1e-6, 0.5], 0.3)
+    assert st.right.i[0] == pytest.approx(st.right.i[1], rel=1e-12) and st.right.i[0] > 3.0
+
+
+def test_steady_trajectory_reproduces_the_steady_state():
+    t = np.linspace(0.0, 4.0, 9)
+    res = K.check_speed_radius(VEH, TER, t, np.full(9, 0.7), np.full(9, 1.2))
+    st = steady_state(VEH, TER, 0.7, 1.2)
+    assert np.allclose(res.right.P, st.right.P[0], rtol=1e-12)
+    assert not res.feasible and {(v.motor, v.quantity) for v in res.violations} >= {("right", "power")}
+    assert res.violations[0].at is not None
+
+
+def test_acceleration_adds_inertial_torque():
+    t = np.array([0.0, 1.0])
+    still = K.check_speed_radius(VEH, TER, t, [0.3, 0.3], [math.inf, math.inf])
+    accel = K.check_speed_radius(VEH, TER, t, [0.3, 0.6], [math.inf, math.inf])
+    # straight: tau = (m r^2/2) * domega per side ... by the mass matrix, M00 + M01 = m r^2 / 2
+    dw = 0.3 / VEH.r
+    assert accel.left.tau[0] - still.left.tau[0] == pytest.approx(VEH.m * VEH.r**2 / 2 * dw, rel=1e-12)
+
+
+def test_circle_poses_give_the_commanded_radius_by_eq3():
+    R, v = 1.5, 0.3  # actual radius; the commanded one is R / alpha
+    t = np.linspace(0, 10, 201)
+    phi = v * t / R
+    x, y, h = R * np.sin(phi), R * (1 - np.cos(phi)), phi
+    res = K.check_poses(VEH, TER, t, x, y, h)
+    st = steady_state(VEH, TER, v, R / TER.alpha)
+    k = slice(40, -40)  # away from the spline ends
+    assert np.allclose(res.left.omega[k], st.left.omega[0], rtol=1e-4)
+    assert np.allclose(res.right.P[k], st.right.P[0], rtol=1e-2)
+
+
+def test_bad_trajectories():
+    with pytest.raises(InputError, match="at least 2"):
+        K.check_speed_radius(VEH, TER, [0.0], [0.1], [1.0])
+    with pytest.raises(InputError, match="does not increase"):
+        K.check_speed_radius(VEH, TER, [0.0, 0.0], [0.1, 0.1], [1.0, 1.0])
+    with pytest.raises(InputError, match="point turn"):
+        K.check_arc(VEH, TER, 0.3, 0.0)
