@@ -124,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
     for r in rows:
         k = r["kinematic"]
         print(f"{r['N']:>5} {1e3 * k['toppra_s']:10.2f} {1e3 * k['nlp_cold_s']:11.2f} {1e3 * k['nlp_warm_neighbour_s']:11.2f} {k['cold_over_toppra']:9.1f} {k['warm_over_toppra']:9.1f} {k['time_rel_diff']:9.1e}")
-    print("full motor model (wall time of solve_profile; energy includes its minimum-time pre-solve):")
+    print("full motor model (wall time of solve_profile; no minimum-time pre-solve without a deadline):")
     print(f"{'N':>5} {'obj':>6} {'cold ms':>9} {'(own)':>7} {'iters':>6} {'warm(nb) ms':>11} {'(own)':>7} {'iters':>6} {'warm(same) ms':>13} {'build ms':>9} {'warm/TOPP':>9}")
     for r in rows:
         for obj in ("time", "energy"):

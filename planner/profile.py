@@ -746,7 +746,7 @@ def _prechecks(pb: ProfileProblem, nd: NodeData) -> ProfileResult | None:
     return None
 
 
-def solve_profile(problem: ProfileProblem, *, warm: ProfileResult | None = None) -> ProfileResult:
+def solve_profile(problem: ProfileProblem, *, warm: ProfileResult | None = None, with_min_time: bool = False) -> ProfileResult:
     """Solve a velocity-profile problem.
 
     Returns a :class:`ProfileResult` whose ``status`` says what happened; an infeasible
@@ -755,6 +755,9 @@ def solve_profile(problem: ProfileProblem, *, warm: ProfileResult | None = None)
 
     ``warm``: a previous result on a path with the same node count, whose solution and
     multipliers start Ipopt (``warm_start_init_point``).
+
+    ``with_min_time``: also solve for the minimum time first and report it (``min_time_s``)
+    beside an energy or weighted profile. A deadline always does, to check it.
     """
     pb = problem.validated()
     nd = node_data(pb)
@@ -764,7 +767,10 @@ def solve_profile(problem: ProfileProblem, *, warm: ProfileResult | None = None)
     refs = _references(nd, pb)
     min_time = None
     t_min_res = None
-    if pb.deadline_s is not None or pb.objective != "time":
+    # A minimum-time pre-solve is needed only to check a deadline; the energy and weighted
+    # objectives scale themselves from the initial guess (``_references``) and solve cold in
+    # one go (half the time of pre-solve + solve).
+    if pb.deadline_s is not None or (with_min_time and pb.objective != "time"):
         pre_warm = None
         if warm is not None:
             pre_warm = warm if warm.objective == "time" else warm.warm.get("pre")

@@ -172,7 +172,7 @@ def run(args: argparse.Namespace) -> int:
     from skidsteer.planner import profile as pr
 
     pb = problem_from_args(args, deadline=args.deadline)
-    res = pr.solve_profile(pb)
+    res = pr.solve_profile(pb, with_min_time=True)  # the user sees the minimum time beside the profile
     report = res.to_dict()
     d = C.out_dir(args)
     if d is not None and res.success:
