@@ -486,19 +486,46 @@ def compare_log(
     return LogComparison(log, veh, ter, pred, chans, q_err, q_excl, e_err, win, ro, ro_ch, note, tuple(getattr(e, "name", str(e)) for e in effects))
 
 
+def log_program(log: MeasurementLog) -> Any:
+    """The logged commands as a ``Program`` for the closed-loop simulation.
+
+    Segment k runs from sample k to sample k+1 with the target speed ``cmd_v[k+1]`` and the
+    radius ``cmd_radius[k]``; the program's ramp rate is the largest logged rate of change of
+    ``cmd_v``, so a logged ramp is reproduced, and a step in the log becomes that ramp.
+    Empty ``cmd_v`` cells are an ``InputError`` (a rollout needs a command at every sample).
+    """
+    from .programs import Program, Segment
+
+    t = log.t - log.t[0]
+    v = log["cmd_v"]
+    if np.isnan(v).any():
+        j = int(np.flatnonzero(np.isnan(v))[0])
+        raise InputError(f"{log.path}: line {log.lines[j]}: cmd_v is empty; a rollout needs a command at every sample")
+    rad = log["cmd_radius"] if "cmd_radius" in log.data else np.full(t.size, math.inf)
+    dt = np.diff(t)
+    rate = float(np.max(np.abs(np.diff(v)) / dt)) if t.size > 1 else 1.0
+    segs = [Segment(float(dt[k]), float(v[k + 1]), float(rad[k])) for k in range(t.size - 1)]
+    segs.append(Segment(float(np.median(dt)) if dt.size else 0.02, float(v[-1]), float(rad[-1])))
+    return Program(f"commands of {log.name}", tuple(segs), max(rate, 1e-6), "from a measurement log")
+
+
 def _rollout(log, vehicle, terrain, effects, values, meas):
     """Closed-loop simulation from the logged commands, via ``skidsteer.model.simulate``."""
     if not log.has("cmd_v"):
         return None, {}, "no commands (cmd_v) logged"
     try:
-        from . import simulate as S  # part of the model package when installed
+        from . import simulate as S  # the closed-loop simulator
     except ImportError:
         return None, {}, "skidsteer.model.simulate is not available"
-    fn = getattr(S, "rollout_log", None) or getattr(S, "simulate_log", None)
-    if fn is None:
-        return None, {}, "skidsteer.model.simulate has no rollout_log(log, vehicle, terrain, effects, values)"
+    if len(log.segments) > 1:
+        return None, {}, "the log has gaps: a rollout from commands needs one contiguous run"
+    prog = log_program(log)
+    rate = 1.0 / log.dt_median
+    dt = 1e-3
+    n_sub = max(1, int(round(1.0 / (rate * dt))))
+    dt = 1.0 / (rate * n_sub)
     try:
-        sim = fn(log, vehicle, terrain, effects=effects, values=values)
+        sim = S.simulate(vehicle, terrain, prog, effects=effects, values=values, dt=dt, rate_hz=rate)
     except InputError:
         raise
     except Exception as e:  # a failing simulation is reported, not hidden
@@ -515,11 +542,12 @@ def _as_prediction(sim: Any, log: MeasurementLog) -> Prediction:
     if isinstance(sim, Prediction):
         return sim
     t = log.t
-    get = lambda k: np.interp(t, np.asarray(sim.t, float), np.asarray(getattr(sim, k), float)) if hasattr(sim, k) else np.full(t.size, np.nan)  # noqa: E731
+    ts = np.asarray(sim.t, float) + log.t[0]
+    get = lambda k: np.interp(t, ts, np.asarray(getattr(sim, k), float)) if hasattr(sim, k) else np.full(t.size, np.nan)  # noqa: E731
     ch = {k: get(k) for k in ("omega_l", "omega_r", "tau_l", "tau_r", "i_l", "i_r", "u_l", "u_r")}
     P_l = get("P_l") if hasattr(sim, "P_l") else ch["u_l"] * ch["i_l"]
     P_r = get("P_r") if hasattr(sim, "P_r") else ch["u_r"] * ch["i_r"]
-    mask = np.isfinite(ch["i_l"]) & (t >= float(np.min(sim.t))) & (t <= float(np.max(sim.t)))
+    mask = np.isfinite(ch["i_l"]) & (t >= ts.min()) & (t <= ts.max())
     return Prediction("rollout", t, ch["omega_l"], ch["omega_r"], ch["tau_l"], ch["tau_r"], ch["i_l"], ch["i_r"], ch["u_l"], ch["u_r"], P_l, P_r, mask)
 
 

@@ -192,7 +192,12 @@ def _friction_block(omega_l, omega_r, mu, K, p_front, p_rear, *, side, r, B, b, 
         sn = N(s)
         aw = xp.fabs(w)
         sg_s = xp.sign(w) * sn  # signed distance travelled by the tread since entry [m]
-        phi = safe_div(xp, phidot, aw) * sn  # body rotation since the element entered
+        # A (nearly) resting tread, |w| < 1e-12 |phidot| m: every element more than ~1e-11 m
+        # from the leading edge has turned by more than pi, so all nodes are fully developed.
+        # Deciding it per point first keeps phidot/|w| finite (no overflow as |w| -> 0).
+        all_developed = xp.fabs(phidot) * 1e-12 > aw
+        ratio = safe_div(xp, phidot, xp.where(all_developed, 0.0, aw))
+        phi = ratio * sn  # body rotation since the element entered
         h = xp.sin(phi / 2.0)
         c = xp.cos(phi / 2.0)
         sin_phi = 2.0 * h * c
@@ -209,7 +214,7 @@ def _friction_block(omega_l, omega_r, mu, K, p_front, p_rear, *, side, r, B, b, 
         # a 1e-200 m^2 floor keeps d(sqrt)/dj finite for CasADi on a straight line, far below
         # any displacement that matters (j ~ 1e-16 m at R ~ 1e15 m)
         j = xp.sqrt(jX * jX + jY * jY + 1e-200)
-        developed = _or(xp, aw == 0, xp.fabs(phi) > math.pi)
+        developed = _or(xp, all_developed, xp.fabs(phi) > math.pi)
         # 1 - exp(-j/K) as -expm1(-j/K): j/K ~ 1e-11 near straight motion would lose digits
         factor = xp.where(developed, 1.0, -xp.expm1(-j / K_))
     # F_f = -sum p mu factor sign(phidot) e_y dA over the nodes

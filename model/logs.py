@@ -34,8 +34,10 @@ gap in time (> 2.5 dt)        note: the log is split into segments there
                               the vehicle's top wheel speed but ``|omega| 2pi/60`` does not;
                               refuse when implausible either way
 wrong current sign            repair: a signed current that opposes its wheel's motion in
-                              more than 80 % of the moving samples is the opposite
-                              convention; its sign is flipped (reported)
+                              more than 80 % of the samples of near-straight travel (where
+                              both sides push against rolling resistance) is the opposite
+                              convention; its sign is flipped (reported). Fewer than 20
+                              such samples: not judged
 negative current in a         refuse (a magnitude cannot be negative)
 ``current: magnitude`` log
 ============================  =========================================================
@@ -392,15 +394,21 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
     rep = np.concatenate([[False], dt == 0])
     if rep.any():
         dup_rows = idx[rep]
-        same = all(
-            np.array_equal(data[c][idx[np.flatnonzero(rep)]], data[c][idx[np.flatnonzero(rep) - 1]], equal_nan=True)
-            for c in data
-        )
+        j_rep = np.flatnonzero(rep)
+        same = np.ones(j_rep.size, bool)
+        for c in data:
+            same &= (data[c][idx[j_rep]] == data[c][idx[j_rep - 1]]) | (np.isnan(data[c][idx[j_rep]]) & np.isnan(data[c][idx[j_rep - 1]]))
+        for c in labels:
+            same &= np.array([labels[c][idx[j]] == labels[c][idx[j - 1]] for j in j_rep], bool)
         ranges = _time_ranges(t, rep)
+        kinds = []
+        if same.any():
+            kinds.append(f"{int(same.sum())} identical cop{'y' if same.sum() == 1 else 'ies'}")
+        if (~same).any():
+            kinds.append(f"{int((~same).sum())} with different values (the first row of that time was kept)")
         repairs.append(Repair(
             "repeated-time", "t", int(rep.sum()), "dropped",
-            f"dropped {int(rep.sum())} row(s) whose time repeats the previous row's "
-            f"({'identical copies' if same else 'with different values; the first of each time was kept'}) "
+            f"dropped {int(rep.sum())} row(s) whose time repeats the previous row's ({'; '.join(kinds)}) "
             f"at {_fmt_ranges(ranges, len(_runs(rep)))}, first at line {line_arr[dup_rows[0]]}",
             ranges,
         ))
@@ -423,6 +431,7 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
     cut = np.flatnonzero(hole_nan | long_gap) + 1
     bounds = [0, *cut.tolist(), t.size]
     segments = tuple((a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b > a)
+    long_gap &= ~hole_nan  # holes left by dropped rows are reported by their own rule
     if long_gap.any():
         gaps = np.flatnonzero(long_gap)
         ranges = tuple((float(t[g]), float(t[g + 1])) for g in gaps[:20])
@@ -588,16 +597,21 @@ def _check_currents(where, data, t, magnitude: bool, repairs, line) -> None:
                 )
             continue
         moving = (np.abs(w) > 0.05 * max(np.max(np.abs(w)), 1e-9)) & (np.abs(i) > 0.05 * max(np.max(np.abs(i)), 1e-9))
-        n = int(moving.sum())
+        # judged on near-straight travel, where both sides push against rolling resistance
+        # (on arcs the inner side brakes and its current opposes its motion by design)
+        wl, wr = data["omega_l"], data["omega_r"]
+        straight = moving & (wl * wr > 0) & (np.abs(wl - wr) < 0.1 * np.abs(wl + wr) / 2)
+        n = int(straight.sum())
         if n < 20:
             continue
-        agree = float(np.mean(np.sign(i[moving]) == np.sign(w[moving])))
+        agree = float(np.mean(np.sign(i[straight]) == np.sign(w[straight])))
         if agree < 0.2:
             data[col] = -i
             repairs.append(Repair(
                 "current-sign", col, int(i.size), "flipped",
-                f"{col} opposes its wheel's motion in {100 * (1 - agree):.0f} % of {n} moving samples "
-                "(the log's sign convention is the opposite of 'positive pushes forward'): sign flipped at all rows",
+                f"{col} opposes its wheel's motion in {100 * (1 - agree):.0f} % of {n} samples of near-straight travel "
+                "(where every side pushes against rolling resistance): the log's sign convention is the opposite of "
+                "'positive pushes forward'; sign flipped at all rows",
                 ((float(t[0]), float(t[-1])),),
             ))
         elif np.all(i >= 0) and np.mean(w[moving] < 0) > 0.1:
@@ -608,6 +622,25 @@ def _check_currents(where, data, t, magnitude: bool, repairs, line) -> None:
             ))
 
 
+def write_log(path: str | Path, columns: Mapping[str, Any], meta: Mapping[str, str] | None = None) -> str:
+    """Write a log in the project's format: ``# key: value`` lines, a header, rows
+    (``repr`` precision; ``inf`` for an infinite ``cmd_radius``). Arrays all of one length."""
+    path = Path(path)
+    names = list(columns)
+    arrs = [np.asarray(columns[k]) for k in names]
+    n = {a.shape[0] for a in arrs}
+    if len(n) != 1:
+        raise InputError(f"{path}: columns of different lengths {sorted(n)}")
+    with open(path, "w", encoding="utf-8", newline="") as fh:
+        for k, v in (meta or {}).items():
+            fh.write(f"# {k}: {v}\n")
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(names)
+        for row in zip(*arrs):
+            w.writerow([("" if isinstance(x, float) and math.isnan(x) else repr(float(x))) if isinstance(x, (float, np.floating, int, np.integer)) else str(x) for x in row])
+    return str(path)
+
+
 def read_logs(paths: Sequence[str | Path], *, vehicle: Any = None) -> list[MeasurementLog]:
     """Read several logs (``read_log`` on each)."""
     if not paths:
@@ -615,4 +648,4 @@ def read_logs(paths: Sequence[str | Path], *, vehicle: Any = None) -> list[Measu
     return [read_log(p, vehicle=vehicle) for p in paths]
 
 
-__all__ = ["REQUIRED", "NUMERIC", "Repair", "MeasurementLog", "read_log", "read_logs"]
+__all__ = ["REQUIRED", "NUMERIC", "Repair", "MeasurementLog", "read_log", "read_logs", "write_log"]

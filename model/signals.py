@@ -53,7 +53,7 @@ class DerivativeFilter:
     def describe(self, dt: float) -> str:
         n = self.points(dt)
         return (f"local degree-{self.order} polynomial (Savitzky-Golay) fit over {n} samples "
-                f"({n * dt:.3g} s at {1 / dt:.3g} Hz)")
+                f"(spanning {(n - 1) * dt:.3g} s at {1 / dt:.3g} Hz)")
 
 
 @dataclass(frozen=True)
@@ -122,7 +122,8 @@ def smooth_derivative(
 def quantum(y: np.ndarray, tol: float = 0.01) -> float:
     """The grid step of a quantised signal (``nan`` when it is not on a grid).
 
-    The step is the median difference between neighbouring distinct values, accepted when
+    The step is the smallest difference between neighbouring distinct values (ignoring
+    differences below 1e-3 of the median, the file's rounding), accepted when
     every such difference is a whole number of steps within ``tol`` of a step (which allows
     the rounding of a file's decimals) and the signal takes few distinct values."""
     y = np.asarray(y, float)
@@ -131,9 +132,10 @@ def quantum(y: np.ndarray, tol: float = 0.01) -> float:
     if v.size < 3 or v.size > 0.5 * y.size:
         return math.nan
     d = np.diff(v)
-    q = float(np.median(d))
-    if q <= 0:
+    med = float(np.median(d))
+    if med <= 0:
         return math.nan
+    q = float(np.min(d[d > 1e-3 * med]))
     k = d / q
     if np.all(np.round(k) >= 1) and np.max(np.abs(k - np.round(k))) < tol:
         return float(np.mean(d[np.round(k) == 1]))
