@@ -169,26 +169,25 @@ class FastModel:
         ul, ur = ke * wl + v.R_e * il, ke * wr + v.R_e * ir
         return ArcPower(wl, wr, tl, tr, il, ir, ul, ur, ul * il, ur * ir)
 
+    def friction_scalar(self, omega_l: float, omega_r: float) -> tuple[float, float]:
+        """Sliding-friction torques r*F_f [N m] of one operating point (zero pitch), plain
+        floats, for per-step callers such as the closed-loop simulation."""
+        if omega_l == omega_r:  # straight motion (or rest): no sliding friction
+            return 0.0, 0.0
+        brk, cl, cr = self._py
+        th = math.atan2(omega_r, omega_l)
+        k = min(max(bisect_right(brk, th) - 1, 0), len(cl) - 1)
+        d = th - brk[k]
+        a0, a1, a2, a3 = cl[k]
+        b0, b1, b2, b3 = cr[k]
+        return ((a0 * d + a1) * d + a2) * d + a3, ((b0 * d + b1) * d + b2) * d + b3
+
     def arc_scalar(self, speed: float, curvature: float, pitch: float = 0.0) -> tuple[float, float, float, float, float, float]:
         """One steady arc, plain floats: (P_l, P_r, i_l, i_r, u_l, u_r)."""
         v = self.vehicle
         wl = speed * (1.0 - curvature * v.B / 2.0) / v.r
         wr = speed * (1.0 + curvature * v.B / 2.0) / v.r
-        brk, cl, cr = self._py
-        if wl == wr:  # straight motion: no sliding friction
-            Fl = Fr = 0.0
-        else:
-            th = math.atan2(wr, wl)
-            k = bisect_right(brk, th) - 1
-            if k >= len(cl):
-                k = len(cl) - 1
-            elif k < 0:
-                k = 0
-            d = th - brk[k]
-            a0, a1, a2, a3 = cl[k]
-            Fl = ((a0 * d + a1) * d + a2) * d + a3
-            a0, a1, a2, a3 = cr[k]
-            Fr = ((a0 * d + a1) * d + a2) * d + a3
+        Fl, Fr = self.friction_scalar(wl, wr)
         cp = math.cos(pitch)
         rt = self.rolling_torque
         g = v.r * v.m * G * math.sin(pitch) / 2.0
