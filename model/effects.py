@@ -15,19 +15,20 @@ Put a class in a Python file and pass the file to ``diagnose``/``simulate`` with
 ``--effects-from FILE.py``: every ``EffectBase`` subclass (or any object with ``name``,
 ``params``, ``explain`` and a hook) defined in it becomes a candidate::
 
-    import numpy as np
     from skidsteer.model.effects import EffectBase, param
 
-    class BrakeDrag(EffectBase):
-        name = "brake-drag"
-        explain = "a dragging brake: a constant torque against the rotation of each wheel"
-        physics = "dtau = tau_b sign(omega)"
-        params = {"tau_b": param(0.1, "N m", 0.0, 5.0)}
-        typical = {"tau_b": 0.5}
+    class YawDamping(EffectBase):
+        name = "yaw-damping"
+        explain = "a moment against the yaw rate (a trailing cable, a caster)"
+        physics = "M_z = -c yaw_rate, shared as dtau_r = -dtau_l = c yaw_rate r / B"
+        params = {"c_yaw": param(0.5, "N m s/rad", 0.0, 50.0, "yaw damping coefficient")}
+        typical = {"c_yaw": 5.0}
 
         def torques(self, ctx, values):
-            tb = values["tau_b"]
-            return tb * np.tanh(ctx.omega_l / 0.05), tb * np.tanh(ctx.omega_r / 0.05)
+            v, t = ctx.vehicle, ctx.terrain
+            yaw = v.r * (ctx.omega_r - ctx.omega_l) / (t.alpha * v.B)
+            d = values["c_yaw"] * yaw * v.r / v.B
+            return -d, d
 
 Time-dependent (stateful) effects
 ---------------------------------
@@ -114,7 +115,9 @@ class Grade(EffectBase):
 
     def torques(self, ctx: StepContext, values: Mapping[str, float]):
         v = ctx.vehicle
-        g = values["grade_k"] * v.r * v.m * G * np.sin(np.asarray(ctx.pitch, float)) / 2.0
+        # diagnose keeps the base model flat and hands the logged pitch over as grade_pitch
+        pitch = ctx.extra.get("grade_pitch", ctx.pitch) if ctx.extra else ctx.pitch
+        g = values["grade_k"] * v.r * v.m * G * np.sin(np.asarray(pitch, float)) / 2.0
         return g, g
 
 
@@ -154,7 +157,7 @@ def _patch_arm(ctx: StepContext) -> float:
 class LoadSplit(EffectBase):
     name = "load-split"
     explain = "front and rear normal loads are not equal: the centre of gravity is ahead of (or behind) the centre"
-    physics = "front share of the weight = 1/2 + dy / (L + C) * 2, rear the rest (moment balance)"
+    physics = "front share of the weight = 1/2 + 2 dy / (L + C) (patch centroids at +-(L + C)/4), rear the rest"
     params = {"cg_dy": param(0.0, "m", -0.1, 0.1, "CG offset forward of the centre")}
     typical = {"cg_dy": 0.05}
 
@@ -214,8 +217,15 @@ class WindingTemperature(EffectBase):
         ir = np.asarray(ctx.extra.get("i_r", i_r), float)
         if il.shape != t.shape:
             il, ir = np.asarray(i_l, float), np.asarray(i_r, float)
-        R = ctx.vehicle.R_e
-        return causal_lowpass(t, R * il * il, values["wt_tau"]), causal_lowpass(t, R * ir * ir, values["wt_tau"])
+        R, tau = ctx.vehicle.R_e, values["wt_tau"]
+        # a fit varies wt_k, not the heating history: keep the last few histories
+        key = (tau, R, t.size, float(t[0]) if t.size else 0.0, float(t[-1]) if t.size else 0.0, float(il @ il), float(ir @ ir))
+        cache = self.__dict__.setdefault("_heat_cache", {})
+        if key not in cache:
+            if len(cache) > 16:
+                cache.clear()
+            cache[key] = (causal_lowpass(t, R * il * il, tau), causal_lowpass(t, R * ir * ir, tau))
+        return cache[key]
 
     def electrical(self, ctx: StepContext, values: Mapping[str, float], i_l, i_r, u_l, u_r):
         hl, hr = self.heat(ctx, values, i_l, i_r)
@@ -224,25 +234,41 @@ class WindingTemperature(EffectBase):
 
 
 def causal_lowpass(t: np.ndarray, x: np.ndarray, tau: float) -> np.ndarray:
-    """First-order low-pass of ``x`` sampled at ``t`` [s], time constant ``tau`` [s], started
-    at zero, exact for a zero-order hold of each sample over its interval (causal)."""
+    """First-order low-pass ``tau dy/dt = x - y`` of ``x`` sampled at ``t`` [s], time
+    constant ``tau`` [s], started at zero; exact for ``x`` linear between samples (a
+    first-order hold, also across gaps where samples were dropped). ``y[k]`` depends on
+    ``x[0..k]`` only (causal)."""
     t = np.asarray(t, float)
     x = np.asarray(x, float)
     out = np.zeros_like(x)
     if x.size < 2:
         return out
     dt = np.diff(t)
-    a = 1.0 - np.exp(-dt / tau)
-    if np.allclose(dt, dt[0], rtol=1e-6, atol=0.0):
-        from scipy.signal import lfilter
+    dt_typ = float(np.median(dt))
+    # logged times carry a few digits only: steps within 0.1 % of the typical one are equal
+    dt = np.where(np.abs(dt - dt_typ) <= 1e-3 * dt_typ, dt_typ, dt)
+    # y[k+1] = e y[k] + (1 - e - beta) x[k] + beta x[k+1], e = exp(-dt/tau),
+    # beta = 1 - tau/dt (1 - e): the exact response to a ramp from x[k] to x[k+1]
+    e = np.exp(-dt / tau)
+    beta = 1.0 - tau / dt * (1.0 - e)
+    breaks = np.flatnonzero(dt != dt_typ)
+    from scipy.signal import lfilter
 
-        # y[k+1] = y[k] + a (x[k] - y[k])  ->  y[k+1] = (1-a) y[k] + a x[k]
-        out[1:] = lfilter([a[0]], [1.0, -(1.0 - a[0])], x[:-1])
-        return out
+    e0 = math.exp(-dt_typ / tau)
+    b0 = 1.0 - tau / dt_typ * (1.0 - e0)
     y = 0.0
-    for k in range(x.size - 1):
-        y += a[k] * (x[k] - y)
-        out[k + 1] = y
+    start = 0
+    # runs of typical steps are filtered in one call; the loop is over the other steps only
+    for k in list(breaks) + [dt.size]:
+        if k > start:
+            zi = [(1.0 - e0 - b0) * x[start] + e0 * y]
+            seg, _ = lfilter([b0, 1.0 - e0 - b0], [1.0, -e0], x[start + 1 : k + 1], zi=zi)
+            out[start + 1 : k + 1] = seg
+            y = seg[-1]
+        if k < dt.size:
+            y = e[k] * y + (1.0 - e[k] - beta[k]) * x[k] + beta[k] * x[k + 1]
+            out[k + 1] = y
+            start = k + 1
     return out
 
 
@@ -250,7 +276,9 @@ class RegenEfficiency(EffectBase):
     name = "regen-efficiency"
     explain = "when a motor generates, its efficiency multiplies the mechanical power instead of dividing it"
     physics = "i = tau eta_g / (K_T gear) when tau omega < 0 (the chapter: i = tau / (K_T gear eta))"
-    params = {"eta_gen": param(0.76, "1", 0.05, 1.0, "efficiency of a generating motor")}
+    # the upper bound 2 > 1/eta lets the fit reproduce the chapter's model (nested models
+    # for the model selection); a physical generating efficiency is below 1
+    params = {"eta_gen": param(0.76, "1", 0.05, 2.0, "efficiency of a generating motor (1/eta reproduces the chapter)")}
     typical = {"eta_gen": 0.6}
 
     def electrical(self, ctx: StepContext, values: Mapping[str, float], i_l, i_r, u_l, u_r):

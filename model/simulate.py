@@ -36,7 +36,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .dynamics import EVEN_LOADS, Loads, mass_matrix, patch_area
+from .dynamics import EVEN_LOADS, mass_matrix, patch_area
 from .effect_api import StepContext
 from .effects import apply_electrical, combined_loads, extra_torques
 from .errors import InputError
@@ -262,7 +262,8 @@ def simulate(
     effects : sequence of effects
         Effects acting in the plant (``skidsteer.model.effects``).
     values : mapping
-        Values of the effects' parameters (default: each parameter's ``value``).
+        Values of the effects' parameters (default: each parameter's ``value``, which is
+        the fit's starting value; ``effects.parse_effect_specs`` gives the ``typical`` ones).
     controller : Controller
         PI(D) gains of each side's speed loop.
     dt : float
@@ -312,6 +313,12 @@ def simulate(
     stateful = [e for e in effects if hasattr(e, "advance")]
     memory: dict[str, float] = {}
     extra = {"memory": memory}
+    buf = np.zeros((6, 2))
+    last_eval, w_eval = -(10**9), (0.0, 0.0, 0.0, 0.0)
+    off_l = off_r = 0.0
+    affl = affr = (0.0, 1.0, 0.0, 1.0)
+    tq = np.zeros((2, 2))
+    ctx2 = StepContext(t=buf[0], omega_l=buf[1], omega_r=buf[2], domega_l=buf[3], domega_r=buf[4], pitch=buf[5], vehicle=vehicle, terrain=terrain, extra=extra)
 
     # state
     wl = wr = 0.0
@@ -342,18 +349,30 @@ def simulate(
             ctx = StepContext(t=t, omega_l=wl, omega_r=wr, domega_l=dwl, domega_r=dwr, pitch=pitch, vehicle=vehicle, terrain=terrain, extra=extra)
         # --- drive: map torque -> reported (i, U), affine per side
         El, Er = Ke * wl, Ke * wr
-        if elec:
-            ctx2 = StepContext(
-                t=np.array([t, t]), omega_l=np.array([wl, wl]), omega_r=np.array([wr, wr]), domega_l=np.array([dwl, dwl]),
-                domega_r=np.array([dwr, dwr]), pitch=np.array([pitch, pitch]), vehicle=vehicle, terrain=terrain, extra=extra,
-            )
-            tl_a = np.array([tau_l_prev, tau_l_prev + 1.0])
-            tr_a = np.array([tau_r_prev, tau_r_prev + 1.0])
-            il_m, ir_m = tl_a / Kc, tr_a / Kc
-            il_o, ir_o, ul_o, ur_o = apply_electrical(elec, ctx2, vals, il_m, ir_m, El + Re * il_m, Er + Re * ir_m)
-            il_o, ir_o, ul_o, ur_o = (np.broadcast_to(np.asarray(a, float), (2,)) for a in (il_o, ir_o, ul_o, ur_o))
-            affl = (float(ul_o[0] - tau_l_prev * (ul_o[1] - ul_o[0])), float(ul_o[1] - ul_o[0]), float(il_o[0] - tau_l_prev * (il_o[1] - il_o[0])), float(il_o[1] - il_o[0]))
-            affr = (float(ur_o[0] - tau_r_prev * (ur_o[1] - ur_o[0])), float(ur_o[1] - ur_o[0]), float(ir_o[0] - tau_r_prev * (ir_o[1] - ir_o[0])), float(ir_o[1] - ir_o[0]))
+        if elec and (
+            k - last_eval >= 10 or abs(wl - w_eval[0]) > 0.02 or abs(wr - w_eval[1]) > 0.02
+            or tau_l_prev * w_eval[2] <= 0.0 or tau_r_prev * w_eval[3] <= 0.0
+        ):
+            # the hooks evaluated at two torques per side give their affine map tau -> (i, U);
+            # refreshed every 10 steps, when a speed moved or a torque changed sign (kinks)
+            last_eval, w_eval = k, (wl, wr, tau_l_prev, tau_r_prev)
+            buf[0], buf[1], buf[2], buf[3], buf[4], buf[5] = t, wl, wr, dwl, dwr, pitch
+            object.__setattr__(ctx2, "extra", extra)
+            tq[0, 0], tq[1, 0] = tau_l_prev, tau_r_prev
+            tq[0, 1], tq[1, 1] = tau_l_prev + 1.0, tau_r_prev + 1.0
+            im = tq / Kc
+            il_o, ir_o, ul_o, ur_o = apply_electrical(elec, ctx2, vals, im[0], im[1], El + Re * im[0], Er + Re * im[1])
+            ul0, ul1 = _pair(ul_o)
+            ur0, ur1 = _pair(ur_o)
+            il0, il1 = _pair(il_o)
+            ir0, ir1 = _pair(ir_o)
+            affl = (ul0 - tau_l_prev * (ul1 - ul0), ul1 - ul0, il0 - tau_l_prev * (il1 - il0), il1 - il0)
+            affr = (ur0 - tau_r_prev * (ur1 - ur0), ur1 - ur0, ir0 - tau_r_prev * (ir1 - ir0), ir1 - ir0)
+            # the back-EMF part moves with the speed between refreshes
+            off_l, off_r = affl[0] - El, affr[0] - Er
+        elif elec:
+            affl = (El + off_l, affl[1], affl[2], affl[3])
+            affr = (Er + off_r, affr[1], affr[2], affr[3])
         else:
             affl = (El, Re / Kc, 0.0, 1.0 / Kc)
             affr = (Er, Re / Kc, 0.0, 1.0 / Kc)
@@ -499,6 +518,13 @@ def simulate(
     )
 
 
+def _pair(a: Any) -> tuple[float, float]:
+    if isinstance(a, np.ndarray) and a.shape == (2,):
+        return float(a[0]), float(a[1])
+    a = np.broadcast_to(np.asarray(a, float), (2,))
+    return float(a[0]), float(a[1])
+
+
 def _drive(U_cmd: float, aff: tuple[float, float, float, float], Umax: float, Pmax: float) -> tuple[float, bool, bool]:
     """The motor torque [N m] the drive delivers for a voltage command, with its limits.
 
@@ -566,4 +592,114 @@ def _accelerations(wl: float, wr: float, nl: float, nr: float, Rl: float, Rr: fl
     return (m22 * bl - m12 * br) / det, (-m12 * bl + m11 * br) / det, rl, rr
 
 
-__all__ = ["Controller", "Ground", "HILLY", "SimResult", "simulate", "friction_table_error"]
+
+
+# ---------------------------------------------------------------------------------------
+# Writing a measurement log
+
+
+@dataclass(frozen=True)
+class Noise:
+    """Standard deviations of white Gaussian measurement noise added to the log columns:
+    wheel speeds [rad/s], currents [A], voltages [V], pitch [rad]."""
+
+    omega: float = 0.0
+    i: float = 0.0
+    u: float = 0.0
+    pitch: float = 0.0
+
+    #: the practice logs' levels (shared/data/synthetic/README.md)
+    @classmethod
+    def realistic(cls) -> "Noise":
+        return cls(omega=0.01, i=0.05, u=0.05, pitch=0.002)
+
+    @classmethod
+    def parse(cls, text: str | None) -> "Noise":
+        """``none``, ``realistic``, or ``omega=0.01,i=0.05,u=0.05,pitch=0.002`` (SI)."""
+        if text is None or str(text).strip().lower() in ("", "none", "0"):
+            return cls()
+        t = str(text).strip().lower()
+        if t in ("realistic", "default", "practice"):
+            return cls.realistic()
+        kw: dict[str, float] = {}
+        for tok in t.split(","):
+            key, sep, val = tok.partition("=")
+            key = key.strip()
+            if not sep or key not in ("omega", "i", "u", "pitch"):
+                raise InputError(f"--noise {text!r}: expected none, realistic or omega=..,i=..,u=..,pitch=.. (got {tok!r})")
+            try:
+                x = float(val)
+            except ValueError:
+                raise InputError(f"--noise {text!r}: {val!r} is not a number") from None
+            if not (math.isfinite(x) and x >= 0):
+                raise InputError(f"--noise {text!r}: {key} = {val} must be >= 0")
+            kw[key] = x
+        return cls(**kw)
+
+    def to_dict(self) -> dict[str, float]:
+        return {"omega": self.omega, "i": self.i, "u": self.u, "pitch": self.pitch}
+
+
+LOG_COLUMNS = ("t", "omega_l", "omega_r", "i_l", "i_r", "u_l", "u_r", "cmd_v", "cmd_radius", "x", "y", "heading", "pitch")
+
+
+def log_columns(result: SimResult, noise: Noise = Noise(), seed: int = 0) -> dict[str, np.ndarray]:
+    """The log's columns (``LOG_COLUMNS``) with measurement noise added; the pose and the
+    commands are written exactly."""
+    rng = np.random.default_rng(seed)
+    n = result.t.size
+
+    def noisy(a: np.ndarray, s: float) -> np.ndarray:
+        return a + rng.normal(0.0, s, n) if s > 0 else a.copy()
+
+    return {
+        "t": result.t.copy(),
+        "omega_l": noisy(result.omega_l, noise.omega),
+        "omega_r": noisy(result.omega_r, noise.omega),
+        "i_l": noisy(result.i_l, noise.i),
+        "i_r": noisy(result.i_r, noise.i),
+        "u_l": noisy(result.u_l, noise.u),
+        "u_r": noisy(result.u_r, noise.u),
+        "cmd_v": result.cmd_v.copy(),
+        "cmd_radius": result.cmd_radius.copy(),
+        "x": result.x.copy(),
+        "y": result.y.copy(),
+        "heading": result.heading.copy(),
+        "pitch": noisy(result.pitch, noise.pitch),
+    }
+
+
+def write_log(path: Any, result: SimResult, noise: Noise = Noise(), seed: int = 0, description: str | None = None) -> dict[str, np.ndarray]:
+    """Write ``result`` as a measurement log (shared/spec/measurement-log.md).
+
+    The metadata names the vehicle, terrain and rate only: which effects acted in the plant
+    (and the noise) is *not* written, so the log can test ``diagnose`` blind.
+    """
+    cols = log_columns(result, noise, seed)
+    rate = 1.0 / float(np.median(np.diff(result.t))) if result.t.size > 1 else 0.0
+    lines = [
+        f"# vehicle: {result.vehicle.name if result.vehicle else ''}",
+        f"# terrain: {result.terrain.name if result.terrain else ''}",
+        f"# rate_hz: {rate:g}",
+        "# source: skidsteer simulate (closed loop)",
+        f"# description: {description if description is not None else (result.program.description or result.program.name if result.program else '')}",
+        ",".join(LOG_COLUMNS),
+    ]
+    data = np.column_stack([cols[c] for c in LOG_COLUMNS])
+    try:
+        with open(path, "w", encoding="utf-8") as fh:
+            fh.write("\n".join(lines) + "\n")
+            for row in data:
+                fh.write(",".join(_fmt(v) for v in row) + "\n")
+    except OSError as e:
+        raise InputError(f"{path}: cannot write: {e.strerror}") from None
+    return cols
+
+
+def _fmt(v: float) -> str:
+    if math.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    return f"{v:.7g}"
+
+
+__all__ = ["Controller", "Ground", "HILLY", "SimResult", "simulate", "friction_table_error", "Noise", "log_columns", "write_log", "LOG_COLUMNS"]

@@ -41,11 +41,11 @@ from skidsteer.model.limits import Violation, check_limits, roles_from_speeds
 from skidsteer.model.params import G, Vehicle
 from skidsteer.model.steady import steady_state
 
-from .maps import TerrainMap
+from .maps import TerrainMap, raster
 
-DEFAULT_DS_M = 0.1  # sample spacing along pieces [m]
+DEFAULT_DS_M = 0.2  # sample spacing along pieces inside the planner [m] (the report uses 0.05)
 DEFAULT_CHUNK_M = 1.0  # longest stretch planned at one speed [m]
-DEFAULT_MARGIN = 0.02  # fraction of every limit kept in reserve by the planner
+DEFAULT_MARGIN = 0.05  # fraction of every limit kept in reserve by the planner
 MIN_SPEED = 0.05  # slowest speed a piece may be planned at [m/s]
 
 
@@ -88,42 +88,38 @@ class Samples:
 
 def sample_pieces(pieces: Sequence[Piece], ds: float = DEFAULT_DS_M, chunk_m: float = DEFAULT_CHUNK_M) -> Samples:
     """Sample pieces at the midpoints of equal sub-intervals no longer than ``ds`` [m];
-    group consecutive samples of one piece into chunks no longer than ``chunk_m``."""
-    n_per = [max(1, math.ceil(p.length_m / ds - 1e-9)) for p in pieces]
-    chunks_per = [max(1, math.ceil(p.length_m / chunk_m - 1e-9)) for p in pieces]
-    # samples per chunk: split n_per as evenly as possible
-    xs, ys, hs, ks, dss, ss, pid, cstart, cpiece = [], [], [], [], [], [], [], [], []
-    s0 = 0.0
-    count = 0
-    for k, (p, n, nc) in enumerate(zip(pieces, n_per, chunks_per)):
-        nc = min(nc, n)
-        h = p.length_m / n
-        loc = (np.arange(n) + 0.5) * h
-        x0, y0, h0 = p.start
-        kap = p.curvature
-        hh = h0 + kap * loc
-        if abs(kap) < 1e-12:
-            xs.append(x0 + loc * math.cos(h0))
-            ys.append(y0 + loc * math.sin(h0))
-        else:
-            xs.append(x0 + (np.sin(hh) - math.sin(h0)) / kap)
-            ys.append(y0 - (np.cos(hh) - math.cos(h0)) / kap)
-        hs.append(hh)
-        ks.append(np.full(n, kap))
-        dss.append(np.full(n, h))
-        ss.append(s0 + loc)
-        pid.append(np.full(n, k))
-        bounds = np.linspace(0, n, nc + 1).round().astype(int)[:-1]
-        cstart.extend((count + bounds).tolist())
-        cpiece.extend([k] * nc)
-        count += n
-        s0 += p.length_m
-    ends = [p.end() for p in pieces]
-    return Samples(
-        np.concatenate(xs), np.concatenate(ys), np.concatenate(hs), np.concatenate(ks), np.concatenate(dss),
-        np.concatenate(ss), np.concatenate(pid), np.asarray(cstart, dtype=np.intp), np.asarray(cpiece, dtype=np.intp),
-        np.array([e[0] for e in ends]), np.array([e[1] for e in ends]),
-    )
+    group consecutive samples of one piece into chunks no longer than ``chunk_m``
+    (vectorised: this runs inside OMPL callbacks)."""
+    P = len(pieces)
+    x0 = np.fromiter((p.start[0] for p in pieces), float, P)
+    y0 = np.fromiter((p.start[1] for p in pieces), float, P)
+    h0 = np.fromiter((p.start[2] for p in pieces), float, P)
+    kap = np.fromiter((p.curvature for p in pieces), float, P)
+    L = np.fromiter((p.length_m for p in pieces), float, P)
+    n = np.maximum(1, np.ceil(L / ds - 1e-9)).astype(np.intp)
+    nc = np.minimum(np.maximum(1, np.ceil(L / chunk_m - 1e-9)).astype(np.intp), n)
+    offsets = np.concatenate([[0], np.cumsum(n)[:-1]])
+    pid = np.repeat(np.arange(P), n)
+    idx = np.arange(int(n.sum())) - offsets[pid]
+    h = (L / n)[pid]
+    loc = (idx + 0.5) * h
+    k = kap[pid]
+    hh = h0[pid] + k * loc
+    straight = np.abs(k) < 1e-12
+    ks = np.where(straight, 1.0, k)
+    x = np.where(straight, x0[pid] + loc * np.cos(h0[pid]), x0[pid] + (np.sin(hh) - np.sin(h0[pid])) / ks)
+    y = np.where(straight, y0[pid] + loc * np.sin(h0[pid]), y0[pid] - (np.cos(hh) - np.cos(h0[pid])) / ks)
+    s = (np.concatenate([[0.0], np.cumsum(L)[:-1]]))[pid] + loc
+    # chunk of each sample within its piece: equal shares of the piece's samples
+    # geometric chunk boundaries (k L/nc), so any sampling assigns a point to the same chunk
+    cidx = np.minimum((loc / (L / nc)[pid]).astype(np.intp), nc[pid] - 1)
+    key = np.concatenate([[-1], pid * (int(nc.max()) + 1) + cidx])
+    starts = np.flatnonzero(np.diff(key) != 0)
+    he = h0 + kap * L
+    kk = np.where(np.abs(kap) < 1e-12, 1.0, kap)
+    ex = np.where(np.abs(kap) < 1e-12, x0 + L * np.cos(h0), x0 + (np.sin(he) - np.sin(h0)) / kk)
+    ey = np.where(np.abs(kap) < 1e-12, y0 + L * np.sin(h0), y0 - (np.cos(he) - np.cos(h0)) / kk)
+    return Samples(x, y, hh, k, h, s, pid, starts.astype(np.intp), pid[starts], ex, ey)
 
 
 @dataclass(frozen=True)
@@ -159,13 +155,20 @@ class ArcModel:
         self.margin = margin
         self.fast = [FastModel.build(vehicle, t, check_points=0) for t in tmap.terrains]
         self.alpha = np.array([t.alpha for t in tmap.terrains])
+        self.raster = raster(tmap)
 
     # ------------------------------------------------------------------ fast path
-    def lines(self, smp: Samples, margin: float | None = None) -> SampleLines:
+    def lines(self, smp: Samples, margin: float | None = None, exact_map: bool = False, where: tuple[np.ndarray, np.ndarray] | None = None) -> SampleLines:
+        """Affine motor model and feasible speeds of each sample, by the fast path (the
+        model's tabulated friction, and the map's raster unless ``exact_map``)."""
         veh = self.vehicle
         m = self.margin if margin is None else margin
-        tid = self.map.terrain_index(smp.x, smp.y)
-        pitch = self.map.pitch(smp.x, smp.y, smp.heading)
+        if where is not None:  # (terrain index, pitch) already looked up
+            tid, pitch = where
+        else:
+            src = self.map if exact_map else self.raster
+            tid = src.terrain_index(smp.x, smp.y)
+            pitch = src.pitch(smp.x, smp.y, smp.heading)
         kc = self.alpha[tid] * smp.curvature
         w1l = (1.0 - kc * veh.B / 2.0) / veh.r
         w1r = (1.0 + kc * veh.B / 2.0) / veh.r
@@ -198,6 +201,28 @@ class ArcModel:
         return (Pl + Pr) * t, t
 
     # ------------------------------------------------------------------ exact model
+    def exact_speeds(self, pieces: Sequence[Piece], cap_mps: float, margin: float = 0.02, ds: float = 0.05, chunk_m: float = DEFAULT_CHUNK_M) -> np.ndarray:
+        """Highest feasible speed of each chunk by the exact model (torques from
+        ``steady_state``, exact map), every ``ds`` metres, with ``margin`` of every limit in
+        reserve, capped at ``cap_mps``. NaN where a chunk is infeasible at any speed."""
+        smp = sample_pieces(pieces, ds=ds, chunk_m=chunk_m)
+        tid = self.map.terrain_index(smp.x, smp.y)
+        pitch = self.map.pitch(smp.x, smp.y, smp.heading)
+        lo = np.empty(len(smp.x))
+        hi = np.empty(len(smp.x))
+        veh = self.vehicle
+        for k in np.unique(tid):
+            sel = np.flatnonzero(tid == k)
+            terr = self.map.terrains[k]
+            kc = terr.alpha * smp.curvature[sel]
+            rc = np.where(kc == 0, math.inf, 1.0 / np.where(kc == 0, 1.0, kc))
+            st = steady_state(veh, terr, 1.0, rc, pitch=pitch[sel])  # torques do not depend on speed
+            lo[sel], hi[sel] = speed_interval(veh, st.left.omega, st.right.omega, st.left.tau, st.right.tau, 1.0 - margin)
+        cs = smp.chunk_starts
+        vlo = np.maximum.reduceat(lo, cs)
+        vhi = np.minimum(np.minimum.reduceat(hi, cs), cap_mps)
+        return np.where(vhi >= np.maximum(vlo, MIN_SPEED), vhi, np.nan)
+
     def exact(self, pieces: Sequence[Piece], speeds: Sequence[float], ds: float = 0.05, chunk_m: float = DEFAULT_CHUNK_M) -> "ExactEvaluation":
         """Re-evaluate a route with the exact model (``steady_state``: the shear-displacement
         integral, not the table), every ``ds`` metres, at the planned chunk speeds.

@@ -480,3 +480,79 @@ def maps_dir() -> Path:
 
 __all__ = ["TerrainMap", "Shape", "Hill", "ElevationGrid", "Pose", "load_map", "map_from_dict", "available", "DEFAULT_MAP"]
 _: Sequence[Any] = ()
+
+
+# ---------------------------------------------------------------------------------------
+# raster for the planner's callbacks
+
+
+@dataclass(frozen=True)
+class MapRaster:
+    """The map on a grid of ``res_m`` cells, for fast look-ups inside OMPL callbacks.
+
+    ``free`` is conservative: a cell is free only when the robot disc is clear at every point
+    of the cell (signed distance at the centre beyond the robot radius plus the half
+    diagonal). Terrain and grade are those at the cell centre. The final route is
+    re-evaluated on the exact map (``TerrainMap``), not on the raster.
+    """
+
+    x0: float
+    y0: float
+    res_m: float
+    free: np.ndarray  # (ny, nx) bool
+    terrain: np.ndarray  # (ny, nx) intp
+    gx: np.ndarray  # (ny, nx) dz/dx
+    gy: np.ndarray
+
+    def _ij(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        i = np.floor((x - self.x0) / self.res_m).astype(np.intp)
+        j = np.floor((y - self.y0) / self.res_m).astype(np.intp)
+        ny, nx = self.free.shape
+        inside = (i >= 0) & (i < nx) & (j >= 0) & (j < ny)
+        return np.clip(i, 0, nx - 1), np.clip(j, 0, ny - 1), inside
+
+    def is_free(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        i, j, inside = self._ij(x, y)
+        return self.free[j, i] & inside
+
+    def lookup(self, x: np.ndarray, y: np.ndarray, heading: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(free, terrain index, pitch [rad]) of samples in one pass."""
+        i, j, inside = self._ij(x, y)
+        pitch = np.arctan(self.gx[j, i] * np.cos(heading) + self.gy[j, i] * np.sin(heading))
+        return self.free[j, i] & inside, self.terrain[j, i], pitch
+
+    def terrain_index(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        i, j, _ = self._ij(x, y)
+        return self.terrain[j, i]
+
+    def pitch(self, x: np.ndarray, y: np.ndarray, heading: np.ndarray) -> np.ndarray:
+        i, j, _ = self._ij(x, y)
+        return np.arctan(self.gx[j, i] * np.cos(heading) + self.gy[j, i] * np.sin(heading))
+
+
+_RASTERS: dict[int, tuple[TerrainMap, MapRaster]] = {}
+
+
+def raster(m: TerrainMap, res_m: float = 0.05) -> MapRaster:
+    """The (cached) raster of a map."""
+    hit = _RASTERS.get(id(m))
+    if hit is not None and hit[0] is m and hit[1].res_m == res_m:
+        return hit[1]
+    x0, y0, x1, y1 = m.bounds
+    nx = max(1, int(math.ceil((x1 - x0) / res_m)))
+    ny = max(1, int(math.ceil((y1 - y0) / res_m)))
+    xc = x0 + (np.arange(nx) + 0.5) * res_m
+    yc = y0 + (np.arange(ny) + 0.5) * res_m
+    X, Y = np.meshgrid(xc, yc)
+    half_diag = res_m * math.sqrt(2) / 2
+    r = m.robot_radius_m + half_diag
+    free = (X >= x0 + r) & (X <= x1 - r) & (Y >= y0 + r) & (Y <= y1 - r)
+    for s in m.obstacles + m.nogo:
+        free &= s.signed_distance(X, Y) > r
+    terr = m.terrain_index(X, Y)
+    gx, gy = m.gradient(X, Y) if m.has_elevation else (np.zeros_like(X), np.zeros_like(X))
+    out = MapRaster(x0, y0, res_m, free, terr, gx, gy)
+    if len(_RASTERS) > 16:
+        _RASTERS.clear()
+    _RASTERS[id(m)] = (m, out)
+    return out

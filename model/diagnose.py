@@ -1,0 +1,777 @@
+"""Diagnosis of a model failure on measurement logs: *where* the one-step prediction fails,
+and *which physical effect* is missing.
+
+Method
+------
+1. **Baseline**: the one-step prediction (``skidsteer.model.compare.one_step``: measured
+   wheel speeds and accelerations through the chapter's inverse dynamics and motor model)
+   of the currents and, where logged, the voltages. The base model assumes flat ground (the
+   logged ``pitch`` is given to the ``grade`` effect only). Residuals are scaled per
+   channel by their *noise level*: the white part of the baseline residual, estimated from
+   its second differences (``noise_level``), which includes the noise the prediction
+   inherits from the measured speeds. Optional chapter symbols (``free``) are refitted in
+   every model, the baseline included.
+2. **Where it fails**: the scaled residuals binned by turning radius, speed, acceleration,
+   pitch, motoring vs generating, time, position and terrain label; a bin stands out when
+   its rms exceeds the overall rms by ``1.5x`` (or its mean is far from zero) with at least
+   3 % of the samples.
+3. **Which effect**: every candidate (``skidsteer.model.effects``, plus users' files) is
+   added in turn and its parameters fitted (``skidsteer.model.fitting.fit``) together with
+   those already added. Candidates are ranked by the change in BIC (``n log(rss/n) + k log
+   n``). The best one is kept only if it also lowers the *held-out* error (two-fold cross
+   validation over alternating time blocks, each half fitted and scored on the other) by at
+   least ``min_gain`` of the residual above the noise level (and by at least ``min_abs_gain``
+   of the noise floor), so a parameter that only fits noise does not win; the search
+   repeats while a candidate pays.
+4. **Verdict**: the model explains the logs to their noise level when the final residual's
+   rms is within ``1.2x`` its noise level; otherwise the failure is *unexplained* and the
+   report says where (the bins and time windows that stand out).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from .compare import Prepared, channel_metrics, one_step, prepare
+from .effect_api import effect_params
+from .errors import InputError
+from .fitting import FitResult, fit
+from .kinematics import commanded_radius
+from .logs import MeasurementLog
+from .params import PARAMETER_SPEC, Parameter, Terrain, Vehicle, terrain_parameters, vehicle_parameters
+
+CURRENT_CHANNELS = ("i_l", "i_r")
+VOLTAGE_CHANNELS = ("u_l", "u_r")
+UNITS = {"i_l": "A", "i_r": "A", "u_l": "V", "u_r": "V"}
+
+
+# ---------------------------------------------------------------------------------------
+# Data
+
+
+@dataclass(frozen=True)
+class LogData:
+    """One log prepared for diagnosis: the one-step inputs (flat ground) and the measured
+    channels over the predicted samples."""
+
+    log: MeasurementLog
+    prep: Prepared
+    channels: tuple[str, ...]
+    measured: dict[str, np.ndarray]  # (n_used,) per channel
+    pitch: np.ndarray  # logged pitch at the used samples [rad] (zeros when not logged)
+    block: np.ndarray  # cross-validation fold (0/1) of each used sample
+    scale: dict = field(default_factory=dict)  # expected residual std per channel and sample (n_used,)
+    engine: Any = None  # OneStep of this log
+
+
+def prepare_logs(
+    logs: Sequence[MeasurementLog], vehicle: Vehicle, terrain: Terrain, block_s: float = 10.0, seed: int = 0, filt: Any = None, v_still: float | None = None
+) -> list[LogData]:
+    """One-step inputs of each log with the base model on flat ground: the logged pitch is
+    moved to the column ``grade_pitch`` (read by the ``grade`` effect); and the expected
+    residual of each sample when the model is right (``noise_floor``)."""
+    out = []
+    kw: dict[str, Any] = {}
+    if filt is not None:
+        kw["filt"] = filt
+    if v_still is not None:
+        kw["v_still"] = v_still
+    for log in logs:
+        prep = prepare(log, vehicle, **kw)
+        prep = _exclude_transients(prep)
+        if prep.n_used < 20:
+            raise InputError(f"{log.path}: only {prep.n_used} samples can be predicted (standstill or too short): nothing to diagnose")
+        pitch_full = prep.pitch.copy()
+        log2 = replace(log, data={**dict(log.data), "grade_pitch": pitch_full})
+        prep2 = replace(prep, log=log2, pitch=np.zeros_like(prep.pitch))
+        m = prep.mask
+        chans = tuple(c for c in CURRENT_CHANNELS + VOLTAGE_CHANNELS if log.has(c))
+        measured = {c: np.asarray(log[c], float)[m] for c in chans}
+        t = log.t[m]
+        block = (np.floor((t - t[0]) / block_s).astype(int) % 2).astype(int)
+        d = LogData(log, prep2, chans, measured, pitch_full[m], block, engine=OneStep(prep2))
+        out.append(replace(d, scale=noise_floor(d, vehicle, terrain, seed=seed, filt=filt)))
+    return out
+
+
+def _wide_smooth(log: MeasurementLog, y: np.ndarray, window_s: float = 0.5) -> np.ndarray:
+    from .signals import DerivativeFilter, smooth_derivative
+
+    sm = smooth_derivative(log.t, y, log.segments, DerivativeFilter(window_s=window_s))
+    return np.where(sm.valid, sm.y, y)
+
+
+def noise_floor(d: LogData, vehicle: Vehicle, terrain: Terrain, seed: int = 0, window: int = 25, filt: Any = None) -> dict[str, np.ndarray]:
+    """Expected std of each channel's one-step residual at each sample if the model were
+    exact: the channel's own measurement noise plus the noise the prediction inherits from
+    the measured wheel speeds (the sliding friction depends on their ratio, steeply near
+    straight motion). The latter is measured by predicting twice with the speeds perturbed
+    by fresh noise of the logged level and smoothing the squared difference over ``window``
+    samples."""
+    log = d.log
+    rng = np.random.default_rng(seed)
+    preds = []
+    for _ in range(2):
+        data = dict(d.prep.log.data)
+        for c in ("omega_l", "omega_r"):
+            y = np.asarray(log[c], float)
+            s = noise_level(y)
+            # a noise-free proxy of the speeds (a wide local fit), then fresh noise: the
+            # friction's response to the speed ratio is far from linear near straight
+            # motion, so the perturbation must start from clean speeds, not noisy ones
+            clean = _wide_smooth(log, y)
+            data[c] = clean + rng.normal(0.0, s, len(log))
+        lg = replace(d.prep.log, data=data)
+        pp = replace(prepare(lg, vehicle, **({"filt": filt} if filt is not None else {})), mask=d.prep.mask, log=lg)
+        pp = replace(pp, pitch=np.zeros_like(pp.pitch))
+        p = one_step(pp, vehicle, terrain, [], {})
+        preds.append({c: np.asarray(p.channel(c), float)[d.prep.mask] for c in d.channels})
+    out = {}
+    kern = np.ones(window) / window
+    for c in d.channels:
+        diff2 = (preds[0][c] - preds[1][c]) ** 2 / 2.0
+        prop = np.convolve(diff2, kern, mode="same")
+        meas = noise_level(d.measured[c])
+        out[c] = np.sqrt(meas**2 + prop)
+    return out
+
+
+def _exclude_transients(prep: Prepared, k_sigma: float = 5.0, floor: float = 20.0) -> Prepared:
+    """Drop the samples at kinks of the wheel accelerations (a step in the command, a drive
+    reaching its limit): there the derivative filter lags the true acceleration by a
+    fraction of its window, an error of the filter, not of the physics. A kink shows as a
+    jerk (the derivative of the filtered acceleration) far above its noise level (and above
+    ``floor`` [rad/s^3], so that noise-free data do not make every ripple a kink)."""
+    m = prep.mask.copy()
+    bad = np.zeros_like(m)
+    t = prep.t
+    for dw in (prep.domega_l, prep.domega_r):
+        for a, b in prep.log.segments:
+            if b - a < 5:
+                continue
+            j = np.gradient(dw[a:b], t[a:b])
+            ok = m[a:b]
+            if ok.sum() < 10:
+                continue
+            s = noise_level(j[ok]) if ok.any() else 0.0
+            hit = np.abs(j) > max(k_sigma * s, floor)
+            # the filter's window spreads a kink over its neighbours
+            grow = hit.copy()
+            grow[1:] |= hit[:-1]
+            grow[:-1] |= hit[1:]
+            bad[a:b] |= grow
+    n = int((bad & m).sum())
+    if n == 0:
+        return prep
+    from .compare import Exclusion
+
+    ex = Exclusion("transient", n, "excluded", f"at kinks of the wheel acceleration (jerk above {k_sigma:g}x its noise level and {floor:g} rad/s^3): the derivative filter lags there")
+    return replace(prep, mask=m & ~bad, exclusions=prep.exclusions + (ex,), weights=np.where(m & ~bad, prep.weights, 0.0))
+
+
+def noise_level(r: np.ndarray) -> float:
+    """The white-noise standard deviation of a residual series: robust (MAD) estimate from
+    second differences, ``d = r[k] - (r[k-1] + r[k+1])/2`` with ``var(d) = 1.5 sigma^2``."""
+    r = np.asarray(r, float)
+    if r.size < 5:
+        return float(np.std(r)) or 1.0
+    d = r[1:-1] - 0.5 * (r[:-2] + r[2:])
+    mad = float(np.median(np.abs(d - np.median(d))))
+    s = 1.4826 * mad / math.sqrt(1.5)
+    return s if s > 0 else (float(np.std(r)) or 1.0)
+
+
+# ---------------------------------------------------------------------------------------
+# Model evaluation
+
+
+class OneStep:
+    """``compare.one_step`` for repeated evaluation on one prepared log (a fit calls it
+    hundreds of times), restricted to the predicted samples.
+
+    Same model and hook order as ``compare.one_step``; what differs is only *how* the
+    sliding friction is evaluated: it is linear in the pressure of each patch and in mu, so
+    the four patches' friction at unit pressure and mu = 1 is computed once (exact
+    quadrature) and any load split (``loads`` hooks) or mu is a weighted sum. The basis is
+    recomputed when a geometry symbol or K changes. ``tests/model/test_diagnose.py`` checks
+    it against ``compare.one_step``.
+    """
+
+    def __init__(self, prep: Prepared) -> None:
+        self.prep = prep
+        m = prep.mask
+        self.m = m
+        self.t = prep.t[m]
+        self.wl, self.wr = prep.omega_l[m], prep.omega_r[m]
+        self.dwl, self.dwr = prep.domega_l[m], prep.domega_r[m]
+        self.pitch = prep.pitch[m]
+        self.extra = {c: np.asarray(prep.log[c])[m] for c in prep.log.data if c not in ("t", "omega_l", "omega_r", "pitch")}
+        self._basis: dict[tuple, tuple[np.ndarray, ...]] = {}
+
+    def basis(self, v: Vehicle, ter: Terrain) -> tuple[np.ndarray, ...]:
+        key = (v.r, v.B, v.b, v.L, v.C, ter.alpha, ter.K)
+        if key not in self._basis:
+            from .friction import sliding_friction_side
+
+            geo = dict(r=v.r, B=v.B, b=v.b, L=v.L, C=v.C, alpha=ter.alpha, mu=1.0, K=ter.K)
+            out = []
+            for side in (-1, 1):
+                for pf, pr in ((1.0, 0.0), (0.0, 1.0)):
+                    out.append(sliding_friction_side(self.wl, self.wr, side, p_front=pf, p_rear=pr, **geo))
+            if len(self._basis) > 8:
+                self._basis.clear()
+            self._basis[key] = tuple(out)
+        return self._basis[key]
+
+    def predict(self, vehicle: Vehicle, terrain: Terrain, effects: Sequence[Any], values: Mapping[str, float]) -> dict[str, np.ndarray]:
+        from . import dynamics as D
+        from . import power as PW
+        from .compare import split_values
+        from .effect_api import StepContext
+        from .effects import apply_electrical, combined_loads, extra_torques
+        from .params import G
+
+        defaults = {k: p.value for e in effects for k, p in dict(getattr(e, "params", {}) or {}).items()}
+        v, ter, vals = split_values({**defaults, **dict(values or {})}, vehicle, terrain)
+        ctx = StepContext(self.t, self.wl, self.wr, self.dwl, self.dwr, self.pitch, v, ter, self.extra)
+        loads = combined_loads(effects, ctx, vals)
+        fl, rl, fr, rr = self.basis(v, ter)
+        cp = np.cos(self.pitch)
+        pw = v.m * G * cp / D.patch_area(v)  # pressure per unit load fraction [Pa]
+        F_l = ter.mu * pw * (loads.front_left * fl + loads.rear_left * rl)
+        F_r = ter.mu * pw * (loads.front_right * fr + loads.rear_right * rr)
+        f_l = D.rolling_resistance(self.wl, v, ter.c_rr, loads.front_left + loads.rear_left, cp)
+        f_r = D.rolling_resistance(self.wr, v, ter.c_rr, loads.front_right + loads.rear_right, cp)
+        M = D.mass_matrix(v, ter.alpha)
+        g_l, g_r = D.gravity_torques(v, self.pitch)
+        dl, dr = extra_torques(effects, ctx, vals)
+        tau_l = M[0, 0] * self.dwl + M[0, 1] * self.dwr + v.r * (F_l + f_l) + g_l + dl
+        tau_r = M[1, 0] * self.dwl + M[1, 1] * self.dwr + v.r * (F_r + f_r) + g_r + dr
+        i_l, i_r = PW.current(tau_l, v), PW.current(tau_r, v)
+        u_l, u_r = PW.voltage(tau_l, self.wl, v), PW.voltage(tau_r, self.wr, v)
+        i_l, i_r, u_l, u_r = apply_electrical(effects, ctx, vals, i_l, i_r, u_l, u_r)
+        n = self.t.size
+        return {k: np.broadcast_to(np.asarray(a, float), (n,)) for k, a in (("i_l", i_l), ("i_r", i_r), ("u_l", u_l), ("u_r", u_r))}
+
+
+class Problem:
+    """Residuals of a set of effects on prepared logs, scaled by each channel's noise."""
+
+    def __init__(self, data: Sequence[LogData], vehicle: Vehicle, terrain: Terrain, sigma: Mapping[str, float] | None = None) -> None:
+        self.data = list(data)
+        self.vehicle = vehicle
+        self.terrain = terrain
+        self.sigma = dict(sigma or {})
+
+    def predict(self, effects: Sequence[Any], values: Mapping[str, float]) -> list[dict[str, np.ndarray]]:
+        out = []
+        for d in self.data:
+            p = d.engine.predict(self.vehicle, self.terrain, effects, values)
+            out.append({c: p[c] for c in d.channels})
+        return out
+
+    def raw_residuals(self, effects: Sequence[Any], values: Mapping[str, float]) -> list[dict[str, np.ndarray]]:
+        pred = self.predict(effects, values)
+        return [{c: p[c] - d.measured[c] for c in d.channels} for p, d in zip(pred, self.data)]
+
+    def vector(self, res: list[dict[str, np.ndarray]], select: Callable[[LogData], np.ndarray] | None = None) -> np.ndarray:
+        parts = []
+        for d, r in zip(self.data, res):
+            sel = slice(None) if select is None else select(d)
+            for c in d.channels:
+                parts.append(r[c][sel] / d.scale[c][sel])
+        return np.concatenate(parts) if parts else np.zeros(0)
+
+    def fit_percent(self, effects: Sequence[Any], values: Mapping[str, float]) -> dict[str, float]:
+        """NRMSE fit % per channel over all logs' predicted samples."""
+        pred = self.predict(effects, values)
+        out = {}
+        for c in CURRENT_CHANNELS + VOLTAGE_CHANNELS:
+            ys = [d.measured[c] for d in self.data if c in d.channels]
+            if not ys:
+                continue
+            yh = [p[c] for p, d in zip(pred, self.data) if c in d.channels]
+            out[c] = channel_metrics(np.concatenate(ys), np.concatenate(yh)).fit_pct
+        return out
+
+
+# ---------------------------------------------------------------------------------------
+# Results
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One candidate effect fitted on top of the effects already added."""
+
+    effect: str
+    delta_bic: float
+    fit_after: dict[str, float]
+    params: dict[str, Parameter]
+    heldout_gain: float | None  # fraction of the excess held-out error removed (None: not scored)
+    status: str  # fit status
+    warnings: tuple[str, ...] = ()
+    pays: bool = False
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "effect": self.effect,
+            "delta_bic": self.delta_bic,
+            "fit_after": self.fit_after,
+            "params": {k: {"value": p.value, "unit": p.unit, "stderr": p.stderr} for k, p in self.params.items()},
+            "heldout_gain": self.heldout_gain,
+            "pays": self.pays,
+            "fit_status": self.status,
+            "warnings": list(self.warnings),
+        }
+
+
+@dataclass(frozen=True)
+class Bin:
+    variable: str
+    label: str
+    n: int
+    rms: float  # rms of the scaled residual (1 = noise level)
+    mean: float
+    stands_out: bool = False
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"variable": self.variable, "bin": self.label, "n": self.n, "rms": self.rms, "mean": self.mean, "stands_out": self.stands_out}
+
+
+@dataclass(frozen=True)
+class DiagnoseResult:
+    """Outcome of ``diagnose``.
+
+    ``status``: ``"explained"`` (the final model explains the logs to their noise level),
+    ``"unexplained"`` (a failure remains that no candidate explains; ``unexplained`` says
+    where) or ``"failed"``.
+    """
+
+    status: str
+    baseline: dict[str, float]
+    final: dict[str, float]
+    ranking: list[Candidate]
+    rounds: list[list[Candidate]]
+    added: list[str]
+    added_params: dict[str, Parameter]
+    free: list[str]
+    sigma: dict[str, float]
+    rms_baseline: float
+    rms_final: float
+    where_baseline: list[Bin]
+    where_final: list[Bin]
+    unexplained: dict[str, Any] | None
+    base_params: dict[str, Parameter]
+    effects_explained: dict[str, dict[str, str]]
+    residual_series: dict[str, Any] = field(default_factory=dict, repr=False)
+    messages: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "status": self.status,
+            "baseline": self.baseline,
+            "ranking": [c.to_dict() for c in self.ranking],
+            "rounds": [[c.to_dict() for c in r] for r in self.rounds],
+            "added": list(self.added),
+            "added_params": {k: {"value": p.value, "unit": p.unit, "stderr": p.stderr, "description": p.description} for k, p in self.added_params.items()},
+            "final": self.final,
+            "unexplained": self.unexplained,
+            "noise_level": self.sigma,
+            "rms_over_noise": {"baseline": self.rms_baseline, "final": self.rms_final},
+            "where": {
+                "baseline": [b.to_dict() for b in self.where_baseline if b.stands_out],
+                "final": [b.to_dict() for b in self.where_final if b.stands_out],
+                "bins_baseline": [b.to_dict() for b in self.where_baseline],
+            },
+            "free": list(self.free),
+            "base_params": {k: {"value": p.value, "unit": p.unit, "stderr": p.stderr} for k, p in self.base_params.items()},
+            "effects": self.effects_explained,
+            "messages": list(self.messages),
+        }
+
+
+# ---------------------------------------------------------------------------------------
+# Where it fails
+
+
+def _bins_for(d: LogData, vehicle: Vehicle) -> dict[str, np.ndarray]:
+    """Per-sample labels of every binning variable (arrays of str over the used samples)."""
+    p = d.prep
+    m = p.mask
+    wl, wr = p.omega_l[m], p.omega_r[m]
+    r = vehicle.r
+    out: dict[str, np.ndarray] = {}
+    rc = np.abs(commanded_radius(wl, wr, vehicle.B))
+    out["turning radius"] = _cut(rc, [0.0, 1.0, 2.5, 6.0, 15.0, math.inf], "m", inf_label="straight (> 15 m)")
+    v = np.abs(r * (wl + wr) / 2)
+    out["speed"] = _cut(v, [0.0, 0.15, 0.3, 0.45, math.inf], "m/s")
+    a = r * (p.domega_l[m] + p.domega_r[m]) / 2
+    out["acceleration"] = _cut(a, [-math.inf, -0.3, -0.05, 0.05, 0.3, math.inf], "m/s^2")
+    if np.any(d.pitch != 0):
+        out["pitch"] = _cut(d.pitch, [-math.inf, -0.05, -0.015, 0.015, 0.05, math.inf], "rad")
+    t = p.t[m]
+    edges = np.linspace(t[0], t[-1], 7)
+    out["time"] = _cut(t, list(edges[:-1]) + [math.inf], "s")
+    log = d.log
+    if log.has("x") and log.has("y"):
+        x, y = np.asarray(log["x"], float)[m], np.asarray(log["y"], float)[m]
+        if np.isfinite(x).all() and np.isfinite(y).all() and (np.ptp(x) > 0.5 or np.ptp(y) > 0.5):
+            qx = np.quantile(x, [1 / 3, 2 / 3])
+            qy = np.quantile(y, [1 / 3, 2 / 3])
+            ix = np.searchsorted(qx, x)
+            iy = np.searchsorted(qy, y)
+            nx = np.array(["west", "centre", "east"])[ix]
+            ny = np.array(["south", "middle", "north"])[iy]
+            out["position"] = np.char.add(np.char.add(ny, "-"), nx)
+    labels = log.text.get("terrain") if log.text else None
+    if labels:
+        lab = np.asarray(labels, dtype=object)[m]
+        if len(set(lab)) > 1:
+            out["terrain"] = lab.astype(str)
+    return out
+
+
+def _cut(x: np.ndarray, edges: Sequence[float], unit: str, inf_label: str | None = None) -> np.ndarray:
+    idx = np.clip(np.searchsorted(np.asarray(edges), x, side="right") - 1, 0, len(edges) - 2)
+    names = []
+    for k in range(len(edges) - 1):
+        a, b = edges[k], edges[k + 1]
+        if math.isinf(b) and inf_label:
+            names.append(inf_label)
+        elif math.isinf(a):
+            names.append(f"< {b:g} {unit}")
+        elif math.isinf(b):
+            names.append(f">= {a:g} {unit}")
+        else:
+            names.append(f"{a:.3g} to {b:.3g} {unit}")
+    return np.asarray(names, dtype=object)[idx].astype(str)
+
+
+def where_it_fails(problem: Problem, res: list[dict[str, np.ndarray]], min_share: float = 0.03, ratio: float = 1.5) -> list[Bin]:
+    """Scaled residuals (current and voltage channels pooled per sample) binned by each
+    variable; bins whose rms exceeds ``ratio`` times the overall rms, or whose mean lies
+    beyond half the overall rms, with at least ``min_share`` of the samples, stand out."""
+    per_var: dict[str, dict[str, list[np.ndarray]]] = {}
+    allr = []
+    # per sample: rms over the channels, signed mean over the channels
+    for d, r in zip(problem.data, res):
+        z = np.vstack([r[c] / d.scale[c] for c in d.channels])
+        e2 = np.mean(z**2, axis=0)
+        mu = np.mean(z, axis=0)
+        allr.append(e2)
+        # motoring vs generating, per side (from the measured current and speed)
+        labels = _bins_for(d, problem.vehicle)
+        m = d.prep.mask
+        for side in ("l", "r"):
+            i = d.measured.get(f"i_{side}")
+            w = d.prep.omega_l[m] if side == "l" else d.prep.omega_r[m]
+            zc = r[f"i_{side}"] / d.scale[f"i_{side}"]
+            lab = np.where(i * w < 0, "generating", "motoring")
+            for L in ("motoring", "generating"):
+                sel = lab == L
+                per_var.setdefault(f"{'left' if side == 'l' else 'right'} motor", {}).setdefault(L, []).append(np.vstack([zc[sel] ** 2, zc[sel]]))
+        for var, lab in labels.items():
+            for L in np.unique(lab):
+                sel = lab == L
+                per_var.setdefault(var, {}).setdefault(str(L), []).append(np.vstack([e2[sel], mu[sel]]))
+    tot = np.concatenate(allr)
+    overall = math.sqrt(float(np.mean(tot))) if tot.size else math.nan
+    n_all = tot.size
+    out: list[Bin] = []
+    for var, groups in per_var.items():
+        for L, arrs in groups.items():
+            a = np.hstack(arrs)
+            n = a.shape[1]
+            if n == 0:
+                continue
+            rms = math.sqrt(float(np.mean(a[0])))
+            mean = float(np.mean(a[1]))
+            big = n >= min_share * n_all and (rms > ratio * overall or abs(mean) > 0.5 * overall) and rms > 1.3
+            out.append(Bin(var, L, n, rms, mean, bool(big)))
+    return out
+
+
+def _describe_bins(bins: Sequence[Bin], limit: int = 5) -> list[str]:
+    so = sorted((b for b in bins if b.stands_out), key=lambda b: -b.rms)[:limit]
+    out = []
+    for b in so:
+        bias = "over-predicted" if b.mean > 0 else "under-predicted"
+        out.append(f"{b.variable} {b.label}: rms {b.rms:.2f}x noise, {bias} on average ({b.mean:+.2f}x), {b.n} samples")
+    return out
+
+
+def _worst_windows(problem: Problem, res: list[dict[str, np.ndarray]], window_s: float = 10.0, top: int = 3) -> list[dict[str, Any]]:
+    out = []
+    for d, r in zip(problem.data, res):
+        t = d.prep.t[d.prep.mask]
+        z = np.vstack([r[c] / d.scale[c] for c in d.channels])
+        e2 = np.mean(z**2, axis=0)
+        k = np.floor((t - t[0]) / window_s).astype(int)
+        for j in np.unique(k):
+            sel = k == j
+            if sel.sum() < 10:
+                continue
+            out.append({"file": d.log.path, "start_s": float(t[sel][0]), "end_s": float(t[sel][-1]), "rms": math.sqrt(float(np.mean(e2[sel])))})
+    return sorted(out, key=lambda w: -w["rms"])[:top]
+
+
+# ---------------------------------------------------------------------------------------
+# The search
+
+
+def _params_of(effects: Sequence[Any]) -> dict[str, Parameter]:
+    return {k: replace(p, name=k) for k, p in effect_params(effects).items()}
+
+
+def diagnose(
+    logs: Sequence[MeasurementLog],
+    vehicle: Vehicle,
+    terrain: Terrain,
+    candidates: Mapping[str, Any],
+    *,
+    free: Sequence[str] = (),
+    include: Sequence[Any] = (),
+    include_values: Mapping[str, float] | None = None,
+    max_effects: int = 3,
+    min_gain: float = 0.1,
+    min_abs_gain: float = 0.01,
+    bic_threshold: float = -10.0,
+    explained_ratio: float = 1.2,
+    block_s: float = 10.0,
+    filt: Any = None,
+    v_still: float | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> DiagnoseResult:
+    """Find where the one-step prediction fails on ``logs`` and which candidate effects
+    explain it (see the module docstring).
+
+    Parameters
+    ----------
+    logs : sequence of MeasurementLog
+    vehicle, terrain : the chapter's parameters (starting values of ``free``).
+    candidates : mapping name -> effect
+    free : chapter symbols refitted in every model (baseline included).
+    include : effects known to be present: part of the baseline, their parameters refitted
+        in every model (``include_values`` are their starting values).
+    max_effects : stop after adding this many effects.
+    min_gain : float
+        Smallest fraction of the held-out excess error (above the noise level) a candidate
+        must remove to be added.
+    min_abs_gain : float
+        ... and the smallest reduction of the held-out error, as a fraction of the noise
+        floor (``n`` scaled residuals): below it a "gain" is within what the noise level
+        estimate can tell apart.
+    bic_threshold : float
+        Largest (most negative allowed is unbounded) BIC change that counts as evidence.
+    explained_ratio : float
+        Final rms over noise level at or below which the logs count as explained.
+    block_s : float
+        Length [s] of the alternating blocks of the two-fold cross validation.
+    filt, v_still : derivative filter and standstill threshold of ``compare.prepare``.
+    """
+    for k in free:
+        if k not in PARAMETER_SPEC:
+            raise InputError(f"--free {k!r}: not a parameter of the chapter's model; known: {', '.join(PARAMETER_SPEC)}")
+    say = progress or (lambda s: None)
+    data = prepare_logs(logs, vehicle, terrain, block_s=block_s, filt=filt, v_still=v_still)
+    base_spec = {**vehicle_parameters(vehicle), **terrain_parameters(terrain)}
+    base_free = {k: replace(base_spec[k], vary=True) for k in free}
+    include = list(include)
+    inc_params = _params_of(include)
+    for k, x in dict(include_values or {}).items():
+        if k in inc_params:
+            inc_params[k] = replace(inc_params[k], value=float(x))
+
+    # noise level per channel (typical expected residual std of an exact model)
+    sigma = {}
+    for c in CURRENT_CHANNELS + VOLTAGE_CHANNELS:
+        parts = [d.scale[c] for d in data if c in d.channels]
+        if parts:
+            sigma[c] = float(np.sqrt(np.mean(np.concatenate(parts) ** 2)))
+    prob = Problem(data, vehicle, terrain, sigma)
+
+    def fit_model(effects: Sequence[Any], start: Mapping[str, Parameter], select=None) -> FitResult:
+        effects = include + [e for e in effects if e not in include]
+        params = {**base_free, **_params_of(effects)}
+        for k, p in inc_params.items():
+            params[k] = replace(params[k], value=p.value)
+        for k, p in start.items():
+            if k in params:
+                params[k] = replace(params[k], value=min(max(p.value, params[k].min), params[k].max))
+
+        def residual(vals: dict[str, float]) -> np.ndarray:
+            return prob.vector(prob.raw_residuals(effects, vals), select)
+
+        return fit(residual, params, max_nfev=60)
+
+    def heldout(effects: Sequence[Any], start: Mapping[str, Parameter]) -> float:
+        """Two-fold cross-validated rss (scaled) of a model."""
+        total = 0.0
+        for fold in (0, 1):
+            f = fit_model(effects, start, select=lambda d, fold=fold: d.block == fold)
+            r = prob.vector(prob.raw_residuals(include + [e for e in effects if e not in include], f.values), lambda d, fold=fold: d.block != fold)
+            total += float(r @ r)
+        return total
+
+    say("baseline")
+    base_fit = fit_model([], {})
+    base_vals = base_fit.values
+    res_base = prob.raw_residuals(include, base_vals)
+    z_base = prob.vector(res_base)
+    n = z_base.size
+    rms_base = math.sqrt(float(np.mean(z_base**2)))
+    baseline = prob.fit_percent(include, base_vals)
+    where_base = where_it_fails(prob, res_base)
+
+    added: list[Any] = []
+    current_fit = base_fit
+    candidates = {k: e for k, e in candidates.items() if e not in include}
+    current_bic = base_fit.bic()
+    current_cv: float | None = None
+    rounds: list[list[Candidate]] = []
+    messages: list[str] = []
+    if rms_base <= explained_ratio:
+        messages.append(f"the baseline explains the logs to their noise level (rms {rms_base:.2f}x the noise)")
+    while len(added) < max_effects:
+        cands: list[tuple[Candidate, Any, FitResult]] = []
+        for name, e in candidates.items():
+            if e in added:
+                continue
+            say(f"round {len(rounds) + 1}: {name}")
+            try:
+                f = fit_model(added + [e], current_fit.params)
+            except InputError:
+                raise
+            except Exception as ex:  # a user's effect that fails is reported, not fatal
+                messages.append(f"candidate {name} failed: {type(ex).__name__}: {ex}")
+                continue
+            dbic = f.bic() - current_bic
+            fit_after = prob.fit_percent(include + added + [e], f.values)
+            cp = {k: f.params[k] for k in e.params}
+            cands.append((Candidate(name, float(dbic), fit_after, cp, None, f.status, tuple(f.warnings)), e, f))
+        if not cands:
+            break
+        cands.sort(key=lambda c: c[0].delta_bic)
+        # held-out check of the best few by BIC, in order, until one pays
+        chosen = None
+        scored: dict[str, float] = {}
+        for cand, e, f in cands[:3]:
+            if cand.delta_bic > bic_threshold:
+                break
+            if current_cv is None:
+                say("held-out score of the current model")
+                current_cv = heldout(added, current_fit.params)
+            say(f"held-out score: {cand.effect}")
+            cv = heldout(added + [e], f.params)
+            excess = max(current_cv - n, 1e-12 * n)  # held-out rss above the noise floor
+            gain = (current_cv - cv) / excess
+            scored[cand.effect] = gain
+            if gain >= min_gain and (current_cv - cv) >= min_abs_gain * n:
+                chosen = (cand, e, f, cv)
+                break
+        ranked = []
+        for cand, e, f in cands:
+            g = scored.get(cand.effect)
+            ranked.append(replace(cand, heldout_gain=g, pays=chosen is not None and cand.effect == chosen[0].effect))
+        rounds.append(ranked)
+        if chosen is None:
+            break
+        cand, e, f, cv = chosen
+        added.append(e)
+        current_fit, current_bic, current_cv = f, f.bic(), cv
+
+    final_vals = current_fit.values
+    res_final = prob.raw_residuals(include + added, final_vals)
+    z_final = prob.vector(res_final)
+    rms_final = math.sqrt(float(np.mean(z_final**2)))
+    final = prob.fit_percent(include + added, final_vals)
+    where_final = where_it_fails(prob, res_final)
+    unexplained = None
+    status = "explained"
+    if rms_final > explained_ratio:
+        status = "unexplained"
+        unexplained = {
+            "rms_over_noise": rms_final,
+            "where": [b.to_dict() for b in sorted((b for b in where_final if b.stands_out), key=lambda b: -b.rms)],
+            "windows": _worst_windows(prob, res_final),
+            "text": _describe_bins(where_final) or ["spread over the whole log (no bin stands out)"],
+        }
+    added_params = {k: current_fit.params[k] for e in added for k in e.params}
+    base_params = {k: current_fit.params[k] for k in free}
+    base_params.update({k: current_fit.params[k] for e in include for k in e.params})
+    explained = {
+        e.name: {"explain": getattr(e, "explain", ""), "physics": getattr(e, "physics", "")} for e in list(candidates.values()) + include
+    }
+    series = {
+        "t": [d.prep.t[d.prep.mask] for d in data],
+        "files": [d.log.path for d in data],
+        "before": res_base,
+        "after": res_final,
+        "measured": [d.measured for d in data],
+        "data": data,
+    }
+    if include:
+        messages.append("included in the baseline: " + ", ".join(e.name for e in include))
+    return DiagnoseResult(
+        status, baseline, final, rounds[0] if rounds else [], rounds, [e.name for e in added], added_params, list(free), sigma,
+        rms_base, rms_final, where_base, where_final, unexplained, base_params, explained, series, messages,
+    )
+
+
+def report_text(res: DiagnoseResult, files: Sequence[str]) -> str:
+    """The readable report."""
+    L: list[str] = []
+    L.append(f"diagnose: {len(files)} log(s): {', '.join(files)}")
+    L.append("noise level of the one-step residual: " + ", ".join(f"{c} {s:.3g} {UNITS[c]}" for c, s in res.sigma.items()))
+    L.append("baseline fit (one-step NRMSE %): " + ", ".join(f"{c} {v:.1f}" for c, v in res.baseline.items()) + f"; rms {res.rms_baseline:.2f}x noise")
+    so = _describe_bins(res.where_baseline)
+    if so:
+        L.append("where the baseline fails:")
+        L += [f"  - {s}" for s in so]
+    else:
+        L.append("where the baseline fails: no operating range stands out")
+    for k, rnd in enumerate(res.rounds):
+        L.append(f"round {k + 1}: candidates ranked by BIC change (held-out gain where scored)")
+        for c in rnd[:10]:
+            g = "" if c.heldout_gain is None else f", held-out gain {100 * c.heldout_gain:.0f} %"
+            ps = ", ".join(f"{n} = {p.value:.4g} {p.unit}" for n, p in c.params.items() if p.vary)
+            mark = "  <- added" if c.pays else ""
+            L.append(f"  {c.effect:20s} dBIC {c.delta_bic:10.1f}{g}; {ps}{mark}")
+    if res.added:
+        L.append("effects added: " + ", ".join(res.added))
+        for name in res.added:
+            info = res.effects_explained.get(name, {})
+            L.append(f"  {name}: {info.get('explain', '')}")
+            if info.get("physics"):
+                L.append(f"    physics: {info['physics']}")
+        for k, p in res.added_params.items():
+            if p.vary:
+                se = "" if p.stderr is None else (f" +- {p.stderr:.2g}" if math.isfinite(p.stderr) else " +- (not identified)")
+                L.append(f"    {k} = {p.value:.5g}{se} {p.unit}  ({p.description})")
+    else:
+        L.append("effects added: none")
+    for k, p in res.base_params.items():
+        se = "" if p.stderr is None else f" +- {p.stderr:.2g}"
+        L.append(f"  refitted {k} = {p.value:.5g}{se} {p.unit}")
+    L.append("final fit (one-step NRMSE %): " + ", ".join(f"{c} {v:.1f} (was {res.baseline.get(c, math.nan):.1f})" for c, v in res.final.items()) + f"; rms {res.rms_final:.2f}x noise")
+    if res.status == "explained":
+        if res.added:
+            L.append("verdict: with " + " + ".join(res.added) + " the model explains the log(s) to their noise level")
+        else:
+            L.append("verdict: the model explains the log(s) to their noise level; no candidate effect pays")
+    else:
+        L.append(f"verdict: the failure is not explained by any candidate (rms {res.rms_final:.2f}x noise); it is at:")
+        for s in res.unexplained["text"]:
+            L.append(f"  - {s}")
+        for w in res.unexplained["windows"]:
+            L.append(f"  - {w['file']} t = {w['start_s']:.1f} to {w['end_s']:.1f} s: rms {w['rms']:.2f}x noise")
+    for m in res.messages:
+        L.append(f"note: {m}")
+    return "\n".join(L)
+
+
+__all__ = ["diagnose", "DiagnoseResult", "Candidate", "Bin", "noise_level", "prepare_logs", "where_it_fails", "report_text", "Problem"]

@@ -1,0 +1,479 @@
+"""Plan a route on a terrain map for one objective (energy, time, weighted, or length) with
+an OMPL planner, then rebuild it with the local planner and re-evaluate it with the exact
+model.
+
+``solve(...)`` returns a :class:`PlanResult` whose ``status`` is ``"ok"`` or
+``"no feasible route"`` (never an exception for an unreachable goal: sampling planners cannot
+prove infeasibility, so this means "none found within the budget"; the message says which
+limit or obstacle blocked the last attempts where that is known).
+
+Reproducibility: with a seed, two runs give the same route when they stop on the
+iteration budget (``iterations``); ``stopped_by`` says whether the time budget stopped it
+first (then the amount of work, and so the route, may differ).
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from skidsteer.model.errors import InputError
+from skidsteer.model.params import Vehicle
+
+from .arcs import ArcModel, ExactEvaluation, Piece, sample_pieces
+from .local import OBJECTIVES, Connection, LocalPlanner
+from .maps import Pose, TerrainMap
+
+Pose3 = tuple[float, float, float]
+
+#: default iteration budget per planner (checks of the termination condition), sized to
+#: finish in about a second on one core for the embedded maps
+DEFAULT_ITERATIONS = {"rrtstar": 1500, "informedrrtstar": 1500, "bitstar": 4000, "prmstar": 400, "aorrtc": 3000}
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One stretch of the route planned at one speed (SI units).
+
+    ``radius_m`` is the signed geometric radius (``inf`` straight, positive left);
+    ``commanded_radius_m`` the differential-drive radius sent to the wheels (radius/alpha of
+    the terrain at the segment's start); ``energy_j``, ``time_s`` and the peak powers are
+    from the exact model."""
+
+    start: Pose3
+    length_m: float
+    radius_m: float
+    commanded_radius_m: float
+    speed_mps: float
+    terrain: str
+    pitch_rad: float
+    energy_j: float
+    time_s: float
+    peak_power_w: dict[str, float]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "start": {"x": self.start[0], "y": self.start[1], "heading": self.start[2]},
+            "length_m": self.length_m,
+            "radius_m": self.radius_m,
+            "commanded_radius_m": self.commanded_radius_m,
+            "speed_mps": self.speed_mps,
+            "terrain": self.terrain,
+            "pitch_rad": self.pitch_rad,
+            "energy_j": self.energy_j,
+            "time_s": self.time_s,
+            "peak_power_w": self.peak_power_w,
+        }
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """Outcome of one plan. ``status``: ``"ok"`` or ``"no feasible route"``."""
+
+    status: str
+    objective: str
+    planner: str
+    map_name: str
+    start: Pose3
+    goal: Pose3
+    message: str = ""
+    weight_w: float | None = None
+    speed_mps: float | None = None
+    poses: tuple[Pose3, ...] = ()
+    pieces: tuple[Piece, ...] = ()
+    speeds: tuple[float, ...] = ()
+    planner_cost: float = math.inf  # the objective by the fast path (what OMPL minimised)
+    fast: dict[str, float] = field(default_factory=dict)  # energy/time/length by the fast path
+    exact: ExactEvaluation | None = None
+    segments: tuple[Segment, ...] = ()
+    stats: dict[str, Any] = field(default_factory=dict)
+    limits: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    def terrains_crossed(self, tmap: TerrainMap) -> dict[str, float]:
+        """Metres of route on each terrain (exact samples)."""
+        if self.exact is None:
+            return {}
+        ex = self.exact
+        ds = np.diff(np.concatenate([[0.0], ex.s])) if len(ex.s) else np.zeros(0)
+        ds = np.full(len(ex.s), ex.length_m / max(len(ex.s), 1))
+        out: dict[str, float] = {}
+        for k, name in enumerate(tmap.terrain_names()):
+            m = float(np.sum(ds[ex.terrain == k]))
+            if m > 0:
+                out[name] = m
+        return out
+
+    def to_dict(self, tmap: TerrainMap | None = None) -> dict[str, Any]:
+        ex = self.exact
+        d: dict[str, Any] = {
+            "status": self.status,
+            "message": self.message,
+            "objective": self.objective,
+            "weight_w": self.weight_w,
+            "planner": self.planner,
+            "scenario": self.map_name,
+            "start": {"x": self.start[0], "y": self.start[1], "heading": self.start[2]},
+            "goal": {"x": self.goal[0], "y": self.goal[1], "heading": self.goal[2]},
+            "speed_policy": "fixed" if self.speed_mps is not None else "fastest feasible per segment",
+            "speed_mps": self.speed_mps,
+            "limit_w": self.limits.get("P_max", math.nan),
+            "limits": self.limits,
+            "stats": self.stats,
+        }
+        if ex is None:
+            d.update({"length_m": None, "time_s": None, "energy_j": None, "peak_power_w": None, "segments": []})
+            return d
+        gain = float(np.ptp(tmap.elevation(ex.x, ex.y))) if tmap is not None and len(ex.x) else 0.0
+        d.update(
+            {
+                "length_m": ex.length_m,
+                "time_s": ex.time_s,
+                "energy_j": ex.energy_j,
+                "peak_power_w": ex.peak_power_w,
+                "feasible": ex.feasible,
+                "violations": [v.to_dict() for v in ex.violations],
+                "planner_estimate": {"cost": self.planner_cost, **self.fast},
+                "terrain_m": self.terrains_crossed(tmap) if tmap is not None else {},
+                "grade": {
+                    "max_uphill_rad": float(np.max(ex.pitch)) if len(ex.pitch) else 0.0,
+                    "max_downhill_rad": float(-np.min(ex.pitch)) if len(ex.pitch) else 0.0,
+                    "elevation_range_m": gain,
+                    "climb_m": float(np.sum(np.maximum(np.diff(tmap.elevation(ex.x, ex.y)), 0.0))) if tmap is not None and len(ex.x) > 1 else 0.0,
+                },
+                "radii_used_m": sorted({round(abs(p.radius_m), 6) for p in self.pieces if math.isfinite(p.radius_m)}),
+                "poses": [list(p) for p in self.poses],
+                "segments": [s.to_dict() for s in self.segments],
+            }
+        )
+        return d
+
+
+# ---------------------------------------------------------------------------------------
+
+
+_MODEL_CACHE: dict[tuple[Any, ...], ArcModel] = {}
+
+
+def arc_model(vehicle: Vehicle, tmap: TerrainMap) -> ArcModel:
+    """The (cached) fast model of this vehicle on this map's terrains."""
+    key = (vehicle, tmap.terrains, id(tmap))
+    m = _MODEL_CACHE.get(key)
+    if m is None or m.map is not tmap:
+        if len(_MODEL_CACHE) > 16:
+            _MODEL_CACHE.clear()
+        m = ArcModel(vehicle, tmap)
+        _MODEL_CACHE[key] = m
+    return m
+
+
+def _check_pose(tmap: TerrainMap, pose: Pose3, what: str) -> None:
+    why = tmap.blocked_by(pose[0], pose[1])
+    if why is not None:
+        raise InputError(f"{what} ({pose[0]:g}, {pose[1]:g}) is {why} on map {tmap.name!r}")
+
+
+def solve(
+    tmap: TerrainMap,
+    vehicle: Vehicle,
+    objective: str = "energy",
+    *,
+    planner: str = "bitstar",
+    weight_w: float = 20.0,
+    speed_mps: float | None = None,
+    time_s: float = 2.0,
+    iterations: int | None = None,
+    seed: int = 1,
+    start: Pose | Pose3 | None = None,
+    goal: Pose | Pose3 | None = None,
+    shortcut: bool = True,
+    progress: Callable[[str], None] | None = None,
+) -> PlanResult:
+    """Plan one route.
+
+    Parameters
+    ----------
+    tmap : TerrainMap
+    vehicle : Vehicle
+    objective : {"energy", "time", "weighted", "length"}
+        ``length`` uses OMPL's own ``PathLengthOptimizationObjective`` (the shortest route
+        at the smallest radius).
+    planner : str
+        ``rrtstar``, ``bitstar``, ``prmstar``, ``aorrtc`` (``ompl_adapter.PLANNERS``).
+    weight_w : float
+        Weighted objective: joules charged per second [J/s].
+    speed_mps : float, optional
+        Fixed planned speed [m/s]; default the fastest feasible speed per segment.
+    time_s, iterations : float, int
+        Budgets: wall clock [s] and iterations (default ``DEFAULT_ITERATIONS[planner]``).
+    seed : int
+        OMPL's RNG seed.
+    start, goal : Pose or (x, y, heading), optional
+        Default: the map's.
+    """
+    from .ompl_adapter import planner_key
+
+    if objective not in OBJECTIVES:
+        raise InputError(f"--objective {objective!r}: use one of {', '.join(o for o in OBJECTIVES)}")
+    try:
+        key = planner_key(planner)
+    except KeyError as e:
+        raise InputError(str(e.args[0])) from None
+    if speed_mps is not None and not (speed_mps > 0 and math.isfinite(speed_mps)):
+        raise InputError(f"--speed {speed_mps}: must be a positive speed in m/s")
+    if speed_mps is not None and math.isfinite(vehicle.v_max) and speed_mps > vehicle.v_max:
+        raise InputError(f"--speed {speed_mps} m/s exceeds the vehicle's v_max = {vehicle.v_max} m/s")
+    if not (time_s > 0 and math.isfinite(time_s)):
+        raise InputError(f"--time {time_s}: must be a positive number of seconds")
+    s0 = _pose3(start if start is not None else tmap.start, "start", tmap)
+    g0 = _pose3(goal if goal is not None else tmap.goal, "goal", tmap)
+    _check_pose(tmap, s0, "start")
+    _check_pose(tmap, g0, "goal")
+    model = arc_model(vehicle, tmap)
+    local = LocalPlanner(model, objective, weight_w=weight_w, speed_mps=speed_mps)
+    iters = iterations if iterations is not None else DEFAULT_ITERATIONS[key]
+    t0 = time.monotonic()
+    if progress:
+        progress(f"planning {objective} route with {key} on {tmap.name} (budget {iters} iterations / {time_s:g} s)")
+    poses, stats = _run_ompl(tmap, local, key, s0, g0, time_s, iters, seed)
+    stats["planning_s"] = time.monotonic() - t0
+    stats["local_evaluations"] = local.evaluations
+    limits = {"P_max": vehicle.P_max, "P_total_max": vehicle.total_power_limit, "U_max": vehicle.U_max, "i_max": vehicle.i_max}
+    common = dict(objective=objective, planner=key, map_name=tmap.name, start=s0, goal=g0, weight_w=weight_w if objective == "weighted" else None, speed_mps=speed_mps, stats=stats, limits=limits)
+    if poses is None:
+        why = _diagnose(local, s0, g0)
+        return PlanResult("no feasible route", message=f"no feasible route found within the budget ({stats['stopped_by']}); {why}", **common)
+    if shortcut:
+        poses = shortcut_route(local, poses)
+    return route_result(local, poses, common, progress)
+
+
+def _pose3(p: Pose | Pose3 | None, what: str, tmap: TerrainMap) -> Pose3:
+    if p is None:
+        raise InputError(f"map {tmap.name!r} has no {what}; give --{what} x,y,heading_deg")
+    if isinstance(p, Pose):
+        return (p.x, p.y, p.heading)
+    return (float(p[0]), float(p[1]), float(p[2]))
+
+
+def _diagnose(local: LocalPlanner, s0: Pose3, g0: Pose3) -> str:
+    c = local.connect(s0, g0)
+    sp = "at the fastest feasible speed" if local.speed_mps is None else f"at {local.speed_mps:g} m/s"
+    return f"the direct connection is infeasible ({c.reason or 'ok'}); every route tried {sp} was blocked or broke a motor limit"
+
+
+def route_result(local: LocalPlanner, poses: Sequence[Pose3], common: dict[str, Any], progress: Callable[[str], None] | None = None) -> PlanResult:
+    """Rebuild a route from its poses with the local planner and evaluate it exactly."""
+    conns: list[Connection] = [local.connect(a, b) for a, b in zip(poses[:-1], poses[1:])]
+    if not all(c.feasible for c in conns):
+        return PlanResult("no feasible route", message="the planner's path has an infeasible edge", **common)
+    pieces: list[Piece] = []
+    speeds: list[float] = []
+    for a, c in zip(poses[:-1], conns):
+        ps = c.pieces(a)
+        pieces += ps
+        speeds += list(c.speeds)
+    model = local.model
+    if progress:
+        progress("re-evaluating the route with the exact model")
+    if local.speed_mps is None:
+        # the final speeds come from the exact model (the planner's are from the fast path
+        # at coarser samples): the fastest feasible speed of each chunk, 2 % in reserve
+        ex_v = model.exact_speeds(pieces, local.max_speed_mps, chunk_m=local.chunk_m)
+        if np.isnan(ex_v).any():
+            return PlanResult("no feasible route", message="the exact model finds a segment infeasible at any speed", **common)
+        speeds = [float(v) for v in ex_v]
+    ex = model.exact(pieces, speeds, chunk_m=local.chunk_m)
+    segs = _segments(model, pieces, speeds, ex, local.chunk_m)
+    fast = {"energy_j": sum(c.energy_j for c in conns), "time_s": sum(c.time_s for c in conns), "length_m": sum(c.length_m for c in conns)}
+    cost = sum(c.cost for c in conns)
+    status = "ok"
+    msg = "" if ex.feasible else "the exact model finds a limit exceeded (see violations)"
+    return PlanResult(status, message=msg, poses=tuple(poses), pieces=tuple(pieces), speeds=tuple(speeds), planner_cost=cost, fast=fast, exact=ex, segments=segs, **common)
+
+
+def _segments(model: ArcModel, pieces: Sequence[Piece], speeds: Sequence[float], ex: ExactEvaluation, chunk_m: float) -> tuple[Segment, ...]:
+    """One segment per chunk (a piece, or a part of it no longer than ``chunk_m``)."""
+    smp = sample_pieces(pieces, ds=0.05, chunk_m=chunk_m)
+    bounds = list(smp.chunk_starts) + [len(smp.x)]
+    out = []
+    for k in range(len(smp.chunk_starts)):
+        a, b = bounds[k], bounds[k + 1]
+        p = pieces[int(smp.chunk_piece[k])]
+        s_start = float(smp.s[a] - smp.ds[a] / 2)
+        s_piece0 = float(sum(q.length_m for q in pieces[: int(smp.chunk_piece[k])]))
+        from .dubins import propagate
+
+        start = propagate(p.start, p.curvature, s_start - s_piece0)
+        length = float(np.sum(smp.ds[a:b]))
+        t_idx = int(ex.terrain[a])
+        terr = model.map.terrains[t_idx]
+        rc = math.inf if p.curvature == 0 else p.radius_m / terr.alpha
+        out.append(
+            Segment(
+                start=start, length_m=length, radius_m=p.radius_m, commanded_radius_m=rc, speed_mps=float(speeds[k]),
+                terrain=terr.name, pitch_rad=float(np.mean(ex.pitch[a:b])), energy_j=float(ex.chunk_energy_j[k]),
+                time_s=float(ex.chunk_time_s[k]), peak_power_w={"left": float(np.max(ex.P_l[a:b])), "right": float(np.max(ex.P_r[a:b]))},
+            )
+        )
+    return tuple(out)
+
+
+def shortcut_route(local: LocalPlanner, poses: Sequence[Pose3]) -> list[Pose3]:
+    """Greedy shortcutting with the local planner: replace a run of edges by one direct
+    connection when that is feasible and cheaper for the objective (deterministic)."""
+    pts = list(poses)
+    i = 0
+    while i < len(pts) - 2:
+        seg_costs = [local.connect(a, b).cost for a, b in zip(pts[i:-1], pts[i + 1 :])]
+        cum = np.cumsum(seg_costs)
+        best = None
+        for j in range(len(pts) - 1, i + 1, -1):
+            c = local.connect(pts[i], pts[j])
+            if c.feasible and c.cost < cum[j - i - 1] - 1e-9:
+                best = j
+                break
+        if best is not None:
+            pts = pts[: i + 1] + pts[best:]
+        i += 1
+    return pts
+
+
+# ---------------------------------------------------------------------------------------
+# OMPL
+
+
+def _run_ompl(tmap: TerrainMap, local: LocalPlanner, key: str, s0: Pose3, g0: Pose3, time_s: float, iterations: int, seed: int) -> tuple[list[Pose3] | None, dict[str, Any]]:
+    """Build the OMPL setup, solve, and return plain poses. Everything OMPL is created and
+    released inside this function (no nanobind leak reports at exit)."""
+    from ompl import base as ob
+    from ompl import geometric as og
+
+    from . import ompl_adapter as oa
+
+    guard = oa.CallbackGuard()
+    oa.seed_ompl(seed)
+    counter = [0, 0]
+    with oa.quiet_ompl():
+        space = oa.make_space(tmap, local, symmetric=key in oa._SYMMETRIC_SPACE)
+        ss = og.SimpleSetup(space)
+        si = ss.getSpaceInformation()
+        ss.setStateValidityChecker(oa.MapValidityChecker(si, tmap, guard))
+        si.setMotionValidator(oa.ArcMotionValidator(si, local, guard))
+        if local.objective == "length":
+            obj = ob.PathLengthOptimizationObjective(si)
+        else:
+            obj = oa.ArcObjective(si, local, guard)
+            oa.set_goal_heuristic(obj, local, g0, guard)
+        ss.setOptimizationObjective(obj)
+        a = space.allocState()
+        a.setX(s0[0]); a.setY(s0[1]); a.setYaw(s0[2])  # noqa: E702
+        b = space.allocState()
+        b.setX(g0[0]); b.setY(g0[1]); b.setYaw(g0[2])  # noqa: E702
+        ss.setStartAndGoalStates(a, b, 1e-6)
+        planner = oa.make_planner(key, si)
+        ss.setPlanner(planner)
+        ss.setup()
+        ptc = oa.termination(guard, time_s, iterations, counter)
+        poses: list[Pose3] | None
+        if key == "prmstar":
+            planner.growRoadmapPtc(ptc)
+            guard.reraise()
+            poses = _roadmap_query(planner, si, local, s0, g0)
+        else:
+            ss.solve(ptc)
+            guard.reraise()
+            poses = [oa.pose_of(s) for s in ss.getSolutionPath().getStates()] if ss.haveExactSolutionPath() else None
+        stats: dict[str, Any] = {"iterations": counter[0], "stopped_by": "time" if counter[1] else "iterations", "seed": seed}
+        stats.update(_graph_size(planner, si, key))
+        # release in dependency order (planner and problem before the space information);
+        # nothing OMPL leaves this function, so nothing is alive at interpreter exit
+        planner.clear()
+        ss.clear()
+        del planner, ss, si, space, obj, a, b, ptc
+    if poses is not None and len(poses) >= 2:
+        poses[0] = s0
+        poses[-1] = g0
+    return poses, stats
+
+
+def _graph_size(planner: Any, si: Any, key: str) -> dict[str, int]:
+    """Size of the planner's graph. BIT* is asked for its batch count only: its
+    ``getPlannerData`` copies every sample into a function-local *static* set inside OMPL
+    (``BITstar::ImplicitGraph::getGraphAsPlannerData``, "so that the states live as long as
+    the program"), which keeps the ``SpaceInformation`` alive until exit and makes nanobind
+    report it as leaked (see docs/planner.md)."""
+    from ompl import base as ob
+
+    if key == "bitstar":
+        return {"batches": int(planner.numBatches())}
+    pd = ob.PlannerData(si)
+    planner.getPlannerData(pd)
+    n = int(pd.numVertices())
+    del pd
+    return {"vertices": n}
+
+
+def _roadmap_query(planner: Any, si: Any, local: LocalPlanner, s0: Pose3, g0: Pose3, k_conn: int = 15) -> list[Pose3] | None:
+    """Directed A* over PRM*'s roadmap (edges costed by the local planner in the direction
+    of travel; start and goal joined to their nearest roadmap vertices)."""
+    from ompl import base as ob
+
+    pd = ob.PlannerData(si)
+    planner.getPlannerData(pd)
+    n = pd.numVertices()
+    verts = [(pd.getVertex(i).getState()) for i in range(n)]
+    pts: list[Pose3] = [(s.getX(), s.getY(), s.getYaw()) for s in verts]
+    adj: list[set[int]] = [set(pd.getEdges(i)) for i in range(n)]
+    for i in range(n):
+        for j in adj[i]:
+            adj[j].add(i)
+    S, Gi = n, n + 1
+    pts += [s0, g0]
+    adj += [set(), set()]
+    xy = np.array([(p[0], p[1]) for p in pts[:n]]) if n else np.zeros((0, 2))
+    for idx, p in ((S, s0), (Gi, g0)):
+        if n:
+            d = np.hypot(xy[:, 0] - p[0], xy[:, 1] - p[1])
+            for j in np.argsort(d)[:k_conn]:
+                adj[idx].add(int(j))
+                adj[int(j)].add(idx)
+    adj[S].add(Gi)
+    best = {S: 0.0}
+    parent: dict[int, int] = {}
+    heap = [(local.heuristic(s0, g0), 0.0, S)]
+    done: set[int] = set()
+    while heap:
+        _, g, u = heapq.heappop(heap)
+        if u in done:
+            continue
+        if u == Gi:
+            path = [u]
+            while path[-1] != S:
+                path.append(parent[path[-1]])
+            return [pts[i] for i in reversed(path)]
+        done.add(u)
+        for v in adj[u]:
+            if v in done:
+                continue
+            c = local.connect(pts[u], pts[v])
+            if not c.feasible:
+                continue
+            nv = g + c.cost
+            if nv < best.get(v, math.inf):
+                best[v] = nv
+                parent[v] = u
+                heapq.heappush(heap, (nv + local.heuristic(pts[v], g0), nv, v))
+    return None
+
+
+__all__ = ["solve", "PlanResult", "Segment", "route_result", "shortcut_route", "arc_model", "DEFAULT_ITERATIONS"]
+_: Any = field

@@ -1,0 +1,160 @@
+"""``skidsteer plan``: plan an energy-efficient, time-optimal or weighted route on a terrain
+map with an OMPL planner; ``--compare`` plans the energy- and the time-optimal route side by
+side."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from typing import Any
+
+from skidsteer.model import params as P
+from skidsteer.model.errors import InputError
+
+from ._common import emit, out_dir, savefig, use_agg
+
+NAME = "plan"
+HELP = "plan a route on a terrain map (energy, time or weighted cost) with OMPL"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    from skidsteer.planner.maps import DEFAULT_MAP, available
+    from skidsteer.planner.ompl_adapter import DEFAULT_PLANNER, PLANNERS
+
+    p.add_argument("scenario", nargs="?", default=DEFAULT_MAP, help=f"embedded map name or TOML file (default {DEFAULT_MAP}); known: {', '.join(available())}")
+    p.add_argument("--objective", default="energy", help="energy | time | weighted (default energy)")
+    p.add_argument("--weight", type=float, default=20.0, help="weighted objective: joules charged per second of travel [J/s] (default 20)")
+    p.add_argument("--speed", type=float, default=None, help="fixed planned speed [m/s] (default: the fastest feasible speed of each segment)")
+    p.add_argument("--planner", default=DEFAULT_PLANNER, help=f"OMPL planner (default {DEFAULT_PLANNER}); known: {', '.join(PLANNERS)}")
+    p.add_argument("--time", type=float, default=2.0, help="planning time budget per route [s] (default 2)")
+    p.add_argument("--iterations", type=int, default=None, help="iteration budget (default per planner); a seeded run that stops on it is reproducible")
+    p.add_argument("--seed", type=int, default=1, help="OMPL random seed (default 1)")
+    p.add_argument("--compare", action="store_true", help="plan the energy-optimal and the time-optimal route and compare them")
+    p.add_argument("--vehicle", default=None, help="vehicle name or TOML file (default: the map's)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+    p.add_argument("--out", default=None, help="directory for the PNG plot (none by default)")
+
+
+def _progress(msg: str) -> None:
+    sys.stderr.write(f"skidsteer plan: {msg}\n")
+    sys.stderr.flush()
+
+
+def run(args: argparse.Namespace) -> int:
+    from skidsteer.planner.maps import load_map
+    from skidsteer.planner.plan import solve
+
+    tmap = load_map(args.scenario)
+    veh = P.vehicle(args.vehicle or tmap.vehicle_name)
+    if args.objective not in ("energy", "time", "weighted"):
+        raise InputError(f"--objective {args.objective!r}: use energy, time or weighted")
+    if not (math.isfinite(args.weight) and args.weight >= 0):
+        raise InputError(f"--weight {args.weight}: must be a finite number of J/s >= 0")
+    if args.iterations is not None and args.iterations <= 0:
+        raise InputError(f"--iterations {args.iterations}: must be a positive integer")
+    kw = dict(planner=args.planner, weight_w=args.weight, speed_mps=args.speed, time_s=args.time, iterations=args.iterations, seed=args.seed, progress=_progress)
+    objectives = ["energy", "time"] if args.compare else [args.objective]
+    results = [solve(tmap, veh, o, **kw) for o in objectives]
+    reports = [r.to_dict(tmap) for r in results]
+    d = out_dir(args)
+    plot = None
+    if d is not None and any(r.ok for r in results):
+        plot = _plot(tmap, results, d / ("plan_compare.png" if args.compare else f"plan_{objectives[0]}.png"))
+    if args.compare:
+        report: dict[str, Any] = {"status": "ok" if all(r.ok for r in results) else "no feasible route", "scenario": tmap.name, "routes": {o: rep for o, rep in zip(objectives, reports)}}
+        if all(r.ok for r in results):
+            e, t = reports
+            report["difference"] = {
+                "energy_saved_j": t["energy_j"] - e["energy_j"],
+                "energy_saved_pct": 100.0 * (t["energy_j"] - e["energy_j"]) / t["energy_j"],
+                "time_saved_s": e["time_s"] - t["time_s"],
+            }
+    else:
+        report = reports[0]
+    if plot:
+        report["plot"] = plot
+    emit(args, report, lambda: _text(tmap, results, reports, plot))
+    return 0 if all(r.ok for r in results) else 1
+
+
+def _fmt_route(rep: dict[str, Any]) -> list[str]:
+    if rep["status"] != "ok":
+        return [f"  status: {rep['status']}", f"  {rep['message']}"]
+    pk, lim = rep["peak_power_w"], rep["limit_w"]
+    terr = ", ".join(f"{k} {v:.1f} m" for k, v in rep["terrain_m"].items())
+    g = rep["grade"]
+    return [
+        f"  length  {rep['length_m']:8.2f} m",
+        f"  time    {rep['time_s']:8.2f} s",
+        f"  energy  {rep['energy_j']:8.1f} J   (planner's fast-path estimate {rep['planner_estimate']['energy_j']:.1f} J)",
+        f"  peak power  left {pk['left']:5.1f} W, right {pk['right']:5.1f} W  (limit {lim:g} W per motor)",
+        f"  terrain {terr}",
+        f"  grade   max uphill {math.degrees(g['max_uphill_rad']):.1f} deg, max downhill {math.degrees(g['max_downhill_rad']):.1f} deg, climb {g['climb_m']:.2f} m",
+        f"  radii used {', '.join(f'{r:g}' for r in rep['radii_used_m']) or 'straight only'} m; {len(rep['segments'])} segments",
+        f"  within limits (exact model): {'yes' if rep['feasible'] else 'NO: ' + str(rep['violations'][:2])}",
+    ]
+
+
+def _text(tmap: Any, results: list[Any], reports: list[dict[str, Any]], plot: str | None) -> str:
+    lines = [f"scenario {tmap.name}: {tmap.description}"]
+    for r, rep in zip(results, reports):
+        lines.append(f"{r.objective}-optimal route ({r.planner}, {rep['stats'].get('iterations', 0)} iterations, stopped by {rep['stats'].get('stopped_by')}):")
+        lines += _fmt_route(rep)
+    if len(reports) == 2 and all(r.ok for r in results):
+        e, t = reports
+        lines.append(
+            f"energy-optimal saves {t['energy_j'] - e['energy_j']:.1f} J ({100 * (t['energy_j'] - e['energy_j']) / t['energy_j']:.0f} %) "
+            f"and takes {e['time_s'] - t['time_s']:+.1f} s against the time-optimal route"
+        )
+    if plot:
+        lines.append(f"plot: {plot}")
+    return "\n".join(lines)
+
+
+def _plot(tmap: Any, results: list[Any], path: Any) -> str:
+    use_agg()
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from matplotlib.collections import LineCollection
+
+    ok = [r for r in results if r.ok]
+    fig, axes = plt.subplots(1, len(ok), figsize=(6.5 * len(ok), 5.2), squeeze=False)
+    x0, y0, x1, y1 = tmap.bounds
+    X, Y = np.meshgrid(np.linspace(x0, x1, 200), np.linspace(y0, y1, 150))
+    T = tmap.terrain_index(X, Y)
+    for ax, r in zip(axes[0], ok):
+        ax.imshow(T, origin="lower", extent=(x0, x1, y0, y1), cmap="Pastel2", vmin=0, vmax=7, alpha=0.8)
+        if tmap.has_elevation:
+            cs = ax.contour(X, Y, tmap.elevation(X, Y), levels=8, colors="0.5", linewidths=0.6)
+            ax.clabel(cs, fontsize=6, fmt="%.1f m")
+        for s in tmap.obstacles:
+            o = s.outline()
+            ax.fill(o[:, 0], o[:, 1], color="0.3")
+        for s in tmap.nogo:
+            o = s.outline()
+            ax.fill(o[:, 0], o[:, 1], color="tab:blue", alpha=0.5)
+        ex = r.exact
+        pts = np.column_stack([ex.x, ex.y])
+        segs = np.stack([pts[:-1], pts[1:]], axis=1)
+        pmax = np.maximum(ex.P_l, ex.P_r)[:-1]
+        for off, P, lab in ((-0.12, ex.P_l, "left"), (0.12, ex.P_r, "right")):
+            nx, ny = -np.sin(ex.heading), np.cos(ex.heading)
+            q = np.column_stack([ex.x + off * nx, ex.y + off * ny])
+            lc = LineCollection(np.stack([q[:-1], q[1:]], axis=1), cmap="inferno", norm=plt.Normalize(-10, tmap and r.limits.get("P_max", 51.0)))
+            lc.set_array(P[:-1])
+            lc.set_linewidth(2.5)
+            ax.add_collection(lc)
+        _ = segs, pmax
+        fig.colorbar(lc, ax=ax, label="motor power [W] (left/right tracks)", shrink=0.8)
+        ax.plot(*r.start[:2], "go")
+        ax.plot(*r.goal[:2], "r*", ms=12)
+        ax.set_title(f"{r.objective}: {ex.energy_j:.0f} J, {ex.time_s:.1f} s, {ex.length_m:.1f} m")
+        ax.set_xlim(x0, x1)
+        ax.set_ylim(y0, y1)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+    names = ", ".join(f"{k}: {t.name}" for k, t in enumerate(tmap.terrains))
+    fig.suptitle(f"{tmap.name} (terrains {names})", fontsize=9)
+    return savefig(fig, path)

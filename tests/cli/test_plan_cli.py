@@ -1,0 +1,59 @@
+import json
+import subprocess
+import sys
+
+import pytest
+
+
+def _run(*args):
+    return subprocess.run([sys.executable, "-m", "skidsteer.cli", "plan", *args], capture_output=True, text=True, timeout=120)
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["lab", "--planner", "nope"], "unknown planner"),
+        (["lab", "--objective", "fast"], "--objective"),
+    ],
+)
+def test_bad_arguments_exit_2(args, needle):
+    r = _run(*args)
+    assert r.returncode == 2 and needle in r.stderr and "Traceback" not in r.stderr
+
+
+def test_start_in_obstacle_and_outside_map(tmp_path):
+    base = open(__import__("skidsteer.planner.maps", fromlist=["x"]).maps_dir() / "lab.toml").read()
+    f = tmp_path / "m.toml"
+    f.write_text(base.replace("start = { x = 1.0, y = 1.0", "start = { x = 2.8, y = 1.0"))
+    r = _run(str(f))
+    assert r.returncode == 2 and "obstacle" in r.stderr
+    f.write_text(base.replace("goal  = { x = 7.0", "goal  = { x = 70.0"))
+    r = _run(str(f))
+    assert r.returncode == 2 and "outside the map" in r.stderr
+
+
+def test_malformed_scenario(tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text("bounds_m = [0, 0, 5]\n")
+    r = _run(str(f))
+    assert r.returncode == 2 and "bad.toml" in r.stderr and "Traceback" not in r.stderr
+    f.write_text("this is = = not toml")
+    assert _run(str(f)).returncode == 2
+
+
+def test_json_contract_and_clean_stdout():
+    r = _run("lab", "--json", "--time", "5", "--iterations", "1500")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    for k in ("status", "length_m", "time_s", "energy_j", "peak_power_w", "limit_w", "segments"):
+        assert k in d
+    assert set(d["peak_power_w"]) == {"left", "right"}
+    seg = d["segments"][0]
+    for k in ("start", "length_m", "radius_m", "speed_mps", "terrain", "energy_j"):
+        assert k in seg
+
+
+def test_no_route_exits_1():
+    r = _run("narrow", "--speed", "0.7", "--iterations", "300", "--json")
+    assert r.returncode == 1
+    assert json.loads(r.stdout)["status"] == "no feasible route"

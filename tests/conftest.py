@@ -1,0 +1,48 @@
+"""Session fixtures: closed-loop simulated measurement logs, made once per test session.
+
+``simulated_log(effects, seed=...)`` runs the 60 s ``mixed-short`` program on
+pioneer3at/vinyl with the given effects acting in the plant (``"viscous"``,
+``"viscous=0.3"``, ``"viscous,side-asymmetry"``, ... or ``""`` for none), adds the practice
+logs' noise levels and writes the log; it returns ``(path, effects, true_values)``. Logs are
+cached by their arguments, so tests that share a log share its cost (~1 s each).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Callable
+
+import pytest
+
+
+@pytest.fixture(scope="session")
+def pioneer():
+    from skidsteer.model import params as P
+
+    return P.vehicle("pioneer3at"), P.terrain("vinyl")
+
+
+@pytest.fixture(scope="session")
+def simulated_log(tmp_path_factory, pioneer) -> Callable[..., tuple[Path, list[Any], dict[str, float]]]:
+    from skidsteer.model.effects import library, parse_effect_specs
+    from skidsteer.model.programs import program
+    from skidsteer.model.simulate import Noise, simulate, write_log
+
+    vehicle, terrain = pioneer
+    cache: dict[tuple, tuple[Path, list[Any], dict[str, float]]] = {}
+    root = tmp_path_factory.mktemp("simlogs")
+    lib = library()
+
+    def make(effects: str = "", seed: int = 3, prog: str = "mixed-short", noise: str = "realistic"):
+        key = (effects, seed, prog, noise)
+        if key not in cache:
+            effs, vals = parse_effect_specs([effects] if effects else [], lib)
+            res = simulate(vehicle, terrain, program(prog), effects=effs, values=vals)
+            assert res.status == "ok"
+            name = (effects or "none").replace(",", "+").replace("=", "_")
+            path = root / f"{name}_{seed}_{prog}.csv"
+            write_log(path, res, Noise.parse(noise), seed=seed)
+            cache[key] = (path, effs, vals)
+        return cache[key]
+
+    return make

@@ -1,0 +1,116 @@
+"""Dubins words vs OMPL, the affine speed interval vs the exact model, the energy-optimal
+speed, the validator's two kinds of infeasible arcs, and heuristic admissibility."""
+
+import math
+import random
+
+import numpy as np
+from ompl import base as ob
+
+from skidsteer.model import terrain, vehicle
+from skidsteer.model.params import Terrain
+from skidsteer.model.power import total_power
+from skidsteer.model.steady import steady_state
+from skidsteer.planner.arcs import ArcModel, Piece, sample_pieces
+from skidsteer.planner.dubins import dubins_words, propagate
+from skidsteer.planner.local import LocalPlanner
+from skidsteer.planner.maps import load_map, map_from_dict
+
+
+def test_dubins_words_reach_goal_and_match_ompl():
+    rng = random.Random(1)
+    for _ in range(300):
+        R = rng.choice([0.3, 1.0, 2.5])
+        s = (rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-4, 4))
+        g = (rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-4, 4))
+        ws = dubins_words(s, g, R)
+        for w in ws:
+            p = s
+            for k, L in zip(w.curvatures(), w.lengths_m):
+                p = propagate(p, k, L)
+            assert math.hypot(p[0] - g[0], p[1] - g[1]) < 1e-6
+            assert abs(math.remainder(p[2] - g[2], 2 * math.pi)) < 1e-6
+        sp = ob.DubinsStateSpace(R)
+        a, b = sp.allocState(), sp.allocState()
+        a.setX(s[0]); a.setY(s[1]); a.setYaw(s[2])  # noqa: E702
+        b.setX(g[0]); b.setY(g[1]); b.setYaw(g[2])  # noqa: E702
+        assert abs(sp.distance(a, b) - ws[0].length_m) < 1e-9
+
+
+def _flat(t="vinyl"):
+    return map_from_dict({"bounds_m": [0, 0, 20, 20], "default_terrain": t})
+
+
+def test_speed_interval_matches_exact_steady_state_at_its_ends():
+    v = vehicle()
+    am = ArcModel(v, _flat(), margin=0.0)
+    for rc in (0.2, 0.5, 1.2, 3.0):
+        R = 1.5 * rc
+        ln = am.lines(sample_pieces([Piece((10, 10, 0), 1 / R, 0.2)]))
+        hi = float(ln.hi[0])
+        inside = steady_state(v, terrain(), hi * 0.999, rc)
+        outside = steady_state(v, terrain(), hi * 1.01, rc)
+        assert inside.violations() == []
+        assert outside.violations() != []
+
+
+def test_chapter_example_infeasible_at_0p7_but_feasible_slower():
+    v = vehicle()
+    am = ArcModel(v, _flat(), margin=0.0)
+    R = 1.5 * 1.2  # commanded 1.2 m on vinyl
+    ln = am.lines(sample_pieces([Piece((10, 10, 0), 1 / R, 0.2)]))
+    assert ln.hi[0] < 0.7 and ln.hi[0] > 0.3
+    st = steady_state(v, terrain(), 0.7, 1.2)
+    assert st.right.P[0] > v.P_max and st.P_total[0] < v.total_power_limit
+
+
+def test_tight_arc_on_high_friction_is_infeasible_at_any_speed():
+    v = vehicle()
+    grass = {"mu": 0.9, "K": 0.01, "c_rr": 0.12, "alpha": 2.0}
+    m = map_from_dict({"bounds_m": [0, 0, 20, 20], "default_terrain": "g", "terrains": {"g": grass}})
+    am = ArcModel(v, m, margin=0.0)
+    ln = am.lines(sample_pieces([Piece((10, 10, 0), 1 / 0.3, 0.2)]))
+    assert ln.hi[0] < max(ln.lo[0], 1e-3)
+    # exact model: even crawling breaks a limit
+    st = steady_state(v, Terrain("g", **grass), 0.01, 0.15)
+    assert st.violations() != []
+
+
+def test_energy_optimal_speed_is_the_fastest_feasible():
+    """Brute force with the exact model: energy per metre over feasible speeds."""
+    v = vehicle()
+    for rc, pitch in ((0.4, 0.0), (2.0, 0.05), (math.inf, -0.05), (0.8, 0.1)):
+        speeds = np.linspace(0.05, 0.93, 60)
+        st = steady_state(v, terrain(), speeds, rc, pitch=pitch)
+        ok = np.array([not st.violations(k) for k in range(len(speeds))])
+        e = total_power(st.left.P, st.right.P, v) / speeds
+        best = speeds[ok][np.argmin(e[ok])]
+        assert best == speeds[ok].max()
+
+
+def test_heuristic_is_admissible():
+    m = load_map("outdoor")
+    v = vehicle()
+    am = ArcModel(v, m)
+    rng = random.Random(2)
+    for obj in ("energy", "time", "weighted"):
+        lp = LocalPlanner(am, obj)
+        n = 0
+        while n < 60:
+            a = (rng.uniform(1, 29), rng.uniform(1, 19), rng.uniform(-3, 3))
+            b = (a[0] + rng.uniform(-4, 4), a[1] + rng.uniform(-4, 4), rng.uniform(-3, 3))
+            c = lp.connect(a, b)
+            if not c.feasible:
+                continue
+            n += 1
+            assert lp.heuristic(a, b) <= c.cost + 1e-9
+
+
+def test_larger_radius_is_used_where_the_minimum_is_infeasible():
+    """At 0.7 m/s on vinyl the 0.45 m radius breaks the outer motor's 51 W: the local
+    planner must turn wider."""
+    m = _flat()
+    am = ArcModel(vehicle(), m)
+    lp = LocalPlanner(am, "energy", speed_mps=0.7)
+    c = lp.connect((5.0, 5.0, 0.0), (10.0, 10.0, math.pi / 2))
+    assert c.feasible and c.word.radius_m > min(m.radii_m)

@@ -1,0 +1,78 @@
+"""Must-show route tests: energy vs time vs shortest on the outdoor map, judged by the exact
+model; limits re-checked independently with steady_state + check_limits."""
+
+import math
+
+import numpy as np
+import pytest
+
+from skidsteer.model import vehicle
+from skidsteer.model.limits import check_limits
+from skidsteer.model.steady import steady_state
+from skidsteer.planner.maps import load_map
+from skidsteer.planner.plan import solve
+from skidsteer.planner.arcs import sample_pieces
+
+
+@pytest.fixture(scope="module")
+def outdoor():
+    m = load_map("outdoor")
+    v = vehicle(m.vehicle_name)
+    res = {o: solve(m, v, o, planner="bitstar", time_s=30, iterations=2500, seed=3) for o in ("energy", "time", "length")}
+    return m, v, res
+
+
+def _recheck(m, v, r, ds=0.03):
+    """Independent re-evaluation: exact steady state every ds metres at the planned speed."""
+    smp = sample_pieces(list(r.pieces), ds=ds)
+    chunk_of = np.searchsorted(smp.chunk_starts, np.arange(len(smp.x)), side="right") - 1
+    speed = np.asarray(r.speeds)[chunk_of]
+    tid = m.terrain_index(smp.x, smp.y)
+    pitch = m.pitch(smp.x, smp.y, smp.heading)
+    energy, viol = 0.0, []
+    for k in np.unique(tid):
+        sel = tid == k
+        t = m.terrains[k]
+        kc = t.alpha * smp.curvature[sel]
+        rc = np.where(kc == 0, math.inf, 1 / np.where(kc == 0, 1, kc))
+        st = steady_state(v, t, speed[sel], rc, pitch=pitch[sel])
+        viol += check_limits(st.left, st.right, v)
+        energy += float(np.sum(st.P_total * smp.ds[sel] / speed[sel]))
+    assert np.all(m.is_free(smp.x, smp.y)), "route crosses an obstacle"
+    return energy, float(np.sum(smp.ds / speed)), viol
+
+
+def test_energy_route_beats_time_and_shortest_by_exact_model(outdoor):
+    m, v, res = outdoor
+    assert all(r.ok for r in res.values())
+    E = {o: _recheck(m, v, r)[0] for o, r in res.items()}
+    assert E["energy"] < E["time"]
+    assert E["energy"] < E["length"]
+
+
+def test_time_route_is_faster(outdoor):
+    m, v, res = outdoor
+    T = {o: _recheck(m, v, r)[1] for o, r in res.items()}
+    assert T["time"] < T["energy"]
+
+
+def test_no_route_breaks_a_motor_limit(outdoor):
+    m, v, res = outdoor
+    for o, r in res.items():
+        _, _, viol = _recheck(m, v, r)
+        assert viol == [], (o, viol[:3])
+
+
+def test_unreachable_within_limits_is_a_status_not_an_exception():
+    m = load_map("narrow")
+    r = solve(m, vehicle(), "energy", speed_mps=0.7, time_s=30, iterations=600, seed=1)
+    assert r.status == "no feasible route"
+    assert "no feasible route" in r.message
+
+
+def test_fixed_seed_gives_same_route():
+    m = load_map("lab")
+    a = solve(m, vehicle(), "energy", time_s=30, iterations=400, seed=7)
+    b = solve(m, vehicle(), "energy", time_s=30, iterations=400, seed=7)
+    assert a.stats["stopped_by"] == "iterations"
+    assert a.poses == b.poses
