@@ -24,8 +24,8 @@ from typing import Any
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
-from .dynamics import EVEN_LOADS, resistance_torques
-from .friction import DEFAULT_QUADRATURE, FrictionLaw, Quadrature
+from .dynamics import EVEN_LOADS, patch_area, resistance_torques
+from .friction import DEFAULT_QUADRATURE, FrictionLaw, Quadrature, sliding_friction_side
 from .params import G, Terrain, Vehicle
 
 # Directions of the wheel-speed vector where the friction law has kinks or jumps:
@@ -63,9 +63,13 @@ class FastModel:
     terrain: Terrain
     law: str
     breaks: np.ndarray  # (K+1,) polynomial breakpoints in theta
-    coef_l: np.ndarray  # (4, K) cubic coefficients of the left side's friction torque [N m]
+    coef_l: np.ndarray  # (4, K) cubic coefficients of the left side's friction torque [N m], even loads
     coef_r: np.ndarray
     rolling_torque: float  # r c_rr m g / 2 [N m] at zero pitch
+    # (4 patches, 4, K): friction torque r*F per unit normal pressure [N m / Pa] of the
+    # front-left, rear-left, front-right and rear-right patch. Friction is linear in each
+    # patch's pressure, so any load split (a CG offset, load transfer) is exact from these.
+    coef_patch: np.ndarray = field(default_factory=lambda: np.zeros((4, 4, 0)), repr=False)
     max_rel_error: float = math.nan
     max_abs_error: float = math.nan
     _py: tuple = field(default=(), repr=False, compare=False)
@@ -90,24 +94,25 @@ class FastModel:
         # one-sided evaluation at each end: nudge the end nodes inside their interval so a
         # jump at a break (Coulomb at straight motion) is represented on both sides
         eps = 1e-9
-        polys_l, polys_r = [], []
+        pieces: list[list[PchipInterpolator]] = [[], [], [], []]
         for th in th_nodes:
             th = th.copy()
             th[0] += eps
             th[-1] -= eps
-            Fl, Fr = cls._friction(vehicle, terrain, th, law, quadrature)
-            polys_l.append(PchipInterpolator(th, Fl))
-            polys_r.append(PchipInterpolator(th, Fr))
+            for k, F in enumerate(cls._patch_friction(vehicle, terrain, th, law, quadrature)):
+                pieces[k].append(PchipInterpolator(th, F))
         # one global table: the pieces of all intervals, ends stretched to -pi and pi
-        x_all = np.append(np.concatenate([p.x[:-1] for p in polys_l]), math.pi)
+        x_all = np.append(np.concatenate([p.x[:-1] for p in pieces[0]]), math.pi)
         x_all[0] = -math.pi
-        cl = np.concatenate([p.c for p in polys_l], axis=1)
-        cr = np.concatenate([p.c for p in polys_r], axis=1)
+        cp = np.stack([np.concatenate([p.c for p in pk], axis=1) for pk in pieces])
         # the first piece now starts eps earlier: re-expand its polynomial about -pi
-        for c in (cl, cr):
-            c[:, 0] = _shift_cubic(c[:, 0], -eps)
+        for k in range(4):
+            cp[k][:, 0] = _shift_cubic(cp[k][:, 0], -eps)
+        p_even = 0.25 * vehicle.m * G / patch_area(vehicle)
+        cl = p_even * (cp[0] + cp[1])  # cubic pieces add exactly
+        cr = p_even * (cp[2] + cp[3])
         rolling = vehicle.r * terrain.c_rr * vehicle.m * G / 2.0
-        fm = cls(vehicle, terrain, law, x_all, cl, cr, rolling)
+        fm = cls(vehicle, terrain, law, x_all, cl, cr, rolling, cp)
         fm = fm._with_python_tables()
         if check_points:
             rel, ab = fm.measure_error(check_points, quadrature=quadrature)
@@ -115,18 +120,23 @@ class FastModel:
         return fm
 
     @staticmethod
-    def _friction(vehicle: Vehicle, terrain: Terrain, theta: np.ndarray, law: str, quadrature: Quadrature):
-        """Sliding-friction torque r*F_f of each side at unit wheel-speed direction theta."""
+    def _patch_friction(vehicle: Vehicle, terrain: Terrain, theta: np.ndarray, law: str, quadrature: Quadrature):
+        """r*F_f per unit pressure [N m/Pa] of each patch (FL, RL, FR, RR) at unit
+        wheel-speed direction theta."""
         wl, wr = np.cos(theta), np.sin(theta)
-        tl, tr = resistance_torques(wl, wr, vehicle, terrain, law=law, quadrature=quadrature)  # type: ignore[arg-type]
-        rolling = vehicle.r * terrain.c_rr * vehicle.m * G / 2.0
-        return tl - rolling * np.sign(wl), tr - rolling * np.sign(wr)
+        geo = dict(r=vehicle.r, B=vehicle.B, b=vehicle.b, L=vehicle.L, C=vehicle.C, alpha=terrain.alpha, mu=terrain.mu, K=terrain.K, law=law, quadrature=quadrature)
+        out = []
+        for side in (-1, 1):
+            for pf, pr in ((1.0, 0.0), (0.0, 1.0)):
+                out.append(vehicle.r * sliding_friction_side(wl, wr, side, p_front=pf, p_rear=pr, **geo))
+        return out
 
     def _with_python_tables(self) -> "FastModel":
         py = (
             self.breaks.tolist(),
             [tuple(col) for col in self.coef_l.T.tolist()],
             [tuple(col) for col in self.coef_r.T.tolist()],
+            [tuple(col) for col in self.coef_patch.transpose(2, 0, 1).reshape(self.coef_patch.shape[2], 16).tolist()],
         )
         return _replace(self, _py=py)
 
@@ -174,13 +184,28 @@ class FastModel:
         floats, for per-step callers such as the closed-loop simulation."""
         if omega_l == omega_r:  # straight motion (or rest): no sliding friction
             return 0.0, 0.0
-        brk, cl, cr = self._py
+        brk, cl, cr, _ = self._py
         th = math.atan2(omega_r, omega_l)
         k = min(max(bisect_right(brk, th) - 1, 0), len(cl) - 1)
         d = th - brk[k]
         a0, a1, a2, a3 = cl[k]
         b0, b1, b2, b3 = cr[k]
         return ((a0 * d + a1) * d + a2) * d + a3, ((b0 * d + b1) * d + b2) * d + b3
+
+    def patch_scalar(self, omega_l: float, omega_r: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """Friction torque per unit pressure [N m/Pa] of the four patches (FL, RL, FR, RR)
+        and its derivative with respect to the wheel-speed direction theta, plain floats.
+        Zero for straight motion (no sliding)."""
+        if omega_l == omega_r:
+            return (0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0)
+        brk, _, _, cp = self._py
+        th = math.atan2(omega_r, omega_l)
+        k = min(max(bisect_right(brk, th) - 1, 0), len(cp) - 1)
+        d = th - brk[k]
+        c = cp[k]
+        vals = tuple(((c[4 * q] * d + c[4 * q + 1]) * d + c[4 * q + 2]) * d + c[4 * q + 3] for q in range(4))
+        slopes = tuple((3.0 * c[4 * q] * d + 2.0 * c[4 * q + 1]) * d + c[4 * q + 2] for q in range(4))
+        return vals, slopes
 
     def arc_scalar(self, speed: float, curvature: float, pitch: float = 0.0) -> tuple[float, float, float, float, float, float]:
         """One steady arc, plain floats: (P_l, P_r, i_l, i_r, u_l, u_r)."""

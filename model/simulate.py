@@ -29,18 +29,17 @@ Model of one step (fixed step ``dt``, 1 kHz by default like the chapter's contro
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
 from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from .fastpath import FastModel
 from .dynamics import EVEN_LOADS, mass_matrix, patch_area
 from .effect_api import StepContext
 from .effects import apply_electrical, combined_loads, extra_torques
 from .errors import InputError
-from .friction import DEFAULT_QUADRATURE, Quadrature, sliding_friction_side
 from .kinematics import commanded_wheel_speeds
 from .params import G, Terrain, Vehicle
 from .programs import Program
@@ -97,71 +96,12 @@ HILLY = Ground(hill_height=0.4, hill_x=1.5, hill_y=2.0, hill_sigma=2.0, ramp_x=0
 
 
 # ---------------------------------------------------------------------------------------
-# Friction table
-
-
-@dataclass(frozen=True)
-class _Table:
-    theta: list  # nodes in [-pi, pi]
-    # sliding friction torque r*F per unit pressure [N m / Pa] of each patch:
-    fl: list  # left front
-    rl: list  # left rear
-    fr: list  # right front
-    rr: list  # right rear
-
-
-_BREAKS = np.linspace(-math.pi, math.pi, 9)
+# Friction table: the fast path's per-patch tables (exact in the load split)
 
 
 @lru_cache(maxsize=16)
-def _friction_table(vehicle: Vehicle, terrain: Terrain, nodes: int = 400, quadrature: Quadrature = DEFAULT_QUADRATURE) -> _Table:
-    th = []
-    for a, b in zip(_BREAKS[:-1], _BREAKS[1:]):
-        u = (1 - np.cos(np.linspace(0.0, math.pi, nodes))) / 2
-        th.append(a + (b - a) * u[:-1])
-    theta = np.append(np.concatenate(th), math.pi)
-    wl, wr = np.cos(theta), np.sin(theta)
-    geo = dict(r=vehicle.r, B=vehicle.B, b=vehicle.b, L=vehicle.L, C=vehicle.C, alpha=terrain.alpha, mu=terrain.mu, K=terrain.K, quadrature=quadrature)
-    out = []
-    for side in (-1, 1):
-        for pf, pr in ((1.0, 0.0), (0.0, 1.0)):
-            out.append((vehicle.r * sliding_friction_side(wl, wr, side, p_front=pf, p_rear=pr, **geo)).tolist())
-    return _Table(theta.tolist(), *out)
-
-
-def friction_table_error(vehicle: Vehicle, terrain: Terrain, n: int = 2000, seed: int = 0) -> float:
-    """Largest error [N m] of the tabulated sliding friction against the exact integral, on
-    random directions between the nodes (even loads)."""
-    from .dynamics import resistance_torques
-
-    tab = _friction_table(vehicle, terrain)
-    rng = np.random.default_rng(seed)
-    th = rng.uniform(-math.pi, math.pi, n)
-    wl, wr = np.cos(th), np.sin(th)
-    el, er = resistance_torques(wl, wr, vehicle, terrain)
-    roll = vehicle.r * terrain.c_rr * vehicle.m * G / 2
-    el, er = el - roll * np.sign(wl), er - roll * np.sign(wr)
-    p = 0.25 * vehicle.m * G / patch_area(vehicle)
-    err = 0.0
-    for k in range(n):
-        j, f = _locate(tab.theta, float(th[k]))
-        Fl = p * (_lerp(tab.fl, j, f) + _lerp(tab.rl, j, f))
-        Fr = p * (_lerp(tab.fr, j, f) + _lerp(tab.rr, j, f))
-        err = max(err, abs(Fl - el[k]), abs(Fr - er[k]))
-    return err
-
-
-def _locate(nodes: list, th: float) -> tuple[int, float]:
-    j = bisect_right(nodes, th) - 1
-    if j < 0:
-        j = 0
-    elif j >= len(nodes) - 1:
-        j = len(nodes) - 2
-    return j, (th - nodes[j]) / (nodes[j + 1] - nodes[j])
-
-
-def _lerp(vals: list, j: int, f: float) -> float:
-    return vals[j] + f * (vals[j + 1] - vals[j])
+def _fast_model(vehicle: Vehicle, terrain: Terrain) -> FastModel:
+    return FastModel.build(vehicle, terrain, check_points=0)
 
 
 # ---------------------------------------------------------------------------------------
@@ -294,7 +234,7 @@ def simulate(
     wl_cmd_a, wr_cmd_a = commanded_wheel_speeds(v_cmd, r_cmd, vehicle.r, vehicle.B)
     wl_cmd_a, wr_cmd_a = wl_cmd_a.tolist(), wr_cmd_a.tolist()
 
-    tab = _friction_table(vehicle, terrain)
+    patch_friction = _fast_model(vehicle, terrain).patch_scalar
     M = mass_matrix(vehicle, terrain.alpha)
     m11, m12, m22 = float(M[0, 0]), float(M[0, 1]), float(M[1, 1])
     r, B, alpha = vehicle.r, vehicle.B, terrain.alpha
@@ -403,14 +343,14 @@ def simulate(
         Fl = Fr = 0.0
         J11 = J12 = J21 = J22 = 0.0
         if moving:
-            th = math.atan2(wr, wl)
-            j, f = _locate(tab.theta, th)
-            Fl = p_unit * (lfl * _lerp(tab.fl, j, f) + lrl * _lerp(tab.rl, j, f))
-            Fr = p_unit * (lfr * _lerp(tab.fr, j, f) + lrr * _lerp(tab.rr, j, f))
+            (ffl, frl, ffr, frr), (sfl, srl, sfr, srr) = patch_friction(wl, wr)
+            Fl = p_unit * (lfl * ffl + lrl * frl)
+            Fr = p_unit * (lfr * ffr + lrr * frr)
             if wl != 0.0 and wr != 0.0:
-                dth = tab.theta[j + 1] - tab.theta[j]
-                sFl = p_unit * (lfl * (tab.fl[j + 1] - tab.fl[j]) + lrl * (tab.rl[j + 1] - tab.rl[j])) / dth
-                sFr = p_unit * (lfr * (tab.fr[j + 1] - tab.fr[j]) + lrr * (tab.rr[j + 1] - tab.rr[j])) / dth
+                # d/d(omega) of the friction through theta = atan2(wr, wl), for the linearly
+                # implicit step
+                sFl = p_unit * (lfl * sfl + lrl * srl)
+                sFr = p_unit * (lfr * sfr + lrr * srr)
                 q = wl * wl + wr * wr
                 J11, J12 = -sFl * wr / q, sFl * wl / q
                 J21, J22 = -sFr * wr / q, sFr * wl / q
@@ -702,4 +642,4 @@ def _fmt(v: float) -> str:
     return f"{v:.7g}"
 
 
-__all__ = ["Controller", "Ground", "HILLY", "SimResult", "simulate", "friction_table_error", "Noise", "log_columns", "write_log", "LOG_COLUMNS"]
+__all__ = ["Controller", "Ground", "HILLY", "SimResult", "simulate", "Noise", "log_columns", "write_log", "LOG_COLUMNS"]

@@ -11,7 +11,7 @@ import pytest
 from skidsteer.model.effects import library
 from skidsteer.model.errors import InputError
 from skidsteer.model.programs import Program, Segment, program
-from skidsteer.model.simulate import Ground, Noise, friction_table_error, simulate, write_log
+from skidsteer.model.simulate import Ground, Noise, simulate, write_log
 from skidsteer.model.steady import steady_state, steady_state_wheels
 
 
@@ -100,9 +100,27 @@ def test_rest_on_a_gentle_grade_holds_by_static_friction(pioneer):
 
 
 def test_friction_table_matches_exact_integral(pioneer):
-    v, t = pioneer
-    assert friction_table_error(v, t, n=500) < 1e-3  # N m
+    # the simulator's friction is the fast path's per-patch table: exact in any load split
+    import numpy as np
 
+    from skidsteer.model.dynamics import Loads, patch_area, resistance_torques
+    from skidsteer.model.fastpath import FastModel
+    from skidsteer.model.params import G
+
+    v, t = pioneer
+    fm = FastModel.build(v, t, check_points=0)
+    rng = np.random.default_rng(0)
+    th = rng.uniform(-np.pi, np.pi, 300)
+    wl, wr = np.cos(th), np.sin(th)
+    loads = Loads(0.3, 0.2, 0.27, 0.23)
+    el, er = resistance_torques(wl, wr, v, t, loads=loads)
+    p = v.m * G / patch_area(v)
+    for k in range(th.size):
+        (fl, rl, fr, rr), _ = fm.patch_scalar(wl[k], wr[k])
+        roll_l = v.r * t.c_rr * v.m * G * 0.5 * np.sign(wl[k])
+        roll_r = v.r * t.c_rr * v.m * G * 0.5 * np.sign(wr[k])
+        assert p * (0.3 * fl + 0.2 * rl) + roll_l == pytest.approx(el[k], abs=2e-3)
+        assert p * (0.27 * fr + 0.23 * rr) + roll_r == pytest.approx(er[k], abs=2e-3)
 
 def test_written_log_hides_effects(tmp_path, pioneer):
     v, t = pioneer
