@@ -16,7 +16,7 @@ def _sweep(vehicle: Vehicle, terrain: Terrain, speed: float, law: str = "exponen
     return e, steady_state(vehicle, terrain, speed, 10.0**e, law=law)  # type: ignore[arg-type]
 
 
-def make_figures(vehicle: Vehicle, terrain: Terrain, out: Path, r_lower: float | None = None, r_upper: float | None = None) -> list[str]:
+def make_figures(vehicle: Vehicle, terrain: Terrain, out: Path, r_lower: float | None = None, r_upper: float | None = None, fig18=None) -> list[str]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -122,4 +122,45 @@ def make_figures(vehicle: Vehicle, terrain: Terrain, out: Path, r_lower: float |
     ax.set(xlabel=xl, ylabel="motor power [W]", title=f"Fig. 17 power at {ARC_SPEED} m/s vs drive limit\n{vehicle.name} on {terrain.name}")
     ax.legend(fontsize=8)
     save(fig, "fig17_power_limit_0p7.png")
+
+    # Fig 18: closed loop, the outer wheel cannot reach its command under its 51 W limit
+    sim = fig18 if fig18 is not None else fig18_run(vehicle, terrain)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(6, 6), sharex=True)
+    a1.plot(sim.t, sim.cmd_omega_r, "r--", label="outer commanded")
+    a1.plot(sim.t, sim.omega_r, "r-", label="outer simulated")
+    a1.plot(sim.t, sim.cmd_omega_l, "b--", label="inner commanded")
+    a1.plot(sim.t, sim.omega_l, "b-", label="inner simulated")
+    a1.set(ylabel="wheel speed [rad/s]", title=f"Fig. 18 closed loop, {ARC_SPEED} m/s at {ARC_RADIUS} m\n{vehicle.name} on {terrain.name}")
+    a1.legend(fontsize=8)
+    a2.plot(sim.t, sim.P_r, "r-", label="outer")
+    a2.plot(sim.t, sim.P_l, "b-", label="inner")
+    a2.axhline(vehicle.P_max, color="k", ls="--", label=f"limit {vehicle.P_max:g} W")
+    a2.set(xlabel="time [s]", ylabel="drive power [W]")
+    a2.legend(fontsize=8)
+    save(fig, "fig18_closed_loop_0p7.png")
     return files
+
+
+def fig18_run(vehicle: Vehicle, terrain: Terrain):
+    """The chapter's Fig. 18 case in closed loop: 0.7 m/s on a 1.2 m commanded radius."""
+    from skidsteer.model.programs import Program, Segment
+    from skidsteer.model.simulate import simulate
+
+    prog = Program("fig18", (Segment(10.0, ARC_SPEED, ARC_RADIUS),), accel=1.0)
+    return simulate(vehicle, terrain, prog, rate_hz=50.0)
+
+
+def fig18_summary(sim) -> dict:
+    """Settled wheel speeds against the commands over the last 2 s of the Fig. 18 run."""
+    tail = sim.t >= sim.t[-1] - 2.0
+    cmd = float(np.mean(sim.cmd_omega_r[tail]))
+    got = float(np.mean(sim.omega_r[tail]))
+    return {
+        "outer_commanded_rad_s": cmd,
+        "outer_settled_rad_s": got,
+        "outer_shortfall_pct": 100.0 * (1.0 - got / cmd),
+        "outer_power_w": float(np.mean(sim.P_r[tail])),
+        "inner_commanded_rad_s": float(np.mean(sim.cmd_omega_l[tail])),
+        "inner_settled_rad_s": float(np.mean(sim.omega_l[tail])),
+        "outer_power_limited_fraction": float(np.mean(sim.sat_power_r[tail])),
+    }

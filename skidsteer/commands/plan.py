@@ -23,7 +23,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     from skidsteer.planner.ompl_adapter import DEFAULT_PLANNER, PLANNERS
 
     p.add_argument("scenario", nargs="?", default=DEFAULT_MAP, help=f"embedded map name or TOML file (default {DEFAULT_MAP}); known: {', '.join(available())}")
-    p.add_argument("--objective", default="energy", help="energy | time | weighted (default energy)")
+    p.add_argument("--objective", default="energy", help="energy | time | weighted | length (OMPL's path length: the shortest route) (default energy)")
     p.add_argument("--weight", type=float, default=20.0, help="weighted objective: joules charged per second of travel [J/s] (default 20)")
     p.add_argument("--speed", type=float, default=None, help="fixed planned speed [m/s] (default: the fastest feasible speed of each segment)")
     p.add_argument("--planner", default=DEFAULT_PLANNER, help=f"OMPL planner (default {DEFAULT_PLANNER}); known: {', '.join(PLANNERS)}")
@@ -47,8 +47,8 @@ def run(args: argparse.Namespace) -> int:
 
     tmap = load_map(args.scenario)
     veh = P.vehicle(args.vehicle or tmap.vehicle_name)
-    if args.objective not in ("energy", "time", "weighted"):
-        raise InputError(f"--objective {args.objective!r}: use energy, time or weighted")
+    if args.objective not in ("energy", "time", "weighted", "length"):
+        raise InputError(f"--objective {args.objective!r}: use energy, time, weighted or length")
     if not (math.isfinite(args.weight) and args.weight >= 0):
         raise InputError(f"--weight {args.weight}: must be a finite number of J/s >= 0")
     if args.iterations is not None and args.iterations <= 0:

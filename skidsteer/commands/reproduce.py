@@ -20,13 +20,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     vehicle, terrain = load_model(args)
+    from skidsteer.chapter_figures import fig18_run, fig18_summary, make_figures
+
     ch = characteristics(vehicle, terrain)
+    sim = fig18_run(vehicle, terrain)
+    closed_loop = fig18_summary(sim)
     files: list[str] = []
     d = out_dir(args)
     if d is not None:
-        from skidsteer.chapter_figures import make_figures
-
-        files = make_figures(vehicle, terrain, d, ch.r_lower_m, ch.r_upper_m)
+        files = make_figures(vehicle, terrain, d, ch.r_lower_m, ch.r_upper_m, fig18=sim)
     rows = ch.comparison()
     unmet = [r["quantity"] for r in rows if not r["within"]]
     report = ch.to_dict() | {
@@ -36,6 +38,7 @@ def run(args: argparse.Namespace) -> int:
         "targets_met": not unmet,
         "unmet": unmet,
         "notes": _notes(unmet),
+        "fig18_closed_loop": closed_loop,
         "figures": files,
     }
     emit(args, report, lambda: _text(report, ch))
@@ -76,6 +79,12 @@ def _text(report: dict, ch) -> str:
         f"0.7 m/s, 1.2 m: outer {ch.arc_outer_w:.1f} W, inner {ch.arc_inner_w:.1f} W, total {ch.arc_total_w:.1f} W;"
         f" per-side limit {ch.limit_w:g} W, total limit {ch.total_limit_w:g} W -> {'feasible' if ch.arc_feasible else 'INFEASIBLE (outer motor over its limit although the total is within)'}",
     ]
+    cl = report["fig18_closed_loop"]
+    lines.append(
+        f"closed loop (Fig. 18): the outer wheel settles at {cl['outer_settled_rad_s']:.3f} rad/s against {cl['outer_commanded_rad_s']:.3f} commanded"
+        f" ({cl['outer_shortfall_pct']:.1f} % short) with its drive at {cl['outer_power_w']:.1f} W; the inner wheel tracks"
+        f" ({cl['inner_settled_rad_s']:.3f} vs {cl['inner_commanded_rad_s']:.3f} rad/s)"
+    )
     for n in report["notes"]:
         lines.append(f"note: {n}")
     if report["figures"]:

@@ -33,6 +33,12 @@ def test_reproduce_json_contract(capsys, tmp_path):
     names = sorted(p.name for p in tmp_path.glob("*.png"))
     for fig in ("fig04", "fig06", "fig07", "fig08", "fig09", "fig10", "fig11", "fig12", "fig17"):
         assert any(n.startswith(fig) for n in names), fig
+    # closed loop (Fig. 18): the outer wheel falls short of its command at its 51 W limit
+    cl = d["fig18_closed_loop"]
+    assert cl["outer_settled_rad_s"] < 0.98 * cl["outer_commanded_rad_s"]
+    assert cl["outer_power_w"] == pytest.approx(51.0, rel=1e-3) and cl["outer_power_limited_fraction"] == 1.0
+    assert cl["inner_settled_rad_s"] == pytest.approx(cl["inner_commanded_rad_s"], rel=1e-3)
+    assert any(n.startswith("fig18") for n in names)
     # and the report says which published number it misses, and why
     assert d["unmet"] == ["log10_r_lower"] and d["notes"]
 
