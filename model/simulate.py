@@ -35,6 +35,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from .power import back_emf, torque_from_current
 from .fastpath import FastModel
 from .dynamics import EVEN_LOADS, mass_matrix, patch_area
 from .effect_api import StepContext
@@ -238,8 +239,10 @@ def simulate(
     M = mass_matrix(vehicle, terrain.alpha)
     m11, m12, m22 = float(M[0, 0]), float(M[0, 1]), float(M[1, 1])
     r, B, alpha = vehicle.r, vehicle.B, terrain.alpha
-    Kc = vehicle.motor_constant
-    Ke = vehicle.K_T * vehicle.gear
+    # the motor model (eqs 27, 36, 37) is linear: take its coefficients from model.power once
+    # and step with plain floats (this loop runs 1000 times per simulated second)
+    Kc = float(torque_from_current(1.0, vehicle))  # wheel torque per ampere
+    Ke = float(back_emf(1.0, vehicle))  # back-EMF per rad/s of wheel speed
     Re = vehicle.R_e
     Umax, Pmax = vehicle.U_max, vehicle.P_max
     weight = vehicle.m * G
