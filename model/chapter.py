@@ -13,7 +13,7 @@ Published (Yu, Collins & Chuy 2011, modified Pioneer 3-AT on lab vinyl):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any, Sequence
 
 import numpy as np
@@ -206,4 +206,3 @@ def calibrate(vehicle: Vehicle, terrain: Terrain, free: Sequence[str] | dict[str
 
 
 __all__ = ["PUBLISHED", "Characteristics", "characteristics", "inner_transition_radii", "calibrate", "Calibration"]
-_ = replace

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from .backend import Backend, backend_of, safe_div
+from .backend import backend_of, safe_div
 
 
 def icr_velocities(omega_l: Any, omega_r: Any, r: float, x_icr_l: float, x_icr_r: float, y_icr: float = 0.0):
@@ -45,13 +45,12 @@ def slip_velocity(omega_l: Any, omega_r: Any, r: float, B: float, i_l: Any, i_r:
 def equivalent_slip_ratios(omega_l: Any, omega_r: Any, alpha: float):
     """Eq (5): slip ratios (i_l, i_r) for which (4) equals (3) with expansion factor alpha.
 
-    From (5): i_l/i_r = -omega_r/omega_l and alpha = 1 / (1 - 2 i_l i_r/(i_l + i_r)).
-    Solving: i_l = (1 - 1/alpha)(omega_l - omega_r)... written in closed form below.
-    Undefined (NaN) for straight motion, where both ratios are zero by (3) = (4) anyway.
+    (5) requires i_l/i_r = -omega_r/omega_l and alpha = 1 / (1 - 2 i_l i_r/(i_l + i_r));
+    solving both gives i_r = (1 - 1/alpha)(omega_r - omega_l)/(2 omega_r) and
+    i_l = -i_r omega_r/omega_l. Undefined (NaN) where a wheel is at rest.
     """
     wl = np.asarray(omega_l, dtype=float)
     wr = np.asarray(omega_r, dtype=float)
-    # Let i_r = s, i_l = -s wr/wl. Then 2 i_l i_r/(i_l + i_r) = 2 s wr/(wr - wl)... =: 1 - 1/alpha.
     with np.errstate(divide="ignore", invalid="ignore"):
         s = (1.0 - 1.0 / alpha) * (wr - wl) / (2.0 * wr)
         i_r = s
@@ -160,4 +159,3 @@ __all__ = [
     "commanded_speed",
     "integrate_pose",
 ]
-_: Backend | None = None

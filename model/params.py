@@ -9,7 +9,6 @@ Field names are the chapter's symbols, the same in TOML files, ``--json`` output
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import tomllib
 from dataclasses import dataclass, field, fields, replace
@@ -398,4 +397,3 @@ __all__ = [
     "PARAMETER_NAMES",
     "PARAMETER_SPEC",
 ]
-_ = dataclasses

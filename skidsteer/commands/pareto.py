@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
 
 from . import _common as C
 from .profile import add_path_arguments, plot_profiles, problem_from_args

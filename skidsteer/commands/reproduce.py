@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from skidsteer.model.chapter import PUBLISHED, characteristics
+from skidsteer.model.chapter import characteristics
 
 from ._common import add_model_arguments, add_output_arguments, emit, load_model, out_dir
 
@@ -91,5 +91,3 @@ def _text(report: dict, ch) -> str:
         lines.append(f"figures: {len(report['figures'])} PNG files in {report['figures'][0].rsplit('/', 1)[0]}")
     return "\n".join(lines)
 
-
-_ = PUBLISHED
