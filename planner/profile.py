@@ -672,7 +672,6 @@ def _diagnose(nlp: _NLP, x: np.ndarray, p: np.ndarray, nd: NodeData, pb: Profile
 
 
 def _solve_once(pb: ProfileProblem, nd: NodeData, objective: str, deadline: float | None, warm: ProfileResult | None, refs: tuple[float, float]) -> ProfileResult:
-
     veh = pb.vehicle
     uses_energy = objective in ("energy", "weighted")
     slacks = (not veh.recover_regen) and (uses_energy or veh.total_power_limit < 2 * veh.P_max)
