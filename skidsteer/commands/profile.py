@@ -66,7 +66,7 @@ def _plan_scenario(name: str, args: argparse.Namespace, transition: float) -> An
     from skidsteer import cli
     from skidsteer.planner import paths as pp
 
-    argv = ["plan", name, "--json", "--vehicle", args.vehicle, "--terrain", args.terrain]
+    argv = ["plan", name, "--json", "--vehicle", args.vehicle]
     out, err = io.StringIO(), io.StringIO()
     try:
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
@@ -85,12 +85,37 @@ def _plan_scenario(name: str, args: argparse.Namespace, transition: float) -> An
     return pp.from_plan(data, source=f"scenario {name} (skidsteer plan)", transition_m=transition)
 
 
+def scenario_terrains(arg: str) -> dict[str, Any]:
+    """The terrains of the map a path comes from: a map name, or plan JSON naming its
+    ``scenario`` (a plan's segments name the map's terrains, which need not be embedded)."""
+    from skidsteer.planner import maps as M
+
+    name = None
+    fs = FsPath(arg)
+    if fs.suffix == ".json" and fs.is_file():
+        try:
+            data = json.loads(fs.read_text())
+        except (OSError, ValueError):
+            return {}
+        name = data.get("scenario") if isinstance(data, dict) else None
+        name = name.get("name") if isinstance(name, dict) else name
+    elif arg in P.available("maps") or (fs.suffix == ".toml" and fs.is_file()):
+        name = arg
+    if not isinstance(name, str):
+        return {}
+    try:
+        return {t.name: t for t in M.load_map(name).terrains}
+    except InputError:
+        return {}
+
+
 def problem_from_args(args: argparse.Namespace, objective: str | None = None, deadline: float | None = None) -> Any:
     from skidsteer.planner import profile as pr
 
     vehicle, terrain = C.load_model(args)
     path = resolve_path(args, terrain.name)
     terrains = {terrain.name: terrain}
+    terrains.update(scenario_terrains(args.path))
     return pr.ProfileProblem(
         path=path,
         vehicle=vehicle,

@@ -82,3 +82,12 @@ def test_pareto_table_and_png(tmp_path, capsys, waypoints):
     assert all(e2 <= e1 * (1 + 1e-6) for e1, e2 in zip(E, E[1:])) and T == sorted(T)
     assert d["min_energy_J"] <= d["energy_at_min_time_J"]
     assert (tmp_path / "pareto.png").stat().st_size > 0
+
+
+def test_profile_of_a_planned_scenario_uses_the_maps_terrains(capsys):
+    # SCENARIO: the route comes from `skidsteer plan`, its terrains from the map file
+    code, out, err = run(capsys, "profile", "lab", "--objective", "time", "--nodes", "80", "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["success"] and d["total_time_s"] > 0
+    assert set(d["profile"]["terrain"]) == {"vinyl"}
