@@ -71,8 +71,23 @@ def _arc(args: argparse.Namespace, vehicle: P.Vehicle, terrain: P.Terrain) -> tu
     return d, "\n".join(lines)
 
 
-def _terrains_for(names: list[str], default: P.Terrain) -> list[P.Terrain]:
-    cache: dict[str, P.Terrain] = {default.name: default}
+def _map_terrains(data: Mapping[str, Any]) -> dict[str, P.Terrain]:
+    """The terrains of the map a plan was made on (its segments name the map's terrains,
+    which need not be embedded terrain files)."""
+    from skidsteer.planner import maps as M
+
+    name = data.get("scenario")
+    name = name.get("name") if isinstance(name, Mapping) else name
+    if not isinstance(name, str):
+        return {}
+    try:
+        return {t.name: t for t in M.load_map(name).terrains}
+    except InputError:
+        return {}
+
+
+def _terrains_for(names: list[str], default: P.Terrain, known: Mapping[str, P.Terrain] | None = None) -> list[P.Terrain]:
+    cache: dict[str, P.Terrain] = {**(known or {}), default.name: default}
     out = []
     for n in names:
         if not n:
@@ -100,7 +115,7 @@ def _from_profile_json(data: Mapping[str, Any], src: str, vehicle: P.Vehicle, te
         raise InputError(f"{src}: profile field missing or not numeric: {e}") from None
     if not data.get("success", True):
         raise InputError(f"{src}: the profile was not solved ({data.get('status')}): nothing to check")
-    terr = _terrains_for([str(x) for x in prof.get("terrain", [terrain.name] * t.size)], terrain)
+    terr = _terrains_for([str(x) for x in prof.get("terrain", [terrain.name] * t.size)], terrain, _map_terrains(data))
     notes = []
     vname = (data.get("vehicle") or {}).get("vehicle")
     if vname and vname != vehicle.name:
@@ -117,12 +132,13 @@ def _from_plan_json(data: Mapping[str, Any], src: str, vehicle: P.Vehicle, terra
     s0 = 0.0
     lines = []
     checked = 0
+    known = _map_terrains(data)
     for k, seg in enumerate(data["segments"]):
         where = f"{src}: segment {k}"
         length = float(_first(seg, ("length_m", "length", "arc_length_m"), 0.0) or 0.0)
         speed = _first(seg, ("speed_mps", "speed", "v_mps"))
         tname = seg.get("terrain", terrain.name)
-        tr = terrain if tname in (None, terrain.name) else P.terrain(str(tname))
+        tr = terrain if tname in (None, terrain.name) else known.get(str(tname)) or P.terrain(str(tname))
         if "commanded_radius_m" in seg:
             kc = _radius_to_curvature(seg["commanded_radius_m"], where)
         else:

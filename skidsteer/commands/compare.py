@@ -167,7 +167,7 @@ def text_report(results: Sequence[LogComparison], plots: dict[str, list[str]] | 
             lines.append(f"  reader: {r.rule}{'/' + r.column if r.column else ''}: {r.detail}")
         for e in c.one_step.exclusions:
             lines.append(f"  {e.action} {e.count} samples ({e.rule}): {e.reason}")
-        lines.append(f"  one-step (inverse dynamics from measured speeds), {int(c.one_step.mask.sum())} samples:")
+        lines.append(f"  one-step (inverse dynamics from measured speeds), {int(c.one_step.mask.sum())} samples; ground {c.ground}:")
         lines.append(f"    {'channel':8s} {'fit %':>7s} {'RMSE':>9s} {'bias':>9s}")
         for k, m in c.channels.items():
             lines.append(f"    {k:8s} {_fmt(m.fit_pct):>7s} {_fmt(m.rmse, '.3g'):>9s} {_fmt(m.bias, '+.3g'):>9s} {m.unit}")
@@ -179,7 +179,7 @@ def text_report(results: Sequence[LogComparison], plots: dict[str, list[str]] | 
         if w.get("count"):
             lines.append(f"    over {w['count']} windows of {w['window_s']:g} s: charge error rms {_fmt(w['charge_error_pct_rms'], '.1f')} %, max |{_fmt(w['charge_error_pct_max_abs'], '.1f')}| %")
         if c.rollout is not None:
-            lines.append("  rollout (closed-loop simulation from the logged commands):")
+            lines.append("  rollout (closed-loop simulation from the logged commands)" + (f", {c.rollout_note}" if c.rollout_note else "") + ":")
             for k, m in c.rollout_channels.items():
                 lines.append(f"    {k:8s} {_fmt(m.fit_pct):>7s} {_fmt(m.rmse, '.3g'):>9s} {_fmt(m.bias, '+.3g'):>9s} {m.unit}")
         elif c.rollout_note:

@@ -85,23 +85,29 @@ def _plan_scenario(name: str, args: argparse.Namespace, transition: float) -> An
     return pp.from_plan(data, source=f"scenario {name} (skidsteer plan)", transition_m=transition)
 
 
-def scenario_terrains(arg: str) -> dict[str, Any]:
-    """The terrains of the map a path comes from: a map name, or plan JSON naming its
-    ``scenario`` (a plan's segments name the map's terrains, which need not be embedded)."""
-    from skidsteer.planner import maps as M
-
-    name = None
+def scenario_name(arg: str) -> str | None:
+    """The map a path comes from: a map name or file, or plan JSON naming its ``scenario``."""
     fs = FsPath(arg)
     if fs.suffix == ".json" and fs.is_file():
         try:
             data = json.loads(fs.read_text())
         except (OSError, ValueError):
-            return {}
+            return None
         name = data.get("scenario") if isinstance(data, dict) else None
         name = name.get("name") if isinstance(name, dict) else name
-    elif arg in P.available("maps") or (fs.suffix == ".toml" and fs.is_file()):
-        name = arg
-    if not isinstance(name, str):
+        return name if isinstance(name, str) else None
+    if arg in P.available("maps") or (fs.suffix == ".toml" and fs.is_file()):
+        return arg
+    return None
+
+
+def scenario_terrains(arg: str) -> dict[str, Any]:
+    """The terrains of the map a path comes from (a plan's segments name the map's
+    terrains, which need not be embedded terrain files)."""
+    from skidsteer.planner import maps as M
+
+    name = scenario_name(arg)
+    if name is None:
         return {}
     try:
         return {t.name: t for t in M.load_map(name).terrains}
@@ -199,6 +205,9 @@ def run(args: argparse.Namespace) -> int:
     pb = problem_from_args(args, deadline=args.deadline)
     res = pr.solve_profile(pb, with_min_time=True)  # the user sees the minimum time beside the profile
     report = res.to_dict()
+    scen = scenario_name(args.path)
+    if scen:
+        report["scenario"] = scen  # lets `check` find the map's terrains again
     d = C.out_dir(args)
     if d is not None and res.success:
         report["plots"] = [plot_profiles([res], [res.objective], d / f"profile_{res.objective}.png")]
