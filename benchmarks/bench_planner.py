@@ -1,59 +1,210 @@
-"""Energy objective vs OMPL's path-length objective: same planner, scenario and time budget.
+"""The energy objective against OMPL's path-length objective: same planner, scenario and
+time budget.
 
-Prints iterations per second of each and their ratio, the final cost, and the energy of the
-energy-optimal route against the shortest route (both re-evaluated with the exact model).
-Usage: python benchmarks/bench_planner.py [--json] [--planner bitstar] [--scenario outdoor] [--time 2]
+For each scenario and planner (BIT* and RRT* by default) it plans the shortest route
+(OMPL's ``PathLengthOptimizationObjective``) and the energy-optimal route, and reports
+
+- iterations per second of each and their ratio (target: energy keeps >= 0.5 of the
+  path-length rate), with the Python callbacks OMPL made per iteration and the time per
+  local-planner evaluation, which explain the ratio;
+- the solution cost over time (the planner's best cost every ``--dt`` seconds; the
+  planners continue their search across the increments);
+- the energy saved against the shortest route, both routes re-evaluated with the exact
+  model.
+
+PRM* is not benchmarked: ``PRMstar.solve`` deadlocks with a Python objective in the
+``ompl`` 2.0.1 wheel (its solution-checking thread waits for the GIL that ``solve`` holds);
+``skidsteer plan --planner prmstar`` grows the roadmap on the calling thread instead.
+AORRTC ignores the objective (it costs paths with the state space's distance), so it has
+no energy run to compare.
+
+``--arena DIR`` also runs OMPL's own ``ompl.tools.Benchmark`` for each scenario and
+objective and writes its logs plus ``DIR/planner_arena.db`` (``ompl.tools.readBenchmarkLog``,
+as ``ompl_benchmark_statistics`` does), which opens in Planner Arena
+(https://plannerarena.org: "Change database" -> upload the .db). Its "best cost" progress
+property is the cost over time per run.
+
+Usage: python benchmarks/bench_planner.py [--json] [--scenarios outdoor,lab]
+       [--planners bitstar,rrtstar] [--time 2] [--dt 0.25] [--seed 1] [--arena DIR] [--runs 3]
 """
+
+from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
+from pathlib import Path
+from typing import Any
 
 from skidsteer.model import vehicle
 from skidsteer.planner.maps import load_map
 from skidsteer.planner.plan import solve
 
+TARGET_RATIO = 0.5
+
+
+def _run(m: Any, v: Any, objective: str, planner: str, time_s: float, dt: float, seed: int) -> dict[str, Any]:
+    r = solve(m, v, objective, planner=planner, time_s=time_s, iterations=10**9, seed=seed, trace_dt=dt)
+    st = r.stats
+    it = max(st["iterations"], 1)
+    ev = st["local_evaluations"]
+    return {
+        "status": r.status,
+        "stopped_by": st["stopped_by"],
+        "iterations": st["iterations"],
+        "solve_s": st["solve_s"],
+        "iterations_per_s": st["iterations"] / st["solve_s"] if st["solve_s"] > 0 else math.nan,
+        "callbacks_per_iteration": {k: c / it for k, c in st["callbacks"].items()},
+        "local_evaluations": ev,
+        "local_evaluation_us": 1e6 * st["local_evaluation_s"] / ev if ev else None,
+        "python_share_of_solve": st["local_evaluation_s"] / st["solve_s"] if st["solve_s"] > 0 else None,
+        "cost_trace": st.get("cost_trace", []),
+        "cost_unit": "m" if objective == "length" else "J",
+        "final_cost": st["cost_trace"][-1][2] if st.get("cost_trace") else math.inf,
+        "exact_energy_j": r.exact.energy_j if r.exact else None,
+        "exact_time_s": r.exact.time_s if r.exact else None,
+        "length_m": r.exact.length_m if r.exact else None,
+        "ompl_messages": st.get("ompl_messages", {}),
+    }
+
+
+def _explain(L: dict[str, Any], E: dict[str, Any]) -> str:
+    """Why the ratio is what it is, from the counts measured in this run."""
+    if L["stopped_by"] == "converged":
+        return (
+            f"not comparable: with path length the planner stopped after {L['iterations']} iterations because its "
+            "first solution already costs the heuristic lower bound (the straight Dubins curve is collision-free)"
+        )
+    mcL = L["callbacks_per_iteration"]["motionCost"] + L["callbacks_per_iteration"]["checkMotion"]
+    mcE = E["callbacks_per_iteration"]["motionCost"] + E["callbacks_per_iteration"]["checkMotion"]
+    us = E["local_evaluation_us"] or 0.0
+    evE = E["local_evaluations"] / max(E["iterations"], 1)
+    evL = L["local_evaluations"] / max(L["iterations"], 1)
+    return (
+        f"per iteration: {evE:.1f} local-planner evaluations with energy ({mcE:.1f} motionCost/checkMotion callbacks) "
+        f"against {evL:.1f} with path length ({mcL:.1f} checkMotion; OMPL's own C++ path length costs the rest); "
+        f"{us:.0f} us per evaluation (4 candidate radii, ~0.2 m samples); the Python evaluations take "
+        f"{100 * (E['python_share_of_solve'] or 0):.0f} % of the energy run's solve time"
+    )
+
+
+def _arena(scenarios: list[str], planners: list[str], time_s: float, dt: float, runs: int, seed: int, out: Path) -> dict[str, Any]:
+    """OMPL's Benchmark per scenario and objective; logs and a Planner Arena database."""
+    from ompl import geometric as og
+    from ompl import tools as ot
+
+    from skidsteer.planner import ompl_adapter as oa
+    from skidsteer.planner.local import LocalPlanner
+    from skidsteer.planner.plan import arc_model, ompl_setup
+
+    out.mkdir(parents=True, exist_ok=True)
+    logs = []
+    for name in scenarios:
+        m = load_map(name)
+        v = vehicle(m.vehicle_name)
+        s0 = (m.start.x, m.start.y, m.start.heading)
+        g0 = (m.goal.x, m.goal.y, m.goal.heading)
+        for objective in ("length", "energy"):
+            local = LocalPlanner(arc_model(v, m), objective)
+            guard = oa.CallbackGuard()
+            oa.seed_ompl(seed)
+            with oa.ompl_log(), ompl_setup(m, local, s0, g0, guard, symmetric=True) as ss:
+                bench = ot.Benchmark(ss, f"{name}-{objective}")
+                bench.addExperimentParameter("objective", "STRING", objective)
+                for p in planners:
+                    bench.addPlanner(getattr(og, oa.PLANNERS[oa.planner_key(p)])(ss.getSpaceInformation()))
+                req = ot.Request()
+                req.maxTime = time_s
+                req.maxMem = 4096.0
+                req.runCount = runs
+                req.timeBetweenUpdates = dt
+                req.displayProgress = False
+                req.simplify = False
+                bench.benchmark(req)
+                path = out / f"{name}_{objective}.log"
+                bench.saveResultsToFile(str(path))
+                logs.append(str(path))
+                bench.clearPlanners()
+                del bench
+            guard.reraise()
+    db = out / "planner_arena.db"
+    if db.exists():
+        db.unlink()
+    ot.readBenchmarkLog(str(db), logs, False)
+    ot.computeViews(str(db), False)
+    return {"logs": logs, "database": str(db)}
+
 
 def main() -> int:
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--json", action="store_true")
-    ap.add_argument("--planner", default="bitstar")
-    ap.add_argument("--scenario", default="outdoor")
-    ap.add_argument("--time", type=float, default=2.0)
+    ap.add_argument("--scenarios", default="outdoor,lab")
+    ap.add_argument("--planners", default="bitstar,rrtstar")
+    ap.add_argument("--time", type=float, default=2.0, help="time budget per route [s]")
+    ap.add_argument("--dt", type=float, default=0.25, help="cost-over-time sampling interval [s]")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--arena", default=None, help="directory for OMPL Benchmark logs and the Planner Arena database")
+    ap.add_argument("--runs", type=int, default=3, help="runs per planner in the --arena benchmark")
     a = ap.parse_args()
-    m = load_map(a.scenario)
-    v = vehicle(m.vehicle_name)
-    out = {"planner": a.planner, "scenario": a.scenario, "time_budget_s": a.time, "runs": {}}
-    for obj in ("length", "energy"):
-        r = solve(m, v, obj, planner=a.planner, time_s=a.time, iterations=10**9, seed=a.seed)
-        st = r.stats
-        out["runs"][obj] = {
-            "status": r.status,
-            "iterations": st["iterations"],
-            "iterations_per_s": st["iterations"] / st["planning_s"],
-            "local_evaluations": st["local_evaluations"],
-            "exact_energy_j": r.exact.energy_j if r.exact else None,
-            "exact_time_s": r.exact.time_s if r.exact else None,
-            "length_m": r.exact.length_m if r.exact else None,
-        }
-    L, E = out["runs"]["length"], out["runs"]["energy"]
-    out["iteration_rate_ratio"] = E["iterations_per_s"] / L["iterations_per_s"]
-    if L["exact_energy_j"] and E["exact_energy_j"]:
-        out["energy_saved_vs_shortest_j"] = L["exact_energy_j"] - E["exact_energy_j"]
-        out["energy_saved_vs_shortest_pct"] = 100 * (L["exact_energy_j"] - E["exact_energy_j"]) / L["exact_energy_j"]
+    scenarios = [s for s in a.scenarios.split(",") if s]
+    planners = [p for p in a.planners.split(",") if p]
+    if any(p.lower().startswith("prm") for p in planners):
+        print("PRM* is not benchmarked: PRMstar.solve deadlocks with a Python objective in the ompl 2.0.1 wheel", file=sys.stderr)
+        planners = [p for p in planners if not p.lower().startswith("prm")]
+    out: dict[str, Any] = {"time_budget_s": a.time, "dt_s": a.dt, "seed": a.seed, "target_ratio": TARGET_RATIO, "results": []}
+    for name in scenarios:
+        m = load_map(name)
+        v = vehicle(m.vehicle_name)
+        for p in planners:
+            print(f"bench_planner: {name} / {p}", file=sys.stderr)
+            L = _run(m, v, "length", p, a.time, a.dt, a.seed)
+            E = _run(m, v, "energy", p, a.time, a.dt, a.seed)
+            row: dict[str, Any] = {"scenario": name, "planner": p, "runs": {"length": L, "energy": E}}
+            comparable = L["stopped_by"] != "converged" and E["stopped_by"] != "converged"
+            row["iteration_rate_ratio"] = E["iterations_per_s"] / L["iterations_per_s"] if comparable else None
+            row["meets_target"] = None if not comparable else row["iteration_rate_ratio"] >= TARGET_RATIO
+            row["explanation"] = _explain(L, E)
+            if L["exact_energy_j"] and E["exact_energy_j"]:
+                row["energy_saved_vs_shortest_j"] = L["exact_energy_j"] - E["exact_energy_j"]
+                row["energy_saved_vs_shortest_pct"] = 100 * (L["exact_energy_j"] - E["exact_energy_j"]) / L["exact_energy_j"]
+            out["results"].append(row)
+    if a.arena:
+        print(f"bench_planner: OMPL Benchmark -> {a.arena}", file=sys.stderr)
+        if any(p.lower().startswith("bit") for p in planners):
+            print(
+                "bench_planner: note: OMPL's Benchmark asks BIT* for its planner data, which BIT* copies into a static set "
+                "inside OMPL (BITstar::ImplicitGraph::getGraphAsPlannerData); that keeps one SpaceInformation per "
+                "experiment alive until exit, so nanobind reports them as leaked (docs/planner.md)",
+                file=sys.stderr,
+            )
+        out["arena"] = _arena(scenarios, planners, a.time, a.dt, a.runs, a.seed, Path(a.arena))
     if a.json:
-        json.dump(out, sys.stdout, indent=2)
+        json.dump(out, sys.stdout, indent=2, default=float)
         print()
-    else:
-        for k, r in out["runs"].items():
+        return 0
+    for row in out["results"]:
+        print(f"{row['scenario']} / {row['planner']}:")
+        for k, r in row["runs"].items():
             if r["status"] != "ok":
-                print(f"{k:7s} {r['iterations_per_s']:8.0f} it/s  {r['status']}")
+                print(f"  {k:6s} {r['iterations_per_s']:7.0f} it/s  {r['status']} ({r['iterations']} iterations)")
                 continue
-            print(f"{k:7s} {r['iterations_per_s']:8.0f} it/s  energy {r['exact_energy_j']:.0f} J  length {r['length_m']:.2f} m")
-        print(f"iteration-rate ratio energy/length: {out['iteration_rate_ratio']:.2f} (target >= 0.5)")
-        if "energy_saved_vs_shortest_j" in out:
-            print(f"energy saved vs shortest: {out['energy_saved_vs_shortest_j']:.0f} J ({out['energy_saved_vs_shortest_pct']:.0f} %)")
+            tr = ", ".join(f"{t:.2f}s:{c:.4g}" for t, _, c in r["cost_trace"][:: max(1, len(r["cost_trace"]) // 4)] if math.isfinite(c))
+            print(
+                f"  {k:6s} {r['iterations_per_s']:7.0f} it/s ({r['iterations']} it, stopped by {r['stopped_by']})  "
+                f"exact energy {r['exact_energy_j']:.0f} J, length {r['length_m']:.2f} m  cost over time [{r['cost_unit']}]: {tr or 'none'}"
+            )
+        ratio = row["iteration_rate_ratio"]
+        if ratio is None:
+            print("  iteration-rate ratio: n/a")
+        else:
+            print(f"  iteration-rate ratio energy/length: {ratio:.2f} (target >= {TARGET_RATIO}: {'met' if row['meets_target'] else 'NOT met'})")
+        if ratio is None or ratio < TARGET_RATIO:
+            print(f"  why: {row['explanation']}")
+        if "energy_saved_vs_shortest_j" in row:
+            print(f"  energy saved vs shortest: {row['energy_saved_vs_shortest_j']:.0f} J ({row['energy_saved_vs_shortest_pct']:.0f} %)")
+    if "arena" in out:
+        print(f"Planner Arena database: {out['arena']['database']} (open at https://plannerarena.org, or run the plannerarena app locally)")
     return 0
 
 

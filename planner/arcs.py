@@ -45,7 +45,7 @@ from .maps import TerrainMap, raster
 
 DEFAULT_DS_M = 0.2  # sample spacing along pieces inside the planner [m] (the report uses 0.05)
 DEFAULT_CHUNK_M = 1.0  # longest stretch planned at one speed [m]
-DEFAULT_MARGIN = 0.05  # fraction of every limit kept in reserve by the planner
+DEFAULT_MARGIN = 0.02  # fraction of every limit kept in reserve (planner and final speeds alike)
 MIN_SPEED = 0.05  # slowest speed a piece may be planned at [m/s]
 
 
@@ -145,8 +145,10 @@ class ArcModel:
     vehicle : Vehicle
     tmap : TerrainMap
     margin : float
-        Fraction of every limit the planner keeps in reserve (so that the exact
-        re-evaluation, at other sample points, stays within the limits).
+        Fraction of every limit kept in reserve, by the planner's tables and by the final
+        speed assignment (``exact_speeds``) alike, so that the route is driven at the
+        speeds its planned cost assumed (a different reserve there ranked routes
+        differently from the exact model: docs/planner.md).
     """
 
     def __init__(self, vehicle: Vehicle, tmap: TerrainMap, margin: float = DEFAULT_MARGIN) -> None:
@@ -201,10 +203,13 @@ class ArcModel:
         return (Pl + Pr) * t, t
 
     # ------------------------------------------------------------------ exact model
-    def exact_speeds(self, pieces: Sequence[Piece], cap_mps: float, margin: float = 0.02, ds: float = 0.05, chunk_m: float = DEFAULT_CHUNK_M) -> np.ndarray:
+    def exact_speeds(self, pieces: Sequence[Piece], cap_mps: float, margin: float | None = None, ds: float = 0.05, chunk_m: float = DEFAULT_CHUNK_M) -> np.ndarray:
         """Highest feasible speed of each chunk by the exact model (torques from
         ``steady_state``, exact map), every ``ds`` metres, with ``margin`` of every limit in
-        reserve, capped at ``cap_mps``. NaN where a chunk is infeasible at any speed."""
+        reserve (default: the planner's own ``self.margin``, so that the final speeds are
+        the ones the planner's cost assumed, up to the finer sampling), capped at
+        ``cap_mps``. NaN where a chunk is infeasible at any speed."""
+        margin = self.margin if margin is None else margin
         smp = sample_pieces(pieces, ds=ds, chunk_m=chunk_m)
         tid = self.map.terrain_index(smp.x, smp.y)
         pitch = self.map.pitch(smp.x, smp.y, smp.heading)

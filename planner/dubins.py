@@ -100,6 +100,16 @@ def shortest_word(start: tuple[float, float, float], goal: tuple[float, float, f
     return words[0]
 
 
+def shortest(start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float) -> tuple[str, float, float, float]:
+    """The shortest word as a plain tuple ``(types, l0, l1, l2)`` (lengths [m]), for the
+    local planner's inner loop (no objects for the words it discards)."""
+    dx, dy = goal[0] - start[0], goal[1] - start[1]
+    d = math.hypot(dx, dy) / radius_m
+    th = mod2pi(math.atan2(dy, dx)) if d > 0 else 0.0
+    best = min(_words(d, mod2pi(start[2] - th), mod2pi(goal[2] - th)), key=lambda w: w[1] + w[2] + w[3])
+    return best[0], best[1] * radius_m, best[2] * radius_m, best[3] * radius_m
+
+
 def propagate(pose: tuple[float, float, float], curvature: float, length: float) -> tuple[float, float, float]:
     """Pose after driving ``length`` [m] at constant geometric curvature [1/m]."""
     x, y, h = pose
@@ -109,4 +119,4 @@ def propagate(pose: tuple[float, float, float], curvature: float, length: float)
     return x + (math.sin(h1) - math.sin(h)) / curvature, y - (math.cos(h1) - math.cos(h)) / curvature, h1
 
 
-__all__ = ["DubinsWord", "dubins_words", "shortest_word", "propagate", "mod2pi"]
+__all__ = ["DubinsWord", "dubins_words", "shortest_word", "shortest", "propagate", "mod2pi"]

@@ -19,6 +19,7 @@ infeasible (the chapter's 0.7 m/s at r_c = 1.2 m on vinyl, for one).
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -26,8 +27,8 @@ import numpy as np
 
 from skidsteer.model.params import G
 
-from .arcs import DEFAULT_CHUNK_M, DEFAULT_DS_M, MIN_SPEED, ArcModel, Piece, sample_pieces
-from .dubins import DubinsWord, propagate, shortest_word
+from .arcs import DEFAULT_CHUNK_M, DEFAULT_DS_M, MIN_SPEED, ArcModel, Piece, speed_interval
+from .dubins import DubinsWord, propagate, shortest, shortest_word
 
 OBJECTIVES = ("energy", "time", "weighted", "length")
 
@@ -108,8 +109,15 @@ class LocalPlanner:
         self.chunk_m = chunk_m
         self._cache: dict[tuple[float, ...], Connection] = {}
         self._cache_size = cache_size
-        self.evaluations = 0
+        self.evaluations = 0  # connections computed (cache misses)
+        self.evaluation_s = 0.0  # time spent computing them [s]
         self.energy_per_m_lb, self.speed_ub = self._bounds()
+        self._tables = EdgeTables.build(model, self.radii_m)
+        self._lines = self._energy_lines()
+        self._flat = not model.map.has_elevation
+        if self._flat:  # no climb: the best line is the one without a grade term
+            self._lines = (max(self._lines, key=lambda l: l[0] if l[1] == 0.0 else -1.0),)
+        self._zcache: dict[tuple[float, float], float] = {}
 
     # ------------------------------------------------------------------ bounds
     def _bounds(self) -> tuple[float, float]:
@@ -131,15 +139,80 @@ class LocalPlanner:
         v_ub = self.speed_mps if self.speed_mps is not None else self.max_speed_mps
         return e_lb, v_ub
 
+    #: slack on the climb term of the energy heuristic [grade]: the planner's samples see
+    #: the raster's cell-centre grade rounded to the table grid (DG/2) at midpoints, so
+    #: their sum of grade x length differs from the true height gain by up to ~this per m
+    GRADE_SLACK = 0.01
+
+    def _energy_lines(self) -> tuple[tuple[float, float], ...]:
+        """Lines ``(A [J/m], B [J/m per unit grade])`` with ``e >= A + B g`` for the energy
+        per metre ``e`` of every (terrain, candidate curvature, grade) row of the edge
+        tables at the speed the local planner would drive it (the highest feasible speed
+        within the cap, or the fixed speed; ``e`` only grows at lower speeds, so any chunk
+        speed is covered). Summed over a route of length ``L >= d`` that climbs ``dz``,
+        the energy is at least ``max(0, A d + B dz)`` for each line with ``A >= 0``: the
+        heuristic takes the best line (admissible and consistent, as is a max of such
+        bounds). Unlike the rolling-plus-gravity bound it includes the copper loss and the
+        friction the straight and the arcs really need at their fastest speeds."""
+        tb = self._tables
+        lo, hi, al, cl, ar, cr = tb.table.T
+        if self.speed_mps is None:
+            v = np.minimum(hi, self.max_speed_mps)
+            ok = v >= np.maximum(lo, MIN_SPEED)
+        else:
+            v = np.full(hi.shape, self.speed_mps)
+            ok = (lo <= v) & (v <= hi)
+        v = np.where(ok, v, 1.0)
+        if tb.recover:
+            e = al + ar + (cl + cr) / v
+        else:
+            e = np.maximum(al + cl / v, 0.0) + np.maximum(ar + cr / v, 0.0)
+        grades = np.linspace(-tb.g_max, tb.g_max, tb.n_grade) if tb.n_grade > 1 else np.zeros(1)
+        g = np.tile(grades, len(e) // tb.n_grade)[ok]
+        e = e[ok]
+        if e.size == 0:
+            return ((0.0, 0.0),)
+        veh = self.model.vehicle
+        b_grav = veh.m * G / veh.eta  # the climb's work per metre per unit grade, at most
+        out = []
+        for B in np.linspace(0.0, 1.0, 11) * b_grav:
+            A = float(np.min(e - B * g)) - B * self.GRADE_SLACK
+            if A >= 0.0:
+                out.append((A, float(B)))
+        return tuple(out) or ((0.0, 0.0),)
+
+    def _z(self, x: float, y: float) -> float:
+        key = (x, y)
+        z = self._zcache.get(key)
+        if z is None:
+            if len(self._zcache) > 200_000:
+                self._zcache.clear()
+            z = float(self.model.map.elevation(np.array([x]), np.array([y]))[0])
+            self._zcache[key] = z
+        return z
+
+    def energy_lower_bound(self, a: Pose3, b: Pose3) -> float:
+        """Admissible lower bound [J] of the energy of any route of connections a -> b."""
+        d = math.hypot(b[0] - a[0], b[1] - a[1])
+        if self._flat:
+            return self._lines[0][0] * d
+        dz = self._z(b[0], b[1]) - self._z(a[0], a[1])
+        best = self.energy_per_m_lb * d
+        for A, B in self._lines:
+            h = A * d + B * dz
+            if h > best:
+                best = h
+        return best
+
     def heuristic(self, a: Pose3, b: Pose3) -> float:
         """Admissible lower bound of ``connect(a, b).cost`` (and of any route a -> b)."""
-        d = math.hypot(b[0] - a[0], b[1] - a[1])
         if self.objective == "energy":
-            return self.energy_per_m_lb * d
+            return self.energy_lower_bound(a, b)
+        d = math.hypot(b[0] - a[0], b[1] - a[1])
         if self.objective == "time":
             return d / self.speed_ub
         if self.objective == "weighted":
-            return (self.energy_per_m_lb + self.weight_w / self.speed_ub) * d
+            return self.energy_lower_bound(a, b) + self.weight_w * d / self.speed_ub
         return d
 
     # ------------------------------------------------------------------ connect
@@ -150,47 +223,90 @@ class LocalPlanner:
             return hit
         if len(self._cache) >= self._cache_size:
             self._cache.clear()
+        t0 = time.perf_counter()
         c = self._connect(a, b)
+        self.evaluation_s += time.perf_counter() - t0
         self._cache[key] = c
         return c
 
     def _connect(self, a: Pose3, b: Pose3) -> Connection:
         self.evaluations += 1
-        words = [shortest_word(a, b, r) for r in self.radii_m]
-        pieces: list[Piece] = []
-        owner: list[int] = []
-        for k, w in enumerate(words):
-            pieces_k = Connection(True, 0.0, word=w).pieces(a)
-            pieces += pieces_k
-            owner += [k] * len(pieces_k)
-        if not pieces:  # identical poses
-            ok = bool(self.model.map.is_free(np.array([a[0]]), np.array([a[1]]))[0])
-            return Connection(ok, 0.0 if ok else math.inf, 0.0, 0.0, 0.0, words[0], (), "" if ok else "blocked")
-        smp = sample_pieces(pieces, self.ds, self.chunk_m)
-        free, tid, pitch = self.model.raster.lookup(smp.x, smp.y, smp.heading)
-        free_end = bool(self.model.raster.is_free(np.array([b[0]]), np.array([b[1]]))[0])
-        ln = self.model.lines(smp, where=(tid, pitch))
-        cs = smp.chunk_starts
-        lo = np.maximum.reduceat(ln.lo, cs)
-        hi = np.minimum.reduceat(ln.hi, cs)
+        tb = self._tables
+        R = self.radii_m
+        words = [shortest(a, b, r) for r in R]
+        # pieces of every candidate word, as plain lists (start pose, curvature, length,
+        # curvature id into the tables, candidate)
+        px, py, ph, pk, pL, pc, pw = [], [], [], [], [], [], []
+        for w, (types, *lens) in enumerate(words):
+            pose = a
+            r = R[w]
+            for t, L in zip(types, lens):
+                k = 1.0 / r if t == "L" else -1.0 / r if t == "R" else 0.0
+                if L > 1e-9:
+                    px.append(pose[0]); py.append(pose[1]); ph.append(pose[2])  # noqa: E702
+                    pk.append(k); pL.append(L); pw.append(w)  # noqa: E702
+                    pc.append(0 if t == "S" else 1 + w if t == "L" else 1 + len(R) + w)
+                pose = propagate(pose, k, L)
+        if not pL:  # identical poses
+            ok = bool(self.model.raster.is_free(np.array([a[0]]), np.array([a[1]]))[0])
+            return Connection(ok, 0.0 if ok else math.inf, 0.0, 0.0, 0.0, shortest_word(a, b, R[0]), (), "" if ok else "blocked")
+        ds, chunk = self.ds, self.chunk_m
+        n = [max(1, math.ceil(L / ds - 1e-9)) for L in pL]
+        nc = [min(max(1, math.ceil(L / chunk - 1e-9)), m) for L, m in zip(pL, n)]
+        P = len(pL)
+        pid = np.repeat(np.arange(P), n)
+        first = np.cumsum([0] + n[:-1])
+        h = np.array([L / m for L, m in zip(pL, n)])[pid]
+        loc = (np.arange(pid.size) - first[pid] + 0.5) * h
+        k = np.array(pk)[pid]
+        h0 = np.array(ph)[pid]
+        half = 0.5 * k * loc
+        chord = loc * np.sinc(half / math.pi)  # |chord| of an arc (sin(x)/x -> 1 straight)
+        mid = h0 + half
+        x = np.array(px)[pid] + chord * np.cos(mid)
+        y = np.array(py)[pid] + chord * np.sin(mid)
+        hh = h0 + 2.0 * half
+        # chunk of each sample: equal geometric shares of its piece (as arcs.sample_pieces)
+        c_of = np.minimum((loc / (np.array(pL) / np.array(nc))[pid]).astype(np.intp), np.array(nc)[pid] - 1)
+        gchunk = np.cumsum([0] + nc[:-1])[pid] + c_of
+        starts = np.concatenate(([0], np.cumsum(np.bincount(gchunk))[:-1]))
+        # raster: free, terrain, grade along the heading
+        fi = (x - tb.x0) * tb.inv_res
+        fj = (y - tb.y0) * tb.inv_res
+        inside = (fi >= 0) & (fi < tb.nx) & (fj >= 0) & (fj < tb.ny)
+        cell = np.where(inside, fj.astype(np.intp) * tb.nx + fi.astype(np.intp), 0)
+        free = tb.free[cell] & inside
+        row = np.array(pc)[pid]
+        if tb.n_terrain > 1:
+            row = row + tb.terrain[cell] * tb.n_curv
+        row = row * tb.n_grade
+        if tb.n_grade > 1:
+            g = tb.gx[cell] * np.cos(hh) + tb.gy[cell] * np.sin(hh)
+            row = row + np.minimum(np.maximum(np.rint((g + tb.g_max) * tb.inv_dg).astype(np.intp), 0), tb.n_grade - 1)
+        lo, hi, al, cl, ar, cr = tb.table[row].T
+        lo_c = np.maximum.reduceat(lo, starts)
+        hi_c = np.minimum.reduceat(hi, starts)
         if self.speed_mps is None:
-            v_chunk = np.minimum(hi, self.max_speed_mps)
-            ok_chunk = (v_chunk >= np.maximum(lo, MIN_SPEED))
+            v_c = np.minimum(hi_c, self.max_speed_mps)
+            ok_c = v_c >= np.maximum(lo_c, MIN_SPEED)
         else:
-            v_chunk = np.full(hi.shape, self.speed_mps)
-            ok_chunk = (lo <= self.speed_mps) & (self.speed_mps <= hi)
-        v_chunk = np.where(ok_chunk, v_chunk, 1.0)
-        chunk_of = np.searchsorted(cs, np.arange(len(smp.x)), side="right") - 1
-        e, t = self.model.energy_time(ln, v_chunk[chunk_of], smp.ds)
-        cand_of_piece = np.asarray(owner, dtype=np.intp)
-        cand_of_sample = cand_of_piece[smp.piece]
-        cand_of_chunk = cand_of_piece[smp.chunk_piece]
-        n = len(words)
-        E = np.bincount(cand_of_sample, weights=e, minlength=n)
-        T = np.bincount(cand_of_sample, weights=t, minlength=n)
-        L = np.array([w.length_m for w in words])
-        blocked = np.bincount(cand_of_sample, weights=~free, minlength=n) > 0
-        bad_chunk = np.bincount(cand_of_chunk, weights=~ok_chunk, minlength=n) > 0
+            v_c = np.full(hi_c.shape, self.speed_mps)
+            ok_c = (lo_c <= self.speed_mps) & (self.speed_mps <= hi_c)
+        v_c = np.where(ok_c, v_c, 1.0)
+        v = v_c[gchunk]
+        ds_s = h
+        if tb.recover:
+            e = ds_s * (al + ar + (cl + cr) / v)
+        else:
+            e = ds_s * (np.maximum(al + cl / v, 0.0) + np.maximum(ar + cr / v, 0.0))
+        t = ds_s / v
+        cand = np.array(pw)[pid]
+        nw = len(words)
+        E = np.bincount(cand, weights=e, minlength=nw)
+        T = np.bincount(cand, weights=t, minlength=nw)
+        blocked = np.bincount(cand, weights=~free, minlength=nw) > 0
+        bad_chunk = np.bincount(cand[starts], weights=~ok_c, minlength=nw) > 0
+        Lw = np.array([w[1] + w[2] + w[3] for w in words])
         if self.objective == "energy":
             cost = E
         elif self.objective == "time":
@@ -198,14 +314,85 @@ class LocalPlanner:
         elif self.objective == "weighted":
             cost = E + self.weight_w * T
         else:
-            cost = L
+            cost = Lw
+        free_end = bool(tb.free_at(b[0], b[1]))
         feasible = ~blocked & ~bad_chunk & free_end
         if not feasible.any():
             reason = "blocked by an obstacle or the map edge" if blocked.all() or not free_end else "a motor limit is exceeded at every candidate radius"
             return Connection(False, math.inf, reason=reason)
-        k = int(np.argmin(np.where(feasible, cost, np.inf)))
-        speeds = tuple(float(v) for v, c in zip(v_chunk, cand_of_chunk) if c == k)
-        return Connection(True, float(cost[k]), float(E[k]), float(T[k]), float(L[k]), words[k], speeds)
+        w = int(np.argmin(np.where(feasible, cost, np.inf)))
+        types, l0, l1, l2 = words[w]
+        speeds = tuple(v_c[cand[starts] == w].tolist())
+        return Connection(True, float(cost[w]), float(E[w]), float(T[w]), float(Lw[w]), DubinsWord(types, (l0, l1, l2), R[w]), speeds)
 
 
-__all__ = ["LocalPlanner", "Connection", "OBJECTIVES", "INFEASIBLE"]
+@dataclass(frozen=True)
+class EdgeTables:
+    """Everything the local planner's inner loop looks up, as flat numpy arrays.
+
+    The steady torques on a piece depend only on the terrain, the piece's curvature (one of
+    the map's candidate radii, left or right, or straight: a finite set) and the grade, and
+    enter every limit and the energy affinely in the speed (see ``arcs``). So, per terrain
+    ``k``, curvature id ``c`` (0 straight, ``1 + i`` left at ``radii[i]``, ``1 + n + i``
+    right) and grade ``g`` on a grid of spacing <= ``DG`` (the map's steepest grade at
+    most), ``table[(k * n_curv + c) * n_grade + j]`` holds ``lo, hi`` (feasible speeds
+    [m/s], margin applied), and ``a_l, c_l, a_r, c_r`` with each motor's power
+    ``P = a v + c`` [W] (``a`` in J/m, ``c`` in W). Built once per ``LocalPlanner`` with
+    the model's fast path (``FastModel.resistance``, ``speed_interval``); the grade is
+    rounded to the grid (error <= DG/2 = 0.001 in grade, ~0.01 N m of gravity torque).
+    """
+
+    table: np.ndarray  # (n_terrain * n_curv * n_grade, 6)
+    n_terrain: int
+    n_curv: int
+    n_grade: int
+    g_max: float
+    inv_dg: float
+    x0: float
+    y0: float
+    inv_res: float
+    nx: int
+    ny: int
+    free: np.ndarray  # (ny * nx,) bool
+    terrain: np.ndarray  # (ny * nx,) intp
+    gx: np.ndarray  # (ny * nx,) dz/dx
+    gy: np.ndarray
+    recover: bool
+
+    DG = 0.002
+
+    def free_at(self, x: float, y: float) -> bool:
+        i = math.floor((x - self.x0) * self.inv_res)
+        j = math.floor((y - self.y0) * self.inv_res)
+        return 0 <= i < self.nx and 0 <= j < self.ny and bool(self.free[j * self.nx + i])
+
+    @classmethod
+    def build(cls, model: ArcModel, radii_m: Sequence[float]) -> "EdgeTables":
+        veh = model.vehicle
+        kap = np.array([0.0] + [1.0 / r for r in radii_m] + [-1.0 / r for r in radii_m])
+        g_max = math.tan(model.map.max_slope) if model.map.has_elevation else 0.0
+        n_grade = 1 if g_max == 0 else 2 * math.ceil(g_max / cls.DG) + 1
+        grades = np.linspace(-g_max, g_max, n_grade)
+        pitch = np.arctan(grades)
+        rows = []
+        for k, fm in enumerate(model.fast):
+            kc = model.alpha[k] * kap
+            w1l = np.repeat((1.0 - kc * veh.B / 2.0) / veh.r, n_grade)
+            w1r = np.repeat((1.0 + kc * veh.B / 2.0) / veh.r, n_grade)
+            p = np.tile(pitch, len(kap))
+            tl, tr = fm.resistance(w1l, w1r, p)
+            grav = veh.r * veh.m * G * np.sin(p) / 2.0
+            tl, tr = tl + grav, tr + grav
+            lo, hi = speed_interval(veh, w1l, w1r, tl, tr, 1.0 - model.margin)
+            km = veh.motor_constant
+            rows.append(np.column_stack([lo, hi, tl * w1l / veh.eta, veh.R_e * (tl / km) ** 2, tr * w1r / veh.eta, veh.R_e * (tr / km) ** 2]))
+        rs = model.raster
+        ny, nx = rs.free.shape
+        return cls(
+            np.vstack(rows), len(model.fast), len(kap), n_grade, g_max, (n_grade - 1) / (2 * g_max) if n_grade > 1 else 0.0,
+            rs.x0, rs.y0, 1.0 / rs.res_m, nx, ny, rs.free.ravel().copy(), rs.terrain.ravel().astype(np.intp), rs.gx.ravel().copy(), rs.gy.ravel().copy(),
+            bool(veh.recover_regen),
+        )
+
+
+__all__ = ["LocalPlanner", "Connection", "EdgeTables", "OBJECTIVES", "INFEASIBLE"]

@@ -45,6 +45,7 @@ from __future__ import annotations
 import contextlib
 import math
 import time
+from dataclasses import dataclass, field
 from typing import Any, Callable, Iterator
 
 from ompl import base as ob
@@ -57,13 +58,12 @@ from .maps import TerrainMap
 #: planner names accepted by ``--planner`` (case-insensitive) -> OMPL class name
 PLANNERS = {
     "rrtstar": "RRTstar",
-    "informedrrtstar": "InformedRRTstar",
     "bitstar": "BITstar",
     "prmstar": "PRMstar",
     "aorrtc": "AORRTC",
 }
 DEFAULT_PLANNER = "bitstar"
-_SYMMETRIC_SPACE = {"rrtstar", "informedrrtstar", "prmstar"}
+_SYMMETRIC_SPACE = {"rrtstar", "prmstar"}
 
 
 def planner_key(name: str) -> str:
@@ -86,6 +86,81 @@ def quiet_ompl(level: Any = None) -> Iterator[None]:
         ou.setLogLevel(old)
 
 
+#: OMPL messages this plug-in expects, with why (docs/planner.md, "OMPL traps"): they are
+#: counted in the result's ``stats["ompl_messages"]`` instead of being printed; any other
+#: warning or error is passed through to stderr.
+EXPLAINED_MESSAGES = {
+    "does not have a cost-to-go heuristic defined": (
+        "informed_sampler_without_cost_to_go",
+        "the 2.0.1 wheel cannot pass a Python cost-to-go to setCostToGoHeuristic, so BIT*'s informed "
+        "sampler rejects samples on the admissible cost-to-come heuristic alone (BIT*'s queue still uses "
+        "the full motionCostHeuristic)",
+    ),
+    "Failed to find any neighbours for a state": (
+        "aorrtc_sample_without_neighbour",
+        "AORRTC's radius search assumes a metric; Dubins distance violates the triangle inequality, so "
+        "some samples find no neighbour and are dropped",
+    ),
+}
+
+
+@dataclass
+class OmplLog:
+    """OMPL's messages of one solve: ``explained`` counts the expected ones by key,
+    ``passed`` lists the others (also written to stderr)."""
+
+    explained: dict[str, int] = field(default_factory=dict)
+    passed: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"explained": dict(self.explained), "other": list(self.passed)}
+
+
+@contextlib.contextmanager
+def ompl_log(level: Any = None) -> Iterator[OmplLog]:
+    """Route OMPL's log (warnings and errors by default; OMPL's default is debug on stdout)
+    through OMPL's own ``OutputHandlerFile`` into a temporary file for the block, then sort
+    it: messages in ``EXPLAINED_MESSAGES`` are counted, every other one is written to
+    stderr as ``OMPL <level>: <text>``. stdout stays clean for ``--json``."""
+    import os
+    import tempfile
+
+    log = OmplLog()
+    fd, path = tempfile.mkstemp(prefix="ompl-", suffix=".log")
+    os.close(fd)
+    old = ou.getLogLevel()
+    handler = ou.OutputHandlerFile(path)
+    ou.useOutputHandler(handler)
+    ou.setLogLevel(ou.LOG_WARN if level is None else level)
+    try:
+        yield log
+    finally:
+        ou.setLogLevel(old)
+        ou.restorePreviousOutputHandler()
+        del handler  # closes the file
+        try:
+            with open(path, encoding="utf-8", errors="replace") as fh:
+                text = fh.read()
+        finally:
+            os.unlink(path)
+        _sort_messages(text, log)
+
+
+def _sort_messages(text: str, log: OmplLog) -> None:
+    import re
+    import sys
+
+    for m in re.finditer(r"^(Debug|Info|Warning|Error|DevMsg\d?):\s*(.*?)\n\s+at line \d+ in \S+$", text, flags=re.M | re.S):
+        kind, msg = m.group(1), " ".join(m.group(2).split())
+        for needle, (key, _why) in EXPLAINED_MESSAGES.items():
+            if needle in msg:
+                log.explained[key] = log.explained.get(key, 0) + 1
+                break
+        else:
+            log.passed.append(f"{kind}: {msg}")
+            sys.stderr.write(f"OMPL {kind.lower()}: {msg}\n")
+
+
 def seed_ompl(seed: int) -> None:
     """Seed OMPL's generator of RNG seeds (each planner's samplers draw from it). OMPL logs
     an error when reseeding after the first RNG was made; the reseeding still takes effect
@@ -98,24 +173,42 @@ def seed_ompl(seed: int) -> None:
         ou.setLogLevel(old)
 
 
+class CallbackError(RuntimeError):
+    """A Python callback (validity checker, motion validator, objective) raised inside an
+    OMPL ``solve``; the original exception is the ``__cause__``."""
+
+
 class CallbackGuard:
     """Records the first exception raised in a Python callback so that it does not cross
-    into OMPL; ``failed`` stops the planner via the termination condition."""
+    into OMPL (where the 2.0.1 wheel lets it escape ``solve()`` half-way through the
+    planner's bookkeeping); ``failed`` stops the planner via the termination condition,
+    and ``reraise`` raises it as a :class:`CallbackError` once the setup is released."""
 
     def __init__(self) -> None:
         self.error: BaseException | None = None
+        self.where = ""
+        #: calls from OMPL by callback kind (isValid, checkMotion, motionCost, heuristic)
+        self.calls: dict[str, int] = {"isValid": 0, "checkMotion": 0, "motionCost": 0, "motionCostHeuristic": 0}
 
     @property
     def failed(self) -> bool:
         return self.error is not None
 
-    def record(self, e: BaseException) -> None:
+    def record(self, e: BaseException, where: str = "callback") -> None:
         if self.error is None:
-            self.error = e
+            import traceback
+
+            # keep the traceback as text only: its frames (still executing here, so they
+            # cannot be cleared) hold the callback object and OMPL's states, which would
+            # keep the SpaceInformation alive for as long as the exception lives
+            e.add_note("".join(traceback.format_exception(e)).rstrip())
+            self.error = e.with_traceback(None)
+            self.where = where
 
     def reraise(self) -> None:
         if self.error is not None:
-            raise self.error
+            e = self.error
+            raise CallbackError(f"the Python {self.where} raised {type(e).__name__}: {e}") from e
 
 
 def pose_of(state: Any) -> tuple[float, float, float]:
@@ -131,13 +224,17 @@ class MapValidityChecker(ob.StateValidityChecker):
         self._map = tmap
         self._guard = guard
 
-    def isValid(self, state: Any) -> bool:
-        try:
-            import numpy as np
+    def _free_at(self, x: float, y: float) -> bool:
+        import numpy as np
 
-            return bool(self._map.is_free(np.array([state.getX()]), np.array([state.getY()]))[0])
+        return bool(self._map.is_free(np.array([x]), np.array([y]))[0])
+
+    def isValid(self, state: Any) -> bool:
+        self._guard.calls["isValid"] += 1
+        try:
+            return self._free_at(state.getX(), state.getY())
         except BaseException as e:  # noqa: BLE001 - must not cross into C++
-            self._guard.record(e)
+            self._guard.record(e, "state validity checker (isValid)")
             return False
 
 
@@ -152,10 +249,11 @@ class ArcMotionValidator(ob.MotionValidator):
         self._guard = guard
 
     def checkMotion(self, s1: Any, s2: Any, *rest: Any) -> bool:
+        self._guard.calls["checkMotion"] += 1
         try:
             return self._local.connect(pose_of(s1), pose_of(s2)).feasible
         except BaseException as e:  # noqa: BLE001
-            self._guard.record(e)
+            self._guard.record(e, "motion validator (checkMotion)")
             return False
 
 
@@ -172,17 +270,19 @@ class ArcObjective(ob.OptimizationObjective):
         return ob.Cost(0.0)
 
     def motionCost(self, s1: Any, s2: Any) -> ob.Cost:
+        self._guard.calls["motionCost"] += 1
         try:
             return ob.Cost(self._local.connect(pose_of(s1), pose_of(s2)).cost)
         except BaseException as e:  # noqa: BLE001
-            self._guard.record(e)
+            self._guard.record(e, "objective (motionCost)")
             return ob.Cost(math.inf)
 
     def motionCostHeuristic(self, s1: Any, s2: Any) -> ob.Cost:
+        self._guard.calls["motionCostHeuristic"] += 1
         try:
             return ob.Cost(self._local.heuristic(pose_of(s1), pose_of(s2)))
         except BaseException as e:  # noqa: BLE001
-            self._guard.record(e)
+            self._guard.record(e, "objective (motionCostHeuristic)")
             return ob.Cost(0.0)
 
     def isSymmetric(self) -> bool:
@@ -233,34 +333,17 @@ def termination(guard: CallbackGuard, time_s: float, iterations: int | None, cou
     return ob.PlannerTerminationCondition(fn)
 
 
-def set_goal_heuristic(obj: ArcObjective, local: LocalPlanner, goal: tuple[float, float, float], guard: CallbackGuard) -> bool:
-    """Cost-to-go for informed sampling: the admissible heuristic to the goal pose.
-
-    The 2.0.1 wheel does not convert a Python callable to the ``std::function`` this
-    needs; then this returns False and informed samplers fall back to rejection sampling
-    on ``motionCostHeuristic`` (BIT* orders its search by ``motionCostHeuristic`` anyway)."""
-
-    def ctg(state: Any, _goal: Any) -> ob.Cost:
-        try:
-            return ob.Cost(local.heuristic(pose_of(state), goal))
-        except BaseException as e:  # noqa: BLE001
-            guard.record(e)
-            return ob.Cost(0.0)
-
-    try:
-        obj.setCostToGoHeuristic(ctg)
-    except TypeError:
-        return False
-    return True
-
-
 __all__ = [
     "PLANNERS",
     "DEFAULT_PLANNER",
     "planner_key",
     "quiet_ompl",
+    "ompl_log",
+    "OmplLog",
+    "EXPLAINED_MESSAGES",
     "seed_ompl",
     "CallbackGuard",
+    "CallbackError",
     "MapValidityChecker",
     "ArcMotionValidator",
     "ArcObjective",
@@ -268,6 +351,5 @@ __all__ = [
     "make_space",
     "make_planner",
     "termination",
-    "set_goal_heuristic",
 ]
 _: Callable[..., Any] | None = None

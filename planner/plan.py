@@ -14,11 +14,12 @@ first (then the amount of work, and so the route, may differ).
 
 from __future__ import annotations
 
+import contextlib
 import heapq
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
 
@@ -33,7 +34,7 @@ Pose3 = tuple[float, float, float]
 
 #: default iteration budget per planner (checks of the termination condition), sized to
 #: finish in about a second on one core for the embedded maps
-DEFAULT_ITERATIONS = {"rrtstar": 1500, "informedrrtstar": 1500, "bitstar": 4000, "prmstar": 400, "aorrtc": 3000}
+DEFAULT_ITERATIONS = {"rrtstar": 1500, "bitstar": 4000, "prmstar": 400, "aorrtc": 3000}
 
 
 @dataclass(frozen=True)
@@ -195,7 +196,10 @@ def solve(
     start: Pose | Pose3 | None = None,
     goal: Pose | Pose3 | None = None,
     shortcut: bool = True,
+    refine_trials: int = 1500,
+    refine_share: float = 0.25,
     progress: Callable[[str], None] | None = None,
+    trace_dt: float | None = None,
 ) -> PlanResult:
     """Plan one route.
 
@@ -218,6 +222,15 @@ def solve(
         OMPL's RNG seed.
     start, goal : Pose or (x, y, heading), optional
         Default: the map's.
+    shortcut : bool
+        Polish the planner's route: greedy shortcutting for ``length``; for the other
+        objectives ``refine_route`` (shortcutting plus a pattern search over the poses).
+    refine_trials, refine_share : int, float
+        The refinement's trial cap and its share of ``time_s`` (the OMPL search gets the
+        rest); ``stats["refine"]`` reports what it did.
+    trace_dt : float, optional
+        Record the planner's best cost every ``trace_dt`` seconds (``stats["cost_trace"]``,
+        not for PRM*); used by ``benchmarks/bench_planner.py``.
     """
     from .ompl_adapter import planner_key
 
@@ -227,6 +240,11 @@ def solve(
         key = planner_key(planner)
     except KeyError as e:
         raise InputError(str(e.args[0])) from None
+    if key == "aorrtc" and objective != "length":
+        raise InputError(
+            f"--planner aorrtc cannot optimise --objective {objective}: in ompl 2.0.1 AORRTC costs paths with the "
+            "state space's distance (Dubins length) and ignores the optimisation objective; use bitstar, rrtstar or prmstar"
+        )
     if speed_mps is not None and not (speed_mps > 0 and math.isfinite(speed_mps)):
         raise InputError(f"--speed {speed_mps}: must be a positive speed in m/s")
     if speed_mps is not None and math.isfinite(vehicle.v_max) and speed_mps > vehicle.v_max:
@@ -240,19 +258,28 @@ def solve(
     model = arc_model(vehicle, tmap)
     local = LocalPlanner(model, objective, weight_w=weight_w, speed_mps=speed_mps)
     iters = iterations if iterations is not None else DEFAULT_ITERATIONS[key]
+    # the OMPL search gets (1 - refine_share) of the time budget, the route's local descent
+    # the rest (its unused share is not given back: keeps the budget a budget)
+    refine_s = time_s * refine_share if shortcut and objective != "length" else 0.0
     t0 = time.monotonic()
     if progress:
         progress(f"planning {objective} route with {key} on {tmap.name} (budget {iters} iterations / {time_s:g} s)")
-    poses, stats = _run_ompl(tmap, local, key, s0, g0, time_s, iters, seed)
+    poses, stats = _run_ompl(tmap, local, key, s0, g0, time_s - refine_s, iters, seed, trace_dt)
     stats["planning_s"] = time.monotonic() - t0
     stats["local_evaluations"] = local.evaluations
+    stats["local_evaluation_s"] = local.evaluation_s
     limits = {"P_max": vehicle.P_max, "P_total_max": vehicle.total_power_limit, "U_max": vehicle.U_max, "i_max": vehicle.i_max}
     common = dict(objective=objective, planner=key, map_name=tmap.name, start=s0, goal=g0, weight_w=weight_w if objective == "weighted" else None, speed_mps=speed_mps, stats=stats, limits=limits)
     if poses is None:
         why = _diagnose(local, s0, g0)
         return PlanResult("no feasible route", message=f"no feasible route found within the budget ({stats['stopped_by']}); {why}", **common)
     if shortcut:
-        poses = shortcut_route(local, poses)
+        if objective == "length":
+            poses = shortcut_route(local, poses)
+        else:
+            # the remaining budget (and at most refine_trials trials) for a local descent
+            poses, rs = refine_route(local, poses, max_trials=refine_trials, deadline=t0 + time_s)
+            stats["refine"] = rs.to_dict()
     return route_result(local, poses, common, progress)
 
 
@@ -347,58 +374,218 @@ def shortcut_route(local: LocalPlanner, poses: Sequence[Pose3]) -> list[Pose3]:
     return pts
 
 
+def _split_long_edges(local: LocalPlanner, poses: Sequence[Pose3], spacing_m: float) -> list[Pose3]:
+    """Insert poses along each edge's own connection every ~``spacing_m`` metres (the
+    route is unchanged; the new poses are degrees of freedom for ``refine_route``)."""
+    from .dubins import propagate
+
+    out: list[Pose3] = [poses[0]]
+    for a, b in zip(poses[:-1], poses[1:]):
+        c = local.connect(a, b)
+        n = int(c.length_m // spacing_m) if c.feasible and math.isfinite(c.length_m) else 0
+        if n >= 1:
+            pieces = c.pieces(a)
+            for k in range(1, n + 1):
+                s = k * c.length_m / (n + 1)
+                for p in pieces:
+                    if s <= p.length_m:
+                        out.append(propagate(p.start, p.curvature, s))
+                        break
+                    s -= p.length_m
+        out.append(b)
+    return out
+
+
+@dataclass
+class RefineStats:
+    """What ``refine_route`` did: cost before/after (objective's unit), trials, seconds."""
+
+    cost_before: float = math.inf
+    cost_after: float = math.inf
+    trials: int = 0
+    accepted: int = 0
+    seconds: float = 0.0
+    stopped_by: str = "converged"
+
+    def to_dict(self) -> dict[str, Any]:
+        return dict(self.__dict__)
+
+
+def refine_route(
+    local: LocalPlanner, poses: Sequence[Pose3], *, max_trials: int = 1500, deadline: float | None = None, spacing_m: float = 3.0
+) -> tuple[list[Pose3], RefineStats]:
+    """Local descent of the route's objective over its interior poses (the planner's
+    answer is a sample-based approximation; this moves each waypoint sideways, along its
+    heading and in heading, keeping a move when the two edges it touches get cheaper and
+    stay feasible, with the step halved when a sweep finds nothing), then greedy
+    shortcutting. Costs are the local planner's, which agree with the exact model to ~1 %
+    (same margin, same speed rule; docs/planner.md). Deterministic unless ``deadline``
+    (``time.monotonic()`` value) stops it first. Never returns a dearer route."""
+    t0 = time.monotonic()
+    st = RefineStats()
+
+    def cost(a: Pose3, b: Pose3) -> float:
+        return local.connect(a, b).cost
+
+    def total(pts: Sequence[Pose3]) -> float:
+        return sum(cost(a, b) for a, b in zip(pts[:-1], pts[1:]))
+
+    orig = list(poses)
+    st.cost_before = total(orig)
+    pts = shortcut_route(local, orig)
+    free = local._tables.free_at
+    # first the few poses the shortcut kept (coarse to fine), then once more with poses
+    # added along long edges (so the route can also bend where it had no waypoint)
+    for stage in range(2):
+        if stage == 1:
+            if st.stopped_by != "converged":
+                break
+            pts = _split_long_edges(local, pts, spacing_m)
+        _descend(pts, st, cost, free, max_trials, deadline, 2.0 if stage == 0 else 0.5)
+    pts = shortcut_route(local, pts)
+    st.cost_after = total(pts)
+    if not st.cost_after <= st.cost_before:
+        pts, st.cost_after = orig, st.cost_before
+    st.seconds = time.monotonic() - t0
+    return pts, st
+
+
+def _descend(pts: list[Pose3], st: RefineStats, cost: Callable[[Pose3, Pose3], float], free: Callable[[float, float], bool], max_trials: int, deadline: float | None, step0: float) -> None:
+    """Pattern search over the interior poses of ``pts`` (in place); steps ``step0`` [m]
+    (and ``step0 / 5`` rad) halved down to 0.1 m."""
+    step_xy, step_h = step0, step0 / 5
+    while step_xy >= 0.1:
+        improved = False
+        for i in range(1, len(pts) - 1):
+            a, p, b = pts[i - 1], pts[i], pts[i + 1]
+            best = cost(a, p) + cost(p, b)
+            ch, sh = math.cos(p[2]), math.sin(p[2])
+            for dl, dt, dh in ((step_xy, 0, 0), (-step_xy, 0, 0), (0, step_xy, 0), (0, -step_xy, 0), (0, 0, step_h), (0, 0, -step_h)):
+                if st.trials >= max_trials or (deadline is not None and time.monotonic() >= deadline):
+                    st.stopped_by = "trials" if st.trials >= max_trials else "time"
+                    break
+                q = (p[0] + dt * ch - dl * sh, p[1] + dt * sh + dl * ch, p[2] + dh)
+                if not free(q[0], q[1]):
+                    continue
+                st.trials += 1
+                c = cost(a, q) + cost(q, b)
+                if c < best - 1e-9:
+                    best, p = c, q
+                    ch, sh = math.cos(p[2]), math.sin(p[2])
+                    st.accepted += 1
+                    improved = True
+            pts[i] = p
+            if st.stopped_by != "converged":
+                break
+        if st.stopped_by != "converged":
+            break
+        if not improved:
+            step_xy, step_h = step_xy / 2, step_h / 2
+
+
 # ---------------------------------------------------------------------------------------
 # OMPL
 
 
-def _run_ompl(tmap: TerrainMap, local: LocalPlanner, key: str, s0: Pose3, g0: Pose3, time_s: float, iterations: int, seed: int) -> tuple[list[Pose3] | None, dict[str, Any]]:
-    """Build the OMPL setup, solve, and return plain poses. Everything OMPL is created and
-    released inside this function (no nanobind leak reports at exit)."""
+@contextlib.contextmanager
+def ompl_setup(tmap: TerrainMap, local: LocalPlanner, s0: Pose3, g0: Pose3, guard: Any, *, symmetric: bool = False) -> Iterator[Any]:
+    """An OMPL ``SimpleSetup`` for one query, with this package's validity checker, motion
+    validator and objective (OMPL's ``PathLengthOptimizationObjective`` for ``length``).
+
+    Use it as a context manager and keep nothing OMPL beyond the block: on exit the
+    problem is cleared and every reference dropped, so that no ``SpaceInformation`` (and
+    no Python callback object it holds) is alive at interpreter exit, which nanobind would
+    report as leaked. ``symmetric``: the symmetrised Dubins space (RRT*, PRM* assume a
+    symmetric distance)."""
     from ompl import base as ob
     from ompl import geometric as og
 
     from . import ompl_adapter as oa
 
+    space = oa.make_space(tmap, local, symmetric=symmetric)
+    ss = og.SimpleSetup(space)
+    si = ss.getSpaceInformation()
+    ss.setStateValidityChecker(oa.MapValidityChecker(si, tmap, guard))
+    si.setMotionValidator(oa.ArcMotionValidator(si, local, guard))
+    if local.objective == "length":
+        obj = ob.PathLengthOptimizationObjective(si)
+    else:
+        # no cost-to-go for informed samplers: the wheel cannot take a Python one
+        # (EXPLAINED_MESSAGES); BIT*'s queue orders by motionCostHeuristic to the goal
+        obj = oa.ArcObjective(si, local, guard)
+    ss.setOptimizationObjective(obj)
+    a = space.allocState()
+    a.setX(s0[0]); a.setY(s0[1]); a.setYaw(s0[2])  # noqa: E702
+    b = space.allocState()
+    b.setX(g0[0]); b.setY(g0[1]); b.setYaw(g0[2])  # noqa: E702
+    ss.setStartAndGoalStates(a, b, 1e-6)
+    del obj, a, b, si, space
+    try:
+        yield ss
+    finally:
+        ss.clear()
+        del ss
+
+
+def _run_ompl(
+    tmap: TerrainMap, local: LocalPlanner, key: str, s0: Pose3, g0: Pose3, time_s: float, iterations: int, seed: int, trace_dt: float | None = None
+) -> tuple[list[Pose3] | None, dict[str, Any]]:
+    """Build the OMPL setup, solve, and return plain poses and statistics. Everything OMPL
+    is created and released inside this function, also when a callback failed.
+
+    ``trace_dt`` [s]: solve in increments of this length and record the best cost after
+    each (``stats["cost_trace"]``: [elapsed s, iterations, best cost]); the planners
+    continue their search across ``solve`` calls, so the route is the same kind of answer.
+    """
+    from . import ompl_adapter as oa
+
     guard = oa.CallbackGuard()
     oa.seed_ompl(seed)
     counter = [0, 0]
-    with oa.quiet_ompl():
-        space = oa.make_space(tmap, local, symmetric=key in oa._SYMMETRIC_SPACE)
-        ss = og.SimpleSetup(space)
+    stats: dict[str, Any] = {"seed": seed}
+    poses: list[Pose3] | None = None
+    with oa.ompl_log() as log, ompl_setup(tmap, local, s0, g0, guard, symmetric=key in oa._SYMMETRIC_SPACE) as ss:
         si = ss.getSpaceInformation()
-        ss.setStateValidityChecker(oa.MapValidityChecker(si, tmap, guard))
-        si.setMotionValidator(oa.ArcMotionValidator(si, local, guard))
-        if local.objective == "length":
-            obj = ob.PathLengthOptimizationObjective(si)
-        else:
-            obj = oa.ArcObjective(si, local, guard)
-            oa.set_goal_heuristic(obj, local, g0, guard)
-        ss.setOptimizationObjective(obj)
-        a = space.allocState()
-        a.setX(s0[0]); a.setY(s0[1]); a.setYaw(s0[2])  # noqa: E702
-        b = space.allocState()
-        b.setX(g0[0]); b.setY(g0[1]); b.setYaw(g0[2])  # noqa: E702
-        ss.setStartAndGoalStates(a, b, 1e-6)
         planner = oa.make_planner(key, si)
-        ss.setPlanner(planner)
-        ss.setup()
-        ptc = oa.termination(guard, time_s, iterations, counter)
-        poses: list[Pose3] | None
-        if key == "prmstar":
-            planner.growRoadmapPtc(ptc)
-            guard.reraise()
-            poses = _roadmap_query(planner, si, local, s0, g0)
-        else:
-            ss.solve(ptc)
-            guard.reraise()
-            poses = [oa.pose_of(s) for s in ss.getSolutionPath().getStates()] if ss.haveExactSolutionPath() else None
-        stats: dict[str, Any] = {"iterations": counter[0], "stopped_by": "time" if counter[1] else "iterations", "seed": seed}
-        stats.update(_graph_size(planner, si, key))
-        # release in dependency order (planner and problem before the space information);
-        # nothing OMPL leaves this function, so nothing is alive at interpreter exit
-        planner.clear()
-        ss.clear()
-        del planner, ss, si, space, obj, a, b, ptc
+        try:
+            ss.setPlanner(planner)
+            ss.setup()
+            t0 = time.monotonic()
+            if key == "prmstar":
+                planner.growRoadmapPtc(oa.termination(guard, time_s, iterations, counter))
+                stats["solve_s"] = time.monotonic() - t0
+                if not guard.failed:
+                    poses = _roadmap_query(planner, si, local, s0, g0)
+            else:
+                trace = []
+                while True:
+                    left = time_s - (time.monotonic() - t0)
+                    before = counter[0]
+                    ss.solve(oa.termination(guard, min(left, trace_dt or left), iterations, counter))
+                    el = time.monotonic() - t0
+                    if trace_dt:
+                        trace.append([el, counter[0], float(planner.bestCost().value())])
+                    # stop: budget spent, or the planner returned on its own (BIT* stops once
+                    # its solution costs no more than the heuristic lower bound)
+                    if guard.failed or trace_dt is None or el >= time_s or counter[0] > iterations or counter[0] - before <= 1:
+                        break
+                stats["solve_s"] = time.monotonic() - t0
+                if trace_dt:
+                    stats["cost_trace"] = trace
+                if ss.haveExactSolutionPath() and not guard.failed:
+                    poses = [oa.pose_of(s) for s in ss.getSolutionPath().getStates()]
+            spent = time.monotonic() - t0
+            stats["iterations"] = counter[0]
+            stats["stopped_by"] = "iterations" if counter[0] > iterations else "time" if spent >= time_s * 0.999 else "converged"
+            stats.update(_graph_size(planner, si, key))
+            stats["callbacks"] = dict(guard.calls)
+        finally:
+            # the planner first (it holds the problem), then the setup (ompl_setup's exit)
+            planner.clear()
+            del planner, si
+    del ss  # the with-target stays bound: drop it before a traceback could hold this frame
+    stats["ompl_messages"] = log.to_dict()
+    guard.reraise()  # after the setup is released
     if poses is not None and len(poses) >= 2:
         poses[0] = s0
         poses[-1] = g0
@@ -475,5 +662,5 @@ def _roadmap_query(planner: Any, si: Any, local: LocalPlanner, s0: Pose3, g0: Po
     return None
 
 
-__all__ = ["solve", "PlanResult", "Segment", "route_result", "shortcut_route", "arc_model", "DEFAULT_ITERATIONS"]
+__all__ = ["solve", "PlanResult", "Segment", "route_result", "shortcut_route", "refine_route", "RefineStats", "arc_model", "DEFAULT_ITERATIONS"]
 _: Any = field

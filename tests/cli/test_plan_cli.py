@@ -57,3 +57,17 @@ def test_no_route_exits_1():
     r = _run("narrow", "--speed", "0.7", "--iterations", "300", "--json")
     assert r.returncode == 1
     assert json.loads(r.stdout)["status"] == "no feasible route"
+
+
+def test_aorrtc_with_energy_is_refused_with_a_reason():
+    r = _run("lab", "--planner", "aorrtc")
+    assert r.returncode == 2 and "ignores the optimisation objective" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_compare_leaves_no_leak_report_and_no_unexplained_ompl_output():
+    r = _run("lab", "--compare", "--json", "--iterations", "800", "--time", "10")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert set(d["routes"]) == {"energy", "time"}
+    assert "leaked" not in r.stderr and "RejectionInfSampler" not in r.stderr and "OMPL " not in r.stderr
+    assert d["routes"]["energy"]["stats"]["ompl_messages"]["explained"]["informed_sampler_without_cost_to_go"] == 1

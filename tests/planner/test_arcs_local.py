@@ -114,3 +114,30 @@ def test_larger_radius_is_used_where_the_minimum_is_infeasible():
     lp = LocalPlanner(am, "energy", speed_mps=0.7)
     c = lp.connect((5.0, 5.0, 0.0), (10.0, 10.0, math.pi / 2))
     assert c.feasible and c.word.radius_m > min(m.radii_m)
+
+
+def test_energy_heuristic_is_below_the_exact_energy_across_the_hill():
+    """The climb-aware bound (lines A d + B dz from the edge tables) against the exact model:
+    random connections over the outdoor hill, re-evaluated with steady_state at the exact
+    model's own fastest feasible speeds."""
+    m = load_map("outdoor")
+    am = ArcModel(vehicle(), m)
+    lp = LocalPlanner(am, "energy")
+    rng = random.Random(5)
+    n = tight = 0
+    while n < 25:
+        a = (rng.uniform(9, 21), rng.uniform(3, 15), rng.uniform(-3, 3))
+        b = (a[0] + rng.uniform(-5, 5), a[1] + rng.uniform(-5, 5), rng.uniform(-3, 3))
+        c = lp.connect(a, b)
+        if not c.feasible:
+            continue
+        pieces = c.pieces(a)
+        sp = am.exact_speeds(pieces, lp.max_speed_mps)
+        if np.isnan(sp).any():
+            continue
+        n += 1
+        e = am.exact(pieces, sp).energy_j
+        h = lp.heuristic(a, b)
+        assert h <= e + 1e-9, (a, b, h, e)
+        tight += h > lp.energy_per_m_lb * math.hypot(b[0] - a[0], b[1] - a[1]) + 1.0
+    assert tight > 10  # the climb-aware bound is really tighter than rolling + gravity alone

@@ -76,3 +76,46 @@ def test_fixed_seed_gives_same_route():
     b = solve(m, vehicle(), "energy", time_s=30, iterations=400, seed=7)
     assert a.stats["stopped_by"] == "iterations"
     assert a.poses == b.poses
+
+
+@pytest.fixture(scope="module")
+def lab_routes():
+    m = load_map("lab")
+    v = vehicle(m.vehicle_name)
+    return m, v, {o: solve(m, v, o, time_s=30, iterations=1200, seed=1) for o in ("energy", "length")}
+
+
+def test_lab_energy_route_uses_no_more_energy_than_the_shortest_by_exact_model(lab_routes):
+    m, v, res = lab_routes
+    assert all(r.ok and r.stats["stopped_by"] == "iterations" for r in res.values())
+    E = {o: _recheck(m, v, r)[0] for o, r in res.items()}
+    assert E["energy"] <= E["length"]
+
+
+@pytest.mark.parametrize("scenario", ["lab", "outdoor"])
+def test_planner_cost_agrees_with_the_exact_model(scenario, lab_routes, outdoor):
+    """The energy the planner minimised and the independent exact re-evaluation of the
+    route it returned (same reserve on every limit, speeds re-derived by the exact model at
+    4x finer samples) agree to 2 %: the planner ranks routes as the exact model does."""
+    m, v, res = lab_routes if scenario == "lab" else outdoor
+    r = res["energy"]
+    e_exact = _recheck(m, v, r)[0]
+    assert abs(r.planner_cost - e_exact) <= 0.02 * e_exact, (r.planner_cost, e_exact)
+
+
+def test_refinement_never_returns_a_dearer_route_and_keeps_it_feasible(lab_routes):
+    from skidsteer.planner.local import LocalPlanner
+    from skidsteer.planner.plan import arc_model, refine_route
+
+    m, v, res = lab_routes
+    lp = LocalPlanner(arc_model(v, m), "energy")
+    # a deliberately poor (feasible) route: wiggles north of the bench, south of the cabinet
+    poses = [res["energy"].start, (1.6, 3.2, 1.2), (3.8, 3.3, -0.3), (6.0, 2.8, 0.4), res["energy"].goal]
+    before = sum(lp.connect(a, b).cost for a, b in zip(poses[:-1], poses[1:]))
+    assert math.isfinite(before)
+    out, st = refine_route(lp, poses, max_trials=400)
+    after = sum(lp.connect(a, b).cost for a, b in zip(out[:-1], out[1:]))
+    assert all(lp.connect(a, b).feasible for a, b in zip(out[:-1], out[1:]))
+    assert out[0] == poses[0] and out[-1] == poses[-1]
+    assert after <= before and after < 0.95 * before
+    assert st.cost_after == pytest.approx(after)
