@@ -31,6 +31,7 @@ Usage: python benchmarks/bench_planner.py [--json] [--scenarios outdoor,lab]
 from __future__ import annotations
 
 import argparse
+import os
 import json
 import math
 import sys
@@ -121,7 +122,13 @@ def _arena(scenarios: list[str], planners: list[str], time_s: float, dt: float, 
                 req.timeBetweenUpdates = dt
                 req.displayProgress = False
                 req.simplify = False
-                bench.benchmark(req)
+                # OMPL's Benchmark writes its ompl_vm_*.console files into the working directory
+                cwd = os.getcwd()
+                os.chdir(out)
+                try:
+                    bench.benchmark(req)
+                finally:
+                    os.chdir(cwd)
                 path = out / f"{name}_{objective}.log"
                 bench.saveResultsToFile(str(path))
                 logs.append(str(path))
