@@ -38,7 +38,8 @@ import numpy as np
 from skidsteer.model import power as PW
 from skidsteer.model.fastpath import FastModel
 from skidsteer.model.limits import Violation, check_limits, roles_from_speeds
-from skidsteer.model.params import G, Vehicle
+from skidsteer.model.dynamics import gravity_torques
+from skidsteer.model.params import Vehicle
 from skidsteer.model.steady import steady_state
 
 from .maps import TerrainMap, raster
@@ -182,7 +183,7 @@ class ArcModel:
             for k in np.unique(tid):
                 sel = tid == k
                 tl[sel], tr[sel] = self.fast[k].resistance(w1l[sel], w1r[sel], pitch[sel])
-        g = veh.r * veh.m * G * np.sin(pitch) / 2.0
+        g, _ = gravity_torques(veh, pitch)
         tl = tl + g
         tr = tr + g
         lo, hi = speed_interval(veh, w1l, w1r, tl, tr, 1.0 - m)
@@ -192,15 +193,9 @@ class ArcModel:
         """Energy [J] (with sigma unless the vehicle recovers power) and time [s] of each
         sample at speeds ``v`` [m/s], by the fast affine model."""
         veh = self.vehicle
-        km = veh.motor_constant
-        il, ir = ln.tau_l / km, ln.tau_r / km
-        Pl = ln.tau_l * ln.w1_l * v / veh.eta + veh.R_e * il * il
-        Pr = ln.tau_r * ln.w1_r * v / veh.eta + veh.R_e * ir * ir
-        if not veh.recover_regen:
-            Pl = np.maximum(Pl, 0.0)
-            Pr = np.maximum(Pr, 0.0)
+        P = PW.total_power(PW.motor_power(ln.tau_l, ln.w1_l * v, veh), PW.motor_power(ln.tau_r, ln.w1_r * v, veh), veh)
         t = ds / v
-        return (Pl + Pr) * t, t
+        return P * t, t
 
     # ------------------------------------------------------------------ exact model
     def exact_speeds(self, pieces: Sequence[Piece], cap_mps: float, margin: float | None = None, ds: float = 0.05, chunk_m: float = DEFAULT_CHUNK_M) -> np.ndarray:
@@ -270,9 +265,9 @@ def speed_interval(veh: Vehicle, w1l: np.ndarray, w1r: np.ndarray, tl: np.ndarra
     """Feasible speeds [lo, hi] [m/s] per sample from the affine motor model (see module
     docstring); limits multiplied by ``scale`` (< 1 keeps a reserve). lo > hi: infeasible at
     any speed."""
-    km = veh.motor_constant
-    ke = veh.K_T * veh.gear
-    il, ir = tl / km, tr / km
+    # every limit is affine in the speed v: the model's power, voltage and current at the
+    # unit-speed wheel speeds w1 give the coefficients (torques do not depend on speed)
+    il, ir = PW.current(tl, veh), PW.current(tr, veh)
     lo = np.zeros_like(w1l)
     hi = np.full_like(w1l, np.inf)
 
@@ -289,17 +284,18 @@ def speed_interval(veh: Vehicle, w1l: np.ndarray, w1r: np.ndarray, tl: np.ndarra
         hi = np.where((a == 0) & (room < 0), -np.inf, hi)
 
     P_lim = veh.P_max * scale
-    al, ar = tl * w1l / veh.eta, tr * w1r / veh.eta
-    cl, cr = veh.R_e * il * il, veh.R_e * ir * ir
+    al, ar = PW.mechanical_power(tl, w1l, veh), PW.mechanical_power(tr, w1r, veh)  # per m/s
+    cl, cr = PW.electrical_power(tl, veh), PW.electrical_power(tr, veh)
     affine(al, cl, P_lim)
     affine(ar, cr, P_lim)
     if veh.recover_regen:
         affine(-al, -cl, P_lim)
         affine(-ar, -cr, P_lim)
     U = veh.U_max * scale
-    for w1, i in ((w1l, il), (w1r, ir)):
-        affine(ke * w1, veh.R_e * i, U)
-        affine(-ke * w1, -veh.R_e * i, U)
+    for w1, tau in ((w1l, tl), (w1r, tr)):
+        emf, drop = PW.back_emf(w1, veh), PW.voltage(tau, 0.0, veh)  # U = emf v + R_e i
+        affine(emf, drop, U)
+        affine(-emf, -drop, U)
     I = veh.i_max * scale
     if math.isfinite(I):
         hi = np.where((np.abs(il) > I) | (np.abs(ir) > I), -np.inf, hi)

@@ -25,6 +25,8 @@ from typing import Sequence
 
 import numpy as np
 
+from skidsteer.model import power as PW
+from skidsteer.model.dynamics import gravity_torques
 from skidsteer.model.params import G
 
 from .arcs import DEFAULT_CHUNK_M, DEFAULT_DS_M, MIN_SPEED, ArcModel, Piece, speed_interval
@@ -381,11 +383,11 @@ class EdgeTables:
             w1r = np.repeat((1.0 + kc * veh.B / 2.0) / veh.r, n_grade)
             p = np.tile(pitch, len(kap))
             tl, tr = fm.resistance(w1l, w1r, p)
-            grav = veh.r * veh.m * G * np.sin(p) / 2.0
+            grav, _ = gravity_torques(veh, p)
             tl, tr = tl + grav, tr + grav
             lo, hi = speed_interval(veh, w1l, w1r, tl, tr, 1.0 - model.margin)
-            km = veh.motor_constant
-            rows.append(np.column_stack([lo, hi, tl * w1l / veh.eta, veh.R_e * (tl / km) ** 2, tr * w1r / veh.eta, veh.R_e * (tr / km) ** 2]))
+            # power = a v + c per motor: mechanical part per m/s of speed, copper part
+            rows.append(np.column_stack([lo, hi, PW.mechanical_power(tl, w1l, veh), PW.electrical_power(tl, veh), PW.mechanical_power(tr, w1r, veh), PW.electrical_power(tr, veh)]))
         rs = model.raster
         ny, nx = rs.free.shape
         return cls(
