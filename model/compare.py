@@ -2,8 +2,15 @@
 
 **One-step** prediction ("one-step" in every report): from the *measured* wheel speeds and
 their derivatives (the documented filter of ``signals``), the chapter's inverse dynamics
-(eq 26 plus gravity on a logged grade) gives the motor torques, the motor model (eqs 36,
-27, 45) the currents, voltages and per-motor power. Nothing is integrated, so errors do not
+(eq 26) gives the motor torques, the motor model (eqs 36, 27, 45) the currents, voltages and
+per-motor power.
+
+**Ground.** The base model is the chapter's: flat ground. A logged ``pitch`` is handed to
+the effects (``StepContext.pitch``) and is used only when asked for: the ``grade`` effect
+adds the gravity along the heading, ``r m g sin(pitch)/2`` per side (times ``grade_k``).
+Gravity is therefore counted once, and never without the user (or ``diagnose``) choosing
+it. The cos(pitch) reduction of the normal load is not modelled (0.5 % at 0.1 rad), as in
+the closed-loop simulator. Nothing is integrated, so errors do not
 accumulate; it tests the resistance and motor models sample by sample. **Rollout** (the
 closed-loop simulation from the logged commands) lives in ``skidsteer.model.simulate``;
 ``compare_log`` calls it when the log has commands and that module is installed.
@@ -29,7 +36,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from functools import lru_cache
+from collections import OrderedDict
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -38,9 +45,9 @@ from . import dynamics as D
 from . import power as PW
 from .effect_api import StepContext
 from .errors import InputError
-from .fastpath import FastModel
+from .friction import sliding_friction_side
 from .logs import MeasurementLog
-from .params import PARAMETER_SPEC, Terrain, Vehicle, with_values
+from .params import G, PARAMETER_SPEC, Terrain, Vehicle, with_values
 from .signals import DerivativeFilter, quantum, smooth_derivative
 
 V_STILL = 0.03  # [m/s] wheel surface speed below which a side is at standstill
@@ -203,29 +210,65 @@ def prepare(log: MeasurementLog, vehicle: Vehicle, *, filt: DerivativeFilter = D
     return Prepared(log, t, wl, wr, np.nan_to_num(sl.dy), np.nan_to_num(sr.dy), pitch, mask, tuple(exclusions), ftext, sl.window, wts)
 
 
-@lru_cache(maxsize=32)
-def _unit_friction(vehicle: Vehicle, terrain_mu1: Terrain) -> FastModel:
-    return FastModel.build(vehicle, terrain_mu1, nodes_per_interval=192, check_points=0)
+# Sliding friction per patch, cached per log. The shear-stress integral is linear in the
+# patch's pressure and in mu, so the friction of each of the four patches at unit pressure
+# and mu = 1 (the exact quadrature of ``friction``) is computed once per set of wheel speeds
+# and geometry; any load split (``loads`` hooks), mu or c_rr is then a weighted sum. A fit
+# that varies mu, c_rr or an effect's parameter needs no new quadrature; one that varies K,
+# alpha or the patch geometry recomputes it (0.6 s per 30 000 samples).
+_BASIS: "OrderedDict[tuple, tuple[np.ndarray, ...]]" = OrderedDict()
+_BASIS_SIZE = 24
+
+
+def patch_basis(omega_l: np.ndarray, omega_r: np.ndarray, vehicle: Vehicle, terrain: Terrain) -> tuple[np.ndarray, ...]:
+    """Sliding friction [N per Pa] of the front-left, rear-left, front-right and rear-right
+    patch at unit pressure and mu = 1, arrays (N,), for wheel speeds (N,) [rad/s].
+
+    ``F_side = mu (p_front basis_front + p_rear basis_rear)`` equals
+    ``friction.sliding_friction_side`` with those pressures (linearity of eq 9 in p and mu).
+    Cached by the speeds' contents and the geometry (r, B, b, L, C, alpha, K).
+    """
+    wl = np.ascontiguousarray(omega_l, dtype=float)
+    wr = np.ascontiguousarray(omega_r, dtype=float)
+    v, ter = vehicle, terrain
+    key = (wl.size, hash(wl.tobytes()), hash(wr.tobytes()), v.r, v.B, v.b, v.L, v.C, float(ter.alpha), float(ter.K))
+    hit = _BASIS.get(key)
+    if hit is not None:
+        _BASIS.move_to_end(key)
+        return hit
+    geo = dict(r=v.r, B=v.B, b=v.b, L=v.L, C=v.C, alpha=ter.alpha, mu=1.0, K=ter.K)
+    out = []
+    for side in (-1, 1):
+        for pf, pr in ((1.0, 0.0), (0.0, 1.0)):
+            out.append(np.asarray(sliding_friction_side(wl, wr, side, p_front=pf, p_rear=pr, **geo), float))
+    res = tuple(out)
+    _BASIS[key] = res
+    while len(_BASIS) > _BASIS_SIZE:
+        _BASIS.popitem(last=False)
+    return res
 
 
 def resistance(
-    omega_l: np.ndarray, omega_r: np.ndarray, pitch: np.ndarray, vehicle: Vehicle, terrain: Terrain, loads: D.Loads | None = None
+    omega_l: np.ndarray, omega_r: np.ndarray, vehicle: Vehicle, terrain: Terrain, loads: D.Loads | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Resistance torques [N m] at the wheels for arrays (N,) of wheel speeds.
+    """Resistance torques (tau_l_Res, tau_r_Res) [N m] at the wheels on flat ground, arrays
+    (N,), for wheel speeds (N,) [rad/s] and a normal-load split ``loads`` (fractions of the
+    weight per patch, scalars or (N,); default even).
 
-    With even loads the sliding friction is a function of the wheel-speed direction alone and
-    linear in mu (see ``fastpath``): it is tabulated once per (vehicle, K, alpha) at mu = 1
-    and scaled, so a fit that varies mu or c_rr costs no quadrature. Other load splits use
-    the exact quadrature (``dynamics.resistance_torques``).
+    Equal to ``dynamics.resistance_torques(..., pitch=0, loads=loads)`` (the same quadrature,
+    evaluated per patch through ``patch_basis``): sliding friction plus rolling resistance
+    ``c_rr`` times each side's share of the weight.
     """
-    if loads is not None and loads is not D.EVEN_LOADS:
-        return D.resistance_torques(omega_l, omega_r, vehicle, terrain, pitch=pitch, loads=loads)
-    fm = _unit_friction(vehicle, replace(terrain, mu=1.0, c_rr=0.0, sources={}))
-    Fl, Fr = fm.friction_torques(omega_l, omega_r)
-    cp = np.cos(pitch)
-    rl = vehicle.r * D.rolling_resistance(omega_l, vehicle, terrain.c_rr, 0.5, 1.0)
-    rr = vehicle.r * D.rolling_resistance(omega_r, vehicle, terrain.c_rr, 0.5, 1.0)
-    return cp * (terrain.mu * Fl + rl), cp * (terrain.mu * Fr + rr)
+    loads = D.EVEN_LOADS if loads is None else loads
+    wl = np.asarray(omega_l, float)
+    wr = np.asarray(omega_r, float)
+    fl, rl, fr, rr = patch_basis(wl, wr, vehicle, terrain)
+    pw = vehicle.m * G / D.patch_area(vehicle)  # pressure [Pa] per unit load fraction
+    F_l = terrain.mu * pw * (loads.front_left * fl + loads.rear_left * rl)
+    F_r = terrain.mu * pw * (loads.front_right * fr + loads.rear_right * rr)
+    f_l = D.rolling_resistance(wl, vehicle, terrain.c_rr, loads.front_left + loads.rear_left, 1.0)
+    f_r = D.rolling_resistance(wr, vehicle, terrain.c_rr, loads.front_right + loads.rear_right, 1.0)
+    return vehicle.r * (F_l + f_l), vehicle.r * (F_r + f_r)
 
 
 def split_values(values: Mapping[str, float] | None, vehicle: Vehicle, terrain: Terrain) -> tuple[Vehicle, Terrain, dict[str, float]]:
@@ -253,6 +296,9 @@ def one_step(
 ) -> Prediction:
     """One-step (inverse-dynamics) prediction of currents, torques, voltages and power.
 
+    Flat ground: the logged pitch reaches the effects only (the ``grade`` effect turns it
+    into gravity); see the module docstring.
+
     Parameters
     ----------
     log : MeasurementLog or Prepared
@@ -278,12 +324,13 @@ def one_step(
     from .effects import apply_electrical, combined_loads, extra_torques
 
     loads = combined_loads(effects, ctx, vals)
-    res_l, res_r = resistance(ctx.omega_l, ctx.omega_r, ctx.pitch, vehicle, terrain, loads)
+    res_l, res_r = resistance(ctx.omega_l, ctx.omega_r, vehicle, terrain, loads)
     M = D.mass_matrix(vehicle, terrain.alpha)
-    g_l, g_r = D.gravity_torques(vehicle, ctx.pitch)
+    # flat ground unless an effect says otherwise: gravity from the logged pitch is the
+    # ``grade`` effect's torque, never added here as well
     dl, dr = extra_torques(effects, ctx, vals)
-    tau_l = M[0, 0] * ctx.domega_l + M[0, 1] * ctx.domega_r + res_l + g_l + dl
-    tau_r = M[1, 0] * ctx.domega_l + M[1, 1] * ctx.domega_r + res_r + g_r + dr
+    tau_l = M[0, 0] * ctx.domega_l + M[0, 1] * ctx.domega_r + res_l + dl
+    tau_r = M[1, 0] * ctx.domega_l + M[1, 1] * ctx.domega_r + res_r + dr
     i_l, i_r = PW.current(tau_l, vehicle), PW.current(tau_r, vehicle)
     u_l, u_r = PW.voltage(tau_l, ctx.omega_l, vehicle), PW.voltage(tau_r, ctx.omega_r, vehicle)
     i_l, i_r, u_l, u_r = apply_electrical(effects, ctx, vals, i_l, i_r, u_l, u_r)
@@ -375,6 +422,15 @@ class LogComparison:
     rollout_note: str = ""
     effects: tuple[str, ...] = ()
 
+    @property
+    def ground(self) -> str:
+        """How the ground enters the prediction (reported: gravity is counted once)."""
+        if "grade" in self.effects:
+            return "logged pitch: gravity along the heading by the grade effect"
+        if self.log.has("pitch"):
+            return "flat: the logged pitch is not used (add the grade effect to use it)"
+        return "flat (no pitch logged)"
+
     def to_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {
             "file": self.log.path,
@@ -392,9 +448,12 @@ class LogComparison:
             "repairs": [r.to_dict() for r in self.log.repairs],
             "current": "magnitude" if self.log.current_magnitude else "signed",
             "effects": list(self.effects),
+            "ground": self.ground,
         }
         if self.rollout is not None:
             d["rollout"] = {"kind": "rollout", "channels": {k: m.to_dict() for k, m in self.rollout_channels.items()}}
+            if self.rollout_note:
+                d["rollout"]["note"] = self.rollout_note
         elif self.rollout_note:
             d["rollout"] = {"kind": "rollout", "skipped": self.rollout_note}
         return d
@@ -525,7 +584,9 @@ def _rollout(log, vehicle, terrain, effects, values, meas):
     n_sub = max(1, int(round(1.0 / (rate * dt))))
     dt = 1.0 / (rate * n_sub)
     try:
-        sim = S.simulate(vehicle, terrain, prog, effects=effects, values=values, dt=dt, rate_hz=rate)
+        # the simulator's ground is a function of position and it has no logged-pitch input:
+        # the rollout runs on flat ground (said in the report when a pitch is logged)
+        sim = S.simulate(vehicle, terrain, prog, effects=effects, values=values, dt=dt, rate_hz=rate, ground=S.Ground())
     except InputError:
         raise
     except Exception as e:  # a failing simulation is reported, not hidden
@@ -535,7 +596,8 @@ def _rollout(log, vehicle, terrain, effects, values, meas):
     for name in CHANNELS:
         if name in meas:
             ch[name] = channel_metrics(np.where(pred.mask, meas[name], np.nan), predicted_for_comparison(pred, log, name), UNIT[name])
-    return pred, ch, ""
+    note = "on flat ground: the simulator takes no logged pitch, so a grade is not in the rollout" if log.has("pitch") and np.nanmax(np.abs(log["pitch"])) > 0 else ""
+    return pred, ch, note
 
 
 def _as_prediction(sim: Any, log: MeasurementLog) -> Prediction:

@@ -6,7 +6,7 @@ Method
 1. **Baseline**: the one-step prediction (``skidsteer.model.compare.one_step``: measured
    wheel speeds and accelerations through the chapter's inverse dynamics and motor model)
    of the currents and, where logged, the voltages. The base model assumes flat ground (the
-   logged ``pitch`` is given to the ``grade`` effect only). Residuals are scaled per
+   logged ``pitch`` is used by the ``grade`` effect only, as in ``compare``). Residuals are scaled per
    channel by their *noise level*: the white part of the baseline residual, estimated from
    its second differences (``noise_level``), which includes the noise the prediction
    inherits from the measured speeds. Optional chapter symbols (``free``) are refitted in
@@ -65,15 +65,14 @@ class LogData:
     pitch: np.ndarray  # logged pitch at the used samples [rad] (zeros when not logged)
     block: np.ndarray  # cross-validation fold (0/1) of each used sample
     scale: dict = field(default_factory=dict)  # expected residual std per channel and sample (n_used,)
-    engine: Any = None  # OneStep of this log
 
 
 def prepare_logs(
     logs: Sequence[MeasurementLog], vehicle: Vehicle, terrain: Terrain, block_s: float = 10.0, seed: int = 0, filt: Any = None, v_still: float | None = None
 ) -> list[LogData]:
-    """One-step inputs of each log with the base model on flat ground: the logged pitch is
-    moved to the column ``grade_pitch`` (read by the ``grade`` effect); and the expected
-    residual of each sample when the model is right (``noise_floor``)."""
+    """One-step inputs of each log (``compare.prepare``; the base model is on flat ground, the
+    logged pitch is used by the ``grade`` effect only), and the expected residual of each
+    sample when the model is right (``noise_floor``)."""
     out = []
     kw: dict[str, Any] = {}
     if filt is not None:
@@ -85,15 +84,12 @@ def prepare_logs(
         prep = _exclude_transients(prep)
         if prep.n_used < 20:
             raise InputError(f"{log.path}: only {prep.n_used} samples can be predicted (standstill or too short): nothing to diagnose")
-        pitch_full = prep.pitch.copy()
-        log2 = replace(log, data={**dict(log.data), "grade_pitch": pitch_full})
-        prep2 = replace(prep, log=log2, pitch=np.zeros_like(prep.pitch))
         m = prep.mask
         chans = tuple(c for c in CURRENT_CHANNELS + VOLTAGE_CHANNELS if log.has(c))
         measured = {c: np.asarray(log[c], float)[m] for c in chans}
         t = log.t[m]
         block = (np.floor((t - t[0]) / block_s).astype(int) % 2).astype(int)
-        d = LogData(log, prep2, chans, measured, pitch_full[m], block, engine=OneStep(prep2))
+        d = LogData(log, prep, chans, measured, prep.pitch[m], block)
         out.append(replace(d, scale=noise_floor(d, vehicle, terrain, seed=seed, filt=filt)))
     return out
 
@@ -127,9 +123,9 @@ def noise_floor(d: LogData, vehicle: Vehicle, terrain: Terrain, seed: int = 0, w
             data[c] = clean + rng.normal(0.0, s, len(log))
         lg = replace(d.prep.log, data=data)
         pp = replace(prepare(lg, vehicle, **({"filt": filt} if filt is not None else {})), mask=d.prep.mask, log=lg)
-        pp = replace(pp, pitch=np.zeros_like(pp.pitch))
         p = one_step(pp, vehicle, terrain, [], {})
-        preds.append({c: np.asarray(p.channel(c), float)[d.prep.mask] for c in d.channels})
+        mag = log.current_magnitude
+        preds.append({c: (np.abs if mag and c in CURRENT_CHANNELS else np.asarray)(np.asarray(p.channel(c), float)[d.prep.mask]) for c in d.channels})
     out = {}
     kern = np.ones(window) / window
     for c in d.channels:
@@ -189,75 +185,6 @@ def noise_level(r: np.ndarray) -> float:
 # Model evaluation
 
 
-class OneStep:
-    """``compare.one_step`` for repeated evaluation on one prepared log (a fit calls it
-    hundreds of times), restricted to the predicted samples.
-
-    Same model and hook order as ``compare.one_step``; what differs is only *how* the
-    sliding friction is evaluated: it is linear in the pressure of each patch and in mu, so
-    the four patches' friction at unit pressure and mu = 1 is computed once (exact
-    quadrature) and any load split (``loads`` hooks) or mu is a weighted sum. The basis is
-    recomputed when a geometry symbol or K changes. ``tests/model/test_diagnose.py`` checks
-    it against ``compare.one_step``.
-    """
-
-    def __init__(self, prep: Prepared) -> None:
-        self.prep = prep
-        m = prep.mask
-        self.m = m
-        self.t = prep.t[m]
-        self.wl, self.wr = prep.omega_l[m], prep.omega_r[m]
-        self.dwl, self.dwr = prep.domega_l[m], prep.domega_r[m]
-        self.pitch = prep.pitch[m]
-        self.extra = {c: np.asarray(prep.log[c])[m] for c in prep.log.data if c not in ("t", "omega_l", "omega_r", "pitch")}
-        self._basis: dict[tuple, tuple[np.ndarray, ...]] = {}
-
-    def basis(self, v: Vehicle, ter: Terrain) -> tuple[np.ndarray, ...]:
-        key = (v.r, v.B, v.b, v.L, v.C, ter.alpha, ter.K)
-        if key not in self._basis:
-            from .friction import sliding_friction_side
-
-            geo = dict(r=v.r, B=v.B, b=v.b, L=v.L, C=v.C, alpha=ter.alpha, mu=1.0, K=ter.K)
-            out = []
-            for side in (-1, 1):
-                for pf, pr in ((1.0, 0.0), (0.0, 1.0)):
-                    out.append(sliding_friction_side(self.wl, self.wr, side, p_front=pf, p_rear=pr, **geo))
-            if len(self._basis) > 8:
-                self._basis.clear()
-            self._basis[key] = tuple(out)
-        return self._basis[key]
-
-    def predict(self, vehicle: Vehicle, terrain: Terrain, effects: Sequence[Any], values: Mapping[str, float]) -> dict[str, np.ndarray]:
-        from . import dynamics as D
-        from . import power as PW
-        from .compare import split_values
-        from .effect_api import StepContext
-        from .effects import apply_electrical, combined_loads, extra_torques
-        from .params import G
-
-        defaults = {k: p.value for e in effects for k, p in dict(getattr(e, "params", {}) or {}).items()}
-        v, ter, vals = split_values({**defaults, **dict(values or {})}, vehicle, terrain)
-        ctx = StepContext(self.t, self.wl, self.wr, self.dwl, self.dwr, self.pitch, v, ter, self.extra)
-        loads = combined_loads(effects, ctx, vals)
-        fl, rl, fr, rr = self.basis(v, ter)
-        cp = np.cos(self.pitch)
-        pw = v.m * G * cp / D.patch_area(v)  # pressure per unit load fraction [Pa]
-        F_l = ter.mu * pw * (loads.front_left * fl + loads.rear_left * rl)
-        F_r = ter.mu * pw * (loads.front_right * fr + loads.rear_right * rr)
-        f_l = D.rolling_resistance(self.wl, v, ter.c_rr, loads.front_left + loads.rear_left, cp)
-        f_r = D.rolling_resistance(self.wr, v, ter.c_rr, loads.front_right + loads.rear_right, cp)
-        M = D.mass_matrix(v, ter.alpha)
-        g_l, g_r = D.gravity_torques(v, self.pitch)
-        dl, dr = extra_torques(effects, ctx, vals)
-        tau_l = M[0, 0] * self.dwl + M[0, 1] * self.dwr + v.r * (F_l + f_l) + g_l + dl
-        tau_r = M[1, 0] * self.dwl + M[1, 1] * self.dwr + v.r * (F_r + f_r) + g_r + dr
-        i_l, i_r = PW.current(tau_l, v), PW.current(tau_r, v)
-        u_l, u_r = PW.voltage(tau_l, self.wl, v), PW.voltage(tau_r, self.wr, v)
-        i_l, i_r, u_l, u_r = apply_electrical(effects, ctx, vals, i_l, i_r, u_l, u_r)
-        n = self.t.size
-        return {k: np.broadcast_to(np.asarray(a, float), (n,)) for k, a in (("i_l", i_l), ("i_r", i_r), ("u_l", u_l), ("u_r", u_r))}
-
-
 class Problem:
     """Residuals of a set of effects on prepared logs, scaled by each channel's noise."""
 
@@ -270,8 +197,11 @@ class Problem:
     def predict(self, effects: Sequence[Any], values: Mapping[str, float]) -> list[dict[str, np.ndarray]]:
         out = []
         for d in self.data:
-            p = d.engine.predict(self.vehicle, self.terrain, effects, values)
-            out.append({c: p[c] for c in d.channels})
+            p = one_step(d.prep, self.vehicle, self.terrain, effects, values)
+            m = d.prep.mask
+            # a log of unsigned currents is compared with |predicted| (as compare and fit do)
+            mag = d.log.current_magnitude
+            out.append({c: (np.abs if mag and c in CURRENT_CHANNELS else np.asarray)(np.asarray(p.channel(c))[m]) for c in d.channels})
         return out
 
     def raw_residuals(self, effects: Sequence[Any], values: Mapping[str, float]) -> list[dict[str, np.ndarray]]:
@@ -634,8 +564,6 @@ def diagnose(
     current_cv: float | None = None
     rounds: list[list[Candidate]] = []
     messages: list[str] = []
-    if rms_base <= explained_ratio:
-        messages.append(f"the baseline explains the logs to their noise level (rms {rms_base:.2f}x the noise)")
     while len(added) < max_effects:
         cands: list[tuple[Candidate, Any, FitResult]] = []
         for name, e in candidates.items():
@@ -667,7 +595,9 @@ def diagnose(
                 current_cv = heldout(added, current_fit.params)
             say(f"held-out score: {cand.effect}")
             cv = heldout(added + [e], f.params)
-            excess = max(current_cv - n, 1e-12 * n)  # held-out rss above the noise floor
+            # held-out rss above the noise floor; at or below the floor the gain is measured
+            # against the smallest change that counts (min_abs_gain), not against ~0
+            excess = max(current_cv - n, min_abs_gain * n)
             gain = (current_cv - cv) / excess
             scored[cand.effect] = gain
             if gain >= min_gain and (current_cv - cv) >= min_abs_gain * n:
@@ -714,6 +644,15 @@ def diagnose(
         "measured": [d.measured for d in data],
         "data": data,
     }
+    for c in sigma:
+        spread = float(np.std(np.concatenate([d.measured[c] for d in data if c in d.channels])))
+        if spread > 0 and sigma[c] > 0.3 * spread:
+            messages.append(
+                f"the noise level of {c} ({sigma[c]:.3g} {UNITS[c]}) is {100 * sigma[c] / spread:.0f} % of its spread: "
+                "'explained' then only means that what is left varies from sample to sample, which a one-step model cannot follow"
+            )
+    if rms_base <= explained_ratio and not added:
+        messages.append(f"the baseline explains the logs to their noise level (rms {rms_base:.2f}x the noise)")
     if include:
         messages.append("included in the baseline: " + ", ".join(e.name for e in include))
     return DiagnoseResult(

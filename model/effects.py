@@ -115,9 +115,8 @@ class Grade(EffectBase):
 
     def torques(self, ctx: StepContext, values: Mapping[str, float]):
         v = ctx.vehicle
-        # diagnose keeps the base model flat and hands the logged pitch over as grade_pitch
-        pitch = ctx.extra.get("grade_pitch", ctx.pitch) if ctx.extra else ctx.pitch
-        g = values["grade_k"] * v.r * v.m * G * np.sin(np.asarray(pitch, float)) / 2.0
+        # the base model is flat (compare.one_step): this is the only place the pitch acts
+        g = values["grade_k"] * v.r * v.m * G * np.sin(np.asarray(ctx.pitch, float)) / 2.0
         return g, g
 
 

@@ -63,18 +63,43 @@ def test_left_right_mirror_symmetry(tmp_path):
     np.testing.assert_allclose(a.i_l[a.mask], b.i_r[b.mask], rtol=1e-9, atol=1e-9)
 
 
-def test_resistance_table_matches_quadrature():
+def test_resistance_is_the_quadrature_for_any_load_split():
+    """compare.resistance (per-patch friction, cached, scaled by pressure and mu) against
+    the full quadrature of dynamics.resistance_torques, even and uneven loads."""
     rng = np.random.default_rng(1)
-    th = rng.uniform(-math.pi, math.pi, 3000)
-    lam = rng.uniform(0.05, 8.0, 3000)
-    pitch = rng.uniform(-0.2, 0.2, 3000)
+    n = 2000
+    th = rng.uniform(-math.pi, math.pi, n)
+    lam = rng.uniform(0.05, 8.0, n)
     wl, wr = lam * np.cos(th), lam * np.sin(th)
+    uneven = D.Loads(0.3 + 0.05 * np.sin(th), 0.2 * np.ones(n), 0.27 - 0.05 * np.sin(th), 0.23 * np.ones(n))
     for terr in (T, P.with_values(V, T, {"mu": 0.9, "K": 0.02, "c_rr": 0.01})[1]):
-        fast = resistance(wl, wr, pitch, V, terr)
-        exact = D.resistance_torques(wl, wr, V, terr, pitch=pitch)
-        scale = 0.01 * np.max(np.abs(exact[0]))
-        for f, e in zip(fast, exact):
-            assert np.max(np.abs(f - e) / np.maximum(np.abs(e), scale)) < 2e-3
+        for loads in (D.EVEN_LOADS, uneven):
+            fast = resistance(wl, wr, V, terr, loads)
+            exact = D.resistance_torques(wl, wr, V, terr, loads=loads)
+            for f, e in zip(fast, exact):
+                np.testing.assert_allclose(f, e, rtol=1e-10, atol=1e-12)
+
+
+def test_gravity_is_counted_once(tmp_path):
+    """The base model is flat: a logged pitch changes nothing until the grade effect is
+    added, and then exactly the gravity r m g sin(pitch)/2 per side (not twice)."""
+    from skidsteer.model.effects import library
+
+    log = exact_log(tmp_path)
+    pitch = 0.08 * np.sin(2 * np.pi * log.t / 9.0)
+    cols = {c: log[c] for c in ("t", "omega_l", "omega_r", "i_l", "i_r", "u_l", "u_r")} | {"pitch": pitch}
+    plog = read_log(write_log(tmp_path / "pitched.csv", cols, {"vehicle": "pioneer3at"}))
+    flat, base = one_step(log, V, T), one_step(plog, V, T)
+    m = flat.mask
+    np.testing.assert_array_equal(base.i_l[m], flat.i_l[m])
+    grade = library()["grade"]
+    g = one_step(plog, V, T, [grade], {"grade_k": 1.0})
+    gl, _ = D.gravity_torques(V, plog["pitch"])
+    np.testing.assert_allclose((g.tau_l - flat.tau_l)[m], gl[m], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose((g.i_r - flat.i_r)[m], gl[m] / V.motor_constant, rtol=1e-9, atol=1e-12)
+    c = compare_log(plog, V, T, [grade], {"grade_k": 1.0}, rollout=False)
+    assert c.to_dict()["ground"].startswith("logged pitch")
+    assert compare_log(plog, V, T, rollout=False).to_dict()["ground"].startswith("flat: the logged pitch is not used")
 
 
 def test_derivative_filter_exact_on_polynomials_and_respects_segments():

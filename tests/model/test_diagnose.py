@@ -95,17 +95,35 @@ def test_unexplained_failure_says_where(simulated_log, pioneer):
     assert res.unexplained["windows"]
 
 
-def test_fast_evaluator_equals_compare_one_step(simulated_log, pioneer):
+def test_diagnose_predicts_with_compare_one_step(simulated_log, pioneer):
+    """diagnose's predictions (compare.one_step with the cached per-patch friction) equal an
+    independent evaluation through dynamics.inverse_dynamics (full quadrature with each
+    effect's load split) and the motor model, for every effect of the library."""
+    from skidsteer.model import dynamics as D
+    from skidsteer.model import power as PW
+    from skidsteer.model.diagnose import Problem
+    from skidsteer.model.effect_api import StepContext
+    from skidsteer.model.effects import apply_electrical, combined_loads, extra_torques
+
     path, _, _ = simulated_log("load-split")
     v, t = pioneer
     d = prepare_logs([read_log(path, vehicle=v)], v, t)[0]
+    prob = Problem([d], v, t)
+    p, m = d.prep, d.prep.mask
+    extra = {c: np.asarray(p.log[c])[m] for c in p.log.data if c not in ("t", "omega_l", "omega_r", "pitch")}
+    ctx = StepContext(p.t[m], p.omega_l[m], p.omega_r[m], p.domega_l[m], p.domega_r[m], p.pitch[m], v, t, extra)
     for name, e in library().items():
-        vals = {k: p.value * 1.3 + 0.01 for k, p in e.params.items()}
-        a = one_step(d.prep, v, t, [e], vals)
-        b = d.engine.predict(v, t, [e], vals)
+        vals = {k: p_.value * 1.3 + 0.01 for k, p_ in e.params.items()}
+        got = prob.predict([e], vals)[0]
+        loads = combined_loads([e], ctx, vals)
+        tl, tr = D.inverse_dynamics(ctx.omega_l, ctx.omega_r, ctx.domega_l, ctx.domega_r, v, t, loads=loads)
+        dl, dr = extra_torques([e], ctx, vals)
+        tl, tr = tl + dl, tr + dr
+        il, ir = PW.current(tl, v), PW.current(tr, v)
+        ul, ur = PW.voltage(tl, ctx.omega_l, v), PW.voltage(tr, ctx.omega_r, v)
+        want = dict(zip(("i_l", "i_r", "u_l", "u_r"), apply_electrical([e], ctx, vals, il, ir, ul, ur)))
         for c in ("i_l", "i_r", "u_l", "u_r"):
-            # compare.one_step tabulates the even-load friction (error ~1e-5 N m)
-            np.testing.assert_allclose(np.asarray(a.channel(c))[d.prep.mask], b[c], atol=1e-4, err_msg=name)
+            np.testing.assert_allclose(got[c], np.broadcast_to(want[c], got[c].shape), rtol=1e-9, atol=1e-9, err_msg=name)
 
 
 def test_noise_level_of_white_noise_on_a_smooth_signal():
@@ -117,17 +135,22 @@ def test_noise_level_of_white_noise_on_a_smooth_signal():
 
 
 @pytest.mark.skipif(not PRACTICE.is_dir(), reason="shared practice logs not present")
-@pytest.mark.parametrize("name, effect, param, truth", [("grade", "grade", "grade_k", 1.0), ("viscous", "viscous", "visc_c", 0.25)])
-def test_practice_logs_right_effect_first(name, effect, param, truth, pioneer):
-    res = _run(PRACTICE / f"practice_{name}.csv", pioneer)
-    assert res.ranking[0].effect == effect and res.added[0] == effect
+@pytest.mark.parametrize("name, effect, param, truth", [("none", None, None, None), ("grade", "grade", "grade_k", 1.0), ("viscous", "viscous", "visc_c", 0.25)])
+def test_practice_logs_right_effect_only(name, effect, param, truth, pioneer):
+    """The other simulator's logs, with its stated terrain (mu 0.44, K 0.0032 m, c_rr 0.066;
+    the project's vinyl has K 3 % smaller, which a spurious load split absorbs): exactly the
+    hidden effect is added, nothing on the reference log."""
+    from skidsteer.model import params as P
+
+    v, t = pioneer
+    t = P.with_values(v, t, {"mu": 0.44, "K": 0.0032, "c_rr": 0.066})[1]
+    res = diagnose([read_log(PRACTICE / f"practice_{name}.csv", vehicle=v)], v, t, library())
+    assert res.status == "explained"
+    if effect is None:
+        assert res.added == [] and res.rms_baseline < 1.1
+        return
+    assert res.ranking[0].effect == effect and res.added == [effect]
     assert res.added_params[param].value == pytest.approx(truth, rel=0.05)
-    # the other simulator's friction differs from ours by what a small CG offset absorbs
-    # (found on practice_none too); with it in the baseline, only the hidden effect remains
-    lib = library()
-    res2 = _run(PRACTICE / f"practice_{name}.csv", pioneer, include=[lib["load-split"]])
-    assert res2.added == [effect]
-    assert res2.status == "explained"
 
 
 def test_several_logs_and_refitted_chapter_symbols(simulated_log, pioneer):
@@ -143,3 +166,18 @@ def test_several_logs_and_refitted_chapter_symbols(simulated_log, pioneer):
     assert res.base_params["c_rr"].value == pytest.approx(t.c_rr, rel=0.05)
     assert res.base_params["mu"].value == pytest.approx(t.mu, rel=0.05)
     assert len(res.residual_series["t"]) == 2
+
+
+def test_unsigned_current_logs_are_compared_as_magnitudes(simulated_log, pioneer, tmp_path):
+    """A log of |i| (``# current: magnitude``, like the Husky's) of a model without a hidden
+    effect: diagnose compares |predicted| and finds nothing, as on the signed log."""
+    from skidsteer.model.logs import write_log
+
+    v, t = pioneer
+    path, _, _ = simulated_log("")
+    log = read_log(path, vehicle=v)
+    cols = {c: log[c] for c in ("t", "omega_l", "omega_r")} | {"i_l": np.abs(log["i_l"]), "i_r": np.abs(log["i_r"])}
+    assert (log["i_l"] * log["omega_l"] < 0).any()  # the inner side brakes somewhere
+    mag = read_log(write_log(tmp_path / "mag.csv", cols, {"current": "magnitude"}), vehicle=v)
+    res = diagnose([mag], v, t, {k: e for k, e in library().items() if k in ("viscous", "regen-efficiency")})
+    assert res.added == [] and res.rms_baseline < 1.1

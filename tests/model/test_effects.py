@@ -57,9 +57,7 @@ def test_grade_is_gravity_along_the_heading(pioneer):
     gl, gr = D.gravity_torques(v, pitch)
     np.testing.assert_allclose(dl, gl, rtol=1e-12)
     np.testing.assert_allclose(dr, gr, rtol=1e-12)
-    # diagnose hands the logged pitch over separately (the base model stays flat)
-    ctx2 = _ctx(pioneer, np.ones(4), np.ones(4), extra={"grade_pitch": pitch})
-    np.testing.assert_allclose(e.torques(ctx2, {"grade_k": 0.5})[0], 0.5 * gl, rtol=1e-12)
+    np.testing.assert_allclose(e.torques(ctx, {"grade_k": 0.5})[0], 0.5 * gl, rtol=1e-12)
 
 
 def test_viscous_and_rolling_speed_scale_as_stated(pioneer):
