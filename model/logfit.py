@@ -299,6 +299,11 @@ def params_file_text(result: LogFitResult, *, train_files: Sequence[str], held_o
     for w in f.warnings:
         lines.append(f"# warning: {w}")
     lines.append("")
+    # machine-readable provenance: `plan --params` applies terrain values to this terrain
+    lines.append("[fit]")
+    lines.append(f"vehicle = {_toml_str(result.vehicle.name)}")
+    lines.append(f"terrain = {_toml_str(result.terrain.name)}")
+    lines.append("")
     lines.append("[parameters]")
     eff_lines = []
     for k in result.free:

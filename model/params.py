@@ -362,6 +362,14 @@ def load_params_file(path: str | Path) -> dict[str, Parameter]:
     return out
 
 
+def params_file_terrain(path: str | Path) -> str | None:
+    """The terrain a parameter file was fitted on (its ``[fit] terrain``), if it says."""
+    data = _read_toml(Path(path))
+    fit = data.get("fit")
+    name = fit.get("terrain") if isinstance(fit, Mapping) else None
+    return str(name) if name else None
+
+
 def apply_params_file(vehicle: Vehicle, terrain: Terrain, path: str | Path | None) -> tuple[Vehicle, Terrain]:
     """Vehicle and terrain with the values of a ``--params`` file replaced (no-op for None)."""
     if path is None:
@@ -394,6 +402,7 @@ __all__ = [
     "terrain_parameters",
     "load_params_file",
     "apply_params_file",
+    "params_file_terrain",
     "PARAMETER_NAMES",
     "PARAMETER_SPEC",
 ]

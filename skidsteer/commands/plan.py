@@ -32,6 +32,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=1, help="OMPL random seed (default 1)")
     p.add_argument("--compare", action="store_true", help="plan the energy-optimal and the time-optimal route and compare them")
     p.add_argument("--vehicle", default=None, help="vehicle name or TOML file (default: the map's)")
+    p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit`: vehicle values replace the vehicle's, terrain values the fitted terrain's on the map")
+    p.add_argument("--params-terrain", default=None, help="the map terrain that --params' terrain values describe (default: the terrain the file was fitted on)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.add_argument("--out", default=None, help="directory for the PNG plot (none by default)")
 
@@ -41,12 +43,48 @@ def _progress(msg: str) -> None:
     sys.stderr.flush()
 
 
+def _apply_params(tmap: Any, veh: P.Vehicle, path: str, terrain_name: str | None) -> tuple[Any, P.Vehicle, list[str]]:
+    """A calibrated model flows into planning: the file's vehicle symbols replace the
+    vehicle's values, its terrain symbols those of one map terrain (the one it was fitted on,
+    or ``--params-terrain``)."""
+    from dataclasses import replace
+
+    params = P.load_params_file(path)
+    vals = {k: p.value for k, p in params.items()}
+    tkeys = {k: v for k, v in vals.items() if k in ("mu", "K", "c_rr", "alpha")}
+    vkeys = {k: v for k, v in vals.items() if k not in tkeys}
+    veh, _ = P.with_values(veh, tmap.terrains[0], vkeys)
+    notes = [f"{path}: vehicle values {', '.join(sorted(vkeys)) or 'none'} applied"]
+    if tkeys:
+        name = terrain_name or P.params_file_terrain(path)
+        names = [t.name for t in tmap.terrains]
+        if name is None:
+            raise InputError(f"{path}: the file does not say which terrain it was fitted on; pass --params-terrain (one of {', '.join(names)})")
+        if name not in names:
+            raise InputError(f"{path}: terrain {name!r} is not on map {tmap.name!r} (its terrains: {', '.join(names)}); pass --params-terrain")
+        terrains = tuple(P.with_values(veh, t, tkeys)[1] if t.name == name else t for t in tmap.terrains)
+        tmap = replace(tmap, terrains=terrains)
+        notes.append(f"{path}: terrain values {', '.join(sorted(tkeys))} applied to {name!r}")
+    try:
+        from skidsteer.model.logfit import read_params_effects
+
+        eff_names, _ = read_params_effects(path)
+    except InputError:  # a hand-written file with a malformed [effects]: not the planner's concern
+        eff_names = []
+    if eff_names:
+        notes.append(f"{path}: effects {', '.join(eff_names)} are measurement-side and not used by the planner")
+    return tmap, veh, notes
+
+
 def run(args: argparse.Namespace) -> int:
     from skidsteer.planner.maps import load_map
     from skidsteer.planner.plan import solve
 
     tmap = load_map(args.scenario)
     veh = P.vehicle(args.vehicle or tmap.vehicle_name)
+    notes: list[str] = []
+    if args.params:
+        tmap, veh, notes = _apply_params(tmap, veh, args.params, args.params_terrain)
     if args.objective not in ("energy", "time", "weighted", "length"):
         raise InputError(f"--objective {args.objective!r}: use energy, time, weighted or length")
     if not (math.isfinite(args.weight) and args.weight >= 0):
@@ -72,6 +110,8 @@ def run(args: argparse.Namespace) -> int:
             }
     else:
         report = reports[0]
+    if notes:
+        report["notes"] = notes
     if plot:
         report["plot"] = plot
     emit(args, report, lambda: _text(tmap, results, reports, plot))

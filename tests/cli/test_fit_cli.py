@@ -47,6 +47,14 @@ def test_fit_json_holdout_and_params_file_flow(capsys, tmp_path):
     held = json.loads(out2)["logs"][0]
     assert held["channels"]["i_l"]["fit_pct"] == rep["held_out"][0]["channels"]["i_l"]["fit_pct"]
     assert json.loads(out2)["parameters"]["mu"] == rep["params"]["mu"]["value"]
+    # ... and by the planner, which applies the terrain values to the terrain it was fitted on
+    code = main(["plan", "lab", "--params", str(out_file), "--json", "--iterations", "800", "--time", "10"])
+    out3, err3 = capsys.readouterr()
+    assert code == 0, err3
+    assert any("applied to 'vinyl'" in n for n in json.loads(out3)["notes"])
+    # ... and by check and profile
+    code = main(["check", "--speed", "0.4", "--radius", "2", "--params", str(out_file), "--json"])
+    assert code == 0 and json.loads(capsys.readouterr().out)["feasible"] is True
 
 
 def test_fit_text_and_errors(capsys, tmp_path):

@@ -71,3 +71,21 @@ def test_compare_leaves_no_leak_report_and_no_unexplained_ompl_output():
     assert set(d["routes"]) == {"energy", "time"}
     assert "leaked" not in r.stderr and "RejectionInfSampler" not in r.stderr and "OMPL " not in r.stderr
     assert d["routes"]["energy"]["stats"]["ompl_messages"]["explained"]["informed_sampler_without_cost_to_go"] == 1
+
+
+def test_plan_takes_a_fitted_parameter_file(tmp_path, capsys):
+    # a calibrated model flows into planning: vehicle values to the vehicle, terrain values
+    # to the terrain the file was fitted on
+    from skidsteer.cli import main
+
+    f = tmp_path / "fit.toml"
+    f.write_text('[fit]\nvehicle = "pioneer3at"\nterrain = "vinyl"\n\n[parameters]\nmu = { value = 0.6, unit = "1" }\n')
+    assert main(["plan", "lab", "--params", str(f), "--json", "--iterations", "800", "--time", "10"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert any("mu applied to 'vinyl'" in n for n in d["notes"])
+    # a file that does not name its terrain, on a map with several, is refused clearly
+    g = tmp_path / "bare.toml"
+    g.write_text("[parameters]\nmu = 0.6\n")
+    assert main(["plan", "outdoor", "--params", str(g)]) == 2
+    err = capsys.readouterr().err
+    assert "--params-terrain" in err and "Traceback" not in err
