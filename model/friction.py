@@ -98,6 +98,27 @@ def patch_nodes(B: float, b: float, L: float, C: float, side: int, leading_front
     return tuple(np.concatenate([o[i] for o in out]) for i in range(5))
 
 
+@dataclass(frozen=True)
+class _SideNodes:
+    X: np.ndarray
+    y_fwd: np.ndarray
+    y_rev: np.ndarray
+    s: np.ndarray
+    wgt: np.ndarray
+    front: np.ndarray  # 1.0 front patch, 0.0 rear
+    dX: np.ndarray  # lateral offset from this side's tread ICR
+    ey_fwd: np.ndarray
+    ey_rev: np.ndarray
+
+
+@lru_cache(maxsize=256)
+def _side_nodes(B: float, b: float, L: float, C: float, side: int, alpha: float, q: Quadrature) -> _SideNodes:
+    X, y_fwd, s, wgt, front = patch_nodes(B, b, L, C, side, True, q)
+    _, y_rev, _, _, _ = patch_nodes(B, b, L, C, side, False, q)
+    dX = X - side * alpha * B / 2.0
+    return _SideNodes(X, y_fwd, y_rev, s, wgt, front.astype(float), dX, dX / np.hypot(y_fwd, dX), dX / np.hypot(y_rev, dX))
+
+
 def sliding_friction_side(
     omega_l: Any,
     omega_r: Any,
@@ -149,20 +170,22 @@ def sliding_friction_side(
     args = dict(side=side, r=r, B=B, b=b, L=L, C=C, alpha=alpha, law=law, quadrature=quadrature, xp=xp)
     if xp.name != "numpy":
         return _friction_block(omega_l, omega_r, mu, K, p_front, p_rear, **args)
-    # numpy: blocks of points keep the (points x nodes) temporaries in cache
-    arrs = np.broadcast_arrays(*(np.asarray(a, float) for a in (omega_l, omega_r, mu, K, p_front, p_rear)))
-    shape = arrs[0].shape
-    flat = [a.ravel() for a in arrs]
-    n = flat[0].size
+    # numpy: blocks of points keep the (points x nodes) temporaries in cache; parameters that
+    # are scalars stay scalars (node-only weights, a matrix-vector product per block)
+    vals = [np.asarray(a, float) for a in (omega_l, omega_r, mu, K, p_front, p_rear)]
+    shape = np.broadcast_shapes(*(v.shape for v in vals))
+    n = int(np.prod(shape)) if shape else 1
+    flat = [float(v) if v.ndim == 0 else np.broadcast_to(v, shape).ravel() for v in vals]
+    flat[0], flat[1] = (np.broadcast_to(vals[k], shape).ravel() for k in (0, 1))
     if n <= _BLOCK:
         return _friction_block(*flat, **args).reshape(shape)
     out = np.empty(n)
     for k in range(0, n, _BLOCK):
-        out[k : k + _BLOCK] = _friction_block(*(a[k : k + _BLOCK] for a in flat), **args)
+        out[k : k + _BLOCK] = _friction_block(*(a if isinstance(a, float) else a[k : k + _BLOCK] for a in flat), **args)
     return out.reshape(shape)
 
 
-_BLOCK = 192
+_BLOCK = 128
 
 
 def _friction_block(omega_l, omega_r, mu, K, p_front, p_rear, *, side, r, B, b, L, C, alpha, law, quadrature, xp):
@@ -170,22 +193,25 @@ def _friction_block(omega_l, omega_r, mu, K, p_front, p_rear, *, side, r, B, b, 
     wl, wr = P(omega_l), P(omega_r)
     w = r * (wr if side > 0 else wl)  # tread speed of this side [m/s]
     phidot = r * (wr - wl) / (alpha * B)  # eq (3)
-    x_icr = side * alpha * B / 2.0
     mu_, K_, pf, pr = P(mu), P(K), P(p_front), P(p_rear)
 
     # Forward and reversing treads have different leading edges: the node sets share their
-    # (X, s, weight) and differ only in y, chosen per operating point.
-    X, y_fwd, s, wgt, front = patch_nodes(B, b, L, C, side, True, quadrature)
-    _, y_rev, _, _, _ = patch_nodes(B, b, L, C, side, False, quadrature)
-    dX = X - x_icr
-    # Sliding velocity phidot*(-y, dX) (eq 11); the longitudinal friction opposes its y part.
-    # The direction depends on the nodes only: precompute it for both leading edges.
+    # (X, s, weight) and differ only in y, chosen per operating point. The sliding direction
+    # phidot*(-y, dX) (eq 11) depends on the nodes only; the longitudinal friction opposes
+    # its y part, e_y = dX/|(y, dX)|.
+    nd = _side_nodes(B, b, L, C, side, alpha, quadrature)
     N = xp.nodes
     fwd = w >= 0
-    yn = xp.where(fwd, N(y_fwd), N(y_rev))
-    ey = xp.where(fwd, N(dX / np.hypot(y_fwd, dX)), N(dX / np.hypot(y_rev, dX)))
-    # pressure x area weight of each node
-    pw = xp.where(N(front.astype(float)) > 0.5, pf, pr) * N(wgt)
+    if xp.name == "numpy" and bool(np.all(fwd)):  # the common case: no per-point selection
+        yn, ey = nd.y_fwd, nd.ey_fwd
+    elif xp.name == "numpy" and not bool(np.any(fwd)):
+        yn, ey = nd.y_rev, nd.ey_rev
+    else:
+        yn = xp.where(fwd, N(nd.y_fwd), N(nd.y_rev))
+        ey = xp.where(fwd, N(nd.ey_fwd), N(nd.ey_rev))
+    # pressure x area weight of each node, times the friction direction
+    pw_ey = xp.where(N(nd.front) > 0.5, pf, pr) * N(nd.wgt) * ey
+    s, dX = nd.s, nd.dX
     if law == "coulomb":
         factor = 1.0
     else:
@@ -199,16 +225,13 @@ def _friction_block(omega_l, omega_r, mu, K, p_front, p_rear, *, side, r, B, b, 
         ratio = safe_div(xp, phidot, xp.where(all_developed, 0.0, aw))
         phi = ratio * sn  # body rotation since the element entered
         h = xp.sin(phi / 2.0)
-        c = xp.cos(phi / 2.0)
+        # cos(phi/2) >= 0 wherever it matters (|phi| <= pi; beyond, the friction is fully
+        # developed and the displacement unused), so numpy takes it from h: one sine, not two
+        c = np.sqrt(1.0 - h * h) if xp.name == "numpy" else xp.cos(phi / 2.0)
         sin_phi = 2.0 * h * c
         hh = 2.0 * h * h  # 1 - cos(phi)
         dXn = N(dX)
-        # (cos(phi) - 1)/phi = -h sinc(phi/2) and sin(phi)/phi - 1, both finite at phi = 0
-        small = xp.fabs(phi) < 1e-2
-        phi_s = xp.where(small, 1.0, phi)
-        p2 = phi * phi
-        c1 = xp.where(small, -phi / 2.0 * (1.0 - p2 / 12.0 + p2 * p2 / 360.0), -hh / phi_s)
-        s1 = xp.where(small, -p2 / 6.0 + p2 * p2 / 120.0, sin_phi / phi_s - 1.0)
+        c1, s1 = _c1_s1(xp, phi, hh, sin_phi)
         jX = sg_s * c1 - dXn * hh - yn * sin_phi
         jY = dXn * sin_phi + sg_s * s1 - yn * hh
         # a 1e-200 m^2 floor keeps d(sqrt)/dj finite for CasADi on a straight line, far below
@@ -218,7 +241,24 @@ def _friction_block(omega_l, omega_r, mu, K, p_front, p_rear, *, side, r, B, b, 
         # 1 - exp(-j/K) as -expm1(-j/K): j/K ~ 1e-11 near straight motion would lose digits
         factor = xp.where(developed, 1.0, -xp.expm1(-j / K_))
     # F_f = -sum p mu factor sign(phidot) e_y dA over the nodes
-    return xp.sum_nodes((-xp.sign(phidot) * mu_) * (pw * factor * ey))
+    if xp.name == "numpy" and np.ndim(pw_ey) == 1:  # node-only weights: one matrix-vector product
+        total = factor @ pw_ey if np.ndim(factor) == 2 else np.full(phidot.shape[0], float(np.sum(pw_ey)))
+        return -np.sign(phidot[:, 0]) * np.reshape(mu_, -1) * total
+    return xp.sum_nodes((-xp.sign(phidot) * mu_) * (pw_ey * factor))
+
+
+def _c1_s1(xp: Backend, phi: Any, hh: Any, sin_phi: Any) -> tuple[Any, Any]:
+    """(cos(phi) - 1)/phi and sin(phi)/phi - 1, finite at phi = 0 and without cancellation.
+
+    The first is -(2 sin^2(phi/2))/phi: no cancellation, only 0/0 at phi = 0 to avoid. The
+    second cancels for small phi (it is ~ -phi^2/6): a Taylor series below |phi| < 1e-2
+    (truncation ~1e-16 relative)."""
+    zero = phi == 0
+    c1 = -hh / xp.where(zero, 1.0, phi)
+    small = xp.fabs(phi) < 1e-2
+    p2 = phi * phi
+    s1 = xp.where(small, p2 * (p2 / 120.0 - 1.0 / 6.0), sin_phi / xp.where(small, 1.0, phi) - 1.0)
+    return c1, s1
 
 
 def _or(xp: Backend, a: Any, b: Any) -> Any:
