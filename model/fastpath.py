@@ -24,7 +24,9 @@ from typing import Any
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
-from .dynamics import EVEN_LOADS, patch_area, resistance_torques
+from .dynamics import EVEN_LOADS, gravity_torques, patch_area, resistance_torques
+from .kinematics import wheel_speeds_from_curvature
+from .power import back_emf, current, torque_from_current, voltage
 from .friction import DEFAULT_QUADRATURE, FrictionLaw, Quadrature, sliding_friction_side
 from .params import G, Terrain, Vehicle
 
@@ -132,11 +134,24 @@ class FastModel:
         return out
 
     def _with_python_tables(self) -> "FastModel":
+        v = self.vehicle
+        # The motor model and gravity are linear: their coefficients come from the model's
+        # own functions once, so the scalar path below is plain float arithmetic.
+        consts = (
+            v.B / 2.0,
+            1.0 / v.r,
+            self.rolling_torque,
+            float(gravity_torques(v, math.pi / 2)[0]),  # r m g / 2: gravity torque per unit sin(pitch)
+            1.0 / float(torque_from_current(1.0, v)),  # amperes per N m at the wheel
+            float(back_emf(1.0, v)),  # volts per rad/s
+            v.R_e,
+        )
         py = (
             self.breaks.tolist(),
             [tuple(col) for col in self.coef_l.T.tolist()],
             [tuple(col) for col in self.coef_r.T.tolist()],
             [tuple(col) for col in self.coef_patch.transpose(2, 0, 1).reshape(self.coef_patch.shape[2], 16).tolist()],
+            consts,
         )
         return _replace(self, _py=py)
 
@@ -168,15 +183,12 @@ class FastModel:
         """Steady arcs at commanded speed [m/s] and commanded curvature 1/r_c [1/m]."""
         v = self.vehicle
         speed, curvature, pitch = np.broadcast_arrays(*(np.asarray(a, float) for a in (speed, curvature, pitch)))
-        wl = speed * (1.0 - curvature * v.B / 2.0) / v.r
-        wr = speed * (1.0 + curvature * v.B / 2.0) / v.r
+        wl, wr = wheel_speeds_from_curvature(speed, curvature, v.r, v.B)
         tl, tr = self.resistance(wl, wr, pitch)
-        g = v.r * v.m * G * np.sin(pitch) / 2.0
+        g, _ = gravity_torques(v, pitch)
         tl, tr = tl + g, tr + g
-        km = v.motor_constant
-        il, ir = tl / km, tr / km
-        ke = v.K_T * v.gear
-        ul, ur = ke * wl + v.R_e * il, ke * wr + v.R_e * ir
+        il, ir = current(tl, v), current(tr, v)
+        ul, ur = voltage(tl, wl, v), voltage(tr, wr, v)
         return ArcPower(wl, wr, tl, tr, il, ir, ul, ur, ul * il, ur * ir)
 
     def friction_scalar(self, omega_l: float, omega_r: float) -> tuple[float, float]:
@@ -184,7 +196,7 @@ class FastModel:
         floats, for per-step callers such as the closed-loop simulation."""
         if omega_l == omega_r:  # straight motion (or rest): no sliding friction
             return 0.0, 0.0
-        brk, cl, cr, _ = self._py
+        brk, cl, cr = self._py[:3]
         th = math.atan2(omega_r, omega_l)
         k = min(max(bisect_right(brk, th) - 1, 0), len(cl) - 1)
         d = th - brk[k]
@@ -198,7 +210,7 @@ class FastModel:
         Zero for straight motion (no sliding)."""
         if omega_l == omega_r:
             return (0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0)
-        brk, _, _, cp = self._py
+        brk, cp = self._py[0], self._py[3]
         th = math.atan2(omega_r, omega_l)
         k = min(max(bisect_right(brk, th) - 1, 0), len(cp) - 1)
         d = th - brk[k]
@@ -208,21 +220,28 @@ class FastModel:
         return vals, slopes
 
     def arc_scalar(self, speed: float, curvature: float, pitch: float = 0.0) -> tuple[float, float, float, float, float, float]:
-        """One steady arc, plain floats: (P_l, P_r, i_l, i_r, u_l, u_r)."""
-        v = self.vehicle
-        wl = speed * (1.0 - curvature * v.B / 2.0) / v.r
-        wr = speed * (1.0 + curvature * v.B / 2.0) / v.r
-        Fl, Fr = self.friction_scalar(wl, wr)
+        """One steady arc, plain floats: (P_l, P_r, i_l, i_r, u_l, u_r); a few microseconds."""
+        brk, cl, cr, _, (hb, inv_r, rt, grav, amp, emf, Re) = self._py
+        wl = speed * (1.0 - curvature * hb) * inv_r
+        wr = speed * (1.0 + curvature * hb) * inv_r
+        if wl == wr:  # straight motion (or rest): no sliding friction
+            Fl = Fr = 0.0
+        else:
+            th = math.atan2(wr, wl)
+            k = bisect_right(brk, th) - 1
+            k = 0 if k < 0 else len(cl) - 1 if k >= len(cl) else k
+            d = th - brk[k]
+            a0, a1, a2, a3 = cl[k]
+            Fl = ((a0 * d + a1) * d + a2) * d + a3
+            a0, a1, a2, a3 = cr[k]
+            Fr = ((a0 * d + a1) * d + a2) * d + a3
         cp = math.cos(pitch)
-        rt = self.rolling_torque
-        g = v.r * v.m * G * math.sin(pitch) / 2.0
+        g = grav * math.sin(pitch)
         tl = cp * (Fl + (rt if wl > 0 else -rt if wl < 0 else 0.0)) + g
         tr = cp * (Fr + (rt if wr > 0 else -rt if wr < 0 else 0.0)) + g
-        km = v.motor_constant
-        il, ir = tl / km, tr / km
-        ke = v.K_T * v.gear
-        ul, ur = ke * wl + v.R_e * il, ke * wr + v.R_e * ir
-        return ul * il, ur * ir, il, ir, ul, ur
+        il, ir = tl * amp, tr * amp  # eq (37)
+        ul, ur = emf * wl + Re * il, emf * wr + Re * ir  # eq (27)
+        return ul * il, ur * ir, il, ir, ul, ur  # eqs (33), (40)
 
     # ------------------------------------------------------------------ accuracy
     def measure_error(self, n: int = 4000, seed: int = 12345, quadrature: Quadrature = DEFAULT_QUADRATURE, pitch_max: float = 0.3) -> tuple[float, float]:
