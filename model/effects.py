@@ -51,7 +51,8 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from .dynamics import EVEN_LOADS, Loads
+from .dynamics import EVEN_LOADS, Loads, gravity_torques, rolling_resistance
+from .kinematics import body_velocity
 from .effect_api import StepContext, effect_params
 from .errors import InputError
 from .params import G, Parameter
@@ -99,7 +100,7 @@ class EffectBase:
 def rolling_torque(ctx: StepContext) -> float:
     """r c_rr m g / 2 [N m]: the chapter's rolling-resistance torque of one side on flat ground."""
     v, t = ctx.vehicle, ctx.terrain
-    return v.r * t.c_rr * v.m * G / 2.0
+    return v.r * float(rolling_resistance(1.0, v, t.c_rr))
 
 
 # ---------------------------------------------------------------------------------------
@@ -116,7 +117,8 @@ class Grade(EffectBase):
     def torques(self, ctx: StepContext, values: Mapping[str, float]):
         v = ctx.vehicle
         # the base model is flat (compare.one_step): this is the only place the pitch acts
-        g = values["grade_k"] * v.r * v.m * G * np.sin(np.asarray(ctx.pitch, float)) / 2.0
+        g, _ = gravity_torques(v, np.asarray(ctx.pitch, float))
+        g = values["grade_k"] * g
         return g, g
 
 
@@ -179,9 +181,8 @@ class LoadTransfer(EffectBase):
         v, t = ctx.vehicle, ctx.terrain
         h = values["cg_h"]
         wl, wr = np.asarray(ctx.omega_l, float), np.asarray(ctx.omega_r, float)
-        a_x = v.r * (np.asarray(ctx.domega_l, float) + np.asarray(ctx.domega_r, float)) / 2.0
-        speed = v.r * (wl + wr) / 2.0
-        yaw = v.r * (wr - wl) / (t.alpha * v.B)
+        a_x, _ = body_velocity(np.asarray(ctx.domega_l, float), np.asarray(ctx.domega_r, float), v.r, v.B, t.alpha)
+        speed, yaw = body_velocity(wl, wr, v.r, v.B, t.alpha)  # eq (3)
         front = 0.5 - h * a_x / (G * 2.0 * _patch_arm(ctx))
         right = 0.5 + h * speed * yaw / (G * v.B)
         left = 1.0 - right

@@ -41,7 +41,7 @@ from .dynamics import EVEN_LOADS, mass_matrix, patch_area
 from .effect_api import StepContext
 from .effects import apply_electrical, combined_loads, extra_torques
 from .errors import InputError
-from .kinematics import commanded_wheel_speeds
+from .kinematics import body_velocity, commanded_wheel_speeds
 from .params import G, Terrain, Vehicle
 from .programs import Program
 
@@ -399,8 +399,7 @@ def simulate(
         W_motor += (tau_l * wml + tau_r * wmr) * dt
         W_res += ((Fl + dtl + rl_t) * wml + (Fr + dtr + rr_t) * wmr) * dt
         # pose: exact arc of eq (3) over the step with the mean speeds
-        v = r * (wml + wmr) / 2.0
-        yaw = r * (wmr - wml) / (alpha * B)
+        v, yaw = body_velocity(wml, wmr, r, B, alpha)  # eq (3)
         dh = yaw * dt
         if abs(dh) < 1e-12:
             x += v * dt * math.cos(h)

@@ -541,8 +541,8 @@ def _energy_parts(arr: Mapping[str, np.ndarray], nd: NodeData, veh: P.Vehicle, n
         inert = arr[f"tau_{side}"] - tau_res
         out["drawn"] += float(np.sum(DT * (arr[f"P_{side}"] if veh.recover_regen else _sigma(arr[f"P_{side}"]))))
         out["copper"] += float(np.sum(DT * arr[f"Pe_{side}"]))
-        out["resistance"] += float(np.sum(DT * tau_res * w / veh.eta))
-        out["inertia"] += float(np.sum(DT * inert * w / veh.eta))
+        out["resistance"] += float(np.sum(DT * PW.mechanical_power(tau_res, w, veh)))
+        out["inertia"] += float(np.sum(DT * PW.mechanical_power(inert, w, veh)))
         if not veh.recover_regen:
             out["discarded_generation"] += float(np.sum(DT * (_sigma(arr[f"P_{side}"]) - arr[f"P_{side}"])))
         del Pm, M1, M2
