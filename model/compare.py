@@ -35,7 +35,7 @@ the integral of the power drawn (``sigma(u_l i_l) + sigma(u_r i_r)``, eq 47).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from collections import OrderedDict
 from typing import Any, Mapping, Sequence
 
@@ -45,7 +45,7 @@ from . import dynamics as D
 from . import power as PW
 from .effect_api import StepContext
 from .errors import InputError
-from .friction import sliding_friction_side
+from .friction import shear_field
 from .logs import MeasurementLog
 from .params import G, PARAMETER_SPEC, Terrain, Vehicle, with_values
 from .signals import DerivativeFilter, quantum, smooth_derivative
@@ -211,13 +211,25 @@ def prepare(log: MeasurementLog, vehicle: Vehicle, *, filt: DerivativeFilter = D
 
 
 # Sliding friction per patch, cached per log. The shear-stress integral is linear in the
-# patch's pressure and in mu, so the friction of each of the four patches at unit pressure
-# and mu = 1 (the exact quadrature of ``friction``) is computed once per set of wheel speeds
-# and geometry; any load split (``loads`` hooks), mu or c_rr is then a weighted sum. A fit
-# that varies mu, c_rr or an effect's parameter needs no new quadrature; one that varies K,
-# alpha or the patch geometry recomputes it (0.6 s per 30 000 samples).
+# patch's pressure and in mu, and the shear displacement of every quadrature node does not
+# depend on K: the displacements (``friction.shear_field``) are computed once per set of
+# wheel speeds and geometry, and the friction of each of the four patches at unit pressure
+# and mu = 1 for a given K costs one exponential per node. Any load split (``loads`` hooks),
+# mu, c_rr or K is then cheap; only alpha or the patch geometry recompute the displacements.
+_FIELDS: "OrderedDict[tuple, tuple]" = OrderedDict()
 _BASIS: "OrderedDict[tuple, tuple[np.ndarray, ...]]" = OrderedDict()
 _BASIS_SIZE = 24
+
+
+def _lru_get(cache: OrderedDict, key: tuple, make: Any) -> Any:
+    hit = cache.get(key)
+    if hit is None:
+        hit = cache[key] = make()
+        while len(cache) > _BASIS_SIZE:
+            cache.popitem(last=False)
+    else:
+        cache.move_to_end(key)
+    return hit
 
 
 def patch_basis(omega_l: np.ndarray, omega_r: np.ndarray, vehicle: Vehicle, terrain: Terrain) -> tuple[np.ndarray, ...]:
@@ -226,26 +238,21 @@ def patch_basis(omega_l: np.ndarray, omega_r: np.ndarray, vehicle: Vehicle, terr
 
     ``F_side = mu (p_front basis_front + p_rear basis_rear)`` equals
     ``friction.sliding_friction_side`` with those pressures (linearity of eq 9 in p and mu).
-    Cached by the speeds' contents and the geometry (r, B, b, L, C, alpha, K).
+    Cached by the speeds' contents and the geometry (r, B, b, L, C, alpha), then by K.
     """
     wl = np.ascontiguousarray(omega_l, dtype=float)
     wr = np.ascontiguousarray(omega_r, dtype=float)
     v, ter = vehicle, terrain
-    key = (wl.size, hash(wl.tobytes()), hash(wr.tobytes()), v.r, v.B, v.b, v.L, v.C, float(ter.alpha), float(ter.K))
-    hit = _BASIS.get(key)
-    if hit is not None:
-        _BASIS.move_to_end(key)
-        return hit
-    geo = dict(r=v.r, B=v.B, b=v.b, L=v.L, C=v.C, alpha=ter.alpha, mu=1.0, K=ter.K)
-    out = []
-    for side in (-1, 1):
-        for pf, pr in ((1.0, 0.0), (0.0, 1.0)):
-            out.append(np.asarray(sliding_friction_side(wl, wr, side, p_front=pf, p_rear=pr, **geo), float))
-    res = tuple(out)
-    _BASIS[key] = res
-    while len(_BASIS) > _BASIS_SIZE:
-        _BASIS.popitem(last=False)
-    return res
+    gkey = (wl.size, hash(wl.tobytes()), hash(wr.tobytes()), v.r, v.B, v.b, v.L, v.C, float(ter.alpha))
+    geo = dict(r=v.r, B=v.B, b=v.b, L=v.L, C=v.C, alpha=float(ter.alpha))
+    fields = _lru_get(_FIELDS, gkey, lambda: tuple(shear_field(wl, wr, side, **geo) for side in (-1, 1)))
+
+    def make() -> tuple[np.ndarray, ...]:
+        fl, rl = fields[0].patch_friction(float(ter.K))
+        fr, rr = fields[1].patch_friction(float(ter.K))
+        return fl, rl, fr, rr
+
+    return _lru_get(_BASIS, gkey + (float(ter.K),), make)
 
 
 def resistance(

@@ -190,11 +190,41 @@ _BLOCK = 128
 
 def _friction_block(omega_l, omega_r, mu, K, p_front, p_rear, *, side, r, B, b, L, C, alpha, law, quadrature, xp):
     P = xp.points
+    mu_, K_, pf, pr = P(mu), P(K), P(p_front), P(p_rear)
+    sh = _shear_block(omega_l, omega_r, side=side, r=r, B=B, b=b, L=L, C=C, alpha=alpha, quadrature=quadrature, xp=xp, coulomb=law == "coulomb")
+    N = xp.nodes
+    # pressure x area weight of each node, times the friction direction
+    pw_ey = xp.where(N(sh.nodes.front) > 0.5, pf, pr) * N(sh.nodes.wgt) * sh.ey
+    if law == "coulomb":
+        factor = 1.0
+    else:
+        # 1 - exp(-j/K) as -expm1(-j/K): j/K ~ 1e-11 near straight motion would lose digits
+        factor = xp.where(sh.developed, 1.0, -xp.expm1(-sh.j / K_))
+    # F_f = -sum p mu factor sign(phidot) e_y dA over the nodes
+    if xp.name == "numpy" and np.ndim(pw_ey) == 1:  # node-only weights: one matrix-vector product
+        total = factor @ pw_ey if np.ndim(factor) == 2 else np.full(sh.phidot.shape[0], float(np.sum(pw_ey)))
+        return -np.sign(sh.phidot[:, 0]) * np.reshape(mu_, -1) * total
+    return xp.sum_nodes((-xp.sign(sh.phidot) * mu_) * (pw_ey * factor))
+
+
+@dataclass(frozen=True)
+class _Shear:
+    """The K-independent part of one side's friction at a block of points: the shear
+    displacement j [m] of every node, where friction is fully developed, and the sliding
+    direction e_y (node-only when every point's tread runs the same way)."""
+
+    nodes: _SideNodes
+    phidot: Any  # yaw rate [rad/s], points
+    ey: Any
+    j: Any
+    developed: Any
+
+
+def _shear_block(omega_l, omega_r, *, side, r, B, b, L, C, alpha, quadrature, xp, coulomb=False) -> _Shear:
+    P = xp.points
     wl, wr = P(omega_l), P(omega_r)
     w = r * (wr if side > 0 else wl)  # tread speed of this side [m/s]
     phidot = r * (wr - wl) / (alpha * B)  # eq (3)
-    mu_, K_, pf, pr = P(mu), P(K), P(p_front), P(p_rear)
-
     # Forward and reversing treads have different leading edges: the node sets share their
     # (X, s, weight) and differ only in y, chosen per operating point. The sliding direction
     # phidot*(-y, dX) (eq 11) depends on the nodes only; the longitudinal friction opposes
@@ -209,42 +239,66 @@ def _friction_block(omega_l, omega_r, mu, K, p_front, p_rear, *, side, r, B, b, 
     else:
         yn = xp.where(fwd, N(nd.y_fwd), N(nd.y_rev))
         ey = xp.where(fwd, N(nd.ey_fwd), N(nd.ey_rev))
-    # pressure x area weight of each node, times the friction direction
-    pw_ey = xp.where(N(nd.front) > 0.5, pf, pr) * N(nd.wgt) * ey
-    s, dX = nd.s, nd.dX
-    if law == "coulomb":
-        factor = 1.0
-    else:
-        sn = N(s)
-        aw = xp.fabs(w)
-        sg_s = xp.sign(w) * sn  # signed distance travelled by the tread since entry [m]
-        # A (nearly) resting tread, |w| < 1e-12 |phidot| m: every element more than ~1e-11 m
-        # from the leading edge has turned by more than pi, so all nodes are fully developed.
-        # Deciding it per point first keeps phidot/|w| finite (no overflow as |w| -> 0).
-        all_developed = xp.fabs(phidot) * 1e-12 > aw
-        ratio = safe_div(xp, phidot, xp.where(all_developed, 0.0, aw))
-        phi = ratio * sn  # body rotation since the element entered
-        h = xp.sin(phi / 2.0)
-        # cos(phi/2) >= 0 wherever it matters (|phi| <= pi; beyond, the friction is fully
-        # developed and the displacement unused), so numpy takes it from h: one sine, not two
-        c = np.sqrt(1.0 - h * h) if xp.name == "numpy" else xp.cos(phi / 2.0)
-        sin_phi = 2.0 * h * c
-        hh = 2.0 * h * h  # 1 - cos(phi)
-        dXn = N(dX)
-        c1, s1 = _c1_s1(xp, phi, hh, sin_phi)
-        jX = sg_s * c1 - dXn * hh - yn * sin_phi
-        jY = dXn * sin_phi + sg_s * s1 - yn * hh
-        # a 1e-200 m^2 floor keeps d(sqrt)/dj finite for CasADi on a straight line, far below
-        # any displacement that matters (j ~ 1e-16 m at R ~ 1e15 m)
-        j = xp.sqrt(jX * jX + jY * jY + 1e-200)
-        developed = _or(xp, all_developed, xp.fabs(phi) > math.pi)
-        # 1 - exp(-j/K) as -expm1(-j/K): j/K ~ 1e-11 near straight motion would lose digits
-        factor = xp.where(developed, 1.0, -xp.expm1(-j / K_))
-    # F_f = -sum p mu factor sign(phidot) e_y dA over the nodes
-    if xp.name == "numpy" and np.ndim(pw_ey) == 1:  # node-only weights: one matrix-vector product
-        total = factor @ pw_ey if np.ndim(factor) == 2 else np.full(phidot.shape[0], float(np.sum(pw_ey)))
-        return -np.sign(phidot[:, 0]) * np.reshape(mu_, -1) * total
-    return xp.sum_nodes((-xp.sign(phidot) * mu_) * (pw_ey * factor))
+    if coulomb:  # Coulomb's law needs no displacement
+        return _Shear(nd, phidot, ey, None, None)
+    sn = N(nd.s)
+    aw = xp.fabs(w)
+    sg_s = xp.sign(w) * sn  # signed distance travelled by the tread since entry [m]
+    # A (nearly) resting tread, |w| < 1e-12 |phidot| m: every element more than ~1e-11 m
+    # from the leading edge has turned by more than pi, so all nodes are fully developed.
+    # Deciding it per point first keeps phidot/|w| finite (no overflow as |w| -> 0).
+    all_developed = xp.fabs(phidot) * 1e-12 > aw
+    ratio = safe_div(xp, phidot, xp.where(all_developed, 0.0, aw))
+    phi = ratio * sn  # body rotation since the element entered
+    h = xp.sin(phi / 2.0)
+    # cos(phi/2) >= 0 wherever it matters (|phi| <= pi; beyond, the friction is fully
+    # developed and the displacement unused), so numpy takes it from h: one sine, not two
+    c = np.sqrt(1.0 - h * h) if xp.name == "numpy" else xp.cos(phi / 2.0)
+    sin_phi = 2.0 * h * c
+    hh = 2.0 * h * h  # 1 - cos(phi)
+    dXn = N(nd.dX)
+    c1, s1 = _c1_s1(xp, phi, hh, sin_phi)
+    jX = sg_s * c1 - dXn * hh - yn * sin_phi
+    jY = dXn * sin_phi + sg_s * s1 - yn * hh
+    # a 1e-200 m^2 floor keeps d(sqrt)/dj finite for CasADi on a straight line, far below
+    # any displacement that matters (j ~ 1e-16 m at R ~ 1e15 m)
+    j = xp.sqrt(jX * jX + jY * jY + 1e-200)
+    developed = _or(xp, all_developed, xp.fabs(phi) > math.pi)
+    return _Shear(nd, phidot, ey, j, developed)
+
+
+@dataclass(frozen=True)
+class ShearField:
+    """The shear displacement of every quadrature node of one side at many operating
+    points (numpy), kept so that the friction for any K, mu and pressures costs only the
+    exponential and a weighted sum (a fit that varies K re-uses it).
+
+    Build with ``shear_field``; ``patch_friction(K)`` gives the front- and rear-patch
+    friction [N per Pa of pressure, mu = 1], each (N,), exactly as ``sliding_friction_side``.
+    """
+
+    blocks: tuple[_Shear, ...]
+
+    def patch_friction(self, K: float) -> tuple[np.ndarray, np.ndarray]:
+        out_f, out_r = [], []
+        for sh in self.blocks:
+            nd = sh.nodes
+            factor = np.where(sh.developed, 1.0, -np.expm1(-sh.j / K))
+            sgn = -np.sign(sh.phidot[:, 0])
+            for weights, out in ((nd.front * nd.wgt, out_f), ((1.0 - nd.front) * nd.wgt, out_r)):
+                w_ey = weights * sh.ey
+                out.append(sgn * (factor @ w_ey if np.ndim(w_ey) == 1 else np.sum(factor * w_ey, axis=-1)))
+        return np.concatenate(out_f), np.concatenate(out_r)
+
+
+def shear_field(omega_l: Any, omega_r: Any, side: int, *, r: float, B: float, b: float, L: float, C: float, alpha: float, quadrature: Quadrature = DEFAULT_QUADRATURE) -> ShearField:
+    """The K-independent shear displacements of one side at wheel speeds (N,) [rad/s]."""
+    from .backend import NUMPY
+
+    wl = np.ravel(np.asarray(omega_l, float))
+    wr = np.ravel(np.asarray(omega_r, float))
+    geo = dict(side=side, r=r, B=B, b=b, L=L, C=C, alpha=alpha, quadrature=quadrature, xp=NUMPY)
+    return ShearField(tuple(_shear_block(wl[k : k + _BLOCK], wr[k : k + _BLOCK], **geo) for k in range(0, wl.size, _BLOCK)))
 
 
 def _c1_s1(xp: Backend, phi: Any, hh: Any, sin_phi: Any) -> tuple[Any, Any]:
@@ -275,5 +329,7 @@ __all__ = [
     "FINE_QUADRATURE",
     "FRICTION_LAWS",
     "sliding_friction_side",
+    "shear_field",
+    "ShearField",
     "patch_nodes",
 ]

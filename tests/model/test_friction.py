@@ -205,3 +205,22 @@ def test_terrain_properties_bounded_by_coulomb_and_monotone_in_K(p3at, vinyl, mu
         assert abs(softer) <= abs(exp_) * (1 + 1e-12) + 1e-12
         # friction scales with mu exactly
         assert _side(wl, wr, side, p3at, replace(ter, mu=2 * mu))[0] == pytest.approx(2 * exp_, rel=1e-12, abs=1e-14)
+
+
+def test_shear_field_reuses_displacements_for_any_K(p3at, vinyl):
+    # the K-free displacement field gives, for every K, the same per-patch friction as the
+    # full integral (what fits over logs rely on when they vary K)
+    from skidsteer.model.friction import shear_field
+
+    rng = np.random.default_rng(3)
+    th = rng.uniform(-math.pi, math.pi, 700)  # forward, reversing, point turns, mixed blocks
+    wl, wr = 2.0 * np.cos(th), 2.0 * np.sin(th)
+    geo = dict(r=p3at.r, B=p3at.B, b=p3at.b, L=p3at.L, C=p3at.C, alpha=vinyl.alpha)
+    for side in (-1, 1):
+        field = shear_field(wl, wr, side, **geo)
+        for K in (1e-4, vinyl.K, 0.02):
+            front, rear = field.patch_friction(K)
+            ref_f = sliding_friction_side(wl, wr, side, mu=1.0, K=K, p_front=1.0, p_rear=0.0, **geo)
+            ref_r = sliding_friction_side(wl, wr, side, mu=1.0, K=K, p_front=0.0, p_rear=1.0, **geo)
+            assert front == pytest.approx(ref_f, rel=1e-12, abs=1e-15)
+            assert rear == pytest.approx(ref_r, rel=1e-12, abs=1e-15)
