@@ -591,9 +591,10 @@ def _rollout(log, vehicle, terrain, effects, values, meas):
     n_sub = max(1, int(round(1.0 / (rate * dt))))
     dt = 1.0 / (rate * n_sub)
     try:
-        # the simulator's ground is a function of position and it has no logged-pitch input:
-        # the rollout runs on flat ground (said in the report when a pitch is logged)
-        sim = S.simulate(vehicle, terrain, prog, effects=effects, values=values, dt=dt, rate_hz=rate, ground=S.Ground())
+        # a logged pitch drives the simulated plant in time (gravity through the grade effect,
+        # as in the one-step prediction); otherwise the ground is flat
+        series = (log.t - log.t[0], log["pitch"]) if log.has("pitch") else None  # the run starts at 0
+        sim = S.simulate(vehicle, terrain, prog, effects=effects, values=values, dt=dt, rate_hz=rate, ground=S.Ground(), pitch_series=series)
     except InputError:
         raise
     except Exception as e:  # a failing simulation is reported, not hidden
@@ -603,7 +604,10 @@ def _rollout(log, vehicle, terrain, effects, values, meas):
     for name in CHANNELS:
         if name in meas:
             ch[name] = channel_metrics(np.where(pred.mask, meas[name], np.nan), predicted_for_comparison(pred, log, name), UNIT[name])
-    note = "on flat ground: the simulator takes no logged pitch, so a grade is not in the rollout" if log.has("pitch") and np.nanmax(np.abs(log["pitch"])) > 0 else ""
+    note = ""
+    if log.has("pitch") and np.nanmax(np.abs(log["pitch"])) > 0:
+        graded = any(getattr(e, "name", "") == "grade" for e in effects)
+        note = "the logged pitch drives the rollout in time; " + ("gravity acts through the grade effect" if graded else "without the grade effect it adds no gravity (flat-ground base model)")
     return pred, ch, note
 
 

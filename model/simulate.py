@@ -192,6 +192,7 @@ def simulate(
     rate_hz: float = 50.0,
     ground: Ground | None = None,
     duration: float | None = None,
+    pitch_series: tuple[Any, Any] | None = None,
 ) -> SimResult:
     """Run ``program`` in closed loop.
 
@@ -214,6 +215,10 @@ def simulate(
     ground : Ground, optional
         Ground shape (pitch along the path); the hilly ``HILLY`` when the ``grade`` effect
         is on and no ground is given, else flat.
+    pitch_series : (t, pitch) arrays, optional
+        The pitch [rad] as a function of time (e.g. a log's IMU pitch, linearly interpolated),
+        used instead of the ground's pitch along the path. Gravity acts through the ``grade``
+        effect only, as in the one-step prediction.
     """
     if not (dt > 0 and math.isfinite(dt)):
         raise InputError(f"step dt = {dt} must be positive")
@@ -277,9 +282,16 @@ def simulate(
     messages: list[str] = []
     loads = EVEN_LOADS
 
+    pitch_steps = None
+    if pitch_series is not None:
+        tp, pp = (np.asarray(a, float) for a in pitch_series)
+        ok = np.isfinite(tp) & np.isfinite(pp)
+        if not ok.any():
+            raise InputError("pitch_series has no finite samples")
+        pitch_steps = np.interp(t_steps, tp[ok], pp[ok]).tolist()
     for k in range(n_steps + 1):
         t = k * dt
-        pitch = ground.pitch(x, y, h)
+        pitch = ground.pitch(x, y, h) if pitch_steps is None else pitch_steps[k]
         cl, cr = wl_cmd_a[k], wr_cmd_a[k]
         # --- controller (sampled, held over the step)
         e_l, e_r = cl - wl, cr - wr

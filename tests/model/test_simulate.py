@@ -160,3 +160,24 @@ def _pv():
     from skidsteer.model import params as P
 
     return P.vehicle("pioneer3at"), P.terrain("vinyl")
+
+
+def test_a_pitch_series_drives_gravity_through_the_grade_effect(pioneer):
+    # the rollout of a log with an IMU pitch: gravity acts in time, and only with `grade`
+    v, t = pioneer
+    prog = Program("climb", (Segment(6.0, 0.4, math.inf),), accel=1.0)
+    tt = np.array([0.0, 3.0, 6.0])
+    series = (tt, np.array([0.0, 0.1, 0.1]))
+    grade = [library()["grade"]]
+    flat = simulate(v, t, prog)
+    no_effect = simulate(v, t, prog, pitch_series=series)
+    climb = simulate(v, t, prog, effects=grade, pitch_series=series)
+    late = climb.t > 4.5
+    assert np.allclose(no_effect.i_l, flat.i_l)  # flat-ground base model: no gravity
+    assert np.allclose(climb.pitch[late], 0.1)
+    # steady climb: the extra current is r m g sin(pitch)/2 per side over K_T gear eta
+    from skidsteer.model.dynamics import gravity_torques
+    from skidsteer.model.power import current
+
+    extra = float(current(gravity_torques(v, 0.1)[0], v))
+    assert np.mean(climb.i_l[late] - flat.i_l[late]) == pytest.approx(extra, rel=0.02)
