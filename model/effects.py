@@ -110,16 +110,21 @@ def rolling_torque(ctx: StepContext) -> float:
 class Grade(EffectBase):
     name = "grade"
     explain = "the ground is not flat: gravity along the heading from the logged pitch"
-    physics = "dtau = k r m g sin(pitch) / 2 per side (k = 1: the IMU's pitch acts in full)"
-    params = {"grade_k": param(1.0, "1", 0.0, 3.0, "fraction of the logged pitch's gravity that acts")}
+    physics = (
+        "the grade is k times the logged pitch: dtau = r m g sin(k pitch) / 2 per side, and every "
+        "normal load (sliding friction, rolling resistance) times cos(k pitch), as in model.dynamics"
+    )
+    params = {"grade_k": param(1.0, "1", 0.0, 3.0, "scale of the logged pitch (1: the IMU's pitch is the grade)")}
     typical = {"grade_k": 1.0}
 
     def torques(self, ctx: StepContext, values: Mapping[str, float]):
-        v = ctx.vehicle
         # the base model is flat (compare.one_step): this is the only place the pitch acts
-        g, _ = gravity_torques(v, np.asarray(ctx.pitch, float))
-        g = values["grade_k"] * g
+        g, _ = gravity_torques(ctx.vehicle, values["grade_k"] * np.asarray(ctx.pitch, float))
         return g, g
+
+    def loads(self, ctx: StepContext, values: Mapping[str, float]) -> Loads:
+        c = np.cos(values["grade_k"] * np.asarray(ctx.pitch, float))
+        return Loads(*(getattr(EVEN_LOADS, k) * c for k in ("front_left", "rear_left", "front_right", "rear_right")))
 
 
 class Viscous(EffectBase):

@@ -82,7 +82,8 @@ def test_resistance_is_the_quadrature_for_any_load_split():
 
 def test_gravity_is_counted_once(tmp_path):
     """The base model is flat: a logged pitch changes nothing until the grade effect is
-    added, and then exactly the gravity r m g sin(pitch)/2 per side (not twice)."""
+    added, and then exactly the gravity r m g sin(pitch)/2 per side (not twice) and the
+    cos(pitch) reduction of the normal load, as in model.dynamics."""
     from skidsteer.model.effects import library
 
     log = exact_log(tmp_path)
@@ -95,8 +96,10 @@ def test_gravity_is_counted_once(tmp_path):
     grade = library()["grade"]
     g = one_step(plog, V, T, [grade], {"grade_k": 1.0})
     gl, _ = D.gravity_torques(V, plog["pitch"])
-    np.testing.assert_allclose((g.tau_l - flat.tau_l)[m], gl[m], rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose((g.i_r - flat.i_r)[m], gl[m] / V.motor_constant, rtol=1e-9, atol=1e-12)
+    res_l, res_r = resistance(flat.omega_l, flat.omega_r, V, T)
+    cos1 = np.cos(plog["pitch"]) - 1.0
+    np.testing.assert_allclose((g.tau_l - flat.tau_l)[m], (gl + cos1 * res_l)[m], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose((g.i_r - flat.i_r)[m], ((gl + cos1 * res_r) / V.motor_constant)[m], rtol=1e-9, atol=1e-12)
     c = compare_log(plog, V, T, [grade], {"grade_k": 1.0}, rollout=False)
     assert c.to_dict()["ground"].startswith("logged pitch")
     assert compare_log(plog, V, T, rollout=False).to_dict()["ground"].startswith("flat: the logged pitch is not used")
@@ -211,3 +214,32 @@ def test_rollout_runs_and_is_labelled_when_commands_are_logged():
     assert d["rollout"]["kind"] == "rollout" and "channels" in d["rollout"]
     # the fixture was made by the same closed-loop simulator: the rollout reproduces it
     assert c.rollout_channels["omega_l"].fit_pct > 95.0
+
+
+def test_one_step_with_the_grade_effect_is_the_models_inverse_dynamics_on_a_grade():
+    # the grade effect makes the one-step prediction exactly model.dynamics with pitch:
+    # gravity along the heading and every normal load times cos(pitch)
+    from skidsteer.model import params as P
+    from skidsteer.model.dynamics import inverse_dynamics
+    from skidsteer.model.effect_api import StepContext
+    from skidsteer.model.effects import combined_loads, extra_torques, library
+
+    v, t = P.vehicle("pioneer3at"), P.terrain("vinyl")
+    rng = np.random.default_rng(4)
+    wl, wr = rng.uniform(0.5, 8, 50), rng.uniform(0.5, 8, 50)
+    al, ar = rng.normal(size=50), rng.normal(size=50)
+    pitch = rng.uniform(-0.3, 0.3, 50)
+    ctx = StepContext(t=np.arange(50.0), omega_l=wl, omega_r=wr, domega_l=al, domega_r=ar, pitch=pitch, vehicle=v, terrain=t, extra={})
+    grade = [library()["grade"]]
+    vals = {"grade_k": 1.0}
+    loads = combined_loads(grade, ctx, vals)
+    rl, rr = resistance(wl, wr, v, t, loads)
+    from skidsteer.model.dynamics import mass_matrix
+
+    M = mass_matrix(v, t.alpha)
+    gl, gr = extra_torques(grade, ctx, vals)
+    tl = M[0, 0] * al + M[0, 1] * ar + rl + gl
+    tr = M[1, 0] * al + M[1, 1] * ar + rr + gr
+    ref_l, ref_r = inverse_dynamics(wl, wr, al, ar, v, t, pitch=pitch)
+    assert tl == pytest.approx(ref_l, rel=1e-9, abs=1e-12)
+    assert tr == pytest.approx(ref_r, rel=1e-9, abs=1e-12)

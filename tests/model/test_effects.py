@@ -57,7 +57,12 @@ def test_grade_is_gravity_along_the_heading(pioneer):
     gl, gr = D.gravity_torques(v, pitch)
     np.testing.assert_allclose(dl, gl, rtol=1e-12)
     np.testing.assert_allclose(dr, gr, rtol=1e-12)
-    np.testing.assert_allclose(e.torques(ctx, {"grade_k": 0.5})[0], 0.5 * gl, rtol=1e-12)
+    # grade_k scales the logged pitch (the grade is k times it)
+    np.testing.assert_allclose(e.torques(ctx, {"grade_k": 0.5})[0], D.gravity_torques(v, 0.5 * pitch)[0], rtol=1e-12)
+    # and every normal load is reduced by cos(grade), as in model.dynamics
+    ld = e.loads(ctx, {"grade_k": 1.0})
+    for k in ("front_left", "rear_left", "front_right", "rear_right"):
+        np.testing.assert_allclose(getattr(ld, k), 0.25 * np.cos(pitch), rtol=1e-12)
 
 
 def test_viscous_and_rolling_speed_scale_as_stated(pioneer):
