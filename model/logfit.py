@@ -328,10 +328,11 @@ def write_params_file(path: str | Path, result: LogFitResult, *, train_files: Se
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(params_file_text(result, train_files=train_files, held_out_files=held_out_files), encoding="utf-8")
     except OSError as e:
         raise InputError(f"--out {path}: cannot write: {e.strerror}") from None
-    return str(path)
+    from .fileio import write_text_atomic
+
+    return write_text_atomic(path, params_file_text(result, train_files=train_files, held_out_files=held_out_files))
 
 
 def read_params_effects(path: str | Path | None) -> tuple[list[str], dict[str, float]]:

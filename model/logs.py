@@ -631,7 +631,9 @@ def write_log(path: str | Path, columns: Mapping[str, Any], meta: Mapping[str, s
     n = {a.shape[0] for a in arrs}
     if len(n) != 1:
         raise InputError(f"{path}: columns of different lengths {sorted(n)}")
-    with open(path, "w", encoding="utf-8", newline="") as fh:
+    from .fileio import atomic_write
+
+    with atomic_write(path, newline="") as fh:
         for k, v in (meta or {}).items():
             fh.write(f"# {k}: {v}\n")
         w = csv.writer(fh, lineterminator="\n")

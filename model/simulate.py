@@ -640,13 +640,13 @@ def write_log(path: Any, result: SimResult, noise: Noise = Noise(), seed: int = 
         ",".join(LOG_COLUMNS),
     ]
     data = np.column_stack([cols[c] for c in LOG_COLUMNS])
-    try:
-        with open(path, "w", encoding="utf-8") as fh:
-            fh.write("\n".join(lines) + "\n")
-            for row in data:
-                fh.write(",".join(_fmt(v) for v in row) + "\n")
-    except OSError as e:
-        raise InputError(f"{path}: cannot write: {e.strerror}") from None
+    from .fileio import atomic_write
+
+    # Whole or not at all: an interrupted or concurrent run never leaves a partial log.
+    with atomic_write(path) as fh:
+        fh.write("\n".join(lines) + "\n")
+        for row in data:
+            fh.write(",".join(_fmt(v) for v in row) + "\n")
     return cols
 
 

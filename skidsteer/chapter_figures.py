@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from skidsteer.model.chapter import ARC_RADIUS, ARC_SPEED, SWEEP_SPEED
+from skidsteer.model.fileio import atomic_path
 from skidsteer.model.params import Terrain, Vehicle
 from skidsteer.model.steady import steady_state
 
@@ -30,7 +31,8 @@ def make_figures(vehicle: Vehicle, terrain: Terrain, out: Path, r_lower: float |
 
     def save(fig, name: str) -> None:
         p = out / name
-        fig.savefig(p, dpi=110, bbox_inches="tight")
+        with atomic_path(p) as tmp:
+            fig.savefig(tmp, dpi=110, bbox_inches="tight", format="png")
         plt.close(fig)
         files.append(str(p))
 

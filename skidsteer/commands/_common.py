@@ -137,7 +137,12 @@ class Progress:
 
 
 def savefig(fig: Any, path: Path) -> str:
-    fig.savefig(path, dpi=110, bbox_inches="tight")
+    """Save a figure whole or not at all (temporary file beside ``path``, then rename)."""
+    from skidsteer.model.fileio import atomic_path
+
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, bbox_inches="tight", format=path.suffix.lstrip(".") or "png")
     import matplotlib.pyplot as plt
 
     plt.close(fig)

@@ -1,0 +1,81 @@
+"""Files that appear whole or not at all.
+
+Every file a command writes (logs, parameter files, plots, JSON, bags) goes through
+:func:`atomic_write` or :func:`atomic_path`: the bytes go to a temporary file in the same
+folder, which is renamed onto the target only when writing finished. An interrupted, failed
+or concurrent run therefore never leaves a partial file at the output path (``os.replace`` is
+atomic on POSIX and Windows within one file system).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from pathlib import Path
+from typing import IO, Iterator
+
+from .errors import InputError
+
+
+def _tmp_in(target: Path) -> Path:
+    fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=str(target.parent))
+    os.close(fd)
+    return Path(name)
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; rename it onto ``path`` if the block succeeds.
+
+    For writers that want a file name (matplotlib's ``savefig``, rosbags writers, sqlite).
+    On any exception (including ``KeyboardInterrupt``) the temporary file is removed and the
+    target is left as it was. An ``OSError`` (read-only folder, full disk) becomes an
+    :class:`InputError` naming the path.
+    """
+    target = Path(path)
+    try:
+        tmp = _tmp_in(target)
+    except OSError as e:
+        raise InputError(f"{target}: cannot write here: {e.strerror or e}") from None
+    try:
+        yield tmp
+        os.replace(tmp, target)
+    except OSError as e:
+        _remove(tmp)
+        raise InputError(f"{target}: cannot write: {e.strerror or e}") from None
+    except BaseException:
+        _remove(tmp)
+        raise
+
+
+@contextlib.contextmanager
+def atomic_write(path: str | Path, mode: str = "w", *, encoding: str | None = "utf-8", newline: str | None = None) -> Iterator[IO]:
+    """Open a temporary file beside ``path`` for writing; rename it onto ``path`` on success.
+
+    ``mode`` is ``"w"`` (text, ``encoding``) or ``"wb"``. The data is flushed and synced
+    before the rename so that a crash right after cannot leave an empty file in its place.
+    """
+    if mode not in ("w", "wb"):
+        raise ValueError(f"atomic_write: mode must be 'w' or 'wb', not {mode!r}")
+    with atomic_path(path) as tmp:
+        kw = {} if "b" in mode else {"encoding": encoding, "newline": newline}
+        with open(tmp, mode, **kw) as fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+
+
+def write_text_atomic(path: str | Path, text: str) -> str:
+    """Write ``text`` to ``path`` whole or not at all; return the path as a string."""
+    with atomic_write(path) as fh:
+        fh.write(text)
+    return str(path)
+
+
+def _remove(p: Path) -> None:
+    with contextlib.suppress(OSError):
+        os.unlink(p)
+
+
+__all__ = ["atomic_path", "atomic_write", "write_text_atomic"]
