@@ -153,3 +153,36 @@ def use_agg() -> None:
     import matplotlib
 
     matplotlib.use("Agg")
+
+
+def add_mapping_argument(p: argparse.ArgumentParser) -> None:
+    """``--mapping NAME|FILE``: how a ROS bag / MCAP file given as a log maps to the log's columns."""
+    from skidsteer.model.bags import is_bag  # noqa: F401 - fail early if rosbags support is missing
+
+    p.add_argument("--mapping", default=None, metavar="NAME|FILE",
+                   help=f"topic mapping for logs given as ROS bags (.bag, .mcap, ROS 2 bag folder): embedded {', '.join(P.available('mappings'))} or a TOML file")
+
+
+def mapping_for(args: argparse.Namespace, path: str | Path) -> str:
+    m = getattr(args, "mapping", None)
+    if not m:
+        raise InputError(f"{path}: a ROS bag needs --mapping NAME|FILE (embedded: {', '.join(P.available('mappings'))})")
+    return m
+
+
+def bag_meta(args: argparse.Namespace, path: str | Path) -> dict[str, str] | None:
+    """The log metadata a bag gets from its mapping (vehicle, terrain, current), or None
+    when ``path`` is not a bag (a CSV log)."""
+    from skidsteer.model.bags import is_bag, mapping_meta
+
+    return mapping_meta(mapping_for(args, path)) if is_bag(path) else None
+
+
+def read_log_for(args: argparse.Namespace, path: str | Path, vehicle: Any = None) -> Any:
+    """A measurement log from a CSV file, or from a ROS bag through ``--mapping``."""
+    from skidsteer.model.bags import is_bag, read_bag
+    from skidsteer.model.logs import read_log
+
+    if is_bag(path):
+        return read_bag(path, mapping_for(args, path), vehicle=vehicle)
+    return read_log(path, vehicle=vehicle)

@@ -28,6 +28,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--friction", choices=("exponential", "coulomb"), default="exponential")
     C.add_model_arguments(p)
     C.add_output_arguments(p)
+    C.add_mapping_argument(p)
 
 
 def _fmt_violation(v: Mapping[str, Any], time_axis: bool) -> str:
@@ -193,7 +194,9 @@ def _from_log(path: FsPath, args: argparse.Namespace, vehicle: P.Vehicle, terrai
     except ImportError:  # pragma: no cover - the reader ships with the model
         read_log = None
     if read_log is not None:
-        log = read_log(path, vehicle=vehicle)
+        log = C.read_log_for(args, path, vehicle)
+        if not log.has("cmd_v"):
+            raise InputError(f"{path}: no commands (cmd_v) in this log to check")
         t = np.asarray(log["t"], float)
         v = np.asarray(log.data.get("cmd_v"), float)
         rc = np.asarray(log.data.get("cmd_radius"), float)
@@ -250,7 +253,11 @@ def run(args: argparse.Namespace) -> int:
     if not path.exists():
         raise InputError(f"{path}: no such file")
     plots = []
-    if path.suffix.lower() == ".json" or path.read_text(encoding="utf-8", errors="replace").lstrip()[:1] == "{":
+    from skidsteer.model.bags import is_bag
+
+    if is_bag(path):
+        res = _from_log(path, args, vehicle, terrain)
+    elif path.suffix.lower() == ".json" or path.read_text(encoding="utf-8", errors="replace").lstrip()[:1] == "{":
         data = load_json(path)
         if not isinstance(data, Mapping):
             raise InputError(f"{path}: expected a JSON object")

@@ -21,7 +21,7 @@ from skidsteer.model.logfit import effects_from_names, read_params_effects
 from skidsteer.model.logs import MeasurementLog, read_log
 from skidsteer.model.signals import DerivativeFilter
 
-from ._common import Progress, emit, finite_arg, out_dir, savefig, use_agg
+from ._common import Progress, add_mapping_argument, bag_meta, emit, finite_arg, out_dir, read_log_for, savefig, use_agg
 
 NAME = "compare"
 HELP = "compare the model with measurement logs: one-step and rollout fit %, RMSE, bias, charge error"
@@ -37,6 +37,7 @@ def add_log_model_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--effects-from", action="append", default=[], metavar="FILE.py", help="Python file defining more effects")
     p.add_argument("--filter-window", default="0.1", help="derivative filter window [s] (at least 5 samples are used; default 0.1)")
     p.add_argument("--v-still", default=str(V_STILL), help=f"standstill threshold on the wheel surface speed [m/s] (default {V_STILL})")
+    add_mapping_argument(p)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -97,9 +98,9 @@ def filter_from(args: argparse.Namespace) -> tuple[DerivativeFilter, float]:
 
 def read_with_models(args: argparse.Namespace, path: str) -> tuple[MeasurementLog, P.Vehicle, P.Terrain]:
     # metadata first (cheap), so the rpm check can use the vehicle's top wheel speed
-    pre = read_log_meta(path)
+    pre = bag_meta(args, path) or read_log_meta(path)
     v, t = models_for(args, pre, path)
-    return read_log(path, vehicle=v), v, t
+    return read_log_for(args, path, v), v, t
 
 
 def read_log_meta(path: str) -> dict[str, str]:

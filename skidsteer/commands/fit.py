@@ -16,7 +16,7 @@ from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
 from skidsteer.model.logfit import DEFAULT_FREE, LogFitResult, fit_logs, split_holdout, write_params_file
 
-from ._common import Progress, emit, out_dir, use_agg
+from ._common import Progress, bag_meta, emit, out_dir, read_log_for, use_agg
 from .compare import _fmt, add_log_model_arguments, effects_and_values, filter_from, models_for, plot_comparison, read_log_meta
 from skidsteer.model.logs import read_log
 
@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--free: no parameter named")
     effects, vals = effects_and_values(args)
     # one vehicle and one terrain for all logs
-    metas = [read_log_meta(p) for p in args.logs]
+    metas = [bag_meta(args, p) or read_log_meta(p) for p in args.logs]
     if not args.terrain:
         names = sorted({m.get("terrain", "") for m in metas} - {""})
         if len(names) > 1:
@@ -54,7 +54,7 @@ def run(args: argparse.Namespace) -> int:
         if len(names) > 1:
             raise InputError(f"the logs are of different vehicles ({', '.join(names)}): fit one vehicle at a time, or pass --vehicle")
     vehicle, terrain = models_for(args, metas[0], args.logs[0])
-    logs = [read_log(p, vehicle=vehicle) for p in args.logs]
+    logs = [read_log_for(args, p, vehicle) for p in args.logs]
     train, held = split_holdout(logs, args.holdout)
     prog = Progress("fit", args.max_nfev * (1 + len(free)))
     res = fit_logs(train, vehicle, terrain, free, effects, vals, held_out=held, filt=filt, v_still=v_still, max_nfev=args.max_nfev, progress=prog)

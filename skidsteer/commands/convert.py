@@ -1,0 +1,42 @@
+"""`skidsteer convert`: a ROS bag (ROS 1 .bag, ROS 2 bag folder in sqlite3 or MCAP storage, or
+an .mcap file) written as the project's measurement log, through a topic mapping."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from skidsteer.model.bags import convert_bag
+
+from ._common import add_mapping_argument, emit, mapping_for
+
+NAME = "convert"
+HELP = "write a ROS bag / MCAP file as a measurement log (CSV) through a topic mapping"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("bag", metavar="BAG", help="ROS 1 .bag, .mcap file, or ROS 2 bag folder (with metadata.yaml)")
+    add_mapping_argument(p)
+    p.add_argument("--out", required=True, metavar="LOG.csv", help="the measurement log to write (whole or not at all)")
+    p.add_argument("--json", action="store_true", help="print one JSON object for machines instead of text")
+
+
+def _progress(n: int) -> None:
+    if sys.stderr.isatty():
+        sys.stderr.write(f"\rconvert: {n} messages read   ")
+        sys.stderr.flush()
+
+
+def run(args: argparse.Namespace) -> int:
+    rep = convert_bag(args.bag, mapping_for(args, args.bag), args.out, progress=_progress)
+    if sys.stderr.isatty():
+        sys.stderr.write("\n")
+
+    def text() -> str:
+        lines = [f"{rep['bag']} -> {rep['out']}: {rep['rows']} rows, columns {', '.join(rep['columns'])} (mapping {rep['mapping']})"]
+        lines += [f"  {k}: {v}" for k, v in rep["meta"].items()]
+        lines += [f"  repair: {r['rule']}/{r['column']}: {r['detail']}" for r in rep["repairs"]]
+        return "\n".join(lines)
+
+    emit(args, rep, text)
+    return 0
