@@ -472,6 +472,9 @@ def bag_columns(bag: str | Path, mapping: TopicMapping | str | Path, progress: A
         if col not in series:
             continue
         ch = m.channels[col]
+        if not series[col].stamps:
+            repairs.append(Repair("missing-topic", col, 0, "noted", f"topic {ch.topic} has no messages: column {col} not logged"))
+            continue
         st, v = _clean(col, ch, series[col], repairs)
         vals, holes = _onto(t, (st - t0) / 1e9, v, ch)
         if holes:

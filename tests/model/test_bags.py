@@ -66,7 +66,7 @@ def write_husky_bag(log, path: Path, kind: str, *, order=None, skip=(), joint_na
         wl, wr = float(log["omega_l"][k]), float(log["omega_r"][k])
         msgs.append((ns, "/joint_states", T["sensor_msgs/msg/JointState"](header=hdr(ns), name=names, position=np.zeros(4),
                                                                          velocity=np.array([wl, wr, wl, wr]), effort=np.zeros(4))))
-        g = (lambda c: float(log[c][k]) if c in log.data else 0.0)
+        g = (lambda c: float(log[c][k]) if c in log.data else math.nan)  # not logged: NaN
         st_ns = stamps[k] if status_times is None else status_times[k]
         msgs.append((st_ns, "/status", T["husky_msgs/msg/HuskyStatus"](
             header=hdr(st_ns), uptime=k, ros_control_loop_freq=10.0, mcu_and_user_port_current=0.5,
@@ -229,3 +229,82 @@ def test_bad_mapping_lines(tmp_path):
         mapping_from_dict({"channels": {"omega_l": {"topic": "/a", "type": "std_msgs/msg/Float64", "field": "data", "unit": "rad/s"}}})
     with pytest.raises(InputError, match="unit 'furlong'"):
         mapping_from_dict({"channels": {"omega_l": {"topic": "/a", "type": "x/y", "field": "data", "unit": "furlong"}}})
+
+
+# --------------------------------------------------------------------------- commands
+
+
+def test_cli_compare_diagnose_convert_check_on_a_bag(simulated_log, sim_mapping, pioneer, tmp_path, capsys):
+    """Every measurement command takes the bag where it takes the CSV, with the same answer;
+    diagnose on the bag finds the effect hidden in the simulated plant."""
+    import json
+
+    from skidsteer.cli import main
+
+    path, _, _ = simulated_log("viscous")
+    csv = read_log(path, vehicle=pioneer[0])
+    bag = write_husky_bag(csv, tmp_path / "run_mcap", "mcap")
+
+    def run(*argv):
+        rc = main(list(argv))
+        out = capsys.readouterr()
+        return rc, out.out, out.err
+
+    rc, out_csv, _ = run("compare", str(path), "--json")
+    rc2, out_bag, _ = run("compare", str(bag), "--mapping", str(sim_mapping), "--json")
+    assert rc == rc2 == 0
+    a, b = json.loads(out_csv)["logs"][0], json.loads(out_bag)["logs"][0]
+    assert set(a["channels"]) == set(b["channels"]) >= {"i_l", "i_r", "u_l", "u_r"}
+    for part in ("channels",):
+        for k, m in a[part].items():
+            for q in ("fit_pct", "rmse", "bias"):
+                assert b[part][k][q] == pytest.approx(m[q], abs=1e-9), (k, q)
+    for k, m in a["rollout"]["channels"].items():
+        assert b["rollout"]["channels"][k]["rmse"] == pytest.approx(m["rmse"], abs=1e-9), k
+    assert b["charge_error_pct"] == pytest.approx(a["charge_error_pct"], abs=1e-9)
+
+    rc, out, _ = run("diagnose", str(bag), "--mapping", str(sim_mapping), "--json")
+    rep = json.loads(out)
+    assert rc == 0 and rep["ranking"][0]["effect"] == "viscous" and rep["added"] == ["viscous"]
+
+    conv = tmp_path / "conv.csv"
+    rc, out, _ = run("convert", str(bag), "--mapping", str(sim_mapping), "--out", str(conv))
+    assert rc == 0 and conv.exists() and "time_offset_s" in out
+    head = conv.read_text().splitlines()[:6]
+    assert "# vehicle: pioneer3at" in head and "# current: signed" in head
+
+    rc, out, _ = run("check", str(bag), "--mapping", str(sim_mapping), "--json")
+    assert rc in (0, 1) and "feasible" in json.loads(out)
+
+    # a bag without --mapping, and a wrong joint name: one line, exit 2
+    rc, out, err = run("compare", str(bag))
+    assert rc == 2 and "--mapping" in err and err.count("\n") == 1
+    bad = write_husky_bag(csv, tmp_path / "bad.bag", "ros1", joint_names=["a", "b", "c", "d"])
+    rc, out, err = run("compare", str(bad), "--mapping", "husky-a200")
+    assert rc == 2 and "front_left_wheel" in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+BOREAL = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "borealtc" / "asphalt" / "run_00.csv"
+
+
+@pytest.mark.skipif(not BOREAL.exists(), reason="shared BorealTC data not present")
+def test_borealtc_run_as_a_husky_bag(tmp_path):
+    """A real Husky run (BorealTC) turned into /joint_states and /status at its logged times
+    and read with the embedded husky-a200 mapping compares within 1 % of the CSV."""
+    from skidsteer.model import params as P
+    from skidsteer.model.compare import compare_log
+
+    v, t = P.vehicle("husky-a200"), P.terrain("asphalt")
+    csv = read_log(BOREAL, vehicle=v)
+    bag = write_husky_bag(csv, tmp_path / "husky_sqlite", "sqlite3", skip=("/imu/data", "/husky_velocity_controller/cmd_vel", "/odometry/filtered"))
+    log = read_bag(bag, "husky-a200", vehicle=v)
+    assert log.current_magnitude and log.meta["vehicle"] == "husky-a200"
+    missing = {r.column for r in log.repairs if r.rule == "missing-topic"}
+    assert {"pitch,roll", "x,y,heading", "cmd_v,cmd_radius"} <= missing, log.repairs
+    assert not log.has("u_l") and len(log) == len(csv)
+    a = compare_log(csv, v, t, [], {})
+    b = compare_log(log, v, t, [], {})
+    for k, m in a.channels.items():
+        assert abs(b.channels[k].rmse - m.rmse) <= 0.01 * abs(m.rmse), k
+        assert abs(b.channels[k].fit_pct - m.fit_pct) <= 1.0, k
+    assert abs(b.charge_error_pct - a.charge_error_pct) <= 1.0
