@@ -358,6 +358,7 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
     magnitude = mag_word == "magnitude"
 
     repairs: list[Repair] = []
+    data["t"] = _time_in_seconds(where, cols["t"], data["t"], meta, repairs)
     t_all = data["t"]
     keep = np.ones(n_file, bool)
 
@@ -473,6 +474,59 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
         path=str(path), meta=meta, data=data, text=labels, current_magnitude=magnitude,
         repairs=tuple(repairs), segments=segments, lines=kept_lines, n_rows_file=n_file, columns=tuple(header),
     )
+
+
+_TIME_UNITS = (("s", 1), ("ms", 1_000), ("us", 1_000_000), ("ns", 1_000_000_000))
+
+
+def _time_in_seconds(where: str, cells: Sequence[str], t: np.ndarray, meta: dict[str, str], repairs: list) -> np.ndarray:
+    """Column ``t`` in seconds from 0: a time in ms, us or ns (ROS stamps such as
+    1700000000020000000) is told by its magnitude and step and converted; an epoch time
+    (1973-2286) is shifted to start at 0 with the offset kept as ``meta['time_offset_s']``.
+    Exact decimal arithmetic on the cells: a nanosecond epoch does not fit a float64.
+    Refuses, in one line, a time that is plausible in none of these units."""
+    from decimal import Decimal, InvalidOperation
+
+    ok = np.isfinite(t)
+    if ok.sum() < 2:
+        return t
+    tv = t[ok]
+    d = np.diff(tv)
+    step = float(np.median(d[d > 0])) if np.any(d > 0) else 0.0
+
+    def plausible(div: int) -> tuple[bool, bool]:
+        first, top, dt = tv[0] / div, float(np.max(np.abs(tv))) / div, step / div
+        epoch = 1e8 <= first <= 1e10
+        return (epoch or top < 1e7) and 1e-5 <= dt < 5.0, epoch  # a wheel log samples faster than 0.2 Hz
+
+    for unit, div in _TIME_UNITS:
+        good, epoch = plausible(div)
+        if good:
+            break
+    else:
+        j = int(np.flatnonzero(ok)[0])
+        raise InputError(
+            f"{where}: column 't' starts at {cells[j].strip()} with a median step of {step:g}: not a time in s, ms, us or ns "
+            "(expected seconds from the start, or epoch stamps, with a step of 10 us to 5 s)"
+        )
+    if div == 1 and not epoch:
+        return t
+    j0 = int(np.flatnonzero(ok)[0])
+    try:
+        origin = Decimal(cells[j0].strip()) if epoch else Decimal(0)
+        out = np.array([float((Decimal(c.strip()) - origin) / div) if k else math.nan for c, k in zip(cells, ok)])
+    except InvalidOperation:  # pragma: no cover - the cells parsed as numbers already
+        out = (t - (tv[0] if epoch else 0.0)) / div
+    what = []
+    if div != 1:
+        do = np.diff(out[ok])
+        dts = float(np.median(do[do > 0]))
+        what.append(f"column 't' is in {unit} (median step {dts * div:.6g} {unit} = {dts:.6g} s): divided by {div}")
+    if epoch:
+        meta["time_offset_s"] = f"{origin / div:.9f}"
+        what.append(f"epoch time shifted to start at 0 (offset {meta['time_offset_s']} s kept in the metadata as time_offset_s)")
+    repairs.append(Repair("time-unit", "t", int(ok.sum()), "converted", "; ".join(what), ((float(out[ok][0]), float(out[ok][-1])),)))
+    return out
 
 
 def _fill_nan_time(t: np.ndarray) -> np.ndarray:
