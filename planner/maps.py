@@ -375,6 +375,11 @@ def load_map(name_or_path: str | Path = DEFAULT_MAP) -> TerrainMap:
 
 def map_from_dict(data: Mapping[str, Any], path: Path | str = "<map>") -> TerrainMap:
     path = Path(path)
+    from .worldmap import WORLD_KEYS, relative_to_map, with_world  # ROS occupancy maps and rasters
+
+    data = relative_to_map(data, path)
+    if WORLD_KEYS & set(data) or isinstance(data.get("elevation"), str):
+        return with_world(data, path, map_from_dict)
     unknown = set(data) - _KNOWN
     if unknown:
         raise InputError(f"{path}: unknown field(s) {', '.join(sorted(unknown))}; known: {', '.join(sorted(_KNOWN))}")

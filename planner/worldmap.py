@@ -1,0 +1,485 @@
+"""Maps from the robot's world: ROS ``map_server`` occupancy grids, elevation rasters
+(GeoTIFF or any raster GDAL reads, through ``rasterio``) and terrain-class rasters, as
+parts of a map TOML (``planner/maps.py``)::
+
+    occupancy = "site.yaml"          # map_server YAML + PGM/PNG; unknown cells are no-go
+    elevation = "dem.tif"            # heights [m]; slopes -> pitch as elevation.grid does
+    terrain_raster = "classes.tif"   # integer classes ...
+    [terrain_legend]                 # ... named: class code = terrain name
+    1 = "asphalt"
+    2 = "grass"
+
+Relative paths (these and ``vehicle = "..."``) resolve from the map file's folder.
+``bounds_m`` may be left out: the occupancy grid's extent (else the elevation raster's)
+is used. A raster larger than the planning area is read by window (``rasterio.windows``):
+only the cells under ``bounds_m`` (plus one cell) are read.
+
+Occupancy (ROS map_server, trinary mode): a pixel's occupancy probability is
+``p = (255 - value) / 255`` (``value / 255`` with ``negate: 1``); ``p > occupied_thresh``
+is occupied, ``p < free_thresh`` free, anything between unknown. Occupied and unknown cells
+are one no-go :class:`GridShape` whose signed distance is that of the union of its cells.
+The image's first row is the top (largest y); ``origin: [x, y, yaw]`` is the pose of its
+lower-left corner in the map frame.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import warnings
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any, Callable, Iterator, Mapping
+
+import numpy as np
+
+from skidsteer.model.errors import InputError
+
+WORLD_KEYS = frozenset({"occupancy", "terrain_raster", "terrain_legend"})
+
+
+# ---------------------------------------------------------------------------------------
+# a raster as a shape
+
+
+@dataclass(frozen=True, eq=False)
+class GridShape:
+    """Cells of a raster as a shape: the union of the cells where ``inside`` is True.
+
+    Attributes
+    ----------
+    x0, y0 : float
+        Map-frame position [m] of the grid's lower-left corner.
+    res_m : float
+        Cell size [m].
+    yaw : float
+        Rotation [rad] of the grid about (x0, y0), CCW.
+    inside : ndarray (ny, nx) of bool
+        Row 0 is the bottom row (smallest y in the grid frame).
+    sdf : ndarray (ny, nx)
+        Signed distance [m] from each cell centre to the union's boundary (negative inside).
+    beyond_inside : bool
+        Whether points beyond the grid count as inside (unknown space is no-go).
+    label : str
+    """
+
+    x0: float
+    y0: float
+    res_m: float
+    yaw: float
+    inside: np.ndarray
+    sdf: np.ndarray
+    beyond_inside: bool = True
+    label: str = ""
+    kind: str = "grid"
+
+    def _uv(self, x: Any, y: Any) -> tuple[np.ndarray, np.ndarray]:
+        dx, dy = np.asarray(x, float) - self.x0, np.asarray(y, float) - self.y0
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return (c * dx + s * dy) / self.res_m, (-s * dx + c * dy) / self.res_m  # in cells
+
+    def signed_distance(self, x: Any, y: Any) -> np.ndarray:
+        """Signed distance [m], bilinear between cell centres (exact at the centres)."""
+        u, v = self._uv(x, y)
+        ny, nx = self.sdf.shape
+        fu, fv = u - 0.5, v - 0.5
+        i = np.clip(np.floor(fu).astype(np.intp), 0, max(nx - 2, 0))
+        j = np.clip(np.floor(fv).astype(np.intp), 0, max(ny - 2, 0))
+        a = np.clip(fu - i, 0.0, 1.0)
+        b = np.clip(fv - j, 0.0, 1.0)
+        i1, j1 = np.minimum(i + 1, nx - 1), np.minimum(j + 1, ny - 1)
+        d = (self.sdf[j, i] * (1 - a) * (1 - b) + self.sdf[j, i1] * a * (1 - b)
+             + self.sdf[j1, i] * (1 - a) * b + self.sdf[j1, i1] * a * b)
+        beyond = (u < 0) | (v < 0) | (u > nx) | (v > ny)
+        if self.beyond_inside:  # outside the grid is unknown: as deep inside as it is out
+            d = np.where(beyond, -np.maximum(np.maximum(-u, u - nx), np.maximum(-v, v - ny)) * self.res_m, d)
+        return d
+
+    def contains(self, x: Any, y: Any) -> np.ndarray:
+        """True in the cells of the union (nearest cell)."""
+        u, v = self._uv(x, y)
+        ny, nx = self.inside.shape
+        i, j = np.floor(u).astype(np.intp), np.floor(v).astype(np.intp)
+        ok = (i >= 0) & (i < nx) & (j >= 0) & (j < ny)
+        hit = self.inside[np.clip(j, 0, ny - 1), np.clip(i, 0, nx - 1)]
+        return np.where(ok, hit, self.beyond_inside)
+
+    def outline(self) -> np.ndarray:
+        """Not drawn as one polygon (plots show the map's free space instead)."""
+        return np.zeros((0, 2))
+
+    def to_dict(self) -> dict[str, Any]:
+        ny, nx = self.inside.shape
+        return {"kind": "grid", "label": self.label, "cells": [nx, ny], "resolution_m": self.res_m,
+                "origin_m": [self.x0, self.y0], "yaw_rad": self.yaw, "cells_inside": int(self.inside.sum())}
+
+
+def grid_shape(inside: np.ndarray, x0: float, y0: float, res_m: float, yaw: float = 0.0, *, beyond_inside: bool = True, label: str = "") -> GridShape:
+    """A :class:`GridShape` with the exact distance from every cell centre to the nearest
+    cell of the other kind (a box distance, via the Euclidean distance transform)."""
+    from scipy.ndimage import distance_transform_edt
+
+    inside = np.ascontiguousarray(inside, bool)
+    sdf = np.empty(inside.shape)
+    for want, sign in ((True, 1.0), (False, -1.0)):
+        region = ~inside if want else inside  # cells whose distance to the other kind we need
+        if not region.any():
+            continue
+        other = ~region
+        if not other.any():
+            sdf[region] = sign * 1e6
+            continue
+        _, (jj, ii) = distance_transform_edt(region, return_indices=True)
+        J, I = np.nonzero(region)
+        di = np.maximum(np.abs(ii[J, I] - I) - 0.5, 0.0)
+        dj = np.maximum(np.abs(jj[J, I] - J) - 0.5, 0.0)
+        sdf[J, I] = sign * np.hypot(di, dj) * res_m
+    return GridShape(float(x0), float(y0), float(res_m), float(yaw), inside, sdf, beyond_inside, label)
+
+
+# ---------------------------------------------------------------------------------------
+# files
+
+
+def _rel(base: Path, value: str) -> Path:
+    p = Path(value).expanduser()
+    return p if p.is_absolute() else (base.parent / p)
+
+
+def relative_to_map(data: Mapping[str, Any], path: Path) -> dict[str, Any]:
+    """``vehicle = "file.toml"`` and the raster paths, resolved from the map file's folder."""
+    out = dict(data)
+    v = out.get("vehicle")
+    if isinstance(v, str) and (v.endswith(".toml") or "/" in v) and str(path) != "<map>":
+        out["vehicle"] = str(_rel(path, v))
+    for k in ("occupancy", "terrain_raster") + (("elevation",) if isinstance(out.get("elevation"), str) else ()):
+        if isinstance(out.get(k), str) and str(path) != "<map>":
+            out[k] = str(_rel(path, out[k]))
+    return out
+
+
+def _yaml(path: Path) -> dict[str, Any]:
+    from ruamel.yaml import YAML, YAMLError
+
+    try:
+        d = YAML(typ="safe", pure=True).load(path.read_text(encoding="utf-8"))
+    except OSError as e:
+        raise InputError(f"{path}: cannot read: {e.strerror}") from None
+    except YAMLError as e:
+        raise InputError(f"{path}: not valid YAML: {str(e).splitlines()[0]}") from None
+    if not isinstance(d, dict):
+        raise InputError(f"{path}: expected a map_server YAML mapping (image, resolution, origin, ...)")
+    return d
+
+
+def _num(where: str, d: Mapping[str, Any], key: str, default: float | None = None) -> float:
+    v = d.get(key, default)
+    if v is None:
+        raise InputError(f"{where}: missing {key!r}")
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise InputError(f"{where}: {key} must be a finite number, got {v!r}")
+    return float(v)
+
+
+@contextlib.contextmanager
+def _quiet() -> Iterator[None]:
+    """No NotGeoreferencedWarning for a plain PGM/PNG: map_server images carry no CRS."""
+    from rasterio.errors import NotGeoreferencedWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NotGeoreferencedWarning)
+        yield
+
+
+def _open_raster(path: Path) -> Any:
+    import rasterio
+
+    try:
+        return rasterio.open(path)
+    except rasterio.errors.RasterioIOError as e:
+        raise InputError(f"{path}: cannot read as a raster: {str(e).splitlines()[0]}") from None
+
+
+def _window(ds_w: int, ds_h: int, col0: float, row0: float, col1: float, row1: float) -> tuple[int, int, int, int]:
+    """Integer window (col, row, width, height) covering the fractional one plus one cell."""
+    c0 = max(int(math.floor(min(col0, col1))) - 1, 0)
+    r0 = max(int(math.floor(min(row0, row1))) - 1, 0)
+    c1 = min(int(math.ceil(max(col0, col1))) + 1, ds_w)
+    r1 = min(int(math.ceil(max(row0, row1))) + 1, ds_h)
+    if c1 <= c0 or r1 <= r0:
+        return 0, 0, 0, 0
+    return c0, r0, c1 - c0, r1 - r0
+
+
+@dataclass(frozen=True)
+class RasterWindow:
+    """Cells read from a north-up raster: ``values[j, i]`` at centre
+    ``(x0 + (i + 0.5) res, y0 + (j + 0.5) res)``, row 0 the southernmost."""
+
+    values: np.ndarray
+    x0: float
+    y0: float
+    res_m: float
+    nodata: np.ndarray  # (ny, nx) bool
+    shape_full: tuple[int, int]  # (rows, cols) of the whole raster
+
+
+def read_raster_window(path: Path, bounds: tuple[float, float, float, float] | None) -> RasterWindow:
+    """Band 1 of a north-up raster with square cells, only the window under ``bounds``.
+
+    Raises
+    ------
+    InputError
+        Rotated or sheared rasters, non-square cells, geographic (degree) coordinates,
+        or no overlap with ``bounds``.
+    """
+    from rasterio.windows import Window
+
+    with _quiet(), _open_raster(path) as ds:
+        T = ds.transform
+        if T.b != 0 or T.d != 0 or T.a <= 0 or T.e >= 0:
+            raise InputError(f"{path}: only north-up rasters are read (the transform {tuple(T)[:6]} is rotated or flipped)")
+        if not math.isclose(T.a, -T.e, rel_tol=1e-9):
+            raise InputError(f"{path}: cells are {T.a:g} x {-T.e:g} m; square cells are needed (resample the raster)")
+        if ds.crs is not None and ds.crs.is_geographic:
+            raise InputError(f"{path}: coordinates are in degrees ({ds.crs}); reproject it to a metric CRS")
+        res = float(T.a)
+        if bounds is None:
+            win = (0, 0, ds.width, ds.height)
+        else:
+            x0, y0, x1, y1 = bounds
+            win = _window(ds.width, ds.height, (x0 - T.c) / res, (T.f - y1) / res, (x1 - T.c) / res, (T.f - y0) / res)
+            if win[2] == 0:
+                raise InputError(f"{path}: the raster (x {T.c:g}..{T.c + res * ds.width:g}, y {T.f - res * ds.height:g}..{T.f:g} m) does not cover bounds_m {list(bounds)}")
+        c, r, w, h = win
+        a = ds.read(1, window=Window(c, r, w, h), masked=True)
+        vals = np.asarray(a.filled(0) if np.ma.isMaskedArray(a) else a)[::-1]
+        nod = np.asarray(np.ma.getmaskarray(a))[::-1]
+        x0w = T.c + c * res
+        y0w = T.f - (r + h) * res
+        return RasterWindow(np.ascontiguousarray(vals), x0w, y0w, res, np.ascontiguousarray(nod), (ds.height, ds.width))
+
+
+def read_occupancy(yaml_path: Path, bounds: tuple[float, float, float, float] | None) -> tuple[GridShape, tuple[float, float, float, float]]:
+    """A map_server occupancy map as a no-go :class:`GridShape` (occupied and unknown
+    cells), and its axis-aligned extent [m]."""
+    d = _yaml(yaml_path)
+    where = str(yaml_path)
+    img = d.get("image")
+    if not isinstance(img, str):
+        raise InputError(f"{where}: missing 'image' (the PGM/PNG file)")
+    res = _num(where, d, "resolution")
+    if res <= 0:
+        raise InputError(f"{where}: resolution must be > 0 m per cell, got {res}")
+    origin = d.get("origin", [0.0, 0.0, 0.0])
+    if not isinstance(origin, list) or len(origin) not in (2, 3) or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in origin):
+        raise InputError(f"{where}: origin must be [x, y, yaw] in m and rad, got {origin!r}")
+    ox, oy = float(origin[0]), float(origin[1])
+    yaw = float(origin[2]) if len(origin) == 3 else 0.0
+    occ = _num(where, d, "occupied_thresh", 0.65)
+    free = _num(where, d, "free_thresh", 0.196)
+    if not 0 <= free <= occ <= 1:
+        raise InputError(f"{where}: need 0 <= free_thresh ({free}) <= occupied_thresh ({occ}) <= 1")
+    negate = d.get("negate", 0)
+    if negate not in (0, 1, True, False):
+        raise InputError(f"{where}: negate must be 0 or 1, got {negate!r}")
+    mode = d.get("mode", "trinary")
+    if mode not in ("trinary", "scale"):
+        raise InputError(f"{where}: mode {mode!r} is not supported (trinary or scale)")
+    image = _rel(yaml_path, img)
+    if not image.exists():
+        raise InputError(f"{where}: image {img!r}: no such file ({image})")
+    px, full_h, full_w, c0, r_top = _read_image(image, yaml_path, bounds, ox, oy, yaw, res)
+    p = px / 255.0 if negate else (255.0 - px) / 255.0
+    blocked = ~(p < free)  # occupied and unknown: no-go (robots do not drive into the unknown)
+    h = px.shape[0]
+    # image row 0 is the top; the grid's row 0 the bottom. The window's lower-left corner:
+    c, s = math.cos(yaw), math.sin(yaw)
+    u0, v0 = c0 * res, (full_h - (r_top + h)) * res
+    gx0, gy0 = ox + c * u0 - s * v0, oy + s * u0 + c * v0
+    shape = grid_shape(blocked[::-1], gx0, gy0, res, yaw, beyond_inside=True, label=f"{yaml_path.name}: occupied or unknown")
+    corners = np.array([[0, 0], [full_w, 0], [0, full_h], [full_w, full_h]], float) * res
+    xs = ox + c * corners[:, 0] - s * corners[:, 1]
+    ys = oy + s * corners[:, 0] + c * corners[:, 1]
+    return shape, (float(xs.min()), float(ys.min()), float(xs.max()), float(ys.max()))
+
+
+def _read_image(image: Path, where: Path, bounds, ox: float, oy: float, yaw: float, res: float):
+    """Grey pixel values (0-255) of the window under ``bounds``: rasterio (windowed) for
+    formats GDAL reads, else Pillow (whole image)."""
+    win = None
+    try:
+        import rasterio
+        from rasterio.windows import Window
+
+        with _quiet(), rasterio.open(image) as ds:
+            full_h, full_w = ds.height, ds.width
+            win = (0, 0, full_w, full_h)
+            if bounds is not None:
+                win = _window(full_w, full_h, *_image_cols_rows(bounds, ox, oy, yaw, res, full_h))
+                if win[2] == 0:
+                    raise InputError(f"{where}: the occupancy image does not cover bounds_m {list(bounds)}")
+            c, r, w, h = win
+            arr = ds.read(window=Window(c, r, w, h)).astype(float)
+    except InputError:
+        raise
+    except Exception:  # a format GDAL does not read (ASCII PGM, ...): Pillow, whole
+        from PIL import Image
+
+        try:
+            with Image.open(image) as im:
+                full = np.asarray(im.convert("L"), float)[None]
+        except OSError as e:
+            raise InputError(f"{where}: image {image.name}: cannot read: {e}") from None
+        full_h, full_w = full.shape[1:]
+        c, r, w, h = (0, 0, full_w, full_h) if bounds is None else _window(full_w, full_h, *_image_cols_rows(bounds, ox, oy, yaw, res, full_h))
+        if w == 0:
+            raise InputError(f"{where}: the occupancy image does not cover bounds_m {list(bounds)}")
+        arr = full[:, r:r + h, c:c + w]
+    if arr.shape[0] >= 3:  # colour: map_server averages the channels
+        px = arr[:3].mean(axis=0)
+    else:
+        px = arr[0]
+    return px, full_h, full_w, c, r
+
+
+def _image_cols_rows(bounds, ox, oy, yaw, res, full_h):
+    x0, y0, x1, y1 = bounds
+    c, s = math.cos(yaw), math.sin(yaw)
+    pts = np.array([[x0, y0], [x1, y0], [x0, y1], [x1, y1]], float) - (ox, oy)
+    u = (c * pts[:, 0] + s * pts[:, 1]) / res
+    v = (-s * pts[:, 0] + c * pts[:, 1]) / res
+    rows = full_h - v
+    return float(u.min()), float(rows.min()), float(u.max()), float(rows.max())
+
+
+def _elevation(path: Path, bounds) -> Any:
+    from .maps import ElevationGrid
+
+    rw = read_raster_window(path, bounds)
+    if rw.values.shape[0] < 2 or rw.values.shape[1] < 2:
+        raise InputError(f"{path}: fewer than 2 x 2 cells under bounds_m {list(bounds) if bounds else ''}")
+    z = rw.values.astype(float)
+    if rw.nodata.any() or not np.all(np.isfinite(z)):
+        j, i = np.argwhere(rw.nodata | ~np.isfinite(z))[0]
+        raise InputError(f"{path}: no height (nodata) at x = {rw.x0 + (i + 0.5) * rw.res_m:g} m, y = {rw.y0 + (j + 0.5) * rw.res_m:g} m "
+                         "inside the planning area; fill it or make bounds_m smaller")
+    # heights at the cell centres, as elevation.grid's nodes
+    return ElevationGrid(rw.x0 + 0.5 * rw.res_m, rw.y0 + 0.5 * rw.res_m, rw.res_m, z), rw
+
+
+def _grid_max_slope(g: Any) -> float:
+    """Largest |grad z| of a bilinear grid: it is reached at a cell corner."""
+    z, s = g.z_m, g.spacing_m
+    dx = np.diff(z, axis=1) / s  # (ny, nx-1): along x, on each row
+    dy = np.diff(z, axis=0) / s  # (ny-1, nx)
+    best = 0.0
+    for gx in (dx[:-1, :], dx[1:, :]):
+        for gy in (dy[:, :-1], dy[:, 1:]):
+            best = max(best, float(np.max(np.hypot(gx, gy))))
+    return math.atan(best)
+
+
+def with_world(data: Mapping[str, Any], path: Path, build: Callable[[Mapping[str, Any], Path], Any]) -> Any:
+    """Build a map whose TOML names an occupancy map, an elevation raster and/or a terrain
+    raster: ``build`` (``maps.map_from_dict``) makes the rest, this adds the rasters."""
+    from .maps import _terrain
+
+    rest = {k: v for k, v in data.items() if k not in WORLD_KEYS and not (k == "elevation" and isinstance(v, str))}
+    bounds = tuple(data["bounds_m"]) if isinstance(data.get("bounds_m"), list) and len(data["bounds_m"]) == 4 else None
+    if bounds is not None and not all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in bounds):
+        bounds = None  # build() reports it
+    occ = None
+    if "occupancy" in data:
+        if not isinstance(data["occupancy"], str):
+            raise InputError(f"{path}: occupancy must be the path of a map_server YAML file")
+        yp = Path(data["occupancy"])
+        if not yp.exists():
+            raise InputError(f"{path}: occupancy {yp}: no such file")
+        occ, extent = read_occupancy(yp, bounds)
+        if bounds is None:
+            bounds = extent
+    elev = None
+    if isinstance(data.get("elevation"), str):
+        ep = Path(data["elevation"])
+        if not ep.exists():
+            raise InputError(f"{path}: elevation {ep}: no such file")
+        elev, rw = _elevation(ep, bounds)
+        if bounds is None:
+            bounds = (rw.x0, rw.y0, rw.x0 + rw.res_m * rw.values.shape[1], rw.y0 + rw.res_m * rw.values.shape[0])
+    if bounds is None and "terrain_raster" in data:
+        rw = read_raster_window(Path(data["terrain_raster"]), None)
+        bounds = (rw.x0, rw.y0, rw.x0 + rw.res_m * rw.values.shape[1], rw.y0 + rw.res_m * rw.values.shape[0])
+    if "bounds_m" not in rest:
+        if bounds is None:
+            raise InputError(f"{path}: bounds_m is missing (and no occupancy or elevation raster gives them)")
+        rest["bounds_m"] = [float(b) for b in bounds]
+    m = build(rest, path)
+    changes: dict[str, Any] = {}
+    if occ is not None:
+        changes["nogo"] = m.nogo + (occ,)
+    if elev is not None:
+        changes["grid"] = elev
+    if "terrain_raster" in data or "terrain_legend" in data:
+        changes.update(_terrain_raster(data, path, m, _terrain))
+    if not changes:
+        return m
+    m2 = replace(m, **changes)
+    if elev is not None:
+        from .maps import _with_max_slope
+
+        m2 = _with_max_slope(m2)
+        m2 = replace(m2, max_slope=max(m2.max_slope, min(_grid_max_slope(elev) + 1e-4, math.pi / 2 - 1e-3)))
+    return m2
+
+
+def _terrain_raster(data: Mapping[str, Any], path: Path, m: Any, make_terrain: Callable) -> dict[str, Any]:
+    from skidsteer.model import params as P
+
+    rp, legend = data.get("terrain_raster"), data.get("terrain_legend")
+    if not isinstance(rp, str) or not isinstance(legend, Mapping) or not legend:
+        raise InputError(f"{path}: terrain_raster = \"classes.tif\" needs a [terrain_legend] table (class code = \"terrain name\") and the other way round")
+    codes: dict[int, str] = {}
+    for k, v in legend.items():
+        try:
+            code = int(k)
+        except ValueError:
+            raise InputError(f"{path}: terrain_legend key {k!r} is not an integer class code") from None
+        if not isinstance(v, str):
+            raise InputError(f"{path}: terrain_legend.{k} must be a terrain name")
+        codes[code] = v
+    rw = read_raster_window(Path(rp), tuple(m.bounds))
+    vals = rw.values
+    if not np.issubdtype(vals.dtype, np.integer) and not np.all(np.mod(vals[~rw.nodata], 1) == 0):
+        raise InputError(f"{rp}: class raster holds non-integer values; a terrain raster holds class codes")
+    present = set(np.unique(vals[~rw.nodata]).astype(int).tolist())
+    unknown = sorted(present - set(codes))
+    if unknown:
+        j, i = np.argwhere((vals == unknown[0]) & ~rw.nodata)[0]
+        raise InputError(f"{rp}: class {unknown[0]} (at x = {rw.x0 + (i + 0.5) * rw.res_m:g}, y = {rw.y0 + (j + 0.5) * rw.res_m:g} m) "
+                         f"is not in [terrain_legend] ({', '.join(map(str, sorted(codes)))})")
+    terrains = list(m.terrains)
+    names = [t.name for t in terrains]
+    inline = data.get("terrains", {}) if isinstance(data.get("terrains"), Mapping) else {}
+    regions = []
+    for code, name in sorted(codes.items()):
+        if code not in present:
+            continue
+        if name not in names:
+            try:
+                terrains.append(make_terrain(path, name, inline[name]) if name in inline else P.terrain(name))
+            except InputError as e:
+                raise InputError(f"{path}: terrain_legend.{code}: {e}") from None
+            names.append(name)
+        mask = (vals == code) & ~rw.nodata
+        regions.append((_mask_shape(mask, rw, f"{Path(rp).name}: class {code}"), names.index(name)))
+    # the raster first: [[regions]] in the TOML drawn over it win (later regions win)
+    return {"terrains": tuple(terrains), "regions": tuple(regions) + tuple(m.regions)}
+
+
+def _mask_shape(mask: np.ndarray, rw: RasterWindow, label: str) -> GridShape:
+    """A class mask (only ``contains`` is used for terrain; the distance is a by-product)."""
+    return GridShape(rw.x0, rw.y0, rw.res_m, 0.0, np.ascontiguousarray(mask), np.where(mask, -rw.res_m, rw.res_m), False, label)
+
+
+__all__ = ["GridShape", "grid_shape", "read_occupancy", "read_raster_window", "RasterWindow", "with_world", "relative_to_map", "WORLD_KEYS"]
