@@ -114,7 +114,11 @@ def run(args: argparse.Namespace) -> int:
         report["notes"] = notes
     if plot:
         report["plot"] = plot
-    emit(args, report, lambda: _text(tmap, results, reports, plot))
+    if d is not None and any(r.ok for r in results):
+        from skidsteer.planner.route_export import route_from_plan, write_route_files
+
+        report["route_files"] = write_route_files(d, [route_from_plan(r, tmap) for r in results if r.ok])
+    emit(args, report, lambda: _text(tmap, results, reports, plot) + "".join(f"\nroute: {p}" for p in report.get("route_files", [])))
     return 0 if all(r.ok for r in results) else 1
 
 

@@ -211,5 +211,8 @@ def run(args: argparse.Namespace) -> int:
     d = C.out_dir(args)
     if d is not None and res.success:
         report["plots"] = [plot_profiles([res], [res.objective], d / f"profile_{res.objective}.png")]
-    C.emit(args, report, lambda: summary_text(res) + ("\nplots: " + ", ".join(report.get("plots", [])) if report.get("plots") else ""))
+        from skidsteer.planner.route_export import route_from_profile, write_route_files
+
+        report["route_files"] = write_route_files(d, [route_from_profile(res)])
+    C.emit(args, report, lambda: summary_text(res) + ("\nplots: " + ", ".join(report.get("plots", [])) if report.get("plots") else "") + "".join(f"\nroute: {p}" for p in report.get("route_files", [])))
     return 0 if res.success else 1

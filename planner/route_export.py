@@ -1,0 +1,172 @@
+"""The route back out for ROS tools: ``route.mcap`` (``nav_msgs/msg/Path`` plus the speed of
+every pose in a sidecar topic) readable by rosbags and Foxglove, and ``route.geojson``.
+
+Topics of ``route.mcap`` (one message each, ROS 2 CDR, MCAP storage), per route ``LABEL``
+(the objective: ``energy``, ``time``, ...):
+
+- ``/route/LABEL``: ``nav_msgs/msg/Path`` in frame ``map``; pose ``k`` at the planned
+  position (z: the map's elevation, 0 without one), its orientation the heading (yaw;
+  the grade is in ``pitch`` of the GeoJSON), its header stamp the planned time since the
+  start of the route (the plan has no wall-clock time);
+- ``/route/LABEL/speed``: ``std_msgs/msg/Float64MultiArray``, the planned speed [m/s] of
+  every pose of the Path, in order (dimension label ``pose_speed_mps``).
+
+``route.geojson``: a FeatureCollection with one LineString per route in the map frame
+[m] (the map's own coordinates, as ``bounds_m``: not WGS84 longitude/latitude unless the
+map is), with per-vertex ``t_s``, ``speed_mps``, ``heading_rad``, ``pitch_rad`` and the
+route's totals as properties.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from skidsteer.model.fileio import atomic_path, write_text_atomic
+
+
+@dataclass(frozen=True)
+class TimedRoute:
+    """A route with its timing: arrays (N,) per pose, SI units.
+
+    Attributes
+    ----------
+    label : str
+        Topic suffix and GeoJSON name (``energy``, ``time``, ...).
+    t : ndarray
+        Planned time since the start [s].
+    x, y, z : ndarray
+        Position [m] (z: terrain elevation).
+    heading, pitch : ndarray
+        Yaw (CCW from x) and grade along the heading (nose-up) [rad].
+    speed : ndarray
+        Planned speed [m/s].
+    properties : mapping
+        Totals (energy_j, time_s, length_m, ...) for the GeoJSON.
+    """
+
+    label: str
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    heading: np.ndarray
+    pitch: np.ndarray
+    speed: np.ndarray
+    properties: Mapping[str, Any] = field(default_factory=dict)
+
+
+def route_from_plan(result: Any, tmap: Any) -> TimedRoute:
+    """A planned route (``plan.solve`` result) from its start pose to its goal pose through
+    the samples of its exact re-evaluation (taken at sub-interval midpoints), with times
+    from its speeds: ``dt = ds (1/v_k + 1/v_{k+1}) / 2`` between poses."""
+    ex = result.exact
+    (x0, y0, h0), (x1, y1, h1) = result.start[:3], result.goal[:3]
+    s = np.concatenate([[0.0], np.asarray(ex.s, float), [float(ex.length_m)]])
+    x = np.concatenate([[x0], np.asarray(ex.x, float), [x1]])
+    y = np.concatenate([[y0], np.asarray(ex.y, float), [y1]])
+    heading = np.concatenate([[h0], np.asarray(ex.heading, float), [h1]])
+    v = np.asarray(ex.speed, float)
+    v = np.concatenate([v[:1], v, v[-1:]])  # the speed of the first and last segment
+    pitch = np.asarray(ex.pitch, float)
+    pitch = np.concatenate([pitch[:1], pitch, pitch[-1:]])
+    vv = np.maximum(v, 1e-9)
+    t = np.concatenate([[0.0], np.cumsum(np.diff(s) * (1 / vv[1:] + 1 / vv[:-1]) / 2)])
+    z = np.asarray(tmap.elevation(x, y), float) if tmap.has_elevation else np.zeros_like(x)
+    props = {"objective": result.objective, "scenario": tmap.name, "energy_j": float(ex.energy_j),
+             "time_s": float(ex.time_s), "length_m": float(ex.length_m), "feasible": bool(ex.feasible)}
+    return TimedRoute(result.objective, t, x, y, z, heading, pitch, v, props)
+
+
+def route_from_profile(res: Any) -> TimedRoute:
+    """A timed speed profile (``profile.solve_profile`` result) at its nodes (the poses of
+    its problem's path grid)."""
+    nd = res.problem.grid()
+    if nd.s.size != np.asarray(res.s).size:  # pragma: no cover - the solver keeps the grid
+        raise ValueError("the profile's nodes are not its problem's grid")
+    x, y = np.asarray(nd.x, float), np.asarray(nd.y, float)
+    props = {"objective": res.objective, "energy_j": float(res.total_energy_J), "time_s": float(res.total_time_s),
+             "length_m": float(res.s[-1])}
+    return TimedRoute(f"profile_{res.objective}", np.asarray(res.t, float), x, y, np.zeros_like(x),
+                      np.asarray(nd.heading, float), np.asarray(nd.pitch, float), np.asarray(res.v, float), props)
+
+
+def _quat_yaw(h: float) -> tuple[float, float, float, float]:
+    return 0.0, 0.0, math.sin(h / 2), math.cos(h / 2)
+
+
+def write_route_mcap(path: str | Path, routes: Sequence[TimedRoute], frame_id: str = "map") -> str:
+    """Write ``routes`` as one MCAP file (whole or not at all); see the module docstring."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    T = ts.types
+    Time, Header = T["builtin_interfaces/msg/Time"], T["std_msgs/msg/Header"]
+    PoseStamped, Pose = T["geometry_msgs/msg/PoseStamped"], T["geometry_msgs/msg/Pose"]
+    Point, Quat = T["geometry_msgs/msg/Point"], T["geometry_msgs/msg/Quaternion"]
+    PathMsg = T["nav_msgs/msg/Path"]
+    F64, Layout, Dim = T["std_msgs/msg/Float64MultiArray"], T["std_msgs/msg/MultiArrayLayout"], T["std_msgs/msg/MultiArrayDimension"]
+
+    def stamp(sec: float) -> Any:
+        ns = int(round(sec * 1e9))
+        return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        work = Path(tempfile.mkdtemp(prefix=f".{path.stem}.", dir=str(path.parent)))
+        try:
+            bag = work / "bag"
+            with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+                for r in routes:
+                    poses = []
+                    for k in range(r.t.size):
+                        qx, qy, qz, qw = _quat_yaw(float(r.heading[k]))
+                        poses.append(PoseStamped(header=Header(stamp=stamp(float(r.t[k])), frame_id=frame_id),
+                                                 pose=Pose(position=Point(x=float(r.x[k]), y=float(r.y[k]), z=float(r.z[k])),
+                                                           orientation=Quat(x=qx, y=qy, z=qz, w=qw))))
+                    msg = PathMsg(header=Header(stamp=stamp(0.0), frame_id=frame_id), poses=poses)
+                    c = w.add_connection(f"/route/{r.label}", "nav_msgs/msg/Path", typestore=ts)
+                    w.write(c, 1, ts.serialize_cdr(msg, c.msgtype))
+                    sp = F64(layout=Layout(dim=[Dim(label="pose_speed_mps", size=r.speed.size, stride=r.speed.size)], data_offset=0),
+                             data=np.asarray(r.speed, np.float64))
+                    c2 = w.add_connection(f"/route/{r.label}/speed", "std_msgs/msg/Float64MultiArray", typestore=ts)
+                    w.write(c2, 1, ts.serialize_cdr(sp, c2.msgtype))
+            os.replace(next(bag.glob("*.mcap")), tmp)
+        finally:
+            shutil.rmtree(work, ignore_errors=True)
+    return str(path)
+
+
+def route_geojson(routes: Sequence[TimedRoute]) -> dict[str, Any]:
+    """The routes as a GeoJSON FeatureCollection (map-frame coordinates [m])."""
+
+    def fin(a: np.ndarray) -> list[float | None]:
+        return [float(v) if math.isfinite(v) else None for v in np.asarray(a, float)]
+
+    feats = []
+    for r in routes:
+        props = dict(r.properties) | {"name": r.label, "coordinates": "map frame [m]", "t_s": fin(r.t),
+                                      "speed_mps": fin(r.speed), "heading_rad": fin(r.heading), "pitch_rad": fin(r.pitch)}
+        coords = [[float(a), float(b), float(c)] for a, b, c in zip(r.x, r.y, r.z)]
+        feats.append({"type": "Feature", "geometry": {"type": "LineString", "coordinates": coords}, "properties": props})
+    return {"type": "FeatureCollection", "features": feats}
+
+
+def write_route_files(out_dir: str | Path, routes: Sequence[TimedRoute], stem: str = "route") -> list[str]:
+    """``DIR/route.mcap`` and ``DIR/route.geojson`` (each whole or not at all)."""
+    d = Path(out_dir)
+    mcap = write_route_mcap(d / f"{stem}.mcap", routes)
+    gj = write_text_atomic(d / f"{stem}.geojson", json.dumps(route_geojson(routes), allow_nan=False) + "\n")
+    return [mcap, str(gj)]
+
+
+__all__ = ["TimedRoute", "route_from_plan", "route_from_profile", "write_route_mcap", "route_geojson", "write_route_files"]
