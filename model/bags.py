@@ -49,10 +49,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import tempfile
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -135,14 +134,7 @@ def load_mapping(name_or_path: str | Path) -> TopicMapping:
     from . import params as P
 
     path = P.resolve("mappings", name_or_path)
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as e:
-        raise InputError(f"{path}: not valid TOML: {e}") from None
-    except OSError as e:
-        raise InputError(f"{path}: cannot read: {e.strerror}") from None
-    return mapping_from_dict(data, path)
+    return mapping_from_dict(P._read_toml(path), path)
 
 
 def mapping_from_dict(data: Mapping[str, Any], path: str | Path = "<mapping>") -> TopicMapping:
@@ -248,7 +240,7 @@ def _path_get(msg: Any, dotted: str, ch: Channel) -> Any:
         try:
             obj = getattr(obj, part)
         except AttributeError:
-            names = [f.name for f in dataclasses.fields(obj)] if dataclasses.is_dataclass(obj) else []
+            names = [f.name for f in dataclasses.fields(obj) if not f.name.startswith("__")] if dataclasses.is_dataclass(obj) else []
             raise InputError(
                 f"topic {ch.topic} ({ch.msgtype}): no field {dotted!r} for channel {ch.column} "
                 f"({part!r} missing; fields there: {', '.join(names) or 'none'})"
