@@ -216,7 +216,8 @@ def typestore_for(mapping: TopicMapping) -> Any:
         try:
             ts.register(get_types_from_msg(text, name))
         except Exception as e:  # rosbags raises its own parse errors
-            raise InputError(f"{mapping.source}: types.{name!r}: not a valid .msg definition: {e}") from None
+            first = next((ln.strip() for ln in str(e).splitlines() if ln.strip()), type(e).__name__)
+            raise InputError(f"{mapping.source}: types.{name!r}: not a valid .msg definition: {first[:160]}") from None
     return ts
 
 
@@ -277,6 +278,9 @@ def _value(msg: Any, ch: Channel) -> float:
         return a / b * ch.scale
     v = _path_get(msg, ch.field, ch)
     if ch.angle:
+        cov = getattr(msg, "orientation_covariance", None)
+        if cov is not None and len(cov) and float(cov[0]) == -1.0:
+            return math.nan  # REP 145: this IMU gives no orientation
         return _quat_angle(v, ch.angle) * ch.scale
     return float(v) * ch.scale
 

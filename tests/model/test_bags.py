@@ -36,7 +36,7 @@ def _quat(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, f
     return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
 
 
-def write_husky_bag(log, path: Path, kind: str, *, order=None, skip=(), joint_names=None, dup_status=False, status_times=None):
+def write_husky_bag(log, path: Path, kind: str, *, order=None, skip=(), joint_names=None, dup_status=False, status_times=None, no_orientation=False):
     """The columns of ``log`` as the topics a Husky records, with rosbags' writers.
 
     kind: ``ros1`` (.bag), ``sqlite3`` / ``mcap`` (ROS 2 folders). ``order`` permutes the
@@ -83,7 +83,8 @@ def write_husky_bag(log, path: Path, kind: str, *, order=None, skip=(), joint_na
         # REP 103: a nose-up grade is a negative rotation about y (left)
         pitch = float(log["pitch"][k]) if "pitch" in log.data else 0.0
         qx, qy, qz, qw = _quat(0.0, -pitch, 0.0)
-        imu = T["sensor_msgs/msg/Imu"](header=hdr(ns), orientation=Q(x=qx, y=qy, z=qz, w=qw), orientation_covariance=np.zeros(9),
+        cov = np.array([-1.0] + [0.0] * 8) if no_orientation else np.zeros(9)  # REP 145: -1 = no orientation
+        imu = T["sensor_msgs/msg/Imu"](header=hdr(ns), orientation=Q(x=qx, y=qy, z=qz, w=qw), orientation_covariance=cov,
                                         angular_velocity=V3(x=0.0, y=0.0, z=0.0), angular_velocity_covariance=np.zeros(9),
                                         linear_acceleration=V3(x=0.0, y=0.0, z=9.81), linear_acceleration_covariance=np.zeros(9))
         msgs.append((ns, "/imu/data", imu))
@@ -195,6 +196,10 @@ def test_out_of_order_and_duplicate_and_missing(simulated_log, sim_mapping, pion
     bag3 = write_husky_bag(csv, tmp_path / "noimu.bag", "ros1", skip=("/imu/data",))
     log3 = read_bag(bag3, sim_mapping)
     assert "pitch" not in log3.data and any(r.rule == "missing-topic" for r in log3.repairs)
+    # an IMU without orientation (REP 145): pitch and roll not logged, reported
+    bag4 = write_husky_bag(csv, tmp_path / "nocov.bag", "ros1", no_orientation=True)
+    log4 = read_bag(bag4, sim_mapping)
+    assert not log4.has("pitch") and any(r.rule == "nan-cells" and r.column == "pitch" for r in log4.repairs)
 
 
 def test_wrong_joint_name_is_one_line(simulated_log, sim_mapping, pioneer, tmp_path):
@@ -308,3 +313,21 @@ def test_borealtc_run_as_a_husky_bag(tmp_path):
         assert abs(b.channels[k].rmse - m.rmse) <= 0.01 * abs(m.rmse), k
         assert abs(b.channels[k].fit_pct - m.fit_pct) <= 1.0, k
     assert abs(b.charge_error_pct - a.charge_error_pct) <= 1.0
+
+
+def test_fit_on_a_bag_and_bad_vendor_type(simulated_log, sim_mapping, pioneer, tmp_path, capsys):
+    import json
+
+    from skidsteer.cli import main
+
+    path, _, _ = simulated_log("")
+    csv = read_log(path, vehicle=pioneer[0])
+    bag = write_husky_bag(csv, tmp_path / "fit.bag", "ros1")
+    assert main(["fit", str(bag), "--mapping", str(sim_mapping), "--free", "mu", "--max-nfev", "5", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["train_files"] == [str(bag)] and rep["vehicle"] == "pioneer3at"
+    bad = tmp_path / "bad-types.toml"
+    bad.write_text(sim_mapping.read_text().replace("float64 left_driver_current", "flaot64[ left_driver_current"))
+    assert main(["compare", str(bag), "--mapping", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "types." in err and err.count("\n") == 1

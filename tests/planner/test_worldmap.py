@@ -178,3 +178,20 @@ def test_relative_paths_and_bad_input(tmp_path, monkeypatch):
     (tmp_path / "site.yaml").write_text("image: site.pgm\nresolution: -1\n")
     with pytest.raises(InputError, match="resolution"):
         load_map(p)
+
+
+def test_plan_cli_on_a_world_map_with_a_window(tmp_path, capsys):
+    """A map TOML whose bounds are a part of a larger occupancy image: only that window is
+    read, and `plan --out` plans on it and draws it."""
+    import json
+
+    from skidsteer.cli import main
+
+    p = write_world(tmp_path)
+    p.write_text(p.read_text().replace("bounds_m = [0, 0, 8, 5]", "bounds_m = [0.5, 0.5, 7.5, 4.5]"))
+    m = load_map(p)
+    ny, nx = m.nogo[-1].inside.shape
+    assert nx < W / RES and ny < H / RES  # a window, not the whole image
+    assert main(["plan", str(p), "--iterations", "1500", "--time", "20", "--json", "--out", str(tmp_path / "o")]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["status"] == "ok" and (tmp_path / "o" / "plan_energy.png").exists() and len(rep["route_files"]) == 2
