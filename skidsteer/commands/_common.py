@@ -157,8 +157,6 @@ def use_agg() -> None:
 
 def add_mapping_argument(p: argparse.ArgumentParser) -> None:
     """``--mapping NAME|FILE``: how a ROS bag / MCAP file given as a log maps to the log's columns."""
-    from skidsteer.model.bags import is_bag  # noqa: F401 - fail early if rosbags support is missing
-
     p.add_argument("--mapping", default=None, metavar="NAME|FILE",
                    help=f"topic mapping for logs given as ROS bags (.bag, .mcap, ROS 2 bag folder): embedded {', '.join(P.available('mappings'))} or a TOML file")
 
