@@ -473,6 +473,11 @@ def bag_columns(bag: str | Path, mapping: TopicMapping | str | Path, progress: A
             continue
         st, v = _clean(col, ch, series[col], repairs)
         vals, holes = _onto(t, (st - t0) / 1e9, v, ch)
+        if st.size >= 2 and col != "omega_l" and np.median(np.diff(st)) > 2.0 * np.median(np.diff(st0)):
+            rate, base_rate = 1e9 / float(np.median(np.diff(st))), 1e9 / float(np.median(np.diff(st0)))
+            repairs.append(Repair("note", col, int(st.size), "noted",
+                                  f"{col} comes at {rate:.3g} Hz from {ch.topic}, the clock ({base.topic}) at {base_rate:.3g} Hz: "
+                                  f"{'held' if ch.hold else 'interpolated linearly'} between its messages"))
         if holes:
             repairs.append(Repair("gap", col, holes, "excluded",
                                   f"{holes} sample(s) of {col} fall in holes of {ch.topic} (no message within "

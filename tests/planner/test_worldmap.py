@@ -195,3 +195,19 @@ def test_plan_cli_on_a_world_map_with_a_window(tmp_path, capsys):
     assert main(["plan", str(p), "--iterations", "1500", "--time", "20", "--json", "--out", str(tmp_path / "o")]) == 0
     rep = json.loads(capsys.readouterr().out)
     assert rep["status"] == "ok" and (tmp_path / "o" / "plan_energy.png").exists() and len(rep["route_files"]) == 2
+
+
+def test_rotated_occupancy_window_equals_the_whole(tmp_path):
+    from skidsteer.planner.worldmap import read_occupancy
+
+    write_world(tmp_path)
+    (tmp_path / "site.yaml").write_text(f"image: site.pgm\nresolution: {RES}\norigin: [8.0, 0.0, {math.pi / 2}]\n")
+    whole, extent = read_occupancy(tmp_path / "site.yaml", None)
+    part, _ = read_occupancy(tmp_path / "site.yaml", (4.0, 2.0, 7.0, 6.0))
+    assert part.inside.size < whole.inside.size / 2
+    rng = np.random.default_rng(5)
+    x, y = rng.uniform(4.0, 7.0, 3000), rng.uniform(2.0, 6.0, 3000)
+    assert np.array_equal(part.contains(x, y), whole.contains(x, y))
+    # the signed distance is the whole map's wherever the nearest blocked cell lies in the window
+    near = np.abs(whole.signed_distance(x, y)) < 0.04
+    np.testing.assert_allclose(part.signed_distance(x, y)[near], whole.signed_distance(x, y)[near], atol=1e-9)
