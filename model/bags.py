@@ -344,9 +344,9 @@ def _read_series(bag: Path, mapping: TopicMapping, progress: Any = None) -> tupl
                     continue
                 try:
                     val = _value(msg, ch)
+                    ns, recv = _stamp(msg, t_recv, ch)
                 except InputError as e:
                     raise InputError(f"{where}: {e}") from None
-                ns, recv = _stamp(msg, t_recv, ch)
                 s.stamps.append(ns)
                 s.values.append(val)
                 s.receive += recv
