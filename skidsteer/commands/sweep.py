@@ -1,0 +1,126 @@
+"""``skidsteer sweep SPEC.toml``: a table of tasks (plan, profile, check, fit, compare) run on
+Dask distributed, with a results table (Parquet and CSV), a summary and plots."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from typing import Any
+
+from skidsteer.model.errors import InputError
+
+from ._common import emit, out_dir
+
+NAME = "sweep"
+HELP = "run a sweep of tasks (plan, profile, check, fit, compare) from a spec on Dask distributed; results as Parquet/CSV and plots"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    from skidsteer.sweep import available_specs
+
+    p.add_argument("spec", metavar="SPEC.toml", help=f"sweep spec: a TOML file or an embedded name ({', '.join(available_specs())})")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on an existing Dask cluster (e.g. tcp://host:8786) instead of a local one")
+    p.add_argument("--workers", type=int, default=None, help="worker processes of the local cluster (default: one per core); 0 runs the tasks in this process without Dask")
+    p.add_argument("--out", default=None, help="output folder: tasks/KEY.json per task, results.parquet/.csv, summary plots (default sweep-NAME)")
+    p.add_argument("--resume", action="store_true", help="keep the tasks already done in --out (same inputs, same file contents) and run the rest")
+    p.add_argument("--json", action="store_true", help="print one JSON summary object instead of text")
+
+
+class _Printer:
+    """Progress on stderr: a line rewritten in place on a terminal, else a line every
+    10 s (and at each stage's end)."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self.tty = sys.stderr.isatty()
+        self.last = 0.0
+        self.stage_done: set[int] = set()
+
+    def __call__(self, st: Any) -> None:
+        now = time.monotonic()
+        end = st.done >= st.total
+        if not end and now - self.last < (0.5 if self.tty else 10.0):
+            return
+        if end and st.stage in self.stage_done:
+            return
+        self.last = now
+        eta = st.eta_s
+        line = (f"sweep {self.name} stage {st.stage + 1}: {st.done}/{st.total} done ({st.skipped} kept from before), "
+                f"{st.running} running, {st.failed} failed" + (f", ETA {eta:.0f} s" if eta is not None and not end else ""))
+        if self.tty:
+            sys.stderr.write("\r" + line + "   " + ("\n" if end else ""))
+        else:
+            sys.stderr.write(line + "\n")
+        sys.stderr.flush()
+        if end:
+            self.stage_done.add(st.stage)
+
+
+def run(args: argparse.Namespace) -> int:
+    from skidsteer import sweep as S
+    from skidsteer.sweep_report import summarise
+
+    spec = S.load_spec(args.spec)  # every check before anything runs
+    if args.workers is not None and args.workers < 0:
+        raise InputError(f"--workers {args.workers}: must be >= 0")
+    if args.scheduler and args.workers is not None:
+        raise InputError("give --scheduler or --workers, not both (an existing cluster has its own workers)")
+    args.out = args.out or f"sweep-{spec.name}"
+    d = out_dir(args)
+    assert d is not None
+    printer = _Printer(spec.name)
+    t0 = time.monotonic()
+    if args.workers == 0:
+        res = S.run_sweep(spec, d, client=None, resume=args.resume, progress=printer)
+        where = "this process"
+    else:
+        with S.dask_client(args.scheduler, args.workers) as client:
+            dash = S.dashboard_of(client)
+            where = args.scheduler or f"local cluster of {len(client.scheduler_info().get('workers', {}))} worker processes"
+            sys.stderr.write(f"sweep {spec.name}: {where}" + (f", dashboard {dash}" if dash else ", no dashboard (pip install bokeh for one)") + "\n")
+            res = S.run_sweep(spec, d, client=client, resume=args.resume, progress=printer)
+    wall = time.monotonic() - t0
+    rep = summarise(res, d)
+    report: dict[str, Any] = {
+        "status": "ok" if res.failed == 0 else "some tasks failed",
+        "name": spec.name, "task": spec.task, "spec": spec.source, "ran_on": where, "dashboard": res.dashboard,
+        "tasks": len(res.records), "ran": res.ran, "kept": res.skipped, "failed": res.failed, "wall_s": wall, "out": str(d), **rep,
+        "errors": [{"key": r["key"], "label": r.get("label"), "error": r["error"]} for r in res.records if r["status"] == "failed"][:20],
+    }
+    emit(args, report, lambda: _text(report))
+    return 0 if res.failed == 0 else 1
+
+
+def _text(rep: dict[str, Any]) -> str:
+    L = [f"sweep {rep['name']} ({rep['task']}): {rep['tasks']} tasks, {rep['ran']} run on {rep['ran_on']}, {rep['kept']} kept from before, "
+         f"{rep['failed']} failed, {rep['wall_s']:.1f} s"]
+    for e in rep["errors"]:
+        L.append(f"  failed {e['label'] or e['key']}: {e['error']}")
+    if "routes" in rep:
+        s = rep["routes"]
+        L.append(f"route energy over {s['samples']} samples of the fit's parameters:")
+        for c in s["candidates"]:
+            if c["n"]:
+                L.append(f"  {c['label']:28s} nominal {c['nominal_energy_j']:.1f} J, mean {c['mean_energy_j']:.1f} J, 5-95 % {c['p5_energy_j']:.1f}..{c['p95_energy_j']:.1f} J, "
+                         f"cheapest in {100 * (c['cheapest_share'] or 0):.0f} %" + ("  <- chosen" if c["chosen"] else ""))
+            else:
+                L.append(f"  {c['label']:28s} no profile ({c['plan_result']})")
+    if "planners" in rep:
+        L.append("planners (median over seeds):")
+        for g in rep["planners"]["groups"]:
+            e = f"{g['median_energy_j']:.1f} J" if g["median_energy_j"] is not None else "-"
+            L.append(f"  {g['map']:10s} {g['objective']:8s} {g['planner']:8s} solved {g['solved']}/{g['runs']}, energy {e}")
+    if "arena" in rep:
+        L.append(f"OMPL Benchmark logs: {', '.join(rep['arena']['logs'])}; Planner Arena database {rep['arena']['database']}")
+    if "fleet" in rep:
+        f = rep["fleet"]
+        L.append(f"fleet drift of {', '.join(f['parameters'])} (first to last day): ")
+        for k, per in f["drift"].items():
+            for robot, d in per.items():
+                L.append(f"  {robot:10s} {k:6s} {d['first']:.4g} -> {d['last']:.4g}" + (f" ({d['change_pct']:+.1f} %)" if d["change_pct"] is not None else ""))
+        L.append(f"drift table: {f['table']['csv']}")
+    L.append(f"table: {rep['table']['parquet']}, {rep['table']['csv']}")
+    for p in rep["plots"]:
+        L.append(f"plot: {p}")
+    return "\n".join(L)
