@@ -273,7 +273,10 @@ def write_ompl_logs(records: Sequence[Mapping[str, Any]], out: Path) -> dict[str
         write_text_atomic(path, "\n".join(L) + "\n")
         logs.append(str(path))
     db = out / "planner_arena.db"
-    with atomic_path(db) as tmp:
+    import contextlib
+
+    # readBenchmarkLog prints what it parses: keep stdout for our own report (--json)
+    with atomic_path(db) as tmp, contextlib.redirect_stdout(io.StringIO()):
         tmp.unlink()
         ot.readBenchmarkLog(str(tmp), logs, False)
         ot.computeViews(str(tmp), False)
