@@ -58,6 +58,11 @@ import numpy as np
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
 
+# shared helpers of the command line (issue 10 moves them to the library): JSON values,
+# a log's metadata lines
+from .commands._common import jsonable as _jsonable
+from .commands.compare import read_log_meta as _log_meta
+
 #: bump when a task's meaning changes (old records are then not reused by --resume)
 FORMAT = 1
 
@@ -380,21 +385,6 @@ def log_groups(logs: str | Sequence[str]) -> dict[tuple[str, str], list[str]]:
     return dict(sorted(out.items()))
 
 
-def _log_meta(path: str) -> dict[str, str]:
-    meta: dict[str, str] = {}
-    with contextlib.suppress(OSError), open(path, encoding="utf-8-sig", errors="replace") as fh:
-        for line in fh:
-            s = line.strip()
-            if not s:
-                continue
-            if not s.startswith("#"):
-                break
-            k, sep, v = s[1:].partition(":")
-            if sep:
-                meta[k.strip().lower()] = v.strip()
-    return meta
-
-
 def expand(spec: SweepSpec) -> list[Task]:
     """The first-stage tasks of a spec, in a fixed order (grid order, then groups)."""
     combos = _combinations(spec)
@@ -489,23 +479,6 @@ def sample_parameters(path: str | Path, n: int, seed: int) -> tuple[list[str], d
 
 # ---------------------------------------------------------------------------------------
 # running one task (on a worker or in this process)
-
-
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, Mapping):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    if isinstance(x, (np.bool_,)):
-        return bool(x)
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, (np.floating, float)):
-        f = float(x)
-        return f if math.isfinite(f) else ("nan" if math.isnan(f) else ("inf" if f > 0 else "-inf"))
-    return x
 
 
 def map_with_values(tmap: Any, vehicle: P.Vehicle, values: Mapping[str, float], terrain_name: str | None) -> tuple[Any, P.Vehicle]:
@@ -811,8 +784,9 @@ def _execute(tasks: Sequence[Task], client: Any, out: Path, state: SweepProgress
                 now = time.monotonic()
                 if progress and now - last > 0.5:
                     last = now
-                    with contextlib.suppress(Exception):
-                        state.running = sum(len(v) for v in client.processing().values())
+                    with contextlib.suppress(Exception):  # a busy scheduler: keep the last count
+                        # tasks assigned to workers, at most one per worker thread (the rest wait there)
+                        state.running = min(sum(len(v) for v in client.processing().values()), sum(client.nthreads().values()))
                     progress(state)
                 time.sleep(0.05)
                 continue
