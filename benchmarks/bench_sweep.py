@@ -53,7 +53,8 @@ def _on_cluster(spec: S.SweepSpec, workers: int, out: Path, warm: dict[str, Any]
         res = S.run_sweep(spec, out, client=client)
         wall = time.perf_counter() - t1
     busy = sum(r["timing"]["seconds"] for r in res.records)
-    return {"workers": workers, "startup_s": start, "wall_s": wall, "task_s_sum": busy, "failed": res.failed,
+    cpu = sum(r["timing"]["cpu_s"] for r in res.records)
+    return {"workers": workers, "startup_s": start, "wall_s": wall, "task_s_sum": busy, "task_cpu_s_sum": cpu, "failed": res.failed,
             "workers_used": len({r["worker"] for r in res.records})}
 
 
@@ -84,7 +85,13 @@ def main() -> int:
         "speedup_2_vs_1": one["wall_s"] / two["wall_s"], "target_speedup": TARGET,
         # the Dask path's cost per task beyond the task itself: 1 worker's wall time against the loop's
         "overhead_per_task_ms": 1e3 * (one["wall_s"] - loop_s) / a.tasks,
+        # what Dask adds around the tasks (submit, schedule, ship the record back, write it):
+        # 1 worker's wall time less the time its tasks ran
+        "dispatch_per_task_ms": 1e3 * (one["wall_s"] - one["task_s_sum"]) / a.tasks,
+        # CPU time of a task in a worker against the loop (load-independent)
+        "task_cpu_ratio_worker_vs_loop": one["task_cpu_s_sum"] / sum(r["timing"]["cpu_s"] for r in loop),
         "mean_task_s": loop_busy / a.tasks,
+        "mean_task_cpu_s": sum(r["timing"]["cpu_s"] for r in loop) / a.tasks,
     }
     out["meets_target"] = out["speedup_2_vs_1"] >= TARGET
     if a.json:
@@ -96,7 +103,9 @@ def main() -> int:
     print(f"  Dask, 1 worker      {one['wall_s']:6.1f} s  (cluster start {one['startup_s']:.1f} s, not counted)")
     print(f"  Dask, 2 workers     {two['wall_s']:6.1f} s  (cluster start {two['startup_s']:.1f} s, not counted)")
     print(f"  speed-up 2 vs 1 workers: {out['speedup_2_vs_1']:.2f} (target >= {TARGET}: {'met' if out['meets_target'] else 'NOT met'})")
-    print(f"  Dask overhead per task against the plain loop: {out['overhead_per_task_ms']:.0f} ms")
+    print(f"  Dask overhead per task against the plain loop: {out['overhead_per_task_ms']:.0f} ms wall "
+          f"(dispatch around the tasks {out['dispatch_per_task_ms']:.0f} ms; a task's CPU time in a worker / in the loop {out['task_cpu_ratio_worker_vs_loop']:.3f})")
+    print(f"  each task: {out['mean_task_cpu_s']:.2f} s of CPU; wall time above that is the machine's load")
     return 0
 
 

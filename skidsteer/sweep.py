@@ -184,6 +184,9 @@ def load_spec(name_or_path: str | Path) -> SweepSpec:
     samples = _table(data, "samples", src)
     _no_unknown(samples, SAMPLE_KEYS, f"{src}: [samples]")
     if task == "route-uncertainty":
+        in_grid = sorted(set(grid) & {"params", "params_terrain", "profile_objective", "time_cost_w", "nodes"})
+        if in_grid:
+            raise InputError(f"{src}: [grid] {', '.join(in_grid)}: route-uncertainty takes one fit and one profile setting; put them in [set]")
         for k in ("n", "seed"):
             v = samples.get(k, 1 if k == "seed" else None)
             if isinstance(v, bool) or not isinstance(v, int) or v < (1 if k == "n" else 0):
@@ -631,7 +634,7 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
     ``figures`` are the numbers of the row; ``timing`` (seconds) is kept apart because it
     differs from run to run.
     """
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.thread_time()
     rec: dict[str, Any] = {**dict(task), "worker": f"{socket.gethostname()}:{os.getpid()}"}
     try:
         result, figures, detail, timing = RUNNERS[task["kind"]](task["inputs"])
@@ -640,6 +643,7 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
         msg = str(e) if isinstance(e, InputError) else f"{type(e).__name__}: {e}"
         rec.update(status="failed", result=None, figures={}, detail={}, timing={}, error=msg.splitlines()[0] if msg else type(e).__name__)
     rec["timing"]["seconds"] = time.perf_counter() - t0
+    rec["timing"]["cpu_s"] = time.thread_time() - c0  # this thread's CPU time: apart from the machine's load
     return _jsonable(rec)
 
 

@@ -204,9 +204,10 @@ def plot_planner_cost(records: Sequence[Mapping[str, Any]], path: Path) -> str:
     for r in records:
         if r["kind"] == "plan" and r["status"] == "done":
             panels.setdefault((str(r["inputs"].get("map")), str(r["inputs"].get("objective", "energy"))), []).append(r)
-    keys = sorted(panels) or [("none", "none")]
-    fig, axes = plt.subplots(1, len(keys), figsize=(5.2 * len(keys), 4), squeeze=False)
-    for ax, key in zip(axes[0], keys):
+    maps = sorted({m for m, _ in panels}) or ["none"]
+    objs = sorted({o for _, o in panels}) or ["none"]
+    fig, axes = plt.subplots(len(maps), len(objs), figsize=(5.0 * len(objs), 3.6 * len(maps)), squeeze=False)
+    for ax, key in zip(axes.ravel(), [(m, o) for m in maps for o in objs]):
         colours: dict[str, str] = {}
         for r in panels.get(key, []):
             p = str(r["inputs"].get("planner", "bitstar"))
@@ -364,6 +365,9 @@ def summarise(result: Any, out: Path, plots: bool = True) -> dict[str, Any]:
     task = result.spec.task
     if task == "route-uncertainty":
         s = route_summary(recs)
+        from skidsteer.sweep import sample_parameters
+
+        s["uncertainty"] = sample_parameters(result.spec.fixed["params"], 1, 0)[3]
         report["routes"] = s
         if plots and s["samples"]:
             report["plots"].append(plot_route(s, recs, out / "route_energy.png"))

@@ -99,7 +99,7 @@ def _text(rep: dict[str, Any]) -> str:
         L.append(f"  failed {e['label'] or e['key']}: {e['error']}")
     if "routes" in rep:
         s = rep["routes"]
-        L.append(f"route energy over {s['samples']} samples of the fit's parameters:")
+        L.append(f"route energy over {s['samples']} samples of the fit's parameters ({s['uncertainty']}):")
         for c in s["candidates"]:
             if c["n"]:
                 L.append(f"  {c['label']:28s} nominal {c['nominal_energy_j']:.1f} J, mean {c['mean_energy_j']:.1f} J, 5-95 % {c['p5_energy_j']:.1f}..{c['p95_energy_j']:.1f} J, "
