@@ -348,7 +348,11 @@ def plot_drift(summary: Mapping[str, Any], path: Path) -> str:
             x = [days.index(str(r["day"])) for r in rs]
             y = [_num(r[k]) for r in rs]
             e = [_num(r.get(f"{k}_stderr")) if r.get(f"{k}_stderr") is not None else 0.0 for r in rs]
-            ax.errorbar(x, y, yerr=e, marker="o", capsize=3, color=f"C{j}", label=robot)
+            # a stderr larger than the value: the logs do not identify it; marked, no bar
+            weak = [not (ei < abs(yi)) for yi, ei in zip(y, e)]
+            ax.errorbar(x, y, yerr=[0.0 if w else ei for w, ei in zip(weak, e)], marker="o", capsize=3, color=f"C{j}", label=robot)
+            if any(weak):
+                ax.plot([xi for xi, w in zip(x, weak) if w], [yi for yi, w in zip(y, weak) if w], "x", color="k", ms=9, label="stderr > value: not identified")
         ax.set_ylabel(k)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)

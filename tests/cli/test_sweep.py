@@ -229,8 +229,9 @@ def _make_fleet(root: Path, truth: dict, duration: float = 20.0) -> None:
 
 
 def test_fleet_fit_drift(tmp_path, cluster, capsys, monkeypatch):
-    """The embedded fleet-fit spec on a simulated fleet whose mu falls and K rises from day
-    to day: the fits recover each day's values (the plant's truth, not the code's output)."""
+    """The embedded fleet-fit spec on a simulated fleet whose mu falls and K and the no-load
+    current rise from day to day: the fits recover each day's values (the plant's truth,
+    not the code's output)."""
     lc, client = cluster
     truth = {("r1", "2026-12-01"): (0.50, 0.010, 0.3), ("r1", "2026-12-02"): (0.44, 0.013, 0.5),
              ("r2", "2026-12-01"): (0.55, 0.008, 0.3), ("r2", "2026-12-02"): (0.52, 0.009, 0.3)}
@@ -245,11 +246,12 @@ def test_fleet_fit_drift(tmp_path, cluster, capsys, monkeypatch):
     drift = pq.read_table(tmp_path / "out" / "drift.parquet").to_pylist()
     assert len(drift) == 4
     for row in drift:
-        mu, K, _ = truth[(row["in_robot"], row["in_day"])]
+        mu, K, i0 = truth[(row["in_robot"], row["in_day"])]
         assert row["fig_mu"] == pytest.approx(mu, rel=0.05)
         assert row["fig_K"] == pytest.approx(K, rel=0.10)
-    d1 = rep["fleet"]["drift"]["mu"]["r1"]
-    assert d1["change"] < 0 and rep["fleet"]["drift"]["K"]["r1"]["change"] > 0
+        assert row["fig_i_0"] == pytest.approx(i0, rel=0.10)
+    dr = rep["fleet"]["drift"]
+    assert dr["mu"]["r1"]["change"] < 0 and dr["K"]["r1"]["change"] > 0 and dr["i_0"]["r1"]["change"] == pytest.approx(0.2, abs=0.04)
     assert (tmp_path / "out" / "drift.png").is_file()
 
 
