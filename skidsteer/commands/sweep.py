@@ -21,8 +21,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
     p.add_argument("spec", metavar="SPEC.toml", help=f"sweep spec: a TOML file or an embedded name ({', '.join(available_specs())})")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on an existing Dask cluster (e.g. tcp://host:8786) instead of a local one")
-    p.add_argument("--workers", type=int, default=None, help="worker processes of the local cluster (default: one per core); 0 runs the tasks in this process without Dask")
-    p.add_argument("--out", default=None, help="output folder: tasks/KEY.json per task, results.parquet/.csv, summary plots (default sweep-NAME)")
+    p.add_argument("--workers", type=int, default=None, metavar="N", help="worker processes of the local cluster (default: one per core); 0 runs the tasks in this process without Dask")
+    p.add_argument("--out", default=None, metavar="DIR", help="output folder: tasks/KEY.json per task, results.parquet/.csv, summary plots (default sweep-NAME)")
     p.add_argument("--resume", action="store_true", help="keep the tasks already done in --out (same inputs, same file contents) and run the rest")
     p.add_argument("--json", action="store_true", help="print one JSON summary object instead of text")
 
