@@ -322,7 +322,58 @@ class SideAsymmetry(EffectBase):
         return -d * _sgn(ctx.omega_l), d * _sgn(ctx.omega_r)
 
 
-LIBRARY_CLASSES = (Grade, Viscous, RollingSpeed, LoadSplit, LoadTransfer, WindingTemperature, RegenEfficiency, NoLoadCurrent, SideAsymmetry)
+class SideNoLoadCurrent(EffectBase):
+    """Each side's motor has its own no-load current.
+
+    Why: on straight BorealTC runs the Husky's right motor draws about 1 A more than the
+    left at every speed on every terrain (docs/measurements.md), which neither the
+    chapter's symmetric model nor one shared no-load current (``no-load-current``) can
+    produce; two motors with unequal brush/bearing friction do exactly that.
+    """
+
+    name = "side-no-load-current"
+    explain = "each side's motor draws its own constant current when running (unequal internal friction of the two motors)"
+    physics = "i_s = i_model,s + i_0s sign(omega_s), U_s = U_model,s + R_e i_0s sign(omega_s), s = l, r"
+    params = {
+        "i_0l": param(1.0, "A", 0.0, 5.0, "no-load current of the left motor"),
+        "i_0r": param(1.0, "A", 0.0, 5.0, "no-load current of the right motor"),
+    }
+    typical = {"i_0l": 0.3, "i_0r": 0.7}
+
+    def electrical(self, ctx: StepContext, values: Mapping[str, float], i_l, i_r, u_l, u_r):
+        R = ctx.vehicle.R_e
+        dl, dr = values["i_0l"] * _sgn(ctx.omega_l), values["i_0r"] * _sgn(ctx.omega_r)
+        return i_l + dl, i_r + dr, u_l + R * dl, u_r + R * dr
+
+
+class MotoringOnlyCurrent(EffectBase):
+    """The drive reports the armature current only while its motor drives.
+
+    Evidence (docs/measurements.md): over all 18 BorealTC runs, where the chapter's model
+    predicts that a motor generates (the inner side braking in a turn), the reported
+    current is 0.00 A or 0.59 A in 85-90 % of the samples whatever the predicted braking
+    current; where it predicts motoring the report follows the model. A property of the
+    drive's current sense, not a free-form correction. The voltage is the motor's and is
+    not changed.
+    """
+
+    name = "motoring-only-current"
+    explain = "the drive reports the motor current only while the motor drives; while it brakes (generates) the report is a small constant"
+    physics = "reported i_s = i_s when i_s omega_s >= 0, else i_gen sign(i_s) (|i| = i_gen)"
+    params = {"i_gen": param(0.3, "A", 0.0, 3.0, "current the drive reports while its motor generates")}
+    typical = {"i_gen": 0.3}
+
+    def electrical(self, ctx: StepContext, values: Mapping[str, float], i_l, i_r, u_l, u_r):
+        out = []
+        for w, i in ((ctx.omega_l, i_l), (ctx.omega_r, i_r)):
+            i = np.asarray(i, float)
+            gen = i * np.asarray(w, float) < 0
+            out.append(np.where(gen, values["i_gen"] * np.sign(i), i))
+        return out[0], out[1], u_l, u_r
+
+
+LIBRARY_CLASSES = (Grade, Viscous, RollingSpeed, LoadSplit, LoadTransfer, WindingTemperature, RegenEfficiency, NoLoadCurrent, SideAsymmetry,
+                   SideNoLoadCurrent, MotoringOnlyCurrent)
 
 
 def library() -> dict[str, Any]:

@@ -24,7 +24,6 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-EFFECTS_FILE = HERE.parent / "measurements_effects.py"
 TERRAINS = ("asphalt", "flooring", "ice")
 
 #: model variants: (effects, free parameters); each adds one piece of physics to the last
@@ -39,7 +38,7 @@ VARIANTS = {
 def _effects(names):
     from skidsteer.model.effects import candidates
 
-    known = candidates([EFFECTS_FILE])
+    known = candidates()
     return [known[n] for n in names]
 
 

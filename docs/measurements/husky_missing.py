@@ -28,7 +28,6 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-EFFECTS_FILE = HERE.parent / "measurements_effects.py"
 FREE = ("mu", "K", "c_rr", "i_0l", "i_0r", "i_gen")
 
 def main(argv=None) -> int:
@@ -47,7 +46,7 @@ def main(argv=None) -> int:
     from skidsteer.model.logfit import fit_logs
     from skidsteer.model.logs import read_log
 
-    known = candidates([EFFECTS_FILE])
+    known = candidates()
     nl, mo = known["side-no-load-current"], known["motoring-only-current"]
     v = P.vehicle("husky-a200")
     out = {}

@@ -14,7 +14,7 @@ from skidsteer.model.diagnose import diagnose, noise_level, prepare_logs
 from skidsteer.model.effects import library
 from skidsteer.model.logs import read_log
 
-EFFECTS = ["grade", "viscous", "rolling-speed", "load-split", "load-transfer", "winding-temperature", "regen-efficiency", "no-load-current", "side-asymmetry"]
+EFFECTS = ["grade", "viscous", "rolling-speed", "load-split", "load-transfer", "winding-temperature", "regen-efficiency", "no-load-current", "side-asymmetry", "side-no-load-current", "motoring-only-current"]
 PRACTICE = Path(__file__).resolve().parents[3] / "shared" / "data" / "synthetic"
 
 
@@ -181,3 +181,14 @@ def test_unsigned_current_logs_are_compared_as_magnitudes(simulated_log, pioneer
     mag = read_log(write_log(tmp_path / "mag.csv", cols, {"current": "magnitude"}), vehicle=v)
     res = diagnose([mag], v, t, {k: e for k, e in library().items() if k in ("viscous", "regen-efficiency")})
     assert res.added == [] and res.rms_baseline < 1.1
+
+
+@pytest.mark.parametrize("name", ["side-no-load-current", "motoring-only-current"])
+def test_drive_effects_parameters_within_one_percent(name, simulated_log, pioneer):
+    """The Husky's two drive effects, hidden in a simulated log: found first and alone, and
+    every parameter within 1 % of its true value."""
+    path, effects, truth = simulated_log(name)
+    res = _run(path, pioneer)
+    assert res.ranking[0].effect == name and res.added == [name]
+    for k in effects[0].params:
+        assert res.added_params[k].value == pytest.approx(truth[k], rel=0.01), k

@@ -22,7 +22,7 @@ from skidsteer.model.effects import (
 from skidsteer.model.errors import InputError
 from skidsteer.model.params import G
 
-REQUIRED = {"grade", "viscous", "rolling-speed", "load-split", "load-transfer", "winding-temperature", "regen-efficiency", "no-load-current", "side-asymmetry"}
+REQUIRED = {"grade", "viscous", "rolling-speed", "load-split", "load-transfer", "winding-temperature", "regen-efficiency", "no-load-current", "side-asymmetry", "side-no-load-current", "motoring-only-current"}
 
 
 def _ctx(pioneer, wl, wr, dwl=0.0, dwr=0.0, pitch=0.0, t=None, extra=None):
@@ -257,3 +257,38 @@ def test_electrical_hooks_apply_in_order(pioneer):
     b = apply_electrical([lib["regen-efficiency"], lib["no-load-current"]], ctx, {"i_0": 0.4, "eta_gen": 0.5}, i, i, u, u)
     assert not np.allclose(a[0], b[0])  # order matters and is the given one
     assert len(LIBRARY_CLASSES) == len(library())
+
+
+def test_side_no_load_current_is_per_motor(pioneer):
+    """Each side gets its own constant current along its rotation, and the voltage its R_e drop."""
+    v, _ = pioneer
+    e = library()["side-no-load-current"]
+    ctx = _ctx(pioneer, [3.0, -3.0], [-2.0, 2.0])
+    z = np.zeros(2)
+    il, ir, ul, ur = e.electrical(ctx, {"i_0l": 0.3, "i_0r": 0.8}, z, z, z, z)
+    np.testing.assert_allclose(il, [0.3, -0.3], rtol=1e-6)
+    np.testing.assert_allclose(ir, [-0.8, 0.8], rtol=1e-6)
+    np.testing.assert_allclose(ul, v.R_e * il)
+    np.testing.assert_allclose(ur, v.R_e * ir)
+    # equal per-motor currents are the shared no-load current
+    a = e.electrical(ctx, {"i_0l": 0.4, "i_0r": 0.4}, z, z, z, z)
+    b = library()["no-load-current"].electrical(ctx, {"i_0": 0.4}, z, z, z, z)
+    for x, y in zip(a, b):
+        np.testing.assert_allclose(x, y)
+
+
+def test_motoring_only_current_reports_i_gen_while_braking(pioneer):
+    """A generating motor (current against its rotation) reports i_gen with the current's
+    sign; a motoring one reports its current; the voltage is untouched; mirror symmetric."""
+    e = library()["motoring-only-current"]
+    w = np.array([5.0, 5.0, -5.0, -5.0])
+    i = np.array([2.0, -3.0, -2.0, 3.0])  # motoring, generating, motoring, generating
+    u = np.array([1.0, 2.0, 3.0, 4.0])
+    ctx = _ctx(pioneer, w, w)
+    il, ir, ul, ur = e.electrical(ctx, {"i_gen": 0.6}, i, -i, u, u)
+    np.testing.assert_allclose(il, [2.0, -0.6, -2.0, 0.6])
+    np.testing.assert_array_equal(ul, u)
+    # the mirrored motion (speeds and currents negated) gives the negated report
+    ctx_m = _ctx(pioneer, -w, -w)
+    il_m, _, _, _ = e.electrical(ctx_m, {"i_gen": 0.6}, -i, i, u, u)
+    np.testing.assert_allclose(il_m, -il)
