@@ -24,7 +24,8 @@ Method
    of the noise floor), so a parameter that only fits noise does not win; the search
    repeats while a candidate pays.
 4. **Verdict**: the model explains the logs to their noise level when the final residual's
-   rms is within ``1.2x`` its noise level; otherwise the failure is *unexplained* and the
+   rms is within ``1.2x`` its noise level and that noise level is itself reliable (below
+   half the channel's spread; else the verdict is *inconclusive*); otherwise the failure is *unexplained* and the
    report says where (the bins and time windows that stand out).
 """
 
@@ -277,6 +278,8 @@ class DiagnoseResult:
     """Outcome of ``diagnose``.
 
     ``status``: ``"explained"`` (the final model explains the logs to their noise level),
+    ``"inconclusive"`` (the rms is at the noise level, but the noise estimate is not reliable:
+    at or above ``unreliable_noise`` of a channel's spread),
     ``"unexplained"`` (a failure remains that no candidate explains; ``unexplained`` says
     where) or ``"failed"``.
     """
@@ -471,6 +474,7 @@ def diagnose(
     min_abs_gain: float = 0.01,
     bic_threshold: float = -10.0,
     explained_ratio: float = 1.2,
+    unreliable_noise: float = 0.5,
     block_s: float = 10.0,
     filt: Any = None,
     v_still: float | None = None,
@@ -499,6 +503,9 @@ def diagnose(
         Largest (most negative allowed is unbounded) BIC change that counts as evidence.
     explained_ratio : float
         Final rms over noise level at or below which the logs count as explained.
+    unreliable_noise : float
+        A noise level at or above this fraction of a channel's spread (std) is not a
+        reliable yardstick: the verdict is then ``"inconclusive"``, never "explained".
     block_s : float
         Length [s] of the alternating blocks of the two-fold cross validation.
     filt, v_still : derivative filter and standstill threshold of ``compare.prepare``.
@@ -644,14 +651,28 @@ def diagnose(
         "measured": [d.measured for d in data],
         "data": data,
     }
+    unreliable: list[str] = []
     for c in sigma:
         spread = float(np.std(np.concatenate([d.measured[c] for d in data if c in d.channels])))
-        if spread > 0 and sigma[c] > 0.3 * spread:
+        if spread > 0 and sigma[c] >= unreliable_noise * spread:
+            unreliable.append(f"{c} ({sigma[c]:.3g} {UNITS[c]}, {100 * sigma[c] / spread:.0f} % of its spread)")
+        elif spread > 0 and sigma[c] > 0.3 * spread:
             messages.append(
                 f"the noise level of {c} ({sigma[c]:.3g} {UNITS[c]}) is {100 * sigma[c] / spread:.0f} % of its spread: "
                 "'explained' then only means that what is left varies from sample to sample, which a one-step model cannot follow"
             )
-    if rms_base <= explained_ratio and not added:
+    if unreliable and status == "explained":
+        # the yardstick itself is not reliable: an rms "at the noise level" then says nothing
+        status = "inconclusive"
+        messages.append(
+            "the noise estimate is not reliable: the white part of the residual of " + ", ".join(unreliable)
+            + " is not noise one can trust, it holds model error that changes from sample to sample; "
+            "diagnose cannot say whether the model explains the logs"
+        )
+    sep = _not_separated(rounds, bic_threshold)
+    if sep:
+        messages.append("could not separate: " + "; ".join(sep))
+    if rms_base <= explained_ratio and not added and status == "explained":
         messages.append(f"the baseline explains the logs to their noise level (rms {rms_base:.2f}x the noise)")
     if include:
         messages.append("included in the baseline: " + ", ".join(e.name for e in include))
@@ -659,6 +680,25 @@ def diagnose(
         status, baseline, final, rounds[0] if rounds else [], rounds, [e.name for e in added], added_params, list(free), sigma,
         rms_base, rms_final, where_base, where_final, unexplained, base_params, explained, series, messages,
     )
+
+
+def _not_separated(rounds: Sequence[Sequence[Candidate]], bic_threshold: float) -> list[str]:
+    """Pairs of candidates the data could not tell apart: in a round, the added one (or,
+    when none paid, the best by BIC) and any other whose BIC change is within 10 % of it,
+    or a best candidate with evidence (BIC) that did not pay on held-out data."""
+    out: list[str] = []
+    for k, rnd in enumerate(rounds):
+        if not rnd:
+            continue
+        best = next((c for c in rnd if c.pays), rnd[0])
+        if best.delta_bic >= bic_threshold:
+            continue
+        close = [c.effect for c in rnd if c is not best and c.delta_bic < bic_threshold and abs(c.delta_bic - best.delta_bic) <= 0.1 * abs(best.delta_bic)]
+        if close:
+            out.append(f"round {k + 1}: {best.effect} and {', '.join(close)} fit about equally well (BIC within 10 %)")
+        if not best.pays and best.heldout_gain is not None:
+            out.append(f"round {k + 1}: {best.effect} lowers the BIC by {-best.delta_bic:.0f} but does not pay on held-out data")
+    return out
 
 
 def report_text(res: DiagnoseResult, files: Sequence[str]) -> str:
@@ -702,6 +742,9 @@ def report_text(res: DiagnoseResult, files: Sequence[str]) -> str:
             L.append("verdict: with " + " + ".join(res.added) + " the model explains the log(s) to their noise level")
         else:
             L.append("verdict: the model explains the log(s) to their noise level; no candidate effect pays")
+    elif res.status == "inconclusive":
+        L.append("verdict: inconclusive: the noise estimate is not reliable (see the note), so diagnose cannot say whether the model"
+                 + (" with " + " + ".join(res.added) if res.added else "") + f" explains the log(s) (rms {res.rms_final:.2f}x that estimate)")
     else:
         L.append(f"verdict: the failure is not explained by any candidate (rms {res.rms_final:.2f}x noise); it is at:")
         for s in res.unexplained["text"]:

@@ -192,3 +192,25 @@ def test_drive_effects_parameters_within_one_percent(name, simulated_log, pionee
     assert res.ranking[0].effect == name and res.added == [name]
     for k in effects[0].params:
         assert res.added_params[k].value == pytest.approx(truth[k], rel=0.01), k
+
+
+def test_verdict_is_inconclusive_when_the_noise_estimate_is_not_reliable(simulated_log, pioneer, tmp_path):
+    """Currents scattered from sample to sample by far more than the model's signal: the
+    'noise level' is then most of the spread, and diagnose does not call the log explained."""
+    from skidsteer.model.logs import write_log
+
+    v, t = pioneer
+    path, _, _ = simulated_log("")
+    log = read_log(path, vehicle=v)
+    rng = np.random.default_rng(1)
+    cols = {c: log[c] for c in ("t", "omega_l", "omega_r")}
+    for s in ("l", "r"):
+        cols[f"i_{s}"] = log[f"i_{s}"] + rng.normal(0.0, 3.0 * np.std(log[f"i_{s}"]), len(log))
+    noisy = read_log(write_log(tmp_path / "scatter.csv", cols, {}), vehicle=v)
+    lib = library()
+    res = diagnose([noisy], v, t, {k: lib[k] for k in ("viscous", "no-load-current")})
+    assert res.status == "inconclusive"
+    assert any("not reliable" in m for m in res.messages)
+    from skidsteer.model.diagnose import report_text
+
+    assert "explains the log(s) to their noise level" not in report_text(res, [str(noisy.path)])
