@@ -428,6 +428,15 @@ class LogComparison:
     rollout_channels: dict[str, ChannelMetrics] = field(default_factory=dict)
     rollout_note: str = ""
     effects: tuple[str, ...] = ()
+    coverage: Any = None  # coverage.Coverage against the calibration's region (None: no region given)
+    charge_interval: Any = None  # uncertainty.ChargeInterval (None: no uncertainty given)
+
+    @property
+    def measured_vs_predicted_pct(self) -> float:
+        """100 (Q / Q_hat - 1): the measured charge relative to the predicted one [%] (the
+        quantity ``charge_interval_pct`` bounds)."""
+        e = self.charge_error_pct
+        return -e / (1 + e / 100) if math.isfinite(e) and e > -100 else math.nan
 
     @property
     def ground(self) -> str:
@@ -456,7 +465,11 @@ class LogComparison:
             "current": "magnitude" if self.log.current_magnitude else "signed",
             "effects": list(self.effects),
             "ground": self.ground,
+            "coverage": self.coverage.to_dict() if self.coverage is not None else {"outside_pct": None, "by": {}, "note": "no calibration region (--params from `skidsteer fit`)"},
+            "charge_interval_pct": list(self.charge_interval.interval_pct) if self.charge_interval is not None and self.charge_interval.interval_pct else None,
         }
+        if self.charge_interval is not None:
+            d["charge_interval"] = self.charge_interval.to_dict() | {"measured_vs_predicted_pct": self.measured_vs_predicted_pct}
         if self.rollout is not None:
             d["rollout"] = {"kind": "rollout", "channels": {k: m.to_dict() for k, m in self.rollout_channels.items()}}
             if self.rollout_note:
@@ -525,11 +538,21 @@ def compare_log(
     v_still: float = V_STILL,
     window_s: float = 10.0,
     rollout: bool = True,
+    region: Any = None,
+    uncertainty: Any = None,
 ) -> LogComparison:
     """Compare the model with one log: one-step metrics, charge/energy errors, windows, and a
-    rollout when the log has commands (``cmd_v``) and ``skidsteer.model.simulate`` exists."""
+    rollout when the log has commands (``cmd_v``) and ``skidsteer.model.simulate`` exists.
+
+    ``region`` (``coverage.Region``) adds the log's coverage; ``uncertainty``
+    (``uncertainty.Uncertainty``) the 95 % interval of its measured charge, widened by the
+    predicted charge outside the region."""
     prep = prepare(log, vehicle, filt=filt, v_still=v_still)
     pred = one_step(prep, vehicle, terrain, effects, values)
+    cov = log_coverage(prep, pred, vehicle, region) if region is not None else None
+    ci = None
+    if uncertainty is not None:
+        ci = log_charge_interval(prep, pred, vehicle, terrain, effects, values, uncertainty, None if cov is None else cov.outside)
     veh, ter, _ = split_values({k: v for k, v in dict(values or {}).items() if k in PARAMETER_SPEC}, vehicle, terrain)
     meas = measured_channels(log)
     chans: dict[str, ChannelMetrics] = {}
@@ -549,7 +572,79 @@ def compare_log(
     ro, ro_ch, note = None, {}, ""
     if rollout:
         ro, ro_ch, note = _rollout(log, veh, ter, effects, values, meas)
-    return LogComparison(log, veh, ter, pred, chans, q_err, q_excl, e_err, win, ro, ro_ch, note, tuple(getattr(e, "name", str(e)) for e in effects))
+    return LogComparison(log, veh, ter, pred, chans, q_err, q_excl, e_err, win, ro, ro_ch, note, tuple(getattr(e, "name", str(e)) for e in effects), cov, ci)
+
+
+def log_features(prep: Prepared, pred: Prediction, vehicle: Vehicle) -> dict[str, np.ndarray]:
+    """Coverage labels (``coverage.features``) of a log's predicted samples, with the braking
+    side from the one-step wheel torques."""
+    from .coverage import features
+
+    m = prep.mask
+    pitch = prep.pitch[m] if prep.log.has("pitch") else None
+    return features(prep.omega_l[m], prep.omega_r[m], prep.domega_l[m], prep.domega_r[m], vehicle, pitch=pitch, tau_l=pred.tau_l[m], tau_r=pred.tau_r[m])
+
+
+def log_coverage(prep: Prepared, pred: Prediction, vehicle: Vehicle, region: Any) -> Any:
+    """The share of a log's predicted samples outside a calibration's region
+    (``coverage.Coverage``; its ``outside`` mask is over the predicted samples)."""
+    from .coverage import coverage
+
+    return coverage(region, log_features(prep, pred, vehicle), prep.weights[prep.mask])
+
+
+def predicted_charge(pred: Prediction, weights: np.ndarray) -> float:
+    """Predicted charge [C]: the integral of |i_l| + |i_r| over the predicted samples."""
+    m = pred.mask
+    return float(np.sum(weights[m] * (np.abs(pred.i_l[m]) + np.abs(pred.i_r[m]))))
+
+
+def charge_sensitivity(prep: Prepared, vehicle: Vehicle, terrain: Terrain, effects: Sequence[Any], values: Mapping[str, float] | None,
+                       names: Sequence[str], cov: np.ndarray) -> np.ndarray:
+    """dQ_hat/dtheta [C per unit] of the predicted charge for the parameters ``names`` (k,),
+    by central differences of the one-step prediction with steps of a tenth of each
+    parameter's standard error (``cov`` (k, k))."""
+    defaults = {k: p.value for e in effects for k, p in dict(getattr(e, "params", {}) or {}).items()}
+    _, _, full = split_values({**defaults, **dict(values or {})}, vehicle, terrain)
+    g = np.zeros(len(names))
+    for j, k in enumerate(names):
+        sd = math.sqrt(cov[j, j]) if np.isfinite(cov[j, j]) else 0.0
+        x = float(full.get(k, 0.0))
+        h = 0.1 * sd if sd > 0 else 1e-6 * max(abs(x), 1e-3)
+        q = []
+        for xx in (x - h, x, x + h):
+            try:
+                q.append(predicted_charge(one_step(prep, vehicle, terrain, effects, {**dict(values or {}), k: xx}), prep.weights))
+            except InputError:  # a step outside the physical range (c_rr at 0): one-sided
+                q.append(math.nan)
+        d = [(q[2] - q[0]) / (2 * h), (q[2] - q[1]) / h, (q[1] - q[0]) / h]
+        g[j] = next((x for x in d if math.isfinite(x)), 0.0)
+    return g
+
+
+def log_charge_interval(prep: Prepared, pred: Prediction, vehicle: Vehicle, terrain: Terrain, effects: Sequence[Any],
+                        values: Mapping[str, float] | None, unc: Any, outside: np.ndarray | None = None) -> Any:
+    """The 95 % prediction interval (``uncertainty.ChargeInterval``) of a log's measured
+    charge relative to the predicted one: parameters, correlated noise, run-to-run
+    discrepancy, and the predicted charge outside the coverage (``outside`` over the
+    predicted samples)."""
+    from .uncertainty import charge_variance, interval_from_parts
+
+    Q = predicted_charge(pred, prep.weights)
+    m = pred.mask
+    T = float(prep.weights[m].sum())
+    g = charge_sensitivity(prep, vehicle, terrain, effects, values, unc.names, unc.cov)
+    Q_out = 0.0
+    if outside is not None and outside.any():
+        rate = (np.abs(pred.i_l[m]) + np.abs(pred.i_r[m])) * prep.weights[m]
+        Q_out = float(rate[outside].sum())
+    ci = interval_from_parts(Q, charge_variance(Q, T, g, unc, Q_out), unc.noise)
+    if Q_out > 0 and ci.interval_pct is not None:
+        from dataclasses import replace as _replace
+
+        ci = _replace(ci, note=f"widened for the {100 * Q_out / Q:.0f} % of the predicted charge outside the calibration's coverage "
+                                f"(relative sd {unc.noise.unseen_rel_sd:g} assumed there)")
+    return ci
 
 
 def log_program(log: MeasurementLog) -> Any:
@@ -627,5 +722,5 @@ def _as_prediction(sim: Any, log: MeasurementLog) -> Prediction:
 __all__ = [
     "V_STILL", "CHANNELS", "Exclusion", "Prepared", "Prediction", "prepare", "resistance", "one_step",
     "ChannelMetrics", "channel_metrics", "measured_channels", "charge_error", "window_errors", "LogComparison", "compare_log",
-    "split_values",
+    "split_values", "log_features", "log_coverage", "predicted_charge", "charge_sensitivity", "log_charge_interval",
 ]

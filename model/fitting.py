@@ -50,6 +50,10 @@ class FitResult:
     message: str = ""
     nfev: int = 0
     initial_residuals: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    #: covariance (k, k) of the free parameters (order of ``free``), s^2 (J^T J)^+ from the
+    #: Jacobian at the solution (pseudo-inverse: unidentified directions, named in the
+    #: warnings, carry no variance)
+    covariance: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
 
     @property
     def values(self) -> dict[str, float]:
@@ -194,7 +198,10 @@ def fit(
                 corr[(free[a], free[b])] = rho
                 if abs(rho) > 0.95:
                     warnings.append(f"{free[a]} and {free[b]} are strongly correlated (rho = {rho:+.3f}): the data fix a combination of them")
-    return FitResult(status, out, res, float(sol.cost), corr, warnings, n, k, sol.message, int(sol.nfev), r0)
+    # the pseudo-inverse covariance: finite; unidentified directions carry no variance here
+    # (the warnings name them), so a prediction along the data's combination stays finite
+    cov_out = np.where(np.isfinite(cov), cov, 0.0)
+    return FitResult(status, out, res, float(sol.cost), corr, warnings, n, k, sol.message, int(sol.nfev), r0, cov_out)
 
 
 __all__ = ["FitResult", "fit"]

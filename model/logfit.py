@@ -79,6 +79,8 @@ class LogFitResult:
     held_out: tuple[LogComparison, ...] = ()
     exclusions: dict[str, int] = field(default_factory=dict)
     initial_train: tuple[LogComparison, ...] = ()
+    region: Any = None  # coverage.Region of the training samples
+    uncertainty: Any = None  # uncertainty.Uncertainty: parameter covariance and residual noise model
 
     @property
     def status(self) -> str:
@@ -124,6 +126,9 @@ class LogFitResult:
             "train": [c.to_dict() for c in self.train],
             "held_out": [c.to_dict() for c in self.held_out],
             "exclusions": dict(self.exclusions),
+            "uncertainty": None if self.uncertainty is None else {"names": list(self.uncertainty.names), "covariance": np.asarray(self.uncertainty.cov).tolist(),
+                                                                 "noise": self.uncertainty.noise.to_dict()},
+            "coverage_region": None if self.region is None else {"terrain": self.region.terrain, "min_time_s": self.region.min_time_s, "time_s": self.region.time_s},
         }
 
 
@@ -250,7 +255,88 @@ def fit_logs(
         for e in p.exclusions:
             excl[f"{e.rule} ({e.action})"] = excl.get(f"{e.rule} ({e.action})", 0) + e.count
     free_names = tuple(k for k, p in params.items() if p.vary)
-    return LogFitResult(res, free_names, veh, ter, effects, dict(vals), train, test, excl, initial_train)
+    cv_err = _cross_validated_charge_errors(preps, vehicle, terrain, effects, {k: replace(p, value=vals[k]) for k, p in params.items()}, n_used, max_nfev)
+    region, unc = calibration_record(preps, veh, ter, effects, eff_vals, free_names, res.covariance, cv_err)
+    return LogFitResult(res, free_names, veh, ter, effects, dict(vals), train, test, excl, initial_train, region, unc)
+
+
+def _cross_validated_charge_errors(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P.Terrain, effects: Sequence[Any],
+                                   params: Mapping[str, P.Parameter], n_used: int, max_nfev: int) -> list[float] | None:
+    """Relative charge error (Q_hat - Q)/Q_hat of each training log predicted by a fit on the
+    other training logs (started at the full fit), when there are 3 or more: in-sample
+    errors understate a run's discrepancy, most for the runs that dominate the fit."""
+    from .compare import predicted_charge
+
+    if len(preps) < 3:
+        return None
+    out = []
+    for k, prep in enumerate(preps):
+        rest = [p for j, p in enumerate(preps) if j != k]
+
+        def residual(vals: dict[str, float], rest=rest) -> np.ndarray:
+            try:
+                return _residuals(rest, vehicle, terrain, effects, vals)
+            except InputError:
+                return np.full(2 * n_used, 1e3)
+
+        f = fit(residual, params, max_nfev=min(max_nfev, 60))
+        pred = one_step(prep, vehicle, terrain, effects, f.values)
+        m = pred.mask
+        Qh = predicted_charge(pred, prep.weights)
+        Q = float(np.sum(prep.weights[m] * (np.abs(prep.log["i_l"][m]) + np.abs(prep.log["i_r"][m]))))
+        out.append((Qh - Q) / Qh if Qh > 0 else math.nan)
+    return out
+
+
+def calibration_record(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P.Terrain, effects: Sequence[Any], values: Mapping[str, float],
+                       names: Sequence[str], cov: np.ndarray, cv_errors: Sequence[float] | None = None) -> tuple[Any, Any]:
+    """What a fit records besides its values: the operating region of its training samples
+    (``coverage.Region``) and its uncertainty (``uncertainty.Uncertainty``: the parameters'
+    covariance and the charge residual's noise model, see ``skidsteer.model.uncertainty``).
+    ``cv_errors``: each training log's relative charge error when left out of the fit
+    (``_cross_validated_charge_errors``); without them the in-sample errors are used."""
+    from .compare import charge_sensitivity, log_features, predicted_charge
+    from .coverage import region_of
+    from .uncertainty import NoiseModel, Uncertainty, charge_residual, long_run_variance
+
+    feats, wts, runs = [], [], []
+    cov = np.asarray(cov, float).reshape(len(names), len(names))
+    for prep in preps:
+        pred = one_step(prep, vehicle, terrain, effects, values)
+        m = pred.mask
+        feats.append(log_features(prep, pred, vehicle))
+        wts.append(prep.weights[m])
+        s = charge_residual(pred.i_l[m], pred.i_r[m], prep.log["i_l"][m], prep.log["i_r"][m])
+        w = prep.weights[m]
+        # pairs for the autocorrelation only within a segment of predicted samples
+        idx = np.flatnonzero(m)
+        cut = np.flatnonzero(np.diff(idx) > 1) + 1
+        segs = list(zip(np.r_[0, cut], np.r_[cut, idx.size]))
+        q, sig, rho = long_run_variance(s, w, prep.t[m], segs)
+        Q = predicted_charge(pred, prep.weights)
+        g = charge_sensitivity(prep, vehicle, terrain, effects, values, names, cov) if len(names) else np.zeros(0)
+        C = np.where(np.isfinite(cov), cov, 0.0)
+        T = float(w.sum())
+        runs.append((Q, T, float(np.sum(w * s)), q, sig, rho, float(g @ C @ g) if g.size else 0.0))
+    Tt = sum(r[1] for r in runs)
+    q = sum(r[3] * r[1] for r in runs) / Tt if Tt > 0 else 0.0
+    sig = math.sqrt(sum(r[4] ** 2 * r[1] for r in runs) / Tt) if Tt > 0 else 0.0
+    rho = sum(r[5] * r[1] for r in runs) / Tt if Tt > 0 else 0.0
+    # run-to-run discrepancy by moments: each run's relative charge error beyond what its
+    # noise and the parameters explain (in-sample errors: divided by n - 1, not n)
+    # (moments weighted by each run's expected variance, as a between-study variance in a
+    # meta-analysis: E[sum e^2/v] = n + tau^2 sum 1/v, so short noisy runs count less)
+    cv = cv_errors is not None and all(math.isfinite(e) for e in cv_errors)
+    errs = list(cv_errors) if cv else [r[2] / r[0] if r[0] > 0 else math.nan for r in runs]
+    pairs = [(e, max((q * r[1] + r[6]) / r[0] ** 2, 1e-12)) for e, r in zip(errs, runs) if r[0] > 0 and math.isfinite(e)]
+    n = len(pairs)
+    run_var = 0.0
+    if n:
+        sw = sum(1 / v for _, v in pairs)
+        run_var = max(0.0, (sum(e * e / v for e, v in pairs) - (n if cv else max(n - 1, 1))) / sw)
+    noise = NoiseModel(sig, rho, q, math.sqrt(run_var), n, (1 - rho) / (1 + rho))
+    region = region_of(feats, wts, terrain.name, pitch_logged=any(p.log.has("pitch") for p in preps))
+    return region, Uncertainty(tuple(names), cov, noise)
 
 
 def split_holdout(logs: Sequence[MeasurementLog], holdout: int | None) -> tuple[list[MeasurementLog], list[MeasurementLog]]:
@@ -321,6 +407,11 @@ def params_file_text(result: LogFitResult, *, train_files: Sequence[str], held_o
         for k, p in effect_params(result.effects).items():
             if k not in fitted:
                 lines.append(f"{k} = {{ value = {_toml_value(result.values.get(k, p.value))}, unit = {_toml_str(p.unit)}, source = \"fixed\" }}")
+    # the operating region the training covered and the fit's uncertainty (compare --params)
+    if result.uncertainty is not None:
+        lines += ["", "# parameter covariance and the charge residual's noise model (skidsteer.model.uncertainty)", result.uncertainty.to_toml().rstrip("\n")]
+    if result.region is not None:
+        lines += ["", "# time [s] the training samples spent in each operating label (skidsteer.model.coverage)", result.region.to_toml().rstrip("\n")]
     return "\n".join(lines) + "\n"
 
 

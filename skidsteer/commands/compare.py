@@ -126,12 +126,17 @@ def run(args: argparse.Namespace) -> int:
     if window <= 0:
         raise InputError(f"--window {window}: must be positive")
     effects, vals = effects_and_values(args)
+    from skidsteer.model.coverage import read_region
+    from skidsteer.model.uncertainty import read_uncertainty
+
+    region, unc = read_region(args.params), read_uncertainty(args.params)
     d = out_dir(args)
     prog = Progress("compare", len(args.logs))
     results: list[LogComparison] = []
     for k, path in enumerate(args.logs):
         log, v, t = read_with_models(args, path)
-        results.append(compare_log(log, v, t, effects, vals, filt=filt, v_still=v_still, window_s=window, rollout=not args.no_rollout))
+        results.append(compare_log(log, v, t, effects, vals, filt=filt, v_still=v_still, window_s=window, rollout=not args.no_rollout,
+                                   region=region, uncertainty=unc))
         prog.update(k + 1, Path(path).name)
     prog.done()
     plots: dict[str, list[str]] = {}
@@ -175,6 +180,17 @@ def text_report(results: Sequence[LogComparison], plots: dict[str, list[str]] | 
                      f"(the excluded samples hold {_fmt(c.charge_excluded_pct, '.1f')} % of the measured charge)")
         if c.energy_error_pct is not None:
             lines.append(f"    energy error (sigma(u_l i_l)+sigma(u_r i_r)): {_fmt(c.energy_error_pct, '+.2f')} %")
+        ci = c.charge_interval
+        if ci is not None:
+            if ci.interval_pct is not None:
+                meas = c.measured_vs_predicted_pct
+                inside = ci.interval_pct[0] <= meas <= ci.interval_pct[1]
+                lines.append(f"    95 % interval of the measured charge: {ci.interval_pct[0]:+.1f} to {ci.interval_pct[1]:+.1f} % of the predicted; "
+                             f"measured {_fmt(meas, '+.1f')} % ({'inside' if inside else 'OUTSIDE'})" + (f"; {ci.note}" if ci.note else ""))
+            else:
+                lines.append(f"    charge interval: {ci.status} ({ci.note})")
+        if c.coverage is not None:
+            lines.append(f"    {c.coverage.text()}")
         w = c.windows
         if w.get("count"):
             lines.append(f"    over {w['count']} windows of {w['window_s']:g} s: charge error rms {_fmt(w['charge_error_pct_rms'], '.1f')} %, max |{_fmt(w['charge_error_pct_max_abs'], '.1f')}| %")

@@ -1,0 +1,112 @@
+"""Leave-one-run-out check of the prediction intervals and the coverage on the BorealTC
+Husky runs (docs/measurements.md, "Intervals and coverage"): for every terrain and run, the
+other runs of the terrain calibrate the model (effects chosen once per terrain by
+`diagnose`, or given), the held-out run is compared with the 95 % charge interval and the
+coverage. A constructed point-turn-heavy run (the tight-turn and turn-in-place stretches of
+asphalt run_01) is held out against a calibration on the other asphalt runs.
+
+    python3 docs/measurements/husky_intervals.py [--effects E1,E2] [--json OUT]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
+DATA = ROOT.parent / "shared" / "data" / "borealtc"
+
+DEFAULT_EFFECTS = "side-no-load-current,motoring-only-current"
+
+
+def turn_heavy_run(src: Path, out: Path, vehicle) -> Path:
+    """The stretches of ``src`` where |r_c| < 1 m (turns in place and pivots), with 2 s
+    around each, as a log whose time gaps split it into segments."""
+    from skidsteer.model.kinematics import commanded_radius
+    from skidsteer.model.logs import read_log, write_log
+
+    L = read_log(src, vehicle=vehicle)
+    rc = np.abs(commanded_radius(L["omega_l"], L["omega_r"], vehicle.B))
+    moving = (np.abs(L["omega_l"]) + np.abs(L["omega_r"])) > 0.1
+    hit = (rc < 1.0) & moving
+    keep = np.zeros(len(L), bool)
+    for k in np.flatnonzero(hit):
+        keep |= np.abs(L.t - L.t[k]) <= 2.0
+    cols = {c: L[c][keep] for c in ("t", "omega_l", "omega_r", "i_l", "i_r")}
+    return Path(write_log(out, cols, {"vehicle": "husky-a200", "terrain": "asphalt", "current": "magnitude",
+                                      "description": f"turn-heavy stretches of {src.name}"}))
+
+
+def fold(vehicle, terrain, train, test, effects, free):
+    from skidsteer.model.compare import compare_log
+    from skidsteer.model.logfit import fit_logs
+
+    res = fit_logs(train, vehicle, terrain, free, effects)
+    eff_vals = {k: v for k, v in res.values.items() if k not in __import__("skidsteer.model.params", fromlist=["x"]).PARAMETER_SPEC}
+    c = compare_log(test, res.vehicle, res.terrain, effects, eff_vals, rollout=False, region=res.region, uncertainty=res.uncertainty)
+    ch = c.channels
+    return {
+        "run": Path(test.path).name,
+        "charge_error_pct": c.charge_error_pct,
+        "measured_vs_predicted_pct": c.measured_vs_predicted_pct,
+        "charge_interval_pct": list(c.charge_interval.interval_pct) if c.charge_interval.interval_pct else None,
+        "inside": bool(c.charge_interval.interval_pct and c.charge_interval.interval_pct[0] <= c.measured_vs_predicted_pct <= c.charge_interval.interval_pct[1]),
+        "variance_parts_pct": c.charge_interval.parts,
+        "fit_pct": {"i_l": ch["i_l"].fit_pct, "i_r": ch["i_r"].fit_pct},
+        "coverage": c.coverage.to_dict(),
+        "noise": res.uncertainty.noise.to_dict(),
+    }
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--effects", default=DEFAULT_EFFECTS)
+    ap.add_argument("--free", default="mu,K,c_rr,i_0l,i_0r,i_gen")
+    ap.add_argument("--terrains", default="asphalt,flooring,ice")
+    ap.add_argument("--json", default=None)
+    a = ap.parse_args(argv)
+    from skidsteer.model import params as P
+    from skidsteer.model.logfit import effects_from_names
+    from skidsteer.model.logs import read_log
+
+    v = P.vehicle("husky-a200")
+    effects = effects_from_names([e for e in a.effects.split(",") if e])
+    free = [f for f in a.free.split(",") if f]
+    out = {"effects": a.effects, "free": free, "terrains": {}}
+    for ter in a.terrains.split(","):
+        t = P.terrain(ter)
+        files = sorted((DATA / ter).glob("run_*.csv"))
+        logs = [read_log(f, vehicle=v) for f in files]
+        rows = []
+        for k, test in enumerate(logs):
+            rows.append(fold(v, t, [L for j, L in enumerate(logs) if j != k], test, effects, free))
+            r = rows[-1]
+            print(f"{ter} {r['run']}: measured {r['measured_vs_predicted_pct']:+.1f} % in {r['charge_interval_pct']} inside={r['inside']} "
+                  f"fit {r['fit_pct']['i_l']:.0f}/{r['fit_pct']['i_r']:.0f} coverage {r['coverage']['outside_pct']:.1f} % {r['coverage']['status']}", file=sys.stderr)
+        if ter == "asphalt":
+            with tempfile.TemporaryDirectory() as d:
+                heavy = read_log(turn_heavy_run(files[1], Path(d) / "asphalt_run_01_turns.csv", v), vehicle=v)
+                r = fold(v, t, [L for j, L in enumerate(logs) if j != 1], heavy, effects, free)
+            r["run"] = "run_01 turn-heavy stretches (constructed)"
+            rows.append(r)
+            print(f"{ter} {r['run']}: measured {r['measured_vs_predicted_pct']:+.1f} % in {r['charge_interval_pct']} inside={r['inside']} "
+                  f"coverage {r['coverage']['outside_pct']:.1f} % {r['coverage']['status']}", file=sys.stderr)
+        out["terrains"][ter] = rows
+    allr = [r for rows in out["terrains"].values() for r in rows]
+    hw = [0.5 * (r["charge_interval_pct"][1] - r["charge_interval_pct"][0]) for r in allr if r["charge_interval_pct"]]
+    out["summary"] = {"runs": len(allr), "inside": sum(r["inside"] for r in allr), "mean_half_width_pct": float(np.mean(hw)) if hw else None,
+                      "abs_charge_error_le_5": sum(abs(r["charge_error_pct"]) <= 5 for r in allr)}
+    print(json.dumps(out["summary"]), file=sys.stderr)
+    if a.json:
+        Path(a.json).write_text(json.dumps(out, indent=1))
+    return out
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,257 @@
+"""Prediction intervals of a calibrated model: the fitted parameters' covariance and the
+residual noise model, propagated to the charge of a log and the energy of a route.
+
+The charge of a log is ``Q = sum_k w_k (|i_l| + |i_r|)`` over its predicted samples (``w_k``
+the time each stands for [s]); its prediction is ``Q_hat``. The measured charge differs
+from the prediction by the sum of the charge residual ``s_k = (|i_l| + |i_r|) - (|i_l_hat| +
+|i_r_hat|)`` [A]. Its variance has four parts, all carried in the parameter file:
+
+1. **parameters**: ``g^T C g`` with ``C`` the fit's covariance and ``g = dQ_hat/dtheta``
+   (finite differences of the one-step prediction);
+2. **residual noise, correlated in time**: ``q T`` with ``T = sum w`` [s] and ``q`` [A^2 s]
+   the long-run variance density of ``s``. A 6.5 Hz quantised log has strongly correlated
+   residuals, so ``q`` is not ``sigma^2 dt``: it is ``sigma^2 dt (1 + rho)/(1 - rho)`` for
+   an AR(1) residual (lag-1 autocorrelation ``rho``), and never less than the batch-means
+   estimate (variance of the sums over 20 s blocks, per second) when there are enough blocks;
+3. **run-to-run discrepancy**: the relative charge error of a whole run that neither the
+   noise nor the parameters explain (method of moments over the training runs:
+   ``mean(e_run^2) - mean(expected)``, at least 0), ``(sd_run Q_hat)^2``;
+4. **outside the coverage** (``skidsteer.model.coverage``): the predicted charge in samples
+   the calibration never saw, with an assumed relative sd ``unseen_rel_sd`` (0.25: nothing
+   measured there constrains the model; ``UNSEEN_REL_SD``), ``(unseen_rel_sd Q_out)^2``.
+
+The 95 % interval of ``100 (Q / Q_hat - 1)`` is ``+- t sd / Q_hat`` with ``t`` the Student
+quantile on the Welch-Satterthwaite degrees of freedom, ``(n_runs - 1) (var / var_run)^2``:
+the run-to-run part rests on few runs (``quantile``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+BLOCK_S = 20.0  # [s] batch-means block length
+# relative sd of the charge where the calibration saw nothing (assumed: the chapter's model
+# with the Husky drive effects errs by up to 23 % on held-out runs of calibrated maneuver
+# mixes, docs/measurements.md; with no data there, one sd of 25 %)
+UNSEEN_REL_SD = 0.25
+
+
+@dataclass(frozen=True)
+class NoiseModel:
+    """The charge residual's noise model (see the module docstring).
+
+    Attributes
+    ----------
+    sigma_a : float
+        Std of the per-sample charge residual ``s`` [A].
+    rho1 : float
+        Its lag-1 autocorrelation.
+    q_a2s : float
+        Long-run variance density [A^2 s]: ``var(sum w s) = q T``.
+    run_rel_sd : float
+        Run-to-run relative charge discrepancy (1 sd).
+    n_runs : int
+        Training runs the estimate rests on.
+    ess_fraction : float
+        Effective samples per sample, (1 - rho)/(1 + rho).
+    """
+
+    sigma_a: float
+    rho1: float
+    q_a2s: float
+    run_rel_sd: float
+    n_runs: int
+    ess_fraction: float = 1.0
+    unseen_rel_sd: float = UNSEEN_REL_SD
+
+    def to_dict(self) -> dict[str, float]:
+        return {"sigma_a": self.sigma_a, "rho1": self.rho1, "q_a2s": self.q_a2s, "run_rel_sd": self.run_rel_sd,
+                "n_runs": self.n_runs, "ess_fraction": self.ess_fraction, "unseen_rel_sd": self.unseen_rel_sd}
+
+
+@dataclass(frozen=True)
+class Uncertainty:
+    """What a calibration knows about its own error: the free parameters' covariance
+    ``cov`` (k, k) in the order ``names``, and the charge residual's ``noise`` model."""
+
+    names: tuple[str, ...]
+    cov: np.ndarray
+    noise: NoiseModel
+
+    def to_toml(self) -> str:
+        f = lambda x: "inf" if math.isinf(x) else ("nan" if math.isnan(x) else repr(float(x)))  # noqa: E731
+        lines = ["[uncertainty]", "names = [" + ", ".join(f'"{n}"' for n in self.names) + "]",
+                 "covariance = [" + ", ".join("[" + ", ".join(f(x) for x in row) + "]" for row in np.atleast_2d(self.cov)) + "]",
+                 "[uncertainty.noise]"]
+        lines += [f"{k} = {f(v) if isinstance(v, float) else v}" for k, v in self.noise.to_dict().items()]
+        return "\n".join(lines) + "\n"
+
+
+def ar1(s: np.ndarray, segments: Sequence[tuple[int, int]] | None = None) -> tuple[float, float]:
+    """(std, lag-1 autocorrelation) of a residual series, pairs taken within segments."""
+    s = np.asarray(s, float)
+    if s.size < 3:
+        return float(np.std(s)), 0.0
+    x = s - s.mean()
+    segs = segments or [(0, s.size)]
+    num = sum(float(x[a:b - 1] @ x[a + 1:b]) for a, b in segs if b - a > 1)
+    den = float(x @ x)
+    rho = num / den if den > 0 else 0.0
+    return float(np.std(s)), float(min(max(rho, -0.5), 0.98))
+
+
+def long_run_variance(s: np.ndarray, w: np.ndarray, t: np.ndarray, segments: Sequence[tuple[int, int]] | None = None, block_s: float = BLOCK_S) -> tuple[float, float, float]:
+    """(q [A^2 s], sigma [A], rho) of a residual series ``s`` (n,) with time weights ``w``
+    [s] at times ``t``: AR(1) long-run variance, not below the batch-means estimate over
+    blocks of ``block_s`` when there are at least 6 blocks."""
+    sig, rho = ar1(s, segments)
+    dt = float(np.median(w[w > 0])) if np.any(w > 0) else 0.0
+    q = sig**2 * dt * (1 + rho) / (1 - rho)
+    if t.size and (t[-1] - t[0]) >= 6 * block_s:
+        k = np.floor((t - t[0]) / block_s).astype(int)
+        sums = np.bincount(k, weights=w * (s - s.mean()))
+        lens = np.bincount(k, weights=w)
+        ok = lens > 0.5 * block_s
+        if ok.sum() >= 6:
+            q = max(q, float(np.sum(sums[ok] ** 2) / np.sum(lens[ok])))
+    return float(q), sig, rho
+
+
+def charge_residual(pred_i_l: np.ndarray, pred_i_r: np.ndarray, i_l: np.ndarray, i_r: np.ndarray) -> np.ndarray:
+    """Measured minus predicted charge rate per sample [A] (magnitudes, as the charge is)."""
+    return (np.abs(i_l) + np.abs(i_r)) - (np.abs(pred_i_l) + np.abs(pred_i_r))
+
+
+def quantile(noise: NoiseModel, var_run: float, var_total: float) -> float:
+    """95 % two-sided quantile: Student t on the Welch-Satterthwaite degrees of freedom of
+    a variance whose run-to-run part rests on n_runs - 1 degrees of freedom."""
+    from scipy.stats import t as student
+
+    if not (var_total > 0 and var_run > 0 and noise.n_runs >= 2):
+        return 1.959963984540054
+    # Welch-Satterthwaite: only the run part is estimated from few (n_runs - 1) degrees of freedom
+    nu = (noise.n_runs - 1) * (var_total / var_run) ** 2
+    return float(student.ppf(0.975, min(nu, 1e6)))
+
+
+@dataclass(frozen=True)
+class ChargeInterval:
+    """The 95 % prediction interval of a log's measured charge.
+
+    ``interval_pct`` = [lo, hi] of ``100 (Q / Q_hat - 1)``; ``parts`` the variance shares
+    (parameters, noise, run, outside coverage) in % of the total; ``status`` ``"ok"``,
+    ``"not identified"`` (a free parameter is not identified: no finite interval) or
+    ``"no samples"``.
+    """
+
+    status: str
+    predicted_c: float
+    interval_pct: tuple[float, float] | None
+    sd_pct: float
+    parts: dict[str, float] = field(default_factory=dict)
+    note: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"status": self.status, "predicted_c": self.predicted_c, "interval_pct": list(self.interval_pct) if self.interval_pct else None,
+                "sd_pct": self.sd_pct, "variance_parts_pct": dict(self.parts), "note": self.note}
+
+
+def interval_from_parts(Q_hat: float, var: Mapping[str, float], noise: NoiseModel) -> ChargeInterval:
+    """Combine variance parts [C^2] (or [J^2]) of a prediction ``Q_hat`` into its interval."""
+    tot = float(sum(var.values()))
+    if not math.isfinite(tot):
+        return ChargeInterval("not identified", Q_hat, None, math.inf, {}, "a free parameter is not identified: no finite interval")
+    if not Q_hat > 0:
+        return ChargeInterval("no samples", Q_hat, None, math.nan, {}, "no predicted charge")
+    sd = math.sqrt(tot) / Q_hat
+    z = quantile(noise, var.get("run", 0.0), tot)
+    parts = {k: (100.0 * v / tot if tot > 0 else 0.0) for k, v in var.items()}
+    return ChargeInterval("ok", Q_hat, (-100.0 * z * sd, 100.0 * z * sd), 100.0 * sd, parts)
+
+
+def charge_variance(Q_hat: float, T_s: float, g: np.ndarray, unc: Uncertainty, Q_out: float = 0.0) -> dict[str, float]:
+    """The four variance parts [C^2] of a predicted charge ``Q_hat`` [C] over ``T_s`` [s] of
+    predicted samples, with sensitivity ``g`` = dQ_hat/dtheta (k,) and ``Q_out`` [C] the
+    predicted charge outside the coverage."""
+    g = np.asarray(g, float)
+    C = np.asarray(unc.cov, float)
+    if g.size:
+        nz = g != 0
+        Cs = C[np.ix_(nz, nz)]
+        vp = float(g[nz] @ Cs @ g[nz]) if nz.any() else 0.0
+        if np.isinf(np.diag(Cs)).any():
+            vp = math.inf
+    else:
+        vp = 0.0
+    n = unc.noise
+    return {"parameters": vp, "noise": n.q_a2s * T_s, "run": (n.run_rel_sd * Q_hat) ** 2, "outside coverage": (n.unseen_rel_sd * Q_out) ** 2}
+
+
+def energy_interval(energy_j: float, duration_s: float, unc: Uncertainty, *, charge_c: float | None = None, outside_share: float = 0.0,
+                    rel_param_sd: float = 0.0) -> tuple[float, float] | None:
+    """95 % interval [J] of a route's or profile's predicted energy ``energy_j`` [J] over
+    ``duration_s`` [s].
+
+    The relative uncertainty is the charge's (the energy drawn is the charge times the
+    bus voltage, which the model gives exactly): run-to-run discrepancy, noise ``q T`` over
+    the predicted charge ``charge_c`` [C] (when not given: ``energy_j / U_bus`` with the
+    caller's choice folded into ``charge_c``; without it only the run part counts),
+    ``rel_param_sd`` (relative sd from the parameters, e.g. from ``charge_interval`` on a
+    like log), and ``outside_share`` (0..1) of the energy outside the coverage at
+    ``unseen_rel_sd``. None when a parameter is not identified.
+    """
+    n = unc.noise
+    if not (energy_j > 0):
+        return (energy_j, energy_j)
+    rv = n.run_rel_sd**2 + rel_param_sd**2 + (n.unseen_rel_sd * outside_share) ** 2
+    var_run = n.run_rel_sd**2
+    if charge_c is not None and charge_c > 0:
+        rv += n.q_a2s * duration_s / charge_c**2
+    if not math.isfinite(rv):
+        return None
+    z = quantile(n, var_run, rv)
+    sd = math.sqrt(rv)
+    return (energy_j * (1 - z * sd), energy_j * (1 + z * sd))
+
+
+__all__ = ["NoiseModel", "Uncertainty", "ChargeInterval", "ar1", "long_run_variance", "charge_residual", "charge_variance",
+           "interval_from_parts", "energy_interval", "quantile", "UNSEEN_REL_SD"]
+
+
+def read_uncertainty(path: Any) -> Uncertainty | None:
+    """The ``[uncertainty]`` of a parameter file (None when it has none or ``path`` is None)."""
+    if path is None:
+        return None
+    import tomllib
+    from pathlib import Path
+
+    from .errors import InputError
+
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError(f"{p}: no such file") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise InputError(f"{p}: not valid TOML: {e}") from None
+    u = data.get("uncertainty")
+    if u is None:
+        return None
+    try:
+        names = tuple(str(n) for n in u["names"])
+        cov = np.array(u["covariance"], float).reshape(len(names), len(names))
+        nz = dict(u["noise"])
+        noise = NoiseModel(float(nz["sigma_a"]), float(nz["rho1"]), float(nz["q_a2s"]), float(nz["run_rel_sd"]), int(nz["n_runs"]),
+                           float(nz.get("ess_fraction", 1.0)), float(nz.get("unseen_rel_sd", UNSEEN_REL_SD)))
+    except (KeyError, TypeError, ValueError) as e:
+        raise InputError(f"{p}: [uncertainty] is malformed ({type(e).__name__}: {e}); write it with `skidsteer fit --out`") from None
+    if noise.q_a2s < 0 or noise.run_rel_sd < 0 or not np.all(np.diag(cov) >= 0):
+        raise InputError(f"{p}: [uncertainty] has a negative variance")
+    return Uncertainty(names, cov, noise)
+
+
+__all__ += ["read_uncertainty"]
