@@ -336,7 +336,9 @@ def calibration_record(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P
         run_var = max(0.0, (sum(e * e / v for e, v in pairs) - (n if cv else max(n - 1, 1))) / sw)
     noise = NoiseModel(sig, rho, q, math.sqrt(run_var), n, (1 - rho) / (1 + rho))
     region = region_of(feats, wts, terrain.name, pitch_logged=any(p.log.has("pitch") for p in preps))
-    return region, Uncertainty(tuple(names), cov, noise)
+    # the Jacobian covariance assumes white residuals; correlated ones carry fewer effective
+    # samples, (1 - rho)/(1 + rho) per sample (AR(1)): the covariance grows by the inverse
+    return region, Uncertainty(tuple(names), cov / noise.ess_fraction if rho > 0 else cov, noise)
 
 
 def split_holdout(logs: Sequence[MeasurementLog], holdout: int | None) -> tuple[list[MeasurementLog], list[MeasurementLog]]:

@@ -1,0 +1,178 @@
+"""Prediction intervals and calibration coverage.
+
+The intervals are tested as intervals: on simulated logs with known parameters and
+time-correlated (AR(1)) current noise, the 95 % interval of a held-out log's measured
+charge, from a fit on another log, must contain it in about 95 % of seeded repetitions;
+ignoring the correlation (white-noise variance) must not. Coverage: a calibration on
+straight driving does not cover turns in place.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from skidsteer.model.compare import compare_log, log_coverage, one_step, prepare
+from skidsteer.model.coverage import Region, coverage, features, read_region, region_of, route_coverage
+from skidsteer.model.logfit import fit_logs, params_file_text
+from skidsteer.model.logs import read_log
+from skidsteer.model.uncertainty import energy_interval, long_run_variance, read_uncertainty
+
+RHO, SIGMA = 0.9, 0.3  # AR(1) current noise: lag-1 correlation, std [A]
+
+
+def _ar1(rng, n, rho=RHO, sigma=SIGMA):
+    e = rng.normal(0.0, sigma * math.sqrt(1 - rho * rho), n)
+    e[0] = rng.normal(0.0, sigma)
+    return _ar1_loop(e, rho)
+
+
+def _ar1_loop(e, rho):
+    from scipy.signal import lfilter
+
+    x, _ = lfilter([1.0], [1.0, -rho], e[1:], zi=[rho * e[0]])
+    return np.r_[e[0], x]
+
+
+@pytest.fixture(scope="module")
+def clean_pair(simulated_log, pioneer):
+    """A training and a test log (two halves of a closed-loop run, speeds with logger
+    noise) whose currents are the true one-step currents: noise is added per repetition."""
+    v, t = pioneer
+    path, _, _ = simulated_log("", seed=5)
+    log = read_log(path, vehicle=v)
+    true = one_step(log, v, t)
+    halves = []
+    n = len(log)
+    for sl in (slice(0, n // 2), slice(n // 2, n)):
+        data = {k: np.asarray(a)[sl].copy() for k, a in log.data.items()}
+        for s in ("l", "r"):
+            data[f"i_{s}"] = np.nan_to_num(true.channel(f"i_{s}")[sl])
+        halves.append(replace(log, data=data, segments=((0, sl.stop - sl.start),), lines=log.lines[sl]))
+    return halves
+
+
+def _repetition(pair, pioneer, seed):
+    v, t = pioneer
+    rng = np.random.default_rng(seed)
+    logs = []
+    for L in pair:
+        data = dict(L.data)
+        for s in ("l", "r"):
+            data[f"i_{s}"] = L[f"i_{s}"] + _ar1(rng, len(L))
+        logs.append(replace(L, data=data))
+    # start away from the truth; K fixed (its quadrature would dominate the test's time)
+    res = fit_logs([logs[0]], v, t, ["mu", "c_rr"], values={"mu": t.mu * 1.1, "c_rr": t.c_rr * 0.9})
+    c = compare_log(logs[1], res.vehicle, res.terrain, rollout=False, uncertainty=res.uncertainty)
+    return c.measured_vs_predicted_pct, c.charge_interval, res.uncertainty
+
+
+def test_charge_intervals_cover_the_measured_charge_95_percent(clean_pair, pioneer):
+    """50 seeded repetitions (benchmarks/bench_fit.py runs 200): the share inside must be
+    within 3 binomial sd of 95 % (sd = sqrt(.95 .05 / 50) = 3.1 %), i.e. 43 to 50 of 50; the
+    same intervals with the correlation ignored (white noise, q = sigma^2 dt) cover far less."""
+    n = 50
+    inside = naive_inside = 0
+    for seed in range(n):
+        meas, ci, unc = _repetition(clean_pair, pioneer, seed)
+        lo, hi = ci.interval_pct
+        inside += lo <= meas <= hi
+        nz = unc.noise
+        white = nz.sigma_a**2 * (1 / 50.0)
+        shrink = math.sqrt(white / nz.q_a2s)  # the noise part dominates here
+        naive_inside += lo * shrink <= meas <= hi * shrink
+    assert 43 <= inside <= 50, inside
+    assert naive_inside < 40, naive_inside
+
+
+def test_noise_model_sees_the_correlation():
+    rng = np.random.default_rng(0)
+    n = 20000
+    s = _ar1(rng, n)
+    w = np.full(n, 0.02)
+    t = np.arange(n) * 0.02
+    q, sig, rho = long_run_variance(s, w, t)
+    assert rho == pytest.approx(RHO, abs=0.01)
+    assert sig == pytest.approx(SIGMA, rel=0.05)
+    # var(sum w s) = q T: the AR(1) long-run variance sigma^2 dt (1 + rho)/(1 - rho), never
+    # below it; the batch-means check over 20 blocks of 20 s may raise it (its own sd ~ 30 %)
+    q_ar = SIGMA**2 * 0.02 * (1 + RHO) / (1 - RHO)
+    assert q_ar * 0.9 <= q <= q_ar * 1.6
+    # and the variance of the sum over many independent series is q T
+    sums = [float(np.sum(0.02 * _ar1(np.random.default_rng(k), 2000))) for k in range(300)]
+    assert np.var(sums) == pytest.approx(q_ar * 40.0, rel=0.25)
+
+
+def test_parameter_file_carries_region_and_uncertainty(clean_pair, pioneer, tmp_path):
+    meas, ci, unc = _repetition(clean_pair, pioneer, 99)
+    v, t = pioneer
+    res = fit_logs([clean_pair[0]], v, t, ["mu", "c_rr"])
+    p = tmp_path / "p.toml"
+    p.write_text(params_file_text(res, train_files=["a.csv"]))
+    u = read_uncertainty(p)
+    assert u.names == ("mu", "c_rr")
+    np.testing.assert_allclose(u.cov, res.uncertainty.cov, rtol=1e-12)
+    assert u.noise == res.uncertainty.noise
+    r = read_region(p)
+    assert r.time_s.keys() == res.region.time_s.keys()
+    for var in r.time_s:
+        assert r.time_s[var] == pytest.approx(res.region.time_s[var])
+    # the training's time adds up per variable
+    total = sum(r.time_s["maneuver"].values())
+    for var in ("speed", "acceleration", "braking", "joint"):
+        assert sum(r.time_s[var].values()) == pytest.approx(total)
+
+
+def test_coverage_flags_turns_in_place_a_straight_calibration_never_saw(pioneer):
+    v, _ = pioneer
+    n = 400
+    w = np.full(n, 0.1)
+    straight = features(np.full(n, 3.0), np.full(n, 3.0), np.zeros(n), np.zeros(n), v)
+    reg = region_of([straight], [w], "vinyl")
+    assert coverage(reg, straight, w).outside_pct == 0.0
+    # half the route turns in place (wheels opposite): that half is outside
+    wl = np.r_[np.full(n // 2, 3.0), np.full(n // 2, -2.0)]
+    wr = np.r_[np.full(n // 2, 3.0), np.full(n // 2, 2.0)]
+    cov = coverage(reg, features(wl, wr, np.zeros(n), np.zeros(n), v), w)
+    assert cov.outside_pct == pytest.approx(50.0)
+    assert cov.by["maneuver"] == pytest.approx(50.0)
+    assert cov.status == "outside"
+    assert any(d["label"] == "turn in place" for d in cov.never_seen)
+    assert "turn in place" in cov.text()
+    # mirror symmetry: the CW turn in place is the same maneuver
+    cov_m = coverage(reg, features(wr, wl, np.zeros(n), np.zeros(n), v), w)
+    assert cov_m.outside_pct == cov.outside_pct
+    # a route through the library hook
+    rc = route_coverage(reg, v, np.arange(n) * 0.1, wl, wr)
+    assert rc.outside_pct == pytest.approx(50.0, abs=1.0)
+
+
+def test_compare_widens_the_interval_outside_the_coverage(clean_pair, pioneer):
+    """The same log compared against a region that covers it and one that does not: the
+    interval is wider where the calibration never drove, and says why."""
+    v, t = pioneer
+    res = fit_logs([clean_pair[0]], v, t, ["mu", "c_rr"])
+    L = clean_pair[1]
+    inside = compare_log(L, res.vehicle, res.terrain, rollout=False, region=res.region, uncertainty=res.uncertainty)
+    prep = prepare(L, res.vehicle)
+    f = features(np.full(10, 3.0), np.full(10, 3.0), np.zeros(10), np.zeros(10), v)
+    narrow = region_of([f], [np.full(10, 1.0)], "vinyl")
+    out = compare_log(L, res.vehicle, res.terrain, rollout=False, region=narrow, uncertainty=res.uncertainty)
+    assert out.coverage.outside_pct > inside.coverage.outside_pct
+    assert out.charge_interval.interval_pct[1] > inside.charge_interval.interval_pct[1]
+    assert "outside the calibration's coverage" in out.charge_interval.note
+    d = out.to_dict()
+    assert set(d["coverage"]) >= {"outside_pct", "by"} and len(d["charge_interval_pct"]) == 2
+    assert log_coverage(prep, one_step(prep, res.vehicle, res.terrain), v, narrow).outside_pct == pytest.approx(out.coverage.outside_pct)
+
+
+def test_energy_interval_of_a_route(clean_pair, pioneer):
+    v, t = pioneer
+    res = fit_logs([clean_pair[0]], v, t, ["mu", "c_rr"])
+    lo, hi = energy_interval(1000.0, 60.0, res.uncertainty, charge_c=100.0)
+    assert lo < 1000.0 < hi and hi - 1000.0 == pytest.approx(1000.0 - lo)
+    lo2, hi2 = energy_interval(1000.0, 60.0, res.uncertainty, charge_c=100.0, outside_share=0.5)
+    assert hi2 > hi  # outside the coverage it widens
