@@ -334,7 +334,8 @@ def calibration_record(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P
     if n:
         sw = sum(1 / v for _, v in pairs)
         run_var = max(0.0, (sum(e * e / v for e, v in pairs) - (n if cv else max(n - 1, 1))) / sw)
-    noise = NoiseModel(sig, rho, q, math.sqrt(run_var), n, (1 - rho) / (1 + rho))
+    r_i = _residuals(preps, vehicle, terrain, effects, values)
+    noise = NoiseModel(sig, rho, q, math.sqrt(run_var), n, (1 - rho) / (1 + rho), sigma_i_a=float(np.sqrt(np.mean(r_i**2))) if r_i.size else math.nan)
     region = region_of(feats, wts, terrain.name, pitch_logged=any(p.log.has("pitch") for p in preps))
     # the Jacobian covariance assumes white residuals; correlated ones carry fewer effective
     # samples, (1 - rho)/(1 + rho) per sample (AR(1)): the covariance grows by the inverse

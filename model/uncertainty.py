@@ -48,6 +48,8 @@ class NoiseModel:
     ----------
     sigma_a : float
         Std of the per-sample charge residual ``s`` [A].
+    sigma_i_a : float
+        Rms of the one-step current residual per channel [A] (what the fit's stderr uses).
     rho1 : float
         Its lag-1 autocorrelation.
     q_a2s : float
@@ -67,10 +69,11 @@ class NoiseModel:
     n_runs: int
     ess_fraction: float = 1.0
     unseen_rel_sd: float = UNSEEN_REL_SD
+    sigma_i_a: float = math.nan  # rms one-step current residual per channel [A] (the fit's sigma)
 
     def to_dict(self) -> dict[str, float]:
         return {"sigma_a": self.sigma_a, "rho1": self.rho1, "q_a2s": self.q_a2s, "run_rel_sd": self.run_rel_sd,
-                "n_runs": self.n_runs, "ess_fraction": self.ess_fraction, "unseen_rel_sd": self.unseen_rel_sd}
+                "n_runs": self.n_runs, "ess_fraction": self.ess_fraction, "unseen_rel_sd": self.unseen_rel_sd, "sigma_i_a": self.sigma_i_a}
 
 
 @dataclass(frozen=True)
@@ -246,7 +249,7 @@ def read_uncertainty(path: Any) -> Uncertainty | None:
         cov = np.array(u["covariance"], float).reshape(len(names), len(names))
         nz = dict(u["noise"])
         noise = NoiseModel(float(nz["sigma_a"]), float(nz["rho1"]), float(nz["q_a2s"]), float(nz["run_rel_sd"]), int(nz["n_runs"]),
-                           float(nz.get("ess_fraction", 1.0)), float(nz.get("unseen_rel_sd", UNSEEN_REL_SD)))
+                           float(nz.get("ess_fraction", 1.0)), float(nz.get("unseen_rel_sd", UNSEEN_REL_SD)), float(nz.get("sigma_i_a", math.nan)))
     except (KeyError, TypeError, ValueError) as e:
         raise InputError(f"{p}: [uncertainty] is malformed ({type(e).__name__}: {e}); write it with `skidsteer fit --out`") from None
     if noise.q_a2s < 0 or noise.run_rel_sd < 0 or not np.all(np.diag(cov) >= 0):

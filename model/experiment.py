@@ -1,0 +1,387 @@
+"""Design of a calibration drive: the short program that most reduces the standard errors of
+the free parameters, from the Fisher information of the one-step model.
+
+Problem
+-------
+The fit (``skidsteer.model.logfit``) minimises the one-step current residuals; near the
+solution its covariance is ``sigma^2 (J^T J)^-1`` with ``J`` (n, k) the derivatives of the
+predicted currents with respect to the ``k`` free parameters at the ``n`` predicted
+samples and ``sigma`` the residual std per channel. ``J^T J / sigma^2`` is the Fisher
+information; it adds over the samples, hence over the maneuvers of a drive.
+
+Algorithm
+---------
+1. Candidate maneuvers (``candidates``): turns in place, tight and wide arcs at two speeds
+   (each as a mirror pair, counter-clockwise then clockwise), straights at three speeds, and
+   a few seconds of driving; a drive chains them without stopping.
+2. All candidates are driven once in the closed-loop simulator (noise free) with the model
+   to calibrate; the one-step Jacobian is computed by central differences over that log,
+   and each candidate's information ``F_c`` is the sum over its time window.
+   A maneuver that drives a motor to its voltage or power limit (more than 10 % of its
+   samples) is not a candidate: the drive then reports a capped current.
+3. Greedy D-optimal selection with repetition within the time budget: add the candidate
+   with the largest gain of ``log det F`` per second of driving until no candidate fits in
+   the remaining budget; ``F = sum(J_c^T J_c) / s^2`` with ``s^2`` the time-weighted mean
+   residual variance of the chosen maneuvers (the fit pools one sigma).
+   Each candidate's information is divided by its own one-step residual variance, from
+   the same drive logged with the robot's logger noise (``simulate.Noise``) and predicted
+   at the true values: the noise through the derivative filter, and the filter's lag at
+   starts and stops, which make transient-heavy maneuvers worth less than they seem.
+4. The designed program (the chosen candidates in order) is simulated again and its own
+   Jacobian and residual level give the predicted standard errors
+   ``sqrt(diag((J^T J)^-1)) sigma``: what ``fit`` will report on such a log. A maneuver
+   whose residual in the designed drive (with its transitions) is larger than estimated
+   gets that residual, and the selection is repeated (at most three drives; the best by
+   the simulated information is kept). They are also given with correlated residuals
+   (divided by the square root of the effective-sample fraction of the noise model).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from .errors import InputError
+from .programs import Program, Segment
+
+STOP_S = 1.5  # [s] at rest at the end of the drive
+TURN_BACK_S = 2.0  # [s] straight between the counter-clockwise and the clockwise halves
+
+
+@dataclass(frozen=True)
+class Maneuver:
+    """One candidate: ``segments`` of driving and a label."""
+
+    label: str
+    segments: tuple[Segment, ...]
+    mirror: tuple[Segment, ...] = ()  # the clockwise half of a turning maneuver
+
+    @property
+    def duration(self) -> float:
+        return float(sum(s.duration for s in self.segments + self.mirror))
+
+    @property
+    def tightness(self) -> float:
+        """1/|radius| of its turn [1/m] (0 for straight driving): the order of a drive."""
+        r = [abs(s.radius) for s in self.segments if math.isfinite(s.radius)]
+        return 1.0 / min(r) if r else 0.0
+
+
+def candidates(vehicle: Any, *, drive_s: float = 6.0, v_max: float | None = None, n_random: int = 12, random_seed: int = 0) -> list[Maneuver]:
+    """The candidate maneuvers for a vehicle: turns in place (a radius of B/20: the wheels
+    turn opposite at 0.15 or 0.3 v_max), tight arcs (radius 0.5, 1 and 2 m at 0.15 and 0.3
+    v_max: slow, so that the inner motor stays within its limits), wide arcs (4 and 10 m at
+    0.3 and 0.6 v_max) and ``n_random`` arcs of a random drive (radius 0.6 to 20 m, 0.2 to
+    0.6 v_max), each as a mirror pair (CCW, then CW); straights (0.3, 0.6,
+    0.9 v_max) and a stop-go at v_max; ``drive_s`` seconds each. A drive chains them without
+    stopping (a stop wastes the budget: standstill samples are excluded)."""
+    vm = float(v_max if v_max is not None else min(getattr(vehicle, "v_max", 1.0) or 1.0, 1.5))
+    out: list[Maneuver] = []
+    r_pit = vehicle.B / 20.0
+    half = drive_s / 2
+    # turns come in mirror pairs (CCW then CW): both motors see both roles, and the log's
+    # sides stay balanced (the reader judges the current sign on near-straight travel)
+    # body speed that puts the wheels at about +-0.3 v_max: v (B / 2r - 1) = 0.3 v_max
+    for wf in (0.15, 0.3):
+        v = wf * vm / (vehicle.B / (2 * r_pit) - 1)
+        out.append(Maneuver(f"turn in place CCW + CW, wheels at {wf * vm:.2g} m/s", (Segment(half, v, r_pit),), (Segment(half, v, -r_pit),)))
+    for rad in (0.5, 1.0, 2.0, 4.0, 10.0):
+        kind = "tight" if rad < 2.5 else "wide"
+        for frac in ((0.15, 0.3) if rad < 2.5 else (0.3, 0.6)):
+            out.append(Maneuver(f"{kind} arc r={rad:g} m CCW + CW at {frac * vm:.2g} m/s",
+                                (Segment(half, frac * vm, rad),), (Segment(half, frac * vm, -rad),)))
+    for frac in (0.3, 0.6, 0.9):
+        out.append(Maneuver(f"straight at {frac * vm:.2g} m/s", (Segment(drive_s, frac * vm, math.inf),)))
+    # arcs of a random drive (the naive calibration's kind), as mirror pairs: radii
+    # log-uniform in [0.6, 20] m, speeds in [0.2, 0.6] v_max
+    rng = np.random.default_rng(random_seed)
+    for _ in range(n_random):
+        rad = float(np.round(math.exp(rng.uniform(math.log(0.6), math.log(20.0))), 2))
+        sp = float(np.round(rng.uniform(0.2, 0.6) * vm, 2))
+        out.append(Maneuver(f"arc r={rad:g} m CCW + CW at {sp:g} m/s", (Segment(half, sp, rad),), (Segment(half, sp, -rad),)))
+    half = drive_s / 4
+    out.append(Maneuver(f"stop-go to {vm:.2g} m/s", (Segment(half, vm, math.inf), Segment(half, 0.0, math.inf), Segment(half, vm, math.inf), Segment(half, 0.0, math.inf))))
+    return out
+
+
+@dataclass(frozen=True)
+class Design:
+    """A designed calibration drive.
+
+    Attributes
+    ----------
+    status : ``"ok"`` or ``"not identified"`` (the budget cannot identify every parameter).
+    program : Program to ``simulate`` (and send to the robot as commands).
+    chosen : labels of the maneuvers in the order driven.
+    free : parameter names.
+    stderr : predicted standard error of each parameter after the drive (fit's convention:
+        white residuals), and ``stderr_correlated`` with the noise model's correlation.
+    naive_stderr : the same for a naive drive of equal length (for comparison).
+    """
+
+    status: str
+    program: Program
+    chosen: tuple[str, ...]
+    free: tuple[str, ...]
+    values: dict[str, float]
+    stderr: dict[str, float]
+    stderr_correlated: dict[str, float]
+    sigma_a: float
+    naive_program: Program | None = None
+    naive_stderr: dict[str, float] = field(default_factory=dict)
+    information_logdet: float = math.nan
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "status": self.status, "duration_s": self.program.duration, "maneuvers": list(self.chosen), "free": list(self.free),
+            "values": dict(self.values), "predicted_stderr": dict(self.stderr), "predicted_stderr_correlated": dict(self.stderr_correlated),
+            "sigma_a": self.sigma_a, "naive": {"program": self.naive_program.name if self.naive_program else None, "predicted_stderr": dict(self.naive_stderr)},
+            "information_logdet": self.information_logdet,
+        }
+
+
+def layout(maneuvers: Sequence[Maneuver]) -> tuple[tuple[Segment, ...], list[list[tuple[float, float]]]]:
+    """The segments of a drive through ``maneuvers`` without stopping, and each maneuver's
+    time windows [s]: the counter-clockwise halves from the widest turn to the tightest, the
+    straight driving, then the clockwise halves from the tightest to the widest, and a stop
+    out of the widest turn (a stop out of a tight turn is a violent transient; a
+    mirror-symmetric drive)."""
+    idx = sorted(range(len(maneuvers)), key=lambda j: maneuvers[j].tightness)
+    turning = [j for j in idx if maneuvers[j].mirror]
+    rest = [j for j in idx if not maneuvers[j].mirror]
+    parts = [(j, maneuvers[j].segments) for j in turning] + [(j, maneuvers[j].segments) for j in rest]
+    if turning and not rest:
+        # from the tightest CCW turn straight into its mirror is a violent transient: a
+        # straight stretch between the two halves (no maneuver's window)
+        last = maneuvers[turning[-1]].segments[-1]
+        parts.append((-1, (Segment(TURN_BACK_S, last.speed, math.inf),)))
+    parts += [(j, maneuvers[j].mirror) for j in reversed(turning)]
+    segs: list[Segment] = []
+    wins: list[list[tuple[float, float]]] = [[] for _ in maneuvers]
+    t = 0.0
+    for j, ss in parts:
+        d = float(sum(x.duration for x in ss))
+        if j >= 0:
+            wins[j].append((t, t + d))
+        segs += ss
+        t += d
+    return tuple(segs) + (Segment(STOP_S, 0.0, math.inf),), wins
+
+
+def program_of(maneuvers: Sequence[Maneuver], name: str = "calibration", accel: float = 1.0) -> Program:
+    """The maneuvers as one drive (``layout``), ending at rest."""
+    segs, _ = layout(maneuvers)
+    return Program(name, segs, accel, "designed calibration drive: " + ", ".join(m.label for m in maneuvers))
+
+
+def jacobian(vehicle: Any, terrain: Any, program: Program, free: Sequence[str], effects: Sequence[Any] = (), values: Mapping[str, float] | None = None,
+             rate_hz: float = 50.0, noise: Any = None, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    """One-step Jacobian of the currents over a noise-free simulated drive, and the one-step
+    residual the fit will see on the same drive logged with ``noise`` (``simulate.Noise``).
+
+    Returns
+    -------
+    J : ndarray (2 n, k)
+        d(i_l, i_r)/d(theta) [A per unit] at the predicted samples (both sides stacked).
+    t : ndarray (n,)
+        Times [s] of the predicted samples.
+    x0 : ndarray (k,)
+        The parameter values.
+    residual : (t_r (m,), r2 (m,))
+        Times [s] and mean squared one-step current residual [A^2] (both sides) of the
+        noisy log at the true values: the logger's noise through the derivative filter and
+        the filter's lag at transients, which the fit's sigma contains.
+    """
+    from .compare import one_step, prepare, split_values
+    from .simulate import Noise, log_columns, simulate
+    from .signals import DerivativeFilter
+
+    vals = dict(values or {})
+    sim = simulate(vehicle, terrain, program, effects=effects, values=vals, rate_hz=rate_hz)
+    if sim.status != "ok":
+        raise InputError(f"experiment: the simulation of the drive failed ({sim.status})")
+    log = _as_log(sim)
+    noisy = _as_log(sim, log_columns(sim, noise if noise is not None else Noise.realistic(), seed))
+    pn = prepare(noisy, vehicle)
+    rn = one_step(pn, vehicle, terrain, effects, vals)
+    mn = rn.mask
+    r2 = ((rn.i_l[mn] - noisy["i_l"][mn]) ** 2 + (rn.i_r[mn] - noisy["i_r"][mn]) ** 2) / 2
+    # a drive at its voltage or power limit reports a capped current the one-step model
+    # does not predict: its residual there is what the fit will see (flagged: a maneuver
+    # mostly at the limit is no candidate)
+    sat = (np.asarray(sim.sat_l, bool) | np.asarray(sim.sat_r, bool))[mn]
+    r2 = np.where(sat, -r2 - 1e-300, r2)  # negative marks a saturated sample
+    prep = prepare(log, vehicle, filt=DerivativeFilter())
+    defaults = {k: p.value for e in effects for k, p in dict(getattr(e, "params", {}) or {}).items()}
+    _, _, full = split_values({**defaults, **vals}, vehicle, terrain)
+    m = prep.mask
+    cols = []
+    x0 = np.array([float(full[k]) for k in free])
+    for j, k in enumerate(free):
+        h = 1e-4 * max(abs(x0[j]), 1e-4)
+        out = []
+        for xx in (x0[j] - h, x0[j] + h):
+            p = one_step(prep, vehicle, terrain, effects, {**vals, k: xx})
+            out.append(np.r_[p.i_l[m], p.i_r[m]])
+        cols.append((out[1] - out[0]) / (2 * h))
+    return np.column_stack(cols) if cols else np.zeros((2 * int(m.sum()), 0)), prep.t[m], x0, (pn.t[mn], r2)
+
+
+def _as_log(sim: Any, cols: Mapping[str, np.ndarray] | None = None) -> Any:
+    from .logs import MeasurementLog
+
+    src = cols if cols is not None else {"t": sim.t, "omega_l": sim.omega_l, "omega_r": sim.omega_r, "i_l": sim.i_l, "i_r": sim.i_r}
+    data = {k: np.asarray(src[k], float) for k in ("t", "omega_l", "omega_r", "i_l", "i_r")}
+    n = sim.t.size
+    return MeasurementLog("designed drive (simulated)", {}, data, {}, False, (), ((0, n),), np.arange(n) + 1, n, tuple(data))
+
+
+def _stderr(F: np.ndarray, sigma: float) -> np.ndarray:
+    try:
+        C = np.linalg.inv(F)
+    except np.linalg.LinAlgError:
+        return np.full(F.shape[0], math.inf)
+    d = np.diag(C)
+    return np.where(d > 0, np.sqrt(np.abs(d)) * sigma, math.inf)
+
+
+def design(
+    vehicle: Any, terrain: Any, free: Sequence[str], *, budget_s: float = 120.0, effects: Sequence[Any] = (), values: Mapping[str, float] | None = None,
+    noise: Any = None, ess_fraction: float = 1.0, rate_hz: float = 50.0, naive: Program | None = None, progress: Any = None, seed: int = 0,
+) -> Design:
+    """Design a calibration drive of at most ``budget_s`` seconds (see the module docstring).
+
+    Parameters
+    ----------
+    vehicle, terrain : the model to calibrate (its current best values).
+    free : names of the parameters the fit will free.
+    effects, values : effects in the model and their parameter values.
+    sigma_a : residual std per current channel [A] (a parameter file's noise model).
+    ess_fraction : effective samples per sample of correlated residuals (0..1].
+    rate_hz : the robot's log rate [Hz].
+    naive : a drive to compare with (default: ``programs.random_program`` of equal length,
+        random circles and straights as in the practice logs).
+    """
+    free = tuple(free)
+    if not free:
+        raise InputError("experiment: no free parameter")
+    if not (budget_s >= 10.0 and math.isfinite(budget_s)):
+        raise InputError(f"--budget-s {budget_s}: must be at least 10 s")
+    cands = candidates(vehicle)
+    # every candidate once, in one drive; each one's information from its own time window
+    allprog = program_of(cands, "all candidates")
+    if progress:
+        progress("simulating the candidate maneuvers")
+    J, t, x0, (tr, r2) = jacobian(vehicle, terrain, allprog, free, effects, values, rate_hz, noise, seed)
+    n = t.size
+    _, wins = layout(cands)
+
+    def window_stats(tt: np.ndarray, Jx: np.ndarray, trx: np.ndarray, r2x: np.ndarray, w: list[tuple[float, float]]) -> tuple[np.ndarray, float]:
+        m = tt.size
+        sel = np.zeros(m, bool)
+        selr = np.zeros(trx.size, bool)
+        for a, b in w:
+            sel |= (tt >= a) & (tt < b)
+            selr |= (trx >= a) & (trx < b)
+        Js = np.r_[Jx[:m][sel], Jx[m:][sel]]
+        # a maneuver's information is worth its own residual level (transients are noisy);
+        # one mostly at the drive's limits is no candidate
+        s2 = float(np.mean(np.abs(r2x[selr]))) if selr.any() and np.mean(r2x[selr] < 0) <= 0.1 else math.inf
+        return Js.T @ Js, s2
+
+    stats = [window_stats(t, J, tr, r2, w) for w in wins]
+    G = [g for g, _ in stats]
+    s2c = [s2 for _, s2 in stats]
+    k = len(free)
+    # a weak prior (1e-6 of the mean information's scale per parameter) keeps log det finite
+    finite = [g / s2 for g, s2 in zip(G, s2c) if math.isfinite(s2)]
+    if not finite:
+        raise InputError("experiment: every candidate maneuver drives the motors to their limits")
+    prior = np.diag(np.maximum(np.diag(sum(finite) / len(finite)), 1e-300)) * 1e-6
+    best_design = None
+    for it in range(3):
+        # the fit pools one sigma over the drive: the information of a set of maneuvers is
+        # sum(G) / (time-weighted mean residual variance), not sum(G / s2)
+        Gs, s2t, Tt = np.zeros((k, k)), 0.0, 0.0
+        chosen: list[int] = []
+        left = budget_s - STOP_S - TURN_BACK_S  # the drive ends at rest; the turn back
+        while True:
+            ld0 = np.linalg.slogdet(prior + Gs / (s2t / Tt))[1] if Tt > 0 else np.linalg.slogdet(prior)[1]
+            pick, best_gain = None, -math.inf
+            for j, c in enumerate(cands):
+                if c.duration > left + 1e-9 or not math.isfinite(s2c[j]):
+                    continue
+                d = c.duration
+                _, ld = np.linalg.slogdet(prior + (Gs + G[j]) / ((s2t + s2c[j] * d) / (Tt + d)))
+                gain = (ld - ld0) / d
+                if gain > best_gain:
+                    pick, best_gain = j, gain
+            if pick is None or (chosen and best_gain <= 0):
+                break
+            chosen.append(pick)
+            d = cands[pick].duration
+            Gs, s2t, Tt = Gs + G[pick], s2t + s2c[pick] * d, Tt + d
+            left -= d
+        if not chosen:
+            raise InputError(f"--budget-s {budget_s}: no maneuver fits in the budget")
+        order = [cands[j] for j in chosen]  # ``layout`` orders the drive
+        prog = program_of(order, f"calibration-{'-'.join(free)}")
+        if progress:
+            progress(f"simulating the designed drive ({it + 1})")
+        # the fit's convention: one pooled sigma over the drive, s^2 (J^T J)^-1
+        Jd, td, _, (trd, r2d) = jacobian(vehicle, terrain, prog, free, effects, values, rate_hz, noise, seed + 1)
+        sigma_a = math.sqrt(float(np.mean(np.abs(r2d))))
+        Fd = Jd.T @ Jd
+        _, ld = np.linalg.slogdet(Fd / sigma_a**2)
+        if best_design is None or ld > best_design[0]:
+            best_design = (ld, order, prog, Fd, sigma_a)
+        # the residual of a maneuver in this drive (its transitions included) replaces the
+        # estimate from the candidates' drive when larger; design again
+        _, dwins = layout(order)
+        changed = False
+        for j, w in zip(chosen, dwins):
+            _, s2_in = window_stats(td, Jd, trd, r2d, w)
+            if s2_in > 1.2 * s2c[j]:
+                s2c[j], changed = s2_in, True
+        if not changed:
+            break
+    ld, order, prog, Fd, sigma_a = best_design
+    se = _stderr(Fd, sigma_a)
+    from .programs import random_program
+
+    # the undesigned drive of the practice logs: random circles and straights
+    naive = naive or random_program(duration=prog.duration, seed=1, name="naive (random circles and straights)")
+    if progress:
+        progress("simulating the naive drive")
+    Jn, _, _, (_, r2n) = jacobian(vehicle, terrain, naive, free, effects, values, rate_hz, noise, seed + 2)
+    se_n = _stderr(Jn.T @ Jn, math.sqrt(float(np.mean(np.abs(r2n)))))
+    status = "ok" if np.all(np.isfinite(se)) else "not identified"
+    return Design(
+        status, prog, tuple(c.label for c in order), free, dict(zip(free, x0.tolist())),
+        dict(zip(free, se.tolist())), dict(zip(free, (se / math.sqrt(max(ess_fraction, 1e-6))).tolist())), sigma_a,
+        naive, dict(zip(free, se_n.tolist())), float(ld),
+    )
+
+
+def program_toml(prog: Program) -> str:
+    """The program as a TOML file that ``skidsteer simulate --program FILE`` runs."""
+    lines = [f'name = "{prog.name}"', f'description = "{prog.description}"', f"accel = {prog.accel!r}", "segments = ["]
+    for s in prog.segments:
+        r = "inf" if math.isinf(s.radius) else repr(float(s.radius))
+        lines.append(f"  {{ duration = {float(s.duration)!r}, speed = {float(s.speed)!r}, radius = {r} }},")
+    lines.append("]")
+    return "\n".join(lines) + "\n"
+
+
+def commands_csv(prog: Program, rate_hz: float = 10.0) -> str:
+    """``t,cmd_v,cmd_radius`` rows at ``rate_hz`` [Hz] to send to a robot."""
+    t = np.arange(0.0, prog.duration + 1e-9, 1.0 / rate_hz)
+    v, r = prog.commands(t)
+    rows = ["t,cmd_v,cmd_radius"] + [f"{a:.3f},{b:.4f},{'inf' if math.isinf(c) else f'{c:.4f}'}" for a, b, c in zip(t, v, r)]
+    return "\n".join(rows) + "\n"
+
+
+__all__ = ["Maneuver", "Design", "candidates", "design", "jacobian", "layout", "program_of", "program_toml", "commands_csv"]
