@@ -1,0 +1,110 @@
+"""`skidsteer experiment`: design a short calibration drive that most reduces the standard
+errors of the free parameters (D-optimal over candidate maneuvers, Fisher information of
+the one-step model), and predict each parameter's stderr after it.
+
+Writes a program file that `skidsteer simulate --program FILE` runs and a
+`t,cmd_v,cmd_radius` CSV to send to the robot (`--out DIR`), plus a plot of the drive.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+from skidsteer.model.errors import InputError
+from skidsteer.model.experiment import commands_csv, design, program_toml
+from skidsteer.model.fileio import write_text_atomic
+
+from ._common import Progress, add_model_arguments, emit, finite_arg, load_model, out_dir, savefig, use_agg
+
+NAME = "experiment"
+HELP = "design a calibration drive (program + command CSV) that most reduces the fit's stderrs, and predict them"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_model_arguments(p)
+    p.add_argument("--budget-s", default="120", help="length of the drive [s] (default 120)")
+    p.add_argument("--free", default=None, help="parameters the fit will free, comma-separated (default: those of --params' [uncertainty], else mu,K,c_rr)")
+    p.add_argument("--noise", default="realistic", help="the robot logger's noise: none, realistic or omega=..,i=.. (SI; default realistic)")
+    p.add_argument("--rate-hz", default="50", help="the robot's log rate [Hz] (default 50)")
+    p.add_argument("--json", action="store_true", help="print one JSON object for machines instead of text")
+    p.add_argument("--out", default=None, help="directory for the program TOML, the command CSV and a plot")
+
+
+def run(args: argparse.Namespace) -> int:
+    from skidsteer.model.logfit import effects_from_names, read_params_effects
+    from skidsteer.model.simulate import Noise
+    from skidsteer.model.uncertainty import read_uncertainty
+
+    vehicle, terrain = load_model(args)
+    budget = finite_arg(args.budget_s, "--budget-s")
+    rate = finite_arg(args.rate_hz, "--rate-hz")
+    if not 1.0 <= rate <= 1000.0:
+        raise InputError(f"--rate-hz {args.rate_hz}: must be between 1 and 1000")
+    if abs(1.0 / (rate * 1e-3) - round(1.0 / (rate * 1e-3))) > 1e-6:
+        raise InputError(f"--rate-hz {args.rate_hz}: 1/rate must be a whole number of milliseconds")
+    unc = read_uncertainty(args.params)
+    names, vals = read_params_effects(args.params)
+    effects = effects_from_names(names)
+    free = [s.strip() for s in args.free.split(",") if s.strip()] if args.free else (list(unc.names) if unc else ["mu", "K", "c_rr"])
+    from skidsteer.model.logfit import fit_parameters
+
+    fit_parameters(vehicle, terrain, free, effects, vals)  # names are checked as `fit` checks them
+    prog = Progress("experiment", 4)
+    step = [0]
+
+    def say(msg: str) -> None:
+        step[0] += 1
+        prog.update(step[0], msg)
+
+    d = design(vehicle, terrain, free, budget_s=budget, effects=effects, values=vals, noise=Noise.parse(args.noise),
+               ess_fraction=unc.noise.ess_fraction if unc else 1.0, rate_hz=rate, progress=say)
+    prog.done()
+    files: list[str] = []
+    od = out_dir(args)
+    if od is not None:
+        files.append(write_text_atomic(od / "calibration_program.toml", program_toml(d.program)))
+        files.append(write_text_atomic(od / "calibration_commands.csv", commands_csv(d.program)))
+        files.append(_plot(d, od))
+    report = d.to_dict() | {"command": "experiment", "vehicle": vehicle.name, "terrain": terrain.name, "budget_s": budget, "files": files,
+                            "segments": [{"duration": s.duration, "speed": s.speed, "radius": s.radius} for s in d.program.segments]}
+    emit(args, report, lambda: _text(d, files))
+    return 0
+
+
+def _fmt_se(x: float, v: float) -> str:
+    if not math.isfinite(x):
+        return "not identified"
+    return f"{x:.3g}" + (f" ({100 * x / abs(v):.2g} %)" if v else "")
+
+
+def _text(d, files) -> str:
+    lines = [f"calibration drive: {d.program.duration:.1f} s, {len(d.chosen)} maneuvers (status {d.status}):"]
+    lines += [f"  - {c}" for c in d.chosen]
+    lines.append(f"predicted standard errors after it (one-step residual {d.sigma_a:.3g} A per sample; naive = {d.naive_program.name} of the same length):")
+    for k in d.free:
+        lines.append(f"  {k:8s} = {d.values[k]:.5g}: {_fmt_se(d.stderr[k], d.values[k])}; with correlated residuals {_fmt_se(d.stderr_correlated[k], d.values[k])}; "
+                     f"naive {_fmt_se(d.naive_stderr.get(k, math.nan), d.values[k])}")
+    for f in files:
+        lines.append(f"wrote {f}")
+    return "\n".join(lines)
+
+
+def _plot(d, od: Path) -> str:
+    import numpy as np
+
+    use_agg()
+    import matplotlib.pyplot as plt
+
+    t = np.linspace(0.0, d.program.duration, 2000)
+    v, r = d.program.commands(t)
+    fig, ax = plt.subplots(2, 1, figsize=(9, 4), sharex=True)
+    ax[0].plot(t, v)
+    ax[0].set_ylabel("cmd_v [m/s]")
+    with np.errstate(divide="ignore"):
+        ax[1].plot(t, np.where(np.isfinite(r), 1.0 / r, 0.0))
+    ax[1].set_ylabel("1 / cmd_radius [1/m]")
+    ax[1].set_xlabel("t [s]")
+    fig.suptitle(f"designed calibration drive ({', '.join(d.free)})", fontsize=9)
+    return savefig(fig, od / "calibration_drive.png")
