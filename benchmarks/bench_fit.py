@@ -9,7 +9,17 @@ times ``--minutes`` minutes, and times on each (one core):
 * ``read``: reading the CSV (bad-data rules included);
 * ``fit``: ``skidsteer fit`` of mu, K, c_rr from a perturbed start (one-step current
   residuals, trust-region least squares), with the number of model evaluations;
-* ``diagnose``: ``skidsteer.model.diagnose.diagnose`` with the effects library.
+* ``diagnose``: ``skidsteer.model.diagnose.diagnose`` with the effects library;
+* ``record``: what the fit adds to the parameter file (operating region, parameter
+  covariance, the correlated-noise model: ``logfit.calibration_record``), and
+  ``interval``: the 95 % charge interval of the log (``compare.log_charge_interval``:
+  one-step sensitivities of the charge to each free parameter);
+* ``experiment``: designing a 120 s calibration drive (``model.experiment.design``; its
+  cost does not depend on the log's length), once.
+
+``--coverage-reps N`` also checks the intervals themselves: N seeded repetitions of a fit
+on one simulated log with AR(1) current noise and the interval of another log's charge;
+the share of repetitions inside should be near 95 %.
 
 Figures are wall times of one run on this machine; the growth is reported as the ratio to
 the shortest log and as the fitted exponent of time ~ length^p.
@@ -57,6 +67,7 @@ def main() -> int:
     ap.add_argument("--minutes", type=float, default=10.0)
     ap.add_argument("--rate", type=float, default=50.0)
     ap.add_argument("--no-diagnose", action="store_true")
+    ap.add_argument("--coverage-reps", type=int, default=0)
     args = ap.parse_args()
     v, t = P.vehicle("pioneer3at"), P.terrain("vinyl")
     start = replace(t, mu=0.3, K=0.01, c_rr=0.03)
@@ -72,7 +83,18 @@ def main() -> int:
             t0 = time.perf_counter()
             res = fit_logs([log], v, start, ["mu", "K", "c_rr"])
             t_fit = time.perf_counter() - t0
+            from skidsteer.model.compare import log_charge_interval, one_step, prepare
+            from skidsteer.model.logfit import calibration_record
+
+            prep = prepare(log, res.vehicle)
+            t0 = time.perf_counter()
+            calibration_record([prep], res.vehicle, res.terrain, (), {}, res.free, res.fit.covariance)
+            t_record = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            ci = log_charge_interval(prep, one_step(prep, res.vehicle, res.terrain), res.vehicle, res.terrain, (), {}, res.uncertainty)
+            t_interval = time.perf_counter() - t0
             row = {
+                "record_s": t_record, "interval_s": t_interval, "charge_interval_pct": list(ci.interval_pct),
                 "seconds": sec, "samples": len(log), "read_s": t_read, "fit_s": t_fit, "fit_nfev": res.fit.nfev,
                 "fit_s_per_eval": t_fit / max(res.fit.nfev, 1), "fit_status": res.status,
                 "mu": res.fit.values["mu"], "K": res.fit.values["K"], "c_rr": res.fit.values["c_rr"],
@@ -100,6 +122,13 @@ def main() -> int:
         "fit_exponent": float(np.polyfit(n, np.log([r["fit_s"] for r in rows]), 1)[0]),
         "truth": {"mu": t.mu, "K": t.K, "c_rr": t.c_rr},
     }
+    from skidsteer.model.experiment import design
+
+    t0 = time.perf_counter()
+    des = design(v, t, ["mu", "K", "c_rr"], budget_s=120.0)
+    out["experiment"] = {"seconds": time.perf_counter() - t0, "budget_s": 120.0, "predicted_stderr": des.stderr, "naive_stderr": des.naive_stderr}
+    if args.coverage_reps:
+        out["interval_coverage"] = interval_coverage(args.coverage_reps)
     if not args.no_diagnose:
         out["diagnose_exponent"] = float(np.polyfit(n, np.log([r["diagnose_s"] for r in rows]), 1)[0])
     if args.json:
@@ -112,7 +141,56 @@ def main() -> int:
             diag = f"{r['diagnose_s']:7.2f} {r['diagnose_ratio']:5.2f}" if "diagnose_s" in r else f"{'-':>7s} {'-':>5s}"
             print(f"{r['seconds']:7.0f}s {r['samples']:8d} {r['read_s']:7.2f} {r['fit_s']:7.2f} {r['fit_nfev']:6d} {1000 * r['fit_s_per_eval']:8.1f} {r['fit_ratio']:5.2f} {diag}  {r['mu']:.4f}, {r['K']:.5f}, {r['c_rr']:.4f}")
         print(f"growth: fit time ~ length^{out['fit_exponent']:.2f}" + (f", diagnose time ~ length^{out['diagnose_exponent']:.2f}" if "diagnose_exponent" in out else ""))
+        for r in rows:
+            print(f"{r['seconds']:7.0f}s: parameter-file record {r['record_s']:.2f} s ({100 * r['record_s'] / r['fit_s']:.0f} % of the fit), "
+                  f"charge interval {r['interval_s']:.2f} s ({100 * r['interval_s'] / r['fit_s']:.0f} % of the fit): {r['charge_interval_pct'][1]:.2f} % half-width")
+        e = out["experiment"]
+        print(f"experiment (120 s drive, mu, K, c_rr): {e['seconds']:.1f} s")
+        if "interval_coverage" in out:
+            c = out["interval_coverage"]
+            print(f"interval coverage: {c['inside']} of {c['reps']} inside ({100 * c['share']:.1f} %; 95 % expected, binomial sd {100 * c['sd']:.1f} %)")
     return 0
+
+
+def interval_coverage(reps: int, rho: float = 0.9, sigma: float = 0.3) -> dict:
+    """Share of ``reps`` seeded repetitions whose held-out measured charge lies inside its
+    95 % interval: one closed-loop 60 s run, first half to fit (mu, c_rr), second half to
+    predict, currents = true one-step currents + AR(1) noise (``rho``, ``sigma`` [A])."""
+    from scipy.signal import lfilter
+
+    from skidsteer.model.compare import compare_log, one_step
+    from skidsteer.model.simulate import Noise, log_columns
+
+    v, t = P.vehicle("pioneer3at"), P.terrain("vinyl")
+    s = simulate(v, t, random_program(duration=60.0, seed=1))
+    cols = log_columns(s, Noise(omega=0.01), seed=5)
+    with tempfile.TemporaryDirectory() as d:
+        log = read_log(write_log(Path(d) / "clean.csv", {k: cols[k] for k in ("t", "omega_l", "omega_r", "i_l", "i_r")}, {}), vehicle=v)
+    true = one_step(log, v, t)
+    n = len(log)
+    halves = []
+    for a, b in ((0, n // 2), (n // 2, n)):
+        data = {k: np.asarray(x)[a:b].copy() for k, x in log.data.items()}
+        for side in ("l", "r"):
+            data[f"i_{side}"] = np.nan_to_num(true.channel(f"i_{side}")[a:b])
+        halves.append(replace(log, data=data, segments=((0, b - a),), lines=log.lines[a:b]))
+    inside = 0
+    for seed in range(reps):
+        rng = np.random.default_rng(seed)
+        logs = []
+        for L in halves:
+            data = dict(L.data)
+            for side in ("l", "r"):
+                e = rng.normal(0.0, sigma * np.sqrt(1 - rho * rho), len(L))
+                e[0] = rng.normal(0.0, sigma)
+                data[f"i_{side}"] = L[f"i_{side}"] + np.r_[e[0], lfilter([1.0], [1.0, -rho], e[1:], zi=[rho * e[0]])[0]]
+            logs.append(replace(L, data=data))
+        res = fit_logs([logs[0]], v, t, ["mu", "c_rr"], values={"mu": t.mu * 1.1, "c_rr": t.c_rr * 0.9})
+        c = compare_log(logs[1], res.vehicle, res.terrain, rollout=False, uncertainty=res.uncertainty)
+        lo, hi = c.charge_interval.interval_pct
+        inside += lo <= c.measured_vs_predicted_pct <= hi
+    share = inside / reps
+    return {"reps": reps, "inside": inside, "share": share, "sd": float(np.sqrt(0.95 * 0.05 / reps)), "rho": rho, "sigma_a": sigma}
 
 
 if __name__ == "__main__":
