@@ -43,9 +43,25 @@ def turn_heavy_run(src: Path, out: Path, vehicle) -> Path:
                                       "description": f"turn-heavy stretches of {src.name}"}))
 
 
+def choose_effects(vehicle, terrain, train):
+    """The effects diagnose adds on the training runs (library candidates, chapter symbols
+    as given), and the free parameters: mu, K, c_rr and the effects' own."""
+    from skidsteer.model.diagnose import diagnose
+    from skidsteer.model.effects import library
+
+    lib = library()
+    r = diagnose(train, vehicle, terrain, lib)
+    effects = [lib[n] for n in r.added]
+    return effects, ["mu", "K", "c_rr"] + [k for e in effects for k, p in e.params.items() if p.vary], r.status
+
+
 def fold(vehicle, terrain, train, test, effects, free):
     from skidsteer.model.compare import compare_log
     from skidsteer.model.logfit import fit_logs
+
+    status = None
+    if effects is None:
+        effects, free, status = choose_effects(vehicle, terrain, train)
 
     res = fit_logs(train, vehicle, terrain, free, effects)
     eff_vals = {k: v for k, v in res.values.items() if k not in __import__("skidsteer.model.params", fromlist=["x"]).PARAMETER_SPEC}
@@ -61,12 +77,14 @@ def fold(vehicle, terrain, train, test, effects, free):
         "fit_pct": {"i_l": ch["i_l"].fit_pct, "i_r": ch["i_r"].fit_pct},
         "coverage": c.coverage.to_dict(),
         "noise": res.uncertainty.noise.to_dict(),
+        "effects": [e.name for e in effects],
+        "diagnose_status": status,
     }
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser()
-    ap.add_argument("--effects", default=DEFAULT_EFFECTS)
+    ap.add_argument("--effects", default=DEFAULT_EFFECTS, help="effects of every fold, or 'diagnose' to let diagnose choose them on each fold's training runs")
     ap.add_argument("--free", default="mu,K,c_rr,i_0l,i_0r,i_gen")
     ap.add_argument("--terrains", default="asphalt,flooring,ice")
     ap.add_argument("--json", default=None)
@@ -76,7 +94,7 @@ def main(argv=None):
     from skidsteer.model.logs import read_log
 
     v = P.vehicle("husky-a200")
-    effects = effects_from_names([e for e in a.effects.split(",") if e])
+    effects = None if a.effects == "diagnose" else effects_from_names([e for e in a.effects.split(",") if e])
     free = [f for f in a.free.split(",") if f]
     out = {"effects": a.effects, "free": free, "terrains": {}}
     for ter in a.terrains.split(","):
@@ -88,7 +106,8 @@ def main(argv=None):
             rows.append(fold(v, t, [L for j, L in enumerate(logs) if j != k], test, effects, free))
             r = rows[-1]
             print(f"{ter} {r['run']}: measured {r['measured_vs_predicted_pct']:+.1f} % in {r['charge_interval_pct']} inside={r['inside']} "
-                  f"fit {r['fit_pct']['i_l']:.0f}/{r['fit_pct']['i_r']:.0f} coverage {r['coverage']['outside_pct']:.1f} % {r['coverage']['status']}", file=sys.stderr)
+                  f"fit {r['fit_pct']['i_l']:.0f}/{r['fit_pct']['i_r']:.0f} coverage {r['coverage']['outside_pct']:.1f} % {r['coverage']['status']} "
+                  f"effects {r['effects']} ({r['diagnose_status']})", file=sys.stderr)
         if ter == "asphalt":
             with tempfile.TemporaryDirectory() as d:
                 heavy = read_log(turn_heavy_run(files[1], Path(d) / "asphalt_run_01_turns.csv", v), vehicle=v)
