@@ -105,6 +105,13 @@ def _text(res: LogFitResult, written: str | None, plots: list[str]) -> str:
             lines.append(_run_line(c))
     else:
         lines.append("  no held-out logs (give two or more logs for a held-out score)")
+    if res.uncertainty is not None:
+        nz = res.uncertainty.noise
+        lines.append(f"  uncertainty recorded: charge residual {nz.sigma_a:.3g} A per sample, lag-1 correlation {nz.rho1:.2f}, "
+                     f"run-to-run charge discrepancy {100 * nz.run_rel_sd:.1f} % over {nz.n_runs} run(s)")
+    if res.region is not None:
+        seen = ", ".join(f"{k} {v:.0f} s" for k, v in sorted(res.region.time_s.get("maneuver", {}).items()))
+        lines.append(f"  operating region recorded ({res.region.duration_s:.0f} s of training): {seen}")
     if written:
         lines.append(f"  wrote {written} (use with --params)")
     for p in plots:

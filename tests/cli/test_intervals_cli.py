@@ -1,0 +1,38 @@
+"""`fit --out` records the operating region and the uncertainty; `compare --params` reports
+per log `coverage` and `charge_interval_pct` (JSON) and a line of each (text)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _run(*args):
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.run([sys.executable, "-m", "skidsteer", *args], capture_output=True, text=True, env=env, cwd=ROOT)
+
+
+def test_fit_then_compare_reports_coverage_and_interval(simulated_log, tmp_path):
+    a, _, _ = simulated_log("")
+    b, _, _ = simulated_log("", seed=4, prog="mixed")
+    params = tmp_path / "p.toml"
+    r = _run("fit", str(a), "--free", "mu,c_rr", "--holdout", "0", "--out", str(params))
+    assert r.returncode == 0, r.stderr
+    assert "operating region recorded" in r.stdout and "uncertainty recorded" in r.stdout
+    text = params.read_text()
+    assert "[uncertainty]" in text and "[coverage]" in text
+    r = _run("compare", str(b), "--params", str(params), "--no-rollout", "--json")
+    assert r.returncode == 0, r.stderr
+    log = json.loads(r.stdout)["logs"][0]
+    lo, hi = log["charge_interval_pct"]
+    assert lo < 0 < hi
+    e = log["charge_error_pct"]
+    assert lo <= -e / (1 + e / 100) <= hi  # the same simulator: the measured charge is inside
+    assert set(log["coverage"]) >= {"outside_pct", "by"} and 0 <= log["coverage"]["outside_pct"] <= 100
+    t = _run("compare", str(b), "--params", str(params), "--no-rollout")
+    assert "95 % interval of the measured charge" in t.stdout and "coverage:" in t.stdout
