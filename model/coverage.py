@@ -24,7 +24,6 @@ calibration never saw, and those it saw much less than the log drives them.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -252,13 +251,10 @@ def read_region(path: str | Path | None) -> Region | None:
     """The ``[coverage]`` of a parameter file (None when it has none or ``path`` is None)."""
     if path is None:
         return None
+    from .params import _read_toml  # the parameter file's reader (its error messages)
+
     p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{p}: no such file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
-        raise InputError(f"{p}: not valid TOML: {e}") from None
+    data = _read_toml(p)
     c = data.get("coverage")
     if c is None:
         return None

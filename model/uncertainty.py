@@ -229,18 +229,13 @@ def read_uncertainty(path: Any) -> Uncertainty | None:
     """The ``[uncertainty]`` of a parameter file (None when it has none or ``path`` is None)."""
     if path is None:
         return None
-    import tomllib
     from pathlib import Path
 
     from .errors import InputError
+    from .params import _read_toml  # the parameter file's reader (its error messages)
 
     p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{p}: no such file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
-        raise InputError(f"{p}: not valid TOML: {e}") from None
+    data = _read_toml(p)
     u = data.get("uncertainty")
     if u is None:
         return None
