@@ -249,7 +249,6 @@ def fit_logs(
     init_eff = {k: v for k, v in initial.items() if k not in P.PARAMETER_SPEC}
     v0, t0 = P.with_values(vehicle, terrain, {k: v for k, v in initial.items() if k in P.PARAMETER_SPEC})
     initial_train = tuple(compare_log(L, v0, t0, effects, init_eff, filt=filt, v_still=v_still, rollout=False) for L in train_logs)
-    test = tuple(compare_log(L, veh, ter, effects, eff_vals, filt=filt, v_still=v_still, rollout=False) for L in held_out)
     excl: dict[str, int] = {}
     for p in preps:
         for e in p.exclusions:
@@ -257,6 +256,8 @@ def fit_logs(
     free_names = tuple(k for k, p in params.items() if p.vary)
     cv_err = _cross_validated_charge_errors(preps, vehicle, terrain, effects, {k: replace(p, value=vals[k]) for k, p in params.items()}, n_used, max_nfev)
     region, unc = calibration_record(preps, veh, ter, effects, eff_vals, free_names, res.covariance, cv_err)
+    # held-out logs are scored with the calibration's coverage and charge interval
+    test = tuple(compare_log(L, veh, ter, effects, eff_vals, filt=filt, v_still=v_still, rollout=False, region=region, uncertainty=unc) for L in held_out)
     return LogFitResult(res, free_names, veh, ter, effects, dict(vals), train, test, excl, initial_train, region, unc)
 
 

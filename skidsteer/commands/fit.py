@@ -84,8 +84,14 @@ def run(args: argparse.Namespace) -> int:
 
 def _run_line(c: Any) -> str:
     ch = c.channels
-    return (f"    {c.log.name:28s} i_l {_fmt(ch['i_l'].fit_pct):>6s} %  i_r {_fmt(ch['i_r'].fit_pct):>6s} %  "
+    line = (f"    {c.log.name:28s} i_l {_fmt(ch['i_l'].fit_pct):>6s} %  i_r {_fmt(ch['i_r'].fit_pct):>6s} %  "
             f"charge error {_fmt(c.charge_error_pct, '+.1f'):>6s} %  ({int(c.one_step.mask.sum())} samples)")
+    ci = c.charge_interval
+    if ci is not None and ci.interval_pct is not None:
+        line += f"; measured {_fmt(c.measured_vs_predicted_pct, '+.1f')} % in the 95 % interval +-{ci.interval_pct[1]:.1f} %"
+    if c.coverage is not None:
+        line += f"; {c.coverage.outside_pct:.1f} % outside the coverage"
+    return line
 
 
 def _text(res: LogFitResult, written: str | None, plots: list[str]) -> str:
