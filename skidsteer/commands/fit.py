@@ -84,8 +84,14 @@ def run(args: argparse.Namespace) -> int:
 
 def _run_line(c: Any) -> str:
     ch = c.channels
-    return (f"    {c.log.name:28s} i_l {_fmt(ch['i_l'].fit_pct):>6s} %  i_r {_fmt(ch['i_r'].fit_pct):>6s} %  "
+    line = (f"    {c.log.name:28s} i_l {_fmt(ch['i_l'].fit_pct):>6s} %  i_r {_fmt(ch['i_r'].fit_pct):>6s} %  "
             f"charge error {_fmt(c.charge_error_pct, '+.1f'):>6s} %  ({int(c.one_step.mask.sum())} samples)")
+    ci = c.charge_interval
+    if ci is not None and ci.interval_pct is not None:
+        line += f"; measured {_fmt(c.measured_vs_predicted_pct, '+.1f')} % in the 95 % interval +-{ci.interval_pct[1]:.1f} %"
+    if c.coverage is not None:
+        line += f"; {c.coverage.outside_pct:.1f} % outside the coverage"
+    return line
 
 
 def _text(res: LogFitResult, written: str | None, plots: list[str]) -> str:
@@ -105,6 +111,13 @@ def _text(res: LogFitResult, written: str | None, plots: list[str]) -> str:
             lines.append(_run_line(c))
     else:
         lines.append("  no held-out logs (give two or more logs for a held-out score)")
+    if res.uncertainty is not None:
+        nz = res.uncertainty.noise
+        lines.append(f"  uncertainty recorded: charge residual {nz.sigma_a:.3g} A per sample, lag-1 correlation {nz.rho1:.2f}, "
+                     f"run-to-run charge discrepancy {100 * nz.run_rel_sd:.1f} % over {nz.n_runs} run(s)")
+    if res.region is not None:
+        seen = ", ".join(f"{k} {v:.0f} s" for k, v in sorted(res.region.time_s.get("maneuver", {}).items()))
+        lines.append(f"  operating region recorded ({res.region.duration_s:.0f} s of training): {seen}")
     if written:
         lines.append(f"  wrote {written} (use with --params)")
     for p in plots:
