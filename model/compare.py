@@ -167,12 +167,11 @@ def prepare(log: MeasurementLog, vehicle: Vehicle, *, filt: DerivativeFilter = D
     w_still = v_still / vehicle.r
     still = (np.abs(log["omega_l"]) < w_still) & (np.abs(log["omega_r"]) < w_still)
     near = np.zeros(N, bool)
-    if still.any():
+    if still.any():  # within half a window of a standstill sample (a dilation by cumulative sums)
         half = sl.window // 2
-        k = np.flatnonzero(still)
-        for s in range(-half, half + 1):
-            j = k + s
-            near[j[(j >= 0) & (j < N)]] = True
+        c = np.concatenate([[0], np.cumsum(still)])
+        i = np.arange(N)
+        near = (c[np.minimum(i + half + 1, N)] - c[np.maximum(i - half, 0)]) > 0
         near &= ~still
     n_still = int((still & valid).sum())
     n_near = int((near & valid).sum())
@@ -529,6 +528,8 @@ def compare_log(
     """Compare the model with one log: one-step metrics, charge/energy errors, windows, and a
     rollout when the log has commands (``cmd_v``) and ``skidsteer.model.simulate`` exists."""
     prep = prepare(log, vehicle, filt=filt, v_still=v_still)
+    if prep.n_used < 3:  # refused as fit and diagnose do: no metric exists without samples
+        raise InputError(f"{log.path}: only {prep.n_used} samples can be predicted ({'; '.join(f'{e.count} {e.rule}' for e in prep.exclusions if e.action == 'excluded') or 'none moving'}): nothing to compare")
     pred = one_step(prep, vehicle, terrain, effects, values)
     veh, ter, _ = split_values({k: v for k, v in dict(values or {}).items() if k in PARAMETER_SPEC}, vehicle, terrain)
     meas = measured_channels(log)

@@ -104,4 +104,40 @@ def effect_params(effects: Any) -> dict[str, Parameter]:
     return out
 
 
-__all__ = ["StepContext", "Effect", "effect_params"]
+def checked_output(effect: Any, hook: str, out: Any) -> Any:
+    """Return a hook's output after checking that every value in it is finite.
+
+    A NaN or infinity from an effect (typically a user's ``--effects-from`` file) would
+    otherwise drop those samples from every metric without a word, or make a fit "converge"
+    on NaN residuals: it is refused, naming the effect, the hook and how many values.
+    Cheap on the simulator's per-step scalars (one subtraction each).
+    """
+    parts = out if isinstance(out, tuple) else (out,)
+    if len(parts) == 1 and hasattr(parts[0], "front_left"):  # a Loads split
+        parts = tuple(getattr(parts[0], k) for k in ("front_left", "rear_left", "front_right", "rear_right"))
+    for p in parts:
+        if isinstance(p, float):
+            if p - p == 0.0:  # NaN for NaN and +-inf
+                continue
+            bad, n = 1, 1
+        else:
+            try:
+                a = np.asarray(p, float)
+            except (TypeError, ValueError):
+                from .errors import InputError
+
+                raise InputError(f"effect {getattr(effect, 'name', effect)!r}: its {hook} hook returned {type(p).__name__}, not numbers") from None
+            ok = np.isfinite(a)
+            if ok.all():
+                continue
+            bad, n = int(ok.size - ok.sum()), int(ok.size)
+        from .errors import InputError
+
+        raise InputError(
+            f"effect {getattr(effect, 'name', effect)!r}: its {hook} hook returned NaN or infinity at {bad} of {n} "
+            "samples; an effect must give a finite value wherever it is evaluated"
+        )
+    return out
+
+
+__all__ = ["StepContext", "Effect", "effect_params", "checked_output"]

@@ -53,7 +53,7 @@ import numpy as np
 
 from .dynamics import EVEN_LOADS, Loads, gravity_torques, rolling_resistance
 from .kinematics import body_velocity
-from .effect_api import StepContext, effect_params
+from .effect_api import StepContext, checked_output, effect_params
 from .errors import InputError
 from .params import G, Parameter
 
@@ -452,7 +452,7 @@ def combined_loads(effects: Sequence[Any], ctx: StepContext, values: Mapping[str
         f = getattr(e, "loads", None)
         if f is None:
             continue
-        ld = f(ctx, values)
+        ld = checked_output(e, "loads", f(ctx, values))
         if out is None:
             out = ld
         else:
@@ -466,7 +466,7 @@ def extra_torques(effects: Sequence[Any], ctx: StepContext, values: Mapping[str,
     for e in effects:
         f = getattr(e, "torques", None)
         if f is not None:
-            a, b = f(ctx, values)
+            a, b = checked_output(e, "torques", f(ctx, values))
             tl = tl + a
             tr = tr + b
     return tl, tr
@@ -476,7 +476,7 @@ def apply_electrical(effects: Sequence[Any], ctx: StepContext, values: Mapping[s
     for e in effects:
         f = getattr(e, "electrical", None)
         if f is not None:
-            i_l, i_r, u_l, u_r = f(ctx, values, i_l, i_r, u_l, u_r)
+            i_l, i_r, u_l, u_r = checked_output(e, "electrical", f(ctx, values, i_l, i_r, u_l, u_r))
     return i_l, i_r, u_l, u_r
 
 

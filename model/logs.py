@@ -34,10 +34,13 @@ gap in time (> 2.5 dt)        note: the log is split into segments there
                               the vehicle's top wheel speed but ``|omega| 2pi/60`` does not;
                               refuse when implausible either way
 wrong current sign            repair: a signed current that opposes its wheel's motion in
-                              more than 80 % of the samples of near-straight travel (where
-                              both sides push against rolling resistance) is the opposite
-                              convention; its sign is flipped (reported). Fewer than 20
-                              such samples: not judged
+                              more than 80 % of the samples where that side must be
+                              motoring (outer wheel of a turn with its speed not falling,
+                              or speeding up on a straight; ``motoring_samples``) is the
+                              opposite convention; its sign is flipped (reported). 20-80 %:
+                              noted as ambiguous. Fewer than 20 such samples: not judged
+implausible current           refuse: |i| above 10 x the stall current U_max/R_e of the
+                              vehicle (1e4 A without one)
 negative current in a         refuse (a magnitude cannot be negative)
 ``current: magnitude`` log
 ============================  =========================================================
@@ -467,6 +470,7 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
     where_line = lambda j: int(kept_lines[j])  # noqa: E731
     _check_wheel_units(where, data, t, vehicle, repairs, where_line)
     _check_angles(where, data, t, vehicle, repairs, where_line)
+    _check_current_range(where, data, vehicle, where_line)
     _check_currents(where, data, t, magnitude, repairs, where_line)
 
     return MeasurementLog(
@@ -497,10 +501,16 @@ def _check_wheel_units(where, data, t, vehicle, repairs, line) -> None:
             ratio = wheel_len / path_len
             if 6.0 < ratio < 14.0:
                 _convert_rpm(data, t, repairs, f"the wheels travel {ratio:.1f} x the pose's path length (60/2pi = 9.55 for rpm)")
-            return
+                wl, wr = data["omega_l"], data["omega_r"]
+                peak *= RPM
+            pose_says = f"; the pose's path makes rpm implausible too (the wheels travel {ratio:.3g} x its length)"
+        else:
+            pose_says = ""
+    else:
+        pose_says = None
     limit = 3.0 * omega_max if math.isfinite(omega_max) else 60.0
     if peak > limit:
-        if peak * RPM <= limit:
+        if pose_says is None and peak * RPM <= limit:
             why = (f"|omega| reaches {peak:.4g}, more than {limit:.3g} rad/s "
                    f"({'3 x the vehicle top wheel speed' if math.isfinite(omega_max) else 'any wheel of this class'}), "
                    f"and {peak * RPM:.3g} rad/s as rpm")
@@ -510,7 +520,7 @@ def _check_wheel_units(where, data, t, vehicle, repairs, line) -> None:
             j = int(np.argmax(np.abs(data[col])))
             raise InputError(
                 f"{where}: line {line(j)}: column {col!r} = {data[col][j]:g} is implausible in rad/s and in rpm "
-                f"(limit {limit:.3g} rad/s)"
+                f"(limit {limit:.3g} rad/s){pose_says or ''}"
             )
 
 
@@ -584,6 +594,58 @@ def _check_angles(where, data, t, vehicle, repairs, line) -> None:
                     raise InputError(f"{where}: line {line(j)}: column {c!r} = {a[j]:g} is not an angle in rad or degrees")
 
 
+def _check_current_range(where, data, vehicle, line) -> None:
+    """Refuse currents no drive of this vehicle can carry: 10 x its stall current
+    ``U_max / R_e`` (eq 45 at rest), or 1e4 A without a vehicle or a voltage limit."""
+    U, R = getattr(vehicle, "U_max", math.inf), getattr(vehicle, "R_e", math.nan)
+    limit = 10.0 * U / R if (vehicle is not None and math.isfinite(U) and R > 0) else 1e4
+    for col in ("i_l", "i_r"):
+        a = np.abs(data[col])
+        if a.size and float(np.max(a)) > limit:
+            j = int(np.argmax(a))
+            raise InputError(
+                f"{where}: line {line(j)}: column {col!r} = {data[col][j]:g} A is implausible "
+                f"(more than {limit:.3g} A{', 10 x the stall current U_max/R_e' if limit != 1e4 else ''}); give currents in A"
+            )
+
+
+def _speed_trend(w: np.ndarray, t: np.ndarray, k: int = 2) -> np.ndarray:
+    """d|omega|/dt [rad/s^2] by a centred difference over 2k steps (one-sided at the ends)."""
+    a = np.abs(w)
+    n = a.size
+    i = np.arange(n)
+    lo, hi = np.maximum(i - k, 0), np.minimum(i + k, n - 1)
+    dt = t[hi] - t[lo]
+    return np.where(dt > 0, (a[hi] - a[lo]) / np.where(dt > 0, dt, 1.0), 0.0)
+
+
+def motoring_samples(data: Mapping[str, np.ndarray], t: np.ndarray, side: str) -> np.ndarray:
+    """Samples where side ``side`` ("l" or "r") must push in its wheel's direction of motion.
+
+    Physics, with no parameter of the model: the wheel torque is ``M domega + tau_Res``
+    (eq 26) and the current has its sign (eq 36). A side's torque is certainly in its
+    direction of motion when
+
+    * it is the **outer** side of a turn (its wheel turns clearly faster than the other) and
+      its speed is not falling: the sliding friction and the rolling resistance of the outer
+      wheels both oppose their motion, so the outer motor always consumes (the chapter's
+      Figs. 6-9: only the *inner* side brakes, in its three regimes); or
+    * the vehicle goes straight and this wheel **speeds up** (> 0.5 rad/s^2): inertia and
+      rolling resistance both take torque in the direction of motion.
+
+    Plain straight travel at constant speed is not used: there the torque is the small
+    rolling resistance and decelerations brake both sides.
+    """
+    w = data[f"omega_{side}"]
+    o = data["omega_r" if side == "l" else "omega_l"]
+    peak = max(float(np.max(np.abs(w))), 1e-9)
+    moving = np.abs(w) > 0.05 * peak
+    trend = _speed_trend(w, t)
+    outer = moving & (np.abs(w) > 1.2 * np.abs(o) + 0.02 * peak) & (trend >= 0.0)
+    straight = moving & (w * o > 0) & (np.abs(w - o) < 0.1 * np.abs(w + o) / 2)
+    return outer | (straight & (trend > 0.5))
+
+
 def _check_currents(where, data, t, magnitude: bool, repairs, line) -> None:
     for side in ("l", "r"):
         i, w = data[f"i_{side}"], data[f"omega_{side}"]
@@ -597,22 +659,27 @@ def _check_currents(where, data, t, magnitude: bool, repairs, line) -> None:
                 )
             continue
         moving = (np.abs(w) > 0.05 * max(np.max(np.abs(w)), 1e-9)) & (np.abs(i) > 0.05 * max(np.max(np.abs(i)), 1e-9))
-        # judged on near-straight travel, where both sides push against rolling resistance
-        # (on arcs the inner side brakes and its current opposes its motion by design)
-        wl, wr = data["omega_l"], data["omega_r"]
-        straight = moving & (wl * wr > 0) & (np.abs(wl - wr) < 0.1 * np.abs(wl + wr) / 2)
-        n = int(straight.sum())
+        # judged where this side must be motoring (outer wheel of a turn, or speeding up on a
+        # straight): on arcs the inner side brakes and its current opposes its motion by design
+        judged = motoring_samples(data, t, side) & moving
+        n = int(judged.sum())
         if n < 20:
             continue
-        agree = float(np.mean(np.sign(i[straight]) == np.sign(w[straight])))
+        agree = float(np.mean(np.sign(i[judged]) == np.sign(w[judged])))
         if agree < 0.2:
             data[col] = -i
             repairs.append(Repair(
                 "current-sign", col, int(i.size), "flipped",
-                f"{col} opposes its wheel's motion in {100 * (1 - agree):.0f} % of {n} samples of near-straight travel "
-                "(where every side pushes against rolling resistance): the log's sign convention is the opposite of "
+                f"{col} opposes its wheel's motion in {100 * (1 - agree):.0f} % of {n} samples where that side must be motoring "
+                "(outer wheel of a turn, or speeding up on a straight): the log's sign convention is the opposite of "
                 "'positive pushes forward'; sign flipped at all rows",
                 ((float(t[0]), float(t[-1])),),
+            ))
+        elif agree < 0.8:
+            repairs.append(Repair(
+                "note", col, n, "noted",
+                f"{col} agrees in sign with its wheel in only {100 * agree:.0f} % of {n} samples where that side must be motoring "
+                "(outer wheel of a turn, or speeding up on a straight): its sign convention cannot be told; check the log",
             ))
         elif np.all(i >= 0) and np.mean(w[moving] < 0) > 0.1:
             repairs.append(Repair(
@@ -643,6 +710,49 @@ def write_log(path: str | Path, columns: Mapping[str, Any], meta: Mapping[str, s
     return str(path)
 
 
+def terrain_labels(log: MeasurementLog) -> list[tuple[str, int, int]]:
+    """Runs of the ``terrain`` column: (label, first row, stop row), empty when not logged."""
+    labels = log.text.get("terrain")
+    if not labels:
+        return []
+    runs: list[tuple[str, int, int]] = []
+    for k, lab in enumerate(labels):
+        if runs and runs[-1][0] == lab:
+            runs[-1] = (lab, runs[-1][1], k + 1)
+        else:
+            runs.append((lab, k, k + 1))
+    return runs
+
+
+def require_terrain_column(log: MeasurementLog, terrain_name: str) -> None:
+    """Refuse a log whose ``terrain`` column contradicts the terrain of the model.
+
+    The one-step prediction uses one terrain per log, so a column that names another
+    terrain (``ice`` while the model is on ``vinyl``), changes along the log (vinyl then
+    asphalt) or has empty cells must not be ignored without a word: it is an
+    ``InputError`` naming the labels, their rows and what to do.
+    """
+    runs = terrain_labels(log)
+    if not runs:
+        return
+    names = sorted({lab for lab, _, _ in runs})
+    where = f"{log.path}: column 'terrain'"
+    if "" in names:
+        a = next(r for r in runs if r[0] == "")
+        raise InputError(f"{where} is empty at line {int(log.lines[a[1]])}: label every row, or remove the column")
+    if len(names) > 1:
+        parts = ", ".join(f"{lab!r} at {log.t[a]:g}-{log.t[b - 1]:g} s" for lab, a, b in runs[:6]) + (" ..." if len(runs) > 6 else "")
+        raise InputError(
+            f"{where} changes along the log ({parts}): a log is predicted on one terrain; split it by terrain "
+            "(one log per label) and compare or fit each with its --terrain"
+        )
+    if names[0] != terrain_name:
+        raise InputError(
+            f"{where} says {names[0]!r} but the model's terrain is {terrain_name!r} (from --terrain or the "
+            f"'# terrain:' line): pass --terrain {names[0]} (a name or a TOML file whose name is {names[0]!r}), or correct the column"
+        )
+
+
 def read_logs(paths: Sequence[str | Path], *, vehicle: Any = None) -> list[MeasurementLog]:
     """Read several logs (``read_log`` on each)."""
     if not paths:
@@ -650,4 +760,7 @@ def read_logs(paths: Sequence[str | Path], *, vehicle: Any = None) -> list[Measu
     return [read_log(p, vehicle=vehicle) for p in paths]
 
 
-__all__ = ["REQUIRED", "NUMERIC", "Repair", "MeasurementLog", "read_log", "read_logs", "write_log"]
+__all__ = [
+    "REQUIRED", "NUMERIC", "Repair", "MeasurementLog", "read_log", "read_logs", "write_log", "motoring_samples",
+    "terrain_labels", "require_terrain_column",
+]

@@ -128,6 +128,10 @@ class Vehicle:
 
     def __post_init__(self) -> None:
         _validate(self, _VEHICLE_SPEC, f"vehicle {self.name!r}")
+        if self.P_total_max is not None:
+            ptm = self.P_total_max
+            if isinstance(ptm, bool) or not isinstance(ptm, (int, float)) or not ptm > 0:
+                raise InputError(f"vehicle {self.name!r}: P_total_max = {ptm!r} [W] must be a positive number (inf for no vehicle limit)")
         if not self.L > self.C:
             raise InputError(
                 f"vehicle {self.name!r}: L ({self.L}) must exceed C ({self.C}): the patches "
@@ -238,10 +242,15 @@ def _read_toml(path: Path) -> dict[str, Any]:
             return tomllib.load(fh)
     except FileNotFoundError:
         raise InputError(f"{path}: no such file") from None
-    except tomllib.TOMLDecodeError as e:
+    except IsADirectoryError:
+        raise InputError(f"{path}: is a directory, not a TOML file") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
         raise InputError(f"{path}: not valid TOML: {e}") from None
     except OSError as e:
         raise InputError(f"{path}: cannot read: {e.strerror}") from None
+
+
+read_toml = _read_toml  # the one TOML reader of scenario, program and parameter files
 
 
 def _entry_value(path: Path, key: str, entry: Any, unit: str) -> tuple[float, str]:
@@ -370,11 +379,38 @@ def params_file_terrain(path: str | Path) -> str | None:
     return str(name) if name else None
 
 
+def params_file_vehicle(path: str | Path) -> str | None:
+    """The vehicle a parameter file was fitted on (its ``[fit] vehicle``), if it says."""
+    fit = _read_toml(Path(path)).get("fit")
+    name = fit.get("vehicle") if isinstance(fit, Mapping) else None
+    return str(name) if name else None
+
+
+def require_params_vehicle(path: str | Path, vehicle: Vehicle) -> None:
+    """Refuse a parameter file fitted on another vehicle (``[fit] vehicle`` differs).
+
+    Its friction and motor values describe that vehicle's wheels and drives; mixed with this
+    vehicle's mass and limits they give a model of neither (e.g. a Husky fit with the
+    Pioneer's 51 W limits)."""
+    fitted_on = params_file_vehicle(path)
+    if fitted_on is not None and fitted_on != vehicle.name:
+        raise InputError(
+            f"{path}: fitted on vehicle {fitted_on!r}, not on {vehicle.name!r}: its values do not describe this vehicle "
+            f"(pass --vehicle {fitted_on}, or fit this vehicle's own logs)"
+        )
+
+
 def apply_params_file(vehicle: Vehicle, terrain: Terrain, path: str | Path | None) -> tuple[Vehicle, Terrain]:
-    """Vehicle and terrain with the values of a ``--params`` file replaced (no-op for None)."""
+    """Vehicle and terrain with the values of a ``--params`` file replaced (no-op for None).
+
+    A file fitted on another vehicle (its ``[fit] vehicle`` names a different vehicle) is
+    refused: its friction and motor values describe that vehicle's wheels and drives, and
+    mixing them with this vehicle's mass and limits gives a model of neither.
+    """
     if path is None:
         return vehicle, terrain
     params = load_params_file(path)
+    require_params_vehicle(path, vehicle)
     try:
         return with_values(vehicle, terrain, {k: p.value for k, p in params.items()})
     except InputError as e:

@@ -20,7 +20,6 @@ or are drawn at random (``[random]`` table: ``duration``, ``seed``, ``speed_min`
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -134,7 +133,9 @@ def program_from_dict(data: Mapping[str, Any], where: str = "program", seed: int
         if not isinstance(r, Mapping):
             raise InputError(f"{where}: field 'random' must be a table")
         kw = {k: _num(where, f"random.{k}", r[k], 0.0) for k in ("duration", "speed_min", "speed_max", "radius_min", "radius_max") if k in r}
-        s = int(seed if seed is not None else r.get("seed", 0))
+        s = seed if seed is not None else r.get("seed", 0)
+        if isinstance(s, bool) or not isinstance(s, int) or not 0 <= s < 2**32:
+            raise InputError(f"{where}: field 'random.seed' = {s!r} must be a whole number in [0, 2^32)")
         return random_program(seed=s, accel=accel, name=name, **kw)
     segs_raw = data.get("segments")
     if not isinstance(segs_raw, list) or not segs_raw:
@@ -167,11 +168,9 @@ def program(name_or_path: str | Path, seed: int | None = None) -> Program:
         p = cand
     if not p.exists():
         raise InputError(f"{p}: no such file")
-    try:
-        with open(p, "rb") as fh:
-            data = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as e:
-        raise InputError(f"{p}: not valid TOML: {e}") from None
+    from .params import read_toml
+
+    data = read_toml(p)
     return program_from_dict(data, str(p), seed)
 
 

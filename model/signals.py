@@ -25,6 +25,8 @@ from typing import Sequence
 
 import numpy as np
 
+from .errors import InputError
+
 
 @dataclass(frozen=True)
 class DerivativeFilter:
@@ -71,17 +73,44 @@ def _local_fit(t: np.ndarray, y: np.ndarray, n: int, order: int) -> tuple[np.nda
     """Value and slope of the local polynomial fit at each sample of one segment (len >= n)."""
     N = t.size
     half = n // 2
-    # window start for every sample, shifted inside the segment near its ends
-    start = np.clip(np.arange(N) - half, 0, N - n)
-    idx = start[:, None] + np.arange(n)[None, :]  # (N, n)
-    tc = t[idx] - t[:, None]  # times relative to the evaluation sample
     scale = max(float(np.median(np.abs(np.diff(t)))) * half, 1e-12)
-    x = tc / scale
-    V = x[:, :, None] ** np.arange(order + 1)[None, None, :]  # (N, n, p+1)
-    A = np.einsum("nki,nkj->nij", V, V)
-    b = np.einsum("nki,nk->ni", V, y[idx])
-    c = np.linalg.solve(A, b[..., None])[..., 0]
-    return c[:, 0], c[:, 1] / scale
+    val, slope = np.empty(N), np.empty(N)
+    # in chunks of rows, so that a wide window never needs an (N, n) array at once
+    chunk = max(1, _CHUNK_VALUES // (n * (order + 1)))
+    for lo in range(0, N, chunk):
+        rows = np.arange(lo, min(lo + chunk, N))
+        # window start for every sample, shifted inside the segment near its ends
+        start = np.clip(rows - half, 0, N - n)
+        idx = start[:, None] + np.arange(n)[None, :]  # (rows, n)
+        x = (t[idx] - t[rows, None]) / scale  # times relative to the evaluation sample
+        V = x[:, :, None] ** np.arange(order + 1)[None, None, :]  # (rows, n, p+1)
+        A = np.einsum("nki,nkj->nij", V, V)
+        b = np.einsum("nki,nk->ni", V, y[idx])
+        c = np.linalg.solve(A, b[..., None])[..., 0]
+        val[rows], slope[rows] = c[:, 0], c[:, 1] / scale
+    return val, slope
+
+
+_CHUNK_VALUES = 4_000_000  # floats per chunk of local fits (32 MB)
+
+
+def require_window_fits(filt: DerivativeFilter, t: np.ndarray, segments: Sequence[tuple[int, int]], where: str = "") -> int:
+    """The window in samples; ``InputError`` when it is longer than every segment (then no
+    sample could be differentiated, and every later step would work on nothing)."""
+    t = np.asarray(t, float)
+    dt = float(np.median(np.diff(t))) if t.size > 1 else math.nan
+    n = filt.points(dt)
+    seg = max(segments, key=lambda s: s[1] - s[0], default=(0, 0))
+    longest = seg[1] - seg[0]
+    if longest < n:
+        span = f", {float(t[seg[1] - 1] - t[seg[0]]):.3g} s" if longest else ""
+        raise InputError(
+            f"{where + ': ' if where else ''}the derivative filter window ({filt.window_s:g} s = {n} samples at "
+            f"{1 / dt if dt > 0 else math.nan:.3g} Hz) is longer than the longest contiguous stretch of the log "
+            f"({longest} samples{span}): no sample can be differentiated; use a shorter --filter-window"
+            + (", or a log without gaps and dropped rows" if len(segments) > 1 else "")
+        )
+    return n
 
 
 def smooth_derivative(
@@ -103,6 +132,11 @@ def smooth_derivative(
     -------
     Smoothed
         ``y`` smoothed, ``dy`` [unit of y per s], ``valid`` mask, window in samples.
+
+    Raises
+    ------
+    InputError
+        When the window is longer than every segment: nothing could be estimated.
     """
     t = np.asarray(t, float)
     y = np.asarray(y, float)
@@ -111,6 +145,7 @@ def smooth_derivative(
     valid = np.zeros(y.size, bool)
     dt = float(np.median(np.diff(t))) if t.size > 1 else math.nan
     n = filt.points(dt)
+    require_window_fits(filt, t, segments)
     for a, b in segments:
         if b - a < n:
             continue
@@ -142,4 +177,4 @@ def quantum(y: np.ndarray, tol: float = 0.01) -> float:
     return math.nan
 
 
-__all__ = ["DerivativeFilter", "Smoothed", "smooth_derivative", "quantum"]
+__all__ = ["DerivativeFilter", "Smoothed", "smooth_derivative", "require_window_fits", "quantum"]

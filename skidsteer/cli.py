@@ -3,7 +3,10 @@
 Each sub-command lives in ``skidsteer/commands/<name>.py`` and defines ``NAME``, ``HELP``,
 ``add_arguments(parser)`` and ``run(args) -> int``; they are found automatically.
 Exit status: 0 success (or feasible), 1 a negative answer (infeasible, no route), 2 bad
-input (one line on stderr naming the file, field or value; never a traceback).
+input (one line on stderr naming the file, field or value; never a traceback), 3 an
+internal error (a bug: one line, the traceback only with ``SKIDSTEER_DEBUG=1``), 130
+interrupted (Ctrl-C), 143 terminated (SIGTERM). Files are written whole or not at all, so an
+interrupted run leaves no partial output.
 """
 
 from __future__ import annotations
@@ -16,6 +19,9 @@ import sys
 from typing import Sequence
 
 from skidsteer.model.errors import InputError
+
+EXIT_INTERNAL = 3  # never 1: for `check` 1 means infeasible
+DEBUG_ENV = "SKIDSTEER_DEBUG"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -45,24 +51,95 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # argparse: usage errors (2, one line) and --help/--version (0)
+        return e.code if isinstance(e.code, int) else (0 if e.code is None else 2)
     if not getattr(args, "command", None):
         parser.print_help()
         return 2
+    prog = f"skidsteer {args.command}"
+    restore = _sigterm_as_interrupt()
     try:
         return int(args._run(args) or 0)
     except InputError as e:
-        print(f"skidsteer {args.command}: error: {e}", file=sys.stderr)
-        return 2
+        return _fail(prog, f"error: {e}", 2)
     except BrokenPipeError:  # output piped into `head` and closed: not an error of ours
         try:
             sys.stdout = open(os.devnull, "w")
         except OSError:
             pass
         return 0
+    except _Terminated:
+        print(f"{prog}: terminated", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
-        print(f"skidsteer {args.command}: interrupted", file=sys.stderr)
+        print(f"{prog}: interrupted", file=sys.stderr)
         return 130
+    except SystemExit as e:  # argparse is done: this is a user's code (an effect) exiting
+        where = _user_frame(e.__traceback__, args)
+        return _fail(prog, f"error: {where or 'user code'} called sys.exit({e.code!r}) during the run; nothing was written", 2)
+    except MemoryError:
+        return _fail(prog, "error: out of memory: the input is too large for this machine (reduce the log, window, map or resolution)", 2)
+    except OSError as e:  # the environment (disk full, permissions, a vanished file): one line
+        name = f"{e.filename}: " if getattr(e, "filename", None) else ""
+        return _fail(prog, f"error: {name}{e.strerror or e}", 2, e)
+    except Exception as e:
+        where = _user_frame(e.__traceback__, args)
+        if where:  # raised in a user's --effects-from file: the user's input, not our bug
+            return _fail(prog, f"error: {where}: {type(e).__name__}: {e}", 2, e)
+        return _fail(prog, f"internal error: {type(e).__name__}: {_one_line(e)} (a bug; set {DEBUG_ENV}=1 for the traceback)", EXIT_INTERNAL, e)
+    finally:
+        restore()
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like Ctrl-C so that every ``finally`` (temporary files) runs."""
+
+
+def _sigterm_as_interrupt():
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+
+    def handler(signum, frame):  # noqa: ARG001
+        raise _Terminated()
+
+    try:
+        old = signal.signal(signal.SIGTERM, handler)
+    except (ValueError, OSError):
+        return lambda: None
+    return lambda: signal.signal(signal.SIGTERM, old)
+
+
+def _one_line(e: BaseException) -> str:
+    text = " ".join(str(e).split())
+    return text if len(text) <= 300 else text[:297] + "..."
+
+
+def _fail(prog: str, message: str, status: int, exc: BaseException | None = None) -> int:
+    if exc is not None and os.environ.get(DEBUG_ENV, "") not in ("", "0"):
+        import traceback
+
+        traceback.print_exception(exc)
+    print(f"{prog}: {' '.join(message.split())}", file=sys.stderr)
+    return status
+
+
+def _user_frame(tb, args: argparse.Namespace) -> str | None:
+    """``FILE:LINE`` of the innermost traceback frame in a user's ``--effects-from`` file."""
+    files = [os.path.realpath(f) for f in (getattr(args, "effects_from", None) or [])]
+    if not files:
+        return None
+    found = None
+    while tb is not None:
+        fn = os.path.realpath(tb.tb_frame.f_code.co_filename)
+        if fn in files:
+            found = f"{tb.tb_frame.f_code.co_filename}:{tb.tb_lineno}"
+        tb = tb.tb_next
+    return found
 
 
 if __name__ == "__main__":  # pragma: no cover

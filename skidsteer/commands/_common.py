@@ -110,28 +110,68 @@ def finite_arg(value: str, name: str) -> float:
     return vals[0]
 
 
-class Progress:
-    """A one-line progress report on stderr for anything longer than a few seconds
-    (silent when stderr is not a terminal unless ``force``)."""
+SEED_MAX = 2**32 - 1  # numpy's and OMPL's seeds are unsigned 32-bit
 
-    def __init__(self, label: str, total: int, force: bool = False) -> None:
+
+def seed_type(minimum: int = 0) -> Callable[[str], int]:
+    """An argparse ``type`` for ``--seed``: a whole number in ``[minimum, 2^32 - 1]``.
+
+    Refuses (one line, exit 2) what would otherwise be a traceback (``1e30``, ``-1`` for
+    numpy) or a silent substitute (OMPL maps seeds below 1 to its default)."""
+
+    def parse(text: str) -> int:
+        s = str(text).strip()
+        try:
+            n = int(s)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        if not minimum <= n <= SEED_MAX:
+            raise argparse.ArgumentTypeError(f"{n} is outside [{minimum}, {SEED_MAX}]")
+        return n
+
+    parse.__name__ = "seed"  # argparse names the type in its message
+    return parse
+
+
+class Progress:
+    """Progress on stderr for anything longer than a few seconds, with an ETA.
+
+    On a terminal: one line rewritten at most twice a second. Otherwise (a log file, CI):
+    a plain line at most every ``every_s`` seconds (30 by default), so long runs show that
+    they progress without flooding the file. ``SKIDSTEER_PROGRESS=0`` silences it.
+    """
+
+    def __init__(self, label: str, total: int, force: bool = False, every_s: float | None = None) -> None:
+        import os
+
         self.label, self.total = label, max(total, 1)
-        self.enabled = force or sys.stderr.isatty()
+        self.tty = bool(getattr(sys.stderr, "isatty", lambda: False)())
+        self.enabled = force or os.environ.get("SKIDSTEER_PROGRESS", "1") != "0"
+        self.every = every_s if every_s is not None else (0.5 if self.tty else 30.0)
         self.t0 = time.monotonic()
-        self.last = 0.0
+        self.last = self.t0
+        self.shown = False
+
+    def eta(self, done: int, now: float) -> str:
+        if done <= 0 or done >= self.total:
+            return ""
+        rest = (now - self.t0) * (self.total - done) / done
+        return f", ETA {rest:.0f} s" if rest < 120 else f", ETA {rest / 60:.1f} min"
 
     def update(self, done: int, note: str = "") -> None:
         if not self.enabled:
             return
         now = time.monotonic()
-        if now - self.last < 0.5 and done < self.total:
+        if now - self.last < self.every:
             return
         self.last = now
-        sys.stderr.write(f"\r{self.label}: {done}/{self.total} {note} ({now - self.t0:.0f} s)   ")
+        msg = f"{self.label}: {min(done, self.total)}/{self.total} {note} ({now - self.t0:.0f} s{self.eta(done, now)})"
+        sys.stderr.write(f"\r{msg}   " if self.tty else msg + "\n")
         sys.stderr.flush()
+        self.shown = True
 
     def done(self) -> None:
-        if self.enabled:
+        if self.enabled and self.shown and self.tty:
             sys.stderr.write("\n")
             sys.stderr.flush()
 

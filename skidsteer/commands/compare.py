@@ -18,8 +18,8 @@ from skidsteer.model import params as P
 from skidsteer.model.compare import V_STILL, LogComparison, compare_log, measured_channels, predicted_for_comparison
 from skidsteer.model.errors import InputError
 from skidsteer.model.logfit import effects_from_names, read_params_effects
-from skidsteer.model.logs import MeasurementLog, read_log
-from skidsteer.model.signals import DerivativeFilter
+from skidsteer.model.logs import MeasurementLog, read_log, require_terrain_column, terrain_labels
+from skidsteer.model.signals import DerivativeFilter, require_window_fits
 
 from ._common import Progress, emit, finite_arg, out_dir, savefig, use_agg
 
@@ -99,7 +99,13 @@ def read_with_models(args: argparse.Namespace, path: str) -> tuple[MeasurementLo
     # metadata first (cheap), so the rpm check can use the vehicle's top wheel speed
     pre = read_log_meta(path)
     v, t = models_for(args, pre, path)
-    return read_log(path, vehicle=v), v, t
+    log = read_log(path, vehicle=v)
+    runs = terrain_labels(log)
+    if runs and not args.terrain and not pre.get("terrain") and len({lab for lab, _, _ in runs}) == 1:
+        v, t = models_for(args, pre | {"terrain": runs[0][0]}, path)  # the column names the terrain
+    require_terrain_column(log, t.name)
+    require_window_fits(filter_from(args)[0], log.t, log.segments, path)
+    return log, v, t
 
 
 def read_log_meta(path: str) -> dict[str, str]:

@@ -18,7 +18,8 @@ from skidsteer.model.logfit import DEFAULT_FREE, LogFitResult, fit_logs, split_h
 
 from ._common import Progress, emit, out_dir, use_agg
 from .compare import _fmt, add_log_model_arguments, effects_and_values, filter_from, models_for, plot_comparison, read_log_meta
-from skidsteer.model.logs import read_log
+from skidsteer.model.logs import read_log, require_terrain_column
+from skidsteer.model.signals import require_window_fits
 
 NAME = "fit"
 HELP = "calibrate parameters (mu, K, c_rr, alpha, effects' ...) by least squares over logs, with a held-out score"
@@ -55,6 +56,9 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"the logs are of different vehicles ({', '.join(names)}): fit one vehicle at a time, or pass --vehicle")
     vehicle, terrain = models_for(args, metas[0], args.logs[0])
     logs = [read_log(p, vehicle=vehicle) for p in args.logs]
+    for L in logs:
+        require_terrain_column(L, terrain.name)
+        require_window_fits(filt, L.t, L.segments, L.path)
     train, held = split_holdout(logs, args.holdout)
     prog = Progress("fit", args.max_nfev * (1 + len(free)))
     res = fit_logs(train, vehicle, terrain, free, effects, vals, held_out=held, filt=filt, v_still=v_still, max_nfev=args.max_nfev, progress=prog)

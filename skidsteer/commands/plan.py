@@ -12,7 +12,7 @@ from typing import Any
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
 
-from ._common import emit, out_dir, savefig, use_agg
+from ._common import emit, out_dir, savefig, seed_type, use_agg
 
 NAME = "plan"
 HELP = "plan a route on a terrain map (energy, time or weighted cost) with OMPL"
@@ -29,7 +29,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--planner", default=DEFAULT_PLANNER, help=f"OMPL planner (default {DEFAULT_PLANNER}); known: {', '.join(PLANNERS)}")
     p.add_argument("--time", type=float, default=2.0, help="planning time budget per route [s] (default 2)")
     p.add_argument("--iterations", type=int, default=None, help="iteration budget (default per planner); a seeded run that stops on it is reproducible")
-    p.add_argument("--seed", type=int, default=1, help="OMPL random seed (default 1)")
+    p.add_argument("--seed", type=seed_type(1), default=1, help="OMPL random seed (default 1)")
     p.add_argument("--compare", action="store_true", help="plan the energy-optimal and the time-optimal route and compare them")
     p.add_argument("--vehicle", default=None, help="vehicle name or TOML file (default: the map's)")
     p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit`: vehicle values replace the vehicle's, terrain values the fitted terrain's on the map")
@@ -50,6 +50,7 @@ def _apply_params(tmap: Any, veh: P.Vehicle, path: str, terrain_name: str | None
     from dataclasses import replace
 
     params = P.load_params_file(path)
+    P.require_params_vehicle(path, veh)
     vals = {k: p.value for k, p in params.items()}
     tkeys = {k: v for k, v in vals.items() if k in ("mu", "K", "c_rr", "alpha")}
     vkeys = {k: v for k, v in vals.items() if k not in tkeys}

@@ -17,7 +17,7 @@ from skidsteer.model.errors import InputError
 from skidsteer.model.programs import available_programs, program
 from skidsteer.model.simulate import HILLY, Controller, Ground, Noise, SimResult, simulate, write_log
 
-from ._common import emit, finite_arg, savefig, use_agg
+from ._common import emit, finite_arg, savefig, seed_type, use_agg
 
 NAME = "simulate"
 HELP = "closed-loop run (PI speed loops, voltage and power limits) written as a measurement log; effects hidden in the plant"
@@ -32,7 +32,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--effect", action="append", default=[], metavar="NAME[=VALUE],...", help="effects acting in the plant (VALUE sets the first parameter, NAME.PARAM=VALUE any); hidden from the log")
     p.add_argument("--effects-from", action="append", default=[], metavar="FILE.py", help="Python file defining more effects")
     p.add_argument("--noise", default="none", help="measurement noise: none, realistic (the practice logs' levels) or omega=..,i=..,u=..,pitch=.. (SI)")
-    p.add_argument("--seed", default="0", help="seed of the noise and of a random program (default 0)")
+    p.add_argument("--seed", type=seed_type(0), default=0, help="seed of the noise and of a random program (default 0)")
     p.add_argument("--vehicle", default=None, help="vehicle name or TOML file (overrides SCENARIO)")
     p.add_argument("--terrain", default=None, help="terrain name or TOML file (overrides SCENARIO)")
     p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit` (chapter values of the plant)")
@@ -102,10 +102,7 @@ def _ground_from(path: Path, g: Any) -> Ground:
 
 def run(args: argparse.Namespace) -> int:
     vehicle, terrain, ground, ctrl = _scenario(args)
-    try:
-        seed = int(args.seed)
-    except ValueError:
-        raise InputError(f"--seed {args.seed!r}: not an integer") from None
+    seed = int(args.seed)
     prog = program(args.program, seed=seed)
     known = candidates(args.effects_from)
     effects, values = parse_effect_specs(args.effect, known)
@@ -127,6 +124,9 @@ def run(args: argparse.Namespace) -> int:
         duration = finite_arg(args.duration, "--duration")
         if duration <= 0:
             raise InputError(f"--duration {args.duration}: must be positive")
+    span = duration if duration is not None else prog.duration
+    if rate * span < 2.0:
+        raise InputError(f"--rate {args.rate}: gives {rate * span:.3g} log rows over the {span:g} s run; a log needs at least 2 (raise --rate or --duration)")
     res = simulate(vehicle, terrain, prog, effects=effects, values=values, controller=ctrl, dt=dt, rate_hz=rate, ground=ground, duration=duration)
     write_log(args.out, res, noise, seed=seed)
     plots: list[str] = []
