@@ -1,4 +1,4 @@
-"""Reading measurement logs (``shared/spec/measurement-log.md``) with explicit bad-data rules.
+"""Reading measurement logs (``docs/measurement-log.md``) with explicit bad-data rules.
 
 The reader never guesses silently. For every problem it either **refuses** (raises
 ``InputError`` naming the file, the column and the first bad line) or **repairs** and records

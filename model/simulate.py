@@ -624,7 +624,7 @@ def log_columns(result: SimResult, noise: Noise = Noise(), seed: int = 0) -> dic
 
 
 def write_log(path: Any, result: SimResult, noise: Noise = Noise(), seed: int = 0, description: str | None = None) -> dict[str, np.ndarray]:
-    """Write ``result`` as a measurement log (shared/spec/measurement-log.md).
+    """Write ``result`` as a measurement log (docs/measurement-log.md).
 
     The metadata names the vehicle, terrain and rate only: which effects acted in the plant
     (and the noise) is *not* written, so the log can test ``diagnose`` blind.

@@ -78,6 +78,12 @@ def out_dir(args: argparse.Namespace) -> Path | None:
     return path
 
 
+def refuse_out(args: argparse.Namespace, why: str) -> None:
+    """Refuse ``--out`` where a command would write nothing (never a silent no-op)."""
+    if getattr(args, "out", None):
+        raise InputError(f"--out {args.out}: {why}")
+
+
 def parse_float_list(text: str, name: str) -> list[float]:
     out = []
     for tok in str(text).split(","):

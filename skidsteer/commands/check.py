@@ -241,6 +241,7 @@ def run(args: argparse.Namespace) -> int:
 
     vehicle, terrain = C.load_model(args)
     if args.file is None:
+        C.refuse_out(args, "a constant-arc check (--speed/--radius) has no plot; --out DIR applies to a FILE check (log, table or profile)")
         report, text = _arc(args, vehicle, terrain)
         C.emit(args, report, text)
         return 0 if report["feasible"] else 1
@@ -255,6 +256,7 @@ def run(args: argparse.Namespace) -> int:
         if not isinstance(data, Mapping):
             raise InputError(f"{path}: expected a JSON object")
         if "segments" in data and "profile" not in data:
+            C.refuse_out(args, f"{path} is a plan checked as steady arcs, which has no plot; --out DIR applies to a log, table or profile")
             report, _ = _from_plan_json(data, str(path), vehicle, terrain, args.friction)
             text = "\n".join([f"{path}: plan with {report['segments_checked']} segments checked as steady arcs", "FEASIBLE" if report["feasible"] else "INFEASIBLE"]
                              + [_fmt_violation(v, False) for v in report["violations"]])

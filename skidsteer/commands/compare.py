@@ -40,7 +40,7 @@ def add_log_model_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("logs", nargs="+", metavar="LOG", help="measurement log(s) (CSV, shared/spec/measurement-log.md)")
+    p.add_argument("logs", nargs="+", metavar="LOG", help="measurement log(s) (CSV, docs/measurement-log.md)")
     add_log_model_arguments(p)
     p.add_argument("--window", default="10", help="window length [s] for the windowed charge error (default 10)")
     p.add_argument("--no-rollout", action="store_true", help="skip the closed-loop rollout even where commands are logged")

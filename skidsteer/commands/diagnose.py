@@ -23,7 +23,7 @@ HELP = "where the model fails on logs and which physical effect is missing (rank
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("logs", nargs="+", metavar="LOG", help="measurement log(s) of one vehicle (shared/spec/measurement-log.md)")
+    p.add_argument("logs", nargs="+", metavar="LOG", help="measurement log(s) of one vehicle (docs/measurement-log.md)")
     add_log_model_arguments(p)
     p.add_argument("--free", default="", help=f"chapter symbols refitted in every model, comma-separated (default none); known: {', '.join(PARAMETER_SPEC)}")
     p.add_argument("--candidates", default=None, help="restrict the search to these effects, comma-separated (default: the library and --effects-from)")

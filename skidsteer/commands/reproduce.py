@@ -15,7 +15,7 @@ HELP = "regenerate the chapter's Figs. 4, 6-12 and 17 and print its characterist
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_model_arguments(p)
-    add_output_arguments(p, out_default="out/reproduce")
+    add_output_arguments(p)  # figures only when asked: --out DIR
 
 
 def run(args: argparse.Namespace) -> int:
