@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -54,13 +53,7 @@ def _scenario(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain, Ground | 
     if sc:
         path = Path(sc)
         if path.suffix == ".toml":
-            if not path.exists():
-                raise InputError(f"{path}: no such file")
-            try:
-                with open(path, "rb") as fh:
-                    data = tomllib.load(fh)
-            except tomllib.TOMLDecodeError as e:
-                raise InputError(f"{path}: not valid TOML: {e}") from None
+            data = P.read_toml(path)
             known = {"vehicle", "terrain", "ground", "controller", "name", "description"}
             bad = [k for k in data if k not in known]
             if bad:
