@@ -180,6 +180,9 @@ class SimResult:
 # Simulation
 
 
+MAX_STEPS = 1e7  # largest run (~1 GB of step arrays; 2.8 h of simulated time at 1 kHz)
+
+
 def simulate(
     vehicle: Vehicle,
     terrain: Terrain,
@@ -234,6 +237,13 @@ def simulate(
     if ground is None:
         ground = HILLY if any(e.name == "grade" for e in effects) else Ground()
     T = program.duration if duration is None else float(duration)
+    if not (T > 0 and math.isfinite(T)):
+        raise InputError(f"duration {T} s must be positive and finite")
+    if T / dt > MAX_STEPS:  # the step arrays and log rows would not fit in memory
+        raise InputError(
+            f"duration {T:g} s at step {dt:g} s is {T / dt:.3g} steps (about {T / dt * 100 / 1e9:.3g} GB and "
+            f"{T / dt / 6e4 / 60:.2g} h of computing); at most {MAX_STEPS:.0e}: shorten --duration or lengthen --dt"
+        )
     n_steps = int(round(T / dt))
     t_steps = np.arange(n_steps + 1) * dt
     v_cmd, r_cmd = program.commands(t_steps)
@@ -587,12 +597,17 @@ class Noise:
                 raise InputError(f"--noise {text!r}: {val!r} is not a number") from None
             if not (math.isfinite(x) and x >= 0):
                 raise InputError(f"--noise {text!r}: {key} = {val} must be >= 0")
+            if x > NOISE_MAX[key]:  # more than any sensor's noise: the log would be noise
+                raise InputError(f"--noise {text!r}: {key} = {val} exceeds {NOISE_MAX[key]:g} {NOISE_UNIT[key]}, larger than any signal of a log")
             kw[key] = x
         return cls(**kw)
 
     def to_dict(self) -> dict[str, float]:
         return {"omega": self.omega, "i": self.i, "u": self.u, "pitch": self.pitch}
 
+
+NOISE_MAX = {"omega": 10.0, "i": 50.0, "u": 50.0, "pitch": 0.5}  # standard deviations beyond any drive's signal
+NOISE_UNIT = {"omega": "rad/s", "i": "A", "u": "V", "pitch": "rad"}
 
 LOG_COLUMNS = ("t", "omega_l", "omega_r", "i_l", "i_r", "u_l", "u_r", "cmd_v", "cmd_radius", "x", "y", "heading", "pitch")
 

@@ -18,9 +18,9 @@ def _sweep(vehicle: Vehicle, terrain: Terrain, speed: float, law: str = "exponen
 
 
 def make_figures(vehicle: Vehicle, terrain: Terrain, out: Path, r_lower: float | None = None, r_upper: float | None = None, fig18=None) -> list[str]:
-    import matplotlib
+    from skidsteer.commands._common import use_agg
 
-    matplotlib.use("Agg")
+    use_agg()
     import matplotlib.pyplot as plt
 
     files: list[str] = []

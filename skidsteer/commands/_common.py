@@ -196,6 +196,14 @@ def savefig(fig: Any, path: Path) -> str:
 
 
 def use_agg() -> None:
+    """Headless plots with one layout for every command: constrained layout (titles, labels
+    and legends placed outside the data never collide) and legends where they hide least."""
     import matplotlib
 
     matplotlib.use("Agg")
+    matplotlib.rcParams["figure.constrained_layout.use"] = True
+    matplotlib.rcParams["legend.loc"] = "best"
+    matplotlib.rcParams["legend.framealpha"] = 0.85
+
+
+OUTSIDE = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxespad": 0.0}  # a legend right of its axes

@@ -21,7 +21,7 @@ from skidsteer.model.logfit import effects_from_names, read_params_effects
 from skidsteer.model.logs import MeasurementLog, read_log, require_terrain_column, terrain_labels
 from skidsteer.model.signals import DerivativeFilter, require_window_fits
 
-from ._common import Progress, emit, finite_arg, out_dir, savefig, use_agg
+from ._common import OUTSIDE, Progress, emit, finite_arg, out_dir, savefig, use_agg
 
 NAME = "compare"
 HELP = "compare the model with measurement logs: one-step and rollout fit %, RMSE, bias, charge error"
@@ -137,6 +137,8 @@ def run(args: argparse.Namespace) -> int:
     results: list[LogComparison] = []
     for k, path in enumerate(args.logs):
         log, v, t = read_with_models(args, path)
+        if window < 2.0 * log.dt_median:
+            raise InputError(f"--window {window:g} s: shorter than two samples of {path} ({log.dt_median:.3g} s each); a charge error needs a longer window")
         results.append(compare_log(log, v, t, effects, vals, filt=filt, v_still=v_still, window_s=window, rollout=not args.no_rollout))
         prog.update(k + 1, Path(path).name)
     prog.done()
@@ -219,7 +221,7 @@ def plot_comparison(c: LogComparison, d: Path) -> list[str]:
         ax[0].plot(L.t, c.rollout.omega_l, "--", lw=0.8, color="C0", label="omega_l rollout")
         ax[0].plot(L.t, c.rollout.omega_r, "--", lw=0.8, color="C3", label="omega_r rollout")
     ax[0].set_ylabel("rad/s")
-    ax[0].legend(fontsize=7, ncol=3, loc="upper right")
+    ax[0].legend(fontsize=7, **OUTSIDE)
     for a, k in zip(ax[1:], chans):
         a.plot(L.t, meas[k], "-", lw=0.7, color="k", label=f"{k} measured")
         a.plot(L.t, predicted_for_comparison(c.one_step, L, k), "-", lw=0.8, color="C1", label=f"{k} one-step")
@@ -231,7 +233,7 @@ def plot_comparison(c: LogComparison, d: Path) -> list[str]:
         m = c.channels[k]
         a.set_ylabel(m.unit)
         a.set_title(f"{k}: one-step fit {_fmt(m.fit_pct)} %, RMSE {_fmt(m.rmse, '.3g')} {m.unit}", fontsize=8, loc="left")
-        a.legend(fontsize=7, ncol=4, loc="upper right")
+        a.legend(fontsize=7, **OUTSIDE)
     ax[-1].set_xlabel("t [s]")
     fig.suptitle(f"{L.name}: {c.vehicle.name} on {c.terrain.name}; charge error {_fmt(c.charge_error_pct, '+.1f')} %", fontsize=9)
     out.append(savefig(fig, d / f"{_stem(L)}_timeseries.png"))
@@ -263,6 +265,5 @@ def plot_comparison(c: LogComparison, d: Path) -> list[str]:
     for j in range(len(chans), rows * cols):
         ax[j // cols, j % cols].axis("off")
     fig.suptitle(f"{L.name}: predicted vs measured (one-step)", fontsize=9)
-    fig.tight_layout()
     out.append(savefig(fig, d / f"{_stem(L)}_scatter.png"))
     return out

@@ -15,7 +15,7 @@ from skidsteer.model.effects import candidates as effect_candidates
 from skidsteer.model.errors import InputError
 from skidsteer.model.params import PARAMETER_SPEC
 
-from ._common import Progress, emit, finite_arg, out_dir, savefig, use_agg
+from ._common import OUTSIDE, Progress, emit, finite_arg, out_dir, savefig, use_agg
 from .compare import add_log_model_arguments, effects_and_values, read_with_models
 
 NAME = "diagnose"
@@ -111,7 +111,7 @@ def plot_diagnosis(res: DiagnoseResult, d: Path) -> list[str]:
             a.plot(t, after[c], ".", ms=2, color="C0", label="final" + (" (+" + ", ".join(res.added) + ")" if res.added else ""))
             a.set_ylabel(f"{c} residual [{'A' if c.startswith('i') else 'V'}]")
             a.axhline(0, color="k", lw=0.5)
-        ax[0, 0].legend(fontsize=8, markerscale=4)
+        ax[0, 0].legend(fontsize=8, markerscale=4, **OUTSIDE)
         ax[-1, 0].set_xlabel("t [s]")
         fig.suptitle(f"one-step residuals (predicted - measured): {Path(path).name}")
         out.append(savefig(fig, d / f"diagnose_residuals_{k}_{Path(path).stem}.png"))

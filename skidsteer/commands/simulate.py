@@ -16,7 +16,7 @@ from skidsteer.model.errors import InputError
 from skidsteer.model.programs import available_programs, program
 from skidsteer.model.simulate import HILLY, Controller, Ground, Noise, SimResult, simulate, write_log
 
-from ._common import emit, finite_arg, savefig, seed_type, use_agg
+from ._common import OUTSIDE, emit, finite_arg, savefig, seed_type, use_agg
 
 NAME = "simulate"
 HELP = "closed-loop run (PI speed loops, voltage and power limits) written as a measurement log; effects hidden in the plant"
@@ -181,10 +181,11 @@ def plot_run(res: SimResult, d: Path, stem: str) -> list[str]:
     ax[0].plot(t, res.cmd_omega_r, "C1--", lw=1, label="right commanded")
     ax[0].plot(t, res.omega_r, "C1", label="right")
     ax[0].set_ylabel("wheel speed [rad/s]")
-    ax[0].legend(fontsize=8, ncol=2)
+    ax[0].legend(fontsize=8, **OUTSIDE)
     ax[1].plot(t, res.i_l, "C0", label="left")
     ax[1].plot(t, res.i_r, "C1", label="right")
     ax[1].set_ylabel("current [A]")
+    ax[1].legend(fontsize=8, **OUTSIDE)
     ax[2].plot(t, res.P_l, "C0", label="left")
     ax[2].plot(t, res.P_r, "C1", label="right")
     if res.vehicle is not None and math.isfinite(res.vehicle.P_max):
@@ -193,7 +194,7 @@ def plot_run(res: SimResult, d: Path, stem: str) -> list[str]:
     if sat.any():
         ax[2].fill_between(t, 0, 1, where=sat, transform=ax[2].get_xaxis_transform(), color="r", alpha=0.1, label="a drive at its limit")
     ax[2].set_ylabel("power U i [W]")
-    ax[2].legend(fontsize=8)
+    ax[2].legend(fontsize=8, **OUTSIDE)
     ax[3].plot(t, res.u_l, "C0", label="left")
     ax[3].plot(t, res.u_r, "C1", label="right")
     ax[3].set_ylabel("voltage [V]")
@@ -201,7 +202,10 @@ def plot_run(res: SimResult, d: Path, stem: str) -> list[str]:
     fig.suptitle(f"closed-loop run: {res.program.name if res.program else ''}")
     out = [savefig(fig, d / f"{stem}_signals.png")]
     fig, axp = plt.subplots(figsize=(6, 6))
-    axp.plot(res.x, res.y)
+    axp.plot(res.x, res.y, label="path")
+    axp.plot(res.x[:1], res.y[:1], "go", label="start")
+    axp.plot(res.x[-1:], res.y[-1:], "rs", label="end")
+    axp.legend(fontsize=8)
     axp.set_aspect("equal")
     axp.set_xlabel("x [m]")
     axp.set_ylabel("y [m]")

@@ -478,3 +478,22 @@ def test_concurrent_runs_with_the_same_out_leave_one_whole_run(tmp_path):
         assert main(c[3:-1] + [str(ref)]) == 0
         refs.append(ref.read_bytes())
     assert out.read_bytes() in refs and no_leftovers(tmp_path) == []
+
+
+# --- sizes that would exhaust memory or time -----------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "extra,match",
+    [(["--duration", "1e9"], "steps"), (["--dt", "1e-9"], "steps"), (["--duration", "inf"], "--duration"),
+     (["--noise", "omega=1e308"], "--noise"), (["--noise", "i=1e9"], "--noise")],
+)
+def test_simulate_sizes_and_levels_refused(capsys, tmp_path, extra, match):
+    code, _, err = run(capsys, "simulate", "--program", "straight", "--out", tmp_path / "x.csv", *extra)
+    assert code == 2 and one_line(err) and match in err and not (tmp_path / "x.csv").exists()
+
+
+@pytest.mark.parametrize("window", ["1e-9", "0.01"])
+def test_compare_charge_window_shorter_than_the_samples(capsys, log, window):
+    code, _, err = run(capsys, "compare", log, "--no-rollout", "--window", window)
+    assert code == 2 and one_line(err) and "--window" in err
