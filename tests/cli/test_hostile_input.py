@@ -44,21 +44,9 @@ def no_leftovers(d: Path) -> list[str]:
 
 
 @pytest.fixture(scope="module")
-def log(tmp_path_factory):
-    """A 12 s simulated run (turns, straights) with noise."""
-    from skidsteer.model import params as P
-    from skidsteer.model.programs import program
-    from skidsteer.model.simulate import Noise, simulate
-    from skidsteer.model.simulate import write_log as write_sim_log
-
-    d = tmp_path_factory.mktemp("logs")
-    prog = d / "p.toml"
-    prog.write_text('accel = 1.0\nsegments = [ { duration = 4.0, speed = 0.4, radius = inf }, '
-                    '{ duration = 5.0, speed = 0.4, radius = 1.5 }, { duration = 3.0, speed = 0.3, radius = inf } ]\n')
-    res = simulate(P.vehicle("pioneer3at"), P.terrain("vinyl"), program(prog))
-    path = d / "run.csv"
-    write_sim_log(path, res, Noise.parse("realistic"), seed=2)
-    return path
+def log(simulated_log):
+    """The 14 s Fig. 18 run (an arc with the outer drive at its limit), with noise."""
+    return simulated_log("", seed=2, prog="fig18")[0]
 
 
 def _variant(src: Path, dst: Path, change) -> Path:
