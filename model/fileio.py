@@ -34,19 +34,61 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     :class:`InputError` naming the path.
     """
     target = Path(path)
+    tmp: Path | None = None
     try:
-        tmp = _tmp_in(target)
-    except OSError as e:
-        raise InputError(f"{target}: cannot write here: {e.strerror or e}") from None
-    try:
+        # no signal between creating the temporary file and knowing its name: a Ctrl-C or
+        # SIGTERM that arrives then is handled once ``tmp`` is set, so the file is removed
+        with _signals_deferred():
+            try:
+                tmp = _tmp_in(target)
+            except OSError as e:
+                raise InputError(f"{target}: cannot write here: {e.strerror or e}") from None
+            _PENDING.add(tmp)
         yield tmp
         os.replace(tmp, target)
+        _PENDING.discard(tmp)
+    except InputError:
+        _remove(tmp)
+        raise
     except OSError as e:
         _remove(tmp)
         raise InputError(f"{target}: cannot write: {e.strerror or e}") from None
     except BaseException:
         _remove(tmp)
         raise
+
+
+# Temporary files not yet renamed. A signal can interrupt Python between a context manager's
+# ``__enter__`` and its block, where no ``except`` of ours runs; the command line removes
+# whatever is left here when it stops (``remove_pending``), and so does the interpreter's exit.
+_PENDING: set[Path] = set()
+
+
+def remove_pending() -> None:
+    """Remove every temporary file of an unfinished write (an interrupted run)."""
+    for p in list(_PENDING):
+        _remove(p)
+
+
+import atexit  # noqa: E402
+
+atexit.register(remove_pending)
+
+
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """Block SIGINT and SIGTERM (delivered when the block ends) where the OS allows it."""
+    import signal
+
+    mask = getattr(signal, "pthread_sigmask", None)
+    if mask is None:
+        yield
+        return
+    old = mask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        yield
+    finally:
+        mask(signal.SIG_SETMASK, old)
 
 
 @contextlib.contextmanager
@@ -73,9 +115,12 @@ def write_text_atomic(path: str | Path, text: str) -> str:
     return str(path)
 
 
-def _remove(p: Path) -> None:
+def _remove(p: Path | None) -> None:
+    if p is None:
+        return
+    _PENDING.discard(p)
     with contextlib.suppress(OSError):
         os.unlink(p)
 
 
-__all__ = ["atomic_path", "atomic_write", "write_text_atomic"]
+__all__ = ["atomic_path", "atomic_write", "write_text_atomic", "remove_pending"]

@@ -91,6 +91,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _fail(prog, f"internal error: {type(e).__name__}: {_one_line(e)} (a bug; set {DEBUG_ENV}=1 for the traceback)", EXIT_INTERNAL, e)
     finally:
         restore()
+        from skidsteer.model.fileio import remove_pending
+
+        remove_pending()  # temporary files an interrupted write left (never the outputs)
 
 
 class _Terminated(KeyboardInterrupt):

@@ -308,6 +308,7 @@ OUTPUTS = [
     ("check", ["check", "{log}", "--out", "{o}"]),
     ("plan", ["plan", "lab", "--time", "0.5", "--out", "{o}"]),
     ("profile", ["profile", "{wp}", "--nodes", "20", "--out", "{o}"]),
+    ("pareto", ["pareto", "{wp}", "--points", "2", "--nodes", "20", "--out", "{o}"]),
     ("reproduce", ["reproduce", "--out", "{o}"]),
 ]
 

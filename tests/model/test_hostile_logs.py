@@ -252,3 +252,33 @@ def test_effect_returning_nan_is_refused(turns_log, fraction):
     log = read_log(turns_log)
     with pytest.raises(InputError, match="'broken'.*NaN"):
         compare_log(log, P.vehicle("pioneer3at"), P.terrain("vinyl"), [Broken()], rollout=False)
+
+
+@pytest.mark.skipif(not (SHARED / "borealtc").exists(), reason="shared BorealTC logs not present")
+@pytest.mark.parametrize("run", ["asphalt/run_00.csv", "flooring/run_05.csv", "ice/run_02.csv"])
+def test_motoring_rule_on_real_wheel_speeds(tmp_path, run):
+    """On the Husky's real wheel speeds, where ``motoring_samples`` says a side pushes, the
+    model's torque (eq 26 from the measured speeds) is in its direction of motion; a signed
+    copy of the log (its real magnitudes with the model's torque sign) negated on one side
+    is repaired on exactly that side."""
+    from skidsteer.model.compare import one_step
+
+    veh, ter = P.vehicle("husky-a200"), P.terrain(run.split("/")[0])
+    log = read_log(SHARED / "borealtc" / run, vehicle=veh)
+    pred = one_step(log, veh, ter)
+    for s in ("l", "r"):
+        m = motoring_samples(log.data, log.t, s) & pred.mask
+        assert m.sum() >= 20
+        tau, w = getattr(pred, f"tau_{s}"), log[f"omega_{s}"]
+        assert np.mean(np.sign(tau[m]) == np.sign(w[m])) > 0.97
+
+    def signed(side_negated):
+        cols = {c: np.array(log[c], float) for c in ("t", "omega_l", "omega_r")}
+        for s in ("l", "r"):
+            sign = np.sign(np.nan_to_num(getattr(pred, f"tau_{s}"), nan=1.0))
+            cols[f"i_{s}"] = np.abs(log[f"i_{s}"]) * np.where(sign == 0, 1.0, sign) * (-1.0 if s == side_negated else 1.0)
+        return read_log(write_log(tmp_path / f"signed_{side_negated}.csv", cols, {"vehicle": "husky-a200"}), vehicle=veh)
+
+    assert not [r for r in signed("").repairs if r.rule == "current-sign"]
+    for s in ("l", "r"):
+        assert [r.column for r in signed(s).repairs if r.rule == "current-sign"] == [f"i_{s}"]
