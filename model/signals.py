@@ -48,7 +48,8 @@ class DerivativeFilter:
 
     def points(self, dt: float) -> int:
         """Window length in samples (odd) at sample time ``dt`` [s]."""
-        n = max(self.min_points, int(round(self.window_s / dt)) if dt > 0 else self.min_points)
+        ratio = min(self.window_s / dt, 1e15) if dt > 0 else 0.0  # capped: a window this long fits no log
+        n = max(self.min_points, int(round(ratio)) if dt > 0 else self.min_points)
         n = max(n, self.order + 2)
         return n if n % 2 == 1 else n + 1
 

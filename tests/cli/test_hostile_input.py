@@ -83,8 +83,8 @@ def _nan_every_other(c):
 @pytest.mark.parametrize(
     "change,extra",
     [(_zero, []), (_still, []), (_nan_every_other, []), (None, ["--v-still", "1e9"]), (None, ["--filter-window", "100"]),
-     (None, ["--filter-window", "1e9"]), (None, ["--filter-window", "1e5"])],
-    ids=["all-zero", "never-moves", "nan-every-other-row", "v-still-1e9", "window-100", "window-1e9", "window-1e5"],
+     (None, ["--filter-window", "1e9"]), (None, ["--filter-window", "1e5"]), (None, ["--filter-window", "1e308"])],
+    ids=["all-zero", "never-moves", "nan-every-other-row", "v-still-1e9", "window-100", "window-1e9", "window-1e5", "window-1e308"],
 )
 def test_no_usable_sample_is_a_clean_refusal(capsys, tmp_path, log, cmd, change, extra):
     f = _variant(log, tmp_path / "v.csv", change) if change else log
