@@ -35,27 +35,80 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     """
     target = Path(path)
     tmp: Path | None = None
+    with _sigterm_raises():
+        try:
+            # no signal between creating the temporary file and knowing its name: a Ctrl-C or
+            # SIGTERM that arrives then is handled once ``tmp`` is set, so the file is removed
+            with _signals_deferred():
+                try:
+                    tmp = _tmp_in(target)
+                except OSError as e:
+                    raise InputError(f"{target}: cannot write here: {e.strerror or e}") from None
+                _PENDING.add(tmp)
+            yield tmp
+            os.replace(tmp, target)
+            _PENDING.discard(tmp)
+        except InputError:
+            _remove(tmp)
+            raise
+        except OSError as e:
+            _remove(tmp)
+            raise InputError(f"{target}: cannot write: {e.strerror or e}") from None
+        except BaseException:
+            _remove(tmp)
+            raise
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM while a file was being written: raised like Ctrl-C so the write is undone."""
+
+
+_SIGTERM_DEPTH = [0]
+
+
+@contextlib.contextmanager
+def _sigterm_raises() -> Iterator[None]:
+    """While a file is written (and only then, so that SIGTERM still ends a long computation
+    at once), SIGTERM raises :class:`Terminated` instead of killing the process."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = None
+    if _SIGTERM_DEPTH[0] == 0:
+
+        def handler(signum, frame):  # noqa: ARG001
+            raise Terminated()
+
+        try:
+            old = signal.signal(signal.SIGTERM, handler)
+        except (ValueError, OSError):
+            old = None
+    _SIGTERM_DEPTH[0] += 1
     try:
-        # no signal between creating the temporary file and knowing its name: a Ctrl-C or
-        # SIGTERM that arrives then is handled once ``tmp`` is set, so the file is removed
-        with _signals_deferred():
-            try:
-                tmp = _tmp_in(target)
-            except OSError as e:
-                raise InputError(f"{target}: cannot write here: {e.strerror or e}") from None
-            _PENDING.add(tmp)
-        yield tmp
-        os.replace(tmp, target)
-        _PENDING.discard(tmp)
-    except InputError:
-        _remove(tmp)
-        raise
-    except OSError as e:
-        _remove(tmp)
-        raise InputError(f"{target}: cannot write: {e.strerror or e}") from None
-    except BaseException:
-        _remove(tmp)
-        raise
+        yield
+    finally:
+        _SIGTERM_DEPTH[0] -= 1
+        if old is not None:
+            signal.signal(signal.SIGTERM, old)
+
+
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """Block SIGINT and SIGTERM (delivered when the block ends) where the OS allows it."""
+    import signal
+
+    mask = getattr(signal, "pthread_sigmask", None)
+    if mask is None:
+        yield
+        return
+    old = mask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        yield
+    finally:
+        mask(signal.SIG_SETMASK, old)
 
 
 # Temporary files not yet renamed. A signal can interrupt Python between a context manager's
@@ -123,4 +176,4 @@ def _remove(p: Path | None) -> None:
         os.unlink(p)
 
 
-__all__ = ["atomic_path", "atomic_write", "write_text_atomic", "remove_pending"]
+__all__ = ["atomic_path", "atomic_write", "write_text_atomic", "remove_pending", "Terminated"]

@@ -1,5 +1,9 @@
 import sys
 
-from skidsteer.cli import main
+try:
+    from skidsteer.cli import main
+except KeyboardInterrupt:  # Ctrl-C while the libraries load: nothing has started
+    sys.stderr.write("skidsteer: interrupted\n")
+    sys.exit(130)
 
 sys.exit(main())

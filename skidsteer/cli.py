@@ -5,7 +5,8 @@ Each sub-command lives in ``skidsteer/commands/<name>.py`` and defines ``NAME``,
 Exit status: 0 success (or feasible), 1 a negative answer (infeasible, no route), 2 bad
 input (one line on stderr naming the file, field or value; never a traceback), 3 an
 internal error (a bug: one line, the traceback only with ``SKIDSTEER_DEBUG=1``), 130
-interrupted (Ctrl-C), 143 terminated (SIGTERM). Files are written whole or not at all, so an
+interrupted (Ctrl-C), 143 terminated (SIGTERM while a file is written; otherwise SIGTERM ends
+the process at once, so a long computation stops without delay). Files are written whole or not at all, so an
 interrupted run leaves no partial output.
 """
 
@@ -59,7 +60,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     prog = f"skidsteer {args.command}"
-    restore = _sigterm_as_interrupt()
+    from skidsteer.model.fileio import Terminated, remove_pending
+
     try:
         return int(args._run(args) or 0)
     except InputError as e:
@@ -70,7 +72,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         except OSError:
             pass
         return 0
-    except _Terminated:
+    except Terminated:  # SIGTERM while writing a file (otherwise SIGTERM ends the process at once)
         print(f"{prog}: terminated", file=sys.stderr)
         return 143
     except KeyboardInterrupt:
@@ -90,31 +92,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _fail(prog, f"error: {where}: {type(e).__name__}: {e}", 2, e)
         return _fail(prog, f"internal error: {type(e).__name__}: {_one_line(e)} (a bug; set {DEBUG_ENV}=1 for the traceback)", EXIT_INTERNAL, e)
     finally:
-        restore()
-        from skidsteer.model.fileio import remove_pending
-
         remove_pending()  # temporary files an interrupted write left (never the outputs)
-
-
-class _Terminated(KeyboardInterrupt):
-    """SIGTERM, raised like Ctrl-C so that every ``finally`` (temporary files) runs."""
-
-
-def _sigterm_as_interrupt():
-    import signal
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        return lambda: None
-
-    def handler(signum, frame):  # noqa: ARG001
-        raise _Terminated()
-
-    try:
-        old = signal.signal(signal.SIGTERM, handler)
-    except (ValueError, OSError):
-        return lambda: None
-    return lambda: signal.signal(signal.SIGTERM, old)
 
 
 def _one_line(e: BaseException) -> str:

@@ -443,14 +443,17 @@ def test_signal_while_the_log_is_written_leaves_no_partial_file(tmp_path, sig, s
     assert out.read_text() == "previous run\n" and no_leftovers(tmp_path) == []
 
 
-def test_signal_while_simulating_writes_nothing(tmp_path):
+@pytest.mark.parametrize("sig,status", [(signal.SIGINT, 130), (signal.SIGTERM, -signal.SIGTERM)])
+def test_signal_while_simulating_writes_nothing(tmp_path, sig, status):
+    """Before the write, Ctrl-C is "interrupted" (130) and SIGTERM ends the process at once
+    (no delay in a long computation); either way nothing appears."""
     out = tmp_path / "long.csv"
     p = subprocess.Popen([sys.executable, "-m", "skidsteer", "simulate", "--program", "mixed", "--duration", "900", "--out", str(out)],
                          cwd=tmp_path, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(3.0)  # imports done, simulating
-    p.send_signal(signal.SIGINT)
+    time.sleep(3.0)  # simulating (a signal during the imports is handled alike: 130, or killed)
+    p.send_signal(sig)
     _, err = p.communicate(timeout=60)
-    assert p.returncode == 130 and "interrupted" in err and not out.exists() and no_leftovers(tmp_path) == []
+    assert p.returncode == status and not out.exists() and no_leftovers(tmp_path) == []
 
 
 def test_concurrent_runs_with_the_same_out_leave_one_whole_run(tmp_path):
