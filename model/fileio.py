@@ -11,17 +11,21 @@ from __future__ import annotations
 
 import contextlib
 import os
-import tempfile
+import secrets
 from pathlib import Path
 from typing import IO, Iterator
 
 from .errors import InputError
 
 
-def _tmp_in(target: Path) -> Path:
-    fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=str(target.parent))
-    os.close(fd)
-    return Path(name)
+def _tmp_name(target: Path) -> Path:
+    """A fresh temporary name beside ``target`` (hidden, ``.part``)."""
+    return target.parent / f".{target.name}.{secrets.token_hex(6)}.part"
+
+
+def _create_exclusive(p: Path) -> None:
+    """Create ``p`` empty; it must not exist (permissions as a plain ``open`` gives them)."""
+    os.close(os.open(p, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
 
 
 @contextlib.contextmanager
@@ -37,14 +41,24 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     tmp: Path | None = None
     with _sigterm_raises():
         try:
-            # no signal between creating the temporary file and knowing its name: a Ctrl-C or
-            # SIGTERM that arrives then is handled once ``tmp`` is set, so the file is removed
-            with _signals_deferred():
-                try:
-                    tmp = _tmp_in(target)
-                except OSError as e:
-                    raise InputError(f"{target}: cannot write here: {e.strerror or e}") from None
+            # the name is registered before the file exists, so that a signal at any moment
+            # (it may be handled between any two steps, even in a worker thread's stead)
+            # leaves nothing that ``remove_pending`` or the handlers below do not remove
+            for _attempt in range(100):
+                tmp = _tmp_name(target)
                 _PENDING.add(tmp)
+                try:
+                    _create_exclusive(tmp)
+                    break
+                except FileExistsError:
+                    _PENDING.discard(tmp)
+                    tmp = None
+                except OSError as e:
+                    _PENDING.discard(tmp)
+                    tmp = None
+                    raise InputError(f"{target}: cannot write here: {e.strerror or e}") from None
+            else:
+                raise InputError(f"{target}: cannot write here: no free temporary name")
             yield tmp
             os.replace(tmp, target)
             _PENDING.discard(tmp)
@@ -95,22 +109,6 @@ def _sigterm_raises() -> Iterator[None]:
             signal.signal(signal.SIGTERM, old)
 
 
-@contextlib.contextmanager
-def _signals_deferred() -> Iterator[None]:
-    """Block SIGINT and SIGTERM (delivered when the block ends) where the OS allows it."""
-    import signal
-
-    mask = getattr(signal, "pthread_sigmask", None)
-    if mask is None:
-        yield
-        return
-    old = mask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
-    try:
-        yield
-    finally:
-        mask(signal.SIG_SETMASK, old)
-
-
 # Temporary files not yet renamed. A signal can interrupt Python between a context manager's
 # ``__enter__`` and its block, where no ``except`` of ours runs; the command line removes
 # whatever is left here when it stops (``remove_pending``), and so does the interpreter's exit.
@@ -126,22 +124,6 @@ def remove_pending() -> None:
 import atexit  # noqa: E402
 
 atexit.register(remove_pending)
-
-
-@contextlib.contextmanager
-def _signals_deferred() -> Iterator[None]:
-    """Block SIGINT and SIGTERM (delivered when the block ends) where the OS allows it."""
-    import signal
-
-    mask = getattr(signal, "pthread_sigmask", None)
-    if mask is None:
-        yield
-        return
-    old = mask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
-    try:
-        yield
-    finally:
-        mask(signal.SIG_SETMASK, old)
 
 
 @contextlib.contextmanager

@@ -325,10 +325,10 @@ def test_unwritable_output_is_one_line_and_leaves_nothing(capsys, monkeypatch, t
     o = tmp_path / "out"
     o.mkdir()
     if failure == "read-only":  # root ignores chmod: fail where the writer creates its file
-        def mkstemp(*a, **k):
+        def create(p):
             raise PermissionError(errno.EROFS, "Read-only file system")
 
-        monkeypatch.setattr(fio.tempfile, "mkstemp", mkstemp)
+        monkeypatch.setattr(fio, "_create_exclusive", create)
     else:  # the bytes are written, then the disk is full when they are committed
         def replace(src, dst):
             raise OSError(errno.ENOSPC, "No space left on device")
