@@ -18,10 +18,10 @@ from skidsteer.model import params as P
 from skidsteer.model.compare import V_STILL, LogComparison, compare_log, measured_channels, predicted_for_comparison
 from skidsteer.model.errors import InputError
 from skidsteer.model.logfit import effects_from_names, read_params_effects
-from skidsteer.model.logs import MeasurementLog, read_log
-from skidsteer.model.signals import DerivativeFilter
+from skidsteer.model.logs import MeasurementLog, read_log, require_terrain_column, terrain_labels
+from skidsteer.model.signals import DerivativeFilter, require_window_fits
 
-from ._common import Progress, add_mapping_argument, bag_meta, emit, finite_arg, out_dir, read_log_for, savefig, use_agg
+from ._common import OUTSIDE, Progress, add_mapping_argument, bag_meta, emit, finite_arg, out_dir, read_log_for, savefig, use_agg
 
 NAME = "compare"
 HELP = "compare the model with measurement logs: one-step and rollout fit %, RMSE, bias, charge error"
@@ -41,7 +41,7 @@ def add_log_model_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("logs", nargs="+", metavar="LOG", help="measurement log(s) (CSV, shared/spec/measurement-log.md)")
+    p.add_argument("logs", nargs="+", metavar="LOG", help="measurement log(s) (CSV, docs/measurement-log.md)")
     add_log_model_arguments(p)
     p.add_argument("--window", default="10", help="window length [s] for the windowed charge error (default 10)")
     p.add_argument("--no-rollout", action="store_true", help="skip the closed-loop rollout even where commands are logged")
@@ -100,7 +100,13 @@ def read_with_models(args: argparse.Namespace, path: str) -> tuple[MeasurementLo
     # metadata first (cheap), so the rpm check can use the vehicle's top wheel speed
     pre = bag_meta(args, path) or read_log_meta(path)
     v, t = models_for(args, pre, path)
-    return read_log_for(args, path, v), v, t
+    log = read_log_for(args, path, v)
+    runs = terrain_labels(log)
+    if runs and not args.terrain and not pre.get("terrain") and len({lab for lab, _, _ in runs}) == 1:
+        v, t = models_for(args, pre | {"terrain": runs[0][0]}, path)  # the column names the terrain
+    require_terrain_column(log, t.name)
+    require_window_fits(filter_from(args)[0], log.t, log.segments, path)
+    return log, v, t
 
 
 def read_log_meta(path: str) -> dict[str, str]:
@@ -136,6 +142,8 @@ def run(args: argparse.Namespace) -> int:
     results: list[LogComparison] = []
     for k, path in enumerate(args.logs):
         log, v, t = read_with_models(args, path)
+        if window < 2.0 * log.dt_median:
+            raise InputError(f"--window {window:g} s: shorter than two samples of {path} ({log.dt_median:.3g} s each); a charge error needs a longer window")
         results.append(compare_log(log, v, t, effects, vals, filt=filt, v_still=v_still, window_s=window, rollout=not args.no_rollout,
                                    region=region, uncertainty=unc))
         prog.update(k + 1, Path(path).name)
@@ -230,7 +238,7 @@ def plot_comparison(c: LogComparison, d: Path) -> list[str]:
         ax[0].plot(L.t, c.rollout.omega_l, "--", lw=0.8, color="C0", label="omega_l rollout")
         ax[0].plot(L.t, c.rollout.omega_r, "--", lw=0.8, color="C3", label="omega_r rollout")
     ax[0].set_ylabel("rad/s")
-    ax[0].legend(fontsize=7, ncol=3, loc="upper right")
+    ax[0].legend(fontsize=7, **OUTSIDE)
     for a, k in zip(ax[1:], chans):
         a.plot(L.t, meas[k], "-", lw=0.7, color="k", label=f"{k} measured")
         a.plot(L.t, predicted_for_comparison(c.one_step, L, k), "-", lw=0.8, color="C1", label=f"{k} one-step")
@@ -242,7 +250,7 @@ def plot_comparison(c: LogComparison, d: Path) -> list[str]:
         m = c.channels[k]
         a.set_ylabel(m.unit)
         a.set_title(f"{k}: one-step fit {_fmt(m.fit_pct)} %, RMSE {_fmt(m.rmse, '.3g')} {m.unit}", fontsize=8, loc="left")
-        a.legend(fontsize=7, ncol=4, loc="upper right")
+        a.legend(fontsize=7, **OUTSIDE)
     ax[-1].set_xlabel("t [s]")
     fig.suptitle(f"{L.name}: {c.vehicle.name} on {c.terrain.name}; charge error {_fmt(c.charge_error_pct, '+.1f')} %", fontsize=9)
     out.append(savefig(fig, d / f"{_stem(L)}_timeseries.png"))
@@ -274,6 +282,5 @@ def plot_comparison(c: LogComparison, d: Path) -> list[str]:
     for j in range(len(chans), rows * cols):
         ax[j // cols, j % cols].axis("off")
     fig.suptitle(f"{L.name}: predicted vs measured (one-step)", fontsize=9)
-    fig.tight_layout()
     out.append(savefig(fig, d / f"{_stem(L)}_scatter.png"))
     return out

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +16,7 @@ from skidsteer.model.errors import InputError
 from skidsteer.model.programs import available_programs, program
 from skidsteer.model.simulate import HILLY, Controller, Ground, Noise, SimResult, simulate, write_log
 
-from ._common import emit, finite_arg, savefig, use_agg
+from ._common import OUTSIDE, emit, finite_arg, savefig, seed_type, use_agg
 
 NAME = "simulate"
 HELP = "closed-loop run (PI speed loops, voltage and power limits) written as a measurement log; effects hidden in the plant"
@@ -32,7 +31,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--effect", action="append", default=[], metavar="NAME[=VALUE],...", help="effects acting in the plant (VALUE sets the first parameter, NAME.PARAM=VALUE any); hidden from the log")
     p.add_argument("--effects-from", action="append", default=[], metavar="FILE.py", help="Python file defining more effects")
     p.add_argument("--noise", default="none", help="measurement noise: none, realistic (the practice logs' levels) or omega=..,i=..,u=..,pitch=.. (SI)")
-    p.add_argument("--seed", default="0", help="seed of the noise and of a random program (default 0)")
+    p.add_argument("--seed", type=seed_type(0), default=0, help="seed of the noise and of a random program (default 0)")
     p.add_argument("--vehicle", default=None, help="vehicle name or TOML file (overrides SCENARIO)")
     p.add_argument("--terrain", default=None, help="terrain name or TOML file (overrides SCENARIO)")
     p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit` (chapter values of the plant)")
@@ -54,13 +53,7 @@ def _scenario(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain, Ground | 
     if sc:
         path = Path(sc)
         if path.suffix == ".toml":
-            if not path.exists():
-                raise InputError(f"{path}: no such file")
-            try:
-                with open(path, "rb") as fh:
-                    data = tomllib.load(fh)
-            except tomllib.TOMLDecodeError as e:
-                raise InputError(f"{path}: not valid TOML: {e}") from None
+            data = P.read_toml(path)
             known = {"vehicle", "terrain", "ground", "controller", "name", "description"}
             bad = [k for k in data if k not in known]
             if bad:
@@ -102,10 +95,7 @@ def _ground_from(path: Path, g: Any) -> Ground:
 
 def run(args: argparse.Namespace) -> int:
     vehicle, terrain, ground, ctrl = _scenario(args)
-    try:
-        seed = int(args.seed)
-    except ValueError:
-        raise InputError(f"--seed {args.seed!r}: not an integer") from None
+    seed = int(args.seed)
     prog = program(args.program, seed=seed)
     known = candidates(args.effects_from)
     effects, values = parse_effect_specs(args.effect, known)
@@ -127,6 +117,9 @@ def run(args: argparse.Namespace) -> int:
         duration = finite_arg(args.duration, "--duration")
         if duration <= 0:
             raise InputError(f"--duration {args.duration}: must be positive")
+    span = duration if duration is not None else prog.duration
+    if rate * span < 2.0:
+        raise InputError(f"--rate {args.rate}: gives {rate * span:.3g} log rows over the {span:g} s run; a log needs at least 2 (raise --rate or --duration)")
     res = simulate(vehicle, terrain, prog, effects=effects, values=values, controller=ctrl, dt=dt, rate_hz=rate, ground=ground, duration=duration)
     write_log(args.out, res, noise, seed=seed)
     plots: list[str] = []
@@ -188,10 +181,11 @@ def plot_run(res: SimResult, d: Path, stem: str) -> list[str]:
     ax[0].plot(t, res.cmd_omega_r, "C1--", lw=1, label="right commanded")
     ax[0].plot(t, res.omega_r, "C1", label="right")
     ax[0].set_ylabel("wheel speed [rad/s]")
-    ax[0].legend(fontsize=8, ncol=2)
+    ax[0].legend(fontsize=8, **OUTSIDE)
     ax[1].plot(t, res.i_l, "C0", label="left")
     ax[1].plot(t, res.i_r, "C1", label="right")
     ax[1].set_ylabel("current [A]")
+    ax[1].legend(fontsize=8, **OUTSIDE)
     ax[2].plot(t, res.P_l, "C0", label="left")
     ax[2].plot(t, res.P_r, "C1", label="right")
     if res.vehicle is not None and math.isfinite(res.vehicle.P_max):
@@ -200,7 +194,7 @@ def plot_run(res: SimResult, d: Path, stem: str) -> list[str]:
     if sat.any():
         ax[2].fill_between(t, 0, 1, where=sat, transform=ax[2].get_xaxis_transform(), color="r", alpha=0.1, label="a drive at its limit")
     ax[2].set_ylabel("power U i [W]")
-    ax[2].legend(fontsize=8)
+    ax[2].legend(fontsize=8, **OUTSIDE)
     ax[3].plot(t, res.u_l, "C0", label="left")
     ax[3].plot(t, res.u_r, "C1", label="right")
     ax[3].set_ylabel("voltage [V]")
@@ -208,7 +202,10 @@ def plot_run(res: SimResult, d: Path, stem: str) -> list[str]:
     fig.suptitle(f"closed-loop run: {res.program.name if res.program else ''}")
     out = [savefig(fig, d / f"{stem}_signals.png")]
     fig, axp = plt.subplots(figsize=(6, 6))
-    axp.plot(res.x, res.y)
+    axp.plot(res.x, res.y, label="path")
+    axp.plot(res.x[:1], res.y[:1], "go", label="start")
+    axp.plot(res.x[-1:], res.y[-1:], "rs", label="end")
+    axp.legend(fontsize=8)
     axp.set_aspect("equal")
     axp.set_xlabel("x [m]")
     axp.set_ylabel("y [m]")
