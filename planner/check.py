@@ -30,7 +30,7 @@ from skidsteer.model import dynamics as D
 from skidsteer.model import power as PW
 from skidsteer.model.errors import InputError
 from skidsteer.model.kinematics import commanded_wheel_speeds, wheel_speeds_from_curvature
-from skidsteer.model.limits import Violation, check_limits, roles_from_speeds
+from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, side_margins
 from skidsteer.model.params import Terrain, Vehicle
 from skidsteer.model.steady import steady_state
 
@@ -508,7 +508,216 @@ def check_poses(
     return check_wheel_trajectory(vehicle, terrain, t, wl, wr, pitch, s=s, notes=notes, **kw)
 
 
+# ---------------------------------------------------------------------------------------
+# a speed profile on a continuous path, evaluated densely with the exact model
+
+DENSE_SPACING_M = 0.005  # default spacing of the dense evaluation [m]
+
+
+def path_wheel_accelerations(acc: Any, b: Any, kc: Any, dkc: Any, r: float, B: float) -> tuple[Any, Any]:
+    """Wheel accelerations [rad/s^2] of motion along a path: ``d/dt omega`` with
+    ``omega = v (1 -+ kc B/2) / r``, ``dv/dt = acc`` [m/s^2], ``v^2 = b`` [m^2/s^2] and the
+    commanded curvature changing at ``dkc = d kc / ds`` [1/m^2]:
+    ``acc * omega(1, kc) + v^2 dkc * d omega/d kc`` (eq 3's wheel speeds are bilinear in v and
+    kc, so the derivative is the difference at kc = 1 and 0). numpy or CasADi inputs."""
+    al, ar = wheel_speeds_from_curvature(acc, kc, r, B)
+    q = b * dkc
+    gl, gr = wheel_speeds_from_curvature(q, 1.0, r, B)
+    hl, hr = wheel_speeds_from_curvature(q, 0.0, r, B)
+    return al + gl - hl, ar + gr - hr
+
+
+@dataclass(frozen=True)
+class PathMotionCheck:
+    """A profile (node speeds, ``v^2`` linear in arc length between nodes: constant
+    acceleration per interval) on its continuous path, evaluated every ``spacing_m`` metres
+    or closer with the exact model (the shear-displacement friction at the actual wheel
+    speeds, the path's own curvature and its slope, the grade at each point).
+
+    Arrays (P,): ``s`` [m], ``t`` [s], ``v`` [m/s], ``interval`` (node interval index),
+    ``left``/``right`` motor states. Both ends of every interval are evaluated with that
+    interval's acceleration (a node is evaluated from both sides).
+
+    ``max_excess_pct``: per limit, ``100 (max(q / limit) - 1)`` over the samples (negative:
+    the margin left; ``None`` for an infinite limit). ``energy_j``, ``time_s``: trapezoid
+    in time over the samples (time exact for constant acceleration).
+    """
+
+    s: np.ndarray
+    t: np.ndarray
+    v: np.ndarray
+    interval: np.ndarray
+    left: PW.MotorState
+    right: PW.MotorState
+    spacing_m: float
+    max_excess_pct: Mapping[str, float | None]
+    energy_j: float
+    time_s: float
+    violations: tuple[Violation, ...]
+    source: str = ""
+    notes: tuple[str, ...] = ()
+
+    @property
+    def points(self) -> int:
+        return int(self.s.size)
+
+    @property
+    def feasible(self) -> bool:
+        return not self.violations
+
+    def relative_load(self, vehicle: Vehicle) -> np.ndarray:
+        """Largest ``q / limit`` over the limited quantities of both motors, per sample."""
+        out = np.zeros(self.s.size)
+        for st in (self.left, self.right):
+            for _q, (req, lim) in side_margins(st, vehicle).items():
+                if math.isfinite(lim):
+                    out = np.maximum(out, np.asarray(req, float) / lim)
+        return out
+
+    def verified(self) -> dict[str, Any]:
+        """The ``verified`` object of a profile's JSON."""
+        return {"points": self.points, "spacing_m": self.spacing_m, "max_excess_pct": dict(self.max_excess_pct),
+                "energy_j": self.energy_j, "time_s": self.time_s}
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "kind": "path-profile",
+            "source": self.source,
+            "feasible": self.feasible,
+            "violations": [dict(_viol_dict(v), at_s_m=v.at) for v in self.violations],
+            "samples": self.points,
+            "checked": {"points": self.points, "spacing_m": self.spacing_m, "along": "arc length"},
+            "verified": self.verified(),
+            "duration_s": self.time_s,
+            "energy_j": self.energy_j,
+            "peak": _peaks(self.left, self.right),
+            "notes": list(self.notes),
+        }
+
+
+def _peaks(left: PW.MotorState, right: PW.MotorState) -> dict[str, float]:
+    return {
+        "P_l_W": float(np.max(left.P)), "P_r_W": float(np.max(right.P)),
+        "i_l_A": float(np.max(np.abs(left.i))), "i_r_A": float(np.max(np.abs(right.i))),
+        "u_l_V": float(np.max(np.abs(left.U))), "u_r_V": float(np.max(np.abs(right.U))),
+    }
+
+
+def dense_arc_lengths(s_nodes: np.ndarray, spacing_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Arc lengths (P,) every ``spacing_m`` or closer within each node interval, both ends
+    included (shared nodes appear once per interval), and the interval of each."""
+    ds = np.diff(s_nodes)
+    n = np.maximum(1, np.ceil(ds / spacing_m - 1e-9)).astype(np.intp)
+    k = np.repeat(np.arange(ds.size), n + 1)
+    offsets = np.concatenate([[0], np.cumsum(n + 1)[:-1]])
+    j = np.arange(int(np.sum(n + 1))) - offsets[k]
+    u = j / n[k]
+    s = s_nodes[k] + u * ds[k]
+    s[j == n[k]] = s_nodes[k + 1][j == n[k]]
+    return s, k
+
+
+def evaluate_path_motion(
+    vehicle: Vehicle,
+    terrains: Mapping[str, Terrain],
+    path: Any,
+    s_nodes: Any,
+    v_nodes: Any,
+    *,
+    spacing_m: float = DENSE_SPACING_M,
+    law: str = "exponential",
+    rtol: float = 1e-9,
+    source: str = "profile",
+) -> PathMotionCheck:
+    """Evaluate a speed profile densely on its path with the exact model.
+
+    Parameters
+    ----------
+    path : skidsteer.planner.paths.Path
+        The geometric path (curvature knots, terrain zones, grade).
+    terrains : mapping name -> Terrain
+        The terrain of every name on the path.
+    s_nodes, v_nodes : array_like (N,)
+        Node arc lengths [m] (increasing, from 0 to the path's length) and speeds [m/s];
+        between nodes ``v^2`` is linear in ``s``.
+    spacing_m : float
+        Largest distance between evaluated points [m].
+    """
+    s_n = np.asarray(s_nodes, float)
+    v_n = np.asarray(v_nodes, float)
+    if s_n.shape != v_n.shape or s_n.size < 2:
+        raise InputError(f"{source}: {s_n.size} node positions but {v_n.size} speeds (need two or more of each)")
+    if not (np.all(np.isfinite(s_n)) and np.all(np.isfinite(v_n))):
+        raise InputError(f"{source}: node positions and speeds must be finite numbers")
+    if np.any(np.diff(s_n) <= 0):
+        k = int(np.flatnonzero(np.diff(s_n) <= 0)[0])
+        raise InputError(f"{source}: node {k + 1}: arc length {s_n[k + 1]:g} m does not increase")
+    if np.any(v_n < 0):
+        raise InputError(f"{source}: node {int(np.argmax(v_n < 0))}: speed {float(np.min(v_n)):g} m/s is negative")
+    if abs(s_n[0]) > 1e-9 or abs(s_n[-1] - path.length) > 1e-6 * max(1.0, path.length):
+        raise InputError(f"{source}: the nodes span {s_n[0]:g}..{s_n[-1]:g} m but the path is {path.length:g} m long")
+    if not (math.isfinite(spacing_m) and spacing_m > 0):
+        raise InputError(f"spacing {spacing_m}: must be > 0 m")
+    s, k = dense_arc_lengths(s_n, spacing_m)
+    ds_k = np.diff(s_n)[k]
+    mid = 0.5 * (s_n[k] + s_n[k + 1])
+    probe = s + 1e-9 * ds_k * np.sign(mid - s)  # a node is evaluated on its interval's side
+    b0, b1 = v_n[k] ** 2, v_n[k + 1] ** 2
+    b = b0 + (b1 - b0) * (s - s_n[k]) / ds_k
+    b[s == s_n[k + 1]] = b1[s == s_n[k + 1]]
+    v = np.sqrt(np.maximum(b, 0.0))
+    acc = (b1 - b0) / (2 * ds_k)
+    kap = path.curvature(probe)
+    dkap = path.curvature_slope(s, toward=mid)
+    pitch = path.pitch(probe)
+    names = np.array(path.terrain_at(mid), dtype=object)
+    tau_l, tau_r = np.empty(s.size), np.empty(s.size)
+    wl, wr = np.empty(s.size), np.empty(s.size)
+    for name in dict.fromkeys(names):
+        if name not in terrains:
+            raise InputError(f"{source}: terrain {name!r} on the path is unknown (known: {', '.join(terrains)})")
+        tr = terrains[name]
+        sel = names == name
+        kc, dkc = tr.alpha * kap[sel], tr.alpha * dkap[sel]
+        wl[sel], wr[sel] = wheel_speeds_from_curvature(v[sel], kc, vehicle.r, vehicle.B)
+        dwl, dwr = path_wheel_accelerations(acc[sel], b[sel], kc, dkc, vehicle.r, vehicle.B)
+        # at rest the resistance is its rate-independent limit in the direction of travel
+        ul, ur = wheel_speeds_from_curvature(np.ones(kc.size), kc, vehicle.r, vehicle.B)
+        moving = v[sel] > 0
+        tau_l[sel], tau_r[sel] = D.inverse_dynamics(np.where(moving, wl[sel], ul), np.where(moving, wr[sel], ur), dwl, dwr,
+                                                    vehicle, tr, pitch=pitch[sel], law=law)  # type: ignore[arg-type]
+    left, right = PW.motor_state(tau_l, wl, vehicle), PW.motor_state(tau_r, wr, vehicle)
+    # time: constant acceleration between consecutive samples of an interval
+    same = k[1:] == k[:-1]
+    vs = v[1:] + v[:-1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dt = np.where(same & (vs > 0), 2 * np.diff(s) / np.where(vs > 0, vs, 1.0), 0.0)
+    t = np.concatenate([[0.0], np.cumsum(dt)])
+    drawn = np.asarray(PW.total_power(left.P, right.P, vehicle), float)
+    energy = float(np.sum(dt * (drawn[1:] + drawn[:-1]) / 2))
+    excess: dict[str, float | None] = {}
+    for q in ("power", "voltage", "current", "speed"):
+        worst = None
+        for st in (left, right):
+            req, lim = side_margins(st, vehicle)[q]
+            if math.isfinite(lim):
+                e = 100.0 * (float(np.max(req)) / lim - 1.0)
+                worst = e if worst is None else max(worst, e)
+        excess[q] = worst
+    if math.isfinite(vehicle.total_power_limit):
+        excess["total-power"] = 100.0 * (float(np.max(drawn)) / vehicle.total_power_limit - 1.0)
+    roles = roles_from_speeds(left.omega, right.omega)
+    viol = check_limits(left, right, vehicle, at=s, roles=roles, rtol=rtol)
+    spacing = float(np.max(np.diff(s)[same])) if np.any(same) else 0.0
+    return PathMotionCheck(s, t, v, k, left, right, spacing, excess, energy, float(t[-1]), tuple(viol), source)
+
+
 __all__ = [
+    "DENSE_SPACING_M",
+    "PathMotionCheck",
+    "path_wheel_accelerations",
+    "dense_arc_lengths",
+    "evaluate_path_motion",
     "SpeedInterval",
     "ArcCheck",
     "TrajectoryCheck",

@@ -26,7 +26,7 @@ from __future__ import annotations
 import csv
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path as FsPath
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -35,6 +35,8 @@ import numpy as np
 from skidsteer.model.errors import InputError
 
 DEFAULT_TRANSITION_M = 0.2  # curvature ramp between constant-curvature pieces [m]
+MIN_LENGTH_M = 1e-6  # a path shorter than this cannot be profiled (the NLP is ill-posed)
+MAX_PITCH_RAD = 1.0  # grades beyond ~57 deg are not a ground vehicle's (and mostly unit mistakes)
 
 
 @dataclass(frozen=True)
@@ -91,6 +93,9 @@ class Path:
         Where the path came from (file name, ``plan``), for messages.
     notes : tuple of str
         What was done to the input (ramps, skipped point turns), shown to the user.
+    pitch_s, pitch_values : ndarray (P,), optional
+        The grade [rad] along the path sampled densely from a map (piecewise linear in
+        arc length [m]); when given it replaces the zones' pitch (:func:`with_map`).
     """
 
     s_knots: np.ndarray
@@ -101,12 +106,30 @@ class Path:
     start: tuple[float, float, float] = (0.0, 0.0, 0.0)
     source: str = ""
     notes: tuple[str, ...] = field(default=())
+    pitch_s: np.ndarray | None = None
+    pitch_values: np.ndarray | None = None
+    knot_nodes: bool = True  # False: the knots sample a smooth curve (a spline), not breakpoints
 
     def __post_init__(self) -> None:
-        if self.s_knots.size < 2 or not self.length > 0:
-            raise InputError(f"{self.source or 'path'}: the path has zero length")
+        src = self.source or "path"
+        if self.s_knots.ndim != 1 or self.kappa_knots.shape != self.s_knots.shape:
+            raise InputError(f"{src}: {self.s_knots.size} curvature knots (s) but {self.kappa_knots.size} curvature values")
+        if self.s_knots.size < 2 or not np.all(np.isfinite(self.s_knots)) or not self.length > MIN_LENGTH_M:
+            raise InputError(f"{src}: the path has zero length (or shorter than {MIN_LENGTH_M:g} m): nothing to profile")
         if not (np.all(np.isfinite(self.kappa_knots)) and np.all(np.diff(self.s_knots) >= 0)):
-            raise InputError(f"{self.source or 'path'}: curvature is not finite along the path")
+            raise InputError(f"{src}: curvature is not finite along the path (or its knots do not increase)")
+        if abs(float(self.s_knots[0])) > 1e-12:
+            raise InputError(f"{src}: the curvature knots must start at s = 0 m, not {float(self.s_knots[0]):g}")
+        if self.zone_ends.size == 0 or len(self.zone_terrain) != self.zone_ends.size or self.zone_pitch.shape != self.zone_ends.shape:
+            raise InputError(f"{src}: {self.zone_ends.size} zone ends, {len(self.zone_terrain)} terrains, {self.zone_pitch.size} pitches: they must match")
+        if not (np.all(np.isfinite(self.zone_pitch)) and np.all(np.abs(self.zone_pitch) < MAX_PITCH_RAD)):
+            raise InputError(f"{src}: a zone pitch is not a grade in (-{MAX_PITCH_RAD:g}, {MAX_PITCH_RAD:g}) rad")
+        if self.pitch_s is not None:
+            ps, pv = np.asarray(self.pitch_s, float), np.asarray(self.pitch_values, float)
+            if ps.shape != pv.shape or ps.size < 2 or not (np.all(np.isfinite(pv)) and np.all(np.diff(ps) > 0)):
+                raise InputError(f"{src}: the pitch profile must be increasing s with one finite pitch each")
+            if np.any(np.abs(pv) >= MAX_PITCH_RAD):
+                raise InputError(f"{src}: the pitch profile has a grade beyond {MAX_PITCH_RAD:g} rad")
 
     @property
     def length(self) -> float:
@@ -116,20 +139,61 @@ class Path:
         """Geometric curvature [1/m] at arc lengths ``s`` [m]."""
         return np.interp(np.asarray(s, float), self.s_knots, self.kappa_knots)
 
+    def curvature_slope(self, s: Any, toward: Any = None) -> np.ndarray:
+        """d kappa / ds [1/m^2] at ``s`` (the knot segment containing it; at a knot, the
+        segment on the side of ``toward``, default the right)."""
+        s = np.asarray(s, float)
+        probe = s if toward is None else s + 1e-9 * np.sign(np.asarray(toward, float) - s)
+        k = np.clip(np.searchsorted(self.s_knots, probe, side="right") - 1, 0, self.s_knots.size - 2)
+        ds = np.diff(self.s_knots)[k]
+        dk = np.diff(self.kappa_knots)[k]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(ds > 0, dk / np.where(ds > 0, ds, 1.0), 0.0)
+
     def zone_index(self, s: Any) -> np.ndarray:
         idx = np.searchsorted(self.zone_ends, np.asarray(s, float), side="left")
         return np.clip(idx, 0, len(self.zone_ends) - 1)
 
-    def grid(self, n: int) -> PathGrid:
-        """Sample the path at ``n`` equally spaced nodes (``n >= 3``)."""
+    def pitch(self, s: Any) -> np.ndarray:
+        """Grade [rad] at arc lengths ``s`` [m]: the map's (``pitch_s``) or the zone's."""
+        s = np.asarray(s, float)
+        if self.pitch_s is not None:
+            return np.interp(s, self.pitch_s, self.pitch_values)
+        return self.zone_pitch[self.zone_index(s)].astype(float)
+
+    def terrain_at(self, s: Any) -> tuple[str, ...]:
+        """Terrain name under each arc length ``s`` [m] (a zone end belongs to its zone)."""
+        return tuple(self.zone_terrain[k] for k in np.atleast_1d(self.zone_index(s)))
+
+    def breakpoints(self) -> np.ndarray:
+        """Arc lengths [m] where the curvature's slope or the terrain/zone changes: nodes
+        of a profile must sit here (between them everything is linear or constant)."""
+        knots = self.s_knots if self.knot_nodes else np.zeros(0)
+        return np.unique(np.concatenate([knots, self.zone_ends, [0.0, self.length]]))
+
+    def node_positions(self, n: int, extra: Sequence[float] = ()) -> np.ndarray:
+        """``n`` equally spaced arc lengths plus every breakpoint and ``extra`` (merged
+        where closer than 1e-9 of the length)."""
+        s = np.unique(np.concatenate([np.linspace(0.0, self.length, int(n)), self.breakpoints(), np.asarray(extra, float)]))
+        s = s[(s >= 0) & (s <= self.length)]
+        keep = np.concatenate([[True], np.diff(s) > 1e-9 * max(self.length, 1e-3)])
+        s = s[keep]
+        s[-1] = self.length
+        return s
+
+    def grid(self, n: int, extra: Sequence[float] = ()) -> PathGrid:
+        """Sample the path at ``n`` equally spaced nodes (``n >= 3``), plus its breakpoints
+        (curvature knots, terrain/grade zone ends) and ``extra`` arc lengths [m]."""
         if int(n) != n or n < 3:
             raise InputError(f"--nodes {n}: need at least 3 nodes")
-        n = int(n)
-        s = np.linspace(0.0, self.length, n)
+        s = self.node_positions(int(n), extra)
         kap = self.curvature(s)
-        z = self.zone_index(s)
         x, y, h = _integrate(self, s)
-        return PathGrid(s, kap, tuple(self.zone_terrain[k] for k in z), self.zone_pitch[z].astype(float), x, y, h)
+        return PathGrid(s, kap, self.terrain_at(s), self.pitch(s), x, y, h)
+
+    def poses(self, s: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(x, y, heading) [m, m, rad] at arc lengths ``s`` [m]."""
+        return _integrate(self, np.asarray(s, float))
 
     def default_nodes(self, spacing_m: float = 0.05, lo: int = 50, hi: int = 400) -> int:
         """A node count from the length: one node per ``spacing_m`` within [lo, hi]."""
@@ -147,7 +211,8 @@ class Path:
                 for e, t, p in zip(self.zone_ends, self.zone_terrain, self.zone_pitch)
             ],
             "notes": list(self.notes),
-        }
+            "knot_nodes": self.knot_nodes,
+        } | ({"pitch_profile": {"s_m": self.pitch_s, "pitch_rad": self.pitch_values}} if self.pitch_s is not None else {})
 
 
 def _integrate(path: Path, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -160,6 +225,41 @@ def _integrate(path: Path, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nd
     x = path.start[0] + np.concatenate([[0.0], np.cumsum(np.diff(fine) * (dx[1:] + dx[:-1]) / 2)])
     y = path.start[1] + np.concatenate([[0.0], np.cumsum(np.diff(fine) * (dy[1:] + dy[:-1]) / 2)])
     return np.interp(s, fine, x), np.interp(s, fine, y), np.interp(s, fine, h)
+
+
+def with_map(path: Path, tmap: Any, spacing_m: float = 0.01) -> Path:
+    """The path with the map's grade and terrain under it (not a segment's mean).
+
+    The pose along the path (integrated from its curvature and start pose) is looked up in
+    ``tmap`` (a :class:`~skidsteer.planner.maps.TerrainMap`): the grade along the heading
+    every ``spacing_m`` metres and at every curvature knot (``pitch_s``, ``pitch_values``,
+    piecewise linear), and the terrain zones, whose ends are located by bisection to 1e-5 m.
+    """
+    L = path.length
+    n = max(2, int(math.ceil(L / spacing_m)) + 1)
+    s = np.union1d(np.linspace(0.0, L, n), path.s_knots)
+    x, y, h = _integrate(path, s)
+    pitch = np.asarray(tmap.pitch(x, y, h), float)
+    tid = np.asarray(tmap.terrain_index(x, y), int)
+    change = np.flatnonzero(np.diff(tid) != 0)
+    ends = []
+    for k in change:
+        a, b = float(s[k]), float(s[k + 1])
+        while b - a > 1e-5:
+            m = 0.5 * (a + b)
+            xm, ym, _ = _integrate(path, np.array([m]))
+            if int(np.asarray(tmap.terrain_index(xm, ym)).ravel()[0]) == tid[k]:
+                a = m
+            else:
+                b = m
+        ends.append(0.5 * (a + b))
+    zone_ends = np.array(ends + [L], float)
+    zone_tid = [int(tid[0])] + [int(tid[k + 1]) for k in change]
+    names = tuple(tmap.terrains[k].name for k in zone_tid)
+    z = np.searchsorted(zone_ends, s, side="left").clip(0, len(zone_ends) - 1)
+    zone_pitch = np.array([float(np.mean(pitch[z == k])) if np.any(z == k) else 0.0 for k in range(len(zone_ends))])
+    note = f"grade and terrain from map {getattr(tmap, 'name', '?')!r} along the path (every {spacing_m:g} m)"
+    return replace(path, zone_ends=zone_ends, zone_terrain=names, zone_pitch=zone_pitch, pitch_s=s, pitch_values=pitch, notes=tuple(path.notes) + (note,))
 
 
 # ---------------------------------------------------------------------------------------
@@ -271,6 +371,42 @@ def _first(seg: Mapping[str, Any], keys: Sequence[str], default: Any = None) -> 
     return default
 
 
+def _number(value: Any, where: str) -> float:
+    if isinstance(value, bool):
+        raise InputError(f"{where} {value!r} is not a number")
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{where} {value!r} is not a number") from None
+    if not math.isfinite(x):
+        raise InputError(f"{where} {value!r} is not a finite number")
+    return x
+
+
+def is_turn_in_place(seg: Mapping[str, Any]) -> bool:
+    """A plan segment that turns on the spot (``"kind": "turn-in-place"``, or zero length
+    with an angle): it has no arc length, so a profile over arc length stops there."""
+    kind = str(seg.get("kind", "")).lower().replace("_", "-")
+    if kind in ("turn-in-place", "point-turn", "turn"):
+        return True
+    length = seg.get("length_m", 1.0)
+    return isinstance(length, (int, float)) and length == 0 and any(k in seg for k in ("angle_rad", "angle", "turn_rad"))
+
+
+def is_reverse(seg: Mapping[str, Any]) -> bool:
+    """A plan segment driven backwards (``direction`` reverse/-1, ``reverse`` true, or a
+    negative ``speed_mps``)."""
+    d = seg.get("direction")
+    if isinstance(d, str) and d.lower() in ("reverse", "backward", "backwards", "-1"):
+        return True
+    if isinstance(d, (int, float)) and not isinstance(d, bool) and d < 0:
+        return True
+    if seg.get("reverse") is True:
+        return True
+    sp = seg.get("speed_mps")
+    return isinstance(sp, (int, float)) and not isinstance(sp, bool) and sp < 0
+
+
 def from_plan(data: Mapping[str, Any], *, source: str = "plan", transition_m: float = DEFAULT_TRANSITION_M) -> Path:
     """A path from ``skidsteer plan --json`` output (a dict with ``segments``).
 
@@ -283,7 +419,8 @@ def from_plan(data: Mapping[str, Any], *, source: str = "plan", transition_m: fl
     """
     segs = data.get("segments") if isinstance(data, Mapping) else None
     if not isinstance(segs, list):
-        raise InputError(f"{source}: no 'segments' list (expected the output of `skidsteer plan --json`)")
+        got = "" if not isinstance(data, Mapping) or "segments" not in data else f" ('segments' is {type(segs).__name__})"
+        raise InputError(f"{source}: no 'segments' list{got} (expected the output of `skidsteer plan --json`)")
     if not segs:
         raise InputError(f"{source}: the plan has no segments (empty path)")
     lengths, kaps, terrs, pits, notes = [], [], [], [], []
@@ -298,8 +435,8 @@ def from_plan(data: Mapping[str, Any], *, source: str = "plan", transition_m: fl
             length = float(length)
         except (TypeError, ValueError):
             raise InputError(f"{where}: length {length!r} is not a number") from None
-        if math.isnan(length) or length < 0:
-            raise InputError(f"{where}: length {length} must be >= 0 m")
+        if not math.isfinite(length) or length < 0:
+            raise InputError(f"{where}: length {length} must be a finite number >= 0 m")
         terrain = seg.get("terrain", default_terrain)
         if isinstance(terrain, Mapping):
             terrain = terrain.get("name", default_terrain)
@@ -307,7 +444,7 @@ def from_plan(data: Mapping[str, Any], *, source: str = "plan", transition_m: fl
         if "radius_m" in seg or "radius" in seg:
             kap = _radius_to_curvature(_first(seg, ("radius_m", "radius")), where)
         elif "curvature_per_m" in seg or "curvature" in seg:
-            kap = float(_first(seg, ("curvature_per_m", "curvature")))
+            kap = _number(_first(seg, ("curvature_per_m", "curvature")), f"{where}: curvature")
         elif "commanded_radius_m" in seg or "radius_cmd_m" in seg:
             kc = _radius_to_curvature(_first(seg, ("commanded_radius_m", "radius_cmd_m")), where)
             from skidsteer.model import params as P
@@ -321,17 +458,18 @@ def from_plan(data: Mapping[str, Any], *, source: str = "plan", transition_m: fl
                 start = tuple(float(st.get(c, 0.0)) for c in ("x", "y", "heading"))
             elif isinstance(st, (list, tuple)) and len(st) >= 2:
                 start = (float(st[0]), float(st[1]), float(st[2]) if len(st) > 2 else 0.0)
-        if length == 0.0 or not math.isfinite(kap):
+        if not math.isfinite(kap) and length > 0 and not is_turn_in_place(seg):
+            raise InputError(f"{where}: radius 0 (a point turn) with length {length:g} m: a point turn has no arc length")
+        if length == 0.0 or not math.isfinite(kap) or is_turn_in_place(seg):
             notes.append(f"segment {k}: point turn or zero-length segment left out of the speed profile")
             continue
         lengths.append(length)
         kaps.append(kap)
         terrs.append(terrain)
-        pit = _first(seg, ("pitch_rad", "pitch", "grade_rad"), 0.0)
-        try:
-            pits.append(float(pit))
-        except (TypeError, ValueError):
-            raise InputError(f"{where}: pitch {pit!r} is not a number") from None
+        pit = _number(_first(seg, ("pitch_rad", "pitch", "grade_rad"), 0.0), f"{where}: pitch")
+        if abs(pit) >= MAX_PITCH_RAD:
+            raise InputError(f"{where}: pitch {pit:g} rad is not a grade (|pitch| < {MAX_PITCH_RAD:g} rad)")
+        pits.append(pit)
     if not lengths:
         raise InputError(f"{source}: the plan has no segment of positive length")
     return from_pieces(lengths, kaps, terrs, pits, start=start or (0.0, 0.0, 0.0), transition_m=transition_m, source=source, notes=notes)
@@ -416,7 +554,7 @@ def from_waypoints(
     kap = (d1[0] * d2[1] - d1[1] * d2[0]) / speed**3
     s = np.concatenate([[0.0], np.cumsum(np.diff(uf) * (speed[1:] + speed[:-1]) / 2)])
     start = (float(X[0]), float(Y[0]), h0)
-    return Path(s, kap, np.array([s[-1]]), (terrain,), np.array([float(pitch)]), start=start, source=source,
+    return Path(s, kap, np.array([s[-1]]), (terrain,), np.array([float(pitch)]), start=start, source=source, knot_nodes=False,
                 notes=(f"{n} waypoints turned into a cubic spline" + (f" (smoothing {smoothing:g} m^2)" if smoothing else ""),))
 
 
@@ -503,6 +641,45 @@ def load_json(path: str | FsPath) -> Any:
         raise InputError(f"{p}: cannot read: {e.strerror}") from None
 
 
+def _array(d: Mapping[str, Any], key: str, src: str) -> np.ndarray:
+    if key not in d:
+        raise InputError(f"{src}: field {key!r} is missing")
+    v = d[key]
+    if isinstance(v, (str, bytes, Mapping)) or not isinstance(v, (list, tuple)):
+        raise InputError(f"{src}: field {key!r} must be a list of numbers, got {type(v).__name__}")
+    try:
+        a = np.asarray(v, float)
+    except (TypeError, ValueError):
+        raise InputError(f"{src}: field {key!r} must be a list of numbers") from None
+    if a.ndim != 1 or not np.all(np.isfinite(a)):
+        raise InputError(f"{src}: field {key!r} must be a flat list of finite numbers")
+    return a
+
+
+def path_from_dict(d: Mapping[str, Any], src: str, terrain: str = "vinyl") -> Path:
+    """A path from the ``path`` object of ``skidsteer profile --json`` (``Path.to_dict``)."""
+    src = f"{src}: path"
+    sk = _array(d, "s_knots_m", src)
+    kk = _array(d, "curvature_knots_per_m", src)
+    length = _number(d.get("length_m", sk[-1] if sk.size else 0.0), f"{src}: length_m")
+    zones = d.get("zones") or [{"end_m": length, "terrain": terrain, "pitch_rad": 0.0}]
+    if not isinstance(zones, list) or not all(isinstance(z, Mapping) for z in zones):
+        raise InputError(f"{src}: 'zones' must be a list of objects")
+    ends = np.array([_number(z.get("end_m"), f"{src}: zone end_m") for z in zones])
+    pitch = np.array([_number(z.get("pitch_rad", 0.0), f"{src}: zone pitch_rad") for z in zones])
+    st = d.get("start", (0, 0, 0))
+    if not isinstance(st, (list, tuple)) or len(st) != 3:
+        raise InputError(f"{src}: 'start' must be [x, y, heading]")
+    start = tuple(_number(c, f"{src}: start") for c in st)
+    ps = pv = None
+    if isinstance(d.get("pitch_profile"), Mapping):
+        ps, pv = _array(d["pitch_profile"], "s_m", src), _array(d["pitch_profile"], "pitch_rad", src)
+    notes = d.get("notes", ())
+    return Path(sk, kk, ends, tuple(str(z.get("terrain", terrain)) for z in zones), pitch, start=start,  # type: ignore[arg-type]
+                source=src, notes=tuple(str(n) for n in notes) if isinstance(notes, list) else (), pitch_s=ps, pitch_values=pv,
+                knot_nodes=bool(d.get("knot_nodes", True)))
+
+
 def load_path(
     path: str | FsPath,
     *,
@@ -524,13 +701,8 @@ def load_path(
             data = data["plan"]
         if isinstance(data, Mapping) and "segments" in data:
             return from_plan(data, source=str(p), transition_m=transition_m)
-        if isinstance(data, Mapping) and isinstance(data.get("path"), Mapping) and "s_knots_m" in data["path"]:
-            d = data["path"]
-            zones = d.get("zones") or [{"end_m": d["length_m"], "terrain": terrain, "pitch_rad": 0.0}]
-            return Path(np.asarray(d["s_knots_m"], float), np.asarray(d["curvature_knots_per_m"], float),
-                        np.asarray([z["end_m"] for z in zones], float), tuple(str(z["terrain"]) for z in zones),
-                        np.asarray([z.get("pitch_rad", 0.0) for z in zones], float), start=tuple(d.get("start", (0, 0, 0))),
-                        source=str(p), notes=tuple(d.get("notes", ())))
+        if isinstance(data, Mapping) and isinstance(data.get("path"), Mapping):
+            return path_from_dict(data["path"], str(p), terrain)
         raise InputError(f"{p}: JSON without 'segments' (expected `skidsteer plan --json` output)")
     cols = read_columns(p, ["x", "y"], ["heading"])
     if cols["x"].size == 0:
@@ -545,6 +717,10 @@ __all__ = [
     "from_pieces",
     "from_plan",
     "from_waypoints",
+    "with_map",
+    "path_from_dict",
+    "is_turn_in_place",
+    "is_reverse",
     "load_path",
     "read_columns",
     "load_json",

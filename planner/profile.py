@@ -90,6 +90,7 @@ class ProfileProblem:
     decel_max: float = math.inf
     v_cap: float = math.inf
     law: str = "exponential"
+    extra_nodes: tuple[float, ...] = ()  # arc lengths [m] added as nodes (refinement)
 
     def validated(self) -> "ProfileProblem":
         if self.objective not in OBJECTIVES:
@@ -111,7 +112,7 @@ class ProfileProblem:
     def grid(self) -> PathGrid:
         if isinstance(self.path, PathGrid):
             return self.path
-        return self.path.grid(self.nodes or self.path.default_nodes())
+        return self.path.grid(self.nodes or self.path.default_nodes(), self.extra_nodes)
 
     def terrain(self, name: str) -> P.Terrain:
         if self.terrains and name in self.terrains:
@@ -121,7 +122,18 @@ class ProfileProblem:
 
 @dataclass(frozen=True)
 class NodeData:
-    """Per-node constants of the NLP (arrays (N,), SI; ``ds`` (N-1,))."""
+    """Constants of the NLP (SI).
+
+    Node arrays (N,): ``s``, ``curvature`` (geometric), ``curvature_cmd`` (alpha kappa with
+    the node's terrain), ``pitch``, ``terrain``, ``res_l``/``res_r`` (resistance + gravity
+    torque at unit forward speed [N m]), ``m_a``/``m_b``, ``v_wheel_cap`` (linear speed at
+    which a wheel reaches omega_max on either side of the node); ``ds`` (N-1,).
+
+    Evaluation arrays (3(N-1),), in the order (start, middle, end) of each interval, all
+    with the interval's terrain: ``e_s`` [m], ``e_kc`` commanded curvature [1/m], ``e_dkc``
+    its slope along the path [1/m^2], ``e_pitch`` [rad], ``e_res_l``/``e_res_r`` [N m],
+    ``e_ma``/``e_mb`` mass matrix [kg m^2], ``e_cap`` wheel-speed cap [m/s].
+    """
 
     s: np.ndarray
     ds: np.ndarray
@@ -134,34 +146,83 @@ class NodeData:
     m_a: np.ndarray  # mass-matrix diagonal [kg m^2]
     m_b: np.ndarray  # off-diagonal
     v_wheel_cap: np.ndarray  # linear speed at which a wheel reaches omega_max [m/s]
+    e_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    e_kc: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    e_dkc: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    e_pitch: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    e_terrain: tuple[str, ...] = ()
+    e_res_l: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    e_res_r: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    e_ma: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    e_mb: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    e_cap: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
-def node_data(problem: ProfileProblem, grid: PathGrid | None = None) -> NodeData:
-    """Evaluate the model once per node (exact resistance torques, mass matrix)."""
-    g = grid or problem.grid()
-    veh = problem.vehicle
-    n = g.n
-    alpha = np.empty(n)
-    res_l, res_r = np.empty(n), np.empty(n)
-    m_a, m_b = np.empty(n), np.empty(n)
-    names = np.array(g.terrain)
-    for name in dict.fromkeys(g.terrain):
-        tr = problem.terrain(name)
-        sel = names == name
-        alpha[sel] = tr.alpha
-        kc = tr.alpha * g.curvature[sel]
+def _interleave(*cols: np.ndarray) -> np.ndarray:
+    return np.stack(cols, axis=1).ravel()
+
+
+def _unit_resistance(pb: ProfileProblem, names: Sequence[str], kc: np.ndarray, pitch: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Resistance + gravity torques at unit forward speed, mass-matrix entries and the
+    wheel-speed cap for each (terrain, commanded curvature, pitch) (exact model)."""
+    veh = pb.vehicle
+    res_l, res_r, m_a, m_b = (np.empty(kc.size) for _ in range(4))
+    arr = np.array(names, dtype=object)
+    for name in dict.fromkeys(names):
+        tr = pb.terrain(name)
+        sel = arr == name
         # unit forward speed: the resistance is the same at every speed > 0 (rate independence)
-        wl, wr = K.wheel_speeds_from_curvature(np.ones(kc.size), kc, veh.r, veh.B)
-        rl, rr = D.resistance_torques(wl, wr, veh, tr, pitch=g.pitch[sel], law=problem.law)  # type: ignore[arg-type]
-        gl, gr = D.gravity_torques(veh, g.pitch[sel])
+        wl, wr = K.wheel_speeds_from_curvature(np.ones(int(sel.sum())), kc[sel], veh.r, veh.B)
+        rl, rr = D.resistance_torques(wl, wr, veh, tr, pitch=pitch[sel], law=pb.law)  # type: ignore[arg-type]
+        gl, gr = D.gravity_torques(veh, pitch[sel])
         res_l[sel], res_r[sel] = rl + gl, rr + gr
         M = D.mass_matrix(veh, tr.alpha)
         m_a[sel], m_b[sel] = M[0, 0], M[0, 1]
-    kc = alpha * g.curvature
-    wl1, wr1 = K.wheel_speeds_from_curvature(np.ones(n), kc, veh.r, veh.B)
+    wl1, wr1 = K.wheel_speeds_from_curvature(np.ones(kc.size), kc, veh.r, veh.B)
     with np.errstate(divide="ignore"):
         cap = veh.omega_max / np.maximum(np.abs(wl1), np.abs(wr1))
-    return NodeData(g.s, np.diff(g.s), g.curvature, kc, g.pitch, g.terrain, res_l, res_r, m_a, m_b, cap)
+    return res_l, res_r, m_a, m_b, cap
+
+
+def node_data(problem: ProfileProblem, grid: PathGrid | None = None) -> NodeData:
+    """Evaluate the model once per evaluation point (exact resistance torques, mass matrix):
+    both ends and the middle of every interval, on the path's own curvature and grade."""
+    g = grid or problem.grid()
+    n = g.n
+    if n < 3:
+        raise InputError(f"{getattr(problem.path, 'source', 'path')}: the path gives {n} nodes; need at least 3")
+    s = g.s
+    ds = np.diff(s)
+    if not np.all(ds > 0):
+        raise InputError(f"{getattr(problem.path, 'source', 'path')}: node arc lengths do not increase")
+    e_s = _interleave(s[:-1], 0.5 * (s[:-1] + s[1:]), s[1:])
+    mid = np.repeat(0.5 * (s[:-1] + s[1:]), 3)
+    dsr = np.repeat(ds, 3)
+    path = problem.path
+    if isinstance(path, Path):
+        probe = e_s + 1e-9 * dsr * np.sign(mid - e_s)  # each end on its interval's side
+        e_terr = path.terrain_at(mid)
+        kap = path.curvature(probe)
+        dkap = path.curvature_slope(e_s, toward=mid)
+        e_pitch = path.pitch(probe)
+    else:  # a bare grid: linear curvature and grade between nodes, the start node's terrain
+        i0 = np.repeat(np.arange(n - 1), 3)
+        u = np.tile([0.0, 0.5, 1.0], n - 1)
+        kap = (1 - u) * g.curvature[i0] + u * g.curvature[i0 + 1]
+        dkap = np.repeat(np.diff(g.curvature) / ds, 3)
+        e_pitch = (1 - u) * g.pitch[i0] + u * g.pitch[i0 + 1]
+        e_terr = tuple(g.terrain[i] for i in i0)
+    alpha = np.array([problem.terrain(t).alpha for t in e_terr])
+    e_kc, e_dkc = alpha * kap, alpha * dkap
+    e_res_l, e_res_r, e_ma, e_mb, e_cap = _unit_resistance(problem, e_terr, e_kc, e_pitch)
+    n_alpha = np.array([problem.terrain(t).alpha for t in g.terrain])
+    kc = n_alpha * g.curvature
+    res_l, res_r, m_a, m_b, _ = _unit_resistance(problem, g.terrain, kc, g.pitch)
+    cap = np.full(n, np.inf)
+    cap[:-1] = np.minimum(cap[:-1], e_cap[0::3])
+    cap[1:] = np.minimum(cap[1:], e_cap[2::3])
+    return NodeData(s, ds, g.curvature, kc, g.pitch, g.terrain, res_l, res_r, m_a, m_b, cap,
+                    e_s, e_kc, e_dkc, e_pitch, tuple(e_terr), e_res_l, e_res_r, e_ma, e_mb, e_cap)
 
 
 # ---------------------------------------------------------------------------------------
@@ -210,50 +271,51 @@ def _build(n: int, slacks: bool, regen: bool, vehicle: P.Vehicle, warm: bool, de
     key = (n, slacks, regen, warm, deadline, vehicle)
     if key in _CACHE:
         return _CACHE[key]
+    if len(_CACHE) > 32:  # refinement makes many sizes: keep the cache bounded
+        _CACHE.clear()
     t0 = time.perf_counter()
     m = n - 1  # intervals
+    ne = 3 * m  # evaluations: 3k start, 3k+1 middle, 3k+2 end of interval k
     v = ca.SX.sym("v", n)
-    ne = 2 * m  # evaluations: 2k at node k, 2k+1 at node k+1 (both with interval k)
     e_l = ca.SX.sym("e_l", ne) if slacks else None
     e_r = ca.SX.sym("e_r", ne) if slacks else None
-    kc = ca.SX.sym("kc", n)
-    res_l, res_r = ca.SX.sym("res_l", n), ca.SX.sym("res_r", n)
-    m_a, m_b = ca.SX.sym("m_a", n), ca.SX.sym("m_b", n)
+    kc, dkc = ca.SX.sym("kc", ne), ca.SX.sym("dkc", ne)
+    res_l, res_r = ca.SX.sym("res_l", ne), ca.SX.sym("res_r", ne)
+    m_a, m_b = ca.SX.sym("m_a", ne), ca.SX.sym("m_b", ne)
     ds = ca.SX.sym("ds", m)
     w = ca.SX.sym("w", 4)  # weight of T, weight of E, T_ref, E_ref
-    p = ca.vertcat(kc, res_l, res_r, m_a, m_b, ds, w)
+    p = ca.vertcat(kc, dkc, res_l, res_r, m_a, m_b, ds, w)
 
     v0, v1 = v[:-1], v[1:]
-    # node wheel speeds by the model's kinematics (commanded curvature)
-    wl, wr = K.wheel_speeds_from_curvature(v, kc, vehicle.r, vehicle.B)
-    vsum = v0 + v1
-    dt = 2 * ds / vsum
-    # wheel accelerations of each interval: (omega_{k+1} - omega_k) / dt_k
-    dwl = (wl[1:] - wl[:-1]) * vsum / (2 * ds)
-    dwr = (wr[1:] - wr[:-1]) * vsum / (2 * ds)
-    acc = (v1 * v1 - v0 * v0) / (2 * ds)
+    b0, b1 = v0 * v0, v1 * v1
+    bm = (b0 + b1) / 2
+    vm = ca.sqrt(bm)  # the speed at the middle of the interval (v^2 linear in s)
+    acc = (b1 - b0) / (2 * ds)
+    dt1, dt2 = ds / (v0 + vm), ds / (vm + v1)  # the two halves, exact for constant acceleration
+    dt = dt1 + dt2
 
-    def at_ends(x_node):  # (n,) node values -> (2m,) values at the evaluations
-        return ca.vec(ca.horzcat(x_node[:-1], x_node[1:]).T)
+    def three(a: Any, b: Any, c: Any) -> Any:  # (m,) x3 -> (3m,) in evaluation order
+        return ca.vec(ca.horzcat(a, b, c).T)
 
-    def rep(x_int):  # (m,) interval values -> (2m,)
-        return ca.vec(ca.horzcat(x_int, x_int).T)
+    V = three(v0, vm, v1)
+    Bq = three(b0, bm, b1)
+    A = three(acc, acc, acc)
+    Wt = three(dt1 / 2, dt / 2, dt2 / 2)  # trapezoid weights in time over the two halves
+    from .check import path_wheel_accelerations
 
-    Wl, Wr = at_ends(wl), at_ends(wr)
-    Al, Ar = rep(dwl), rep(dwr)
-    Ma, Mb = at_ends(m_a), at_ends(m_b)
-    tau_l = Ma * Al + Mb * Ar + at_ends(res_l)
-    tau_r = Mb * Al + Ma * Ar + at_ends(res_r)
-    st_l = PW.motor_state(tau_l, Wl, vehicle)
-    st_r = PW.motor_state(tau_r, Wr, vehicle)
+    wl, wr = K.wheel_speeds_from_curvature(V, kc, vehicle.r, vehicle.B)
+    dwl, dwr = path_wheel_accelerations(A, Bq, kc, dkc, vehicle.r, vehicle.B)
+    tau_l = m_a * dwl + m_b * dwr + res_l
+    tau_r = m_b * dwl + m_a * dwr + res_r
+    st_l = PW.motor_state(tau_l, wl, vehicle)
+    st_r = PW.motor_state(tau_r, wr, vehicle)
     T = ca.sum1(dt)
-    DT = rep(dt)
     if regen:
-        E = ca.sum1(DT * (st_l.P + st_r.P)) / 2
+        E = ca.sum1(Wt * (st_l.P + st_r.P))
     elif slacks:
-        E = ca.sum1(DT * (e_l + e_r)) / 2
+        E = ca.sum1(Wt * (e_l + e_r))
     else:
-        E = ca.sum1(DT * (PW.sigma(st_l.P) + PW.sigma(st_r.P))) / 2  # reported only, never optimised
+        E = ca.sum1(Wt * (PW.sigma(st_l.P) + PW.sigma(st_r.P)))  # reported only, never optimised
     J = w[0] * T / w[2] + w[1] * E / w[3]
 
     g_parts: list[Any] = []
@@ -269,6 +331,9 @@ def _build(n: int, slacks: bool, regen: bool, vehicle: P.Vehicle, warm: bool, de
     add("acceleration", "both", acc)
     if deadline:
         add("time", "both", T)
+    if math.isfinite(vehicle.omega_max):  # the nodes are bounded directly; the middles here
+        add("speed", "left", wl[1::3])
+        add("speed", "right", wr[1::3])
     if math.isfinite(vehicle.i_max):
         add("current", "left", st_l.i)
         add("current", "right", st_r.i)
@@ -292,9 +357,9 @@ def _build(n: int, slacks: bool, regen: bool, vehicle: P.Vehicle, warm: bool, de
     outputs = ca.Function(
         "profile_out",
         [x, p],
-        [T, E, dt, acc, Wl, Wr, Al, Ar, tau_l, tau_r, st_l.i, st_r.i, st_l.U, st_r.U, st_l.P, st_r.P, st_l.P_e, st_r.P_e, g],
+        [T, E, dt, acc, V, wl, wr, dwl, dwr, tau_l, tau_r, st_l.i, st_r.i, st_l.U, st_r.U, st_l.P, st_r.P, st_l.P_e, st_r.P_e, Wt, g],
         ["x", "p"],
-        ["T", "E", "dt", "acc", "wl", "wr", "dwl", "dwr", "tau_l", "tau_r", "i_l", "i_r", "u_l", "u_r", "P_l", "P_r", "Pe_l", "Pe_r", "g"],
+        ["T", "E", "dt", "acc", "v_eval", "wl", "wr", "dwl", "dwr", "tau_l", "tau_r", "i_l", "i_r", "u_l", "u_r", "P_l", "P_r", "Pe_l", "Pe_r", "wt", "g"],
     )
     nlp = _NLP(n, slacks, regen, solver, outputs, blocks, int(x.shape[0]), int(g.shape[0]), time.perf_counter() - t0)
     _CACHE[key] = nlp
@@ -311,7 +376,7 @@ def _bounds(nlp: _NLP, nd: NodeData, pb: ProfileProblem, deadline: float | None)
     vlb[-1] = vub[-1] = pb.v_end
     lbx, ubx = [vlb], [vub]
     if nlp.slacks:
-        ne = 2 * (n - 1)
+        ne = 3 * (n - 1)
         lbx += [np.zeros(2 * ne)]
         ubx += [np.full(2 * ne, veh.P_max)]
     lbg, ubg = [], []
@@ -319,6 +384,7 @@ def _bounds(nlp: _NLP, nd: NodeData, pb: ProfileProblem, deadline: float | None)
         lo, hi = {
             "acceleration": (-pb.decel_max, pb.accel_max),
             "time": (-inf, inf if deadline is None else deadline),
+            "speed": (-veh.omega_max, veh.omega_max),
             "current": (-veh.i_max, veh.i_max),
             "voltage": (-veh.U_max, veh.U_max),
             "power-epigraph": (-inf, 0.0),
@@ -331,7 +397,7 @@ def _bounds(nlp: _NLP, nd: NodeData, pb: ProfileProblem, deadline: float | None)
 
 
 def _params(nd: NodeData, weights: Sequence[float]) -> np.ndarray:
-    return np.concatenate([nd.curvature_cmd, nd.res_l, nd.res_r, nd.m_a, nd.m_b, nd.ds, np.asarray(weights, float)])
+    return np.concatenate([nd.e_kc, nd.e_dkc, nd.e_res_l, nd.e_res_r, nd.e_ma, nd.e_mb, nd.ds, np.asarray(weights, float)])
 
 
 # ---------------------------------------------------------------------------------------
@@ -357,8 +423,9 @@ class ActiveRange:
 class ProfileResult:
     """A solved (or failed) profile.
 
-    Node arrays have shape (N,), interval arrays (N-1,), evaluation arrays (2(N-1),):
-    evaluation 2k is node k and 2k+1 node k+1, both with interval k's acceleration.
+    Node arrays have shape (N,), interval arrays (N-1,), evaluation arrays (3(N-1),):
+    evaluations 3k, 3k+1, 3k+2 are the start, middle and end of interval k, all with the
+    interval's acceleration and the path's own curvature there.
 
     Attributes
     ----------
@@ -371,8 +438,8 @@ class ProfileResult:
         Arc length [m], speed [m/s], time [s] at the nodes.
     a : ndarray (N-1,)
         Linear acceleration of each interval [m/s^2].
-    eval_s, eval_node : ndarray (2(N-1),)
-    omega_l, omega_r, tau_l, tau_r, i_l, i_r, u_l, u_r, P_l, P_r : ndarray (2(N-1),)
+    eval_s, eval_node : ndarray (3(N-1),)
+    omega_l, omega_r, tau_l, tau_r, i_l, i_r, u_l, u_r, P_l, P_r : ndarray (3(N-1),)
         Per-motor wheel speed [rad/s], torque [N m], current [A], voltage [V], power [W].
     active : tuple of ActiveRange
     violations : tuple of Violation
@@ -381,7 +448,11 @@ class ProfileResult:
     solve_time_s : float
         Wall time of the Ipopt call(s) [s] (for energy/weighted objectives including the
         minimum-time solve that checks the deadline and scales the objective;
-        ``main_solve_time_s`` without it); ``iterations`` the iteration count.
+        ``main_solve_time_s`` without it; with refinement, every re-solve);
+        ``iterations`` the iteration count.
+    verification : PathMotionCheck, optional
+        The dense re-evaluation of the profile on its path (``verified`` in the JSON);
+        ``refinements`` how many times nodes were added where a limit was exceeded.
     """
 
     status: str
@@ -409,6 +480,9 @@ class ProfileResult:
     min_time_s: float | None = None
     energy_parts: Mapping[str, float] = field(default_factory=dict)
     warm: Mapping[str, np.ndarray] = field(default_factory=dict, repr=False)
+    verification: Any = field(default=None, repr=False)
+    refinements: int = 0
+    verify_time_s: float = 0.0
 
     def __getattr__(self, name: str) -> Any:  # omega_l, tau_l, P_l, ... from ``arrays``
         arrays = object.__getattribute__(self, "arrays")
@@ -425,6 +499,20 @@ class ProfileResult:
         wl, wr = K.wheel_speeds_from_curvature(self.v, self.nodes.curvature_cmd, self.problem.vehicle.r, self.problem.vehicle.B)
         return np.asarray(wl), np.asarray(wr)
 
+    def interval_energy(self) -> np.ndarray:
+        """Energy drawn in each interval [J] (N-1,) (the NLP's quadrature)."""
+        veh = self.problem.vehicle
+        drawn = PW.total_power(self.arrays["P_l"], self.arrays["P_r"], veh)
+        return np.add.reduceat(self.arrays["wt"] * drawn, np.arange(0, drawn.size, 3))
+
+    @property
+    def energy_j(self) -> float:
+        return self.total_energy_J
+
+    @property
+    def time_s(self) -> float:
+        return self.total_time_s
+
     def to_dict(self, samples: bool = True) -> dict[str, Any]:
         d: dict[str, Any] = {
             "kind": "skidsteer-profile",
@@ -433,12 +521,16 @@ class ProfileResult:
             "objective": self.objective,
             "total_time_s": self.total_time_s,
             "total_energy_J": self.total_energy_J,
+            "time_s": self.total_time_s,
+            "energy_j": self.total_energy_J,
             "deadline_s": self.deadline_s,
             "min_time_s": self.min_time_s,
             "nodes": self.n or len(self.nodes.s),
             "solve_time_s": self.solve_time_s,
             "build_time_s": self.build_time_s,
+            "verify_time_s": self.verify_time_s,
             "iterations": self.iterations,
+            "refinements": self.refinements,
             "message": self.message,
             "active": [a.to_dict() for a in self.active],
             "violations": [dict(v.to_dict(), at_s_m=v.at) for v in self.violations],
@@ -454,6 +546,8 @@ class ProfileResult:
             },
             "vehicle": P.parameters_dict(self.problem.vehicle, self.problem.terrain(self.nodes.terrain[0])),
         }
+        if self.verification is not None:
+            d["verified"] = self.verification.verified()
         if isinstance(self.problem.path, Path):
             d["path"] = self.problem.path.to_dict()
         nd = self.nodes
@@ -468,7 +562,7 @@ class ProfileResult:
             "a_out_mps2": np.append(self.a, math.nan) if self.a.size else [],
         }
         if samples and self.arrays:
-            d["samples"] = {"s_m": self.eval_s, "node": self.eval_node} | {
+            d["samples"] = {"s_m": self.eval_s, "node": self.eval_node, "where": ["start", "middle", "end"] * (self.eval_s.size // 3)} | {
                 k: self.arrays[k] for k in ("omega_l", "omega_r", "tau_l", "tau_r", "i_l", "i_r", "u_l", "u_r", "P_l", "P_r")
             }
         return d
@@ -483,7 +577,7 @@ def _ranges(mask: np.ndarray, s: np.ndarray) -> list[tuple[float, float, int]]:
     idx = np.flatnonzero(mask)
     if idx.size == 0:
         return out
-    splits = np.flatnonzero(np.diff(idx) > 2) + 1  # evaluations come in pairs per interval
+    splits = np.flatnonzero(np.diff(idx) > 3) + 1  # evaluations come in threes per interval
     for run in np.split(idx, splits):
         out.append((float(s[run[0]]), float(s[run[-1]]), int(run.size)))
     return out
@@ -517,35 +611,30 @@ def _active(arr: Mapping[str, np.ndarray], nd: NodeData, pb: ProfileProblem, v: 
         for a, b, c in _ranges(near(tot, veh.total_power_limit), eval_s):
             out.append(ActiveRange("total-power", "both", None, a, b, c))
     acc = arr["acc"]
-    s_int = np.repeat(np.arange(acc.size), 2)
     for q, lim, sign in (("acceleration", pb.accel_max, 1.0), ("deceleration", pb.decel_max, -1.0)):
         m = near(sign * acc, lim)
-        for a, b, c in _ranges(np.repeat(m, 2), eval_s):
-            out.append(ActiveRange(q, "both", None, a, b, c // 2))
+        for a, b, c in _ranges(np.repeat(m, 3), eval_s):
+            out.append(ActiveRange(q, "both", None, a, b, c // 3))
     if math.isfinite(pb.v_cap):
-        for a, b, c in _ranges(np.repeat(near(v, pb.v_cap), 1), nd.s):
+        for a, b, c in _ranges(near(v, pb.v_cap), nd.s):
             out.append(ActiveRange("v-cap", "both", None, a, b, c))
-    del s_int
     return tuple(out)
 
 
-def _energy_parts(arr: Mapping[str, np.ndarray], nd: NodeData, veh: P.Vehicle, node: np.ndarray) -> dict[str, float]:
+def _energy_parts(arr: Mapping[str, np.ndarray], nd: NodeData, veh: P.Vehicle) -> dict[str, float]:
     """Where the drawn energy goes [J]: copper losses, work against resistance, inertia
     (kinetic energy put in), grade, and power generated but discarded (sigma)."""
-    DT = np.repeat(arr["dt"], 2) / 2.0  # trapezoid weights of the evaluations
+    W = arr["wt"]  # time weights of the evaluations
     out = {"drawn": 0.0, "copper": 0.0, "resistance": 0.0, "inertia": 0.0, "discarded_generation": 0.0}
-    for side, res, M1, M2 in (("l", nd.res_l, nd.m_a, nd.m_b), ("r", nd.res_r, nd.m_b, nd.m_a)):
+    for side, res in (("l", nd.e_res_l), ("r", nd.e_res_r)):
         w = arr[f"omega_{side}"]
-        Pm = arr[f"P_{side}"] - arr[f"Pe_{side}"]
-        tau_res = res[node]
-        inert = arr[f"tau_{side}"] - tau_res
-        out["drawn"] += float(np.sum(DT * (arr[f"P_{side}"] if veh.recover_regen else _sigma(arr[f"P_{side}"]))))
-        out["copper"] += float(np.sum(DT * arr[f"Pe_{side}"]))
-        out["resistance"] += float(np.sum(DT * PW.mechanical_power(tau_res, w, veh)))
-        out["inertia"] += float(np.sum(DT * PW.mechanical_power(inert, w, veh)))
+        inert = arr[f"tau_{side}"] - res
+        out["drawn"] += float(np.sum(W * PW.drawn_power(arr[f"P_{side}"], veh)))
+        out["copper"] += float(np.sum(W * arr[f"Pe_{side}"]))
+        out["resistance"] += float(np.sum(W * PW.mechanical_power(res, w, veh)))
+        out["inertia"] += float(np.sum(W * PW.mechanical_power(inert, w, veh)))
         if not veh.recover_regen:
-            out["discarded_generation"] += float(np.sum(DT * (_sigma(arr[f"P_{side}"]) - arr[f"P_{side}"])))
-        del Pm, M1, M2
+            out["discarded_generation"] += float(np.sum(W * (_sigma(arr[f"P_{side}"]) - arr[f"P_{side}"])))
     return out
 
 
@@ -554,22 +643,21 @@ def _finish(nlp: _NLP, x: np.ndarray, p: np.ndarray, nd: NodeData, pb: ProfilePr
     arr = {k: np.asarray(out[k]).ravel() for k in out.keys()}
     n = nlp.n
     v = np.asarray(x[:n]).ravel()
-    node = np.stack([np.arange(n - 1), np.arange(1, n)], axis=1).ravel()
-    eval_s = nd.s[node]
+    node = _interleave(np.arange(n - 1), np.arange(n - 1), np.arange(1, n))
     t = np.concatenate([[0.0], np.cumsum(arr["dt"])])
     named = {
         "omega_l": arr["wl"], "omega_r": arr["wr"], "dwl": arr["dwl"], "dwr": arr["dwr"],
         "tau_l": arr["tau_l"], "tau_r": arr["tau_r"], "i_l": arr["i_l"], "i_r": arr["i_r"],
         "u_l": arr["u_l"], "u_r": arr["u_r"], "P_l": arr["P_l"], "P_r": arr["P_r"],
-        "Pe_l": arr["Pe_l"], "Pe_r": arr["Pe_r"], "dt": arr["dt"], "acc": arr["acc"],
+        "Pe_l": arr["Pe_l"], "Pe_r": arr["Pe_r"], "dt": arr["dt"], "acc": arr["acc"], "wt": arr["wt"], "v_eval": arr["v_eval"],
     }
-    parts = _energy_parts(named, nd, pb.vehicle, node)
+    parts = _energy_parts(named, nd, pb.vehicle)
     E = parts["drawn"]
-    active = _active(named, nd, pb, v, eval_s) if success else ()
+    active = _active(named, nd, pb, v, nd.e_s) if success else ()
     return ProfileResult(
         status=status, success=success, objective=pb.objective, problem=pb, nodes=nd,
         total_time_s=float(arr["T"][0]), total_energy_J=E, s=nd.s, v=v, t=t, a=arr["acc"],
-        eval_s=eval_s, eval_node=node, arrays=named, active=active, energy_parts=parts, **kw,
+        eval_s=nd.e_s, eval_node=node, arrays=named, active=active, energy_parts=parts, **kw,
     )
 
 
@@ -578,32 +666,34 @@ def _finish(nlp: _NLP, x: np.ndarray, p: np.ndarray, nd: NodeData, pb: ProfilePr
 
 
 def _static_violations(nd: NodeData, pb: ProfileProblem) -> list[Violation]:
-    """Limits broken at a node even as the speed goes to zero (current, copper power,
-    ``R_e i`` voltage): the path cannot be followed at any speed there."""
+    """Limits broken at an evaluation point even as the speed goes to zero (current, copper
+    power, ``R_e i`` voltage): the path cannot be followed at any speed there."""
     veh = pb.vehicle
     out = []
-    for motor, res in (("left", nd.res_l), ("right", nd.res_r)):
+    for motor, res in (("left", nd.e_res_l), ("right", nd.e_res_r)):
         i = np.abs(PW.current(res, veh))
         P0 = PW.motor_power(res, 0.0 * res, veh)
         U0 = np.abs(PW.voltage(res, 0.0 * res, veh))
         for q, x, lim, unit in (("current", i, veh.i_max, "A"), ("power", P0, veh.P_max, "W"), ("voltage", U0, veh.U_max, "V")):
             if math.isfinite(lim) and np.any(x > lim):
                 k = int(np.argmax(x))
-                out.append(Violation(motor, q, float(x[k]), float(lim), float(nd.s[k]), None, unit))
+                out.append(Violation(motor, q, float(x[k]), float(lim), float(nd.e_s[k]), None, unit))
     return out
 
 
-def _steady_caps(nd: NodeData, pb: ProfileProblem) -> tuple[np.ndarray, list[str]]:
-    """Highest steady speed at each node (no acceleration) and the limit that sets it.
+def _eval_steady_caps(nd: NodeData, pb: ProfileProblem) -> tuple[np.ndarray, np.ndarray]:
+    """Highest steady speed at each evaluation point (no acceleration) and the limit that
+    sets it.
 
     At a fixed curvature the torque is fixed, so power and voltage are affine in the speed:
     ``q(v) = q(0) + (q(1) - q(0)) v`` (vectorised form of ``check._affine_set``'s upper end).
     """
     veh = pb.vehicle
-    cap = np.minimum(nd.v_wheel_cap, pb.v_cap)
+    cap = np.minimum(nd.e_cap, pb.v_cap)
     why = np.array(["wheel speed"] * cap.size, dtype=object)
-    for motor, res, sgn in (("left", nd.res_l, -1.0), ("right", nd.res_r, 1.0)):
-        w1 = (1.0 + sgn * nd.curvature_cmd * veh.B / 2.0) / veh.r  # wheel speed at 1 m/s
+    for motor, res in (("left", nd.e_res_l), ("right", nd.e_res_r)):
+        w1l, w1r = K.wheel_speeds_from_curvature(np.ones(cap.size), nd.e_kc, veh.r, veh.B)
+        w1 = w1l if motor == "left" else w1r  # wheel speed at 1 m/s
         for q, q0, q1, hi in (
             ("power", PW.motor_power(res, 0 * w1, veh), PW.motor_power(res, w1, veh), veh.P_max),
             ("voltage", PW.voltage(res, 0 * w1, veh), PW.voltage(res, w1, veh), veh.U_max),
@@ -617,11 +707,30 @@ def _steady_caps(nd: NodeData, pb: ProfileProblem) -> tuple[np.ndarray, list[str
             lower = b < cap
             cap = np.where(lower, b, cap)
             why[lower] = f"{motor} {q}"
-    return np.maximum(cap, 0.0), list(why)
+    return np.maximum(cap, 0.0), why
+
+
+def _steady_caps(nd: NodeData, pb: ProfileProblem, middles: bool = False) -> tuple[np.ndarray, list[str]]:
+    """Highest steady speed at each node (both sides of it; with ``middles`` also the middles
+    of the intervals next to it) and the limit that sets it."""
+    ce, we = _eval_steady_caps(nd, pb)
+    n = nd.s.size
+    cap = np.full(n, np.inf)
+    why = np.array(["wheel speed"] * n, dtype=object)
+    k = np.arange(n - 1)
+    cands = [(k, 3 * k), (k + 1, 3 * k + 2)]  # each node's side of the intervals around it
+    if middles:
+        cands += [(k, 3 * k + 1), (k + 1, 3 * k + 1)]
+    for nodes, idx in cands:
+        c = ce[idx]
+        lower = c < cap[nodes]
+        cap[nodes] = np.where(lower, c, cap[nodes])
+        why[nodes[lower]] = we[idx][lower]
+    return cap, list(why)
 
 
 def _initial_guess(nd: NodeData, pb: ProfileProblem) -> np.ndarray:
-    cap, _ = _steady_caps(nd, pb)
+    cap, _ = _steady_caps(nd, pb, middles=True)
     v = 0.9 * np.maximum(cap, 1e-3)
     acc = min(pb.accel_max, 0.5)
     dec = min(pb.decel_max, 0.5)
@@ -638,8 +747,6 @@ def _initial_guess(nd: NodeData, pb: ProfileProblem) -> np.ndarray:
 def _diagnose(nlp: _NLP, x: np.ndarray, p: np.ndarray, nd: NodeData, pb: ProfileProblem, lbg: np.ndarray, ubg: np.ndarray) -> list[Violation]:
     """The constraint violated most (relative to its limit) at Ipopt's last iterate."""
     g = np.asarray(nlp.outputs(x=x, p=p)["g"]).ravel()
-    n = nlp.n
-    node = np.stack([np.arange(n - 1), np.arange(1, n)], axis=1).ravel()
     best = None
     for q, motor, start, length in nlp.blocks:
         sl = slice(start, start + length)
@@ -657,8 +764,10 @@ def _diagnose(nlp: _NLP, x: np.ndarray, p: np.ndarray, nd: NodeData, pb: Profile
                 req, lim = abs(req), abs(lim)
             elif q == "time":
                 at, name = float(nd.s[-1]), "time"
+            elif q == "speed":  # the middles of the intervals
+                at, name = float(nd.e_s[3 * k + 1]), "speed"
             else:
-                at = float(nd.s[node[k]])
+                at = float(nd.e_s[k])
                 name = "power" if q == "power-epigraph" else q
                 if q == "power-epigraph":
                     req = float(gv[k]) + pb.vehicle.P_max
@@ -671,7 +780,8 @@ def _diagnose(nlp: _NLP, x: np.ndarray, p: np.ndarray, nd: NodeData, pb: Profile
 # solving
 
 
-def _solve_once(pb: ProfileProblem, nd: NodeData, objective: str, deadline: float | None, warm: ProfileResult | None, refs: tuple[float, float]) -> ProfileResult:
+def _solve_once(pb: ProfileProblem, nd: NodeData, objective: str, deadline: float | None, warm: ProfileResult | None, refs: tuple[float, float],
+                v0_guess: np.ndarray | None = None) -> ProfileResult:
     veh = pb.vehicle
     uses_energy = objective in ("energy", "weighted")
     slacks = (not veh.recover_regen) and (uses_energy or veh.total_power_limit < 2 * veh.P_max)
@@ -694,7 +804,7 @@ def _solve_once(pb: ProfileProblem, nd: NodeData, objective: str, deadline: floa
         args["lam_x0"] = warm.warm["lam_x"]
         args["lam_g0"] = warm.warm["lam_g"]
     else:
-        v0 = _initial_guess(nd, pb)
+        v0 = _initial_guess(nd, pb) if v0_guess is None else np.clip(v0_guess, lbx[:n], ubx[:n])
         if slacks:
             pre = nlp.outputs(x=np.concatenate([v0, np.zeros(nlp.n_x - n)]), p=p)
             el = np.clip(np.asarray(pre["P_l"]).ravel(), 0, veh.P_max)
@@ -703,17 +813,24 @@ def _solve_once(pb: ProfileProblem, nd: NodeData, objective: str, deadline: floa
         else:
             args["x0"] = v0
     t0 = time.perf_counter()
-    sol = nlp.solver(**args)
+    try:
+        sol = nlp.solver(**args)
+    except RuntimeError as e:  # CasADi refuses the problem (e.g. "Ill-posed problem detected")
+        why = str(e).strip().splitlines()[-1] if str(e).strip() else type(e).__name__
+        return ProfileResult(status="failed: solver error", success=False, objective=pb.objective, problem=pb, nodes=nd,
+                             message=f"the solver refused the problem ({why[:200]}); is the path degenerate?", deadline_s=deadline)
     solve_s = time.perf_counter() - t0
     stats = nlp.solver.stats()
     rs = str(stats.get("return_status", "unknown"))
     x = np.asarray(sol["x"]).ravel()
     warm_data = {"key": key, "x": x, "lam_x": np.asarray(sol["lam_x"]).ravel(), "lam_g": np.asarray(sol["lam_g"]).ravel()}
     common = dict(solve_time_s=solve_s, build_time_s=nlp.build_s, iterations=int(stats.get("iter_count", 0)), warm=warm_data, deadline_s=deadline)
+    if not np.all(np.isfinite(x)):
+        rs = "Invalid_Number_Detected" if rs in ("Solve_Succeeded", "Solved_To_Acceptable_Level") else rs
     if rs in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
         status = "optimal" if rs == "Solve_Succeeded" else "acceptable"
         return _finish(nlp, x, p, nd, pb, status, True, message=rs, **common)
-    viol = _diagnose(nlp, x, p, nd, pb, lbg, ubg)
+    viol = _diagnose(nlp, x, p, nd, pb, lbg, ubg) if np.all(np.isfinite(x)) else []
     if rs in ("Infeasible_Problem_Detected", "Restoration_Failed", "Local_Infeasibility"):
         msg = "infeasible: " + (_describe(viol[0]) if viol else "Ipopt found no feasible point") + f" (Ipopt: {rs})"
         return replace(_finish(nlp, x, p, nd, pb, "infeasible", False, message=msg, **common), violations=tuple(viol))
@@ -722,7 +839,7 @@ def _solve_once(pb: ProfileProblem, nd: NodeData, objective: str, deadline: floa
 
 
 def _describe(v: Violation) -> str:
-    unit = {"power": "W", "current": "A", "voltage": "V", "acceleration": "m/s^2", "deceleration": "m/s^2", "time": "s", "total-power": "W", "speed": "m/s"}.get(v.quantity, "")
+    unit = {"power": "W", "current": "A", "voltage": "V", "acceleration": "m/s^2", "deceleration": "m/s^2", "time": "s", "total-power": "W", "speed": "rad/s"}.get(v.quantity, "")
     who = "" if v.motor == "both" else f"{v.motor} motor "
     return f"{who}{v.quantity} needs {v.required:.4g} {unit} > limit {v.limit:.4g} {unit} at s = {v.at:.3f} m"
 
@@ -744,7 +861,71 @@ def _prechecks(pb: ProfileProblem, nd: NodeData) -> ProfileResult | None:
     return None
 
 
-def solve_profile(problem: ProfileProblem, *, warm: ProfileResult | None = None, with_min_time: bool = False) -> ProfileResult:
+# ---------------------------------------------------------------------------------------
+# verification between the nodes, and refinement
+
+VERIFY_TOL_PCT = 0.5  # largest excess of any limit the dense verification accepts [%]
+MAX_REFINEMENTS = 6
+
+
+def _terrain_map(pb: ProfileProblem, names: Sequence[str]) -> dict[str, P.Terrain]:
+    return {n: pb.terrain(n) for n in dict.fromkeys(names)}
+
+
+def verify(res: ProfileResult, spacing_m: float | None = None) -> Any:
+    """The profile on its path, evaluated every ``spacing_m`` metres (default 5 mm) with the
+    exact model (:func:`skidsteer.planner.check.evaluate_path_motion`); ``None`` for a
+    profile on a bare grid (no continuous path to evaluate)."""
+    from . import check as CK
+
+    pb = res.problem
+    if not isinstance(pb.path, Path) or not res.success:
+        return None
+    return CK.evaluate_path_motion(pb.vehicle, _terrain_map(pb, pb.path.zone_terrain), pb.path, res.s, res.v,
+                                   spacing_m=spacing_m or CK.DENSE_SPACING_M, law=pb.law, source=pb.path.source or "profile")
+
+
+def _refine(pb: ProfileProblem, res: ProfileResult, objective: str, deadline: float | None, refs: tuple[float, float],
+            tol_pct: float, spacing_m: float | None, max_rounds: int) -> ProfileResult:
+    """Verify densely; where an interval exceeds a limit by more than ``tol_pct``, add its
+    middle as a node and solve again from the previous speeds, until none does."""
+    t0 = time.perf_counter()
+    chk = verify(res, spacing_m)
+    if chk is None:
+        return res
+    total_solve, total_iter, rounds = res.solve_time_s, res.iterations, 0
+    cur = res
+    while rounds < max_rounds:
+        load = chk.relative_load(pb.vehicle)
+        per = np.full(cur.n - 1, -np.inf)
+        np.maximum.at(per, chk.interval, load)
+        bad = np.flatnonzero(per > 1 + tol_pct / 100.0)
+        if bad.size == 0:
+            break
+        rounds += 1
+        extra = tuple(float(x) for x in 0.5 * (cur.s[bad] + cur.s[bad + 1]))
+        pb = replace(pb, extra_nodes=tuple(pb.extra_nodes) + extra)
+        nd = node_data(pb)
+        guess = np.sqrt(np.interp(nd.s, cur.s, cur.v**2))
+        nxt = _solve_once(pb, nd, objective, deadline, None, refs, v0_guess=guess)
+        total_solve += nxt.solve_time_s
+        total_iter += nxt.iterations
+        if not nxt.success:
+            nxt = replace(nxt, message=f"{nxt.message} (after {rounds} refinement(s) of the nodes where the dense check found a limit exceeded)")
+            return replace(nxt, solve_time_s=total_solve, iterations=total_iter, refinements=rounds, verify_time_s=time.perf_counter() - t0 - (total_solve - res.solve_time_s))
+        cur = nxt
+        chk = verify(cur, spacing_m)
+    worst = max((v for v in chk.max_excess_pct.values() if v is not None), default=-100.0)
+    msg = cur.message
+    if worst > tol_pct:
+        msg += f"; dense check: a limit is exceeded by {worst:.2f} % (> {tol_pct:g} %) after {rounds} refinement(s)"
+    spent = time.perf_counter() - t0 - (total_solve - res.solve_time_s)
+    return replace(cur, verification=chk, refinements=rounds, solve_time_s=total_solve, iterations=total_iter, message=msg, verify_time_s=spent)
+
+
+def solve_profile(problem: ProfileProblem, *, warm: ProfileResult | None = None, with_min_time: bool = False,
+                  verify_refine: bool = True, tol_pct: float = VERIFY_TOL_PCT, spacing_m: float | None = None,
+                  max_refinements: int = MAX_REFINEMENTS) -> ProfileResult:
     """Solve a velocity-profile problem.
 
     Returns a :class:`ProfileResult` whose ``status`` says what happened; an infeasible
@@ -756,6 +937,11 @@ def solve_profile(problem: ProfileProblem, *, warm: ProfileResult | None = None,
 
     ``with_min_time``: also solve for the minimum time first and report it (``min_time_s``)
     beside an energy or weighted profile. A deadline always does, to check it.
+
+    ``verify_refine``: evaluate the solution densely (every ``spacing_m``, default 5 mm) on
+    its path with the exact model and, where a limit is exceeded by more than ``tol_pct``
+    percent between nodes, add nodes there and solve again (at most ``max_refinements``
+    times); the result carries the dense check (``verification``, ``verified`` in JSON).
     """
     pb = problem.validated()
     nd = node_data(pb)
@@ -783,12 +969,21 @@ def solve_profile(problem: ProfileProblem, *, warm: ProfileResult | None = None,
         res = t_min_res or _solve_once(pb, nd, "time", None, warm, refs)
         if res.success:
             res = replace(res, min_time_s=res.total_time_s, deadline_s=pb.deadline_s)
+            if verify_refine:
+                res = _refine(pb, res, "time", None, refs, tol_pct, spacing_m, max_refinements)
+                if res.success:
+                    res = replace(res, min_time_s=res.total_time_s)
         return res
     res = _solve_once(pb, nd, pb.objective, pb.deadline_s, warm, refs)
     extra = t_min_res.solve_time_s if t_min_res is not None else 0.0
     warm_data = dict(res.warm, pre=t_min_res)  # lets a later warm start skip the cold pre-solve
-    return replace(res, min_time_s=min_time, solve_time_s=res.solve_time_s + extra, main_solve_time_s=res.solve_time_s,
-                   iterations=res.iterations + (t_min_res.iterations if t_min_res else 0), warm=warm_data)
+    res = replace(res, min_time_s=min_time, solve_time_s=res.solve_time_s + extra, main_solve_time_s=res.solve_time_s,
+                  iterations=res.iterations + (t_min_res.iterations if t_min_res else 0), warm=warm_data)
+    if res.success and verify_refine:
+        res = _refine(pb, res, pb.objective, pb.deadline_s, refs, tol_pct, spacing_m, max_refinements)
+        if res.refinements:
+            res = replace(res, warm=dict(res.warm, pre=t_min_res))
+    return res
 
 
 def _references(nd: NodeData, pb: ProfileProblem) -> tuple[float, float]:
@@ -799,7 +994,7 @@ def _references(nd: NodeData, pb: ProfileProblem) -> tuple[float, float]:
     return max(T, 1e-3), max(e_per_m * float(nd.s[-1]), 1e-3)
 
 
-def solve_min_energy_at_time(problem: ProfileProblem, deadline_s: float, *, warm: ProfileResult | None = None) -> ProfileResult:
+def solve_min_energy_at_time(problem: ProfileProblem, deadline_s: float, *, warm: ProfileResult | None = None, verify_refine: bool = True) -> ProfileResult:
     """Minimum energy with total time <= ``deadline_s`` (no minimum-time pre-solve: the
     caller, e.g. the Pareto sweep, has checked the deadline)."""
     pb = replace(problem, objective="energy", deadline_s=deadline_s).validated()
@@ -808,11 +1003,168 @@ def solve_min_energy_at_time(problem: ProfileProblem, deadline_s: float, *, warm
     if pre is not None:
         return pre
     refs = (deadline_s, _references(nd, pb)[1])
-    return _solve_once(pb, nd, "energy", deadline_s, warm, refs)
+    res = _solve_once(pb, nd, "energy", deadline_s, warm, refs)
+    if res.success and verify_refine:
+        res = _refine(pb, res, "energy", deadline_s, refs, VERIFY_TOL_PCT, None, MAX_REFINEMENTS)
+    return res
+
+
+# ---------------------------------------------------------------------------------------
+# routes of the planner as drivable trajectories
+
+
+def path_of_plan(data: Mapping[str, Any], *, tmap: Any = None, source: str = "plan", transition_m: float | None = None) -> Path:
+    """The path of a plan (``skidsteer plan --json`` or ``PlanResult.to_dict``), with the
+    map's grade and terrain along it when ``tmap`` is given."""
+    from . import paths as pp
+
+    path = pp.from_plan(data, source=source, transition_m=pp.DEFAULT_TRANSITION_M if transition_m is None else transition_m)
+    return pp.with_map(path, tmap) if tmap is not None else path
+
+
+def plan_scenario_path(name: str, *, vehicle: str | None = None, transition_m: float | None = None, seed: int = 1,
+                       progress: Any = None) -> Path:
+    """Plan the energy-optimal route on map ``name`` (``skidsteer plan NAME``'s defaults) and
+    return its path with the map's grade and terrain."""
+    from .maps import load_map
+    from .plan import solve
+
+    tmap = load_map(name)
+    veh = P.vehicle(vehicle or tmap.vehicle_name)
+    r = solve(tmap, veh, "energy", seed=seed, progress=progress)
+    if not r.ok:
+        raise InputError(f"scenario {name}: `skidsteer plan` found no route: {r.message}")
+    return path_of_plan(r.to_dict(tmap), tmap=tmap, source=f"scenario {name} (skidsteer plan)", transition_m=transition_m)
+
+
+def _runs(segments: Sequence[Any]) -> tuple[list[tuple[bool, list[Mapping[str, Any]]]], list[Mapping[str, Any]]]:
+    """Split a plan's segments into runs driven in one direction, at turns in place and at
+    changes of direction (both are stops: a profile over arc length starts and ends at
+    rest there). Returns ``([(reverse, segments), ...], turns_in_place)``."""
+    from . import paths as pp
+
+    runs: list[tuple[bool, list[Mapping[str, Any]]]] = []
+    turns: list[Mapping[str, Any]] = []
+    cur: list[Mapping[str, Any]] = []
+    cur_rev = False
+    for seg in segments:
+        if not isinstance(seg, Mapping):
+            raise InputError(f"segment {seg!r}: not an object")
+        if pp.is_turn_in_place(seg):
+            if cur:
+                runs.append((cur_rev, cur))
+            cur = []
+            turns.append(seg)
+            continue
+        rev = pp.is_reverse(seg)
+        if cur and rev != cur_rev:
+            runs.append((cur_rev, cur))
+            cur = []
+        cur_rev = rev
+        cur.append(seg)
+    if cur:
+        runs.append((cur_rev, cur))
+    return runs, turns
+
+
+def _seg_number(seg: Mapping[str, Any], key: str) -> float:
+    v = seg.get(key, 0.0)
+    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) else 0.0
+
+
+def profile_route(route: Mapping[str, Any], vehicle: P.Vehicle, *, tmap: Any = None, objective: str = "time",
+                  terrains: Mapping[str, P.Terrain] | None = None) -> dict[str, Any]:
+    """A planned route as a drivable trajectory: the speed profile along it from rest to
+    rest (``objective`` ``time`` or ``energy``), on the map's grade, verified densely.
+
+    Turns in place (``"kind": "turn-in-place"``, length 0) cannot be driven through by a
+    profile over arc length: the route is split there and the robot stops; the turn's own
+    ``energy_j`` and ``time_s`` (the planner's figures for it) are added. A change of
+    direction (reversing) is a stop too; a reversed run is profiled as forward travel along
+    the same ground track (the model is front-back symmetric: the motors swap sides).
+
+    Returns ``{"status", "time_s", "energy_j", "peak_power_w": {"left", "right"}, "runs",
+    "turns_in_place", "max_excess_pct", "note"}`` (``status`` other than ``"ok"`` with a
+    ``message`` when a run cannot be profiled).
+    """
+    segs = route.get("segments") if isinstance(route, Mapping) else None
+    if not isinstance(segs, list) or not segs:
+        return {"status": "no route", "message": "the route has no segments"}
+    runs, turns = _runs(segs)
+    terr = dict(terrains or ({t.name: t for t in tmap.terrains} if tmap is not None else {}))
+    T = sum(_seg_number(t, "time_s") for t in turns)
+    E = sum(_seg_number(t, "energy_j") for t in turns)
+    peak = {"left": -math.inf, "right": -math.inf}
+    for t in turns:
+        pk = t.get("peak_power_w")
+        if isinstance(pk, Mapping):
+            for side in peak:
+                peak[side] = max(peak[side], _seg_number(pk, side))
+    excess: dict[str, float] = {}
+    obj = "time" if objective == "time" else "energy"
+    for k, (rev, run) in enumerate(runs):
+        path = path_of_plan({"segments": run}, tmap=tmap, source=f"route run {k}")
+        res = solve_profile(ProfileProblem(path, vehicle, terrains=terr or None, objective=obj))  # type: ignore[arg-type]
+        if not res.success:
+            return {"status": res.status, "message": f"run {k} (from s = 0 of its {path.length:.2f} m): {res.message}", "objective": obj}
+        T += res.total_time_s
+        E += res.total_energy_J
+        chk = res.verification
+        pl = float(np.max(chk.left.P)) if chk is not None else float(np.max(res.P_l))
+        pr_ = float(np.max(chk.right.P)) if chk is not None else float(np.max(res.P_r))
+        if rev:
+            pl, pr_ = pr_, pl
+        peak["left"], peak["right"] = max(peak["left"], pl), max(peak["right"], pr_)
+        if chk is not None:
+            for q, e in chk.max_excess_pct.items():
+                if e is not None:
+                    excess[q] = max(excess.get(q, -math.inf), e)
+    return {
+        "status": "ok", "objective": obj, "time_s": T, "energy_j": E, "peak_power_w": peak,
+        "runs": len(runs), "turns_in_place": len(turns), "max_excess_pct": excess,
+        "note": f"minimum-{obj} speed profile from rest to rest" + (" (stopping at each turn in place, whose planned energy and time are added)" if turns else "")
+        + ", on the map's grade, verified every 5 mm with the exact model",
+    }
+
+
+def profile_routes(report: dict[str, Any], vehicle: P.Vehicle, tmap: Any, progress: Any = None) -> None:
+    """``plan --compare``: add ``"profiled"`` (minimum time for the time route, minimum
+    energy for the others, rest to rest) to each route of ``report["routes"]`` and the
+    profiled differences to ``report["difference"]`` (in place)."""
+    routes = report.get("routes") or {}
+    for name, rep in routes.items():
+        if not isinstance(rep, dict) or rep.get("status") != "ok":
+            continue
+        if progress:
+            progress(f"profiling the {name} route (minimum {'time' if name == 'time' else 'energy'}, rest to rest)")
+        try:
+            rep["profiled"] = profile_route(rep, vehicle, tmap=tmap, objective="time" if name == "time" else "energy")
+        except InputError as e:  # a segment kind the profile cannot read: say so, keep the plan
+            rep["profiled"] = {"status": "not profiled", "message": str(e)}
+    e, t = (routes.get("energy") or {}).get("profiled", {}), (routes.get("time") or {}).get("profiled", {})
+    if e.get("status") == "ok" and t.get("status") == "ok" and isinstance(report.get("difference"), dict):
+        report["difference"]["profiled"] = {"energy_saved_j": t["energy_j"] - e["energy_j"],
+                                            "energy_saved_pct": 100.0 * (t["energy_j"] - e["energy_j"]) / t["energy_j"],
+                                            "time_saved_s": e["time_s"] - t["time_s"]}
+
+
+def profiled_text(prof: Mapping[str, Any]) -> str:
+    """One text line for a route's ``profiled`` figures."""
+    if prof.get("status") != "ok":
+        return f"  profiled: {prof.get('status')}: {prof.get('message', '')}"
+    pk = prof["peak_power_w"]
+    return (f"  profiled (minimum {prof['objective']}, rest to rest): time {prof['time_s']:.2f} s, energy {prof['energy_j']:.1f} J, "
+            f"peak power left {pk['left']:.1f} W, right {pk['right']:.1f} W")
 
 
 __all__ = [
     "OBJECTIVES",
+    "path_of_plan",
+    "plan_scenario_path",
+    "profile_route",
+    "profile_routes",
+    "profiled_text",
+    "VERIFY_TOL_PCT",
     "ProfileProblem",
     "ProfileResult",
     "ActiveRange",
@@ -820,4 +1172,5 @@ __all__ = [
     "node_data",
     "solve_profile",
     "solve_min_energy_at_time",
+    "verify",
 ]

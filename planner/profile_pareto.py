@@ -74,14 +74,7 @@ class ParetoFront:
 
 def _interval_energy(r: ProfileResult) -> np.ndarray:
     """Energy drawn in each interval [J] (N-1,)."""
-    dt = r.arrays["dt"]
-    out = np.zeros(dt.size)
-    for side in ("l", "r"):
-        Pp = r.arrays[f"P_{side}"]
-        if not r.problem.vehicle.recover_regen:
-            Pp = np.maximum(Pp, 0.0)
-        out += dt * (Pp[0::2] + Pp[1::2]) / 2
-    return out
+    return r.interval_energy()
 
 
 def differences(fast: ProfileResult, slow: ProfileResult, *, accel_tol: float = 0.02, curv_tol: float = 0.5) -> dict[str, Any]:

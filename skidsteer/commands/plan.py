@@ -108,6 +108,9 @@ def run(args: argparse.Namespace) -> int:
                 "energy_saved_pct": 100.0 * (t["energy_j"] - e["energy_j"]) / t["energy_j"],
                 "time_saved_s": e["time_s"] - t["time_s"],
             }
+        from skidsteer.planner.profile import profile_routes  # i8: routes compared as drivable trajectories
+
+        profile_routes(report, veh, tmap, progress=_progress)
     else:
         report = reports[0]
     if notes:
@@ -141,6 +144,10 @@ def _text(tmap: Any, results: list[Any], reports: list[dict[str, Any]], plot: st
     for r, rep in zip(results, reports):
         lines.append(f"{r.objective}-optimal route ({r.planner}, {rep['stats'].get('iterations', 0)} iterations, stopped by {rep['stats'].get('stopped_by')}):")
         lines += _fmt_route(rep)
+        if "profiled" in rep:  # i8: plan --compare profiles each route
+            from skidsteer.planner.profile import profiled_text
+
+            lines.append(profiled_text(rep["profiled"]))
     if len(reports) == 2 and all(r.ok for r in results):
         e, t = reports
         lines.append(

@@ -4,10 +4,9 @@ under each motor's power, current and voltage limits (CasADi + Ipopt)."""
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
 import json
 import math
+import sys
 from pathlib import Path as FsPath
 from typing import Any
 
@@ -48,41 +47,39 @@ def resolve_path(args: argparse.Namespace, terrain_name: str) -> Any:
     """The path of the command's PATHFILE|SCENARIO argument."""
     from skidsteer.planner import paths as pp
 
+    from skidsteer.planner import profile as pr
+
     trans = pp.DEFAULT_TRANSITION_M if args.transition is None else args.transition
     arg = args.path
     fs = FsPath(arg)
     if fs.exists():
         if fs.is_dir():
             raise InputError(f"{arg}: is a directory, not a path file")
-        return pp.load_path(fs, terrain=terrain_name, smoothing=args.smoothing, transition_m=trans)
+        path = pp.load_path(fs, terrain=terrain_name, smoothing=args.smoothing, transition_m=trans)
+        tmap = _scenario_map(arg)
+        # a plan's segments carry a mean grade each: the map's grade along the path replaces it
+        return pp.with_map(path, tmap) if tmap is not None and path.pitch_s is None else path
     maps = P.available("maps")
     if arg in maps or fs.suffix == ".toml":
-        return _plan_scenario(arg, args, trans)
+        return pr.plan_scenario_path(arg, vehicle=args.vehicle, transition_m=trans, progress=_progress)
     raise InputError(f"{arg}: no such path file, and not a map scenario (known: {', '.join(maps) or 'none yet'})")
 
 
-def _plan_scenario(name: str, args: argparse.Namespace, transition: float) -> Any:
-    """Plan a route through ``skidsteer plan NAME --json`` (its documented contract)."""
-    from skidsteer import cli
-    from skidsteer.planner import paths as pp
+def _progress(msg: str) -> None:
+    sys.stderr.write(f"skidsteer profile: {msg}\n")
+    sys.stderr.flush()
 
-    argv = ["plan", name, "--json", "--vehicle", args.vehicle]
-    out, err = io.StringIO(), io.StringIO()
+
+def _scenario_map(arg: str) -> Any:
+    from skidsteer.planner import maps as M
+
+    name = scenario_name(arg)
+    if name is None:
+        return None
     try:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            code = cli.main(argv)
-    except SystemExit as e:  # argparse refused our arguments
-        code = int(e.code or 2)
-    if code == 1:
-        raise InputError(f"scenario {name}: `skidsteer plan` found no route")
-    if code != 0:
-        msg = err.getvalue().strip().splitlines()
-        raise InputError(f"scenario {name}: `skidsteer plan` failed: {msg[-1] if msg else f'exit {code}'}")
-    try:
-        data = json.loads(out.getvalue())
-    except json.JSONDecodeError:
-        raise InputError(f"scenario {name}: `skidsteer plan --json` did not print JSON") from None
-    return pp.from_plan(data, source=f"scenario {name} (skidsteer plan)", transition_m=transition)
+        return M.load_map(name)
+    except InputError:
+        return None
 
 
 def scenario_name(arg: str) -> str | None:
@@ -101,18 +98,20 @@ def scenario_name(arg: str) -> str | None:
     return None
 
 
+def _verified_text(res: Any) -> str:
+    ver = res.to_dict(samples=False).get("verified")
+    if not ver:
+        return ""
+    ex = ", ".join(f"{k} {v:+.2f} %" for k, v in ver["max_excess_pct"].items() if v is not None and k in ("power", "voltage", "current"))
+    return (f"verified     {ver['points']} points every {1e3 * ver['spacing_m']:.1f} mm with the exact model: largest excess over each limit {ex}"
+            f" ({res.refinements} refinement(s)); energy {ver['energy_j']:.3f} J, time {ver['time_s']:.4f} s")
+
+
 def scenario_terrains(arg: str) -> dict[str, Any]:
     """The terrains of the map a path comes from (a plan's segments name the map's
     terrains, which need not be embedded terrain files)."""
-    from skidsteer.planner import maps as M
-
-    name = scenario_name(arg)
-    if name is None:
-        return {}
-    try:
-        return {t.name: t for t in M.load_map(name).terrains}
-    except InputError:
-        return {}
+    tmap = _scenario_map(arg)
+    return {} if tmap is None else {t.name: t for t in tmap.terrains}
 
 
 def problem_from_args(args: argparse.Namespace, objective: str | None = None, deadline: float | None = None) -> Any:
@@ -158,6 +157,8 @@ def summary_text(res: Any) -> str:
         f" + generated-and-discarded {ep['discarded_generation']:.2f} J"
     )
     lines.append(f"peak power   left {np.max(res.P_l):.2f} W, right {np.max(res.P_r):.2f} W (limit {pb.vehicle.P_max:g} W each)")
+    if _verified_text(res):
+        lines.append(_verified_text(res))
     lines.append(f"solve time   {res.solve_time_s * 1e3:.1f} ms, {res.iterations} Ipopt iterations (model build {res.build_time_s * 1e3:.0f} ms, cached)")
     if res.active:
         lines.append("active limits:")
@@ -179,12 +180,7 @@ def plot_profiles(results: list[Any], labels: list[str], path: FsPath) -> str:
         axes[0].plot(res.s, res.v, label=lab)
         for side, ax, name in (("l", axes[1], "left"), ("r", axes[2], "right")):
             ax.plot(res.eval_s, res.arrays[f"P_{side}"], label=f"{lab}")
-        dt = res.arrays["dt"]
-        e = []
-        for side in ("l", "r"):
-            Pp = res.arrays[f"P_{side}"] if veh.recover_regen else np.maximum(res.arrays[f"P_{side}"], 0)
-            e.append(dt * (Pp[0::2] + Pp[1::2]) / 2)
-        axes[3].plot(res.s, np.concatenate([[0.0], np.cumsum(e[0] + e[1])]), label=lab)
+        axes[3].plot(res.s, np.concatenate([[0.0], np.cumsum(res.interval_energy())]), label=lab)
     nd = results[0].nodes
     axes[0].plot(nd.s, np.minimum(nd.v_wheel_cap, 2 * np.max(results[0].v) + 0.1), "k:", lw=1, label="wheel-speed limit")
     axes[0].set_ylabel("speed [m/s]")

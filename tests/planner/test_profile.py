@@ -25,8 +25,9 @@ def s_path(r1: float = 0.8) -> pp.Path:
 
 
 def recheck(res: pr.ProfileResult, vehicle=VEH):
-    nd = res.nodes
-    return K.check_speed_curvature(vehicle, [P.terrain(n) for n in nd.terrain], res.t, res.v, nd.curvature_cmd, nd.pitch, s=nd.s)
+    """The profile evaluated every 5 mm on its path by the checker (exact model)."""
+    path = res.problem.path
+    return K.evaluate_path_motion(vehicle, {n: P.terrain(n) for n in path.zone_terrain}, path, res.s, res.v, spacing_m=0.005)
 
 
 def test_min_time_matches_toppra_with_only_speed_and_acceleration_bounds():
@@ -80,11 +81,17 @@ def test_every_profile_passes_the_independent_check(objective, deadline):
     res = pr.solve_profile(dataclasses.replace(base, objective=objective, deadline_s=deadline))
     assert res.success, res.message
     chk = recheck(res)
-    assert chk.feasible, chk.violations
+    assert all(e is None or e <= pr.VERIFY_TOL_PCT for e in chk.max_excess_pct.values()), chk.max_excess_pct
+    assert chk.spacing_m <= 0.005 and chk.points > res.n
     # the optimiser really uses the motors up to their limit somewhere (the check is not vacuous)
     assert max(np.max(chk.left.P), np.max(chk.right.P)) > 0.99 * VEH.P_max
-    # the checker's re-evaluation reproduces the optimiser's powers (same physics)
-    assert np.allclose(chk.left.P, res.P_l, atol=1e-6) and np.allclose(chk.right.P, res.P_r, atol=1e-6)
+    # at the interval ends the checker's evaluation (friction at the actual wheel speeds)
+    # reproduces the optimiser's (unit-speed resistance: rate independence)
+    for j, off in ((0, 0), (2, 1)):
+        at = chk.s == res.s[chk.interval + off]
+        idx = 3 * chk.interval[at] + j
+        assert np.allclose(chk.left.P[at], res.P_l[idx], atol=1e-6) and np.allclose(chk.right.P[at], res.P_r[idx], atol=1e-6)
+    assert res.to_dict()["verified"]["points"] == chk.points
     if deadline is not None:
         assert res.total_time_s <= deadline * (1 + 1e-6)
     assert res.v[-1] == pytest.approx(0.2)
@@ -96,7 +103,9 @@ def test_kinetic_energy_telescopes_and_energy_parts_add_up():
     # drawn = copper + work against resistance + inertia + discarded generation (eq 39, 47)
     assert ep["drawn"] == pytest.approx(ep["copper"] + ep["resistance"] + ep["inertia"] + ep["discarded_generation"], rel=1e-9)
     # rest to rest: the work of the inertial torques is the change of kinetic energy = 0
-    assert abs(ep["inertia"]) < 1e-9 * ep["drawn"]
+    # (exact on constant-curvature intervals, where the wheel speeds are linear in time; on
+    # the curvature ramps they are not, and the two-half trapezoid in time is O(ds^2) there)
+    assert abs(ep["inertia"]) < 1e-5 * ep["drawn"]
     assert res.total_energy_J == pytest.approx(ep["drawn"])
 
 
