@@ -21,7 +21,7 @@ limit; at rest over a whole interval it is zero (static friction holds).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -35,6 +35,8 @@ from skidsteer.model.params import Terrain, Vehicle
 from skidsteer.model.steady import steady_state
 
 _QUANTITY_ORDER = ("current", "power", "voltage", "speed", "total-power")
+DENSE_SPACING_M = 0.005  # default spacing of the dense evaluations [m]
+MAX_PITCH_RAD = 1.0  # same bound as skidsteer.planner.paths.MAX_PITCH_RAD
 
 
 def _curvature_of_radius(radius: float) -> float:
@@ -243,6 +245,8 @@ def check_arc(
     for name, val in (("--speed", speed), ("--pitch", pitch)):
         if not math.isfinite(val):
             raise InputError(f"{name} {val}: must be a finite number")
+    if abs(pitch) >= MAX_PITCH_RAD:
+        raise InputError(f"--pitch {pitch:g}: a grade in radians must be within +-{MAX_PITCH_RAD:g} rad (0.1 rad = 5.7 deg)")
     if math.isnan(radius):
         raise InputError("--radius is NaN")
     if speed < 0:
@@ -279,6 +283,8 @@ class TrajectoryCheck:
     counts: Mapping[str, int]
     notes: tuple[str, ...] = ()
     source: str = ""
+    points: int = 0  # evaluated points (the samples plus the points inserted between them)
+    spacing_m: float | None = None  # largest travel of a wheel rim between evaluated points [m]
 
     def to_dict(self) -> dict[str, Any]:
         out = []
@@ -295,15 +301,9 @@ class TrajectoryCheck:
             "feasible": self.feasible,
             "violations": out,
             "samples": self.n_samples,
+            "checked": {"points": self.points, "spacing_m": self.spacing_m, "along": "time (wheel rim travel between points)"},
             "duration_s": self.duration_s,
-            "peak": {
-                "P_l_W": float(np.max(self.left.P)),
-                "P_r_W": float(np.max(self.right.P)),
-                "i_l_A": float(np.max(np.abs(self.left.i))),
-                "i_r_A": float(np.max(np.abs(self.right.i))),
-                "u_l_V": float(np.max(np.abs(self.left.U))),
-                "u_r_V": float(np.max(np.abs(self.right.U))),
-            },
+            "peak": _peaks(self.left, self.right),
             "notes": list(self.notes),
         }
 
@@ -387,9 +387,14 @@ def check_wheel_trajectory(
     notes: Sequence[str] = (),
     rtol: float = 1e-6,
     unit_wheel_speeds: tuple[Any, Any] | None = None,
+    spacing_m: float | None = DENSE_SPACING_M,
 ) -> TrajectoryCheck:
     """Feasibility of wheel speeds ``omega_l(t)``, ``omega_r(t)`` [rad/s] at times ``t`` [s]
     (arrays (n,), n >= 2, t strictly increasing), piecewise linear between samples.
+
+    The trajectory is evaluated between its samples too: points are inserted so that no
+    wheel rim travels more than ``spacing_m`` [m] between two evaluated points (``None``:
+    the samples only); ``points`` and ``spacing_m`` of the result say how densely.
 
     ``rtol``: relative tolerance on each limit (an optimiser's solution sits on its limits
     to its own tolerance). ``unit_wheel_speeds``: wheel speeds per 1 m/s forward at each
@@ -405,7 +410,14 @@ def check_wheel_trajectory(
     bad = np.flatnonzero(np.diff(t) <= 0)
     if bad.size:
         raise InputError(f"{source}: sample {bad[0] + 1}: time {t[bad[0] + 1]} does not increase")
-    node, t_eval, left, right = evaluate_wheel_trajectory(vehicle, terrain, t, omega_l, omega_r, pitch, law=law, unit_wheel_speeds=unit_wheel_speeds)
+    big = np.flatnonzero(np.abs(np.broadcast_to(np.asarray(pitch, float), t.shape)) >= MAX_PITCH_RAD)
+    if big.size:
+        raise InputError(f"{source}: sample {big[0]}: pitch beyond +-{MAX_PITCH_RAD:g} rad is not a grade (radians, not degrees?)")
+    n_in = int(t.size)
+    terr = _terrain_list(terrain, n_in)
+    if spacing_m is not None:
+        t, omega_l, omega_r, pitch, terr, unit_wheel_speeds, s = _densify(vehicle, t, omega_l, omega_r, pitch, terr, unit_wheel_speeds, s, spacing_m)
+    node, t_eval, left, right = evaluate_wheel_trajectory(vehicle, terr, t, omega_l, omega_r, pitch, law=law, unit_wheel_speeds=unit_wheel_speeds)
     roles = roles_from_speeds(left.omega, right.omega)
     viol = check_limits(left, right, vehicle, at=t_eval, roles=roles, rtol=rtol)
     all_viol = check_limits(left, right, vehicle, at=t_eval, roles=roles, rtol=rtol, first_only=False)
@@ -415,7 +427,32 @@ def check_wheel_trajectory(
         counts[key] = counts.get(key, 0) + 1
     s_eval = None if s is None else np.asarray(s, float)[node]
     viol.sort(key=lambda v: (_QUANTITY_ORDER.index(v.quantity) if v.quantity in _QUANTITY_ORDER else 9, v.motor))
-    return TrajectoryCheck(not viol, tuple(viol), int(t.size), float(t[-1] - t[0]), t_eval, s_eval, left, right, counts, tuple(notes), source)
+    rim = vehicle.r * np.maximum(np.abs(np.asarray(omega_l, float)), np.abs(np.asarray(omega_r, float)))
+    spacing = float(np.max(np.diff(t) * np.maximum(rim[1:], rim[:-1])))
+    return TrajectoryCheck(not viol, tuple(viol), n_in, float(t[-1] - t[0]), t_eval, s_eval, left, right, counts, tuple(notes), source, int(node.size), spacing)
+
+
+def _densify(vehicle: Vehicle, t: np.ndarray, wl: Any, wr: Any, pitch: Any, terr: list[Terrain], unit: Any, s: Any, spacing_m: float) -> tuple[Any, ...]:
+    """Points inserted between samples so that no wheel rim travels more than
+    ``spacing_m`` between two of them; the wheel speeds stay linear in time between the
+    original samples (same trajectory), grade and arc length are interpolated linearly."""
+    wl, wr = np.asarray(wl, float), np.asarray(wr, float)
+    rim = vehicle.r * np.maximum(np.abs(wl), np.abs(wr))
+    travel = np.diff(t) * np.maximum(rim[1:], rim[:-1])
+    n = np.maximum(1, np.ceil(travel / spacing_m - 1e-9)).astype(np.intp)
+    k = np.repeat(np.arange(t.size - 1), n)
+    offs = np.concatenate([[0], np.cumsum(n)[:-1]])
+    u = (np.arange(int(n.sum())) - offs[k]) / n[k]
+    idx = np.concatenate([k, [t.size - 2]])
+    u = np.concatenate([u, [1.0]])
+
+    def lin(x: Any) -> np.ndarray:
+        x = np.broadcast_to(np.asarray(x, float), t.shape)
+        return (1 - u) * x[idx] + u * x[idx + 1]
+
+    unit2 = None if unit is None else (lin(unit[0]), lin(unit[1]))
+    terr2 = [terr[int(i)] for i in idx]
+    return lin(t), lin(wl), lin(wr), lin(pitch), terr2, unit2, (None if s is None else lin(s))
 
 
 def check_speed_radius(
@@ -486,33 +523,59 @@ def check_poses(
     bad = np.flatnonzero(np.diff(t) <= 0)
     if bad.size:
         raise InputError(f"{src}: sample {bad[0] + 1}: time {t[bad[0] + 1]} does not increase")
-    bc = "natural" if t.size >= 3 else "not-a-knot"
+    for name, arr in (("x", x), ("y", y)) + ((("heading", heading),) if heading is not None else ()):
+        a = np.asarray(arr, float)
+        if a.shape != t.shape:
+            raise InputError(f"{src}: {a.size} values of {name} for {t.size} times")
+        bad = np.flatnonzero(~np.isfinite(a))
+        if bad.size:
+            raise InputError(f"{src}: sample {bad[0]}: {name} is not a finite number")
+    # not-a-knot ends: a natural spline's zero second derivative at the ends would invent a
+    # curvature (and a power spike) at both ends of any turning trajectory
+    bc = "not-a-knot"
     sx, sy = CubicSpline(t, np.asarray(x, float), bc_type=bc), CubicSpline(t, np.asarray(y, float), bc_type=bc)
-    xd, yd, xdd, ydd = sx(t, 1), sy(t, 1), sx(t, 2), sy(t, 2)
-    notes = list(kw.pop("notes", ()))
-    if heading is not None:
-        h = np.unwrap(np.asarray(heading, float))
-        sh = CubicSpline(t, h, bc_type=bc)
-        v = xd * np.cos(h) + yd * np.sin(h)
-        yaw = sh(t, 1)
-        notes.append("speed and yaw rate from cubic splines through x, y and heading")
-    else:
-        v = np.hypot(xd, yd)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            yaw = np.where(v > 1e-9, (xd * ydd - yd * xdd) / np.maximum(v, 1e-9) ** 2, 0.0)
-        notes.append("speed and yaw rate from cubic splines through x, y (forward motion assumed)")
+    sh = CubicSpline(t, np.unwrap(np.asarray(heading, float)), bc_type=bc) if heading is not None else None
+    # evaluate between the samples: no wheel rim travels more than ``spacing`` between points
+    spacing = kw.pop("spacing_m", DENSE_SPACING_M) or DENSE_SPACING_M
+    t_in = t
     a = terrain.alpha
-    wl = (v - a * vehicle.B * yaw / 2.0) / vehicle.r
-    wr = (v + a * vehicle.B * yaw / 2.0) / vehicle.r
+
+    def wheels(nsub: np.ndarray) -> tuple[np.ndarray, ...]:
+        tt = np.concatenate([np.linspace(t_in[k], t_in[k + 1], nsub[k], endpoint=False) for k in range(t_in.size - 1)] + [t_in[-1:]])
+        xd, yd, xdd, ydd = sx(tt, 1), sy(tt, 1), sx(tt, 2), sy(tt, 2)
+        if sh is not None:
+            h = sh(tt)
+            v = xd * np.cos(h) + yd * np.sin(h)
+            yaw = sh(tt, 1)
+        else:
+            v = np.hypot(xd, yd)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                yaw = np.where(v > 1e-9, (xd * ydd - yd * xdd) / np.maximum(v, 1e-9) ** 2, 0.0)
+        return tt, (v - a * vehicle.B * yaw / 2.0) / vehicle.r, (v + a * vehicle.B * yaw / 2.0) / vehicle.r
+
+    nsub = np.ones(t_in.size - 1, dtype=np.intp)
+    for _ in range(3):
+        t, wl, wr = wheels(nsub)
+        rim = vehicle.r * np.maximum(np.abs(wl), np.abs(wr))
+        travel = np.diff(t) * np.maximum(rim[1:], rim[:-1])
+        k = np.repeat(np.arange(t_in.size - 1), nsub)
+        worst = np.zeros(t_in.size - 1)
+        np.maximum.at(worst, k, travel)
+        more = np.ceil(worst / spacing - 1e-9).astype(np.intp)
+        if np.all(more <= 1):
+            break
+        nsub = nsub * np.maximum(more, 1)
+    x, y = sx(t), sy(t)
+    notes = list(kw.pop("notes", ()))
+    notes.append("speed and yaw rate from cubic splines (not-a-knot ends) through x, y" + (" and heading" if sh is not None else " (forward motion assumed)"))
     s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
-    return check_wheel_trajectory(vehicle, terrain, t, wl, wr, pitch, s=s, notes=notes, **kw)
+    pitch = np.interp(t, t_in, np.broadcast_to(np.asarray(pitch, float), t_in.shape))
+    res = check_wheel_trajectory(vehicle, terrain, t, wl, wr, pitch, s=s, notes=notes, spacing_m=None, **kw)
+    return replace(res, n_samples=int(t_in.size))
 
 
 # ---------------------------------------------------------------------------------------
 # a speed profile on a continuous path, evaluated densely with the exact model
-
-DENSE_SPACING_M = 0.005  # default spacing of the dense evaluation [m]
-
 
 def path_wheel_accelerations(acc: Any, b: Any, kc: Any, dkc: Any, r: float, B: float) -> tuple[Any, Any]:
     """Wheel accelerations [rad/s^2] of motion along a path: ``d/dt omega`` with
@@ -712,7 +775,146 @@ def evaluate_path_motion(
     return PathMotionCheck(s, t, v, k, left, right, spacing, excess, energy, float(t[-1]), tuple(viol), source)
 
 
+# ---------------------------------------------------------------------------------------
+# files written by `skidsteer profile` and `skidsteer plan`
+
+
+def _terrain_lookup(known: Mapping[str, Terrain], default: Terrain) -> Any:
+    from skidsteer.model import params as P
+
+    cache: dict[str, Terrain] = {**known, default.name: default}
+
+    def get(name: str) -> Terrain:
+        if name not in cache:
+            cache[name] = P.terrain(name)
+        return cache[name]
+
+    return get
+
+
+def check_profile_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain: Terrain, *, known: Mapping[str, Terrain] | None = None,
+                       tmap: Any = None, law: str = "exponential", spacing_m: float = DENSE_SPACING_M, rtol: float = 0.005) -> PathMotionCheck:
+    """A ``skidsteer profile --json`` output checked on its continuous path: the node speeds
+    (``v^2`` linear in arc length between nodes) on the path's curvature knots, with the
+    map's grade when ``tmap`` is given (else the grade stored with the path), evaluated every
+    ``spacing_m`` with the exact model. ``rtol``: the tolerance on each limit (the
+    profile's own verification accepts 0.5 %)."""
+    from . import paths as pp
+
+    if data.get("success") is False:
+        raise InputError(f"{src}: the profile was not solved ({data.get('status')}): nothing to check")
+    prof = data.get("profile")
+    if not isinstance(prof, Mapping):
+        raise InputError(f"{src}: no 'profile' object")
+    if not isinstance(data.get("path"), Mapping):
+        raise InputError(f"{src}: no 'path' object (curvature knots): the profile cannot be checked between its nodes")
+    s = pp._array(prof, "s_m", f"{src}: profile")
+    v = pp._array(prof, "v_mps", f"{src}: profile")
+    for key in ("t_s", "curvature_per_m", "pitch_rad"):
+        if key in prof:
+            a = pp._array(prof, key, f"{src}: profile")
+            if a.size != s.size:
+                raise InputError(f"{src}: profile: {key} has {a.size} values but s_m has {s.size}")
+    if v.size != s.size:
+        raise InputError(f"{src}: profile: v_mps has {v.size} values but s_m has {s.size}")
+    path = pp.path_from_dict(data["path"], src, terrain.name)
+    if tmap is not None:
+        path = pp.with_map(replace(path, pitch_s=None, pitch_values=None), tmap)
+    get = _terrain_lookup(known or {}, terrain)
+    terrains = {n: get(n) for n in dict.fromkeys(path.zone_terrain)}
+    res = evaluate_path_motion(vehicle, terrains, path, s, v, spacing_m=spacing_m, law=law, rtol=rtol, source=src)
+    notes = [f"checked every {1e3 * res.spacing_m:.1f} mm along the path's curvature knots, v^2 linear in s between the profile's nodes",
+             "grade from the map along the path" if tmap is not None else "grade as stored with the path"]
+    vname = (data.get("vehicle") or {}).get("vehicle") if isinstance(data.get("vehicle"), Mapping) else None
+    if vname and vname != vehicle.name:
+        notes.append(f"profile computed for vehicle {vname!r}, checked for {vehicle.name!r}")
+    return replace(res, notes=tuple(notes))
+
+
+def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain: Terrain, *, known: Mapping[str, Terrain] | None = None,
+                    tmap: Any = None, law: str = "exponential", spacing_m: float = DENSE_SPACING_M) -> dict[str, Any]:
+    """A ``skidsteer plan --json`` output checked as planned: each segment steady at its
+    planned speed, every ``spacing_m`` along it, with the map's grade and terrain at each
+    point when ``tmap`` is given (else the segment's). Turns in place are checked as
+    point turns are not: they are listed in the notes."""
+    from . import paths as pp
+
+    segs = data.get("segments")
+    if not isinstance(segs, list):
+        raise InputError(f"{src}: 'segments' must be a list (got {type(segs).__name__})")
+    if not segs:
+        raise InputError(f"{src}: the plan has no segments: nothing to check")
+    get = _terrain_lookup(known or {}, terrain)
+    viol: list[dict[str, Any]] = []
+    notes: list[str] = []
+    s0, checked, points, peak = 0.0, 0, 0, {"left": -math.inf, "right": -math.inf}
+    for k, seg in enumerate(segs):
+        where = f"{src}: segment {k}"
+        if not isinstance(seg, Mapping):
+            raise InputError(f"{where}: not an object")
+        length = pp._number(pp._first(seg, ("length_m", "length", "arc_length_m"), None), f"{where}: length_m")
+        if length < 0:
+            raise InputError(f"{where}: length {length:g} m is negative")
+        if pp.is_turn_in_place(seg) or length == 0:
+            notes.append(f"segment {k}: turn in place / zero length: not checked as an arc")
+            continue
+        if "commanded_radius_m" in seg:
+            kc_cmd = pp._radius_to_curvature(seg["commanded_radius_m"], where)
+            kap = None
+        else:
+            kap = pp._radius_to_curvature(pp._first(seg, ("radius_m", "radius")), where)
+            kc_cmd = None
+        if not math.isfinite(kap if kap is not None else kc_cmd):
+            raise InputError(f"{where}: radius 0 (a point turn) with length {length:g} m: a point turn has no arc length")
+        sp = pp._first(seg, ("speed_mps", "speed", "v_mps"))
+        if sp is None:
+            raise InputError(f"{where}: no speed_mps: a plan segment is checked at its planned speed")
+        speed = abs(pp._number(sp, f"{where}: speed_mps"))
+        if speed == 0:
+            raise InputError(f"{where}: speed 0 m/s on a {length:g} m segment: it never gets there")
+        tname = str(seg.get("terrain", terrain.name))
+        n = max(1, int(math.ceil(length / spacing_m)))
+        u = (np.arange(n) + 0.5) / n * length  # midpoints of equal parts
+        st0 = seg.get("start")
+        if tmap is not None and isinstance(st0, Mapping):
+            from .dubins import propagate
+
+            x0 = (pp._number(st0.get("x", 0.0), f"{where}: start x"), pp._number(st0.get("y", 0.0), f"{where}: start y"), pp._number(st0.get("heading", 0.0), f"{where}: start heading"))
+            curv = kap if kap is not None else kc_cmd / get(tname).alpha
+            poses = np.array([propagate(x0, curv, float(d)) for d in u])
+            pitch = np.asarray(tmap.pitch(poses[:, 0], poses[:, 1], poses[:, 2]), float)
+            names = [tmap.terrains[int(i)].name for i in np.asarray(tmap.terrain_index(poses[:, 0], poses[:, 1])).ravel()]
+        else:
+            pit = pp._number(pp._first(seg, ("pitch_rad", "pitch"), 0.0) or 0.0, f"{where}: pitch_rad")
+            pitch, names = np.full(n, pit), [tname] * n
+        if np.any(np.abs(pitch) >= 1.0):
+            raise InputError(f"{where}: pitch {float(np.max(np.abs(pitch))):g} rad is not a grade")
+        checked += 1
+        points += n
+        arr = np.array(names, dtype=object)
+        for name in dict.fromkeys(names):
+            tr = get(name)
+            sel = arr == name
+            kc = kc_cmd if kc_cmd is not None else tr.alpha * kap
+            rc = math.inf if kc == 0 else 1.0 / kc
+            st = steady_state(vehicle, tr, speed, np.full(int(sel.sum()), rc), pitch=pitch[sel], law=law)  # type: ignore[arg-type]
+            peak["left"], peak["right"] = max(peak["left"], float(np.max(st.left.P))), max(peak["right"], float(np.max(st.right.P)))
+            for v in check_limits(st.left, st.right, vehicle, at=s0 + u[sel], roles=roles_from_speeds(st.left.omega, st.right.omega)):
+                d = _viol_dict(v)
+                d["segment"] = k
+                viol.append(d)
+        s0 += length
+    if checked == 0:
+        raise InputError(f"{src}: no segment with a length and a speed: nothing to check")
+    notes.append("each segment checked as a steady arc at its planned speed" + (", with the map's grade and terrain" if tmap is not None else ", with the segment's grade")
+                 + "; speed changes between segments are not timed in a plan (profile it with `skidsteer profile` to check them)")
+    return {"kind": "plan", "source": src, "feasible": not viol, "violations": viol, "segments_checked": checked,
+            "checked": {"points": points, "spacing_m": spacing_m, "along": "arc length"}, "peak_power_w": peak, "notes": notes}
+
+
 __all__ = [
+    "check_profile_data",
+    "check_plan_data",
     "DENSE_SPACING_M",
     "PathMotionCheck",
     "path_wheel_accelerations",

@@ -83,7 +83,10 @@ def differences(fast: ProfileResult, slow: ProfileResult, *, accel_tol: float = 
     accelerating, braking, cruising on a turn (|commanded curvature| > ``curv_tol`` 1/m),
     on a grade, or cruising straight. Also the steady energy per metre of the path's
     straightest and tightest nodes, the scale on which the *route* changes the energy."""
-    dE = _interval_energy(fast) - _interval_energy(slow)
+    # per interval of the fast profile (refinement may have given the two different nodes:
+    # the slow profile's cumulative energy is interpolated at the fast one's nodes)
+    cum_slow = np.interp(fast.s, slow.s, np.concatenate([[0.0], np.cumsum(_interval_energy(slow))]))
+    dE = _interval_energy(fast) - np.diff(cum_slow)
     nd = fast.nodes
     kc = np.abs((nd.curvature_cmd[:-1] + nd.curvature_cmd[1:]) / 2)
     grade = np.abs((nd.pitch[:-1] + nd.pitch[1:]) / 2) > 1e-3
@@ -92,7 +95,8 @@ def differences(fast: ProfileResult, slow: ProfileResult, *, accel_tol: float = 
     by = {c: float(np.sum(dE[cls == c])) for c in ("accelerating", "braking", "turning", "grade", "cruising straight")}
     total = float(np.sum(dE))
     # power-limited stretches where both profiles sit on the same limit
-    same = np.abs(fast.v - slow.v) <= 1e-3 * np.maximum(fast.v, 1e-3)
+    v_slow = np.sqrt(np.interp(fast.s, slow.s, slow.v**2))
+    same = np.abs(fast.v - v_slow) <= 1e-3 * np.maximum(fast.v, 1e-3)
     # route scale: steady work against resistance per metre, straightest vs tightest node
     res = np.abs(nd.res_l) + np.abs(nd.res_r)
     veh = fast.problem.vehicle

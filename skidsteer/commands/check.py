@@ -71,93 +71,19 @@ def _arc(args: argparse.Namespace, vehicle: P.Vehicle, terrain: P.Terrain) -> tu
     return d, "\n".join(lines)
 
 
-def _map_terrains(data: Mapping[str, Any]) -> dict[str, P.Terrain]:
-    """The terrains of the map a plan was made on (its segments name the map's terrains,
-    which need not be embedded terrain files)."""
+def _map(data: Mapping[str, Any]) -> Any:
+    """The map a plan or profile was made on (its segments name the map's terrains, which
+    need not be embedded terrain files; its grade is checked along the path)."""
     from skidsteer.planner import maps as M
 
     name = data.get("scenario")
     name = name.get("name") if isinstance(name, Mapping) else name
     if not isinstance(name, str):
-        return {}
+        return None
     try:
-        return {t.name: t for t in M.load_map(name).terrains}
+        return M.load_map(name)
     except InputError:
-        return {}
-
-
-def _terrains_for(names: list[str], default: P.Terrain, known: Mapping[str, P.Terrain] | None = None) -> list[P.Terrain]:
-    cache: dict[str, P.Terrain] = {**(known or {}), default.name: default}
-    out = []
-    for n in names:
-        if not n:
-            out.append(default)
-            continue
-        if n not in cache:
-            cache[n] = P.terrain(n)
-        out.append(cache[n])
-    return out
-
-
-def _from_profile_json(data: Mapping[str, Any], src: str, vehicle: P.Vehicle, terrain: P.Terrain, law: str) -> Any:
-    from skidsteer.planner import check as K
-
-    prof = data.get("profile")
-    if not isinstance(prof, Mapping):
-        raise InputError(f"{src}: no 'profile' object")
-    try:
-        t = np.asarray(prof["t_s"], float)
-        v = np.asarray(prof["v_mps"], float)
-        kc = np.asarray(prof["curvature_cmd_per_m"], float)
-        s = np.asarray(prof["s_m"], float)
-        pitch = np.asarray(prof.get("pitch_rad", np.zeros(t.size)), float)
-    except (KeyError, TypeError, ValueError) as e:
-        raise InputError(f"{src}: profile field missing or not numeric: {e}") from None
-    if not data.get("success", True):
-        raise InputError(f"{src}: the profile was not solved ({data.get('status')}): nothing to check")
-    terr = _terrains_for([str(x) for x in prof.get("terrain", [terrain.name] * t.size)], terrain, _map_terrains(data))
-    notes = []
-    vname = (data.get("vehicle") or {}).get("vehicle")
-    if vname and vname != vehicle.name:
-        notes.append(f"profile computed for vehicle {vname!r}, checked for {vehicle.name!r}")
-    return K.check_speed_curvature(vehicle, terr, t, v, kc, pitch, s=s, law=law, source=src, notes=notes)
-
-
-def _from_plan_json(data: Mapping[str, Any], src: str, vehicle: P.Vehicle, terrain: P.Terrain, law: str) -> tuple[dict, list[str]]:
-    """Each planned segment as a steady arc at its speed (the planner's own model)."""
-    from skidsteer.planner import check as K
-    from skidsteer.planner.paths import _first, _radius_to_curvature
-
-    viol: list[dict] = []
-    s0 = 0.0
-    lines = []
-    checked = 0
-    known = _map_terrains(data)
-    for k, seg in enumerate(data["segments"]):
-        where = f"{src}: segment {k}"
-        length = float(_first(seg, ("length_m", "length", "arc_length_m"), 0.0) or 0.0)
-        speed = _first(seg, ("speed_mps", "speed", "v_mps"))
-        tname = seg.get("terrain", terrain.name)
-        tr = terrain if tname in (None, terrain.name) else known.get(str(tname)) or P.terrain(str(tname))
-        if "commanded_radius_m" in seg:
-            kc = _radius_to_curvature(seg["commanded_radius_m"], where)
-        else:
-            kc = tr.alpha * _radius_to_curvature(_first(seg, ("radius_m", "radius")), where)
-        if speed is None or length == 0 or not math.isfinite(kc):
-            s0 += length
-            continue
-        speed = float(speed)
-        rc = math.inf if kc == 0 else 1.0 / kc
-        res = K.check_arc(vehicle, tr, speed, rc, pitch=float(_first(seg, ("pitch_rad", "pitch"), 0.0) or 0.0), law=law)
-        checked += 1
-        for v in res.to_dict()["violations"]:
-            v["at"] = s0
-            v["segment"] = k
-            viol.append(v)
-        s0 += length
-    rep = {"kind": "plan", "source": src, "feasible": not viol, "violations": viol, "segments_checked": checked,
-           "notes": ["each segment checked as a steady arc at its planned speed; transitions between segments are not timed in a plan"]}
-    return rep, lines
+        return None
 
 
 def _from_table(path: FsPath, args: argparse.Namespace, vehicle: P.Vehicle, terrain: P.Terrain) -> Any:
@@ -254,13 +180,30 @@ def run(args: argparse.Namespace) -> int:
         data = load_json(path)
         if not isinstance(data, Mapping):
             raise InputError(f"{path}: expected a JSON object")
+        from skidsteer.planner import check as K
+
+        tmap = _map(data)
+        known = {t.name: t for t in tmap.terrains} if tmap is not None else {}
         if "segments" in data and "profile" not in data:
-            report, _ = _from_plan_json(data, str(path), vehicle, terrain, args.friction)
-            text = "\n".join([f"{path}: plan with {report['segments_checked']} segments checked as steady arcs", "FEASIBLE" if report["feasible"] else "INFEASIBLE"]
-                             + [_fmt_violation(v, False) for v in report["violations"]])
+            report = K.check_plan_data(data, str(path), vehicle, terrain, known=known, tmap=tmap, law=args.friction)
+            ck = report["checked"]
+            text = "\n".join([f"{path}: plan with {report['segments_checked']} segments checked as steady arcs at {ck['points']} points (every {1e3 * ck['spacing_m']:.0f} mm)",
+                              "FEASIBLE" if report["feasible"] else "INFEASIBLE"]
+                             + [_fmt_violation(v, False) for v in report["violations"]] + [f"notes: {'; '.join(report['notes'])}"])
             C.emit(args, report, text)
             return 0 if report["feasible"] else 1
-        res = _from_profile_json(data, str(path), vehicle, terrain, args.friction)
+        if "profile" not in data:
+            raise InputError(f"{path}: JSON with neither 'segments' (a plan) nor 'profile' (a profile): nothing to check")
+        res = K.check_profile_data(data, str(path), vehicle, terrain, known=known, tmap=tmap, law=args.friction)
+        report = res.to_dict()
+        pk = report["peak"]
+        ver = report["verified"]
+        ex = ", ".join(f"{k} {v:+.2f} %" for k, v in ver["max_excess_pct"].items() if v is not None)
+        text = "\n".join([f"{path}: profile checked at {res.points} points along its path (every {1e3 * res.spacing_m:.1f} mm or closer), {res.time_s:.3f} s, {res.energy_j:.2f} J",
+                          f"  peak power left {pk['P_l_W']:.2f} W, right {pk['P_r_W']:.2f} W (limit {vehicle.P_max:g} W); peak |U| {max(pk['u_l_V'], pk['u_r_V']):.2f} V; largest excess over each limit: {ex}",
+                          "FEASIBLE" if res.feasible else "INFEASIBLE"] + [_fmt_violation(v, False) for v in report["violations"]] + [f"notes: {'; '.join(res.notes)}"])
+        C.emit(args, report, text)
+        return 0 if res.feasible else 1
     else:
         res = _from_table(path, args, vehicle, terrain)
     report = res.to_dict()
@@ -270,7 +213,7 @@ def run(args: argparse.Namespace) -> int:
         report["plots"] = plots
     pk = report["peak"]
     text = "\n".join(
-        [f"{path}: {res.n_samples} samples over {res.duration_s:.3f} s",
+        [f"{path}: {res.n_samples} samples over {res.duration_s:.3f} s, checked at {res.points} points (wheel rim travel <= {1e3 * (res.spacing_m or 0):.1f} mm between points)",
          f"  peak power left {pk['P_l_W']:.2f} W, right {pk['P_r_W']:.2f} W (limit {vehicle.P_max:g} W); peak |U| {max(pk['u_l_V'], pk['u_r_V']):.2f} V; peak |i| {max(pk['i_l_A'], pk['i_r_A']):.2f} A",
          "FEASIBLE" if res.feasible else "INFEASIBLE"]
         + [_fmt_violation(v, True) for v in report["violations"]]
