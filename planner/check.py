@@ -619,6 +619,7 @@ class PathMotionCheck:
     violations: tuple[Violation, ...]
     source: str = ""
     notes: tuple[str, ...] = ()
+    interval_energy_j: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)  # (N-1,) [J]
 
     @property
     def points(self) -> int:
@@ -670,7 +671,7 @@ def dense_arc_lengths(s_nodes: np.ndarray, spacing_m: float) -> tuple[np.ndarray
     """Arc lengths (P,) every ``spacing_m`` or closer within each node interval, both ends
     included (shared nodes appear once per interval), and the interval of each."""
     ds = np.diff(s_nodes)
-    n = np.maximum(1, np.ceil(ds / spacing_m - 1e-9)).astype(np.intp)
+    n = np.maximum(1, np.ceil(ds / (spacing_m * (1 - 1e-9)))).astype(np.intp)  # never above spacing_m
     k = np.repeat(np.arange(ds.size), n + 1)
     offsets = np.concatenate([[0], np.cumsum(n + 1)[:-1]])
     j = np.arange(int(np.sum(n + 1))) - offsets[k]
@@ -757,7 +758,10 @@ def evaluate_path_motion(
         dt = np.where(same & (vs > 0), 2 * np.diff(s) / np.where(vs > 0, vs, 1.0), 0.0)
     t = np.concatenate([[0.0], np.cumsum(dt)])
     drawn = np.asarray(PW.total_power(left.P, right.P, vehicle), float)
-    energy = float(np.sum(dt * (drawn[1:] + drawn[:-1]) / 2))
+    e_pairs = dt * (drawn[1:] + drawn[:-1]) / 2
+    energy = float(np.sum(e_pairs))
+    per = np.zeros(s_n.size - 1)
+    np.add.at(per, k[1:], e_pairs)
     excess: dict[str, float | None] = {}
     for q in ("power", "voltage", "current", "speed"):
         worst = None
@@ -772,7 +776,7 @@ def evaluate_path_motion(
     roles = roles_from_speeds(left.omega, right.omega)
     viol = check_limits(left, right, vehicle, at=s, roles=roles, rtol=rtol)
     spacing = float(np.max(np.diff(s)[same])) if np.any(same) else 0.0
-    return PathMotionCheck(s, t, v, k, left, right, spacing, excess, energy, float(t[-1]), tuple(viol), source)
+    return PathMotionCheck(s, t, v, k, left, right, spacing, excess, energy, float(t[-1]), tuple(viol), source, interval_energy_j=per)
 
 
 # ---------------------------------------------------------------------------------------

@@ -866,6 +866,7 @@ def _prechecks(pb: ProfileProblem, nd: NodeData) -> ProfileResult | None:
 
 VERIFY_TOL_PCT = 0.5  # largest excess of any limit the dense verification accepts [%]
 MAX_REFINEMENTS = 6
+ENERGY_TOL = 0.01  # largest relative difference of the NLP's energy from the dense evaluation's
 
 
 def _terrain_map(pb: ProfileProblem, names: Sequence[str]) -> dict[str, P.Terrain]:
@@ -899,7 +900,13 @@ def _refine(pb: ProfileProblem, res: ProfileResult, objective: str, deadline: fl
         load = chk.relative_load(pb.vehicle)
         per = np.full(cur.n - 1, -np.inf)
         np.maximum.at(per, chk.interval, load)
-        bad = np.flatnonzero(per > 1 + tol_pct / 100.0)
+        bad = per > 1 + tol_pct / 100.0
+        # and where the NLP's energy quadrature (three points per interval) is off the dense
+        # one by more than its share of ENERGY_TOL of the total
+        err = np.abs(cur.interval_energy() - chk.interval_energy_j)
+        if np.sum(err) > ENERGY_TOL * abs(chk.energy_j):
+            bad |= err > ENERGY_TOL * abs(chk.energy_j) / err.size
+        bad = np.flatnonzero(bad)
         if bad.size == 0:
             break
         rounds += 1
@@ -919,6 +926,8 @@ def _refine(pb: ProfileProblem, res: ProfileResult, objective: str, deadline: fl
     msg = cur.message
     if worst > tol_pct:
         msg += f"; dense check: a limit is exceeded by {worst:.2f} % (> {tol_pct:g} %) after {rounds} refinement(s)"
+    if abs(cur.total_energy_J / chk.energy_j - 1) > ENERGY_TOL if chk.energy_j else False:
+        msg += f"; dense check: energy {chk.energy_j:.3f} J differs from the optimiser's {cur.total_energy_J:.3f} J by more than {100 * ENERGY_TOL:g} %"
     spent = time.perf_counter() - t0 - (total_solve - res.solve_time_s)
     return replace(cur, verification=chk, refinements=rounds, solve_time_s=total_solve, iterations=total_iter, message=msg, verify_time_s=spent)
 
