@@ -910,6 +910,8 @@ def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain
         s0 += length
     if checked == 0:
         raise InputError(f"{src}: no segment with a length and a speed: nothing to check")
+    if s0 < pp.MIN_LENGTH_M:
+        raise InputError(f"{src}: the segments add up to {s0:g} m (< {pp.MIN_LENGTH_M:g} m): nothing to check")
     notes.append("each segment checked as a steady arc at its planned speed" + (", with the map's grade and terrain" if tmap is not None else ", with the segment's grade")
                  + "; speed changes between segments are not timed in a plan (profile it with `skidsteer profile` to check them)")
     return {"kind": "plan", "source": src, "feasible": not viol, "violations": viol, "segments_checked": checked,

@@ -35,7 +35,7 @@ import numpy as np
 from skidsteer.model.errors import InputError
 
 DEFAULT_TRANSITION_M = 0.2  # curvature ramp between constant-curvature pieces [m]
-MIN_LENGTH_M = 1e-6  # a path shorter than this cannot be profiled (the NLP is ill-posed)
+MIN_LENGTH_M = 1e-3  # a path shorter than 1 mm is not profiled (the NLP gets ill-posed or stalls below ~0.1 mm)
 MAX_PITCH_RAD = 1.0  # grades beyond ~57 deg are not a ground vehicle's (and mostly unit mistakes)
 
 

@@ -252,6 +252,7 @@ _IPOPT_BASE = {
     "acceptable_tol": 1e-6,
     "mu_strategy": "adaptive",
     "adaptive_mu_globalization": "never-monotone-mode",
+    "max_cpu_time": 60.0,  # a degenerate problem ends with a status, not a hang
 }
 _IPOPT_WARM = {
     "warm_start_init_point": "yes",

@@ -74,3 +74,54 @@ def test_log_commands(tmp_path, capsys):
     code, out, _ = run(capsys, "check", str(f), "--json")
     d = json.loads(out)
     assert code == 1 and any(v["motor"] == "right" and v["quantity"] == "power" for v in d["violations"])
+
+
+def test_circle_poses_file_agrees_with_the_equivalent_arc(tmp_path, capsys):
+    import math
+
+    R, v, alpha = 1.2, 0.7, 1.5  # vinyl: commanded radius = R / alpha
+    rows = ["t,x,y"] + [f"{t:.2f},{R * math.sin(v * t / R):.9f},{R * (1 - math.cos(v * t / R)):.9f}" for t in [0.1 * k for k in range(101)]]
+    f = tmp_path / "circle.csv"
+    f.write_text("\n".join(rows) + "\n")
+    code, out, _ = run(capsys, "check", str(f), "--json")
+    d = json.loads(out)
+    _, arc, _ = run(capsys, "check", "--speed", "0.7", "--radius", f"{R / alpha}", "--json")
+    st = json.loads(arc)["state"]
+    assert abs(d["peak"]["P_r_W"] / st["P_r"] - 1) < 0.01  # no false spike at the ends
+    assert d["checked"]["points"] > 1000 and d["checked"]["spacing_m"] <= 0.005
+
+
+SEG = {"start": {"x": 0, "y": 0, "heading": 0}, "length_m": 1.0, "radius_m": "inf", "terrain": "vinyl", "speed_mps": 0.5}
+PATH = {"s_knots_m": [0, 1], "curvature_knots_per_m": [0, 0], "length_m": 1, "start": [0, 0, 0]}
+
+
+@pytest.mark.parametrize(
+    "data,match",
+    [
+        ({"segments": []}, "no segments"),
+        ({"segments": [{k: v for k, v in SEG.items() if k != "speed_mps"}]}, "no speed_mps"),
+        ({"segments": [dict(SEG, length_m=2.0, radius_m=0)]}, "point turn"),
+        ({"segments": [dict(SEG, length_m=-1.0)]}, "negative"),
+        ({"segments": 5}, "'segments' must be a list"),
+        ({"segments": ["a", "b"]}, "segment 0: not an object"),
+        ({"segments": [dict(SEG, speed_mps="fast")]}, "'fast' is not a number"),
+        ({"segments": [dict(SEG, length_m=2e-8)]}, "nothing to check"),
+        ({"success": True, "profile": {"s_m": [0, 0.5, 1], "v_mps": [0, 0.3]}, "path": PATH}, "v_mps has 2 values"),
+        ({"success": True, "profile": {"s_m": [0, 0.5, 1], "v_mps": [0, 0.3, 0]}, "path": {k: v for k, v in PATH.items() if k != "curvature_knots_per_m"}}, "curvature_knots_per_m"),
+        ({"success": True, "profile": {"s_m": [0, 1e-8, 2e-8], "v_mps": [0, 0.3, 0]}, "path": dict(PATH, s_knots_m=[0, 2e-8], length_m=2e-8)}, "zero length"),
+        ({"success": True, "profile": {"s_m": "abc", "v_mps": [0, 0.3, 0]}, "path": PATH}, "s_m"),
+        ({"success": True, "profile": {"s_m": [0, 0.5, 1], "v_mps": [0, 0.3, 0]}}, "no 'path'"),
+        ({"something": 1}, "nothing to check"),
+    ],
+)
+def test_hostile_json_exits_2_with_one_line(tmp_path, capsys, data, match):
+    f = tmp_path / "bad.json"
+    f.write_text(json.dumps(data))
+    code, out, err = run(capsys, "check", str(f))
+    assert code == 2 and match in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert "FEASIBLE" not in out
+
+
+def test_absurd_pitch_exits_2(capsys):
+    code, _, err = run(capsys, "check", "--speed", "0.5", "--radius", "1", "--pitch", "10")
+    assert code == 2 and "--pitch 10" in err

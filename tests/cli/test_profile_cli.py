@@ -91,3 +91,41 @@ def test_profile_of_a_planned_scenario_uses_the_maps_terrains(capsys):
     d = json.loads(out)
     assert d["success"] and d["total_time_s"] > 0
     assert set(d["profile"]["terrain"]) == {"vinyl"}
+
+
+SEG = {"start": {"x": 0, "y": 0, "heading": 0}, "length_m": 1.0, "radius_m": "inf", "terrain": "vinyl", "speed_mps": 0.5}
+
+
+@pytest.mark.parametrize(
+    "data,match",
+    [
+        ({"segments": []}, "no segments"),
+        ({"segments": [dict(SEG, length_m=2.0, radius_m=0)]}, "point turn"),
+        ({"segments": [dict(SEG, length_m=-1.0)]}, "length -1.0"),
+        ({"segments": 5}, "no 'segments' list"),
+        ({"segments": ["a"]}, "segment 0: not an object"),
+        ({"segments": [dict(SEG, pitch_rad=10)]}, "pitch 10"),
+        ({"segments": [dict(SEG, length_m=2e-8)]}, "zero length"),
+        ({"path": {"s_knots_m": [0, 1], "length_m": 1, "start": [0, 0, 0]}, "profile": {}}, "curvature_knots_per_m"),
+    ],
+)
+def test_hostile_plan_json_exits_2(tmp_path, capsys, data, match):
+    f = tmp_path / "bad.json"
+    f.write_text(json.dumps(data))
+    code, _, err = run(capsys, "profile", str(f))
+    assert code == 2 and match in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_profile_json_has_verified_and_the_common_keys(capsys, waypoints):
+    code, out, _ = run(capsys, "profile", str(waypoints), "--objective", "time", "--nodes", "60", "--json")
+    assert code == 0
+    d = json.loads(out)
+    ver = d["verified"]
+    assert ver["spacing_m"] <= 0.005 and ver["points"] > d["nodes"]
+    assert set(ver["max_excess_pct"]) >= {"power", "voltage", "current"}
+    assert all(v is None or v <= 0.5 for k, v in ver["max_excess_pct"].items() if k in ("power", "voltage", "current"))
+    assert d["energy_j"] == d["total_energy_J"] and d["time_s"] == d["total_time_s"]
+    for k in ("s_m", "v_mps", "curvature_per_m", "pitch_rad", "terrain"):
+        assert len(d["profile"][k]) == d["nodes"]
+    for k in ("s_knots_m", "curvature_knots_per_m", "length_m", "start"):
+        assert k in d["path"]

@@ -110,3 +110,41 @@ def test_bad_trajectories():
         K.check_speed_radius(VEH, TER, [0.0, 0.0], [0.1, 0.1], [1.0, 1.0])
     with pytest.raises(InputError, match="point turn"):
         K.check_arc(VEH, TER, 0.3, 0.0)
+
+
+def test_circle_as_poses_is_the_steady_arc_to_its_ends():
+    # 0.7 m/s on a circle of (geometric) radius 1.2 m, sampled every 0.1 s: the wheels see
+    # the commanded radius 1.2 / alpha (eq 3); no spline artefact at the ends (not-a-knot)
+    R, v = 1.2, 0.7
+    t = np.arange(0.0, 10.0 + 1e-9, 0.1)
+    phi = v * t / R
+    res = K.check_poses(VEH, TER, t, R * np.sin(phi), R * (1 - np.cos(phi)))
+    st = steady_state(VEH, TER, v, R / TER.alpha)
+    for got, want in ((res.right.P, st.right.P[0]), (res.left.P, st.left.P[0])):
+        assert np.allclose(got, want, rtol=0.01, atol=0.01 * VEH.P_max)  # everywhere, ends included
+    # and evaluated between its samples: no wheel rim travels more than 5 mm between points
+    assert res.spacing_m <= 0.005 and res.points > 10 * t.size
+    d = res.to_dict()
+    assert d["checked"]["points"] == res.points and d["samples"] == t.size
+
+
+def test_speed_radius_trajectory_equals_the_arc_and_is_checked_between_samples():
+    res = K.check_speed_radius(VEH, TER, [0.0, 2.0], [0.7, 0.7], [1.2, 1.2])
+    arc = K.check_arc(VEH, TER, 0.7, 1.2)
+    assert np.allclose(res.right.P, arc.state["P_r"], rtol=1e-9)
+    assert res.points > 100 and res.spacing_m <= 0.005
+
+
+def test_speed_change_between_two_samples_is_evaluated_in_between():
+    # straight to a tight turn between two samples: the wheel speeds are linear in time, the
+    # commanded curvature (their ratio) is not, and the peak lies between the samples
+    t = [0.0, 1.0]
+    coarse = K.check_speed_radius(VEH, TER, t, [0.6, 0.05], [math.inf, 0.25], spacing_m=None)
+    dense = K.check_speed_radius(VEH, TER, t, [0.6, 0.05], [math.inf, 0.25])
+    assert dense.points > coarse.points
+    assert max(np.max(dense.left.P), np.max(dense.right.P)) >= max(np.max(coarse.left.P), np.max(coarse.right.P)) - 1e-9
+
+
+def test_absurd_pitch_is_an_input_error():
+    with pytest.raises(InputError, match="pitch"):
+        K.check_arc(VEH, TER, 0.5, 1.0, pitch=10.0)
