@@ -8,6 +8,12 @@ same problem). TOPP-RA (``toppra``, seidel solver) solves the speed-and-accelera
 version of the same path and bounds; for that version the minimum-time NLP is solved too,
 so the comparison is on identical problems. All times in one run, reported as ratios.
 
+Verification: every profile is also solved with the dense verification on its path (every
+5 mm, exact model) and the refinement it may trigger (``verify_refine``, the default of
+``solve_profile``), and without (``verify_refine=False``): ``verify_*`` columns give the
+wall time of both and the ratio, and the excess over each limit that the dense check finds
+in the unverified solution.
+
 Usage: python benchmarks/bench_profile.py [--json] [--repeat R] [--sizes 100,200,400,1000]
 """
 
@@ -76,11 +82,11 @@ def main(argv: list[str] | None = None) -> int:
         # --- speed + acceleration bounds only: our NLP vs TOPP-RA on the same grid
         pb_k = pr.ProfileProblem(path, big, objective="time", nodes=n, accel_max=a_max, decel_max=d_max)
         nd = pr.node_data(pb_k)
-        pr.solve_profile(pb_k)  # build and cache the NLP (build time reported separately)
+        pr.solve_profile(pb_k, verify_refine=False)  # build and cache the NLP (build time reported separately)
         t_ta, wall_ta = min((toppra_time(nd, a_max, d_max) for _ in range(args.repeat)), key=lambda x: x[1])
-        w_k, r_k = best(lambda: pr.solve_profile(pb_k), args.repeat)
-        near_k = pr.solve_profile(dataclasses.replace(pb_k, path=near))
-        ww_k, rw_k = best(lambda: pr.solve_profile(pb_k, warm=near_k), args.repeat)
+        w_k, r_k = best(lambda: pr.solve_profile(pb_k, verify_refine=False), args.repeat)
+        near_k = pr.solve_profile(dataclasses.replace(pb_k, path=near), verify_refine=False)
+        ww_k, rw_k = best(lambda: pr.solve_profile(pb_k, warm=near_k, verify_refine=False), args.repeat)
         row["kinematic"] = {
             "toppra_s": wall_ta,
             "toppra_total_time_s": t_ta,
@@ -94,11 +100,14 @@ def main(argv: list[str] | None = None) -> int:
         # --- full motor model (power, voltage, wheel speed), same acceleration bounds
         for obj in ("time", "energy"):
             pb = pr.ProfileProblem(path, veh, objective=obj, nodes=n, accel_max=a_max, decel_max=d_max)
-            first = pr.solve_profile(pb)
-            cold_s, cold = best(lambda: pr.solve_profile(pb), args.repeat)
-            nb = pr.solve_profile(dataclasses.replace(pb, path=near))
-            warm_s, warm = best(lambda: pr.solve_profile(pb, warm=nb), args.repeat)
-            same_s, same = best(lambda: pr.solve_profile(pb, warm=cold), args.repeat)
+            first = pr.solve_profile(pb, verify_refine=False)
+            cold_s, cold = best(lambda: pr.solve_profile(pb, verify_refine=False), args.repeat)
+            nb = pr.solve_profile(dataclasses.replace(pb, path=near), verify_refine=False)
+            warm_s, warm = best(lambda: pr.solve_profile(pb, warm=nb, verify_refine=False), args.repeat)
+            same_s, same = best(lambda: pr.solve_profile(pb, warm=cold, verify_refine=False), args.repeat)
+            pr.solve_profile(pb)  # builds the NLPs of any refined node count
+            ver_s, ver = best(lambda: pr.solve_profile(pb), args.repeat)
+            unver = pr.verify(cold)
             row[obj] = {
                 "cold_s": cold_s,
                 "cold_ipopt_s": cold.solve_time_s,
@@ -113,6 +122,16 @@ def main(argv: list[str] | None = None) -> int:
                 "total_energy_J": cold.total_energy_J,
                 "status": cold.status,
                 "warm_over_toppra": warm_s / wall_ta,
+                "cold_over_toppra": cold_s / wall_ta,
+                "verify_s": ver_s,
+                "verify_ipopt_s": ver.solve_time_s,
+                "verify_check_s": ver.verify_time_s,
+                "verify_over_plain": ver_s / cold_s,
+                "verify_over_toppra": ver_s / wall_ta,
+                "refinements": ver.refinements,
+                "nodes_after": ver.n,
+                "excess_pct_unverified": {k: v for k, v in unver.max_excess_pct.items() if v is not None},
+                "excess_pct_verified": {k: v for k, v in ver.verification.max_excess_pct.items() if v is not None},
             }
         rows.append(row)
     if args.json:
@@ -130,6 +149,14 @@ def main(argv: list[str] | None = None) -> int:
         for obj in ("time", "energy"):
             o = r[obj]
             print(f"{r['N']:>5} {obj:>6} {1e3 * o['cold_s']:9.1f} {1e3 * o['cold_main_solve_s']:7.1f} {o['cold_iterations']:6d} {1e3 * o['warm_neighbour_s']:11.1f} {1e3 * o['warm_neighbour_main_solve_s']:7.1f} {o['warm_neighbour_iterations']:6d} {1e3 * o['warm_same_s']:13.1f} {1e3 * o['build_s']:9.0f} {o['warm_over_toppra']:9.1f}")
+    print("verification (dense check every 5 mm with the exact model) and refinement, same runs:")
+    print(f"{'N':>5} {'obj':>6} {'plain ms':>9} {'verified ms':>11} {'(check ms)':>10} {'ratio':>6} {'refin.':>6} {'N after':>7} {'/TOPP':>6} {'max excess % before -> after':>30}")
+    for r in rows:
+        for obj in ("time", "energy"):
+            o = r[obj]
+            b = max(o["excess_pct_unverified"].get(q, -1e9) for q in ("power", "voltage"))
+            a = max(o["excess_pct_verified"].get(q, -1e9) for q in ("power", "voltage"))
+            print(f"{r['N']:>5} {obj:>6} {1e3 * o['cold_s']:9.1f} {1e3 * o['verify_s']:11.1f} {1e3 * o['verify_check_s']:10.1f} {o['verify_over_plain']:6.2f} {o['refinements']:6d} {o['nodes_after']:7d} {o['verify_over_toppra']:6.1f} {b:14.3f} -> {a:.3f}")
     return 0
 
 
