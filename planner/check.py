@@ -10,10 +10,15 @@ closed form from the model evaluated at two speeds; a radius whose current (or c
 infeasible at any speed. The smallest feasible radius at a speed is found by a scan in
 ``log |r_c|`` refined by bisection (the power is not monotone in the radius in general).
 
-Timed trajectories. Wheel speeds are taken piecewise linear in time between samples (the
-profile optimiser's own discretisation: constant acceleration per interval), and every
-interval is evaluated at both of its ends with its acceleration, through the mass matrix
-(eq 26): ``tau = M domega + tau_Res + G``. At a sample where both wheels are at rest the
+Timed trajectories. Wheel speeds are taken piecewise linear in time between samples, and
+every interval is evaluated at both of its ends and at points in between (no wheel rim
+travels more than 5 mm between two evaluated points) with its acceleration, through the
+mass matrix (eq 26): ``tau = M domega + tau_Res + G``. Poses (``t,x,y[,heading]``) go
+through cubic splines with not-a-knot ends (a natural spline's zero curvature at the ends
+would invent a turn there) and are evaluated densely the same way.
+
+Profiles on a path (``evaluate_path_motion``): node speeds with ``v^2`` linear in arc length
+between nodes, on the path's own curvature and grade, every 5 mm, with the exact model. At a sample where both wheels are at rest the
 resistance is taken in the direction of motion of the interval (starting or stopping), its rate-independent
 limit; at rest over a whole interval it is zero (static friction holds).
 """
@@ -34,9 +39,10 @@ from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, s
 from skidsteer.model.params import Terrain, Vehicle
 from skidsteer.model.steady import steady_state
 
+from .paths import MAX_PITCH_RAD
+
 _QUANTITY_ORDER = ("current", "power", "voltage", "speed", "total-power")
 DENSE_SPACING_M = 0.005  # default spacing of the dense evaluations [m]
-MAX_PITCH_RAD = 1.0  # same bound as skidsteer.planner.paths.MAX_PITCH_RAD
 
 
 def _curvature_of_radius(radius: float) -> float:

@@ -2,30 +2,38 @@
 a weighted sum, and minimum energy under a deadline.
 
 Formulation (spatial, over arc length). The decision variables are the speeds ``v_i`` [m/s]
-at ``N`` nodes ``s_i`` (``b_i = v_i^2`` is the usual TOPP variable; here ``v`` is used
-directly because the motor power is linear in the wheel speeds). Between nodes the
-acceleration is constant, ``a_k = (v_{k+1}^2 - v_k^2) / (2 ds_k)``, so the interval takes
-``dt_k = 2 ds_k / (v_k + v_{k+1})`` and the wheel speeds change linearly in time:
-``domega_k = (omega_{k+1} - omega_k) / dt_k`` (this includes the change of commanded
-curvature along the path, not only the linear acceleration).
+at ``N`` nodes ``s_i``: equally spaced nodes plus one at every curvature knot of the path and
+every terrain/grade zone end, so that between two nodes the path's curvature is linear and
+its terrain one. The profile is executed with constant acceleration per interval,
+``a_k = (v_{k+1}^2 - v_k^2) / (2 ds_k)`` (``v^2`` linear in ``s``), so the interval takes
+``dt_k = 2 ds_k / (v_k + v_{k+1})``.
 
-Every interval is evaluated at both of its ends (node k and node k+1, with the interval's
-wheel accelerations), through the model: wheel speeds from the commanded curvature
-(``kinematics.wheel_speeds_from_curvature``), torques ``M domega + tau_Res + G`` with the mass
-matrix of eq (7), and current, voltage and power from ``skidsteer.model.power``, all with
-CasADi inputs. The resistance torque of each node is computed once, numerically, with the
-exact model: it depends on the commanded curvature and the direction of travel, not on the
-speed (rate-independent friction), so it is a constant of the NLP, not an approximation.
-On constant-curvature pieces the power is affine in the speed within an interval, so limits
-met at both ends are met everywhere in between.
+Every interval is evaluated at its start, middle and end as the robot drives it: the
+path's own commanded curvature ``kc`` and its slope ``d kc/ds`` there, the grade there (the
+map's, when the path carries it), the speed ``sqrt(v^2)`` there, and the wheel accelerations
+``d omega/dt = a omega(1, kc) + v^2 (d kc/ds) d omega/d kc``
+(``check.path_wheel_accelerations``), through the model: wheel speeds from the commanded
+curvature (``kinematics.wheel_speeds_from_curvature``), torques ``M domega + tau_Res + G``
+with the mass matrix of eq (7), and current, voltage and power from
+``skidsteer.model.power``, all with CasADi inputs. The resistance torque of each
+evaluation point is computed once, numerically, with the exact model: it depends on the
+commanded curvature, the grade and the direction of travel, not on the speed
+(rate-independent friction), so it is a constant of the NLP, not an approximation.
+
+Between the evaluation points the limits are not guaranteed by construction (power is not
+affine in ``s`` where the curvature or the grade changes), so every solution is evaluated
+every 5 mm with the exact model (``check.evaluate_path_motion``) and, where a limit is
+exceeded by more than ``VERIFY_TOL_PCT`` (0.5 %), nodes are added and the problem solved
+again from the previous speeds (``solve_profile(..., verify_refine=True)``).
 
 Constraints: each motor's power ``P <= P_max`` (left and right separately; ``|P| <= P_max``
 for a drive that recovers power), ``|i| <= i_max``, ``|U| <= U_max`` (back-EMF included),
-wheel speeds ``|omega| <= v_max / r``, acceleration bounds, start and end speeds, the whole
+wheel speeds ``|omega| <= v_max / r`` (at the nodes), acceleration bounds, start and end speeds, the whole
 vehicle's ``sigma(P_l) + sigma(P_r) <= P_total_max``, and a deadline on the total time.
 
-Energy: ``E = sum_k dt_k (sigma(P) at both ends) / 2`` per motor (trapezoid in time, exact
-for the affine power of a constant-curvature interval that does not change sign). ``sigma``
+Energy: trapezoid in time over the two halves of each interval (``ds/(v_0 + v_m)`` and
+``ds/(v_m + v_1)``: the exact times at constant acceleration), exact for the power of a
+constant-curvature interval that does not change sign, per motor. ``sigma``
 is handled exactly by an epigraph: slacks ``0 <= e <= P_max``, ``e >= P``; minimising
 ``sum dt e`` drives ``e`` to ``max(P, 0)``.
 """

@@ -173,3 +173,27 @@ def test_a_route_with_a_turn_in_place_stops_there_and_adds_the_turns_figures():
     assert out["energy_j"] == pytest.approx(sum(p.total_energy_J for p in parts) + 7.0, rel=1e-6)
     assert out["time_s"] == pytest.approx(sum(p.total_time_s for p in parts) + 2.0, rel=1e-6)
     assert max(out["peak_power_w"].values()) <= TOL * VEH.P_max
+
+
+def test_reversing_is_a_stop_and_a_mirror_run():
+    fwd = {"start": {"x": 0, "y": 0, "heading": 0}, "length_m": 1.2, "radius_m": 1.0, "terrain": "vinyl", "speed_mps": 0.4}
+    back = dict(fwd, direction="reverse")
+    out = pr.profile_route({"segments": [fwd, back]}, VEH, terrains={"vinyl": VINYL}, objective="time")
+    one = pr.solve_profile(pr.ProfileProblem(pr.path_of_plan({"segments": [fwd]}), VEH, objective="time"))
+    assert out["runs"] == 2
+    # front-back symmetric model: the reversed run costs what the forward one does
+    assert out["time_s"] == pytest.approx(2 * one.total_time_s, rel=1e-6)
+    assert out["energy_j"] == pytest.approx(2 * one.total_energy_J, rel=1e-6)
+
+
+def test_plan_compare_report_gets_profiled_routes():
+    seg = {"start": {"x": 0, "y": 0, "heading": 0}, "length_m": 2.0, "radius_m": "inf", "terrain": "vinyl", "speed_mps": 0.5}
+    report = {"routes": {"energy": {"status": "ok", "segments": [seg]}, "time": {"status": "ok", "segments": [seg]}}, "difference": {}}
+    pr.profile_routes(report, VEH, None)
+    e, t = report["routes"]["energy"]["profiled"], report["routes"]["time"]["profiled"]
+    assert e["status"] == t["status"] == "ok" and e["objective"] == "energy" and t["objective"] == "time"
+    assert set(e) >= {"time_s", "energy_j", "peak_power_w"}
+    # same path: minimum energy never costs more energy nor takes less time
+    assert e["energy_j"] <= t["energy_j"] * (1 + 1e-6) and e["time_s"] >= t["time_s"] * (1 - 1e-6)
+    assert report["difference"]["profiled"]["energy_saved_j"] == pytest.approx(t["energy_j"] - e["energy_j"])
+    assert "profiled (minimum energy" in pr.profiled_text(e)
