@@ -1140,8 +1140,9 @@ def profile_route(route: Mapping[str, Any], vehicle: P.Vehicle, *, tmap: Any = N
             for q, e in chk.max_excess_pct.items():
                 if e is not None:
                     excess[q] = max(excess.get(q, -math.inf), e)
+    peak_out = {k: (v if math.isfinite(v) else None) for k, v in peak.items()}  # None: no figure for that motor
     return {
-        "status": "ok", "objective": obj, "time_s": T, "energy_j": E, "peak_power_w": peak,
+        "status": "ok", "objective": obj, "time_s": T, "energy_j": E, "peak_power_w": peak_out,
         "runs": len(runs), "turns_in_place": len(turns), "max_excess_pct": excess,
         "note": f"minimum-{obj} speed profile from rest to rest" + (" (stopping at each turn in place, whose planned energy and time are added)" if turns else "")
         + ", on the map's grade, verified every 5 mm with the exact model",
@@ -1173,9 +1174,9 @@ def profiled_text(prof: Mapping[str, Any]) -> str:
     """One text line for a route's ``profiled`` figures."""
     if prof.get("status") != "ok":
         return f"  profiled: {prof.get('status')}: {prof.get('message', '')}"
-    pk = prof["peak_power_w"]
+    pk = {k: ("-" if v is None else f"{v:.1f}") for k, v in prof["peak_power_w"].items()}
     return (f"  profiled (minimum {prof['objective']}, rest to rest): time {prof['time_s']:.2f} s, energy {prof['energy_j']:.1f} J, "
-            f"peak power left {pk['left']:.1f} W, right {pk['right']:.1f} W")
+            f"peak power left {pk['left']} W, right {pk['right']} W")
 
 
 __all__ = [
