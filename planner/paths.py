@@ -109,6 +109,7 @@ class Path:
     pitch_s: np.ndarray | None = None
     pitch_values: np.ndarray | None = None
     knot_nodes: bool = True  # False: the knots sample a smooth curve (a spline), not breakpoints
+    stops: tuple[float, ...] = ()  # arc lengths [m] where the vehicle stops (turn in place, reversing)
 
     def __post_init__(self) -> None:
         src = self.source or "path"
@@ -124,6 +125,8 @@ class Path:
             raise InputError(f"{src}: {self.zone_ends.size} zone ends, {len(self.zone_terrain)} terrains, {self.zone_pitch.size} pitches: they must match")
         if not (np.all(np.isfinite(self.zone_pitch)) and np.all(np.abs(self.zone_pitch) < MAX_PITCH_RAD)):
             raise InputError(f"{src}: a zone pitch is not a grade in (-{MAX_PITCH_RAD:g}, {MAX_PITCH_RAD:g}) rad")
+        if any(not (0.0 < float(x) < self.length) for x in self.stops):
+            raise InputError(f"{src}: a stop must lie inside the path (0 < s < {self.length:g} m)")
         if self.pitch_s is not None:
             ps, pv = np.asarray(self.pitch_s, float), np.asarray(self.pitch_values, float)
             if ps.shape != pv.shape or ps.size < 2 or not (np.all(np.isfinite(pv)) and np.all(np.diff(ps) > 0)):
@@ -169,7 +172,7 @@ class Path:
         """Arc lengths [m] where the curvature's slope or the terrain/zone changes: nodes
         of a profile must sit here (between them everything is linear or constant)."""
         knots = self.s_knots if self.knot_nodes else np.zeros(0)
-        return np.unique(np.concatenate([knots, self.zone_ends, [0.0, self.length]]))
+        return np.unique(np.concatenate([knots, self.zone_ends, np.asarray(self.stops, float), [0.0, self.length]]))
 
     def node_positions(self, n: int, extra: Sequence[float] = ()) -> np.ndarray:
         """``n`` equally spaced arc lengths plus every breakpoint and ``extra`` (merged
@@ -212,6 +215,7 @@ class Path:
             ],
             "notes": list(self.notes),
             "knot_nodes": self.knot_nodes,
+            "stops_m": list(self.stops),
         } | ({"pitch_profile": {"s_m": self.pitch_s, "pitch_rad": self.pitch_values}} if self.pitch_s is not None else {})
 
 
@@ -424,6 +428,8 @@ def from_plan(data: Mapping[str, Any], *, source: str = "plan", transition_m: fl
     if not segs:
         raise InputError(f"{source}: the plan has no segments (empty path)")
     lengths, kaps, terrs, pits, notes = [], [], [], [], []
+    stops: list[float] = []
+    last_rev = False
     start = None
     default_terrain = str(data.get("terrain", "vinyl")) if isinstance(data.get("terrain", None), str) else "vinyl"
     for k, seg in enumerate(segs):
@@ -455,14 +461,21 @@ def from_plan(data: Mapping[str, Any], *, source: str = "plan", transition_m: fl
         if start is None:
             st = _first(seg, ("start", "start_pose", "from"))
             if isinstance(st, Mapping):
-                start = tuple(float(st.get(c, 0.0)) for c in ("x", "y", "heading"))
+                start = tuple(_number(st.get(c, 0.0), f"{where}: start {c}") for c in ("x", "y", "heading"))
             elif isinstance(st, (list, tuple)) and len(st) >= 2:
-                start = (float(st[0]), float(st[1]), float(st[2]) if len(st) > 2 else 0.0)
+                start = (_number(st[0], f"{where}: start x"), _number(st[1], f"{where}: start y"), _number(st[2], f"{where}: start heading") if len(st) > 2 else 0.0)
         if not math.isfinite(kap) and length > 0 and not is_turn_in_place(seg):
             raise InputError(f"{where}: radius 0 (a point turn) with length {length:g} m: a point turn has no arc length")
         if length == 0.0 or not math.isfinite(kap) or is_turn_in_place(seg):
-            notes.append(f"segment {k}: point turn or zero-length segment left out of the speed profile")
+            if lengths:
+                stops.append(float(sum(lengths)))
+            notes.append(f"segment {k}: point turn or zero-length segment: the profile stops there (its own energy and time are not in the profile)")
             continue
+        rev = is_reverse(seg)
+        if lengths and rev != last_rev:
+            stops.append(float(sum(lengths)))
+            notes.append(f"segment {k}: the direction of travel changes: the profile stops there")
+        last_rev = rev
         lengths.append(length)
         kaps.append(kap)
         terrs.append(terrain)
@@ -472,7 +485,9 @@ def from_plan(data: Mapping[str, Any], *, source: str = "plan", transition_m: fl
         pits.append(pit)
     if not lengths:
         raise InputError(f"{source}: the plan has no segment of positive length")
-    return from_pieces(lengths, kaps, terrs, pits, start=start or (0.0, 0.0, 0.0), transition_m=transition_m, source=source, notes=notes)
+    path = from_pieces(lengths, kaps, terrs, pits, start=start or (0.0, 0.0, 0.0), transition_m=transition_m, source=source, notes=notes)
+    inner = tuple(sorted({x for x in stops if 0.0 < x < path.length}))
+    return replace(path, stops=inner) if inner else path
 
 
 # ---------------------------------------------------------------------------------------
@@ -677,7 +692,8 @@ def path_from_dict(d: Mapping[str, Any], src: str, terrain: str = "vinyl") -> Pa
     notes = d.get("notes", ())
     return Path(sk, kk, ends, tuple(str(z.get("terrain", terrain)) for z in zones), pitch, start=start,  # type: ignore[arg-type]
                 source=src, notes=tuple(str(n) for n in notes) if isinstance(notes, list) else (), pitch_s=ps, pitch_values=pv,
-                knot_nodes=bool(d.get("knot_nodes", True)))
+                knot_nodes=bool(d.get("knot_nodes", True)),
+                stops=tuple(float(x) for x in _array(d, "stops_m", src)) if "stops_m" in d else ())
 
 
 def load_path(

@@ -378,6 +378,15 @@ def _build(n: int, slacks: bool, regen: bool, vehicle: P.Vehicle, warm: bool, de
     return nlp
 
 
+def _stop_nodes(pb: ProfileProblem, nd: NodeData) -> np.ndarray:
+    """Indices of the nodes where the path stops (turns in place, reversing)."""
+    stops = getattr(pb.path, "stops", ())
+    if not stops:
+        return np.zeros(0, np.intp)
+    idx = np.array([int(np.argmin(np.abs(nd.s - x))) for x in stops], np.intp)
+    return idx[(idx > 0) & (idx < nd.s.size - 1)]
+
+
 def _bounds(nlp: _NLP, nd: NodeData, pb: ProfileProblem, deadline: float | None) -> tuple[np.ndarray, ...]:
     veh = pb.vehicle
     n = nlp.n
@@ -386,6 +395,8 @@ def _bounds(nlp: _NLP, nd: NodeData, pb: ProfileProblem, deadline: float | None)
     vlb = np.full(n, 1e-4)  # interior nodes move (a stop inside the path is never optimal)
     vlb[0] = vub[0] = pb.v_start
     vlb[-1] = vub[-1] = pb.v_end
+    stop = _stop_nodes(pb, nd)
+    vlb[stop] = vub[stop] = 0.0  # ... unless the path itself stops there
     lbx, ubx = [vlb], [vub]
     if nlp.slacks:
         ne = 3 * (n - 1)
@@ -747,12 +758,15 @@ def _initial_guess(nd: NodeData, pb: ProfileProblem) -> np.ndarray:
     acc = min(pb.accel_max, 0.5)
     dec = min(pb.decel_max, 0.5)
     v[0], v[-1] = pb.v_start, pb.v_end
+    stop = _stop_nodes(pb, nd)
+    v[stop] = 0.0
     for k in range(1, v.size):  # forward pass
         v[k] = min(v[k], math.sqrt(v[k - 1] ** 2 + 2 * acc * nd.ds[k - 1]))
     for k in range(v.size - 2, -1, -1):  # backward pass
         v[k] = min(v[k], math.sqrt(v[k + 1] ** 2 + 2 * dec * nd.ds[k]))
     v[0], v[-1] = pb.v_start, pb.v_end
     v[1:-1] = np.maximum(v[1:-1], 2e-3)
+    v[stop] = 0.0
     return v
 
 

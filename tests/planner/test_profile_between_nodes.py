@@ -197,3 +197,18 @@ def test_plan_compare_report_gets_profiled_routes():
     assert e["energy_j"] <= t["energy_j"] * (1 + 1e-6) and e["time_s"] >= t["time_s"] * (1 - 1e-6)
     assert report["difference"]["profiled"]["energy_saved_j"] == pytest.approx(t["energy_j"] - e["energy_j"])
     assert "profiled (minimum energy" in pr.profiled_text(e)
+
+
+def test_a_plan_with_a_turn_in_place_is_profiled_with_a_stop_there():
+    a = {"start": {"x": 0, "y": 0, "heading": 0}, "length_m": 1.5, "radius_m": "inf", "terrain": "vinyl", "speed_mps": 0.5}
+    turn = {"kind": "turn-in-place", "length_m": 0.0, "angle_rad": 1.2, "terrain": "vinyl"}
+    b = {"start": {"x": 1.5, "y": 0, "heading": 1.2}, "length_m": 1.0, "radius_m": "inf", "terrain": "vinyl", "speed_mps": 0.4}
+    path = pp.from_plan({"segments": [a, turn, b]})
+    assert path.stops == (1.5,)
+    res = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="time", nodes=126))  # 2 cm
+    assert res.success, res.message
+    k = int(np.argmin(np.abs(res.s - 1.5)))
+    assert res.s[k] == pytest.approx(1.5) and res.v[k] == 0.0
+    # stopping there costs what the two runs from rest to rest cost
+    parts = [pr.solve_profile(pr.ProfileProblem(pr.path_of_plan({"segments": [x]}), VEH, objective="time", nodes=n)) for x, n in ((a, 76), (b, 51))]
+    assert res.total_time_s == pytest.approx(sum(p.total_time_s for p in parts), rel=1e-6)
