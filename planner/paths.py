@@ -231,6 +231,20 @@ def _integrate(path: Path, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nd
     return np.interp(s, fine, x), np.interp(s, fine, y), np.interp(s, fine, h)
 
 
+def scenario_map(name: Any) -> Any:
+    """The map a plan or profile names in its ``scenario`` (a name, a TOML path, or
+    ``{"name": ...}``), or ``None`` when it names none or the map cannot be read."""
+    from .maps import load_map
+
+    name = name.get("name") if isinstance(name, Mapping) else name
+    if not isinstance(name, str):
+        return None
+    try:
+        return load_map(name)
+    except InputError:
+        return None
+
+
 def with_map(path: Path, tmap: Any, spacing_m: float = 0.01) -> Path:
     """The path with the map's grade and terrain under it (not a segment's mean).
 
@@ -734,6 +748,7 @@ __all__ = [
     "from_plan",
     "from_waypoints",
     "with_map",
+    "scenario_map",
     "path_from_dict",
     "is_turn_in_place",
     "is_reverse",

@@ -71,21 +71,6 @@ def _arc(args: argparse.Namespace, vehicle: P.Vehicle, terrain: P.Terrain) -> tu
     return d, "\n".join(lines)
 
 
-def _map(data: Mapping[str, Any]) -> Any:
-    """The map a plan or profile was made on (its segments name the map's terrains, which
-    need not be embedded terrain files; its grade is checked along the path)."""
-    from skidsteer.planner import maps as M
-
-    name = data.get("scenario")
-    name = name.get("name") if isinstance(name, Mapping) else name
-    if not isinstance(name, str):
-        return None
-    try:
-        return M.load_map(name)
-    except InputError:
-        return None
-
-
 def _from_table(path: FsPath, args: argparse.Namespace, vehicle: P.Vehicle, terrain: P.Terrain) -> Any:
     from skidsteer.planner import check as K
     from skidsteer.planner.paths import read_columns
@@ -182,7 +167,9 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"{path}: expected a JSON object")
         from skidsteer.planner import check as K
 
-        tmap = _map(data)
+        from skidsteer.planner.paths import scenario_map
+
+        tmap = scenario_map(data.get("scenario"))  # the map's terrains and grade along the path
         known = {t.name: t for t in tmap.terrains} if tmap is not None else {}
         if "segments" in data and "profile" not in data:
             report = K.check_plan_data(data, str(path), vehicle, terrain, known=known, tmap=tmap, law=args.friction)

@@ -71,15 +71,9 @@ def _progress(msg: str) -> None:
 
 
 def _scenario_map(arg: str) -> Any:
-    from skidsteer.planner import maps as M
+    from skidsteer.planner.paths import scenario_map
 
-    name = scenario_name(arg)
-    if name is None:
-        return None
-    try:
-        return M.load_map(name)
-    except InputError:
-        return None
+    return scenario_map(scenario_name(arg))
 
 
 def scenario_name(arg: str) -> str | None:
