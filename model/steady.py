@@ -12,7 +12,7 @@ import numpy as np
 
 from .dynamics import EVEN_LOADS, Loads, gravity_torques, resistance_torques
 from .friction import DEFAULT_QUADRATURE, FrictionLaw, Quadrature
-from .kinematics import body_velocity, commanded_wheel_speeds
+from .kinematics import body_velocity, commanded_wheel_speeds, point_turn_wheel_speeds
 from .limits import Violation, check_limits, roles_from_speeds
 from .params import Terrain, Vehicle, parameters_dict
 from .power import MotorState, motor_state, regime, total_power
@@ -55,6 +55,7 @@ class SteadyState:
                     "speed_mps": float(self.speed[k]),
                     "radius_m": rad if math.isfinite(rad) else ("inf" if rad > 0 else "-inf"),
                     "pitch_rad": float(self.pitch[k]),
+                    "yaw_rate_rps": float(self.yaw_rate[k]),
                     "omega_l": float(self.left.omega[k]),
                     "omega_r": float(self.right.omega[k]),
                     "tau_l": float(self.left.tau[k]),
@@ -151,4 +152,35 @@ def steady_state_wheels(
     )
 
 
-__all__ = ["SteadyState", "steady_state", "steady_state_wheels"]
+def turn_in_place_wheel_speeds(vehicle: Vehicle, terrain: Terrain, yaw_rate: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Wheel speeds [rad/s] of a turn in place (r_c = 0) at *actual* yaw rate
+    ``yaw_rate`` [rad/s] (CCW positive): by eq (3) the body turns ``1/alpha`` as fast as
+    the differential-drive command, so the command is ``alpha * yaw_rate``."""
+    return point_turn_wheel_speeds(terrain.alpha * np.asarray(yaw_rate, float), vehicle.r, vehicle.B)
+
+
+def turn_in_place(
+    vehicle: Vehicle,
+    terrain: Terrain,
+    yaw_rate: Any,
+    *,
+    pitch: Any = 0.0,
+    law: FrictionLaw = "exponential",
+    loads: Loads = EVEN_LOADS,
+    quadrature: Quadrature = DEFAULT_QUADRATURE,
+) -> SteadyState:
+    """Steady turn in place (commanded radius 0, linear speed 0) at actual yaw rate
+    ``yaw_rate`` [rad/s] (signed, CCW positive; arrays broadcast with ``pitch``).
+
+    The wheels turn at ``-w, +w`` (``turn_in_place_wheel_speeds``) and the friction is the
+    model's eq 9-23 at r_c = 0; both motors motor. The friction is rate-independent, so
+    the torques do not depend on the yaw rate and the energy per radian
+    ``P_total / |yaw_rate|`` falls with the rate (copper ``R_e i^2`` is paid per second).
+    """
+    w, th = np.broadcast_arrays(np.asarray(yaw_rate, float), np.asarray(pitch, float))
+    wl, wr = turn_in_place_wheel_speeds(vehicle, terrain, w.ravel())
+    n = wl.size
+    return steady_state_wheels(vehicle, terrain, wl, wr, pitch=th.ravel(), law=law, loads=loads, quadrature=quadrature, speed=np.zeros(n), radius=np.zeros(n))
+
+
+__all__ = ["SteadyState", "steady_state", "steady_state_wheels", "turn_in_place", "turn_in_place_wheel_speeds"]

@@ -40,7 +40,7 @@ from skidsteer.model.fastpath import FastModel
 from skidsteer.model.limits import Violation, check_limits, roles_from_speeds
 from skidsteer.model.dynamics import gravity_torques
 from skidsteer.model.params import Vehicle
-from skidsteer.model.steady import steady_state
+from skidsteer.model.steady import steady_state, turn_in_place
 
 from .maps import TerrainMap, raster
 
@@ -53,21 +53,36 @@ MIN_SPEED = 0.05  # slowest speed a piece may be planned at [m/s]
 @dataclass(frozen=True)
 class Piece:
     """A constant-curvature piece: start pose (x [m], y [m], heading [rad]), signed
-    geometric curvature [1/m] (left positive, 0 straight) and length [m]."""
+    geometric curvature [1/m] (left positive, 0 straight) and length [m]; or a turn in
+    place (``length_m == 0``, ``curvature == 0``) by the signed angle ``angle_rad``
+    (CCW positive)."""
 
     start: tuple[float, float, float]
     curvature: float
     length_m: float
+    angle_rad: float = 0.0
+
+    @property
+    def turn_in_place(self) -> bool:
+        return self.length_m == 0.0 and self.angle_rad != 0.0
+
+    @property
+    def kind(self) -> str:
+        """``"straight"``, ``"arc"`` or ``"turn-in-place"`` (the segment JSON's ``kind``)."""
+        return "turn-in-place" if self.turn_in_place else "straight" if self.curvature == 0 else "arc"
 
     @property
     def radius_m(self) -> float:
-        """Signed geometric radius [m] (``inf`` straight)."""
+        """Signed geometric radius [m] (``inf`` straight, 0 for a turn in place)."""
+        if self.turn_in_place:
+            return 0.0
         return math.inf if self.curvature == 0 else 1.0 / self.curvature
 
     def end(self) -> tuple[float, float, float]:
         from .dubins import propagate
 
-        return propagate(self.start, self.curvature, self.length_m)
+        x, y, h = propagate(self.start, self.curvature, self.length_m)
+        return x, y, h + self.angle_rad
 
 
 @dataclass
@@ -85,27 +100,37 @@ class Samples:
     chunk_piece: np.ndarray  # piece of each chunk
     end_x: np.ndarray = field(default_factory=lambda: np.zeros(0))  # piece end points
     end_y: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    dpsi: np.ndarray = field(default_factory=lambda: np.zeros(0))  # turn-in-place angle per sample [rad] (0 moving)
 
 
-def sample_pieces(pieces: Sequence[Piece], ds: float = DEFAULT_DS_M, chunk_m: float = DEFAULT_CHUNK_M) -> Samples:
-    """Sample pieces at the midpoints of equal sub-intervals no longer than ``ds`` [m];
-    group consecutive samples of one piece into chunks no longer than ``chunk_m``
-    (vectorised: this runs inside OMPL callbacks)."""
+#: largest heading step between the samples of a turn in place [rad] (its grade along the
+#: heading changes as it turns)
+TURN_DPSI_RAD = 0.1
+
+
+def sample_pieces(pieces: Sequence[Piece], ds: float = DEFAULT_DS_M, chunk_m: float = DEFAULT_CHUNK_M, dpsi: float = TURN_DPSI_RAD) -> Samples:
+    """Sample pieces at the midpoints of equal sub-intervals no longer than ``ds`` [m]
+    (a turn in place: ``dpsi`` [rad] of heading, ``ds = 0``); group consecutive samples
+    of one piece into chunks no longer than ``chunk_m`` (a turn in place is one chunk:
+    one yaw rate) (vectorised: this runs inside OMPL callbacks)."""
     P = len(pieces)
     x0 = np.fromiter((p.start[0] for p in pieces), float, P)
     y0 = np.fromiter((p.start[1] for p in pieces), float, P)
     h0 = np.fromiter((p.start[2] for p in pieces), float, P)
     kap = np.fromiter((p.curvature for p in pieces), float, P)
     L = np.fromiter((p.length_m for p in pieces), float, P)
-    n = np.maximum(1, np.ceil(L / ds - 1e-9)).astype(np.intp)
-    nc = np.minimum(np.maximum(1, np.ceil(L / chunk_m - 1e-9)).astype(np.intp), n)
+    ang = np.fromiter((p.angle_rad if p.turn_in_place else 0.0 for p in pieces), float, P)
+    tip = ang != 0.0
+    n = np.where(tip, np.maximum(1, np.ceil(np.abs(ang) / dpsi - 1e-9)), np.maximum(1, np.ceil(L / ds - 1e-9))).astype(np.intp)
+    nc = np.where(tip, 1, np.minimum(np.maximum(1, np.ceil(L / chunk_m - 1e-9)).astype(np.intp), n))
     offsets = np.concatenate([[0], np.cumsum(n)[:-1]])
     pid = np.repeat(np.arange(P), n)
     idx = np.arange(int(n.sum())) - offsets[pid]
     h = (L / n)[pid]
     loc = (idx + 0.5) * h
     k = kap[pid]
-    hh = h0[pid] + k * loc
+    dps = (ang / n)[pid]
+    hh = h0[pid] + k * loc + (idx + 0.5) * dps
     straight = np.abs(k) < 1e-12
     ks = np.where(straight, 1.0, k)
     x = np.where(straight, x0[pid] + loc * np.cos(h0[pid]), x0[pid] + (np.sin(hh) - np.sin(h0[pid])) / ks)
@@ -113,14 +138,14 @@ def sample_pieces(pieces: Sequence[Piece], ds: float = DEFAULT_DS_M, chunk_m: fl
     s = (np.concatenate([[0.0], np.cumsum(L)[:-1]]))[pid] + loc
     # chunk of each sample within its piece: equal shares of the piece's samples
     # geometric chunk boundaries (k L/nc), so any sampling assigns a point to the same chunk
-    cidx = np.minimum((loc / (L / nc)[pid]).astype(np.intp), nc[pid] - 1)
+    cidx = np.minimum((loc / np.where(tip, 1.0, L / nc)[pid]).astype(np.intp), nc[pid] - 1)
     key = np.concatenate([[-1], pid * (int(nc.max()) + 1) + cidx])
     starts = np.flatnonzero(np.diff(key) != 0)
     he = h0 + kap * L
     kk = np.where(np.abs(kap) < 1e-12, 1.0, kap)
     ex = np.where(np.abs(kap) < 1e-12, x0 + L * np.cos(h0), x0 + (np.sin(he) - np.sin(h0)) / kk)
     ey = np.where(np.abs(kap) < 1e-12, y0 + L * np.sin(h0), y0 - (np.cos(he) - np.cos(h0)) / kk)
-    return Samples(x, y, hh, k, h, s, pid, starts.astype(np.intp), pid[starts], ex, ey)
+    return Samples(x, y, hh, k, h, s, pid, starts.astype(np.intp), pid[starts], ex, ey, dps)
 
 
 @dataclass(frozen=True)
@@ -198,66 +223,82 @@ class ArcModel:
         return P * t, t
 
     # ------------------------------------------------------------------ exact model
+    def _exact_states(self, smp: Samples, rate: np.ndarray, tid: np.ndarray, pitch: np.ndarray) -> tuple[dict[str, np.ndarray], list[Violation]]:
+        """The exact model (``steady_state``, or ``turn_in_place`` where ``smp.dpsi != 0``)
+        at every sample: moving samples at linear speed ``rate`` [m/s], turn-in-place
+        samples at yaw rate ``rate`` [rad/s] (magnitude; the sign is the turn's). Returns
+        per-sample arrays ``P_l, P_r, i_l, i_r, u_l, u_r, omega_l, omega_r, tau_l, tau_r``
+        and the limits violated."""
+        n = len(smp.x)
+        out = {k: np.empty(n) for k in ("P_l", "P_r", "i_l", "i_r", "u_l", "u_r", "omega_l", "omega_r", "tau_l", "tau_r")}
+        viol: list[Violation] = []
+        tip = smp.dpsi != 0
+        for k in np.unique(tid):
+            terr = self.map.terrains[k]
+            for turning in (False, True):
+                sel = np.flatnonzero((tid == k) & (tip == turning))
+                if sel.size == 0:
+                    continue
+                if turning:
+                    st = turn_in_place(self.vehicle, terr, np.sign(smp.dpsi[sel]) * rate[sel], pitch=pitch[sel])
+                else:
+                    kap = smp.curvature[sel]
+                    rc = np.where(kap == 0, math.inf, 1.0 / (terr.alpha * np.where(kap == 0, 1.0, kap)))
+                    st = steady_state(self.vehicle, terr, rate[sel], rc, pitch=pitch[sel])
+                for side, ms in (("l", st.left), ("r", st.right)):
+                    out[f"P_{side}"][sel], out[f"i_{side}"][sel], out[f"u_{side}"][sel] = ms.P, ms.i, ms.U
+                    out[f"omega_{side}"][sel], out[f"tau_{side}"][sel] = ms.omega, ms.tau
+                viol += check_limits(st.left, st.right, self.vehicle, at=smp.s[sel], roles=roles_from_speeds(st.left.omega, st.right.omega))
+        return out, viol
+
     def exact_speeds(self, pieces: Sequence[Piece], cap_mps: float, margin: float | None = None, ds: float = 0.05, chunk_m: float = DEFAULT_CHUNK_M) -> np.ndarray:
         """Highest feasible speed of each chunk by the exact model (torques from
         ``steady_state``, exact map), every ``ds`` metres, with ``margin`` of every limit in
         reserve (default: the planner's own ``self.margin``, so that the final speeds are
         the ones the planner's cost assumed, up to the finer sampling), capped at
-        ``cap_mps``. NaN where a chunk is infeasible at any speed."""
+        ``cap_mps``; a turn in place's chunk gets its highest feasible yaw rate [rad/s]
+        (magnitude; torques from ``turn_in_place``, not capped by ``cap_mps``). NaN where a
+        chunk is infeasible at any speed."""
         margin = self.margin if margin is None else margin
         smp = sample_pieces(pieces, ds=ds, chunk_m=chunk_m)
         tid = self.map.terrain_index(smp.x, smp.y)
         pitch = self.map.pitch(smp.x, smp.y, smp.heading)
-        lo = np.empty(len(smp.x))
-        hi = np.empty(len(smp.x))
-        veh = self.vehicle
-        for k in np.unique(tid):
-            sel = np.flatnonzero(tid == k)
-            terr = self.map.terrains[k]
-            kc = terr.alpha * smp.curvature[sel]
-            rc = np.where(kc == 0, math.inf, 1.0 / np.where(kc == 0, 1.0, kc))
-            st = steady_state(veh, terr, 1.0, rc, pitch=pitch[sel])  # torques do not depend on speed
-            lo[sel], hi[sel] = speed_interval(veh, st.left.omega, st.right.omega, st.left.tau, st.right.tau, 1.0 - margin)
+        # torques do not depend on the speed (nor on the yaw rate): unit rates give the
+        # wheel speeds per unit rate and the torques
+        st, _ = self._exact_states(smp, np.ones(len(smp.x)), tid, pitch)
+        lo, hi = speed_interval(self.vehicle, st["omega_l"], st["omega_r"], st["tau_l"], st["tau_r"], 1.0 - margin)
         cs = smp.chunk_starts
         vlo = np.maximum.reduceat(lo, cs)
-        vhi = np.minimum(np.minimum.reduceat(hi, cs), cap_mps)
+        cap = np.where(smp.dpsi[cs] != 0, math.inf, cap_mps)
+        vhi = np.minimum(np.minimum.reduceat(hi, cs), cap)
         return np.where(vhi >= np.maximum(vlo, MIN_SPEED), vhi, np.nan)
 
     def exact(self, pieces: Sequence[Piece], speeds: Sequence[float], ds: float = 0.05, chunk_m: float = DEFAULT_CHUNK_M) -> "ExactEvaluation":
         """Re-evaluate a route with the exact model (``steady_state``: the shear-displacement
-        integral, not the table), every ``ds`` metres, at the planned chunk speeds.
+        integral, not the table; ``turn_in_place`` for turns in place), every ``ds``
+        metres (every ``TURN_DPSI_RAD`` of a turn in place), at the planned chunk speeds.
 
-        ``speeds`` has one entry per chunk of ``sample_pieces(pieces, chunk_m=chunk_m)``.
+        ``speeds`` has one entry per chunk of ``sample_pieces(pieces, chunk_m=chunk_m)``
+        (a turn in place's entry is its yaw rate magnitude [rad/s]).
         """
         smp = sample_pieces(pieces, ds=ds, chunk_m=chunk_m)
         n_chunks = len(smp.chunk_starts)
         if len(speeds) != n_chunks:
             raise ValueError(f"{len(speeds)} speeds for {n_chunks} chunks")
         chunk_of = np.searchsorted(smp.chunk_starts, np.arange(len(smp.x)), side="right") - 1
-        v = np.asarray(speeds, float)[chunk_of]
+        rate = np.asarray(speeds, float)[chunk_of]
+        tip = smp.dpsi != 0
         tid = self.map.terrain_index(smp.x, smp.y)
         pitch = self.map.pitch(smp.x, smp.y, smp.heading)
-        n = len(v)
-        Pl, Pr, il, ir, ul, ur, wl, wr = (np.empty(n) for _ in range(8))
-        viol: list[Violation] = []
-        for k in np.unique(tid):
-            sel = np.flatnonzero(tid == k)
-            terr = self.map.terrains[k]
-            rc = np.where(smp.curvature[sel] == 0, math.inf, 1.0 / (terr.alpha * np.where(smp.curvature[sel] == 0, 1.0, smp.curvature[sel])))
-            st = steady_state(self.vehicle, terr, v[sel], rc, pitch=pitch[sel])
-            Pl[sel], Pr[sel] = st.left.P, st.right.P
-            il[sel], ir[sel] = st.left.i, st.right.i
-            ul[sel], ur[sel] = st.left.U, st.right.U
-            wl[sel], wr[sel] = st.left.omega, st.right.omega
-            viol += check_limits(st.left, st.right, self.vehicle, at=smp.s[sel], roles=roles_from_speeds(st.left.omega, st.right.omega))
-        drawn = PW.total_power(Pl, Pr, self.vehicle)
-        dt = smp.ds / v
+        st, viol = self._exact_states(smp, rate, tid, pitch)
+        drawn = PW.total_power(st["P_l"], st["P_r"], self.vehicle)
+        dt = np.where(tip, np.abs(smp.dpsi), smp.ds) / rate
         return ExactEvaluation(
-            s=smp.s, x=smp.x, y=smp.y, heading=smp.heading, curvature=smp.curvature, speed=v, terrain=tid, pitch=pitch,
-            P_l=Pl, P_r=Pr, i_l=il, i_r=ir, u_l=ul, u_r=ur, omega_l=wl, omega_r=wr,
+            s=smp.s, x=smp.x, y=smp.y, heading=smp.heading, curvature=smp.curvature, speed=np.where(tip, 0.0, rate), terrain=tid, pitch=pitch,
+            P_l=st["P_l"], P_r=st["P_r"], i_l=st["i_l"], i_r=st["i_r"], u_l=st["u_l"], u_r=st["u_r"], omega_l=st["omega_l"], omega_r=st["omega_r"],
             energy_j=float(np.sum(drawn * dt)), time_s=float(np.sum(dt)), length_m=float(np.sum(smp.ds)),
             chunk_energy_j=np.add.reduceat(drawn * dt, smp.chunk_starts), chunk_time_s=np.add.reduceat(dt, smp.chunk_starts),
-            violations=tuple(viol),
+            violations=tuple(viol), yaw_rate=np.where(tip, np.sign(smp.dpsi) * rate, 0.0),
         )
 
 
@@ -343,6 +384,7 @@ class ExactEvaluation:
     chunk_energy_j: np.ndarray
     chunk_time_s: np.ndarray
     violations: tuple[Violation, ...]
+    yaw_rate: np.ndarray = field(default_factory=lambda: np.zeros(0))  # turn-in-place yaw rate [rad/s] (0 moving)
 
     @property
     def feasible(self) -> bool:
@@ -353,5 +395,5 @@ class ExactEvaluation:
         return {"left": float(np.max(self.P_l)), "right": float(np.max(self.P_r))}
 
 
-__all__ = ["Piece", "Samples", "sample_pieces", "ArcModel", "SampleLines", "speed_interval", "ExactEvaluation", "DEFAULT_DS_M", "DEFAULT_CHUNK_M", "MIN_SPEED"]
+__all__ = ["Piece", "Samples", "sample_pieces", "ArcModel", "SampleLines", "speed_interval", "ExactEvaluation", "DEFAULT_DS_M", "DEFAULT_CHUNK_M", "MIN_SPEED", "TURN_DPSI_RAD"]
 _: Any = None

@@ -27,14 +27,58 @@ import numpy as np
 
 from skidsteer.model import power as PW
 from skidsteer.model.dynamics import gravity_torques
+from skidsteer.model.errors import InputError
 from skidsteer.model.params import G
+from skidsteer.model.steady import turn_in_place_wheel_speeds
 
 from .arcs import DEFAULT_CHUNK_M, DEFAULT_DS_M, MIN_SPEED, ArcModel, Piece, speed_interval
-from .dubins import DubinsWord, propagate, shortest, shortest_word
+from .dubins import propagate, shortest
 
 OBJECTIVES = ("energy", "time", "weighted", "length")
 
 Pose3 = tuple[float, float, float]
+
+
+def wrap_angle(a: float) -> float:
+    """Angle wrapped to [-pi, pi) [rad]: the shorter way round for a turn in place."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@dataclass(frozen=True)
+class Word:
+    """A local planner word: pieces ``types`` (``L``/``R`` arcs and ``S`` straights at
+    ``radius_m``, ``T`` turns in place) with their ``amounts``: length [m] of an arc or a
+    straight, signed angle [rad] (CCW positive) of a turn in place. Dubins words are
+    ``LSL`` etc.; ``TST`` is turn-straight-turn; ``TLSR``/``LSRT`` turn in place to or from
+    the bearing of the line between the poses and join it with a Dubins word."""
+
+    types: str
+    amounts: tuple[float, ...]
+    radius_m: float
+
+    @property
+    def length_m(self) -> float:
+        """Distance driven [m] (turns in place: 0)."""
+        return sum(a for t, a in zip(self.types, self.amounts) if t != "T")
+
+    @property
+    def lengths_m(self) -> tuple[float, ...]:
+        return tuple(0.0 if t == "T" else a for t, a in zip(self.types, self.amounts))
+
+    def pieces(self, start: Pose3) -> list[Piece]:
+        out = []
+        pose = start
+        for t, amt in zip(self.types, self.amounts):
+            if t == "T":
+                if abs(amt) > 1e-9:
+                    out.append(Piece(pose, 0.0, 0.0, amt))
+                    pose = (pose[0], pose[1], pose[2] + amt)
+                continue
+            kap = 1.0 / self.radius_m if t == "L" else -1.0 / self.radius_m if t == "R" else 0.0
+            if amt > 1e-9:
+                out.append(Piece(pose, kap, amt))
+            pose = propagate(pose, kap, amt)
+        return out
 
 
 @dataclass(frozen=True)
@@ -42,7 +86,8 @@ class Connection:
     """The local planner's answer for one ordered pair of poses.
 
     ``cost`` is in the objective's unit (J, s, J + W*s, or m); ``inf`` when infeasible,
-    with ``reason`` naming why the last candidate failed.
+    with ``reason`` naming why the last candidate failed. ``speeds`` has one entry per
+    chunk (a turn in place's: its yaw rate magnitude [rad/s]).
     """
 
     feasible: bool
@@ -50,20 +95,14 @@ class Connection:
     energy_j: float = math.inf
     time_s: float = math.inf
     length_m: float = math.inf
-    word: DubinsWord | None = None
+    word: Word | None = None
     speeds: tuple[float, ...] = ()
     reason: str = ""
 
     def pieces(self, start: Pose3) -> list[Piece]:
         if self.word is None:
             return []
-        out = []
-        pose = start
-        for kap, L in zip(self.word.curvatures(), self.word.lengths_m):
-            if L > 1e-9:
-                out.append(Piece(pose, kap, L))
-            pose = propagate(pose, kap, L)
-        return out
+        return self.word.pieces(start)
 
 
 INFEASIBLE = Connection(False, math.inf, reason="no candidate")
@@ -93,6 +132,7 @@ class LocalPlanner:
         speed_mps: float | None = None,
         max_speed_mps: float | None = None,
         radii_m: Sequence[float] | None = None,
+        turn_in_place: bool | None = None,
         ds: float = DEFAULT_DS_M,
         chunk_m: float = DEFAULT_CHUNK_M,
         cache_size: int = 200_000,
@@ -105,8 +145,16 @@ class LocalPlanner:
         self.speed_mps = speed_mps
         vm = model.vehicle.v_max
         self.max_speed_mps = float(max_speed_mps if max_speed_mps is not None else (vm if math.isfinite(vm) else 2.0))
-        radii = tuple(sorted(radii_m if radii_m is not None else model.map.radii_m))
+        given = tuple(radii_m if radii_m is not None else model.map.radii_m)
+        #: the map chose its radii (else the planner picks each turn's radius on FREE_RADII_M)
+        self.free_radii = not given
+        radii = tuple(sorted(r for r in (given or (drivable_radii(model) if model.map.arcs else ())) if r > 0))
+        tip = model.map.turn_in_place if turn_in_place is None else bool(turn_in_place)
+        # OMPL's path length is the plain shortest Dubins curve at the smallest radius
         self.radii_m = radii[:1] if objective == "length" else radii
+        self.turn_in_place = tip and objective != "length"
+        if not self.radii_m and not self.turn_in_place:
+            raise InputError(f"map {model.map.name!r}: no turning radius to plan with (radii_m has no radius > 0 and turns in place are off)")
         self.ds = ds
         self.chunk_m = chunk_m
         self._cache: dict[tuple[float, ...], Connection] = {}
@@ -157,7 +205,8 @@ class LocalPlanner:
         bounds). Unlike the rolling-plus-gravity bound it includes the copper loss and the
         friction the straight and the arcs really need at their fastest speeds."""
         tb = self._tables
-        lo, hi, al, cl, ar, cr = tb.table.T
+        mv = tb.moving_rows()
+        lo, hi, al, cl, ar, cr = tb.table[mv].T
         if self.speed_mps is None:
             v = np.minimum(hi, self.max_speed_mps)
             ok = v >= np.maximum(lo, MIN_SPEED)
@@ -170,7 +219,7 @@ class LocalPlanner:
         else:
             e = np.maximum(al + cl / v, 0.0) + np.maximum(ar + cr / v, 0.0)
         grades = np.linspace(-tb.g_max, tb.g_max, tb.n_grade) if tb.n_grade > 1 else np.zeros(1)
-        g = np.tile(grades, len(e) // tb.n_grade)[ok]
+        g = np.tile(grades, tb.n_terrain * tb.n_curv)[mv][ok]
         e = e[ok]
         if e.size == 0:
             return ((0.0, 0.0),)
@@ -231,30 +280,65 @@ class LocalPlanner:
         self._cache[key] = c
         return c
 
+    def words(self, a: Pose3, b: Pose3) -> list[tuple[str, tuple[float, ...], float]]:
+        """Candidate words a -> b as plain tuples ``(types, amounts, radius)`` (see
+        :class:`Word`): the shortest Dubins word at each radius; with turns in place also
+        turn-straight-turn and, at each radius, a turn in place to the bearing of the line
+        a -> b followed by the shortest Dubins word, and a Dubins word arriving along that
+        bearing followed by a turn in place."""
+        out: list[tuple[str, tuple[float, ...], float]] = []
+        for r in self.radii_m:
+            t, l0, l1, l2 = shortest(a, b, r)
+            out.append((t, (l0, l1, l2), r))
+        if self.turn_in_place:
+            d = math.hypot(b[0] - a[0], b[1] - a[1])
+            if d < 1e-9:
+                out.append(("T", (wrap_angle(b[2] - a[2]),), math.inf))
+            else:
+                phi = math.atan2(b[1] - a[1], b[0] - a[0])
+                t0, t1 = wrap_angle(phi - a[2]), wrap_angle(b[2] - phi)
+                out.append(("TST", (t0, d, t1), math.inf))
+                for r in self.radii_m:
+                    t, l0, l1, l2 = shortest((a[0], a[1], phi), b, r)
+                    out.append(("T" + t, (t0, l0, l1, l2), r))
+                    t, l0, l1, l2 = shortest(a, (b[0], b[1], phi), r)
+                    out.append((t + "T", (l0, l1, l2, t1), r))
+        return out
+
     def _connect(self, a: Pose3, b: Pose3) -> Connection:
         self.evaluations += 1
         tb = self._tables
-        R = self.radii_m
-        words = [shortest(a, b, r) for r in R]
-        # pieces of every candidate word, as plain lists (start pose, curvature, length,
-        # curvature id into the tables, candidate)
-        px, py, ph, pk, pL, pc, pw = [], [], [], [], [], [], []
-        for w, (types, *lens) in enumerate(words):
+        words = self.words(a, b)
+        nr = len(self.radii_m)
+        ridx = {r: i for i, r in enumerate(self.radii_m)}
+        # pieces of every candidate word, as plain lists (start pose, heading change per
+        # unit amount, translation per unit amount (0 for a turn in place), amount [m or
+        # rad], curvature id into the tables, candidate)
+        px, py, ph, pk, pm, pL, pc, pw = [], [], [], [], [], [], [], []
+        for w, (types, amts, r) in enumerate(words):
             pose = a
-            r = R[w]
-            for t, L in zip(types, lens):
+            for t, L in zip(types, amts):
+                if t == "T":
+                    if abs(L) > 1e-9:
+                        px.append(pose[0]); py.append(pose[1]); ph.append(pose[2])  # noqa: E702
+                        pk.append(1.0 if L > 0 else -1.0); pm.append(0.0); pL.append(abs(L)); pw.append(w)  # noqa: E702
+                        pc.append(tb.tip_ccw if L > 0 else tb.tip_cw)
+                        pose = (pose[0], pose[1], pose[2] + L)
+                    continue
                 k = 1.0 / r if t == "L" else -1.0 / r if t == "R" else 0.0
                 if L > 1e-9:
                     px.append(pose[0]); py.append(pose[1]); ph.append(pose[2])  # noqa: E702
-                    pk.append(k); pL.append(L); pw.append(w)  # noqa: E702
-                    pc.append(0 if t == "S" else 1 + w if t == "L" else 1 + len(R) + w)
+                    pk.append(k); pm.append(1.0); pL.append(L); pw.append(w)  # noqa: E702
+                    pc.append(0 if t == "S" else 1 + ridx[r] if t == "L" else 1 + nr + ridx[r])
                 pose = propagate(pose, k, L)
         if not pL:  # identical poses
             ok = bool(self.model.raster.is_free(np.array([a[0]]), np.array([a[1]]))[0])
-            return Connection(ok, 0.0 if ok else math.inf, 0.0, 0.0, 0.0, shortest_word(a, b, R[0]), (), "" if ok else "blocked")
+            types, amts, r = words[0]
+            return Connection(ok, 0.0 if ok else math.inf, 0.0, 0.0, 0.0, Word(types, amts, r), (), "" if ok else "blocked")
         ds, chunk = self.ds, self.chunk_m
         n = [max(1, math.ceil(L / ds - 1e-9)) for L in pL]
-        nc = [min(max(1, math.ceil(L / chunk - 1e-9)), m) for L, m in zip(pL, n)]
+        # a turn in place is one chunk (one yaw rate)
+        nc = [min(max(1, math.ceil(L / chunk - 1e-9)), m) if mv else 1 for L, m, mv in zip(pL, n, pm)]
         P = len(pL)
         pid = np.repeat(np.arange(P), n)
         first = np.cumsum([0] + n[:-1])
@@ -263,7 +347,7 @@ class LocalPlanner:
         k = np.array(pk)[pid]
         h0 = np.array(ph)[pid]
         half = 0.5 * k * loc
-        chord = loc * np.sinc(half / math.pi)  # |chord| of an arc (sin(x)/x -> 1 straight)
+        chord = np.array(pm)[pid] * loc * np.sinc(half / math.pi)  # |chord| of an arc (sin(x)/x -> 1 straight; 0 turning in place)
         mid = h0 + half
         x = np.array(px)[pid] + chord * np.cos(mid)
         y = np.array(py)[pid] + chord * np.sin(mid)
@@ -294,6 +378,12 @@ class LocalPlanner:
         else:
             v_c = np.full(hi_c.shape, self.speed_mps)
             ok_c = (lo_c <= self.speed_mps) & (self.speed_mps <= hi_c)
+        if self.turn_in_place:
+            # a turn in place at its highest feasible yaw rate [rad/s] (both objectives'
+            # choice, as for the speed: its energy per radian a + c/w falls with w)
+            tip_c = np.array(pm)[pid][starts] == 0.0
+            v_c = np.where(tip_c, hi_c, v_c)
+            ok_c = np.where(tip_c, hi_c >= np.maximum(lo_c, MIN_SPEED), ok_c)
         v_c = np.where(ok_c, v_c, 1.0)
         v = v_c[gchunk]
         ds_s = h
@@ -308,7 +398,7 @@ class LocalPlanner:
         T = np.bincount(cand, weights=t, minlength=nw)
         blocked = np.bincount(cand, weights=~free, minlength=nw) > 0
         bad_chunk = np.bincount(cand[starts], weights=~ok_c, minlength=nw) > 0
-        Lw = np.array([w[1] + w[2] + w[3] for w in words])
+        Lw = np.array([sum(x for t, x in zip(types, amts) if t != "T") for types, amts, _ in words])
         if self.objective == "energy":
             cost = E
         elif self.objective == "time":
@@ -323,9 +413,9 @@ class LocalPlanner:
             reason = "blocked by an obstacle or the map edge" if blocked.all() or not free_end else "a motor limit is exceeded at every candidate radius"
             return Connection(False, math.inf, reason=reason)
         w = int(np.argmin(np.where(feasible, cost, np.inf)))
-        types, l0, l1, l2 = words[w]
+        types, amts, r = words[w]
         speeds = tuple(v_c[cand[starts] == w].tolist())
-        return Connection(True, float(cost[w]), float(E[w]), float(T[w]), float(Lw[w]), DubinsWord(types, (l0, l1, l2), R[w]), speeds)
+        return Connection(True, float(cost[w]), float(E[w]), float(T[w]), float(Lw[w]), Word(types, amts, r), speeds)
 
 
 @dataclass(frozen=True)
@@ -360,6 +450,10 @@ class EdgeTables:
     gx: np.ndarray  # (ny * nx,) dz/dx
     gy: np.ndarray
     recover: bool
+    #: curvature ids of a turn in place CCW and CW: their rows are per unit *yaw rate*
+    #: (``lo, hi`` [rad/s], ``a`` [J/rad], ``c`` [W]); the last two ids of ``n_curv``
+    tip_ccw: int = -1
+    tip_cw: int = -1
 
     DG = 0.002
 
@@ -379,9 +473,11 @@ class EdgeTables:
         rows = []
         for k, fm in enumerate(model.fast):
             kc = model.alpha[k] * kap
-            w1l = np.repeat((1.0 - kc * veh.B / 2.0) / veh.r, n_grade)
-            w1r = np.repeat((1.0 + kc * veh.B / 2.0) / veh.r, n_grade)
-            p = np.tile(pitch, len(kap))
+            # turn in place at unit yaw rate, CCW then CW (curvature ids len(kap), +1)
+            tl1, tr1 = turn_in_place_wheel_speeds(veh, model.map.terrains[k], np.array([1.0, -1.0]))
+            w1l = np.repeat(np.concatenate([(1.0 - kc * veh.B / 2.0) / veh.r, tl1]), n_grade)
+            w1r = np.repeat(np.concatenate([(1.0 + kc * veh.B / 2.0) / veh.r, tr1]), n_grade)
+            p = np.tile(pitch, len(kap) + 2)
             tl, tr = fm.resistance(w1l, w1r, p)
             grav, _ = gravity_torques(veh, p)
             tl, tr = tl + grav, tr + grav
@@ -391,10 +487,36 @@ class EdgeTables:
         rs = model.raster
         ny, nx = rs.free.shape
         return cls(
-            np.vstack(rows), len(model.fast), len(kap), n_grade, g_max, (n_grade - 1) / (2 * g_max) if n_grade > 1 else 0.0,
+            np.vstack(rows), len(model.fast), len(kap) + 2, n_grade, g_max, (n_grade - 1) / (2 * g_max) if n_grade > 1 else 0.0,
             rs.x0, rs.y0, 1.0 / rs.res_m, nx, ny, rs.free.ravel().copy(), rs.terrain.ravel().astype(np.intp), rs.gx.ravel().copy(), rs.gy.ravel().copy(),
-            bool(veh.recover_regen),
+            bool(veh.recover_regen), len(kap), len(kap) + 1,
         )
 
+    def moving_rows(self) -> np.ndarray:
+        """Mask of the table rows of driving pieces (not turns in place)."""
+        c = (np.arange(len(self.table)) // self.n_grade) % self.n_curv
+        return (c != self.tip_ccw) & (c != self.tip_cw)
 
-__all__ = ["LocalPlanner", "Connection", "EdgeTables", "OBJECTIVES", "INFEASIBLE"]
+
+#: actual turning radii [m] the planner chooses from when a map lists no ``radii_m``
+#: (geometric steps over the range a skid-steered vehicle drives, from far below B/2 to
+#: nearly straight; ``drivable_radii`` keeps those drivable on some terrain of the map)
+FREE_RADII_M = (0.1, 0.15, 0.25, 0.4, 0.6, 1.0, 1.6, 2.5, 4.0)
+
+
+def drivable_radii(model: ArcModel, candidates: Sequence[float] = FREE_RADII_M) -> tuple[float, ...]:
+    """The candidate radii drivable on flat ground of at least one of the map's terrains at
+    some speed within every limit (margin kept), by the fast path."""
+    veh = model.vehicle
+    kap = np.array([1.0 / r for r in candidates])
+    ok = np.zeros(len(kap), bool)
+    for k, fm in enumerate(model.fast):
+        kc = model.alpha[k] * kap
+        w1l, w1r = (1.0 - kc * veh.B / 2.0) / veh.r, (1.0 + kc * veh.B / 2.0) / veh.r
+        tl, tr = fm.resistance(w1l, w1r, np.zeros(len(kap)))
+        lo, hi = speed_interval(veh, w1l, w1r, tl, tr, 1.0 - model.margin)
+        ok |= hi >= np.maximum(lo, MIN_SPEED)
+    return tuple(r for r, o in zip(candidates, ok) if o)
+
+
+__all__ = ["LocalPlanner", "Connection", "Word", "EdgeTables", "OBJECTIVES", "INFEASIBLE", "FREE_RADII_M", "drivable_radii", "wrap_angle"]

@@ -20,7 +20,9 @@ File format (all lengths in metres, headings in degrees)::
     bounds_m = [0, 0, 30, 20]         # x_min, y_min, x_max, y_max
     robot_radius_m = 0.3
     default_terrain = "concrete"
-    radii_m = [0.6, 1.0, 1.8, 3.0]    # candidate turning radii of the local planner
+    radii_m = [0.6, 1.0, 1.8, 3.0]    # candidate turning radii of the local planner (optional:
+                                      # without it the planner picks each turn's radius; 0 = turn in place)
+    turn_in_place = true              # default true
     start = { x = 2, y = 10, heading_deg = 0 }
     goal  = { x = 28, y = 10, heading_deg = 0 }
     [terrains.concrete]               # inline terrain (else an embedded terrain by name)
@@ -166,7 +168,13 @@ class TerrainMap:
     hills: tuple[Hill, ...] = ()
     grid: ElevationGrid | None = None
     robot_radius_m: float = 0.3
-    radii_m: tuple[float, ...] = (0.5, 1.0, 2.0, 3.5)
+    #: actual arc radii [m] the local planner may use; empty: it picks each turn's radius
+    #: itself (``local.FREE_RADII_M``)
+    radii_m: tuple[float, ...] = ()
+    #: turns in place (commanded radius 0) allowed (map key ``turn_in_place``, default true)
+    turn_in_place: bool = True
+    #: arcs allowed (false when ``radii_m = [0]``: turns in place only)
+    arcs: bool = True
     vehicle_name: str = "pioneer3at"
     start: Pose | None = None
     goal: Pose | None = None
@@ -252,6 +260,7 @@ class TerrainMap:
             "terrains": self.terrain_names(),
             "robot_radius_m": self.robot_radius_m,
             "radii_m": list(self.radii_m),
+            "turn_in_place": self.turn_in_place,
             "max_slope_rad": self.max_slope,
             "obstacles": [s.to_dict() for s in self.obstacles],
             "nogo": [s.to_dict() for s in self.nogo],
@@ -353,8 +362,11 @@ def _terrain(path: Path, name: str, d: Any) -> P.Terrain:
 
 _KNOWN = {
     "name", "description", "source", "vehicle", "bounds_m", "robot_radius_m", "default_terrain", "radii_m",
-    "start", "goal", "terrains", "regions", "obstacles", "nogo", "elevation",
+    "start", "goal", "terrains", "regions", "obstacles", "nogo", "elevation", "turn_in_place",
 }
+
+#: the smallest arc radius a map may list [m]: anything tighter is a turn in place (list 0)
+MIN_RADIUS_M = 0.01
 
 
 def load_map(name_or_path: str | Path = DEFAULT_MAP) -> TerrainMap:
@@ -433,10 +445,21 @@ def map_from_dict(data: Mapping[str, Any], path: Path | str = "<map>") -> Terrai
         if z.ndim != 2 or min(z.shape) < 2 or not np.all(np.isfinite(z)):
             raise InputError(f"{path}: elevation.grid.z_m must be a rectangular table (>= 2 x 2) of finite heights")
         grid = ElevationGrid(origin[0], origin[1], spacing, z)
-    radii = data.get("radii_m", [0.5, 1.0, 2.0, 3.5])
-    if not isinstance(radii, list) or not radii:
-        raise InputError(f"{path}: radii_m must be a non-empty list of turning radii [m]")
-    radii_t = tuple(sorted(_num(path, "radii_m", r, positive=True) for r in radii))
+    tip = data.get("turn_in_place", True)
+    if not isinstance(tip, bool):
+        raise InputError(f"{path}: turn_in_place must be true or false, got {tip!r}")
+    radii = data.get("radii_m", [])
+    if not isinstance(radii, list) or ("radii_m" in data and not radii):
+        raise InputError(f"{path}: radii_m must be a non-empty list of turning radii [m] (leave it out to let the planner choose)")
+    vals = [_num(path, "radii_m", r) for r in radii]
+    for r in vals:
+        if r < 0 or 0 < r < MIN_RADIUS_M:
+            raise InputError(f"{path}: radii_m: {r:g} m is not a turning radius: use radii >= {MIN_RADIUS_M} m, or 0 for a turn in place")
+    if 0.0 in vals and not tip:
+        raise InputError(f"{path}: radii_m lists 0 (a turn in place) but turn_in_place = false")
+    radii_t = tuple(sorted({r for r in vals if r > 0}))
+    if "radii_m" in data and not radii_t and not tip:
+        raise InputError(f"{path}: radii_m has no radius > 0 and turn_in_place = false: the vehicle cannot turn")
     start = _pose(path, "start", data["start"]) if "start" in data else None
     goal = _pose(path, "goal", data["goal"]) if "goal" in data else None
     rr = _num(path, "robot_radius_m", data.get("robot_radius_m", 0.3))
@@ -447,7 +470,7 @@ def map_from_dict(data: Mapping[str, Any], path: Path | str = "<map>") -> Terrai
         raise InputError(f"{path}: vehicle must be a vehicle name or path")
     m = TerrainMap(
         name=str(data.get("name", path.stem)), bounds=bounds, terrains=tuple(terrains), regions=regions,
-        obstacles=obstacles, nogo=nogo, hills=tuple(hills), grid=grid, robot_radius_m=rr, radii_m=radii_t,
+        obstacles=obstacles, nogo=nogo, hills=tuple(hills), grid=grid, robot_radius_m=rr, radii_m=radii_t, turn_in_place=tip, arcs=bool(radii_t) or "radii_m" not in data,
         vehicle_name=vname, start=start, goal=goal, description=str(data.get("description", "")), source=str(path),
     )
     return _with_max_slope(m)

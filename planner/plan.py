@@ -56,9 +56,15 @@ class Segment:
     energy_j: float
     time_s: float
     peak_power_w: dict[str, float]
+    kind: str = "straight"  # "straight", "arc" or "turn-in-place"
+    angle_rad: float = 0.0  # turn in place: signed heading change (CCW +) [rad]
+    yaw_rate_rps: float = 0.0  # turn in place: signed actual yaw rate [rad/s]
 
     def to_dict(self) -> dict[str, Any]:
-        return {
+        d: dict[str, Any] = {"kind": self.kind}
+        if self.kind == "turn-in-place":
+            d |= {"angle_rad": self.angle_rad, "yaw_rate_rps": self.yaw_rate_rps}
+        return d | {
             "start": {"x": self.start[0], "y": self.start[1], "heading": self.start[2]},
             "length_m": self.length_m,
             "radius_m": self.radius_m,
@@ -343,12 +349,14 @@ def _segments(model: ArcModel, pieces: Sequence[Piece], speeds: Sequence[float],
         length = float(np.sum(smp.ds[a:b]))
         t_idx = int(ex.terrain[a])
         terr = model.map.terrains[t_idx]
-        rc = math.inf if p.curvature == 0 else p.radius_m / terr.alpha
+        tip = p.turn_in_place
+        rc = 0.0 if tip else math.inf if p.curvature == 0 else p.radius_m / terr.alpha
         out.append(
             Segment(
-                start=start, length_m=length, radius_m=p.radius_m, commanded_radius_m=rc, speed_mps=float(speeds[k]),
+                start=start, length_m=length, radius_m=p.radius_m, commanded_radius_m=rc, speed_mps=0.0 if tip else float(speeds[k]),
                 terrain=terr.name, pitch_rad=float(np.mean(ex.pitch[a:b])), energy_j=float(ex.chunk_energy_j[k]),
                 time_s=float(ex.chunk_time_s[k]), peak_power_w={"left": float(np.max(ex.P_l[a:b])), "right": float(np.max(ex.P_r[a:b]))},
+                kind=p.kind, angle_rad=p.angle_rad if tip else 0.0, yaw_rate_rps=math.copysign(float(speeds[k]), p.angle_rad) if tip else 0.0,
             )
         )
     return tuple(out)

@@ -7,7 +7,7 @@ import math
 
 from skidsteer.model.errors import InputError
 from skidsteer.model.friction import FRICTION_LAWS
-from skidsteer.model.steady import steady_state
+from skidsteer.model.steady import steady_state, turn_in_place
 
 from ._common import add_model_arguments, emit, finite_arg, load_model, parse_float_list
 
@@ -19,6 +19,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_model_arguments(p)
     p.add_argument("--speed", required=True, help="commanded linear speed [m/s]")
     p.add_argument("--radius", required=True, help="commanded radius r1[,r2,...] [m]; negative = CW, inf = straight")
+    p.add_argument("--yaw-rate", default=None, help="turn in place: actual yaw rate [rad/s], CCW positive; needs --speed 0 --radius 0")
     p.add_argument("--pitch", default="0", help="grade along the heading [rad], nose-up positive (default 0)")
     p.add_argument("--friction", default="exponential", choices=FRICTION_LAWS, help="shear-stress law: exponential (9) or coulomb (24)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -31,9 +32,15 @@ def run(args: argparse.Namespace) -> int:
     pitch = finite_arg(args.pitch, "--pitch")
     if abs(pitch) >= math.pi / 2:
         raise InputError(f"--pitch {pitch} rad: a grade must lie within (-pi/2, pi/2)")
-    if any(r == 0 for r in radii):
-        raise InputError("--radius 0: a point turn has no commanded linear speed; use a small radius such as 0.01")
-    st = steady_state(vehicle, terrain, speed, radii, pitch=pitch, law=args.friction)
+    if args.yaw_rate is not None:
+        yaw = finite_arg(args.yaw_rate, "--yaw-rate")
+        if speed != 0 or any(r != 0 for r in radii):
+            raise InputError(f"--yaw-rate {args.yaw_rate}: a turn in place needs --speed 0 --radius 0 (got --speed {args.speed} --radius {args.radius})")
+        st = turn_in_place(vehicle, terrain, yaw, pitch=pitch, law=args.friction)
+    elif any(r == 0 for r in radii):
+        raise InputError("--radius 0: a turn in place has no linear speed; give --speed 0 --radius 0 --yaw-rate W (actual yaw rate, rad/s)")
+    else:
+        st = steady_state(vehicle, terrain, speed, radii, pitch=pitch, law=args.friction)
     report = {"parameters": st.parameters(), "points": st.points()}
     emit(args, report, lambda: _text(report))
     return 0

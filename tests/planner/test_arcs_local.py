@@ -108,10 +108,10 @@ def test_heuristic_is_admissible():
 
 def test_larger_radius_is_used_where_the_minimum_is_infeasible():
     """At 0.7 m/s on vinyl the 0.45 m radius breaks the outer motor's 51 W: the local
-    planner must turn wider."""
-    m = _flat()
+    planner must turn wider (arcs only: no turn in place)."""
+    m = map_from_dict({"bounds_m": [0, 0, 20, 20], "default_terrain": "vinyl", "radii_m": [0.45, 1.0, 2.0, 3.5]})
     am = ArcModel(vehicle(), m)
-    lp = LocalPlanner(am, "energy", speed_mps=0.7)
+    lp = LocalPlanner(am, "energy", speed_mps=0.7, turn_in_place=False)
     c = lp.connect((5.0, 5.0, 0.0), (10.0, 10.0, math.pi / 2))
     assert c.feasible and c.word.radius_m > min(m.radii_m)
 

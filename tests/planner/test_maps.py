@@ -97,7 +97,10 @@ def _write(tmp_path, text, name="bad.toml"):
     ('bounds_m = [0, 0, 5, 5]\ndefault_terrain = "vinyl"\n[[elevation.hills]]\nx = 1\ny = 1\nheight_m = 1\nsigma_m = -2\n', "elevation.hills[0].sigma_m"),
     ('bounds_m = [0, 0, 5, 5]\ndefault_terrain = "mud"\n[terrains.mud]\nmu = 0.5\nK = 0.01\nalpha = 2\n', "c_rr"),
     ('bounds_m = [0, 0, 5, 5]\ndefault_terrain = "vinyl"\nstart = { x = 1, y = "a" }\n', "start.y"),
-    ('bounds_m = [0, 0, 5, 5]\ndefault_terrain = "vinyl"\nradii_m = [0.5, 0]\n', "radii_m"),
+    ('bounds_m = [0, 0, 5, 5]\ndefault_terrain = "vinyl"\nradii_m = [0.5, -1]\n', "radii_m"),
+    ('bounds_m = [0, 0, 5, 5]\ndefault_terrain = "vinyl"\nradii_m = [1e-9]\n', "radii_m"),
+    ('bounds_m = [0, 0, 5, 5]\ndefault_terrain = "vinyl"\nradii_m = [0.5, 0]\nturn_in_place = false\n', "turn_in_place"),
+    ('bounds_m = [0, 0, 5, 5]\ndefault_terrain = "vinyl"\nturn_in_place = "yes"\n', "turn_in_place"),
 ])
 def test_bad_map_file_names_file_and_field(tmp_path, body, field):
     f = _write(tmp_path, body)

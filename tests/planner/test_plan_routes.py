@@ -8,7 +8,7 @@ import pytest
 
 from skidsteer.model import vehicle
 from skidsteer.model.limits import check_limits
-from skidsteer.model.steady import steady_state
+from skidsteer.model.steady import steady_state, turn_in_place
 from skidsteer.planner.maps import load_map
 from skidsteer.planner.plan import solve
 from skidsteer.planner.arcs import sample_pieces
@@ -23,23 +23,30 @@ def outdoor():
 
 
 def _recheck(m, v, r, ds=0.03):
-    """Independent re-evaluation: exact steady state every ds metres at the planned speed."""
+    """Independent re-evaluation: exact steady state every ds metres at the planned speed
+    (a turn in place: ``turn_in_place`` at its planned yaw rate, every 0.1 rad)."""
     smp = sample_pieces(list(r.pieces), ds=ds)
     chunk_of = np.searchsorted(smp.chunk_starts, np.arange(len(smp.x)), side="right") - 1
     speed = np.asarray(r.speeds)[chunk_of]
     tid = m.terrain_index(smp.x, smp.y)
     pitch = m.pitch(smp.x, smp.y, smp.heading)
     energy, viol = 0.0, []
+    tip = smp.dpsi != 0
     for k in np.unique(tid):
-        sel = tid == k
+        sel = (tid == k) & ~tip
         t = m.terrains[k]
         kc = t.alpha * smp.curvature[sel]
         rc = np.where(kc == 0, math.inf, 1 / np.where(kc == 0, 1, kc))
         st = steady_state(v, t, speed[sel], rc, pitch=pitch[sel])
         viol += check_limits(st.left, st.right, v)
         energy += float(np.sum(st.P_total * smp.ds[sel] / speed[sel]))
+        sel = (tid == k) & tip
+        if sel.any():
+            st = turn_in_place(v, t, np.sign(smp.dpsi[sel]) * speed[sel], pitch=pitch[sel])
+            viol += check_limits(st.left, st.right, v)
+            energy += float(np.sum(st.P_total * np.abs(smp.dpsi[sel]) / speed[sel]))
     assert np.all(m.is_free(smp.x, smp.y)), "route crosses an obstacle"
-    return energy, float(np.sum(smp.ds / speed)), viol
+    return energy, float(np.sum(np.where(tip, np.abs(smp.dpsi), smp.ds) / speed)), viol
 
 
 def test_energy_route_beats_time_and_shortest_by_exact_model(outdoor):
