@@ -307,34 +307,56 @@ class LocalPlanner:
 
     def _connect(self, a: Pose3, b: Pose3) -> Connection:
         self.evaluations += 1
+        return self._evaluate([(a, b, self.words(a, b))])[0]
+
+    def connect_many(self, queries: Sequence[tuple[Pose3, Pose3, Sequence[tuple[str, tuple[float, ...], float]] | None]]) -> list[Connection]:
+        """Several connections in one vectorised pass (the lattice's successors): each
+        query is ``(a, b, words)`` with its candidate words (``None``: ``self.words(a, b)``).
+        Same costs as ``connect`` over the same words; not cached."""
+        t0 = time.perf_counter()
+        self.evaluations += len(queries)
+        out = self._evaluate([(a, b, self.words(a, b) if w is None else w) for a, b, w in queries])
+        self.evaluation_s += time.perf_counter() - t0
+        return out
+
+    def _evaluate(self, queries: Sequence[tuple[Pose3, Pose3, Sequence[tuple[str, tuple[float, ...], float]]]]) -> list[Connection]:
         tb = self._tables
-        words = self.words(a, b)
         nr = len(self.radii_m)
         ridx = {r: i for i, r in enumerate(self.radii_m)}
-        # pieces of every candidate word, as plain lists (start pose, heading change per
-        # unit amount, translation per unit amount (0 for a turn in place), amount [m or
-        # rad], curvature id into the tables, candidate)
+        # pieces of every candidate word of every query, as plain lists (start pose,
+        # heading change per unit amount, translation per unit amount (0 for a turn in
+        # place), amount [m or rad], curvature id into the tables, candidate)
         px, py, ph, pk, pm, pL, pc, pw = [], [], [], [], [], [], [], []
-        for w, (types, amts, r) in enumerate(words):
-            pose = a
-            for t, L in zip(types, amts):
-                if t == "T":
-                    if abs(L) > 1e-9:
+        words: list[tuple[str, tuple[float, ...], float]] = []
+        query_of: list[int] = []
+        for q, (a, b, ws) in enumerate(queries):
+            for types, amts, r in ws:
+                w = len(words)
+                words.append((types, amts, r))
+                query_of.append(q)
+                pose = a
+                for t, L in zip(types, amts):
+                    if t == "T":
+                        if abs(L) > 1e-9:
+                            px.append(pose[0]); py.append(pose[1]); ph.append(pose[2])  # noqa: E702
+                            pk.append(1.0 if L > 0 else -1.0); pm.append(0.0); pL.append(abs(L)); pw.append(w)  # noqa: E702
+                            pc.append(tb.tip_ccw if L > 0 else tb.tip_cw)
+                            pose = (pose[0], pose[1], pose[2] + L)
+                        continue
+                    k = 1.0 / r if t == "L" else -1.0 / r if t == "R" else 0.0
+                    if L > 1e-9:
                         px.append(pose[0]); py.append(pose[1]); ph.append(pose[2])  # noqa: E702
-                        pk.append(1.0 if L > 0 else -1.0); pm.append(0.0); pL.append(abs(L)); pw.append(w)  # noqa: E702
-                        pc.append(tb.tip_ccw if L > 0 else tb.tip_cw)
-                        pose = (pose[0], pose[1], pose[2] + L)
-                    continue
-                k = 1.0 / r if t == "L" else -1.0 / r if t == "R" else 0.0
-                if L > 1e-9:
-                    px.append(pose[0]); py.append(pose[1]); ph.append(pose[2])  # noqa: E702
-                    pk.append(k); pm.append(1.0); pL.append(L); pw.append(w)  # noqa: E702
-                    pc.append(0 if t == "S" else 1 + ridx[r] if t == "L" else 1 + nr + ridx[r])
-                pose = propagate(pose, k, L)
-        if not pL:  # identical poses
-            ok = bool(self.model.raster.is_free(np.array([a[0]]), np.array([a[1]]))[0])
-            types, amts, r = words[0]
-            return Connection(ok, 0.0 if ok else math.inf, 0.0, 0.0, 0.0, Word(types, amts, r), (), "" if ok else "blocked")
+                        pk.append(k); pm.append(1.0); pL.append(L); pw.append(w)  # noqa: E702
+                        pc.append(0 if t == "S" else 1 + ridx[r] if t == "L" else 1 + nr + ridx[r])
+                    pose = propagate(pose, k, L)
+        nw = len(words)
+        if not pL:  # identical poses only
+            out = []
+            for a, b, ws in queries:
+                ok = bool(self.model.raster.is_free(np.array([a[0]]), np.array([a[1]]))[0]) and bool(ws)
+                types, amts, r = ws[0] if ws else ("S", (0.0,), math.inf)
+                out.append(Connection(ok, 0.0 if ok else math.inf, 0.0, 0.0, 0.0, Word(types, amts, r), (), "" if ok else "blocked"))
+            return out
         ds, chunk = self.ds, self.chunk_m
         n = [max(1, math.ceil(L / ds - 1e-9)) for L in pL]
         # a turn in place is one chunk (one yaw rate)
@@ -393,7 +415,6 @@ class LocalPlanner:
             e = ds_s * (np.maximum(al + cl / v, 0.0) + np.maximum(ar + cr / v, 0.0))
         t = ds_s / v
         cand = np.array(pw)[pid]
-        nw = len(words)
         E = np.bincount(cand, weights=e, minlength=nw)
         T = np.bincount(cand, weights=t, minlength=nw)
         blocked = np.bincount(cand, weights=~free, minlength=nw) > 0
@@ -407,15 +428,26 @@ class LocalPlanner:
             cost = E + self.weight_w * T
         else:
             cost = Lw
-        free_end = bool(tb.free_at(b[0], b[1]))
-        feasible = ~blocked & ~bad_chunk & free_end
-        if not feasible.any():
-            reason = "blocked by an obstacle or the map edge" if blocked.all() or not free_end else "a motor limit is exceeded at every candidate radius"
-            return Connection(False, math.inf, reason=reason)
-        w = int(np.argmin(np.where(feasible, cost, np.inf)))
-        types, amts, r = words[w]
-        speeds = tuple(v_c[cand[starts] == w].tolist())
-        return Connection(True, float(cost[w]), float(E[w]), float(T[w]), float(Lw[w]), Word(types, amts, r), speeds)
+        free_end = np.array([tb.free_at(b[0], b[1]) for _, b, _ in queries], bool)
+        qo = np.array(query_of, np.intp)
+        # a word with no piece (identical poses) is feasible where its point is free
+        feasible = ~blocked & ~bad_chunk & free_end[qo]
+        chunk_word = cand[starts]
+        out = []
+        lo_w = 0
+        for q in range(len(queries)):
+            hi_w = lo_w + len(queries[q][2])
+            sl = slice(lo_w, hi_w)
+            if not feasible[sl].any():
+                reason = "blocked by an obstacle or the map edge" if blocked[sl].all() or not free_end[q] else "a motor limit is exceeded at every candidate radius"
+                out.append(Connection(False, math.inf, reason=reason))
+            else:
+                w = lo_w + int(np.argmin(np.where(feasible[sl], cost[sl], np.inf)))
+                types, amts, r = words[w]
+                speeds = tuple(v_c[chunk_word == w].tolist())
+                out.append(Connection(True, float(cost[w]), float(E[w]), float(T[w]), float(Lw[w]), Word(types, amts, r), speeds))
+            lo_w = hi_w
+        return out
 
 
 @dataclass(frozen=True)

@@ -497,11 +497,48 @@ def _with_max_slope(m: TerrainMap) -> TerrainMap:
     return replace(m, max_slope=min(slope * 1.05 + 1e-4, math.pi / 2 - 1e-3))
 
 
+def parse_pose(text: str, what: str = "--start") -> Pose:
+    """A pose from the command line, ``X,Y,HEADING_DEG`` (metres, degrees CCW from x).
+
+    The heading is in degrees. Because a radian value is easy to pass by mistake, a plain
+    heading that is not a whole number and lies within 0 < |h| <= 2 pi (``1.57``,
+    ``3.1416``) is refused as ambiguous; say which with a unit suffix (``1.5deg`` or
+    ``1.57rad``). Headings beyond +-360 degrees are refused too."""
+    parts = [p.strip() for p in str(text).split(",")]
+    if len(parts) != 3:
+        raise InputError(f"{what} {text!r}: give X,Y,HEADING_DEG (three comma-separated numbers: metres, metres, degrees)")
+    try:
+        x, y = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise InputError(f"{what} {text!r}: X and Y must be numbers in metres") from None
+    h = parts[2].lower()
+    unit = "deg"
+    for suffix in ("deg", "rad"):
+        if h.endswith(suffix):
+            h, unit = h[: -len(suffix)].strip(), suffix
+            break
+    try:
+        hv = float(h)
+    except ValueError:
+        raise InputError(f"{what} {text!r}: the heading {parts[2]!r} must be a number of degrees") from None
+    if not all(math.isfinite(v) for v in (x, y, hv)):
+        raise InputError(f"{what} {text!r}: X, Y and the heading must be finite")
+    if unit == "deg" and parts[2].lower() == h and hv != int(hv) and 0 < abs(hv) <= 2 * math.pi:
+        raise InputError(
+            f"{what} {text!r}: the heading {hv:g} looks like radians ({hv:g} rad = {math.degrees(hv):.1f} deg); "
+            f"headings are in degrees: write {math.degrees(hv):.1f}, or {hv:g}deg / {hv:g}rad to say which"
+        )
+    deg = hv if unit == "deg" else math.degrees(hv)
+    if abs(deg) > 360:
+        raise InputError(f"{what} {text!r}: heading {deg:g} deg is beyond +-360 deg")
+    return Pose(x, y, math.radians(deg))
+
+
 def maps_dir() -> Path:
     return Path(str(resources.files("skidsteer.scenarios").joinpath("maps")))
 
 
-__all__ = ["TerrainMap", "Shape", "Hill", "ElevationGrid", "Pose", "load_map", "map_from_dict", "available", "DEFAULT_MAP"]
+__all__ = ["TerrainMap", "Shape", "Hill", "ElevationGrid", "Pose", "parse_pose", "load_map", "map_from_dict", "available", "DEFAULT_MAP"]
 _: Sequence[Any] = ()
 
 

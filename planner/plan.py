@@ -28,6 +28,7 @@ from skidsteer.model.params import Vehicle
 
 from .arcs import ArcModel, ExactEvaluation, Piece, sample_pieces
 from .local import OBJECTIVES, Connection, LocalPlanner
+from .lattice import lattice_route
 from .maps import Pose, TerrainMap
 
 Pose3 = tuple[float, float, float]
@@ -206,6 +207,7 @@ def solve(
     refine_share: float = 0.25,
     progress: Callable[[str], None] | None = None,
     trace_dt: float | None = None,
+    lattice_check: bool = True,
 ) -> PlanResult:
     """Plan one route.
 
@@ -217,7 +219,8 @@ def solve(
         ``length`` uses OMPL's own ``PathLengthOptimizationObjective`` (the shortest route
         at the smallest radius).
     planner : str
-        ``rrtstar``, ``bitstar``, ``prmstar``, ``aorrtc`` (``ompl_adapter.PLANNERS``).
+        ``rrtstar``, ``bitstar``, ``prmstar``, ``aorrtc`` (``ompl_adapter.PLANNERS``), or
+        ``lattice`` (the deterministic state lattice, ``lattice.py``).
     weight_w : float
         Weighted objective: joules charged per second [J/s].
     speed_mps : float, optional
@@ -237,15 +240,23 @@ def solve(
     trace_dt : float, optional
         Record the planner's best cost every ``trace_dt`` seconds (``stats["cost_trace"]``,
         not for PRM*); used by ``benchmarks/bench_planner.py``.
+    lattice_check : bool
+        After an OMPL planner (energy, time, weighted): search the state lattice for a
+        cheaper route than the sampled one (``_lattice_post_pass``; deterministic, outside
+        ``time_s``) and keep the cheaper. ``planner="lattice"`` plans with the lattice
+        alone (``lattice.py``; ``time_s``, ``iterations`` and ``seed`` do not apply).
     """
     from .ompl_adapter import planner_key
 
     if objective not in OBJECTIVES:
         raise InputError(f"--objective {objective!r}: use one of {', '.join(o for o in OBJECTIVES)}")
-    try:
-        key = planner_key(planner)
-    except KeyError as e:
-        raise InputError(str(e.args[0])) from None
+    if planner.strip().lower() == "lattice":
+        key = "lattice"
+    else:
+        try:
+            key = planner_key(planner)
+        except KeyError as e:
+            raise InputError(f"{e.args[0]}, lattice") from None
     if key == "aorrtc" and objective != "length":
         raise InputError(
             f"--planner aorrtc cannot optimise --objective {objective}: in ompl 2.0.1 AORRTC costs paths with the "
@@ -261,32 +272,79 @@ def solve(
     g0 = _pose3(goal if goal is not None else tmap.goal, "goal", tmap)
     _check_pose(tmap, s0, "start")
     _check_pose(tmap, g0, "goal")
+    if math.hypot(g0[0] - s0[0], g0[1] - s0[1]) < 1e-6 and abs(math.remainder(g0[2] - s0[2], 2 * math.pi)) < 1e-6:
+        raise InputError(f"the goal {g0[0]:g}, {g0[1]:g}, {math.degrees(g0[2]):g} deg equals the start: nothing to plan")
     model = arc_model(vehicle, tmap)
     local = LocalPlanner(model, objective, weight_w=weight_w, speed_mps=speed_mps)
-    iters = iterations if iterations is not None else DEFAULT_ITERATIONS[key]
-    # the OMPL search gets (1 - refine_share) of the time budget, the route's local descent
-    # the rest (its unused share is not given back: keeps the budget a budget)
-    refine_s = time_s * refine_share if shortcut and objective != "length" else 0.0
+    limits = {"P_max": vehicle.P_max, "P_total_max": vehicle.total_power_limit, "U_max": vehicle.U_max, "i_max": vehicle.i_max}
     t0 = time.monotonic()
-    if progress:
-        progress(f"planning {objective} route with {key} on {tmap.name} (budget {iters} iterations / {time_s:g} s)")
-    poses, stats = _run_ompl(tmap, local, key, s0, g0, time_s - refine_s, iters, seed, trace_dt)
+    if key == "lattice":
+        if progress:
+            progress(f"planning {objective} route with the state lattice on {tmap.name}")
+        lat = lattice_route(local, s0, g0, progress=progress)
+        poses = lat.poses
+        stats: dict[str, Any] = {"lattice": lat.stats, "iterations": lat.stats["expansions"], "stopped_by": "goal" if poses else lat.stats["stopped_by"]}
+    else:
+        iters = iterations if iterations is not None else DEFAULT_ITERATIONS[key]
+        # the OMPL search gets (1 - refine_share) of the time budget, the route's local descent
+        # the rest (its unused share is not given back: keeps the budget a budget)
+        refine_s = time_s * refine_share if shortcut and objective != "length" else 0.0
+        if progress:
+            progress(f"planning {objective} route with {key} on {tmap.name} (budget {iters} iterations / {time_s:g} s)")
+        poses, stats = _run_ompl(tmap, local, key, s0, g0, time_s - refine_s, iters, seed, trace_dt)
     stats["planning_s"] = time.monotonic() - t0
+    common = dict(objective=objective, planner=key, map_name=tmap.name, start=s0, goal=g0, weight_w=weight_w if objective == "weighted" else None, speed_mps=speed_mps, stats=stats, limits=limits)
+    stats["route_from"] = key if poses is not None else None
+    if shortcut:
+        if objective == "length":
+            if poses is not None:
+                poses = shortcut_route(local, poses)
+        elif key == "lattice":
+            if poses is not None:
+                poses, rs = refine_route(local, poses, max_trials=refine_trials)
+                stats["refine"] = rs.to_dict()
+        else:
+            if poses is not None:
+                # the remaining budget (and at most refine_trials trials) for a local descent
+                poses, rs = refine_route(local, poses, max_trials=refine_trials, deadline=t0 + time_s)
+                stats["refine"] = rs.to_dict()
+            if lattice_check:
+                poses = _lattice_post_pass(local, s0, g0, poses, refine_trials, stats, progress)
     stats["local_evaluations"] = local.evaluations
     stats["local_evaluation_s"] = local.evaluation_s
-    limits = {"P_max": vehicle.P_max, "P_total_max": vehicle.total_power_limit, "U_max": vehicle.U_max, "i_max": vehicle.i_max}
-    common = dict(objective=objective, planner=key, map_name=tmap.name, start=s0, goal=g0, weight_w=weight_w if objective == "weighted" else None, speed_mps=speed_mps, stats=stats, limits=limits)
     if poses is None:
         why = _diagnose(local, s0, g0)
         return PlanResult("no feasible route", message=f"no feasible route found within the budget ({stats['stopped_by']}); {why}", **common)
-    if shortcut:
-        if objective == "length":
-            poses = shortcut_route(local, poses)
-        else:
-            # the remaining budget (and at most refine_trials trials) for a local descent
-            poses, rs = refine_route(local, poses, max_trials=refine_trials, deadline=t0 + time_s)
-            stats["refine"] = rs.to_dict()
     return route_result(local, poses, common, progress)
+
+
+def _route_cost(local: LocalPlanner, poses: Sequence[Pose3]) -> float:
+    return sum(local.connect(a, b).cost for a, b in zip(poses[:-1], poses[1:]))
+
+
+def _lattice_post_pass(local: LocalPlanner, s0: Pose3, g0: Pose3, poses: list[Pose3] | None, refine_trials: int, stats: dict[str, Any],
+                       progress: Callable[[str], None] | None) -> list[Pose3] | None:
+    """The deterministic check of a sampled route: A* over the state lattice, pruned by the
+    sampled route's cost (so it only searches for something cheaper), then the same local
+    descent without a deadline; the cheaper route is kept (``stats["route_from"]``,
+    ``stats["lattice_check"]``). Seeds that differ only by where their sampled search
+    stopped end at the same lattice-refined route unless they found a cheaper one."""
+    c_ompl = _route_cost(local, poses) if poses is not None else math.inf
+    if progress:
+        progress("checking the route against the state lattice (deterministic)")
+    t = time.monotonic()
+    lat = lattice_route(local, s0, g0, upper_bound=c_ompl)
+    info: dict[str, Any] = {"sampled_cost": c_ompl, "lattice": lat.stats}
+    out = poses
+    if lat.poses is not None:
+        lp, rs = refine_route(local, lat.poses, max_trials=2 * refine_trials)
+        info["lattice_refined_cost"] = rs.cost_after
+        if rs.cost_after < c_ompl:
+            out = lp
+            stats["route_from"] = "lattice"
+    info["seconds"] = time.monotonic() - t
+    stats["lattice_check"] = info
+    return out
 
 
 def _pose3(p: Pose | Pose3 | None, what: str, tmap: TerrainMap) -> Pose3:

@@ -30,6 +30,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--time", type=float, default=2.0, help="planning time budget per route [s] (default 2)")
     p.add_argument("--iterations", type=int, default=None, help="iteration budget (default per planner); a seeded run that stops on it is reproducible")
     p.add_argument("--seed", type=int, default=1, help="OMPL random seed (default 1)")
+    p.add_argument("--start", default=None, help="start pose X,Y,HEADING_DEG [m, m, deg] (default: the map's); a heading like 1.57 is refused as radians-looking: write 90, or 1.57rad")
+    p.add_argument("--goal", default=None, help="goal pose X,Y,HEADING_DEG [m, m, deg] (default: the map's)")
     p.add_argument("--compare", action="store_true", help="plan the energy-optimal and the time-optimal route and compare them")
     p.add_argument("--vehicle", default=None, help="vehicle name or TOML file (default: the map's)")
     p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit`: vehicle values replace the vehicle's, terrain values the fitted terrain's on the map")
@@ -77,10 +79,12 @@ def _apply_params(tmap: Any, veh: P.Vehicle, path: str, terrain_name: str | None
 
 
 def run(args: argparse.Namespace) -> int:
-    from skidsteer.planner.maps import load_map
+    from skidsteer.planner.maps import load_map, parse_pose
     from skidsteer.planner.plan import solve
 
     tmap = load_map(args.scenario)
+    start = parse_pose(args.start, "--start") if args.start is not None else None
+    goal = parse_pose(args.goal, "--goal") if args.goal is not None else None
     veh = P.vehicle(args.vehicle or tmap.vehicle_name)
     notes: list[str] = []
     if args.params:
@@ -91,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--weight {args.weight}: must be a finite number of J/s >= 0")
     if args.iterations is not None and args.iterations <= 0:
         raise InputError(f"--iterations {args.iterations}: must be a positive integer")
-    kw = dict(planner=args.planner, weight_w=args.weight, speed_mps=args.speed, time_s=args.time, iterations=args.iterations, seed=args.seed, progress=_progress)
+    kw = dict(planner=args.planner, weight_w=args.weight, speed_mps=args.speed, time_s=args.time, iterations=args.iterations, seed=args.seed, progress=_progress, start=start, goal=goal)
     objectives = ["energy", "time"] if args.compare else [args.objective]
     results = [solve(tmap, veh, o, **kw) for o in objectives]
     reports = [r.to_dict(tmap) for r in results]

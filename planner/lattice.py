@@ -1,0 +1,199 @@
+"""A deterministic state lattice over (x, y, heading), searched with A*: the reference
+planner (``plan --planner lattice``) that OMPL's sampling planners are measured against,
+and a planner that gives the same answer every time (the family of SBMPO, the planner of
+the chapter authors' lab).
+
+Lattice. Positions on a square grid of ``res_m`` anchored at the start; 16 headings, the
+directions of the grid vectors (1,0), (2,1), (1,1), (1,2), ... (so that a straight
+primitive ends exactly on a lattice state). Motion primitives from a state of heading k:
+
+- straight: one grid vector along k;
+- turn in place to k +- 1 (where the map allows turns in place);
+- arcs: to heading k +- 1 and k +- 2, ending at the sum of the two headings' grid vectors,
+  by the cheapest feasible Dubins word over the local planner's radii.
+
+Every primitive is costed by the same ``LocalPlanner`` as OMPL's edges (same words, tables,
+limits and objective), all successors of a state in one vectorised call
+(``LocalPlanner.connect_many``). The start (off-lattice heading allowed) is joined to the
+lattice states at its position by turns in place and by the primitives of its nearest
+heading; every expanded state within ``goal_radius_m`` of the goal tries the local
+planner's direct connection to it (the analytic expansion of Hybrid A*). The heuristic is
+the local planner's admissible ``heuristic``, so the route is optimal over the lattice's
+routes (resolution-optimal), up to the goal connections tried.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+from .dubins import shortest
+from .local import LocalPlanner, wrap_angle
+
+Pose3 = tuple[float, float, float]
+
+#: grid vectors of the 16 lattice headings, CCW from +x
+DIRECTIONS = ((1, 0), (2, 1), (1, 1), (1, 2), (0, 1), (-1, 2), (-1, 1), (-2, 1), (-1, 0), (-2, -1), (-1, -1), (-1, -2), (0, -1), (1, -2), (1, -1), (2, -1))
+HEADINGS = tuple(math.atan2(dy, dx) for dx, dy in DIRECTIONS)
+
+
+@dataclass(frozen=True)
+class LatticeSpec:
+    """Lattice resolution: grid spacing [m], the distance to the goal [m] within which
+    expanded states try a direct connection, and the search budget (expansions)."""
+
+    res_m: float = 1.0
+    goal_radius_m: float = 3.0
+    max_expansions: int = 200_000
+
+
+@dataclass
+class LatticeResult:
+    """Outcome of a lattice search: ``poses`` (None: no route in the lattice), its cost in
+    the objective's unit, and what the search did."""
+
+    poses: list[Pose3] | None
+    cost: float = math.inf
+    stats: dict[str, Any] = field(default_factory=dict)
+
+
+#: lattice spacings tried in turn [m] until one has a route (a narrow gap needs a finer one)
+RESOLUTIONS_M = (1.0, 0.5, 0.25)
+
+
+def lattice_route(local: LocalPlanner, s0: Pose3, g0: Pose3, *, upper_bound: float = math.inf, resolutions_m: tuple[float, ...] = RESOLUTIONS_M,
+                  progress: Callable[[str], None] | None = None) -> LatticeResult:
+    """``lattice_search`` at the coarsest of ``resolutions_m`` that has a route below
+    ``upper_bound`` (deterministic); ``stats["tried"]`` lists each attempt."""
+    tried = []
+    r = LatticeResult(None)
+    for res in resolutions_m:
+        r = lattice_search(local, s0, g0, LatticeSpec(res_m=res), upper_bound=upper_bound, progress=progress)
+        tried.append(dict(r.stats))
+        if r.poses is not None:
+            break
+    r.stats["tried"] = tried
+    return r
+
+
+def _nearest_heading(h: float) -> int:
+    return min(range(len(HEADINGS)), key=lambda k: abs(wrap_angle(HEADINGS[k] - h)))
+
+
+def lattice_search(
+    local: LocalPlanner,
+    s0: Pose3,
+    g0: Pose3,
+    spec: LatticeSpec = LatticeSpec(),
+    *,
+    deadline: float | None = None,
+    upper_bound: float = math.inf,
+    progress: Callable[[str], None] | None = None,
+) -> LatticeResult:
+    """A* from ``s0`` to ``g0`` over the lattice (see the module docstring).
+
+    ``upper_bound``: the cost of a route already known (the objective's unit); states
+    whose admissible estimate reaches it are not searched (the answer is the same lattice
+    optimum when that is cheaper, else no route).
+
+    ``deadline`` (``time.monotonic()``) stops the search early (then the result is not
+    reproducible: ``stats["stopped_by"] == "time"``)."""
+    t0 = time.monotonic()
+    res = spec.res_m
+    nh = len(HEADINGS)
+
+    def pose(i: int, j: int, k: int) -> Pose3:
+        return (s0[0] + i * res, s0[1] + j * res, HEADINGS[k])
+
+    def dubins(a: Pose3, b: Pose3) -> list[tuple[str, tuple[float, ...], float]]:
+        return [(t, (l0, l1, l2), r) for r in local.radii_m for t, l0, l1, l2 in [shortest(a, b, r)]]
+
+    def successors(node: tuple[int, int, int], a: Pose3) -> list[tuple[tuple[int, int, int], Pose3, list]]:
+        i, j, k = node
+        out = []
+        dx, dy = DIRECTIONS[k]
+        b = pose(i + dx, j + dy, k)
+        out.append(((i + dx, j + dy, k), b, [("S", (math.hypot(b[0] - a[0], b[1] - a[1]),), math.inf)] if a[2] == HEADINGS[k] else None))
+        if local.turn_in_place:
+            for s in (-1, 1):
+                k2 = (k + s) % nh
+                out.append(((i, j, k2), pose(i, j, k2), [("T", (wrap_angle(HEADINGS[k2] - a[2]),), math.inf)]))
+        if local.radii_m:
+            for s in (-1, 1, -2, 2):
+                k2 = (k + s) % nh
+                ex, ey = DIRECTIONS[k2]
+                n2 = (i + dx + ex, j + dy + ey, k2)
+                b = pose(*n2)
+                out.append((n2, b, dubins(a, b)))
+        return out
+
+    g_best: dict[Any, float] = {}
+    parent: dict[Any, Any] = {}
+    where: dict[Any, Pose3] = {}
+    START, GOAL = "start", "goal"
+    where[START], where[GOAL] = s0, g0
+    g_best[START] = 0.0
+    heap: list[tuple[float, float, int, Any]] = []
+    tie = 0
+    heapq.heappush(heap, (local.heuristic(s0, g0), 0.0, tie, START))
+    closed: set[Any] = set()
+    expansions = 0
+    stopped = "exhausted"
+    goal_r2 = spec.goal_radius_m**2
+    while heap:
+        f, g, _, u = heapq.heappop(heap)
+        if u in closed or g > g_best.get(u, math.inf):
+            continue
+        if u == GOAL:
+            stopped = "goal"
+            break
+        closed.add(u)
+        expansions += 1
+        if expansions > spec.max_expansions:
+            stopped = "expansions"
+            break
+        if deadline is not None and time.monotonic() >= deadline:
+            stopped = "time"
+            break
+        if progress and expansions % 2000 == 0:
+            progress(f"lattice: {expansions} states expanded, best f = {f:.1f}")
+        a = where[u]
+        if u == START:
+            k0 = _nearest_heading(s0[2])
+            cand = [((0, 0, k), pose(0, 0, k), [("T", (wrap_angle(HEADINGS[k] - s0[2]),), math.inf)]) for k in range(nh) if local.turn_in_place]
+            cand += [c for c in successors((0, 0, k0), s0) if c[0] != (0, 0, k0)]
+        else:
+            cand = successors(u, a)
+        if (a[0] - g0[0]) ** 2 + (a[1] - g0[1]) ** 2 <= goal_r2:
+            cand.append((GOAL, g0, None))
+        cand = [c for c in cand if c[0] not in closed]
+        if not cand:
+            continue
+        conns = local.connect_many([(a, b, w) for _, b, w in cand])
+        for (v, b, _), c in zip(cand, conns):
+            if not c.feasible:
+                continue
+            nv = g + c.cost
+            if nv < g_best.get(v, math.inf) - 1e-12:
+                fv = nv + local.heuristic(b, g0)
+                if fv >= upper_bound:
+                    continue
+                g_best[v] = nv
+                parent[v] = u
+                where[v] = b
+                tie += 1
+                heapq.heappush(heap, (fv, nv, tie, v))
+    stats = {"expansions": expansions, "states": len(g_best), "stopped_by": stopped, "search_s": time.monotonic() - t0, "res_m": res, "headings": nh}
+    if stopped != "goal":
+        return LatticeResult(None, math.inf, stats)
+    path = [GOAL]
+    while path[-1] != START:
+        path.append(parent[path[-1]])
+    poses = [where[n] for n in reversed(path)]
+    return LatticeResult(poses, g_best[GOAL], stats)
+
+
+__all__ = ["LatticeSpec", "LatticeResult", "lattice_search", "lattice_route", "RESOLUTIONS_M", "DIRECTIONS", "HEADINGS"]
