@@ -26,7 +26,7 @@ import numpy as np
 from skidsteer.model.errors import InputError
 from skidsteer.model.params import Vehicle
 
-from .arcs import ArcModel, ExactEvaluation, Piece, sample_pieces
+from .arcs import MIN_SPEED, ArcModel, ExactEvaluation, Piece, sample_pieces, speed_interval
 from .local import OBJECTIVES, Connection, LocalPlanner
 from .lattice import lattice_route
 from .maps import Pose, TerrainMap
@@ -358,7 +358,36 @@ def _pose3(p: Pose | Pose3 | None, what: str, tmap: TerrainMap) -> Pose3:
 def _diagnose(local: LocalPlanner, s0: Pose3, g0: Pose3) -> str:
     c = local.connect(s0, g0)
     sp = "at the fastest feasible speed" if local.speed_mps is None else f"at {local.speed_mps:g} m/s"
-    return f"the direct connection is infeasible ({c.reason or 'ok'}); every route tried {sp} was blocked or broke a motor limit"
+    return f"the direct connection is infeasible ({c.reason or 'ok'}); every route tried {sp} was blocked or broke a motor limit; {turn_limits(local)}"
+
+
+def turn_limits(local: LocalPlanner) -> str:
+    """Which turns the vehicle can drive on the map's terrains (flat), and the limit that
+    blocks each one it cannot: turns in place at their top yaw rate, each arc radius at
+    the planned speed (fixed, or the fastest feasible)."""
+    from skidsteer.model.steady import steady_state
+
+    veh, model = local.model.vehicle, local.model
+    parts = []
+    if not local.turn_in_place:
+        parts.append("turns in place are off (turn_in_place = false)" if local.objective != "length" else "no turns in place for the length objective")
+    for terr in model.map.terrains:
+        for r in local.radii_m:
+            rc = r / terr.alpha
+            if local.speed_mps is None:
+                unit = steady_state(veh, terr, 1.0, rc)
+                lo, hi = speed_interval(veh, unit.left.omega, unit.right.omega, unit.left.tau, unit.right.tau, 1.0 - model.margin)
+                ok = hi[0] >= max(lo[0], MIN_SPEED)
+                parts.append(f"{terr.name} r = {r:g} m: drivable up to {min(hi[0], local.max_speed_mps):.2f} m/s" if ok else f"{terr.name} r = {r:g} m: infeasible at any speed")
+                continue
+            st = steady_state(veh, terr, local.speed_mps, rc)
+            viol = st.violations(0)
+            if viol:
+                v = max(viol, key=lambda x: x.excess / max(abs(x.limit), 1e-9))
+                parts.append(f"{terr.name} r = {r:g} m at {local.speed_mps:g} m/s: {v.motor}{'/' + v.role if v.role else ''} motor {v.quantity} {v.required:.3g} > {v.limit:.3g} {v.unit}")
+            else:
+                parts.append(f"{terr.name} r = {r:g} m at {local.speed_mps:g} m/s: within every limit")
+    return "; ".join(parts)
 
 
 def route_result(local: LocalPlanner, poses: Sequence[Pose3], common: dict[str, Any], progress: Callable[[str], None] | None = None) -> PlanResult:

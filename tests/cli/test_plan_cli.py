@@ -48,15 +48,44 @@ def test_json_contract_and_clean_stdout():
     for k in ("status", "length_m", "time_s", "energy_j", "peak_power_w", "limit_w", "segments"):
         assert k in d
     assert set(d["peak_power_w"]) == {"left", "right"}
-    seg = d["segments"][0]
-    for k in ("start", "length_m", "radius_m", "speed_mps", "terrain", "energy_j"):
-        assert k in seg
+    for seg in d["segments"]:
+        for k in ("kind", "start", "length_m", "radius_m", "commanded_radius_m", "speed_mps", "terrain", "pitch_rad", "energy_j", "time_s", "peak_power_w"):
+            assert k in seg
+        assert seg["kind"] in ("straight", "arc", "turn-in-place")
+        if seg["kind"] == "turn-in-place":
+            assert seg["radius_m"] == 0.0 and seg["length_m"] == 0.0 and seg["speed_mps"] == 0.0
+            assert seg["angle_rad"] * seg["yaw_rate_rps"] > 0
+            assert seg["time_s"] == pytest.approx(seg["angle_rad"] / seg["yaw_rate_rps"], rel=1e-9)
 
 
-def test_no_route_exits_1():
-    r = _run("narrow", "--speed", "0.7", "--iterations", "300", "--json")
+def test_no_route_exits_1_and_names_the_blocking_limit(tmp_path):
+    """narrow without turns in place at a fixed 0.7 m/s: every radius it lists breaks the
+    outer motor's 51 W (81 W at 0.45 m on vinyl), and the message says so."""
+    from skidsteer.planner.maps import maps_dir
+
+    f = tmp_path / "narrow_no_tip.toml"
+    f.write_text((maps_dir() / "narrow.toml").read_text().replace("radii_m = [", "turn_in_place = false\nradii_m = ["))
+    r = _run(str(f), "--speed", "0.7", "--iterations", "300", "--json")
     assert r.returncode == 1
-    assert json.loads(r.stdout)["status"] == "no feasible route"
+    d = json.loads(r.stdout)
+    assert d["status"] == "no feasible route"
+    assert "turn_in_place = false" in d["message"] and "r = 0.45 m at 0.7 m/s: right/outer motor power" in d["message"]
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["outdoor", "--start", "2,9"], "X,Y,HEADING_DEG"),
+        (["outdoor", "--start", "2,9,1.57"], "looks like radians"),
+        (["outdoor", "--goal", "28,9,north"], "heading"),
+        (["outdoor", "--start", "8,4,0"], "obstacle 'tree'"),
+        (["outdoor", "--start", "28,9,0"], "equals the start"),
+    ],
+)
+def test_bad_start_and_goal_exit_2(args, needle):
+    r = _run(*args, "--time", "0.5")
+    assert r.returncode == 2 and needle in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
 
 
 def test_aorrtc_with_energy_is_refused_with_a_reason():
