@@ -24,8 +24,16 @@ as ``ompl_benchmark_statistics`` does), which opens in Planner Arena
 (https://plannerarena.org: "Change database" -> upload the .db). Its "best cost" progress
 property is the cost over time per run.
 
+``--optimality`` instead measures route quality: per scenario and objective (energy,
+time) the state lattice's route (``--planner lattice``, deterministic: the reference) and
+each planner's route for seeds 1..``--seeds``, each judged by its exact re-evaluation, with
+``plan``'s default deterministic lattice check after OMPL (``default``) and without it
+(``ompl``: the sampled route plus its local descent alone); reported as cost / lattice cost
+and the spread (max - min) / min over the seeds.
+
 Usage: python benchmarks/bench_planner.py [--json] [--scenarios outdoor,lab]
        [--planners bitstar,rrtstar] [--time 2] [--dt 0.25] [--seed 1] [--arena DIR] [--runs 3]
+       [--optimality [--seeds 3] [--objectives energy,time]]
 """
 
 from __future__ import annotations
@@ -45,8 +53,58 @@ from skidsteer.planner.plan import solve
 TARGET_RATIO = 0.5
 
 
+def _exact_cost(r: Any, objective: str, weight_w: float = 20.0) -> float:
+    """The route's objective by its exact re-evaluation (inf: no route)."""
+    if not r.ok or r.exact is None:
+        return math.inf
+    ex = r.exact
+    return {"energy": ex.energy_j, "time": ex.time_s, "weighted": ex.energy_j + weight_w * ex.time_s, "length": ex.length_m}[objective]
+
+
+def _optimality(scenarios: list[str], planners: list[str], objectives: list[str], seeds: int, time_s: float) -> list[dict[str, Any]]:
+    rows = []
+    for name in scenarios:
+        m = load_map(name)
+        v = vehicle(m.vehicle_name)
+        for objective in objectives:
+            print(f"bench_planner: optimality {name} / {objective} / lattice", file=sys.stderr)
+            ref = solve(m, v, objective, planner="lattice")
+            c_ref = _exact_cost(ref, objective)
+            row: dict[str, Any] = {"scenario": name, "objective": objective, "lattice": {"cost": c_ref, "feasible": bool(ref.exact and ref.exact.feasible),
+                                                                                     "planning_s": ref.stats.get("planning_s"), "lattice": ref.stats.get("lattice")}, "planners": {}}
+            for p in planners:
+                for mode, check in (("default", True), ("ompl", False)):
+                    costs, froms, feas = [], [], []
+                    for seed in range(1, seeds + 1):
+                        print(f"bench_planner: optimality {name} / {objective} / {p} / {mode} / seed {seed}", file=sys.stderr)
+                        r = solve(m, v, objective, planner=p, time_s=time_s, seed=seed, lattice_check=check)
+                        costs.append(_exact_cost(r, objective))
+                        froms.append(r.stats.get("route_from"))
+                        feas.append(bool(r.exact and r.exact.feasible))
+                    fin = [c for c in costs if math.isfinite(c)]
+                    row["planners"][f"{p}/{mode}"] = {
+                        "costs": costs, "route_from": froms, "feasible": feas,
+                        "vs_lattice": [c / c_ref if math.isfinite(c_ref) else None for c in costs],
+                        "spread_pct": 100 * (max(fin) - min(fin)) / min(fin) if fin else None,
+                    }
+            rows.append(row)
+    return rows
+
+
+def _print_optimality(rows: list[dict[str, Any]]) -> None:
+    for row in rows:
+        unit = "J" if row["objective"] == "energy" else "s"
+        print(f"{row['scenario']} / {row['objective']}: lattice {row['lattice']['cost']:.4g} {unit} ({row['lattice']['planning_s']:.1f} s)")
+        for k, d in row["planners"].items():
+            cs = ", ".join(f"{c:.4g}" for c in d["costs"])
+            rel = ", ".join(f"{x:.3f}" if x is not None and math.isfinite(x) else "-" for x in d["vs_lattice"])
+            sp = f"{d['spread_pct']:.2f} %" if d["spread_pct"] is not None else "-"
+            print(f"  {k:18s} seeds: {cs} {unit}; / lattice: {rel}; spread {sp}; from {', '.join(str(f) for f in d['route_from'])}")
+
+
 def _run(m: Any, v: Any, objective: str, planner: str, time_s: float, dt: float, seed: int) -> dict[str, Any]:
-    r = solve(m, v, objective, planner=planner, time_s=time_s, iterations=10**9, seed=seed, trace_dt=dt)
+    # the OMPL search alone (no lattice check): its iteration rate is what is measured
+    r = solve(m, v, objective, planner=planner, time_s=time_s, iterations=10**9, seed=seed, trace_dt=dt, lattice_check=False)
     st = r.stats
     it = max(st["iterations"], 1)
     ev = st["local_evaluations"]
@@ -153,12 +211,23 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--arena", default=None, help="directory for OMPL Benchmark logs and the Planner Arena database")
     ap.add_argument("--runs", type=int, default=3, help="runs per planner in the --arena benchmark")
+    ap.add_argument("--optimality", action="store_true", help="route quality against the state lattice and the spread over seeds")
+    ap.add_argument("--seeds", type=int, default=3, help="--optimality: seeds 1..N per planner")
+    ap.add_argument("--objectives", default="energy,time", help="--optimality: objectives")
     a = ap.parse_args()
     scenarios = [s for s in a.scenarios.split(",") if s]
     planners = [p for p in a.planners.split(",") if p]
     if any(p.lower().startswith("prm") for p in planners):
         print("PRM* is not benchmarked: PRMstar.solve deadlocks with a Python objective in the ompl 2.0.1 wheel", file=sys.stderr)
         planners = [p for p in planners if not p.lower().startswith("prm")]
+    if a.optimality:
+        rows = _optimality(scenarios, planners, [o for o in a.objectives.split(",") if o], a.seeds, a.time)
+        if a.json:
+            json.dump({"time_budget_s": a.time, "optimality": rows}, sys.stdout, indent=2, default=float)
+            print()
+        else:
+            _print_optimality(rows)
+        return 0
     out: dict[str, Any] = {"time_budget_s": a.time, "dt_s": a.dt, "seed": a.seed, "target_ratio": TARGET_RATIO, "results": []}
     for name in scenarios:
         m = load_map(name)

@@ -295,9 +295,16 @@ def EnergyObjective(si: ob.SpaceInformation, local: LocalPlanner, guard: Callbac
     return ArcObjective(si, local, guard)
 
 
+#: the Dubins radius [m] of the steering space when the vehicle only turns in place
+#: (``radii_m = [0]``): OMPL's distance then just prefers nearby states with similar headings
+TIP_ONLY_SPACE_RADIUS_M = 0.2
+
+
 def make_space(tmap: TerrainMap, local: LocalPlanner, symmetric: bool = False) -> ob.DubinsStateSpace:
-    """OMPL's Dubins space at the smallest candidate radius, bounded by the map."""
-    space = ob.DubinsStateSpace(min(local.radii_m), symmetric)
+    """OMPL's Dubins space at the smallest candidate radius, bounded by the map. It only
+    steers (distance, interpolation): turns in place and every radius are the local
+    planner's, which decides validity and cost."""
+    space = ob.DubinsStateSpace(min(local.radii_m) if local.radii_m else TIP_ONLY_SPACE_RADIUS_M, symmetric)
     b = ob.RealVectorBounds(2)
     x0, y0, x1, y1 = tmap.bounds
     b.setLow(0, x0)

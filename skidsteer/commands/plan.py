@@ -26,7 +26,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--objective", default="energy", help="energy | time | weighted | length (OMPL's path length: the shortest route) (default energy)")
     p.add_argument("--weight", type=float, default=20.0, help="weighted objective: joules charged per second of travel [J/s] (default 20)")
     p.add_argument("--speed", type=float, default=None, help="fixed planned speed [m/s] (default: the fastest feasible speed of each segment)")
-    p.add_argument("--planner", default=DEFAULT_PLANNER, help=f"OMPL planner (default {DEFAULT_PLANNER}); known: {', '.join(PLANNERS)}")
+    p.add_argument("--planner", default=DEFAULT_PLANNER, help=f"OMPL planner (default {DEFAULT_PLANNER}); known: {', '.join(PLANNERS)}; or lattice (deterministic state lattice, A*: the reference)")
     p.add_argument("--time", type=float, default=2.0, help="planning time budget per route [s] (default 2)")
     p.add_argument("--iterations", type=int, default=None, help="iteration budget (default per planner); a seeded run that stops on it is reproducible")
     p.add_argument("--seed", type=int, default=1, help="OMPL random seed (default 1)")
@@ -135,7 +135,8 @@ def _fmt_route(rep: dict[str, Any]) -> list[str]:
         f"  peak power  left {pk['left']:5.1f} W, right {pk['right']:5.1f} W  (limit {lim:g} W per motor)",
         f"  terrain {terr}",
         f"  grade   max uphill {math.degrees(g['max_uphill_rad']):.1f} deg, max downhill {math.degrees(g['max_downhill_rad']):.1f} deg, climb {g['climb_m']:.2f} m",
-        f"  radii used {', '.join(f'{r:g}' for r in rep['radii_used_m']) or 'straight only'} m; {len(rep['segments'])} segments",
+        f"  radii used {', '.join(f'{r:g}' for r in rep['radii_used_m'] if r > 0) or 'none'} m; "
+        f"{sum(s['kind'] == 'turn-in-place' for s in rep['segments'])} turns in place; {len(rep['segments'])} segments (route from {rep['stats'].get('route_from')})",
         f"  within limits (exact model): {'yes' if rep['feasible'] else 'NO: ' + str(rep['violations'][:2])}",
     ]
 
