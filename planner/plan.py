@@ -309,13 +309,32 @@ def solve(
                 poses, rs = refine_route(local, poses, max_trials=refine_trials, deadline=t0 + time_s)
                 stats["refine"] = rs.to_dict()
             if lattice_check:
-                poses = _lattice_post_pass(local, s0, g0, poses, refine_trials, stats, progress)
+                lat_poses = _lattice_post_pass(local, s0, g0, poses, refine_trials, stats, progress)
+                if lat_poses is not None:
+                    # judged by the exact model: the fast path's ~1 % error must not pick the route
+                    cands = [(key, poses), ("lattice", lat_poses)] if poses is not None else [("lattice", lat_poses)]
+                    results = [(src, route_result(local, ps, common, progress)) for src, ps in cands]
+                    judged = {src: _exact_objective(r, objective, weight_w) for src, r in results}
+                    stats["lattice_check"]["exact_cost"] = judged
+                    src, best = min(results, key=lambda sr: judged[sr[0]])
+                    stats["route_from"] = src
+                    stats["local_evaluations"] = local.evaluations
+                    stats["local_evaluation_s"] = local.evaluation_s
+                    return best
     stats["local_evaluations"] = local.evaluations
     stats["local_evaluation_s"] = local.evaluation_s
     if poses is None:
         why = _diagnose(local, s0, g0)
         return PlanResult("no feasible route", message=f"no feasible route found within the budget ({stats['stopped_by']}); {why}", **common)
     return route_result(local, poses, common, progress)
+
+
+def _exact_objective(r: PlanResult, objective: str, weight_w: float) -> float:
+    """A route's objective by its exact re-evaluation; infeasible or no route: inf."""
+    if not r.ok or r.exact is None or not r.exact.feasible:
+        return math.inf
+    ex = r.exact
+    return {"energy": ex.energy_j, "time": ex.time_s, "weighted": ex.energy_j + weight_w * ex.time_s}.get(objective, ex.length_m)
 
 
 def _route_cost(local: LocalPlanner, poses: Sequence[Pose3]) -> float:
@@ -325,26 +344,29 @@ def _route_cost(local: LocalPlanner, poses: Sequence[Pose3]) -> float:
 def _lattice_post_pass(local: LocalPlanner, s0: Pose3, g0: Pose3, poses: list[Pose3] | None, refine_trials: int, stats: dict[str, Any],
                        progress: Callable[[str], None] | None) -> list[Pose3] | None:
     """The deterministic check of a sampled route: A* over the state lattice, pruned by the
-    sampled route's cost (so it only searches for something cheaper), then the same local
-    descent without a deadline; the cheaper route is kept (``stats["route_from"]``,
-    ``stats["lattice_check"]``). Seeds that differ only by where their sampled search
-    stopped end at the same lattice-refined route unless they found a cheaper one."""
+    sampled route's cost (so it only searches for something cheaper; with a 3 % allowance
+    for the fast path's error against the exact model, which then judges both), then the
+    same local descent without a deadline. Returns the refined lattice route (None: the
+    lattice has nothing cheaper); ``stats["lattice_check"]`` says what it did. Seeds that
+    differ only by where their sampled search stopped end at the same lattice route
+    unless they found one the exact model rates cheaper."""
     c_ompl = _route_cost(local, poses) if poses is not None else math.inf
     if progress:
         progress("checking the route against the state lattice (deterministic)")
     t = time.monotonic()
-    lat = lattice_route(local, s0, g0, upper_bound=c_ompl)
+    lat = lattice_route(local, s0, g0, upper_bound=c_ompl * LATTICE_CHECK_ALLOWANCE)
     info: dict[str, Any] = {"sampled_cost": c_ompl, "lattice": lat.stats}
-    out = poses
+    out = None
     if lat.poses is not None:
-        lp, rs = refine_route(local, lat.poses, max_trials=2 * refine_trials)
+        out, rs = refine_route(local, lat.poses, max_trials=2 * refine_trials)
         info["lattice_refined_cost"] = rs.cost_after
-        if rs.cost_after < c_ompl:
-            out = lp
-            stats["route_from"] = "lattice"
     info["seconds"] = time.monotonic() - t
     stats["lattice_check"] = info
     return out
+
+
+#: the lattice check searches below this multiple of the sampled route's planner cost
+LATTICE_CHECK_ALLOWANCE = 1.03
 
 
 def _pose3(p: Pose | Pose3 | None, what: str, tmap: TerrainMap) -> Pose3:

@@ -126,3 +126,21 @@ def test_refinement_never_returns_a_dearer_route_and_keeps_it_feasible(lab_route
     assert out[0] == poses[0] and out[-1] == poses[-1]
     assert after <= before and after < 0.95 * before
     assert st.cost_after == pytest.approx(after)
+
+
+def test_energy_routes_of_different_seeds_agree_and_beat_the_hand_built_routes():
+    """The issue's outcome on `outdoor`: seeds agree within 1 % and, re-evaluated
+    independently, beat the hand-built routes kept aside (536 J with 0.6 m turns, 523 J
+    with 0.4 m turns), within every limit and clear of obstacles (``_recheck``)."""
+    m = load_map("outdoor")
+    v = vehicle(m.vehicle_name)
+    E = []
+    for seed in (1, 2):
+        r = solve(m, v, "energy", planner="bitstar", time_s=30, iterations=400, seed=seed)
+        assert r.ok and r.exact.feasible
+        e, _, viol = _recheck(m, v, r)
+        assert viol == []
+        assert e == pytest.approx(r.exact.energy_j, rel=0.01)
+        E.append(e)
+    assert max(E) < 523.0
+    assert (max(E) - min(E)) / min(E) < 0.01
