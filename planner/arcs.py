@@ -61,6 +61,15 @@ class Piece:
     curvature: float
     length_m: float
     angle_rad: float = 0.0
+    #: driven backwards (negative speed): the centre follows the curve of ``curvature``
+    #: (signed in the direction of travel) with the vehicle's heading opposite to it
+    reverse: bool = False
+
+    @property
+    def travel_start(self) -> tuple[float, float, float]:
+        """Start pose in the direction of travel (heading + pi when reversing)."""
+        x, y, h = self.start
+        return (x, y, h + math.pi) if self.reverse else self.start
 
     @property
     def turn_in_place(self) -> bool:
@@ -81,8 +90,8 @@ class Piece:
     def end(self) -> tuple[float, float, float]:
         from .dubins import propagate
 
-        x, y, h = propagate(self.start, self.curvature, self.length_m)
-        return x, y, h + self.angle_rad
+        x, y, h = propagate(self.travel_start, self.curvature, self.length_m)
+        return x, y, h + self.angle_rad - (math.pi if self.reverse else 0.0)
 
 
 @dataclass
@@ -101,6 +110,7 @@ class Samples:
     end_x: np.ndarray = field(default_factory=lambda: np.zeros(0))  # piece end points
     end_y: np.ndarray = field(default_factory=lambda: np.zeros(0))
     dpsi: np.ndarray = field(default_factory=lambda: np.zeros(0))  # turn-in-place angle per sample [rad] (0 moving)
+    reverse: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))  # driven backwards
 
 
 #: largest heading step between the samples of a turn in place [rad] (its grade along the
@@ -116,7 +126,9 @@ def sample_pieces(pieces: Sequence[Piece], ds: float = DEFAULT_DS_M, chunk_m: fl
     P = len(pieces)
     x0 = np.fromiter((p.start[0] for p in pieces), float, P)
     y0 = np.fromiter((p.start[1] for p in pieces), float, P)
-    h0 = np.fromiter((p.start[2] for p in pieces), float, P)
+    rev = np.fromiter((p.reverse for p in pieces), bool, P)
+    # geometry in the direction of travel; the heading of the samples is the vehicle's
+    h0 = np.fromiter((p.travel_start[2] for p in pieces), float, P)
     kap = np.fromiter((p.curvature for p in pieces), float, P)
     L = np.fromiter((p.length_m for p in pieces), float, P)
     ang = np.fromiter((p.angle_rad if p.turn_in_place else 0.0 for p in pieces), float, P)
@@ -145,7 +157,7 @@ def sample_pieces(pieces: Sequence[Piece], ds: float = DEFAULT_DS_M, chunk_m: fl
     kk = np.where(np.abs(kap) < 1e-12, 1.0, kap)
     ex = np.where(np.abs(kap) < 1e-12, x0 + L * np.cos(h0), x0 + (np.sin(he) - np.sin(h0)) / kk)
     ey = np.where(np.abs(kap) < 1e-12, y0 + L * np.sin(h0), y0 - (np.cos(he) - np.cos(h0)) / kk)
-    return Samples(x, y, hh, k, h, s, pid, starts.astype(np.intp), pid[starts], ex, ey, dps)
+    return Samples(x, y, hh - np.where(rev[pid], math.pi, 0.0), k, h, s, pid, starts.astype(np.intp), pid[starts], ex, ey, dps, rev[pid])
 
 
 @dataclass(frozen=True)
@@ -242,9 +254,12 @@ class ArcModel:
                 if turning:
                     st = turn_in_place(self.vehicle, terr, np.sign(smp.dpsi[sel]) * rate[sel], pitch=pitch[sel])
                 else:
-                    kap = smp.curvature[sel]
+                    # backwards: speed -v and the commanded radius of the vehicle's own
+                    # frame, -1/(alpha kappa) for a curve of travel curvature kappa
+                    sgn = np.where(smp.reverse[sel], -1.0, 1.0) if smp.reverse.size else 1.0
+                    kap = smp.curvature[sel] * sgn
                     rc = np.where(kap == 0, math.inf, 1.0 / (terr.alpha * np.where(kap == 0, 1.0, kap)))
-                    st = steady_state(self.vehicle, terr, rate[sel], rc, pitch=pitch[sel])
+                    st = steady_state(self.vehicle, terr, sgn * rate[sel], rc, pitch=pitch[sel])
                 for side, ms in (("l", st.left), ("r", st.right)):
                     out[f"P_{side}"][sel], out[f"i_{side}"][sel], out[f"u_{side}"][sel] = ms.P, ms.i, ms.U
                     out[f"omega_{side}"][sel], out[f"tau_{side}"][sel] = ms.omega, ms.tau
@@ -294,7 +309,7 @@ class ArcModel:
         drawn = PW.total_power(st["P_l"], st["P_r"], self.vehicle)
         dt = np.where(tip, np.abs(smp.dpsi), smp.ds) / rate
         return ExactEvaluation(
-            s=smp.s, x=smp.x, y=smp.y, heading=smp.heading, curvature=smp.curvature, speed=np.where(tip, 0.0, rate), terrain=tid, pitch=pitch,
+            s=smp.s, x=smp.x, y=smp.y, heading=smp.heading, curvature=smp.curvature, speed=np.where(tip, 0.0, np.where(smp.reverse, -rate, rate)), terrain=tid, pitch=pitch,
             P_l=st["P_l"], P_r=st["P_r"], i_l=st["i_l"], i_r=st["i_r"], u_l=st["u_l"], u_r=st["u_r"], omega_l=st["omega_l"], omega_r=st["omega_r"],
             energy_j=float(np.sum(drawn * dt)), time_s=float(np.sum(dt)), length_m=float(np.sum(smp.ds)),
             chunk_energy_j=np.add.reduceat(drawn * dt, smp.chunk_starts), chunk_time_s=np.add.reduceat(dt, smp.chunk_starts),

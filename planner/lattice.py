@@ -7,7 +7,7 @@ Lattice. Positions on a square grid of ``res_m`` anchored at the start; 16 headi
 directions of the grid vectors (1,0), (2,1), (1,1), (1,2), ... (so that a straight
 primitive ends exactly on a lattice state). Motion primitives from a state of heading k:
 
-- straight: one grid vector along k;
+- straight: one grid vector along k (and backwards where reversing is allowed);
 - turn in place to k +- 1 (where the map allows turns in place);
 - arcs: to heading k +- 1 and k +- 2, ending at the sum of the two headings' grid vectors,
   by the cheapest feasible Dubins word over the local planner's radii.
@@ -117,6 +117,9 @@ def lattice_search(
         dx, dy = DIRECTIONS[k]
         b = pose(i + dx, j + dy, k)
         out.append(((i + dx, j + dy, k), b, [("S", (math.hypot(b[0] - a[0], b[1] - a[1]),), math.inf)] if a[2] == HEADINGS[k] else None))
+        if local.reverse:  # one grid vector backwards
+            b = pose(i - dx, j - dy, k)
+            out.append(((i - dx, j - dy, k), b, [("s", (math.hypot(b[0] - a[0], b[1] - a[1]),), math.inf)] if a[2] == HEADINGS[k] else None))
         if local.turn_in_place:
             for s in (-1, 1):
                 k2 = (k + s) % nh

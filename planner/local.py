@@ -47,10 +47,12 @@ def wrap_angle(a: float) -> float:
 @dataclass(frozen=True)
 class Word:
     """A local planner word: pieces ``types`` (``L``/``R`` arcs and ``S`` straights at
-    ``radius_m``, ``T`` turns in place) with their ``amounts``: length [m] of an arc or a
-    straight, signed angle [rad] (CCW positive) of a turn in place. Dubins words are
-    ``LSL`` etc.; ``TST`` is turn-straight-turn; ``TLSR``/``LSRT`` turn in place to or from
-    the bearing of the line between the poses and join it with a Dubins word."""
+    ``radius_m``, ``T`` turns in place; lower case ``l``/``s``/``r`` driven backwards, the
+    curvature signed in the direction of travel) with their ``amounts``: length [m] of an
+    arc or a straight, signed angle [rad] (CCW positive) of a turn in place. Dubins words
+    are ``LSL`` etc.; ``TST`` is turn-straight-turn; ``TLSR``/``LSRT`` turn in place to or
+    from the bearing of the line between the poses and join it with a Dubins word;
+    ``lsr`` etc. is a Dubins word driven backwards, ``TsT`` turn-reverse-turn."""
 
     types: str
     amounts: tuple[float, ...]
@@ -74,10 +76,13 @@ class Word:
                     out.append(Piece(pose, 0.0, 0.0, amt))
                     pose = (pose[0], pose[1], pose[2] + amt)
                 continue
-            kap = 1.0 / self.radius_m if t == "L" else -1.0 / self.radius_m if t == "R" else 0.0
+            back = t.islower()
+            T_ = t.upper()
+            kap = 1.0 / self.radius_m if T_ == "L" else -1.0 / self.radius_m if T_ == "R" else 0.0
+            p = Piece(pose, kap, amt, reverse=back)
             if amt > 1e-9:
-                out.append(Piece(pose, kap, amt))
-            pose = propagate(pose, kap, amt)
+                out.append(p)
+            pose = p.end()
         return out
 
 
@@ -133,6 +138,7 @@ class LocalPlanner:
         max_speed_mps: float | None = None,
         radii_m: Sequence[float] | None = None,
         turn_in_place: bool | None = None,
+        reverse: bool | None = None,
         ds: float = DEFAULT_DS_M,
         chunk_m: float = DEFAULT_CHUNK_M,
         cache_size: int = 200_000,
@@ -153,6 +159,7 @@ class LocalPlanner:
         # OMPL's path length is the plain shortest Dubins curve at the smallest radius
         self.radii_m = radii[:1] if objective == "length" else radii
         self.turn_in_place = tip and objective != "length"
+        self.reverse = (model.map.reverse if reverse is None else bool(reverse)) and objective != "length"
         if not self.radii_m and not self.turn_in_place:
             raise InputError(f"map {model.map.name!r}: no turning radius to plan with (radii_m has no radius > 0 and turns in place are off)")
         self.ds = ds
@@ -303,6 +310,14 @@ class LocalPlanner:
                     out.append(("T" + t, (t0, l0, l1, l2), r))
                     t, l0, l1, l2 = shortest(a, (b[0], b[1], phi), r)
                     out.append((t + "T", (l0, l1, l2, t1), r))
+                if self.reverse:  # face away from b, back up to it, turn
+                    out.append(("TsT", (wrap_angle(phi + math.pi - a[2]), d, wrap_angle(b[2] - phi - math.pi)), math.inf))
+        if self.reverse:
+            # Dubins words driven backwards: forward words between the flipped poses
+            fa, fb = (a[0], a[1], a[2] + math.pi), (b[0], b[1], b[2] + math.pi)
+            for r in self.radii_m:
+                t, l0, l1, l2 = shortest(fa, fb, r)
+                out.append((t.lower(), (l0, l1, l2), r))
         return out
 
     def _connect(self, a: Pose3, b: Pose3) -> Connection:
@@ -326,7 +341,7 @@ class LocalPlanner:
         # pieces of every candidate word of every query, as plain lists (start pose,
         # heading change per unit amount, translation per unit amount (0 for a turn in
         # place), amount [m or rad], curvature id into the tables, candidate)
-        px, py, ph, pk, pm, pL, pc, pw = [], [], [], [], [], [], [], []
+        px, py, ph, pk, pm, pL, pc, pw, pb = [], [], [], [], [], [], [], [], []
         words: list[tuple[str, tuple[float, ...], float]] = []
         query_of: list[int] = []
         for q, (a, b, ws) in enumerate(queries):
@@ -340,15 +355,21 @@ class LocalPlanner:
                         if abs(L) > 1e-9:
                             px.append(pose[0]); py.append(pose[1]); ph.append(pose[2])  # noqa: E702
                             pk.append(1.0 if L > 0 else -1.0); pm.append(0.0); pL.append(abs(L)); pw.append(w)  # noqa: E702
-                            pc.append(tb.tip_ccw if L > 0 else tb.tip_cw)
+                            pc.append(tb.tip_ccw if L > 0 else tb.tip_cw); pb.append(False)  # noqa: E702
                             pose = (pose[0], pose[1], pose[2] + L)
                         continue
-                    k = 1.0 / r if t == "L" else -1.0 / r if t == "R" else 0.0
+                    # lower case: backwards, geometry in the direction of travel (heading + pi)
+                    back = t.islower()
+                    T_ = t.upper()
+                    k = 1.0 / r if T_ == "L" else -1.0 / r if T_ == "R" else 0.0
+                    trav = (pose[0], pose[1], pose[2] + math.pi) if back else pose
                     if L > 1e-9:
-                        px.append(pose[0]); py.append(pose[1]); ph.append(pose[2])  # noqa: E702
+                        px.append(trav[0]); py.append(trav[1]); ph.append(trav[2])  # noqa: E702
                         pk.append(k); pm.append(1.0); pL.append(L); pw.append(w)  # noqa: E702
-                        pc.append(0 if t == "S" else 1 + ridx[r] if t == "L" else 1 + nr + ridx[r])
-                    pose = propagate(pose, k, L)
+                        cid = 0 if T_ == "S" else 1 + ridx[r] if T_ == "L" else 1 + nr + ridx[r]
+                        pc.append(cid + tb.rev0 if back else cid); pb.append(back)  # noqa: E702
+                    e_ = propagate(trav, k, L)
+                    pose = (e_[0], e_[1], e_[2] - math.pi) if back else e_
         nw = len(words)
         if not pL:  # identical poses only
             out = []
@@ -374,6 +395,8 @@ class LocalPlanner:
         x = np.array(px)[pid] + chord * np.cos(mid)
         y = np.array(py)[pid] + chord * np.sin(mid)
         hh = h0 + 2.0 * half
+        if self.reverse:  # the grade is along the vehicle's heading, not the travel direction
+            hh = hh - np.where(np.array(pb)[pid], math.pi, 0.0)
         # chunk of each sample: equal geometric shares of its piece (as arcs.sample_pieces)
         c_of = np.minimum((loc / (np.array(pL) / np.array(nc))[pid]).astype(np.intp), np.array(nc)[pid] - 1)
         gchunk = np.cumsum([0] + nc[:-1])[pid] + c_of
@@ -486,6 +509,8 @@ class EdgeTables:
     #: (``lo, hi`` [rad/s], ``a`` [J/rad], ``c`` [W]); the last two ids of ``n_curv``
     tip_ccw: int = -1
     tip_cw: int = -1
+    #: curvature id of the first backwards row (straight backwards; + forward id)
+    rev0: int = -1
 
     DG = 0.002
 
@@ -505,11 +530,13 @@ class EdgeTables:
         rows = []
         for k, fm in enumerate(model.fast):
             kc = model.alpha[k] * kap
-            # turn in place at unit yaw rate, CCW then CW (curvature ids len(kap), +1)
+            # turn in place at unit yaw rate, CCW then CW (curvature ids len(kap), +1);
+            # then backwards (ids rev0 + forward id): speed -v on travel curvature kappa is
+            # the vehicle's commanded curvature -alpha kappa at speed -v
             tl1, tr1 = turn_in_place_wheel_speeds(veh, model.map.terrains[k], np.array([1.0, -1.0]))
-            w1l = np.repeat(np.concatenate([(1.0 - kc * veh.B / 2.0) / veh.r, tl1]), n_grade)
-            w1r = np.repeat(np.concatenate([(1.0 + kc * veh.B / 2.0) / veh.r, tr1]), n_grade)
-            p = np.tile(pitch, len(kap) + 2)
+            w1l = np.repeat(np.concatenate([(1.0 - kc * veh.B / 2.0) / veh.r, tl1, -(1.0 + kc * veh.B / 2.0) / veh.r]), n_grade)
+            w1r = np.repeat(np.concatenate([(1.0 + kc * veh.B / 2.0) / veh.r, tr1, -(1.0 - kc * veh.B / 2.0) / veh.r]), n_grade)
+            p = np.tile(pitch, 2 * len(kap) + 2)
             tl, tr = fm.resistance(w1l, w1r, p)
             grav, _ = gravity_torques(veh, p)
             tl, tr = tl + grav, tr + grav
@@ -519,9 +546,9 @@ class EdgeTables:
         rs = model.raster
         ny, nx = rs.free.shape
         return cls(
-            np.vstack(rows), len(model.fast), len(kap) + 2, n_grade, g_max, (n_grade - 1) / (2 * g_max) if n_grade > 1 else 0.0,
+            np.vstack(rows), len(model.fast), 2 * len(kap) + 2, n_grade, g_max, (n_grade - 1) / (2 * g_max) if n_grade > 1 else 0.0,
             rs.x0, rs.y0, 1.0 / rs.res_m, nx, ny, rs.free.ravel().copy(), rs.terrain.ravel().astype(np.intp), rs.gx.ravel().copy(), rs.gy.ravel().copy(),
-            bool(veh.recover_regen), len(kap), len(kap) + 1,
+            bool(veh.recover_regen), len(kap), len(kap) + 1, len(kap) + 2,
         )
 
     def moving_rows(self) -> np.ndarray:

@@ -23,6 +23,7 @@ File format (all lengths in metres, headings in degrees)::
     radii_m = [0.6, 1.0, 1.8, 3.0]    # candidate turning radii of the local planner (optional:
                                       # without it the planner picks each turn's radius; 0 = turn in place)
     turn_in_place = true              # default true
+    reverse = false                   # driving backwards allowed (default false; plan --reverse)
     start = { x = 2, y = 10, heading_deg = 0 }
     goal  = { x = 28, y = 10, heading_deg = 0 }
     [terrains.concrete]               # inline terrain (else an embedded terrain by name)
@@ -175,6 +176,8 @@ class TerrainMap:
     turn_in_place: bool = True
     #: arcs allowed (false when ``radii_m = [0]``: turns in place only)
     arcs: bool = True
+    #: driving backwards (negative speed) allowed (map key ``reverse``, default false)
+    reverse: bool = False
     vehicle_name: str = "pioneer3at"
     start: Pose | None = None
     goal: Pose | None = None
@@ -261,6 +264,7 @@ class TerrainMap:
             "robot_radius_m": self.robot_radius_m,
             "radii_m": list(self.radii_m),
             "turn_in_place": self.turn_in_place,
+            "reverse": self.reverse,
             "max_slope_rad": self.max_slope,
             "obstacles": [s.to_dict() for s in self.obstacles],
             "nogo": [s.to_dict() for s in self.nogo],
@@ -362,7 +366,7 @@ def _terrain(path: Path, name: str, d: Any) -> P.Terrain:
 
 _KNOWN = {
     "name", "description", "source", "vehicle", "bounds_m", "robot_radius_m", "default_terrain", "radii_m",
-    "start", "goal", "terrains", "regions", "obstacles", "nogo", "elevation", "turn_in_place",
+    "start", "goal", "terrains", "regions", "obstacles", "nogo", "elevation", "turn_in_place", "reverse",
 }
 
 #: the smallest arc radius a map may list [m]: anything tighter is a turn in place (list 0)
@@ -448,6 +452,9 @@ def map_from_dict(data: Mapping[str, Any], path: Path | str = "<map>") -> Terrai
     tip = data.get("turn_in_place", True)
     if not isinstance(tip, bool):
         raise InputError(f"{path}: turn_in_place must be true or false, got {tip!r}")
+    rev = data.get("reverse", False)
+    if not isinstance(rev, bool):
+        raise InputError(f"{path}: reverse must be true or false, got {rev!r}")
     radii = data.get("radii_m", [])
     if not isinstance(radii, list) or ("radii_m" in data and not radii):
         raise InputError(f"{path}: radii_m must be a non-empty list of turning radii [m] (leave it out to let the planner choose)")
@@ -470,7 +477,7 @@ def map_from_dict(data: Mapping[str, Any], path: Path | str = "<map>") -> Terrai
         raise InputError(f"{path}: vehicle must be a vehicle name or path")
     m = TerrainMap(
         name=str(data.get("name", path.stem)), bounds=bounds, terrains=tuple(terrains), regions=regions,
-        obstacles=obstacles, nogo=nogo, hills=tuple(hills), grid=grid, robot_radius_m=rr, radii_m=radii_t, turn_in_place=tip, arcs=bool(radii_t) or "radii_m" not in data,
+        obstacles=obstacles, nogo=nogo, hills=tuple(hills), grid=grid, robot_radius_m=rr, radii_m=radii_t, turn_in_place=tip, arcs=bool(radii_t) or "radii_m" not in data, reverse=rev,
         vehicle_name=vname, start=start, goal=goal, description=str(data.get("description", "")), source=str(path),
     )
     return _with_max_slope(m)

@@ -304,7 +304,9 @@ def make_space(tmap: TerrainMap, local: LocalPlanner, symmetric: bool = False) -
     """OMPL's Dubins space at the smallest candidate radius, bounded by the map. It only
     steers (distance, interpolation): turns in place and every radius are the local
     planner's, which decides validity and cost."""
-    space = ob.DubinsStateSpace(min(local.radii_m) if local.radii_m else TIP_ONLY_SPACE_RADIUS_M, symmetric)
+    radius = min(local.radii_m) if local.radii_m else TIP_ONLY_SPACE_RADIUS_M
+    # reversing: OMPL's Reeds-Shepp space (forward and backward curves, symmetric) steers
+    space = ob.ReedsSheppStateSpace(radius) if local.reverse else ob.DubinsStateSpace(radius, symmetric)
     b = ob.RealVectorBounds(2)
     x0, y0, x1, y1 = tmap.bounds
     b.setLow(0, x0)

@@ -208,6 +208,7 @@ def solve(
     progress: Callable[[str], None] | None = None,
     trace_dt: float | None = None,
     lattice_check: bool = True,
+    reverse: bool | None = None,
 ) -> PlanResult:
     """Plan one route.
 
@@ -240,6 +241,8 @@ def solve(
     trace_dt : float, optional
         Record the planner's best cost every ``trace_dt`` seconds (``stats["cost_trace"]``,
         not for PRM*); used by ``benchmarks/bench_planner.py``.
+    reverse : bool, optional
+        Allow driving backwards (negative speed; default: the map's ``reverse`` key).
     lattice_check : bool
         After an OMPL planner (energy, time, weighted): search the state lattice for a
         cheaper route than the sampled one (``_lattice_post_pass``; deterministic, outside
@@ -275,7 +278,7 @@ def solve(
     if math.hypot(g0[0] - s0[0], g0[1] - s0[1]) < 1e-6 and abs(math.remainder(g0[2] - s0[2], 2 * math.pi)) < 1e-6:
         raise InputError(f"the goal {g0[0]:g}, {g0[1]:g}, {math.degrees(g0[2]):g} deg equals the start: nothing to plan")
     model = arc_model(vehicle, tmap)
-    local = LocalPlanner(model, objective, weight_w=weight_w, speed_mps=speed_mps)
+    local = LocalPlanner(model, objective, weight_w=weight_w, speed_mps=speed_mps, reverse=reverse)
     limits = {"P_max": vehicle.P_max, "P_total_max": vehicle.total_power_limit, "U_max": vehicle.U_max, "i_max": vehicle.i_max}
     t0 = time.monotonic()
     if key == "lattice":
@@ -393,6 +396,8 @@ def turn_limits(local: LocalPlanner) -> str:
     parts = []
     if not local.turn_in_place:
         parts.append("turns in place are off (turn_in_place = false)" if local.objective != "length" else "no turns in place for the length objective")
+    if not local.reverse and local.objective != "length":
+        parts.append("reversing is off (reverse = false; plan --reverse allows it)")
     for terr in model.map.terrains:
         for r in local.radii_m:
             rc = r / terr.alpha
@@ -454,15 +459,19 @@ def _segments(model: ArcModel, pieces: Sequence[Piece], speeds: Sequence[float],
         s_piece0 = float(sum(q.length_m for q in pieces[: int(smp.chunk_piece[k])]))
         from .dubins import propagate
 
-        start = propagate(p.start, p.curvature, s_start - s_piece0)
+        start = propagate(p.travel_start, p.curvature, s_start - s_piece0)
+        if p.reverse:
+            start = (start[0], start[1], start[2] - math.pi)
         length = float(np.sum(smp.ds[a:b]))
         t_idx = int(ex.terrain[a])
         terr = model.map.terrains[t_idx]
         tip = p.turn_in_place
         rc = 0.0 if tip else math.inf if p.curvature == 0 else p.radius_m / terr.alpha
+        if p.reverse:  # the command in the vehicle's frame: speed -v, radius -R/alpha
+            rc = -rc
         out.append(
             Segment(
-                start=start, length_m=length, radius_m=p.radius_m, commanded_radius_m=rc, speed_mps=0.0 if tip else float(speeds[k]),
+                start=start, length_m=length, radius_m=p.radius_m, commanded_radius_m=rc, speed_mps=0.0 if tip else -float(speeds[k]) if p.reverse else float(speeds[k]),
                 terrain=terr.name, pitch_rad=float(np.mean(ex.pitch[a:b])), energy_j=float(ex.chunk_energy_j[k]),
                 time_s=float(ex.chunk_time_s[k]), peak_power_w={"left": float(np.max(ex.P_l[a:b])), "right": float(np.max(ex.P_r[a:b]))},
                 kind=p.kind, angle_rad=p.angle_rad if tip else 0.0, yaw_rate_rps=math.copysign(float(speeds[k]), p.angle_rad) if tip else 0.0,

@@ -32,6 +32,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=1, help="OMPL random seed (default 1)")
     p.add_argument("--start", default=None, help="start pose X,Y,HEADING_DEG [m, m, deg] (default: the map's); a heading like 1.57 is refused as radians-looking: write 90, or 1.57rad")
     p.add_argument("--goal", default=None, help="goal pose X,Y,HEADING_DEG [m, m, deg] (default: the map's)")
+    p.add_argument("--reverse", action="store_true", help="allow driving backwards (negative speed) even where the map says reverse = false")
     p.add_argument("--compare", action="store_true", help="plan the energy-optimal and the time-optimal route and compare them")
     p.add_argument("--vehicle", default=None, help="vehicle name or TOML file (default: the map's)")
     p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit`: vehicle values replace the vehicle's, terrain values the fitted terrain's on the map")
@@ -95,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--weight {args.weight}: must be a finite number of J/s >= 0")
     if args.iterations is not None and args.iterations <= 0:
         raise InputError(f"--iterations {args.iterations}: must be a positive integer")
-    kw = dict(planner=args.planner, weight_w=args.weight, speed_mps=args.speed, time_s=args.time, iterations=args.iterations, seed=args.seed, progress=_progress, start=start, goal=goal)
+    kw = dict(planner=args.planner, weight_w=args.weight, speed_mps=args.speed, time_s=args.time, iterations=args.iterations, seed=args.seed, progress=_progress, start=start, goal=goal, reverse=True if args.reverse else None)
     objectives = ["energy", "time"] if args.compare else [args.objective]
     results = [solve(tmap, veh, o, **kw) for o in objectives]
     reports = [r.to_dict(tmap) for r in results]

@@ -101,6 +101,7 @@ def _write(tmp_path, text, name="bad.toml"):
     ('bounds_m = [0, 0, 5, 5]\ndefault_terrain = "vinyl"\nradii_m = [1e-9]\n', "radii_m"),
     ('bounds_m = [0, 0, 5, 5]\ndefault_terrain = "vinyl"\nradii_m = [0.5, 0]\nturn_in_place = false\n', "turn_in_place"),
     ('bounds_m = [0, 0, 5, 5]\ndefault_terrain = "vinyl"\nturn_in_place = "yes"\n', "turn_in_place"),
+    ('bounds_m = [0, 0, 5, 5]\ndefault_terrain = "vinyl"\nreverse = 1\n', "reverse"),
 ])
 def test_bad_map_file_names_file_and_field(tmp_path, body, field):
     f = _write(tmp_path, body)
