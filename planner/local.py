@@ -212,7 +212,10 @@ class LocalPlanner:
         bounds). Unlike the rolling-plus-gravity bound it includes the copper loss and the
         friction the straight and the arcs really need at their fastest speeds."""
         tb = self._tables
-        mv = tb.moving_rows()
+        cid = (np.arange(len(tb.table)) // tb.n_grade) % tb.n_curv
+        back = cid >= tb.rev0
+        # driving rows only; backwards ones only where reversing is allowed
+        mv = tb.moving_rows() & (~back if not self.reverse else True)
         lo, hi, al, cl, ar, cr = tb.table[mv].T
         if self.speed_mps is None:
             v = np.minimum(hi, self.max_speed_mps)
@@ -226,7 +229,8 @@ class LocalPlanner:
         else:
             e = np.maximum(al + cl / v, 0.0) + np.maximum(ar + cr / v, 0.0)
         grades = np.linspace(-tb.g_max, tb.g_max, tb.n_grade) if tb.n_grade > 1 else np.zeros(1)
-        g = np.tile(grades, tb.n_terrain * tb.n_curv)[mv][ok]
+        # the climb is along the travel direction: backwards, minus the vehicle's grade
+        g = (np.tile(grades, tb.n_terrain * tb.n_curv) * np.where(back, -1.0, 1.0))[mv][ok]
         e = e[ok]
         if e.size == 0:
             return ((0.0, 0.0),)

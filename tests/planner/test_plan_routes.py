@@ -71,10 +71,19 @@ def test_no_route_breaks_a_motor_limit(outdoor):
 
 
 def test_unreachable_within_limits_is_a_status_not_an_exception():
+    """narrow at a fixed 0.7 m/s: with turns in place it plans (straights at 0.7 m/s, the
+    turns in place at their own top yaw rate); without them no radius it lists is drivable
+    at 0.7 m/s, a status with the reason, not an exception."""
+    from dataclasses import replace
+
     m = load_map("narrow")
     r = solve(m, vehicle(), "energy", speed_mps=0.7, time_s=30, iterations=600, seed=1)
+    assert r.ok and r.exact.feasible
+    assert {s.kind for s in r.segments} >= {"turn-in-place", "straight"}
+    assert all(s.speed_mps == pytest.approx(0.7) for s in r.segments if s.kind != "turn-in-place")
+    r = solve(replace(m, turn_in_place=False), vehicle(), "energy", speed_mps=0.7, time_s=30, iterations=600, seed=1)
     assert r.status == "no feasible route"
-    assert "no feasible route" in r.message
+    assert "no feasible route" in r.message and "right/outer motor power" in r.message
 
 
 def test_fixed_seed_gives_same_route():
