@@ -26,7 +26,8 @@ property is the cost over time per run.
 
 ``--optimality`` instead measures route quality: per scenario and objective (energy,
 time) the state lattice's route (``--planner lattice``, deterministic: the reference) and
-each planner's route for seeds 1..``--seeds``, each judged by its exact re-evaluation, with
+each planner's route for seeds 1..``--seeds`` (a scenario ``outdoor:free`` is the map with its
+``radii_m`` removed), each judged by its exact re-evaluation, with
 ``plan``'s default deterministic lattice check after OMPL (``default``) and without it
 (``ompl``: the sampled route plus its local descent alone); reported as cost / lattice cost
 and the spread (max - min) / min over the seeds.
@@ -62,9 +63,14 @@ def _exact_cost(r: Any, objective: str, weight_w: float = 20.0) -> float:
 
 
 def _optimality(scenarios: list[str], planners: list[str], objectives: list[str], seeds: int, time_s: float) -> list[dict[str, Any]]:
+    from dataclasses import replace
+
     rows = []
     for name in scenarios:
-        m = load_map(name)
+        # "<map>:free": the map with its radii_m line removed (the planner picks its radii)
+        m = load_map(name.split(":")[0])
+        if name.endswith(":free"):
+            m = replace(m, radii_m=(), arcs=True)
         v = vehicle(m.vehicle_name)
         for objective in objectives:
             print(f"bench_planner: optimality {name} / {objective} / lattice", file=sys.stderr)
