@@ -1,8 +1,10 @@
 """The local planner: how two poses are connected, at what radius and speed, and what it
 costs.
 
-Between two poses it tries the shortest Dubins word at each candidate turning radius of
-the map (``radii_m``) and keeps the cheapest one that is feasible for the objective: clear
+Between two poses it tries its candidate words (``LocalPlanner.words``: the shortest Dubins
+word at each candidate turning radius, the map's ``radii_m`` or ``FREE_RADII_M``; with turns
+in place turn-straight-turn and turn/Dubins mixtures; where reversing is allowed the Dubins
+words driven backwards) and keeps the cheapest one that is feasible for the objective: clear
 of obstacles and no-go areas, and with every chunk (at most ``chunk_m`` long) plannable at
 some speed within every limit of both motors (see ``arcs``). So a connection can use a
 turning radius larger than the minimum where the minimum is infeasible or dearer (high
@@ -485,7 +487,8 @@ class EdgeTables:
     the map's candidate radii, left or right, or straight: a finite set) and the grade, and
     enter every limit and the energy affinely in the speed (see ``arcs``). So, per terrain
     ``k``, curvature id ``c`` (0 straight, ``1 + i`` left at ``radii[i]``, ``1 + n + i``
-    right) and grade ``g`` on a grid of spacing <= ``DG`` (the map's steepest grade at
+    right; ``tip_ccw``/``tip_cw`` a turn in place per unit yaw rate; ``rev0 + c`` the same
+    curvature driven backwards) and grade ``g`` on a grid of spacing <= ``DG`` (the map's steepest grade at
     most), ``table[(k * n_curv + c) * n_grade + j]`` holds ``lo, hi`` (feasible speeds
     [m/s], margin applied), and ``a_l, c_l, a_r, c_r`` with each motor's power
     ``P = a v + c`` [W] (``a`` in J/m, ``c`` in W). Built once per ``LocalPlanner`` with

@@ -118,3 +118,12 @@ def test_plan_takes_a_fitted_parameter_file(tmp_path, capsys):
     assert main(["plan", "outdoor", "--params", str(g)]) == 2
     err = capsys.readouterr().err
     assert "--params-terrain" in err and "Traceback" not in err
+
+
+def test_lattice_planner_gives_the_same_route_every_time():
+    a = _run("lab", "--planner", "lattice", "--json", "--seed", "1")
+    b = _run("lab", "--planner", "lattice", "--json", "--seed", "5")
+    assert a.returncode == 0 and b.returncode == 0, a.stderr
+    da, db = json.loads(a.stdout), json.loads(b.stdout)
+    assert da["planner"] == "lattice" and da["stats"]["route_from"] == "lattice"
+    assert da["energy_j"] == db["energy_j"] and da["poses"] == db["poses"] and da["feasible"]
