@@ -12,10 +12,11 @@ Drop-in use in your own OMPL setup::
     si.setMotionValidator(ArcMotionValidator(si, local, guard))
     ss.setOptimizationObjective(ArcObjective(si, local, guard))
 
-The state space is OMPL's ``DubinsStateSpace`` at the smallest candidate radius: its
-distance and interpolation steer the planner; whether a motion is valid and what it costs
-is decided by the ``LocalPlanner``, which connects the two states by the cheapest feasible
-Dubins word over the map's candidate radii. A path is therefore its states plus the local
+The state space is OMPL's ``DubinsStateSpace`` at the smallest candidate radius (its
+``ReedsSheppStateSpace`` where reversing is allowed): its distance and interpolation steer
+the planner; whether a motion is valid and what it costs is decided by the
+``LocalPlanner``, which connects the two states by the cheapest feasible word (Dubins words
+over the candidate radii, turns in place, backwards words). A path is therefore its states plus the local
 planner, and ``plan.py`` rebuilds it that way.
 
 Traps of the 2.0.1 wheel handled here:
