@@ -347,7 +347,7 @@ def _route_cost(local: LocalPlanner, poses: Sequence[Pose3]) -> float:
 def _lattice_post_pass(local: LocalPlanner, s0: Pose3, g0: Pose3, poses: list[Pose3] | None, refine_trials: int, stats: dict[str, Any],
                        progress: Callable[[str], None] | None) -> list[Pose3] | None:
     """The deterministic check of a sampled route: A* over the state lattice, pruned by the
-    sampled route's cost (so it only searches for something cheaper; with a 3 % allowance
+    sampled route's cost (so it only searches for something cheaper; with a 15 % allowance
     for the fast path's error against the exact model, which then judges both), then the
     same local descent without a deadline. Returns the refined lattice route (None: the
     lattice has nothing cheaper); ``stats["lattice_check"]`` says what it did. Seeds that
@@ -368,8 +368,9 @@ def _lattice_post_pass(local: LocalPlanner, s0: Pose3, g0: Pose3, poses: list[Po
     return out
 
 
-#: the lattice check searches below this multiple of the sampled route's planner cost
-LATTICE_CHECK_ALLOWANCE = 1.03
+#: the lattice check searches below this multiple of the sampled route's planner cost (a raw
+#: lattice route costs up to ~10 % more than after its descent: narrow 541 -> 487 J)
+LATTICE_CHECK_ALLOWANCE = 1.15
 
 
 def _pose3(p: Pose | Pose3 | None, what: str, tmap: TerrainMap) -> Pose3:
