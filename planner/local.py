@@ -30,6 +30,7 @@ import numpy as np
 from skidsteer.model import power as PW
 from skidsteer.model.dynamics import gravity_torques
 from skidsteer.model.errors import InputError
+from skidsteer.model.kinematics import wheel_speeds_from_curvature
 from skidsteer.model.params import G
 from skidsteer.model.steady import turn_in_place_wheel_speeds
 
@@ -541,8 +542,10 @@ class EdgeTables:
             # then backwards (ids rev0 + forward id): speed -v on travel curvature kappa is
             # the vehicle's commanded curvature -alpha kappa at speed -v
             tl1, tr1 = turn_in_place_wheel_speeds(veh, model.map.terrains[k], np.array([1.0, -1.0]))
-            w1l = np.repeat(np.concatenate([(1.0 - kc * veh.B / 2.0) / veh.r, tl1, -(1.0 + kc * veh.B / 2.0) / veh.r]), n_grade)
-            w1r = np.repeat(np.concatenate([(1.0 + kc * veh.B / 2.0) / veh.r, tr1, -(1.0 - kc * veh.B / 2.0) / veh.r]), n_grade)
+            fl, fr = wheel_speeds_from_curvature(1.0, kc, veh.r, veh.B)
+            bl, br = wheel_speeds_from_curvature(-1.0, -kc, veh.r, veh.B)
+            w1l = np.repeat(np.concatenate([fl, tl1, bl]), n_grade)
+            w1r = np.repeat(np.concatenate([fr, tr1, br]), n_grade)
             p = np.tile(pitch, 2 * len(kap) + 2)
             tl, tr = fm.resistance(w1l, w1r, p)
             grav, _ = gravity_torques(veh, p)
@@ -577,8 +580,7 @@ def drivable_radii(model: ArcModel, candidates: Sequence[float] = FREE_RADII_M) 
     kap = np.array([1.0 / r for r in candidates])
     ok = np.zeros(len(kap), bool)
     for k, fm in enumerate(model.fast):
-        kc = model.alpha[k] * kap
-        w1l, w1r = (1.0 - kc * veh.B / 2.0) / veh.r, (1.0 + kc * veh.B / 2.0) / veh.r
+        w1l, w1r = wheel_speeds_from_curvature(1.0, model.alpha[k] * kap, veh.r, veh.B)
         tl, tr = fm.resistance(w1l, w1r, np.zeros(len(kap)))
         lo, hi = speed_interval(veh, w1l, w1r, tl, tr, 1.0 - model.margin)
         ok |= hi >= np.maximum(lo, MIN_SPEED)
