@@ -150,3 +150,30 @@ def test_energy_connection_turns_in_place_where_it_is_cheaper_and_not_when_forbi
                        "terrains": {"asphalt": {"mu": 0.45, "K": 0.004, "c_rr": 0.03, "alpha": 1.8}}})
     c2 = LocalPlanner(ArcModel(vehicle(), m), "energy").connect(a, b)
     assert c2.feasible and "T" not in c2.word.types and c2.energy_j > c.energy_j
+
+
+def test_planner_turn_in_place_cost_agrees_with_the_exact_model_on_the_hill():
+    """The fast path's turn-in-place rows (per unit yaw rate, grade on the table grid)
+    against the exact model, turning on the outdoor hill's flank where the grade along the
+    heading changes as the vehicle turns."""
+    from skidsteer.planner.maps import load_map
+
+    m = load_map("outdoor")
+    am = ArcModel(vehicle(), m)
+    lp = LocalPlanner(am, "energy")
+    # on asphalt 6 m from the hill's top (the grass ends at 5.5 m; on the grass flank a turn
+    # in place breaks the copper limit: 45.5 W of the 51 W at any rate on the level already)
+    for x, y, h0, dh in ((9.0, 9.0, 0.0, 2.5), (15.0, 15.0, 1.0, -2.0), (21.0, 9.0, -0.5, 1.2)):
+        a, b = (x, y, h0), (x, y, h0 + dh)
+        c = lp.connect(a, b)
+        assert c.feasible and c.word.types == "T"
+        ps = c.pieces(a)
+        sp = am.exact_speeds(ps, lp.max_speed_mps)
+        ex = am.exact(ps, sp)
+        assert ex.feasible and np.ptp(ex.pitch) > 0.01  # the grade really changes while turning
+        # 4 %, not the 1 % of arcs: the planner takes the grade at the raster's cell centre
+        # (0.05 m cells; here 0.0824 against the exact 0.0808 at the point), and a turn in
+        # place near its copper limit is steeply rate-limited by the grade (1.10 rad/s
+        # level, 0.43 rad/s at 4.6 deg); measured 1.6, 3.4, 1.0 % (docs/planner.md)
+        assert c.energy_j == pytest.approx(ex.energy_j, rel=0.04)
+        assert c.time_s == pytest.approx(ex.time_s, rel=0.06)
