@@ -34,7 +34,7 @@ from skidsteer.model.kinematics import wheel_speeds_from_curvature
 from skidsteer.model.params import G
 from skidsteer.model.steady import turn_in_place_wheel_speeds
 
-from .arcs import DEFAULT_CHUNK_M, DEFAULT_DS_M, MIN_SPEED, ArcModel, Piece, speed_interval
+from .arcs import DEFAULT_CHUNK_M, DEFAULT_DS_M, MIN_SPEED, TURN_DPSI_RAD, ArcModel, Piece, speed_interval
 from .dubins import propagate, shortest
 
 OBJECTIVES = ("energy", "time", "weighted", "length")
@@ -386,7 +386,8 @@ class LocalPlanner:
                 out.append(Connection(ok, 0.0 if ok else math.inf, 0.0, 0.0, 0.0, Word(types, amts, r), (), "" if ok else "blocked"))
             return out
         ds, chunk = self.ds, self.chunk_m
-        n = [max(1, math.ceil(L / ds - 1e-9)) for L in pL]
+        # a turn in place sampled as the exact evaluation does (every TURN_DPSI_RAD)
+        n = [max(1, math.ceil(L / (ds if mv else TURN_DPSI_RAD) - 1e-9)) for L, mv in zip(pL, pm)]
         # a turn in place is one chunk (one yaw rate)
         nc = [min(max(1, math.ceil(L / chunk - 1e-9)), m) if mv else 1 for L, m, mv in zip(pL, n, pm)]
         P = len(pL)
@@ -419,7 +420,16 @@ class LocalPlanner:
             row = row + tb.terrain[cell] * tb.n_curv
         row = row * tb.n_grade
         if tb.n_grade > 1:
-            g = tb.gx[cell] * np.cos(hh) + tb.gy[cell] * np.sin(hh)
+            gx, gy = tb.gx[cell], tb.gy[cell]
+            if self.turn_in_place:
+                # a turn in place stays at one point, and its top yaw rate is steep in the
+                # grade: the map's exact gradient there, not the raster cell centre's
+                pm_s = np.array(pm)[pid] == 0.0
+                if pm_s.any():
+                    ex_gx, ex_gy = self.model.map.gradient(x[pm_s], y[pm_s])
+                    gx, gy = gx.copy(), gy.copy()
+                    gx[pm_s], gy[pm_s] = ex_gx, ex_gy
+            g = gx * np.cos(hh) + gy * np.sin(hh)
             row = row + np.minimum(np.maximum(np.rint((g + tb.g_max) * tb.inv_dg).astype(np.intp), 0), tb.n_grade - 1)
         lo, hi, al, cl, ar, cr = tb.table[row].T
         lo_c = np.maximum.reduceat(lo, starts)
@@ -494,7 +504,8 @@ class EdgeTables:
     [m/s], margin applied), and ``a_l, c_l, a_r, c_r`` with each motor's power
     ``P = a v + c`` [W] (``a`` in J/m, ``c`` in W). Built once per ``LocalPlanner`` with
     the model's fast path (``FastModel.resistance``, ``speed_interval``); the grade is
-    rounded to the grid (error <= DG/2 = 0.001 in grade, ~0.01 N m of gravity torque).
+    rounded to the grid (error <= DG/2 = 0.00025 in grade, ~0.004 N m of gravity torque; a
+    turn in place's top yaw rate is steep in the grade: ~0.5 % per 0.00025 on asphalt).
     """
 
     table: np.ndarray  # (n_terrain * n_curv * n_grade, 6)
@@ -520,7 +531,7 @@ class EdgeTables:
     #: curvature id of the first backwards row (straight backwards; + forward id)
     rev0: int = -1
 
-    DG = 0.002
+    DG = 0.0005
 
     def free_at(self, x: float, y: float) -> bool:
         i = math.floor((x - self.x0) * self.inv_res)

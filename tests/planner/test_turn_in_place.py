@@ -171,9 +171,8 @@ def test_planner_turn_in_place_cost_agrees_with_the_exact_model_on_the_hill():
         sp = am.exact_speeds(ps, lp.max_speed_mps)
         ex = am.exact(ps, sp)
         assert ex.feasible and np.ptp(ex.pitch) > 0.01  # the grade really changes while turning
-        # 4 %, not the 1 % of arcs: the planner takes the grade at the raster's cell centre
-        # (0.05 m cells; here 0.0824 against the exact 0.0808 at the point), and a turn in
-        # place near its copper limit is steeply rate-limited by the grade (1.10 rad/s
-        # level, 0.43 rad/s at 4.6 deg); measured 1.6, 3.4, 1.0 % (docs/planner.md)
-        assert c.energy_j == pytest.approx(ex.energy_j, rel=0.04)
-        assert c.time_s == pytest.approx(ex.time_s, rel=0.06)
+        # a turn in place near its copper limit is steeply rate-limited by the grade (1.10
+        # rad/s level, 0.43 rad/s at 4.6 deg): the planner takes the map's exact gradient at
+        # the turn's point and the 0.0005 grade grid (the raster's cell centre gave 1.6-3.4 %)
+        assert c.energy_j == pytest.approx(ex.energy_j, rel=0.01)
+        assert c.time_s == pytest.approx(ex.time_s, rel=0.01)
