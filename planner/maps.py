@@ -20,7 +20,10 @@ File format (all lengths in metres, headings in degrees)::
     bounds_m = [0, 0, 30, 20]         # x_min, y_min, x_max, y_max
     robot_radius_m = 0.3
     default_terrain = "concrete"
-    radii_m = [0.6, 1.0, 1.8, 3.0]    # candidate turning radii of the local planner
+    radii_m = [0.6, 1.0, 1.8, 3.0]    # candidate turning radii of the local planner (optional:
+                                      # without it the planner picks each turn's radius; 0 = turn in place)
+    turn_in_place = true              # default true
+    reverse = false                   # driving backwards allowed (default false; plan --reverse)
     start = { x = 2, y = 10, heading_deg = 0 }
     goal  = { x = 28, y = 10, heading_deg = 0 }
     [terrains.concrete]               # inline terrain (else an embedded terrain by name)
@@ -166,7 +169,15 @@ class TerrainMap:
     hills: tuple[Hill, ...] = ()
     grid: ElevationGrid | None = None
     robot_radius_m: float = 0.3
-    radii_m: tuple[float, ...] = (0.5, 1.0, 2.0, 3.5)
+    #: actual arc radii [m] the local planner may use; empty: it picks each turn's radius
+    #: itself (``local.FREE_RADII_M``)
+    radii_m: tuple[float, ...] = ()
+    #: turns in place (commanded radius 0) allowed (map key ``turn_in_place``, default true)
+    turn_in_place: bool = True
+    #: arcs allowed (false when ``radii_m = [0]``: turns in place only)
+    arcs: bool = True
+    #: driving backwards (negative speed) allowed (map key ``reverse``, default false)
+    reverse: bool = False
     vehicle_name: str = "pioneer3at"
     start: Pose | None = None
     goal: Pose | None = None
@@ -252,6 +263,8 @@ class TerrainMap:
             "terrains": self.terrain_names(),
             "robot_radius_m": self.robot_radius_m,
             "radii_m": list(self.radii_m),
+            "turn_in_place": self.turn_in_place,
+            "reverse": self.reverse,
             "max_slope_rad": self.max_slope,
             "obstacles": [s.to_dict() for s in self.obstacles],
             "nogo": [s.to_dict() for s in self.nogo],
@@ -353,8 +366,11 @@ def _terrain(path: Path, name: str, d: Any) -> P.Terrain:
 
 _KNOWN = {
     "name", "description", "source", "vehicle", "bounds_m", "robot_radius_m", "default_terrain", "radii_m",
-    "start", "goal", "terrains", "regions", "obstacles", "nogo", "elevation",
+    "start", "goal", "terrains", "regions", "obstacles", "nogo", "elevation", "turn_in_place", "reverse",
 }
+
+#: the smallest arc radius a map may list [m]: anything tighter is a turn in place (list 0)
+MIN_RADIUS_M = 0.01
 
 
 def load_map(name_or_path: str | Path = DEFAULT_MAP) -> TerrainMap:
@@ -438,10 +454,24 @@ def map_from_dict(data: Mapping[str, Any], path: Path | str = "<map>") -> Terrai
         if z.ndim != 2 or min(z.shape) < 2 or not np.all(np.isfinite(z)):
             raise InputError(f"{path}: elevation.grid.z_m must be a rectangular table (>= 2 x 2) of finite heights")
         grid = ElevationGrid(origin[0], origin[1], spacing, z)
-    radii = data.get("radii_m", [0.5, 1.0, 2.0, 3.5])
-    if not isinstance(radii, list) or not radii:
-        raise InputError(f"{path}: radii_m must be a non-empty list of turning radii [m]")
-    radii_t = tuple(sorted(_num(path, "radii_m", r, positive=True) for r in radii))
+    tip = data.get("turn_in_place", True)
+    if not isinstance(tip, bool):
+        raise InputError(f"{path}: turn_in_place must be true or false, got {tip!r}")
+    rev = data.get("reverse", False)
+    if not isinstance(rev, bool):
+        raise InputError(f"{path}: reverse must be true or false, got {rev!r}")
+    radii = data.get("radii_m", [])
+    if not isinstance(radii, list) or ("radii_m" in data and not radii):
+        raise InputError(f"{path}: radii_m must be a non-empty list of turning radii [m] (leave it out to let the planner choose)")
+    vals = [_num(path, "radii_m", r) for r in radii]
+    for r in vals:
+        if r < 0 or 0 < r < MIN_RADIUS_M:
+            raise InputError(f"{path}: radii_m: {r:g} m is not a turning radius: use radii >= {MIN_RADIUS_M} m, or 0 for a turn in place")
+    if 0.0 in vals and not tip:
+        raise InputError(f"{path}: radii_m lists 0 (a turn in place) but turn_in_place = false")
+    radii_t = tuple(sorted({r for r in vals if r > 0}))
+    if "radii_m" in data and not radii_t and not tip:
+        raise InputError(f"{path}: radii_m has no radius > 0 and turn_in_place = false: the vehicle cannot turn")
     start = _pose(path, "start", data["start"]) if "start" in data else None
     goal = _pose(path, "goal", data["goal"]) if "goal" in data else None
     rr = _num(path, "robot_radius_m", data.get("robot_radius_m", 0.3))
@@ -452,7 +482,7 @@ def map_from_dict(data: Mapping[str, Any], path: Path | str = "<map>") -> Terrai
         raise InputError(f"{path}: vehicle must be a vehicle name or path")
     m = TerrainMap(
         name=str(data.get("name", path.stem)), bounds=bounds, terrains=tuple(terrains), regions=regions,
-        obstacles=obstacles, nogo=nogo, hills=tuple(hills), grid=grid, robot_radius_m=rr, radii_m=radii_t,
+        obstacles=obstacles, nogo=nogo, hills=tuple(hills), grid=grid, robot_radius_m=rr, radii_m=radii_t, turn_in_place=tip, arcs=bool(radii_t) or "radii_m" not in data, reverse=rev,
         vehicle_name=vname, start=start, goal=goal, description=str(data.get("description", "")), source=str(path),
     )
     return _with_max_slope(m)
@@ -479,11 +509,48 @@ def _with_max_slope(m: TerrainMap) -> TerrainMap:
     return replace(m, max_slope=min(slope * 1.05 + 1e-4, math.pi / 2 - 1e-3))
 
 
+def parse_pose(text: str, what: str = "--start") -> Pose:
+    """A pose from the command line, ``X,Y,HEADING_DEG`` (metres, degrees CCW from x).
+
+    The heading is in degrees. Because a radian value is easy to pass by mistake, a plain
+    heading that is not a whole number and lies within 0 < |h| <= 2 pi (``1.57``,
+    ``3.1416``) is refused as ambiguous; say which with a unit suffix (``1.5deg`` or
+    ``1.57rad``). Headings beyond +-360 degrees are refused too."""
+    parts = [p.strip() for p in str(text).split(",")]
+    if len(parts) != 3:
+        raise InputError(f"{what} {text!r}: give X,Y,HEADING_DEG (three comma-separated numbers: metres, metres, degrees)")
+    try:
+        x, y = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise InputError(f"{what} {text!r}: X and Y must be numbers in metres") from None
+    h = parts[2].lower()
+    unit = "deg"
+    for suffix in ("deg", "rad"):
+        if h.endswith(suffix):
+            h, unit = h[: -len(suffix)].strip(), suffix
+            break
+    try:
+        hv = float(h)
+    except ValueError:
+        raise InputError(f"{what} {text!r}: the heading {parts[2]!r} must be a number of degrees") from None
+    if not all(math.isfinite(v) for v in (x, y, hv)):
+        raise InputError(f"{what} {text!r}: X, Y and the heading must be finite")
+    if unit == "deg" and parts[2].lower() == h and hv != int(hv) and 0 < abs(hv) <= 2 * math.pi:
+        raise InputError(
+            f"{what} {text!r}: the heading {hv:g} looks like radians ({hv:g} rad = {math.degrees(hv):.1f} deg); "
+            f"headings are in degrees: write {math.degrees(hv):.1f}, or {hv:g}deg / {hv:g}rad to say which"
+        )
+    deg = hv if unit == "deg" else math.degrees(hv)
+    if abs(deg) > 360:
+        raise InputError(f"{what} {text!r}: heading {deg:g} deg is beyond +-360 deg")
+    return Pose(x, y, math.radians(deg))
+
+
 def maps_dir() -> Path:
     return Path(str(resources.files("skidsteer.scenarios").joinpath("maps")))
 
 
-__all__ = ["TerrainMap", "Shape", "Hill", "ElevationGrid", "Pose", "load_map", "map_from_dict", "available", "DEFAULT_MAP"]
+__all__ = ["TerrainMap", "Shape", "Hill", "ElevationGrid", "Pose", "parse_pose", "load_map", "map_from_dict", "available", "DEFAULT_MAP"]
 _: Sequence[Any] = ()
 
 

@@ -12,10 +12,11 @@ Drop-in use in your own OMPL setup::
     si.setMotionValidator(ArcMotionValidator(si, local, guard))
     ss.setOptimizationObjective(ArcObjective(si, local, guard))
 
-The state space is OMPL's ``DubinsStateSpace`` at the smallest candidate radius: its
-distance and interpolation steer the planner; whether a motion is valid and what it costs
-is decided by the ``LocalPlanner``, which connects the two states by the cheapest feasible
-Dubins word over the map's candidate radii. A path is therefore its states plus the local
+The state space is OMPL's ``DubinsStateSpace`` at the smallest candidate radius (its
+``ReedsSheppStateSpace`` where reversing is allowed): its distance and interpolation steer
+the planner; whether a motion is valid and what it costs is decided by the
+``LocalPlanner``, which connects the two states by the cheapest feasible word (Dubins words
+over the candidate radii, turns in place, backwards words). A path is therefore its states plus the local
 planner, and ``plan.py`` rebuilds it that way.
 
 Traps of the 2.0.1 wheel handled here:
@@ -295,9 +296,18 @@ def EnergyObjective(si: ob.SpaceInformation, local: LocalPlanner, guard: Callbac
     return ArcObjective(si, local, guard)
 
 
+#: the Dubins radius [m] of the steering space when the vehicle only turns in place
+#: (``radii_m = [0]``): OMPL's distance then just prefers nearby states with similar headings
+TIP_ONLY_SPACE_RADIUS_M = 0.2
+
+
 def make_space(tmap: TerrainMap, local: LocalPlanner, symmetric: bool = False) -> ob.DubinsStateSpace:
-    """OMPL's Dubins space at the smallest candidate radius, bounded by the map."""
-    space = ob.DubinsStateSpace(min(local.radii_m), symmetric)
+    """OMPL's Dubins space at the smallest candidate radius, bounded by the map. It only
+    steers (distance, interpolation): turns in place and every radius are the local
+    planner's, which decides validity and cost."""
+    radius = min(local.radii_m) if local.radii_m else TIP_ONLY_SPACE_RADIUS_M
+    # reversing: OMPL's Reeds-Shepp space (forward and backward curves, symmetric) steers
+    space = ob.ReedsSheppStateSpace(radius) if local.reverse else ob.DubinsStateSpace(radius, symmetric)
     b = ob.RealVectorBounds(2)
     x0, y0, x1, y1 = tmap.bounds
     b.setLow(0, x0)

@@ -26,8 +26,9 @@ import numpy as np
 from skidsteer.model.errors import InputError
 from skidsteer.model.params import Vehicle
 
-from .arcs import ArcModel, ExactEvaluation, Piece, sample_pieces
+from .arcs import MIN_SPEED, ArcModel, ExactEvaluation, Piece, sample_pieces, speed_interval
 from .local import OBJECTIVES, Connection, LocalPlanner
+from .lattice import lattice_route
 from .maps import Pose, TerrainMap
 
 Pose3 = tuple[float, float, float]
@@ -56,9 +57,15 @@ class Segment:
     energy_j: float
     time_s: float
     peak_power_w: dict[str, float]
+    kind: str = "straight"  # "straight", "arc" or "turn-in-place"
+    angle_rad: float = 0.0  # turn in place: signed heading change (CCW +) [rad]
+    yaw_rate_rps: float = 0.0  # turn in place: signed actual yaw rate [rad/s]
 
     def to_dict(self) -> dict[str, Any]:
-        return {
+        d: dict[str, Any] = {"kind": self.kind}
+        if self.kind == "turn-in-place":
+            d |= {"angle_rad": self.angle_rad, "yaw_rate_rps": self.yaw_rate_rps}
+        return d | {
             "start": {"x": self.start[0], "y": self.start[1], "heading": self.start[2]},
             "length_m": self.length_m,
             "radius_m": self.radius_m,
@@ -200,6 +207,8 @@ def solve(
     refine_share: float = 0.25,
     progress: Callable[[str], None] | None = None,
     trace_dt: float | None = None,
+    lattice_check: bool = True,
+    reverse: bool | None = None,
 ) -> PlanResult:
     """Plan one route.
 
@@ -211,7 +220,8 @@ def solve(
         ``length`` uses OMPL's own ``PathLengthOptimizationObjective`` (the shortest route
         at the smallest radius).
     planner : str
-        ``rrtstar``, ``bitstar``, ``prmstar``, ``aorrtc`` (``ompl_adapter.PLANNERS``).
+        ``rrtstar``, ``bitstar``, ``prmstar``, ``aorrtc`` (``ompl_adapter.PLANNERS``), or
+        ``lattice`` (the deterministic state lattice, ``lattice.py``).
     weight_w : float
         Weighted objective: joules charged per second [J/s].
     speed_mps : float, optional
@@ -231,15 +241,25 @@ def solve(
     trace_dt : float, optional
         Record the planner's best cost every ``trace_dt`` seconds (``stats["cost_trace"]``,
         not for PRM*); used by ``benchmarks/bench_planner.py``.
+    reverse : bool, optional
+        Allow driving backwards (negative speed; default: the map's ``reverse`` key).
+    lattice_check : bool
+        After an OMPL planner (energy, time, weighted): search the state lattice for a
+        cheaper route than the sampled one (``_lattice_post_pass``; deterministic, outside
+        ``time_s``) and keep the cheaper. ``planner="lattice"`` plans with the lattice
+        alone (``lattice.py``; ``time_s``, ``iterations`` and ``seed`` do not apply).
     """
     from .ompl_adapter import planner_key
 
     if objective not in OBJECTIVES:
         raise InputError(f"--objective {objective!r}: use one of {', '.join(o for o in OBJECTIVES)}")
-    try:
-        key = planner_key(planner)
-    except KeyError as e:
-        raise InputError(str(e.args[0])) from None
+    if planner.strip().lower() == "lattice":
+        key = "lattice"
+    else:
+        try:
+            key = planner_key(planner)
+        except KeyError as e:
+            raise InputError(f"{e.args[0]}, lattice") from None
     if key == "aorrtc" and objective != "length":
         raise InputError(
             f"--planner aorrtc cannot optimise --objective {objective}: in ompl 2.0.1 AORRTC costs paths with the "
@@ -255,32 +275,102 @@ def solve(
     g0 = _pose3(goal if goal is not None else tmap.goal, "goal", tmap)
     _check_pose(tmap, s0, "start")
     _check_pose(tmap, g0, "goal")
+    if math.hypot(g0[0] - s0[0], g0[1] - s0[1]) < 1e-6 and abs(math.remainder(g0[2] - s0[2], 2 * math.pi)) < 1e-6:
+        raise InputError(f"the goal {g0[0]:g}, {g0[1]:g}, {math.degrees(g0[2]):g} deg equals the start: nothing to plan")
     model = arc_model(vehicle, tmap)
-    local = LocalPlanner(model, objective, weight_w=weight_w, speed_mps=speed_mps)
-    iters = iterations if iterations is not None else DEFAULT_ITERATIONS[key]
-    # the OMPL search gets (1 - refine_share) of the time budget, the route's local descent
-    # the rest (its unused share is not given back: keeps the budget a budget)
-    refine_s = time_s * refine_share if shortcut and objective != "length" else 0.0
+    local = LocalPlanner(model, objective, weight_w=weight_w, speed_mps=speed_mps, reverse=reverse)
+    limits = {"P_max": vehicle.P_max, "P_total_max": vehicle.total_power_limit, "U_max": vehicle.U_max, "i_max": vehicle.i_max}
     t0 = time.monotonic()
-    if progress:
-        progress(f"planning {objective} route with {key} on {tmap.name} (budget {iters} iterations / {time_s:g} s)")
-    poses, stats = _run_ompl(tmap, local, key, s0, g0, time_s - refine_s, iters, seed, trace_dt)
+    if key == "lattice":
+        if progress:
+            progress(f"planning {objective} route with the state lattice on {tmap.name}")
+        lat = lattice_route(local, s0, g0, progress=progress)
+        poses = lat.poses
+        stats: dict[str, Any] = {"lattice": lat.stats, "iterations": lat.stats["expansions"], "stopped_by": "goal" if poses else lat.stats["stopped_by"]}
+    else:
+        iters = iterations if iterations is not None else DEFAULT_ITERATIONS[key]
+        # the OMPL search gets (1 - refine_share) of the time budget, the route's local descent
+        # the rest (its unused share is not given back: keeps the budget a budget)
+        refine_s = time_s * refine_share if shortcut and objective != "length" else 0.0
+        if progress:
+            progress(f"planning {objective} route with {key} on {tmap.name} (budget {iters} iterations / {time_s:g} s)")
+        poses, stats = _run_ompl(tmap, local, key, s0, g0, time_s - refine_s, iters, seed, trace_dt)
     stats["planning_s"] = time.monotonic() - t0
+    common = dict(objective=objective, planner=key, map_name=tmap.name, start=s0, goal=g0, weight_w=weight_w if objective == "weighted" else None, speed_mps=speed_mps, stats=stats, limits=limits)
+    stats["route_from"] = key if poses is not None else None
+    if shortcut:
+        if objective == "length":
+            if poses is not None:
+                poses = shortcut_route(local, poses)
+        elif key == "lattice":
+            if poses is not None:
+                poses, rs = refine_route(local, poses, max_trials=refine_trials)
+                stats["refine"] = rs.to_dict()
+        else:
+            if poses is not None:
+                # the remaining budget (and at most refine_trials trials) for a local descent
+                poses, rs = refine_route(local, poses, max_trials=refine_trials, deadline=t0 + time_s)
+                stats["refine"] = rs.to_dict()
+            if lattice_check:
+                lat_poses = _lattice_post_pass(local, s0, g0, poses, refine_trials, stats, progress)
+                if lat_poses is not None:
+                    # judged by the exact model: the fast path's ~1 % error must not pick the route
+                    cands = [(key, poses), ("lattice", lat_poses)] if poses is not None else [("lattice", lat_poses)]
+                    results = [(src, route_result(local, ps, common, progress)) for src, ps in cands]
+                    judged = {src: _exact_objective(r, objective, weight_w) for src, r in results}
+                    stats["lattice_check"]["exact_cost"] = judged
+                    src, best = min(results, key=lambda sr: judged[sr[0]])
+                    stats["route_from"] = src
+                    stats["local_evaluations"] = local.evaluations
+                    stats["local_evaluation_s"] = local.evaluation_s
+                    return best
     stats["local_evaluations"] = local.evaluations
     stats["local_evaluation_s"] = local.evaluation_s
-    limits = {"P_max": vehicle.P_max, "P_total_max": vehicle.total_power_limit, "U_max": vehicle.U_max, "i_max": vehicle.i_max}
-    common = dict(objective=objective, planner=key, map_name=tmap.name, start=s0, goal=g0, weight_w=weight_w if objective == "weighted" else None, speed_mps=speed_mps, stats=stats, limits=limits)
     if poses is None:
         why = _diagnose(local, s0, g0)
         return PlanResult("no feasible route", message=f"no feasible route found within the budget ({stats['stopped_by']}); {why}", **common)
-    if shortcut:
-        if objective == "length":
-            poses = shortcut_route(local, poses)
-        else:
-            # the remaining budget (and at most refine_trials trials) for a local descent
-            poses, rs = refine_route(local, poses, max_trials=refine_trials, deadline=t0 + time_s)
-            stats["refine"] = rs.to_dict()
     return route_result(local, poses, common, progress)
+
+
+def _exact_objective(r: PlanResult, objective: str, weight_w: float) -> float:
+    """A route's objective by its exact re-evaluation; infeasible or no route: inf."""
+    if not r.ok or r.exact is None or not r.exact.feasible:
+        return math.inf
+    ex = r.exact
+    return {"energy": ex.energy_j, "time": ex.time_s, "weighted": ex.energy_j + weight_w * ex.time_s}.get(objective, ex.length_m)
+
+
+def _route_cost(local: LocalPlanner, poses: Sequence[Pose3]) -> float:
+    return sum(local.connect(a, b).cost for a, b in zip(poses[:-1], poses[1:]))
+
+
+def _lattice_post_pass(local: LocalPlanner, s0: Pose3, g0: Pose3, poses: list[Pose3] | None, refine_trials: int, stats: dict[str, Any],
+                       progress: Callable[[str], None] | None) -> list[Pose3] | None:
+    """The deterministic check of a sampled route: A* over the state lattice, pruned by the
+    sampled route's cost (so it only searches for something cheaper; with a 15 % allowance
+    for the fast path's error against the exact model, which then judges both), then the
+    same local descent without a deadline. Returns the refined lattice route (None: the
+    lattice has nothing cheaper); ``stats["lattice_check"]`` says what it did. Seeds that
+    differ only by where their sampled search stopped end at the same lattice route
+    unless they found one the exact model rates cheaper."""
+    c_ompl = _route_cost(local, poses) if poses is not None else math.inf
+    if progress:
+        progress("checking the route against the state lattice (deterministic)")
+    t = time.monotonic()
+    lat = lattice_route(local, s0, g0, upper_bound=c_ompl * LATTICE_CHECK_ALLOWANCE)
+    info: dict[str, Any] = {"sampled_cost": c_ompl, "lattice": lat.stats}
+    out = None
+    if lat.poses is not None:
+        out, rs = refine_route(local, lat.poses, max_trials=2 * refine_trials)
+        info["lattice_refined_cost"] = rs.cost_after
+    info["seconds"] = time.monotonic() - t
+    stats["lattice_check"] = info
+    return out
+
+
+#: the lattice check searches below this multiple of the sampled route's planner cost (a raw
+#: lattice route costs up to ~10 % more than after its descent: narrow 541 -> 487 J)
+LATTICE_CHECK_ALLOWANCE = 1.15
 
 
 def _pose3(p: Pose | Pose3 | None, what: str, tmap: TerrainMap) -> Pose3:
@@ -294,7 +384,38 @@ def _pose3(p: Pose | Pose3 | None, what: str, tmap: TerrainMap) -> Pose3:
 def _diagnose(local: LocalPlanner, s0: Pose3, g0: Pose3) -> str:
     c = local.connect(s0, g0)
     sp = "at the fastest feasible speed" if local.speed_mps is None else f"at {local.speed_mps:g} m/s"
-    return f"the direct connection is infeasible ({c.reason or 'ok'}); every route tried {sp} was blocked or broke a motor limit"
+    return f"the direct connection is infeasible ({c.reason or 'ok'}); every route tried {sp} was blocked or broke a motor limit; {turn_limits(local)}"
+
+
+def turn_limits(local: LocalPlanner) -> str:
+    """Which turns the vehicle can drive on the map's terrains (flat), and the limit that
+    blocks each one it cannot: turns in place at their top yaw rate, each arc radius at
+    the planned speed (fixed, or the fastest feasible)."""
+    from skidsteer.model.steady import steady_state
+
+    veh, model = local.model.vehicle, local.model
+    parts = []
+    if not local.turn_in_place:
+        parts.append("turns in place are off (turn_in_place = false)" if local.objective != "length" else "no turns in place for the length objective")
+    if not local.reverse and local.objective != "length":
+        parts.append("reversing is off (reverse = false; plan --reverse allows it)")
+    for terr in model.map.terrains:
+        for r in local.radii_m:
+            rc = r / terr.alpha
+            if local.speed_mps is None:
+                unit = steady_state(veh, terr, 1.0, rc)
+                lo, hi = speed_interval(veh, unit.left.omega, unit.right.omega, unit.left.tau, unit.right.tau, 1.0 - model.margin)
+                ok = hi[0] >= max(lo[0], MIN_SPEED)
+                parts.append(f"{terr.name} r = {r:g} m: drivable up to {min(hi[0], local.max_speed_mps):.2f} m/s" if ok else f"{terr.name} r = {r:g} m: infeasible at any speed")
+                continue
+            st = steady_state(veh, terr, local.speed_mps, rc)
+            viol = st.violations(0)
+            if viol:
+                v = max(viol, key=lambda x: x.excess / max(abs(x.limit), 1e-9))
+                parts.append(f"{terr.name} r = {r:g} m at {local.speed_mps:g} m/s: {v.motor}{'/' + v.role if v.role else ''} motor {v.quantity} {v.required:.3g} > {v.limit:.3g} {v.unit}")
+            else:
+                parts.append(f"{terr.name} r = {r:g} m at {local.speed_mps:g} m/s: within every limit")
+    return "; ".join(parts)
 
 
 def route_result(local: LocalPlanner, poses: Sequence[Pose3], common: dict[str, Any], progress: Callable[[str], None] | None = None) -> PlanResult:
@@ -339,16 +460,22 @@ def _segments(model: ArcModel, pieces: Sequence[Piece], speeds: Sequence[float],
         s_piece0 = float(sum(q.length_m for q in pieces[: int(smp.chunk_piece[k])]))
         from .dubins import propagate
 
-        start = propagate(p.start, p.curvature, s_start - s_piece0)
+        start = propagate(p.travel_start, p.curvature, s_start - s_piece0)
+        if p.reverse:
+            start = (start[0], start[1], start[2] - math.pi)
         length = float(np.sum(smp.ds[a:b]))
         t_idx = int(ex.terrain[a])
         terr = model.map.terrains[t_idx]
-        rc = math.inf if p.curvature == 0 else p.radius_m / terr.alpha
+        tip = p.turn_in_place
+        rc = 0.0 if tip else math.inf if p.curvature == 0 else p.radius_m / terr.alpha
+        if p.reverse:  # the command in the vehicle's frame: speed -v, radius -R/alpha
+            rc = -rc
         out.append(
             Segment(
-                start=start, length_m=length, radius_m=p.radius_m, commanded_radius_m=rc, speed_mps=float(speeds[k]),
+                start=start, length_m=length, radius_m=p.radius_m, commanded_radius_m=rc, speed_mps=0.0 if tip else -float(speeds[k]) if p.reverse else float(speeds[k]),
                 terrain=terr.name, pitch_rad=float(np.mean(ex.pitch[a:b])), energy_j=float(ex.chunk_energy_j[k]),
                 time_s=float(ex.chunk_time_s[k]), peak_power_w={"left": float(np.max(ex.P_l[a:b])), "right": float(np.max(ex.P_r[a:b]))},
+                kind=p.kind, angle_rad=p.angle_rad if tip else 0.0, yaw_rate_rps=math.copysign(float(speeds[k]), p.angle_rad) if tip else 0.0,
             )
         )
     return tuple(out)

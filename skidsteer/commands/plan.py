@@ -26,10 +26,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--objective", default="energy", help="energy | time | weighted | length (OMPL's path length: the shortest route) (default energy)")
     p.add_argument("--weight", type=float, default=20.0, help="weighted objective: joules charged per second of travel [J/s] (default 20)")
     p.add_argument("--speed", type=float, default=None, help="fixed planned speed [m/s] (default: the fastest feasible speed of each segment)")
-    p.add_argument("--planner", default=DEFAULT_PLANNER, help=f"OMPL planner (default {DEFAULT_PLANNER}); known: {', '.join(PLANNERS)}")
+    p.add_argument("--planner", default=DEFAULT_PLANNER, help=f"OMPL planner (default {DEFAULT_PLANNER}); known: {', '.join(PLANNERS)}; or lattice (deterministic state lattice, A*: the reference)")
     p.add_argument("--time", type=float, default=2.0, help="planning time budget per route [s] (default 2)")
     p.add_argument("--iterations", type=int, default=None, help="iteration budget (default per planner); a seeded run that stops on it is reproducible")
     p.add_argument("--seed", type=seed_type(1), default=1, help="OMPL random seed (default 1)")
+    p.add_argument("--start", default=None, help="start pose X,Y,HEADING_DEG [m, m, deg] (default: the map's); a heading like 1.57 is refused as radians-looking: write 90, or 1.57rad")
+    p.add_argument("--goal", default=None, help="goal pose X,Y,HEADING_DEG [m, m, deg] (default: the map's)")
+    p.add_argument("--reverse", action="store_true", help="allow driving backwards (negative speed) even where the map says reverse = false")
     p.add_argument("--compare", action="store_true", help="plan the energy-optimal and the time-optimal route and compare them")
     p.add_argument("--vehicle", default=None, help="vehicle name or TOML file (default: the map's)")
     p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit`: vehicle values replace the vehicle's, terrain values the fitted terrain's on the map")
@@ -78,10 +81,12 @@ def _apply_params(tmap: Any, veh: P.Vehicle, path: str, terrain_name: str | None
 
 
 def run(args: argparse.Namespace) -> int:
-    from skidsteer.planner.maps import load_map
+    from skidsteer.planner.maps import load_map, parse_pose
     from skidsteer.planner.plan import solve
 
     tmap = load_map(args.scenario)
+    start = parse_pose(args.start, "--start") if args.start is not None else None
+    goal = parse_pose(args.goal, "--goal") if args.goal is not None else None
     veh = P.vehicle(args.vehicle or tmap.vehicle_name)
     notes: list[str] = []
     if args.params:
@@ -92,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--weight {args.weight}: must be a finite number of J/s >= 0")
     if args.iterations is not None and args.iterations <= 0:
         raise InputError(f"--iterations {args.iterations}: must be a positive integer")
-    kw = dict(planner=args.planner, weight_w=args.weight, speed_mps=args.speed, time_s=args.time, iterations=args.iterations, seed=args.seed, progress=_progress)
+    kw = dict(planner=args.planner, weight_w=args.weight, speed_mps=args.speed, time_s=args.time, iterations=args.iterations, seed=args.seed, progress=_progress, start=start, goal=goal, reverse=True if args.reverse else None)
     objectives = ["energy", "time"] if args.compare else [args.objective]
     results = [solve(tmap, veh, o, **kw) for o in objectives]
     reports = [r.to_dict(tmap) for r in results]
@@ -139,7 +144,8 @@ def _fmt_route(rep: dict[str, Any]) -> list[str]:
         f"  peak power  left {pk['left']:5.1f} W, right {pk['right']:5.1f} W  (limit {lim:g} W per motor)",
         f"  terrain {terr}",
         f"  grade   max uphill {math.degrees(g['max_uphill_rad']):.1f} deg, max downhill {math.degrees(g['max_downhill_rad']):.1f} deg, climb {g['climb_m']:.2f} m",
-        f"  radii used {', '.join(f'{r:g}' for r in rep['radii_used_m']) or 'straight only'} m; {len(rep['segments'])} segments",
+        f"  radii used {', '.join(f'{r:g}' for r in rep['radii_used_m'] if r > 0) or 'none'} m; "
+        f"{sum(s['kind'] == 'turn-in-place' for s in rep['segments'])} turns in place; {len(rep['segments'])} segments (route from {rep['stats'].get('route_from')})",
         f"  within limits (exact model): {'yes' if rep['feasible'] else 'NO: ' + str(rep['violations'][:2])}",
     ]
 

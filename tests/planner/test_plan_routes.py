@@ -8,7 +8,7 @@ import pytest
 
 from skidsteer.model import vehicle
 from skidsteer.model.limits import check_limits
-from skidsteer.model.steady import steady_state
+from skidsteer.model.steady import steady_state, turn_in_place
 from skidsteer.planner.maps import load_map
 from skidsteer.planner.plan import solve
 from skidsteer.planner.arcs import sample_pieces
@@ -23,23 +23,30 @@ def outdoor():
 
 
 def _recheck(m, v, r, ds=0.03):
-    """Independent re-evaluation: exact steady state every ds metres at the planned speed."""
+    """Independent re-evaluation: exact steady state every ds metres at the planned speed
+    (a turn in place: ``turn_in_place`` at its planned yaw rate, every 0.1 rad)."""
     smp = sample_pieces(list(r.pieces), ds=ds)
     chunk_of = np.searchsorted(smp.chunk_starts, np.arange(len(smp.x)), side="right") - 1
     speed = np.asarray(r.speeds)[chunk_of]
     tid = m.terrain_index(smp.x, smp.y)
     pitch = m.pitch(smp.x, smp.y, smp.heading)
     energy, viol = 0.0, []
+    tip = smp.dpsi != 0
     for k in np.unique(tid):
-        sel = tid == k
+        sel = (tid == k) & ~tip
         t = m.terrains[k]
         kc = t.alpha * smp.curvature[sel]
         rc = np.where(kc == 0, math.inf, 1 / np.where(kc == 0, 1, kc))
         st = steady_state(v, t, speed[sel], rc, pitch=pitch[sel])
         viol += check_limits(st.left, st.right, v)
         energy += float(np.sum(st.P_total * smp.ds[sel] / speed[sel]))
+        sel = (tid == k) & tip
+        if sel.any():
+            st = turn_in_place(v, t, np.sign(smp.dpsi[sel]) * speed[sel], pitch=pitch[sel])
+            viol += check_limits(st.left, st.right, v)
+            energy += float(np.sum(st.P_total * np.abs(smp.dpsi[sel]) / speed[sel]))
     assert np.all(m.is_free(smp.x, smp.y)), "route crosses an obstacle"
-    return energy, float(np.sum(smp.ds / speed)), viol
+    return energy, float(np.sum(np.where(tip, np.abs(smp.dpsi), smp.ds) / speed)), viol
 
 
 def test_energy_route_beats_time_and_shortest_by_exact_model(outdoor):
@@ -64,10 +71,19 @@ def test_no_route_breaks_a_motor_limit(outdoor):
 
 
 def test_unreachable_within_limits_is_a_status_not_an_exception():
+    """narrow at a fixed 0.7 m/s: with turns in place it plans (straights at 0.7 m/s, the
+    turns in place at their own top yaw rate); without them no radius it lists is drivable
+    at 0.7 m/s, a status with the reason, not an exception."""
+    from dataclasses import replace
+
     m = load_map("narrow")
     r = solve(m, vehicle(), "energy", speed_mps=0.7, time_s=30, iterations=600, seed=1)
+    assert r.ok and r.exact.feasible
+    assert {s.kind for s in r.segments} >= {"turn-in-place", "straight"}
+    assert all(s.speed_mps == pytest.approx(0.7) for s in r.segments if s.kind != "turn-in-place")
+    r = solve(replace(m, turn_in_place=False), vehicle(), "energy", speed_mps=0.7, time_s=30, iterations=600, seed=1)
     assert r.status == "no feasible route"
-    assert "no feasible route" in r.message
+    assert "no feasible route" in r.message and "right/outer motor power" in r.message
 
 
 def test_fixed_seed_gives_same_route():
@@ -119,3 +135,21 @@ def test_refinement_never_returns_a_dearer_route_and_keeps_it_feasible(lab_route
     assert out[0] == poses[0] and out[-1] == poses[-1]
     assert after <= before and after < 0.95 * before
     assert st.cost_after == pytest.approx(after)
+
+
+def test_energy_routes_of_different_seeds_agree_and_beat_the_hand_built_routes():
+    """The issue's outcome on `outdoor`: seeds agree within 1 % and, re-evaluated
+    independently, beat the hand-built routes kept aside (536 J with 0.6 m turns, 523 J
+    with 0.4 m turns), within every limit and clear of obstacles (``_recheck``)."""
+    m = load_map("outdoor")
+    v = vehicle(m.vehicle_name)
+    E = []
+    for seed in (1, 2):
+        r = solve(m, v, "energy", planner="bitstar", time_s=30, iterations=400, seed=seed)
+        assert r.ok and r.exact.feasible
+        e, _, viol = _recheck(m, v, r)
+        assert viol == []
+        assert e == pytest.approx(r.exact.energy_j, rel=0.01)
+        E.append(e)
+    assert max(E) < 523.0
+    assert (max(E) - min(E)) / min(E) < 0.01
