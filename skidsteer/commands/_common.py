@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -75,6 +76,8 @@ def out_dir(args: argparse.Namespace) -> Path | None:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise InputError(f"--out {d}: cannot create directory: {e.strerror}") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise InputError(f"--out {d}: the folder is not writable")
     return path
 
 

@@ -98,10 +98,10 @@ def run(args: argparse.Namespace) -> int:
     if args.iterations is not None and args.iterations <= 0:
         raise InputError(f"--iterations {args.iterations}: must be a positive integer")
     kw = dict(planner=args.planner, weight_w=args.weight, speed_mps=args.speed, time_s=args.time, iterations=args.iterations, seed=args.seed, progress=_progress, start=start, goal=goal, reverse=True if args.reverse else None)
+    d = out_dir(args)  # before planning: a bad --out fails at once, not after the search
     objectives = ["energy", "time"] if args.compare else [args.objective]
     results = [solve(tmap, veh, o, **kw) for o in objectives]
     reports = [r.to_dict(tmap) for r in results]
-    d = out_dir(args)
     plot = None
     if d is not None and any(r.ok for r in results):
         plot = _plot(tmap, results, d / ("plan_compare.png" if args.compare else f"plan_{objectives[0]}.png"))
@@ -114,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
                 "energy_saved_pct": 100.0 * (t["energy_j"] - e["energy_j"]) / t["energy_j"],
                 "time_saved_s": e["time_s"] - t["time_s"],
             }
-        from skidsteer.planner.profile import profile_routes  # i8: routes compared as drivable trajectories
+        from skidsteer.planner.profile import profile_routes  # routes compared as drivable trajectories
 
         profile_routes(report, veh, tmap, progress=_progress)
     else:
@@ -155,7 +155,7 @@ def _text(tmap: Any, results: list[Any], reports: list[dict[str, Any]], plot: st
     for r, rep in zip(results, reports):
         lines.append(f"{r.objective}-optimal route ({r.planner}, {rep['stats'].get('iterations', 0)} iterations, stopped by {rep['stats'].get('stopped_by')}):")
         lines += _fmt_route(rep)
-        if "profiled" in rep:  # i8: plan --compare profiles each route
+        if "profiled" in rep:  # plan --compare profiles each route
             from skidsteer.planner.profile import profiled_text
 
             lines.append(profiled_text(rep["profiled"]))
@@ -175,44 +175,49 @@ def _plot(tmap: Any, results: list[Any], path: Any) -> str:
     import matplotlib.pyplot as plt
     import numpy as np
     from matplotlib.collections import LineCollection
+    from matplotlib.patches import Patch
 
     ok = [r for r in results if r.ok]
-    fig, axes = plt.subplots(1, len(ok), figsize=(6.5 * len(ok), 5.2), squeeze=False)
+    fig, axes = plt.subplots(1, len(ok), figsize=(6.5 * len(ok) + 1.5, 5.6), squeeze=False)
     x0, y0, x1, y1 = tmap.bounds
     X, Y = np.meshgrid(np.linspace(x0, x1, 200), np.linspace(y0, y1, 150))
     T = tmap.terrain_index(X, Y)
+    cmap = plt.get_cmap("Pastel2")
+    lc = None
     for ax, r in zip(axes[0], ok):
-        ax.imshow(T, origin="lower", extent=(x0, x1, y0, y1), cmap="Pastel2", vmin=0, vmax=7, alpha=0.8)
+        ax.imshow(T, origin="lower", extent=(x0, x1, y0, y1), cmap=cmap, vmin=0, vmax=7, alpha=0.8)
         if tmap.has_elevation:
             cs = ax.contour(X, Y, tmap.elevation(X, Y), levels=8, colors="0.5", linewidths=0.6)
             ax.clabel(cs, fontsize=6, fmt="%.1f m")
-        for s in tmap.obstacles:
-            o = s.outline()
-            ax.fill(o[:, 0], o[:, 1], color="0.3")
-        for s in tmap.nogo:
-            o = s.outline()
-            ax.fill(o[:, 0], o[:, 1], color="tab:blue", alpha=0.5)
+        for shapes, colour, alpha, default in ((tmap.obstacles, "0.3", 1.0, "obstacle"), (tmap.nogo, "tab:blue", 0.5, "no-go")):
+            for s in shapes:
+                o = s.outline()
+                if len(o) == 0:
+                    continue
+                ax.fill(o[:, 0], o[:, 1], color=colour, alpha=alpha)
+                ax.annotate(s.label or default, (float(np.mean(o[:, 0])), float(np.max(o[:, 1]))), xytext=(0, 2),
+                            textcoords="offset points", ha="center", va="bottom", fontsize=7)
         ex = r.exact
-        pts = np.column_stack([ex.x, ex.y])
-        segs = np.stack([pts[:-1], pts[1:]], axis=1)
-        pmax = np.maximum(ex.P_l, ex.P_r)[:-1]
-        for off, P, lab in ((-0.12, ex.P_l, "left"), (0.12, ex.P_r, "right")):
+        for off, power in ((-0.12, ex.P_l), (0.12, ex.P_r)):
             nx, ny = -np.sin(ex.heading), np.cos(ex.heading)
             q = np.column_stack([ex.x + off * nx, ex.y + off * ny])
-            lc = LineCollection(np.stack([q[:-1], q[1:]], axis=1), cmap="inferno", norm=plt.Normalize(-10, tmap and r.limits.get("P_max", 51.0)))
-            lc.set_array(P[:-1])
+            lc = LineCollection(np.stack([q[:-1], q[1:]], axis=1), cmap="inferno", norm=plt.Normalize(-10, r.limits.get("P_max", 51.0)))
+            lc.set_array(power[:-1])
             lc.set_linewidth(2.5)
             ax.add_collection(lc)
-        _ = segs, pmax
-        fig.colorbar(lc, ax=ax, label="motor power [W] (left/right tracks)", shrink=0.8)
-        ax.plot(*r.start[:2], "go")
-        ax.plot(*r.goal[:2], "r*", ms=12)
-        ax.set_title(f"{r.objective}: {ex.energy_j:.0f} J, {ex.time_s:.1f} s, {ex.length_m:.1f} m")
+        ax.plot(*r.start[:2], "go", label="start")
+        ax.plot(*r.goal[:2], "r*", ms=12, label="goal")
+        ax.set_title(f"{r.objective}: {ex.energy_j:.0f} J, {ex.time_s:.1f} s, {ex.length_m:.1f} m", fontsize=10)
         ax.set_xlim(x0, x1)
         ax.set_ylim(y0, y1)
         ax.set_aspect("equal")
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
-    names = ", ".join(f"{k}: {t.name}" for k, t in enumerate(tmap.terrains))
-    fig.suptitle(f"{tmap.name} (terrains {names})", fontsize=9)
+    if lc is not None:
+        fig.colorbar(lc, ax=list(axes[0]), label="motor power [W] (left/right tracks)", shrink=0.8)
+    # one key for the terrains (colours of the map) and the markers, outside the data
+    handles = [Patch(color=cmap(k / 7.0), alpha=0.8, label=t.name) for k, t in enumerate(tmap.terrains)]
+    handles += axes[0][0].get_legend_handles_labels()[0] if ok else []
+    fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 8), fontsize=8, frameon=False)
+    fig.suptitle(f"{tmap.name}: {tmap.description}" if getattr(tmap, "description", "") else tmap.name, fontsize=9)
     return savefig(fig, path)

@@ -32,8 +32,15 @@ def run(args: argparse.Namespace) -> int:
     pitch = finite_arg(args.pitch, "--pitch")
     if abs(pitch) >= math.pi / 2:
         raise InputError(f"--pitch {pitch} rad: a grade must lie within (-pi/2, pi/2)")
+    # Far beyond any drivable speed the model's numbers overflow to inf/NaN: refuse rather
+    # than print a table of NaN (100x the top wheel speed still shows the limits verdict).
+    top = 100.0 * vehicle.omega_max * vehicle.r
+    if abs(speed) > top:
+        raise InputError(f"--speed {args.speed} m/s: beyond 100x the vehicle's top speed ({vehicle.omega_max * vehicle.r:.3g} m/s); not a speed the model can evaluate")
     if args.yaw_rate is not None:
         yaw = finite_arg(args.yaw_rate, "--yaw-rate")
+        if abs(yaw) * terrain.alpha * vehicle.B / 2.0 > top:
+            raise InputError(f"--yaw-rate {args.yaw_rate} rad/s: its wheel speeds are beyond 100x the vehicle's top speed; not a rate the model can evaluate")
         if speed != 0 or any(r != 0 for r in radii):
             raise InputError(f"--yaw-rate {args.yaw_rate}: a turn in place needs --speed 0 --radius 0 (got --speed {args.speed} --radius {args.radius})")
         st = turn_in_place(vehicle, terrain, yaw, pitch=pitch, law=args.friction)
