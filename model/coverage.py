@@ -249,15 +249,12 @@ def coverage(region: Region, feats: Mapping[str, np.ndarray], weights: Any = Non
 
 def read_region(path: str | Path | None) -> Region | None:
     """The ``[coverage]`` of a parameter file (None when it has none or ``path`` is None)."""
-    if path is None:
-        return None
-    from .params import _read_toml  # the parameter file's reader (its error messages)
+    from .params import params_file_table
 
-    p = Path(path)
-    data = _read_toml(p)
-    c = data.get("coverage")
-    if c is None:
+    found = params_file_table(path, "coverage")
+    if found is None:
         return None
+    p, c = found
     if not isinstance(c, Mapping) or not isinstance(c.get("time_s", {}), Mapping):
         raise InputError(f"{p}: [coverage] must be a table with [coverage.time_s.*] tables")
     ts: dict[str, dict[str, float]] = {}

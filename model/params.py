@@ -253,6 +253,16 @@ def _read_toml(path: Path) -> dict[str, Any]:
 read_toml = _read_toml  # the one TOML reader of scenario, program and parameter files
 
 
+def params_file_table(path: str | Path | None, name: str) -> tuple[Path, Any] | None:
+    """``(path, table)`` for the table ``[name]`` of a parameter file written by ``fit``, or
+    None when ``path`` is None or the file has no such table."""
+    if path is None:
+        return None
+    p = Path(path)
+    table = _read_toml(p).get(name)
+    return None if table is None else (p, table)
+
+
 def _entry_value(path: Path, key: str, entry: Any, unit: str) -> tuple[float, str]:
     if isinstance(entry, Mapping):
         if "value" not in entry:

@@ -227,18 +227,13 @@ __all__ = ["NoiseModel", "Uncertainty", "ChargeInterval", "ar1", "long_run_varia
 
 def read_uncertainty(path: Any) -> Uncertainty | None:
     """The ``[uncertainty]`` of a parameter file (None when it has none or ``path`` is None)."""
-    if path is None:
-        return None
-    from pathlib import Path
-
     from .errors import InputError
-    from .params import _read_toml  # the parameter file's reader (its error messages)
+    from .params import params_file_table
 
-    p = Path(path)
-    data = _read_toml(p)
-    u = data.get("uncertainty")
-    if u is None:
+    found = params_file_table(path, "uncertainty")
+    if found is None:
         return None
+    p, u = found
     try:
         names = tuple(str(n) for n in u["names"])
         cov = np.array(u["covariance"], float).reshape(len(names), len(names))
