@@ -96,8 +96,8 @@ def check_limits(
 
     tot = np.atleast_1d(total_power(np.asarray(left.P, float), np.asarray(right.P, float), vehicle))
     lim = vehicle.total_power_limit
-    if math.isfinite(lim) and (tot > lim * (1 + rtol)).any():
-        k = int(np.argmax(tot))
+    bad = tot > lim * (1 + rtol) if math.isfinite(lim) else np.zeros(tot.shape, bool)
+    for k in ([int(np.argmax(tot))] if first_only else list(map(int, np.flatnonzero(bad)))) if bad.any() else []:
         out.append(Violation("both", "total-power", float(tot[k]), float(lim), None if at_arr is None else float(at_arr[k]), None, "W"))
     return out
 

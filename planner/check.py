@@ -98,6 +98,8 @@ def arc_speed_interval(
         cons.append((f"{motor} current", np.asarray(ms.i), -vehicle.i_max, vehicle.i_max))
         cons.append((f"{motor} voltage", np.asarray(ms.U), -vehicle.U_max, vehicle.U_max))
         cons.append((f"{motor} speed", np.asarray(ms.omega), -vehicle.omega_max, vehicle.omega_max))
+    if vehicle.recover_regen and math.isfinite(vehicle.total_power_limit):  # P_l + P_r, affine in v
+        cons.append(("both total-power", np.asarray(st.left.P) + np.asarray(st.right.P), -math.inf, vehicle.total_power_limit))
     # q(v) = q(1) + (q(2) - q(1)) (v - 1): recover q at v = 0 and v = 1 exactly
     for name, q, lo, hi in cons:
         q1, q2 = float(q[0]), float(q[1])

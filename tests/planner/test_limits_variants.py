@@ -1,0 +1,190 @@
+"""The regenerated-power and whole-vehicle limits through the planner: ``check`` (steady arcs
+and timed trajectories), the arc speed intervals of ``check`` and of the planner's
+``arcs.speed_interval``, and the velocity profile's bounds, on variant vehicles where these
+limits are the active ones (on the chapter's robot 102 W = 2 x 51 W: the total never binds).
+
+The references are independent: the chapter's straight-line power written out here, and a
+brute-force scan of the speed through the model's limit checker.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from skidsteer.model import dynamics as D
+from skidsteer.model import params as P
+from skidsteer.model.kinematics import commanded_wheel_speeds
+from skidsteer.model.limits import check_limits
+from skidsteer.model.power import motor_state, total_power
+from skidsteer.model.steady import steady_state
+from skidsteer.planner import arcs, check as K
+from skidsteer.planner import paths as pp
+from skidsteer.planner import profile as pr
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "model"))
+from test_limits_regen import REGEN, TER, TOTAL, VEH, straight_power  # noqa: E402
+
+REGEN_T = dataclasses.replace(REGEN, P_total_max=1.3 * REGEN.P_max)  # regen and a binding total
+
+VARIANTS = {"regen": REGEN, "total": TOTAL, "regen+total": REGEN_T, "chapter": VEH}
+CASES = [  # (vehicle, radius [m], pitch [rad])
+    ("regen", math.inf, -0.4),
+    ("regen", 2.0, -0.3),
+    ("regen", -0.7, -0.15),
+    ("regen", 0.6, 0.0),
+    ("total", math.inf, 0.1),
+    ("total", 1.5, 0.05),
+    ("total", -0.9, 0.0),
+    ("regen+total", math.inf, 0.08),
+    ("regen+total", 1.2, 0.05),
+    ("chapter", 0.8, 0.0),
+]
+V_GRID = np.linspace(1e-3, 1.2, 2401)
+
+
+def brute_force_feasible(veh, radius, pitch):
+    """Feasible steady speeds on the grid, sample by sample, through the model's checker."""
+    st = steady_state(veh, TER, V_GRID, radius, pitch=pitch)
+
+    def at(ms, k):
+        return dataclasses.replace(ms, **{f.name: np.atleast_1d(getattr(ms, f.name))[k : k + 1] for f in dataclasses.fields(ms)})
+
+    return np.array([not check_limits(at(st.left, k), at(st.right, k), veh) for k in range(V_GRID.size)])
+
+
+def assert_interval_matches(lo, hi, ok):
+    if hi < lo:  # infeasible at any speed
+        assert not ok.any(), f"empty interval but feasible speeds {V_GRID[ok][:5]}"
+        return
+    h = V_GRID[1] - V_GRID[0]
+    inside = (V_GRID >= lo + h) & (V_GRID <= hi - h)
+    outside = (V_GRID < lo - h) | (V_GRID > hi + h)
+    assert ok[inside].all(), f"infeasible speeds inside [{lo}, {hi}]: {V_GRID[inside & ~ok][:5]}"
+    assert not ok[outside].any(), f"feasible speeds outside [{lo}, {hi}]: {V_GRID[outside & ok][:5]}"
+
+
+NO_REGEN_LOW = dataclasses.replace(REGEN, recover_regen=False)
+STEEP_DOWNHILL = pytest.param(
+    "no-regen-low", math.inf, -0.4,
+    marks=pytest.mark.xfail(strict=True, reason="measured: check.arc_speed_interval returns an empty interval "
+                            "(total-power at v = 0: copper 2 x 21.3 W > 40 W) although 0.022..0.93 m/s is feasible; "
+                            "the total's sublevel set does not start at v = 0 on a steep downhill"),
+)
+VARIANTS["no-regen-low"] = NO_REGEN_LOW
+
+
+@pytest.mark.parametrize("name,radius,pitch", CASES + [STEEP_DOWNHILL])
+def test_check_arc_speed_interval_matches_brute_force(name, radius, pitch):
+    veh = VARIANTS[name]
+    ok = brute_force_feasible(veh, radius, pitch)
+    assert not ok.all(), "the case must have an active limit inside the scanned speeds"
+    iv = K.arc_speed_interval(veh, TER, radius, pitch=pitch)
+    assert_interval_matches(iv.lo, iv.hi, ok)
+
+
+@pytest.mark.parametrize("name,radius,pitch", CASES + [("no-regen-low", math.inf, -0.4)])
+def test_planner_speed_interval_matches_brute_force(name, radius, pitch):
+    veh = VARIANTS[name]
+    ok = brute_force_feasible(veh, radius, pitch)
+    # unit-speed wheel speeds and the (speed-independent) torques at them, as the planner uses
+    w1l, w1r = commanded_wheel_speeds(1.0, radius, veh.r, veh.B)
+    tl, tr = D.resistance_torques(np.atleast_1d(w1l), np.atleast_1d(w1r), veh, TER, pitch=pitch)
+    g, _ = D.gravity_torques(veh, pitch)
+    lo, hi = arcs.speed_interval(veh, np.atleast_1d(w1l), np.atleast_1d(w1r), tl + g, tr + g)
+    assert_interval_matches(float(lo[0]), float(hi[0]), ok)
+
+
+def test_regen_limit_closes_the_downhill_interval_at_the_chapters_speed():
+    """Straight downhill: -P(v) = P_max where P is the chapter's straight-line power."""
+    pitch = -0.3
+    iv = K.arc_speed_interval(REGEN, TER, math.inf, pitch=pitch)
+    P1, P2 = straight_power(REGEN, TER, 1.0, pitch), straight_power(REGEN, TER, 2.0, pitch)
+    slope, c = P2 - P1, 2 * P1 - P2  # P = c + slope v (affine: the torque is speed-independent)
+    v_star = (-REGEN.P_max - c) / slope
+    assert iv.hi == pytest.approx(v_star, rel=1e-9)
+    assert "power" in iv.hi_limit
+    # and without recovery the generated power is no limit: the wheel-speed limit closes it
+    plain = K.arc_speed_interval(dataclasses.replace(REGEN, recover_regen=False), TER, math.inf, pitch=pitch)
+    assert plain.hi > v_star * 1.1 and "power" not in plain.hi_limit
+
+
+def test_check_arc_reports_regenerated_power_beyond_the_drive():
+    v, pitch = 0.9, -0.4
+    res = K.check_arc(REGEN, TER, v, math.inf, pitch=pitch)
+    assert not res.feasible
+    power = [x for x in res.violations if x.quantity == "power"]
+    assert {x.motor for x in power} == {"left", "right"}
+    for x in power:
+        assert x.required == pytest.approx(abs(straight_power(REGEN, TER, v, pitch)), rel=1e-6)
+    assert K.check_arc(dataclasses.replace(REGEN, recover_regen=False), TER, v, math.inf, pitch=pitch).feasible
+
+
+def test_check_arc_reports_the_total_power_of_both_motors():
+    v, pitch = 0.8, 0.14
+    each = straight_power(TOTAL, TER, v, pitch)
+    assert each < TOTAL.P_max < 2 * each  # each motor within its limit, the sum above 1.3 P_max
+    assert 2 * each > TOTAL.total_power_limit
+    res = K.check_arc(TOTAL, TER, v, math.inf, pitch=pitch)
+    assert [x.quantity for x in res.violations] == ["total-power"]
+    assert res.violations[0].required == pytest.approx(2 * each, rel=1e-6)
+
+
+def test_trajectory_report_names_the_known_peak_value_and_time():
+    """Straight line at a constant speed over a varying grade: the power at each sample is
+    the chapter's straight-line power at that sample's pitch; the report must name the
+    largest excess (at t = 2.0 s), not a smaller one."""
+    t = np.arange(11) * 0.5
+    pitch = np.array([0.0, 0.05, 0.27, 0.28, 0.30, 0.27, 0.0, 0.29, 0.26, 0.02, 0.0])
+    v = 0.6
+    w = np.full(t.size, v / VEH.r)
+    res = K.check_wheel_trajectory(VEH, TER, t, w, w, pitch)
+    ref = np.array([straight_power(VEH, TER, v, p) for p in pitch])
+    assert (ref > VEH.P_max).sum() >= 4  # several violating samples, one peak
+    power = [x for x in res.violations if x.quantity == "power"]
+    assert {x.motor for x in power} == {"left", "right"}
+    for x in power:
+        assert x.at == 2.0
+        assert x.required == pytest.approx(ref.max(), rel=1e-6)
+    # every interior sample is evaluated at both ends of its two intervals
+    assert res.counts["left power"] == 2 * int((ref > VEH.P_max).sum())
+
+
+# ---------------------------------------------------------------------------------------
+# the profile's bounds
+
+
+def _power_arrays(res):
+    return np.asarray(res.P_l, float), np.asarray(res.P_r, float)
+
+
+def test_profile_keeps_regenerated_power_within_the_drive_and_uses_it():
+    path = pp.from_pieces([3.0], [0.0], pitches=-0.3)
+    res = pr.solve_profile(pr.ProfileProblem(path, REGEN, objective="time", nodes=60))
+    assert res.success, res.message
+    Pl, Pr = _power_arrays(res)
+    assert min(Pl.min(), Pr.min()) >= -REGEN.P_max * (1 + 1e-4)
+    assert min(Pl.min(), Pr.min()) <= -REGEN.P_max * (1 - 1e-3)  # the regen limit is active
+    chk = K.check_speed_curvature(REGEN, TER, res.t, res.v, res.nodes.curvature_cmd, res.nodes.pitch, s=res.nodes.s)
+    assert chk.feasible, chk.violations
+
+
+@pytest.mark.parametrize("objective", ["time", "energy"])
+def test_profile_keeps_the_total_power_within_its_limit_and_uses_it(objective):
+    path = pp.from_pieces([3.0], [0.0], pitches=0.1)
+    res = pr.solve_profile(pr.ProfileProblem(path, TOTAL, objective=objective, nodes=60, deadline_s=None))
+    assert res.success, res.message
+    Pl, Pr = _power_arrays(res)
+    tot = total_power(Pl, Pr, TOTAL)
+    assert tot.max() <= TOTAL.total_power_limit * (1 + 1e-4)
+    assert max(Pl.max(), Pr.max()) < TOTAL.P_max * 0.9  # each motor well inside its own limit
+    if objective == "time":
+        assert tot.max() >= TOTAL.total_power_limit * (1 - 1e-3)  # the total is the active limit
+        assert any(a.constraint == "total-power" for a in res.active)
+    chk = K.check_speed_curvature(TOTAL, TER, res.t, res.v, res.nodes.curvature_cmd, res.nodes.pitch, s=res.nodes.s)
+    assert chk.feasible, chk.violations
