@@ -39,6 +39,8 @@ CASES = [  # (vehicle, radius [m], pitch [rad])
     ("regen", -0.7, -0.15),
     ("regen", 0.6, 0.0),
     ("total", math.inf, 0.1),
+    ("total", math.inf, 0.14),
+    ("total", 4.0, 0.1),
     ("total", 1.5, 0.05),
     ("total", -0.9, 0.0),
     ("regen+total", math.inf, 0.08),
