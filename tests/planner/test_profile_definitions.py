@@ -1,0 +1,85 @@
+"""The weighted velocity-profile objective against its definition.
+
+``objective="weighted"`` minimises J = E + c T over the feasible profiles (c = time_cost_W,
+[W]). Two consequences that any correct implementation must satisfy and that the
+time-energy ordering alone does not test:
+
+* no profile beats it: the minimum-energy profile under ANY deadline D (the epsilon-constraint
+  solve of the Pareto front) has E(D) + c T(D) >= J*;
+* it sits on the Pareto front where the front's slope dE/dT is -c (first-order optimality of
+  E(T) + c T in T), and the minimum-energy solve at its own time reproduces its energy.
+
+A weighted objective with a wrong factor (e.g. 2E + cT, i.e. the price c/2) lands where
+the slope is -c/2, and some deadline beats it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from skidsteer.model import params as P
+from skidsteer.planner import paths as pp
+from skidsteer.planner import profile as pr
+from skidsteer.planner.profile_pareto import pareto_front
+
+VEH = P.vehicle("pioneer3at")
+PATH = pp.from_pieces([1.5, 0.8 * math.pi / 2, 1.0], [0, 1 / 0.8, 0])
+NODES = 80
+
+
+def _problem(**kw):
+    return pr.ProfileProblem(PATH, VEH, nodes=NODES, **kw)
+
+
+@pytest.fixture(scope="module")
+def ends():
+    tmin = pr.solve_profile(_problem(objective="time"))
+    emin = pr.solve_profile(_problem(objective="energy"))
+    assert tmin.success and emin.success
+    return tmin, emin
+
+
+@pytest.mark.parametrize("c", [5.0, 20.0])
+def test_weighted_optimum_is_not_beaten_by_any_deadline(ends, c):
+    tmin, emin = ends
+    w = pr.solve_profile(_problem(objective="weighted", time_cost_W=c))
+    assert w.success, w.message
+    J = w.total_energy_J + c * w.total_time_s
+    # strictly inside the front: the price matters
+    assert tmin.total_time_s * 1.02 < w.total_time_s < emin.total_time_s * 0.98
+    deadlines = [tmin.total_time_s, emin.total_time_s] + [w.total_time_s * f for f in (0.9, 0.97, 0.99, 1.01, 1.03, 1.1)]
+    for D in deadlines:
+        if D < tmin.total_time_s:
+            continue
+        r = pr.solve_min_energy_at_time(_problem(), D)
+        assert r.success, r.message
+        assert r.total_energy_J + c * r.total_time_s >= J - 1e-6 * J, f"deadline {D:.4f} s beats the weighted optimum"
+
+
+@pytest.mark.parametrize("c", [5.0, 20.0])
+def test_pareto_slope_at_the_weighted_optimum_is_minus_c(c):
+    w = pr.solve_profile(_problem(objective="weighted", time_cost_W=c))
+    T = w.total_time_s
+    at = pr.solve_min_energy_at_time(_problem(), T)
+    assert at.total_energy_J == pytest.approx(w.total_energy_J, rel=1e-6)  # on the front
+    lo = pr.solve_min_energy_at_time(_problem(), T * 0.99)
+    hi = pr.solve_min_energy_at_time(_problem(), T * 1.01)
+    slope = (hi.total_energy_J - lo.total_energy_J) / (hi.total_time_s - lo.total_time_s)
+    assert slope == pytest.approx(-c, rel=0.03)
+
+
+def test_pareto_front_points_never_beat_the_weighted_optimum(ends):
+    """The CLI's front (``pareto_front``) against the same definition, for the default price."""
+    c = 10.0
+    w = pr.solve_profile(_problem(objective="weighted", time_cost_W=c))
+    J = w.total_energy_J + c * w.total_time_s
+    front = pareto_front(_problem(objective="energy"), points=6)
+    pts = [p for p in front.points if p.success]
+    assert len(pts) >= 4
+    for p in pts:
+        assert p.total_energy_J + c * p.total_time_s >= J - 1e-6 * J
+    # the front is non-increasing in time (more time never costs more energy)
+    E = [p.total_energy_J for p in sorted(pts, key=lambda p: p.total_time_s)]
+    assert all(b <= a * (1 + 1e-6) for a, b in zip(E, E[1:]))
