@@ -5,14 +5,50 @@ pioneer3at/vinyl with the given effects acting in the plant (``"viscous"``,
 ``"viscous=0.3"``, ``"viscous,side-asymmetry"``, ... or ``""`` for none), adds the practice
 logs' noise levels and writes the log; it returns ``(path, effects, true_values)``. Logs are
 cached by their arguments, so tests that share a log share its cost (~1 s each).
+
+``shared_data`` is the project's shared test data (practice logs, BorealTC) at
+``../shared/data`` beside the repository root, as CI lays it out (CI clones the repository
+and copies ``shared/`` beside it). Every test that reads shared data goes through it.
+
+Under CI (``CI=true``) no test may be skipped: missing shared data, a missing test
+dependency or any other skip is reported as a failure, loudly.
 """
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any, Callable
 
 import pytest
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+SHARED_DATA = REPO_ROOT.parent / "shared" / "data"
+
+
+def in_ci() -> bool:
+    return os.environ.get("CI", "").strip().lower() in ("true", "1", "yes")
+
+
+@pytest.fixture(scope="session")
+def shared_data() -> Path:
+    """``../shared/data`` beside the repository root; missing: a failure in CI, a skip locally."""
+    if not SHARED_DATA.is_dir():
+        msg = f"shared test data not found at {SHARED_DATA} (CI copies shared/ beside the repository root)"
+        if in_ci():
+            pytest.fail(msg)
+        pytest.skip(msg)
+    return SHARED_DATA
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    rep = outcome.get_result()
+    if in_ci() and rep.skipped and not hasattr(rep, "wasxfail"):
+        reason = rep.longrepr[2] if isinstance(rep.longrepr, tuple) else str(rep.longrepr)
+        rep.outcome = "failed"
+        rep.longrepr = f"skipped under CI=true, which allows no skip: {reason}"
 
 
 @pytest.fixture(scope="session")

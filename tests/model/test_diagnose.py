@@ -4,7 +4,6 @@ hidden effect; two hidden effects are both found; the practice logs (another sim
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,7 +14,6 @@ from skidsteer.model.effects import library
 from skidsteer.model.logs import read_log
 
 EFFECTS = ["grade", "viscous", "rolling-speed", "load-split", "load-transfer", "winding-temperature", "regen-efficiency", "no-load-current", "side-asymmetry"]
-PRACTICE = Path(__file__).resolve().parents[3] / "shared" / "data" / "synthetic"
 
 
 def _run(path, pioneer, **kw):
@@ -134,9 +132,8 @@ def test_noise_level_of_white_noise_on_a_smooth_signal():
     assert noise_level(x) == pytest.approx(0.05, rel=0.1)
 
 
-@pytest.mark.skipif(not PRACTICE.is_dir(), reason="shared practice logs not present")
 @pytest.mark.parametrize("name, effect, param, truth", [("none", None, None, None), ("grade", "grade", "grade_k", 1.0), ("viscous", "viscous", "visc_c", 0.25)])
-def test_practice_logs_right_effect_only(name, effect, param, truth, pioneer):
+def test_practice_logs_right_effect_only(name, effect, param, truth, pioneer, shared_data):
     """The other simulator's logs, with its stated terrain (mu 0.44, K 0.0032 m, c_rr 0.066;
     the project's vinyl has K 3 % smaller, which a spurious load split absorbs): exactly the
     hidden effect is added, nothing on the reference log."""
@@ -144,7 +141,7 @@ def test_practice_logs_right_effect_only(name, effect, param, truth, pioneer):
 
     v, t = pioneer
     t = P.with_values(v, t, {"mu": 0.44, "K": 0.0032, "c_rr": 0.066})[1]
-    res = diagnose([read_log(PRACTICE / f"practice_{name}.csv", vehicle=v)], v, t, library())
+    res = diagnose([read_log(shared_data / "synthetic" / f"practice_{name}.csv", vehicle=v)], v, t, library())
     assert res.status == "explained"
     if effect is None:
         assert res.added == [] and res.rms_baseline < 1.1

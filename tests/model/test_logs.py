@@ -156,11 +156,9 @@ def test_wrong_field_count_refused(tmp_path):
         read_log(p)
 
 
-def test_real_and_practice_logs_read_without_false_repairs():
-    shared = Path("/work/shared/data")
-    files = sorted(shared.glob("*/*.csv")) + sorted(shared.glob("*/*/*.csv"))
-    if not files:
-        pytest.skip("shared data not present on this machine")
+def test_real_and_practice_logs_read_without_false_repairs(shared_data):
+    files = sorted(shared_data.glob("*/*.csv")) + sorted(shared_data.glob("*/*/*.csv"))
+    assert files, f"no logs under {shared_data}"
     for f in files[:6] + files[-3:]:
         log = read_log(f)
         assert [r for r in log.repairs if r.action != "noted"] == [], f
