@@ -64,15 +64,20 @@ def test_the_chapters_published_numbers(p3at, vinyl):
     ch = characteristics(p3at, vinyl)
     # r_upper ~ 10^1.1 m within 0.1 decade
     assert abs(math.log10(ch.r_upper_m) - 1.1) <= 0.1
-    # r_lower ~ 10^0 m: the calibrated model reaches 10^0.13 (reported as missed, see
-    # CALIBRATION.md): hold it to that so a regression shows
-    assert abs(math.log10(ch.r_lower_m) - 0.0) <= 0.15
+    # r_lower ~ 10^0 m: see test_the_chapters_lower_transition_radius (a recorded miss)
     assert ch.outer_large_exponential_w == pytest.approx(3.0, rel=0.10)
     assert ch.outer_large_coulomb_w == pytest.approx(35.0, rel=0.10)
     assert ch.arc_outer_w == pytest.approx(58.0, rel=0.10)
     assert ch.arc_total_w == pytest.approx(58.0, rel=0.10)
     # the chapter's point: one motor over its 51 W although the total is far below 102 W
     assert ch.arc_outer_w > p3at.P_max and ch.arc_total_w < p3at.total_power_limit and not ch.arc_feasible
+
+
+@pytest.mark.xfail(strict=True, reason="measured: r_lower = 10^0.133 m, 0.133 decade from the chapter's 10^0 m (see scenarios/CALIBRATION.md)")
+def test_the_chapters_lower_transition_radius(p3at, vinyl):
+    """The chapter (section 4.2): r_lower ~ 10^0 m, on its simulation grid of 0.1 decade."""
+    ch = characteristics(p3at, vinyl)
+    assert abs(math.log10(ch.r_lower_m) - 0.0) <= 0.1
 
 
 def test_chapter_arc_violations_name_the_outer_motor(p3at, vinyl):
