@@ -29,11 +29,16 @@ def test_json_contract_and_labels(capsys, tmp_path):
             assert set(e["channels"][ch]) >= {"fit_pct", "rmse", "bias"}
         assert isinstance(e["charge_error_pct"], float)
         assert e["rollout"]["kind"] == "rollout"
-        assert {"omega_l", "omega_r", "i_l", "i_r"} <= set(e["rollout"].get("channels", {})) or "skipped" in e["rollout"]
         for p in e["plots"]:
             assert Path(p).is_file() and Path(p).stat().st_size > 1000
+    # the clean log is rolled out (a skipped rollout must not pass); the log with gaps says why not
+    clean, nan = rep["logs"]
+    assert "skipped" not in clean["rollout"]
+    assert {"omega_l", "omega_r", "i_l", "i_r"} <= set(clean["rollout"]["channels"])
+    for ch in ("omega_l", "omega_r", "i_l", "i_r"):
+        assert set(clean["rollout"]["channels"][ch]) >= {"fit_pct", "rmse", "bias"}
+    assert "gaps" in nan["rollout"]["skipped"]
     # the repaired log says what was dropped, and where
-    nan = rep["logs"][1]
     rules = {r["rule"]: r for r in nan["repairs"]}
     assert rules["nan-rows"]["count"] == 8 and rules["nan-rows"]["action"] == "dropped"
     assert nan["samples"]["rows"] == 192
