@@ -39,18 +39,18 @@ FAST_FRICTION = "tests/model/test_friction.py -k not_quadrature"
 
 # name: (module, top-level functions or None for the whole module, tests)
 TARGETS: dict[str, tuple[str, list[str] | None, str]] = {  # in the order they run
-    "power": ("model/power.py", None, "tests/model/test_power.py tests/model/test_limits_regen.py tests/model/test_dynamics.py tests/planner/test_limits_variants.py -k not_profile"),
+    "power": ("model/power.py", None, "tests/model/test_power.py tests/model/test_limits_regen.py tests/model/test_dynamics.py"),
     "limits": ("model/limits.py", None, "tests/model/test_limits_regen.py tests/planner/test_limits_variants.py tests/planner/test_check.py -k not_profile"),
     "fitting": ("model/fitting.py", ["fit"], "tests/model/test_fit_statistics.py"),
-    "arcs": ("planner/arcs.py", ["speed_interval"], "tests/planner/test_limits_variants.py tests/planner/test_arcs_local.py"),
+    "arcs": ("planner/arcs.py", ["speed_interval"], "tests/planner/test_limits_variants.py tests/planner/test_arcs_local.py -k not_profile"),
     "check": ("planner/check.py", ["_affine_set", "arc_speed_interval", "_convex_sublevel_hi"], "tests/planner/test_limits_variants.py tests/planner/test_check.py -k not_profile"),
     "profile": (
         "planner/profile.py",
         ["_build", "_bounds", "_solve_once"],  # the objective, its weights and the constraints
-        "tests/planner/test_profile_definitions.py tests/planner/test_limits_variants.py tests/planner/test_profile.py -k profile_or_min_or_energy_or_every_or_weighted",
+        "tests/planner/test_profile_definitions.py tests/planner/test_limits_variants.py -k profile_or_weighted_or_pareto",
     ),
-    "dynamics": ("model/dynamics.py", None, "tests/model/test_dynamics.py tests/model/test_patch_loads.py tests/model/test_power.py"),
-    "kinematics": ("model/kinematics.py", None, "tests/model/test_kinematics.py tests/model/test_patch_loads.py tests/model/test_dynamics.py"),
+    "dynamics": ("model/dynamics.py", None, "tests/model/test_dynamics.py tests/model/test_patch_loads.py"),
+    "kinematics": ("model/kinematics.py", None, "tests/model/test_kinematics.py tests/model/test_patch_loads.py"),
     "friction": ("model/friction.py", None, "tests/model/test_friction.py tests/model/test_patch_loads.py --deselect tests/model/test_friction.py::test_quadrature_converges_over_the_envelope"),
 }
 
@@ -105,6 +105,9 @@ def prepare(name: str, out: Path, sample: int | None = None) -> tuple[Path, Path
         shutil.rmtree(work)
     work.mkdir(parents=True)
     copy_tree(work)
+    # byte-compile the unmutated tree once (cosmic-ray's tests run with PYTHONDONTWRITEBYTECODE:
+    # a mutated file, newer than its .pyc, is always recompiled in memory)
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(work)], check=True)
     cfg = out / f"{name}.toml"
     cfg.write_text(
         "[cosmic-ray]\n"

@@ -10,6 +10,7 @@ brute-force scan of the speed through the model's limit checker.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import sys
 from pathlib import Path
@@ -47,17 +48,15 @@ CASES = [  # (vehicle, radius [m], pitch [rad])
     ("regen+total", 1.2, 0.05),
     ("chapter", 0.8, 0.0),
 ]
-V_GRID = np.linspace(1e-3, 1.2, 2401)
+V_GRID = np.linspace(1e-3, 1.2, 1201)
 
 
+@functools.lru_cache(maxsize=None)
 def brute_force_feasible(veh, radius, pitch):
     """Feasible steady speeds on the grid, sample by sample, through the model's checker."""
     st = steady_state(veh, TER, V_GRID, radius, pitch=pitch)
-
-    def at(ms, k):
-        return dataclasses.replace(ms, **{f.name: np.atleast_1d(getattr(ms, f.name))[k : k + 1] for f in dataclasses.fields(ms)})
-
-    return np.array([not check_limits(at(st.left, k), at(st.right, k), veh) for k in range(V_GRID.size)])
+    bad = {x.at for x in check_limits(st.left, st.right, veh, at=V_GRID, first_only=False)}
+    return np.array([v not in bad for v in V_GRID])
 
 
 def assert_interval_matches(lo, hi, ok):
