@@ -55,6 +55,8 @@ def test_regimes_of_the_inner_motor_at_small_powers():
     P = pw.motor_power(tau, omega, VEH)
     assert pw.regime(P, tau, omega).tolist() == ["consuming", "generating", "consuming-braking"]
     assert P[2] > 0 and tau[2] * omega[2] < 0  # case 3: copper loss exceeds the returned power
+    # a stalled wheel holding a torque (omega = 0): tau omega = 0 >= 0 and P = R_e i^2 > 0, case 1
+    assert pw.regime(pw.motor_power(1.0, 0.0, VEH), 1.0, 0.0).tolist() == "consuming"
 
 
 def test_roles_of_a_ccw_a_cw_and_a_straight_motion():
