@@ -1,0 +1,68 @@
+"""What the fit says about itself, on problems whose answer is known in closed form: a
+parameter the data push beyond its bound, a combination the data cannot separate
+(a + b only), a parameter whose standard error exceeds half its value, a residual function
+that raises. Added after the mutation run (docs/testing.md) showed these warnings could be
+silenced without a test noticing."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from skidsteer.model.fitting import fit
+from skidsteer.model.params import Parameter
+
+X = np.linspace(0.0, 1.0, 30)
+
+
+def test_a_parameter_pushed_beyond_its_bound_is_reported():
+    y = 2.0 * X  # the slope is 2, the bound 1.5
+    res = fit(lambda p: p["k"] * X - y, {"k": Parameter("k", 1.0, min=0.0, max=1.5, vary=True)})
+    assert res.params["k"].value == pytest.approx(1.5, abs=1e-6)
+    assert any("k = 1.5 is at its bound [0, 1.5]" in w for w in res.warnings), res.warnings
+    # and a slope well inside its bounds is not flagged
+    ok = fit(lambda p: p["k"] * X - 1.2 * X, {"k": Parameter("k", 1.0, min=0.0, max=1.5, vary=True)})
+    assert ok.params["k"].value == pytest.approx(1.2, rel=1e-6) and not any("bound" in w for w in ok.warnings)
+
+
+def test_a_parameter_the_data_do_not_depend_on_is_named_and_has_infinite_stderr():
+    """A free parameter with no effect on the residuals (a zero Jacobian column): not
+    identified, infinite stderr, named; the others unaffected; and the sum a + b of two
+    parameters that enter only together comes out right with a correlation of -1."""
+    rng = np.random.default_rng(1)
+    y = 3.0 * X + 0.5 + 0.01 * rng.normal(size=X.size)
+    pars = {"a": Parameter("a", 1.0, vary=True), "b": Parameter("b", 1.0, vary=True), "c": Parameter("c", 0.0, vary=True)}
+    res = fit(lambda p: p["a"] * X + p["c"] - y, pars)
+    assert math.isinf(res.params["b"].stderr)
+    assert math.isfinite(res.params["a"].stderr) and math.isfinite(res.params["c"].stderr)
+    assert res.params["a"].value == pytest.approx(3.0, abs=0.03)
+    assert "not identified by these data: b" in res.warnings, res.warnings
+    both = fit(lambda p: (p["a"] + p["b"]) * X + p["c"] - y, pars)
+    assert both.params["a"].value + both.params["b"].value == pytest.approx(3.0, abs=0.03)
+    assert both.correlations[("a", "b")] == pytest.approx(-1.0, abs=1e-6)
+
+
+def test_a_poorly_identified_parameter_says_by_how_much():
+    rng = np.random.default_rng(5)
+    y = 0.01 + rng.normal(0.0, 1.0, X.size)  # a tiny mean under unit noise
+    res = fit(lambda p: p["m"] - y, {"m": Parameter("m", 0.5, vary=True)})
+    m, se = res.params["m"].value, res.params["m"].stderr
+    assert se > 0.5 * abs(m)
+    pct = 100 * se / abs(m)
+    assert any(f"m is poorly identified: stderr {se:.3g} is {pct:.0f} % of its value" == w for w in res.warnings), res.warnings
+
+
+def test_a_residual_that_raises_is_a_failed_fit_not_a_crash():
+    calls = {"n": 0}
+
+    def residual(p):
+        calls["n"] += 1
+        if calls["n"] > 1:
+            raise ValueError("model blew up")
+        return np.array([3.0, 4.0])
+
+    res = fit(residual, {"m": Parameter("m", 0.5, vary=True)})
+    assert res.status == "failed" and "model blew up" in res.warnings[0]
+    assert res.cost == pytest.approx(0.5 * 25.0)  # 0.5 * |r0|^2 of the initial residuals
