@@ -33,7 +33,10 @@ from test_limits_regen import REGEN, TER, TOTAL, VEH, straight_power  # noqa: E4
 
 REGEN_T = dataclasses.replace(REGEN, P_total_max=1.3 * REGEN.P_max)  # regen and a binding total
 
-VARIANTS = {"regen": REGEN, "total": TOTAL, "regen+total": REGEN_T, "chapter": VEH}
+LOW_U = dataclasses.replace(VEH, U_max=8.0, P_max=200.0, P_total_max=None)  # -U_max binds on a reversed wheel
+LOW_I = dataclasses.replace(VEH, i_max=3.0)  # a finite current limit
+TINY = dataclasses.replace(VEH, P_max=0.3, P_total_max=None)  # a power bound with a slope a < 1 W/(m/s)
+VARIANTS = {"regen": REGEN, "total": TOTAL, "regen+total": REGEN_T, "chapter": VEH, "low-U": LOW_U, "low-i": LOW_I, "tiny": TINY}
 CASES = [  # (vehicle, radius [m], pitch [rad])
     ("regen", math.inf, -0.4),
     ("regen", 2.0, -0.3),
@@ -47,6 +50,12 @@ CASES = [  # (vehicle, radius [m], pitch [rad])
     ("regen+total", math.inf, 0.08),
     ("regen+total", 1.2, 0.05),
     ("chapter", 0.8, 0.0),
+    ("chapter", VEH.B / 2, 0.0),  # the inner wheel at rest: its power and voltage do not grow with v
+    ("low-U", 0.1, -0.2),  # downhill tight turn: the reversed inner wheel's -U_max binds first
+    ("low-U", -0.1, -0.2),
+    ("low-i", 0.4, 0.0),  # the current exceeds 3 A at any speed
+    ("low-i", 3.0, 0.0),
+    ("tiny", math.inf, -0.0638),  # grade and rolling resistance almost cancel: tau ~ 0.04 N m
 ]
 V_GRID = np.linspace(1e-3, 1.2, 1201)
 
