@@ -66,3 +66,10 @@ def test_a_residual_that_raises_is_a_failed_fit_not_a_crash():
     res = fit(residual, {"m": Parameter("m", 0.5, vary=True)})
     assert res.status == "failed" and "model blew up" in res.warnings[0]
     assert res.cost == pytest.approx(0.5 * 25.0)  # 0.5 * |r0|^2 of the initial residuals
+
+
+def test_an_evaluation_budget_that_runs_out_says_so():
+    y = np.exp(-3.0 * X)
+    res = fit(lambda p: np.exp(-p["k"] * X) - y, {"k": Parameter("k", 0.1, vary=True)}, max_nfev=2)
+    assert res.status == "max-evaluations"
+    assert fit(lambda p: np.exp(-p["k"] * X) - y, {"k": Parameter("k", 0.1, vary=True)}).status == "converged"

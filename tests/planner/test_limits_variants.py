@@ -56,6 +56,7 @@ CASES = [  # (vehicle, radius [m], pitch [rad])
     ("low-i", 0.4, 0.0),  # the current exceeds 3 A at any speed
     ("low-i", 3.0, 0.0),
     ("tiny", math.inf, -0.0638),  # grade and rolling resistance almost cancel: tau ~ 0.04 N m
+    ("tiny", VEH.B / 2, 0.0),  # the inner wheel at rest draws copper power > P_max at any speed
 ]
 V_GRID = np.linspace(1e-3, 1.2, 1201)
 
@@ -108,6 +109,29 @@ def test_planner_speed_interval_matches_brute_force(name, radius, pitch):
     g, _ = D.gravity_torques(veh, pitch)
     lo, hi = arcs.speed_interval(veh, np.atleast_1d(w1l), np.atleast_1d(w1r), tl + g, tr + g)
     assert_interval_matches(float(lo[0]), float(hi[0]), ok)
+
+
+@pytest.mark.parametrize("name,radius,pitch", [("regen", 2.0, -0.3), ("low-U", 0.1, -0.2), ("total", math.inf, 0.14), ("chapter", 3.0, 0.0)])
+def test_planner_reserve_scales_every_limit(name, radius, pitch):
+    """``scale`` (the planner's reserve) is the interval of a vehicle whose every limit is
+    multiplied by it; the current limit included (infeasible at any speed once i_max x scale
+    falls below the arc's current)."""
+    veh = VARIANTS[name]
+    w1l, w1r = (np.atleast_1d(w) for w in commanded_wheel_speeds(1.0, radius, veh.r, veh.B))
+    tl, tr = D.resistance_torques(w1l, w1r, veh, TER, pitch=pitch)
+    g, _ = D.gravity_torques(veh, pitch)
+    s = 0.8
+    scaled = dataclasses.replace(veh, P_max=veh.P_max * s, U_max=veh.U_max * s, i_max=veh.i_max * s, v_max=veh.v_max * s,
+                                 P_total_max=None if veh.P_total_max is None else veh.P_total_max * s)
+    got = arcs.speed_interval(veh, w1l, w1r, tl + g, tr + g, s)
+    ref = arcs.speed_interval(scaled, w1l, w1r, tl + g, tr + g)
+    assert np.allclose(got, ref, rtol=1e-12)
+    if not got[1][0] >= got[0][0]:
+        return  # infeasible at any speed with the reserve already
+    i_arc = float(np.max(np.abs(np.concatenate([tl + g, tr + g])))) / veh.motor_constant
+    for i_max, feasible in ((i_arc / s * 1.01, True), (i_arc / s * 0.99, False)):
+        lo, hi = arcs.speed_interval(dataclasses.replace(veh, i_max=i_max), w1l, w1r, tl + g, tr + g, s)
+        assert bool(hi[0] >= lo[0]) is feasible
 
 
 def test_regen_limit_closes_the_downhill_interval_at_the_chapters_speed():
