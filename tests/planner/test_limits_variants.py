@@ -134,6 +134,20 @@ def test_planner_reserve_scales_every_limit(name, radius, pitch):
         assert bool(hi[0] >= lo[0]) is feasible
 
 
+def test_a_wheel_at_rest_over_its_power_limit_is_infeasible_at_any_speed():
+    """Speed-independent power (omega = 0 on that side): P = R_e i^2 for every v; above
+    P_max no speed helps, below it the wheel never limits."""
+    veh = dataclasses.replace(VEH, P_max=0.5, P_total_max=1e6)
+    w1l, w1r = np.array([0.0, 0.0]), np.array([1 / veh.r, 1 / veh.r])
+    tl = np.array([1.0, 0.3])  # copper 0.98 W and 0.088 W on the resting wheel
+    tr = np.zeros(2)
+    lo, hi = arcs.speed_interval(veh, w1l, w1r, tl, tr)
+    copper = veh.R_e * (tl / veh.motor_constant) ** 2
+    assert copper[0] > veh.P_max > copper[1]
+    assert hi[0] < lo[0]
+    assert hi[1] >= lo[1] and hi[1] == pytest.approx(veh.v_max)
+
+
 def test_regen_limit_closes_the_downhill_interval_at_the_chapters_speed():
     """Straight downhill: -P(v) = P_max where P is the chapter's straight-line power."""
     pitch = -0.3
