@@ -40,6 +40,7 @@ VARIANTS = {"regen": REGEN, "total": TOTAL, "regen+total": REGEN_T, "chapter": V
 CASES = [  # (vehicle, radius [m], pitch [rad])
     ("regen", math.inf, -0.4),
     ("regen", 2.0, -0.3),
+    ("regen", -2.0, -0.3),  # the mirror: the right (inner) motor generates most
     ("regen", -0.7, -0.15),
     ("regen", 0.6, 0.0),
     ("total", math.inf, 0.1),
