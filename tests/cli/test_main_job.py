@@ -12,6 +12,7 @@ and the CW/CCW mirror symmetry.
 from __future__ import annotations
 
 import json
+import os
 import re
 import subprocess
 import sys
@@ -25,13 +26,12 @@ ROOT = Path(__file__).resolve().parents[2]
 VEHICLES = sorted(p.stem for p in (ROOT / "scenarios" / "vehicles").glob("*.toml"))
 TERRAINS = sorted(p.stem for p in (ROOT / "scenarios" / "terrains").glob("*.toml"))
 
-sys.path.insert(0, str(ROOT / "tests" / "model"))
-from test_limits_regen import straight_power  # noqa: E402
+from chapter_reference import straight_power
 
 
 def _skidsteer(*args, cwd=None, timeout=300):
     return subprocess.run([sys.executable, "-m", "skidsteer", *args], capture_output=True, text=True, timeout=timeout, cwd=cwd,
-                          env={**__import__("os").environ, "PYTHONPATH": str(ROOT)})
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
 
 
 def test_shipped_scenarios_are_all_listed():

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.integrate import dblquad
 
 from skidsteer.model.dynamics import patch_area, resistance_torques
 from skidsteer.model.friction import DEFAULT_QUADRATURE, FINE_QUADRATURE, Quadrature, sliding_friction_side
 from skidsteer.model.kinematics import commanded_wheel_speeds
 from skidsteer.model.params import G
+from chapter_reference import chapter_patch_friction
 
 
 def _side(wl, wr, side, veh, ter, law="exponential", q=DEFAULT_QUADRATURE):
@@ -26,30 +26,10 @@ def _side(wl, wr, side, veh, ter, law="exponential", q=DEFAULT_QUADRATURE):
 
 def chapter_friction(wl, wr, side, veh, ter):
     """Eqs (10)-(19), (22) exactly as printed (explicit R, arctan angles), by adaptive
-    cubature: an evaluation independent of the project's closed form and quadrature."""
-    r, B, alpha, L, C, b = veh.r, veh.B, ter.alpha, veh.L, veh.C, veh.b
-    vy = r * (wl + wr) / 2
-    phidot = r * (wr - wl) / (alpha * B)
-    R = vy / phidot
-    w = wr if side > 0 else wl
-    off = B / 2 if side > 0 else -B / 2  # the right wheels sit at R + B/2, the left at R - B/2
+    cubature: an evaluation independent of the project's closed form and quadrature (the
+    chapter's even load: one pressure on both patches)."""
     p = veh.m * G / 4 / patch_area(veh)
-
-    def stress(x, y, front):
-        rho = R + off + x
-        ye = L / 2 if front else -C / 2
-        phi = (ye - y) * phidot / (r * w)
-        jX = rho * (math.cos(phi) - 1) - y * math.sin(phi)  # (14), (17)
-        jY = rho * math.sin(phi) - ye + y * math.cos(phi)  # (15), (18)
-        j = math.hypot(jX, jY)
-        vx_s = -y * phidot  # (11)
-        vy_s = rho * phidot - r * w
-        gamma = math.pi + math.atan(vy_s / vx_s) if front else math.atan(vy_s / vx_s)  # (12), (16)
-        return p * ter.mu * (1 - math.exp(-j / ter.K)) * math.sin(math.pi + gamma)
-
-    front = dblquad(lambda x, y: stress(x, y, True), C / 2, L / 2, -b / 2, b / 2, epsabs=1e-9, epsrel=1e-7)[0]
-    rear = dblquad(lambda x, y: stress(x, y, False), -L / 2, -C / 2, -b / 2, b / 2, epsabs=1e-9, epsrel=1e-7)[0]
-    return front + rear
+    return chapter_patch_friction(wl, wr, side, veh, ter, p, p)
 
 
 @pytest.mark.parametrize("rc", [0.6, 1.0, 3.0, 12.0, 100.0])

@@ -19,22 +19,12 @@ from skidsteer.model import params as P
 from skidsteer.model.limits import check_limits
 from skidsteer.model.params import G
 from skidsteer.model.power import motor_state
+from chapter_reference import straight_power
 
 VEH = P.vehicle("pioneer3at")
 TER = P.terrain("vinyl")
 REGEN = dataclasses.replace(VEH, recover_regen=True, P_max=20.0, P_total_max=None)
 TOTAL = dataclasses.replace(VEH, P_total_max=1.3 * VEH.P_max)
-
-
-def straight_power(veh, ter, v, pitch, accel=0.0):
-    """Power [W] each side's drive supplies on a straight line, from the chapter directly:
-    no sliding friction on a straight line (eq 19 vanishes), rolling resistance
-    c_rr m g cos(pitch)/2 per side, gravity m g sin(pitch)/2 per side, inertia m a/2 per side;
-    i = tau/(K_T gear eta) (37), P = tau omega/eta + R_e i^2 (39)."""
-    force = ter.c_rr * veh.m * G * math.cos(pitch) / 2 + veh.m * G * math.sin(pitch) / 2 + veh.m * accel / 2
-    tau = veh.r * force
-    i = tau / (veh.K_T * veh.gear * veh.eta)
-    return tau * (v / veh.r) / veh.eta + veh.R_e * i * i
 
 
 def test_the_reference_state_generates_31_W():

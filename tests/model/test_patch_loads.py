@@ -12,48 +12,17 @@ reversing one with the same curvature, and swaps front and rear. So reversing bo
 AND swapping the front and rear loads of each side must negate both resistance torques.
 """
 
-import math
-
 import numpy as np
 import pytest
-from scipy.integrate import dblquad
 
 from skidsteer.model.dynamics import Loads, patch_area, resistance_torques
 from skidsteer.model.kinematics import commanded_wheel_speeds
 from skidsteer.model.params import G
+from chapter_reference import chapter_patch_friction
 
 # A CG well forward and to the right: the front patches carry 70 % of the weight, the right
 # side 60 %; every patch carries a different load.
 UNEVEN = Loads(front_left=0.26, rear_left=0.14, front_right=0.40, rear_right=0.20)
-
-
-def chapter_patch_friction(wl, wr, side, veh, ter, p_front, p_rear):
-    """Sliding friction F_f [N] of one side, forward tread, by eqs (10)-(19), (22) with the
-    front patch at pressure ``p_front`` [Pa] and the rear one at ``p_rear`` [Pa]."""
-    r, B, alpha, L, C, b = veh.r, veh.B, ter.alpha, veh.L, veh.C, veh.b
-    vy = r * (wl + wr) / 2
-    phidot = r * (wr - wl) / (alpha * B)
-    R = vy / phidot
-    w = wr if side > 0 else wl
-    assert w > 0, "the printed equations are for a forward-moving tread"
-    off = B / 2 if side > 0 else -B / 2
-
-    def stress(x, y, front):
-        rho = R + off + x
-        ye = L / 2 if front else -C / 2  # the leading edge of this patch
-        phi = (ye - y) * phidot / (r * w)
-        jX = rho * (math.cos(phi) - 1) - y * math.sin(phi)  # (14), (17)
-        jY = rho * math.sin(phi) - ye + y * math.cos(phi)  # (15), (18)
-        j = math.hypot(jX, jY)
-        vx_s = -y * phidot  # (11)
-        vy_s = rho * phidot - r * w
-        gamma = math.pi + math.atan(vy_s / vx_s) if front else math.atan(vy_s / vx_s)  # (12), (16)
-        p = p_front if front else p_rear
-        return p * ter.mu * (1 - math.exp(-j / ter.K)) * math.sin(math.pi + gamma)
-
-    f = dblquad(lambda x, y: stress(x, y, True), C / 2, L / 2, -b / 2, b / 2, epsabs=1e-9, epsrel=1e-7)[0]
-    rr = dblquad(lambda x, y: stress(x, y, False), -L / 2, -C / 2, -b / 2, b / 2, epsabs=1e-9, epsrel=1e-7)[0]
-    return f + rr
 
 
 def reference_torques(wl, wr, veh, ter, loads):

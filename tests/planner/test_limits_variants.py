@@ -12,8 +12,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -28,8 +26,12 @@ from skidsteer.planner import arcs, check as K
 from skidsteer.planner import paths as pp
 from skidsteer.planner import profile as pr
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "model"))
-from test_limits_regen import REGEN, TER, TOTAL, VEH, straight_power  # noqa: E402
+from chapter_reference import straight_power
+
+VEH = P.vehicle("pioneer3at")
+TER = P.terrain("vinyl")
+REGEN = dataclasses.replace(VEH, recover_regen=True, P_max=20.0, P_total_max=None)
+TOTAL = dataclasses.replace(VEH, P_total_max=1.3 * VEH.P_max)
 
 REGEN_T = dataclasses.replace(REGEN, P_total_max=1.3 * REGEN.P_max)  # regen and a binding total
 
