@@ -10,14 +10,12 @@ a regenerating one with a low P_max, and one with ``P_total_max = 1.3 P_max``.
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 import pytest
 
 from skidsteer.model import params as P
 from skidsteer.model.limits import check_limits
-from skidsteer.model.params import G
 from skidsteer.model.power import motor_state
 from chapter_reference import straight_power
 

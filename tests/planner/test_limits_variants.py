@@ -20,7 +20,7 @@ from skidsteer.model import dynamics as D
 from skidsteer.model import params as P
 from skidsteer.model.kinematics import commanded_wheel_speeds
 from skidsteer.model.limits import check_limits
-from skidsteer.model.power import motor_state, total_power
+from skidsteer.model.power import total_power
 from skidsteer.model.steady import steady_state
 from skidsteer.planner import arcs, check as K
 from skidsteer.planner import paths as pp
