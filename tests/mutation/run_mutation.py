@@ -86,16 +86,18 @@ def line_ranges(path: Path, functions: list[str] | None) -> list[tuple[int, int]
     return out
 
 
-def copy_tree(dest: Path) -> None:
-    files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
-    for f in files:
-        src = ROOT / f
-        if src.is_file():
-            (dest / f).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(src, dest / f)
+def head_commit() -> str:
+    return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.strip()
 
 
-def prepare(name: str, out: Path, sample: int | None = None) -> tuple[Path, Path, Path]:
+def copy_tree(dest: Path, commit: str) -> None:
+    """The committed tree at ``commit`` (not the working tree: a half-edited test would make
+    the unmutated baseline fail, and the score must name the commit it measured)."""
+    archive = subprocess.run(["git", "archive", "--format=tar", commit], cwd=ROOT, capture_output=True, check=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(dest)], input=archive, check=True)
+
+
+def prepare(name: str, out: Path, sample: int | None = None, commit: str = "HEAD") -> tuple[Path, Path, Path]:
     from cosmic_ray.work_db import WorkDB, use_db
     from cosmic_ray.work_item import WorkerOutcome, WorkResult
 
@@ -104,7 +106,7 @@ def prepare(name: str, out: Path, sample: int | None = None) -> tuple[Path, Path
     if work.exists():
         shutil.rmtree(work)
     work.mkdir(parents=True)
-    copy_tree(work)
+    copy_tree(work, commit)
     # byte-compile the unmutated tree once (cosmic-ray's tests run with PYTHONDONTWRITEBYTECODE:
     # a mutated file, newer than its .pyc, is always recompiled in memory)
     subprocess.run([sys.executable, "-m", "compileall", "-q", str(work)], check=True)
@@ -146,8 +148,8 @@ def prepare(name: str, out: Path, sample: int | None = None) -> tuple[Path, Path
     return work, cfg, db
 
 
-def run_target(name: str, out: Path, sample: int | None = None) -> None:
-    work, cfg, db = prepare(name, out, sample)
+def run_target(name: str, out: Path, sample: int | None = None, commit: str = "HEAD") -> None:
+    work, cfg, db = prepare(name, out, sample, commit)
     t0 = time.time()
     env = dict(os.environ, PYTHONPATH=str(work))  # the tests import the mutated copy
     base = subprocess.run(["cosmic-ray", "baseline", str(cfg)], cwd=work, capture_output=True, text=True, env=env)
@@ -213,9 +215,12 @@ def main(argv: list[str] | None = None) -> int:
         if n not in TARGETS:
             raise SystemExit(f"--targets: unknown target {n!r}; choose from {', '.join(TARGETS)}")
     if not a.report:
+        commit = head_commit()
+        (out / "commit").write_text(commit)
         with ThreadPoolExecutor(max_workers=max(1, a.jobs)) as ex:
-            list(ex.map(lambda n: run_target(n, out, a.sample), names))
+            list(ex.map(lambda n: run_target(n, out, a.sample, commit), names))
     rep = summarise(out, names)
+    rep["commit"] = (out / "commit").read_text() if (out / "commit").exists() else None
     (out / "report.json").write_text(json.dumps(rep, indent=1, default=str))
     lines = [f"# surviving mutants ({len(rep['survivors'])})", ""]
     for s in rep["survivors"]:
