@@ -126,25 +126,22 @@ def prepare(name: str, out: Path, sample: int | None = None, commit: str = "HEAD
     keep = re.compile("|".join(KEEP))
     ranges = line_ranges(work / module, functions)
     with use_db(str(db), WorkDB.Mode.open) as wdb:
-        chosen = []
+        chosen, skipped = [], []
         for item in list(wdb.pending_work_items):
             m = item.mutations[0]
             line = m.start_pos[0]
             inside = ranges is None or any(a <= line <= b for a, b in ranges)
             # NumberReplacer makes two mutants (+1, -1) per literal, consecutive occurrences
             second = m.operator_name == "core/NumberReplacer" and m.occurrence % 2 == 1
-            if not keep.match(m.operator_name) or not inside or second:
-                wdb.set_result(item.job_id, WorkResult(output="not in the selected operators/functions", worker_outcome=WorkerOutcome.SKIPPED))
-            else:
-                chosen.append(item)
+            (skipped if not keep.match(m.operator_name) or not inside or second else chosen).append(item)
         if sample is not None and len(chosen) > sample:
             import random
 
             chosen.sort(key=lambda it: (str(it.mutations[0].operator_name), it.mutations[0].occurrence))
             keep_ids = {it.job_id for it in random.Random(name).sample(chosen, sample)}
-            for it in chosen:
-                if it.job_id not in keep_ids:
-                    wdb.set_result(it.job_id, WorkResult(output="not in the sample", worker_outcome=WorkerOutcome.SKIPPED))
+            skipped += [it for it in chosen if it.job_id not in keep_ids]
+        if skipped:
+            wdb.set_multiple_results([it.job_id for it in skipped], WorkResult(output="not selected", worker_outcome=WorkerOutcome.SKIPPED))
     return work, cfg, db
 
 
