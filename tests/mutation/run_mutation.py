@@ -47,7 +47,7 @@ TARGETS: dict[str, tuple[str, list[str] | None, str]] = {  # in the order they r
     "profile": (
         "planner/profile.py",
         ["_build", "_bounds", "_solve_once"],  # the objective, its weights and the constraints
-        "tests/planner/test_profile_definitions.py tests/planner/test_limits_variants.py -k profile_or_weighted_or_pareto",
+        "tests/planner/test_profile_definitions.py tests/planner/test_limits_variants.py tests/planner/test_profile.py -k profile_or_weighted_or_pareto",
     ),
     "dynamics": ("model/dynamics.py", None, "tests/model/test_dynamics.py tests/model/test_patch_loads.py"),
     "kinematics": ("model/kinematics.py", None, "tests/model/test_kinematics.py tests/model/test_patch_loads.py"),

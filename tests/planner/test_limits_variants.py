@@ -239,3 +239,28 @@ def test_profile_keeps_the_total_power_within_its_limit_and_uses_it(objective):
         assert any(a.constraint == "total-power" for a in res.active)
     chk = K.check_speed_curvature(TOTAL, TER, res.t, res.v, res.nodes.curvature_cmd, res.nodes.pitch, s=res.nodes.s)
     assert chk.feasible, chk.violations
+
+
+def test_profile_keeps_the_current_within_a_finite_limit_and_uses_it():
+    path = pp.from_pieces([2.0], [0.0], pitches=0.05)
+    veh = dataclasses.replace(VEH, i_max=2.5)
+    res = pr.solve_profile(pr.ProfileProblem(path, veh, objective="time", nodes=50))
+    assert res.success, res.message
+    i = np.concatenate([np.asarray(res.i_l, float), np.asarray(res.i_r, float)])
+    assert np.abs(i).max() <= veh.i_max * (1 + 1e-4)
+    assert np.abs(i).max() >= veh.i_max * (1 - 1e-3)  # accelerating uphill on the current limit
+    chk = K.check_speed_curvature(veh, TER, res.t, res.v, res.nodes.curvature_cmd, res.nodes.pitch, s=res.nodes.s)
+    assert chk.feasible, chk.violations
+
+
+def test_profile_energy_with_recovery_is_the_integral_of_both_powers():
+    """With recovery the energy is the signed integral of P_l + P_r over time (no sigma):
+    the trapezoid of the profile's own power samples, interval by interval."""
+    path = pp.from_pieces([2.0, 0.8 * math.pi / 2], [0.0, 1 / 0.8], pitches=-0.1)
+    res = pr.solve_profile(pr.ProfileProblem(path, REGEN, objective="energy", nodes=50))
+    assert res.success, res.message
+    P = np.asarray(res.P_l, float) + np.asarray(res.P_r, float)  # (2(n-1),): both ends of each interval
+    dt = np.asarray(res.arrays["dt"], float)
+    E = float(np.sum(dt * (P[0::2] + P[1::2]) / 2))
+    assert res.total_energy_J == pytest.approx(E, rel=1e-6)
+    assert P.min() < 0  # some power really is recovered on this downhill
