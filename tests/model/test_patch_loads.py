@@ -82,3 +82,22 @@ def test_reversing_with_front_and_rear_swapped_negates_the_torques(p3at, vinyl, 
     # and reversing WITHOUT the swap is not a symmetry under uneven loads (the test can fail)
     plain = resistance_torques(-np.atleast_1d(wl), -np.atleast_1d(wr), p3at, vinyl, loads=UNEVEN)
     assert max(abs(float(p[0]) + float(a[0])) for p, a in zip(plain, fwd)) > 1e-3
+
+
+def test_default_loads_are_the_chapters_even_split(p3at, vinyl):
+    """Without a load distribution the model is the chapter's: the CG at the centre, a
+    quarter of the weight on each patch (the independent cubature with one pressure)."""
+    wl, wr = commanded_wheel_speeds(0.3, 0.9, p3at.r, p3at.B)
+    ref_l, ref_r = reference_torques(wl, wr, p3at, vinyl, Loads(0.25, 0.25, 0.25, 0.25))
+    tl, tr = resistance_torques(np.atleast_1d(wl), np.atleast_1d(wr), p3at, vinyl)
+    assert float(tl[0]) == pytest.approx(ref_l, rel=2e-3, abs=2e-3)
+    assert float(tr[0]) == pytest.approx(ref_r, rel=2e-3, abs=2e-3)
+
+
+def test_rolling_resistance_called_alone(p3at):
+    """c_rr x (load fraction) x m g cos(pitch), opposing the rotation, zero at rest."""
+    from skidsteer.model.dynamics import rolling_resistance
+
+    f = rolling_resistance(np.array([2.0, -1.0, 0.0]), p3at, 0.05)
+    assert f == pytest.approx(0.05 * 0.5 * p3at.m * G * np.array([1.0, -1.0, 0.0]))
+    assert rolling_resistance(2.0, p3at, 0.05, 0.3, np.cos(0.2)) == pytest.approx(0.05 * 0.3 * p3at.m * G * np.cos(0.2))
