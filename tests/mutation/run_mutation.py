@@ -150,8 +150,10 @@ def run_target(name: str, out: Path, sample: int | None = None, commit: str = "H
     t0 = time.time()
     env = dict(os.environ, PYTHONPATH=str(work))  # the tests import the mutated copy
     base = subprocess.run(["cosmic-ray", "baseline", str(cfg)], cwd=work, capture_output=True, text=True, env=env)
-    if base.returncode != 0:
-        raise SystemExit(f"{name}: the unmutated tests fail:\n{base.stdout[-2000:]}{base.stderr[-2000:]}")
+    if base.returncode != 0:  # say so and go on with the other targets
+        (out / f"{name}.baseline-failed").write_text(base.stdout[-4000:] + base.stderr[-4000:])
+        print(f"[mutation] {name}: the unmutated tests fail, target not run (see {name}.baseline-failed)", file=sys.stderr, flush=True)
+        return
     subprocess.run(["cosmic-ray", "exec", str(cfg), str(db)], cwd=work, check=True, env=env)
     (out / f"{name}.time").write_text(f"{time.time() - t0:.0f}")
     print(f"[mutation] {name} done in {time.time() - t0:.0f} s", file=sys.stderr, flush=True)
