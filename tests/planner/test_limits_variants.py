@@ -37,8 +37,10 @@ REGEN_T = dataclasses.replace(REGEN, P_total_max=1.3 * REGEN.P_max)  # regen and
 
 LOW_U = dataclasses.replace(VEH, U_max=8.0, P_max=200.0, P_total_max=None)  # -U_max binds on a reversed wheel
 LOW_I = dataclasses.replace(VEH, i_max=3.0)  # a finite current limit
-TINY = dataclasses.replace(VEH, P_max=0.3, P_total_max=None)  # a power bound with a slope a < 1 W/(m/s)
-VARIANTS = {"regen": REGEN, "total": TOTAL, "regen+total": REGEN_T, "chapter": VEH, "low-U": LOW_U, "low-i": LOW_I, "tiny": TINY}
+TINY = dataclasses.replace(VEH, P_max=0.3, P_total_max=1e6)  # a per-motor power bound with a slope a < 1 W/(m/s)
+FAST = dataclasses.replace(TOTAL, v_max=4.0, U_max=math.inf)  # the total binds beyond 1 m/s
+KINK = dataclasses.replace(FAST, P_max=100.0)  # only the total binds, after the inner motor's sigma kink
+VARIANTS = {"regen": REGEN, "total": TOTAL, "regen+total": REGEN_T, "chapter": VEH, "low-U": LOW_U, "low-i": LOW_I, "tiny": TINY, "fast": FAST, "kink": KINK}
 CASES = [  # (vehicle, radius [m], pitch [rad])
     ("regen", math.inf, -0.4),
     ("regen", 2.0, -0.3),
@@ -60,8 +62,10 @@ CASES = [  # (vehicle, radius [m], pitch [rad])
     ("low-i", 3.0, 0.0),
     ("tiny", math.inf, -0.0638),  # grade and rolling resistance almost cancel: tau ~ 0.04 N m
     ("tiny", VEH.B / 2, 0.0),  # the inner wheel at rest draws copper power > P_max at any speed
+    ("fast", math.inf, 0.0),  # sigma(P_l) + sigma(P_r) <= 1.3 P_max closes the interval at 2.8 m/s
+    ("kink", 2.5, 0.0),  # ... after the inner motor has started generating (a kink of the total)
 ]
-V_GRID = np.linspace(1e-3, 1.2, 1201)
+V_GRID = np.linspace(1e-3, 4.2, 2101)
 
 
 @functools.lru_cache(maxsize=None)
