@@ -37,3 +37,12 @@ def test_pose_integration_starts_at_the_initial_pose_and_moves_along_its_heading
     x, y, h = integrate_pose(t, np.full(9, 0.4), np.full(9, w), x0=1.0, y0=-2.0, heading0=0.3)
     assert (x[-1], y[-1]) == pytest.approx((1.0, -2.0), abs=1e-12)
     assert h[-1] == pytest.approx(0.3 + 2 * math.pi)
+
+
+def test_actual_radius_is_alpha_times_the_commanded_one():
+    """Eq (3): R = alpha r_c (the chapter's vinyl: alpha = 1.5)."""
+    from skidsteer.model.kinematics import actual_radius, commanded_wheel_speeds
+
+    wl, wr = commanded_wheel_speeds(0.4, 2.0, VEH.r, VEH.B)
+    assert float(actual_radius(wl, wr, VEH.B, 1.5)) == pytest.approx(3.0, rel=1e-12)
+    assert float(actual_radius(wr, wl, VEH.B, 1.5)) == pytest.approx(-3.0, rel=1e-12)
