@@ -36,6 +36,8 @@ def test_pose_integration_starts_at_the_initial_pose_and_moves_along_its_heading
     t = np.linspace(0.0, T, 9)
     x, y, h = integrate_pose(t, np.full(9, 0.4), np.full(9, w), x0=1.0, y0=-2.0, heading0=0.3)
     assert (x[-1], y[-1]) == pytest.approx((1.0, -2.0), abs=1e-12)
+    # half way round it is a diameter 2 v / w away from the start
+    assert math.hypot(x[4] - 1.0, y[4] + 2.0) == pytest.approx(2 * 0.4 / w, rel=1e-12)
     assert h[-1] == pytest.approx(0.3 + 2 * math.pi)
 
 
