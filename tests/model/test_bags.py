@@ -289,18 +289,14 @@ def test_cli_compare_diagnose_convert_check_on_a_bag(simulated_log, sim_mapping,
     assert rc == 2 and "front_left_wheel" in err and err.count("\n") == 1 and "Traceback" not in err
 
 
-BOREAL = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "borealtc" / "asphalt" / "run_00.csv"
-
-
-@pytest.mark.skipif(not BOREAL.exists(), reason="shared BorealTC data not present")
-def test_borealtc_run_as_a_husky_bag(tmp_path):
+def test_borealtc_run_as_a_husky_bag(tmp_path, shared_data):
     """A real Husky run (BorealTC) turned into /joint_states and /status at its logged times
     and read with the embedded husky-a200 mapping compares within 1 % of the CSV."""
     from skidsteer.model import params as P
     from skidsteer.model.compare import compare_log
 
     v, t = P.vehicle("husky-a200"), P.terrain("asphalt")
-    csv = read_log(BOREAL, vehicle=v)
+    csv = read_log(shared_data / "borealtc" / "asphalt" / "run_00.csv", vehicle=v)
     bag = write_husky_bag(csv, tmp_path / "husky_sqlite", "sqlite3", skip=("/imu/data", "/husky_velocity_controller/cmd_vel", "/odometry/filtered"))
     log = read_bag(bag, "husky-a200", vehicle=v)
     assert log.current_magnitude and log.meta["vehicle"] == "husky-a200"

@@ -19,7 +19,6 @@ from skidsteer.model.errors import InputError
 from skidsteer.model.logs import motoring_samples, read_log, require_terrain_column, write_log
 from skidsteer.model.signals import DerivativeFilter, require_window_fits, smooth_derivative
 
-SHARED = Path(__file__).resolve().parents[2].parent / "shared" / "data"
 
 PROGRAM = """name = "both-ways"
 accel = 1.0
@@ -100,10 +99,9 @@ def test_motoring_samples_are_motoring_in_the_noise_free_physics(tmp_path):
     assert np.mean(np.sign(res.tau_l[inner_l]) != np.sign(res.omega_l[inner_l])) > 0.5
 
 
-@pytest.mark.skipif(not (SHARED / "synthetic" / "practice_none.csv").exists(), reason="shared practice logs not present")
 @pytest.mark.parametrize("sides", [(), ("l",), ("r",), ("l", "r")])
-def test_practice_log_made_outside_the_project(tmp_path, sides):
-    src = SHARED / "synthetic" / "practice_none.csv"
+def test_practice_log_made_outside_the_project(tmp_path, sides, shared_data):
+    src = shared_data / "synthetic" / "practice_none.csv"
 
     def neg(c, m):
         for s in sides:
@@ -113,9 +111,8 @@ def test_practice_log_made_outside_the_project(tmp_path, sides):
     assert sorted(r.column for r in log.repairs if r.rule == "current-sign") == sorted(f"i_{s}" for s in sides)
 
 
-@pytest.mark.skipif(not (SHARED / "borealtc").exists(), reason="shared BorealTC logs not present")
-def test_magnitude_logs_are_never_sign_repaired():
-    files = sorted((SHARED / "borealtc").glob("*/*.csv"))[:6]
+def test_magnitude_logs_are_never_sign_repaired(shared_data):
+    files = sorted((shared_data / "borealtc").glob("*/*.csv"))[:6]
     assert files
     for f in files:
         log = read_log(f, vehicle=P.vehicle("husky-a200"))
@@ -254,9 +251,8 @@ def test_effect_returning_nan_is_refused(turns_log, fraction):
         compare_log(log, P.vehicle("pioneer3at"), P.terrain("vinyl"), [Broken()], rollout=False)
 
 
-@pytest.mark.skipif(not (SHARED / "borealtc").exists(), reason="shared BorealTC logs not present")
 @pytest.mark.parametrize("run", ["asphalt/run_00.csv", "flooring/run_05.csv", "ice/run_02.csv"])
-def test_motoring_rule_on_real_wheel_speeds(tmp_path, run):
+def test_motoring_rule_on_real_wheel_speeds(tmp_path, run, shared_data):
     """On the Husky's real wheel speeds, where ``motoring_samples`` says a side pushes, the
     model's torque (eq 26 from the measured speeds) is in its direction of motion; a signed
     copy of the log (its real magnitudes with the model's torque sign) negated on one side
@@ -264,7 +260,7 @@ def test_motoring_rule_on_real_wheel_speeds(tmp_path, run):
     from skidsteer.model.compare import one_step
 
     veh, ter = P.vehicle("husky-a200"), P.terrain(run.split("/")[0])
-    log = read_log(SHARED / "borealtc" / run, vehicle=veh)
+    log = read_log(shared_data / "borealtc" / run, vehicle=veh)
     pred = one_step(log, veh, ter)
     for s in ("l", "r"):
         m = motoring_samples(log.data, log.t, s) & pred.mask
