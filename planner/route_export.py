@@ -78,12 +78,27 @@ def route_from_plan(result: Any, tmap: Any) -> TimedRoute:
     v = np.concatenate([v[:1], v, v[-1:]])  # the speed of the first and last segment
     pitch = np.asarray(ex.pitch, float)
     pitch = np.concatenate([pitch[:1], pitch, pitch[-1:]])
-    vv = np.maximum(v, 1e-9)
-    t = np.concatenate([[0.0], np.cumsum(np.diff(s) * (1 / vv[1:] + 1 / vv[:-1]) / 2)])
+    yaw = np.asarray(getattr(ex, "yaw_rate", np.zeros(0)), float)
+    yaw = np.concatenate([[0.0], yaw, [0.0]]) if yaw.size == ex.s.size else np.zeros_like(v)
+    t = np.concatenate([[0.0], np.cumsum(_pose_dt(s, heading, v, yaw))])
     z = np.asarray(tmap.elevation(x, y), float) if tmap.has_elevation else np.zeros_like(x)
     props = {"objective": result.objective, "scenario": tmap.name, "energy_j": float(ex.energy_j),
              "time_s": float(ex.time_s), "length_m": float(ex.length_m), "feasible": bool(ex.feasible)}
     return TimedRoute(result.objective, t, x, y, z, heading, pitch, v, props)
+
+
+def _pose_dt(s: np.ndarray, heading: np.ndarray, v: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """Time [s] between consecutive poses (N-1,): ``ds (1/v_k + 1/v_{k+1}) / 2`` while
+    driving (one end at rest: the other end's speed), ``|dheading| / |yaw rate|`` while
+    turning in place (zero length, speed 0)."""
+    ds = np.diff(s)
+    a, b = np.abs(v[:-1]), np.abs(v[1:])
+    a, b = np.where(a > 0, a, b), np.where(b > 0, b, a)
+    drive = np.where((ds > 0) & (a > 0), ds * (1 / np.where(a > 0, a, 1.0) + 1 / np.where(b > 0, b, 1.0)) / 2, 0.0)
+    dh = np.abs(np.angle(np.exp(1j * np.diff(heading))))
+    w = np.maximum(np.abs(yaw[:-1]), np.abs(yaw[1:]))
+    turn = np.where((ds <= 0) & (w > 0), dh / np.where(w > 0, w, 1.0), 0.0)
+    return drive + turn
 
 
 def route_from_profile(res: Any) -> TimedRoute:

@@ -75,19 +75,20 @@ def independent(path, s_nodes, v_nodes, terrains, tmap=None, ds=0.002, law="expo
     drawn = np.maximum(Pl, 0) + np.maximum(Pr, 0)
     vs = v[1:] + v[:-1]
     dt = np.where((vs > 0) & (k[1:] == k[:-1]), 2 * np.diff(s) / np.where(vs > 0, vs, 1.0), 0.0)
-    return {"P": float(max(Pl.max(), Pr.max())), "U": float(max(np.abs(Ul).max(), np.abs(Ur).max())),
+    return {"P": float(max(Pl.max(), Pr.max())), "U": float(max(np.abs(Ul).max(), np.abs(Ur).max())), "V": float(v.max()),
             "E": float(np.sum(dt * (drawn[1:] + drawn[:-1]) / 2)), "T": float(dt.sum())}
 
 
-def assert_holds(res, ind):
+def assert_holds(res, ind, reaches_limit=True):
     assert ind["P"] <= TOL * VEH.P_max, ind
     assert ind["U"] <= TOL * VEH.U_max, ind
     # the profile really uses the motors up to a limit (the check is not vacuous)
-    assert max(ind["P"] / VEH.P_max, ind["U"] / VEH.U_max) >= 0.99
+    if reaches_limit:  # a power, voltage or (on a straight) the top-speed limit
+        assert max(ind["P"] / VEH.P_max, ind["U"] / VEH.U_max, ind["V"] / VEH.v_max) >= 0.99
     assert res.total_energy_J == pytest.approx(ind["E"], rel=0.02)
     assert res.total_time_s == pytest.approx(ind["T"], rel=1e-3)
     ver = res.to_dict(samples=False)["verified"]
-    assert ver["spacing_m"] <= 0.005 and ver["points"] > 10 * res.n
+    assert ver["spacing_m"] <= 0.005 and ver["points"] >= (res.s[-1] - res.s[0]) / 0.005  # every 5 mm or finer
     assert all(ver["max_excess_pct"][q] is None or ver["max_excess_pct"][q] <= 0.5 for q in ("power", "voltage", "current"))
 
 
@@ -138,12 +139,26 @@ def test_outdoor_energy_route_profiles_hold_between_nodes():
     # an iteration budget (not the wall clock) stops the search: the same route on any machine
     route = solve(tmap, VEH, "energy", seed=1, iterations=1500, time_s=120.0)
     assert route.ok
-    path = pr.path_of_plan(route.to_dict(tmap), tmap=tmap)
+    # the robot stops for each turn in place (a heading change at zero length): every run
+    # between them is a path of its own, profiled rest to rest and checked on its own
+    runs, run = [], []
+    for seg in route.to_dict(tmap)["segments"]:
+        if seg.get("kind") == "turn-in-place":
+            runs, run = runs + [run] if run else runs, []
+        else:
+            run.append(seg)
+    runs += [run] if run else []
+    assert runs
     terrains = {t.name: t for t in tmap.terrains}
-    for objective in ("energy", "time"):
-        res = pr.solve_profile(pr.ProfileProblem(path, VEH, terrains=terrains, objective=objective))
-        assert res.success, res.message
-        assert_holds(res, independent(path, res.s, res.v, terrains, tmap=tmap))
+    longest = max(range(len(runs)), key=lambda i: sum(float(g["length_m"]) for g in runs[i]))
+    for i, segs in enumerate(runs):
+        path = pr.path_of_plan({"segments": segs}, tmap=tmap)
+        if path.length < 0.05:
+            continue
+        for objective in ("energy", "time"):
+            res = pr.solve_profile(pr.ProfileProblem(path, VEH, terrains=terrains, objective=objective))
+            assert res.success, res.message
+            assert_holds(res, independent(path, res.s, res.v, terrains, tmap=tmap), reaches_limit=i == longest and objective == "time")
 
 
 def test_refinement_adds_nodes_where_the_dense_check_finds_an_excess():

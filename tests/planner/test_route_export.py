@@ -39,7 +39,8 @@ def test_plan_out_writes_mcap_and_geojson(tmp_path, capsys):
     path = topics["/route/energy"][1]
     speed = topics["/route/energy/speed"][1].data
     n = len(path.poses)
-    assert n > 10 and speed.size == n and np.all(speed > 0)
+    # forward along the route; zero only where the robot turns in place
+    assert n > 10 and speed.size == n and np.all(speed >= 0) and np.mean(speed > 0) > 0.5
     x = np.array([p.pose.position.x for p in path.poses])
     y = np.array([p.pose.position.y for p in path.poses])
     t = np.array([p.header.stamp.sec + 1e-9 * p.header.stamp.nanosec for p in path.poses])
