@@ -226,7 +226,8 @@ def fit_logs(
     preps = [prepare(L, vehicle, filt=filt, v_still=v_still) for L in train_logs]
     n_used = sum(p.n_used for p in preps)
     if n_used < 10 * max(1, sum(p.vary for p in params.values())):
-        raise InputError(f"fit: only {n_used} usable samples in the training logs for {sum(p.vary for p in params.values())} free parameter(s)")
+        per = ", ".join(f"{getattr(L, 'path', '?')}: {p.n_used}" for L, p in zip(train_logs, preps))
+        raise InputError(f"fit: only {n_used} usable samples in the training logs ({per}) for {sum(p.vary for p in params.values())} free parameter(s)")
     calls = [0]
 
     def residual(vals: dict[str, float]) -> np.ndarray:

@@ -204,5 +204,10 @@ def run(args: argparse.Namespace) -> int:
         from skidsteer.planner.route_export import route_from_profile, write_route_files
 
         report["route_files"] = write_route_files(d, [route_from_profile(res)])
+    elif d is not None:
+        report["plots"] = []
+        report.setdefault("notes", [])
+        report["notes"] = list(report["notes"]) + [f"--out {d}: nothing written, the profile did not solve ({res.status})"]
+        print(f"skidsteer profile: --out {d}: nothing written, the profile did not solve ({res.status})", file=sys.stderr)
     C.emit(args, report, lambda: summary_text(res) + ("\nplots: " + ", ".join(report.get("plots", [])) if report.get("plots") else "") + "".join(f"\nroute: {p}" for p in report.get("route_files", [])))
     return 0 if res.success else 1

@@ -90,7 +90,7 @@ def test_no_usable_sample_is_a_clean_refusal(capsys, tmp_path, log, cmd, change,
     f = _variant(log, tmp_path / "v.csv", change) if change else log
     code, out, err = run(capsys, cmd, f, *MODEL, *extra)
     assert code == 2 and one_line(err), err
-    assert f.name in err or (cmd == "fit" and "usable samples in the training logs" in err)
+    assert f.name in err  # the refusal names the file, for every command
 
 
 # --- the terrain column, absurd magnitudes --------------------------------------------
