@@ -206,8 +206,9 @@ def test_trajectory_report_names_the_known_peak_value_and_time():
     for x in power:
         assert x.at == 2.0
         assert x.required == pytest.approx(ref.max(), rel=1e-6)
-    # every interior sample is evaluated at both ends of its two intervals
-    assert res.counts["left power"] == 2 * int((ref > VEH.P_max).sum())
+    # the check runs between the samples too (a continuous trajectory): at least both ends of
+    # every violating sample's two intervals are counted
+    assert res.counts["left power"] >= 2 * int((ref > VEH.P_max).sum())
 
 
 # ---------------------------------------------------------------------------------------
@@ -263,8 +264,16 @@ def test_profile_energy_with_recovery_is_the_integral_of_both_powers():
     path = pp.from_pieces([2.0, 0.8 * math.pi / 2], [0.0, 1 / 0.8], pitches=-0.1)
     res = pr.solve_profile(pr.ProfileProblem(path, REGEN, objective="energy", nodes=50))
     assert res.success, res.message
-    P = np.asarray(res.P_l, float) + np.asarray(res.P_r, float)  # (2(n-1),): both ends of each interval
-    dt = np.asarray(res.arrays["dt"], float)
-    E = float(np.sum(dt * (P[0::2] + P[1::2]) / 2))
+    # (3(n-1),): start, middle and end of each interval, as the robot drives it
+    P = np.asarray(res.P_l, float) + np.asarray(res.P_r, float)
+    P0, Pm, P1 = P[0::3], P[1::3], P[2::3]
+    # times of the two halves from the node speeds alone (constant acceleration in s, so
+    # v^2 is linear in s: the middle speed is the rms of the ends, each half takes
+    # (ds / 2) over its mean speed)
+    v, ds = np.asarray(res.v, float), np.diff(np.asarray(res.s, float))
+    vm = np.sqrt((v[:-1] ** 2 + v[1:] ** 2) / 2)
+    dt1, dt2 = ds / (v[:-1] + vm), ds / (vm + v[1:])
+    assert np.sum(dt1 + dt2) == pytest.approx(res.total_time_s, rel=1e-9)
+    E = float(np.sum(dt1 * (P0 + Pm) / 2 + dt2 * (Pm + P1) / 2))
     assert res.total_energy_J == pytest.approx(E, rel=1e-6)
     assert P.min() < 0  # some power really is recovered on this downhill
