@@ -7,7 +7,7 @@ worker) runs one throw-away task before the clock starts (cluster start-up is re
 >= 1.6 on 2 cores; the figure depends on how loaded the machine is, so it is reported as
 measured.
 
-Usage: python benchmarks/bench_sweep.py [--tasks 40] [--iterations 250] [--json]
+Usage: python benchmarks/bench_sweep.py [--tasks 40] [--iterations 60] [--json]
 """
 
 from __future__ import annotations
@@ -61,7 +61,7 @@ def _on_cluster(spec: S.SweepSpec, workers: int, out: Path, warm: dict[str, Any]
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--tasks", type=int, default=40)
-    ap.add_argument("--iterations", type=int, default=250)
+    ap.add_argument("--iterations", type=int, default=60)
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as d:

@@ -79,9 +79,9 @@ _TYPES: dict[str, str] = {
     "speed": "float", "radius": "float", "pitch": "float", "friction": "str",
     "path": "file", "time_cost_w": "float", "deadline_s": "float", "nodes": "int",
     "logs": "files", "log": "file", "free": "strs", "effects": "strs", "max_nfev": "int", "holdout": "int",
-    "profile_objective": "str",
+    "profile_objective": "str", "lattice_check": "bool",
 }
-_PLAN = {"map", "vehicle", "params", "params_terrain", "objective", "planner", "seed", "time_s", "iterations", "weight_w", "speed_mps", "trace_dt"}
+_PLAN = {"map", "vehicle", "params", "params_terrain", "objective", "planner", "seed", "time_s", "iterations", "weight_w", "speed_mps", "trace_dt", "lattice_check"}
 KEYS: dict[str, set[str]] = {
     "plan": _PLAN,
     "check": {"vehicle", "terrain", "params", "speed", "radius", "pitch", "friction"},
@@ -519,7 +519,7 @@ def _run_plan(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dict[str, An
     tmap, veh = _plan_model(inp)
     r = solve(tmap, veh, inp.get("objective", "energy"), planner=inp.get("planner", "bitstar"), weight_w=inp.get("weight_w", 20.0),
               speed_mps=inp.get("speed_mps"), time_s=inp.get("time_s", 2.0), iterations=inp.get("iterations"), seed=inp.get("seed", 1),
-              trace_dt=inp.get("trace_dt"))
+              trace_dt=inp.get("trace_dt"), lattice_check=inp.get("lattice_check", True))
     st = r.stats
     ex = r.exact
     trace = st.get("cost_trace") or []

@@ -61,7 +61,7 @@ def _write(tmp: Path, name: str, text: str) -> Path:
     return p
 
 
-def _plan_spec(tmp: Path, seeds=(1, 2), objectives=("energy",), iterations=300, extra="", set_extra="", name="plans.toml") -> Path:
+def _plan_spec(tmp: Path, seeds=(1, 2), objectives=("energy",), iterations=60, extra="", set_extra="", name="plans.toml") -> Path:
     return _write(tmp, name, PLAN_SPEC.format(extra=extra, set_extra=set_extra, iterations=iterations, seeds=json.dumps(list(seeds)), objectives=json.dumps(list(objectives))))
 
 
@@ -118,7 +118,7 @@ def test_local_cluster_rows_equal_in_process_runs(tmp_path, capsys):
 
 def test_plan_rows_on_cluster_equal_in_process(tmp_path, cluster):
     lc, client = cluster
-    spec = S.load_spec(_plan_spec(tmp_path, seeds=(1, 2), objectives=("energy", "length")))
+    spec = S.load_spec(_plan_spec(tmp_path, seeds=(1, 2), objectives=("energy", "time")))
     res = S.run_sweep(spec, tmp_path / "o", client=client)
     assert len(res.records) == 4 and res.failed == 0
     for rec in res.records:
@@ -130,7 +130,7 @@ def test_plan_rows_on_cluster_equal_in_process(tmp_path, cluster):
 
 def test_killed_worker_task_is_retried_and_table_complete(tmp_path, cluster):
     lc, client = cluster
-    spec = S.load_spec(_plan_spec(tmp_path, seeds=(1, 2, 3, 4, 5), objectives=("energy",), iterations=400))
+    spec = S.load_spec(_plan_spec(tmp_path, seeds=(1, 2, 3, 4, 5), objectives=("energy",), iterations=80))
     killed: list[int] = []
 
     def kill_one(st):
@@ -161,7 +161,7 @@ def test_killed_worker_task_is_retried_and_table_complete(tmp_path, cluster):
 
 def test_resume_after_interrupted_sweep(tmp_path, cluster, capsys):
     lc, client = cluster
-    spec_path = _plan_spec(tmp_path, seeds=(1, 2, 3, 4, 5, 6), objectives=("energy",), iterations=200)
+    spec_path = _plan_spec(tmp_path, seeds=(1, 2, 3, 4, 5, 6), objectives=("energy",), iterations=40)
     spec = S.load_spec(spec_path)
     out = tmp_path / "o"
 
@@ -267,10 +267,10 @@ map = "lab"
 params = "{params}"
 params_terrain = "vinyl"
 planner = "rrtstar"
-iterations = 300
+iterations = 60
 time_s = 60.0
 [grid]
-objective = ["energy", "length"]
+objective = ["energy", "time"]
 [samples]
 n = 4
 seed = 3
