@@ -73,3 +73,34 @@ def test_an_evaluation_budget_that_runs_out_says_so():
     res = fit(lambda p: np.exp(-p["k"] * X) - y, {"k": Parameter("k", 0.1, vary=True)}, max_nfev=2)
     assert res.status == "max-evaluations"
     assert fit(lambda p: np.exp(-p["k"] * X) - y, {"k": Parameter("k", 0.1, vary=True)}).status == "converged"
+
+
+def test_the_fit_starts_where_it_is_told_and_inside_its_bounds():
+    """The first point the solver evaluates is the given start (inside the bounds), or the
+    nearest point strictly inside them; a very narrow bound interval is honoured too."""
+    y = 1.2 * X
+    for start, lo, hi, want in ((0.3, 0.0, 1.5, 0.3), (1.5, 0.0, 1.5, 1.5), (2.0, 1.0, 1.0 + 1e-6, 1.0 + 1e-6)):
+        seen: list[float] = []
+
+        def residual(p):
+            seen.append(p["k"])
+            return p["k"] * X - y
+
+        res = fit(residual, {"k": Parameter("k", start, min=lo, max=hi, vary=True)})
+        assert res.status == "converged", (start, res.warnings)
+        first = seen[1]  # seen[0] is the residual at the unclipped start values
+        assert lo <= first <= hi
+        assert first == pytest.approx(want, rel=1e-8, abs=1e-8 * (hi - lo)), (start, first)
+
+
+def test_a_well_identified_parameter_gets_no_warning_and_value_one_is_not_special():
+    """Warnings are for parameters whose stderr exceeds half their value: none for a slope of
+    1 known to 1e-3, one for a parameter of value 1 known only to +-3 (1 is no special value)."""
+    good = fit(lambda p: p["k"] * X - (X + 1e-3 * np.sin(40 * X)), {"k": Parameter("k", 0.5, vary=True)})
+    assert good.params["k"].value == pytest.approx(1.0, abs=1e-2)
+    assert not good.warnings, good.warnings
+    y = 1.0 + 15.0 * np.where(np.arange(X.size) % 2, 1.0, -1.0)  # mean exactly 1, stderr 15/sqrt(29) ~ 2.8
+    # started at the optimum the solver stops there: the value is exactly 1.0
+    one = fit(lambda p: p["m"] - y, {"m": Parameter("m", 1.0, vary=True)})
+    assert one.params["m"].value == 1.0
+    assert any(w.startswith("m is poorly identified") for w in one.warnings), one.warnings

@@ -101,3 +101,14 @@ def test_rolling_resistance_called_alone(p3at):
     f = rolling_resistance(np.array([2.0, -1.0, 0.0]), p3at, 0.05)
     assert f == pytest.approx(0.05 * 0.5 * p3at.m * G * np.array([1.0, -1.0, 0.0]))
     assert rolling_resistance(2.0, p3at, 0.05, 0.3, np.cos(0.2)) == pytest.approx(0.05 * 0.3 * p3at.m * G * np.cos(0.2))
+
+
+def test_a_one_node_quadrature_is_allowed_and_zero_nodes_are_refused():
+    """Gauss-Legendre with one node per direction is a valid (midpoint) rule; a rule with no
+    node in a direction integrates nothing and is refused."""
+    from skidsteer.model.friction import Quadrature
+
+    assert (Quadrature(nx=1, ny=1).nx, Quadrature(nx=1, ny=1).ny) == (1, 1)
+    for nx, ny in ((0, 8), (3, 0)):
+        with pytest.raises(ValueError):
+            Quadrature(nx=nx, ny=ny)

@@ -86,3 +86,49 @@ def test_scalar_roles_label_every_sample_of_an_array_state():
     st = dataclasses.replace(pw.motor_state(np.ones(3), np.ones(3), VEH), P=np.array([10.0, 20.0, 60.0]))
     v = check_limits(st, st, VEH, at=[0.0, 1.0, 2.0], roles=(np.array(["inner"]), np.array(["outer"])))
     assert {(x.motor, x.role, x.at) for x in v if x.quantity == "power"} == {("left", "inner", 2.0), ("right", "outer", 2.0)}
+
+
+def test_zero_power_is_not_generation():
+    """Case 2 (generating) means power returned to the source, P < 0: an unloaded motor
+    (tau = 0, so P = 0 exactly) returns nothing and is case 1 (tau omega = 0 >= 0)."""
+    P0 = pw.motor_power(0.0, 5.0, VEH)
+    assert P0 == 0.0
+    assert pw.regime(P0, 0.0, 5.0).tolist() == "consuming"
+    # a slightly negative power (copper loss below the returned power) is generation
+    tau = -0.5
+    w = 1.0
+    assert pw.motor_power(tau, w, VEH) < 0 and pw.regime(pw.motor_power(tau, w, VEH), tau, w).tolist() == "generating"
+
+
+def test_a_value_exactly_at_its_limit_is_feasible():
+    """A limit is a maximum: required == limit is allowed (no tolerance needed), per motor and
+    for the whole vehicle."""
+    base = pw.motor_state(np.ones(2), np.ones(2), VEH)
+    at_lim = dataclasses.replace(base, P=np.array([VEH.P_max, 0.5 * VEH.P_max]))
+    assert [x for x in check_limits(at_lim, at_lim, VEH, at=[0, 1], rtol=0.0) if x.quantity == "power"] == []
+    tl = 1.3 * VEH.P_max
+    veh = dataclasses.replace(VEH, P_total_max=tl)
+    assert veh.total_power_limit == pytest.approx(tl)
+    half = dataclasses.replace(base, P=np.array([veh.total_power_limit / 2, 1.0]))
+    assert [x for x in check_limits(half, half, veh, at=[0, 1], rtol=0.0) if x.quantity == "total-power"] == []
+    over = dataclasses.replace(base, P=np.array([veh.total_power_limit / 2 * (1 + 1e-12), 1.0]))
+    assert [x.at for x in check_limits(over, over, veh, at=[0, 1], rtol=0.0) if x.quantity == "total-power"] == [0.0]
+
+
+def test_roles_given_per_sample_name_the_role_of_the_violating_sample():
+    """Two samples, roles per sample (a CCW then a CW turn): the violation at sample 1 carries
+    sample 1's role, not sample 0's."""
+    st = dataclasses.replace(pw.motor_state(np.ones(2), np.ones(2), VEH), P=np.array([10.0, 60.0]))
+    v = check_limits(st, st, VEH, at=[0.0, 1.0], roles=(np.array(["inner", "outer"]), np.array(["outer", "inner"])))
+    assert {(x.motor, x.role, x.at) for x in v if x.quantity == "power"} == {("left", "outer", 1.0), ("right", "inner", 1.0)}
+
+
+def test_results_are_frozen_dataclasses():
+    """The project's style contract: small frozen dataclasses (a shared state cannot be
+    changed behind a caller's back)."""
+    from skidsteer.model.dynamics import Loads
+    from skidsteer.model.limits import Violation
+
+    for obj, field in ((pw.motor_state(1.0, 1.0, VEH), "P"), (Violation("left", "power", 60.0, 51.0), "required"), (Loads(), "front_left")):
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            setattr(obj, field, 0.0)

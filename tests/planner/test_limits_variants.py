@@ -206,8 +206,10 @@ def test_trajectory_report_names_the_known_peak_value_and_time():
     for x in power:
         assert x.at == 2.0
         assert x.required == pytest.approx(ref.max(), rel=1e-6)
-    # every interior sample is evaluated at both ends of its two intervals
-    assert res.counts["left power"] == 2 * int((ref > VEH.P_max).sum())
+    # on the samples only (no points inserted between them), every interior sample is
+    # evaluated at both ends of its two intervals
+    res_s = K.check_wheel_trajectory(VEH, TER, t, w, w, pitch, spacing_m=None)
+    assert res_s.counts["left power"] == 2 * int((ref > VEH.P_max).sum())
 
 
 # ---------------------------------------------------------------------------------------
@@ -259,12 +261,18 @@ def test_profile_keeps_the_current_within_a_finite_limit_and_uses_it():
 
 def test_profile_energy_with_recovery_is_the_integral_of_both_powers():
     """With recovery the energy is the signed integral of P_l + P_r over time (no sigma):
-    the trapezoid of the profile's own power samples, interval by interval."""
+    the trapezoid of the profile's own power samples (start, middle, end of each interval)
+    over the times of those samples, each half's time from its length and its end speeds at
+    constant acceleration, 2 ds / (v_a + v_b)."""
     path = pp.from_pieces([2.0, 0.8 * math.pi / 2], [0.0, 1 / 0.8], pitches=-0.1)
     res = pr.solve_profile(pr.ProfileProblem(path, REGEN, objective="energy", nodes=50))
     assert res.success, res.message
-    P = np.asarray(res.P_l, float) + np.asarray(res.P_r, float)  # (2(n-1),): both ends of each interval
-    dt = np.asarray(res.arrays["dt"], float)
-    E = float(np.sum(dt * (P[0::2] + P[1::2]) / 2))
+    P = (np.asarray(res.P_l, float) + np.asarray(res.P_r, float)).reshape(-1, 3)  # (n-1, 3)
+    s = np.asarray(res.eval_s, float).reshape(-1, 3)
+    v = np.asarray(res.arrays["v_eval"], float).reshape(-1, 3)
+    dt1 = 2 * (s[:, 1] - s[:, 0]) / (v[:, 0] + v[:, 1])
+    dt2 = 2 * (s[:, 2] - s[:, 1]) / (v[:, 1] + v[:, 2])
+    assert dt1 + dt2 == pytest.approx(np.diff(np.asarray(res.t, float)), rel=1e-6)
+    E = float(np.sum(dt1 * (P[:, 0] + P[:, 1]) / 2 + dt2 * (P[:, 1] + P[:, 2]) / 2))
     assert res.total_energy_J == pytest.approx(E, rel=1e-6)
     assert P.min() < 0  # some power really is recovered on this downhill
