@@ -112,3 +112,12 @@ def test_a_one_node_quadrature_is_allowed_and_zero_nodes_are_refused():
     for nx, ny in ((0, 8), (3, 0)):
         with pytest.raises(ValueError):
             Quadrature(nx=nx, ny=ny)
+
+
+def test_loads_are_frozen():
+    """A load split is a value (the style's small frozen dataclasses): the even split shared
+    as ``EVEN_LOADS`` cannot be changed behind its users' backs."""
+    import dataclasses
+
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        Loads().front_left = 0.5

@@ -126,9 +126,8 @@ def test_roles_given_per_sample_name_the_role_of_the_violating_sample():
 def test_results_are_frozen_dataclasses():
     """The project's style contract: small frozen dataclasses (a shared state cannot be
     changed behind a caller's back)."""
-    from skidsteer.model.dynamics import Loads
     from skidsteer.model.limits import Violation
 
-    for obj, field in ((pw.motor_state(1.0, 1.0, VEH), "P"), (Violation("left", "power", 60.0, 51.0), "required"), (Loads(), "front_left")):
+    for obj, field in ((pw.motor_state(1.0, 1.0, VEH), "P"), (Violation("left", "power", 60.0, 51.0), "required")):
         with pytest.raises(dataclasses.FrozenInstanceError):
             setattr(obj, field, 0.0)
