@@ -20,6 +20,7 @@ from skidsteer.model import dynamics as D
 from skidsteer.model import params as P
 from skidsteer.model.kinematics import commanded_wheel_speeds
 from skidsteer.model.limits import check_limits
+from skidsteer.model import power as PW
 from skidsteer.model.power import total_power
 from skidsteer.model.steady import steady_state
 from skidsteer.planner import arcs, check as K
@@ -276,3 +277,44 @@ def test_profile_energy_with_recovery_is_the_integral_of_both_powers():
     E = float(np.sum(dt1 * (P[:, 0] + P[:, 1]) / 2 + dt2 * (P[:, 1] + P[:, 2]) / 2))
     assert res.total_energy_J == pytest.approx(E, rel=1e-6)
     assert P.min() < 0  # some power really is recovered on this downhill
+
+
+# ---------------------------------------------------------------------------------------
+# arcs.speed_interval at its limits, from its definition (each limit a maximum, affine in v)
+
+
+def test_speed_interval_a_current_exactly_at_its_limit_is_feasible():
+    """The current does not depend on the speed (rate-independent friction): at exactly
+    i_max on either motor every speed the other limits allow is feasible; just above, none."""
+    w1 = np.array([1.0 / VEH.r])
+    tau_hi, tau_lo = np.array([1.5]), np.array([0.4])
+    for tl, tr in ((tau_hi, tau_lo), (tau_lo, tau_hi)):
+        at = dataclasses.replace(VEH, i_max=float(abs(PW.current(tau_hi, VEH))[0]))
+        lo, hi = arcs.speed_interval(at, w1, w1, tl, tr)
+        assert hi[0] > lo[0] and hi[0] > 0.5
+        over = dataclasses.replace(VEH, i_max=float(abs(PW.current(tau_hi, VEH))[0]) * (1 - 1e-9))
+        lo, hi = arcs.speed_interval(over, w1, w1, tl, tr)
+        assert hi[0] < lo[0]
+
+
+def test_speed_interval_power_exactly_at_its_limit_with_a_wheel_at_rest_is_feasible():
+    """A turn about the left wheel (w1l = 0): the left motor's power is its copper loss at
+    every speed (a = 0); with P_max exactly that loss every speed is allowed by it."""
+    tl, tr = np.array([2.0]), np.array([0.5])
+    cl = float(PW.electrical_power(tl, VEH)[0])
+    veh = dataclasses.replace(VEH, P_max=cl, P_total_max=math.inf)
+    w1l, w1r = np.array([0.0]), np.array([2.0 / VEH.r])
+    lo, hi = arcs.speed_interval(veh, w1l, w1r, tl, tr)
+    assert hi[0] > lo[0] and hi[0] > 0
+    lo, hi = arcs.speed_interval(dataclasses.replace(veh, P_max=cl * (1 - 1e-9)), w1l, w1r, tl, tr)
+    assert hi[0] < lo[0]
+
+
+def test_speed_interval_wheel_speed_limit_is_omega_max_over_the_fastest_wheel():
+    """|omega| = |w1| v <= omega_max: v <= omega_max / max |w1|, for any wheel speed per
+    m/s, also below 1 rad/s per m/s (a wheel radius above 1 m)."""
+    zero = np.zeros(3)
+    w1l, w1r = np.array([0.5, 0.2, 3.0]), np.array([0.25, 0.8, 9.0])
+    lo, hi = arcs.speed_interval(VEH, w1l, w1r, zero, zero)
+    assert hi == pytest.approx(VEH.omega_max / np.maximum(w1l, w1r), rel=1e-12)
+    assert lo == pytest.approx(zero)
