@@ -318,3 +318,14 @@ def test_speed_interval_wheel_speed_limit_is_omega_max_over_the_fastest_wheel():
     lo, hi = arcs.speed_interval(VEH, w1l, w1r, zero, zero)
     assert hi == pytest.approx(VEH.omega_max / np.maximum(w1l, w1r), rel=1e-12)
     assert lo == pytest.approx(zero)
+
+
+def test_profile_that_ipopt_does_not_finish_is_a_failure_not_a_success(monkeypatch):
+    """A solve stopped by Ipopt's iteration limit has no optimum: ``success`` is False, the
+    status names Ipopt's return status (a fresh NLP is built with the lowered limit)."""
+    monkeypatch.setitem(pr._IPOPT_BASE, "max_iter", 2)
+    monkeypatch.setattr(pr, "_CACHE", {})
+    path = pp.from_pieces([2.0, 0.8 * math.pi / 2], [0.0, 1 / 0.8], pitches=0.05)
+    res = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="time", nodes=30))
+    assert not res.success
+    assert res.status.startswith("failed: ") and "Maximum_Iterations_Exceeded" in res.status, res.status
