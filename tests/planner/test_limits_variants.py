@@ -329,3 +329,24 @@ def test_profile_that_ipopt_does_not_finish_is_a_failure_not_a_success(monkeypat
     res = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="time", nodes=30))
     assert not res.success
     assert res.status.startswith("failed: ") and "Maximum_Iterations_Exceeded" in res.status, res.status
+
+
+def test_profile_the_solver_refuses_says_why(monkeypatch):
+    """CasADi refusing the problem (a RuntimeError) is a failed result whose message carries
+    the error's last line (the reason), not a crash and not a bare exception name."""
+    build = pr._build
+
+    def refusing(*a, **k):
+        nlp = dataclasses.replace(build(*a, **k))
+
+        def solver(**_):
+            raise RuntimeError("Error in Function::call for 'solver'\n  Ill-posed problem detected")
+
+        nlp.solver = solver
+        return nlp
+
+    monkeypatch.setattr(pr, "_build", refusing)
+    path = pp.from_pieces([2.0], [0.0])
+    res = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="time", nodes=20))
+    assert not res.success and res.status == "failed: solver error"
+    assert "Ill-posed problem detected" in res.message, res.message
