@@ -79,7 +79,7 @@ def test_the_fit_starts_where_it_is_told_and_inside_its_bounds():
     """The first point the solver evaluates is the given start (inside the bounds), or the
     nearest point strictly inside them; a very narrow bound interval is honoured too."""
     y = 1.2 * X
-    for start, lo, hi, want in ((0.3, 0.0, 1.5, 0.3), (1.5, 0.0, 1.5, 1.5), (2.0, 1.0, 1.0 + 1e-6, 1.0 + 1e-6)):
+    for start, lo, hi, want in ((0.3, 0.0, 1.5, 0.3), (1.5, 0.0, 1.5, 1.5), (2.0, 1.0, 1.0 + 1e-6, 1.0 + 1e-6), (0.5, 1.0, 1.0 + 1e-6, 1.0)):
         seen: list[float] = []
 
         def residual(p):
@@ -104,3 +104,25 @@ def test_a_well_identified_parameter_gets_no_warning_and_value_one_is_not_specia
     one = fit(lambda p: p["m"] - y, {"m": Parameter("m", 1.0, vary=True)})
     assert one.params["m"].value == 1.0
     assert any(w.startswith("m is poorly identified") for w in one.warnings), one.warnings
+
+
+def _underdetermined():
+    return fit(lambda p: np.array([p["a"] + p["b"] - 3.0]), {"a": Parameter("a", 1.0, vary=True), "b": Parameter("b", 1.0, vary=True)})
+
+
+def test_fewer_residuals_than_parameters_is_a_result_not_a_crash():
+    """One residual, two parameters (a + b = 3 only): the fit returns a result with a 2 x 2
+    covariance whatever the SVD's shapes (U, S, Vt of a 1 x 2 Jacobian), the pseudo-inverse one."""
+    res = _underdetermined()
+    assert res.status in ("converged", "max-evaluations", "failed")
+    # the covariance is s^2 (J^T J)^+ with the analytic Jacobian [1, 1] of a + b - 3 and
+    # s^2 = |r|^2 / max(n - k, 1): no variance along the unidentified a - b
+    J = np.array([[1.0, 1.0]])
+    s2 = 2.0 * res.cost / 1
+    assert res.covariance == pytest.approx(s2 * np.linalg.pinv(J.T @ J), rel=1e-6, abs=1e-12)
+
+
+@pytest.mark.xfail(strict=True, reason="measured: a + b = 2.5 (a = b = 1.25, residual 0.5 left) reported 'converged' by scipy's ftol test; the exact answer is a + b = 3")
+def test_fewer_residuals_than_parameters_solves_the_sum():
+    res = _underdetermined()
+    assert res.params["a"].value + res.params["b"].value == pytest.approx(3.0, abs=1e-6)
