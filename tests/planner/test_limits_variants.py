@@ -350,3 +350,10 @@ def test_profile_the_solver_refuses_says_why(monkeypatch):
     res = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="time", nodes=20))
     assert not res.success and res.status == "failed: solver error"
     assert "Ill-posed problem detected" in res.message, res.message
+
+
+def test_profile_that_ipopt_solves_is_optimal():
+    """Ipopt's ``Solve_Succeeded`` is the status ``optimal`` (``acceptable`` is only its
+    reduced-tolerance stop)."""
+    res = pr.solve_profile(pr.ProfileProblem(pp.from_pieces([2.0], [0.0]), VEH, objective="time", nodes=20))
+    assert res.success and res.status == "optimal", (res.status, res.message)
