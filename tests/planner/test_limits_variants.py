@@ -357,3 +357,20 @@ def test_profile_that_ipopt_solves_is_optimal():
     reduced-tolerance stop)."""
     res = pr.solve_profile(pr.ProfileProblem(pp.from_pieces([2.0], [0.0]), VEH, objective="time", nodes=20))
     assert res.success and res.status == "optimal", (res.status, res.message)
+
+
+def test_profile_with_recovery_keeps_the_whole_vehicle_limit_and_reports_its_solve_time():
+    """Recovering drive, total limit 1.3 P_max: on a straight line both motors draw the same
+    power, so the total 2 P (not P_l - P_r = 0) is what binds, below 2 P_max; the solve time
+    reported is a part of the call's wall time."""
+    import time
+
+    t0 = time.perf_counter()
+    res = pr.solve_profile(pr.ProfileProblem(pp.from_pieces([3.0], [0.0]), REGEN_T, objective="time", nodes=30))
+    wall = time.perf_counter() - t0
+    assert res.success, res.message
+    tot = np.asarray(res.P_l, float) + np.asarray(res.P_r, float)
+    lim = REGEN_T.total_power_limit
+    assert tot.max() <= lim * (1 + 1e-4)
+    assert tot.max() >= lim * (1 - 1e-3)  # accelerating on the total limit
+    assert 0.0 <= res.solve_time_s <= wall
