@@ -49,7 +49,7 @@ TARGETS: dict[str, tuple[str, list[str] | None, str]] = {  # in the order they r
         "tests/planner/test_profile_definitions.py tests/planner/test_limits_variants.py tests/planner/test_profile.py -k profile_or_weighted_or_pareto",
     ),
     "dynamics": ("model/dynamics.py", None, "tests/model/test_dynamics.py tests/model/test_patch_loads.py"),
-    "kinematics": ("model/kinematics.py", None, "tests/model/test_kinematics.py tests/model/test_patch_loads.py"),
+    "kinematics": ("model/kinematics.py", None, "tests/model/test_kinematics.py tests/model/test_kinematics_limits.py tests/model/test_patch_loads.py"),
     "friction": ("model/friction.py", None, "tests/model/test_friction.py tests/model/test_patch_loads.py tests/model/test_backends_and_fastpath.py --deselect tests/model/test_friction.py::test_quadrature_converges_over_the_envelope"),
     "check": ("planner/check.py", ["_affine_set", "arc_speed_interval", "_convex_sublevel_hi"], "tests/planner/test_limits_variants.py tests/planner/test_check.py -k not_profile"),
 }
