@@ -20,6 +20,7 @@ from skidsteer.model import dynamics as D
 from skidsteer.model import params as P
 from skidsteer.model.kinematics import commanded_wheel_speeds
 from skidsteer.model.limits import check_limits
+from skidsteer.model import power as PW
 from skidsteer.model.power import total_power
 from skidsteer.model.steady import steady_state
 from skidsteer.planner import arcs, check as K
@@ -209,6 +210,10 @@ def test_trajectory_report_names_the_known_peak_value_and_time():
     # the check runs between the samples too (a continuous trajectory): at least both ends of
     # every violating sample's two intervals are counted
     assert res.counts["left power"] >= 2 * int((ref > VEH.P_max).sum())
+    # on the samples only (no points inserted between them), every interior sample is
+    # evaluated at both ends of its two intervals
+    res_s = K.check_wheel_trajectory(VEH, TER, t, w, w, pitch, spacing_m=None)
+    assert res_s.counts["left power"] == 2 * int((ref > VEH.P_max).sum())
 
 
 # ---------------------------------------------------------------------------------------
@@ -260,7 +265,9 @@ def test_profile_keeps_the_current_within_a_finite_limit_and_uses_it():
 
 def test_profile_energy_with_recovery_is_the_integral_of_both_powers():
     """With recovery the energy is the signed integral of P_l + P_r over time (no sigma):
-    the trapezoid of the profile's own power samples, interval by interval."""
+    the trapezoid of the profile's own power samples (start, middle, end of each interval)
+    over the times of those samples, each half's time from its length and its end speeds at
+    constant acceleration, 2 ds / (v_a + v_b)."""
     path = pp.from_pieces([2.0, 0.8 * math.pi / 2], [0.0, 1 / 0.8], pitches=-0.1)
     res = pr.solve_profile(pr.ProfileProblem(path, REGEN, objective="energy", nodes=50))
     assert res.success, res.message
@@ -277,3 +284,100 @@ def test_profile_energy_with_recovery_is_the_integral_of_both_powers():
     E = float(np.sum(dt1 * (P0 + Pm) / 2 + dt2 * (Pm + P1) / 2))
     assert res.total_energy_J == pytest.approx(E, rel=1e-6)
     assert P.min() < 0  # some power really is recovered on this downhill
+
+
+# ---------------------------------------------------------------------------------------
+# arcs.speed_interval at its limits, from its definition (each limit a maximum, affine in v)
+
+
+def test_speed_interval_a_current_exactly_at_its_limit_is_feasible():
+    """The current does not depend on the speed (rate-independent friction): at exactly
+    i_max on either motor every speed the other limits allow is feasible; just above, none."""
+    w1 = np.array([1.0 / VEH.r])
+    tau_hi, tau_lo = np.array([1.5]), np.array([0.4])
+    for tl, tr in ((tau_hi, tau_lo), (tau_lo, tau_hi)):
+        at = dataclasses.replace(VEH, i_max=float(abs(PW.current(tau_hi, VEH))[0]))
+        lo, hi = arcs.speed_interval(at, w1, w1, tl, tr)
+        assert hi[0] > lo[0] and hi[0] > 0.5
+        over = dataclasses.replace(VEH, i_max=float(abs(PW.current(tau_hi, VEH))[0]) * (1 - 1e-9))
+        lo, hi = arcs.speed_interval(over, w1, w1, tl, tr)
+        assert hi[0] < lo[0]
+
+
+def test_speed_interval_power_exactly_at_its_limit_with_a_wheel_at_rest_is_feasible():
+    """A turn about the left wheel (w1l = 0): the left motor's power is its copper loss at
+    every speed (a = 0); with P_max exactly that loss every speed is allowed by it."""
+    tl, tr = np.array([2.0]), np.array([0.5])
+    cl = float(PW.electrical_power(tl, VEH)[0])
+    veh = dataclasses.replace(VEH, P_max=cl, P_total_max=math.inf)
+    w1l, w1r = np.array([0.0]), np.array([2.0 / VEH.r])
+    lo, hi = arcs.speed_interval(veh, w1l, w1r, tl, tr)
+    assert hi[0] > lo[0] and hi[0] > 0
+    lo, hi = arcs.speed_interval(dataclasses.replace(veh, P_max=cl * (1 - 1e-9)), w1l, w1r, tl, tr)
+    assert hi[0] < lo[0]
+
+
+def test_speed_interval_wheel_speed_limit_is_omega_max_over_the_fastest_wheel():
+    """|omega| = |w1| v <= omega_max: v <= omega_max / max |w1|, for any wheel speed per
+    m/s, also below 1 rad/s per m/s (a wheel radius above 1 m)."""
+    zero = np.zeros(3)
+    w1l, w1r = np.array([0.5, 0.2, 3.0]), np.array([0.25, 0.8, 9.0])
+    lo, hi = arcs.speed_interval(VEH, w1l, w1r, zero, zero)
+    assert hi == pytest.approx(VEH.omega_max / np.maximum(w1l, w1r), rel=1e-12)
+    assert lo == pytest.approx(zero)
+
+
+def test_profile_that_ipopt_does_not_finish_is_a_failure_not_a_success(monkeypatch):
+    """A solve stopped by Ipopt's iteration limit has no optimum: ``success`` is False, the
+    status names Ipopt's return status (a fresh NLP is built with the lowered limit)."""
+    monkeypatch.setitem(pr._IPOPT_BASE, "max_iter", 2)
+    monkeypatch.setattr(pr, "_CACHE", {})
+    path = pp.from_pieces([2.0, 0.8 * math.pi / 2], [0.0, 1 / 0.8], pitches=0.05)
+    res = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="time", nodes=30))
+    assert not res.success
+    assert res.status.startswith("failed: ") and "Maximum_Iterations_Exceeded" in res.status, res.status
+
+
+def test_profile_the_solver_refuses_says_why(monkeypatch):
+    """CasADi refusing the problem (a RuntimeError) is a failed result whose message carries
+    the error's last line (the reason), not a crash and not a bare exception name."""
+    build = pr._build
+
+    def refusing(*a, **k):
+        nlp = dataclasses.replace(build(*a, **k))
+
+        def solver(**_):
+            raise RuntimeError("Error in Function::call for 'solver'\n  Ill-posed problem detected")
+
+        nlp.solver = solver
+        return nlp
+
+    monkeypatch.setattr(pr, "_build", refusing)
+    path = pp.from_pieces([2.0], [0.0])
+    res = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="time", nodes=20))
+    assert not res.success and res.status == "failed: solver error"
+    assert "Ill-posed problem detected" in res.message, res.message
+
+
+def test_profile_that_ipopt_solves_is_optimal():
+    """Ipopt's ``Solve_Succeeded`` is the status ``optimal`` (``acceptable`` is only its
+    reduced-tolerance stop)."""
+    res = pr.solve_profile(pr.ProfileProblem(pp.from_pieces([2.0], [0.0]), VEH, objective="time", nodes=20))
+    assert res.success and res.status == "optimal", (res.status, res.message)
+
+
+def test_profile_with_recovery_keeps_the_whole_vehicle_limit_and_reports_its_solve_time():
+    """Recovering drive, total limit 1.3 P_max: on a straight line both motors draw the same
+    power, so the total 2 P (not P_l - P_r = 0) is what binds, below 2 P_max; the solve time
+    reported is a part of the call's wall time."""
+    import time
+
+    t0 = time.perf_counter()
+    res = pr.solve_profile(pr.ProfileProblem(pp.from_pieces([3.0], [0.0]), REGEN_T, objective="time", nodes=30))
+    wall = time.perf_counter() - t0
+    assert res.success, res.message
+    tot = np.asarray(res.P_l, float) + np.asarray(res.P_r, float)
+    lim = REGEN_T.total_power_limit
+    assert tot.max() <= lim * (1 + 1e-4)
+    assert tot.max() >= lim * (1 - 1e-3)  # accelerating on the total limit
+    assert 0.0 <= res.solve_time_s <= wall
