@@ -94,11 +94,11 @@ class MotorState:
 
 def motor_state(tau: Any, omega: Any, vehicle: Vehicle) -> MotorState:
     """Everything electrical about one side at wheel torque ``tau`` and speed ``omega``."""
-    i = current(tau, vehicle)
-    E = back_emf(omega, vehicle)
+    # each quantity from its one equation above (eqs 27, 34/41, 35/42), never retyped
     P_m = mechanical_power(tau, omega, vehicle)
-    P_e = vehicle.R_e * i * i
-    return MotorState(tau=tau, omega=omega, i=i, U=E + vehicle.R_e * i, E=E, P=P_m + P_e, P_m=P_m, P_e=P_e)
+    P_e = electrical_power(tau, vehicle)
+    return MotorState(tau=tau, omega=omega, i=current(tau, vehicle), U=voltage(tau, omega, vehicle), E=back_emf(omega, vehicle),
+                      P=P_m + P_e, P_m=P_m, P_e=P_e)
 
 
 def regime(P: Any, tau: Any, omega: Any) -> np.ndarray:

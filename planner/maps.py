@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -550,7 +550,23 @@ def maps_dir() -> Path:
     return Path(str(resources.files("skidsteer.scenarios").joinpath("maps")))
 
 
-__all__ = ["TerrainMap", "Shape", "Hill", "ElevationGrid", "Pose", "parse_pose", "load_map", "map_from_dict", "available", "DEFAULT_MAP"]
+
+def map_with_values(tmap: "TerrainMap", vehicle: P.Vehicle, values: dict[str, float], terrain_name: str | None) -> tuple["TerrainMap", P.Vehicle]:
+    """A map and vehicle with chapter values applied (a calibrated model flows into
+    planning): vehicle symbols to the vehicle, terrain symbols (mu, K, c_rr, alpha) to the
+    map terrain ``terrain_name``; the other terrains keep theirs."""
+    tnames = {f.name for f in fields(P.Terrain)} - {"name", "sources"}
+    tvals = {k: v for k, v in values.items() if k in tnames}
+    vvals = {k: v for k, v in values.items() if k not in tnames}
+    vehicle, _ = P.with_values(vehicle, tmap.terrains[0], vvals)
+    if tvals:
+        names = [t.name for t in tmap.terrains]
+        if terrain_name not in names:
+            raise InputError(f"terrain {terrain_name!r} of the parameter file is not on map {tmap.name!r} (its terrains: {', '.join(names)}); set params_terrain")
+        tmap = replace(tmap, terrains=tuple(P.with_values(vehicle, t, tvals)[1] if t.name == terrain_name else t for t in tmap.terrains))
+    return tmap, vehicle
+
+__all__ = ["TerrainMap", "Shape", "Hill", "ElevationGrid", "Pose", "parse_pose", "load_map", "map_from_dict", "available", "DEFAULT_MAP", "map_with_values"]
 _: Sequence[Any] = ()
 
 

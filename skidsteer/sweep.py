@@ -57,6 +57,7 @@ import numpy as np
 
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
+from skidsteer.planner.maps import map_with_values  # re-exported: a fit's values applied to a map
 
 # shared helpers of the command line (issue 10 moves them to the library): JSON values,
 # a log's metadata lines
@@ -482,21 +483,6 @@ def sample_parameters(path: str | Path, n: int, seed: int) -> tuple[list[str], d
 
 # ---------------------------------------------------------------------------------------
 # running one task (on a worker or in this process)
-
-
-def map_with_values(tmap: Any, vehicle: P.Vehicle, values: Mapping[str, float], terrain_name: str | None) -> tuple[Any, P.Vehicle]:
-    """A map and vehicle with chapter values applied: vehicle symbols to the vehicle,
-    terrain symbols (mu, K, c_rr, alpha) to the map terrain ``terrain_name``."""
-    tnames = {f.name for f in fields(P.Terrain)} - {"name", "sources"}
-    tvals = {k: v for k, v in values.items() if k in tnames}
-    vvals = {k: v for k, v in values.items() if k not in tnames}
-    vehicle, _ = P.with_values(vehicle, tmap.terrains[0], vvals)
-    if tvals:
-        names = [t.name for t in tmap.terrains]
-        if terrain_name not in names:
-            raise InputError(f"terrain {terrain_name!r} of the parameter file is not on map {tmap.name!r} (its terrains: {', '.join(names)}); set params_terrain")
-        tmap = replace(tmap, terrains=tuple(P.with_values(vehicle, t, tvals)[1] if t.name == terrain_name else t for t in tmap.terrains))
-    return tmap, vehicle
 
 
 def _plan_model(inp: Mapping[str, Any]) -> tuple[Any, P.Vehicle]:

@@ -50,25 +50,24 @@ def _apply_params(tmap: Any, veh: P.Vehicle, path: str, terrain_name: str | None
     """A calibrated model flows into planning: the file's vehicle symbols replace the
     vehicle's values, its terrain symbols those of one map terrain (the one it was fitted on,
     or ``--params-terrain``)."""
-    from dataclasses import replace
+    from skidsteer.planner.maps import map_with_values
 
     params = P.load_params_file(path)
     P.require_params_vehicle(path, veh)
     vals = {k: p.value for k, p in params.items()}
     tkeys = {k: v for k, v in vals.items() if k in ("mu", "K", "c_rr", "alpha")}
     vkeys = {k: v for k, v in vals.items() if k not in tkeys}
-    veh, _ = P.with_values(veh, tmap.terrains[0], vkeys)
     notes = [f"{path}: vehicle values {', '.join(sorted(vkeys)) or 'none'} applied"]
-    if tkeys:
+    name = None
+    if tkeys:  # the command's own refusals name its flag; the library applies the values
         name = terrain_name or P.params_file_terrain(path)
         names = [t.name for t in tmap.terrains]
         if name is None:
             raise InputError(f"{path}: the file does not say which terrain it was fitted on; pass --params-terrain (one of {', '.join(names)})")
         if name not in names:
             raise InputError(f"{path}: terrain {name!r} is not on map {tmap.name!r} (its terrains: {', '.join(names)}); pass --params-terrain")
-        terrains = tuple(P.with_values(veh, t, tkeys)[1] if t.name == name else t for t in tmap.terrains)
-        tmap = replace(tmap, terrains=terrains)
         notes.append(f"{path}: terrain values {', '.join(sorted(tkeys))} applied to {name!r}")
+    tmap, veh = map_with_values(tmap, veh, vals, name)
     try:
         from skidsteer.model.logfit import read_params_effects
 
