@@ -83,7 +83,8 @@ def main() -> int:
             t0 = time.perf_counter()
             res = fit_logs([log], v, start, ["mu", "K", "c_rr"])
             t_fit = time.perf_counter() - t0
-            from skidsteer.model.compare import log_charge_interval, one_step, prepare
+            from skidsteer.model.predict import one_step, prepare
+            from skidsteer.model.compare import log_charge_interval
             from skidsteer.model.logfit import calibration_record
 
             prep = prepare(log, res.vehicle)
@@ -158,7 +159,8 @@ def interval_coverage(reps: int, rho: float = 0.9, sigma: float = 0.3) -> dict:
     predict, currents = true one-step currents + AR(1) noise (``rho``, ``sigma`` [A])."""
     from scipy.signal import lfilter
 
-    from skidsteer.model.compare import compare_log, one_step
+    from skidsteer.model.predict import one_step
+    from skidsteer.model.compare import compare_log
     from skidsteer.model.simulate import Noise, log_columns
 
     v, t = P.vehicle("pioneer3at"), P.terrain("vinyl")

@@ -3,7 +3,7 @@ and *which physical effect* is missing.
 
 Method
 ------
-1. **Baseline**: the one-step prediction (``skidsteer.model.compare.one_step``: measured
+1. **Baseline**: the one-step prediction (``skidsteer.model.predict.one_step``: measured
    wheel speeds and accelerations through the chapter's inverse dynamics and motor model)
    of the currents and, where logged, the voltages. The base model assumes flat ground (the
    logged ``pitch`` is used by the ``grade`` effect only, as in ``compare``). Residuals are scaled per
@@ -37,7 +37,8 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from .compare import Prepared, channel_metrics, one_step, prepare
+from .predict import Prepared, one_step, prepare
+from .compare import channel_metrics
 from .effect_api import effect_params
 from .errors import InputError
 from .fitting import FitResult, fit
@@ -71,7 +72,7 @@ class LogData:
 def prepare_logs(
     logs: Sequence[MeasurementLog], vehicle: Vehicle, terrain: Terrain, block_s: float = 10.0, seed: int = 0, filt: Any = None, v_still: float | None = None
 ) -> list[LogData]:
-    """One-step inputs of each log (``compare.prepare``; the base model is on flat ground, the
+    """One-step inputs of each log (``predict.prepare``; the base model is on flat ground, the
     logged pitch is used by the ``grade`` effect only), and the expected residual of each
     sample when the model is right (``noise_floor``)."""
     out = []
@@ -164,7 +165,7 @@ def _exclude_transients(prep: Prepared, k_sigma: float = 5.0, floor: float = 20.
     n = int((bad & m).sum())
     if n == 0:
         return prep
-    from .compare import Exclusion
+    from .predict import Exclusion
 
     ex = Exclusion("transient", n, "excluded", f"at kinks of the wheel acceleration (jerk above {k_sigma:g}x its noise level and {floor:g} rad/s^3): the derivative filter lags there")
     return replace(prep, mask=m & ~bad, exclusions=prep.exclusions + (ex,), weights=np.where(m & ~bad, prep.weights, 0.0))
@@ -508,7 +509,7 @@ def diagnose(
         reliable yardstick: the verdict is then ``"inconclusive"``, never "explained".
     block_s : float
         Length [s] of the alternating blocks of the two-fold cross validation.
-    filt, v_still : derivative filter and standstill threshold of ``compare.prepare``.
+    filt, v_still : derivative filter and standstill threshold of ``predict.prepare``.
     """
     for k in free:
         if k not in PARAMETER_SPEC:

@@ -2,7 +2,7 @@
 
 An *effect* is a named, physically meaningful addition to the chapter's model (a CG offset,
 a speed-dependent loss, a drive's current limit, ...). ``skidsteer.model.effects`` implements
-concrete effects; ``skidsteer.model.compare.one_step`` and the closed-loop simulation consume
+concrete effects; ``skidsteer.model.predict.one_step`` and the closed-loop simulation consume
 them through the three optional hooks below. An effect implements only the hooks it needs.
 
 Protocol (duck-typed; ``Effect`` below is a ``typing.Protocol`` for type checkers)
@@ -39,7 +39,8 @@ Hooks are applied in this order for one-step prediction: ``loads`` -> resistance
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import difflib
+from dataclasses import dataclass, replace
 from typing import Any, Mapping, Protocol, runtime_checkable
 
 import numpy as np
@@ -93,6 +94,104 @@ class Effect(Protocol):
     explain: str
 
 
+#: the hooks an effect may implement, in the order the predictor applies them
+HOOKS = ("loads", "torques", "electrical", "advance")
+
+
+class EffectBase:
+    """Base class of effects: the contract's hooks as no-ops, and the bookkeeping.
+
+    A subclass sets ``name``, ``explain``, ``physics``, ``params`` (``{name: Parameter}``)
+    and ``typical``, and overrides the hooks it needs; the others stay no-ops and are not
+    called (:func:`has_hook`). Each instance gets its own copy of ``params`` with the names
+    filled in from the keys. A method whose name is a near miss of a hook (``torque``,
+    ``electric``) is refused when the class is defined, so a misspelt hook is never skipped
+    without a word.
+
+    Attributes
+    ----------
+    name : str
+        Identifier used in ``--effects`` lists, parameter files and reports.
+    explain : str
+        One line for reports: what the effect models and why.
+    physics : str
+        The formula, for reports.
+    params : dict of str to Parameter
+        The effect's own parameters (value, unit, bounds, ``vary``).
+    typical : dict of str to float
+        Values ``simulate --effect NAME`` uses when none is given.
+    """
+
+    name: str = ""
+    explain: str = ""
+    physics: str = ""
+    params: dict[str, Parameter] = {}
+    typical: dict[str, float] = {}
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        for attr, val in vars(cls).items():
+            if attr.startswith("_") or attr in HOOKS or not callable(val):
+                continue
+            near = difflib.get_close_matches(attr, HOOKS, n=1, cutoff=0.75)
+            if near:
+                raise TypeError(f"effect class {cls.__name__}: method {attr!r} looks like a misspelt hook {near[0]!r} "
+                                f"(hooks: {', '.join(HOOKS)}); rename it or prefix it with _")
+
+    def __init__(self) -> None:
+        self.params = {k: replace(p, name=k) if not p.name else p for k, p in type(self).params.items()}
+        self.typical = dict(type(self).typical)
+
+    def __repr__(self) -> str:
+        return f"<effect {self.name}>"
+
+    def describe(self) -> dict[str, Any]:
+        """The effect as a JSON-ready dict: name, explanation, physics and parameters."""
+        return {
+            "effect": self.name,
+            "explain": self.explain,
+            "physics": self.physics,
+            "params": {k: p.to_dict() | {"vary": p.vary, "description": p.description} for k, p in self.params.items()},
+        }
+
+    # -- the hooks: no-ops, never called unless overridden (see has_hook) ---------------
+
+    def loads(self, ctx: StepContext, values: Mapping[str, float]) -> Any:
+        """Normal-load split replacing the even one (``dynamics.Loads``); no-op: ``None``."""
+        return None
+
+    def torques(self, ctx: StepContext, values: Mapping[str, float]) -> tuple[Any, Any]:
+        """Additive resistance torques ``(dtau_l, dtau_r)`` [N m]; no-op: zeros."""
+        return 0.0, 0.0
+
+    def electrical(self, ctx: StepContext, values: Mapping[str, float], i_l: Any, i_r: Any, u_l: Any, u_r: Any) -> tuple[Any, Any, Any, Any]:
+        """What the drive reports ``(i_l, i_r, u_l, u_r)``; no-op: the motor model's values."""
+        return i_l, i_r, u_l, u_r
+
+    def advance(self, memory: Any, dt: float, values: Mapping[str, float], vehicle: Vehicle, i_l: float, i_r: float) -> Any:
+        """State update of a time-dependent effect over one step ``dt`` [s]; no-op."""
+        return memory
+
+
+def has_hook(effect: Any, hook: str) -> bool:
+    """Whether ``effect`` implements ``hook`` (one of :data:`HOOKS`).
+
+    For an :class:`EffectBase` subclass, whether the class overrides the no-op; for any other
+    object (a duck-typed effect), whether it has a callable of that name.
+    """
+    if hook not in HOOKS:
+        raise ValueError(f"unknown effect hook {hook!r}; hooks are {', '.join(HOOKS)}")
+    fn = getattr(type(effect), hook, None)
+    if isinstance(effect, EffectBase):
+        return fn is not getattr(EffectBase, hook)
+    return callable(getattr(effect, hook, None))
+
+
+def with_hook(effects: Any, hook: str) -> list[Any]:
+    """The effects of a sequence that implement ``hook``, in order."""
+    return [e for e in effects or () if has_hook(e, hook)]
+
+
 def effect_params(effects: Any) -> dict[str, Parameter]:
     """All parameters of a sequence of effects, by name (a name used twice is an error)."""
     out: dict[str, Parameter] = {}
@@ -140,4 +239,4 @@ def checked_output(effect: Any, hook: str, out: Any) -> Any:
     return out
 
 
-__all__ = ["StepContext", "Effect", "effect_params", "checked_output"]
+__all__ = ["StepContext", "Effect", "EffectBase", "HOOKS", "has_hook", "with_hook", "effect_params", "checked_output"]

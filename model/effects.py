@@ -45,7 +45,6 @@ import importlib.util
 import inspect
 import math
 import sys
-from dataclasses import replace
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -53,7 +52,7 @@ import numpy as np
 
 from .dynamics import EVEN_LOADS, Loads, gravity_torques, rolling_resistance
 from .kinematics import body_velocity
-from .effect_api import StepContext, checked_output, effect_params
+from .effect_api import EffectBase, StepContext, checked_output, effect_params, has_hook
 from .errors import InputError
 from .params import G, Parameter
 
@@ -68,33 +67,6 @@ def param(value: float, unit: str, min: float = -math.inf, max: float = math.inf
 
 def _sgn(x: Any) -> Any:
     return np.tanh(np.asarray(x, float) / SIGN_SPEED)
-
-
-class EffectBase:
-    """Convenience base class: fills in the parameter names from the ``params`` keys and
-    gives every instance its own copy. Subclasses define ``name``, ``explain``, ``physics``,
-    ``params`` and the hooks they need (``torques``, ``loads``, ``electrical``)."""
-
-    name: str = ""
-    explain: str = ""
-    physics: str = ""
-    params: dict[str, Parameter] = {}
-    typical: dict[str, float] = {}
-
-    def __init__(self) -> None:
-        self.params = {k: replace(p, name=k) if not p.name else p for k, p in type(self).params.items()}
-        self.typical = dict(type(self).typical)
-
-    def __repr__(self) -> str:
-        return f"<effect {self.name}>"
-
-    def describe(self) -> dict[str, Any]:
-        return {
-            "effect": self.name,
-            "explain": self.explain,
-            "physics": self.physics,
-            "params": {k: p.to_dict() | {"vary": p.vary, "description": p.description} for k, p in self.params.items()},
-        }
 
 
 def rolling_torque(ctx: StepContext) -> float:
@@ -118,7 +90,7 @@ class Grade(EffectBase):
     typical = {"grade_k": 1.0}
 
     def torques(self, ctx: StepContext, values: Mapping[str, float]):
-        # the base model is flat (compare.one_step): this is the only place the pitch acts
+        # the base model is flat (predict.one_step): this is the only place the pitch acts
         g, _ = gravity_torques(ctx.vehicle, values["grade_k"] * np.asarray(ctx.pitch, float))
         return g, g
 
@@ -385,11 +357,10 @@ def library() -> dict[str, Any]:
 # User effects
 
 
-_HOOKS = ("torques", "loads", "electrical")
-
-
 def is_effect(obj: Any) -> bool:
-    return all(hasattr(obj, a) for a in ("name", "params", "explain")) and any(callable(getattr(obj, h, None)) for h in _HOOKS)
+    """Whether ``obj`` is an effect: ``name``, ``params``, ``explain`` and at least one of the
+    hooks ``torques``, ``loads``, ``electrical`` implemented."""
+    return all(hasattr(obj, a) for a in ("name", "params", "explain")) and any(has_hook(obj, h) for h in ("torques", "loads", "electrical"))
 
 
 def load_effects_file(path: str | Path) -> list[Any]:
@@ -500,9 +471,9 @@ def combined_loads(effects: Sequence[Any], ctx: StepContext, values: Mapping[str
     the even split is added (so a CG offset and a load transfer combine)."""
     out = None
     for e in effects:
-        f = getattr(e, "loads", None)
-        if f is None:
+        if not has_hook(e, "loads"):
             continue
+        f = e.loads
         ld = checked_output(e, "loads", f(ctx, values))
         if out is None:
             out = ld
@@ -515,8 +486,8 @@ def extra_torques(effects: Sequence[Any], ctx: StepContext, values: Mapping[str,
     tl: Any = 0.0
     tr: Any = 0.0
     for e in effects:
-        f = getattr(e, "torques", None)
-        if f is not None:
+        if has_hook(e, "torques"):
+            f = e.torques
             a, b = checked_output(e, "torques", f(ctx, values))
             tl = tl + a
             tr = tr + b
@@ -525,8 +496,8 @@ def extra_torques(effects: Sequence[Any], ctx: StepContext, values: Mapping[str,
 
 def apply_electrical(effects: Sequence[Any], ctx: StepContext, values: Mapping[str, float], i_l, i_r, u_l, u_r):
     for e in effects:
-        f = getattr(e, "electrical", None)
-        if f is not None:
+        if has_hook(e, "electrical"):
+            f = e.electrical
             i_l, i_r, u_l, u_r = checked_output(e, "electrical", f(ctx, values, i_l, i_r, u_l, u_r))
     return i_l, i_r, u_l, u_r
 

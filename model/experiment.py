@@ -195,7 +195,7 @@ def jacobian(vehicle: Any, terrain: Any, program: Program, free: Sequence[str], 
         noisy log at the true values: the logger's noise through the derivative filter and
         the filter's lag at transients, which the fit's sigma contains.
     """
-    from .compare import one_step, prepare, split_values
+    from .predict import one_step, prepare, split_values
     from .simulate import Noise, log_columns, simulate
     from .signals import DerivativeFilter
 

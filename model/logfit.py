@@ -34,7 +34,8 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from . import params as P
-from .compare import LogComparison, Prepared, V_STILL, compare_log, one_step, prepare
+from .predict import Prepared, V_STILL, one_step, prepare
+from .compare import LogComparison, compare_log
 from .effect_api import effect_params
 from .errors import InputError
 from .fitting import FitResult, fit

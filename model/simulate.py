@@ -38,7 +38,7 @@ import numpy as np
 from .power import back_emf, torque_from_current
 from .fastpath import FastModel
 from .dynamics import EVEN_LOADS, mass_matrix, patch_area
-from .effect_api import StepContext
+from .effect_api import StepContext, has_hook, with_hook
 from .effects import apply_electrical, combined_loads, extra_torques
 from .errors import InputError
 from .kinematics import body_velocity, commanded_wheel_speeds
@@ -265,10 +265,10 @@ def simulate(
     roll_unit = r * terrain.c_rr * weight  # rolling torque [N m] per unit side load fraction
     kp, ki, kd = controller.kp, controller.ki, controller.kd
 
-    has_torques = any(hasattr(e, "torques") for e in effects)
-    has_loads = any(hasattr(e, "loads") for e in effects)
-    elec = [e for e in effects if hasattr(e, "electrical")]
-    stateful = [e for e in effects if hasattr(e, "advance")]
+    has_torques = any(has_hook(e, "torques") for e in effects)
+    has_loads = any(has_hook(e, "loads") for e in effects)
+    elec = with_hook(effects, "electrical")
+    stateful = with_hook(effects, "advance")
     memory: dict[str, float] = {}
     extra = {"memory": memory}
     buf = np.zeros((6, 2))

@@ -705,7 +705,7 @@ def evaluate_path_motion(
 
     Parameters
     ----------
-    path : skidsteer.planner.paths.Path
+    path : skidsteer.planner.paths.GroundPath
         The geometric path (curvature knots, terrain zones, grade).
     terrains : mapping name -> Terrain
         The terrain of every name on the path.

@@ -1,7 +1,7 @@
 """Paths for velocity profiles: geometric curvature over arc length, with the terrain and
 grade under each point.
 
-A :class:`Path` is what the vehicle's centre follows on the ground. Its curvature is the
+A :class:`GroundPath` is what the vehicle's centre follows on the ground. Its curvature is the
 *geometric* curvature ``kappa = yaw rate / speed`` [1/m]; the wheels see the *commanded*
 (differential-drive) curvature ``alpha * kappa`` by the chapter's eq (3), with the expansion
 factor ``alpha`` of the terrain under that point.
@@ -75,7 +75,7 @@ class PathGrid:
 
 
 @dataclass(frozen=True)
-class Path:
+class GroundPath:
     """A planar path over arc length.
 
     Attributes
@@ -219,7 +219,7 @@ class Path:
         } | ({"pitch_profile": {"s_m": self.pitch_s, "pitch_rad": self.pitch_values}} if self.pitch_s is not None else {})
 
 
-def _integrate(path: Path, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _integrate(path: GroundPath, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Pose along the path by integrating heading (trapezoid on a fine grid)."""
     # the knots are in the grid, so the heading (integral of a piecewise-linear curvature) is exact
     fine = np.union1d(np.union1d(np.linspace(0.0, path.length, 2001), s), path.s_knots)
@@ -245,7 +245,7 @@ def scenario_map(name: Any) -> Any:
         return None
 
 
-def with_map(path: Path, tmap: Any, spacing_m: float = 0.01) -> Path:
+def with_map(path: GroundPath, tmap: Any, spacing_m: float = 0.01) -> GroundPath:
     """The path with the map's grade and terrain under it (not a segment's mean).
 
     The pose along the path (integrated from its curvature and start pose) is looked up in
@@ -294,7 +294,7 @@ def from_pieces(
     transition_m: float = DEFAULT_TRANSITION_M,
     source: str = "pieces",
     notes: Iterable[str] = (),
-) -> Path:
+) -> GroundPath:
     """A path of constant-curvature pieces joined by curvature ramps.
 
     Parameters
@@ -342,7 +342,7 @@ def from_pieces(
         sk = np.unique(np.clip(cand, 0.0, total))
         kk = _moving_average(sk, np.concatenate([[0.0], ends]), kap, ell)
         notes = tuple(notes) + (f"curvature jumps between pieces replaced by {ell:g} m linear ramps",)
-    return Path(sk, kk, ends, terr, pit, start=start, source=source, notes=tuple(notes))
+    return GroundPath(sk, kk, ends, terr, pit, start=start, source=source, notes=tuple(notes))
 
 
 def _moving_average(s: np.ndarray, edges: np.ndarray, kap: np.ndarray, ell: float) -> np.ndarray:
@@ -425,7 +425,7 @@ def is_reverse(seg: Mapping[str, Any]) -> bool:
     return isinstance(sp, (int, float)) and not isinstance(sp, bool) and sp < 0
 
 
-def from_plan(data: Mapping[str, Any], *, source: str = "plan", transition_m: float = DEFAULT_TRANSITION_M) -> Path:
+def from_plan(data: Mapping[str, Any], *, source: str = "plan", transition_m: float = DEFAULT_TRANSITION_M) -> GroundPath:
     """A path from ``skidsteer plan --json`` output (a dict with ``segments``).
 
     Each segment is read defensively: length from ``length_m``/``length``; geometric radius
@@ -518,7 +518,7 @@ def from_waypoints(
     smoothing: float = 0.0,
     source: str = "waypoints",
     samples_per_span: int = 40,
-) -> Path:
+) -> GroundPath:
     """A smooth path through waypoints.
 
     Without headings: a parametric cubic spline in chord length, interpolating
@@ -583,7 +583,7 @@ def from_waypoints(
     kap = (d1[0] * d2[1] - d1[1] * d2[0]) / speed**3
     s = np.concatenate([[0.0], np.cumsum(np.diff(uf) * (speed[1:] + speed[:-1]) / 2)])
     start = (float(X[0]), float(Y[0]), h0)
-    return Path(s, kap, np.array([s[-1]]), (terrain,), np.array([float(pitch)]), start=start, source=source, knot_nodes=False,
+    return GroundPath(s, kap, np.array([s[-1]]), (terrain,), np.array([float(pitch)]), start=start, source=source, knot_nodes=False,
                 notes=(f"{n} waypoints turned into a cubic spline" + (f" (smoothing {smoothing:g} m^2)" if smoothing else ""),))
 
 
@@ -685,8 +685,8 @@ def _array(d: Mapping[str, Any], key: str, src: str) -> np.ndarray:
     return a
 
 
-def path_from_dict(d: Mapping[str, Any], src: str, terrain: str = "vinyl") -> Path:
-    """A path from the ``path`` object of ``skidsteer profile --json`` (``Path.to_dict``)."""
+def path_from_dict(d: Mapping[str, Any], src: str, terrain: str = "vinyl") -> GroundPath:
+    """A path from the ``path`` object of ``skidsteer profile --json`` (``GroundPath.to_dict``)."""
     src = f"{src}: path"
     sk = _array(d, "s_knots_m", src)
     kk = _array(d, "curvature_knots_per_m", src)
@@ -704,7 +704,7 @@ def path_from_dict(d: Mapping[str, Any], src: str, terrain: str = "vinyl") -> Pa
     if isinstance(d.get("pitch_profile"), Mapping):
         ps, pv = _array(d["pitch_profile"], "s_m", src), _array(d["pitch_profile"], "pitch_rad", src)
     notes = d.get("notes", ())
-    return Path(sk, kk, ends, tuple(str(z.get("terrain", terrain)) for z in zones), pitch, start=start,  # type: ignore[arg-type]
+    return GroundPath(sk, kk, ends, tuple(str(z.get("terrain", terrain)) for z in zones), pitch, start=start,  # type: ignore[arg-type]
                 source=src, notes=tuple(str(n) for n in notes) if isinstance(notes, list) else (), pitch_s=ps, pitch_values=pv,
                 knot_nodes=bool(d.get("knot_nodes", True)),
                 stops=tuple(float(x) for x in _array(d, "stops_m", src)) if "stops_m" in d else ())
@@ -717,7 +717,7 @@ def load_path(
     pitch: float = 0.0,
     smoothing: float = 0.0,
     transition_m: float = DEFAULT_TRANSITION_M,
-) -> Path:
+) -> GroundPath:
     """A path from a file: ``skidsteer plan --json`` output (``.json`` with ``segments``,
     or a ``skidsteer profile --json`` output, whose path is re-read) or a table of
     ``x,y[,heading]`` waypoints (CSV with a header)."""
@@ -741,7 +741,7 @@ def load_path(
 
 
 __all__ = [
-    "Path",
+    "GroundPath",
     "PathGrid",
     "DEFAULT_TRANSITION_M",
     "from_pieces",

@@ -54,7 +54,7 @@ from skidsteer.model import power as PW
 from skidsteer.model.errors import InputError
 from skidsteer.model.limits import Violation
 
-from .paths import Path, PathGrid
+from .paths import GroundPath, PathGrid
 
 Objective = Literal["time", "energy", "weighted"]
 OBJECTIVES = ("time", "energy", "weighted")
@@ -66,8 +66,8 @@ class ProfileProblem:
 
     Attributes
     ----------
-    path : Path or PathGrid
-        The path; a ``Path`` is sampled at ``nodes`` nodes (default from its length).
+    path : GroundPath or PathGrid
+        The path; a ``GroundPath`` is sampled at ``nodes`` nodes (default from its length).
     vehicle : Vehicle
     terrains : mapping str -> Terrain, optional
         Terrain of each name used by the path (default: the embedded terrains by name).
@@ -85,7 +85,7 @@ class ProfileProblem:
         An extra cap on the linear speed [m/s] (``inf``: only the wheel-speed limit).
     """
 
-    path: Path | PathGrid
+    path: GroundPath | PathGrid
     vehicle: P.Vehicle
     terrains: Mapping[str, P.Terrain] | None = None
     objective: Objective = "time"
@@ -207,7 +207,7 @@ def node_data(problem: ProfileProblem, grid: PathGrid | None = None) -> NodeData
     mid = np.repeat(0.5 * (s[:-1] + s[1:]), 3)
     dsr = np.repeat(ds, 3)
     path = problem.path
-    if isinstance(path, Path):
+    if isinstance(path, GroundPath):
         probe = e_s + 1e-9 * dsr * np.sign(mid - e_s)  # each end on its interval's side
         e_terr = path.terrain_at(mid)
         kap = path.curvature(probe)
@@ -571,7 +571,7 @@ class ProfileResult:
         }
         if self.verification is not None:
             d["verified"] = self.verification.verified()
-        if isinstance(self.problem.path, Path):
+        if isinstance(self.problem.path, GroundPath):
             d["path"] = self.problem.path.to_dict()
         nd = self.nodes
         d["profile"] = {
@@ -906,7 +906,7 @@ def verify(res: ProfileResult, spacing_m: float | None = None) -> Any:
     from . import check as CK
 
     pb = res.problem
-    if not isinstance(pb.path, Path) or not res.success:
+    if not isinstance(pb.path, GroundPath) or not res.success:
         return None
     return CK.evaluate_path_motion(pb.vehicle, _terrain_map(pb, pb.path.zone_terrain), pb.path, res.s, res.v,
                                    spacing_m=spacing_m or CK.DENSE_SPACING_M, law=pb.law, source=pb.path.source or "profile")
@@ -1048,7 +1048,7 @@ def solve_min_energy_at_time(problem: ProfileProblem, deadline_s: float, *, warm
 # routes of the planner as drivable trajectories
 
 
-def path_of_plan(data: Mapping[str, Any], *, tmap: Any = None, source: str = "plan", transition_m: float | None = None) -> Path:
+def path_of_plan(data: Mapping[str, Any], *, tmap: Any = None, source: str = "plan", transition_m: float | None = None) -> GroundPath:
     """The path of a plan (``skidsteer plan --json`` or ``PlanResult.to_dict``), with the
     map's grade and terrain along it when ``tmap`` is given."""
     from . import paths as pp
@@ -1058,7 +1058,7 @@ def path_of_plan(data: Mapping[str, Any], *, tmap: Any = None, source: str = "pl
 
 
 def plan_scenario_path(name: str, *, vehicle: str | None = None, transition_m: float | None = None, seed: int = 1,
-                       progress: Any = None) -> Path:
+                       progress: Any = None) -> GroundPath:
     """Plan the energy-optimal route on map ``name`` (``skidsteer plan NAME``'s defaults) and
     return its path with the map's grade and terrain."""
     from .maps import load_map

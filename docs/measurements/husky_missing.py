@@ -41,7 +41,7 @@ def main(argv=None) -> int:
     import matplotlib.pyplot as plt
 
     from skidsteer.model import params as P
-    from skidsteer.model.compare import one_step
+    from skidsteer.model.predict import one_step
     from skidsteer.model.effects import candidates
     from skidsteer.model.logfit import fit_logs
     from skidsteer.model.logs import read_log

@@ -15,7 +15,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from skidsteer.model import params as P
-from skidsteer.model.compare import V_STILL, LogComparison, compare_log, measured_channels, predicted_for_comparison
+from skidsteer.model.compare import LogComparison, compare_log, measured_channels, predicted_for_comparison
+from skidsteer.model.predict import V_STILL
 from skidsteer.model.errors import InputError
 from skidsteer.model.logfit import effects_from_names, read_params_effects
 from skidsteer.model.logs import MeasurementLog, read_log, require_terrain_column, terrain_labels

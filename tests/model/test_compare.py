@@ -9,7 +9,8 @@ import pytest
 
 from skidsteer.model import dynamics as D
 from skidsteer.model import params as P
-from skidsteer.model.compare import channel_metrics, compare_log, one_step, prepare, resistance
+from skidsteer.model.predict import one_step, prepare, resistance
+from skidsteer.model.compare import channel_metrics, compare_log
 from skidsteer.model.logs import read_log, write_log
 from skidsteer.model.signals import DerivativeFilter, quantum, smooth_derivative
 
@@ -64,7 +65,7 @@ def test_left_right_mirror_symmetry(tmp_path):
 
 
 def test_resistance_is_the_quadrature_for_any_load_split():
-    """compare.resistance (per-patch friction, cached, scaled by pressure and mu) against
+    """predict.resistance (per-patch friction, cached, scaled by pressure and mu) against
     the full quadrature of dynamics.resistance_torques, even and uneven loads."""
     rng = np.random.default_rng(1)
     n = 2000

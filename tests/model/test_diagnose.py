@@ -8,7 +8,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from skidsteer.model.compare import channel_metrics, one_step
+from skidsteer.model.predict import one_step
+from skidsteer.model.compare import channel_metrics
 from skidsteer.model.diagnose import diagnose, noise_level, prepare_logs
 from skidsteer.model.effects import library
 from skidsteer.model.logs import read_log
@@ -23,7 +24,7 @@ def _run(path, pioneer, **kw):
 
 
 def _true_fit(res, pioneer, effects, values):
-    """fit % of the true model, by compare.one_step (not diagnose's own evaluator)."""
+    """fit % of the true model, by predict.one_step (not diagnose's own evaluator)."""
     v, t = pioneer
     out = {}
     data = res.residual_series["data"]
@@ -94,7 +95,7 @@ def test_unexplained_failure_says_where(simulated_log, pioneer):
 
 
 def test_diagnose_predicts_with_compare_one_step(simulated_log, pioneer):
-    """diagnose's predictions (compare.one_step with the cached per-patch friction) equal an
+    """diagnose's predictions (predict.one_step with the cached per-patch friction) equal an
     independent evaluation through dynamics.inverse_dynamics (full quadrature with each
     effect's load split) and the motor model, for every effect of the library."""
     from skidsteer.model import dynamics as D

@@ -257,7 +257,7 @@ def test_motoring_rule_on_real_wheel_speeds(tmp_path, run, shared_data):
     model's torque (eq 26 from the measured speeds) is in its direction of motion; a signed
     copy of the log (its real magnitudes with the model's torque sign) negated on one side
     is repaired on exactly that side."""
-    from skidsteer.model.compare import one_step
+    from skidsteer.model.predict import one_step
 
     veh, ter = P.vehicle("husky-a200"), P.terrain(run.split("/")[0])
     log = read_log(shared_data / "borealtc" / run, vehicle=veh)

@@ -15,7 +15,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from skidsteer.model.compare import compare_log, log_coverage, one_step, prepare
+from skidsteer.model.predict import one_step, prepare
+from skidsteer.model.compare import compare_log, log_coverage
 from skidsteer.model.coverage import Region, coverage, features, read_region, region_of, route_coverage
 from skidsteer.model.logfit import fit_logs, params_file_text
 from skidsteer.model.logs import read_log

@@ -92,7 +92,7 @@ def assert_holds(res, ind, reaches_limit=True):
     assert all(ver["max_excess_pct"][q] is None or ver["max_excess_pct"][q] <= 0.5 for q in ("power", "voltage", "current"))
 
 
-def old_grid(path: pp.Path, n: int) -> PathGrid:
+def old_grid(path: pp.GroundPath, n: int) -> PathGrid:
     """The old discretisation: equally spaced nodes, one curvature per node, linear between."""
     s = np.linspace(0.0, path.length, n)
     x, y, h = path.poses(s)

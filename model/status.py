@@ -1,0 +1,89 @@
+"""One status type per kind of result.
+
+Every result object of the library carries a ``status`` that is a member of one of these
+enums. They are ``StrEnum``: a member equals its string value (``FitStatus.CONVERGED ==
+"converged"``) and serialises to it in JSON, so reports and users' scripts that compare with
+the strings keep working, while code in the library compares with the members and a typo is
+an ``AttributeError`` instead of a silently false comparison.
+"""
+
+from __future__ import annotations
+
+from enum import StrEnum
+
+
+class FitStatus(StrEnum):
+    """Outcome of a least-squares fit (``fitting.fit``, ``logfit.fit_logs``)."""
+
+    CONVERGED = "converged"
+    MAX_EVALUATIONS = "max-evaluations"
+    FAILED = "failed"
+
+
+class SimStatus(StrEnum):
+    """Outcome of a closed-loop simulation."""
+
+    OK = "ok"
+    DIVERGED = "diverged"
+
+
+class PlanStatus(StrEnum):
+    """Outcome of a route plan."""
+
+    OK = "ok"
+    NO_FEASIBLE_ROUTE = "no feasible route"
+
+
+class ProfileStatus(StrEnum):
+    """Outcome of a velocity-profile optimisation (Ipopt's verdict, checked by the exact
+    model). A solver failure is reported as ``FAILED`` with Ipopt's own words in the result's
+    ``message`` (JSON ``status`` stays ``"failed: <reason>"`` for compatibility)."""
+
+    OPTIMAL = "optimal"
+    ACCEPTABLE = "acceptable"
+    INFEASIBLE = "infeasible"
+    FAILED = "failed"
+    OK = "ok"
+    NO_ROUTE = "no route"
+    NOT_PROFILED = "not profiled"
+
+
+class Verdict(StrEnum):
+    """``diagnose``'s verdict on a set of logs."""
+
+    EXPLAINED = "explained"
+    UNEXPLAINED = "unexplained"
+    INCONCLUSIVE = "inconclusive"
+
+
+class CoverageStatus(StrEnum):
+    """Whether a log or route lies inside the calibration's operating region."""
+
+    COVERED = "covered"
+    OUTSIDE = "outside"
+    NOT_COVERED = "not covered"
+
+
+class IntervalStatus(StrEnum):
+    """Outcome of a prediction interval."""
+
+    OK = "ok"
+    NOT_IDENTIFIED = "not identified"
+    NOT_COVERED = "not covered"
+
+
+class DesignStatus(StrEnum):
+    """Outcome of a calibration-experiment design."""
+
+    OK = "ok"
+    NOT_IDENTIFIED = "not identified"
+
+
+class CheckStatus(StrEnum):
+    """Outcome of a feasibility check."""
+
+    FEASIBLE = "feasible"
+    INFEASIBLE = "infeasible"
+
+
+__all__ = ["FitStatus", "SimStatus", "PlanStatus", "ProfileStatus", "Verdict", "CoverageStatus", "IntervalStatus", "DesignStatus", "CheckStatus"]
