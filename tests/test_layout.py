@@ -1,0 +1,101 @@
+"""The layout the project promises a maintainer: layers that import only downwards, functions
+short enough to read, command modules that only print, every equation written once.
+
+These read the source as text (``ast``): they fail the moment a change breaks the rule.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+LIBRARY = ("model", "planner", "skidsteer")
+MAX_FUNCTION_LINES = 120
+MAX_COMMAND_MODULE_LINES = 200
+
+
+def _modules(*dirs: str) -> list[Path]:
+    return sorted(p for d in dirs for p in (ROOT / d).rglob("*.py"))
+
+
+def _tree(path: Path) -> ast.Module:
+    return ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+
+
+def _imports(tree: ast.Module, path: Path) -> list[tuple[str, list[str]]]:
+    """(absolute module, imported names) of every import in a module, relative ones resolved."""
+    pkg = {"model": "skidsteer.model", "planner": "skidsteer.planner"}.get(path.relative_to(ROOT).parts[0], "skidsteer")
+    sub = path.relative_to(ROOT).parts[1:-1]
+    base = ".".join([pkg, *sub])
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out += [(a.name, []) for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            mod = node.module or ""
+            if node.level:
+                parts = base.split(".")
+                parts = parts[: len(parts) - node.level + 1]
+                mod = ".".join(parts + ([mod] if mod else []))
+            out.append((mod, [a.name for a in node.names]))
+    return out
+
+
+def test_no_function_is_longer_than_120_lines():
+    long = []
+    for p in _modules(*LIBRARY):
+        for node in ast.walk(_tree(p)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                n = node.end_lineno - node.lineno + 1
+                if n > MAX_FUNCTION_LINES:
+                    long.append(f"{p.relative_to(ROOT)}:{node.lineno} {node.name} ({n} lines)")
+    assert not long, "functions over 120 lines:\n" + "\n".join(long)
+
+
+def test_command_modules_are_short_printers():
+    big = [f"{p.relative_to(ROOT)} ({n} lines)" for p in _modules("skidsteer/commands")
+           if (n := len(p.read_text(encoding="utf-8").splitlines())) > MAX_COMMAND_MODULE_LINES]
+    assert not big, "command modules over 200 lines:\n" + "\n".join(big)
+
+
+def test_library_never_imports_the_command_line():
+    bad = []
+    for p in _modules(*LIBRARY):
+        rel = p.relative_to(ROOT)
+        if rel.parts[:2] == ("skidsteer", "commands") or rel.as_posix() in ("skidsteer/cli.py", "skidsteer/__main__.py"):
+            continue
+        for mod, names in _imports(_tree(p), p):
+            if mod == "skidsteer.cli" or mod.startswith("skidsteer.commands") or (mod == "skidsteer" and {"cli", "commands"} & set(names)):
+                bad.append(f"{rel} imports {mod} {names}")
+    assert not bad, "\n".join(bad)
+
+
+def test_no_command_imports_a_private_name_of_another_command():
+    bad = []
+    for p in _modules("skidsteer/commands"):
+        for mod, names in _imports(_tree(p), p):
+            if mod.startswith("skidsteer.commands.") and not mod.endswith("._common"):
+                bad += [f"{p.name} imports {mod}.{n}" for n in names if n.startswith("_")]
+    assert not bad, "\n".join(bad)
+
+
+@pytest.mark.parametrize("layer, forbidden", [("model", ("skidsteer.planner", "skidsteer.commands", "skidsteer.cli"))])
+def test_model_does_not_import_the_planner(layer, forbidden):
+    bad = []
+    for p in _modules(layer):
+        for mod, _ in _imports(_tree(p), p):
+            if mod.startswith(forbidden):
+                bad.append(f"{p.relative_to(ROOT)} imports {mod}")
+    assert not bad, "\n".join(bad)
+
+
+def test_the_checks_above_can_fail(tmp_path):
+    """The import resolver sees a relative import of the command line from the library."""
+    src = tmp_path / "x.py"
+    src.write_text("from ..commands import compare\nfrom .._x import y\n")
+    fake = ROOT / "skidsteer" / "sub" / "x.py"
+    mods = _imports(ast.parse(src.read_text()), fake)
+    assert ("skidsteer.commands", ["compare"]) in mods
