@@ -15,7 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from .backend import Backend, backend_of
+from .backend import Backend, backend_of, is_symbolic
+from .errors import InputError
 from .friction import DEFAULT_QUADRATURE, FrictionLaw, Quadrature, sliding_friction_side
 from .params import G, Terrain, Vehicle
 
@@ -110,26 +111,78 @@ def gravity_torques(vehicle: Vehicle, pitch: Any) -> tuple[Any, Any]:
     return g, g
 
 
+def _no_gravity(pitch: Any) -> bool:
+    """True for a plain numeric zero grade (the gravity term then adds nothing)."""
+    return not is_symbolic(pitch) and np.ndim(pitch) == 0 and float(pitch) == 0.0
+
+
 def inverse_dynamics(
     omega_l: Any,
     omega_r: Any,
     domega_l: Any,
     domega_r: Any,
     vehicle: Vehicle,
-    terrain: Terrain,
+    terrain: Terrain | None = None,
     *,
     pitch: Any = 0.0,
     law: FrictionLaw = "exponential",
     loads: Loads = EVEN_LOADS,
     quadrature: Quadrature = DEFAULT_QUADRATURE,
+    resistance: tuple[Any, Any] | None = None,
+    mass: tuple[Any, Any] | None = None,
 ) -> tuple[Any, Any]:
-    """Eq (26) plus gravity: the motor torques (tau_l, tau_r) [N m at the wheel] that
-    produce wheel accelerations ``domega`` [rad/s^2] at wheel speeds ``omega``."""
-    M = mass_matrix(vehicle, terrain.alpha)
-    res_l, res_r = resistance_torques(omega_l, omega_r, vehicle, terrain, pitch=pitch, law=law, loads=loads, quadrature=quadrature)
-    g_l, g_r = gravity_torques(vehicle, pitch)
-    tau_l = M[0, 0] * domega_l + M[0, 1] * domega_r + res_l + g_l
-    tau_r = M[1, 0] * domega_l + M[1, 1] * domega_r + res_r + g_r
+    """Eq (26) per side plus gravity: the motor torques that produce wheel accelerations
+    ``domega`` at wheel speeds ``omega``, ``tau = M domega + tau_Res + G(pitch)``.
+
+    The one implementation of the inverse dynamics: the one-step predictor, the feasibility
+    checks and the velocity-profile NLP all call it, each supplying its own resistance.
+    Works on numpy arrays and on CasADi symbols alike (any argument may be symbolic).
+
+    Parameters
+    ----------
+    omega_l, omega_r : array_like (N,) or CasADi expression
+        Wheel speeds [rad/s]; used only to compute the resistance when ``resistance`` is
+        not given.
+    domega_l, domega_r : array_like (N,) or CasADi expression
+        Wheel accelerations [rad/s^2].
+    vehicle : Vehicle
+    terrain : Terrain, optional
+        Gives ``alpha`` of the mass matrix (eq 7) and the friction; needed unless both
+        ``mass`` and ``resistance`` are given.
+    pitch : float, array_like (N,) or CasADi expression
+        Grade along the heading [rad], nose-up positive: gravity ``r m g sin(pitch)/2`` per
+        side, and the cos(pitch) normal load of a computed resistance. A plain 0 adds no
+        gravity term.
+    law, loads, quadrature
+        Friction law, normal-load split and quadrature of a computed resistance
+        (``resistance_torques``).
+    resistance : (tau_l_Res, tau_r_Res), optional
+        Resistance torques [N m] supplied by the caller (cached per-patch friction,
+        rate-independent limits at rest, NLP parameters); default
+        ``resistance_torques(omega_l, omega_r, ...)``.
+    mass : (M_diag, M_off), optional
+        The two distinct entries of the symmetric mass matrix [kg m^2] (e.g. CasADi
+        parameters); default ``mass_matrix(vehicle, terrain.alpha)``.
+
+    Returns
+    -------
+    tau_l, tau_r : like the inputs
+        Motor torques at the wheels [N m].
+    """
+    if (mass is None or resistance is None) and terrain is None:
+        raise InputError("inverse_dynamics: give a terrain, or both mass= and resistance=", param="terrain")
+    if mass is None:
+        M = mass_matrix(vehicle, terrain.alpha)  # type: ignore[union-attr]
+        m_d, m_o = M[0, 0], M[0, 1]
+    else:
+        m_d, m_o = mass
+    if resistance is None:
+        resistance = resistance_torques(omega_l, omega_r, vehicle, terrain, pitch=pitch, law=law, loads=loads, quadrature=quadrature)  # type: ignore[arg-type]
+    tau_l = m_d * domega_l + m_o * domega_r + resistance[0]
+    tau_r = m_o * domega_l + m_d * domega_r + resistance[1]
+    if not _no_gravity(pitch):
+        g_l, g_r = gravity_torques(vehicle, pitch)
+        tau_l, tau_r = tau_l + g_l, tau_r + g_r
     return tau_l, tau_r
 
 

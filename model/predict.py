@@ -319,13 +319,12 @@ def one_step(
     from .effects import apply_electrical, combined_loads, extra_torques
 
     loads = combined_loads(effects, ctx, vals)
-    res_l, res_r = resistance(ctx.omega_l, ctx.omega_r, vehicle, terrain, loads)
-    M = D.mass_matrix(vehicle, terrain.alpha)
+    res = resistance(ctx.omega_l, ctx.omega_r, vehicle, terrain, loads)
     # flat ground unless an effect says otherwise: gravity from the logged pitch is the
-    # ``grade`` effect's torque, never added here as well
+    # ``grade`` effect's torque, never added here as well (no ``pitch`` passed)
+    tau_l, tau_r = D.inverse_dynamics(ctx.omega_l, ctx.omega_r, ctx.domega_l, ctx.domega_r, vehicle, terrain, resistance=res)
     dl, dr = extra_torques(effects, ctx, vals)
-    tau_l = M[0, 0] * ctx.domega_l + M[0, 1] * ctx.domega_r + res_l + dl
-    tau_r = M[1, 0] * ctx.domega_l + M[1, 1] * ctx.domega_r + res_r + dr
+    tau_l, tau_r = tau_l + dl, tau_r + dr
     i_l, i_r = PW.current(tau_l, vehicle), PW.current(tau_r, vehicle)
     u_l, u_r = PW.voltage(tau_l, ctx.omega_l, vehicle), PW.voltage(tau_r, ctx.omega_r, vehicle)
     i_l, i_r, u_l, u_r = apply_electrical(effects, ctx, vals, i_l, i_r, u_l, u_r)

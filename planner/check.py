@@ -371,11 +371,8 @@ def evaluate_wheel_trajectory(
     for name in dict.fromkeys(names):
         sel = names == name
         tr = terr[int(node[np.flatnonzero(sel)[0]])]
-        res_l, res_r = D.resistance_torques(rl[sel], rr[sel], vehicle, tr, pitch=ep[sel], law=law)  # type: ignore[arg-type]
-        g_l, g_r = D.gravity_torques(vehicle, ep[sel])
-        M = D.mass_matrix(vehicle, tr.alpha)
-        tau_l[sel] = M[0, 0] * acc_l[sel] + M[0, 1] * acc_r[sel] + res_l + g_l
-        tau_r[sel] = M[1, 0] * acc_l[sel] + M[1, 1] * acc_r[sel] + res_r + g_r
+        # the resistance at the (rest-adjusted) speeds rl, rr; the motor state at el, er
+        tau_l[sel], tau_r[sel] = D.inverse_dynamics(rl[sel], rr[sel], acc_l[sel], acc_r[sel], vehicle, tr, pitch=ep[sel], law=law)  # type: ignore[arg-type]
     left = PW.motor_state(tau_l, el, vehicle)
     right = PW.motor_state(tau_r, er, vehicle)
     return node, t[node], left, right

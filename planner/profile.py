@@ -318,8 +318,8 @@ def _build(n: int, slacks: bool, regen: bool, vehicle: P.Vehicle, warm: bool, de
 
     wl, wr = K.wheel_speeds_from_curvature(V, kc, vehicle.r, vehicle.B)
     dwl, dwr = path_wheel_accelerations(A, Bq, kc, dkc, vehicle.r, vehicle.B)
-    tau_l = m_a * dwl + m_b * dwr + res_l
-    tau_r = m_b * dwl + m_a * dwr + res_r
+    # res_l/res_r already hold gravity (NodeData): no pitch here
+    tau_l, tau_r = D.inverse_dynamics(wl, wr, dwl, dwr, vehicle, resistance=(res_l, res_r), mass=(m_a, m_b))
     st_l = PW.motor_state(tau_l, wl, vehicle)
     st_r = PW.motor_state(tau_r, wr, vehicle)
     T = ca.sum1(dt)

@@ -73,3 +73,110 @@ def test_alpha_changes_inertia_and_friction_but_not_the_straight_line(p3at, viny
     assert resistance_torques(w, w, p3at, stiff)[0] == pytest.approx(resistance_torques(w, w, p3at, vinyl)[0])
     M1, M2 = mass_matrix(p3at, 1.5), mass_matrix(p3at, 2.0)
     assert M1[0, 0] + M1[0, 1] == pytest.approx(M2[0, 0] + M2[0, 1])  # m r^2/2 either way
+
+
+# ---------------------------------------------------------------------------------------
+# the one inverse dynamics (eq 26 per side + gravity), its physics and its single source
+
+
+def test_straight_line_gives_equal_torques(p3at, vinyl):
+    # even loads, equal wheel speeds and accelerations: the two sides are the same problem
+    w, a = np.array([1.0, 4.0, 7.0]), np.array([-2.0, 0.0, 3.0])
+    tl, tr = inverse_dynamics(w, w, a, a, p3at, vinyl, pitch=0.1)
+    np.testing.assert_array_equal(tl, tr)
+
+
+@pytest.mark.parametrize("pitch", [0.0, 0.15])
+def test_cw_mirrors_ccw_with_sides_swapped(p3at, vinyl, pitch):
+    rng = np.random.default_rng(4)
+    wl, wr = rng.uniform(-6, 6, 30), rng.uniform(-6, 6, 30)
+    al, ar = rng.normal(size=30) * 3, rng.normal(size=30) * 3
+    ccw = inverse_dynamics(wl, wr, al, ar, p3at, vinyl, pitch=pitch)
+    cw = inverse_dynamics(wr, wl, ar, al, p3at, vinyl, pitch=pitch)
+    np.testing.assert_allclose(cw[0], ccw[1], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(cw[1], ccw[0], rtol=1e-12, atol=1e-12)
+
+
+def test_at_constant_speed_it_is_the_resistance_plus_gravity(p3at, vinyl):
+    wl, wr = np.array([2.0, -1.0]), np.array([5.0, 3.0])
+    pitch = np.array([0.1, -0.2])
+    tl, tr = inverse_dynamics(wl, wr, 0.0, 0.0, p3at, vinyl, pitch=pitch)
+    rl, rr = resistance_torques(wl, wr, p3at, vinyl, pitch=pitch)
+    g = p3at.r * p3at.m * G * np.sin(pitch) / 2  # written out, not gravity_torques
+    np.testing.assert_allclose(tl, rl + g, rtol=1e-13)
+    np.testing.assert_allclose(tr, rr + g, rtol=1e-13)
+
+
+def test_the_inertia_term_is_newton_euler(p3at, vinyl):
+    # equal and opposite wheel accelerations +-a: no linear acceleration, yaw acceleration
+    # r (a_r - a_l)/(alpha B) = -2 r a/(alpha B) by eq (3), so I yaw'' = (tau_r - tau_l) B/(2 r)
+    # gives tau_l - tau_res_l = 2 r^2 I a/(alpha B^2) = -(tau_r - tau_res_r)
+    a, w = 1.7, np.array([3.0])
+    tl, tr = inverse_dynamics(w, -w, a, -a, p3at, vinyl)
+    rl, rr = resistance_torques(w, -w, p3at, vinyl)
+    expect = 2 * p3at.r**2 * p3at.I * a / (vinyl.alpha * p3at.B**2)
+    assert tl[0] - rl[0] == pytest.approx(expect, rel=1e-12)
+    assert tr[0] - rr[0] == pytest.approx(-expect, rel=1e-12)
+    # and the inertia part does not depend on the speeds: M domega alone
+    t2 = inverse_dynamics(w, w, a, -a, p3at, vinyl, resistance=(0.0, 0.0))
+    assert float(t2[0]) == pytest.approx(expect, rel=1e-12) and float(t2[1]) == pytest.approx(-expect, rel=1e-12)
+
+
+def test_supplied_resistance_and_mass_replace_the_computed_ones(p3at, vinyl):
+    wl, wr, al, ar = np.array([2.0]), np.array([4.0]), np.array([0.5]), np.array([-1.0])
+    ref = inverse_dynamics(wl, wr, al, ar, p3at, vinyl, pitch=0.05)
+    res = resistance_torques(wl, wr, p3at, vinyl, pitch=0.05)
+    M = mass_matrix(p3at, vinyl.alpha)
+    got = inverse_dynamics(wl * 0 + 99, wr * 0 - 99, al, ar, p3at, None, pitch=0.05, resistance=res, mass=(M[0, 0], M[0, 1]))
+    np.testing.assert_allclose(got, ref, rtol=1e-14)
+    with pytest.raises(ValueError, match="terrain"):
+        inverse_dynamics(wl, wr, al, ar, p3at, None)
+
+
+def test_casadi_symbols_build_the_same_torques(p3at, vinyl):
+    ca = pytest.importorskip("casadi")
+    x = ca.SX.sym("x", 5)
+    tl, tr = inverse_dynamics(x[0], x[1], x[2], x[3], p3at, vinyl, pitch=x[4])
+    f = ca.Function("f", [x], [tl, tr])
+    for pt in ([2.0, 4.0, 0.5, -1.0, 0.1], [-3.0, 1.0, 2.0, 0.0, -0.2]):
+        num = inverse_dynamics(np.array([pt[0]]), np.array([pt[1]]), pt[2], pt[3], p3at, vinyl, pitch=pt[4])
+        sym = f(pt)
+        assert float(sym[0]) == pytest.approx(float(num[0][0]), rel=1e-9)
+        assert float(sym[1]) == pytest.approx(float(num[1][0]), rel=1e-9)
+
+
+def test_predict_check_and_profile_all_use_the_one_inverse_dynamics(monkeypatch, tmp_path, p3at, vinyl):
+    """Every caller goes through ``dynamics.inverse_dynamics``: replaced by a spy that
+    records its callers and adds a marker torque, each caller's torques carry the marker."""
+    import inspect
+
+    from skidsteer.model import dynamics as D
+    from skidsteer.model import predict
+    from skidsteer.model.logs import read_log, write_log
+    from skidsteer.planner import check, profile
+    from skidsteer.planner import paths as pp
+
+    real = D.inverse_dynamics
+    callers: list[str] = []
+
+    def spy(*a, **k):
+        callers.append(inspect.stack()[1].function)
+        tl, tr = real(*a, **k)
+        return tl + 1000.0, tr + 1000.0
+
+    monkeypatch.setattr(D, "inverse_dynamics", spy)
+    t = np.arange(0.0, 4.0, 0.02)
+    wl, wr = 3.0 + np.sin(t), 4.0 + 0.5 * np.cos(t)
+    log = read_log(write_log(tmp_path / "l.csv", {"t": t, "omega_l": wl, "omega_r": wr, "i_l": 0 * t, "i_r": 0 * t}, {"vehicle": "pioneer3at", "terrain": "vinyl"}))
+    pred = predict.one_step(log, p3at, vinyl)
+    assert np.all(pred.tau_l[pred.mask] > 500)
+    node, _, left, _ = check.evaluate_wheel_trajectory(p3at, vinyl, t, wl, wr)
+    assert np.all(left.tau > 500)
+    path = pp.from_pieces([1.0, 1.0], [0.0, 1.0])
+    mot = check.evaluate_path_motion(p3at, {path.zone_terrain[0]: vinyl}, path, [0.0, 1.0, 2.0], [0.1, 0.5, 0.2])
+    assert np.all(mot.left.tau > 500)
+    profile._CACHE.clear()
+    nlp = profile._build(5, False, False, p3at, warm=False, deadline=False)
+    profile._CACHE.clear()
+    assert {"one_step", "evaluate_wheel_trajectory", "evaluate_path_motion", "_build"} <= set(callers)
+    assert nlp.n == 5
