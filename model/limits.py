@@ -10,6 +10,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from .params import Vehicle
+from . import power as PW
 from .power import MotorState
 
 
@@ -111,4 +112,105 @@ def roles_from_speeds(omega_l: Any, omega_r: Any) -> tuple[np.ndarray, np.ndarra
     return left, right
 
 
-__all__ = ["Violation", "check_limits", "side_margins", "roles_from_speeds"]
+def speed_interval(
+    vehicle: Vehicle,
+    w1_l: Any,
+    w1_r: Any,
+    tau_l: Any,
+    tau_r: Any,
+    scale: float = 1.0,
+    *,
+    explain: bool = False,
+) -> tuple[np.ndarray, ...]:
+    """Feasible steady speeds ``[lo, hi]`` [m/s] at fixed wheel torques, per point.
+
+    At a fixed commanded curvature the steady wheel torques do not depend on the speed
+    (rate-independent friction), so each motor's current is fixed and, with the wheel speeds
+    ``omega = w1 v``, every limit is affine in the speed ``v >= 0``: power
+    ``P = (tau w1/eta) v + R_e i^2 <= P_max`` (and ``-P <= P_max`` for a drive that recovers
+    power), voltage ``|K_T gear w1 v + R_e i| <= U_max``, current ``|i| <= i_max`` (speed
+    independent: infeasible at any speed or never binding), wheel speed
+    ``|w1| v <= omega_max``, and the vehicle's ``sigma(P_l) + sigma(P_r) <= P_total_max``,
+    which equals the three affine rows ``P_l, P_r, P_l + P_r <= P_total_max`` because
+    ``max(x, 0) + max(y, 0) = max(0, x, y, x + y)`` (``P_l + P_r`` alone with recovery). Each
+    row ``a v + c <= lim`` bounds ``v`` above where ``a > 0`` and below where ``a < 0``.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        Its limits (``P_max``, ``U_max``, ``i_max``, ``omega_max``, ``total_power_limit``,
+        ``recover_regen``) and motor constants.
+    w1_l, w1_r : array_like (N,)
+        Wheel speeds per unit forward speed [rad/m] (the commanded curvature's).
+    tau_l, tau_r : array_like (N,)
+        The speed-independent wheel torques [N m] (resistance plus gravity).
+    scale : float
+        Every limit multiplied by it (< 1 keeps a reserve).
+    explain : bool
+        Also return which limit sets each end.
+
+    Returns
+    -------
+    lo, hi : ndarray (N,)
+        The feasible speeds [m/s]; ``lo > hi`` (``hi = -inf`` for a speed-independent
+        limit): infeasible at any speed; ``hi = inf``: no upper bound.
+    lo_limit, hi_limit : ndarray (N,) of str, only with ``explain``
+        The limit closing each end (``"left power"``, ``"right voltage"``, ``"both
+        total-power"``, ...), ``""`` where the end is open (0 or inf).
+    """
+    w1l, w1r = np.asarray(w1_l, float), np.asarray(w1_r, float)
+    tl, tr = np.asarray(tau_l, float), np.asarray(tau_r, float)
+    lo = np.zeros(np.broadcast(w1l, w1r, tl, tr).shape)
+    hi = np.full(lo.shape, np.inf)
+    names: list[str] = []
+    lo_k = hi_k = None
+    if explain:
+        lo_k, hi_k = np.full(lo.shape, -1), np.full(lo.shape, -1)
+
+    def row(name: str, a: Any, c: Any, lim: float) -> None:
+        # a v + c <= lim, v >= 0
+        nonlocal lo, hi, lo_k, hi_k
+        if not math.isfinite(lim):
+            return
+        room = lim - c
+        with np.errstate(divide="ignore", invalid="ignore"):
+            bound = room / a
+        up = (a > 0) & (bound < hi)
+        down = (a < 0) & (bound > lo)
+        never = (a == 0) & (room < 0) & (hi > -math.inf)
+        hi = np.where(up, bound, np.where(never, -math.inf, hi))
+        lo = np.where(down, bound, lo)
+        if explain:
+            k = len(names)
+            hi_k = np.where(up | never, k, hi_k)
+            lo_k = np.where(down, k, lo_k)
+        names.append(name)
+
+    P_lim, U_lim, I_lim = vehicle.P_max * scale, vehicle.U_max * scale, vehicle.i_max * scale
+    W_lim, T_lim = vehicle.omega_max * scale, vehicle.total_power_limit * scale
+    mech, copper = {}, {}
+    for motor, w1, tau in (("left", w1l, tl), ("right", w1r, tr)):
+        a, c = PW.mechanical_power(tau, w1, vehicle), PW.electrical_power(tau, vehicle)  # P per m/s, and at rest
+        mech[motor], copper[motor] = a, c
+        row(f"{motor} power", a, c, P_lim)
+        if vehicle.recover_regen:
+            row(f"{motor} power", -a, -c, P_lim)
+        i = np.abs(PW.current(tau, vehicle))
+        row(f"{motor} current", 0.0 * w1, i, I_lim)
+        emf, drop = PW.back_emf(w1, vehicle), PW.voltage(tau, 0.0, vehicle)  # U = emf v + R_e i
+        row(f"{motor} voltage", emf, drop, U_lim)
+        row(f"{motor} voltage", -emf, -drop, U_lim)
+        row(f"{motor} speed", np.abs(w1), 0.0 * w1, W_lim)
+    # the total is implied by the per-motor power limits when it is at least their sum
+    if math.isfinite(T_lim) and T_lim < 2 * P_lim:
+        if not vehicle.recover_regen:
+            row("both total-power", mech["left"], copper["left"], T_lim)
+            row("both total-power", mech["right"], copper["right"], T_lim)
+        row("both total-power", mech["left"] + mech["right"], copper["left"] + copper["right"], T_lim)
+    if not explain:
+        return lo, hi
+    label = np.array(names + [""], dtype=object)
+    return lo, hi, label[lo_k], label[hi_k]
+
+
+__all__ = ["Violation", "check_limits", "side_margins", "roles_from_speeds", "speed_interval"]

@@ -23,21 +23,23 @@ Energy-optimal speed (derived, not assumed): the energy per metre of one motor i
 ``sigma(a v + c)/v = max(a + c/v, 0)`` (or ``a + c/v`` with recovery), non-increasing in
 ``v`` because ``c >= 0``. So the energy per metre of a piece is minimised by the highest
 feasible speed, the same speed the time objective wants; the objectives differ in the
-route and the radius they choose, not in the speed. ``tests/planner/test_arcs.py`` checks
-this against a brute-force minimisation with the exact model.
+route and the radius they choose, not in the speed.
+``tests/planner/test_arcs_local.py::test_energy_optimal_speed_is_the_fastest_feasible``
+checks this against a brute-force minimisation with the exact model. The interval itself is
+``skidsteer.model.limits.speed_interval``.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Sequence
 
 import numpy as np
 
 from skidsteer.model import power as PW
 from skidsteer.model.fastpath import FastModel
-from skidsteer.model.limits import Violation, check_limits, roles_from_speeds
+from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, speed_interval
 from skidsteer.model.dynamics import gravity_torques
 from skidsteer.model.params import Vehicle
 from skidsteer.model.steady import steady_state, turn_in_place
@@ -317,57 +319,6 @@ class ArcModel:
         )
 
 
-def speed_interval(veh: Vehicle, w1l: np.ndarray, w1r: np.ndarray, tl: np.ndarray, tr: np.ndarray, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    """Feasible speeds [lo, hi] [m/s] per sample from the affine motor model (see module
-    docstring); limits multiplied by ``scale`` (< 1 keeps a reserve). lo > hi: infeasible at
-    any speed."""
-    # every limit is affine in the speed v: the model's power, voltage and current at the
-    # unit-speed wheel speeds w1 give the coefficients (torques do not depend on speed)
-    il, ir = PW.current(tl, veh), PW.current(tr, veh)
-    lo = np.zeros_like(w1l)
-    hi = np.full_like(w1l, np.inf)
-
-    def affine(a: np.ndarray, c: np.ndarray, lim: float) -> None:
-        # a v + c <= lim, v >= 0
-        nonlocal lo, hi
-        if not math.isfinite(lim):
-            return
-        room = lim - c
-        with np.errstate(divide="ignore", invalid="ignore"):
-            bound = room / a
-        hi = np.where(a > 0, np.minimum(hi, bound), hi)
-        lo = np.where(a < 0, np.maximum(lo, bound), lo)
-        hi = np.where((a == 0) & (room < 0), -np.inf, hi)
-
-    P_lim = veh.P_max * scale
-    al, ar = PW.mechanical_power(tl, w1l, veh), PW.mechanical_power(tr, w1r, veh)  # per m/s
-    cl, cr = PW.electrical_power(tl, veh), PW.electrical_power(tr, veh)
-    affine(al, cl, P_lim)
-    affine(ar, cr, P_lim)
-    if veh.recover_regen:
-        affine(-al, -cl, P_lim)
-        affine(-ar, -cr, P_lim)
-    U = veh.U_max * scale
-    for w1, tau in ((w1l, tl), (w1r, tr)):
-        emf, drop = PW.back_emf(w1, veh), PW.voltage(tau, 0.0, veh)  # U = emf v + R_e i
-        affine(emf, drop, U)
-        affine(-emf, -drop, U)
-    I = veh.i_max * scale
-    if math.isfinite(I):
-        hi = np.where((np.abs(il) > I) | (np.abs(ir) > I), -np.inf, hi)
-    W = veh.omega_max * scale
-    if math.isfinite(W):
-        hi = np.minimum(hi, W / np.maximum(np.maximum(np.abs(w1l), np.abs(w1r)), 1e-300))
-    T = veh.total_power_limit * scale
-    if veh.recover_regen:
-        affine(al + ar, cl + cr, T)
-    else:
-        affine(al, cl, T)
-        affine(ar, cr, T)
-        affine(al + ar, cl + cr, T)
-    return lo, hi
-
-
 @dataclass(frozen=True)
 class ExactEvaluation:
     """A route re-evaluated with the exact model at samples every ``ds`` metres.
@@ -411,4 +362,3 @@ class ExactEvaluation:
 
 
 __all__ = ["Piece", "Samples", "sample_pieces", "ArcModel", "SampleLines", "speed_interval", "ExactEvaluation", "DEFAULT_DS_M", "DEFAULT_CHUNK_M", "MIN_SPEED", "TURN_DPSI_RAD"]
-_: Any = None

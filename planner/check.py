@@ -35,7 +35,7 @@ from skidsteer.model import dynamics as D
 from skidsteer.model import power as PW
 from skidsteer.model.errors import InputError
 from skidsteer.model.kinematics import commanded_wheel_speeds, wheel_speeds_from_curvature
-from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, side_margins
+from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, side_margins, speed_interval
 from skidsteer.model.params import Terrain, Vehicle
 from skidsteer.model.steady import steady_state
 
@@ -64,97 +64,36 @@ class SpeedInterval:
         return not self.hi >= self.lo
 
 
-def _affine_set(q0: float, q1: float, lo: float, hi: float) -> tuple[float, float]:
-    """{v >= 0 : lo <= q0 + (q1 - q0) v <= hi} as (a, b); empty when a > b."""
-    slope = q1 - q0
-    a, b = 0.0, math.inf
-    for bound, upper in ((hi, True), (lo, False)):
-        if not math.isfinite(bound):
-            continue
-        # upper: q0 + slope v <= bound; lower: q0 + slope v >= bound
-        s, c = (slope, bound - q0) if upper else (-slope, q0 - bound)
-        if s > 0:
-            b = min(b, c / s)
-        elif s < 0:
-            a = max(a, c / s)
-        elif c < 0:
-            return math.inf, -math.inf
-    return a, b
-
-
 def arc_speed_interval(
     vehicle: Vehicle, terrain: Terrain, radius: float, *, pitch: float = 0.0, law: str = "exponential"
 ) -> SpeedInterval:
     """Feasible steady speeds at commanded radius ``radius`` [m] (signed, ``inf`` straight).
 
-    Exact for the model: evaluates the steady state at 1 and 2 m/s (same torques, by rate
-    independence) and intersects the affine constraints. The lower end is 0 unless a limit
-    forbids slow motion (e.g. a recovered-power limit on a generating inner motor).
+    Exact for the model: the steady torques at 1 m/s are those of every speed (rate
+    independence), and ``limits.speed_interval`` intersects the affine limits. The lower end
+    is 0 unless a limit forbids slow motion (a recovered-power limit on a generating inner
+    motor, or the whole vehicle's copper power on a steep downhill).
+
+    Parameters
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+    radius : float
+        Commanded radius [m], signed (positive left), ``inf`` straight, not 0.
+    pitch : float
+        Grade along the heading [rad].
+    law : str
+        Friction law.
+
+    Returns
+    -------
+    SpeedInterval
+        ``empty`` when no speed is feasible, with the limit that closes each end.
     """
     if radius == 0:
-        raise InputError("radius 0 is a point turn: the linear speed is 0; give a non-zero radius")
-    st = steady_state(vehicle, terrain, [1.0, 2.0], radius, pitch=pitch, law=law)  # type: ignore[arg-type]
-    a, b = 0.0, math.inf
-    lo_lim = hi_lim = None
-    cons: list[tuple[str, np.ndarray, float, float]] = []
-    for motor, ms in (("left", st.left), ("right", st.right)):
-        P = np.asarray(ms.P)
-        if vehicle.recover_regen:
-            cons.append((f"{motor} power", P, -vehicle.P_max, vehicle.P_max))
-        else:
-            cons.append((f"{motor} power", P, -math.inf, vehicle.P_max))
-        cons.append((f"{motor} current", np.asarray(ms.i), -vehicle.i_max, vehicle.i_max))
-        cons.append((f"{motor} voltage", np.asarray(ms.U), -vehicle.U_max, vehicle.U_max))
-        cons.append((f"{motor} speed", np.asarray(ms.omega), -vehicle.omega_max, vehicle.omega_max))
-    if vehicle.recover_regen and math.isfinite(vehicle.total_power_limit):  # P_l + P_r, affine in v
-        cons.append(("both total-power", np.asarray(st.left.P) + np.asarray(st.right.P), -math.inf, vehicle.total_power_limit))
-    # q(v) = q(1) + (q(2) - q(1)) (v - 1): recover q at v = 0 and v = 1 exactly
-    for name, q, lo, hi in cons:
-        q1, q2 = float(q[0]), float(q[1])
-        q0 = 2 * q1 - q2
-        if name.endswith("current"):
-            q0 = q1  # current does not change with speed (the torque does not)
-        lo_v, hi_v = _affine_set(q0, q1, lo, hi)
-        if lo_v > a:
-            a, lo_lim = lo_v, name
-        if hi_v < b:
-            b, hi_lim = hi_v, name
-        if hi_v < lo_v:  # infeasible at any speed: name the limit
-            return SpeedInterval(0.0, -math.inf, name, name)
-    # whole vehicle: sigma(P_l) + sigma(P_r) is convex piecewise linear in v
-    lim = vehicle.total_power_limit
-    if math.isfinite(lim) and not vehicle.recover_regen:
-        pl1, pl2 = float(st.left.P[0]), float(st.left.P[1])
-        pr1, pr2 = float(st.right.P[0]), float(st.right.P[1])
-
-        def tot(v: float) -> float:
-            return max(0.0, pl1 + (pl2 - pl1) * (v - 1)) + max(0.0, pr1 + (pr2 - pr1) * (v - 1))
-
-        hi_t = _convex_sublevel_hi(tot, lim, [2 * pl1 - pl2, pl2 - pl1, 2 * pr1 - pr2, pr2 - pr1])
-        if hi_t is not None and hi_t < b:
-            b, hi_lim = hi_t, "both total-power"
-        if tot(0.0) > lim:
-            return SpeedInterval(0.0, -math.inf, "both total-power", "both total-power")
-    return SpeedInterval(a, b, lo_lim, hi_lim)
-
-
-def _convex_sublevel_hi(f, lim: float, coefs: Sequence[float]) -> float | None:
-    """Largest v >= 0 with f(v) <= lim for convex piecewise-linear f (None if unbounded)."""
-    c0l, c1l, c0r, c1r = coefs
-    breaks = sorted({0.0} | {-c0 / c1 for c0, c1 in ((c0l, c1l), (c0r, c1r)) if c1 != 0 and -c0 / c1 > 0})
-    if f(0.0) > lim:
-        return None
-    pts = breaks + [breaks[-1] + 1.0]
-    for v0, v1 in zip(pts[:-1], pts[1:]):
-        if f(v1) > lim:
-            f0, f1 = f(v0), f(v1)
-            return v0 + (lim - f0) * (v1 - v0) / (f1 - f0)
-    # beyond the last break f is affine: slope from the last two points
-    v0, v1 = pts[-2], pts[-1]
-    slope = f(v1) - f(v0)
-    if slope <= 0:
-        return None
-    return v1 + (lim - f(v1)) / slope
+        raise InputError("radius 0 is a point turn: the linear speed is 0; give a non-zero radius", param="radius")
+    st = steady_state(vehicle, terrain, 1.0, radius, pitch=pitch, law=law)  # type: ignore[arg-type]
+    lo, hi, lo_by, hi_by = speed_interval(vehicle, st.left.omega, st.right.omega, st.left.tau, st.right.tau, explain=True)
+    return SpeedInterval(float(lo[0]), float(hi[0]), str(lo_by[0]) or None, str(hi_by[0]) or None)
 
 
 @dataclass(frozen=True)

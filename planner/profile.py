@@ -52,7 +52,7 @@ from skidsteer.model import kinematics as K
 from skidsteer.model import params as P
 from skidsteer.model import power as PW
 from skidsteer.model.errors import InputError
-from skidsteer.model.limits import Violation
+from skidsteer.model.limits import Violation, speed_interval
 
 from .paths import GroundPath, PathGrid
 
@@ -706,30 +706,16 @@ def _static_violations(nd: NodeData, pb: ProfileProblem) -> list[Violation]:
 
 def _eval_steady_caps(nd: NodeData, pb: ProfileProblem) -> tuple[np.ndarray, np.ndarray]:
     """Highest steady speed at each evaluation point (no acceleration) and the limit that
-    sets it.
-
-    At a fixed curvature the torque is fixed, so power and voltage are affine in the speed:
-    ``q(v) = q(0) + (q(1) - q(0)) v`` (vectorised form of ``check._affine_set``'s upper end).
-    """
+    sets it: the upper end of ``limits.speed_interval`` at the point's (speed-independent)
+    torques, capped by the wheel-speed cap and ``v_cap``."""
     veh = pb.vehicle
     cap = np.minimum(nd.e_cap, pb.v_cap)
     why = np.array(["wheel speed"] * cap.size, dtype=object)
-    for motor, res in (("left", nd.e_res_l), ("right", nd.e_res_r)):
-        w1l, w1r = K.wheel_speeds_from_curvature(np.ones(cap.size), nd.e_kc, veh.r, veh.B)
-        w1 = w1l if motor == "left" else w1r  # wheel speed at 1 m/s
-        for q, q0, q1, hi in (
-            ("power", PW.motor_power(res, 0 * w1, veh), PW.motor_power(res, w1, veh), veh.P_max),
-            ("voltage", PW.voltage(res, 0 * w1, veh), PW.voltage(res, w1, veh), veh.U_max),
-            ("voltage", -PW.voltage(res, 0 * w1, veh), -PW.voltage(res, w1, veh), veh.U_max),
-        ):
-            if not math.isfinite(hi):
-                continue
-            slope = q1 - q0
-            with np.errstate(divide="ignore", invalid="ignore"):
-                b = np.where(slope > 0, (hi - q0) / np.where(slope > 0, slope, 1.0), np.where(q0 <= hi, np.inf, 0.0))
-            lower = b < cap
-            cap = np.where(lower, b, cap)
-            why[lower] = f"{motor} {q}"
+    w1l, w1r = K.wheel_speeds_from_curvature(np.ones(cap.size), nd.e_kc, veh.r, veh.B)  # wheel speeds at 1 m/s
+    _, hi, _, hi_by = speed_interval(veh, w1l, w1r, nd.e_res_l, nd.e_res_r, explain=True)
+    lower = hi < cap
+    cap = np.where(lower, hi, cap)
+    why[lower] = hi_by[lower]
     return np.maximum(cap, 0.0), why
 
 

@@ -87,3 +87,112 @@ def test_worst_sample_is_the_largest_violation_with_its_time(first_only):
     # the whole vehicle: 102 W exceeded at t = 3.5 (111 W) and t = 4.0 (110 W): the worst is 3.5
     tot = [(round(x.required, 9), x.at) for x in viol if x.quantity == "total-power"]
     assert tot == ([(111.0, 3.5)] if first_only else [(111.0, 3.5), (110.0, 4.0)])
+
+
+# ---------------------------------------------------------------------------------------
+# limits.speed_interval: the one affine speed interval (planner arcs, check, profile)
+
+from skidsteer.model.limits import speed_interval  # noqa: E402
+
+def _only(veh, **kw):
+    """``veh`` with every limit infinite except those given."""
+    base = dict(U_max=np.inf, i_max=np.inf, v_max=np.inf, P_total_max=np.inf)
+    return dataclasses.replace(veh, **(base | kw))
+
+
+def test_speed_interval_of_a_power_limit_by_hand():
+    # P = tau w1 v/eta + R_e (tau/k)^2 <= P_max  =>  v <= (P_max - R_e i^2) eta/(tau w1)
+    veh = _only(VEH)
+    tau, w1 = 2.0, 10.0
+    i = tau / (veh.K_T * veh.gear * veh.eta)
+    v_hi = (veh.P_max - veh.R_e * i * i) * veh.eta / (tau * w1)
+    lo, hi, lo_by, hi_by = speed_interval(veh, [w1], [w1], [tau], [tau], explain=True)
+    assert lo[0] == 0.0 and lo_by[0] == ""
+    assert hi[0] == pytest.approx(v_hi, rel=1e-12)
+    assert hi_by[0] == "left power"  # a tie with the right motor names the first row
+    # a reserve scales the limit: (0.5 P_max - copper) over the same slope
+    _, hi_half = speed_interval(veh, [w1], [w1], [tau], [tau], 0.5)
+    assert hi_half[0] == pytest.approx((0.5 * veh.P_max - veh.R_e * i * i) * veh.eta / (tau * w1), rel=1e-12)
+
+
+@pytest.mark.parametrize("v_max,expected", [(0.8, "right speed"), (5.0, "right voltage")])
+def test_speed_interval_voltage_and_wheel_speed_by_hand(v_max, expected):
+    veh = _only(VEH, U_max=10.0, v_max=v_max, P_max=1e6)
+    tau_l, tau_r, w1l, w1r = 1.0, -0.5, 8.0, 12.0
+    i_r = tau_r / (veh.K_T * veh.gear * veh.eta)
+    v_u = (10.0 - veh.R_e * i_r) / (veh.K_T * veh.gear * w1r)  # right: K_T gear w1 v + R_e i <= U_max
+    v_w = (v_max / veh.r) / w1r  # right wheel at omega_max
+    lo, hi, _, hi_by = speed_interval(veh, [w1l], [w1r], [tau_l], [tau_r], explain=True)
+    assert lo[0] == 0.0
+    assert hi[0] == pytest.approx(min(v_u, v_w), rel=1e-12)
+    assert hi_by[0] == expected
+
+
+def test_speed_interval_is_empty_when_a_limit_fails_at_any_speed():
+    veh = _only(VEH, i_max=1.0)
+    tau = 1.5 * veh.motor_constant  # 1.5 A whatever the speed
+    lo, hi, _, hi_by = speed_interval(veh, [3.0], [3.0], [tau], [0.1], explain=True)
+    assert hi[0] < lo[0] and hi[0] == -np.inf and hi_by[0] == "left current"
+    # a lower end above the upper one: the generating left motor's copper power needs speed
+    # (its mechanical power is negative), the motoring right motor's power forbids it
+    veh = _only(VEH, P_max=5.0)
+    tl, tr, w1 = -4.0, 1.6, 10.0
+    cl = veh.R_e * (tl / veh.motor_constant) ** 2
+    cr = veh.R_e * (tr / veh.motor_constant) ** 2
+    v_lo = (cl - 5.0) * veh.eta / (-tl * w1)
+    v_hi = (5.0 - cr) * veh.eta / (tr * w1)
+    assert v_lo > v_hi
+    lo, hi, lo_by, hi_by = speed_interval(veh, [w1], [w1], [tl], [tr], explain=True)
+    assert lo[0] == pytest.approx(v_lo, rel=1e-12) and hi[0] == pytest.approx(v_hi, rel=1e-12)
+    assert (lo_by[0], hi_by[0]) == ("left power", "right power")
+
+
+def test_speed_interval_unbounded_above_and_bounded_below():
+    # generating (tau < 0) with no regen: P falls with v, never above P_max once below;
+    # the copper power at v = 0 exceeds P_max, so slow speeds are infeasible: [lo, inf)
+    veh = _only(VEH, P_max=5.0)
+    tau, w1 = -4.0, 10.0
+    i = tau / veh.motor_constant
+    copper = veh.R_e * i * i
+    assert copper > 5.0
+    lo, hi, lo_by, hi_by = speed_interval(veh, [w1], [w1], [tau], [tau], explain=True)
+    assert hi[0] == np.inf and hi_by[0] == ""
+    assert lo[0] == pytest.approx((copper - 5.0) * veh.eta / (-tau * w1), rel=1e-12) and lo_by[0] == "left power"
+
+
+def test_speed_interval_total_power_is_three_affine_rows():
+    # sigma(P_l) + sigma(P_r) <= T: by hand on a turn where the inner motor generates
+    veh = _only(VEH, P_max=100.0, P_total_max=60.0)
+    tl, tr, w1l, w1r = -0.5, 3.0, 2.0, 12.0
+    pl = lambda v: tl * w1l * v / veh.eta + veh.R_e * (tl / veh.motor_constant) ** 2  # noqa: E731
+    pr = lambda v: tr * w1r * v / veh.eta + veh.R_e * (tr / veh.motor_constant) ** 2  # noqa: E731
+    v = np.linspace(0, 5, 500001)
+    ok = np.maximum(pl(v), 0) + np.maximum(pr(v), 0) <= 60.0
+    lo, hi, _, hi_by = speed_interval(veh, [w1l], [w1r], [tl], [tr], explain=True)
+    assert hi[0] == pytest.approx(v[ok].max(), abs=2e-5) and hi_by[0] == "both total-power"
+
+
+def test_the_planner_check_and_profile_share_the_one_speed_interval(monkeypatch):
+    import math
+
+    from skidsteer.model import limits
+    from skidsteer.planner import arcs, check
+    from skidsteer.planner import paths as pp
+    from skidsteer.planner import profile as pr
+
+    assert arcs.speed_interval is limits.speed_interval
+    calls = []
+    real = limits.speed_interval
+
+    def spy(*a, **k):
+        calls.append(k.get("explain", False))
+        return real(*a, **k)
+
+    monkeypatch.setattr(check, "speed_interval", spy)
+    monkeypatch.setattr(pr, "speed_interval", spy)
+    check.arc_speed_interval(VEH, TER, 2.0)
+    path = pp.from_pieces([1.0, 1.0], [0.0, 1.0])
+    pb = pr.ProfileProblem(path, VEH, terrains={t: TER for t in path.zone_terrain}, nodes=5)
+    pr._eval_steady_caps(pr.node_data(pb), pb)
+    assert calls == [True, True]
+    assert math.isfinite(check.arc_speed_interval(VEH, TER, 2.0).hi)

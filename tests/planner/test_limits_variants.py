@@ -89,12 +89,11 @@ def assert_interval_matches(lo, hi, ok):
 
 
 NO_REGEN_LOW = dataclasses.replace(REGEN, recover_regen=False)
-STEEP_DOWNHILL = pytest.param(
-    "no-regen-low", math.inf, -0.4,
-    marks=pytest.mark.xfail(strict=True, reason="measured: check.arc_speed_interval returns an empty interval "
-                            "(total-power at v = 0: copper 2 x 21.3 W > 40 W) although 0.022..0.93 m/s is feasible; "
-                            "the total's sublevel set does not start at v = 0 on a steep downhill"),
-)
+# a steep downhill with the total limit binding at standstill: copper 2 x 21.3 W > 40 W at
+# v = 0, while 0.022..0.93 m/s is feasible (the mechanical power is negative there). The
+# check's own interval once returned "empty" here (a strict xfail); with the one
+# ``limits.speed_interval`` the total's three affine rows give the lower end.
+STEEP_DOWNHILL = ("no-regen-low", math.inf, -0.4)
 VARIANTS["no-regen-low"] = NO_REGEN_LOW
 
 
