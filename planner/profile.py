@@ -12,9 +12,9 @@ Every interval is evaluated at its start, middle and end as the robot drives it:
 path's own commanded curvature ``kc`` and its slope ``d kc/ds`` there, the grade there (the
 map's, when the path carries it), the speed ``sqrt(v^2)`` there, and the wheel accelerations
 ``d omega/dt = a omega(1, kc) + v^2 (d kc/ds) d omega/d kc``
-(``check.path_wheel_accelerations``), through the model: wheel speeds from the commanded
+(``feasibility.path_wheel_accelerations``), through the model: wheel speeds from the commanded
 curvature (``kinematics.wheel_speeds_from_curvature``), torques ``M domega + tau_Res + G``
-with the mass matrix of eq (7), and current, voltage and power from
+(``dynamics.inverse_dynamics``, the mass matrix of eq 7 as parameters), and current, voltage and power from
 ``skidsteer.model.power``, all with CasADi inputs. The resistance torque of each
 evaluation point is computed once, numerically, with the exact model: it depends on the
 commanded curvature, the grade and the direction of travel, not on the speed
@@ -52,6 +52,7 @@ from skidsteer.model import kinematics as K
 from skidsteer.model import params as P
 from skidsteer.model import power as PW
 from skidsteer.model.errors import InputError
+from skidsteer.model.feasibility import path_wheel_accelerations
 from skidsteer.model.limits import Violation, speed_interval
 
 from .paths import GroundPath, PathGrid
@@ -314,8 +315,6 @@ def _build(n: int, slacks: bool, regen: bool, vehicle: P.Vehicle, warm: bool, de
     Bq = three(b0, bm, b1)
     A = three(acc, acc, acc)
     Wt = three(dt1 / 2, dt / 2, dt2 / 2)  # trapezoid weights in time over the two halves
-    from .check import path_wheel_accelerations
-
     wl, wr = K.wheel_speeds_from_curvature(V, kc, vehicle.r, vehicle.B)
     dwl, dwr = path_wheel_accelerations(A, Bq, kc, dkc, vehicle.r, vehicle.B)
     # res_l/res_r already hold gravity (NodeData): no pitch here

@@ -175,8 +175,9 @@ def test_speed_interval_total_power_is_three_affine_rows():
 def test_the_planner_check_and_profile_share_the_one_speed_interval(monkeypatch):
     import math
 
+    from skidsteer.model import feasibility as check
     from skidsteer.model import limits
-    from skidsteer.planner import arcs, check
+    from skidsteer.planner import arcs
     from skidsteer.planner import paths as pp
     from skidsteer.planner import profile as pr
 

@@ -1,0 +1,559 @@
+"""Can this vehicle do this? Feasibility of constant arcs and of timed wheel trajectories for
+each motor (power, current, voltage, wheel speed, and the vehicle's total power), with the
+exact model. Model-level: no paths, maps or plans (those are ``skidsteer.planner.check``).
+
+Constant arcs. At a fixed commanded radius the steady wheel torques do not depend on the
+speed (friction is rate-independent, chapter eqs 20-25), so the current is fixed and the
+power ``tau omega/eta + R_e i^2``, the voltage ``K_T gear omega + R_e i`` and the wheel speed
+are affine in the speed. The feasible speeds at a radius are therefore an interval
+(``limits.speed_interval``, from the model evaluated at one speed); a radius whose current
+(or copper power ``R_e i^2``, or ``R_e i`` voltage) already exceeds a limit as the speed
+goes to zero is infeasible at any speed. The smallest feasible radius at a speed is found by
+a scan in ``log |r_c|`` refined by bisection (the power is not monotone in the radius in
+general).
+
+Timed trajectories. Wheel speeds are taken piecewise linear in time between samples, and
+every interval is evaluated at both of its ends and at points in between (no wheel rim
+travels more than 5 mm between two evaluated points) with its acceleration, through the
+inverse dynamics (eq 26, ``dynamics.inverse_dynamics``): ``tau = M domega + tau_Res + G``.
+Poses (``t,x,y[,heading]``) go through cubic splines with not-a-knot ends (a natural
+spline's zero curvature at the ends would invent a turn there) and are evaluated densely
+the same way.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from . import dynamics as D
+from . import power as PW
+from .errors import InputError
+from .kinematics import commanded_wheel_speeds, wheel_speeds_from_curvature
+from .limits import Violation, check_limits, roles_from_speeds, speed_interval
+from .params import Terrain, Vehicle
+from .status import CheckStatus
+from .steady import steady_state
+
+MAX_PITCH_RAD = 1.0  # grades beyond ~57 deg are not a ground vehicle's (and mostly unit mistakes)
+_QUANTITY_ORDER = ("current", "power", "voltage", "speed", "total-power")
+DENSE_SPACING_M = 0.005  # default spacing of the dense evaluations [m]
+
+
+@dataclass(frozen=True)
+class SpeedInterval:
+    """Speeds [m/s] (lo, hi) at which steady motion on one arc is feasible, and the limit
+    that closes each end (``None`` when open)."""
+
+    lo: float
+    hi: float
+    lo_limit: str | None = None
+    hi_limit: str | None = None
+
+    @property
+    def empty(self) -> bool:
+        return not self.hi >= self.lo
+
+
+def arc_speed_interval(
+    vehicle: Vehicle, terrain: Terrain, radius: float, *, pitch: float = 0.0, law: str = "exponential"
+) -> SpeedInterval:
+    """Feasible steady speeds at commanded radius ``radius`` [m] (signed, ``inf`` straight).
+
+    Exact for the model: the steady torques at 1 m/s are those of every speed (rate
+    independence), and ``limits.speed_interval`` intersects the affine limits. The lower end
+    is 0 unless a limit forbids slow motion (a recovered-power limit on a generating inner
+    motor, or the whole vehicle's copper power on a steep downhill).
+
+    Parameters
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+    radius : float
+        Commanded radius [m], signed (positive left), ``inf`` straight, not 0.
+    pitch : float
+        Grade along the heading [rad].
+    law : str
+        Friction law.
+
+    Returns
+    -------
+    SpeedInterval
+        ``empty`` when no speed is feasible, with the limit that closes each end.
+    """
+    if radius == 0:
+        raise InputError("radius 0 is a point turn: the linear speed is 0; give a non-zero radius", param="radius")
+    st = steady_state(vehicle, terrain, 1.0, radius, pitch=pitch, law=law)  # type: ignore[arg-type]
+    lo, hi, lo_by, hi_by = speed_interval(vehicle, st.left.omega, st.right.omega, st.left.tau, st.right.tau, explain=True)
+    return SpeedInterval(float(lo[0]), float(hi[0]), str(lo_by[0]) or None, str(hi_by[0]) or None)
+
+
+@dataclass(frozen=True)
+class ArcCheck:
+    """The answer for one constant arc.
+
+    ``max_feasible_speed_mps``: the highest feasible speed at this radius (None when no
+    speed is feasible); ``min_feasible_radius_m``: the smallest |radius| (with the given
+    sign) feasible at this speed (None when no radius is, ``inf`` if only straight).
+    """
+
+    speed: float
+    radius: float
+    pitch: float
+    feasible: bool
+    violations: tuple[Violation, ...]
+    speed_interval: SpeedInterval
+    max_feasible_speed_mps: float | None
+    min_feasible_radius_m: float | None
+    radius_note: str
+    state: dict[str, Any] = field(repr=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "kind": "arc",
+            "speed_mps": self.speed,
+            "radius_m": self.radius,
+            "pitch_rad": self.pitch,
+            "feasible": self.feasible,
+            "violations": [violation_dict(v) for v in self.violations],
+            "max_feasible_speed_mps": self.max_feasible_speed_mps,
+            "max_speed_limited_by": self.speed_interval.hi_limit,
+            "min_feasible_speed_mps": self.speed_interval.lo if not self.speed_interval.empty else None,
+            "min_feasible_radius_m": self.min_feasible_radius_m,
+            "min_radius_note": self.radius_note,
+            "state": self.state,
+        }
+
+
+def violation_dict(v: Violation) -> dict[str, Any]:
+    d = v.to_dict()
+    d["excess"] = v.required - v.limit
+    return d
+
+
+def _arc_feasible(vehicle: Vehicle, terrain: Terrain, speed: float, radii: np.ndarray, pitch: float, law: str) -> np.ndarray:
+    st = steady_state(vehicle, terrain, speed, radii, pitch=pitch, law=law)  # type: ignore[arg-type]
+    return np.array([not st.violations(k) for k in range(radii.size)])
+
+
+def min_feasible_radius(
+    vehicle: Vehicle,
+    terrain: Terrain,
+    speed: float,
+    *,
+    sign: float = 1.0,
+    pitch: float = 0.0,
+    law: str = "exponential",
+    r_min: float = 1e-2,
+    r_max: float = 1e4,
+    rtol: float = 1e-6,
+) -> tuple[float | None, str]:
+    """Smallest commanded radius magnitude [m] feasible at ``speed`` [m/s] (with the sign of
+    ``sign``), and a note. Scans 400 radii log-spaced in [r_min, r_max] plus straight, then
+    bisects between the last infeasible and the first feasible radius."""
+    sgn = 1.0 if sign >= 0 else -1.0
+    grid = np.geomspace(r_min, r_max, 400)
+    ok = _arc_feasible(vehicle, terrain, speed, sgn * grid, pitch, law)
+    straight_ok = bool(_arc_feasible(vehicle, terrain, speed, np.array([math.inf]), pitch, law)[0])
+    if not ok.any():
+        if straight_ok:
+            return math.inf, f"only straight motion (radius > {r_max:g} m) is feasible at this speed"
+        return None, "no radius is feasible at this speed"
+    k = int(np.argmax(ok))
+    note = ""
+    if k == 0:
+        return float(grid[0]), f"feasible down to the smallest radius searched ({r_min:g} m)"
+    lo, hi = float(grid[k - 1]), float(grid[k])
+    while hi - lo > rtol * hi:
+        mid = math.sqrt(lo * hi)
+        if _arc_feasible(vehicle, terrain, speed, np.array([sgn * mid]), pitch, law)[0]:
+            hi = mid
+        else:
+            lo = mid
+    if not ok[k:].all() or not straight_ok:
+        note = "feasibility is not monotone in the radius: some larger radii are infeasible at this speed"
+    return hi, note
+
+
+def check_arc(
+    vehicle: Vehicle, terrain: Terrain, speed: float, radius: float, *, pitch: float = 0.0, law: str = "exponential"
+) -> ArcCheck:
+    """Feasibility of steady motion at commanded ``speed`` [m/s] on commanded radius
+    ``radius`` [m] (chapter convention: the differential-drive radius of the wheel speeds;
+    signed, positive left, ``inf`` straight)."""
+    for name, val in (("--speed", speed), ("--pitch", pitch)):
+        if not math.isfinite(val):
+            raise InputError(f"{name} {val}: must be a finite number")
+    if abs(pitch) >= MAX_PITCH_RAD:
+        raise InputError(f"--pitch {pitch:g}: a grade in radians must be within +-{MAX_PITCH_RAD:g} rad (0.1 rad = 5.7 deg)")
+    if math.isnan(radius):
+        raise InputError("--radius is NaN")
+    if speed < 0:
+        raise InputError(f"--speed {speed}: give a forward speed (>= 0); reversing is the same arc mirrored")
+    if radius == 0:
+        raise InputError("--radius 0 is a point turn (zero linear speed); give a non-zero radius")
+    st = steady_state(vehicle, terrain, speed, radius, pitch=pitch, law=law)  # type: ignore[arg-type]
+    viol = tuple(st.violations(0))
+    interval = arc_speed_interval(vehicle, terrain, radius, pitch=pitch, law=law)
+    vmax = None if interval.empty else interval.hi
+    rmin, note = min_feasible_radius(vehicle, terrain, speed, sign=1.0 if radius > 0 else -1.0, pitch=pitch, law=law)
+    pt = st.points()[0]
+    pt.pop("violations", None)
+    return ArcCheck(float(speed), float(radius), float(pitch), not viol, viol, interval, vmax, rmin, note, pt)
+
+
+# ---------------------------------------------------------------------------------------
+# timed trajectories
+
+
+@dataclass(frozen=True)
+class TrajectoryCheck:
+    """The answer for a timed trajectory: per-(motor, quantity) worst violations with the
+    time [s] (and arc length [m]) where they happen, plus the evaluated samples."""
+
+    feasible: bool
+    violations: tuple[Violation, ...]
+    n_samples: int
+    duration_s: float
+    t_eval: np.ndarray  # (2(n-1),) time of each evaluation [s]
+    s_eval: np.ndarray | None  # arc length of each evaluation [m]
+    left: PW.MotorState
+    right: PW.MotorState
+    counts: Mapping[str, int]
+    notes: tuple[str, ...] = ()
+    source: str = ""
+    points: int = 0  # evaluated points (the samples plus the points inserted between them)
+    spacing_m: float | None = None  # largest travel of a wheel rim between evaluated points [m]
+
+    def to_dict(self) -> dict[str, Any]:
+        out = []
+        for v in self.violations:
+            d = violation_dict(v)
+            if self.s_eval is not None and v.at is not None:
+                k = int(np.argmin(np.abs(self.t_eval - v.at)))
+                d["at_s_m"] = float(self.s_eval[k])
+            d["samples_violating"] = self.counts.get(f"{v.motor} {v.quantity}", 0)
+            out.append(d)
+        return {
+            "kind": "trajectory",
+            "source": self.source,
+            "feasible": self.feasible,
+            "violations": out,
+            "samples": self.n_samples,
+            "checked": {"points": self.points, "spacing_m": self.spacing_m, "along": "time (wheel rim travel between points)"},
+            "duration_s": self.duration_s,
+            "peak": peak_values(self.left, self.right),
+            "notes": list(self.notes),
+        }
+
+
+def _terrain_list(terrain: Terrain | Sequence[Terrain], n: int) -> list[Terrain]:
+    if isinstance(terrain, Terrain):
+        return [terrain] * n
+    out = list(terrain)
+    if len(out) != n:
+        raise InputError(f"{len(out)} terrains for {n} samples")
+    return out
+
+
+def evaluate_wheel_trajectory(
+    vehicle: Vehicle,
+    terrain: Terrain | Sequence[Terrain],
+    t: np.ndarray,
+    omega_l: np.ndarray,
+    omega_r: np.ndarray,
+    pitch: Any = 0.0,
+    *,
+    law: str = "exponential",
+    unit_wheel_speeds: tuple[Any, Any] | None = None,
+) -> tuple[np.ndarray, np.ndarray, PW.MotorState, PW.MotorState]:
+    """Motor states at both ends of every interval of piecewise-linear wheel speeds.
+
+    Returns ``(node, t_eval, left, right)``: for interval k the evaluations 2k (at sample k)
+    and 2k+1 (at sample k+1), both with the interval's wheel accelerations.
+    """
+    t = np.asarray(t, float)
+    wl = np.asarray(omega_l, float)
+    wr = np.asarray(omega_r, float)
+    n = t.size
+    th = np.broadcast_to(np.asarray(pitch, float), (n,))
+    terr = _terrain_list(terrain, n)
+    dt = np.diff(t)
+    dwl, dwr = np.diff(wl) / dt, np.diff(wr) / dt
+    node = np.stack([np.arange(n - 1), np.arange(1, n)], axis=1).ravel()
+    acc_l, acc_r = np.repeat(dwl, 2), np.repeat(dwr, 2)
+    el, er, ep = wl[node], wr[node], th[node]
+    # at rest at one end of an interval: the vehicle is arriving or leaving, so the
+    # resistance is the rate-independent limit in the direction of motion in the interval,
+    # given by the wheel speeds at the interval's other end
+    other = np.stack([np.arange(1, n), np.arange(n - 1)], axis=1).ravel()
+    rest = (el == 0) & (er == 0)
+    if unit_wheel_speeds is not None:
+        # the commanded curvature at the resting sample is known: move along it, in the
+        # direction of the interval's motion
+        ul, ur = (np.asarray(u, float)[node] for u in unit_wheel_speeds)
+        direction = np.sign(wl[other] + wr[other])
+        rl, rr = np.where(rest, direction * ul, el), np.where(rest, direction * ur, er)
+    else:
+        rl, rr = np.where(rest, wl[other], el), np.where(rest, wr[other], er)
+    tau_l = np.empty(node.size)
+    tau_r = np.empty(node.size)
+    names = np.array([tr.name for tr in terr])[node]
+    for name in dict.fromkeys(names):
+        sel = names == name
+        tr = terr[int(node[np.flatnonzero(sel)[0]])]
+        # the resistance at the (rest-adjusted) speeds rl, rr; the motor state at el, er
+        tau_l[sel], tau_r[sel] = D.inverse_dynamics(rl[sel], rr[sel], acc_l[sel], acc_r[sel], vehicle, tr, pitch=ep[sel], law=law)  # type: ignore[arg-type]
+    left = PW.motor_state(tau_l, el, vehicle)
+    right = PW.motor_state(tau_r, er, vehicle)
+    return node, t[node], left, right
+
+
+def check_wheel_trajectory(
+    vehicle: Vehicle,
+    terrain: Terrain | Sequence[Terrain],
+    t: Any,
+    omega_l: Any,
+    omega_r: Any,
+    pitch: Any = 0.0,
+    *,
+    s: Any = None,
+    law: str = "exponential",
+    source: str = "trajectory",
+    notes: Sequence[str] = (),
+    rtol: float = 1e-6,
+    unit_wheel_speeds: tuple[Any, Any] | None = None,
+    spacing_m: float | None = DENSE_SPACING_M,
+) -> TrajectoryCheck:
+    """Feasibility of wheel speeds ``omega_l(t)``, ``omega_r(t)`` [rad/s] at times ``t`` [s]
+    (arrays (n,), n >= 2, t strictly increasing), piecewise linear between samples.
+
+    The trajectory is evaluated between its samples too: points are inserted so that no
+    wheel rim travels more than ``spacing_m`` [m] between two evaluated points (``None``:
+    the samples only); ``points`` and ``spacing_m`` of the result say how densely.
+
+    ``rtol``: relative tolerance on each limit (an optimiser's solution sits on its limits
+    to its own tolerance). ``unit_wheel_speeds``: wheel speeds per 1 m/s forward at each
+    sample (from the commanded curvature), used where both wheels are at rest.
+    """
+    t = np.asarray(t, float)
+    if t.size < 2:
+        raise InputError(f"{source}: a trajectory needs at least 2 samples, got {t.size}")
+    for name, arr in (("t", t), ("omega_l", np.asarray(omega_l, float)), ("omega_r", np.asarray(omega_r, float)), ("pitch", np.broadcast_to(np.asarray(pitch, float), t.shape))):
+        bad = np.flatnonzero(~np.isfinite(arr))
+        if bad.size:
+            raise InputError(f"{source}: sample {bad[0]}: {name} is not a finite number")
+    bad = np.flatnonzero(np.diff(t) <= 0)
+    if bad.size:
+        raise InputError(f"{source}: sample {bad[0] + 1}: time {t[bad[0] + 1]} does not increase")
+    big = np.flatnonzero(np.abs(np.broadcast_to(np.asarray(pitch, float), t.shape)) >= MAX_PITCH_RAD)
+    if big.size:
+        raise InputError(f"{source}: sample {big[0]}: pitch beyond +-{MAX_PITCH_RAD:g} rad is not a grade (radians, not degrees?)")
+    n_in = int(t.size)
+    terr = _terrain_list(terrain, n_in)
+    if spacing_m is not None:
+        t, omega_l, omega_r, pitch, terr, unit_wheel_speeds, s = _densify(vehicle, t, omega_l, omega_r, pitch, terr, unit_wheel_speeds, s, spacing_m)
+    node, t_eval, left, right = evaluate_wheel_trajectory(vehicle, terr, t, omega_l, omega_r, pitch, law=law, unit_wheel_speeds=unit_wheel_speeds)
+    roles = roles_from_speeds(left.omega, right.omega)
+    viol = check_limits(left, right, vehicle, at=t_eval, roles=roles, rtol=rtol)
+    all_viol = check_limits(left, right, vehicle, at=t_eval, roles=roles, rtol=rtol, first_only=False)
+    counts: dict[str, int] = {}
+    for v in all_viol:
+        key = f"{v.motor} {v.quantity}"
+        counts[key] = counts.get(key, 0) + 1
+    s_eval = None if s is None else np.asarray(s, float)[node]
+    viol.sort(key=lambda v: (_QUANTITY_ORDER.index(v.quantity) if v.quantity in _QUANTITY_ORDER else 9, v.motor))
+    rim = vehicle.r * np.maximum(np.abs(np.asarray(omega_l, float)), np.abs(np.asarray(omega_r, float)))
+    spacing = float(np.max(np.diff(t) * np.maximum(rim[1:], rim[:-1])))
+    return TrajectoryCheck(not viol, tuple(viol), n_in, float(t[-1] - t[0]), t_eval, s_eval, left, right, counts, tuple(notes), source, int(node.size), spacing)
+
+
+def _densify(vehicle: Vehicle, t: np.ndarray, wl: Any, wr: Any, pitch: Any, terr: list[Terrain], unit: Any, s: Any, spacing_m: float) -> tuple[Any, ...]:
+    """Points inserted between samples so that no wheel rim travels more than
+    ``spacing_m`` between two of them; the wheel speeds stay linear in time between the
+    original samples (same trajectory), grade and arc length are interpolated linearly."""
+    wl, wr = np.asarray(wl, float), np.asarray(wr, float)
+    rim = vehicle.r * np.maximum(np.abs(wl), np.abs(wr))
+    travel = np.diff(t) * np.maximum(rim[1:], rim[:-1])
+    n = np.maximum(1, np.ceil(travel / spacing_m - 1e-9)).astype(np.intp)
+    k = np.repeat(np.arange(t.size - 1), n)
+    offs = np.concatenate([[0], np.cumsum(n)[:-1]])
+    u = (np.arange(int(n.sum())) - offs[k]) / n[k]
+    idx = np.concatenate([k, [t.size - 2]])
+    u = np.concatenate([u, [1.0]])
+
+    def lin(x: Any) -> np.ndarray:
+        x = np.broadcast_to(np.asarray(x, float), t.shape)
+        return (1 - u) * x[idx] + u * x[idx + 1]
+
+    unit2 = None if unit is None else (lin(unit[0]), lin(unit[1]))
+    terr2 = [terr[int(i)] for i in idx]
+    return lin(t), lin(wl), lin(wr), lin(pitch), terr2, unit2, (None if s is None else lin(s))
+
+
+def check_speed_radius(
+    vehicle: Vehicle,
+    terrain: Terrain | Sequence[Terrain],
+    t: Any,
+    v: Any,
+    radius: Any,
+    pitch: Any = 0.0,
+    **kw: Any,
+) -> TrajectoryCheck:
+    """Feasibility of commanded speed ``v(t)`` [m/s] and commanded radius ``radius(t)`` [m]
+    (chapter convention, ``inf`` straight)."""
+    v = np.asarray(v, float)
+    rc = np.asarray(radius, float)
+    src = kw.get("source", "trajectory")
+    zero = np.flatnonzero(rc == 0)
+    if zero.size:
+        raise InputError(f"{src}: sample {zero[0]}: radius 0 is a point turn (undefined with a linear speed); use t,x,y,heading")
+    bad = np.flatnonzero(np.isnan(rc) | ~np.isfinite(v))
+    if bad.size:
+        raise InputError(f"{src}: sample {bad[0]}: speed or radius is not a number")
+    wl, wr = commanded_wheel_speeds(v, rc, vehicle.r, vehicle.B)
+    unit = commanded_wheel_speeds(np.ones_like(v), rc, vehicle.r, vehicle.B)
+    return check_wheel_trajectory(vehicle, terrain, t, wl, wr, pitch, unit_wheel_speeds=unit, **kw)
+
+
+def check_speed_curvature(
+    vehicle: Vehicle,
+    terrain: Terrain | Sequence[Terrain],
+    t: Any,
+    v: Any,
+    curvature_cmd: Any,
+    pitch: Any = 0.0,
+    **kw: Any,
+) -> TrajectoryCheck:
+    """As :func:`check_speed_radius` with commanded curvature 1/r_c [1/m]."""
+    v = np.asarray(v, float)
+    kc = np.asarray(curvature_cmd, float)
+    wl, wr = wheel_speeds_from_curvature(v, kc, vehicle.r, vehicle.B)
+    unit = wheel_speeds_from_curvature(np.ones_like(v), kc, vehicle.r, vehicle.B)
+    return check_wheel_trajectory(vehicle, terrain, t, wl, wr, pitch, unit_wheel_speeds=unit, **kw)
+
+
+def check_poses(
+    vehicle: Vehicle,
+    terrain: Terrain,
+    t: Any,
+    x: Any,
+    y: Any,
+    heading: Any = None,
+    pitch: Any = 0.0,
+    **kw: Any,
+) -> TrajectoryCheck:
+    """Feasibility of timed poses: cubic splines through ``x(t)``, ``y(t)`` [m] (and the
+    unwrapped ``heading(t)`` [rad] when given) give the forward speed and the yaw rate,
+    and the wheel speeds follow from eq (3) with the terrain's ``alpha``:
+    ``omega_{l,r} = (v -+ alpha B yaw_rate / 2) / r``.
+
+    Without headings the vehicle is taken to drive forward along its velocity.
+    """
+    from scipy.interpolate import CubicSpline
+
+    t = np.asarray(t, float)
+    src = kw.get("source", "trajectory")
+    if t.size < 2:
+        raise InputError(f"{src}: a trajectory needs at least 2 samples, got {t.size}")
+    bad = np.flatnonzero(np.diff(t) <= 0)
+    if bad.size:
+        raise InputError(f"{src}: sample {bad[0] + 1}: time {t[bad[0] + 1]} does not increase")
+    for name, arr in (("x", x), ("y", y)) + ((("heading", heading),) if heading is not None else ()):
+        a = np.asarray(arr, float)
+        if a.shape != t.shape:
+            raise InputError(f"{src}: {a.size} values of {name} for {t.size} times")
+        bad = np.flatnonzero(~np.isfinite(a))
+        if bad.size:
+            raise InputError(f"{src}: sample {bad[0]}: {name} is not a finite number")
+    # not-a-knot ends: a natural spline's zero second derivative at the ends would invent a
+    # curvature (and a power spike) at both ends of any turning trajectory
+    bc = "not-a-knot"
+    sx, sy = CubicSpline(t, np.asarray(x, float), bc_type=bc), CubicSpline(t, np.asarray(y, float), bc_type=bc)
+    sh = CubicSpline(t, np.unwrap(np.asarray(heading, float)), bc_type=bc) if heading is not None else None
+    # evaluate between the samples: no wheel rim travels more than ``spacing`` between points
+    spacing = kw.pop("spacing_m", DENSE_SPACING_M) or DENSE_SPACING_M
+    t_in = t
+    a = terrain.alpha
+
+    def wheels(nsub: np.ndarray) -> tuple[np.ndarray, ...]:
+        tt = np.concatenate([np.linspace(t_in[k], t_in[k + 1], nsub[k], endpoint=False) for k in range(t_in.size - 1)] + [t_in[-1:]])
+        xd, yd, xdd, ydd = sx(tt, 1), sy(tt, 1), sx(tt, 2), sy(tt, 2)
+        if sh is not None:
+            h = sh(tt)
+            v = xd * np.cos(h) + yd * np.sin(h)
+            yaw = sh(tt, 1)
+        else:
+            v = np.hypot(xd, yd)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                yaw = np.where(v > 1e-9, (xd * ydd - yd * xdd) / np.maximum(v, 1e-9) ** 2, 0.0)
+        return tt, (v - a * vehicle.B * yaw / 2.0) / vehicle.r, (v + a * vehicle.B * yaw / 2.0) / vehicle.r
+
+    nsub = np.ones(t_in.size - 1, dtype=np.intp)
+    for _ in range(3):
+        t, wl, wr = wheels(nsub)
+        rim = vehicle.r * np.maximum(np.abs(wl), np.abs(wr))
+        travel = np.diff(t) * np.maximum(rim[1:], rim[:-1])
+        k = np.repeat(np.arange(t_in.size - 1), nsub)
+        worst = np.zeros(t_in.size - 1)
+        np.maximum.at(worst, k, travel)
+        more = np.ceil(worst / spacing - 1e-9).astype(np.intp)
+        if np.all(more <= 1):
+            break
+        nsub = nsub * np.maximum(more, 1)
+    x, y = sx(t), sy(t)
+    notes = list(kw.pop("notes", ()))
+    notes.append("speed and yaw rate from cubic splines (not-a-knot ends) through x, y" + (" and heading" if sh is not None else " (forward motion assumed)"))
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
+    pitch = np.interp(t, t_in, np.broadcast_to(np.asarray(pitch, float), t_in.shape))
+    res = check_wheel_trajectory(vehicle, terrain, t, wl, wr, pitch, s=s, notes=notes, spacing_m=None, **kw)
+    return replace(res, n_samples=int(t_in.size))
+
+
+# ---------------------------------------------------------------------------------------
+# motion along a path (the dense check of a profile and the profile's NLP share it)
+
+
+def path_wheel_accelerations(acc: Any, b: Any, kc: Any, dkc: Any, r: float, B: float) -> tuple[Any, Any]:
+    """Wheel accelerations [rad/s^2] of motion along a path: ``d/dt omega`` with
+    ``omega = v (1 -+ kc B/2) / r``, ``dv/dt = acc`` [m/s^2], ``v^2 = b`` [m^2/s^2] and the
+    commanded curvature changing at ``dkc = d kc / ds`` [1/m^2]:
+    ``acc * omega(1, kc) + v^2 dkc * d omega/d kc`` (eq 3's wheel speeds are bilinear in v and
+    kc, so the derivative is the difference at kc = 1 and 0). numpy or CasADi inputs."""
+    al, ar = wheel_speeds_from_curvature(acc, kc, r, B)
+    q = b * dkc
+    gl, gr = wheel_speeds_from_curvature(q, 1.0, r, B)
+    hl, hr = wheel_speeds_from_curvature(q, 0.0, r, B)
+    return al + gl - hl, ar + gr - hr
+
+
+def peak_values(left: PW.MotorState, right: PW.MotorState) -> dict[str, float]:
+    """The ``peak`` object of a check's JSON: largest power [W] and largest |current| [A] and
+    |voltage| [V] of each motor over the evaluated samples."""
+    return {
+        "P_l_W": float(np.max(left.P)), "P_r_W": float(np.max(right.P)),
+        "i_l_A": float(np.max(np.abs(left.i))), "i_r_A": float(np.max(np.abs(right.i))),
+        "u_l_V": float(np.max(np.abs(left.U))), "u_r_V": float(np.max(np.abs(right.U))),
+    }
+
+
+__all__ = [
+    "MAX_PITCH_RAD",
+    "DENSE_SPACING_M",
+    "SpeedInterval",
+    "ArcCheck",
+    "TrajectoryCheck",
+    "arc_speed_interval",
+    "min_feasible_radius",
+    "check_arc",
+    "evaluate_wheel_trajectory",
+    "check_wheel_trajectory",
+    "check_speed_radius",
+    "check_speed_curvature",
+    "check_poses",
+    "path_wheel_accelerations",
+    "violation_dict",
+    "peak_values",
+]
