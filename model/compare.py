@@ -20,6 +20,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from . import power as PW
 from .errors import InputError
 from .logs import MeasurementLog
 from .params import PARAMETER_SPEC, Terrain, Vehicle
@@ -371,7 +372,7 @@ def _rollout(log, vehicle, terrain, effects, values, meas):
         raise
     except Exception as e:  # a failing simulation is reported, not hidden
         return None, {}, f"rollout failed: {type(e).__name__}: {e}"
-    pred = _as_prediction(sim, log)
+    pred = _as_prediction(sim, log, vehicle)
     ch: dict[str, ChannelMetrics] = {}
     for name in CHANNELS:
         if name in meas:
@@ -383,7 +384,7 @@ def _rollout(log, vehicle, terrain, effects, values, meas):
     return pred, ch, note
 
 
-def _as_prediction(sim: Any, log: MeasurementLog) -> Prediction:
+def _as_prediction(sim: Any, log: MeasurementLog, vehicle: Vehicle) -> Prediction:
     if isinstance(sim, Prediction):
         return sim
     t = log.t
@@ -393,7 +394,9 @@ def _as_prediction(sim: Any, log: MeasurementLog) -> Prediction:
     P_l = get("P_l") if hasattr(sim, "P_l") else ch["u_l"] * ch["i_l"]
     P_r = get("P_r") if hasattr(sim, "P_r") else ch["u_r"] * ch["i_r"]
     mask = np.isfinite(ch["i_l"]) & (t >= ts.min()) & (t <= ts.max())
-    return Prediction("rollout", t, ch["omega_l"], ch["omega_r"], ch["tau_l"], ch["tau_r"], ch["i_l"], ch["i_r"], ch["u_l"], ch["u_r"], P_l, P_r, mask)
+    left = PW.motor_state(ch["tau_l"], ch["omega_l"], vehicle, i=ch["i_l"], U=ch["u_l"], P=P_l)
+    right = PW.motor_state(ch["tau_r"], ch["omega_r"], vehicle, i=ch["i_r"], U=ch["u_r"], P=P_r)
+    return Prediction("rollout", t, left, right, mask)
 
 
 __all__ = [

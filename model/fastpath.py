@@ -26,7 +26,7 @@ from scipy.interpolate import PchipInterpolator
 
 from .dynamics import EVEN_LOADS, gravity_torques, patch_area, resistance_torques
 from .kinematics import wheel_speeds_from_curvature
-from .power import back_emf, current, torque_from_current, voltage
+from .power import MotorState, SideAttribute, back_emf, motor_state, torque_from_current
 from .friction import DEFAULT_QUADRATURE, FrictionLaw, Quadrature, sliding_friction_side
 from .params import G, Terrain, Vehicle
 
@@ -38,18 +38,29 @@ _BREAKS = np.linspace(-math.pi, math.pi, 9)
 
 @dataclass(frozen=True)
 class ArcPower:
-    """Steady per-motor quantities on an arc, numpy arrays of one shape (SI, wheel side)."""
+    """Steady per-motor quantities on an arc, numpy arrays of one shape (SI, wheel side).
 
-    omega_l: np.ndarray
-    omega_r: np.ndarray
-    tau_l: np.ndarray
-    tau_r: np.ndarray
-    i_l: np.ndarray
-    i_r: np.ndarray
-    u_l: np.ndarray
-    u_r: np.ndarray
-    P_l: np.ndarray
-    P_r: np.ndarray
+    Attributes
+    ----------
+    left, right : MotorState
+        Wheel speed [rad/s], torque [N m], current [A], voltage [V], power [W] (and its
+        parts) of each side. ``omega_l``, ``tau_l``, ``i_l``, ``u_l``, ``P_l`` and their
+        ``_r`` read them.
+    """
+
+    left: MotorState
+    right: MotorState
+
+    omega_l = SideAttribute("left", "omega")
+    omega_r = SideAttribute("right", "omega")
+    tau_l = SideAttribute("left", "tau")
+    tau_r = SideAttribute("right", "tau")
+    i_l = SideAttribute("left", "i")
+    i_r = SideAttribute("right", "i")
+    u_l = SideAttribute("left", "U")
+    u_r = SideAttribute("right", "U")
+    P_l = SideAttribute("left", "P")
+    P_r = SideAttribute("right", "P")
 
 
 @dataclass(frozen=True)
@@ -186,10 +197,7 @@ class FastModel:
         wl, wr = wheel_speeds_from_curvature(speed, curvature, v.r, v.B)
         tl, tr = self.resistance(wl, wr, pitch)
         g, _ = gravity_torques(v, pitch)
-        tl, tr = tl + g, tr + g
-        il, ir = current(tl, v), current(tr, v)
-        ul, ur = voltage(tl, wl, v), voltage(tr, wr, v)
-        return ArcPower(wl, wr, tl, tr, il, ir, ul, ur, ul * il, ur * ir)
+        return ArcPower(motor_state(tl + g, wl, v), motor_state(tr + g, wr, v))
 
     def friction_scalar(self, omega_l: float, omega_r: float) -> tuple[float, float]:
         """Sliding-friction torques r*F_f [N m] of one operating point (zero pitch), plain

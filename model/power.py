@@ -80,25 +80,86 @@ def total_power(P_l: Any, P_r: Any, vehicle: Vehicle) -> Any:
 
 @dataclass(frozen=True)
 class MotorState:
-    """Electrical state of one side, arrays of one shape (SI units)."""
+    """Electrical state of one side, arrays of one shape (SI units).
 
-    tau: Any  # wheel torque [N m]
-    omega: Any  # wheel speed [rad/s]
-    i: Any  # current [A]
-    U: Any  # voltage [V]
-    E: Any  # back-EMF [V]
-    P: Any  # power supplied by the drive [W]
-    P_m: Any  # mechanical part [W]
-    P_e: Any  # electrical part [W]
+    Attributes
+    ----------
+    tau : array_like
+        Wheel torque [N m].
+    omega : array_like
+        Wheel speed [rad/s].
+    i : array_like
+        Motor current [A].
+    U : array_like
+        Drive output voltage [V].
+    E : array_like
+        Back-EMF [V].
+    P : array_like
+        Power supplied by the drive [W] (negative when generating).
+    P_m : array_like
+        Mechanical part ``tau omega / eta`` [W].
+    P_e : array_like
+        Electrical part ``P - P_m`` [W] (the copper loss ``R_e i^2`` of the chapter's motor).
+    """
+
+    tau: Any
+    omega: Any
+    i: Any
+    U: Any
+    E: Any
+    P: Any
+    P_m: Any
+    P_e: Any
 
 
-def motor_state(tau: Any, omega: Any, vehicle: Vehicle) -> MotorState:
-    """Everything electrical about one side at wheel torque ``tau`` and speed ``omega``."""
+def motor_state(tau: Any, omega: Any, vehicle: Vehicle, *, i: Any = None, U: Any = None, P: Any = None) -> MotorState:
+    """Everything electrical about one side at wheel torque ``tau`` [N m] and speed ``omega``
+    [rad/s] (numpy or CasADi).
+
+    Parameters
+    ----------
+    tau, omega : array_like or CasADi expression
+    vehicle : Vehicle
+    i, U, P : array_like, optional
+        Current [A], voltage [V] and power [W] when something other than the chapter's motor
+        model sets them (an effect's electrical hook, a simulation's record): then ``P``
+        defaults to ``U i`` and ``P_e = P - P_m``.
+
+    Returns
+    -------
+    MotorState
+    """
     # each quantity from its one equation above (eqs 27, 34/41, 35/42), never retyped
     P_m = mechanical_power(tau, omega, vehicle)
-    P_e = electrical_power(tau, vehicle)
-    return MotorState(tau=tau, omega=omega, i=current(tau, vehicle), U=voltage(tau, omega, vehicle), E=back_emf(omega, vehicle),
-                      P=P_m + P_e, P_m=P_m, P_e=P_e)
+    if i is None and U is None and P is None:
+        P_e = electrical_power(tau, vehicle)
+        return MotorState(tau=tau, omega=omega, i=current(tau, vehicle), U=voltage(tau, omega, vehicle), E=back_emf(omega, vehicle),
+                          P=P_m + P_e, P_m=P_m, P_e=P_e)
+    i = current(tau, vehicle) if i is None else i
+    U = voltage(tau, omega, vehicle) if U is None else U
+    P = U * i if P is None else P
+    return MotorState(tau=tau, omega=omega, i=i, U=U, E=back_emf(omega, vehicle), P=P, P_m=P_m, P_e=P - P_m)
+
+
+class SideAttribute:
+    """A read-only per-side attribute (``i_l``, ``P_r``, ...) of a result that holds
+    ``left``/``right`` :class:`MotorState`: ``result.i_l`` is ``result.left.i``.
+
+    Parameters
+    ----------
+    side : {"left", "right"}
+    field : str
+        The :class:`MotorState` field.
+    """
+
+    def __init__(self, side: str, field: str) -> None:
+        self.side, self.field = side, field
+        self.__doc__ = f"``{side}.{field}`` (per-side attribute kept for existing callers)."
+
+    def __get__(self, obj: Any, objtype: Any = None) -> Any:
+        if obj is None:
+            return self
+        return getattr(getattr(obj, self.side), self.field)
 
 
 def regime(P: Any, tau: Any, omega: Any) -> np.ndarray:
@@ -124,5 +185,6 @@ __all__ = [
     "total_power",
     "MotorState",
     "motor_state",
+    "SideAttribute",
     "regime",
 ]

@@ -89,30 +89,43 @@ class Prediction:
     ----------
     kind : str
         ``"one-step"`` or ``"rollout"``.
-    tau_l, tau_r : wheel torques [N m]; i_l, i_r : currents [A]; u_l, u_r : voltages [V];
-    P_l, P_r : per-motor power [W]; omega_l, omega_r : wheel speeds [rad/s] used (one-step:
-        smoothed measurement; rollout: simulated).
-    mask : bool array, samples predicted.
-    exclusions : tuple of Exclusion, with counts and reasons.
+    t : ndarray (N,)
+        Time [s].
+    left, right : MotorState
+        Per side: wheel torque ``tau`` [N m], current ``i`` [A], voltage ``U`` [V],
+        per-motor power ``P`` [W] (``U i``), and the wheel speed ``omega`` [rad/s] used
+        (one-step: smoothed measurement; rollout: simulated).
+    mask : ndarray of bool (N,)
+        Samples predicted.
+    exclusions : tuple of Exclusion
+        With counts and reasons.
+    filter_text : str
+        The derivative filter, in words.
+
+    ``omega_l``, ``tau_l``, ``i_l``, ``u_l``, ``P_l`` and their ``_r`` read ``left``/``right``.
     """
 
     kind: str
     t: np.ndarray
-    omega_l: np.ndarray
-    omega_r: np.ndarray
-    tau_l: np.ndarray
-    tau_r: np.ndarray
-    i_l: np.ndarray
-    i_r: np.ndarray
-    u_l: np.ndarray
-    u_r: np.ndarray
-    P_l: np.ndarray
-    P_r: np.ndarray
+    left: PW.MotorState
+    right: PW.MotorState
     mask: np.ndarray
     exclusions: tuple[Exclusion, ...] = ()
     filter_text: str = ""
 
+    omega_l = PW.SideAttribute("left", "omega")
+    omega_r = PW.SideAttribute("right", "omega")
+    tau_l = PW.SideAttribute("left", "tau")
+    tau_r = PW.SideAttribute("right", "tau")
+    i_l = PW.SideAttribute("left", "i")
+    i_r = PW.SideAttribute("right", "i")
+    u_l = PW.SideAttribute("left", "U")
+    u_r = PW.SideAttribute("right", "U")
+    P_l = PW.SideAttribute("left", "P")
+    P_r = PW.SideAttribute("right", "P")
+
     def channel(self, name: str) -> np.ndarray:
+        """The predicted channel ``name`` (one of ``CHANNELS``), array (N,)."""
         return getattr(self, name)
 
 
@@ -334,10 +347,9 @@ def one_step(
         out[m] = np.broadcast_to(np.asarray(a, float), (int(m.sum()),))
         return out
 
-    return Prediction(
-        "one-step", prep.t, prep.omega_l, prep.omega_r, full(tau_l), full(tau_r), full(i_l), full(i_r),
-        full(u_l), full(u_r), full(u_l * i_l), full(u_r * i_r), m.copy(), prep.exclusions, prep.filter_text,
-    )
+    left = PW.motor_state(full(tau_l), prep.omega_l, vehicle, i=full(i_l), U=full(u_l), P=full(u_l * i_l))
+    right = PW.motor_state(full(tau_r), prep.omega_r, vehicle, i=full(i_r), U=full(u_r), P=full(u_r * i_r))
+    return Prediction("one-step", prep.t, left, right, m.copy(), prep.exclusions, prep.filter_text)
 
 
 __all__ = ["V_STILL", "CHANNELS", "Exclusion", "Prepared", "Prediction", "prepare", "patch_basis", "resistance", "split_values", "one_step"]

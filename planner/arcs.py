@@ -32,7 +32,7 @@ checks this against a brute-force minimisation with the exact model. The interva
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Sequence
 
 import numpy as np
@@ -50,6 +50,7 @@ DEFAULT_DS_M = 0.2  # sample spacing along pieces inside the planner [m] (the re
 DEFAULT_CHUNK_M = 1.0  # longest stretch planned at one speed [m]
 DEFAULT_MARGIN = 0.02  # fraction of every limit kept in reserve (planner and final speeds alike)
 MIN_SPEED = 0.05  # slowest speed a piece may be planned at [m/s]
+_STATE_FIELDS = tuple(f.name for f in fields(PW.MotorState))
 
 
 @dataclass(frozen=True)
@@ -237,14 +238,13 @@ class ArcModel:
         return P * t, t
 
     # ------------------------------------------------------------------ exact model
-    def _exact_states(self, smp: Samples, rate: np.ndarray, tid: np.ndarray, pitch: np.ndarray) -> tuple[dict[str, np.ndarray], list[Violation]]:
+    def _exact_states(self, smp: Samples, rate: np.ndarray, tid: np.ndarray, pitch: np.ndarray) -> tuple[PW.MotorState, PW.MotorState, list[Violation]]:
         """The exact model (``steady_state``, or ``turn_in_place`` where ``smp.dpsi != 0``)
         at every sample: moving samples at linear speed ``rate`` [m/s], turn-in-place
         samples at yaw rate ``rate`` [rad/s] (magnitude; the sign is the turn's). Returns
-        per-sample arrays ``P_l, P_r, i_l, i_r, u_l, u_r, omega_l, omega_r, tau_l, tau_r``
-        and the limits violated."""
+        the per-sample states of the left and right motors and the limits violated."""
         n = len(smp.x)
-        out = {k: np.empty(n) for k in ("P_l", "P_r", "i_l", "i_r", "u_l", "u_r", "omega_l", "omega_r", "tau_l", "tau_r")}
+        out = {side: {f: np.empty(n) for f in _STATE_FIELDS} for side in ("left", "right")}
         viol: list[Violation] = []
         tip = smp.dpsi != 0
         for k in np.unique(tid):
@@ -262,11 +262,11 @@ class ArcModel:
                     kap = smp.curvature[sel] * sgn
                     rc = np.where(kap == 0, math.inf, 1.0 / (terr.alpha * np.where(kap == 0, 1.0, kap)))
                     st = steady_state(self.vehicle, terr, sgn * rate[sel], rc, pitch=pitch[sel])
-                for side, ms in (("l", st.left), ("r", st.right)):
-                    out[f"P_{side}"][sel], out[f"i_{side}"][sel], out[f"u_{side}"][sel] = ms.P, ms.i, ms.U
-                    out[f"omega_{side}"][sel], out[f"tau_{side}"][sel] = ms.omega, ms.tau
+                for side, ms in (("left", st.left), ("right", st.right)):
+                    for f in _STATE_FIELDS:
+                        out[side][f][sel] = getattr(ms, f)
                 viol += check_limits(st.left, st.right, self.vehicle, at=smp.s[sel], roles=roles_from_speeds(st.left.omega, st.right.omega))
-        return out, viol
+        return PW.MotorState(**out["left"]), PW.MotorState(**out["right"]), viol
 
     def exact_speeds(self, pieces: Sequence[Piece], cap_mps: float, margin: float | None = None, ds: float = 0.05, chunk_m: float = DEFAULT_CHUNK_M) -> np.ndarray:
         """Highest feasible speed of each chunk by the exact model (torques from
@@ -282,8 +282,8 @@ class ArcModel:
         pitch = self.map.pitch(smp.x, smp.y, smp.heading)
         # torques do not depend on the speed (nor on the yaw rate): unit rates give the
         # wheel speeds per unit rate and the torques
-        st, _ = self._exact_states(smp, np.ones(len(smp.x)), tid, pitch)
-        lo, hi = speed_interval(self.vehicle, st["omega_l"], st["omega_r"], st["tau_l"], st["tau_r"], 1.0 - margin)
+        left, right, _ = self._exact_states(smp, np.ones(len(smp.x)), tid, pitch)
+        lo, hi = speed_interval(self.vehicle, left.omega, right.omega, left.tau, right.tau, 1.0 - margin)
         cs = smp.chunk_starts
         vlo = np.maximum.reduceat(lo, cs)
         cap = np.where(smp.dpsi[cs] != 0, math.inf, cap_mps)
@@ -307,12 +307,12 @@ class ArcModel:
         tip = smp.dpsi != 0
         tid = self.map.terrain_index(smp.x, smp.y)
         pitch = self.map.pitch(smp.x, smp.y, smp.heading)
-        st, viol = self._exact_states(smp, rate, tid, pitch)
-        drawn = PW.total_power(st["P_l"], st["P_r"], self.vehicle)
+        left, right, viol = self._exact_states(smp, rate, tid, pitch)
+        drawn = PW.total_power(left.P, right.P, self.vehicle)
         dt = np.where(tip, np.abs(smp.dpsi), smp.ds) / rate
         return ExactEvaluation(
             s=smp.s, x=smp.x, y=smp.y, heading=smp.heading, curvature=smp.curvature, speed=np.where(tip, 0.0, np.where(smp.reverse, -rate, rate)), terrain=tid, pitch=pitch,
-            P_l=st["P_l"], P_r=st["P_r"], i_l=st["i_l"], i_r=st["i_r"], u_l=st["u_l"], u_r=st["u_r"], omega_l=st["omega_l"], omega_r=st["omega_r"],
+            left=left, right=right,
             energy_j=float(np.sum(drawn * dt)), time_s=float(np.sum(dt)), length_m=float(np.sum(smp.ds)),
             chunk_energy_j=np.add.reduceat(drawn * dt, smp.chunk_starts), chunk_time_s=np.add.reduceat(dt, smp.chunk_starts),
             violations=tuple(viol), yaw_rate=np.where(tip, np.sign(smp.dpsi) * rate, 0.0),
@@ -323,9 +323,28 @@ class ArcModel:
 class ExactEvaluation:
     """A route re-evaluated with the exact model at samples every ``ds`` metres.
 
-    Arrays (N,) per sample, SI units; ``P_l``/``P_r`` the power each drive supplies
-    (negative when generating), ``energy_j`` drawn from the battery (sigma unless the
-    vehicle recovers power), ``violations`` every limit exceeded (empty: feasible).
+    Attributes
+    ----------
+    s, x, y, heading, curvature : ndarray (N,)
+        Arc length [m], position [m], vehicle heading [rad] and geometric curvature [1/m]
+        of each sample.
+    speed : ndarray (N,)
+        Signed linear speed [m/s] (0 in a turn in place, negative reversing).
+    terrain, pitch : ndarray (N,)
+        Terrain index on the map and grade along the heading [rad].
+    left, right : MotorState
+        Per-motor states (arrays (N,)): ``P`` the power each drive supplies (negative when
+        generating); ``omega_l``, ``tau_l``, ``i_l``, ``u_l``, ``P_l`` and their ``_r`` read
+        them.
+    energy_j, time_s, length_m : float
+        Energy drawn from the battery [J] (sigma unless the vehicle recovers power), time
+        [s] and length [m] of the route.
+    chunk_energy_j, chunk_time_s : ndarray (chunks,)
+        The same per chunk.
+    violations : tuple of Violation
+        Every limit exceeded (empty: feasible).
+    yaw_rate : ndarray (N,)
+        Turn-in-place yaw rate [rad/s] (0 moving).
     """
 
     s: np.ndarray
@@ -336,14 +355,8 @@ class ExactEvaluation:
     speed: np.ndarray
     terrain: np.ndarray
     pitch: np.ndarray
-    P_l: np.ndarray
-    P_r: np.ndarray
-    i_l: np.ndarray
-    i_r: np.ndarray
-    u_l: np.ndarray
-    u_r: np.ndarray
-    omega_l: np.ndarray
-    omega_r: np.ndarray
+    left: PW.MotorState
+    right: PW.MotorState
     energy_j: float
     time_s: float
     length_m: float
@@ -351,6 +364,17 @@ class ExactEvaluation:
     chunk_time_s: np.ndarray
     violations: tuple[Violation, ...]
     yaw_rate: np.ndarray = field(default_factory=lambda: np.zeros(0))  # turn-in-place yaw rate [rad/s] (0 moving)
+
+    omega_l = PW.SideAttribute("left", "omega")
+    omega_r = PW.SideAttribute("right", "omega")
+    tau_l = PW.SideAttribute("left", "tau")
+    tau_r = PW.SideAttribute("right", "tau")
+    i_l = PW.SideAttribute("left", "i")
+    i_r = PW.SideAttribute("right", "i")
+    u_l = PW.SideAttribute("left", "U")
+    u_r = PW.SideAttribute("right", "U")
+    P_l = PW.SideAttribute("left", "P")
+    P_r = PW.SideAttribute("right", "P")
 
     @property
     def feasible(self) -> bool:

@@ -76,3 +76,17 @@ def test_fast_path_coulomb_and_straight_line(p3at, vinyl):
     assert fc.max_rel_error < 1e-9
     w = np.array([3.0])
     assert fc.resistance(w, w)[0][0] == pytest.approx(resistance_torques(w, w, p3at, vinyl)[0][0], rel=1e-12)
+
+
+def test_arc_power_holds_left_and_right_motor_states(p3at, vinyl):
+    from skidsteer.model.fastpath import FastModel
+    from skidsteer.model.power import MotorState
+
+    fast = FastModel.build(p3at, vinyl, check_points=0)
+    a = fast.arc(np.array([0.3, 0.6]), np.array([1.0, -0.5]))
+    assert isinstance(a.left, MotorState) and a.i_l is a.left.i and a.P_r is a.right.P and a.u_l is a.left.U
+    # P = U i (eq 40) on both sides, and a CW arc mirrors the CCW one with the sides swapped
+    np.testing.assert_allclose(a.P_l, a.u_l * a.i_l, rtol=1e-12)
+    b = fast.arc(np.array([0.3, 0.6]), np.array([-1.0, 0.5]))
+    np.testing.assert_allclose(b.P_l, a.P_r, rtol=1e-9)
+    np.testing.assert_allclose(b.tau_r, a.tau_l, rtol=1e-9)

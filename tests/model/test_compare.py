@@ -244,3 +244,20 @@ def test_one_step_with_the_grade_effect_is_the_models_inverse_dynamics_on_a_grad
     ref_l, ref_r = inverse_dynamics(wl, wr, al, ar, v, t, pitch=pitch)
     assert tl == pytest.approx(ref_l, rel=1e-9, abs=1e-12)
     assert tr == pytest.approx(ref_r, rel=1e-9, abs=1e-12)
+
+
+def test_prediction_holds_left_and_right_motor_states(tmp_path):
+    """``Prediction`` keeps one MotorState per side; the per-side names read them, and the
+    states obey the motor model's identities (U = E + R_e i, P = U i = P_m + P_e)."""
+    from skidsteer.model.power import MotorState
+
+    p = one_step(exact_log(tmp_path), V, T)
+    assert isinstance(p.left, MotorState) and isinstance(p.right, MotorState)
+    assert p.i_l is p.left.i and p.u_r is p.right.U and p.P_l is p.left.P and p.omega_r is p.right.omega
+    assert p.channel("tau_r") is p.right.tau
+    m = p.mask
+    for s in (p.left, p.right):
+        np.testing.assert_allclose(s.U[m], V.K_T * V.gear * s.omega[m] + V.R_e * s.i[m], rtol=1e-12)
+        np.testing.assert_allclose(s.P[m], s.U[m] * s.i[m], rtol=1e-12)
+        np.testing.assert_allclose(s.P_m[m] + s.P_e[m], s.P[m], rtol=1e-12)
+        np.testing.assert_allclose(s.P_e[m], V.R_e * s.i[m] ** 2, rtol=1e-9, atol=1e-12)
