@@ -10,9 +10,11 @@ from typing import Any
 
 import numpy as np
 
-from .dynamics import EVEN_LOADS, Loads, gravity_torques, resistance_torques
+from .backend import backend_of, is_symbolic, safe_div
+from .dynamics import EVEN_LOADS, Loads, inverse_dynamics
+from .errors import InputError
 from .friction import DEFAULT_QUADRATURE, FrictionLaw, Quadrature
-from .kinematics import body_velocity, commanded_wheel_speeds, point_turn_wheel_speeds
+from .kinematics import body_velocity, commanded_radius, commanded_wheel_speeds, point_turn_wheel_speeds
 from .limits import Violation, check_limits, roles_from_speeds
 from .params import Terrain, Vehicle, parameters_dict
 from .power import MotorState, motor_state, regime, total_power
@@ -20,22 +22,55 @@ from .power import MotorState, motor_state, regime, total_power
 
 @dataclass(frozen=True)
 class SteadyState:
-    """Steady operating points, all arrays of shape (N,), SI units at the wheel."""
+    """Steady operating points, SI units at the wheel.
 
-    speed: np.ndarray  # commanded linear speed [m/s]
-    radius: np.ndarray  # commanded radius r_c [m], signed, inf straight
-    pitch: np.ndarray  # grade along heading [rad]
+    Attributes
+    ----------
+    speed : ndarray (N,)
+        Commanded linear speed [m/s].
+    radius : ndarray (N,)
+        Commanded radius r_c [m], signed, ``inf`` straight.
+    pitch : ndarray (N,)
+        Grade along the heading [rad].
+    left, right : MotorState
+        Each motor's state, arrays (N,).
+    P_total : ndarray (N,)
+        Power drawn by the vehicle, ``sigma(P_l) + sigma(P_r)`` (eq 47) [W].
+    yaw_rate : ndarray (N,)
+        Actual yaw rate by eq (3) [rad/s].
+    actual_radius : ndarray (N,)
+        ``alpha * r_c`` [m].
+    vehicle, terrain : Vehicle, Terrain
+    law : str
+        Friction law.
+
+    Built from CasADi scalars, every array field is a CasADi expression instead.
+    """
+
+    speed: np.ndarray
+    radius: np.ndarray
+    pitch: np.ndarray
     left: MotorState
     right: MotorState
-    P_total: np.ndarray  # sigma(P_l) + sigma(P_r) [W]
-    yaw_rate: np.ndarray  # actual yaw rate by eq (3) [rad/s]
-    actual_radius: np.ndarray  # alpha * r_c [m]
+    P_total: np.ndarray
+    yaw_rate: np.ndarray
+    actual_radius: np.ndarray
     vehicle: Vehicle = field(repr=False)
     terrain: Terrain = field(repr=False)
     law: str = "exponential"
 
     def violations(self, index: int | None = None) -> list[Violation]:
-        """Limits violated at point ``index`` (or anywhere)."""
+        """Limits violated at point ``index`` (or anywhere).
+
+        Parameters
+        ----------
+        index : int, optional
+            One point; default all.
+
+        Returns
+        -------
+        list of Violation
+        """
         sl = slice(None) if index is None else slice(index, index + 1)
         roles = roles_from_speeds(self.left.omega[sl], self.right.omega[sl])
         L = _slice_state(self.left, sl)
@@ -43,7 +78,12 @@ class SteadyState:
         return check_limits(L, R, self.vehicle, roles=roles)
 
     def points(self) -> list[dict[str, Any]]:
-        """One dict per point with the ``steady --json`` keys."""
+        """One dict per point with the ``steady --json`` keys.
+
+        Returns
+        -------
+        list of dict
+        """
         out = []
         regime_l = regime(self.left.P, self.left.tau, self.left.omega)
         regime_r = regime(self.right.P, self.right.tau, self.right.omega)
@@ -82,11 +122,25 @@ class SteadyState:
         return out
 
     def parameters(self) -> dict[str, Any]:
+        """The vehicle's and terrain's parameters and the friction law (``steady --json``'s
+        ``parameters``)."""
         return parameters_dict(self.vehicle, self.terrain) | {"friction": self.law}
 
 
 def _slice_state(s: MotorState, sl: slice) -> MotorState:
     return MotorState(*(np.asarray(getattr(s, f))[sl] for f in ("tau", "omega", "i", "U", "E", "P", "P_m", "P_e")))
+
+
+def _symbolic(*args: Any) -> bool:
+    """True if any argument is a CasADi expression; such arguments must be scalars (1x1):
+    the model's CasADi form evaluates one operating point (``casadi.Function.map`` evaluates
+    many)."""
+    sym = [a for a in args if is_symbolic(a)]
+    for a in sym:
+        if a.numel() != 1:
+            raise InputError(f"steady state with CasADi inputs: give scalar (1x1) expressions, got shape {a.shape}; "
+                             "build one point and use casadi.Function.map for many", param="speed")
+    return bool(sym)
 
 
 def steady_state(
@@ -100,9 +154,29 @@ def steady_state(
     loads: Loads = EVEN_LOADS,
     quadrature: Quadrature = DEFAULT_QUADRATURE,
 ) -> SteadyState:
-    """Steady motion at commanded linear speed ``speed`` [m/s] and commanded radius
-    ``radius`` [m] (signed; ``inf`` straight; broadcast against each other and ``pitch``).
+    """Steady motion at commanded linear speed ``speed`` and commanded radius ``radius``.
+
+    Parameters
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+    speed : array_like or CasADi scalar
+        Commanded linear speed [m/s].
+    radius : array_like or CasADi scalar
+        Commanded radius r_c [m] (signed, positive left; ``inf`` straight).
+    pitch : array_like or CasADi scalar
+        Grade along the heading [rad]; ``speed``, ``radius`` and ``pitch`` broadcast.
+    law, loads, quadrature
+        Friction law, normal-load split and quadrature of the resistance.
+
+    Returns
+    -------
+    SteadyState
+        Arrays (N,) for numpy inputs. With CasADi (SX or MX) scalars every field is a CasADi
+        expression of them (``points`` and ``violations`` need numbers).
     """
+    if _symbolic(speed, radius, pitch):
+        wl, wr = commanded_wheel_speeds(speed, radius, vehicle.r, vehicle.B)
+        return steady_state_wheels(vehicle, terrain, wl, wr, pitch=pitch, law=law, loads=loads, quadrature=quadrature, speed=speed, radius=radius)
     v, rc, th = np.broadcast_arrays(np.asarray(speed, float), np.asarray(radius, float), np.asarray(pitch, float))
     v, rc, th = v.ravel(), rc.ravel(), th.ravel()
     wl, wr = commanded_wheel_speeds(v, rc, vehicle.r, vehicle.B)
@@ -122,28 +196,51 @@ def steady_state_wheels(
     speed: Any = None,
     radius: Any = None,
 ) -> SteadyState:
-    """Steady motion at constant wheel speeds [rad/s]."""
-    wl, wr, th = (a.ravel() for a in np.broadcast_arrays(np.asarray(omega_l, float), np.asarray(omega_r, float), np.asarray(pitch, float)))
-    res_l, res_r = resistance_torques(wl, wr, vehicle, terrain, pitch=th, law=law, loads=loads, quadrature=quadrature)
-    g_l, g_r = gravity_torques(vehicle, th)
-    left = motor_state(res_l + g_l, wl, vehicle)
-    right = motor_state(res_r + g_r, wr, vehicle)
+    """Steady motion at constant wheel speeds: eq (48), the motor torques equal the
+    resistance plus gravity (``dynamics.inverse_dynamics`` at zero acceleration).
+
+    Parameters
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+    omega_l, omega_r : array_like or CasADi scalar
+        Wheel speeds [rad/s].
+    pitch : array_like or CasADi scalar
+        Grade along the heading [rad].
+    law, loads, quadrature
+        As ``steady_state``.
+    speed, radius : array_like, optional
+        The commanded speed [m/s] and radius [m] to report (default: from the wheel speeds).
+
+    Returns
+    -------
+    SteadyState
+        numpy arrays (N,), or CasADi expressions for CasADi inputs.
+    """
+    symbolic = _symbolic(omega_l, omega_r, pitch)
+    if symbolic:
+        wl, wr, th = omega_l, omega_r, pitch
+    else:
+        wl, wr, th = (a.ravel() for a in np.broadcast_arrays(np.asarray(omega_l, float), np.asarray(omega_r, float), np.asarray(pitch, float)))
+    xp = backend_of(wl, wr, th)
+    tau_l, tau_r = inverse_dynamics(wl, wr, 0.0, 0.0, vehicle, terrain, pitch=th, law=law, loads=loads, quadrature=quadrature)
+    left = motor_state(tau_l, wl, vehicle)
+    right = motor_state(tau_r, wr, vehicle)
     v_y, yaw = body_velocity(wl, wr, vehicle.r, vehicle.B, terrain.alpha)
     if speed is None:
         speed = v_y
     if radius is None:
-        from .kinematics import commanded_radius
-
-        radius = commanded_radius(wl, wr, vehicle.B)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        R = np.where(yaw == 0, math.inf, v_y / np.where(yaw == 0, 1.0, yaw))
+        radius = safe_div(xp, vehicle.B / 2.0 * (wr + wl), wr - wl, fill=math.inf) if symbolic else commanded_radius(wl, wr, vehicle.B)
+    R = safe_div(xp, v_y, yaw, fill=math.inf)
+    P_total = total_power(left.P, right.P, vehicle)
+    if not symbolic:
+        speed, radius, P_total = np.asarray(speed, float), np.asarray(radius, float), np.asarray(P_total)
     return SteadyState(
-        speed=np.asarray(speed, float),
-        radius=np.asarray(radius, float),
+        speed=speed,
+        radius=radius,
         pitch=th,
         left=left,
         right=right,
-        P_total=np.asarray(total_power(left.P, right.P, vehicle)),
+        P_total=P_total,
         yaw_rate=yaw,
         actual_radius=R,
         vehicle=vehicle,
@@ -155,8 +252,10 @@ def steady_state_wheels(
 def turn_in_place_wheel_speeds(vehicle: Vehicle, terrain: Terrain, yaw_rate: Any) -> tuple[np.ndarray, np.ndarray]:
     """Wheel speeds [rad/s] of a turn in place (r_c = 0) at *actual* yaw rate
     ``yaw_rate`` [rad/s] (CCW positive): by eq (3) the body turns ``1/alpha`` as fast as
-    the differential-drive command, so the command is ``alpha * yaw_rate``."""
-    return point_turn_wheel_speeds(terrain.alpha * np.asarray(yaw_rate, float), vehicle.r, vehicle.B)
+    the differential-drive command, so the command is ``alpha * yaw_rate`` (numpy or a
+    CasADi expression)."""
+    w = yaw_rate if is_symbolic(yaw_rate) else np.asarray(yaw_rate, float)
+    return point_turn_wheel_speeds(terrain.alpha * w, vehicle.r, vehicle.B)
 
 
 def turn_in_place(
@@ -176,7 +275,11 @@ def turn_in_place(
     model's eq 9-23 at r_c = 0; both motors motor. The friction is rate-independent, so
     the torques do not depend on the yaw rate and the energy per radian
     ``P_total / |yaw_rate|`` falls with the rate (copper ``R_e i^2`` is paid per second).
+    CasADi scalars give CasADi expressions, as in ``steady_state``.
     """
+    if _symbolic(yaw_rate, pitch):
+        wl, wr = turn_in_place_wheel_speeds(vehicle, terrain, yaw_rate)
+        return steady_state_wheels(vehicle, terrain, wl, wr, pitch=pitch, law=law, loads=loads, quadrature=quadrature, speed=0.0, radius=0.0)
     w, th = np.broadcast_arrays(np.asarray(yaw_rate, float), np.asarray(pitch, float))
     wl, wr = turn_in_place_wheel_speeds(vehicle, terrain, w.ravel())
     n = wl.size

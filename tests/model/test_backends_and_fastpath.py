@@ -90,3 +90,63 @@ def test_arc_power_holds_left_and_right_motor_states(p3at, vinyl):
     b = fast.arc(np.array([0.3, 0.6]), np.array([-1.0, 0.5]))
     np.testing.assert_allclose(b.P_l, a.P_r, rtol=1e-9)
     np.testing.assert_allclose(b.tau_r, a.tau_l, rtol=1e-9)
+
+
+@pytest.mark.parametrize("sym", ["SX", "MX"])
+def test_steady_state_builds_casadi_expressions(p3at, vinyl, sym):
+    """``steady_state`` on CasADi symbols: the expression evaluated at numbers is the numpy
+    result, and its gradient matches central finite differences of the numpy result."""
+    ca = pytest.importorskip("casadi")
+    from skidsteer.model.steady import steady_state
+
+    X = getattr(ca, sym)
+    v, r, th = X.sym("v"), X.sym("r"), X.sym("th")
+    st = steady_state(p3at, vinyl, v, r, pitch=th)
+    outs = [st.left.tau, st.right.tau, st.left.i, st.right.U, st.left.P, st.right.P, st.P_total, st.yaw_rate, st.actual_radius]
+    x = ca.vertcat(v, r, th)
+    f = ca.Function("f", [x], [ca.vertcat(*outs)])
+    jac = ca.Function("j", [x], [ca.jacobian(ca.vertcat(*outs), x)])
+
+    def num(pt):
+        n = steady_state(p3at, vinyl, pt[0], pt[1], pitch=pt[2])
+        return np.array([float(np.asarray(a).ravel()[0]) for a in
+                         (n.left.tau, n.right.tau, n.left.i, n.right.U, n.left.P, n.right.P, n.P_total, n.yaw_rate, n.actual_radius)])
+
+    for pt in ([0.5, 1.2, 0.05], [0.3, -0.7, -0.1], [0.8, 4.0, 0.0]):
+        np.testing.assert_allclose(np.asarray(f(pt)).ravel(), num(pt), rtol=1e-9, atol=1e-9)
+        J = np.asarray(jac(pt))
+        for k in range(3):
+            h = 1e-6 * max(1.0, abs(pt[k]))
+            up, dn = list(pt), list(pt)
+            up[k] += h
+            dn[k] -= h
+            fd = (num(up) - num(dn)) / (2 * h)
+            np.testing.assert_allclose(J[:, k], fd, rtol=1e-5, atol=1e-6)
+    # straight (radius inf) with a symbolic speed: finite, and the two sides equal
+    s2 = steady_state(p3at, vinyl, v, np.inf)
+    g = ca.Function("g", [v], [s2.left.tau, s2.right.tau, s2.P_total])
+    tl, tr, P = (float(a) for a in g(0.6))
+    assert tl == tr and math.isfinite(P)
+    assert P == pytest.approx(float(steady_state(p3at, vinyl, 0.6, np.inf).P_total[0]), rel=1e-12)
+
+
+def test_steady_state_refuses_casadi_vectors(p3at, vinyl):
+    ca = pytest.importorskip("casadi")
+    from skidsteer.model.errors import InputError
+    from skidsteer.model.steady import steady_state
+
+    with pytest.raises(InputError, match="scalar"):
+        steady_state(p3at, vinyl, ca.SX.sym("v", 3), 1.0)
+
+
+def test_turn_in_place_builds_casadi_expressions(p3at, vinyl):
+    ca = pytest.importorskip("casadi")
+    from skidsteer.model.steady import turn_in_place
+
+    w = ca.SX.sym("w")
+    st = turn_in_place(p3at, vinyl, w, pitch=0.05)
+    f = ca.Function("f", [w], [st.left.tau, st.right.P, st.P_total])
+    for rate in (0.5, -1.2):
+        n = turn_in_place(p3at, vinyl, rate, pitch=0.05)
+        got = [float(a) for a in f(rate)]
+        np.testing.assert_allclose(got, [n.left.tau[0], n.right.P[0], n.P_total[0]], rtol=1e-9)
