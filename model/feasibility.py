@@ -45,8 +45,15 @@ DENSE_SPACING_M = 0.005  # default spacing of the dense evaluations [m]
 
 @dataclass(frozen=True)
 class SpeedInterval:
-    """Speeds [m/s] (lo, hi) at which steady motion on one arc is feasible, and the limit
-    that closes each end (``None`` when open)."""
+    """Speeds at which steady motion on one arc is feasible.
+
+    Attributes
+    ----------
+    lo, hi : float
+        The feasible speeds [m/s], ``lo <= v <= hi`` (``hi = inf``: no upper bound).
+    lo_limit, hi_limit : str or None
+        The limit that closes each end (``"left power"``, ...), ``None`` when open.
+    """
 
     lo: float
     hi: float
@@ -55,6 +62,7 @@ class SpeedInterval:
 
     @property
     def empty(self) -> bool:
+        """No speed is feasible."""
         return not self.hi >= self.lo
 
 
@@ -94,9 +102,22 @@ def arc_speed_interval(
 class ArcCheck:
     """The answer for one constant arc.
 
-    ``max_feasible_speed_mps``: the highest feasible speed at this radius (None when no
-    speed is feasible); ``min_feasible_radius_m``: the smallest |radius| (with the given
-    sign) feasible at this speed (None when no radius is, ``inf`` if only straight).
+    Attributes
+    ----------
+    speed, radius, pitch : float
+        The arc checked: commanded speed [m/s], commanded radius [m], grade [rad].
+    feasible : bool
+        No limit violated (``status`` as a ``CheckStatus``).
+    violations : tuple of Violation
+    speed_interval : SpeedInterval
+        The feasible speeds at this radius.
+    max_feasible_speed_mps : float or None
+        The highest feasible speed at this radius (None when no speed is feasible).
+    min_feasible_radius_m : float or None
+        The smallest |radius| (with the given sign) feasible at this speed (None when no
+        radius is, ``inf`` if only straight); ``radius_note`` says how it was found.
+    state : dict
+        The steady state (``steady --json``'s point keys).
     """
 
     speed: float
@@ -110,7 +131,13 @@ class ArcCheck:
     radius_note: str
     state: dict[str, Any] = field(repr=False)
 
+    @property
+    def status(self) -> CheckStatus:
+        """``FEASIBLE`` or ``INFEASIBLE``."""
+        return CheckStatus.FEASIBLE if self.feasible else CheckStatus.INFEASIBLE
+
     def to_dict(self) -> dict[str, Any]:
+        """The ``check --json`` object of an arc."""
         return {
             "kind": "arc",
             "speed_mps": self.speed,
@@ -128,6 +155,8 @@ class ArcCheck:
 
 
 def violation_dict(v: Violation) -> dict[str, Any]:
+    """A violation as the checks' JSON writes it: its fields plus ``excess`` (required -
+    limit, in the limit's unit)."""
     d = v.to_dict()
     d["excess"] = v.required - v.limit
     return d
@@ -210,24 +239,54 @@ def check_arc(
 
 @dataclass(frozen=True)
 class TrajectoryCheck:
-    """The answer for a timed trajectory: per-(motor, quantity) worst violations with the
-    time [s] (and arc length [m]) where they happen, plus the evaluated samples."""
+    """The answer for a timed trajectory.
+
+    Attributes
+    ----------
+    feasible : bool
+        No limit violated (``status`` as a ``CheckStatus``).
+    violations : tuple of Violation
+        The worst violation per (motor, quantity), with the time [s] where it happens.
+    n_samples : int
+        Samples given.
+    duration_s : float
+    t_eval : ndarray (P,)
+        Time of each evaluation [s] (both ends of every interval).
+    s_eval : ndarray (P,) or None
+        Arc length of each evaluation [m], when known.
+    left, right : MotorState
+        The motor states at the evaluations, arrays (P,).
+    counts : mapping str -> int
+        Evaluations violating each ``"<motor> <quantity>"``.
+    notes : tuple of str
+    source : str
+    points : int
+        Evaluated points (the samples plus the points inserted between them).
+    spacing_m : float or None
+        Largest travel of a wheel rim between evaluated points [m].
+    """
 
     feasible: bool
     violations: tuple[Violation, ...]
     n_samples: int
     duration_s: float
-    t_eval: np.ndarray  # (2(n-1),) time of each evaluation [s]
-    s_eval: np.ndarray | None  # arc length of each evaluation [m]
+    t_eval: np.ndarray
+    s_eval: np.ndarray | None
     left: PW.MotorState
     right: PW.MotorState
     counts: Mapping[str, int]
     notes: tuple[str, ...] = ()
     source: str = ""
-    points: int = 0  # evaluated points (the samples plus the points inserted between them)
-    spacing_m: float | None = None  # largest travel of a wheel rim between evaluated points [m]
+    points: int = 0
+    spacing_m: float | None = None
+
+    @property
+    def status(self) -> CheckStatus:
+        """``FEASIBLE`` or ``INFEASIBLE``."""
+        return CheckStatus.FEASIBLE if self.feasible else CheckStatus.INFEASIBLE
 
     def to_dict(self) -> dict[str, Any]:
+        """The ``check --json`` object of a trajectory."""
         out = []
         for v in self.violations:
             d = violation_dict(v)

@@ -43,6 +43,7 @@ from skidsteer.model.feasibility import (
 from skidsteer.model.kinematics import wheel_speeds_from_curvature
 from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, side_margins
 from skidsteer.model.params import Terrain, Vehicle
+from skidsteer.model.status import CheckStatus
 from skidsteer.model.steady import steady_state
 
 
@@ -51,15 +52,31 @@ class PathMotionCheck:
     """A profile (node speeds, ``v^2`` linear in arc length between nodes: constant
     acceleration per interval) on its continuous path, evaluated every ``spacing_m`` metres
     or closer with the exact model (the shear-displacement friction at the actual wheel
-    speeds, the path's own curvature and its slope, the grade at each point).
+    speeds, the path's own curvature and its slope, the grade at each point). Both ends of
+    every interval are evaluated with that interval's acceleration (a node is evaluated
+    from both sides).
 
-    Arrays (P,): ``s`` [m], ``t`` [s], ``v`` [m/s], ``interval`` (node interval index),
-    ``left``/``right`` motor states. Both ends of every interval are evaluated with that
-    interval's acceleration (a node is evaluated from both sides).
-
-    ``max_excess_pct``: per limit, ``100 (max(q / limit) - 1)`` over the samples (negative:
-    the margin left; ``None`` for an infinite limit). ``energy_j``, ``time_s``: trapezoid
-    in time over the samples (time exact for constant acceleration).
+    Attributes
+    ----------
+    s, t, v : ndarray (P,)
+        Arc length [m], time [s] and speed [m/s] of each evaluated point.
+    interval : ndarray of int (P,)
+        The node interval of each point.
+    left, right : MotorState
+        Motor states, arrays (P,).
+    spacing_m : float
+        Largest distance between evaluated points [m].
+    max_excess_pct : mapping str -> float or None
+        Per limit, ``100 (max(q / limit) - 1)`` over the points (negative: the margin left;
+        ``None`` for an infinite limit).
+    energy_j, time_s : float
+        Trapezoid in time over the points (time exact for constant acceleration).
+    violations : tuple of Violation
+        ``at`` is the arc length [m].
+    source : str
+    notes : tuple of str
+    interval_energy_j : ndarray (N-1,)
+        Energy drawn in each node interval [J].
     """
 
     s: np.ndarray
@@ -75,15 +92,22 @@ class PathMotionCheck:
     violations: tuple[Violation, ...]
     source: str = ""
     notes: tuple[str, ...] = ()
-    interval_energy_j: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)  # (N-1,) [J]
+    interval_energy_j: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
 
     @property
     def points(self) -> int:
+        """Number of evaluated points."""
         return int(self.s.size)
 
     @property
     def feasible(self) -> bool:
+        """No limit violated."""
         return not self.violations
+
+    @property
+    def status(self) -> CheckStatus:
+        """``FEASIBLE`` or ``INFEASIBLE``."""
+        return CheckStatus.FEASIBLE if self.feasible else CheckStatus.INFEASIBLE
 
     def relative_load(self, vehicle: Vehicle) -> np.ndarray:
         """Largest ``q / limit`` over the limited quantities of both motors, per sample."""

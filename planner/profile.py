@@ -54,6 +54,7 @@ from skidsteer.model import power as PW
 from skidsteer.model.errors import InputError
 from skidsteer.model.feasibility import path_wheel_accelerations
 from skidsteer.model.limits import Violation, speed_interval
+from skidsteer.model.status import PlanStatus, ProfileStatus
 
 from .paths import GroundPath, PathGrid
 
@@ -451,8 +452,9 @@ class ProfileResult:
 
     Attributes
     ----------
-    status : str
-        ``optimal``, ``acceptable``, ``infeasible`` or ``failed: <Ipopt status>``.
+    status : ProfileStatus
+        ``OPTIMAL``, ``ACCEPTABLE``, ``INFEASIBLE`` or ``FAILED`` (Ipopt's reason in
+        ``solver_status``; ``status_text``, the JSON ``status``, is ``"failed: <reason>"``).
     success : bool
     objective : str
     total_time_s, total_energy_J : float
@@ -477,7 +479,7 @@ class ProfileResult:
         ``refinements`` how many times nodes were added where a limit was exceeded.
     """
 
-    status: str
+    status: ProfileStatus
     success: bool
     objective: str
     problem: ProfileProblem = field(repr=False)
@@ -505,6 +507,14 @@ class ProfileResult:
     verification: Any = field(default=None, repr=False)
     refinements: int = 0
     verify_time_s: float = 0.0
+    solver_status: str = ""  # Ipopt's return status ("solver error" when CasADi refused the problem)
+
+    @property
+    def status_text(self) -> str:
+        """The JSON ``status``: the status's value, ``"failed: <Ipopt reason>"`` for a failure."""
+        if self.status == ProfileStatus.FAILED:
+            return f"failed: {self.solver_status or 'unknown'}"
+        return str(self.status)
 
     def __getattr__(self, name: str) -> Any:  # omega_l, tau_l, P_l, ... from ``arrays``
         arrays = object.__getattribute__(self, "arrays")
@@ -538,7 +548,7 @@ class ProfileResult:
     def to_dict(self, samples: bool = True) -> dict[str, Any]:
         d: dict[str, Any] = {
             "kind": "skidsteer-profile",
-            "status": self.status,
+            "status": self.status_text,
             "success": self.success,
             "objective": self.objective,
             "total_time_s": self.total_time_s,
@@ -660,7 +670,7 @@ def _energy_parts(arr: Mapping[str, np.ndarray], nd: NodeData, veh: P.Vehicle) -
     return out
 
 
-def _finish(nlp: _NLP, x: np.ndarray, p: np.ndarray, nd: NodeData, pb: ProfileProblem, status: str, success: bool, **kw: Any) -> ProfileResult:
+def _finish(nlp: _NLP, x: np.ndarray, p: np.ndarray, nd: NodeData, pb: ProfileProblem, status: ProfileStatus, success: bool, **kw: Any) -> ProfileResult:
     out = nlp.outputs(x=x, p=p)
     arr = {k: np.asarray(out[k]).ravel() for k in out.keys()}
     n = nlp.n
@@ -828,25 +838,26 @@ def _solve_once(pb: ProfileProblem, nd: NodeData, objective: str, deadline: floa
         sol = nlp.solver(**args)
     except RuntimeError as e:  # CasADi refuses the problem (e.g. "Ill-posed problem detected")
         why = str(e).strip().splitlines()[-1] if str(e).strip() else type(e).__name__
-        return ProfileResult(status="failed: solver error", success=False, objective=pb.objective, problem=pb, nodes=nd,
+        return ProfileResult(status=ProfileStatus.FAILED, success=False, objective=pb.objective, problem=pb, nodes=nd, solver_status="solver error",
                              message=f"the solver refused the problem ({why[:200]}); is the path degenerate?", deadline_s=deadline)
     solve_s = time.perf_counter() - t0
     stats = nlp.solver.stats()
     rs = str(stats.get("return_status", "unknown"))
     x = np.asarray(sol["x"]).ravel()
     warm_data = {"key": key, "x": x, "lam_x": np.asarray(sol["lam_x"]).ravel(), "lam_g": np.asarray(sol["lam_g"]).ravel()}
-    common = dict(solve_time_s=solve_s, build_time_s=nlp.build_s, iterations=int(stats.get("iter_count", 0)), warm=warm_data, deadline_s=deadline)
     if not np.all(np.isfinite(x)):
         rs = "Invalid_Number_Detected" if rs in ("Solve_Succeeded", "Solved_To_Acceptable_Level") else rs
+    common = dict(solve_time_s=solve_s, build_time_s=nlp.build_s, iterations=int(stats.get("iter_count", 0)), warm=warm_data, deadline_s=deadline,
+                  solver_status=rs)
     if rs in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
-        status = "optimal" if rs == "Solve_Succeeded" else "acceptable"
+        status = ProfileStatus.OPTIMAL if rs == "Solve_Succeeded" else ProfileStatus.ACCEPTABLE
         return _finish(nlp, x, p, nd, pb, status, True, message=rs, **common)
     viol = _diagnose(nlp, x, p, nd, pb, lbg, ubg) if np.all(np.isfinite(x)) else []
     if rs in ("Infeasible_Problem_Detected", "Restoration_Failed", "Local_Infeasibility"):
         msg = "infeasible: " + (_describe(viol[0]) if viol else "Ipopt found no feasible point") + f" (Ipopt: {rs})"
-        return replace(_finish(nlp, x, p, nd, pb, "infeasible", False, message=msg, **common), violations=tuple(viol))
+        return replace(_finish(nlp, x, p, nd, pb, ProfileStatus.INFEASIBLE, False, message=msg, **common), violations=tuple(viol))
     msg = f"solver did not converge (Ipopt: {rs})" + (f"; worst constraint at the last iterate: {_describe(viol[0])}" if viol else "")
-    return replace(_finish(nlp, x, p, nd, pb, f"failed: {rs}", False, message=msg, **common), violations=tuple(viol))
+    return replace(_finish(nlp, x, p, nd, pb, ProfileStatus.FAILED, False, message=msg, **common), violations=tuple(viol))
 
 
 def _describe(v: Violation) -> str:
@@ -856,7 +867,7 @@ def _describe(v: Violation) -> str:
 
 
 def _infeasible(pb: ProfileProblem, nd: NodeData, viol: list[Violation], why: str) -> ProfileResult:
-    return ProfileResult(status="infeasible", success=False, objective=pb.objective, problem=pb, nodes=nd,
+    return ProfileResult(status=ProfileStatus.INFEASIBLE, success=False, objective=pb.objective, problem=pb, nodes=nd,
                          violations=tuple(viol), message=f"infeasible: {why}", deadline_s=pb.deadline_s)
 
 
@@ -1109,7 +1120,7 @@ def profile_route(route: Mapping[str, Any], vehicle: P.Vehicle, *, tmap: Any = N
     """
     segs = route.get("segments") if isinstance(route, Mapping) else None
     if not isinstance(segs, list) or not segs:
-        return {"status": "no route", "message": "the route has no segments"}
+        return {"status": ProfileStatus.NO_ROUTE, "message": "the route has no segments"}
     runs, turns = _runs(segs)
     terr = dict(terrains or ({t.name: t for t in tmap.terrains} if tmap is not None else {}))
     T = sum(_seg_number(t, "time_s") for t in turns)
@@ -1126,7 +1137,7 @@ def profile_route(route: Mapping[str, Any], vehicle: P.Vehicle, *, tmap: Any = N
         path = path_of_plan({"segments": run}, tmap=tmap, source=f"route run {k}")
         res = solve_profile(ProfileProblem(path, vehicle, terrains=terr or None, objective=obj))  # type: ignore[arg-type]
         if not res.success:
-            return {"status": res.status, "message": f"run {k} (from s = 0 of its {path.length:.2f} m): {res.message}", "objective": obj}
+            return {"status": res.status_text, "message": f"run {k} (from s = 0 of its {path.length:.2f} m): {res.message}", "objective": obj}
         T += res.total_time_s
         E += res.total_energy_J
         chk = res.verification
@@ -1141,7 +1152,7 @@ def profile_route(route: Mapping[str, Any], vehicle: P.Vehicle, *, tmap: Any = N
                     excess[q] = max(excess.get(q, -math.inf), e)
     peak_out = {k: (v if math.isfinite(v) else None) for k, v in peak.items()}  # None: no figure for that motor
     return {
-        "status": "ok", "objective": obj, "time_s": T, "energy_j": E, "peak_power_w": peak_out,
+        "status": ProfileStatus.OK, "objective": obj, "time_s": T, "energy_j": E, "peak_power_w": peak_out,
         "runs": len(runs), "turns_in_place": len(turns), "max_excess_pct": excess,
         "note": f"minimum-{obj} speed profile from rest to rest" + (" (stopping at each turn in place, whose planned energy and time are added)" if turns else "")
         + ", on the map's grade, verified every 5 mm with the exact model",
@@ -1154,16 +1165,16 @@ def profile_routes(report: dict[str, Any], vehicle: P.Vehicle, tmap: Any, progre
     profiled differences to ``report["difference"]`` (in place)."""
     routes = report.get("routes") or {}
     for name, rep in routes.items():
-        if not isinstance(rep, dict) or rep.get("status") != "ok":
+        if not isinstance(rep, dict) or rep.get("status") != PlanStatus.OK:
             continue
         if progress:
             progress(f"profiling the {name} route (minimum {'time' if name == 'time' else 'energy'}, rest to rest)")
         try:
             rep["profiled"] = profile_route(rep, vehicle, tmap=tmap, objective="time" if name == "time" else "energy")
         except InputError as e:  # a segment kind the profile cannot read: say so, keep the plan
-            rep["profiled"] = {"status": "not profiled", "message": str(e)}
+            rep["profiled"] = {"status": ProfileStatus.NOT_PROFILED, "message": str(e)}
     e, t = (routes.get("energy") or {}).get("profiled", {}), (routes.get("time") or {}).get("profiled", {})
-    if e.get("status") == "ok" and t.get("status") == "ok" and isinstance(report.get("difference"), dict):
+    if e.get("status") == ProfileStatus.OK and t.get("status") == ProfileStatus.OK and isinstance(report.get("difference"), dict):
         report["difference"]["profiled"] = {"energy_saved_j": t["energy_j"] - e["energy_j"],
                                             "energy_saved_pct": 100.0 * (t["energy_j"] - e["energy_j"]) / t["energy_j"],
                                             "time_saved_s": e["time_s"] - t["time_s"]}
@@ -1171,7 +1182,7 @@ def profile_routes(report: dict[str, Any], vehicle: P.Vehicle, tmap: Any, progre
 
 def profiled_text(prof: Mapping[str, Any]) -> str:
     """One text line for a route's ``profiled`` figures."""
-    if prof.get("status") != "ok":
+    if prof.get("status") != ProfileStatus.OK:
         return f"  profiled: {prof.get('status')}: {prof.get('message', '')}"
     pk = {k: ("-" if v is None else f"{v:.1f}") for k, v in prof["peak_power_w"].items()}
     return (f"  profiled (minimum {prof['objective']}, rest to rest): time {prof['time_s']:.2f} s, energy {prof['energy_j']:.1f} J, "

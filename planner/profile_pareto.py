@@ -21,6 +21,7 @@ from typing import Any, Callable
 import numpy as np
 
 from skidsteer.model.errors import InputError
+from skidsteer.model.status import ProfileStatus
 
 from .profile import ProfileProblem, ProfileResult, solve_min_energy_at_time, solve_profile
 
@@ -29,17 +30,36 @@ from .profile import ProfileProblem, ProfileResult, solve_min_energy_at_time, so
 class ParetoFront:
     """Points (time [s], energy [J]) from the minimum-time to the minimum-energy profile.
 
-    ``points`` are ProfileResults in order of increasing time limit; ``min_time`` and
-    ``min_energy`` are the two ends; ``differences`` the energy gap by cause.
+    Attributes
+    ----------
+    min_time, min_energy : ProfileResult
+        The two ends of the front.
+    points : tuple of ProfileResult
+        In order of increasing time limit.
+    differences : dict
+        The energy gap by cause (:func:`differences`).
+    status : ProfileStatus
+        ``OK``, or the status of the end profile that failed (``status_text`` then gives
+        its JSON ``status``, e.g. ``"failed: <Ipopt reason>"``).
     """
 
     min_time: ProfileResult
     min_energy: ProfileResult
     points: tuple[ProfileResult, ...]
     differences: dict[str, Any] = field(default_factory=dict)
-    status: str = "ok"
+    status: ProfileStatus = ProfileStatus.OK
+
+    @property
+    def status_text(self) -> str:
+        """The JSON ``status`` of the front."""
+        if self.status == ProfileStatus.OK:
+            return str(self.status)
+        failed = self.min_time if not self.min_time.success else self.min_energy
+        return failed.status_text
 
     def table(self) -> list[dict[str, Any]]:
+        """One row per point: time limit and result [s], energy [J] and its parts, peak
+        power of each motor [W], status and solve time [s] (``pareto --json``'s points)."""
         rows = []
         for r in self.points:
             ep = r.energy_parts
@@ -53,15 +73,16 @@ class ParetoFront:
                     "discarded_generation_J": ep.get("discarded_generation"),
                     "peak_P_l_W": float(np.max(r.P_l)) if r.success else None,
                     "peak_P_r_W": float(np.max(r.P_r)) if r.success else None,
-                    "status": r.status,
+                    "status": r.status_text,
                     "solve_time_s": r.solve_time_s,
                 }
             )
         return rows
 
     def to_dict(self) -> dict[str, Any]:
+        """The ``pareto --json`` object."""
         return {
-            "status": self.status,
+            "status": self.status_text,
             "min_time_s": self.min_time.total_time_s,
             "energy_at_min_time_J": self.min_time.total_energy_J,
             "min_energy_J": self.min_energy.total_energy_J,
@@ -117,7 +138,20 @@ def differences(fast: ProfileResult, slow: ProfileResult, *, accel_tol: float = 
 def pareto_front(problem: ProfileProblem, points: int = 8, progress: Callable[[int, int], None] | None = None) -> ParetoFront:
     """Epsilon-constraint sweep with ``points`` deadlines from the minimum time to the
     time of the unconstrained minimum-energy profile (each solve warm-started from the
-    previous one)."""
+    previous one).
+
+    Parameters
+    ----------
+    problem : ProfileProblem
+        The path and vehicle (its objective and deadline are replaced).
+    points : int
+        Number of deadlines, >= 2.
+    progress : callable (done, total), optional
+
+    Returns
+    -------
+    ParetoFront
+    """
     if points < 2:
         raise InputError(f"--points {points}: need at least 2")
     fast = solve_profile(replace(problem, objective="time", deadline_s=None))

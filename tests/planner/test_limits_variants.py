@@ -22,6 +22,7 @@ from skidsteer.model.kinematics import commanded_wheel_speeds
 from skidsteer.model.limits import check_limits
 from skidsteer.model import power as PW
 from skidsteer.model.power import total_power
+from skidsteer.model.status import ProfileStatus
 from skidsteer.model.steady import steady_state
 from skidsteer.planner import arcs, check as K
 from skidsteer.planner import paths as pp
@@ -333,8 +334,9 @@ def test_profile_that_ipopt_does_not_finish_is_a_failure_not_a_success(monkeypat
     monkeypatch.setattr(pr, "_CACHE", {})
     path = pp.from_pieces([2.0, 0.8 * math.pi / 2], [0.0, 1 / 0.8], pitches=0.05)
     res = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="time", nodes=30))
-    assert not res.success
-    assert res.status.startswith("failed: ") and "Maximum_Iterations_Exceeded" in res.status, res.status
+    assert not res.success and res.status == ProfileStatus.FAILED
+    assert res.solver_status == "Maximum_Iterations_Exceeded", res.solver_status
+    assert res.to_dict(samples=False)["status"] == "failed: Maximum_Iterations_Exceeded"  # the JSON value of old
 
 
 def test_profile_the_solver_refuses_says_why(monkeypatch):
@@ -354,7 +356,8 @@ def test_profile_the_solver_refuses_says_why(monkeypatch):
     monkeypatch.setattr(pr, "_build", refusing)
     path = pp.from_pieces([2.0], [0.0])
     res = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="time", nodes=20))
-    assert not res.success and res.status == "failed: solver error"
+    assert not res.success and res.status == ProfileStatus.FAILED and res.status_text == "failed: solver error"
+    assert res.to_dict(samples=False)["status"] == "failed: solver error"
     assert "Ill-posed problem detected" in res.message, res.message
 
 
