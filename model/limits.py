@@ -177,13 +177,13 @@ def speed_interval(
             bound = room / a
         up = (a > 0) & (bound < hi)
         down = (a < 0) & (bound > lo)
-        never = (a == 0) & (room < 0) & (hi > -math.inf)
+        never = (a == 0) & (room < 0)
+        if explain:  # name the first row that closes each end
+            k = len(names)
+            hi_k = np.where(up | (never & (hi > -math.inf)), k, hi_k)
+            lo_k = np.where(down, k, lo_k)
         hi = np.where(up, bound, np.where(never, -math.inf, hi))
         lo = np.where(down, bound, lo)
-        if explain:
-            k = len(names)
-            hi_k = np.where(up | never, k, hi_k)
-            lo_k = np.where(down, k, lo_k)
         names.append(name)
 
     P_lim, U_lim, I_lim = vehicle.P_max * scale, vehicle.U_max * scale, vehicle.i_max * scale
@@ -195,12 +195,14 @@ def speed_interval(
         row(f"{motor} power", a, c, P_lim)
         if vehicle.recover_regen:
             row(f"{motor} power", -a, -c, P_lim)
-        i = np.abs(PW.current(tau, vehicle))
-        row(f"{motor} current", 0.0 * w1, i, I_lim)
-        emf, drop = PW.back_emf(w1, vehicle), PW.voltage(tau, 0.0, vehicle)  # U = emf v + R_e i
-        row(f"{motor} voltage", emf, drop, U_lim)
-        row(f"{motor} voltage", -emf, -drop, U_lim)
-        row(f"{motor} speed", np.abs(w1), 0.0 * w1, W_lim)
+        if math.isfinite(I_lim):  # speed independent: a = 0
+            row(f"{motor} current", np.zeros(lo.shape), np.abs(PW.current(tau, vehicle)), I_lim)
+        if math.isfinite(U_lim):
+            emf, drop = PW.back_emf(w1, vehicle), PW.voltage(tau, 0.0, vehicle)  # U = emf v + R_e i
+            row(f"{motor} voltage", emf, drop, U_lim)
+            row(f"{motor} voltage", -emf, -drop, U_lim)
+        if math.isfinite(W_lim):
+            row(f"{motor} speed", np.abs(w1), 0.0, W_lim)
     # the total is implied by the per-motor power limits when it is at least their sum
     if math.isfinite(T_lim) and T_lim < 2 * P_lim:
         if not vehicle.recover_regen:
