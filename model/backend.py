@@ -24,6 +24,23 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Backend:
+    """The operations the model's equations use, for one array library.
+
+    Attributes
+    ----------
+    name : str
+        ``"numpy"`` or ``"casadi"``.
+    sin, cos, exp, expm1, sqrt, fabs, sign, atan2, tanh, fmax, fmin : callable
+        Elementwise functions (``expm1``: ``exp(x) - 1`` without cancellation for small x).
+    where : callable
+        ``where(cond, a, b)``, elementwise, both branches evaluated.
+    sum_nodes : callable
+        Reduce the quadrature-node axis.
+    nodes : callable
+        Turn a 1-D numpy array of node values into this back end's form.
+    points : callable
+        Turn operating-point inputs into this back end's form.
+    """
     name: str
     sin: Callable
     cos: Callable
@@ -93,7 +110,12 @@ _CASADI: Backend | None = None
 
 
 def casadi_backend() -> Backend:
-    """The CasADi back end (imported lazily: numpy-only users never load CasADi)."""
+    """The CasADi back end (imported lazily: numpy-only users never load CasADi).
+
+    Returns
+    -------
+    Backend
+    """
     global _CASADI
     if _CASADI is None:
         _CASADI = _make_casadi()
@@ -101,24 +123,63 @@ def casadi_backend() -> Backend:
 
 
 def is_symbolic(x: Any) -> bool:
+    """Whether ``x`` is a CasADi object (SX, MX, DM or a CasADi expression).
+
+    Parameters
+    ----------
+    x : object
+
+    Returns
+    -------
+    bool
+    """
     mod = type(x).__module__
     return mod.startswith("casadi")
 
 
 def backend_of(*args: Any) -> Backend:
-    """``CASADI`` if any argument is a CasADi object, else ``NUMPY``."""
+    """The CasADi back end if any argument is a CasADi object, else numpy's.
+
+    Parameters
+    ----------
+    *args : object
+
+    Returns
+    -------
+    Backend
+    """
     return casadi_backend() if any(is_symbolic(a) for a in args) else NUMPY
 
 
 def sinc(xp: Backend, z: Any) -> Any:
-    """sin(z)/z, exact 1 at z = 0, no 0/0 (series below |z| < 1e-4)."""
+    """``sin(z)/z``, exact 1 at z = 0, no 0/0 (series below ``|z| < 1e-4``).
+
+    Parameters
+    ----------
+    xp : Backend
+    z : array_like or CasADi expression
+
+    Returns
+    -------
+    like ``z``
+    """
     small = xp.fabs(z) < 1e-4
     zs = xp.where(small, 1.0, z)
     return xp.where(small, 1.0 - z * z / 6.0, xp.sin(zs) / zs)
 
 
 def sinc_minus_one(xp: Backend, z: Any) -> Any:
-    """sin(z)/z - 1 without cancellation for small z."""
+    """``sin(z)/z - 1`` without cancellation for small z.
+
+    Parameters
+    ----------
+    xp : Backend
+    z : array_like or CasADi expression
+
+    Returns
+    -------
+    like ``z``
+    """
     small = xp.fabs(z) < 1e-2
     zs = xp.where(small, 1.0, z)
     z2 = z * z
@@ -127,7 +188,19 @@ def sinc_minus_one(xp: Backend, z: Any) -> Any:
 
 
 def safe_div(xp: Backend, num: Any, den: Any, fill: float = 0.0) -> Any:
-    """num/den where den != 0, else ``fill``; no division by zero is ever evaluated."""
+    """``num/den`` where ``den != 0``, else ``fill``; no division by zero is ever evaluated.
+
+    Parameters
+    ----------
+    xp : Backend
+    num, den : array_like or CasADi expression
+    fill : float
+        The value where ``den == 0``.
+
+    Returns
+    -------
+    like ``num / den``
+    """
     zero = den == 0
     return xp.where(zero, fill, num / xp.where(zero, 1.0, den))
 

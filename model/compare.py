@@ -35,9 +35,20 @@ from .predict import V_STILL, CHANNELS, Prepared, Prediction, prepare, split_val
 
 @dataclass(frozen=True)
 class ChannelMetrics:
-    """Agreement of one channel: NRMSE fit % (100 (1 - ||y - yhat||/||y - mean y||)),
-    RMSE and bias (mean of predicted minus measured), in the channel's unit, over ``n``
-    samples."""
+    """Agreement of one channel, over ``n`` samples.
+
+    Attributes
+    ----------
+    fit_pct : float
+        NRMSE fit [%], ``100 (1 - ||y - yhat|| / ||y - mean y||)``.
+    rmse : float
+        Root-mean-square error, in the channel's unit.
+    bias : float
+        Mean of predicted minus measured, in the channel's unit.
+    n : int
+        Samples compared.
+    unit : str
+    """
 
     fit_pct: float
     rmse: float
@@ -46,11 +57,23 @@ class ChannelMetrics:
     unit: str = ""
 
     def to_dict(self) -> dict[str, Any]:
+        """The metrics as the ``compare --json`` channel object."""
         return {"fit_pct": self.fit_pct, "rmse": self.rmse, "bias": self.bias, "n": self.n, "unit": self.unit}
 
 
 def channel_metrics(y: np.ndarray, yhat: np.ndarray, unit: str = "") -> ChannelMetrics:
-    """Metrics of prediction ``yhat`` against measurement ``y`` over their finite samples."""
+    """Metrics of prediction ``yhat`` against measurement ``y`` over their finite samples.
+
+    Parameters
+    ----------
+    y, yhat : array_like (N,)
+        Measured and predicted values (NaN where absent).
+    unit : str
+
+    Returns
+    -------
+    ChannelMetrics
+    """
     y = np.asarray(y, float)
     yhat = np.asarray(yhat, float)
     ok = np.isfinite(y) & np.isfinite(yhat)
@@ -64,7 +87,18 @@ def channel_metrics(y: np.ndarray, yhat: np.ndarray, unit: str = "") -> ChannelM
 
 
 def measured_channels(log: MeasurementLog) -> dict[str, np.ndarray]:
-    """Measured channels of a log by name (power only where voltages are logged)."""
+    """Measured channels of a log by name (power only where voltages are logged).
+
+    Parameters
+    ----------
+    log : MeasurementLog
+
+    Returns
+    -------
+    dict str -> ndarray (N,)
+        ``i_l``, ``i_r`` [A], ``omega_l``, ``omega_r`` [rad/s], and ``u_l``, ``u_r`` [V],
+        ``P_l``, ``P_r`` [W] when logged.
+    """
     out = {"i_l": log["i_l"], "i_r": log["i_r"], "omega_l": log["omega_l"], "omega_r": log["omega_r"]}
     for s in ("l", "r"):
         if log.has(f"u_{s}"):
@@ -74,7 +108,19 @@ def measured_channels(log: MeasurementLog) -> dict[str, np.ndarray]:
 
 
 def predicted_for_comparison(pred: Prediction, log: MeasurementLog, name: str) -> np.ndarray:
-    """A predicted channel as the log measures it (magnitudes for ``current: magnitude``)."""
+    """A predicted channel as the log measures it (magnitudes for ``current: magnitude``).
+
+    Parameters
+    ----------
+    pred : Prediction
+    log : MeasurementLog
+    name : str
+        One of ``CHANNELS``.
+
+    Returns
+    -------
+    ndarray (N,)
+    """
     y = pred.channel(name)
     if log.current_magnitude and name in ("i_l", "i_r", "P_l", "P_r"):
         return np.abs(y)
@@ -89,7 +135,34 @@ def _integral_error(meas: np.ndarray, pred: np.ndarray, w: np.ndarray) -> float:
 
 @dataclass(frozen=True)
 class LogComparison:
-    """One log's comparison (one-step, and rollout when available)."""
+    """One log's comparison: one-step, and rollout when available.
+
+    Attributes
+    ----------
+    log : MeasurementLog
+    vehicle, terrain : Vehicle, Terrain
+        The parameters the prediction used.
+    one_step : Prediction
+    channels : dict str -> ChannelMetrics
+        One-step metrics per measured channel.
+    charge_error_pct : float
+        Relative error of the predicted charge over the predicted samples [%].
+    charge_excluded_pct : float
+        Share of the measured charge in excluded samples [%].
+    energy_error_pct : float or None
+        Relative error of the drawn energy [%] (None without logged voltages).
+    windows : dict
+        Charge errors over consecutive windows (``window_errors``).
+    rollout : Prediction or None
+    rollout_channels : dict str -> ChannelMetrics
+    rollout_note : str
+    effects : tuple of str
+        Names of the effects applied.
+    coverage : Coverage or None
+        Against the calibration's region (None: no region given).
+    charge_interval : ChargeInterval or None
+        The 95 % interval of the measured charge (None: no uncertainty given).
+    """
 
     log: MeasurementLog
     vehicle: Vehicle
@@ -124,6 +197,7 @@ class LogComparison:
         return "flat (no pitch logged)"
 
     def to_dict(self) -> dict[str, Any]:
+        """The ``compare --json`` object of one log."""
         d: dict[str, Any] = {
             "file": self.log.path,
             "vehicle": self.vehicle.name,
@@ -159,8 +233,22 @@ UNIT = {"i_l": "A", "i_r": "A", "u_l": "V", "u_r": "V", "P_l": "W", "P_r": "W", 
 
 
 def charge_error(pred: Prediction, log: MeasurementLog, weights: np.ndarray) -> tuple[float, float]:
-    """(relative error % of the integral of |i_l| + |i_r| over the predicted samples,
-    share % of the measured charge that lies in excluded samples)."""
+    """Charge error of a prediction and the share of the charge it cannot predict.
+
+    Parameters
+    ----------
+    pred : Prediction
+    log : MeasurementLog
+    weights : ndarray (N,)
+        Time each sample represents [s] (``Prepared.weights``).
+
+    Returns
+    -------
+    error_pct : float
+        Relative error of the integral of ``|i_l| + |i_r|`` over the predicted samples [%].
+    excluded_pct : float
+        Share of the measured charge that lies in excluded samples [%].
+    """
     m = pred.mask
     meas = np.abs(log["i_l"]) + np.abs(log["i_r"])
     predq = np.abs(pred.i_l) + np.abs(pred.i_r)
@@ -175,8 +263,24 @@ def charge_error(pred: Prediction, log: MeasurementLog, weights: np.ndarray) -> 
 
 
 def window_errors(pred: Prediction, log: MeasurementLog, weights: np.ndarray, window_s: float) -> dict[str, Any]:
-    """Charge (and energy) error % over consecutive windows of ``window_s`` seconds that are
-    at least half covered by predicted samples."""
+    """Charge error [%] over consecutive windows of ``window_s`` seconds that are at least half
+    covered by predicted samples.
+
+    Parameters
+    ----------
+    pred : Prediction
+    log : MeasurementLog
+    weights : ndarray (N,)
+        Time each sample represents [s].
+    window_s : float
+        Window length [s].
+
+    Returns
+    -------
+    dict
+        ``window_s``, ``count``, ``charge_error_pct_rms``, ``charge_error_pct_max_abs``,
+        ``start_s`` and ``charge_error_pct`` (per window).
+    """
     t = log.t
     meas = np.abs(log["i_l"]) + np.abs(log["i_r"])
     predq = np.abs(pred.i_l) + np.abs(pred.i_r)
@@ -218,11 +322,32 @@ def compare_log(
     uncertainty: Any = None,
 ) -> LogComparison:
     """Compare the model with one log: one-step metrics, charge/energy errors, windows, and a
-    rollout when the log has commands (``cmd_v``) and ``skidsteer.model.simulate`` exists.
+    rollout when the log has commands (``cmd_v``).
 
-    ``region`` (``coverage.Region``) adds the log's coverage; ``uncertainty``
-    (``uncertainty.Uncertainty``) the 95 % interval of its measured charge, widened by the
-    predicted charge outside the region."""
+    Parameters
+    ----------
+    log : MeasurementLog
+    vehicle, terrain : Vehicle, Terrain
+    effects : sequence of effects
+    values : mapping, optional
+        Parameter values (chapter symbols and effect parameters).
+    filt : DerivativeFilter
+    v_still : float
+        Standstill threshold on the wheel surface speed [m/s].
+    window_s : float
+        Window of the windowed charge errors [s].
+    rollout : bool
+        Also simulate the logged commands in closed loop.
+    region : coverage.Region, optional
+        Adds the log's coverage.
+    uncertainty : uncertainty.Uncertainty, optional
+        Adds the 95 % interval of the measured charge, widened by the predicted charge
+        outside the region.
+
+    Returns
+    -------
+    LogComparison
+    """
     prep = prepare(log, vehicle, filt=filt, v_still=v_still)
     if prep.n_used < 3:  # refused as fit and diagnose do: no metric exists without samples
         raise InputError(f"{log.path}: only {prep.n_used} samples can be predicted ({'; '.join(f'{e.count} {e.rule}' for e in prep.exclusions if e.action == 'excluded') or 'none moving'}): nothing to compare")
@@ -255,7 +380,18 @@ def compare_log(
 
 def log_features(prep: Prepared, pred: Prediction, vehicle: Vehicle) -> dict[str, np.ndarray]:
     """Coverage labels (``coverage.features``) of a log's predicted samples, with the braking
-    side from the one-step wheel torques."""
+    side from the one-step wheel torques.
+
+    Parameters
+    ----------
+    prep : Prepared
+    pred : Prediction
+    vehicle : Vehicle
+
+    Returns
+    -------
+    dict str -> ndarray
+    """
     from .coverage import features
 
     m = prep.mask
@@ -264,24 +400,64 @@ def log_features(prep: Prepared, pred: Prediction, vehicle: Vehicle) -> dict[str
 
 
 def log_coverage(prep: Prepared, pred: Prediction, vehicle: Vehicle, region: Any) -> Any:
-    """The share of a log's predicted samples outside a calibration's region
-    (``coverage.Coverage``; its ``outside`` mask is over the predicted samples)."""
+    """The share of a log's predicted samples outside a calibration's region.
+
+    Parameters
+    ----------
+    prep : Prepared
+    pred : Prediction
+    vehicle : Vehicle
+    region : coverage.Region
+
+    Returns
+    -------
+    coverage.Coverage
+        Its ``outside`` mask is over the predicted samples.
+    """
     from .coverage import coverage
 
     return coverage(region, log_features(prep, pred, vehicle), prep.weights[prep.mask])
 
 
 def predicted_charge(pred: Prediction, weights: np.ndarray) -> float:
-    """Predicted charge [C]: the integral of |i_l| + |i_r| over the predicted samples."""
+    """Predicted charge: the integral of ``|i_l| + |i_r|`` over the predicted samples.
+
+    Parameters
+    ----------
+    pred : Prediction
+    weights : ndarray (N,)
+        Time each sample represents [s].
+
+    Returns
+    -------
+    float
+        Charge [C].
+    """
     m = pred.mask
     return float(np.sum(weights[m] * (np.abs(pred.i_l[m]) + np.abs(pred.i_r[m]))))
 
 
 def charge_sensitivity(prep: Prepared, vehicle: Vehicle, terrain: Terrain, effects: Sequence[Any], values: Mapping[str, float] | None,
                        names: Sequence[str], cov: np.ndarray) -> np.ndarray:
-    """dQ_hat/dtheta [C per unit] of the predicted charge for the parameters ``names`` (k,),
-    by central differences of the one-step prediction with steps of a tenth of each
-    parameter's standard error (``cov`` (k, k))."""
+    """dQ_hat/dtheta of the predicted charge, by central differences of the one-step
+    prediction with steps of a tenth of each parameter's standard error.
+
+    Parameters
+    ----------
+    prep : Prepared
+    vehicle, terrain : Vehicle, Terrain
+    effects : sequence of effects
+    values : mapping or None
+    names : sequence of str (k,)
+        The parameters.
+    cov : ndarray (k, k)
+        Their covariance.
+
+    Returns
+    -------
+    ndarray (k,)
+        [C per unit of each parameter].
+    """
     defaults = {k: p.value for e in effects for k, p in dict(getattr(e, "params", {}) or {}).items()}
     _, _, full = split_values({**defaults, **dict(values or {})}, vehicle, terrain)
     g = np.zeros(len(names))
@@ -302,10 +478,25 @@ def charge_sensitivity(prep: Prepared, vehicle: Vehicle, terrain: Terrain, effec
 
 def log_charge_interval(prep: Prepared, pred: Prediction, vehicle: Vehicle, terrain: Terrain, effects: Sequence[Any],
                         values: Mapping[str, float] | None, unc: Any, outside: np.ndarray | None = None) -> Any:
-    """The 95 % prediction interval (``uncertainty.ChargeInterval``) of a log's measured
-    charge relative to the predicted one: parameters, correlated noise, run-to-run
-    discrepancy, and the predicted charge outside the coverage (``outside`` over the
-    predicted samples)."""
+    """The 95 % prediction interval of a log's measured charge relative to the predicted one:
+    parameters, correlated noise, run-to-run discrepancy, and the predicted charge outside the
+    coverage.
+
+    Parameters
+    ----------
+    prep : Prepared
+    pred : Prediction
+    vehicle, terrain : Vehicle, Terrain
+    effects : sequence of effects
+    values : mapping or None
+    unc : uncertainty.Uncertainty
+    outside : ndarray of bool, optional
+        Over the predicted samples: outside the calibration's coverage.
+
+    Returns
+    -------
+    uncertainty.ChargeInterval
+    """
     from .uncertainty import charge_variance, interval_from_parts
 
     Q = predicted_charge(pred, prep.weights)
@@ -331,7 +522,20 @@ def log_program(log: MeasurementLog) -> Any:
     Segment k runs from sample k to sample k+1 with the target speed ``cmd_v[k+1]`` and the
     radius ``cmd_radius[k]``; the program's ramp rate is the largest logged rate of change of
     ``cmd_v``, so a logged ramp is reproduced, and a step in the log becomes that ramp.
-    Empty ``cmd_v`` cells are an ``InputError`` (a rollout needs a command at every sample).
+
+    Parameters
+    ----------
+    log : MeasurementLog
+        With ``cmd_v`` (and optionally ``cmd_radius``).
+
+    Returns
+    -------
+    programs.Program
+
+    Raises
+    ------
+    InputError
+        Empty ``cmd_v`` cells (a rollout needs a command at every sample).
     """
     from .programs import Program, Segment
 

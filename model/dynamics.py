@@ -23,8 +23,14 @@ from .params import G, Terrain, Vehicle
 
 @dataclass(frozen=True)
 class Loads:
-    """Normal-load distribution over the four patches, as fractions of the vehicle weight
-    (the chapter: CG at the centre, 1/4 each). Effects such as a CG offset change it."""
+    """Normal-load distribution over the four patches, as fractions of the vehicle weight (the
+    chapter: CG at the centre, 1/4 each). Effects such as a CG offset change it.
+
+    Attributes
+    ----------
+    front_left, rear_left, front_right, rear_right : float or array_like (N,)
+        Fraction of the weight on each patch (they sum to 1).
+    """
 
     front_left: Any = 0.25
     rear_left: Any = 0.25
@@ -36,12 +42,35 @@ EVEN_LOADS = Loads()
 
 
 def patch_area(vehicle: Vehicle) -> float:
-    """Area of one contact patch [m^2]: width b times length (L - C)/2."""
+    """Area of one contact patch: width b times length (L - C)/2.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+
+    Returns
+    -------
+    float
+        Area [m^2].
+    """
     return vehicle.b * (vehicle.L - vehicle.C) / 2.0
 
 
 def mass_matrix(vehicle: Vehicle, alpha: float) -> np.ndarray:
-    """Eq (7): the 2x2 mass matrix in wheel coordinates [kg m^2]."""
+    """Eq (7): the 2x2 mass matrix in wheel coordinates.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        Mass m [kg], yaw inertia I [kg m^2], wheel radius r and track B [m].
+    alpha : float
+        The terrain's expansion factor (eq 3).
+
+    Returns
+    -------
+    ndarray (2, 2)
+        ``M`` [kg m^2], symmetric: ``m r^2/4 +- r^2 I/(alpha B^2)`` on and off the diagonal.
+    """
     m, I, r, B = vehicle.m, vehicle.I, vehicle.r, vehicle.B
     a = m * r**2 / 4.0
     c = r**2 * I / (alpha * B**2)
@@ -51,8 +80,27 @@ def mass_matrix(vehicle: Vehicle, alpha: float) -> np.ndarray:
 def rolling_resistance(
     omega: Any, vehicle: Vehicle, c_rr: Any, load_fraction: Any = 0.5, cos_pitch: Any = 1.0, xp: Backend | None = None
 ) -> Any:
-    """Rolling resistance f_r [N] of one side: ``c_rr * (load_fraction * m g cos(pitch))``
-    opposing the wheel's rotation (zero for a wheel at rest, where static friction holds)."""
+    """Rolling resistance of one side, ``c_rr load_fraction m g cos(pitch)``, opposing the
+    wheel's rotation (zero for a wheel at rest, where static friction holds).
+
+    Parameters
+    ----------
+    omega : array_like or CasADi expression
+        Wheel speed [rad/s] (only its sign is used).
+    vehicle : Vehicle
+    c_rr : float
+        Rolling-resistance coefficient.
+    load_fraction : float or array_like
+        The side's share of the weight.
+    cos_pitch : float or array_like
+        cos of the grade.
+    xp : Backend, optional
+
+    Returns
+    -------
+    array_like
+        Force f_r [N].
+    """
     xp = xp or backend_of(omega, c_rr, load_fraction, cos_pitch)
     return c_rr * load_fraction * vehicle.m * G * cos_pitch * xp.sign(omega)
 
@@ -84,6 +132,11 @@ def resistance_torques(
     terrain_right : Terrain, optional
         A different terrain under the right wheels (mu, K, c_rr); alpha is always the
         left terrain's (one kinematic model per vehicle).
+
+    Returns
+    -------
+    tau_l_Res, tau_r_Res : like the inputs
+        Resistance torques [N m].
     """
     xp = backend_of(omega_l, omega_r, pitch)
     tl, tr = terrain, terrain_right or terrain
@@ -104,7 +157,19 @@ def resistance_torques(
 
 
 def gravity_torques(vehicle: Vehicle, pitch: Any) -> tuple[Any, Any]:
-    """G(q) for a grade along the heading [N m per side]: ``r m g sin(pitch) / 2``."""
+    """G(q) for a grade along the heading: ``r m g sin(pitch) / 2`` per side.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    pitch : float, array_like or CasADi expression
+        Grade [rad], nose-up positive.
+
+    Returns
+    -------
+    g_l, g_r : like ``pitch``
+        Gravity torque of each side [N m] (equal).
+    """
     xp = backend_of(pitch)
     s = xp.sin(pitch) if xp.name != "numpy" else np.sin(np.asarray(pitch, float))
     g = vehicle.r * vehicle.m * G * s / 2.0
@@ -200,9 +265,24 @@ def forward_dynamics(
     quadrature: Quadrature = DEFAULT_QUADRATURE,
     resistance: tuple[Any, Any] | None = None,
 ) -> tuple[Any, Any]:
-    """Eq (26) solved for the wheel accelerations [rad/s^2] under motor torques ``tau``.
+    """Eq (26) solved for the wheel accelerations under motor torques ``tau``.
 
-    ``resistance`` may pass precomputed (tau_l_Res, tau_r_Res), e.g. from the fast path.
+    Parameters
+    ----------
+    omega_l, omega_r : array_like (N,)
+        Wheel speeds [rad/s].
+    tau_l, tau_r : array_like (N,)
+        Motor torques at the wheels [N m].
+    vehicle, terrain : Vehicle, Terrain
+    pitch, law, loads, quadrature
+        As ``inverse_dynamics``.
+    resistance : (tau_l_Res, tau_r_Res), optional
+        Precomputed resistance torques [N m], e.g. from the fast path.
+
+    Returns
+    -------
+    domega_l, domega_r : array_like (N,)
+        Wheel accelerations [rad/s^2].
     """
     Minv = np.linalg.inv(mass_matrix(vehicle, terrain.alpha))
     if resistance is None:

@@ -67,9 +67,26 @@ class ArcPower:
 class FastModel:
     """Tabulated resistance torques of one vehicle on one terrain.
 
-    Use ``FastModel.build(vehicle, terrain)``; then ``resistance`` (vectorised),
-    ``arc`` (vectorised steady arcs) or ``arc_scalar`` (one arc, plain floats, a few us).
-    ``max_rel_error`` is the error measured at build time against the exact model.
+    Use ``FastModel.build(vehicle, terrain)``; then ``resistance`` (vectorised), ``arc``
+    (vectorised steady arcs) or ``arc_scalar`` (one arc, plain floats, a few us).
+
+    Attributes
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+    law : str
+        Friction law tabulated.
+    breaks : ndarray (K+1,)
+        Polynomial breakpoints in the wheel-speed direction theta [rad].
+    coef_l, coef_r : ndarray (4, K)
+        Cubic coefficients of each side's friction torque [N m] at even loads.
+    rolling_torque : float
+        ``r c_rr m g / 2`` [N m] at zero pitch.
+    coef_patch : ndarray (4, 4, K)
+        Friction torque ``r F`` per unit normal pressure [N m / Pa] of the front-left,
+        rear-left, front-right and rear-right patch (friction is linear in each patch's
+        pressure, so any load split is exact from these).
+    max_rel_error, max_abs_error : float
+        The error measured at build time against the exact model (relative; [N m]).
     """
 
     vehicle: Vehicle
@@ -99,6 +116,24 @@ class FastModel:
         quadrature: Quadrature = DEFAULT_QUADRATURE,
         check_points: int = 4000,
     ) -> "FastModel":
+        """Tabulate the sliding friction of each side over the wheel-speed direction.
+
+        Parameters
+        ----------
+        vehicle, terrain : Vehicle, Terrain
+        law : str
+            Friction law.
+        nodes_per_interval : int
+            Table nodes between two special directions.
+        quadrature : Quadrature
+            Of the exact friction integral tabulated.
+        check_points : int
+            Random points at which the table's error is measured (0: not measured).
+
+        Returns
+        -------
+        FastModel
+        """
         th_nodes = []
         for a, b in zip(_BREAKS[:-1], _BREAKS[1:]):
             # cosine grading: dense near the special directions at the interval ends

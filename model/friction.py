@@ -48,9 +48,20 @@ FRICTION_LAWS = ("exponential", "coulomb")
 
 @dataclass(frozen=True)
 class Quadrature:
-    """Tensor Gauss-Legendre rule on each patch: ``nx`` nodes across the tread width and
-    ``ny`` along the patch. The along-patch rule is graded towards the leading edge (where
-    the shear stress builds up over a few K) by the substitution ``s = S*u**grade``."""
+    """Tensor Gauss-Legendre rule on each patch.
+
+    The along-patch rule is graded towards the leading edge (where the shear stress builds up
+    over a few K) by the substitution ``s = S*u**grade``.
+
+    Attributes
+    ----------
+    nx : int
+        Nodes across the tread width.
+    ny : int
+        Nodes along the patch.
+    grade : float
+        Exponent of the grading (1: plain Gauss-Legendre).
+    """
 
     nx: int = 3
     ny: int = 8
@@ -83,8 +94,21 @@ def _unit_rule(q: Quadrature) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def patch_nodes(B: float, b: float, L: float, C: float, side: int, leading_front: bool, q: Quadrature):
     """Quadrature nodes of one side's two patches for one direction of tread motion.
 
-    Returns arrays (X, y, s, weight, is_front) of shape (M,), where ``s`` is the distance
-    from the leading edge and weights integrate over area [m^2].
+    Parameters
+    ----------
+    B, b, L, C : float
+        Track, tread width, wheelbase and patch gap [m] (chapter Fig. 2).
+    side : int
+        -1 left, +1 right.
+    leading_front : bool
+        The tread moves forward (its leading edge is the front of each patch).
+    q : Quadrature
+
+    Returns
+    -------
+    X, y, s, weight, is_front : ndarray (M,)
+        Node coordinates [m], distance from the leading edge ``s`` [m], area weights [m^2]
+        and whether the node is on the front patch.
     """
     xi, su, w = _unit_rule(q)
     S = (L - C) / 2.0  # patch length along y
@@ -269,17 +293,32 @@ def _shear_block(omega_l, omega_r, *, side, r, B, b, L, C, alpha, quadrature, xp
 
 @dataclass(frozen=True)
 class ShearField:
-    """The shear displacement of every quadrature node of one side at many operating
-    points (numpy), kept so that the friction for any K, mu and pressures costs only the
-    exponential and a weighted sum (a fit that varies K re-uses it).
+    """The shear displacement of every quadrature node of one side at many operating points
+    (numpy), kept so that the friction for any K, mu and pressures costs only the exponential
+    and a weighted sum (a fit that varies K re-uses it). Build with ``shear_field``.
 
-    Build with ``shear_field``; ``patch_friction(K)`` gives the front- and rear-patch
-    friction [N per Pa of pressure, mu = 1], each (N,), exactly as ``sliding_friction_side``.
+    Attributes
+    ----------
+    blocks : tuple
+        The displacements, in blocks of operating points.
     """
 
     blocks: tuple[_Shear, ...]
 
     def patch_friction(self, K: float) -> tuple[np.ndarray, np.ndarray]:
+        """Front- and rear-patch sliding friction at shear modulus ``K``, exactly as
+        ``sliding_friction_side``.
+
+        Parameters
+        ----------
+        K : float
+            Shear deformation modulus [m].
+
+        Returns
+        -------
+        front, rear : ndarray (N,)
+            Friction [N per Pa of pressure] at mu = 1.
+        """
         out_f, out_r = [], []
         for sh in self.blocks:
             nd = sh.nodes
@@ -292,7 +331,24 @@ class ShearField:
 
 
 def shear_field(omega_l: Any, omega_r: Any, side: int, *, r: float, B: float, b: float, L: float, C: float, alpha: float, quadrature: Quadrature = DEFAULT_QUADRATURE) -> ShearField:
-    """The K-independent shear displacements of one side at wheel speeds (N,) [rad/s]."""
+    """The K-independent shear displacements of one side at many wheel speeds.
+
+    Parameters
+    ----------
+    omega_l, omega_r : array_like (N,)
+        Wheel speeds [rad/s].
+    side : int
+        -1 left, +1 right.
+    r, B, b, L, C : float
+        Wheel radius, track, tread width, wheelbase and patch gap [m].
+    alpha : float
+        The terrain's expansion factor.
+    quadrature : Quadrature
+
+    Returns
+    -------
+    ShearField
+    """
     from .backend import NUMPY
 
     wl = np.ravel(np.asarray(omega_l, float))

@@ -18,10 +18,19 @@ from .power import MotorState
 class Violation:
     """One limit exceeded by one motor.
 
-    ``motor`` is ``"left"`` or ``"right"`` (``side`` adds ``inner``/``outer`` in a turn),
-    ``quantity`` one of ``power``, ``voltage``, ``current``, ``speed``, ``total-power``;
-    ``required`` and ``limit`` in SI units; ``at`` where (time [s], arc length [m], or an
-    index), ``None`` for a steady state.
+    Attributes
+    ----------
+    motor : str
+        ``"left"``, ``"right"`` or ``"both"`` (the whole vehicle's total power).
+    quantity : str
+        ``power``, ``voltage``, ``current``, ``speed`` or ``total-power``.
+    required, limit : float
+        The value needed and the limit, SI units (``unit``).
+    at : float or None
+        Where: time [s], arc length [m] or an index; ``None`` for a steady state.
+    role : str or None
+        ``inner``/``outer`` in a turn, ``None`` straight.
+    unit : str
     """
 
     motor: str
@@ -34,9 +43,11 @@ class Violation:
 
     @property
     def excess(self) -> float:
+        """``required - limit``, in ``unit``."""
         return self.required - self.limit
 
     def to_dict(self) -> dict[str, Any]:
+        """The violation's fields as a dict (the JSON's violation objects)."""
         return asdict(self)
 
 
@@ -44,10 +55,20 @@ _UNITS = {"power": "W", "voltage": "V", "current": "A", "speed": "rad/s", "total
 
 
 def side_margins(state: MotorState, vehicle: Vehicle) -> dict[str, Any]:
-    """Required value and limit of each limited quantity of one side (arrays).
+    """Required value and limit of each limited quantity of one side.
 
     Power limits what the drive supplies (P); a drive that recovers power is also limited in
     what it takes back (-P).
+
+    Parameters
+    ----------
+    state : MotorState
+    vehicle : Vehicle
+
+    Returns
+    -------
+    dict str -> (ndarray, float)
+        ``power``, ``voltage``, ``current``, ``speed``: (required, limit), SI units.
     """
     P = np.asarray(state.P, float)
     req_P = np.abs(P) if vehicle.recover_regen else P
@@ -70,8 +91,23 @@ def check_limits(
 ) -> list[Violation]:
     """Every limit violated by either motor.
 
-    With array states, ``at`` labels the samples (time or arc length); with ``first_only``
-    each (motor, quantity) is reported once, at its worst sample.
+    Parameters
+    ----------
+    left, right : MotorState
+        Arrays of one shape.
+    vehicle : Vehicle
+    at : array_like, optional
+        Labels of the samples (time [s] or arc length [m]).
+    roles : (left, right) arrays of str, optional
+        ``inner``/``outer`` labels (``roles_from_speeds``).
+    rtol : float
+        Relative tolerance on each limit.
+    first_only : bool
+        Each (motor, quantity) once, at its worst sample; else every violating sample.
+
+    Returns
+    -------
+    list of Violation
     """
     out: list[Violation] = []
     at_arr = None if at is None else np.asarray(list(at) if not isinstance(at, np.ndarray) else at, float)
@@ -104,7 +140,17 @@ def check_limits(
 
 
 def roles_from_speeds(omega_l: Any, omega_r: Any) -> tuple[np.ndarray, np.ndarray]:
-    """Inner/outer labels of the left and right motors ("" for straight motion)."""
+    """Inner/outer labels of the left and right motors (``""`` for straight motion).
+
+    Parameters
+    ----------
+    omega_l, omega_r : array_like
+        Wheel speeds [rad/s].
+
+    Returns
+    -------
+    left, right : ndarray of str
+    """
     wl = np.abs(np.asarray(omega_l, float))
     wr = np.abs(np.asarray(omega_r, float))
     left = np.where(wr > wl, "inner", np.where(wr < wl, "outer", ""))

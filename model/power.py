@@ -25,56 +25,184 @@ from .params import Vehicle
 
 
 def current(tau: Any, vehicle: Vehicle) -> Any:
-    """Eq (37): motor current [A] for a wheel torque [N m]."""
+    """Eq (37): motor current for a wheel torque.
+
+    Parameters
+    ----------
+    tau : array_like or CasADi expression
+        Wheel torque [N m].
+    vehicle : Vehicle
+
+    Returns
+    -------
+    array_like
+        Current [A], ``tau / (K_T gear eta)``.
+    """
     return tau / vehicle.motor_constant
 
 
 def torque_from_current(i: Any, vehicle: Vehicle) -> Any:
-    """Eq (36): wheel torque [N m] delivered by a motor current [A]."""
+    """Eq (36): wheel torque delivered by a motor current.
+
+    Parameters
+    ----------
+    i : array_like or CasADi expression
+        Current [A].
+    vehicle : Vehicle
+
+    Returns
+    -------
+    array_like
+        Wheel torque [N m].
+    """
     return i * vehicle.motor_constant
 
 
 def back_emf(omega: Any, vehicle: Vehicle) -> Any:
-    """Back-EMF [V] at wheel speed ``omega`` [rad/s]: K_T x motor speed (gear x omega)."""
+    """Back-EMF at a wheel speed: K_T times the motor speed (gear times omega).
+
+    Parameters
+    ----------
+    omega : array_like or CasADi expression
+        Wheel speed [rad/s].
+    vehicle : Vehicle
+
+    Returns
+    -------
+    array_like
+        Back-EMF [V].
+    """
     return vehicle.K_T * vehicle.gear * omega
 
 
 def voltage(tau: Any, omega: Any, vehicle: Vehicle) -> Any:
-    """Eq (27): drive output voltage U = E + R_e i [V]."""
+    """Eq (27): drive output voltage ``U = E + R_e i``.
+
+    Parameters
+    ----------
+    tau : array_like or CasADi expression
+        Wheel torque [N m].
+    omega : array_like or CasADi expression
+        Wheel speed [rad/s].
+    vehicle : Vehicle
+
+    Returns
+    -------
+    array_like
+        Voltage [V].
+    """
     return back_emf(omega, vehicle) + vehicle.R_e * current(tau, vehicle)
 
 
 def mechanical_power(tau: Any, omega: Any, vehicle: Vehicle) -> Any:
-    """Eqs (34), (41): tau omega / eta [W]."""
+    """Eqs (34), (41): the mechanical part of a motor's power, ``tau omega / eta``.
+
+    Parameters
+    ----------
+    tau : array_like or CasADi expression
+        Wheel torque [N m].
+    omega : array_like or CasADi expression
+        Wheel speed [rad/s].
+    vehicle : Vehicle
+
+    Returns
+    -------
+    array_like
+        Power [W].
+    """
     return tau * omega / vehicle.eta
 
 
 def electrical_power(tau: Any, vehicle: Vehicle) -> Any:
-    """Eqs (35), (38), (42), (44): R_e i^2 [W]."""
+    """Eqs (35), (38), (42), (44): the electrical (copper) part, ``R_e i^2``.
+
+    Parameters
+    ----------
+    tau : array_like or CasADi expression
+        Wheel torque [N m].
+    vehicle : Vehicle
+
+    Returns
+    -------
+    array_like
+        Power [W], >= 0.
+    """
     i = current(tau, vehicle)
     return vehicle.R_e * i * i
 
 
 def motor_power(tau: Any, omega: Any, vehicle: Vehicle) -> Any:
-    """Eqs (39), (45): the power a side's drive supplies, P = P_m + P_e [W] (negative when
-    the motor generates)."""
+    """Eqs (39), (45): the power a side's drive supplies, ``P = P_m + P_e``.
+
+    Parameters
+    ----------
+    tau : array_like or CasADi expression
+        Wheel torque [N m].
+    omega : array_like or CasADi expression
+        Wheel speed [rad/s].
+    vehicle : Vehicle
+
+    Returns
+    -------
+    array_like
+        Power [W], negative when the motor generates.
+    """
     return mechanical_power(tau, omega, vehicle) + electrical_power(tau, vehicle)
 
 
 def sigma(P: Any, xp: Backend | None = None) -> Any:
-    """Eq (46): P where P >= 0, else 0."""
+    """Eq (46): ``P`` where ``P >= 0``, else 0.
+
+    Parameters
+    ----------
+    P : array_like or CasADi expression
+        Power [W].
+    xp : Backend, optional
+        Default: from ``P``.
+
+    Returns
+    -------
+    array_like
+        ``max(P, 0)`` [W].
+    """
     xp = xp or backend_of(P)
     return xp.fmax(P, 0.0)
 
 
 def drawn_power(P: Any, vehicle: Vehicle, xp: Backend | None = None) -> Any:
-    """Power drawn from the battery by one side: sigma(P) (eq 47), or P itself when the
-    vehicle recovers generated power."""
+    """Power drawn from the battery by one side: ``sigma(P)`` (eq 47), or ``P`` itself when
+    the vehicle recovers generated power.
+
+    Parameters
+    ----------
+    P : array_like or CasADi expression
+        The side's power [W].
+    vehicle : Vehicle
+    xp : Backend, optional
+
+    Returns
+    -------
+    array_like
+        Power drawn [W].
+    """
     return P if vehicle.recover_regen else sigma(P, xp)
 
 
 def total_power(P_l: Any, P_r: Any, vehicle: Vehicle) -> Any:
-    """Eq (47): vehicle power drawn [W], sigma(P_l) + sigma(P_r) unless regen is recovered."""
+    """Eq (47): the vehicle's power drawn, ``sigma(P_l) + sigma(P_r)`` unless generated power is
+    recovered (then ``P_l + P_r``).
+
+    Parameters
+    ----------
+    P_l, P_r : array_like or CasADi expression
+        Each side's power [W].
+    vehicle : Vehicle
+
+    Returns
+    -------
+    array_like
+        Power drawn [W].
+    """
     return drawn_power(P_l, vehicle) + drawn_power(P_r, vehicle)
 
 
@@ -163,9 +291,26 @@ class SideAttribute:
 
 
 def regime(P: Any, tau: Any, omega: Any) -> np.ndarray:
-    """The chapter's case of a motor (section 4.1): ``"consuming"`` (P > 0 and tau omega >= 0,
-    case 1 / outer motor), ``"generating"`` (P < 0, case 2) or ``"consuming-braking"``
-    (P > 0 while the shaft returns mechanical power, tau omega < 0, case 3)."""
+    """The chapter's case of a motor (section 4.1).
+
+    ``"consuming"`` (P > 0 and tau omega >= 0, case 1 / outer motor), ``"generating"``
+    (P < 0, case 2) or ``"consuming-braking"`` (P > 0 while the shaft returns mechanical
+    power, tau omega < 0, case 3).
+
+    Parameters
+    ----------
+    P : array_like
+        Power [W].
+    tau : array_like
+        Wheel torque [N m].
+    omega : array_like
+        Wheel speed [rad/s].
+
+    Returns
+    -------
+    ndarray of str
+        The case of each point.
+    """
     P = np.asarray(P, float)
     mech = np.asarray(tau, float) * np.asarray(omega, float)
     out = np.where(P < 0, "generating", np.where(mech < 0, "consuming-braking", "consuming"))

@@ -45,7 +45,19 @@ CHANNELS = ("i_l", "i_r", "u_l", "u_r", "P_l", "P_r", "omega_l", "omega_r")
 
 @dataclass(frozen=True)
 class Exclusion:
-    """Samples a rule excluded from (or smoothed for) the comparison, and why."""
+    """Samples a rule excluded from (or smoothed for) the comparison, and why.
+
+    Attributes
+    ----------
+    rule : str
+        The rule's name (``standstill``, ``short-segment``, ...).
+    count : int
+        Samples concerned.
+    action : str
+        ``"excluded"`` or ``"smoothed"``.
+    reason : str
+        In words.
+    """
 
     rule: str
     count: int
@@ -53,6 +65,7 @@ class Exclusion:
     reason: str
 
     def to_dict(self) -> dict[str, Any]:
+        """The exclusion as the reports' JSON object."""
         return {"rule": self.rule, "count": self.count, "action": self.action, "reason": self.reason}
 
 
@@ -60,7 +73,26 @@ class Exclusion:
 class Prepared:
     """The parameter-independent part of a one-step prediction for one log.
 
-    Arrays (N,) over all rows of the log; ``mask`` marks the samples that are predicted.
+    Attributes
+    ----------
+    log : MeasurementLog
+    t : ndarray (N,)
+        Time [s], over all rows of the log.
+    omega_l, omega_r : ndarray (N,)
+        Smoothed wheel speeds [rad/s] (the measurement where no estimate exists).
+    domega_l, domega_r : ndarray (N,)
+        Their derivatives [rad/s^2] (0 where no estimate exists).
+    pitch : ndarray (N,)
+        Logged grade [rad] (0 where not logged).
+    mask : ndarray of bool (N,)
+        The samples that are predicted.
+    exclusions : tuple of Exclusion
+    filter_text : str
+        The derivative filter, in words.
+    window : int
+        The filter window [samples].
+    weights : ndarray (N,)
+        Time each sample represents [s] (0 outside the mask).
     """
 
     log: MeasurementLog
@@ -78,6 +110,7 @@ class Prepared:
 
     @property
     def n_used(self) -> int:
+        """Number of predicted samples."""
         return int(self.mask.sum())
 
 
@@ -144,6 +177,10 @@ def prepare(log: MeasurementLog, vehicle: Vehicle, *, filt: DerivativeFilter = D
     filt : DerivativeFilter
     v_still : float
         Standstill threshold on the wheel surface speed [m/s].
+
+    Returns
+    -------
+    Prepared
     """
     t = log.t
     N = t.size
@@ -234,12 +271,22 @@ def _lru_get(cache: OrderedDict, key: tuple, make: Any) -> Any:
 
 
 def patch_basis(omega_l: np.ndarray, omega_r: np.ndarray, vehicle: Vehicle, terrain: Terrain) -> tuple[np.ndarray, ...]:
-    """Sliding friction [N per Pa] of the front-left, rear-left, front-right and rear-right
-    patch at unit pressure and mu = 1, arrays (N,), for wheel speeds (N,) [rad/s].
+    """Sliding friction of the four patches at unit pressure and mu = 1.
 
     ``F_side = mu (p_front basis_front + p_rear basis_rear)`` equals
     ``friction.sliding_friction_side`` with those pressures (linearity of eq 9 in p and mu).
     Cached by the speeds' contents and the geometry (r, B, b, L, C, alpha), then by K.
+
+    Parameters
+    ----------
+    omega_l, omega_r : ndarray (N,)
+        Wheel speeds [rad/s].
+    vehicle, terrain : Vehicle, Terrain
+
+    Returns
+    -------
+    front_left, rear_left, front_right, rear_right : ndarray (N,)
+        Friction [N per Pa].
     """
     wl = np.ascontiguousarray(omega_l, dtype=float)
     wr = np.ascontiguousarray(omega_r, dtype=float)
@@ -259,13 +306,24 @@ def patch_basis(omega_l: np.ndarray, omega_r: np.ndarray, vehicle: Vehicle, terr
 def resistance(
     omega_l: np.ndarray, omega_r: np.ndarray, vehicle: Vehicle, terrain: Terrain, loads: D.Loads | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Resistance torques (tau_l_Res, tau_r_Res) [N m] at the wheels on flat ground, arrays
-    (N,), for wheel speeds (N,) [rad/s] and a normal-load split ``loads`` (fractions of the
-    weight per patch, scalars or (N,); default even).
+    """Resistance torques at the wheels on flat ground, through the cached per-patch friction.
 
     Equal to ``dynamics.resistance_torques(..., pitch=0, loads=loads)`` (the same quadrature,
     evaluated per patch through ``patch_basis``): sliding friction plus rolling resistance
     ``c_rr`` times each side's share of the weight.
+
+    Parameters
+    ----------
+    omega_l, omega_r : ndarray (N,)
+        Wheel speeds [rad/s].
+    vehicle, terrain : Vehicle, Terrain
+    loads : Loads, optional
+        Normal-load split (fractions of the weight per patch, scalars or (N,)); default even.
+
+    Returns
+    -------
+    tau_l_Res, tau_r_Res : ndarray (N,)
+        [N m].
     """
     loads = D.EVEN_LOADS if loads is None else loads
     wl = np.asarray(omega_l, float)
@@ -280,8 +338,21 @@ def resistance(
 
 
 def split_values(values: Mapping[str, float] | None, vehicle: Vehicle, terrain: Terrain) -> tuple[Vehicle, Terrain, dict[str, float]]:
-    """Apply the chapter's symbols in ``values`` to the vehicle/terrain; return all values
-    (chapter symbols filled from the models, effect parameters as given)."""
+    """Apply the chapter's symbols in ``values`` to the vehicle and terrain.
+
+    Parameters
+    ----------
+    values : mapping str -> float, optional
+        Chapter symbols and effect parameters.
+    vehicle, terrain : Vehicle, Terrain
+
+    Returns
+    -------
+    vehicle, terrain : Vehicle, Terrain
+        With the chapter symbols applied.
+    values : dict str -> float
+        All values: chapter symbols filled from the models, effect parameters as given.
+    """
     values = dict(values or {})
     chapter = {k: v for k, v in values.items() if k in PARAMETER_SPEC}
     if chapter:

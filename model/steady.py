@@ -250,10 +250,22 @@ def steady_state_wheels(
 
 
 def turn_in_place_wheel_speeds(vehicle: Vehicle, terrain: Terrain, yaw_rate: Any) -> tuple[np.ndarray, np.ndarray]:
-    """Wheel speeds [rad/s] of a turn in place (r_c = 0) at *actual* yaw rate
-    ``yaw_rate`` [rad/s] (CCW positive): by eq (3) the body turns ``1/alpha`` as fast as
-    the differential-drive command, so the command is ``alpha * yaw_rate`` (numpy or a
-    CasADi expression)."""
+    """Wheel speeds of a turn in place (r_c = 0) at an *actual* yaw rate.
+
+    By eq (3) the body turns ``1/alpha`` as fast as the differential-drive command, so the
+    command is ``alpha * yaw_rate``.
+
+    Parameters
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+    yaw_rate : array_like or CasADi expression
+        Actual yaw rate [rad/s], CCW positive.
+
+    Returns
+    -------
+    omega_l, omega_r : like ``yaw_rate``
+        Wheel speeds [rad/s].
+    """
     w = yaw_rate if is_symbolic(yaw_rate) else np.asarray(yaw_rate, float)
     return point_turn_wheel_speeds(terrain.alpha * w, vehicle.r, vehicle.B)
 
@@ -268,14 +280,27 @@ def turn_in_place(
     loads: Loads = EVEN_LOADS,
     quadrature: Quadrature = DEFAULT_QUADRATURE,
 ) -> SteadyState:
-    """Steady turn in place (commanded radius 0, linear speed 0) at actual yaw rate
-    ``yaw_rate`` [rad/s] (signed, CCW positive; arrays broadcast with ``pitch``).
+    """Steady turn in place (commanded radius 0, linear speed 0) at an actual yaw rate.
 
     The wheels turn at ``-w, +w`` (``turn_in_place_wheel_speeds``) and the friction is the
-    model's eq 9-23 at r_c = 0; both motors motor. The friction is rate-independent, so
-    the torques do not depend on the yaw rate and the energy per radian
-    ``P_total / |yaw_rate|`` falls with the rate (copper ``R_e i^2`` is paid per second).
-    CasADi scalars give CasADi expressions, as in ``steady_state``.
+    model's eq 9-23 at r_c = 0; both motors motor. The friction is rate-independent, so the
+    torques do not depend on the yaw rate and the energy per radian ``P_total / |yaw_rate|``
+    falls with the rate (copper ``R_e i^2`` is paid per second).
+
+    Parameters
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+    yaw_rate : array_like or CasADi scalar
+        Actual yaw rate [rad/s], signed (CCW positive); broadcast with ``pitch``.
+    pitch : array_like or CasADi scalar
+        Grade along the heading [rad].
+    law, loads, quadrature
+        As ``steady_state``.
+
+    Returns
+    -------
+    SteadyState
+        CasADi expressions for CasADi inputs, as in ``steady_state``.
     """
     if _symbolic(yaw_rate, pitch):
         wl, wr = turn_in_place_wheel_speeds(vehicle, terrain, yaw_rate)
