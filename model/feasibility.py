@@ -155,8 +155,17 @@ class ArcCheck:
 
 
 def violation_dict(v: Violation) -> dict[str, Any]:
-    """A violation as the checks' JSON writes it: its fields plus ``excess`` (required -
-    limit, in the limit's unit)."""
+    """A violation as the checks' JSON writes it: its fields plus ``excess``.
+
+    Parameters
+    ----------
+    v : Violation
+
+    Returns
+    -------
+    dict
+        ``Violation.to_dict()`` and ``excess`` (required - limit, in the limit's unit).
+    """
     d = v.to_dict()
     d["excess"] = v.required - v.limit
     return d
@@ -179,9 +188,33 @@ def min_feasible_radius(
     r_max: float = 1e4,
     rtol: float = 1e-6,
 ) -> tuple[float | None, str]:
-    """Smallest commanded radius magnitude [m] feasible at ``speed`` [m/s] (with the sign of
-    ``sign``), and a note. Scans 400 radii log-spaced in [r_min, r_max] plus straight, then
-    bisects between the last infeasible and the first feasible radius."""
+    """Smallest commanded radius magnitude feasible at a speed.
+
+    Scans 400 radii log-spaced in [r_min, r_max] plus straight, then bisects between the last
+    infeasible and the first feasible radius.
+
+    Parameters
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+    speed : float
+        Commanded speed [m/s].
+    sign : float
+        The sign of the radius (positive left).
+    pitch : float
+        Grade [rad].
+    law : str
+    r_min, r_max : float
+        The radii searched [m].
+    rtol : float
+        Relative tolerance of the bisection.
+
+    Returns
+    -------
+    radius : float or None
+        [m]; ``inf`` when only straight motion is feasible, ``None`` when nothing is.
+    note : str
+        How it was found (e.g. feasibility not monotone in the radius).
+    """
     sgn = 1.0 if sign >= 0 else -1.0
     grid = np.geomspace(r_min, r_max, 400)
     ok = _arc_feasible(vehicle, terrain, speed, sgn * grid, pitch, law)
@@ -209,20 +242,36 @@ def min_feasible_radius(
 def check_arc(
     vehicle: Vehicle, terrain: Terrain, speed: float, radius: float, *, pitch: float = 0.0, law: str = "exponential"
 ) -> ArcCheck:
-    """Feasibility of steady motion at commanded ``speed`` [m/s] on commanded radius
-    ``radius`` [m] (chapter convention: the differential-drive radius of the wheel speeds;
-    signed, positive left, ``inf`` straight)."""
-    for name, val in (("--speed", speed), ("--pitch", pitch)):
+    """Feasibility of steady motion at a commanded speed on a commanded radius.
+
+    Parameters
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+    speed : float
+        Commanded speed [m/s], >= 0.
+    radius : float
+        Commanded radius [m] (chapter convention: the differential-drive radius of the wheel
+        speeds; signed, positive left, ``inf`` straight; not 0).
+    pitch : float
+        Grade along the heading [rad].
+    law : str
+        Friction law.
+
+    Returns
+    -------
+    ArcCheck
+    """
+    for name, val in (("speed", speed), ("pitch", pitch)):
         if not math.isfinite(val):
-            raise InputError(f"{name} {val}: must be a finite number")
+            raise InputError(f"--{name} {val}: must be a finite number", param=name)
     if abs(pitch) >= MAX_PITCH_RAD:
-        raise InputError(f"--pitch {pitch:g}: a grade in radians must be within +-{MAX_PITCH_RAD:g} rad (0.1 rad = 5.7 deg)")
+        raise InputError(f"--pitch {pitch:g}: a grade in radians must be within +-{MAX_PITCH_RAD:g} rad (0.1 rad = 5.7 deg)", param="pitch")
     if math.isnan(radius):
-        raise InputError("--radius is NaN")
+        raise InputError("--radius is NaN", param="radius")
     if speed < 0:
-        raise InputError(f"--speed {speed}: give a forward speed (>= 0); reversing is the same arc mirrored")
+        raise InputError(f"--speed {speed}: give a forward speed (>= 0); reversing is the same arc mirrored", param="speed")
     if radius == 0:
-        raise InputError("--radius 0 is a point turn (zero linear speed); give a non-zero radius")
+        raise InputError("--radius 0 is a point turn (zero linear speed); give a non-zero radius", param="radius")
     st = steady_state(vehicle, terrain, speed, radius, pitch=pitch, law=law)  # type: ignore[arg-type]
     viol = tuple(st.violations(0))
     interval = arc_speed_interval(vehicle, terrain, radius, pitch=pitch, law=law)
@@ -330,8 +379,31 @@ def evaluate_wheel_trajectory(
 ) -> tuple[np.ndarray, np.ndarray, PW.MotorState, PW.MotorState]:
     """Motor states at both ends of every interval of piecewise-linear wheel speeds.
 
-    Returns ``(node, t_eval, left, right)``: for interval k the evaluations 2k (at sample k)
-    and 2k+1 (at sample k+1), both with the interval's wheel accelerations.
+    For interval k the evaluations 2k (at sample k) and 2k+1 (at sample k+1), both with the
+    interval's wheel accelerations, through ``dynamics.inverse_dynamics``.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    terrain : Terrain or sequence of Terrain (n,)
+    t : ndarray (n,)
+        Times [s], increasing.
+    omega_l, omega_r : ndarray (n,)
+        Wheel speeds [rad/s].
+    pitch : float or array_like (n,)
+        Grade [rad].
+    law : str
+    unit_wheel_speeds : (ndarray (n,), ndarray (n,)), optional
+        Wheel speeds per 1 m/s forward at each sample, used where both wheels are at rest.
+
+    Returns
+    -------
+    node : ndarray of int (2(n-1),)
+        The sample of each evaluation.
+    t_eval : ndarray (2(n-1),)
+        Its time [s].
+    left, right : MotorState
+        Arrays (2(n-1),).
     """
     t = np.asarray(t, float)
     wl = np.asarray(omega_l, float)
@@ -386,16 +458,41 @@ def check_wheel_trajectory(
     unit_wheel_speeds: tuple[Any, Any] | None = None,
     spacing_m: float | None = DENSE_SPACING_M,
 ) -> TrajectoryCheck:
-    """Feasibility of wheel speeds ``omega_l(t)``, ``omega_r(t)`` [rad/s] at times ``t`` [s]
-    (arrays (n,), n >= 2, t strictly increasing), piecewise linear between samples.
+    """Feasibility of wheel speeds ``omega_l(t)``, ``omega_r(t)``, piecewise linear between
+    samples.
 
-    The trajectory is evaluated between its samples too: points are inserted so that no
-    wheel rim travels more than ``spacing_m`` [m] between two evaluated points (``None``:
-    the samples only); ``points`` and ``spacing_m`` of the result say how densely.
+    The trajectory is evaluated between its samples too: points are inserted so that no wheel
+    rim travels more than ``spacing_m`` between two evaluated points; ``points`` and
+    ``spacing_m`` of the result say how densely.
 
-    ``rtol``: relative tolerance on each limit (an optimiser's solution sits on its limits
-    to its own tolerance). ``unit_wheel_speeds``: wheel speeds per 1 m/s forward at each
-    sample (from the commanded curvature), used where both wheels are at rest.
+    Parameters
+    ----------
+    vehicle : Vehicle
+    terrain : Terrain or sequence of Terrain (n,)
+    t : array_like (n,)
+        Times [s], n >= 2, strictly increasing.
+    omega_l, omega_r : array_like (n,)
+        Wheel speeds [rad/s].
+    pitch : float or array_like (n,)
+        Grade [rad].
+    s : array_like (n,), optional
+        Arc length at the samples [m] (reported with the violations).
+    law : str
+    source : str
+        Named in errors and the result.
+    notes : sequence of str
+    rtol : float
+        Relative tolerance on each limit (an optimiser's solution sits on its limits to its own
+        tolerance).
+    unit_wheel_speeds : (array_like (n,), array_like (n,)), optional
+        Wheel speeds per 1 m/s forward at each sample (from the commanded curvature), used
+        where both wheels are at rest.
+    spacing_m : float or None
+        Largest rim travel between evaluated points [m] (``None``: the samples only).
+
+    Returns
+    -------
+    TrajectoryCheck
     """
     t = np.asarray(t, float)
     if t.size < 2:
@@ -461,8 +558,27 @@ def check_speed_radius(
     pitch: Any = 0.0,
     **kw: Any,
 ) -> TrajectoryCheck:
-    """Feasibility of commanded speed ``v(t)`` [m/s] and commanded radius ``radius(t)`` [m]
-    (chapter convention, ``inf`` straight)."""
+    """Feasibility of commanded speed ``v(t)`` and commanded radius ``radius(t)``.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    terrain : Terrain or sequence of Terrain (n,)
+    t : array_like (n,)
+        Times [s].
+    v : array_like (n,)
+        Commanded speed [m/s].
+    radius : array_like (n,)
+        Commanded radius [m] (chapter convention, ``inf`` straight, not 0).
+    pitch : float or array_like (n,)
+        Grade [rad].
+    **kw
+        As ``check_wheel_trajectory``.
+
+    Returns
+    -------
+    TrajectoryCheck
+    """
     v = np.asarray(v, float)
     rc = np.asarray(radius, float)
     src = kw.get("source", "trajectory")
@@ -486,7 +602,27 @@ def check_speed_curvature(
     pitch: Any = 0.0,
     **kw: Any,
 ) -> TrajectoryCheck:
-    """As :func:`check_speed_radius` with commanded curvature 1/r_c [1/m]."""
+    """As :func:`check_speed_radius` with the commanded curvature 1/r_c.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    terrain : Terrain or sequence of Terrain (n,)
+    t : array_like (n,)
+        Times [s].
+    v : array_like (n,)
+        Commanded speed [m/s].
+    curvature_cmd : array_like (n,)
+        Commanded curvature [1/m].
+    pitch : float or array_like (n,)
+        Grade [rad].
+    **kw
+        As ``check_wheel_trajectory``.
+
+    Returns
+    -------
+    TrajectoryCheck
+    """
     v = np.asarray(v, float)
     kc = np.asarray(curvature_cmd, float)
     wl, wr = wheel_speeds_from_curvature(v, kc, vehicle.r, vehicle.B)
@@ -504,12 +640,31 @@ def check_poses(
     pitch: Any = 0.0,
     **kw: Any,
 ) -> TrajectoryCheck:
-    """Feasibility of timed poses: cubic splines through ``x(t)``, ``y(t)`` [m] (and the
-    unwrapped ``heading(t)`` [rad] when given) give the forward speed and the yaw rate,
-    and the wheel speeds follow from eq (3) with the terrain's ``alpha``:
-    ``omega_{l,r} = (v -+ alpha B yaw_rate / 2) / r``.
+    """Feasibility of timed poses.
 
-    Without headings the vehicle is taken to drive forward along its velocity.
+    Cubic splines through ``x(t)``, ``y(t)`` (and the unwrapped ``heading(t)`` when given)
+    give the forward speed and the yaw rate, and the wheel speeds follow from eq (3) with the
+    terrain's ``alpha``: ``omega_{l,r} = (v -+ alpha B yaw_rate / 2) / r``. Without headings
+    the vehicle is taken to drive forward along its velocity.
+
+    Parameters
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+    t : array_like (n,)
+        Times [s], increasing.
+    x, y : array_like (n,)
+        Positions [m].
+    heading : array_like (n,), optional
+        Headings [rad].
+    pitch : float or array_like (n,)
+        Grade [rad].
+    **kw
+        As ``check_wheel_trajectory`` (``spacing_m``: largest rim travel between points).
+
+    Returns
+    -------
+    TrajectoryCheck
+        ``n_samples`` is the number of poses given.
     """
     from scipy.interpolate import CubicSpline
 
@@ -576,11 +731,31 @@ def check_poses(
 
 
 def path_wheel_accelerations(acc: Any, b: Any, kc: Any, dkc: Any, r: float, B: float) -> tuple[Any, Any]:
-    """Wheel accelerations [rad/s^2] of motion along a path: ``d/dt omega`` with
-    ``omega = v (1 -+ kc B/2) / r``, ``dv/dt = acc`` [m/s^2], ``v^2 = b`` [m^2/s^2] and the
-    commanded curvature changing at ``dkc = d kc / ds`` [1/m^2]:
+    """Wheel accelerations of motion along a path.
+
+    ``d/dt omega`` with ``omega = v (1 -+ kc B/2) / r``, ``dv/dt = acc``, ``v^2 = b`` and the
+    commanded curvature changing at ``dkc = d kc / ds``:
     ``acc * omega(1, kc) + v^2 dkc * d omega/d kc`` (eq 3's wheel speeds are bilinear in v and
-    kc, so the derivative is the difference at kc = 1 and 0). numpy or CasADi inputs."""
+    kc, so the derivative is the difference at kc = 1 and 0). numpy or CasADi inputs.
+
+    Parameters
+    ----------
+    acc : array_like or CasADi expression
+        Linear acceleration [m/s^2].
+    b : array_like or CasADi expression
+        Squared speed [m^2/s^2].
+    kc : array_like or CasADi expression
+        Commanded curvature [1/m].
+    dkc : array_like or CasADi expression
+        Its slope along the path [1/m^2].
+    r, B : float
+        Wheel radius and track [m].
+
+    Returns
+    -------
+    domega_l, domega_r : like the inputs
+        [rad/s^2].
+    """
     al, ar = wheel_speeds_from_curvature(acc, kc, r, B)
     q = b * dkc
     gl, gr = wheel_speeds_from_curvature(q, 1.0, r, B)
@@ -589,8 +764,18 @@ def path_wheel_accelerations(acc: Any, b: Any, kc: Any, dkc: Any, r: float, B: f
 
 
 def peak_values(left: PW.MotorState, right: PW.MotorState) -> dict[str, float]:
-    """The ``peak`` object of a check's JSON: largest power [W] and largest |current| [A] and
-    |voltage| [V] of each motor over the evaluated samples."""
+    """The ``peak`` object of a check's JSON.
+
+    Parameters
+    ----------
+    left, right : MotorState
+
+    Returns
+    -------
+    dict
+        ``P_l_W``, ``P_r_W``: largest power [W]; ``i_l_A``, ``i_r_A``, ``u_l_V``, ``u_r_V``:
+        largest |current| [A] and |voltage| [V].
+    """
     return {
         "P_l_W": float(np.max(left.P)), "P_r_W": float(np.max(right.P)),
         "i_l_A": float(np.max(np.abs(left.i))), "i_r_A": float(np.max(np.abs(right.i))),

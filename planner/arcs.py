@@ -55,17 +55,28 @@ _STATE_FIELDS = tuple(f.name for f in fields(PW.MotorState))
 
 @dataclass(frozen=True)
 class Piece:
-    """A constant-curvature piece: start pose (x [m], y [m], heading [rad]), signed
-    geometric curvature [1/m] (left positive, 0 straight) and length [m]; or a turn in
-    place (``length_m == 0``, ``curvature == 0``) by the signed angle ``angle_rad``
-    (CCW positive)."""
+    """A constant-curvature piece, or a turn in place.
+
+    Attributes
+    ----------
+    start : (float, float, float)
+        Start pose: x [m], y [m], heading [rad].
+    curvature : float
+        Signed geometric curvature [1/m] (left positive, 0 straight).
+    length_m : float
+        Length [m] (0 for a turn in place).
+    angle_rad : float
+        A turn in place's signed angle [rad] (CCW positive; ``length_m == 0``,
+        ``curvature == 0``).
+    reverse : bool
+        Driven backwards (negative speed): the centre follows the curve of ``curvature``
+        (signed in the direction of travel) with the vehicle's heading opposite to it.
+    """
 
     start: tuple[float, float, float]
     curvature: float
     length_m: float
     angle_rad: float = 0.0
-    #: driven backwards (negative speed): the centre follows the curve of ``curvature``
-    #: (signed in the direction of travel) with the vehicle's heading opposite to it
     reverse: bool = False
 
     @property
@@ -76,6 +87,7 @@ class Piece:
 
     @property
     def turn_in_place(self) -> bool:
+        """Whether the piece is a turn in place (no length, a non-zero angle)."""
         return self.length_m == 0.0 and self.angle_rad != 0.0
 
     @property
@@ -91,6 +103,7 @@ class Piece:
         return math.inf if self.curvature == 0 else 1.0 / self.curvature
 
     def end(self) -> tuple[float, float, float]:
+        """End pose (x [m], y [m], vehicle heading [rad])."""
         from .dubins import propagate
 
         x, y, h = propagate(self.travel_start, self.curvature, self.length_m)
@@ -99,7 +112,31 @@ class Piece:
 
 @dataclass
 class Samples:
-    """Midpoint samples of pieces, arrays of shape (N,)."""
+    """Midpoint samples of pieces.
+
+    Attributes
+    ----------
+    x, y, heading : ndarray (N,)
+        Position [m] and vehicle heading [rad].
+    curvature : ndarray (N,)
+        Geometric curvature [1/m].
+    ds : ndarray (N,)
+        Length each sample stands for [m].
+    s : ndarray (N,)
+        Arc length of the sample from the start of the first piece [m].
+    piece : ndarray of int (N,)
+        Index of the piece.
+    chunk_starts : ndarray of int
+        Index of the first sample of each chunk.
+    chunk_piece : ndarray of int
+        Piece of each chunk.
+    end_x, end_y : ndarray (pieces,)
+        Piece end points [m].
+    dpsi : ndarray (N,)
+        Turn-in-place angle per sample [rad] (0 moving).
+    reverse : ndarray of bool (N,)
+        Driven backwards.
+    """
 
     x: np.ndarray
     y: np.ndarray
@@ -122,10 +159,26 @@ TURN_DPSI_RAD = 0.1
 
 
 def sample_pieces(pieces: Sequence[Piece], ds: float = DEFAULT_DS_M, chunk_m: float = DEFAULT_CHUNK_M, dpsi: float = TURN_DPSI_RAD) -> Samples:
-    """Sample pieces at the midpoints of equal sub-intervals no longer than ``ds`` [m]
-    (a turn in place: ``dpsi`` [rad] of heading, ``ds = 0``); group consecutive samples
-    of one piece into chunks no longer than ``chunk_m`` (a turn in place is one chunk:
-    one yaw rate) (vectorised: this runs inside OMPL callbacks)."""
+    """Sample pieces at the midpoints of equal sub-intervals no longer than ``ds``.
+
+    A turn in place is sampled every ``dpsi`` of heading (``ds = 0``). Consecutive samples of
+    one piece are grouped into chunks no longer than ``chunk_m`` (a turn in place is one
+    chunk: one yaw rate). Vectorised: this runs inside OMPL callbacks.
+
+    Parameters
+    ----------
+    pieces : sequence of Piece
+    ds : float
+        Largest sample spacing [m].
+    chunk_m : float
+        Longest chunk [m].
+    dpsi : float
+        Largest heading step of a turn in place [rad].
+
+    Returns
+    -------
+    Samples
+    """
     P = len(pieces)
     x0 = np.fromiter((p.start[0] for p in pieces), float, P)
     y0 = np.fromiter((p.start[1] for p in pieces), float, P)
@@ -165,16 +218,32 @@ def sample_pieces(pieces: Sequence[Piece], ds: float = DEFAULT_DS_M, chunk_m: fl
 
 @dataclass(frozen=True)
 class SampleLines:
-    """Per-sample affine motor model ``P = a v + c`` etc. at unit speed (arrays (N,))."""
+    """Per-sample affine motor model at unit speed (``P = a v + c`` etc.).
 
-    terrain: np.ndarray  # terrain index
-    pitch: np.ndarray  # [rad]
-    kappa_cmd: np.ndarray  # commanded curvature alpha*kappa [1/m]
-    w1_l: np.ndarray  # wheel speed per unit linear speed [rad/m]
+    Attributes
+    ----------
+    terrain : ndarray of int (N,)
+        Terrain index.
+    pitch : ndarray (N,)
+        Grade [rad].
+    kappa_cmd : ndarray (N,)
+        Commanded curvature ``alpha kappa`` [1/m].
+    w1_l, w1_r : ndarray (N,)
+        Wheel speed per unit linear speed [rad/m].
+    tau_l, tau_r : ndarray (N,)
+        Wheel torques [N m], speed independent.
+    lo, hi : ndarray (N,)
+        Feasible speeds [m/s] (``lo > hi``: infeasible at any speed).
+    """
+
+    terrain: np.ndarray
+    pitch: np.ndarray
+    kappa_cmd: np.ndarray
+    w1_l: np.ndarray
     w1_r: np.ndarray
-    tau_l: np.ndarray  # wheel torques [N m], speed independent
+    tau_l: np.ndarray
     tau_r: np.ndarray
-    lo: np.ndarray  # feasible speeds [m/s] (lo > hi: infeasible at any speed)
+    lo: np.ndarray
     hi: np.ndarray
 
 
@@ -378,10 +447,12 @@ class ExactEvaluation:
 
     @property
     def feasible(self) -> bool:
+        """No limit violated."""
         return not self.violations
 
     @property
     def peak_power_w(self) -> dict[str, float]:
+        """Largest power of each motor [W]: ``{"left", "right"}``."""
         return {"left": float(np.max(self.P_l)), "right": float(np.max(self.P_r))}
 
 

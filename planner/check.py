@@ -124,6 +124,7 @@ class PathMotionCheck:
                 "energy_j": self.energy_j, "time_s": self.time_s}
 
     def to_dict(self) -> dict[str, Any]:
+        """The ``check --json`` object of a profile on its path."""
         return {
             "kind": "path-profile",
             "source": self.source,
@@ -140,8 +141,23 @@ class PathMotionCheck:
 
 
 def dense_arc_lengths(s_nodes: np.ndarray, spacing_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """Arc lengths (P,) every ``spacing_m`` or closer within each node interval, both ends
-    included (shared nodes appear once per interval), and the interval of each."""
+    """Arc lengths every ``spacing_m`` or closer within each node interval, both ends included
+    (shared nodes appear once per interval), and the interval of each.
+
+    Parameters
+    ----------
+    s_nodes : ndarray (N,)
+        Node arc lengths [m], increasing.
+    spacing_m : float
+        Largest spacing [m].
+
+    Returns
+    -------
+    s : ndarray (P,)
+        Arc lengths [m].
+    interval : ndarray of int (P,)
+        The node interval of each.
+    """
     ds = np.diff(s_nodes)
     n = np.maximum(1, np.ceil(ds / (spacing_m * (1 - 1e-9)))).astype(np.intp)  # never above spacing_m
     k = np.repeat(np.arange(ds.size), n + 1)
@@ -178,6 +194,16 @@ def evaluate_path_motion(
         between nodes ``v^2`` is linear in ``s``.
     spacing_m : float
         Largest distance between evaluated points [m].
+    law : str
+        Friction law.
+    rtol : float
+        Relative tolerance on each limit.
+    source : str
+        Named in errors and the result.
+
+    Returns
+    -------
+    PathMotionCheck
     """
     s_n = np.asarray(s_nodes, float)
     v_n = np.asarray(v_nodes, float)
@@ -270,11 +296,34 @@ def _terrain_lookup(known: Mapping[str, Terrain], default: Terrain) -> Any:
 
 def check_profile_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain: Terrain, *, known: Mapping[str, Terrain] | None = None,
                        tmap: Any = None, law: str = "exponential", spacing_m: float = DENSE_SPACING_M, rtol: float = 0.005) -> PathMotionCheck:
-    """A ``skidsteer profile --json`` output checked on its continuous path: the node speeds
-    (``v^2`` linear in arc length between nodes) on the path's curvature knots, with the
-    map's grade when ``tmap`` is given (else the grade stored with the path), evaluated every
-    ``spacing_m`` with the exact model. ``rtol``: the tolerance on each limit (the
-    profile's own verification accepts 0.5 %)."""
+    """A ``skidsteer profile --json`` output checked on its continuous path.
+
+    The node speeds (``v^2`` linear in arc length between nodes) on the path's curvature
+    knots, with the map's grade when ``tmap`` is given (else the grade stored with the path),
+    evaluated every ``spacing_m`` with the exact model.
+
+    Parameters
+    ----------
+    data : mapping
+        The profile's JSON.
+    src : str
+        Its name (in errors).
+    vehicle, terrain : Vehicle, Terrain
+        The vehicle checked, and the terrain of names not in ``known``.
+    known : mapping str -> Terrain, optional
+        Terrains by name (e.g. the map's).
+    tmap : TerrainMap, optional
+        The map whose grade applies along the path.
+    law : str
+    spacing_m : float
+        Largest distance between evaluated points [m].
+    rtol : float
+        Tolerance on each limit (the profile's own verification accepts 0.5 %).
+
+    Returns
+    -------
+    PathMotionCheck
+    """
     from . import paths as pp
 
     if data.get("success") is False:
@@ -309,10 +358,32 @@ def check_profile_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terr
 
 def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain: Terrain, *, known: Mapping[str, Terrain] | None = None,
                     tmap: Any = None, law: str = "exponential", spacing_m: float = DENSE_SPACING_M) -> dict[str, Any]:
-    """A ``skidsteer plan --json`` output checked as planned: each segment steady at its
-    planned speed, every ``spacing_m`` along it, with the map's grade and terrain at each
-    point when ``tmap`` is given (else the segment's). Turns in place are checked as
-    point turns are not: they are listed in the notes."""
+    """A ``skidsteer plan --json`` output checked as planned.
+
+    Each segment steady at its planned speed, every ``spacing_m`` along it, with the map's
+    grade and terrain at each point when ``tmap`` is given (else the segment's). Turns in place
+    are not checked as arcs: they are listed in the notes.
+
+    Parameters
+    ----------
+    data : mapping
+        The plan's JSON.
+    src : str
+        Its name (in errors).
+    vehicle, terrain : Vehicle, Terrain
+    known : mapping str -> Terrain, optional
+    tmap : TerrainMap, optional
+    law : str
+    spacing_m : float
+        Spacing of the checked points along each segment [m].
+
+    Returns
+    -------
+    dict
+        The ``check --json`` object of a plan: ``kind``, ``source``, ``feasible``,
+        ``violations`` (with ``segment``), ``segments_checked``, ``checked``,
+        ``peak_power_w``, ``notes``.
+    """
     from . import paths as pp
 
     segs = data.get("segments")

@@ -103,28 +103,43 @@ class ProfileProblem:
     extra_nodes: tuple[float, ...] = ()  # arc lengths [m] added as nodes (refinement)
 
     def validated(self) -> "ProfileProblem":
+        """The problem itself, after checking its settings.
+
+        Returns
+        -------
+        ProfileProblem
+
+        Raises
+        ------
+        InputError
+            A setting out of range (``param`` names it).
+        """
         if self.objective not in OBJECTIVES:
-            raise InputError(f"--objective {self.objective!r}: choose one of {', '.join(OBJECTIVES)}")
-        for name, val in (("--v-start", self.v_start), ("--v-end", self.v_end)):
+            raise InputError(f"--objective {self.objective!r}: choose one of {', '.join(OBJECTIVES)}", param="objective")
+        for name, val in (("v_start", self.v_start), ("v_end", self.v_end)):
             if not (math.isfinite(val) and val >= 0):
-                raise InputError(f"{name} {val}: must be a finite speed >= 0 m/s")
-        for name, val in (("--accel-max", self.accel_max), ("--decel-max", self.decel_max), ("--v-cap", self.v_cap)):
+                raise InputError(f"--{name.replace('_', '-')} {val}: must be a finite speed >= 0 m/s", param=name)
+        for name, val in (("accel_max", self.accel_max), ("decel_max", self.decel_max), ("v_cap", self.v_cap)):
             if math.isnan(val) or val <= 0:
-                raise InputError(f"{name} {val}: must be > 0")
+                raise InputError(f"--{name.replace('_', '-')} {val}: must be > 0", param=name)
         if self.deadline_s is not None and not (math.isfinite(self.deadline_s) and self.deadline_s > 0):
-            raise InputError(f"--deadline {self.deadline_s}: must be a positive number of seconds")
+            raise InputError(f"--deadline {self.deadline_s}: must be a positive number of seconds", param="deadline_s")
         if not (math.isfinite(self.time_cost_W) and self.time_cost_W >= 0):
-            raise InputError(f"--time-cost {self.time_cost_W}: must be >= 0 W")
+            raise InputError(f"--time-cost {self.time_cost_W}: must be >= 0 W", param="time_cost_W")
         if self.nodes is not None and (int(self.nodes) != self.nodes or self.nodes < 3):
-            raise InputError(f"--nodes {self.nodes}: need an integer >= 3")
+            raise InputError(f"--nodes {self.nodes}: need an integer >= 3", param="nodes")
         return self
 
     def grid(self) -> PathGrid:
+        """The nodes of the NLP: the path's grid (``nodes`` equally spaced nodes plus the knots, zone
+        ends and ``extra_nodes``).
+        """
         if isinstance(self.path, PathGrid):
             return self.path
         return self.path.grid(self.nodes or self.path.default_nodes(), self.extra_nodes)
 
     def terrain(self, name: str) -> P.Terrain:
+        """The terrain named ``name``: from ``terrains``, else the embedded terrain of that name."""
         if self.terrains and name in self.terrains:
             return self.terrains[name]
         return P.terrain(name)
@@ -134,28 +149,44 @@ class ProfileProblem:
 class NodeData:
     """Constants of the NLP (SI).
 
-    Node arrays (N,): ``s``, ``curvature`` (geometric), ``curvature_cmd`` (alpha kappa with
-    the node's terrain), ``pitch``, ``terrain``, ``res_l``/``res_r`` (resistance + gravity
-    torque at unit forward speed [N m]), ``m_a``/``m_b``, ``v_wheel_cap`` (linear speed at
-    which a wheel reaches omega_max on either side of the node); ``ds`` (N-1,).
-
-    Evaluation arrays (3(N-1),), in the order (start, middle, end) of each interval, all
-    with the interval's terrain: ``e_s`` [m], ``e_kc`` commanded curvature [1/m], ``e_dkc``
-    its slope along the path [1/m^2], ``e_pitch`` [rad], ``e_res_l``/``e_res_r`` [N m],
-    ``e_ma``/``e_mb`` mass matrix [kg m^2], ``e_cap`` wheel-speed cap [m/s].
+    Attributes
+    ----------
+    s : ndarray (N,)
+        Node arc lengths [m].
+    ds : ndarray (N-1,)
+        Interval lengths [m].
+    curvature, curvature_cmd : ndarray (N,)
+        Geometric curvature and commanded curvature ``alpha kappa`` with the node's terrain
+        [1/m].
+    pitch : ndarray (N,)
+        Grade [rad].
+    terrain : tuple of str (N,)
+    res_l, res_r : ndarray (N,)
+        Resistance + gravity torque at the wheel for forward travel [N m] (speed independent).
+    m_a, m_b : ndarray (N,)
+        Mass-matrix diagonal and off-diagonal entries [kg m^2].
+    v_wheel_cap : ndarray (N,)
+        Linear speed at which a wheel reaches ``omega_max`` on either side of the node [m/s].
+    e_s, e_kc, e_dkc, e_pitch : ndarray (3(N-1),)
+        The evaluation points, in the order (start, middle, end) of each interval, all with
+        the interval's terrain: arc length [m], commanded curvature [1/m], its slope along
+        the path [1/m^2], grade [rad].
+    e_terrain : tuple of str (3(N-1),)
+    e_res_l, e_res_r, e_ma, e_mb, e_cap : ndarray (3(N-1),)
+        Resistance + gravity [N m], mass matrix [kg m^2] and wheel-speed cap [m/s] there.
     """
 
     s: np.ndarray
     ds: np.ndarray
-    curvature: np.ndarray  # geometric [1/m]
-    curvature_cmd: np.ndarray  # commanded, alpha * curvature [1/m]
+    curvature: np.ndarray
+    curvature_cmd: np.ndarray
     pitch: np.ndarray
     terrain: tuple[str, ...]
-    res_l: np.ndarray  # resistance + gravity torque at the wheel for forward travel [N m]
+    res_l: np.ndarray
     res_r: np.ndarray
-    m_a: np.ndarray  # mass-matrix diagonal [kg m^2]
-    m_b: np.ndarray  # off-diagonal
-    v_wheel_cap: np.ndarray  # linear speed at which a wheel reaches omega_max [m/s]
+    m_a: np.ndarray
+    m_b: np.ndarray
+    v_wheel_cap: np.ndarray
     e_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     e_kc: np.ndarray = field(default_factory=lambda: np.zeros(0))
     e_dkc: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -196,7 +227,18 @@ def _unit_resistance(pb: ProfileProblem, names: Sequence[str], kc: np.ndarray, p
 
 def node_data(problem: ProfileProblem, grid: PathGrid | None = None) -> NodeData:
     """Evaluate the model once per evaluation point (exact resistance torques, mass matrix):
-    both ends and the middle of every interval, on the path's own curvature and grade."""
+    both ends and the middle of every interval, on the path's own curvature and grade.
+
+    Parameters
+    ----------
+    problem : ProfileProblem
+    grid : PathGrid, optional
+        Default ``problem.grid()``.
+
+    Returns
+    -------
+    NodeData
+    """
     g = grid or problem.grid()
     n = g.n
     if n < 3:
@@ -429,16 +471,32 @@ def _params(nd: NodeData, weights: Sequence[float]) -> np.ndarray:
 
 @dataclass(frozen=True)
 class ActiveRange:
-    """A limit that is active (met with equality) over a range of arc length."""
+    """A limit that is active (met with equality) over a range of arc length.
 
-    constraint: str  # power, current, voltage, speed, acceleration, deceleration, total-power, time
-    motor: str  # left / right / both
-    role: str | None  # inner / outer
+    Attributes
+    ----------
+    constraint : str
+        ``power``, ``current``, ``voltage``, ``speed``, ``acceleration``, ``deceleration``,
+        ``total-power``, ``v-cap`` or ``time``.
+    motor : str
+        ``left``, ``right`` or ``both``.
+    role : str or None
+        ``inner``/``outer``.
+    s_from, s_to : float
+        The range [m].
+    samples : int
+        Evaluation points in it.
+    """
+
+    constraint: str
+    motor: str
+    role: str | None
     s_from: float
     s_to: float
     samples: int
 
     def to_dict(self) -> dict[str, Any]:
+        """The profile JSON's ``active`` object."""
         return {"constraint": self.constraint, "motor": self.motor, "role": self.role, "from_s_m": self.s_from, "to_s_m": self.s_to, "samples": self.samples}
 
 
@@ -524,6 +582,7 @@ class ProfileResult:
 
     @property
     def n(self) -> int:
+        """Number of nodes."""
         return int(self.s.size)
 
     def wheel_speeds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -539,13 +598,16 @@ class ProfileResult:
 
     @property
     def energy_j(self) -> float:
+        """``total_energy_J`` [J]."""
         return self.total_energy_J
 
     @property
     def time_s(self) -> float:
+        """``total_time_s`` [s]."""
         return self.total_time_s
 
     def to_dict(self, samples: bool = True) -> dict[str, Any]:
+        """The ``profile --json`` object (``samples``: with the per-evaluation arrays)."""
         d: dict[str, Any] = {
             "kind": "skidsteer-profile",
             "status": self.status_text,
@@ -896,9 +958,20 @@ def _terrain_map(pb: ProfileProblem, names: Sequence[str]) -> dict[str, P.Terrai
 
 
 def verify(res: ProfileResult, spacing_m: float | None = None) -> Any:
-    """The profile on its path, evaluated every ``spacing_m`` metres (default 5 mm) with the
-    exact model (:func:`skidsteer.planner.check.evaluate_path_motion`); ``None`` for a
-    profile on a bare grid (no continuous path to evaluate)."""
+    """The profile on its path, evaluated densely with the exact model.
+
+    Parameters
+    ----------
+    res : ProfileResult
+    spacing_m : float, optional
+        Largest distance between evaluated points [m] (default 5 mm).
+
+    Returns
+    -------
+    PathMotionCheck or None
+        ``check.evaluate_path_motion``'s result; ``None`` for a failed profile or one on a
+        bare grid (no continuous path to evaluate).
+    """
     from . import check as CK
 
     pb = res.problem
@@ -959,20 +1032,37 @@ def solve_profile(problem: ProfileProblem, *, warm: ProfileResult | None = None,
                   max_refinements: int = MAX_REFINEMENTS) -> ProfileResult:
     """Solve a velocity-profile problem.
 
-    Returns a :class:`ProfileResult` whose ``status`` says what happened; an infeasible
-    problem names the limit and the place (no exception). A deadline shorter than the
-    minimum time raises :class:`InputError` with the minimum time.
+    An infeasible problem names the limit and the place (a result, no exception).
 
-    ``warm``: a previous result on a path with the same node count, whose solution and
-    multipliers start Ipopt (``warm_start_init_point``).
+    Parameters
+    ----------
+    problem : ProfileProblem
+    warm : ProfileResult, optional
+        A previous result on a path with the same node count, whose solution and multipliers
+        start Ipopt (``warm_start_init_point``).
+    with_min_time : bool
+        Also solve for the minimum time first and report it (``min_time_s``) beside an
+        energy or weighted profile. A deadline always does, to check it.
+    verify_refine : bool
+        Evaluate the solution densely (every ``spacing_m``, default 5 mm) on its path with
+        the exact model and, where a limit is exceeded by more than ``tol_pct`` percent
+        between nodes, add nodes there and solve again (at most ``max_refinements`` times);
+        the result carries the dense check (``verification``, ``verified`` in JSON).
+    tol_pct : float
+        [%].
+    spacing_m : float, optional
+        [m].
+    max_refinements : int
 
-    ``with_min_time``: also solve for the minimum time first and report it (``min_time_s``)
-    beside an energy or weighted profile. A deadline always does, to check it.
+    Returns
+    -------
+    ProfileResult
+        ``status`` says what happened.
 
-    ``verify_refine``: evaluate the solution densely (every ``spacing_m``, default 5 mm) on
-    its path with the exact model and, where a limit is exceeded by more than ``tol_pct``
-    percent between nodes, add nodes there and solve again (at most ``max_refinements``
-    times); the result carries the dense check (``verification``, ``verified`` in JSON).
+    Raises
+    ------
+    InputError
+        A deadline shorter than the minimum time (the message gives the minimum time).
     """
     pb = problem.validated()
     nd = node_data(pb)
@@ -1026,8 +1116,23 @@ def _references(nd: NodeData, pb: ProfileProblem) -> tuple[float, float]:
 
 
 def solve_min_energy_at_time(problem: ProfileProblem, deadline_s: float, *, warm: ProfileResult | None = None, verify_refine: bool = True) -> ProfileResult:
-    """Minimum energy with total time <= ``deadline_s`` (no minimum-time pre-solve: the
-    caller, e.g. the Pareto sweep, has checked the deadline)."""
+    """Minimum energy with total time <= ``deadline_s``, without the minimum-time pre-solve
+    (the caller, e.g. the Pareto sweep, has checked the deadline).
+
+    Parameters
+    ----------
+    problem : ProfileProblem
+    deadline_s : float
+        [s].
+    warm : ProfileResult, optional
+        Warm start.
+    verify_refine : bool
+        Verify densely and refine, as ``solve_profile``.
+
+    Returns
+    -------
+    ProfileResult
+    """
     pb = replace(problem, objective="energy", deadline_s=deadline_s).validated()
     nd = node_data(pb)
     pre = _prechecks(pb, nd)
@@ -1045,8 +1150,22 @@ def solve_min_energy_at_time(problem: ProfileProblem, deadline_s: float, *, warm
 
 
 def path_of_plan(data: Mapping[str, Any], *, tmap: Any = None, source: str = "plan", transition_m: float | None = None) -> GroundPath:
-    """The path of a plan (``skidsteer plan --json`` or ``PlanResult.to_dict``), with the
-    map's grade and terrain along it when ``tmap`` is given."""
+    """The path of a plan, with the map's grade and terrain along it when ``tmap`` is given.
+
+    Parameters
+    ----------
+    data : mapping
+        ``skidsteer plan --json`` or ``PlanResult.to_dict``.
+    tmap : TerrainMap, optional
+    source : str
+        Named in errors.
+    transition_m : float, optional
+        Length of the curvature transitions between segments [m].
+
+    Returns
+    -------
+    GroundPath
+    """
     from . import paths as pp
 
     path = pp.from_plan(data, source=source, transition_m=pp.DEFAULT_TRANSITION_M if transition_m is None else transition_m)
@@ -1056,7 +1175,23 @@ def path_of_plan(data: Mapping[str, Any], *, tmap: Any = None, source: str = "pl
 def plan_scenario_path(name: str, *, vehicle: str | None = None, transition_m: float | None = None, seed: int = 1,
                        progress: Any = None) -> GroundPath:
     """Plan the energy-optimal route on map ``name`` (``skidsteer plan NAME``'s defaults) and
-    return its path with the map's grade and terrain."""
+    return its path with the map's grade and terrain.
+
+    Parameters
+    ----------
+    name : str
+        A scenario map.
+    vehicle : str, optional
+        Default: the map's.
+    transition_m : float, optional
+    seed : int
+        The planner's seed.
+    progress : callable, optional
+
+    Returns
+    -------
+    GroundPath
+    """
     from .maps import load_map
     from .plan import solve
 
@@ -1105,18 +1240,33 @@ def _seg_number(seg: Mapping[str, Any], key: str) -> float:
 
 def profile_route(route: Mapping[str, Any], vehicle: P.Vehicle, *, tmap: Any = None, objective: str = "time",
                   terrains: Mapping[str, P.Terrain] | None = None) -> dict[str, Any]:
-    """A planned route as a drivable trajectory: the speed profile along it from rest to
-    rest (``objective`` ``time`` or ``energy``), on the map's grade, verified densely.
+    """A planned route as a drivable trajectory: the speed profile along it from rest to rest,
+    on the map's grade, verified densely.
 
     Turns in place (``"kind": "turn-in-place"``, length 0) cannot be driven through by a
     profile over arc length: the route is split there and the robot stops; the turn's own
     ``energy_j`` and ``time_s`` (the planner's figures for it) are added. A change of
-    direction (reversing) is a stop too; a reversed run is profiled as forward travel along
-    the same ground track (the model is front-back symmetric: the motors swap sides).
+    direction (reversing) is a stop too; a reversed run is profiled as forward travel along the
+    same ground track (the model is front-back symmetric: the motors swap sides).
 
-    Returns ``{"status", "time_s", "energy_j", "peak_power_w": {"left", "right"}, "runs",
-    "turns_in_place", "max_excess_pct", "note"}`` (``status`` other than ``"ok"`` with a
-    ``message`` when a run cannot be profiled).
+    Parameters
+    ----------
+    route : mapping
+        A plan's route (``segments``).
+    vehicle : Vehicle
+    tmap : TerrainMap, optional
+        The map (grade and terrains).
+    objective : str
+        ``time`` or ``energy``.
+    terrains : mapping str -> Terrain, optional
+        Default: the map's.
+
+    Returns
+    -------
+    dict
+        ``{"status", "time_s", "energy_j", "peak_power_w": {"left", "right"}, "runs",
+        "turns_in_place", "max_excess_pct", "note"}``; ``status`` other than ``"ok"`` with a
+        ``message`` when a run cannot be profiled.
     """
     segs = route.get("segments") if isinstance(route, Mapping) else None
     if not isinstance(segs, list) or not segs:
@@ -1160,9 +1310,23 @@ def profile_route(route: Mapping[str, Any], vehicle: P.Vehicle, *, tmap: Any = N
 
 
 def profile_routes(report: dict[str, Any], vehicle: P.Vehicle, tmap: Any, progress: Any = None) -> None:
-    """``plan --compare``: add ``"profiled"`` (minimum time for the time route, minimum
-    energy for the others, rest to rest) to each route of ``report["routes"]`` and the
-    profiled differences to ``report["difference"]`` (in place)."""
+    """``plan --compare``: add ``"profiled"`` to each route of ``report["routes"]``, in place.
+
+    Minimum time for the time route, minimum energy for the others, rest to rest; the
+    profiled differences go to ``report["difference"]``.
+
+    Parameters
+    ----------
+    report : dict
+        The plan report (changed in place).
+    vehicle : Vehicle
+    tmap : TerrainMap
+    progress : callable (str), optional
+
+    Returns
+    -------
+    None
+    """
     routes = report.get("routes") or {}
     for name, rep in routes.items():
         if not isinstance(rep, dict) or rep.get("status") != PlanStatus.OK:
@@ -1181,7 +1345,17 @@ def profile_routes(report: dict[str, Any], vehicle: P.Vehicle, tmap: Any, progre
 
 
 def profiled_text(prof: Mapping[str, Any]) -> str:
-    """One text line for a route's ``profiled`` figures."""
+    """One text line for a route's ``profiled`` figures.
+
+    Parameters
+    ----------
+    prof : mapping
+        ``profile_route``'s result.
+
+    Returns
+    -------
+    str
+    """
     if prof.get("status") != ProfileStatus.OK:
         return f"  profiled: {prof.get('status')}: {prof.get('message', '')}"
     pk = {k: ("-" if v is None else f"{v:.1f}") for k, v in prof["peak_power_w"].items()}

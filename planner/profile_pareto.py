@@ -99,11 +99,29 @@ def _interval_energy(r: ProfileResult) -> np.ndarray:
 
 
 def differences(fast: ProfileResult, slow: ProfileResult, *, accel_tol: float = 0.02, curv_tol: float = 0.5) -> dict[str, Any]:
-    """Where along the path the minimum-time profile spends more energy than the
-    minimum-energy one, split by what the minimum-time profile is doing there:
-    accelerating, braking, cruising on a turn (|commanded curvature| > ``curv_tol`` 1/m),
-    on a grade, or cruising straight. Also the steady energy per metre of the path's
-    straightest and tightest nodes, the scale on which the *route* changes the energy."""
+    """Where along the path the minimum-time profile spends more energy than the minimum-energy
+    one.
+
+    The gap is split by what the minimum-time profile is doing there: accelerating, braking,
+    cruising on a turn (|commanded curvature| > ``curv_tol``), on a grade, or cruising
+    straight. Also the steady energy per metre of the path's straightest and tightest nodes,
+    the scale on which the *route* changes the energy.
+
+    Parameters
+    ----------
+    fast, slow : ProfileResult
+        The minimum-time and minimum-energy profiles.
+    accel_tol : float
+        |acceleration| [m/s^2] above which an interval accelerates or brakes.
+    curv_tol : float
+        |commanded curvature| [1/m] above which an interval turns.
+
+    Returns
+    -------
+    dict
+        ``energy_gap_J``, ``gap_by_phase_J``, ``fraction_of_path_same_speed``,
+        ``resistance_work_per_m_J`` (``min``, ``max``) and a ``note``.
+    """
     # per interval of the fast profile (refinement may have given the two different nodes:
     # the slow profile's cumulative energy is interpolated at the fast one's nodes)
     cum_slow = np.interp(fast.s, slow.s, np.concatenate([[0.0], np.cumsum(_interval_energy(slow))]))
