@@ -41,6 +41,7 @@ from typing import Any, Literal
 import numpy as np
 
 from .backend import Backend, backend_of, safe_div
+from .errors import InputError
 
 FrictionLaw = Literal["exponential", "coulomb"]
 FRICTION_LAWS = ("exponential", "coulomb")
@@ -69,7 +70,7 @@ class Quadrature:
 
     def __post_init__(self) -> None:
         if self.nx < 1 or self.ny < 1:
-            raise ValueError("quadrature needs at least one node in each direction")
+            raise InputError(f"quadrature needs at least one node in each direction (nx={self.nx}, ny={self.ny})", param="quadrature")
 
 
 DEFAULT_QUADRATURE = Quadrature()
@@ -189,7 +190,7 @@ def sliding_friction_side(
     F_f : ndarray (N,) or CasADi expression
     """
     if law not in FRICTION_LAWS:
-        raise ValueError(f"unknown friction law {law!r}; use one of {FRICTION_LAWS}")
+        raise InputError(f"unknown friction law {law!r}; use one of {FRICTION_LAWS}", param="law")
     xp = xp or backend_of(omega_l, omega_r, mu, K, p_front, p_rear)
     args = dict(side=side, r=r, B=B, b=b, L=L, C=C, alpha=alpha, law=law, quadrature=quadrature, xp=xp)
     if xp.name != "numpy":

@@ -38,6 +38,7 @@ from typing import Sequence
 import numpy as np
 
 from skidsteer.model import power as PW
+from skidsteer.model.errors import InputError
 from skidsteer.model.fastpath import FastModel
 from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, speed_interval
 from skidsteer.model.dynamics import gravity_torques
@@ -370,7 +371,7 @@ class ArcModel:
         smp = sample_pieces(pieces, ds=ds, chunk_m=chunk_m)
         n_chunks = len(smp.chunk_starts)
         if len(speeds) != n_chunks:
-            raise ValueError(f"{len(speeds)} speeds for {n_chunks} chunks")
+            raise InputError(f"{len(speeds)} speeds for {n_chunks} chunks", param="speeds")
         chunk_of = np.searchsorted(smp.chunk_starts, np.arange(len(smp.x)), side="right") - 1
         rate = np.asarray(speeds, float)[chunk_of]
         tip = smp.dpsi != 0

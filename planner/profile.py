@@ -580,6 +580,22 @@ class ProfileResult:
             return arrays[name]
         raise AttributeError(name)
 
+    def _side(self, k: str) -> PW.MotorState:
+        a = self.arrays
+        w = a[f"omega_{k}"]
+        return PW.MotorState(tau=a[f"tau_{k}"], omega=w, i=a[f"i_{k}"], U=a[f"u_{k}"], E=PW.back_emf(w, self.problem.vehicle),
+                             P=a[f"P_{k}"], P_m=a[f"P_{k}"] - a[f"Pe_{k}"], P_e=a[f"Pe_{k}"])
+
+    @property
+    def left(self) -> PW.MotorState:
+        """The left motor at the evaluation points, arrays (3(N-1),) (a solved profile)."""
+        return self._side("l")
+
+    @property
+    def right(self) -> PW.MotorState:
+        """The right motor at the evaluation points, arrays (3(N-1),) (a solved profile)."""
+        return self._side("r")
+
     @property
     def n(self) -> int:
         """Number of nodes."""

@@ -148,3 +148,24 @@ def test_speed_change_between_two_samples_is_evaluated_in_between():
 def test_absurd_pitch_is_an_input_error():
     with pytest.raises(InputError, match="pitch"):
         K.check_arc(VEH, TER, 0.5, 1.0, pitch=10.0)
+
+
+def test_planner_check_re_exports_the_model_level_checks():
+    """The model-level checks live once, in ``skidsteer.model.feasibility``; the planner's
+    module re-exports them (the same objects), so old imports keep working."""
+    from skidsteer.model import feasibility as F
+
+    for name in ("check_arc", "arc_speed_interval", "min_feasible_radius", "check_wheel_trajectory", "check_speed_radius",
+                 "check_speed_curvature", "check_poses", "evaluate_wheel_trajectory", "path_wheel_accelerations",
+                 "SpeedInterval", "ArcCheck", "TrajectoryCheck", "DENSE_SPACING_M"):
+        assert getattr(K, name) is getattr(F, name), name
+        assert name in K.__all__, name
+
+
+def test_check_results_carry_a_check_status():
+    from skidsteer.model.status import CheckStatus
+
+    ok = K.check_arc(VEH, TER, 0.3, 2.0)
+    bad = K.check_arc(VEH, TER, 0.7, 0.05)
+    assert ok.status is CheckStatus.FEASIBLE and ok.feasible
+    assert bad.status is CheckStatus.INFEASIBLE and not bad.feasible

@@ -173,3 +173,18 @@ def test_unreachable_end_speed_is_reported_by_the_solver_not_a_traceback():
     assert res.status == "infeasible"
     assert res.violations and res.violations[0].quantity == "acceleration"
     assert res.violations[0].required > 0.1
+
+
+def test_profile_result_gives_left_and_right_motor_states():
+    from skidsteer.model.power import MotorState
+
+    veh = P.vehicle("pioneer3at")
+    res = pr.solve_profile(pr.ProfileProblem(pp.from_pieces([1.0, 1.0], [0.0, 1.0]), veh, objective="time", nodes=20), verify_refine=False)
+    assert res.success
+    for side, st in (("l", res.left), ("r", res.right)):
+        assert isinstance(st, MotorState)
+        np.testing.assert_array_equal(st.i, res.arrays[f"i_{side}"])
+        # the motor model's identities at every evaluation point: P = U i, P_e = R_e i^2, U = E + R_e i
+        np.testing.assert_allclose(st.P, st.U * st.i, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(st.P_e, veh.R_e * st.i**2, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(st.U, st.E + veh.R_e * st.i, rtol=1e-9, atol=1e-12)
