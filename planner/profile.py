@@ -53,7 +53,7 @@ from skidsteer.model import params as P
 from skidsteer.model import power as PW
 from skidsteer.model.errors import InputError
 from skidsteer.model.feasibility import path_wheel_accelerations
-from skidsteer.model.limits import Violation, speed_interval
+from skidsteer.model.limits import Violation, roles_from_speeds, speed_interval
 from skidsteer.model.status import PlanStatus, ProfileStatus
 
 from .paths import GroundPath, PathGrid
@@ -678,10 +678,6 @@ class ProfileResult:
         return d
 
 
-def _sigma(x: np.ndarray) -> np.ndarray:
-    return np.maximum(x, 0.0)
-
-
 def _ranges(mask: np.ndarray, s: np.ndarray) -> list[tuple[float, float, int]]:
     out = []
     idx = np.flatnonzero(mask)
@@ -696,10 +692,7 @@ def _ranges(mask: np.ndarray, s: np.ndarray) -> list[tuple[float, float, int]]:
 def _active(arr: Mapping[str, np.ndarray], nd: NodeData, pb: ProfileProblem, v: np.ndarray, eval_s: np.ndarray, rtol: float = 1e-4) -> tuple[ActiveRange, ...]:
     veh = pb.vehicle
     out: list[ActiveRange] = []
-    roles = {}
-    wl, wr = arr["omega_l"], arr["omega_r"]
-    roles["left"] = np.where(np.abs(wr) > np.abs(wl), "inner", np.where(np.abs(wr) < np.abs(wl), "outer", ""))
-    roles["right"] = np.where(np.abs(wr) > np.abs(wl), "outer", np.where(np.abs(wr) < np.abs(wl), "inner", ""))
+    roles = dict(zip(("left", "right"), roles_from_speeds(arr["omega_l"], arr["omega_r"])))
 
     def near(x: np.ndarray, lim: float) -> np.ndarray:
         return (np.abs(x - lim) <= rtol * max(abs(lim), 1.0)) if math.isfinite(lim) else np.zeros(x.shape, bool)
@@ -716,7 +709,7 @@ def _active(arr: Mapping[str, np.ndarray], nd: NodeData, pb: ProfileProblem, v: 
                 rs = roles[motor][mask]
                 role = str(rs[0]) if rs.size and rs[0] else None
                 out.append(ActiveRange(q, motor, role, a, b, c))
-    tot = _sigma(arr["P_l"]) + _sigma(arr["P_r"])
+    tot = PW.total_power(arr["P_l"], arr["P_r"], veh)  # what the NLP's total-power rows bound
     if veh.total_power_limit < 2 * veh.P_max:
         for a, b, c in _ranges(near(tot, veh.total_power_limit), eval_s):
             out.append(ActiveRange("total-power", "both", None, a, b, c))
@@ -744,7 +737,7 @@ def _energy_parts(arr: Mapping[str, np.ndarray], nd: NodeData, veh: P.Vehicle) -
         out["resistance"] += float(np.sum(W * PW.mechanical_power(res, w, veh)))
         out["inertia"] += float(np.sum(W * PW.mechanical_power(inert, w, veh)))
         if not veh.recover_regen:
-            out["discarded_generation"] += float(np.sum(W * (_sigma(arr[f"P_{side}"]) - arr[f"P_{side}"])))
+            out["discarded_generation"] += float(np.sum(W * (PW.sigma(arr[f"P_{side}"]) - arr[f"P_{side}"])))
     return out
 
 
