@@ -26,7 +26,7 @@ from scipy.interpolate import PchipInterpolator
 
 from .dynamics import EVEN_LOADS, gravity_torques, patch_area, resistance_torques
 from .kinematics import wheel_speeds_from_curvature
-from .power import MotorState, SideAttribute, back_emf, motor_state, torque_from_current
+from .power import MotorState, PerSide, back_emf, motor_state, torque_from_current
 from .friction import DEFAULT_QUADRATURE, FrictionLaw, Quadrature, sliding_friction_side
 from .params import G, Terrain, Vehicle
 
@@ -37,7 +37,7 @@ _BREAKS = np.linspace(-math.pi, math.pi, 9)
 
 
 @dataclass(frozen=True)
-class ArcPower:
+class ArcPower(PerSide):
     """Steady per-motor quantities on an arc, numpy arrays of one shape (SI, wheel side).
 
     Attributes
@@ -50,17 +50,6 @@ class ArcPower:
 
     left: MotorState
     right: MotorState
-
-    omega_l = SideAttribute("left", "omega")
-    omega_r = SideAttribute("right", "omega")
-    tau_l = SideAttribute("left", "tau")
-    tau_r = SideAttribute("right", "tau")
-    i_l = SideAttribute("left", "i")
-    i_r = SideAttribute("right", "i")
-    u_l = SideAttribute("left", "U")
-    u_r = SideAttribute("right", "U")
-    P_l = SideAttribute("left", "P")
-    P_r = SideAttribute("right", "P")
 
 
 @dataclass(frozen=True)

@@ -290,6 +290,23 @@ class SideAttribute:
         return getattr(getattr(obj, self.side), self.field)
 
 
+class PerSide:
+    """Mixin of a result with ``left``/``right`` :class:`MotorState`: the per-side names
+    that code and users read (``omega_l``, ``tau_l``, ``i_l``, ``u_l``, ``P_l`` and their
+    ``_r``), each a :class:`SideAttribute`."""
+
+    omega_l = SideAttribute("left", "omega")
+    omega_r = SideAttribute("right", "omega")
+    tau_l = SideAttribute("left", "tau")
+    tau_r = SideAttribute("right", "tau")
+    i_l = SideAttribute("left", "i")
+    i_r = SideAttribute("right", "i")
+    u_l = SideAttribute("left", "U")
+    u_r = SideAttribute("right", "U")
+    P_l = SideAttribute("left", "P")
+    P_r = SideAttribute("right", "P")
+
+
 def regime(P: Any, tau: Any, omega: Any) -> np.ndarray:
     """The chapter's case of a motor (section 4.1).
 
@@ -331,5 +348,6 @@ __all__ = [
     "MotorState",
     "motor_state",
     "SideAttribute",
+    "PerSide",
     "regime",
 ]

@@ -115,7 +115,7 @@ class Prepared:
 
 
 @dataclass(frozen=True)
-class Prediction:
+class Prediction(PW.PerSide):
     """Predicted channels for one log, arrays (N,) over the log's rows (NaN where excluded).
 
     Attributes
@@ -145,17 +145,6 @@ class Prediction:
     mask: np.ndarray
     exclusions: tuple[Exclusion, ...] = ()
     filter_text: str = ""
-
-    omega_l = PW.SideAttribute("left", "omega")
-    omega_r = PW.SideAttribute("right", "omega")
-    tau_l = PW.SideAttribute("left", "tau")
-    tau_r = PW.SideAttribute("right", "tau")
-    i_l = PW.SideAttribute("left", "i")
-    i_r = PW.SideAttribute("right", "i")
-    u_l = PW.SideAttribute("left", "U")
-    u_r = PW.SideAttribute("right", "U")
-    P_l = PW.SideAttribute("left", "P")
-    P_r = PW.SideAttribute("right", "P")
 
     def channel(self, name: str) -> np.ndarray:
         """The predicted channel ``name`` (one of ``CHANNELS``), array (N,)."""

@@ -390,7 +390,7 @@ class ArcModel:
 
 
 @dataclass(frozen=True)
-class ExactEvaluation:
+class ExactEvaluation(PW.PerSide):
     """A route re-evaluated with the exact model at samples every ``ds`` metres.
 
     Attributes
@@ -434,17 +434,6 @@ class ExactEvaluation:
     chunk_time_s: np.ndarray
     violations: tuple[Violation, ...]
     yaw_rate: np.ndarray = field(default_factory=lambda: np.zeros(0))  # turn-in-place yaw rate [rad/s] (0 moving)
-
-    omega_l = PW.SideAttribute("left", "omega")
-    omega_r = PW.SideAttribute("right", "omega")
-    tau_l = PW.SideAttribute("left", "tau")
-    tau_r = PW.SideAttribute("right", "tau")
-    i_l = PW.SideAttribute("left", "i")
-    i_r = PW.SideAttribute("right", "i")
-    u_l = PW.SideAttribute("left", "U")
-    u_r = PW.SideAttribute("right", "U")
-    P_l = PW.SideAttribute("left", "P")
-    P_r = PW.SideAttribute("right", "P")
 
     @property
     def feasible(self) -> bool:
