@@ -57,7 +57,13 @@ class ChannelMetrics:
     unit: str = ""
 
     def to_dict(self) -> dict[str, Any]:
-        """The metrics as the ``compare --json`` channel object."""
+        """The metrics as the ``compare --json`` channel object.
+
+        Returns
+        -------
+        dict
+            ``fit_pct``, ``rmse``, ``bias``, ``n``, ``unit``.
+        """
         return {"fit_pct": self.fit_pct, "rmse": self.rmse, "bias": self.bias, "n": self.n, "unit": self.unit}
 
 
@@ -197,7 +203,12 @@ class LogComparison:
         return "flat (no pitch logged)"
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``compare --json`` object of one log."""
+        """The ``compare --json`` object of one log.
+
+        Returns
+        -------
+        dict
+        """
         d: dict[str, Any] = {
             "file": self.log.path,
             "vehicle": self.vehicle.name,

@@ -192,7 +192,18 @@ class FastModel:
 
     # ------------------------------------------------------------------ evaluate
     def friction_torques(self, omega_l: Any, omega_r: Any) -> tuple[np.ndarray, np.ndarray]:
-        """Sliding-friction torques r*F_f [N m] (zero pitch), vectorised."""
+        """Sliding-friction torques ``r F_f`` at zero pitch, vectorised.
+
+        Parameters
+        ----------
+        omega_l, omega_r : array_like (N,)
+            Wheel speeds [rad/s].
+
+        Returns
+        -------
+        tau_l, tau_r : ndarray (N,)
+            [N m]; zero for straight motion.
+        """
         wl = np.asarray(omega_l, float)
         wr = np.asarray(omega_r, float)
         th = np.arctan2(wr, wl)
@@ -207,7 +218,20 @@ class FastModel:
         return np.where(straight, 0.0, Fl), np.where(straight, 0.0, Fr)
 
     def resistance(self, omega_l: Any, omega_r: Any, pitch: Any = 0.0) -> tuple[np.ndarray, np.ndarray]:
-        """Resistance torques (tau_l_Res, tau_r_Res) [N m], as ``dynamics.resistance_torques``."""
+        """Resistance torques, as ``dynamics.resistance_torques``, from the table.
+
+        Parameters
+        ----------
+        omega_l, omega_r : array_like (N,)
+            Wheel speeds [rad/s].
+        pitch : array_like (N,) or float
+            Grade [rad].
+
+        Returns
+        -------
+        tau_l_Res, tau_r_Res : ndarray (N,)
+            [N m].
+        """
         wl = np.asarray(omega_l, float)
         wr = np.asarray(omega_r, float)
         Fl, Fr = self.friction_torques(wl, wr)
@@ -215,7 +239,21 @@ class FastModel:
         return cp * (Fl + self.rolling_torque * np.sign(wl)), cp * (Fr + self.rolling_torque * np.sign(wr))
 
     def arc(self, speed: Any, curvature: Any, pitch: Any = 0.0) -> ArcPower:
-        """Steady arcs at commanded speed [m/s] and commanded curvature 1/r_c [1/m]."""
+        """Steady arcs at a commanded speed and commanded curvature, vectorised.
+
+        Parameters
+        ----------
+        speed : array_like
+            Commanded speed [m/s].
+        curvature : array_like
+            Commanded curvature 1/r_c [1/m].
+        pitch : array_like
+            Grade [rad]; the three broadcast.
+
+        Returns
+        -------
+        ArcPower
+        """
         v = self.vehicle
         speed, curvature, pitch = np.broadcast_arrays(*(np.asarray(a, float) for a in (speed, curvature, pitch)))
         wl, wr = wheel_speeds_from_curvature(speed, curvature, v.r, v.B)
@@ -224,8 +262,19 @@ class FastModel:
         return ArcPower(motor_state(tl + g, wl, v), motor_state(tr + g, wr, v))
 
     def friction_scalar(self, omega_l: float, omega_r: float) -> tuple[float, float]:
-        """Sliding-friction torques r*F_f [N m] of one operating point (zero pitch), plain
-        floats, for per-step callers such as the closed-loop simulation."""
+        """Sliding-friction torques ``r F_f`` of one operating point at zero pitch, plain floats,
+        for per-step callers such as the closed-loop simulation.
+
+        Parameters
+        ----------
+        omega_l, omega_r : float
+            Wheel speeds [rad/s].
+
+        Returns
+        -------
+        tau_l, tau_r : float
+            [N m].
+        """
         if omega_l == omega_r:  # straight motion (or rest): no sliding friction
             return 0.0, 0.0
         brk, cl, cr = self._py[:3]
@@ -237,9 +286,21 @@ class FastModel:
         return ((a0 * d + a1) * d + a2) * d + a3, ((b0 * d + b1) * d + b2) * d + b3
 
     def patch_scalar(self, omega_l: float, omega_r: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        """Friction torque per unit pressure [N m/Pa] of the four patches (FL, RL, FR, RR)
-        and its derivative with respect to the wheel-speed direction theta, plain floats.
-        Zero for straight motion (no sliding)."""
+        """Friction torque per unit pressure of the four patches and its derivative with respect
+        to the wheel-speed direction theta, plain floats. Zero for straight motion (no sliding).
+
+        Parameters
+        ----------
+        omega_l, omega_r : float
+            Wheel speeds [rad/s].
+
+        Returns
+        -------
+        values : tuple of 4 float
+            Front-left, rear-left, front-right, rear-right [N m/Pa].
+        slopes : tuple of 4 float
+            Their derivatives with respect to theta [N m/Pa per rad].
+        """
         if omega_l == omega_r:
             return (0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0)
         brk, cp = self._py[0], self._py[3]
@@ -252,7 +313,22 @@ class FastModel:
         return vals, slopes
 
     def arc_scalar(self, speed: float, curvature: float, pitch: float = 0.0) -> tuple[float, float, float, float, float, float]:
-        """One steady arc, plain floats: (P_l, P_r, i_l, i_r, u_l, u_r); a few microseconds."""
+        """One steady arc, plain floats; a few microseconds.
+
+        Parameters
+        ----------
+        speed : float
+            Commanded speed [m/s].
+        curvature : float
+            Commanded curvature [1/m].
+        pitch : float
+            Grade [rad].
+
+        Returns
+        -------
+        P_l, P_r, i_l, i_r, u_l, u_r : float
+            Power [W], current [A] and voltage [V] of each motor.
+        """
         brk, cl, cr, _, (hb, inv_r, rt, grav, amp, emf, Re) = self._py
         wl = speed * (1.0 - curvature * hb) * inv_r
         wr = speed * (1.0 + curvature * hb) * inv_r
@@ -277,11 +353,30 @@ class FastModel:
 
     # ------------------------------------------------------------------ accuracy
     def measure_error(self, n: int = 4000, seed: int = 12345, quadrature: Quadrature = DEFAULT_QUADRATURE, pitch_max: float = 0.3) -> tuple[float, float]:
-        """Max relative and absolute error of the resistance torques against the exact model
-        over random operating points of the envelope (all directions of travel and turning,
-        |pitch| <= pitch_max). The relative error is taken against
-        ``max(|tau_exact|, 1 % of the largest |tau| seen)`` so that zero crossings of the inner
-        wheel's torque do not divide by zero."""
+        """Max relative and absolute error of the resistance torques against the exact model over
+        random operating points of the envelope (all directions of travel and turning,
+        ``|pitch| <= pitch_max``).
+
+        The relative error is taken against ``max(|tau_exact|, 1 % of the largest |tau| seen)``
+        so that zero crossings of the inner wheel's torque do not divide by zero.
+
+        Parameters
+        ----------
+        n : int
+            Random points.
+        seed : int
+        quadrature : Quadrature
+            Of the exact model.
+        pitch_max : float
+            [rad].
+
+        Returns
+        -------
+        rel : float
+            Max relative error.
+        abs : float
+            Max absolute error [N m].
+        """
         rng = np.random.default_rng(seed)
         th = rng.uniform(-math.pi, math.pi, n)
         lam = rng.uniform(0.05, max(self.vehicle.omega_max, 1.0) if math.isfinite(self.vehicle.omega_max) else 10.0, n)

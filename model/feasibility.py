@@ -137,7 +137,12 @@ class ArcCheck:
         return CheckStatus.FEASIBLE if self.feasible else CheckStatus.INFEASIBLE
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``check --json`` object of an arc."""
+        """The ``check --json`` object of an arc.
+
+        Returns
+        -------
+        dict
+        """
         return {
             "kind": "arc",
             "speed_mps": self.speed,
@@ -335,7 +340,12 @@ class TrajectoryCheck:
         return CheckStatus.FEASIBLE if self.feasible else CheckStatus.INFEASIBLE
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``check --json`` object of a trajectory."""
+        """The ``check --json`` object of a trajectory.
+
+        Returns
+        -------
+        dict
+        """
         out = []
         for v in self.violations:
             d = violation_dict(v)

@@ -47,7 +47,13 @@ class Violation:
         return self.required - self.limit
 
     def to_dict(self) -> dict[str, Any]:
-        """The violation's fields as a dict (the JSON's violation objects)."""
+        """The violation's fields as a dict.
+
+        Returns
+        -------
+        dict
+            The JSON's violation object.
+        """
         return asdict(self)
 
 

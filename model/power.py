@@ -291,9 +291,14 @@ class SideAttribute:
 
 
 class PerSide:
-    """Mixin of a result with ``left``/``right`` :class:`MotorState`: the per-side names
-    that code and users read (``omega_l``, ``tau_l``, ``i_l``, ``u_l``, ``P_l`` and their
-    ``_r``), each a :class:`SideAttribute`."""
+    """Mixin of a result with ``left``/``right`` :class:`MotorState`.
+
+    Attributes
+    ----------
+    omega_l, omega_r, tau_l, tau_r, i_l, i_r, u_l, u_r, P_l, P_r : SideAttribute
+        The per-side names that code and users read: ``left.omega``, ``right.omega``,
+        ``left.tau``, ..., ``left.U`` for ``u_l``, ``right.P`` for ``P_r``.
+    """
 
     omega_l = SideAttribute("left", "omega")
     omega_r = SideAttribute("right", "omega")

@@ -65,7 +65,13 @@ class Exclusion:
     reason: str
 
     def to_dict(self) -> dict[str, Any]:
-        """The exclusion as the reports' JSON object."""
+        """The exclusion as the reports' JSON object.
+
+        Returns
+        -------
+        dict
+            ``rule``, ``count``, ``action``, ``reason``.
+        """
         return {"rule": self.rule, "count": self.count, "action": self.action, "reason": self.reason}
 
 
@@ -147,7 +153,17 @@ class Prediction(PW.PerSide):
     filter_text: str = ""
 
     def channel(self, name: str) -> np.ndarray:
-        """The predicted channel ``name`` (one of ``CHANNELS``), array (N,)."""
+        """The predicted channel ``name``.
+
+        Parameters
+        ----------
+        name : str
+            One of ``CHANNELS``.
+
+        Returns
+        -------
+        ndarray (N,)
+        """
         return getattr(self, name)
 
 

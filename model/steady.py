@@ -122,8 +122,13 @@ class SteadyState:
         return out
 
     def parameters(self) -> dict[str, Any]:
-        """The vehicle's and terrain's parameters and the friction law (``steady --json``'s
-        ``parameters``)."""
+        """The vehicle's and terrain's parameters and the friction law.
+
+        Returns
+        -------
+        dict
+            ``steady --json``'s ``parameters``.
+        """
         return parameters_dict(self.vehicle, self.terrain) | {"friction": self.law}
 
 

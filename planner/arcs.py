@@ -40,6 +40,7 @@ import numpy as np
 from skidsteer.model import power as PW
 from skidsteer.model.errors import InputError
 from skidsteer.model.fastpath import FastModel
+from skidsteer.model.kinematics import wheel_speeds_from_curvature
 from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, speed_interval
 from skidsteer.model.dynamics import gravity_torques
 from skidsteer.model.params import Vehicle
@@ -104,7 +105,12 @@ class Piece:
         return math.inf if self.curvature == 0 else 1.0 / self.curvature
 
     def end(self) -> tuple[float, float, float]:
-        """End pose (x [m], y [m], vehicle heading [rad])."""
+        """End pose in the vehicle's frame: (x [m], y [m], heading [rad]).
+
+        Returns
+        -------
+        tuple of 3 float
+        """
         from .dubins import propagate
 
         x, y, h = propagate(self.travel_start, self.curvature, self.length_m)
@@ -272,8 +278,23 @@ class ArcModel:
 
     # ------------------------------------------------------------------ fast path
     def lines(self, smp: Samples, margin: float | None = None, exact_map: bool = False, where: tuple[np.ndarray, np.ndarray] | None = None) -> SampleLines:
-        """Affine motor model and feasible speeds of each sample, by the fast path (the
-        model's tabulated friction, and the map's raster unless ``exact_map``)."""
+        """Affine motor model and feasible speeds of each sample, by the fast path (the model's
+        tabulated friction, and the map's raster unless ``exact_map``).
+
+        Parameters
+        ----------
+        smp : Samples
+        margin : float, optional
+            Fraction of every limit kept in reserve (default the model's).
+        exact_map : bool
+            Look terrain and grade up on the map itself, not its raster.
+        where : (ndarray of int (N,), ndarray (N,)), optional
+            Terrain index and pitch [rad] already looked up.
+
+        Returns
+        -------
+        SampleLines
+        """
         veh = self.vehicle
         m = self.margin if margin is None else margin
         if where is not None:  # (terrain index, pitch) already looked up
@@ -283,8 +304,7 @@ class ArcModel:
             tid = src.terrain_index(smp.x, smp.y)
             pitch = src.pitch(smp.x, smp.y, smp.heading)
         kc = self.alpha[tid] * smp.curvature
-        w1l = (1.0 - kc * veh.B / 2.0) / veh.r
-        w1r = (1.0 + kc * veh.B / 2.0) / veh.r
+        w1l, w1r = wheel_speeds_from_curvature(1.0, kc, veh.r, veh.B)  # per unit speed
         if len(self.fast) == 1:
             tl, tr = self.fast[0].resistance(w1l, w1r, pitch)
         else:
@@ -300,8 +320,24 @@ class ArcModel:
         return SampleLines(tid, pitch, kc, w1l, w1r, tl, tr, lo, hi)
 
     def energy_time(self, ln: SampleLines, v: np.ndarray, ds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Energy [J] (with sigma unless the vehicle recovers power) and time [s] of each
-        sample at speeds ``v`` [m/s], by the fast affine model."""
+        """Energy (with sigma unless the vehicle recovers power) and time of each sample at given
+        speeds, by the fast affine model.
+
+        Parameters
+        ----------
+        ln : SampleLines
+        v : ndarray (N,)
+            Speeds [m/s].
+        ds : ndarray (N,)
+            Lengths [m].
+
+        Returns
+        -------
+        energy : ndarray (N,)
+            [J].
+        time : ndarray (N,)
+            [s].
+        """
         veh = self.vehicle
         P = PW.total_power(PW.motor_power(ln.tau_l, ln.w1_l * v, veh), PW.motor_power(ln.tau_r, ln.w1_r * v, veh), veh)
         t = ds / v
@@ -339,13 +375,31 @@ class ArcModel:
         return PW.MotorState(**out["left"]), PW.MotorState(**out["right"]), viol
 
     def exact_speeds(self, pieces: Sequence[Piece], cap_mps: float, margin: float | None = None, ds: float = 0.05, chunk_m: float = DEFAULT_CHUNK_M) -> np.ndarray:
-        """Highest feasible speed of each chunk by the exact model (torques from
-        ``steady_state``, exact map), every ``ds`` metres, with ``margin`` of every limit in
-        reserve (default: the planner's own ``self.margin``, so that the final speeds are
-        the ones the planner's cost assumed, up to the finer sampling), capped at
-        ``cap_mps``; a turn in place's chunk gets its highest feasible yaw rate [rad/s]
-        (magnitude; torques from ``turn_in_place``, not capped by ``cap_mps``). NaN where a
-        chunk is infeasible at any speed."""
+        """Highest feasible speed of each chunk by the exact model.
+
+        Torques from ``steady_state`` on the exact map, every ``ds`` metres, with ``margin`` of
+        every limit in reserve (default: the planner's own, so that the final speeds are the ones
+        the planner's cost assumed, up to the finer sampling), capped at ``cap_mps``; a turn in
+        place's chunk gets its highest feasible yaw rate (magnitude; torques from
+        ``turn_in_place``, not capped by ``cap_mps``).
+
+        Parameters
+        ----------
+        pieces : sequence of Piece
+        cap_mps : float
+            Speed cap [m/s].
+        margin : float, optional
+        ds : float
+            Sample spacing [m].
+        chunk_m : float
+            Longest chunk [m].
+
+        Returns
+        -------
+        ndarray (chunks,)
+            Speed [m/s] (yaw rate [rad/s] for a turn in place); NaN where a chunk is infeasible
+            at any speed.
+        """
         margin = self.margin if margin is None else margin
         smp = sample_pieces(pieces, ds=ds, chunk_m=chunk_m)
         tid = self.map.terrain_index(smp.x, smp.y)
@@ -361,12 +415,24 @@ class ArcModel:
         return np.where(vhi >= np.maximum(vlo, MIN_SPEED), vhi, np.nan)
 
     def exact(self, pieces: Sequence[Piece], speeds: Sequence[float], ds: float = 0.05, chunk_m: float = DEFAULT_CHUNK_M) -> "ExactEvaluation":
-        """Re-evaluate a route with the exact model (``steady_state``: the shear-displacement
-        integral, not the table; ``turn_in_place`` for turns in place), every ``ds``
-        metres (every ``TURN_DPSI_RAD`` of a turn in place), at the planned chunk speeds.
+        """Re-evaluate a route with the exact model at the planned chunk speeds.
 
-        ``speeds`` has one entry per chunk of ``sample_pieces(pieces, chunk_m=chunk_m)``
-        (a turn in place's entry is its yaw rate magnitude [rad/s]).
+        ``steady_state`` (the shear-displacement integral, not the table; ``turn_in_place`` for
+        turns in place), every ``ds`` metres (every ``TURN_DPSI_RAD`` of a turn in place).
+
+        Parameters
+        ----------
+        pieces : sequence of Piece
+        speeds : sequence of float
+            One per chunk of ``sample_pieces(pieces, chunk_m=chunk_m)`` [m/s] (a turn in place's
+            entry is its yaw rate magnitude [rad/s]).
+        ds : float
+            Sample spacing [m].
+        chunk_m : float
+
+        Returns
+        -------
+        ExactEvaluation
         """
         smp = sample_pieces(pieces, ds=ds, chunk_m=chunk_m)
         n_chunks = len(smp.chunk_starts)

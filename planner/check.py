@@ -110,7 +110,16 @@ class PathMotionCheck:
         return CheckStatus.FEASIBLE if self.feasible else CheckStatus.INFEASIBLE
 
     def relative_load(self, vehicle: Vehicle) -> np.ndarray:
-        """Largest ``q / limit`` over the limited quantities of both motors, per sample."""
+        """Largest ``q / limit`` over the limited quantities of both motors, per point.
+
+        Parameters
+        ----------
+        vehicle : Vehicle
+
+        Returns
+        -------
+        ndarray (P,)
+        """
         out = np.zeros(self.s.size)
         for st in (self.left, self.right):
             for _q, (req, lim) in side_margins(st, vehicle).items():
@@ -119,12 +128,23 @@ class PathMotionCheck:
         return out
 
     def verified(self) -> dict[str, Any]:
-        """The ``verified`` object of a profile's JSON."""
+        """The ``verified`` object of a profile's JSON.
+
+        Returns
+        -------
+        dict
+            ``points``, ``spacing_m``, ``max_excess_pct``, ``energy_j``, ``time_s``.
+        """
         return {"points": self.points, "spacing_m": self.spacing_m, "max_excess_pct": dict(self.max_excess_pct),
                 "energy_j": self.energy_j, "time_s": self.time_s}
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``check --json`` object of a profile on its path."""
+        """The ``check --json`` object of a profile on its path.
+
+        Returns
+        -------
+        dict
+        """
         return {
             "kind": "path-profile",
             "source": self.source,

@@ -131,15 +131,30 @@ class ProfileProblem:
         return self
 
     def grid(self) -> PathGrid:
-        """The nodes of the NLP: the path's grid (``nodes`` equally spaced nodes plus the knots, zone
-        ends and ``extra_nodes``).
+        """The nodes of the NLP.
+
+        Returns
+        -------
+        PathGrid
+            The path's grid: ``nodes`` equally spaced nodes plus the knots, zone ends and
+            ``extra_nodes`` (a ``PathGrid`` given as the path is returned as it is).
         """
         if isinstance(self.path, PathGrid):
             return self.path
         return self.path.grid(self.nodes or self.path.default_nodes(), self.extra_nodes)
 
     def terrain(self, name: str) -> P.Terrain:
-        """The terrain named ``name``: from ``terrains``, else the embedded terrain of that name."""
+        """The terrain of a name on the path.
+
+        Parameters
+        ----------
+        name : str
+
+        Returns
+        -------
+        Terrain
+            From ``terrains``, else the embedded terrain of that name.
+        """
         if self.terrains and name in self.terrains:
             return self.terrains[name]
         return P.terrain(name)
@@ -496,7 +511,12 @@ class ActiveRange:
     samples: int
 
     def to_dict(self) -> dict[str, Any]:
-        """The profile JSON's ``active`` object."""
+        """The profile JSON's ``active`` object.
+
+        Returns
+        -------
+        dict
+        """
         return {"constraint": self.constraint, "motor": self.motor, "role": self.role, "from_s_m": self.s_from, "to_s_m": self.s_to, "samples": self.samples}
 
 
@@ -602,12 +622,24 @@ class ProfileResult:
         return int(self.s.size)
 
     def wheel_speeds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Node wheel speeds [rad/s] (N,)."""
+        """Node wheel speeds.
+
+        Returns
+        -------
+        omega_l, omega_r : ndarray (N,)
+            [rad/s].
+        """
         wl, wr = K.wheel_speeds_from_curvature(self.v, self.nodes.curvature_cmd, self.problem.vehicle.r, self.problem.vehicle.B)
         return np.asarray(wl), np.asarray(wr)
 
     def interval_energy(self) -> np.ndarray:
-        """Energy drawn in each interval [J] (N-1,) (the NLP's quadrature)."""
+        """Energy drawn in each interval (the NLP's quadrature).
+
+        Returns
+        -------
+        ndarray (N-1,)
+            [J].
+        """
         veh = self.problem.vehicle
         drawn = PW.total_power(self.arrays["P_l"], self.arrays["P_r"], veh)
         return np.add.reduceat(self.arrays["wt"] * drawn, np.arange(0, drawn.size, 3))
@@ -623,7 +655,17 @@ class ProfileResult:
         return self.total_time_s
 
     def to_dict(self, samples: bool = True) -> dict[str, Any]:
-        """The ``profile --json`` object (``samples``: with the per-evaluation arrays)."""
+        """The ``profile --json`` object.
+
+        Parameters
+        ----------
+        samples : bool
+            With the per-evaluation arrays.
+
+        Returns
+        -------
+        dict
+        """
         d: dict[str, Any] = {
             "kind": "skidsteer-profile",
             "status": self.status_text,

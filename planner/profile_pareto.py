@@ -58,8 +58,14 @@ class ParetoFront:
         return failed.status_text
 
     def table(self) -> list[dict[str, Any]]:
-        """One row per point: time limit and result [s], energy [J] and its parts, peak
-        power of each motor [W], status and solve time [s] (``pareto --json``'s points)."""
+        """One row per point (``pareto --json``'s points).
+
+        Returns
+        -------
+        list of dict
+            Time limit and result [s], energy [J] and its parts, peak power of each motor
+            [W], status and solve time [s].
+        """
         rows = []
         for r in self.points:
             ep = r.energy_parts
@@ -80,7 +86,12 @@ class ParetoFront:
         return rows
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``pareto --json`` object."""
+        """The ``pareto --json`` object.
+
+        Returns
+        -------
+        dict
+        """
         return {
             "status": self.status_text,
             "min_time_s": self.min_time.total_time_s,
