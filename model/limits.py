@@ -230,7 +230,7 @@ def speed_interval(
         up = (a > 0) & (bound < hi)
         down = (a < 0) & (bound > lo)
         never = (a == 0) & (room < 0)
-        if explain:  # name the first row that closes each end
+        if explain:  # the tightest row closes each end (the first of equal ones)
             k = len(names)
             hi_k = np.where(up | (never & (hi > -math.inf)), k, hi_k)
             lo_k = np.where(down, k, lo_k)
