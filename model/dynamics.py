@@ -15,15 +15,22 @@ from typing import Any
 
 import numpy as np
 
-from .backend import Backend, backend_of
+from .backend import Backend, backend_of, is_symbolic
+from .errors import InputError
 from .friction import DEFAULT_QUADRATURE, FrictionLaw, Quadrature, sliding_friction_side
 from .params import G, Terrain, Vehicle
 
 
 @dataclass(frozen=True)
 class Loads:
-    """Normal-load distribution over the four patches, as fractions of the vehicle weight
-    (the chapter: CG at the centre, 1/4 each). Effects such as a CG offset change it."""
+    """Normal-load distribution over the four patches, as fractions of the vehicle weight (the
+    chapter: CG at the centre, 1/4 each). Effects such as a CG offset change it.
+
+    Attributes
+    ----------
+    front_left, rear_left, front_right, rear_right : float or array_like (N,)
+        Fraction of the weight on each patch (they sum to 1).
+    """
 
     front_left: Any = 0.25
     rear_left: Any = 0.25
@@ -35,12 +42,35 @@ EVEN_LOADS = Loads()
 
 
 def patch_area(vehicle: Vehicle) -> float:
-    """Area of one contact patch [m^2]: width b times length (L - C)/2."""
+    """Area of one contact patch: width b times length (L - C)/2.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+
+    Returns
+    -------
+    float
+        Area [m^2].
+    """
     return vehicle.b * (vehicle.L - vehicle.C) / 2.0
 
 
 def mass_matrix(vehicle: Vehicle, alpha: float) -> np.ndarray:
-    """Eq (7): the 2x2 mass matrix in wheel coordinates [kg m^2]."""
+    """Eq (7): the 2x2 mass matrix in wheel coordinates.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        Mass m [kg], yaw inertia I [kg m^2], wheel radius r and track B [m].
+    alpha : float
+        The terrain's expansion factor (eq 3).
+
+    Returns
+    -------
+    ndarray (2, 2)
+        ``M`` [kg m^2], symmetric: ``m r^2/4 +- r^2 I/(alpha B^2)`` on and off the diagonal.
+    """
     m, I, r, B = vehicle.m, vehicle.I, vehicle.r, vehicle.B
     a = m * r**2 / 4.0
     c = r**2 * I / (alpha * B**2)
@@ -50,8 +80,27 @@ def mass_matrix(vehicle: Vehicle, alpha: float) -> np.ndarray:
 def rolling_resistance(
     omega: Any, vehicle: Vehicle, c_rr: Any, load_fraction: Any = 0.5, cos_pitch: Any = 1.0, xp: Backend | None = None
 ) -> Any:
-    """Rolling resistance f_r [N] of one side: ``c_rr * (load_fraction * m g cos(pitch))``
-    opposing the wheel's rotation (zero for a wheel at rest, where static friction holds)."""
+    """Rolling resistance of one side, ``c_rr load_fraction m g cos(pitch)``, opposing the
+    wheel's rotation (zero for a wheel at rest, where static friction holds).
+
+    Parameters
+    ----------
+    omega : array_like or CasADi expression
+        Wheel speed [rad/s] (only its sign is used).
+    vehicle : Vehicle
+    c_rr : float
+        Rolling-resistance coefficient.
+    load_fraction : float or array_like
+        The side's share of the weight.
+    cos_pitch : float or array_like
+        cos of the grade.
+    xp : Backend, optional
+
+    Returns
+    -------
+    array_like
+        Force f_r [N].
+    """
     xp = xp or backend_of(omega, c_rr, load_fraction, cos_pitch)
     return c_rr * load_fraction * vehicle.m * G * cos_pitch * xp.sign(omega)
 
@@ -83,6 +132,11 @@ def resistance_torques(
     terrain_right : Terrain, optional
         A different terrain under the right wheels (mu, K, c_rr); alpha is always the
         left terrain's (one kinematic model per vehicle).
+
+    Returns
+    -------
+    tau_l_Res, tau_r_Res : like the inputs
+        Resistance torques [N m].
     """
     xp = backend_of(omega_l, omega_r, pitch)
     tl, tr = terrain, terrain_right or terrain
@@ -103,11 +157,28 @@ def resistance_torques(
 
 
 def gravity_torques(vehicle: Vehicle, pitch: Any) -> tuple[Any, Any]:
-    """G(q) for a grade along the heading [N m per side]: ``r m g sin(pitch) / 2``."""
+    """G(q) for a grade along the heading: ``r m g sin(pitch) / 2`` per side.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    pitch : float, array_like or CasADi expression
+        Grade [rad], nose-up positive.
+
+    Returns
+    -------
+    g_l, g_r : like ``pitch``
+        Gravity torque of each side [N m] (equal).
+    """
     xp = backend_of(pitch)
     s = xp.sin(pitch) if xp.name != "numpy" else np.sin(np.asarray(pitch, float))
     g = vehicle.r * vehicle.m * G * s / 2.0
     return g, g
+
+
+def _no_gravity(pitch: Any) -> bool:
+    """True for a plain numeric zero grade (the gravity term then adds nothing)."""
+    return not is_symbolic(pitch) and np.ndim(pitch) == 0 and float(pitch) == 0.0
 
 
 def inverse_dynamics(
@@ -116,20 +187,67 @@ def inverse_dynamics(
     domega_l: Any,
     domega_r: Any,
     vehicle: Vehicle,
-    terrain: Terrain,
+    terrain: Terrain | None = None,
     *,
     pitch: Any = 0.0,
     law: FrictionLaw = "exponential",
     loads: Loads = EVEN_LOADS,
     quadrature: Quadrature = DEFAULT_QUADRATURE,
+    resistance: tuple[Any, Any] | None = None,
+    mass: tuple[Any, Any] | None = None,
 ) -> tuple[Any, Any]:
-    """Eq (26) plus gravity: the motor torques (tau_l, tau_r) [N m at the wheel] that
-    produce wheel accelerations ``domega`` [rad/s^2] at wheel speeds ``omega``."""
-    M = mass_matrix(vehicle, terrain.alpha)
-    res_l, res_r = resistance_torques(omega_l, omega_r, vehicle, terrain, pitch=pitch, law=law, loads=loads, quadrature=quadrature)
-    g_l, g_r = gravity_torques(vehicle, pitch)
-    tau_l = M[0, 0] * domega_l + M[0, 1] * domega_r + res_l + g_l
-    tau_r = M[1, 0] * domega_l + M[1, 1] * domega_r + res_r + g_r
+    """Eq (26) per side plus gravity: the motor torques that produce wheel accelerations
+    ``domega`` at wheel speeds ``omega``, ``tau = M domega + tau_Res + G(pitch)``.
+
+    The one implementation of the inverse dynamics: the one-step predictor, the feasibility
+    checks and the velocity-profile NLP all call it, each supplying its own resistance.
+    Works on numpy arrays and on CasADi symbols alike (any argument may be symbolic).
+
+    Parameters
+    ----------
+    omega_l, omega_r : array_like (N,) or CasADi expression
+        Wheel speeds [rad/s]; used only to compute the resistance when ``resistance`` is
+        not given.
+    domega_l, domega_r : array_like (N,) or CasADi expression
+        Wheel accelerations [rad/s^2].
+    vehicle : Vehicle
+    terrain : Terrain, optional
+        Gives ``alpha`` of the mass matrix (eq 7) and the friction; needed unless both
+        ``mass`` and ``resistance`` are given.
+    pitch : float, array_like (N,) or CasADi expression
+        Grade along the heading [rad], nose-up positive: gravity ``r m g sin(pitch)/2`` per
+        side, and the cos(pitch) normal load of a computed resistance. A plain 0 adds no
+        gravity term.
+    law, loads, quadrature
+        Friction law, normal-load split and quadrature of a computed resistance
+        (``resistance_torques``).
+    resistance : (tau_l_Res, tau_r_Res), optional
+        Resistance torques [N m] supplied by the caller (cached per-patch friction,
+        rate-independent limits at rest, NLP parameters); default
+        ``resistance_torques(omega_l, omega_r, ...)``.
+    mass : (M_diag, M_off), optional
+        The two distinct entries of the symmetric mass matrix [kg m^2] (e.g. CasADi
+        parameters); default ``mass_matrix(vehicle, terrain.alpha)``.
+
+    Returns
+    -------
+    tau_l, tau_r : like the inputs
+        Motor torques at the wheels [N m].
+    """
+    if (mass is None or resistance is None) and terrain is None:
+        raise InputError("inverse_dynamics: give a terrain, or both mass= and resistance=", param="terrain")
+    if mass is None:
+        M = mass_matrix(vehicle, terrain.alpha)  # type: ignore[union-attr]
+        m_d, m_o = M[0, 0], M[0, 1]
+    else:
+        m_d, m_o = mass
+    if resistance is None:
+        resistance = resistance_torques(omega_l, omega_r, vehicle, terrain, pitch=pitch, law=law, loads=loads, quadrature=quadrature)  # type: ignore[arg-type]
+    tau_l = m_d * domega_l + m_o * domega_r + resistance[0]
+    tau_r = m_o * domega_l + m_d * domega_r + resistance[1]
+    if not _no_gravity(pitch):
+        g_l, g_r = gravity_torques(vehicle, pitch)
+        tau_l, tau_r = tau_l + g_l, tau_r + g_r
     return tau_l, tau_r
 
 
@@ -147,9 +265,24 @@ def forward_dynamics(
     quadrature: Quadrature = DEFAULT_QUADRATURE,
     resistance: tuple[Any, Any] | None = None,
 ) -> tuple[Any, Any]:
-    """Eq (26) solved for the wheel accelerations [rad/s^2] under motor torques ``tau``.
+    """Eq (26) solved for the wheel accelerations under motor torques ``tau``.
 
-    ``resistance`` may pass precomputed (tau_l_Res, tau_r_Res), e.g. from the fast path.
+    Parameters
+    ----------
+    omega_l, omega_r : array_like (N,)
+        Wheel speeds [rad/s].
+    tau_l, tau_r : array_like (N,)
+        Motor torques at the wheels [N m].
+    vehicle, terrain : Vehicle, Terrain
+    pitch, law, loads, quadrature
+        As ``inverse_dynamics``.
+    resistance : (tau_l_Res, tau_r_Res), optional
+        Precomputed resistance torques [N m], e.g. from the fast path.
+
+    Returns
+    -------
+    domega_l, domega_r : array_like (N,)
+        Wheel accelerations [rad/s^2].
     """
     Minv = np.linalg.inv(mass_matrix(vehicle, terrain.alpha))
     if resistance is None:

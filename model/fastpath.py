@@ -26,7 +26,7 @@ from scipy.interpolate import PchipInterpolator
 
 from .dynamics import EVEN_LOADS, gravity_torques, patch_area, resistance_torques
 from .kinematics import wheel_speeds_from_curvature
-from .power import back_emf, current, torque_from_current, voltage
+from .power import MotorState, PerSide, back_emf, motor_state, torque_from_current
 from .friction import DEFAULT_QUADRATURE, FrictionLaw, Quadrature, sliding_friction_side
 from .params import G, Terrain, Vehicle
 
@@ -37,28 +37,45 @@ _BREAKS = np.linspace(-math.pi, math.pi, 9)
 
 
 @dataclass(frozen=True)
-class ArcPower:
-    """Steady per-motor quantities on an arc, numpy arrays of one shape (SI, wheel side)."""
+class ArcPower(PerSide):
+    """Steady per-motor quantities on an arc, numpy arrays of one shape (SI, wheel side).
 
-    omega_l: np.ndarray
-    omega_r: np.ndarray
-    tau_l: np.ndarray
-    tau_r: np.ndarray
-    i_l: np.ndarray
-    i_r: np.ndarray
-    u_l: np.ndarray
-    u_r: np.ndarray
-    P_l: np.ndarray
-    P_r: np.ndarray
+    Attributes
+    ----------
+    left, right : MotorState
+        Wheel speed [rad/s], torque [N m], current [A], voltage [V], power [W] (and its
+        parts) of each side. ``omega_l``, ``tau_l``, ``i_l``, ``u_l``, ``P_l`` and their
+        ``_r`` read them.
+    """
+
+    left: MotorState
+    right: MotorState
 
 
 @dataclass(frozen=True)
 class FastModel:
     """Tabulated resistance torques of one vehicle on one terrain.
 
-    Use ``FastModel.build(vehicle, terrain)``; then ``resistance`` (vectorised),
-    ``arc`` (vectorised steady arcs) or ``arc_scalar`` (one arc, plain floats, a few us).
-    ``max_rel_error`` is the error measured at build time against the exact model.
+    Use ``FastModel.build(vehicle, terrain)``; then ``resistance`` (vectorised), ``arc``
+    (vectorised steady arcs) or ``arc_scalar`` (one arc, plain floats, a few us).
+
+    Attributes
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+    law : str
+        Friction law tabulated.
+    breaks : ndarray (K+1,)
+        Polynomial breakpoints in the wheel-speed direction theta [rad].
+    coef_l, coef_r : ndarray (4, K)
+        Cubic coefficients of each side's friction torque [N m] at even loads.
+    rolling_torque : float
+        ``r c_rr m g / 2`` [N m] at zero pitch.
+    coef_patch : ndarray (4, 4, K)
+        Friction torque ``r F`` per unit normal pressure [N m / Pa] of the front-left,
+        rear-left, front-right and rear-right patch (friction is linear in each patch's
+        pressure, so any load split is exact from these).
+    max_rel_error, max_abs_error : float
+        The error measured at build time against the exact model (relative; [N m]).
     """
 
     vehicle: Vehicle
@@ -88,6 +105,24 @@ class FastModel:
         quadrature: Quadrature = DEFAULT_QUADRATURE,
         check_points: int = 4000,
     ) -> "FastModel":
+        """Tabulate the sliding friction of each side over the wheel-speed direction.
+
+        Parameters
+        ----------
+        vehicle, terrain : Vehicle, Terrain
+        law : str
+            Friction law.
+        nodes_per_interval : int
+            Table nodes between two special directions.
+        quadrature : Quadrature
+            Of the exact friction integral tabulated.
+        check_points : int
+            Random points at which the table's error is measured (0: not measured).
+
+        Returns
+        -------
+        FastModel
+        """
         th_nodes = []
         for a, b in zip(_BREAKS[:-1], _BREAKS[1:]):
             # cosine grading: dense near the special directions at the interval ends
@@ -157,7 +192,18 @@ class FastModel:
 
     # ------------------------------------------------------------------ evaluate
     def friction_torques(self, omega_l: Any, omega_r: Any) -> tuple[np.ndarray, np.ndarray]:
-        """Sliding-friction torques r*F_f [N m] (zero pitch), vectorised."""
+        """Sliding-friction torques ``r F_f`` at zero pitch, vectorised.
+
+        Parameters
+        ----------
+        omega_l, omega_r : array_like (N,)
+            Wheel speeds [rad/s].
+
+        Returns
+        -------
+        tau_l, tau_r : ndarray (N,)
+            [N m]; zero for straight motion.
+        """
         wl = np.asarray(omega_l, float)
         wr = np.asarray(omega_r, float)
         th = np.arctan2(wr, wl)
@@ -172,7 +218,20 @@ class FastModel:
         return np.where(straight, 0.0, Fl), np.where(straight, 0.0, Fr)
 
     def resistance(self, omega_l: Any, omega_r: Any, pitch: Any = 0.0) -> tuple[np.ndarray, np.ndarray]:
-        """Resistance torques (tau_l_Res, tau_r_Res) [N m], as ``dynamics.resistance_torques``."""
+        """Resistance torques, as ``dynamics.resistance_torques``, from the table.
+
+        Parameters
+        ----------
+        omega_l, omega_r : array_like (N,)
+            Wheel speeds [rad/s].
+        pitch : array_like (N,) or float
+            Grade [rad].
+
+        Returns
+        -------
+        tau_l_Res, tau_r_Res : ndarray (N,)
+            [N m].
+        """
         wl = np.asarray(omega_l, float)
         wr = np.asarray(omega_r, float)
         Fl, Fr = self.friction_torques(wl, wr)
@@ -180,20 +239,42 @@ class FastModel:
         return cp * (Fl + self.rolling_torque * np.sign(wl)), cp * (Fr + self.rolling_torque * np.sign(wr))
 
     def arc(self, speed: Any, curvature: Any, pitch: Any = 0.0) -> ArcPower:
-        """Steady arcs at commanded speed [m/s] and commanded curvature 1/r_c [1/m]."""
+        """Steady arcs at a commanded speed and commanded curvature, vectorised.
+
+        Parameters
+        ----------
+        speed : array_like
+            Commanded speed [m/s].
+        curvature : array_like
+            Commanded curvature 1/r_c [1/m].
+        pitch : array_like
+            Grade [rad]; the three broadcast.
+
+        Returns
+        -------
+        ArcPower
+        """
         v = self.vehicle
         speed, curvature, pitch = np.broadcast_arrays(*(np.asarray(a, float) for a in (speed, curvature, pitch)))
         wl, wr = wheel_speeds_from_curvature(speed, curvature, v.r, v.B)
         tl, tr = self.resistance(wl, wr, pitch)
         g, _ = gravity_torques(v, pitch)
-        tl, tr = tl + g, tr + g
-        il, ir = current(tl, v), current(tr, v)
-        ul, ur = voltage(tl, wl, v), voltage(tr, wr, v)
-        return ArcPower(wl, wr, tl, tr, il, ir, ul, ur, ul * il, ur * ir)
+        return ArcPower(motor_state(tl + g, wl, v), motor_state(tr + g, wr, v))
 
     def friction_scalar(self, omega_l: float, omega_r: float) -> tuple[float, float]:
-        """Sliding-friction torques r*F_f [N m] of one operating point (zero pitch), plain
-        floats, for per-step callers such as the closed-loop simulation."""
+        """Sliding-friction torques ``r F_f`` of one operating point at zero pitch, plain floats,
+        for per-step callers such as the closed-loop simulation.
+
+        Parameters
+        ----------
+        omega_l, omega_r : float
+            Wheel speeds [rad/s].
+
+        Returns
+        -------
+        tau_l, tau_r : float
+            [N m].
+        """
         if omega_l == omega_r:  # straight motion (or rest): no sliding friction
             return 0.0, 0.0
         brk, cl, cr = self._py[:3]
@@ -205,9 +286,21 @@ class FastModel:
         return ((a0 * d + a1) * d + a2) * d + a3, ((b0 * d + b1) * d + b2) * d + b3
 
     def patch_scalar(self, omega_l: float, omega_r: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        """Friction torque per unit pressure [N m/Pa] of the four patches (FL, RL, FR, RR)
-        and its derivative with respect to the wheel-speed direction theta, plain floats.
-        Zero for straight motion (no sliding)."""
+        """Friction torque per unit pressure of the four patches and its derivative with respect
+        to the wheel-speed direction theta, plain floats. Zero for straight motion (no sliding).
+
+        Parameters
+        ----------
+        omega_l, omega_r : float
+            Wheel speeds [rad/s].
+
+        Returns
+        -------
+        values : tuple of 4 float
+            Front-left, rear-left, front-right, rear-right [N m/Pa].
+        slopes : tuple of 4 float
+            Their derivatives with respect to theta [N m/Pa per rad].
+        """
         if omega_l == omega_r:
             return (0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0)
         brk, cp = self._py[0], self._py[3]
@@ -220,7 +313,22 @@ class FastModel:
         return vals, slopes
 
     def arc_scalar(self, speed: float, curvature: float, pitch: float = 0.0) -> tuple[float, float, float, float, float, float]:
-        """One steady arc, plain floats: (P_l, P_r, i_l, i_r, u_l, u_r); a few microseconds."""
+        """One steady arc, plain floats; a few microseconds.
+
+        Parameters
+        ----------
+        speed : float
+            Commanded speed [m/s].
+        curvature : float
+            Commanded curvature [1/m].
+        pitch : float
+            Grade [rad].
+
+        Returns
+        -------
+        P_l, P_r, i_l, i_r, u_l, u_r : float
+            Power [W], current [A] and voltage [V] of each motor.
+        """
         brk, cl, cr, _, (hb, inv_r, rt, grav, amp, emf, Re) = self._py
         wl = speed * (1.0 - curvature * hb) * inv_r
         wr = speed * (1.0 + curvature * hb) * inv_r
@@ -245,11 +353,30 @@ class FastModel:
 
     # ------------------------------------------------------------------ accuracy
     def measure_error(self, n: int = 4000, seed: int = 12345, quadrature: Quadrature = DEFAULT_QUADRATURE, pitch_max: float = 0.3) -> tuple[float, float]:
-        """Max relative and absolute error of the resistance torques against the exact model
-        over random operating points of the envelope (all directions of travel and turning,
-        |pitch| <= pitch_max). The relative error is taken against
-        ``max(|tau_exact|, 1 % of the largest |tau| seen)`` so that zero crossings of the inner
-        wheel's torque do not divide by zero."""
+        """Max relative and absolute error of the resistance torques against the exact model over
+        random operating points of the envelope (all directions of travel and turning,
+        ``|pitch| <= pitch_max``).
+
+        The relative error is taken against ``max(|tau_exact|, 1 % of the largest |tau| seen)``
+        so that zero crossings of the inner wheel's torque do not divide by zero.
+
+        Parameters
+        ----------
+        n : int
+            Random points.
+        seed : int
+        quadrature : Quadrature
+            Of the exact model.
+        pitch_max : float
+            [rad].
+
+        Returns
+        -------
+        rel : float
+            Max relative error.
+        abs : float
+            Max absolute error [N m].
+        """
         rng = np.random.default_rng(seed)
         th = rng.uniform(-math.pi, math.pi, n)
         lam = rng.uniform(0.05, max(self.vehicle.omega_max, 1.0) if math.isfinite(self.vehicle.omega_max) else 10.0, n)

@@ -41,6 +41,7 @@ from typing import Any, Literal
 import numpy as np
 
 from .backend import Backend, backend_of, safe_div
+from .errors import InputError
 
 FrictionLaw = Literal["exponential", "coulomb"]
 FRICTION_LAWS = ("exponential", "coulomb")
@@ -48,9 +49,20 @@ FRICTION_LAWS = ("exponential", "coulomb")
 
 @dataclass(frozen=True)
 class Quadrature:
-    """Tensor Gauss-Legendre rule on each patch: ``nx`` nodes across the tread width and
-    ``ny`` along the patch. The along-patch rule is graded towards the leading edge (where
-    the shear stress builds up over a few K) by the substitution ``s = S*u**grade``."""
+    """Tensor Gauss-Legendre rule on each patch.
+
+    The along-patch rule is graded towards the leading edge (where the shear stress builds up
+    over a few K) by the substitution ``s = S*u**grade``.
+
+    Attributes
+    ----------
+    nx : int
+        Nodes across the tread width.
+    ny : int
+        Nodes along the patch.
+    grade : float
+        Exponent of the grading (1: plain Gauss-Legendre).
+    """
 
     nx: int = 3
     ny: int = 8
@@ -58,7 +70,7 @@ class Quadrature:
 
     def __post_init__(self) -> None:
         if self.nx < 1 or self.ny < 1:
-            raise ValueError("quadrature needs at least one node in each direction")
+            raise InputError(f"quadrature needs at least one node in each direction (nx={self.nx}, ny={self.ny})", param="quadrature")
 
 
 DEFAULT_QUADRATURE = Quadrature()
@@ -83,8 +95,21 @@ def _unit_rule(q: Quadrature) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def patch_nodes(B: float, b: float, L: float, C: float, side: int, leading_front: bool, q: Quadrature):
     """Quadrature nodes of one side's two patches for one direction of tread motion.
 
-    Returns arrays (X, y, s, weight, is_front) of shape (M,), where ``s`` is the distance
-    from the leading edge and weights integrate over area [m^2].
+    Parameters
+    ----------
+    B, b, L, C : float
+        Track, tread width, wheelbase and patch gap [m] (chapter Fig. 2).
+    side : int
+        -1 left, +1 right.
+    leading_front : bool
+        The tread moves forward (its leading edge is the front of each patch).
+    q : Quadrature
+
+    Returns
+    -------
+    X, y, s, weight, is_front : ndarray (M,)
+        Node coordinates [m], distance from the leading edge ``s`` [m], area weights [m^2]
+        and whether the node is on the front patch.
     """
     xi, su, w = _unit_rule(q)
     S = (L - C) / 2.0  # patch length along y
@@ -165,7 +190,7 @@ def sliding_friction_side(
     F_f : ndarray (N,) or CasADi expression
     """
     if law not in FRICTION_LAWS:
-        raise ValueError(f"unknown friction law {law!r}; use one of {FRICTION_LAWS}")
+        raise InputError(f"unknown friction law {law!r}; use one of {FRICTION_LAWS}", param="law")
     xp = xp or backend_of(omega_l, omega_r, mu, K, p_front, p_rear)
     args = dict(side=side, r=r, B=B, b=b, L=L, C=C, alpha=alpha, law=law, quadrature=quadrature, xp=xp)
     if xp.name != "numpy":
@@ -269,17 +294,32 @@ def _shear_block(omega_l, omega_r, *, side, r, B, b, L, C, alpha, quadrature, xp
 
 @dataclass(frozen=True)
 class ShearField:
-    """The shear displacement of every quadrature node of one side at many operating
-    points (numpy), kept so that the friction for any K, mu and pressures costs only the
-    exponential and a weighted sum (a fit that varies K re-uses it).
+    """The shear displacement of every quadrature node of one side at many operating points
+    (numpy), kept so that the friction for any K, mu and pressures costs only the exponential
+    and a weighted sum (a fit that varies K re-uses it). Build with ``shear_field``.
 
-    Build with ``shear_field``; ``patch_friction(K)`` gives the front- and rear-patch
-    friction [N per Pa of pressure, mu = 1], each (N,), exactly as ``sliding_friction_side``.
+    Attributes
+    ----------
+    blocks : tuple
+        The displacements, in blocks of operating points.
     """
 
     blocks: tuple[_Shear, ...]
 
     def patch_friction(self, K: float) -> tuple[np.ndarray, np.ndarray]:
+        """Front- and rear-patch sliding friction at shear modulus ``K``, exactly as
+        ``sliding_friction_side``.
+
+        Parameters
+        ----------
+        K : float
+            Shear deformation modulus [m].
+
+        Returns
+        -------
+        front, rear : ndarray (N,)
+            Friction [N per Pa of pressure] at mu = 1.
+        """
         out_f, out_r = [], []
         for sh in self.blocks:
             nd = sh.nodes
@@ -292,7 +332,24 @@ class ShearField:
 
 
 def shear_field(omega_l: Any, omega_r: Any, side: int, *, r: float, B: float, b: float, L: float, C: float, alpha: float, quadrature: Quadrature = DEFAULT_QUADRATURE) -> ShearField:
-    """The K-independent shear displacements of one side at wheel speeds (N,) [rad/s]."""
+    """The K-independent shear displacements of one side at many wheel speeds.
+
+    Parameters
+    ----------
+    omega_l, omega_r : array_like (N,)
+        Wheel speeds [rad/s].
+    side : int
+        -1 left, +1 right.
+    r, B, b, L, C : float
+        Wheel radius, track, tread width, wheelbase and patch gap [m].
+    alpha : float
+        The terrain's expansion factor.
+    quadrature : Quadrature
+
+    Returns
+    -------
+    ShearField
+    """
     from .backend import NUMPY
 
     wl = np.ravel(np.asarray(omega_l, float))

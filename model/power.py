@@ -25,86 +25,314 @@ from .params import Vehicle
 
 
 def current(tau: Any, vehicle: Vehicle) -> Any:
-    """Eq (37): motor current [A] for a wheel torque [N m]."""
+    """Eq (37): motor current for a wheel torque.
+
+    Parameters
+    ----------
+    tau : array_like or CasADi expression
+        Wheel torque [N m].
+    vehicle : Vehicle
+
+    Returns
+    -------
+    array_like
+        Current [A], ``tau / (K_T gear eta)``.
+    """
     return tau / vehicle.motor_constant
 
 
 def torque_from_current(i: Any, vehicle: Vehicle) -> Any:
-    """Eq (36): wheel torque [N m] delivered by a motor current [A]."""
+    """Eq (36): wheel torque delivered by a motor current.
+
+    Parameters
+    ----------
+    i : array_like or CasADi expression
+        Current [A].
+    vehicle : Vehicle
+
+    Returns
+    -------
+    array_like
+        Wheel torque [N m].
+    """
     return i * vehicle.motor_constant
 
 
 def back_emf(omega: Any, vehicle: Vehicle) -> Any:
-    """Back-EMF [V] at wheel speed ``omega`` [rad/s]: K_T x motor speed (gear x omega)."""
+    """Back-EMF at a wheel speed: K_T times the motor speed (gear times omega).
+
+    Parameters
+    ----------
+    omega : array_like or CasADi expression
+        Wheel speed [rad/s].
+    vehicle : Vehicle
+
+    Returns
+    -------
+    array_like
+        Back-EMF [V].
+    """
     return vehicle.K_T * vehicle.gear * omega
 
 
 def voltage(tau: Any, omega: Any, vehicle: Vehicle) -> Any:
-    """Eq (27): drive output voltage U = E + R_e i [V]."""
+    """Eq (27): drive output voltage ``U = E + R_e i``.
+
+    Parameters
+    ----------
+    tau : array_like or CasADi expression
+        Wheel torque [N m].
+    omega : array_like or CasADi expression
+        Wheel speed [rad/s].
+    vehicle : Vehicle
+
+    Returns
+    -------
+    array_like
+        Voltage [V].
+    """
     return back_emf(omega, vehicle) + vehicle.R_e * current(tau, vehicle)
 
 
 def mechanical_power(tau: Any, omega: Any, vehicle: Vehicle) -> Any:
-    """Eqs (34), (41): tau omega / eta [W]."""
+    """Eqs (34), (41): the mechanical part of a motor's power, ``tau omega / eta``.
+
+    Parameters
+    ----------
+    tau : array_like or CasADi expression
+        Wheel torque [N m].
+    omega : array_like or CasADi expression
+        Wheel speed [rad/s].
+    vehicle : Vehicle
+
+    Returns
+    -------
+    array_like
+        Power [W].
+    """
     return tau * omega / vehicle.eta
 
 
 def electrical_power(tau: Any, vehicle: Vehicle) -> Any:
-    """Eqs (35), (38), (42), (44): R_e i^2 [W]."""
+    """Eqs (35), (38), (42), (44): the electrical (copper) part, ``R_e i^2``.
+
+    Parameters
+    ----------
+    tau : array_like or CasADi expression
+        Wheel torque [N m].
+    vehicle : Vehicle
+
+    Returns
+    -------
+    array_like
+        Power [W], >= 0.
+    """
     i = current(tau, vehicle)
     return vehicle.R_e * i * i
 
 
 def motor_power(tau: Any, omega: Any, vehicle: Vehicle) -> Any:
-    """Eqs (39), (45): the power a side's drive supplies, P = P_m + P_e [W] (negative when
-    the motor generates)."""
+    """Eqs (39), (45): the power a side's drive supplies, ``P = P_m + P_e``.
+
+    Parameters
+    ----------
+    tau : array_like or CasADi expression
+        Wheel torque [N m].
+    omega : array_like or CasADi expression
+        Wheel speed [rad/s].
+    vehicle : Vehicle
+
+    Returns
+    -------
+    array_like
+        Power [W], negative when the motor generates.
+    """
     return mechanical_power(tau, omega, vehicle) + electrical_power(tau, vehicle)
 
 
 def sigma(P: Any, xp: Backend | None = None) -> Any:
-    """Eq (46): P where P >= 0, else 0."""
+    """Eq (46): ``P`` where ``P >= 0``, else 0.
+
+    Parameters
+    ----------
+    P : array_like or CasADi expression
+        Power [W].
+    xp : Backend, optional
+        Default: from ``P``.
+
+    Returns
+    -------
+    array_like
+        ``max(P, 0)`` [W].
+    """
     xp = xp or backend_of(P)
     return xp.fmax(P, 0.0)
 
 
 def drawn_power(P: Any, vehicle: Vehicle, xp: Backend | None = None) -> Any:
-    """Power drawn from the battery by one side: sigma(P) (eq 47), or P itself when the
-    vehicle recovers generated power."""
+    """Power drawn from the battery by one side: ``sigma(P)`` (eq 47), or ``P`` itself when
+    the vehicle recovers generated power.
+
+    Parameters
+    ----------
+    P : array_like or CasADi expression
+        The side's power [W].
+    vehicle : Vehicle
+    xp : Backend, optional
+
+    Returns
+    -------
+    array_like
+        Power drawn [W].
+    """
     return P if vehicle.recover_regen else sigma(P, xp)
 
 
 def total_power(P_l: Any, P_r: Any, vehicle: Vehicle) -> Any:
-    """Eq (47): vehicle power drawn [W], sigma(P_l) + sigma(P_r) unless regen is recovered."""
+    """Eq (47): the vehicle's power drawn, ``sigma(P_l) + sigma(P_r)`` unless generated power is
+    recovered (then ``P_l + P_r``).
+
+    Parameters
+    ----------
+    P_l, P_r : array_like or CasADi expression
+        Each side's power [W].
+    vehicle : Vehicle
+
+    Returns
+    -------
+    array_like
+        Power drawn [W].
+    """
     return drawn_power(P_l, vehicle) + drawn_power(P_r, vehicle)
 
 
 @dataclass(frozen=True)
 class MotorState:
-    """Electrical state of one side, arrays of one shape (SI units)."""
+    """Electrical state of one side, arrays of one shape (SI units).
 
-    tau: Any  # wheel torque [N m]
-    omega: Any  # wheel speed [rad/s]
-    i: Any  # current [A]
-    U: Any  # voltage [V]
-    E: Any  # back-EMF [V]
-    P: Any  # power supplied by the drive [W]
-    P_m: Any  # mechanical part [W]
-    P_e: Any  # electrical part [W]
+    Attributes
+    ----------
+    tau : array_like
+        Wheel torque [N m].
+    omega : array_like
+        Wheel speed [rad/s].
+    i : array_like
+        Motor current [A].
+    U : array_like
+        Drive output voltage [V].
+    E : array_like
+        Back-EMF [V].
+    P : array_like
+        Power supplied by the drive [W] (negative when generating).
+    P_m : array_like
+        Mechanical part ``tau omega / eta`` [W].
+    P_e : array_like
+        Electrical part ``P - P_m`` [W] (the copper loss ``R_e i^2`` of the chapter's motor).
+    """
+
+    tau: Any
+    omega: Any
+    i: Any
+    U: Any
+    E: Any
+    P: Any
+    P_m: Any
+    P_e: Any
 
 
-def motor_state(tau: Any, omega: Any, vehicle: Vehicle) -> MotorState:
-    """Everything electrical about one side at wheel torque ``tau`` and speed ``omega``."""
+def motor_state(tau: Any, omega: Any, vehicle: Vehicle, *, i: Any = None, U: Any = None, P: Any = None) -> MotorState:
+    """Everything electrical about one side at wheel torque ``tau`` [N m] and speed ``omega``
+    [rad/s] (numpy or CasADi).
+
+    Parameters
+    ----------
+    tau, omega : array_like or CasADi expression
+    vehicle : Vehicle
+    i, U, P : array_like, optional
+        Current [A], voltage [V] and power [W] when something other than the chapter's motor
+        model sets them (an effect's electrical hook, a simulation's record): then ``P``
+        defaults to ``U i`` and ``P_e = P - P_m``.
+
+    Returns
+    -------
+    MotorState
+    """
     # each quantity from its one equation above (eqs 27, 34/41, 35/42), never retyped
     P_m = mechanical_power(tau, omega, vehicle)
-    P_e = electrical_power(tau, vehicle)
-    return MotorState(tau=tau, omega=omega, i=current(tau, vehicle), U=voltage(tau, omega, vehicle), E=back_emf(omega, vehicle),
-                      P=P_m + P_e, P_m=P_m, P_e=P_e)
+    if i is None and U is None and P is None:
+        P_e = electrical_power(tau, vehicle)
+        return MotorState(tau=tau, omega=omega, i=current(tau, vehicle), U=voltage(tau, omega, vehicle), E=back_emf(omega, vehicle),
+                          P=P_m + P_e, P_m=P_m, P_e=P_e)
+    i = current(tau, vehicle) if i is None else i
+    U = voltage(tau, omega, vehicle) if U is None else U
+    P = U * i if P is None else P
+    return MotorState(tau=tau, omega=omega, i=i, U=U, E=back_emf(omega, vehicle), P=P, P_m=P_m, P_e=P - P_m)
+
+
+class SideAttribute:
+    """A read-only per-side attribute (``i_l``, ``P_r``, ...) of a result that holds
+    ``left``/``right`` :class:`MotorState`: ``result.i_l`` is ``result.left.i``.
+
+    Parameters
+    ----------
+    side : {"left", "right"}
+    field : str
+        The :class:`MotorState` field.
+    """
+
+    def __init__(self, side: str, field: str) -> None:
+        self.side, self.field = side, field
+        self.__doc__ = f"``{side}.{field}`` (per-side attribute kept for existing callers)."
+
+    def __get__(self, obj: Any, objtype: Any = None) -> Any:
+        if obj is None:
+            return self
+        return getattr(getattr(obj, self.side), self.field)
+
+
+class PerSide:
+    """Mixin of a result with ``left``/``right`` :class:`MotorState`.
+
+    Attributes
+    ----------
+    omega_l, omega_r, tau_l, tau_r, i_l, i_r, u_l, u_r, P_l, P_r : SideAttribute
+        The per-side names that code and users read: ``left.omega``, ``right.omega``,
+        ``left.tau``, ..., ``left.U`` for ``u_l``, ``right.P`` for ``P_r``.
+    """
+
+    omega_l = SideAttribute("left", "omega")
+    omega_r = SideAttribute("right", "omega")
+    tau_l = SideAttribute("left", "tau")
+    tau_r = SideAttribute("right", "tau")
+    i_l = SideAttribute("left", "i")
+    i_r = SideAttribute("right", "i")
+    u_l = SideAttribute("left", "U")
+    u_r = SideAttribute("right", "U")
+    P_l = SideAttribute("left", "P")
+    P_r = SideAttribute("right", "P")
 
 
 def regime(P: Any, tau: Any, omega: Any) -> np.ndarray:
-    """The chapter's case of a motor (section 4.1): ``"consuming"`` (P > 0 and tau omega >= 0,
-    case 1 / outer motor), ``"generating"`` (P < 0, case 2) or ``"consuming-braking"``
-    (P > 0 while the shaft returns mechanical power, tau omega < 0, case 3)."""
+    """The chapter's case of a motor (section 4.1).
+
+    ``"consuming"`` (P > 0 and tau omega >= 0, case 1 / outer motor), ``"generating"``
+    (P < 0, case 2) or ``"consuming-braking"`` (P > 0 while the shaft returns mechanical
+    power, tau omega < 0, case 3).
+
+    Parameters
+    ----------
+    P : array_like
+        Power [W].
+    tau : array_like
+        Wheel torque [N m].
+    omega : array_like
+        Wheel speed [rad/s].
+
+    Returns
+    -------
+    ndarray of str
+        The case of each point.
+    """
     P = np.asarray(P, float)
     mech = np.asarray(tau, float) * np.asarray(omega, float)
     out = np.where(P < 0, "generating", np.where(mech < 0, "consuming-braking", "consuming"))
@@ -124,5 +352,7 @@ __all__ = [
     "total_power",
     "MotorState",
     "motor_state",
+    "SideAttribute",
+    "PerSide",
     "regime",
 ]

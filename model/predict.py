@@ -45,7 +45,19 @@ CHANNELS = ("i_l", "i_r", "u_l", "u_r", "P_l", "P_r", "omega_l", "omega_r")
 
 @dataclass(frozen=True)
 class Exclusion:
-    """Samples a rule excluded from (or smoothed for) the comparison, and why."""
+    """Samples a rule excluded from (or smoothed for) the comparison, and why.
+
+    Attributes
+    ----------
+    rule : str
+        The rule's name (``standstill``, ``short-segment``, ...).
+    count : int
+        Samples concerned.
+    action : str
+        ``"excluded"`` or ``"smoothed"``.
+    reason : str
+        In words.
+    """
 
     rule: str
     count: int
@@ -53,6 +65,13 @@ class Exclusion:
     reason: str
 
     def to_dict(self) -> dict[str, Any]:
+        """The exclusion as the reports' JSON object.
+
+        Returns
+        -------
+        dict
+            ``rule``, ``count``, ``action``, ``reason``.
+        """
         return {"rule": self.rule, "count": self.count, "action": self.action, "reason": self.reason}
 
 
@@ -60,7 +79,26 @@ class Exclusion:
 class Prepared:
     """The parameter-independent part of a one-step prediction for one log.
 
-    Arrays (N,) over all rows of the log; ``mask`` marks the samples that are predicted.
+    Attributes
+    ----------
+    log : MeasurementLog
+    t : ndarray (N,)
+        Time [s], over all rows of the log.
+    omega_l, omega_r : ndarray (N,)
+        Smoothed wheel speeds [rad/s] (the measurement where no estimate exists).
+    domega_l, domega_r : ndarray (N,)
+        Their derivatives [rad/s^2] (0 where no estimate exists).
+    pitch : ndarray (N,)
+        Logged grade [rad] (0 where not logged).
+    mask : ndarray of bool (N,)
+        The samples that are predicted.
+    exclusions : tuple of Exclusion
+    filter_text : str
+        The derivative filter, in words.
+    window : int
+        The filter window [samples].
+    weights : ndarray (N,)
+        Time each sample represents [s] (0 outside the mask).
     """
 
     log: MeasurementLog
@@ -78,41 +116,54 @@ class Prepared:
 
     @property
     def n_used(self) -> int:
+        """Number of predicted samples."""
         return int(self.mask.sum())
 
 
 @dataclass(frozen=True)
-class Prediction:
+class Prediction(PW.PerSide):
     """Predicted channels for one log, arrays (N,) over the log's rows (NaN where excluded).
 
     Attributes
     ----------
     kind : str
         ``"one-step"`` or ``"rollout"``.
-    tau_l, tau_r : wheel torques [N m]; i_l, i_r : currents [A]; u_l, u_r : voltages [V];
-    P_l, P_r : per-motor power [W]; omega_l, omega_r : wheel speeds [rad/s] used (one-step:
-        smoothed measurement; rollout: simulated).
-    mask : bool array, samples predicted.
-    exclusions : tuple of Exclusion, with counts and reasons.
+    t : ndarray (N,)
+        Time [s].
+    left, right : MotorState
+        Per side: wheel torque ``tau`` [N m], current ``i`` [A], voltage ``U`` [V],
+        per-motor power ``P`` [W] (``U i``), and the wheel speed ``omega`` [rad/s] used
+        (one-step: smoothed measurement; rollout: simulated).
+    mask : ndarray of bool (N,)
+        Samples predicted.
+    exclusions : tuple of Exclusion
+        With counts and reasons.
+    filter_text : str
+        The derivative filter, in words.
+
+    ``omega_l``, ``tau_l``, ``i_l``, ``u_l``, ``P_l`` and their ``_r`` read ``left``/``right``.
     """
 
     kind: str
     t: np.ndarray
-    omega_l: np.ndarray
-    omega_r: np.ndarray
-    tau_l: np.ndarray
-    tau_r: np.ndarray
-    i_l: np.ndarray
-    i_r: np.ndarray
-    u_l: np.ndarray
-    u_r: np.ndarray
-    P_l: np.ndarray
-    P_r: np.ndarray
+    left: PW.MotorState
+    right: PW.MotorState
     mask: np.ndarray
     exclusions: tuple[Exclusion, ...] = ()
     filter_text: str = ""
 
     def channel(self, name: str) -> np.ndarray:
+        """The predicted channel ``name``.
+
+        Parameters
+        ----------
+        name : str
+            One of ``CHANNELS``.
+
+        Returns
+        -------
+        ndarray (N,)
+        """
         return getattr(self, name)
 
 
@@ -131,6 +182,10 @@ def prepare(log: MeasurementLog, vehicle: Vehicle, *, filt: DerivativeFilter = D
     filt : DerivativeFilter
     v_still : float
         Standstill threshold on the wheel surface speed [m/s].
+
+    Returns
+    -------
+    Prepared
     """
     t = log.t
     N = t.size
@@ -221,12 +276,22 @@ def _lru_get(cache: OrderedDict, key: tuple, make: Any) -> Any:
 
 
 def patch_basis(omega_l: np.ndarray, omega_r: np.ndarray, vehicle: Vehicle, terrain: Terrain) -> tuple[np.ndarray, ...]:
-    """Sliding friction [N per Pa] of the front-left, rear-left, front-right and rear-right
-    patch at unit pressure and mu = 1, arrays (N,), for wheel speeds (N,) [rad/s].
+    """Sliding friction of the four patches at unit pressure and mu = 1.
 
     ``F_side = mu (p_front basis_front + p_rear basis_rear)`` equals
     ``friction.sliding_friction_side`` with those pressures (linearity of eq 9 in p and mu).
     Cached by the speeds' contents and the geometry (r, B, b, L, C, alpha), then by K.
+
+    Parameters
+    ----------
+    omega_l, omega_r : ndarray (N,)
+        Wheel speeds [rad/s].
+    vehicle, terrain : Vehicle, Terrain
+
+    Returns
+    -------
+    front_left, rear_left, front_right, rear_right : ndarray (N,)
+        Friction [N per Pa].
     """
     wl = np.ascontiguousarray(omega_l, dtype=float)
     wr = np.ascontiguousarray(omega_r, dtype=float)
@@ -246,13 +311,24 @@ def patch_basis(omega_l: np.ndarray, omega_r: np.ndarray, vehicle: Vehicle, terr
 def resistance(
     omega_l: np.ndarray, omega_r: np.ndarray, vehicle: Vehicle, terrain: Terrain, loads: D.Loads | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Resistance torques (tau_l_Res, tau_r_Res) [N m] at the wheels on flat ground, arrays
-    (N,), for wheel speeds (N,) [rad/s] and a normal-load split ``loads`` (fractions of the
-    weight per patch, scalars or (N,); default even).
+    """Resistance torques at the wheels on flat ground, through the cached per-patch friction.
 
     Equal to ``dynamics.resistance_torques(..., pitch=0, loads=loads)`` (the same quadrature,
     evaluated per patch through ``patch_basis``): sliding friction plus rolling resistance
     ``c_rr`` times each side's share of the weight.
+
+    Parameters
+    ----------
+    omega_l, omega_r : ndarray (N,)
+        Wheel speeds [rad/s].
+    vehicle, terrain : Vehicle, Terrain
+    loads : Loads, optional
+        Normal-load split (fractions of the weight per patch, scalars or (N,)); default even.
+
+    Returns
+    -------
+    tau_l_Res, tau_r_Res : ndarray (N,)
+        [N m].
     """
     loads = D.EVEN_LOADS if loads is None else loads
     wl = np.asarray(omega_l, float)
@@ -267,8 +343,21 @@ def resistance(
 
 
 def split_values(values: Mapping[str, float] | None, vehicle: Vehicle, terrain: Terrain) -> tuple[Vehicle, Terrain, dict[str, float]]:
-    """Apply the chapter's symbols in ``values`` to the vehicle/terrain; return all values
-    (chapter symbols filled from the models, effect parameters as given)."""
+    """Apply the chapter's symbols in ``values`` to the vehicle and terrain.
+
+    Parameters
+    ----------
+    values : mapping str -> float, optional
+        Chapter symbols and effect parameters.
+    vehicle, terrain : Vehicle, Terrain
+
+    Returns
+    -------
+    vehicle, terrain : Vehicle, Terrain
+        With the chapter symbols applied.
+    values : dict str -> float
+        All values: chapter symbols filled from the models, effect parameters as given.
+    """
     values = dict(values or {})
     chapter = {k: v for k, v in values.items() if k in PARAMETER_SPEC}
     if chapter:
@@ -319,13 +408,12 @@ def one_step(
     from .effects import apply_electrical, combined_loads, extra_torques
 
     loads = combined_loads(effects, ctx, vals)
-    res_l, res_r = resistance(ctx.omega_l, ctx.omega_r, vehicle, terrain, loads)
-    M = D.mass_matrix(vehicle, terrain.alpha)
+    res = resistance(ctx.omega_l, ctx.omega_r, vehicle, terrain, loads)
     # flat ground unless an effect says otherwise: gravity from the logged pitch is the
-    # ``grade`` effect's torque, never added here as well
+    # ``grade`` effect's torque, never added here as well (no ``pitch`` passed)
+    tau_l, tau_r = D.inverse_dynamics(ctx.omega_l, ctx.omega_r, ctx.domega_l, ctx.domega_r, vehicle, terrain, resistance=res)
     dl, dr = extra_torques(effects, ctx, vals)
-    tau_l = M[0, 0] * ctx.domega_l + M[0, 1] * ctx.domega_r + res_l + dl
-    tau_r = M[1, 0] * ctx.domega_l + M[1, 1] * ctx.domega_r + res_r + dr
+    tau_l, tau_r = tau_l + dl, tau_r + dr
     i_l, i_r = PW.current(tau_l, vehicle), PW.current(tau_r, vehicle)
     u_l, u_r = PW.voltage(tau_l, ctx.omega_l, vehicle), PW.voltage(tau_r, ctx.omega_r, vehicle)
     i_l, i_r, u_l, u_r = apply_electrical(effects, ctx, vals, i_l, i_r, u_l, u_r)
@@ -335,10 +423,9 @@ def one_step(
         out[m] = np.broadcast_to(np.asarray(a, float), (int(m.sum()),))
         return out
 
-    return Prediction(
-        "one-step", prep.t, prep.omega_l, prep.omega_r, full(tau_l), full(tau_r), full(i_l), full(i_r),
-        full(u_l), full(u_r), full(u_l * i_l), full(u_r * i_r), m.copy(), prep.exclusions, prep.filter_text,
-    )
+    left = PW.motor_state(full(tau_l), prep.omega_l, vehicle, i=full(i_l), U=full(u_l), P=full(u_l * i_l))
+    right = PW.motor_state(full(tau_r), prep.omega_r, vehicle, i=full(i_r), U=full(u_r), P=full(u_r * i_r))
+    return Prediction("one-step", prep.t, left, right, m.copy(), prep.exclusions, prep.filter_text)
 
 
 __all__ = ["V_STILL", "CHANNELS", "Exclusion", "Prepared", "Prediction", "prepare", "patch_basis", "resistance", "split_values", "one_step"]

@@ -23,21 +23,25 @@ Energy-optimal speed (derived, not assumed): the energy per metre of one motor i
 ``sigma(a v + c)/v = max(a + c/v, 0)`` (or ``a + c/v`` with recovery), non-increasing in
 ``v`` because ``c >= 0``. So the energy per metre of a piece is minimised by the highest
 feasible speed, the same speed the time objective wants; the objectives differ in the
-route and the radius they choose, not in the speed. ``tests/planner/test_arcs.py`` checks
-this against a brute-force minimisation with the exact model.
+route and the radius they choose, not in the speed.
+``tests/planner/test_arcs_local.py::test_energy_optimal_speed_is_the_fastest_feasible``
+checks this against a brute-force minimisation with the exact model. The interval itself is
+``skidsteer.model.limits.speed_interval``.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Any, Sequence
+from dataclasses import dataclass, field, fields
+from typing import Sequence
 
 import numpy as np
 
 from skidsteer.model import power as PW
+from skidsteer.model.errors import InputError
 from skidsteer.model.fastpath import FastModel
-from skidsteer.model.limits import Violation, check_limits, roles_from_speeds
+from skidsteer.model.kinematics import wheel_speeds_from_curvature
+from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, speed_interval
 from skidsteer.model.dynamics import gravity_torques
 from skidsteer.model.params import Vehicle
 from skidsteer.model.steady import steady_state, turn_in_place
@@ -48,21 +52,33 @@ DEFAULT_DS_M = 0.2  # sample spacing along pieces inside the planner [m] (the re
 DEFAULT_CHUNK_M = 1.0  # longest stretch planned at one speed [m]
 DEFAULT_MARGIN = 0.02  # fraction of every limit kept in reserve (planner and final speeds alike)
 MIN_SPEED = 0.05  # slowest speed a piece may be planned at [m/s]
+_STATE_FIELDS = tuple(f.name for f in fields(PW.MotorState))
 
 
 @dataclass(frozen=True)
 class Piece:
-    """A constant-curvature piece: start pose (x [m], y [m], heading [rad]), signed
-    geometric curvature [1/m] (left positive, 0 straight) and length [m]; or a turn in
-    place (``length_m == 0``, ``curvature == 0``) by the signed angle ``angle_rad``
-    (CCW positive)."""
+    """A constant-curvature piece, or a turn in place.
+
+    Attributes
+    ----------
+    start : (float, float, float)
+        Start pose: x [m], y [m], heading [rad].
+    curvature : float
+        Signed geometric curvature [1/m] (left positive, 0 straight).
+    length_m : float
+        Length [m] (0 for a turn in place).
+    angle_rad : float
+        A turn in place's signed angle [rad] (CCW positive; ``length_m == 0``,
+        ``curvature == 0``).
+    reverse : bool
+        Driven backwards (negative speed): the centre follows the curve of ``curvature``
+        (signed in the direction of travel) with the vehicle's heading opposite to it.
+    """
 
     start: tuple[float, float, float]
     curvature: float
     length_m: float
     angle_rad: float = 0.0
-    #: driven backwards (negative speed): the centre follows the curve of ``curvature``
-    #: (signed in the direction of travel) with the vehicle's heading opposite to it
     reverse: bool = False
 
     @property
@@ -73,6 +89,7 @@ class Piece:
 
     @property
     def turn_in_place(self) -> bool:
+        """Whether the piece is a turn in place (no length, a non-zero angle)."""
         return self.length_m == 0.0 and self.angle_rad != 0.0
 
     @property
@@ -88,6 +105,12 @@ class Piece:
         return math.inf if self.curvature == 0 else 1.0 / self.curvature
 
     def end(self) -> tuple[float, float, float]:
+        """End pose in the vehicle's frame: (x [m], y [m], heading [rad]).
+
+        Returns
+        -------
+        tuple of 3 float
+        """
         from .dubins import propagate
 
         x, y, h = propagate(self.travel_start, self.curvature, self.length_m)
@@ -96,7 +119,31 @@ class Piece:
 
 @dataclass
 class Samples:
-    """Midpoint samples of pieces, arrays of shape (N,)."""
+    """Midpoint samples of pieces.
+
+    Attributes
+    ----------
+    x, y, heading : ndarray (N,)
+        Position [m] and vehicle heading [rad].
+    curvature : ndarray (N,)
+        Geometric curvature [1/m].
+    ds : ndarray (N,)
+        Length each sample stands for [m].
+    s : ndarray (N,)
+        Arc length of the sample from the start of the first piece [m].
+    piece : ndarray of int (N,)
+        Index of the piece.
+    chunk_starts : ndarray of int
+        Index of the first sample of each chunk.
+    chunk_piece : ndarray of int
+        Piece of each chunk.
+    end_x, end_y : ndarray (pieces,)
+        Piece end points [m].
+    dpsi : ndarray (N,)
+        Turn-in-place angle per sample [rad] (0 moving).
+    reverse : ndarray of bool (N,)
+        Driven backwards.
+    """
 
     x: np.ndarray
     y: np.ndarray
@@ -119,10 +166,26 @@ TURN_DPSI_RAD = 0.1
 
 
 def sample_pieces(pieces: Sequence[Piece], ds: float = DEFAULT_DS_M, chunk_m: float = DEFAULT_CHUNK_M, dpsi: float = TURN_DPSI_RAD) -> Samples:
-    """Sample pieces at the midpoints of equal sub-intervals no longer than ``ds`` [m]
-    (a turn in place: ``dpsi`` [rad] of heading, ``ds = 0``); group consecutive samples
-    of one piece into chunks no longer than ``chunk_m`` (a turn in place is one chunk:
-    one yaw rate) (vectorised: this runs inside OMPL callbacks)."""
+    """Sample pieces at the midpoints of equal sub-intervals no longer than ``ds``.
+
+    A turn in place is sampled every ``dpsi`` of heading (``ds = 0``). Consecutive samples of
+    one piece are grouped into chunks no longer than ``chunk_m`` (a turn in place is one
+    chunk: one yaw rate). Vectorised: this runs inside OMPL callbacks.
+
+    Parameters
+    ----------
+    pieces : sequence of Piece
+    ds : float
+        Largest sample spacing [m].
+    chunk_m : float
+        Longest chunk [m].
+    dpsi : float
+        Largest heading step of a turn in place [rad].
+
+    Returns
+    -------
+    Samples
+    """
     P = len(pieces)
     x0 = np.fromiter((p.start[0] for p in pieces), float, P)
     y0 = np.fromiter((p.start[1] for p in pieces), float, P)
@@ -162,16 +225,32 @@ def sample_pieces(pieces: Sequence[Piece], ds: float = DEFAULT_DS_M, chunk_m: fl
 
 @dataclass(frozen=True)
 class SampleLines:
-    """Per-sample affine motor model ``P = a v + c`` etc. at unit speed (arrays (N,))."""
+    """Per-sample affine motor model at unit speed (``P = a v + c`` etc.).
 
-    terrain: np.ndarray  # terrain index
-    pitch: np.ndarray  # [rad]
-    kappa_cmd: np.ndarray  # commanded curvature alpha*kappa [1/m]
-    w1_l: np.ndarray  # wheel speed per unit linear speed [rad/m]
+    Attributes
+    ----------
+    terrain : ndarray of int (N,)
+        Terrain index.
+    pitch : ndarray (N,)
+        Grade [rad].
+    kappa_cmd : ndarray (N,)
+        Commanded curvature ``alpha kappa`` [1/m].
+    w1_l, w1_r : ndarray (N,)
+        Wheel speed per unit linear speed [rad/m].
+    tau_l, tau_r : ndarray (N,)
+        Wheel torques [N m], speed independent.
+    lo, hi : ndarray (N,)
+        Feasible speeds [m/s] (``lo > hi``: infeasible at any speed).
+    """
+
+    terrain: np.ndarray
+    pitch: np.ndarray
+    kappa_cmd: np.ndarray
+    w1_l: np.ndarray
     w1_r: np.ndarray
-    tau_l: np.ndarray  # wheel torques [N m], speed independent
+    tau_l: np.ndarray
     tau_r: np.ndarray
-    lo: np.ndarray  # feasible speeds [m/s] (lo > hi: infeasible at any speed)
+    lo: np.ndarray
     hi: np.ndarray
 
 
@@ -199,8 +278,23 @@ class ArcModel:
 
     # ------------------------------------------------------------------ fast path
     def lines(self, smp: Samples, margin: float | None = None, exact_map: bool = False, where: tuple[np.ndarray, np.ndarray] | None = None) -> SampleLines:
-        """Affine motor model and feasible speeds of each sample, by the fast path (the
-        model's tabulated friction, and the map's raster unless ``exact_map``)."""
+        """Affine motor model and feasible speeds of each sample, by the fast path (the model's
+        tabulated friction, and the map's raster unless ``exact_map``).
+
+        Parameters
+        ----------
+        smp : Samples
+        margin : float, optional
+            Fraction of every limit kept in reserve (default the model's).
+        exact_map : bool
+            Look terrain and grade up on the map itself, not its raster.
+        where : (ndarray of int (N,), ndarray (N,)), optional
+            Terrain index and pitch [rad] already looked up.
+
+        Returns
+        -------
+        SampleLines
+        """
         veh = self.vehicle
         m = self.margin if margin is None else margin
         if where is not None:  # (terrain index, pitch) already looked up
@@ -210,8 +304,7 @@ class ArcModel:
             tid = src.terrain_index(smp.x, smp.y)
             pitch = src.pitch(smp.x, smp.y, smp.heading)
         kc = self.alpha[tid] * smp.curvature
-        w1l = (1.0 - kc * veh.B / 2.0) / veh.r
-        w1r = (1.0 + kc * veh.B / 2.0) / veh.r
+        w1l, w1r = wheel_speeds_from_curvature(1.0, kc, veh.r, veh.B)  # per unit speed
         if len(self.fast) == 1:
             tl, tr = self.fast[0].resistance(w1l, w1r, pitch)
         else:
@@ -227,22 +320,37 @@ class ArcModel:
         return SampleLines(tid, pitch, kc, w1l, w1r, tl, tr, lo, hi)
 
     def energy_time(self, ln: SampleLines, v: np.ndarray, ds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Energy [J] (with sigma unless the vehicle recovers power) and time [s] of each
-        sample at speeds ``v`` [m/s], by the fast affine model."""
+        """Energy (with sigma unless the vehicle recovers power) and time of each sample at given
+        speeds, by the fast affine model.
+
+        Parameters
+        ----------
+        ln : SampleLines
+        v : ndarray (N,)
+            Speeds [m/s].
+        ds : ndarray (N,)
+            Lengths [m].
+
+        Returns
+        -------
+        energy : ndarray (N,)
+            [J].
+        time : ndarray (N,)
+            [s].
+        """
         veh = self.vehicle
         P = PW.total_power(PW.motor_power(ln.tau_l, ln.w1_l * v, veh), PW.motor_power(ln.tau_r, ln.w1_r * v, veh), veh)
         t = ds / v
         return P * t, t
 
     # ------------------------------------------------------------------ exact model
-    def _exact_states(self, smp: Samples, rate: np.ndarray, tid: np.ndarray, pitch: np.ndarray) -> tuple[dict[str, np.ndarray], list[Violation]]:
+    def _exact_states(self, smp: Samples, rate: np.ndarray, tid: np.ndarray, pitch: np.ndarray) -> tuple[PW.MotorState, PW.MotorState, list[Violation]]:
         """The exact model (``steady_state``, or ``turn_in_place`` where ``smp.dpsi != 0``)
         at every sample: moving samples at linear speed ``rate`` [m/s], turn-in-place
         samples at yaw rate ``rate`` [rad/s] (magnitude; the sign is the turn's). Returns
-        per-sample arrays ``P_l, P_r, i_l, i_r, u_l, u_r, omega_l, omega_r, tau_l, tau_r``
-        and the limits violated."""
+        the per-sample states of the left and right motors and the limits violated."""
         n = len(smp.x)
-        out = {k: np.empty(n) for k in ("P_l", "P_r", "i_l", "i_r", "u_l", "u_r", "omega_l", "omega_r", "tau_l", "tau_r")}
+        out = {side: {f: np.empty(n) for f in _STATE_FIELDS} for side in ("left", "right")}
         viol: list[Violation] = []
         tip = smp.dpsi != 0
         for k in np.unique(tid):
@@ -260,28 +368,46 @@ class ArcModel:
                     kap = smp.curvature[sel] * sgn
                     rc = np.where(kap == 0, math.inf, 1.0 / (terr.alpha * np.where(kap == 0, 1.0, kap)))
                     st = steady_state(self.vehicle, terr, sgn * rate[sel], rc, pitch=pitch[sel])
-                for side, ms in (("l", st.left), ("r", st.right)):
-                    out[f"P_{side}"][sel], out[f"i_{side}"][sel], out[f"u_{side}"][sel] = ms.P, ms.i, ms.U
-                    out[f"omega_{side}"][sel], out[f"tau_{side}"][sel] = ms.omega, ms.tau
+                for side, ms in (("left", st.left), ("right", st.right)):
+                    for f in _STATE_FIELDS:
+                        out[side][f][sel] = getattr(ms, f)
                 viol += check_limits(st.left, st.right, self.vehicle, at=smp.s[sel], roles=roles_from_speeds(st.left.omega, st.right.omega))
-        return out, viol
+        return PW.MotorState(**out["left"]), PW.MotorState(**out["right"]), viol
 
     def exact_speeds(self, pieces: Sequence[Piece], cap_mps: float, margin: float | None = None, ds: float = 0.05, chunk_m: float = DEFAULT_CHUNK_M) -> np.ndarray:
-        """Highest feasible speed of each chunk by the exact model (torques from
-        ``steady_state``, exact map), every ``ds`` metres, with ``margin`` of every limit in
-        reserve (default: the planner's own ``self.margin``, so that the final speeds are
-        the ones the planner's cost assumed, up to the finer sampling), capped at
-        ``cap_mps``; a turn in place's chunk gets its highest feasible yaw rate [rad/s]
-        (magnitude; torques from ``turn_in_place``, not capped by ``cap_mps``). NaN where a
-        chunk is infeasible at any speed."""
+        """Highest feasible speed of each chunk by the exact model.
+
+        Torques from ``steady_state`` on the exact map, every ``ds`` metres, with ``margin`` of
+        every limit in reserve (default: the planner's own, so that the final speeds are the ones
+        the planner's cost assumed, up to the finer sampling), capped at ``cap_mps``; a turn in
+        place's chunk gets its highest feasible yaw rate (magnitude; torques from
+        ``turn_in_place``, not capped by ``cap_mps``).
+
+        Parameters
+        ----------
+        pieces : sequence of Piece
+        cap_mps : float
+            Speed cap [m/s].
+        margin : float, optional
+        ds : float
+            Sample spacing [m].
+        chunk_m : float
+            Longest chunk [m].
+
+        Returns
+        -------
+        ndarray (chunks,)
+            Speed [m/s] (yaw rate [rad/s] for a turn in place); NaN where a chunk is infeasible
+            at any speed.
+        """
         margin = self.margin if margin is None else margin
         smp = sample_pieces(pieces, ds=ds, chunk_m=chunk_m)
         tid = self.map.terrain_index(smp.x, smp.y)
         pitch = self.map.pitch(smp.x, smp.y, smp.heading)
         # torques do not depend on the speed (nor on the yaw rate): unit rates give the
         # wheel speeds per unit rate and the torques
-        st, _ = self._exact_states(smp, np.ones(len(smp.x)), tid, pitch)
-        lo, hi = speed_interval(self.vehicle, st["omega_l"], st["omega_r"], st["tau_l"], st["tau_r"], 1.0 - margin)
+        left, right, _ = self._exact_states(smp, np.ones(len(smp.x)), tid, pitch)
+        lo, hi = speed_interval(self.vehicle, left.omega, right.omega, left.tau, right.tau, 1.0 - margin)
         cs = smp.chunk_starts
         vlo = np.maximum.reduceat(lo, cs)
         cap = np.where(smp.dpsi[cs] != 0, math.inf, cap_mps)
@@ -289,92 +415,72 @@ class ArcModel:
         return np.where(vhi >= np.maximum(vlo, MIN_SPEED), vhi, np.nan)
 
     def exact(self, pieces: Sequence[Piece], speeds: Sequence[float], ds: float = 0.05, chunk_m: float = DEFAULT_CHUNK_M) -> "ExactEvaluation":
-        """Re-evaluate a route with the exact model (``steady_state``: the shear-displacement
-        integral, not the table; ``turn_in_place`` for turns in place), every ``ds``
-        metres (every ``TURN_DPSI_RAD`` of a turn in place), at the planned chunk speeds.
+        """Re-evaluate a route with the exact model at the planned chunk speeds.
 
-        ``speeds`` has one entry per chunk of ``sample_pieces(pieces, chunk_m=chunk_m)``
-        (a turn in place's entry is its yaw rate magnitude [rad/s]).
+        ``steady_state`` (the shear-displacement integral, not the table; ``turn_in_place`` for
+        turns in place), every ``ds`` metres (every ``TURN_DPSI_RAD`` of a turn in place).
+
+        Parameters
+        ----------
+        pieces : sequence of Piece
+        speeds : sequence of float
+            One per chunk of ``sample_pieces(pieces, chunk_m=chunk_m)`` [m/s] (a turn in place's
+            entry is its yaw rate magnitude [rad/s]).
+        ds : float
+            Sample spacing [m].
+        chunk_m : float
+
+        Returns
+        -------
+        ExactEvaluation
         """
         smp = sample_pieces(pieces, ds=ds, chunk_m=chunk_m)
         n_chunks = len(smp.chunk_starts)
         if len(speeds) != n_chunks:
-            raise ValueError(f"{len(speeds)} speeds for {n_chunks} chunks")
+            raise InputError(f"{len(speeds)} speeds for {n_chunks} chunks", param="speeds")
         chunk_of = np.searchsorted(smp.chunk_starts, np.arange(len(smp.x)), side="right") - 1
         rate = np.asarray(speeds, float)[chunk_of]
         tip = smp.dpsi != 0
         tid = self.map.terrain_index(smp.x, smp.y)
         pitch = self.map.pitch(smp.x, smp.y, smp.heading)
-        st, viol = self._exact_states(smp, rate, tid, pitch)
-        drawn = PW.total_power(st["P_l"], st["P_r"], self.vehicle)
+        left, right, viol = self._exact_states(smp, rate, tid, pitch)
+        drawn = PW.total_power(left.P, right.P, self.vehicle)
         dt = np.where(tip, np.abs(smp.dpsi), smp.ds) / rate
         return ExactEvaluation(
             s=smp.s, x=smp.x, y=smp.y, heading=smp.heading, curvature=smp.curvature, speed=np.where(tip, 0.0, np.where(smp.reverse, -rate, rate)), terrain=tid, pitch=pitch,
-            P_l=st["P_l"], P_r=st["P_r"], i_l=st["i_l"], i_r=st["i_r"], u_l=st["u_l"], u_r=st["u_r"], omega_l=st["omega_l"], omega_r=st["omega_r"],
+            left=left, right=right,
             energy_j=float(np.sum(drawn * dt)), time_s=float(np.sum(dt)), length_m=float(np.sum(smp.ds)),
             chunk_energy_j=np.add.reduceat(drawn * dt, smp.chunk_starts), chunk_time_s=np.add.reduceat(dt, smp.chunk_starts),
             violations=tuple(viol), yaw_rate=np.where(tip, np.sign(smp.dpsi) * rate, 0.0),
         )
 
 
-def speed_interval(veh: Vehicle, w1l: np.ndarray, w1r: np.ndarray, tl: np.ndarray, tr: np.ndarray, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    """Feasible speeds [lo, hi] [m/s] per sample from the affine motor model (see module
-    docstring); limits multiplied by ``scale`` (< 1 keeps a reserve). lo > hi: infeasible at
-    any speed."""
-    # every limit is affine in the speed v: the model's power, voltage and current at the
-    # unit-speed wheel speeds w1 give the coefficients (torques do not depend on speed)
-    il, ir = PW.current(tl, veh), PW.current(tr, veh)
-    lo = np.zeros_like(w1l)
-    hi = np.full_like(w1l, np.inf)
-
-    def affine(a: np.ndarray, c: np.ndarray, lim: float) -> None:
-        # a v + c <= lim, v >= 0
-        nonlocal lo, hi
-        if not math.isfinite(lim):
-            return
-        room = lim - c
-        with np.errstate(divide="ignore", invalid="ignore"):
-            bound = room / a
-        hi = np.where(a > 0, np.minimum(hi, bound), hi)
-        lo = np.where(a < 0, np.maximum(lo, bound), lo)
-        hi = np.where((a == 0) & (room < 0), -np.inf, hi)
-
-    P_lim = veh.P_max * scale
-    al, ar = PW.mechanical_power(tl, w1l, veh), PW.mechanical_power(tr, w1r, veh)  # per m/s
-    cl, cr = PW.electrical_power(tl, veh), PW.electrical_power(tr, veh)
-    affine(al, cl, P_lim)
-    affine(ar, cr, P_lim)
-    if veh.recover_regen:
-        affine(-al, -cl, P_lim)
-        affine(-ar, -cr, P_lim)
-    U = veh.U_max * scale
-    for w1, tau in ((w1l, tl), (w1r, tr)):
-        emf, drop = PW.back_emf(w1, veh), PW.voltage(tau, 0.0, veh)  # U = emf v + R_e i
-        affine(emf, drop, U)
-        affine(-emf, -drop, U)
-    I = veh.i_max * scale
-    if math.isfinite(I):
-        hi = np.where((np.abs(il) > I) | (np.abs(ir) > I), -np.inf, hi)
-    W = veh.omega_max * scale
-    if math.isfinite(W):
-        hi = np.minimum(hi, W / np.maximum(np.maximum(np.abs(w1l), np.abs(w1r)), 1e-300))
-    T = veh.total_power_limit * scale
-    if veh.recover_regen:
-        affine(al + ar, cl + cr, T)
-    else:
-        affine(al, cl, T)
-        affine(ar, cr, T)
-        affine(al + ar, cl + cr, T)
-    return lo, hi
-
-
 @dataclass(frozen=True)
-class ExactEvaluation:
+class ExactEvaluation(PW.PerSide):
     """A route re-evaluated with the exact model at samples every ``ds`` metres.
 
-    Arrays (N,) per sample, SI units; ``P_l``/``P_r`` the power each drive supplies
-    (negative when generating), ``energy_j`` drawn from the battery (sigma unless the
-    vehicle recovers power), ``violations`` every limit exceeded (empty: feasible).
+    Attributes
+    ----------
+    s, x, y, heading, curvature : ndarray (N,)
+        Arc length [m], position [m], vehicle heading [rad] and geometric curvature [1/m]
+        of each sample.
+    speed : ndarray (N,)
+        Signed linear speed [m/s] (0 in a turn in place, negative reversing).
+    terrain, pitch : ndarray (N,)
+        Terrain index on the map and grade along the heading [rad].
+    left, right : MotorState
+        Per-motor states (arrays (N,)): ``P`` the power each drive supplies (negative when
+        generating); ``omega_l``, ``tau_l``, ``i_l``, ``u_l``, ``P_l`` and their ``_r`` read
+        them.
+    energy_j, time_s, length_m : float
+        Energy drawn from the battery [J] (sigma unless the vehicle recovers power), time
+        [s] and length [m] of the route.
+    chunk_energy_j, chunk_time_s : ndarray (chunks,)
+        The same per chunk.
+    violations : tuple of Violation
+        Every limit exceeded (empty: feasible).
+    yaw_rate : ndarray (N,)
+        Turn-in-place yaw rate [rad/s] (0 moving).
     """
 
     s: np.ndarray
@@ -385,14 +491,8 @@ class ExactEvaluation:
     speed: np.ndarray
     terrain: np.ndarray
     pitch: np.ndarray
-    P_l: np.ndarray
-    P_r: np.ndarray
-    i_l: np.ndarray
-    i_r: np.ndarray
-    u_l: np.ndarray
-    u_r: np.ndarray
-    omega_l: np.ndarray
-    omega_r: np.ndarray
+    left: PW.MotorState
+    right: PW.MotorState
     energy_j: float
     time_s: float
     length_m: float
@@ -403,12 +503,13 @@ class ExactEvaluation:
 
     @property
     def feasible(self) -> bool:
+        """No limit violated."""
         return not self.violations
 
     @property
     def peak_power_w(self) -> dict[str, float]:
+        """Largest power of each motor [W]: ``{"left", "right"}``."""
         return {"left": float(np.max(self.P_l)), "right": float(np.max(self.P_r))}
 
 
 __all__ = ["Piece", "Samples", "sample_pieces", "ArcModel", "SampleLines", "speed_interval", "ExactEvaluation", "DEFAULT_DS_M", "DEFAULT_CHUNK_M", "MIN_SPEED", "TURN_DPSI_RAD"]
-_: Any = None

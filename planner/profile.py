@@ -12,9 +12,9 @@ Every interval is evaluated at its start, middle and end as the robot drives it:
 path's own commanded curvature ``kc`` and its slope ``d kc/ds`` there, the grade there (the
 map's, when the path carries it), the speed ``sqrt(v^2)`` there, and the wheel accelerations
 ``d omega/dt = a omega(1, kc) + v^2 (d kc/ds) d omega/d kc``
-(``check.path_wheel_accelerations``), through the model: wheel speeds from the commanded
+(``feasibility.path_wheel_accelerations``), through the model: wheel speeds from the commanded
 curvature (``kinematics.wheel_speeds_from_curvature``), torques ``M domega + tau_Res + G``
-with the mass matrix of eq (7), and current, voltage and power from
+(``dynamics.inverse_dynamics``, the mass matrix of eq 7 as parameters), and current, voltage and power from
 ``skidsteer.model.power``, all with CasADi inputs. The resistance torque of each
 evaluation point is computed once, numerically, with the exact model: it depends on the
 commanded curvature, the grade and the direction of travel, not on the speed
@@ -52,7 +52,9 @@ from skidsteer.model import kinematics as K
 from skidsteer.model import params as P
 from skidsteer.model import power as PW
 from skidsteer.model.errors import InputError
-from skidsteer.model.limits import Violation
+from skidsteer.model.feasibility import path_wheel_accelerations
+from skidsteer.model.limits import Violation, roles_from_speeds, speed_interval
+from skidsteer.model.status import PlanStatus, ProfileStatus
 
 from .paths import GroundPath, PathGrid
 
@@ -101,28 +103,58 @@ class ProfileProblem:
     extra_nodes: tuple[float, ...] = ()  # arc lengths [m] added as nodes (refinement)
 
     def validated(self) -> "ProfileProblem":
+        """The problem itself, after checking its settings.
+
+        Returns
+        -------
+        ProfileProblem
+
+        Raises
+        ------
+        InputError
+            A setting out of range (``param`` names it).
+        """
         if self.objective not in OBJECTIVES:
-            raise InputError(f"--objective {self.objective!r}: choose one of {', '.join(OBJECTIVES)}")
-        for name, val in (("--v-start", self.v_start), ("--v-end", self.v_end)):
+            raise InputError(f"--objective {self.objective!r}: choose one of {', '.join(OBJECTIVES)}", param="objective")
+        for name, val in (("v_start", self.v_start), ("v_end", self.v_end)):
             if not (math.isfinite(val) and val >= 0):
-                raise InputError(f"{name} {val}: must be a finite speed >= 0 m/s")
-        for name, val in (("--accel-max", self.accel_max), ("--decel-max", self.decel_max), ("--v-cap", self.v_cap)):
+                raise InputError(f"--{name.replace('_', '-')} {val}: must be a finite speed >= 0 m/s", param=name)
+        for name, val in (("accel_max", self.accel_max), ("decel_max", self.decel_max), ("v_cap", self.v_cap)):
             if math.isnan(val) or val <= 0:
-                raise InputError(f"{name} {val}: must be > 0")
+                raise InputError(f"--{name.replace('_', '-')} {val}: must be > 0", param=name)
         if self.deadline_s is not None and not (math.isfinite(self.deadline_s) and self.deadline_s > 0):
-            raise InputError(f"--deadline {self.deadline_s}: must be a positive number of seconds")
+            raise InputError(f"--deadline {self.deadline_s}: must be a positive number of seconds", param="deadline_s")
         if not (math.isfinite(self.time_cost_W) and self.time_cost_W >= 0):
-            raise InputError(f"--time-cost {self.time_cost_W}: must be >= 0 W")
+            raise InputError(f"--time-cost {self.time_cost_W}: must be >= 0 W", param="time_cost_W")
         if self.nodes is not None and (int(self.nodes) != self.nodes or self.nodes < 3):
-            raise InputError(f"--nodes {self.nodes}: need an integer >= 3")
+            raise InputError(f"--nodes {self.nodes}: need an integer >= 3", param="nodes")
         return self
 
     def grid(self) -> PathGrid:
+        """The nodes of the NLP.
+
+        Returns
+        -------
+        PathGrid
+            The path's grid: ``nodes`` equally spaced nodes plus the knots, zone ends and
+            ``extra_nodes`` (a ``PathGrid`` given as the path is returned as it is).
+        """
         if isinstance(self.path, PathGrid):
             return self.path
         return self.path.grid(self.nodes or self.path.default_nodes(), self.extra_nodes)
 
     def terrain(self, name: str) -> P.Terrain:
+        """The terrain of a name on the path.
+
+        Parameters
+        ----------
+        name : str
+
+        Returns
+        -------
+        Terrain
+            From ``terrains``, else the embedded terrain of that name.
+        """
         if self.terrains and name in self.terrains:
             return self.terrains[name]
         return P.terrain(name)
@@ -132,28 +164,44 @@ class ProfileProblem:
 class NodeData:
     """Constants of the NLP (SI).
 
-    Node arrays (N,): ``s``, ``curvature`` (geometric), ``curvature_cmd`` (alpha kappa with
-    the node's terrain), ``pitch``, ``terrain``, ``res_l``/``res_r`` (resistance + gravity
-    torque at unit forward speed [N m]), ``m_a``/``m_b``, ``v_wheel_cap`` (linear speed at
-    which a wheel reaches omega_max on either side of the node); ``ds`` (N-1,).
-
-    Evaluation arrays (3(N-1),), in the order (start, middle, end) of each interval, all
-    with the interval's terrain: ``e_s`` [m], ``e_kc`` commanded curvature [1/m], ``e_dkc``
-    its slope along the path [1/m^2], ``e_pitch`` [rad], ``e_res_l``/``e_res_r`` [N m],
-    ``e_ma``/``e_mb`` mass matrix [kg m^2], ``e_cap`` wheel-speed cap [m/s].
+    Attributes
+    ----------
+    s : ndarray (N,)
+        Node arc lengths [m].
+    ds : ndarray (N-1,)
+        Interval lengths [m].
+    curvature, curvature_cmd : ndarray (N,)
+        Geometric curvature and commanded curvature ``alpha kappa`` with the node's terrain
+        [1/m].
+    pitch : ndarray (N,)
+        Grade [rad].
+    terrain : tuple of str (N,)
+    res_l, res_r : ndarray (N,)
+        Resistance + gravity torque at the wheel for forward travel [N m] (speed independent).
+    m_a, m_b : ndarray (N,)
+        Mass-matrix diagonal and off-diagonal entries [kg m^2].
+    v_wheel_cap : ndarray (N,)
+        Linear speed at which a wheel reaches ``omega_max`` on either side of the node [m/s].
+    e_s, e_kc, e_dkc, e_pitch : ndarray (3(N-1),)
+        The evaluation points, in the order (start, middle, end) of each interval, all with
+        the interval's terrain: arc length [m], commanded curvature [1/m], its slope along
+        the path [1/m^2], grade [rad].
+    e_terrain : tuple of str (3(N-1),)
+    e_res_l, e_res_r, e_ma, e_mb, e_cap : ndarray (3(N-1),)
+        Resistance + gravity [N m], mass matrix [kg m^2] and wheel-speed cap [m/s] there.
     """
 
     s: np.ndarray
     ds: np.ndarray
-    curvature: np.ndarray  # geometric [1/m]
-    curvature_cmd: np.ndarray  # commanded, alpha * curvature [1/m]
+    curvature: np.ndarray
+    curvature_cmd: np.ndarray
     pitch: np.ndarray
     terrain: tuple[str, ...]
-    res_l: np.ndarray  # resistance + gravity torque at the wheel for forward travel [N m]
+    res_l: np.ndarray
     res_r: np.ndarray
-    m_a: np.ndarray  # mass-matrix diagonal [kg m^2]
-    m_b: np.ndarray  # off-diagonal
-    v_wheel_cap: np.ndarray  # linear speed at which a wheel reaches omega_max [m/s]
+    m_a: np.ndarray
+    m_b: np.ndarray
+    v_wheel_cap: np.ndarray
     e_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     e_kc: np.ndarray = field(default_factory=lambda: np.zeros(0))
     e_dkc: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -194,7 +242,18 @@ def _unit_resistance(pb: ProfileProblem, names: Sequence[str], kc: np.ndarray, p
 
 def node_data(problem: ProfileProblem, grid: PathGrid | None = None) -> NodeData:
     """Evaluate the model once per evaluation point (exact resistance torques, mass matrix):
-    both ends and the middle of every interval, on the path's own curvature and grade."""
+    both ends and the middle of every interval, on the path's own curvature and grade.
+
+    Parameters
+    ----------
+    problem : ProfileProblem
+    grid : PathGrid, optional
+        Default ``problem.grid()``.
+
+    Returns
+    -------
+    NodeData
+    """
     g = grid or problem.grid()
     n = g.n
     if n < 3:
@@ -314,12 +373,10 @@ def _build(n: int, slacks: bool, regen: bool, vehicle: P.Vehicle, warm: bool, de
     Bq = three(b0, bm, b1)
     A = three(acc, acc, acc)
     Wt = three(dt1 / 2, dt / 2, dt2 / 2)  # trapezoid weights in time over the two halves
-    from .check import path_wheel_accelerations
-
     wl, wr = K.wheel_speeds_from_curvature(V, kc, vehicle.r, vehicle.B)
     dwl, dwr = path_wheel_accelerations(A, Bq, kc, dkc, vehicle.r, vehicle.B)
-    tau_l = m_a * dwl + m_b * dwr + res_l
-    tau_r = m_b * dwl + m_a * dwr + res_r
+    # res_l/res_r already hold gravity (NodeData): no pitch here
+    tau_l, tau_r = D.inverse_dynamics(wl, wr, dwl, dwr, vehicle, resistance=(res_l, res_r), mass=(m_a, m_b))
     st_l = PW.motor_state(tau_l, wl, vehicle)
     st_r = PW.motor_state(tau_r, wr, vehicle)
     T = ca.sum1(dt)
@@ -429,16 +486,37 @@ def _params(nd: NodeData, weights: Sequence[float]) -> np.ndarray:
 
 @dataclass(frozen=True)
 class ActiveRange:
-    """A limit that is active (met with equality) over a range of arc length."""
+    """A limit that is active (met with equality) over a range of arc length.
 
-    constraint: str  # power, current, voltage, speed, acceleration, deceleration, total-power, time
-    motor: str  # left / right / both
-    role: str | None  # inner / outer
+    Attributes
+    ----------
+    constraint : str
+        ``power``, ``current``, ``voltage``, ``speed``, ``acceleration``, ``deceleration``,
+        ``total-power``, ``v-cap`` or ``time``.
+    motor : str
+        ``left``, ``right`` or ``both``.
+    role : str or None
+        ``inner``/``outer``.
+    s_from, s_to : float
+        The range [m].
+    samples : int
+        Evaluation points in it.
+    """
+
+    constraint: str
+    motor: str
+    role: str | None
     s_from: float
     s_to: float
     samples: int
 
     def to_dict(self) -> dict[str, Any]:
+        """The profile JSON's ``active`` object.
+
+        Returns
+        -------
+        dict
+        """
         return {"constraint": self.constraint, "motor": self.motor, "role": self.role, "from_s_m": self.s_from, "to_s_m": self.s_to, "samples": self.samples}
 
 
@@ -452,8 +530,9 @@ class ProfileResult:
 
     Attributes
     ----------
-    status : str
-        ``optimal``, ``acceptable``, ``infeasible`` or ``failed: <Ipopt status>``.
+    status : ProfileStatus
+        ``OPTIMAL``, ``ACCEPTABLE``, ``INFEASIBLE`` or ``FAILED`` (Ipopt's reason in
+        ``solver_status``; ``status_text``, the JSON ``status``, is ``"failed: <reason>"``).
     success : bool
     objective : str
     total_time_s, total_energy_J : float
@@ -478,7 +557,7 @@ class ProfileResult:
         ``refinements`` how many times nodes were added where a limit was exceeded.
     """
 
-    status: str
+    status: ProfileStatus
     success: bool
     objective: str
     problem: ProfileProblem = field(repr=False)
@@ -506,6 +585,14 @@ class ProfileResult:
     verification: Any = field(default=None, repr=False)
     refinements: int = 0
     verify_time_s: float = 0.0
+    solver_status: str = ""  # Ipopt's return status ("solver error" when CasADi refused the problem)
+
+    @property
+    def status_text(self) -> str:
+        """The JSON ``status``: the status's value, ``"failed: <Ipopt reason>"`` for a failure."""
+        if self.status == ProfileStatus.FAILED:
+            return f"failed: {self.solver_status or 'unknown'}"
+        return str(self.status)
 
     def __getattr__(self, name: str) -> Any:  # omega_l, tau_l, P_l, ... from ``arrays``
         arrays = object.__getattribute__(self, "arrays")
@@ -513,33 +600,75 @@ class ProfileResult:
             return arrays[name]
         raise AttributeError(name)
 
+    def _side(self, k: str) -> PW.MotorState:
+        a = self.arrays
+        w = a[f"omega_{k}"]
+        return PW.MotorState(tau=a[f"tau_{k}"], omega=w, i=a[f"i_{k}"], U=a[f"u_{k}"], E=PW.back_emf(w, self.problem.vehicle),
+                             P=a[f"P_{k}"], P_m=a[f"P_{k}"] - a[f"Pe_{k}"], P_e=a[f"Pe_{k}"])
+
+    @property
+    def left(self) -> PW.MotorState:
+        """The left motor at the evaluation points, arrays (3(N-1),) (a solved profile)."""
+        return self._side("l")
+
+    @property
+    def right(self) -> PW.MotorState:
+        """The right motor at the evaluation points, arrays (3(N-1),) (a solved profile)."""
+        return self._side("r")
+
     @property
     def n(self) -> int:
+        """Number of nodes."""
         return int(self.s.size)
 
     def wheel_speeds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Node wheel speeds [rad/s] (N,)."""
+        """Node wheel speeds.
+
+        Returns
+        -------
+        omega_l, omega_r : ndarray (N,)
+            [rad/s].
+        """
         wl, wr = K.wheel_speeds_from_curvature(self.v, self.nodes.curvature_cmd, self.problem.vehicle.r, self.problem.vehicle.B)
         return np.asarray(wl), np.asarray(wr)
 
     def interval_energy(self) -> np.ndarray:
-        """Energy drawn in each interval [J] (N-1,) (the NLP's quadrature)."""
+        """Energy drawn in each interval (the NLP's quadrature).
+
+        Returns
+        -------
+        ndarray (N-1,)
+            [J].
+        """
         veh = self.problem.vehicle
         drawn = PW.total_power(self.arrays["P_l"], self.arrays["P_r"], veh)
         return np.add.reduceat(self.arrays["wt"] * drawn, np.arange(0, drawn.size, 3))
 
     @property
     def energy_j(self) -> float:
+        """``total_energy_J`` [J]."""
         return self.total_energy_J
 
     @property
     def time_s(self) -> float:
+        """``total_time_s`` [s]."""
         return self.total_time_s
 
     def to_dict(self, samples: bool = True) -> dict[str, Any]:
+        """The ``profile --json`` object.
+
+        Parameters
+        ----------
+        samples : bool
+            With the per-evaluation arrays.
+
+        Returns
+        -------
+        dict
+        """
         d: dict[str, Any] = {
             "kind": "skidsteer-profile",
-            "status": self.status,
+            "status": self.status_text,
             "success": self.success,
             "objective": self.objective,
             "total_time_s": self.total_time_s,
@@ -591,10 +720,6 @@ class ProfileResult:
         return d
 
 
-def _sigma(x: np.ndarray) -> np.ndarray:
-    return np.maximum(x, 0.0)
-
-
 def _ranges(mask: np.ndarray, s: np.ndarray) -> list[tuple[float, float, int]]:
     out = []
     idx = np.flatnonzero(mask)
@@ -609,10 +734,7 @@ def _ranges(mask: np.ndarray, s: np.ndarray) -> list[tuple[float, float, int]]:
 def _active(arr: Mapping[str, np.ndarray], nd: NodeData, pb: ProfileProblem, v: np.ndarray, eval_s: np.ndarray, rtol: float = 1e-4) -> tuple[ActiveRange, ...]:
     veh = pb.vehicle
     out: list[ActiveRange] = []
-    roles = {}
-    wl, wr = arr["omega_l"], arr["omega_r"]
-    roles["left"] = np.where(np.abs(wr) > np.abs(wl), "inner", np.where(np.abs(wr) < np.abs(wl), "outer", ""))
-    roles["right"] = np.where(np.abs(wr) > np.abs(wl), "outer", np.where(np.abs(wr) < np.abs(wl), "inner", ""))
+    roles = dict(zip(("left", "right"), roles_from_speeds(arr["omega_l"], arr["omega_r"])))
 
     def near(x: np.ndarray, lim: float) -> np.ndarray:
         return (np.abs(x - lim) <= rtol * max(abs(lim), 1.0)) if math.isfinite(lim) else np.zeros(x.shape, bool)
@@ -629,7 +751,7 @@ def _active(arr: Mapping[str, np.ndarray], nd: NodeData, pb: ProfileProblem, v: 
                 rs = roles[motor][mask]
                 role = str(rs[0]) if rs.size and rs[0] else None
                 out.append(ActiveRange(q, motor, role, a, b, c))
-    tot = _sigma(arr["P_l"]) + _sigma(arr["P_r"])
+    tot = PW.total_power(arr["P_l"], arr["P_r"], veh)  # what the NLP's total-power rows bound
     if veh.total_power_limit < 2 * veh.P_max:
         for a, b, c in _ranges(near(tot, veh.total_power_limit), eval_s):
             out.append(ActiveRange("total-power", "both", None, a, b, c))
@@ -657,11 +779,11 @@ def _energy_parts(arr: Mapping[str, np.ndarray], nd: NodeData, veh: P.Vehicle) -
         out["resistance"] += float(np.sum(W * PW.mechanical_power(res, w, veh)))
         out["inertia"] += float(np.sum(W * PW.mechanical_power(inert, w, veh)))
         if not veh.recover_regen:
-            out["discarded_generation"] += float(np.sum(W * (_sigma(arr[f"P_{side}"]) - arr[f"P_{side}"])))
+            out["discarded_generation"] += float(np.sum(W * (PW.sigma(arr[f"P_{side}"]) - arr[f"P_{side}"])))
     return out
 
 
-def _finish(nlp: _NLP, x: np.ndarray, p: np.ndarray, nd: NodeData, pb: ProfileProblem, status: str, success: bool, **kw: Any) -> ProfileResult:
+def _finish(nlp: _NLP, x: np.ndarray, p: np.ndarray, nd: NodeData, pb: ProfileProblem, status: ProfileStatus, success: bool, **kw: Any) -> ProfileResult:
     out = nlp.outputs(x=x, p=p)
     arr = {k: np.asarray(out[k]).ravel() for k in out.keys()}
     n = nlp.n
@@ -706,30 +828,16 @@ def _static_violations(nd: NodeData, pb: ProfileProblem) -> list[Violation]:
 
 def _eval_steady_caps(nd: NodeData, pb: ProfileProblem) -> tuple[np.ndarray, np.ndarray]:
     """Highest steady speed at each evaluation point (no acceleration) and the limit that
-    sets it.
-
-    At a fixed curvature the torque is fixed, so power and voltage are affine in the speed:
-    ``q(v) = q(0) + (q(1) - q(0)) v`` (vectorised form of ``check._affine_set``'s upper end).
-    """
+    sets it: the upper end of ``limits.speed_interval`` at the point's (speed-independent)
+    torques, capped by the wheel-speed cap and ``v_cap``."""
     veh = pb.vehicle
     cap = np.minimum(nd.e_cap, pb.v_cap)
     why = np.array(["wheel speed"] * cap.size, dtype=object)
-    for motor, res in (("left", nd.e_res_l), ("right", nd.e_res_r)):
-        w1l, w1r = K.wheel_speeds_from_curvature(np.ones(cap.size), nd.e_kc, veh.r, veh.B)
-        w1 = w1l if motor == "left" else w1r  # wheel speed at 1 m/s
-        for q, q0, q1, hi in (
-            ("power", PW.motor_power(res, 0 * w1, veh), PW.motor_power(res, w1, veh), veh.P_max),
-            ("voltage", PW.voltage(res, 0 * w1, veh), PW.voltage(res, w1, veh), veh.U_max),
-            ("voltage", -PW.voltage(res, 0 * w1, veh), -PW.voltage(res, w1, veh), veh.U_max),
-        ):
-            if not math.isfinite(hi):
-                continue
-            slope = q1 - q0
-            with np.errstate(divide="ignore", invalid="ignore"):
-                b = np.where(slope > 0, (hi - q0) / np.where(slope > 0, slope, 1.0), np.where(q0 <= hi, np.inf, 0.0))
-            lower = b < cap
-            cap = np.where(lower, b, cap)
-            why[lower] = f"{motor} {q}"
+    w1l, w1r = K.wheel_speeds_from_curvature(np.ones(cap.size), nd.e_kc, veh.r, veh.B)  # wheel speeds at 1 m/s
+    _, hi, _, hi_by = speed_interval(veh, w1l, w1r, nd.e_res_l, nd.e_res_r, explain=True)
+    lower = hi < cap
+    cap = np.where(lower, hi, cap)
+    why[lower] = hi_by[lower]
     return np.maximum(cap, 0.0), why
 
 
@@ -843,25 +951,26 @@ def _solve_once(pb: ProfileProblem, nd: NodeData, objective: str, deadline: floa
         sol = nlp.solver(**args)
     except RuntimeError as e:  # CasADi refuses the problem (e.g. "Ill-posed problem detected")
         why = str(e).strip().splitlines()[-1] if str(e).strip() else type(e).__name__
-        return ProfileResult(status="failed: solver error", success=False, objective=pb.objective, problem=pb, nodes=nd,
+        return ProfileResult(status=ProfileStatus.FAILED, success=False, objective=pb.objective, problem=pb, nodes=nd, solver_status="solver error",
                              message=f"the solver refused the problem ({why[:200]}); is the path degenerate?", deadline_s=deadline)
     solve_s = time.perf_counter() - t0
     stats = nlp.solver.stats()
     rs = str(stats.get("return_status", "unknown"))
     x = np.asarray(sol["x"]).ravel()
     warm_data = {"key": key, "x": x, "lam_x": np.asarray(sol["lam_x"]).ravel(), "lam_g": np.asarray(sol["lam_g"]).ravel()}
-    common = dict(solve_time_s=solve_s, build_time_s=nlp.build_s, iterations=int(stats.get("iter_count", 0)), warm=warm_data, deadline_s=deadline)
     if not np.all(np.isfinite(x)):
         rs = "Invalid_Number_Detected" if rs in ("Solve_Succeeded", "Solved_To_Acceptable_Level") else rs
+    common = dict(solve_time_s=solve_s, build_time_s=nlp.build_s, iterations=int(stats.get("iter_count", 0)), warm=warm_data, deadline_s=deadline,
+                  solver_status=rs)
     if rs in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
-        status = "optimal" if rs == "Solve_Succeeded" else "acceptable"
+        status = ProfileStatus.OPTIMAL if rs == "Solve_Succeeded" else ProfileStatus.ACCEPTABLE
         return _finish(nlp, x, p, nd, pb, status, True, message=rs, **common)
     viol = _diagnose(nlp, x, p, nd, pb, lbg, ubg) if np.all(np.isfinite(x)) else []
     if rs in ("Infeasible_Problem_Detected", "Restoration_Failed", "Local_Infeasibility"):
         msg = "infeasible: " + (_describe(viol[0]) if viol else "Ipopt found no feasible point") + f" (Ipopt: {rs})"
-        return replace(_finish(nlp, x, p, nd, pb, "infeasible", False, message=msg, **common), violations=tuple(viol))
+        return replace(_finish(nlp, x, p, nd, pb, ProfileStatus.INFEASIBLE, False, message=msg, **common), violations=tuple(viol))
     msg = f"solver did not converge (Ipopt: {rs})" + (f"; worst constraint at the last iterate: {_describe(viol[0])}" if viol else "")
-    return replace(_finish(nlp, x, p, nd, pb, f"failed: {rs}", False, message=msg, **common), violations=tuple(viol))
+    return replace(_finish(nlp, x, p, nd, pb, ProfileStatus.FAILED, False, message=msg, **common), violations=tuple(viol))
 
 
 def _describe(v: Violation) -> str:
@@ -871,7 +980,7 @@ def _describe(v: Violation) -> str:
 
 
 def _infeasible(pb: ProfileProblem, nd: NodeData, viol: list[Violation], why: str) -> ProfileResult:
-    return ProfileResult(status="infeasible", success=False, objective=pb.objective, problem=pb, nodes=nd,
+    return ProfileResult(status=ProfileStatus.INFEASIBLE, success=False, objective=pb.objective, problem=pb, nodes=nd,
                          violations=tuple(viol), message=f"infeasible: {why}", deadline_s=pb.deadline_s)
 
 
@@ -900,9 +1009,20 @@ def _terrain_map(pb: ProfileProblem, names: Sequence[str]) -> dict[str, P.Terrai
 
 
 def verify(res: ProfileResult, spacing_m: float | None = None) -> Any:
-    """The profile on its path, evaluated every ``spacing_m`` metres (default 5 mm) with the
-    exact model (:func:`skidsteer.planner.check.evaluate_path_motion`); ``None`` for a
-    profile on a bare grid (no continuous path to evaluate)."""
+    """The profile on its path, evaluated densely with the exact model.
+
+    Parameters
+    ----------
+    res : ProfileResult
+    spacing_m : float, optional
+        Largest distance between evaluated points [m] (default 5 mm).
+
+    Returns
+    -------
+    PathMotionCheck or None
+        ``check.evaluate_path_motion``'s result; ``None`` for a failed profile or one on a
+        bare grid (no continuous path to evaluate).
+    """
     from . import check as CK
 
     pb = res.problem
@@ -963,20 +1083,37 @@ def solve_profile(problem: ProfileProblem, *, warm: ProfileResult | None = None,
                   max_refinements: int = MAX_REFINEMENTS) -> ProfileResult:
     """Solve a velocity-profile problem.
 
-    Returns a :class:`ProfileResult` whose ``status`` says what happened; an infeasible
-    problem names the limit and the place (no exception). A deadline shorter than the
-    minimum time raises :class:`InputError` with the minimum time.
+    An infeasible problem names the limit and the place (a result, no exception).
 
-    ``warm``: a previous result on a path with the same node count, whose solution and
-    multipliers start Ipopt (``warm_start_init_point``).
+    Parameters
+    ----------
+    problem : ProfileProblem
+    warm : ProfileResult, optional
+        A previous result on a path with the same node count, whose solution and multipliers
+        start Ipopt (``warm_start_init_point``).
+    with_min_time : bool
+        Also solve for the minimum time first and report it (``min_time_s``) beside an
+        energy or weighted profile. A deadline always does, to check it.
+    verify_refine : bool
+        Evaluate the solution densely (every ``spacing_m``, default 5 mm) on its path with
+        the exact model and, where a limit is exceeded by more than ``tol_pct`` percent
+        between nodes, add nodes there and solve again (at most ``max_refinements`` times);
+        the result carries the dense check (``verification``, ``verified`` in JSON).
+    tol_pct : float
+        [%].
+    spacing_m : float, optional
+        [m].
+    max_refinements : int
 
-    ``with_min_time``: also solve for the minimum time first and report it (``min_time_s``)
-    beside an energy or weighted profile. A deadline always does, to check it.
+    Returns
+    -------
+    ProfileResult
+        ``status`` says what happened.
 
-    ``verify_refine``: evaluate the solution densely (every ``spacing_m``, default 5 mm) on
-    its path with the exact model and, where a limit is exceeded by more than ``tol_pct``
-    percent between nodes, add nodes there and solve again (at most ``max_refinements``
-    times); the result carries the dense check (``verification``, ``verified`` in JSON).
+    Raises
+    ------
+    InputError
+        A deadline shorter than the minimum time (the message gives the minimum time).
     """
     pb = problem.validated()
     nd = node_data(pb)
@@ -1030,8 +1167,23 @@ def _references(nd: NodeData, pb: ProfileProblem) -> tuple[float, float]:
 
 
 def solve_min_energy_at_time(problem: ProfileProblem, deadline_s: float, *, warm: ProfileResult | None = None, verify_refine: bool = True) -> ProfileResult:
-    """Minimum energy with total time <= ``deadline_s`` (no minimum-time pre-solve: the
-    caller, e.g. the Pareto sweep, has checked the deadline)."""
+    """Minimum energy with total time <= ``deadline_s``, without the minimum-time pre-solve
+    (the caller, e.g. the Pareto sweep, has checked the deadline).
+
+    Parameters
+    ----------
+    problem : ProfileProblem
+    deadline_s : float
+        [s].
+    warm : ProfileResult, optional
+        Warm start.
+    verify_refine : bool
+        Verify densely and refine, as ``solve_profile``.
+
+    Returns
+    -------
+    ProfileResult
+    """
     pb = replace(problem, objective="energy", deadline_s=deadline_s).validated()
     nd = node_data(pb)
     pre = _prechecks(pb, nd)
@@ -1049,8 +1201,22 @@ def solve_min_energy_at_time(problem: ProfileProblem, deadline_s: float, *, warm
 
 
 def path_of_plan(data: Mapping[str, Any], *, tmap: Any = None, source: str = "plan", transition_m: float | None = None) -> GroundPath:
-    """The path of a plan (``skidsteer plan --json`` or ``PlanResult.to_dict``), with the
-    map's grade and terrain along it when ``tmap`` is given."""
+    """The path of a plan, with the map's grade and terrain along it when ``tmap`` is given.
+
+    Parameters
+    ----------
+    data : mapping
+        ``skidsteer plan --json`` or ``PlanResult.to_dict``.
+    tmap : TerrainMap, optional
+    source : str
+        Named in errors.
+    transition_m : float, optional
+        Length of the curvature transitions between segments [m].
+
+    Returns
+    -------
+    GroundPath
+    """
     from . import paths as pp
 
     path = pp.from_plan(data, source=source, transition_m=pp.DEFAULT_TRANSITION_M if transition_m is None else transition_m)
@@ -1060,7 +1226,23 @@ def path_of_plan(data: Mapping[str, Any], *, tmap: Any = None, source: str = "pl
 def plan_scenario_path(name: str, *, vehicle: str | None = None, transition_m: float | None = None, seed: int = 1,
                        progress: Any = None) -> GroundPath:
     """Plan the energy-optimal route on map ``name`` (``skidsteer plan NAME``'s defaults) and
-    return its path with the map's grade and terrain."""
+    return its path with the map's grade and terrain.
+
+    Parameters
+    ----------
+    name : str
+        A scenario map.
+    vehicle : str, optional
+        Default: the map's.
+    transition_m : float, optional
+    seed : int
+        The planner's seed.
+    progress : callable, optional
+
+    Returns
+    -------
+    GroundPath
+    """
     from .maps import load_map
     from .plan import solve
 
@@ -1109,22 +1291,37 @@ def _seg_number(seg: Mapping[str, Any], key: str) -> float:
 
 def profile_route(route: Mapping[str, Any], vehicle: P.Vehicle, *, tmap: Any = None, objective: str = "time",
                   terrains: Mapping[str, P.Terrain] | None = None) -> dict[str, Any]:
-    """A planned route as a drivable trajectory: the speed profile along it from rest to
-    rest (``objective`` ``time`` or ``energy``), on the map's grade, verified densely.
+    """A planned route as a drivable trajectory: the speed profile along it from rest to rest,
+    on the map's grade, verified densely.
 
     Turns in place (``"kind": "turn-in-place"``, length 0) cannot be driven through by a
     profile over arc length: the route is split there and the robot stops; the turn's own
     ``energy_j`` and ``time_s`` (the planner's figures for it) are added. A change of
-    direction (reversing) is a stop too; a reversed run is profiled as forward travel along
-    the same ground track (the model is front-back symmetric: the motors swap sides).
+    direction (reversing) is a stop too; a reversed run is profiled as forward travel along the
+    same ground track (the model is front-back symmetric: the motors swap sides).
 
-    Returns ``{"status", "time_s", "energy_j", "peak_power_w": {"left", "right"}, "runs",
-    "turns_in_place", "max_excess_pct", "note"}`` (``status`` other than ``"ok"`` with a
-    ``message`` when a run cannot be profiled).
+    Parameters
+    ----------
+    route : mapping
+        A plan's route (``segments``).
+    vehicle : Vehicle
+    tmap : TerrainMap, optional
+        The map (grade and terrains).
+    objective : str
+        ``time`` or ``energy``.
+    terrains : mapping str -> Terrain, optional
+        Default: the map's.
+
+    Returns
+    -------
+    dict
+        ``{"status", "time_s", "energy_j", "peak_power_w": {"left", "right"}, "runs",
+        "turns_in_place", "max_excess_pct", "note"}``; ``status`` other than ``"ok"`` with a
+        ``message`` when a run cannot be profiled.
     """
     segs = route.get("segments") if isinstance(route, Mapping) else None
     if not isinstance(segs, list) or not segs:
-        return {"status": "no route", "message": "the route has no segments"}
+        return {"status": ProfileStatus.NO_ROUTE, "message": "the route has no segments"}
     runs, turns = _runs(segs)
     terr = dict(terrains or ({t.name: t for t in tmap.terrains} if tmap is not None else {}))
     T = sum(_seg_number(t, "time_s") for t in turns)
@@ -1141,7 +1338,7 @@ def profile_route(route: Mapping[str, Any], vehicle: P.Vehicle, *, tmap: Any = N
         path = path_of_plan({"segments": run}, tmap=tmap, source=f"route run {k}")
         res = solve_profile(ProfileProblem(path, vehicle, terrains=terr or None, objective=obj))  # type: ignore[arg-type]
         if not res.success:
-            return {"status": res.status, "message": f"run {k} (from s = 0 of its {path.length:.2f} m): {res.message}", "objective": obj}
+            return {"status": res.status_text, "message": f"run {k} (from s = 0 of its {path.length:.2f} m): {res.message}", "objective": obj}
         T += res.total_time_s
         E += res.total_energy_J
         chk = res.verification
@@ -1156,7 +1353,7 @@ def profile_route(route: Mapping[str, Any], vehicle: P.Vehicle, *, tmap: Any = N
                     excess[q] = max(excess.get(q, -math.inf), e)
     peak_out = {k: (v if math.isfinite(v) else None) for k, v in peak.items()}  # None: no figure for that motor
     return {
-        "status": "ok", "objective": obj, "time_s": T, "energy_j": E, "peak_power_w": peak_out,
+        "status": ProfileStatus.OK, "objective": obj, "time_s": T, "energy_j": E, "peak_power_w": peak_out,
         "runs": len(runs), "turns_in_place": len(turns), "max_excess_pct": excess,
         "note": f"minimum-{obj} speed profile from rest to rest" + (" (stopping at each turn in place, whose planned energy and time are added)" if turns else "")
         + ", on the map's grade, verified every 5 mm with the exact model",
@@ -1164,29 +1361,53 @@ def profile_route(route: Mapping[str, Any], vehicle: P.Vehicle, *, tmap: Any = N
 
 
 def profile_routes(report: dict[str, Any], vehicle: P.Vehicle, tmap: Any, progress: Any = None) -> None:
-    """``plan --compare``: add ``"profiled"`` (minimum time for the time route, minimum
-    energy for the others, rest to rest) to each route of ``report["routes"]`` and the
-    profiled differences to ``report["difference"]`` (in place)."""
+    """``plan --compare``: add ``"profiled"`` to each route of ``report["routes"]``, in place.
+
+    Minimum time for the time route, minimum energy for the others, rest to rest; the
+    profiled differences go to ``report["difference"]``.
+
+    Parameters
+    ----------
+    report : dict
+        The plan report (changed in place).
+    vehicle : Vehicle
+    tmap : TerrainMap
+    progress : callable (str), optional
+
+    Returns
+    -------
+    None
+    """
     routes = report.get("routes") or {}
     for name, rep in routes.items():
-        if not isinstance(rep, dict) or rep.get("status") != "ok":
+        if not isinstance(rep, dict) or rep.get("status") != PlanStatus.OK:
             continue
         if progress:
             progress(f"profiling the {name} route (minimum {'time' if name == 'time' else 'energy'}, rest to rest)")
         try:
             rep["profiled"] = profile_route(rep, vehicle, tmap=tmap, objective="time" if name == "time" else "energy")
         except InputError as e:  # a segment kind the profile cannot read: say so, keep the plan
-            rep["profiled"] = {"status": "not profiled", "message": str(e)}
+            rep["profiled"] = {"status": ProfileStatus.NOT_PROFILED, "message": str(e)}
     e, t = (routes.get("energy") or {}).get("profiled", {}), (routes.get("time") or {}).get("profiled", {})
-    if e.get("status") == "ok" and t.get("status") == "ok" and isinstance(report.get("difference"), dict):
+    if e.get("status") == ProfileStatus.OK and t.get("status") == ProfileStatus.OK and isinstance(report.get("difference"), dict):
         report["difference"]["profiled"] = {"energy_saved_j": t["energy_j"] - e["energy_j"],
                                             "energy_saved_pct": 100.0 * (t["energy_j"] - e["energy_j"]) / t["energy_j"],
                                             "time_saved_s": e["time_s"] - t["time_s"]}
 
 
 def profiled_text(prof: Mapping[str, Any]) -> str:
-    """One text line for a route's ``profiled`` figures."""
-    if prof.get("status") != "ok":
+    """One text line for a route's ``profiled`` figures.
+
+    Parameters
+    ----------
+    prof : mapping
+        ``profile_route``'s result.
+
+    Returns
+    -------
+    str
+    """
+    if prof.get("status") != ProfileStatus.OK:
         return f"  profiled: {prof.get('status')}: {prof.get('message', '')}"
     pk = {k: ("-" if v is None else f"{v:.1f}") for k, v in prof["peak_power_w"].items()}
     return (f"  profiled (minimum {prof['objective']}, rest to rest): time {prof['time_s']:.2f} s, energy {prof['energy_j']:.1f} J, "

@@ -22,6 +22,7 @@ from skidsteer.model.kinematics import commanded_wheel_speeds
 from skidsteer.model.limits import check_limits
 from skidsteer.model import power as PW
 from skidsteer.model.power import total_power
+from skidsteer.model.status import ProfileStatus
 from skidsteer.model.steady import steady_state
 from skidsteer.planner import arcs, check as K
 from skidsteer.planner import paths as pp
@@ -89,12 +90,11 @@ def assert_interval_matches(lo, hi, ok):
 
 
 NO_REGEN_LOW = dataclasses.replace(REGEN, recover_regen=False)
-STEEP_DOWNHILL = pytest.param(
-    "no-regen-low", math.inf, -0.4,
-    marks=pytest.mark.xfail(strict=True, reason="measured: check.arc_speed_interval returns an empty interval "
-                            "(total-power at v = 0: copper 2 x 21.3 W > 40 W) although 0.022..0.93 m/s is feasible; "
-                            "the total's sublevel set does not start at v = 0 on a steep downhill"),
-)
+# a steep downhill with the total limit binding at standstill: copper 2 x 21.3 W > 40 W at
+# v = 0, while 0.022..0.93 m/s is feasible (the mechanical power is negative there). The
+# check's own interval once returned "empty" here (a strict xfail); with the one
+# ``limits.speed_interval`` the total's three affine rows give the lower end.
+STEEP_DOWNHILL = ("no-regen-low", math.inf, -0.4)
 VARIANTS["no-regen-low"] = NO_REGEN_LOW
 
 
@@ -334,8 +334,9 @@ def test_profile_that_ipopt_does_not_finish_is_a_failure_not_a_success(monkeypat
     monkeypatch.setattr(pr, "_CACHE", {})
     path = pp.from_pieces([2.0, 0.8 * math.pi / 2], [0.0, 1 / 0.8], pitches=0.05)
     res = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="time", nodes=30))
-    assert not res.success
-    assert res.status.startswith("failed: ") and "Maximum_Iterations_Exceeded" in res.status, res.status
+    assert not res.success and res.status == ProfileStatus.FAILED
+    assert res.solver_status == "Maximum_Iterations_Exceeded", res.solver_status
+    assert res.to_dict(samples=False)["status"] == "failed: Maximum_Iterations_Exceeded"  # the JSON value of old
 
 
 def test_profile_the_solver_refuses_says_why(monkeypatch):
@@ -355,7 +356,8 @@ def test_profile_the_solver_refuses_says_why(monkeypatch):
     monkeypatch.setattr(pr, "_build", refusing)
     path = pp.from_pieces([2.0], [0.0])
     res = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="time", nodes=20))
-    assert not res.success and res.status == "failed: solver error"
+    assert not res.success and res.status == ProfileStatus.FAILED and res.status_text == "failed: solver error"
+    assert res.to_dict(samples=False)["status"] == "failed: solver error"
     assert "Ill-posed problem detected" in res.message, res.message
 
 
