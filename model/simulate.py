@@ -31,19 +31,21 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from .power import back_emf, torque_from_current
+from .power import MotorState, back_emf, mechanical_power, torque_from_current
 from .fastpath import FastModel
 from .dynamics import EVEN_LOADS, mass_matrix, patch_area
 from .effect_api import StepContext, has_hook, with_hook
 from .effects import apply_electrical, combined_loads, extra_torques
 from .errors import InputError
+from .fileio import atomic_write
 from .kinematics import body_velocity, commanded_wheel_speeds
 from .params import G, Terrain, Vehicle
 from .programs import Program
+from .status import SimStatus
 
 
 # ---------------------------------------------------------------------------------------
@@ -111,15 +113,58 @@ def _fast_model(vehicle: Vehicle, terrain: Terrain) -> FastModel:
 
 @dataclass(frozen=True)
 class SimResult:
-    """A closed-loop run sampled at the log rate; arrays (N,), SI units.
+    """A closed-loop run sampled at the log rate.
 
-    ``i_*``, ``u_*`` are what the drive reports (after any effect's ``electrical`` hook);
-    ``tau_*`` the motor torque at the wheel; ``P_* = u_* i_*``; ``sat_*`` True where that
-    side's drive was at its voltage or power limit (``sat_power_*``, ``sat_voltage_*``).
-    ``energy`` holds step-rate integrals over the run [J] for bookkeeping.
+    Every array has shape (N,), one entry per log row, in SI units; per side ``_l`` is the
+    left and ``_r`` the right one (``left`` / ``right`` give them as ``power.MotorState``).
+
+    Attributes
+    ----------
+    status : SimStatus
+        ``"ok"``, or ``"diverged"`` when the state stopped being finite (the arrays then end
+        at the last finite row; ``messages`` says when).
+    t : ndarray (N,)
+        Time [s] from 0.
+    cmd_v, cmd_radius : ndarray (N,)
+        The program's commanded speed [m/s] and turning radius [m] (``inf``: straight).
+    cmd_omega_l, cmd_omega_r : ndarray (N,)
+        Commanded wheel speeds [rad/s].
+    omega_l, omega_r : ndarray (N,)
+        Wheel speeds [rad/s].
+    domega_l, domega_r : ndarray (N,)
+        Wheel accelerations [rad/s^2].
+    tau_l, tau_r : ndarray (N,)
+        Motor torque at the wheel [N m].
+    i_l, i_r, u_l, u_r : ndarray (N,)
+        Current [A] and voltage [V] as the drive reports them (after any effect's
+        ``electrical`` hook).
+    P_l, P_r : ndarray (N,)
+        Power the drive supplies, ``u i`` [W].
+    x, y : ndarray (N,)
+        Position [m].
+    heading : ndarray (N,)
+        Heading [rad], unwrapped.
+    pitch : ndarray (N,)
+        Grade along the heading [rad], nose-up positive.
+    sat_l, sat_r : ndarray (N,) of bool
+        True where that side's drive was at its voltage or power limit.
+    sat_power_l, sat_power_r, sat_voltage_l, sat_voltage_r : ndarray (N,) of bool
+        Which of the two limits held.
+    energy : dict of float
+        Step-rate integrals over the run [J]: ``electrical``, ``mechanical``, ``copper``,
+        ``motor_work``, ``resistance_work``, ``kinetic_final``.
+    vehicle, terrain, program : the plant and the program run.
+    effects : tuple
+        Effects acting in the plant.
+    values : dict of float
+        Their parameters' values.
+    dt : float
+        Integration and control step [s].
+    messages : tuple of str
+        Warnings (divergence).
     """
 
-    status: str
+    status: SimStatus
     t: np.ndarray
     cmd_v: np.ndarray
     cmd_radius: np.ndarray
@@ -156,7 +201,53 @@ class SimResult:
     dt: float = 1e-3
     messages: tuple = ()
 
+    def side(self, which: str) -> MotorState:
+        """One side's electrical state as a ``power.MotorState``.
+
+        Parameters
+        ----------
+        which : {"l", "r"}
+            Left or right.
+
+        Returns
+        -------
+        MotorState
+            Arrays (N,): ``tau``, ``omega``, ``i``, ``U`` and ``P = U i`` as simulated (what
+            the drive reports), the back-EMF ``E`` and the mechanical part ``P_m = tau omega /
+            eta`` from ``power``; ``P_e = P - P_m`` is the rest (copper losses, and what
+            effects add). ``E`` and ``P_m`` are NaN without a vehicle.
+        """
+        if which not in ("l", "r"):
+            raise InputError(f"side {which!r} must be 'l' or 'r'", param="which")
+        tau, omega = getattr(self, f"tau_{which}"), getattr(self, f"omega_{which}")
+        P = getattr(self, f"P_{which}")
+        if self.vehicle is None:
+            E = P_m = np.full_like(omega, np.nan)
+        else:
+            E, P_m = back_emf(omega, self.vehicle), mechanical_power(tau, omega, self.vehicle)
+        return MotorState(tau=tau, omega=omega, i=getattr(self, f"i_{which}"), U=getattr(self, f"u_{which}"), E=E, P=P, P_m=P_m, P_e=P - P_m)
+
+    @property
+    def left(self) -> MotorState:
+        """The left side as a ``MotorState`` (see ``side``)."""
+        return self.side("l")
+
+    @property
+    def right(self) -> MotorState:
+        """The right side as a ``MotorState`` (see ``side``)."""
+        return self.side("r")
+
     def summary(self) -> dict[str, Any]:
+        """The run in numbers, for reports (the ``summary`` of ``simulate --json``).
+
+        Returns
+        -------
+        dict
+            ``status``, ``duration_s``, ``samples``, ``rate_hz``, ``step_s``, the fractions
+            of time at a limit, per-side power statistics [W], ``distance_m``, ``energy_J``
+            and ``messages``.
+        """
+
         def stats(a):
             return {"mean": float(np.mean(a)), "max": float(np.max(a)), "min": float(np.min(a))}
 
@@ -177,57 +268,74 @@ class SimResult:
 
 
 # ---------------------------------------------------------------------------------------
-# Simulation
+# Setup
 
 
 MAX_STEPS = 1e7  # largest run (~1 GB of step arrays; 2.8 h of simulated time at 1 kHz)
 
 
-def simulate(
-    vehicle: Vehicle,
-    terrain: Terrain,
-    program: Program,
-    *,
-    effects: Sequence[Any] = (),
-    values: Mapping[str, float] | None = None,
-    controller: Controller = Controller(),
-    dt: float = 1e-3,
-    rate_hz: float = 50.0,
-    ground: Ground | None = None,
-    duration: float | None = None,
-    pitch_series: tuple[Any, Any] | None = None,
-) -> SimResult:
-    """Run ``program`` in closed loop.
+@dataclass(frozen=True)
+class _Plant:
+    """The plant's constants as plain floats for the step loop (it runs 1000 times per
+    simulated second): the mass matrix (eq 26), the motor model's linear coefficients
+    (eqs 27, 36, 37, taken from ``power`` once), the drive's limits and the resistance scales."""
 
-    Parameters
-    ----------
-    vehicle, terrain : the chapter's parameters of the plant.
-    program : Program
-        Commanded speed and radius over time.
-    effects : sequence of effects
-        Effects acting in the plant (``skidsteer.model.effects``).
-    values : mapping
-        Values of the effects' parameters (default: each parameter's ``value``, which is
-        the fit's starting value; ``effects.parse_effect_specs`` gives the ``typical`` ones).
-    controller : Controller
-        PI(D) gains of each side's speed loop.
-    dt : float
-        Integration and control step [s] (1 ms: the chapter's 1 kHz controller).
-    rate_hz : float
-        Output (log) rate [Hz]; ``1/rate_hz`` must be a multiple of ``dt``.
-    ground : Ground, optional
-        Ground shape (pitch along the path); the hilly ``HILLY`` when the ``grade`` effect
-        is on and no ground is given, else flat.
-    pitch_series : (t, pitch) arrays, optional
-        The pitch [rad] as a function of time (e.g. a log's IMU pitch, linearly interpolated),
-        used instead of the ground's pitch along the path. Gravity acts through the ``grade``
-        effect only, as in the one-step prediction.
-    """
+    m11: float
+    m12: float
+    m22: float
+    r: float
+    B: float
+    alpha: float
+    Kc: float  # wheel torque per ampere [N m / A]
+    Ke: float  # back-EMF per rad/s of wheel speed [V s]
+    Re: float
+    Umax: float
+    Pmax: float
+    eta: float
+    p_unit: float  # pressure [Pa] per unit load fraction of a patch
+    roll_unit: float  # rolling torque [N m] per unit side load fraction
+    patch_friction: Callable[[float, float], Any]
+
+
+def _plant(vehicle: Vehicle, terrain: Terrain) -> _Plant:
+    M = mass_matrix(vehicle, terrain.alpha)
+    weight = vehicle.m * G
+    return _Plant(
+        m11=float(M[0, 0]), m12=float(M[0, 1]), m22=float(M[1, 1]), r=vehicle.r, B=vehicle.B, alpha=terrain.alpha,
+        Kc=float(torque_from_current(1.0, vehicle)), Ke=float(back_emf(1.0, vehicle)), Re=vehicle.R_e,
+        Umax=vehicle.U_max, Pmax=vehicle.P_max, eta=vehicle.eta,
+        p_unit=weight / patch_area(vehicle), roll_unit=vehicle.r * terrain.c_rr * weight,
+        patch_friction=_fast_model(vehicle, terrain).patch_scalar,
+    )
+
+
+@dataclass(frozen=True)
+class _Run:
+    """A validated run: the inputs of ``simulate`` resolved to what the step loop needs."""
+
+    vehicle: Vehicle
+    terrain: Terrain
+    program: Program
+    effects: tuple
+    vals: dict[str, float]
+    controller: Controller
+    dt: float
+    n_sub: int  # steps per log row
+    n_steps: int
+    wl_cmd: list[float]  # commanded wheel speeds at every step [rad/s]
+    wr_cmd: list[float]
+    pitch_steps: list[float] | None  # pitch at every step [rad] (None: from the ground)
+    ground: Ground
+    plant: _Plant
+
+
+def _setup(vehicle, terrain, program, effects, values, controller, dt, rate_hz, ground, duration, pitch_series) -> _Run:
+    """Validate ``simulate``'s arguments and resolve them (see ``simulate``)."""
     if not (dt > 0 and math.isfinite(dt)):
-        raise InputError(f"step dt = {dt} must be positive")
+        raise InputError(f"step dt = {dt} must be positive", param="dt")
     n_sub = int(round(1.0 / (rate_hz * dt)))
     if n_sub < 1 or abs(n_sub * dt * rate_hz - 1.0) > 1e-9:
-        raise InputError(f"log rate {rate_hz} Hz is not a whole number of {dt} s steps")
+        raise InputError(f"log rate {rate_hz} Hz is not a whole number of {dt} s steps", param="rate_hz")
     effects = tuple(effects)
     vals: dict[str, float] = {}
     for e in effects:
@@ -238,248 +346,96 @@ def simulate(
         ground = HILLY if any(e.name == "grade" for e in effects) else Ground()
     T = program.duration if duration is None else float(duration)
     if not (T > 0 and math.isfinite(T)):
-        raise InputError(f"duration {T} s must be positive and finite")
+        raise InputError(f"duration {T} s must be positive and finite", param="duration")
     if T / dt > MAX_STEPS:  # the step arrays and log rows would not fit in memory
         raise InputError(
             f"duration {T:g} s at step {dt:g} s is {T / dt:.3g} steps (about {T / dt * 100 / 1e9:.3g} GB and "
-            f"{T / dt / 6e4 / 60:.2g} h of computing); at most {MAX_STEPS:.0e}: shorten --duration or lengthen --dt"
+            f"{T / dt / 6e4 / 60:.2g} h of computing); at most {MAX_STEPS:.0e}: shorten --duration or lengthen --dt",
+            param="duration",
         )
     n_steps = int(round(T / dt))
     t_steps = np.arange(n_steps + 1) * dt
     v_cmd, r_cmd = program.commands(t_steps)
-    wl_cmd_a, wr_cmd_a = commanded_wheel_speeds(v_cmd, r_cmd, vehicle.r, vehicle.B)
-    wl_cmd_a, wr_cmd_a = wl_cmd_a.tolist(), wr_cmd_a.tolist()
-
-    patch_friction = _fast_model(vehicle, terrain).patch_scalar
-    M = mass_matrix(vehicle, terrain.alpha)
-    m11, m12, m22 = float(M[0, 0]), float(M[0, 1]), float(M[1, 1])
-    r, B, alpha = vehicle.r, vehicle.B, terrain.alpha
-    # the motor model (eqs 27, 36, 37) is linear: take its coefficients from model.power once
-    # and step with plain floats (this loop runs 1000 times per simulated second)
-    Kc = float(torque_from_current(1.0, vehicle))  # wheel torque per ampere
-    Ke = float(back_emf(1.0, vehicle))  # back-EMF per rad/s of wheel speed
-    Re = vehicle.R_e
-    Umax, Pmax = vehicle.U_max, vehicle.P_max
-    weight = vehicle.m * G
-    p_unit = weight / patch_area(vehicle)  # pressure [Pa] per unit load fraction of a patch
-    roll_unit = r * terrain.c_rr * weight  # rolling torque [N m] per unit side load fraction
-    kp, ki, kd = controller.kp, controller.ki, controller.kd
-
-    has_torques = any(has_hook(e, "torques") for e in effects)
-    has_loads = any(has_hook(e, "loads") for e in effects)
-    elec = with_hook(effects, "electrical")
-    stateful = with_hook(effects, "advance")
-    memory: dict[str, float] = {}
-    extra = {"memory": memory}
-    buf = np.zeros((6, 2))
-    last_eval, w_eval = -(10**9), (0.0, 0.0, 0.0, 0.0)
-    off_l = off_r = 0.0
-    affl = affr = (0.0, 1.0, 0.0, 1.0)
-    tq = np.zeros((2, 2))
-    ctx2 = StepContext(t=buf[0], omega_l=buf[1], omega_r=buf[2], domega_l=buf[3], domega_r=buf[4], pitch=buf[5], vehicle=vehicle, terrain=terrain, extra=extra)
-
-    # state
-    wl = wr = 0.0
-    Il = Ir = 0.0
-    el_prev = er_prev = 0.0
-    x = y = h = 0.0
-    dwl = dwr = 0.0
-    tau_l_prev = tau_r_prev = 0.0
-    E_elec = E_mech = E_cu = W_motor = W_res = 0.0
-    KE0 = 0.0
-    n_out = n_steps // n_sub + 1
-    rec = np.zeros((n_out, 23))
-    messages: list[str] = []
-    loads = EVEN_LOADS
-
+    wl_cmd, wr_cmd = commanded_wheel_speeds(v_cmd, r_cmd, vehicle.r, vehicle.B)
     pitch_steps = None
     if pitch_series is not None:
         tp, pp = (np.asarray(a, float) for a in pitch_series)
         ok = np.isfinite(tp) & np.isfinite(pp)
         if not ok.any():
-            raise InputError("pitch_series has no finite samples")
+            raise InputError("pitch_series has no finite samples", param="pitch_series")
         pitch_steps = np.interp(t_steps, tp[ok], pp[ok]).tolist()
-    for k in range(n_steps + 1):
-        t = k * dt
-        pitch = ground.pitch(x, y, h) if pitch_steps is None else pitch_steps[k]
-        cl, cr = wl_cmd_a[k], wr_cmd_a[k]
-        # --- controller (sampled, held over the step)
-        e_l, e_r = cl - wl, cr - wr
-        U_pi_l = kp * e_l + ki * Il + (kd * (e_l - el_prev) / dt if k else 0.0)
-        U_pi_r = kp * e_r + ki * Ir + (kd * (e_r - er_prev) / dt if k else 0.0)
-        el_prev, er_prev = e_l, e_r
-        # --- context for the effects at this instant
-        ctx = None
-        if effects:
-            ctx = StepContext(t=t, omega_l=wl, omega_r=wr, domega_l=dwl, domega_r=dwr, pitch=pitch, vehicle=vehicle, terrain=terrain, extra=extra)
-        # --- drive: map torque -> reported (i, U), affine per side
-        El, Er = Ke * wl, Ke * wr
-        if elec and (
-            k - last_eval >= 10 or abs(wl - w_eval[0]) > 0.02 or abs(wr - w_eval[1]) > 0.02
-            or tau_l_prev * w_eval[2] <= 0.0 or tau_r_prev * w_eval[3] <= 0.0
-        ):
-            # the hooks evaluated at two torques per side give their affine map tau -> (i, U);
-            # refreshed every 10 steps, when a speed moved or a torque changed sign (kinks)
-            last_eval, w_eval = k, (wl, wr, tau_l_prev, tau_r_prev)
-            buf[0], buf[1], buf[2], buf[3], buf[4], buf[5] = t, wl, wr, dwl, dwr, pitch
-            object.__setattr__(ctx2, "extra", extra)
-            tq[0, 0], tq[1, 0] = tau_l_prev, tau_r_prev
-            tq[0, 1], tq[1, 1] = tau_l_prev + 1.0, tau_r_prev + 1.0
-            im = tq / Kc
-            il_o, ir_o, ul_o, ur_o = apply_electrical(elec, ctx2, vals, im[0], im[1], El + Re * im[0], Er + Re * im[1])
-            ul0, ul1 = _pair(ul_o)
-            ur0, ur1 = _pair(ur_o)
-            il0, il1 = _pair(il_o)
-            ir0, ir1 = _pair(ir_o)
-            affl = (ul0 - tau_l_prev * (ul1 - ul0), ul1 - ul0, il0 - tau_l_prev * (il1 - il0), il1 - il0)
-            affr = (ur0 - tau_r_prev * (ur1 - ur0), ur1 - ur0, ir0 - tau_r_prev * (ir1 - ir0), ir1 - ir0)
-            # the back-EMF part moves with the speed between refreshes
-            off_l, off_r = affl[0] - El, affr[0] - Er
-        elif elec:
-            affl = (El + off_l, affl[1], affl[2], affl[3])
-            affr = (Er + off_r, affr[1], affr[2], affr[3])
-        else:
-            affl = (El, Re / Kc, 0.0, 1.0 / Kc)
-            affr = (Er, Re / Kc, 0.0, 1.0 / Kc)
-        tau_l, sat_v_l, sat_p_l = _drive(U_pi_l, affl, Umax, Pmax)
-        tau_r, sat_v_r, sat_p_r = _drive(U_pi_r, affr, Umax, Pmax)
-        # conditional integration (anti-windup)
-        sl, sr = sat_v_l or sat_p_l, sat_v_r or sat_p_r
-        if not (sl and e_l * (U_pi_l - (affl[0] + affl[1] * tau_l)) > 0):
-            Il += e_l * dt
-        if not (sr and e_r * (U_pi_r - (affr[0] + affr[1] * tau_r)) > 0):
-            Ir += e_r * dt
-        i_l = affl[2] + affl[3] * tau_l
-        i_r = affr[2] + affr[3] * tau_r
-        u_l = affl[0] + affl[1] * tau_l
-        u_r = affr[0] + affr[1] * tau_r
-        tau_l_prev, tau_r_prev = tau_l, tau_r
+    return _Run(vehicle, terrain, program, effects, vals, controller, float(dt), n_sub, n_steps,
+                wl_cmd.tolist(), wr_cmd.tolist(), pitch_steps, ground, _plant(vehicle, terrain))
 
-        # --- resistance
-        if has_loads:
-            loads = combined_loads(effects, ctx, vals)
-        lfl, lrl, lfr, lrr = (float(loads.front_left), float(loads.rear_left), float(loads.front_right), float(loads.rear_right))
-        dtl = dtr = 0.0
-        if has_torques:
-            a, b = extra_torques(effects, ctx, vals)
-            dtl, dtr = float(a), float(b)
-        # sliding friction at the direction of motion (none when both wheels are at rest)
-        moving = wl != 0.0 or wr != 0.0
-        Fl = Fr = 0.0
-        J11 = J12 = J21 = J22 = 0.0
-        if moving:
-            (ffl, frl, ffr, frr), (sfl, srl, sfr, srr) = patch_friction(wl, wr)
-            Fl = p_unit * (lfl * ffl + lrl * frl)
-            Fr = p_unit * (lfr * ffr + lrr * frr)
-            if wl != 0.0 and wr != 0.0:
-                # d/d(omega) of the friction through theta = atan2(wr, wl), for the linearly
-                # implicit step
-                sFl = p_unit * (lfl * sfl + lrl * srl)
-                sFr = p_unit * (lfr * sfr + lrr * srr)
-                q = wl * wl + wr * wr
-                J11, J12 = -sFl * wr / q, sFl * wl / q
-                J21, J22 = -sFr * wr / q, sFr * wl / q
-        Rl_mag = roll_unit * (lfl + lrl)
-        Rr_mag = roll_unit * (lfr + lrr)
-        # net torque without rolling resistance
-        nl = tau_l - Fl - dtl
-        nr = tau_r - Fr - dtr
-        dwl, dwr, rl_t, rr_t = _accelerations(wl, wr, nl, nr, Rl_mag, Rr_mag, m11, m12, m22)
 
-        # --- record (at the log rate), before the state advances
-        if k % n_sub == 0:
-            rec[k // n_sub] = (t, cl, cr, wl, wr, dwl, dwr, tau_l, tau_r, i_l, i_r, u_l, u_r, x, y, h, pitch, sl, sr, sat_p_l, sat_p_r, sat_v_l, sat_v_r)
-        if k == n_steps:
-            break
+# ---------------------------------------------------------------------------------------
+# The step: controller and drive, dynamics, pose
 
-        # --- energy bookkeeping over the step (rectangle rule at the step's start)
-        E_elec += (u_l * i_l + u_r * i_r) * dt
-        E_mech += (tau_l * wl + tau_r * wr) / vehicle.eta * dt
-        E_cu += Re * (i_l * i_l + i_r * i_r) * dt
 
-        # --- advance: linearly implicit in the friction, then the stick-slip rule
-        wl_old, wr_old = wl, wr
-        if moving and wl != 0.0 and wr != 0.0:
-            a11, a12, a21, a22 = m11 + dt * J11, m12 + dt * J12, m12 + dt * J21, m22 + dt * J22
-            bl = dt * (m11 * dwl + m12 * dwr)  # = dt * net torque
-            br = dt * (m12 * dwl + m22 * dwr)
-            det = a11 * a22 - a12 * a21
-            dl = (a22 * bl - a12 * br) / det
-            dr = (-a21 * bl + a11 * br) / det
-        else:
-            dl, dr = dt * dwl, dt * dwr
-        wl_new, wr_new = wl + dl, wr + dr
-        # a wheel whose speed changes sign within the step stops at zero (static friction
-        # decides next step whether it breaks away)
-        if wl != 0.0 and wl_new * wl < 0.0:
-            wl_new = 0.0
-        if wr != 0.0 and wr_new * wr < 0.0:
-            wr_new = 0.0
-        wl, wr = wl_new, wr_new
-        # work of the motors and of the resistances over the step (trapezoid in speed)
-        wml, wmr = 0.5 * (wl_old + wl), 0.5 * (wr_old + wr)
-        W_motor += (tau_l * wml + tau_r * wmr) * dt
-        W_res += ((Fl + dtl + rl_t) * wml + (Fr + dtr + rr_t) * wmr) * dt
-        # pose: exact arc of eq (3) over the step with the mean speeds
-        v, yaw = body_velocity(wml, wmr, r, B, alpha)  # eq (3)
-        dh = yaw * dt
-        if abs(dh) < 1e-12:
-            x += v * dt * math.cos(h)
-            y += v * dt * math.sin(h)
-        else:
-            rad = v / yaw
-            x += rad * (math.sin(h + dh) - math.sin(h))
-            y -= rad * (math.cos(h + dh) - math.cos(h))
-        h += dh
-        for e in stateful:
-            e.advance(memory, dt, vals, vehicle, i_l, i_r)
-        if not (math.isfinite(wl) and math.isfinite(wr)):
-            messages.append(f"the state diverged at t = {t:.3f} s")
-            rec = rec[: k // n_sub + 1]
-            break
+def _control_side(cmd: float, w: float, integral: float, e_prev: float, first: bool, aff: tuple[float, float, float, float],
+                  gains: Controller, p: _Plant, dt: float) -> tuple[float, bool, bool, float, float]:
+    """One side's sampled speed loop and drive over a step.
 
-    KE = 0.5 * (m11 * wl * wl + 2 * m12 * wl * wr + m22 * wr * wr) - KE0
-    energy = {"electrical": E_elec, "mechanical": E_mech, "copper": E_cu, "motor_work": W_motor, "resistance_work": W_res, "kinetic_final": KE}
-    R = rec.T
-    status = "diverged" if messages else "ok"
-    return SimResult(
-        status=status,
-        t=R[0],
-        cmd_v=program.commands(R[0])[0],
-        cmd_radius=program.commands(R[0])[1],
-        cmd_omega_l=R[1],
-        cmd_omega_r=R[2],
-        omega_l=R[3],
-        omega_r=R[4],
-        domega_l=R[5],
-        domega_r=R[6],
-        tau_l=R[7],
-        tau_r=R[8],
-        i_l=R[9],
-        i_r=R[10],
-        u_l=R[11],
-        u_r=R[12],
-        P_l=R[11] * R[9],
-        P_r=R[12] * R[10],
-        x=R[13],
-        y=R[14],
-        heading=R[15],
-        pitch=R[16],
-        sat_l=R[17] > 0.5,
-        sat_r=R[18] > 0.5,
-        sat_power_l=R[19] > 0.5,
-        sat_power_r=R[20] > 0.5,
-        sat_voltage_l=R[21] > 0.5,
-        sat_voltage_r=R[22] > 0.5,
-        energy=energy,
-        vehicle=vehicle,
-        terrain=terrain,
-        program=program,
-        effects=effects,
-        values=vals,
-        dt=dt,
-        messages=tuple(messages),
-    )
+    ``U = kp e + ki integral(e) + kd de/dt`` from the state at the step's start, limited by
+    the drive (``_drive``), with conditional integration: the integral stops while the
+    output is clipped and the error would push it further. Returns (tau [N m],
+    voltage-limited, power-limited, integral [rad], error [rad/s]).
+    """
+    e = cmd - w
+    U = gains.kp * e + gains.ki * integral + (gains.kd * (e - e_prev) / dt if not first else 0.0)
+    tau, sat_v, sat_p = _drive(U, aff, p.Umax, p.Pmax)
+    if not ((sat_v or sat_p) and e * (U - (aff[0] + aff[1] * tau)) > 0):
+        integral += e * dt
+    return tau, sat_v, sat_p, integral, e
+
+
+class _ElectricalMap:
+    """The drive's view of the motors under the effects' ``electrical`` hooks.
+
+    The hooks evaluated at two torques per side give their affine map torque -> reported
+    (U, i), ``(a_u, b_u, a_i, b_i)``; it is refreshed every 10 steps, when a speed moved by
+    0.02 rad/s or when a torque changed sign (the hooks' kinks), and its back-EMF part
+    follows the speed in between.
+    """
+
+    def __init__(self, elec: Sequence[Any], run: _Run, extra: dict[str, Any]) -> None:
+        self.elec, self.vals, self.p = elec, run.vals, run.plant
+        self.buf = np.zeros((6, 2))
+        self.tq = np.zeros((2, 2))
+        b = self.buf
+        self.ctx = StepContext(t=b[0], omega_l=b[1], omega_r=b[2], domega_l=b[3], domega_r=b[4], pitch=b[5],
+                               vehicle=run.vehicle, terrain=run.terrain, extra=extra)
+        self.last, self.w_eval = -(10**9), (0.0, 0.0, 0.0, 0.0)
+        self.off_l = self.off_r = 0.0
+        self.affl = self.affr = (0.0, 1.0, 0.0, 1.0)
+
+    def maps(self, k: int, t: float, wl: float, wr: float, dwl: float, dwr: float, pitch: float,
+             El: float, Er: float, tau_l: float, tau_r: float):
+        """The maps of both sides at step ``k`` and time ``t`` [s], from the state at the step's
+        start (speeds [rad/s], accelerations [rad/s^2], pitch [rad]), the back-EMFs ``El``,
+        ``Er`` [V] and the previous step's torques ``tau_*`` [N m]."""
+        w = self.w_eval
+        if not (k - self.last >= 10 or abs(wl - w[0]) > 0.02 or abs(wr - w[1]) > 0.02 or tau_l * w[2] <= 0.0 or tau_r * w[3] <= 0.0):
+            al, ar = self.affl, self.affr
+            self.affl = al = (El + self.off_l, al[1], al[2], al[3])
+            self.affr = ar = (Er + self.off_r, ar[1], ar[2], ar[3])
+            return al, ar
+        self.last, self.w_eval = k, (wl, wr, tau_l, tau_r)
+        self.buf[:, 0] = self.buf[:, 1] = (t, wl, wr, dwl, dwr, pitch)
+        tq = self.tq
+        tq[0, 0], tq[1, 0] = tau_l, tau_r
+        tq[0, 1], tq[1, 1] = tau_l + 1.0, tau_r + 1.0
+        im = tq / self.p.Kc
+        Re = self.p.Re
+        il_o, ir_o, ul_o, ur_o = apply_electrical(self.elec, self.ctx, self.vals, im[0], im[1], El + Re * im[0], Er + Re * im[1])
+        ul0, ul1 = _pair(ul_o)
+        ur0, ur1 = _pair(ur_o)
+        il0, il1 = _pair(il_o)
+        ir0, ir1 = _pair(ir_o)
+        self.affl = (ul0 - tau_l * (ul1 - ul0), ul1 - ul0, il0 - tau_l * (il1 - il0), il1 - il0)
+        self.affr = (ur0 - tau_r * (ur1 - ur0), ur1 - ur0, ir0 - tau_r * (ir1 - ir0), ir1 - ir0)
+        self.off_l, self.off_r = self.affl[0] - El, self.affr[0] - Er
+        return self.affl, self.affr
 
 
 def _pair(a: Any) -> tuple[float, float]:
@@ -492,8 +448,9 @@ def _pair(a: Any) -> tuple[float, float]:
 def _drive(U_cmd: float, aff: tuple[float, float, float, float], Umax: float, Pmax: float) -> tuple[float, bool, bool]:
     """The motor torque [N m] the drive delivers for a voltage command, with its limits.
 
-    ``aff = (a_u, b_u, a_i, b_i)``: reported voltage ``a_u + b_u tau`` and current
-    ``a_i + b_i tau`` as functions of the torque. Returns (tau, voltage-limited, power-limited).
+    ``|U| <= U_max`` and ``U i <= P_max``. ``aff = (a_u, b_u, a_i, b_i)``: reported voltage
+    ``a_u + b_u tau`` and current ``a_i + b_i tau`` as functions of the torque. Returns
+    (tau, voltage-limited, power-limited).
     """
     a_u, b_u, a_i, b_i = aff
     tau = (U_cmd - a_u) / b_u
@@ -517,11 +474,66 @@ def _drive(U_cmd: float, aff: tuple[float, float, float, float], Umax: float, Pm
     return tau, sat_v, sat_p
 
 
+def _dynamics(wl: float, wr: float, tau_l: float, tau_r: float, dtl: float, dtr: float, loads: tuple[float, float, float, float],
+              p: _Plant, dt: float) -> tuple[float, float, float, float, float, float, float, float]:
+    """One step of the mechanics (eq 26): ``M domega = tau - tau_Res - dtau_effects``.
+
+    The sliding friction comes from the per-patch tables at the direction of the
+    wheel-speed vector (none when both wheels are at rest) under the patch loads ``loads``
+    (front-left, rear-left, front-right, rear-right fractions); ``dtl``, ``dtr`` are the
+    effects' extra torques [N m]. The speeds advance by a linearly implicit Euler step in
+    the friction (its stiffness grows as 1/|omega| near rest), then the stick-slip rule: a
+    wheel whose speed would change sign within the step stops at zero (static friction
+    decides at the next step whether it breaks away, ``_accelerations``).
+
+    Returns
+    -------
+    tuple of float
+        ``(dwl, dwr, wl_next, wr_next, Fl, Fr, roll_l, roll_r)``: accelerations at the step's
+        start [rad/s^2], speeds at its end [rad/s], sliding friction and rolling (or static)
+        torques that act [N m].
+    """
+    lfl, lrl, lfr, lrr = loads
+    both = wl != 0.0 and wr != 0.0
+    Fl = Fr = 0.0
+    J11 = J12 = J21 = J22 = 0.0
+    if wl != 0.0 or wr != 0.0:
+        (ffl, frl, ffr, frr), (sfl, srl, sfr, srr) = p.patch_friction(wl, wr)
+        Fl = p.p_unit * (lfl * ffl + lrl * frl)
+        Fr = p.p_unit * (lfr * ffr + lrr * frr)
+        if both:
+            # d/d(omega) of the friction through theta = atan2(wr, wl), for the implicit step
+            sFl = p.p_unit * (lfl * sfl + lrl * srl)
+            sFr = p.p_unit * (lfr * sfr + lrr * srr)
+            q = wl * wl + wr * wr
+            J11, J12 = -sFl * wr / q, sFl * wl / q
+            J21, J22 = -sFr * wr / q, sFr * wl / q
+    Rl_mag = p.roll_unit * (lfl + lrl)
+    Rr_mag = p.roll_unit * (lfr + lrr)
+    m11, m12, m22 = p.m11, p.m12, p.m22
+    # net torques without rolling resistance
+    dwl, dwr, rl_t, rr_t = _accelerations(wl, wr, tau_l - Fl - dtl, tau_r - Fr - dtr, Rl_mag, Rr_mag, m11, m12, m22)
+    if both:
+        a11, a12, a21, a22 = m11 + dt * J11, m12 + dt * J12, m12 + dt * J21, m22 + dt * J22
+        bl = dt * (m11 * dwl + m12 * dwr)  # = dt * net torque
+        br = dt * (m12 * dwl + m22 * dwr)
+        det = a11 * a22 - a12 * a21
+        wl_new = wl + (a22 * bl - a12 * br) / det
+        wr_new = wr + (-a21 * bl + a11 * br) / det
+    else:
+        wl_new, wr_new = wl + dt * dwl, wr + dt * dwr
+    if wl != 0.0 and wl_new * wl < 0.0:
+        wl_new = 0.0
+    if wr != 0.0 and wr_new * wr < 0.0:
+        wr_new = 0.0
+    return dwl, dwr, wl_new, wr_new, Fl, Fr, rl_t, rr_t
+
+
 def _accelerations(wl: float, wr: float, nl: float, nr: float, Rl: float, Rr: float, m11: float, m12: float, m22: float):
     """Wheel accelerations under net torques ``nl``, ``nr`` (without rolling resistance) and
     rolling resistance of breakaway magnitude ``Rl``, ``Rr``; a wheel at rest sticks while
-    the holding torque is within its breakaway torque. Returns (dwl, dwr, roll_l, roll_r)
-    with the rolling (or static) torque that acts."""
+    the holding torque is within its breakaway torque (Karnopp). Returns (dwl, dwr, roll_l,
+    roll_r) with the rolling (or static) torque that acts."""
     det = m11 * m22 - m12 * m12
     stuck_l, stuck_r = wl == 0.0, wr == 0.0
     # rolling resistance of a moving wheel opposes its rotation
@@ -556,6 +568,175 @@ def _accelerations(wl: float, wr: float, nl: float, nr: float, Rl: float, Rr: fl
     return (m22 * bl - m12 * br) / det, (-m12 * bl + m11 * br) / det, rl, rr
 
 
+def _arc_step(x: float, y: float, h: float, v: float, yaw: float, dt: float) -> tuple[float, float, float]:
+    """The pose ``(x, y, heading)`` after ``dt`` at body speed ``v`` [m/s] and yaw rate
+    ``yaw`` [rad/s]: the exact arc of eq (3). (The one piece of the pose update: kept apart
+    so that one arc propagation can serve every module.)"""
+    dh = yaw * dt
+    if abs(dh) < 1e-12:
+        return x + v * dt * math.cos(h), y + v * dt * math.sin(h), h + dh
+    rad = v / yaw
+    return x + rad * (math.sin(h + dh) - math.sin(h)), y - rad * (math.cos(h + dh) - math.cos(h)), h + dh
+
+
+# ---------------------------------------------------------------------------------------
+# Recording and the loop
+
+#: one log row of the step loop, in the order it is written
+_RECORD = np.dtype([(n, float) for n in (
+    "t", "cmd_omega_l", "cmd_omega_r", "omega_l", "omega_r", "domega_l", "domega_r", "tau_l", "tau_r",
+    "i_l", "i_r", "u_l", "u_r", "x", "y", "heading", "pitch")] + [(n, bool) for n in (
+    "sat_l", "sat_r", "sat_power_l", "sat_power_r", "sat_voltage_l", "sat_voltage_r")])
+
+
+def _integrate(run: _Run) -> tuple[np.ndarray, dict[str, float], list[str]]:
+    """Step the closed loop over the run; returns the log rows (``_RECORD``), the energy
+    bookkeeping [J] and the messages (divergence)."""
+    p, dt, n_sub, n_steps, gains = run.plant, run.dt, run.n_sub, run.n_steps, run.controller
+    effects, vals, vehicle, terrain = run.effects, run.vals, run.vehicle, run.terrain
+    r, B, alpha, Ke, Re = p.r, p.B, p.alpha, p.Ke, p.Re
+    b_u, b_i = Re / p.Kc, 1.0 / p.Kc  # the motor's own map tau -> (U, i) without electrical hooks
+    has_torques = any(has_hook(e, "torques") for e in effects)
+    has_loads = any(has_hook(e, "loads") for e in effects)
+    stateful = with_hook(effects, "advance")
+    memory: dict[str, float] = {}
+    extra = {"memory": memory}
+    elec = with_hook(effects, "electrical")
+    emap = _ElectricalMap(elec, run, extra) if elec else None
+    loads = tuple(float(a) for a in (EVEN_LOADS.front_left, EVEN_LOADS.rear_left, EVEN_LOADS.front_right, EVEN_LOADS.rear_right))
+    wl = wr = dwl = dwr = x = y = h = 0.0  # state
+    Il = Ir = el_prev = er_prev = tau_l = tau_r = 0.0
+    E_elec = E_mech = E_cu = W_motor = W_res = 0.0
+    rec = np.zeros(n_steps // n_sub + 1, _RECORD)
+    messages: list[str] = []
+    pitch_steps, ground, ctx = run.pitch_steps, run.ground, None
+    flat = pitch_steps is None and ground.flat
+    wl_cmd, wr_cmd = run.wl_cmd, run.wr_cmd
+    dtl = dtr = 0.0
+    for k in range(n_steps + 1):
+        t = k * dt
+        if pitch_steps is not None:
+            pitch = pitch_steps[k]
+        else:
+            pitch = 0.0 if flat else ground.pitch(x, y, h)  # flat: what Ground.pitch returns, without the call
+        cl, cr = wl_cmd[k], wr_cmd[k]
+        if effects:  # the effects see the state at the step's start
+            ctx = StepContext(t=t, omega_l=wl, omega_r=wr, domega_l=dwl, domega_r=dwr, pitch=pitch, vehicle=vehicle, terrain=terrain, extra=extra)
+        # --- controller and drive: the map torque -> reported (U, i) per side, then the loops
+        El, Er = Ke * wl, Ke * wr
+        if emap is not None:
+            affl, affr = emap.maps(k, t, wl, wr, dwl, dwr, pitch, El, Er, tau_l, tau_r)
+        else:
+            affl, affr = (El, b_u, 0.0, b_i), (Er, b_u, 0.0, b_i)
+        tau_l, sat_v_l, sat_p_l, Il, el_prev = _control_side(cl, wl, Il, el_prev, k == 0, affl, gains, p, dt)
+        tau_r, sat_v_r, sat_p_r, Ir, er_prev = _control_side(cr, wr, Ir, er_prev, k == 0, affr, gains, p, dt)
+        i_l, u_l = affl[2] + affl[3] * tau_l, affl[0] + affl[1] * tau_l
+        i_r, u_r = affr[2] + affr[3] * tau_r, affr[0] + affr[1] * tau_r
+        # --- resistance and dynamics
+        if has_loads:
+            ld = combined_loads(effects, ctx, vals)
+            loads = (float(ld.front_left), float(ld.rear_left), float(ld.front_right), float(ld.rear_right))
+        if has_torques:
+            a, b = extra_torques(effects, ctx, vals)
+            dtl, dtr = float(a), float(b)
+        dwl, dwr, wl_new, wr_new, Fl, Fr, rl_t, rr_t = _dynamics(wl, wr, tau_l, tau_r, dtl, dtr, loads, p, dt)
+        # --- record (at the log rate) the state at the step's start, in _RECORD's order
+        if k % n_sub == 0:
+            rec[k // n_sub] = (t, cl, cr, wl, wr, dwl, dwr, tau_l, tau_r, i_l, i_r, u_l, u_r, x, y, h, pitch,
+                               sat_v_l or sat_p_l, sat_v_r or sat_p_r, sat_p_l, sat_p_r, sat_v_l, sat_v_r)
+        if k == n_steps:
+            break
+        # --- energy over the step (rectangle rule at its start; work: trapezoid in speed)
+        E_elec += (u_l * i_l + u_r * i_r) * dt
+        E_mech += (tau_l * wl + tau_r * wr) / p.eta * dt
+        E_cu += Re * (i_l * i_l + i_r * i_r) * dt
+        wml, wmr = 0.5 * (wl + wl_new), 0.5 * (wr + wr_new)
+        W_motor += (tau_l * wml + tau_r * wmr) * dt
+        W_res += ((Fl + dtl + rl_t) * wml + (Fr + dtr + rr_t) * wmr) * dt
+        wl, wr = wl_new, wr_new
+        # --- pose: exact arc of eq (3) over the step with the mean speeds
+        v, yaw = body_velocity(wml, wmr, r, B, alpha)
+        x, y, h = _arc_step(x, y, h, v, yaw, dt)
+        for e in stateful:
+            e.advance(memory, dt, vals, vehicle, i_l, i_r)
+        if not (math.isfinite(wl) and math.isfinite(wr)):
+            messages.append(f"the state diverged at t = {t:.3f} s")
+            rec = rec[: k // n_sub + 1]
+            break
+    KE = 0.5 * (p.m11 * wl * wl + 2 * p.m12 * wl * wr + p.m22 * wr * wr)
+    energy = {"electrical": E_elec, "mechanical": E_mech, "copper": E_cu, "motor_work": W_motor, "resistance_work": W_res, "kinetic_final": KE}
+    return rec, energy, messages
+
+
+def _result(run: _Run, rec: np.ndarray, energy: dict[str, float], messages: list[str]) -> SimResult:
+    """The ``SimResult`` of a run from its log rows."""
+    col = {n: np.ascontiguousarray(rec[n]) for n in _RECORD.names}
+    cmd_v, cmd_radius = run.program.commands(col["t"])
+    return SimResult(
+        status=SimStatus.DIVERGED if messages else SimStatus.OK,
+        cmd_v=cmd_v, cmd_radius=cmd_radius, P_l=col["u_l"] * col["i_l"], P_r=col["u_r"] * col["i_r"], **col,
+        energy=energy, vehicle=run.vehicle, terrain=run.terrain, program=run.program, effects=run.effects,
+        values=run.vals, dt=run.dt, messages=tuple(messages),
+    )
+
+
+def simulate(
+    vehicle: Vehicle,
+    terrain: Terrain,
+    program: Program,
+    *,
+    effects: Sequence[Any] = (),
+    values: Mapping[str, float] | None = None,
+    controller: Controller = Controller(),
+    dt: float = 1e-3,
+    rate_hz: float = 50.0,
+    ground: Ground | None = None,
+    duration: float | None = None,
+    pitch_series: tuple[Any, Any] | None = None,
+) -> SimResult:
+    """Run ``program`` in closed loop (the model of the module docstring).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    terrain : Terrain
+        The chapter's parameters of the plant.
+    program : Program
+        Commanded speed and radius over time.
+    effects : sequence of effects
+        Effects acting in the plant (``skidsteer.model.effects``).
+    values : mapping of str to float, optional
+        Values of the effects' parameters (default: each parameter's ``value``, which is
+        the fit's starting value; ``effects.parse_effect_specs`` gives the ``typical`` ones).
+    controller : Controller
+        PI(D) gains of each side's speed loop.
+    dt : float
+        Integration and control step [s] (1 ms: the chapter's 1 kHz controller).
+    rate_hz : float
+        Output (log) rate [Hz]; ``1/rate_hz`` must be a multiple of ``dt``.
+    ground : Ground, optional
+        Ground shape (pitch along the path); the hilly ``HILLY`` when the ``grade`` effect
+        is on and no ground is given, else flat.
+    duration : float, optional
+        Simulated time [s] (default: the program's duration).
+    pitch_series : (t, pitch) arrays, optional
+        The pitch [rad] as a function of time [s] (e.g. a log's IMU pitch, linearly
+        interpolated), used instead of the ground's pitch along the path. Gravity acts
+        through the ``grade`` effect only, as in the one-step prediction.
+
+    Returns
+    -------
+    SimResult
+        The run at the log rate, arrays (N,) with ``N = duration * rate_hz + 1``.
+
+    Raises
+    ------
+    InputError
+        For a step, rate, duration or pitch series that cannot be run.
+    """
+    run = _setup(vehicle, terrain, program, effects, values, controller, dt, rate_hz, ground, duration, pitch_series)
+    rec, energy, messages = _integrate(run)
+    return _result(run, rec, energy, messages)
 
 
 # ---------------------------------------------------------------------------------------
@@ -638,11 +819,31 @@ def log_columns(result: SimResult, noise: Noise = Noise(), seed: int = 0) -> dic
     }
 
 
-def write_log(path: Any, result: SimResult, noise: Noise = Noise(), seed: int = 0, description: str | None = None) -> dict[str, np.ndarray]:
-    """Write ``result`` as a measurement log (docs/measurement-log.md).
+def write_simulated_log(path: Any, result: SimResult, noise: Noise = Noise(), seed: int = 0, description: str | None = None) -> dict[str, np.ndarray]:
+    """Write a simulated run as a measurement log (``docs/measurement-log.md``), with noise.
 
     The metadata names the vehicle, terrain and rate only: which effects acted in the plant
-    (and the noise) is *not* written, so the log can test ``diagnose`` blind.
+    (and the noise) is *not* written, so the log can test ``diagnose`` blind. The file is
+    written atomically (``fileio.atomic_write``). For columns of your own, use
+    ``logs.write_log``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The log file to write.
+    result : SimResult
+        The run.
+    noise : Noise
+        Standard deviations of the measurement noise added (``log_columns``).
+    seed : int
+        Seed of the noise.
+    description : str, optional
+        The ``# description:`` line (default: the program's description or name).
+
+    Returns
+    -------
+    dict of ndarray (N,)
+        The columns written (``LOG_COLUMNS``), SI units.
     """
     cols = log_columns(result, noise, seed)
     rate = 1.0 / float(np.median(np.diff(result.t))) if result.t.size > 1 else 0.0
@@ -655,8 +856,6 @@ def write_log(path: Any, result: SimResult, noise: Noise = Noise(), seed: int = 
         ",".join(LOG_COLUMNS),
     ]
     data = np.column_stack([cols[c] for c in LOG_COLUMNS])
-    from .fileio import atomic_write
-
     # Whole or not at all: an interrupted or concurrent run never leaves a partial log.
     with atomic_write(path) as fh:
         fh.write("\n".join(lines) + "\n")
@@ -665,10 +864,15 @@ def write_log(path: Any, result: SimResult, noise: Noise = Noise(), seed: int = 
     return cols
 
 
+#: the former name of ``write_simulated_log``, kept for existing imports (the command
+#: ``simulate`` and users' scripts); ``logs.write_log`` is the other writer, of plain columns
+write_log = write_simulated_log
+
+
 def _fmt(v: float) -> str:
     if math.isinf(v):
         return "inf" if v > 0 else "-inf"
     return f"{v:.7g}"
 
 
-__all__ = ["Controller", "Ground", "HILLY", "SimResult", "simulate", "Noise", "log_columns", "write_log", "LOG_COLUMNS"]
+__all__ = ["Controller", "Ground", "HILLY", "SimResult", "simulate", "Noise", "log_columns", "write_simulated_log", "write_log", "LOG_COLUMNS"]
