@@ -53,7 +53,7 @@ import io
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -243,13 +243,16 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
     Parameters
     ----------
     path : str or Path
+        The log file (``docs/measurement-log.md``).
     vehicle : Vehicle, optional
-        Used only to judge the unit of the wheel speeds (rpm vs rad/s) from the vehicle's
-        wheel radius and top speed; without it an absolute bound of 60 rad/s is used.
+        Used only to judge units: the wheel speeds (rpm vs rad/s) from the vehicle's wheel
+        radius and top speed (without it an absolute bound of 60 rad/s is used), the
+        heading from its yaw rate, and the plausible current from its stall current.
 
     Returns
     -------
     MeasurementLog
+        The rows kept, in SI units, with every repair made.
 
     Raises
     ------
@@ -257,6 +260,44 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
         For a refusal: one line naming the file, the column and the first bad line.
     """
     path = Path(path)
+    where = str(path)
+    meta, header, header_line, reader = _split_header(where, _read_text(path))
+    cols, line_arr = _read_rows(where, reader, header, header_line)
+    n_file = line_arr.size
+    data, labels = _parse_columns(where, header, cols, line_arr)
+    magnitude = _current_is_magnitude(where, meta)
+
+    repairs: list[Repair] = []
+    data["t"] = _time_in_seconds(where, cols["t"], data["t"], meta, repairs)
+    nan_req = _nan_required_rows(where, data, repairs)
+    idx = _rows_in_time_order(where, data, labels, ~nan_req, line_arr, repairs)
+    data = {c: v[idx] for c, v in data.items()}
+    labels = {c: tuple(v[i] for i in idx) for c, v in labels.items()}
+    kept_lines = line_arr[idx]
+    t = data["t"]
+    segments, med = _segments(t, idx, nan_req, repairs)
+    _note_rate(meta, med, repairs)
+    _note_nan_cells(data, t, repairs)
+
+    where_line = lambda j: int(kept_lines[j])  # noqa: E731
+    _check_wheel_units(where, data, t, vehicle, repairs, where_line)
+    _check_angles(where, data, t, vehicle, repairs, where_line)
+    _check_current_range(where, data, vehicle, where_line)
+    _check_currents(where, data, t, magnitude, repairs, where_line)
+
+    return MeasurementLog(
+        path=str(path), meta=meta, data=data, text=labels, current_magnitude=magnitude,
+        repairs=tuple(repairs), segments=segments, lines=kept_lines, n_rows_file=n_file, columns=tuple(header),
+    )
+
+
+# ---------------------------------------------------------------------------------------
+# The steps of read_log: the text, its header, its rows and columns, then the rules
+
+
+def _read_text(path: Path) -> str:
+    """The file as text (UTF-8, with or without a byte-order mark); refuses an unreadable,
+    non-UTF-8 or empty file."""
     where = str(path)
     try:
         raw = path.read_bytes()
@@ -272,7 +313,13 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
         raise InputError(f"{where}: not UTF-8 text (byte {e.start}); the log format is UTF-8 CSV") from None
     if not text.strip():
         raise InputError(f"{where}: empty file (expected '# key: value' lines, a header line and data rows)")
+    return text
 
+
+def _split_header(where: str, text: str) -> tuple[dict[str, str], list[str], int, Iterator[list[str]]]:
+    """The ``# key: value`` metadata (keys lower-cased), the header's column names, the
+    header's line number and a CSV reader positioned at the first data row. Refuses a file
+    without a header, a duplicate column and a missing required column."""
     meta: dict[str, str] = {}
     lines = text.splitlines()
     k = 0
@@ -304,7 +351,12 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
             f"{where}: line {header_line}: missing required column(s) {', '.join(missing)}{hint}; "
             f"the header has {', '.join(header) or 'nothing'}"
         )
+    return meta, header, header_line, reader
 
+
+def _read_rows(where: str, reader: Iterator[list[str]], header: Sequence[str], header_line: int) -> tuple[dict[str, list[str]], np.ndarray]:
+    """The cells of every non-blank data row by column, and the file line of each row.
+    Refuses a row with a wrong field count, unparseable CSV and a file without data rows."""
     cols: dict[str, list[str]] = {h: [] for h in header}
     rows_line: list[int] = []
     try:
@@ -319,11 +371,15 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
             rows_line.append(line_no)
     except csv.Error as e:
         raise InputError(f"{where}: cannot parse CSV: {e}") from None
-    n_file = len(rows_line)
-    if n_file == 0:
+    if not rows_line:
         raise InputError(f"{where}: no data rows after the header (line {header_line})")
-    line_arr = np.asarray(rows_line)
+    return cols, np.asarray(rows_line)
 
+
+def _parse_columns(where: str, header: Sequence[str], cols: Mapping[str, list[str]], line_arr: np.ndarray) -> tuple[dict[str, np.ndarray], dict[str, tuple[str, ...]]]:
+    """Numeric columns as float arrays (empty/NaN cells NaN; an empty ``cmd_radius`` is
+    straight, ``inf``) and text columns as tuples (labels, and unknown columns that are not
+    numbers). Refuses text or an infinity in a column of the format."""
     data: dict[str, np.ndarray] = {}
     labels: dict[str, tuple[str, ...]] = {}
     for h in header:
@@ -353,20 +409,23 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
             j = int(np.flatnonzero(np.isinf(vals))[0])
             raise InputError(f"{where}: line {line_arr[j]}: column {h!r} is infinite ({cols[h][j].strip()!r})")
         data[h] = vals
+    return data, labels
 
+
+def _current_is_magnitude(where: str, meta: Mapping[str, str]) -> bool:
+    """True when the metadata says ``current: magnitude`` (default ``signed``); refuses any
+    other word."""
     mag_raw = meta.get("current", "signed").strip().lower()
     mag_word = mag_raw.split()[0].strip("(),;") if mag_raw else "signed"
     if mag_word not in ("signed", "magnitude"):
         raise InputError(f"{where}: metadata 'current: {meta['current']}' must be 'signed' or 'magnitude'")
-    magnitude = mag_word == "magnitude"
+    return mag_word == "magnitude"
 
-    repairs: list[Repair] = []
-    data["t"] = _time_in_seconds(where, cols["t"], data["t"], meta, repairs)
-    t_all = data["t"]
-    keep = np.ones(n_file, bool)
 
-    # NaN in required columns: drop those rows, report the runs
-    nan_req = np.zeros(n_file, bool)
+def _nan_required_rows(where: str, data: Mapping[str, np.ndarray], repairs: list[Repair]) -> np.ndarray:
+    """Rows with an empty/NaN required cell (to be dropped, reported with their time
+    ranges); refuses a log where that is every row."""
+    nan_req = np.zeros(data["t"].size, bool)
     for c in REQUIRED:
         nan_req |= np.isnan(data[c])
     if nan_req.all():
@@ -375,17 +434,24 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
         per_col = {c: int(np.isnan(data[c]).sum()) for c in REQUIRED if np.isnan(data[c]).any()}
         runs = _runs(nan_req)
         # time ranges: use the neighbouring valid times when t itself is NaN
-        t_fill = _fill_nan_time(t_all)
+        t_fill = _fill_nan_time(data["t"])
         ranges = tuple((float(t_fill[a]), float(t_fill[b - 1])) for a, b in runs[:20])
         repairs.append(Repair(
             "nan-rows", ",".join(per_col), int(nan_req.sum()), "dropped",
-            f"dropped {int(nan_req.sum())} of {n_file} rows with empty/NaN "
+            f"dropped {int(nan_req.sum())} of {nan_req.size} rows with empty/NaN "
             f"{', '.join(f'{c} ({n})' for c, n in per_col.items())} in {len(runs)} run(s) at "
             f"{_fmt_ranges(ranges, len(runs))}; the derivative filter does not bridge them",
             ranges,
         ))
-        keep &= ~nan_req
+    return nan_req
 
+
+def _rows_in_time_order(where: str, data: Mapping[str, np.ndarray], labels: Mapping[str, tuple[str, ...]], keep: np.ndarray,
+                        line_arr: np.ndarray, repairs: list[Repair]) -> np.ndarray:
+    """Indices of the rows kept among ``keep``: refuses a decreasing time, drops a row whose
+    time repeats the previous one's (reported, identical copies told from differing ones),
+    and refuses fewer than 3 rows left."""
+    t_all = data["t"]
     idx = np.flatnonzero(keep)
     t = t_all[idx]
     dt = np.diff(t)
@@ -416,17 +482,19 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
             f"at {_fmt_ranges(ranges, len(_runs(rep)))}, first at line {line_arr[dup_rows[0]]}",
             ranges,
         ))
+        keep = keep.copy()
         keep[dup_rows] = False
         idx = np.flatnonzero(keep)
-        t = t_all[idx]
     if idx.size < 3:
         raise InputError(f"{where}: only {idx.size} usable row(s) after the bad-data rules; at least 3 are needed")
+    return idx
 
-    data = {c: v[idx] for c, v in data.items()}
-    labels = {c: tuple(v[i] for i in idx) for c, v in labels.items()}
-    kept_lines = line_arr[idx]
 
-    # segments: split where rows were dropped (NaN runs) or the time step jumps
+def _segments(t: np.ndarray, idx: np.ndarray, nan_req: np.ndarray, repairs: list[Repair]) -> tuple[tuple[tuple[int, int], ...], float]:
+    """Contiguous index ranges of the kept rows (times ``t``, file rows ``idx``): split where
+    rows were dropped for NaN (``nan_req``) or the time step exceeds ``GAP_FACTOR`` x the
+    median step (reported as a gap). Returns the segments and the median step [s]."""
+    n_file = nan_req.size
     dt = np.diff(t)
     med = float(np.median(dt))
     hole = np.diff(idx) > 1
@@ -445,6 +513,12 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
             f"(at {_fmt_ranges(ranges, gaps.size)}): the log is split there, nothing is interpolated",
             ranges,
         ))
+    return segments, med
+
+
+def _note_rate(meta: Mapping[str, str], med: float, repairs: list[Repair]) -> None:
+    """Note a ``rate_hz`` metadata line that disagrees with the median step ``med`` [s] (the
+    time column is used) or is not a number."""
     rate_meta = meta.get("rate_hz")
     if rate_meta:
         try:
@@ -454,6 +528,10 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
         except ValueError:
             repairs.append(Repair("note", None, 0, "noted", f"metadata rate_hz {rate_meta!r} is not a number; ignored"))
 
+
+def _note_nan_cells(data: Mapping[str, np.ndarray], t: np.ndarray, repairs: list[Repair]) -> None:
+    """Report the empty cells of the optional numeric columns (the rows are kept; that
+    channel is excluded there), or a column empty throughout (not logged)."""
     for c in NUMERIC:
         if c in data and c not in REQUIRED and c != "cmd_radius":
             nn = np.isnan(data[c])
@@ -467,17 +545,6 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
                 ))
             elif nn.all():
                 repairs.append(Repair("nan-cells", c, int(nn.size), "excluded", f"column {c} is empty throughout: treated as not logged"))
-
-    where_line = lambda j: int(kept_lines[j])  # noqa: E731
-    _check_wheel_units(where, data, t, vehicle, repairs, where_line)
-    _check_angles(where, data, t, vehicle, repairs, where_line)
-    _check_current_range(where, data, vehicle, where_line)
-    _check_currents(where, data, t, magnitude, repairs, where_line)
-
-    return MeasurementLog(
-        path=str(path), meta=meta, data=data, text=labels, current_magnitude=magnitude,
-        repairs=tuple(repairs), segments=segments, lines=kept_lines, n_rows_file=n_file, columns=tuple(header),
-    )
 
 
 _TIME_UNITS = (("s", 1), ("ms", 1_000), ("us", 1_000_000), ("ns", 1_000_000_000))
