@@ -78,7 +78,10 @@ class Channel:
     ----------
     column : str
         Log column (``omega_l``, ``i_r``, ``cmd_radius``, ...).
-    topic, msgtype : str
+    topic : str
+        The topic it is read from.
+    msgtype : str
+        Its message type, ``pkg/msg/Type``.
     field : str
         Dotted path into the message; ``"a / b"`` is the ratio of two paths.
     joints : tuple of str
@@ -108,15 +111,30 @@ class Channel:
 
 @dataclass(frozen=True)
 class TopicMapping:
-    """A parsed topic mapping (see the module docstring)."""
+    """A parsed topic mapping (see the module docstring).
+
+    Attributes
+    ----------
+    name : str
+        The mapping's name.
+    source : str
+        Where it was read from (a file, or ``<mapping>``).
+    channels : mapping of str to Channel
+        Each log column's source.
+    types : mapping of str to str
+        Vendor message definitions (``.msg`` text) by type name.
+    meta : mapping of str to str
+        The log metadata it gives: ``vehicle``, ``terrain``, ``current``.
+    """
 
     name: str
     source: str
     channels: Mapping[str, Channel]
     types: Mapping[str, str] = field(default_factory=dict)
-    meta: Mapping[str, str] = field(default_factory=dict)  # vehicle, terrain, current
+    meta: Mapping[str, str] = field(default_factory=dict)
 
     def topics(self) -> dict[str, list[Channel]]:
+        """The channels read from each topic."""
         out: dict[str, list[Channel]] = {}
         for c in self.channels.values():
             out.setdefault(c.topic, []).append(c)
@@ -125,6 +143,15 @@ class TopicMapping:
 
 def load_mapping(name_or_path: str | Path) -> TopicMapping:
     """An embedded mapping by name (``husky-a200``, ``generic-diff-drive``) or a TOML file.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        The mapping's name or file.
+
+    Returns
+    -------
+    TopicMapping
 
     Raises
     ------
@@ -138,7 +165,24 @@ def load_mapping(name_or_path: str | Path) -> TopicMapping:
 
 
 def mapping_from_dict(data: Mapping[str, Any], path: str | Path = "<mapping>") -> TopicMapping:
-    """Validate a mapping table (see the module docstring)."""
+    """Validate a mapping table (see the module docstring).
+
+    Parameters
+    ----------
+    data : mapping
+        The parsed TOML table.
+    path : str or Path
+        Where it comes from, for messages.
+
+    Returns
+    -------
+    TopicMapping
+
+    Raises
+    ------
+    InputError
+        One line naming the file and the field for anything malformed.
+    """
     where = str(path)
     unknown = set(data) - _KEYS
     if unknown:
@@ -202,13 +246,36 @@ def _norm_type(t: str) -> str:
 
 
 def is_bag(path: str | Path) -> bool:
-    """True for a ROS 1 ``.bag``, an ``.mcap`` file or a ROS 2 bag folder (``metadata.yaml``)."""
+    """True for a ROS 1 ``.bag``, an ``.mcap`` file or a ROS 2 bag folder (``metadata.yaml``).
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    bool
+    """
     p = Path(path)
     return p.suffix in (".bag", ".mcap") or (p.is_dir() and (p / "metadata.yaml").exists())
 
 
 def typestore_for(mapping: TopicMapping) -> Any:
-    """ROS 2 Humble's types plus the mapping's vendor types (from their ``.msg`` text)."""
+    """ROS 2 Humble's types plus the mapping's vendor types (from their ``.msg`` text).
+
+    Parameters
+    ----------
+    mapping : TopicMapping
+
+    Returns
+    -------
+    rosbags typestore
+
+    Raises
+    ------
+    InputError
+        For a vendor type whose ``.msg`` text does not parse.
+    """
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
     ts = get_typestore(Stores.ROS2_HUMBLE)
@@ -442,6 +509,7 @@ def bag_columns(bag: str | Path, mapping: TopicMapping | str | Path, progress: A
     bag : str or Path
         ROS 1 ``.bag``, ``.mcap`` file or ROS 2 bag folder (sqlite3 or MCAP storage).
     mapping : TopicMapping, or its name or file
+        Which topic and field each column comes from.
     progress : callable(int), optional
         Called with the number of messages read, every 5000.
 
@@ -493,6 +561,21 @@ def read_bag(bag: str | Path, mapping: TopicMapping | str | Path, *, vehicle: An
     """A bag as a :class:`~skidsteer.model.logs.MeasurementLog`, the same object the CSV
     reader returns for the log ``convert_bag`` writes (its validation, repairs first).
 
+    Parameters
+    ----------
+    bag : str or Path
+        ROS 1 ``.bag``, ``.mcap`` file or ROS 2 bag folder.
+    mapping : TopicMapping, or its name or file
+    vehicle : Vehicle, optional
+        See ``read_log``.
+    progress : callable(int), optional
+        Called with the number of messages read, every 5000.
+
+    Returns
+    -------
+    MeasurementLog
+        With the conversion's repairs before the reader's.
+
     Raises
     ------
     InputError
@@ -511,7 +594,23 @@ def read_bag(bag: str | Path, mapping: TopicMapping | str | Path, *, vehicle: An
 
 
 def convert_bag(bag: str | Path, mapping: TopicMapping | str | Path, out: str | Path, progress: Any = None) -> dict[str, Any]:
-    """Write a bag as a measurement log (atomic); returns a report (rows, columns, repairs)."""
+    """Write a bag as a measurement log (atomically, ``logs.write_log``).
+
+    Parameters
+    ----------
+    bag : str or Path
+        ROS 1 ``.bag``, ``.mcap`` file or ROS 2 bag folder.
+    mapping : TopicMapping, or its name or file
+    out : str or Path
+        The log to write.
+    progress : callable(int), optional
+        Called with the number of messages read, every 5000.
+
+    Returns
+    -------
+    dict
+        The report: ``bag``, ``mapping``, ``out``, ``rows``, ``columns``, ``meta``, ``repairs``.
+    """
     m = mapping if isinstance(mapping, TopicMapping) else load_mapping(mapping)
     cols, meta, repairs = bag_columns(bag, m, progress)
     written = write_log(out, cols, meta)
@@ -520,7 +619,17 @@ def convert_bag(bag: str | Path, mapping: TopicMapping | str | Path, out: str | 
 
 
 def mapping_meta(mapping: str | Path) -> dict[str, str]:
-    """The ``# key: value`` metadata a mapping gives a log (vehicle, terrain, current)."""
+    """The ``# key: value`` metadata a mapping gives a log (vehicle, terrain, current).
+
+    Parameters
+    ----------
+    mapping : str or Path
+        The mapping's name or file.
+
+    Returns
+    -------
+    dict of str
+    """
     return dict(load_mapping(mapping).meta)
 
 

@@ -44,6 +44,7 @@ from .errors import InputError
 from .fitting import FitResult, fit
 from .kinematics import commanded_radius
 from .logs import MeasurementLog
+from .status import Verdict
 from .params import PARAMETER_SPEC, Parameter, Terrain, Vehicle, terrain_parameters, vehicle_parameters
 
 CURRENT_CHANNELS = ("i_l", "i_r")
@@ -58,7 +59,25 @@ UNITS = {"i_l": "A", "i_r": "A", "u_l": "V", "u_r": "V"}
 @dataclass(frozen=True)
 class LogData:
     """One log prepared for diagnosis: the one-step inputs (flat ground) and the measured
-    channels over the predicted samples."""
+    channels over the predicted samples.
+
+    Attributes
+    ----------
+    log : MeasurementLog
+    prep : Prepared
+        The one-step inputs (``predict.prepare``), transients excluded.
+    channels : tuple of str
+        The channels compared (``i_l``, ``i_r``, and ``u_l``, ``u_r`` where logged).
+    measured : dict of ndarray (n_used,)
+        Each channel at the predicted samples [A] or [V].
+    pitch : ndarray (n_used,)
+        Logged pitch at those samples [rad] (zeros when not logged).
+    block : ndarray (n_used,) of int
+        Cross-validation fold (0 or 1) of each sample.
+    scale : dict of ndarray (n_used,)
+        Expected residual std per channel and sample if the model were exact
+        (``noise_floor``) [A] or [V].
+    """
 
     log: MeasurementLog
     prep: Prepared
@@ -72,9 +91,33 @@ class LogData:
 def prepare_logs(
     logs: Sequence[MeasurementLog], vehicle: Vehicle, terrain: Terrain, block_s: float = 10.0, seed: int = 0, filt: Any = None, v_still: float | None = None
 ) -> list[LogData]:
-    """One-step inputs of each log (``predict.prepare``; the base model is on flat ground, the
-    logged pitch is used by the ``grade`` effect only), and the expected residual of each
-    sample when the model is right (``noise_floor``)."""
+    """One-step inputs of each log and the expected residual of each sample when the model
+    is right.
+
+    Parameters
+    ----------
+    logs : sequence of MeasurementLog
+    vehicle : Vehicle
+    terrain : Terrain
+    block_s : float
+        Length [s] of the alternating cross-validation blocks.
+    seed : int
+        Seed of the noise of ``noise_floor``.
+    filt : DerivativeFilter, optional
+    v_still : float, optional
+        Derivative filter and standstill threshold [m/s] of ``predict.prepare`` (the base
+        model is on flat ground; the logged pitch is used by the ``grade`` effect only).
+
+    Returns
+    -------
+    list of LogData
+        One per log, with ``scale`` from ``noise_floor``.
+
+    Raises
+    ------
+    InputError
+        When a log has fewer than 20 samples that can be predicted.
+    """
     out = []
     kw: dict[str, Any] = {}
     if filt is not None:
@@ -109,7 +152,24 @@ def noise_floor(d: LogData, vehicle: Vehicle, terrain: Terrain, seed: int = 0, w
     the measured wheel speeds (the sliding friction depends on their ratio, steeply near
     straight motion). The latter is measured by predicting twice with the speeds perturbed
     by fresh noise of the logged level and smoothing the squared difference over ``window``
-    samples."""
+    samples.
+
+    Parameters
+    ----------
+    d : LogData
+    vehicle : Vehicle
+    terrain : Terrain
+    seed : int
+        Seed of the fresh noise.
+    window : int
+        Samples over which the squared difference is smoothed.
+    filt : DerivativeFilter, optional
+
+    Returns
+    -------
+    dict of ndarray (n_used,)
+        Per channel, the expected residual std at each used sample [A] or [V].
+    """
     log = d.log
     rng = np.random.default_rng(seed)
     preds = []
@@ -173,7 +233,18 @@ def _exclude_transients(prep: Prepared, k_sigma: float = 5.0, floor: float = 20.
 
 def noise_level(r: np.ndarray) -> float:
     """The white-noise standard deviation of a residual series: robust (MAD) estimate from
-    second differences, ``d = r[k] - (r[k-1] + r[k+1])/2`` with ``var(d) = 1.5 sigma^2``."""
+    second differences, ``d = r[k] - (r[k-1] + r[k+1])/2`` with ``var(d) = 1.5 sigma^2``.
+
+    Parameters
+    ----------
+    r : array_like (N,)
+        The series.
+
+    Returns
+    -------
+    float
+        The noise std in the unit of ``r`` (the plain std, or 1, when the estimate is 0).
+    """
     r = np.asarray(r, float)
     if r.size < 5:
         return float(np.std(r)) or 1.0
@@ -188,7 +259,16 @@ def noise_level(r: np.ndarray) -> float:
 
 
 class Problem:
-    """Residuals of a set of effects on prepared logs, scaled by each channel's noise."""
+    """Residuals of a set of effects on prepared logs, scaled by each channel's noise.
+
+    Parameters
+    ----------
+    data : sequence of LogData
+    vehicle : Vehicle
+    terrain : Terrain
+    sigma : mapping of str to float, optional
+        Noise level per channel [A] or [V].
+    """
 
     def __init__(self, data: Sequence[LogData], vehicle: Vehicle, terrain: Terrain, sigma: Mapping[str, float] | None = None) -> None:
         self.data = list(data)
@@ -197,6 +277,20 @@ class Problem:
         self.sigma = dict(sigma or {})
 
     def predict(self, effects: Sequence[Any], values: Mapping[str, float]) -> list[dict[str, np.ndarray]]:
+        """The one-step prediction per log and channel at the used samples.
+
+        Parameters
+        ----------
+        effects : sequence of effects
+            The model's effects.
+        values : mapping of str to float
+            Every parameter's value (the chapter symbols and the effects').
+
+        Returns
+        -------
+        list of dict of ndarray (n_used,)
+            Per log and channel [A] or [V] (magnitudes for a log of unsigned currents).
+        """
         out = []
         for d in self.data:
             p = one_step(d.prep, self.vehicle, self.terrain, effects, values)
@@ -207,10 +301,38 @@ class Problem:
         return out
 
     def raw_residuals(self, effects: Sequence[Any], values: Mapping[str, float]) -> list[dict[str, np.ndarray]]:
+        """Predicted minus measured, per log and channel, unscaled.
+
+        Parameters
+        ----------
+        effects : sequence of effects
+            The model's effects.
+        values : mapping of str to float
+            Every parameter's value (the chapter symbols and the effects').
+
+        Returns
+        -------
+        list of dict of ndarray (n_used,)
+            Per log and channel [A] or [V].
+        """
         pred = self.predict(effects, values)
         return [{c: p[c] - d.measured[c] for c in d.channels} for p, d in zip(pred, self.data)]
 
     def vector(self, res: list[dict[str, np.ndarray]], select: Callable[[LogData], np.ndarray] | None = None) -> np.ndarray:
+        """The residuals scaled by their expected std, all logs and channels in one vector.
+
+        Parameters
+        ----------
+        res : list of dict of ndarray (n_used,)
+            Raw residuals (``raw_residuals``).
+        select : callable(LogData) -> index, optional
+            The samples of each log to use (all by default).
+
+        Returns
+        -------
+        ndarray (M,)
+            Dimensionless (1 = the noise level).
+        """
         parts = []
         for d, r in zip(self.data, res):
             sel = slice(None) if select is None else select(d)
@@ -219,7 +341,20 @@ class Problem:
         return np.concatenate(parts) if parts else np.zeros(0)
 
     def fit_percent(self, effects: Sequence[Any], values: Mapping[str, float]) -> dict[str, float]:
-        """NRMSE fit % per channel over all logs' predicted samples."""
+        """NRMSE fit % per channel over all logs' predicted samples.
+
+        Parameters
+        ----------
+        effects : sequence of effects
+            The model's effects.
+        values : mapping of str to float
+            Every parameter's value (the chapter symbols and the effects').
+
+        Returns
+        -------
+        dict of float
+            Fit % per channel (100: perfect).
+        """
         pred = self.predict(effects, values)
         out = {}
         for c in CURRENT_CHANNELS + VOLTAGE_CHANNELS:
@@ -237,18 +372,39 @@ class Problem:
 
 @dataclass(frozen=True)
 class Candidate:
-    """One candidate effect fitted on top of the effects already added."""
+    """One candidate effect fitted on top of the effects already added.
+
+    Attributes
+    ----------
+    effect : str
+        Its name.
+    delta_bic : float
+        Change in BIC against the current model (negative: evidence for it).
+    fit_after : dict of float
+        One-step NRMSE fit % per channel with it.
+    params : dict of Parameter
+        Its fitted parameters.
+    heldout_gain : float or None
+        Fraction of the excess held-out error it removes (None: not scored).
+    status : str
+        The fit's status.
+    warnings : tuple of str
+        The fit's warnings.
+    pays : bool
+        True for the candidate added in its round.
+    """
 
     effect: str
     delta_bic: float
     fit_after: dict[str, float]
     params: dict[str, Parameter]
-    heldout_gain: float | None  # fraction of the excess held-out error removed (None: not scored)
-    status: str  # fit status
+    heldout_gain: float | None
+    status: str
     warnings: tuple[str, ...] = ()
     pays: bool = False
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON form (``diagnose --json``'s ``ranking`` and ``rounds``)."""
         return {
             "effect": self.effect,
             "delta_bic": self.delta_bic,
@@ -263,14 +419,33 @@ class Candidate:
 
 @dataclass(frozen=True)
 class Bin:
+    """The scaled residual in one bin of one operating variable.
+
+    Attributes
+    ----------
+    variable : str
+        ``"turning radius"``, ``"speed"``, ``"left motor"``, ...
+    label : str
+        The bin (``"0 to 1 m"``, ``"generating"``, ...).
+    n : int
+        Samples in it.
+    rms : float
+        Rms of the scaled residual there (1 = the noise level).
+    mean : float
+        Its mean (positive: over-predicted).
+    stands_out : bool
+        True when the failure is concentrated there (``where_it_fails``).
+    """
+
     variable: str
     label: str
     n: int
-    rms: float  # rms of the scaled residual (1 = noise level)
+    rms: float
     mean: float
     stands_out: bool = False
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON form."""
         return {"variable": self.variable, "bin": self.label, "n": self.n, "rms": self.rms, "mean": self.mean, "stands_out": self.stands_out}
 
 
@@ -278,14 +453,45 @@ class Bin:
 class DiagnoseResult:
     """Outcome of ``diagnose``.
 
-    ``status``: ``"explained"`` (the final model explains the logs to their noise level),
-    ``"inconclusive"`` (the rms is at the noise level, but the noise estimate is not reliable:
-    at or above ``unreliable_noise`` of a channel's spread),
-    ``"unexplained"`` (a failure remains that no candidate explains; ``unexplained`` says
-    where) or ``"failed"``.
+    Attributes
+    ----------
+    status : Verdict
+        ``"explained"`` (the final model explains the logs to their noise level),
+        ``"inconclusive"`` (the rms is at the noise level, but the noise estimate is not
+        reliable: at or above ``unreliable_noise`` of a channel's spread) or
+        ``"unexplained"`` (a failure remains that no candidate explains; ``unexplained``
+        says where).
+    baseline, final : dict of float
+        One-step NRMSE fit % per channel of the baseline and of the final model.
+    ranking : list of Candidate
+        The first round's ranking.
+    rounds : list of list of Candidate
+        Every round's ranking, best BIC first.
+    added : list of str
+        The effects added, in order.
+    added_params : dict of Parameter
+        Their fitted parameters.
+    free : list of str
+        The chapter symbols refitted in every model.
+    sigma : dict of float
+        Noise level per channel [A] or [V].
+    rms_baseline, rms_final : float
+        Rms of the scaled residual (1 = the noise level).
+    where_baseline, where_final : list of Bin
+        Every bin of both models (``stands_out`` marks the failures).
+    unexplained : dict or None
+        Where the unexplained failure is (rms, bins, time windows, text).
+    base_params : dict of Parameter
+        The refitted chapter symbols and included effects' parameters.
+    effects_explained : dict of dict of str
+        Each candidate's ``explain`` and ``physics`` text.
+    residual_series : dict
+        Residuals per log before and after, with their times (for plots).
+    messages : list of str
+        Notes for the report.
     """
 
-    status: str
+    status: Verdict
     baseline: dict[str, float]
     final: dict[str, float]
     ranking: list[Candidate]
@@ -305,6 +511,7 @@ class DiagnoseResult:
     messages: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON form (``diagnose --json``)."""
         return {
             "status": self.status,
             "baseline": self.baseline,
@@ -388,7 +595,23 @@ def _cut(x: np.ndarray, edges: Sequence[float], unit: str, inf_label: str | None
 def where_it_fails(problem: Problem, res: list[dict[str, np.ndarray]], min_share: float = 0.03, ratio: float = 1.5) -> list[Bin]:
     """Scaled residuals (current and voltage channels pooled per sample) binned by each
     variable; bins whose rms exceeds ``ratio`` times the overall rms, or whose mean lies
-    beyond half the overall rms, with at least ``min_share`` of the samples, stand out."""
+    beyond half the overall rms, with at least ``min_share`` of the samples, stand out.
+
+    Parameters
+    ----------
+    problem : Problem
+    res : list of dict of ndarray (n_used,)
+        Raw residuals per log and channel (``Problem.raw_residuals``).
+    min_share : float
+        Smallest fraction of the samples a bin that stands out must hold.
+    ratio : float
+        Rms over the overall rms above which a bin stands out.
+
+    Returns
+    -------
+    list of Bin
+        Every bin of every variable.
+    """
     per_var: dict[str, dict[str, list[np.ndarray]]] = {}
     allr = []
     # per sample: rms over the channels, signed mean over the channels
@@ -461,6 +684,199 @@ def _params_of(effects: Sequence[Any]) -> dict[str, Parameter]:
     return {k: replace(p, name=k) for k, p in effect_params(effects).items()}
 
 
+class _Models:
+    """Fits of the baseline plus a set of effects on prepared logs.
+
+    Every model holds the ``include``d effects first, refits the chapter symbols ``free``
+    (``base_free``) and starts the included effects at ``inc_params``; the residual is the
+    one-step residual scaled by each channel's noise (``Problem.vector``).
+    """
+
+    def __init__(self, prob: Problem, include: list[Any], base_free: dict[str, Parameter], inc_params: dict[str, Parameter]) -> None:
+        self.prob, self.include, self.base_free, self.inc_params = prob, include, base_free, inc_params
+
+    def effects(self, effects: Sequence[Any]) -> list[Any]:
+        """The model's effects: the included ones, then ``effects`` (without repeats)."""
+        return self.include + [e for e in effects if e not in self.include]
+
+    def fit(self, effects: Sequence[Any], start: Mapping[str, Parameter], select: Callable[[LogData], np.ndarray] | None = None) -> FitResult:
+        """Fit the model with ``effects`` from ``start`` (clipped into the bounds), on the
+        samples ``select`` picks (all by default)."""
+        effects = self.effects(effects)
+        params = {**self.base_free, **_params_of(effects)}
+        for k, p in self.inc_params.items():
+            params[k] = replace(params[k], value=p.value)
+        for k, p in start.items():
+            if k in params:
+                params[k] = replace(params[k], value=min(max(p.value, params[k].min), params[k].max))
+        prob = self.prob
+
+        def residual(vals: dict[str, float]) -> np.ndarray:
+            return prob.vector(prob.raw_residuals(effects, vals), select)
+
+        return fit(residual, params, max_nfev=60)
+
+    def heldout(self, effects: Sequence[Any], start: Mapping[str, Parameter]) -> float:
+        """Two-fold cross-validated rss (scaled) of a model: each block fold fitted, scored
+        on the other."""
+        total = 0.0
+        for fold in (0, 1):
+            f = self.fit(effects, start, select=lambda d, fold=fold: d.block == fold)
+            r = self.prob.vector(self.prob.raw_residuals(self.effects(effects), f.values), lambda d, fold=fold: d.block != fold)
+            total += float(r @ r)
+        return total
+
+
+@dataclass(frozen=True)
+class _Scored:
+    """A fitted model on all samples: raw residuals per log, rms of the scaled residual,
+    fit % per channel and the bins of ``where_it_fails``."""
+
+    fit: FitResult
+    residuals: list[dict[str, np.ndarray]]
+    n: int
+    rms: float
+    fit_pct: dict[str, float]
+    where: list[Bin]
+
+
+def _score(models: _Models, f: FitResult, effects: Sequence[Any]) -> _Scored:
+    prob = models.prob
+    effs = models.effects(effects)
+    res = prob.raw_residuals(effs, f.values)
+    z = prob.vector(res)
+    return _Scored(f, res, int(z.size), math.sqrt(float(np.mean(z**2))), prob.fit_percent(effs, f.values), where_it_fails(prob, res))
+
+
+@dataclass(frozen=True)
+class _Thresholds:
+    """When a candidate pays (see ``diagnose``'s parameters)."""
+
+    min_gain: float
+    min_abs_gain: float
+    bic_threshold: float
+
+
+def _search_round(models: _Models, candidates: Mapping[str, Any], added: list[Any], current: FitResult, current_cv: float | None,
+                  n: int, th: _Thresholds, round_no: int, say: Callable[[str], None], messages: list[str]):
+    """One round of the forward search: fit every candidate on top of ``added``, rank by
+    the change in BIC, and score the best three on held-out data, in order, until one pays.
+
+    Returns
+    -------
+    ranked : list of Candidate
+        Every candidate fitted (empty when none could be), best BIC first.
+    chosen : (effect, FitResult, held-out rss) or None
+        The candidate that pays.
+    current_cv : float or None
+        The current model's held-out rss (computed once it is needed).
+    """
+    current_bic = current.bic()
+    cands: list[tuple[Candidate, Any, FitResult]] = []
+    for name, e in candidates.items():
+        if e in added:
+            continue
+        say(f"round {round_no}: {name}")
+        try:
+            f = models.fit(added + [e], current.params)
+        except InputError:
+            raise
+        except Exception as ex:  # a user's effect that fails is reported, not fatal
+            messages.append(f"candidate {name} failed: {type(ex).__name__}: {ex}")
+            continue
+        fit_after = models.prob.fit_percent(models.effects(added + [e]), f.values)
+        cp = {k: f.params[k] for k in e.params}
+        cands.append((Candidate(effect=name, delta_bic=float(f.bic() - current_bic), fit_after=fit_after, params=cp,
+                                heldout_gain=None, status=f.status, warnings=tuple(f.warnings)), e, f))
+    cands.sort(key=lambda c: c[0].delta_bic)
+    chosen = None
+    scored: dict[str, float] = {}
+    for cand, e, f in cands[:3]:
+        if cand.delta_bic > th.bic_threshold:
+            break
+        if current_cv is None:
+            say("held-out score of the current model")
+            current_cv = models.heldout(added, current.params)
+        say(f"held-out score: {cand.effect}")
+        cv = models.heldout(added + [e], f.params)
+        # held-out rss above the noise floor; at or below the floor the gain is measured
+        # against the smallest change that counts (min_abs_gain), not against ~0
+        excess = max(current_cv - n, th.min_abs_gain * n)
+        gain = (current_cv - cv) / excess
+        scored[cand.effect] = gain
+        if gain >= th.min_gain and (current_cv - cv) >= th.min_abs_gain * n:
+            chosen = (cand.effect, e, f, cv)
+            break
+    ranked = [replace(c, heldout_gain=scored.get(c.effect), pays=chosen is not None and c.effect == chosen[0]) for c, _, _ in cands]
+    return ranked, (chosen[1:] if chosen else None), current_cv
+
+
+def _forward_search(models: _Models, candidates: Mapping[str, Any], base: FitResult, n: int, max_effects: int, th: _Thresholds,
+                    say: Callable[[str], None], messages: list[str]) -> tuple[list[list[Candidate]], list[Any], FitResult]:
+    """Add the candidate that pays, round after round, until none does or ``max_effects``
+    are added. Returns the rounds' rankings, the effects added and the final fit."""
+    added: list[Any] = []
+    current, current_cv = base, None
+    rounds: list[list[Candidate]] = []
+    while len(added) < max_effects:
+        ranked, chosen, current_cv = _search_round(models, candidates, added, current, current_cv, n, th, len(rounds) + 1, say, messages)
+        if not ranked:
+            break
+        rounds.append(ranked)
+        if chosen is None:
+            break
+        e, current, current_cv = chosen
+        added.append(e)
+    return rounds, added, current
+
+
+def _noise_sigma(data: Sequence[LogData]) -> dict[str, float]:
+    """Noise level per channel: the rms over all logs of the expected residual std of an
+    exact model (``LogData.scale``), in the channel's unit."""
+    sigma = {}
+    for c in CURRENT_CHANNELS + VOLTAGE_CHANNELS:
+        parts = [d.scale[c] for d in data if c in d.channels]
+        if parts:
+            sigma[c] = float(np.sqrt(np.mean(np.concatenate(parts) ** 2)))
+    return sigma
+
+
+def _verdict(final: _Scored, prob: Problem, explained_ratio: float, unreliable_noise: float, messages: list[str]) -> tuple[Verdict, dict[str, Any] | None]:
+    """The verdict on the final model: explained when its rms is within ``explained_ratio``
+    of the noise level, but inconclusive when that noise level is at or above
+    ``unreliable_noise`` of a channel's spread; otherwise unexplained, with where (the bins
+    and time windows that stand out)."""
+    status, unexplained = Verdict.EXPLAINED, None
+    if final.rms > explained_ratio:
+        status = Verdict.UNEXPLAINED
+        unexplained = {
+            "rms_over_noise": final.rms,
+            "where": [b.to_dict() for b in sorted((b for b in final.where if b.stands_out), key=lambda b: -b.rms)],
+            "windows": _worst_windows(prob, final.residuals),
+            "text": _describe_bins(final.where) or ["spread over the whole log (no bin stands out)"],
+        }
+    sigma, data = prob.sigma, prob.data
+    unreliable: list[str] = []
+    for c in sigma:
+        spread = float(np.std(np.concatenate([d.measured[c] for d in data if c in d.channels])))
+        if spread > 0 and sigma[c] >= unreliable_noise * spread:
+            unreliable.append(f"{c} ({sigma[c]:.3g} {UNITS[c]}, {100 * sigma[c] / spread:.0f} % of its spread)")
+        elif spread > 0 and sigma[c] > 0.3 * spread:
+            messages.append(
+                f"the noise level of {c} ({sigma[c]:.3g} {UNITS[c]}) is {100 * sigma[c] / spread:.0f} % of its spread: "
+                "'explained' then only means that what is left varies from sample to sample, which a one-step model cannot follow"
+            )
+    if unreliable and status == Verdict.EXPLAINED:
+        # the yardstick itself is not reliable: an rms "at the noise level" then says nothing
+        status = Verdict.INCONCLUSIVE
+        messages.append(
+            "the noise estimate is not reliable: the white part of the residual of " + ", ".join(unreliable)
+            + " is not noise one can trust, it holds model error that changes from sample to sample; "
+            "diagnose cannot say whether the model explains the logs"
+        )
+    return status, unexplained
+
+
 def diagnose(
     logs: Sequence[MeasurementLog],
     vehicle: Vehicle,
@@ -487,12 +903,20 @@ def diagnose(
     Parameters
     ----------
     logs : sequence of MeasurementLog
-    vehicle, terrain : the chapter's parameters (starting values of ``free``).
-    candidates : mapping name -> effect
-    free : chapter symbols refitted in every model (baseline included).
-    include : effects known to be present: part of the baseline, their parameters refitted
-        in every model (``include_values`` are their starting values).
-    max_effects : stop after adding this many effects.
+    vehicle : Vehicle
+    terrain : Terrain
+        The chapter's parameters (starting values of ``free``).
+    candidates : mapping of str to effect
+        The effects to try, by name.
+    free : sequence of str
+        Chapter symbols refitted in every model (baseline included).
+    include : sequence of effects
+        Effects known to be present: part of the baseline, their parameters refitted in
+        every model.
+    include_values : mapping of str to float, optional
+        Starting values of the included effects' parameters.
+    max_effects : int
+        Stop after adding this many effects.
     min_gain : float
         Smallest fraction of the held-out excess error (above the noise level) a candidate
         must remove to be added.
@@ -501,7 +925,7 @@ def diagnose(
         floor (``n`` scaled residuals): below it a "gain" is within what the noise level
         estimate can tell apart.
     bic_threshold : float
-        Largest (most negative allowed is unbounded) BIC change that counts as evidence.
+        Largest BIC change that counts as evidence (more negative is stronger).
     explained_ratio : float
         Final rms over noise level at or below which the logs count as explained.
     unreliable_noise : float
@@ -509,177 +933,75 @@ def diagnose(
         reliable yardstick: the verdict is then ``"inconclusive"``, never "explained".
     block_s : float
         Length [s] of the alternating blocks of the two-fold cross validation.
-    filt, v_still : derivative filter and standstill threshold of ``predict.prepare``.
+    filt : DerivativeFilter, optional
+    v_still : float, optional
+        Derivative filter and standstill threshold [m/s] of ``predict.prepare``.
+    progress : callable(str), optional
+        Called with a short line at each step of the search.
+
+    Returns
+    -------
+    DiagnoseResult
+        The verdict (``Verdict``), the baseline and final fits, every round's ranking, the
+        effects added with their parameters, and where the failure is.
+
+    Raises
+    ------
+    InputError
+        For a ``free`` name that is not a chapter symbol, or a log with too few samples.
     """
     for k in free:
         if k not in PARAMETER_SPEC:
-            raise InputError(f"--free {k!r}: not a parameter of the chapter's model; known: {', '.join(PARAMETER_SPEC)}")
+            raise InputError(f"--free {k!r}: not a parameter of the chapter's model; known: {', '.join(PARAMETER_SPEC)}", param="free")
     say = progress or (lambda s: None)
     data = prepare_logs(logs, vehicle, terrain, block_s=block_s, filt=filt, v_still=v_still)
     base_spec = {**vehicle_parameters(vehicle), **terrain_parameters(terrain)}
-    base_free = {k: replace(base_spec[k], vary=True) for k in free}
     include = list(include)
     inc_params = _params_of(include)
     for k, x in dict(include_values or {}).items():
         if k in inc_params:
             inc_params[k] = replace(inc_params[k], value=float(x))
-
-    # noise level per channel (typical expected residual std of an exact model)
-    sigma = {}
-    for c in CURRENT_CHANNELS + VOLTAGE_CHANNELS:
-        parts = [d.scale[c] for d in data if c in d.channels]
-        if parts:
-            sigma[c] = float(np.sqrt(np.mean(np.concatenate(parts) ** 2)))
-    prob = Problem(data, vehicle, terrain, sigma)
-
-    def fit_model(effects: Sequence[Any], start: Mapping[str, Parameter], select=None) -> FitResult:
-        effects = include + [e for e in effects if e not in include]
-        params = {**base_free, **_params_of(effects)}
-        for k, p in inc_params.items():
-            params[k] = replace(params[k], value=p.value)
-        for k, p in start.items():
-            if k in params:
-                params[k] = replace(params[k], value=min(max(p.value, params[k].min), params[k].max))
-
-        def residual(vals: dict[str, float]) -> np.ndarray:
-            return prob.vector(prob.raw_residuals(effects, vals), select)
-
-        return fit(residual, params, max_nfev=60)
-
-    def heldout(effects: Sequence[Any], start: Mapping[str, Parameter]) -> float:
-        """Two-fold cross-validated rss (scaled) of a model."""
-        total = 0.0
-        for fold in (0, 1):
-            f = fit_model(effects, start, select=lambda d, fold=fold: d.block == fold)
-            r = prob.vector(prob.raw_residuals(include + [e for e in effects if e not in include], f.values), lambda d, fold=fold: d.block != fold)
-            total += float(r @ r)
-        return total
+    prob = Problem(data, vehicle, terrain, _noise_sigma(data))
+    models = _Models(prob, include, {k: replace(base_spec[k], vary=True) for k in free}, inc_params)
 
     say("baseline")
-    base_fit = fit_model([], {})
-    base_vals = base_fit.values
-    res_base = prob.raw_residuals(include, base_vals)
-    z_base = prob.vector(res_base)
-    n = z_base.size
-    rms_base = math.sqrt(float(np.mean(z_base**2)))
-    baseline = prob.fit_percent(include, base_vals)
-    where_base = where_it_fails(prob, res_base)
-
-    added: list[Any] = []
-    current_fit = base_fit
+    base = _score(models, models.fit([], {}), [])
     candidates = {k: e for k, e in candidates.items() if e not in include}
-    current_bic = base_fit.bic()
-    current_cv: float | None = None
-    rounds: list[list[Candidate]] = []
     messages: list[str] = []
-    while len(added) < max_effects:
-        cands: list[tuple[Candidate, Any, FitResult]] = []
-        for name, e in candidates.items():
-            if e in added:
-                continue
-            say(f"round {len(rounds) + 1}: {name}")
-            try:
-                f = fit_model(added + [e], current_fit.params)
-            except InputError:
-                raise
-            except Exception as ex:  # a user's effect that fails is reported, not fatal
-                messages.append(f"candidate {name} failed: {type(ex).__name__}: {ex}")
-                continue
-            dbic = f.bic() - current_bic
-            fit_after = prob.fit_percent(include + added + [e], f.values)
-            cp = {k: f.params[k] for k in e.params}
-            cands.append((Candidate(name, float(dbic), fit_after, cp, None, f.status, tuple(f.warnings)), e, f))
-        if not cands:
-            break
-        cands.sort(key=lambda c: c[0].delta_bic)
-        # held-out check of the best few by BIC, in order, until one pays
-        chosen = None
-        scored: dict[str, float] = {}
-        for cand, e, f in cands[:3]:
-            if cand.delta_bic > bic_threshold:
-                break
-            if current_cv is None:
-                say("held-out score of the current model")
-                current_cv = heldout(added, current_fit.params)
-            say(f"held-out score: {cand.effect}")
-            cv = heldout(added + [e], f.params)
-            # held-out rss above the noise floor; at or below the floor the gain is measured
-            # against the smallest change that counts (min_abs_gain), not against ~0
-            excess = max(current_cv - n, min_abs_gain * n)
-            gain = (current_cv - cv) / excess
-            scored[cand.effect] = gain
-            if gain >= min_gain and (current_cv - cv) >= min_abs_gain * n:
-                chosen = (cand, e, f, cv)
-                break
-        ranked = []
-        for cand, e, f in cands:
-            g = scored.get(cand.effect)
-            ranked.append(replace(cand, heldout_gain=g, pays=chosen is not None and cand.effect == chosen[0].effect))
-        rounds.append(ranked)
-        if chosen is None:
-            break
-        cand, e, f, cv = chosen
-        added.append(e)
-        current_fit, current_bic, current_cv = f, f.bic(), cv
-
-    final_vals = current_fit.values
-    res_final = prob.raw_residuals(include + added, final_vals)
-    z_final = prob.vector(res_final)
-    rms_final = math.sqrt(float(np.mean(z_final**2)))
-    final = prob.fit_percent(include + added, final_vals)
-    where_final = where_it_fails(prob, res_final)
-    unexplained = None
-    status = "explained"
-    if rms_final > explained_ratio:
-        status = "unexplained"
-        unexplained = {
-            "rms_over_noise": rms_final,
-            "where": [b.to_dict() for b in sorted((b for b in where_final if b.stands_out), key=lambda b: -b.rms)],
-            "windows": _worst_windows(prob, res_final),
-            "text": _describe_bins(where_final) or ["spread over the whole log (no bin stands out)"],
-        }
-    added_params = {k: current_fit.params[k] for e in added for k in e.params}
-    base_params = {k: current_fit.params[k] for k in free}
-    base_params.update({k: current_fit.params[k] for e in include for k in e.params})
-    explained = {
-        e.name: {"explain": getattr(e, "explain", ""), "physics": getattr(e, "physics", "")} for e in list(candidates.values()) + include
-    }
-    series = {
-        "t": [d.prep.t[d.prep.mask] for d in data],
-        "files": [d.log.path for d in data],
-        "before": res_base,
-        "after": res_final,
-        "measured": [d.measured for d in data],
-        "data": data,
-    }
-    unreliable: list[str] = []
-    for c in sigma:
-        spread = float(np.std(np.concatenate([d.measured[c] for d in data if c in d.channels])))
-        if spread > 0 and sigma[c] >= unreliable_noise * spread:
-            unreliable.append(f"{c} ({sigma[c]:.3g} {UNITS[c]}, {100 * sigma[c] / spread:.0f} % of its spread)")
-        elif spread > 0 and sigma[c] > 0.3 * spread:
-            messages.append(
-                f"the noise level of {c} ({sigma[c]:.3g} {UNITS[c]}) is {100 * sigma[c] / spread:.0f} % of its spread: "
-                "'explained' then only means that what is left varies from sample to sample, which a one-step model cannot follow"
-            )
-    if unreliable and status == "explained":
-        # the yardstick itself is not reliable: an rms "at the noise level" then says nothing
-        status = "inconclusive"
-        messages.append(
-            "the noise estimate is not reliable: the white part of the residual of " + ", ".join(unreliable)
-            + " is not noise one can trust, it holds model error that changes from sample to sample; "
-            "diagnose cannot say whether the model explains the logs"
-        )
+    th = _Thresholds(min_gain=min_gain, min_abs_gain=min_abs_gain, bic_threshold=bic_threshold)
+    rounds, added, final_fit = _forward_search(models, candidates, base.fit, base.n, max_effects, th, say, messages)
+    final = _score(models, final_fit, added)
+    status, unexplained = _verdict(final, prob, explained_ratio, unreliable_noise, messages)
     sep = _not_separated(rounds, bic_threshold)
     if sep:
         messages.append("could not separate: " + "; ".join(sep))
-    if rms_base <= explained_ratio and not added and status == "explained":
-        messages.append(f"the baseline explains the logs to their noise level (rms {rms_base:.2f}x the noise)")
+    if base.rms <= explained_ratio and not added and status == Verdict.EXPLAINED:
+        messages.append(f"the baseline explains the logs to their noise level (rms {base.rms:.2f}x the noise)")
     if include:
         messages.append("included in the baseline: " + ", ".join(e.name for e in include))
+    return _result(models, candidates, free, base, final, rounds, added, status, unexplained, messages)
+
+
+def _result(models: _Models, candidates: Mapping[str, Any], free: Sequence[str], base: _Scored, final: _Scored,
+            rounds: list[list[Candidate]], added: list[Any], status: Verdict, unexplained: dict[str, Any] | None,
+            messages: list[str]) -> DiagnoseResult:
+    """The ``DiagnoseResult`` of a search."""
+    params = final.fit.params
+    base_params = {k: params[k] for k in free}
+    base_params.update({k: params[k] for e in models.include for k in e.params})
+    data = models.prob.data
     return DiagnoseResult(
-        status, baseline, final, rounds[0] if rounds else [], rounds, [e.name for e in added], added_params, list(free), sigma,
-        rms_base, rms_final, where_base, where_final, unexplained, base_params, explained, series, messages,
+        status=status, baseline=base.fit_pct, final=final.fit_pct, ranking=rounds[0] if rounds else [], rounds=rounds,
+        added=[e.name for e in added], added_params={k: params[k] for e in added for k in e.params}, free=list(free),
+        sigma=models.prob.sigma, rms_baseline=base.rms, rms_final=final.rms, where_baseline=base.where, where_final=final.where,
+        unexplained=unexplained, base_params=base_params,
+        effects_explained={e.name: {"explain": getattr(e, "explain", ""), "physics": getattr(e, "physics", "")}
+                           for e in list(candidates.values()) + models.include},
+        residual_series={
+            "t": [d.prep.t[d.prep.mask] for d in data], "files": [d.log.path for d in data], "before": base.residuals,
+            "after": final.residuals, "measured": [d.measured for d in data], "data": data,
+        },
+        messages=messages,
     )
 
 
@@ -703,7 +1025,19 @@ def _not_separated(rounds: Sequence[Sequence[Candidate]], bic_threshold: float) 
 
 
 def report_text(res: DiagnoseResult, files: Sequence[str]) -> str:
-    """The readable report."""
+    """The readable report of ``diagnose``.
+
+    Parameters
+    ----------
+    res : DiagnoseResult
+    files : sequence of str
+        The logs' names, as the report lists them.
+
+    Returns
+    -------
+    str
+        Lines for people, ending with the verdict and the notes.
+    """
     L: list[str] = []
     L.append(f"diagnose: {len(files)} log(s): {', '.join(files)}")
     L.append("noise level of the one-step residual: " + ", ".join(f"{c} {s:.3g} {UNITS[c]}" for c, s in res.sigma.items()))
@@ -738,12 +1072,12 @@ def report_text(res: DiagnoseResult, files: Sequence[str]) -> str:
         se = "" if p.stderr is None else f" +- {p.stderr:.2g}"
         L.append(f"  refitted {k} = {p.value:.5g}{se} {p.unit}")
     L.append("final fit (one-step NRMSE %): " + ", ".join(f"{c} {v:.1f} (was {res.baseline.get(c, math.nan):.1f})" for c, v in res.final.items()) + f"; rms {res.rms_final:.2f}x noise")
-    if res.status == "explained":
+    if res.status == Verdict.EXPLAINED:
         if res.added:
             L.append("verdict: with " + " + ".join(res.added) + " the model explains the log(s) to their noise level")
         else:
             L.append("verdict: the model explains the log(s) to their noise level; no candidate effect pays")
-    elif res.status == "inconclusive":
+    elif res.status == Verdict.INCONCLUSIVE:
         L.append("verdict: inconclusive: the noise estimate is not reliable (see the note), so diagnose cannot say whether the model"
                  + (" with " + " + ".join(res.added) if res.added else "") + f" explains the log(s) (rms {res.rms_final:.2f}x that estimate)")
     else:

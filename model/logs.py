@@ -99,6 +99,7 @@ class Repair:
     ranges: tuple[tuple[float, float], ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON form (every command's ``repairs``)."""
         return {
             "rule": self.rule, "column": self.column, "count": self.count, "action": self.action,
             "detail": self.detail, "ranges": [list(r) for r in self.ranges],
@@ -128,6 +129,8 @@ class MeasurementLog:
         The file line number of each kept row (for messages).
     n_rows_file : int
         Data rows in the file before any repair.
+    columns : tuple of str
+        The header's column names, in file order.
     """
 
     path: str
@@ -142,39 +145,58 @@ class MeasurementLog:
     columns: tuple[str, ...] = field(default=())
 
     def __len__(self) -> int:
+        """Rows kept."""
         return int(self.data["t"].size)
 
     def has(self, column: str) -> bool:
-        """True when ``column`` is logged and has at least one finite value."""
+        """True when a column is logged and has at least one finite value.
+
+        Parameters
+        ----------
+        column : str
+            The column's name (for ``cmd_radius``, a value that is not NaN counts: ``inf``
+            is straight).
+
+        Returns
+        -------
+        bool
+        """
         a = self.data.get(column)
         return a is not None and bool(np.any(np.isfinite(a) if column != "cmd_radius" else ~np.isnan(a)))
 
     def __getitem__(self, column: str) -> np.ndarray:
+        """A numeric column, (N,), SI units."""
         return self.data[column]
 
     @property
     def t(self) -> np.ndarray:
+        """Time [s], (N,)."""
         return self.data["t"]
 
     @property
     def dt_median(self) -> float:
+        """Median time step [s] (NaN for a single row)."""
         d = np.diff(self.t)
         return float(np.median(d)) if d.size else math.nan
 
     @property
     def rate_hz(self) -> float:
+        """Sample rate [Hz] from the median step."""
         return 1.0 / self.dt_median if self.dt_median > 0 else math.nan
 
     @property
     def duration(self) -> float:
+        """Time from the first to the last row kept [s]."""
         return float(self.t[-1] - self.t[0]) if len(self) else 0.0
 
     @property
     def vehicle_name(self) -> str | None:
+        """The ``# vehicle:`` line, or None."""
         return self.meta.get("vehicle") or None
 
     @property
     def terrain_name(self) -> str | None:
+        """The ``# terrain:`` line, else the one label of a ``terrain`` column, else None."""
         if self.meta.get("terrain"):
             return self.meta["terrain"]
         labels = self.text.get("terrain")
@@ -186,10 +208,12 @@ class MeasurementLog:
 
     @property
     def name(self) -> str:
+        """Short name for reports: the file with its folder (``ice/run_00.csv``)."""
         p = Path(self.path)
         return f"{p.parent.name}/{p.name}" if p.parent.name else p.name
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON form (the ``log`` part of every command's report)."""
         return {
             "file": self.path,
             "rows_in_file": self.n_rows_file,
@@ -204,6 +228,7 @@ class MeasurementLog:
         }
 
     def repairs_text(self) -> list[str]:
+        """One line per repair, for the text reports."""
         return [f"{r.rule}{'/' + r.column if r.column else ''}: {r.detail}" for r in self.repairs]
 
 
@@ -661,42 +686,64 @@ def _wheel_yaw_rate(data, vehicle) -> np.ndarray | None:
 
 
 def _check_angles(where, data, t, vehicle, repairs, line) -> None:
-    if "heading" in data and np.isfinite(data["heading"]).any():
-        h = data["heading"]
-        ok = np.isfinite(h)
-        peak = float(np.nanmax(np.abs(h)))
-        if peak > 2.0 * math.pi + 0.05:
-            hv = h[ok]
-            steps = np.diff(hv)
-            wraps360 = np.sum(np.abs(np.abs(steps) - 360.0) < 30.0)
-            evidence = None
-            if wraps360 > 0:
-                evidence = f"{wraps360} wrap jump(s) of 360"
-            else:
-                yaw = _wheel_yaw_rate(data, vehicle)
-                if yaw is not None:
-                    rate = np.gradient(hv, t[ok])
-                    yw = yaw[ok]
-                    moving = np.abs(yw) > 0.05
-                    if moving.sum() > 10:
-                        # heading rate per wheel yaw rate: alpha^-1 in rad (0.2..1.2), 57.3/alpha in degrees
-                        s = float(np.sum(rate[moving] * yw[moving]) / np.sum(yw[moving] ** 2))
-                        if 8.0 < s < 80.0:
-                            evidence = f"its rate is {s:.1f} x the wheel-speed yaw rate (degrees: 57.3/alpha)"
-                        elif 0.1 < s < 1.5:
-                            evidence = None  # radians, unwrapped over several turns: fine
-                            return
-                if evidence is None and peak <= 360.0 + 1e-9:
-                    evidence = f"it stays within +-360 while exceeding 2 pi"
-            if evidence is None:
-                j = int(np.nanargmax(np.abs(h)))
-                raise InputError(f"{where}: line {line(j)}: column 'heading' = {h[j]:g} exceeds 2 pi and its unit cannot be told; give it in rad")
-            data["heading"] = h * DEG
-            repairs.append(Repair(
-                "degrees", "heading", int(ok.sum()), "converted",
-                f"heading reaches {peak:.4g} > 2 pi and {evidence}: read as degrees, multiplied by pi/180 at {int(ok.sum())} rows",
-                ((float(t[0]), float(t[-1])),),
-            ))
+    """The unit of the heading (``_check_heading``), then of the pitch and roll
+    (``_check_tilt``)."""
+    _check_heading(where, data, t, vehicle, repairs, line)
+    _check_tilt(where, data, t, repairs, line)
+
+
+def _heading_in_degrees(h: np.ndarray, t: np.ndarray, data, vehicle) -> str | None | bool:
+    """Evidence that a heading exceeding 2 pi is in degrees (a sentence), False when its
+    rate says radians (unwrapped over several turns), None when the unit cannot be told."""
+    ok = np.isfinite(h)
+    hv = h[ok]
+    wraps360 = np.sum(np.abs(np.abs(np.diff(hv)) - 360.0) < 30.0)
+    if wraps360 > 0:
+        return f"{wraps360} wrap jump(s) of 360"
+    yaw = _wheel_yaw_rate(data, vehicle)
+    if yaw is not None:
+        rate = np.gradient(hv, t[ok])
+        yw = yaw[ok]
+        moving = np.abs(yw) > 0.05
+        if moving.sum() > 10:
+            # heading rate per wheel yaw rate: alpha^-1 in rad (0.2..1.2), 57.3/alpha in degrees
+            s = float(np.sum(rate[moving] * yw[moving]) / np.sum(yw[moving] ** 2))
+            if 8.0 < s < 80.0:
+                return f"its rate is {s:.1f} x the wheel-speed yaw rate (degrees: 57.3/alpha)"
+            if 0.1 < s < 1.5:
+                return False
+    if float(np.nanmax(np.abs(h))) <= 360.0 + 1e-9:
+        return "it stays within +-360 while exceeding 2 pi"
+    return None
+
+
+def _check_heading(where, data, t, vehicle, repairs, line) -> None:
+    """A heading beyond 2 pi is converted from degrees when the log's own turning confirms
+    it (``_heading_in_degrees``), kept when its rate says radians, refused otherwise."""
+    if "heading" not in data or not np.isfinite(data["heading"]).any():
+        return
+    h = data["heading"]
+    peak = float(np.nanmax(np.abs(h)))
+    if peak <= 2.0 * math.pi + 0.05:
+        return
+    evidence = _heading_in_degrees(h, t, data, vehicle)
+    if evidence is False:
+        return  # radians, unwrapped over several turns: fine
+    if evidence is None:
+        j = int(np.nanargmax(np.abs(h)))
+        raise InputError(f"{where}: line {line(j)}: column 'heading' = {h[j]:g} exceeds 2 pi and its unit cannot be told; give it in rad")
+    n = int(np.isfinite(h).sum())
+    data["heading"] = h * DEG
+    repairs.append(Repair(
+        "degrees", "heading", n, "converted",
+        f"heading reaches {peak:.4g} > 2 pi and {evidence}: read as degrees, multiplied by pi/180 at {n} rows",
+        ((float(t[0]), float(t[-1])),),
+    ))
+
+
+def _check_tilt(where, data, t, repairs, line) -> None:
+    """A pitch or roll beyond pi/2 is no slope a wheeled vehicle drives: converted from
+    degrees up to 90, refused beyond."""
     for c in ("pitch", "roll"):
         if c in data and np.isfinite(data[c]).any():
             a = data[c]
@@ -741,7 +788,7 @@ def _speed_trend(w: np.ndarray, t: np.ndarray, k: int = 2) -> np.ndarray:
 
 
 def motoring_samples(data: Mapping[str, np.ndarray], t: np.ndarray, side: str) -> np.ndarray:
-    """Samples where side ``side`` ("l" or "r") must push in its wheel's direction of motion.
+    """Samples where one side must push in its wheel's direction of motion.
 
     Physics, with no parameter of the model: the wheel torque is ``M domega + tau_Res``
     (eq 26) and the current has its sign (eq 36). A side's torque is certainly in its
@@ -756,6 +803,19 @@ def motoring_samples(data: Mapping[str, np.ndarray], t: np.ndarray, side: str) -
 
     Plain straight travel at constant speed is not used: there the torque is the small
     rolling resistance and decelerations brake both sides.
+
+    Parameters
+    ----------
+    data : mapping of ndarray (N,)
+        Columns with ``omega_l`` and ``omega_r`` [rad/s].
+    t : ndarray (N,)
+        Time [s].
+    side : {"l", "r"}
+        The side judged.
+
+    Returns
+    -------
+    ndarray (N,) of bool
     """
     w = data[f"omega_{side}"]
     o = data["omega_r" if side == "l" else "omega_l"]
@@ -811,8 +871,31 @@ def _check_currents(where, data, t, magnitude: bool, repairs, line) -> None:
 
 
 def write_log(path: str | Path, columns: Mapping[str, Any], meta: Mapping[str, str] | None = None) -> str:
-    """Write a log in the project's format: ``# key: value`` lines, a header, rows
-    (``repr`` precision; ``inf`` for an infinite ``cmd_radius``). Arrays all of one length."""
+    """Write columns as a measurement log (``docs/measurement-log.md``), atomically.
+
+    ``# key: value`` lines, a header, rows at ``repr`` precision (``inf`` for an infinite
+    ``cmd_radius``, an empty cell for NaN). For a simulated run with noise, see
+    ``simulate.write_simulated_log``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to write.
+    columns : mapping of array_like (N,)
+        The columns by name, in order, all of one length (numbers or text).
+    meta : mapping of str, optional
+        The metadata lines.
+
+    Returns
+    -------
+    str
+        ``path``.
+
+    Raises
+    ------
+    InputError
+        For columns of different lengths.
+    """
     path = Path(path)
     names = list(columns)
     arrs = [np.asarray(columns[k]) for k in names]
@@ -832,7 +915,17 @@ def write_log(path: str | Path, columns: Mapping[str, Any], meta: Mapping[str, s
 
 
 def terrain_labels(log: MeasurementLog) -> list[tuple[str, int, int]]:
-    """Runs of the ``terrain`` column: (label, first row, stop row), empty when not logged."""
+    """Runs of equal labels of the ``terrain`` column.
+
+    Parameters
+    ----------
+    log : MeasurementLog
+
+    Returns
+    -------
+    list of (str, int, int)
+        ``(label, first row, stop row)`` of each run; empty when the column is not logged.
+    """
     labels = log.text.get("terrain")
     if not labels:
         return []
@@ -852,6 +945,17 @@ def require_terrain_column(log: MeasurementLog, terrain_name: str) -> None:
     terrain (``ice`` while the model is on ``vinyl``), changes along the log (vinyl then
     asphalt) or has empty cells must not be ignored without a word: it is an
     ``InputError`` naming the labels, their rows and what to do.
+
+    Parameters
+    ----------
+    log : MeasurementLog
+    terrain_name : str
+        The model's terrain.
+
+    Raises
+    ------
+    InputError
+        When the column is empty somewhere, changes, or names another terrain.
     """
     runs = terrain_labels(log)
     if not runs:
@@ -875,7 +979,23 @@ def require_terrain_column(log: MeasurementLog, terrain_name: str) -> None:
 
 
 def read_logs(paths: Sequence[str | Path], *, vehicle: Any = None) -> list[MeasurementLog]:
-    """Read several logs (``read_log`` on each)."""
+    """Read several logs (``read_log`` on each).
+
+    Parameters
+    ----------
+    paths : sequence of str or Path
+    vehicle : Vehicle, optional
+        See ``read_log``.
+
+    Returns
+    -------
+    list of MeasurementLog
+
+    Raises
+    ------
+    InputError
+        When ``paths`` is empty, or for the first log refused.
+    """
     if not paths:
         raise InputError("no log files given")
     return [read_log(p, vehicle=vehicle) for p in paths]

@@ -47,13 +47,35 @@ class DerivativeFilter:
     min_points: int = 5
 
     def points(self, dt: float) -> int:
-        """Window length in samples (odd) at sample time ``dt`` [s]."""
+        """Window length in samples.
+
+        Parameters
+        ----------
+        dt : float
+            Sample time [s].
+
+        Returns
+        -------
+        int
+            Odd, at least ``min_points`` and ``order + 2``.
+        """
         ratio = min(self.window_s / dt, 1e15) if dt > 0 else 0.0  # capped: a window this long fits no log
         n = max(self.min_points, int(round(ratio)) if dt > 0 else self.min_points)
         n = max(n, self.order + 2)
         return n if n % 2 == 1 else n + 1
 
     def describe(self, dt: float) -> str:
+        """One line naming the filter and its window.
+
+        Parameters
+        ----------
+        dt : float
+            Sample time [s].
+
+        Returns
+        -------
+        str
+        """
         n = self.points(dt)
         return (f"local degree-{self.order} polynomial (Savitzky-Golay) fit over {n} samples "
                 f"(spanning {(n - 1) * dt:.3g} s at {1 / dt:.3g} Hz)")
@@ -61,8 +83,19 @@ class DerivativeFilter:
 
 @dataclass(frozen=True)
 class Smoothed:
-    """Result of ``smooth_derivative``: arrays (N,); ``valid`` is False where the segment is
-    shorter than the window (no estimate)."""
+    """Result of ``smooth_derivative``.
+
+    Attributes
+    ----------
+    y : ndarray (N,)
+        The smoothed signal (NaN where not valid).
+    dy : ndarray (N,)
+        Its time derivative [unit of y per s] (NaN where not valid).
+    valid : ndarray (N,) of bool
+        False where the segment is shorter than the window (no estimate).
+    window : int
+        Window length in samples.
+    """
 
     y: np.ndarray
     dy: np.ndarray
@@ -96,8 +129,29 @@ _CHUNK_VALUES = 4_000_000  # floats per chunk of local fits (32 MB)
 
 
 def require_window_fits(filt: DerivativeFilter, t: np.ndarray, segments: Sequence[tuple[int, int]], where: str = "") -> int:
-    """The window in samples; ``InputError`` when it is longer than every segment (then no
-    sample could be differentiated, and every later step would work on nothing)."""
+    """The filter's window in samples, refused when it is longer than every segment.
+
+    Parameters
+    ----------
+    filt : DerivativeFilter
+    t : ndarray (N,)
+        Sample times [s].
+    segments : sequence of (int, int)
+        Contiguous index ranges ``[start, stop)``.
+    where : str
+        The log's name, for the message.
+
+    Returns
+    -------
+    int
+        The window in samples.
+
+    Raises
+    ------
+    InputError
+        When the window is longer than every segment (then no sample could be
+        differentiated, and every later step would work on nothing).
+    """
     t = np.asarray(t, float)
     dt = float(np.median(np.diff(t))) if t.size > 1 else math.nan
     n = filt.points(dt)
@@ -128,6 +182,7 @@ def smooth_derivative(
     segments : sequence of (start, stop)
         Contiguous index ranges; windows never cross their boundaries.
     filt : DerivativeFilter
+        Window and polynomial degree.
 
     Returns
     -------
@@ -161,7 +216,20 @@ def quantum(y: np.ndarray, tol: float = 0.01) -> float:
     The step is the smallest difference between neighbouring distinct values (ignoring
     differences below 1e-3 of the median, the file's rounding), accepted when
     every such difference is a whole number of steps within ``tol`` of a step (which allows
-    the rounding of a file's decimals) and the signal takes few distinct values."""
+    the rounding of a file's decimals) and the signal takes few distinct values.
+
+    Parameters
+    ----------
+    y : array_like (N,)
+        The signal (non-finite values ignored).
+    tol : float
+        Tolerance on the whole-number ratio, in steps.
+
+    Returns
+    -------
+    float
+        The step, in the unit of ``y``, or NaN.
+    """
     y = np.asarray(y, float)
     y = y[np.isfinite(y)]
     v = np.unique(y)

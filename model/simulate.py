@@ -54,7 +54,17 @@ from .status import SimStatus
 
 @dataclass(frozen=True)
 class Controller:
-    """Per-side wheel-speed loop on the drive voltage: gains in V/(rad/s), V/rad, V s/rad."""
+    """Per-side wheel-speed loop on the drive voltage, ``U = kp e + ki integral(e) + kd de/dt``.
+
+    Attributes
+    ----------
+    kp : float
+        Proportional gain [V/(rad/s)].
+    ki : float
+        Integral gain [V/rad].
+    kd : float
+        Derivative gain [V s/rad].
+    """
 
     kp: float = 4.0
     ki: float = 40.0
@@ -64,26 +74,52 @@ class Controller:
         for k in ("kp", "ki", "kd"):
             v = getattr(self, k)
             if not (math.isfinite(v) and v >= 0):
-                raise InputError(f"controller gain {k} = {v} must be finite and >= 0")
+                raise InputError(f"controller gain {k} = {v} must be finite and >= 0", param=k)
 
 
 @dataclass(frozen=True)
 class Ground:
-    """Ground height ``h(x, y)`` [m]: a Gaussian hill plus a planar ramp. ``pitch`` is the
-    grade along the heading, ``atan(grad h . (cos heading, sin heading))``, nose-up positive."""
+    """Ground height ``h(x, y)`` [m]: a Gaussian hill plus a planar ramp.
 
-    hill_height: float = 0.0  # [m]
+    Attributes
+    ----------
+    hill_height : float
+        Height of the hill's top [m] (0: no hill).
+    hill_x, hill_y : float
+        Position of the hill's top [m].
+    hill_sigma : float
+        Width (standard deviation) of the hill [m].
+    ramp_x, ramp_y : float
+        Slope of the ramp, ``dh/dx`` and ``dh/dy`` [1].
+    """
+
+    hill_height: float = 0.0
     hill_x: float = 0.0
     hill_y: float = 3.0
-    hill_sigma: float = 2.0  # [m]
-    ramp_x: float = 0.0  # slope dh/dx [1]
+    hill_sigma: float = 2.0
+    ramp_x: float = 0.0
     ramp_y: float = 0.0
 
     @property
     def flat(self) -> bool:
+        """True when the ground is level everywhere (no hill, no ramp)."""
         return self.hill_height == 0.0 and self.ramp_x == 0.0 and self.ramp_y == 0.0
 
     def pitch(self, x: float, y: float, heading: float) -> float:
+        """The grade along the heading, ``atan(grad h . (cos heading, sin heading))``.
+
+        Parameters
+        ----------
+        x, y : float
+            Position [m].
+        heading : float
+            Heading [rad].
+
+        Returns
+        -------
+        float
+            Pitch [rad], nose-up positive.
+        """
         if self.flat:
             return 0.0
         dx, dy = x - self.hill_x, y - self.hill_y
@@ -745,22 +781,50 @@ def simulate(
 
 @dataclass(frozen=True)
 class Noise:
-    """Standard deviations of white Gaussian measurement noise added to the log columns:
-    wheel speeds [rad/s], currents [A], voltages [V], pitch [rad]."""
+    """Standard deviations of white Gaussian measurement noise added to the log columns.
+
+    Attributes
+    ----------
+    omega : float
+        Wheel speeds [rad/s].
+    i : float
+        Currents [A].
+    u : float
+        Voltages [V].
+    pitch : float
+        Pitch [rad].
+    """
 
     omega: float = 0.0
     i: float = 0.0
     u: float = 0.0
     pitch: float = 0.0
 
-    #: the practice logs' levels (shared/data/synthetic/README.md)
     @classmethod
     def realistic(cls) -> "Noise":
+        """The noise levels of the synthetic practice logs (a robot's logger)."""
         return cls(omega=0.01, i=0.05, u=0.05, pitch=0.002)
 
     @classmethod
     def parse(cls, text: str | None) -> "Noise":
-        """``none``, ``realistic``, or ``omega=0.01,i=0.05,u=0.05,pitch=0.002`` (SI)."""
+        """Noise levels from text.
+
+        Parameters
+        ----------
+        text : str or None
+            ``none`` (or empty, ``0``, None), ``realistic``, or
+            ``omega=0.01,i=0.05,u=0.05,pitch=0.002`` (SI units; keys left out are 0).
+
+        Returns
+        -------
+        Noise
+
+        Raises
+        ------
+        InputError
+            For an unknown key, a value that is not a number, negative or larger than any
+            signal of a log (``NOISE_MAX``).
+        """
         if text is None or str(text).strip().lower() in ("", "none", "0"):
             return cls()
         t = str(text).strip().lower()
@@ -771,19 +835,20 @@ class Noise:
             key, sep, val = tok.partition("=")
             key = key.strip()
             if not sep or key not in ("omega", "i", "u", "pitch"):
-                raise InputError(f"--noise {text!r}: expected none, realistic or omega=..,i=..,u=..,pitch=.. (got {tok!r})")
+                raise InputError(f"--noise {text!r}: expected none, realistic or omega=..,i=..,u=..,pitch=.. (got {tok!r})", param="noise")
             try:
                 x = float(val)
             except ValueError:
-                raise InputError(f"--noise {text!r}: {val!r} is not a number") from None
+                raise InputError(f"--noise {text!r}: {val!r} is not a number", param="noise") from None
             if not (math.isfinite(x) and x >= 0):
-                raise InputError(f"--noise {text!r}: {key} = {val} must be >= 0")
+                raise InputError(f"--noise {text!r}: {key} = {val} must be >= 0", param="noise")
             if x > NOISE_MAX[key]:  # more than any sensor's noise: the log would be noise
-                raise InputError(f"--noise {text!r}: {key} = {val} exceeds {NOISE_MAX[key]:g} {NOISE_UNIT[key]}, larger than any signal of a log")
+                raise InputError(f"--noise {text!r}: {key} = {val} exceeds {NOISE_MAX[key]:g} {NOISE_UNIT[key]}, larger than any signal of a log", param="noise")
             kw[key] = x
         return cls(**kw)
 
     def to_dict(self) -> dict[str, float]:
+        """The JSON form (``simulate --json``'s ``noise``)."""
         return {"omega": self.omega, "i": self.i, "u": self.u, "pitch": self.pitch}
 
 
@@ -794,8 +859,23 @@ LOG_COLUMNS = ("t", "omega_l", "omega_r", "i_l", "i_r", "u_l", "u_r", "cmd_v", "
 
 
 def log_columns(result: SimResult, noise: Noise = Noise(), seed: int = 0) -> dict[str, np.ndarray]:
-    """The log's columns (``LOG_COLUMNS``) with measurement noise added; the pose and the
-    commands are written exactly."""
+    """The log's columns of a run with measurement noise added.
+
+    Parameters
+    ----------
+    result : SimResult
+        The run.
+    noise : Noise
+        Standard deviations of the white Gaussian noise added to the measured channels;
+        the pose and the commands are written exactly.
+    seed : int
+        Seed of the noise.
+
+    Returns
+    -------
+    dict of ndarray (N,)
+        ``LOG_COLUMNS``, SI units (new arrays: ``result`` is not changed).
+    """
     rng = np.random.default_rng(seed)
     n = result.t.size
 

@@ -162,3 +162,21 @@ def test_real_and_practice_logs_read_without_false_repairs(shared_data):
     for f in files[:6] + files[-3:]:
         log = read_log(f)
         assert [r for r in log.repairs if r.action != "noted"] == [], f
+
+
+def test_pitch_in_degrees_converted_when_the_heading_is_unwrapped_radians(tmp_path):
+    # a heading beyond 2 pi whose rate matches the wheels' yaw rate is radians over several
+    # turns, kept as it is; the pitch column is judged all the same (it used to be skipped)
+    from skidsteer.model.logs import write_log
+    from skidsteer.model.programs import Program, Segment
+    from skidsteer.model.simulate import log_columns, simulate
+
+    res = simulate(P3AT, P.terrain("vinyl"), Program("turns", (Segment(40.0, 0.5, 1.5),)))
+    cols = log_columns(res)
+    assert cols["heading"].max() > 2 * math.pi + 0.05
+    pitch_deg = 4.0 + 2.0 * np.sin(cols["t"])  # a 2-6 degree slope, logged in degrees
+    cols["pitch"] = pitch_deg
+    log = read_log(write_log(tmp_path / "turns.csv", cols, {"vehicle": "pioneer3at"}), vehicle=P3AT)
+    assert [(r.rule, r.column) for r in log.repairs] == [("degrees", "pitch")]
+    np.testing.assert_array_equal(log["heading"], cols["heading"])
+    np.testing.assert_allclose(log["pitch"], np.radians(pitch_deg), rtol=1e-12)

@@ -83,6 +83,33 @@ def test_energy_bookkeeping(fig18):
     assert e["copper"] > 0 and e["motor_work"] > 0
 
 
+def test_sides_are_the_motor_model_of_power(fig18, pioneer):
+    """Without electrical effects the drive's current and voltage are the chapter's motor
+    model (eqs 27, 35-37) at the simulated torque and speed, as ``power.motor_state``
+    computes it independently; ``left``/``right`` give each side in that shape."""
+    from skidsteer.model.power import MotorState, motor_state
+
+    v, _ = pioneer
+    for side, ms in (("l", fig18.left), ("r", fig18.right)):
+        assert isinstance(ms, MotorState)
+        assert ms.omega is getattr(fig18, f"omega_{side}") and ms.i is getattr(fig18, f"i_{side}")
+        ref = motor_state(getattr(fig18, f"tau_{side}"), getattr(fig18, f"omega_{side}"), v)
+        for k in ("i", "U", "E", "P", "P_m", "P_e"):
+            np.testing.assert_allclose(getattr(ms, k), getattr(ref, k), rtol=1e-9, atol=1e-9, err_msg=k)
+    # the outer (right) drive at its power limit supplies P_max: U i, split as P_m + P_e
+    late = _late(fig18)
+    np.testing.assert_allclose(fig18.right.P_m[late] + fig18.right.P_e[late], v.P_max, rtol=1e-9)
+
+
+def test_status_and_the_writer_names(fig18):
+    from skidsteer.model import simulate as S
+    from skidsteer.model.status import SimStatus
+
+    assert fig18.status is SimStatus.OK and fig18.status == "ok" and fig18.summary()["status"] == "ok"
+    # the old name of the simulated-log writer is the same function
+    assert S.write_log is S.write_simulated_log
+
+
 def test_rest_on_a_gentle_grade_holds_by_static_friction(pioneer):
     """Gravity below the breakaway (rolling) torque: a parked vehicle stays exactly at rest;
     above it, it rolls back until the speed loops catch it."""
