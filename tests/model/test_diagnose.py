@@ -207,7 +207,9 @@ def test_verdict_is_inconclusive_when_the_noise_estimate_is_not_reliable(simulat
     noisy = read_log(write_log(tmp_path / "scatter.csv", cols, {}), vehicle=v)
     lib = library()
     res = diagnose([noisy], v, t, {k: lib[k] for k in ("viscous", "no-load-current")})
-    assert res.status == "inconclusive"
+    from skidsteer.model.status import Verdict
+
+    assert res.status is Verdict.INCONCLUSIVE and res.to_dict()["status"] == "inconclusive"
     assert any("not reliable" in m for m in res.messages)
     from skidsteer.model.diagnose import report_text
 
