@@ -37,7 +37,7 @@ def turns_log(tmp_path_factory):
     """A 21 s run turning left then right, written with the practice logs' noise."""
     from skidsteer.model.programs import program
     from skidsteer.model.simulate import Noise, simulate
-    from skidsteer.model.simulate import write_log as write_sim_log
+    from skidsteer.model.simulate import write_simulated_log as write_sim_log
 
     d = tmp_path_factory.mktemp("hostile")
     prog = d / "both.toml"

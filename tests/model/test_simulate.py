@@ -11,7 +11,7 @@ import pytest
 from skidsteer.model.effects import library
 from skidsteer.model.errors import InputError
 from skidsteer.model.programs import Program, Segment, program
-from skidsteer.model.simulate import Ground, Noise, simulate, write_log
+from skidsteer.model.simulate import Ground, Noise, simulate, write_simulated_log
 from skidsteer.model.steady import steady_state, steady_state_wheels
 
 
@@ -154,7 +154,7 @@ def test_written_log_hides_effects(tmp_path, pioneer):
     lib = library()
     res = simulate(v, t, program("straight"), effects=[lib["viscous"]], values={"visc_c": 0.3}, duration=2.0)
     p = tmp_path / "run.csv"
-    write_log(p, res, Noise.realistic(), seed=1)
+    write_simulated_log(p, res, Noise.realistic(), seed=1)
     text = p.read_text()
     assert "viscous" not in text and "visc" not in text and "noise" not in text
     header = [ln for ln in text.splitlines() if ln.startswith("#")]
