@@ -974,7 +974,8 @@ def require_terrain_column(log: MeasurementLog, terrain_name: str) -> None:
     if names[0] != terrain_name:
         raise InputError(
             f"{where} says {names[0]!r} but the model's terrain is {terrain_name!r} (from --terrain or the "
-            f"'# terrain:' line): pass --terrain {names[0]} (a name or a TOML file whose name is {names[0]!r}), or correct the column"
+            f"'# terrain:' line): pass --terrain {names[0]} (a name or a TOML file whose name is {names[0]!r}), or correct the column",
+            param="terrain",
         )
 
 
