@@ -412,15 +412,42 @@ def _control_side(cmd: float, w: float, integral: float, e_prev: float, first: b
                   gains: Controller, p: _Plant, dt: float) -> tuple[float, bool, bool, float, float]:
     """One side's sampled speed loop and drive over a step.
 
-    ``U = kp e + ki integral(e) + kd de/dt`` from the state at the step's start, limited by
-    the drive (``_drive``), with conditional integration: the integral stops while the
-    output is clipped and the error would push it further. Returns (tau [N m],
-    voltage-limited, power-limited, integral [rad], error [rad/s]).
+    ``U = kp e + ki integral(e) + kd de/dt`` from the state at the step's start (error
+    ``e = cmd - w`` [rad/s]), delivered as the motor torque whose reported voltage is ``U``
+    within the drive's limits ``|U| <= U_max`` and ``U i <= P_max``; ``aff = (a_u, b_u, a_i,
+    b_i)`` gives the reported voltage ``a_u + b_u tau`` and current ``a_i + b_i tau`` as
+    functions of the torque. Anti-windup by conditional integration: the integral stops
+    while the output is clipped and the error would push it further. (The drive is inline:
+    this runs twice per step, 1000 times per simulated second.)
+
+    Returns
+    -------
+    tuple
+        ``(tau [N m], voltage-limited, power-limited, integral [rad], error [rad/s])``.
     """
     e = cmd - w
     U = gains.kp * e + gains.ki * integral + (gains.kd * (e - e_prev) / dt if not first else 0.0)
-    tau, sat_v, sat_p = _drive(U, aff, p.Umax, p.Pmax)
-    if not ((sat_v or sat_p) and e * (U - (aff[0] + aff[1] * tau)) > 0):
+    a_u, b_u, a_i, b_i = aff
+    tau = (U - a_u) / b_u
+    sat_v = sat_p = False
+    Umax, Pmax = p.Umax, p.Pmax
+    if math.isfinite(Umax):
+        t_hi, t_lo = (Umax - a_u) / b_u, (-Umax - a_u) / b_u
+        if tau > t_hi:
+            tau, sat_v = t_hi, True
+        elif tau < t_lo:
+            tau, sat_v = t_lo, True
+    if math.isfinite(Pmax):
+        # P(tau) = (a_u + b_u tau)(a_i + b_i tau) <= Pmax: a convex quadratic in tau
+        A = b_u * b_i
+        Bq = a_u * b_i + a_i * b_u
+        Cq = a_u * a_i - Pmax
+        if (a_u + b_u * tau) * (a_i + b_i * tau) > Pmax and A > 0:
+            disc = math.sqrt(max(Bq * Bq - 4 * A * Cq, 0.0))
+            lo, hi = (-Bq - disc) / (2 * A), (-Bq + disc) / (2 * A)
+            tau = min(max(tau, lo), hi)
+            sat_p, sat_v = True, False
+    if not ((sat_v or sat_p) and e * (U - (a_u + b_u * tau)) > 0):
         integral += e * dt
     return tau, sat_v, sat_p, integral, e
 
@@ -481,35 +508,6 @@ def _pair(a: Any) -> tuple[float, float]:
     return float(a[0]), float(a[1])
 
 
-def _drive(U_cmd: float, aff: tuple[float, float, float, float], Umax: float, Pmax: float) -> tuple[float, bool, bool]:
-    """The motor torque [N m] the drive delivers for a voltage command, with its limits.
-
-    ``|U| <= U_max`` and ``U i <= P_max``. ``aff = (a_u, b_u, a_i, b_i)``: reported voltage
-    ``a_u + b_u tau`` and current ``a_i + b_i tau`` as functions of the torque. Returns
-    (tau, voltage-limited, power-limited).
-    """
-    a_u, b_u, a_i, b_i = aff
-    tau = (U_cmd - a_u) / b_u
-    sat_v = sat_p = False
-    if math.isfinite(Umax):
-        t_hi, t_lo = (Umax - a_u) / b_u, (-Umax - a_u) / b_u
-        if tau > t_hi:
-            tau, sat_v = t_hi, True
-        elif tau < t_lo:
-            tau, sat_v = t_lo, True
-    if math.isfinite(Pmax):
-        # P(tau) = (a_u + b_u tau)(a_i + b_i tau) <= Pmax: a convex quadratic in tau
-        A = b_u * b_i
-        Bq = a_u * b_i + a_i * b_u
-        Cq = a_u * a_i - Pmax
-        if (a_u + b_u * tau) * (a_i + b_i * tau) > Pmax and A > 0:
-            disc = math.sqrt(max(Bq * Bq - 4 * A * Cq, 0.0))
-            lo, hi = (-Bq - disc) / (2 * A), (-Bq + disc) / (2 * A)
-            tau = min(max(tau, lo), hi)
-            sat_p, sat_v = True, False
-    return tau, sat_v, sat_p
-
-
 def _dynamics(wl: float, wr: float, tau_l: float, tau_r: float, dtl: float, dtr: float, loads: tuple[float, float, float, float],
               p: _Plant, dt: float) -> tuple[float, float, float, float, float, float, float, float]:
     """One step of the mechanics (eq 26): ``M domega = tau - tau_Res - dtau_effects``.
@@ -535,17 +533,19 @@ def _dynamics(wl: float, wr: float, tau_l: float, tau_r: float, dtl: float, dtr:
     J11 = J12 = J21 = J22 = 0.0
     if wl != 0.0 or wr != 0.0:
         (ffl, frl, ffr, frr), (sfl, srl, sfr, srr) = p.patch_friction(wl, wr)
-        Fl = p.p_unit * (lfl * ffl + lrl * frl)
-        Fr = p.p_unit * (lfr * ffr + lrr * frr)
+        pu = p.p_unit
+        Fl = pu * (lfl * ffl + lrl * frl)
+        Fr = pu * (lfr * ffr + lrr * frr)
         if both:
             # d/d(omega) of the friction through theta = atan2(wr, wl), for the implicit step
-            sFl = p.p_unit * (lfl * sfl + lrl * srl)
-            sFr = p.p_unit * (lfr * sfr + lrr * srr)
+            sFl = pu * (lfl * sfl + lrl * srl)
+            sFr = pu * (lfr * sfr + lrr * srr)
             q = wl * wl + wr * wr
             J11, J12 = -sFl * wr / q, sFl * wl / q
             J21, J22 = -sFr * wr / q, sFr * wl / q
-    Rl_mag = p.roll_unit * (lfl + lrl)
-    Rr_mag = p.roll_unit * (lfr + lrr)
+    ru = p.roll_unit
+    Rl_mag = ru * (lfl + lrl)
+    Rr_mag = ru * (lfr + lrr)
     m11, m12, m22 = p.m11, p.m12, p.m22
     # net torques without rolling resistance
     dwl, dwr, rl_t, rr_t = _accelerations(wl, wr, tau_l - Fl - dtl, tau_r - Fr - dtr, Rl_mag, Rr_mag, m11, m12, m22)
