@@ -456,10 +456,13 @@ class _ElectricalMap:
     """The drive's view of the motors under the effects' ``electrical`` hooks.
 
     The hooks evaluated at two torques per side give their affine map torque -> reported
-    (U, i), ``(a_u, b_u, a_i, b_i)``; it is refreshed every 10 steps, when a speed moved by
-    0.02 rad/s or when a torque changed sign (the hooks' kinks), and its back-EMF part
-    follows the speed in between.
+    (U, i), ``(a_u, b_u, a_i, b_i)`` per side. The step loop refreshes it every
+    ``REFRESH`` steps, when a speed moved by more than ``MOVE`` [rad/s] or when a torque
+    changed sign (the hooks' kinks), and moves its back-EMF part with the speed in between.
     """
+
+    REFRESH = 10
+    MOVE = 0.02
 
     def __init__(self, elec: Sequence[Any], run: _Run, extra: dict[str, Any]) -> None:
         self.elec, self.vals, self.p = elec, run.vals, run.plant
@@ -468,22 +471,12 @@ class _ElectricalMap:
         b = self.buf
         self.ctx = StepContext(t=b[0], omega_l=b[1], omega_r=b[2], domega_l=b[3], domega_r=b[4], pitch=b[5],
                                vehicle=run.vehicle, terrain=run.terrain, extra=extra)
-        self.last, self.w_eval = -(10**9), (0.0, 0.0, 0.0, 0.0)
-        self.off_l = self.off_r = 0.0
-        self.affl = self.affr = (0.0, 1.0, 0.0, 1.0)
 
-    def maps(self, k: int, t: float, wl: float, wr: float, dwl: float, dwr: float, pitch: float,
-             El: float, Er: float, tau_l: float, tau_r: float):
-        """The maps of both sides at step ``k`` and time ``t`` [s], from the state at the step's
-        start (speeds [rad/s], accelerations [rad/s^2], pitch [rad]), the back-EMFs ``El``,
-        ``Er`` [V] and the previous step's torques ``tau_*`` [N m]."""
-        w = self.w_eval
-        if not (k - self.last >= 10 or abs(wl - w[0]) > 0.02 or abs(wr - w[1]) > 0.02 or tau_l * w[2] <= 0.0 or tau_r * w[3] <= 0.0):
-            al, ar = self.affl, self.affr
-            self.affl = al = (El + self.off_l, al[1], al[2], al[3])
-            self.affr = ar = (Er + self.off_r, ar[1], ar[2], ar[3])
-            return al, ar
-        self.last, self.w_eval = k, (wl, wr, tau_l, tau_r)
+    def maps(self, t: float, wl: float, wr: float, dwl: float, dwr: float, pitch: float, El: float, Er: float,
+             tau_l: float, tau_r: float) -> tuple[tuple[float, float, float, float], tuple[float, float, float, float]]:
+        """Both sides' maps at time ``t`` [s], from the state at the step's start (speeds
+        [rad/s], accelerations [rad/s^2], pitch [rad]), the back-EMFs ``El``, ``Er`` [V],
+        linearised about the previous step's torques ``tau_*`` [N m]."""
         self.buf[:, 0] = self.buf[:, 1] = (t, wl, wr, dwl, dwr, pitch)
         tq = self.tq
         tq[0, 0], tq[1, 0] = tau_l, tau_r
@@ -495,10 +488,8 @@ class _ElectricalMap:
         ur0, ur1 = _pair(ur_o)
         il0, il1 = _pair(il_o)
         ir0, ir1 = _pair(ir_o)
-        self.affl = (ul0 - tau_l * (ul1 - ul0), ul1 - ul0, il0 - tau_l * (il1 - il0), il1 - il0)
-        self.affr = (ur0 - tau_r * (ur1 - ur0), ur1 - ur0, ir0 - tau_r * (ir1 - ir0), ir1 - ir0)
-        self.off_l, self.off_r = self.affl[0] - El, self.affr[0] - Er
-        return self.affl, self.affr
+        return ((ul0 - tau_l * (ul1 - ul0), ul1 - ul0, il0 - tau_l * (il1 - il0), il1 - il0),
+                (ur0 - tau_r * (ur1 - ur0), ur1 - ur0, ir0 - tau_r * (ir1 - ir0), ir1 - ir0))
 
 
 def _pair(a: Any) -> tuple[float, float]:
@@ -639,6 +630,7 @@ def _integrate(run: _Run) -> tuple[np.ndarray, dict[str, float], list[str]]:
     extra = {"memory": memory}
     elec = with_hook(effects, "electrical")
     emap = _ElectricalMap(elec, run, extra) if elec else None
+    last_eval, w_eval, off_l, off_r = -(10**9), (0.0, 0.0, 0.0, 0.0), 0.0, 0.0
     loads = tuple(float(a) for a in (EVEN_LOADS.front_left, EVEN_LOADS.rear_left, EVEN_LOADS.front_right, EVEN_LOADS.rear_right))
     wl = wr = dwl = dwr = x = y = h = 0.0  # state
     Il = Ir = el_prev = er_prev = tau_l = tau_r = 0.0
@@ -661,7 +653,14 @@ def _integrate(run: _Run) -> tuple[np.ndarray, dict[str, float], list[str]]:
         # --- controller and drive: the map torque -> reported (U, i) per side, then the loops
         El, Er = Ke * wl, Ke * wr
         if emap is not None:
-            affl, affr = emap.maps(k, t, wl, wr, dwl, dwr, pitch, El, Er, tau_l, tau_r)
+            if (k - last_eval >= emap.REFRESH or abs(wl - w_eval[0]) > emap.MOVE or abs(wr - w_eval[1]) > emap.MOVE
+                    or tau_l * w_eval[2] <= 0.0 or tau_r * w_eval[3] <= 0.0):
+                last_eval, w_eval = k, (wl, wr, tau_l, tau_r)
+                affl, affr = emap.maps(t, wl, wr, dwl, dwr, pitch, El, Er, tau_l, tau_r)
+                off_l, off_r = affl[0] - El, affr[0] - Er
+            else:  # the back-EMF part follows the speed between refreshes
+                affl = (El + off_l, affl[1], affl[2], affl[3])
+                affr = (Er + off_r, affr[1], affr[2], affr[3])
         else:
             affl, affr = (El, b_u, 0.0, b_i), (Er, b_u, 0.0, b_i)
         tau_l, sat_v_l, sat_p_l, Il, el_prev = _control_side(cl, wl, Il, el_prev, k == 0, affl, gains, p, dt)
