@@ -400,7 +400,7 @@ def _setup(vehicle, terrain, program, effects, values, controller, dt, rate_hz, 
         if not ok.any():
             raise InputError("pitch_series has no finite samples", param="pitch_series")
         pitch_steps = np.interp(t_steps, tp[ok], pp[ok]).tolist()
-    return _Run(vehicle, terrain, program, effects, vals, controller, float(dt), n_sub, n_steps,
+    return _Run(vehicle, terrain, program, effects, vals, controller, dt, n_sub, n_steps,
                 wl_cmd.tolist(), wr_cmd.tolist(), pitch_steps, ground, _plant(vehicle, terrain))
 
 
