@@ -53,7 +53,7 @@ import io
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -99,6 +99,7 @@ class Repair:
     ranges: tuple[tuple[float, float], ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON form (every command's ``repairs``)."""
         return {
             "rule": self.rule, "column": self.column, "count": self.count, "action": self.action,
             "detail": self.detail, "ranges": [list(r) for r in self.ranges],
@@ -128,6 +129,8 @@ class MeasurementLog:
         The file line number of each kept row (for messages).
     n_rows_file : int
         Data rows in the file before any repair.
+    columns : tuple of str
+        The header's column names, in file order.
     """
 
     path: str
@@ -142,39 +145,58 @@ class MeasurementLog:
     columns: tuple[str, ...] = field(default=())
 
     def __len__(self) -> int:
+        """Rows kept."""
         return int(self.data["t"].size)
 
     def has(self, column: str) -> bool:
-        """True when ``column`` is logged and has at least one finite value."""
+        """True when a column is logged and has at least one finite value.
+
+        Parameters
+        ----------
+        column : str
+            The column's name (for ``cmd_radius``, a value that is not NaN counts: ``inf``
+            is straight).
+
+        Returns
+        -------
+        bool
+        """
         a = self.data.get(column)
         return a is not None and bool(np.any(np.isfinite(a) if column != "cmd_radius" else ~np.isnan(a)))
 
     def __getitem__(self, column: str) -> np.ndarray:
+        """A numeric column, (N,), SI units."""
         return self.data[column]
 
     @property
     def t(self) -> np.ndarray:
+        """Time [s], (N,)."""
         return self.data["t"]
 
     @property
     def dt_median(self) -> float:
+        """Median time step [s] (NaN for a single row)."""
         d = np.diff(self.t)
         return float(np.median(d)) if d.size else math.nan
 
     @property
     def rate_hz(self) -> float:
+        """Sample rate [Hz] from the median step."""
         return 1.0 / self.dt_median if self.dt_median > 0 else math.nan
 
     @property
     def duration(self) -> float:
+        """Time from the first to the last row kept [s]."""
         return float(self.t[-1] - self.t[0]) if len(self) else 0.0
 
     @property
     def vehicle_name(self) -> str | None:
+        """The ``# vehicle:`` line, or None."""
         return self.meta.get("vehicle") or None
 
     @property
     def terrain_name(self) -> str | None:
+        """The ``# terrain:`` line, else the one label of a ``terrain`` column, else None."""
         if self.meta.get("terrain"):
             return self.meta["terrain"]
         labels = self.text.get("terrain")
@@ -186,10 +208,12 @@ class MeasurementLog:
 
     @property
     def name(self) -> str:
+        """Short name for reports: the file with its folder (``ice/run_00.csv``)."""
         p = Path(self.path)
         return f"{p.parent.name}/{p.name}" if p.parent.name else p.name
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON form (the ``log`` part of every command's report)."""
         return {
             "file": self.path,
             "rows_in_file": self.n_rows_file,
@@ -204,6 +228,7 @@ class MeasurementLog:
         }
 
     def repairs_text(self) -> list[str]:
+        """One line per repair, for the text reports."""
         return [f"{r.rule}{'/' + r.column if r.column else ''}: {r.detail}" for r in self.repairs]
 
 
@@ -243,13 +268,16 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
     Parameters
     ----------
     path : str or Path
+        The log file (``docs/measurement-log.md``).
     vehicle : Vehicle, optional
-        Used only to judge the unit of the wheel speeds (rpm vs rad/s) from the vehicle's
-        wheel radius and top speed; without it an absolute bound of 60 rad/s is used.
+        Used only to judge units: the wheel speeds (rpm vs rad/s) from the vehicle's wheel
+        radius and top speed (without it an absolute bound of 60 rad/s is used), the
+        heading from its yaw rate, and the plausible current from its stall current.
 
     Returns
     -------
     MeasurementLog
+        The rows kept, in SI units, with every repair made.
 
     Raises
     ------
@@ -257,6 +285,44 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
         For a refusal: one line naming the file, the column and the first bad line.
     """
     path = Path(path)
+    where = str(path)
+    meta, header, header_line, reader = _split_header(where, _read_text(path))
+    cols, line_arr = _read_rows(where, reader, header, header_line)
+    n_file = line_arr.size
+    data, labels = _parse_columns(where, header, cols, line_arr)
+    magnitude = _current_is_magnitude(where, meta)
+
+    repairs: list[Repair] = []
+    data["t"] = _time_in_seconds(where, cols["t"], data["t"], meta, repairs)
+    nan_req = _nan_required_rows(where, data, repairs)
+    idx = _rows_in_time_order(where, data, labels, ~nan_req, line_arr, repairs)
+    data = {c: v[idx] for c, v in data.items()}
+    labels = {c: tuple(v[i] for i in idx) for c, v in labels.items()}
+    kept_lines = line_arr[idx]
+    t = data["t"]
+    segments, med = _segments(t, idx, nan_req, repairs)
+    _note_rate(meta, med, repairs)
+    _note_nan_cells(data, t, repairs)
+
+    where_line = lambda j: int(kept_lines[j])  # noqa: E731
+    _check_wheel_units(where, data, t, vehicle, repairs, where_line)
+    _check_angles(where, data, t, vehicle, repairs, where_line)
+    _check_current_range(where, data, vehicle, where_line)
+    _check_currents(where, data, t, magnitude, repairs, where_line)
+
+    return MeasurementLog(
+        path=str(path), meta=meta, data=data, text=labels, current_magnitude=magnitude,
+        repairs=tuple(repairs), segments=segments, lines=kept_lines, n_rows_file=n_file, columns=tuple(header),
+    )
+
+
+# ---------------------------------------------------------------------------------------
+# The steps of read_log: the text, its header, its rows and columns, then the rules
+
+
+def _read_text(path: Path) -> str:
+    """The file as text (UTF-8, with or without a byte-order mark); refuses an unreadable,
+    non-UTF-8 or empty file."""
     where = str(path)
     try:
         raw = path.read_bytes()
@@ -272,7 +338,13 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
         raise InputError(f"{where}: not UTF-8 text (byte {e.start}); the log format is UTF-8 CSV") from None
     if not text.strip():
         raise InputError(f"{where}: empty file (expected '# key: value' lines, a header line and data rows)")
+    return text
 
+
+def _split_header(where: str, text: str) -> tuple[dict[str, str], list[str], int, Iterator[list[str]]]:
+    """The ``# key: value`` metadata (keys lower-cased), the header's column names, the
+    header's line number and a CSV reader positioned at the first data row. Refuses a file
+    without a header, a duplicate column and a missing required column."""
     meta: dict[str, str] = {}
     lines = text.splitlines()
     k = 0
@@ -304,7 +376,12 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
             f"{where}: line {header_line}: missing required column(s) {', '.join(missing)}{hint}; "
             f"the header has {', '.join(header) or 'nothing'}"
         )
+    return meta, header, header_line, reader
 
+
+def _read_rows(where: str, reader: Iterator[list[str]], header: Sequence[str], header_line: int) -> tuple[dict[str, list[str]], np.ndarray]:
+    """The cells of every non-blank data row by column, and the file line of each row.
+    Refuses a row with a wrong field count, unparseable CSV and a file without data rows."""
     cols: dict[str, list[str]] = {h: [] for h in header}
     rows_line: list[int] = []
     try:
@@ -319,11 +396,15 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
             rows_line.append(line_no)
     except csv.Error as e:
         raise InputError(f"{where}: cannot parse CSV: {e}") from None
-    n_file = len(rows_line)
-    if n_file == 0:
+    if not rows_line:
         raise InputError(f"{where}: no data rows after the header (line {header_line})")
-    line_arr = np.asarray(rows_line)
+    return cols, np.asarray(rows_line)
 
+
+def _parse_columns(where: str, header: Sequence[str], cols: Mapping[str, list[str]], line_arr: np.ndarray) -> tuple[dict[str, np.ndarray], dict[str, tuple[str, ...]]]:
+    """Numeric columns as float arrays (empty/NaN cells NaN; an empty ``cmd_radius`` is
+    straight, ``inf``) and text columns as tuples (labels, and unknown columns that are not
+    numbers). Refuses text or an infinity in a column of the format."""
     data: dict[str, np.ndarray] = {}
     labels: dict[str, tuple[str, ...]] = {}
     for h in header:
@@ -353,20 +434,23 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
             j = int(np.flatnonzero(np.isinf(vals))[0])
             raise InputError(f"{where}: line {line_arr[j]}: column {h!r} is infinite ({cols[h][j].strip()!r})")
         data[h] = vals
+    return data, labels
 
+
+def _current_is_magnitude(where: str, meta: Mapping[str, str]) -> bool:
+    """True when the metadata says ``current: magnitude`` (default ``signed``); refuses any
+    other word."""
     mag_raw = meta.get("current", "signed").strip().lower()
     mag_word = mag_raw.split()[0].strip("(),;") if mag_raw else "signed"
     if mag_word not in ("signed", "magnitude"):
         raise InputError(f"{where}: metadata 'current: {meta['current']}' must be 'signed' or 'magnitude'")
-    magnitude = mag_word == "magnitude"
+    return mag_word == "magnitude"
 
-    repairs: list[Repair] = []
-    data["t"] = _time_in_seconds(where, cols["t"], data["t"], meta, repairs)
-    t_all = data["t"]
-    keep = np.ones(n_file, bool)
 
-    # NaN in required columns: drop those rows, report the runs
-    nan_req = np.zeros(n_file, bool)
+def _nan_required_rows(where: str, data: Mapping[str, np.ndarray], repairs: list[Repair]) -> np.ndarray:
+    """Rows with an empty/NaN required cell (to be dropped, reported with their time
+    ranges); refuses a log where that is every row."""
+    nan_req = np.zeros(data["t"].size, bool)
     for c in REQUIRED:
         nan_req |= np.isnan(data[c])
     if nan_req.all():
@@ -375,17 +459,24 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
         per_col = {c: int(np.isnan(data[c]).sum()) for c in REQUIRED if np.isnan(data[c]).any()}
         runs = _runs(nan_req)
         # time ranges: use the neighbouring valid times when t itself is NaN
-        t_fill = _fill_nan_time(t_all)
+        t_fill = _fill_nan_time(data["t"])
         ranges = tuple((float(t_fill[a]), float(t_fill[b - 1])) for a, b in runs[:20])
         repairs.append(Repair(
             "nan-rows", ",".join(per_col), int(nan_req.sum()), "dropped",
-            f"dropped {int(nan_req.sum())} of {n_file} rows with empty/NaN "
+            f"dropped {int(nan_req.sum())} of {nan_req.size} rows with empty/NaN "
             f"{', '.join(f'{c} ({n})' for c, n in per_col.items())} in {len(runs)} run(s) at "
             f"{_fmt_ranges(ranges, len(runs))}; the derivative filter does not bridge them",
             ranges,
         ))
-        keep &= ~nan_req
+    return nan_req
 
+
+def _rows_in_time_order(where: str, data: Mapping[str, np.ndarray], labels: Mapping[str, tuple[str, ...]], keep: np.ndarray,
+                        line_arr: np.ndarray, repairs: list[Repair]) -> np.ndarray:
+    """Indices of the rows kept among ``keep``: refuses a decreasing time, drops a row whose
+    time repeats the previous one's (reported, identical copies told from differing ones),
+    and refuses fewer than 3 rows left."""
+    t_all = data["t"]
     idx = np.flatnonzero(keep)
     t = t_all[idx]
     dt = np.diff(t)
@@ -416,17 +507,19 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
             f"at {_fmt_ranges(ranges, len(_runs(rep)))}, first at line {line_arr[dup_rows[0]]}",
             ranges,
         ))
+        keep = keep.copy()
         keep[dup_rows] = False
         idx = np.flatnonzero(keep)
-        t = t_all[idx]
     if idx.size < 3:
         raise InputError(f"{where}: only {idx.size} usable row(s) after the bad-data rules; at least 3 are needed")
+    return idx
 
-    data = {c: v[idx] for c, v in data.items()}
-    labels = {c: tuple(v[i] for i in idx) for c, v in labels.items()}
-    kept_lines = line_arr[idx]
 
-    # segments: split where rows were dropped (NaN runs) or the time step jumps
+def _segments(t: np.ndarray, idx: np.ndarray, nan_req: np.ndarray, repairs: list[Repair]) -> tuple[tuple[tuple[int, int], ...], float]:
+    """Contiguous index ranges of the kept rows (times ``t``, file rows ``idx``): split where
+    rows were dropped for NaN (``nan_req``) or the time step exceeds ``GAP_FACTOR`` x the
+    median step (reported as a gap). Returns the segments and the median step [s]."""
+    n_file = nan_req.size
     dt = np.diff(t)
     med = float(np.median(dt))
     hole = np.diff(idx) > 1
@@ -445,6 +538,12 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
             f"(at {_fmt_ranges(ranges, gaps.size)}): the log is split there, nothing is interpolated",
             ranges,
         ))
+    return segments, med
+
+
+def _note_rate(meta: Mapping[str, str], med: float, repairs: list[Repair]) -> None:
+    """Note a ``rate_hz`` metadata line that disagrees with the median step ``med`` [s] (the
+    time column is used) or is not a number."""
     rate_meta = meta.get("rate_hz")
     if rate_meta:
         try:
@@ -454,6 +553,10 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
         except ValueError:
             repairs.append(Repair("note", None, 0, "noted", f"metadata rate_hz {rate_meta!r} is not a number; ignored"))
 
+
+def _note_nan_cells(data: Mapping[str, np.ndarray], t: np.ndarray, repairs: list[Repair]) -> None:
+    """Report the empty cells of the optional numeric columns (the rows are kept; that
+    channel is excluded there), or a column empty throughout (not logged)."""
     for c in NUMERIC:
         if c in data and c not in REQUIRED and c != "cmd_radius":
             nn = np.isnan(data[c])
@@ -467,17 +570,6 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
                 ))
             elif nn.all():
                 repairs.append(Repair("nan-cells", c, int(nn.size), "excluded", f"column {c} is empty throughout: treated as not logged"))
-
-    where_line = lambda j: int(kept_lines[j])  # noqa: E731
-    _check_wheel_units(where, data, t, vehicle, repairs, where_line)
-    _check_angles(where, data, t, vehicle, repairs, where_line)
-    _check_current_range(where, data, vehicle, where_line)
-    _check_currents(where, data, t, magnitude, repairs, where_line)
-
-    return MeasurementLog(
-        path=str(path), meta=meta, data=data, text=labels, current_magnitude=magnitude,
-        repairs=tuple(repairs), segments=segments, lines=kept_lines, n_rows_file=n_file, columns=tuple(header),
-    )
 
 
 _TIME_UNITS = (("s", 1), ("ms", 1_000), ("us", 1_000_000), ("ns", 1_000_000_000))
@@ -594,42 +686,64 @@ def _wheel_yaw_rate(data, vehicle) -> np.ndarray | None:
 
 
 def _check_angles(where, data, t, vehicle, repairs, line) -> None:
-    if "heading" in data and np.isfinite(data["heading"]).any():
-        h = data["heading"]
-        ok = np.isfinite(h)
-        peak = float(np.nanmax(np.abs(h)))
-        if peak > 2.0 * math.pi + 0.05:
-            hv = h[ok]
-            steps = np.diff(hv)
-            wraps360 = np.sum(np.abs(np.abs(steps) - 360.0) < 30.0)
-            evidence = None
-            if wraps360 > 0:
-                evidence = f"{wraps360} wrap jump(s) of 360"
-            else:
-                yaw = _wheel_yaw_rate(data, vehicle)
-                if yaw is not None:
-                    rate = np.gradient(hv, t[ok])
-                    yw = yaw[ok]
-                    moving = np.abs(yw) > 0.05
-                    if moving.sum() > 10:
-                        # heading rate per wheel yaw rate: alpha^-1 in rad (0.2..1.2), 57.3/alpha in degrees
-                        s = float(np.sum(rate[moving] * yw[moving]) / np.sum(yw[moving] ** 2))
-                        if 8.0 < s < 80.0:
-                            evidence = f"its rate is {s:.1f} x the wheel-speed yaw rate (degrees: 57.3/alpha)"
-                        elif 0.1 < s < 1.5:
-                            evidence = None  # radians, unwrapped over several turns: fine
-                            return
-                if evidence is None and peak <= 360.0 + 1e-9:
-                    evidence = f"it stays within +-360 while exceeding 2 pi"
-            if evidence is None:
-                j = int(np.nanargmax(np.abs(h)))
-                raise InputError(f"{where}: line {line(j)}: column 'heading' = {h[j]:g} exceeds 2 pi and its unit cannot be told; give it in rad")
-            data["heading"] = h * DEG
-            repairs.append(Repair(
-                "degrees", "heading", int(ok.sum()), "converted",
-                f"heading reaches {peak:.4g} > 2 pi and {evidence}: read as degrees, multiplied by pi/180 at {int(ok.sum())} rows",
-                ((float(t[0]), float(t[-1])),),
-            ))
+    """The unit of the heading (``_check_heading``), then of the pitch and roll
+    (``_check_tilt``)."""
+    _check_heading(where, data, t, vehicle, repairs, line)
+    _check_tilt(where, data, t, repairs, line)
+
+
+def _heading_in_degrees(h: np.ndarray, t: np.ndarray, data, vehicle) -> str | None | bool:
+    """Evidence that a heading exceeding 2 pi is in degrees (a sentence), False when its
+    rate says radians (unwrapped over several turns), None when the unit cannot be told."""
+    ok = np.isfinite(h)
+    hv = h[ok]
+    wraps360 = np.sum(np.abs(np.abs(np.diff(hv)) - 360.0) < 30.0)
+    if wraps360 > 0:
+        return f"{wraps360} wrap jump(s) of 360"
+    yaw = _wheel_yaw_rate(data, vehicle)
+    if yaw is not None:
+        rate = np.gradient(hv, t[ok])
+        yw = yaw[ok]
+        moving = np.abs(yw) > 0.05
+        if moving.sum() > 10:
+            # heading rate per wheel yaw rate: alpha^-1 in rad (0.2..1.2), 57.3/alpha in degrees
+            s = float(np.sum(rate[moving] * yw[moving]) / np.sum(yw[moving] ** 2))
+            if 8.0 < s < 80.0:
+                return f"its rate is {s:.1f} x the wheel-speed yaw rate (degrees: 57.3/alpha)"
+            if 0.1 < s < 1.5:
+                return False
+    if float(np.nanmax(np.abs(h))) <= 360.0 + 1e-9:
+        return "it stays within +-360 while exceeding 2 pi"
+    return None
+
+
+def _check_heading(where, data, t, vehicle, repairs, line) -> None:
+    """A heading beyond 2 pi is converted from degrees when the log's own turning confirms
+    it (``_heading_in_degrees``), kept when its rate says radians, refused otherwise."""
+    if "heading" not in data or not np.isfinite(data["heading"]).any():
+        return
+    h = data["heading"]
+    peak = float(np.nanmax(np.abs(h)))
+    if peak <= 2.0 * math.pi + 0.05:
+        return
+    evidence = _heading_in_degrees(h, t, data, vehicle)
+    if evidence is False:
+        return  # radians, unwrapped over several turns: fine
+    if evidence is None:
+        j = int(np.nanargmax(np.abs(h)))
+        raise InputError(f"{where}: line {line(j)}: column 'heading' = {h[j]:g} exceeds 2 pi and its unit cannot be told; give it in rad")
+    n = int(np.isfinite(h).sum())
+    data["heading"] = h * DEG
+    repairs.append(Repair(
+        "degrees", "heading", n, "converted",
+        f"heading reaches {peak:.4g} > 2 pi and {evidence}: read as degrees, multiplied by pi/180 at {n} rows",
+        ((float(t[0]), float(t[-1])),),
+    ))
+
+
+def _check_tilt(where, data, t, repairs, line) -> None:
+    """A pitch or roll beyond pi/2 is no slope a wheeled vehicle drives: converted from
+    degrees up to 90, refused beyond."""
     for c in ("pitch", "roll"):
         if c in data and np.isfinite(data[c]).any():
             a = data[c]
@@ -674,7 +788,7 @@ def _speed_trend(w: np.ndarray, t: np.ndarray, k: int = 2) -> np.ndarray:
 
 
 def motoring_samples(data: Mapping[str, np.ndarray], t: np.ndarray, side: str) -> np.ndarray:
-    """Samples where side ``side`` ("l" or "r") must push in its wheel's direction of motion.
+    """Samples where one side must push in its wheel's direction of motion.
 
     Physics, with no parameter of the model: the wheel torque is ``M domega + tau_Res``
     (eq 26) and the current has its sign (eq 36). A side's torque is certainly in its
@@ -689,6 +803,19 @@ def motoring_samples(data: Mapping[str, np.ndarray], t: np.ndarray, side: str) -
 
     Plain straight travel at constant speed is not used: there the torque is the small
     rolling resistance and decelerations brake both sides.
+
+    Parameters
+    ----------
+    data : mapping of ndarray (N,)
+        Columns with ``omega_l`` and ``omega_r`` [rad/s].
+    t : ndarray (N,)
+        Time [s].
+    side : {"l", "r"}
+        The side judged.
+
+    Returns
+    -------
+    ndarray (N,) of bool
     """
     w = data[f"omega_{side}"]
     o = data["omega_r" if side == "l" else "omega_l"]
@@ -744,8 +871,31 @@ def _check_currents(where, data, t, magnitude: bool, repairs, line) -> None:
 
 
 def write_log(path: str | Path, columns: Mapping[str, Any], meta: Mapping[str, str] | None = None) -> str:
-    """Write a log in the project's format: ``# key: value`` lines, a header, rows
-    (``repr`` precision; ``inf`` for an infinite ``cmd_radius``). Arrays all of one length."""
+    """Write columns as a measurement log (``docs/measurement-log.md``), atomically.
+
+    ``# key: value`` lines, a header, rows at ``repr`` precision (``inf`` for an infinite
+    ``cmd_radius``, an empty cell for NaN). For a simulated run with noise, see
+    ``simulate.write_simulated_log``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to write.
+    columns : mapping of array_like (N,)
+        The columns by name, in order, all of one length (numbers or text).
+    meta : mapping of str, optional
+        The metadata lines.
+
+    Returns
+    -------
+    str
+        ``path``.
+
+    Raises
+    ------
+    InputError
+        For columns of different lengths.
+    """
     path = Path(path)
     names = list(columns)
     arrs = [np.asarray(columns[k]) for k in names]
@@ -765,7 +915,17 @@ def write_log(path: str | Path, columns: Mapping[str, Any], meta: Mapping[str, s
 
 
 def terrain_labels(log: MeasurementLog) -> list[tuple[str, int, int]]:
-    """Runs of the ``terrain`` column: (label, first row, stop row), empty when not logged."""
+    """Runs of equal labels of the ``terrain`` column.
+
+    Parameters
+    ----------
+    log : MeasurementLog
+
+    Returns
+    -------
+    list of (str, int, int)
+        ``(label, first row, stop row)`` of each run; empty when the column is not logged.
+    """
     labels = log.text.get("terrain")
     if not labels:
         return []
@@ -785,6 +945,17 @@ def require_terrain_column(log: MeasurementLog, terrain_name: str) -> None:
     terrain (``ice`` while the model is on ``vinyl``), changes along the log (vinyl then
     asphalt) or has empty cells must not be ignored without a word: it is an
     ``InputError`` naming the labels, their rows and what to do.
+
+    Parameters
+    ----------
+    log : MeasurementLog
+    terrain_name : str
+        The model's terrain.
+
+    Raises
+    ------
+    InputError
+        When the column is empty somewhere, changes, or names another terrain.
     """
     runs = terrain_labels(log)
     if not runs:
@@ -803,12 +974,29 @@ def require_terrain_column(log: MeasurementLog, terrain_name: str) -> None:
     if names[0] != terrain_name:
         raise InputError(
             f"{where} says {names[0]!r} but the model's terrain is {terrain_name!r} (from --terrain or the "
-            f"'# terrain:' line): pass --terrain {names[0]} (a name or a TOML file whose name is {names[0]!r}), or correct the column"
+            f"'# terrain:' line): pass --terrain {names[0]} (a name or a TOML file whose name is {names[0]!r}), or correct the column",
+            param="terrain",
         )
 
 
 def read_logs(paths: Sequence[str | Path], *, vehicle: Any = None) -> list[MeasurementLog]:
-    """Read several logs (``read_log`` on each)."""
+    """Read several logs (``read_log`` on each).
+
+    Parameters
+    ----------
+    paths : sequence of str or Path
+    vehicle : Vehicle, optional
+        See ``read_log``.
+
+    Returns
+    -------
+    list of MeasurementLog
+
+    Raises
+    ------
+    InputError
+        When ``paths`` is empty, or for the first log refused.
+    """
     if not paths:
         raise InputError("no log files given")
     return [read_log(p, vehicle=vehicle) for p in paths]
