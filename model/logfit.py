@@ -9,26 +9,14 @@ identified). The derivative filter and the exclusion mask are computed once per 
 the starting parameters (so freeing the wheel radius ``r`` does not move the standstill
 threshold).
 
-Parameter file (``skidsteer fit --out``), read by ``params.load_params_file`` for the
-chapter's symbols and by ``read_params_effects`` for effects::
-
-    # comments: what was fitted on which logs, and the held-out score
-    [parameters]
-    mu = { value = 0.52, unit = "1", source = "fit: ...", stderr = 0.003 }
-
-    [effects]
-    names = ["no-load-current"]
-    [effects.values]
-    i_0 = { value = 1.3, unit = "A", source = "fit: ...", stderr = 0.01 }
+The parameter file that carries the result to the other commands (``skidsteer fit --out``)
+is read and written by ``skidsteer.model.params_file``.
 """
 
 from __future__ import annotations
 
-import datetime as _dt
 import math
-import tomllib
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -39,6 +27,8 @@ from .compare import LogComparison, compare_log
 from .effect_api import effect_params
 from .errors import InputError
 from .fitting import FitResult, fit
+# the parameter file is read and written by params_file; imported here under the old names
+from .params_file import params_file_text, read_params_effects, write_params_file
 from .logs import MeasurementLog
 from .signals import DerivativeFilter
 
@@ -354,111 +344,6 @@ def split_holdout(logs: Sequence[MeasurementLog], holdout: int | None) -> tuple[
     if holdout < 0 or holdout >= max(n, 1) and n > 0:
         raise InputError(f"--holdout {holdout}: must be between 0 and {n - 1} for {n} log(s)")
     return list(logs[: n - holdout]), list(logs[n - holdout:])
-
-
-# ---------------------------------------------------------------------------------------
-# parameter files
-
-
-def _toml_value(x: float) -> str:
-    if x is None or (isinstance(x, float) and math.isnan(x)):
-        return "nan"
-    if math.isinf(x):
-        return "inf" if x > 0 else "-inf"
-    return repr(float(x))
-
-
-def _toml_str(s: str) -> str:
-    return '"' + str(s).replace("\\", "\\\\").replace('"', '\\"') + '"'
-
-
-def params_file_text(result: LogFitResult, *, train_files: Sequence[str], held_out_files: Sequence[str] = ()) -> str:
-    """The TOML text of a parameter file for ``result`` (see the module docstring)."""
-    f = result.fit
-    s = result.summary()
-    when = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    src = "fit: skidsteer fit on " + ", ".join(Path(p).name if len(train_files) > 3 else str(p) for p in train_files)
-    lines = [
-        f"# Calibrated by `skidsteer fit` on {when}: vehicle {result.vehicle.name}, terrain {result.terrain.name}.",
-        f"# Training logs: {', '.join(map(str, train_files))}",
-    ]
-    if held_out_files:
-        ho = s["held_out_current_fit_pct"]
-        lines.append(f"# Held-out logs: {', '.join(map(str, held_out_files))} (one-step current fit {ho:.1f} %)" if ho is not None else f"# Held-out logs: {', '.join(map(str, held_out_files))}")
-    tr = s["train_current_fit_pct"]
-    if tr is not None:
-        lines.append(f"# Training one-step current fit {tr:.1f} %; status {f.status}")
-    for w in f.warnings:
-        lines.append(f"# warning: {w}")
-    lines.append("")
-    # machine-readable provenance: `plan --params` applies terrain values to this terrain
-    lines.append("[fit]")
-    lines.append(f"vehicle = {_toml_str(result.vehicle.name)}")
-    lines.append(f"terrain = {_toml_str(result.terrain.name)}")
-    lines.append("")
-    lines.append("[parameters]")
-    eff_lines = []
-    for k in result.free:
-        p = f.params[k]
-        entry = f"{k} = {{ value = {_toml_value(p.value)}, unit = {_toml_str(p.unit)}, source = {_toml_str(src)}"
-        if p.stderr is not None:
-            entry += f", stderr = {_toml_value(p.stderr)}"
-        entry += " }"
-        (lines if k in P.PARAMETER_SPEC else eff_lines).append(entry)
-    if result.effects:
-        lines += ["", "[effects]", f"names = [{', '.join(_toml_str(getattr(e, 'name', '')) for e in result.effects)}]", "", "[effects.values]"]
-        lines += eff_lines
-        # effect parameters that were not fitted: record the values used
-        fitted = set(result.free)
-        for k, p in effect_params(result.effects).items():
-            if k not in fitted:
-                lines.append(f"{k} = {{ value = {_toml_value(result.values.get(k, p.value))}, unit = {_toml_str(p.unit)}, source = \"fixed\" }}")
-    # the operating region the training covered and the fit's uncertainty (compare --params)
-    if result.uncertainty is not None:
-        lines += ["", "# parameter covariance and the charge residual's noise model (skidsteer.model.uncertainty)", result.uncertainty.to_toml().rstrip("\n")]
-    if result.region is not None:
-        lines += ["", "# time [s] the training samples spent in each operating label (skidsteer.model.coverage)", result.region.to_toml().rstrip("\n")]
-    return "\n".join(lines) + "\n"
-
-
-def write_params_file(path: str | Path, result: LogFitResult, *, train_files: Sequence[str], held_out_files: Sequence[str] = ()) -> str:
-    path = Path(path)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise InputError(f"--out {path}: cannot write: {e.strerror}") from None
-    from .fileio import write_text_atomic
-
-    return write_text_atomic(path, params_file_text(result, train_files=train_files, held_out_files=held_out_files))
-
-
-def read_params_effects(path: str | Path | None) -> tuple[list[str], dict[str, float]]:
-    """The ``[effects]`` of a parameter file: (effect names, parameter values); empty when
-    the file has none (or ``path`` is None)."""
-    if path is None:
-        return [], {}
-    p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{p}: no such file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
-        raise InputError(f"{p}: not valid TOML: {e}") from None
-    eff = data.get("effects")
-    if eff is None:
-        return [], {}
-    if not isinstance(eff, Mapping):
-        raise InputError(f"{p}: [effects] must be a table")
-    names = eff.get("names", [])
-    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
-        raise InputError(f"{p}: [effects] names must be a list of effect names")
-    vals: dict[str, float] = {}
-    for k, v in dict(eff.get("values", {})).items():
-        x = v.get("value") if isinstance(v, Mapping) else v
-        if isinstance(x, bool) or not isinstance(x, (int, float)):
-            raise InputError(f"{p}: [effects.values] {k!r} must be a number or {{ value = ... }}")
-        vals[k] = float(x)
-    return names, vals
 
 
 def effects_from_names(names: Sequence[str], effects_from: Sequence[str] = ()) -> list[Any]:

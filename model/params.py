@@ -236,7 +236,25 @@ PARAMETER_SPEC = {**_VEHICLE_SPEC, **_TERRAIN_SPEC}
 # TOML files
 
 
-def _read_toml(path: Path) -> dict[str, Any]:
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """The one TOML reader of scenario, program and parameter files.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    dict
+        The parsed document.
+
+    Raises
+    ------
+    InputError
+        Missing file, a folder, unreadable, not UTF-8, or not valid TOML (naming the file).
+    """
+    path = Path(path)
     try:
         with open(path, "rb") as fh:
             return tomllib.load(fh)
@@ -250,17 +268,7 @@ def _read_toml(path: Path) -> dict[str, Any]:
         raise InputError(f"{path}: cannot read: {e.strerror}") from None
 
 
-read_toml = _read_toml  # the one TOML reader of scenario, program and parameter files
-
-
-def params_file_table(path: str | Path | None, name: str) -> tuple[Path, Any] | None:
-    """``(path, table)`` for the table ``[name]`` of a parameter file written by ``fit``, or
-    None when ``path`` is None or the file has no such table."""
-    if path is None:
-        return None
-    p = Path(path)
-    table = _read_toml(p).get(name)
-    return None if table is None else (p, table)
+_read_toml = read_toml  # the old private name (model/bags.py)
 
 
 def _entry_value(path: Path, key: str, entry: Any, unit: str) -> tuple[float, str]:
@@ -299,7 +307,7 @@ def _load_section(path: Path, data: Mapping[str, Any], spec, defaults, what: str
 
 def load_vehicle(path: str | Path) -> Vehicle:
     path = Path(path)
-    data = _read_toml(path)
+    data = read_toml(path)
     values, sources = _load_section(path, data, _VEHICLE_SPEC, _VEHICLE_DEFAULTS, "vehicle")
     extra: dict[str, Any] = {}
     if "recover_regen" in data:
@@ -317,7 +325,7 @@ def load_vehicle(path: str | Path) -> Vehicle:
 
 def load_terrain(path: str | Path) -> Terrain:
     path = Path(path)
-    data = _read_toml(path)
+    data = read_toml(path)
     values, sources = _load_section(path, data, _TERRAIN_SPEC, {}, "terrain")
     name = str(data.get("name", path.stem))
     try:
@@ -362,69 +370,21 @@ def terrain(name_or_path: str | Path = "vinyl") -> Terrain:
     return load_terrain(resolve("terrains", name_or_path))
 
 
-def load_params_file(path: str | Path) -> dict[str, Parameter]:
-    """Read a parameter file written by ``skidsteer fit`` (or by hand): ``[parameters]``
-    with one table per symbol. Returns the parameters by symbol."""
-    path = Path(path)
-    data = _read_toml(path)
-    table = data.get("parameters")
-    if not isinstance(table, Mapping):
-        raise InputError(f"{path}: missing table [parameters]")
-    out: dict[str, Parameter] = {}
-    for key, entry in table.items():
-        if key not in PARAMETER_SPEC:
-            raise InputError(f"{path}: unknown parameter {key!r} in [parameters]")
-        unit = PARAMETER_SPEC[key][0]
-        val, src = _entry_value(path, key, entry, unit)
-        stderr = entry.get("stderr") if isinstance(entry, Mapping) else None
-        out[key] = Parameter(key, val, unit, source=src or str(path), stderr=stderr)
-    return out
+#: names that moved to ``skidsteer.model.params_file`` (the parameter file's one module);
+#: still importable from here, resolved on first use (PEP 562) so that neither module
+#: imports the other at import time
+_MOVED_TO_PARAMS_FILE = frozenset({
+    "params_file_table", "load_params_file", "params_file_terrain", "params_file_vehicle",
+    "require_params_vehicle", "apply_params_file",
+})
 
 
-def params_file_terrain(path: str | Path) -> str | None:
-    """The terrain a parameter file was fitted on (its ``[fit] terrain``), if it says."""
-    data = _read_toml(Path(path))
-    fit = data.get("fit")
-    name = fit.get("terrain") if isinstance(fit, Mapping) else None
-    return str(name) if name else None
+def __getattr__(name: str) -> Any:
+    if name in _MOVED_TO_PARAMS_FILE:
+        from . import params_file
 
-
-def params_file_vehicle(path: str | Path) -> str | None:
-    """The vehicle a parameter file was fitted on (its ``[fit] vehicle``), if it says."""
-    fit = _read_toml(Path(path)).get("fit")
-    name = fit.get("vehicle") if isinstance(fit, Mapping) else None
-    return str(name) if name else None
-
-
-def require_params_vehicle(path: str | Path, vehicle: Vehicle) -> None:
-    """Refuse a parameter file fitted on another vehicle (``[fit] vehicle`` differs).
-
-    Its friction and motor values describe that vehicle's wheels and drives; mixed with this
-    vehicle's mass and limits they give a model of neither (e.g. a Husky fit with the
-    Pioneer's 51 W limits)."""
-    fitted_on = params_file_vehicle(path)
-    if fitted_on is not None and fitted_on != vehicle.name:
-        raise InputError(
-            f"{path}: fitted on vehicle {fitted_on!r}, not on {vehicle.name!r}: its values do not describe this vehicle "
-            f"(pass --vehicle {fitted_on}, or fit this vehicle's own logs)"
-        )
-
-
-def apply_params_file(vehicle: Vehicle, terrain: Terrain, path: str | Path | None) -> tuple[Vehicle, Terrain]:
-    """Vehicle and terrain with the values of a ``--params`` file replaced (no-op for None).
-
-    A file fitted on another vehicle (its ``[fit] vehicle`` names a different vehicle) is
-    refused: its friction and motor values describe that vehicle's wheels and drives, and
-    mixing them with this vehicle's mass and limits gives a model of neither.
-    """
-    if path is None:
-        return vehicle, terrain
-    params = load_params_file(path)
-    require_params_vehicle(path, vehicle)
-    try:
-        return with_values(vehicle, terrain, {k: p.value for k, p in params.items()})
-    except InputError as e:
-        raise InputError(f"{path}: {e}") from None
+        return getattr(params_file, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def iter_fields(obj: Any) -> Iterable[str]:

@@ -1,0 +1,135 @@
+"""The parameter file's one module: hostile strings survive the round trip (tomli-w writes
+them), the layout users and other code read is the documented one, and the old import
+locations resolve to the single implementation."""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from types import SimpleNamespace
+
+import pytest
+
+from skidsteer.model import logfit, params, params_file
+from skidsteer.model.errors import InputError
+from skidsteer.model.params import Parameter
+
+HOSTILE = [
+    'quote " and backslash \\ end',
+    "new\nline",
+    "carriage\rreturn",
+    "tab\tinside",
+    "unicode µ ø 日本 \u2028 \U0001f600",
+    "bell\x07 escape\x1b nul\x00 del\x7f",
+    '"""triple"""',
+    "] [parameters] # not a table",
+    "",
+]
+
+
+class _Effect:
+    name = "no-load-current"
+    explain = "x"
+    params = {"i_0": Parameter("i_0", 0.05, "A", 0.0, 5.0, True), "i_fixed": Parameter("i_fixed", 0.2, "A", 0.0, 5.0, False)}
+
+    def electrical(self, ctx, values, i_l, i_r, u_l, u_r):  # pragma: no cover - never called
+        return i_l, i_r, u_l, u_r
+
+
+def _result(name: str = "v", *, warnings=(), stderr=0.003, effects=(), mu=0.52):
+    ps = {"mu": Parameter("mu", mu, "1", 0.0, 3.0, True, stderr=stderr), "i_0": Parameter("i_0", 1.3, "A", 0.0, 5.0, True, stderr=0.01)}
+    free = ("mu", "i_0") if effects else ("mu",)
+    fit = SimpleNamespace(params=ps, status="converged", warnings=list(warnings))
+    return SimpleNamespace(
+        fit=fit, free=free, vehicle=SimpleNamespace(name=name), terrain=SimpleNamespace(name=name), effects=tuple(effects),
+        values={"mu": mu, "i_0": 1.3, "i_fixed": 0.2}, uncertainty=None, region=None,
+        summary=lambda: {"train_current_fit_pct": 91.25, "held_out_current_fit_pct": None},
+    )
+
+
+@pytest.mark.parametrize("s", HOSTILE)
+def test_hostile_strings_round_trip(s):
+    res = _result(s, warnings=[f"warning {s}"], effects=[_Effect()])
+    text = params_file.params_file_text(res, train_files=[f"run {s}.csv"], held_out_files=[f"held {s}.csv"])
+    data = tomllib.loads(text)  # valid TOML whatever the strings hold
+    assert data["fit"] == {"vehicle": s, "terrain": s}
+    assert data["parameters"]["mu"]["source"] == f"fit: skidsteer fit on run {s}.csv"
+    assert data["parameters"]["mu"]["value"] == 0.52
+    assert data["effects"]["names"] == ["no-load-current"]
+    assert set(data["effects"]["values"]) == {"i_0", "i_fixed"}
+    # a comment line stays a comment: every line is blank, a comment, a table header or key = value
+    for line in text.split("\n"):  # TOML lines end at \n only (not at U+2028)
+        assert line == "" or line.startswith("#") or re.match(r"^\[[a-z_.]+\]$", line) or re.match(r"^[A-Za-z0-9_\-]+ = ", line), line
+
+
+def test_nan_and_inf_written_as_toml_numbers():
+    text = params_file.params_file_text(_result(stderr=math.inf, mu=math.nan), train_files=["a.csv"])
+    mu = tomllib.loads(text)["parameters"]["mu"]
+    assert math.isnan(mu["value"]) and mu["stderr"] == math.inf
+
+
+def test_layout_is_the_documented_one():
+    """One inline table per parameter on one line, the sections and comments users read
+    (docs/measurements.md, the committed docs/measurements/*.toml); written by hand here."""
+    text = params_file.params_file_text(_result("husky-a200", effects=[_Effect()]), train_files=["a.csv", "b.csv"])
+    lines = text.splitlines()
+    assert lines[0].startswith("# Calibrated by `skidsteer fit` on ") and lines[0].endswith(": vehicle husky-a200, terrain husky-a200.")
+    assert lines[1:] == [
+        "# Training logs: a.csv, b.csv",
+        "# Training one-step current fit 91.2 %; status converged",
+        "",
+        "[fit]",
+        'vehicle = "husky-a200"',
+        'terrain = "husky-a200"',
+        "",
+        "[parameters]",
+        'mu = { value = 0.52, unit = "1", source = "fit: skidsteer fit on a.csv, b.csv", stderr = 0.003 }',
+        "",
+        "[effects]",
+        'names = ["no-load-current"]',
+        "",
+        "[effects.values]",
+        'i_0 = { value = 1.3, unit = "A", source = "fit: skidsteer fit on a.csv, b.csv", stderr = 0.01 }',
+        'i_fixed = { value = 0.2, unit = "A", source = "fixed" }',
+    ]
+
+
+def test_write_and_read_back(tmp_path):
+    res = _result("pioneer3at", effects=[_Effect()])
+    path = params_file.write_params_file(tmp_path / "sub" / "cal.toml", res, train_files=["a.csv"])
+    loaded = params_file.load_params_file(path)
+    assert loaded["mu"].value == 0.52 and loaded["mu"].stderr == 0.003 and loaded["mu"].unit == "1"
+    assert params_file.read_params_effects(path) == (["no-load-current"], {"i_0": 1.3, "i_fixed": 0.2})
+    assert params_file.params_file_vehicle(path) == "pioneer3at" and params_file.params_file_terrain(path) == "pioneer3at"
+    v, t = params_file.apply_params_file(params.vehicle("pioneer3at"), params.terrain("vinyl"), path)
+    assert t.mu == 0.52 and v == params.vehicle("pioneer3at")
+    with pytest.raises(InputError, match="fitted on vehicle 'pioneer3at'"):
+        params_file.apply_params_file(params.vehicle("husky-a200"), params.terrain("vinyl"), path)
+
+
+def test_bad_entries_are_input_errors(tmp_path):
+    f = tmp_path / "p.toml"
+    f.write_text('[parameters]\nmu = { value = 0.5, stderr = "big" }\n')
+    with pytest.raises(InputError, match="stderr"):
+        params_file.load_params_file(f)
+    f.write_text('[effects]\nnames = ["viscous"]\nvalues = 3\n')
+    with pytest.raises(InputError, match=r"\[effects.values\] must be a table"):
+        params_file.read_params_effects(f)
+    with pytest.raises(InputError, match="no such file"):
+        params_file.read_params_effects(tmp_path / "missing.toml")
+
+
+@pytest.mark.parametrize("name", ["params_file_table", "load_params_file", "params_file_terrain", "params_file_vehicle",
+                                  "require_params_vehicle", "apply_params_file"])
+def test_old_names_in_params_are_the_one_implementation(name):
+    assert getattr(params, name) is getattr(params_file, name)
+
+
+@pytest.mark.parametrize("name", ["params_file_text", "write_params_file", "read_params_effects"])
+def test_old_names_in_logfit_are_the_one_implementation(name):
+    assert getattr(logfit, name) is getattr(params_file, name)
+
+
+def test_old_private_toml_writers_are_gone():
+    assert not hasattr(logfit, "_toml_str") and not hasattr(logfit, "_toml_value")
