@@ -1,0 +1,41 @@
+"""Planning with the chapter's model: OMPL and lattice routes, CasADi velocity profiles,
+and checks of a given route or trajectory against the vehicle's limits.
+
+The names below are the public API of ``skidsteer.planner``; each is imported on first use,
+so ``import skidsteer.planner`` loads neither OMPL nor CasADi. The modules stay importable
+on their own (``skidsteer.planner.ompl_adapter``, ...).
+
+Maps and routes
+    :func:`load_map`, :class:`TerrainMap`, :class:`Pose`, :func:`solve` (plan a route on a
+    map), :class:`PlanResult`, :func:`arc_model`, :class:`LocalPlanner`,
+    :func:`lattice_route`, :class:`GroundPath`, :func:`load_path`.
+Velocity profiles
+    :func:`profile_route`, :func:`solve_profile`, :class:`ProfileProblem`,
+    :class:`ProfileResult`, :func:`path_of_plan`.
+Checks
+    :func:`check_arc`, :func:`check_poses`, :func:`check_wheel_trajectory`,
+    :func:`check_speed_radius`, :func:`check_speed_curvature`, :func:`min_feasible_radius`,
+    :class:`ArcCheck`, :class:`TrajectoryCheck`.
+The plugin in your own OMPL setup
+    :func:`make_space`, :class:`MapValidityChecker`, :class:`ArcMotionValidator`,
+    :class:`ArcObjective`, :class:`CallbackGuard`, :class:`CallbackError`,
+    :func:`quiet_ompl`, :func:`make_planner`.
+"""
+
+from skidsteer.model._lazy import lazy_exports
+
+_EXPORTS = {
+    **dict.fromkeys(["load_map", "TerrainMap", "Pose"], ".maps"),
+    **dict.fromkeys(["solve", "PlanResult", "arc_model"], ".plan"),
+    **dict.fromkeys(["LocalPlanner"], ".local"),
+    **dict.fromkeys(["lattice_route"], ".lattice"),
+    **dict.fromkeys(["GroundPath", "load_path"], ".paths"),
+    **dict.fromkeys(["profile_route", "solve_profile", "ProfileProblem", "ProfileResult", "path_of_plan"], ".profile"),
+    **dict.fromkeys(["check_arc", "check_poses", "check_wheel_trajectory", "check_speed_radius", "check_speed_curvature",
+                     "min_feasible_radius", "ArcCheck", "TrajectoryCheck"], ".check"),
+    **dict.fromkeys(["make_space", "MapValidityChecker", "ArcMotionValidator", "ArcObjective", "CallbackGuard", "CallbackError",
+                     "quiet_ompl", "make_planner"], ".ompl_adapter"),
+}
+
+__all__ = list(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)
