@@ -1,10 +1,30 @@
-"""Least-squares fitting of named parameters, lmfit-style: each parameter has a value,
-bounds and a free/fixed flag; the result carries standard errors and correlations from the
-Jacobian, and warns about itself (a parameter at its bound, a poorly identified one).
+"""Least-squares fitting of named parameters: each parameter has a value, unit, bounds and a
+free/fixed flag; the result carries standard errors and correlations from the Jacobian, and
+warns about itself (a parameter at its bound, a poorly identified one, a direction the data
+do not identify, a strongly correlated pair).
 
-Problem and algorithm are apart: the caller supplies a residual function of a dict of
-values; the algorithm is ``scipy.optimize.least_squares`` (trust-region reflective with
-bounds).
+This is the generic engine; ``skidsteer.model.logfit`` builds the residuals of a calibration
+on measurement logs, ``skidsteer.model.chapter`` those of a calibration to the chapter's
+published numbers. The caller supplies a residual function of a dict of values; the
+algorithm is ``scipy.optimize.least_squares`` (trust-region reflective with bounds).
+
+Why not lmfit (measured, ``docs/lmfit_comparison.py``: a 120 s, 50 Hz simulated log of the
+Pioneer 3-AT on vinyl, 5917 samples, fitted as ``skidsteer fit`` does):
+
+* lmfit's ``least_squares`` method runs this same scipy solver: for mu, K, c_rr the values
+  are identical (difference 0), the standard errors agree to 1.5e-15, 29 model evaluations
+  and 0.03 s per fit either way. It would add nothing to the numbers.
+* When the data do not identify a direction (K_T and eta freed besides: the currents depend
+  on their product only), lmfit reports stderr 392 for K_T (1.5e4 times its value) and
+  1.05e4 for eta without a word, and its default ``leastsq`` lands on another K_T/eta split
+  (K_T 3x larger) with stderr 2e7. Here eta is reported "not identified" (stderr inf, a
+  warning) and the covariance is the SVD pseudo-inverse, finite along what the data fix,
+  which the charge intervals (``skidsteer.model.uncertainty``) use. That code would stay.
+* lmfit's ``Parameter`` carries no unit, source or description (only ``user_data``), which
+  ``Parameter`` here carries into files and reports: an adapter would convert both ways.
+* ``import lmfit`` takes 2.3-3.2 s against 1.1-1.9 s for ``scipy.optimize`` alone (three
+  runs each on the project's loaded 2-core machine): about 1 s more on every ``skidsteer
+  fit``, whose fit takes 0.03 s.
 """
 
 from __future__ import annotations
@@ -17,6 +37,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from .params import Parameter
+from .status import FitStatus
 
 
 @dataclass(frozen=True)
@@ -25,8 +46,9 @@ class FitResult:
 
     Attributes
     ----------
-    status : str
-        ``"converged"``, ``"max-evaluations"`` or ``"failed"``.
+    status : FitStatus
+        ``CONVERGED``, ``MAX_EVALUATIONS`` or ``FAILED`` (equal to the strings
+        ``"converged"``, ``"max-evaluations"``, ``"failed"``, which the JSON carries).
     params : dict of Parameter
         All parameters, the free ones with fitted value and ``stderr``.
     residuals : ndarray (n,)
@@ -36,10 +58,22 @@ class FitResult:
     correlations : dict
         ``{(a, b): rho}`` for pairs of free parameters.
     warnings : list of str
+        What the fit says about itself (bounds, identifiability, correlations).
     n_data, n_free : int
+        Number of residuals and of free parameters.
+    message : str
+        The solver's message.
+    nfev : int
+        Number of residual evaluations.
+    initial_residuals : ndarray (n,)
+        The residuals at the starting values.
+    covariance : ndarray (k, k)
+        Covariance of the free parameters (order of :attr:`free`), ``s^2 (J^T J)^+`` from
+        the Jacobian at the solution (pseudo-inverse: unidentified directions, named in the
+        warnings, carry no variance).
     """
 
-    status: str
+    status: FitStatus
     params: dict[str, Parameter]
     residuals: np.ndarray
     cost: float
@@ -50,37 +84,51 @@ class FitResult:
     message: str = ""
     nfev: int = 0
     initial_residuals: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    #: covariance (k, k) of the free parameters (order of ``free``), s^2 (J^T J)^+ from the
-    #: Jacobian at the solution (pseudo-inverse: unidentified directions, named in the
-    #: warnings, carry no variance)
     covariance: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
 
     @property
     def values(self) -> dict[str, float]:
+        """Every parameter's value after the fit, by name."""
         return {k: p.value for k, p in self.params.items()}
 
     @property
     def free(self) -> list[str]:
+        """The names of the free parameters, in order."""
         return [k for k, p in self.params.items() if p.vary]
 
     @property
     def rss(self) -> float:
+        """Residual sum of squares at the solution."""
         return float(np.sum(self.residuals**2))
 
     def bic(self, sigma: float | None = None) -> float:
-        """Bayesian information criterion for Gaussian residuals (sigma unknown unless given)."""
+        """Bayesian information criterion for Gaussian residuals.
+
+        Parameters
+        ----------
+        sigma : float, optional
+            The residuals' known standard deviation (in the residuals' unit); unknown
+            (profiled out) when None.
+
+        Returns
+        -------
+        float
+            ``n log(rss/n) + k log n``, or ``rss/sigma^2 + k log n`` with ``sigma``.
+        """
         n, k = self.n_data, self.n_free
         if sigma is None:
             return n * math.log(max(self.rss / max(n, 1), 1e-300)) + k * math.log(max(n, 1))
         return self.rss / sigma**2 + k * math.log(max(n, 1))
 
     def aic(self) -> float:
+        """Akaike information criterion ``n log(rss/n) + 2 k`` for Gaussian residuals."""
         n, k = self.n_data, self.n_free
         return n * math.log(max(self.rss / max(n, 1), 1e-300)) + 2 * k
 
     def to_dict(self) -> dict[str, Any]:
+        """The result as a JSON-ready dict (``status`` as its string)."""
         return {
-            "status": self.status,
+            "status": str(self.status),
             "message": self.message,
             "params": {k: p.to_dict() | {"vary": p.vary} for k, p in self.params.items()},
             "correlations": {f"{a},{b}": rho for (a, b), rho in self.correlations.items()},
@@ -92,6 +140,7 @@ class FitResult:
         }
 
     def report(self) -> str:
+        """A plain-text report: the values with standard errors, strong correlations, warnings."""
         lines = [f"fit {self.status}: {self.n_free} free parameter(s), {self.n_data} residuals, rss {self.rss:.6g}"]
         for k, p in self.params.items():
             if p.vary:
@@ -123,11 +172,26 @@ def fit(
     Parameters
     ----------
     residual : callable
-        Maps a dict ``{name: value}`` of *all* parameters to a 1-D residual array.
-    params : mapping of Parameter
+        Maps a dict ``{name: value}`` of *all* parameters to a 1-D residual array (n,);
+        non-finite residuals count as 1e6.
+    params : mapping of str to Parameter
         Starting values, bounds and ``vary`` flags.
+    max_nfev : int or None
+        Most residual evaluations of the solver.
+    x_scale : str or ndarray
+        ``scipy.optimize.least_squares``'s variable scaling (``"jac"``: from the Jacobian).
+    loss : str
+        ``least_squares``'s loss (``"linear"``: ordinary least squares).
     rel_stderr_warn : float
         Warn when a parameter's standard error exceeds this fraction of its value.
+    diff_step : float or None
+        Relative step of the finite-difference Jacobian.
+
+    Returns
+    -------
+    FitResult
+        Status, fitted parameters with standard errors, covariance, correlations, warnings.
+        A numerical failure inside the solver is reported as ``FitStatus.FAILED``, not raised.
     """
     params = dict(params)
     free = [k for k, p in params.items() if p.vary]
@@ -140,7 +204,7 @@ def fit(
 
     r0 = np.asarray(residual(base), float)
     if not free:
-        return FitResult("converged", params, r0, 0.5 * float(r0 @ r0), {}, [], r0.size, 0, "nothing to fit", 1, r0)
+        return FitResult(FitStatus.CONVERGED, params, r0, 0.5 * float(r0 @ r0), {}, [], r0.size, 0, "nothing to fit", 1, r0)
     lo = np.array([params[k].min for k in free])
     hi = np.array([params[k].max for k in free])
     x0 = np.clip([params[k].value for k in free], lo, hi)
@@ -155,8 +219,8 @@ def fit(
     try:
         sol = least_squares(fun, x0, bounds=(lo, hi), x_scale=x_scale, loss=loss, max_nfev=max_nfev, diff_step=diff_step)
     except Exception as e:  # numerical failure inside scipy: report, don't crash
-        return FitResult("failed", params, r0, 0.5 * float(r0 @ r0), {}, [f"solver failed: {e}"], r0.size, len(free), str(e), 0, r0)
-    status = "converged" if sol.status > 0 else ("max-evaluations" if sol.status == 0 else "failed")
+        return FitResult(FitStatus.FAILED, params, r0, 0.5 * float(r0 @ r0), {}, [f"solver failed: {e}"], r0.size, len(free), str(e), 0, r0)
+    status = FitStatus.CONVERGED if sol.status > 0 else (FitStatus.MAX_EVALUATIONS if sol.status == 0 else FitStatus.FAILED)
     res = sol.fun
     n, k = res.size, len(free)
     J = sol.jac

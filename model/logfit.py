@@ -31,6 +31,7 @@ from .fitting import FitResult, fit
 from .params_file import params_file_text, read_params_effects, write_params_file
 from .logs import MeasurementLog
 from .signals import DerivativeFilter
+from .status import FitStatus
 
 # Practical search bounds for the chapter's symbols (the physical ranges of PARAMETER_SPEC
 # are open-ended); a symbol not listed is searched within [value/20, 20 value].
@@ -74,7 +75,8 @@ class LogFitResult:
     uncertainty: Any = None  # uncertainty.Uncertainty: parameter covariance and residual noise model
 
     @property
-    def status(self) -> str:
+    def status(self) -> FitStatus:
+        """The least-squares fit's status."""
         return self.fit.status
 
     @staticmethod
@@ -103,7 +105,7 @@ class LogFitResult:
     def to_dict(self) -> dict[str, Any]:
         f = self.fit
         return {
-            "status": f.status,
+            "status": str(f.status),
             "message": f.message,
             "free": list(self.free),
             "params": {k: f.params[k].to_dict() | {"vary": True} for k in self.free},

@@ -126,3 +126,17 @@ def test_fewer_residuals_than_parameters_is_a_result_not_a_crash():
 def test_fewer_residuals_than_parameters_solves_the_sum():
     res = _underdetermined()
     assert res.params["a"].value + res.params["b"].value == pytest.approx(3.0, abs=1e-6)
+
+
+def test_status_is_a_fit_status_and_serialises_to_the_old_strings():
+    import json
+
+    from skidsteer.model.status import FitStatus
+
+    ok = fit(lambda p: p["k"] * X - 1.2 * X, {"k": Parameter("k", 1.0, min=0.0, max=1.5, vary=True)})
+    assert ok.status is FitStatus.CONVERGED
+    assert json.loads(json.dumps(ok.to_dict()))["status"] == "converged"
+    short = fit(lambda p: np.exp(p["k"] * X) - np.exp(1.2 * X), {"k": Parameter("k", 0.0, min=-5.0, max=5.0, vary=True)}, max_nfev=1)
+    assert short.status is FitStatus.MAX_EVALUATIONS and short.to_dict()["status"] == "max-evaluations"
+    nothing = fit(lambda p: X, {"k": Parameter("k", 1.0)})
+    assert nothing.status is FitStatus.CONVERGED
