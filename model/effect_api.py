@@ -1,40 +1,51 @@
-"""The contract between measured-log prediction (``compare``, ``fit``) and model *effects*.
+"""The contract between the model and its *effects*: :class:`EffectBase` and its hooks.
 
 An *effect* is a named, physically meaningful addition to the chapter's model (a CG offset,
-a speed-dependent loss, a drive's current limit, ...). ``skidsteer.model.effects`` implements
-concrete effects; ``skidsteer.model.predict.one_step`` and the closed-loop simulation consume
-them through the three optional hooks below. An effect implements only the hooks it needs.
+a speed-dependent loss, a drive's current limit, ...). ``skidsteer.model.effects`` holds the
+library of effects; ``skidsteer.model.predict.one_step`` (measured logs: ``compare``,
+``fit``, ``diagnose``) and the closed-loop simulation consume them through the hooks below.
 
-Protocol (duck-typed; ``Effect`` below is a ``typing.Protocol`` for type checkers)
--------------------------------------------------------------------------------
+An effect subclasses :class:`EffectBase` and sets
+
 ``name : str``
-    Short identifier (``"cg_offset"``), used in ``--effects`` lists and reports.
+    Short identifier (``"cg_offset"``), used in ``--effects`` lists, parameter files and
+    reports.
 ``params : dict[str, Parameter]``
     The effect's own parameters (start value, unit, bounds, ``vary``), with names that do
     not collide with the chapter's symbols (prefix them, e.g. ``cg_dx``). ``fit`` frees
     them together with the chosen chapter parameters.
-``explain : str``
-    One line for reports: what the effect models and why.
+``explain : str``, ``physics : str``, ``typical : dict[str, float]``
+    One line for reports, the formula, and the values ``simulate --effect NAME`` uses.
 
-Hooks, all optional. ``values`` is a mapping ``{name: float}`` holding *every* parameter
-value in use (the chapter's symbols and all effects' parameters), so an effect reads its own
-parameters by name; ``ctx`` is a ``StepContext``. All arrays have shape (N,).
+Hooks are methods of :class:`EffectBase`, each a no-op there; an effect overrides the ones
+it needs, and the model calls only those (:func:`has_hook` tells whether a class overrides a
+hook; :func:`with_hook` filters a sequence). A method named like a misspelt hook
+(``torque``, ``electric``) is refused when the class is defined. ``values`` is a mapping
+``{name: float}`` holding *every* parameter value in use (the chapter's symbols and all
+effects' parameters), so an effect reads its own parameters by name; ``ctx`` is a
+:class:`StepContext`. All arrays have shape (N,).
 
-``torques(ctx, values) -> (dtau_l, dtau_r)``
-    Additive resistance torque [N m at the wheel] on each side, added to the chapter's
-    ``M domega + tau_Res + G`` (e.g. viscous or speed-dependent losses).
 ``loads(ctx, values) -> Loads``
     A replacement for the normal-load split (``skidsteer.model.dynamics.Loads``; fractions
     of the weight on the four patches; scalars or arrays (N,)), used when computing
     ``tau_Res``. When several effects return loads, their deviations from the even split
     add (``skidsteer.model.effects.combined_loads``).
+``torques(ctx, values) -> (dtau_l, dtau_r)``
+    Additive resistance torque [N m at the wheel] on each side, added to the chapter's
+    ``M domega + tau_Res + G`` (e.g. viscous or speed-dependent losses).
 ``electrical(ctx, values, i_l, i_r, u_l, u_r) -> (i_l, i_r, u_l, u_r)``
     Maps the motor model's currents [A] and voltages [V] to what the drive reports
     (e.g. a no-load current, a controller's quiescent draw, a current limit). Applied in
     the order given, after the torques are converted to currents.
+``advance(memory, dt, values, vehicle, i_l, i_r)``
+    The state update of a time-dependent effect over one simulator step (see
+    ``skidsteer.model.effects``).
 
 Hooks are applied in this order for one-step prediction: ``loads`` -> resistance torque ->
-``torques`` -> motor currents/voltages (eqs 36, 45) -> ``electrical``.
+``torques`` -> motor currents/voltages (eqs 36, 45) -> ``electrical``. Every value a hook
+returns must be finite (:func:`checked_output`). An object that is not an ``EffectBase``
+but has ``name``, ``params``, ``explain`` and callables named like hooks is accepted too
+(duck typing, :class:`Effect`).
 """
 
 from __future__ import annotations
@@ -45,6 +56,7 @@ from typing import Any, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
+from .errors import InputError
 from .params import Parameter, Terrain, Vehicle
 
 
@@ -146,7 +158,14 @@ class EffectBase:
         return f"<effect {self.name}>"
 
     def describe(self) -> dict[str, Any]:
-        """The effect as a JSON-ready dict: name, explanation, physics and parameters."""
+        """The effect as a JSON-ready dict.
+
+        Returns
+        -------
+        dict
+            ``effect`` (name), ``explain``, ``physics`` and ``params`` (each with value,
+            unit, bounds, ``vary`` and description).
+        """
         return {
             "effect": self.name,
             "explain": self.explain,
@@ -157,30 +176,103 @@ class EffectBase:
     # -- the hooks: no-ops, never called unless overridden (see has_hook) ---------------
 
     def loads(self, ctx: StepContext, values: Mapping[str, float]) -> Any:
-        """Normal-load split replacing the even one (``dynamics.Loads``); no-op: ``None``."""
+        """Normal-load split replacing the even one; no-op: ``None``.
+
+        Parameters
+        ----------
+        ctx : StepContext
+            The samples where the model is evaluated.
+        values : mapping of str to float
+            Every parameter value in use, by name.
+
+        Returns
+        -------
+        Loads or None
+            Fractions of the weight on the four patches (``dynamics.Loads``), scalars or
+            arrays (N,).
+        """
         return None
 
     def torques(self, ctx: StepContext, values: Mapping[str, float]) -> tuple[Any, Any]:
-        """Additive resistance torques ``(dtau_l, dtau_r)`` [N m]; no-op: zeros."""
+        """Additive resistance torques of the two sides; no-op: zeros.
+
+        Parameters
+        ----------
+        ctx : StepContext
+            The samples where the model is evaluated.
+        values : mapping of str to float
+            Every parameter value in use, by name.
+
+        Returns
+        -------
+        dtau_l, dtau_r : float or ndarray (N,)
+            Torque [N m at the wheel] added to each side's resistance.
+        """
         return 0.0, 0.0
 
     def electrical(self, ctx: StepContext, values: Mapping[str, float], i_l: Any, i_r: Any, u_l: Any, u_r: Any) -> tuple[Any, Any, Any, Any]:
-        """What the drive reports ``(i_l, i_r, u_l, u_r)``; no-op: the motor model's values."""
+        """What the drive reports, from the motor model's currents and voltages; no-op: unchanged.
+
+        Parameters
+        ----------
+        ctx : StepContext
+            The samples where the model is evaluated.
+        values : mapping of str to float
+            Every parameter value in use, by name.
+        i_l, i_r : float or ndarray (N,)
+            Currents [A] so far (the motor model's, or the previous effect's output).
+        u_l, u_r : float or ndarray (N,)
+            Voltages [V] so far.
+
+        Returns
+        -------
+        i_l, i_r, u_l, u_r : float or ndarray (N,)
+            Currents [A] and voltages [V] as the drive reports them.
+        """
         return i_l, i_r, u_l, u_r
 
     def advance(self, memory: Any, dt: float, values: Mapping[str, float], vehicle: Vehicle, i_l: float, i_r: float) -> Any:
-        """State update of a time-dependent effect over one step ``dt`` [s]; no-op."""
+        """State update of a time-dependent effect over one simulator step; no-op.
+
+        Parameters
+        ----------
+        memory : dict
+            The effect's state, updated in place (shared with the hooks as
+            ``ctx.extra["memory"]``).
+        dt : float
+            The step [s].
+        values : mapping of str to float
+            Every parameter value in use, by name.
+        vehicle : Vehicle
+            The vehicle simulated.
+        i_l, i_r : float
+            The true motor currents [A] over the step.
+
+        Returns
+        -------
+        object
+            Ignored by the simulator (the state lives in ``memory``).
+        """
         return memory
 
 
 def has_hook(effect: Any, hook: str) -> bool:
-    """Whether ``effect`` implements ``hook`` (one of :data:`HOOKS`).
+    """Whether an effect implements a hook.
 
-    For an :class:`EffectBase` subclass, whether the class overrides the no-op; for any other
-    object (a duck-typed effect), whether it has a callable of that name.
+    Parameters
+    ----------
+    effect : EffectBase or object
+        For an :class:`EffectBase` subclass, whether the class overrides the no-op; for any
+        other object (a duck-typed effect), whether it has a callable of that name.
+    hook : str
+        One of :data:`HOOKS`; another name is an ``InputError``.
+
+    Returns
+    -------
+    bool
     """
     if hook not in HOOKS:
-        raise ValueError(f"unknown effect hook {hook!r}; hooks are {', '.join(HOOKS)}")
+        raise InputError(f"unknown effect hook {hook!r}; hooks are {', '.join(HOOKS)}", param="hook")
     fn = getattr(type(effect), hook, None)
     if isinstance(effect, EffectBase):
         return fn is not getattr(EffectBase, hook)
@@ -188,17 +280,41 @@ def has_hook(effect: Any, hook: str) -> bool:
 
 
 def with_hook(effects: Any, hook: str) -> list[Any]:
-    """The effects of a sequence that implement ``hook``, in order."""
+    """The effects of a sequence that implement a hook.
+
+    Parameters
+    ----------
+    effects : sequence of effects or None
+        The effects.
+    hook : str
+        One of :data:`HOOKS`.
+
+    Returns
+    -------
+    list of effects
+        Those that implement ``hook`` (:func:`has_hook`), in order.
+    """
     return [e for e in effects or () if has_hook(e, hook)]
 
 
 def effect_params(effects: Any) -> dict[str, Parameter]:
-    """All parameters of a sequence of effects, by name (a name used twice is an error)."""
+    """All parameters of a sequence of effects.
+
+    Parameters
+    ----------
+    effects : sequence of effects or None
+        The effects.
+
+    Returns
+    -------
+    dict of str to Parameter
+        By name; a name defined by two effects is an ``InputError``.
+    """
     out: dict[str, Parameter] = {}
     for e in effects or ():
         for k, p in dict(getattr(e, "params", {}) or {}).items():
             if k in out:
-                raise ValueError(f"effect parameter {k!r} is defined by two effects")
+                raise InputError(f"effect parameter {k!r} is defined by two effects")
             out[k] = p
     return out
 
@@ -210,6 +326,25 @@ def checked_output(effect: Any, hook: str, out: Any) -> Any:
     otherwise drop those samples from every metric without a word, or make a fit "converge"
     on NaN residuals: it is refused, naming the effect, the hook and how many values.
     Cheap on the simulator's per-step scalars (one subtraction each).
+
+    Parameters
+    ----------
+    effect : effect
+        The effect whose hook returned ``out`` (named in the error).
+    hook : str
+        The hook's name.
+    out : object
+        What the hook returned: a tuple of numbers or arrays, or a ``Loads``.
+
+    Returns
+    -------
+    object
+        ``out`` unchanged.
+
+    Raises
+    ------
+    InputError
+        A value that is NaN, infinite, or not a number.
     """
     parts = out if isinstance(out, tuple) else (out,)
     if len(parts) == 1 and hasattr(parts[0], "front_left"):  # a Loads split
@@ -223,15 +358,11 @@ def checked_output(effect: Any, hook: str, out: Any) -> Any:
             try:
                 a = np.asarray(p, float)
             except (TypeError, ValueError):
-                from .errors import InputError
-
                 raise InputError(f"effect {getattr(effect, 'name', effect)!r}: its {hook} hook returned {type(p).__name__}, not numbers") from None
             ok = np.isfinite(a)
             if ok.all():
                 continue
             bad, n = int(ok.size - ok.sum()), int(ok.size)
-        from .errors import InputError
-
         raise InputError(
             f"effect {getattr(effect, 'name', effect)!r}: its {hook} hook returned NaN or infinity at {bad} of {n} "
             "samples; an effect must give a finite value wherever it is evaluated"

@@ -1,13 +1,15 @@
 """A library of candidate physical effects that the chapter's model leaves out, and the way a
 user adds one of their own.
 
-Each effect is a small plug-in following ``skidsteer.model.effect_api``: a ``name``, its
-``params`` (``Parameter`` with value, unit and bounds; ``vary=True`` for those a fit frees),
-a one-line ``explain``, a ``physics`` formula for reports, and one or more hooks:
-``torques(ctx, values)`` (additive resistance torques [N m] per side), ``loads(ctx, values)``
-(the normal-load split) and ``electrical(ctx, values, i_l, i_r, u_l, u_r)`` (what the drive
-reports). ``typical`` gives the values ``skidsteer simulate --effect NAME`` uses when no
-value is given.
+Each effect is an :class:`~skidsteer.model.effect_api.EffectBase` subclass (the contract,
+``skidsteer.model.effect_api``): a ``name``, its ``params`` (``Parameter`` with value, unit
+and bounds; ``vary=True`` for those a fit frees), a one-line ``explain``, a ``physics``
+formula for reports, ``typical`` values (``skidsteer simulate --effect NAME`` uses them when
+no value is given), and the hooks it overrides among ``torques(ctx, values)`` (additive
+resistance torques [N m] per side), ``loads(ctx, values)`` (the normal-load split),
+``electrical(ctx, values, i_l, i_r, u_l, u_r)`` (what the drive reports) and ``advance``
+(the state of a time-dependent effect). The hooks it does not override are no-ops and are
+not called.
 
 Writing your own effect
 -----------------------
@@ -61,7 +63,27 @@ SIGN_SPEED = 0.05
 
 
 def param(value: float, unit: str, min: float = -math.inf, max: float = math.inf, description: str = "", vary: bool = True) -> Parameter:
-    """A fit parameter of an effect (its name is filled in by ``EffectBase``)."""
+    """A parameter of an effect, for its ``params`` (the name is filled in by ``EffectBase``).
+
+    Parameters
+    ----------
+    value : float
+        Starting (default) value, in ``unit``.
+    unit : str
+        The unit (``"N m s/rad"``, ``"A"``, ``"1"`` for dimensionless).
+    min, max : float
+        Bounds of the value (a fit searches inside them; ``--effect`` values outside are
+        refused).
+    description : str
+        One line for reports.
+    vary : bool
+        Whether a fit that names the effect frees this parameter.
+
+    Returns
+    -------
+    Parameter
+        With ``source = "effect"``.
+    """
     return Parameter("", float(value), unit, float(min), float(max), vary, "effect", None, description)
 
 
@@ -70,7 +92,17 @@ def _sgn(x: Any) -> Any:
 
 
 def rolling_torque(ctx: StepContext) -> float:
-    """r c_rr m g / 2 [N m]: the chapter's rolling-resistance torque of one side on flat ground."""
+    """The chapter's rolling-resistance torque ``r c_rr m g / 2`` [N m] of one side on flat ground.
+
+    Parameters
+    ----------
+    ctx : StepContext
+        Supplies the vehicle (``r``, ``m``) and terrain (``c_rr``).
+
+    Returns
+    -------
+    float
+    """
     v, t = ctx.vehicle, ctx.terrain
     return v.r * float(rolling_resistance(1.0, v, t.c_rr))
 
@@ -80,6 +112,21 @@ def rolling_torque(ctx: StepContext) -> float:
 
 
 class Grade(EffectBase):
+    """Gravity along the heading from the logged pitch: the ground is not flat.
+
+    The chapter's model (and the one-step predictor's base model) is flat; this effect adds
+    the grade as ``model.dynamics`` does: with the grade ``theta = k pitch``, each side gets
+    the gravity torque ``dtau = r m g sin(theta) / 2`` [N m] (``torques``), and every normal
+    load, hence the sliding friction and the rolling resistance, is scaled by ``cos(theta)``
+    (``loads``).
+
+    Attributes
+    ----------
+    params : dict of str to Parameter
+        ``grade_k`` [1], in [0, 3] (typical 1): scale of the logged pitch ``pitch`` [rad]
+        (1: the IMU's pitch is the grade).
+    """
+
     name = "grade"
     explain = "the ground is not flat: gravity along the heading from the logged pitch"
     physics = (
@@ -100,6 +147,18 @@ class Grade(EffectBase):
 
 
 class Viscous(EffectBase):
+    """A speed-proportional loss at each side's wheels (bearings, gearbox oil, tyre damping).
+
+    Adds ``dtau_s = c omega_s`` [N m] to the resistance torque of side ``s`` (``torques``),
+    ``omega_s`` the wheel speed [rad/s].
+
+    Attributes
+    ----------
+    params : dict of str to Parameter
+        ``visc_c`` [N m s/rad], in [0, 5] (typical 0.25): the viscous coefficient ``c`` at
+        the wheel.
+    """
+
     name = "viscous"
     explain = "a speed-proportional loss at each side's wheels (bearings, gearbox oil, tyre damping)"
     physics = "dtau = c omega per side"
@@ -112,6 +171,19 @@ class Viscous(EffectBase):
 
 
 class RollingSpeed(EffectBase):
+    """Rolling resistance growing with the square of the wheel's ground speed (tyre hysteresis).
+
+    The chapter's rolling resistance ``f_r = c_rr m g / 2`` per side becomes
+    ``f_r (1 + k (r omega)^2)``: the effect adds ``dtau = r f_r k (r omega)^2 sign(omega)``
+    [N m] per side (``torques``; ``sign`` smoothed over ``SIGN_SPEED`` rad/s).
+
+    Attributes
+    ----------
+    params : dict of str to Parameter
+        ``crr_v2`` [s^2/m^2], in [0, 50] (typical 2): ``k``, the relative growth of the
+        rolling resistance per (m/s)^2 of wheel ground speed ``r omega``.
+    """
+
     name = "rolling-speed"
     explain = "rolling resistance growing with the square of the wheel's ground speed (tyre hysteresis)"
     physics = "f_r = c_rr m g/2 (1 + k (r omega)^2) sign(omega) per side"
@@ -133,6 +205,19 @@ def _patch_arm(ctx: StepContext) -> float:
 
 
 class LoadSplit(EffectBase):
+    """Unequal front and rear normal loads: the centre of gravity is ahead of (or behind) the centre.
+
+    With the patch centroids at ``+-(L + C)/4`` from the centre, a CG ``dy`` forward puts
+    the share ``1/2 + 2 dy / (L + C)`` of the weight on the front patches and the rest on
+    the rear ones, equal left and right (``loads``).
+
+    Attributes
+    ----------
+    params : dict of str to Parameter
+        ``cg_dy`` [m], in [-0.1, 0.1] (typical 0.05): the CG's offset ``dy`` forward of the
+        centre.
+    """
+
     name = "load-split"
     explain = "front and rear normal loads are not equal: the centre of gravity is ahead of (or behind) the centre"
     physics = "front share of the weight = 1/2 + 2 dy / (L + C) (patch centroids at +-(L + C)/4), rear the rest"
@@ -148,6 +233,21 @@ class LoadSplit(EffectBase):
 
 
 class LoadTransfer(EffectBase):
+    """Normal load shifting with acceleration: rearward when speeding up, outward in a turn.
+
+    With the CG at height ``h``, the body's acceleration ``a_x`` [m/s^2] and the centripetal
+    acceleration ``v yaw_rate`` (eq 3, from the wheel speeds and accelerations) shift the
+    loads: front share ``1/2 - h a_x / (g (L + C)/2)``, right share
+    ``1/2 + h v yaw_rate / (g B)``; each patch gets the product of its two shares
+    (``loads``).
+
+    Attributes
+    ----------
+    params : dict of str to Parameter
+        ``cg_h`` [m], in [0, 0.6] (typical 0.25): the height ``h`` of the centre of gravity
+        above the ground.
+    """
+
     name = "load-transfer"
     explain = "normal load shifts with acceleration: rearward when speeding up, outward in a turn (CG height)"
     physics = "front share = 1/2 - h a_x / (g (L+C)/2); right share = 1/2 + h v yaw_rate / (g B)"
@@ -167,6 +267,23 @@ class LoadTransfer(EffectBase):
 
 
 class WindingTemperature(EffectBase):
+    """Armature resistance rising as the windings heat up (first-order thermal lag).
+
+    The heat state ``T`` [W] of each side is the copper loss ``R_e i^2`` through a
+    first-order low-pass of time constant ``tau_th`` (``dT/dt = (R_e i^2 - T) / tau_th``),
+    and the resistance is ``R = R_e (1 + k T)``: the terminal voltage grows by
+    ``R_e k T i`` [V] (``electrical``). Over a log ``T`` is computed causally from the
+    logged currents (:func:`causal_lowpass`); in the simulator it is a state advanced each
+    step (``advance``).
+
+    Attributes
+    ----------
+    params : dict of str to Parameter
+        ``wt_k`` [1/W], in [0, 0.5] (typical 0.03): ``k``, the relative rise of ``R_e`` per
+        watt of steady copper loss; ``wt_tau`` [s], in [1, 3600] (typical 20, fixed in a
+        fit unless freed): the thermal time constant ``tau_th``.
+    """
+
     name = "winding-temperature"
     explain = "the armature resistance rises as the windings heat up with I^2 t (first-order thermal lag)"
     physics = "R = R_e (1 + k T), dT/dt = (R_e i^2 - T) / tau_th (T in watts of copper loss, filtered)"
@@ -184,8 +301,23 @@ class WindingTemperature(EffectBase):
             memory[key] = x + a * (vehicle.R_e * i * i - x)
 
     def heat(self, ctx: StepContext, values: Mapping[str, float], i_l: Any, i_r: Any) -> tuple[Any, Any]:
-        """Filtered copper loss [W] of each side, causal over the log (from the logged
-        currents when present, else from ``i_l``, ``i_r``)."""
+        """Filtered copper loss [W] of each side, causal over the log.
+
+        Parameters
+        ----------
+        ctx : StepContext
+            The samples; ``ctx.extra["memory"]`` (the simulator's state) is used when
+            present, else the logged currents ``ctx.extra["i_l"]``, ``ctx.extra["i_r"]``.
+        values : mapping of str to float
+            Parameter values (``wt_tau`` [s] is read).
+        i_l, i_r : ndarray (N,)
+            Model currents [A], used when the log has no currents.
+
+        Returns
+        -------
+        heat_l, heat_r : ndarray (N,) or float
+            The heat state ``T`` [W] of each side.
+        """
         mem = ctx.extra.get("memory") if ctx.extra else None
         if mem is not None:
             return mem.get("wt_heat_l", 0.0), mem.get("wt_heat_r", 0.0)
@@ -211,10 +343,25 @@ class WindingTemperature(EffectBase):
 
 
 def causal_lowpass(t: np.ndarray, x: np.ndarray, tau: float) -> np.ndarray:
-    """First-order low-pass ``tau dy/dt = x - y`` of ``x`` sampled at ``t`` [s], time
-    constant ``tau`` [s], started at zero; exact for ``x`` linear between samples (a
-    first-order hold, also across gaps where samples were dropped). ``y[k]`` depends on
-    ``x[0..k]`` only (causal)."""
+    """First-order low-pass ``tau dy/dt = x - y`` of a sampled signal, started at zero.
+
+    Exact for ``x`` linear between samples (a first-order hold, also across gaps where
+    samples were dropped); ``y[k]`` depends on ``x[0..k]`` only (causal).
+
+    Parameters
+    ----------
+    t : ndarray (N,)
+        Sample times [s], increasing.
+    x : ndarray (N,)
+        The signal (any unit).
+    tau : float
+        Time constant [s], positive.
+
+    Returns
+    -------
+    ndarray (N,)
+        The filtered signal, in the unit of ``x``.
+    """
     t = np.asarray(t, float)
     x = np.asarray(x, float)
     out = np.zeros_like(x)
@@ -250,6 +397,21 @@ def causal_lowpass(t: np.ndarray, x: np.ndarray, tau: float) -> np.ndarray:
 
 
 class RegenEfficiency(EffectBase):
+    """A generating motor's efficiency multiplies the mechanical power instead of dividing it.
+
+    The chapter's current ``i = tau / (K_T gear eta)`` holds for either sign of the power;
+    while a motor generates (``tau omega < 0``) this effect reports
+    ``i = tau eta_g / (K_T gear)`` instead, i.e. the model's current times ``eta eta_g``,
+    and the voltage changes by ``R_e`` times the current's change (``electrical``).
+
+    Attributes
+    ----------
+    params : dict of str to Parameter
+        ``eta_gen`` [1], in [0.05, 2] (typical 0.6): ``eta_g``, the efficiency of a
+        generating motor; ``1/eta`` reproduces the chapter (the bound above 1 keeps the
+        chapter's model nested for model selection).
+    """
+
     name = "regen-efficiency"
     explain = "when a motor generates, its efficiency multiplies the mechanical power instead of dividing it"
     physics = "i = tau eta_g / (K_T gear) when tau omega < 0 (the chapter: i = tau / (K_T gear eta))"
@@ -270,6 +432,17 @@ class RegenEfficiency(EffectBase):
 
 
 class NoLoadCurrent(EffectBase):
+    """A running motor draws a constant current even unloaded (brush and bearing friction).
+
+    Adds ``i_0 sign(omega)`` [A] to each side's current and ``R_e i_0 sign(omega)`` [V] to
+    its voltage (``electrical``; ``sign`` smoothed over ``SIGN_SPEED`` rad/s).
+
+    Attributes
+    ----------
+    params : dict of str to Parameter
+        ``i_0`` [A], in [0, 5] (typical 0.4): the no-load current of a running motor.
+    """
+
     name = "no-load-current"
     explain = "a running motor draws a constant current even unloaded (brush and bearing friction inside the motor)"
     physics = "i = i_model + i_0 sign(omega), U = U_model + R_e i_0 sign(omega)"
@@ -283,6 +456,19 @@ class NoLoadCurrent(EffectBase):
 
 
 class SideAsymmetry(EffectBase):
+    """Left and right roll unequally: (1 - k) and (1 + k) times the chapter's rolling resistance.
+
+    With the flat-ground rolling torque ``tau_rr = r c_rr m g / 2`` [N m] of one side, adds
+    ``-k tau_rr sign(omega_l)`` on the left and ``+k tau_rr sign(omega_r)`` on the right
+    (``torques``): tyres of unequal pressure, a dragging brake.
+
+    Attributes
+    ----------
+    params : dict of str to Parameter
+        ``asym_k`` [1], in [-0.9, 0.9] (typical 0.3): ``k``, the relative difference of the
+        rolling resistance, right minus left.
+    """
+
     name = "side-asymmetry"
     explain = "left and right differ: the right side rolls (1 + k) times and the left (1 - k) times as hard (tyres, a dragging brake)"
     physics = "dtau_l = -k r c_rr m g/2 sign(omega_l), dtau_r = +k r c_rr m g/2 sign(omega_r)"
@@ -297,10 +483,18 @@ class SideAsymmetry(EffectBase):
 class SideNoLoadCurrent(EffectBase):
     """Each side's motor has its own no-load current.
 
-    Why: on straight BorealTC runs the Husky's right motor draws about 1 A more than the
-    left at every speed on every terrain (docs/measurements.md), which neither the
-    chapter's symmetric model nor one shared no-load current (``no-load-current``) can
-    produce; two motors with unequal brush/bearing friction do exactly that.
+    Adds ``i_0s sign(omega_s)`` [A] to side ``s``'s current and ``R_e i_0s sign(omega_s)``
+    [V] to its voltage, ``s = l, r`` (``electrical``). Why: on straight BorealTC runs the
+    Husky's right motor draws about 1 A more than the left at every speed on every terrain
+    (docs/measurements.md), which neither the chapter's symmetric model nor one shared
+    no-load current (``no-load-current``) can produce; two motors with unequal
+    brush/bearing friction do exactly that.
+
+    Attributes
+    ----------
+    params : dict of str to Parameter
+        ``i_0l``, ``i_0r`` [A], in [0, 5] (typical 0.3, 0.7): the no-load currents of the
+        left and right motors.
     """
 
     name = "side-no-load-current"
@@ -325,8 +519,15 @@ class MotoringOnlyCurrent(EffectBase):
     predicts that a motor generates (the inner side braking in a turn), the reported
     current is 0.00 A or 0.59 A in 85-90 % of the samples whatever the predicted braking
     current; where it predicts motoring the report follows the model. A property of the
-    drive's current sense, not a free-form correction. The voltage is the motor's and is
-    not changed.
+    drive's current sense, not a free-form correction. The reported current is
+    ``i_s`` where ``i_s omega_s >= 0`` and ``i_gen sign(i_s)`` elsewhere; the voltage is the
+    motor's and is not changed (``electrical``).
+
+    Attributes
+    ----------
+    params : dict of str to Parameter
+        ``i_gen`` [A], in [0, 3] (typical 0.3): the current the drive reports while its
+        motor generates.
     """
 
     name = "motoring-only-current"
@@ -349,7 +550,13 @@ LIBRARY_CLASSES = (Grade, Viscous, RollingSpeed, LoadSplit, LoadTransfer, Windin
 
 
 def library() -> dict[str, Any]:
-    """Fresh instances of every effect of the library, by name."""
+    """Fresh instances of every effect of the library.
+
+    Returns
+    -------
+    dict of str to EffectBase
+        By effect name, in the order of ``LIBRARY_CLASSES``.
+    """
     return {c.name: c() for c in LIBRARY_CLASSES}
 
 
@@ -358,14 +565,42 @@ def library() -> dict[str, Any]:
 
 
 def is_effect(obj: Any) -> bool:
-    """Whether ``obj`` is an effect: ``name``, ``params``, ``explain`` and at least one of the
-    hooks ``torques``, ``loads``, ``electrical`` implemented."""
+    """Whether an object is an effect.
+
+    Parameters
+    ----------
+    obj : object
+        An ``EffectBase`` instance or a duck-typed object.
+
+    Returns
+    -------
+    bool
+        True when it has ``name``, ``params`` and ``explain`` and implements at least one of
+        the hooks ``torques``, ``loads``, ``electrical`` (:func:`has_hook`).
+    """
     return all(hasattr(obj, a) for a in ("name", "params", "explain")) and any(has_hook(obj, h) for h in ("torques", "loads", "electrical"))
 
 
 def load_effects_file(path: str | Path) -> list[Any]:
-    """Every effect a user's Python file defines: ``EffectBase`` subclasses (instantiated),
-    effect instances, or a module-level list ``EFFECTS``."""
+    """Every effect a user's Python file defines.
+
+    Parameters
+    ----------
+    path : str or Path
+        A Python file (``--effects-from``): ``EffectBase`` subclasses (instantiated), effect
+        instances, or a module-level list ``EFFECTS``.
+
+    Returns
+    -------
+    list of effects
+        In the file's order.
+
+    Raises
+    ------
+    InputError
+        A missing file, an import error, no effect, an effect without a name, a parameter
+        that is not a ``Parameter`` or outside its bounds, or named like a chapter symbol.
+    """
     path = Path(path)
     if not path.is_file():
         raise InputError(f"--effects-from {path}: no such file")
@@ -417,7 +652,19 @@ def _validate_effect(e: Any, where: str) -> None:
 
 
 def candidates(extra_files: Sequence[str | Path] = ()) -> dict[str, Any]:
-    """The library plus the effects of the given files, by name (a duplicate name is an error)."""
+    """The effects library plus the effects of users' files.
+
+    Parameters
+    ----------
+    extra_files : sequence of str or Path
+        Python files of effects (``--effects-from``).
+
+    Returns
+    -------
+    dict of str to effect
+        By name; a name defined twice, or a parameter name used by two effects, is an
+        ``InputError``.
+    """
     out = library()
     for f in extra_files or ():
         for e in load_effects_file(f):
@@ -429,8 +676,23 @@ def candidates(extra_files: Sequence[str | Path] = ()) -> dict[str, Any]:
 
 
 def parse_effect_specs(specs: Iterable[str], known: Mapping[str, Any]) -> tuple[list[Any], dict[str, float]]:
-    """``NAME[=VALUE][,NAME...]`` (VALUE sets the effect's first parameter; ``NAME.PARAM=VALUE``
-    any parameter) -> (effects, values). Without a value an effect uses its ``typical``."""
+    """Effects and their values from ``--effect`` specifications.
+
+    Parameters
+    ----------
+    specs : iterable of str
+        Each ``NAME[=VALUE][,NAME...]``: VALUE sets the effect's first parameter;
+        ``NAME.PARAM=VALUE`` any parameter. Without a value an effect uses its ``typical``.
+    known : mapping of str to effect
+        The effects by name (:func:`candidates`).
+
+    Returns
+    -------
+    effects : list of effects
+        In the order named.
+    values : dict of str to float
+        Every parameter of those effects, in its unit.
+    """
     effects: list[Any] = []
     values: dict[str, float] = {}
     for spec in specs or ():
@@ -467,8 +729,26 @@ def parse_effect_specs(specs: Iterable[str], known: Mapping[str, Any]) -> tuple[
 
 
 def combined_loads(effects: Sequence[Any], ctx: StepContext, values: Mapping[str, float]) -> Loads:
-    """The normal-load split with every ``loads`` hook applied: each effect's deviation from
-    the even split is added (so a CG offset and a load transfer combine)."""
+    """The normal-load split with every ``loads`` hook applied.
+
+    Each effect's deviation from the even split (1/4 per patch) is added, so a CG offset and
+    a load transfer combine: ``F = F_even + sum_e (F_e - F_even)``.
+
+    Parameters
+    ----------
+    effects : sequence of effects
+        Those without a ``loads`` hook are skipped.
+    ctx : StepContext
+        The samples.
+    values : mapping of str to float
+        Every parameter value in use.
+
+    Returns
+    -------
+    Loads
+        Fractions of the weight on the four patches, scalars or arrays (N,);
+        ``EVEN_LOADS`` when no effect changes them.
+    """
     out = None
     for e in effects:
         if not has_hook(e, "loads"):
@@ -483,6 +763,22 @@ def combined_loads(effects: Sequence[Any], ctx: StepContext, values: Mapping[str
 
 
 def extra_torques(effects: Sequence[Any], ctx: StepContext, values: Mapping[str, float]) -> tuple[Any, Any]:
+    """The sum of every ``torques`` hook: the effects' additive resistance torques.
+
+    Parameters
+    ----------
+    effects : sequence of effects
+        Those without a ``torques`` hook are skipped.
+    ctx : StepContext
+        The samples.
+    values : mapping of str to float
+        Every parameter value in use.
+
+    Returns
+    -------
+    dtau_l, dtau_r : float or ndarray (N,)
+        Torque [N m at the wheel] added to each side's resistance.
+    """
     tl: Any = 0.0
     tr: Any = 0.0
     for e in effects:
@@ -494,7 +790,28 @@ def extra_torques(effects: Sequence[Any], ctx: StepContext, values: Mapping[str,
     return tl, tr
 
 
-def apply_electrical(effects: Sequence[Any], ctx: StepContext, values: Mapping[str, float], i_l, i_r, u_l, u_r):
+def apply_electrical(effects: Sequence[Any], ctx: StepContext, values: Mapping[str, float], i_l: Any, i_r: Any, u_l: Any,
+                     u_r: Any) -> tuple[Any, Any, Any, Any]:
+    """Every ``electrical`` hook applied in turn to the motor model's currents and voltages.
+
+    Parameters
+    ----------
+    effects : sequence of effects
+        Applied in this order; those without an ``electrical`` hook are skipped.
+    ctx : StepContext
+        The samples.
+    values : mapping of str to float
+        Every parameter value in use.
+    i_l, i_r : float or ndarray (N,)
+        Currents [A] of the motor model (eq 36).
+    u_l, u_r : float or ndarray (N,)
+        Voltages [V] of the motor model (eq 45).
+
+    Returns
+    -------
+    i_l, i_r, u_l, u_r : float or ndarray (N,)
+        What the drive reports.
+    """
     for e in effects:
         if has_hook(e, "electrical"):
             f = e.electrical

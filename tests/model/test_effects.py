@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from skidsteer.model import dynamics as D
-from skidsteer.model.effect_api import StepContext
+from skidsteer.model.effect_api import EffectBase, StepContext
 from skidsteer.model.effects import (
     LIBRARY_CLASSES,
     apply_electrical,
@@ -292,3 +292,16 @@ def test_motoring_only_current_reports_i_gen_while_braking(pioneer):
     ctx_m = _ctx(pioneer, -w, -w)
     il_m, _, _, _ = e.electrical(ctx_m, {"i_gen": 0.6}, -i, i, u, u)
     np.testing.assert_allclose(il_m, -il)
+
+
+@pytest.mark.parametrize("cls", LIBRARY_CLASSES, ids=lambda c: c.name)
+def test_every_library_effect_documents_its_parameters_with_units(cls):
+    """The class docstring says what the effect models and names each parameter with its
+    unit and bounds (the reference a user reads before ``--effect NAME=VALUE``)."""
+    import inspect
+
+    doc = inspect.getdoc(cls)
+    assert doc and cls.__doc__ is not EffectBase.__doc__
+    assert "Attributes\n----------\nparams : dict of str to Parameter" in doc
+    for k, p in cls.params.items():
+        assert f"``{k}`` [{p.unit}], in [{p.min:g}, {p.max:g}]" in doc or (f"``{k}``" in doc and f"[{p.unit}], in [{p.min:g}, {p.max:g}]" in doc), k
