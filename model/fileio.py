@@ -9,6 +9,7 @@ atomic on POSIX and Windows within one file system).
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
 import secrets
@@ -36,6 +37,16 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     On any exception (including ``KeyboardInterrupt``) the temporary file is removed and the
     target is left as it was. An ``OSError`` (read-only folder, full disk) becomes an
     :class:`InputError` naming the path.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to write.
+
+    Yields
+    ------
+    Path
+        The temporary file (created empty) to write instead.
     """
     target = Path(path)
     tmp: Path | None = None
@@ -121,7 +132,6 @@ def remove_pending() -> None:
         _remove(p)
 
 
-import atexit  # noqa: E402
 
 atexit.register(remove_pending)
 
@@ -130,11 +140,27 @@ atexit.register(remove_pending)
 def atomic_write(path: str | Path, mode: str = "w", *, encoding: str | None = "utf-8", newline: str | None = None) -> Iterator[IO]:
     """Open a temporary file beside ``path`` for writing; rename it onto ``path`` on success.
 
-    ``mode`` is ``"w"`` (text, ``encoding``) or ``"wb"``. The data is flushed and synced
-    before the rename so that a crash right after cannot leave an empty file in its place.
+    The data is flushed and synced before the rename so that a crash right after cannot
+    leave an empty file in its place.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to write.
+    mode : str
+        ``"w"`` (text) or ``"wb"`` (bytes).
+    encoding : str or None
+        Text encoding (text mode only).
+    newline : str or None
+        As ``open``'s (text mode only).
+
+    Yields
+    ------
+    file object
+        Open for writing.
     """
     if mode not in ("w", "wb"):
-        raise ValueError(f"atomic_write: mode must be 'w' or 'wb', not {mode!r}")
+        raise InputError(f"atomic_write: mode must be 'w' or 'wb', not {mode!r}", param="mode")
     with atomic_path(path) as tmp:
         kw = {} if "b" in mode else {"encoding": encoding, "newline": newline}
         with open(tmp, mode, **kw) as fh:
@@ -144,7 +170,20 @@ def atomic_write(path: str | Path, mode: str = "w", *, encoding: str | None = "u
 
 
 def write_text_atomic(path: str | Path, text: str) -> str:
-    """Write ``text`` to ``path`` whole or not at all; return the path as a string."""
+    """Write a text file whole or not at all (UTF-8).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    text : str
+        Its content.
+
+    Returns
+    -------
+    str
+        The path written.
+    """
     with atomic_write(path) as fh:
         fh.write(text)
     return str(path)

@@ -96,6 +96,7 @@ class LogFitResult:
         return float(100 * (1 - np.linalg.norm(yh - y) / spread)) if spread > 0 else None
 
     def summary(self) -> dict[str, Any]:
+        """Pooled one-step current fit [%] on the training logs (before and after) and held-out logs."""
         return {
             "train_current_fit_pct": self._current_fit(self.train),
             "held_out_current_fit_pct": self._current_fit(self.held_out),
@@ -103,6 +104,7 @@ class LogFitResult:
         }
 
     def to_dict(self) -> dict[str, Any]:
+        """The calibration as a JSON-ready dict (``skidsteer fit --json``)."""
         f = self.fit
         return {
             "status": str(f.status),
@@ -130,9 +132,26 @@ def fit_parameters(
 ) -> dict[str, P.Parameter]:
     """All parameters (chapter and effects) as ``Parameter`` with ``vary`` set for ``free``.
 
-    A name in ``free`` that is neither a chapter symbol nor an effect's parameter is an
-    ``InputError``; effect parameters are free only when named (or ``vary`` in the effect
-    and ``free`` names the effect itself)."""
+    Parameters
+    ----------
+    vehicle : Vehicle
+    terrain : Terrain
+        The starting models.
+    free : sequence of str
+        Chapter symbols, effect parameters, or effect names (an effect's name frees its
+        parameters with ``vary``). Another name, or a limit (``U_max``, ``i_max``,
+        ``v_max``, ``P_max``), is an ``InputError``.
+    effects : sequence of effects
+        The effects in the model.
+    values : mapping of str to float, optional
+        Starting values overriding the models' and the effects' defaults.
+
+    Returns
+    -------
+    dict of str to Parameter
+        Every parameter with its search bounds (``FIT_BOUNDS``, or ``[v/20, 20 v]`` for an
+        open-ended symbol).
+    """
     ps = {**P.vehicle_parameters(vehicle), **P.terrain_parameters(terrain)}
     eff = effect_params(effects)
     names = {getattr(e, "name", ""): e for e in effects}
@@ -194,21 +213,46 @@ def fit_logs(
     max_nfev: int = 200,
     progress: Any = None,
 ) -> LogFitResult:
-    """Least-squares calibration of ``free`` parameters over the training logs, scored on
-    the training logs and on ``held_out`` logs.
+    """Least-squares calibration of parameters over logs, scored on held-out logs.
+
+    Minimises the one-step current residuals [A] of every training log (see the module
+    docstring).
 
     Parameters
     ----------
     train_logs : sequence of MeasurementLog
-    vehicle, terrain : starting models (all logs share them: one vehicle, one terrain).
-    free : names of chapter symbols and/or effect parameters to fit.
-    effects : effects (``effect_api``) included in the model.
-    values : starting values overriding the models and the effects' defaults.
-    held_out : logs not used by the fit, only scored.
+        The logs fitted (all of one vehicle on one terrain).
+    vehicle : Vehicle
+    terrain : Terrain
+        The starting models.
+    free : sequence of str
+        Chapter symbols, effect parameters or effect names to fit (:func:`fit_parameters`).
+    effects : sequence of effects
+        Effects (``effect_api``) included in the model.
+    values : mapping of str to float, optional
+        Starting values overriding the models and the effects' defaults.
+    held_out : sequence of MeasurementLog
+        Logs not used by the fit, only scored.
+    filt : DerivativeFilter
+        The wheel-speed derivative filter.
+    v_still : float
+        Standstill threshold [m/s] of the exclusion rule.
+    max_nfev : int
+        Most residual evaluations of the least-squares solver.
+    progress : object, optional
+        Anything with ``update(count, what)``, told of each model evaluation.
 
     Returns
     -------
     LogFitResult
+        The fit, the fitted models, train and held-out scores, exclusions, operating region
+        and uncertainty.
+
+    Raises
+    ------
+    InputError
+        No training logs, nothing to fit, or too few usable samples (fewer than 10 per free
+        parameter).
     """
     if not train_logs:
         raise InputError("fit: no training logs")
@@ -338,8 +382,20 @@ def calibration_record(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P
 
 
 def split_holdout(logs: Sequence[MeasurementLog], holdout: int | None) -> tuple[list[MeasurementLog], list[MeasurementLog]]:
-    """Training and held-out logs: the last ``holdout`` logs in the given order are held out
-    (default: a third of them, at least one, when two or more logs are given)."""
+    """Training and held-out logs: the last ``holdout`` logs in the given order are held out.
+
+    Parameters
+    ----------
+    logs : sequence of MeasurementLog
+        The logs, in the order given.
+    holdout : int or None
+        How many to hold out; None: a third of them, at least one, when two or more logs
+        are given.
+
+    Returns
+    -------
+    train, held_out : list of MeasurementLog
+    """
     n = len(logs)
     if holdout is None:
         holdout = max(1, n // 3) if n >= 2 else 0
@@ -349,7 +405,20 @@ def split_holdout(logs: Sequence[MeasurementLog], holdout: int | None) -> tuple[
 
 
 def effects_from_names(names: Sequence[str], effects_from: Sequence[str] = ()) -> list[Any]:
-    """Effect objects for names from the library (and users' files)."""
+    """Effect objects for names from the library (and users' files).
+
+    Parameters
+    ----------
+    names : sequence of str
+        Effect names (an unknown one is an ``InputError``).
+    effects_from : sequence of str
+        Python files of users' effects (``--effects-from``).
+
+    Returns
+    -------
+    list of effects
+        In the order named, each once.
+    """
     if not names:
         return []
     from .effects import candidates

@@ -53,12 +53,24 @@ class Parameter:
     description: str = ""
 
     def at_bound(self, rtol: float = 1e-6) -> bool:
+        """Whether the value lies within ``rtol`` (relative, at least absolute ``rtol``) of a finite bound.
+
+        Parameters
+        ----------
+        rtol : float
+            Tolerance relative to ``max(|value|, 1)``.
+
+        Returns
+        -------
+        bool
+        """
         span = max(abs(self.value), 1.0) * rtol
         return (math.isfinite(self.min) and self.value - self.min <= span) or (
             math.isfinite(self.max) and self.max - self.value <= span
         )
 
     def to_dict(self) -> dict[str, Any]:
+        """Value, unit, source, and the finite bounds and stderr, as a JSON-ready dict."""
         d = {"value": self.value, "unit": self.unit, "source": self.source}
         if math.isfinite(self.min):
             d["min"] = self.min
@@ -145,6 +157,7 @@ class Vehicle:
 
     @property
     def total_power_limit(self) -> float:
+        """The whole vehicle's drive limit [W]: ``P_total_max``, or twice ``P_max``."""
         return 2.0 * self.P_max if self.P_total_max is None else self.P_total_max
 
     @property
@@ -190,6 +203,18 @@ def _validate(obj: Any, spec: Mapping[str, tuple[str, float, float, str]], what:
 
 
 def vehicle_parameters(v: Vehicle) -> dict[str, Parameter]:
+    """A vehicle's fields as ``Parameter`` objects (unit, physical bounds, source, description).
+
+    Parameters
+    ----------
+    v : Vehicle
+        The vehicle.
+
+    Returns
+    -------
+    dict of str to Parameter
+        By symbol, all fixed (``vary=False``).
+    """
     return {
         k: Parameter(k, float(getattr(v, k)), u, lo, hi, False, v.sources.get(k, ""), None, d)
         for k, (u, lo, hi, d) in _VEHICLE_SPEC.items()
@@ -197,6 +222,18 @@ def vehicle_parameters(v: Vehicle) -> dict[str, Parameter]:
 
 
 def terrain_parameters(t: Terrain) -> dict[str, Parameter]:
+    """A terrain's fields as ``Parameter`` objects (unit, physical bounds, source, description).
+
+    Parameters
+    ----------
+    t : Terrain
+        The terrain.
+
+    Returns
+    -------
+    dict of str to Parameter
+        By symbol, all fixed (``vary=False``).
+    """
     return {
         k: Parameter(k, float(getattr(t, k)), u, lo, hi, False, t.sources.get(k, ""), None, d)
         for k, (u, lo, hi, d) in _TERRAIN_SPEC.items()
@@ -204,7 +241,20 @@ def terrain_parameters(t: Terrain) -> dict[str, Parameter]:
 
 
 def parameters_dict(vehicle: Vehicle, terrain: Terrain) -> dict[str, float]:
-    """Every value used, SI, under the chapter's symbols (the ``parameters`` JSON object)."""
+    """Every value used, SI, under the chapter's symbols (the ``parameters`` JSON object).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    terrain : Terrain
+        The models.
+
+    Returns
+    -------
+    dict
+        ``vehicle`` and ``terrain`` names, every symbol's value, ``recover_regen`` and
+        ``P_total_max`` [W].
+    """
     d: dict[str, Any] = {"vehicle": vehicle.name, "terrain": terrain.name}
     for k in _VEHICLE_SPEC:
         d[k] = getattr(vehicle, k)
@@ -216,7 +266,21 @@ def parameters_dict(vehicle: Vehicle, terrain: Terrain) -> dict[str, float]:
 
 
 def with_values(vehicle: Vehicle, terrain: Terrain, values: Mapping[str, float]) -> tuple[Vehicle, Terrain]:
-    """Return copies with the named symbols replaced (unknown names are an InputError)."""
+    """Copies of a vehicle and a terrain with the named symbols replaced.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    terrain : Terrain
+        The models.
+    values : mapping of str to float
+        New values by symbol, SI (an unknown name is an ``InputError``; the new models are
+        validated as a file's would be).
+
+    Returns
+    -------
+    tuple of (Vehicle, Terrain)
+    """
     vk = {k: float(v) for k, v in values.items() if k in _VEHICLE_SPEC}
     tk = {k: float(v) for k, v in values.items() if k in _TERRAIN_SPEC}
     unknown = set(values) - set(vk) - set(tk)
@@ -306,6 +370,23 @@ def _load_section(path: Path, data: Mapping[str, Any], spec, defaults, what: str
 
 
 def load_vehicle(path: str | Path) -> Vehicle:
+    """Read a vehicle TOML file (one entry per symbol: a number or ``{ value, unit, source }``).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    Vehicle
+
+    Raises
+    ------
+    InputError
+        A missing or unknown field, a unit other than the symbol's SI unit, a value outside
+        its physical range.
+    """
     path = Path(path)
     data = read_toml(path)
     values, sources = _load_section(path, data, _VEHICLE_SPEC, _VEHICLE_DEFAULTS, "vehicle")
@@ -324,6 +405,22 @@ def load_vehicle(path: str | Path) -> Vehicle:
 
 
 def load_terrain(path: str | Path) -> Terrain:
+    """Read a terrain TOML file (``mu``, ``K``, ``c_rr``, ``alpha``).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    Terrain
+
+    Raises
+    ------
+    InputError
+        As :func:`load_vehicle`.
+    """
     path = Path(path)
     data = read_toml(path)
     values, sources = _load_section(path, data, _TERRAIN_SPEC, {}, "terrain")
@@ -339,13 +436,42 @@ def _scenario_dir(kind: str) -> Path:
 
 
 def available(kind: str) -> list[str]:
-    """Names of the embedded ``vehicles``, ``terrains`` or ``maps``."""
+    """Names of the embedded scenario files of one kind.
+
+    Parameters
+    ----------
+    kind : str
+        ``"vehicles"``, ``"terrains"``, ``"maps"``, ``"programs"``, ...
+
+    Returns
+    -------
+    list of str
+        Sorted names (file stems).
+    """
     d = _scenario_dir(kind)
     return sorted(p.stem for p in d.glob("*.toml")) if d.is_dir() else []
 
 
 def resolve(kind: str, name_or_path: str | Path) -> Path:
-    """An embedded scenario file by name, or a path to a user's file."""
+    """An embedded scenario file by name, or a path to a user's file.
+
+    Parameters
+    ----------
+    kind : str
+        ``"vehicles"``, ``"terrains"``, ``"maps"``, ...
+    name_or_path : str or Path
+        An embedded name (``"pioneer3at"``) or a path (anything ending in ``.toml`` or that
+        exists).
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    InputError
+        No such file, or an unknown name (the known ones listed).
+    """
     p = Path(name_or_path)
     if p.suffix == ".toml" or p.exists():
         if not p.exists():
@@ -361,12 +487,33 @@ def resolve(kind: str, name_or_path: str | Path) -> Path:
 
 
 def vehicle(name_or_path: str | Path = "pioneer3at") -> Vehicle:
-    """Load an embedded vehicle by name (``pioneer3at``, ``husky-a200``) or a TOML file."""
+    """Load an embedded vehicle by name or a vehicle TOML file.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        ``"pioneer3at"`` (the chapter's robot), ``"husky-a200"``, or a path.
+
+    Returns
+    -------
+    Vehicle
+    """
     return load_vehicle(resolve("vehicles", name_or_path))
 
 
 def terrain(name_or_path: str | Path = "vinyl") -> Terrain:
-    """Load an embedded terrain by name (``vinyl``, ...) or a TOML file."""
+    """Load an embedded terrain by name or a terrain TOML file.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        ``"vinyl"`` (the chapter's floor), ``"asphalt"``, ... (``available("terrains")``),
+        or a path.
+
+    Returns
+    -------
+    Terrain
+    """
     return load_terrain(resolve("terrains", name_or_path))
 
 
@@ -388,6 +535,7 @@ def __getattr__(name: str) -> Any:
 
 
 def iter_fields(obj: Any) -> Iterable[str]:
+    """The names of a vehicle's or terrain's value fields (``name`` and ``sources`` aside)."""
     return (f.name for f in fields(obj) if f.name not in ("name", "sources"))
 
 
