@@ -1,6 +1,7 @@
 """Measured: lmfit against skidsteer's own least-squares path on a representative log fit.
 
 Usage: python docs/lmfit_comparison.py [--seconds 120] [--reps 3]
+(needs ``pip install lmfit``: not a dependency of skidsteer, see README "Dependencies")
 
 A closed-loop run of the Pioneer 3-AT on vinyl (random circles and straights, 50 Hz, logger
 noise; the same log as ``benchmarks/bench_fit.py``), fitted for mu, K, c_rr from a perturbed
