@@ -42,7 +42,7 @@ FIT_BOUNDS: dict[str, tuple[float, float]] = {
     "alpha": (1.0, 10.0),
     "eta": (0.05, 1.0),
 }
-DEFAULT_FREE = ("mu", "K", "c_rr")
+DEFAULT_FREE = P.DEFAULT_FREE  # the one default (model.params), imported under its old name
 
 
 @dataclass(frozen=True)

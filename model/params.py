@@ -294,6 +294,9 @@ def with_values(vehicle: Vehicle, terrain: Terrain, values: Mapping[str, float])
 
 PARAMETER_NAMES = tuple(_VEHICLE_SPEC) + tuple(_TERRAIN_SPEC)
 PARAMETER_SPEC = {**_VEHICLE_SPEC, **_TERRAIN_SPEC}
+#: the symbols a calibration frees by default: the terrain's friction and rolling resistance,
+#: which the chapter does not publish (the one default of ``fit``, ``calibrate``, sweeps)
+DEFAULT_FREE: tuple[str, ...] = ("mu", "K", "c_rr")
 
 
 # ---------------------------------------------------------------------------------------
@@ -559,4 +562,6 @@ __all__ = [
     "params_file_terrain",
     "PARAMETER_NAMES",
     "PARAMETER_SPEC",
+    "DEFAULT_FREE",
+    "read_toml",
 ]

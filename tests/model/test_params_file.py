@@ -133,3 +133,8 @@ def test_old_names_in_logfit_are_the_one_implementation(name):
 
 def test_old_private_toml_writers_are_gone():
     assert not hasattr(logfit, "_toml_str") and not hasattr(logfit, "_toml_value")
+
+
+def test_default_free_is_one_tuple():
+    assert logfit.DEFAULT_FREE is params.DEFAULT_FREE == ("mu", "K", "c_rr")
+    assert logfit.fit_logs.__defaults__[0] is params.DEFAULT_FREE
