@@ -832,4 +832,8 @@ __all__ = [
     "apply_electrical",
     "causal_lowpass",
     "is_effect",
+    "rolling_torque",
+    "SIGN_SPEED",
+    "Grade", "Viscous", "RollingSpeed", "LoadSplit", "LoadTransfer", "WindingTemperature", "RegenEfficiency", "NoLoadCurrent",
+    "SideAsymmetry", "SideNoLoadCurrent", "MotoringOnlyCurrent",
 ]

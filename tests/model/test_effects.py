@@ -305,3 +305,9 @@ def test_every_library_effect_documents_its_parameters_with_units(cls):
     assert "Attributes\n----------\nparams : dict of str to Parameter" in doc
     for k, p in cls.params.items():
         assert f"``{k}`` [{p.unit}], in [{p.min:g}, {p.max:g}]" in doc or (f"``{k}``" in doc and f"[{p.unit}], in [{p.min:g}, {p.max:g}]" in doc), k
+
+
+def test_every_library_class_is_public():
+    import skidsteer.model.effects as E
+
+    assert {c.__name__ for c in LIBRARY_CLASSES} <= set(E.__all__)
