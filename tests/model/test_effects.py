@@ -311,3 +311,22 @@ def test_every_library_class_is_public():
     import skidsteer.model.effects as E
 
     assert {c.__name__ for c in LIBRARY_CLASSES} <= set(E.__all__)
+
+
+def test_readme_own_effect_block_loads_as_printed(tmp_path, pioneer):
+    """The README's ``my_effects.py`` block, extracted verbatim, is a valid effects file and
+    its effect does what its ``physics`` says (equal and opposite torques ~ yaw rate)."""
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    begin = readme.index("```python\n# my_effects.py\n") + len("```python\n")
+    f = tmp_path / "my_effects.py"
+    f.write_text(readme[begin:readme.index("```", begin)], encoding="utf-8")
+    (e,) = load_effects_file(f)
+    assert e.name == "yaw-damping" and isinstance(e, EffectBase)
+    ctx = _ctx(pioneer, [1.0, 2.0], [3.0, 2.0])
+    dl, dr = e.torques(ctx, {"c_yaw": 5.0})
+    v, t = pioneer
+    yaw = v.r * (np.array([3.0, 2.0]) - np.array([1.0, 2.0])) / (t.alpha * v.B)
+    np.testing.assert_allclose(dr, 5.0 * yaw * v.r / v.B, rtol=1e-12)
+    np.testing.assert_allclose(dl, -dr, rtol=1e-12)
