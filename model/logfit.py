@@ -53,12 +53,25 @@ class LogFitResult:
     ----------
     fit : FitResult
         The least-squares result (values, stderr, correlations, warnings).
-    vehicle, terrain : the models with the fitted values.
-    effects : tuple of effects used; values : all parameter values after the fit.
+    free : tuple of str
+        The parameters fitted.
+    vehicle : Vehicle
+    terrain : Terrain
+        The models with the fitted values.
+    effects : tuple of effects
+        The effects in the model.
+    values : dict of str to float
+        Every parameter value after the fit (chapter symbols and effects' parameters).
     train, held_out : tuple of LogComparison
         Scores of the fitted model on the training logs and on the held-out logs.
-    exclusions : dict
+    exclusions : dict of str to int
         Samples excluded/smoothed over the training logs, by rule.
+    initial_train : tuple of LogComparison
+        Scores of the starting model on the training logs.
+    region : coverage.Region or None
+        The operating region of the training samples.
+    uncertainty : uncertainty.Uncertainty or None
+        The parameters' covariance and the charge residual's noise model.
     """
 
     fit: FitResult

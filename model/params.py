@@ -5,6 +5,11 @@ fitting and reports.
 Field names are the chapter's symbols, the same in TOML files, ``--json`` output,
 ``--free`` lists and code: ``m``, ``I``, ``B``, ``b``, ``r``, ``L``, ``C``, ``R_e``, ``K_T``,
 ``gear``, ``eta``, ``P_max`` (vehicle) and ``mu``, ``K``, ``c_rr``, ``alpha`` (terrain).
+
+Vehicle and terrain files are read here (:func:`read_toml`, the one TOML reader of the
+project's files); the parameter file a fit writes is read and written by
+``skidsteer.model.params_file`` (its readers stay importable from here under their old
+names).
 """
 
 from __future__ import annotations
@@ -111,11 +116,45 @@ _VEHICLE_DEFAULTS = {"U_max": math.inf, "i_max": math.inf, "v_max": math.inf}
 
 @dataclass(frozen=True)
 class Vehicle:
-    """A skid-steered vehicle, SI units (see ``_VEHICLE_SPEC`` for each field's meaning).
+    """A skid-steered vehicle, SI units; fields are validated against their physical ranges.
 
-    ``recover_regen``: whether power a motor generates flows back to the battery (False on
-    the chapter's robot, eq 47). ``P_total_max``: the whole vehicle's drive limit (102 W on
-    the chapter's robot; by default twice ``P_max``).
+    Attributes
+    ----------
+    name : str
+        The vehicle's name (an embedded file's stem, or the file's ``name``).
+    m : float
+        Mass [kg].
+    I : float
+        Yaw moment of inertia about the centre [kg m^2].
+    B : float
+        Width: distance between the left and right wheel centres [m].
+    b : float
+        Wheel (tread) width [m].
+    r : float
+        Wheel radius [m].
+    L, C : float
+        Distances between the outer and between the inner ends of the front and rear
+        contact patches [m] (``L > C``).
+    R_e : float
+        Motor armature resistance [ohm].
+    K_T : float
+        Motor torque constant [N m/A].
+    gear : float
+        Gear ratio motor:wheel [1].
+    eta : float
+        Motor and drive efficiency [1], in (0, 1].
+    P_max : float
+        Power limit of each side's drive [W].
+    U_max, i_max, v_max : float
+        Voltage [V], current [A] and wheel-speed [m/s] limits of each side (``inf``: none).
+    recover_regen : bool
+        Whether power a motor generates flows back to the battery (False on the chapter's
+        robot, eq 47).
+    P_total_max : float or None
+        The whole vehicle's drive limit [W] (102 W on the chapter's robot); None: twice
+        ``P_max``.
+    sources : mapping of str to str
+        Where each value comes from (publication, measurement, fit).
     """
 
     name: str
@@ -168,7 +207,23 @@ class Vehicle:
 
 @dataclass(frozen=True)
 class Terrain:
-    """Terrain-dependent parameters of one vehicle on one surface."""
+    """Terrain-dependent parameters of one vehicle on one surface.
+
+    Attributes
+    ----------
+    name : str
+        The terrain's name.
+    mu : float
+        Coefficient of friction [1].
+    K : float
+        Shear deformation modulus [m].
+    c_rr : float
+        Rolling-resistance coefficient [1]: ``f_r = c_rr`` times the side's weight.
+    alpha : float
+        Kinematic expansion factor [1], at least 1 (eq 2).
+    sources : mapping of str to str
+        Where each value comes from.
+    """
 
     name: str
     mu: float
