@@ -330,3 +330,20 @@ def test_readme_own_effect_block_loads_as_printed(tmp_path, pioneer):
     yaw = v.r * (np.array([3.0, 2.0]) - np.array([1.0, 2.0])) / (t.alpha * v.B)
     np.testing.assert_allclose(dr, 5.0 * yaw * v.r / v.B, rtol=1e-12)
     np.testing.assert_allclose(dl, -dr, rtol=1e-12)
+
+
+def test_hooks_are_methods_of_effect_base_and_has_hook_sees_overrides_only():
+    from skidsteer.model.effect_api import HOOKS, has_hook, with_hook
+
+    lib = library()
+    assert all(callable(getattr(EffectBase, h)) for h in HOOKS)
+    assert has_hook(lib["viscous"], "torques") and not has_hook(lib["viscous"], "electrical")
+    assert has_hook(lib["grade"], "loads") and has_hook(lib["grade"], "torques")
+    assert with_hook(lib.values(), "advance") == [lib["winding-temperature"]]
+    with pytest.raises(InputError, match="unknown effect hook 'torque'"):
+        has_hook(lib["viscous"], "torque")
+
+
+def test_a_misspelt_hook_is_refused_when_the_class_is_defined():
+    with pytest.raises(TypeError, match="misspelt hook 'torques'"):
+        type("Bad", (EffectBase,), {"name": "bad", "torque": lambda self, ctx, values: (0.0, 0.0)})
