@@ -12,7 +12,10 @@ where it is defined):
   (``self``/``cls``, ``*args`` and ``**kwargs`` aside). Entries such as ``a, b : float``
   document both names.
 
-The sections are parsed by ``numpydoc.docscrape`` (numpydoc's own parser).
+The sections are read by a small parser of numpydoc's layout (a title underlined with
+dashes; in ``Parameters``, an entry is an unindented ``name : type`` line), so the suite
+needs no Sphinx stack (numpydoc requires Sphinx). On the public docstrings it reads exactly
+the parameter names ``numpydoc.docscrape`` reads (compared once, numpydoc 1.11).
 """
 
 from __future__ import annotations
@@ -20,11 +23,9 @@ from __future__ import annotations
 import importlib
 import inspect
 import pkgutil
-import warnings
+import re
 
 import pytest
-
-docscrape = pytest.importorskip("numpydoc.docscrape")
 
 PACKAGES = ("skidsteer", "skidsteer.model", "skidsteer.planner")
 
@@ -62,14 +63,21 @@ def _own_doc(obj) -> str | None:
     return inspect.cleandoc(doc) if doc and doc.strip() else None
 
 
+_SECTION = re.compile(r"^(\S[^\n]*)\n-{3,}\s*$", re.M)
+
+
+def _sections(doc: str) -> dict[str, str]:
+    """``{title: body}`` of a numpydoc docstring (``cleandoc``-ed)."""
+    heads = list(_SECTION.finditer(doc))
+    return {m.group(1).strip(): doc[m.end():heads[i + 1].start() if i + 1 < len(heads) else len(doc)] for i, m in enumerate(heads)}
+
+
 def _documented_parameters(doc: str) -> set[str]:
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # an unknown section is not this test's business
-        nd = docscrape.NumpyDocString(doc)
     names = set()
-    for section in ("Parameters", "Other Parameters"):
-        for p in nd[section]:
-            names |= {n.strip().lstrip("*") for n in p.name.split(",") if n.strip()}
+    for title in ("Parameters", "Other Parameters"):
+        for line in _sections(doc).get(title, "").splitlines():
+            if line.strip() and not line[0].isspace():
+                names |= {n.strip().lstrip("*") for n in line.split(" : ")[0].rstrip(":").split(",") if n.strip()}
     return names
 
 
@@ -95,3 +103,4 @@ def test_public_definition_has_a_numpydoc_docstring(obj):
         unknown = sorted(documented - set(params) - {"args", "kwargs"})
         assert not missing, f"Parameters section does not name: {', '.join(missing)}"
         assert not unknown, f"Parameters section names what the signature does not have: {', '.join(unknown)}"
+
