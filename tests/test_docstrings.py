@@ -7,7 +7,7 @@ where it is defined):
 
 * it has its own docstring (not one inherited, not the signature a dataclass writes);
 * the docstring starts with a one-line summary, followed by a blank line or nothing;
-* a function (or method-less callable) names every parameter of its signature in its
+* a function names every parameter of its signature in its
   ``Parameters`` (or ``Other Parameters``) section, and names none that it does not have
   (``self``/``cls``, ``*args`` and ``**kwargs`` aside). Entries such as ``a, b : float``
   document both names.
@@ -104,3 +104,34 @@ def test_public_definition_has_a_numpydoc_docstring(obj):
         assert not missing, f"Parameters section does not name: {', '.join(missing)}"
         assert not unknown, f"Parameters section names what the signature does not have: {', '.join(unknown)}"
 
+
+
+def test_the_parser_reads_what_numpydoc_means():
+    doc = inspect.cleandoc('''Summary.
+
+    Parameters
+    ----------
+    a, b : float
+        Two numbers [m], continued
+        here: not a name.
+    *args : object
+    c
+
+    Returns
+    -------
+    d : float
+        Not a parameter.
+    ''')
+    assert _documented_parameters(doc) == {"a", "b", "args", "c"}
+
+    class WithoutDoc:
+        pass
+
+    from dataclasses import dataclass
+
+    @dataclass
+    class DataWithoutDoc:
+        x: float
+
+    assert _own_doc(WithoutDoc) is None and _own_doc(DataWithoutDoc) is None
+    assert _signature_parameters(lambda self, p, *a, q=1, **k: None) == ["p", "q"]
