@@ -136,7 +136,7 @@ class Grade(EffectBase):
     params = {"grade_k": param(1.0, "1", 0.0, 3.0, "scale of the logged pitch (1: the IMU's pitch is the grade)")}
     typical = {"grade_k": 1.0}
 
-    def torques(self, ctx: StepContext, values: Mapping[str, float]):
+    def torques(self, ctx: StepContext, values: Mapping[str, float]) -> tuple[Any, Any]:
         # the base model is flat (predict.one_step): this is the only place the pitch acts
         g, _ = gravity_torques(ctx.vehicle, values["grade_k"] * np.asarray(ctx.pitch, float))
         return g, g
@@ -165,7 +165,7 @@ class Viscous(EffectBase):
     params = {"visc_c": param(0.02, "N m s/rad", 0.0, 5.0, "viscous coefficient at the wheel")}
     typical = {"visc_c": 0.25}
 
-    def torques(self, ctx: StepContext, values: Mapping[str, float]):
+    def torques(self, ctx: StepContext, values: Mapping[str, float]) -> tuple[Any, Any]:
         c = values["visc_c"]
         return c * np.asarray(ctx.omega_l, float), c * np.asarray(ctx.omega_r, float)
 
@@ -190,7 +190,7 @@ class RollingSpeed(EffectBase):
     params = {"crr_v2": param(0.1, "s^2/m^2", 0.0, 50.0, "relative growth of rolling resistance per (m/s)^2")}
     typical = {"crr_v2": 2.0}
 
-    def torques(self, ctx: StepContext, values: Mapping[str, float]):
+    def torques(self, ctx: StepContext, values: Mapping[str, float]) -> tuple[Any, Any]:
         k, r, tr = values["crr_v2"], ctx.vehicle.r, rolling_torque(ctx)
         out = []
         for w in (ctx.omega_l, ctx.omega_r):
@@ -336,7 +336,7 @@ class WindingTemperature(EffectBase):
             cache[key] = (causal_lowpass(t, R * il * il, tau), causal_lowpass(t, R * ir * ir, tau))
         return cache[key]
 
-    def electrical(self, ctx: StepContext, values: Mapping[str, float], i_l, i_r, u_l, u_r):
+    def electrical(self, ctx: StepContext, values: Mapping[str, float], i_l: Any, i_r: Any, u_l: Any, u_r: Any) -> tuple[Any, Any, Any, Any]:
         hl, hr = self.heat(ctx, values, i_l, i_r)
         dR = ctx.vehicle.R_e * values["wt_k"]
         return i_l, i_r, u_l + dR * hl * i_l, u_r + dR * hr * i_r
@@ -420,7 +420,7 @@ class RegenEfficiency(EffectBase):
     params = {"eta_gen": param(0.76, "1", 0.05, 2.0, "efficiency of a generating motor (1/eta reproduces the chapter)")}
     typical = {"eta_gen": 0.6}
 
-    def electrical(self, ctx: StepContext, values: Mapping[str, float], i_l, i_r, u_l, u_r):
+    def electrical(self, ctx: StepContext, values: Mapping[str, float], i_l: Any, i_r: Any, u_l: Any, u_r: Any) -> tuple[Any, Any, Any, Any]:
         eta, R = ctx.vehicle.eta, ctx.vehicle.R_e
         k = eta * values["eta_gen"]
         out = []
@@ -449,7 +449,7 @@ class NoLoadCurrent(EffectBase):
     params = {"i_0": param(0.05, "A", 0.0, 5.0, "no-load current of a running motor")}
     typical = {"i_0": 0.4}
 
-    def electrical(self, ctx: StepContext, values: Mapping[str, float], i_l, i_r, u_l, u_r):
+    def electrical(self, ctx: StepContext, values: Mapping[str, float], i_l: Any, i_r: Any, u_l: Any, u_r: Any) -> tuple[Any, Any, Any, Any]:
         i0, R = values["i_0"], ctx.vehicle.R_e
         dl, dr = i0 * _sgn(ctx.omega_l), i0 * _sgn(ctx.omega_r)
         return i_l + dl, i_r + dr, u_l + R * dl, u_r + R * dr
@@ -475,7 +475,7 @@ class SideAsymmetry(EffectBase):
     params = {"asym_k": param(0.0, "1", -0.9, 0.9, "relative difference of the rolling resistance, right minus left")}
     typical = {"asym_k": 0.3}
 
-    def torques(self, ctx: StepContext, values: Mapping[str, float]):
+    def torques(self, ctx: StepContext, values: Mapping[str, float]) -> tuple[Any, Any]:
         d = values["asym_k"] * rolling_torque(ctx)
         return -d * _sgn(ctx.omega_l), d * _sgn(ctx.omega_r)
 
@@ -506,7 +506,7 @@ class SideNoLoadCurrent(EffectBase):
     }
     typical = {"i_0l": 0.3, "i_0r": 0.7}
 
-    def electrical(self, ctx: StepContext, values: Mapping[str, float], i_l, i_r, u_l, u_r):
+    def electrical(self, ctx: StepContext, values: Mapping[str, float], i_l: Any, i_r: Any, u_l: Any, u_r: Any) -> tuple[Any, Any, Any, Any]:
         R = ctx.vehicle.R_e
         dl, dr = values["i_0l"] * _sgn(ctx.omega_l), values["i_0r"] * _sgn(ctx.omega_r)
         return i_l + dl, i_r + dr, u_l + R * dl, u_r + R * dr
@@ -536,7 +536,7 @@ class MotoringOnlyCurrent(EffectBase):
     params = {"i_gen": param(0.3, "A", 0.0, 3.0, "current the drive reports while its motor generates")}
     typical = {"i_gen": 0.3}
 
-    def electrical(self, ctx: StepContext, values: Mapping[str, float], i_l, i_r, u_l, u_r):
+    def electrical(self, ctx: StepContext, values: Mapping[str, float], i_l: Any, i_r: Any, u_l: Any, u_r: Any) -> tuple[Any, Any, Any, Any]:
         out = []
         for w, i in ((ctx.omega_l, i_l), (ctx.omega_r, i_r)):
             i = np.asarray(i, float)

@@ -342,11 +342,35 @@ def _cross_validated_charge_errors(preps: Sequence[Prepared], vehicle: P.Vehicle
 
 def calibration_record(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P.Terrain, effects: Sequence[Any], values: Mapping[str, float],
                        names: Sequence[str], cov: np.ndarray, cv_errors: Sequence[float] | None = None) -> tuple[Any, Any]:
-    """What a fit records besides its values: the operating region of its training samples
-    (``coverage.Region``) and its uncertainty (``uncertainty.Uncertainty``: the parameters'
-    covariance and the charge residual's noise model, see ``skidsteer.model.uncertainty``).
-    ``cv_errors``: each training log's relative charge error when left out of the fit
-    (``_cross_validated_charge_errors``); without them the in-sample errors are used."""
+    """What a fit records besides its values: its operating region and its uncertainty.
+
+    Parameters
+    ----------
+    preps : sequence of Prepared
+        The training logs, prepared for one-step prediction.
+    vehicle : Vehicle
+    terrain : Terrain
+        The fitted models.
+    effects : sequence of effects
+        The effects in the model.
+    values : mapping of str to float
+        The effects' parameter values.
+    names : sequence of str
+        The free parameters, in the order of ``cov``.
+    cov : ndarray (k, k)
+        Their covariance from the fit.
+    cv_errors : sequence of float, optional
+        Each training log's relative charge error when left out of the fit
+        (``_cross_validated_charge_errors``); without them the in-sample errors are used.
+
+    Returns
+    -------
+    region : coverage.Region
+        The operating region of the training samples.
+    uncertainty : uncertainty.Uncertainty
+        The parameters' covariance (grown for correlated residuals) and the charge
+        residual's noise model (see ``skidsteer.model.uncertainty``).
+    """
     from .compare import charge_sensitivity, log_features, predicted_charge
     from .coverage import region_of
     from .uncertainty import NoiseModel, Uncertainty, charge_residual, long_run_variance
