@@ -176,7 +176,7 @@ class EffectBase:
     # -- the hooks: no-ops, never called unless overridden (see has_hook) ---------------
 
     def loads(self, ctx: StepContext, values: Mapping[str, float]) -> Any:
-        """Normal-load split replacing the even one; no-op: ``None``.
+        """Normal-load split replacing the even one (``EffectBase``'s own: ``None``, no change).
 
         Parameters
         ----------
@@ -194,7 +194,7 @@ class EffectBase:
         return None
 
     def torques(self, ctx: StepContext, values: Mapping[str, float]) -> tuple[Any, Any]:
-        """Additive resistance torques of the two sides; no-op: zeros.
+        """Additive resistance torques of the two sides (``EffectBase``'s own: zeros).
 
         Parameters
         ----------
@@ -211,7 +211,7 @@ class EffectBase:
         return 0.0, 0.0
 
     def electrical(self, ctx: StepContext, values: Mapping[str, float], i_l: Any, i_r: Any, u_l: Any, u_r: Any) -> tuple[Any, Any, Any, Any]:
-        """What the drive reports, from the motor model's currents and voltages; no-op: unchanged.
+        """What the drive reports, from the model's currents and voltages (``EffectBase``'s own: unchanged).
 
         Parameters
         ----------
@@ -232,7 +232,7 @@ class EffectBase:
         return i_l, i_r, u_l, u_r
 
     def advance(self, memory: Any, dt: float, values: Mapping[str, float], vehicle: Vehicle, i_l: float, i_r: float) -> Any:
-        """State update of a time-dependent effect over one simulator step; no-op.
+        """State update of a time-dependent effect over one simulator step (``EffectBase``'s own: none).
 
         Parameters
         ----------
