@@ -9,26 +9,14 @@ identified). The derivative filter and the exclusion mask are computed once per 
 the starting parameters (so freeing the wheel radius ``r`` does not move the standstill
 threshold).
 
-Parameter file (``skidsteer fit --out``), read by ``params.load_params_file`` for the
-chapter's symbols and by ``read_params_effects`` for effects::
-
-    # comments: what was fitted on which logs, and the held-out score
-    [parameters]
-    mu = { value = 0.52, unit = "1", source = "fit: ...", stderr = 0.003 }
-
-    [effects]
-    names = ["no-load-current"]
-    [effects.values]
-    i_0 = { value = 1.3, unit = "A", source = "fit: ...", stderr = 0.01 }
+The parameter file that carries the result to the other commands (``skidsteer fit --out``)
+is read and written by ``skidsteer.model.params_file``.
 """
 
 from __future__ import annotations
 
-import datetime as _dt
 import math
-import tomllib
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -39,8 +27,11 @@ from .compare import LogComparison, compare_log
 from .effect_api import effect_params
 from .errors import InputError
 from .fitting import FitResult, fit
+# the parameter file is read and written by params_file; imported here under the old names
+from .params_file import params_file_text, read_params_effects, write_params_file
 from .logs import MeasurementLog
 from .signals import DerivativeFilter
+from .status import FitStatus
 
 # Practical search bounds for the chapter's symbols (the physical ranges of PARAMETER_SPEC
 # are open-ended); a symbol not listed is searched within [value/20, 20 value].
@@ -51,7 +42,7 @@ FIT_BOUNDS: dict[str, tuple[float, float]] = {
     "alpha": (1.0, 10.0),
     "eta": (0.05, 1.0),
 }
-DEFAULT_FREE = ("mu", "K", "c_rr")
+DEFAULT_FREE = P.DEFAULT_FREE  # the one default (model.params), imported under its old name
 
 
 @dataclass(frozen=True)
@@ -62,12 +53,25 @@ class LogFitResult:
     ----------
     fit : FitResult
         The least-squares result (values, stderr, correlations, warnings).
-    vehicle, terrain : the models with the fitted values.
-    effects : tuple of effects used; values : all parameter values after the fit.
+    free : tuple of str
+        The parameters fitted.
+    vehicle : Vehicle
+    terrain : Terrain
+        The models with the fitted values.
+    effects : tuple of effects
+        The effects in the model.
+    values : dict of str to float
+        Every parameter value after the fit (chapter symbols and effects' parameters).
     train, held_out : tuple of LogComparison
         Scores of the fitted model on the training logs and on the held-out logs.
-    exclusions : dict
+    exclusions : dict of str to int
         Samples excluded/smoothed over the training logs, by rule.
+    initial_train : tuple of LogComparison
+        Scores of the starting model on the training logs.
+    region : coverage.Region or None
+        The operating region of the training samples.
+    uncertainty : uncertainty.Uncertainty or None
+        The parameters' covariance and the charge residual's noise model.
     """
 
     fit: FitResult
@@ -84,7 +88,8 @@ class LogFitResult:
     uncertainty: Any = None  # uncertainty.Uncertainty: parameter covariance and residual noise model
 
     @property
-    def status(self) -> str:
+    def status(self) -> FitStatus:
+        """The least-squares fit's status."""
         return self.fit.status
 
     @staticmethod
@@ -104,6 +109,7 @@ class LogFitResult:
         return float(100 * (1 - np.linalg.norm(yh - y) / spread)) if spread > 0 else None
 
     def summary(self) -> dict[str, Any]:
+        """Pooled one-step current fit [%] on the training logs (before and after) and held-out logs."""
         return {
             "train_current_fit_pct": self._current_fit(self.train),
             "held_out_current_fit_pct": self._current_fit(self.held_out),
@@ -111,9 +117,10 @@ class LogFitResult:
         }
 
     def to_dict(self) -> dict[str, Any]:
+        """The calibration as a JSON-ready dict (``skidsteer fit --json``)."""
         f = self.fit
         return {
-            "status": f.status,
+            "status": str(f.status),
             "message": f.message,
             "free": list(self.free),
             "params": {k: f.params[k].to_dict() | {"vary": True} for k in self.free},
@@ -138,9 +145,26 @@ def fit_parameters(
 ) -> dict[str, P.Parameter]:
     """All parameters (chapter and effects) as ``Parameter`` with ``vary`` set for ``free``.
 
-    A name in ``free`` that is neither a chapter symbol nor an effect's parameter is an
-    ``InputError``; effect parameters are free only when named (or ``vary`` in the effect
-    and ``free`` names the effect itself)."""
+    Parameters
+    ----------
+    vehicle : Vehicle
+    terrain : Terrain
+        The starting models.
+    free : sequence of str
+        Chapter symbols, effect parameters, or effect names (an effect's name frees its
+        parameters with ``vary``). Another name, or a limit (``U_max``, ``i_max``,
+        ``v_max``, ``P_max``), is an ``InputError``.
+    effects : sequence of effects
+        The effects in the model.
+    values : mapping of str to float, optional
+        Starting values overriding the models' and the effects' defaults.
+
+    Returns
+    -------
+    dict of str to Parameter
+        Every parameter with its search bounds (``FIT_BOUNDS``, or ``[v/20, 20 v]`` for an
+        open-ended symbol).
+    """
     ps = {**P.vehicle_parameters(vehicle), **P.terrain_parameters(terrain)}
     eff = effect_params(effects)
     names = {getattr(e, "name", ""): e for e in effects}
@@ -202,21 +226,46 @@ def fit_logs(
     max_nfev: int = 200,
     progress: Any = None,
 ) -> LogFitResult:
-    """Least-squares calibration of ``free`` parameters over the training logs, scored on
-    the training logs and on ``held_out`` logs.
+    """Least-squares calibration of parameters over logs, scored on held-out logs.
+
+    Minimises the one-step current residuals [A] of every training log (see the module
+    docstring).
 
     Parameters
     ----------
     train_logs : sequence of MeasurementLog
-    vehicle, terrain : starting models (all logs share them: one vehicle, one terrain).
-    free : names of chapter symbols and/or effect parameters to fit.
-    effects : effects (``effect_api``) included in the model.
-    values : starting values overriding the models and the effects' defaults.
-    held_out : logs not used by the fit, only scored.
+        The logs fitted (all of one vehicle on one terrain).
+    vehicle : Vehicle
+    terrain : Terrain
+        The starting models.
+    free : sequence of str
+        Chapter symbols, effect parameters or effect names to fit (:func:`fit_parameters`).
+    effects : sequence of effects
+        Effects (``effect_api``) included in the model.
+    values : mapping of str to float, optional
+        Starting values overriding the models and the effects' defaults.
+    held_out : sequence of MeasurementLog
+        Logs not used by the fit, only scored.
+    filt : DerivativeFilter
+        The wheel-speed derivative filter.
+    v_still : float
+        Standstill threshold [m/s] of the exclusion rule.
+    max_nfev : int
+        Most residual evaluations of the least-squares solver.
+    progress : object, optional
+        Anything with ``update(count, what)``, told of each model evaluation.
 
     Returns
     -------
     LogFitResult
+        The fit, the fitted models, train and held-out scores, exclusions, operating region
+        and uncertainty.
+
+    Raises
+    ------
+    InputError
+        No training logs, nothing to fit, or too few usable samples (fewer than 10 per free
+        parameter).
     """
     if not train_logs:
         raise InputError("fit: no training logs")
@@ -293,11 +342,35 @@ def _cross_validated_charge_errors(preps: Sequence[Prepared], vehicle: P.Vehicle
 
 def calibration_record(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P.Terrain, effects: Sequence[Any], values: Mapping[str, float],
                        names: Sequence[str], cov: np.ndarray, cv_errors: Sequence[float] | None = None) -> tuple[Any, Any]:
-    """What a fit records besides its values: the operating region of its training samples
-    (``coverage.Region``) and its uncertainty (``uncertainty.Uncertainty``: the parameters'
-    covariance and the charge residual's noise model, see ``skidsteer.model.uncertainty``).
-    ``cv_errors``: each training log's relative charge error when left out of the fit
-    (``_cross_validated_charge_errors``); without them the in-sample errors are used."""
+    """What a fit records besides its values: its operating region and its uncertainty.
+
+    Parameters
+    ----------
+    preps : sequence of Prepared
+        The training logs, prepared for one-step prediction.
+    vehicle : Vehicle
+    terrain : Terrain
+        The fitted models.
+    effects : sequence of effects
+        The effects in the model.
+    values : mapping of str to float
+        The effects' parameter values.
+    names : sequence of str
+        The free parameters, in the order of ``cov``.
+    cov : ndarray (k, k)
+        Their covariance from the fit.
+    cv_errors : sequence of float, optional
+        Each training log's relative charge error when left out of the fit
+        (``_cross_validated_charge_errors``); without them the in-sample errors are used.
+
+    Returns
+    -------
+    region : coverage.Region
+        The operating region of the training samples.
+    uncertainty : uncertainty.Uncertainty
+        The parameters' covariance (grown for correlated residuals) and the charge
+        residual's noise model (see ``skidsteer.model.uncertainty``).
+    """
     from .compare import charge_sensitivity, log_features, predicted_charge
     from .coverage import region_of
     from .uncertainty import NoiseModel, Uncertainty, charge_residual, long_run_variance
@@ -346,8 +419,20 @@ def calibration_record(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P
 
 
 def split_holdout(logs: Sequence[MeasurementLog], holdout: int | None) -> tuple[list[MeasurementLog], list[MeasurementLog]]:
-    """Training and held-out logs: the last ``holdout`` logs in the given order are held out
-    (default: a third of them, at least one, when two or more logs are given)."""
+    """Training and held-out logs: the last ``holdout`` logs in the given order are held out.
+
+    Parameters
+    ----------
+    logs : sequence of MeasurementLog
+        The logs, in the order given.
+    holdout : int or None
+        How many to hold out; None: a third of them, at least one, when two or more logs
+        are given.
+
+    Returns
+    -------
+    train, held_out : list of MeasurementLog
+    """
     n = len(logs)
     if holdout is None:
         holdout = max(1, n // 3) if n >= 2 else 0
@@ -356,113 +441,21 @@ def split_holdout(logs: Sequence[MeasurementLog], holdout: int | None) -> tuple[
     return list(logs[: n - holdout]), list(logs[n - holdout:])
 
 
-# ---------------------------------------------------------------------------------------
-# parameter files
-
-
-def _toml_value(x: float) -> str:
-    if x is None or (isinstance(x, float) and math.isnan(x)):
-        return "nan"
-    if math.isinf(x):
-        return "inf" if x > 0 else "-inf"
-    return repr(float(x))
-
-
-def _toml_str(s: str) -> str:
-    return '"' + str(s).replace("\\", "\\\\").replace('"', '\\"') + '"'
-
-
-def params_file_text(result: LogFitResult, *, train_files: Sequence[str], held_out_files: Sequence[str] = ()) -> str:
-    """The TOML text of a parameter file for ``result`` (see the module docstring)."""
-    f = result.fit
-    s = result.summary()
-    when = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    src = "fit: skidsteer fit on " + ", ".join(Path(p).name if len(train_files) > 3 else str(p) for p in train_files)
-    lines = [
-        f"# Calibrated by `skidsteer fit` on {when}: vehicle {result.vehicle.name}, terrain {result.terrain.name}.",
-        f"# Training logs: {', '.join(map(str, train_files))}",
-    ]
-    if held_out_files:
-        ho = s["held_out_current_fit_pct"]
-        lines.append(f"# Held-out logs: {', '.join(map(str, held_out_files))} (one-step current fit {ho:.1f} %)" if ho is not None else f"# Held-out logs: {', '.join(map(str, held_out_files))}")
-    tr = s["train_current_fit_pct"]
-    if tr is not None:
-        lines.append(f"# Training one-step current fit {tr:.1f} %; status {f.status}")
-    for w in f.warnings:
-        lines.append(f"# warning: {w}")
-    lines.append("")
-    # machine-readable provenance: `plan --params` applies terrain values to this terrain
-    lines.append("[fit]")
-    lines.append(f"vehicle = {_toml_str(result.vehicle.name)}")
-    lines.append(f"terrain = {_toml_str(result.terrain.name)}")
-    lines.append("")
-    lines.append("[parameters]")
-    eff_lines = []
-    for k in result.free:
-        p = f.params[k]
-        entry = f"{k} = {{ value = {_toml_value(p.value)}, unit = {_toml_str(p.unit)}, source = {_toml_str(src)}"
-        if p.stderr is not None:
-            entry += f", stderr = {_toml_value(p.stderr)}"
-        entry += " }"
-        (lines if k in P.PARAMETER_SPEC else eff_lines).append(entry)
-    if result.effects:
-        lines += ["", "[effects]", f"names = [{', '.join(_toml_str(getattr(e, 'name', '')) for e in result.effects)}]", "", "[effects.values]"]
-        lines += eff_lines
-        # effect parameters that were not fitted: record the values used
-        fitted = set(result.free)
-        for k, p in effect_params(result.effects).items():
-            if k not in fitted:
-                lines.append(f"{k} = {{ value = {_toml_value(result.values.get(k, p.value))}, unit = {_toml_str(p.unit)}, source = \"fixed\" }}")
-    # the operating region the training covered and the fit's uncertainty (compare --params)
-    if result.uncertainty is not None:
-        lines += ["", "# parameter covariance and the charge residual's noise model (skidsteer.model.uncertainty)", result.uncertainty.to_toml().rstrip("\n")]
-    if result.region is not None:
-        lines += ["", "# time [s] the training samples spent in each operating label (skidsteer.model.coverage)", result.region.to_toml().rstrip("\n")]
-    return "\n".join(lines) + "\n"
-
-
-def write_params_file(path: str | Path, result: LogFitResult, *, train_files: Sequence[str], held_out_files: Sequence[str] = ()) -> str:
-    path = Path(path)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise InputError(f"--out {path}: cannot write: {e.strerror}") from None
-    from .fileio import write_text_atomic
-
-    return write_text_atomic(path, params_file_text(result, train_files=train_files, held_out_files=held_out_files))
-
-
-def read_params_effects(path: str | Path | None) -> tuple[list[str], dict[str, float]]:
-    """The ``[effects]`` of a parameter file: (effect names, parameter values); empty when
-    the file has none (or ``path`` is None)."""
-    if path is None:
-        return [], {}
-    p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{p}: no such file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
-        raise InputError(f"{p}: not valid TOML: {e}") from None
-    eff = data.get("effects")
-    if eff is None:
-        return [], {}
-    if not isinstance(eff, Mapping):
-        raise InputError(f"{p}: [effects] must be a table")
-    names = eff.get("names", [])
-    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
-        raise InputError(f"{p}: [effects] names must be a list of effect names")
-    vals: dict[str, float] = {}
-    for k, v in dict(eff.get("values", {})).items():
-        x = v.get("value") if isinstance(v, Mapping) else v
-        if isinstance(x, bool) or not isinstance(x, (int, float)):
-            raise InputError(f"{p}: [effects.values] {k!r} must be a number or {{ value = ... }}")
-        vals[k] = float(x)
-    return names, vals
-
-
 def effects_from_names(names: Sequence[str], effects_from: Sequence[str] = ()) -> list[Any]:
-    """Effect objects for names from the library (and users' files)."""
+    """Effect objects for names from the library (and users' files).
+
+    Parameters
+    ----------
+    names : sequence of str
+        Effect names (an unknown one is an ``InputError``).
+    effects_from : sequence of str
+        Python files of users' effects (``--effects-from``).
+
+    Returns
+    -------
+    list of effects
+        In the order named, each once.
+    """
     if not names:
         return []
     from .effects import candidates

@@ -5,6 +5,11 @@ fitting and reports.
 Field names are the chapter's symbols, the same in TOML files, ``--json`` output,
 ``--free`` lists and code: ``m``, ``I``, ``B``, ``b``, ``r``, ``L``, ``C``, ``R_e``, ``K_T``,
 ``gear``, ``eta``, ``P_max`` (vehicle) and ``mu``, ``K``, ``c_rr``, ``alpha`` (terrain).
+
+Vehicle and terrain files are read here (:func:`read_toml`, the one TOML reader of the
+project's files); the parameter file a fit writes is read and written by
+``skidsteer.model.params_file`` (its readers stay importable from here under their old
+names).
 """
 
 from __future__ import annotations
@@ -53,12 +58,24 @@ class Parameter:
     description: str = ""
 
     def at_bound(self, rtol: float = 1e-6) -> bool:
+        """Whether the value lies within ``rtol`` (relative, at least absolute ``rtol``) of a finite bound.
+
+        Parameters
+        ----------
+        rtol : float
+            Tolerance relative to ``max(|value|, 1)``.
+
+        Returns
+        -------
+        bool
+        """
         span = max(abs(self.value), 1.0) * rtol
         return (math.isfinite(self.min) and self.value - self.min <= span) or (
             math.isfinite(self.max) and self.max - self.value <= span
         )
 
     def to_dict(self) -> dict[str, Any]:
+        """Value, unit, source, and the finite bounds and stderr, as a JSON-ready dict."""
         d = {"value": self.value, "unit": self.unit, "source": self.source}
         if math.isfinite(self.min):
             d["min"] = self.min
@@ -99,11 +116,45 @@ _VEHICLE_DEFAULTS = {"U_max": math.inf, "i_max": math.inf, "v_max": math.inf}
 
 @dataclass(frozen=True)
 class Vehicle:
-    """A skid-steered vehicle, SI units (see ``_VEHICLE_SPEC`` for each field's meaning).
+    """A skid-steered vehicle, SI units; fields are validated against their physical ranges.
 
-    ``recover_regen``: whether power a motor generates flows back to the battery (False on
-    the chapter's robot, eq 47). ``P_total_max``: the whole vehicle's drive limit (102 W on
-    the chapter's robot; by default twice ``P_max``).
+    Attributes
+    ----------
+    name : str
+        The vehicle's name (an embedded file's stem, or the file's ``name``).
+    m : float
+        Mass [kg].
+    I : float
+        Yaw moment of inertia about the centre [kg m^2].
+    B : float
+        Width: distance between the left and right wheel centres [m].
+    b : float
+        Wheel (tread) width [m].
+    r : float
+        Wheel radius [m].
+    L, C : float
+        Distances between the outer and between the inner ends of the front and rear
+        contact patches [m] (``L > C``).
+    R_e : float
+        Motor armature resistance [ohm].
+    K_T : float
+        Motor torque constant [N m/A].
+    gear : float
+        Gear ratio motor:wheel [1].
+    eta : float
+        Motor and drive efficiency [1], in (0, 1].
+    P_max : float
+        Power limit of each side's drive [W].
+    U_max, i_max, v_max : float
+        Voltage [V], current [A] and wheel-speed [m/s] limits of each side (``inf``: none).
+    recover_regen : bool
+        Whether power a motor generates flows back to the battery (False on the chapter's
+        robot, eq 47).
+    P_total_max : float or None
+        The whole vehicle's drive limit [W] (102 W on the chapter's robot); None: twice
+        ``P_max``.
+    sources : mapping of str to str
+        Where each value comes from (publication, measurement, fit).
     """
 
     name: str
@@ -145,6 +196,7 @@ class Vehicle:
 
     @property
     def total_power_limit(self) -> float:
+        """The whole vehicle's drive limit [W]: ``P_total_max``, or twice ``P_max``."""
         return 2.0 * self.P_max if self.P_total_max is None else self.P_total_max
 
     @property
@@ -155,7 +207,23 @@ class Vehicle:
 
 @dataclass(frozen=True)
 class Terrain:
-    """Terrain-dependent parameters of one vehicle on one surface."""
+    """Terrain-dependent parameters of one vehicle on one surface.
+
+    Attributes
+    ----------
+    name : str
+        The terrain's name.
+    mu : float
+        Coefficient of friction [1].
+    K : float
+        Shear deformation modulus [m].
+    c_rr : float
+        Rolling-resistance coefficient [1]: ``f_r = c_rr`` times the side's weight.
+    alpha : float
+        Kinematic expansion factor [1], at least 1 (eq 2).
+    sources : mapping of str to str
+        Where each value comes from.
+    """
 
     name: str
     mu: float
@@ -190,6 +258,18 @@ def _validate(obj: Any, spec: Mapping[str, tuple[str, float, float, str]], what:
 
 
 def vehicle_parameters(v: Vehicle) -> dict[str, Parameter]:
+    """A vehicle's fields as ``Parameter`` objects (unit, physical bounds, source, description).
+
+    Parameters
+    ----------
+    v : Vehicle
+        The vehicle.
+
+    Returns
+    -------
+    dict of str to Parameter
+        By symbol, all fixed (``vary=False``).
+    """
     return {
         k: Parameter(k, float(getattr(v, k)), u, lo, hi, False, v.sources.get(k, ""), None, d)
         for k, (u, lo, hi, d) in _VEHICLE_SPEC.items()
@@ -197,6 +277,18 @@ def vehicle_parameters(v: Vehicle) -> dict[str, Parameter]:
 
 
 def terrain_parameters(t: Terrain) -> dict[str, Parameter]:
+    """A terrain's fields as ``Parameter`` objects (unit, physical bounds, source, description).
+
+    Parameters
+    ----------
+    t : Terrain
+        The terrain.
+
+    Returns
+    -------
+    dict of str to Parameter
+        By symbol, all fixed (``vary=False``).
+    """
     return {
         k: Parameter(k, float(getattr(t, k)), u, lo, hi, False, t.sources.get(k, ""), None, d)
         for k, (u, lo, hi, d) in _TERRAIN_SPEC.items()
@@ -204,7 +296,20 @@ def terrain_parameters(t: Terrain) -> dict[str, Parameter]:
 
 
 def parameters_dict(vehicle: Vehicle, terrain: Terrain) -> dict[str, float]:
-    """Every value used, SI, under the chapter's symbols (the ``parameters`` JSON object)."""
+    """Every value used, SI, under the chapter's symbols (the ``parameters`` JSON object).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    terrain : Terrain
+        The models.
+
+    Returns
+    -------
+    dict
+        ``vehicle`` and ``terrain`` names, every symbol's value, ``recover_regen`` and
+        ``P_total_max`` [W].
+    """
     d: dict[str, Any] = {"vehicle": vehicle.name, "terrain": terrain.name}
     for k in _VEHICLE_SPEC:
         d[k] = getattr(vehicle, k)
@@ -216,7 +321,21 @@ def parameters_dict(vehicle: Vehicle, terrain: Terrain) -> dict[str, float]:
 
 
 def with_values(vehicle: Vehicle, terrain: Terrain, values: Mapping[str, float]) -> tuple[Vehicle, Terrain]:
-    """Return copies with the named symbols replaced (unknown names are an InputError)."""
+    """Copies of a vehicle and a terrain with the named symbols replaced.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    terrain : Terrain
+        The models.
+    values : mapping of str to float
+        New values by symbol, SI (an unknown name is an ``InputError``; the new models are
+        validated as a file's would be).
+
+    Returns
+    -------
+    tuple of (Vehicle, Terrain)
+    """
     vk = {k: float(v) for k, v in values.items() if k in _VEHICLE_SPEC}
     tk = {k: float(v) for k, v in values.items() if k in _TERRAIN_SPEC}
     unknown = set(values) - set(vk) - set(tk)
@@ -230,13 +349,34 @@ def with_values(vehicle: Vehicle, terrain: Terrain, values: Mapping[str, float])
 
 PARAMETER_NAMES = tuple(_VEHICLE_SPEC) + tuple(_TERRAIN_SPEC)
 PARAMETER_SPEC = {**_VEHICLE_SPEC, **_TERRAIN_SPEC}
+#: the symbols a calibration frees by default: the terrain's friction and rolling resistance,
+#: which the chapter does not publish (the one default of ``fit``, ``calibrate``, sweeps)
+DEFAULT_FREE: tuple[str, ...] = ("mu", "K", "c_rr")
 
 
 # ---------------------------------------------------------------------------------------
 # TOML files
 
 
-def _read_toml(path: Path) -> dict[str, Any]:
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """The one TOML reader of scenario, program and parameter files.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    dict
+        The parsed document.
+
+    Raises
+    ------
+    InputError
+        Missing file, a folder, unreadable, not UTF-8, or not valid TOML (naming the file).
+    """
+    path = Path(path)
     try:
         with open(path, "rb") as fh:
             return tomllib.load(fh)
@@ -250,17 +390,7 @@ def _read_toml(path: Path) -> dict[str, Any]:
         raise InputError(f"{path}: cannot read: {e.strerror}") from None
 
 
-read_toml = _read_toml  # the one TOML reader of scenario, program and parameter files
-
-
-def params_file_table(path: str | Path | None, name: str) -> tuple[Path, Any] | None:
-    """``(path, table)`` for the table ``[name]`` of a parameter file written by ``fit``, or
-    None when ``path`` is None or the file has no such table."""
-    if path is None:
-        return None
-    p = Path(path)
-    table = _read_toml(p).get(name)
-    return None if table is None else (p, table)
+_read_toml = read_toml  # the old private name (model/bags.py)
 
 
 def _entry_value(path: Path, key: str, entry: Any, unit: str) -> tuple[float, str]:
@@ -298,8 +428,25 @@ def _load_section(path: Path, data: Mapping[str, Any], spec, defaults, what: str
 
 
 def load_vehicle(path: str | Path) -> Vehicle:
+    """Read a vehicle TOML file (one entry per symbol: a number or ``{ value, unit, source }``).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    Vehicle
+
+    Raises
+    ------
+    InputError
+        A missing or unknown field, a unit other than the symbol's SI unit, a value outside
+        its physical range.
+    """
     path = Path(path)
-    data = _read_toml(path)
+    data = read_toml(path)
     values, sources = _load_section(path, data, _VEHICLE_SPEC, _VEHICLE_DEFAULTS, "vehicle")
     extra: dict[str, Any] = {}
     if "recover_regen" in data:
@@ -316,8 +463,24 @@ def load_vehicle(path: str | Path) -> Vehicle:
 
 
 def load_terrain(path: str | Path) -> Terrain:
+    """Read a terrain TOML file (``mu``, ``K``, ``c_rr``, ``alpha``).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    Terrain
+
+    Raises
+    ------
+    InputError
+        As :func:`load_vehicle`.
+    """
     path = Path(path)
-    data = _read_toml(path)
+    data = read_toml(path)
     values, sources = _load_section(path, data, _TERRAIN_SPEC, {}, "terrain")
     name = str(data.get("name", path.stem))
     try:
@@ -331,13 +494,42 @@ def _scenario_dir(kind: str) -> Path:
 
 
 def available(kind: str) -> list[str]:
-    """Names of the embedded ``vehicles``, ``terrains`` or ``maps``."""
+    """Names of the embedded scenario files of one kind.
+
+    Parameters
+    ----------
+    kind : str
+        ``"vehicles"``, ``"terrains"``, ``"maps"``, ``"programs"``, ...
+
+    Returns
+    -------
+    list of str
+        Sorted names (file stems).
+    """
     d = _scenario_dir(kind)
     return sorted(p.stem for p in d.glob("*.toml")) if d.is_dir() else []
 
 
 def resolve(kind: str, name_or_path: str | Path) -> Path:
-    """An embedded scenario file by name, or a path to a user's file."""
+    """An embedded scenario file by name, or a path to a user's file.
+
+    Parameters
+    ----------
+    kind : str
+        ``"vehicles"``, ``"terrains"``, ``"maps"``, ...
+    name_or_path : str or Path
+        An embedded name (``"pioneer3at"``) or a path (anything ending in ``.toml`` or that
+        exists).
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    InputError
+        No such file, or an unknown name (the known ones listed).
+    """
     p = Path(name_or_path)
     if p.suffix == ".toml" or p.exists():
         if not p.exists():
@@ -353,81 +545,55 @@ def resolve(kind: str, name_or_path: str | Path) -> Path:
 
 
 def vehicle(name_or_path: str | Path = "pioneer3at") -> Vehicle:
-    """Load an embedded vehicle by name (``pioneer3at``, ``husky-a200``) or a TOML file."""
+    """Load an embedded vehicle by name or a vehicle TOML file.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        ``"pioneer3at"`` (the chapter's robot), ``"husky-a200"``, or a path.
+
+    Returns
+    -------
+    Vehicle
+    """
     return load_vehicle(resolve("vehicles", name_or_path))
 
 
 def terrain(name_or_path: str | Path = "vinyl") -> Terrain:
-    """Load an embedded terrain by name (``vinyl``, ...) or a TOML file."""
+    """Load an embedded terrain by name or a terrain TOML file.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        ``"vinyl"`` (the chapter's floor), ``"asphalt"``, ... (``available("terrains")``),
+        or a path.
+
+    Returns
+    -------
+    Terrain
+    """
     return load_terrain(resolve("terrains", name_or_path))
 
 
-def load_params_file(path: str | Path) -> dict[str, Parameter]:
-    """Read a parameter file written by ``skidsteer fit`` (or by hand): ``[parameters]``
-    with one table per symbol. Returns the parameters by symbol."""
-    path = Path(path)
-    data = _read_toml(path)
-    table = data.get("parameters")
-    if not isinstance(table, Mapping):
-        raise InputError(f"{path}: missing table [parameters]")
-    out: dict[str, Parameter] = {}
-    for key, entry in table.items():
-        if key not in PARAMETER_SPEC:
-            raise InputError(f"{path}: unknown parameter {key!r} in [parameters]")
-        unit = PARAMETER_SPEC[key][0]
-        val, src = _entry_value(path, key, entry, unit)
-        stderr = entry.get("stderr") if isinstance(entry, Mapping) else None
-        out[key] = Parameter(key, val, unit, source=src or str(path), stderr=stderr)
-    return out
+#: names that moved to ``skidsteer.model.params_file`` (the parameter file's one module);
+#: still importable from here, resolved on first use (PEP 562) so that neither module
+#: imports the other at import time
+_MOVED_TO_PARAMS_FILE = frozenset({
+    "params_file_table", "load_params_file", "params_file_terrain", "params_file_vehicle",
+    "require_params_vehicle", "apply_params_file",
+})
 
 
-def params_file_terrain(path: str | Path) -> str | None:
-    """The terrain a parameter file was fitted on (its ``[fit] terrain``), if it says."""
-    data = _read_toml(Path(path))
-    fit = data.get("fit")
-    name = fit.get("terrain") if isinstance(fit, Mapping) else None
-    return str(name) if name else None
+def __getattr__(name: str) -> Any:
+    if name in _MOVED_TO_PARAMS_FILE:
+        from . import params_file
 
-
-def params_file_vehicle(path: str | Path) -> str | None:
-    """The vehicle a parameter file was fitted on (its ``[fit] vehicle``), if it says."""
-    fit = _read_toml(Path(path)).get("fit")
-    name = fit.get("vehicle") if isinstance(fit, Mapping) else None
-    return str(name) if name else None
-
-
-def require_params_vehicle(path: str | Path, vehicle: Vehicle) -> None:
-    """Refuse a parameter file fitted on another vehicle (``[fit] vehicle`` differs).
-
-    Its friction and motor values describe that vehicle's wheels and drives; mixed with this
-    vehicle's mass and limits they give a model of neither (e.g. a Husky fit with the
-    Pioneer's 51 W limits)."""
-    fitted_on = params_file_vehicle(path)
-    if fitted_on is not None and fitted_on != vehicle.name:
-        raise InputError(
-            f"{path}: fitted on vehicle {fitted_on!r}, not on {vehicle.name!r}: its values do not describe this vehicle "
-            f"(pass --vehicle {fitted_on}, or fit this vehicle's own logs)"
-        )
-
-
-def apply_params_file(vehicle: Vehicle, terrain: Terrain, path: str | Path | None) -> tuple[Vehicle, Terrain]:
-    """Vehicle and terrain with the values of a ``--params`` file replaced (no-op for None).
-
-    A file fitted on another vehicle (its ``[fit] vehicle`` names a different vehicle) is
-    refused: its friction and motor values describe that vehicle's wheels and drives, and
-    mixing them with this vehicle's mass and limits gives a model of neither.
-    """
-    if path is None:
-        return vehicle, terrain
-    params = load_params_file(path)
-    require_params_vehicle(path, vehicle)
-    try:
-        return with_values(vehicle, terrain, {k: p.value for k, p in params.items()})
-    except InputError as e:
-        raise InputError(f"{path}: {e}") from None
+        return getattr(params_file, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def iter_fields(obj: Any) -> Iterable[str]:
+    """The names of a vehicle's or terrain's value fields (``name`` and ``sources`` aside)."""
     return (f.name for f in fields(obj) if f.name not in ("name", "sources"))
 
 
@@ -451,4 +617,6 @@ __all__ = [
     "params_file_terrain",
     "PARAMETER_NAMES",
     "PARAMETER_SPEC",
+    "DEFAULT_FREE",
+    "read_toml",
 ]

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from skidsteer.model import dynamics as D
-from skidsteer.model.effect_api import StepContext
+from skidsteer.model.effect_api import EffectBase, StepContext
 from skidsteer.model.effects import (
     LIBRARY_CLASSES,
     apply_electrical,
@@ -292,3 +292,58 @@ def test_motoring_only_current_reports_i_gen_while_braking(pioneer):
     ctx_m = _ctx(pioneer, -w, -w)
     il_m, _, _, _ = e.electrical(ctx_m, {"i_gen": 0.6}, -i, i, u, u)
     np.testing.assert_allclose(il_m, -il)
+
+
+@pytest.mark.parametrize("cls", LIBRARY_CLASSES, ids=lambda c: c.name)
+def test_every_library_effect_documents_its_parameters_with_units(cls):
+    """The class docstring says what the effect models and names each parameter with its
+    unit and bounds (the reference a user reads before ``--effect NAME=VALUE``)."""
+    import inspect
+
+    doc = inspect.getdoc(cls)
+    assert doc and cls.__doc__ is not EffectBase.__doc__
+    assert "Attributes\n----------\nparams : dict of str to Parameter" in doc
+    for k, p in cls.params.items():
+        assert f"``{k}`` [{p.unit}], in [{p.min:g}, {p.max:g}]" in doc or (f"``{k}``" in doc and f"[{p.unit}], in [{p.min:g}, {p.max:g}]" in doc), k
+
+
+def test_every_library_class_is_public():
+    import skidsteer.model.effects as E
+
+    assert {c.__name__ for c in LIBRARY_CLASSES} <= set(E.__all__)
+
+
+def test_readme_own_effect_block_loads_as_printed(tmp_path, pioneer):
+    """The README's ``my_effects.py`` block, extracted verbatim, is a valid effects file and
+    its effect does what its ``physics`` says (equal and opposite torques ~ yaw rate)."""
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    begin = readme.index("```python\n# my_effects.py\n") + len("```python\n")
+    f = tmp_path / "my_effects.py"
+    f.write_text(readme[begin:readme.index("```", begin)], encoding="utf-8")
+    (e,) = load_effects_file(f)
+    assert e.name == "yaw-damping" and isinstance(e, EffectBase)
+    ctx = _ctx(pioneer, [1.0, 2.0], [3.0, 2.0])
+    dl, dr = e.torques(ctx, {"c_yaw": 5.0})
+    v, t = pioneer
+    yaw = v.r * (np.array([3.0, 2.0]) - np.array([1.0, 2.0])) / (t.alpha * v.B)
+    np.testing.assert_allclose(dr, 5.0 * yaw * v.r / v.B, rtol=1e-12)
+    np.testing.assert_allclose(dl, -dr, rtol=1e-12)
+
+
+def test_hooks_are_methods_of_effect_base_and_has_hook_sees_overrides_only():
+    from skidsteer.model.effect_api import HOOKS, has_hook, with_hook
+
+    lib = library()
+    assert all(callable(getattr(EffectBase, h)) for h in HOOKS)
+    assert has_hook(lib["viscous"], "torques") and not has_hook(lib["viscous"], "electrical")
+    assert has_hook(lib["grade"], "loads") and has_hook(lib["grade"], "torques")
+    assert with_hook(lib.values(), "advance") == [lib["winding-temperature"]]
+    with pytest.raises(InputError, match="unknown effect hook 'torque'"):
+        has_hook(lib["viscous"], "torque")
+
+
+def test_a_misspelt_hook_is_refused_when_the_class_is_defined():
+    with pytest.raises(TypeError, match="misspelt hook 'torques'"):
+        type("Bad", (EffectBase,), {"name": "bad", "torque": lambda self, ctx, values: (0.0, 0.0)})
