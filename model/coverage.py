@@ -32,6 +32,7 @@ import numpy as np
 
 from .errors import InputError
 from .kinematics import commanded_radius
+from .status import CoverageStatus
 
 VARIABLES = ("maneuver", "speed", "acceleration", "pitch", "braking")
 JOINT = ("maneuver", "braking")
@@ -121,9 +122,24 @@ class Region:
 
     @property
     def duration_s(self) -> float:
+        """Total training time [s] (the sum over the maneuver labels)."""
         return float(sum(self.time_s.get("maneuver", {}).values()))
 
     def covered(self, variable: str, label: str) -> bool:
+        """Whether the training spent at least ``min_time_s`` in ``label`` of ``variable``.
+
+        Parameters
+        ----------
+        variable : str
+            One of ``VARIABLES``.
+        label : str
+            A label from ``features`` (pitch labels ``flat ...`` count as ``flat``; an
+            unassessed braking side is never held against a log).
+
+        Returns
+        -------
+        bool
+        """
         if variable == "pitch":
             label = _flat(label)
         if variable == "braking" and label == "not assessed":
@@ -131,10 +147,28 @@ class Region:
         return self.time_s.get(variable, {}).get(label, 0.0) >= self.min_time_s
 
     def share(self, variable: str, label: str) -> float:
+        """Fraction (0..1) of the training time spent in ``label`` of ``variable``.
+
+        Parameters
+        ----------
+        variable, label : str
+            As in ``covered``.
+
+        Returns
+        -------
+        float
+        """
         d = self.duration_s
         return self.time_s.get(variable, {}).get(label, 0.0) / d if d > 0 else 0.0
 
     def to_toml(self) -> str:
+        """The ``[coverage]`` table of a parameter file (read back by ``read_region``).
+
+        Returns
+        -------
+        str
+            TOML text ending with a newline.
+        """
         q = lambda s: '"' + str(s).replace("\\", "\\\\").replace('"', '\\"') + '"'  # noqa: E731
         lines = ["[coverage]", f"terrain = {q(self.terrain)}", f"min_time_s = {self.min_time_s!r}", f"pitch_logged = {'true' if self.pitch_logged else 'false'}"]
         for var, d in self.time_s.items():
@@ -185,12 +219,22 @@ class Coverage:
     note: str = ""
 
     @property
-    def status(self) -> str:
-        """``"covered"``, or ``"outside"`` when more than 5 % lies outside or a maneuver is
-        driven far more than the calibration saw."""
-        return "outside" if self.outside_pct > 5.0 or self.rarely_seen else "covered"
+    def status(self) -> CoverageStatus:
+        """``covered``, or ``outside`` when more than 5 % lies outside or a maneuver is driven
+        far more than the calibration saw; ``not covered`` when there was nothing to assess
+        (no samples: never reported as covered)."""
+        if not math.isfinite(self.outside_pct):
+            return CoverageStatus.NOT_COVERED
+        return CoverageStatus.OUTSIDE if self.outside_pct > 5.0 or self.rarely_seen else CoverageStatus.COVERED
 
     def to_dict(self) -> dict[str, Any]:
+        """The coverage for ``--json`` (``"coverage": {...}``).
+
+        Returns
+        -------
+        dict
+            ``status``, ``outside_pct`` [%], ``by`` [%], ``never_seen``, ``rarely_seen``, ``note``.
+        """
         return {"status": self.status, "outside_pct": self.outside_pct, "by": dict(self.by), "never_seen": list(self.never_seen),
                 "rarely_seen": list(self.rarely_seen), "note": self.note}
 

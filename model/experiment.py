@@ -46,6 +46,7 @@ import numpy as np
 
 from .errors import InputError
 from .programs import Program, Segment
+from .status import DesignStatus
 
 STOP_S = 1.5  # [s] at rest at the end of the drive
 TURN_BACK_S = 2.0  # [s] straight between the counter-clockwise and the clockwise halves
@@ -61,6 +62,7 @@ class Maneuver:
 
     @property
     def duration(self) -> float:
+        """Driving time [s] of both halves."""
         return float(sum(s.duration for s in self.segments + self.mirror))
 
     @property
@@ -122,7 +124,7 @@ class Design:
     naive_stderr : the same for a naive drive of equal length (for comparison).
     """
 
-    status: str
+    status: DesignStatus
     program: Program
     chosen: tuple[str, ...]
     free: tuple[str, ...]
@@ -135,6 +137,14 @@ class Design:
     information_logdet: float = math.nan
 
     def to_dict(self) -> dict[str, Any]:
+        """The design for ``--json``.
+
+        Returns
+        -------
+        dict
+            Status, duration [s], maneuvers, free parameters, values and the predicted
+            standard errors (white and correlated residuals), and the naive drive's.
+        """
         return {
             "status": self.status, "duration_s": self.program.duration, "maneuvers": list(self.chosen), "free": list(self.free),
             "values": dict(self.values), "predicted_stderr": dict(self.stderr), "predicted_stderr_correlated": dict(self.stderr_correlated),
@@ -358,7 +368,7 @@ def design(
         progress("simulating the naive drive")
     Jn, _, _, (_, r2n) = jacobian(vehicle, terrain, naive, free, effects, values, rate_hz, noise, seed + 2)
     se_n = _stderr(Jn.T @ Jn, math.sqrt(float(np.mean(np.abs(r2n)))))
-    status = "ok" if np.all(np.isfinite(se)) else "not identified"
+    status = DesignStatus.OK if np.all(np.isfinite(se)) else DesignStatus.NOT_IDENTIFIED
     return Design(
         status, prog, tuple(c.label for c in order), free, dict(zip(free, x0.tolist())),
         dict(zip(free, se.tolist())), dict(zip(free, (se / math.sqrt(max(ess_fraction, 1e-6))).tolist())), sigma_a,

@@ -70,6 +70,7 @@ class IntervalStatus(StrEnum):
     OK = "ok"
     NOT_IDENTIFIED = "not identified"
     NOT_COVERED = "not covered"
+    NO_SAMPLES = "no samples"
 
 
 class DesignStatus(StrEnum):

@@ -33,6 +33,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from .status import IntervalStatus
+
 BLOCK_S = 20.0  # [s] batch-means block length
 # relative sd of the charge where the calibration saw nothing (assumed: the chapter's model
 # with the Husky drive effects errs by up to 23 % on held-out runs of calibrated maneuver
@@ -72,6 +74,13 @@ class NoiseModel:
     sigma_i_a: float = math.nan  # rms one-step current residual per channel [A] (the fit's sigma)
 
     def to_dict(self) -> dict[str, float]:
+        """The noise model as a JSON/TOML-ready mapping.
+
+        Returns
+        -------
+        dict
+            One entry per attribute (floats, ``n_runs`` an int).
+        """
         return {"sigma_a": self.sigma_a, "rho1": self.rho1, "q_a2s": self.q_a2s, "run_rel_sd": self.run_rel_sd,
                 "n_runs": self.n_runs, "ess_fraction": self.ess_fraction, "unseen_rel_sd": self.unseen_rel_sd, "sigma_i_a": self.sigma_i_a}
 
@@ -86,6 +95,13 @@ class Uncertainty:
     noise: NoiseModel
 
     def to_toml(self) -> str:
+        """The ``[uncertainty]`` table of a parameter file (read back by ``read_uncertainty``).
+
+        Returns
+        -------
+        str
+            TOML text ending with a newline.
+        """
         f = lambda x: "inf" if math.isinf(x) else ("nan" if math.isnan(x) else repr(float(x)))  # noqa: E731
         lines = ["[uncertainty]", "names = [" + ", ".join(f'"{n}"' for n in self.names) + "]",
                  "covariance = [" + ", ".join("[" + ", ".join(f(x) for x in row) + "]" for row in np.atleast_2d(self.cov)) + "]",
@@ -151,7 +167,7 @@ class ChargeInterval:
     ``"no samples"``.
     """
 
-    status: str
+    status: IntervalStatus
     predicted_c: float
     interval_pct: tuple[float, float] | None
     sd_pct: float
@@ -159,6 +175,14 @@ class ChargeInterval:
     note: str = ""
 
     def to_dict(self) -> dict[str, Any]:
+        """The interval for ``--json``.
+
+        Returns
+        -------
+        dict
+            ``status``, ``predicted_c`` [C], ``interval_pct`` [%] (or None), ``sd_pct`` [%],
+            ``variance_parts_pct`` and ``note``.
+        """
         return {"status": self.status, "predicted_c": self.predicted_c, "interval_pct": list(self.interval_pct) if self.interval_pct else None,
                 "sd_pct": self.sd_pct, "variance_parts_pct": dict(self.parts), "note": self.note}
 
@@ -167,13 +191,13 @@ def interval_from_parts(Q_hat: float, var: Mapping[str, float], noise: NoiseMode
     """Combine variance parts [C^2] (or [J^2]) of a prediction ``Q_hat`` into its interval."""
     tot = float(sum(var.values()))
     if not math.isfinite(tot):
-        return ChargeInterval("not identified", Q_hat, None, math.inf, {}, "a free parameter is not identified: no finite interval")
+        return ChargeInterval(IntervalStatus.NOT_IDENTIFIED, Q_hat, None, math.inf, {}, "a free parameter is not identified: no finite interval")
     if not Q_hat > 0:
-        return ChargeInterval("no samples", Q_hat, None, math.nan, {}, "no predicted charge")
+        return ChargeInterval(IntervalStatus.NO_SAMPLES, Q_hat, None, math.nan, {}, "no predicted charge")
     sd = math.sqrt(tot) / Q_hat
     z = quantile(noise, var.get("run", 0.0), tot)
     parts = {k: (100.0 * v / tot if tot > 0 else 0.0) for k, v in var.items()}
-    return ChargeInterval("ok", Q_hat, (-100.0 * z * sd, 100.0 * z * sd), 100.0 * sd, parts)
+    return ChargeInterval(IntervalStatus.OK, Q_hat, (-100.0 * z * sd, 100.0 * z * sd), 100.0 * sd, parts)
 
 
 def charge_variance(Q_hat: float, T_s: float, g: np.ndarray, unc: Uncertainty, Q_out: float = 0.0) -> dict[str, float]:
