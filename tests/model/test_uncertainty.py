@@ -10,6 +10,7 @@ straight driving does not cover turns in place.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from dataclasses import replace
 
 import numpy as np
@@ -177,3 +178,54 @@ def test_energy_interval_of_a_route(clean_pair, pioneer):
     assert lo < 1000.0 < hi and hi - 1000.0 == pytest.approx(1000.0 - lo)
     lo2, hi2 = energy_interval(1000.0, 60.0, res.uncertainty, charge_c=100.0, outside_share=0.5)
     assert hi2 > hi  # outside the coverage it widens
+
+
+HUSKY = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "borealtc" / "asphalt"
+
+
+@pytest.mark.skipif(not (HUSKY / "run_01.csv").exists(), reason="the shared BorealTC Husky logs are not here")
+def test_point_turn_heavy_husky_run_is_flagged_outside_and_widened():
+    """The real case of issue 14: calibrated on asphalt run_00, 02, 03 (turns in place in at
+    most a few % of their samples), the stretches of run_01 with |r_c| < 1 m (2 s around
+    each) are outside the calibration's coverage, and their charge interval is wider with the
+    region than without it (it never pretends the calibration saw them)."""
+    from skidsteer.model import params as P
+    from skidsteer.model.kinematics import commanded_radius
+    from skidsteer.model.logfit import effects_from_names, read_params_effects
+    from skidsteer.model.uncertainty import NoiseModel, Uncertainty
+
+    pf = Path(__file__).resolve().parents[2] / "docs" / "measurements" / "husky_asphalt.toml"
+    v0 = P.vehicle("husky-a200")
+    vals = {k: p.value for k, p in P.load_params_file(pf).items()}
+    names, ev = read_params_effects(pf)
+    eff = effects_from_names(names)
+    v, t = P.with_values(v0, P.terrain("asphalt"), {k: x for k, x in vals.items() if k in P.PARAMETER_SPEC})
+    feats, wts = [], []
+    for run in ("run_00", "run_02", "run_03"):
+        prep = prepare(read_log(HUSKY / f"{run}.csv", vehicle=v0), v)
+        pred = one_step(prep, v, t, eff, ev)
+        from skidsteer.model.compare import log_features
+
+        feats.append(log_features(prep, pred, v))
+        wts.append(prep.weights[prep.mask])
+    region = region_of(feats, wts, "asphalt")
+    L = read_log(HUSKY / "run_01.csv", vehicle=v0)
+    rc = np.abs(commanded_radius(L["omega_l"], L["omega_r"], v.B))
+    hit = (rc < 1.0) & ((np.abs(L["omega_l"]) + np.abs(L["omega_r"])) > 0.1)
+    keep = np.zeros(len(L), bool)
+    for k in np.flatnonzero(hit):
+        keep |= np.abs(L.t - L.t[k]) <= 2.0
+    idx = np.flatnonzero(keep)
+    cut = np.flatnonzero(np.diff(idx) > 1) + 1
+    segs = tuple((int(a), int(b)) for a, b in zip(np.r_[0, cut], np.r_[cut, idx.size]))
+    heavy = replace(L, data={k: np.asarray(a)[keep] for k, a in L.data.items()}, segments=segs, lines=L.lines[keep])
+    unc = Uncertainty((), np.zeros((0, 0)), NoiseModel(2.0, 0.5, 10.0, 0.05, 4))
+    c = compare_log(heavy, v, t, eff, ev, rollout=False, region=region, uncertainty=unc)
+    assert c.coverage.status == "outside" and c.coverage.outside_pct > 20.0
+    # the calibration never turned in place, and braked the right motor far less often
+    assert "turn in place" in {d["label"] for d in c.coverage.never_seen if d["variable"] == "maneuver"}
+    assert any(d["variable"] == "braking" and d["pct"] >= 3 * d["train_pct"] for d in c.coverage.rarely_seen)
+    assert "turn in place" in c.coverage.text()
+    bare = compare_log(heavy, v, t, eff, ev, rollout=False, uncertainty=unc)
+    assert c.charge_interval.interval_pct[1] > bare.charge_interval.interval_pct[1] * 1.2
+    assert "outside the calibration's coverage" in c.charge_interval.note
