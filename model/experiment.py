@@ -258,6 +258,22 @@ def _stderr(F: np.ndarray, sigma: float) -> np.ndarray:
     return np.where(d > 0, np.sqrt(np.abs(d)) * sigma, math.inf)
 
 
+def _window_stats(tt: np.ndarray, Jx: np.ndarray, trx: np.ndarray, r2x: np.ndarray, w: list[tuple[float, float]]) -> tuple[np.ndarray, float]:
+    """Information J^T J (k, k) of the samples in the windows ``w`` [s] and their mean
+    squared residual [A^2] (inf for a maneuver mostly at the drive's limits)."""
+    m = tt.size
+    sel = np.zeros(m, bool)
+    selr = np.zeros(trx.size, bool)
+    for a, b in w:
+        sel |= (tt >= a) & (tt < b)
+        selr |= (trx >= a) & (trx < b)
+    Js = np.r_[Jx[:m][sel], Jx[m:][sel]]
+    # a maneuver's information is worth its own residual level (transients are noisy);
+    # one mostly at the drive's limits is no candidate
+    s2 = float(np.mean(np.abs(r2x[selr]))) if selr.any() and np.mean(r2x[selr] < 0) <= 0.1 else math.inf
+    return Js.T @ Js, s2
+
+
 def design(
     vehicle: Any, terrain: Any, free: Sequence[str], *, budget_s: float = 120.0, effects: Sequence[Any] = (), values: Mapping[str, float] | None = None,
     noise: Any = None, ess_fraction: float = 1.0, rate_hz: float = 50.0, naive: Program | None = None, progress: Any = None, seed: int = 0,
@@ -268,12 +284,28 @@ def design(
     ----------
     vehicle, terrain : the model to calibrate (its current best values).
     free : names of the parameters the fit will free.
+    budget_s : float
+        Length of the drive [s] (at least 10).
     effects, values : effects in the model and their parameter values.
-    sigma_a : residual std per current channel [A] (a parameter file's noise model).
-    ess_fraction : effective samples per sample of correlated residuals (0..1].
-    rate_hz : the robot's log rate [Hz].
-    naive : a drive to compare with (default: ``programs.random_program`` of equal length,
+    noise : simulate.Noise, optional
+        The robot's logger noise (the residual each maneuver will leave through the
+        derivative filter); default ``simulate.Noise.realistic()``.
+    ess_fraction : float
+        Effective samples per sample of correlated residuals (0..1], for
+        ``stderr_correlated``.
+    rate_hz : float
+        The robot's log rate [Hz].
+    naive : Program, optional
+        A drive to compare with (default: ``programs.random_program`` of equal length,
         random circles and straights as in the practice logs).
+    progress : callable, optional
+        Called with a message at each stage.
+    seed : int
+        Seed of the simulated logger noise.
+
+    Returns
+    -------
+    Design
     """
     free = tuple(free)
     if not free:
@@ -289,20 +321,7 @@ def design(
     n = t.size
     _, wins = layout(cands)
 
-    def window_stats(tt: np.ndarray, Jx: np.ndarray, trx: np.ndarray, r2x: np.ndarray, w: list[tuple[float, float]]) -> tuple[np.ndarray, float]:
-        m = tt.size
-        sel = np.zeros(m, bool)
-        selr = np.zeros(trx.size, bool)
-        for a, b in w:
-            sel |= (tt >= a) & (tt < b)
-            selr |= (trx >= a) & (trx < b)
-        Js = np.r_[Jx[:m][sel], Jx[m:][sel]]
-        # a maneuver's information is worth its own residual level (transients are noisy);
-        # one mostly at the drive's limits is no candidate
-        s2 = float(np.mean(np.abs(r2x[selr]))) if selr.any() and np.mean(r2x[selr] < 0) <= 0.1 else math.inf
-        return Js.T @ Js, s2
-
-    stats = [window_stats(t, J, tr, r2, w) for w in wins]
+    stats = [_window_stats(t, J, tr, r2, w) for w in wins]
     G = [g for g, _ in stats]
     s2c = [s2 for _, s2 in stats]
     k = len(free)
@@ -353,7 +372,7 @@ def design(
         _, dwins = layout(order)
         changed = False
         for j, w in zip(chosen, dwins):
-            _, s2_in = window_stats(td, Jd, trd, r2d, w)
+            _, s2_in = _window_stats(td, Jd, trd, r2d, w)
             if s2_in > 1.2 * s2c[j]:
                 s2c[j], changed = s2_in, True
         if not changed:
