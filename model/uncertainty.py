@@ -87,8 +87,19 @@ class NoiseModel:
 
 @dataclass(frozen=True)
 class Uncertainty:
-    """What a calibration knows about its own error: the free parameters' covariance
-    ``cov`` (k, k) in the order ``names``, and the charge residual's ``noise`` model."""
+    """What a calibration knows about its own error.
+
+    Attributes
+    ----------
+    names : tuple of str
+        The free parameters, in the order of ``cov``.
+    cov : ndarray (k, k)
+        Their covariance [units of each parameter squared], already inflated for the
+        residual's correlation in time; an infinite diagonal entry marks a parameter the
+        fit could not identify.
+    noise : NoiseModel
+        The charge residual's noise model.
+    """
 
     names: tuple[str, ...]
     cov: np.ndarray
@@ -111,7 +122,20 @@ class Uncertainty:
 
 
 def ar1(s: np.ndarray, segments: Sequence[tuple[int, int]] | None = None) -> tuple[float, float]:
-    """(std, lag-1 autocorrelation) of a residual series, pairs taken within segments."""
+    """Std and lag-1 autocorrelation of a residual series.
+
+    Parameters
+    ----------
+    s : array (n,)
+        Residuals [A].
+    segments : sequence of (start, stop), optional
+        Index ranges of contiguous samples: lag-1 pairs are taken within them only.
+
+    Returns
+    -------
+    (float, float)
+        Std [A] and the autocorrelation, clipped to [-0.5, 0.98].
+    """
     s = np.asarray(s, float)
     if s.size < 3:
         return float(np.std(s)), 0.0
@@ -124,9 +148,26 @@ def ar1(s: np.ndarray, segments: Sequence[tuple[int, int]] | None = None) -> tup
 
 
 def long_run_variance(s: np.ndarray, w: np.ndarray, t: np.ndarray, segments: Sequence[tuple[int, int]] | None = None, block_s: float = BLOCK_S) -> tuple[float, float, float]:
-    """(q [A^2 s], sigma [A], rho) of a residual series ``s`` (n,) with time weights ``w``
-    [s] at times ``t``: AR(1) long-run variance, not below the batch-means estimate over
-    blocks of ``block_s`` when there are at least 6 blocks."""
+    """Long-run variance density of a residual series: AR(1), never below batch means.
+
+    Parameters
+    ----------
+    s : array (n,)
+        Residuals [A].
+    w : array (n,)
+        Time each sample stands for [s].
+    t : array (n,)
+        Sample times [s].
+    segments : sequence of (start, stop), optional
+        Contiguous index ranges (for the autocorrelation).
+    block_s : float
+        Batch-means block length [s]; used when the series spans at least 6 blocks.
+
+    Returns
+    -------
+    (float, float, float)
+        ``q`` [A^2 s] (``var(sum w s) = q T``), ``sigma`` [A] and ``rho``.
+    """
     sig, rho = ar1(s, segments)
     dt = float(np.median(w[w > 0])) if np.any(w > 0) else 0.0
     q = sig**2 * dt * (1 + rho) / (1 - rho)
@@ -141,13 +182,39 @@ def long_run_variance(s: np.ndarray, w: np.ndarray, t: np.ndarray, segments: Seq
 
 
 def charge_residual(pred_i_l: np.ndarray, pred_i_r: np.ndarray, i_l: np.ndarray, i_r: np.ndarray) -> np.ndarray:
-    """Measured minus predicted charge rate per sample [A] (magnitudes, as the charge is)."""
+    """Measured minus predicted charge rate per sample (magnitudes, as the charge is).
+
+    Parameters
+    ----------
+    pred_i_l, pred_i_r, i_l, i_r : array (n,)
+        Predicted and measured currents [A].
+
+    Returns
+    -------
+    ndarray (n,)
+        ``|i_l| + |i_r| - |pred_i_l| - |pred_i_r|`` [A].
+    """
     return (np.abs(i_l) + np.abs(i_r)) - (np.abs(pred_i_l) + np.abs(pred_i_r))
 
 
 def quantile(noise: NoiseModel, var_run: float, var_total: float) -> float:
-    """95 % two-sided quantile: Student t on the Welch-Satterthwaite degrees of freedom of
-    a variance whose run-to-run part rests on n_runs - 1 degrees of freedom."""
+    """95 % two-sided quantile of a prediction whose run-to-run variance is estimated.
+
+    Student t on the Welch-Satterthwaite degrees of freedom ``(n_runs - 1) (var_total /
+    var_run)^2``: only the run part rests on few (``n_runs - 1``) degrees of freedom.
+
+    Parameters
+    ----------
+    noise : NoiseModel
+        Gives ``n_runs``.
+    var_run, var_total : float
+        The run part and the total variance (any common unit).
+
+    Returns
+    -------
+    float
+        The quantile (1.96 without a run part or with fewer than 2 runs).
+    """
     from scipy.stats import t as student
 
     if not (var_total > 0 and var_run > 0 and noise.n_runs >= 2):
@@ -161,10 +228,22 @@ def quantile(noise: NoiseModel, var_run: float, var_total: float) -> float:
 class ChargeInterval:
     """The 95 % prediction interval of a log's measured charge.
 
-    ``interval_pct`` = [lo, hi] of ``100 (Q / Q_hat - 1)``; ``parts`` the variance shares
-    (parameters, noise, run, outside coverage) in % of the total; ``status`` ``"ok"``,
-    ``"not identified"`` (a free parameter is not identified: no finite interval) or
-    ``"no samples"``.
+    Attributes
+    ----------
+    status : IntervalStatus
+        ``ok``, ``not identified`` (a free parameter is not identified: no finite
+        interval) or ``no samples``.
+    predicted_c : float
+        The predicted charge [C].
+    interval_pct : (float, float) or None
+        [lo, hi] of ``100 (Q / Q_hat - 1)`` [%]: a run is inside when its measured charge
+        ``Q`` gives a value within it.
+    sd_pct : float
+        Its standard deviation [% of the predicted charge].
+    parts : dict
+        Variance shares (parameters, noise, run, outside coverage) [% of the total].
+    note : str
+        Why it was widened (outside the coverage), or why there is none.
     """
 
     status: IntervalStatus
@@ -188,7 +267,22 @@ class ChargeInterval:
 
 
 def interval_from_parts(Q_hat: float, var: Mapping[str, float], noise: NoiseModel) -> ChargeInterval:
-    """Combine variance parts [C^2] (or [J^2]) of a prediction ``Q_hat`` into its interval."""
+    """Combine the variance parts of a prediction into its 95 % interval.
+
+    Parameters
+    ----------
+    Q_hat : float
+        The prediction [C] (or [J]).
+    var : mapping of str to float
+        Variance parts [C^2] (or [J^2]) by name (``charge_variance``).
+    noise : NoiseModel
+        For the quantile's degrees of freedom.
+
+    Returns
+    -------
+    ChargeInterval
+        ``not identified`` when a part is infinite, ``no samples`` when ``Q_hat <= 0``.
+    """
     tot = float(sum(var.values()))
     if not math.isfinite(tot):
         return ChargeInterval(IntervalStatus.NOT_IDENTIFIED, Q_hat, None, math.inf, {}, "a free parameter is not identified: no finite interval")
@@ -201,9 +295,26 @@ def interval_from_parts(Q_hat: float, var: Mapping[str, float], noise: NoiseMode
 
 
 def charge_variance(Q_hat: float, T_s: float, g: np.ndarray, unc: Uncertainty, Q_out: float = 0.0) -> dict[str, float]:
-    """The four variance parts [C^2] of a predicted charge ``Q_hat`` [C] over ``T_s`` [s] of
-    predicted samples, with sensitivity ``g`` = dQ_hat/dtheta (k,) and ``Q_out`` [C] the
-    predicted charge outside the coverage."""
+    """The four variance parts of a predicted charge (see the module docstring).
+
+    Parameters
+    ----------
+    Q_hat : float
+        Predicted charge [C].
+    T_s : float
+        Time of its predicted samples [s].
+    g : array (k,)
+        Sensitivity dQ_hat/dtheta [C per unit] in the order of ``unc.names``.
+    unc : Uncertainty
+        The calibration's covariance and noise model.
+    Q_out : float
+        Predicted charge outside the calibration's coverage [C].
+
+    Returns
+    -------
+    dict
+        ``parameters``, ``noise``, ``run``, ``outside coverage`` [C^2].
+    """
     g = np.asarray(g, float)
     C = np.asarray(unc.cov, float)
     if g.size:
@@ -220,17 +331,45 @@ def charge_variance(Q_hat: float, T_s: float, g: np.ndarray, unc: Uncertainty, Q
 
 def energy_interval(energy_j: float, duration_s: float, unc: Uncertainty, *, charge_c: float | None = None, outside_share: float = 0.0,
                     rel_param_sd: float = 0.0) -> tuple[float, float] | None:
-    """95 % interval [J] of a route's or profile's predicted energy ``energy_j`` [J] over
-    ``duration_s`` [s].
+    """95 % interval of a route's or profile's predicted energy.
 
     The relative uncertainty is the charge's (the energy drawn is the charge times the
-    bus voltage, which the model gives exactly): run-to-run discrepancy, noise ``q T`` over
-    the predicted charge ``charge_c`` [C] (when not given: ``energy_j / U_bus`` with the
-    caller's choice folded into ``charge_c``; without it only the run part counts),
-    ``rel_param_sd`` (relative sd from the parameters, e.g. from ``charge_interval`` on a
-    like log), and ``outside_share`` (0..1) of the energy outside the coverage at
-    ``unseen_rel_sd``. None when a parameter is not identified.
+    bus voltage, which the model gives exactly): the run-to-run discrepancy, the noise
+    ``q T`` relative to the predicted charge, the parameters' part, and the share outside
+    the coverage at ``unseen_rel_sd`` (the interval widens there; it never shrinks).
+
+    Parameters
+    ----------
+    energy_j : float
+        Predicted energy [J].
+    duration_s : float
+        Its duration [s].
+    unc : Uncertainty
+        The calibration's noise model (``read_uncertainty``).
+    charge_c : float, optional
+        Predicted charge [C] of the route; without it the noise part is not counted
+        (it is small against the run part for routes longer than a minute).
+    outside_share : float
+        Share (0..1) of the energy outside the calibration's coverage.
+    rel_param_sd : float
+        Relative sd from the parameters (e.g. ``charge_interval`` of a like log).
+
+    Returns
+    -------
+    (float, float) or None
+        [lo, hi] [J]; None when a parameter is not identified (infinite variance).
+
+    Raises
+    ------
+    InputError
+        ``outside_share`` outside [0, 1], or a negative duration or charge.
     """
+    from .errors import InputError
+
+    if not 0.0 <= outside_share <= 1.0:
+        raise InputError(f"energy interval: outside_share {outside_share!r} must be within 0..1", param="outside_share")
+    if not duration_s >= 0.0 or (charge_c is not None and not charge_c >= 0.0):
+        raise InputError(f"energy interval: duration {duration_s!r} s and charge {charge_c!r} C must be >= 0")
     n = unc.noise
     if not (energy_j > 0):
         return (energy_j, energy_j)
@@ -250,7 +389,23 @@ __all__ = ["NoiseModel", "Uncertainty", "ChargeInterval", "ar1", "long_run_varia
 
 
 def read_uncertainty(path: Any) -> Uncertainty | None:
-    """The ``[uncertainty]`` of a parameter file (None when it has none or ``path`` is None)."""
+    """The ``[uncertainty]`` of a parameter file written by ``skidsteer fit --out``.
+
+    Parameters
+    ----------
+    path : str or Path or None
+        The parameter file.
+
+    Returns
+    -------
+    Uncertainty or None
+        None when the file has no ``[uncertainty]`` or ``path`` is None.
+
+    Raises
+    ------
+    InputError
+        A malformed table or a negative variance, naming the file.
+    """
     from .errors import InputError
     from .params import params_file_table
 
