@@ -111,9 +111,20 @@ def _joint(f: Mapping[str, np.ndarray]) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Region:
-    """The operating region of a calibration: time [s] its training samples spent in each
-    label of each variable (``time_s[variable][label]``) and each joint cell
-    (``time_s["joint"]["maneuver|braking"]``)."""
+    """The operating region of a calibration.
+
+    Attributes
+    ----------
+    terrain : str
+        The terrain calibrated.
+    time_s : dict
+        Time [s] the training samples spent in each label of each variable
+        (``time_s[variable][label]``) and each joint cell (``time_s["joint"]["maneuver|braking"]``).
+    min_time_s : float
+        A label with less training time [s] is not covered.
+    pitch_logged : bool
+        Whether the training logs had a pitch.
+    """
 
     terrain: str
     time_s: dict[str, dict[str, float]]
@@ -179,8 +190,25 @@ class Region:
 
 def region_of(feats: Sequence[Mapping[str, np.ndarray]], weights: Sequence[np.ndarray], terrain: str, *, min_time_s: float = MIN_TIME_S,
               pitch_logged: bool = False) -> Region:
-    """The region covered by training samples: ``feats`` (from ``features``) and the time
-    [s] each sample stands for (``weights``), one pair per log."""
+    """The region covered by training samples.
+
+    Parameters
+    ----------
+    feats : sequence of dict
+        Per log, the labels of its predicted samples (``features``).
+    weights : sequence of array (n_i,)
+        Per log, the time [s] each sample stands for.
+    terrain : str
+        The terrain calibrated.
+    min_time_s : float
+        Training time [s] a label needs to be covered.
+    pitch_logged : bool
+        Whether the training logs had a pitch.
+
+    Returns
+    -------
+    Region
+    """
     time_s: dict[str, dict[str, float]] = {}
     for f, w in zip(feats, weights):
         w = np.asarray(w, float)
@@ -251,8 +279,22 @@ class Coverage:
 
 
 def coverage(region: Region, feats: Mapping[str, np.ndarray], weights: Any = None) -> Coverage:
-    """The share of samples (``feats`` from ``features``, time weights [s] (N,); default
-    equal) outside ``region``."""
+    """The share of samples outside a calibration's region.
+
+    Parameters
+    ----------
+    region : Region
+        The calibration's region.
+    feats : dict
+        Labels per variable, arrays (N,) (``features``).
+    weights : array (N,), optional
+        Time [s] each sample stands for (default: equal).
+
+    Returns
+    -------
+    Coverage
+        With ``outside_pct`` NaN and status ``not covered`` when there are no samples.
+    """
     n = len(next(iter(feats.values()))) if feats else 0
     w = np.ones(n) if weights is None else np.asarray(weights, float)
     tot = float(w.sum())
@@ -292,7 +334,23 @@ def coverage(region: Region, feats: Mapping[str, np.ndarray], weights: Any = Non
 
 
 def read_region(path: str | Path | None) -> Region | None:
-    """The ``[coverage]`` of a parameter file (None when it has none or ``path`` is None)."""
+    """The ``[coverage]`` of a parameter file written by ``skidsteer fit --out``.
+
+    Parameters
+    ----------
+    path : str or Path or None
+        The parameter file.
+
+    Returns
+    -------
+    Region or None
+        None when the file has no ``[coverage]`` or ``path`` is None.
+
+    Raises
+    ------
+    InputError
+        A malformed table, naming the file.
+    """
     from .params import params_file_table
 
     found = params_file_table(path, "coverage")
@@ -313,9 +371,27 @@ def read_region(path: str | Path | None) -> Region | None:
 
 
 def route_coverage(region: Region, vehicle: Any, t: Any, omega_l: Any, omega_r: Any, *, pitch: Any = None, tau_l: Any = None, tau_r: Any = None) -> Coverage:
-    """Coverage of a route or profile sampled at times ``t`` [s] (N,) with wheel speeds
-    [rad/s] (N,) (and optionally grade [rad] and wheel torques [N m]): the hook for
-    ``check``, ``profile`` and ``plan`` with ``--params``."""
+    """Coverage of a route or profile: the hook for ``check``, ``profile`` and ``plan``.
+
+    Parameters
+    ----------
+    region : Region
+        The calibration's region (``read_region``).
+    vehicle : Vehicle
+        For r and B.
+    t : array (N,)
+        Sample times [s] (at least two).
+    omega_l, omega_r : array (N,)
+        Wheel speeds [rad/s].
+    pitch : array (N,), optional
+        Grade [rad].
+    tau_l, tau_r : array (N,), optional
+        Wheel torques [N m] (for the braking side).
+
+    Returns
+    -------
+    Coverage
+    """
     t = np.asarray(t, float)
     wl, wr = np.asarray(omega_l, float), np.asarray(omega_r, float)
     if t.size < 2:

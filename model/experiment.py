@@ -54,7 +54,17 @@ TURN_BACK_S = 2.0  # [s] straight between the counter-clockwise and the clockwis
 
 @dataclass(frozen=True)
 class Maneuver:
-    """One candidate: ``segments`` of driving and a label."""
+    """One candidate maneuver of a calibration drive.
+
+    Attributes
+    ----------
+    label : str
+        What it drives (reported in the design).
+    segments : tuple of Segment
+        Its driving (the counter-clockwise half of a turning maneuver).
+    mirror : tuple of Segment
+        The clockwise half of a turning maneuver (empty for straight driving).
+    """
 
     label: str
     segments: tuple[Segment, ...]
@@ -79,7 +89,25 @@ def candidates(vehicle: Any, *, drive_s: float = 6.0, v_max: float | None = None
     0.3 and 0.6 v_max) and ``n_random`` arcs of a random drive (radius 0.6 to 20 m, 0.2 to
     0.6 v_max), each as a mirror pair (CCW, then CW); straights (0.3, 0.6,
     0.9 v_max) and a stop-go at v_max; ``drive_s`` seconds each. A drive chains them without
-    stopping (a stop wastes the budget: standstill samples are excluded)."""
+    stopping (a stop wastes the budget: standstill samples are excluded).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        Its B sets the turn-in-place radius, its v_max the speeds (at most 1.5 m/s).
+    drive_s : float
+        Duration of each maneuver [s].
+    v_max : float, optional
+        Top speed to scale the maneuvers [m/s] (default: the vehicle's, at most 1.5).
+    n_random : int
+        Number of random arcs.
+    random_seed : int
+        Seed of the random arcs.
+
+    Returns
+    -------
+    list of Maneuver
+    """
     vm = float(v_max if v_max is not None else min(getattr(vehicle, "v_max", 1.0) or 1.0, 1.5))
     out: list[Maneuver] = []
     r_pit = vehicle.B / 20.0
@@ -158,7 +186,17 @@ def layout(maneuvers: Sequence[Maneuver]) -> tuple[tuple[Segment, ...], list[lis
     time windows [s]: the counter-clockwise halves from the widest turn to the tightest, the
     straight driving, then the clockwise halves from the tightest to the widest, and a stop
     out of the widest turn (a stop out of a tight turn is a violent transient; a
-    mirror-symmetric drive)."""
+    mirror-symmetric drive).
+
+    Parameters
+    ----------
+    maneuvers : sequence of Maneuver
+
+    Returns
+    -------
+    (tuple of Segment, list of list of (float, float))
+        The drive's segments, ending at rest, and each maneuver's windows [s].
+    """
     idx = sorted(range(len(maneuvers)), key=lambda j: maneuvers[j].tightness)
     turning = [j for j in idx if maneuvers[j].mirror]
     rest = [j for j in idx if not maneuvers[j].mirror]
@@ -182,7 +220,20 @@ def layout(maneuvers: Sequence[Maneuver]) -> tuple[tuple[Segment, ...], list[lis
 
 
 def program_of(maneuvers: Sequence[Maneuver], name: str = "calibration", accel: float = 1.0) -> Program:
-    """The maneuvers as one drive (``layout``), ending at rest."""
+    """The maneuvers as one drive (``layout``), ending at rest.
+
+    Parameters
+    ----------
+    maneuvers : sequence of Maneuver
+    name : str
+        The program's name.
+    accel : float
+        Ramp rate of the commanded speed [m/s^2].
+
+    Returns
+    -------
+    Program
+    """
     segs, _ = layout(maneuvers)
     return Program(name, segs, accel, "designed calibration drive: " + ", ".join(m.label for m in maneuvers))
 
@@ -396,8 +447,22 @@ def design(
 
 
 def program_toml(prog: Program) -> str:
-    """The program as a TOML file that ``skidsteer simulate --program FILE`` runs."""
-    lines = [f'name = "{prog.name}"', f'description = "{prog.description}"', f"accel = {prog.accel!r}", "segments = ["]
+    """The program as a TOML file that ``skidsteer simulate --program FILE`` runs.
+
+    Parameters
+    ----------
+    prog : Program
+
+    Returns
+    -------
+    str
+        TOML text (``name``, ``description``, ``accel`` [m/s^2] and ``segments`` with
+        duration [s], speed [m/s] and radius [m], ``inf`` for straight).
+    """
+    import json
+
+    # a JSON string literal is a valid TOML basic string (quotes and backslashes escaped)
+    lines = [f"name = {json.dumps(prog.name)}", f"description = {json.dumps(prog.description)}", f"accel = {prog.accel!r}", "segments = ["]
     for s in prog.segments:
         r = "inf" if math.isinf(s.radius) else repr(float(s.radius))
         lines.append(f"  {{ duration = {float(s.duration)!r}, speed = {float(s.speed)!r}, radius = {r} }},")
@@ -406,7 +471,19 @@ def program_toml(prog: Program) -> str:
 
 
 def commands_csv(prog: Program, rate_hz: float = 10.0) -> str:
-    """``t,cmd_v,cmd_radius`` rows at ``rate_hz`` [Hz] to send to a robot."""
+    """The program's commands as CSV rows to send to a robot.
+
+    Parameters
+    ----------
+    prog : Program
+    rate_hz : float
+        Command rate [Hz].
+
+    Returns
+    -------
+    str
+        ``t,cmd_v,cmd_radius`` rows: time [s], speed [m/s], radius [m] (``inf``: straight).
+    """
     t = np.arange(0.0, prog.duration + 1e-9, 1.0 / rate_hz)
     v, r = prog.commands(t)
     rows = ["t,cmd_v,cmd_radius"] + [f"{a:.3f},{b:.4f},{'inf' if math.isinf(c) else f'{c:.4f}'}" for a, b, c in zip(t, v, r)]
