@@ -185,10 +185,12 @@ HUSKY = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "boreal
 
 @pytest.mark.skipif(not (HUSKY / "run_01.csv").exists(), reason="the shared BorealTC Husky logs are not here")
 def test_point_turn_heavy_husky_run_is_flagged_outside_and_widened():
-    """The real case of issue 14: calibrated on asphalt run_00, 02, 03 (turns in place in at
-    most a few % of their samples), the stretches of run_01 with |r_c| < 1 m (2 s around
-    each) are outside the calibration's coverage, and their charge interval is wider with the
-    region than without it (it never pretends the calibration saw them)."""
+    """The real case of issue 14. A route turning in place 38 % of the time (the unseen
+    +45 % run's mix) is outside a calibration on the four shared asphalt runs (about 1 %
+    turns in place). Calibrated on asphalt run_00, 02, 03, the stretches of run_01 with
+    |r_c| < 1 m (2 s around each) are outside the calibration's coverage, and their charge
+    interval is wider with the region than without it (it never pretends the calibration
+    saw them)."""
     from skidsteer.model import params as P
     from skidsteer.model.kinematics import commanded_radius
     from skidsteer.model.logfit import effects_from_names, read_params_effects
@@ -200,15 +202,24 @@ def test_point_turn_heavy_husky_run_is_flagged_outside_and_widened():
     names, ev = read_params_effects(pf)
     eff = effects_from_names(names)
     v, t = P.with_values(v0, P.terrain("asphalt"), {k: x for k, x in vals.items() if k in P.PARAMETER_SPEC})
-    feats, wts = [], []
-    for run in ("run_00", "run_02", "run_03"):
-        prep = prepare(read_log(HUSKY / f"{run}.csv", vehicle=v0), v)
-        pred = one_step(prep, v, t, eff, ev)
-        from skidsteer.model.compare import log_features
+    from skidsteer.model.compare import log_features
 
-        feats.append(log_features(prep, pred, v))
-        wts.append(prep.weights[prep.mask])
-    region = region_of(feats, wts, "asphalt")
+    feats, wts = {}, {}
+    for run in ("run_00", "run_01", "run_02", "run_03"):
+        prep = prepare(read_log(HUSKY / f"{run}.csv", vehicle=v0), v)
+        feats[run] = log_features(prep, one_step(prep, v, t, eff, ev), v)
+        wts[run] = prep.weights[prep.mask]
+    # all four shared runs: the unseen run turned in place in 38 % of its samples, the
+    # calibration in about 1 %: a mix like that one is outside (driven >= 3x more)
+    region4 = region_of(list(feats.values()), list(wts.values()), "asphalt")
+    assert 100 * region4.share("maneuver", "turn in place") < 5.0
+    n = 1000
+    wl = np.r_[np.full(380, -1.0), np.full(620, 3.0)]
+    wr = np.r_[np.full(380, 1.0), np.full(620, 3.0)]
+    mix = coverage(region4, features(wl, wr, np.zeros(n), np.zeros(n), v), np.full(n, 0.154))
+    assert mix.status == "outside"
+    assert any(d["label"] == "turn in place" for d in mix.never_seen + mix.rarely_seen)
+    region = region_of([feats[r] for r in ("run_00", "run_02", "run_03")], [wts[r] for r in ("run_00", "run_02", "run_03")], "asphalt")
     L = read_log(HUSKY / "run_01.csv", vehicle=v0)
     rc = np.abs(commanded_radius(L["omega_l"], L["omega_r"], v.B))
     hit = (rc < 1.0) & ((np.abs(L["omega_l"]) + np.abs(L["omega_r"])) > 0.1)
