@@ -329,6 +329,39 @@ def charge_variance(Q_hat: float, T_s: float, g: np.ndarray, unc: Uncertainty, Q
     return {"parameters": vp, "noise": n.q_a2s * T_s, "run": (n.run_rel_sd * Q_hat) ** 2, "outside coverage": (n.unseen_rel_sd * Q_out) ** 2}
 
 
+def run_variance(errors: Sequence[float], noise_var: Sequence[float], *, cross_validated: bool = True) -> float:
+    """Run-to-run variance of the relative charge error, by moments over the training runs.
+
+    Each run's relative error ``e_i`` has variance ``tau^2 + v_i`` with ``v_i`` what its
+    noise and the parameters explain; weighted by ``1 / v_i`` as a between-study variance
+    in a meta-analysis, ``E[sum e_i^2 / v_i] = n + tau^2 sum 1 / v_i``, so
+    ``tau^2 = (sum e_i^2 / v_i - n) / sum 1 / v_i`` (at least 0). In-sample errors (not
+    ``cross_validated``) have lost a degree of freedom to the fit: ``n - 1``.
+
+    Parameters
+    ----------
+    errors : sequence of float (n,)
+        Each training run's relative charge error (a fraction), best from a fit that left
+        that run out.
+    noise_var : sequence of float (n,)
+        Each run's expected variance of that error from noise and parameters (fraction^2):
+        its own noise ``q_i T_i / Q_i^2`` is what its error contains.
+    cross_validated : bool
+        Whether the errors come from fits that left each run out.
+
+    Returns
+    -------
+    float
+        ``tau^2`` (fraction^2); 0 without finite errors.
+    """
+    pairs = [(float(e), max(float(v), 1e-12)) for e, v in zip(errors, noise_var) if math.isfinite(e) and math.isfinite(v)]
+    n = len(pairs)
+    if not n:
+        return 0.0
+    sw = sum(1 / v for _, v in pairs)
+    return max(0.0, (sum(e * e / v for e, v in pairs) - (n if cross_validated else max(n - 1, 1))) / sw)
+
+
 def energy_interval(energy_j: float, duration_s: float, unc: Uncertainty, *, charge_c: float | None = None, outside_share: float = 0.0,
                     rel_param_sd: float = 0.0) -> tuple[float, float] | None:
     """95 % interval of a route's or profile's predicted energy.
@@ -385,7 +418,7 @@ def energy_interval(energy_j: float, duration_s: float, unc: Uncertainty, *, cha
 
 
 __all__ = ["NoiseModel", "Uncertainty", "ChargeInterval", "ar1", "long_run_variance", "charge_residual", "charge_variance",
-           "interval_from_parts", "energy_interval", "quantile", "UNSEEN_REL_SD"]
+           "interval_from_parts", "energy_interval", "quantile", "run_variance", "UNSEEN_REL_SD"]
 
 
 def read_uncertainty(path: Any) -> Uncertainty | None:

@@ -3,7 +3,9 @@ Husky runs (docs/measurements.md, "Intervals and coverage"): for every terrain a
 other runs of the terrain calibrate the model (effects chosen once per terrain by
 `diagnose`, or given), the held-out run is compared with the 95 % charge interval and the
 coverage. A constructed point-turn-heavy run (the tight-turn and turn-in-place stretches of
-asphalt run_01) is held out against a calibration on the other asphalt runs.
+asphalt run_01) is held out against a calibration on the other asphalt runs. Each fold also
+records its fitted values, the training runs' cross-validated charge errors, and the interval
+with the run-to-run variance estimated from each training run's own noise (``own_noise``).
 
     python3 docs/measurements/husky_intervals.py [--effects E1,E2] [--json OUT]
 """
@@ -55,17 +57,63 @@ def choose_effects(vehicle, terrain, train):
     return effects, ["mu", "K", "c_rr"] + [k for e in effects for k, p in e.params.items() if p.vary], r.status
 
 
+def own_noise_uncertainty(res, train, effects, eff_vals, cv_errors):
+    """The fit's uncertainty with the run-to-run variance estimated from each training run's
+    own noise (``uncertainty.run_variance`` with ``v_i = (q_i T_i + g_i^T C g_i) / Q_i^2``,
+    ``q_i`` from that run's residual) instead of the pooled noise density the fit uses for
+    every run: the alternative measured in docs/measurements.md."""
+    from dataclasses import replace
+
+    from skidsteer.model.compare import charge_sensitivity, predicted_charge
+    from skidsteer.model.predict import one_step, prepare
+    from skidsteer.model.uncertainty import charge_residual, long_run_variance, run_variance
+
+    unc = res.uncertainty
+    if not cv_errors:
+        return unc
+    raw = unc.cov * unc.noise.ess_fraction if unc.noise.rho1 > 0 else unc.cov  # the Jacobian's, as the fit weighs runs
+    C = np.where(np.isfinite(raw), raw, 0.0)
+    v = []
+    for L in train:
+        prep = prepare(L, res.vehicle)
+        pred = one_step(prep, res.vehicle, res.terrain, effects, eff_vals)
+        m = pred.mask
+        s = charge_residual(pred.i_l[m], pred.i_r[m], L["i_l"][m], L["i_r"][m])
+        idx = np.flatnonzero(m)
+        cut = np.flatnonzero(np.diff(idx) > 1) + 1
+        q, _, _ = long_run_variance(s, prep.weights[m], prep.t[m], list(zip(np.r_[0, cut], np.r_[cut, idx.size])))
+        Q = predicted_charge(pred, prep.weights)
+        g = charge_sensitivity(prep, res.vehicle, res.terrain, effects, eff_vals, unc.names, unc.cov)
+        v.append((q * float(prep.weights[m].sum()) + float(g @ C @ g)) / Q**2)
+    tau2 = run_variance(cv_errors, v, cross_validated=True)
+    return replace(unc, noise=replace(unc.noise, run_rel_sd=float(np.sqrt(tau2))))
+
+
 def fold(vehicle, terrain, train, test, effects, free):
+    import skidsteer.model.logfit as LF
     from skidsteer.model.compare import compare_log
-    from skidsteer.model.logfit import fit_logs
 
     status = None
     if effects is None:
         effects, free, status = choose_effects(vehicle, terrain, train)
 
-    res = fit_logs(train, vehicle, terrain, free, effects)
+    # record (not change) the training runs' cross-validated charge errors the fit computes
+    seen = {}
+    orig = LF._cross_validated_charge_errors
+
+    def spy(*a, **k):
+        seen["cv"] = orig(*a, **k)
+        return seen["cv"]
+
+    LF._cross_validated_charge_errors = spy
+    try:
+        res = LF.fit_logs(train, vehicle, terrain, free, effects)
+    finally:
+        LF._cross_validated_charge_errors = orig
     eff_vals = {k: v for k, v in res.values.items() if k not in __import__("skidsteer.model.params", fromlist=["x"]).PARAMETER_SPEC}
     c = compare_log(test, res.vehicle, res.terrain, effects, eff_vals, rollout=False, region=res.region, uncertainty=res.uncertainty)
+    own = compare_log(test, res.vehicle, res.terrain, effects, eff_vals, rollout=False, region=res.region,
+                      uncertainty=own_noise_uncertainty(res, train, effects, eff_vals, seen.get("cv"))).charge_interval
     ch = c.channels
     return {
         "run": Path(test.path).name,
@@ -82,6 +130,10 @@ def fold(vehicle, terrain, train, test, effects, free):
         "noise": res.uncertainty.noise.to_dict(),
         "effects": [e.name for e in effects],
         "diagnose_status": status,
+        "cv_errors": seen.get("cv"),
+        "own_noise": {"charge_interval_pct": list(own.interval_pct) if own.interval_pct else None, "sd_pct": own.sd_pct,
+                      "variance_parts_pct": own.parts,
+                      "inside": bool(own.interval_pct and own.interval_pct[0] <= c.measured_vs_predicted_pct <= own.interval_pct[1])},
     }
 
 
@@ -124,6 +176,8 @@ def main(argv=None):
     hw = [0.5 * (r["charge_interval_pct"][1] - r["charge_interval_pct"][0]) for r in allr if r["charge_interval_pct"]]
     out["summary"] = {"runs": len(allr), "inside": sum(r["inside"] for r in allr), "mean_half_width_pct": float(np.mean(hw)) if hw else None,
                       "abs_charge_error_le_5": sum(abs(r["charge_error_pct"]) <= 5 for r in allr)}
+    hw2 = [0.5 * (r["own_noise"]["charge_interval_pct"][1] - r["own_noise"]["charge_interval_pct"][0]) for r in allr if r["own_noise"]["charge_interval_pct"]]
+    out["summary"]["own_noise"] = {"inside": sum(r["own_noise"]["inside"] for r in allr), "mean_half_width_pct": float(np.mean(hw2)) if hw2 else None}
     print(json.dumps(out["summary"]), file=sys.stderr)
     if a.json:
         Path(a.json).write_text(json.dumps(out, indent=1))

@@ -240,3 +240,23 @@ def test_point_turn_heavy_husky_run_is_flagged_outside_and_widened():
     bare = compare_log(heavy, v, t, eff, ev, rollout=False, uncertainty=unc)
     assert c.charge_interval.interval_pct[1] > bare.charge_interval.interval_pct[1] * 1.2
     assert "outside the calibration's coverage" in c.charge_interval.note
+
+
+def test_run_variance_recovers_a_known_between_run_spread():
+    """Runs whose relative charge errors are tau-distributed around their own noise
+    (heterogeneous v_i, as short and long runs are): the moment estimate of tau^2 is
+    unbiased (averaged over 4000 sets of 20 runs, within 3 % of the truth), zero-ish when
+    the noise alone explains the errors, and the in-sample version counts n - 1."""
+    from skidsteer.model.uncertainty import run_variance
+
+    rng = np.random.default_rng(3)
+    v = np.geomspace(1e-5, 4e-4, 20)
+    for tau in (0.1, 0.05):
+        est = [run_variance(rng.normal(0.0, np.sqrt(tau**2 + v)), v) for _ in range(4000)]
+        assert np.mean(est) == pytest.approx(tau**2, rel=0.03)
+    est0 = [run_variance(rng.normal(0.0, np.sqrt(v)), v) for _ in range(2000)]
+    assert np.median(est0) < 1e-4 and np.mean(est0) < 0.1 * 0.05**2
+    e = rng.normal(0.0, 0.05, 8)
+    w = np.full(8, 1e-4)
+    assert run_variance(e, w, cross_validated=False) == pytest.approx(np.mean(e**2) - 1e-4 * 7 / 8)
+    assert run_variance([math.nan, 0.1], [1e-4, 1e-4]) == pytest.approx(0.01 - 1e-4)
