@@ -59,7 +59,9 @@ def floors(errors: dict[str, list[float]]) -> dict:
     every = np.concatenate([np.asarray(v, float) for v in errors.values()])
     out["all"] = {"runs": n, "mean_abs_error_pct": float(np.mean(np.abs(every))), "rms_error_pct": float(np.sqrt(np.mean(every**2))),
                   "half_width_known_spread_pct": float(np.mean(allk)), "inside_known_spread": int(ins_k),
-                  "half_width_student_pct": float(np.mean(allt)), "inside_student": int(ins_t)}
+                  "half_width_student_pct": float(np.mean(allt)), "inside_student": int(ins_t),
+                  # calibrated 95 % intervals hold every one of n independent runs with this probability
+                  "p_all_inside_at_95": 0.95**n, "p_at_most_2_outside_at_95": float(sum(math.comb(n, j) * 0.05**j * 0.95 ** (n - j) for j in range(3)))}
     return out
 
 
