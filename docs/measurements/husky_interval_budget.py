@@ -16,7 +16,9 @@ fitted values) and, for every held-out run, predicts it again with its own fold'
 4. the residual's variance density over blocks of 2-40 s (AR(1) would make it flat beyond
    a few samples);
 5. the held-out charge error with the derivative filter widened from 5 samples (0.62 s)
-   to 1.2 s.
+   to 1.2 s;
+6. whether a relative or an additive run effect describes the errors better (leave-one-run-
+   out log-likelihood).
 
     python3 docs/measurements/husky_interval_budget.py [--intervals husky_intervals.json] [--json OUT]
 """
@@ -65,6 +67,28 @@ def floors(errors: dict[str, list[float]]) -> dict:
     return out
 
 
+def relative_or_additive(runs: dict) -> dict:
+    """Leave-one-run-out log-likelihood (normal) of the held-out charge errors under a
+    relative run effect (sd of the error fraction) and an additive one (sd of the mean
+    current offset [A], divided by the run's mean current), each spread from the other runs
+    of the terrain, summed over all runs."""
+    from scipy.stats import norm
+
+    out = {}
+    for model in ("relative", "additive"):
+        ll = 0.0
+        for ter in {k.split("/")[0] for k in runs}:
+            rs = [r for k, r in runs.items() if k.startswith(ter + "/")]
+            e = np.array([r["error_pct"] / 100 for r in rs])
+            i = np.array([r["mean_current_a"] for r in rs])
+            for k in range(e.size):
+                rest = np.delete(np.arange(e.size), k)
+                sd = math.sqrt(np.mean(e[rest] ** 2)) if model == "relative" else math.sqrt(np.mean((e[rest] * i[rest]) ** 2)) / i[k]
+                ll += float(norm.logpdf(e[k], 0.0, sd))
+        out[model] = ll
+    return out
+
+
 def block_density(s: np.ndarray, w: np.ndarray, t: np.ndarray, block_s: float) -> float:
     """Variance of the residual's sums over blocks of ``block_s`` per second [A^2 s] (nan
     with fewer than 4 full blocks)."""
@@ -99,6 +123,7 @@ def run_budget(path: Path, vehicle, terrain, effects, values: dict, filt=None) -
     bl = np.isin(F["braking"], ["left motor", "both"])
     br = np.isin(F["braking"], ["right motor", "both"])
     out = {"error_pct": pct(np.sum(w * (rl + rr))), "duration_s": float(w.sum()), "mean_current_a": Qh / float(w.sum()),
+           "mean_speed_m_s": float(np.sum(w * np.abs(veh.r * (prep.omega_l[m] + prep.omega_r[m]) / 2)) / w.sum()),
            "by_side_pct": {"left": pct(np.sum(w * rl)), "right": pct(np.sum(w * rr))},
            "by_role_pct": {"braking side": pct(np.sum(w[bl] * rl[bl]) + np.sum(w[br] * rr[br])),
                            "motoring side": pct(np.sum(w[~bl] * rl[~bl]) + np.sum(w[~br] * rr[~br]))},
@@ -146,6 +171,7 @@ def main(argv=None) -> dict:
                   + ", ".join(f"{k} {d['time_pct']:.0f} % of time {d['error_pct']:+.1f} % ({d['mean_residual_a']:+.2f} A)" for k, d in b["by_maneuver"].items()),
                   file=sys.stderr)
     out["floor"] = floors(errors)
+    out["run_effect_loglik"] = relative_or_additive(out["runs"])
     print(json.dumps(out["floor"]["all"]), file=sys.stderr)
     Path(a.json).write_text(json.dumps(out, indent=1))
     return out
