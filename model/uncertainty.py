@@ -291,7 +291,30 @@ def interval_from_parts(Q_hat: float, var: Mapping[str, float], noise: NoiseMode
     sd = math.sqrt(tot) / Q_hat
     z = quantile(noise, var.get("run", 0.0), tot)
     parts = {k: (100.0 * v / tot if tot > 0 else 0.0) for k, v in var.items()}
-    return ChargeInterval(IntervalStatus.OK, Q_hat, (-100.0 * z * sd, 100.0 * z * sd), 100.0 * sd, parts)
+    return ChargeInterval(IntervalStatus.OK, Q_hat, (-100.0 * z * sd, 100.0 * z * sd), 100.0 * sd, parts, few_runs_note(noise))
+
+
+def few_runs_note(noise: NoiseModel) -> str:
+    """What an interval cannot claim when the calibration had fewer than 3 runs.
+
+    With one run the run-to-run spread of the charge is not estimated at all, with two it
+    rests on their in-sample errors (3 or more give it by leaving each run out of the fit):
+    the interval then holds for more of the same driving, not for another day's run.
+
+    Parameters
+    ----------
+    noise : NoiseModel
+
+    Returns
+    -------
+    str
+        The note ("" with 3 or more training runs).
+    """
+    if noise.n_runs >= 3:
+        return ""
+    return (f"calibrated on {noise.n_runs} run{'s' if noise.n_runs != 1 else ''}: the run-to-run spread of the charge "
+            f"{'is not estimated' if noise.n_runs < 2 else 'rests on in-sample errors'} (3 or more runs give it), "
+            "so another day's run may lie outside")
 
 
 def charge_variance(Q_hat: float, T_s: float, g: np.ndarray, unc: Uncertainty, Q_out: float = 0.0) -> dict[str, float]:
@@ -418,7 +441,7 @@ def energy_interval(energy_j: float, duration_s: float, unc: Uncertainty, *, cha
 
 
 __all__ = ["NoiseModel", "Uncertainty", "ChargeInterval", "ar1", "long_run_variance", "charge_residual", "charge_variance",
-           "interval_from_parts", "energy_interval", "quantile", "run_variance", "UNSEEN_REL_SD"]
+           "interval_from_parts", "energy_interval", "quantile", "run_variance", "few_runs_note", "UNSEEN_REL_SD"]
 
 
 def read_uncertainty(path: Any) -> Uncertainty | None:

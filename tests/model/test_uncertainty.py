@@ -88,6 +88,8 @@ def test_charge_intervals_cover_the_measured_charge_95_percent(clean_pair, pione
         naive_inside += lo * shrink <= meas <= hi * shrink
     assert 43 <= inside <= 50, inside
     assert naive_inside < 40, naive_inside
+    # one training run: the interval says what it cannot claim (another day's run)
+    assert unc.noise.n_runs == 1 and "not estimated" in ci.note and "another day's run" in ci.note
 
 
 def test_noise_model_sees_the_correlation():
