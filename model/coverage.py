@@ -18,7 +18,11 @@ The region is the time [s] the training spent in each label, and in each joint c
 (maneuver, braking). A label or cell is *covered* when the training spent at least
 ``min_time_s`` there. A sample is *outside* when one of its labels or its joint cell is not
 covered; ``coverage`` reports the share of time outside, per variable, the labels the
-calibration never saw, and those it saw much less than the log drives them.
+calibration never saw, and those it saw much less than the log drives them (at least 3
+times less, in at least 10 % of the log). A label seen that rarely, for less than
+``RARE_MIN_S`` in all the training, counts as outside too: the calibration's error there
+rests on a few maneuvers (a turn-heavy run against a calibration with a few seconds of
+turns in place).
 """
 
 from __future__ import annotations
@@ -37,6 +41,9 @@ from .status import CoverageStatus
 VARIABLES = ("maneuver", "speed", "acceleration", "pitch", "braking")
 JOINT = ("maneuver", "braking")
 MIN_TIME_S = 3.0  # [s] a label the training drove for less than this is not covered
+# [s] a label driven >= 3x more than in calibration, which the calibration saw for less than
+# this (about ten maneuvers of 3 s), counts as outside: its residual rests on a few maneuvers
+RARE_MIN_S = 30.0
 WIDE_ARC_M, STRAIGHT_M = 2.5, 15.0
 SPEED_EDGES = (0.0, 0.15, 0.3, 0.5, 0.8, 1.2, math.inf)  # [m/s]
 ACCEL_EDGES = (0.0, 0.1, 0.3, 0.6, math.inf)  # [m/s^2]
@@ -234,7 +241,9 @@ class Coverage:
     never_seen : list of dict
         Labels the calibration did not cover, with the share [%] of this log/route in them.
     rarely_seen : list of dict
-        Labels covered, but driven here at least 3 times (and 10 points) more than in training.
+        Labels covered, but driven here at least 3 times more than in training (and in at
+        least 10 % of the time); ``counted_outside`` when the training spent less than
+        ``RARE_MIN_S`` there (``train_s``), so that their samples are in ``outside``.
     outside : ndarray (N,) bool
         Per sample.
     """
@@ -270,7 +279,8 @@ class Coverage:
         """One line for reports naming the maneuvers the calibration never (or rarely) saw."""
         s = f"coverage: {self.outside_pct:.1f} % outside the calibration's operating region"
         parts = [f"{d['variable']} {d['label']} ({d['pct']:.0f} % here, never calibrated)" for d in self.never_seen if d["pct"] >= 0.5]
-        parts += [f"{d['variable']} {d['label']} ({d['pct']:.0f} % here, {d['train_pct']:.1f} % in calibration)" for d in self.rarely_seen]
+        parts += [f"{d['variable']} {d['label']} ({d['pct']:.0f} % here, {d['train_pct']:.1f} % in calibration"
+                  + (f", {d['train_s']:.0f} s: counted outside)" if d.get("counted_outside") else ")") for d in self.rarely_seen]
         if parts:
             s += "; not calibrated for: " + ", ".join(parts)
         if self.note:
@@ -322,9 +332,17 @@ def coverage(region: Region, feats: Mapping[str, np.ndarray], weights: Any = Non
                 if var != "joint":
                     never.append({"variable": var, "label": L, "pct": pct, "train_pct": 100.0 * region.share(var, _flat(L) if var == "pitch" else L)})
             elif var in ("maneuver", "pitch", "braking"):
-                tr = 100.0 * region.share(var, _flat(L) if var == "pitch" else L)
+                key = _flat(L) if var == "pitch" else L
+                tr = 100.0 * region.share(var, key)
                 if pct >= 10.0 and pct >= 3.0 * tr:
-                    rare.append({"variable": var, "label": L, "pct": pct, "train_pct": tr})
+                    train_s = region.time_s.get(var, {}).get(key, 0.0)
+                    # driven far more than calibrated, and calibrated on only a few maneuvers:
+                    # the calibration's error there is not measured, so these samples count
+                    # as outside (the interval widens for them)
+                    thin = train_s < RARE_MIN_S
+                    if thin:
+                        bad |= sel
+                    rare.append({"variable": var, "label": L, "pct": pct, "train_pct": tr, "train_s": train_s, "counted_outside": bool(thin)})
         by[var] = 100.0 * float(w[bad].sum()) / tot
         outside |= bad
     note = ""
@@ -403,4 +421,4 @@ def route_coverage(region: Region, vehicle: Any, t: Any, omega_l: Any, omega_r: 
     return coverage(region, features(wl, wr, dwl, dwr, vehicle, pitch=pitch, tau_l=tau_l, tau_r=tau_r), w)
 
 
-__all__ = ["VARIABLES", "Region", "Coverage", "features", "region_of", "coverage", "read_region", "route_coverage", "MIN_TIME_S"]
+__all__ = ["VARIABLES", "Region", "Coverage", "features", "region_of", "coverage", "read_region", "route_coverage", "MIN_TIME_S", "RARE_MIN_S"]
