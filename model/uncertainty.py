@@ -20,9 +20,9 @@ from the prediction by the sum of the charge residual ``s_k = (|i_l| + |i_r|) - 
    the calibration never saw, with an assumed relative sd ``unseen_rel_sd`` (0.25: nothing
    measured there constrains the model; ``UNSEEN_REL_SD``), ``(unseen_rel_sd Q_out)^2``.
 
-The 95 % interval of ``100 (Q / Q_hat - 1)`` is ``+- t sd / Q_hat`` with ``t`` the Student
-quantile on the Welch-Satterthwaite degrees of freedom, ``(n_runs - 1) (var / var_run)^2``:
-the run-to-run part rests on few runs (``quantile``).
+The 95 % interval of ``100 (Q / Q_hat - 1)`` is ``+- k sd / Q_hat`` with ``k`` the exact
+97.5 % point of the run part as Student t on ``n_runs - 1`` degrees of freedom (the
+run-to-run part rests on few runs) plus the other parts as normal (``quantile``).
 """
 
 from __future__ import annotations
@@ -200,8 +200,15 @@ def charge_residual(pred_i_l: np.ndarray, pred_i_r: np.ndarray, i_l: np.ndarray,
 def quantile(noise: NoiseModel, var_run: float, var_total: float) -> float:
     """95 % two-sided quantile of a prediction whose run-to-run variance is estimated.
 
-    Student t on the Welch-Satterthwaite degrees of freedom ``(n_runs - 1) (var_total /
-    var_run)^2``: only the run part rests on few (``n_runs - 1``) degrees of freedom.
+    The prediction error is the sum of the run part, Student t on ``n_runs - 1`` degrees
+    of freedom scaled by its sd (the spread rests on a few runs), and the other parts
+    (noise, parameters, outside coverage), normal with known variance. The quantile is the
+    exact 97.5 % point of that sum, ``x`` with ``E_T[Phi((x - s_r T) / s_k)] = 0.975``, in
+    units of the total sd. Unlike the Welch-Satterthwaite approximation, it never lets an
+    added known part narrow the interval (with 2 degrees of freedom, WS gives a run part
+    plus an equal known part a half-width of 3.26 run sd, narrower than the run part alone,
+    4.30; the exact one is 4.63). The expectation is a midpoint rule over 4000
+    equal-probability quantiles of T.
 
     Parameters
     ----------
@@ -215,13 +222,22 @@ def quantile(noise: NoiseModel, var_run: float, var_total: float) -> float:
     float
         The quantile (1.96 without a run part or with fewer than 2 runs).
     """
+    from scipy.optimize import brentq
+    from scipy.special import ndtr
     from scipy.stats import t as student
 
+    z = 1.959963984540054
     if not (var_total > 0 and var_run > 0 and noise.n_runs >= 2):
-        return 1.959963984540054
-    # Welch-Satterthwaite: only the run part is estimated from few (n_runs - 1) degrees of freedom
-    nu = (noise.n_runs - 1) * (var_total / var_run) ** 2
-    return float(student.ppf(0.975, min(nu, 1e6)))
+        return z
+    nu = noise.n_runs - 1
+    sr = math.sqrt(min(var_run / var_total, 1.0))
+    sk = math.sqrt(max(1.0 - sr * sr, 0.0))
+    tq = float(student.ppf(0.975, nu))
+    if sk < 1e-6:
+        return tq * sr
+
+    u = sr * student.ppf((np.arange(4000) + 0.5) / 4000, nu)
+    return float(brentq(lambda x: float(np.mean(ndtr((x - u) / sk))) - 0.975, 0.5 * z * sk, tq * sr + z * sk + 1e-9, xtol=1e-7))
 
 
 @dataclass(frozen=True)

@@ -295,3 +295,27 @@ def test_run_variance_recovers_a_known_between_run_spread():
     w = np.full(8, 1e-4)
     assert run_variance(e, w, cross_validated=False) == pytest.approx(np.mean(e**2) - 1e-4 * 7 / 8)
     assert run_variance([math.nan, 0.1], [1e-4, 1e-4]) == pytest.approx(0.01 - 1e-4)
+
+
+def test_quantile_is_the_exact_point_of_a_student_run_part_plus_known_parts():
+    """The interval's multiplier: Student t alone and normal alone at the limits; for a run
+    part t(nu) plus a normal part, 95 % of simulated sums inside (1e6 draws, within 0.1 %);
+    and adding a known part never narrows the half-width (the Welch-Satterthwaite
+    approximation did: 3.26 run sd for an equal known part on 2 degrees of freedom against
+    4.30 for the run part alone)."""
+    from scipy.stats import t as student
+
+    from skidsteer.model.uncertainty import NoiseModel, quantile
+
+    nz = lambda n: NoiseModel(1.0, 0.0, 1.0, 0.1, n)  # noqa: E731
+    assert quantile(nz(3), 1.0, 1.0) == pytest.approx(student.ppf(0.975, 2), rel=1e-6)
+    assert quantile(nz(3), 0.0, 1.0) == pytest.approx(1.959964, rel=1e-6)
+    assert quantile(nz(1), 1.0, 2.0) == pytest.approx(1.959964, rel=1e-6)
+    rng = np.random.default_rng(0)
+    for n, vr, vk in ((3, 1.0, 1.0), (5, 1.0, 0.3), (8, 0.2, 1.0)):
+        k = quantile(nz(n), vr, vr + vk)
+        s = math.sqrt(vr) * rng.standard_t(n - 1, 1_000_000) + math.sqrt(vk) * rng.standard_normal(1_000_000)
+        assert np.mean(np.abs(s) <= k * math.sqrt(vr + vk)) == pytest.approx(0.95, abs=0.001)
+    hw = [quantile(nz(3), 1.0, 1.0 + vk) * math.sqrt(1.0 + vk) for vk in (0.0, 0.1, 0.5, 1.0, 2.0, 5.0)]
+    assert all(b > a for a, b in zip(hw, hw[1:]))
+    assert hw[3] == pytest.approx(4.633, abs=0.005)
