@@ -18,7 +18,11 @@ The region is the time [s] the training spent in each label, and in each joint c
 (maneuver, braking). A label or cell is *covered* when the training spent at least
 ``min_time_s`` there. A sample is *outside* when one of its labels or its joint cell is not
 covered; ``coverage`` reports the share of time outside, per variable, the labels the
-calibration never saw, and those it saw much less than the log drives them.
+calibration never saw, and those it saw much less than the log drives them (at least 3
+times less, in at least 10 % of the log). A label seen that rarely, for less than
+``RARE_MIN_S`` in all the training, counts as outside too: the calibration's error there
+rests on a few maneuvers (a turn-heavy run against a calibration with a few seconds of
+turns in place).
 """
 
 from __future__ import annotations
@@ -32,10 +36,14 @@ import numpy as np
 
 from .errors import InputError
 from .kinematics import commanded_radius
+from .status import CoverageStatus
 
 VARIABLES = ("maneuver", "speed", "acceleration", "pitch", "braking")
 JOINT = ("maneuver", "braking")
 MIN_TIME_S = 3.0  # [s] a label the training drove for less than this is not covered
+# [s] a label driven >= 3x more than in calibration, which the calibration saw for less than
+# this (about ten maneuvers of 3 s), counts as outside: its residual rests on a few maneuvers
+RARE_MIN_S = 30.0
 WIDE_ARC_M, STRAIGHT_M = 2.5, 15.0
 SPEED_EDGES = (0.0, 0.15, 0.3, 0.5, 0.8, 1.2, math.inf)  # [m/s]
 ACCEL_EDGES = (0.0, 0.1, 0.3, 0.6, math.inf)  # [m/s^2]
@@ -110,9 +118,20 @@ def _joint(f: Mapping[str, np.ndarray]) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Region:
-    """The operating region of a calibration: time [s] its training samples spent in each
-    label of each variable (``time_s[variable][label]``) and each joint cell
-    (``time_s["joint"]["maneuver|braking"]``)."""
+    """The operating region of a calibration.
+
+    Attributes
+    ----------
+    terrain : str
+        The terrain calibrated.
+    time_s : dict
+        Time [s] the training samples spent in each label of each variable
+        (``time_s[variable][label]``) and each joint cell (``time_s["joint"]["maneuver|braking"]``).
+    min_time_s : float
+        A label with less training time [s] is not covered.
+    pitch_logged : bool
+        Whether the training logs had a pitch.
+    """
 
     terrain: str
     time_s: dict[str, dict[str, float]]
@@ -121,9 +140,24 @@ class Region:
 
     @property
     def duration_s(self) -> float:
+        """Total training time [s] (the sum over the maneuver labels)."""
         return float(sum(self.time_s.get("maneuver", {}).values()))
 
     def covered(self, variable: str, label: str) -> bool:
+        """Whether the training spent at least ``min_time_s`` in ``label`` of ``variable``.
+
+        Parameters
+        ----------
+        variable : str
+            One of ``VARIABLES``.
+        label : str
+            A label from ``features`` (pitch labels ``flat ...`` count as ``flat``; an
+            unassessed braking side is never held against a log).
+
+        Returns
+        -------
+        bool
+        """
         if variable == "pitch":
             label = _flat(label)
         if variable == "braking" and label == "not assessed":
@@ -131,10 +165,28 @@ class Region:
         return self.time_s.get(variable, {}).get(label, 0.0) >= self.min_time_s
 
     def share(self, variable: str, label: str) -> float:
+        """Fraction (0..1) of the training time spent in ``label`` of ``variable``.
+
+        Parameters
+        ----------
+        variable, label : str
+            As in ``covered``.
+
+        Returns
+        -------
+        float
+        """
         d = self.duration_s
         return self.time_s.get(variable, {}).get(label, 0.0) / d if d > 0 else 0.0
 
     def to_toml(self) -> str:
+        """The ``[coverage]`` table of a parameter file (read back by ``read_region``).
+
+        Returns
+        -------
+        str
+            TOML text ending with a newline.
+        """
         q = lambda s: '"' + str(s).replace("\\", "\\\\").replace('"', '\\"') + '"'  # noqa: E731
         lines = ["[coverage]", f"terrain = {q(self.terrain)}", f"min_time_s = {self.min_time_s!r}", f"pitch_logged = {'true' if self.pitch_logged else 'false'}"]
         for var, d in self.time_s.items():
@@ -145,8 +197,25 @@ class Region:
 
 def region_of(feats: Sequence[Mapping[str, np.ndarray]], weights: Sequence[np.ndarray], terrain: str, *, min_time_s: float = MIN_TIME_S,
               pitch_logged: bool = False) -> Region:
-    """The region covered by training samples: ``feats`` (from ``features``) and the time
-    [s] each sample stands for (``weights``), one pair per log."""
+    """The region covered by training samples.
+
+    Parameters
+    ----------
+    feats : sequence of dict
+        Per log, the labels of its predicted samples (``features``).
+    weights : sequence of array (n_i,)
+        Per log, the time [s] each sample stands for.
+    terrain : str
+        The terrain calibrated.
+    min_time_s : float
+        Training time [s] a label needs to be covered.
+    pitch_logged : bool
+        Whether the training logs had a pitch.
+
+    Returns
+    -------
+    Region
+    """
     time_s: dict[str, dict[str, float]] = {}
     for f, w in zip(feats, weights):
         w = np.asarray(w, float)
@@ -172,7 +241,9 @@ class Coverage:
     never_seen : list of dict
         Labels the calibration did not cover, with the share [%] of this log/route in them.
     rarely_seen : list of dict
-        Labels covered, but driven here at least 3 times (and 10 points) more than in training.
+        Labels covered, but driven here at least 3 times more than in training (and in at
+        least 10 % of the time); ``counted_outside`` when the training spent less than
+        ``RARE_MIN_S`` there (``train_s``), so that their samples are in ``outside``.
     outside : ndarray (N,) bool
         Per sample.
     """
@@ -185,12 +256,22 @@ class Coverage:
     note: str = ""
 
     @property
-    def status(self) -> str:
-        """``"covered"``, or ``"outside"`` when more than 5 % lies outside or a maneuver is
-        driven far more than the calibration saw."""
-        return "outside" if self.outside_pct > 5.0 or self.rarely_seen else "covered"
+    def status(self) -> CoverageStatus:
+        """``covered``, or ``outside`` when more than 5 % lies outside or a maneuver is driven
+        far more than the calibration saw; ``not covered`` when there was nothing to assess
+        (no samples: never reported as covered)."""
+        if not math.isfinite(self.outside_pct):
+            return CoverageStatus.NOT_COVERED
+        return CoverageStatus.OUTSIDE if self.outside_pct > 5.0 or self.rarely_seen else CoverageStatus.COVERED
 
     def to_dict(self) -> dict[str, Any]:
+        """The coverage for ``--json`` (``"coverage": {...}``).
+
+        Returns
+        -------
+        dict
+            ``status``, ``outside_pct`` [%], ``by`` [%], ``never_seen``, ``rarely_seen``, ``note``.
+        """
         return {"status": self.status, "outside_pct": self.outside_pct, "by": dict(self.by), "never_seen": list(self.never_seen),
                 "rarely_seen": list(self.rarely_seen), "note": self.note}
 
@@ -198,7 +279,8 @@ class Coverage:
         """One line for reports naming the maneuvers the calibration never (or rarely) saw."""
         s = f"coverage: {self.outside_pct:.1f} % outside the calibration's operating region"
         parts = [f"{d['variable']} {d['label']} ({d['pct']:.0f} % here, never calibrated)" for d in self.never_seen if d["pct"] >= 0.5]
-        parts += [f"{d['variable']} {d['label']} ({d['pct']:.0f} % here, {d['train_pct']:.1f} % in calibration)" for d in self.rarely_seen]
+        parts += [f"{d['variable']} {d['label']} ({d['pct']:.0f} % here, {d['train_pct']:.1f} % in calibration"
+                  + (f", {d['train_s']:.0f} s: counted outside)" if d.get("counted_outside") else ")") for d in self.rarely_seen]
         if parts:
             s += "; not calibrated for: " + ", ".join(parts)
         if self.note:
@@ -207,8 +289,22 @@ class Coverage:
 
 
 def coverage(region: Region, feats: Mapping[str, np.ndarray], weights: Any = None) -> Coverage:
-    """The share of samples (``feats`` from ``features``, time weights [s] (N,); default
-    equal) outside ``region``."""
+    """The share of samples outside a calibration's region.
+
+    Parameters
+    ----------
+    region : Region
+        The calibration's region.
+    feats : dict
+        Labels per variable, arrays (N,) (``features``).
+    weights : array (N,), optional
+        Time [s] each sample stands for (default: equal).
+
+    Returns
+    -------
+    Coverage
+        With ``outside_pct`` NaN and status ``not covered`` when there are no samples.
+    """
     n = len(next(iter(feats.values()))) if feats else 0
     w = np.ones(n) if weights is None else np.asarray(weights, float)
     tot = float(w.sum())
@@ -236,9 +332,17 @@ def coverage(region: Region, feats: Mapping[str, np.ndarray], weights: Any = Non
                 if var != "joint":
                     never.append({"variable": var, "label": L, "pct": pct, "train_pct": 100.0 * region.share(var, _flat(L) if var == "pitch" else L)})
             elif var in ("maneuver", "pitch", "braking"):
-                tr = 100.0 * region.share(var, _flat(L) if var == "pitch" else L)
+                key = _flat(L) if var == "pitch" else L
+                tr = 100.0 * region.share(var, key)
                 if pct >= 10.0 and pct >= 3.0 * tr:
-                    rare.append({"variable": var, "label": L, "pct": pct, "train_pct": tr})
+                    train_s = region.time_s.get(var, {}).get(key, 0.0)
+                    # driven far more than calibrated, and calibrated on only a few maneuvers:
+                    # the calibration's error there is not measured, so these samples count
+                    # as outside (the interval widens for them)
+                    thin = train_s < RARE_MIN_S
+                    if thin:
+                        bad |= sel
+                    rare.append({"variable": var, "label": L, "pct": pct, "train_pct": tr, "train_s": train_s, "counted_outside": bool(thin)})
         by[var] = 100.0 * float(w[bad].sum()) / tot
         outside |= bad
     note = ""
@@ -248,7 +352,23 @@ def coverage(region: Region, feats: Mapping[str, np.ndarray], weights: Any = Non
 
 
 def read_region(path: str | Path | None) -> Region | None:
-    """The ``[coverage]`` of a parameter file (None when it has none or ``path`` is None)."""
+    """The ``[coverage]`` of a parameter file written by ``skidsteer fit --out``.
+
+    Parameters
+    ----------
+    path : str or Path or None
+        The parameter file.
+
+    Returns
+    -------
+    Region or None
+        None when the file has no ``[coverage]`` or ``path`` is None.
+
+    Raises
+    ------
+    InputError
+        A malformed table, naming the file.
+    """
     from .params import params_file_table
 
     found = params_file_table(path, "coverage")
@@ -269,9 +389,27 @@ def read_region(path: str | Path | None) -> Region | None:
 
 
 def route_coverage(region: Region, vehicle: Any, t: Any, omega_l: Any, omega_r: Any, *, pitch: Any = None, tau_l: Any = None, tau_r: Any = None) -> Coverage:
-    """Coverage of a route or profile sampled at times ``t`` [s] (N,) with wheel speeds
-    [rad/s] (N,) (and optionally grade [rad] and wheel torques [N m]): the hook for
-    ``check``, ``profile`` and ``plan`` with ``--params``."""
+    """Coverage of a route or profile: the hook for ``check``, ``profile`` and ``plan``.
+
+    Parameters
+    ----------
+    region : Region
+        The calibration's region (``read_region``).
+    vehicle : Vehicle
+        For r and B.
+    t : array (N,)
+        Sample times [s] (at least two).
+    omega_l, omega_r : array (N,)
+        Wheel speeds [rad/s].
+    pitch : array (N,), optional
+        Grade [rad].
+    tau_l, tau_r : array (N,), optional
+        Wheel torques [N m] (for the braking side).
+
+    Returns
+    -------
+    Coverage
+    """
     t = np.asarray(t, float)
     wl, wr = np.asarray(omega_l, float), np.asarray(omega_r, float)
     if t.size < 2:
@@ -283,4 +421,4 @@ def route_coverage(region: Region, vehicle: Any, t: Any, omega_l: Any, omega_r: 
     return coverage(region, features(wl, wr, dwl, dwr, vehicle, pitch=pitch, tau_l=tau_l, tau_r=tau_r), w)
 
 
-__all__ = ["VARIABLES", "Region", "Coverage", "features", "region_of", "coverage", "read_region", "route_coverage", "MIN_TIME_S"]
+__all__ = ["VARIABLES", "Region", "Coverage", "features", "region_of", "coverage", "read_region", "route_coverage", "MIN_TIME_S", "RARE_MIN_S"]

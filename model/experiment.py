@@ -46,6 +46,7 @@ import numpy as np
 
 from .errors import InputError
 from .programs import Program, Segment
+from .status import DesignStatus
 
 STOP_S = 1.5  # [s] at rest at the end of the drive
 TURN_BACK_S = 2.0  # [s] straight between the counter-clockwise and the clockwise halves
@@ -53,7 +54,17 @@ TURN_BACK_S = 2.0  # [s] straight between the counter-clockwise and the clockwis
 
 @dataclass(frozen=True)
 class Maneuver:
-    """One candidate: ``segments`` of driving and a label."""
+    """One candidate maneuver of a calibration drive.
+
+    Attributes
+    ----------
+    label : str
+        What it drives (reported in the design).
+    segments : tuple of Segment
+        Its driving (the counter-clockwise half of a turning maneuver).
+    mirror : tuple of Segment
+        The clockwise half of a turning maneuver (empty for straight driving).
+    """
 
     label: str
     segments: tuple[Segment, ...]
@@ -61,6 +72,7 @@ class Maneuver:
 
     @property
     def duration(self) -> float:
+        """Driving time [s] of both halves."""
         return float(sum(s.duration for s in self.segments + self.mirror))
 
     @property
@@ -77,7 +89,25 @@ def candidates(vehicle: Any, *, drive_s: float = 6.0, v_max: float | None = None
     0.3 and 0.6 v_max) and ``n_random`` arcs of a random drive (radius 0.6 to 20 m, 0.2 to
     0.6 v_max), each as a mirror pair (CCW, then CW); straights (0.3, 0.6,
     0.9 v_max) and a stop-go at v_max; ``drive_s`` seconds each. A drive chains them without
-    stopping (a stop wastes the budget: standstill samples are excluded)."""
+    stopping (a stop wastes the budget: standstill samples are excluded).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        Its B sets the turn-in-place radius, its v_max the speeds (at most 1.5 m/s).
+    drive_s : float
+        Duration of each maneuver [s].
+    v_max : float, optional
+        Top speed to scale the maneuvers [m/s] (default: the vehicle's, at most 1.5).
+    n_random : int
+        Number of random arcs.
+    random_seed : int
+        Seed of the random arcs.
+
+    Returns
+    -------
+    list of Maneuver
+    """
     vm = float(v_max if v_max is not None else min(getattr(vehicle, "v_max", 1.0) or 1.0, 1.5))
     out: list[Maneuver] = []
     r_pit = vehicle.B / 20.0
@@ -122,7 +152,7 @@ class Design:
     naive_stderr : the same for a naive drive of equal length (for comparison).
     """
 
-    status: str
+    status: DesignStatus
     program: Program
     chosen: tuple[str, ...]
     free: tuple[str, ...]
@@ -135,6 +165,14 @@ class Design:
     information_logdet: float = math.nan
 
     def to_dict(self) -> dict[str, Any]:
+        """The design for ``--json``.
+
+        Returns
+        -------
+        dict
+            Status, duration [s], maneuvers, free parameters, values and the predicted
+            standard errors (white and correlated residuals), and the naive drive's.
+        """
         return {
             "status": self.status, "duration_s": self.program.duration, "maneuvers": list(self.chosen), "free": list(self.free),
             "values": dict(self.values), "predicted_stderr": dict(self.stderr), "predicted_stderr_correlated": dict(self.stderr_correlated),
@@ -148,7 +186,17 @@ def layout(maneuvers: Sequence[Maneuver]) -> tuple[tuple[Segment, ...], list[lis
     time windows [s]: the counter-clockwise halves from the widest turn to the tightest, the
     straight driving, then the clockwise halves from the tightest to the widest, and a stop
     out of the widest turn (a stop out of a tight turn is a violent transient; a
-    mirror-symmetric drive)."""
+    mirror-symmetric drive).
+
+    Parameters
+    ----------
+    maneuvers : sequence of Maneuver
+
+    Returns
+    -------
+    (tuple of Segment, list of list of (float, float))
+        The drive's segments, ending at rest, and each maneuver's windows [s].
+    """
     idx = sorted(range(len(maneuvers)), key=lambda j: maneuvers[j].tightness)
     turning = [j for j in idx if maneuvers[j].mirror]
     rest = [j for j in idx if not maneuvers[j].mirror]
@@ -172,7 +220,20 @@ def layout(maneuvers: Sequence[Maneuver]) -> tuple[tuple[Segment, ...], list[lis
 
 
 def program_of(maneuvers: Sequence[Maneuver], name: str = "calibration", accel: float = 1.0) -> Program:
-    """The maneuvers as one drive (``layout``), ending at rest."""
+    """The maneuvers as one drive (``layout``), ending at rest.
+
+    Parameters
+    ----------
+    maneuvers : sequence of Maneuver
+    name : str
+        The program's name.
+    accel : float
+        Ramp rate of the commanded speed [m/s^2].
+
+    Returns
+    -------
+    Program
+    """
     segs, _ = layout(maneuvers)
     return Program(name, segs, accel, "designed calibration drive: " + ", ".join(m.label for m in maneuvers))
 
@@ -248,6 +309,22 @@ def _stderr(F: np.ndarray, sigma: float) -> np.ndarray:
     return np.where(d > 0, np.sqrt(np.abs(d)) * sigma, math.inf)
 
 
+def _window_stats(tt: np.ndarray, Jx: np.ndarray, trx: np.ndarray, r2x: np.ndarray, w: list[tuple[float, float]]) -> tuple[np.ndarray, float]:
+    """Information J^T J (k, k) of the samples in the windows ``w`` [s] and their mean
+    squared residual [A^2] (inf for a maneuver mostly at the drive's limits)."""
+    m = tt.size
+    sel = np.zeros(m, bool)
+    selr = np.zeros(trx.size, bool)
+    for a, b in w:
+        sel |= (tt >= a) & (tt < b)
+        selr |= (trx >= a) & (trx < b)
+    Js = np.r_[Jx[:m][sel], Jx[m:][sel]]
+    # a maneuver's information is worth its own residual level (transients are noisy);
+    # one mostly at the drive's limits is no candidate
+    s2 = float(np.mean(np.abs(r2x[selr]))) if selr.any() and np.mean(r2x[selr] < 0) <= 0.1 else math.inf
+    return Js.T @ Js, s2
+
+
 def design(
     vehicle: Any, terrain: Any, free: Sequence[str], *, budget_s: float = 120.0, effects: Sequence[Any] = (), values: Mapping[str, float] | None = None,
     noise: Any = None, ess_fraction: float = 1.0, rate_hz: float = 50.0, naive: Program | None = None, progress: Any = None, seed: int = 0,
@@ -258,12 +335,28 @@ def design(
     ----------
     vehicle, terrain : the model to calibrate (its current best values).
     free : names of the parameters the fit will free.
+    budget_s : float
+        Length of the drive [s] (at least 10).
     effects, values : effects in the model and their parameter values.
-    sigma_a : residual std per current channel [A] (a parameter file's noise model).
-    ess_fraction : effective samples per sample of correlated residuals (0..1].
-    rate_hz : the robot's log rate [Hz].
-    naive : a drive to compare with (default: ``programs.random_program`` of equal length,
+    noise : simulate.Noise, optional
+        The robot's logger noise (the residual each maneuver will leave through the
+        derivative filter); default ``simulate.Noise.realistic()``.
+    ess_fraction : float
+        Effective samples per sample of correlated residuals (0..1], for
+        ``stderr_correlated``.
+    rate_hz : float
+        The robot's log rate [Hz].
+    naive : Program, optional
+        A drive to compare with (default: ``programs.random_program`` of equal length,
         random circles and straights as in the practice logs).
+    progress : callable, optional
+        Called with a message at each stage.
+    seed : int
+        Seed of the simulated logger noise.
+
+    Returns
+    -------
+    Design
     """
     free = tuple(free)
     if not free:
@@ -279,20 +372,7 @@ def design(
     n = t.size
     _, wins = layout(cands)
 
-    def window_stats(tt: np.ndarray, Jx: np.ndarray, trx: np.ndarray, r2x: np.ndarray, w: list[tuple[float, float]]) -> tuple[np.ndarray, float]:
-        m = tt.size
-        sel = np.zeros(m, bool)
-        selr = np.zeros(trx.size, bool)
-        for a, b in w:
-            sel |= (tt >= a) & (tt < b)
-            selr |= (trx >= a) & (trx < b)
-        Js = np.r_[Jx[:m][sel], Jx[m:][sel]]
-        # a maneuver's information is worth its own residual level (transients are noisy);
-        # one mostly at the drive's limits is no candidate
-        s2 = float(np.mean(np.abs(r2x[selr]))) if selr.any() and np.mean(r2x[selr] < 0) <= 0.1 else math.inf
-        return Js.T @ Js, s2
-
-    stats = [window_stats(t, J, tr, r2, w) for w in wins]
+    stats = [_window_stats(t, J, tr, r2, w) for w in wins]
     G = [g for g, _ in stats]
     s2c = [s2 for _, s2 in stats]
     k = len(free)
@@ -343,7 +423,7 @@ def design(
         _, dwins = layout(order)
         changed = False
         for j, w in zip(chosen, dwins):
-            _, s2_in = window_stats(td, Jd, trd, r2d, w)
+            _, s2_in = _window_stats(td, Jd, trd, r2d, w)
             if s2_in > 1.2 * s2c[j]:
                 s2c[j], changed = s2_in, True
         if not changed:
@@ -358,7 +438,7 @@ def design(
         progress("simulating the naive drive")
     Jn, _, _, (_, r2n) = jacobian(vehicle, terrain, naive, free, effects, values, rate_hz, noise, seed + 2)
     se_n = _stderr(Jn.T @ Jn, math.sqrt(float(np.mean(np.abs(r2n)))))
-    status = "ok" if np.all(np.isfinite(se)) else "not identified"
+    status = DesignStatus.OK if np.all(np.isfinite(se)) else DesignStatus.NOT_IDENTIFIED
     return Design(
         status, prog, tuple(c.label for c in order), free, dict(zip(free, x0.tolist())),
         dict(zip(free, se.tolist())), dict(zip(free, (se / math.sqrt(max(ess_fraction, 1e-6))).tolist())), sigma_a,
@@ -367,8 +447,22 @@ def design(
 
 
 def program_toml(prog: Program) -> str:
-    """The program as a TOML file that ``skidsteer simulate --program FILE`` runs."""
-    lines = [f'name = "{prog.name}"', f'description = "{prog.description}"', f"accel = {prog.accel!r}", "segments = ["]
+    """The program as a TOML file that ``skidsteer simulate --program FILE`` runs.
+
+    Parameters
+    ----------
+    prog : Program
+
+    Returns
+    -------
+    str
+        TOML text (``name``, ``description``, ``accel`` [m/s^2] and ``segments`` with
+        duration [s], speed [m/s] and radius [m], ``inf`` for straight).
+    """
+    import json
+
+    # a JSON string literal is a valid TOML basic string (quotes and backslashes escaped)
+    lines = [f"name = {json.dumps(prog.name)}", f"description = {json.dumps(prog.description)}", f"accel = {prog.accel!r}", "segments = ["]
     for s in prog.segments:
         r = "inf" if math.isinf(s.radius) else repr(float(s.radius))
         lines.append(f"  {{ duration = {float(s.duration)!r}, speed = {float(s.speed)!r}, radius = {r} }},")
@@ -377,7 +471,19 @@ def program_toml(prog: Program) -> str:
 
 
 def commands_csv(prog: Program, rate_hz: float = 10.0) -> str:
-    """``t,cmd_v,cmd_radius`` rows at ``rate_hz`` [Hz] to send to a robot."""
+    """The program's commands as CSV rows to send to a robot.
+
+    Parameters
+    ----------
+    prog : Program
+    rate_hz : float
+        Command rate [Hz].
+
+    Returns
+    -------
+    str
+        ``t,cmd_v,cmd_radius`` rows: time [s], speed [m/s], radius [m] (``inf``: straight).
+    """
     t = np.arange(0.0, prog.duration + 1e-9, 1.0 / rate_hz)
     v, r = prog.commands(t)
     rows = ["t,cmd_v,cmd_radius"] + [f"{a:.3f},{b:.4f},{'inf' if math.isinf(c) else f'{c:.4f}'}" for a, b, c in zip(t, v, r)]

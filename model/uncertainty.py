@@ -20,9 +20,9 @@ from the prediction by the sum of the charge residual ``s_k = (|i_l| + |i_r|) - 
    the calibration never saw, with an assumed relative sd ``unseen_rel_sd`` (0.25: nothing
    measured there constrains the model; ``UNSEEN_REL_SD``), ``(unseen_rel_sd Q_out)^2``.
 
-The 95 % interval of ``100 (Q / Q_hat - 1)`` is ``+- t sd / Q_hat`` with ``t`` the Student
-quantile on the Welch-Satterthwaite degrees of freedom, ``(n_runs - 1) (var / var_run)^2``:
-the run-to-run part rests on few runs (``quantile``).
+The 95 % interval of ``100 (Q / Q_hat - 1)`` is ``+- k sd / Q_hat`` with ``k`` the exact
+97.5 % point of the run part as Student t on ``n_runs - 1`` degrees of freedom (the
+run-to-run part rests on few runs) plus the other parts as normal (``quantile``).
 """
 
 from __future__ import annotations
@@ -32,6 +32,8 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
 import numpy as np
+
+from .status import IntervalStatus
 
 BLOCK_S = 20.0  # [s] batch-means block length
 # relative sd of the charge where the calibration saw nothing (assumed: the chapter's model
@@ -72,20 +74,45 @@ class NoiseModel:
     sigma_i_a: float = math.nan  # rms one-step current residual per channel [A] (the fit's sigma)
 
     def to_dict(self) -> dict[str, float]:
+        """The noise model as a JSON/TOML-ready mapping.
+
+        Returns
+        -------
+        dict
+            One entry per attribute (floats, ``n_runs`` an int).
+        """
         return {"sigma_a": self.sigma_a, "rho1": self.rho1, "q_a2s": self.q_a2s, "run_rel_sd": self.run_rel_sd,
                 "n_runs": self.n_runs, "ess_fraction": self.ess_fraction, "unseen_rel_sd": self.unseen_rel_sd, "sigma_i_a": self.sigma_i_a}
 
 
 @dataclass(frozen=True)
 class Uncertainty:
-    """What a calibration knows about its own error: the free parameters' covariance
-    ``cov`` (k, k) in the order ``names``, and the charge residual's ``noise`` model."""
+    """What a calibration knows about its own error.
+
+    Attributes
+    ----------
+    names : tuple of str
+        The free parameters, in the order of ``cov``.
+    cov : ndarray (k, k)
+        Their covariance [units of each parameter squared], already inflated for the
+        residual's correlation in time; an infinite diagonal entry marks a parameter the
+        fit could not identify.
+    noise : NoiseModel
+        The charge residual's noise model.
+    """
 
     names: tuple[str, ...]
     cov: np.ndarray
     noise: NoiseModel
 
     def to_toml(self) -> str:
+        """The ``[uncertainty]`` table of a parameter file (read back by ``read_uncertainty``).
+
+        Returns
+        -------
+        str
+            TOML text ending with a newline.
+        """
         f = lambda x: "inf" if math.isinf(x) else ("nan" if math.isnan(x) else repr(float(x)))  # noqa: E731
         lines = ["[uncertainty]", "names = [" + ", ".join(f'"{n}"' for n in self.names) + "]",
                  "covariance = [" + ", ".join("[" + ", ".join(f(x) for x in row) + "]" for row in np.atleast_2d(self.cov)) + "]",
@@ -95,7 +122,20 @@ class Uncertainty:
 
 
 def ar1(s: np.ndarray, segments: Sequence[tuple[int, int]] | None = None) -> tuple[float, float]:
-    """(std, lag-1 autocorrelation) of a residual series, pairs taken within segments."""
+    """Std and lag-1 autocorrelation of a residual series.
+
+    Parameters
+    ----------
+    s : array (n,)
+        Residuals [A].
+    segments : sequence of (start, stop), optional
+        Index ranges of contiguous samples: lag-1 pairs are taken within them only.
+
+    Returns
+    -------
+    (float, float)
+        Std [A] and the autocorrelation, clipped to [-0.5, 0.98].
+    """
     s = np.asarray(s, float)
     if s.size < 3:
         return float(np.std(s)), 0.0
@@ -108,9 +148,26 @@ def ar1(s: np.ndarray, segments: Sequence[tuple[int, int]] | None = None) -> tup
 
 
 def long_run_variance(s: np.ndarray, w: np.ndarray, t: np.ndarray, segments: Sequence[tuple[int, int]] | None = None, block_s: float = BLOCK_S) -> tuple[float, float, float]:
-    """(q [A^2 s], sigma [A], rho) of a residual series ``s`` (n,) with time weights ``w``
-    [s] at times ``t``: AR(1) long-run variance, not below the batch-means estimate over
-    blocks of ``block_s`` when there are at least 6 blocks."""
+    """Long-run variance density of a residual series: AR(1), never below batch means.
+
+    Parameters
+    ----------
+    s : array (n,)
+        Residuals [A].
+    w : array (n,)
+        Time each sample stands for [s].
+    t : array (n,)
+        Sample times [s].
+    segments : sequence of (start, stop), optional
+        Contiguous index ranges (for the autocorrelation).
+    block_s : float
+        Batch-means block length [s]; used when the series spans at least 6 blocks.
+
+    Returns
+    -------
+    (float, float, float)
+        ``q`` [A^2 s] (``var(sum w s) = q T``), ``sigma`` [A] and ``rho``.
+    """
     sig, rho = ar1(s, segments)
     dt = float(np.median(w[w > 0])) if np.any(w > 0) else 0.0
     q = sig**2 * dt * (1 + rho) / (1 - rho)
@@ -125,33 +182,87 @@ def long_run_variance(s: np.ndarray, w: np.ndarray, t: np.ndarray, segments: Seq
 
 
 def charge_residual(pred_i_l: np.ndarray, pred_i_r: np.ndarray, i_l: np.ndarray, i_r: np.ndarray) -> np.ndarray:
-    """Measured minus predicted charge rate per sample [A] (magnitudes, as the charge is)."""
+    """Measured minus predicted charge rate per sample (magnitudes, as the charge is).
+
+    Parameters
+    ----------
+    pred_i_l, pred_i_r, i_l, i_r : array (n,)
+        Predicted and measured currents [A].
+
+    Returns
+    -------
+    ndarray (n,)
+        ``|i_l| + |i_r| - |pred_i_l| - |pred_i_r|`` [A].
+    """
     return (np.abs(i_l) + np.abs(i_r)) - (np.abs(pred_i_l) + np.abs(pred_i_r))
 
 
 def quantile(noise: NoiseModel, var_run: float, var_total: float) -> float:
-    """95 % two-sided quantile: Student t on the Welch-Satterthwaite degrees of freedom of
-    a variance whose run-to-run part rests on n_runs - 1 degrees of freedom."""
+    """95 % two-sided quantile of a prediction whose run-to-run variance is estimated.
+
+    The prediction error is the sum of the run part, Student t on ``n_runs - 1`` degrees
+    of freedom scaled by its sd (the spread rests on a few runs), and the other parts
+    (noise, parameters, outside coverage), normal with known variance. The quantile is the
+    exact 97.5 % point of that sum, ``x`` with ``E_T[Phi((x - s_r T) / s_k)] = 0.975``, in
+    units of the total sd. Unlike the Welch-Satterthwaite approximation, it never lets an
+    added known part narrow the interval (with 2 degrees of freedom, WS gives a run part
+    plus an equal known part a half-width of 3.26 run sd, narrower than the run part alone,
+    4.30; the exact one is 4.63). The expectation is a midpoint rule over 4000
+    equal-probability quantiles of T.
+
+    Parameters
+    ----------
+    noise : NoiseModel
+        Gives ``n_runs``.
+    var_run, var_total : float
+        The run part and the total variance (any common unit).
+
+    Returns
+    -------
+    float
+        The quantile (1.96 without a run part or with fewer than 2 runs).
+    """
+    from scipy.optimize import brentq
+    from scipy.special import ndtr
     from scipy.stats import t as student
 
+    z = 1.959963984540054
     if not (var_total > 0 and var_run > 0 and noise.n_runs >= 2):
-        return 1.959963984540054
-    # Welch-Satterthwaite: only the run part is estimated from few (n_runs - 1) degrees of freedom
-    nu = (noise.n_runs - 1) * (var_total / var_run) ** 2
-    return float(student.ppf(0.975, min(nu, 1e6)))
+        return z
+    nu = noise.n_runs - 1
+    sr = math.sqrt(min(var_run / var_total, 1.0))
+    sk = math.sqrt(max(1.0 - sr * sr, 0.0))
+    tq = float(student.ppf(0.975, nu))
+    if sk < 1e-6:
+        return tq * sr
+
+    u = sr * student.ppf((np.arange(4000) + 0.5) / 4000, nu)
+    return float(brentq(lambda x: float(np.mean(ndtr((x - u) / sk))) - 0.975, 0.5 * z * sk, tq * sr + z * sk + 1e-9, xtol=1e-7))
 
 
 @dataclass(frozen=True)
 class ChargeInterval:
     """The 95 % prediction interval of a log's measured charge.
 
-    ``interval_pct`` = [lo, hi] of ``100 (Q / Q_hat - 1)``; ``parts`` the variance shares
-    (parameters, noise, run, outside coverage) in % of the total; ``status`` ``"ok"``,
-    ``"not identified"`` (a free parameter is not identified: no finite interval) or
-    ``"no samples"``.
+    Attributes
+    ----------
+    status : IntervalStatus
+        ``ok``, ``not identified`` (a free parameter is not identified: no finite
+        interval) or ``no samples``.
+    predicted_c : float
+        The predicted charge [C].
+    interval_pct : (float, float) or None
+        [lo, hi] of ``100 (Q / Q_hat - 1)`` [%]: a run is inside when its measured charge
+        ``Q`` gives a value within it.
+    sd_pct : float
+        Its standard deviation [% of the predicted charge].
+    parts : dict
+        Variance shares (parameters, noise, run, outside coverage) [% of the total].
+    note : str
+        Why it was widened (outside the coverage), or why there is none.
     """
 
-    status: str
+    status: IntervalStatus
     predicted_c: float
     interval_pct: tuple[float, float] | None
     sd_pct: float
@@ -159,27 +270,90 @@ class ChargeInterval:
     note: str = ""
 
     def to_dict(self) -> dict[str, Any]:
+        """The interval for ``--json``.
+
+        Returns
+        -------
+        dict
+            ``status``, ``predicted_c`` [C], ``interval_pct`` [%] (or None), ``sd_pct`` [%],
+            ``variance_parts_pct`` and ``note``.
+        """
         return {"status": self.status, "predicted_c": self.predicted_c, "interval_pct": list(self.interval_pct) if self.interval_pct else None,
                 "sd_pct": self.sd_pct, "variance_parts_pct": dict(self.parts), "note": self.note}
 
 
 def interval_from_parts(Q_hat: float, var: Mapping[str, float], noise: NoiseModel) -> ChargeInterval:
-    """Combine variance parts [C^2] (or [J^2]) of a prediction ``Q_hat`` into its interval."""
+    """Combine the variance parts of a prediction into its 95 % interval.
+
+    Parameters
+    ----------
+    Q_hat : float
+        The prediction [C] (or [J]).
+    var : mapping of str to float
+        Variance parts [C^2] (or [J^2]) by name (``charge_variance``).
+    noise : NoiseModel
+        For the quantile's degrees of freedom.
+
+    Returns
+    -------
+    ChargeInterval
+        ``not identified`` when a part is infinite, ``no samples`` when ``Q_hat <= 0``.
+    """
     tot = float(sum(var.values()))
     if not math.isfinite(tot):
-        return ChargeInterval("not identified", Q_hat, None, math.inf, {}, "a free parameter is not identified: no finite interval")
+        return ChargeInterval(IntervalStatus.NOT_IDENTIFIED, Q_hat, None, math.inf, {}, "a free parameter is not identified: no finite interval")
     if not Q_hat > 0:
-        return ChargeInterval("no samples", Q_hat, None, math.nan, {}, "no predicted charge")
+        return ChargeInterval(IntervalStatus.NO_SAMPLES, Q_hat, None, math.nan, {}, "no predicted charge")
     sd = math.sqrt(tot) / Q_hat
     z = quantile(noise, var.get("run", 0.0), tot)
     parts = {k: (100.0 * v / tot if tot > 0 else 0.0) for k, v in var.items()}
-    return ChargeInterval("ok", Q_hat, (-100.0 * z * sd, 100.0 * z * sd), 100.0 * sd, parts)
+    return ChargeInterval(IntervalStatus.OK, Q_hat, (-100.0 * z * sd, 100.0 * z * sd), 100.0 * sd, parts, few_runs_note(noise))
+
+
+def few_runs_note(noise: NoiseModel) -> str:
+    """What an interval cannot claim when the calibration had fewer than 3 runs.
+
+    With one run the run-to-run spread of the charge is not estimated at all, with two it
+    rests on their in-sample errors (3 or more give it by leaving each run out of the fit):
+    the interval then holds for more of the same driving, not for another day's run.
+
+    Parameters
+    ----------
+    noise : NoiseModel
+
+    Returns
+    -------
+    str
+        The note ("" with 3 or more training runs).
+    """
+    if noise.n_runs >= 3:
+        return ""
+    return (f"calibrated on {noise.n_runs} run{'s' if noise.n_runs != 1 else ''}: the run-to-run spread of the charge "
+            f"{'is not estimated' if noise.n_runs < 2 else 'rests on in-sample errors'} (3 or more runs give it), "
+            "so another day's run may lie outside")
 
 
 def charge_variance(Q_hat: float, T_s: float, g: np.ndarray, unc: Uncertainty, Q_out: float = 0.0) -> dict[str, float]:
-    """The four variance parts [C^2] of a predicted charge ``Q_hat`` [C] over ``T_s`` [s] of
-    predicted samples, with sensitivity ``g`` = dQ_hat/dtheta (k,) and ``Q_out`` [C] the
-    predicted charge outside the coverage."""
+    """The four variance parts of a predicted charge (see the module docstring).
+
+    Parameters
+    ----------
+    Q_hat : float
+        Predicted charge [C].
+    T_s : float
+        Time of its predicted samples [s].
+    g : array (k,)
+        Sensitivity dQ_hat/dtheta [C per unit] in the order of ``unc.names``.
+    unc : Uncertainty
+        The calibration's covariance and noise model.
+    Q_out : float
+        Predicted charge outside the calibration's coverage [C].
+
+    Returns
+    -------
+    dict
+        ``parameters``, ``noise``, ``run``, ``outside coverage`` [C^2].
+    """
     g = np.asarray(g, float)
     C = np.asarray(unc.cov, float)
     if g.size:
@@ -194,19 +368,80 @@ def charge_variance(Q_hat: float, T_s: float, g: np.ndarray, unc: Uncertainty, Q
     return {"parameters": vp, "noise": n.q_a2s * T_s, "run": (n.run_rel_sd * Q_hat) ** 2, "outside coverage": (n.unseen_rel_sd * Q_out) ** 2}
 
 
+def run_variance(errors: Sequence[float], noise_var: Sequence[float], *, cross_validated: bool = True) -> float:
+    """Run-to-run variance of the relative charge error, by moments over the training runs.
+
+    Each run's relative error ``e_i`` has variance ``tau^2 + v_i`` with ``v_i`` what its
+    noise and the parameters explain; weighted by ``1 / v_i`` as a between-study variance
+    in a meta-analysis, ``E[sum e_i^2 / v_i] = n + tau^2 sum 1 / v_i``, so
+    ``tau^2 = (sum e_i^2 / v_i - n) / sum 1 / v_i`` (at least 0). In-sample errors (not
+    ``cross_validated``) have lost a degree of freedom to the fit: ``n - 1``.
+
+    Parameters
+    ----------
+    errors : sequence of float (n,)
+        Each training run's relative charge error (a fraction), best from a fit that left
+        that run out.
+    noise_var : sequence of float (n,)
+        Each run's expected variance of that error from noise and parameters (fraction^2):
+        its own noise ``q_i T_i / Q_i^2`` is what its error contains.
+    cross_validated : bool
+        Whether the errors come from fits that left each run out.
+
+    Returns
+    -------
+    float
+        ``tau^2`` (fraction^2); 0 without finite errors.
+    """
+    pairs = [(float(e), max(float(v), 1e-12)) for e, v in zip(errors, noise_var) if math.isfinite(e) and math.isfinite(v)]
+    n = len(pairs)
+    if not n:
+        return 0.0
+    sw = sum(1 / v for _, v in pairs)
+    return max(0.0, (sum(e * e / v for e, v in pairs) - (n if cross_validated else max(n - 1, 1))) / sw)
+
+
 def energy_interval(energy_j: float, duration_s: float, unc: Uncertainty, *, charge_c: float | None = None, outside_share: float = 0.0,
                     rel_param_sd: float = 0.0) -> tuple[float, float] | None:
-    """95 % interval [J] of a route's or profile's predicted energy ``energy_j`` [J] over
-    ``duration_s`` [s].
+    """95 % interval of a route's or profile's predicted energy.
 
     The relative uncertainty is the charge's (the energy drawn is the charge times the
-    bus voltage, which the model gives exactly): run-to-run discrepancy, noise ``q T`` over
-    the predicted charge ``charge_c`` [C] (when not given: ``energy_j / U_bus`` with the
-    caller's choice folded into ``charge_c``; without it only the run part counts),
-    ``rel_param_sd`` (relative sd from the parameters, e.g. from ``charge_interval`` on a
-    like log), and ``outside_share`` (0..1) of the energy outside the coverage at
-    ``unseen_rel_sd``. None when a parameter is not identified.
+    bus voltage, which the model gives exactly): the run-to-run discrepancy, the noise
+    ``q T`` relative to the predicted charge, the parameters' part, and the share outside
+    the coverage at ``unseen_rel_sd`` (the interval widens there; it never shrinks).
+
+    Parameters
+    ----------
+    energy_j : float
+        Predicted energy [J].
+    duration_s : float
+        Its duration [s].
+    unc : Uncertainty
+        The calibration's noise model (``read_uncertainty``).
+    charge_c : float, optional
+        Predicted charge [C] of the route; without it the noise part is not counted
+        (it is small against the run part for routes longer than a minute).
+    outside_share : float
+        Share (0..1) of the energy outside the calibration's coverage.
+    rel_param_sd : float
+        Relative sd from the parameters (e.g. ``charge_interval`` of a like log).
+
+    Returns
+    -------
+    (float, float) or None
+        [lo, hi] [J]; None when a parameter is not identified (infinite variance).
+
+    Raises
+    ------
+    InputError
+        ``outside_share`` outside [0, 1], or a negative duration or charge.
     """
+    from .errors import InputError
+
+    if not 0.0 <= outside_share <= 1.0:
+        raise InputError(f"energy interval: outside_share {outside_share!r} must be within 0..1", param="outside_share")
+    if not duration_s >= 0.0 or (charge_c is not None and not charge_c >= 0.0):
+        raise InputError(f"energy interval: duration {duration_s!r} s and charge {charge_c!r} C must be >= 0")
     n = unc.noise
     if not (energy_j > 0):
         return (energy_j, energy_j)
@@ -222,11 +457,27 @@ def energy_interval(energy_j: float, duration_s: float, unc: Uncertainty, *, cha
 
 
 __all__ = ["NoiseModel", "Uncertainty", "ChargeInterval", "ar1", "long_run_variance", "charge_residual", "charge_variance",
-           "interval_from_parts", "energy_interval", "quantile", "UNSEEN_REL_SD"]
+           "interval_from_parts", "energy_interval", "quantile", "run_variance", "few_runs_note", "UNSEEN_REL_SD"]
 
 
 def read_uncertainty(path: Any) -> Uncertainty | None:
-    """The ``[uncertainty]`` of a parameter file (None when it has none or ``path`` is None)."""
+    """The ``[uncertainty]`` of a parameter file written by ``skidsteer fit --out``.
+
+    Parameters
+    ----------
+    path : str or Path or None
+        The parameter file.
+
+    Returns
+    -------
+    Uncertainty or None
+        None when the file has no ``[uncertainty]`` or ``path`` is None.
+
+    Raises
+    ------
+    InputError
+        A malformed table or a negative variance, naming the file.
+    """
     from .errors import InputError
     from .params import params_file_table
 

@@ -10,6 +10,7 @@ straight driving does not cover turns in place.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from dataclasses import replace
 
 import numpy as np
@@ -87,6 +88,8 @@ def test_charge_intervals_cover_the_measured_charge_95_percent(clean_pair, pione
         naive_inside += lo * shrink <= meas <= hi * shrink
     assert 43 <= inside <= 50, inside
     assert naive_inside < 40, naive_inside
+    # one training run: the interval says what it cannot claim (another day's run)
+    assert unc.noise.n_runs == 1 and "not estimated" in ci.note and "another day's run" in ci.note
 
 
 def test_noise_model_sees_the_correlation():
@@ -151,6 +154,36 @@ def test_coverage_flags_turns_in_place_a_straight_calibration_never_saw(pioneer)
     assert rc.outside_pct == pytest.approx(50.0, abs=1.0)
 
 
+def test_rarely_seen_labels_count_outside_only_when_the_calibration_saw_a_few_seconds(pioneer):
+    """A route driven mostly straight against a calibration that is mostly turning: with
+    minutes of straight driving calibrated it is flagged (rarely seen) but not outside; with
+    a few seconds it is outside, and its energy interval widens."""
+    from skidsteer.model.coverage import RARE_MIN_S
+    from skidsteer.model.uncertainty import NoiseModel, Uncertainty
+
+    v, _ = pioneer
+    dt = 0.1
+
+    def region(straight_s, turning_s):
+        n_s, n_t = int(straight_s / dt), int(turning_s / dt)
+        wl = np.r_[np.full(n_s, 3.0), np.full(n_t, 2.0)]
+        wr = np.r_[np.full(n_s, 3.0), np.full(n_t, 4.0)]
+        n = wl.size
+        return region_of([features(wl, wr, np.zeros(n), np.zeros(n), v)], [np.full(n, dt)], "vinyl")
+
+    n = 3000
+    route = features(np.full(n, 3.0), np.full(n, 3.0), np.zeros(n), np.zeros(n), v)
+    rich = coverage(region(4 * RARE_MIN_S, 60 * RARE_MIN_S), route, np.full(n, dt))
+    thin = coverage(region(0.5 * RARE_MIN_S, 60 * RARE_MIN_S), route, np.full(n, dt))
+    assert rich.status == thin.status == "outside"
+    assert rich.outside_pct == 0.0 and not rich.rarely_seen[0]["counted_outside"]
+    assert thin.outside_pct == 100.0 and thin.rarely_seen[0]["counted_outside"] and "counted outside" in thin.text()
+    unc = Uncertainty((), np.zeros((0, 0)), NoiseModel(1.0, 0.5, 1.0, 0.05, 5))
+    lo_r, hi_r = energy_interval(1000.0, n * dt, unc, outside_share=rich.outside_pct / 100)
+    lo_t, hi_t = energy_interval(1000.0, n * dt, unc, outside_share=thin.outside_pct / 100)
+    assert hi_t - lo_t > 3 * (hi_r - lo_r)
+
+
 def test_compare_widens_the_interval_outside_the_coverage(clean_pair, pioneer):
     """The same log compared against a region that covers it and one that does not: the
     interval is wider where the calibration never drove, and says why."""
@@ -177,3 +210,112 @@ def test_energy_interval_of_a_route(clean_pair, pioneer):
     assert lo < 1000.0 < hi and hi - 1000.0 == pytest.approx(1000.0 - lo)
     lo2, hi2 = energy_interval(1000.0, 60.0, res.uncertainty, charge_c=100.0, outside_share=0.5)
     assert hi2 > hi  # outside the coverage it widens
+
+
+HUSKY = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "borealtc" / "asphalt"
+
+
+@pytest.mark.skipif(not (HUSKY / "run_01.csv").exists(), reason="the shared BorealTC Husky logs are not here")
+def test_point_turn_heavy_husky_run_is_flagged_outside_and_widened():
+    """The real case of issue 14. A route turning in place 38 % of the time (the unseen
+    +45 % run's mix) is outside a calibration on the four shared asphalt runs (about 1 %
+    turns in place). Calibrated on asphalt run_00, 02, 03, the stretches of run_01 with
+    |r_c| < 1 m (2 s around each) are outside the calibration's coverage, and their charge
+    interval is wider with the region than without it (it never pretends the calibration
+    saw them)."""
+    from skidsteer.model import params as P
+    from skidsteer.model.kinematics import commanded_radius
+    from skidsteer.model.logfit import effects_from_names, read_params_effects
+    from skidsteer.model.uncertainty import NoiseModel, Uncertainty
+
+    pf = Path(__file__).resolve().parents[2] / "docs" / "measurements" / "husky_asphalt.toml"
+    v0 = P.vehicle("husky-a200")
+    vals = {k: p.value for k, p in P.load_params_file(pf).items()}
+    names, ev = read_params_effects(pf)
+    eff = effects_from_names(names)
+    v, t = P.with_values(v0, P.terrain("asphalt"), {k: x for k, x in vals.items() if k in P.PARAMETER_SPEC})
+    from skidsteer.model.compare import log_features
+
+    feats, wts = {}, {}
+    for run in ("run_00", "run_01", "run_02", "run_03"):
+        prep = prepare(read_log(HUSKY / f"{run}.csv", vehicle=v0), v)
+        feats[run] = log_features(prep, one_step(prep, v, t, eff, ev), v)
+        wts[run] = prep.weights[prep.mask]
+    # all four shared runs: the unseen run turned in place in 38 % of its samples, the
+    # calibration in about 1 %: a mix like that one is outside (driven >= 3x more)
+    region4 = region_of(list(feats.values()), list(wts.values()), "asphalt")
+    assert 100 * region4.share("maneuver", "turn in place") < 5.0
+    n = 1000
+    wl = np.r_[np.full(380, -1.0), np.full(620, 3.0)]
+    wr = np.r_[np.full(380, 1.0), np.full(620, 3.0)]
+    mix = coverage(region4, features(wl, wr, np.zeros(n), np.zeros(n), v), np.full(n, 0.154))
+    assert mix.status == "outside"
+    assert any(d["label"] == "turn in place" for d in mix.never_seen + mix.rarely_seen)
+    # the calibration turned in place for a few seconds only: those 38 % count as outside
+    # (the charge interval widens for them), not merely flagged
+    assert mix.by["maneuver"] >= 38.0 - 0.5 and mix.outside[:380].all()
+    region = region_of([feats[r] for r in ("run_00", "run_02", "run_03")], [wts[r] for r in ("run_00", "run_02", "run_03")], "asphalt")
+    L = read_log(HUSKY / "run_01.csv", vehicle=v0)
+    rc = np.abs(commanded_radius(L["omega_l"], L["omega_r"], v.B))
+    hit = (rc < 1.0) & ((np.abs(L["omega_l"]) + np.abs(L["omega_r"])) > 0.1)
+    keep = np.zeros(len(L), bool)
+    for k in np.flatnonzero(hit):
+        keep |= np.abs(L.t - L.t[k]) <= 2.0
+    idx = np.flatnonzero(keep)
+    cut = np.flatnonzero(np.diff(idx) > 1) + 1
+    segs = tuple((int(a), int(b)) for a, b in zip(np.r_[0, cut], np.r_[cut, idx.size]))
+    heavy = replace(L, data={k: np.asarray(a)[keep] for k, a in L.data.items()}, segments=segs, lines=L.lines[keep])
+    unc = Uncertainty((), np.zeros((0, 0)), NoiseModel(2.0, 0.5, 10.0, 0.05, 4))
+    c = compare_log(heavy, v, t, eff, ev, rollout=False, region=region, uncertainty=unc)
+    assert c.coverage.status == "outside" and c.coverage.outside_pct > 20.0
+    # the calibration never turned in place, and braked the right motor far less often
+    assert "turn in place" in {d["label"] for d in c.coverage.never_seen if d["variable"] == "maneuver"}
+    assert any(d["variable"] == "braking" and d["pct"] >= 3 * d["train_pct"] for d in c.coverage.rarely_seen)
+    assert "turn in place" in c.coverage.text()
+    bare = compare_log(heavy, v, t, eff, ev, rollout=False, uncertainty=unc)
+    assert c.charge_interval.interval_pct[1] > bare.charge_interval.interval_pct[1] * 1.2
+    assert "outside the calibration's coverage" in c.charge_interval.note
+
+
+def test_run_variance_recovers_a_known_between_run_spread():
+    """Runs whose relative charge errors are tau-distributed around their own noise
+    (heterogeneous v_i, as short and long runs are): the moment estimate of tau^2 is
+    unbiased (averaged over 4000 sets of 20 runs, within 3 % of the truth), zero-ish when
+    the noise alone explains the errors, and the in-sample version counts n - 1."""
+    from skidsteer.model.uncertainty import run_variance
+
+    rng = np.random.default_rng(3)
+    v = np.geomspace(1e-5, 4e-4, 20)
+    for tau in (0.1, 0.05):
+        est = [run_variance(rng.normal(0.0, np.sqrt(tau**2 + v)), v) for _ in range(4000)]
+        assert np.mean(est) == pytest.approx(tau**2, rel=0.03)
+    est0 = [run_variance(rng.normal(0.0, np.sqrt(v)), v) for _ in range(2000)]
+    assert np.median(est0) < 1e-4 and np.mean(est0) < 0.1 * 0.05**2
+    e = rng.normal(0.0, 0.05, 8)
+    w = np.full(8, 1e-4)
+    assert run_variance(e, w, cross_validated=False) == pytest.approx(np.mean(e**2) - 1e-4 * 7 / 8)
+    assert run_variance([math.nan, 0.1], [1e-4, 1e-4]) == pytest.approx(0.01 - 1e-4)
+
+
+def test_quantile_is_the_exact_point_of_a_student_run_part_plus_known_parts():
+    """The interval's multiplier: Student t alone and normal alone at the limits; for a run
+    part t(nu) plus a normal part, 95 % of simulated sums inside (1e6 draws, within 0.1 %);
+    and adding a known part never narrows the half-width (the Welch-Satterthwaite
+    approximation did: 3.26 run sd for an equal known part on 2 degrees of freedom against
+    4.30 for the run part alone)."""
+    from scipy.stats import t as student
+
+    from skidsteer.model.uncertainty import NoiseModel, quantile
+
+    nz = lambda n: NoiseModel(1.0, 0.0, 1.0, 0.1, n)  # noqa: E731
+    assert quantile(nz(3), 1.0, 1.0) == pytest.approx(student.ppf(0.975, 2), rel=1e-6)
+    assert quantile(nz(3), 0.0, 1.0) == pytest.approx(1.959964, rel=1e-6)
+    assert quantile(nz(1), 1.0, 2.0) == pytest.approx(1.959964, rel=1e-6)
+    rng = np.random.default_rng(0)
+    for n, vr, vk in ((3, 1.0, 1.0), (5, 1.0, 0.3), (8, 0.2, 1.0)):
+        k = quantile(nz(n), vr, vr + vk)
+        s = math.sqrt(vr) * rng.standard_t(n - 1, 1_000_000) + math.sqrt(vk) * rng.standard_normal(1_000_000)
+        assert np.mean(np.abs(s) <= k * math.sqrt(vr + vk)) == pytest.approx(0.95, abs=0.001)
+    hw = [quantile(nz(3), 1.0, 1.0 + vk) * math.sqrt(1.0 + vk) for vk in (0.0, 0.1, 0.5, 1.0, 2.0, 5.0)]
+    assert all(b > a for a, b in zip(hw, hw[1:]))
+    assert hw[3] == pytest.approx(4.633, abs=0.005)
