@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from .backend import backend_of, safe_div
+from .backend import backend_of, safe_div, sinc
 
 
 def icr_velocities(omega_l: Any, omega_r: Any, r: float, x_icr_l: float, x_icr_r: float, y_icr: float = 0.0):
@@ -100,9 +100,30 @@ def commanded_radius(omega_l: Any, omega_r: Any, B: float):
 
 
 def commanded_curvature(omega_l: Any, omega_r: Any, B: float):
-    """1/r_c [1/m], zero for straight motion; NaN for both wheels at rest."""
+    """The differential-drive curvature 1/r_c [1/m] of wheel speeds (signed, CCW positive).
+
+    Parameters
+    ----------
+    omega_l, omega_r : float or array or CasADi expression
+        Wheel speeds [rad/s].
+    B : float
+        Track width [m].
+
+    Returns
+    -------
+    float or array
+        ``2 (omega_r - omega_l) / (B (omega_r + omega_l))``; 0 for straight motion. A point
+        turn (``omega_r = -omega_l != 0``: radius 0, as :func:`commanded_radius` gives) has
+        infinite curvature, signed by its yaw direction: ``+inf`` CCW, ``-inf`` CW (the
+        ``inf`` a plan segment of radius 0 reads as). Both wheels at rest: NaN (no motion,
+        no curvature).
+    """
     xp = backend_of(omega_l, omega_r)
-    return safe_div(xp, 2.0 * (omega_r - omega_l), B * (omega_r + omega_l), fill=math.nan)
+    if xp.name == "numpy":
+        omega_l, omega_r = np.asarray(omega_l, dtype=float), np.asarray(omega_r, dtype=float)
+    diff = omega_r - omega_l
+    point_turn = xp.where(diff > 0, math.inf, xp.where(diff < 0, -math.inf, math.nan))
+    return safe_div(xp, 2.0 * diff, B * (omega_r + omega_l), fill=point_turn)
 
 
 def actual_radius(omega_l: Any, omega_r: Any, B: float, alpha: float):
@@ -114,34 +135,80 @@ def commanded_speed(omega_l: Any, omega_r: Any, r: float):
     return r * (omega_l + omega_r) / 2.0
 
 
-def integrate_pose(t: np.ndarray, v: np.ndarray, yaw_rate: np.ndarray, x0=0.0, y0=0.0, heading0=0.0):
-    """Planar pose (x, y, heading) [m, m, rad] by exact integration of piecewise-constant
-    twists over the sample intervals of ``t`` (first sample is the initial pose)."""
+_SCALAR = (int, float)
+
+
+def arc_pose(x: Any, y: Any, heading: Any, length: Any, turn: Any) -> tuple[Any, Any, Any]:
+    """Pose after driving a circular arc: the one exact pose update of the library.
+
+    Over the arc the centre moves ``length`` along its path while the heading turns by
+    ``turn`` (so the geometric curvature is ``turn / length``). The centre then moves by
+    the chord ``length * sinc(turn / 2)`` along the mean heading ``heading + turn / 2``,
+    which covers the straight line (``turn = 0``, no division by a small curvature: sinc
+    by its series near 0) and a turn in place (``length = 0``) alike. Heading is
+    measured from the world x axis, CCW positive; the centre moves along the heading.
+
+    Parameters
+    ----------
+    x, y, heading : float or array or CasADi expression
+        Start pose [m, m, rad].
+    length : float or array
+        Distance driven along the arc [m] (negative: along ``-heading``).
+    turn : float or array
+        Heading change over the arc [rad]: ``curvature * length`` for an arc of curvature
+        [1/m], ``yaw_rate * dt`` for a twist held over ``dt``, the angle of a turn in place.
+
+    Returns
+    -------
+    tuple
+        ``(x, y, heading)`` at the end [m, m, rad], broadcast over the inputs (floats for
+        float inputs). Pass arrays of arc lengths ``s`` and turns ``curvature * s`` to get
+        the poses at many points along one arc.
+    """
+    S = _SCALAR
+    if isinstance(turn, S) and isinstance(length, S) and isinstance(heading, S) and isinstance(x, S) and isinstance(y, S):
+        # floats (the simulator's and the local planner's inner loops): math, some 20 times
+        # faster than numpy on one number; sin(z)/z loses no digits for any float z != 0
+        half = 0.5 * turn
+        sin, cos = math.sin, math.cos
+        chord = length * (sin(half) / half if half else 1.0)
+    else:
+        xp = backend_of(x, y, heading, length, turn)
+        if xp.name == "numpy":
+            x, y, heading, length, turn = (np.asarray(a, dtype=float) for a in (x, y, heading, length, turn))
+        half = 0.5 * turn
+        sin, cos = xp.sin, xp.cos
+        chord = length * sinc(xp, half)
+    mid = heading + half
+    return x + chord * cos(mid), y + chord * sin(mid), heading + turn
+
+
+def integrate_pose(t: np.ndarray, v: np.ndarray, yaw_rate: np.ndarray, x0: float = 0.0, y0: float = 0.0, heading0: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Planar pose by exact integration of piecewise-constant twists (:func:`arc_pose`).
+
+    Parameters
+    ----------
+    t : array, shape (N,)
+        Sample times [s]; the twist of sample ``k`` is held over ``[t_k, t_k+1)``.
+    v, yaw_rate : array, shape (N,)
+        Forward speed [m/s] and yaw rate [rad/s] (the last sample is not used).
+    x0, y0, heading0 : float
+        Pose at ``t[0]`` [m, m, rad].
+
+    Returns
+    -------
+    x, y, heading : array, shape (N,)
+        Pose at each sample time [m, m, rad]; the first is the initial pose.
+    """
     t = np.asarray(t, float)
     dt = np.diff(t)
-    v = np.asarray(v, float)[:-1]
-    w = np.asarray(yaw_rate, float)[:-1]
-    n = len(t)
-    x = np.empty(n)
-    y = np.empty(n)
-    h = np.empty(n)
-    x[0], y[0], h[0] = x0, y0, heading0
-    dh = w * dt
-    # heading h measured from the world x axis; the body moves along its heading.
-    small = np.abs(dh) < 1e-9
-    dhs = np.where(small, 1.0, dh)
-    for k in range(n - 1):
-        hk = h[k]
-        if small[k]:
-            dx = v[k] * dt[k] * math.cos(hk + dh[k] / 2)
-            dy = v[k] * dt[k] * math.sin(hk + dh[k] / 2)
-        else:
-            rad = v[k] * dt[k] / dhs[k]
-            dx = rad * (math.sin(hk + dh[k]) - math.sin(hk))
-            dy = -rad * (math.cos(hk + dh[k]) - math.cos(hk))
-        x[k + 1] = x[k] + dx
-        y[k + 1] = y[k] + dy
-        h[k + 1] = hk + dh[k]
+    length = np.asarray(v, float)[:-1] * dt
+    turn = np.asarray(yaw_rate, float)[:-1] * dt
+    # the headings are cumulative sums; every step's arc then starts at its own heading
+    h = heading0 + np.concatenate([[0.0], np.cumsum(turn)])
+    dx, dy, _ = arc_pose(0.0, 0.0, h[:-1], length, turn)
+    x = x0 + np.concatenate([[0.0], np.cumsum(dx)])
+    y = y0 + np.concatenate([[0.0], np.cumsum(dy)])
     return x, y, h
 
 
@@ -158,4 +225,5 @@ __all__ = [
     "actual_radius",
     "commanded_speed",
     "integrate_pose",
+    "arc_pose",
 ]

@@ -41,7 +41,7 @@ from .dynamics import EVEN_LOADS, mass_matrix, patch_area
 from .effect_api import StepContext, has_hook, with_hook
 from .effects import apply_electrical, combined_loads, extra_torques
 from .errors import InputError
-from .kinematics import body_velocity, commanded_wheel_speeds
+from .kinematics import arc_pose, body_velocity, commanded_wheel_speeds
 from .params import G, Terrain, Vehicle
 from .programs import Program
 
@@ -422,15 +422,7 @@ def simulate(
         W_res += ((Fl + dtl + rl_t) * wml + (Fr + dtr + rr_t) * wmr) * dt
         # pose: exact arc of eq (3) over the step with the mean speeds
         v, yaw = body_velocity(wml, wmr, r, B, alpha)  # eq (3)
-        dh = yaw * dt
-        if abs(dh) < 1e-12:
-            x += v * dt * math.cos(h)
-            y += v * dt * math.sin(h)
-        else:
-            rad = v / yaw
-            x += rad * (math.sin(h + dh) - math.sin(h))
-            y -= rad * (math.cos(h + dh) - math.cos(h))
-        h += dh
+        x, y, h = arc_pose(x, y, h, v * dt, yaw * dt)
         for e in stateful:
             e.advance(memory, dt, vals, vehicle, i_l, i_r)
         if not (math.isfinite(wl) and math.isfinite(wr)):

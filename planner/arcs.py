@@ -37,6 +37,7 @@ import numpy as np
 
 from skidsteer.model import power as PW
 from skidsteer.model.fastpath import FastModel
+from skidsteer.model.kinematics import arc_pose
 from skidsteer.model.limits import Violation, check_limits, roles_from_speeds
 from skidsteer.model.dynamics import gravity_torques
 from skidsteer.model.params import Vehicle
@@ -142,21 +143,14 @@ def sample_pieces(pieces: Sequence[Piece], ds: float = DEFAULT_DS_M, chunk_m: fl
     loc = (idx + 0.5) * h
     k = kap[pid]
     dps = (ang / n)[pid]
-    hh = h0[pid] + k * loc + (idx + 0.5) * dps
-    straight = np.abs(k) < 1e-12
-    ks = np.where(straight, 1.0, k)
-    x = np.where(straight, x0[pid] + loc * np.cos(h0[pid]), x0[pid] + (np.sin(hh) - np.sin(h0[pid])) / ks)
-    y = np.where(straight, y0[pid] + loc * np.sin(h0[pid]), y0[pid] - (np.cos(hh) - np.cos(h0[pid])) / ks)
+    x, y, hh = arc_pose(x0[pid], y0[pid], h0[pid], loc, k * loc + (idx + 0.5) * dps)
     s = (np.concatenate([[0.0], np.cumsum(L)[:-1]]))[pid] + loc
     # chunk of each sample within its piece: equal shares of the piece's samples
     # geometric chunk boundaries (k L/nc), so any sampling assigns a point to the same chunk
     cidx = np.minimum((loc / np.where(tip, 1.0, L / nc)[pid]).astype(np.intp), nc[pid] - 1)
     key = np.concatenate([[-1], pid * (int(nc.max()) + 1) + cidx])
     starts = np.flatnonzero(np.diff(key) != 0)
-    he = h0 + kap * L
-    kk = np.where(np.abs(kap) < 1e-12, 1.0, kap)
-    ex = np.where(np.abs(kap) < 1e-12, x0 + L * np.cos(h0), x0 + (np.sin(he) - np.sin(h0)) / kk)
-    ey = np.where(np.abs(kap) < 1e-12, y0 + L * np.sin(h0), y0 - (np.cos(he) - np.cos(h0)) / kk)
+    ex, ey, _ = arc_pose(x0, y0, h0, L, kap * L)
     return Samples(x, y, hh - np.where(rev[pid], math.pi, 0.0), k, h, s, pid, starts.astype(np.intp), pid[starts], ex, ey, dps, rev[pid])
 
 

@@ -14,6 +14,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from skidsteer.model.kinematics import arc_pose
+
 TWO_PI = 2.0 * math.pi
 
 
@@ -111,12 +113,23 @@ def shortest(start: tuple[float, float, float], goal: tuple[float, float, float]
 
 
 def propagate(pose: tuple[float, float, float], curvature: float, length: float) -> tuple[float, float, float]:
-    """Pose after driving ``length`` [m] at constant geometric curvature [1/m]."""
-    x, y, h = pose
-    if abs(curvature) < 1e-12:
-        return x + length * math.cos(h), y + length * math.sin(h), h
-    h1 = h + curvature * length
-    return x + (math.sin(h1) - math.sin(h)) / curvature, y - (math.cos(h1) - math.cos(h)) / curvature, h1
+    """Pose after driving ``length`` [m] at constant geometric curvature [1/m].
+
+    Parameters
+    ----------
+    pose : (float, float, float)
+        Start pose (x [m], y [m], heading [rad]).
+    curvature : float
+        Signed geometric curvature [1/m] (left positive, 0 straight).
+    length : float
+        Arc length [m].
+
+    Returns
+    -------
+    (float, float, float)
+        End pose, by :func:`skidsteer.model.kinematics.arc_pose`.
+    """
+    return arc_pose(pose[0], pose[1], pose[2], length, curvature * length)
 
 
 __all__ = ["DubinsWord", "dubins_words", "shortest_word", "shortest", "propagate", "mod2pi"]

@@ -30,16 +30,18 @@ import numpy as np
 from skidsteer.model import power as PW
 from skidsteer.model.dynamics import gravity_torques
 from skidsteer.model.errors import InputError
-from skidsteer.model.kinematics import wheel_speeds_from_curvature
+from skidsteer.model.kinematics import arc_pose, wheel_speeds_from_curvature
 from skidsteer.model.params import G
 from skidsteer.model.steady import turn_in_place_wheel_speeds
 
 from .arcs import DEFAULT_CHUNK_M, DEFAULT_DS_M, MIN_SPEED, TURN_DPSI_RAD, ArcModel, Piece, speed_interval
-from .dubins import propagate, shortest
+from .dubins import shortest
 
 OBJECTIVES = ("energy", "time", "weighted", "length")
 
 Pose3 = tuple[float, float, float]
+#: a candidate word as a plain tuple ``(types, amounts, radius_m)`` (see :class:`Word`)
+WordTuple = tuple[str, tuple[float, ...], float]
 
 
 def wrap_angle(a: float) -> float:
@@ -114,6 +116,36 @@ class Connection:
 
 
 INFEASIBLE = Connection(False, math.inf, reason="no candidate")
+
+
+@dataclass(frozen=True)
+class _Pieces:
+    """The pieces of a batch of candidate words, flat arrays of shape (P,), word-major."""
+
+    x: np.ndarray  # start in the direction of travel [m]
+    y: np.ndarray
+    heading: np.ndarray  # [rad] (backwards: the vehicle's heading + pi)
+    turn_per: np.ndarray  # heading change per unit amount: curvature [1/m], +-1 turning in place
+    moving: np.ndarray  # 1.0 driving, 0.0 turning in place
+    length: np.ndarray  # amount: length [m], or |angle| [rad] of a turn in place
+    cid: np.ndarray  # curvature id into the edge tables
+    back: np.ndarray  # driven backwards
+    word: np.ndarray  # index of the word
+    word_length: np.ndarray  # (W,) distance driven by each word [m]
+
+
+@dataclass(frozen=True)
+class _EdgeSamples:
+    """Midpoint samples of a batch of pieces, arrays of shape (N,) (``starts``: (C,))."""
+
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray  # the vehicle's heading [rad] (the grade is taken along it)
+    ds: np.ndarray  # length (or angle) each sample stands for [m or rad]
+    piece: np.ndarray  # index of the piece
+    chunk: np.ndarray  # index of the chunk
+    starts: np.ndarray  # first sample of each chunk
+    turn: np.ndarray  # the sample is on a turn in place
 
 
 class LocalPlanner:
@@ -294,13 +326,13 @@ class LocalPlanner:
         self._cache[key] = c
         return c
 
-    def words(self, a: Pose3, b: Pose3) -> list[tuple[str, tuple[float, ...], float]]:
+    def words(self, a: Pose3, b: Pose3) -> list[WordTuple]:
         """Candidate words a -> b as plain tuples ``(types, amounts, radius)`` (see
         :class:`Word`): the shortest Dubins word at each radius; with turns in place also
         turn-straight-turn and, at each radius, a turn in place to the bearing of the line
         a -> b followed by the shortest Dubins word, and a Dubins word arriving along that
         bearing followed by a turn in place."""
-        out: list[tuple[str, tuple[float, ...], float]] = []
+        out: list[WordTuple] = []
         for r in self.radii_m:
             t, l0, l1, l2 = shortest(a, b, r)
             out.append((t, (l0, l1, l2), r))
@@ -331,7 +363,7 @@ class LocalPlanner:
         self.evaluations += 1
         return self._evaluate([(a, b, self.words(a, b))])[0]
 
-    def connect_many(self, queries: Sequence[tuple[Pose3, Pose3, Sequence[tuple[str, tuple[float, ...], float]] | None]]) -> list[Connection]:
+    def connect_many(self, queries: Sequence[tuple[Pose3, Pose3, Sequence[WordTuple] | None]]) -> list[Connection]:
         """Several connections in one vectorised pass (the lattice's successors): each
         query is ``(a, b, words)`` with its candidate words (``None``: ``self.words(a, b)``).
         Same costs as ``connect`` over the same words; not cached."""
@@ -341,138 +373,33 @@ class LocalPlanner:
         self.evaluation_s += time.perf_counter() - t0
         return out
 
-    def _evaluate(self, queries: Sequence[tuple[Pose3, Pose3, Sequence[tuple[str, tuple[float, ...], float]]]]) -> list[Connection]:
-        tb = self._tables
-        nr = len(self.radii_m)
-        ridx = {r: i for i, r in enumerate(self.radii_m)}
-        # pieces of every candidate word of every query, as plain lists (start pose,
-        # heading change per unit amount, translation per unit amount (0 for a turn in
-        # place), amount [m or rad], curvature id into the tables, candidate)
-        px, py, ph, pk, pm, pL, pc, pw, pb = [], [], [], [], [], [], [], [], []
-        words: list[tuple[str, tuple[float, ...], float]] = []
-        query_of: list[int] = []
-        for q, (a, b, ws) in enumerate(queries):
-            for types, amts, r in ws:
-                w = len(words)
-                words.append((types, amts, r))
-                query_of.append(q)
-                pose = a
-                for t, L in zip(types, amts):
-                    if t == "T":
-                        if abs(L) > 1e-9:
-                            px.append(pose[0]); py.append(pose[1]); ph.append(pose[2])  # noqa: E702
-                            pk.append(1.0 if L > 0 else -1.0); pm.append(0.0); pL.append(abs(L)); pw.append(w)  # noqa: E702
-                            pc.append(tb.tip_ccw if L > 0 else tb.tip_cw); pb.append(False)  # noqa: E702
-                            pose = (pose[0], pose[1], pose[2] + L)
-                        continue
-                    # lower case: backwards, geometry in the direction of travel (heading + pi)
-                    back = t.islower()
-                    T_ = t.upper()
-                    k = 1.0 / r if T_ == "L" else -1.0 / r if T_ == "R" else 0.0
-                    trav = (pose[0], pose[1], pose[2] + math.pi) if back else pose
-                    if L > 1e-9:
-                        px.append(trav[0]); py.append(trav[1]); ph.append(trav[2])  # noqa: E702
-                        pk.append(k); pm.append(1.0); pL.append(L); pw.append(w)  # noqa: E702
-                        cid = 0 if T_ == "S" else 1 + ridx[r] if T_ == "L" else 1 + nr + ridx[r]
-                        pc.append(cid + tb.rev0 if back else cid); pb.append(back)  # noqa: E702
-                    e_ = propagate(trav, k, L)
-                    pose = (e_[0], e_[1], e_[2] - math.pi) if back else e_
+    def _evaluate(self, queries: Sequence[tuple[Pose3, Pose3, Sequence[WordTuple]]]) -> list[Connection]:
+        """Cost every candidate word of every query in one vectorised pass and keep the
+        cheapest feasible word of each query."""
+        words = [w for _, _, ws in queries for w in ws]
+        query_of = np.repeat(np.arange(len(queries)), [len(ws) for _, _, ws in queries])
+        pc = self._word_pieces(queries, words, query_of)
+        if pc.length.size == 0:  # identical poses only
+            return [self._no_motion(a, ws) for a, _, ws in queries]
+        sm = self._sample(pc)
+        row, free = self._table_rows(sm, pc)
+        v_c, ok_c = self._chunk_speeds(row, sm.starts, sm.turn)
+        lo, hi, al, cl, ar, cr = self._tables.table[row].T
+        v = v_c[sm.chunk]
+        if self._tables.recover:
+            e = sm.ds * (al + ar + (cl + cr) / v)
+        else:
+            e = sm.ds * (np.maximum(al + cl / v, 0.0) + np.maximum(ar + cr / v, 0.0))
         nw = len(words)
-        if not pL:  # identical poses only
-            out = []
-            for a, b, ws in queries:
-                ok = bool(self.model.raster.is_free(np.array([a[0]]), np.array([a[1]]))[0]) and bool(ws)
-                types, amts, r = ws[0] if ws else ("S", (0.0,), math.inf)
-                out.append(Connection(ok, 0.0 if ok else math.inf, 0.0, 0.0, 0.0, Word(types, amts, r), (), "" if ok else "blocked"))
-            return out
-        ds, chunk = self.ds, self.chunk_m
-        # a turn in place sampled as the exact evaluation does (every TURN_DPSI_RAD)
-        n = [max(1, math.ceil(L / (ds if mv else TURN_DPSI_RAD) - 1e-9)) for L, mv in zip(pL, pm)]
-        # a turn in place is one chunk (one yaw rate)
-        nc = [min(max(1, math.ceil(L / chunk - 1e-9)), m) if mv else 1 for L, m, mv in zip(pL, n, pm)]
-        P = len(pL)
-        pid = np.repeat(np.arange(P), n)
-        first = np.cumsum([0] + n[:-1])
-        h = np.array([L / m for L, m in zip(pL, n)])[pid]
-        loc = (np.arange(pid.size) - first[pid] + 0.5) * h
-        k = np.array(pk)[pid]
-        h0 = np.array(ph)[pid]
-        half = 0.5 * k * loc
-        chord = np.array(pm)[pid] * loc * np.sinc(half / math.pi)  # |chord| of an arc (sin(x)/x -> 1 straight; 0 turning in place)
-        mid = h0 + half
-        x = np.array(px)[pid] + chord * np.cos(mid)
-        y = np.array(py)[pid] + chord * np.sin(mid)
-        hh = h0 + 2.0 * half
-        if self.reverse:  # the grade is along the vehicle's heading, not the travel direction
-            hh = hh - np.where(np.array(pb)[pid], math.pi, 0.0)
-        # chunk of each sample: equal geometric shares of its piece (as arcs.sample_pieces)
-        c_of = np.minimum((loc / (np.array(pL) / np.array(nc))[pid]).astype(np.intp), np.array(nc)[pid] - 1)
-        gchunk = np.cumsum([0] + nc[:-1])[pid] + c_of
-        starts = np.concatenate(([0], np.cumsum(np.bincount(gchunk))[:-1]))
-        # raster: free, terrain, grade along the heading
-        fi = (x - tb.x0) * tb.inv_res
-        fj = (y - tb.y0) * tb.inv_res
-        inside = (fi >= 0) & (fi < tb.nx) & (fj >= 0) & (fj < tb.ny)
-        cell = np.where(inside, fj.astype(np.intp) * tb.nx + fi.astype(np.intp), 0)
-        free = tb.free[cell] & inside
-        row = np.array(pc)[pid]
-        if tb.n_terrain > 1:
-            row = row + tb.terrain[cell] * tb.n_curv
-        row = row * tb.n_grade
-        if tb.n_grade > 1:
-            gx, gy = tb.gx[cell], tb.gy[cell]
-            if self.turn_in_place:
-                # a turn in place stays at one point, and its top yaw rate is steep in the
-                # grade: the map's exact gradient there, not the raster cell centre's
-                pm_s = np.array(pm)[pid] == 0.0
-                if pm_s.any():
-                    ex_gx, ex_gy = self.model.map.gradient(x[pm_s], y[pm_s])
-                    gx, gy = gx.copy(), gy.copy()
-                    gx[pm_s], gy[pm_s] = ex_gx, ex_gy
-            g = gx * np.cos(hh) + gy * np.sin(hh)
-            row = row + np.minimum(np.maximum(np.rint((g + tb.g_max) * tb.inv_dg).astype(np.intp), 0), tb.n_grade - 1)
-        lo, hi, al, cl, ar, cr = tb.table[row].T
-        lo_c = np.maximum.reduceat(lo, starts)
-        hi_c = np.minimum.reduceat(hi, starts)
-        if self.speed_mps is None:
-            v_c = np.minimum(hi_c, self.max_speed_mps)
-            ok_c = v_c >= np.maximum(lo_c, MIN_SPEED)
-        else:
-            v_c = np.full(hi_c.shape, self.speed_mps)
-            ok_c = (lo_c <= self.speed_mps) & (self.speed_mps <= hi_c)
-        if self.turn_in_place:
-            # a turn in place at its highest feasible yaw rate [rad/s] (both objectives'
-            # choice, as for the speed: its energy per radian a + c/w falls with w)
-            tip_c = np.array(pm)[pid][starts] == 0.0
-            v_c = np.where(tip_c, hi_c, v_c)
-            ok_c = np.where(tip_c, hi_c >= np.maximum(lo_c, MIN_SPEED), ok_c)
-        v_c = np.where(ok_c, v_c, 1.0)
-        v = v_c[gchunk]
-        ds_s = h
-        if tb.recover:
-            e = ds_s * (al + ar + (cl + cr) / v)
-        else:
-            e = ds_s * (np.maximum(al + cl / v, 0.0) + np.maximum(ar + cr / v, 0.0))
-        t = ds_s / v
-        cand = np.array(pw)[pid]
+        cand = pc.word[sm.piece]
         E = np.bincount(cand, weights=e, minlength=nw)
-        T = np.bincount(cand, weights=t, minlength=nw)
+        T = np.bincount(cand, weights=sm.ds / v, minlength=nw)
         blocked = np.bincount(cand, weights=~free, minlength=nw) > 0
-        bad_chunk = np.bincount(cand[starts], weights=~ok_c, minlength=nw) > 0
-        Lw = np.array([sum(x for t, x in zip(types, amts) if t != "T") for types, amts, _ in words])
-        if self.objective == "energy":
-            cost = E
-        elif self.objective == "time":
-            cost = T
-        elif self.objective == "weighted":
-            cost = E + self.weight_w * T
-        else:
-            cost = Lw
-        free_end = np.array([tb.free_at(b[0], b[1]) for _, b, _ in queries], bool)
-        qo = np.array(query_of, np.intp)
-        # a word with no piece (identical poses) is feasible where its point is free
-        feasible = ~blocked & ~bad_chunk & free_end[qo]
-        chunk_word = cand[starts]
+        bad_chunk = np.bincount(cand[sm.starts], weights=~ok_c, minlength=nw) > 0
+        cost = {"energy": E, "time": T, "weighted": E + self.weight_w * T}.get(self.objective, pc.word_length)
+        free_end = np.array([self._tables.free_at(b[0], b[1]) for _, b, _ in queries], bool)
+        feasible = ~blocked & ~bad_chunk & free_end[query_of]
+        chunk_word = cand[sm.starts]
         out = []
         lo_w = 0
         for q in range(len(queries)):
@@ -485,9 +412,120 @@ class LocalPlanner:
                 w = lo_w + int(np.argmin(np.where(feasible[sl], cost[sl], np.inf)))
                 types, amts, r = words[w]
                 speeds = tuple(v_c[chunk_word == w].tolist())
-                out.append(Connection(True, float(cost[w]), float(E[w]), float(T[w]), float(Lw[w]), Word(types, amts, r), speeds))
+                out.append(Connection(True, float(cost[w]), float(E[w]), float(T[w]), float(pc.word_length[w]), Word(types, amts, r), speeds))
             lo_w = hi_w
         return out
+
+    def _no_motion(self, a: Pose3, ws: Sequence[WordTuple]) -> Connection:
+        """The connection of two identical poses: free where the point is free."""
+        ok = bool(self.model.raster.is_free(np.array([a[0]]), np.array([a[1]]))[0]) and bool(ws)
+        types, amts, r = ws[0] if ws else ("S", (0.0,), math.inf)
+        return Connection(ok, 0.0 if ok else math.inf, 0.0, 0.0, 0.0, Word(types, amts, r), (), "" if ok else "blocked")
+
+    def _word_pieces(self, queries: Sequence[tuple[Pose3, Pose3, Sequence[WordTuple]]], words: Sequence[WordTuple], query_of: np.ndarray) -> "_Pieces":
+        """The pieces of every word, each propagated from the end of the one before by
+        :func:`arc_pose` (on floats: a few pieces per word, cheaper than numpy calls)."""
+        tb = self._tables
+        nr = len(self.radii_m)
+        ridx = {r: i for i, r in enumerate(self.radii_m)}
+        # start in the direction of travel, heading change per unit amount, translation per
+        # unit amount (0 turning in place), amount [m or rad], curvature id, word, backwards
+        px, py, ph, pk, pm, pL, pc, pw, pb = [], [], [], [], [], [], [], [], []
+        lengths = []
+        for w, (types, amts, r) in enumerate(words):
+            x, y, h = queries[query_of[w]][0]
+            driven = 0.0
+            for t, L in zip(types, amts):
+                if t == "T":
+                    if abs(L) > 1e-9:
+                        px.append(x); py.append(y); ph.append(h)  # noqa: E702
+                        pk.append(1.0 if L > 0 else -1.0); pm.append(0.0); pL.append(abs(L)); pw.append(w)  # noqa: E702
+                        pc.append(tb.tip_ccw if L > 0 else tb.tip_cw); pb.append(False)  # noqa: E702
+                        h = h + L
+                    continue
+                driven += L
+                # lower case: backwards, geometry in the direction of travel (heading + pi)
+                back = t.islower()
+                T_ = t.upper()
+                k = 1.0 / r if T_ == "L" else -1.0 / r if T_ == "R" else 0.0
+                if back:
+                    h = h + math.pi
+                if L > 1e-9:
+                    px.append(x); py.append(y); ph.append(h)  # noqa: E702
+                    pk.append(k); pm.append(1.0); pL.append(L); pw.append(w)  # noqa: E702
+                    cid = 0 if T_ == "S" else 1 + ridx[r] if T_ == "L" else 1 + nr + ridx[r]
+                    pc.append(cid + tb.rev0 if back else cid); pb.append(back)  # noqa: E702
+                x, y, h = arc_pose(x, y, h, L, k * L)
+                if back:
+                    h = h - math.pi
+            lengths.append(driven)
+        return _Pieces(np.array(px), np.array(py), np.array(ph), np.array(pk), np.array(pm), np.array(pL), np.array(pc, np.intp), np.array(pb, bool), np.array(pw, np.intp), np.array(lengths))
+
+    def _sample(self, pc: "_Pieces") -> "_EdgeSamples":
+        """Midpoint samples of the pieces (every ``ds`` metres, a turn in place every
+        ``TURN_DPSI_RAD``, as the exact evaluation does) and their chunks (at most
+        ``chunk_m`` long; a turn in place is one chunk: one yaw rate)."""
+        mv = pc.moving == 1.0
+        n = np.maximum(1, np.ceil(pc.length / np.where(mv, self.ds, TURN_DPSI_RAD) - 1e-9)).astype(np.intp)
+        nc = np.where(mv, np.minimum(np.maximum(1, np.ceil(pc.length / self.chunk_m - 1e-9)).astype(np.intp), n), 1)
+        pid = np.repeat(np.arange(n.size), n)
+        first = np.concatenate(([0], np.cumsum(n)[:-1]))
+        h = (pc.length / n)[pid]
+        loc = (np.arange(pid.size) - first[pid] + 0.5) * h
+        x, y, hh = arc_pose(pc.x[pid], pc.y[pid], pc.heading[pid], pc.moving[pid] * loc, pc.turn_per[pid] * loc)
+        if self.reverse:  # the grade is along the vehicle's heading, not the travel direction
+            hh = hh - np.where(pc.back[pid], math.pi, 0.0)
+        # chunk of each sample: equal geometric shares of its piece (as arcs.sample_pieces)
+        c_of = np.minimum((loc / (pc.length / nc)[pid]).astype(np.intp), nc[pid] - 1)
+        chunk = np.concatenate(([0], np.cumsum(nc)[:-1]))[pid] + c_of
+        starts = np.concatenate(([0], np.cumsum(np.bincount(chunk))[:-1]))
+        return _EdgeSamples(x, y, hh, h, pid, chunk, starts, ~mv[pid])
+
+    def _table_rows(self, sm: "_EdgeSamples", pc: "_Pieces") -> tuple[np.ndarray, np.ndarray]:
+        """Each sample's row of the edge tables (terrain, curvature, grade along the
+        heading) and whether its raster cell is free."""
+        tb = self._tables
+        fi = (sm.x - tb.x0) * tb.inv_res
+        fj = (sm.y - tb.y0) * tb.inv_res
+        inside = (fi >= 0) & (fi < tb.nx) & (fj >= 0) & (fj < tb.ny)
+        cell = np.where(inside, fj.astype(np.intp) * tb.nx + fi.astype(np.intp), 0)
+        free = tb.free[cell] & inside
+        row = pc.cid[sm.piece]
+        if tb.n_terrain > 1:
+            row = row + tb.terrain[cell] * tb.n_curv
+        row = row * tb.n_grade
+        if tb.n_grade > 1:
+            gx, gy = tb.gx[cell], tb.gy[cell]
+            if self.turn_in_place and sm.turn.any():
+                # a turn in place stays at one point, and its top yaw rate is steep in the
+                # grade: the map's exact gradient there, not the raster cell centre's
+                ex_gx, ex_gy = self.model.map.gradient(sm.x[sm.turn], sm.y[sm.turn])
+                gx, gy = gx.copy(), gy.copy()
+                gx[sm.turn], gy[sm.turn] = ex_gx, ex_gy
+            g = gx * np.cos(sm.heading) + gy * np.sin(sm.heading)
+            row = row + np.minimum(np.maximum(np.rint((g + tb.g_max) * tb.inv_dg).astype(np.intp), 0), tb.n_grade - 1)
+        return row, free
+
+    def _chunk_speeds(self, row: np.ndarray, starts: np.ndarray, turn: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The speed of each chunk (its highest feasible speed within the cap, or the fixed
+        speed; a turn in place: its highest feasible yaw rate [rad/s]) and whether it is
+        feasible (infeasible chunks get speed 1, so their cost stays finite)."""
+        lo, hi = self._tables.table[row, 0], self._tables.table[row, 1]
+        lo_c = np.maximum.reduceat(lo, starts)
+        hi_c = np.minimum.reduceat(hi, starts)
+        if self.speed_mps is None:
+            v_c = np.minimum(hi_c, self.max_speed_mps)
+            ok_c = v_c >= np.maximum(lo_c, MIN_SPEED)
+        else:
+            v_c = np.full(hi_c.shape, self.speed_mps)
+            ok_c = (lo_c <= self.speed_mps) & (self.speed_mps <= hi_c)
+        if self.turn_in_place:
+            # a turn in place at its highest feasible yaw rate (both objectives' choice, as
+            # for the speed: its energy per radian a + c/w falls with w)
+            tip_c = turn[starts]
+            v_c = np.where(tip_c, hi_c, v_c)
+            ok_c = np.where(tip_c, hi_c >= np.maximum(lo_c, MIN_SPEED), ok_c)
+        return np.where(ok_c, v_c, 1.0), ok_c
 
 
 @dataclass(frozen=True)
