@@ -33,6 +33,7 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 
 from skidsteer.model.errors import InputError
+from skidsteer.model.kinematics import arc_pose
 
 DEFAULT_TRANSITION_M = 0.2  # curvature ramp between constant-curvature pieces [m]
 MIN_LENGTH_M = 1e-3  # a path shorter than 1 mm is not profiled (the NLP gets ill-posed or stalls below ~0.1 mm)
@@ -220,14 +221,18 @@ class GroundPath:
 
 
 def _integrate(path: GroundPath, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Pose along the path by integrating heading (trapezoid on a fine grid)."""
-    # the knots are in the grid, so the heading (integral of a piecewise-linear curvature) is exact
+    """Pose along the path: each interval of a fine grid driven as a circular arc
+    (:func:`~skidsteer.model.kinematics.arc_pose`) with the interval's exact heading change."""
+    # the knots are in the grid, so the heading (integral of a piecewise-linear curvature) is
+    # exact; the position is exact on constant-curvature stretches (arcs, straights)
     fine = np.union1d(np.union1d(np.linspace(0.0, path.length, 2001), s), path.s_knots)
     k = path.curvature(fine)
-    h = path.start[2] + np.concatenate([[0.0], np.cumsum(np.diff(fine) * (k[1:] + k[:-1]) / 2)])
-    dx, dy = np.cos(h), np.sin(h)
-    x = path.start[0] + np.concatenate([[0.0], np.cumsum(np.diff(fine) * (dx[1:] + dx[:-1]) / 2)])
-    y = path.start[1] + np.concatenate([[0.0], np.cumsum(np.diff(fine) * (dy[1:] + dy[:-1]) / 2)])
+    ds = np.diff(fine)
+    turn = ds * (k[1:] + k[:-1]) / 2
+    h = path.start[2] + np.concatenate([[0.0], np.cumsum(turn)])
+    dx, dy, _ = arc_pose(0.0, 0.0, h[:-1], ds, turn)
+    x = path.start[0] + np.concatenate([[0.0], np.cumsum(dx)])
+    y = path.start[1] + np.concatenate([[0.0], np.cumsum(dy)])
     return np.interp(s, fine, x), np.interp(s, fine, y), np.interp(s, fine, h)
 
 
