@@ -28,6 +28,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .errors import InputError
+from .validate import number
 
 
 @dataclass(frozen=True)
@@ -117,12 +118,7 @@ def available_programs() -> list[str]:
 
 
 def _num(path: Any, key: str, v: Any, lo: float = -math.inf, hi: float = math.inf, finite: bool = True) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise InputError(f"{path}: field {key!r} must be a number, got {v!r}")
-    x = float(v)
-    if math.isnan(x) or (finite and not math.isfinite(x)) or not (lo <= x <= hi):
-        raise InputError(f"{path}: field {key!r} = {v!r} is outside [{lo:g}, {hi:g}]")
-    return x
+    return number(v, f"{path}: field {key!r}", lo=lo, hi=hi, finite=finite)
 
 
 def program_from_dict(data: Mapping[str, Any], where: str = "program", seed: int | None = None) -> Program:

@@ -48,6 +48,7 @@ import numpy as np
 
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
+from skidsteer.model.validate import number
 
 DEFAULT_MAP = "outdoor"
 
@@ -299,14 +300,7 @@ def available() -> list[str]:
 
 
 def _num(path: Path, where: str, v: Any, positive: bool = False) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise InputError(f"{path}: {where} must be a number, got {v!r}")
-    f = float(v)
-    if not math.isfinite(f):
-        raise InputError(f"{path}: {where} must be finite, got {v!r}")
-    if positive and f <= 0:
-        raise InputError(f"{path}: {where} must be > 0, got {v!r}")
-    return f
+    return number(v, f"{path}: {where}", positive=positive)
 
 
 def _shape(path: Path, where: str, d: Any) -> Shape:

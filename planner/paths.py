@@ -34,6 +34,7 @@ import numpy as np
 
 from skidsteer.model.errors import InputError
 from skidsteer.model.kinematics import arc_pose
+from skidsteer.model.validate import number
 
 DEFAULT_TRANSITION_M = 0.2  # curvature ramp between constant-curvature pieces [m]
 MIN_LENGTH_M = 1e-3  # a path shorter than 1 mm is not profiled (the NLP gets ill-posed or stalls below ~0.1 mm)
@@ -395,15 +396,8 @@ def _first(seg: Mapping[str, Any], keys: Sequence[str], default: Any = None) -> 
 
 
 def _number(value: Any, where: str) -> float:
-    if isinstance(value, bool):
-        raise InputError(f"{where} {value!r} is not a number")
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{where} {value!r} is not a number") from None
-    if not math.isfinite(x):
-        raise InputError(f"{where} {value!r} is not a finite number")
-    return x
+    # a plan or path JSON may be written by hand: numeric strings are accepted
+    return number(value, where, text=True)
 
 
 def is_turn_in_place(seg: Mapping[str, Any]) -> bool:

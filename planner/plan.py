@@ -2,8 +2,8 @@
 an OMPL planner, then rebuild it with the local planner and re-evaluate it with the exact
 model.
 
-``solve(...)`` returns a :class:`PlanResult` whose ``status`` is ``"ok"`` or
-``"no feasible route"`` (never an exception for an unreachable goal: sampling planners cannot
+``solve(...)`` returns a :class:`PlanResult` whose ``status`` is ``PlanStatus.OK`` (``"ok"``) or
+``PlanStatus.NO_FEASIBLE_ROUTE`` (``"no feasible route"``) (never an exception for an unreachable goal: sampling planners cannot
 prove infeasibility, so this means "none found within the budget"; the message says which
 limit or obstacle blocked the last attempts where that is known).
 
@@ -25,6 +25,7 @@ import numpy as np
 
 from skidsteer.model.errors import InputError
 from skidsteer.model.params import Vehicle
+from skidsteer.model.status import PlanStatus
 
 from .arcs import MIN_SPEED, ArcModel, ExactEvaluation, Piece, sample_pieces, speed_interval
 from .local import OBJECTIVES, Connection, LocalPlanner
@@ -81,7 +82,34 @@ class Segment:
 
 @dataclass(frozen=True)
 class PlanResult:
-    """Outcome of one plan. ``status``: ``"ok"`` or ``"no feasible route"``."""
+    """Outcome of one plan.
+
+    Attributes
+    ----------
+    status : PlanStatus
+        ``OK`` (JSON ``"ok"``) or ``NO_FEASIBLE_ROUTE`` (``"no feasible route"``).
+    objective, planner, map_name : str
+    start, goal : (float, float, float)
+        x [m], y [m], heading [rad].
+    message : str
+        Why there is no route, or which limit the exact model finds exceeded.
+    weight_w, speed_mps : float or None
+        The weighted objective's price of time [J/s]; the fixed speed [m/s].
+    poses : tuple of poses
+        The planner's route through its states.
+    pieces, speeds : tuple
+        The route rebuilt by the local planner, and each chunk's speed [m/s] (a turn in
+        place's: its yaw rate [rad/s]).
+    planner_cost : float
+        The objective by the fast path (what the planner minimised).
+    fast : dict
+        Energy [J], time [s] and length [m] by the fast path.
+    exact : ExactEvaluation or None
+        The exact model's re-evaluation.
+    segments : tuple of Segment
+    stats, limits : dict
+        The planner's statistics; the vehicle's limits.
+    """
 
     status: str
     objective: str
@@ -104,7 +132,8 @@ class PlanResult:
 
     @property
     def ok(self) -> bool:
-        return self.status == "ok"
+        """A route was found."""
+        return self.status == PlanStatus.OK
 
     def terrains_crossed(self, tmap: TerrainMap) -> dict[str, float]:
         """Metres of route on each terrain (exact samples)."""
@@ -189,6 +218,87 @@ def _check_pose(tmap: TerrainMap, pose: Pose3, what: str) -> None:
         raise InputError(f"{what} ({pose[0]:g}, {pose[1]:g}) is {why} on map {tmap.name!r}")
 
 
+@dataclass(frozen=True)
+class PlanOptions:
+    """The options of one plan (see :func:`solve`), validated when made.
+
+    Attributes
+    ----------
+    objective : {"energy", "time", "weighted", "length"}
+    planner : str
+        An OMPL planner name (``ompl_adapter.PLANNERS``, spelt as ``planner_key`` accepts)
+        or ``lattice``.
+    weight_w : float
+        Weighted objective: joules charged per second [J/s].
+    speed_mps : float, optional
+        Fixed planned speed [m/s]; ``None``: the fastest feasible speed per segment.
+    time_s : float
+        Wall-clock budget [s].
+    iterations : int, optional
+        Iteration budget (default ``DEFAULT_ITERATIONS[planner]``).
+    seed : int
+        OMPL's RNG seed.
+    shortcut, refine_trials, refine_share, trace_dt, lattice_check, reverse
+        As in :func:`solve`.
+
+    Raises
+    ------
+    InputError
+        With ``param`` naming the option at fault.
+    """
+
+    objective: str = "energy"
+    planner: str = "bitstar"
+    weight_w: float = 20.0
+    speed_mps: float | None = None
+    time_s: float = 2.0
+    iterations: int | None = None
+    seed: int = 1
+    shortcut: bool = True
+    refine_trials: int = 1500
+    refine_share: float = 0.25
+    trace_dt: float | None = None
+    lattice_check: bool = True
+    reverse: bool | None = None
+
+    def __post_init__(self) -> None:
+        if self.objective not in OBJECTIVES:
+            raise InputError(f"--objective {self.objective!r}: use one of {', '.join(o for o in OBJECTIVES)}", param="objective")
+        key = self.key  # refuses an unknown planner
+        if key == "aorrtc" and self.objective != "length":
+            raise InputError(
+                f"--planner aorrtc cannot optimise --objective {self.objective}: in ompl 2.0.1 AORRTC costs paths with the "
+                "state space's distance (Dubins length) and ignores the optimisation objective; use bitstar, rrtstar or prmstar",
+                param="planner",
+            )
+        if self.speed_mps is not None and not (self.speed_mps > 0 and math.isfinite(self.speed_mps)):
+            raise InputError(f"--speed {self.speed_mps}: must be a positive speed in m/s", param="speed_mps")
+        if not (self.time_s > 0 and math.isfinite(self.time_s)):
+            raise InputError(f"--time {self.time_s}: must be a positive number of seconds", param="time_s")
+
+    @property
+    def key(self) -> str:
+        """The planner's normalised name (``"lattice"`` or a key of ``ompl_adapter.PLANNERS``)."""
+        from .ompl_adapter import planner_key
+
+        if self.planner.strip().lower() == "lattice":
+            return "lattice"
+        try:
+            return planner_key(self.planner)
+        except KeyError as e:
+            raise InputError(f"{e.args[0]}, lattice", param="planner") from None
+
+    def check_vehicle(self, vehicle: Vehicle) -> None:
+        """Raise :class:`InputError` if the fixed speed exceeds the vehicle's ``v_max``.
+
+        Parameters
+        ----------
+        vehicle : Vehicle
+        """
+        if self.speed_mps is not None and math.isfinite(vehicle.v_max) and self.speed_mps > vehicle.v_max:
+            raise InputError(f"--speed {self.speed_mps} m/s exceeds the vehicle's v_max = {vehicle.v_max} m/s", param="speed_mps")
+
+
 def solve(
     tmap: TerrainMap,
     vehicle: Vehicle,
@@ -238,98 +348,118 @@ def solve(
     refine_trials, refine_share : int, float
         The refinement's trial cap and its share of ``time_s`` (the OMPL search gets the
         rest); ``stats["refine"]`` reports what it did.
+    progress : callable, optional
+        Called with one line of text at each stage.
     trace_dt : float, optional
         Record the planner's best cost every ``trace_dt`` seconds (``stats["cost_trace"]``,
         not for PRM*); used by ``benchmarks/bench_planner.py``.
-    reverse : bool, optional
-        Allow driving backwards (negative speed; default: the map's ``reverse`` key).
     lattice_check : bool
         After an OMPL planner (energy, time, weighted): search the state lattice for a
         cheaper route than the sampled one (``_lattice_post_pass``; deterministic, outside
         ``time_s``) and keep the cheaper. ``planner="lattice"`` plans with the lattice
         alone (``lattice.py``; ``time_s``, ``iterations`` and ``seed`` do not apply).
-    """
-    from .ompl_adapter import planner_key
+    reverse : bool, optional
+        Allow driving backwards (negative speed; default: the map's ``reverse`` key).
 
-    if objective not in OBJECTIVES:
-        raise InputError(f"--objective {objective!r}: use one of {', '.join(o for o in OBJECTIVES)}")
-    if planner.strip().lower() == "lattice":
-        key = "lattice"
-    else:
-        try:
-            key = planner_key(planner)
-        except KeyError as e:
-            raise InputError(f"{e.args[0]}, lattice") from None
-    if key == "aorrtc" and objective != "length":
-        raise InputError(
-            f"--planner aorrtc cannot optimise --objective {objective}: in ompl 2.0.1 AORRTC costs paths with the "
-            "state space's distance (Dubins length) and ignores the optimisation objective; use bitstar, rrtstar or prmstar"
-        )
-    if speed_mps is not None and not (speed_mps > 0 and math.isfinite(speed_mps)):
-        raise InputError(f"--speed {speed_mps}: must be a positive speed in m/s")
-    if speed_mps is not None and math.isfinite(vehicle.v_max) and speed_mps > vehicle.v_max:
-        raise InputError(f"--speed {speed_mps} m/s exceeds the vehicle's v_max = {vehicle.v_max} m/s")
-    if not (time_s > 0 and math.isfinite(time_s)):
-        raise InputError(f"--time {time_s}: must be a positive number of seconds")
+    Returns
+    -------
+    PlanResult
+        ``status`` :class:`PlanStatus` ``OK`` or ``NO_FEASIBLE_ROUTE``.
+
+    Raises
+    ------
+    InputError
+        A bad option (``param`` names it), or a start or goal that is blocked or missing.
+    """
+    opts = PlanOptions(objective, planner, weight_w, speed_mps, time_s, iterations, seed, shortcut, refine_trials, refine_share, trace_dt, lattice_check, reverse)
+    opts.check_vehicle(vehicle)
     s0 = _pose3(start if start is not None else tmap.start, "start", tmap)
     g0 = _pose3(goal if goal is not None else tmap.goal, "goal", tmap)
     _check_pose(tmap, s0, "start")
     _check_pose(tmap, g0, "goal")
     if math.hypot(g0[0] - s0[0], g0[1] - s0[1]) < 1e-6 and abs(math.remainder(g0[2] - s0[2], 2 * math.pi)) < 1e-6:
-        raise InputError(f"the goal {g0[0]:g}, {g0[1]:g}, {math.degrees(g0[2]):g} deg equals the start: nothing to plan")
-    model = arc_model(vehicle, tmap)
-    local = LocalPlanner(model, objective, weight_w=weight_w, speed_mps=speed_mps, reverse=reverse)
+        raise InputError(f"the goal {g0[0]:g}, {g0[1]:g}, {math.degrees(g0[2]):g} deg equals the start: nothing to plan", param="goal")
+    return solve_with(tmap, vehicle, opts, s0, g0, progress)
+
+
+def solve_with(tmap: TerrainMap, vehicle: Vehicle, opts: PlanOptions, s0: Pose3, g0: Pose3, progress: Callable[[str], None] | None = None) -> PlanResult:
+    """Plan one route with validated options between checked poses (see :func:`solve`).
+
+    Parameters
+    ----------
+    tmap : TerrainMap
+    vehicle : Vehicle
+    opts : PlanOptions
+    s0, g0 : (float, float, float)
+        Start and goal (x [m], y [m], heading [rad]), free on the map.
+    progress : callable, optional
+
+    Returns
+    -------
+    PlanResult
+    """
+    objective, key = opts.objective, opts.key
+    local = LocalPlanner(arc_model(vehicle, tmap), objective, weight_w=opts.weight_w, speed_mps=opts.speed_mps, reverse=opts.reverse)
     limits = {"P_max": vehicle.P_max, "P_total_max": vehicle.total_power_limit, "U_max": vehicle.U_max, "i_max": vehicle.i_max}
     t0 = time.monotonic()
-    if key == "lattice":
-        if progress:
-            progress(f"planning {objective} route with the state lattice on {tmap.name}")
-        lat = lattice_route(local, s0, g0, progress=progress)
-        poses = lat.poses
-        stats: dict[str, Any] = {"lattice": lat.stats, "iterations": lat.stats["expansions"], "stopped_by": "goal" if poses else lat.stats["stopped_by"]}
-    else:
-        iters = iterations if iterations is not None else DEFAULT_ITERATIONS[key]
-        # the OMPL search gets (1 - refine_share) of the time budget, the route's local descent
-        # the rest (its unused share is not given back: keeps the budget a budget)
-        refine_s = time_s * refine_share if shortcut and objective != "length" else 0.0
-        if progress:
-            progress(f"planning {objective} route with {key} on {tmap.name} (budget {iters} iterations / {time_s:g} s)")
-        poses, stats = _run_ompl(tmap, local, key, s0, g0, time_s - refine_s, iters, seed, trace_dt)
+    poses, stats = _search(tmap, local, opts, s0, g0, progress)
     stats["planning_s"] = time.monotonic() - t0
-    common = dict(objective=objective, planner=key, map_name=tmap.name, start=s0, goal=g0, weight_w=weight_w if objective == "weighted" else None, speed_mps=speed_mps, stats=stats, limits=limits)
+    common = dict(objective=objective, planner=key, map_name=tmap.name, start=s0, goal=g0, weight_w=opts.weight_w if objective == "weighted" else None,
+                  speed_mps=opts.speed_mps, stats=stats, limits=limits)
     stats["route_from"] = key if poses is not None else None
-    if shortcut:
+    if opts.shortcut and poses is not None:
         if objective == "length":
-            if poses is not None:
-                poses = shortcut_route(local, poses)
-        elif key == "lattice":
-            if poses is not None:
-                poses, rs = refine_route(local, poses, max_trials=refine_trials)
-                stats["refine"] = rs.to_dict()
+            poses = shortcut_route(local, poses)
         else:
-            if poses is not None:
-                # the remaining budget (and at most refine_trials trials) for a local descent
-                poses, rs = refine_route(local, poses, max_trials=refine_trials, deadline=t0 + time_s)
-                stats["refine"] = rs.to_dict()
-            if lattice_check:
-                lat_poses = _lattice_post_pass(local, s0, g0, poses, refine_trials, stats, progress)
-                if lat_poses is not None:
-                    # judged by the exact model: the fast path's ~1 % error must not pick the route
-                    cands = [(key, poses), ("lattice", lat_poses)] if poses is not None else [("lattice", lat_poses)]
-                    results = [(src, route_result(local, ps, common, progress)) for src, ps in cands]
-                    judged = {src: _exact_objective(r, objective, weight_w) for src, r in results}
-                    stats["lattice_check"]["exact_cost"] = judged
-                    src, best = min(results, key=lambda sr: judged[sr[0]])
-                    stats["route_from"] = src
-                    stats["local_evaluations"] = local.evaluations
-                    stats["local_evaluation_s"] = local.evaluation_s
-                    return best
+            # after OMPL: the remaining budget (and at most refine_trials trials) for a local descent
+            poses, rs = refine_route(local, poses, max_trials=opts.refine_trials, deadline=None if key == "lattice" else t0 + opts.time_s)
+            stats["refine"] = rs.to_dict()
+    if opts.shortcut and objective != "length" and key != "lattice" and opts.lattice_check:
+        best = _judge_against_lattice(local, opts, s0, g0, poses, stats, common, progress)
+        if best is not None:
+            return best
     stats["local_evaluations"] = local.evaluations
     stats["local_evaluation_s"] = local.evaluation_s
     if poses is None:
         why = _diagnose(local, s0, g0)
-        return PlanResult("no feasible route", message=f"no feasible route found within the budget ({stats['stopped_by']}); {why}", **common)
+        return PlanResult(PlanStatus.NO_FEASIBLE_ROUTE, message=f"no feasible route found within the budget ({stats['stopped_by']}); {why}", **common)
     return route_result(local, poses, common, progress)
+
+
+def _search(tmap: TerrainMap, local: LocalPlanner, opts: PlanOptions, s0: Pose3, g0: Pose3, progress: Callable[[str], None] | None) -> tuple[list[Pose3] | None, dict[str, Any]]:
+    """The planner's route (None: none found) and its statistics."""
+    key = opts.key
+    if key == "lattice":
+        if progress:
+            progress(f"planning {opts.objective} route with the state lattice on {tmap.name}")
+        lat = lattice_route(local, s0, g0, progress=progress)
+        return lat.poses, {"lattice": lat.stats, "iterations": lat.stats["expansions"], "stopped_by": "goal" if lat.poses else lat.stats["stopped_by"]}
+    iters = opts.iterations if opts.iterations is not None else DEFAULT_ITERATIONS[key]
+    # the OMPL search gets (1 - refine_share) of the time budget, the route's local descent
+    # the rest (its unused share is not given back: keeps the budget a budget)
+    refine_s = opts.time_s * opts.refine_share if opts.shortcut and opts.objective != "length" else 0.0
+    if progress:
+        progress(f"planning {opts.objective} route with {key} on {tmap.name} (budget {iters} iterations / {opts.time_s:g} s)")
+    return _run_ompl(tmap, local, key, s0, g0, opts.time_s - refine_s, iters, opts.seed, opts.trace_dt)
+
+
+def _judge_against_lattice(local: LocalPlanner, opts: PlanOptions, s0: Pose3, g0: Pose3, poses: list[Pose3] | None, stats: dict[str, Any],
+                           common: dict[str, Any], progress: Callable[[str], None] | None) -> PlanResult | None:
+    """The cheaper by the exact model of the sampled route and the lattice check's route
+    (None: the lattice found nothing cheaper, keep the sampled route)."""
+    lat_poses = _lattice_post_pass(local, s0, g0, poses, opts.refine_trials, stats, progress)
+    if lat_poses is None:
+        return None
+    # judged by the exact model: the fast path's ~1 % error must not pick the route
+    cands = [(opts.key, poses), ("lattice", lat_poses)] if poses is not None else [("lattice", lat_poses)]
+    results = [(src, route_result(local, ps, common, progress)) for src, ps in cands]
+    judged = {src: _exact_objective(r, opts.objective, opts.weight_w) for src, r in results}
+    stats["lattice_check"]["exact_cost"] = judged
+    src, best = min(results, key=lambda sr: judged[sr[0]])
+    stats["route_from"] = src
+    stats["local_evaluations"] = local.evaluations
+    stats["local_evaluation_s"] = local.evaluation_s
+    return best
 
 
 def _exact_objective(r: PlanResult, objective: str, weight_w: float) -> float:
@@ -422,7 +552,7 @@ def route_result(local: LocalPlanner, poses: Sequence[Pose3], common: dict[str, 
     """Rebuild a route from its poses with the local planner and evaluate it exactly."""
     conns: list[Connection] = [local.connect(a, b) for a, b in zip(poses[:-1], poses[1:])]
     if not all(c.feasible for c in conns):
-        return PlanResult("no feasible route", message="the planner's path has an infeasible edge", **common)
+        return PlanResult(PlanStatus.NO_FEASIBLE_ROUTE, message="the planner's path has an infeasible edge", **common)
     pieces: list[Piece] = []
     speeds: list[float] = []
     for a, c in zip(poses[:-1], conns):
@@ -437,13 +567,13 @@ def route_result(local: LocalPlanner, poses: Sequence[Pose3], common: dict[str, 
         # at coarser samples): the fastest feasible speed of each chunk, 2 % in reserve
         ex_v = model.exact_speeds(pieces, local.max_speed_mps, chunk_m=local.chunk_m)
         if np.isnan(ex_v).any():
-            return PlanResult("no feasible route", message="the exact model finds a segment infeasible at any speed", **common)
+            return PlanResult(PlanStatus.NO_FEASIBLE_ROUTE, message="the exact model finds a segment infeasible at any speed", **common)
         speeds = [float(v) for v in ex_v]
     ex = model.exact(pieces, speeds, chunk_m=local.chunk_m)
     segs = _segments(model, pieces, speeds, ex, local.chunk_m)
     fast = {"energy_j": sum(c.energy_j for c in conns), "time_s": sum(c.time_s for c in conns), "length_m": sum(c.length_m for c in conns)}
     cost = sum(c.cost for c in conns)
-    status = "ok"
+    status = PlanStatus.OK
     msg = "" if ex.feasible else "the exact model finds a limit exceeded (see violations)"
     return PlanResult(status, message=msg, poses=tuple(poses), pieces=tuple(pieces), speeds=tuple(speeds), planner_cost=cost, fast=fast, exact=ex, segments=segs, **common)
 

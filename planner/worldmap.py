@@ -34,6 +34,7 @@ from typing import Any, Callable, Iterator, Mapping
 import numpy as np
 
 from skidsteer.model.errors import InputError
+from skidsteer.model.validate import number
 
 WORLD_KEYS = frozenset({"occupancy", "terrain_raster", "terrain_legend"})
 
@@ -176,9 +177,7 @@ def _num(where: str, d: Mapping[str, Any], key: str, default: float | None = Non
     v = d.get(key, default)
     if v is None:
         raise InputError(f"{where}: missing {key!r}")
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise InputError(f"{where}: {key} must be a finite number, got {v!r}")
-    return float(v)
+    return number(v, f"{where}: {key}")
 
 
 @contextlib.contextmanager

@@ -1,0 +1,78 @@
+"""Checks of numbers read from users' files and arguments: one place, one wording.
+
+Every reader of a file (a program, a map, a ROS map's YAML, a path or plan JSON) checks its
+numbers here, so a bad value is refused the same way everywhere: an :class:`InputError`
+naming the file and field, saying what was expected and what was found. The messages
+follow :func:`skidsteer.model.errors.require_finite` ("... must be a number, got ...",
+"... must be finite, got ..."), which is the special case ``number(value, name, param=name)``
+with strings accepted.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from .errors import InputError
+
+
+def number(
+    value: Any,
+    name: str,
+    *,
+    lo: float = -math.inf,
+    hi: float = math.inf,
+    positive: bool = False,
+    finite: bool = True,
+    text: bool = False,
+    param: str | None = None,
+) -> float:
+    """``value`` as a float, or raise :class:`InputError` naming ``name``.
+
+    Parameters
+    ----------
+    value : Any
+        The value read (a TOML/JSON/YAML number; with ``text``, also a numeric string).
+        Booleans are refused: ``true`` is not a number in a file.
+    name : str
+        Where the value comes from, as the user knows it: ``"maps/lab.toml: radii_m"``,
+        ``"program.toml: field 'accel'"``.
+    lo, hi : float
+        Inclusive bounds.
+    positive : bool
+        Require ``value > 0``.
+    finite : bool
+        Refuse ``inf`` (NaN is always refused); ``False`` lets ``+-inf`` through (a
+        straight radius).
+    text : bool
+        Accept strings that ``float`` parses (``"1.5"``, ``"inf"``).
+    param : str, optional
+        The library parameter at fault, passed on to :class:`InputError`.
+
+    Returns
+    -------
+    float
+        The checked value.
+
+    Raises
+    ------
+    InputError
+        Not a number, NaN, infinite (with ``finite``), not positive (with ``positive``)
+        or outside ``[lo, hi]``.
+    """
+    if isinstance(value, bool) or not (isinstance(value, (int, float)) or (text and isinstance(value, str))):
+        raise InputError(f"{name} must be a number, got {value!r}", param=param)
+    try:
+        x = float(value)
+    except ValueError:
+        raise InputError(f"{name} must be a number, got {value!r}", param=param) from None
+    if math.isnan(x) or (finite and math.isinf(x)):
+        raise InputError(f"{name} must be finite, got {value!r}", param=param)
+    if positive and x <= 0:
+        raise InputError(f"{name} must be > 0, got {value!r}", param=param)
+    if not (lo <= x <= hi):
+        raise InputError(f"{name} = {value!r} is outside [{lo:g}, {hi:g}]", param=param)
+    return x
+
+
+__all__ = ["number"]

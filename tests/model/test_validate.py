@@ -1,0 +1,62 @@
+"""The one number check of the file readers (model/validate.py)."""
+
+import math
+
+import pytest
+
+from skidsteer.model import validate as V
+from skidsteer.model.errors import InputError
+
+
+@pytest.mark.parametrize(
+    "value,kw,match",
+    [
+        ("1.5", {}, "lab.toml: radii_m must be a number, got '1.5'"),
+        (True, {}, "must be a number, got True"),
+        (None, {}, "must be a number, got None"),
+        ("abc", {"text": True}, "must be a number, got 'abc'"),
+        (math.nan, {"finite": False}, "must be finite, got nan"),
+        (math.inf, {}, "must be finite, got inf"),
+        (0.0, {"positive": True}, "must be > 0, got 0.0"),
+        (-1, {"positive": True}, "must be > 0, got -1"),
+        (200.0, {"lo": 0.0, "hi": 100.0}, "= 200.0 is outside [0, 100]"),
+    ],
+)
+def test_bad_numbers_are_refused_naming_the_field_and_the_value(value, kw, match):
+    with pytest.raises(InputError) as e:
+        V.number(value, "lab.toml: radii_m", param="radii_m", **kw)
+    assert match in str(e.value)
+    assert e.value.param == "radii_m"
+
+
+def test_good_numbers_pass_unchanged():
+    assert V.number(3, "x") == 3.0 and isinstance(V.number(3, "x"), float)
+    assert V.number("-2.5e-3", "x", text=True) == -2.5e-3
+    assert V.number(-math.inf, "radius", finite=False) == -math.inf
+    assert V.number(100.0, "x", lo=0.0, hi=100.0) == 100.0  # bounds are inclusive
+
+
+def test_every_file_reader_checks_its_numbers_with_the_one_helper(monkeypatch, tmp_path):
+    from skidsteer.model import programs
+    from skidsteer.planner import maps, paths, worldmap
+
+    for mod in (programs, paths, maps, worldmap):
+        assert mod.number is V.number, mod.__name__
+    seen: set[str] = set()
+    real = V.number
+
+    def spy(mod):
+        def f(*a, **k):
+            seen.add(mod.__name__)
+            return real(*a, **k)
+
+        return f
+
+    for mod in (programs, paths, maps, worldmap):
+        monkeypatch.setattr(mod, "number", spy(mod))
+    programs.program_from_dict({"segments": [{"duration": 1.0, "speed": 0.3, "radius": 1.0}]})
+    maps.map_from_dict({"bounds_m": [0, 0, 5, 5], "default_terrain": "vinyl"})
+    paths.from_plan({"segments": [{"start": {"x": 0, "y": 0, "heading": 0}, "length_m": 1.0, "radius_m": "inf", "terrain": "vinyl"}]})
+    with pytest.raises(InputError, match="resolution must be a number"):
+        worldmap._num("map.yaml", {"resolution": "fine"}, "resolution")
+    assert seen == {programs.__name__, paths.__name__, maps.__name__, worldmap.__name__}
