@@ -591,12 +591,34 @@ def from_waypoints(
 
 
 def read_columns(path: str | FsPath, required: Sequence[str], optional: Sequence[str] = (), *, text_columns: Sequence[str] = ()) -> dict[str, Any]:
-    """Read a CSV/whitespace table with a header naming its columns.
+    """Read a CSV or whitespace-separated table with a header naming its columns.
 
-    Lines starting with ``#`` are metadata/comments. Returns a dict of float arrays (one
-    per present numeric column) plus ``"_meta"`` (``# key: value`` lines). Empty, NaN and
-    non-numeric cells are errors naming the file, the row (1-based line number) and the
-    column. ``inf``/``-inf`` are accepted (e.g. a straight radius).
+    This reads the generic trajectory tables that ``check`` and the waypoint readers take
+    (``t, v, radius``; ``t, x, y``; ``x, y`` ...: any columns in any order, comma- or
+    whitespace-separated, ``inf`` allowed), not the measurement-log format
+    (``docs/measurement-log.md``), which ``model.logs.read_log`` reads with its metadata
+    schema, units and repairs.
+
+    Parameters
+    ----------
+    path : str or Path
+    required, optional : sequence of str
+        Column names (lower case) that must / may be present.
+    text_columns : sequence of str
+        Columns returned as lists of strings rather than parsed as numbers.
+
+    Returns
+    -------
+    dict
+        One float array of shape (N,) per present numeric column (a list of strings per
+        text column), plus ``"_meta"`` (the ``# key: value`` lines) and ``"_rows"`` (the
+        1-based line number of each row).
+
+    Raises
+    ------
+    InputError
+        An unreadable or empty file, a missing header or column, a row of the wrong width,
+        or an empty, NaN or non-numeric cell (naming the file, line and column).
     """
     p = FsPath(path)
     try:
@@ -606,22 +628,23 @@ def read_columns(path: str | FsPath, required: Sequence[str], optional: Sequence
     except (OSError, UnicodeDecodeError) as e:
         raise InputError(f"{p}: cannot read: {e}") from None
     meta: dict[str, str] = {}
-    rows: list[tuple[int, list[str]]] = []
+    body: list[tuple[int, str]] = []
     for lineno, line in enumerate(text.splitlines(), start=1):
         stripped = line.strip()
-        if not stripped:
-            continue
         if stripped.startswith("#"):
-            body = stripped.lstrip("#").strip()
-            if ":" in body:
-                k, v = body.split(":", 1)
+            k, colon, v = stripped.lstrip("#").partition(":")
+            if colon:
                 meta[k.strip()] = v.strip()
-            continue
-        cells = next(csv.reader([stripped])) if "," in stripped else stripped.split()
-        rows.append((lineno, [c.strip() for c in cells]))
-    if not rows:
+        elif stripped:
+            body.append((lineno, stripped))
+    if not body:
         raise InputError(f"{p}: empty file (no header, no rows)")
-    header_line, header = rows[0]
+    # the header decides the separator: commas (the csv module, quoting and all) or blanks
+    if "," in body[0][1]:
+        cells = [[c.strip() for c in row] for row in csv.reader(line for _, line in body)]
+    else:
+        cells = [line.split() for _, line in body]
+    header_line, header = body[0][0], cells[0]
     names = [h.lower() for h in header]
     try:
         [float(h) for h in header]
@@ -631,29 +654,34 @@ def read_columns(path: str | FsPath, required: Sequence[str], optional: Sequence
     missing = [c for c in required if c not in names]
     if missing:
         raise InputError(f"{p}: missing column(s) {', '.join(missing)} (header has {', '.join(header)})")
-    data: dict[str, Any] = {"_meta": meta, "_rows": [ln for ln, _ in rows[1:]]}
-    wanted = [c for c in list(required) + list(optional) if c in names]
-    cols: dict[str, list] = {c: [] for c in wanted}
-    for lineno, cells in rows[1:]:
-        if len(cells) != len(names):
-            raise InputError(f"{p}: line {lineno}: {len(cells)} cells but the header has {len(names)} columns")
-        for c in wanted:
-            cell = cells[names.index(c)]
-            if c in text_columns:
-                cols[c].append(cell)
-                continue
-            if cell == "":
-                raise InputError(f"{p}: line {lineno}: column {c!r} is empty")
-            try:
-                val = float(cell)
-            except ValueError:
-                raise InputError(f"{p}: line {lineno}: column {c!r}: {cell!r} is not a number") from None
-            if math.isnan(val):
-                raise InputError(f"{p}: line {lineno}: column {c!r} is NaN")
-            cols[c].append(val)
-    for c in wanted:
-        data[c] = cols[c] if c in text_columns else np.asarray(cols[c], float)
+    rows = [ln for ln, _ in body[1:]]
+    for lineno, row in zip(rows, cells[1:]):
+        if len(row) != len(names):
+            raise InputError(f"{p}: line {lineno}: {len(row)} cells but the header has {len(names)} columns")
+    data: dict[str, Any] = {"_meta": meta, "_rows": rows}
+    for c in (c for c in list(required) + list(optional) if c in names):
+        col = [row[names.index(c)] for row in cells[1:]]
+        data[c] = col if c in text_columns else _numeric_column(p, c, col, rows)
     return data
+
+
+def _numeric_column(p: FsPath, name: str, col: list[str], rows: list[int]) -> np.ndarray:
+    """A column's cells as floats (numpy parses them; a failure is located for the message)."""
+    try:
+        vals = np.array(col, dtype=float)
+    except ValueError:
+        for lineno, cell in zip(rows, col):
+            if cell == "":
+                raise InputError(f"{p}: line {lineno}: column {name!r} is empty") from None
+            try:
+                float(cell)
+            except ValueError:
+                raise InputError(f"{p}: line {lineno}: column {name!r}: {cell!r} is not a number") from None
+        raise
+    bad = np.flatnonzero(np.isnan(vals))
+    if bad.size:
+        raise InputError(f"{p}: line {rows[bad[0]]}: column {name!r} is NaN")
+    return vals
 
 
 def load_json(path: str | FsPath) -> Any:
