@@ -2,10 +2,10 @@
 
 Every reader of a file (a program, a map, a ROS map's YAML, a path or plan JSON) checks its
 numbers here, so a bad value is refused the same way everywhere: an :class:`InputError`
-naming the file and field, saying what was expected and what was found. The messages
-follow :func:`skidsteer.model.errors.require_finite` ("... must be a number, got ...",
-"... must be finite, got ..."), which is the special case ``number(value, name, param=name)``
-with strings accepted.
+naming the file and field and the value found: ``"<name> <value> is not a number"``
+(``is not a finite number``, ``is not > 0``, ``is outside [lo, hi]``).
+:func:`skidsteer.model.errors.require_finite` is the same check for a library argument
+(``number(value, name, text=True, param=name)`` up to its wording).
 """
 
 from __future__ import annotations
@@ -61,17 +61,17 @@ def number(
         or outside ``[lo, hi]``.
     """
     if isinstance(value, bool) or not (isinstance(value, (int, float)) or (text and isinstance(value, str))):
-        raise InputError(f"{name} must be a number, got {value!r}", param=param)
+        raise InputError(f"{name} {value!r} is not a number", param=param)
     try:
         x = float(value)
     except ValueError:
-        raise InputError(f"{name} must be a number, got {value!r}", param=param) from None
+        raise InputError(f"{name} {value!r} is not a number", param=param) from None
     if math.isnan(x) or (finite and math.isinf(x)):
-        raise InputError(f"{name} must be finite, got {value!r}", param=param)
+        raise InputError(f"{name} {value!r} is not a finite number", param=param)
     if positive and x <= 0:
-        raise InputError(f"{name} must be > 0, got {value!r}", param=param)
+        raise InputError(f"{name} {value!r} is not > 0", param=param)
     if not (lo <= x <= hi):
-        raise InputError(f"{name} = {value!r} is outside [{lo:g}, {hi:g}]", param=param)
+        raise InputError(f"{name} {value!r} is outside [{lo:g}, {hi:g}]", param=param)
     return x
 
 

@@ -11,15 +11,15 @@ from skidsteer.model.errors import InputError
 @pytest.mark.parametrize(
     "value,kw,match",
     [
-        ("1.5", {}, "lab.toml: radii_m must be a number, got '1.5'"),
-        (True, {}, "must be a number, got True"),
-        (None, {}, "must be a number, got None"),
-        ("abc", {"text": True}, "must be a number, got 'abc'"),
-        (math.nan, {"finite": False}, "must be finite, got nan"),
-        (math.inf, {}, "must be finite, got inf"),
-        (0.0, {"positive": True}, "must be > 0, got 0.0"),
-        (-1, {"positive": True}, "must be > 0, got -1"),
-        (200.0, {"lo": 0.0, "hi": 100.0}, "= 200.0 is outside [0, 100]"),
+        ("1.5", {}, "lab.toml: radii_m '1.5' is not a number"),
+        (True, {}, "radii_m True is not a number"),
+        (None, {}, "radii_m None is not a number"),
+        ("abc", {"text": True}, "radii_m 'abc' is not a number"),
+        (math.nan, {"finite": False}, "radii_m nan is not a finite number"),
+        (math.inf, {}, "radii_m inf is not a finite number"),
+        (0.0, {"positive": True}, "radii_m 0.0 is not > 0"),
+        (-1, {"positive": True}, "radii_m -1 is not > 0"),
+        (200.0, {"lo": 0.0, "hi": 100.0}, "radii_m 200.0 is outside [0, 100]"),
     ],
 )
 def test_bad_numbers_are_refused_naming_the_field_and_the_value(value, kw, match):
@@ -57,6 +57,6 @@ def test_every_file_reader_checks_its_numbers_with_the_one_helper(monkeypatch, t
     programs.program_from_dict({"segments": [{"duration": 1.0, "speed": 0.3, "radius": 1.0}]})
     maps.map_from_dict({"bounds_m": [0, 0, 5, 5], "default_terrain": "vinyl"})
     paths.from_plan({"segments": [{"start": {"x": 0, "y": 0, "heading": 0}, "length_m": 1.0, "radius_m": "inf", "terrain": "vinyl"}]})
-    with pytest.raises(InputError, match="resolution must be a number"):
+    with pytest.raises(InputError, match="resolution 'fine' is not a number"):
         worldmap._num("map.yaml", {"resolution": "fine"}, "resolution")
     assert seen == {programs.__name__, paths.__name__, maps.__name__, worldmap.__name__}
