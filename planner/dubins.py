@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from skidsteer.model.errors import SolverError
 from skidsteer.model.kinematics import arc_pose
 
 TWO_PI = 2.0 * math.pi
@@ -98,7 +99,7 @@ def dubins_words(start: tuple[float, float, float], goal: tuple[float, float, fl
 def shortest_word(start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float) -> DubinsWord:
     words = dubins_words(start, goal, radius_m)
     if not words:  # cannot happen for Dubins (LSL or RSR always exists for finite d)
-        raise ValueError("no Dubins word")
+        raise SolverError("no Dubins word")
     return words[0]
 
 

@@ -179,7 +179,7 @@ class LocalPlanner:
         cache_size: int = 200_000,
     ) -> None:
         if objective not in OBJECTIVES:
-            raise ValueError(f"objective {objective!r} not in {OBJECTIVES}")
+            raise InputError(f"objective {objective!r} not in {OBJECTIVES}", param="objective")
         self.model = model
         self.objective = objective
         self.weight_w = float(weight_w)
@@ -196,7 +196,7 @@ class LocalPlanner:
         self.turn_in_place = tip and objective != "length"
         self.reverse = (model.map.reverse if reverse is None else bool(reverse)) and objective != "length"
         if not self.radii_m and not self.turn_in_place:
-            raise InputError(f"map {model.map.name!r}: no turning radius to plan with (radii_m has no radius > 0 and turns in place are off)")
+            raise InputError(f"map {model.map.name!r}: no turning radius to plan with (radii_m has no radius > 0 and turns in place are off)", param="radii_m")
         self.ds = ds
         self.chunk_m = chunk_m
         self._cache: dict[tuple[float, ...], Connection] = {}

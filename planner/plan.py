@@ -215,7 +215,7 @@ def arc_model(vehicle: Vehicle, tmap: TerrainMap) -> ArcModel:
 def _check_pose(tmap: TerrainMap, pose: Pose3, what: str) -> None:
     why = tmap.blocked_by(pose[0], pose[1])
     if why is not None:
-        raise InputError(f"{what} ({pose[0]:g}, {pose[1]:g}) is {why} on map {tmap.name!r}")
+        raise InputError(f"{what} ({pose[0]:g}, {pose[1]:g}) is {why} on map {tmap.name!r}", param=what)
 
 
 @dataclass(frozen=True)
@@ -505,7 +505,7 @@ LATTICE_CHECK_ALLOWANCE = 1.15
 
 def _pose3(p: Pose | Pose3 | None, what: str, tmap: TerrainMap) -> Pose3:
     if p is None:
-        raise InputError(f"map {tmap.name!r} has no {what}; give --{what} x,y,heading_deg")
+        raise InputError(f"map {tmap.name!r} has no {what}; give --{what} x,y,heading_deg", param=what)
     if isinstance(p, Pose):
         return (p.x, p.y, p.heading)
     return (float(p[0]), float(p[1]), float(p[2]))

@@ -30,6 +30,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from skidsteer.model.errors import SolverError
 from skidsteer.model.fileio import atomic_path, write_text_atomic
 
 
@@ -106,7 +107,7 @@ def route_from_profile(res: Any) -> TimedRoute:
     its problem's path grid)."""
     nd = res.problem.grid()
     if nd.s.size != np.asarray(res.s).size:  # pragma: no cover - the solver keeps the grid
-        raise ValueError("the profile's nodes are not its problem's grid")
+        raise SolverError("the profile's nodes are not its problem's grid")
     x, y = np.asarray(nd.x, float), np.asarray(nd.y, float)
     props = {"objective": res.objective, "energy_j": float(res.total_energy_J), "time_s": float(res.total_time_s),
              "length_m": float(res.s[-1])}
