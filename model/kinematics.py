@@ -16,10 +16,24 @@ from .backend import backend_of, safe_div, sinc
 
 
 def icr_velocities(omega_l: Any, omega_r: Any, r: float, x_icr_l: float, x_icr_r: float, y_icr: float = 0.0):
-    """Eq (1): body velocities (v_x, v_y, yaw rate) from wheel speeds and measured ICRs.
+    """Eq (1): body velocities from wheel speeds and the measured ICRs.
 
-    ``x_icr_l``, ``x_icr_r`` [m]: lateral coordinates of the left and right tread ICRs
-    (x to the right); ``y_icr`` [m]: longitudinal coordinate of the vehicle ICR.
+    Parameters
+    ----------
+    omega_l, omega_r : float or array or CasADi expression
+        Wheel speeds [rad/s], positive forward.
+    r : float
+        Wheel radius [m].
+    x_icr_l, x_icr_r : float
+        Lateral coordinates of the left and right tread ICRs [m] (x to the right).
+    y_icr : float
+        Longitudinal coordinate of the vehicle ICR [m].
+
+    Returns
+    -------
+    v_x, v_y, yaw_rate
+        Lateral and forward speed [m/s] and yaw rate [rad/s] (CCW positive), shaped as the
+        wheel speeds.
     """
     k = r / (x_icr_r - x_icr_l)
     v_x = k * (-y_icr * omega_l + y_icr * omega_r)
@@ -29,25 +43,67 @@ def icr_velocities(omega_l: Any, omega_r: Any, r: float, x_icr_l: float, x_icr_r
 
 
 def body_velocity(omega_l: Any, omega_r: Any, r: float, B: float, alpha: float):
-    """Eq (3): forward speed v_y [m/s] and yaw rate [rad/s] of the symmetric model."""
+    """Eq (3): forward speed and yaw rate of the symmetric model.
+
+    Parameters
+    ----------
+    omega_l, omega_r : float or array or CasADi expression
+        Wheel speeds [rad/s], positive forward.
+    r, B : float
+        Wheel radius and track width [m].
+    alpha : float
+        The terrain's ICR expansion factor (actual radius / commanded radius).
+
+    Returns
+    -------
+    v_y, yaw_rate
+        Forward speed [m/s] and yaw rate [rad/s], shaped as the wheel speeds.
+    """
     v_y = r * (omega_l + omega_r) / 2.0
     yaw_rate = r * (omega_r - omega_l) / (alpha * B)
     return v_y, yaw_rate
 
 
 def slip_velocity(omega_l: Any, omega_r: Any, r: float, B: float, i_l: Any, i_r: Any):
-    """Eq (4): forward speed and yaw rate from the longitudinal slip ratios i_l, i_r."""
+    """Eq (4): forward speed and yaw rate from the longitudinal slip ratios.
+
+    Parameters
+    ----------
+    omega_l, omega_r : float or array or CasADi expression
+        Wheel speeds [rad/s], positive forward.
+    r, B : float
+        Wheel radius and track width [m].
+    i_l, i_r : float or array
+        Longitudinal slip ratios of the left and right side [-].
+
+    Returns
+    -------
+    v, yaw_rate
+        Forward speed [m/s] and yaw rate [rad/s].
+    """
     vl = (1.0 - i_l) * r * omega_l
     vr = (1.0 - i_r) * r * omega_r
     return (vl + vr) / 2.0, (vr - vl) / B
 
 
 def equivalent_slip_ratios(omega_l: Any, omega_r: Any, alpha: float):
-    """Eq (5): slip ratios (i_l, i_r) for which (4) equals (3) with expansion factor alpha.
+    """Eq (5): slip ratios for which (4) equals (3) with expansion factor alpha.
 
     (5) requires i_l/i_r = -omega_r/omega_l and alpha = 1 / (1 - 2 i_l i_r/(i_l + i_r));
     solving both gives i_r = (1 - 1/alpha)(omega_r - omega_l)/(2 omega_r) and
-    i_l = -i_r omega_r/omega_l. Undefined (NaN) where a wheel is at rest.
+    i_l = -i_r omega_r/omega_l.
+
+    Parameters
+    ----------
+    omega_l, omega_r : float or array or CasADi expression
+        Wheel speeds [rad/s], positive forward.
+    alpha : float
+        ICR expansion factor [-].
+
+    Returns
+    -------
+    i_l, i_r : array
+        Slip ratios [-]; NaN where a wheel is at rest (undefined).
     """
     wl = np.asarray(omega_l, dtype=float)
     wr = np.asarray(omega_r, dtype=float)
@@ -59,12 +115,25 @@ def equivalent_slip_ratios(omega_l: Any, omega_r: Any, alpha: float):
 
 
 def commanded_wheel_speeds(v: Any, radius: Any, r: float, B: float):
-    """Wheel speeds [rad/s] that a differential-drive model with width B maps to
-    linear speed ``v`` [m/s] and commanded radius ``radius`` [m] (signed, ``inf`` straight).
+    """Wheel speeds of a commanded linear speed and commanded radius.
 
     This is the chapter's commanded radius r_c: the no-slip differential-drive radius of the
     commanded wheel speeds. ``radius = 0`` is a point turn (defined by ``v``'s sign as the
-    yaw direction is ambiguous: use ``point_turn_wheel_speeds``).
+    yaw direction is ambiguous: use :func:`point_turn_wheel_speeds`).
+
+    Parameters
+    ----------
+    v : float or array or CasADi expression
+        Linear speed [m/s].
+    radius : float or array or CasADi expression
+        Commanded radius r_c [m], signed (CCW positive), ``inf`` straight.
+    r, B : float
+        Wheel radius and track width [m].
+
+    Returns
+    -------
+    omega_l, omega_r
+        Wheel speeds [rad/s].
     """
     xp = backend_of(v, radius)
     if xp.name == "numpy":
@@ -78,20 +147,61 @@ def commanded_wheel_speeds(v: Any, radius: Any, r: float, B: float):
 
 
 def wheel_speeds_from_curvature(v: Any, curvature: Any, r: float, B: float):
-    """Wheel speeds [rad/s] from linear speed [m/s] and commanded curvature 1/r_c [1/m]."""
+    """Wheel speeds from a linear speed and a commanded curvature.
+
+    Parameters
+    ----------
+    v : float or array or CasADi expression
+        Linear speed [m/s].
+    curvature : float or array or CasADi expression
+        Commanded curvature 1/r_c [1/m], signed (CCW positive), 0 straight.
+    r, B : float
+        Wheel radius and track width [m].
+
+    Returns
+    -------
+    omega_l, omega_r
+        Wheel speeds [rad/s].
+    """
     omega_l = v * (1.0 - curvature * B / 2.0) / r
     omega_r = v * (1.0 + curvature * B / 2.0) / r
     return omega_l, omega_r
 
 
 def point_turn_wheel_speeds(yaw_rate_cmd: Any, r: float, B: float):
-    """Wheel speeds for a commanded point turn: differential-drive yaw rate ``yaw_rate_cmd``."""
+    """Wheel speeds of a commanded point turn.
+
+    Parameters
+    ----------
+    yaw_rate_cmd : float or array
+        Differential-drive yaw rate [rad/s] (CCW positive).
+    r, B : float
+        Wheel radius and track width [m].
+
+    Returns
+    -------
+    omega_l, omega_r
+        Equal and opposite wheel speeds [rad/s].
+    """
     w = yaw_rate_cmd * B / (2.0 * r)
     return -w, w
 
 
 def commanded_radius(omega_l: Any, omega_r: Any, B: float):
-    """The differential-drive radius r_c [m] of wheel speeds (signed; ``inf`` straight)."""
+    """The differential-drive radius r_c of wheel speeds.
+
+    Parameters
+    ----------
+    omega_l, omega_r : float or array or CasADi expression
+        Wheel speeds [rad/s], positive forward.
+    B : float
+        Track width [m].
+
+    Returns
+    -------
+    array
+        r_c [m], signed (CCW positive); ``inf`` straight, 0 for a point turn.
+    """
     wl = np.asarray(omega_l, dtype=float)
     wr = np.asarray(omega_r, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -127,11 +237,40 @@ def commanded_curvature(omega_l: Any, omega_r: Any, B: float):
 
 
 def actual_radius(omega_l: Any, omega_r: Any, B: float, alpha: float):
-    """Actual turning radius R = v_y / yaw rate [m] by eq (3): alpha times r_c."""
+    """Actual turning radius R = v_y / yaw rate by eq (3): alpha times r_c.
+
+    Parameters
+    ----------
+    omega_l, omega_r : float or array or CasADi expression
+        Wheel speeds [rad/s], positive forward.
+    B : float
+        Track width [m].
+    alpha : float
+        ICR expansion factor [-].
+
+    Returns
+    -------
+    array
+        R [m], signed; ``inf`` straight.
+    """
     return alpha * commanded_radius(omega_l, omega_r, B)
 
 
 def commanded_speed(omega_l: Any, omega_r: Any, r: float):
+    """The differential-drive linear speed of wheel speeds.
+
+    Parameters
+    ----------
+    omega_l, omega_r : float or array or CasADi expression
+        Wheel speeds [rad/s], positive forward.
+    r : float
+        Wheel radius [m].
+
+    Returns
+    -------
+    float or array
+        ``r (omega_l + omega_r) / 2`` [m/s].
+    """
     return r * (omega_l + omega_r) / 2.0
 
 
