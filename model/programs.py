@@ -33,6 +33,17 @@ from .validate import number
 
 @dataclass(frozen=True)
 class Segment:
+    """One stretch of a program at constant commands.
+
+    Attributes
+    ----------
+    duration : float
+        [s].
+    speed : float
+        Target commanded linear speed [m/s] (the ramp at ``Program.accel`` leads to it).
+    radius : float
+        Commanded radius r_c [m], signed (CCW positive), ``inf`` straight.
+    """
     duration: float  # [s]
     speed: float  # target commanded linear speed [m/s]
     radius: float  # commanded radius r_c [m], signed, inf straight
@@ -49,6 +60,7 @@ class Program:
 
     @property
     def duration(self) -> float:
+        """Total duration [s] of the segments."""
         return float(sum(s.duration for s in self.segments))
 
     def commands(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -113,6 +125,13 @@ def _programs_dir() -> Path:
 
 
 def available_programs() -> list[str]:
+    """Names of the embedded programs.
+
+    Returns
+    -------
+    list of str
+        Sorted stems of ``scenarios/programs/*.toml``.
+    """
     d = _programs_dir()
     return sorted(p.stem for p in d.glob("*.toml")) if d.is_dir() else []
 
@@ -122,6 +141,26 @@ def _num(path: Any, key: str, v: Any, lo: float = -math.inf, hi: float = math.in
 
 
 def program_from_dict(data: Mapping[str, Any], where: str = "program", seed: int | None = None) -> Program:
+    """A program from its TOML table (a ``segments`` list or a ``random`` table).
+
+    Parameters
+    ----------
+    data : mapping
+        The parsed TOML.
+    where : str
+        Its source, for messages and as the default name.
+    seed : int, optional
+        Overrides a random program's seed.
+
+    Returns
+    -------
+    Program
+
+    Raises
+    ------
+    InputError
+        A missing or bad field, naming it.
+    """
     name = str(data.get("name", where))
     accel = _num(where, "accel", data.get("accel", 1.0), 1e-6, 100.0)
     if "random" in data:

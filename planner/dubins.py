@@ -21,6 +21,7 @@ TWO_PI = 2.0 * math.pi
 
 
 def mod2pi(a: float) -> float:
+    """Angle reduced to [0, 2 pi) [rad]."""
     return a - TWO_PI * math.floor(a / TWO_PI)
 
 
@@ -34,6 +35,7 @@ class DubinsWord:
 
     @property
     def length_m(self) -> float:
+        """Total length [m]."""
         return sum(self.lengths_m)
 
     def curvatures(self) -> tuple[float, float, float]:
@@ -84,8 +86,19 @@ def _words(d: float, a: float, b: float) -> list[tuple[str, float, float, float]
 
 
 def dubins_words(start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float) -> list[DubinsWord]:
-    """All Dubins words from ``start`` to ``goal`` (x [m], y [m], heading [rad]) at
-    ``radius_m``, shortest first."""
+    """All admissible Dubins words from ``start`` to ``goal``, shortest first.
+
+    Parameters
+    ----------
+    start, goal : (float, float, float)
+        Poses (x [m], y [m], heading [rad]).
+    radius_m : float
+        Turning radius [m].
+
+    Returns
+    -------
+    list of DubinsWord
+    """
     dx, dy = goal[0] - start[0], goal[1] - start[1]
     d = math.hypot(dx, dy) / radius_m
     th = mod2pi(math.atan2(dy, dx)) if d > 0 else 0.0
@@ -97,6 +110,19 @@ def dubins_words(start: tuple[float, float, float], goal: tuple[float, float, fl
 
 
 def shortest_word(start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float) -> DubinsWord:
+    """The shortest Dubins word from ``start`` to ``goal``.
+
+    Parameters
+    ----------
+    start, goal : (float, float, float)
+        Poses (x [m], y [m], heading [rad]).
+    radius_m : float
+        Turning radius [m].
+
+    Returns
+    -------
+    DubinsWord
+    """
     words = dubins_words(start, goal, radius_m)
     if not words:  # cannot happen for Dubins (LSL or RSR always exists for finite d)
         raise SolverError("no Dubins word")
@@ -104,8 +130,22 @@ def shortest_word(start: tuple[float, float, float], goal: tuple[float, float, f
 
 
 def shortest(start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float) -> tuple[str, float, float, float]:
-    """The shortest word as a plain tuple ``(types, l0, l1, l2)`` (lengths [m]), for the
-    local planner's inner loop (no objects for the words it discards)."""
+    """The shortest word as a plain tuple, for the local planner's inner loop.
+
+    No objects are made for the words it discards.
+
+    Parameters
+    ----------
+    start, goal : (float, float, float)
+        Poses (x [m], y [m], heading [rad]).
+    radius_m : float
+        Turning radius [m].
+
+    Returns
+    -------
+    (str, float, float, float)
+        ``(types, l0, l1, l2)``, lengths [m].
+    """
     dx, dy = goal[0] - start[0], goal[1] - start[1]
     d = math.hypot(dx, dy) / radius_m
     th = mod2pi(math.atan2(dy, dx)) if d > 0 else 0.0

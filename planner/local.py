@@ -45,7 +45,18 @@ WordTuple = tuple[str, tuple[float, ...], float]
 
 
 def wrap_angle(a: float) -> float:
-    """Angle wrapped to [-pi, pi) [rad]: the shorter way round for a turn in place."""
+    """Angle wrapped to [-pi, pi): the shorter way round for a turn in place.
+
+    Parameters
+    ----------
+    a : float
+        Angle [rad].
+
+    Returns
+    -------
+    float
+        ``a`` plus a multiple of 2 pi, in [-pi, pi) [rad].
+    """
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
@@ -70,9 +81,23 @@ class Word:
 
     @property
     def lengths_m(self) -> tuple[float, ...]:
+        """Distance driven by each piece [m] (turns in place: 0)."""
         return tuple(0.0 if t == "T" else a for t, a in zip(self.types, self.amounts))
 
     def pieces(self, start: Pose3) -> list[Piece]:
+        """The word's pieces driven from ``start``.
+
+        Parameters
+        ----------
+        start : (float, float, float)
+            Start pose (x [m], y [m], heading [rad]).
+
+        Returns
+        -------
+        list of Piece
+            One piece per arc, straight or turn in place (pieces shorter than 1e-9 left out),
+            each starting where the one before ends.
+        """
         out = []
         pose = start
         for t, amt in zip(self.types, self.amounts):
@@ -110,6 +135,17 @@ class Connection:
     reason: str = ""
 
     def pieces(self, start: Pose3) -> list[Piece]:
+        """The connection's pieces from ``start`` (none when infeasible).
+
+        Parameters
+        ----------
+        start : (float, float, float)
+            The pose the connection starts at (x [m], y [m], heading [rad]).
+
+        Returns
+        -------
+        list of Piece
+        """
         if self.word is None:
             return []
         return self.word.pieces(start)
@@ -289,7 +325,18 @@ class LocalPlanner:
         return z
 
     def energy_lower_bound(self, a: Pose3, b: Pose3) -> float:
-        """Admissible lower bound [J] of the energy of any route of connections a -> b."""
+        """Admissible lower bound of the energy of any route of connections a -> b.
+
+        Parameters
+        ----------
+        a, b : (float, float, float)
+            Start and goal poses (x [m], y [m], heading [rad]).
+
+        Returns
+        -------
+        float
+            Energy [J] no route from ``a`` to ``b`` can undercut.
+        """
         d = math.hypot(b[0] - a[0], b[1] - a[1])
         if self._flat:
             return self._lines[0][0] * d
@@ -302,7 +349,18 @@ class LocalPlanner:
         return best
 
     def heuristic(self, a: Pose3, b: Pose3) -> float:
-        """Admissible lower bound of ``connect(a, b).cost`` (and of any route a -> b)."""
+        """Admissible lower bound of ``connect(a, b).cost`` (and of any route a -> b).
+
+        Parameters
+        ----------
+        a, b : (float, float, float)
+            Start and goal poses (x [m], y [m], heading [rad]).
+
+        Returns
+        -------
+        float
+            In the objective's unit (J, s, J + W s or m).
+        """
         if self.objective == "energy":
             return self.energy_lower_bound(a, b)
         d = math.hypot(b[0] - a[0], b[1] - a[1])
@@ -314,6 +372,18 @@ class LocalPlanner:
 
     # ------------------------------------------------------------------ connect
     def connect(self, a: Pose3, b: Pose3) -> Connection:
+        """The cheapest feasible connection a -> b (cached).
+
+        Parameters
+        ----------
+        a, b : (float, float, float)
+            Start and goal poses (x [m], y [m], heading [rad]).
+
+        Returns
+        -------
+        Connection
+            ``feasible`` False (cost ``inf``, ``reason`` saying why) when no candidate word is.
+        """
         key = (a[0], a[1], a[2], b[0], b[1], b[2])
         hit = self._cache.get(key)
         if hit is not None:
@@ -327,11 +397,23 @@ class LocalPlanner:
         return c
 
     def words(self, a: Pose3, b: Pose3) -> list[WordTuple]:
-        """Candidate words a -> b as plain tuples ``(types, amounts, radius)`` (see
-        :class:`Word`): the shortest Dubins word at each radius; with turns in place also
+        """Candidate words a -> b as plain tuples ``(types, amounts, radius)``.
+
+        See :class:`Word`: the shortest Dubins word at each radius; with turns in place also
         turn-straight-turn and, at each radius, a turn in place to the bearing of the line
         a -> b followed by the shortest Dubins word, and a Dubins word arriving along that
-        bearing followed by a turn in place."""
+        bearing followed by a turn in place; where reversing is allowed the Dubins words
+        driven backwards (and turn-reverse-turn).
+
+        Parameters
+        ----------
+        a, b : (float, float, float)
+            Start and goal poses (x [m], y [m], heading [rad]).
+
+        Returns
+        -------
+        list of (str, tuple of float, float)
+        """
         out: list[WordTuple] = []
         for r in self.radii_m:
             t, l0, l1, l2 = shortest(a, b, r)
@@ -364,9 +446,20 @@ class LocalPlanner:
         return self._evaluate([(a, b, self.words(a, b))])[0]
 
     def connect_many(self, queries: Sequence[tuple[Pose3, Pose3, Sequence[WordTuple] | None]]) -> list[Connection]:
-        """Several connections in one vectorised pass (the lattice's successors): each
-        query is ``(a, b, words)`` with its candidate words (``None``: ``self.words(a, b)``).
-        Same costs as ``connect`` over the same words; not cached."""
+        """Several connections in one vectorised pass (the lattice's successors).
+
+        Same costs as :meth:`connect` over the same words; not cached.
+
+        Parameters
+        ----------
+        queries : sequence of (pose, pose, words or None)
+            Start, goal and the candidate words (``None``: :meth:`words`).
+
+        Returns
+        -------
+        list of Connection
+            One per query, in order.
+        """
         t0 = time.perf_counter()
         self.evaluations += len(queries)
         out = self._evaluate([(a, b, self.words(a, b) if w is None else w) for a, b, w in queries])
@@ -572,12 +665,36 @@ class EdgeTables:
     DG = 0.0005
 
     def free_at(self, x: float, y: float) -> bool:
+        """Whether the raster cell under a point is free.
+
+        Parameters
+        ----------
+        x, y : float
+            Point [m].
+
+        Returns
+        -------
+        bool
+            False outside the raster.
+        """
         i = math.floor((x - self.x0) * self.inv_res)
         j = math.floor((y - self.y0) * self.inv_res)
         return 0 <= i < self.nx and 0 <= j < self.ny and bool(self.free[j * self.nx + i])
 
     @classmethod
     def build(cls, model: ArcModel, radii_m: Sequence[float]) -> "EdgeTables":
+        """The tables of a model's map for the candidate radii.
+
+        Parameters
+        ----------
+        model : ArcModel
+        radii_m : sequence of float
+            Candidate turning radii [m] (geometric, positive).
+
+        Returns
+        -------
+        EdgeTables
+        """
         veh = model.vehicle
         kap = np.array([0.0] + [1.0 / r for r in radii_m] + [-1.0 / r for r in radii_m])
         g_max = math.tan(model.map.max_slope) if model.map.has_elevation else 0.0
@@ -623,8 +740,21 @@ FREE_RADII_M = (0.1, 0.15, 0.25, 0.4, 0.6, 1.0, 1.6, 2.5, 4.0)
 
 
 def drivable_radii(model: ArcModel, candidates: Sequence[float] = FREE_RADII_M) -> tuple[float, ...]:
-    """The candidate radii drivable on flat ground of at least one of the map's terrains at
-    some speed within every limit (margin kept), by the fast path."""
+    """The candidate radii drivable on flat ground of at least one of the map's terrains.
+
+    Drivable: at some speed within every limit (margin kept), by the fast path.
+
+    Parameters
+    ----------
+    model : ArcModel
+    candidates : sequence of float
+        Geometric turning radii [m].
+
+    Returns
+    -------
+    tuple of float
+        The drivable candidates, in their order.
+    """
     veh = model.vehicle
     kap = np.array([1.0 / r for r in candidates])
     ok = np.zeros(len(kap), bool)

@@ -95,6 +95,17 @@ class Shape:
         return np.where(inside, -d, d)
 
     def contains(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Whether points lie inside (or on) the shape.
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+
+        Returns
+        -------
+        array of bool
+        """
         return self.signed_distance(x, y) <= 0.0
 
     def outline(self) -> np.ndarray:
@@ -110,6 +121,7 @@ class Shape:
         return np.vstack([v, v[:1]])
 
     def to_dict(self) -> dict[str, Any]:
+        """The shape as its TOML table."""
         d: dict[str, Any] = {"kind": self.kind}
         if self.kind == "polygon":
             d["polygon"] = np.asarray(self.data).reshape(-1, 2).tolist()
@@ -150,6 +162,7 @@ class Pose:
     heading: float
 
     def to_dict(self) -> dict[str, float]:
+        """The pose as ``{"x", "y", "heading", "heading_deg"}`` ([m], [rad], [deg])."""
         return {"x": self.x, "y": self.y, "heading": self.heading, "heading_deg": math.degrees(self.heading)}
 
 
@@ -212,6 +225,17 @@ class TerrainMap:
         return None
 
     def terrain_index(self, x: Any, y: Any) -> np.ndarray:
+        """Index into ``terrains`` of the terrain under points (the last region wins).
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+
+        Returns
+        -------
+        array of int
+        """
         x = np.asarray(x, float)
         idx = np.zeros(x.shape, dtype=np.intp)
         for shape, k in self.regions:
@@ -219,6 +243,18 @@ class TerrainMap:
         return idx
 
     def elevation(self, x: Any, y: Any) -> np.ndarray:
+        """Ground height at points.
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+
+        Returns
+        -------
+        array
+            z [m] (0 on a flat map).
+        """
         x = np.asarray(x, float)
         y = np.asarray(y, float)
         z = np.zeros(np.broadcast(x, y).shape)
@@ -252,12 +288,15 @@ class TerrainMap:
 
     @property
     def has_elevation(self) -> bool:
+        """The map has hills or an elevation grid."""
         return bool(self.hills) or self.grid is not None
 
     def terrain_names(self) -> list[str]:
+        """Names of the map's terrains, in index order."""
         return [t.name for t in self.terrains]
 
     def to_dict(self) -> dict[str, Any]:
+        """The map as a JSON-ready dict."""
         return {
             "name": self.name,
             "bounds_m": list(self.bounds),
@@ -384,6 +423,24 @@ def load_map(name_or_path: str | Path = DEFAULT_MAP) -> TerrainMap:
 
 
 def map_from_dict(data: Mapping[str, Any], path: Path | str = "<map>") -> TerrainMap:
+    """A terrain map from its TOML table (or a ROS map / raster it names).
+
+    Parameters
+    ----------
+    data : mapping
+        The parsed TOML (schema in ``docs/maps.md``).
+    path : Path or str
+        Its source, for messages and to resolve relative file names.
+
+    Returns
+    -------
+    TerrainMap
+
+    Raises
+    ------
+    InputError
+        A missing or bad field, naming the file and the field.
+    """
     path = Path(path)
     from .worldmap import WORLD_KEYS, relative_to_map, with_world  # ROS occupancy maps and rasters
 
@@ -541,6 +598,7 @@ def parse_pose(text: str, what: str = "--start") -> Pose:
 
 
 def maps_dir() -> Path:
+    """The directory of the embedded maps (``scenarios/maps``)."""
     return Path(str(resources.files("skidsteer.scenarios").joinpath("maps")))
 
 
@@ -594,6 +652,17 @@ class MapRaster:
         return np.clip(i, 0, nx - 1), np.clip(j, 0, ny - 1), inside
 
     def is_free(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Whether the cells under points are free (False outside the raster).
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+
+        Returns
+        -------
+        array of bool
+        """
         i, j, inside = self._ij(x, y)
         return self.free[j, i] & inside
 
@@ -604,10 +673,35 @@ class MapRaster:
         return self.free[j, i] & inside, self.terrain[j, i], pitch
 
     def terrain_index(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Terrain index of the cells under points.
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+
+        Returns
+        -------
+        array of int
+        """
         i, j, _ = self._ij(x, y)
         return self.terrain[j, i]
 
     def pitch(self, x: np.ndarray, y: np.ndarray, heading: np.ndarray) -> np.ndarray:
+        """Grade along the heading [rad] from the cells' gradients, nose-up positive.
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+        heading : array
+            [rad].
+
+        Returns
+        -------
+        array
+            ``atan(grad z . (cos h, sin h))`` [rad].
+        """
         i, j, _ = self._ij(x, y)
         return np.arctan(self.gx[j, i] * np.cos(heading) + self.gy[j, i] * np.sin(heading))
 

@@ -69,10 +69,12 @@ class PathGrid:
 
     @property
     def n(self) -> int:
+        """Number of nodes."""
         return int(self.s.size)
 
     @property
     def length(self) -> float:
+        """Length of the path [m]."""
         return float(self.s[-1])
 
 
@@ -138,6 +140,7 @@ class GroundPath:
 
     @property
     def length(self) -> float:
+        """Length of the path [m]."""
         return float(self.s_knots[-1])
 
     def curvature(self, s: Any) -> np.ndarray:
@@ -156,6 +159,17 @@ class GroundPath:
             return np.where(ds > 0, dk / np.where(ds > 0, ds, 1.0), 0.0)
 
     def zone_index(self, s: Any) -> np.ndarray:
+        """Index of the zone containing each arc length (a zone end belongs to its zone).
+
+        Parameters
+        ----------
+        s : float or array
+            Arc length [m].
+
+        Returns
+        -------
+        array of int
+        """
         idx = np.searchsorted(self.zone_ends, np.asarray(s, float), side="left")
         return np.clip(idx, 0, len(self.zone_ends) - 1)
 
@@ -205,6 +219,7 @@ class GroundPath:
         return int(min(hi, max(lo, math.ceil(self.length / spacing_m) + 1)))
 
     def to_dict(self) -> dict[str, Any]:
+        """The path as a JSON-ready dict (``path_from_dict`` reads it back)."""
         return {
             "source": self.source,
             "length_m": self.length,
@@ -685,6 +700,21 @@ def _numeric_column(p: FsPath, name: str, col: list[str], rows: list[int]) -> np
 
 
 def load_json(path: str | FsPath) -> Any:
+    """A JSON file's content.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    Any
+
+    Raises
+    ------
+    InputError
+        A missing, unreadable or invalid file.
+    """
     p = FsPath(path)
     try:
         with open(p, encoding="utf-8") as fh:
