@@ -68,8 +68,23 @@ _SYMMETRIC_SPACE = {"rrtstar", "prmstar"}
 
 
 def planner_key(name: str) -> str:
-    """Normalise a planner name (``RRT*``, ``rrtstar``, ``BITstar`` ...) or raise
-    ``KeyError`` listing the known ones."""
+    """Normalise a planner name (``RRT*``, ``rrtstar``, ``BITstar`` ...).
+
+    Parameters
+    ----------
+    name : str
+
+    Returns
+    -------
+    str
+        A key of ``PLANNERS``.
+
+    Raises
+    ------
+    KeyError
+        An unknown name; the message lists the known ones (``plan.PlanOptions`` turns it
+        into an ``InputError``).
+    """
     key = name.strip().lower().replace("*", "star").replace("-", "").replace("_", "")
     if key not in PLANNERS:
         raise KeyError(f"unknown planner {name!r}; known: {', '.join(PLANNERS)}")
@@ -114,6 +129,7 @@ class OmplLog:
     passed: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
+        """The counts and messages as a JSON-ready dict."""
         return {"explained": dict(self.explained), "other": list(self.passed)}
 
 
@@ -193,9 +209,18 @@ class CallbackGuard:
 
     @property
     def failed(self) -> bool:
+        """A callback raised (the planner is being stopped)."""
         return self.error is not None
 
     def record(self, e: BaseException, where: str = "callback") -> None:
+        """Keep the first exception of a callback (its traceback as a note).
+
+        Parameters
+        ----------
+        e : BaseException
+        where : str
+            Which callback raised, for the message.
+        """
         if self.error is None:
             import traceback
 
@@ -207,12 +232,23 @@ class CallbackGuard:
             self.where = where
 
     def reraise(self) -> None:
+        """Raise the recorded exception as a :class:`CallbackError`, if any."""
         if self.error is not None:
             e = self.error
             raise CallbackError(f"the Python {self.where} raised {type(e).__name__}: {e}") from e
 
 
 def pose_of(state: Any) -> tuple[float, float, float]:
+    """A Dubins state's pose (x [m], y [m], heading [rad]).
+
+    Parameters
+    ----------
+    state : ompl.base.State
+
+    Returns
+    -------
+    (float, float, float)
+    """
     return (state.getX(), state.getY(), state.getYaw())
 
 
@@ -231,6 +267,7 @@ class MapValidityChecker(ob.StateValidityChecker):
         return bool(self._map.is_free(np.array([x]), np.array([y]))[0])
 
     def isValid(self, state: Any) -> bool:
+        """OMPL's state check: the robot disc at the state is free on the map."""
         self._guard.calls["isValid"] += 1
         try:
             return self._free_at(state.getX(), state.getY())
@@ -250,6 +287,19 @@ class ArcMotionValidator(ob.MotionValidator):
         self._guard = guard
 
     def checkMotion(self, s1: Any, s2: Any, *rest: Any) -> bool:
+        """OMPL's motion check: the local planner connects the states feasibly.
+
+        Parameters
+        ----------
+        s1, s2 : ompl.base.State
+            The motion's ends (Dubins states).
+        *rest
+            OMPL's optional last-valid output (not filled: ``False`` means the whole motion).
+
+        Returns
+        -------
+        bool
+        """
         self._guard.calls["checkMotion"] += 1
         try:
             return self._local.connect(pose_of(s1), pose_of(s2)).feasible
@@ -268,9 +318,21 @@ class ArcObjective(ob.OptimizationObjective):
         self._guard = guard
 
     def stateCost(self, s: Any) -> ob.Cost:
+        """No cost for being at a state (identity cost)."""
         return ob.Cost(0.0)
 
     def motionCost(self, s1: Any, s2: Any) -> ob.Cost:
+        """The local planner's cost of the motion (``inf`` when infeasible).
+
+        Parameters
+        ----------
+        s1, s2 : ompl.base.State
+            The motion's ends (Dubins states).
+
+        Returns
+        -------
+        ompl.base.Cost
+        """
         self._guard.calls["motionCost"] += 1
         try:
             return ob.Cost(self._local.connect(pose_of(s1), pose_of(s2)).cost)
@@ -279,6 +341,17 @@ class ArcObjective(ob.OptimizationObjective):
             return ob.Cost(math.inf)
 
     def motionCostHeuristic(self, s1: Any, s2: Any) -> ob.Cost:
+        """The local planner's admissible lower bound of the motion's cost.
+
+        Parameters
+        ----------
+        s1, s2 : ompl.base.State
+            The motion's ends (Dubins states).
+
+        Returns
+        -------
+        ompl.base.Cost
+        """
         self._guard.calls["motionCostHeuristic"] += 1
         try:
             return ob.Cost(self._local.heuristic(pose_of(s1), pose_of(s2)))
@@ -287,6 +360,7 @@ class ArcObjective(ob.OptimizationObjective):
             return ob.Cost(0.0)
 
     def isSymmetric(self) -> bool:
+        """False: a motion and its reverse cost differ (the grade changes sign, the route differs)."""
         return False
 
 

@@ -110,6 +110,7 @@ class GridShape:
         return np.zeros((0, 2))
 
     def to_dict(self) -> dict[str, Any]:
+        """The shape as a JSON-ready summary (its source and cell grid, not the cells)."""
         ny, nx = self.inside.shape
         return {"kind": "grid", "label": self.label, "cells": [nx, ny], "resolution_m": self.res_m,
                 "origin_m": [self.x0, self.y0], "yaw_rad": self.yaw, "cells_inside": int(self.inside.sum())}
