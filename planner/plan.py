@@ -63,6 +63,7 @@ class Segment:
     yaw_rate_rps: float = 0.0  # turn in place: signed actual yaw rate [rad/s]
 
     def to_dict(self) -> dict[str, Any]:
+        """The segment as its JSON object (``kind`` first; a turn in place adds its angle and yaw rate)."""
         d: dict[str, Any] = {"kind": self.kind}
         if self.kind == "turn-in-place":
             d |= {"angle_rad": self.angle_rad, "yaw_rate_rps": self.yaw_rate_rps}
@@ -136,7 +137,17 @@ class PlanResult:
         return self.status == PlanStatus.OK
 
     def terrains_crossed(self, tmap: TerrainMap) -> dict[str, float]:
-        """Metres of route on each terrain (exact samples)."""
+        """Metres of route on each terrain (exact samples).
+
+        Parameters
+        ----------
+        tmap : TerrainMap
+
+        Returns
+        -------
+        dict of str to float
+            Terrain name -> length [m], terrains not crossed left out.
+        """
         if self.exact is None:
             return {}
         ex = self.exact
@@ -150,6 +161,17 @@ class PlanResult:
         return out
 
     def to_dict(self, tmap: TerrainMap | None = None) -> dict[str, Any]:
+        """The plan as the JSON object ``skidsteer plan --json`` prints.
+
+        Parameters
+        ----------
+        tmap : TerrainMap, optional
+            The map, for the terrain metres and the grade summary.
+
+        Returns
+        -------
+        dict
+        """
         ex = self.exact
         d: dict[str, Any] = {
             "status": self.status,
@@ -201,7 +223,17 @@ _MODEL_CACHE: dict[tuple[Any, ...], ArcModel] = {}
 
 
 def arc_model(vehicle: Vehicle, tmap: TerrainMap) -> ArcModel:
-    """The (cached) fast model of this vehicle on this map's terrains."""
+    """The (cached) fast model of this vehicle on this map's terrains.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    tmap : TerrainMap
+
+    Returns
+    -------
+    ArcModel
+    """
     key = (vehicle, tmap.terrains, id(tmap))
     m = _MODEL_CACHE.get(key)
     if m is None or m.map is not tmap:
@@ -518,9 +550,21 @@ def _diagnose(local: LocalPlanner, s0: Pose3, g0: Pose3) -> str:
 
 
 def turn_limits(local: LocalPlanner) -> str:
-    """Which turns the vehicle can drive on the map's terrains (flat), and the limit that
-    blocks each one it cannot: turns in place at their top yaw rate, each arc radius at
-    the planned speed (fixed, or the fastest feasible)."""
+    """Which turns the vehicle can drive on the map's terrains (flat), and what blocks the rest.
+
+    Turns in place at their top yaw rate, each arc radius at the planned speed (fixed, or
+    the fastest feasible).
+
+    Parameters
+    ----------
+    local : LocalPlanner
+        The local planner of the objective and map (its connections cost the edges).
+
+    Returns
+    -------
+    str
+        One clause per terrain and radius, joined by ``; ``.
+    """
     from skidsteer.model.steady import steady_state
 
     veh, model = local.model.vehicle, local.model
@@ -549,7 +593,23 @@ def turn_limits(local: LocalPlanner) -> str:
 
 
 def route_result(local: LocalPlanner, poses: Sequence[Pose3], common: dict[str, Any], progress: Callable[[str], None] | None = None) -> PlanResult:
-    """Rebuild a route from its poses with the local planner and evaluate it exactly."""
+    """Rebuild a route from its poses with the local planner and evaluate it exactly.
+
+    Parameters
+    ----------
+    local : LocalPlanner
+        The local planner of the objective and map (its connections cost the edges).
+    poses : sequence of (float, float, float)
+        The route's poses (x [m], y [m], heading [rad]), start to goal.
+    common : dict
+        The result fields every outcome shares (objective, planner, map, start, goal, ...).
+    progress : callable, optional
+
+    Returns
+    -------
+    PlanResult
+        ``NO_FEASIBLE_ROUTE`` when an edge or (at any speed) a segment is infeasible.
+    """
     conns: list[Connection] = [local.connect(a, b) for a, b in zip(poses[:-1], poses[1:])]
     if not all(c.feasible for c in conns):
         return PlanResult(PlanStatus.NO_FEASIBLE_ROUTE, message="the planner's path has an infeasible edge", **common)
@@ -612,8 +672,23 @@ def _segments(model: ArcModel, pieces: Sequence[Piece], speeds: Sequence[float],
 
 
 def shortcut_route(local: LocalPlanner, poses: Sequence[Pose3]) -> list[Pose3]:
-    """Greedy shortcutting with the local planner: replace a run of edges by one direct
-    connection when that is feasible and cheaper for the objective (deterministic)."""
+    """Greedy shortcutting with the local planner (deterministic).
+
+    A run of edges is replaced by one direct connection when that is feasible and cheaper
+    for the objective.
+
+    Parameters
+    ----------
+    local : LocalPlanner
+        The local planner of the objective and map (its connections cost the edges).
+    poses : sequence of (float, float, float)
+        The route's poses (x [m], y [m], heading [rad]), start to goal.
+
+    Returns
+    -------
+    list of (float, float, float)
+        A subsequence of ``poses`` with the same ends.
+    """
     pts = list(poses)
     i = 0
     while i < len(pts) - 2:
@@ -665,19 +740,40 @@ class RefineStats:
     stopped_by: str = "converged"
 
     def to_dict(self) -> dict[str, Any]:
+        """The statistics as a JSON-ready dict."""
         return dict(self.__dict__)
 
 
 def refine_route(
     local: LocalPlanner, poses: Sequence[Pose3], *, max_trials: int = 1500, deadline: float | None = None, spacing_m: float = 3.0
 ) -> tuple[list[Pose3], RefineStats]:
-    """Local descent of the route's objective over its interior poses (the planner's
-    answer is a sample-based approximation; this moves each waypoint sideways, along its
-    heading and in heading, keeping a move when the two edges it touches get cheaper and
-    stay feasible, with the step halved when a sweep finds nothing), then greedy
-    shortcutting. Costs are the local planner's, which agree with the exact model to ~1 %
-    (same margin, same speed rule; docs/planner.md). Deterministic unless ``deadline``
-    (``time.monotonic()`` value) stops it first. Never returns a dearer route."""
+    """Local descent of the route's objective over its interior poses, then shortcutting.
+
+    The planner's answer is a sample-based approximation; this moves each waypoint sideways,
+    along its heading and in heading, keeping a move when the two edges it touches get
+    cheaper and stay feasible, with the step halved when a sweep finds nothing. Costs are the
+    local planner's, which agree with the exact model to ~1 % (same margin, same speed rule;
+    docs/planner.md). Deterministic unless ``deadline`` stops it first. Never returns a
+    dearer route.
+
+    Parameters
+    ----------
+    local : LocalPlanner
+        The local planner of the objective and map (its connections cost the edges).
+    poses : sequence of (float, float, float)
+        The route's poses (x [m], y [m], heading [rad]), start to goal.
+    max_trials : int
+        Cap on the moves tried.
+    deadline : float, optional
+        A ``time.monotonic()`` value to stop at.
+    spacing_m : float
+        The second stage adds poses along edges longer than this [m].
+
+    Returns
+    -------
+    poses : list of (float, float, float)
+    stats : RefineStats
+    """
     t0 = time.monotonic()
     st = RefineStats()
 
@@ -746,14 +842,30 @@ def _descend(pts: list[Pose3], st: RefineStats, cost: Callable[[Pose3, Pose3], f
 
 @contextlib.contextmanager
 def ompl_setup(tmap: TerrainMap, local: LocalPlanner, s0: Pose3, g0: Pose3, guard: Any, *, symmetric: bool = False) -> Iterator[Any]:
-    """An OMPL ``SimpleSetup`` for one query, with this package's validity checker, motion
-    validator and objective (OMPL's ``PathLengthOptimizationObjective`` for ``length``).
+    """An OMPL ``SimpleSetup`` for one query, with this package's checks and objective.
 
-    Use it as a context manager and keep nothing OMPL beyond the block: on exit the
-    problem is cleared and every reference dropped, so that no ``SpaceInformation`` (and
-    no Python callback object it holds) is alive at interpreter exit, which nanobind would
-    report as leaked. ``symmetric``: the symmetrised Dubins space (RRT*, PRM* assume a
-    symmetric distance)."""
+    The validity checker, motion validator and objective are this package's (OMPL's
+    ``PathLengthOptimizationObjective`` for ``length``). Use it as a context manager and keep
+    nothing OMPL beyond the block: on exit the problem is cleared and every reference
+    dropped, so that no ``SpaceInformation`` (and no Python callback object it holds) is
+    alive at interpreter exit, which nanobind would report as leaked.
+
+    Parameters
+    ----------
+    tmap : TerrainMap
+    local : LocalPlanner
+        The local planner of the objective and map (its connections cost the edges).
+    s0, g0 : (float, float, float)
+        Start and goal (x [m], y [m], heading [rad]).
+    guard : CallbackGuard
+        Collects the callbacks' exceptions.
+    symmetric : bool
+        The symmetrised Dubins space (RRT*, PRM* assume a symmetric distance).
+
+    Yields
+    ------
+    ompl.geometric.SimpleSetup
+    """
     from ompl import base as ob
     from ompl import geometric as og
 
