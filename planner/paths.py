@@ -144,12 +144,35 @@ class GroundPath:
         return float(self.s_knots[-1])
 
     def curvature(self, s: Any) -> np.ndarray:
-        """Geometric curvature [1/m] at arc lengths ``s`` [m]."""
+        """Geometric curvature at arc lengths ``s``.
+
+        Parameters
+        ----------
+        s : float or array
+            Arc lengths [m] along the path.
+
+        Returns
+        -------
+        array
+            Curvature [1/m] (left positive), linear between the knots.
+        """
         return np.interp(np.asarray(s, float), self.s_knots, self.kappa_knots)
 
     def curvature_slope(self, s: Any, toward: Any = None) -> np.ndarray:
-        """d kappa / ds [1/m^2] at ``s`` (the knot segment containing it; at a knot, the
-        segment on the side of ``toward``, default the right)."""
+        """d kappa / ds at ``s``: the knot segment containing it.
+
+        Parameters
+        ----------
+        s : float or array
+            Arc lengths [m] along the path.
+        toward : float or array, optional
+            At a knot, take the segment on this side of ``s`` (default the right).
+
+        Returns
+        -------
+        array
+            [1/m^2].
+        """
         s = np.asarray(s, float)
         probe = s if toward is None else s + 1e-9 * np.sign(np.asarray(toward, float) - s)
         k = np.clip(np.searchsorted(self.s_knots, probe, side="right") - 1, 0, self.s_knots.size - 2)
@@ -174,14 +197,35 @@ class GroundPath:
         return np.clip(idx, 0, len(self.zone_ends) - 1)
 
     def pitch(self, s: Any) -> np.ndarray:
-        """Grade [rad] at arc lengths ``s`` [m]: the map's (``pitch_s``) or the zone's."""
+        """Grade at arc lengths ``s``: the map's (``pitch_s``) or the zone's.
+
+        Parameters
+        ----------
+        s : float or array
+            Arc lengths [m] along the path.
+
+        Returns
+        -------
+        array
+            Pitch [rad], nose-up positive.
+        """
         s = np.asarray(s, float)
         if self.pitch_s is not None:
             return np.interp(s, self.pitch_s, self.pitch_values)
         return self.zone_pitch[self.zone_index(s)].astype(float)
 
     def terrain_at(self, s: Any) -> tuple[str, ...]:
-        """Terrain name under each arc length ``s`` [m] (a zone end belongs to its zone)."""
+        """Terrain name under each arc length ``s`` (a zone end belongs to its zone).
+
+        Parameters
+        ----------
+        s : float or array
+            Arc lengths [m] along the path.
+
+        Returns
+        -------
+        tuple of str
+        """
         return tuple(self.zone_terrain[k] for k in np.atleast_1d(self.zone_index(s)))
 
     def breakpoints(self) -> np.ndarray:
@@ -191,8 +235,21 @@ class GroundPath:
         return np.unique(np.concatenate([knots, self.zone_ends, np.asarray(self.stops, float), [0.0, self.length]]))
 
     def node_positions(self, n: int, extra: Sequence[float] = ()) -> np.ndarray:
-        """``n`` equally spaced arc lengths plus every breakpoint and ``extra`` (merged
-        where closer than 1e-9 of the length)."""
+        """``n`` equally spaced arc lengths plus every breakpoint and ``extra``.
+
+        Positions closer than 1e-9 of the length are merged.
+
+        Parameters
+        ----------
+        n : int
+        extra : sequence of float
+            More arc lengths [m] to include.
+
+        Returns
+        -------
+        array
+            Increasing arc lengths [m] from 0 to the length.
+        """
         s = np.unique(np.concatenate([np.linspace(0.0, self.length, int(n)), self.breakpoints(), np.asarray(extra, float)]))
         s = s[(s >= 0) & (s <= self.length)]
         keep = np.concatenate([[True], np.diff(s) > 1e-9 * max(self.length, 1e-3)])
@@ -201,8 +258,25 @@ class GroundPath:
         return s
 
     def grid(self, n: int, extra: Sequence[float] = ()) -> PathGrid:
-        """Sample the path at ``n`` equally spaced nodes (``n >= 3``), plus its breakpoints
-        (curvature knots, terrain/grade zone ends) and ``extra`` arc lengths [m]."""
+        """The path sampled at nodes (what the optimiser and the checker use).
+
+        ``n`` equally spaced nodes (``n >= 3``), plus its breakpoints (curvature knots,
+        terrain/grade zone ends) and ``extra`` arc lengths [m].
+
+        Parameters
+        ----------
+        n : int
+        extra : sequence of float
+
+        Returns
+        -------
+        PathGrid
+
+        Raises
+        ------
+        InputError
+            ``n < 3`` or not a whole number (``param="n"``).
+        """
         if int(n) != n or n < 3:
             raise InputError(f"--nodes {n}: need at least 3 nodes", param="n")
         s = self.node_positions(int(n), extra)
@@ -211,11 +285,34 @@ class GroundPath:
         return PathGrid(s, kap, self.terrain_at(s), self.pitch(s), x, y, h)
 
     def poses(self, s: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(x, y, heading) [m, m, rad] at arc lengths ``s`` [m]."""
+        """Poses at arc lengths ``s``.
+
+        Parameters
+        ----------
+        s : float or array
+            Arc lengths [m] along the path.
+
+        Returns
+        -------
+        x, y, heading : array
+            [m, m, rad].
+        """
         return _integrate(self, np.asarray(s, float))
 
     def default_nodes(self, spacing_m: float = 0.05, lo: int = 50, hi: int = 400) -> int:
-        """A node count from the length: one node per ``spacing_m`` within [lo, hi]."""
+        """A node count from the length: one node per ``spacing_m`` within [lo, hi].
+
+        Parameters
+        ----------
+        spacing_m : float
+            [m].
+        lo, hi : int
+            Bounds of the count.
+
+        Returns
+        -------
+        int
+        """
         return int(min(hi, max(lo, math.ceil(self.length / spacing_m) + 1)))
 
     def to_dict(self) -> dict[str, Any]:
@@ -253,8 +350,18 @@ def _integrate(path: GroundPath, s: np.ndarray) -> tuple[np.ndarray, np.ndarray,
 
 
 def scenario_map(name: Any) -> Any:
-    """The map a plan or profile names in its ``scenario`` (a name, a TOML path, or
-    ``{"name": ...}``), or ``None`` when it names none or the map cannot be read."""
+    """The map a plan or profile names in its ``scenario``.
+
+    Parameters
+    ----------
+    name : Any
+        A map name, a TOML path, or ``{"name": ...}``.
+
+    Returns
+    -------
+    TerrainMap or None
+        ``None`` when it names none or the map cannot be read.
+    """
     from .maps import load_map
 
     name = name.get("name") if isinstance(name, Mapping) else name
@@ -270,9 +377,20 @@ def with_map(path: GroundPath, tmap: Any, spacing_m: float = 0.01) -> GroundPath
     """The path with the map's grade and terrain under it (not a segment's mean).
 
     The pose along the path (integrated from its curvature and start pose) is looked up in
-    ``tmap`` (a :class:`~skidsteer.planner.maps.TerrainMap`): the grade along the heading
-    every ``spacing_m`` metres and at every curvature knot (``pitch_s``, ``pitch_values``,
-    piecewise linear), and the terrain zones, whose ends are located by bisection to 1e-5 m.
+    the map: the grade along the heading every ``spacing_m`` metres and at every curvature
+    knot (``pitch_s``, ``pitch_values``, piecewise linear), and the terrain zones, whose ends
+    are located by bisection to 1e-5 m.
+
+    Parameters
+    ----------
+    path : GroundPath
+    tmap : TerrainMap
+    spacing_m : float
+        Grade sample spacing [m].
+
+    Returns
+    -------
+    GroundPath
     """
     L = path.length
     n = max(2, int(math.ceil(L / spacing_m)) + 1)
@@ -416,8 +534,20 @@ def _number(value: Any, where: str) -> float:
 
 
 def is_turn_in_place(seg: Mapping[str, Any]) -> bool:
-    """A plan segment that turns on the spot (``"kind": "turn-in-place"``, or zero length
-    with an angle): it has no arc length, so a profile over arc length stops there."""
+    """Whether a plan segment turns on the spot.
+
+    ``"kind": "turn-in-place"``, or zero length with an angle: it has no arc length, so a
+    profile over arc length stops there.
+
+    Parameters
+    ----------
+    seg : mapping
+        One segment of a plan JSON.
+
+    Returns
+    -------
+    bool
+    """
     kind = str(seg.get("kind", "")).lower().replace("_", "-")
     if kind in ("turn-in-place", "point-turn", "turn"):
         return True
@@ -426,8 +556,19 @@ def is_turn_in_place(seg: Mapping[str, Any]) -> bool:
 
 
 def is_reverse(seg: Mapping[str, Any]) -> bool:
-    """A plan segment driven backwards (``direction`` reverse/-1, ``reverse`` true, or a
-    negative ``speed_mps``)."""
+    """Whether a plan segment is driven backwards.
+
+    ``direction`` reverse/-1, ``reverse`` true, or a negative ``speed_mps``.
+
+    Parameters
+    ----------
+    seg : mapping
+        One segment of a plan JSON.
+
+    Returns
+    -------
+    bool
+    """
     d = seg.get("direction")
     if isinstance(d, str) and d.lower() in ("reverse", "backward", "backwards", "-1"):
         return True
@@ -448,6 +589,24 @@ def from_plan(data: Mapping[str, Any], *, source: str = "plan", transition_m: fl
     divided by the terrain's ``alpha`` (eq 3) when that is known. Point turns (zero length)
     cannot be parameterised by arc length; they are left out of the profile and listed in
     the path's notes.
+
+    Parameters
+    ----------
+    data : mapping
+        The plan.
+    source : str
+        Its name, for messages.
+    transition_m : float
+        Length of the curvature ramp between pieces [m].
+
+    Returns
+    -------
+    GroundPath
+
+    Raises
+    ------
+    InputError
+        No segments, or a segment that cannot be read (naming it and the field).
     """
     segs = data.get("segments") if isinstance(data, Mapping) else None
     if not isinstance(segs, list):
@@ -743,7 +902,20 @@ def _array(d: Mapping[str, Any], key: str, src: str) -> np.ndarray:
 
 
 def path_from_dict(d: Mapping[str, Any], src: str, terrain: str = "vinyl") -> GroundPath:
-    """A path from the ``path`` object of ``skidsteer profile --json`` (``GroundPath.to_dict``)."""
+    """A path from the ``path`` object of ``skidsteer profile --json`` (``GroundPath.to_dict``).
+
+    Parameters
+    ----------
+    d : mapping
+    src : str
+        Its source, for messages.
+    terrain : str
+        Terrain of zones that name none.
+
+    Returns
+    -------
+    GroundPath
+    """
     src = f"{src}: path"
     sk = _array(d, "s_knots_m", src)
     kk = _array(d, "curvature_knots_per_m", src)
@@ -775,9 +947,31 @@ def load_path(
     smoothing: float = 0.0,
     transition_m: float = DEFAULT_TRANSITION_M,
 ) -> GroundPath:
-    """A path from a file: ``skidsteer plan --json`` output (``.json`` with ``segments``,
-    or a ``skidsteer profile --json`` output, whose path is re-read) or a table of
-    ``x,y[,heading]`` waypoints (CSV with a header)."""
+    """A path from a file.
+
+    ``skidsteer plan --json`` output (``.json`` with ``segments``, or a ``skidsteer profile
+    --json`` output, whose path is re-read) or a table of ``x,y[,heading]`` waypoints (CSV
+    with a header).
+
+    Parameters
+    ----------
+    path : str or Path
+    terrain, pitch : str, float
+        Terrain and grade [rad] of a waypoint path.
+    smoothing : float
+        Spline smoothing of waypoints [m^2] (0: through every waypoint).
+    transition_m : float
+        Curvature ramp between a plan's pieces [m].
+
+    Returns
+    -------
+    GroundPath
+
+    Raises
+    ------
+    InputError
+        A missing or unreadable file, or content that is not a path.
+    """
     p = FsPath(path)
     if not p.exists():
         raise InputError(f"{p}: no such file")
