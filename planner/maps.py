@@ -70,7 +70,18 @@ class Shape:
     label: str = ""
 
     def signed_distance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Signed distance [m] from points to the shape's boundary: negative inside."""
+        """Signed distance from points to the shape's boundary.
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+
+        Returns
+        -------
+        array
+            [m], negative inside.
+        """
         x = np.asarray(x, float)
         y = np.asarray(y, float)
         if self.kind == "circle":
@@ -201,7 +212,17 @@ class TerrainMap:
 
     # -------------------------------------------------------------- geometry queries
     def is_free(self, x: Any, y: Any) -> np.ndarray:
-        """Robot disc centred at (x, y) inside the bounds and clear of obstacles and no-go."""
+        """Whether the robot disc centred at points is inside the bounds and clear of obstacles and no-go areas.
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+
+        Returns
+        -------
+        array of bool
+        """
         x = np.asarray(x, float)
         y = np.asarray(y, float)
         r = self.robot_radius_m
@@ -212,7 +233,18 @@ class TerrainMap:
         return ok
 
     def blocked_by(self, x: float, y: float) -> str | None:
-        """Why a point is not free (for messages), or None."""
+        """Why a point is not free (for messages).
+
+        Parameters
+        ----------
+        x, y : float
+            [m].
+
+        Returns
+        -------
+        str or None
+            ``None`` when the point is free.
+        """
         r = self.robot_radius_m
         x0, y0, x1, y1 = self.bounds
         if not (x0 + r <= x <= x1 - r and y0 + r <= y <= y1 - r):
@@ -265,7 +297,18 @@ class TerrainMap:
         return z
 
     def gradient(self, x: Any, y: Any) -> tuple[np.ndarray, np.ndarray]:
-        """(dz/dx, dz/dy) [1], analytic for hills, piecewise for the grid."""
+        """The ground's gradient at points: analytic for hills, piecewise for the grid.
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+
+        Returns
+        -------
+        gx, gy : array
+            dz/dx, dz/dy [-].
+        """
         x = np.asarray(x, float)
         y = np.asarray(y, float)
         gx = np.zeros(np.broadcast(x, y).shape)
@@ -280,7 +323,20 @@ class TerrainMap:
         return gx, gy
 
     def pitch(self, x: Any, y: Any, heading: Any) -> np.ndarray:
-        """Grade along the heading [rad], nose-up positive: ``atan(grad z . (cos h, sin h))``."""
+        """Grade along the heading, nose-up positive: ``atan(grad z . (cos h, sin h))``.
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+        heading : array
+            [rad].
+
+        Returns
+        -------
+        array
+            Pitch [rad].
+        """
         if not self.hills and self.grid is None:
             return np.zeros(np.broadcast(np.asarray(x), np.asarray(heading)).shape)
         gx, gy = self.gradient(x, y)
@@ -409,7 +465,18 @@ MIN_RADIUS_M = 0.01
 def load_map(name_or_path: str | Path = DEFAULT_MAP) -> TerrainMap:
     """Load an embedded map by name (``lab``, ``outdoor``, ``narrow``) or a TOML file.
 
-    Raises :class:`InputError` naming the file and field for anything malformed.
+    Parameters
+    ----------
+    name_or_path : str or Path
+
+    Returns
+    -------
+    TerrainMap
+
+    Raises
+    ------
+    InputError
+        Naming the file and field for anything malformed.
     """
     path = P.resolve("maps", name_or_path)
     try:
@@ -566,7 +633,22 @@ def parse_pose(text: str, what: str = "--start") -> Pose:
     The heading is in degrees. Because a radian value is easy to pass by mistake, a plain
     heading that is not a whole number and lies within 0 < |h| <= 2 pi (``1.57``,
     ``3.1416``) is refused as ambiguous; say which with a unit suffix (``1.5deg`` or
-    ``1.57rad``). Headings beyond +-360 degrees are refused too."""
+    ``1.57rad``). Headings beyond +-360 degrees are refused too.
+
+    Parameters
+    ----------
+    text : str
+    what : str
+        The flag it came from, for messages.
+
+    Returns
+    -------
+    Pose
+
+    Raises
+    ------
+    InputError
+    """
     parts = [p.strip() for p in str(text).split(",")]
     if len(parts) != 3:
         raise InputError(f"{what} {text!r}: give X,Y,HEADING_DEG (three comma-separated numbers: metres, metres, degrees)")
@@ -604,9 +686,25 @@ def maps_dir() -> Path:
 
 
 def map_with_values(tmap: "TerrainMap", vehicle: P.Vehicle, values: dict[str, float], terrain_name: str | None) -> tuple["TerrainMap", P.Vehicle]:
-    """A map and vehicle with chapter values applied (a calibrated model flows into
-    planning): vehicle symbols to the vehicle, terrain symbols (mu, K, c_rr, alpha) to the
-    map terrain ``terrain_name``; the other terrains keep theirs."""
+    """A map and vehicle with chapter values applied (a calibrated model flows into planning).
+
+    Vehicle symbols go to the vehicle, terrain symbols (mu, K, c_rr, alpha) to the map
+    terrain ``terrain_name``; the other terrains keep theirs.
+
+    Parameters
+    ----------
+    tmap : TerrainMap
+    vehicle : Vehicle
+    values : dict of str to float
+        Parameter values by symbol.
+    terrain_name : str, optional
+        The map terrain the terrain values belong to.
+
+    Returns
+    -------
+    tmap : TerrainMap
+    vehicle : Vehicle
+    """
     tnames = {f.name for f in fields(P.Terrain)} - {"name", "sources"}
     tvals = {k: v for k, v in values.items() if k in tnames}
     vvals = {k: v for k, v in values.items() if k not in tnames}
@@ -667,7 +765,22 @@ class MapRaster:
         return self.free[j, i] & inside
 
     def lookup(self, x: np.ndarray, y: np.ndarray, heading: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(free, terrain index, pitch [rad]) of samples in one pass."""
+        """Free, terrain index and pitch of samples in one pass.
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+        heading : array
+            [rad].
+
+        Returns
+        -------
+        free : array of bool
+        terrain : array of int
+        pitch : array
+            [rad].
+        """
         i, j, inside = self._ij(x, y)
         pitch = np.arctan(self.gx[j, i] * np.cos(heading) + self.gy[j, i] * np.sin(heading))
         return self.free[j, i] & inside, self.terrain[j, i], pitch
@@ -710,7 +823,18 @@ _RASTERS: dict[int, tuple[TerrainMap, MapRaster]] = {}
 
 
 def raster(m: TerrainMap, res_m: float = 0.05) -> MapRaster:
-    """The (cached) raster of a map."""
+    """The (cached) raster of a map.
+
+    Parameters
+    ----------
+    m : TerrainMap
+    res_m : float
+        Cell size [m].
+
+    Returns
+    -------
+    MapRaster
+    """
     hit = _RASTERS.get(id(m))
     if hit is not None and hit[0] is m and hit[1].res_m == res_m:
         return hit[1]
