@@ -64,7 +64,20 @@ class Program:
         return float(sum(s.duration for s in self.segments))
 
     def commands(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Commanded speed [m/s] and radius [m] at times ``t`` [s] (arrays (N,), increasing)."""
+        """Commanded speed and radius at times ``t``.
+
+        Parameters
+        ----------
+        t : array, shape (N,)
+            Increasing times [s].
+
+        Returns
+        -------
+        v : array, shape (N,)
+            Commanded speed [m/s] (ramped at ``accel``).
+        radius : array, shape (N,)
+            Commanded radius [m].
+        """
         t = np.asarray(t, float)
         starts = np.cumsum([0.0] + [s.duration for s in self.segments])
         idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.segments) - 1)
@@ -98,8 +111,28 @@ def random_program(
     accel: float = 1.0,
     name: str = "random",
 ) -> Program:
-    """Random circles (log-uniform |radius| in [radius_min, radius_max], either direction)
-    and straight runs at random speeds, 3-8 s each, starting and ending at rest."""
+    """Random circles and straight runs at random speeds, starting and ending at rest.
+
+    Circles have a log-uniform |radius| in [radius_min, radius_max], either direction; each
+    stretch lasts 3-8 s.
+
+    Parameters
+    ----------
+    duration : float
+        [s].
+    seed : int
+    speed_min, speed_max : float
+        [m/s].
+    radius_min, radius_max : float
+        Commanded radius magnitudes [m].
+    accel : float
+        Ramp rate of the speed command [m/s^2].
+    name : str
+
+    Returns
+    -------
+    Program
+    """
     rng = np.random.default_rng(seed)
     segs: list[Segment] = []
     total = 0.0
@@ -194,7 +227,22 @@ def program_from_dict(data: Mapping[str, Any], where: str = "program", seed: int
 
 def program(name_or_path: str | Path, seed: int | None = None) -> Program:
     """An embedded program by name (``fig18``, ``straight``, ``mixed``, ...) or a TOML file.
-    ``seed`` overrides a random program's seed."""
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+    seed : int, optional
+        Overrides a random program's seed.
+
+    Returns
+    -------
+    Program
+
+    Raises
+    ------
+    InputError
+        An unknown name, or a bad file (naming it and the field).
+    """
     p = Path(name_or_path)
     if not (p.suffix == ".toml" or p.exists()):
         cand = _programs_dir() / f"{name_or_path}.toml"

@@ -66,8 +66,26 @@ RESOLUTIONS_M = (1.0, 0.5, 0.25)
 
 def lattice_route(local: LocalPlanner, s0: Pose3, g0: Pose3, *, upper_bound: float = math.inf, resolutions_m: tuple[float, ...] = RESOLUTIONS_M,
                   progress: Callable[[str], None] | None = None) -> LatticeResult:
-    """``lattice_search`` at the coarsest of ``resolutions_m`` that has a route below
-    ``upper_bound`` (deterministic); ``stats["tried"]`` lists each attempt."""
+    """``lattice_search`` at the coarsest of ``resolutions_m`` that has a route below ``upper_bound``.
+
+    Deterministic; ``stats["tried"]`` lists each attempt.
+
+    Parameters
+    ----------
+    local : LocalPlanner
+        Costs every primitive (the same words, tables and speed rule as OMPL's edges).
+    s0, g0 : (float, float, float)
+        Start and goal (x [m], y [m], heading [rad]).
+    upper_bound : float
+        Cost of a route already known (the objective's unit).
+    resolutions_m : tuple of float
+        Lattice spacings to try, coarsest first [m].
+    progress : callable, optional
+
+    Returns
+    -------
+    LatticeResult
+    """
     tried = []
     r = LatticeResult(None)
     for res in resolutions_m:
@@ -95,12 +113,27 @@ def lattice_search(
 ) -> LatticeResult:
     """A* from ``s0`` to ``g0`` over the lattice (see the module docstring).
 
-    ``upper_bound``: the cost of a route already known (the objective's unit); states
-    whose admissible estimate reaches it are not searched (the answer is the same lattice
-    optimum when that is cheaper, else no route).
+    Parameters
+    ----------
+    local : LocalPlanner
+        Costs every primitive (the same words, tables and speed rule as OMPL's edges).
+    s0, g0 : (float, float, float)
+        Start and goal (x [m], y [m], heading [rad]).
+    spec : LatticeSpec
+        Spacing and headings of the lattice.
+    deadline : float, optional
+        A ``time.monotonic()`` value that stops the search early (then the result is not
+        reproducible: ``stats["stopped_by"] == "time"``).
+    upper_bound : float
+        The cost of a route already known (the objective's unit); states whose admissible
+        estimate reaches it are not searched (the answer is the same lattice optimum when
+        that is cheaper, else no route).
+    progress : callable, optional
 
-    ``deadline`` (``time.monotonic()``) stops the search early (then the result is not
-    reproducible: ``stats["stopped_by"] == "time"``)."""
+    Returns
+    -------
+    LatticeResult
+    """
     t0 = time.monotonic()
     res = spec.res_m
     nh = len(HEADINGS)

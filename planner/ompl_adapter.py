@@ -93,7 +93,17 @@ def planner_key(name: str) -> str:
 
 @contextlib.contextmanager
 def quiet_ompl(level: Any = None) -> Iterator[None]:
-    """OMPL log at ``LOG_WARN`` (warnings and errors, on stderr) inside the block."""
+    """OMPL's log at ``LOG_WARN`` (warnings and errors, on stderr) inside the block.
+
+    Parameters
+    ----------
+    level : ompl.util.LogLevel, optional
+        The lowest level kept (default ``LOG_WARN``).
+
+    Yields
+    ------
+    None
+    """
     old = ou.getLogLevel()
     ou.setLogLevel(ou.LOG_WARN if level is None else level)
     try:
@@ -135,10 +145,23 @@ class OmplLog:
 
 @contextlib.contextmanager
 def ompl_log(level: Any = None) -> Iterator[OmplLog]:
-    """Route OMPL's log (warnings and errors by default; OMPL's default is debug on stdout)
-    through OMPL's own ``OutputHandlerFile`` into a temporary file for the block, then sort
-    it: messages in ``EXPLAINED_MESSAGES`` are counted, every other one is written to
-    stderr as ``OMPL <level>: <text>``. stdout stays clean for ``--json``."""
+    """OMPL's log sorted into explained counts and passed-on messages for the block.
+
+    OMPL's log (warnings and errors by default; OMPL's default is debug on stdout) goes
+    through OMPL's own ``OutputHandlerFile`` into a temporary file, then is sorted: messages
+    in ``EXPLAINED_MESSAGES`` are counted, every other one is written to stderr as
+    ``OMPL <level>: <text>``. stdout stays clean for ``--json``.
+
+    Parameters
+    ----------
+    level : ompl.util.LogLevel, optional
+        The lowest level kept (default ``LOG_WARN``).
+
+    Yields
+    ------
+    OmplLog
+        Filled when the block exits.
+    """
     import os
     import tempfile
 
@@ -179,9 +202,15 @@ def _sort_messages(text: str, log: OmplLog) -> None:
 
 
 def seed_ompl(seed: int) -> None:
-    """Seed OMPL's generator of RNG seeds (each planner's samplers draw from it). OMPL logs
-    an error when reseeding after the first RNG was made; the reseeding still takes effect
-    for every RNG made afterwards, which is what a fresh setup uses, so it is silenced."""
+    """Seed OMPL's generator of RNG seeds (each planner's samplers draw from it).
+
+    OMPL logs an error when reseeding after the first RNG was made; the reseeding still takes
+    effect for every RNG made afterwards, which is what a fresh setup uses, so it is silenced.
+
+    Parameters
+    ----------
+    seed : int
+    """
     old = ou.getLogLevel()
     ou.setLogLevel(ou.LOG_NONE)
     try:
@@ -365,7 +394,19 @@ class ArcObjective(ob.OptimizationObjective):
 
 
 def EnergyObjective(si: ob.SpaceInformation, local: LocalPlanner, guard: CallbackGuard) -> ArcObjective:
-    """Energy drawn from the battery [J] (sigma per motor unless power is recovered)."""
+    """The energy objective: energy drawn from the battery [J] (sigma per motor unless power is recovered).
+
+    Parameters
+    ----------
+    si : ompl.base.SpaceInformation
+    local : LocalPlanner
+        Of the ``energy`` objective.
+    guard : CallbackGuard
+
+    Returns
+    -------
+    ArcObjective
+    """
     assert local.objective == "energy"
     return ArcObjective(si, local, guard)
 
@@ -376,9 +417,22 @@ TIP_ONLY_SPACE_RADIUS_M = 0.2
 
 
 def make_space(tmap: TerrainMap, local: LocalPlanner, symmetric: bool = False) -> ob.DubinsStateSpace:
-    """OMPL's Dubins space at the smallest candidate radius, bounded by the map. It only
-    steers (distance, interpolation): turns in place and every radius are the local
-    planner's, which decides validity and cost."""
+    """OMPL's Dubins space at the smallest candidate radius, bounded by the map.
+
+    It only steers (distance, interpolation): turns in place and every radius are the local
+    planner's, which decides validity and cost.
+
+    Parameters
+    ----------
+    tmap : TerrainMap
+    local : LocalPlanner
+    symmetric : bool
+        The symmetrised Dubins distance (RRT*, PRM*).
+
+    Returns
+    -------
+    ompl.base.DubinsStateSpace
+    """
     radius = min(local.radii_m) if local.radii_m else TIP_ONLY_SPACE_RADIUS_M
     # reversing: OMPL's Reeds-Shepp space (forward and backward curves, symmetric) steers
     space = ob.ReedsSheppStateSpace(radius) if local.reverse else ob.DubinsStateSpace(radius, symmetric)
@@ -393,14 +447,40 @@ def make_space(tmap: TerrainMap, local: LocalPlanner, symmetric: bool = False) -
 
 
 def make_planner(name: str, si: ob.SpaceInformation) -> Any:
-    """An OMPL geometric planner by (case-insensitive) name; see ``PLANNERS``."""
+    """An OMPL geometric planner by (case-insensitive) name; see ``PLANNERS``.
+
+    Parameters
+    ----------
+    name : str
+    si : ompl.base.SpaceInformation
+
+    Returns
+    -------
+    ompl.base.Planner
+    """
     return getattr(og, PLANNERS[planner_key(name)])(si)
 
 
 def termination(guard: CallbackGuard, time_s: float, iterations: int | None, counter: list[int]) -> ob.PlannerTerminationCondition:
-    """Stops after ``iterations`` checks of the condition (deterministic: single-threaded
+    """The planner's termination condition: iterations, time, or a failed callback.
+
+    Stops after ``iterations`` checks of the condition (deterministic: single-threaded
     planners check it once per iteration), after ``time_s`` seconds, or when a callback
-    failed. ``counter[0]`` counts the checks; ``counter[1]`` is set to 1 when time stopped it."""
+    failed.
+
+    Parameters
+    ----------
+    guard : CallbackGuard
+    time_s : float
+        [s].
+    iterations : int, optional
+    counter : list of int
+        ``counter[0]`` counts the checks; ``counter[1]`` is set to 1 when time stopped it.
+
+    Returns
+    -------
+    ompl.base.PlannerTerminationCondition
+    """
     t_end = time.monotonic() + time_s
 
     def fn() -> bool:

@@ -66,9 +66,23 @@ class TimedRoute:
 
 
 def route_from_plan(result: Any, tmap: Any) -> TimedRoute:
-    """A planned route (``plan.solve`` result) from its start pose to its goal pose through
-    the samples of its exact re-evaluation (taken at sub-interval midpoints), with times
-    from its speeds: ``dt = ds (1/v_k + 1/v_{k+1}) / 2`` between poses."""
+    """A planned route as timed poses.
+
+    From its start pose to its goal pose through the samples of its exact re-evaluation
+    (taken at sub-interval midpoints), with times from its speeds:
+    ``dt = ds (1/v_k + 1/v_{k+1}) / 2`` between poses.
+
+    Parameters
+    ----------
+    result : PlanResult
+        A ``plan.solve`` result with a route.
+    tmap : TerrainMap
+        Its map (for the elevation).
+
+    Returns
+    -------
+    TimedRoute
+    """
     ex = result.exact
     (x0, y0, h0), (x1, y1, h1) = result.start[:3], result.goal[:3]
     s = np.concatenate([[0.0], np.asarray(ex.s, float), [float(ex.length_m)]])
@@ -103,8 +117,17 @@ def _pose_dt(s: np.ndarray, heading: np.ndarray, v: np.ndarray, yaw: np.ndarray)
 
 
 def route_from_profile(res: Any) -> TimedRoute:
-    """A timed speed profile (``profile.solve_profile`` result) at its nodes (the poses of
-    its problem's path grid)."""
+    """A timed speed profile at its nodes (the poses of its problem's path grid).
+
+    Parameters
+    ----------
+    res : ProfileResult
+        A ``profile.solve_profile`` result.
+
+    Returns
+    -------
+    TimedRoute
+    """
     nd = res.problem.grid()
     if nd.s.size != np.asarray(res.s).size:  # pragma: no cover - the solver keeps the grid
         raise SolverError("the profile's nodes are not its problem's grid")
@@ -120,7 +143,20 @@ def _quat_yaw(h: float) -> tuple[float, float, float, float]:
 
 
 def write_route_mcap(path: str | Path, routes: Sequence[TimedRoute], frame_id: str = "map") -> str:
-    """Write ``routes`` as one MCAP file (whole or not at all); see the module docstring."""
+    """Write routes as one MCAP file (whole or not at all); see the module docstring.
+
+    Parameters
+    ----------
+    path : str or Path
+    routes : sequence of TimedRoute
+    frame_id : str
+        The poses' frame.
+
+    Returns
+    -------
+    str
+        The path written.
+    """
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
 
@@ -163,7 +199,16 @@ def write_route_mcap(path: str | Path, routes: Sequence[TimedRoute], frame_id: s
 
 
 def route_geojson(routes: Sequence[TimedRoute]) -> dict[str, Any]:
-    """The routes as a GeoJSON FeatureCollection (map-frame coordinates [m])."""
+    """The routes as a GeoJSON FeatureCollection (map-frame coordinates [m]).
+
+    Parameters
+    ----------
+    routes : sequence of TimedRoute
+
+    Returns
+    -------
+    dict
+    """
 
     def fin(a: np.ndarray) -> list[float | None]:
         return [float(v) if math.isfinite(v) else None for v in np.asarray(a, float)]
@@ -178,7 +223,19 @@ def route_geojson(routes: Sequence[TimedRoute]) -> dict[str, Any]:
 
 
 def write_route_files(out_dir: str | Path, routes: Sequence[TimedRoute], stem: str = "route") -> list[str]:
-    """``DIR/route.mcap`` and ``DIR/route.geojson`` (each whole or not at all)."""
+    """Write ``DIR/<stem>.mcap`` and ``DIR/<stem>.geojson`` (each whole or not at all).
+
+    Parameters
+    ----------
+    out_dir : str or Path
+    routes : sequence of TimedRoute
+    stem : str
+
+    Returns
+    -------
+    list of str
+        The paths written.
+    """
     d = Path(out_dir)
     mcap = write_route_mcap(d / f"{stem}.mcap", routes)
     gj = write_text_atomic(d / f"{stem}.geojson", json.dumps(route_geojson(routes), allow_nan=False) + "\n")

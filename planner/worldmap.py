@@ -80,7 +80,18 @@ class GridShape:
         return (c * dx + s * dy) / self.res_m, (-s * dx + c * dy) / self.res_m  # in cells
 
     def signed_distance(self, x: Any, y: Any) -> np.ndarray:
-        """Signed distance [m], bilinear between cell centres (exact at the centres)."""
+        """Signed distance to the union's boundary, bilinear between cell centres (exact at the centres).
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+
+        Returns
+        -------
+        array
+            [m], negative inside.
+        """
         u, v = self._uv(x, y)
         ny, nx = self.sdf.shape
         fu, fv = u - 0.5, v - 0.5
@@ -97,7 +108,17 @@ class GridShape:
         return d
 
     def contains(self, x: Any, y: Any) -> np.ndarray:
-        """True in the cells of the union (nearest cell)."""
+        """Whether points lie in the cells of the union (nearest cell).
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+
+        Returns
+        -------
+        array of bool
+        """
         u, v = self._uv(x, y)
         ny, nx = self.inside.shape
         i, j = np.floor(u).astype(np.intp), np.floor(v).astype(np.intp)
@@ -117,8 +138,29 @@ class GridShape:
 
 
 def grid_shape(inside: np.ndarray, x0: float, y0: float, res_m: float, yaw: float = 0.0, *, beyond_inside: bool = True, label: str = "") -> GridShape:
-    """A :class:`GridShape` with the exact distance from every cell centre to the nearest
-    cell of the other kind (a box distance, via the Euclidean distance transform)."""
+    """A :class:`GridShape` of a boolean grid.
+
+    With the exact distance from every cell centre to the nearest cell of the other kind (a
+    box distance, via the Euclidean distance transform).
+
+    Parameters
+    ----------
+    inside : array of bool, shape (ny, nx)
+        Cells of the union (row 0 at ``y0``).
+    x0, y0 : float
+        Corner of cell (0, 0) [m].
+    res_m : float
+        Cell size [m].
+    yaw : float
+        Rotation of the grid [rad].
+    beyond_inside : bool
+        Points outside the grid count as inside (a map's edge is no-go).
+    label : str
+
+    Returns
+    -------
+    GridShape
+    """
     from scipy.ndimage import distance_transform_edt
 
     inside = np.ascontiguousarray(inside, bool)
@@ -149,7 +191,19 @@ def _rel(base: Path, value: str) -> Path:
 
 
 def relative_to_map(data: Mapping[str, Any], path: Path) -> dict[str, Any]:
-    """``vehicle = "file.toml"`` and the raster paths, resolved from the map file's folder."""
+    """The map's table with ``vehicle = "file.toml"`` and the raster paths resolved from the map file's folder.
+
+    Parameters
+    ----------
+    data : mapping
+        The parsed map TOML.
+    path : Path
+        The map file.
+
+    Returns
+    -------
+    dict
+    """
     out = dict(data)
     v = out.get("vehicle")
     if isinstance(v, str) and (v.endswith(".toml") or "/" in v) and str(path) != "<map>":
@@ -227,6 +281,16 @@ class RasterWindow:
 def read_raster_window(path: Path, bounds: tuple[float, float, float, float] | None) -> RasterWindow:
     """Band 1 of a north-up raster with square cells, only the window under ``bounds``.
 
+    Parameters
+    ----------
+    path : Path
+    bounds : (float, float, float, float), optional
+        ``(x0, y0, x1, y1)`` [m] of the map (None: the whole file).
+
+    Returns
+    -------
+    RasterWindow
+
     Raises
     ------
     InputError
@@ -261,8 +325,21 @@ def read_raster_window(path: Path, bounds: tuple[float, float, float, float] | N
 
 
 def read_occupancy(yaml_path: Path, bounds: tuple[float, float, float, float] | None) -> tuple[GridShape, tuple[float, float, float, float]]:
-    """A map_server occupancy map as a no-go :class:`GridShape` (occupied and unknown
-    cells), and its axis-aligned extent [m]."""
+    """A map_server occupancy map as a no-go :class:`GridShape` (occupied and unknown cells).
+
+    Parameters
+    ----------
+    yaml_path : Path
+        The map's YAML (``image``, ``resolution``, ``origin``, thresholds).
+    bounds : (float, float, float, float), optional
+        ``(x0, y0, x1, y1)`` [m] of the map (None: the whole file).
+
+    Returns
+    -------
+    shape : GridShape
+    extent : (float, float, float, float)
+        Its axis-aligned extent [m].
+    """
     d = _yaml(yaml_path)
     where = str(yaml_path)
     img = d.get("image")
@@ -381,8 +458,22 @@ def _grid_max_slope(g: Any) -> float:
 
 
 def with_world(data: Mapping[str, Any], path: Path, build: Callable[[Mapping[str, Any], Path], Any]) -> Any:
-    """Build a map whose TOML names an occupancy map, an elevation raster and/or a terrain
-    raster: ``build`` (``maps.map_from_dict``) makes the rest, this adds the rasters."""
+    """Build a map whose TOML names an occupancy map, an elevation raster and/or a terrain raster.
+
+    ``build`` (``maps.map_from_dict``) makes the rest; this adds the rasters.
+
+    Parameters
+    ----------
+    data : mapping
+    path : Path
+        The map file.
+    build : callable
+        ``build(data, path)`` -> TerrainMap for the TOML without the world keys.
+
+    Returns
+    -------
+    TerrainMap
+    """
     from .maps import _terrain
 
     rest = {k: v for k, v in data.items() if k not in WORLD_KEYS and not (k == "elevation" and isinstance(v, str))}
