@@ -51,7 +51,17 @@ class Segment:
 
 @dataclass(frozen=True)
 class Program:
-    """A command program (see the module docstring)."""
+    """A command program (see the module docstring).
+
+    Attributes
+    ----------
+    name : str
+    segments : tuple of Segment
+        Run in order.
+    accel : float
+        Ramp rate of the speed command [m/s^2].
+    description : str
+    """
 
     name: str
     segments: tuple[Segment, ...]

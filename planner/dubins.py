@@ -27,7 +27,17 @@ def mod2pi(a: float) -> float:
 
 @dataclass(frozen=True)
 class DubinsWord:
-    """One Dubins word at ``radius_m``: piece types and their lengths [m]."""
+    """One Dubins word at one turning radius.
+
+    Attributes
+    ----------
+    types : str
+        Piece types, e.g. ``"LSR"`` (left arc, straight, right arc).
+    lengths_m : (float, float, float)
+        Length of each piece [m].
+    radius_m : float
+        Turning radius [m].
+    """
 
     types: str  # e.g. "LSR"
     lengths_m: tuple[float, float, float]

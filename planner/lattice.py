@@ -42,8 +42,17 @@ HEADINGS = tuple(math.atan2(dy, dx) for dx, dy in DIRECTIONS)
 
 @dataclass(frozen=True)
 class LatticeSpec:
-    """Lattice resolution: grid spacing [m], the distance to the goal [m] within which
-    expanded states try a direct connection, and the search budget (expansions)."""
+    """Lattice resolution and search budget.
+
+    Attributes
+    ----------
+    res_m : float
+        Grid spacing [m].
+    goal_radius_m : float
+        Distance to the goal [m] within which expanded states try a direct connection.
+    max_expansions : int
+        The search budget.
+    """
 
     res_m: float = 1.0
     goal_radius_m: float = 3.0
@@ -52,8 +61,17 @@ class LatticeSpec:
 
 @dataclass
 class LatticeResult:
-    """Outcome of a lattice search: ``poses`` (None: no route in the lattice), its cost in
-    the objective's unit, and what the search did."""
+    """Outcome of a lattice search.
+
+    Attributes
+    ----------
+    poses : list of (float, float, float) or None
+        The route (None: no route in the lattice).
+    cost : float
+        Its cost in the objective's unit.
+    stats : dict
+        What the search did.
+    """
 
     poses: list[Pose3] | None
     cost: float = math.inf

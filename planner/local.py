@@ -62,13 +62,23 @@ def wrap_angle(a: float) -> float:
 
 @dataclass(frozen=True)
 class Word:
-    """A local planner word: pieces ``types`` (``L``/``R`` arcs and ``S`` straights at
-    ``radius_m``, ``T`` turns in place; lower case ``l``/``s``/``r`` driven backwards, the
-    curvature signed in the direction of travel) with their ``amounts``: length [m] of an
-    arc or a straight, signed angle [rad] (CCW positive) of a turn in place. Dubins words
-    are ``LSL`` etc.; ``TST`` is turn-straight-turn; ``TLSR``/``LSRT`` turn in place to or
-    from the bearing of the line between the poses and join it with a Dubins word;
-    ``lsr`` etc. is a Dubins word driven backwards, ``TsT`` turn-reverse-turn."""
+    """A local planner word: its pieces' types and amounts at one turning radius.
+
+    ``L``/``R`` arcs and ``S`` straights at ``radius_m``, ``T`` turns in place; lower case
+    ``l``/``s``/``r`` driven backwards, the curvature signed in the direction of travel.
+    Dubins words are ``LSL`` etc.; ``TST`` is turn-straight-turn; ``TLSR``/``LSRT`` turn in
+    place to or from the bearing of the line between the poses and join it with a Dubins
+    word; ``lsr`` etc. is a Dubins word driven backwards, ``TsT`` turn-reverse-turn.
+
+    Attributes
+    ----------
+    types : str
+    amounts : tuple of float
+        Per piece: length [m] of an arc or a straight, signed angle [rad] (CCW positive) of a
+        turn in place.
+    radius_m : float
+        Turning radius of the arcs [m] (``inf`` for words without arcs).
+    """
 
     types: str
     amounts: tuple[float, ...]
@@ -120,9 +130,19 @@ class Word:
 class Connection:
     """The local planner's answer for one ordered pair of poses.
 
-    ``cost`` is in the objective's unit (J, s, J + W*s, or m); ``inf`` when infeasible,
-    with ``reason`` naming why the last candidate failed. ``speeds`` has one entry per
-    chunk (a turn in place's: its yaw rate magnitude [rad/s]).
+    Attributes
+    ----------
+    feasible : bool
+    cost : float
+        In the objective's unit (J, s, J + W*s, or m); ``inf`` when infeasible.
+    energy_j, time_s, length_m : float
+        By the fast path [J, s, m].
+    word : Word or None
+        The cheapest feasible word.
+    speeds : tuple of float
+        One per chunk [m/s] (a turn in place's: its yaw rate magnitude [rad/s]).
+    reason : str
+        Why the last candidate failed (infeasible connections).
     """
 
     feasible: bool
@@ -630,13 +650,29 @@ class EdgeTables:
     enter every limit and the energy affinely in the speed (see ``arcs``). So, per terrain
     ``k``, curvature id ``c`` (0 straight, ``1 + i`` left at ``radii[i]``, ``1 + n + i``
     right; ``tip_ccw``/``tip_cw`` a turn in place per unit yaw rate; ``rev0 + c`` the same
-    curvature driven backwards) and grade ``g`` on a grid of spacing <= ``DG`` (the map's steepest grade at
-    most), ``table[(k * n_curv + c) * n_grade + j]`` holds ``lo, hi`` (feasible speeds
-    [m/s], margin applied), and ``a_l, c_l, a_r, c_r`` with each motor's power
-    ``P = a v + c`` [W] (``a`` in J/m, ``c`` in W). Built once per ``LocalPlanner`` with
-    the model's fast path (``FastModel.resistance``, ``speed_interval``); the grade is
+    curvature driven backwards) and grade ``g`` on a grid of spacing <= ``DG`` (the map's
+    steepest grade at most), ``table[(k * n_curv + c) * n_grade + j]`` holds ``lo, hi``
+    (feasible speeds [m/s], margin applied), and ``a_l, c_l, a_r, c_r`` with each motor's
+    power ``P = a v + c`` [W] (``a`` in J/m, ``c`` in W). Built once per ``LocalPlanner``
+    with the model's fast path (``FastModel.resistance``, ``speed_interval``); the grade is
     rounded to the grid (error <= DG/2 = 0.00025 in grade, ~0.004 N m of gravity torque; a
     turn in place's top yaw rate is steep in the grade: ~0.5 % per 0.00025 on asphalt).
+
+    Attributes
+    ----------
+    table : array, shape (n_terrain * n_curv * n_grade, 6)
+    n_terrain, n_curv, n_grade : int
+    g_max, inv_dg : float
+        Steepest grade of the grid [-] and 1 / its spacing.
+    x0, y0, inv_res : float
+        The raster's corner [m] and 1 / its cell size [1/m].
+    nx, ny : int
+    free, terrain, gx, gy : array, shape (ny * nx,)
+        The raster's cells, flattened.
+    recover : bool
+        The vehicle recovers regenerated power.
+    tip_ccw, tip_cw, rev0 : int
+        Curvature ids of the turns in place and of the first backwards row.
     """
 
     table: np.ndarray  # (n_terrain * n_curv * n_grade, 6)

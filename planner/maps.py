@@ -61,8 +61,14 @@ DEFAULT_MAP = "outdoor"
 class Shape:
     """A rectangle, circle or simple polygon in the plane [m].
 
-    ``kind`` is ``"rect"`` (``data`` = x0, y0, x1, y1), ``"circle"`` (cx, cy, r) or
-    ``"polygon"`` (flattened vertices x0, y0, x1, y1, ...).
+    Attributes
+    ----------
+    kind : str
+        ``"rect"`` (``data`` = x0, y0, x1, y1), ``"circle"`` (cx, cy, r) or ``"polygon"``
+        (flattened vertices x0, y0, x1, y1, ...).
+    data : tuple of float
+        [m].
+    label : str
     """
 
     kind: str
@@ -145,7 +151,15 @@ class Shape:
 
 @dataclass(frozen=True)
 class Hill:
-    """A Gaussian bump ``height_m * exp(-|p - c|^2 / (2 sigma_m^2))`` (negative: a hollow)."""
+    """A Gaussian bump ``height_m * exp(-|p - c|^2 / (2 sigma_m^2))`` (negative: a hollow).
+
+    Attributes
+    ----------
+    x, y : float
+        Centre c [m].
+    height_m, sigma_m : float
+        [m].
+    """
 
     x: float
     y: float
@@ -155,8 +169,16 @@ class Hill:
 
 @dataclass(frozen=True)
 class ElevationGrid:
-    """Heights ``z_m[j][i]`` [m] at ``(origin_x + i*spacing, origin_y + j*spacing)``;
-    bilinear inside, clamped to the edge values outside."""
+    """Heights on a regular grid; bilinear inside, clamped to the edge values outside.
+
+    Attributes
+    ----------
+    origin_x, origin_y : float
+        Position of ``z_m[0][0]`` [m].
+    spacing_m : float
+    z_m : array, shape (ny, nx)
+        Heights [m] at ``(origin_x + i*spacing, origin_y + j*spacing)``.
+    """
 
     origin_x: float
     origin_y: float
@@ -166,7 +188,15 @@ class ElevationGrid:
 
 @dataclass(frozen=True)
 class Pose:
-    """Planar pose: position [m] and heading [rad] from the world x axis, CCW positive."""
+    """Planar pose: position and heading from the world x axis, CCW positive.
+
+    Attributes
+    ----------
+    x, y : float
+        [m].
+    heading : float
+        [rad].
+    """
 
     x: float
     y: float
@@ -181,8 +211,30 @@ class Pose:
 class TerrainMap:
     """A planning scenario: the ground, what is in the way, and the default query.
 
-    ``terrains[k]`` is the model's :class:`~skidsteer.model.params.Terrain` of index ``k``;
-    index 0 is the default terrain. ``regions`` pairs a shape with a terrain index.
+    Attributes
+    ----------
+    name : str
+    bounds : (float, float, float, float)
+        x0, y0, x1, y1 [m].
+    terrains : tuple of Terrain
+        ``terrains[k]`` is the terrain of index ``k``; index 0 the default terrain.
+    regions : tuple of (Shape, int)
+        A shape and the terrain index inside it.
+    obstacles, nogo : tuple of Shape
+    hills : tuple of Hill
+    grid : ElevationGrid or None
+    robot_radius_m : float
+    radii_m : tuple of float
+        Actual arc radii [m] the local planner may use; empty: it picks each turn's radius
+        itself (``local.FREE_RADII_M``).
+    turn_in_place, arcs, reverse : bool
+        Turns in place, arcs and driving backwards allowed.
+    vehicle_name : str
+    start, goal : Pose or None
+        The default query.
+    description, source : str
+    max_slope : float
+        Largest |grade| on the map [rad].
     """
 
     name: str
@@ -732,6 +784,15 @@ class MapRaster:
     of the cell (signed distance at the centre beyond the robot radius plus the half
     diagonal). Terrain and grade are those at the cell centre. The final route is
     re-evaluated on the exact map (``TerrainMap``), not on the raster.
+
+    Attributes
+    ----------
+    x0, y0 : float
+        Corner [m].
+    res_m : float
+        Cell size [m].
+    free, terrain, gx, gy : array, shape (ny, nx)
+        Free cells, terrain index, dz/dx and dz/dy.
     """
 
     x0: float

@@ -132,8 +132,15 @@ EXPLAINED_MESSAGES = {
 
 @dataclass
 class OmplLog:
-    """OMPL's messages of one solve: ``explained`` counts the expected ones by key,
-    ``passed`` lists the others (also written to stderr)."""
+    """OMPL's messages of one solve.
+
+    Attributes
+    ----------
+    explained : dict of str to int
+        Counts of the expected messages by key.
+    passed : list of str
+        The others (also written to stderr).
+    """
 
     explained: dict[str, int] = field(default_factory=dict)
     passed: list[str] = field(default_factory=list)

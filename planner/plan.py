@@ -43,10 +43,28 @@ DEFAULT_ITERATIONS = {"rrtstar": 1500, "bitstar": 4000, "prmstar": 400, "aorrtc"
 class Segment:
     """One stretch of the route planned at one speed (SI units).
 
-    ``radius_m`` is the signed geometric radius (``inf`` straight, positive left);
-    ``commanded_radius_m`` the differential-drive radius sent to the wheels (radius/alpha of
-    the terrain at the segment's start); ``energy_j``, ``time_s`` and the peak powers are
-    from the exact model."""
+    Attributes
+    ----------
+    start : (float, float, float)
+        x [m], y [m], heading [rad].
+    length_m : float
+    radius_m : float
+        Signed geometric radius [m] (``inf`` straight, positive left).
+    commanded_radius_m : float
+        The differential-drive radius sent to the wheels [m] (radius/alpha of the terrain at
+        the segment's start).
+    speed_mps : float
+    terrain : str
+    pitch_rad : float
+    energy_j, time_s : float
+        From the exact model [J, s].
+    peak_power_w : dict of str to float
+        From the exact model [W].
+    kind : str
+        ``"straight"``, ``"arc"`` or ``"turn-in-place"``.
+    angle_rad, yaw_rate_rps : float
+        A turn in place's signed heading change [rad] and actual yaw rate [rad/s].
+    """
 
     start: Pose3
     length_m: float
@@ -730,7 +748,18 @@ def _split_long_edges(local: LocalPlanner, poses: Sequence[Pose3], spacing_m: fl
 
 @dataclass
 class RefineStats:
-    """What ``refine_route`` did: cost before/after (objective's unit), trials, seconds."""
+    """What ``refine_route`` did.
+
+    Attributes
+    ----------
+    cost_before, cost_after : float
+        The route's cost (objective's unit).
+    trials, accepted : int
+        Moves tried and kept.
+    seconds : float
+    stopped_by : str
+        ``"converged"``, ``"trials"`` or ``"time"``.
+    """
 
     cost_before: float = math.inf
     cost_after: float = math.inf

@@ -267,8 +267,20 @@ def _window(ds_w: int, ds_h: int, col0: float, row0: float, col1: float, row1: f
 
 @dataclass(frozen=True)
 class RasterWindow:
-    """Cells read from a north-up raster: ``values[j, i]`` at centre
-    ``(x0 + (i + 0.5) res, y0 + (j + 0.5) res)``, row 0 the southernmost."""
+    """Cells read from a north-up raster, row 0 the southernmost.
+
+    Attributes
+    ----------
+    values : array, shape (ny, nx)
+        ``values[j, i]`` at centre ``(x0 + (i + 0.5) res, y0 + (j + 0.5) res)``.
+    x0, y0 : float
+        Corner [m].
+    res_m : float
+        Cell size [m].
+    nodata : array of bool, shape (ny, nx)
+    shape_full : (int, int)
+        (rows, cols) of the whole raster.
+    """
 
     values: np.ndarray
     x0: float
