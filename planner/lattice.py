@@ -119,6 +119,34 @@ def _nearest_heading(h: float) -> int:
     return min(range(len(HEADINGS)), key=lambda k: abs(wrap_angle(HEADINGS[k] - h)))
 
 
+def _successors(local: LocalPlanner, pose: Callable[[int, int, int], Pose3], node: tuple[int, int, int], a: Pose3) -> list[tuple[tuple[int, int, int], Pose3, list | None]]:
+    """The lattice neighbours of ``node`` (at pose ``a``) with their candidate words
+    (``None``: the local planner's own): one grid vector ahead (and back where reversing
+    is allowed), a heading step either way in place, and the arcs to the next cell at
+    the neighbouring headings (Dubins words at each radius)."""
+    i, j, k = node
+    nh = len(HEADINGS)
+    out: list[tuple[tuple[int, int, int], Pose3, list | None]] = []
+    dx, dy = DIRECTIONS[k]
+    b = pose(i + dx, j + dy, k)
+    out.append(((i + dx, j + dy, k), b, [("S", (math.hypot(b[0] - a[0], b[1] - a[1]),), math.inf)] if a[2] == HEADINGS[k] else None))
+    if local.reverse:  # one grid vector backwards
+        b = pose(i - dx, j - dy, k)
+        out.append(((i - dx, j - dy, k), b, [("s", (math.hypot(b[0] - a[0], b[1] - a[1]),), math.inf)] if a[2] == HEADINGS[k] else None))
+    if local.turn_in_place:
+        for s in (-1, 1):
+            k2 = (k + s) % nh
+            out.append(((i, j, k2), pose(i, j, k2), [("T", (wrap_angle(HEADINGS[k2] - a[2]),), math.inf)]))
+    if local.radii_m:
+        for s in (-1, 1, -2, 2):
+            k2 = (k + s) % nh
+            ex, ey = DIRECTIONS[k2]
+            n2 = (i + dx + ex, j + dy + ey, k2)
+            b = pose(*n2)
+            out.append((n2, b, [(t, (l0, l1, l2), r) for r in local.radii_m for t, l0, l1, l2 in [shortest(a, b, r)]]))
+    return out
+
+
 def lattice_search(
     local: LocalPlanner,
     s0: Pose3,
@@ -159,31 +187,6 @@ def lattice_search(
     def pose(i: int, j: int, k: int) -> Pose3:
         return (s0[0] + i * res, s0[1] + j * res, HEADINGS[k])
 
-    def dubins(a: Pose3, b: Pose3) -> list[tuple[str, tuple[float, ...], float]]:
-        return [(t, (l0, l1, l2), r) for r in local.radii_m for t, l0, l1, l2 in [shortest(a, b, r)]]
-
-    def successors(node: tuple[int, int, int], a: Pose3) -> list[tuple[tuple[int, int, int], Pose3, list]]:
-        i, j, k = node
-        out = []
-        dx, dy = DIRECTIONS[k]
-        b = pose(i + dx, j + dy, k)
-        out.append(((i + dx, j + dy, k), b, [("S", (math.hypot(b[0] - a[0], b[1] - a[1]),), math.inf)] if a[2] == HEADINGS[k] else None))
-        if local.reverse:  # one grid vector backwards
-            b = pose(i - dx, j - dy, k)
-            out.append(((i - dx, j - dy, k), b, [("s", (math.hypot(b[0] - a[0], b[1] - a[1]),), math.inf)] if a[2] == HEADINGS[k] else None))
-        if local.turn_in_place:
-            for s in (-1, 1):
-                k2 = (k + s) % nh
-                out.append(((i, j, k2), pose(i, j, k2), [("T", (wrap_angle(HEADINGS[k2] - a[2]),), math.inf)]))
-        if local.radii_m:
-            for s in (-1, 1, -2, 2):
-                k2 = (k + s) % nh
-                ex, ey = DIRECTIONS[k2]
-                n2 = (i + dx + ex, j + dy + ey, k2)
-                b = pose(*n2)
-                out.append((n2, b, dubins(a, b)))
-        return out
-
     g_best: dict[Any, float] = {}
     parent: dict[Any, Any] = {}
     where: dict[Any, Pose3] = {}
@@ -218,9 +221,9 @@ def lattice_search(
         if u == START:
             k0 = _nearest_heading(s0[2])
             cand = [((0, 0, k), pose(0, 0, k), [("T", (wrap_angle(HEADINGS[k] - s0[2]),), math.inf)]) for k in range(nh) if local.turn_in_place]
-            cand += [c for c in successors((0, 0, k0), s0) if c[0] != (0, 0, k0)]
+            cand += [c for c in _successors(local, pose, (0, 0, k0), s0) if c[0] != (0, 0, k0)]
         else:
-            cand = successors(u, a)
+            cand = _successors(local, pose, u, a)
         if (a[0] - g0[0]) ** 2 + (a[1] - g0[1]) ** 2 <= goal_r2:
             cand.append((GOAL, g0, None))
         cand = [c for c in cand if c[0] not in closed]
