@@ -307,10 +307,10 @@ def arc_pose(x: Any, y: Any, heading: Any, length: Any, turn: Any) -> tuple[Any,
     S = _SCALAR
     if isinstance(turn, S) and isinstance(length, S) and isinstance(heading, S) and isinstance(x, S) and isinstance(y, S):
         # floats (the simulator's and the local planner's inner loops): math, some 20 times
-        # faster than numpy on one number; sin(z)/z loses no digits for any float z != 0
+        # faster than numpy on one number; the same sinc as backend.sinc
         half = 0.5 * turn
         sin, cos = math.sin, math.cos
-        chord = length * (sin(half) / half if half else 1.0)
+        chord = length * (1.0 - half * half / 6.0 if abs(half) < 1e-4 else sin(half) / half)
     else:
         xp = backend_of(x, y, heading, length, turn)
         if xp.name == "numpy":

@@ -497,7 +497,7 @@ class LocalPlanner:
         sm = self._sample(pc)
         row, free = self._table_rows(sm, pc)
         v_c, ok_c = self._chunk_speeds(row, sm.starts, sm.turn)
-        lo, hi, al, cl, ar, cr = self._tables.table[row].T
+        _, _, al, cl, ar, cr = self._tables.table[row].T
         v = v_c[sm.chunk]
         if self._tables.recover:
             e = sm.ds * (al + ar + (cl + cr) / v)
@@ -509,7 +509,14 @@ class LocalPlanner:
         T = np.bincount(cand, weights=sm.ds / v, minlength=nw)
         blocked = np.bincount(cand, weights=~free, minlength=nw) > 0
         bad_chunk = np.bincount(cand[sm.starts], weights=~ok_c, minlength=nw) > 0
-        cost = {"energy": E, "time": T, "weighted": E + self.weight_w * T}.get(self.objective, pc.word_length)
+        if self.objective == "energy":
+            cost = E
+        elif self.objective == "time":
+            cost = T
+        elif self.objective == "weighted":
+            cost = E + self.weight_w * T
+        else:
+            cost = pc.word_length
         free_end = np.array([self._tables.free_at(b[0], b[1]) for _, b, _ in queries], bool)
         feasible = ~blocked & ~bad_chunk & free_end[query_of]
         chunk_word = cand[sm.starts]
