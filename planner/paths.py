@@ -779,7 +779,7 @@ def read_columns(path: str | FsPath, required: Sequence[str], optional: Sequence
     required, optional : sequence of str
         Column names (lower case) that must / may be present.
     text_columns : sequence of str
-        Columns returned as lists of strings rather than parsed as numbers.
+        Columns returned (when present) as lists of strings rather than parsed as numbers.
 
     Returns
     -------
@@ -822,9 +822,10 @@ def read_columns(path: str | FsPath, required: Sequence[str], optional: Sequence
     names = [h.lower() for h in header]
     try:
         [float(h) for h in header]
-        raise InputError(f"{p}: line {header_line}: the first line must be a header naming the columns ({', '.join(required)})")
     except ValueError:
-        pass
+        pass  # a cell that is not a number: a header
+    else:
+        raise InputError(f"{p}: line {header_line}: the first line must be a header naming the columns ({', '.join(required)})")
     missing = [c for c in required if c not in names]
     if missing:
         raise InputError(f"{p}: missing column(s) {', '.join(missing)} (header has {', '.join(header)})")
@@ -833,7 +834,7 @@ def read_columns(path: str | FsPath, required: Sequence[str], optional: Sequence
         if len(row) != len(names):
             raise InputError(f"{p}: line {lineno}: {len(row)} cells but the header has {len(names)} columns")
     data: dict[str, Any] = {"_meta": meta, "_rows": rows}
-    for c in (c for c in list(required) + list(optional) if c in names):
+    for c in dict.fromkeys(c for c in (*required, *optional, *text_columns) if c in names):
         col = [row[names.index(c)] for row in cells[1:]]
         data[c] = col if c in text_columns else _numeric_column(p, c, col, rows)
     return data
