@@ -274,7 +274,8 @@ def commanded_speed(omega_l: Any, omega_r: Any, r: float):
     return r * (omega_l + omega_r) / 2.0
 
 
-_SCALAR = (int, float)
+#: exact types taken as plain numbers (a set look-up is quicker than isinstance)
+_SCALAR = frozenset((float, int, np.float64))
 
 
 def arc_pose(x: Any, y: Any, heading: Any, length: Any, turn: Any) -> tuple[Any, Any, Any]:
@@ -305,12 +306,13 @@ def arc_pose(x: Any, y: Any, heading: Any, length: Any, turn: Any) -> tuple[Any,
         the poses at many points along one arc.
     """
     S = _SCALAR
-    if isinstance(turn, S) and isinstance(length, S) and isinstance(heading, S) and isinstance(x, S) and isinstance(y, S):
-        # floats (the simulator's and the local planner's inner loops): math, some 20 times
-        # faster than numpy on one number; the same sinc as backend.sinc
+    if type(turn) in S and type(length) in S and type(heading) in S:
+        # numbers (the simulator's and the local planner's inner loops): math, some 20
+        # times faster than numpy on one number; the same sinc as backend.sinc (x and y
+        # are only added to, so they may be arrays)
         half = 0.5 * turn
         sin, cos = math.sin, math.cos
-        chord = length * (1.0 - half * half / 6.0 if abs(half) < 1e-4 else sin(half) / half)
+        chord = length * (1.0 - half * half / 6.0 if -1e-4 < half < 1e-4 else sin(half) / half)
     else:
         xp = backend_of(x, y, heading, length, turn)
         if xp.name == "numpy":
