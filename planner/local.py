@@ -548,9 +548,10 @@ class LocalPlanner:
         tb = self._tables
         nr = len(self.radii_m)
         ridx = {r: i for i, r in enumerate(self.radii_m)}
-        # start in the direction of travel, heading change per unit amount, translation per
-        # unit amount (0 turning in place), amount [m or rad], curvature id, word, backwards
-        px, py, ph, pk, pm, pL, pc, pw, pb = [], [], [], [], [], [], [], [], []
+        # one row per piece: start in the direction of travel, heading change per unit
+        # amount, translation per unit amount (0 turning in place), amount [m or rad],
+        # curvature id, word, backwards
+        rows: list[tuple[float, ...]] = []
         lengths = []
         for w, (types, amts, r) in enumerate(words):
             x, y, h = queries[query_of[w]][0]
@@ -558,9 +559,7 @@ class LocalPlanner:
             for t, L in zip(types, amts):
                 if t == "T":
                     if abs(L) > 1e-9:
-                        px.append(x); py.append(y); ph.append(h)  # noqa: E702
-                        pk.append(1.0 if L > 0 else -1.0); pm.append(0.0); pL.append(abs(L)); pw.append(w)  # noqa: E702
-                        pc.append(tb.tip_ccw if L > 0 else tb.tip_cw); pb.append(False)  # noqa: E702
+                        rows.append((x, y, h, 1.0 if L > 0 else -1.0, 0.0, abs(L), tb.tip_ccw if L > 0 else tb.tip_cw, w, 0))
                         h = h + L
                     continue
                 driven += L
@@ -571,15 +570,15 @@ class LocalPlanner:
                 if back:
                     h = h + math.pi
                 if L > 1e-9:
-                    px.append(x); py.append(y); ph.append(h)  # noqa: E702
-                    pk.append(k); pm.append(1.0); pL.append(L); pw.append(w)  # noqa: E702
                     cid = 0 if T_ == "S" else 1 + ridx[r] if T_ == "L" else 1 + nr + ridx[r]
-                    pc.append(cid + tb.rev0 if back else cid); pb.append(back)  # noqa: E702
+                    rows.append((x, y, h, k, 1.0, L, cid + tb.rev0 if back else cid, w, back))
                 x, y, h = arc_pose(x, y, h, L, k * L)
                 if back:
                     h = h - math.pi
             lengths.append(driven)
-        return _Pieces(np.array(px), np.array(py), np.array(ph), np.array(pk), np.array(pm), np.array(pL), np.array(pc, np.intp), np.array(pb, bool), np.array(pw, np.intp), np.array(lengths))
+        # the ids and flags are small integers: exact as floats
+        px, py, ph, pk, pm, pL, pc, pw, pb = np.array(rows, float).reshape(-1, 9).T
+        return _Pieces(px, py, ph, pk, pm, pL, pc.astype(np.intp), pb.astype(bool), pw.astype(np.intp), np.array(lengths))
 
     def _sample(self, pc: "_Pieces") -> "_EdgeSamples":
         """Midpoint samples of the pieces (every ``ds`` metres, a turn in place every
