@@ -54,6 +54,14 @@ class DubinsWord:
         return tuple(k if t == "L" else -k if t == "R" else 0.0 for t in self.types)  # type: ignore[return-value]
 
 
+def _normalised(start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float) -> tuple[float, float, float]:
+    """Shkel & Lumelsky's frame: the distance in radii, and both headings from the bearing."""
+    dx, dy = goal[0] - start[0], goal[1] - start[1]
+    d = math.hypot(dx, dy) / radius_m
+    th = mod2pi(math.atan2(dy, dx)) if d > 0 else 0.0
+    return d, mod2pi(start[2] - th), mod2pi(goal[2] - th)
+
+
 def _words(d: float, a: float, b: float) -> list[tuple[str, float, float, float]]:
     sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
     cab = math.cos(a - b)
@@ -109,12 +117,7 @@ def dubins_words(start: tuple[float, float, float], goal: tuple[float, float, fl
     -------
     list of DubinsWord
     """
-    dx, dy = goal[0] - start[0], goal[1] - start[1]
-    d = math.hypot(dx, dy) / radius_m
-    th = mod2pi(math.atan2(dy, dx)) if d > 0 else 0.0
-    a = mod2pi(start[2] - th)
-    b = mod2pi(goal[2] - th)
-    words = [DubinsWord(w, (t * radius_m, p * radius_m, q * radius_m), radius_m) for w, t, p, q in _words(d, a, b)]
+    words = [DubinsWord(w, (t * radius_m, p * radius_m, q * radius_m), radius_m) for w, t, p, q in _words(*_normalised(start, goal, radius_m))]
     words.sort(key=lambda w: w.length_m)
     return words
 
@@ -156,10 +159,7 @@ def shortest(start: tuple[float, float, float], goal: tuple[float, float, float]
     (str, float, float, float)
         ``(types, l0, l1, l2)``, lengths [m].
     """
-    dx, dy = goal[0] - start[0], goal[1] - start[1]
-    d = math.hypot(dx, dy) / radius_m
-    th = mod2pi(math.atan2(dy, dx)) if d > 0 else 0.0
-    best = min(_words(d, mod2pi(start[2] - th), mod2pi(goal[2] - th)), key=lambda w: w[1] + w[2] + w[3])
+    best = min(_words(*_normalised(start, goal, radius_m)), key=lambda w: w[1] + w[2] + w[3])
     return best[0], best[1] * radius_m, best[2] * radius_m, best[3] * radius_m
 
 
