@@ -42,7 +42,7 @@ import tomllib
 from dataclasses import dataclass, field, fields, replace
 from importlib import resources
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -769,7 +769,6 @@ def map_with_values(tmap: "TerrainMap", vehicle: P.Vehicle, values: dict[str, fl
     return tmap, vehicle
 
 __all__ = ["TerrainMap", "Shape", "Hill", "ElevationGrid", "Pose", "parse_pose", "load_map", "map_from_dict", "available", "DEFAULT_MAP", "map_with_values"]
-_: Sequence[Any] = ()
 
 
 # ---------------------------------------------------------------------------------------

@@ -47,7 +47,7 @@ import contextlib
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterator
+from typing import Any, Iterator
 
 from ompl import base as ob
 from ompl import geometric as og
@@ -523,4 +523,3 @@ __all__ = [
     "make_planner",
     "termination",
 ]
-_: Callable[..., Any] | None = None

@@ -1060,5 +1060,4 @@ def _roadmap_query(planner: Any, si: Any, local: LocalPlanner, s0: Pose3, g0: Po
     return None
 
 
-__all__ = ["solve", "PlanResult", "Segment", "route_result", "shortcut_route", "refine_route", "RefineStats", "arc_model", "DEFAULT_ITERATIONS"]
-_: Any = field
+__all__ = ["solve", "solve_with", "PlanOptions", "PlanResult", "Segment", "route_result", "shortcut_route", "refine_route", "RefineStats", "arc_model", "DEFAULT_ITERATIONS"]

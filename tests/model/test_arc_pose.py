@@ -8,7 +8,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
-
 from skidsteer.model import kinematics as K
 
 poses = st.tuples(st.floats(-50, 50), st.floats(-50, 50), st.floats(-7, 7))
@@ -36,6 +35,7 @@ def test_straight_limit_of_arrays_has_no_division_by_a_small_curvature():
     n = np.array([-math.sin(0.7), math.cos(0.7)])
     off = (x - 3.0 * math.cos(0.7)) * n[0] + (y - 3.0 * math.sin(0.7)) * n[1]
     assert off == pytest.approx(kap * 9.0 / 2, abs=1e-12)
+    assert h == pytest.approx(0.7 + kap * 3.0, abs=1e-15)
 
 
 @given(p=poses, r=st.floats(0.05, 100), sign=st.sampled_from([-1.0, 1.0]))
@@ -75,7 +75,7 @@ def test_agrees_with_a_fine_numerical_integration_of_the_unicycle():
     """x' = v cos h, y' = v sin h, h' = w integrated by an 8th-order Runge-Kutta."""
     for v, w, h0 in ((0.5, 0.8, 0.3), (1.2, -2.5, -2.0), (0.3, 1e-8, 1.0), (-0.4, 0.6, 0.0), (0.0, 1.5, 0.2)):
         T = 3.0
-        sol = solve_ivp(lambda t, q: [v * math.cos(q[2]), v * math.sin(q[2]), w], (0.0, T), [1.0, -2.0, h0], method="DOP853", rtol=1e-12, atol=1e-13)
+        sol = solve_ivp(lambda t, q, v=v, w=w: [v * math.cos(q[2]), v * math.sin(q[2]), w], (0.0, T), [1.0, -2.0, h0], method="DOP853", rtol=1e-12, atol=1e-13)
         x, y, h = K.arc_pose(1.0, -2.0, h0, v * T, w * T)
         assert (x, y, h) == pytest.approx(tuple(sol.y[:, -1]), abs=1e-9)
 

@@ -3,7 +3,6 @@
 import math
 
 import pytest
-
 from skidsteer.model import validate as V
 from skidsteer.model.errors import InputError
 

@@ -4,7 +4,6 @@ import json
 import math
 
 import pytest
-
 from skidsteer.model.errors import InputError
 from skidsteer.model.params import vehicle
 from skidsteer.model.status import PlanStatus

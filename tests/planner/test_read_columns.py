@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-
 from skidsteer.model.errors import InputError
 from skidsteer.planner.paths import read_columns
 
