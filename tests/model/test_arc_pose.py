@@ -153,3 +153,15 @@ def simulate_program():
     from skidsteer.model.programs import Program, Segment
 
     return Program("arc", (Segment(0.5, 0.3, 1.0),), accel=1.0)
+
+
+def test_a_ground_path_of_one_arc_lies_on_its_circle():
+    """GroundPath poses are exact on constant curvature (a trapezoid rule is off by ~1e-7 m here)."""
+    from skidsteer.planner import paths
+
+    p = paths.from_pieces([math.pi], [0.5], "vinyl", 0.0, start=(1.0, 2.0, 0.3))
+    s = np.linspace(0.0, p.length, 7)
+    x, y, h = p.poses(s)
+    cx, cy = 1.0 - 2.0 * math.sin(0.3), 2.0 + 2.0 * math.cos(0.3)  # centre: radius 2 to the left
+    assert np.hypot(x - cx, y - cy) == pytest.approx(np.full(7, 2.0), abs=1e-12)
+    assert h == pytest.approx(0.3 + 0.5 * s, abs=1e-12)
