@@ -28,10 +28,22 @@ from typing import Any, Mapping
 import numpy as np
 
 from .errors import InputError
+from .validate import number
 
 
 @dataclass(frozen=True)
 class Segment:
+    """One stretch of a program at constant commands.
+
+    Attributes
+    ----------
+    duration : float
+        [s].
+    speed : float
+        Target commanded linear speed [m/s] (the ramp at ``Program.accel`` leads to it).
+    radius : float
+        Commanded radius r_c [m], signed (CCW positive), ``inf`` straight.
+    """
     duration: float  # [s]
     speed: float  # target commanded linear speed [m/s]
     radius: float  # commanded radius r_c [m], signed, inf straight
@@ -39,7 +51,17 @@ class Segment:
 
 @dataclass(frozen=True)
 class Program:
-    """A command program (see the module docstring)."""
+    """A command program (see the module docstring).
+
+    Attributes
+    ----------
+    name : str
+    segments : tuple of Segment
+        Run in order.
+    accel : float
+        Ramp rate of the speed command [m/s^2].
+    description : str
+    """
 
     name: str
     segments: tuple[Segment, ...]
@@ -48,10 +70,24 @@ class Program:
 
     @property
     def duration(self) -> float:
+        """Total duration [s] of the segments."""
         return float(sum(s.duration for s in self.segments))
 
     def commands(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Commanded speed [m/s] and radius [m] at times ``t`` [s] (arrays (N,), increasing)."""
+        """Commanded speed and radius at times ``t``.
+
+        Parameters
+        ----------
+        t : array, shape (N,)
+            Increasing times [s].
+
+        Returns
+        -------
+        v : array, shape (N,)
+            Commanded speed [m/s] (ramped at ``accel``).
+        radius : array, shape (N,)
+            Commanded radius [m].
+        """
         t = np.asarray(t, float)
         starts = np.cumsum([0.0] + [s.duration for s in self.segments])
         idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.segments) - 1)
@@ -85,8 +121,28 @@ def random_program(
     accel: float = 1.0,
     name: str = "random",
 ) -> Program:
-    """Random circles (log-uniform |radius| in [radius_min, radius_max], either direction)
-    and straight runs at random speeds, 3-8 s each, starting and ending at rest."""
+    """Random circles and straight runs at random speeds, starting and ending at rest.
+
+    Circles have a log-uniform |radius| in [radius_min, radius_max], either direction; each
+    stretch lasts 3-8 s.
+
+    Parameters
+    ----------
+    duration : float
+        [s].
+    seed : int
+    speed_min, speed_max : float
+        [m/s].
+    radius_min, radius_max : float
+        Commanded radius magnitudes [m].
+    accel : float
+        Ramp rate of the speed command [m/s^2].
+    name : str
+
+    Returns
+    -------
+    Program
+    """
     rng = np.random.default_rng(seed)
     segs: list[Segment] = []
     total = 0.0
@@ -112,20 +168,42 @@ def _programs_dir() -> Path:
 
 
 def available_programs() -> list[str]:
+    """Names of the embedded programs.
+
+    Returns
+    -------
+    list of str
+        Sorted stems of ``scenarios/programs/*.toml``.
+    """
     d = _programs_dir()
     return sorted(p.stem for p in d.glob("*.toml")) if d.is_dir() else []
 
 
 def _num(path: Any, key: str, v: Any, lo: float = -math.inf, hi: float = math.inf, finite: bool = True) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise InputError(f"{path}: field {key!r} must be a number, got {v!r}")
-    x = float(v)
-    if math.isnan(x) or (finite and not math.isfinite(x)) or not (lo <= x <= hi):
-        raise InputError(f"{path}: field {key!r} = {v!r} is outside [{lo:g}, {hi:g}]")
-    return x
+    return number(v, f"{path}: field {key!r}", lo=lo, hi=hi, finite=finite)
 
 
 def program_from_dict(data: Mapping[str, Any], where: str = "program", seed: int | None = None) -> Program:
+    """A program from its TOML table (a ``segments`` list or a ``random`` table).
+
+    Parameters
+    ----------
+    data : mapping
+        The parsed TOML.
+    where : str
+        Its source, for messages and as the default name.
+    seed : int, optional
+        Overrides a random program's seed.
+
+    Returns
+    -------
+    Program
+
+    Raises
+    ------
+    InputError
+        A missing or bad field, naming it.
+    """
     name = str(data.get("name", where))
     accel = _num(where, "accel", data.get("accel", 1.0), 1e-6, 100.0)
     if "random" in data:
@@ -159,7 +237,22 @@ def program_from_dict(data: Mapping[str, Any], where: str = "program", seed: int
 
 def program(name_or_path: str | Path, seed: int | None = None) -> Program:
     """An embedded program by name (``fig18``, ``straight``, ``mixed``, ...) or a TOML file.
-    ``seed`` overrides a random program's seed."""
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+    seed : int, optional
+        Overrides a random program's seed.
+
+    Returns
+    -------
+    Program
+
+    Raises
+    ------
+    InputError
+        An unknown name, or a bad file (naming it and the field).
+    """
     p = Path(name_or_path)
     if not (p.suffix == ".toml" or p.exists()):
         cand = _programs_dir() / f"{name_or_path}.toml"

@@ -42,7 +42,7 @@ from .effect_api import StepContext, has_hook, with_hook
 from .effects import apply_electrical, combined_loads, extra_torques
 from .errors import InputError
 from .fileio import atomic_write
-from .kinematics import body_velocity, commanded_wheel_speeds
+from .kinematics import arc_pose, body_velocity, commanded_wheel_speeds
 from .params import G, Terrain, Vehicle
 from .programs import Program
 from .status import SimStatus
@@ -595,17 +595,6 @@ def _accelerations(wl: float, wr: float, nl: float, nr: float, Rl: float, Rr: fl
     return (m22 * bl - m12 * br) / det, (-m12 * bl + m11 * br) / det, rl, rr
 
 
-def _arc_step(x: float, y: float, h: float, v: float, yaw: float, dt: float) -> tuple[float, float, float]:
-    """The pose ``(x, y, heading)`` after ``dt`` at body speed ``v`` [m/s] and yaw rate
-    ``yaw`` [rad/s]: the exact arc of eq (3). (The one piece of the pose update: kept apart
-    so that one arc propagation can serve every module.)"""
-    dh = yaw * dt
-    if abs(dh) < 1e-12:
-        return x + v * dt * math.cos(h), y + v * dt * math.sin(h), h + dh
-    rad = v / yaw
-    return x + rad * (math.sin(h + dh) - math.sin(h)), y - rad * (math.cos(h + dh) - math.cos(h)), h + dh
-
-
 # ---------------------------------------------------------------------------------------
 # Recording and the loop
 
@@ -691,7 +680,7 @@ def _integrate(run: _Run) -> tuple[np.ndarray, dict[str, float], list[str]]:
         wl, wr = wl_new, wr_new
         # --- pose: exact arc of eq (3) over the step with the mean speeds
         v, yaw = body_velocity(wml, wmr, r, B, alpha)
-        x, y, h = _arc_step(x, y, h, v, yaw, dt)
+        x, y, h = arc_pose(x, y, h, v * dt, yaw * dt)
         for e in stateful:
             e.advance(memory, dt, vals, vehicle, i_l, i_r)
         if not (math.isfinite(wl) and math.isfinite(wr)):

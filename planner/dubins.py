@@ -14,16 +14,30 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from skidsteer.model.errors import SolverError
+from skidsteer.model.kinematics import arc_pose
+
 TWO_PI = 2.0 * math.pi
 
 
 def mod2pi(a: float) -> float:
+    """Angle reduced to [0, 2 pi) [rad]."""
     return a - TWO_PI * math.floor(a / TWO_PI)
 
 
 @dataclass(frozen=True)
 class DubinsWord:
-    """One Dubins word at ``radius_m``: piece types and their lengths [m]."""
+    """One Dubins word at one turning radius.
+
+    Attributes
+    ----------
+    types : str
+        Piece types, e.g. ``"LSR"`` (left arc, straight, right arc).
+    lengths_m : (float, float, float)
+        Length of each piece [m].
+    radius_m : float
+        Turning radius [m].
+    """
 
     types: str  # e.g. "LSR"
     lengths_m: tuple[float, float, float]
@@ -31,12 +45,21 @@ class DubinsWord:
 
     @property
     def length_m(self) -> float:
+        """Total length [m]."""
         return sum(self.lengths_m)
 
     def curvatures(self) -> tuple[float, float, float]:
         """Signed geometric curvature of each piece [1/m] (left positive)."""
         k = 1.0 / self.radius_m
         return tuple(k if t == "L" else -k if t == "R" else 0.0 for t in self.types)  # type: ignore[return-value]
+
+
+def _normalised(start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float) -> tuple[float, float, float]:
+    """Shkel & Lumelsky's frame: the distance in radii, and both headings from the bearing."""
+    dx, dy = goal[0] - start[0], goal[1] - start[1]
+    d = math.hypot(dx, dy) / radius_m
+    th = mod2pi(math.atan2(dy, dx)) if d > 0 else 0.0
+    return d, mod2pi(start[2] - th), mod2pi(goal[2] - th)
 
 
 def _words(d: float, a: float, b: float) -> list[tuple[str, float, float, float]]:
@@ -81,42 +104,83 @@ def _words(d: float, a: float, b: float) -> list[tuple[str, float, float, float]
 
 
 def dubins_words(start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float) -> list[DubinsWord]:
-    """All Dubins words from ``start`` to ``goal`` (x [m], y [m], heading [rad]) at
-    ``radius_m``, shortest first."""
-    dx, dy = goal[0] - start[0], goal[1] - start[1]
-    d = math.hypot(dx, dy) / radius_m
-    th = mod2pi(math.atan2(dy, dx)) if d > 0 else 0.0
-    a = mod2pi(start[2] - th)
-    b = mod2pi(goal[2] - th)
-    words = [DubinsWord(w, (t * radius_m, p * radius_m, q * radius_m), radius_m) for w, t, p, q in _words(d, a, b)]
+    """All admissible Dubins words from ``start`` to ``goal``, shortest first.
+
+    Parameters
+    ----------
+    start, goal : (float, float, float)
+        Poses (x [m], y [m], heading [rad]).
+    radius_m : float
+        Turning radius [m].
+
+    Returns
+    -------
+    list of DubinsWord
+    """
+    words = [DubinsWord(w, (t * radius_m, p * radius_m, q * radius_m), radius_m) for w, t, p, q in _words(*_normalised(start, goal, radius_m))]
     words.sort(key=lambda w: w.length_m)
     return words
 
 
 def shortest_word(start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float) -> DubinsWord:
+    """The shortest Dubins word from ``start`` to ``goal``.
+
+    Parameters
+    ----------
+    start, goal : (float, float, float)
+        Poses (x [m], y [m], heading [rad]).
+    radius_m : float
+        Turning radius [m].
+
+    Returns
+    -------
+    DubinsWord
+    """
     words = dubins_words(start, goal, radius_m)
     if not words:  # cannot happen for Dubins (LSL or RSR always exists for finite d)
-        raise ValueError("no Dubins word")
+        raise SolverError("no Dubins word")
     return words[0]
 
 
 def shortest(start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float) -> tuple[str, float, float, float]:
-    """The shortest word as a plain tuple ``(types, l0, l1, l2)`` (lengths [m]), for the
-    local planner's inner loop (no objects for the words it discards)."""
-    dx, dy = goal[0] - start[0], goal[1] - start[1]
-    d = math.hypot(dx, dy) / radius_m
-    th = mod2pi(math.atan2(dy, dx)) if d > 0 else 0.0
-    best = min(_words(d, mod2pi(start[2] - th), mod2pi(goal[2] - th)), key=lambda w: w[1] + w[2] + w[3])
+    """The shortest word as a plain tuple, for the local planner's inner loop.
+
+    No objects are made for the words it discards.
+
+    Parameters
+    ----------
+    start, goal : (float, float, float)
+        Poses (x [m], y [m], heading [rad]).
+    radius_m : float
+        Turning radius [m].
+
+    Returns
+    -------
+    (str, float, float, float)
+        ``(types, l0, l1, l2)``, lengths [m].
+    """
+    best = min(_words(*_normalised(start, goal, radius_m)), key=lambda w: w[1] + w[2] + w[3])
     return best[0], best[1] * radius_m, best[2] * radius_m, best[3] * radius_m
 
 
 def propagate(pose: tuple[float, float, float], curvature: float, length: float) -> tuple[float, float, float]:
-    """Pose after driving ``length`` [m] at constant geometric curvature [1/m]."""
-    x, y, h = pose
-    if abs(curvature) < 1e-12:
-        return x + length * math.cos(h), y + length * math.sin(h), h
-    h1 = h + curvature * length
-    return x + (math.sin(h1) - math.sin(h)) / curvature, y - (math.cos(h1) - math.cos(h)) / curvature, h1
+    """Pose after driving ``length`` [m] at constant geometric curvature [1/m].
+
+    Parameters
+    ----------
+    pose : (float, float, float)
+        Start pose (x [m], y [m], heading [rad]).
+    curvature : float
+        Signed geometric curvature [1/m] (left positive, 0 straight).
+    length : float
+        Arc length [m].
+
+    Returns
+    -------
+    (float, float, float)
+        End pose, by :func:`skidsteer.model.kinematics.arc_pose`.
+    """
+    return arc_pose(pose[0], pose[1], pose[2], length, curvature * length)
 
 
 __all__ = ["DubinsWord", "dubins_words", "shortest_word", "shortest", "propagate", "mod2pi"]

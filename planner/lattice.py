@@ -42,8 +42,17 @@ HEADINGS = tuple(math.atan2(dy, dx) for dx, dy in DIRECTIONS)
 
 @dataclass(frozen=True)
 class LatticeSpec:
-    """Lattice resolution: grid spacing [m], the distance to the goal [m] within which
-    expanded states try a direct connection, and the search budget (expansions)."""
+    """Lattice resolution and search budget.
+
+    Attributes
+    ----------
+    res_m : float
+        Grid spacing [m].
+    goal_radius_m : float
+        Distance to the goal [m] within which expanded states try a direct connection.
+    max_expansions : int
+        The search budget.
+    """
 
     res_m: float = 1.0
     goal_radius_m: float = 3.0
@@ -52,8 +61,17 @@ class LatticeSpec:
 
 @dataclass
 class LatticeResult:
-    """Outcome of a lattice search: ``poses`` (None: no route in the lattice), its cost in
-    the objective's unit, and what the search did."""
+    """Outcome of a lattice search.
+
+    Attributes
+    ----------
+    poses : list of (float, float, float) or None
+        The route (None: no route in the lattice).
+    cost : float
+        Its cost in the objective's unit.
+    stats : dict
+        What the search did.
+    """
 
     poses: list[Pose3] | None
     cost: float = math.inf
@@ -66,8 +84,26 @@ RESOLUTIONS_M = (1.0, 0.5, 0.25)
 
 def lattice_route(local: LocalPlanner, s0: Pose3, g0: Pose3, *, upper_bound: float = math.inf, resolutions_m: tuple[float, ...] = RESOLUTIONS_M,
                   progress: Callable[[str], None] | None = None) -> LatticeResult:
-    """``lattice_search`` at the coarsest of ``resolutions_m`` that has a route below
-    ``upper_bound`` (deterministic); ``stats["tried"]`` lists each attempt."""
+    """``lattice_search`` at the coarsest of ``resolutions_m`` that has a route below ``upper_bound``.
+
+    Deterministic; ``stats["tried"]`` lists each attempt.
+
+    Parameters
+    ----------
+    local : LocalPlanner
+        Costs every primitive (the same words, tables and speed rule as OMPL's edges).
+    s0, g0 : (float, float, float)
+        Start and goal (x [m], y [m], heading [rad]).
+    upper_bound : float
+        Cost of a route already known (the objective's unit).
+    resolutions_m : tuple of float
+        Lattice spacings to try, coarsest first [m].
+    progress : callable, optional
+
+    Returns
+    -------
+    LatticeResult
+    """
     tried = []
     r = LatticeResult(None)
     for res in resolutions_m:
@@ -83,6 +119,34 @@ def _nearest_heading(h: float) -> int:
     return min(range(len(HEADINGS)), key=lambda k: abs(wrap_angle(HEADINGS[k] - h)))
 
 
+def _successors(local: LocalPlanner, pose: Callable[[int, int, int], Pose3], node: tuple[int, int, int], a: Pose3) -> list[tuple[tuple[int, int, int], Pose3, list | None]]:
+    """The lattice neighbours of ``node`` (at pose ``a``) with their candidate words
+    (``None``: the local planner's own): one grid vector ahead (and back where reversing
+    is allowed), a heading step either way in place, and the arcs to the next cell at
+    the neighbouring headings (Dubins words at each radius)."""
+    i, j, k = node
+    nh = len(HEADINGS)
+    out: list[tuple[tuple[int, int, int], Pose3, list | None]] = []
+    dx, dy = DIRECTIONS[k]
+    b = pose(i + dx, j + dy, k)
+    out.append(((i + dx, j + dy, k), b, [("S", (math.hypot(b[0] - a[0], b[1] - a[1]),), math.inf)] if a[2] == HEADINGS[k] else None))
+    if local.reverse:  # one grid vector backwards
+        b = pose(i - dx, j - dy, k)
+        out.append(((i - dx, j - dy, k), b, [("s", (math.hypot(b[0] - a[0], b[1] - a[1]),), math.inf)] if a[2] == HEADINGS[k] else None))
+    if local.turn_in_place:
+        for s in (-1, 1):
+            k2 = (k + s) % nh
+            out.append(((i, j, k2), pose(i, j, k2), [("T", (wrap_angle(HEADINGS[k2] - a[2]),), math.inf)]))
+    if local.radii_m:
+        for s in (-1, 1, -2, 2):
+            k2 = (k + s) % nh
+            ex, ey = DIRECTIONS[k2]
+            n2 = (i + dx + ex, j + dy + ey, k2)
+            b = pose(*n2)
+            out.append((n2, b, [(t, (l0, l1, l2), r) for r in local.radii_m for t, l0, l1, l2 in [shortest(a, b, r)]]))
+    return out
+
+
 def lattice_search(
     local: LocalPlanner,
     s0: Pose3,
@@ -95,43 +159,33 @@ def lattice_search(
 ) -> LatticeResult:
     """A* from ``s0`` to ``g0`` over the lattice (see the module docstring).
 
-    ``upper_bound``: the cost of a route already known (the objective's unit); states
-    whose admissible estimate reaches it are not searched (the answer is the same lattice
-    optimum when that is cheaper, else no route).
+    Parameters
+    ----------
+    local : LocalPlanner
+        Costs every primitive (the same words, tables and speed rule as OMPL's edges).
+    s0, g0 : (float, float, float)
+        Start and goal (x [m], y [m], heading [rad]).
+    spec : LatticeSpec
+        Spacing and headings of the lattice.
+    deadline : float, optional
+        A ``time.monotonic()`` value that stops the search early (then the result is not
+        reproducible: ``stats["stopped_by"] == "time"``).
+    upper_bound : float
+        The cost of a route already known (the objective's unit); states whose admissible
+        estimate reaches it are not searched (the answer is the same lattice optimum when
+        that is cheaper, else no route).
+    progress : callable, optional
 
-    ``deadline`` (``time.monotonic()``) stops the search early (then the result is not
-    reproducible: ``stats["stopped_by"] == "time"``)."""
+    Returns
+    -------
+    LatticeResult
+    """
     t0 = time.monotonic()
     res = spec.res_m
     nh = len(HEADINGS)
 
     def pose(i: int, j: int, k: int) -> Pose3:
         return (s0[0] + i * res, s0[1] + j * res, HEADINGS[k])
-
-    def dubins(a: Pose3, b: Pose3) -> list[tuple[str, tuple[float, ...], float]]:
-        return [(t, (l0, l1, l2), r) for r in local.radii_m for t, l0, l1, l2 in [shortest(a, b, r)]]
-
-    def successors(node: tuple[int, int, int], a: Pose3) -> list[tuple[tuple[int, int, int], Pose3, list]]:
-        i, j, k = node
-        out = []
-        dx, dy = DIRECTIONS[k]
-        b = pose(i + dx, j + dy, k)
-        out.append(((i + dx, j + dy, k), b, [("S", (math.hypot(b[0] - a[0], b[1] - a[1]),), math.inf)] if a[2] == HEADINGS[k] else None))
-        if local.reverse:  # one grid vector backwards
-            b = pose(i - dx, j - dy, k)
-            out.append(((i - dx, j - dy, k), b, [("s", (math.hypot(b[0] - a[0], b[1] - a[1]),), math.inf)] if a[2] == HEADINGS[k] else None))
-        if local.turn_in_place:
-            for s in (-1, 1):
-                k2 = (k + s) % nh
-                out.append(((i, j, k2), pose(i, j, k2), [("T", (wrap_angle(HEADINGS[k2] - a[2]),), math.inf)]))
-        if local.radii_m:
-            for s in (-1, 1, -2, 2):
-                k2 = (k + s) % nh
-                ex, ey = DIRECTIONS[k2]
-                n2 = (i + dx + ex, j + dy + ey, k2)
-                b = pose(*n2)
-                out.append((n2, b, dubins(a, b)))
-        return out
 
     g_best: dict[Any, float] = {}
     parent: dict[Any, Any] = {}
@@ -167,9 +221,9 @@ def lattice_search(
         if u == START:
             k0 = _nearest_heading(s0[2])
             cand = [((0, 0, k), pose(0, 0, k), [("T", (wrap_angle(HEADINGS[k] - s0[2]),), math.inf)]) for k in range(nh) if local.turn_in_place]
-            cand += [c for c in successors((0, 0, k0), s0) if c[0] != (0, 0, k0)]
+            cand += [c for c in _successors(local, pose, (0, 0, k0), s0) if c[0] != (0, 0, k0)]
         else:
-            cand = successors(u, a)
+            cand = _successors(local, pose, u, a)
         if (a[0] - g0[0]) ** 2 + (a[1] - g0[1]) ** 2 <= goal_r2:
             cand.append((GOAL, g0, None))
         cand = [c for c in cand if c[0] not in closed]

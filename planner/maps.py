@@ -42,12 +42,13 @@ import tomllib
 from dataclasses import dataclass, field, fields, replace
 from importlib import resources
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping
 
 import numpy as np
 
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
+from skidsteer.model.validate import number
 
 DEFAULT_MAP = "outdoor"
 
@@ -60,8 +61,14 @@ DEFAULT_MAP = "outdoor"
 class Shape:
     """A rectangle, circle or simple polygon in the plane [m].
 
-    ``kind`` is ``"rect"`` (``data`` = x0, y0, x1, y1), ``"circle"`` (cx, cy, r) or
-    ``"polygon"`` (flattened vertices x0, y0, x1, y1, ...).
+    Attributes
+    ----------
+    kind : str
+        ``"rect"`` (``data`` = x0, y0, x1, y1), ``"circle"`` (cx, cy, r) or ``"polygon"``
+        (flattened vertices x0, y0, x1, y1, ...).
+    data : tuple of float
+        [m].
+    label : str
     """
 
     kind: str
@@ -69,7 +76,18 @@ class Shape:
     label: str = ""
 
     def signed_distance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Signed distance [m] from points to the shape's boundary: negative inside."""
+        """Signed distance from points to the shape's boundary.
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+
+        Returns
+        -------
+        array
+            [m], negative inside.
+        """
         x = np.asarray(x, float)
         y = np.asarray(y, float)
         if self.kind == "circle":
@@ -94,6 +112,17 @@ class Shape:
         return np.where(inside, -d, d)
 
     def contains(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Whether points lie inside (or on) the shape.
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+
+        Returns
+        -------
+        array of bool
+        """
         return self.signed_distance(x, y) <= 0.0
 
     def outline(self) -> np.ndarray:
@@ -109,6 +138,7 @@ class Shape:
         return np.vstack([v, v[:1]])
 
     def to_dict(self) -> dict[str, Any]:
+        """The shape as its TOML table."""
         d: dict[str, Any] = {"kind": self.kind}
         if self.kind == "polygon":
             d["polygon"] = np.asarray(self.data).reshape(-1, 2).tolist()
@@ -121,7 +151,15 @@ class Shape:
 
 @dataclass(frozen=True)
 class Hill:
-    """A Gaussian bump ``height_m * exp(-|p - c|^2 / (2 sigma_m^2))`` (negative: a hollow)."""
+    """A Gaussian bump ``height_m * exp(-|p - c|^2 / (2 sigma_m^2))`` (negative: a hollow).
+
+    Attributes
+    ----------
+    x, y : float
+        Centre c [m].
+    height_m, sigma_m : float
+        [m].
+    """
 
     x: float
     y: float
@@ -131,8 +169,16 @@ class Hill:
 
 @dataclass(frozen=True)
 class ElevationGrid:
-    """Heights ``z_m[j][i]`` [m] at ``(origin_x + i*spacing, origin_y + j*spacing)``;
-    bilinear inside, clamped to the edge values outside."""
+    """Heights on a regular grid; bilinear inside, clamped to the edge values outside.
+
+    Attributes
+    ----------
+    origin_x, origin_y : float
+        Position of ``z_m[0][0]`` [m].
+    spacing_m : float
+    z_m : array, shape (ny, nx)
+        Heights [m] at ``(origin_x + i*spacing, origin_y + j*spacing)``.
+    """
 
     origin_x: float
     origin_y: float
@@ -142,13 +188,22 @@ class ElevationGrid:
 
 @dataclass(frozen=True)
 class Pose:
-    """Planar pose: position [m] and heading [rad] from the world x axis, CCW positive."""
+    """Planar pose: position and heading from the world x axis, CCW positive.
+
+    Attributes
+    ----------
+    x, y : float
+        [m].
+    heading : float
+        [rad].
+    """
 
     x: float
     y: float
     heading: float
 
     def to_dict(self) -> dict[str, float]:
+        """The pose as ``{"x", "y", "heading", "heading_deg"}`` ([m], [rad], [deg])."""
         return {"x": self.x, "y": self.y, "heading": self.heading, "heading_deg": math.degrees(self.heading)}
 
 
@@ -156,8 +211,30 @@ class Pose:
 class TerrainMap:
     """A planning scenario: the ground, what is in the way, and the default query.
 
-    ``terrains[k]`` is the model's :class:`~skidsteer.model.params.Terrain` of index ``k``;
-    index 0 is the default terrain. ``regions`` pairs a shape with a terrain index.
+    Attributes
+    ----------
+    name : str
+    bounds : (float, float, float, float)
+        x0, y0, x1, y1 [m].
+    terrains : tuple of Terrain
+        ``terrains[k]`` is the terrain of index ``k``; index 0 the default terrain.
+    regions : tuple of (Shape, int)
+        A shape and the terrain index inside it.
+    obstacles, nogo : tuple of Shape
+    hills : tuple of Hill
+    grid : ElevationGrid or None
+    robot_radius_m : float
+    radii_m : tuple of float
+        Actual arc radii [m] the local planner may use; empty: it picks each turn's radius
+        itself (``local.FREE_RADII_M``).
+    turn_in_place, arcs, reverse : bool
+        Turns in place, arcs and driving backwards allowed.
+    vehicle_name : str
+    start, goal : Pose or None
+        The default query.
+    description, source : str
+    max_slope : float
+        Largest |grade| on the map [rad].
     """
 
     name: str
@@ -187,7 +264,17 @@ class TerrainMap:
 
     # -------------------------------------------------------------- geometry queries
     def is_free(self, x: Any, y: Any) -> np.ndarray:
-        """Robot disc centred at (x, y) inside the bounds and clear of obstacles and no-go."""
+        """Whether the robot disc centred at points is inside the bounds and clear of obstacles and no-go areas.
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+
+        Returns
+        -------
+        array of bool
+        """
         x = np.asarray(x, float)
         y = np.asarray(y, float)
         r = self.robot_radius_m
@@ -198,7 +285,18 @@ class TerrainMap:
         return ok
 
     def blocked_by(self, x: float, y: float) -> str | None:
-        """Why a point is not free (for messages), or None."""
+        """Why a point is not free (for messages).
+
+        Parameters
+        ----------
+        x, y : float
+            [m].
+
+        Returns
+        -------
+        str or None
+            ``None`` when the point is free.
+        """
         r = self.robot_radius_m
         x0, y0, x1, y1 = self.bounds
         if not (x0 + r <= x <= x1 - r and y0 + r <= y <= y1 - r):
@@ -211,6 +309,17 @@ class TerrainMap:
         return None
 
     def terrain_index(self, x: Any, y: Any) -> np.ndarray:
+        """Index into ``terrains`` of the terrain under points (the last region wins).
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+
+        Returns
+        -------
+        array of int
+        """
         x = np.asarray(x, float)
         idx = np.zeros(x.shape, dtype=np.intp)
         for shape, k in self.regions:
@@ -218,6 +327,18 @@ class TerrainMap:
         return idx
 
     def elevation(self, x: Any, y: Any) -> np.ndarray:
+        """Ground height at points.
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+
+        Returns
+        -------
+        array
+            z [m] (0 on a flat map).
+        """
         x = np.asarray(x, float)
         y = np.asarray(y, float)
         z = np.zeros(np.broadcast(x, y).shape)
@@ -228,7 +349,18 @@ class TerrainMap:
         return z
 
     def gradient(self, x: Any, y: Any) -> tuple[np.ndarray, np.ndarray]:
-        """(dz/dx, dz/dy) [1], analytic for hills, piecewise for the grid."""
+        """The ground's gradient at points: analytic for hills, piecewise for the grid.
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+
+        Returns
+        -------
+        gx, gy : array
+            dz/dx, dz/dy [-].
+        """
         x = np.asarray(x, float)
         y = np.asarray(y, float)
         gx = np.zeros(np.broadcast(x, y).shape)
@@ -243,7 +375,20 @@ class TerrainMap:
         return gx, gy
 
     def pitch(self, x: Any, y: Any, heading: Any) -> np.ndarray:
-        """Grade along the heading [rad], nose-up positive: ``atan(grad z . (cos h, sin h))``."""
+        """Grade along the heading, nose-up positive: ``atan(grad z . (cos h, sin h))``.
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+        heading : array
+            [rad].
+
+        Returns
+        -------
+        array
+            Pitch [rad].
+        """
         if not self.hills and self.grid is None:
             return np.zeros(np.broadcast(np.asarray(x), np.asarray(heading)).shape)
         gx, gy = self.gradient(x, y)
@@ -251,12 +396,15 @@ class TerrainMap:
 
     @property
     def has_elevation(self) -> bool:
+        """The map has hills or an elevation grid."""
         return bool(self.hills) or self.grid is not None
 
     def terrain_names(self) -> list[str]:
+        """Names of the map's terrains, in index order."""
         return [t.name for t in self.terrains]
 
     def to_dict(self) -> dict[str, Any]:
+        """The map as a JSON-ready dict."""
         return {
             "name": self.name,
             "bounds_m": list(self.bounds),
@@ -299,14 +447,7 @@ def available() -> list[str]:
 
 
 def _num(path: Path, where: str, v: Any, positive: bool = False) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise InputError(f"{path}: {where} must be a number, got {v!r}")
-    f = float(v)
-    if not math.isfinite(f):
-        raise InputError(f"{path}: {where} must be finite, got {v!r}")
-    if positive and f <= 0:
-        raise InputError(f"{path}: {where} must be > 0, got {v!r}")
-    return f
+    return number(v, f"{path}: {where}", positive=positive)
 
 
 def _shape(path: Path, where: str, d: Any) -> Shape:
@@ -376,7 +517,18 @@ MIN_RADIUS_M = 0.01
 def load_map(name_or_path: str | Path = DEFAULT_MAP) -> TerrainMap:
     """Load an embedded map by name (``lab``, ``outdoor``, ``narrow``) or a TOML file.
 
-    Raises :class:`InputError` naming the file and field for anything malformed.
+    Parameters
+    ----------
+    name_or_path : str or Path
+
+    Returns
+    -------
+    TerrainMap
+
+    Raises
+    ------
+    InputError
+        Naming the file and field for anything malformed.
     """
     path = P.resolve("maps", name_or_path)
     try:
@@ -390,6 +542,24 @@ def load_map(name_or_path: str | Path = DEFAULT_MAP) -> TerrainMap:
 
 
 def map_from_dict(data: Mapping[str, Any], path: Path | str = "<map>") -> TerrainMap:
+    """A terrain map from its TOML table (or a ROS map / raster it names).
+
+    Parameters
+    ----------
+    data : mapping
+        The parsed TOML (schema in ``docs/maps.md``).
+    path : Path or str
+        Its source, for messages and to resolve relative file names.
+
+    Returns
+    -------
+    TerrainMap
+
+    Raises
+    ------
+    InputError
+        A missing or bad field, naming the file and the field.
+    """
     path = Path(path)
     from .worldmap import WORLD_KEYS, relative_to_map, with_world  # ROS occupancy maps and rasters
 
@@ -515,7 +685,22 @@ def parse_pose(text: str, what: str = "--start") -> Pose:
     The heading is in degrees. Because a radian value is easy to pass by mistake, a plain
     heading that is not a whole number and lies within 0 < |h| <= 2 pi (``1.57``,
     ``3.1416``) is refused as ambiguous; say which with a unit suffix (``1.5deg`` or
-    ``1.57rad``). Headings beyond +-360 degrees are refused too."""
+    ``1.57rad``). Headings beyond +-360 degrees are refused too.
+
+    Parameters
+    ----------
+    text : str
+    what : str
+        The flag it came from, for messages.
+
+    Returns
+    -------
+    Pose
+
+    Raises
+    ------
+    InputError
+    """
     parts = [p.strip() for p in str(text).split(",")]
     if len(parts) != 3:
         raise InputError(f"{what} {text!r}: give X,Y,HEADING_DEG (three comma-separated numbers: metres, metres, degrees)")
@@ -547,14 +732,31 @@ def parse_pose(text: str, what: str = "--start") -> Pose:
 
 
 def maps_dir() -> Path:
+    """The directory of the embedded maps (``scenarios/maps``)."""
     return Path(str(resources.files("skidsteer.scenarios").joinpath("maps")))
 
 
 
 def map_with_values(tmap: "TerrainMap", vehicle: P.Vehicle, values: dict[str, float], terrain_name: str | None) -> tuple["TerrainMap", P.Vehicle]:
-    """A map and vehicle with chapter values applied (a calibrated model flows into
-    planning): vehicle symbols to the vehicle, terrain symbols (mu, K, c_rr, alpha) to the
-    map terrain ``terrain_name``; the other terrains keep theirs."""
+    """A map and vehicle with chapter values applied (a calibrated model flows into planning).
+
+    Vehicle symbols go to the vehicle, terrain symbols (mu, K, c_rr, alpha) to the map
+    terrain ``terrain_name``; the other terrains keep theirs.
+
+    Parameters
+    ----------
+    tmap : TerrainMap
+    vehicle : Vehicle
+    values : dict of str to float
+        Parameter values by symbol.
+    terrain_name : str, optional
+        The map terrain the terrain values belong to.
+
+    Returns
+    -------
+    tmap : TerrainMap
+    vehicle : Vehicle
+    """
     tnames = {f.name for f in fields(P.Terrain)} - {"name", "sources"}
     tvals = {k: v for k, v in values.items() if k in tnames}
     vvals = {k: v for k, v in values.items() if k not in tnames}
@@ -567,7 +769,6 @@ def map_with_values(tmap: "TerrainMap", vehicle: P.Vehicle, values: dict[str, fl
     return tmap, vehicle
 
 __all__ = ["TerrainMap", "Shape", "Hill", "ElevationGrid", "Pose", "parse_pose", "load_map", "map_from_dict", "available", "DEFAULT_MAP", "map_with_values"]
-_: Sequence[Any] = ()
 
 
 # ---------------------------------------------------------------------------------------
@@ -582,6 +783,15 @@ class MapRaster:
     of the cell (signed distance at the centre beyond the robot radius plus the half
     diagonal). Terrain and grade are those at the cell centre. The final route is
     re-evaluated on the exact map (``TerrainMap``), not on the raster.
+
+    Attributes
+    ----------
+    x0, y0 : float
+        Corner [m].
+    res_m : float
+        Cell size [m].
+    free, terrain, gx, gy : array, shape (ny, nx)
+        Free cells, terrain index, dz/dx and dz/dy.
     """
 
     x0: float
@@ -600,20 +810,71 @@ class MapRaster:
         return np.clip(i, 0, nx - 1), np.clip(j, 0, ny - 1), inside
 
     def is_free(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Whether the cells under points are free (False outside the raster).
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+
+        Returns
+        -------
+        array of bool
+        """
         i, j, inside = self._ij(x, y)
         return self.free[j, i] & inside
 
     def lookup(self, x: np.ndarray, y: np.ndarray, heading: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(free, terrain index, pitch [rad]) of samples in one pass."""
+        """Free, terrain index and pitch of samples in one pass.
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+        heading : array
+            [rad].
+
+        Returns
+        -------
+        free : array of bool
+        terrain : array of int
+        pitch : array
+            [rad].
+        """
         i, j, inside = self._ij(x, y)
         pitch = np.arctan(self.gx[j, i] * np.cos(heading) + self.gy[j, i] * np.sin(heading))
         return self.free[j, i] & inside, self.terrain[j, i], pitch
 
     def terrain_index(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Terrain index of the cells under points.
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+
+        Returns
+        -------
+        array of int
+        """
         i, j, _ = self._ij(x, y)
         return self.terrain[j, i]
 
     def pitch(self, x: np.ndarray, y: np.ndarray, heading: np.ndarray) -> np.ndarray:
+        """Grade along the heading [rad] from the cells' gradients, nose-up positive.
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+        heading : array
+            [rad].
+
+        Returns
+        -------
+        array
+            ``atan(grad z . (cos h, sin h))`` [rad].
+        """
         i, j, _ = self._ij(x, y)
         return np.arctan(self.gx[j, i] * np.cos(heading) + self.gy[j, i] * np.sin(heading))
 
@@ -622,7 +883,18 @@ _RASTERS: dict[int, tuple[TerrainMap, MapRaster]] = {}
 
 
 def raster(m: TerrainMap, res_m: float = 0.05) -> MapRaster:
-    """The (cached) raster of a map."""
+    """The (cached) raster of a map.
+
+    Parameters
+    ----------
+    m : TerrainMap
+    res_m : float
+        Cell size [m].
+
+    Returns
+    -------
+    MapRaster
+    """
     hit = _RASTERS.get(id(m))
     if hit is not None and hit[0] is m and hit[1].res_m == res_m:
         return hit[1]

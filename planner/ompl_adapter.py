@@ -47,7 +47,7 @@ import contextlib
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterator
+from typing import Any, Iterator
 
 from ompl import base as ob
 from ompl import geometric as og
@@ -68,8 +68,23 @@ _SYMMETRIC_SPACE = {"rrtstar", "prmstar"}
 
 
 def planner_key(name: str) -> str:
-    """Normalise a planner name (``RRT*``, ``rrtstar``, ``BITstar`` ...) or raise
-    ``KeyError`` listing the known ones."""
+    """Normalise a planner name (``RRT*``, ``rrtstar``, ``BITstar`` ...).
+
+    Parameters
+    ----------
+    name : str
+
+    Returns
+    -------
+    str
+        A key of ``PLANNERS``.
+
+    Raises
+    ------
+    KeyError
+        An unknown name; the message lists the known ones (``plan.PlanOptions`` turns it
+        into an ``InputError``).
+    """
     key = name.strip().lower().replace("*", "star").replace("-", "").replace("_", "")
     if key not in PLANNERS:
         raise KeyError(f"unknown planner {name!r}; known: {', '.join(PLANNERS)}")
@@ -78,7 +93,17 @@ def planner_key(name: str) -> str:
 
 @contextlib.contextmanager
 def quiet_ompl(level: Any = None) -> Iterator[None]:
-    """OMPL log at ``LOG_WARN`` (warnings and errors, on stderr) inside the block."""
+    """OMPL's log at ``LOG_WARN`` (warnings and errors, on stderr) inside the block.
+
+    Parameters
+    ----------
+    level : ompl.util.LogLevel, optional
+        The lowest level kept (default ``LOG_WARN``).
+
+    Yields
+    ------
+    None
+    """
     old = ou.getLogLevel()
     ou.setLogLevel(ou.LOG_WARN if level is None else level)
     try:
@@ -107,22 +132,43 @@ EXPLAINED_MESSAGES = {
 
 @dataclass
 class OmplLog:
-    """OMPL's messages of one solve: ``explained`` counts the expected ones by key,
-    ``passed`` lists the others (also written to stderr)."""
+    """OMPL's messages of one solve.
+
+    Attributes
+    ----------
+    explained : dict of str to int
+        Counts of the expected messages by key.
+    passed : list of str
+        The others (also written to stderr).
+    """
 
     explained: dict[str, int] = field(default_factory=dict)
     passed: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
+        """The counts and messages as a JSON-ready dict."""
         return {"explained": dict(self.explained), "other": list(self.passed)}
 
 
 @contextlib.contextmanager
 def ompl_log(level: Any = None) -> Iterator[OmplLog]:
-    """Route OMPL's log (warnings and errors by default; OMPL's default is debug on stdout)
-    through OMPL's own ``OutputHandlerFile`` into a temporary file for the block, then sort
-    it: messages in ``EXPLAINED_MESSAGES`` are counted, every other one is written to
-    stderr as ``OMPL <level>: <text>``. stdout stays clean for ``--json``."""
+    """OMPL's log sorted into explained counts and passed-on messages for the block.
+
+    OMPL's log (warnings and errors by default; OMPL's default is debug on stdout) goes
+    through OMPL's own ``OutputHandlerFile`` into a temporary file, then is sorted: messages
+    in ``EXPLAINED_MESSAGES`` are counted, every other one is written to stderr as
+    ``OMPL <level>: <text>``. stdout stays clean for ``--json``.
+
+    Parameters
+    ----------
+    level : ompl.util.LogLevel, optional
+        The lowest level kept (default ``LOG_WARN``).
+
+    Yields
+    ------
+    OmplLog
+        Filled when the block exits.
+    """
     import os
     import tempfile
 
@@ -163,9 +209,15 @@ def _sort_messages(text: str, log: OmplLog) -> None:
 
 
 def seed_ompl(seed: int) -> None:
-    """Seed OMPL's generator of RNG seeds (each planner's samplers draw from it). OMPL logs
-    an error when reseeding after the first RNG was made; the reseeding still takes effect
-    for every RNG made afterwards, which is what a fresh setup uses, so it is silenced."""
+    """Seed OMPL's generator of RNG seeds (each planner's samplers draw from it).
+
+    OMPL logs an error when reseeding after the first RNG was made; the reseeding still takes
+    effect for every RNG made afterwards, which is what a fresh setup uses, so it is silenced.
+
+    Parameters
+    ----------
+    seed : int
+    """
     old = ou.getLogLevel()
     ou.setLogLevel(ou.LOG_NONE)
     try:
@@ -193,9 +245,18 @@ class CallbackGuard:
 
     @property
     def failed(self) -> bool:
+        """A callback raised (the planner is being stopped)."""
         return self.error is not None
 
     def record(self, e: BaseException, where: str = "callback") -> None:
+        """Keep the first exception of a callback (its traceback as a note).
+
+        Parameters
+        ----------
+        e : BaseException
+        where : str
+            Which callback raised, for the message.
+        """
         if self.error is None:
             import traceback
 
@@ -207,12 +268,23 @@ class CallbackGuard:
             self.where = where
 
     def reraise(self) -> None:
+        """Raise the recorded exception as a :class:`CallbackError`, if any."""
         if self.error is not None:
             e = self.error
             raise CallbackError(f"the Python {self.where} raised {type(e).__name__}: {e}") from e
 
 
 def pose_of(state: Any) -> tuple[float, float, float]:
+    """A Dubins state's pose (x [m], y [m], heading [rad]).
+
+    Parameters
+    ----------
+    state : ompl.base.State
+
+    Returns
+    -------
+    (float, float, float)
+    """
     return (state.getX(), state.getY(), state.getYaw())
 
 
@@ -231,6 +303,7 @@ class MapValidityChecker(ob.StateValidityChecker):
         return bool(self._map.is_free(np.array([x]), np.array([y]))[0])
 
     def isValid(self, state: Any) -> bool:
+        """OMPL's state check: the robot disc at the state is free on the map."""
         self._guard.calls["isValid"] += 1
         try:
             return self._free_at(state.getX(), state.getY())
@@ -250,6 +323,19 @@ class ArcMotionValidator(ob.MotionValidator):
         self._guard = guard
 
     def checkMotion(self, s1: Any, s2: Any, *rest: Any) -> bool:
+        """OMPL's motion check: the local planner connects the states feasibly.
+
+        Parameters
+        ----------
+        s1, s2 : ompl.base.State
+            The motion's ends (Dubins states).
+        *rest
+            OMPL's optional last-valid output (not filled: ``False`` means the whole motion).
+
+        Returns
+        -------
+        bool
+        """
         self._guard.calls["checkMotion"] += 1
         try:
             return self._local.connect(pose_of(s1), pose_of(s2)).feasible
@@ -268,9 +354,21 @@ class ArcObjective(ob.OptimizationObjective):
         self._guard = guard
 
     def stateCost(self, s: Any) -> ob.Cost:
+        """No cost for being at a state (identity cost)."""
         return ob.Cost(0.0)
 
     def motionCost(self, s1: Any, s2: Any) -> ob.Cost:
+        """The local planner's cost of the motion (``inf`` when infeasible).
+
+        Parameters
+        ----------
+        s1, s2 : ompl.base.State
+            The motion's ends (Dubins states).
+
+        Returns
+        -------
+        ompl.base.Cost
+        """
         self._guard.calls["motionCost"] += 1
         try:
             return ob.Cost(self._local.connect(pose_of(s1), pose_of(s2)).cost)
@@ -279,6 +377,17 @@ class ArcObjective(ob.OptimizationObjective):
             return ob.Cost(math.inf)
 
     def motionCostHeuristic(self, s1: Any, s2: Any) -> ob.Cost:
+        """The local planner's admissible lower bound of the motion's cost.
+
+        Parameters
+        ----------
+        s1, s2 : ompl.base.State
+            The motion's ends (Dubins states).
+
+        Returns
+        -------
+        ompl.base.Cost
+        """
         self._guard.calls["motionCostHeuristic"] += 1
         try:
             return ob.Cost(self._local.heuristic(pose_of(s1), pose_of(s2)))
@@ -287,11 +396,24 @@ class ArcObjective(ob.OptimizationObjective):
             return ob.Cost(0.0)
 
     def isSymmetric(self) -> bool:
+        """False: a motion and its reverse cost differ (the grade changes sign, the route differs)."""
         return False
 
 
 def EnergyObjective(si: ob.SpaceInformation, local: LocalPlanner, guard: CallbackGuard) -> ArcObjective:
-    """Energy drawn from the battery [J] (sigma per motor unless power is recovered)."""
+    """The energy objective: energy drawn from the battery [J] (sigma per motor unless power is recovered).
+
+    Parameters
+    ----------
+    si : ompl.base.SpaceInformation
+    local : LocalPlanner
+        Of the ``energy`` objective.
+    guard : CallbackGuard
+
+    Returns
+    -------
+    ArcObjective
+    """
     assert local.objective == "energy"
     return ArcObjective(si, local, guard)
 
@@ -302,9 +424,22 @@ TIP_ONLY_SPACE_RADIUS_M = 0.2
 
 
 def make_space(tmap: TerrainMap, local: LocalPlanner, symmetric: bool = False) -> ob.DubinsStateSpace:
-    """OMPL's Dubins space at the smallest candidate radius, bounded by the map. It only
-    steers (distance, interpolation): turns in place and every radius are the local
-    planner's, which decides validity and cost."""
+    """OMPL's Dubins space at the smallest candidate radius, bounded by the map.
+
+    It only steers (distance, interpolation): turns in place and every radius are the local
+    planner's, which decides validity and cost.
+
+    Parameters
+    ----------
+    tmap : TerrainMap
+    local : LocalPlanner
+    symmetric : bool
+        The symmetrised Dubins distance (RRT*, PRM*).
+
+    Returns
+    -------
+    ompl.base.DubinsStateSpace
+    """
     radius = min(local.radii_m) if local.radii_m else TIP_ONLY_SPACE_RADIUS_M
     # reversing: OMPL's Reeds-Shepp space (forward and backward curves, symmetric) steers
     space = ob.ReedsSheppStateSpace(radius) if local.reverse else ob.DubinsStateSpace(radius, symmetric)
@@ -319,14 +454,40 @@ def make_space(tmap: TerrainMap, local: LocalPlanner, symmetric: bool = False) -
 
 
 def make_planner(name: str, si: ob.SpaceInformation) -> Any:
-    """An OMPL geometric planner by (case-insensitive) name; see ``PLANNERS``."""
+    """An OMPL geometric planner by (case-insensitive) name; see ``PLANNERS``.
+
+    Parameters
+    ----------
+    name : str
+    si : ompl.base.SpaceInformation
+
+    Returns
+    -------
+    ompl.base.Planner
+    """
     return getattr(og, PLANNERS[planner_key(name)])(si)
 
 
 def termination(guard: CallbackGuard, time_s: float, iterations: int | None, counter: list[int]) -> ob.PlannerTerminationCondition:
-    """Stops after ``iterations`` checks of the condition (deterministic: single-threaded
+    """The planner's termination condition: iterations, time, or a failed callback.
+
+    Stops after ``iterations`` checks of the condition (deterministic: single-threaded
     planners check it once per iteration), after ``time_s`` seconds, or when a callback
-    failed. ``counter[0]`` counts the checks; ``counter[1]`` is set to 1 when time stopped it."""
+    failed.
+
+    Parameters
+    ----------
+    guard : CallbackGuard
+    time_s : float
+        [s].
+    iterations : int, optional
+    counter : list of int
+        ``counter[0]`` counts the checks; ``counter[1]`` is set to 1 when time stopped it.
+
+    Returns
+    -------
+    ompl.base.PlannerTerminationCondition
+    """
     t_end = time.monotonic() + time_s
 
     def fn() -> bool:
@@ -362,4 +523,3 @@ __all__ = [
     "make_planner",
     "termination",
 ]
-_: Callable[..., Any] | None = None

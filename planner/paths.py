@@ -33,6 +33,8 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 
 from skidsteer.model.errors import InputError
+from skidsteer.model.kinematics import arc_pose
+from skidsteer.model.validate import number
 
 DEFAULT_TRANSITION_M = 0.2  # curvature ramp between constant-curvature pieces [m]
 MIN_LENGTH_M = 1e-3  # a path shorter than 1 mm is not profiled (the NLP gets ill-posed or stalls below ~0.1 mm)
@@ -67,10 +69,12 @@ class PathGrid:
 
     @property
     def n(self) -> int:
+        """Number of nodes."""
         return int(self.s.size)
 
     @property
     def length(self) -> float:
+        """Length of the path [m]."""
         return float(self.s[-1])
 
 
@@ -136,15 +140,39 @@ class GroundPath:
 
     @property
     def length(self) -> float:
+        """Length of the path [m]."""
         return float(self.s_knots[-1])
 
     def curvature(self, s: Any) -> np.ndarray:
-        """Geometric curvature [1/m] at arc lengths ``s`` [m]."""
+        """Geometric curvature at arc lengths ``s``.
+
+        Parameters
+        ----------
+        s : float or array
+            Arc lengths [m] along the path.
+
+        Returns
+        -------
+        array
+            Curvature [1/m] (left positive), linear between the knots.
+        """
         return np.interp(np.asarray(s, float), self.s_knots, self.kappa_knots)
 
     def curvature_slope(self, s: Any, toward: Any = None) -> np.ndarray:
-        """d kappa / ds [1/m^2] at ``s`` (the knot segment containing it; at a knot, the
-        segment on the side of ``toward``, default the right)."""
+        """d kappa / ds at ``s``: the knot segment containing it.
+
+        Parameters
+        ----------
+        s : float or array
+            Arc lengths [m] along the path.
+        toward : float or array, optional
+            At a knot, take the segment on this side of ``s`` (default the right).
+
+        Returns
+        -------
+        array
+            [1/m^2].
+        """
         s = np.asarray(s, float)
         probe = s if toward is None else s + 1e-9 * np.sign(np.asarray(toward, float) - s)
         k = np.clip(np.searchsorted(self.s_knots, probe, side="right") - 1, 0, self.s_knots.size - 2)
@@ -154,18 +182,50 @@ class GroundPath:
             return np.where(ds > 0, dk / np.where(ds > 0, ds, 1.0), 0.0)
 
     def zone_index(self, s: Any) -> np.ndarray:
+        """Index of the zone containing each arc length (a zone end belongs to its zone).
+
+        Parameters
+        ----------
+        s : float or array
+            Arc length [m].
+
+        Returns
+        -------
+        array of int
+        """
         idx = np.searchsorted(self.zone_ends, np.asarray(s, float), side="left")
         return np.clip(idx, 0, len(self.zone_ends) - 1)
 
     def pitch(self, s: Any) -> np.ndarray:
-        """Grade [rad] at arc lengths ``s`` [m]: the map's (``pitch_s``) or the zone's."""
+        """Grade at arc lengths ``s``: the map's (``pitch_s``) or the zone's.
+
+        Parameters
+        ----------
+        s : float or array
+            Arc lengths [m] along the path.
+
+        Returns
+        -------
+        array
+            Pitch [rad], nose-up positive.
+        """
         s = np.asarray(s, float)
         if self.pitch_s is not None:
             return np.interp(s, self.pitch_s, self.pitch_values)
         return self.zone_pitch[self.zone_index(s)].astype(float)
 
     def terrain_at(self, s: Any) -> tuple[str, ...]:
-        """Terrain name under each arc length ``s`` [m] (a zone end belongs to its zone)."""
+        """Terrain name under each arc length ``s`` (a zone end belongs to its zone).
+
+        Parameters
+        ----------
+        s : float or array
+            Arc lengths [m] along the path.
+
+        Returns
+        -------
+        tuple of str
+        """
         return tuple(self.zone_terrain[k] for k in np.atleast_1d(self.zone_index(s)))
 
     def breakpoints(self) -> np.ndarray:
@@ -175,8 +235,21 @@ class GroundPath:
         return np.unique(np.concatenate([knots, self.zone_ends, np.asarray(self.stops, float), [0.0, self.length]]))
 
     def node_positions(self, n: int, extra: Sequence[float] = ()) -> np.ndarray:
-        """``n`` equally spaced arc lengths plus every breakpoint and ``extra`` (merged
-        where closer than 1e-9 of the length)."""
+        """``n`` equally spaced arc lengths plus every breakpoint and ``extra``.
+
+        Positions closer than 1e-9 of the length are merged.
+
+        Parameters
+        ----------
+        n : int
+        extra : sequence of float
+            More arc lengths [m] to include.
+
+        Returns
+        -------
+        array
+            Increasing arc lengths [m] from 0 to the length.
+        """
         s = np.unique(np.concatenate([np.linspace(0.0, self.length, int(n)), self.breakpoints(), np.asarray(extra, float)]))
         s = s[(s >= 0) & (s <= self.length)]
         keep = np.concatenate([[True], np.diff(s) > 1e-9 * max(self.length, 1e-3)])
@@ -185,24 +258,65 @@ class GroundPath:
         return s
 
     def grid(self, n: int, extra: Sequence[float] = ()) -> PathGrid:
-        """Sample the path at ``n`` equally spaced nodes (``n >= 3``), plus its breakpoints
-        (curvature knots, terrain/grade zone ends) and ``extra`` arc lengths [m]."""
+        """The path sampled at nodes (what the optimiser and the checker use).
+
+        ``n`` equally spaced nodes (``n >= 3``), plus its breakpoints (curvature knots,
+        terrain/grade zone ends) and ``extra`` arc lengths [m].
+
+        Parameters
+        ----------
+        n : int
+        extra : sequence of float
+
+        Returns
+        -------
+        PathGrid
+
+        Raises
+        ------
+        InputError
+            ``n < 3`` or not a whole number (``param="n"``).
+        """
         if int(n) != n or n < 3:
-            raise InputError(f"--nodes {n}: need at least 3 nodes")
+            raise InputError(f"--nodes {n}: need at least 3 nodes", param="n")
         s = self.node_positions(int(n), extra)
         kap = self.curvature(s)
         x, y, h = _integrate(self, s)
         return PathGrid(s, kap, self.terrain_at(s), self.pitch(s), x, y, h)
 
     def poses(self, s: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(x, y, heading) [m, m, rad] at arc lengths ``s`` [m]."""
+        """Poses at arc lengths ``s``.
+
+        Parameters
+        ----------
+        s : float or array
+            Arc lengths [m] along the path.
+
+        Returns
+        -------
+        x, y, heading : array
+            [m, m, rad].
+        """
         return _integrate(self, np.asarray(s, float))
 
     def default_nodes(self, spacing_m: float = 0.05, lo: int = 50, hi: int = 400) -> int:
-        """A node count from the length: one node per ``spacing_m`` within [lo, hi]."""
+        """A node count from the length: one node per ``spacing_m`` within [lo, hi].
+
+        Parameters
+        ----------
+        spacing_m : float
+            [m].
+        lo, hi : int
+            Bounds of the count.
+
+        Returns
+        -------
+        int
+        """
         return int(min(hi, max(lo, math.ceil(self.length / spacing_m) + 1)))
 
     def to_dict(self) -> dict[str, Any]:
+        """The path as a JSON-ready dict (``path_from_dict`` reads it back)."""
         return {
             "source": self.source,
             "length_m": self.length,
@@ -220,20 +334,34 @@ class GroundPath:
 
 
 def _integrate(path: GroundPath, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Pose along the path by integrating heading (trapezoid on a fine grid)."""
-    # the knots are in the grid, so the heading (integral of a piecewise-linear curvature) is exact
+    """Pose along the path: each interval of a fine grid driven as a circular arc
+    (:func:`~skidsteer.model.kinematics.arc_pose`) with the interval's exact heading change."""
+    # the knots are in the grid, so the heading (integral of a piecewise-linear curvature) is
+    # exact; the position is exact on constant-curvature stretches (arcs, straights)
     fine = np.union1d(np.union1d(np.linspace(0.0, path.length, 2001), s), path.s_knots)
     k = path.curvature(fine)
-    h = path.start[2] + np.concatenate([[0.0], np.cumsum(np.diff(fine) * (k[1:] + k[:-1]) / 2)])
-    dx, dy = np.cos(h), np.sin(h)
-    x = path.start[0] + np.concatenate([[0.0], np.cumsum(np.diff(fine) * (dx[1:] + dx[:-1]) / 2)])
-    y = path.start[1] + np.concatenate([[0.0], np.cumsum(np.diff(fine) * (dy[1:] + dy[:-1]) / 2)])
+    ds = np.diff(fine)
+    turn = ds * (k[1:] + k[:-1]) / 2
+    h = path.start[2] + np.concatenate([[0.0], np.cumsum(turn)])
+    dx, dy, _ = arc_pose(0.0, 0.0, h[:-1], ds, turn)
+    x = path.start[0] + np.concatenate([[0.0], np.cumsum(dx)])
+    y = path.start[1] + np.concatenate([[0.0], np.cumsum(dy)])
     return np.interp(s, fine, x), np.interp(s, fine, y), np.interp(s, fine, h)
 
 
 def scenario_map(name: Any) -> Any:
-    """The map a plan or profile names in its ``scenario`` (a name, a TOML path, or
-    ``{"name": ...}``), or ``None`` when it names none or the map cannot be read."""
+    """The map a plan or profile names in its ``scenario``.
+
+    Parameters
+    ----------
+    name : Any
+        A map name, a TOML path, or ``{"name": ...}``.
+
+    Returns
+    -------
+    TerrainMap or None
+        ``None`` when it names none or the map cannot be read.
+    """
     from .maps import load_map
 
     name = name.get("name") if isinstance(name, Mapping) else name
@@ -249,9 +377,20 @@ def with_map(path: GroundPath, tmap: Any, spacing_m: float = 0.01) -> GroundPath
     """The path with the map's grade and terrain under it (not a segment's mean).
 
     The pose along the path (integrated from its curvature and start pose) is looked up in
-    ``tmap`` (a :class:`~skidsteer.planner.maps.TerrainMap`): the grade along the heading
-    every ``spacing_m`` metres and at every curvature knot (``pitch_s``, ``pitch_values``,
-    piecewise linear), and the terrain zones, whose ends are located by bisection to 1e-5 m.
+    the map: the grade along the heading every ``spacing_m`` metres and at every curvature
+    knot (``pitch_s``, ``pitch_values``, piecewise linear), and the terrain zones, whose ends
+    are located by bisection to 1e-5 m.
+
+    Parameters
+    ----------
+    path : GroundPath
+    tmap : TerrainMap
+    spacing_m : float
+        Grade sample spacing [m].
+
+    Returns
+    -------
+    GroundPath
     """
     L = path.length
     n = max(2, int(math.ceil(L / spacing_m)) + 1)
@@ -390,20 +529,25 @@ def _first(seg: Mapping[str, Any], keys: Sequence[str], default: Any = None) -> 
 
 
 def _number(value: Any, where: str) -> float:
-    if isinstance(value, bool):
-        raise InputError(f"{where} {value!r} is not a number")
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{where} {value!r} is not a number") from None
-    if not math.isfinite(x):
-        raise InputError(f"{where} {value!r} is not a finite number")
-    return x
+    # a plan or path JSON may be written by hand: numeric strings are accepted
+    return number(value, where, text=True)
 
 
 def is_turn_in_place(seg: Mapping[str, Any]) -> bool:
-    """A plan segment that turns on the spot (``"kind": "turn-in-place"``, or zero length
-    with an angle): it has no arc length, so a profile over arc length stops there."""
+    """Whether a plan segment turns on the spot.
+
+    ``"kind": "turn-in-place"``, or zero length with an angle: it has no arc length, so a
+    profile over arc length stops there.
+
+    Parameters
+    ----------
+    seg : mapping
+        One segment of a plan JSON.
+
+    Returns
+    -------
+    bool
+    """
     kind = str(seg.get("kind", "")).lower().replace("_", "-")
     if kind in ("turn-in-place", "point-turn", "turn"):
         return True
@@ -412,8 +556,19 @@ def is_turn_in_place(seg: Mapping[str, Any]) -> bool:
 
 
 def is_reverse(seg: Mapping[str, Any]) -> bool:
-    """A plan segment driven backwards (``direction`` reverse/-1, ``reverse`` true, or a
-    negative ``speed_mps``)."""
+    """Whether a plan segment is driven backwards.
+
+    ``direction`` reverse/-1, ``reverse`` true, or a negative ``speed_mps``.
+
+    Parameters
+    ----------
+    seg : mapping
+        One segment of a plan JSON.
+
+    Returns
+    -------
+    bool
+    """
     d = seg.get("direction")
     if isinstance(d, str) and d.lower() in ("reverse", "backward", "backwards", "-1"):
         return True
@@ -434,6 +589,24 @@ def from_plan(data: Mapping[str, Any], *, source: str = "plan", transition_m: fl
     divided by the terrain's ``alpha`` (eq 3) when that is known. Point turns (zero length)
     cannot be parameterised by arc length; they are left out of the profile and listed in
     the path's notes.
+
+    Parameters
+    ----------
+    data : mapping
+        The plan.
+    source : str
+        Its name, for messages.
+    transition_m : float
+        Length of the curvature ramp between pieces [m].
+
+    Returns
+    -------
+    GroundPath
+
+    Raises
+    ------
+    InputError
+        No segments, or a segment that cannot be read (naming it and the field).
     """
     segs = data.get("segments") if isinstance(data, Mapping) else None
     if not isinstance(segs, list):
@@ -592,12 +765,34 @@ def from_waypoints(
 
 
 def read_columns(path: str | FsPath, required: Sequence[str], optional: Sequence[str] = (), *, text_columns: Sequence[str] = ()) -> dict[str, Any]:
-    """Read a CSV/whitespace table with a header naming its columns.
+    """Read a CSV or whitespace-separated table with a header naming its columns.
 
-    Lines starting with ``#`` are metadata/comments. Returns a dict of float arrays (one
-    per present numeric column) plus ``"_meta"`` (``# key: value`` lines). Empty, NaN and
-    non-numeric cells are errors naming the file, the row (1-based line number) and the
-    column. ``inf``/``-inf`` are accepted (e.g. a straight radius).
+    This reads the generic trajectory tables that ``check`` and the waypoint readers take
+    (``t, v, radius``; ``t, x, y``; ``x, y`` ...: any columns in any order, comma- or
+    whitespace-separated, ``inf`` allowed), not the measurement-log format
+    (``docs/measurement-log.md``), which ``model.logs.read_log`` reads with its metadata
+    schema, units and repairs.
+
+    Parameters
+    ----------
+    path : str or Path
+    required, optional : sequence of str
+        Column names (lower case) that must / may be present.
+    text_columns : sequence of str
+        Columns returned (when present) as lists of strings rather than parsed as numbers.
+
+    Returns
+    -------
+    dict
+        One float array of shape (N,) per present numeric column (a list of strings per
+        text column), plus ``"_meta"`` (the ``# key: value`` lines) and ``"_rows"`` (the
+        1-based line number of each row).
+
+    Raises
+    ------
+    InputError
+        An unreadable or empty file, a missing header or column, a row of the wrong width,
+        or an empty, NaN or non-numeric cell (naming the file, line and column).
     """
     p = FsPath(path)
     try:
@@ -607,57 +802,79 @@ def read_columns(path: str | FsPath, required: Sequence[str], optional: Sequence
     except (OSError, UnicodeDecodeError) as e:
         raise InputError(f"{p}: cannot read: {e}") from None
     meta: dict[str, str] = {}
-    rows: list[tuple[int, list[str]]] = []
+    body: list[tuple[int, str]] = []
     for lineno, line in enumerate(text.splitlines(), start=1):
         stripped = line.strip()
-        if not stripped:
-            continue
         if stripped.startswith("#"):
-            body = stripped.lstrip("#").strip()
-            if ":" in body:
-                k, v = body.split(":", 1)
+            k, colon, v = stripped.lstrip("#").partition(":")
+            if colon:
                 meta[k.strip()] = v.strip()
-            continue
-        cells = next(csv.reader([stripped])) if "," in stripped else stripped.split()
-        rows.append((lineno, [c.strip() for c in cells]))
-    if not rows:
+        elif stripped:
+            body.append((lineno, stripped))
+    if not body:
         raise InputError(f"{p}: empty file (no header, no rows)")
-    header_line, header = rows[0]
+    # the header decides the separator: commas (the csv module, quoting and all) or blanks
+    if "," in body[0][1]:
+        cells = [[c.strip() for c in row] for row in csv.reader(line for _, line in body)]
+    else:
+        cells = [line.split() for _, line in body]
+    header_line, header = body[0][0], cells[0]
     names = [h.lower() for h in header]
     try:
         [float(h) for h in header]
-        raise InputError(f"{p}: line {header_line}: the first line must be a header naming the columns ({', '.join(required)})")
     except ValueError:
-        pass
+        pass  # a cell that is not a number: a header
+    else:
+        raise InputError(f"{p}: line {header_line}: the first line must be a header naming the columns ({', '.join(required)})")
     missing = [c for c in required if c not in names]
     if missing:
         raise InputError(f"{p}: missing column(s) {', '.join(missing)} (header has {', '.join(header)})")
-    data: dict[str, Any] = {"_meta": meta, "_rows": [ln for ln, _ in rows[1:]]}
-    wanted = [c for c in list(required) + list(optional) if c in names]
-    cols: dict[str, list] = {c: [] for c in wanted}
-    for lineno, cells in rows[1:]:
-        if len(cells) != len(names):
-            raise InputError(f"{p}: line {lineno}: {len(cells)} cells but the header has {len(names)} columns")
-        for c in wanted:
-            cell = cells[names.index(c)]
-            if c in text_columns:
-                cols[c].append(cell)
-                continue
-            if cell == "":
-                raise InputError(f"{p}: line {lineno}: column {c!r} is empty")
-            try:
-                val = float(cell)
-            except ValueError:
-                raise InputError(f"{p}: line {lineno}: column {c!r}: {cell!r} is not a number") from None
-            if math.isnan(val):
-                raise InputError(f"{p}: line {lineno}: column {c!r} is NaN")
-            cols[c].append(val)
-    for c in wanted:
-        data[c] = cols[c] if c in text_columns else np.asarray(cols[c], float)
+    rows = [ln for ln, _ in body[1:]]
+    for lineno, row in zip(rows, cells[1:]):
+        if len(row) != len(names):
+            raise InputError(f"{p}: line {lineno}: {len(row)} cells but the header has {len(names)} columns")
+    data: dict[str, Any] = {"_meta": meta, "_rows": rows}
+    for c in dict.fromkeys(c for c in (*required, *optional, *text_columns) if c in names):
+        col = [row[names.index(c)] for row in cells[1:]]
+        data[c] = col if c in text_columns else _numeric_column(p, c, col, rows)
     return data
 
 
+def _numeric_column(p: FsPath, name: str, col: list[str], rows: list[int]) -> np.ndarray:
+    """A column's cells as floats (numpy parses them; a failure is located for the message)."""
+    try:
+        vals = np.array(col, dtype=float)
+    except ValueError:
+        for lineno, cell in zip(rows, col):
+            if cell == "":
+                raise InputError(f"{p}: line {lineno}: column {name!r} is empty") from None
+            try:
+                float(cell)
+            except ValueError:
+                raise InputError(f"{p}: line {lineno}: column {name!r}: {cell!r} is not a number") from None
+        raise
+    bad = np.flatnonzero(np.isnan(vals))
+    if bad.size:
+        raise InputError(f"{p}: line {rows[bad[0]]}: column {name!r} is NaN")
+    return vals
+
+
 def load_json(path: str | FsPath) -> Any:
+    """A JSON file's content.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    Any
+
+    Raises
+    ------
+    InputError
+        A missing, unreadable or invalid file.
+    """
     p = FsPath(path)
     try:
         with open(p, encoding="utf-8") as fh:
@@ -686,7 +903,20 @@ def _array(d: Mapping[str, Any], key: str, src: str) -> np.ndarray:
 
 
 def path_from_dict(d: Mapping[str, Any], src: str, terrain: str = "vinyl") -> GroundPath:
-    """A path from the ``path`` object of ``skidsteer profile --json`` (``GroundPath.to_dict``)."""
+    """A path from the ``path`` object of ``skidsteer profile --json`` (``GroundPath.to_dict``).
+
+    Parameters
+    ----------
+    d : mapping
+    src : str
+        Its source, for messages.
+    terrain : str
+        Terrain of zones that name none.
+
+    Returns
+    -------
+    GroundPath
+    """
     src = f"{src}: path"
     sk = _array(d, "s_knots_m", src)
     kk = _array(d, "curvature_knots_per_m", src)
@@ -718,9 +948,31 @@ def load_path(
     smoothing: float = 0.0,
     transition_m: float = DEFAULT_TRANSITION_M,
 ) -> GroundPath:
-    """A path from a file: ``skidsteer plan --json`` output (``.json`` with ``segments``,
-    or a ``skidsteer profile --json`` output, whose path is re-read) or a table of
-    ``x,y[,heading]`` waypoints (CSV with a header)."""
+    """A path from a file.
+
+    ``skidsteer plan --json`` output (``.json`` with ``segments``, or a ``skidsteer profile
+    --json`` output, whose path is re-read) or a table of ``x,y[,heading]`` waypoints (CSV
+    with a header).
+
+    Parameters
+    ----------
+    path : str or Path
+    terrain, pitch : str, float
+        Terrain and grade [rad] of a waypoint path.
+    smoothing : float
+        Spline smoothing of waypoints [m^2] (0: through every waypoint).
+    transition_m : float
+        Curvature ramp between a plan's pieces [m].
+
+    Returns
+    -------
+    GroundPath
+
+    Raises
+    ------
+    InputError
+        A missing or unreadable file, or content that is not a path.
+    """
     p = FsPath(path)
     if not p.exists():
         raise InputError(f"{p}: no such file")

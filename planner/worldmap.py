@@ -34,6 +34,7 @@ from typing import Any, Callable, Iterator, Mapping
 import numpy as np
 
 from skidsteer.model.errors import InputError
+from skidsteer.model.validate import number
 
 WORLD_KEYS = frozenset({"occupancy", "terrain_raster", "terrain_legend"})
 
@@ -79,7 +80,18 @@ class GridShape:
         return (c * dx + s * dy) / self.res_m, (-s * dx + c * dy) / self.res_m  # in cells
 
     def signed_distance(self, x: Any, y: Any) -> np.ndarray:
-        """Signed distance [m], bilinear between cell centres (exact at the centres)."""
+        """Signed distance to the union's boundary, bilinear between cell centres (exact at the centres).
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+
+        Returns
+        -------
+        array
+            [m], negative inside.
+        """
         u, v = self._uv(x, y)
         ny, nx = self.sdf.shape
         fu, fv = u - 0.5, v - 0.5
@@ -96,7 +108,17 @@ class GridShape:
         return d
 
     def contains(self, x: Any, y: Any) -> np.ndarray:
-        """True in the cells of the union (nearest cell)."""
+        """Whether points lie in the cells of the union (nearest cell).
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+
+        Returns
+        -------
+        array of bool
+        """
         u, v = self._uv(x, y)
         ny, nx = self.inside.shape
         i, j = np.floor(u).astype(np.intp), np.floor(v).astype(np.intp)
@@ -109,14 +131,36 @@ class GridShape:
         return np.zeros((0, 2))
 
     def to_dict(self) -> dict[str, Any]:
+        """The shape as a JSON-ready summary (its source and cell grid, not the cells)."""
         ny, nx = self.inside.shape
         return {"kind": "grid", "label": self.label, "cells": [nx, ny], "resolution_m": self.res_m,
                 "origin_m": [self.x0, self.y0], "yaw_rad": self.yaw, "cells_inside": int(self.inside.sum())}
 
 
 def grid_shape(inside: np.ndarray, x0: float, y0: float, res_m: float, yaw: float = 0.0, *, beyond_inside: bool = True, label: str = "") -> GridShape:
-    """A :class:`GridShape` with the exact distance from every cell centre to the nearest
-    cell of the other kind (a box distance, via the Euclidean distance transform)."""
+    """A :class:`GridShape` of a boolean grid.
+
+    With the exact distance from every cell centre to the nearest cell of the other kind (a
+    box distance, via the Euclidean distance transform).
+
+    Parameters
+    ----------
+    inside : array of bool, shape (ny, nx)
+        Cells of the union (row 0 at ``y0``).
+    x0, y0 : float
+        Corner of cell (0, 0) [m].
+    res_m : float
+        Cell size [m].
+    yaw : float
+        Rotation of the grid [rad].
+    beyond_inside : bool
+        Points outside the grid count as inside (a map's edge is no-go).
+    label : str
+
+    Returns
+    -------
+    GridShape
+    """
     from scipy.ndimage import distance_transform_edt
 
     inside = np.ascontiguousarray(inside, bool)
@@ -147,7 +191,19 @@ def _rel(base: Path, value: str) -> Path:
 
 
 def relative_to_map(data: Mapping[str, Any], path: Path) -> dict[str, Any]:
-    """``vehicle = "file.toml"`` and the raster paths, resolved from the map file's folder."""
+    """The map's table with ``vehicle = "file.toml"`` and the raster paths resolved from the map file's folder.
+
+    Parameters
+    ----------
+    data : mapping
+        The parsed map TOML.
+    path : Path
+        The map file.
+
+    Returns
+    -------
+    dict
+    """
     out = dict(data)
     v = out.get("vehicle")
     if isinstance(v, str) and (v.endswith(".toml") or "/" in v) and str(path) != "<map>":
@@ -176,9 +232,7 @@ def _num(where: str, d: Mapping[str, Any], key: str, default: float | None = Non
     v = d.get(key, default)
     if v is None:
         raise InputError(f"{where}: missing {key!r}")
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise InputError(f"{where}: {key} must be a finite number, got {v!r}")
-    return float(v)
+    return number(v, f"{where}: {key}")
 
 
 @contextlib.contextmanager
@@ -213,8 +267,20 @@ def _window(ds_w: int, ds_h: int, col0: float, row0: float, col1: float, row1: f
 
 @dataclass(frozen=True)
 class RasterWindow:
-    """Cells read from a north-up raster: ``values[j, i]`` at centre
-    ``(x0 + (i + 0.5) res, y0 + (j + 0.5) res)``, row 0 the southernmost."""
+    """Cells read from a north-up raster, row 0 the southernmost.
+
+    Attributes
+    ----------
+    values : array, shape (ny, nx)
+        ``values[j, i]`` at centre ``(x0 + (i + 0.5) res, y0 + (j + 0.5) res)``.
+    x0, y0 : float
+        Corner [m].
+    res_m : float
+        Cell size [m].
+    nodata : array of bool, shape (ny, nx)
+    shape_full : (int, int)
+        (rows, cols) of the whole raster.
+    """
 
     values: np.ndarray
     x0: float
@@ -226,6 +292,16 @@ class RasterWindow:
 
 def read_raster_window(path: Path, bounds: tuple[float, float, float, float] | None) -> RasterWindow:
     """Band 1 of a north-up raster with square cells, only the window under ``bounds``.
+
+    Parameters
+    ----------
+    path : Path
+    bounds : (float, float, float, float), optional
+        ``(x0, y0, x1, y1)`` [m] of the map (None: the whole file).
+
+    Returns
+    -------
+    RasterWindow
 
     Raises
     ------
@@ -261,8 +337,21 @@ def read_raster_window(path: Path, bounds: tuple[float, float, float, float] | N
 
 
 def read_occupancy(yaml_path: Path, bounds: tuple[float, float, float, float] | None) -> tuple[GridShape, tuple[float, float, float, float]]:
-    """A map_server occupancy map as a no-go :class:`GridShape` (occupied and unknown
-    cells), and its axis-aligned extent [m]."""
+    """A map_server occupancy map as a no-go :class:`GridShape` (occupied and unknown cells).
+
+    Parameters
+    ----------
+    yaml_path : Path
+        The map's YAML (``image``, ``resolution``, ``origin``, thresholds).
+    bounds : (float, float, float, float), optional
+        ``(x0, y0, x1, y1)`` [m] of the map (None: the whole file).
+
+    Returns
+    -------
+    shape : GridShape
+    extent : (float, float, float, float)
+        Its axis-aligned extent [m].
+    """
     d = _yaml(yaml_path)
     where = str(yaml_path)
     img = d.get("image")
@@ -381,8 +470,22 @@ def _grid_max_slope(g: Any) -> float:
 
 
 def with_world(data: Mapping[str, Any], path: Path, build: Callable[[Mapping[str, Any], Path], Any]) -> Any:
-    """Build a map whose TOML names an occupancy map, an elevation raster and/or a terrain
-    raster: ``build`` (``maps.map_from_dict``) makes the rest, this adds the rasters."""
+    """Build a map whose TOML names an occupancy map, an elevation raster and/or a terrain raster.
+
+    ``build`` (``maps.map_from_dict``) makes the rest; this adds the rasters.
+
+    Parameters
+    ----------
+    data : mapping
+    path : Path
+        The map file.
+    build : callable
+        ``build(data, path)`` -> TerrainMap for the TOML without the world keys.
+
+    Returns
+    -------
+    TerrainMap
+    """
     from .maps import _terrain
 
     rest = {k: v for k, v in data.items() if k not in WORLD_KEYS and not (k == "elevation" and isinstance(v, str))}
