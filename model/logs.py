@@ -818,3 +818,40 @@ __all__ = [
     "REQUIRED", "NUMERIC", "Repair", "MeasurementLog", "read_log", "read_logs", "write_log", "motoring_samples",
     "terrain_labels", "require_terrain_column",
 ]
+
+
+def read_log_meta(path: str | Path) -> dict[str, str]:
+    """The ``# key: value`` lines at the head of a log, without reading its rows.
+
+    Cheap: the vehicle and terrain a log names are known before the log itself is read
+    (``read_log`` checks wheel speeds against the vehicle's top speed).
+
+    Parameters
+    ----------
+    path : str or Path
+        A measurement log (CSV, ``docs/measurement-log.md``).
+
+    Returns
+    -------
+    dict of str to str
+        Lower-case keys to their values; empty when the file cannot be read (``read_log``
+        then reports the error with its own message).
+    """
+    meta: dict[str, str] = {}
+    try:
+        with open(path, encoding="utf-8-sig", errors="replace") as fh:
+            for line in fh:
+                s = line.strip()
+                if not s:
+                    continue
+                if not s.startswith("#"):
+                    break
+                k, sep, v = s[1:].partition(":")
+                if sep:
+                    meta[k.strip().lower()] = v.strip()
+    except OSError:
+        pass
+    return meta
+
+
+__all__ += ["read_log_meta"]

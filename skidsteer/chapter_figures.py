@@ -18,7 +18,7 @@ def _sweep(vehicle: Vehicle, terrain: Terrain, speed: float, law: str = "exponen
 
 
 def make_figures(vehicle: Vehicle, terrain: Terrain, out: Path, r_lower: float | None = None, r_upper: float | None = None, fig18=None) -> list[str]:
-    from skidsteer.commands._common import use_agg
+    from skidsteer.plots import use_agg
 
     use_agg()
     import matplotlib.pyplot as plt

@@ -59,10 +59,8 @@ from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
 from skidsteer.planner.maps import map_with_values  # re-exported: a fit's values applied to a map
 
-# shared helpers of the command line (issue 10 moves them to the library): JSON values,
-# a log's metadata lines
-from .commands._common import jsonable as _jsonable
-from .commands.compare import read_log_meta as _log_meta
+from skidsteer.model.logs import read_log_meta as _log_meta
+from skidsteer.model.reporting import jsonable as _jsonable
 
 #: bump when a task's meaning changes (old records are then not reused by --resume)
 FORMAT = 1

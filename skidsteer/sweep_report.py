@@ -136,7 +136,7 @@ def route_summary(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 
 
 def plot_route(summary: Mapping[str, Any], records: Sequence[Mapping[str, Any]], path: Path) -> str:
-    from skidsteer.commands._common import savefig, use_agg
+    from skidsteer.plots import savefig, use_agg
 
     use_agg()
     import matplotlib.pyplot as plt
@@ -195,7 +195,7 @@ def planner_summary(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 def plot_planner_cost(records: Sequence[Mapping[str, Any]], path: Path) -> str:
     """The planner's best cost over time, one line per run, one colour per planner, one
     panel per map and objective."""
-    from skidsteer.commands._common import savefig, use_agg
+    from skidsteer.plots import savefig, use_agg
 
     use_agg()
     import matplotlib.pyplot as plt
@@ -334,7 +334,7 @@ def write_drift_table(summary: Mapping[str, Any], out: Path) -> dict[str, str]:
 
 
 def plot_drift(summary: Mapping[str, Any], path: Path) -> str:
-    from skidsteer.commands._common import savefig, use_agg
+    from skidsteer.plots import savefig, use_agg
 
     use_agg()
     import matplotlib.pyplot as plt

@@ -11,10 +11,13 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
-import numpy as np
-
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
+from skidsteer.model.reporting import fmt, jsonable
+from skidsteer.plots import OUTSIDE, savefig, use_agg
+
+__all__ = ["OUTSIDE", "Progress", "add_mapping_argument", "add_model_arguments", "add_output_arguments", "bag_meta", "emit", "finite_arg", "fmt",
+           "jsonable", "load_model", "mapping_for", "out_dir", "parse_float_list", "read_log_for", "refuse_out", "savefig", "seed_type", "use_agg"]
 
 
 def add_model_arguments(p: argparse.ArgumentParser, vehicle: str | None = "pioneer3at", terrain: str | None = "vinyl") -> None:
@@ -32,30 +35,6 @@ def load_model(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain]:
     v = P.vehicle(args.vehicle)
     t = P.terrain(args.terrain)
     return P.apply_params_file(v, t, getattr(args, "params", None))
-
-
-def jsonable(x: Any) -> Any:
-    """Plain JSON values: numpy scalars and arrays to Python, non-finite floats to strings."""
-    if isinstance(x, dict):
-        return {str(k): jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return jsonable(x.tolist())
-    if isinstance(x, (np.floating, float)):
-        f = float(x)
-        if math.isnan(f):
-            return None
-        if math.isinf(f):
-            return "inf" if f > 0 else "-inf"
-        return f
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, (np.bool_,)):
-        return bool(x)
-    if hasattr(x, "to_dict"):
-        return jsonable(x.to_dict())
-    return x
 
 
 def emit(args: argparse.Namespace, report: dict[str, Any], text: str | Callable[[], str]) -> None:
@@ -145,71 +124,55 @@ def seed_type(minimum: int = 0) -> Callable[[str], int]:
 class Progress:
     """Progress on stderr for anything longer than a few seconds, with an ETA.
 
-    On a terminal: one line rewritten at most twice a second. Otherwise (a log file, CI):
-    a plain line at most every ``every_s`` seconds (30 by default), so long runs show that
-    they progress without flooding the file. ``SKIDSTEER_PROGRESS=0`` silences it.
+    On a terminal: a tqdm bar, redrawn at most twice a second. Otherwise (a log file, CI):
+    a plain line (tqdm's text) at most every ``every_s`` seconds (30 by default), because
+    tqdm itself joins its updates with carriage returns into one ever-growing line of a
+    file. ``SKIDSTEER_PROGRESS=0`` silences it; ``total`` None counts without an end.
     """
 
-    def __init__(self, label: str, total: int, force: bool = False, every_s: float | None = None) -> None:
-        import os
-
-        self.label, self.total = label, max(total, 1)
+    def __init__(self, label: str, total: int | None, force: bool = False, every_s: float | None = None, unit: str = "") -> None:
+        self.label, self.total, self.unit = label, (None if total is None else max(total, 1)), unit
         self.tty = bool(getattr(sys.stderr, "isatty", lambda: False)())
         self.enabled = force or os.environ.get("SKIDSTEER_PROGRESS", "1") != "0"
         self.every = every_s if every_s is not None else (0.5 if self.tty else 30.0)
-        self.t0 = time.monotonic()
-        self.last = self.t0
-        self.shown = False
+        self.t0 = self.last = time.monotonic()
+        self.bar: Any = None
 
-    def eta(self, done: int, now: float) -> str:
-        if done <= 0 or done >= self.total:
-            return ""
-        rest = (now - self.t0) * (self.total - done) / done
-        return f", ETA {rest:.0f} s" if rest < 120 else f", ETA {rest / 60:.1f} min"
+    def _line(self, done: int, note: str, now: float) -> str:
+        from tqdm import tqdm
+
+        total = "/{total_fmt}" if self.total else ""
+        eta = ", ETA {remaining})" if self.total and done < self.total else ")"
+        note = note.replace("{", "{{").replace("}", "}}")
+        fmt_ = "{desc}: {n_fmt}" + total + (f" {self.unit}" if self.unit else "") + note + " ({elapsed}" + eta
+        return tqdm.format_meter(done, self.total, now - self.t0, prefix=self.label, bar_format=fmt_)
 
     def update(self, done: int, note: str = "") -> None:
+        """Report ``done`` steps of ``total`` (an absolute count) with a short ``note``."""
         if not self.enabled:
+            return
+        done = done if self.total is None else min(done, self.total)
+        if self.tty:
+            if self.bar is None:
+                from tqdm import tqdm
+
+                self.bar = tqdm(total=self.total, desc=self.label, unit=f" {self.unit}" if self.unit else "it", file=sys.stderr,
+                                mininterval=self.every, leave=True, dynamic_ncols=True)
+            self.bar.set_postfix_str(note, refresh=False)
+            self.bar.update(done - self.bar.n)
             return
         now = time.monotonic()
         if now - self.last < self.every:
             return
         self.last = now
-        msg = f"{self.label}: {min(done, self.total)}/{self.total} {note} ({now - self.t0:.0f} s{self.eta(done, now)})"
-        sys.stderr.write(f"\r{msg}   " if self.tty else msg + "\n")
+        sys.stderr.write(self._line(done, f" {note}" if note else "", now) + "\n")
         sys.stderr.flush()
-        self.shown = True
 
     def done(self) -> None:
-        if self.enabled and self.shown and self.tty:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
-
-
-def savefig(fig: Any, path: Path) -> str:
-    """Save a figure whole or not at all (temporary file beside ``path``, then rename)."""
-    from skidsteer.model.fileio import atomic_path
-
-    path = Path(path)
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, bbox_inches="tight", format=path.suffix.lstrip(".") or "png")
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
-    return str(path)
-
-
-def use_agg() -> None:
-    """Headless plots with one layout for every command: constrained layout (titles, labels
-    and legends placed outside the data never collide) and legends where they hide least."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    matplotlib.rcParams["figure.constrained_layout.use"] = True
-    matplotlib.rcParams["legend.loc"] = "best"
-    matplotlib.rcParams["legend.framealpha"] = 0.85
-
-
-OUTSIDE = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxespad": 0.0}  # a legend right of its axes
+        """End the bar (on a terminal its last state stays on its own line)."""
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
 
 
 def add_mapping_argument(p: argparse.ArgumentParser) -> None:
@@ -241,3 +204,4 @@ def read_log_for(args: argparse.Namespace, path: str | Path, vehicle: Any = None
     if is_bag(path):
         return read_bag(path, mapping_for(args, path), vehicle=vehicle)
     return read_log(path, vehicle=vehicle)
+

@@ -4,11 +4,10 @@ an .mcap file) written as the project's measurement log, through a topic mapping
 from __future__ import annotations
 
 import argparse
-import sys
 
 from skidsteer.model.bags import convert_bag
 
-from ._common import add_mapping_argument, emit, mapping_for
+from ._common import Progress, add_mapping_argument, emit, mapping_for
 
 NAME = "convert"
 HELP = "write a ROS bag / MCAP file as a measurement log (CSV) through a topic mapping"
@@ -21,16 +20,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object for machines instead of text")
 
 
-def _progress(n: int) -> None:
-    if sys.stderr.isatty():
-        sys.stderr.write(f"\rconvert: {n} messages read   ")
-        sys.stderr.flush()
-
-
 def run(args: argparse.Namespace) -> int:
-    rep = convert_bag(args.bag, mapping_for(args, args.bag), args.out, progress=_progress)
-    if sys.stderr.isatty():
-        sys.stderr.write("\n")
+    prog = Progress("convert", None, unit="messages read")
+    rep = convert_bag(args.bag, mapping_for(args, args.bag), args.out, progress=prog.update)
+    prog.done()
 
     def text() -> str:
         lines = [f"{rep['bag']} -> {rep['out']}: {rep['rows']} rows, columns {', '.join(rep['columns'])} (mapping {rep['mapping']})"]

@@ -16,7 +16,7 @@ from skidsteer.model.errors import InputError
 from skidsteer.model.params import PARAMETER_SPEC
 
 from ._common import OUTSIDE, Progress, emit, finite_arg, out_dir, savefig, use_agg
-from .compare import add_log_model_arguments, effects_and_values, read_with_models
+from ._logmodel import add_log_model_arguments, effects_and_values, filter_from, read_with_models
 
 NAME = "diagnose"
 HELP = "where the model fails on logs and which physical effect is missing (ranked candidates, BIC + held-out error)"
@@ -34,8 +34,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .compare import filter_from
-
     filt, v_still = filter_from(args)
     logs = []
     vt = None

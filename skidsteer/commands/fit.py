@@ -9,17 +9,18 @@ scores the fitted model on held-out logs, and writes a parameter file that `comp
 from __future__ import annotations
 
 import argparse
-import math
 from typing import Any
 
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
 from skidsteer.model.logfit import DEFAULT_FREE, LogFitResult, fit_logs, split_holdout, write_params_file
 
-from ._common import Progress, bag_meta, emit, out_dir, read_log_for, use_agg
-from .compare import _fmt, add_log_model_arguments, effects_and_values, filter_from, models_for, plot_comparison, read_log_meta
-from skidsteer.model.logs import read_log, require_terrain_column
+from skidsteer.log_figures import plot_comparison
+from skidsteer.model.logs import read_log_meta, require_terrain_column
 from skidsteer.model.signals import require_window_fits
+
+from ._common import Progress, bag_meta, emit, fmt, out_dir, read_log_for, use_agg
+from ._logmodel import add_log_model_arguments, effects_and_values, filter_from, models_for
 
 NAME = "fit"
 HELP = "calibrate parameters (mu, K, c_rr, alpha, effects' ...) by least squares over logs, with a held-out score"
@@ -88,11 +89,11 @@ def run(args: argparse.Namespace) -> int:
 
 def _run_line(c: Any) -> str:
     ch = c.channels
-    line = (f"    {c.log.name:28s} i_l {_fmt(ch['i_l'].fit_pct):>6s} %  i_r {_fmt(ch['i_r'].fit_pct):>6s} %  "
-            f"charge error {_fmt(c.charge_error_pct, '+.1f'):>6s} %  ({int(c.one_step.mask.sum())} samples)")
+    line = (f"    {c.log.name:28s} i_l {fmt(ch['i_l'].fit_pct):>6s} %  i_r {fmt(ch['i_r'].fit_pct):>6s} %  "
+            f"charge error {fmt(c.charge_error_pct, '+.1f'):>6s} %  ({int(c.one_step.mask.sum())} samples)")
     ci = c.charge_interval
     if ci is not None and ci.interval_pct is not None:
-        line += f"; measured {_fmt(c.measured_vs_predicted_pct, '+.1f')} % in the 95 % interval +-{ci.interval_pct[1]:.1f} %"
+        line += f"; measured {fmt(c.measured_vs_predicted_pct, '+.1f')} % in the 95 % interval +-{ci.interval_pct[1]:.1f} %"
     if c.coverage is not None:
         line += f"; {c.coverage.outside_pct:.1f} % outside the coverage"
     return line
@@ -106,11 +107,11 @@ def _text(res: LogFitResult, written: str | None, plots: list[str]) -> str:
     for k, n in res.exclusions.items():
         lines.append(f"  training samples {k}: {n}")
     s = res.summary()
-    lines.append(f"  one-step current fit over the training logs: {_fmt(s['initial_train_current_fit_pct'])} % before, {_fmt(s['train_current_fit_pct'])} % after")
+    lines.append(f"  one-step current fit over the training logs: {fmt(s['initial_train_current_fit_pct'])} % before, {fmt(s['train_current_fit_pct'])} % after")
     for c in res.train:
         lines.append(_run_line(c))
     if res.held_out:
-        lines.append(f"  held out (not used by the fit): current fit {_fmt(s['held_out_current_fit_pct'])} %")
+        lines.append(f"  held out (not used by the fit): current fit {fmt(s['held_out_current_fit_pct'])} %")
         for c in res.held_out:
             lines.append(_run_line(c))
     else:

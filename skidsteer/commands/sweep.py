@@ -10,7 +10,7 @@ from typing import Any
 
 from skidsteer.model.errors import InputError
 
-from ._common import emit, out_dir
+from ._common import Progress, emit, out_dir
 
 NAME = "sweep"
 HELP = "run a sweep of tasks (plan, profile, check, fit, compare) from a spec on Dask distributed; results as Parquet/CSV and plots"
@@ -28,33 +28,24 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 class _Printer:
-    """Progress on stderr: a line rewritten in place on a terminal, else a line every
-    10 s (and at each stage's end)."""
+    """Progress on stderr, one bar (``_common.Progress``) per stage of the sweep."""
 
     def __init__(self, name: str) -> None:
         self.name = name
-        self.tty = sys.stderr.isatty()
-        self.last = 0.0
-        self.stage_done: set[int] = set()
+        self.stage: int | None = None
+        self.bar: Progress | None = None
 
     def __call__(self, st: Any) -> None:
-        now = time.monotonic()
-        end = st.done >= st.total
-        if not end and now - self.last < (0.5 if self.tty else 10.0):
-            return
-        if end and st.stage in self.stage_done:
-            return
-        self.last = now
-        eta = st.eta_s
-        line = (f"sweep {self.name} stage {st.stage + 1}: {st.done}/{st.total} done ({st.skipped} kept from before), "
-                f"{st.running} running, {st.failed} failed" + (f", ETA {eta:.0f} s" if eta is not None and not end else ""))
-        if self.tty:
-            sys.stderr.write("\r" + line + "   " + ("\n" if end else ""))
-        else:
-            sys.stderr.write(line + "\n")
-        sys.stderr.flush()
-        if end:
-            self.stage_done.add(st.stage)
+        if st.stage != self.stage:
+            self.close()
+            self.stage, self.bar = st.stage, Progress(f"sweep {self.name} stage {st.stage + 1}", st.total, every_s=None if sys.stderr.isatty() else 10.0)
+        assert self.bar is not None
+        self.bar.update(st.done, f"done ({st.skipped} kept from before), {st.running} running, {st.failed} failed")
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.done()
+            self.bar = None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -80,6 +71,7 @@ def run(args: argparse.Namespace) -> int:
             where = args.scheduler or f"local cluster of {len(client.scheduler_info().get('workers', {}))} worker processes"
             sys.stderr.write(f"sweep {spec.name}: {where}" + (f", dashboard {dash}" if dash else ", no dashboard (pip install bokeh for one)") + "\n")
             res = S.run_sweep(spec, d, client=client, resume=args.resume, progress=printer)
+    printer.close()
     wall = time.monotonic() - t0
     rep = summarise(res, d)
     report: dict[str, Any] = {

@@ -1,0 +1,91 @@
+"""Flags and setup shared by the commands that read measurement logs (`compare`, `fit`,
+`diagnose`): the model a log names, the effects, the derivative filter."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from skidsteer.model import params as P
+from skidsteer.model.errors import InputError
+from skidsteer.model.logfit import effects_from_names, read_params_effects
+from skidsteer.model.logs import MeasurementLog, read_log_meta, require_terrain_column, terrain_labels
+from skidsteer.model.predict import V_STILL
+from skidsteer.model.signals import DerivativeFilter, require_window_fits
+
+from ._common import add_mapping_argument, bag_meta, finite_arg, read_log_for
+
+__all__ = ["add_log_model_arguments", "models_for", "effects_and_values", "filter_from", "read_with_models"]
+
+
+def add_log_model_arguments(p: argparse.ArgumentParser) -> None:
+    """Model options shared by `compare` and `fit`: the log's metadata names the vehicle and
+    terrain unless these flags override it."""
+    p.add_argument("--vehicle", default=None, help=f"vehicle name or TOML file (default: the log's '# vehicle:' line, else pioneer3at); known: {', '.join(P.available('vehicles'))}")
+    p.add_argument("--terrain", default=None, help=f"terrain name or TOML file (default: the log's '# terrain:' line, else vinyl); known: {', '.join(P.available('terrains'))}")
+    p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit` (chapter values and effects)")
+    p.add_argument("--effects", default=None, help="effects to include, comma-separated (see `skidsteer diagnose`); NAME=VALUE sets a value")
+    p.add_argument("--effects-from", action="append", default=[], metavar="FILE.py", help="Python file defining more effects")
+    p.add_argument("--filter-window", default="0.1", help="derivative filter window [s] (at least 5 samples are used; default 0.1)")
+    p.add_argument("--v-still", default=str(V_STILL), help=f"standstill threshold on the wheel surface speed [m/s] (default {V_STILL})")
+    add_mapping_argument(p)
+
+
+def _resolve(kind: str, flag: str | None, meta_name: str | None, default: str, where: str) -> str:
+    if flag:
+        return flag
+    if meta_name:
+        try:
+            P.resolve(kind, meta_name)
+        except InputError:
+            raise InputError(
+                f"{where}: the log names {kind.rstrip('s')} {meta_name!r}, which is not known "
+                f"({', '.join(P.available(kind))}); pass --{kind.rstrip('s')} NAME_OR_FILE"
+            ) from None
+        return meta_name
+    return default
+
+
+def models_for(args: argparse.Namespace, log_meta: dict[str, str], where: str) -> tuple[P.Vehicle, P.Terrain]:
+    vname = _resolve("vehicles", args.vehicle, log_meta.get("vehicle"), "pioneer3at", where)
+    tname = _resolve("terrains", args.terrain, log_meta.get("terrain"), "vinyl", where)
+    return P.apply_params_file(P.vehicle(vname), P.terrain(tname), args.params)
+
+
+def effects_and_values(args: argparse.Namespace) -> tuple[list[Any], dict[str, float]]:
+    """Effects from --params ([effects]) and --effects, with their values."""
+    names, vals = read_params_effects(args.params)
+    effects = effects_from_names(names, args.effects_from)
+    if args.effects:
+        from skidsteer.model.effects import candidates, parse_effect_specs
+
+        more, mv = parse_effect_specs([args.effects], candidates(args.effects_from))
+        for e in more:
+            if e not in effects:
+                effects.append(e)
+        for k, v in mv.items():
+            vals.setdefault(k, v) if "=" not in args.effects else vals.__setitem__(k, v)
+    return effects, vals
+
+
+def filter_from(args: argparse.Namespace) -> tuple[DerivativeFilter, float]:
+    w = finite_arg(args.filter_window, "--filter-window")
+    if w <= 0:
+        raise InputError(f"--filter-window {w}: must be positive")
+    vs = finite_arg(args.v_still, "--v-still")
+    if vs < 0:
+        raise InputError(f"--v-still {vs}: must be >= 0")
+    return DerivativeFilter(window_s=w), vs
+
+
+def read_with_models(args: argparse.Namespace, path: str) -> tuple[MeasurementLog, P.Vehicle, P.Terrain]:
+    # metadata first (cheap), so the rpm check can use the vehicle's top wheel speed
+    pre = bag_meta(args, path) or read_log_meta(path)
+    v, t = models_for(args, pre, path)
+    log = read_log_for(args, path, v)
+    runs = terrain_labels(log)
+    if runs and not args.terrain and not pre.get("terrain") and len({lab for lab, _, _ in runs}) == 1:
+        v, t = models_for(args, pre | {"terrain": runs[0][0]}, path)  # the column names the terrain
+    require_terrain_column(log, t.name)
+    require_window_fits(filter_from(args)[0], log.t, log.segments, path)
+    return log, v, t
