@@ -1,7 +1,10 @@
 """The ``skidsteer`` command: a thin layer over the library.
 
 Each sub-command lives in ``skidsteer/commands/<name>.py`` and defines ``NAME``, ``HELP``,
-``add_arguments(parser)`` and ``run(args) -> int``; they are found automatically.
+``add_arguments(parser)`` and ``run(args) -> int``; they are found automatically. A command
+may define ``FLAGS``, the library parameter names its flags stand for (``{"speed_mps":
+"--speed"}``): a library ``InputError(..., param=NAME)`` is shown naming the flag the user
+typed (by default ``--`` + NAME with dashes).
 Exit status: 0 success (or feasible), 1 a negative answer (infeasible, no route), 2 bad
 input (one line on stderr naming the file, field or value; never a traceback), 3 an
 internal error (a bug: one line, the traceback only with ``SKIDSTEER_DEBUG=1``), 130
@@ -16,6 +19,7 @@ import argparse
 import importlib
 import os
 import pkgutil
+import re
 import sys
 from typing import Sequence
 
@@ -46,7 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
         text = mod.HELP.replace("%", "%%")
         p = sub.add_parser(mod.NAME, help=text, description=text)
         mod.add_arguments(p)
-        p.set_defaults(_run=mod.run)
+        p.set_defaults(_run=mod.run, _flags=getattr(mod, "FLAGS", {}))
     return parser
 
 
@@ -65,7 +69,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args._run(args) or 0)
     except InputError as e:
-        return _fail(prog, f"error: {e}", 2)
+        return _fail(prog, f"error: {flag_message(e, getattr(args, '_flags', {}))}", 2)
     except BrokenPipeError:  # output piped into `head` and closed: not an error of ours
         try:
             sys.stdout = open(os.devnull, "w")
@@ -93,6 +97,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _fail(prog, f"internal error: {type(e).__name__}: {_one_line(e)} (a bug; set {DEBUG_ENV}=1 for the traceback)", EXIT_INTERNAL, e)
     finally:
         remove_pending()  # temporary files an interrupted write left (never the outputs)
+
+
+def flag_message(e: InputError, flags: dict[str, str]) -> str:
+    """The message of a library error naming the command's flag instead of the library
+    parameter (``param``): its first whole-word mention is replaced."""
+    text = str(e)
+    param = getattr(e, "param", None)
+    if not param:
+        return text
+    flag = flags.get(param, "--" + param.replace("_", "-"))
+    return re.sub(rf"(?<![\w-]){re.escape(param)}(?![\w-])", flag, text, count=1)
 
 
 def _one_line(e: BaseException) -> str:

@@ -72,65 +72,6 @@ def _arc(args: argparse.Namespace, vehicle: P.Vehicle, terrain: P.Terrain) -> tu
     return d, "\n".join(lines)
 
 
-def _from_table(path: FsPath, args: argparse.Namespace, vehicle: P.Vehicle, terrain: P.Terrain) -> Any:
-    from skidsteer.planner import check as K
-    from skidsteer.planner.paths import read_columns
-
-    head = ""
-    for line in path.read_text(encoding="utf-8", errors="replace").splitlines():
-        if line.strip() and not line.strip().startswith("#"):
-            head = line.lower()
-            break
-    cols_in = [c.strip() for c in head.replace("\t", ",").replace(" ", ",").split(",") if c.strip()]
-    src = str(path)
-    if "cmd_v" in cols_in and "cmd_radius" in cols_in:
-        return _from_log(path, args, vehicle, terrain)
-    if "t" in cols_in and "v" in cols_in and "radius" in cols_in:
-        d = read_columns(path, ["t", "v", "radius"], ["pitch"])
-        pitch = d.get("pitch", args.pitch)
-        return K.check_speed_radius(vehicle, terrain, d["t"], d["v"], d["radius"], pitch, law=args.friction, source=src)
-    if "t" in cols_in and "x" in cols_in and "y" in cols_in:
-        d = read_columns(path, ["t", "x", "y"], ["heading", "pitch"])
-        return K.check_poses(vehicle, terrain, d["t"], d["x"], d["y"], d.get("heading"), d.get("pitch", args.pitch), law=args.friction, source=src)
-    raise InputError(f"{src}: unknown columns ({', '.join(cols_in) or 'none'}); expected t,x,y[,heading], t,v,radius, or a log with cmd_v,cmd_radius")
-
-
-def _from_log(path: FsPath, args: argparse.Namespace, vehicle: P.Vehicle, terrain: P.Terrain) -> Any:
-    """The commands of a measurement log (shared format): cmd_v, cmd_radius over t."""
-    from skidsteer.planner import check as K
-
-    notes = []
-    try:
-        from skidsteer.model.logs import read_log
-    except ImportError:  # pragma: no cover - the reader ships with the model
-        read_log = None
-    if read_log is not None:
-        log = C.read_log_for(args, path, vehicle)
-        if not log.has("cmd_v"):
-            raise InputError(f"{path}: no commands (cmd_v) in this log to check")
-        t = np.asarray(log["t"], float)
-        v = np.asarray(log.data.get("cmd_v"), float)
-        rc = np.asarray(log.data.get("cmd_radius"), float)
-        notes += log.repairs_text()
-        pitch = np.asarray(log.data["pitch"], float) if log.has("pitch") else args.pitch
-        lines = log.lines
-    else:
-        from skidsteer.planner.paths import read_columns
-
-        d = read_columns(path, ["t", "cmd_v"], ["pitch"], text_columns=["cmd_radius"])
-        t, v = d["t"], d["cmd_v"]
-        rc = np.array([math.inf if c in ("", "inf") else float(c) for c in d["cmd_radius"]])
-        pitch = d.get("pitch", args.pitch)
-        lines = np.asarray(d["_rows"])
-    rc = np.where(np.isnan(rc), math.inf, rc)  # empty cmd_radius is straight (format spec)
-    bad = np.flatnonzero(~np.isfinite(v))
-    if bad.size:
-        raise InputError(f"{path}: line {int(lines[bad[0]])}: column 'cmd_v' is not a number")
-    # the commands are steps: hold each until the next sample (no acceleration is commanded)
-    notes.append("log commands checked as given (cmd_v, cmd_radius), linear between samples")
-    return K.check_speed_radius(vehicle, terrain, t, v, rc, pitch, law=args.friction, source=str(path), notes=notes)
-
-
 def _plot_traj(res: Any, vehicle: P.Vehicle, path: FsPath) -> str:
     C.use_agg()
     import matplotlib.pyplot as plt
@@ -150,8 +91,28 @@ def _plot_traj(res: Any, vehicle: P.Vehicle, path: FsPath) -> str:
     return C.savefig(fig, path)
 
 
+def _trajectory_text(fc: Any, report: dict, vehicle: P.Vehicle, plots: list[str]) -> str:
+    res, path = fc.result, fc.source
+    pk = report["peak"]
+    if fc.kind == "profile":
+        ver = report["verified"]
+        ex = ", ".join(f"{k} {v:+.2f} %" for k, v in ver["max_excess_pct"].items() if v is not None)
+        lines = [f"{path}: profile checked at {res.points} points along its path (every {1e3 * res.spacing_m:.1f} mm or closer), {res.time_s:.3f} s, {res.energy_j:.2f} J",
+                 f"  peak power left {pk['P_l_W']:.2f} W, right {pk['P_r_W']:.2f} W (limit {vehicle.P_max:g} W); peak |U| {max(pk['u_l_V'], pk['u_r_V']):.2f} V; largest excess over each limit: {ex}",
+                 "FEASIBLE" if res.feasible else "INFEASIBLE"] + [_fmt_violation(v, False) for v in report["violations"]] + [f"notes: {'; '.join(res.notes)}"]
+    else:
+        lines = [f"{path}: {res.n_samples} samples over {res.duration_s:.3f} s, checked at {res.points} points (wheel rim travel <= {1e3 * (res.spacing_m or 0):.1f} mm between points)",
+                 f"  peak power left {pk['P_l_W']:.2f} W, right {pk['P_r_W']:.2f} W (limit {vehicle.P_max:g} W); peak |U| {max(pk['u_l_V'], pk['u_r_V']):.2f} V; peak |i| {max(pk['i_l_A'], pk['i_r_A']):.2f} A",
+                 "FEASIBLE" if res.feasible else "INFEASIBLE"]
+        lines += [_fmt_violation(v, True) for v in report["violations"]] + ([f"notes: {'; '.join(res.notes)}"] if res.notes else [])
+        lines += [f"plots: {', '.join(plots)}"] if plots else []
+    if fc.assessment is not None:
+        lines += fc.assessment.text().splitlines()
+    return "\n".join(lines)
+
+
 def run(args: argparse.Namespace) -> int:
-    from skidsteer.planner.paths import load_json
+    from skidsteer.planner.trajectory_files import check_file
 
     vehicle, terrain = C.load_model(args)
     if args.file is None:
@@ -161,60 +122,21 @@ def run(args: argparse.Namespace) -> int:
         return 0 if report["feasible"] else 1
     if args.speed is not None or args.radius is not None:
         raise InputError("give either FILE or --speed/--radius, not both")
-    path = FsPath(args.file)
-    if not path.exists():
-        raise InputError(f"{path}: no such file")
-    plots = []
-    from skidsteer.model.bags import is_bag
-
-    if is_bag(path):
-        res = _from_log(path, args, vehicle, terrain)
-    elif path.suffix.lower() == ".json" or path.read_text(encoding="utf-8", errors="replace").lstrip()[:1] == "{":
-        data = load_json(path)
-        if not isinstance(data, Mapping):
-            raise InputError(f"{path}: expected a JSON object")
-        from skidsteer.planner import check as K
-
-        from skidsteer.planner.paths import scenario_map
-
-        tmap = scenario_map(data.get("scenario"))  # the map's terrains and grade along the path
-        known = {t.name: t for t in tmap.terrains} if tmap is not None else {}
-        if "segments" in data and "profile" not in data:
-            C.refuse_out(args, f"{path} is a plan checked as steady arcs, which has no plot; --out DIR applies to a log, table or profile")
-            report = K.check_plan_data(data, str(path), vehicle, terrain, known=known, tmap=tmap, law=args.friction)
-            ck = report["checked"]
-            text = "\n".join([f"{path}: plan with {report['segments_checked']} segments checked as steady arcs at {ck['points']} points (every {1e3 * ck['spacing_m']:.0f} mm)",
-                              "FEASIBLE" if report["feasible"] else "INFEASIBLE"]
-                             + [_fmt_violation(v, False) for v in report["violations"]] + [f"notes: {'; '.join(report['notes'])}"])
-            C.emit(args, report, text)
-            return 0 if report["feasible"] else 1
-        if "profile" not in data:
-            raise InputError(f"{path}: JSON with neither 'segments' (a plan) nor 'profile' (a profile): nothing to check")
-        res = K.check_profile_data(data, str(path), vehicle, terrain, known=known, tmap=tmap, law=args.friction)
-        report = res.to_dict()
-        pk = report["peak"]
-        ver = report["verified"]
-        ex = ", ".join(f"{k} {v:+.2f} %" for k, v in ver["max_excess_pct"].items() if v is not None)
-        text = "\n".join([f"{path}: profile checked at {res.points} points along its path (every {1e3 * res.spacing_m:.1f} mm or closer), {res.time_s:.3f} s, {res.energy_j:.2f} J",
-                          f"  peak power left {pk['P_l_W']:.2f} W, right {pk['P_r_W']:.2f} W (limit {vehicle.P_max:g} W); peak |U| {max(pk['u_l_V'], pk['u_r_V']):.2f} V; largest excess over each limit: {ex}",
-                          "FEASIBLE" if res.feasible else "INFEASIBLE"] + [_fmt_violation(v, False) for v in report["violations"]] + [f"notes: {'; '.join(res.notes)}"])
-        C.emit(args, report, text)
-        return 0 if res.feasible else 1
-    else:
-        res = _from_table(path, args, vehicle, terrain)
-    report = res.to_dict()
-    d = C.out_dir(args)
+    fc = check_file(args.file, vehicle, terrain, pitch=args.pitch, law=args.friction, mapping=args.mapping, params=args.params)
+    report = fc.to_dict()
+    if fc.kind == "plan":
+        C.refuse_out(args, f"{fc.source} is a plan checked as steady arcs, which has no plot; --out DIR applies to a log, table or profile")
+        ck = report["checked"]
+        lines = [f"{fc.source}: plan with {report['segments_checked']} segments checked as steady arcs at {ck['points']} points (every {1e3 * ck['spacing_m']:.0f} mm)",
+                 "FEASIBLE" if fc.feasible else "INFEASIBLE"] + [_fmt_violation(v, False) for v in report["violations"]] + [f"notes: {'; '.join(report['notes'])}"]
+        if args.params:
+            lines.append("coverage: not assessed for a plan checked as steady arcs (check its `skidsteer profile` output for coverage and an energy interval)")
+        C.emit(args, report, "\n".join(lines))
+        return 0 if fc.feasible else 1
+    plots: list[str] = []
+    d = C.out_dir(args) if fc.kind == "trajectory" else None
     if d is not None:
-        plots.append(_plot_traj(res, vehicle, d / "check.png"))
+        plots.append(_plot_traj(fc.result, vehicle, d / "check.png"))
         report["plots"] = plots
-    pk = report["peak"]
-    text = "\n".join(
-        [f"{path}: {res.n_samples} samples over {res.duration_s:.3f} s, checked at {res.points} points (wheel rim travel <= {1e3 * (res.spacing_m or 0):.1f} mm between points)",
-         f"  peak power left {pk['P_l_W']:.2f} W, right {pk['P_r_W']:.2f} W (limit {vehicle.P_max:g} W); peak |U| {max(pk['u_l_V'], pk['u_r_V']):.2f} V; peak |i| {max(pk['i_l_A'], pk['i_r_A']):.2f} A",
-         "FEASIBLE" if res.feasible else "INFEASIBLE"]
-        + [_fmt_violation(v, True) for v in report["violations"]]
-        + ([f"notes: {'; '.join(res.notes)}"] if res.notes else [])
-        + ([f"plots: {', '.join(plots)}"] if plots else [])
-    )
-    C.emit(args, report, text)
-    return 0 if res.feasible else 1
+    C.emit(args, report, _trajectory_text(fc, report, vehicle, plots))
+    return 0 if fc.feasible else 1

@@ -14,6 +14,7 @@ from skidsteer.model.errors import InputError
 
 from ._common import emit, out_dir, savefig, seed_type, use_agg
 
+FLAGS = {"terrain_name": "--params-terrain", "speed_mps": "--speed", "time_s": "--time", "what": "--start"}
 NAME = "plan"
 HELP = "plan a route on a terrain map (energy, time or weighted cost) with OMPL"
 
@@ -46,50 +47,21 @@ def _progress(msg: str) -> None:
     sys.stderr.flush()
 
 
-def _apply_params(tmap: Any, veh: P.Vehicle, path: str, terrain_name: str | None) -> tuple[Any, P.Vehicle, list[str]]:
-    """A calibrated model flows into planning: the file's vehicle symbols replace the
-    vehicle's values, its terrain symbols those of one map terrain (the one it was fitted on,
-    or ``--params-terrain``)."""
-    from skidsteer.planner.maps import map_with_values
-
-    params = P.load_params_file(path)
-    P.require_params_vehicle(path, veh)
-    vals = {k: p.value for k, p in params.items()}
-    tkeys = {k: v for k, v in vals.items() if k in ("mu", "K", "c_rr", "alpha")}
-    vkeys = {k: v for k, v in vals.items() if k not in tkeys}
-    notes = [f"{path}: vehicle values {', '.join(sorted(vkeys)) or 'none'} applied"]
-    name = None
-    if tkeys:  # the command's own refusals name its flag; the library applies the values
-        name = terrain_name or P.params_file_terrain(path)
-        names = [t.name for t in tmap.terrains]
-        if name is None:
-            raise InputError(f"{path}: the file does not say which terrain it was fitted on; pass --params-terrain (one of {', '.join(names)})")
-        if name not in names:
-            raise InputError(f"{path}: terrain {name!r} is not on map {tmap.name!r} (its terrains: {', '.join(names)}); pass --params-terrain")
-        notes.append(f"{path}: terrain values {', '.join(sorted(tkeys))} applied to {name!r}")
-    tmap, veh = map_with_values(tmap, veh, vals, name)
-    try:
-        from skidsteer.model.logfit import read_params_effects
-
-        eff_names, _ = read_params_effects(path)
-    except InputError:  # a hand-written file with a malformed [effects]: not the planner's concern
-        eff_names = []
-    if eff_names:
-        notes.append(f"{path}: effects {', '.join(eff_names)} are measurement-side and not used by the planner")
-    return tmap, veh, notes
-
-
 def run(args: argparse.Namespace) -> int:
+    from skidsteer.planner.assessment import map_with_params_file
     from skidsteer.planner.maps import load_map, parse_pose
     from skidsteer.planner.plan import solve
+
+    from skidsteer.planner.assessment import assess_trajectory, route_trajectory
 
     tmap = load_map(args.scenario)
     start = parse_pose(args.start, "--start") if args.start is not None else None
     goal = parse_pose(args.goal, "--goal") if args.goal is not None else None
     veh = P.vehicle(args.vehicle or tmap.vehicle_name)
     notes: list[str] = []
+    calibrated = None
     if args.params:
-        tmap, veh, notes = _apply_params(tmap, veh, args.params, args.params_terrain)
+        tmap, veh, calibrated, notes = map_with_params_file(tmap, veh, args.params, args.params_terrain)
     if args.objective not in ("energy", "time", "weighted", "length"):
         raise InputError(f"--objective {args.objective!r}: use energy, time, weighted or length")
     if not (math.isfinite(args.weight) and args.weight >= 0):
@@ -101,6 +73,12 @@ def run(args: argparse.Namespace) -> int:
     objectives = ["energy", "time"] if args.compare else [args.objective]
     results = [solve(tmap, veh, o, **kw) for o in objectives]
     reports = [r.to_dict(tmap) for r in results]
+    assessed = {}
+    if args.params:  # the calibration's coverage and the energy interval of each route found
+        for r, rep in zip(results, reports):
+            if r.ok:
+                assessed[r.objective] = assess_trajectory(args.params, route_trajectory(r, tmap), veh, calibrated_terrain=calibrated)
+                rep.update(assessed[r.objective].to_dict())
     plot = None
     if d is not None and any(r.ok for r in results):
         plot = _plot(tmap, results, d / ("plan_compare.png" if args.compare else f"plan_{objectives[0]}.png"))
@@ -126,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
         from skidsteer.planner.route_export import route_from_plan, write_route_files
 
         report["route_files"] = write_route_files(d, [route_from_plan(r, tmap) for r in results if r.ok])
-    emit(args, report, lambda: _text(tmap, results, reports, plot) + "".join(f"\nroute: {p}" for p in report.get("route_files", [])))
+    emit(args, report, lambda: _text(tmap, results, reports, plot, assessed) + "".join(f"\nroute: {p}" for p in report.get("route_files", [])))
     return 0 if all(r.ok for r in results) else 1
 
 
@@ -149,11 +127,13 @@ def _fmt_route(rep: dict[str, Any]) -> list[str]:
     ]
 
 
-def _text(tmap: Any, results: list[Any], reports: list[dict[str, Any]], plot: str | None) -> str:
+def _text(tmap: Any, results: list[Any], reports: list[dict[str, Any]], plot: str | None, assessed: dict[str, Any]) -> str:
     lines = [f"scenario {tmap.name}: {tmap.description}"]
     for r, rep in zip(results, reports):
         lines.append(f"{r.objective}-optimal route ({r.planner}, {rep['stats'].get('iterations', 0)} iterations, stopped by {rep['stats'].get('stopped_by')}):")
         lines += _fmt_route(rep)
+        if r.objective in assessed:
+            lines += [f"  {line}" for line in assessed[r.objective].text().splitlines()]
         if "profiled" in rep:  # plan --compare profiles each route
             from skidsteer.planner.profile import profiled_text
 

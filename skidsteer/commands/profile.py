@@ -4,7 +4,6 @@ under each motor's power, current and voltage limits (CasADi + Ipopt)."""
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from pathlib import Path as FsPath
@@ -12,8 +11,6 @@ from typing import Any
 
 import numpy as np
 
-from skidsteer.model import params as P
-from skidsteer.model.errors import InputError
 
 from . import _common as C
 
@@ -43,53 +40,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     C.add_output_arguments(p)
 
 
-def resolve_path(args: argparse.Namespace, terrain_name: str) -> Any:
-    """The path of the command's PATHFILE|SCENARIO argument."""
-    from skidsteer.planner import paths as pp
-
-    from skidsteer.planner import profile as pr
-
-    trans = pp.DEFAULT_TRANSITION_M if args.transition is None else args.transition
-    arg = args.path
-    fs = FsPath(arg)
-    if fs.exists():
-        if fs.is_dir():
-            raise InputError(f"{arg}: is a directory, not a path file")
-        path = pp.load_path(fs, terrain=terrain_name, smoothing=args.smoothing, transition_m=trans)
-        tmap = _scenario_map(arg)
-        # a plan's segments carry a mean grade each: the map's grade along the path replaces it
-        return pp.with_map(path, tmap) if tmap is not None and path.pitch_s is None else path
-    maps = P.available("maps")
-    if arg in maps or fs.suffix == ".toml":
-        return pr.plan_scenario_path(arg, vehicle=args.vehicle, transition_m=trans, progress=_progress)
-    raise InputError(f"{arg}: no such path file, and not a map scenario (known: {', '.join(maps) or 'none yet'})")
-
-
 def _progress(msg: str) -> None:
     sys.stderr.write(f"skidsteer profile: {msg}\n")
     sys.stderr.flush()
-
-
-def _scenario_map(arg: str) -> Any:
-    from skidsteer.planner.paths import scenario_map
-
-    return scenario_map(scenario_name(arg))
-
-
-def scenario_name(arg: str) -> str | None:
-    """The map a path comes from: a map name or file, or plan JSON naming its ``scenario``."""
-    fs = FsPath(arg)
-    if fs.suffix == ".json" and fs.is_file():
-        try:
-            data = json.loads(fs.read_text())
-        except (OSError, ValueError):
-            return None
-        name = data.get("scenario") if isinstance(data, dict) else None
-        name = name.get("name") if isinstance(name, dict) else name
-        return name if isinstance(name, str) else None
-    if arg in P.available("maps") or (fs.suffix == ".toml" and fs.is_file()):
-        return arg
-    return None
 
 
 def _verified_text(res: Any) -> str:
@@ -101,20 +54,16 @@ def _verified_text(res: Any) -> str:
             f" ({res.refinements} refinement(s)); energy {ver['energy_j']:.3f} J, time {ver['time_s']:.4f} s")
 
 
-def scenario_terrains(arg: str) -> dict[str, Any]:
-    """The terrains of the map a path comes from (a plan's segments name the map's
-    terrains, which need not be embedded terrain files)."""
-    tmap = _scenario_map(arg)
-    return {} if tmap is None else {t.name: t for t in tmap.terrains}
-
-
 def problem_from_args(args: argparse.Namespace, objective: str | None = None, deadline: float | None = None) -> Any:
     from skidsteer.planner import profile as pr
 
+    from skidsteer.planner.paths import scenario_map
+    from skidsteer.planner.trajectory_files import load_profile_path, map_terrains, path_scenario
+
     vehicle, terrain = C.load_model(args)
-    path = resolve_path(args, terrain.name)
+    path = load_profile_path(args.path, terrain.name, smoothing=args.smoothing, transition_m=args.transition, vehicle=args.vehicle, progress=_progress)
     terrains = {terrain.name: terrain}
-    terrains.update(scenario_terrains(args.path))
+    terrains.update(map_terrains(scenario_map(path_scenario(args.path))))
     return pr.ProfileProblem(
         path=path,
         vehicle=vehicle,
@@ -195,7 +144,9 @@ def run(args: argparse.Namespace) -> int:
     pb = problem_from_args(args, deadline=args.deadline)
     res = pr.solve_profile(pb, with_min_time=True)  # the user sees the minimum time beside the profile
     report = res.to_dict()
-    scen = scenario_name(args.path)
+    from skidsteer.planner.trajectory_files import path_scenario
+
+    scen = path_scenario(args.path)
     if scen:
         report["scenario"] = scen  # lets `check` find the map's terrains again
     d = C.out_dir(args)
@@ -209,5 +160,19 @@ def run(args: argparse.Namespace) -> int:
         report.setdefault("notes", [])
         report["notes"] = list(report["notes"]) + [f"--out {d}: nothing written, the profile did not solve ({res.status})"]
         print(f"skidsteer profile: --out {d}: nothing written, the profile did not solve ({res.status})", file=sys.stderr)
-    C.emit(args, report, lambda: summary_text(res) + ("\nplots: " + ", ".join(report.get("plots", [])) if report.get("plots") else "") + "".join(f"\nroute: {p}" for p in report.get("route_files", [])))
+    assessed = None
+    if args.params and res.success:  # the calibration's coverage and the energy interval of the profile
+        from skidsteer.planner.assessment import assess_trajectory, profile_trajectory
+
+        assessed = assess_trajectory(args.params, profile_trajectory(res), pb.vehicle, law=pb.law)
+        report.update(assessed.to_dict())
+    elif args.params:
+        report["coverage"] = {"status": "not covered", "outside_pct": None, "by": {}, "note": f"the profile did not solve ({res.status})"}
+        report["energy_interval_j"] = None
+
+    def text() -> str:
+        out = summary_text(res) + ("\nplots: " + ", ".join(report.get("plots", [])) if report.get("plots") else "") + "".join(f"\nroute: {p}" for p in report.get("route_files", []))
+        return out + ("\n" + assessed.text() if assessed is not None else "")
+
+    C.emit(args, report, text)
     return 0 if res.success else 1

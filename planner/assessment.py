@@ -1,0 +1,390 @@
+"""How far a calibration can be trusted on a route: the share of a planned, profiled or
+checked trajectory outside the calibration's operating region, and the 95 % interval of its
+predicted energy (issue 14: `plan`, `profile` and `check` with ``--params``).
+
+A route is re-evaluated once with the model's inverse dynamics (``check.
+evaluate_wheel_trajectory``) at its samples: the wheel torques label which motor brakes, the
+currents give the predicted charge, and the energy drawn per sample weighs the share outside
+the coverage. The parameters' covariance reaches the energy through the sensitivity of that
+same evaluation (central differences, steps of a tenth of each standard error), so the
+interval carries parameter uncertainty, correlated noise, run-to-run discrepancy and the
+unseen part, as ``uncertainty.energy_interval`` combines them. Samples on a map terrain other
+than the calibrated one are outside the coverage (variable ``terrain``). A parameter file
+without ``[coverage]`` or ``[uncertainty]`` (an older fit) gives ``"not covered"`` and no
+interval, never an invented one.
+
+Also here: ``map_with_params_file``, a fit's parameter file applied to a map for planning.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any, Sequence
+
+import numpy as np
+
+from skidsteer.model import params as P
+from skidsteer.model import power as PW
+from skidsteer.model.coverage import Coverage, read_region, route_coverage
+from skidsteer.model.errors import InputError
+from skidsteer.model.status import CoverageStatus, IntervalStatus
+from skidsteer.model.uncertainty import Uncertainty, energy_interval, read_uncertainty
+
+from .check import evaluate_wheel_trajectory
+
+TERRAIN_KEYS = ("mu", "K", "c_rr", "alpha")  # the chapter's terrain symbols; the others are the vehicle's
+MAX_SAMPLES = 300  # a denser trajectory is assessed at every k-th sample: shares and relative sds do not need more
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A trajectory to assess: samples at strictly increasing times.
+
+    Attributes
+    ----------
+    t : ndarray (N,)
+        Time [s].
+    omega_l, omega_r : ndarray (N,)
+        Wheel speeds [rad/s].
+    pitch : ndarray (N,)
+        Grade along the heading [rad].
+    terrains : list of Terrain (N,)
+        The terrain under each sample.
+    energy_j : float
+        The point prediction of the energy drawn [J] the command reports (NaN: the
+        re-evaluation's own).
+    """
+
+    t: np.ndarray
+    omega_l: np.ndarray
+    omega_r: np.ndarray
+    pitch: np.ndarray
+    terrains: list[Any]
+    energy_j: float = math.nan
+
+
+@dataclass(frozen=True)
+class RouteAssessment:
+    """Calibration coverage and energy interval of one route, profile or trajectory.
+
+    Attributes
+    ----------
+    status : CoverageStatus
+        ``covered``, ``outside`` (more than 5 % outside, or a maneuver driven far more than
+        calibrated) or ``not covered`` (the parameter file records no region).
+    coverage : Coverage or None
+        The coverage report (None without a ``[coverage]`` table).
+    interval_status : IntervalStatus
+        ``ok``, ``not identified`` (a free parameter is not identified) or ``not covered``
+        (no ``[uncertainty]`` table).
+    energy_j : float
+        The point prediction the interval is about [J].
+    interval_j : tuple of float or None
+        The 95 % prediction interval of the energy drawn [J].
+    outside_energy_share : float
+        Share (0..1) of the predicted energy outside the coverage.
+    rel_param_sd : float
+        Relative standard deviation of the energy from the parameters' covariance.
+    note : str
+        What was not available, in words.
+    """
+
+    status: CoverageStatus
+    coverage: Coverage | None
+    interval_status: IntervalStatus
+    energy_j: float
+    interval_j: tuple[float, float] | None
+    outside_energy_share: float = 0.0
+    rel_param_sd: float = 0.0
+    note: str = ""
+    notes: tuple[str, ...] = field(default=())
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{"coverage": {...}, "energy_interval_j": [lo, hi] or None, "energy_interval": {...}}``."""
+        if self.coverage is not None:
+            cov = self.coverage.to_dict()
+        else:
+            cov = {"status": str(self.status), "outside_pct": None, "by": {}, "never_seen": [], "rarely_seen": [], "note": self.note}
+        return {
+            "coverage": cov,
+            "energy_interval_j": list(self.interval_j) if self.interval_j is not None else None,
+            "energy_interval": {"status": str(self.interval_status), "energy_j": self.energy_j, "outside_energy_share": self.outside_energy_share,
+                                "rel_param_sd": self.rel_param_sd, "notes": list(self.notes)},
+        }
+
+    def text(self) -> str:
+        """Two lines for a text report: the coverage and the interval."""
+        lines = [self.coverage.text() if self.coverage is not None else f"coverage: {self.status} ({self.note})"]
+        if self.interval_j is not None:
+            lo, hi = self.interval_j
+            lines.append(f"95 % interval of the energy: {lo:.1f} to {hi:.1f} J around {self.energy_j:.1f} J"
+                         + (f" (widened for the {100 * self.outside_energy_share:.0f} % of it outside the calibration)" if self.outside_energy_share > 0.005 else ""))
+        else:
+            lines.append(f"energy interval: {self.interval_status} ({'; '.join(self.notes)})")
+        return "\n".join(lines)
+
+
+def distinct_samples(t: Any, *arrays: Any) -> tuple[np.ndarray, ...]:
+    """The samples of evaluation arrays at strictly increasing times.
+
+    Checks and verified profiles evaluate both ends of every interval, so a time appears
+    twice; the first evaluation at each time is kept.
+
+    Parameters
+    ----------
+    t : array (M,)
+        Evaluation times [s], non-decreasing.
+    *arrays : array (M,)
+        Values at those evaluations.
+
+    Returns
+    -------
+    tuple of ndarray (N,)
+        ``t`` and each array at the kept evaluations.
+    """
+    t = np.asarray(t, float)
+    keep = np.concatenate([[True], np.diff(t) > 1e-12]) if t.size else np.zeros(0, bool)
+    return (t[keep],) + tuple(np.asarray(a)[keep] for a in arrays)
+
+
+def _thinned(tr: Trajectory) -> Trajectory:
+    """At most ``MAX_SAMPLES`` samples, evenly by index, the last one kept."""
+    n = tr.t.size
+    if n <= MAX_SAMPLES:
+        return tr
+    idx = np.unique(np.append(np.arange(0, n, int(math.ceil(n / MAX_SAMPLES))), n - 1))
+    return replace(tr, t=tr.t[idx], omega_l=tr.omega_l[idx], omega_r=tr.omega_r[idx], pitch=tr.pitch[idx], terrains=[tr.terrains[i] for i in idx])
+
+
+def _evaluate(tr: Trajectory, vehicle: P.Vehicle, law: str, terrains: Sequence[Any] | None = None) -> tuple[np.ndarray, ...]:
+    """Per-sample torques, drawn power [W], charge rate [A], and time weights [s] (N,)."""
+    _, _, left, right = evaluate_wheel_trajectory(vehicle, list(terrains or tr.terrains), tr.t, tr.omega_l, tr.omega_r, tr.pitch, law=law)
+    n = tr.t.size
+    # evaluation 2k is sample k (start of interval k); the last evaluation is the last sample
+    pick = np.append(np.arange(0, 2 * (n - 1), 2), 2 * (n - 1) - 1)
+    w = np.gradient(tr.t)
+    w[0] *= 0.5
+    w[-1] *= 0.5
+    drawn = np.asarray(PW.total_power(left.P, right.P, vehicle), float)[pick]
+    charge = (np.abs(left.i) + np.abs(right.i))[pick]
+    return np.asarray(left.tau)[pick], np.asarray(right.tau)[pick], drawn, charge, w
+
+
+def _with_terrain(cov: Coverage, names: np.ndarray, calibrated: str, w: np.ndarray) -> Coverage:
+    """Samples on a terrain other than the calibrated one are outside (variable ``terrain``)."""
+    other = names != calibrated
+    if not other.any():
+        return replace(cov, by=dict(cov.by) | {"terrain": 0.0})
+    tot = float(w.sum())
+    outside = np.asarray(cov.outside, bool) | other
+    never = list(cov.never_seen) + [{"variable": "terrain", "label": str(n), "pct": 100.0 * float(w[names == n].sum()) / tot, "train_pct": 0.0}
+                                    for n in dict.fromkeys(names[other])]
+    return replace(cov, outside_pct=100.0 * float(w[outside].sum()) / tot, by=dict(cov.by) | {"terrain": 100.0 * float(w[other].sum()) / tot},
+                   never_seen=never, outside=outside)
+
+
+def _perturbed(tr: Trajectory, vehicle: P.Vehicle, k: str, dx: float, calibrated: str | None) -> tuple[P.Vehicle, list[Any]]:
+    """The vehicle and terrains with parameter ``k`` moved by ``dx`` (a terrain symbol on the
+    calibrated terrain only: the fit says nothing about the others)."""
+    if k not in TERRAIN_KEYS:
+        return P.with_values(vehicle, tr.terrains[0], {k: float(getattr(vehicle, k)) + dx})[0], list(tr.terrains)
+    return vehicle, [P.with_values(vehicle, t, {k: float(getattr(t, k)) + dx})[1] if calibrated in (None, t.name) else t for t in tr.terrains]
+
+
+def _param_sd(tr: Trajectory, vehicle: P.Vehicle, law: str, unc: Uncertainty, calibrated: str | None, e0: float) -> tuple[float, list[str]]:
+    """Relative sd of the re-evaluated energy ``e0`` [J] from the parameters' covariance
+    (central differences, steps of a tenth of each standard error), and notes."""
+    names = list(unc.names)
+    C = np.asarray(unc.cov, float)
+    g = np.zeros(len(names))
+    unused = [k for k in names if k not in P.PARAMETER_SPEC]  # effects' parameters: the planner's model has no effects
+    for j, k in enumerate(names):
+        if k in unused or (k in TERRAIN_KEYS and not any(calibrated in (None, t.name) for t in tr.terrains)):
+            continue
+        x = float(getattr(vehicle if k not in TERRAIN_KEYS else next(t for t in tr.terrains if calibrated in (None, t.name)), k))
+        h = 0.1 * math.sqrt(C[j, j]) if np.isfinite(C[j, j]) and C[j, j] > 0 else 1e-6 * max(abs(x), 1e-3)
+        e = []
+        for sign in (-1.0, 1.0):
+            veh, terrs = _perturbed(tr, vehicle, k, sign * h, calibrated)
+            try:
+                _, _, drawn, _, w = _evaluate(tr, veh, law, terrs)
+            except InputError:  # a step outside the physical range (c_rr at 0): no sensitivity from it
+                break
+            e.append(float(np.sum(drawn * w)))
+        if len(e) < 2:
+            continue
+        g[j] = (e[1] - e[0]) / (2 * h)
+    nz = g != 0
+    var = float(g[nz] @ C[np.ix_(nz, nz)] @ g[nz]) if nz.any() else 0.0
+    notes = [f"effect parameters {', '.join(unused)} are not in the planner's model (no sensitivity from them)"] if unused else []
+    if not math.isfinite(var):
+        return math.inf, notes
+    return (math.sqrt(var) / e0 if e0 > 0 else 0.0), notes
+
+
+def assess_trajectory(params_path: str, tr: Trajectory, vehicle: P.Vehicle, *, calibrated_terrain: str | None = None,
+                      law: str = "exponential") -> RouteAssessment:
+    """Coverage and 95 % energy interval of a trajectory under a fit's parameter file.
+
+    Parameters
+    ----------
+    params_path : str
+        A parameter file written by ``skidsteer fit --out`` (``[coverage]`` and
+        ``[uncertainty]`` are read when present).
+    tr : Trajectory
+        The samples (time [s], wheel speeds [rad/s], pitch [rad], terrain per sample) and
+        the point energy [J].
+    vehicle : Vehicle
+        The vehicle, with the file's values applied.
+    calibrated_terrain : str, optional
+        The terrain the file's values describe (default: the ``[coverage]`` table's).
+    law : str
+        Friction law of the re-evaluation (``exponential`` or ``coulomb``).
+
+    Returns
+    -------
+    RouteAssessment
+    """
+    if tr.t.size < 2:
+        raise InputError("coverage: a route needs at least two samples")
+    tr = _thinned(tr)
+    region, unc = read_region(params_path), read_uncertainty(params_path)
+    tau_l, tau_r, drawn, charge, w = _evaluate(tr, vehicle, law)
+    e_eval = float(np.sum(drawn * w))
+    energy = tr.energy_j if math.isfinite(tr.energy_j) else e_eval
+    cal = calibrated_terrain or (region.terrain if region is not None and region.terrain else None) or P.params_file_terrain(params_path)
+    cov, share, note = None, 1.0, ""
+    if region is not None:
+        cov = route_coverage(region, vehicle, tr.t, tr.omega_l, tr.omega_r, pitch=tr.pitch, tau_l=tau_l, tau_r=tau_r)
+        if cal:
+            cov = _with_terrain(cov, np.array([t.name for t in tr.terrains]), cal, w)
+        pos = np.maximum(drawn, 0.0) * w
+        share = float(pos[np.asarray(cov.outside, bool)].sum() / pos.sum()) if pos.sum() > 0 else 0.0
+        status = CoverageStatus(cov.status)
+    else:
+        status = CoverageStatus.NOT_COVERED
+        note = f"{params_path} records no operating region ([coverage]; written by an older `skidsteer fit`): the whole route counts as outside the calibration"
+    notes: list[str] = []
+    if unc is None:
+        istat, interval, rel = IntervalStatus.NOT_COVERED, None, 0.0
+        notes.append(f"{params_path} records no [uncertainty] (an older `skidsteer fit`): no interval")
+    else:
+        rel, notes = _param_sd(tr, vehicle, law, unc, cal, e_eval)
+        q = float(np.sum(charge * w))
+        interval = energy_interval(energy, float(tr.t[-1] - tr.t[0]), unc, charge_c=q if q > 0 else None, outside_share=share, rel_param_sd=rel)
+        istat = IntervalStatus.OK if interval is not None else IntervalStatus.NOT_IDENTIFIED
+        if interval is None:
+            notes.append("a free parameter of the fit is not identified: no finite interval")
+        if region is None:
+            notes.append("widened as if the whole route were outside the calibration (no [coverage] recorded)")
+    return RouteAssessment(status, cov, istat, energy, interval, share, rel, note, tuple(notes))
+
+
+def route_trajectory(result: Any, tmap: Any) -> Trajectory:
+    """A planned route (``plan.PlanResult`` with its exact evaluation) as timed samples.
+
+    Each exact sample is reached at its chunk's planned speed: a moving sample after
+    ``ds / |v|``, a turn-in-place sample after ``|d heading| / |yaw rate|``.
+
+    Parameters
+    ----------
+    result : PlanResult
+        A route that was found (``result.exact`` set).
+    tmap : TerrainMap
+        Its map (the terrain under each sample).
+
+    Returns
+    -------
+    Trajectory
+    """
+    ex = result.exact
+    ds = np.abs(np.diff(ex.s))
+    dpsi = np.abs(np.angle(np.exp(1j * np.diff(ex.heading))))
+    tip = np.asarray(ex.yaw_rate, float)[1:] != 0 if len(ex.yaw_rate) else np.zeros(ds.size, bool)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dt = np.where(tip, dpsi / np.abs(np.asarray(ex.yaw_rate, float)[1:] if tip.any() else 1.0), ds / np.abs(ex.speed[1:]))
+    dt = np.where(np.isfinite(dt), dt, 0.0)
+    t = np.concatenate([[0.0], np.cumsum(dt)])
+    t, wl, wr, th, tid = distinct_samples(t, ex.omega_l, ex.omega_r, ex.pitch, ex.terrain)
+    return Trajectory(t, wl, wr, np.asarray(th, float), [tmap.terrains[int(k)] for k in tid], float(ex.energy_j))
+
+
+def profile_trajectory(res: Any) -> Trajectory:
+    """A solved speed profile (``profile.ProfileResult``) as timed samples: the points of its
+    dense verification (else its nodes), with the path's grade and terrain there.
+
+    Parameters
+    ----------
+    res : ProfileResult
+        A profile that solved.
+
+    Returns
+    -------
+    Trajectory
+    """
+    nd, pb = res.nodes, res.problem
+    chk = res.verification
+    if chk is not None:
+        t, s, wl, wr = distinct_samples(chk.t, chk.s, chk.left.omega, chk.right.omega)
+    else:
+        wl, wr = res.wheel_speeds()
+        t, s, wl, wr = distinct_samples(res.t, res.s, wl, wr)
+    k = np.clip(np.searchsorted(nd.s, s, side="right") - 1, 0, len(nd.s) - 1)  # the node interval of each point
+    pitch = np.interp(s, nd.s, nd.pitch)
+    return Trajectory(t, np.asarray(wl, float), np.asarray(wr, float), pitch, [pb.terrain(nd.terrain[int(j)]) for j in k], float(res.total_energy_J))
+
+
+def map_with_params_file(tmap: Any, vehicle: P.Vehicle, path: str, terrain_name: str | None = None) -> tuple[Any, P.Vehicle, str | None, list[str]]:
+    """A fit's parameter file applied to a map for planning.
+
+    The file's vehicle symbols replace the vehicle's values, its terrain symbols those of one
+    map terrain: ``terrain_name``, else the terrain the file was fitted on.
+
+    Parameters
+    ----------
+    tmap : TerrainMap
+        The map.
+    vehicle : Vehicle
+        The map's (or the user's) vehicle; the file must have been fitted on it.
+    path : str
+        The parameter file (``skidsteer fit --out``).
+    terrain_name : str, optional
+        The map terrain the file's terrain values describe.
+
+    Returns
+    -------
+    tuple
+        ``(map, vehicle, terrain, notes)``: the map and vehicle with the values, the map
+        terrain that received the terrain values (None when the file has none), and one
+        note per thing applied or ignored.
+    """
+    from skidsteer.model.logfit import read_params_effects
+
+    from .maps import map_with_values
+
+    params = P.load_params_file(path)
+    P.require_params_vehicle(path, vehicle)
+    vals = {k: p.value for k, p in params.items()}
+    tkeys = sorted(k for k in vals if k in TERRAIN_KEYS)
+    notes = [f"{path}: vehicle values {', '.join(sorted(k for k in vals if k not in TERRAIN_KEYS)) or 'none'} applied"]
+    name = None
+    if tkeys:
+        name = terrain_name or P.params_file_terrain(path)
+        names = [t.name for t in tmap.terrains]
+        if name is None:
+            raise InputError(f"{path}: the file does not say which terrain it was fitted on; pass terrain_name (one of {', '.join(names)})", param="terrain_name")
+        if name not in names:
+            raise InputError(f"{path}: terrain {name!r} is not on map {tmap.name!r} (its terrains: {', '.join(names)}); pass terrain_name", param="terrain_name")
+        notes.append(f"{path}: terrain values {', '.join(tkeys)} applied to {name!r}")
+    tmap, vehicle = map_with_values(tmap, vehicle, vals, name)
+    try:
+        eff_names, _ = read_params_effects(path)
+    except InputError:  # a hand-written file with a malformed [effects]: not the planner's concern
+        eff_names = []
+    if eff_names:
+        notes.append(f"{path}: effects {', '.join(eff_names)} are measurement-side and not used by the planner")
+    return tmap, vehicle, name, notes
+
+
+__all__ = ["Trajectory", "RouteAssessment", "distinct_samples", "assess_trajectory", "route_trajectory", "profile_trajectory", "map_with_params_file", "TERRAIN_KEYS"]
