@@ -6,14 +6,12 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
-from typing import Any
-
-import numpy as np
 
 from skidsteer.model import params as P
 from skidsteer.model.effects import candidates, parse_effect_specs
 from skidsteer.model.errors import InputError
 from skidsteer.model.programs import available_programs, program
+from skidsteer.model.scenario import read_scenario
 from skidsteer.model.simulate import HILLY, Controller, Ground, Noise, SimResult, simulate, write_log
 
 from ._common import OUTSIDE, emit, finite_arg, savefig, seed_type, use_agg
@@ -48,49 +46,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _scenario(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain, Ground | None, Controller | None]:
-    vname, tname, ground, ctrl = "pioneer3at", "vinyl", None, None
-    sc = args.scenario
-    if sc:
-        path = Path(sc)
-        if path.suffix == ".toml":
-            data = P.read_toml(path)
-            known = {"vehicle", "terrain", "ground", "controller", "name", "description"}
-            bad = [k for k in data if k not in known]
-            if bad:
-                raise InputError(f"{path}: unknown field(s) {', '.join(bad)}; a scenario has {', '.join(sorted(known))}")
-            vname = str(data.get("vehicle", vname))
-            tname = str(data.get("terrain", tname))
-            if "ground" in data:
-                ground = _ground_from(path, data["ground"])
-            if "controller" in data:
-                c = data["controller"]
-                if not isinstance(c, dict) or any(k not in ("kp", "ki", "kd") for k in c):
-                    raise InputError(f"{path}: [controller] takes kp, ki, kd")
-                ctrl = Controller(**{k: float(v) for k, v in c.items()})
-        else:
-            vname, _, t2 = str(sc).partition("/")
-            tname = t2 or tname
-    vehicle = P.vehicle(args.vehicle or vname)
-    terrain = P.terrain(args.terrain or tname)
-    vehicle, terrain = P.apply_params_file(vehicle, terrain, args.params)
-    return vehicle, terrain, ground, ctrl
-
-
-def _ground_from(path: Path, g: Any) -> Ground:
-    if not isinstance(g, dict):
-        raise InputError(f"{path}: [ground] must be a table")
-    fields = ("hill_height", "hill_x", "hill_y", "hill_sigma", "ramp_x", "ramp_y")
-    bad = [k for k in g if k not in fields]
-    if bad:
-        raise InputError(f"{path}: [ground] unknown field(s) {', '.join(bad)}; known: {', '.join(fields)}")
-    vals = {}
-    for k, v in g.items():
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise InputError(f"{path}: [ground] {k} must be a finite number, got {v!r}")
-        vals[k] = float(v)
-    if vals.get("hill_sigma", 1.0) <= 0:
-        raise InputError(f"{path}: [ground] hill_sigma must be positive")
-    return Ground(**vals)
+    sc = read_scenario(args.scenario)
+    vehicle, terrain = P.apply_params_file(P.vehicle(args.vehicle or sc.vehicle), P.terrain(args.terrain or sc.terrain), args.params)
+    return vehicle, terrain, sc.ground, sc.controller
 
 
 def run(args: argparse.Namespace) -> int:
@@ -211,5 +169,4 @@ def plot_run(res: SimResult, d: Path, stem: str) -> list[str]:
     axp.set_ylabel("y [m]")
     axp.set_title("path (eq 3 integrated)")
     out.append(savefig(fig, d / f"{stem}_path.png"))
-    _ = np
     return out
