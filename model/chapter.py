@@ -206,3 +206,57 @@ def calibrate(vehicle: Vehicle, terrain: Terrain, free: Sequence[str] | dict[str
 
 
 __all__ = ["PUBLISHED", "Characteristics", "characteristics", "inner_transition_radii", "calibrate", "Calibration"]
+
+
+FIG18_DURATION_S = 10.0  # [s] long enough for the outer wheel to settle at its power limit
+
+
+def fig18_run(vehicle: Vehicle, terrain: Terrain) -> Any:
+    """The chapter's Fig. 18 case in closed loop: ``ARC_SPEED`` on the ``ARC_RADIUS`` commanded radius.
+
+    Parameters
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+        The plant.
+
+    Returns
+    -------
+    SimResult
+        The 10 s run logged at 50 Hz (``simulate.simulate``).
+    """
+    from .programs import Program, Segment
+    from .simulate import simulate
+
+    prog = Program("fig18", (Segment(FIG18_DURATION_S, ARC_SPEED, ARC_RADIUS),), accel=1.0)
+    return simulate(vehicle, terrain, prog, rate_hz=50.0)
+
+
+def fig18_summary(sim: Any) -> dict[str, float]:
+    """Settled wheel speeds against the commands over the last 2 s of the Fig. 18 run.
+
+    Parameters
+    ----------
+    sim : SimResult
+        ``fig18_run``'s result.
+
+    Returns
+    -------
+    dict
+        Commanded and settled wheel speeds [rad/s] of both sides, the outer wheel's
+        shortfall [%] and power [W], and the share of the time its drive is power-limited.
+    """
+    tail = sim.t >= sim.t[-1] - 2.0
+    cmd = float(np.mean(sim.cmd_omega_r[tail]))
+    got = float(np.mean(sim.omega_r[tail]))
+    return {
+        "outer_commanded_rad_s": cmd,
+        "outer_settled_rad_s": got,
+        "outer_shortfall_pct": 100.0 * (1.0 - got / cmd),
+        "outer_power_w": float(np.mean(sim.P_r[tail])),
+        "inner_commanded_rad_s": float(np.mean(sim.cmd_omega_l[tail])),
+        "inner_settled_rad_s": float(np.mean(sim.omega_l[tail])),
+        "outer_power_limited_fraction": float(np.mean(sim.sat_power_r[tail])),
+    }
+
+
+__all__ += ["fig18_run", "fig18_summary"]

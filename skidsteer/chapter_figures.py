@@ -1,15 +1,19 @@
-"""The chapter's Figs. 4, 6-12 and 17 regenerated from the model (matplotlib, PNG)."""
+"""The chapter's Figs. 4, 6-12, 17 and 18 drawn from the model (matplotlib, PNG); the runs
+they show come from ``model.chapter`` and ``model.steady``."""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from skidsteer.model.chapter import ARC_RADIUS, ARC_SPEED, SWEEP_SPEED
-from skidsteer.model.fileio import atomic_path
+from skidsteer.model.chapter import ARC_RADIUS, ARC_SPEED, SWEEP_SPEED, fig18_run, fig18_summary
 from skidsteer.model.params import Terrain, Vehicle
 from skidsteer.model.steady import steady_state
+from skidsteer.plots import savefig, use_agg
+
+XLABEL = r"commanded turning radius $\log_{10} r_c$ [m]"
 
 
 def _sweep(vehicle: Vehicle, terrain: Terrain, speed: float, law: str = "exponential"):
@@ -17,30 +21,61 @@ def _sweep(vehicle: Vehicle, terrain: Terrain, speed: float, law: str = "exponen
     return e, steady_state(vehicle, terrain, speed, 10.0**e, law=law)  # type: ignore[arg-type]
 
 
-def make_figures(vehicle: Vehicle, terrain: Terrain, out: Path, r_lower: float | None = None, r_upper: float | None = None, fig18=None) -> list[str]:
-    from skidsteer.plots import use_agg
+class _Sheet:
+    """Where the figures go, and the transition radii marked on some of them."""
 
-    use_agg()
-    import matplotlib.pyplot as plt
+    def __init__(self, out: Path, r_lower: float | None, r_upper: float | None) -> None:
+        self.out, self.r_lower, self.r_upper = out, r_lower, r_upper
+        self.files: list[str] = []
 
-    files: list[str] = []
-    e, st = _sweep(vehicle, terrain, SWEEP_SPEED)
-    _, sc = _sweep(vehicle, terrain, SWEEP_SPEED, "coulomb")
-    xl = r"commanded turning radius $\log_{10} r_c$ [m]"
-    sub = f"{vehicle.name} on {terrain.name}, {SWEEP_SPEED} m/s CCW steady state"
+    def save(self, fig: Any, name: str) -> None:
+        self.files.append(savefig(fig, self.out / name))
 
-    def save(fig, name: str) -> None:
-        p = out / name
-        with atomic_path(p) as tmp:
-            fig.savefig(tmp, dpi=110, bbox_inches="tight", format="png")
-        plt.close(fig)
-        files.append(str(p))
-
-    def marks(ax) -> None:
-        for r, lab in ((r_lower, r"$\underline{r}$"), (r_upper, r"$\bar{r}$")):
+    def marks(self, ax: Any) -> None:
+        for r, lab in ((self.r_lower, r"$\underline{r}$"), (self.r_upper, r"$\bar{r}$")):
             if r and np.isfinite(r):
                 ax.axvline(np.log10(r), color="0.6", ls=":", lw=1)
-                ax.text(np.log10(r), ax.get_ylim()[1], lab, ha="center", va="bottom")
+                # inside the axes, beside the line: above them it would run into the title
+                ax.text(np.log10(r), 0.97, " " + lab, transform=ax.get_xaxis_transform(), ha="left", va="top")
+
+
+def make_figures(vehicle: Vehicle, terrain: Terrain, out: Path, r_lower: float | None = None, r_upper: float | None = None, fig18: Any = None) -> list[str]:
+    """Draw the chapter's figures into ``out``.
+
+    Parameters
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+        The model.
+    out : Path
+        The folder (it exists).
+    r_lower, r_upper : float, optional
+        The inner motor's transition radii [m] (``model.chapter.characteristics``), marked
+        on Figs. 8 and 11.
+    fig18 : SimResult, optional
+        The Fig. 18 closed-loop run (default: ``model.chapter.fig18_run``).
+
+    Returns
+    -------
+    list of str
+        The PNG files written.
+    """
+    use_agg()
+    sheet = _Sheet(Path(out), r_lower, r_upper)
+    _steady_figures(vehicle, terrain, sheet)
+    _fig17(vehicle, terrain, sheet)
+    _fig18(vehicle, terrain, fig18 if fig18 is not None else fig18_run(vehicle, terrain), sheet)
+    return sheet.files
+
+
+def _steady_figures(vehicle: Vehicle, terrain: Terrain, sheet: _Sheet) -> None:
+    """Figs. 4 and 6-12: the steady-state sweep over the commanded radius."""
+    import matplotlib.pyplot as plt
+
+    e, st = _sweep(vehicle, terrain, SWEEP_SPEED)
+    _, sc = _sweep(vehicle, terrain, SWEEP_SPEED, "coulomb")
+    xl = XLABEL
+    sub = f"{vehicle.name} on {terrain.name}, {SWEEP_SPEED} m/s CCW steady state"
+    save, marks = sheet.save, sheet.marks
 
     # Fig 4: resistance torque, exponential (9) vs Coulomb (24)
     fig, ax = plt.subplots(figsize=(6, 4))
@@ -112,6 +147,12 @@ def make_figures(vehicle: Vehicle, terrain: Terrain, out: Path, r_lower: float |
     ax.legend()
     save(fig, "fig12_power_percentages.png")
 
+
+def _fig17(vehicle: Vehicle, terrain: Terrain, sheet: _Sheet) -> None:
+    """Fig. 17: per-motor power at the arc speed against the drive's limit."""
+    import matplotlib.pyplot as plt
+
+    xl = XLABEL
     # Fig 17: per-motor power at 0.7 m/s against the 51 W limit
     e17, s17 = _sweep(vehicle, terrain, ARC_SPEED)
     a = steady_state(vehicle, terrain, ARC_SPEED, ARC_RADIUS)
@@ -123,10 +164,14 @@ def make_figures(vehicle: Vehicle, terrain: Terrain, out: Path, r_lower: float |
     ax.axhline(0, color="k", lw=0.5)
     ax.set(xlabel=xl, ylabel="motor power [W]", title=f"Fig. 17 power at {ARC_SPEED} m/s vs drive limit\n{vehicle.name} on {terrain.name}")
     ax.legend(fontsize=8)
-    save(fig, "fig17_power_limit_0p7.png")
+    sheet.save(fig, "fig17_power_limit_0p7.png")
+
+
+def _fig18(vehicle: Vehicle, terrain: Terrain, sim: Any, sheet: _Sheet) -> None:
+    """Fig. 18: closed loop, the outer wheel cannot reach its command under its power limit."""
+    import matplotlib.pyplot as plt
 
     # Fig 18: closed loop, the outer wheel cannot reach its command under its 51 W limit
-    sim = fig18 if fig18 is not None else fig18_run(vehicle, terrain)
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(6, 6), sharex=True)
     a1.plot(sim.t, sim.cmd_omega_r, "r--", label="outer commanded")
     a1.plot(sim.t, sim.omega_r, "r-", label="outer simulated")
@@ -139,30 +184,7 @@ def make_figures(vehicle: Vehicle, terrain: Terrain, out: Path, r_lower: float |
     a2.axhline(vehicle.P_max, color="k", ls="--", label=f"limit {vehicle.P_max:g} W")
     a2.set(xlabel="time [s]", ylabel="drive power [W]")
     a2.legend(fontsize=8)
-    save(fig, "fig18_closed_loop_0p7.png")
-    return files
+    sheet.save(fig, "fig18_closed_loop_0p7.png")
 
 
-def fig18_run(vehicle: Vehicle, terrain: Terrain):
-    """The chapter's Fig. 18 case in closed loop: 0.7 m/s on a 1.2 m commanded radius."""
-    from skidsteer.model.programs import Program, Segment
-    from skidsteer.model.simulate import simulate
-
-    prog = Program("fig18", (Segment(10.0, ARC_SPEED, ARC_RADIUS),), accel=1.0)
-    return simulate(vehicle, terrain, prog, rate_hz=50.0)
-
-
-def fig18_summary(sim) -> dict:
-    """Settled wheel speeds against the commands over the last 2 s of the Fig. 18 run."""
-    tail = sim.t >= sim.t[-1] - 2.0
-    cmd = float(np.mean(sim.cmd_omega_r[tail]))
-    got = float(np.mean(sim.omega_r[tail]))
-    return {
-        "outer_commanded_rad_s": cmd,
-        "outer_settled_rad_s": got,
-        "outer_shortfall_pct": 100.0 * (1.0 - got / cmd),
-        "outer_power_w": float(np.mean(sim.P_r[tail])),
-        "inner_commanded_rad_s": float(np.mean(sim.cmd_omega_l[tail])),
-        "inner_settled_rad_s": float(np.mean(sim.omega_l[tail])),
-        "outer_power_limited_fraction": float(np.mean(sim.sat_power_r[tail])),
-    }
+__all__ = ["make_figures", "fig18_run", "fig18_summary"]  # the runs re-exported from model.chapter

@@ -20,7 +20,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     vehicle, terrain = load_model(args)
-    from skidsteer.chapter_figures import fig18_run, fig18_summary, make_figures
+    from skidsteer.chapter_figures import make_figures
+    from skidsteer.model.chapter import fig18_run, fig18_summary
 
     ch = characteristics(vehicle, terrain)
     sim = fig18_run(vehicle, terrain)
