@@ -513,7 +513,7 @@ def diagnose(
     """
     for k in free:
         if k not in PARAMETER_SPEC:
-            raise InputError(f"--free {k!r}: not a parameter of the chapter's model; known: {', '.join(PARAMETER_SPEC)}")
+            raise InputError(f"free {k!r}: not a parameter of the chapter's model; known: {', '.join(PARAMETER_SPEC)}", param="free")
     say = progress or (lambda s: None)
     data = prepare_logs(logs, vehicle, terrain, block_s=block_s, filt=filt, v_still=v_still)
     base_spec = {**vehicle_parameters(vehicle), **terrain_parameters(terrain)}

@@ -368,17 +368,17 @@ def load_effects_file(path: str | Path) -> list[Any]:
     effect instances, or a module-level list ``EFFECTS``."""
     path = Path(path)
     if not path.is_file():
-        raise InputError(f"--effects-from {path}: no such file")
+        raise InputError(f"effects_from {path}: no such file", param="effects_from")
     mod_name = f"skidsteer_user_effects_{abs(hash(str(path.resolve())))}"
     spec = importlib.util.spec_from_file_location(mod_name, path)
     if spec is None or spec.loader is None:
-        raise InputError(f"--effects-from {path}: not a Python file")
+        raise InputError(f"effects_from {path}: not a Python file", param="effects_from")
     mod = importlib.util.module_from_spec(spec)
     sys.modules[mod_name] = mod
     try:
         spec.loader.exec_module(mod)
     except Exception as e:  # a user's file: report its error on one line
-        raise InputError(f"--effects-from {path}: cannot import: {type(e).__name__}: {e}") from None
+        raise InputError(f"effects_from {path}: cannot import: {type(e).__name__}: {e}", param="effects_from") from None
     found: list[Any] = []
     cands = list(getattr(mod, "EFFECTS", [])) or list(vars(mod).values())
     for obj in cands:
@@ -389,13 +389,13 @@ def load_effects_file(path: str | Path) -> list[Any]:
                 try:
                     obj = obj()
                 except Exception as e:
-                    raise InputError(f"--effects-from {path}: cannot create {obj.__name__}(): {e}") from None
+                    raise InputError(f"effects_from {path}: cannot create {obj.__name__}(): {e}", param="effects_from") from None
             else:
                 continue
         if is_effect(obj) and obj not in found:
             found.append(obj)
     if not found:
-        raise InputError(f"--effects-from {path}: defines no effect (a class with name, params, explain and a torques/loads/electrical hook)")
+        raise InputError(f"effects_from {path}: defines no effect (a class with name, params, explain and a torques/loads/electrical hook)", param="effects_from")
     for e in found:
         _validate_effect(e, str(path))
     return found
@@ -422,7 +422,7 @@ def candidates(extra_files: Sequence[str | Path] = ()) -> dict[str, Any]:
     for f in extra_files or ():
         for e in load_effects_file(f):
             if e.name in out:
-                raise InputError(f"--effects-from {f}: effect name {e.name!r} is already defined")
+                raise InputError(f"effects_from {f}: effect name {e.name!r} is already defined", param="effects_from")
             out[e.name] = e
     effect_params(out.values())  # parameter names must be unique across effects
     return out
@@ -441,7 +441,7 @@ def parse_effect_specs(specs: Iterable[str], known: Mapping[str, Any]) -> tuple[
             key, _, val = tok.partition("=")
             name, _, pname = key.strip().partition(".")
             if name not in known:
-                raise InputError(f"--effect {tok!r}: unknown effect {name!r}; known: {', '.join(known)}")
+                raise InputError(f"specs {tok!r}: unknown effect {name!r}; known: {', '.join(known)}", param="specs")
             e = known[name]
             if e not in effects:
                 effects.append(e)
@@ -450,14 +450,14 @@ def parse_effect_specs(specs: Iterable[str], known: Mapping[str, Any]) -> tuple[
             if val:
                 pname = pname or next(iter(e.params))
                 if pname not in e.params:
-                    raise InputError(f"--effect {tok!r}: effect {name!r} has no parameter {pname!r}; it has {', '.join(e.params)}")
+                    raise InputError(f"specs {tok!r}: effect {name!r} has no parameter {pname!r}; it has {', '.join(e.params)}", param="specs")
                 try:
                     x = float(val)
                 except ValueError:
-                    raise InputError(f"--effect {tok!r}: {val!r} is not a number") from None
+                    raise InputError(f"specs {tok!r}: {val!r} is not a number", param="specs") from None
                 p = e.params[pname]
                 if not (math.isfinite(x) and p.min <= x <= p.max):
-                    raise InputError(f"--effect {tok!r}: {pname} = {val} is outside [{p.min:g}, {p.max:g}] {p.unit}")
+                    raise InputError(f"specs {tok!r}: {pname} = {val} is outside [{p.min:g}, {p.max:g}] {p.unit}", param="specs")
                 values[pname] = x
     return effects, values
 

@@ -269,7 +269,7 @@ def design(
     if not free:
         raise InputError("experiment: no free parameter")
     if not (budget_s >= 10.0 and math.isfinite(budget_s)):
-        raise InputError(f"--budget-s {budget_s}: must be at least 10 s")
+        raise InputError(f"budget_s {budget_s}: must be at least 10 s", param="budget_s")
     cands = candidates(vehicle)
     # every candidate once, in one drive; each one's information from its own time window
     allprog = program_of(cands, "all candidates")
@@ -326,7 +326,7 @@ def design(
             Gs, s2t, Tt = Gs + G[pick], s2t + s2c[pick] * d, Tt + d
             left -= d
         if not chosen:
-            raise InputError(f"--budget-s {budget_s}: no maneuver fits in the budget")
+            raise InputError(f"budget_s {budget_s}: no maneuver fits in the budget", param="budget_s")
         order = [cands[j] for j in chosen]  # ``layout`` orders the drive
         prog = program_of(order, f"calibration-{'-'.join(free)}")
         if progress:

@@ -152,10 +152,10 @@ def fit_parameters(
             want |= {n for n, p in names[k].params.items() if p.vary}
         else:
             known = list(ps) + list(eff)
-            raise InputError(f"--free: {k!r} is not a parameter; known: {', '.join(known)}")
+            raise InputError(f"free: {k!r} is not a parameter; known: {', '.join(known)}", param="free")
     for k in ("U_max", "i_max", "v_max", "P_max"):
         if k in want:
-            raise InputError(f"--free: {k} is a limit, not a model parameter; the logs do not identify it")
+            raise InputError(f"free: {k} is a limit, not a model parameter; the logs do not identify it", param="free")
     out: dict[str, P.Parameter] = {}
     vals = dict(values or {})
     for k, p in {**ps, **{n: replace(q, name=n) for n, q in eff.items()}}.items():
@@ -223,7 +223,7 @@ def fit_logs(
     effects = tuple(effects)
     params = fit_parameters(vehicle, terrain, free, effects, values)
     if not any(p.vary for p in params.values()):
-        raise InputError("--free: no parameter to fit")
+        raise InputError("free: no parameter to fit", param="free")
     preps = [prepare(L, vehicle, filt=filt, v_still=v_still) for L in train_logs]
     n_used = sum(p.n_used for p in preps)
     if n_used < 10 * max(1, sum(p.vary for p in params.values())):
@@ -352,7 +352,7 @@ def split_holdout(logs: Sequence[MeasurementLog], holdout: int | None) -> tuple[
     if holdout is None:
         holdout = max(1, n // 3) if n >= 2 else 0
     if holdout < 0 or holdout >= max(n, 1) and n > 0:
-        raise InputError(f"--holdout {holdout}: must be between 0 and {n - 1} for {n} log(s)")
+        raise InputError(f"holdout {holdout}: must be between 0 and {n - 1} for {n} log(s)", param="holdout")
     return list(logs[: n - holdout]), list(logs[n - holdout:])
 
 
@@ -426,7 +426,7 @@ def write_params_file(path: str | Path, result: LogFitResult, *, train_files: Se
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as e:
-        raise InputError(f"--out {path}: cannot write: {e.strerror}") from None
+        raise InputError(f"path {path}: cannot write: {e.strerror}", param="path") from None
     from .fileio import write_text_atomic
 
     return write_text_atomic(path, params_file_text(result, train_files=train_files, held_out_files=held_out_files))

@@ -406,7 +406,7 @@ def require_params_vehicle(path: str | Path, vehicle: Vehicle) -> None:
     if fitted_on is not None and fitted_on != vehicle.name:
         raise InputError(
             f"{path}: fitted on vehicle {fitted_on!r}, not on {vehicle.name!r}: its values do not describe this vehicle "
-            f"(pass --vehicle {fitted_on}, or fit this vehicle's own logs)"
+            f"(pass `vehicle` {fitted_on}, or fit this vehicle's own logs)", param="vehicle"
         )
 
 

@@ -108,8 +108,8 @@ def require_window_fits(filt: DerivativeFilter, t: np.ndarray, segments: Sequenc
         raise InputError(
             f"{where + ': ' if where else ''}the derivative filter window ({filt.window_s:g} s = {n} samples at "
             f"{1 / dt if dt > 0 else math.nan:.3g} Hz) is longer than the longest contiguous stretch of the log "
-            f"({longest} samples{span}): no sample can be differentiated; use a shorter --filter-window"
-            + (", or a log without gaps and dropped rows" if len(segments) > 1 else "")
+            f"({longest} samples{span}): no sample can be differentiated; use a shorter `window_s`"
+            + (", or a log without gaps and dropped rows" if len(segments) > 1 else ""), param="window_s"
         )
     return n
 

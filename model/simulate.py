@@ -242,7 +242,7 @@ def simulate(
     if T / dt > MAX_STEPS:  # the step arrays and log rows would not fit in memory
         raise InputError(
             f"duration {T:g} s at step {dt:g} s is {T / dt:.3g} steps (about {T / dt * 100 / 1e9:.3g} GB and "
-            f"{T / dt / 6e4 / 60:.2g} h of computing); at most {MAX_STEPS:.0e}: shorten --duration or lengthen --dt"
+            f"{T / dt / 6e4 / 60:.2g} h of computing); at most {MAX_STEPS:.0e}: shorten `duration` or lengthen `dt`", param="duration"
         )
     n_steps = int(round(T / dt))
     t_steps = np.arange(n_steps + 1) * dt
@@ -590,15 +590,15 @@ class Noise:
             key, sep, val = tok.partition("=")
             key = key.strip()
             if not sep or key not in ("omega", "i", "u", "pitch"):
-                raise InputError(f"--noise {text!r}: expected none, realistic or omega=..,i=..,u=..,pitch=.. (got {tok!r})")
+                raise InputError(f"noise {text!r}: expected none, realistic or omega=..,i=..,u=..,pitch=.. (got {tok!r})", param="noise")
             try:
                 x = float(val)
             except ValueError:
-                raise InputError(f"--noise {text!r}: {val!r} is not a number") from None
+                raise InputError(f"noise {text!r}: {val!r} is not a number", param="noise") from None
             if not (math.isfinite(x) and x >= 0):
-                raise InputError(f"--noise {text!r}: {key} = {val} must be >= 0")
+                raise InputError(f"noise {text!r}: {key} = {val} must be >= 0", param="noise")
             if x > NOISE_MAX[key]:  # more than any sensor's noise: the log would be noise
-                raise InputError(f"--noise {text!r}: {key} = {val} exceeds {NOISE_MAX[key]:g} {NOISE_UNIT[key]}, larger than any signal of a log")
+                raise InputError(f"noise {text!r}: {key} = {val} exceeds {NOISE_MAX[key]:g} {NOISE_UNIT[key]}, larger than any signal of a log", param="noise")
             kw[key] = x
         return cls(**kw)
 

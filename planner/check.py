@@ -254,13 +254,13 @@ def check_arc(
         if not math.isfinite(val):
             raise InputError(f"{name} {val}: must be a finite number")
     if abs(pitch) >= MAX_PITCH_RAD:
-        raise InputError(f"--pitch {pitch:g}: a grade in radians must be within +-{MAX_PITCH_RAD:g} rad (0.1 rad = 5.7 deg)")
+        raise InputError(f"pitch {pitch:g}: a grade in radians must be within +-{MAX_PITCH_RAD:g} rad (0.1 rad = 5.7 deg)", param="pitch")
     if math.isnan(radius):
-        raise InputError("--radius is NaN")
+        raise InputError("radius is NaN", param="radius")
     if speed < 0:
-        raise InputError(f"--speed {speed}: give a forward speed (>= 0); reversing is the same arc mirrored")
+        raise InputError(f"speed {speed}: give a forward speed (>= 0); reversing is the same arc mirrored", param="speed")
     if radius == 0:
-        raise InputError("--radius 0 is a point turn (zero linear speed); give a non-zero radius")
+        raise InputError("radius 0 is a point turn (zero linear speed); give a non-zero radius", param="radius")
     st = steady_state(vehicle, terrain, speed, radius, pitch=pitch, law=law)  # type: ignore[arg-type]
     viol = tuple(st.violations(0))
     interval = arc_speed_interval(vehicle, terrain, radius, pitch=pitch, law=law)

@@ -188,7 +188,7 @@ class GroundPath:
         """Sample the path at ``n`` equally spaced nodes (``n >= 3``), plus its breakpoints
         (curvature knots, terrain/grade zone ends) and ``extra`` arc lengths [m]."""
         if int(n) != n or n < 3:
-            raise InputError(f"--nodes {n}: need at least 3 nodes")
+            raise InputError(f"nodes {n}: need at least 3 nodes", param="nodes")
         s = self.node_positions(int(n), extra)
         kap = self.curvature(s)
         x, y, h = _integrate(self, s)

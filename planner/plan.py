@@ -252,7 +252,7 @@ def solve(
     from .ompl_adapter import planner_key
 
     if objective not in OBJECTIVES:
-        raise InputError(f"--objective {objective!r}: use one of {', '.join(o for o in OBJECTIVES)}")
+        raise InputError(f"objective {objective!r}: use one of {', '.join(o for o in OBJECTIVES)}", param="objective")
     if planner.strip().lower() == "lattice":
         key = "lattice"
     else:
@@ -262,15 +262,15 @@ def solve(
             raise InputError(f"{e.args[0]}, lattice") from None
     if key == "aorrtc" and objective != "length":
         raise InputError(
-            f"--planner aorrtc cannot optimise --objective {objective}: in ompl 2.0.1 AORRTC costs paths with the "
-            "state space's distance (Dubins length) and ignores the optimisation objective; use bitstar, rrtstar or prmstar"
+            f"`planner` aorrtc cannot optimise `objective` {objective}: in ompl 2.0.1 AORRTC costs paths with the "
+            "state space's distance (Dubins length) and ignores the optimisation objective; use bitstar, rrtstar or prmstar", param="planner"
         )
     if speed_mps is not None and not (speed_mps > 0 and math.isfinite(speed_mps)):
-        raise InputError(f"--speed {speed_mps}: must be a positive speed in m/s")
+        raise InputError(f"speed_mps {speed_mps}: must be a positive speed in m/s", param="speed_mps")
     if speed_mps is not None and math.isfinite(vehicle.v_max) and speed_mps > vehicle.v_max:
-        raise InputError(f"--speed {speed_mps} m/s exceeds the vehicle's v_max = {vehicle.v_max} m/s")
+        raise InputError(f"speed_mps {speed_mps} m/s exceeds the vehicle's v_max = {vehicle.v_max} m/s", param="speed_mps")
     if not (time_s > 0 and math.isfinite(time_s)):
-        raise InputError(f"--time {time_s}: must be a positive number of seconds")
+        raise InputError(f"time_s {time_s}: must be a positive number of seconds", param="time_s")
     s0 = _pose3(start if start is not None else tmap.start, "start", tmap)
     g0 = _pose3(goal if goal is not None else tmap.goal, "goal", tmap)
     _check_pose(tmap, s0, "start")

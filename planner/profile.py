@@ -102,7 +102,7 @@ class ProfileProblem:
 
     def validated(self) -> "ProfileProblem":
         if self.objective not in OBJECTIVES:
-            raise InputError(f"--objective {self.objective!r}: choose one of {', '.join(OBJECTIVES)}")
+            raise InputError(f"objective {self.objective!r}: choose one of {', '.join(OBJECTIVES)}", param="objective")
         for name, val in (("--v-start", self.v_start), ("--v-end", self.v_end)):
             if not (math.isfinite(val) and val >= 0):
                 raise InputError(f"{name} {val}: must be a finite speed >= 0 m/s")
@@ -110,11 +110,11 @@ class ProfileProblem:
             if math.isnan(val) or val <= 0:
                 raise InputError(f"{name} {val}: must be > 0")
         if self.deadline_s is not None and not (math.isfinite(self.deadline_s) and self.deadline_s > 0):
-            raise InputError(f"--deadline {self.deadline_s}: must be a positive number of seconds")
+            raise InputError(f"deadline_s {self.deadline_s}: must be a positive number of seconds", param="deadline_s")
         if not (math.isfinite(self.time_cost_W) and self.time_cost_W >= 0):
-            raise InputError(f"--time-cost {self.time_cost_W}: must be >= 0 W")
+            raise InputError(f"time_cost_W {self.time_cost_W}: must be >= 0 W", param="time_cost_W")
         if self.nodes is not None and (int(self.nodes) != self.nodes or self.nodes < 3):
-            raise InputError(f"--nodes {self.nodes}: need an integer >= 3")
+            raise InputError(f"nodes {self.nodes}: need an integer >= 3", param="nodes")
         return self
 
     def grid(self) -> PathGrid:
@@ -999,7 +999,7 @@ def solve_profile(problem: ProfileProblem, *, warm: ProfileResult | None = None,
         min_time = t_min_res.total_time_s
         refs = (t_min_res.total_time_s, t_min_res.total_energy_J)
         if pb.deadline_s is not None and pb.deadline_s < min_time * (1 - 1e-9):
-            raise InputError(f"--deadline {pb.deadline_s:g} s is shorter than the minimum time {min_time:.4f} s along this path")
+            raise InputError(f"deadline_s {pb.deadline_s:g} s is shorter than the minimum time {min_time:.4f} s along this path", param="deadline_s")
     if pb.objective == "time":
         res = t_min_res or _solve_once(pb, nd, "time", None, warm, refs)
         if res.success:

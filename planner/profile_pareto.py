@@ -119,7 +119,7 @@ def pareto_front(problem: ProfileProblem, points: int = 8, progress: Callable[[i
     time of the unconstrained minimum-energy profile (each solve warm-started from the
     previous one)."""
     if points < 2:
-        raise InputError(f"--points {points}: need at least 2")
+        raise InputError(f"points {points}: need at least 2", param="points")
     fast = solve_profile(replace(problem, objective="time", deadline_s=None))
     if not fast.success:
         return ParetoFront(fast, fast, (fast,), {}, status=fast.status)

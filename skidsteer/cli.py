@@ -100,14 +100,22 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def flag_message(e: InputError, flags: dict[str, str]) -> str:
-    """The message of a library error naming the command's flag instead of the library
-    parameter (``param``): its first whole-word mention is replaced."""
+    """The message of a library error naming the command's flags instead of the library's
+    parameters: every parameter written in backticks (```dt```), else the first whole-word
+    mention of the error's ``param``, becomes the flag (``flags``, default ``--`` + the name
+    with dashes)."""
     text = str(e)
-    param = getattr(e, "param", None)
-    if not param:
+
+    def flag(name: str) -> str:
+        return flags.get(name, "--" + name.replace("_", "-"))
+
+    if "`" in text:
+        text = re.sub(r"`([A-Za-z_][A-Za-z0-9_]*)`", lambda m: flag(m.group(1)), text)
+        if e.param is None or flag(e.param) in text:
+            return text
+    if not e.param:
         return text
-    flag = flags.get(param, "--" + param.replace("_", "-"))
-    return re.sub(rf"(?<![\w-]){re.escape(param)}(?![\w-])", flag, text, count=1)
+    return re.sub(rf"(?<![\w-]){re.escape(e.param)}(?![\w-])", flag(e.param), text, count=1)
 
 
 def _one_line(e: BaseException) -> str:

@@ -15,7 +15,10 @@ from skidsteer.model.signals import DerivativeFilter, require_window_fits
 
 from ._common import add_mapping_argument, bag_meta, finite_arg, read_log_for
 
-__all__ = ["add_log_model_arguments", "models_for", "effects_and_values", "filter_from", "read_with_models"]
+#: library parameters named by the flags of the log commands (``cli.flag_message``)
+LOG_FLAGS = {"specs": "--effects", "window_s": "--filter-window"}
+
+__all__ = ["LOG_FLAGS", "add_log_model_arguments", "models_for", "effects_and_values", "filter_from", "read_with_models"]
 
 
 def add_log_model_arguments(p: argparse.ArgumentParser) -> None:

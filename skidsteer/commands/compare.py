@@ -17,8 +17,9 @@ from skidsteer.model.compare import LogComparison, compare_log
 from skidsteer.model.errors import InputError
 
 from ._common import Progress, emit, finite_arg, fmt, out_dir, use_agg
-from ._logmodel import add_log_model_arguments, effects_and_values, filter_from, read_with_models
+from ._logmodel import LOG_FLAGS, add_log_model_arguments, effects_and_values, filter_from, read_with_models
 
+FLAGS = LOG_FLAGS
 NAME = "compare"
 HELP = "compare the model with measurement logs: one-step and rollout fit %, RMSE, bias, charge error"
 

@@ -16,8 +16,9 @@ from skidsteer.model.errors import InputError
 from skidsteer.model.params import PARAMETER_SPEC
 
 from ._common import OUTSIDE, Progress, emit, finite_arg, out_dir, savefig, use_agg
-from ._logmodel import add_log_model_arguments, effects_and_values, filter_from, read_with_models
+from ._logmodel import LOG_FLAGS, add_log_model_arguments, effects_and_values, filter_from, read_with_models
 
+FLAGS = LOG_FLAGS
 NAME = "diagnose"
 HELP = "where the model fails on logs and which physical effect is missing (ranked candidates, BIC + held-out error)"
 

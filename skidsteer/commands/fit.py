@@ -20,8 +20,9 @@ from skidsteer.model.logs import read_log_meta, require_terrain_column
 from skidsteer.model.signals import require_window_fits
 
 from ._common import Progress, bag_meta, emit, fmt, out_dir, read_log_for, use_agg
-from ._logmodel import add_log_model_arguments, effects_and_values, filter_from, models_for
+from ._logmodel import LOG_FLAGS, add_log_model_arguments, effects_and_values, filter_from, models_for
 
+FLAGS = LOG_FLAGS | {"path": "--out"}
 NAME = "fit"
 HELP = "calibrate parameters (mu, K, c_rr, alpha, effects' ...) by least squares over logs, with a held-out score"
 

@@ -14,7 +14,7 @@ from skidsteer.model.errors import InputError
 
 from ._common import emit, out_dir, savefig, seed_type, use_agg
 
-FLAGS = {"terrain_name": "--params-terrain", "speed_mps": "--speed", "time_s": "--time", "what": "--start"}
+FLAGS = {"terrain_name": "--params-terrain", "speed_mps": "--speed", "time_s": "--time"}
 NAME = "plan"
 HELP = "plan a route on a terrain map (energy, time or weighted cost) with OMPL"
 

@@ -14,6 +14,7 @@ import numpy as np
 
 from . import _common as C
 
+FLAGS = {"deadline_s": "--deadline", "time_cost_W": "--time-cost"}
 NAME = "profile"
 HELP = "optimal speed profile along a path (minimum time, minimum energy, weighted, deadline)"
 

@@ -16,6 +16,7 @@ from skidsteer.model.simulate import HILLY, Controller, Ground, Noise, SimResult
 
 from ._common import OUTSIDE, emit, finite_arg, savefig, seed_type, use_agg
 
+FLAGS = {"specs": "--effect"}
 NAME = "simulate"
 HELP = "closed-loop run (PI speed loops, voltage and power limits) written as a measurement log; effects hidden in the plant"
 
