@@ -855,3 +855,59 @@ def read_log_meta(path: str | Path) -> dict[str, str]:
 
 
 __all__ += ["read_log_meta"]
+
+
+def read_any_log(path: str | Path, mapping: str | Path | None = None, *, vehicle: Any = None) -> MeasurementLog:
+    """A measurement log from a CSV file, or from a ROS bag / MCAP file through a topic mapping.
+
+    Parameters
+    ----------
+    path : str or Path
+        A CSV log (``docs/measurement-log.md``), a ROS 1 ``.bag``, an ``.mcap`` file or a
+        ROS 2 bag folder.
+    mapping : str or Path, optional
+        The topic mapping (an embedded name or a TOML file); required for a bag.
+    vehicle : Vehicle, optional
+        Checks the wheel speeds against its top speed.
+
+    Returns
+    -------
+    MeasurementLog
+    """
+    from .bags import is_bag, read_bag
+
+    if is_bag(path):
+        return read_bag(path, require_mapping(path, mapping), vehicle=vehicle)
+    return read_log(path, vehicle=vehicle)
+
+
+def require_mapping(path: str | Path, mapping: str | Path | None) -> str | Path:
+    """``mapping``, or an ``InputError`` (``param="mapping"``) saying that the bag ``path`` needs one."""
+    if not mapping:
+        from .params import available
+
+        raise InputError(f"{path}: a ROS bag needs `mapping` NAME|FILE (embedded: {', '.join(available('mappings'))})", param="mapping")
+    return mapping
+
+
+def any_log_meta(path: str | Path, mapping: str | Path | None = None) -> dict[str, str]:
+    """The metadata of a log without reading its rows: a CSV's ``# key: value`` lines, or
+    what a bag's mapping says (vehicle, terrain, current).
+
+    Parameters
+    ----------
+    path : str or Path
+        A CSV log or a bag.
+    mapping : str or Path, optional
+        The topic mapping; required for a bag.
+
+    Returns
+    -------
+    dict of str to str
+    """
+    from .bags import is_bag, mapping_meta
+
+    return mapping_meta(require_mapping(path, mapping)) if is_bag(path) else read_log_meta(path)
+
+
+__all__ += ["read_any_log", "require_mapping", "any_log_meta"]

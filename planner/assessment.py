@@ -373,9 +373,9 @@ def map_with_params_file(tmap: Any, vehicle: P.Vehicle, path: str, terrain_name:
         name = terrain_name or P.params_file_terrain(path)
         names = [t.name for t in tmap.terrains]
         if name is None:
-            raise InputError(f"{path}: the file does not say which terrain it was fitted on; pass terrain_name (one of {', '.join(names)})", param="terrain_name")
+            raise InputError(f"{path}: the file does not say which terrain it was fitted on; pass `terrain_name` (one of {', '.join(names)})", param="terrain_name")
         if name not in names:
-            raise InputError(f"{path}: terrain {name!r} is not on map {tmap.name!r} (its terrains: {', '.join(names)}); pass terrain_name", param="terrain_name")
+            raise InputError(f"{path}: terrain {name!r} is not on map {tmap.name!r} (its terrains: {', '.join(names)}); pass `terrain_name`", param="terrain_name")
         notes.append(f"{path}: terrain values {', '.join(tkeys)} applied to {name!r}")
     tmap, vehicle = map_with_values(tmap, vehicle, vals, name)
     try:

@@ -179,17 +179,9 @@ def _timed(res: Any, t_in: np.ndarray, pitch: Any, terrain: Terrain) -> Trajecto
 
 def _log_commands(path: Path, vehicle: Vehicle, terrain: Terrain, pitch: float, law: str, mapping: str | None) -> tuple[Any, Trajectory]:
     """The commands of a measurement log (``cmd_v``, ``cmd_radius`` over ``t``)."""
-    from skidsteer.model.bags import is_bag, read_bag
-    from skidsteer.model.logs import read_log
+    from skidsteer.model.logs import read_any_log
 
-    if is_bag(path):
-        if not mapping:
-            from skidsteer.model.params import available
-
-            raise InputError(f"{path}: a ROS bag needs mapping NAME|FILE (embedded: {', '.join(available('mappings'))})", param="mapping")
-        log = read_bag(path, mapping, vehicle=vehicle)
-    else:
-        log = read_log(path, vehicle=vehicle)
+    log = read_any_log(path, mapping, vehicle=vehicle)
     if not log.has("cmd_v"):
         raise InputError(f"{path}: no commands (cmd_v) in this log to check")
     t = np.asarray(log["t"], float)

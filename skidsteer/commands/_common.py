@@ -16,8 +16,8 @@ from skidsteer.model.errors import InputError
 from skidsteer.model.reporting import fmt, jsonable
 from skidsteer.plots import OUTSIDE, savefig, use_agg
 
-__all__ = ["OUTSIDE", "Progress", "add_mapping_argument", "add_model_arguments", "add_output_arguments", "bag_meta", "emit", "finite_arg", "fmt",
-           "jsonable", "load_model", "mapping_for", "out_dir", "parse_float_list", "read_log_for", "refuse_out", "savefig", "seed_type", "use_agg"]
+__all__ = ["OUTSIDE", "Progress", "add_mapping_argument", "add_model_arguments", "add_output_arguments", "emit", "finite_arg", "fmt",
+           "jsonable", "load_model", "out_dir", "parse_float_list", "refuse_out", "savefig", "seed_type", "use_agg"]
 
 
 def add_model_arguments(p: argparse.ArgumentParser, vehicle: str | None = "pioneer3at", terrain: str | None = "vinyl") -> None:
@@ -179,29 +179,3 @@ def add_mapping_argument(p: argparse.ArgumentParser) -> None:
     """``--mapping NAME|FILE``: how a ROS bag / MCAP file given as a log maps to the log's columns."""
     p.add_argument("--mapping", default=None, metavar="NAME|FILE",
                    help=f"topic mapping for logs given as ROS bags (.bag, .mcap, ROS 2 bag folder): embedded {', '.join(P.available('mappings'))} or a TOML file")
-
-
-def mapping_for(args: argparse.Namespace, path: str | Path) -> str:
-    m = getattr(args, "mapping", None)
-    if not m:
-        raise InputError(f"{path}: a ROS bag needs --mapping NAME|FILE (embedded: {', '.join(P.available('mappings'))})")
-    return m
-
-
-def bag_meta(args: argparse.Namespace, path: str | Path) -> dict[str, str] | None:
-    """The log metadata a bag gets from its mapping (vehicle, terrain, current), or None
-    when ``path`` is not a bag (a CSV log)."""
-    from skidsteer.model.bags import is_bag, mapping_meta
-
-    return mapping_meta(mapping_for(args, path)) if is_bag(path) else None
-
-
-def read_log_for(args: argparse.Namespace, path: str | Path, vehicle: Any = None) -> Any:
-    """A measurement log from a CSV file, or from a ROS bag through ``--mapping``."""
-    from skidsteer.model.bags import is_bag, read_bag
-    from skidsteer.model.logs import read_log
-
-    if is_bag(path):
-        return read_bag(path, mapping_for(args, path), vehicle=vehicle)
-    return read_log(path, vehicle=vehicle)
-

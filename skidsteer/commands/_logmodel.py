@@ -9,11 +9,11 @@ from typing import Any
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
 from skidsteer.model.logfit import effects_from_names, read_params_effects
-from skidsteer.model.logs import MeasurementLog, read_log_meta, require_terrain_column, terrain_labels
+from skidsteer.model.logs import MeasurementLog, any_log_meta, read_any_log, require_terrain_column, terrain_labels
 from skidsteer.model.predict import V_STILL
 from skidsteer.model.signals import DerivativeFilter, require_window_fits
 
-from ._common import add_mapping_argument, bag_meta, finite_arg, read_log_for
+from ._common import add_mapping_argument, finite_arg
 
 #: library parameters named by the flags of the log commands (``cli.flag_message``)
 LOG_FLAGS = {"specs": "--effects", "window_s": "--filter-window"}
@@ -83,9 +83,9 @@ def filter_from(args: argparse.Namespace) -> tuple[DerivativeFilter, float]:
 
 def read_with_models(args: argparse.Namespace, path: str) -> tuple[MeasurementLog, P.Vehicle, P.Terrain]:
     # metadata first (cheap), so the rpm check can use the vehicle's top wheel speed
-    pre = bag_meta(args, path) or read_log_meta(path)
+    pre = any_log_meta(path, args.mapping)
     v, t = models_for(args, pre, path)
-    log = read_log_for(args, path, v)
+    log = read_any_log(path, args.mapping, vehicle=v)
     runs = terrain_labels(log)
     if runs and not args.terrain and not pre.get("terrain") and len({lab for lab, _, _ in runs}) == 1:
         v, t = models_for(args, pre | {"terrain": runs[0][0]}, path)  # the column names the terrain

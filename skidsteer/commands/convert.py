@@ -7,7 +7,9 @@ import argparse
 
 from skidsteer.model.bags import convert_bag
 
-from ._common import Progress, add_mapping_argument, emit, mapping_for
+from skidsteer.model.logs import require_mapping
+
+from ._common import Progress, add_mapping_argument, emit
 
 NAME = "convert"
 HELP = "write a ROS bag / MCAP file as a measurement log (CSV) through a topic mapping"
@@ -22,7 +24,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     prog = Progress("convert", None, unit="messages read")
-    rep = convert_bag(args.bag, mapping_for(args, args.bag), args.out, progress=prog.update)
+    rep = convert_bag(args.bag, require_mapping(args.bag, args.mapping), args.out, progress=prog.update)
     prog.done()
 
     def text() -> str:

@@ -16,10 +16,10 @@ from skidsteer.model.errors import InputError
 from skidsteer.model.logfit import DEFAULT_FREE, LogFitResult, fit_logs, split_holdout, write_params_file
 
 from skidsteer.log_figures import plot_comparison
-from skidsteer.model.logs import read_log_meta, require_terrain_column
+from skidsteer.model.logs import any_log_meta, read_any_log, require_terrain_column
 from skidsteer.model.signals import require_window_fits
 
-from ._common import Progress, bag_meta, emit, fmt, out_dir, read_log_for, use_agg
+from ._common import Progress, emit, fmt, out_dir, use_agg
 from ._logmodel import LOG_FLAGS, add_log_model_arguments, effects_and_values, filter_from, models_for
 
 FLAGS = LOG_FLAGS | {"path": "--out"}
@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--free: no parameter named")
     effects, vals = effects_and_values(args)
     # one vehicle and one terrain for all logs
-    metas = [bag_meta(args, p) or read_log_meta(p) for p in args.logs]
+    metas = [any_log_meta(p, args.mapping) for p in args.logs]
     if not args.terrain:
         names = sorted({m.get("terrain", "") for m in metas} - {""})
         if len(names) > 1:
@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
         if len(names) > 1:
             raise InputError(f"the logs are of different vehicles ({', '.join(names)}): fit one vehicle at a time, or pass --vehicle")
     vehicle, terrain = models_for(args, metas[0], args.logs[0])
-    logs = [read_log_for(args, p, vehicle) for p in args.logs]
+    logs = [read_any_log(p, args.mapping, vehicle=vehicle) for p in args.logs]
     for L in logs:
         require_terrain_column(L, terrain.name)
         require_window_fits(filt, L.t, L.segments, L.path)

@@ -1,0 +1,81 @@
+"""The figure of `skidsteer plan`: the routes on their map, coloured by each motor's power."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Sequence
+
+from skidsteer.plots import savefig, use_agg
+
+
+def plot_routes(tmap: Any, results: Sequence[Any], path: str | Path) -> str:
+    """The routes found, one panel each, on the map: terrains, elevation contours,
+    obstacles and no-go zones, and each motor's power along its track.
+
+    Parameters
+    ----------
+    tmap : TerrainMap
+        The map.
+    results : sequence of PlanResult
+        The plans (those without a route are left out).
+    path : str or Path
+        The PNG file to write.
+
+    Returns
+    -------
+    str
+        The file written.
+    """
+    use_agg()
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from matplotlib.collections import LineCollection
+    from matplotlib.patches import Patch
+
+    ok = [r for r in results if r.ok]
+    fig, axes = plt.subplots(1, len(ok), figsize=(6.5 * len(ok) + 1.5, 5.6), squeeze=False)
+    x0, y0, x1, y1 = tmap.bounds
+    X, Y = np.meshgrid(np.linspace(x0, x1, 200), np.linspace(y0, y1, 150))
+    T = tmap.terrain_index(X, Y)
+    cmap = plt.get_cmap("Pastel2")
+    lc = None
+    for ax, r in zip(axes[0], ok):
+        ax.imshow(T, origin="lower", extent=(x0, x1, y0, y1), cmap=cmap, vmin=0, vmax=7, alpha=0.8)
+        if tmap.has_elevation:
+            cs = ax.contour(X, Y, tmap.elevation(X, Y), levels=8, colors="0.5", linewidths=0.6)
+            ax.clabel(cs, fontsize=6, fmt="%.1f m")
+        for shapes, colour, alpha, default in ((tmap.obstacles, "0.3", 1.0, "obstacle"), (tmap.nogo, "tab:blue", 0.5, "no-go")):
+            for s in shapes:
+                o = s.outline()
+                if len(o) == 0:
+                    continue
+                ax.fill(o[:, 0], o[:, 1], color=colour, alpha=alpha)
+                ax.annotate(s.label or default, (float(np.mean(o[:, 0])), float(np.max(o[:, 1]))), xytext=(0, 2),
+                            textcoords="offset points", ha="center", va="bottom", fontsize=7)
+        ex = r.exact
+        for off, power in ((-0.12, ex.P_l), (0.12, ex.P_r)):
+            nx, ny = -np.sin(ex.heading), np.cos(ex.heading)
+            q = np.column_stack([ex.x + off * nx, ex.y + off * ny])
+            lc = LineCollection(np.stack([q[:-1], q[1:]], axis=1), cmap="inferno", norm=plt.Normalize(-10, r.limits.get("P_max", 51.0)))
+            lc.set_array(power[:-1])
+            lc.set_linewidth(2.5)
+            ax.add_collection(lc)
+        ax.plot(*r.start[:2], "go", label="start")
+        ax.plot(*r.goal[:2], "r*", ms=12, label="goal")
+        ax.set_title(f"{r.objective}: {ex.energy_j:.0f} J, {ex.time_s:.1f} s, {ex.length_m:.1f} m", fontsize=10)
+        ax.set_xlim(x0, x1)
+        ax.set_ylim(y0, y1)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+    if lc is not None:
+        fig.colorbar(lc, ax=list(axes[0]), label="motor power [W] (left/right tracks)", shrink=0.8)
+    # one key for the terrains (colours of the map) and the markers, outside the data
+    handles = [Patch(color=cmap(k / 7.0), alpha=0.8, label=t.name) for k, t in enumerate(tmap.terrains)]
+    handles += axes[0][0].get_legend_handles_labels()[0] if ok else []
+    fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 8), fontsize=8, frameon=False)
+    fig.suptitle(f"{tmap.name}: {tmap.description}" if getattr(tmap, "description", "") else tmap.name, fontsize=9)
+    return savefig(fig, path)
+
+
+__all__ = ["plot_routes"]
