@@ -11,6 +11,7 @@ from typing import Any
 
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
+from skidsteer.model.status import PlanStatus
 
 from skidsteer.plan_figures import plot_routes
 
@@ -52,9 +53,7 @@ def _progress(msg: str) -> None:
 def run(args: argparse.Namespace) -> int:
     from skidsteer.planner.assessment import map_with_params_file
     from skidsteer.planner.maps import load_map, parse_pose
-    from skidsteer.planner.plan import solve
-
-    from skidsteer.planner.assessment import assess_trajectory, route_trajectory
+    from skidsteer.planner.routes import plan_routes
 
     tmap = load_map(args.scenario)
     start = parse_pose(args.start, "--start") if args.start is not None else None
@@ -70,34 +69,13 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--weight {args.weight}: must be a finite number of J/s >= 0")
     if args.iterations is not None and args.iterations <= 0:
         raise InputError(f"--iterations {args.iterations}: must be a positive integer")
-    kw = dict(planner=args.planner, weight_w=args.weight, speed_mps=args.speed, time_s=args.time, iterations=args.iterations, seed=args.seed, progress=_progress, start=start, goal=goal, reverse=True if args.reverse else None)
+    kw = dict(planner=args.planner, weight_w=args.weight, speed_mps=args.speed, time_s=args.time, iterations=args.iterations, seed=args.seed, start=start, goal=goal, reverse=True if args.reverse else None)
     d = out_dir(args)  # before planning: a bad --out fails at once, not after the search
-    objectives = ["energy", "time"] if args.compare else [args.objective]
-    results = [solve(tmap, veh, o, **kw) for o in objectives]
-    reports = [r.to_dict(tmap) for r in results]
-    assessed = {}
-    if args.params:  # the calibration's coverage and the energy interval of each route found
-        for r, rep in zip(results, reports):
-            if r.ok:
-                assessed[r.objective] = assess_trajectory(args.params, route_trajectory(r, tmap), veh, calibrated_terrain=calibrated)
-                rep.update(assessed[r.objective].to_dict())
+    plans = plan_routes(tmap, veh, args.objective, compare=args.compare, params=args.params, calibrated_terrain=calibrated, progress=_progress, **kw)
+    results, report = list(plans.results), plans.to_dict()
     plot = None
     if d is not None and any(r.ok for r in results):
-        plot = plot_routes(tmap, results, d / ("plan_compare.png" if args.compare else f"plan_{objectives[0]}.png"))
-    if args.compare:
-        report: dict[str, Any] = {"status": "ok" if all(r.ok for r in results) else "no feasible route", "scenario": tmap.name, "routes": {o: rep for o, rep in zip(objectives, reports)}}
-        if all(r.ok for r in results):
-            e, t = reports
-            report["difference"] = {
-                "energy_saved_j": t["energy_j"] - e["energy_j"],
-                "energy_saved_pct": 100.0 * (t["energy_j"] - e["energy_j"]) / t["energy_j"],
-                "time_saved_s": e["time_s"] - t["time_s"],
-            }
-        from skidsteer.planner.profile import profile_routes  # routes compared as drivable trajectories
-
-        profile_routes(report, veh, tmap, progress=_progress)
-    else:
-        report = reports[0]
+        plot = plot_routes(tmap, results, d / ("plan_compare.png" if args.compare else f"plan_{args.objective}.png"))
     if notes:
         report["notes"] = notes
     if plot:
@@ -106,8 +84,8 @@ def run(args: argparse.Namespace) -> int:
         from skidsteer.planner.route_export import route_from_plan, write_route_files
 
         report["route_files"] = write_route_files(d, [route_from_plan(r, tmap) for r in results if r.ok])
-    emit(args, report, lambda: _text(tmap, results, reports, plot, assessed) + "".join(f"\nroute: {p}" for p in report.get("route_files", [])))
-    return 0 if all(r.ok for r in results) else 1
+    emit(args, report, lambda: _text(tmap, results, plans.route_reports(), plot, plans.assessments) + "".join(f"\nroute: {p}" for p in report.get("route_files", [])))
+    return 0 if plans.status == PlanStatus.OK else 1
 
 
 def _fmt_route(rep: dict[str, Any]) -> list[str]:
