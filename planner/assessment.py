@@ -335,6 +335,26 @@ def profile_trajectory(res: Any) -> Trajectory:
     return Trajectory(t, np.asarray(wl, float), np.asarray(wr, float), pitch, [pb.terrain(nd.terrain[int(j)]) for j in k], float(res.total_energy_J))
 
 
+def assess_profile(params_path: str, res: Any) -> RouteAssessment:
+    """Coverage and energy interval of a speed profile under a fit's parameter file.
+
+    Parameters
+    ----------
+    params_path : str
+        The parameter file (``skidsteer fit --out``).
+    res : ProfileResult
+        The profile; one that did not solve is reported ``not covered`` with no interval.
+
+    Returns
+    -------
+    RouteAssessment
+    """
+    if not res.success:
+        why = f"the profile did not solve ({res.status})"
+        return RouteAssessment(CoverageStatus.NOT_COVERED, None, IntervalStatus.NOT_COVERED, math.nan, None, note=why, notes=(why,))
+    return assess_trajectory(params_path, profile_trajectory(res), res.problem.vehicle, law=res.problem.law)
+
+
 def map_with_params_file(tmap: Any, vehicle: P.Vehicle, path: str, terrain_name: str | None = None) -> tuple[Any, P.Vehicle, str | None, list[str]]:
     """A fit's parameter file applied to a map for planning.
 
@@ -387,4 +407,4 @@ def map_with_params_file(tmap: Any, vehicle: P.Vehicle, path: str, terrain_name:
     return tmap, vehicle, name, notes
 
 
-__all__ = ["Trajectory", "RouteAssessment", "distinct_samples", "assess_trajectory", "route_trajectory", "profile_trajectory", "map_with_params_file", "TERRAIN_KEYS"]
+__all__ = ["Trajectory", "RouteAssessment", "distinct_samples", "assess_trajectory", "route_trajectory", "profile_trajectory", "assess_profile", "map_with_params_file", "TERRAIN_KEYS"]

@@ -163,7 +163,18 @@ def load_profile_path(arg: str, terrain_name: str, *, smoothing: float = 0.0, tr
 
 
 def table_columns(path: Path) -> list[str]:
-    """The lower-case column names of a table's header (the first line not a comment)."""
+    """The lower-case column names of a table's header (the first line not a comment).
+
+    Parameters
+    ----------
+    path : Path
+        A CSV or whitespace-separated table.
+
+    Returns
+    -------
+    list of str
+        Empty when the file has no header line.
+    """
     for line in path.read_text(encoding="utf-8", errors="replace").splitlines():
         s = line.strip()
         if s and not s.startswith("#"):

@@ -35,6 +35,12 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``skidsteer`` parser with one sub-parser per module of ``skidsteer.commands``.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+    """
     import skidsteer.commands as pkg
 
     parser = _Parser(prog="skidsteer", description="skidsteer: energy and time costs for skid-steered wheeled robots (Yu, Collins & Chuy power model).")
@@ -55,6 +61,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run one ``skidsteer`` command line.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after ``skidsteer`` (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status (see the module's docstring).
+    """
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -100,10 +118,24 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def flag_message(e: InputError, flags: dict[str, str]) -> str:
-    """The message of a library error naming the command's flags instead of the library's
-    parameters: every parameter written in backticks (```dt```), else the first whole-word
-    mention of the error's ``param``, becomes the flag (``flags``, default ``--`` + the name
-    with dashes)."""
+    """The message of a library error naming the command's flags instead of the library's parameters.
+
+    Every parameter written in backticks (```dt```), else the first whole-word mention of
+    the error's ``param``, becomes its flag.
+
+    Parameters
+    ----------
+    e : InputError
+        The library's error.
+    flags : dict of str to str
+        The command's ``FLAGS`` (library parameter -> flag); a name not in it becomes
+        ``--`` + the name with dashes.
+
+    Returns
+    -------
+    str
+        The message to show.
+    """
     text = str(e)
 
     def flag(name: str) -> str:

@@ -7,7 +7,6 @@ import json
 import math
 import os
 import sys
-import time
 from pathlib import Path
 from typing import Any, Callable
 
@@ -15,23 +14,37 @@ from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
 from skidsteer.model.reporting import fmt, jsonable
 from skidsteer.plots import OUTSIDE, savefig, use_agg
+from skidsteer.progress import Progress
 
 __all__ = ["OUTSIDE", "Progress", "add_mapping_argument", "add_model_arguments", "add_output_arguments", "emit", "finite_arg", "fmt",
            "jsonable", "load_model", "out_dir", "parse_float_list", "refuse_out", "savefig", "seed_type", "use_agg"]
 
 
 def add_model_arguments(p: argparse.ArgumentParser, vehicle: str | None = "pioneer3at", terrain: str | None = "vinyl") -> None:
+    """Add ``--vehicle``, ``--terrain`` (with these defaults) and ``--params`` to parser ``p``."""
     p.add_argument("--vehicle", default=vehicle, help=f"embedded vehicle name or TOML file (default {vehicle}); known: {', '.join(P.available('vehicles'))}")
     p.add_argument("--terrain", default=terrain, help=f"embedded terrain name or TOML file (default {terrain}); known: {', '.join(P.available('terrains'))}")
     p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit` (overrides vehicle/terrain values)")
 
 
 def add_output_arguments(p: argparse.ArgumentParser, out_default: str | None = None) -> None:
+    """Add ``--json`` and ``--out DIR`` (plots; default ``out_default``) to parser ``p``."""
     p.add_argument("--json", action="store_true", help="print one JSON object for machines instead of text")
     p.add_argument("--out", default=out_default, help="directory for PNG plots" + (f" (default {out_default})" if out_default else " (none by default)"))
 
 
 def load_model(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain]:
+    """The vehicle and terrain of ``--vehicle``, ``--terrain`` with ``--params`` applied.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    tuple of Vehicle, Terrain
+    """
     v = P.vehicle(args.vehicle)
     t = P.terrain(args.terrain)
     return P.apply_params_file(v, t, getattr(args, "params", None))
@@ -47,6 +60,17 @@ def emit(args: argparse.Namespace, report: dict[str, Any], text: str | Callable[
 
 
 def out_dir(args: argparse.Namespace) -> Path | None:
+    """The ``--out`` folder, created and checked writable (None without ``--out``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    Path or None
+    """
     d = getattr(args, "out", None)
     if not d:
         return None
@@ -67,6 +91,19 @@ def refuse_out(args: argparse.Namespace, why: str) -> None:
 
 
 def parse_float_list(text: str, name: str) -> list[float]:
+    """Comma-separated numbers of flag ``name`` (``inf``, ``-inf``, ``straight`` allowed; NaN refused).
+
+    Parameters
+    ----------
+    text : str
+        The flag's value.
+    name : str
+        The flag, named in errors.
+
+    Returns
+    -------
+    list of float
+    """
     out = []
     for tok in str(text).split(","):
         tok = tok.strip()
@@ -92,6 +129,19 @@ def parse_float_list(text: str, name: str) -> list[float]:
 
 
 def finite_arg(value: str, name: str) -> float:
+    """One finite number given to flag ``name``.
+
+    Parameters
+    ----------
+    value : str
+        The flag's value.
+    name : str
+        The flag, named in errors.
+
+    Returns
+    -------
+    float
+    """
     vals = parse_float_list(value, name)
     if len(vals) != 1 or not math.isfinite(vals[0]):
         raise InputError(f"{name}: expected one finite number, got {value!r}")
@@ -119,60 +169,6 @@ def seed_type(minimum: int = 0) -> Callable[[str], int]:
 
     parse.__name__ = "seed"  # argparse names the type in its message
     return parse
-
-
-class Progress:
-    """Progress on stderr for anything longer than a few seconds, with an ETA.
-
-    On a terminal: a tqdm bar, redrawn at most twice a second. Otherwise (a log file, CI):
-    a plain line (tqdm's text) at most every ``every_s`` seconds (30 by default), because
-    tqdm itself joins its updates with carriage returns into one ever-growing line of a
-    file. ``SKIDSTEER_PROGRESS=0`` silences it; ``total`` None counts without an end.
-    """
-
-    def __init__(self, label: str, total: int | None, force: bool = False, every_s: float | None = None, unit: str = "") -> None:
-        self.label, self.total, self.unit = label, (None if total is None else max(total, 1)), unit
-        self.tty = bool(getattr(sys.stderr, "isatty", lambda: False)())
-        self.enabled = force or os.environ.get("SKIDSTEER_PROGRESS", "1") != "0"
-        self.every = every_s if every_s is not None else (0.5 if self.tty else 30.0)
-        self.t0 = self.last = time.monotonic()
-        self.bar: Any = None
-
-    def _line(self, done: int, note: str, now: float) -> str:
-        from tqdm import tqdm
-
-        total = "/{total_fmt}" if self.total else ""
-        eta = ", ETA {remaining})" if self.total and done < self.total else ")"
-        note = note.replace("{", "{{").replace("}", "}}")
-        fmt_ = "{desc}: {n_fmt}" + total + (f" {self.unit}" if self.unit else "") + note + " ({elapsed}" + eta
-        return tqdm.format_meter(done, self.total, now - self.t0, prefix=self.label, bar_format=fmt_)
-
-    def update(self, done: int, note: str = "") -> None:
-        """Report ``done`` steps of ``total`` (an absolute count) with a short ``note``."""
-        if not self.enabled:
-            return
-        done = done if self.total is None else min(done, self.total)
-        if self.tty:
-            if self.bar is None:
-                from tqdm import tqdm
-
-                self.bar = tqdm(total=self.total, desc=self.label, unit=f" {self.unit}" if self.unit else "it", file=sys.stderr,
-                                mininterval=self.every, leave=True, dynamic_ncols=True)
-            self.bar.set_postfix_str(note, refresh=False)
-            self.bar.update(done - self.bar.n)
-            return
-        now = time.monotonic()
-        if now - self.last < self.every:
-            return
-        self.last = now
-        sys.stderr.write(self._line(done, f" {note}" if note else "", now) + "\n")
-        sys.stderr.flush()
-
-    def done(self) -> None:
-        """End the bar (on a terminal its last state stays on its own line)."""
-        if self.bar is not None:
-            self.bar.close()
-            self.bar = None
 
 
 def add_mapping_argument(p: argparse.ArgumentParser) -> None:

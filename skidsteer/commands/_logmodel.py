@@ -22,8 +22,14 @@ __all__ = ["LOG_FLAGS", "add_log_model_arguments", "models_for", "effects_and_va
 
 
 def add_log_model_arguments(p: argparse.ArgumentParser) -> None:
-    """Model options shared by `compare` and `fit`: the log's metadata names the vehicle and
-    terrain unless these flags override it."""
+    """Add the model flags of the log commands (the log's metadata names the vehicle and
+    terrain unless these flags override it).
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The sub-command's parser.
+    """
     p.add_argument("--vehicle", default=None, help=f"vehicle name or TOML file (default: the log's '# vehicle:' line, else pioneer3at); known: {', '.join(P.available('vehicles'))}")
     p.add_argument("--terrain", default=None, help=f"terrain name or TOML file (default: the log's '# terrain:' line, else vinyl); known: {', '.join(P.available('terrains'))}")
     p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit` (chapter values and effects)")
@@ -50,13 +56,39 @@ def _resolve(kind: str, flag: str | None, meta_name: str | None, default: str, w
 
 
 def models_for(args: argparse.Namespace, log_meta: dict[str, str], where: str) -> tuple[P.Vehicle, P.Terrain]:
+    """The vehicle and terrain of a log: the flags, else the log's metadata, else the
+    defaults; with ``--params`` applied.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+    log_meta : dict of str to str
+        The log's metadata (``model.logs.any_log_meta``).
+    where : str
+        The log, named in errors.
+
+    Returns
+    -------
+    tuple of Vehicle, Terrain
+    """
     vname = _resolve("vehicles", args.vehicle, log_meta.get("vehicle"), "pioneer3at", where)
     tname = _resolve("terrains", args.terrain, log_meta.get("terrain"), "vinyl", where)
     return P.apply_params_file(P.vehicle(vname), P.terrain(tname), args.params)
 
 
 def effects_and_values(args: argparse.Namespace) -> tuple[list[Any], dict[str, float]]:
-    """Effects from --params ([effects]) and --effects, with their values."""
+    """The effects of ``--params`` (its ``[effects]``) and ``--effects``, with their values.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    tuple of (list of effects, dict of str to float)
+    """
     names, vals = read_params_effects(args.params)
     effects = effects_from_names(names, args.effects_from)
     if args.effects:
@@ -72,6 +104,18 @@ def effects_and_values(args: argparse.Namespace) -> tuple[list[Any], dict[str, f
 
 
 def filter_from(args: argparse.Namespace) -> tuple[DerivativeFilter, float]:
+    """The derivative filter (``--filter-window``) and the standstill threshold (``--v-still``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    tuple of (DerivativeFilter, float)
+        The filter and the threshold [m/s].
+    """
     w = finite_arg(args.filter_window, "--filter-window")
     if w <= 0:
         raise InputError(f"--filter-window {w}: must be positive")
@@ -82,6 +126,19 @@ def filter_from(args: argparse.Namespace) -> tuple[DerivativeFilter, float]:
 
 
 def read_with_models(args: argparse.Namespace, path: str) -> tuple[MeasurementLog, P.Vehicle, P.Terrain]:
+    """A log and its model, checked: the terrain column agrees and the filter window fits.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+    path : str
+        The log (CSV or bag).
+
+    Returns
+    -------
+    tuple of MeasurementLog, Vehicle, Terrain
+    """
     # metadata first (cheap), so the rpm check can use the vehicle's top wheel speed
     pre = any_log_meta(path, args.mapping)
     v, t = models_for(args, pre, path)

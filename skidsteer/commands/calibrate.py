@@ -14,12 +14,31 @@ HELP = "fit unpublished vehicle/terrain parameters (default mu,K,c_rr) to the ch
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the command's flags to its parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The sub-command's parser.
+    """
     add_model_arguments(p)
     p.add_argument("--free", default="mu,K,c_rr", help=f"comma-separated parameters to fit (default mu,K,c_rr; any of {','.join(DEFAULT_FREE)},b)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the command on its parsed flags and print the report (text, or JSON with ``--json``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    int
+        The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
+    """
     vehicle, terrain = load_model(args)
     free = [f.strip() for f in args.free.split(",") if f.strip()]
     allowed = set(DEFAULT_FREE) | {"b"}

@@ -21,6 +21,13 @@ HELP = "feasibility of a constant arc or a trajectory for each motor (exit 0 fea
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the command's flags to its parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The sub-command's parser.
+    """
     p.add_argument("file", nargs="?", default=None, metavar="FILE", help="trajectory: CSV t,x,y[,heading] or t,v,radius; a measurement log (cmd_v, cmd_radius); or JSON from `skidsteer plan`/`skidsteer profile`")
     p.add_argument("--speed", type=str, default=None, help="constant-arc check: commanded linear speed [m/s]")
     p.add_argument("--radius", type=str, default=None, help="constant-arc check: commanded radius r_c [m] (signed, positive left; 'inf' straight)")
@@ -112,6 +119,18 @@ def _trajectory_text(fc: Any, report: dict, vehicle: P.Vehicle, plots: list[str]
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the command on its parsed flags and print the report (text, or JSON with ``--json``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    int
+        The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
+    """
     from skidsteer.planner.trajectory_files import check_file
 
     vehicle, terrain = C.load_model(args)

@@ -25,6 +25,13 @@ HELP = "compare the model with measurement logs: one-step and rollout fit %, RMS
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the command's flags to its parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The sub-command's parser.
+    """
     p.add_argument("logs", nargs="+", metavar="LOG", help="measurement log(s) (CSV, docs/measurement-log.md)")
     add_log_model_arguments(p)
     p.add_argument("--window", default="10", help="window length [s] for the windowed charge error (default 10)")
@@ -34,6 +41,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the command on its parsed flags and print the report (text, or JSON with ``--json``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    int
+        The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
+    """
     filt, v_still = filter_from(args)
     window = finite_arg(args.window, "--window")
     if window <= 0:
@@ -71,6 +90,19 @@ def run(args: argparse.Namespace) -> int:
 
 
 def text_report(results: Sequence[LogComparison], plots: dict[str, list[str]] | None = None) -> str:
+    """The text report of log comparisons.
+
+    Parameters
+    ----------
+    results : sequence of LogComparison
+        One per log.
+    plots : dict of str to list of str, optional
+        The plots written, per log file.
+
+    Returns
+    -------
+    str
+    """
     lines: list[str] = []
     for c in results:
         L = c.log

@@ -16,6 +16,13 @@ HELP = "write a ROS bag / MCAP file as a measurement log (CSV) through a topic m
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the command's flags to its parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The sub-command's parser.
+    """
     p.add_argument("bag", metavar="BAG", help="ROS 1 .bag, .mcap file, or ROS 2 bag folder (with metadata.yaml)")
     add_mapping_argument(p)
     p.add_argument("--out", required=True, metavar="LOG.csv", help="the measurement log to write (whole or not at all)")
@@ -23,6 +30,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the command on its parsed flags and print the report (text, or JSON with ``--json``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    int
+        The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
+    """
     prog = Progress("convert", None, unit="messages read")
     rep = convert_bag(args.bag, require_mapping(args.bag, args.mapping), args.out, progress=prog.update)
     prog.done()

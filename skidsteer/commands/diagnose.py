@@ -24,6 +24,13 @@ HELP = "where the model fails on logs and which physical effect is missing (rank
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the command's flags to its parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The sub-command's parser.
+    """
     p.add_argument("logs", nargs="+", metavar="LOG", help="measurement log(s) of one vehicle (docs/measurement-log.md)")
     add_log_model_arguments(p)
     p.add_argument("--free", default="", help=f"chapter symbols refitted in every model, comma-separated (default none); known: {', '.join(PARAMETER_SPEC)}")
@@ -35,6 +42,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the command on its parsed flags and print the report (text, or JSON with ``--json``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    int
+        The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
+    """
     filt, v_still = filter_from(args)
     logs = []
     vt = None
@@ -96,6 +115,20 @@ def _data_of(res: DiagnoseResult, logs: Sequence[Any]) -> list[Any]:
 
 
 def plot_diagnosis(res: DiagnoseResult, d: Path) -> list[str]:
+    """Residuals before and after the added effects, where the model fails, the ranking.
+
+    Parameters
+    ----------
+    res : DiagnoseResult
+        The diagnosis.
+    d : Path
+        The folder to write into.
+
+    Returns
+    -------
+    list of str
+        The files written.
+    """
     use_agg()
     import matplotlib.pyplot as plt
 

@@ -23,6 +23,13 @@ HELP = "design a calibration drive (program + command CSV) that most reduces the
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the command's flags to its parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The sub-command's parser.
+    """
     add_model_arguments(p)
     p.add_argument("--budget-s", default="120", help="length of the drive [s] (default 120)")
     p.add_argument("--free", default=None, help="parameters the fit will free, comma-separated (default: those of --params' [uncertainty], else mu,K,c_rr)")
@@ -33,6 +40,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the command on its parsed flags and print the report (text, or JSON with ``--json``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    int
+        The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
+    """
     from skidsteer.model.logfit import effects_from_names, read_params_effects
     from skidsteer.model.simulate import Noise
     from skidsteer.model.uncertainty import read_uncertainty

@@ -28,6 +28,13 @@ HELP = "calibrate parameters (mu, K, c_rr, alpha, effects' ...) by least squares
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the command's flags to its parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The sub-command's parser.
+    """
     p.add_argument("logs", nargs="+", metavar="LOG", help="measurement log(s) of one vehicle on one terrain")
     add_log_model_arguments(p)
     p.add_argument("--free", default=",".join(DEFAULT_FREE), help=f"parameters to fit, comma-separated: the chapter's symbols (mu, K, c_rr, alpha, m, I, b, L, C, R_e, K_T, eta, ...) and effects' parameters or effect names (default {','.join(DEFAULT_FREE)})")
@@ -39,6 +46,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the command on its parsed flags and print the report (text, or JSON with ``--json``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    int
+        The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
+    """
     filt, v_still = filter_from(args)
     if args.max_nfev is not None and args.max_nfev < 1:
         raise InputError(f"--max-nfev {args.max_nfev}: must be at least 1")

@@ -7,13 +7,22 @@ import argparse
 
 
 from . import _common as C
-from .profile import add_path_arguments, plot_profiles, problem_from_args
+from skidsteer.profile_figures import plot_profiles
+
+from .profile import add_path_arguments, problem_from_args
 
 NAME = "pareto"
 HELP = "time-versus-energy Pareto front of speed profiles along a path (table and PNG)"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the command's flags to its parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The sub-command's parser.
+    """
     add_path_arguments(p)
     p.add_argument("--points", type=int, default=8, help="number of deadlines on the front (default 8)")
     C.add_model_arguments(p)
@@ -46,6 +55,18 @@ def _plot(front, path) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the command on its parsed flags and print the report (text, or JSON with ``--json``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    int
+        The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
+    """
     from skidsteer.planner.profile_pareto import pareto_front
 
     pb = problem_from_args(args, objective="energy")

@@ -23,6 +23,13 @@ HELP = "plan a route on a terrain map (energy, time or weighted cost) with OMPL"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the command's flags to its parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The sub-command's parser.
+    """
     from skidsteer.planner.maps import DEFAULT_MAP, available
     from skidsteer.planner.ompl_adapter import DEFAULT_PLANNER, PLANNERS
 
@@ -51,6 +58,18 @@ def _progress(msg: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the command on its parsed flags and print the report (text, or JSON with ``--json``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    int
+        The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
+    """
     from skidsteer.planner.assessment import map_with_params_file
     from skidsteer.planner.maps import load_map, parse_pose
     from skidsteer.planner.routes import plan_routes

@@ -6,11 +6,11 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from pathlib import Path as FsPath
 from typing import Any
 
 import numpy as np
 
+from skidsteer.profile_figures import plot_profiles
 
 from . import _common as C
 
@@ -20,6 +20,7 @@ HELP = "optimal speed profile along a path (minimum time, minimum energy, weight
 
 
 def add_path_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the flags of a path and its speed bounds (shared with `pareto`) to parser ``p``."""
     p.add_argument("path", metavar="PATHFILE|SCENARIO", help="`skidsteer plan --json` output, a CSV of x,y[,heading] waypoints, or a map scenario name (planned with `skidsteer plan`)")
     p.add_argument("--nodes", type=int, default=None, help="number of nodes along the path (default: one per 5 cm, 50..400)")
     p.add_argument("--v-start", type=float, default=0.0, help="speed at the start [m/s] (default 0)")
@@ -33,6 +34,13 @@ def add_path_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the command's flags to its parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The sub-command's parser.
+    """
     add_path_arguments(p)
     p.add_argument("--objective", choices=("time", "energy", "weighted"), default="time", help="what to minimise (default time); weighted: energy + TIME_COST x time")
     p.add_argument("--deadline", type=float, default=None, help="upper bound on the total time [s] (with --objective energy: minimum energy under a deadline)")
@@ -56,6 +64,21 @@ def _verified_text(res: Any) -> str:
 
 
 def problem_from_args(args: argparse.Namespace, objective: str | None = None, deadline: float | None = None) -> Any:
+    """The speed-profile problem the flags describe.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags (``add_path_arguments`` and the model's).
+    objective : str, optional
+        Overrides ``--objective``.
+    deadline : float, optional
+        Upper bound on the total time [s].
+
+    Returns
+    -------
+    ProfileProblem
+    """
     from skidsteer.planner import profile as pr
 
     from skidsteer.planner.paths import scenario_map
@@ -83,6 +106,17 @@ def problem_from_args(args: argparse.Namespace, objective: str | None = None, de
 
 
 def summary_text(res: Any) -> str:
+    """The text report of a solved (or failed) profile.
+
+    Parameters
+    ----------
+    res : ProfileResult
+        The profile.
+
+    Returns
+    -------
+    str
+    """
     lines = [f"objective: {res.objective}   status: {res.status}"]
     if not res.success:
         lines.append(res.message)
@@ -114,32 +148,19 @@ def summary_text(res: Any) -> str:
     return "\n".join(lines)
 
 
-def plot_profiles(results: list[Any], labels: list[str], path: FsPath) -> str:
-    C.use_agg()
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
-    veh = results[0].problem.vehicle
-    for res, lab in zip(results, labels):
-        axes[0].plot(res.s, res.v, label=lab)
-        for side, ax, name in (("l", axes[1], "left"), ("r", axes[2], "right")):
-            ax.plot(res.eval_s, res.arrays[f"P_{side}"], label=f"{lab}")
-        axes[3].plot(res.s, np.concatenate([[0.0], np.cumsum(res.interval_energy())]), label=lab)
-    nd = results[0].nodes
-    axes[0].plot(nd.s, np.minimum(nd.v_wheel_cap, 2 * np.max(results[0].v) + 0.1), "k:", lw=1, label="wheel-speed limit")
-    axes[0].set_ylabel("speed [m/s]")
-    for ax, name in ((axes[1], "left"), (axes[2], "right")):
-        ax.axhline(veh.P_max, color="r", ls="--", lw=1, label=f"limit {veh.P_max:g} W")
-        ax.set_ylabel(f"{name} motor power [W]")
-    axes[3].set_ylabel("cumulative energy [J]")
-    axes[3].set_xlabel("arc length s [m]")
-    for ax in axes:
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, loc="best")
-    return C.savefig(fig, path)
-
-
 def run(args: argparse.Namespace) -> int:
+    """Run the command on its parsed flags and print the report (text, or JSON with ``--json``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    int
+        The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
+    """
     from skidsteer.planner import profile as pr
 
     pb = problem_from_args(args, deadline=args.deadline)
@@ -162,14 +183,11 @@ def run(args: argparse.Namespace) -> int:
         report["notes"] = list(report["notes"]) + [f"--out {d}: nothing written, the profile did not solve ({res.status})"]
         print(f"skidsteer profile: --out {d}: nothing written, the profile did not solve ({res.status})", file=sys.stderr)
     assessed = None
-    if args.params and res.success:  # the calibration's coverage and the energy interval of the profile
-        from skidsteer.planner.assessment import assess_trajectory, profile_trajectory
+    if args.params:  # the calibration's coverage and the energy interval of the profile
+        from skidsteer.planner.assessment import assess_profile
 
-        assessed = assess_trajectory(args.params, profile_trajectory(res), pb.vehicle, law=pb.law)
+        assessed = assess_profile(args.params, res)
         report.update(assessed.to_dict())
-    elif args.params:
-        report["coverage"] = {"status": "not covered", "outside_pct": None, "by": {}, "note": f"the profile did not solve ({res.status})"}
-        report["energy_interval_j"] = None
 
     def text() -> str:
         out = summary_text(res) + ("\nplots: " + ", ".join(report.get("plots", [])) if report.get("plots") else "") + "".join(f"\nroute: {p}" for p in report.get("route_files", []))

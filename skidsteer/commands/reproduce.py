@@ -14,11 +14,30 @@ HELP = "regenerate the chapter's Figs. 4, 6-12 and 17 and print its characterist
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the command's flags to its parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The sub-command's parser.
+    """
     add_model_arguments(p)
     add_output_arguments(p)  # figures only when asked: --out DIR
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the command on its parsed flags and print the report (text, or JSON with ``--json``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    int
+        The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
+    """
     vehicle, terrain = load_model(args)
     from skidsteer.chapter_figures import make_figures
     from skidsteer.model.chapter import fig18_run, fig18_summary

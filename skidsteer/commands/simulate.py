@@ -4,7 +4,6 @@ library acting in the plant and hidden from the file."""
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
 from skidsteer.model import params as P
@@ -14,7 +13,9 @@ from skidsteer.model.programs import available_programs, program
 from skidsteer.model.scenario import read_scenario
 from skidsteer.model.simulate import HILLY, Controller, Ground, Noise, SimResult, simulate, write_log
 
-from ._common import OUTSIDE, emit, finite_arg, savefig, seed_type, use_agg
+from skidsteer.simulate_figures import plot_run
+
+from ._common import emit, finite_arg, seed_type
 
 FLAGS = {"specs": "--effect"}
 NAME = "simulate"
@@ -22,6 +23,13 @@ HELP = "closed-loop run (PI speed loops, voltage and power limits) written as a 
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the command's flags to its parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The sub-command's parser.
+    """
     p.add_argument(
         "scenario", nargs="?", default=None, metavar="SCENARIO",
         help="VEHICLE[/TERRAIN] (e.g. pioneer3at/vinyl) or a scenario TOML file with vehicle, terrain, [ground], [controller] (default pioneer3at/vinyl)",
@@ -53,6 +61,18 @@ def _scenario(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain, Ground | 
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the command on its parsed flags and print the report (text, or JSON with ``--json``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    int
+        The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
+    """
     vehicle, terrain, ground, ctrl = _scenario(args)
     seed = int(args.seed)
     prog = program(args.program, seed=seed)
@@ -127,47 +147,3 @@ def _text(rep: dict, res: SimResult) -> str:
     for p in rep["plots"]:
         L.append(f"  plot: {p}")
     return "\n".join(L)
-
-
-def plot_run(res: SimResult, d: Path, stem: str) -> list[str]:
-    use_agg()
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
-    t = res.t
-    ax[0].plot(t, res.cmd_omega_l, "C0--", lw=1, label="left commanded")
-    ax[0].plot(t, res.omega_l, "C0", label="left")
-    ax[0].plot(t, res.cmd_omega_r, "C1--", lw=1, label="right commanded")
-    ax[0].plot(t, res.omega_r, "C1", label="right")
-    ax[0].set_ylabel("wheel speed [rad/s]")
-    ax[0].legend(fontsize=8, **OUTSIDE)
-    ax[1].plot(t, res.i_l, "C0", label="left")
-    ax[1].plot(t, res.i_r, "C1", label="right")
-    ax[1].set_ylabel("current [A]")
-    ax[1].legend(fontsize=8, **OUTSIDE)
-    ax[2].plot(t, res.P_l, "C0", label="left")
-    ax[2].plot(t, res.P_r, "C1", label="right")
-    if res.vehicle is not None and math.isfinite(res.vehicle.P_max):
-        ax[2].axhline(res.vehicle.P_max, color="k", ls=":", lw=1, label=f"P_max {res.vehicle.P_max:g} W")
-    sat = res.sat_l | res.sat_r
-    if sat.any():
-        ax[2].fill_between(t, 0, 1, where=sat, transform=ax[2].get_xaxis_transform(), color="r", alpha=0.1, label="a drive at its limit")
-    ax[2].set_ylabel("power U i [W]")
-    ax[2].legend(fontsize=8, **OUTSIDE)
-    ax[3].plot(t, res.u_l, "C0", label="left")
-    ax[3].plot(t, res.u_r, "C1", label="right")
-    ax[3].set_ylabel("voltage [V]")
-    ax[3].set_xlabel("t [s]")
-    fig.suptitle(f"closed-loop run: {res.program.name if res.program else ''}")
-    out = [savefig(fig, d / f"{stem}_signals.png")]
-    fig, axp = plt.subplots(figsize=(6, 6))
-    axp.plot(res.x, res.y, label="path")
-    axp.plot(res.x[:1], res.y[:1], "go", label="start")
-    axp.plot(res.x[-1:], res.y[-1:], "rs", label="end")
-    axp.legend(fontsize=8)
-    axp.set_aspect("equal")
-    axp.set_xlabel("x [m]")
-    axp.set_ylabel("y [m]")
-    axp.set_title("path (eq 3 integrated)")
-    out.append(savefig(fig, d / f"{stem}_path.png"))
-    return out

@@ -16,6 +16,13 @@ HELP = "wheel speeds, torques, currents, voltages and per-motor power of steady 
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the command's flags to its parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The sub-command's parser.
+    """
     add_model_arguments(p)
     p.add_argument("--speed", required=True, help="commanded linear speed [m/s]")
     p.add_argument("--radius", required=True, help="commanded radius r1[,r2,...] [m]; negative = CW, inf = straight")
@@ -26,6 +33,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the command on its parsed flags and print the report (text, or JSON with ``--json``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    int
+        The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
+    """
     vehicle, terrain = load_model(args)
     speed = finite_arg(args.speed, "--speed")
     radii = parse_float_list(args.radius, "--radius")

@@ -17,6 +17,13 @@ HELP = "run a sweep of tasks (plan, profile, check, fit, compare) from a spec on
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the command's flags to its parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The sub-command's parser.
+    """
     from skidsteer.sweep import available_specs
 
     p.add_argument("spec", metavar="SPEC.toml", help=f"sweep spec: a TOML file or an embedded name ({', '.join(available_specs())})")
@@ -49,6 +56,18 @@ class _Printer:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the command on its parsed flags and print the report (text, or JSON with ``--json``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    int
+        The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
+    """
     from skidsteer import sweep as S
     from skidsteer.sweep_report import summarise
 

@@ -125,3 +125,29 @@ def test_a_library_message_reaches_the_user_with_the_flag(capsys, tmp_path):
     assert main(["profile", str(line), "--time-cost", "-1", "--objective", "weighted"]) == 2
     err = capsys.readouterr().err
     assert "--time-cost -1" in err and "time_cost_W" not in err
+
+
+def test_progress_goes_to_stderr_only_plain_lines_off_a_terminal_and_a_tqdm_bar_on_one(capsys, monkeypatch):
+    import io
+
+    from skidsteer.progress import Progress
+
+    monkeypatch.delenv("SKIDSTEER_PROGRESS", raising=False)
+    p = Progress("convert", None, every_s=0.0, unit="messages read")
+    p.update(5000)
+    p.done()
+    out, err = capsys.readouterr()
+    assert out == "" and err == "convert: 5000 messages read (00:00)\n"
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    tty = Tty()
+    monkeypatch.setattr("sys.stderr", tty)
+    q = Progress("fit", 10, every_s=0.0)
+    q.update(4, "model evaluations")
+    q.update(10)
+    q.done()
+    assert "\r" in tty.getvalue() and "10/10" in tty.getvalue()  # tqdm redraws one line in place
+    assert capsys.readouterr().out == ""

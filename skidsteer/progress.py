@@ -1,0 +1,78 @@
+"""Progress of long computations on stderr (never on stdout, where ``--json`` goes)."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from typing import Any
+
+
+class Progress:
+    """Progress on stderr for anything longer than a few seconds, with an ETA.
+
+    On a terminal: a tqdm bar, redrawn at most twice a second. Otherwise (a log file, CI):
+    a plain line (tqdm's text) at most every ``every_s`` seconds (30 by default), because
+    tqdm itself joins its updates with carriage returns into one ever-growing line of a
+    file. ``SKIDSTEER_PROGRESS=0`` silences it; ``total`` None counts without an end.
+
+    Parameters
+    ----------
+    label : str
+        What progresses (the start of each line).
+    total : int or None
+        The number of steps.
+    force : bool
+        Show it even with ``SKIDSTEER_PROGRESS=0``.
+    every_s : float, optional
+        Least time between two lines [s] (default 0.5 on a terminal, else 30).
+    unit : str
+        What a step is (``"messages read"``), shown after the count.
+    """
+
+    def __init__(self, label: str, total: int | None, force: bool = False, every_s: float | None = None, unit: str = "") -> None:
+        self.label, self.total, self.unit = label, (None if total is None else max(total, 1)), unit
+        self.tty = bool(getattr(sys.stderr, "isatty", lambda: False)())
+        self.enabled = force or os.environ.get("SKIDSTEER_PROGRESS", "1") != "0"
+        self.every = every_s if every_s is not None else (0.5 if self.tty else 30.0)
+        self.t0 = self.last = time.monotonic()
+        self.bar: Any = None
+
+    def _line(self, done: int, note: str, now: float) -> str:
+        from tqdm import tqdm
+
+        total = "/{total_fmt}" if self.total else ""
+        eta = ", ETA {remaining})" if self.total and done < self.total else ")"
+        note = note.replace("{", "{{").replace("}", "}}")
+        fmt_ = "{desc}: {n_fmt}" + total + (f" {self.unit}" if self.unit else "") + note + " ({elapsed}" + eta
+        return tqdm.format_meter(done, self.total, now - self.t0, prefix=self.label, bar_format=fmt_)
+
+    def update(self, done: int, note: str = "") -> None:
+        """Report ``done`` steps of ``total`` (an absolute count) with a short ``note``."""
+        if not self.enabled:
+            return
+        done = done if self.total is None else min(done, self.total)
+        if self.tty:
+            if self.bar is None:
+                from tqdm import tqdm
+
+                self.bar = tqdm(total=self.total, desc=self.label, unit=f" {self.unit}" if self.unit else "it", file=sys.stderr,
+                                mininterval=self.every, leave=True, dynamic_ncols=True)
+            self.bar.set_postfix_str(note, refresh=False)
+            self.bar.update(done - self.bar.n)
+            return
+        now = time.monotonic()
+        if now - self.last < self.every:
+            return
+        self.last = now
+        sys.stderr.write(self._line(done, f" {note}" if note else "", now) + "\n")
+        sys.stderr.flush()
+
+    def done(self) -> None:
+        """End the bar (on a terminal its last state stays on its own line)."""
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
+__all__ = ["Progress"]
