@@ -38,7 +38,24 @@ ARC_SPEED, ARC_RADIUS = 0.7, 1.2  # Fig. 17
 
 
 def inner_power(vehicle: Vehicle, terrain: Terrain, radius: Any, speed: float = SWEEP_SPEED, law: str = "exponential") -> np.ndarray:
-    """Inner (left, CCW) motor power P_l [W] at commanded radius ``radius`` [m]."""
+    """Inner (left, CCW) motor power P_l [W] at commanded radius ``radius`` [m].
+
+    Parameters
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+        The model.
+    radius : float or array (N,)
+        Commanded radius [m].
+    speed : float
+        Commanded speed [m/s] (default the chapter's sweep speed).
+    law : str
+        Friction law, ``exponential`` or ``coulomb``.
+
+    Returns
+    -------
+    ndarray (N,)
+        P_l [W] (negative: the motor generates).
+    """
     return steady_state(vehicle, terrain, speed, radius, law=law).left.P  # type: ignore[arg-type]
 
 
@@ -47,6 +64,20 @@ def inner_transition_radii(vehicle: Vehicle, terrain: Terrain, speed: float = SW
 
     r_upper is the largest radius below which the inner motor generates; r_lower the
     smallest radius above which it generates. NaN where the model has no such crossing.
+
+    Parameters
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+        The model.
+    speed : float
+        Commanded speed [m/s].
+    lo, hi : float
+        The search range of log10 of the radius.
+
+    Returns
+    -------
+    tuple of float
+        (r_lower, r_upper) [m].
     """
     e = np.linspace(lo, hi, 471)
     P = inner_power(vehicle, terrain, 10.0**e, speed)
@@ -68,7 +99,21 @@ def inner_transition_radii(vehicle: Vehicle, terrain: Terrain, speed: float = SW
 
 @dataclass(frozen=True)
 class Characteristics:
-    """The model's values of the chapter's characteristic numbers."""
+    """The model's values of the chapter's characteristic numbers.
+
+    Attributes
+    ----------
+    r_lower_m, r_upper_m : float
+        The inner motor's transition radii [m] (Fig. 8).
+    outer_large_exponential_w, outer_large_coulomb_w : float
+        Outer motor power at a large radius [W], both friction laws.
+    arc_outer_w, arc_inner_w, arc_total_w : float
+        Motor powers on the Fig. 17 arc [W].
+    limit_w, total_limit_w : float
+        Per-motor and vehicle power limits [W].
+    arc_feasible : bool
+        Whether the Fig. 17 arc is within the limits.
+    """
 
     r_lower_m: float
     r_upper_m: float
@@ -82,6 +127,7 @@ class Characteristics:
     arc_feasible: bool
 
     def as_targets(self) -> dict[str, float]:
+        """The numbers compared with ``PUBLISHED`` (radii as log10)."""
         return {
             "log10_r_lower": math.log10(self.r_lower_m) if self.r_lower_m > 0 else math.nan,
             "log10_r_upper": math.log10(self.r_upper_m) if self.r_upper_m > 0 else math.nan,
@@ -107,6 +153,7 @@ class Characteristics:
         return rows
 
     def to_dict(self) -> dict[str, Any]:
+        """The numbers as JSON."""
         return {
             "inner_transition_radii_m": [self.r_lower_m, self.r_upper_m],
             "outer_power_large_radius_w": {"exponential": self.outer_large_exponential_w, "coulomb": self.outer_large_coulomb_w},
@@ -122,6 +169,17 @@ class Characteristics:
 
 
 def characteristics(vehicle: Vehicle, terrain: Terrain) -> Characteristics:
+    """The chapter's characteristic numbers computed with the model.
+
+    Parameters
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+        The model.
+
+    Returns
+    -------
+    Characteristics
+    """
     r_lo, r_hi = inner_transition_radii(vehicle, terrain)
     big = steady_state(vehicle, terrain, SWEEP_SPEED, LARGE_RADIUS_M)
     big_c = steady_state(vehicle, terrain, SWEEP_SPEED, LARGE_RADIUS_M, law="coulomb")
@@ -165,6 +223,19 @@ DEFAULT_FREE: dict[str, tuple[float, float]] = {
 
 @dataclass(frozen=True)
 class Calibration:
+    """The unpublished parameters fitted to the chapter's numbers.
+
+    Attributes
+    ----------
+    fit : FitResult
+        The least-squares fit.
+    vehicle, terrain : Vehicle, Terrain
+        The fitted model.
+    before, after : Characteristics
+        The numbers before and after the fit.
+    notes : list of str
+    """
+
     fit: FitResult
     vehicle: Vehicle
     terrain: Terrain
@@ -173,6 +244,7 @@ class Calibration:
     notes: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
+        """The calibration as JSON."""
         return {
             "fit": self.fit.to_dict(),
             "before": self.before.comparison(),
@@ -186,6 +258,19 @@ def calibrate(vehicle: Vehicle, terrain: Terrain, free: Sequence[str] | dict[str
 
     Each residual is the model's error over its published tolerance (0.1 decade for the
     transition radii, 10 % for the powers), so a residual within [-1, 1] meets the target.
+
+    Parameters
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+        The starting model.
+    free : sequence of str or dict of str to (float, float)
+        The parameters to fit (with bounds; default ``DEFAULT_FREE``).
+    max_nfev : int
+        Largest number of model evaluations.
+
+    Returns
+    -------
+    Calibration
     """
     bounds = free if isinstance(free, dict) else {k: DEFAULT_FREE.get(k, (0.0, math.inf)) for k in free}
     from .params import PARAMETER_SPEC
