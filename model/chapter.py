@@ -344,4 +344,71 @@ def fig18_summary(sim: Any) -> dict[str, float]:
     }
 
 
-__all__ += ["fig18_run", "fig18_summary"]
+def _notes(unmet: list[str]) -> list[str]:
+    """Why a published number is missed: what the chapter's constants allow (CALIBRATION.md)."""
+    notes = []
+    if "log10_r_lower" in unmet:
+        notes.append(
+            "r_lower cannot be brought within 0.1 decade of 10^0 m together with the other numbers: with the "
+            "published motor constants (K_T, gear, eta, R_e) the inner motor stops generating where "
+            "omega_l = eta R_e |tau_l| / (K_T gear eta)^2, and the friction that gives 3 W / 35 W / 58 W puts that "
+            "crossing near 10^0.13 m; the best fit is shown (scenarios/CALIBRATION.md)."
+        )
+    if any(k.startswith("arc_0p7") for k in unmet):
+        notes.append("the 0.7 m/s, 1.2 m arc power is outside 10 % of the published 58 W; see scenarios/CALIBRATION.md")
+    return notes
+
+
+@dataclass(frozen=True)
+class Reproduction:
+    """The chapter's numbers and its Fig. 18 closed loop, reproduced with the model.
+
+    Attributes
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+        The model.
+    characteristics : Characteristics
+        The characteristic numbers.
+    fig18 : SimResult
+        The Fig. 18 closed-loop run.
+    closed_loop : dict
+        ``fig18_summary`` of that run.
+    """
+
+    vehicle: Vehicle
+    terrain: Terrain
+    characteristics: Characteristics
+    fig18: Any = field(repr=False)
+    closed_loop: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def unmet(self) -> list[str]:
+        """The published numbers the model misses beyond their tolerance."""
+        return [r["quantity"] for r in self.characteristics.comparison() if not r["within"]]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The report of `skidsteer reproduce` (without its figures)."""
+        unmet = self.unmet
+        return self.characteristics.to_dict() | {
+            "vehicle": self.vehicle.name, "terrain": self.terrain.name, "comparison": self.characteristics.comparison(),
+            "targets_met": not unmet, "unmet": unmet, "notes": _notes(unmet), "fig18_closed_loop": self.closed_loop,
+        }
+
+
+def reproduce(vehicle: Vehicle, terrain: Terrain) -> Reproduction:
+    """The chapter's characteristic numbers and its Fig. 18 closed loop with this model.
+
+    Parameters
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+        The model.
+
+    Returns
+    -------
+    Reproduction
+    """
+    sim = fig18_run(vehicle, terrain)
+    return Reproduction(vehicle, terrain, characteristics(vehicle, terrain), sim, fig18_summary(sim))
+
+
+__all__ += ["fig18_run", "fig18_summary", "Reproduction", "reproduce"]

@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 import math
 
-from skidsteer.model.chapter import characteristics
-
 from ._common import add_model_arguments, add_output_arguments, emit, load_model, out_dir
 
 NAME = "reproduce"
@@ -38,45 +36,17 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
     """
-    vehicle, terrain = load_model(args)
     from skidsteer.chapter_figures import make_figures
-    from skidsteer.model.chapter import fig18_run, fig18_summary
+    from skidsteer.model.chapter import reproduce
 
-    ch = characteristics(vehicle, terrain)
-    sim = fig18_run(vehicle, terrain)
-    closed_loop = fig18_summary(sim)
-    files: list[str] = []
+    vehicle, terrain = load_model(args)
+    rep = reproduce(vehicle, terrain)
+    ch = rep.characteristics
     d = out_dir(args)
-    if d is not None:
-        files = make_figures(vehicle, terrain, d, ch.r_lower_m, ch.r_upper_m, fig18=sim)
-    rows = ch.comparison()
-    unmet = [r["quantity"] for r in rows if not r["within"]]
-    report = ch.to_dict() | {
-        "vehicle": vehicle.name,
-        "terrain": terrain.name,
-        "comparison": rows,
-        "targets_met": not unmet,
-        "unmet": unmet,
-        "notes": _notes(unmet),
-        "fig18_closed_loop": closed_loop,
-        "figures": files,
-    }
+    files = make_figures(vehicle, terrain, d, ch.r_lower_m, ch.r_upper_m, fig18=rep.fig18) if d is not None else []
+    report = rep.to_dict() | {"figures": files}
     emit(args, report, lambda: _text(report, ch))
     return 0
-
-
-def _notes(unmet: list[str]) -> list[str]:
-    notes = []
-    if "log10_r_lower" in unmet:
-        notes.append(
-            "r_lower cannot be brought within 0.1 decade of 10^0 m together with the other numbers: with the "
-            "published motor constants (K_T, gear, eta, R_e) the inner motor stops generating where "
-            "omega_l = eta R_e |tau_l| / (K_T gear eta)^2, and the friction that gives 3 W / 35 W / 58 W puts that "
-            "crossing near 10^0.13 m; the best fit is shown (scenarios/CALIBRATION.md)."
-        )
-    if any(k.startswith("arc_0p7") for k in unmet):
-        notes.append("the 0.7 m/s, 1.2 m arc power is outside 10 % of the published 58 W; see scenarios/CALIBRATION.md")
-    return notes
 
 
 def _fmt(x: float) -> str:
