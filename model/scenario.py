@@ -15,7 +15,8 @@ from pathlib import Path
 from typing import Any
 
 from .errors import InputError
-from .simulate import Controller, Ground
+from .simulate import Controller, Ground, Noise, SimResult, simulate, write_log
+from .status import SimStatus
 
 FIELDS = ("vehicle", "terrain", "ground", "controller", "name", "description")
 GROUND_FIELDS = ("hill_height", "hill_x", "hill_y", "hill_sigma", "ramp_x", "ramp_y")
@@ -106,4 +107,92 @@ def read_scenario(spec: str | None) -> Scenario:
     return Scenario(str(data.get("vehicle", DEFAULT_VEHICLE)), str(data.get("terrain", DEFAULT_TERRAIN)), ground, ctrl)
 
 
-__all__ = ["Scenario", "read_scenario", "ground_from", "FIELDS", "GROUND_FIELDS"]
+@dataclass(frozen=True)
+class SimulatedLog:
+    """A closed-loop run written as a measurement log, with what the log does not say.
+
+    Attributes
+    ----------
+    result : SimResult
+        The run.
+    log : str
+        The log written.
+    vehicle, terrain : Vehicle, Terrain
+        The plant.
+    program : Program
+        The commands.
+    controller : Controller
+        The speed-loop gains.
+    effects : list
+        The effects acting in the plant (hidden from the log).
+    values : dict of str to float
+        Their parameter values.
+    noise : Noise
+        The measurement noise added to the log.
+    seed : int
+        The noise's (and a random program's) seed.
+    """
+
+    result: SimResult
+    log: str
+    vehicle: Any
+    terrain: Any
+    program: Any
+    controller: Controller
+    effects: list[Any]
+    values: dict[str, float]
+    noise: Noise
+    seed: int
+
+    @property
+    def status(self) -> SimStatus:
+        """``ok``, or ``diverged`` (the run's messages say why)."""
+        return SimStatus(self.result.status)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The report of `skidsteer simulate` (without its plots)."""
+        ctrl = self.controller
+        return {
+            "status": str(self.status), "log": self.log, "program": self.program.name,
+            "vehicle": self.vehicle.name, "terrain": self.terrain.name, "controller": {"kp": ctrl.kp, "ki": ctrl.ki, "kd": ctrl.kd},
+            "effects": [e.name for e in self.effects], "effect_values": {k: self.values[k] for e in self.effects for k in e.params},
+            "noise": self.noise.to_dict(), "seed": self.seed, "summary": self.result.summary(),
+        }
+
+
+def simulate_log(out: str | Path, vehicle: Any, terrain: Any, prog: Any, *, controller: Controller, noise: Noise, seed: int = 0,
+                 effects: Any = (), values: Any = None, **sim_kw: Any) -> SimulatedLog:
+    """Simulate a closed-loop run and write it as a measurement log (the effects and the noise unsaid).
+
+    Parameters
+    ----------
+    out : str or Path
+        The log to write (whole or not at all).
+    vehicle, terrain : Vehicle, Terrain
+        The plant.
+    prog : Program
+        The command program.
+    controller : Controller
+        The speed-loop gains.
+    noise : Noise
+        Measurement noise added to the written log.
+    seed : int
+        Seed of the noise.
+    effects : sequence of effects
+        Acting in the plant.
+    values : dict of str to float, optional
+        The effects' parameter values.
+    **sim_kw
+        Passed to ``simulate.simulate`` (dt, rate_hz, ground, duration).
+
+    Returns
+    -------
+    SimulatedLog
+    """
+    effects, values = list(effects), dict(values or {})
+    res = simulate(vehicle, terrain, prog, effects=effects, values=values, controller=controller, **sim_kw)
+    write_log(out, res, noise, seed=seed)
+    return SimulatedLog(res, str(out), vehicle, terrain, prog, controller, effects, values, noise, seed)
+
+
+__all__ = ["Scenario", "read_scenario", "ground_from", "FIELDS", "GROUND_FIELDS", "SimulatedLog", "simulate_log"]

@@ -10,8 +10,9 @@ from skidsteer.model import params as P
 from skidsteer.model.effects import candidates, parse_effect_specs
 from skidsteer.model.errors import InputError
 from skidsteer.model.programs import available_programs, program
-from skidsteer.model.scenario import read_scenario
-from skidsteer.model.simulate import HILLY, Controller, Ground, Noise, SimResult, simulate, write_log
+from skidsteer.model.scenario import read_scenario, simulate_log
+from skidsteer.model.simulate import HILLY, Controller, Ground, Noise, SimResult
+from skidsteer.model.status import SimStatus
 
 from skidsteer.simulate_figures import plot_run
 
@@ -99,8 +100,9 @@ def run(args: argparse.Namespace) -> int:
     span = duration if duration is not None else prog.duration
     if rate * span < 2.0:
         raise InputError(f"--rate {args.rate}: gives {rate * span:.3g} log rows over the {span:g} s run; a log needs at least 2 (raise --rate or --duration)")
-    res = simulate(vehicle, terrain, prog, effects=effects, values=values, controller=ctrl, dt=dt, rate_hz=rate, ground=ground, duration=duration)
-    write_log(args.out, res, noise, seed=seed)
+    run_ = simulate_log(args.out, vehicle, terrain, prog, controller=ctrl, noise=noise, seed=seed, effects=effects, values=values,
+                        dt=dt, rate_hz=rate, ground=ground, duration=duration)
+    res = run_.result
     plots: list[str] = []
     if args.plots:
         d = Path(args.plots)
@@ -109,24 +111,9 @@ def run(args: argparse.Namespace) -> int:
         except OSError as e:
             raise InputError(f"--plots {d}: cannot create directory: {e.strerror}") from None
         plots = plot_run(res, d, Path(args.out).stem)
-    summ = res.summary()
-    report = {
-        "status": res.status,
-        "log": str(args.out),
-        "program": prog.name,
-        "vehicle": vehicle.name,
-        "terrain": terrain.name,
-        "controller": {"kp": ctrl.kp, "ki": ctrl.ki, "kd": ctrl.kd},
-        "effects": [e.name for e in effects],
-        "effect_values": {k: values[k] for e in effects for k in e.params},
-        "noise": noise.to_dict(),
-        "seed": seed,
-        "summary": summ,
-        "plots": plots,
-        "note": "the effects and the noise are not written to the log",
-    }
+    report = run_.to_dict() | {"plots": plots, "note": "the effects and the noise are not written to the log"}
     emit(args, report, lambda: _text(report, res))
-    return 0 if res.status == "ok" else 1
+    return 0 if run_.status == SimStatus.OK else 1
 
 
 def _text(rep: dict, res: SimResult) -> str:
