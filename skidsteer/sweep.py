@@ -101,7 +101,21 @@ class SweepSpec:
     """A parsed, validated spec.
 
     ``fixed`` holds the ``[set]`` values, ``grid`` the ``[grid]`` lists (in file order),
-    ``samples`` the ``[samples]`` table (route-uncertainty), paths already resolved."""
+    ``samples`` the ``[samples]`` table (route-uncertainty), paths already resolved.
+
+    Attributes
+    ----------
+    name, task : str
+        The spec's name and task kind (one of ``TASKS``).
+    source : str
+        The file it was read from.
+    description : str
+        Its description.
+    fixed, grid, samples : dict
+        See above.
+    arena : bool
+        Also write OMPL Benchmark logs and a Planner Arena database (plan sweeps).
+    """
 
     name: str
     task: str
@@ -114,7 +128,12 @@ class SweepSpec:
 
 
 def available_specs() -> list[str]:
-    """Names of the embedded specs (``scenarios/sweeps/*.toml``)."""
+    """Names of the embedded specs (``scenarios/sweeps/*.toml``).
+
+    Returns
+    -------
+    list of str
+    """
     return P.available("sweeps")
 
 
@@ -130,6 +149,15 @@ def load_spec(name_or_path: str | Path) -> SweepSpec:
     Everything that can be checked before a task runs is checked here (sections and keys,
     value types, empty lists, files, maps, vehicles, terrains, planners, objectives); a
     problem is an :class:`InputError` of one line naming the file, the key and the value.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        An embedded spec name or a TOML file.
+
+    Returns
+    -------
+    SweepSpec
     """
     arg = str(name_or_path)
     fs = Path(arg)
@@ -315,7 +343,21 @@ def _check_names(spec: SweepSpec) -> None:
 @dataclass(frozen=True)
 class Task:
     """One library call. ``inputs`` are plain JSON values; ``key`` hashes them with the
-    bytes of the files they name; ``stage`` orders dependent tasks (route-uncertainty)."""
+    bytes of the files they name; ``stage`` orders dependent tasks (route-uncertainty).
+
+    Attributes
+    ----------
+    kind : str
+        The task kind (``plan``, ``profile``, ...).
+    inputs : dict
+        Its inputs.
+    key : str
+        The hash of the inputs and their files (``task_key``).
+    stage : int
+        0 for the first stage.
+    label : str
+        A short name for reports.
+    """
 
     kind: str
     inputs: Mapping[str, Any]
@@ -324,6 +366,7 @@ class Task:
     label: str = ""
 
     def to_dict(self) -> dict[str, Any]:
+        """The task as plain JSON values (what ``run_task`` takes)."""
         return {"kind": self.kind, "inputs": dict(self.inputs), "key": self.key, "stage": self.stage, "label": self.label}
 
 
@@ -344,7 +387,20 @@ def _named_file(kind: str, name: str) -> str | None:
 
 def task_key(kind: str, inputs: Mapping[str, Any]) -> str:
     """Hash of the task kind, its inputs and the contents of every file they name
-    (embedded maps, vehicles and terrains by the file the name resolves to)."""
+    (embedded maps, vehicles and terrains by the file the name resolves to).
+
+    Parameters
+    ----------
+    kind : str
+        The task kind.
+    inputs : dict
+        Its inputs (plain JSON values).
+
+    Returns
+    -------
+    str
+        A hex digest.
+    """
     files: dict[str, str] = {}
     for k, v in inputs.items():
         vals = v if isinstance(v, (list, tuple)) else [v]
@@ -375,7 +431,18 @@ def _combinations(spec: SweepSpec) -> list[dict[str, Any]]:
 def log_groups(logs: str | Sequence[str]) -> dict[tuple[str, str], list[str]]:
     """Logs grouped by (robot, day): a folder is searched for ``*.csv``; each log's
     ``# robot:`` and ``# day:`` (or ``# date:``) metadata name its group, else its folders
-    (``LOGS/ROBOT/DAY/run.csv``). A list of files is one group per its metadata/folders."""
+    (``LOGS/ROBOT/DAY/run.csv``). A list of files is one group per its metadata/folders.
+
+    Parameters
+    ----------
+    logs : str or sequence of str
+        A folder or a list of log files.
+
+    Returns
+    -------
+    dict of (str, str) to list of str
+        The log files of each (robot, day).
+    """
     files = sorted(str(p) for p in Path(logs).rglob("*.csv")) if isinstance(logs, str) else list(logs)
     out: dict[tuple[str, str], list[str]] = {}
     for f in files:
@@ -388,7 +455,17 @@ def log_groups(logs: str | Sequence[str]) -> dict[tuple[str, str], list[str]]:
 
 
 def expand(spec: SweepSpec) -> list[Task]:
-    """The first-stage tasks of a spec, in a fixed order (grid order, then groups)."""
+    """The first-stage tasks of a spec, in a fixed order (grid order, then groups).
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The spec.
+
+    Returns
+    -------
+    list of Task
+    """
     combos = _combinations(spec)
     if spec.task == "fit":
         tasks = []
@@ -413,7 +490,19 @@ def _candidate_inputs(c: Mapping[str, Any]) -> dict[str, Any]:
 def route_stage(spec: SweepSpec, candidates: Sequence[Mapping[str, Any]]) -> list[Task]:
     """Second stage of route-uncertainty: for each candidate route (a finished plan
     record), the profile with the fit's nominal values (``sample = -1``) and one per
-    Monte Carlo sample. Routes that found no feasible path get no profiles."""
+    Monte Carlo sample. Routes that found no feasible path get no profiles.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The route-uncertainty spec.
+    candidates : sequence of dict
+        The first stage's plan records.
+
+    Returns
+    -------
+    list of Task
+    """
     combos = _combinations(spec)
     params_file = spec.fixed.get("params")
     names, nominal, samples, _ = sample_parameters(params_file, spec.samples["n"], spec.samples["seed"]) if params_file else ([], {}, [], "")
@@ -442,6 +531,21 @@ def sample_parameters(path: str | Path, n: int, seed: int) -> tuple[list[str], d
     names, nominal, samples, note
         The sampled symbols, their nominal values, ``n`` dicts of values, and a sentence
         saying which uncertainty was used.
+
+    Parameters
+    ----------
+    path : str or Path
+        The parameter file.
+    n : int
+        Number of samples.
+    seed : int
+        Seed of the generator.
+
+    Returns
+    -------
+    tuple
+        ``(names, nominal, samples, how)``: the sampled parameters, their file values, one
+        dict of values per sample, and a sentence saying how they were drawn.
     """
     params = P.load_params_file(path)
     names = sorted(k for k, p in params.items() if p.stderr is not None and float(p.stderr) > 0 and math.isfinite(float(p.stderr)))
@@ -617,6 +721,16 @@ def run_task(task: Mapping[str, Any]) -> dict[str, Any]:
     (``ok``, ``no feasible route``, ``optimal``, ``infeasible``, ``converged``, ...).
     ``figures`` are the numbers of the row; ``timing`` (seconds) is kept apart because it
     differs from run to run.
+
+    Parameters
+    ----------
+    task : dict
+        ``Task.to_dict()``.
+
+    Returns
+    -------
+    dict
+        The record (``key``, ``status``, ``result``, ``figures``, ``detail``, ``timing``, ...).
     """
     t0, c0 = time.perf_counter(), time.thread_time()
     rec: dict[str, Any] = {**dict(task), "worker": f"{socket.gethostname()}:{os.getpid()}"}
@@ -640,13 +754,34 @@ def _record_path(out: Path, key: str) -> Path:
 
 
 def write_record(out: Path, rec: Mapping[str, Any]) -> None:
+    """The record of a finished task, written whole to ``out/tasks/KEY.json``.
+
+    Parameters
+    ----------
+    out : Path
+        The sweep's folder.
+    rec : dict
+        The record (``run_task``).
+    """
     from skidsteer.model.fileio import write_text_atomic
 
     write_text_atomic(_record_path(out, rec["key"]), json.dumps(rec, indent=1, allow_nan=False))
 
 
 def read_record(out: Path, key: str) -> dict[str, Any] | None:
-    """The record of a finished task, or None (absent or unreadable: run it again)."""
+    """The record of a finished task, or None (absent or unreadable: run it again).
+
+    Parameters
+    ----------
+    out : Path
+        The sweep's folder.
+    key : str
+        The task's key.
+
+    Returns
+    -------
+    dict or None
+    """
     try:
         rec = json.loads(_record_path(out, key).read_text(encoding="utf-8"))
     except (OSError, ValueError):
@@ -660,7 +795,17 @@ def read_record(out: Path, key: str) -> dict[str, Any] | None:
 
 @dataclass
 class SweepProgress:
-    """Counts for a progress line: ``done`` includes ``failed`` and ``skipped``."""
+    """Counts for a progress line: ``done`` includes ``failed`` and ``skipped``.
+
+    Attributes
+    ----------
+    stage : int
+        The stage running.
+    total, done, failed, skipped, running : int
+        Task counts of the stage.
+    started : float
+        ``time.monotonic()`` at the start of the stage.
+    """
 
     stage: int
     total: int
@@ -672,6 +817,7 @@ class SweepProgress:
 
     @property
     def eta_s(self) -> float | None:
+        """Estimated seconds left in the stage [s] (None before a task has run)."""
         ran = self.done - self.skipped
         left = self.total - self.done
         if ran <= 0:
@@ -681,7 +827,19 @@ class SweepProgress:
 
 @dataclass(frozen=True)
 class SweepResult:
-    """A finished (or interrupted) sweep: ``records`` in task order (stage 0 first)."""
+    """A finished (or interrupted) sweep: ``records`` in task order (stage 0 first).
+
+    Attributes
+    ----------
+    spec : SweepSpec
+        The spec.
+    records : tuple of dict
+        One per task.
+    ran, skipped : int
+        Tasks run now and kept from before.
+    dashboard : str or None
+        The Dask dashboard's address.
+    """
 
     spec: SweepSpec
     records: tuple[dict[str, Any], ...]
@@ -691,6 +849,7 @@ class SweepResult:
 
     @property
     def failed(self) -> int:
+        """The number of failed tasks."""
         return sum(r["status"] == "failed" for r in self.records)
 
 
@@ -699,7 +858,19 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
     """A ``distributed.Client``: of an existing scheduler (``tcp://host:8786``), or of a
     new ``LocalCluster`` of ``workers`` single-threaded worker processes (default: one
     per core), closed on exit. A worker process that dies has its task run again on
-    another worker (the scheduler's ``allowed-failures``, 3 by default)."""
+    another worker (the scheduler's ``allowed-failures``, 3 by default).
+
+    Parameters
+    ----------
+    scheduler : str, optional
+        Address of an existing scheduler.
+    workers : int, optional
+        Worker processes of a new local cluster.
+
+    Yields
+    ------
+    distributed.Client
+    """
     import logging
 
     from distributed import Client, LocalCluster
@@ -730,7 +901,17 @@ def _has_bokeh() -> bool:
 
 
 def dashboard_of(client: Any) -> str | None:
-    """The Dask dashboard address, when the scheduler serves one (it needs bokeh)."""
+    """The Dask dashboard address, when the scheduler serves one (it needs bokeh).
+
+    Parameters
+    ----------
+    client : distributed.Client
+        The client.
+
+    Returns
+    -------
+    str or None
+    """
     if not _has_bokeh():
         return None
     try:

@@ -27,7 +27,17 @@ _SKIP_INPUTS = {"route", "values"}  # large inputs kept in the task files only
 
 
 def rows(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """One flat row per record (lists as JSON text, so every column has one type)."""
+    """One flat row per record (lists as JSON text, so every column has one type).
+
+    Parameters
+    ----------
+    records : sequence of dict
+        The task records.
+
+    Returns
+    -------
+    list of dict
+    """
     out = []
     for r in records:
         row: dict[str, Any] = {
@@ -60,7 +70,22 @@ def _columns(rs: Sequence[Mapping[str, Any]]) -> list[str]:
 
 
 def write_table(records: Sequence[Mapping[str, Any]], out: Path, stem: str = "results") -> dict[str, str]:
-    """``OUT/STEM.parquet`` and ``OUT/STEM.csv``, each written whole or not at all."""
+    """``OUT/STEM.parquet`` and ``OUT/STEM.csv``, each written whole or not at all.
+
+    Parameters
+    ----------
+    records : sequence of dict
+        The task records.
+    out : Path
+        The folder.
+    stem : str
+        The file names' stem.
+
+    Returns
+    -------
+    dict of str to str
+        ``{"parquet": ..., "csv": ...}``.
+    """
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -101,7 +126,17 @@ def _num(x: Any) -> float:
 
 def route_summary(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     """Energy distribution of each candidate route over the samples and how often each is
-    the cheapest; the chosen route is the one cheapest with the fit's nominal values."""
+    the cheapest; the chosen route is the one cheapest with the fit's nominal values.
+
+    Parameters
+    ----------
+    records : sequence of dict
+        The records of a route-uncertainty sweep.
+
+    Returns
+    -------
+    dict
+    """
     cands = [r for r in records if r.get("stage", 0) == 0]
     prof = [r for r in records if r["kind"] == "route-profile" and r["status"] == "done"]
     by: dict[str, dict[int, float]] = {}
@@ -136,6 +171,22 @@ def route_summary(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 
 
 def plot_route(summary: Mapping[str, Any], records: Sequence[Mapping[str, Any]], path: Path) -> str:
+    """The energy distribution of each candidate route over the parameter samples.
+
+    Parameters
+    ----------
+    summary : dict
+        ``route_summary``.
+    records : sequence of dict
+        The records.
+    path : Path
+        The PNG file.
+
+    Returns
+    -------
+    str
+        The file written.
+    """
     from skidsteer.plots import savefig, use_agg
 
     use_agg()
@@ -170,7 +221,17 @@ def plot_route(summary: Mapping[str, Any], records: Sequence[Mapping[str, Any]],
 
 def planner_summary(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     """Per map, objective and planner: runs, solved share, median exact energy, time and
-    final planner cost."""
+    final planner cost.
+
+    Parameters
+    ----------
+    records : sequence of dict
+        The records of a plan sweep.
+
+    Returns
+    -------
+    dict
+    """
     groups: dict[tuple[str, str, str], list[Mapping[str, Any]]] = {}
     for r in records:
         if r["kind"] != "plan":
@@ -194,7 +255,20 @@ def planner_summary(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 
 def plot_planner_cost(records: Sequence[Mapping[str, Any]], path: Path) -> str:
     """The planner's best cost over time, one line per run, one colour per planner, one
-    panel per map and objective."""
+    panel per map and objective.
+
+    Parameters
+    ----------
+    records : sequence of dict
+        The records of a plan sweep.
+    path : Path
+        The PNG file.
+
+    Returns
+    -------
+    str
+        The file written.
+    """
     from skidsteer.plots import savefig, use_agg
 
     use_agg()
@@ -230,7 +304,20 @@ def write_ompl_logs(records: Sequence[Mapping[str, Any]], out: Path) -> dict[str
     """OMPL Benchmark logs of a plan sweep, one experiment per map and objective, each
     seed one run of its planner, the cost trace as the "best cost" progress property; then
     ``planner_arena.db`` through ``ompl.tools.readBenchmarkLog`` (what
-    ``ompl_benchmark_statistics`` does), which Planner Arena opens."""
+    ``ompl_benchmark_statistics`` does), which Planner Arena opens.
+
+    Parameters
+    ----------
+    records : sequence of dict
+        The records of a plan sweep.
+    out : Path
+        The folder.
+
+    Returns
+    -------
+    dict
+        The log files and the database written.
+    """
     from ompl import tools as ot
 
     from skidsteer.planner.ompl_adapter import PLANNERS
@@ -299,7 +386,17 @@ def _ompl(v: float) -> str:
 
 
 def drift_summary(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-    """The drift table: one row per robot and day with every fitted value and stderr."""
+    """The drift table: one row per robot and day with every fitted value and stderr.
+
+    Parameters
+    ----------
+    records : sequence of dict
+        The records of a fleet (fit) sweep.
+
+    Returns
+    -------
+    dict
+    """
     table = []
     names: list[str] = []
     for r in records:
@@ -327,6 +424,19 @@ def drift_summary(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 
 
 def write_drift_table(summary: Mapping[str, Any], out: Path) -> dict[str, str]:
+    """The drift table as ``OUT/drift.parquet`` and ``OUT/drift.csv``.
+
+    Parameters
+    ----------
+    summary : dict
+        ``drift_summary``.
+    out : Path
+        The folder.
+
+    Returns
+    -------
+    dict of str to str
+    """
     recs = [{"key": f"{r['robot']}/{r['day']}", "kind": "fit", "status": r["status"], "result": r.get("result"), "error": r.get("error"),
              "inputs": {"robot": r["robot"], "day": r["day"]}, "figures": {k: v for k, v in r.items() if k not in ("robot", "day", "status", "result", "error")}}
             for r in summary["table"]]
@@ -334,6 +444,20 @@ def write_drift_table(summary: Mapping[str, Any], out: Path) -> dict[str, str]:
 
 
 def plot_drift(summary: Mapping[str, Any], path: Path) -> str:
+    """Each fitted value over the days, one line per robot, with its standard error.
+
+    Parameters
+    ----------
+    summary : dict
+        ``drift_summary``.
+    path : Path
+        The PNG file.
+
+    Returns
+    -------
+    str
+        The file written.
+    """
     from skidsteer.plots import savefig, use_agg
 
     use_agg()
@@ -363,7 +487,21 @@ def plot_drift(summary: Mapping[str, Any], path: Path) -> str:
 
 
 def summarise(result: Any, out: Path, plots: bool = True) -> dict[str, Any]:
-    """Table, the kind's summary and its plots under ``out``; the JSON-able report."""
+    """Table, the kind's summary and its plots under ``out``; the JSON-able report.
+
+    Parameters
+    ----------
+    result : SweepResult
+        The sweep.
+    out : Path
+        Its folder.
+    plots : bool
+        Draw the plots.
+
+    Returns
+    -------
+    dict
+    """
     recs = list(result.records)
     report: dict[str, Any] = {"table": write_table(recs, out), "plots": []}
     task = result.spec.task
