@@ -355,6 +355,46 @@ def assess_profile(params_path: str, res: Any) -> RouteAssessment:
     return assess_trajectory(params_path, profile_trajectory(res), res.problem.vehicle, law=res.problem.law)
 
 
+ARC_ASSESS_S = 10.0  # [s] a constant arc is assessed as this long a steady run
+
+
+def assess_arc(params_path: str, vehicle: P.Vehicle, terrain: Any, speed: float, radius: float, *, pitch: float = 0.0,
+               law: str = "exponential") -> RouteAssessment:
+    """Coverage of a constant arc (``check --speed --radius``) under a fit's parameter file.
+
+    The arc is assessed as a steady run of ``ARC_ASSESS_S``; it has no duration of its own,
+    so no energy interval is given (the report says so).
+
+    Parameters
+    ----------
+    params_path : str
+        The parameter file (``skidsteer fit --out``).
+    vehicle, terrain : Vehicle, Terrain
+        The model.
+    speed : float
+        Commanded speed [m/s].
+    radius : float
+        Commanded radius [m] (signed, ``inf`` straight).
+    pitch : float
+        Grade [rad].
+    law : str
+        Friction law.
+
+    Returns
+    -------
+    RouteAssessment
+        With ``interval_j`` None.
+    """
+    from skidsteer.model.kinematics import commanded_wheel_speeds
+
+    t = np.linspace(0.0, ARC_ASSESS_S, 21)
+    wl, wr = commanded_wheel_speeds(np.full(t.size, float(speed)), np.full(t.size, float(radius)), vehicle.r, vehicle.B)
+    a = assess_trajectory(params_path, Trajectory(t, np.asarray(wl, float), np.asarray(wr, float), np.full(t.size, float(pitch)), [terrain] * t.size),
+                          vehicle, law=law)
+    return replace(a, interval_status=IntervalStatus.NOT_COVERED, interval_j=None, energy_j=math.nan,
+                   notes=("a constant arc has no duration: check a timed trajectory (t,v,radius) for an energy interval",))
+
+
 def map_with_params_file(tmap: Any, vehicle: P.Vehicle, path: str, terrain_name: str | None = None) -> tuple[Any, P.Vehicle, str | None, list[str]]:
     """A fit's parameter file applied to a map for planning.
 
@@ -407,4 +447,4 @@ def map_with_params_file(tmap: Any, vehicle: P.Vehicle, path: str, terrain_name:
     return tmap, vehicle, name, notes
 
 
-__all__ = ["Trajectory", "RouteAssessment", "distinct_samples", "assess_trajectory", "route_trajectory", "profile_trajectory", "assess_profile", "map_with_params_file", "TERRAIN_KEYS"]
+__all__ = ["Trajectory", "RouteAssessment", "distinct_samples", "assess_trajectory", "route_trajectory", "profile_trajectory", "assess_profile", "assess_arc", "map_with_params_file", "TERRAIN_KEYS"]

@@ -76,6 +76,12 @@ def _arc(args: argparse.Namespace, vehicle: P.Vehicle, terrain: P.Terrain) -> tu
     )
     rmin = res.min_feasible_radius_m
     lines.append(f"smallest feasible radius at {speed:g} m/s: " + ("none" if rmin is None else f"{rmin:.4f} m") + (f" ({res.radius_note})" if res.radius_note else ""))
+    if args.params:  # which share of the arc the calibration covers (an arc has no energy of its own)
+        from skidsteer.planner.assessment import assess_arc
+
+        a = assess_arc(args.params, vehicle, terrain, speed, rad[0], pitch=args.pitch, law=args.friction)
+        d.update(a.to_dict())
+        lines += a.text().splitlines()
     return d, "\n".join(lines)
 
 

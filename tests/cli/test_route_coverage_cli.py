@@ -109,3 +109,14 @@ def test_plan_compare_with_params_reports_each_route(fits):
         assert 0.0 <= rep["coverage"]["outside_pct"] <= 100.0 + 1e-9
         lo, hi = rep["energy_interval_j"]
         assert lo < rep["energy_j"] < hi, name
+
+
+def test_check_a_tight_arc_against_a_straight_calibration_gives_coverage_and_no_interval(fits):
+    r = _run("check", "--speed", "0.3", "--radius", "0.3", "--params", str(fits["straight"]), "--json")
+    assert r.returncode in (0, 1), r.stderr
+    d = json.loads(r.stdout)
+    assert d["coverage"]["outside_pct"] > 95.0
+    assert any(x["variable"] == "maneuver" and x["label"] == "tight arc" for x in d["coverage"]["never_seen"])
+    assert d["energy_interval_j"] is None  # an arc has no duration: no invented interval
+    straight = json.loads(_run("check", "--speed", "0.5", "--radius", "inf", "--params", str(fits["straight"]), "--json").stdout)
+    assert not any(x["variable"] == "maneuver" for x in straight["coverage"]["never_seen"])
