@@ -19,7 +19,7 @@ Also here: ``map_with_params_file``, a fit's parameter file applied to a map for
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Any, Sequence
 
 import numpy as np
@@ -86,8 +86,10 @@ class RouteAssessment:
         Share (0..1) of the predicted energy outside the coverage.
     rel_param_sd : float
         Relative standard deviation of the energy from the parameters' covariance.
-    note : str
-        What was not available, in words.
+    coverage_note : str
+        Why there is no coverage report, when there is none.
+    interval_notes : tuple of str
+        What the interval leaves out or assumes, in words.
     """
 
     status: CoverageStatus
@@ -97,31 +99,31 @@ class RouteAssessment:
     interval_j: tuple[float, float] | None
     outside_energy_share: float = 0.0
     rel_param_sd: float = 0.0
-    note: str = ""
-    notes: tuple[str, ...] = field(default=())
+    coverage_note: str = ""
+    interval_notes: tuple[str, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """``{"coverage": {...}, "energy_interval_j": [lo, hi] or None, "energy_interval": {...}}``."""
         if self.coverage is not None:
             cov = self.coverage.to_dict()
         else:
-            cov = {"status": str(self.status), "outside_pct": None, "by": {}, "never_seen": [], "rarely_seen": [], "note": self.note}
+            cov = {"status": str(self.status), "outside_pct": None, "by": {}, "never_seen": [], "rarely_seen": [], "note": self.coverage_note}
         return {
             "coverage": cov,
             "energy_interval_j": list(self.interval_j) if self.interval_j is not None else None,
             "energy_interval": {"status": str(self.interval_status), "energy_j": self.energy_j, "outside_energy_share": self.outside_energy_share,
-                                "rel_param_sd": self.rel_param_sd, "notes": list(self.notes)},
+                                "rel_param_sd": self.rel_param_sd, "notes": list(self.interval_notes)},
         }
 
     def text(self) -> str:
         """Two lines for a text report: the coverage and the interval."""
-        lines = [self.coverage.text() if self.coverage is not None else f"coverage: {self.status} ({self.note})"]
+        lines = [self.coverage.text() if self.coverage is not None else f"coverage: {self.status} ({self.coverage_note})"]
         if self.interval_j is not None:
             lo, hi = self.interval_j
             lines.append(f"95 % interval of the energy: {lo:.1f} to {hi:.1f} J around {self.energy_j:.1f} J"
                          + (f" (widened for the {100 * self.outside_energy_share:.0f} % of it outside the calibration)" if self.outside_energy_share > 0.005 else ""))
         else:
-            lines.append(f"energy interval: {self.interval_status} ({'; '.join(self.notes)})")
+            lines.append(f"energy interval: {self.interval_status} ({'; '.join(self.interval_notes)})")
         return "\n".join(lines)
 
 
@@ -189,7 +191,9 @@ def _perturbed(tr: Trajectory, vehicle: P.Vehicle, k: str, dx: float, calibrated
     calibrated terrain only: the fit says nothing about the others)."""
     if k not in TERRAIN_KEYS:
         return P.with_values(vehicle, tr.terrains[0], {k: float(getattr(vehicle, k)) + dx})[0], list(tr.terrains)
-    return vehicle, [P.with_values(vehicle, t, {k: float(getattr(t, k)) + dx})[1] if calibrated in (None, t.name) else t for t in tr.terrains]
+    moved = {t.name: P.with_values(vehicle, t, {k: float(getattr(t, k)) + dx})[1] for t in {t.name: t for t in tr.terrains}.values()
+             if calibrated in (None, t.name)}
+    return vehicle, [moved.get(t.name, t) for t in tr.terrains]
 
 
 def _param_sd(tr: Trajectory, vehicle: P.Vehicle, law: str, unc: Uncertainty, calibrated: str | None, e0: float) -> tuple[float, list[str]]:
@@ -351,7 +355,7 @@ def assess_profile(params_path: str, res: Any) -> RouteAssessment:
     """
     if not res.success:
         why = f"the profile did not solve ({res.status})"
-        return RouteAssessment(CoverageStatus.NOT_COVERED, None, IntervalStatus.NOT_COVERED, math.nan, None, note=why, notes=(why,))
+        return RouteAssessment(CoverageStatus.NOT_COVERED, None, IntervalStatus.NOT_COVERED, math.nan, None, coverage_note=why, interval_notes=(why,))
     return assess_trajectory(params_path, profile_trajectory(res), res.problem.vehicle, law=res.problem.law)
 
 
@@ -392,7 +396,7 @@ def assess_arc(params_path: str, vehicle: P.Vehicle, terrain: Any, speed: float,
     a = assess_trajectory(params_path, Trajectory(t, np.asarray(wl, float), np.asarray(wr, float), np.full(t.size, float(pitch)), [terrain] * t.size),
                           vehicle, law=law)
     return replace(a, interval_status=IntervalStatus.NOT_COVERED, interval_j=None, energy_j=math.nan,
-                   notes=("a constant arc has no duration: check a timed trajectory (t,v,radius) for an energy interval",))
+                   interval_notes=("a constant arc has no duration: check a timed trajectory (t,v,radius) for an energy interval",))
 
 
 def map_with_params_file(tmap: Any, vehicle: P.Vehicle, path: str, terrain_name: str | None = None) -> tuple[Any, P.Vehicle, str | None, list[str]]:
