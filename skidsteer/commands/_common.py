@@ -17,14 +17,14 @@ from skidsteer.plots import OUTSIDE, savefig, use_agg
 from skidsteer.progress import Progress
 
 __all__ = ["OUTSIDE", "Progress", "add_mapping_argument", "add_model_arguments", "add_output_arguments", "emit", "finite_arg", "fmt",
-           "jsonable", "load_model", "out_dir", "parse_float_list", "refuse_out", "savefig", "seed_type", "use_agg"]
+           "jsonable", "load_model", "out_dir", "parse_float_list", "refuse_out", "savefig", "say", "seed_type", "use_agg"]
 
 
 def add_model_arguments(p: argparse.ArgumentParser, vehicle: str | None = "pioneer3at", terrain: str | None = "vinyl") -> None:
     """Add ``--vehicle``, ``--terrain`` (with these defaults) and ``--params`` to parser ``p``."""
     p.add_argument("--vehicle", default=vehicle, help=f"embedded vehicle name or TOML file (default {vehicle}); known: {', '.join(P.available('vehicles'))}")
     p.add_argument("--terrain", default=terrain, help=f"embedded terrain name or TOML file (default {terrain}); known: {', '.join(P.available('terrains'))}")
-    p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit` (overrides vehicle/terrain values)")
+    p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit` (overrides vehicle/terrain values; `check` and `profile` also report the calibration's coverage and a 95 %% energy interval)")
 
 
 def add_output_arguments(p: argparse.ArgumentParser, out_default: str | None = None) -> None:
@@ -169,6 +169,16 @@ def seed_type(minimum: int = 0) -> Callable[[str], int]:
 
     parse.__name__ = "seed"  # argparse names the type in its message
     return parse
+
+
+def say(command: str) -> Callable[[str], None]:
+    """A ``progress`` callable for the library that prints ``skidsteer COMMAND: MESSAGE`` lines on stderr."""
+
+    def note(msg: str) -> None:
+        sys.stderr.write(f"skidsteer {command}: {msg}\n")
+        sys.stderr.flush()
+
+    return note
 
 
 def add_mapping_argument(p: argparse.ArgumentParser) -> None:

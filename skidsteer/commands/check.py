@@ -1,6 +1,7 @@
 """skidsteer check: can this vehicle do this? A constant arc (--speed, --radius), a timed
 trajectory file (t,x,y[,heading] or t,v,radius), the commands of a measurement log, or the
-output of `skidsteer plan` / `skidsteer profile`. Exit 0 feasible, 1 infeasible, 2 bad input."""
+output of `skidsteer plan` / `skidsteer profile`. Exit 0 feasible, 1 infeasible, 2 bad input.
+With --params: which share lies outside the calibration's coverage, and the energy's 95 % interval."""
 
 from __future__ import annotations
 

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 from typing import Any
 
 from skidsteer.model import params as P
@@ -15,7 +14,7 @@ from skidsteer.model.status import PlanStatus
 
 from skidsteer.plan_figures import plot_routes
 
-from ._common import emit, out_dir, seed_type
+from ._common import emit, out_dir, say, seed_type
 
 FLAGS = {"terrain_name": "--params-terrain", "speed_mps": "--speed", "time_s": "--time"}
 NAME = "plan"
@@ -46,15 +45,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--reverse", action="store_true", help="allow driving backwards (negative speed) even where the map says reverse = false")
     p.add_argument("--compare", action="store_true", help="plan the energy-optimal and the time-optimal route and compare them")
     p.add_argument("--vehicle", default=None, help="vehicle name or TOML file (default: the map's)")
-    p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit`: vehicle values replace the vehicle's, terrain values the fitted terrain's on the map")
+    p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit`: vehicle values replace the vehicle's, terrain values the fitted terrain's on the map; each route also gets the calibration's coverage and a 95 %% energy interval")
     p.add_argument("--params-terrain", default=None, help="the map terrain that --params' terrain values describe (default: the terrain the file was fitted on)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.add_argument("--out", default=None, help="directory for the PNG plot (none by default)")
-
-
-def _progress(msg: str) -> None:
-    sys.stderr.write(f"skidsteer plan: {msg}\n")
-    sys.stderr.flush()
 
 
 def run(args: argparse.Namespace) -> int:
@@ -90,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--iterations {args.iterations}: must be a positive integer")
     kw = dict(planner=args.planner, weight_w=args.weight, speed_mps=args.speed, time_s=args.time, iterations=args.iterations, seed=args.seed, start=start, goal=goal, reverse=True if args.reverse else None)
     d = out_dir(args)  # before planning: a bad --out fails at once, not after the search
-    plans = plan_routes(tmap, veh, args.objective, compare=args.compare, params=args.params, calibrated_terrain=calibrated, progress=_progress, **kw)
+    plans = plan_routes(tmap, veh, args.objective, compare=args.compare, params=args.params, calibrated_terrain=calibrated, progress=say("plan"), **kw)
     results, report = list(plans.results), plans.to_dict()
     plot = None
     if d is not None and any(r.ok for r in results):

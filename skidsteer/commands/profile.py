@@ -49,11 +49,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     C.add_output_arguments(p)
 
 
-def _progress(msg: str) -> None:
-    sys.stderr.write(f"skidsteer profile: {msg}\n")
-    sys.stderr.flush()
-
-
 def _verified_text(res: Any) -> str:
     ver = res.to_dict(samples=False).get("verified")
     if not ver:
@@ -85,7 +80,7 @@ def problem_from_args(args: argparse.Namespace, objective: str | None = None, de
     from skidsteer.planner.trajectory_files import load_profile_path, map_terrains, path_scenario
 
     vehicle, terrain = C.load_model(args)
-    path = load_profile_path(args.path, terrain.name, smoothing=args.smoothing, transition_m=args.transition, vehicle=args.vehicle, progress=_progress)
+    path = load_profile_path(args.path, terrain.name, smoothing=args.smoothing, transition_m=args.transition, vehicle=args.vehicle, progress=C.say("profile"))
     terrains = {terrain.name: terrain}
     terrains.update(map_terrains(scenario_map(path_scenario(args.path))))
     return pr.ProfileProblem(
