@@ -37,6 +37,8 @@ class Progress:
         self.every = every_s if every_s is not None else (0.5 if self.tty else 30.0)
         self.t0 = self.last = time.monotonic()
         self.bar: Any = None
+        self.state: tuple[int, str] = (0, "")
+        self.printed: int | None = None  # the count of the last plain line
 
     def _line(self, done: int, note: str, now: float) -> str:
         from tqdm import tqdm
@@ -61,18 +63,26 @@ class Progress:
             self.bar.set_postfix_str(note, refresh=False)
             self.bar.update(done - self.bar.n)
             return
+        self.state = (done, note)
         now = time.monotonic()
         if now - self.last < self.every:
             return
-        self.last = now
+        self._write(now)
+
+    def _write(self, now: float) -> None:
+        done, note = self.state
+        self.last, self.printed = now, done
         sys.stderr.write(self._line(done, f" {note}" if note else "", now) + "\n")
         sys.stderr.flush()
 
     def done(self) -> None:
-        """End the bar (on a terminal its last state stays on its own line)."""
+        """End the progress: a terminal's bar stays on its own line; off a terminal, a run
+        long enough to have printed a line ends with a line of its final count."""
         if self.bar is not None:
             self.bar.close()
             self.bar = None
+        elif self.printed is not None and self.printed != self.state[0]:
+            self._write(time.monotonic())
 
 
 __all__ = ["Progress"]

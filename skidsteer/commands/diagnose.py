@@ -102,16 +102,12 @@ def run(args: argparse.Namespace) -> int:
         "terrain": terrain.name,
         "candidates": list(cands),
         "samples": [{"file": l.path, "rows": len(l), "used": int(dd.prep.mask.sum()),
-                     "exclusions": [e.to_dict() for e in dd.prep.exclusions]} for l, dd in zip(logs, _data_of(res, logs))],
+                     "exclusions": [e.to_dict() for e in dd.prep.exclusions]} for l, dd in zip(logs, res.residual_series["data"])],
         "plots": plots,
     }
     text = report_text(res, list(args.logs)) + "".join(f"\nplot: {p}" for p in plots)
     emit(args, report, text)
     return 0
-
-
-def _data_of(res: DiagnoseResult, logs: Sequence[Any]) -> list[Any]:
-    return list(res.residual_series["data"])
 
 
 def plot_diagnosis(res: DiagnoseResult, d: Path) -> list[str]:

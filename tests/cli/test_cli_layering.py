@@ -151,3 +151,21 @@ def test_progress_goes_to_stderr_only_plain_lines_off_a_terminal_and_a_tqdm_bar_
     q.done()
     assert "\r" in tty.getvalue() and "10/10" in tty.getvalue()  # tqdm redraws one line in place
     assert capsys.readouterr().out == ""
+
+
+def test_progress_off_a_terminal_ends_with_the_final_count_once_it_has_printed(capsys, monkeypatch):
+    from skidsteer.progress import Progress
+
+    monkeypatch.delenv("SKIDSTEER_PROGRESS", raising=False)
+    p = Progress("sweep x stage 1", 4, every_s=0.0)
+    p.update(1, "done")
+    p.every = 3600.0  # the next updates fall between two lines
+    p.update(3, "done")
+    p.update(4, "done")
+    p.done()
+    lines = capsys.readouterr().err.splitlines()
+    assert [ln.split(" done")[0] for ln in lines] == ["sweep x stage 1: 1/4", "sweep x stage 1: 4/4"]
+    quiet = Progress("short", 4)  # never printed (shorter than its interval): stays quiet at the end
+    quiet.update(4)
+    quiet.done()
+    assert capsys.readouterr().err == ""
