@@ -8,7 +8,7 @@ import math
 from ._common import add_model_arguments, add_output_arguments, emit, load_model, out_dir
 
 NAME = "reproduce"
-HELP = "regenerate the chapter's Figs. 4, 6-12 and 17 and print its characteristic numbers beside the model's"
+HELP = "regenerate the chapter's Figs. 4, 6-12, 17 and 18 and print its characteristic numbers beside the model's"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
