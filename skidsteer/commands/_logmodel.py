@@ -9,14 +9,15 @@ from typing import Any
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
 from skidsteer.model.logfit import effects_from_names, read_params_effects
-from skidsteer.model.logs import MeasurementLog, any_log_meta, read_any_log, require_terrain_column, terrain_labels
+from skidsteer.model.log_models import log_models, read_log_models
+from skidsteer.model.logs import MeasurementLog
 from skidsteer.model.predict import V_STILL
-from skidsteer.model.signals import DerivativeFilter, require_window_fits
+from skidsteer.model.signals import DerivativeFilter
 
 from ._common import add_mapping_argument, finite_arg
 
 #: library parameters named by the flags of the log commands (``cli.flag_message``)
-LOG_FLAGS = {"specs": "--effects", "window_s": "--filter-window"}
+LOG_FLAGS = {"specs": "--effects", "window_s": "--filter-window", "charge_window_s": "--window"}
 
 __all__ = ["LOG_FLAGS", "add_log_model_arguments", "models_for", "effects_and_values", "filter_from", "read_with_models"]
 
@@ -40,24 +41,8 @@ def add_log_model_arguments(p: argparse.ArgumentParser) -> None:
     add_mapping_argument(p)
 
 
-def _resolve(kind: str, flag: str | None, meta_name: str | None, default: str, where: str) -> str:
-    if flag:
-        return flag
-    if meta_name:
-        try:
-            P.resolve(kind, meta_name)
-        except InputError:
-            raise InputError(
-                f"{where}: the log names {kind.rstrip('s')} {meta_name!r}, which is not known "
-                f"({', '.join(P.available(kind))}); pass --{kind.rstrip('s')} NAME_OR_FILE"
-            ) from None
-        return meta_name
-    return default
-
-
 def models_for(args: argparse.Namespace, log_meta: dict[str, str], where: str) -> tuple[P.Vehicle, P.Terrain]:
-    """The vehicle and terrain of a log: the flags, else the log's metadata, else the
-    defaults; with ``--params`` applied.
+    """The vehicle and terrain of a log (``model.log_models.log_models`` with the flags).
 
     Parameters
     ----------
@@ -72,9 +57,7 @@ def models_for(args: argparse.Namespace, log_meta: dict[str, str], where: str) -
     -------
     tuple of Vehicle, Terrain
     """
-    vname = _resolve("vehicles", args.vehicle, log_meta.get("vehicle"), "pioneer3at", where)
-    tname = _resolve("terrains", args.terrain, log_meta.get("terrain"), "vinyl", where)
-    return P.apply_params_file(P.vehicle(vname), P.terrain(tname), args.params)
+    return log_models(log_meta, vehicle=args.vehicle, terrain=args.terrain, params=args.params, where=where)
 
 
 def effects_and_values(args: argparse.Namespace) -> tuple[list[Any], dict[str, float]]:
@@ -126,7 +109,7 @@ def filter_from(args: argparse.Namespace) -> tuple[DerivativeFilter, float]:
 
 
 def read_with_models(args: argparse.Namespace, path: str) -> tuple[MeasurementLog, P.Vehicle, P.Terrain]:
-    """A log and its model, checked: the terrain column agrees and the filter window fits.
+    """A log and its model, checked (``model.log_models.read_log_models`` with the flags).
 
     Parameters
     ----------
@@ -139,13 +122,4 @@ def read_with_models(args: argparse.Namespace, path: str) -> tuple[MeasurementLo
     -------
     tuple of MeasurementLog, Vehicle, Terrain
     """
-    # metadata first (cheap), so the rpm check can use the vehicle's top wheel speed
-    pre = any_log_meta(path, args.mapping)
-    v, t = models_for(args, pre, path)
-    log = read_any_log(path, args.mapping, vehicle=v)
-    runs = terrain_labels(log)
-    if runs and not args.terrain and not pre.get("terrain") and len({lab for lab, _, _ in runs}) == 1:
-        v, t = models_for(args, pre | {"terrain": runs[0][0]}, path)  # the column names the terrain
-    require_terrain_column(log, t.name)
-    require_window_fits(filter_from(args)[0], log.t, log.segments, path)
-    return log, v, t
+    return read_log_models(path, mapping=args.mapping, vehicle=args.vehicle, terrain=args.terrain, params=args.params, filt=filter_from(args)[0])

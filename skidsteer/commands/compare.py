@@ -8,16 +8,14 @@ simulation from the logged commands: wheel speeds and currents) where commands a
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Sequence
 
 from skidsteer.log_figures import plot_comparison
-from skidsteer.model import params as P
-from skidsteer.model.compare import LogComparison, compare_log
+from skidsteer.model.compare import LogComparison
 from skidsteer.model.errors import InputError
 
 from ._common import Progress, emit, finite_arg, fmt, out_dir, use_agg
-from ._logmodel import LOG_FLAGS, add_log_model_arguments, effects_and_values, filter_from, read_with_models
+from ._logmodel import LOG_FLAGS, add_log_model_arguments, effects_and_values, filter_from
 
 FLAGS = LOG_FLAGS
 NAME = "compare"
@@ -53,38 +51,25 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
     """
+    from skidsteer.model.log_models import compare_logs
+
     filt, v_still = filter_from(args)
     window = finite_arg(args.window, "--window")
-    if window <= 0:
+    if window <= 0:  # before --out is created (the library refuses it too)
         raise InputError(f"--window {window}: must be positive")
     effects, vals = effects_and_values(args)
-    from skidsteer.model.coverage import read_region
-    from skidsteer.model.uncertainty import read_uncertainty
-
-    region, unc = read_region(args.params), read_uncertainty(args.params)
     d = out_dir(args)
     prog = Progress("compare", len(args.logs))
-    results: list[LogComparison] = []
-    for k, path in enumerate(args.logs):
-        log, v, t = read_with_models(args, path)
-        if window < 2.0 * log.dt_median:
-            raise InputError(f"--window {window:g} s: shorter than two samples of {path} ({log.dt_median:.3g} s each); a charge error needs a longer window")
-        results.append(compare_log(log, v, t, effects, vals, filt=filt, v_still=v_still, window_s=window, rollout=not args.no_rollout,
-                                   region=region, uncertainty=unc))
-        prog.update(k + 1, Path(path).name)
+    cmp = compare_logs(args.logs, mapping=args.mapping, vehicle=args.vehicle, terrain=args.terrain, params=args.params, effects=effects,
+                       values=vals, filt=filt, v_still=v_still, charge_window_s=window, rollout=not args.no_rollout, progress=prog.update)
     prog.done()
+    results = cmp.results
     plots: dict[str, list[str]] = {}
     if d is not None:
         use_agg()
         for c in results:
             plots[c.log.path] = plot_comparison(c, d)
-    report = {
-        "command": "compare",
-        "logs": [c.to_dict() | {"plots": plots.get(c.log.path, [])} for c in results],
-        "effects": [{"name": e.name, "explain": getattr(e, "explain", "")} for e in effects],
-        "values": {k: v for k, v in vals.items()},
-        "parameters": [P.parameters_dict(c.vehicle, c.terrain) for c in results[:1]][0] if results else {},
-    }
+    report = cmp.to_dict(plots)
     emit(args, report, lambda: text_report(results, plots))
     return 0
 

@@ -1,0 +1,174 @@
+"""Measurement logs with the model they are compared against: the vehicle and terrain a log
+names (unless given), checked against the log's terrain column and the derivative filter,
+and ``compare_logs``, the comparison of several logs in one call (`skidsteer compare`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+from . import params as P
+from .errors import InputError
+from .logs import MeasurementLog, any_log_meta, read_any_log, require_terrain_column, terrain_labels
+from .signals import DerivativeFilter, require_window_fits
+
+DEFAULT_VEHICLE, DEFAULT_TERRAIN = "pioneer3at", "vinyl"
+
+
+def _resolve(kind: str, given: str | None, meta_name: str | None, default: str, where: str) -> str:
+    if given:
+        return given
+    if meta_name:
+        one = kind.rstrip("s")
+        try:
+            P.resolve(kind, meta_name)
+        except InputError:
+            raise InputError(f"{where}: the log names {one} {meta_name!r}, which is not known ({', '.join(P.available(kind))}); "
+                             f"pass `{one}` NAME_OR_FILE", param=one) from None
+        return meta_name
+    return default
+
+
+def log_models(meta: Mapping[str, str], *, vehicle: str | None = None, terrain: str | None = None, params: str | None = None,
+               where: str = "") -> tuple[P.Vehicle, P.Terrain]:
+    """The vehicle and terrain of a log: those given, else the log's metadata, else the defaults.
+
+    Parameters
+    ----------
+    meta : dict of str to str
+        The log's metadata (``logs.any_log_meta``).
+    vehicle, terrain : str, optional
+        Names or TOML files that override the metadata.
+    params : str, optional
+        A fit's parameter file applied to both.
+    where : str
+        The log, named in errors.
+
+    Returns
+    -------
+    tuple of Vehicle, Terrain
+    """
+    vname = _resolve("vehicles", vehicle, meta.get("vehicle"), DEFAULT_VEHICLE, where)
+    tname = _resolve("terrains", terrain, meta.get("terrain"), DEFAULT_TERRAIN, where)
+    return P.apply_params_file(P.vehicle(vname), P.terrain(tname), params)
+
+
+def read_log_models(path: str | Path, *, mapping: str | None = None, vehicle: str | None = None, terrain: str | None = None,
+                    params: str | None = None, filt: DerivativeFilter = DerivativeFilter()) -> tuple[MeasurementLog, P.Vehicle, P.Terrain]:
+    """A log and its model, checked: its terrain column agrees, the filter window fits.
+
+    The metadata is read first (cheap), so the reader can check the wheel speeds against
+    the vehicle's top speed; a ``terrain`` column with one label names the terrain when
+    nothing else does.
+
+    Parameters
+    ----------
+    path : str or Path
+        A CSV log or a ROS bag.
+    mapping : str, optional
+        The topic mapping of a bag.
+    vehicle, terrain, params : str, optional
+        As for ``log_models``.
+    filt : DerivativeFilter
+        The derivative filter the log will be differentiated with.
+
+    Returns
+    -------
+    tuple of MeasurementLog, Vehicle, Terrain
+    """
+    pre = any_log_meta(path, mapping)
+    v, t = log_models(pre, vehicle=vehicle, terrain=terrain, params=params, where=str(path))
+    log = read_any_log(path, mapping, vehicle=v)
+    runs = terrain_labels(log)
+    if runs and not terrain and not pre.get("terrain") and len({lab for lab, _, _ in runs}) == 1:
+        v, t = log_models(pre | {"terrain": runs[0][0]}, vehicle=vehicle, params=params, where=str(path))  # the column names the terrain
+    require_terrain_column(log, t.name)
+    require_window_fits(filt, log.t, log.segments, str(path))
+    return log, v, t
+
+
+@dataclass(frozen=True)
+class LogsComparison:
+    """The model against several logs.
+
+    Attributes
+    ----------
+    results : list of LogComparison
+        One per log, in the order given.
+    effects : list
+        The effects included.
+    values : dict of str to float
+        Their values.
+    """
+
+    results: list[Any]
+    effects: list[Any] = field(default_factory=list)
+    values: dict[str, float] = field(default_factory=dict)
+
+    def to_dict(self, plots: Mapping[str, Sequence[str]] | None = None) -> dict[str, Any]:
+        """The report of `skidsteer compare`; ``plots`` lists the plot files per log file."""
+        plots = plots or {}
+        return {
+            "command": "compare",
+            "logs": [c.to_dict() | {"plots": list(plots.get(c.log.path, []))} for c in self.results],
+            "effects": [{"name": e.name, "explain": getattr(e, "explain", "")} for e in self.effects],
+            "values": dict(self.values),
+            "parameters": P.parameters_dict(self.results[0].vehicle, self.results[0].terrain) if self.results else {},
+        }
+
+
+def compare_logs(paths: Sequence[str | Path], *, mapping: str | None = None, vehicle: str | None = None, terrain: str | None = None,
+                 params: str | None = None, effects: Sequence[Any] = (), values: Mapping[str, float] | None = None,
+                 filt: DerivativeFilter = DerivativeFilter(), v_still: float | None = None, charge_window_s: float = 10.0,
+                 rollout: bool = True, progress: Callable[[int, str], None] | None = None) -> LogsComparison:
+    """Compare the model with each log (``compare.compare_log``), with the parameter file's
+    coverage and uncertainty when it records them.
+
+    Parameters
+    ----------
+    paths : sequence of str or Path
+        The logs (CSV or bags).
+    mapping, vehicle, terrain, params : str, optional
+        As for ``read_log_models``.
+    effects : sequence of effects
+        Included in the model.
+    values : dict of str to float, optional
+        The effects' (and chapter symbols') values.
+    filt : DerivativeFilter
+        The derivative filter.
+    v_still : float, optional
+        Standstill threshold [m/s] (default ``predict.V_STILL``).
+    charge_window_s : float
+        Window of the windowed charge error [s]; at least two samples of every log.
+    rollout : bool
+        Also run the closed loop from the logged commands where they are logged.
+    progress : callable(int, str), optional
+        Told the number of logs done and the last one's name.
+
+    Returns
+    -------
+    LogsComparison
+    """
+    from .compare import compare_log
+    from .coverage import read_region
+    from .predict import V_STILL
+    from .uncertainty import read_uncertainty
+
+    if not charge_window_s > 0:
+        raise InputError(f"charge_window_s {charge_window_s}: must be positive", param="charge_window_s")
+    region, unc = read_region(params), read_uncertainty(params)
+    results = []
+    for k, path in enumerate(paths):
+        log, v, t = read_log_models(path, mapping=mapping, vehicle=vehicle, terrain=terrain, params=params, filt=filt)
+        if charge_window_s < 2.0 * log.dt_median:
+            raise InputError(f"charge_window_s {charge_window_s:g} s: shorter than two samples of {path} ({log.dt_median:.3g} s each); "
+                             "a charge error needs a longer window", param="charge_window_s")
+        results.append(compare_log(log, v, t, list(effects), dict(values or {}), filt=filt, v_still=V_STILL if v_still is None else v_still,
+                                   window_s=charge_window_s, rollout=rollout, region=region, uncertainty=unc))
+        if progress is not None:
+            progress(k + 1, Path(path).name)
+    return LogsComparison(results, list(effects), dict(values or {}))
+
+
+__all__ = ["log_models", "read_log_models", "LogsComparison", "compare_logs"]
