@@ -1006,3 +1006,96 @@ __all__ = [
     "REQUIRED", "NUMERIC", "Repair", "MeasurementLog", "read_log", "read_logs", "write_log", "motoring_samples",
     "terrain_labels", "require_terrain_column",
 ]
+
+
+def read_log_meta(path: str | Path) -> dict[str, str]:
+    """The ``# key: value`` lines at the head of a log, without reading its rows.
+
+    Cheap: the vehicle and terrain a log names are known before the log itself is read
+    (``read_log`` checks wheel speeds against the vehicle's top speed).
+
+    Parameters
+    ----------
+    path : str or Path
+        A measurement log (CSV, ``docs/measurement-log.md``).
+
+    Returns
+    -------
+    dict of str to str
+        Lower-case keys to their values; empty when the file cannot be read (``read_log``
+        then reports the error with its own message).
+    """
+    meta: dict[str, str] = {}
+    try:
+        with open(path, encoding="utf-8-sig", errors="replace") as fh:
+            for line in fh:
+                s = line.strip()
+                if not s:
+                    continue
+                if not s.startswith("#"):
+                    break
+                k, sep, v = s[1:].partition(":")
+                if sep:
+                    meta[k.strip().lower()] = v.strip()
+    except OSError:
+        pass
+    return meta
+
+
+__all__ += ["read_log_meta"]
+
+
+def read_any_log(path: str | Path, mapping: str | Path | None = None, *, vehicle: Any = None) -> MeasurementLog:
+    """A measurement log from a CSV file, or from a ROS bag / MCAP file through a topic mapping.
+
+    Parameters
+    ----------
+    path : str or Path
+        A CSV log (``docs/measurement-log.md``), a ROS 1 ``.bag``, an ``.mcap`` file or a
+        ROS 2 bag folder.
+    mapping : str or Path, optional
+        The topic mapping (an embedded name or a TOML file); required for a bag.
+    vehicle : Vehicle, optional
+        Checks the wheel speeds against its top speed.
+
+    Returns
+    -------
+    MeasurementLog
+    """
+    from .bags import is_bag, read_bag
+
+    if is_bag(path):
+        return read_bag(path, require_mapping(path, mapping), vehicle=vehicle)
+    return read_log(path, vehicle=vehicle)
+
+
+def require_mapping(path: str | Path, mapping: str | Path | None) -> str | Path:
+    """``mapping``, or an ``InputError`` (``param="mapping"``) saying that the bag ``path`` needs one."""
+    if not mapping:
+        from .params import available
+
+        raise InputError(f"{path}: a ROS bag needs `mapping` NAME|FILE (embedded: {', '.join(available('mappings'))})", param="mapping")
+    return mapping
+
+
+def any_log_meta(path: str | Path, mapping: str | Path | None = None) -> dict[str, str]:
+    """The metadata of a log without reading its rows: a CSV's ``# key: value`` lines, or
+    what a bag's mapping says (vehicle, terrain, current).
+
+    Parameters
+    ----------
+    path : str or Path
+        A CSV log or a bag.
+    mapping : str or Path, optional
+        The topic mapping; required for a bag.
+
+    Returns
+    -------
+    dict of str to str
+    """
+    from .bags import is_bag, mapping_meta
+
+    return mapping_meta(require_mapping(path, mapping)) if is_bag(path) else read_log_meta(path)
+
+
+__all__ += ["read_any_log", "require_mapping", "any_log_meta"]

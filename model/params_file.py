@@ -165,7 +165,7 @@ def require_params_vehicle(path: str | Path, vehicle: Vehicle) -> None:
     if fitted_on is not None and fitted_on != vehicle.name:
         raise InputError(
             f"{path}: fitted on vehicle {fitted_on!r}, not on {vehicle.name!r}: its values do not describe this vehicle "
-            f"(pass --vehicle {fitted_on}, or fit this vehicle's own logs)"
+            f"(pass `vehicle` {fitted_on}, or fit this vehicle's own logs)", param="vehicle"
         )
 
 
@@ -342,7 +342,7 @@ def write_params_file(path: str | Path, result: Any, *, train_files: Sequence[st
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as e:
-        raise InputError(f"--out {path}: cannot write: {e.strerror}") from None
+        raise InputError(f"path {path}: cannot write: {e.strerror}", param="path") from None
     from .fileio import write_text_atomic
 
     return write_text_atomic(path, params_file_text(result, train_files=train_files, held_out_files=held_out_files))

@@ -278,7 +278,7 @@ class GroundPath:
             ``n < 3`` or not a whole number (``param="n"``).
         """
         if int(n) != n or n < 3:
-            raise InputError(f"--nodes {n}: need at least 3 nodes", param="n")
+            raise InputError(f"nodes {n}: need at least 3 nodes", param="nodes")
         s = self.node_positions(int(n), extra)
         kap = self.curvature(s)
         x, y, h = _integrate(self, s)

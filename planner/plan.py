@@ -313,18 +313,18 @@ class PlanOptions:
 
     def __post_init__(self) -> None:
         if self.objective not in OBJECTIVES:
-            raise InputError(f"--objective {self.objective!r}: use one of {', '.join(o for o in OBJECTIVES)}", param="objective")
+            raise InputError(f"objective {self.objective!r}: use one of {', '.join(o for o in OBJECTIVES)}", param="objective")
         key = self.key  # refuses an unknown planner
         if key == "aorrtc" and self.objective != "length":
             raise InputError(
-                f"--planner aorrtc cannot optimise --objective {self.objective}: in ompl 2.0.1 AORRTC costs paths with the "
+                f"`planner` aorrtc cannot optimise `objective` {self.objective}: in ompl 2.0.1 AORRTC costs paths with the "
                 "state space's distance (Dubins length) and ignores the optimisation objective; use bitstar, rrtstar or prmstar",
                 param="planner",
             )
         if self.speed_mps is not None and not (self.speed_mps > 0 and math.isfinite(self.speed_mps)):
-            raise InputError(f"--speed {self.speed_mps}: must be a positive speed in m/s", param="speed_mps")
+            raise InputError(f"speed_mps {self.speed_mps}: must be a positive speed in m/s", param="speed_mps")
         if not (self.time_s > 0 and math.isfinite(self.time_s)):
-            raise InputError(f"--time {self.time_s}: must be a positive number of seconds", param="time_s")
+            raise InputError(f"time_s {self.time_s}: must be a positive number of seconds", param="time_s")
 
     @property
     def key(self) -> str:

@@ -6,7 +6,6 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
-from typing import Any, Sequence
 
 import numpy as np
 
@@ -16,13 +15,21 @@ from skidsteer.model.errors import InputError
 from skidsteer.model.params import PARAMETER_SPEC
 
 from ._common import OUTSIDE, Progress, emit, finite_arg, out_dir, savefig, use_agg
-from .compare import add_log_model_arguments, effects_and_values, read_with_models
+from ._logmodel import LOG_FLAGS, add_log_model_arguments, effects_and_values, filter_from, read_with_models
 
+FLAGS = LOG_FLAGS
 NAME = "diagnose"
 HELP = "where the model fails on logs and which physical effect is missing (ranked candidates, BIC + held-out error)"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the command's flags to its parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The sub-command's parser.
+    """
     p.add_argument("logs", nargs="+", metavar="LOG", help="measurement log(s) of one vehicle (docs/measurement-log.md)")
     add_log_model_arguments(p)
     p.add_argument("--free", default="", help=f"chapter symbols refitted in every model, comma-separated (default none); known: {', '.join(PARAMETER_SPEC)}")
@@ -34,8 +41,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .compare import filter_from
+    """Run the command on its parsed flags and print the report (text, or JSON with ``--json``).
 
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    int
+        The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
+    """
     filt, v_still = filter_from(args)
     logs = []
     vt = None
@@ -84,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
         "terrain": terrain.name,
         "candidates": list(cands),
         "samples": [{"file": l.path, "rows": len(l), "used": int(dd.prep.mask.sum()),
-                     "exclusions": [e.to_dict() for e in dd.prep.exclusions]} for l, dd in zip(logs, _data_of(res, logs))],
+                     "exclusions": [e.to_dict() for e in dd.prep.exclusions]} for l, dd in zip(logs, res.residual_series["data"])],
         "plots": plots,
     }
     text = report_text(res, list(args.logs)) + "".join(f"\nplot: {p}" for p in plots)
@@ -92,11 +109,21 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _data_of(res: DiagnoseResult, logs: Sequence[Any]) -> list[Any]:
-    return list(res.residual_series["data"])
-
-
 def plot_diagnosis(res: DiagnoseResult, d: Path) -> list[str]:
+    """Residuals before and after the added effects, where the model fails, the ranking.
+
+    Parameters
+    ----------
+    res : DiagnoseResult
+        The diagnosis.
+    d : Path
+        The folder to write into.
+
+    Returns
+    -------
+    list of str
+        The files written.
+    """
     use_agg()
     import matplotlib.pyplot as plt
 

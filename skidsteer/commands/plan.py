@@ -6,19 +6,29 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 from typing import Any
 
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
+from skidsteer.model.status import PlanStatus
 
-from ._common import emit, out_dir, savefig, seed_type, use_agg
+from skidsteer.plan_figures import plot_routes
 
+from ._common import emit, out_dir, say, seed_type
+
+FLAGS = {"terrain_name": "--params-terrain", "speed_mps": "--speed", "time_s": "--time"}
 NAME = "plan"
 HELP = "plan a route on a terrain map (energy, time or weighted cost) with OMPL"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the command's flags to its parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The sub-command's parser.
+    """
     from skidsteer.planner.maps import DEFAULT_MAP, available
     from skidsteer.planner.ompl_adapter import DEFAULT_PLANNER, PLANNERS
 
@@ -35,89 +45,50 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--reverse", action="store_true", help="allow driving backwards (negative speed) even where the map says reverse = false")
     p.add_argument("--compare", action="store_true", help="plan the energy-optimal and the time-optimal route and compare them")
     p.add_argument("--vehicle", default=None, help="vehicle name or TOML file (default: the map's)")
-    p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit`: vehicle values replace the vehicle's, terrain values the fitted terrain's on the map")
+    p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit`: vehicle values replace the vehicle's, terrain values the fitted terrain's on the map; each route also gets the calibration's coverage and a 95 %% energy interval")
     p.add_argument("--params-terrain", default=None, help="the map terrain that --params' terrain values describe (default: the terrain the file was fitted on)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.add_argument("--out", default=None, help="directory for the PNG plot (none by default)")
 
 
-def _progress(msg: str) -> None:
-    sys.stderr.write(f"skidsteer plan: {msg}\n")
-    sys.stderr.flush()
-
-
-def _apply_params(tmap: Any, veh: P.Vehicle, path: str, terrain_name: str | None) -> tuple[Any, P.Vehicle, list[str]]:
-    """A calibrated model flows into planning: the file's vehicle symbols replace the
-    vehicle's values, its terrain symbols those of one map terrain (the one it was fitted on,
-    or ``--params-terrain``)."""
-    from skidsteer.planner.maps import map_with_values
-
-    params = P.load_params_file(path)
-    P.require_params_vehicle(path, veh)
-    vals = {k: p.value for k, p in params.items()}
-    tkeys = {k: v for k, v in vals.items() if k in ("mu", "K", "c_rr", "alpha")}
-    vkeys = {k: v for k, v in vals.items() if k not in tkeys}
-    notes = [f"{path}: vehicle values {', '.join(sorted(vkeys)) or 'none'} applied"]
-    name = None
-    if tkeys:  # the command's own refusals name its flag; the library applies the values
-        name = terrain_name or P.params_file_terrain(path)
-        names = [t.name for t in tmap.terrains]
-        if name is None:
-            raise InputError(f"{path}: the file does not say which terrain it was fitted on; pass --params-terrain (one of {', '.join(names)})")
-        if name not in names:
-            raise InputError(f"{path}: terrain {name!r} is not on map {tmap.name!r} (its terrains: {', '.join(names)}); pass --params-terrain")
-        notes.append(f"{path}: terrain values {', '.join(sorted(tkeys))} applied to {name!r}")
-    tmap, veh = map_with_values(tmap, veh, vals, name)
-    try:
-        from skidsteer.model.logfit import read_params_effects
-
-        eff_names, _ = read_params_effects(path)
-    except InputError:  # a hand-written file with a malformed [effects]: not the planner's concern
-        eff_names = []
-    if eff_names:
-        notes.append(f"{path}: effects {', '.join(eff_names)} are measurement-side and not used by the planner")
-    return tmap, veh, notes
-
-
 def run(args: argparse.Namespace) -> int:
+    """Run the command on its parsed flags and print the report (text, or JSON with ``--json``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    int
+        The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
+    """
+    from skidsteer.planner.assessment import map_with_params_file
     from skidsteer.planner.maps import load_map, parse_pose
-    from skidsteer.planner.plan import solve
+    from skidsteer.planner.routes import plan_routes
 
     tmap = load_map(args.scenario)
     start = parse_pose(args.start, "--start") if args.start is not None else None
     goal = parse_pose(args.goal, "--goal") if args.goal is not None else None
     veh = P.vehicle(args.vehicle or tmap.vehicle_name)
     notes: list[str] = []
+    calibrated = None
     if args.params:
-        tmap, veh, notes = _apply_params(tmap, veh, args.params, args.params_terrain)
+        tmap, veh, calibrated, notes = map_with_params_file(tmap, veh, args.params, args.params_terrain)
     if args.objective not in ("energy", "time", "weighted", "length"):
         raise InputError(f"--objective {args.objective!r}: use energy, time, weighted or length")
     if not (math.isfinite(args.weight) and args.weight >= 0):
         raise InputError(f"--weight {args.weight}: must be a finite number of J/s >= 0")
     if args.iterations is not None and args.iterations <= 0:
         raise InputError(f"--iterations {args.iterations}: must be a positive integer")
-    kw = dict(planner=args.planner, weight_w=args.weight, speed_mps=args.speed, time_s=args.time, iterations=args.iterations, seed=args.seed, progress=_progress, start=start, goal=goal, reverse=True if args.reverse else None)
+    kw = dict(planner=args.planner, weight_w=args.weight, speed_mps=args.speed, time_s=args.time, iterations=args.iterations, seed=args.seed, start=start, goal=goal, reverse=True if args.reverse else None)
     d = out_dir(args)  # before planning: a bad --out fails at once, not after the search
-    objectives = ["energy", "time"] if args.compare else [args.objective]
-    results = [solve(tmap, veh, o, **kw) for o in objectives]
-    reports = [r.to_dict(tmap) for r in results]
+    plans = plan_routes(tmap, veh, args.objective, compare=args.compare, params=args.params, calibrated_terrain=calibrated, progress=say("plan"), **kw)
+    results, report = list(plans.results), plans.to_dict()
     plot = None
     if d is not None and any(r.ok for r in results):
-        plot = _plot(tmap, results, d / ("plan_compare.png" if args.compare else f"plan_{objectives[0]}.png"))
-    if args.compare:
-        report: dict[str, Any] = {"status": "ok" if all(r.ok for r in results) else "no feasible route", "scenario": tmap.name, "routes": {o: rep for o, rep in zip(objectives, reports)}}
-        if all(r.ok for r in results):
-            e, t = reports
-            report["difference"] = {
-                "energy_saved_j": t["energy_j"] - e["energy_j"],
-                "energy_saved_pct": 100.0 * (t["energy_j"] - e["energy_j"]) / t["energy_j"],
-                "time_saved_s": e["time_s"] - t["time_s"],
-            }
-        from skidsteer.planner.profile import profile_routes  # routes compared as drivable trajectories
-
-        profile_routes(report, veh, tmap, progress=_progress)
-    else:
-        report = reports[0]
+        plot = plot_routes(tmap, results, d / ("plan_compare.png" if args.compare else f"plan_{args.objective}.png"))
     if notes:
         report["notes"] = notes
     if plot:
@@ -126,8 +97,8 @@ def run(args: argparse.Namespace) -> int:
         from skidsteer.planner.route_export import route_from_plan, write_route_files
 
         report["route_files"] = write_route_files(d, [route_from_plan(r, tmap) for r in results if r.ok])
-    emit(args, report, lambda: _text(tmap, results, reports, plot) + "".join(f"\nroute: {p}" for p in report.get("route_files", [])))
-    return 0 if all(r.ok for r in results) else 1
+    emit(args, report, lambda: _text(tmap, results, plans.route_reports(), plot, plans.assessments) + "".join(f"\nroute: {p}" for p in report.get("route_files", [])))
+    return 0 if plans.status == PlanStatus.OK else 1
 
 
 def _fmt_route(rep: dict[str, Any]) -> list[str]:
@@ -149,11 +120,13 @@ def _fmt_route(rep: dict[str, Any]) -> list[str]:
     ]
 
 
-def _text(tmap: Any, results: list[Any], reports: list[dict[str, Any]], plot: str | None) -> str:
+def _text(tmap: Any, results: list[Any], reports: list[dict[str, Any]], plot: str | None, assessed: dict[str, Any]) -> str:
     lines = [f"scenario {tmap.name}: {tmap.description}"]
     for r, rep in zip(results, reports):
         lines.append(f"{r.objective}-optimal route ({r.planner}, {rep['stats'].get('iterations', 0)} iterations, stopped by {rep['stats'].get('stopped_by')}):")
         lines += _fmt_route(rep)
+        if r.objective in assessed:
+            lines += [f"  {line}" for line in assessed[r.objective].text().splitlines()]
         if "profiled" in rep:  # plan --compare profiles each route
             from skidsteer.planner.profile import profiled_text
 
@@ -167,56 +140,3 @@ def _text(tmap: Any, results: list[Any], reports: list[dict[str, Any]], plot: st
     if plot:
         lines.append(f"plot: {plot}")
     return "\n".join(lines)
-
-
-def _plot(tmap: Any, results: list[Any], path: Any) -> str:
-    use_agg()
-    import matplotlib.pyplot as plt
-    import numpy as np
-    from matplotlib.collections import LineCollection
-    from matplotlib.patches import Patch
-
-    ok = [r for r in results if r.ok]
-    fig, axes = plt.subplots(1, len(ok), figsize=(6.5 * len(ok) + 1.5, 5.6), squeeze=False)
-    x0, y0, x1, y1 = tmap.bounds
-    X, Y = np.meshgrid(np.linspace(x0, x1, 200), np.linspace(y0, y1, 150))
-    T = tmap.terrain_index(X, Y)
-    cmap = plt.get_cmap("Pastel2")
-    lc = None
-    for ax, r in zip(axes[0], ok):
-        ax.imshow(T, origin="lower", extent=(x0, x1, y0, y1), cmap=cmap, vmin=0, vmax=7, alpha=0.8)
-        if tmap.has_elevation:
-            cs = ax.contour(X, Y, tmap.elevation(X, Y), levels=8, colors="0.5", linewidths=0.6)
-            ax.clabel(cs, fontsize=6, fmt="%.1f m")
-        for shapes, colour, alpha, default in ((tmap.obstacles, "0.3", 1.0, "obstacle"), (tmap.nogo, "tab:blue", 0.5, "no-go")):
-            for s in shapes:
-                o = s.outline()
-                if len(o) == 0:
-                    continue
-                ax.fill(o[:, 0], o[:, 1], color=colour, alpha=alpha)
-                ax.annotate(s.label or default, (float(np.mean(o[:, 0])), float(np.max(o[:, 1]))), xytext=(0, 2),
-                            textcoords="offset points", ha="center", va="bottom", fontsize=7)
-        ex = r.exact
-        for off, power in ((-0.12, ex.P_l), (0.12, ex.P_r)):
-            nx, ny = -np.sin(ex.heading), np.cos(ex.heading)
-            q = np.column_stack([ex.x + off * nx, ex.y + off * ny])
-            lc = LineCollection(np.stack([q[:-1], q[1:]], axis=1), cmap="inferno", norm=plt.Normalize(-10, r.limits.get("P_max", 51.0)))
-            lc.set_array(power[:-1])
-            lc.set_linewidth(2.5)
-            ax.add_collection(lc)
-        ax.plot(*r.start[:2], "go", label="start")
-        ax.plot(*r.goal[:2], "r*", ms=12, label="goal")
-        ax.set_title(f"{r.objective}: {ex.energy_j:.0f} J, {ex.time_s:.1f} s, {ex.length_m:.1f} m", fontsize=10)
-        ax.set_xlim(x0, x1)
-        ax.set_ylim(y0, y1)
-        ax.set_aspect("equal")
-        ax.set_xlabel("x [m]")
-        ax.set_ylabel("y [m]")
-    if lc is not None:
-        fig.colorbar(lc, ax=list(axes[0]), label="motor power [W] (left/right tracks)", shrink=0.8)
-    # one key for the terrains (colours of the map) and the markers, outside the data
-    handles = [Patch(color=cmap(k / 7.0), alpha=0.8, label=t.name) for k, t in enumerate(tmap.terrains)]
-    handles += axes[0][0].get_legend_handles_labels()[0] if ok else []
-    fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 8), fontsize=8, frameon=False)
-    fig.suptitle(f"{tmap.name}: {tmap.description}" if getattr(tmap, "description", "") else tmap.name, fontsize=9)
-    return savefig(fig, path)

@@ -4,24 +4,23 @@ under each motor's power, current and voltage limits (CasADi + Ipopt)."""
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
-from pathlib import Path as FsPath
 from typing import Any
 
 import numpy as np
 
-from skidsteer.model import params as P
-from skidsteer.model.errors import InputError
+from skidsteer.profile_figures import plot_profiles
 
 from . import _common as C
 
+FLAGS = {"deadline_s": "--deadline", "time_cost_W": "--time-cost"}
 NAME = "profile"
 HELP = "optimal speed profile along a path (minimum time, minimum energy, weighted, deadline)"
 
 
 def add_path_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the flags of a path and its speed bounds (shared with `pareto`) to parser ``p``."""
     p.add_argument("path", metavar="PATHFILE|SCENARIO", help="`skidsteer plan --json` output, a CSV of x,y[,heading] waypoints, or a map scenario name (planned with `skidsteer plan`)")
     p.add_argument("--nodes", type=int, default=None, help="number of nodes along the path (default: one per 5 cm, 50..400)")
     p.add_argument("--v-start", type=float, default=0.0, help="speed at the start [m/s] (default 0)")
@@ -35,61 +34,19 @@ def add_path_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the command's flags to its parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The sub-command's parser.
+    """
     add_path_arguments(p)
     p.add_argument("--objective", choices=("time", "energy", "weighted"), default="time", help="what to minimise (default time); weighted: energy + TIME_COST x time")
     p.add_argument("--deadline", type=float, default=None, help="upper bound on the total time [s] (with --objective energy: minimum energy under a deadline)")
     p.add_argument("--time-cost", type=float, default=10.0, help="price of time for --objective weighted [J/s = W] (default 10)")
     C.add_model_arguments(p)
     C.add_output_arguments(p)
-
-
-def resolve_path(args: argparse.Namespace, terrain_name: str) -> Any:
-    """The path of the command's PATHFILE|SCENARIO argument."""
-    from skidsteer.planner import paths as pp
-
-    from skidsteer.planner import profile as pr
-
-    trans = pp.DEFAULT_TRANSITION_M if args.transition is None else args.transition
-    arg = args.path
-    fs = FsPath(arg)
-    if fs.exists():
-        if fs.is_dir():
-            raise InputError(f"{arg}: is a directory, not a path file")
-        path = pp.load_path(fs, terrain=terrain_name, smoothing=args.smoothing, transition_m=trans)
-        tmap = _scenario_map(arg)
-        # a plan's segments carry a mean grade each: the map's grade along the path replaces it
-        return pp.with_map(path, tmap) if tmap is not None and path.pitch_s is None else path
-    maps = P.available("maps")
-    if arg in maps or fs.suffix == ".toml":
-        return pr.plan_scenario_path(arg, vehicle=args.vehicle, transition_m=trans, progress=_progress)
-    raise InputError(f"{arg}: no such path file, and not a map scenario (known: {', '.join(maps) or 'none yet'})")
-
-
-def _progress(msg: str) -> None:
-    sys.stderr.write(f"skidsteer profile: {msg}\n")
-    sys.stderr.flush()
-
-
-def _scenario_map(arg: str) -> Any:
-    from skidsteer.planner.paths import scenario_map
-
-    return scenario_map(scenario_name(arg))
-
-
-def scenario_name(arg: str) -> str | None:
-    """The map a path comes from: a map name or file, or plan JSON naming its ``scenario``."""
-    fs = FsPath(arg)
-    if fs.suffix == ".json" and fs.is_file():
-        try:
-            data = json.loads(fs.read_text())
-        except (OSError, ValueError):
-            return None
-        name = data.get("scenario") if isinstance(data, dict) else None
-        name = name.get("name") if isinstance(name, dict) else name
-        return name if isinstance(name, str) else None
-    if arg in P.available("maps") or (fs.suffix == ".toml" and fs.is_file()):
-        return arg
-    return None
 
 
 def _verified_text(res: Any) -> str:
@@ -101,20 +58,31 @@ def _verified_text(res: Any) -> str:
             f" ({res.refinements} refinement(s)); energy {ver['energy_j']:.3f} J, time {ver['time_s']:.4f} s")
 
 
-def scenario_terrains(arg: str) -> dict[str, Any]:
-    """The terrains of the map a path comes from (a plan's segments name the map's
-    terrains, which need not be embedded terrain files)."""
-    tmap = _scenario_map(arg)
-    return {} if tmap is None else {t.name: t for t in tmap.terrains}
-
-
 def problem_from_args(args: argparse.Namespace, objective: str | None = None, deadline: float | None = None) -> Any:
+    """The speed-profile problem the flags describe.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags (``add_path_arguments`` and the model's).
+    objective : str, optional
+        Overrides ``--objective``.
+    deadline : float, optional
+        Upper bound on the total time [s].
+
+    Returns
+    -------
+    ProfileProblem
+    """
     from skidsteer.planner import profile as pr
 
+    from skidsteer.planner.paths import scenario_map
+    from skidsteer.planner.trajectory_files import load_profile_path, map_terrains, path_scenario
+
     vehicle, terrain = C.load_model(args)
-    path = resolve_path(args, terrain.name)
+    path = load_profile_path(args.path, terrain.name, smoothing=args.smoothing, transition_m=args.transition, vehicle=args.vehicle, progress=C.say("profile"))
     terrains = {terrain.name: terrain}
-    terrains.update(scenario_terrains(args.path))
+    terrains.update(map_terrains(scenario_map(path_scenario(args.path))))
     return pr.ProfileProblem(
         path=path,
         vehicle=vehicle,
@@ -133,6 +101,17 @@ def problem_from_args(args: argparse.Namespace, objective: str | None = None, de
 
 
 def summary_text(res: Any) -> str:
+    """The text report of a solved (or failed) profile.
+
+    Parameters
+    ----------
+    res : ProfileResult
+        The profile.
+
+    Returns
+    -------
+    str
+    """
     lines = [f"objective: {res.objective}   status: {res.status}"]
     if not res.success:
         lines.append(res.message)
@@ -164,38 +143,27 @@ def summary_text(res: Any) -> str:
     return "\n".join(lines)
 
 
-def plot_profiles(results: list[Any], labels: list[str], path: FsPath) -> str:
-    C.use_agg()
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
-    veh = results[0].problem.vehicle
-    for res, lab in zip(results, labels):
-        axes[0].plot(res.s, res.v, label=lab)
-        for side, ax, name in (("l", axes[1], "left"), ("r", axes[2], "right")):
-            ax.plot(res.eval_s, res.arrays[f"P_{side}"], label=f"{lab}")
-        axes[3].plot(res.s, np.concatenate([[0.0], np.cumsum(res.interval_energy())]), label=lab)
-    nd = results[0].nodes
-    axes[0].plot(nd.s, np.minimum(nd.v_wheel_cap, 2 * np.max(results[0].v) + 0.1), "k:", lw=1, label="wheel-speed limit")
-    axes[0].set_ylabel("speed [m/s]")
-    for ax, name in ((axes[1], "left"), (axes[2], "right")):
-        ax.axhline(veh.P_max, color="r", ls="--", lw=1, label=f"limit {veh.P_max:g} W")
-        ax.set_ylabel(f"{name} motor power [W]")
-    axes[3].set_ylabel("cumulative energy [J]")
-    axes[3].set_xlabel("arc length s [m]")
-    for ax in axes:
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, loc="best")
-    return C.savefig(fig, path)
-
-
 def run(args: argparse.Namespace) -> int:
+    """Run the command on its parsed flags and print the report (text, or JSON with ``--json``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    int
+        The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
+    """
     from skidsteer.planner import profile as pr
 
     pb = problem_from_args(args, deadline=args.deadline)
     res = pr.solve_profile(pb, with_min_time=True)  # the user sees the minimum time beside the profile
     report = res.to_dict()
-    scen = scenario_name(args.path)
+    from skidsteer.planner.trajectory_files import path_scenario
+
+    scen = path_scenario(args.path)
     if scen:
         report["scenario"] = scen  # lets `check` find the map's terrains again
     d = C.out_dir(args)
@@ -209,5 +177,16 @@ def run(args: argparse.Namespace) -> int:
         report.setdefault("notes", [])
         report["notes"] = list(report["notes"]) + [f"--out {d}: nothing written, the profile did not solve ({res.status})"]
         print(f"skidsteer profile: --out {d}: nothing written, the profile did not solve ({res.status})", file=sys.stderr)
-    C.emit(args, report, lambda: summary_text(res) + ("\nplots: " + ", ".join(report.get("plots", [])) if report.get("plots") else "") + "".join(f"\nroute: {p}" for p in report.get("route_files", [])))
+    assessed = None
+    if args.params:  # the calibration's coverage and the energy interval of the profile
+        from skidsteer.planner.assessment import assess_profile
+
+        assessed = assess_profile(args.params, res)
+        report.update(assessed.to_dict())
+
+    def text() -> str:
+        out = summary_text(res) + ("\nplots: " + ", ".join(report.get("plots", [])) if report.get("plots") else "") + "".join(f"\nroute: {p}" for p in report.get("route_files", []))
+        return out + ("\n" + assessed.text() if assessed is not None else "")
+
+    C.emit(args, report, text)
     return 0 if res.success else 1

@@ -4,25 +4,33 @@ library acting in the plant and hidden from the file."""
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
-from typing import Any
-
-import numpy as np
 
 from skidsteer.model import params as P
 from skidsteer.model.effects import candidates, parse_effect_specs
 from skidsteer.model.errors import InputError
 from skidsteer.model.programs import available_programs, program
-from skidsteer.model.simulate import HILLY, Controller, Ground, Noise, SimResult, simulate, write_log
+from skidsteer.model.scenario import read_scenario, simulate_log
+from skidsteer.model.simulate import HILLY, Controller, Ground, Noise, SimResult
+from skidsteer.model.status import SimStatus
 
-from ._common import OUTSIDE, emit, finite_arg, savefig, seed_type, use_agg
+from skidsteer.simulate_figures import plot_run
 
+from ._common import emit, finite_arg, seed_type
+
+FLAGS = {"specs": "--effect"}
 NAME = "simulate"
 HELP = "closed-loop run (PI speed loops, voltage and power limits) written as a measurement log; effects hidden in the plant"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the command's flags to its parser.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The sub-command's parser.
+    """
     p.add_argument(
         "scenario", nargs="?", default=None, metavar="SCENARIO",
         help="VEHICLE[/TERRAIN] (e.g. pioneer3at/vinyl) or a scenario TOML file with vehicle, terrain, [ground], [controller] (default pioneer3at/vinyl)",
@@ -48,52 +56,24 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _scenario(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain, Ground | None, Controller | None]:
-    vname, tname, ground, ctrl = "pioneer3at", "vinyl", None, None
-    sc = args.scenario
-    if sc:
-        path = Path(sc)
-        if path.suffix == ".toml":
-            data = P.read_toml(path)
-            known = {"vehicle", "terrain", "ground", "controller", "name", "description"}
-            bad = [k for k in data if k not in known]
-            if bad:
-                raise InputError(f"{path}: unknown field(s) {', '.join(bad)}; a scenario has {', '.join(sorted(known))}")
-            vname = str(data.get("vehicle", vname))
-            tname = str(data.get("terrain", tname))
-            if "ground" in data:
-                ground = _ground_from(path, data["ground"])
-            if "controller" in data:
-                c = data["controller"]
-                if not isinstance(c, dict) or any(k not in ("kp", "ki", "kd") for k in c):
-                    raise InputError(f"{path}: [controller] takes kp, ki, kd")
-                ctrl = Controller(**{k: float(v) for k, v in c.items()})
-        else:
-            vname, _, t2 = str(sc).partition("/")
-            tname = t2 or tname
-    vehicle = P.vehicle(args.vehicle or vname)
-    terrain = P.terrain(args.terrain or tname)
-    vehicle, terrain = P.apply_params_file(vehicle, terrain, args.params)
-    return vehicle, terrain, ground, ctrl
-
-
-def _ground_from(path: Path, g: Any) -> Ground:
-    if not isinstance(g, dict):
-        raise InputError(f"{path}: [ground] must be a table")
-    fields = ("hill_height", "hill_x", "hill_y", "hill_sigma", "ramp_x", "ramp_y")
-    bad = [k for k in g if k not in fields]
-    if bad:
-        raise InputError(f"{path}: [ground] unknown field(s) {', '.join(bad)}; known: {', '.join(fields)}")
-    vals = {}
-    for k, v in g.items():
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise InputError(f"{path}: [ground] {k} must be a finite number, got {v!r}")
-        vals[k] = float(v)
-    if vals.get("hill_sigma", 1.0) <= 0:
-        raise InputError(f"{path}: [ground] hill_sigma must be positive")
-    return Ground(**vals)
+    sc = read_scenario(args.scenario)
+    vehicle, terrain = P.apply_params_file(P.vehicle(args.vehicle or sc.vehicle), P.terrain(args.terrain or sc.terrain), args.params)
+    return vehicle, terrain, sc.ground, sc.controller
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the command on its parsed flags and print the report (text, or JSON with ``--json``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed flags.
+
+    Returns
+    -------
+    int
+        The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
+    """
     vehicle, terrain, ground, ctrl = _scenario(args)
     seed = int(args.seed)
     prog = program(args.program, seed=seed)
@@ -120,8 +100,9 @@ def run(args: argparse.Namespace) -> int:
     span = duration if duration is not None else prog.duration
     if rate * span < 2.0:
         raise InputError(f"--rate {args.rate}: gives {rate * span:.3g} log rows over the {span:g} s run; a log needs at least 2 (raise --rate or --duration)")
-    res = simulate(vehicle, terrain, prog, effects=effects, values=values, controller=ctrl, dt=dt, rate_hz=rate, ground=ground, duration=duration)
-    write_log(args.out, res, noise, seed=seed)
+    run_ = simulate_log(args.out, vehicle, terrain, prog, controller=ctrl, noise=noise, seed=seed, effects=effects, values=values,
+                        dt=dt, rate_hz=rate, ground=ground, duration=duration)
+    res = run_.result
     plots: list[str] = []
     if args.plots:
         d = Path(args.plots)
@@ -130,24 +111,9 @@ def run(args: argparse.Namespace) -> int:
         except OSError as e:
             raise InputError(f"--plots {d}: cannot create directory: {e.strerror}") from None
         plots = plot_run(res, d, Path(args.out).stem)
-    summ = res.summary()
-    report = {
-        "status": res.status,
-        "log": str(args.out),
-        "program": prog.name,
-        "vehicle": vehicle.name,
-        "terrain": terrain.name,
-        "controller": {"kp": ctrl.kp, "ki": ctrl.ki, "kd": ctrl.kd},
-        "effects": [e.name for e in effects],
-        "effect_values": {k: values[k] for e in effects for k in e.params},
-        "noise": noise.to_dict(),
-        "seed": seed,
-        "summary": summ,
-        "plots": plots,
-        "note": "the effects and the noise are not written to the log",
-    }
+    report = run_.to_dict() | {"plots": plots, "note": "the effects and the noise are not written to the log"}
     emit(args, report, lambda: _text(report, res))
-    return 0 if res.status == "ok" else 1
+    return 0 if run_.status == SimStatus.OK else 1
 
 
 def _text(rep: dict, res: SimResult) -> str:
@@ -168,48 +134,3 @@ def _text(rep: dict, res: SimResult) -> str:
     for p in rep["plots"]:
         L.append(f"  plot: {p}")
     return "\n".join(L)
-
-
-def plot_run(res: SimResult, d: Path, stem: str) -> list[str]:
-    use_agg()
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
-    t = res.t
-    ax[0].plot(t, res.cmd_omega_l, "C0--", lw=1, label="left commanded")
-    ax[0].plot(t, res.omega_l, "C0", label="left")
-    ax[0].plot(t, res.cmd_omega_r, "C1--", lw=1, label="right commanded")
-    ax[0].plot(t, res.omega_r, "C1", label="right")
-    ax[0].set_ylabel("wheel speed [rad/s]")
-    ax[0].legend(fontsize=8, **OUTSIDE)
-    ax[1].plot(t, res.i_l, "C0", label="left")
-    ax[1].plot(t, res.i_r, "C1", label="right")
-    ax[1].set_ylabel("current [A]")
-    ax[1].legend(fontsize=8, **OUTSIDE)
-    ax[2].plot(t, res.P_l, "C0", label="left")
-    ax[2].plot(t, res.P_r, "C1", label="right")
-    if res.vehicle is not None and math.isfinite(res.vehicle.P_max):
-        ax[2].axhline(res.vehicle.P_max, color="k", ls=":", lw=1, label=f"P_max {res.vehicle.P_max:g} W")
-    sat = res.sat_l | res.sat_r
-    if sat.any():
-        ax[2].fill_between(t, 0, 1, where=sat, transform=ax[2].get_xaxis_transform(), color="r", alpha=0.1, label="a drive at its limit")
-    ax[2].set_ylabel("power U i [W]")
-    ax[2].legend(fontsize=8, **OUTSIDE)
-    ax[3].plot(t, res.u_l, "C0", label="left")
-    ax[3].plot(t, res.u_r, "C1", label="right")
-    ax[3].set_ylabel("voltage [V]")
-    ax[3].set_xlabel("t [s]")
-    fig.suptitle(f"closed-loop run: {res.program.name if res.program else ''}")
-    out = [savefig(fig, d / f"{stem}_signals.png")]
-    fig, axp = plt.subplots(figsize=(6, 6))
-    axp.plot(res.x, res.y, label="path")
-    axp.plot(res.x[:1], res.y[:1], "go", label="start")
-    axp.plot(res.x[-1:], res.y[-1:], "rs", label="end")
-    axp.legend(fontsize=8)
-    axp.set_aspect("equal")
-    axp.set_xlabel("x [m]")
-    axp.set_ylabel("y [m]")
-    axp.set_title("path (eq 3 integrated)")
-    out.append(savefig(fig, d / f"{stem}_path.png"))
-    _ = np
-    return out
