@@ -58,11 +58,11 @@ def test_no_command_imports_a_private_name_of_another_command():
 
 def test_one_log_metadata_reader_and_one_jsonable(monkeypatch, tmp_path):
     import skidsteer.sweep as S
-    from skidsteer.commands import _common, _logmodel, fit
-    from skidsteer.model import logs, reporting
+    from skidsteer.commands import _common, fit
+    from skidsteer.model import log_models, logs, reporting
 
     assert S._log_meta is logs.read_log_meta
-    assert fit.any_log_meta is logs.any_log_meta and _logmodel.any_log_meta is logs.any_log_meta
+    assert fit.any_log_meta is logs.any_log_meta and log_models.any_log_meta is logs.any_log_meta
     seen = []
     monkeypatch.setattr(logs, "read_log_meta", lambda p: seen.append(p) or {"vehicle": "v"})
     f = tmp_path / "a.csv"
