@@ -12,7 +12,7 @@ def _run(*args):
 @pytest.mark.parametrize(
     "args, needle",
     [
-        (["lab", "--planner", "nope"], "unknown planner"),
+        (["lab", "--planner", "nope"], "unknown --planner 'nope'"),
         (["lab", "--objective", "fast"], "--objective"),
     ],
 )

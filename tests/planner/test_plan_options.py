@@ -14,19 +14,20 @@ from skidsteer.planner.maps import load_map, map_from_dict
 @pytest.mark.parametrize(
     "kw,param,text",
     [
-        ({"objective": "fastest"}, "objective", "--objective 'fastest'"),
+        ({"objective": "fastest"}, "objective", "objective 'fastest'"),
         ({"planner": "dijkstra"}, "planner", "unknown planner 'dijkstra'"),
-        ({"planner": "aorrtc", "objective": "energy"}, "planner", "--planner aorrtc cannot optimise --objective energy"),
-        ({"speed_mps": 0.0}, "speed_mps", "--speed 0.0: must be a positive speed"),
-        ({"speed_mps": math.nan}, "speed_mps", "--speed nan"),
-        ({"time_s": -1.0}, "time_s", "--time -1.0"),
-        ({"time_s": math.inf}, "time_s", "--time inf"),
+        ({"planner": "aorrtc", "objective": "energy"}, "planner", "`planner` aorrtc cannot optimise `objective` energy"),
+        ({"speed_mps": 0.0}, "speed_mps", "speed_mps 0.0: must be a positive speed"),
+        ({"speed_mps": math.nan}, "speed_mps", "speed_mps nan"),
+        ({"time_s": -1.0}, "time_s", "time_s -1.0"),
+        ({"time_s": math.inf}, "time_s", "time_s inf"),
     ],
 )
 def test_bad_options_are_refused_naming_the_parameter(kw, param, text):
     with pytest.raises(InputError) as e:
         PL.PlanOptions(**kw)
     assert e.value.param == param and text in str(e.value)
+    assert "--" not in str(e.value), "a library message names the parameter, the CLI the flag"
     # solve refuses them the same way, before any planning
     with pytest.raises(InputError) as e2:
         PL.solve(load_map("lab"), vehicle(), **({"objective": kw.pop("objective")} if "objective" in kw else {}), **kw)
