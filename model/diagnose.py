@@ -966,7 +966,10 @@ def diagnose(
 
     say("baseline")
     base = _score(models, models.fit([], {}), [])
-    candidates = {k: e for k, e in candidates.items() if e not in include}
+    # an effect already in the baseline is not a candidate (by name: the caller's instances
+    # and the library's are different objects)
+    in_base = {getattr(e, "name", None) for e in include}
+    candidates = {k: e for k, e in candidates.items() if k not in in_base and getattr(e, "name", k) not in in_base}
     messages: list[str] = []
     th = _Thresholds(min_gain=min_gain, min_abs_gain=min_abs_gain, bic_threshold=bic_threshold)
     rounds, added, final_fit = _forward_search(models, candidates, base.fit, base.n, max_effects, th, say, messages)
