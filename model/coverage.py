@@ -19,7 +19,8 @@ The region is the time [s] the training spent in each label, and in each joint c
 ``min_time_s`` there. A sample is *outside* when one of its labels or its joint cell is not
 covered; ``coverage`` reports the share of time outside, per variable, the labels the
 calibration never saw, and those it saw much less than the log drives them (at least 3
-times less, in at least 10 % of the log). A label seen that rarely, for less than
+times less, in at least 10 % of the log, and less than ``RARE_MAX_TRAIN_PCT`` = 10 % of the
+training). A label seen that rarely, for less than
 ``RARE_MIN_S`` in all the training, counts as outside too: the calibration's error there
 rests on a few maneuvers (a turn-heavy run against a calibration with a few seconds of
 turns in place).
@@ -44,6 +45,9 @@ MIN_TIME_S = 3.0  # [s] a label the training drove for less than this is not cov
 # [s] a label driven >= 3x more than in calibration, which the calibration saw for less than
 # this (about ten maneuvers of 3 s), counts as outside: its residual rests on a few maneuvers
 RARE_MIN_S = 30.0
+# [%] ... and that made up less than this share of the calibration's time: a label that is a
+# tenth or more of the training is one of its main maneuvers, not a rare one
+RARE_MAX_TRAIN_PCT = 10.0
 WIDE_ARC_M, STRAIGHT_M = 2.5, 15.0
 SPEED_EDGES = (0.0, 0.15, 0.3, 0.5, 0.8, 1.2, math.inf)  # [m/s]
 ACCEL_EDGES = (0.0, 0.1, 0.3, 0.6, math.inf)  # [m/s^2]
@@ -334,7 +338,7 @@ def coverage(region: Region, feats: Mapping[str, np.ndarray], weights: Any = Non
             elif var in ("maneuver", "pitch", "braking"):
                 key = _flat(L) if var == "pitch" else L
                 tr = 100.0 * region.share(var, key)
-                if pct >= 10.0 and pct >= 3.0 * tr:
+                if pct >= 10.0 and pct >= 3.0 * tr and tr < RARE_MAX_TRAIN_PCT:
                     train_s = region.time_s.get(var, {}).get(key, 0.0)
                     # driven far more than calibrated, and calibrated on only a few maneuvers:
                     # the calibration's error there is not measured, so these samples count
@@ -421,4 +425,4 @@ def route_coverage(region: Region, vehicle: Any, t: Any, omega_l: Any, omega_r: 
     return coverage(region, features(wl, wr, dwl, dwr, vehicle, pitch=pitch, tau_l=tau_l, tau_r=tau_r), w)
 
 
-__all__ = ["VARIABLES", "Region", "Coverage", "features", "region_of", "coverage", "read_region", "route_coverage", "MIN_TIME_S", "RARE_MIN_S"]
+__all__ = ["VARIABLES", "Region", "Coverage", "features", "region_of", "coverage", "read_region", "route_coverage", "MIN_TIME_S", "RARE_MIN_S", "RARE_MAX_TRAIN_PCT"]
