@@ -56,7 +56,7 @@ from typing import Any, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, SkidsteerError
 from .params import Parameter, Terrain, Vehicle
 
 
@@ -308,13 +308,15 @@ def effect_params(effects: Any) -> dict[str, Parameter]:
     Returns
     -------
     dict of str to Parameter
-        By name; a name defined by two effects is an ``InputError``.
+        By name; a name defined by two effects is a ``SkidsteerError``.
     """
     out: dict[str, Parameter] = {}
     for e in effects or ():
         for k, p in dict(getattr(e, "params", {}) or {}).items():
             if k in out:
-                raise InputError(f"effect parameter {k!r} is defined by two effects")
+                # not an InputError: diagnose meets it for a candidate that repeats an included
+                # effect and skips that candidate; candidates() turns it into the user's error
+                raise SkidsteerError(f"effect parameter {k!r} is defined by two effects")
             out[k] = p
     return out
 

@@ -55,7 +55,7 @@ import numpy as np
 from .dynamics import EVEN_LOADS, Loads, gravity_torques, rolling_resistance
 from .kinematics import body_velocity
 from .effect_api import EffectBase, StepContext, checked_output, effect_params, has_hook
-from .errors import InputError
+from .errors import InputError, SkidsteerError
 from .params import G, Parameter
 
 #: smoothing speed [rad/s] of sign(omega) in effects that act against the rotation
@@ -671,7 +671,10 @@ def candidates(extra_files: Sequence[str | Path] = ()) -> dict[str, Any]:
             if e.name in out:
                 raise InputError(f"--effects-from {f}: effect name {e.name!r} is already defined")
             out[e.name] = e
-    effect_params(out.values())  # parameter names must be unique across effects
+    try:
+        effect_params(out.values())  # parameter names must be unique across effects
+    except SkidsteerError as e:
+        raise InputError(f"--effects-from {', '.join(map(str, extra_files))}: {e}") from None
     return out
 
 

@@ -347,3 +347,21 @@ def test_hooks_are_methods_of_effect_base_and_has_hook_sees_overrides_only():
 def test_a_misspelt_hook_is_refused_when_the_class_is_defined():
     with pytest.raises(TypeError, match="misspelt hook 'torques'"):
         type("Bad", (EffectBase,), {"name": "bad", "torque": lambda self, ctx, values: (0.0, 0.0)})
+
+
+def test_a_parameter_name_used_by_two_effects(tmp_path):
+    """Two effects sharing a parameter name: a user's files -> InputError naming them; in
+    the library call itself a SkidsteerError (diagnose skips such a candidate)."""
+    from skidsteer.model.effect_api import effect_params
+    from skidsteer.model.errors import SkidsteerError
+
+    f = tmp_path / "dup.py"
+    f.write_text("from skidsteer.model.effects import EffectBase, param\n"
+                 "class Dup(EffectBase):\n    name = 'dup'\n    explain = 'x'\n"
+                 "    params = {'visc_c': param(0.1, 'N m s/rad', 0.0, 1.0)}\n"
+                 "    def torques(self, ctx, values):\n        return 0.0, 0.0\n")
+    with pytest.raises(InputError, match=r"--effects-from .*dup.py: effect parameter 'visc_c' is defined by two effects"):
+        candidates([f])
+    lib = library()
+    with pytest.raises(SkidsteerError, match="'visc_c' is defined by two effects"):
+        effect_params([lib["viscous"], library()["viscous"]])
