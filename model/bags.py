@@ -558,14 +558,17 @@ def bag_columns(bag: str | Path, mapping: TopicMapping | str | Path, progress: A
 
 
 def read_bag(bag: str | Path, mapping: TopicMapping | str | Path, *, vehicle: Any = None, progress: Any = None) -> MeasurementLog:
-    """A bag as a :class:`~skidsteer.model.logs.MeasurementLog`, the same object the CSV
-    reader returns for the log ``convert_bag`` writes (its validation, repairs first).
+    """A bag as a :class:`~skidsteer.model.logs.MeasurementLog`.
+
+    It is the same object the CSV reader returns for the log ``convert_bag`` writes (its
+    validation, repairs first).
 
     Parameters
     ----------
     bag : str or Path
         ROS 1 ``.bag``, ``.mcap`` file or ROS 2 bag folder.
     mapping : TopicMapping, or its name or file
+        The topic mapping: which topics and fields give the log's columns.
     vehicle : Vehicle, optional
         See ``read_log``.
     progress : callable(int), optional

@@ -20,7 +20,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .fitting import FitResult, fit
-from .params import Parameter, Terrain, Vehicle, with_values
+from .params import DEFAULT_FREE, Parameter, Terrain, Vehicle, with_values
 from .steady import steady_state
 
 # (value, tolerance) of each published characteristic
@@ -212,7 +212,7 @@ def _residuals(ch: Characteristics, weights: dict[str, float] | None = None) -> 
     return np.asarray(out)
 
 
-DEFAULT_FREE: dict[str, tuple[float, float]] = {
+CALIBRATION_BOUNDS: dict[str, tuple[float, float]] = {
     "mu": (0.1, 1.5),
     "K": (2e-4, 0.05),
     "c_rr": (0.005, 0.3),
@@ -253,7 +253,7 @@ class Calibration:
         }
 
 
-def calibrate(vehicle: Vehicle, terrain: Terrain, free: Sequence[str] | dict[str, tuple[float, float]] = tuple(DEFAULT_FREE), max_nfev: int = 60) -> Calibration:
+def calibrate(vehicle: Vehicle, terrain: Terrain, free: Sequence[str] | dict[str, tuple[float, float]] = DEFAULT_FREE, max_nfev: int = 60) -> Calibration:
     """Fit the unpublished parameters to the chapter's characteristic numbers.
 
     Each residual is the model's error over its published tolerance (0.1 decade for the
@@ -264,7 +264,8 @@ def calibrate(vehicle: Vehicle, terrain: Terrain, free: Sequence[str] | dict[str
     vehicle, terrain : Vehicle, Terrain
         The starting model.
     free : sequence of str or dict of str to (float, float)
-        The parameters to fit (with bounds; default ``DEFAULT_FREE``).
+        The parameters to fit, optionally with bounds (default ``params.DEFAULT_FREE``, as
+        ``skidsteer calibrate``; bounds from ``CALIBRATION_BOUNDS``).
     max_nfev : int
         Largest number of model evaluations.
 
@@ -272,7 +273,7 @@ def calibrate(vehicle: Vehicle, terrain: Terrain, free: Sequence[str] | dict[str
     -------
     Calibration
     """
-    bounds = free if isinstance(free, dict) else {k: DEFAULT_FREE.get(k, (0.0, math.inf)) for k in free}
+    bounds = free if isinstance(free, dict) else {k: CALIBRATION_BOUNDS.get(k, (0.0, math.inf)) for k in free}
     from .params import PARAMETER_SPEC
 
     start = {**{k: getattr(vehicle, k) for k in PARAMETER_SPEC if hasattr(vehicle, k)}, **{k: getattr(terrain, k) for k in PARAMETER_SPEC if hasattr(terrain, k)}}
@@ -290,7 +291,7 @@ def calibrate(vehicle: Vehicle, terrain: Terrain, free: Sequence[str] | dict[str
     return Calibration(res, v, t, characteristics(vehicle, terrain), characteristics(v, t))
 
 
-__all__ = ["PUBLISHED", "Characteristics", "characteristics", "inner_transition_radii", "calibrate", "Calibration"]
+__all__ = ["PUBLISHED", "CALIBRATION_BOUNDS", "Characteristics", "characteristics", "inner_transition_radii", "calibrate", "Calibration"]
 
 
 FIG18_DURATION_S = 10.0  # [s] long enough for the outer wheel to settle at its power limit

@@ -274,13 +274,16 @@ def charge_error(pred: Prediction, log: MeasurementLog, weights: np.ndarray) -> 
 
 
 def window_errors(pred: Prediction, log: MeasurementLog, weights: np.ndarray, window_s: float) -> dict[str, Any]:
-    """Charge error [%] over consecutive windows of ``window_s`` seconds that are at least half
-    covered by predicted samples.
+    """Charge error [%] over consecutive windows of ``window_s`` seconds.
+
+    Only windows at least half covered by predicted samples count.
 
     Parameters
     ----------
     pred : Prediction
+        The one-step prediction of ``log`` (currents [A], ``mask``).
     log : MeasurementLog
+        The measured log (times [s], currents [A]).
     weights : ndarray (N,)
         Time each sample represents [s].
     window_s : float
@@ -332,17 +335,23 @@ def compare_log(
     region: Any = None,
     uncertainty: Any = None,
 ) -> LogComparison:
-    """Compare the model with one log: one-step metrics, charge/energy errors, windows, and a
-    rollout when the log has commands (``cmd_v``).
+    """Compare the model with one log.
+
+    One-step metrics, charge/energy errors, windows, and a rollout when the log has commands
+    (``cmd_v``).
 
     Parameters
     ----------
     log : MeasurementLog
+        The measured log.
     vehicle, terrain : Vehicle, Terrain
+        The chapter's vehicle and terrain parameters.
     effects : sequence of effects
+        Effects included in the model (``effect_api``), applied in order.
     values : mapping, optional
         Parameter values (chapter symbols and effect parameters).
     filt : DerivativeFilter
+        The derivative filter of the one-step prediction.
     v_still : float
         Standstill threshold on the wheel surface speed [m/s].
     window_s : float
@@ -358,6 +367,8 @@ def compare_log(
     Returns
     -------
     LogComparison
+        The one-step prediction, per-channel metrics, charge and energy errors [%], windowed
+        charge errors, the rollout (if any), the coverage and the charge interval.
     """
     prep = prepare(log, vehicle, filt=filt, v_still=v_still)
     if prep.n_used < 3:  # refused as fit and diagnose do: no metric exists without samples
@@ -390,18 +401,23 @@ def compare_log(
 
 
 def log_features(prep: Prepared, pred: Prediction, vehicle: Vehicle) -> dict[str, np.ndarray]:
-    """Coverage labels (``coverage.features``) of a log's predicted samples, with the braking
-    side from the one-step wheel torques.
+    """Coverage labels (``coverage.features``) of a log's predicted samples.
+
+    The braking side comes from the one-step wheel torques.
 
     Parameters
     ----------
     prep : Prepared
+        The prepared log (wheel speeds [rad/s], accelerations [rad/s^2], pitch [rad], mask).
     pred : Prediction
+        Its one-step prediction (wheel torques [N m]).
     vehicle : Vehicle
+        The vehicle parameters.
 
     Returns
     -------
     dict str -> ndarray
+        Feature name to its values over the predicted samples, ndarray (n_pred,).
     """
     from .coverage import features
 
@@ -450,15 +466,21 @@ def predicted_charge(pred: Prediction, weights: np.ndarray) -> float:
 
 def charge_sensitivity(prep: Prepared, vehicle: Vehicle, terrain: Terrain, effects: Sequence[Any], values: Mapping[str, float] | None,
                        names: Sequence[str], cov: np.ndarray) -> np.ndarray:
-    """dQ_hat/dtheta of the predicted charge, by central differences of the one-step
-    prediction with steps of a tenth of each parameter's standard error.
+    """dQ_hat/dtheta of the predicted charge, by central differences of the one-step prediction.
+
+    The steps are a tenth of each parameter's standard error (one-sided where a step leaves
+    the physical range).
 
     Parameters
     ----------
     prep : Prepared
+        The prepared log.
     vehicle, terrain : Vehicle, Terrain
+        The chapter's vehicle and terrain parameters.
     effects : sequence of effects
+        Effects included in the model.
     values : mapping or None
+        Parameter values (chapter symbols and effect parameters) around which to differentiate.
     names : sequence of str (k,)
         The parameters.
     cov : ndarray (k, k)
@@ -489,24 +511,33 @@ def charge_sensitivity(prep: Prepared, vehicle: Vehicle, terrain: Terrain, effec
 
 def log_charge_interval(prep: Prepared, pred: Prediction, vehicle: Vehicle, terrain: Terrain, effects: Sequence[Any],
                         values: Mapping[str, float] | None, unc: Any, outside: np.ndarray | None = None) -> Any:
-    """The 95 % prediction interval of a log's measured charge relative to the predicted one:
-    parameters, correlated noise, run-to-run discrepancy, and the predicted charge outside the
-    coverage.
+    """The 95 % prediction interval of a log's measured charge relative to the predicted one.
+
+    It combines the parameters, correlated noise, run-to-run discrepancy, and the predicted
+    charge outside the coverage.
 
     Parameters
     ----------
     prep : Prepared
+        The prepared log (sample weights [s]).
     pred : Prediction
+        Its one-step prediction (currents [A]).
     vehicle, terrain : Vehicle, Terrain
+        The chapter's vehicle and terrain parameters.
     effects : sequence of effects
+        Effects included in the model.
     values : mapping or None
+        Parameter values (chapter symbols and effect parameters).
     unc : uncertainty.Uncertainty
-    outside : ndarray of bool, optional
+        The calibration's parameter covariance and noise model.
+    outside : ndarray of bool (n_pred,), optional
         Over the predicted samples: outside the calibration's coverage.
 
     Returns
     -------
     uncertainty.ChargeInterval
+        Relative interval [%] of the measured charge around the predicted one [C]; its
+        ``note`` keeps the interval's own note and adds the widening outside the coverage.
     """
     from .uncertainty import charge_variance, interval_from_parts
 
@@ -522,8 +553,9 @@ def log_charge_interval(prep: Prepared, pred: Prediction, vehicle: Vehicle, terr
     if Q_out > 0 and ci.interval_pct is not None:
         from dataclasses import replace as _replace
 
-        ci = _replace(ci, note=f"widened for the {100 * Q_out / Q:.0f} % of the predicted charge outside the calibration's coverage "
-                                f"(relative sd {unc.noise.unseen_rel_sd:g} assumed there)")
+        widened = (f"widened for the {100 * Q_out / Q:.0f} % of the predicted charge outside the calibration's coverage "
+                   f"(relative sd {unc.noise.unseen_rel_sd:g} assumed there)")
+        ci = _replace(ci, note="; ".join(n for n in (ci.note, widened) if n))
     return ci
 
 

@@ -19,9 +19,9 @@ The region is the time [s] the training spent in each label, and in each joint c
 ``min_time_s`` there. A sample is *outside* when one of its labels or its joint cell is not
 covered; ``coverage`` reports the share of time outside, per variable, the labels the
 calibration never saw, and those it saw much less than the log drives them (at least 3
-times less, in at least 10 % of the log, and less than ``RARE_MAX_TRAIN_PCT`` = 10 % of the
-training). A label seen that rarely, for less than
-``RARE_MIN_S`` in all the training, counts as outside too: the calibration's error there
+times less, in at least 10 % of the log). A label seen that rarely, for less than
+``RARE_MIN_S`` in all the training and in less than ``RARE_MAX_TRAIN_PCT`` = 10 % of it (not
+one of the calibration's main maneuvers), counts as outside too: the calibration's error there
 rests on a few maneuvers (a turn-heavy run against a calibration with a few seconds of
 turns in place).
 """
@@ -191,12 +191,11 @@ class Region:
         str
             TOML text ending with a newline.
         """
-        q = lambda s: '"' + str(s).replace("\\", "\\\\").replace('"', '\\"') + '"'  # noqa: E731
-        lines = ["[coverage]", f"terrain = {q(self.terrain)}", f"min_time_s = {self.min_time_s!r}", f"pitch_logged = {'true' if self.pitch_logged else 'false'}"]
-        for var, d in self.time_s.items():
-            lines.append(f"[coverage.time_s.{var}]")
-            lines += [f"{q(k)} = {float(v)!r}" for k, v in sorted(d.items())]
-        return "\n".join(lines) + "\n"
+        import tomli_w  # the same writer as the rest of the parameter file
+
+        table = {"terrain": str(self.terrain), "min_time_s": float(self.min_time_s), "pitch_logged": bool(self.pitch_logged),
+                 "time_s": {var: {str(k): float(v) for k, v in sorted(d.items())} for var, d in self.time_s.items()}}
+        return tomli_w.dumps({"coverage": table})
 
 
 def region_of(feats: Sequence[Mapping[str, np.ndarray]], weights: Sequence[np.ndarray], terrain: str, *, min_time_s: float = MIN_TIME_S,
@@ -266,7 +265,8 @@ class Coverage:
         (no samples: never reported as covered)."""
         if not math.isfinite(self.outside_pct):
             return CoverageStatus.NOT_COVERED
-        return CoverageStatus.OUTSIDE if self.outside_pct > 5.0 or self.rarely_seen else CoverageStatus.COVERED
+        counted = any(d.get("counted_outside") for d in self.rarely_seen)
+        return CoverageStatus.OUTSIDE if self.outside_pct > 5.0 or counted else CoverageStatus.COVERED
 
     def to_dict(self) -> dict[str, Any]:
         """The coverage for ``--json`` (``"coverage": {...}``).
@@ -338,12 +338,12 @@ def coverage(region: Region, feats: Mapping[str, np.ndarray], weights: Any = Non
             elif var in ("maneuver", "pitch", "braking"):
                 key = _flat(L) if var == "pitch" else L
                 tr = 100.0 * region.share(var, key)
-                if pct >= 10.0 and pct >= 3.0 * tr and tr < RARE_MAX_TRAIN_PCT:
+                if pct >= 10.0 and pct >= 3.0 * tr:
                     train_s = region.time_s.get(var, {}).get(key, 0.0)
                     # driven far more than calibrated, and calibrated on only a few maneuvers:
                     # the calibration's error there is not measured, so these samples count
                     # as outside (the interval widens for them)
-                    thin = train_s < RARE_MIN_S
+                    thin = train_s < RARE_MIN_S and tr < RARE_MAX_TRAIN_PCT
                     if thin:
                         bad |= sel
                     rare.append({"variable": var, "label": L, "pct": pct, "train_pct": tr, "train_s": train_s, "counted_outside": bool(thin)})

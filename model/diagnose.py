@@ -91,20 +91,21 @@ class LogData:
 def prepare_logs(
     logs: Sequence[MeasurementLog], vehicle: Vehicle, terrain: Terrain, block_s: float = 10.0, seed: int = 0, filt: Any = None, v_still: float | None = None
 ) -> list[LogData]:
-    """One-step inputs of each log and the expected residual of each sample when the model
-    is right.
+    """One-step inputs of each log and the expected residual of each sample when the model is right.
 
     Parameters
     ----------
     logs : sequence of MeasurementLog
+        The measured logs.
     vehicle : Vehicle
+        The chapter's vehicle parameters.
     terrain : Terrain
+        The chapter's terrain parameters.
     block_s : float
         Length [s] of the alternating cross-validation blocks.
     seed : int
         Seed of the noise of ``noise_floor``.
-    filt : DerivativeFilter, optional
-    v_still : float, optional
+    filt, v_still : DerivativeFilter, float, optional
         Derivative filter and standstill threshold [m/s] of ``predict.prepare`` (the base
         model is on flat ground; the logged pitch is used by the ``grade`` effect only).
 
@@ -232,8 +233,10 @@ def _exclude_transients(prep: Prepared, k_sigma: float = 5.0, floor: float = 20.
 
 
 def noise_level(r: np.ndarray) -> float:
-    """The white-noise standard deviation of a residual series: robust (MAD) estimate from
-    second differences, ``d = r[k] - (r[k-1] + r[k+1])/2`` with ``var(d) = 1.5 sigma^2``.
+    """The white-noise standard deviation of a residual series.
+
+    A robust (MAD) estimate from second differences, ``d = r[k] - (r[k-1] + r[k+1])/2`` with
+    ``var(d) = 1.5 sigma^2``.
 
     Parameters
     ----------
@@ -593,13 +596,15 @@ def _cut(x: np.ndarray, edges: Sequence[float], unit: str, inf_label: str | None
 
 
 def where_it_fails(problem: Problem, res: list[dict[str, np.ndarray]], min_share: float = 0.03, ratio: float = 1.5) -> list[Bin]:
-    """Scaled residuals (current and voltage channels pooled per sample) binned by each
-    variable; bins whose rms exceeds ``ratio`` times the overall rms, or whose mean lies
-    beyond half the overall rms, with at least ``min_share`` of the samples, stand out.
+    """Scaled residuals (current and voltage channels pooled per sample) binned by each variable.
+
+    Bins whose rms exceeds ``ratio`` times the overall rms, or whose mean lies beyond half
+    the overall rms, with at least ``min_share`` of the samples, stand out.
 
     Parameters
     ----------
     problem : Problem
+        The prepared logs, the model and the noise level per channel.
     res : list of dict of ndarray (n_used,)
         Raw residuals per log and channel (``Problem.raw_residuals``).
     min_share : float
@@ -897,13 +902,16 @@ def diagnose(
     v_still: float | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> DiagnoseResult:
-    """Find where the one-step prediction fails on ``logs`` and which candidate effects
-    explain it (see the module docstring).
+    """Find where the one-step prediction fails on ``logs`` and which candidate effects explain it.
+
+    See the module docstring.
 
     Parameters
     ----------
     logs : sequence of MeasurementLog
+        The measured logs.
     vehicle : Vehicle
+        The chapter's vehicle parameters.
     terrain : Terrain
         The chapter's parameters (starting values of ``free``).
     candidates : mapping of str to effect
@@ -933,8 +941,7 @@ def diagnose(
         reliable yardstick: the verdict is then ``"inconclusive"``, never "explained".
     block_s : float
         Length [s] of the alternating blocks of the two-fold cross validation.
-    filt : DerivativeFilter, optional
-    v_still : float, optional
+    filt, v_still : DerivativeFilter, float, optional
         Derivative filter and standstill threshold [m/s] of ``predict.prepare``.
     progress : callable(str), optional
         Called with a short line at each step of the search.

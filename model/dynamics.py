@@ -23,8 +23,9 @@ from .params import G, Terrain, Vehicle
 
 @dataclass(frozen=True)
 class Loads:
-    """Normal-load distribution over the four patches, as fractions of the vehicle weight (the
-    chapter: CG at the centre, 1/4 each). Effects such as a CG offset change it.
+    """Normal-load distribution over the four patches, as fractions of the vehicle weight.
+
+    The chapter has the CG at the centre, 1/4 each. Effects such as a CG offset change it.
 
     Attributes
     ----------
@@ -80,21 +81,24 @@ def mass_matrix(vehicle: Vehicle, alpha: float) -> np.ndarray:
 def rolling_resistance(
     omega: Any, vehicle: Vehicle, c_rr: Any, load_fraction: Any = 0.5, cos_pitch: Any = 1.0, xp: Backend | None = None
 ) -> Any:
-    """Rolling resistance of one side, ``c_rr load_fraction m g cos(pitch)``, opposing the
-    wheel's rotation (zero for a wheel at rest, where static friction holds).
+    """Rolling resistance of one side, ``c_rr load_fraction m g cos(pitch)``.
+
+    It opposes the wheel's rotation (zero for a wheel at rest, where static friction holds).
 
     Parameters
     ----------
-    omega : array_like or CasADi expression
+    omega : array_like (N,) or CasADi expression
         Wheel speed [rad/s] (only its sign is used).
     vehicle : Vehicle
+        Gives the mass ``m`` [kg].
     c_rr : float
-        Rolling-resistance coefficient.
-    load_fraction : float or array_like
-        The side's share of the weight.
-    cos_pitch : float or array_like
-        cos of the grade.
+        Rolling-resistance coefficient [-].
+    load_fraction : float or array_like (N,)
+        The side's share of the weight [-].
+    cos_pitch : float or array_like (N,)
+        cos of the grade [-].
     xp : Backend, optional
+        Array back end (numpy or CasADi); default: the one of the inputs.
 
     Returns
     -------
@@ -117,7 +121,7 @@ def resistance_torques(
     quadrature: Quadrature = DEFAULT_QUADRATURE,
     terrain_right: Terrain | None = None,
 ) -> tuple[Any, Any]:
-    """Eqs (20), (23), (25): resistance torques (tau_l_Res, tau_r_Res) [N m] at the wheels.
+    """Resistance torques (tau_l_Res, tau_r_Res) [N m] at the wheels, eqs (20), (23), (25).
 
     ``r (F_f + f_r)`` per side: sliding friction from the shear-displacement integral plus
     rolling resistance, both scaled by the normal load ``m g cos(pitch)``. Gravity along the
@@ -127,8 +131,19 @@ def resistance_torques(
     ----------
     omega_l, omega_r : array_like (N,) or CasADi scalar
         Wheel speeds [rad/s].
+    vehicle : Vehicle
+        Geometry (r, B, b, L, C) [m] and mass [kg].
+    terrain : Terrain
+        Terrain under the left wheels (mu, K, c_rr), and under the right ones unless
+        ``terrain_right`` is given; its ``alpha`` is used on both sides.
     pitch : float or array_like (N,)
         Grade along the heading [rad], nose-up positive.
+    law : {"exponential", "coulomb"}
+        Friction law of the shear stress (eq 9 or eq 24).
+    loads : Loads
+        Normal-load split over the four patches (fractions of the weight).
+    quadrature : Quadrature
+        Quadrature rule of the friction integral over each patch.
     terrain_right : Terrain, optional
         A different terrain under the right wheels (mu, K, c_rr); alpha is always the
         left terrain's (one kinematic model per vehicle).
@@ -196,8 +211,9 @@ def inverse_dynamics(
     resistance: tuple[Any, Any] | None = None,
     mass: tuple[Any, Any] | None = None,
 ) -> tuple[Any, Any]:
-    """Eq (26) per side plus gravity: the motor torques that produce wheel accelerations
-    ``domega`` at wheel speeds ``omega``, ``tau = M domega + tau_Res + G(pitch)``.
+    """Motor torques that produce wheel accelerations ``domega`` at wheel speeds ``omega``.
+
+    Eq (26) per side plus gravity: ``tau = M domega + tau_Res + G(pitch)``.
 
     The one implementation of the inverse dynamics: the one-step predictor, the feasibility
     checks and the velocity-profile NLP all call it, each supplying its own resistance.
@@ -211,6 +227,7 @@ def inverse_dynamics(
     domega_l, domega_r : array_like (N,) or CasADi expression
         Wheel accelerations [rad/s^2].
     vehicle : Vehicle
+        The chapter's vehicle parameters (mass matrix, gravity term, resistance).
     terrain : Terrain, optional
         Gives ``alpha`` of the mass matrix (eq 7) and the friction; needed unless both
         ``mass`` and ``resistance`` are given.
@@ -218,7 +235,7 @@ def inverse_dynamics(
         Grade along the heading [rad], nose-up positive: gravity ``r m g sin(pitch)/2`` per
         side, and the cos(pitch) normal load of a computed resistance. A plain 0 adds no
         gravity term.
-    law, loads, quadrature
+    law, loads, quadrature : FrictionLaw, Loads, Quadrature
         Friction law, normal-load split and quadrature of a computed resistance
         (``resistance_torques``).
     resistance : (tau_l_Res, tau_r_Res), optional

@@ -32,8 +32,11 @@ class InputError(SkidsteerError, ValueError):
 
 
 class SolverError(SkidsteerError, RuntimeError):
-    """A numerical back end (Ipopt, OMPL, a least-squares solver) failed in a way that is not
-    the user's input: reported as a status where a result object exists, raised otherwise."""
+    """A numerical back end (Ipopt, OMPL, a least-squares solver) failed.
+
+    The failure is not the user's input: it is reported as a status where a result object
+    exists, raised otherwise.
+    """
 
 
 def require_finite(name: str, value: float) -> float:

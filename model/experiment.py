@@ -83,12 +83,13 @@ class Maneuver:
 
 
 def candidates(vehicle: Any, *, drive_s: float = 6.0, v_max: float | None = None, n_random: int = 12, random_seed: int = 0) -> list[Maneuver]:
-    """The candidate maneuvers for a vehicle: turns in place (a radius of B/20: the wheels
-    turn opposite at 0.15 or 0.3 v_max), tight arcs (radius 0.5, 1 and 2 m at 0.15 and 0.3
-    v_max: slow, so that the inner motor stays within its limits), wide arcs (4 and 10 m at
-    0.3 and 0.6 v_max) and ``n_random`` arcs of a random drive (radius 0.6 to 20 m, 0.2 to
-    0.6 v_max), each as a mirror pair (CCW, then CW); straights (0.3, 0.6,
-    0.9 v_max) and a stop-go at v_max; ``drive_s`` seconds each. A drive chains them without
+    """The candidate maneuvers for a vehicle.
+
+    Turns in place (a radius of B/20: the wheels turn opposite at 0.15 or 0.3 v_max), tight
+    arcs (radius 0.5, 1 and 2 m at 0.15 and 0.3 v_max: slow, so that the inner motor stays
+    within its limits), wide arcs (4 and 10 m at 0.3 and 0.6 v_max) and ``n_random`` arcs of
+    a random drive (radius 0.6 to 20 m, 0.2 to 0.6 v_max), each as a mirror pair (CCW, then
+    CW); straights (0.3, 0.6, 0.9 v_max) and a stop-go at v_max; ``drive_s`` seconds each. A drive chains them without
     stopping (a stop wastes the budget: standstill samples are excluded).
 
     Parameters
@@ -107,6 +108,8 @@ def candidates(vehicle: Any, *, drive_s: float = 6.0, v_max: float | None = None
     Returns
     -------
     list of Maneuver
+        The candidates: turns in place, tight and wide arcs, straights, random arcs and the
+        stop-go, in that order.
     """
     vm = float(v_max if v_max is not None else min(getattr(vehicle, "v_max", 1.0) or 1.0, 1.5))
     out: list[Maneuver] = []
@@ -182,8 +185,9 @@ class Design:
 
 
 def layout(maneuvers: Sequence[Maneuver]) -> tuple[tuple[Segment, ...], list[list[tuple[float, float]]]]:
-    """The segments of a drive through ``maneuvers`` without stopping, and each maneuver's
-    time windows [s]: the counter-clockwise halves from the widest turn to the tightest, the
+    """The segments of a drive through ``maneuvers`` without stopping, and each maneuver's windows.
+
+    The time windows are in [s]. The order: the counter-clockwise halves from the widest turn to the tightest, the
     straight driving, then the clockwise halves from the tightest to the widest, and a stop
     out of the widest turn (a stop out of a tight turn is a violent transient; a
     mirror-symmetric drive).
@@ -191,6 +195,7 @@ def layout(maneuvers: Sequence[Maneuver]) -> tuple[tuple[Segment, ...], list[lis
     Parameters
     ----------
     maneuvers : sequence of Maneuver
+        The maneuvers to chain (a mirror pair's two halves are driven apart, as above).
 
     Returns
     -------
@@ -240,8 +245,30 @@ def program_of(maneuvers: Sequence[Maneuver], name: str = "calibration", accel: 
 
 def jacobian(vehicle: Any, terrain: Any, program: Program, free: Sequence[str], effects: Sequence[Any] = (), values: Mapping[str, float] | None = None,
              rate_hz: float = 50.0, noise: Any = None, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
-    """One-step Jacobian of the currents over a noise-free simulated drive, and the one-step
-    residual the fit will see on the same drive logged with ``noise`` (``simulate.Noise``).
+    """One-step Jacobian of the currents over a noise-free simulated drive, and the fit's residual.
+
+    The residual is the one-step residual the fit will see on the same drive logged with
+    ``noise`` (``simulate.Noise``).
+
+    Parameters
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+        The true parameters of the simulated drive.
+    program : Program
+        The command program of the drive.
+    free : sequence of str (k,)
+        The parameters to differentiate by (chapter symbols or effect parameters).
+    effects : sequence of effects
+        Effects acting in the simulation and included in the one-step model.
+    values : mapping of str to float, optional
+        Parameter values (chapter symbols and effect parameters; defaults: each effect
+        parameter's ``value``).
+    rate_hz : float
+        Logging rate of the simulated drive [Hz].
+    noise : simulate.Noise, optional
+        Measurement noise of the noisy log (default ``Noise.realistic()``).
+    seed : int
+        Seed of the noise.
 
     Returns
     -------
@@ -254,7 +281,13 @@ def jacobian(vehicle: Any, terrain: Any, program: Program, free: Sequence[str], 
     residual : (t_r (m,), r2 (m,))
         Times [s] and mean squared one-step current residual [A^2] (both sides) of the
         noisy log at the true values: the logger's noise through the derivative filter and
-        the filter's lag at transients, which the fit's sigma contains.
+        the filter's lag at transients, which the fit's sigma contains. Samples where a
+        drive is at its voltage or power limit are marked by a negative ``r2``.
+
+    Raises
+    ------
+    InputError
+        When the simulation of the drive fails.
     """
     from .predict import one_step, prepare, split_values
     from .simulate import Noise, log_columns, simulate

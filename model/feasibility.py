@@ -468,8 +468,7 @@ def check_wheel_trajectory(
     unit_wheel_speeds: tuple[Any, Any] | None = None,
     spacing_m: float | None = DENSE_SPACING_M,
 ) -> TrajectoryCheck:
-    """Feasibility of wheel speeds ``omega_l(t)``, ``omega_r(t)``, piecewise linear between
-    samples.
+    """Feasibility of wheel speeds ``omega_l(t)``, ``omega_r(t)``, piecewise linear between samples.
 
     The trajectory is evaluated between its samples too: points are inserted so that no wheel
     rim travels more than ``spacing_m`` between two evaluated points; ``points`` and
@@ -478,7 +477,9 @@ def check_wheel_trajectory(
     Parameters
     ----------
     vehicle : Vehicle
+        The vehicle and its motor limits.
     terrain : Terrain or sequence of Terrain (n,)
+        The terrain, or one per sample.
     t : array_like (n,)
         Times [s], n >= 2, strictly increasing.
     omega_l, omega_r : array_like (n,)
@@ -487,10 +488,12 @@ def check_wheel_trajectory(
         Grade [rad].
     s : array_like (n,), optional
         Arc length at the samples [m] (reported with the violations).
-    law : str
+    law : {"exponential", "coulomb"}
+        Friction law.
     source : str
         Named in errors and the result.
     notes : sequence of str
+        Notes carried into the result.
     rtol : float
         Relative tolerance on each limit (an optimiser's solution sits on its limits to its own
         tolerance).
@@ -503,6 +506,8 @@ def check_wheel_trajectory(
     Returns
     -------
     TrajectoryCheck
+        Whether no limit is violated, the worst violation per motor and quantity, and the
+        motor states at the evaluated points.
     """
     t = np.asarray(t, float)
     if t.size < 2:
@@ -570,10 +575,15 @@ def check_speed_radius(
 ) -> TrajectoryCheck:
     """Feasibility of commanded speed ``v(t)`` and commanded radius ``radius(t)``.
 
+    The keyword arguments ``**kw`` (``s``, ``law``, ``source``, ``notes``, ``rtol``,
+    ``spacing_m``) are passed on to :func:`check_wheel_trajectory`.
+
     Parameters
     ----------
     vehicle : Vehicle
+        The vehicle and its motor limits.
     terrain : Terrain or sequence of Terrain (n,)
+        The terrain, or one per sample.
     t : array_like (n,)
         Times [s].
     v : array_like (n,)
@@ -582,12 +592,11 @@ def check_speed_radius(
         Commanded radius [m] (chapter convention, ``inf`` straight, not 0).
     pitch : float or array_like (n,)
         Grade [rad].
-    **kw
-        As ``check_wheel_trajectory``.
 
     Returns
     -------
     TrajectoryCheck
+        As :func:`check_wheel_trajectory`.
     """
     v = np.asarray(v, float)
     rc = np.asarray(radius, float)
@@ -614,10 +623,15 @@ def check_speed_curvature(
 ) -> TrajectoryCheck:
     """As :func:`check_speed_radius` with the commanded curvature 1/r_c.
 
+    A straight is curvature 0. The keyword arguments ``**kw`` (``s``, ``law``, ``source``,
+    ``notes``, ``rtol``, ``spacing_m``) are passed on to :func:`check_wheel_trajectory`.
+
     Parameters
     ----------
     vehicle : Vehicle
+        The vehicle and its motor limits.
     terrain : Terrain or sequence of Terrain (n,)
+        The terrain, or one per sample.
     t : array_like (n,)
         Times [s].
     v : array_like (n,)
@@ -626,12 +640,11 @@ def check_speed_curvature(
         Commanded curvature [1/m].
     pitch : float or array_like (n,)
         Grade [rad].
-    **kw
-        As ``check_wheel_trajectory``.
 
     Returns
     -------
     TrajectoryCheck
+        As :func:`check_wheel_trajectory`.
     """
     v = np.asarray(v, float)
     kc = np.asarray(curvature_cmd, float)
@@ -655,11 +668,14 @@ def check_poses(
     Cubic splines through ``x(t)``, ``y(t)`` (and the unwrapped ``heading(t)`` when given)
     give the forward speed and the yaw rate, and the wheel speeds follow from eq (3) with the
     terrain's ``alpha``: ``omega_{l,r} = (v -+ alpha B yaw_rate / 2) / r``. Without headings
-    the vehicle is taken to drive forward along its velocity.
+    the vehicle is taken to drive forward along its velocity. The keyword arguments ``**kw``
+    are passed on to :func:`check_wheel_trajectory` (``spacing_m``: largest rim travel
+    between points).
 
     Parameters
     ----------
     vehicle, terrain : Vehicle, Terrain
+        The vehicle (and its motor limits) and the terrain.
     t : array_like (n,)
         Times [s], increasing.
     x, y : array_like (n,)
@@ -668,8 +684,6 @@ def check_poses(
         Headings [rad].
     pitch : float or array_like (n,)
         Grade [rad].
-    **kw
-        As ``check_wheel_trajectory`` (``spacing_m``: largest rim travel between points).
 
     Returns
     -------

@@ -184,10 +184,15 @@ def sliding_friction_side(
         Normal pressure on the front and rear patch [Pa].
     law : {"exponential", "coulomb"}
         Shear stress ``p mu (1 - exp(-j/K))`` (9) or ``p mu`` (24).
+    quadrature : Quadrature
+        Gauss-Legendre rule of the integral over each patch.
+    xp : Backend, optional
+        Array back end (numpy or CasADi); default: the one of the inputs.
 
     Returns
     -------
     F_f : ndarray (N,) or CasADi expression
+        Sliding friction force on the side [N].
     """
     if law not in FRICTION_LAWS:
         raise InputError(f"unknown friction law {law!r}; use one of {FRICTION_LAWS}", param="law")
@@ -294,9 +299,11 @@ def _shear_block(omega_l, omega_r, *, side, r, B, b, L, C, alpha, quadrature, xp
 
 @dataclass(frozen=True)
 class ShearField:
-    """The shear displacement of every quadrature node of one side at many operating points
-    (numpy), kept so that the friction for any K, mu and pressures costs only the exponential
-    and a weighted sum (a fit that varies K re-uses it). Build with ``shear_field``.
+    """The shear displacement of every quadrature node of one side at many operating points.
+
+    Numpy arrays, kept so that the friction for any K, mu and pressures costs only the
+    exponential and a weighted sum (a fit that varies K re-uses it). Build with
+    ``shear_field``.
 
     Attributes
     ----------

@@ -122,8 +122,9 @@ def compare_logs(paths: Sequence[str | Path], *, mapping: str | None = None, veh
                  params: str | None = None, effects: Sequence[Any] = (), values: Mapping[str, float] | None = None,
                  filt: DerivativeFilter = DerivativeFilter(), v_still: float | None = None, charge_window_s: float = 10.0,
                  rollout: bool = True, progress: Callable[[int, str], None] | None = None) -> LogsComparison:
-    """Compare the model with each log (``compare.compare_log``), with the parameter file's
-    coverage and uncertainty when it records them.
+    """Compare the model with each log (``compare.compare_log``).
+
+    The parameter file's coverage and uncertainty are used when it records them.
 
     Parameters
     ----------
@@ -149,6 +150,12 @@ def compare_logs(paths: Sequence[str | Path], *, mapping: str | None = None, veh
     Returns
     -------
     LogsComparison
+        One ``LogComparison`` per log, in the order given, with the effects and their values.
+
+    Raises
+    ------
+    InputError
+        When ``charge_window_s`` is not positive, or a log cannot be read or modelled.
     """
     from .compare import compare_log
     from .coverage import read_region

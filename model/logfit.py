@@ -373,7 +373,7 @@ def calibration_record(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P
     """
     from .compare import charge_sensitivity, log_features, predicted_charge
     from .coverage import region_of
-    from .uncertainty import NoiseModel, Uncertainty, charge_residual, long_run_variance
+    from .uncertainty import NoiseModel, Uncertainty, charge_residual, long_run_variance, run_variance
 
     feats, wts, runs = [], [], []
     cov = np.asarray(cov, float).reshape(len(names), len(names))
@@ -398,18 +398,13 @@ def calibration_record(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P
     q = sum(r[3] * r[1] for r in runs) / Tt if Tt > 0 else 0.0
     sig = math.sqrt(sum(r[4] ** 2 * r[1] for r in runs) / Tt) if Tt > 0 else 0.0
     rho = sum(r[5] * r[1] for r in runs) / Tt if Tt > 0 else 0.0
-    # run-to-run discrepancy by moments: each run's relative charge error beyond what its
-    # noise and the parameters explain (in-sample errors: divided by n - 1, not n)
-    # (moments weighted by each run's expected variance, as a between-study variance in a
-    # meta-analysis: E[sum e^2/v] = n + tau^2 sum 1/v, so short noisy runs count less)
+    # run-to-run discrepancy by moments (uncertainty.run_variance): each run's relative charge
+    # error beyond what its noise and the parameters explain
     cv = cv_errors is not None and all(math.isfinite(e) for e in cv_errors)
     errs = list(cv_errors) if cv else [r[2] / r[0] if r[0] > 0 else math.nan for r in runs]
-    pairs = [(e, max((q * r[1] + r[6]) / r[0] ** 2, 1e-12)) for e, r in zip(errs, runs) if r[0] > 0 and math.isfinite(e)]
-    n = len(pairs)
-    run_var = 0.0
-    if n:
-        sw = sum(1 / v for _, v in pairs)
-        run_var = max(0.0, (sum(e * e / v for e, v in pairs) - (n if cv else max(n - 1, 1))) / sw)
+    sel = [(e, (q * r[1] + r[6]) / r[0] ** 2) for e, r in zip(errs, runs) if r[0] > 0 and math.isfinite(e)]
+    n = len(sel)
+    run_var = run_variance([e for e, _ in sel], [v for _, v in sel], cross_validated=cv)
     r_i = _residuals(preps, vehicle, terrain, effects, values)
     noise = NoiseModel(sig, rho, q, math.sqrt(run_var), n, (1 - rho) / (1 + rho), sigma_i_a=float(np.sqrt(np.mean(r_i**2))) if r_i.size else math.nan)
     region = region_of(feats, wts, terrain.name, pitch_logged=any(p.log.has("pitch") for p in preps))

@@ -949,8 +949,9 @@ def require_terrain_column(log: MeasurementLog, terrain_name: str) -> None:
     Parameters
     ----------
     log : MeasurementLog
+        The log, with or without a ``terrain`` column.
     terrain_name : str
-        The model's terrain.
+        The model's terrain (its name).
 
     Raises
     ------
@@ -969,13 +970,13 @@ def require_terrain_column(log: MeasurementLog, terrain_name: str) -> None:
         parts = ", ".join(f"{lab!r} at {log.t[a]:g}-{log.t[b - 1]:g} s" for lab, a, b in runs[:6]) + (" ..." if len(runs) > 6 else "")
         raise InputError(
             f"{where} changes along the log ({parts}): a log is predicted on one terrain; split it by terrain "
-            "(one log per label) and compare or fit each with its --terrain"
+            "(one log per label) and compare or fit each with its `terrain_name`"
         )
     if names[0] != terrain_name:
         raise InputError(
-            f"{where} says {names[0]!r} but the model's terrain is {terrain_name!r} (from --terrain or the "
-            f"'# terrain:' line): pass --terrain {names[0]} (a name or a TOML file whose name is {names[0]!r}), or correct the column",
-            param="terrain",
+            f"{where} says {names[0]!r} but the model's terrain is {terrain_name!r} (from `terrain_name` or the "
+            f"'# terrain:' line): pass `terrain_name` {names[0]} (a name or a TOML file whose name is {names[0]!r}), or correct the column",
+            param="terrain_name",
         )
 
 
@@ -1070,7 +1071,25 @@ def read_any_log(path: str | Path, mapping: str | Path | None = None, *, vehicle
 
 
 def require_mapping(path: str | Path, mapping: str | Path | None) -> str | Path:
-    """``mapping``, or an ``InputError`` (``param="mapping"``) saying that the bag ``path`` needs one."""
+    """``mapping``, or an ``InputError`` (``param="mapping"``) saying that the bag ``path`` needs one.
+
+    Parameters
+    ----------
+    path : str or Path
+        The bag, named in the error.
+    mapping : str or Path or None
+        The topic mapping (a name or a file), if any.
+
+    Returns
+    -------
+    str or Path
+        ``mapping`` itself.
+
+    Raises
+    ------
+    InputError
+        When ``mapping`` is empty or ``None``.
+    """
     if not mapping:
         from .params import available
 
@@ -1079,8 +1098,9 @@ def require_mapping(path: str | Path, mapping: str | Path | None) -> str | Path:
 
 
 def any_log_meta(path: str | Path, mapping: str | Path | None = None) -> dict[str, str]:
-    """The metadata of a log without reading its rows: a CSV's ``# key: value`` lines, or
-    what a bag's mapping says (vehicle, terrain, current).
+    """The metadata of a log without reading its rows.
+
+    A CSV's ``# key: value`` lines, or what a bag's mapping says (vehicle, terrain, current).
 
     Parameters
     ----------
@@ -1092,6 +1112,7 @@ def any_log_meta(path: str | Path, mapping: str | Path | None = None) -> dict[st
     Returns
     -------
     dict of str to str
+        Metadata key to value.
     """
     from .bags import is_bag, mapping_meta
 

@@ -170,15 +170,18 @@ def sigma(P: Any, xp: Backend | None = None) -> Any:
 
 
 def drawn_power(P: Any, vehicle: Vehicle, xp: Backend | None = None) -> Any:
-    """Power drawn from the battery by one side: ``sigma(P)`` (eq 47), or ``P`` itself when
-    the vehicle recovers generated power.
+    """Power drawn from the battery by one side.
+
+    ``sigma(P)`` (eq 47), or ``P`` itself when the vehicle recovers generated power.
 
     Parameters
     ----------
-    P : array_like or CasADi expression
+    P : array_like (N,) or CasADi expression
         The side's power [W].
     vehicle : Vehicle
+        Its ``recover_regen`` says whether generated power is recovered.
     xp : Backend, optional
+        Array back end (numpy or CasADi); default: the one of ``P``.
 
     Returns
     -------
@@ -189,14 +192,16 @@ def drawn_power(P: Any, vehicle: Vehicle, xp: Backend | None = None) -> Any:
 
 
 def total_power(P_l: Any, P_r: Any, vehicle: Vehicle) -> Any:
-    """Eq (47): the vehicle's power drawn, ``sigma(P_l) + sigma(P_r)`` unless generated power is
-    recovered (then ``P_l + P_r``).
+    """The vehicle's power drawn from the battery (eq 47).
+
+    ``sigma(P_l) + sigma(P_r)`` unless generated power is recovered (then ``P_l + P_r``).
 
     Parameters
     ----------
-    P_l, P_r : array_like or CasADi expression
+    P_l, P_r : array_like (N,) or CasADi expression
         Each side's power [W].
     vehicle : Vehicle
+        Its ``recover_regen`` says whether generated power is recovered.
 
     Returns
     -------
@@ -241,14 +246,17 @@ class MotorState:
 
 
 def motor_state(tau: Any, omega: Any, vehicle: Vehicle, *, i: Any = None, U: Any = None, P: Any = None) -> MotorState:
-    """Everything electrical about one side at wheel torque ``tau`` [N m] and speed ``omega``
-    [rad/s] (numpy or CasADi).
+    """Everything electrical about one side at wheel torque ``tau`` and speed ``omega``.
+
+    Works on numpy arrays and CasADi expressions alike.
 
     Parameters
     ----------
-    tau, omega : array_like or CasADi expression
+    tau, omega : array_like (N,) or CasADi expression
+        Wheel torque [N m] and wheel speed [rad/s] of the side.
     vehicle : Vehicle
-    i, U, P : array_like, optional
+        The motor and gear parameters.
+    i, U, P : array_like (N,), optional
         Current [A], voltage [V] and power [W] when something other than the chapter's motor
         model sets them (an effect's electrical hook, a simulation's record): then ``P``
         defaults to ``U i`` and ``P_e = P - P_m``.
@@ -256,6 +264,8 @@ def motor_state(tau: Any, omega: Any, vehicle: Vehicle, *, i: Any = None, U: Any
     Returns
     -------
     MotorState
+        ``tau`` [N m], ``omega`` [rad/s], current ``i`` [A], voltage ``U`` [V], back EMF
+        ``E`` [V], power ``P`` [W] and its mechanical ``P_m`` and electrical ``P_e`` parts [W].
     """
     # each quantity from its one equation above (eqs 27, 34/41, 35/42), never retyped
     P_m = mechanical_power(tau, omega, vehicle)
@@ -270,12 +280,15 @@ def motor_state(tau: Any, omega: Any, vehicle: Vehicle, *, i: Any = None, U: Any
 
 
 class SideAttribute:
-    """A read-only per-side attribute (``i_l``, ``P_r``, ...) of a result that holds
-    ``left``/``right`` :class:`MotorState`: ``result.i_l`` is ``result.left.i``.
+    """A read-only per-side attribute (``i_l``, ``P_r``, ...) of a result.
+
+    The result holds ``left``/``right`` :class:`MotorState`: ``result.i_l`` is
+    ``result.left.i``.
 
     Parameters
     ----------
     side : {"left", "right"}
+        Which side's :class:`MotorState` the attribute reads.
     field : str
         The :class:`MotorState` field.
     """

@@ -387,11 +387,19 @@ def one_step(
     ----------
     log : MeasurementLog or Prepared
         A log, or the result of ``prepare`` (reused across a fit's evaluations).
-    vehicle, terrain : the chapter's parameters.
-    effects : sequence of effects (``effect_api``), applied in order.
+    vehicle, terrain : Vehicle, Terrain
+        The chapter's parameters.
+    effects : sequence of effects
+        Effects (``effect_api``), applied in order.
     values : mapping, optional
         Parameter values overriding the vehicle/terrain (chapter symbols) and giving the
         effects' parameters (defaults: each effect parameter's ``value``).
+    filt : DerivativeFilter
+        Derivative filter of the wheel accelerations (used only when ``log`` is not
+        ``Prepared``).
+    v_still : float
+        Standstill threshold on the wheel surface speed [m/s] (used only when ``log`` is not
+        ``Prepared``).
 
     Returns
     -------

@@ -164,6 +164,9 @@ def simulate_log(out: str | Path, vehicle: Any, terrain: Any, prog: Any, *, cont
                  effects: Any = (), values: Any = None, **sim_kw: Any) -> SimulatedLog:
     """Simulate a closed-loop run and write it as a measurement log (the effects and the noise unsaid).
 
+    The other keyword arguments ``**sim_kw`` are passed to ``simulate.simulate`` (``dt``,
+    ``rate_hz``, ``ground``, ``duration``).
+
     Parameters
     ----------
     out : str or Path
@@ -182,12 +185,11 @@ def simulate_log(out: str | Path, vehicle: Any, terrain: Any, prog: Any, *, cont
         Acting in the plant.
     values : dict of str to float, optional
         The effects' parameter values.
-    **sim_kw
-        Passed to ``simulate.simulate`` (dt, rate_hz, ground, duration).
 
     Returns
     -------
     SimulatedLog
+        The simulation result, the path written and everything that produced it.
     """
     effects, values = list(effects), dict(values or {})
     res = simulate(vehicle, terrain, prog, effects=effects, values=values, controller=controller, **sim_kw)

@@ -35,9 +35,12 @@ class PlanStatus(StrEnum):
 
 
 class ProfileStatus(StrEnum):
-    """Outcome of a velocity-profile optimisation (Ipopt's verdict, checked by the exact
-    model). A solver failure is reported as ``FAILED`` with Ipopt's own words in the result's
-    ``message`` (JSON ``status`` stays ``"failed: <reason>"`` for compatibility)."""
+    """Outcome of a velocity-profile optimisation.
+
+    Ipopt's verdict, checked by the exact model. A solver failure is reported as ``FAILED``
+    with Ipopt's own words in the result's ``message`` (JSON ``status`` stays
+    ``"failed: <reason>"`` for compatibility).
+    """
 
     OPTIMAL = "optimal"
     ACCEPTABLE = "acceptable"

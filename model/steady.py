@@ -201,18 +201,22 @@ def steady_state_wheels(
     speed: Any = None,
     radius: Any = None,
 ) -> SteadyState:
-    """Steady motion at constant wheel speeds: eq (48), the motor torques equal the
-    resistance plus gravity (``dynamics.inverse_dynamics`` at zero acceleration).
+    """Steady motion at constant wheel speeds (eq 48).
+
+    The motor torques equal the resistance plus gravity (``dynamics.inverse_dynamics`` at
+    zero acceleration).
 
     Parameters
     ----------
     vehicle, terrain : Vehicle, Terrain
-    omega_l, omega_r : array_like or CasADi scalar
-        Wheel speeds [rad/s].
-    pitch : array_like or CasADi scalar
+        The chapter's vehicle and terrain parameters.
+    omega_l, omega_r : array_like (N,) or CasADi scalar
+        Left and right wheel speeds [rad/s].
+    pitch : array_like (N,) or CasADi scalar
         Grade along the heading [rad].
-    law, loads, quadrature
-        As ``steady_state``.
+    law, loads, quadrature : FrictionLaw, Loads, Quadrature
+        Friction law, normal-load split and quadrature of the resistance, as
+        ``steady_state``.
     speed, radius : array_like, optional
         The commanded speed [m/s] and radius [m] to report (default: from the wheel speeds).
 

@@ -113,12 +113,11 @@ class Uncertainty:
         str
             TOML text ending with a newline.
         """
-        f = lambda x: "inf" if math.isinf(x) else ("nan" if math.isnan(x) else repr(float(x)))  # noqa: E731
-        lines = ["[uncertainty]", "names = [" + ", ".join(f'"{n}"' for n in self.names) + "]",
-                 "covariance = [" + ", ".join("[" + ", ".join(f(x) for x in row) + "]" for row in np.atleast_2d(self.cov)) + "]",
-                 "[uncertainty.noise]"]
-        lines += [f"{k} = {f(v) if isinstance(v, float) else v}" for k, v in self.noise.to_dict().items()]
-        return "\n".join(lines) + "\n"
+        import tomli_w  # the same writer as the rest of the parameter file
+
+        cov = [[float(x) for x in row] for row in np.atleast_2d(self.cov)]
+        noise = {k: (float(v) if isinstance(v, float) else v) for k, v in self.noise.to_dict().items() if v is not None}
+        return tomli_w.dumps({"uncertainty": {"names": [str(n) for n in self.names], "covariance": cov, "noise": noise}})
 
 
 def ar1(s: np.ndarray, segments: Sequence[tuple[int, int]] | None = None) -> tuple[float, float]:

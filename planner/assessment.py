@@ -131,14 +131,13 @@ def distinct_samples(t: Any, *arrays: Any) -> tuple[np.ndarray, ...]:
     """The samples of evaluation arrays at strictly increasing times.
 
     Checks and verified profiles evaluate both ends of every interval, so a time appears
-    twice; the first evaluation at each time is kept.
+    twice; the first evaluation at each time is kept. The further positional arguments
+    (``*arrays``, each an array (M,)) are values at those evaluations.
 
     Parameters
     ----------
     t : array (M,)
         Evaluation times [s], non-decreasing.
-    *arrays : array (M,)
-        Values at those evaluations.
 
     Returns
     -------
@@ -315,8 +314,10 @@ def route_trajectory(result: Any, tmap: Any) -> Trajectory:
 
 
 def profile_trajectory(res: Any) -> Trajectory:
-    """A solved speed profile (``profile.ProfileResult``) as timed samples: the points of its
-    dense verification (else its nodes), with the path's grade and terrain there.
+    """A solved speed profile (``profile.ProfileResult``) as timed samples.
+
+    The samples are the points of its dense verification (else its nodes), with the path's
+    grade and terrain there.
 
     Parameters
     ----------
@@ -326,6 +327,8 @@ def profile_trajectory(res: Any) -> Trajectory:
     Returns
     -------
     Trajectory
+        Wheel speeds [rad/s], grade [rad] and terrain at strictly increasing times [s],
+        with the profile's total energy [J].
     """
     nd, pb = res.nodes, res.problem
     chk = res.verification

@@ -49,12 +49,13 @@ from skidsteer.model.steady import steady_state
 
 @dataclass(frozen=True)
 class PathMotionCheck:
-    """A profile (node speeds, ``v^2`` linear in arc length between nodes: constant
-    acceleration per interval) on its continuous path, evaluated every ``spacing_m`` metres
-    or closer with the exact model (the shear-displacement friction at the actual wheel
-    speeds, the path's own curvature and its slope, the grade at each point). Both ends of
-    every interval are evaluated with that interval's acceleration (a node is evaluated
-    from both sides).
+    """A speed profile evaluated densely on its continuous path with the exact model.
+
+    The profile is node speeds, ``v^2`` linear in arc length between nodes (constant
+    acceleration per interval), evaluated every ``spacing_m`` metres or closer with the
+    exact model (the shear-displacement friction at the actual wheel speeds, the path's
+    own curvature and its slope, the grade at each point). Both ends of every interval
+    are evaluated with that interval's acceleration (a node is evaluated from both sides).
 
     Attributes
     ----------
@@ -74,7 +75,9 @@ class PathMotionCheck:
     violations : tuple of Violation
         ``at`` is the arc length [m].
     source : str
+        What was checked, named in errors and the result (``profile`` by default).
     notes : tuple of str
+        Remarks on the check, for the report.
     interval_energy_j : ndarray (N-1,)
         Energy drawn in each node interval [J].
     """
@@ -161,8 +164,10 @@ class PathMotionCheck:
 
 
 def dense_arc_lengths(s_nodes: np.ndarray, spacing_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """Arc lengths every ``spacing_m`` or closer within each node interval, both ends included
-    (shared nodes appear once per interval), and the interval of each.
+    """Arc lengths every ``spacing_m`` or closer within each node interval, and the interval of each.
+
+    Both ends of each interval are included, so a node shared by two intervals appears
+    once per interval.
 
     Parameters
     ----------
@@ -205,10 +210,12 @@ def evaluate_path_motion(
 
     Parameters
     ----------
-    path : skidsteer.planner.paths.GroundPath
-        The geometric path (curvature knots, terrain zones, grade).
+    vehicle : Vehicle
+        The vehicle model (geometry, mass, motors and their limits).
     terrains : mapping name -> Terrain
         The terrain of every name on the path.
+    path : skidsteer.planner.paths.GroundPath
+        The geometric path (curvature knots, terrain zones, grade).
     s_nodes, v_nodes : array_like (N,)
         Node arc lengths [m] (increasing, from 0 to the path's length) and speeds [m/s];
         between nodes ``v^2`` is linear in ``s``.

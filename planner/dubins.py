@@ -21,7 +21,18 @@ TWO_PI = 2.0 * math.pi
 
 
 def mod2pi(a: float) -> float:
-    """Angle reduced to [0, 2 pi) [rad]."""
+    """Angle reduced to [0, 2 pi) [rad].
+
+    Parameters
+    ----------
+    a : float
+        An angle [rad], any value.
+
+    Returns
+    -------
+    float
+        ``a`` modulo 2 pi, in [0, 2 pi) [rad].
+    """
     return a - TWO_PI * math.floor(a / TWO_PI)
 
 

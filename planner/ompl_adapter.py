@@ -227,15 +227,30 @@ def seed_ompl(seed: int) -> None:
 
 
 class CallbackError(RuntimeError):
-    """A Python callback (validity checker, motion validator, objective) raised inside an
-    OMPL ``solve``; the original exception is the ``__cause__``."""
+    """A Python callback (validity checker, motion validator, objective) raised in OMPL.
+
+    Raised after an OMPL ``solve`` in which a callback failed; the original exception is
+    the ``__cause__``.
+    """
 
 
 class CallbackGuard:
-    """Records the first exception raised in a Python callback so that it does not cross
-    into OMPL (where the 2.0.1 wheel lets it escape ``solve()`` half-way through the
-    planner's bookkeeping); ``failed`` stops the planner via the termination condition,
-    and ``reraise`` raises it as a :class:`CallbackError` once the setup is released."""
+    """Records the first exception raised in a Python callback so that it does not cross into OMPL.
+
+    In OMPL, the 2.0.1 wheel lets an exception escape ``solve()`` half-way through the
+    planner's bookkeeping. ``failed`` stops the planner via the termination condition,
+    and ``reraise`` raises it as a :class:`CallbackError` once the setup is released.
+
+    Attributes
+    ----------
+    error : BaseException or None
+        The first exception recorded (its traceback kept as a note), or None.
+    where : str
+        Which callback raised it.
+    calls : dict of str to int
+        Calls from OMPL by callback kind (``isValid``, ``checkMotion``, ``motionCost``,
+        ``motionCostHeuristic``).
+    """
 
     def __init__(self) -> None:
         self.error: BaseException | None = None
@@ -289,8 +304,18 @@ def pose_of(state: Any) -> tuple[float, float, float]:
 
 
 class MapValidityChecker(ob.StateValidityChecker):
-    """A state is valid when the robot disc is inside the map and clear of obstacles and
-    no-go areas."""
+    """A state is valid when the robot disc is inside the map and clear of obstacles and no-go areas.
+
+    Parameters
+    ----------
+    si : ompl.base.SpaceInformation
+        The space information the checker is set on.
+    tmap : TerrainMap
+        The map whose ``is_free`` decides validity (robot disc inside the map, off
+        obstacles and no-go areas).
+    guard : CallbackGuard
+        Records an exception raised in the callback (the state is then invalid).
+    """
 
     def __init__(self, si: ob.SpaceInformation, tmap: TerrainMap, guard: CallbackGuard) -> None:
         super().__init__(si)
@@ -313,9 +338,21 @@ class MapValidityChecker(ob.StateValidityChecker):
 
 
 class ArcMotionValidator(ob.MotionValidator):
-    """A motion is valid when the local planner finds a connection that is clear of
-    obstacles and, at the speed it is planned at, within every limit of each motor
-    (power, voltage, current, wheel speed, left and right separately, and the total)."""
+    """A motion is valid when the local planner finds a feasible connection.
+
+    Feasible: clear of obstacles and, at the speed it is planned at, within every limit
+    of each motor (power, voltage, current, wheel speed, left and right separately, and
+    the total).
+
+    Parameters
+    ----------
+    si : ompl.base.SpaceInformation
+        The space information the validator is set on.
+    local : LocalPlanner
+        Connects two poses and judges the connection's feasibility.
+    guard : CallbackGuard
+        Records an exception raised in the callback (the motion is then invalid).
+    """
 
     def __init__(self, si: ob.SpaceInformation, local: LocalPlanner, guard: CallbackGuard) -> None:
         super().__init__(si)
@@ -345,8 +382,21 @@ class ArcMotionValidator(ob.MotionValidator):
 
 
 class ArcObjective(ob.OptimizationObjective):
-    """Energy [J], time [s] or weighted E + W T [J] of the local planner's connection,
-    with an admissible ``motionCostHeuristic`` (and cost-to-go for informed samplers)."""
+    """Energy [J], time [s] or weighted E + W T [J] of the local planner's connection.
+
+    With an admissible ``motionCostHeuristic`` (and cost-to-go for informed samplers).
+
+    Parameters
+    ----------
+    si : ompl.base.SpaceInformation
+        The space information the objective is defined on.
+    local : LocalPlanner
+        Gives each motion's cost (``inf`` when infeasible) and its admissible lower bound;
+        its ``objective`` decides what the cost is.
+    guard : CallbackGuard
+        Records an exception raised in the callback (the cost is then ``inf``, the
+        heuristic 0).
+    """
 
     def __init__(self, si: ob.SpaceInformation, local: LocalPlanner, guard: CallbackGuard) -> None:
         super().__init__(si)

@@ -444,9 +444,26 @@ def from_pieces(
         Geometric curvature of each piece [1/m] (0 straight, positive left).
     terrains, pitches : sequence (K,) or scalar
         Terrain name and grade [rad] of each piece.
+    start : (float, float, float)
+        Initial pose (x [m], y [m], heading [rad]).
     transition_m : float
         Length of the linear curvature ramp centred on each junction [m] (0: jumps kept,
         which makes the optimal profile depend on the node count).
+    source : str
+        Where the path came from (file name, ``plan``), named in errors and kept on the path.
+    notes : iterable of str
+        What was done to the input, kept on the path (a note on the ramps is added when
+        ``transition_m > 0``).
+
+    Returns
+    -------
+    GroundPath
+
+    Raises
+    ------
+    InputError
+        No pieces, mismatched lengths, a non-positive or non-finite length, a non-finite
+        curvature or pitch, or a negative ``transition_m``.
     """
     L = np.asarray(lengths, float)
     kap = np.asarray(curvatures, float)
@@ -706,6 +723,29 @@ def from_waypoints(
         Waypoints [m], M >= 2, consecutive points distinct.
     heading : sequence (M,), optional
         Heading at each waypoint [rad].
+    terrain : str
+        Terrain name of the whole path.
+    pitch : float
+        Grade of the whole path [rad].
+    smoothing : float
+        Without headings: 0 interpolates the waypoints; > 0 is scipy's smoothing factor
+        ``s`` (sum of squared distances [m^2]).
+    source : str
+        Where the waypoints came from (file name), named in errors and kept on the path.
+    samples_per_span : int
+        Spline samples per span between consecutive waypoints, at which the curvature is
+        evaluated (the path's curvature knots).
+
+    Returns
+    -------
+    GroundPath
+        Starting at the first waypoint with the spline's initial heading.
+
+    Raises
+    ------
+    InputError
+        Fewer than two waypoints, a non-finite coordinate or heading, coincident
+        consecutive waypoints, or a cusp in the spline.
     """
     from scipy import interpolate
 

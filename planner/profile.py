@@ -121,7 +121,7 @@ class ProfileProblem:
                 raise InputError(f"{name} {val}: must be a finite speed >= 0 m/s", param=name)
         for name, val in (("accel_max", self.accel_max), ("decel_max", self.decel_max), ("v_cap", self.v_cap)):
             if math.isnan(val) or val <= 0:
-                raise InputError(f"--{name.replace('_', '-')} {val}: must be > 0", param=name)
+                raise InputError(f"{name} {val}: must be > 0", param=name)
         if self.deadline_s is not None and not (math.isfinite(self.deadline_s) and self.deadline_s > 0):
             raise InputError(f"deadline_s {self.deadline_s}: must be a positive number of seconds", param="deadline_s")
         if not (math.isfinite(self.time_cost_W) and self.time_cost_W >= 0):
@@ -241,18 +241,26 @@ def _unit_resistance(pb: ProfileProblem, names: Sequence[str], kc: np.ndarray, p
 
 
 def node_data(problem: ProfileProblem, grid: PathGrid | None = None) -> NodeData:
-    """Evaluate the model once per evaluation point (exact resistance torques, mass matrix):
-    both ends and the middle of every interval, on the path's own curvature and grade.
+    """Evaluate the model once per evaluation point (exact resistance torques, mass matrix).
+
+    The evaluation points are both ends and the middle of every node interval, on the
+    path's own curvature and grade.
 
     Parameters
     ----------
     problem : ProfileProblem
+        The problem (path, vehicle, terrains, friction law).
     grid : PathGrid, optional
-        Default ``problem.grid()``.
+        The nodes; default ``problem.grid()``.
 
     Returns
     -------
     NodeData
+
+    Raises
+    ------
+    InputError
+        Fewer than 3 nodes, or node arc lengths that do not increase.
     """
     g = grid or problem.grid()
     n = g.n
@@ -1167,14 +1175,16 @@ def _references(nd: NodeData, pb: ProfileProblem) -> tuple[float, float]:
 
 
 def solve_min_energy_at_time(problem: ProfileProblem, deadline_s: float, *, warm: ProfileResult | None = None, verify_refine: bool = True) -> ProfileResult:
-    """Minimum energy with total time <= ``deadline_s``, without the minimum-time pre-solve
-    (the caller, e.g. the Pareto sweep, has checked the deadline).
+    """Minimum energy with total time <= ``deadline_s``, without the minimum-time pre-solve.
+
+    The caller (e.g. the Pareto sweep) has checked that the deadline can be met.
 
     Parameters
     ----------
     problem : ProfileProblem
+        The problem; its objective and deadline are replaced.
     deadline_s : float
-        [s].
+        Upper bound on the total time [s].
     warm : ProfileResult, optional
         Warm start.
     verify_refine : bool
@@ -1225,23 +1235,32 @@ def path_of_plan(data: Mapping[str, Any], *, tmap: Any = None, source: str = "pl
 
 def plan_scenario_path(name: str, *, vehicle: str | None = None, transition_m: float | None = None, seed: int = 1,
                        progress: Any = None) -> GroundPath:
-    """Plan the energy-optimal route on map ``name`` (``skidsteer plan NAME``'s defaults) and
-    return its path with the map's grade and terrain.
+    """Plan the energy-optimal route on map ``name`` and return its path with the map's grade and terrain.
+
+    The route is planned with ``skidsteer plan NAME``'s defaults.
 
     Parameters
     ----------
     name : str
         A scenario map.
     vehicle : str, optional
-        Default: the map's.
+        Vehicle name; default: the map's.
     transition_m : float, optional
+        Length of the curvature transitions between the plan's segments [m]; default
+        ``paths.DEFAULT_TRANSITION_M``.
     seed : int
         The planner's seed.
     progress : callable, optional
+        Called with a line of text as the planner proceeds.
 
     Returns
     -------
     GroundPath
+
+    Raises
+    ------
+    InputError
+        An unknown map or vehicle, or no route found.
     """
     from .maps import load_map
     from .plan import solve
@@ -1291,8 +1310,9 @@ def _seg_number(seg: Mapping[str, Any], key: str) -> float:
 
 def profile_route(route: Mapping[str, Any], vehicle: P.Vehicle, *, tmap: Any = None, objective: str = "time",
                   terrains: Mapping[str, P.Terrain] | None = None) -> dict[str, Any]:
-    """A planned route as a drivable trajectory: the speed profile along it from rest to rest,
-    on the map's grade, verified densely.
+    """A planned route as a drivable trajectory: its speed profile from rest to rest, verified densely.
+
+    The profile is on the map's grade and verified densely with the exact model.
 
     Turns in place (``"kind": "turn-in-place"``, length 0) cannot be driven through by a
     profile over arc length: the route is split there and the robot stops; the turn's own
@@ -1305,6 +1325,7 @@ def profile_route(route: Mapping[str, Any], vehicle: P.Vehicle, *, tmap: Any = N
     route : mapping
         A plan's route (``segments``).
     vehicle : Vehicle
+        The vehicle model.
     tmap : TerrainMap, optional
         The map (grade and terrains).
     objective : str

@@ -110,8 +110,7 @@ def _interval_energy(r: ProfileResult) -> np.ndarray:
 
 
 def differences(fast: ProfileResult, slow: ProfileResult, *, accel_tol: float = 0.02, curv_tol: float = 0.5) -> dict[str, Any]:
-    """Where along the path the minimum-time profile spends more energy than the minimum-energy
-    one.
+    """Where along the path the minimum-time profile spends more energy than the minimum-energy one.
 
     The gap is split by what the minimum-time profile is doing there: accelerating, braking,
     cruising on a turn (|commanded curvature| > ``curv_tol``), on a grade, or cruising
@@ -165,9 +164,10 @@ def differences(fast: ProfileResult, slow: ProfileResult, *, accel_tol: float = 
 
 
 def pareto_front(problem: ProfileProblem, points: int = 8, progress: Callable[[int, int], None] | None = None) -> ParetoFront:
-    """Epsilon-constraint sweep with ``points`` deadlines from the minimum time to the
-    time of the unconstrained minimum-energy profile (each solve warm-started from the
-    previous one).
+    """Epsilon-constraint sweep of minimum-energy profiles over ``points`` deadlines.
+
+    The deadlines run from the minimum time to the time of the unconstrained
+    minimum-energy profile; each solve is warm-started from the previous one.
 
     Parameters
     ----------
@@ -176,10 +176,18 @@ def pareto_front(problem: ProfileProblem, points: int = 8, progress: Callable[[i
     points : int
         Number of deadlines, >= 2.
     progress : callable (done, total), optional
+        Called with the number of deadlines solved and ``points`` as the sweep proceeds.
 
     Returns
     -------
     ParetoFront
+        Its status is that of the minimum-time or minimum-energy solve when one of them
+        fails (the front then holds only the minimum-time profile).
+
+    Raises
+    ------
+    InputError
+        ``points`` < 2.
     """
     if points < 2:
         raise InputError(f"points {points}: need at least 2", param="points")

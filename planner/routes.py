@@ -63,6 +63,9 @@ def plan_routes(tmap: Any, vehicle: Vehicle, objective: str = "energy", *, compa
                 calibrated_terrain: str | None = None, progress: Callable[[str], None] | None = None, **solve_kw: Any) -> RoutePlans:
     """Plan the route of ``objective``, or compare the energy- and the time-optimal routes.
 
+    Further keyword arguments (``**solve_kw``) are passed to ``plan.solve`` (planner,
+    weight_w, speed_mps, time_s, iterations, seed, start, goal, reverse).
+
     Parameters
     ----------
     tmap : TerrainMap
@@ -81,9 +84,6 @@ def plan_routes(tmap: Any, vehicle: Vehicle, objective: str = "energy", *, compa
         The map terrain the file's terrain values describe.
     progress : callable(str), optional
         Told what is being done.
-    **solve_kw
-        Passed to ``plan.solve`` (planner, weight_w, speed_mps, time_s, iterations, seed,
-        start, goal, reverse).
 
     Returns
     -------

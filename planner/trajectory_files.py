@@ -68,8 +68,9 @@ class FileCheck:
 
 
 def map_terrains(tmap: Any) -> dict[str, Terrain]:
-    """The terrains of a map by name (a plan's segments name the map's terrains, which need
-    not be embedded terrain files).
+    """The terrains of a map by name.
+
+    A plan's segments name the map's terrains, which need not be embedded terrain files.
 
     Parameters
     ----------
@@ -85,8 +86,7 @@ def map_terrains(tmap: Any) -> dict[str, Terrain]:
 
 
 def path_scenario(arg: str) -> str | None:
-    """The map a path comes from: a map name or TOML file, or the ``scenario`` a plan's
-    JSON names.
+    """The map a path comes from: a map name or TOML file, or the ``scenario`` a plan's JSON names.
 
     Parameters
     ----------

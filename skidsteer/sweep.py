@@ -635,7 +635,7 @@ def _run_route_profile(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dic
                                              nodes=inp.get("nodes"), time_cost_W=inp.get("time_cost_w", 10.0)))
     figures = {"energy_j": res.total_energy_J if res.success else None, "time_s": res.total_time_s if res.success else None,
                "sample": inp["sample"], "candidate": inp["candidate"], "iterations": res.iterations}
-    return res.status, figures, {"message": res.message, "values": dict(inp["values"])}, {"solve_s": res.solve_time_s}
+    return res.status_text, figures, {"message": res.message, "values": dict(inp["values"])}, {"solve_s": res.solve_time_s}
 
 
 def _model(inp: Mapping[str, Any]) -> tuple[P.Vehicle, P.Terrain]:
@@ -662,7 +662,7 @@ def _run_profile(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dict[str,
     res = pr.solve_profile(pr.ProfileProblem(path=path, vehicle=v, terrains={t.name: t}, objective=inp.get("objective", "time"),
                                              nodes=inp.get("nodes"), deadline_s=inp.get("deadline_s"), time_cost_W=inp.get("time_cost_w", 10.0)))
     figures = {"energy_j": res.total_energy_J if res.success else None, "time_s": res.total_time_s if res.success else None, "iterations": res.iterations}
-    return res.status, figures, {"message": res.message}, {"solve_s": res.solve_time_s}
+    return res.status_text, figures, {"message": res.message}, {"solve_s": res.solve_time_s}
 
 
 def _log_model(inp: Mapping[str, Any], first_log: str) -> tuple[P.Vehicle, P.Terrain]:

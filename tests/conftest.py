@@ -62,7 +62,7 @@ def pioneer():
 def simulated_log(tmp_path_factory, pioneer) -> Callable[..., tuple[Path, list[Any], dict[str, float]]]:
     from skidsteer.model.effects import library, parse_effect_specs
     from skidsteer.model.programs import program
-    from skidsteer.model.simulate import Noise, simulate, write_log
+    from skidsteer.model.simulate import Noise, simulate, write_simulated_log
 
     vehicle, terrain = pioneer
     cache: dict[tuple, tuple[Path, list[Any], dict[str, float]]] = {}
@@ -77,7 +77,7 @@ def simulated_log(tmp_path_factory, pioneer) -> Callable[..., tuple[Path, list[A
             assert res.status == "ok"
             name = (effects or "none").replace(",", "+").replace("=", "_")
             path = root / f"{name}_{seed}_{prog}.csv"
-            write_log(path, res, Noise.parse(noise), seed=seed)
+            write_simulated_log(path, res, Noise.parse(noise), seed=seed)
             cache[key] = (path, effs, vals)
         return cache[key]
 

@@ -17,7 +17,7 @@ from skidsteer.model.signals import DerivativeFilter
 from ._common import add_mapping_argument, finite_arg
 
 #: library parameters named by the flags of the log commands (``cli.flag_message``)
-LOG_FLAGS = {"specs": "--effects", "window_s": "--filter-window", "charge_window_s": "--window"}
+LOG_FLAGS = {"specs": "--effects", "window_s": "--filter-window", "charge_window_s": "--window", "terrain_name": "--terrain"}
 
 __all__ = ["LOG_FLAGS", "add_log_model_arguments", "models_for", "effects_and_values", "filter_from", "read_with_models"]
 

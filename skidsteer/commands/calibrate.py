@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from skidsteer.model.chapter import DEFAULT_FREE, calibrate
+from skidsteer.model.chapter import CALIBRATION_BOUNDS, calibrate
+from skidsteer.model.params import DEFAULT_FREE
 from skidsteer.model.errors import InputError
 
 from ._common import add_model_arguments, emit, load_model
@@ -22,7 +23,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         The sub-command's parser.
     """
     add_model_arguments(p)
-    p.add_argument("--free", default="mu,K,c_rr", help=f"comma-separated parameters to fit (default mu,K,c_rr; any of {','.join(DEFAULT_FREE)},b)")
+    p.add_argument("--free", default=",".join(DEFAULT_FREE), help=f"comma-separated parameters to fit (default {','.join(DEFAULT_FREE)}; any of {','.join(CALIBRATION_BOUNDS)},b)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -41,11 +42,11 @@ def run(args: argparse.Namespace) -> int:
     """
     vehicle, terrain = load_model(args)
     free = [f.strip() for f in args.free.split(",") if f.strip()]
-    allowed = set(DEFAULT_FREE) | {"b"}
+    allowed = set(CALIBRATION_BOUNDS) | {"b"}
     bad = [f for f in free if f not in allowed]
     if bad or not free:
         raise InputError(f"--free: {', '.join(bad) or '(empty)'} cannot be calibrated to the chapter's numbers; choose from {', '.join(sorted(allowed))}")
-    bounds = {k: DEFAULT_FREE.get(k, (0.05, 0.25)) for k in free}
+    bounds = {k: CALIBRATION_BOUNDS.get(k, (0.05, 0.25)) for k in free}
     cal = calibrate(vehicle, terrain, bounds)
     report = cal.to_dict() | {"vehicle": vehicle.name, "terrain": terrain.name, "free": free}
 

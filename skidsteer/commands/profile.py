@@ -112,7 +112,7 @@ def summary_text(res: Any) -> str:
     -------
     str
     """
-    lines = [f"objective: {res.objective}   status: {res.status}"]
+    lines = [f"objective: {res.objective}   status: {res.status_text}"]
     if not res.success:
         lines.append(res.message)
         for v in res.violations:
@@ -175,8 +175,8 @@ def run(args: argparse.Namespace) -> int:
     elif d is not None:
         report["plots"] = []
         report.setdefault("notes", [])
-        report["notes"] = list(report["notes"]) + [f"--out {d}: nothing written, the profile did not solve ({res.status})"]
-        print(f"skidsteer profile: --out {d}: nothing written, the profile did not solve ({res.status})", file=sys.stderr)
+        report["notes"] = list(report["notes"]) + [f"--out {d}: nothing written, the profile did not solve ({res.status_text})"]
+        print(f"skidsteer profile: --out {d}: nothing written, the profile did not solve ({res.status_text})", file=sys.stderr)
     assessed = None
     if args.params:  # the calibration's coverage and the energy interval of the profile
         from skidsteer.planner.assessment import assess_profile

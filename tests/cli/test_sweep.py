@@ -215,7 +215,7 @@ def _make_fleet(root: Path, truth: dict, duration: float = 20.0) -> None:
     from skidsteer.model import params as P
     from skidsteer.model.effects import library, parse_effect_specs
     from skidsteer.model.programs import program
-    from skidsteer.model.simulate import Noise, simulate, write_log
+    from skidsteer.model.simulate import Noise, simulate, write_simulated_log
 
     v = P.vehicle("pioneer3at")
     lib = library()
@@ -225,7 +225,7 @@ def _make_fleet(root: Path, truth: dict, duration: float = 20.0) -> None:
         res = simulate(v, t, program("mixed-short"), effects=effs, values=vals, duration=duration)
         d = root / robot / day
         d.mkdir(parents=True, exist_ok=True)
-        write_log(d / "run.csv", res, Noise.parse("realistic"), seed=k)
+        write_simulated_log(d / "run.csv", res, Noise.parse("realistic"), seed=k)
 
 
 def test_fleet_fit_drift(tmp_path, cluster, capsys, monkeypatch):

@@ -12,7 +12,7 @@ from skidsteer.model.experiment import candidates, commands_csv, design, program
 from skidsteer.model.logfit import fit_logs
 from skidsteer.model.logs import read_log
 from skidsteer.model.programs import program
-from skidsteer.model.simulate import Noise, simulate, write_log
+from skidsteer.model.simulate import Noise, simulate, write_simulated_log
 
 FREE = ["mu", "K", "c_rr"]
 BUDGET_S = 80.0  # below about a minute random circles are as informative as any design
@@ -20,7 +20,7 @@ BUDGET_S = 80.0  # below about a minute random circles are as informative as any
 
 def _fit_stderr(prog, v, t, path, seed):
     res = simulate(v, t, prog)
-    write_log(path, res, Noise.realistic(), seed=seed)
+    write_simulated_log(path, res, Noise.realistic(), seed=seed)
     f = fit_logs([read_log(path, vehicle=v)], v, t, FREE, values={"mu": t.mu * 1.02, "K": t.K * 0.98, "c_rr": t.c_rr * 1.02})
     assert f.status == "converged"
     return {k: f.fit.params[k].stderr for k in FREE}, f

@@ -175,7 +175,8 @@ def test_rarely_seen_labels_count_outside_only_when_the_calibration_saw_a_few_se
     route = features(np.full(n, 3.0), np.full(n, 3.0), np.zeros(n), np.zeros(n), v)
     rich = coverage(region(4 * RARE_MIN_S, 60 * RARE_MIN_S), route, np.full(n, dt))
     thin = coverage(region(0.5 * RARE_MIN_S, 60 * RARE_MIN_S), route, np.full(n, dt))
-    assert rich.status == thin.status == "outside"
+    # seen for long enough: reported (rarely_seen) but covered; seen for a few seconds: outside
+    assert rich.status == "covered" and thin.status == "outside"
     assert rich.outside_pct == 0.0 and not rich.rarely_seen[0]["counted_outside"]
     assert thin.outside_pct == 100.0 and thin.rarely_seen[0]["counted_outside"] and "counted outside" in thin.text()
     unc = Uncertainty((), np.zeros((0, 0)), NoiseModel(1.0, 0.5, 1.0, 0.05, 5))
@@ -319,3 +320,28 @@ def test_quantile_is_the_exact_point_of_a_student_run_part_plus_known_parts():
     hw = [quantile(nz(3), 1.0, 1.0 + vk) * math.sqrt(1.0 + vk) for vk in (0.0, 0.1, 0.5, 1.0, 2.0, 5.0)]
     assert all(b > a for a, b in zip(hw, hw[1:]))
     assert hw[3] == pytest.approx(4.633, abs=0.005)
+
+
+def test_the_calibration_record_takes_its_run_variance_from_the_one_estimator(monkeypatch, simulated_log, pioneer):
+    """logfit.calibration_record has no copy of the moment estimator: it calls
+    uncertainty.run_variance (a spy sees the call and its value is the one recorded)."""
+    import skidsteer.model.uncertainty as U
+    from skidsteer.model.logfit import fit_logs
+    from skidsteer.model.logs import read_log
+
+    calls = []
+    real = U.run_variance
+
+    def spy(errors, noise_var, *, cross_validated=True):
+        calls.append((list(errors), list(noise_var), cross_validated))
+        return 0.0004  # a (2 %)^2 run-to-run spread, recognisable in the result
+
+    monkeypatch.setattr(U, "run_variance", spy)
+    vehicle, terrain = pioneer
+    logs = [read_log(simulated_log("", seed=s)[0], vehicle=vehicle) for s in (3, 4)]
+    res = fit_logs(logs, vehicle, terrain, ["mu", "c_rr"], [])
+    assert calls, "calibration_record did not call uncertainty.run_variance"
+    assert res.uncertainty.noise.run_rel_sd == pytest.approx(0.02)
+    errors, noise_var, _ = calls[-1]
+    assert len(errors) == len(noise_var) == 2 and all(v > 0 for v in noise_var)
+    assert real is not spy

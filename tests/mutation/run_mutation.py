@@ -40,9 +40,8 @@ FAST_FRICTION = "tests/model/test_friction.py -k not_quadrature"
 # name: (module, top-level functions or None for the whole module, tests)
 TARGETS: dict[str, tuple[str, list[str] | None, str]] = {  # in the order they run
     "power": ("model/power.py", None, "tests/model/test_power.py tests/model/test_power_functions.py tests/model/test_limits_regen.py tests/model/test_dynamics.py"),
-    "limits": ("model/limits.py", None, "tests/model/test_limits_regen.py tests/model/test_power_functions.py tests/planner/test_limits_variants.py tests/planner/test_check.py -k not_profile"),
+    "limits": ("model/limits.py", None, "tests/model/test_limits_regen.py tests/model/test_power_functions.py tests/planner/test_limits_variants.py tests/planner/test_check.py tests/planner/test_arcs_local.py -k not_profile"),
     "fitting": ("model/fitting.py", ["fit"], "tests/model/test_fit_statistics.py tests/model/test_fit_diagnostics.py"),
-    "arcs": ("planner/arcs.py", ["speed_interval"], "tests/planner/test_limits_variants.py tests/planner/test_arcs_local.py -k not_profile"),
     "profile": (
         "planner/profile.py",
         ["_build", "_bounds", "_solve_once"],  # the objective, its weights and the constraints
@@ -51,7 +50,7 @@ TARGETS: dict[str, tuple[str, list[str] | None, str]] = {  # in the order they r
     "dynamics": ("model/dynamics.py", None, "tests/model/test_dynamics.py tests/model/test_patch_loads.py"),
     "kinematics": ("model/kinematics.py", None, "tests/model/test_kinematics.py tests/model/test_kinematics_limits.py tests/model/test_patch_loads.py"),
     "friction": ("model/friction.py", None, "tests/model/test_friction.py tests/model/test_patch_loads.py tests/model/test_backends_and_fastpath.py --deselect tests/model/test_friction.py::test_quadrature_converges_over_the_envelope"),
-    "check": ("planner/check.py", ["_affine_set", "arc_speed_interval", "_convex_sublevel_hi"], "tests/planner/test_limits_variants.py tests/planner/test_check.py -k not_profile"),
+    "feasibility": ("model/feasibility.py", ["arc_speed_interval"], "tests/planner/test_limits_variants.py tests/planner/test_check.py -k not_profile"),
 }
 
 KEEP = [
