@@ -251,6 +251,7 @@ def is_bag(path: str | Path) -> bool:
     Parameters
     ----------
     path : str or Path
+        The file or folder to test.
 
     Returns
     -------
@@ -266,6 +267,7 @@ def typestore_for(mapping: TopicMapping) -> Any:
     Parameters
     ----------
     mapping : TopicMapping
+        The topic mapping (its vendor message definitions).
 
     Returns
     -------
@@ -604,6 +606,7 @@ def convert_bag(bag: str | Path, mapping: TopicMapping | str | Path, out: str | 
     bag : str or Path
         ROS 1 ``.bag``, ``.mcap`` file or ROS 2 bag folder.
     mapping : TopicMapping, or its name or file
+        The topic mapping: which topics and fields give the log's columns.
     out : str or Path
         The log to write.
     progress : callable(int), optional

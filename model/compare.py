@@ -75,6 +75,7 @@ def channel_metrics(y: np.ndarray, yhat: np.ndarray, unit: str = "") -> ChannelM
     y, yhat : array_like (N,)
         Measured and predicted values (NaN where absent).
     unit : str
+        Unit of the channel (e.g. "A", "V"), for the report.
 
     Returns
     -------
@@ -98,6 +99,7 @@ def measured_channels(log: MeasurementLog) -> dict[str, np.ndarray]:
     Parameters
     ----------
     log : MeasurementLog
+        The measured log.
 
     Returns
     -------
@@ -119,7 +121,9 @@ def predicted_for_comparison(pred: Prediction, log: MeasurementLog, name: str) -
     Parameters
     ----------
     pred : Prediction
+        The prediction of the log (one-step or rollout).
     log : MeasurementLog
+        The measured log.
     name : str
         One of ``CHANNELS``.
 
@@ -249,7 +253,9 @@ def charge_error(pred: Prediction, log: MeasurementLog, weights: np.ndarray) -> 
     Parameters
     ----------
     pred : Prediction
+        The prediction of the log (currents [A]).
     log : MeasurementLog
+        The measured log (currents [A]).
     weights : ndarray (N,)
         Time each sample represents [s] (``Prepared.weights``).
 
@@ -432,9 +438,13 @@ def log_coverage(prep: Prepared, pred: Prediction, vehicle: Vehicle, region: Any
     Parameters
     ----------
     prep : Prepared
+        The prepared log.
     pred : Prediction
+        Its one-step prediction (wheel torques [N m]).
     vehicle : Vehicle
+        The vehicle parameters.
     region : coverage.Region
+        The calibration's operating region.
 
     Returns
     -------
@@ -452,6 +462,7 @@ def predicted_charge(pred: Prediction, weights: np.ndarray) -> float:
     Parameters
     ----------
     pred : Prediction
+        The prediction (currents [A], ``mask``).
     weights : ndarray (N,)
         Time each sample represents [s].
 

@@ -1040,6 +1040,7 @@ def report_text(res: DiagnoseResult, files: Sequence[str]) -> str:
     Parameters
     ----------
     res : DiagnoseResult
+        The result of ``diagnose``.
     files : sequence of str
         The logs' names, as the report lists them.
 

@@ -48,6 +48,7 @@ def patch_area(vehicle: Vehicle) -> float:
     Parameters
     ----------
     vehicle : Vehicle
+        Gives the tread width b and the patch distances L and C [m].
 
     Returns
     -------
@@ -177,6 +178,7 @@ def gravity_torques(vehicle: Vehicle, pitch: Any) -> tuple[Any, Any]:
     Parameters
     ----------
     vehicle : Vehicle
+        Gives the wheel radius r [m] and the mass m [kg].
     pitch : float, array_like or CasADi expression
         Grade [rad], nose-up positive.
 
@@ -291,6 +293,7 @@ def forward_dynamics(
     tau_l, tau_r : array_like (N,)
         Motor torques at the wheels [N m].
     vehicle, terrain : Vehicle, Terrain
+        The chapter's vehicle and terrain parameters.
     pitch, law, loads, quadrature
         As ``inverse_dynamics``.
     resistance : (tau_l_Res, tau_r_Res), optional

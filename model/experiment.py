@@ -230,6 +230,7 @@ def program_of(maneuvers: Sequence[Maneuver], name: str = "calibration", accel: 
     Parameters
     ----------
     maneuvers : sequence of Maneuver
+        The maneuvers to chain.
     name : str
         The program's name.
     accel : float
@@ -402,7 +403,6 @@ def design(
     if progress:
         progress("simulating the candidate maneuvers")
     J, t, x0, (tr, r2) = jacobian(vehicle, terrain, allprog, free, effects, values, rate_hz, noise, seed)
-    n = t.size
     _, wins = layout(cands)
 
     stats = [_window_stats(t, J, tr, r2, w) for w in wins]
@@ -485,6 +485,7 @@ def program_toml(prog: Program) -> str:
     Parameters
     ----------
     prog : Program
+        The command program.
 
     Returns
     -------
@@ -509,6 +510,7 @@ def commands_csv(prog: Program, rate_hz: float = 10.0) -> str:
     Parameters
     ----------
     prog : Program
+        The command program.
     rate_hz : float
         Command rate [Hz].
 

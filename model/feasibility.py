@@ -79,6 +79,7 @@ def arc_speed_interval(
     Parameters
     ----------
     vehicle, terrain : Vehicle, Terrain
+        The chapter's vehicle and terrain parameters.
     radius : float
         Commanded radius [m], signed (positive left), ``inf`` straight, not 0.
     pitch : float
@@ -165,6 +166,7 @@ def violation_dict(v: Violation) -> dict[str, Any]:
     Parameters
     ----------
     v : Violation
+        The violation.
 
     Returns
     -------
@@ -201,6 +203,7 @@ def min_feasible_radius(
     Parameters
     ----------
     vehicle, terrain : Vehicle, Terrain
+        The chapter's vehicle and terrain parameters.
     speed : float
         Commanded speed [m/s].
     sign : float
@@ -208,6 +211,7 @@ def min_feasible_radius(
     pitch : float
         Grade [rad].
     law : str
+        Friction law ("exponential" or "coulomb").
     r_min, r_max : float
         The radii searched [m].
     rtol : float
@@ -252,6 +256,7 @@ def check_arc(
     Parameters
     ----------
     vehicle, terrain : Vehicle, Terrain
+        The chapter's vehicle and terrain parameters.
     speed : float
         Commanded speed [m/s], >= 0.
     radius : float
@@ -395,7 +400,9 @@ def evaluate_wheel_trajectory(
     Parameters
     ----------
     vehicle : Vehicle
+        The vehicle and its motor parameters.
     terrain : Terrain or sequence of Terrain (n,)
+        The terrain, or one per sample.
     t : ndarray (n,)
         Times [s], increasing.
     omega_l, omega_r : ndarray (n,)
@@ -403,6 +410,7 @@ def evaluate_wheel_trajectory(
     pitch : float or array_like (n,)
         Grade [rad].
     law : str
+        Friction law ("exponential" or "coulomb").
     unit_wheel_speeds : (ndarray (n,), ndarray (n,)), optional
         Wheel speeds per 1 m/s forward at each sample, used where both wheels are at rest.
 
@@ -793,6 +801,7 @@ def peak_values(left: PW.MotorState, right: PW.MotorState) -> dict[str, float]:
     Parameters
     ----------
     left, right : MotorState
+        The motor states of the left and right side over the evaluated points.
 
     Returns
     -------

@@ -104,6 +104,7 @@ def patch_nodes(B: float, b: float, L: float, C: float, side: int, leading_front
     leading_front : bool
         The tread moves forward (its leading edge is the front of each patch).
     q : Quadrature
+        The quadrature rule.
 
     Returns
     -------
@@ -352,6 +353,7 @@ def shear_field(omega_l: Any, omega_r: Any, side: int, *, r: float, B: float, b:
     alpha : float
         The terrain's expansion factor.
     quadrature : Quadrature
+        Gauss-Legendre rule of the integral over each patch.
 
     Returns
     -------

@@ -920,6 +920,7 @@ def terrain_labels(log: MeasurementLog) -> list[tuple[str, int, int]]:
     Parameters
     ----------
     log : MeasurementLog
+        The log, with or without a ``terrain`` column.
 
     Returns
     -------
@@ -986,6 +987,7 @@ def read_logs(paths: Sequence[str | Path], *, vehicle: Any = None) -> list[Measu
     Parameters
     ----------
     paths : sequence of str or Path
+        The CSV logs to read.
     vehicle : Vehicle, optional
         See ``read_log``.
 

@@ -32,6 +32,7 @@ def current(tau: Any, vehicle: Vehicle) -> Any:
     tau : array_like or CasADi expression
         Wheel torque [N m].
     vehicle : Vehicle
+        The motor parameters (torque constant, gear ratio, efficiency, resistance).
 
     Returns
     -------
@@ -49,6 +50,7 @@ def torque_from_current(i: Any, vehicle: Vehicle) -> Any:
     i : array_like or CasADi expression
         Current [A].
     vehicle : Vehicle
+        The motor parameters (torque constant, gear ratio, efficiency, resistance).
 
     Returns
     -------
@@ -66,6 +68,7 @@ def back_emf(omega: Any, vehicle: Vehicle) -> Any:
     omega : array_like or CasADi expression
         Wheel speed [rad/s].
     vehicle : Vehicle
+        The motor parameters (torque constant, gear ratio, efficiency, resistance).
 
     Returns
     -------
@@ -85,6 +88,7 @@ def voltage(tau: Any, omega: Any, vehicle: Vehicle) -> Any:
     omega : array_like or CasADi expression
         Wheel speed [rad/s].
     vehicle : Vehicle
+        The motor parameters (torque constant, gear ratio, efficiency, resistance).
 
     Returns
     -------
@@ -104,6 +108,7 @@ def mechanical_power(tau: Any, omega: Any, vehicle: Vehicle) -> Any:
     omega : array_like or CasADi expression
         Wheel speed [rad/s].
     vehicle : Vehicle
+        The motor parameters (torque constant, gear ratio, efficiency, resistance).
 
     Returns
     -------
@@ -121,6 +126,7 @@ def electrical_power(tau: Any, vehicle: Vehicle) -> Any:
     tau : array_like or CasADi expression
         Wheel torque [N m].
     vehicle : Vehicle
+        The motor parameters (torque constant, gear ratio, efficiency, resistance).
 
     Returns
     -------
@@ -141,6 +147,7 @@ def motor_power(tau: Any, omega: Any, vehicle: Vehicle) -> Any:
     omega : array_like or CasADi expression
         Wheel speed [rad/s].
     vehicle : Vehicle
+        The motor parameters (torque constant, gear ratio, efficiency, resistance).
 
     Returns
     -------

@@ -177,9 +177,11 @@ def prepare(log: MeasurementLog, vehicle: Vehicle, *, filt: DerivativeFilter = D
     Parameters
     ----------
     log : MeasurementLog
+        The measured log.
     vehicle : Vehicle
         Its wheel radius turns ``v_still`` [m/s] into a wheel speed.
     filt : DerivativeFilter
+        Derivative filter of the wheel accelerations.
     v_still : float
         Standstill threshold on the wheel surface speed [m/s].
 
@@ -287,6 +289,7 @@ def patch_basis(omega_l: np.ndarray, omega_r: np.ndarray, vehicle: Vehicle, terr
     omega_l, omega_r : ndarray (N,)
         Wheel speeds [rad/s].
     vehicle, terrain : Vehicle, Terrain
+        The chapter's vehicle and terrain parameters.
 
     Returns
     -------
@@ -322,6 +325,7 @@ def resistance(
     omega_l, omega_r : ndarray (N,)
         Wheel speeds [rad/s].
     vehicle, terrain : Vehicle, Terrain
+        The chapter's vehicle and terrain parameters.
     loads : Loads, optional
         Normal-load split (fractions of the weight per patch, scalars or (N,)); default even.
 
@@ -350,6 +354,7 @@ def split_values(values: Mapping[str, float] | None, vehicle: Vehicle, terrain: 
     values : mapping str -> float, optional
         Chapter symbols and effect parameters.
     vehicle, terrain : Vehicle, Terrain
+        The chapter's vehicle and terrain parameters.
 
     Returns
     -------

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import InputError
-from .simulate import Controller, Ground, Noise, SimResult, simulate, write_log
+from .simulate import Controller, Ground, Noise, SimResult, simulate, write_simulated_log
 from .status import SimStatus
 
 FIELDS = ("vehicle", "terrain", "ground", "controller", "name", "description")
@@ -193,7 +193,7 @@ def simulate_log(out: str | Path, vehicle: Any, terrain: Any, prog: Any, *, cont
     """
     effects, values = list(effects), dict(values or {})
     res = simulate(vehicle, terrain, prog, effects=effects, values=values, controller=controller, **sim_kw)
-    write_log(out, res, noise, seed=seed)
+    write_simulated_log(out, res, noise, seed=seed)
     return SimulatedLog(res, str(out), vehicle, terrain, prog, controller, effects, values, noise, seed)
 
 

@@ -931,9 +931,15 @@ def write_simulated_log(path: Any, result: SimResult, noise: Noise = Noise(), se
     return cols
 
 
-#: the former name of ``write_simulated_log``, kept for existing imports (the command
-#: ``simulate`` and users' scripts); ``logs.write_log`` is the other writer, of plain columns
-write_log = write_simulated_log
+def __getattr__(name: str) -> Any:
+    # ``write_log`` was this writer's name, the same as ``logs.write_log`` (the writer of plain
+    # columns) with another signature: still importable for users' scripts, with a warning
+    if name == "write_log":
+        import warnings
+
+        warnings.warn("skidsteer.model.simulate.write_log is now write_simulated_log", DeprecationWarning, stacklevel=2)
+        return write_simulated_log
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _fmt(v: float) -> str:
@@ -942,4 +948,4 @@ def _fmt(v: float) -> str:
     return f"{v:.7g}"
 
 
-__all__ = ["Controller", "Ground", "HILLY", "SimResult", "simulate", "Noise", "log_columns", "write_simulated_log", "write_log", "LOG_COLUMNS"]
+__all__ = ["Controller", "Ground", "HILLY", "SimResult", "simulate", "Noise", "log_columns", "write_simulated_log", "LOG_COLUMNS"]

@@ -164,6 +164,7 @@ def steady_state(
     Parameters
     ----------
     vehicle, terrain : Vehicle, Terrain
+        The chapter's vehicle and terrain parameters.
     speed : array_like or CasADi scalar
         Commanded linear speed [m/s].
     radius : array_like or CasADi scalar
@@ -267,6 +268,7 @@ def turn_in_place_wheel_speeds(vehicle: Vehicle, terrain: Terrain, yaw_rate: Any
     Parameters
     ----------
     vehicle, terrain : Vehicle, Terrain
+        The chapter's vehicle and terrain parameters.
     yaw_rate : array_like or CasADi expression
         Actual yaw rate [rad/s], CCW positive.
 
@@ -299,6 +301,7 @@ def turn_in_place(
     Parameters
     ----------
     vehicle, terrain : Vehicle, Terrain
+        The chapter's vehicle and terrain parameters.
     yaw_rate : array_like or CasADi scalar
         Actual yaw rate [rad/s], signed (CCW positive); broadcast with ``pitch``.
     pitch : array_like or CasADi scalar

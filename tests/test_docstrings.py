@@ -100,7 +100,8 @@ def test_public_definition_has_a_numpydoc_docstring(obj):
         params = _signature_parameters(obj)
         documented = _documented_parameters(doc)
         missing = [p for p in params if p not in documented]
-        unknown = sorted(documented - set(params) - {"args", "kwargs"})
+        var = {p.name for p in inspect.signature(obj).parameters.values() if p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD)}
+        unknown = sorted(documented - set(params) - var)
         assert not missing, f"Parameters section does not name: {', '.join(missing)}"
         assert not unknown, f"Parameters section names what the signature does not have: {', '.join(unknown)}"
 

@@ -107,7 +107,8 @@ def test_status_and_the_writer_names(fig18):
 
     assert fig18.status is SimStatus.OK and fig18.status == "ok" and fig18.summary()["status"] == "ok"
     # the old name of the simulated-log writer is the same function
-    assert S.write_log is S.write_simulated_log
+    with pytest.warns(DeprecationWarning, match="write_simulated_log"):
+        assert S.write_log is S.write_simulated_log  # the former name, for users' scripts
 
 
 def test_rest_on_a_gentle_grade_holds_by_static_friction(pioneer):
