@@ -257,6 +257,11 @@ def _validate(obj: Any, spec: Mapping[str, tuple[str, float, float, str]], what:
 # Parameter sets (for files, fitting and reports)
 
 
+def _as_parameters(obj: Any, spec: Mapping[str, tuple[str, float, float, str]]) -> dict[str, Parameter]:
+    # one record's fields as fixed Parameters, with the spec's unit, bounds and description
+    return {k: Parameter(k, float(getattr(obj, k)), u, lo, hi, False, obj.sources.get(k, ""), None, d) for k, (u, lo, hi, d) in spec.items()}
+
+
 def vehicle_parameters(v: Vehicle) -> dict[str, Parameter]:
     """A vehicle's fields as ``Parameter`` objects (unit, physical bounds, source, description).
 
@@ -270,10 +275,7 @@ def vehicle_parameters(v: Vehicle) -> dict[str, Parameter]:
     dict of str to Parameter
         By symbol, all fixed (``vary=False``).
     """
-    return {
-        k: Parameter(k, float(getattr(v, k)), u, lo, hi, False, v.sources.get(k, ""), None, d)
-        for k, (u, lo, hi, d) in _VEHICLE_SPEC.items()
-    }
+    return _as_parameters(v, _VEHICLE_SPEC)
 
 
 def terrain_parameters(t: Terrain) -> dict[str, Parameter]:
@@ -289,10 +291,7 @@ def terrain_parameters(t: Terrain) -> dict[str, Parameter]:
     dict of str to Parameter
         By symbol, all fixed (``vary=False``).
     """
-    return {
-        k: Parameter(k, float(getattr(t, k)), u, lo, hi, False, t.sources.get(k, ""), None, d)
-        for k, (u, lo, hi, d) in _TERRAIN_SPEC.items()
-    }
+    return _as_parameters(t, _TERRAIN_SPEC)
 
 
 def parameters_dict(vehicle: Vehicle, terrain: Terrain) -> dict[str, float]:
