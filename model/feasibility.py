@@ -135,7 +135,7 @@ class ArcCheck:
     @property
     def status(self) -> CheckStatus:
         """``FEASIBLE`` or ``INFEASIBLE``."""
-        return CheckStatus.FEASIBLE if self.feasible else CheckStatus.INFEASIBLE
+        return CheckStatus.of(self.feasible)
 
     def to_dict(self) -> dict[str, Any]:
         """The ``check --json`` object of an arc.
@@ -342,7 +342,7 @@ class TrajectoryCheck:
     @property
     def status(self) -> CheckStatus:
         """``FEASIBLE`` or ``INFEASIBLE``."""
-        return CheckStatus.FEASIBLE if self.feasible else CheckStatus.INFEASIBLE
+        return CheckStatus.of(self.feasible)
 
     def to_dict(self) -> dict[str, Any]:
         """The ``check --json`` object of a trajectory.

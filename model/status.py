@@ -89,5 +89,20 @@ class CheckStatus(StrEnum):
     FEASIBLE = "feasible"
     INFEASIBLE = "infeasible"
 
+    @classmethod
+    def of(cls, feasible: bool) -> "CheckStatus":
+        """The status of a check whose verdict is ``feasible``.
+
+        Parameters
+        ----------
+        feasible : bool
+            Whether every limit holds.
+
+        Returns
+        -------
+        CheckStatus
+        """
+        return cls.FEASIBLE if feasible else cls.INFEASIBLE
+
 
 __all__ = ["FitStatus", "SimStatus", "PlanStatus", "ProfileStatus", "Verdict", "CoverageStatus", "IntervalStatus", "DesignStatus", "CheckStatus"]

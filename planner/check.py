@@ -110,7 +110,7 @@ class PathMotionCheck:
     @property
     def status(self) -> CheckStatus:
         """``FEASIBLE`` or ``INFEASIBLE``."""
-        return CheckStatus.FEASIBLE if self.feasible else CheckStatus.INFEASIBLE
+        return CheckStatus.of(self.feasible)
 
     def relative_load(self, vehicle: Vehicle) -> np.ndarray:
         """Largest ``q / limit`` over the limited quantities of both motors, per point.

@@ -59,7 +59,7 @@ class FileCheck:
     @property
     def status(self) -> CheckStatus:
         """``feasible`` or ``infeasible``."""
-        return CheckStatus.FEASIBLE if self.feasible else CheckStatus.INFEASIBLE
+        return CheckStatus.of(self.feasible)
 
     def to_dict(self) -> dict[str, Any]:
         """The check's JSON (the result's keys, plus ``coverage`` and ``energy_interval_j`` when assessed)."""

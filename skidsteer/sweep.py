@@ -650,7 +650,7 @@ def _run_check(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dict[str, A
     st = res.state
     figures = {"feasible": bool(res.feasible), "P_l_w": st["P_l"], "P_r_w": st["P_r"], "i_l_a": st["i_l"], "i_r_a": st["i_r"],
                "max_feasible_speed_mps": res.max_feasible_speed_mps, "min_feasible_radius_m": res.min_feasible_radius_m}
-    return ("feasible" if res.feasible else "infeasible"), figures, {"check": res.to_dict()}, {}
+    return res.status, figures, {"check": res.to_dict()}, {}
 
 
 def _run_profile(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dict[str, Any], dict[str, Any]]:
