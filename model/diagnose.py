@@ -21,12 +21,22 @@ Method
    n``). The best one is kept only if it also lowers the *held-out* error (two-fold cross
    validation over alternating time blocks, each half fitted and scored on the other) by at
    least ``min_gain`` of the residual above the noise level (and by at least ``min_abs_gain``
-   of the noise floor), so a parameter that only fits noise does not win; the search
-   repeats while a candidate pays.
+   of the noise floor), so a parameter that only fits noise does not win. It must also
+   hold from one contiguous half of each log to the other (the *stability check*): an
+   effect of the vehicle holds all run long, while a change during the run (a payload put
+   on board) fitted on one half fails on the other. The search repeats while a candidate
+   pays.
 4. **Verdict**: the model explains the logs to their noise level when the final residual's
    rms is within ``1.2x`` its noise level and that noise level is itself reliable (below
-   half the channel's spread; else the verdict is *inconclusive*); otherwise the failure is *unexplained* and the
-   report says where (the bins and time windows that stand out).
+   half the channel's spread; else the verdict is *inconclusive*); otherwise the failure is
+   *unexplained* and the report says where: the bins and time windows that stand out, and
+   first the spans of a log where it fails while the rest of the log is explained
+   (``change_periods``: something changed during the run). The rms counts each sample at
+   most ``OUTLIER_Z`` (5) noise levels (``capped_rms``, also in the held-out scores): at a
+   6.5 Hz log's rate a handful of transients the derivative filter cannot follow must not
+   decide the verdict. Candidates that these logs could not reveal at their typical size
+   (their signature is in a channel the logs lack, or below the noise) are named, so
+   their absence is not read as evidence.
 """
 
 from __future__ import annotations
@@ -73,10 +83,14 @@ class LogData:
     pitch : ndarray (n_used,)
         Logged pitch at those samples [rad] (zeros when not logged).
     block : ndarray (n_used,) of int
-        Cross-validation fold (0 or 1) of each sample.
+        Cross-validation fold (0 or 1) of each sample: alternating time blocks.
     scale : dict of ndarray (n_used,)
         Expected residual std per channel and sample if the model were exact
         (``noise_floor``) [A] or [V].
+    half : ndarray (n_used,) of int
+        The contiguous half of the log (0: before its middle time, 1: after) of each
+        sample: the folds of the stability check (an effect must hold from one half to
+        the other).
     """
 
     log: MeasurementLog
@@ -86,6 +100,7 @@ class LogData:
     pitch: np.ndarray  # logged pitch at the used samples [rad] (zeros when not logged)
     block: np.ndarray  # cross-validation fold (0/1) of each used sample
     scale: dict = field(default_factory=dict)  # expected residual std per channel and sample (n_used,)
+    half: np.ndarray | None = None  # contiguous half (0/1) of each used sample
 
 
 def prepare_logs(
@@ -135,7 +150,8 @@ def prepare_logs(
         measured = {c: np.asarray(log[c], float)[m] for c in chans}
         t = log.t[m]
         block = (np.floor((t - t[0]) / block_s).astype(int) % 2).astype(int)
-        d = LogData(log, prep, chans, measured, prep.pitch[m], block)
+        half = (t >= 0.5 * (t[0] + t[-1])).astype(int)
+        d = LogData(log, prep, chans, measured, prep.pitch[m], block, half=half)
         out.append(replace(d, scale=noise_floor(d, vehicle, terrain, seed=seed, filt=filt)))
     return out
 
@@ -479,7 +495,8 @@ class DiagnoseResult:
     sigma : dict of float
         Noise level per channel [A] or [V].
     rms_baseline, rms_final : float
-        Rms of the scaled residual (1 = the noise level).
+        Rms of the scaled residual (1 = the noise level), each sample counted at most
+        ``OUTLIER_Z`` noise levels (``capped_rms``).
     where_baseline, where_final : list of Bin
         Every bin of both models (``stands_out`` marks the failures).
     unexplained : dict or None
@@ -492,6 +509,9 @@ class DiagnoseResult:
         Residuals per log before and after, with their times (for plots).
     messages : list of str
         Notes for the report.
+    detectability : dict of str to dict
+        Per candidate not added, whether these logs could have revealed it at its typical
+        size (``_detectability``).
     """
 
     status: Verdict
@@ -512,6 +532,7 @@ class DiagnoseResult:
     effects_explained: dict[str, dict[str, str]]
     residual_series: dict[str, Any] = field(default_factory=dict, repr=False)
     messages: list[str] = field(default_factory=list)
+    detectability: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON form (``diagnose --json``)."""
@@ -535,6 +556,7 @@ class DiagnoseResult:
             "base_params": {k: {"value": p.value, "unit": p.unit, "stderr": p.stderr} for k, p in self.base_params.items()},
             "effects": self.effects_explained,
             "messages": list(self.messages),
+            "detectability": self.detectability,
         }
 
 
@@ -685,6 +707,91 @@ def _worst_windows(problem: Problem, res: list[dict[str, np.ndarray]], window_s:
 # The search
 
 
+def _edge(t: np.ndarray, e2: np.ndarray, t0: float, t1: float, rising: bool) -> float:
+    """The time in [t0, t1] that best splits ``e2`` into a low and a high level (the
+    low level first when ``rising``): the first sample of the high part, or the last one
+    when falling."""
+    idx = np.flatnonzero((t >= t0) & (t <= t1))
+    if idx.size < 4:
+        return float(t[idx[0]] if rising and idx.size else t[idx[-1]] if idx.size else t0)
+    y = e2[idx]
+    c = np.cumsum(y)
+    n = y.size
+    k = np.arange(1, n)
+    m1, m2 = c[k - 1] / k, (c[-1] - c[k - 1]) / (n - k)
+    score = k * (n - k) / n * (m2 - m1 if rising else m1 - m2)
+    j = int(k[int(np.argmax(score))])
+    return float(t[idx[j]] if rising else t[idx[j - 1]])
+
+
+def change_periods(problem: Problem, res: list[dict[str, np.ndarray]], threshold: float = 2.0, window_s: float = 5.0,
+                   gap_s: float = 20.0, min_s: float = 20.0, max_share: float = 0.9) -> list[dict[str, Any]]:
+    """The spans of each log where the one-step prediction fails while it holds in the rest.
+
+    Something changed during the run there (a payload added, a tyre, the terrain) that
+    one set of parameters for the whole log cannot follow.
+
+    The scaled residual's rms in consecutive ``window_s`` windows is compared with
+    ``threshold`` noise levels; windows above it, with gaps of at most ``gap_s`` between
+    them, form a span. A span of at least ``min_s`` counts when the rest of the log, at
+    least ``1 - max_share`` of it, is below the threshold (else the failure is spread over
+    the whole log and there is no change to point at).
+
+    Parameters
+    ----------
+    problem : Problem
+        The prepared logs.
+    res : list of dict of ndarray (n_used,)
+        Raw residuals per log and channel (``Problem.raw_residuals``).
+    threshold : float
+        Window rms [noise levels] above which a window fails.
+    window_s, gap_s, min_s : float
+        Window length, largest gap within a span and shortest span [s].
+    max_share : float
+        Largest share of a log's duration a span may cover.
+
+    Returns
+    -------
+    list of dict
+        One per span: ``file``, ``start_s``, ``end_s``, ``rms`` (noise levels), ``rms_rest``
+        (the rest of the log) and ``shift`` (per channel, the mean residual in the span
+        minus the rest's [A] or [V]; negative: the log draws more than predicted there).
+    """
+    out = []
+    for d, r in zip(problem.data, res):
+        t = d.prep.t[d.prep.mask]
+        if t.size < 20:
+            continue
+        z = np.vstack([r[c] / d.scale[c] for c in d.channels])
+        e2 = np.minimum(np.mean(z**2, axis=0), OUTLIER_Z**2)  # a lone outlier is not a change
+        k = np.floor((t - t[0]) / window_s).astype(int)
+        wins = [(float(t[k == j][0]), float(t[k == j][-1]), math.sqrt(float(np.mean(e2[k == j])))) for j in np.unique(k)]
+        spans: list[list[float]] = []
+        for w0, w1, rms in wins:
+            if rms <= threshold:
+                continue
+            if spans and w0 - spans[-1][1] <= gap_s:
+                spans[-1][1] = w1
+            else:
+                spans.append([w0, w1])
+        for s0, s1 in spans:
+            # the edges to the sample: the best single split of the squared residual's level
+            # within a window either side of each edge
+            s0 = _edge(t, e2, s0 - window_s, s0 + window_s, rising=True)
+            s1 = _edge(t, e2, s1 - window_s, s1 + window_s, rising=False)
+            inside = (t >= s0) & (t <= s1)
+            if s1 - s0 < min_s or (s1 - s0) > max_share * (t[-1] - t[0]) or inside.all():
+                continue
+            rest = math.sqrt(float(np.mean(e2[~inside])))
+            if rest > threshold:
+                continue
+            out.append({
+                "file": d.log.path, "start_s": s0, "end_s": s1, "rms": math.sqrt(float(np.mean(e2[inside]))), "rms_rest": rest,
+                "shift": {c: float(np.mean(r[c][inside]) - np.mean(r[c][~inside])) for c in d.channels},
+            })
+    return out
+
+
 def _params_of(effects: Sequence[Any]) -> dict[str, Parameter]:
     return {k: replace(p, name=k) for k, p in effect_params(effects).items()}
 
@@ -721,21 +828,25 @@ class _Models:
 
         return fit(residual, params, max_nfev=60)
 
-    def heldout(self, effects: Sequence[Any], start: Mapping[str, Parameter]) -> float:
-        """Two-fold cross-validated rss (scaled) of a model: each block fold fitted, scored
-        on the other."""
+    def heldout(self, effects: Sequence[Any], start: Mapping[str, Parameter], folds: str = "block") -> float:
+        """Two-fold cross-validated rss (scaled) of a model: each fold fitted, scored on
+        the other. ``folds`` is ``"block"`` (alternating time blocks) or ``"half"`` (the
+        contiguous halves of each log). Each scaled residual counts at most
+        ``OUTLIER_Z`` noise levels."""
         total = 0.0
         for fold in (0, 1):
-            f = self.fit(effects, start, select=lambda d, fold=fold: d.block == fold)
-            r = self.prob.vector(self.prob.raw_residuals(self.effects(effects), f.values), lambda d, fold=fold: d.block != fold)
-            total += float(r @ r)
+            f = self.fit(effects, start, select=lambda d, fold=fold: getattr(d, folds) == fold)
+            r = self.prob.vector(self.prob.raw_residuals(self.effects(effects), f.values), lambda d, fold=fold: getattr(d, folds) != fold)
+            # scored as the verdict is (``capped_rms``): a few outliers must not hide a gain
+            total += float(np.sum(np.minimum(r * r, OUTLIER_Z**2)))
         return total
 
 
 @dataclass(frozen=True)
 class _Scored:
-    """A fitted model on all samples: raw residuals per log, rms of the scaled residual,
-    fit % per channel and the bins of ``where_it_fails``."""
+    """A fitted model on all samples: raw residuals per log, rms of the scaled residual
+    (``capped_rms``), fit % per channel, the bins of ``where_it_fails`` and the number of
+    scaled residuals beyond ``OUTLIER_Z``."""
 
     fit: FitResult
     residuals: list[dict[str, np.ndarray]]
@@ -743,6 +854,35 @@ class _Scored:
     rms: float
     fit_pct: dict[str, float]
     where: list[Bin]
+    outliers: int = 0
+
+
+# a scaled residual beyond this counts this much in the verdict's rms: one or two samples
+# of a transient the derivative filter cannot follow (a 6.5 Hz log) must not decide it
+OUTLIER_Z = 5.0
+
+
+def capped_rms(z: np.ndarray, cap: float = OUTLIER_Z) -> float:
+    """Rms of scaled residuals with each sample counted at most ``cap`` noise levels.
+
+    For Gaussian residuals at the noise level it is the plain rms (a sample beyond 5
+    sigma has probability 6e-7); a failure of the model spread over many samples raises
+    it as much as the plain rms, while a handful of outliers cannot.
+
+    Parameters
+    ----------
+    z : ndarray (M,)
+        Residuals scaled by their noise level.
+    cap : float
+        Largest |z| a sample counts with.
+
+    Returns
+    -------
+    float
+        In noise levels (1: at the noise level).
+    """
+    z = np.asarray(z, float)
+    return math.sqrt(float(np.mean(np.minimum(z * z, cap * cap)))) if z.size else math.nan
 
 
 def _score(models: _Models, f: FitResult, effects: Sequence[Any]) -> _Scored:
@@ -750,7 +890,8 @@ def _score(models: _Models, f: FitResult, effects: Sequence[Any]) -> _Scored:
     effs = models.effects(effects)
     res = prob.raw_residuals(effs, f.values)
     z = prob.vector(res)
-    return _Scored(f, res, int(z.size), math.sqrt(float(np.mean(z**2))), prob.fit_percent(effs, f.values), where_it_fails(prob, res))
+    return _Scored(f, res, int(z.size), capped_rms(z), prob.fit_percent(effs, f.values), where_it_fails(prob, res),
+                   int(np.sum(np.abs(z) > OUTLIER_Z)))
 
 
 @dataclass(frozen=True)
@@ -810,10 +951,28 @@ def _search_round(models: _Models, candidates: Mapping[str, Any], added: list[An
         gain = (current_cv - cv) / excess
         scored[cand.effect] = gain
         if gain >= th.min_gain and (current_cv - cv) >= th.min_abs_gain * n:
+            stable = _stability_gain(models, added, e, current, f, n, th, say)
+            if stable < th.min_gain:
+                messages.append(f"round {round_no}: {cand.effect} pays on alternating time blocks but not from one half of a log to the other "
+                                f"(held-out gain {100 * stable:.0f} %): what it fits changes during the log")
+                scored[cand.effect] = gain
+                continue
             chosen = (cand.effect, e, f, cv)
             break
     ranked = [replace(c, heldout_gain=scored.get(c.effect), pays=chosen is not None and c.effect == chosen[0]) for c, _, _ in cands]
     return ranked, (chosen[1:] if chosen else None), current_cv
+
+
+def _stability_gain(models: _Models, added: list[Any], e: Any, current: FitResult, f: FitResult, n: int, th: _Thresholds,
+                    say: Callable[[str], None]) -> float:
+    """The held-out gain of adding ``e`` when each contiguous half of every log is fitted and
+    scored on the other: an effect of the vehicle holds in both halves, while a change
+    during the run (a payload added, a tyre going flat) fitted on one half does not hold on
+    the other."""
+    say(f"stability check: {getattr(e, 'name', e)}")
+    cur = models.heldout(added, current.params, folds="half")
+    cv = models.heldout(added + [e], f.params, folds="half")
+    return (cur - cv) / max(cur - n, th.min_abs_gain * n)
 
 
 def _forward_search(models: _Models, candidates: Mapping[str, Any], base: FitResult, n: int, max_effects: int, th: _Thresholds,
@@ -846,6 +1005,74 @@ def _noise_sigma(data: Sequence[LogData]) -> dict[str, float]:
     return sigma
 
 
+def _detectability(models: _Models, final: FitResult, added: Sequence[Any], candidates: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
+    """Whether each candidate not added could have shown in these logs at its typical size.
+
+    The expected change of the scaled chi-square if the effect were present at its
+    ``typical`` values on top of the final model, ``sum(((pred_with - pred_without) /
+    scale)^2)``, against what the search needs to see it: the BIC penalty of its free
+    parameters plus ``|bic_threshold|`` (10). An effect whose signature lies in a channel
+    the logs lack (the voltage, the pitch) or that is too small at this noise level and
+    rate is *not detectable*: that it was not added says nothing about it.
+
+    Parameters
+    ----------
+    models : _Models
+        The search's models.
+    final : FitResult
+        The final fit.
+    added : sequence of effects
+        The effects added.
+    candidates : mapping of str to effect
+        The candidates.
+
+    Returns
+    -------
+    dict of str to dict
+        Per candidate not added: ``expected_chi2`` and ``needed`` (dimensionless) and
+        ``detectable`` (bool).
+    """
+    prob = models.prob
+    base = prob.vector(prob.raw_residuals(models.effects(added), final.values))
+    n = max(base.size, 2)
+    out: dict[str, dict[str, Any]] = {}
+    for name, e in candidates.items():
+        if e in added or getattr(e, "name", name) in {getattr(a, "name", None) for a in added}:
+            continue
+        vals = dict(final.values)
+        for k, p in e.params.items():
+            vals[k] = float(e.typical.get(k, p.value))
+        try:
+            z = prob.vector(prob.raw_residuals(models.effects(list(added) + [e]), vals))
+        except Exception:  # a user's effect that fails here is reported by the search
+            continue
+        chi2 = float(np.sum((z - base) ** 2))
+        k = sum(1 for p in e.params.values() if p.vary)
+        needed = k * math.log(n) + 10.0
+        out[name] = {"expected_chi2": chi2, "needed": needed, "detectable": bool(chi2 >= needed)}
+    return out
+
+
+def _quality_notes(final: _Scored, detect: Mapping[str, Mapping[str, Any]]) -> list[str]:
+    """Notes on what the logs' quality hides: the outliers the verdict caps, the candidates
+    the logs could not reveal."""
+    out = []
+    if final.outliers:
+        share = 100 * final.outliers / max(final.n, 1)
+        head = f"{final.outliers} of {final.n} scaled residuals ({share:.1f} %) lie beyond {OUTLIER_Z:g}x the noise level"
+        if share <= 2.0:
+            out.append(head + f"; the verdict's rms counts each at {OUTLIER_Z:g}x: a few samples, typically accelerations "
+                       "the derivative filter cannot follow at the log's rate")
+        else:
+            out.append(head + f": the failure is large (the verdict's rms, which counts each at {OUTLIER_Z:g}x, is a lower bound)")
+    hidden = [k for k, v in detect.items() if not v["detectable"]]
+    if hidden:
+        out.append("these logs could not reveal, at their typical size: " + ", ".join(
+            f"{k} (expected chi-square change {detect[k]['expected_chi2']:.3g}, {detect[k]['needed']:.0f} needed)" for k in hidden)
+            + "; that they were not added says nothing about them")
+    return out
+
+
 def _verdict(final: _Scored, prob: Problem, explained_ratio: float, unreliable_noise: float, messages: list[str]) -> tuple[Verdict, dict[str, Any] | None]:
     """The verdict on the final model: explained when its rms is within ``explained_ratio``
     of the noise level, but inconclusive when that noise level is at or above
@@ -860,6 +1087,20 @@ def _verdict(final: _Scored, prob: Problem, explained_ratio: float, unreliable_n
             "windows": _worst_windows(prob, final.residuals),
             "text": _describe_bins(final.where) or ["spread over the whole log (no bin stands out)"],
         }
+        periods = change_periods(prob, final.residuals)
+        if periods:
+            # the span where it fails comes first; the worst 10 s windows follow
+            unexplained["periods"] = periods
+            unexplained["windows"] = [{k: p[k] for k in ("file", "start_s", "end_s", "rms")} | {"kind": "change"} for p in periods] + [
+                w | {"kind": "worst 10 s"} for w in unexplained["windows"]]
+            for p in periods:
+                more = "more" if sum(p["shift"].values()) < 0 else "less"
+                unexplained["text"].insert(0, (
+                    f"{p['file']} t = {p['start_s']:.1f} to {p['end_s']:.1f} s: the residual shifts there (rms {p['rms']:.2f}x the noise, "
+                    f"{p['rms_rest']:.2f}x in the rest of the log; the log draws {more} than predicted): something changed during the run "
+                    "(a payload, a tyre, the terrain) that one set of parameters for the whole log cannot follow"))
+        else:
+            unexplained["windows"] = [w | {"kind": "worst 10 s"} for w in unexplained["windows"]]
     sigma, data = prob.sigma, prob.data
     unreliable: list[str] = []
     for c in sigma:
@@ -982,6 +1223,8 @@ def diagnose(
     rounds, added, final_fit = _forward_search(models, candidates, base.fit, base.n, max_effects, th, say, messages)
     final = _score(models, final_fit, added)
     status, unexplained = _verdict(final, prob, explained_ratio, unreliable_noise, messages)
+    detect = _detectability(models, final_fit, added, candidates)
+    messages += _quality_notes(final, detect)
     sep = _not_separated(rounds, bic_threshold)
     if sep:
         messages.append("could not separate: " + "; ".join(sep))
@@ -989,7 +1232,7 @@ def diagnose(
         messages.append(f"the baseline explains the logs to their noise level (rms {base.rms:.2f}x the noise)")
     if include:
         messages.append("included in the baseline: " + ", ".join(e.name for e in include))
-    return _result(models, candidates, free, base, final, rounds, added, status, unexplained, messages)
+    return replace(_result(models, candidates, free, base, final, rounds, added, status, unexplained, messages), detectability=detect)
 
 
 def _result(models: _Models, candidates: Mapping[str, Any], free: Sequence[str], base: _Scored, final: _Scored,
@@ -1096,10 +1339,12 @@ def report_text(res: DiagnoseResult, files: Sequence[str]) -> str:
         for s in res.unexplained["text"]:
             L.append(f"  - {s}")
         for w in res.unexplained["windows"]:
-            L.append(f"  - {w['file']} t = {w['start_s']:.1f} to {w['end_s']:.1f} s: rms {w['rms']:.2f}x noise")
+            if w.get("kind") != "change":  # the change spans are in the text above
+                L.append(f"  - {w['file']} t = {w['start_s']:.1f} to {w['end_s']:.1f} s: rms {w['rms']:.2f}x noise")
     for m in res.messages:
         L.append(f"note: {m}")
     return "\n".join(L)
 
 
-__all__ = ["diagnose", "DiagnoseResult", "Candidate", "Bin", "noise_level", "prepare_logs", "where_it_fails", "report_text", "Problem"]
+__all__ = ["diagnose", "DiagnoseResult", "Candidate", "Bin", "noise_level", "prepare_logs", "where_it_fails", "report_text", "Problem",
+           "change_periods", "capped_rms", "OUTLIER_Z"]

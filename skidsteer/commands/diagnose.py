@@ -138,6 +138,9 @@ def plot_diagnosis(res: DiagnoseResult, d: Path) -> list[str]:
             a.plot(t, after[c], ".", ms=2, color="C0", label="final" + (" (+" + ", ".join(res.added) + ")" if res.added else ""))
             a.set_ylabel(f"{c} residual [{'A' if c.startswith('i') else 'V'}]")
             a.axhline(0, color="k", lw=0.5)
+            for w in (res.unexplained or {}).get("periods", []):
+                if w["file"] == path:  # where something changed during the run
+                    a.axvspan(w["start_s"], w["end_s"], color="C1", alpha=0.15, label="changed during the run" if j == 0 else None)
         ax[0, 0].legend(fontsize=8, markerscale=4, **OUTSIDE)
         ax[-1, 0].set_xlabel("t [s]")
         fig.suptitle(f"one-step residuals (predicted - measured): {Path(path).name}")
