@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from types import SimpleNamespace
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
@@ -725,17 +726,27 @@ def _edge(t: np.ndarray, e2: np.ndarray, t0: float, t1: float, rising: bool) -> 
 
 
 def change_periods(problem: Problem, res: list[dict[str, np.ndarray]], threshold: float = 2.0, window_s: float = 5.0,
-                   gap_s: float = 20.0, min_s: float = 20.0, max_share: float = 0.9) -> list[dict[str, Any]]:
-    """The spans of each log where the one-step prediction fails while it holds in the rest.
+                   gap_s: float = 20.0, min_s: float = 20.0, max_share: float = 0.9, min_shift: float = 1.0,
+                   confirm: Callable[[int, int], bool] | None = None) -> list[dict[str, Any]]:
+    """The spans of each log where the one-step prediction changes during the run.
 
-    Something changed during the run there (a payload added, a tyre, the terrain) that
-    one set of parameters for the whole log cannot follow.
+    Something changed there (a payload put on board, a tyre, the terrain) that one set of
+    parameters for the whole log cannot follow. Two signatures are looked for, per log:
 
-    The scaled residual's rms in consecutive ``window_s`` windows is compared with
-    ``threshold`` noise levels; windows above it, with gaps of at most ``gap_s`` between
-    them, form a span. A span of at least ``min_s`` counts when the rest of the log, at
-    least ``1 - max_share`` of it, is below the threshold (else the failure is spread over
-    the whole log and there is no change to point at).
+    1. the model fails in a span while the rest of the log is explained: the scaled
+       residual's rms in consecutive ``window_s`` windows is above ``threshold`` noise
+       levels there (gaps of at most ``gap_s``, at least ``min_s`` long, at most
+       ``max_share`` of the log, its rms at least ``CONTRAST`` times the rest's) and
+       below it elsewhere;
+    2. otherwise, when refitted parameters make a compromise between the two conditions
+       (neither part is explained), a shift of the residual's mean: binary segmentation
+       by the sup-Wald statistic of a mean shift in every channel, with the long-run
+       variance of correlated residuals (Bartlett, lags up to 10 s), above
+       ``CHANGE_STAT``, segments of at least ``min_s`` and a shift of at least
+       ``min_shift`` noise levels, confirmed by ``confirm`` (a Chow test: the model
+       refitted on each side of the change explains both); the span is what follows
+       each change. Without ``confirm`` this signature is not looked for: a model error
+       that depends on the maneuvers shifts the residual's mean too.
 
     Parameters
     ----------
@@ -749,6 +760,10 @@ def change_periods(problem: Problem, res: list[dict[str, np.ndarray]], threshold
         Window length, largest gap within a span and shortest span [s].
     max_share : float
         Largest share of a log's duration a span may cover.
+    min_shift : float
+        Smallest shift of a channel's mean residual [noise levels] that counts as a change.
+    confirm : callable(log index, sample index) -> bool, optional
+        Whether refitting on each side of a change at that used sample explains both.
 
     Returns
     -------
@@ -757,6 +772,89 @@ def change_periods(problem: Problem, res: list[dict[str, np.ndarray]], threshold
         (the rest of the log) and ``shift`` (per channel, the mean residual in the span
         minus the rest's [A] or [V]; negative: the log draws more than predicted there).
     """
+    out = []
+    for i, (d, r) in enumerate(zip(problem.data, res)):
+        one = SimpleNamespace(data=[d])
+        spans = _level_spans(one, [r], threshold, window_s, gap_s, min_s, max_share)
+        if not spans and confirm is not None:
+            spans = _shift_spans(d, r, min_s, min_shift, lambda k, i=i: confirm(i, k))
+        out += spans
+    return out
+
+
+def _long_run_var(x: np.ndarray, lag_max: int) -> float:
+    """Long-run variance of a zero-mean series (Bartlett-weighted autocovariances up to
+    ``lag_max``): its mean's variance times its length, for correlated residuals."""
+    n = x.size
+    v = float(x @ x) / n
+    for k in range(1, min(lag_max, n - 1) + 1):
+        v += 2.0 * (1.0 - k / (lag_max + 1)) * float(x[k:] @ x[:-k]) / n
+    return max(v, 1e-12)
+
+
+# a span's rms against the rest of its log for the first signature of change_periods
+CONTRAST = 2.0
+# a change of the second signature is confirmed when each side, refitted alone, is within
+# this factor of the explained ratio
+CHOW_EXPLAINED = 1.25
+
+# the sup-Wald test of a mean shift with 15 % trimming has 1 % critical values of 12.2 (one
+# channel) and 15.6 (two) (Andrews 1993); a change is claimed well beyond them
+CHANGE_STAT = 30.0
+
+
+def _shift_spans(d: Any, r: Mapping[str, np.ndarray], min_s: float, min_shift: float, confirm: Callable[[int], bool],
+                 max_changes: int = 2) -> list[dict[str, Any]]:
+    """The spans after each significant shift of the mean scaled residual (``change_periods``, 2)."""
+    t = d.prep.t[d.prep.mask]
+    if t.size < 20:
+        return []
+    dt = max(float(np.median(np.diff(t))), 1e-9)
+    z = np.vstack([r[c] / d.scale[c] for c in d.channels])
+    trim, lag = max(int(min_s / dt), 5), max(int(10.0 / dt), 1)
+    cuts: list[int] = []
+    pending = [(0, t.size)]
+    while pending and len(cuts) < max_changes:
+        lo, hi = pending.pop(0)
+        n = hi - lo
+        if n < 2 * trim + 2:
+            continue
+        seg = z[:, lo:hi]
+        c = np.cumsum(seg, axis=1)
+        k = np.arange(trim, n - trim)
+        dm = c[:, k - 1] / k - (c[:, -1:] - c[:, k - 1]) / (n - k)
+        j = int(np.argmax(np.sum(k * (n - k) / n * dm**2 / (np.var(seg, axis=1)[:, None] + 1e-12), axis=0)))
+        kk = int(k[j])
+        stat = sum(kk * (n - kk) / n * (x[:kk].mean() - x[kk:].mean()) ** 2
+                   / _long_run_var(np.r_[x[:kk] - x[:kk].mean(), x[kk:] - x[kk:].mean()], lag) for x in seg)
+        if stat < CHANGE_STAT or float(np.max(np.abs(dm[:, j]))) < min_shift or not confirm(lo + kk):
+            continue
+        cuts.append(lo + kk)
+        pending += [(lo, lo + kk), (lo + kk, hi)]
+    if not cuts:
+        return []
+    # a later cut between two segments that differ from the first one in the same direction
+    # splits one condition by the maneuvers driven in it: keep one span
+    cuts = sorted(cuts)
+    bounds = [0] + cuts + [t.size]
+    means = [z[:, a:b].mean(axis=1) for a, b in zip(bounds[:-1], bounds[1:])]
+    keep = [cuts[0]] + [cuts[j - 1] for j in range(2, len(means)) if np.any(np.sign(means[j] - means[0]) != np.sign(means[j - 1] - means[0]))]
+    out = []
+    edges = keep + [t.size]
+    e2 = np.minimum(np.mean(z**2, axis=0), OUTLIER_Z**2)
+    for a, b in zip(edges[:-1], edges[1:]):
+        inside = np.zeros(t.size, bool)
+        inside[a:b] = True
+        out.append({"file": d.log.path, "start_s": float(t[a]), "end_s": float(t[b - 1]), "rms": math.sqrt(float(np.mean(e2[inside]))),
+                    "rms_rest": math.sqrt(float(np.mean(e2[~inside]))),
+                    "shift": {c: float(np.mean(r[c][inside]) - np.mean(r[c][~inside])) for c in d.channels}})
+    return out
+
+
+def _level_spans(problem: Problem, res: list[dict[str, np.ndarray]], threshold: float = 2.0, window_s: float = 5.0,
+                   gap_s: float = 20.0, min_s: float = 20.0, max_share: float = 0.9) -> list[dict[str, Any]]:
+    """Spans where the windowed rms of the scaled residual exceeds ``threshold`` while
+    the rest of the log stays below it (see ``change_periods``)."""
     out = []
     for d, r in zip(problem.data, res):
         t = d.prep.t[d.prep.mask]
@@ -777,16 +875,20 @@ def change_periods(problem: Problem, res: list[dict[str, np.ndarray]], threshold
         for s0, s1 in spans:
             # the edges to the sample: the best single split of the squared residual's level
             # within a window either side of each edge
-            s0 = _edge(t, e2, s0 - window_s, s0 + window_s, rising=True)
-            s1 = _edge(t, e2, s1 - window_s, s1 + window_s, rising=False)
+            # (a span that reaches the log's start or end keeps it)
+            s0 = s0 if s0 <= t[0] else _edge(t, e2, s0 - window_s, s0 + window_s, rising=True)
+            s1 = s1 if s1 >= t[-1] else _edge(t, e2, s1 - window_s, s1 + window_s, rising=False)
             inside = (t >= s0) & (t <= s1)
             if s1 - s0 < min_s or (s1 - s0) > max_share * (t[-1] - t[0]) or inside.all():
                 continue
             rest = math.sqrt(float(np.mean(e2[~inside])))
-            if rest > threshold:
+            rms = math.sqrt(float(np.mean(e2[inside])))
+            # the rest must be near the noise level and the span far above it: a failure
+            # spread over the log is merely larger where the driving excites it more
+            if rest > threshold or rms < CONTRAST * rest:
                 continue
             out.append({
-                "file": d.log.path, "start_s": s0, "end_s": s1, "rms": math.sqrt(float(np.mean(e2[inside]))), "rms_rest": rest,
+                "file": d.log.path, "start_s": s0, "end_s": s1, "rms": rms, "rms_rest": rest,
                 "shift": {c: float(np.mean(r[c][inside]) - np.mean(r[c][~inside])) for c in d.channels},
             })
     return out
@@ -1073,7 +1175,28 @@ def _quality_notes(final: _Scored, detect: Mapping[str, Mapping[str, Any]]) -> l
     return out
 
 
-def _verdict(final: _Scored, prob: Problem, explained_ratio: float, unreliable_noise: float, messages: list[str]) -> tuple[Verdict, dict[str, Any] | None]:
+def _chow(models: _Models, final: _Scored, added: Sequence[Any], explained: float) -> Callable[[int, int], bool]:
+    """A change at used sample ``k`` of log ``i`` is confirmed when the model, refitted on
+    each side of it alone, explains both sides (capped rms at most ``explained``)."""
+    prob = models.prob
+
+    def confirm(i: int, k: int) -> bool:
+        for side in (0, 1):
+            def select(d: LogData, side: int = side) -> np.ndarray:
+                sel = np.zeros(d.measured[d.channels[0]].size, bool)
+                if d is prob.data[i]:
+                    sel[(np.arange(sel.size) >= k) == bool(side)] = True
+                return sel
+            f = models.fit(added, final.fit.params, select=select)
+            if capped_rms(prob.vector(prob.raw_residuals(models.effects(added), f.values), select)) > explained:
+                return False
+        return True
+
+    return confirm
+
+
+def _verdict(final: _Scored, prob: Problem, explained_ratio: float, unreliable_noise: float, messages: list[str],
+             confirm: Callable[[int, int], bool] | None = None) -> tuple[Verdict, dict[str, Any] | None]:
     """The verdict on the final model: explained when its rms is within ``explained_ratio``
     of the noise level, but inconclusive when that noise level is at or above
     ``unreliable_noise`` of a channel's spread; otherwise unexplained, with where (the bins
@@ -1087,7 +1210,7 @@ def _verdict(final: _Scored, prob: Problem, explained_ratio: float, unreliable_n
             "windows": _worst_windows(prob, final.residuals),
             "text": _describe_bins(final.where) or ["spread over the whole log (no bin stands out)"],
         }
-        periods = change_periods(prob, final.residuals)
+        periods = change_periods(prob, final.residuals, confirm=confirm)
         if periods:
             # the span where it fails comes first; the worst 10 s windows follow
             unexplained["periods"] = periods
@@ -1222,9 +1345,16 @@ def diagnose(
     th = _Thresholds(min_gain=min_gain, min_abs_gain=min_abs_gain, bic_threshold=bic_threshold)
     rounds, added, final_fit = _forward_search(models, candidates, base.fit, base.n, max_effects, th, say, messages)
     final = _score(models, final_fit, added)
-    status, unexplained = _verdict(final, prob, explained_ratio, unreliable_noise, messages)
+    status, unexplained = _verdict(final, prob, explained_ratio, unreliable_noise, messages,
+                                   confirm=_chow(models, final, added, CHOW_EXPLAINED * explained_ratio))
     detect = _detectability(models, final_fit, added, candidates)
     messages += _quality_notes(final, detect)
+    if not free and any("from one half of a log to the other" in m for m in messages):
+        # with the terrain's symbols fixed, an effect may be compensating a wrong mu or K
+        # differently in each half: refitting them is the first thing to try
+        messages.append("with the chapter's symbols fixed at the terrain's values, a candidate that does not hold across a log's "
+                        "halves may be making up for a wrong mu or K; if the terrain was not calibrated on these logs, refit them "
+                        "(free: mu, K, c_rr; --free mu,K,c_rr on the command line) before reading this as a change during the run")
     sep = _not_separated(rounds, bic_threshold)
     if sep:
         messages.append("could not separate: " + "; ".join(sep))

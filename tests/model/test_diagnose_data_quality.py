@@ -123,6 +123,30 @@ def test_a_payload_added_mid_run_is_unexplained_with_its_time_window(verdicts):
         assert all(any(c.effect in m and "half of a log" in m for m in r.messages) for c in blocked)
 
 
+def test_the_payload_is_found_when_the_terrain_is_refitted_too(verdicts):
+    # refitted mu, K, c_rr make a compromise between the two conditions: neither half is
+    # explained, yet the change is located (and confirmed by refitting each side alone)
+    v, t = P.vehicle("husky-a200"), P.terrain("asphalt")
+    for quality in ("50hz", "husky"):
+        log, _ = verdicts[("payload", quality)]
+        r = diagnose([log], v, t, library(), free=("mu", "K", "c_rr"))
+        assert r.status == "unexplained" and r.added == [], (quality, r.added)
+        first = r.unexplained["windows"][0]
+        assert first["kind"] == "change" and first["start_s"] == pytest.approx(DURATION_S / 2, abs=3.0), (quality, first)
+
+
+def test_a_missing_effect_present_all_run_is_not_a_change(verdicts):
+    # viscous hidden, but not among the candidates: unexplained, and no change span, with
+    # the terrain fixed or refitted
+    v, t = P.vehicle("husky-a200"), P.terrain("asphalt")
+    cands = {k: e for k, e in library().items() if k not in ("viscous", "rolling-speed")}
+    log, _ = verdicts[("viscous", "husky")]
+    for free in ((), ("mu", "K", "c_rr")):
+        r = diagnose([log], v, t, cands, free=free)
+        assert r.status == "unexplained"
+        assert "periods" not in r.unexplained and all(w["kind"] != "change" for w in r.unexplained["windows"]), free
+
+
 def test_the_motoring_only_report_is_not_taken_for_regen_efficiency(verdicts):
     for quality in ("50hz", "husky"):
         _, r = verdicts[("motoring-only-current", quality)]
