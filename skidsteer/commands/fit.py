@@ -37,12 +37,38 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """
     p.add_argument("logs", nargs="+", metavar="LOG", help="measurement log(s) of one vehicle on one terrain")
     add_log_model_arguments(p)
-    p.add_argument("--free", default=",".join(DEFAULT_FREE), help=f"parameters to fit, comma-separated: the chapter's symbols (mu, K, c_rr, alpha, m, I, b, L, C, R_e, K_T, eta, ...) and effects' parameters or effect names (default {','.join(DEFAULT_FREE)})")
+    p.add_argument("--free", default=None, help=f"parameters to fit, comma-separated: the chapter's symbols (mu, K, c_rr, alpha, m, I, b, L, C, R_e, K_T, eta, ...) and effects' parameters or effect names (default {','.join(DEFAULT_FREE)} and the parameters of each --effects effect given without a value)")
     p.add_argument("--holdout", type=int, default=None, help="how many of the last logs (in the order given) are held out and only scored (default: a third, at least one, when 2 or more logs are given; 0 for none)")
     p.add_argument("--max-nfev", type=int, default=200, help="largest number of model evaluations of the least-squares solver (default 200)")
     p.add_argument("--out", default=None, help="write the fitted parameters to this TOML file (for --params)")
     p.add_argument("--plots", default=None, help="directory for PNG plots of the fitted model on every log")
     p.add_argument("--json", action="store_true", help="print one JSON object for machines instead of text")
+
+
+def default_free(spec: str | None, effects: list) -> list[str]:
+    """The parameters ``fit`` fits when ``--free`` is not given: the chapter's default
+    (``DEFAULT_FREE``) and the free parameters of every effect of ``--effects`` named
+    without a value (``NAME=VALUE`` or ``NAME.PARAM=VALUE`` sets a value, which stays).
+
+    Parameters
+    ----------
+    spec : str or None
+        The ``--effects`` text.
+    effects : list of effects
+        The effects of the model.
+
+    Returns
+    -------
+    list of str
+    """
+    tokens = [x.strip() for x in (spec or "").split(",") if x.strip()]
+    named = {x.split("=")[0].split(".")[0].strip() for x in tokens}
+    valued = {x.split("=")[0].split(".")[0].strip() for x in tokens if "=" in x}
+    out = list(DEFAULT_FREE)
+    for e in effects:
+        if e.name in named and e.name not in valued:
+            out += [k for k, p in e.params.items() if p.vary and k not in out]
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -61,10 +87,10 @@ def run(args: argparse.Namespace) -> int:
     filt, v_still = filter_from(args)
     if args.max_nfev is not None and args.max_nfev < 1:
         raise InputError(f"--max-nfev {args.max_nfev}: must be at least 1")
-    free = [s.strip() for s in str(args.free).split(",") if s.strip()]
+    effects, vals = effects_and_values(args)
+    free = default_free(args.effects, effects) if args.free is None else [s.strip() for s in str(args.free).split(",") if s.strip()]
     if not free:
         raise InputError("--free: no parameter named")
-    effects, vals = effects_and_values(args)
     # one vehicle and one terrain for all logs
     metas = [any_log_meta(p, args.mapping) for p in args.logs]
     if not args.terrain:

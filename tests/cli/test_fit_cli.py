@@ -72,3 +72,23 @@ def test_fit_text_and_errors(capsys, tmp_path):
     code = main(["fit", a, str(other)])
     _, err = capsys.readouterr()
     assert code == 2 and "different terrains" in err
+
+
+def test_effects_named_without_a_value_are_fitted_by_default(capsys, tmp_path):
+    # a no-load current hidden in the plant: `fit --effects no-load-current` fits its i_0
+    # (near the truth: c_rr shares its signature, so not to the digit); `--effects
+    # no-load-current=0.2` keeps the value given
+    from skidsteer.model.effects import library
+
+    v, t = P.vehicle("pioneer3at"), P.terrain("vinyl")
+    eff = library()["no-load-current"]
+    s = simulate(v, t, random_program(duration=20.0, seed=5), effects=[eff], values={"i_0": 0.5}, rate_hz=50.0)
+    cols = {"t": s.t, "omega_l": s.omega_l, "omega_r": s.omega_r, "i_l": s.i_l, "i_r": s.i_r}
+    log = write_log(tmp_path / "nl.csv", cols, {"vehicle": "pioneer3at", "terrain": "vinyl"})
+    assert main(["fit", log, "--effects", "no-load-current", "--holdout", "0", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["free"] == ["mu", "K", "c_rr", "i_0"]
+    assert abs(rep["params"]["i_0"]["value"] - 0.5) < 0.1 and rep["params"]["i_0"]["stderr"] > 0
+    assert main(["fit", log, "--effects", "no-load-current=0.2", "--holdout", "0", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["free"] == ["mu", "K", "c_rr"]
