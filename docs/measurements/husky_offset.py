@@ -27,6 +27,13 @@ held out and the other runs of its terrain calibrate the model. In one run of th
      loop alternates between braking and driving, and the driving pulses carry a share of
      the braking current, more the slower the wheel (free i_gc, k, omega_c).
 
+6. **Checks** with the shipped folds' values: the braking report alone, leave one run out
+   (``braking_two_stage``: constant, speed, speed x current; per terrain and pooled over
+   the terrains as a property of the drive); a linear regression of the training runs'
+   relative charge errors on a per-run feature (``regression_loo``: run index, share of
+   turns in place, current scatter on straights), to see whether a correlation carries
+   over to the held-out run; the turns in place (``diagnostics.turns_in_place``).
+
     python3 docs/measurements/husky_offset.py [--terrains asphalt,flooring,ice] [--json OUT] [--skip-candidates]
 """
 
@@ -373,6 +380,40 @@ def braking_two_stage(v, folds: dict, effects) -> dict:
                 errs[form].append(100.0 * (Qm / Qp - 1.0))
         out[ter] = {f: {"errors_pct": [round(float(x), 2) for x in e], "mean_abs_error_pct": float(np.mean(np.abs(e))), "rms_error_pct": float(np.sqrt(np.mean(np.square(e))))}
                     for f, e in errs.items()}
+    # a property of the drive, not of the terrain: the report's parameters fitted on every
+    # other shared run of all terrains (each run's armature currents from the fold of its
+    # own terrain that holds out the same run of that terrain, so the held-out run is never seen)
+    allruns = [(ter, r) for ter, rows in folds.items() for r in rows if r["run"].endswith(".csv")]
+    pooled: dict = {}
+    cache: dict = {}
+
+    def gen(ter, run, values):
+        key = (ter, run, id(values))
+        if key not in cache:
+            L, prep, _, _, veh, tt, ev = prediction(v, ter, run, values, effects)
+            base = one_step(prep, veh, tt, effects[:1], ev)
+            cache[key] = [(base.mask, ia * om < 0, np.abs(om), np.abs(ia), np.abs(L[c]), prep.weights)
+                          for om, ia, c in ((prep.omega_l, base.i_l, "i_l"), (prep.omega_r, base.i_r, "i_r"))]
+        return cache[key]
+
+    for ter, r in allruns:
+        train = [gen(q_ter, q["run"], r["values"] if q_ter == ter else q["values"]) for q_ter, q in allruns if not (q_ter == ter and q["run"] == r["run"])]
+        own = gen(ter, r["run"], r["values"])
+        for form, (p0, lo, hi) in forms.items():
+            def resid(p, form=form):
+                return np.concatenate([np.sqrt(w[mk & g]) * (im[mk & g] - report(p, form, om[mk & g], ia[mk & g])) for d in train for mk, g, om, ia, im, w in d])
+            p = least_squares(resid, p0, bounds=(lo, hi)).x
+            Qp = sum(float(np.sum(w[mk] * np.where(g, report(p, form, om, ia), ia)[mk])) for mk, g, om, ia, im, w in own)
+            Qm = sum(float(np.sum(w[mk] * im[mk])) for mk, g, om, ia, im, w in own)
+            d = pooled.setdefault(ter, {}).setdefault(form, {"errors_pct": [], "params": []})
+            d["errors_pct"].append(round(100.0 * (Qm / Qp - 1.0), 2))
+            d["params"].append([round(float(x), 3) for x in p])
+    for ter, fs in pooled.items():
+        for d in fs.values():
+            e = np.array(d["errors_pct"])
+            d["mean_abs_error_pct"] = float(np.mean(np.abs(e)))
+            d["rms_error_pct"] = float(np.sqrt(np.mean(e**2)))
+    out["pooled_over_terrains"] = pooled
     return out
 
 
