@@ -44,16 +44,16 @@ import json
 import math
 import sys
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-import husky_intervals as H  # noqa: E402
-
-from skidsteer.model.effects import EffectBase, param  # noqa: E402
+import husky_intervals as H
+from skidsteer.model.effects import EffectBase, param
 
 DATA = H.DATA
 FREE = ["mu", "K", "c_rr", "i_0l", "i_0r", "i_gen"]
@@ -195,7 +195,6 @@ def diagnostics(v, folds: dict, effects) -> dict:
     """Warm-up regressions, braking-side report tables and per-run features (sections 2-4 of
     the module docstring), each run predicted with its own fold's values."""
     from scipy.stats import pearsonr, spearmanr
-
     from skidsteer.model.predict import one_step
 
     taus = (30.0, 60.0, 120.0, 300.0)
@@ -348,7 +347,6 @@ def braking_two_stage(v, folds: dict, effects) -> dict:
     (speed only) or ``i_gc + k |i_arm| exp(-|omega|/omega_c)`` (the candidate's form), and
     the held-out run's charge is predicted with it."""
     from scipy.optimize import least_squares
-
     from skidsteer.model.predict import one_step
 
     forms = {"constant": ([1.0], [0.0], [3.0]), "speed": ([1.0, 2.0, 0.5], [0.0, 0.0, 0.05], [3.0, 20.0, 5.0]),
@@ -371,7 +369,7 @@ def braking_two_stage(v, folds: dict, effects) -> dict:
                 runs.append([(base.mask, ia * om < 0, np.abs(om), np.abs(ia), np.abs(L[c]), prep.weights)
                              for om, ia, c in ((prep.omega_l, base.i_l, "i_l"), (prep.omega_r, base.i_r, "i_r"))])
             for form, (p0, lo, hi) in forms.items():
-                def resid(p, form=form):
+                def resid(p, form=form, runs=runs, k=k):
                     return np.concatenate([np.sqrt(w[mk & g]) * (im[mk & g] - report(p, form, om[mk & g], ia[mk & g]))
                                            for j, d in enumerate(runs) if j != k for mk, g, om, ia, im, w in d])
                 p = least_squares(resid, p0, bounds=(lo, hi)).x
@@ -400,7 +398,7 @@ def braking_two_stage(v, folds: dict, effects) -> dict:
         train = [gen(q_ter, q["run"], r["values"] if q_ter == ter else q["values"]) for q_ter, q in allruns if not (q_ter == ter and q["run"] == r["run"])]
         own = gen(ter, r["run"], r["values"])
         for form, (p0, lo, hi) in forms.items():
-            def resid(p, form=form):
+            def resid(p, form=form, train=train):
                 return np.concatenate([np.sqrt(w[mk & g]) * (im[mk & g] - report(p, form, om[mk & g], ia[mk & g])) for d in train for mk, g, om, ia, im, w in d])
             p = least_squares(resid, p0, bounds=(lo, hi)).x
             Qp = sum(float(np.sum(w[mk] * np.where(g, report(p, form, om, ia), ia)[mk])) for mk, g, om, ia, im, w in own)
