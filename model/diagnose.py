@@ -43,7 +43,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from types import SimpleNamespace
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
@@ -774,8 +773,7 @@ def change_periods(problem: Problem, res: list[dict[str, np.ndarray]], threshold
     """
     out = []
     for i, (d, r) in enumerate(zip(problem.data, res)):
-        one = SimpleNamespace(data=[d])
-        spans = _level_spans(one, [r], threshold, window_s, gap_s, min_s, max_share)
+        spans = _level_spans(d, r, threshold, window_s, gap_s, min_s, max_share)
         if not spans and confirm is not None:
             spans = _shift_spans(d, r, min_s, min_shift, lambda k, i=i: confirm(i, k))
         out += spans
@@ -851,46 +849,45 @@ def _shift_spans(d: Any, r: Mapping[str, np.ndarray], min_s: float, min_shift: f
     return out
 
 
-def _level_spans(problem: Problem, res: list[dict[str, np.ndarray]], threshold: float = 2.0, window_s: float = 5.0,
-                   gap_s: float = 20.0, min_s: float = 20.0, max_share: float = 0.9) -> list[dict[str, Any]]:
+def _level_spans(d: Any, r: Mapping[str, np.ndarray], threshold: float, window_s: float, gap_s: float, min_s: float,
+                 max_share: float) -> list[dict[str, Any]]:
     """Spans where the windowed rms of the scaled residual exceeds ``threshold`` while
     the rest of the log stays below it (see ``change_periods``)."""
-    out = []
-    for d, r in zip(problem.data, res):
-        t = d.prep.t[d.prep.mask]
-        if t.size < 20:
+    out: list[dict[str, Any]] = []
+    t = d.prep.t[d.prep.mask]
+    if t.size < 20:
+        return out
+    z = np.vstack([r[c] / d.scale[c] for c in d.channels])
+    e2 = np.minimum(np.mean(z**2, axis=0), OUTLIER_Z**2)  # a lone outlier is not a change
+    k = np.floor((t - t[0]) / window_s).astype(int)
+    wins = [(float(t[k == j][0]), float(t[k == j][-1]), math.sqrt(float(np.mean(e2[k == j])))) for j in np.unique(k)]
+    spans: list[list[float]] = []
+    for w0, w1, rms in wins:
+        if rms <= threshold:
             continue
-        z = np.vstack([r[c] / d.scale[c] for c in d.channels])
-        e2 = np.minimum(np.mean(z**2, axis=0), OUTLIER_Z**2)  # a lone outlier is not a change
-        k = np.floor((t - t[0]) / window_s).astype(int)
-        wins = [(float(t[k == j][0]), float(t[k == j][-1]), math.sqrt(float(np.mean(e2[k == j])))) for j in np.unique(k)]
-        spans: list[list[float]] = []
-        for w0, w1, rms in wins:
-            if rms <= threshold:
-                continue
-            if spans and w0 - spans[-1][1] <= gap_s:
-                spans[-1][1] = w1
-            else:
-                spans.append([w0, w1])
-        for s0, s1 in spans:
-            # the edges to the sample: the best single split of the squared residual's level
-            # within a window either side of each edge
-            # (a span that reaches the log's start or end keeps it)
-            s0 = s0 if s0 <= t[0] else _edge(t, e2, s0 - window_s, s0 + window_s, rising=True)
-            s1 = s1 if s1 >= t[-1] else _edge(t, e2, s1 - window_s, s1 + window_s, rising=False)
-            inside = (t >= s0) & (t <= s1)
-            if s1 - s0 < min_s or (s1 - s0) > max_share * (t[-1] - t[0]) or inside.all():
-                continue
-            rest = math.sqrt(float(np.mean(e2[~inside])))
-            rms = math.sqrt(float(np.mean(e2[inside])))
-            # the rest must be near the noise level and the span far above it: a failure
-            # spread over the log is merely larger where the driving excites it more
-            if rest > threshold or rms < CONTRAST * rest:
-                continue
-            out.append({
-                "file": d.log.path, "start_s": s0, "end_s": s1, "rms": rms, "rms_rest": rest,
-                "shift": {c: float(np.mean(r[c][inside]) - np.mean(r[c][~inside])) for c in d.channels},
-            })
+        if spans and w0 - spans[-1][1] <= gap_s:
+            spans[-1][1] = w1
+        else:
+            spans.append([w0, w1])
+    for s0, s1 in spans:
+        # the edges to the sample: the best single split of the squared residual's level
+        # within a window either side of each edge
+        # (a span that reaches the log's start or end keeps it)
+        s0 = s0 if s0 <= t[0] else _edge(t, e2, s0 - window_s, s0 + window_s, rising=True)
+        s1 = s1 if s1 >= t[-1] else _edge(t, e2, s1 - window_s, s1 + window_s, rising=False)
+        inside = (t >= s0) & (t <= s1)
+        if s1 - s0 < min_s or (s1 - s0) > max_share * (t[-1] - t[0]) or inside.all():
+            continue
+        rest = math.sqrt(float(np.mean(e2[~inside])))
+        rms = math.sqrt(float(np.mean(e2[inside])))
+        # the rest must be near the noise level and the span far above it: a failure
+        # spread over the log is merely larger where the driving excites it more
+        if rest > threshold or rms < CONTRAST * rest:
+            continue
+        out.append({
+            "file": d.log.path, "start_s": s0, "end_s": s1, "rms": rms, "rms_rest": rest,
+            "shift": {c: float(np.mean(r[c][inside]) - np.mean(r[c][~inside])) for c in d.channels},
+        })
     return out
 
 
