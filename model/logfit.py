@@ -307,8 +307,13 @@ def fit_logs(
     free_names = tuple(k for k, p in params.items() if p.vary)
     cv_err = _cross_validated_charge_errors(preps, vehicle, terrain, effects, {k: replace(p, value=vals[k]) for k, p in params.items()}, n_used, max_nfev)
     region, unc = calibration_record(preps, veh, ter, effects, eff_vals, free_names, res.covariance, cv_err)
-    # held-out logs are scored with the calibration's coverage and charge interval
+    # held-out logs are scored with the training runs' coverage and charge interval (their
+    # own errors must not widen the interval they are judged by) ...
     test = tuple(compare_log(L, veh, ter, effects, eff_vals, filt=filt, v_still=v_still, rollout=False, region=region, uncertainty=unc) for L in held_out)
+    if held_out and cv_err is not None:
+        # ... while the parameter file's run-to-run spread uses their out-of-sample errors too
+        held_preps = [prepare(L, vehicle, filt=filt, v_still=v_still) for L in held_out]
+        _, unc = calibration_record(preps, veh, ter, effects, eff_vals, free_names, res.covariance, cv_err, held_out=held_preps)
     return LogFitResult(res, free_names, veh, ter, effects, dict(vals), train, test, excl, initial_train, region, unc)
 
 
@@ -341,7 +346,8 @@ def _cross_validated_charge_errors(preps: Sequence[Prepared], vehicle: P.Vehicle
 
 
 def calibration_record(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P.Terrain, effects: Sequence[Any], values: Mapping[str, float],
-                       names: Sequence[str], cov: np.ndarray, cv_errors: Sequence[float] | None = None) -> tuple[Any, Any]:
+                       names: Sequence[str], cov: np.ndarray, cv_errors: Sequence[float] | None = None,
+                       held_out: Sequence[Prepared] = ()) -> tuple[Any, Any]:
     """What a fit records besides its values: its operating region and its uncertainty.
 
     Parameters
@@ -362,6 +368,10 @@ def calibration_record(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P
     cv_errors : sequence of float, optional
         Each training log's relative charge error when left out of the fit
         (``_cross_validated_charge_errors``); without them the in-sample errors are used.
+    held_out : sequence of Prepared
+        Logs the fit did not use: their relative charge errors are out of sample too and
+        join the cross-validated ones in the run-to-run spread (more runs, a narrower
+        Student quantile); their samples do not enter the region or the noise model.
 
     Returns
     -------
@@ -403,6 +413,8 @@ def calibration_record(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P
     cv = cv_errors is not None and all(math.isfinite(e) for e in cv_errors)
     errs = list(cv_errors) if cv else [r[2] / r[0] if r[0] > 0 else math.nan for r in runs]
     sel = [(e, (q * r[1] + r[6]) / r[0] ** 2) for e, r in zip(errs, runs) if r[0] > 0 and math.isfinite(e)]
+    if cv:
+        sel += _held_out_errors(held_out, vehicle, terrain, effects, values, names, cov, q)
     n = len(sel)
     run_var = run_variance([e for e, _ in sel], [v for _, v in sel], cross_validated=cv)
     r_i = _residuals(preps, vehicle, terrain, effects, values)
@@ -411,6 +423,29 @@ def calibration_record(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P
     # the Jacobian covariance assumes white residuals; correlated ones carry fewer effective
     # samples, (1 - rho)/(1 + rho) per sample (AR(1)): the covariance grows by the inverse
     return region, Uncertainty(tuple(names), cov / noise.ess_fraction if rho > 0 else cov, noise)
+
+
+def _held_out_errors(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P.Terrain, effects: Sequence[Any], values: Mapping[str, float],
+                     names: Sequence[str], cov: np.ndarray, q: float) -> list[tuple[float, float]]:
+    """(relative charge error, its expected variance from noise and parameters) of each log
+    the fit did not use, as ``calibration_record`` pairs them for ``run_variance``."""
+    from .compare import charge_sensitivity, predicted_charge
+    from .uncertainty import charge_residual
+
+    out = []
+    C = np.where(np.isfinite(cov), cov, 0.0)
+    for prep in preps:
+        pred = one_step(prep, vehicle, terrain, effects, values)
+        m = pred.mask
+        Q = predicted_charge(pred, prep.weights)
+        if not Q > 0:
+            continue
+        w = prep.weights[m]
+        e = float(np.sum(w * charge_residual(pred.i_l[m], pred.i_r[m], prep.log["i_l"][m], prep.log["i_r"][m]))) / Q
+        g = charge_sensitivity(prep, vehicle, terrain, effects, values, names, cov) if len(names) else np.zeros(0)
+        if math.isfinite(e):
+            out.append((e, (q * float(w.sum()) + (float(g @ C @ g) if g.size else 0.0)) / Q**2))
+    return out
 
 
 def split_holdout(logs: Sequence[MeasurementLog], holdout: int | None) -> tuple[list[MeasurementLog], list[MeasurementLog]]:

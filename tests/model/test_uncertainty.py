@@ -345,3 +345,22 @@ def test_the_calibration_record_takes_its_run_variance_from_the_one_estimator(mo
     errors, noise_var, _ = calls[-1]
     assert len(errors) == len(noise_var) == 2 and all(v > 0 for v in noise_var)
     assert real is not spy
+
+
+def test_held_out_runs_join_the_file_spread_but_not_their_own_interval(simulated_log, pioneer):
+    """The held-out runs' errors are out of sample: the parameter file's run-to-run spread
+    counts them (one run more, with the held-out run's own error among the errors), while
+    the interval each held-out run is judged by is the training runs' alone (the same as
+    a fit without held-out runs gives it)."""
+    from skidsteer.model.compare import compare_log
+    from skidsteer.model.logs import read_log
+
+    v, t = pioneer
+    logs = [read_log(simulated_log("", seed=s)[0], vehicle=v) for s in (3, 4, 5, 6)]
+    with_held = fit_logs(logs[:3], v, t, ["mu", "c_rr"], [], held_out=[logs[3]])
+    alone = fit_logs(logs[:3], v, t, ["mu", "c_rr"], [])
+    assert alone.uncertainty.noise.n_runs == 3 and with_held.uncertainty.noise.n_runs == 4
+    # same training, same fit: the held-out run is judged by the training-only interval
+    assert with_held.values == alone.values
+    ref = compare_log(logs[3], alone.vehicle, alone.terrain, (), {}, rollout=False, region=alone.region, uncertainty=alone.uncertainty)
+    assert with_held.held_out[0].charge_interval.interval_pct == pytest.approx(ref.charge_interval.interval_pct)
