@@ -132,6 +132,9 @@ class EffectBase:
         The effect's own parameters (value, unit, bounds, ``vary``).
     typical : dict of str to float
         Values ``simulate --effect NAME`` uses when none is given.
+    reporting_only : bool
+        True for an effect of the drive's *measurement* (what it reports, not what it
+        draws): the energy of a planned route leaves it out.
     """
 
     name: str = ""
@@ -139,6 +142,7 @@ class EffectBase:
     physics: str = ""
     params: dict[str, Parameter] = {}
     typical: dict[str, float] = {}
+    reporting_only: bool = False
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)

@@ -531,6 +531,7 @@ class MotoringOnlyCurrent(EffectBase):
     """
 
     name = "motoring-only-current"
+    reporting_only = True  # what the drive reports, not what the motor draws
     explain = "the drive reports the motor current only while the motor drives; while it brakes (generates) the report is a small constant"
     physics = "reported i_s = i_s when i_s omega_s >= 0, else i_gen sign(i_s) (|i| = i_gen)"
     params = {"i_gen": param(0.3, "A", 0.0, 3.0, "current the drive reports while its motor generates")}

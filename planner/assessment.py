@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -90,6 +90,10 @@ class RouteAssessment:
         Why there is no coverage report, when there is none.
     interval_notes : tuple of str
         What the interval leaves out or assumes, in words.
+    energy_with_effects_j : float or None
+        The route's energy [J] with the fit's effects that draw power through the motors'
+        currents (``electrical`` hooks, e.g. no-load currents), re-evaluated exactly; the
+        interval is about it. None when the file has no such effect.
     """
 
     status: CoverageStatus
@@ -101,6 +105,7 @@ class RouteAssessment:
     rel_param_sd: float = 0.0
     coverage_note: str = ""
     interval_notes: tuple[str, ...] = ()
+    energy_with_effects_j: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """``{"coverage": {...}, "energy_interval_j": [lo, hi] or None, "energy_interval": {...}}``."""
@@ -113,6 +118,7 @@ class RouteAssessment:
             "energy_interval_j": list(self.interval_j) if self.interval_j is not None else None,
             "energy_interval": {"status": str(self.interval_status), "energy_j": self.energy_j, "outside_energy_share": self.outside_energy_share,
                                 "rel_param_sd": self.rel_param_sd, "notes": list(self.interval_notes)},
+            "energy_with_effects_j": self.energy_with_effects_j,
         }
 
     def text(self) -> str:
@@ -120,7 +126,8 @@ class RouteAssessment:
         lines = [self.coverage.text() if self.coverage is not None else f"coverage: {self.status} ({self.coverage_note})"]
         if self.interval_j is not None:
             lo, hi = self.interval_j
-            lines.append(f"95 % interval of the energy: {lo:.1f} to {hi:.1f} J around {self.energy_j:.1f} J"
+            fx = "" if self.energy_with_effects_j is None else " (with the fit's drive effects)"
+            lines.append(f"95 % interval of the energy: {lo:.1f} to {hi:.1f} J around {self.energy_j:.1f} J{fx}"
                          + (f" (widened for the {100 * self.outside_energy_share:.0f} % of it outside the calibration)" if self.outside_energy_share > 0.005 else ""))
         else:
             lines.append(f"energy interval: {self.interval_status} ({'; '.join(self.interval_notes)})")
@@ -158,18 +165,63 @@ def _thinned(tr: Trajectory) -> Trajectory:
     return replace(tr, t=tr.t[idx], omega_l=tr.omega_l[idx], omega_r=tr.omega_r[idx], pitch=tr.pitch[idx], terrains=[tr.terrains[i] for i in idx])
 
 
-def _evaluate(tr: Trajectory, vehicle: P.Vehicle, law: str, terrains: Sequence[Any] | None = None) -> tuple[np.ndarray, ...]:
-    """Per-sample torques, drawn power [W], charge rate [A], and time weights [s] (N,)."""
-    _, _, left, right = evaluate_wheel_trajectory(vehicle, list(terrains or tr.terrains), tr.t, tr.omega_l, tr.omega_r, tr.pitch, law=law)
+def _evaluate(tr: Trajectory, vehicle: P.Vehicle, law: str, terrains: Sequence[Any] | None = None,
+              effects: Sequence[Any] = (), values: Mapping[str, float] | None = None) -> tuple[np.ndarray, ...]:
+    """Per-sample torques, drawn power [W], charge rate [A], and time weights [s] (N,); with
+    ``effects`` (electrical hooks only), their currents and voltages in the power."""
+    terrains = list(terrains or tr.terrains)
+    _, _, left, right = evaluate_wheel_trajectory(vehicle, terrains, tr.t, tr.omega_l, tr.omega_r, tr.pitch, law=law)
     n = tr.t.size
     # evaluation 2k is sample k (start of interval k); the last evaluation is the last sample
     pick = np.append(np.arange(0, 2 * (n - 1), 2), 2 * (n - 1) - 1)
     w = np.gradient(tr.t)
     w[0] *= 0.5
     w[-1] *= 0.5
+    tau_l, tau_r = np.asarray(left.tau)[pick], np.asarray(right.tau)[pick]
+    if effects:
+        from skidsteer.model.effect_api import StepContext
+        from skidsteer.model.effects import apply_electrical
+
+        ctx = StepContext(tr.t, tr.omega_l, tr.omega_r, np.gradient(tr.omega_l, tr.t), np.gradient(tr.omega_r, tr.t), tr.pitch,
+                          vehicle, terrains[0])
+        i_l, i_r, u_l, u_r = apply_electrical(effects, ctx, dict(values or {}), np.asarray(left.i)[pick], np.asarray(right.i)[pick],
+                                              np.asarray(left.U)[pick], np.asarray(right.U)[pick])
+        left = PW.motor_state(tau_l, np.asarray(left.omega)[pick], vehicle, i=i_l, U=u_l)
+        right = PW.motor_state(tau_r, np.asarray(right.omega)[pick], vehicle, i=i_r, U=u_r)
+        pick = slice(None)
     drawn = np.asarray(PW.total_power(left.P, right.P, vehicle), float)[pick]
     charge = (np.abs(left.i) + np.abs(right.i))[pick]
-    return np.asarray(left.tau)[pick], np.asarray(right.tau)[pick], drawn, charge, w
+    return tau_l, tau_r, drawn, charge, w
+
+
+def power_effects(names: Sequence[str]) -> tuple[list[Any], list[str]]:
+    """The effects of a parameter file that the route's energy includes, and those it leaves out.
+
+    Included are the effects that change the power the motors draw and that the exact
+    re-evaluation can apply: ``electrical`` hooks only, not ``reporting_only``.
+
+    Parameters
+    ----------
+    names : sequence of str
+        The file's effect names.
+
+    Returns
+    -------
+    (list of effects, list of str)
+    """
+    from skidsteer.model.effect_api import has_hook
+    from skidsteer.model.effects import candidates
+
+    lib = candidates(None)
+    used, left = [], []
+    for k in names:
+        e = lib.get(k)
+        if e is None or getattr(e, "reporting_only", False) or any(has_hook(e, h) for h in ("torques", "loads", "advance")) \
+                or not has_hook(e, "electrical"):
+            left.append(k)
+        else:
+            used.append(e)
+    return used, left
 
 
 def _with_terrain(cov: Coverage, names: np.ndarray, calibrated: str, w: np.ndarray) -> Coverage:
@@ -195,32 +247,45 @@ def _perturbed(tr: Trajectory, vehicle: P.Vehicle, k: str, dx: float, calibrated
     return vehicle, [moved.get(t.name, t) for t in tr.terrains]
 
 
-def _param_sd(tr: Trajectory, vehicle: P.Vehicle, law: str, unc: Uncertainty, calibrated: str | None, e0: float) -> tuple[float, list[str]]:
-    """Relative sd of the re-evaluated energy ``e0`` [J] from the parameters' covariance
-    (central differences, steps of a tenth of each standard error), and notes."""
+def _param_sd(tr: Trajectory, vehicle: P.Vehicle, law: str, unc: Uncertainty, calibrated: str | None, e0: float,
+              effects: Sequence[Any] = (), values: Mapping[str, float] | None = None) -> tuple[float, list[str]]:
+    """Relative sd of the re-evaluated energy ``e0`` [J] (with ``effects`` at ``values``)
+    from the parameters' covariance (central differences, steps of a tenth of each
+    standard error; one-sided for a parameter fitted at the edge of its physical range,
+    such as c_rr at 0), and notes."""
     names = list(unc.names)
     C = np.asarray(unc.cov, float)
     g = np.zeros(len(names))
-    unused = [k for k in names if k not in P.PARAMETER_SPEC]  # effects' parameters: the planner's model has no effects
+    values = dict(values or {})
+    in_energy = {k for e in effects for k in e.params}
+    unused = [k for k in names if k not in P.PARAMETER_SPEC and k not in in_energy]
     for j, k in enumerate(names):
         if k in unused or (k in TERRAIN_KEYS and not any(calibrated in (None, t.name) for t in tr.terrains)):
             continue
-        x = float(getattr(vehicle if k not in TERRAIN_KEYS else next(t for t in tr.terrains if calibrated in (None, t.name)), k))
+        if k in in_energy:
+            x = float(values.get(k, 0.0))
+        else:
+            x = float(getattr(vehicle if k not in TERRAIN_KEYS else next(t for t in tr.terrains if calibrated in (None, t.name)), k))
         h = 0.1 * math.sqrt(C[j, j]) if np.isfinite(C[j, j]) and C[j, j] > 0 else 1e-6 * max(abs(x), 1e-3)
-        e = []
+        e: dict[float, float] = {}
         for sign in (-1.0, 1.0):
-            veh, terrs = _perturbed(tr, vehicle, k, sign * h, calibrated)
             try:
-                _, _, drawn, _, w = _evaluate(tr, veh, law, terrs)
-            except InputError:  # a step outside the physical range (c_rr at 0): no sensitivity from it
-                break
-            e.append(float(np.sum(drawn * w)))
-        if len(e) < 2:
-            continue
-        g[j] = (e[1] - e[0]) / (2 * h)
+                if k in in_energy:
+                    veh, terrs, vals = vehicle, tr.terrains, {**values, k: x + sign * h}
+                else:
+                    (veh, terrs), vals = _perturbed(tr, vehicle, k, sign * h, calibrated), values
+                _, _, drawn, _, w = _evaluate(tr, veh, law, terrs, effects=effects, values=vals)
+            except InputError:  # a step outside the physical range (c_rr fitted at 0)
+                continue
+            e[sign] = float(np.sum(drawn * w))
+        if len(e) == 2:
+            g[j] = (e[1.0] - e[-1.0]) / (2 * h)
+        elif e:  # one-sided, from the side that stays in the physical range
+            (sign, ei), = e.items()
+            g[j] = sign * (ei - e0) / h
     nz = g != 0
     var = float(g[nz] @ C[np.ix_(nz, nz)] @ g[nz]) if nz.any() else 0.0
-    notes = [f"effect parameters {', '.join(unused)} are not in the planner's model (no sensitivity from them)"] if unused else []
+    notes = [f"effect parameters {', '.join(unused)} are not in the route's energy (no sensitivity from them)"] if unused else []
     if not math.isfinite(var):
         return math.inf, notes
     return (math.sqrt(var) / e0 if e0 > 0 else 0.0), notes
@@ -256,6 +321,26 @@ def assess_trajectory(params_path: str, tr: Trajectory, vehicle: P.Vehicle, *, c
     tau_l, tau_r, drawn, charge, w = _evaluate(tr, vehicle, law)
     e_eval = float(np.sum(drawn * w))
     energy = tr.energy_j if math.isfinite(tr.energy_j) else e_eval
+    e_fx, fx_notes = None, []
+    try:
+        from skidsteer.model.logfit import read_params_effects
+
+        names, fx_values = read_params_effects(params_path)
+    except InputError:  # a hand-written file with a malformed [effects]
+        names, fx_values = [], {}
+    fx, left_out = power_effects(names)
+    if fx:
+        # the motors draw what the fit found (a no-load current runs whatever the load):
+        # the interval is about the route's energy with it
+        _, _, drawn_fx, charge_fx, _ = _evaluate(tr, vehicle, law, effects=fx, values=fx_values)
+        e_fx = float(np.sum(drawn_fx * w))
+        fx_notes.append(f"with the fit's {', '.join(e.name for e in fx)} the route draws {e_fx:.1f} J (energy_with_effects_j) "
+                        f"against the chapter's {e_eval:.1f} J; the interval is about it")
+        energy = e_fx + (energy - e_eval)  # the planner's own energy, corrected by what the effects add
+        charge = charge_fx
+    if left_out:
+        fx_notes.append(f"effects {', '.join(left_out)} are not in the route's energy (a report of the drive, or a torque the "
+                        "planner's model does not carry)")
     cal = calibrated_terrain or (region.terrain if region is not None and region.terrain else None) or P.params_file_terrain(params_path)
     cov, share, note = None, 1.0, ""
     if region is not None:
@@ -273,7 +358,7 @@ def assess_trajectory(params_path: str, tr: Trajectory, vehicle: P.Vehicle, *, c
         istat, interval, rel = IntervalStatus.NOT_COVERED, None, 0.0
         notes.append(f"{params_path} records no [uncertainty] (an older `skidsteer fit`): no interval")
     else:
-        rel, notes = _param_sd(tr, vehicle, law, unc, cal, e_eval)
+        rel, notes = _param_sd(tr, vehicle, law, unc, cal, e_eval if e_fx is None else e_fx, effects=fx, values=fx_values)
         q = float(np.sum(charge * w))
         interval = energy_interval(energy, float(tr.t[-1] - tr.t[0]), unc, charge_c=q if q > 0 else None, outside_share=share, rel_param_sd=rel)
         istat = IntervalStatus.OK if interval is not None else IntervalStatus.NOT_IDENTIFIED
@@ -281,7 +366,8 @@ def assess_trajectory(params_path: str, tr: Trajectory, vehicle: P.Vehicle, *, c
             notes.append("a free parameter of the fit is not identified: no finite interval")
         if region is None:
             notes.append("widened as if the whole route were outside the calibration (no [coverage] recorded)")
-    return RouteAssessment(status, cov, istat, energy, interval, share, rel, note, tuple(notes))
+    return RouteAssessment(status, cov, istat, energy, interval, share, rel, note, tuple(fx_notes + notes),
+                           energy_with_effects_j=e_fx)
 
 
 def route_trajectory(result: Any, tmap: Any) -> Trajectory:
@@ -450,8 +536,9 @@ def map_with_params_file(tmap: Any, vehicle: P.Vehicle, path: str, terrain_name:
     except InputError:  # a hand-written file with a malformed [effects]: not the planner's concern
         eff_names = []
     if eff_names:
-        notes.append(f"{path}: effects {', '.join(eff_names)} are measurement-side and not used by the planner")
+        notes.append(f"{path}: effects {', '.join(eff_names)} are not in the planner's search cost; the route's energy with those "
+                     "that draw power is energy_with_effects_j")
     return tmap, vehicle, name, notes
 
 
-__all__ = ["Trajectory", "RouteAssessment", "distinct_samples", "assess_trajectory", "route_trajectory", "profile_trajectory", "assess_profile", "assess_arc", "map_with_params_file", "TERRAIN_KEYS"]
+__all__ = ["Trajectory", "RouteAssessment", "distinct_samples", "assess_trajectory", "power_effects", "route_trajectory", "profile_trajectory", "assess_profile", "assess_arc", "map_with_params_file", "TERRAIN_KEYS"]

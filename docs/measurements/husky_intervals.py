@@ -45,14 +45,18 @@ def turn_heavy_run(src: Path, out: Path, vehicle) -> Path:
                                       "description": f"turn-heavy stretches of {src.name}"}))
 
 
+DIAGNOSE_FREE: tuple[str, ...] = ()  # chapter symbols diagnose refits (--diagnose-free)
+
+
 def choose_effects(vehicle, terrain, train):
-    """The effects diagnose adds on the training runs (library candidates, chapter symbols
-    as given), and the free parameters: mu, K, c_rr and the effects' own."""
+    """The effects diagnose adds on the training runs (library candidates, the chapter
+    symbols ``DIAGNOSE_FREE`` refitted), and the free parameters: mu, K, c_rr and the
+    effects' own."""
     from skidsteer.model.diagnose import diagnose
     from skidsteer.model.effects import library
 
     lib = library()
-    r = diagnose(train, vehicle, terrain, lib)
+    r = diagnose(train, vehicle, terrain, lib, free=DIAGNOSE_FREE)
     effects = [lib[n] for n in r.added]
     return effects, ["mu", "K", "c_rr"] + [k for e in effects for k, p in e.params.items() if p.vary], r.status
 
@@ -143,7 +147,10 @@ def main(argv=None):
     ap.add_argument("--free", default="mu,K,c_rr,i_0l,i_0r,i_gen")
     ap.add_argument("--terrains", default="asphalt,flooring,ice")
     ap.add_argument("--json", default=None)
+    ap.add_argument("--diagnose-free", default="", help="with --effects diagnose: the chapter symbols diagnose refits, e.g. mu,K,c_rr")
     a = ap.parse_args(argv)
+    global DIAGNOSE_FREE
+    DIAGNOSE_FREE = tuple(x for x in a.diagnose_free.split(",") if x)
     from skidsteer.model import params as P
     from skidsteer.model.logfit import effects_from_names
     from skidsteer.model.logs import read_log

@@ -130,3 +130,49 @@ def test_distinct_samples_keeps_the_first_evaluation_of_each_time():
     x = np.array([10, 11, 12, 13, 14, 15])
     tt, xx = distinct_samples(t, x)
     assert tt.tolist() == [0.0, 1.0, 2.0, 3.0] and xx.tolist() == [10, 11, 13, 15]
+
+
+def _with_effects(src: Path, dst: Path, names: list[str], values: dict[str, float]) -> Path:
+    """The fit's file with an [effects] table added, as `fit --effects ...` writes it."""
+    text = src.read_text()
+    assert "[effects]" not in text
+    rows = "\n".join(f'{k} = {{ value = {x!r}, unit = "A" }}' for k, x in values.items())
+    dst.write_text(text + "\n[effects]\nnames = [" + ", ".join(f'"{n}"' for n in names) + "]\n\n[effects.values]\n" + rows + "\n")
+    return dst
+
+
+def test_a_no_load_current_adds_its_power_to_the_route_energy(fits, tmp_path):
+    """Each running motor draws its no-load current i_0 on top of the chapter's i: the
+    route's energy grows by sum over motors of i_0 (U + R_e i) + R_e i_0^2 (with U, i of
+    the chapter's exact evaluation), and the interval is about that energy; a report of
+    the drive (motoring-only-current) adds nothing."""
+    from skidsteer.planner.check import evaluate_wheel_trajectory
+
+    v, t = _model(fits["mixed"])
+    tr = _cruise(v, t, T=20.0)
+    i0 = {"i_0l": 1.2, "i_0r": 0.7}
+    f = _with_effects(fits["mixed"], tmp_path / "fx.toml", ["side-no-load-current", "motoring-only-current"], {**i0, "i_gen": 0.5})
+    plain = assess_trajectory(str(fits["mixed"]), tr, v)
+    a = assess_trajectory(str(f), tr, v)
+    assert plain.energy_with_effects_j is None
+    _, _, left, right = evaluate_wheel_trajectory(v, [t] * tr.t.size, tr.t, tr.omega_l, tr.omega_r, tr.pitch)
+    extra = sum(i * (float(np.mean(m.U)) + v.R_e * float(np.mean(m.i))) + v.R_e * i * i for i, m in ((i0["i_0l"], left), (i0["i_0r"], right)))
+    assert a.energy_with_effects_j - plain.energy_j == pytest.approx(extra * 20.0, rel=2e-3)
+    assert a.energy_j == pytest.approx(a.energy_with_effects_j, rel=1e-9)
+    lo, hi = a.interval_j
+    assert lo < a.energy_with_effects_j < hi and lo > plain.energy_j
+    assert any("motoring-only-current" in n and "not in the route's energy" in n for n in a.interval_notes)
+    only_report = _with_effects(fits["mixed"], tmp_path / "rep.toml", ["motoring-only-current"], {"i_gen": 0.5})
+    assert assess_trajectory(str(only_report), tr, v).energy_with_effects_j is None
+
+
+def test_a_parameter_fitted_at_zero_gets_a_one_sided_sensitivity(fits, tmp_path):
+    """c_rr fitted at its bound 0 (a no-load current took its place): the central step
+    would leave the physical range; the interval is still given."""
+    text = fits["mixed"].read_text()
+    f = tmp_path / "zero.toml"
+    f.write_text(re.sub(r"(?m)^c_rr = \{ value = [^,]+,", "c_rr = { value = 0.0,", text))
+    v, t = _model(f)
+    assert t.c_rr == 0.0
+    a = assess_trajectory(str(f), _spin(v, t), v)  # (a straight without rolling resistance draws nothing)
+    assert a.energy_j > 0 and a.interval_j is not None and a.rel_param_sd > 0
