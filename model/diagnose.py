@@ -32,7 +32,7 @@ Method
    *unexplained* and the report says where: the bins and time windows that stand out, and
    first the spans of a log where it fails while the rest of the log is explained
    (``change_periods``: something changed during the run). The rms counts each sample at
-   most ``OUTLIER_Z`` (5) noise levels (``capped_rms``, also in the held-out scores): at a
+   most ``CAP_Z`` (3) noise levels (``capped_rms``, also in the held-out scores): at a
    6.5 Hz log's rate a handful of transients the derivative filter cannot follow must not
    decide the verdict. Candidates that these logs could not reveal at their typical size
    (their signature is in a channel the logs lack, or below the noise) are named, so
@@ -496,7 +496,7 @@ class DiagnoseResult:
         Noise level per channel [A] or [V].
     rms_baseline, rms_final : float
         Rms of the scaled residual (1 = the noise level), each sample counted at most
-        ``OUTLIER_Z`` noise levels (``capped_rms``).
+        ``CAP_Z`` noise levels (``capped_rms``).
     where_baseline, where_final : list of Bin
         Every bin of both models (``stands_out`` marks the failures).
     unexplained : dict or None
@@ -931,13 +931,13 @@ class _Models:
         """Two-fold cross-validated rss (scaled) of a model: each fold fitted, scored on
         the other. ``folds`` is ``"block"`` (alternating time blocks) or ``"half"`` (the
         contiguous halves of each log). Each scaled residual counts at most
-        ``OUTLIER_Z`` noise levels."""
+        ``CAP_Z`` noise levels."""
         total = 0.0
         for fold in (0, 1):
             f = self.fit(effects, start, select=lambda d, fold=fold: getattr(d, folds) == fold)
             r = self.prob.vector(self.prob.raw_residuals(self.effects(effects), f.values), lambda d, fold=fold: getattr(d, folds) != fold)
             # scored as the verdict is (``capped_rms``): a few outliers must not hide a gain
-            total += float(np.sum(np.minimum(r * r, OUTLIER_Z**2)))
+            total += float(np.sum(np.minimum(r * r, CAP_Z**2)))
         return total
 
 
@@ -956,17 +956,19 @@ class _Scored:
     outliers: int = 0
 
 
-# a scaled residual beyond this counts this much in the verdict's rms: one or two samples
-# of a transient the derivative filter cannot follow (a 6.5 Hz log) must not decide it
+# the verdict's rms and the held-out scores count a scaled residual at most CAP_Z noise
+# levels: one or two samples of a transient the derivative filter cannot follow (a 6.5 Hz
+# log) must not decide them; a sample beyond OUTLIER_Z is counted as an outlier in the report
+CAP_Z = 3.0
 OUTLIER_Z = 5.0
 
 
-def capped_rms(z: np.ndarray, cap: float = OUTLIER_Z) -> float:
+def capped_rms(z: np.ndarray, cap: float = CAP_Z) -> float:
     """Rms of scaled residuals with each sample counted at most ``cap`` noise levels.
 
-    For Gaussian residuals at the noise level it is the plain rms (a sample beyond 5
-    sigma has probability 6e-7); a failure of the model spread over many samples raises
-    it as much as the plain rms, while a handful of outliers cannot.
+    For Gaussian residuals at the noise level it is 0.998 of the plain rms (at ``cap`` 3);
+    a failure of the model spread over many samples raises it as the plain rms does (up
+    to ``cap``), while a handful of outliers cannot.
 
     Parameters
     ----------
@@ -1160,10 +1162,10 @@ def _quality_notes(final: _Scored, detect: Mapping[str, Mapping[str, Any]]) -> l
         share = 100 * final.outliers / max(final.n, 1)
         head = f"{final.outliers} of {final.n} scaled residuals ({share:.1f} %) lie beyond {OUTLIER_Z:g}x the noise level"
         if share <= 2.0:
-            out.append(head + f"; the verdict's rms counts each at {OUTLIER_Z:g}x: a few samples, typically accelerations "
+            out.append(head + f"; the verdict's rms counts each at {CAP_Z:g}x: a few samples, typically accelerations "
                        "the derivative filter cannot follow at the log's rate")
         else:
-            out.append(head + f": the failure is large (the verdict's rms, which counts each at {OUTLIER_Z:g}x, is a lower bound)")
+            out.append(head + f": the failure is large (the verdict's rms, which counts each sample at most {CAP_Z:g}x, is a lower bound)")
     hidden = [k for k, v in detect.items() if not v["detectable"]]
     if hidden:
         out.append("these logs could not reveal, at their typical size: " + ", ".join(
@@ -1474,4 +1476,4 @@ def report_text(res: DiagnoseResult, files: Sequence[str]) -> str:
 
 
 __all__ = ["diagnose", "DiagnoseResult", "Candidate", "Bin", "noise_level", "prepare_logs", "where_it_fails", "report_text", "Problem",
-           "change_periods", "capped_rms", "OUTLIER_Z"]
+           "change_periods", "capped_rms", "CAP_Z", "OUTLIER_Z"]

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from skidsteer.model import params as P
-from skidsteer.model.diagnose import OUTLIER_Z, capped_rms, change_periods, diagnose
+from skidsteer.model.diagnose import CAP_Z, capped_rms, change_periods, diagnose
 from skidsteer.model.effects import library, parse_effect_specs
 from skidsteer.model.logs import read_log, write_log
 from skidsteer.model.programs import random_program
@@ -194,10 +194,11 @@ def test_change_periods_finds_a_shift_and_nothing_in_noise():
 
 def test_capped_rms_is_the_rms_of_gaussian_noise_and_ignores_a_few_outliers():
     rng = np.random.default_rng(0)
-    z = rng.normal(0.0, 1.0, 20000)
-    assert capped_rms(z) == pytest.approx(math.sqrt(np.mean(z**2)), rel=1e-4)
-    z[:100] = 50.0  # 0.5 % of single-sample outliers
+    z = rng.normal(0.0, 1.0, 200000)
+    # E[min(z^2, 9)] = 1 - 6 phi(3) + 16 P(z > 3) = 0.99501 for a standard normal
+    assert capped_rms(z) ** 2 == pytest.approx(0.99501, abs=0.007)
+    z[:1000] = 50.0  # 0.5 % of single-sample outliers
     assert math.sqrt(np.mean(z**2)) > 3.0
-    assert capped_rms(z) < 1.1
-    assert capped_rms(np.full(100, 3.0)) == pytest.approx(3.0)
-    assert capped_rms(np.full(100, 100.0)) == pytest.approx(OUTLIER_Z)
+    assert capped_rms(z) < 1.05
+    assert capped_rms(np.full(100, 2.0)) == pytest.approx(2.0)
+    assert capped_rms(np.full(100, 100.0)) == pytest.approx(CAP_Z)
