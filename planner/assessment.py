@@ -337,7 +337,7 @@ def assess_trajectory(params_path: str, tr: Trajectory, vehicle: P.Vehicle, *, c
         fx_notes.append(f"with the fit's {', '.join(e.name for e in fx)} the route draws {e_fx:.1f} J (energy_with_effects_j) "
                         f"against the chapter's {e_eval:.1f} J; the interval is about it")
         energy = e_fx + (energy - e_eval)  # the planner's own energy, corrected by what the effects add
-        charge = charge_fx
+        drawn, charge = drawn_fx, charge_fx  # (the share outside the coverage is of this energy)
     if left_out:
         fx_notes.append(f"effects {', '.join(left_out)} are not in the route's energy (a report of the drive, or a torque the "
                         "planner's model does not carry)")
