@@ -1168,7 +1168,7 @@ def _quality_notes(final: _Scored, detect: Mapping[str, Mapping[str, Any]]) -> l
             out.append(head + f": the failure is large (the verdict's rms, which counts each sample at most {CAP_Z:g}x, is a lower bound)")
     hidden = [k for k, v in detect.items() if not v["detectable"]]
     if hidden:
-        out.append("these logs could not reveal, at their typical size: " + ", ".join(
+        out.append("these logs could not reveal, at their typical size on top of the final model: " + ", ".join(
             f"{k} (expected chi-square change {detect[k]['expected_chi2']:.3g}, {detect[k]['needed']:.0f} needed)" for k in hidden)
             + "; that they were not added says nothing about them")
     return out
