@@ -381,29 +381,23 @@ def calibration_record(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P
         The parameters' covariance (grown for correlated residuals) and the charge
         residual's noise model (see ``skidsteer.model.uncertainty``).
     """
-    from .compare import charge_sensitivity, log_features, predicted_charge
+    from .compare import log_features
     from .coverage import region_of
-    from .uncertainty import NoiseModel, Uncertainty, charge_residual, long_run_variance, run_variance
+    from .uncertainty import NoiseModel, Uncertainty, long_run_variance, run_variance
 
     feats, wts, runs = [], [], []
     cov = np.asarray(cov, float).reshape(len(names), len(names))
     for prep in preps:
-        pred = one_step(prep, vehicle, terrain, effects, values)
+        pred, s, w, Q, gCg = _charge_terms(prep, vehicle, terrain, effects, values, names, cov)
         m = pred.mask
         feats.append(log_features(prep, pred, vehicle))
-        wts.append(prep.weights[m])
-        s = charge_residual(pred.i_l[m], pred.i_r[m], prep.log["i_l"][m], prep.log["i_r"][m])
-        w = prep.weights[m]
+        wts.append(w)
         # pairs for the autocorrelation only within a segment of predicted samples
         idx = np.flatnonzero(m)
         cut = np.flatnonzero(np.diff(idx) > 1) + 1
         segs = list(zip(np.r_[0, cut], np.r_[cut, idx.size]))
         q, sig, rho = long_run_variance(s, w, prep.t[m], segs)
-        Q = predicted_charge(pred, prep.weights)
-        g = charge_sensitivity(prep, vehicle, terrain, effects, values, names, cov) if len(names) else np.zeros(0)
-        C = np.where(np.isfinite(cov), cov, 0.0)
-        T = float(w.sum())
-        runs.append((Q, T, float(np.sum(w * s)), q, sig, rho, float(g @ C @ g) if g.size else 0.0))
+        runs.append((Q, float(w.sum()), float(np.sum(w * s)), q, sig, rho, gCg))
     Tt = sum(r[1] for r in runs)
     q = sum(r[3] * r[1] for r in runs) / Tt if Tt > 0 else 0.0
     sig = math.sqrt(sum(r[4] ** 2 * r[1] for r in runs) / Tt) if Tt > 0 else 0.0
@@ -425,26 +419,32 @@ def calibration_record(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P
     return region, Uncertainty(tuple(names), cov / noise.ess_fraction if rho > 0 else cov, noise)
 
 
+def _charge_terms(prep: Prepared, vehicle: P.Vehicle, terrain: P.Terrain, effects: Sequence[Any], values: Mapping[str, float],
+                  names: Sequence[str], cov: np.ndarray) -> tuple[Any, np.ndarray, np.ndarray, float, float]:
+    """One log's one-step prediction, its charge residual ``s`` and time weights ``w`` at the
+    predicted samples, its predicted charge ``Q`` [C] and the parameters' variance of ``Q``
+    (``g^T C g``, C^2)."""
+    from .compare import charge_sensitivity, predicted_charge
+    from .uncertainty import charge_residual
+
+    pred = one_step(prep, vehicle, terrain, effects, values)
+    m = pred.mask
+    s = charge_residual(pred.i_l[m], pred.i_r[m], prep.log["i_l"][m], prep.log["i_r"][m])
+    g = charge_sensitivity(prep, vehicle, terrain, effects, values, names, cov) if len(names) else np.zeros(0)
+    C = np.where(np.isfinite(cov), cov, 0.0)
+    return pred, s, prep.weights[m], predicted_charge(pred, prep.weights), float(g @ C @ g) if g.size else 0.0
+
+
 def _held_out_errors(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P.Terrain, effects: Sequence[Any], values: Mapping[str, float],
                      names: Sequence[str], cov: np.ndarray, q: float) -> list[tuple[float, float]]:
     """(relative charge error, its expected variance from noise and parameters) of each log
     the fit did not use, as ``calibration_record`` pairs them for ``run_variance``."""
-    from .compare import charge_sensitivity, predicted_charge
-    from .uncertainty import charge_residual
-
     out = []
-    C = np.where(np.isfinite(cov), cov, 0.0)
     for prep in preps:
-        pred = one_step(prep, vehicle, terrain, effects, values)
-        m = pred.mask
-        Q = predicted_charge(pred, prep.weights)
-        if not Q > 0:
-            continue
-        w = prep.weights[m]
-        e = float(np.sum(w * charge_residual(pred.i_l[m], pred.i_r[m], prep.log["i_l"][m], prep.log["i_r"][m]))) / Q
-        g = charge_sensitivity(prep, vehicle, terrain, effects, values, names, cov) if len(names) else np.zeros(0)
+        _, s, w, Q, gCg = _charge_terms(prep, vehicle, terrain, effects, values, names, cov)
+        e = float(np.sum(w * s)) / Q if Q > 0 else math.nan
         if math.isfinite(e):
-            out.append((e, (q * float(w.sum()) + (float(g @ C @ g) if g.size else 0.0)) / Q**2))
+            out.append((e, (q * float(w.sum()) + gCg) / Q**2))
     return out
 
 
