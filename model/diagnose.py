@@ -688,18 +688,24 @@ def _describe_bins(bins: Sequence[Bin], limit: int = 5) -> list[str]:
     return out
 
 
+def _windows(t: np.ndarray, e2: np.ndarray, window_s: float) -> list[tuple[float, float, float, int]]:
+    """(start [s], end [s], rms, samples) of consecutive ``window_s`` windows of the
+    squared scaled residual ``e2`` over the times ``t``."""
+    k = np.floor((t - t[0]) / window_s).astype(int)
+    out = []
+    for j in np.unique(k):
+        sel = k == j
+        out.append((float(t[sel][0]), float(t[sel][-1]), math.sqrt(float(np.mean(e2[sel]))), int(sel.sum())))
+    return out
+
+
 def _worst_windows(problem: Problem, res: list[dict[str, np.ndarray]], window_s: float = 10.0, top: int = 3) -> list[dict[str, Any]]:
     out = []
     for d, r in zip(problem.data, res):
         t = d.prep.t[d.prep.mask]
         z = np.vstack([r[c] / d.scale[c] for c in d.channels])
-        e2 = np.mean(z**2, axis=0)
-        k = np.floor((t - t[0]) / window_s).astype(int)
-        for j in np.unique(k):
-            sel = k == j
-            if sel.sum() < 10:
-                continue
-            out.append({"file": d.log.path, "start_s": float(t[sel][0]), "end_s": float(t[sel][-1]), "rms": math.sqrt(float(np.mean(e2[sel])))})
+        out += [{"file": d.log.path, "start_s": w0, "end_s": w1, "rms": rms}
+                for w0, w1, rms, n in _windows(t, np.mean(z**2, axis=0), window_s) if n >= 10]
     return sorted(out, key=lambda w: -w["rms"])[:top]
 
 
@@ -859,10 +865,8 @@ def _level_spans(d: Any, r: Mapping[str, np.ndarray], threshold: float, window_s
         return out
     z = np.vstack([r[c] / d.scale[c] for c in d.channels])
     e2 = np.minimum(np.mean(z**2, axis=0), OUTLIER_Z**2)  # a lone outlier is not a change
-    k = np.floor((t - t[0]) / window_s).astype(int)
-    wins = [(float(t[k == j][0]), float(t[k == j][-1]), math.sqrt(float(np.mean(e2[k == j])))) for j in np.unique(k)]
     spans: list[list[float]] = []
-    for w0, w1, rms in wins:
+    for w0, w1, rms, _ in _windows(t, e2, window_s):
         if rms <= threshold:
             continue
         if spans and w0 - spans[-1][1] <= gap_s:
