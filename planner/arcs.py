@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -165,7 +165,8 @@ class Samples:
 TURN_DPSI_RAD = 0.1
 
 
-def sample_pieces(pieces: Sequence[Piece], ds: float = DEFAULT_DS_M, chunk_m: float = DEFAULT_CHUNK_M, dpsi: float = TURN_DPSI_RAD) -> Samples:
+def sample_pieces(pieces: Sequence[Piece], ds: float = DEFAULT_DS_M, chunk_m: float = DEFAULT_CHUNK_M, dpsi: float = TURN_DPSI_RAD, *,
+                  wheel_offset_m: float = 0.0, endpoints: bool = False) -> Samples:
     """Sample pieces at the midpoints of equal sub-intervals no longer than ``ds``.
 
     A turn in place is sampled every ``dpsi`` of heading (``ds = 0``). Consecutive samples of
@@ -176,11 +177,19 @@ def sample_pieces(pieces: Sequence[Piece], ds: float = DEFAULT_DS_M, chunk_m: fl
     ----------
     pieces : sequence of Piece
     ds : float
-        Largest sample spacing [m].
+        Largest sample spacing [m]: of the centre, or of the outer wheel's travel when
+        ``wheel_offset_m`` is given.
     chunk_m : float
         Longest chunk [m].
     dpsi : float
         Largest heading step of a turn in place [rad].
+    wheel_offset_m : float
+        Distance of the outer wheel from the centre line, in the sense of its travel
+        ``L (1 + |kappa| wheel_offset_m)`` on an arc [m] (0: space the centre's travel).
+    endpoints : bool
+        Sample both ends of every sub-interval (``n + 1`` points a piece, the piece's ends
+        included; ``ds`` then holds trapezoid weights) instead of the midpoints: for
+        verification, where a limit at a piece's end must not fall between samples.
 
     Returns
     -------
@@ -196,24 +205,30 @@ def sample_pieces(pieces: Sequence[Piece], ds: float = DEFAULT_DS_M, chunk_m: fl
     L = np.fromiter((p.length_m for p in pieces), float, P)
     ang = np.fromiter((p.angle_rad if p.turn_in_place else 0.0 for p in pieces), float, P)
     tip = ang != 0.0
-    n = np.where(tip, np.maximum(1, np.ceil(np.abs(ang) / dpsi - 1e-9)), np.maximum(1, np.ceil(L / ds - 1e-9))).astype(np.intp)
+    travel = L * (1.0 + np.abs(kap) * wheel_offset_m)
+    n = np.where(tip, np.maximum(1, np.ceil(np.abs(ang) / dpsi - 1e-9)), np.maximum(1, np.ceil(travel / ds - 1e-9))).astype(np.intp)
     nc = np.where(tip, 1, np.minimum(np.maximum(1, np.ceil(L / chunk_m - 1e-9)).astype(np.intp), n))
-    offsets = np.concatenate([[0], np.cumsum(n)[:-1]])
-    pid = np.repeat(np.arange(P), n)
-    idx = np.arange(int(n.sum())) - offsets[pid]
+    m = n + 1 if endpoints else n  # points a piece
+    offsets = np.concatenate([[0], np.cumsum(m)[:-1]])
+    pid = np.repeat(np.arange(P), m)
+    idx = np.arange(int(m.sum())) - offsets[pid]
     h = (L / n)[pid]
-    loc = (idx + 0.5) * h
+    u = idx.astype(float) if endpoints else idx + 0.5  # position in steps from the piece's start
+    loc = u * h
     k = kap[pid]
     dps = (ang / n)[pid]
-    x, y, hh = arc_pose(x0[pid], y0[pid], h0[pid], loc, k * loc + (idx + 0.5) * dps)
+    x, y, hh = arc_pose(x0[pid], y0[pid], h0[pid], loc, k * loc + u * dps)
     s = (np.concatenate([[0.0], np.cumsum(L)[:-1]]))[pid] + loc
+    w = h
+    if endpoints:  # trapezoid weights: the piece's two ends stand for half a step each
+        w = np.where((idx == 0) | (idx == n[pid]), 0.5 * h, h)
     # chunk of each sample within its piece: equal shares of the piece's samples
     # geometric chunk boundaries (k L/nc), so any sampling assigns a point to the same chunk
-    cidx = np.minimum((loc / np.where(tip, 1.0, L / nc)[pid]).astype(np.intp), nc[pid] - 1)
+    cidx = np.minimum((loc / np.where(tip | (L <= 0), 1.0, L / nc)[pid]).astype(np.intp), nc[pid] - 1)
     key = np.concatenate([[-1], pid * (int(nc.max()) + 1) + cidx])
     starts = np.flatnonzero(np.diff(key) != 0)
     ex, ey, _ = arc_pose(x0, y0, h0, L, kap * L)
-    return Samples(x, y, hh - np.where(rev[pid], math.pi, 0.0), k, h, s, pid, starts.astype(np.intp), pid[starts], ex, ey, dps, rev[pid])
+    return Samples(x, y, hh - np.where(rev[pid], math.pi, 0.0), k, w, s, pid, starts.astype(np.intp), pid[starts], ex, ey, dps, rev[pid])
 
 
 @dataclass(frozen=True)
@@ -393,19 +408,117 @@ class ArcModel:
             Speed [m/s] (yaw rate [rad/s] for a turn in place); NaN where a chunk is infeasible
             at any speed.
         """
-        margin = self.margin if margin is None else margin
-        smp = sample_pieces(pieces, ds=ds, chunk_m=chunk_m)
-        tid = self.map.terrain_index(smp.x, smp.y)
-        pitch = self.map.pitch(smp.x, smp.y, smp.heading)
         # torques do not depend on the speed (nor on the yaw rate): unit rates give the
         # wheel speeds per unit rate and the torques
+        return self._chunk_speeds(sample_pieces(pieces, ds=ds, chunk_m=chunk_m), cap_mps, margin)
+
+    def dense_samples(self, pieces: Sequence[Piece], chunk_m: float = DEFAULT_CHUNK_M) -> Samples:
+        """The route's verification points: every ``VERIFY_DS_M`` of the outer wheel's travel
+        (or closer) along straights and arcs, both ends of each piece included, and every
+        ``VERIFY_DPSI_RAD`` of heading through turns in place.
+
+        Parameters
+        ----------
+        pieces : sequence of Piece
+        chunk_m : float
+            Longest chunk [m] (as the route's speeds were assigned).
+
+        Returns
+        -------
+        Samples
+        """
+        # the wheels run at alpha kappa: the outer one travels (1 + alpha |kappa| B/2) times the centre
+        off = float(np.max(self.alpha)) * self.vehicle.B / 2.0
+        return sample_pieces(pieces, ds=VERIFY_DS_M, chunk_m=chunk_m, dpsi=VERIFY_DPSI_RAD, wheel_offset_m=off, endpoints=True)
+
+    def dense_speeds(self, pieces: Sequence[Piece], cap_mps: float | Sequence[float], margin: float | None = None,
+                     chunk_m: float = DEFAULT_CHUNK_M) -> np.ndarray:
+        """Highest feasible speed of each chunk at the route's verification points.
+
+        As :meth:`exact_speeds`, at the points of :meth:`dense_samples`, so that the speed
+        (or yaw rate) chosen keeps every limit at every point the route is verified at.
+
+        Parameters
+        ----------
+        pieces : sequence of Piece
+        cap_mps : float or sequence of float
+            Speed cap [m/s], one for all chunks or one per chunk (a turn in place's: its yaw
+            rate cap [rad/s], ``inf`` for none).
+        margin : float, optional
+            Fraction of every limit kept in reserve (default the model's).
+        chunk_m : float
+
+        Returns
+        -------
+        ndarray (chunks,)
+            Speed [m/s] (yaw rate [rad/s]); NaN where a chunk is infeasible at any speed.
+        """
+        return self._chunk_speeds(self.dense_samples(pieces, chunk_m), cap_mps, margin)
+
+    def _chunk_speeds(self, smp: Samples, cap_mps: float | Sequence[float], margin: float | None) -> np.ndarray:
+        margin = self.margin if margin is None else margin
+        tid = self.map.terrain_index(smp.x, smp.y)
+        pitch = self.map.pitch(smp.x, smp.y, smp.heading)
         left, right, _ = self._exact_states(smp, np.ones(len(smp.x)), tid, pitch)
         lo, hi = speed_interval(self.vehicle, left.omega, right.omega, left.tau, right.tau, 1.0 - margin)
         cs = smp.chunk_starts
         vlo = np.maximum.reduceat(lo, cs)
-        cap = np.where(smp.dpsi[cs] != 0, math.inf, cap_mps)
+        cap = np.broadcast_to(np.asarray(cap_mps, float), cs.shape)
+        cap = np.where(smp.dpsi[cs] != 0, np.where(np.ndim(cap_mps) == 0, math.inf, cap), cap)
         vhi = np.minimum(np.minimum.reduceat(hi, cs), cap)
         return np.where(vhi >= np.maximum(vlo, MIN_SPEED), vhi, np.nan)
+
+    def verify(self, pieces: Sequence[Piece], speeds: Sequence[float], chunk_m: float = DEFAULT_CHUNK_M) -> "RouteVerification":
+        """Evaluate a route with the exact model at every verification point (:meth:`dense_samples`).
+
+        Parameters
+        ----------
+        pieces : sequence of Piece
+        speeds : sequence of float
+            One per chunk [m/s] (a turn in place's: its yaw rate magnitude [rad/s]).
+        chunk_m : float
+
+        Returns
+        -------
+        RouteVerification
+            The largest excess over each limit [%] (negative: headroom), also per chunk.
+        """
+        from skidsteer.model.limits import side_margins
+
+        smp = self.dense_samples(pieces, chunk_m)
+        n_chunks = len(smp.chunk_starts)
+        if len(speeds) != n_chunks:
+            raise InputError(f"{len(speeds)} speeds for {n_chunks} chunks", param="speeds")
+        chunk_of = np.searchsorted(smp.chunk_starts, np.arange(len(smp.x)), side="right") - 1
+        rate = np.asarray(speeds, float)[chunk_of]
+        tid = self.map.terrain_index(smp.x, smp.y)
+        pitch = self.map.pitch(smp.x, smp.y, smp.heading)
+        left, right, _ = self._exact_states(smp, rate, tid, pitch)
+        veh = self.vehicle
+        rel: dict[str, np.ndarray] = {}
+        for st in (left, right):
+            for q, (req, lim) in side_margins(st, veh).items():
+                if math.isfinite(lim) and lim > 0:
+                    r = 100.0 * (np.asarray(req, float) / lim - 1.0)
+                    rel[q] = np.maximum(rel[q], r) if q in rel else r
+        if math.isfinite(veh.total_power_limit) and veh.total_power_limit > 0:
+            drawn = np.asarray(PW.total_power(left.P, right.P, veh), float)
+            rel["total-power"] = 100.0 * (drawn / veh.total_power_limit - 1.0)
+        worst = np.max(np.vstack(list(rel.values())), axis=0) if rel else np.full(len(smp.x), -100.0)
+        tip = smp.dpsi != 0
+        step = np.where(tip, 0.0, np.asarray([p.length_m for p in pieces])[smp.piece] / np.maximum(np.bincount(smp.piece, minlength=len(pieces))[smp.piece] - 1, 1))
+        wheel = step * (1.0 + np.abs(smp.curvature) * float(np.max(self.alpha)) * veh.B / 2.0)
+        dpsi = np.abs(smp.dpsi)
+        return RouteVerification(
+            points=int(len(smp.x)),
+            spacing_m=float(np.max(wheel)) if wheel.size else 0.0,
+            turn_spacing_rad=float(np.max(dpsi)) if dpsi.size else 0.0,
+            max_excess_pct={q: float(np.max(v)) for q, v in rel.items()},
+            chunk_excess_pct=np.maximum.reduceat(worst, smp.chunk_starts),
+            peak_power_w={"left": float(np.max(left.P)), "right": float(np.max(right.P))},
+            chunk_peak_power_w=(np.maximum.reduceat(np.asarray(left.P, float), smp.chunk_starts), np.maximum.reduceat(np.asarray(right.P, float), smp.chunk_starts)),
+            s=smp.s, x=smp.x, y=smp.y, heading=smp.heading, pitch=pitch, terrain=tid, worst_pct=worst,
+        )
 
     def exact(self, pieces: Sequence[Piece], speeds: Sequence[float], ds: float = 0.05, chunk_m: float = DEFAULT_CHUNK_M) -> "ExactEvaluation":
         """Re-evaluate a route with the exact model at the planned chunk speeds.
@@ -446,6 +559,67 @@ class ArcModel:
             chunk_energy_j=np.add.reduceat(drawn * dt, smp.chunk_starts), chunk_time_s=np.add.reduceat(dt, smp.chunk_starts),
             violations=tuple(viol), yaw_rate=np.where(tip, np.sign(smp.dpsi) * rate, 0.0),
         )
+
+
+#: largest outer-wheel travel between a route's verification points [m]
+VERIFY_DS_M = 0.005
+#: largest heading step between a turn in place's verification points [rad]
+VERIFY_DPSI_RAD = 0.01
+
+
+@dataclass(frozen=True)
+class RouteVerification:
+    """A route evaluated with the exact model at every verification point.
+
+    Attributes
+    ----------
+    points : int
+        Points evaluated.
+    spacing_m : float
+        Largest outer-wheel travel between two points of a straight or an arc [m].
+    turn_spacing_rad : float
+        Largest heading step between two points of a turn in place [rad].
+    max_excess_pct : dict of str to float
+        Largest excess over each limit (``power``, ``voltage``, ``current``, ``speed``,
+        ``total-power``) [%]; negative: headroom.
+    chunk_excess_pct : ndarray (chunks,)
+        The largest excess over any limit in each chunk [%].
+    s, x, y, heading, pitch : ndarray (points,)
+        Arc length [m], position [m], vehicle heading [rad] and grade along it [rad] at each point.
+    terrain : ndarray of int (points,)
+        Terrain index on the map.
+    worst_pct : ndarray (points,)
+        The largest excess over any limit at each point [%].
+    peak_power_w : dict of str to float
+        Largest power of each motor [W] (``left``, ``right``).
+    chunk_peak_power_w : (ndarray, ndarray)
+        Largest power of the left and the right motor in each chunk [W].
+    """
+
+    points: int
+    spacing_m: float
+    turn_spacing_rad: float
+    max_excess_pct: dict[str, float]
+    chunk_excess_pct: np.ndarray
+    s: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray
+    pitch: np.ndarray
+    terrain: np.ndarray
+    worst_pct: np.ndarray
+    peak_power_w: dict[str, float] = field(default_factory=dict)
+    chunk_peak_power_w: tuple[np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0))
+
+    @property
+    def worst_excess_pct(self) -> float:
+        """The largest excess over any limit anywhere on the route [%]."""
+        return max(self.max_excess_pct.values(), default=-100.0)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The route JSON's ``verified`` object: ``points``, ``spacing_m``, ``turn_spacing_rad``,
+        ``max_excess_pct``."""
+        return {"points": self.points, "spacing_m": self.spacing_m, "turn_spacing_rad": self.turn_spacing_rad, "max_excess_pct": dict(self.max_excess_pct)}
 
 
 @dataclass(frozen=True)
@@ -505,4 +679,4 @@ class ExactEvaluation(PW.PerSide):
         return {"left": float(np.max(self.P_l)), "right": float(np.max(self.P_r))}
 
 
-__all__ = ["Piece", "Samples", "sample_pieces", "ArcModel", "SampleLines", "speed_interval", "ExactEvaluation", "DEFAULT_DS_M", "DEFAULT_CHUNK_M", "MIN_SPEED", "TURN_DPSI_RAD"]
+__all__ = ["Piece", "Samples", "sample_pieces", "ArcModel", "SampleLines", "speed_interval", "ExactEvaluation", "RouteVerification", "VERIFY_DS_M", "VERIFY_DPSI_RAD", "DEFAULT_DS_M", "DEFAULT_CHUNK_M", "MIN_SPEED", "TURN_DPSI_RAD"]

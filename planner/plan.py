@@ -27,7 +27,10 @@ from skidsteer.model.errors import InputError
 from skidsteer.model.params import Vehicle
 from skidsteer.model.status import PlanStatus
 
-from .arcs import MIN_SPEED, ArcModel, ExactEvaluation, Piece, sample_pieces, speed_interval
+from .arcs import MIN_SPEED, ArcModel, ExactEvaluation, Piece, RouteVerification, sample_pieces, speed_interval
+
+#: a route whose dense verification exceeds a limit by more than this is repaired or refused [%]
+VERIFY_TOL_PCT = 0.5
 from .local import OBJECTIVES, Connection, LocalPlanner
 from .lattice import lattice_route
 from .maps import Pose, TerrainMap
@@ -128,6 +131,9 @@ class PlanResult:
     segments : tuple of Segment
     stats, limits : dict
         The planner's statistics; the vehicle's limits.
+    verified : dict, optional
+        How the route was verified (``points``, ``spacing_m``, ``turn_spacing_rad``,
+        ``max_excess_pct``, ``repaired_chunks``, ``peak_power_w``; ``RouteVerification``).
     """
 
     status: str
@@ -148,6 +154,7 @@ class PlanResult:
     segments: tuple[Segment, ...] = ()
     stats: dict[str, Any] = field(default_factory=dict)
     limits: dict[str, float] = field(default_factory=dict)
+    verified: dict[str, Any] | None = None
 
     @property
     def ok(self) -> bool:
@@ -215,7 +222,8 @@ class PlanResult:
                 "length_m": ex.length_m,
                 "time_s": ex.time_s,
                 "energy_j": ex.energy_j,
-                "peak_power_w": ex.peak_power_w,
+                "peak_power_w": dict(self.verified["peak_power_w"]) if self.verified else ex.peak_power_w,
+                "verified": self.verified,
                 "feasible": ex.feasible,
                 "violations": [v.to_dict() for v in ex.violations],
                 "planner_estimate": {"cost": self.planner_cost, **self.fast},
@@ -288,7 +296,7 @@ class PlanOptions:
         Iteration budget (default ``DEFAULT_ITERATIONS[planner]``).
     seed : int
         OMPL's RNG seed.
-    shortcut, refine_trials, refine_share, trace_dt, lattice_check, reverse
+    shortcut, refine_trials, refine_share, trace_dt, lattice_check, reverse, verify
         As in :func:`solve`.
 
     Raises
@@ -310,6 +318,7 @@ class PlanOptions:
     trace_dt: float | None = None
     lattice_check: bool = True
     reverse: bool | None = None
+    verify: bool = True
 
     def __post_init__(self) -> None:
         if self.objective not in OBJECTIVES:
@@ -369,6 +378,7 @@ def solve(
     trace_dt: float | None = None,
     lattice_check: bool = True,
     reverse: bool | None = None,
+    verify: bool = True,
 ) -> PlanResult:
     """Plan one route.
 
@@ -410,6 +420,9 @@ def solve(
         alone (``lattice.py``; ``time_s``, ``iterations`` and ``seed`` do not apply).
     reverse : bool, optional
         Allow driving backwards (negative speed; default: the map's ``reverse`` key).
+    verify : bool
+        Verify the route densely (``route_result``); False only to measure what that costs
+        (``benchmarks/bench_planner.py``).
 
     Returns
     -------
@@ -421,7 +434,7 @@ def solve(
     InputError
         A bad option (``param`` names it), or a start or goal that is blocked or missing.
     """
-    opts = PlanOptions(objective, planner, weight_w, speed_mps, time_s, iterations, seed, shortcut, refine_trials, refine_share, trace_dt, lattice_check, reverse)
+    opts = PlanOptions(objective, planner, weight_w, speed_mps, time_s, iterations, seed, shortcut, refine_trials, refine_share, trace_dt, lattice_check, reverse, verify)
     opts.check_vehicle(vehicle)
     s0 = _pose3(start if start is not None else tmap.start, "start", tmap)
     g0 = _pose3(goal if goal is not None else tmap.goal, "goal", tmap)
@@ -473,7 +486,7 @@ def solve_with(tmap: TerrainMap, vehicle: Vehicle, opts: PlanOptions, s0: Pose3,
     if poses is None:
         why = _diagnose(local, s0, g0)
         return PlanResult(PlanStatus.NO_FEASIBLE_ROUTE, message=f"no feasible route found within the budget ({stats['stopped_by']}); {why}", **common)
-    return route_result(local, poses, common, progress)
+    return route_result(local, poses, common, progress, verify=opts.verify)
 
 
 def _search(tmap: TerrainMap, local: LocalPlanner, opts: PlanOptions, s0: Pose3, g0: Pose3, progress: Callable[[str], None] | None) -> tuple[list[Pose3] | None, dict[str, Any]]:
@@ -502,7 +515,7 @@ def _judge_against_lattice(local: LocalPlanner, opts: PlanOptions, s0: Pose3, g0
         return None
     # judged by the exact model: the fast path's ~1 % error must not pick the route
     cands = [(opts.key, poses), ("lattice", lat_poses)] if poses is not None else [("lattice", lat_poses)]
-    results = [(src, route_result(local, ps, common, progress)) for src, ps in cands]
+    results = [(src, route_result(local, ps, common, progress, verify=opts.verify)) for src, ps in cands]
     judged = {src: _exact_objective(r, opts.objective, opts.weight_w) for src, r in results}
     stats["lattice_check"]["exact_cost"] = judged
     src, best = min(results, key=lambda sr: judged[sr[0]])
@@ -610,8 +623,15 @@ def turn_limits(local: LocalPlanner) -> str:
     return "; ".join(parts)
 
 
-def route_result(local: LocalPlanner, poses: Sequence[Pose3], common: dict[str, Any], progress: Callable[[str], None] | None = None) -> PlanResult:
+def route_result(local: LocalPlanner, poses: Sequence[Pose3], common: dict[str, Any], progress: Callable[[str], None] | None = None,
+                 verify: bool = True) -> PlanResult:
     """Rebuild a route from its poses with the local planner and evaluate it exactly.
+
+    With ``verify`` (the default) the route is verified at every verification point
+    (``ArcModel.dense_samples``: every 5 mm of wheel travel, every 0.01 rad of a turn in
+    place, with the map's grade along the heading and terrain at each): the speeds are the
+    fastest that keep every limit there, a fixed speed over a limit is slowed in that chunk,
+    and a route still over a limit by more than ``VERIFY_TOL_PCT`` is refused.
 
     Parameters
     ----------
@@ -622,6 +642,9 @@ def route_result(local: LocalPlanner, poses: Sequence[Pose3], common: dict[str, 
     common : dict
         The result fields every outcome shares (objective, planner, map, start, goal, ...).
     progress : callable, optional
+    verify : bool
+        Verify densely (False: the speeds from 5 cm samples, no ``verified``; for the
+        benchmark of the verification's cost).
 
     Returns
     -------
@@ -640,27 +663,54 @@ def route_result(local: LocalPlanner, poses: Sequence[Pose3], common: dict[str, 
     model = local.model
     if progress:
         progress("re-evaluating the route with the exact model")
+    repaired = 0
     if local.speed_mps is None:
-        # the final speeds come from the exact model (the planner's are from the fast path
-        # at coarser samples): the fastest feasible speed of each chunk, 2 % in reserve
-        ex_v = model.exact_speeds(pieces, local.max_speed_mps, chunk_m=local.chunk_m)
+        # the final speeds come from the exact model at the route's verification points (the
+        # planner's are from the fast path at coarser samples): the fastest feasible speed of
+        # each chunk, 2 % in reserve
+        ex_v = model.dense_speeds(pieces, local.max_speed_mps, chunk_m=local.chunk_m) if verify else model.exact_speeds(pieces, local.max_speed_mps, chunk_m=local.chunk_m)
         if np.isnan(ex_v).any():
             return PlanResult(PlanStatus.NO_FEASIBLE_ROUTE, message="the exact model finds a segment infeasible at any speed", **common)
         speeds = [float(v) for v in ex_v]
+    ver = None
+    if verify:
+        ver = model.verify(pieces, speeds, chunk_m=local.chunk_m)
+        bad = np.flatnonzero(ver.chunk_excess_pct > VERIFY_TOL_PCT)
+        if bad.size:  # a fixed speed (or yaw rate) over a limit somewhere: slow that chunk down
+            ok_v = model.dense_speeds(pieces, np.asarray(speeds, float), chunk_m=local.chunk_m)
+            if np.isnan(ok_v[bad]).any():
+                k = int(bad[np.isnan(ok_v[bad])][0])
+                return PlanResult(PlanStatus.NO_FEASIBLE_ROUTE, message=f"the exact model finds chunk {k} of the route infeasible at any speed (verified densely)", **common)
+            speeds = [float(ok_v[k]) if k in set(bad.tolist()) else v for k, v in enumerate(speeds)]
+            repaired = int(bad.size)
+            ver = model.verify(pieces, speeds, chunk_m=local.chunk_m)
+        if ver.worst_excess_pct > VERIFY_TOL_PCT:  # never expected after the repair: refuse rather than report it within limits
+            return PlanResult(PlanStatus.NO_FEASIBLE_ROUTE, message=f"the dense verification finds a limit exceeded by {ver.worst_excess_pct:.2f} %", **common)
     ex = model.exact(pieces, speeds, chunk_m=local.chunk_m)
-    segs = _segments(model, pieces, speeds, ex, local.chunk_m)
+    segs = _segments(model, pieces, speeds, ex, local.chunk_m, ver)
     fast = {"energy_j": sum(c.energy_j for c in conns), "time_s": sum(c.time_s for c in conns), "length_m": sum(c.length_m for c in conns)}
     cost = sum(c.cost for c in conns)
     status = PlanStatus.OK
     msg = "" if ex.feasible else "the exact model finds a limit exceeded (see violations)"
-    return PlanResult(status, message=msg, poses=tuple(poses), pieces=tuple(pieces), speeds=tuple(speeds), planner_cost=cost, fast=fast, exact=ex, segments=segs, **common)
+    verified = None
+    if ver is not None:
+        verified = ver.to_dict() | {"repaired_chunks": repaired, "peak_power_w": ver.peak_power_w}
+    return PlanResult(status, message=msg, poses=tuple(poses), pieces=tuple(pieces), speeds=tuple(speeds), planner_cost=cost, fast=fast, exact=ex, segments=segs,
+                      verified=verified, **common)
 
 
-def _segments(model: ArcModel, pieces: Sequence[Piece], speeds: Sequence[float], ex: ExactEvaluation, chunk_m: float) -> tuple[Segment, ...]:
+def _segments(model: ArcModel, pieces: Sequence[Piece], speeds: Sequence[float], ex: ExactEvaluation, chunk_m: float,
+              ver: RouteVerification | None = None) -> tuple[Segment, ...]:
     """One segment per chunk (a piece, or a part of it no longer than ``chunk_m``)."""
     smp = sample_pieces(pieces, ds=0.05, chunk_m=chunk_m)
     bounds = list(smp.chunk_starts) + [len(smp.x)]
     out = []
+
+    def peak(k: int, a: int, b: int) -> dict[str, float]:  # the dense verification's where there is one
+        if ver is not None:
+            return {"left": float(ver.chunk_peak_power_w[0][k]), "right": float(ver.chunk_peak_power_w[1][k])}
+        return {"left": float(np.max(ex.P_l[a:b])), "right": float(np.max(ex.P_r[a:b]))}
+
     for k in range(len(smp.chunk_starts)):
         a, b = bounds[k], bounds[k + 1]
         p = pieces[int(smp.chunk_piece[k])]
@@ -682,7 +732,7 @@ def _segments(model: ArcModel, pieces: Sequence[Piece], speeds: Sequence[float],
             Segment(
                 start=start, length_m=length, radius_m=p.radius_m, commanded_radius_m=rc, speed_mps=0.0 if tip else -float(speeds[k]) if p.reverse else float(speeds[k]),
                 terrain=terr.name, pitch_rad=float(np.mean(ex.pitch[a:b])), energy_j=float(ex.chunk_energy_j[k]),
-                time_s=float(ex.chunk_time_s[k]), peak_power_w={"left": float(np.max(ex.P_l[a:b])), "right": float(np.max(ex.P_r[a:b]))},
+                time_s=float(ex.chunk_time_s[k]), peak_power_w=peak(k, a, b),
                 kind=p.kind, angle_rad=p.angle_rad if tip else 0.0, yaw_rate_rps=math.copysign(float(speeds[k]), p.angle_rad) if tip else 0.0,
             )
         )
@@ -1060,4 +1110,4 @@ def _roadmap_query(planner: Any, si: Any, local: LocalPlanner, s0: Pose3, g0: Po
     return None
 
 
-__all__ = ["solve", "solve_with", "PlanOptions", "PlanResult", "Segment", "route_result", "shortcut_route", "refine_route", "RefineStats", "arc_model", "DEFAULT_ITERATIONS"]
+__all__ = ["solve", "solve_with", "PlanOptions", "PlanResult", "Segment", "route_result", "VERIFY_TOL_PCT", "shortcut_route", "refine_route", "RefineStats", "arc_model", "DEFAULT_ITERATIONS"]
