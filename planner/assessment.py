@@ -428,6 +428,61 @@ def profile_trajectory(res: Any) -> Trajectory:
     return Trajectory(t, np.asarray(wl, float), np.asarray(wr, float), pitch, [pb.terrain(nd.terrain[int(j)]) for j in k], float(res.total_energy_J))
 
 
+def route_profile_trajectory(rp: Any) -> Trajectory:
+    """A profiled route (``profile.RouteProfile``) as timed samples: each run's dense points
+    (a reversed run's wheels turning backwards, sides swapped), each turn in place's points.
+
+    Parameters
+    ----------
+    rp : RouteProfile
+        A route profile that solved.
+
+    Returns
+    -------
+    Trajectory
+        With the route's total energy [J].
+    """
+    from .profile import ProfileResult
+
+    t0, parts = 0.0, []
+    turns = iter(s for s in rp.route.segments if s.kind == "turn-in-place")
+    for leg, rev in zip(rp.legs, rp.reverse):
+        if isinstance(leg, ProfileResult):
+            tr = profile_trajectory(leg)
+            wl, wr = (-tr.omega_r, -tr.omega_l) if rev else (tr.omega_l, tr.omega_r)
+            parts.append((tr.t + t0, wl, wr, -tr.pitch if rev else tr.pitch, tr.terrains))
+            t0 += float(leg.total_time_s)
+        else:
+            seg = next(turns)
+            terr = rp.legs[0].problem.terrain(seg.terrain) if isinstance(rp.legs[0], ProfileResult) else P.terrain(seg.terrain)
+            parts.append((t0 + np.linspace(0.0, leg.time_s, leg.points), np.asarray(leg.left.omega, float), np.asarray(leg.right.omega, float), leg.pitch, [terr] * leg.points))
+            t0 += float(leg.time_s)
+    t = np.concatenate([p[0] for p in parts])
+    cols = [np.concatenate([p[i] for p in parts]) for i in (1, 2, 3)]
+    terrs = [x for p in parts for x in p[4]]
+    idx = np.arange(t.size)
+    t, wl, wr, th, k = distinct_samples(t, cols[0], cols[1], cols[2], idx)
+    return Trajectory(t, np.asarray(wl, float), np.asarray(wr, float), np.asarray(th, float), [terrs[int(j)] for j in k], float(rp.energy_j))
+
+
+def assess_route_profile(params_path: str, rp: Any) -> RouteAssessment:
+    """Coverage and energy interval of a profiled route under a fit's parameter file.
+
+    Parameters
+    ----------
+    params_path : str
+        The parameter file (``skidsteer fit --out``).
+    rp : RouteProfile
+        A route profile that solved.
+
+    Returns
+    -------
+    RouteAssessment
+    """
+    veh = rp.runs[0].problem.vehicle if rp.runs else None
+    return assess_trajectory(params_path, route_profile_trajectory(rp), veh, law=rp.runs[0].problem.law if rp.runs else "exponential")
+
+
 def assess_profile(params_path: str, res: Any) -> RouteAssessment:
     """Coverage and energy interval of a speed profile under a fit's parameter file.
 
@@ -541,4 +596,4 @@ def map_with_params_file(tmap: Any, vehicle: P.Vehicle, path: str, terrain_name:
     return tmap, vehicle, name, notes
 
 
-__all__ = ["Trajectory", "RouteAssessment", "distinct_samples", "assess_trajectory", "power_effects", "route_trajectory", "profile_trajectory", "assess_profile", "assess_arc", "map_with_params_file", "TERRAIN_KEYS"]
+__all__ = ["Trajectory", "RouteAssessment", "distinct_samples", "assess_trajectory", "power_effects", "route_trajectory", "profile_trajectory", "route_profile_trajectory", "assess_profile", "assess_route_profile", "assess_arc", "map_with_params_file", "TERRAIN_KEYS"]

@@ -603,9 +603,10 @@ def from_plan(data: Mapping[str, Any], *, source: str = "plan", transition_m: fl
     Each segment is read defensively: length from ``length_m``/``length``; geometric radius
     from ``radius_m``/``radius`` (signed, ``inf``/null straight, 0 a point turn); if the
     segment gives only a commanded radius (``commanded_radius_m``/``radius_cmd_m``) it is
-    divided by the terrain's ``alpha`` (eq 3) when that is known. Point turns (zero length)
-    cannot be parameterised by arc length; they are left out of the profile and listed in
-    the path's notes.
+    divided by the terrain's ``alpha`` (eq 3) when that is known. A turn in place or a change
+    of direction cannot be parameterised by one arc length: such a plan is refused (it is a
+    route of several runs: ``route.Route``); a reversed plan is the ground track travelled
+    forward (heading + pi).
 
     Parameters
     ----------
@@ -670,15 +671,18 @@ def from_plan(data: Mapping[str, Any], *, source: str = "plan", transition_m: fl
                 start = (_number(st[0], f"{where}: start x"), _number(st[1], f"{where}: start y"), _number(st[2], f"{where}: start heading") if len(st) > 2 else 0.0)
         if not math.isfinite(kap) and length > 0 and not is_turn_in_place(seg):
             raise InputError(f"{where}: radius 0 (a point turn) with length {length:g} m: a point turn has no arc length")
-        if length == 0.0 or not math.isfinite(kap) or is_turn_in_place(seg):
-            if lengths:
-                stops.append(float(sum(lengths)))
-            notes.append(f"segment {k}: point turn or zero-length segment: the profile stops there (its own energy and time are not in the profile)")
+        if is_turn_in_place(seg) or (length == 0.0 and not math.isfinite(kap)):
+            # one path over arc length cannot hold a heading change at no length: a path
+            # through it would run on in the old heading (not the route the plan drew)
+            raise InputError(f"{where}: a turn in place: one path over arc length cannot hold it; the plan is a route of runs "
+                             "between its turns in place (`skidsteer profile PLAN.json` drives it, `route.Route.from_dict` reads it)")
+        if length == 0.0:
+            notes.append(f"segment {k}: zero length: left out")
             continue
         rev = is_reverse(seg)
         if lengths and rev != last_rev:
-            stops.append(float(sum(lengths)))
-            notes.append(f"segment {k}: the direction of travel changes: the profile stops there")
+            raise InputError(f"{where}: the direction of travel changes: one path over arc length cannot hold it; the plan is a route of runs "
+                             "(`skidsteer profile PLAN.json` drives it, `route.Route.from_dict` reads it)")
         last_rev = rev
         lengths.append(length)
         kaps.append(kap)
@@ -689,7 +693,11 @@ def from_plan(data: Mapping[str, Any], *, source: str = "plan", transition_m: fl
         pits.append(pit)
     if not lengths:
         raise InputError(f"{source}: the plan has no segment of positive length")
-    path = from_pieces(lengths, kaps, terrs, pits, start=start or (0.0, 0.0, 0.0), transition_m=transition_m, source=source, notes=notes)
+    start = start or (0.0, 0.0, 0.0)
+    if last_rev:  # driven backwards: the same ground track in the direction of travel, its grade the other way round
+        start = (start[0], start[1], start[2] + math.pi)
+        pits = [-p for p in pits]
+    path = from_pieces(lengths, kaps, terrs, pits, start=start, transition_m=transition_m, source=source, notes=notes)
     inner = tuple(sorted({x for x in stops if 0.0 < x < path.length}))
     return replace(path, stops=inner) if inner else path
 

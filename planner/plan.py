@@ -161,6 +161,14 @@ class PlanResult:
         """A route was found."""
         return self.status == PlanStatus.OK
 
+    @property
+    def route(self) -> Any:
+        """The route found (``route.Route``: its segments, as ``to_dict`` writes them and
+        ``Route.from_dict`` reads them back)."""
+        from .route import Route
+
+        return Route.from_result(self)
+
     def terrains_crossed(self, tmap: TerrainMap) -> dict[str, float]:
         """Metres of route on each terrain (exact samples).
 

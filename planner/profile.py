@@ -1233,21 +1233,18 @@ def path_of_plan(data: Mapping[str, Any], *, tmap: Any = None, source: str = "pl
     return pp.with_map(path, tmap) if tmap is not None else path
 
 
-def plan_scenario_path(name: str, *, vehicle: str | None = None, transition_m: float | None = None, seed: int = 1,
-                       progress: Any = None) -> GroundPath:
-    """Plan the energy-optimal route on map ``name`` and return its path with the map's grade and terrain.
-
-    The route is planned with ``skidsteer plan NAME``'s defaults.
+def plan_scenario_route(name: str, vehicle: P.Vehicle | None = None, *, tmap: Any = None, seed: int = 1, progress: Any = None) -> tuple[Any, Any]:
+    """Plan the energy-optimal route on map ``name`` with ``skidsteer plan NAME``'s defaults.
 
     Parameters
     ----------
     name : str
-        A scenario map.
-    vehicle : str, optional
-        Vehicle name; default: the map's.
-    transition_m : float, optional
-        Length of the curvature transitions between the plan's segments [m]; default
-        ``paths.DEFAULT_TRANSITION_M``.
+        A scenario map (name or TOML file).
+    vehicle : Vehicle, optional
+        The vehicle as the caller has it (``--vehicle``, ``--params`` applied); default the map's.
+    tmap : TerrainMap, optional
+        The map as the caller has it (a parameter file's terrain values applied); default
+        ``load_map(name)``.
     seed : int
         The planner's seed.
     progress : callable, optional
@@ -1255,130 +1252,246 @@ def plan_scenario_path(name: str, *, vehicle: str | None = None, transition_m: f
 
     Returns
     -------
-    GroundPath
+    (Route, TerrainMap)
 
     Raises
     ------
     InputError
-        An unknown map or vehicle, or no route found.
+        An unknown map, or no route found.
     """
     from .maps import load_map
     from .plan import solve
+    from .route import Route
 
-    tmap = load_map(name)
-    veh = P.vehicle(vehicle or tmap.vehicle_name)
+    tmap = tmap if tmap is not None else load_map(name)
+    veh = vehicle if vehicle is not None else P.vehicle(tmap.vehicle_name)
     r = solve(tmap, veh, "energy", seed=seed, progress=progress)
     if not r.ok:
         raise InputError(f"scenario {name}: `skidsteer plan` found no route: {r.message}")
-    return path_of_plan(r.to_dict(tmap), tmap=tmap, source=f"scenario {name} (skidsteer plan)", transition_m=transition_m)
+    return Route.from_result(r), tmap
 
 
-def _runs(segments: Sequence[Any]) -> tuple[list[tuple[bool, list[Mapping[str, Any]]]], list[Mapping[str, Any]]]:
-    """Split a plan's segments into runs driven in one direction, at turns in place and at
-    changes of direction (both are stops: a profile over arc length starts and ends at
-    rest there). Returns ``([(reverse, segments), ...], turns_in_place)``."""
-    from . import paths as pp
+@dataclass(frozen=True)
+class RouteProfile:
+    """A route driven: each run profiled from rest to rest, each turn in place evaluated at its yaw rate.
 
-    runs: list[tuple[bool, list[Mapping[str, Any]]]] = []
-    turns: list[Mapping[str, Any]] = []
-    cur: list[Mapping[str, Any]] = []
-    cur_rev = False
-    for seg in segments:
-        if not isinstance(seg, Mapping):
-            raise InputError(f"segment {seg!r}: not an object")
-        if pp.is_turn_in_place(seg):
-            if cur:
-                runs.append((cur_rev, cur))
-            cur = []
-            turns.append(seg)
-            continue
-        rev = pp.is_reverse(seg)
-        if cur and rev != cur_rev:
-            runs.append((cur_rev, cur))
-            cur = []
-        cur_rev = rev
-        cur.append(seg)
-    if cur:
-        runs.append((cur_rev, cur))
-    return runs, turns
+    Attributes
+    ----------
+    route : Route
+    objective : str
+    legs : tuple of ProfileResult or TurnEvaluation
+        In the order driven (runs: ``ProfileResult``; turns in place: ``TurnEvaluation``).
+    reverse : tuple of bool
+        Per leg: a reversed run (its motors' figures swapped back to the vehicle's sides).
+    status : str
+        ``ok``, or the status of the first run that failed.
+    message : str
+    """
+
+    route: Any
+    objective: str
+    legs: tuple[Any, ...]
+    reverse: tuple[bool, ...]
+    status: str = ProfileStatus.OK
+    message: str = ""
+
+    @property
+    def success(self) -> bool:
+        """Every run was profiled."""
+        return self.status == ProfileStatus.OK
+
+    @property
+    def runs(self) -> tuple[ProfileResult, ...]:
+        """The runs' profiles, in order."""
+        return tuple(x for x in self.legs if isinstance(x, ProfileResult))
+
+    @property
+    def turns(self) -> tuple[Any, ...]:
+        """The turns in place's evaluations, in order."""
+        return tuple(x for x in self.legs if not isinstance(x, ProfileResult))
+
+    @property
+    def energy_j(self) -> float:
+        """Energy of the whole route [J]: the runs' profiles plus the turns in place."""
+        return float(sum(x.total_energy_J if isinstance(x, ProfileResult) else x.energy_j for x in self.legs))
+
+    @property
+    def time_s(self) -> float:
+        """Time of the whole route [s]."""
+        return float(sum(x.total_time_s if isinstance(x, ProfileResult) else x.time_s for x in self.legs))
+
+    @property
+    def min_time_s(self) -> float | None:
+        """The runs' minimum times plus the turns' times [s] (None when a run has none)."""
+        mins = [r.min_time_s for r in self.runs]
+        if any(m is None for m in mins):
+            return None
+        return float(sum(mins) + sum(t.time_s for t in self.turns))  # type: ignore[arg-type]
+
+    @property
+    def peak_power_w(self) -> dict[str, float | None]:
+        """Largest power of each motor over the route, by the dense checks [W]."""
+        peak = {"left": -math.inf, "right": -math.inf}
+        for x, rev in zip(self.legs, self.reverse):
+            if isinstance(x, ProfileResult):
+                chk = x.verification
+                pl = float(np.max(chk.left.P)) if chk is not None else float(np.max(x.P_l))
+                pr_ = float(np.max(chk.right.P)) if chk is not None else float(np.max(x.P_r))
+                if rev:  # driven backwards: the profile's left motor is the vehicle's right
+                    pl, pr_ = pr_, pl
+            else:
+                pl, pr_ = x.peak_power_w["left"], x.peak_power_w["right"]
+            peak["left"], peak["right"] = max(peak["left"], pl), max(peak["right"], pr_)
+        return {k: (v if math.isfinite(v) else None) for k, v in peak.items()}
+
+    def verified(self) -> dict[str, Any]:
+        """How the whole route was verified: ``points``, ``spacing_m``, ``turn_spacing_rad``,
+        ``max_excess_pct`` over every run and turn in place, ``energy_j``, ``time_s``."""
+        from .route import merge_excess
+
+        excess: dict[str, float] = {}
+        points, spacing, turn = 0, 0.0, 0.0
+        for x in self.legs:
+            if isinstance(x, ProfileResult):
+                if x.verification is not None:
+                    points += x.verification.points
+                    spacing = max(spacing, x.verification.spacing_m)
+                    merge_excess(excess, x.verification.max_excess_pct)
+            else:
+                points += x.points
+                turn = max(turn, x.turn_spacing_rad)
+                merge_excess(excess, x.max_excess_pct)
+        return {"points": points, "spacing_m": spacing, "turn_spacing_rad": turn, "max_excess_pct": excess, "energy_j": self.energy_j, "time_s": self.time_s}
+
+    def to_dict(self, samples: bool = False, legs: bool = True) -> dict[str, Any]:
+        """The route profile's JSON (``profile PLAN.json --json``; ``plan --compare``'s ``profiled``).
+
+        Parameters
+        ----------
+        samples : bool
+            Each run's profile with its per-evaluation arrays.
+        legs : bool
+            With ``legs``: each run's profile object (``ProfileResult.to_dict``) and each
+            turn in place's figures, in order.
+
+        Returns
+        -------
+        dict
+            ``kind`` ``"route-profile"``, ``status``, ``objective``, ``time_s``, ``energy_j``
+            (and ``total_time_s``, ``total_energy_J``), ``peak_power_w``, ``runs`` and
+            ``turns_in_place`` (counts), ``max_excess_pct``, ``verified``, ``note``.
+        """
+        if not self.success:
+            return {"kind": "route-profile", "status": self.status, "success": False, "objective": self.objective, "message": self.message}
+        ver = self.verified()
+        nturn = len(self.turns)
+        d: dict[str, Any] = {
+            "kind": "route-profile", "status": self.status, "success": True, "objective": self.objective,
+            "time_s": self.time_s, "energy_j": self.energy_j, "total_time_s": self.time_s, "total_energy_J": self.energy_j,
+            "min_time_s": self.min_time_s, "peak_power_w": self.peak_power_w, "runs": len(self.runs), "turns_in_place": nturn,
+            "max_excess_pct": ver["max_excess_pct"], "verified": ver, "message": self.message,
+            "note": f"minimum-{self.objective} speed profile from rest to rest"
+            + (" (stopping at each turn in place, evaluated at its planned yaw rate)" if nturn else "")
+            + ", on the map's grade, verified every 5 mm (turns every 0.01 rad) with the exact model",
+        }
+        if legs:
+            out = []
+            for x, rev in zip(self.legs, self.reverse):
+                if isinstance(x, ProfileResult):
+                    out.append({"kind": "run", "reverse": rev, "length_m": float(x.s[-1]), "energy_j": x.total_energy_J, "time_s": x.total_time_s,
+                                "profile": x.to_dict(samples=samples)})
+                else:
+                    out.append({"kind": "turn-in-place", "energy_j": x.energy_j, "time_s": x.time_s, "peak_power_w": x.peak_power_w,
+                                "points": x.points, "turn_spacing_rad": x.turn_spacing_rad, "max_excess_pct": x.max_excess_pct,
+                                "violations": [v.to_dict() | {"at_heading_change_rad": v.at} for v in x.violations]})
+            d["legs"] = out
+        return d
 
 
-def _seg_number(seg: Mapping[str, Any], key: str) -> float:
-    v = seg.get(key, 0.0)
-    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) else 0.0
+def profile_route(route: Any, vehicle: P.Vehicle, *, tmap: Any = None, objective: str = "time", terrains: Mapping[str, P.Terrain] | None = None,
+                  settings: Mapping[str, Any] | None = None, deadline_s: float | None = None, with_min_time: bool = False,
+                  transition_m: float | None = None) -> RouteProfile:
+    """A planned route as a drivable trajectory: each run's speed profile from rest to rest, verified densely.
 
-
-def profile_route(route: Mapping[str, Any], vehicle: P.Vehicle, *, tmap: Any = None, objective: str = "time",
-                  terrains: Mapping[str, P.Terrain] | None = None) -> dict[str, Any]:
-    """A planned route as a drivable trajectory: its speed profile from rest to rest, verified densely.
-
-    The profile is on the map's grade and verified densely with the exact model.
-
-    Turns in place (``"kind": "turn-in-place"``, length 0) cannot be driven through by a
-    profile over arc length: the route is split there and the robot stops; the turn's own
-    ``energy_j`` and ``time_s`` (the planner's figures for it) are added. A change of
-    direction (reversing) is a stop too; a reversed run is profiled as forward travel along the
-    same ground track (the model is front-back symmetric: the motors swap sides).
+    A turn in place (length 0) and a change between forward and reverse are stops: the route
+    is split there. Each run is profiled on its own ground track (``RouteRun.path``: a
+    reversed run as forward travel along the same track, the model being front-back
+    symmetric), on the map's grade, and verified densely with the exact model; each turn in
+    place is evaluated at its planned yaw rate every 0.01 rad of heading with the map's grade
+    along the heading (``route.evaluate_turn``). The totals are those of the whole route.
 
     Parameters
     ----------
-    route : mapping
-        A plan's route (``segments``).
+    route : Route
+        The route (``Route.from_result`` or ``Route.from_dict``).
     vehicle : Vehicle
         The vehicle model.
     tmap : TerrainMap, optional
         The map (grade and terrains).
     objective : str
-        ``time`` or ``energy``.
+        ``time``, ``energy`` or ``weighted`` (each run: ``energy + time_cost_W * time``;
+        the sum over runs is then the route's weighted cost).
     terrains : mapping str -> Terrain, optional
         Default: the map's.
+    settings : mapping, optional
+        Further ``ProfileProblem`` fields for every run (``nodes``, ``time_cost_W``,
+        ``accel_max``, ``decel_max``, ``v_cap``, ``law``); ``v_start`` applies to the first
+        run, ``v_end`` to the last.
+    deadline_s : float, optional
+        Upper bound on the route's time [s], with ``objective="energy"``: a route of one run
+        only (the turns' time is taken from it).
+    with_min_time : bool
+        Also report each run's minimum time.
+    transition_m : float, optional
+        Curvature ramp between a run's pieces [m].
 
     Returns
     -------
-    dict
-        ``{"status", "time_s", "energy_j", "peak_power_w": {"left", "right"}, "runs",
-        "turns_in_place", "max_excess_pct", "note"}``; ``status`` other than ``"ok"`` with a
-        ``message`` when a run cannot be profiled.
+    RouteProfile
+
+    Raises
+    ------
+    InputError
+        A deadline on a route of several runs, or shorter than the minimum time.
     """
-    segs = route.get("segments") if isinstance(route, Mapping) else None
-    if not isinstance(segs, list) or not segs:
-        return {"status": ProfileStatus.NO_ROUTE, "message": "the route has no segments"}
-    runs, turns = _runs(segs)
-    terr = dict(terrains or ({t.name: t for t in tmap.terrains} if tmap is not None else {}))
-    T = sum(_seg_number(t, "time_s") for t in turns)
-    E = sum(_seg_number(t, "energy_j") for t in turns)
-    peak = {"left": -math.inf, "right": -math.inf}
-    for t in turns:
-        pk = t.get("peak_power_w")
-        if isinstance(pk, Mapping):
-            for side in peak:
-                peak[side] = max(peak[side], _seg_number(pk, side))
-    excess: dict[str, float] = {}
-    obj = "time" if objective == "time" else "energy"
-    for k, (rev, run) in enumerate(runs):
-        path = path_of_plan({"segments": run}, tmap=tmap, source=f"route run {k}")
-        res = solve_profile(ProfileProblem(path, vehicle, terrains=terr or None, objective=obj))  # type: ignore[arg-type]
-        if not res.success:
-            return {"status": res.status_text, "message": f"run {k} (from s = 0 of its {path.length:.2f} m): {res.message}", "objective": obj}
-        T += res.total_time_s
-        E += res.total_energy_J
-        chk = res.verification
-        pl = float(np.max(chk.left.P)) if chk is not None else float(np.max(res.P_l))
-        pr_ = float(np.max(chk.right.P)) if chk is not None else float(np.max(res.P_r))
-        if rev:
-            pl, pr_ = pr_, pl
-        peak["left"], peak["right"] = max(peak["left"], pl), max(peak["right"], pr_)
-        if chk is not None:
-            for q, e in chk.max_excess_pct.items():
-                if e is not None:
-                    excess[q] = max(excess.get(q, -math.inf), e)
-    peak_out = {k: (v if math.isfinite(v) else None) for k, v in peak.items()}  # None: no figure for that motor
-    return {
-        "status": ProfileStatus.OK, "objective": obj, "time_s": T, "energy_j": E, "peak_power_w": peak_out,
-        "runs": len(runs), "turns_in_place": len(turns), "max_excess_pct": excess,
-        "note": f"minimum-{obj} speed profile from rest to rest" + (" (stopping at each turn in place, whose planned energy and time are added)" if turns else "")
-        + ", on the map's grade, verified every 5 mm with the exact model",
-    }
+    from .route import RouteRun, evaluate_turn, route_terrains
+
+    legs = route.legs()
+    runs = [x for x in legs if isinstance(x, RouteRun)]
+    terr = route_terrains(tmap, terrains, [s.terrain for s in route.segments])
+    st = dict(settings or {})
+    v0, v1 = st.pop("v_start", 0.0), st.pop("v_end", 0.0)
+    law = st.get("law", "exponential")
+    obj = objective if objective in OBJECTIVES else "energy"
+    out: list[Any] = []
+    rev: list[bool] = []
+    turn_time = 0.0
+    for x in legs:
+        if not isinstance(x, RouteRun):
+            ev = evaluate_turn(x, vehicle, terr, tmap, law=law)
+            turn_time += ev.time_s
+    if deadline_s is not None and len(runs) != 1:
+        raise InputError(f"deadline {deadline_s:g} s on a route of {len(runs)} runs (it stops at turns in place and changes of direction): "
+                         "a deadline applies to a route of one run; profile without --deadline, or each run's plan", param="deadline_s")
+    if deadline_s is not None and deadline_s <= turn_time:
+        raise InputError(f"deadline {deadline_s:g} s: the route's turns in place alone take {turn_time:.3f} s", param="deadline_s")
+    k = 0
+    for x in legs:
+        if isinstance(x, RouteRun):
+            path = x.path(tmap, transition_m=transition_m, source=f"route run {k}")
+            pb = ProfileProblem(path, vehicle, terrains=terr, objective=obj, deadline_s=None if deadline_s is None else deadline_s - turn_time,  # type: ignore[arg-type]
+                                v_start=v0 if x is runs[0] else 0.0, v_end=v1 if x is runs[-1] else 0.0, **st)
+            res = solve_profile(pb, with_min_time=with_min_time)
+            if not res.success:
+                return RouteProfile(route, obj, tuple(out), tuple(rev), res.status_text, f"run {k} ({path.length:.2f} m from ({x.segments[0].start[0]:.2f}, "
+                                    f"{x.segments[0].start[1]:.2f})): {res.message}")
+            out.append(res)
+            rev.append(x.reverse)
+            k += 1
+        else:
+            out.append(evaluate_turn(x, vehicle, terr, tmap, law=law))
+            rev.append(False)
+    return RouteProfile(route, obj, tuple(out), tuple(rev))
 
 
 def profile_routes(report: dict[str, Any], vehicle: P.Vehicle, tmap: Any, progress: Any = None) -> None:
@@ -1405,8 +1518,11 @@ def profile_routes(report: dict[str, Any], vehicle: P.Vehicle, tmap: Any, progre
             continue
         if progress:
             progress(f"profiling the {name} route (minimum {'time' if name == 'time' else 'energy'}, rest to rest)")
+        from .route import Route
+
         try:
-            rep["profiled"] = profile_route(rep, vehicle, tmap=tmap, objective="time" if name == "time" else "energy")
+            prof = profile_route(Route.from_dict(rep, source=f"the {name} route"), vehicle, tmap=tmap, objective="time" if name == "time" else "energy")
+            rep["profiled"] = prof.to_dict(legs=False)
         except InputError as e:  # a segment kind the profile cannot read: say so, keep the plan
             rep["profiled"] = {"status": ProfileStatus.NOT_PROFILED, "message": str(e)}
     e, t = (routes.get("energy") or {}).get("profiled", {}), (routes.get("time") or {}).get("profiled", {})
@@ -1438,7 +1554,8 @@ def profiled_text(prof: Mapping[str, Any]) -> str:
 __all__ = [
     "OBJECTIVES",
     "path_of_plan",
-    "plan_scenario_path",
+    "plan_scenario_route",
+    "RouteProfile",
     "profile_route",
     "profile_routes",
     "profiled_text",

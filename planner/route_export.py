@@ -138,6 +138,47 @@ def route_from_profile(res: Any) -> TimedRoute:
                       np.asarray(nd.heading, float), np.asarray(nd.pitch, float), np.asarray(res.v, float), props)
 
 
+def route_from_route_profile(rp: Any, tmap: Any = None) -> TimedRoute:
+    """A profiled route (``profile.RouteProfile``) as timed poses: each run at its profile's
+    nodes (reversed runs at negative speed, the vehicle's heading), each turn in place at
+    rest through its evaluated headings.
+
+    Parameters
+    ----------
+    rp : RouteProfile
+        A route profile that solved.
+    tmap : TerrainMap, optional
+        Its map (for the elevation).
+
+    Returns
+    -------
+    TimedRoute
+    """
+    from .profile import ProfileResult
+
+    t0 = 0.0
+    cols: dict[str, list[np.ndarray]] = {k: [] for k in ("t", "x", "y", "heading", "pitch", "speed")}
+    turns = iter(s for s in rp.route.segments if s.kind == "turn-in-place")
+    for leg, rev in zip(rp.legs, rp.reverse):
+        if isinstance(leg, ProfileResult):
+            nd = leg.problem.grid()
+            parts = (np.asarray(leg.t, float) + t0, nd.x, nd.y, np.asarray(nd.heading, float) - (math.pi if rev else 0.0),
+                     np.asarray(nd.pitch, float) * (-1.0 if rev else 1.0), np.asarray(leg.v, float) * (-1.0 if rev else 1.0))
+            t0 += float(leg.total_time_s)
+        else:
+            seg = next(turns)
+            n = leg.points
+            parts = (t0 + np.linspace(0.0, leg.time_s, n), np.full(n, seg.start[0]), np.full(n, seg.start[1]), leg.heading, leg.pitch, np.zeros(n))
+            t0 += float(leg.time_s)
+        for k, a in zip(cols, parts):
+            cols[k].append(np.asarray(a, float))
+    arr = {k: np.concatenate(v) if v else np.zeros(0) for k, v in cols.items()}
+    z = np.asarray(tmap.elevation(arr["x"], arr["y"]), float) if tmap is not None and tmap.has_elevation else np.zeros_like(arr["x"])
+    props = {"objective": rp.objective, "energy_j": rp.energy_j, "time_s": rp.time_s, "length_m": rp.route.length_m,
+             "runs": len(rp.runs), "turns_in_place": len(rp.turns)}
+    return TimedRoute(f"profile_{rp.objective}", arr["t"], arr["x"], arr["y"], z, arr["heading"], arr["pitch"], arr["speed"], props)
+
+
 def _quat_yaw(h: float) -> tuple[float, float, float, float]:
     return 0.0, 0.0, math.sin(h / 2), math.cos(h / 2)
 
@@ -242,4 +283,4 @@ def write_route_files(out_dir: str | Path, routes: Sequence[TimedRoute], stem: s
     return [mcap, str(gj)]
 
 
-__all__ = ["TimedRoute", "route_from_plan", "route_from_profile", "write_route_mcap", "route_geojson", "write_route_files"]
+__all__ = ["TimedRoute", "route_from_plan", "route_from_profile", "route_from_route_profile", "write_route_mcap", "route_geojson", "write_route_files"]

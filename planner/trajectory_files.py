@@ -117,7 +117,7 @@ def path_scenario(arg: str) -> str | None:
 
 
 def load_profile_path(arg: str, terrain_name: str, *, smoothing: float = 0.0, transition_m: float | None = None,
-                      vehicle: str | None = None, progress: Any = None) -> Any:
+                      vehicle: Any = None, progress: Any = None) -> Any:
     """The path a speed profile runs along: a path file, or a map scenario planned first.
 
     Parameters
@@ -132,8 +132,8 @@ def load_profile_path(arg: str, terrain_name: str, *, smoothing: float = 0.0, tr
     transition_m : float, optional
         Curvature ramp between a plan's constant-curvature pieces [m] (default
         ``paths.DEFAULT_TRANSITION_M``).
-    vehicle : str, optional
-        Vehicle name or file for planning a scenario (default the map's).
+    vehicle : Vehicle, optional
+        The vehicle planning a scenario (default the map's).
     progress : callable(str), optional
         Told what is being done while a scenario is planned.
 
@@ -158,7 +158,12 @@ def load_profile_path(arg: str, terrain_name: str, *, smoothing: float = 0.0, tr
         return pp.with_map(path, tmap) if tmap is not None and path.pitch_s is None else path
     maps = available("maps")
     if arg in maps or fs.suffix == ".toml":
-        return pr.plan_scenario_path(arg, vehicle=vehicle, transition_m=trans, progress=progress)
+        route, tmap = pr.plan_scenario_route(arg, vehicle, progress=progress)
+        runs = route.runs()
+        if len(runs) != 1:
+            raise InputError(f"scenario {arg}: the planned route has {len(runs)} runs (it stops at turns in place or changes of direction): "
+                             "one path cannot hold it; profile the route (`skidsteer profile {arg}`)")
+        return runs[0].path(tmap, transition_m=trans, source=f"scenario {arg} (skidsteer plan)")
     raise InputError(f"{arg}: no such path file, and not a map scenario (known: {', '.join(maps) or 'none yet'})")
 
 
