@@ -383,13 +383,91 @@ def check_profile_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terr
     return replace(res, notes=tuple(notes))
 
 
+def check_route_profile_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain: Terrain, *, known: Mapping[str, Terrain] | None = None,
+                             tmap: Any = None, law: str = "exponential", spacing_m: float = DENSE_SPACING_M) -> dict[str, Any]:
+    """A profiled route (``skidsteer profile PLAN.json --json``) checked leg by leg.
+
+    Each run's profile on its continuous path (:func:`check_profile_data`), each turn in
+    place at its planned yaw rate every 0.01 rad of heading (``route.evaluate_turn``), with
+    the map's grade when ``tmap`` is given.
+
+    Parameters
+    ----------
+    data : mapping
+        The route profile's JSON (``kind`` ``"route-profile"``, with ``legs`` and ``route``).
+    src : str
+        Its name (in errors).
+    vehicle, terrain : Vehicle, Terrain
+    known : mapping str -> Terrain, optional
+    tmap : TerrainMap, optional
+    law : str
+    spacing_m : float
+
+    Returns
+    -------
+    dict
+        ``kind`` ``"route-profile"``, ``source``, ``feasible``, ``violations`` (each with its
+        ``leg``), ``checked`` (``points``, ``spacing_m``, ``turn_spacing_rad``), ``verified``,
+        ``duration_s``, ``energy_j``, ``peak_power_w``, ``notes``.
+    """
+    from .route import Route, evaluate_turn, merge_excess
+
+    if data.get("success") is False:
+        raise InputError(f"{src}: the route was not profiled ({data.get('status')}): nothing to check")
+    legs = data.get("legs")
+    if not isinstance(legs, list) or not legs:
+        raise InputError(f"{src}: no 'legs' list (expected the output of `skidsteer profile PLAN.json --json`)")
+    if not isinstance(data.get("route"), Mapping):
+        raise InputError(f"{src}: no 'route' object: its turns in place cannot be checked")
+    route = Route.from_dict(data["route"], source=f"{src}: route")
+    turns = iter(route.turns)
+    get = _terrain_lookup(known or {}, terrain)
+    terrains = {n: get(n) for n in dict.fromkeys([*(known or {}), *(s.terrain for s in route.segments)])}
+    viol: list[dict[str, Any]] = []
+    excess: dict[str, float] = {}
+    points, spacing, tspace, T, E = 0, 0.0, 0.0, 0.0, 0.0
+    peak = {"left": -math.inf, "right": -math.inf}
+    for k, leg in enumerate(legs):
+        if not isinstance(leg, Mapping) or leg.get("kind") not in ("run", "turn-in-place"):
+            raise InputError(f"{src}: leg {k}: expected an object of kind run or turn-in-place")
+        if leg["kind"] == "run":
+            if not isinstance(leg.get("profile"), Mapping):
+                raise InputError(f"{src}: leg {k}: no 'profile' object")
+            res = check_profile_data(leg["profile"], f"{src}: leg {k}", vehicle, terrain, known=terrains, tmap=tmap, law=law, spacing_m=spacing_m)
+            rev = bool(leg.get("reverse"))
+            pl, pr_ = float(np.max(res.left.P)), float(np.max(res.right.P))
+            if rev:
+                pl, pr_ = pr_, pl
+            points, spacing, T, E = points + res.points, max(spacing, res.spacing_m), T + res.time_s, E + res.energy_j
+            merge_excess(excess, res.max_excess_pct)
+            found = [dict(violation_dict(v), at_s_m=v.at, leg=k) for v in res.violations]
+        else:
+            seg = next(turns, None)
+            if seg is None:
+                raise InputError(f"{src}: leg {k}: a turn in place the route does not have")
+            ev = evaluate_turn(seg, vehicle, terrains, tmap, law=law)
+            pl, pr_ = ev.peak_power_w["left"], ev.peak_power_w["right"]
+            points, tspace, T, E = points + ev.points, max(tspace, ev.turn_spacing_rad), T + ev.time_s, E + ev.energy_j
+            merge_excess(excess, ev.max_excess_pct)
+            found = [dict(violation_dict(v), at_heading_change_rad=v.at, leg=k) for v in ev.violations]
+        peak["left"], peak["right"] = max(peak["left"], pl), max(peak["right"], pr_)
+        viol += found
+    return {"kind": "route-profile", "source": src, "feasible": not viol, "violations": viol,
+            "checked": {"points": points, "spacing_m": spacing, "turn_spacing_rad": tspace, "along": "arc length of each run, heading of each turn in place"},
+            "verified": {"points": points, "spacing_m": spacing, "turn_spacing_rad": tspace, "max_excess_pct": excess, "energy_j": E, "time_s": T},
+            "duration_s": T, "energy_j": E, "peak_power_w": peak,
+            "notes": ["each run checked on its continuous path, v^2 linear in s between the profile's nodes; each turn in place at its planned yaw rate",
+                      "grade from the map" if tmap is not None else "grade as stored with each path"]}
+
+
 def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain: Terrain, *, known: Mapping[str, Terrain] | None = None,
                     tmap: Any = None, law: str = "exponential", spacing_m: float = DENSE_SPACING_M) -> dict[str, Any]:
     """A ``skidsteer plan --json`` output checked as planned.
 
     Each segment steady at its planned speed, every ``spacing_m`` along it, with the map's
-    grade and terrain at each point when ``tmap`` is given (else the segment's). Turns in place
-    are not checked as arcs: they are listed in the notes.
+    grade and terrain at each point when ``tmap`` is given (else the segment's), both ends of
+    each segment included. Each turn in place is checked at its planned yaw rate every 0.01
+    rad of heading, with the map's grade along the heading (``route.evaluate_turn``).
 
     Parameters
     ----------
@@ -421,7 +499,7 @@ def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain
     get = _terrain_lookup(known or {}, terrain)
     viol: list[dict[str, Any]] = []
     notes: list[str] = []
-    s0, checked, points, peak = 0.0, 0, 0, {"left": -math.inf, "right": -math.inf}
+    s0, checked, points, turns, peak = 0.0, 0, 0, 0, {"left": -math.inf, "right": -math.inf}
     for k, seg in enumerate(segs):
         where = f"{src}: segment {k}"
         if not isinstance(seg, Mapping):
@@ -429,8 +507,25 @@ def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain
         length = pp._number(pp._first(seg, ("length_m", "length", "arc_length_m"), None), f"{where}: length_m")
         if length < 0:
             raise InputError(f"{where}: length {length:g} m is negative")
-        if pp.is_turn_in_place(seg) or length == 0:
-            notes.append(f"segment {k}: turn in place / zero length: not checked as an arc")
+        if pp.is_turn_in_place(seg):  # at its yaw rate, every 0.01 rad of heading, with the map's grade along the heading
+            from .route import evaluate_turn, segment_from_dict
+
+            tseg = segment_from_dict(seg, where)
+            tr = get(tseg.terrain)
+            tmap_terrains = {t.name: get(t.name) for t in tmap.terrains} if tmap is not None else {}
+            ev = evaluate_turn(tseg, vehicle, {**tmap_terrains, tseg.terrain: tr}, tmap, law=law)
+            checked += 1
+            points += ev.points
+            turns += 1
+            peak["left"], peak["right"] = max(peak["left"], ev.peak_power_w["left"]), max(peak["right"], ev.peak_power_w["right"])
+            for v in ev.violations:
+                d = violation_dict(v)
+                d["segment"] = k
+                d["at_heading_change_rad"] = v.at
+                viol.append(d)
+            continue
+        if length == 0:
+            notes.append(f"segment {k}: zero length: nothing to check")
             continue
         if "commanded_radius_m" in seg:
             kc_cmd = pp._radius_to_curvature(seg["commanded_radius_m"], where)
@@ -448,7 +543,8 @@ def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain
             raise InputError(f"{where}: speed 0 m/s on a {length:g} m segment: it never gets there")
         tname = str(seg.get("terrain", terrain.name))
         n = max(1, int(math.ceil(length / spacing_m)))
-        u = (np.arange(n) + 0.5) / n * length  # midpoints of equal parts
+        u = np.arange(n + 1) / n * length  # equal parts, both ends included (a limit at an end must not fall between points)
+        n += 1
         st0 = seg.get("start")
         if tmap is not None and isinstance(st0, Mapping):
             from .dubins import propagate
@@ -480,9 +576,10 @@ def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain
         s0 += length
     if checked == 0:
         raise InputError(f"{src}: no segment with a length and a speed: nothing to check")
-    if s0 < pp.MIN_LENGTH_M:
+    if s0 < pp.MIN_LENGTH_M and turns == 0:
         raise InputError(f"{src}: the segments add up to {s0:g} m (< {pp.MIN_LENGTH_M:g} m): nothing to check")
     notes.append("each segment checked as a steady arc at its planned speed" + (", with the map's grade and terrain" if tmap is not None else ", with the segment's grade")
+                 + (f"; {turns} turn(s) in place checked at their planned yaw rate every 0.01 rad of heading" if turns else "")
                  + "; speed changes between segments are not timed in a plan (profile it with `skidsteer profile` to check them)")
     return {"kind": "plan", "source": src, "feasible": not viol, "violations": viol, "segments_checked": checked,
             "checked": {"points": points, "spacing_m": spacing_m, "along": "arc length"}, "peak_power_w": peak, "notes": notes}
@@ -490,6 +587,7 @@ def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain
 
 __all__ = [
     "check_profile_data",
+    "check_route_profile_data",
     "check_plan_data",
     "DENSE_SPACING_M",
     "PathMotionCheck",

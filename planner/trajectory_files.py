@@ -33,7 +33,7 @@ class FileCheck:
     Attributes
     ----------
     kind : str
-        ``trajectory`` (a table or a log's commands), ``profile`` or ``plan``.
+        ``trajectory`` (a table or a log's commands), ``profile``, ``route-profile`` or ``plan``.
     source : str
         The file.
     result : TrajectoryCheck, PathMotionCheck or dict
@@ -214,6 +214,91 @@ def _log_commands(path: Path, vehicle: Vehicle, terrain: Terrain, pitch: float, 
     return res, _timed(res, t, th, terrain)
 
 
+#: a change of the direction of travel across a rest larger than this is a turn in place or a reversal [rad]
+REST_TURN_RAD = 0.05
+#: the direction of travel before and after a rest is measured over at least this chord [m]
+DIRECTION_CHORD_M = 0.01
+
+
+def turns_at_rest(t: np.ndarray, x: np.ndarray, y: np.ndarray, *, rest_m: float = 1e-6, chord_m: float = DIRECTION_CHORD_M,
+                  tol_rad: float = REST_TURN_RAD) -> list[tuple[float, float]]:
+    """Where a timed ``t,x,y`` trajectory turns while at rest: a turn in place, or a change
+    between forward and reverse.
+
+    The robot is at rest where two consecutive positions are within ``rest_m``, and at a
+    sample where the direction of travel reverses (the chords either side differ by more
+    than 90 degrees: it must stop there). Across each rest the direction of travel is
+    measured over the last ``chord_m`` before it and the first ``chord_m`` after it; where
+    they differ by more than ``tol_rad`` the heading changed with no travel, which positions
+    alone cannot time.
+
+    Parameters
+    ----------
+    t, x, y : ndarray (N,)
+        Time [s] and position [m].
+    rest_m : float
+        Largest step between two positions at rest [m].
+    chord_m : float
+        Travel over which a direction is measured [m].
+    tol_rad : float
+        Largest change of direction across a rest that is not a turn [rad].
+
+    Returns
+    -------
+    list of (float, float)
+        ``(t [s], change of the direction of travel [rad], CCW positive in (-pi, pi])`` of
+        each, in order; ``t`` is when the robot stops.
+    """
+    t, x, y = (np.asarray(a, float) for a in (t, x, y))
+    dx, dy = np.diff(x), np.diff(y)
+    step = np.hypot(dx, dy)
+    moving = step > rest_m
+    ang = np.arctan2(dy, dx)
+    # a sample between two moving chords more than 90 degrees apart: the robot stopped there
+    cusp = np.zeros(step.size + 1, bool)
+    turn = np.abs(np.angle(np.exp(1j * np.diff(ang))))
+    cusp[1:-1] = moving[:-1] & moving[1:] & (turn > math.pi / 2)
+    out: list[tuple[float, float]] = []
+    n = step.size  # intervals; samples 0..n
+    k = 0
+    while k < n:
+        if moving[k] and not cusp[k + 1]:
+            k += 1
+            continue
+        if moving[k]:  # a reversal at sample k + 1: it stops and restarts there
+            stop_i = j = k + 1
+        else:  # at rest over intervals k..j-1: stops at sample k, restarts from sample j
+            stop_i = j = k
+            while j < n and not moving[j]:
+                j += 1
+        if 0 < stop_i and j < n:  # a direction on both sides (not at rest at the start or the end)
+            a = stop_i - 1
+            while a > 0 and math.hypot(x[stop_i] - x[a], y[stop_i] - y[a]) < chord_m:
+                a -= 1
+            b_ = j + 1
+            while b_ < n and math.hypot(x[b_] - x[j], y[b_] - y[j]) < chord_m:
+                b_ += 1
+            before = math.atan2(y[stop_i] - y[a], x[stop_i] - x[a])
+            after = math.atan2(y[b_] - y[j], x[b_] - x[j])
+            d = math.remainder(after - before, 2 * math.pi)
+            if abs(d) > tol_rad:
+                out.append((float(t[stop_i]), float(d)))
+        k = max(j, k + 1)
+    return out
+
+
+def _refuse_turns_without_heading(src: str, t: np.ndarray, x: np.ndarray, y: np.ndarray) -> None:
+    """Exit 2 (``InputError``) where a ``t,x,y`` trajectory turns at rest: the positions do not
+    time the turn, so its power cannot be checked; a heading column lets it be."""
+    found = turns_at_rest(t, x, y)
+    if found:
+        t0, d = found[0]
+        what = "a change between forward and reverse" if abs(d) > math.radians(150) else "a turn in place"
+        more = f" (and {len(found) - 1} more)" if len(found) > 1 else ""
+        raise InputError(f"{src}: at t = {t0:g} s the robot is at rest and its direction of travel changes by {math.degrees(d):+.1f} deg "
+                         f"({what}){more}: positions alone cannot time it, so it cannot be checked; add a heading column (t,x,y,heading [rad])")
+
+
 def _table(path: Path, vehicle: Vehicle, terrain: Terrain, pitch: float, law: str, mapping: str | None) -> tuple[Any, Trajectory]:
     from .paths import read_columns
 
@@ -228,6 +313,8 @@ def _table(path: Path, vehicle: Vehicle, terrain: Terrain, pitch: float, law: st
         return res, _timed(res, d["t"], th, terrain)
     if "t" in cols and "x" in cols and "y" in cols:
         d = read_columns(path, ["t", "x", "y"], ["heading", "pitch"])
+        if d.get("heading") is None:
+            _refuse_turns_without_heading(src, d["t"], d["x"], d["y"])
         th = d.get("pitch", pitch)
         res = K.check_poses(vehicle, terrain, d["t"], d["x"], d["y"], d.get("heading"), th, law=law, source=src)
         return res, _timed(res, d["t"], th, terrain)
@@ -292,6 +379,12 @@ def check_file(path: str | Path, vehicle: Vehicle, terrain: Terrain, *, pitch: f
         data = load_json(path)
         if not isinstance(data, Mapping):
             raise InputError(f"{path}: expected a JSON object")
+        if data.get("kind") == "route-profile":  # `skidsteer profile PLAN.json --json`: leg by leg
+            from .paths import scenario_map
+
+            tmap = scenario_map(data.get("scenario"))
+            report = K.check_route_profile_data(data, str(path), vehicle, terrain, known=map_terrains(tmap), tmap=tmap, law=law)
+            return FileCheck("route-profile", str(path), report)
         if "segments" in data and "profile" not in data:
             from .paths import scenario_map
 
@@ -307,4 +400,4 @@ def check_file(path: str | Path, vehicle: Vehicle, terrain: Terrain, *, pitch: f
     return FileCheck(kind, str(path), res, tr, assessment)
 
 
-__all__ = ["FileCheck", "check_file", "map_terrains", "path_scenario", "load_profile_path", "table_columns"]
+__all__ = ["FileCheck", "check_file", "turns_at_rest", "REST_TURN_RAD", "DIRECTION_CHORD_M", "map_terrains", "path_scenario", "load_profile_path", "table_columns"]

@@ -47,6 +47,11 @@ def _fmt_violation(v: Mapping[str, Any], time_axis: bool) -> str:
         where = f" at t = {v['at']:.3f} s" if time_axis else f" at s = {v['at']:.3f} m"
         if v.get("at_s_m") is not None and time_axis:
             where += f" (s = {v['at_s_m']:.3f} m)"
+    if v.get("at_heading_change_rad") is not None:  # a turn in place: where in the turn
+        where = f" at {math.degrees(v['at_heading_change_rad']):.1f} deg into the turn in place"
+    for k in ("segment", "leg"):
+        if v.get(k) is not None:
+            where += f" ({k} {v[k]})"
     n = v.get("samples_violating")
     return f"  {who} {v['quantity']}: requires {v['required']:.4g} {unit} > limit {v['limit']:.4g} {unit}{where}" + (f" [{n} evaluations]" if n else "")
 
@@ -157,6 +162,15 @@ def run(args: argparse.Namespace) -> int:
                  "FEASIBLE" if fc.feasible else "INFEASIBLE"] + [_fmt_violation(v, False) for v in report["violations"]] + [f"notes: {'; '.join(report['notes'])}"]
         if args.params:
             lines.append("coverage: not assessed for a plan checked as steady arcs (check its `skidsteer profile` output for coverage and an energy interval)")
+        C.emit(args, report, "\n".join(lines))
+        return 0 if fc.feasible else 1
+    if fc.kind == "route-profile":
+        C.refuse_out(args, f"{fc.source} is a profiled route checked leg by leg, which has no plot; --out DIR applies to a log, table or profile")
+        ck = report["checked"]
+        pk = report["peak_power_w"]
+        lines = [f"{fc.source}: profiled route checked at {ck['points']} points (runs every {1e3 * ck['spacing_m']:.1f} mm, turns in place every {ck['turn_spacing_rad']:.3f} rad)",
+                 f"  duration {report['duration_s']:.3f} s, energy {report['energy_j']:.2f} J, peak power left {pk['left']:.2f} W, right {pk['right']:.2f} W",
+                 "FEASIBLE" if fc.feasible else "INFEASIBLE"] + [_fmt_violation(v, False) for v in report["violations"]] + [f"notes: {'; '.join(report['notes'])}"]
         C.emit(args, report, "\n".join(lines))
         return 0 if fc.feasible else 1
     plots: list[str] = []
