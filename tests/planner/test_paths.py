@@ -38,16 +38,22 @@ def test_waypoints_with_headings_follow_them():
     assert np.allclose(g.curvature, 0.0, atol=1e-12) and p.length == pytest.approx(2.0)
 
 
-def test_plan_segments_become_pieces_and_point_turns_are_noted():
+def test_plan_segments_become_pieces_and_a_turn_in_place_is_refused():
+    # one path over arc length cannot hold a heading change at no length: read through, it
+    # would run on in the old heading (the route the plan drew is another)
     plan = {"segments": [
         {"start": {"x": 0, "y": 0, "heading": 0}, "length_m": 1.0, "radius_m": "inf", "terrain": "vinyl", "speed_mps": 0.5},
-        {"length_m": 0.0, "radius_m": 0.0, "terrain": "vinyl"},
         {"length_m": math.pi / 2, "radius_m": -1.0, "terrain": "vinyl", "speed_mps": 0.4},
     ]}
     p = pp.from_plan(plan)
     assert p.length == pytest.approx(1.0 + math.pi / 2)
-    assert any("point turn" in n for n in p.notes)
     assert p.curvature(1.0 + math.pi / 4) == pytest.approx(-1.0)
+    turn = {"kind": "turn-in-place", "length_m": 0.0, "angle_rad": 1.0, "terrain": "vinyl"}
+    with pytest.raises(InputError, match="segment 1: a turn in place"):
+        pp.from_plan({"segments": [plan["segments"][0], turn, plan["segments"][1]]})
+    back = dict(plan["segments"][1], speed_mps=-0.4)
+    with pytest.raises(InputError, match="segment 1: the direction of travel changes"):
+        pp.from_plan({"segments": [plan["segments"][0], back]})
 
 
 @pytest.mark.parametrize(

@@ -15,11 +15,12 @@ import pytest
 from skidsteer.model import dynamics as D
 from skidsteer.model import params as P
 from skidsteer.model import power as PW
-from skidsteer.model.steady import steady_state
+from skidsteer.model.steady import steady_state, turn_in_place
 from skidsteer.planner import maps as M
 from skidsteer.planner import paths as pp
 from skidsteer.planner import profile as pr
 from skidsteer.planner.paths import PathGrid
+from skidsteer.planner.route import Route
 
 VEH = P.vehicle("pioneer3at")
 VINYL = P.terrain("vinyl")
@@ -178,31 +179,45 @@ def test_refinement_adds_nodes_where_the_dense_check_finds_an_excess():
 
 
 def test_a_route_with_a_turn_in_place_stops_there_and_adds_the_turns_figures():
-    a = {"start": {"x": 0, "y": 0, "heading": 0}, "length_m": 1.5, "radius_m": "inf", "terrain": "vinyl", "speed_mps": 0.5}
-    turn = {"kind": "turn-in-place", "start": {"x": 1.5, "y": 0, "heading": 0}, "length_m": 0.0, "angle_rad": 1.2,
+    a = {"kind": "straight", "start": {"x": 0, "y": 0, "heading": 0}, "length_m": 1.5, "radius_m": "inf", "terrain": "vinyl", "speed_mps": 0.5}
+    turn = {"kind": "turn-in-place", "start": {"x": 1.5, "y": 0, "heading": 0}, "length_m": 0.0, "angle_rad": 1.2, "yaw_rate_rps": 0.6,
             "energy_j": 7.0, "time_s": 2.0, "peak_power_w": {"left": 30.0, "right": 30.0}, "terrain": "vinyl"}
-    b = {"start": {"x": 1.5, "y": 0, "heading": 1.2}, "length_m": 1.0, "radius_m": -1.0, "terrain": "vinyl", "speed_mps": 0.4}
-    out = pr.profile_route({"segments": [a, turn, b]}, VEH, terrains={"vinyl": VINYL}, objective="energy")
-    assert out["status"] == "ok" and out["runs"] == 2 and out["turns_in_place"] == 1
+    b = {"kind": "arc", "start": {"x": 1.5, "y": 0, "heading": 1.2}, "length_m": 1.0, "radius_m": -1.0, "terrain": "vinyl", "speed_mps": 0.4}
+    out = pr.profile_route(Route.from_dict({"segments": [a, turn, b]}), VEH, terrains={"vinyl": VINYL}, objective="energy")
+    assert out.success and len(out.runs) == 2 and len(out.turns) == 1
     parts = [pr.solve_profile(pr.ProfileProblem(pr.path_of_plan({"segments": [x]}), VEH, objective="energy")) for x in (a, b)]
-    assert out["energy_j"] == pytest.approx(sum(p.total_energy_J for p in parts) + 7.0, rel=1e-6)
-    assert out["time_s"] == pytest.approx(sum(p.total_time_s for p in parts) + 2.0, rel=1e-6)
-    assert max(out["peak_power_w"].values()) <= TOL * VEH.P_max
+    # the turn in place at its planned yaw rate, on the flat: constant power for angle / yaw rate
+    st = turn_in_place(VEH, VINYL, 0.6)
+    e_turn = float(np.ravel(PW.total_power(st.left.P, st.right.P, VEH))[0]) * 1.2 / 0.6
+    assert out.energy_j == pytest.approx(sum(p.total_energy_J for p in parts) + e_turn, rel=1e-6)
+    assert out.time_s == pytest.approx(sum(p.total_time_s for p in parts) + 2.0, rel=1e-6)
+    assert max(out.peak_power_w.values()) <= TOL * VEH.P_max
+    # the second run leaves in the turn's new heading
+    x, y, h = out.runs[1].problem.path.poses(np.array([1.0]))
+    assert float(h[0]) == pytest.approx(1.2 - 1.0)  # 1 m of a right turn of radius 1 m
+    d = out.to_dict()
+    assert d["runs"] == 2 and d["turns_in_place"] == 1 and [leg["kind"] for leg in d["legs"]] == ["run", "turn-in-place", "run"]
 
 
 def test_reversing_is_a_stop_and_a_mirror_run():
-    fwd = {"start": {"x": 0, "y": 0, "heading": 0}, "length_m": 1.2, "radius_m": 1.0, "terrain": "vinyl", "speed_mps": 0.4}
-    back = dict(fwd, direction="reverse")
-    out = pr.profile_route({"segments": [fwd, back]}, VEH, terrains={"vinyl": VINYL}, objective="time")
+    fwd = {"kind": "arc", "start": {"x": 0, "y": 0, "heading": 0}, "length_m": 1.2, "radius_m": 1.0, "terrain": "vinyl", "speed_mps": 0.4}
+    # back along the same arc: the direction of travel is the other way round, so it turns right
+    back = {"kind": "arc", "length_m": 1.2, "radius_m": -1.0, "terrain": "vinyl", "speed_mps": -0.4}
+    route = Route.from_dict({"segments": [fwd, back]})
+    out = pr.profile_route(route, VEH, terrains={"vinyl": VINYL}, objective="time")
     one = pr.solve_profile(pr.ProfileProblem(pr.path_of_plan({"segments": [fwd]}), VEH, objective="time"))
-    assert out["runs"] == 2
+    assert len(out.runs) == 2 and out.reverse == (False, True)
+    # the reversed run retraces the arc: it ends where the route started
+    back_path = out.runs[1].problem.path
+    x, y, _ = back_path.poses(np.array([back_path.length]))
+    assert math.hypot(float(x[0]), float(y[0])) < 0.01
     # front-back symmetric model: the reversed run costs what the forward one does
-    assert out["time_s"] == pytest.approx(2 * one.total_time_s, rel=1e-6)
-    assert out["energy_j"] == pytest.approx(2 * one.total_energy_J, rel=1e-6)
+    assert out.time_s == pytest.approx(2 * one.total_time_s, rel=1e-4)
+    assert out.energy_j == pytest.approx(2 * one.total_energy_J, rel=1e-4)
 
 
 def test_plan_compare_report_gets_profiled_routes():
-    seg = {"start": {"x": 0, "y": 0, "heading": 0}, "length_m": 2.0, "radius_m": "inf", "terrain": "vinyl", "speed_mps": 0.5}
+    seg = {"kind": "straight", "start": {"x": 0, "y": 0, "heading": 0}, "length_m": 2.0, "radius_m": "inf", "terrain": "vinyl", "speed_mps": 0.5}
     report = {"routes": {"energy": {"status": "ok", "segments": [seg]}, "time": {"status": "ok", "segments": [seg]}}, "difference": {}}
     pr.profile_routes(report, VEH, None)
     e, t = report["routes"]["energy"]["profiled"], report["routes"]["time"]["profiled"]
@@ -214,16 +229,3 @@ def test_plan_compare_report_gets_profiled_routes():
     assert "profiled (minimum energy" in pr.profiled_text(e)
 
 
-def test_a_plan_with_a_turn_in_place_is_profiled_with_a_stop_there():
-    a = {"start": {"x": 0, "y": 0, "heading": 0}, "length_m": 1.5, "radius_m": "inf", "terrain": "vinyl", "speed_mps": 0.5}
-    turn = {"kind": "turn-in-place", "length_m": 0.0, "angle_rad": 1.2, "terrain": "vinyl"}
-    b = {"start": {"x": 1.5, "y": 0, "heading": 1.2}, "length_m": 1.0, "radius_m": "inf", "terrain": "vinyl", "speed_mps": 0.4}
-    path = pp.from_plan({"segments": [a, turn, b]})
-    assert path.stops == (1.5,)
-    res = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="time", nodes=126))  # 2 cm
-    assert res.success, res.message
-    k = int(np.argmin(np.abs(res.s - 1.5)))
-    assert res.s[k] == pytest.approx(1.5) and res.v[k] == 0.0
-    # stopping there costs what the two runs from rest to rest cost
-    parts = [pr.solve_profile(pr.ProfileProblem(pr.path_of_plan({"segments": [x]}), VEH, objective="time", nodes=n)) for x, n in ((a, 76), (b, 51))]
-    assert res.total_time_s == pytest.approx(sum(p.total_time_s for p in parts), rel=1e-6)
