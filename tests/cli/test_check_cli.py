@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import math
+
+import numpy as np
 
 import pytest
 
@@ -125,3 +128,71 @@ def test_hostile_json_exits_2_with_one_line(tmp_path, capsys, data, match):
 def test_absurd_pitch_exits_2(capsys):
     code, _, err = run(capsys, "check", "--speed", "0.5", "--radius", "1", "--pitch", "10")
     assert code == 2 and "--pitch 10" in err
+
+
+def _turn_at_rest_rows(with_heading: bool, *, angle=math.pi / 2, yaw=1.0, back=False):
+    """East 1 m (a smooth start and stop), a turn in place of ``angle`` at ``yaw`` rad/s, then
+    1 m in the new heading (or, ``back``, 1 m backwards with no turn)."""
+    T = 6.0
+    rows = []
+    for t in np.linspace(0.0, T, 121):  # cosine ramp: rest to rest, peak 0.26 m/s
+        rows.append((t, 0.5 * (1 - math.cos(math.pi * t / T)), 0.0, 0.0))
+    t0 = T
+    if not back and angle:
+        for t in np.linspace(0.0, abs(angle) / yaw, 40)[1:]:
+            rows.append((t0 + t, 1.0, 0.0, math.copysign(yaw * t, angle)))
+        t0 += abs(angle) / yaw
+    h = 0.0 if back else angle
+    d = -1.0 if back else 1.0
+    for t in np.linspace(0.0, T, 121)[1:]:
+        u = d * 0.5 * (1 - math.cos(math.pi * t / T))
+        rows.append((t0 + t, 1.0 + u * math.cos(h), u * math.sin(h), h))
+    head = "t,x,y,heading" if with_heading else "t,x,y"
+    return "\n".join([head] + [",".join(f"{v:.9f}" for v in (r if with_heading else r[:3])) for r in rows]) + "\n"
+
+
+def test_a_turn_in_place_in_a_t_x_y_trajectory_asks_for_a_heading_column(tmp_path, capsys):
+    # stops heading east, turns 90 degrees in place at 1 rad/s, leaves heading north: the
+    # positions do not move during the turn, so without a heading it was FEASIBLE at a few W
+    f = tmp_path / "turn.csv"
+    f.write_text(_turn_at_rest_rows(False))
+    code, _, err = run(capsys, "check", str(f), "--vehicle", "pioneer3at", "--terrain", "vinyl")
+    assert code == 2
+    assert "t = 6 s" in err and "+90.0 deg" in err and "turn in place" in err and "heading column" in err
+    # with a heading column it is evaluated: the turn's power is seen
+    g = tmp_path / "turn_h.csv"
+    g.write_text(_turn_at_rest_rows(True))
+    code, out, _ = run(capsys, "check", str(g), "--json")
+    d = json.loads(out)
+    from skidsteer.model import params as P
+    from skidsteer.model.steady import turn_in_place
+
+    st = turn_in_place(P.vehicle("pioneer3at"), P.terrain("vinyl"), 1.0)
+    steady_turn_w = float(max(np.max(st.left.P), np.max(st.right.P)))
+    assert code in (0, 1)
+    assert max(d["peak"]["P_l_W"], d["peak"]["P_r_W"]) >= 0.99 * steady_turn_w
+
+
+def test_a_change_to_reverse_in_a_t_x_y_trajectory_asks_for_a_heading_column(tmp_path, capsys):
+    f = tmp_path / "back.csv"
+    f.write_text(_turn_at_rest_rows(False, back=True))
+    code, _, err = run(capsys, "check", str(f))
+    assert code == 2 and "t = 6 s" in err and "forward and reverse" in err and "heading column" in err
+
+
+def test_a_stop_without_a_turn_is_checked_as_before(tmp_path, capsys):
+    f = tmp_path / "stop.csv"
+    f.write_text(_turn_at_rest_rows(False, angle=0.0))
+    code, out, _ = run(capsys, "check", str(f), "--json")
+    assert code in (0, 1) and "feasible" in json.loads(out)
+
+
+def test_turns_at_rest_finds_the_time_and_the_change():
+    from skidsteer.planner.trajectory_files import turns_at_rest
+
+    t = np.arange(8.0)
+    x = np.array([0, 1, 2, 2, 2, 2, 2, 2.0])
+    y = np.array([0, 0, 0, 0, 1, 2, 1, 0.0])  # stops at t = 2 and turns left; reverses at t = 5
+    found = turns_at_rest(t, x, y)
+    assert [f[0] for f in found] == [2.0, 5.0]
+    assert found[0][1] == pytest.approx(math.pi / 2) and abs(found[1][1]) == pytest.approx(math.pi)
