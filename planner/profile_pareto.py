@@ -213,4 +213,206 @@ def pareto_front(problem: ProfileProblem, points: int = 8, progress: Callable[[i
     return ParetoFront(fast, slow, tuple(out), differences(fast, slow))
 
 
-__all__ = ["ParetoFront", "pareto_front", "differences"]
+@dataclass(frozen=True)
+class RoutePoint:
+    """One point of a route's front: every run at one of its own front's profiles.
+
+    Attributes
+    ----------
+    time_limit_s : float
+        The route's time limit this point minimises the energy under [s].
+    runs : tuple of ProfileResult
+        Each run's profile, in order.
+    turns_time_s, turns_energy_j : float
+        The turns in place's time [s] and energy [J].
+    turns_peak_w : (float, float)
+        The turns in place's largest power of the left and the right motor [W].
+    """
+
+    time_limit_s: float
+    runs: tuple[ProfileResult, ...]
+    turns_time_s: float
+    turns_energy_j: float
+    turns_peak_w: tuple[float, float] = (-np.inf, -np.inf)
+
+    @property
+    def total_time_s(self) -> float:
+        """The route's time [s]."""
+        return float(sum(r.total_time_s for r in self.runs) + self.turns_time_s)
+
+    @property
+    def total_energy_J(self) -> float:
+        """The route's energy [J]."""
+        return float(sum(r.total_energy_J for r in self.runs) + self.turns_energy_j)
+
+    def row(self) -> dict[str, Any]:
+        """The point as a row of ``pareto --json``'s ``points``."""
+        parts = {k: float(sum(r.energy_parts.get(k, 0.0) for r in self.runs)) for k in ("copper", "resistance", "discarded_generation")}
+        return {"time_limit_s": self.time_limit_s, "total_time_s": self.total_time_s, "total_energy_J": self.total_energy_J,
+                "copper_J": parts["copper"], "resistance_J": parts["resistance"], "discarded_generation_J": parts["discarded_generation"],
+                "peak_P_l_W": max([float(np.max(r.P_l)) for r in self.runs] + [self.turns_peak_w[0]]),
+                "peak_P_r_W": max([float(np.max(r.P_r)) for r in self.runs] + [self.turns_peak_w[1]]),
+                "status": "optimal" if all(r.success for r in self.runs) else "failed", "solve_time_s": float(sum(r.solve_time_s for r in self.runs)),
+                "run_time_limits_s": [r.deadline_s for r in self.runs]}
+
+
+@dataclass(frozen=True)
+class RouteParetoFront:
+    """The time-versus-energy front of a route of several runs (stops at turns in place and
+    changes of direction), each run from rest to rest.
+
+    The route's minimum energy under a time limit splits the time among its runs where the
+    energy each saves per second is equal. Each run's front (``pareto_front``) is a set of
+    solved profiles; the route's points are the breakpoints of the greedy split over those
+    fronts' lower convex hulls: every point is a combination of solved profiles, one per run.
+
+    Attributes
+    ----------
+    fronts : tuple of ParetoFront
+        Each run's.
+    points : tuple of RoutePoint
+        From the minimum time to the minimum energy.
+    turns_time_s, turns_energy_j : float
+    status : ProfileStatus
+    message : str
+    """
+
+    fronts: tuple[ParetoFront, ...]
+    points: tuple[RoutePoint, ...]
+    turns_time_s: float = 0.0
+    turns_energy_j: float = 0.0
+    status: ProfileStatus = ProfileStatus.OK
+    message: str = ""
+
+    @property
+    def status_text(self) -> str:
+        """The JSON ``status`` of the front."""
+        return str(self.status) if self.status == ProfileStatus.OK else self.message
+
+    @property
+    def min_time(self) -> RoutePoint:
+        """Every run at its minimum time."""
+        return self.points[0]
+
+    @property
+    def min_energy(self) -> RoutePoint:
+        """Every run at its minimum energy."""
+        return self.points[-1]
+
+    def table(self) -> list[dict[str, Any]]:
+        """One row per point (``pareto --json``'s points)."""
+        return [p.row() for p in self.points]
+
+    def differences(self) -> dict[str, Any]:
+        """The energy gap by cause, summed over the runs (:func:`differences` of each)."""
+        parts = [f.differences for f in self.fronts if f.differences]
+        if not parts:
+            return {}
+        lengths = np.array([float(f.min_time.s[-1]) for f in self.fronts if f.differences])
+        return {"energy_gap_J": float(sum(d["energy_gap_J"] for d in parts)),
+                "gap_by_phase_J": {k: float(sum(d["gap_by_phase_J"][k] for d in parts)) for k in parts[0]["gap_by_phase_J"]},
+                "fraction_of_path_same_speed": float(np.sum(lengths * [d["fraction_of_path_same_speed"] for d in parts]) / np.sum(lengths)),
+                "resistance_work_per_m_J": {"min": min(d["resistance_work_per_m_J"]["min"] for d in parts), "max": max(d["resistance_work_per_m_J"]["max"] for d in parts)},
+                "note": parts[0]["note"] + " Summed over the route's runs."}
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``pareto --json`` object of a route (the keys of a path's, plus ``runs``,
+        ``turns_in_place_time_s`` and ``turns_in_place_energy_j``)."""
+        if self.status != ProfileStatus.OK:
+            return {"status": self.status_text, "points": [], "differences": {}}
+        a, b = self.min_time, self.min_energy
+        return {"status": self.status_text, "min_time_s": a.total_time_s, "energy_at_min_time_J": a.total_energy_J,
+                "min_energy_J": b.total_energy_J, "time_at_min_energy_s": b.total_time_s,
+                "energy_saving_fraction": 1 - b.total_energy_J / a.total_energy_J, "points": self.table(), "differences": self.differences(),
+                "runs": len(self.fronts), "turns_in_place_time_s": self.turns_time_s, "turns_in_place_energy_j": self.turns_energy_j}
+
+
+def _hull(front: ParetoFront) -> list[ProfileResult]:
+    """The solved profiles of a run's front on its lower convex hull, by increasing time."""
+    pts = sorted({id(r): r for r in (front.min_time, *front.points, front.min_energy) if r.success}.values(), key=lambda r: r.total_time_s)
+    hull: list[ProfileResult] = []
+    for r in pts:
+        if hull and r.total_energy_J >= hull[-1].total_energy_J:
+            continue  # slower and no cheaper: never the minimum under a time limit
+        while len(hull) >= 2:
+            a, b = hull[-2], hull[-1]
+            # b above the chord from a to r: not on the lower hull
+            if (b.total_energy_J - a.total_energy_J) * (r.total_time_s - a.total_time_s) >= (r.total_energy_J - a.total_energy_J) * (b.total_time_s - a.total_time_s):
+                hull.pop()
+            else:
+                break
+        hull.append(r)
+    return hull
+
+
+def route_pareto_front(route: Any, vehicle: Any, *, tmap: Any = None, terrains: Any = None, settings: Any = None, points: int = 8,
+                       transition_m: float | None = None, progress: Callable[[int, int], None] | None = None) -> RouteParetoFront:
+    """The time-versus-energy front of a planned route (``route.Route``), its runs from rest to rest.
+
+    Parameters
+    ----------
+    route : Route
+    vehicle : Vehicle
+    tmap : TerrainMap, optional
+        The map (grade and terrains).
+    terrains : mapping str -> Terrain, optional
+    settings : mapping, optional
+        ``ProfileProblem`` fields for every run (as ``profile.profile_route``).
+    points : int
+        Points of the route's front, and of each run's, >= 2.
+    transition_m : float, optional
+    progress : callable (done, total), optional
+        Told the runs done.
+
+    Returns
+    -------
+    RouteParetoFront
+
+    Raises
+    ------
+    InputError
+        ``points`` < 2.
+    """
+    from .route import RouteRun, evaluate_turn, route_terrains
+
+    if points < 2:
+        raise InputError(f"points {points}: need at least 2", param="points")
+    terr = route_terrains(tmap, terrains, [s.terrain for s in route.segments])
+    st = dict(settings or {})
+    st.pop("v_start", None), st.pop("v_end", None)
+    legs = route.legs()
+    runs = [x for x in legs if isinstance(x, RouteRun)]
+    turns = [evaluate_turn(x, vehicle, terr, tmap, law=st.get("law", "exponential")) for x in legs if not isinstance(x, RouteRun)]
+    tt, te = float(sum(t.time_s for t in turns)), float(sum(t.energy_j for t in turns))
+    tp = (max([t.peak_power_w["left"] for t in turns], default=-np.inf), max([t.peak_power_w["right"] for t in turns], default=-np.inf))
+    fronts = []
+    for k, run in enumerate(runs):
+        pb = ProfileProblem(run.path(tmap, transition_m=transition_m, source=f"route run {k}"), vehicle, terrains=terr, objective="energy", **st)
+        f = pareto_front(pb, points=points)
+        if f.status != ProfileStatus.OK:
+            return RouteParetoFront(tuple(fronts), (), tt, te, f.status, f"run {k}: {f.status_text}: {f.min_time.message or f.min_energy.message}")
+        fronts.append(f)
+        if progress:
+            progress(k + 1, len(runs))
+    hulls = [_hull(f) for f in fronts]
+    idx = [0] * len(hulls)
+    # each hull edge: (energy saved per second, run); taken in order of the saving per second
+    edges = sorted(((h[j + 1].total_energy_J - h[j].total_energy_J) / (h[j + 1].total_time_s - h[j].total_time_s), k, j)
+                   for k, h in enumerate(hulls) for j in range(len(h) - 1))
+    combos = [tuple(h[0] for h in hulls)]
+    for _, k, _j in edges:
+        idx[k] += 1
+        combos.append(tuple(h[i] for h, i in zip(hulls, idx)))
+    times = np.array([sum(r.total_time_s for r in c) + tt for c in combos])
+    T0, T1 = float(times[0]), float(times[-1])
+    chosen: list[RoutePoint] = []
+    for f in np.linspace(0.0, 1.0, points):
+        T = T0 + f * (T1 - T0)
+        i = int(np.flatnonzero(times <= T * (1 + 1e-9))[-1])
+        p = RoutePoint(T, combos[i], tt, te, tp)
+        if not chosen or chosen[-1].runs != p.runs:
+            chosen.append(p)
+    return RouteParetoFront(tuple(fronts), tuple(chosen), tt, te)
+
+
+__all__ = ["ParetoFront", "pareto_front", "differences", "RouteParetoFront", "RoutePoint", "route_pareto_front"]

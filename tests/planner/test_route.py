@@ -248,3 +248,26 @@ def test_a_route_with_a_turn_in_place_on_a_hill_is_evaluated_at_its_worst_headin
     drawn = np.asarray(PW.total_power(st.left.P, st.right.P, veh), float)
     assert ev.energy_j == pytest.approx(float(np.trapezoid(drawn, h / yaw)), rel=1e-4)
     assert ev.time_s == pytest.approx(2 * math.pi / yaw)
+
+
+def test_a_routes_front_runs_from_its_minimum_time_to_its_minimum_energy():
+    from skidsteer.planner.profile_pareto import route_pareto_front
+
+    veh, vinyl = P.vehicle("pioneer3at"), P.terrain("vinyl")
+    a = {"kind": "straight", "start": {"x": 0, "y": 0, "heading": 0}, "length_m": 1.5, "radius_m": "inf", "terrain": "vinyl", "speed_mps": 0.5}
+    turn = {"kind": "turn-in-place", "start": {"x": 1.5, "y": 0, "heading": 0}, "length_m": 0.0, "angle_rad": 1.2, "yaw_rate_rps": 0.6, "terrain": "vinyl"}
+    b = {"kind": "arc", "start": {"x": 1.5, "y": 0, "heading": 1.2}, "length_m": 1.0, "radius_m": -1.0, "terrain": "vinyl", "speed_mps": 0.4}
+    route = Route.from_dict({"segments": [a, turn, b]})
+    front = route_pareto_front(route, veh, terrains={"vinyl": vinyl}, points=4)
+    assert front.status == "ok" and len(front.fronts) == 2
+    fast = pr.profile_route(route, veh, terrains={"vinyl": vinyl}, objective="time")
+    slow = pr.profile_route(route, veh, terrains={"vinyl": vinyl}, objective="energy")
+    assert front.min_time.total_time_s == pytest.approx(fast.time_s, rel=0.005)
+    assert front.min_energy.total_energy_J == pytest.approx(slow.energy_j, rel=0.005)
+    T = [p.total_time_s for p in front.points]
+    E = [p.total_energy_J for p in front.points]
+    assert T == sorted(T) and E == sorted(E, reverse=True)
+    for p in front.points:  # each point is a set of solved profiles within its time limit
+        assert p.total_time_s <= p.time_limit_s * (1 + 1e-9) and all(r.success for r in p.runs)
+    d = front.to_dict()
+    assert d["runs"] == 2 and d["turns_in_place_time_s"] == pytest.approx(2.0)
