@@ -32,9 +32,14 @@ each planner's route for seeds 1..``--seeds`` (a scenario ``outdoor:free`` is th
 (``ompl``: the sampled route plus its local descent alone); reported as cost / lattice cost
 and the spread (max - min) / min over the seeds.
 
+``--verification`` measures what the dense verification of every returned route costs:
+the outdoor energy route planned with and without it (``solve(verify=False)``: the speeds
+from 5 cm samples, as before the verification), alternated ``--runs`` times in one run,
+as a ratio of the median plan times.
+
 Usage: python benchmarks/bench_planner.py [--json] [--scenarios outdoor,lab]
        [--planners bitstar,rrtstar] [--time 2] [--dt 0.25] [--seed 1] [--arena DIR] [--runs 3]
-       [--optimality [--seeds 3] [--objectives energy,time]]
+       [--optimality [--seeds 3] [--objectives energy,time]] [--verification [--runs 3]]
 """
 
 from __future__ import annotations
@@ -207,6 +212,33 @@ def _arena(scenarios: list[str], planners: list[str], time_s: float, dt: float, 
     return {"logs": logs, "database": str(db)}
 
 
+def _verification(scenario: str, objective: str, runs: int, iterations: int) -> dict[str, Any]:
+    """Plan time with and without the dense route verification (``solve(verify=...)``), the
+    two alternated ``runs`` times in this process on the same seeded, iteration-bounded
+    problem (so both plan the same route), and what the verification finds."""
+    import statistics
+    import time
+
+    m = load_map(scenario)
+    v = vehicle(m.vehicle_name)
+    kw = dict(seed=1, iterations=iterations, time_s=600.0)
+    solve(m, v, objective, **kw)  # warm caches (the fast model's tables, imports)
+    t: dict[bool, list[float]] = {True: [], False: []}
+    last: dict[bool, Any] = {}
+    for _ in range(runs):
+        for ver in (False, True):
+            t0 = time.perf_counter()
+            last[ver] = solve(m, v, objective, verify=ver, **kw)
+            t[ver].append(time.perf_counter() - t0)
+    on, off = statistics.median(t[True]), statistics.median(t[False])
+    r_on, r_off = last[True], last[False]
+    return {"scenario": scenario, "objective": objective, "runs": runs, "iterations": iterations,
+            "plan_s_with": on, "plan_s_without": off, "ratio": on / off,
+            "verified": r_on.verified, "peak_power_w_with": r_on.to_dict(m)["peak_power_w"] if r_on.ok else None,
+            "peak_power_w_without_at_5cm": r_off.exact.peak_power_w if r_off.ok else None,
+            "energy_j_with": r_on.exact.energy_j if r_on.ok else None, "energy_j_without": r_off.exact.energy_j if r_off.ok else None}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--json", action="store_true")
@@ -220,7 +252,18 @@ def main() -> int:
     ap.add_argument("--optimality", action="store_true", help="route quality against the state lattice and the spread over seeds")
     ap.add_argument("--seeds", type=int, default=3, help="--optimality: seeds 1..N per planner")
     ap.add_argument("--objectives", default="energy,time", help="--optimality: objectives")
+    ap.add_argument("--verification", action="store_true", help="plan time with / without the dense route verification (outdoor, energy)")
     a = ap.parse_args()
+    if a.verification:
+        row = _verification("outdoor", "energy", a.runs, 1500)
+        if a.json:
+            json.dump(row, sys.stdout, indent=2, default=float)
+            print()
+        else:
+            print(f"{row['scenario']} / {row['objective']}: plan {row['plan_s_with']:.2f} s with the dense verification, {row['plan_s_without']:.2f} s without "
+                  f"(ratio {row['ratio']:.3f}, median of {row['runs']}); verified {row['verified']['points']} points, "
+                  f"largest excess {max(row['verified']['max_excess_pct'].values()):+.2f} %")
+        return 0
     scenarios = [s for s in a.scenarios.split(",") if s]
     planners = [p for p in a.planners.split(",") if p]
     if any(p.lower().startswith("prm") for p in planners):

@@ -625,17 +625,17 @@ def _run_plan(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dict[str, An
 
 
 def _run_route_profile(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dict[str, Any], dict[str, Any]]:
-    from skidsteer.planner import paths as pp
     from skidsteer.planner import profile as pr
+    from skidsteer.planner.route import Route
 
     tmap, veh = _plan_model(inp)
-    path = pp.from_plan(inp["route"], source=f"candidate {inp.get('candidate_label', '')}")
+    # the candidate's route as planned: its runs from rest to rest, its turns in place, on the map's grade
+    route = Route.from_dict(inp["route"], source=f"candidate {inp.get('candidate_label', '')}")
     obj = inp.get("profile_objective", "weighted")
-    res = pr.solve_profile(pr.ProfileProblem(path=path, vehicle=veh, terrains={t.name: t for t in tmap.terrains}, objective=obj,
-                                             nodes=inp.get("nodes"), time_cost_W=inp.get("time_cost_w", 10.0)))
-    figures = {"energy_j": res.total_energy_J if res.success else None, "time_s": res.total_time_s if res.success else None,
-               "sample": inp["sample"], "candidate": inp["candidate"], "iterations": res.iterations}
-    return res.status_text, figures, {"message": res.message, "values": dict(inp["values"])}, {"solve_s": res.solve_time_s}
+    rp = pr.profile_route(route, veh, tmap=tmap, objective=obj, settings={"nodes": inp.get("nodes"), "time_cost_W": inp.get("time_cost_w", 10.0)})
+    figures = {"energy_j": rp.energy_j if rp.success else None, "time_s": rp.time_s if rp.success else None,
+               "sample": inp["sample"], "candidate": inp["candidate"], "iterations": int(sum(r.iterations for r in rp.runs))}
+    return str(rp.status), figures, {"message": rp.message, "values": dict(inp["values"])}, {"solve_s": float(sum(r.solve_time_s for r in rp.runs))}
 
 
 def _model(inp: Mapping[str, Any]) -> tuple[P.Vehicle, P.Terrain]:
