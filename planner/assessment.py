@@ -429,8 +429,10 @@ def profile_trajectory(res: Any) -> Trajectory:
 
 
 def route_profile_trajectory(rp: Any) -> Trajectory:
-    """A profiled route (``profile.RouteProfile``) as timed samples: each run's dense points
-    (a reversed run's wheels turning backwards, sides swapped), each turn in place's points.
+    """A profiled route (``profile.RouteProfile``) as timed samples.
+
+    Each run's dense points (a reversed run's wheels turning backwards, sides swapped), each
+    turn in place's points.
 
     Parameters
     ----------
@@ -479,7 +481,10 @@ def assess_route_profile(params_path: str, rp: Any) -> RouteAssessment:
     -------
     RouteAssessment
     """
-    veh = rp.runs[0].problem.vehicle if rp.runs else None
+    if not rp.success or not rp.runs:
+        why = f"the route was not profiled ({rp.status})"
+        return RouteAssessment(CoverageStatus.NOT_COVERED, None, IntervalStatus.NOT_COVERED, math.nan, None, coverage_note=why, interval_notes=(why,))
+    veh = rp.runs[0].problem.vehicle
     return assess_trajectory(params_path, route_profile_trajectory(rp), veh, law=rp.runs[0].problem.law if rp.runs else "exponential")
 
 

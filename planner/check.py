@@ -460,6 +460,19 @@ def check_route_profile_data(data: Mapping[str, Any], src: str, vehicle: Vehicle
                       "grade from the map" if tmap is not None else "grade as stored with each path"]}
 
 
+def _check_turn_segment(seg: Mapping[str, Any], where: str, k: int, vehicle: Vehicle, get: Any, tmap: Any, law: str,
+                        peak: dict[str, float]) -> tuple[int, list[dict[str, Any]]]:
+    """A plan's turn in place checked (``route.evaluate_turn``): its points and violations;
+    ``peak`` updated in place."""
+    from .route import evaluate_turn, segment_from_dict
+
+    tseg = segment_from_dict(seg, where)
+    terrains = {t.name: get(t.name) for t in tmap.terrains} if tmap is not None else {}
+    ev = evaluate_turn(tseg, vehicle, {**terrains, tseg.terrain: get(tseg.terrain)}, tmap, law=law)
+    peak["left"], peak["right"] = max(peak["left"], ev.peak_power_w["left"]), max(peak["right"], ev.peak_power_w["right"])
+    return ev.points, [dict(violation_dict(v), segment=k, at_heading_change_rad=v.at) for v in ev.violations]
+
+
 def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain: Terrain, *, known: Mapping[str, Terrain] | None = None,
                     tmap: Any = None, law: str = "exponential", spacing_m: float = DENSE_SPACING_M) -> dict[str, Any]:
     """A ``skidsteer plan --json`` output checked as planned.
@@ -508,21 +521,9 @@ def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain
         if length < 0:
             raise InputError(f"{where}: length {length:g} m is negative")
         if pp.is_turn_in_place(seg):  # at its yaw rate, every 0.01 rad of heading, with the map's grade along the heading
-            from .route import evaluate_turn, segment_from_dict
-
-            tseg = segment_from_dict(seg, where)
-            tr = get(tseg.terrain)
-            tmap_terrains = {t.name: get(t.name) for t in tmap.terrains} if tmap is not None else {}
-            ev = evaluate_turn(tseg, vehicle, {**tmap_terrains, tseg.terrain: tr}, tmap, law=law)
-            checked += 1
-            points += ev.points
-            turns += 1
-            peak["left"], peak["right"] = max(peak["left"], ev.peak_power_w["left"]), max(peak["right"], ev.peak_power_w["right"])
-            for v in ev.violations:
-                d = violation_dict(v)
-                d["segment"] = k
-                d["at_heading_change_rad"] = v.at
-                viol.append(d)
+            n_pts, found = _check_turn_segment(seg, where, k, vehicle, get, tmap, law, peak)
+            checked, points, turns = checked + 1, points + n_pts, turns + 1
+            viol += found
             continue
         if length == 0:
             notes.append(f"segment {k}: zero length: nothing to check")

@@ -1301,6 +1301,11 @@ class RouteProfile:
         return self.status == ProfileStatus.OK
 
     @property
+    def status_text(self) -> str:
+        """The JSON ``status``."""
+        return str(self.status)
+
+    @property
     def runs(self) -> tuple[ProfileResult, ...]:
         """The runs' profiles, in order."""
         return tuple(x for x in self.legs if isinstance(x, ProfileResult))
@@ -1362,6 +1367,37 @@ class RouteProfile:
                 turn = max(turn, x.turn_spacing_rad)
                 merge_excess(excess, x.max_excess_pct)
         return {"points": points, "spacing_m": spacing, "turn_spacing_rad": turn, "max_excess_pct": excess, "energy_j": self.energy_j, "time_s": self.time_s}
+
+    def text(self) -> str:
+        """The readable report (``profile PLAN.json``'s text).
+
+        Returns
+        -------
+        str
+        """
+        lines = [f"objective: {self.objective}   status: {self.status}"]
+        if not self.success:
+            return "\n".join(lines + [self.message])
+        r = self.route
+        lines.append(f"route: {r.scenario or 'plan'}  length {r.length_m:.3f} m, {len(self.runs)} run(s) from rest to rest, {len(self.turns)} turn(s) in place")
+        lines.append(f"total time   {self.time_s:.4f} s" + (f"   (minimum time {self.min_time_s:.4f} s)" if self.min_time_s and self.objective != "time" else ""))
+        lines.append(f"total energy {self.energy_j:.3f} J   ({self.energy_j / max(r.length_m, 1e-12):.2f} J/m)")
+        pk = {k: ("-" if v is None else f"{v:.2f}") for k, v in self.peak_power_w.items()}
+        lim = self.runs[0].problem.vehicle.P_max if self.runs else math.nan
+        lines.append(f"peak power   left {pk['left']} W, right {pk['right']} W (limit {lim:g} W each)")
+        ver = self.verified()
+        ex = ", ".join(f"{k} {v:+.2f} %" for k, v in ver["max_excess_pct"].items() if k in ("power", "voltage", "current"))
+        lines.append(f"verified     {ver['points']} points (runs every {1e3 * ver['spacing_m']:.1f} mm, turns every {ver['turn_spacing_rad']:.3f} rad) "
+                     f"with the exact model: largest excess over each limit {ex}")
+        k = 0
+        for leg, rev in zip(self.legs, self.reverse):
+            if isinstance(leg, ProfileResult):
+                lines.append(f"  run {k}{' (reverse)' if rev else ''}: {leg.s[-1]:.3f} m, {leg.total_time_s:.3f} s, {leg.total_energy_J:.2f} J")
+                k += 1
+            else:
+                lines.append(f"  turn in place: {math.degrees(leg.heading[-1] - leg.heading[0]):+.1f} deg, {leg.time_s:.3f} s, {leg.energy_j:.2f} J, "
+                             f"peak {max(leg.peak_power_w.values()):.2f} W")
+        return "\n".join(lines)
 
     def to_dict(self, samples: bool = False, legs: bool = True) -> dict[str, Any]:
         """The route profile's JSON (``profile PLAN.json --json``; ``plan --compare``'s ``profiled``).

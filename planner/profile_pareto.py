@@ -258,8 +258,9 @@ class RoutePoint:
 
 @dataclass(frozen=True)
 class RouteParetoFront:
-    """The time-versus-energy front of a route of several runs (stops at turns in place and
-    changes of direction), each run from rest to rest.
+    """The time-versus-energy front of a route of several runs, each from rest to rest.
+
+    The runs end at turns in place and changes of direction.
 
     The route's minimum energy under a time limit splits the time among its runs where the
     energy each saves per second is equal. Each run's front (``pareto_front``) is a set of

@@ -488,4 +488,89 @@ def route_terrains(tmap: Any, extra: Mapping[str, P.Terrain] | None = None, name
     return out
 
 
-__all__ = ["Route", "RouteRun", "TurnEvaluation", "segment_from_dict", "segment_end", "evaluate_turn", "max_excess_pct", "merge_excess", "route_terrains"]
+@dataclass(frozen=True)
+class RouteInput:
+    """A route to drive with the model every stage uses.
+
+    Attributes
+    ----------
+    route : Route
+    tmap : TerrainMap or None
+        The map (with a parameter file's terrain values), None for a plan that names none.
+    vehicle : Vehicle
+        With a parameter file's vehicle values.
+    terrains : dict of str to Terrain
+    notes : tuple of str
+        What of a parameter file was applied.
+    """
+
+    route: Route
+    tmap: Any
+    vehicle: P.Vehicle
+    terrains: dict[str, P.Terrain]
+    notes: tuple[str, ...] = ()
+
+
+def load_route_input(arg: str, vehicle: str, terrain: str, params: str | None = None, *, seed: int = 1, progress: Any = None) -> RouteInput | None:
+    """The route of a plan's JSON or of a map scenario (planned first), with its model.
+
+    Every option that changes the model reaches every stage alike: the vehicle (``vehicle``
+    with ``params``' vehicle values) and the map (``params``' terrain values on the map
+    terrain the file was fitted on) plan a scenario's route and drive it.
+
+    Parameters
+    ----------
+    arg : str
+        ``skidsteer plan --json`` output, or a map scenario name or TOML file.
+    vehicle, terrain : str
+        Vehicle and terrain names or files (the terrain only for a plan that names no map).
+    params : str, optional
+        A fit's parameter file.
+    seed : int
+        The planner's seed for a scenario.
+    progress : callable(str), optional
+
+    Returns
+    -------
+    RouteInput or None
+        None: ``arg`` is a file that is not a plan (waypoints, a path JSON).
+
+    Raises
+    ------
+    InputError
+        A bad plan, an unknown map, or no route found.
+    """
+    from pathlib import Path
+
+    from .assessment import map_with_params_file
+    from .maps import load_map
+    from .paths import load_json, scenario_map
+    from .profile import plan_scenario_route
+    from .trajectory_files import path_scenario
+
+    fs = Path(arg)
+    data = None
+    if fs.is_file() and fs.suffix == ".json":
+        data = load_json(fs)
+        if not Route.is_route(data):
+            return None
+    elif fs.exists() or not (arg in P.available("maps") or fs.suffix == ".toml"):
+        return None
+    tmap = load_map(arg) if data is None else scenario_map(path_scenario(arg))
+    notes: list[str] = []
+    if tmap is not None:
+        veh = P.vehicle(vehicle)
+        if params:
+            tmap, veh, _, notes = map_with_params_file(tmap, veh, params, None)
+        terrains = {t.name: t for t in tmap.terrains}
+    else:
+        veh, terr = P.apply_params_file(P.vehicle(vehicle), P.terrain(terrain), params)
+        terrains = {terr.name: terr}
+    if data is None:
+        route, tmap = plan_scenario_route(arg, veh, tmap=tmap, seed=seed, progress=progress)
+    else:
+        route = Route.from_dict(data, source=str(fs))
+    return RouteInput(route, tmap, veh, terrains, tuple(notes))
+
+
+__all__ = ["Route", "RouteInput", "load_route_input", "RouteRun", "TurnEvaluation", "segment_from_dict", "segment_end", "evaluate_turn", "max_excess_pct", "merge_excess", "route_terrains"]

@@ -139,9 +139,10 @@ def route_from_profile(res: Any) -> TimedRoute:
 
 
 def route_from_route_profile(rp: Any, tmap: Any = None) -> TimedRoute:
-    """A profiled route (``profile.RouteProfile``) as timed poses: each run at its profile's
-    nodes (reversed runs at negative speed, the vehicle's heading), each turn in place at
-    rest through its evaluated headings.
+    """A profiled route (``profile.RouteProfile``) as timed poses.
+
+    Each run at its profile's nodes (reversed runs at negative speed, the vehicle's
+    heading), each turn in place at rest through its evaluated headings.
 
     Parameters
     ----------

@@ -222,8 +222,7 @@ DIRECTION_CHORD_M = 0.01
 
 def turns_at_rest(t: np.ndarray, x: np.ndarray, y: np.ndarray, *, rest_m: float = 1e-6, chord_m: float = DIRECTION_CHORD_M,
                   tol_rad: float = REST_TURN_RAD) -> list[tuple[float, float]]:
-    """Where a timed ``t,x,y`` trajectory turns while at rest: a turn in place, or a change
-    between forward and reverse.
+    """Where a timed ``t,x,y`` trajectory turns while at rest (a turn in place or a reversal).
 
     The robot is at rest where two consecutive positions are within ``rest_m``, and at a
     sample where the direction of travel reverses (the chords either side differ by more

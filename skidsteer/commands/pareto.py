@@ -87,9 +87,9 @@ def run(args: argparse.Namespace) -> int:
 
     found = route_from_args(args)
     if found is not None:  # a plan or a scenario: the route as planned, its runs from rest to rest
-        route, tmap, vehicle, terrains, notes = found
-        prog = C.Progress("pareto", len(route.runs()))
-        front = route_pareto_front(route, vehicle, tmap=tmap, terrains=terrains, settings=route_settings(args), points=args.points,
+        notes = list(found.notes)
+        prog = C.Progress("pareto", len(found.route.runs()))
+        front = route_pareto_front(found.route, found.vehicle, tmap=found.tmap, terrains=found.terrains, settings=route_settings(args), points=args.points,
                                    transition_m=args.transition, progress=lambda k, n: prog.update(k))
         prog.done()
         report = front.to_dict()

@@ -58,69 +58,15 @@ def _verified_text(res: Any) -> str:
             f" ({res.refinements} refinement(s)); energy {ver['energy_j']:.3f} J, time {ver['time_s']:.4f} s")
 
 
-def route_from_args(args: argparse.Namespace) -> tuple[Any, Any, Any, dict[str, Any], list[str]] | None:
-    """The route a profile drives when ``PATHFILE|SCENARIO`` is a plan or a map scenario.
+def route_from_args(args: argparse.Namespace) -> Any:
+    """The route (``route.RouteInput``) when ``PATHFILE|SCENARIO`` is a plan or a map scenario, else None."""
+    from skidsteer.planner.route import load_route_input
 
-    Every option that changes the model reaches the route's stages alike: ``--vehicle``
-    and ``--params`` (vehicle values, and terrain values on the map terrain the file was
-    fitted on) for the pre-plan of a scenario as for the profile.
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        The parsed flags.
-
-    Returns
-    -------
-    (Route, TerrainMap or None, Vehicle, terrains, notes) or None
-        None: the argument is a path file that is not a plan (waypoints, a path JSON).
-    """
-    from pathlib import Path
-
-    from skidsteer.model import params as P
-    from skidsteer.planner import profile as pr
-    from skidsteer.planner.assessment import map_with_params_file
-    from skidsteer.planner.maps import load_map
-    from skidsteer.planner.paths import load_json, scenario_map
-    from skidsteer.planner.route import Route
-    from skidsteer.planner.trajectory_files import path_scenario
-
-    fs = Path(args.path)
-    data = None
-    if fs.is_file() and fs.suffix == ".json":
-        data = load_json(fs)
-        if not Route.is_route(data):
-            return None
-    elif fs.exists() or not (args.path in P.available("maps") or fs.suffix == ".toml"):
-        return None
-    tmap = load_map(args.path) if data is None else scenario_map(path_scenario(args.path))
-    notes: list[str] = []
-    if tmap is not None:
-        vehicle = P.vehicle(args.vehicle)
-        if args.params:
-            tmap, vehicle, _, notes = map_with_params_file(tmap, vehicle, args.params, None)
-        terrains = {t.name: t for t in tmap.terrains}
-    else:
-        vehicle, terrain = C.load_model(args)
-        terrains = {terrain.name: terrain}
-    if data is None:
-        route, tmap = pr.plan_scenario_route(args.path, vehicle, tmap=tmap, progress=C.say("profile"))
-    else:
-        route = Route.from_dict(data, source=str(fs))
-    return route, tmap, vehicle, terrains, notes
+    return load_route_input(args.path, args.vehicle, args.terrain, args.params, progress=C.say(getattr(args, "command", None) or "profile"))
 
 
 def route_settings(args: argparse.Namespace) -> dict[str, Any]:
-    """The ``ProfileProblem`` settings the flags give every run of a route.
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-
-    Returns
-    -------
-    dict
-    """
+    """The ``ProfileProblem`` settings the flags give a path, or every run of a route."""
     return {"nodes": args.nodes, "time_cost_W": getattr(args, "time_cost", 10.0), "v_start": args.v_start, "v_end": args.v_end,
             "accel_max": args.accel_max, "decel_max": args.decel_max, "v_cap": args.v_cap, "law": args.friction}
 
@@ -150,96 +96,8 @@ def problem_from_args(args: argparse.Namespace, objective: str | None = None, de
     path = load_profile_path(args.path, terrain.name, smoothing=args.smoothing, transition_m=args.transition, vehicle=vehicle, progress=C.say("profile"))
     terrains = {terrain.name: terrain}
     terrains.update(map_terrains(scenario_map(path_scenario(args.path))))
-    return pr.ProfileProblem(
-        path=path,
-        vehicle=vehicle,
-        terrains=terrains,
-        objective=objective or getattr(args, "objective", "time"),
-        nodes=args.nodes,
-        deadline_s=deadline,
-        time_cost_W=getattr(args, "time_cost", 10.0),
-        v_start=args.v_start,
-        v_end=args.v_end,
-        accel_max=args.accel_max,
-        decel_max=args.decel_max,
-        v_cap=args.v_cap,
-        law=args.friction,
-    )
-
-
-def route_summary_text(rp: Any) -> str:
-    """The text report of a profiled route.
-
-    Parameters
-    ----------
-    rp : RouteProfile
-
-    Returns
-    -------
-    str
-    """
-    lines = [f"objective: {rp.objective}   status: {rp.status}"]
-    if not rp.success:
-        return "\n".join(lines + [rp.message])
-    r = rp.route
-    lines.append(f"route: {r.scenario or 'plan'}  length {r.length_m:.3f} m, {len(rp.runs)} run(s) from rest to rest, {len(rp.turns)} turn(s) in place")
-    lines.append(f"total time   {rp.time_s:.4f} s" + (f"   (minimum time {rp.min_time_s:.4f} s)" if rp.min_time_s and rp.objective != "time" else ""))
-    lines.append(f"total energy {rp.energy_j:.3f} J   ({rp.energy_j / max(r.length_m, 1e-12):.2f} J/m)")
-    pk = {k: ("-" if v is None else f"{v:.2f}") for k, v in rp.peak_power_w.items()}
-    lines.append(f"peak power   left {pk['left']} W, right {pk['right']} W (limit {rp.runs[0].problem.vehicle.P_max if rp.runs else float('nan'):g} W each)")
-    ver = rp.verified()
-    ex = ", ".join(f"{k} {v:+.2f} %" for k, v in ver["max_excess_pct"].items() if k in ("power", "voltage", "current"))
-    lines.append(f"verified     {ver['points']} points (runs every {1e3 * ver['spacing_m']:.1f} mm, turns every {ver['turn_spacing_rad']:.3f} rad) with the exact model: "
-                 f"largest excess over each limit {ex}")
-    from skidsteer.planner.profile import ProfileResult
-
-    k = 0
-    for leg, rev in zip(rp.legs, rp.reverse):
-        if isinstance(leg, ProfileResult):
-            lines.append(f"  run {k}{' (reverse)' if rev else ''}: {leg.s[-1]:.3f} m, {leg.total_time_s:.3f} s, {leg.total_energy_J:.2f} J")
-            k += 1
-        else:
-            lines.append(f"  turn in place: {math.degrees(leg.heading[-1] - leg.heading[0]):+.1f} deg, {leg.time_s:.3f} s, {leg.energy_j:.2f} J, "
-                         f"peak {max(leg.peak_power_w.values()):.2f} W")
-    return "\n".join(lines)
-
-
-def _run_route(args: argparse.Namespace, found: tuple[Any, ...]) -> int:
-    """``profile`` of a plan or a scenario: the route driven as planned."""
-    from skidsteer.planner import profile as pr
-
-    route, tmap, vehicle, terrains, notes = found
-    rp = pr.profile_route(route, vehicle, tmap=tmap, objective=args.objective, terrains=terrains, settings=route_settings(args),
-                          deadline_s=args.deadline, with_min_time=True, transition_m=args.transition)
-    report = rp.to_dict(samples=True)
-    report["route"] = route.to_dict()
-    if route.scenario:
-        report["scenario"] = route.scenario  # lets `check` find the map's terrains again
-    if notes:
-        report["notes"] = notes
-    d = C.out_dir(args)
-    if d is not None and rp.success:
-        from skidsteer.planner.route_export import route_from_route_profile, write_route_files
-
-        report["plots"] = [plot_profiles(list(rp.runs), [f"run {k}" for k in range(len(rp.runs))], d / f"profile_{rp.objective}.png")]
-        report["route_files"] = write_route_files(d, [route_from_route_profile(rp, tmap)])
-    elif d is not None:
-        report["plots"] = []
-        report["notes"] = list(report.get("notes", [])) + [f"--out {d}: nothing written, the profile did not solve ({rp.status})"]
-        print(f"skidsteer profile: --out {d}: nothing written, the profile did not solve ({rp.status})", file=sys.stderr)
-    assessed = None
-    if args.params and rp.success:
-        from skidsteer.planner.assessment import assess_route_profile
-
-        assessed = assess_route_profile(args.params, rp)
-        report.update(assessed.to_dict())
-
-    def text() -> str:
-        out = route_summary_text(rp) + ("\nplots: " + ", ".join(report.get("plots", [])) if report.get("plots") else "") + "".join(f"\nroute: {p}" for p in report.get("route_files", []))
-        return out + ("\n" + assessed.text() if assessed is not None else "")
-
-    C.emit(args, report, text)
-    return 0 if rp.success else 1
+    return pr.ProfileProblem(path=path, vehicle=vehicle, terrains=terrains, objective=objective or getattr(args, "objective", "time"),  # type: ignore[arg-type]
+                             deadline_s=deadline, **route_settings(args))
 
 
 def summary_text(res: Any) -> str:
@@ -298,39 +156,42 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
     """
+    from skidsteer.planner import assessment as A
     from skidsteer.planner import profile as pr
+    from skidsteer.planner import route_export as X
+    from skidsteer.planner.trajectory_files import path_scenario
 
     found = route_from_args(args)
     if found is not None:  # a plan or a scenario: drive the route as planned, stopping at its turns in place
-        return _run_route(args, found)
-    pb = problem_from_args(args, deadline=args.deadline)
-    res = pr.solve_profile(pb, with_min_time=True)  # the user sees the minimum time beside the profile
-    report = res.to_dict()
-    from skidsteer.planner.trajectory_files import path_scenario
-
-    scen = path_scenario(args.path)
+        res = pr.profile_route(found.route, found.vehicle, tmap=found.tmap, objective=args.objective, terrains=found.terrains,
+                               settings=route_settings(args), deadline_s=args.deadline, with_min_time=True, transition_m=args.transition)
+        report = res.to_dict(samples=True) | {"route": found.route.to_dict()} | ({"notes": list(found.notes)} if found.notes else {})
+        scen, runs, labels, summary = found.route.scenario, list(res.runs), [f"run {k}" for k in range(len(res.runs))], res.text
+        timed = lambda: X.route_from_route_profile(res, found.tmap)  # noqa: E731
+        assess = lambda: A.assess_route_profile(args.params, res)  # noqa: E731
+    else:
+        res = pr.solve_profile(problem_from_args(args, deadline=args.deadline), with_min_time=True)  # the user sees the minimum time beside the profile
+        report = res.to_dict()
+        scen, runs, labels, summary = path_scenario(args.path), [res], [res.objective], lambda: summary_text(res)
+        timed = lambda: X.route_from_profile(res)  # noqa: E731
+        assess = lambda: A.assess_profile(args.params, res)  # noqa: E731
     if scen:
         report["scenario"] = scen  # lets `check` find the map's terrains again
     d = C.out_dir(args)
     if d is not None and res.success:
-        report["plots"] = [plot_profiles([res], [res.objective], d / f"profile_{res.objective}.png")]
-        from skidsteer.planner.route_export import route_from_profile, write_route_files
-
-        report["route_files"] = write_route_files(d, [route_from_profile(res)])
+        report["plots"] = [plot_profiles(runs, labels, d / f"profile_{res.objective}.png")]
+        report["route_files"] = X.write_route_files(d, [timed()])
     elif d is not None:
         report["plots"] = []
-        report.setdefault("notes", [])
-        report["notes"] = list(report["notes"]) + [f"--out {d}: nothing written, the profile did not solve ({res.status_text})"]
+        report["notes"] = list(report.get("notes", [])) + [f"--out {d}: nothing written, the profile did not solve ({res.status_text})"]
         print(f"skidsteer profile: --out {d}: nothing written, the profile did not solve ({res.status_text})", file=sys.stderr)
     assessed = None
     if args.params:  # the calibration's coverage and the energy interval of the profile
-        from skidsteer.planner.assessment import assess_profile
-
-        assessed = assess_profile(args.params, res)
+        assessed = assess()
         report.update(assessed.to_dict())
 
     def text() -> str:
-        out = summary_text(res) + ("\nplots: " + ", ".join(report.get("plots", [])) if report.get("plots") else "") + "".join(f"\nroute: {p}" for p in report.get("route_files", []))
+        out = summary() + ("\nplots: " + ", ".join(report.get("plots", [])) if report.get("plots") else "") + "".join(f"\nroute: {p}" for p in report.get("route_files", []))
         return out + ("\n" + assessed.text() if assessed is not None else "")
 
     C.emit(args, report, text)

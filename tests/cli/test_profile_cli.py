@@ -89,8 +89,8 @@ def test_profile_of_a_planned_scenario_uses_the_maps_terrains(capsys):
     code, out, err = run(capsys, "profile", "lab", "--objective", "time", "--nodes", "80", "--json")
     assert code == 0, err
     d = json.loads(out)
-    assert d["success"] and d["total_time_s"] > 0
-    assert set(d["profile"]["terrain"]) == {"vinyl"}
+    assert d["success"] and d["total_time_s"] > 0 and d["kind"] == "route-profile"
+    assert {t for leg in d["legs"] if leg["kind"] == "run" for t in leg["profile"]["profile"]["terrain"]} == {"vinyl"}
 
 
 SEG = {"start": {"x": 0, "y": 0, "heading": 0}, "length_m": 1.0, "radius_m": "inf", "terrain": "vinyl", "speed_mps": 0.5}
