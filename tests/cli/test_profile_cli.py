@@ -129,3 +129,28 @@ def test_profile_json_has_verified_and_the_common_keys(capsys, waypoints):
         assert len(d["profile"][k]) == d["nodes"]
     for k in ("s_knots_m", "curvature_knots_per_m", "length_m", "start"):
         assert k in d["path"]
+
+
+def test_profile_of_a_scenario_plans_with_the_fitted_vehicle_and_map(tmp_path, capsys, monkeypatch):
+    # --params reaches the pre-plan: the route is planned with the fitted vehicle values and
+    # the fitted terrain values on the map (before, the pre-plan reloaded the vehicle by name)
+    from skidsteer.model import params as P
+    from skidsteer.planner import plan as PL
+
+    f = tmp_path / "fit.toml"
+    f.write_text('[fit]\nvehicle = "pioneer3at"\nterrain = "asphalt"\n\n[parameters]\n'
+                 'R_e = { value = 0.9, unit = "ohm", source = "test" }\nmu = { value = 0.61, unit = "1", source = "test" }\n')
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def fake_solve(tmap, vehicle, objective="energy", **kw):
+        seen["vehicle"], seen["map"] = vehicle, tmap
+        raise Stop
+
+    monkeypatch.setattr(PL, "solve", fake_solve)
+    main(["profile", "outdoor", "--params", str(f), "--json"])  # the CLI reports the Stop as an internal error
+    assert seen["vehicle"].R_e == 0.9 and seen["vehicle"].R_e != P.vehicle("pioneer3at").R_e
+    asphalt = next(t for t in seen["map"].terrains if t.name == "asphalt")
+    assert asphalt.mu == 0.61
