@@ -117,7 +117,13 @@ def _fmt_route(rep: dict[str, Any]) -> list[str]:
         f"  radii used {', '.join(f'{r:g}' for r in rep['radii_used_m'] if r > 0) or 'none'} m; "
         f"{sum(s['kind'] == 'turn-in-place' for s in rep['segments'])} turns in place; {len(rep['segments'])} segments (route from {rep['stats'].get('route_from')})",
         f"  within limits (exact model): {'yes' if rep['feasible'] else 'NO: ' + str(rep['violations'][:2])}",
-    ]
+    ] + ([_fmt_verified(rep["verified"])] if rep.get("verified") else [])
+
+
+def _fmt_verified(v: dict[str, Any]) -> str:
+    worst = max(v["max_excess_pct"].values(), default=float("nan"))
+    return (f"  verified {v['points']} points (every {1e3 * v['spacing_m']:.1f} mm of wheel travel, {v['turn_spacing_rad']:.3f} rad of turn): "
+            f"largest excess over a limit {worst:+.2f} %" + (f"; {v['repaired_chunks']} chunk(s) slowed to hold the limits" if v.get("repaired_chunks") else ""))
 
 
 def _text(tmap: Any, results: list[Any], reports: list[dict[str, Any]], plot: str | None, assessed: dict[str, Any]) -> str:
