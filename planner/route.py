@@ -52,7 +52,7 @@ def segment_from_dict(d: Mapping[str, Any], where: str, start: Pose3 | None = No
     d : mapping
         The segment's object: ``kind``, ``start`` ``{x, y, heading}``, ``length_m``,
         ``radius_m`` (signed, ``"inf"`` straight), ``commanded_radius_m``, ``speed_mps``
-        (negative: reversing), ``terrain``, ``pitch_rad``, ``energy_j``, ``time_s``,
+        (negative: reversing; optional, NaN when absent), ``terrain``, ``pitch_rad``, ``energy_j``, ``time_s``,
         ``peak_power_w``; a turn in place also ``angle_rad`` and ``yaw_rate_rps``.
     where : str
         Named in errors (file and segment).
@@ -68,16 +68,22 @@ def segment_from_dict(d: Mapping[str, Any], where: str, start: Pose3 | None = No
     InputError
         A missing or malformed field, named.
     """
+    from . import paths as pp
+
     if not isinstance(d, Mapping):
         raise InputError(f"{where}: not an object")
-    kind = str(d.get("kind", "")).lower().replace("_", "-")
-    if kind not in ("straight", "arc", "turn-in-place"):
-        raise InputError(f"{where}: kind {d.get('kind')!r}: use straight, arc or turn-in-place")
+    if "kind" in d:
+        kind = str(d.get("kind", "")).lower().replace("_", "-")
+        if kind not in ("straight", "arc", "turn-in-place"):
+            raise InputError(f"{where}: kind {d.get('kind')!r}: use straight, arc or turn-in-place")
+    else:  # a hand-written segment: its kind from its length and radius
+        r = d.get("radius_m")
+        kind = "turn-in-place" if pp.is_turn_in_place(d) else "straight" if r is None or (isinstance(r, (str, int, float)) and not math.isfinite(_num(r, f"{where}: radius_m"))) else "arc"
     st = d.get("start")
     if isinstance(st, Mapping):
         pose = tuple(_finite(st.get(c), f"{where}: start {c}") for c in ("x", "y", "heading"))
-    elif st is None and start is not None:
-        pose = start
+    elif st is None:  # where the previous segment ended (the first: the origin, heading 0)
+        pose = start if start is not None else (0.0, 0.0, 0.0)
     else:
         raise InputError(f"{where}: start {st!r}: need an object {{x, y, heading}} [m, m, rad]")
 
@@ -91,32 +97,55 @@ def segment_from_dict(d: Mapping[str, Any], where: str, start: Pose3 | None = No
     tip = kind == "turn-in-place"
     length = _finite(get("length_m", 0.0 if tip else None), f"{where}: length_m")
     if length < 0 or (tip and length != 0.0) or (not tip and length == 0.0):
-        raise InputError(f"{where}: length_m {length:g}: a {kind} needs {'0' if tip else 'a positive length'}")
-    radius = 0.0 if tip else _num(get("radius_m"), f"{where}: radius_m")
-    if kind == "straight" and math.isfinite(radius) or kind == "arc" and (not math.isfinite(radius) or radius == 0):
+        raise InputError(f"{where}: length {length}: a {kind} needs {'0' if tip else 'a positive length'} [m]")
+    radius = 0.0 if tip else _num(d.get("radius_m", math.inf) if kind == "straight" else get("radius_m"), f"{where}: radius_m")
+    if kind == "arc" and radius == 0:
+        raise InputError(f"{where}: radius 0 (a point turn) with length {length:g} m: a point turn has no arc length")
+    if kind == "straight" and math.isfinite(radius) or kind == "arc" and not math.isfinite(radius):
         raise InputError(f"{where}: radius_m {radius:g} does not fit a {kind}")
     angle = _finite(get("angle_rad"), f"{where}: angle_rad") if tip else 0.0
     yaw = _finite(get("yaw_rate_rps"), f"{where}: yaw_rate_rps") if tip else 0.0
     if tip and (angle == 0.0 or yaw == 0.0 or math.copysign(1.0, yaw) != math.copysign(1.0, angle)):
         raise InputError(f"{where}: a turn in place needs a non-zero angle_rad and a yaw_rate_rps of its sign (got {angle:g} rad, {yaw:g} rad/s)")
-    speed = 0.0 if tip else _finite(get("speed_mps"), f"{where}: speed_mps")
+    # a planned speed is optional for driving the route (the profile sets the speeds); its
+    # sign is the direction of travel (``direction``/``reverse`` of a hand-written segment too)
+    speed = 0.0 if tip else _finite(d["speed_mps"], f"{where}: speed_mps") if d.get("speed_mps") is not None else math.nan
     if not tip and speed == 0.0:
         raise InputError(f"{where}: speed_mps 0 on a {length:g} m {kind}: it never gets there")
+    if not tip and pp.is_reverse(d):
+        speed = -abs(speed)  # a NaN keeps the sign: ``is_reversed``
     pk = d.get("peak_power_w") or {}
     if not isinstance(pk, Mapping):
         raise InputError(f"{where}: peak_power_w {pk!r} is not an object")
     peak = {k: _num(v, f"{where}: peak_power_w {k}") for k, v in pk.items() if v is not None}
+    pitch = _finite(d.get("pitch_rad", 0.0), f"{where}: pitch_rad")
+    if abs(pitch) >= pp.MAX_PITCH_RAD:
+        raise InputError(f"{where}: pitch {pitch:g} rad is not a grade (|pitch| < {pp.MAX_PITCH_RAD:g} rad)")
     terrain = d.get("terrain", "vinyl")
     if not isinstance(terrain, str):
         raise InputError(f"{where}: terrain {terrain!r} is not a name")
     return Segment(
         start=pose, length_m=length, radius_m=radius,  # type: ignore[arg-type]
         commanded_radius_m=_num(d.get("commanded_radius_m", radius), f"{where}: commanded_radius_m"),
-        speed_mps=speed, terrain=terrain, pitch_rad=_finite(d.get("pitch_rad", 0.0), f"{where}: pitch_rad"),
+        speed_mps=speed, terrain=terrain, pitch_rad=pitch,
         energy_j=_num(d.get("energy_j", math.nan), f"{where}: energy_j") if d.get("energy_j") is not None else math.nan,
         time_s=_num(d.get("time_s", math.nan), f"{where}: time_s") if d.get("time_s") is not None else math.nan,
         peak_power_w=peak, kind=kind, angle_rad=angle, yaw_rate_rps=yaw,
     )
+
+
+def is_reversed(seg: Segment) -> bool:
+    """Whether a segment is driven backwards (the sign of its ``speed_mps``, also of a NaN).
+
+    Parameters
+    ----------
+    seg : Segment
+
+    Returns
+    -------
+    bool
+    """
+    return seg.kind != "turn-in-place" and math.copysign(1.0, seg.speed_mps) < 0
 
 
 def segment_end(seg: Segment) -> Pose3:
@@ -135,7 +164,7 @@ def segment_end(seg: Segment) -> Pose3:
     x, y, h = seg.start
     if seg.kind == "turn-in-place":
         return (x, y, h + seg.angle_rad)
-    rev = seg.speed_mps < 0
+    rev = is_reversed(seg)
     kap = 0.0 if not math.isfinite(seg.radius_m) else 1.0 / seg.radius_m
     ex, ey, eh = propagate((x, y, h + (math.pi if rev else 0.0)), kap, seg.length_m)
     return (ex, ey, eh - (math.pi if rev else 0.0))
@@ -259,7 +288,7 @@ class Route:
 
     @staticmethod
     def is_route(data: Any) -> bool:
-        """Whether a JSON object is a route (a plan's: ``segments`` each with a ``kind``).
+        """Whether a JSON object is a route (a plan's: a non-empty ``segments`` list).
 
         Parameters
         ----------
@@ -270,7 +299,7 @@ class Route:
         bool
         """
         segs = data.get("segments") if isinstance(data, Mapping) else None
-        return isinstance(segs, list) and bool(segs) and all(isinstance(s, Mapping) and "kind" in s for s in segs)
+        return isinstance(segs, list) and bool(segs)
 
     def to_dict(self) -> dict[str, Any]:
         """The route's JSON: ``scenario``, ``objective``, totals, ``verified``, ``segments``.
@@ -321,7 +350,7 @@ class Route:
                 cur = []
                 out.append(s)
                 continue
-            r = s.speed_mps < 0
+            r = is_reversed(s)
             if cur and r != rev:
                 out.append(RouteRun(rev, tuple(cur)))
                 cur = []
@@ -573,4 +602,4 @@ def load_route_input(arg: str, vehicle: str, terrain: str, params: str | None = 
     return RouteInput(route, tmap, veh, terrains, tuple(notes))
 
 
-__all__ = ["Route", "RouteInput", "load_route_input", "RouteRun", "TurnEvaluation", "segment_from_dict", "segment_end", "evaluate_turn", "max_excess_pct", "merge_excess", "route_terrains"]
+__all__ = ["Route", "RouteInput", "load_route_input", "is_reversed", "RouteRun", "TurnEvaluation", "segment_from_dict", "segment_end", "evaluate_turn", "max_excess_pct", "merge_excess", "route_terrains"]
