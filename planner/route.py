@@ -575,7 +575,7 @@ def load_route_input(arg: str, vehicle: str, terrain: str, params: str | None = 
     from .maps import load_map
     from .paths import load_json, scenario_map
     from .profile import plan_scenario_route
-    from .trajectory_files import path_scenario
+    from . import trajectory_files as TF
 
     fs = Path(arg)
     data = None
@@ -585,13 +585,13 @@ def load_route_input(arg: str, vehicle: str, terrain: str, params: str | None = 
             return None
     elif fs.exists() or not (arg in P.available("maps") or fs.suffix == ".toml"):
         return None
-    tmap = load_map(arg) if data is None else scenario_map(path_scenario(arg))
+    tmap = load_map(arg) if data is None else scenario_map(TF.path_scenario(arg))
     notes: list[str] = []
     if tmap is not None:
         veh = P.vehicle(vehicle)
         if params:
             tmap, veh, _, notes = map_with_params_file(tmap, veh, params, None)
-        terrains = {t.name: t for t in tmap.terrains}
+        terrains = TF.map_terrains(tmap)  # the map's terrains by one function (check finds them alike)
     else:
         veh, terr = P.apply_params_file(P.vehicle(vehicle), P.terrain(terrain), params)
         terrains = {terr.name: terr}
