@@ -1437,7 +1437,7 @@ class RouteProfile:
                     out.append({"kind": "run", "reverse": rev, "length_m": float(x.s[-1]), "energy_j": x.total_energy_J, "time_s": x.total_time_s,
                                 "profile": x.to_dict(samples=samples)})
                 else:
-                    out.append({"kind": "turn-in-place", "energy_j": x.energy_j, "time_s": x.time_s, "peak_power_w": x.peak_power_w,
+                    out.append({"kind": "turn-in-place", "yaw_rate_rps": x.yaw_rate_rps, "energy_j": x.energy_j, "time_s": x.time_s, "peak_power_w": x.peak_power_w,
                                 "points": x.points, "turn_spacing_rad": x.turn_spacing_rad, "max_excess_pct": x.max_excess_pct,
                                 "violations": [v.to_dict() | {"at_heading_change_rad": v.at} for v in x.violations]})
             d["legs"] = out
@@ -1454,7 +1454,9 @@ def profile_route(route: Any, vehicle: P.Vehicle, *, tmap: Any = None, objective
     reversed run as forward travel along the same track, the model being front-back
     symmetric), on the map's grade, and verified densely with the exact model; each turn in
     place is evaluated at its planned yaw rate every 0.01 rad of heading with the map's grade
-    along the heading (``route.evaluate_turn``). The totals are those of the whole route.
+    along the heading (``route.evaluate_turn``), or, where that rate breaks a limit by more
+    than ``VERIFY_TOL_PCT`` (a model other than the plan's), at the fastest rate that keeps
+    them (``route.fastest_turn_rate``). The totals are those of the whole route.
 
     Parameters
     ----------
@@ -1490,7 +1492,7 @@ def profile_route(route: Any, vehicle: P.Vehicle, *, tmap: Any = None, objective
     InputError
         A deadline on a route of several runs, or shorter than the minimum time.
     """
-    from .route import RouteRun, evaluate_turn, route_terrains
+    from .route import RouteRun, evaluate_turn, fastest_turn_rate, route_terrains
 
     legs = route.legs()
     runs = [x for x in legs if isinstance(x, RouteRun)]
@@ -1501,18 +1503,27 @@ def profile_route(route: Any, vehicle: P.Vehicle, *, tmap: Any = None, objective
     obj = objective if objective in OBJECTIVES else "energy"
     out: list[Any] = []
     rev: list[bool] = []
-    turn_time = 0.0
-    for x in legs:
+    turned: dict[int, Any] = {}
+    for i, x in enumerate(legs):
         if not isinstance(x, RouteRun):
             ev = evaluate_turn(x, vehicle, terr, tmap, law=law)
-            turn_time += ev.time_s
+            if max(ev.max_excess_pct.values(), default=-100.0) > VERIFY_TOL_PCT:
+                # over a limit at its planned yaw rate (another model than the plan's): the
+                # fastest rate that holds them, as the profile of a run would slow down
+                w = fastest_turn_rate(x, vehicle, terr, tmap, law=law)
+                if not math.isfinite(w):
+                    return RouteProfile(route, obj, (), (), ProfileStatus.INFEASIBLE, f"the turn in place at ({x.start[0]:.2f}, {x.start[1]:.2f}) "
+                                        f"of {math.degrees(x.angle_rad):+.1f} deg is infeasible at any yaw rate")
+                ev = evaluate_turn(replace(x, yaw_rate_rps=math.copysign(w, x.angle_rad)), vehicle, terr, tmap, law=law)
+            turned[i] = ev
+    turn_time = float(sum(ev.time_s for ev in turned.values()))
     if deadline_s is not None and len(runs) != 1:
         raise InputError(f"deadline {deadline_s:g} s on a route of {len(runs)} runs (it stops at turns in place and changes of direction): "
                          "a deadline applies to a route of one run; profile without --deadline, or each run's plan", param="deadline_s")
     if deadline_s is not None and deadline_s <= turn_time:
         raise InputError(f"deadline {deadline_s:g} s: the route's turns in place alone take {turn_time:.3f} s", param="deadline_s")
     k = 0
-    for x in legs:
+    for i, x in enumerate(legs):
         if isinstance(x, RouteRun):
             path = x.path(tmap, transition_m=transition_m, source=f"route run {k}")
             pb = ProfileProblem(path, vehicle, terrains=terr, objective=obj, deadline_s=None if deadline_s is None else deadline_s - turn_time,  # type: ignore[arg-type]
@@ -1525,7 +1536,7 @@ def profile_route(route: Any, vehicle: P.Vehicle, *, tmap: Any = None, objective
             rev.append(x.reverse)
             k += 1
         else:
-            out.append(evaluate_turn(x, vehicle, terr, tmap, law=law))
+            out.append(turned[i])
             rev.append(False)
     return RouteProfile(route, obj, tuple(out), tuple(rev))
 

@@ -385,6 +385,8 @@ class TurnEvaluation:
         Largest excess over each limit [%].
     violations : tuple of Violation
         ``at`` is the heading change from the turn's start [rad].
+    yaw_rate_rps : float
+        The signed yaw rate evaluated [rad/s].
     """
 
     points: int
@@ -397,6 +399,7 @@ class TurnEvaluation:
     time_s: float
     max_excess_pct: dict[str, float]
     violations: tuple[Violation, ...]
+    yaw_rate_rps: float = math.nan
 
     @property
     def peak_power_w(self) -> dict[str, float]:
@@ -472,7 +475,43 @@ def evaluate_turn(seg: Segment, vehicle: P.Vehicle, terrains: Mapping[str, P.Ter
     dt = abs(seg.angle_rad) / n / abs(seg.yaw_rate_rps)
     viol = check_limits(st.left, st.right, vehicle, at=np.abs(h - h0), roles=roles_from_speeds(st.left.omega, st.right.omega), rtol=1e-9)
     return TurnEvaluation(n + 1, abs(seg.angle_rad) / n, h, pitch, st.left, st.right, float(np.sum(0.5 * (drawn[1:] + drawn[:-1])) * dt),
-                          n * dt, max_excess_pct(st.left, st.right, vehicle), tuple(viol))
+                          n * dt, max_excess_pct(st.left, st.right, vehicle), tuple(viol), seg.yaw_rate_rps)
+
+
+def fastest_turn_rate(seg: Segment, vehicle: P.Vehicle, terrains: Mapping[str, P.Terrain], tmap: Any = None, *, dpsi: float = VERIFY_DPSI_RAD,
+                      margin: float = 0.0, law: str = "exponential") -> float:
+    """The fastest yaw rate that keeps every limit through a turn in place (magnitude) [rad/s].
+
+    The friction is rate-independent, so the turn's torques do not depend on its yaw rate and
+    each limit is affine in it (``model.limits.speed_interval`` at unit yaw rate); the
+    heading's grades every ``dpsi`` as :func:`evaluate_turn` has them. It is also the rate of
+    least energy (copper is paid per second).
+
+    Parameters
+    ----------
+    seg : Segment
+    vehicle : Vehicle
+    terrains : mapping str -> Terrain
+    tmap : TerrainMap, optional
+    dpsi : float
+        [rad].
+    margin : float
+        Fraction of every limit kept in reserve.
+    law : str
+
+    Returns
+    -------
+    float
+        NaN when no yaw rate is feasible.
+    """
+    from dataclasses import replace as dc_replace
+
+    from skidsteer.model.limits import speed_interval
+
+    unit = evaluate_turn(dc_replace(seg, yaw_rate_rps=math.copysign(1.0, seg.angle_rad)), vehicle, terrains, tmap, dpsi=dpsi, law=law)
+    lo, hi = speed_interval(vehicle, unit.left.omega, unit.right.omega, unit.left.tau, unit.right.tau, 1.0 - margin)
+    w_lo, w_hi = float(np.max(lo)), float(np.min(hi))
+    return w_hi if w_hi >= w_lo and w_hi > 0 else math.nan
 
 
 def merge_excess(into: dict[str, float], more: Mapping[str, float | None]) -> dict[str, float]:
@@ -602,4 +641,4 @@ def load_route_input(arg: str, vehicle: str, terrain: str, params: str | None = 
     return RouteInput(route, tmap, veh, terrains, tuple(notes))
 
 
-__all__ = ["Route", "RouteInput", "load_route_input", "is_reversed", "RouteRun", "TurnEvaluation", "segment_from_dict", "segment_end", "evaluate_turn", "max_excess_pct", "merge_excess", "route_terrains"]
+__all__ = ["Route", "RouteInput", "load_route_input", "is_reversed", "fastest_turn_rate", "RouteRun", "TurnEvaluation", "segment_from_dict", "segment_end", "evaluate_turn", "max_excess_pct", "merge_excess", "route_terrains"]

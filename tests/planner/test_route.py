@@ -271,3 +271,21 @@ def test_a_routes_front_runs_from_its_minimum_time_to_its_minimum_energy():
         assert p.total_time_s <= p.time_limit_s * (1 + 1e-9) and all(r.success for r in p.runs)
     d = front.to_dict()
     assert d["runs"] == 2 and d["turns_in_place_time_s"] == pytest.approx(2.0)
+
+
+def test_a_turn_too_fast_for_the_model_is_driven_at_the_fastest_rate_that_holds():
+    # a plan's yaw rate over the limit of the model profiling it (another vehicle, a fit):
+    # the profile turns at the fastest rate that keeps every limit, not the planned one
+    veh, vinyl = P.vehicle("pioneer3at"), P.terrain("vinyl")
+    a = {"kind": "straight", "start": {"x": 0, "y": 0, "heading": 0}, "length_m": 1.0, "radius_m": "inf", "terrain": "vinyl", "speed_mps": 0.5}
+    turn = {"kind": "turn-in-place", "start": {"x": 1.0, "y": 0, "heading": 0}, "length_m": 0.0, "angle_rad": -1.0, "yaw_rate_rps": -3.0, "terrain": "vinyl"}
+    out = pr.profile_route(Route.from_dict({"segments": [a, turn]}), veh, terrains={"vinyl": vinyl}, objective="energy")
+    assert out.success
+    ev = out.turns[0]
+    assert -3.0 < ev.yaw_rate_rps < 0
+    # independently: at that rate the worse motor sits on 51 W, and 1 % faster breaks it
+    for f, holds in ((1.0, True), (1.01, False)):
+        st = turn_in_place(veh, vinyl, ev.yaw_rate_rps * f)
+        peak = float(max(np.max(st.left.P), np.max(st.right.P)))
+        assert (peak <= veh.P_max * (1 + 1e-9)) == holds
+    assert ev.time_s == pytest.approx(1.0 / abs(ev.yaw_rate_rps))
