@@ -214,10 +214,12 @@ def _log_commands(path: Path, vehicle: Vehicle, terrain: Terrain, pitch: float, 
     return res, _timed(res, t, th, terrain)
 
 
-#: a change of the direction of travel across a rest larger than this is a turn in place or a reversal [rad]
-REST_TURN_RAD = 0.05
+#: a change of the direction of travel across a rest larger than this is a turn in place or a
+#: reversal [rad] (above the chords' error: 1 mm of position noise over 3 cm, or a stop on an
+#: arc of 0.3 m radius)
+REST_TURN_RAD = 0.1
 #: the direction of travel before and after a rest is measured over at least this chord [m]
-DIRECTION_CHORD_M = 0.01
+DIRECTION_CHORD_M = 0.03
 
 
 def turns_at_rest(t: np.ndarray, x: np.ndarray, y: np.ndarray, *, rest_m: float = 1e-6, chord_m: float = DIRECTION_CHORD_M,

@@ -196,3 +196,19 @@ def test_turns_at_rest_finds_the_time_and_the_change():
     found = turns_at_rest(t, x, y)
     assert [f[0] for f in found] == [2.0, 5.0]
     assert found[0][1] == pytest.approx(math.pi / 2) and abs(found[1][1]) == pytest.approx(math.pi)
+
+
+def test_a_stop_on_a_straight_with_position_noise_is_not_a_turn():
+    from skidsteer.planner.trajectory_files import turns_at_rest
+
+    rng = np.random.default_rng(4)
+    t = np.arange(0.0, 12.0, 0.05)
+    x = np.where(t < 4, 0.1 * t, np.where(t < 8, 0.4, 0.4 + 0.1 * (t - 8)))  # stops for 4 s, goes on east
+    x = x + rng.normal(0.0, 3e-4, t.size)
+    y = rng.normal(0.0, 3e-4, t.size)
+    assert turns_at_rest(t, x, y) == []
+    # the same stop with a quarter turn is found
+    y2 = np.where(t < 8, 0.0, 0.1 * (t - 8)) + rng.normal(0.0, 3e-4, t.size)
+    x2 = np.where(t < 4, 0.1 * t, 0.4) + rng.normal(0.0, 3e-4, t.size)
+    found = turns_at_rest(t, x2, y2)
+    assert found and abs(found[0][1] - math.pi / 2) < 0.15
