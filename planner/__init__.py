@@ -8,7 +8,8 @@ on their own (``skidsteer.planner.ompl_adapter``, ...).
 Maps and routes
     :func:`load_map`, :class:`TerrainMap`, :class:`Pose`, :func:`solve` (plan a route on a
     map), :class:`PlanResult`, :func:`arc_model`, :class:`LocalPlanner`,
-    :func:`lattice_route`, :class:`GroundPath`, :func:`load_path`.
+    :func:`lattice_route`, :class:`GroundPath`, :func:`load_path`, :class:`Route` (the
+    route a plan returns, ``PlanResult.route``, read back from its JSON by ``Route.from_dict``).
 Velocity profiles
     :func:`profile_route`, :func:`solve_profile`, :class:`ProfileProblem`,
     :class:`ProfileResult`, :func:`path_of_plan`.
@@ -30,6 +31,7 @@ _EXPORTS = {
     **dict.fromkeys(["LocalPlanner"], ".local"),
     **dict.fromkeys(["lattice_route"], ".lattice"),
     **dict.fromkeys(["GroundPath", "load_path"], ".paths"),
+    **dict.fromkeys(["Route"], ".route"),
     **dict.fromkeys(["profile_route", "solve_profile", "ProfileProblem", "ProfileResult", "path_of_plan"], ".profile"),
     **dict.fromkeys(["check_arc", "check_poses", "check_wheel_trajectory", "check_speed_radius", "check_speed_curvature",
                      "min_feasible_radius", "ArcCheck", "TrajectoryCheck"], ".check"),
