@@ -214,6 +214,55 @@ def relative_to_map(data: Mapping[str, Any], path: Path) -> dict[str, Any]:
     return out
 
 
+def map_input_files(name_or_path: str | Path) -> list[Path]:
+    """Every file reading a map reads: the map TOML, a vehicle file it names, the occupancy
+    YAML and its image, the elevation and terrain rasters (and terrain files named by path).
+
+    Best effort and cheap (the TOML and the YAML are parsed, no raster is opened): a map
+    that cannot be parsed gives what was found so far; loading it reports the problem.
+    Used to refuse an output that would overwrite one of them (``fileio.check_outputs``).
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        An embedded map name or a map TOML file.
+
+    Returns
+    -------
+    list of Path
+    """
+    import tomllib
+
+    from skidsteer.model import params as P
+
+    try:
+        path = P.resolve("maps", name_or_path)
+    except InputError:
+        return []
+    out = [path]
+    try:
+        with open(path, "rb") as fh:
+            data = relative_to_map(tomllib.load(fh), path)
+    except (OSError, ValueError):
+        return out
+    for k in ("vehicle", "occupancy", "terrain_raster", "elevation"):
+        v = data.get(k)
+        if isinstance(v, str) and Path(v).exists():
+            out.append(Path(v))
+    terrains = data.get("terrains")
+    if isinstance(terrains, Mapping):
+        out += [Path(v) for v in terrains.values() if isinstance(v, str) and Path(v).exists()]
+    occ = data.get("occupancy")
+    if isinstance(occ, str) and Path(occ).is_file():
+        try:
+            img = _yaml(Path(occ)).get("image")
+        except InputError:
+            img = None
+        if isinstance(img, str):
+            out.append(_rel(Path(occ), img))
+    return out
+
+
 def _yaml(path: Path) -> dict[str, Any]:
     from ruamel.yaml import YAML, YAMLError
 
@@ -585,4 +634,4 @@ def _mask_shape(mask: np.ndarray, rw: RasterWindow, label: str) -> GridShape:
     return GridShape(rw.x0, rw.y0, rw.res_m, 0.0, np.ascontiguousarray(mask), np.where(mask, -rw.res_m, rw.res_m), False, label)
 
 
-__all__ = ["GridShape", "grid_shape", "read_occupancy", "read_raster_window", "RasterWindow", "with_world", "relative_to_map", "WORLD_KEYS"]
+__all__ = ["GridShape", "grid_shape", "map_input_files", "read_occupancy", "read_raster_window", "RasterWindow", "with_world", "relative_to_map", "WORLD_KEYS"]

@@ -42,6 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
     argparse.ArgumentParser
     """
     import skidsteer.commands as pkg
+    from skidsteer.commands._common import checked_run
 
     parser = _Parser(prog="skidsteer", description="skidsteer: energy and time costs for skid-steered wheeled robots (Yu, Collins & Chuy power model).")
     from skidsteer import __version__
@@ -56,7 +57,8 @@ def build_parser() -> argparse.ArgumentParser:
         text = mod.HELP.replace("%", "%%")
         p = sub.add_parser(mod.NAME, help=text, description=text)
         mod.add_arguments(p)
-        p.set_defaults(_run=mod.run, _flags=getattr(mod, "FLAGS", {}))
+        # outputs are checked against inputs before the command runs (commands._common.check_io)
+        p.set_defaults(_run=checked_run(mod, p), _flags=getattr(mod, "FLAGS", {}))
     return parser
 
 

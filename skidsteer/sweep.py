@@ -229,6 +229,38 @@ def load_spec(name_or_path: str | Path) -> SweepSpec:
     return spec
 
 
+#: what a sweep writes in its output folder (``fileio.Output.names``)
+OUTPUT_NAMES = ("tasks/*.json", "results.parquet", "results.csv", "drift.parquet", "drift.csv", "route_energy.png", "planner_cost.png", "drift.png", "arena/*")
+
+
+def spec_input_files(spec: SweepSpec) -> list[str]:
+    """Every file the sweep's tasks read: the spec, its logs, paths and parameter files,
+    and the files of each map (``worldmap.map_input_files``) and vehicle/terrain file.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+
+    Returns
+    -------
+    list of str
+    """
+    from skidsteer.planner.worldmap import map_input_files
+
+    out = [spec.source]
+    for k in sorted(set(spec.fixed) | set(spec.grid)):
+        vals = list(spec.grid[k]) if k in spec.grid else [spec.fixed[k]]
+        for v in vals:
+            items = list(v) if isinstance(v, tuple) else [v]
+            if _TYPES.get(k) in ("file", "files"):
+                out += [str(x) for x in items]
+            elif k == "map":
+                out += [str(x) for x in map_input_files(str(v))]
+            elif k in ("vehicle", "terrain") and isinstance(v, str) and Path(v).exists():
+                out.append(v)
+    return out
+
+
 def _table(data: Mapping[str, Any], name: str, src: str) -> dict[str, Any]:
     t = data.get(name, {})
     if not isinstance(t, Mapping):
@@ -1026,7 +1058,7 @@ def run_sweep(
 
 
 __all__ = [
-    "SweepSpec", "Task", "SweepProgress", "SweepResult", "TASKS", "load_spec", "available_specs", "expand", "route_stage",
+    "SweepSpec", "Task", "SweepProgress", "SweepResult", "TASKS", "OUTPUT_NAMES", "load_spec", "spec_input_files", "available_specs", "expand", "route_stage",
     "sample_parameters", "log_groups", "task_key", "run_task", "run_sweep", "dask_client", "dashboard_of", "map_with_values",
     "read_record", "write_record",
 ]

@@ -17,6 +17,8 @@ from skidsteer.model.errors import InputError
 
 from . import _common as C
 
+#: outputs checked against the inputs before the run (``_common.check_io``)
+WRITES = {"out": ("*.png",)}
 NAME = "check"
 HELP = "feasibility of a constant arc or a trajectory for each motor (exit 0 feasible, 1 infeasible)"
 

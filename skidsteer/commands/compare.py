@@ -18,6 +18,8 @@ from ._common import Progress, emit, finite_arg, fmt, out_dir, use_agg
 from ._logmodel import LOG_FLAGS, add_log_model_arguments, effects_and_values, filter_from
 
 FLAGS = LOG_FLAGS
+#: outputs checked against the inputs before the run (``_common.check_io``)
+WRITES = {"out": ("*.png",)}
 NAME = "compare"
 HELP = "compare the model with measurement logs: one-step and rollout fit %, RMSE, bias, charge error"
 

@@ -11,6 +11,8 @@ from skidsteer.model.logs import require_mapping
 
 from ._common import Progress, add_mapping_argument, emit
 
+#: outputs checked against the inputs before the run (``_common.check_io``)
+WRITES = {"out": None}  # a file
 NAME = "convert"
 HELP = "write a ROS bag / MCAP file as a measurement log (CSV) through a topic mapping"
 

@@ -18,6 +18,8 @@ from ._common import OUTSIDE, Progress, emit, finite_arg, out_dir, savefig, use_
 from ._logmodel import LOG_FLAGS, add_log_model_arguments, effects_and_values, filter_from, read_with_models
 
 FLAGS = LOG_FLAGS
+#: outputs checked against the inputs before the run (``_common.check_io``)
+WRITES = {"out": ("*.png",)}
 NAME = "diagnose"
 HELP = "where the model fails on logs and which physical effect is missing (ranked candidates, BIC + held-out error)"
 

@@ -18,6 +18,8 @@ from skidsteer.model.fileio import write_text_atomic
 
 from ._common import Progress, add_model_arguments, emit, finite_arg, load_model, out_dir, savefig, use_agg
 
+#: outputs checked against the inputs before the run (``_common.check_io``)
+WRITES = {"out": ("calibration_program.toml", "calibration_commands.csv", "*.png")}
 NAME = "experiment"
 HELP = "design a calibration drive (program + command CSV) that most reduces the fit's stderrs, and predict them"
 

@@ -23,6 +23,8 @@ from ._common import Progress, emit, fmt, out_dir, use_agg
 from ._logmodel import LOG_FLAGS, add_log_model_arguments, effects_and_values, filter_from, models_for
 
 FLAGS = LOG_FLAGS | {"path": "--out"}
+#: outputs checked against the inputs before the run (``_common.check_io``)
+WRITES = {"out": None, "plots": ("*.png",)}  # a parameter file; a folder of plots
 NAME = "fit"
 HELP = "calibrate parameters (mu, K, c_rr, alpha, effects' ...) by least squares over logs, with a held-out score"
 

@@ -11,6 +11,9 @@ from skidsteer.profile_figures import plot_profiles
 
 from .profile import add_path_arguments, problem_from_args
 
+#: outputs checked against the inputs before the run (``_common.check_io``)
+WRITES = {"out": ("*.png",)}
+READS = {"path": "map"}
 NAME = "pareto"
 HELP = "time-versus-energy Pareto front of speed profiles along a path (table and PNG)"
 

@@ -17,6 +17,9 @@ from skidsteer.plan_figures import plot_routes
 from ._common import emit, out_dir, say, seed_type
 
 FLAGS = {"terrain_name": "--params-terrain", "speed_mps": "--speed", "time_s": "--time"}
+#: outputs checked against the inputs before the run (``_common.check_io``)
+WRITES = {"out": ("*.png", "route.mcap", "route.geojson")}
+READS = {"scenario": "map"}
 NAME = "plan"
 HELP = "plan a route on a terrain map (energy, time or weighted cost) with OMPL"
 

@@ -15,6 +15,9 @@ from skidsteer.profile_figures import plot_profiles
 from . import _common as C
 
 FLAGS = {"deadline_s": "--deadline", "time_cost_W": "--time-cost"}
+#: outputs checked against the inputs before the run (``_common.check_io``)
+WRITES = {"out": ("*.png", "route.mcap", "route.geojson")}
+READS = {"path": "map"}
 NAME = "profile"
 HELP = "optimal speed profile along a path (minimum time, minimum energy, weighted, deadline)"
 

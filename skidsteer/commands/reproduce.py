@@ -7,6 +7,8 @@ import math
 
 from ._common import add_model_arguments, add_output_arguments, emit, load_model, out_dir
 
+#: outputs checked against the inputs before the run (``_common.check_io``)
+WRITES = {"out": ("*.png",)}
 NAME = "reproduce"
 HELP = "regenerate the chapter's Figs. 4, 6-12, 17 and 18 and print its characteristic numbers beside the model's"
 

@@ -19,6 +19,8 @@ from skidsteer.simulate_figures import plot_run
 from ._common import emit, finite_arg, seed_type
 
 FLAGS = {"specs": "--effect"}
+#: outputs checked against the inputs before the run (``_common.check_io``)
+WRITES = {"out": None, "plots": ("*.png",)}  # a log file; a folder of plots
 NAME = "simulate"
 HELP = "closed-loop run (PI speed loops, voltage and power limits) written as a measurement log; effects hidden in the plant"
 

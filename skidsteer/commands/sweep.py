@@ -10,8 +10,11 @@ from typing import Any
 
 from skidsteer.model.errors import InputError
 
-from ._common import Progress, emit, out_dir
+from ._common import Progress, check_io, emit, out_dir
 
+#: outputs checked against the inputs before the run (``_common.check_io``)
+WRITES = {"out": ("tasks/*.json", "results.parquet", "results.csv", "drift.parquet", "drift.csv", "route_energy.png", "planner_cost.png", "drift.png", "arena/*")}  # skidsteer.sweep.OUTPUT_NAMES
+READS = {"spec": "spec"}
 NAME = "sweep"
 HELP = "run a sweep of tasks (plan, profile, check, fit, compare) from a spec on Dask distributed; results as Parquet/CSV and plots"
 
@@ -76,7 +79,9 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--workers {args.workers}: must be >= 0")
     if args.scheduler and args.workers is not None:
         raise InputError("give --scheduler or --workers, not both (an existing cluster has its own workers)")
-    args.out = args.out or f"sweep-{spec.name}"
+    if not args.out:
+        args.out = f"sweep-{spec.name}"
+        check_io(args)  # the default folder, checked as a given one was
     d = out_dir(args)
     assert d is not None
     printer = _Printer(spec.name)
