@@ -259,8 +259,8 @@ class LocalPlanner:
         self._cache_size = cache_size
         self.evaluations = 0  # connections computed (cache misses)
         self.evaluation_s = 0.0  # time spent computing them [s]
-        self.energy_per_m_lb, self.speed_ub = self._bounds()
         self._tables = EdgeTables.build(model, self.radii_m)
+        self.energy_per_m_lb, self.speed_ub = self._bounds()
         self._lines = self._energy_lines()
         self._flat = not model.map.has_elevation
         if self._flat:  # no climb: the best line is the one without a grade term
@@ -273,11 +273,12 @@ class LocalPlanner:
         both motors' powers, ``P_l + P_r >= (tau_l omega_l + tau_r omega_r)/eta`` (copper
         >= 0); the wheel work per metre is at least rolling resistance plus gravity,
         ``m g (c_rr cos p + sin p)`` (sliding friction only dissipates, and
-        ``|omega_l| + |omega_r| >= 2 v / r``). Minimised over the map's terrains and grades.
+        ``|omega_l| + |omega_r| >= 2 v / r``). Minimised over the map's terrains and the
+        grades a route can drive (steeper cells are no-go: ``EdgeTables.drivable_grade``).
         Time: no chunk is faster than the speed cap (or the fixed speed)."""
         veh = self.model.vehicle
         crr = min(t.c_rr for t in self.model.map.terrains)
-        pmax = self.model.map.max_slope
+        pmax = min(self.model.map.max_slope, math.atan(self._tables.g_max))
         ps = np.linspace(-pmax, 0.0, 201) if pmax > 0 else np.array([0.0])
         work = veh.m * G * (crr * np.cos(ps) + np.sin(ps))
         # (c_rr cos p + sin p) is increasing on [-pi/2, atan(1/c_rr)]: minimum at -pmax
@@ -723,9 +724,82 @@ class EdgeTables:
         j = math.floor((y - self.y0) * self.inv_res)
         return 0 <= i < self.nx and 0 <= j < self.ny and bool(self.free[j * self.nx + i])
 
+    #: most grade rows of a table (per terrain and curvature): a vehicle that could drive
+    #: grades beyond ``N_GRADE_MAX * DG / 2`` gets a coarser grade spacing, not a larger table
+    N_GRADE_MAX = 20_001
+    #: pitch samples [rad] of the search for the steepest drivable grade
+    N_PITCH_SCAN = 801
+
+    @staticmethod
+    def _rows(model: ArcModel, kap: np.ndarray, pitch: np.ndarray) -> list[np.ndarray]:
+        """Per terrain, the rows ``lo, hi, a_l, c_l, a_r, c_r`` of every curvature id (outer)
+        at every pitch (inner)."""
+        veh = model.vehicle
+        out = []
+        for k, fm in enumerate(model.fast):
+            kc = model.alpha[k] * kap
+            # turn in place at unit yaw rate, CCW then CW (curvature ids len(kap), +1);
+            # then backwards (ids rev0 + forward id): speed -v on travel curvature kappa is
+            # the vehicle's commanded curvature -alpha kappa at speed -v
+            tl1, tr1 = turn_in_place_wheel_speeds(veh, model.map.terrains[k], np.array([1.0, -1.0]))
+            fl, fr = wheel_speeds_from_curvature(1.0, kc, veh.r, veh.B)
+            bl, br = wheel_speeds_from_curvature(-1.0, -kc, veh.r, veh.B)
+            w1l = np.repeat(np.concatenate([fl, tl1, bl]), len(pitch))
+            w1r = np.repeat(np.concatenate([fr, tr1, br]), len(pitch))
+            p = np.tile(pitch, 2 * len(kap) + 2)
+            tl, tr = fm.resistance(w1l, w1r, p)
+            grav, _ = gravity_torques(veh, p)
+            tl, tr = tl + grav, tr + grav
+            lo, hi = speed_interval(veh, w1l, w1r, tl, tr, 1.0 - model.margin)
+            # power = a v + c per motor: mechanical part per m/s of speed, copper part
+            out.append(np.column_stack([lo, hi, PW.mechanical_power(tl, w1l, veh), PW.electrical_power(tl, veh), PW.mechanical_power(tr, w1r, veh), PW.electrical_power(tr, veh)]))
+        return out
+
+    @classmethod
+    def drivable_grade(cls, model: ArcModel, kap: np.ndarray) -> float:
+        """The steepest grade [-] (uphill or downhill) the tables must hold, at most the map's.
+
+        A grade is drivable when it is within the traction limit of some terrain of the map,
+        ``tan p <= mu + c_rr`` (downhill, the least strict direction: beyond it the ground's
+        friction cannot hold the vehicle on the slope, whatever the motors do; the steady
+        model's gravity is a torque load and has no such limit of its own), and some piece
+        (any terrain, curvature, direction, or a turn in place) is drivable there at some
+        speed within every motor limit. The result is the steepest drivable grade plus one
+        scan step: the tables' edge rows, which then stand for every steeper grade, are
+        no-go. So no table grows with the map's slopes (a 50 m step in a DEM).
+
+        Parameters
+        ----------
+        model : ArcModel
+        kap : array
+            The travel curvatures [1/m] of the table (straight, left, right).
+
+        Returns
+        -------
+        float
+        """
+        p_map = float(model.map.max_slope) if model.map.has_elevation else 0.0
+        if p_map <= 0.0:
+            return 0.0
+        g_traction = max(t.mu + t.c_rr for t in model.map.terrains)
+        p_lim = min(p_map, math.atan(g_traction))
+        pitch = np.linspace(-p_lim, p_lim, cls.N_PITCH_SCAN)
+        ok = np.zeros(len(pitch), bool)
+        for r in cls._rows(model, kap, pitch):
+            lo, hi = r[:, 0], r[:, 1]
+            ok |= (hi >= np.maximum(lo, MIN_SPEED)).reshape(-1, len(pitch)).any(axis=0)
+        if not ok.any():
+            return 0.0
+        step = float(pitch[1] - pitch[0])
+        return math.tan(min(float(np.max(np.abs(pitch[ok]))) + step, p_map))
+
     @classmethod
     def build(cls, model: ArcModel, radii_m: Sequence[float]) -> "EdgeTables":
         """The tables of a model's map for the candidate radii.
+
+        The grade grid spans the drivable grades only (:meth:`drivable_grade`); a sample on a
+        steeper cell takes the grid's edge row, which is then marked infeasible. Its size is
+        bounded (``N_GRADE_MAX``) whatever the map's slopes.
 
         Parameters
         ----------
@@ -739,28 +813,19 @@ class EdgeTables:
         """
         veh = model.vehicle
         kap = np.array([0.0] + [1.0 / r for r in radii_m] + [-1.0 / r for r in radii_m])
-        g_max = math.tan(model.map.max_slope) if model.map.has_elevation else 0.0
-        n_grade = 1 if g_max == 0 else 2 * math.ceil(g_max / cls.DG) + 1
+        g_map = math.tan(model.map.max_slope) if model.map.has_elevation else 0.0
+        g_max = min(cls.drivable_grade(model, kap), g_map) if g_map > 0 else 0.0
+        truncated = g_max < g_map
+        n_grade = 1 if g_max == 0 else min(2 * math.ceil(g_max / cls.DG) + 1, cls.N_GRADE_MAX)
+        if truncated and n_grade == 1:  # nothing drivable on any slope: flat rows only, the grid's one row no-go
+            n_grade, g_max = 3, cls.DG
         grades = np.linspace(-g_max, g_max, n_grade)
-        pitch = np.arctan(grades)
-        rows = []
-        for k, fm in enumerate(model.fast):
-            kc = model.alpha[k] * kap
-            # turn in place at unit yaw rate, CCW then CW (curvature ids len(kap), +1);
-            # then backwards (ids rev0 + forward id): speed -v on travel curvature kappa is
-            # the vehicle's commanded curvature -alpha kappa at speed -v
-            tl1, tr1 = turn_in_place_wheel_speeds(veh, model.map.terrains[k], np.array([1.0, -1.0]))
-            fl, fr = wheel_speeds_from_curvature(1.0, kc, veh.r, veh.B)
-            bl, br = wheel_speeds_from_curvature(-1.0, -kc, veh.r, veh.B)
-            w1l = np.repeat(np.concatenate([fl, tl1, bl]), n_grade)
-            w1r = np.repeat(np.concatenate([fr, tr1, br]), n_grade)
-            p = np.tile(pitch, 2 * len(kap) + 2)
-            tl, tr = fm.resistance(w1l, w1r, p)
-            grav, _ = gravity_torques(veh, p)
-            tl, tr = tl + grav, tr + grav
-            lo, hi = speed_interval(veh, w1l, w1r, tl, tr, 1.0 - model.margin)
-            # power = a v + c per motor: mechanical part per m/s of speed, copper part
-            rows.append(np.column_stack([lo, hi, PW.mechanical_power(tl, w1l, veh), PW.electrical_power(tl, veh), PW.mechanical_power(tr, w1r, veh), PW.electrical_power(tr, veh)]))
+        rows = cls._rows(model, kap, np.arctan(grades))
+        if truncated:  # the edge rows stand for every steeper grade: no-go
+            for r in rows:
+                edge = r.reshape(-1, n_grade, 6)
+                edge[:, [0, -1], 0] = np.inf
+                edge[:, [0, -1], 1] = -np.inf
         rs = model.raster
         ny, nx = rs.free.shape
         return cls(
