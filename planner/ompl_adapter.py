@@ -272,7 +272,9 @@ class CallbackGuard:
         where : str
             Which callback raised, for the message.
         """
-        if self.error is None:
+        # an interrupt (Ctrl-C, SIGTERM while writing, sys.exit) wins over an earlier error:
+        # the user asked to stop, and it must leave as itself, not as a callback's failure
+        if self.error is None or (_is_interrupt(e) and not _is_interrupt(self.error)):
             import traceback
 
             # keep the traceback as text only: its frames (still executing here, so they
@@ -283,10 +285,18 @@ class CallbackGuard:
             self.where = where
 
     def reraise(self) -> None:
-        """Raise the recorded exception as a :class:`CallbackError`, if any."""
+        """Raise the recorded exception as a :class:`CallbackError`, if any; an interrupt
+        (``KeyboardInterrupt``, ``SystemExit``) is raised as itself, so that Ctrl-C during a
+        search ends the command as Ctrl-C anywhere else does (exit 130)."""
         if self.error is not None:
             e = self.error
+            if _is_interrupt(e):
+                raise e
             raise CallbackError(f"the Python {self.where} raised {type(e).__name__}: {e}") from e
+
+
+def _is_interrupt(e: BaseException) -> bool:
+    return isinstance(e, (KeyboardInterrupt, SystemExit))
 
 
 def pose_of(state: Any) -> tuple[float, float, float]:
@@ -329,8 +339,8 @@ class MapValidityChecker(ob.StateValidityChecker):
 
     def isValid(self, state: Any) -> bool:
         """OMPL's state check: the robot disc at the state is free on the map."""
-        self._guard.calls["isValid"] += 1
-        try:
+        try:  # the count too: Ctrl-C may be raised at any line of a callback
+            self._guard.calls["isValid"] += 1
             return self._free_at(state.getX(), state.getY())
         except BaseException as e:  # noqa: BLE001 - must not cross into C++
             self._guard.record(e, "state validity checker (isValid)")
@@ -373,8 +383,8 @@ class ArcMotionValidator(ob.MotionValidator):
         -------
         bool
         """
-        self._guard.calls["checkMotion"] += 1
-        try:
+        try:  # the count too: Ctrl-C may be raised at any line of a callback
+            self._guard.calls["checkMotion"] += 1
             return self._local.connect(pose_of(s1), pose_of(s2)).feasible
         except BaseException as e:  # noqa: BLE001
             self._guard.record(e, "motion validator (checkMotion)")
@@ -419,8 +429,8 @@ class ArcObjective(ob.OptimizationObjective):
         -------
         ompl.base.Cost
         """
-        self._guard.calls["motionCost"] += 1
-        try:
+        try:  # the count too: Ctrl-C may be raised at any line of a callback
+            self._guard.calls["motionCost"] += 1
             return ob.Cost(self._local.connect(pose_of(s1), pose_of(s2)).cost)
         except BaseException as e:  # noqa: BLE001
             self._guard.record(e, "objective (motionCost)")
@@ -438,8 +448,8 @@ class ArcObjective(ob.OptimizationObjective):
         -------
         ompl.base.Cost
         """
-        self._guard.calls["motionCostHeuristic"] += 1
-        try:
+        try:  # the count too: Ctrl-C may be raised at any line of a callback
+            self._guard.calls["motionCostHeuristic"] += 1
             return ob.Cost(self._local.heuristic(pose_of(s1), pose_of(s2)))
         except BaseException as e:  # noqa: BLE001
             self._guard.record(e, "objective (motionCostHeuristic)")
@@ -541,15 +551,20 @@ def termination(guard: CallbackGuard, time_s: float, iterations: int | None, cou
     t_end = time.monotonic() + time_s
 
     def fn() -> bool:
-        counter[0] += 1
-        if guard.failed:
+        # a callback too: Ctrl-C may arrive here, and nothing may cross into OMPL's C++
+        try:
+            counter[0] += 1
+            if guard.failed:
+                return True
+            if iterations is not None and counter[0] > iterations:
+                return True
+            if time.monotonic() >= t_end:
+                counter[1] = 1
+                return True
+            return False
+        except BaseException as e:  # noqa: BLE001
+            guard.record(e, "termination condition")
             return True
-        if iterations is not None and counter[0] > iterations:
-            return True
-        if time.monotonic() >= t_end:
-            counter[1] = 1
-            return True
-        return False
 
     return ob.PlannerTerminationCondition(fn)
 
