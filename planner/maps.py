@@ -882,6 +882,10 @@ class MapRaster:
 _RASTERS: dict[int, tuple[TerrainMap, MapRaster]] = {}
 
 
+#: most cells of the planner's raster of a map (a 200 m x 200 m area at 5 cm)
+MAX_RASTER_CELLS = 16_000_000
+
+
 def raster(m: TerrainMap, res_m: float = 0.05) -> MapRaster:
     """The (cached) raster of a map.
 
@@ -901,6 +905,9 @@ def raster(m: TerrainMap, res_m: float = 0.05) -> MapRaster:
     x0, y0, x1, y1 = m.bounds
     nx = max(1, int(math.ceil((x1 - x0) / res_m)))
     ny = max(1, int(math.ceil((y1 - y0) / res_m)))
+    if nx * ny > MAX_RASTER_CELLS:  # bounded work: refuse before allocating (~100 bytes a cell)
+        raise InputError(f"map {m.name!r}: bounds_m {[float(b) for b in m.bounds]} are {nx} x {ny} = {nx * ny:,} cells of {res_m:g} m, more than the "
+                         f"{MAX_RASTER_CELLS:,} the planner tabulates; plan a smaller area (bounds_m) or split the route")
     xc = x0 + (np.arange(nx) + 0.5) * res_m
     yc = y0 + (np.arange(ny) + 0.5) * res_m
     X, Y = np.meshgrid(xc, yc)

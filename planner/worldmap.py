@@ -38,6 +38,18 @@ from skidsteer.model.validate import number
 
 WORLD_KEYS = frozenset({"occupancy", "terrain_raster", "terrain_legend"})
 
+#: most cells read from one image or raster (5000 x 5000): the window under ``bounds_m``,
+#: or the whole file without them. A header may declare any size (a 100000 x 100000 PGM of
+#: a few bytes): it is refused before anything is read or allocated.
+MAX_READ_CELLS = 25_000_000
+
+
+def _check_cells(path: Path, w: int, h: int, bounded: bool) -> None:
+    if w * h > MAX_READ_CELLS:
+        how = "the window under bounds_m" if bounded else "the whole image (no bounds_m)"
+        raise InputError(f"{path}: {how} is {w} x {h} = {w * h:,} cells, more than the {MAX_READ_CELLS:,} a map reads; "
+                         "give bounds_m for the planning area, or downsample the image")
+
 
 # ---------------------------------------------------------------------------------------
 # a raster as a shape
@@ -377,6 +389,7 @@ def read_raster_window(path: Path, bounds: tuple[float, float, float, float] | N
             if win[2] == 0:
                 raise InputError(f"{path}: the raster (x {T.c:g}..{T.c + res * ds.width:g}, y {T.f - res * ds.height:g}..{T.f:g} m) does not cover bounds_m {list(bounds)}")
         c, r, w, h = win
+        _check_cells(path, w, h, bounds is not None)
         a = ds.read(1, window=Window(c, r, w, h), masked=True)
         vals = np.asarray(a.filled(0) if np.ma.isMaskedArray(a) else a)[::-1]
         nod = np.asarray(np.ma.getmaskarray(a))[::-1]
@@ -458,6 +471,7 @@ def _read_image(image: Path, where: Path, bounds, ox: float, oy: float, yaw: flo
                 if win[2] == 0:
                     raise InputError(f"{where}: the occupancy image does not cover bounds_m {list(bounds)}")
             c, r, w, h = win
+            _check_cells(image, w, h, bounds is not None)
             arr = ds.read(window=Window(c, r, w, h)).astype(float)
     except InputError:
         raise
@@ -465,8 +479,14 @@ def _read_image(image: Path, where: Path, bounds, ox: float, oy: float, yaw: flo
         from PIL import Image
 
         try:
-            with Image.open(image) as im:
-                full = np.asarray(im.convert("L"), float)[None]
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", Image.DecompressionBombWarning)  # the size is checked here
+                with Image.open(image) as im:
+                    _check_cells(image, im.size[0], im.size[1], False)  # Pillow reads it whole
+                    full = np.asarray(im.convert("L"), float)[None]
+        except Image.DecompressionBombError:  # declares more than twice Pillow's own limit
+            raise InputError(f"{where}: image {image.name}: declares more pixels than an image may (a decompression bomb, or no map); "
+                             f"a map reads at most {MAX_READ_CELLS:,} cells") from None
         except OSError as e:
             raise InputError(f"{where}: image {image.name}: cannot read: {e}") from None
         full_h, full_w = full.shape[1:]
@@ -634,4 +654,4 @@ def _mask_shape(mask: np.ndarray, rw: RasterWindow, label: str) -> GridShape:
     return GridShape(rw.x0, rw.y0, rw.res_m, 0.0, np.ascontiguousarray(mask), np.where(mask, -rw.res_m, rw.res_m), False, label)
 
 
-__all__ = ["GridShape", "grid_shape", "map_input_files", "read_occupancy", "read_raster_window", "RasterWindow", "with_world", "relative_to_map", "WORLD_KEYS"]
+__all__ = ["GridShape", "MAX_READ_CELLS", "grid_shape", "map_input_files", "read_occupancy", "read_raster_window", "RasterWindow", "with_world", "relative_to_map", "WORLD_KEYS"]

@@ -1,6 +1,8 @@
-"""Bounded work whatever a map's slopes (issue 21): the local planner's grade table holds
-the drivable grades only (traction and motor limits), steeper cells are no-go. A 20 x 12
-GeoTIFF DEM with a 50 m step (or heights of 1e6 m) plans under a memory cap, fast."""
+"""Bounded work whatever a map holds (issue 21): the local planner's grade table holds the
+drivable grades only (traction and motor limits), steeper cells are no-go, so a 20 x 12
+GeoTIFF DEM with a 50 m step (or heights of 1e6 m) plans under a memory cap, fast; an
+image declaring 100000 x 100000 pixels and bounds of a square kilometre are refused
+before anything is allocated."""
 
 from __future__ import annotations
 
@@ -121,3 +123,30 @@ def test_the_steepest_drivable_grade_matches_the_exact_model():
     p = math.atan(g)
     assert any_speed(p - 0.005)
     assert not any_speed(p + 0.005)
+
+
+BOMB_MAP = ('name = "bomb"\nvehicle = "pioneer3at"\nrobot_radius_m = 0.3\ndefault_terrain = "vinyl"\noccupancy = "site.yaml"\n{bounds}'
+            'start = {{ x = 1.0, y = 1.0, heading_deg = 0 }}\ngoal = {{ x = 3.0, y = 3.0, heading_deg = 0 }}\n')
+
+
+@pytest.mark.parametrize("header,match", [(b"P5\n100000 100000\n255\n", "100000 x 100000"),  # binary: GDAL reads its header
+                                          (b"P2\n100000 100000\n255\n0 0 0 0\n", "decompression bomb"),  # ASCII: Pillow's
+                                          (b"P2\n12000 12000\n255\n0 0 0 0\n", "12000 x 12000")])
+def test_an_image_declaring_a_huge_size_is_one_line_exit_2(capsys, tmp_path, header, match):
+    from skidsteer.cli import main
+
+    (tmp_path / "big.pgm").write_bytes(header + bytes(1000))
+    (tmp_path / "site.yaml").write_text("image: big.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\n")
+    (tmp_path / "map.toml").write_text(BOMB_MAP.format(bounds=""))
+    code = main(["plan", str(tmp_path / "map.toml"), "--time", "0.2"])
+    err = capsys.readouterr().err
+    assert code == 2 and match in err and "big.pgm" in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_bounds_too_large_for_the_planner_raster_are_refused(capsys, tmp_path):
+    from skidsteer.cli import main
+
+    (tmp_path / "map.toml").write_text(BOMB_MAP.format(bounds="bounds_m = [0, 0, 1000, 1000]\n").replace('occupancy = "site.yaml"\n', ""))
+    code = main(["plan", str(tmp_path / "map.toml"), "--time", "0.2"])
+    err = capsys.readouterr().err
+    assert code == 2 and "bounds_m" in err and "400,000,000 cells" in err and len(err.strip().splitlines()) == 1, err
