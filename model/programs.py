@@ -28,7 +28,11 @@ from typing import Any, Mapping
 import numpy as np
 
 from .errors import InputError
-from .validate import number
+from .validate import known_keys, number
+
+_PROGRAM_KEYS = ("name", "description", "accel", "segments", "random")
+_RANDOM_KEYS = ("duration", "seed", "speed_min", "speed_max", "radius_min", "radius_max")
+_SEGMENT_KEYS = ("duration", "speed", "radius")
 
 
 @dataclass(frozen=True)
@@ -204,12 +208,17 @@ def program_from_dict(data: Mapping[str, Any], where: str = "program", seed: int
     InputError
         A missing or bad field, naming it.
     """
+    known_keys(data, _PROGRAM_KEYS, where)
+    if "random" in data and "segments" in data:
+        # one would silently replace the other: the segments were dropped
+        raise InputError(f"{where}: has both 'segments' and a [random] table; keep one (a program is either)")
     name = str(data.get("name", where))
     accel = _num(where, "accel", data.get("accel", 1.0), 1e-6, 100.0)
     if "random" in data:
         r = data["random"]
         if not isinstance(r, Mapping):
             raise InputError(f"{where}: field 'random' must be a table")
+        known_keys(r, _RANDOM_KEYS, f"{where}: [random]")
         kw = {k: _num(where, f"random.{k}", r[k], 0.0) for k in ("duration", "speed_min", "speed_max", "radius_min", "radius_max") if k in r}
         s = seed if seed is not None else r.get("seed", 0)
         if isinstance(s, bool) or not isinstance(s, int) or not 0 <= s < 2**32:
@@ -222,6 +231,7 @@ def program_from_dict(data: Mapping[str, Any], where: str = "program", seed: int
     for k, s in enumerate(segs_raw):
         if not isinstance(s, Mapping):
             raise InputError(f"{where}: segments[{k}] must be a table")
+        known_keys(s, _SEGMENT_KEYS, f"{where}: segments[{k}]")
         for key in ("duration", "speed"):
             if key not in s:
                 raise InputError(f"{where}: segments[{k}] has no {key!r}")

@@ -10,8 +10,9 @@ naming the file and field and the value found: ``"<name> <value> is not a number
 
 from __future__ import annotations
 
+import difflib
 import math
-from typing import Any
+from typing import Any, Iterable
 
 from .errors import InputError
 
@@ -75,4 +76,50 @@ def number(
     return x
 
 
-__all__ = ["number"]
+def nearest(name: str, known: Iterable[str]) -> str | None:
+    """The known name closest to a misspelt one (``difflib``), or None if none is close.
+
+    Parameters
+    ----------
+    name : str
+        The name found.
+    known : iterable of str
+        The valid names.
+
+    Returns
+    -------
+    str or None
+    """
+    near = difflib.get_close_matches(str(name), list(known), n=1, cutoff=0.6)
+    return near[0] if near else None
+
+
+def known_keys(data: Any, known: Iterable[str], where: str) -> None:
+    """Refuse a table's keys that are not in its schema, suggesting the nearest valid name.
+
+    A misspelt key (``radus``, ``accell``) would otherwise be ignored and its default used
+    silently.
+
+    Parameters
+    ----------
+    data : mapping
+        The parsed table.
+    known : iterable of str
+        Its valid keys.
+    where : str
+        The file and table, for the message (``"prog.toml: segments[2]"``).
+
+    Raises
+    ------
+    InputError
+        Naming the first unknown key, the nearest valid one and the valid ones.
+    """
+    known = sorted(known)
+    for k in data:
+        if k not in known:
+            near = nearest(k, known)
+            hint = f"did you mean {near!r}? " if near else ""
+            raise InputError(f"{where}: unknown key {k!r}; {hint}known: {', '.join(known)}")
+
+
+__all__ = ["number", "nearest", "known_keys"]

@@ -48,7 +48,7 @@ import numpy as np
 
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
-from skidsteer.model.validate import number
+from skidsteer.model.validate import known_keys, number
 
 DEFAULT_MAP = "outdoor"
 
@@ -453,6 +453,7 @@ def _num(path: Path, where: str, v: Any, positive: bool = False) -> float:
 def _shape(path: Path, where: str, d: Any) -> Shape:
     if not isinstance(d, Mapping):
         raise InputError(f"{path}: {where} must be a table with rect, circle or polygon")
+    known_keys(d, ("rect", "circle", "polygon", "label") + (("terrain",) if where.startswith("regions") else ()), f"{path}: {where}")
     label = str(d.get("label", ""))
     kinds = [k for k in ("rect", "circle", "polygon") if k in d]
     if len(kinds) != 1:
@@ -478,9 +479,7 @@ def _shape(path: Path, where: str, d: Any) -> Shape:
 def _pose(path: Path, where: str, d: Any) -> Pose:
     if not isinstance(d, Mapping) or "x" not in d or "y" not in d:
         raise InputError(f"{path}: {where} must be a table {{ x = .., y = .., heading_deg = .. }}")
-    unknown = set(d) - {"x", "y", "heading_deg"}
-    if unknown:
-        raise InputError(f"{path}: {where}: unknown key(s) {', '.join(sorted(unknown))} (use x, y, heading_deg)")
+    known_keys(d, ("x", "y", "heading_deg"), f"{path}: {where}")
     return Pose(_num(path, f"{where}.x", d["x"]), _num(path, f"{where}.y", d["y"]), math.radians(_num(path, f"{where}.heading_deg", d.get("heading_deg", 0.0))))
 
 
@@ -489,6 +488,7 @@ def _terrain(path: Path, name: str, d: Any) -> P.Terrain:
         return P.terrain(d)
     if not isinstance(d, Mapping):
         raise InputError(f"{path}: terrains.{name} must be a table of mu, K, c_rr, alpha")
+    known_keys(d, ("mu", "K", "c_rr", "alpha", "source", "description"), f"{path}: terrains.{name}")
     values, sources = {}, {}
     for key in ("mu", "K", "c_rr", "alpha"):
         if key not in d:
@@ -566,9 +566,7 @@ def map_from_dict(data: Mapping[str, Any], path: Path | str = "<map>") -> Terrai
     data = relative_to_map(data, path)
     if WORLD_KEYS & set(data) or isinstance(data.get("elevation"), str):
         return with_world(data, path, map_from_dict)
-    unknown = set(data) - _KNOWN
-    if unknown:
-        raise InputError(f"{path}: unknown field(s) {', '.join(sorted(unknown))}; known: {', '.join(sorted(_KNOWN))}")
+    known_keys(data, _KNOWN, str(path))
     b = data.get("bounds_m")
     if not isinstance(b, list) or len(b) != 4:
         raise InputError(f"{path}: bounds_m must be [x_min, y_min, x_max, y_max] in metres")
@@ -603,10 +601,12 @@ def map_from_dict(data: Mapping[str, Any], path: Path | str = "<map>") -> Terrai
     elev = data.get("elevation", {})
     if not isinstance(elev, Mapping):
         raise InputError(f"{path}: elevation must be a table")
+    known_keys(elev, ("hills", "grid"), f"{path}: elevation")
     hills = []
     for k, h in enumerate(elev.get("hills", [])):
         if not isinstance(h, Mapping):
             raise InputError(f"{path}: elevation.hills[{k}] must be a table x, y, height_m, sigma_m")
+        known_keys(h, ("x", "y", "height_m", "sigma_m"), f"{path}: elevation.hills[{k}]")
         for key in ("x", "y", "height_m", "sigma_m"):
             if key not in h:
                 raise InputError(f"{path}: elevation.hills[{k}] is missing {key!r}")
@@ -615,6 +615,8 @@ def map_from_dict(data: Mapping[str, Any], path: Path | str = "<map>") -> Terrai
     grid = None
     if "grid" in elev:
         g = elev["grid"]
+        if isinstance(g, Mapping):
+            known_keys(g, ("origin_m", "spacing_m", "z_m"), f"{path}: elevation.grid")
         try:
             z = np.asarray(g["z_m"], float)
             origin = [float(v) for v in g.get("origin_m", [bounds[0], bounds[1]])]

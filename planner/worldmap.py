@@ -15,8 +15,10 @@ is used. A raster larger than the planning area is read by window (``rasterio.wi
 only the cells under ``bounds_m`` (plus one cell) are read.
 
 Occupancy (ROS map_server, trinary mode): a pixel's occupancy probability is
-``p = (255 - value) / 255`` (``value / 255`` with ``negate: 1``); ``p > occupied_thresh``
-is occupied, ``p < free_thresh`` free, anything between unknown. Occupied and unknown cells
+``p = 1 - value / white`` (``value / white`` with ``negate: 1``); ``p > occupied_thresh``
+is occupied, ``p < free_thresh`` free, anything between unknown; the value is scaled by the
+image's own full scale (8- or 16-bit PNG, a PGM's maxval, 1-bit, palette), colour averaged,
+and a pixel that is not fully opaque is unknown. Occupied and unknown cells
 are one no-go :class:`GridShape` whose signed distance is that of the union of its cells.
 The image's first row is the top (largest y); ``origin: [x, y, yaw]`` is the pose of its
 lower-left corner in the map frame.
@@ -363,8 +365,9 @@ def read_occupancy(yaml_path: Path, bounds: tuple[float, float, float, float] | 
     origin = d.get("origin", [0.0, 0.0, 0.0])
     if not isinstance(origin, list) or len(origin) not in (2, 3) or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in origin):
         raise InputError(f"{where}: origin must be [x, y, yaw] in m and rad, got {origin!r}")
-    ox, oy = float(origin[0]), float(origin[1])
-    yaw = float(origin[2]) if len(origin) == 3 else 0.0
+    # a NaN (YAML .nan) or inf is named here, as the user wrote it, not later as bounds
+    ox, oy = (number(v, f"{where}: origin[{k}]") for k, v in enumerate(origin[:2]))
+    yaw = number(origin[2], f"{where}: origin[2] (yaw)") if len(origin) == 3 else 0.0
     occ = _num(where, d, "occupied_thresh", 0.65)
     free = _num(where, d, "free_thresh", 0.196)
     if not 0 <= free <= occ <= 1:
@@ -378,9 +381,12 @@ def read_occupancy(yaml_path: Path, bounds: tuple[float, float, float, float] | 
     image = _rel(yaml_path, img)
     if not image.exists():
         raise InputError(f"{where}: image {img!r}: no such file ({image})")
-    px, full_h, full_w, c0, r_top = _read_image(image, yaml_path, bounds, ox, oy, yaw, res)
-    p = px / 255.0 if negate else (255.0 - px) / 255.0
-    blocked = ~(p < free)  # occupied and unknown: no-go (robots do not drive into the unknown)
+    px, opacity, full_h, full_w, c0, r_top = _read_image(image, yaml_path, bounds, ox, oy, yaw, res)
+    p = px if negate else 1.0 - px
+    # occupied and unknown: no-go (robots do not drive into the unknown); a pixel that is
+    # not fully opaque is unknown, as in map_server's scale mode (its trinary mode averages
+    # the opacity in as a fourth channel: every cell it calls free is free here too)
+    blocked = ~(p < free) | (opacity < 1.0)
     h = px.shape[0]
     # image row 0 is the top; the grid's row 0 the bottom. The window's lower-left corner:
     c, s = math.cos(yaw), math.sin(yaw)
@@ -394,8 +400,8 @@ def read_occupancy(yaml_path: Path, bounds: tuple[float, float, float, float] | 
 
 
 def _read_image(image: Path, where: Path, bounds, ox: float, oy: float, yaw: float, res: float):
-    """Grey pixel values (0-255) of the window under ``bounds``: rasterio (windowed) for
-    formats GDAL reads, else Pillow (whole image)."""
+    """Brightness and opacity in [0, 1] of the window under ``bounds``: rasterio (windowed)
+    for formats GDAL reads, else Pillow (whole image). See :func:`image_shade`."""
     win = None
     try:
         import rasterio
@@ -409,7 +415,15 @@ def _read_image(image: Path, where: Path, bounds, ox: float, oy: float, yaw: flo
                 if win[2] == 0:
                     raise InputError(f"{where}: the occupancy image does not cover bounds_m {list(bounds)}")
             c, r, w, h = win
-            arr = ds.read(window=Window(c, r, w, h)).astype(float)
+            arr = ds.read(window=Window(c, r, w, h))
+            interp = [ci.name for ci in ds.colorinterp]
+            if interp and interp[0] == "palette":
+                cmap = ds.colormap(1)
+                lut = np.array([cmap.get(i, (0, 0, 0, 255)) for i in range(256)], float)
+                arr = np.moveaxis(lut[np.clip(arr[0], 0, 255).astype(int)], -1, 0)
+                interp, scale = ["red", "green", "blue", "alpha"], 255.0
+            else:
+                scale = _full_scale(image, arr.dtype)
     except InputError:
         raise
     except Exception:  # a format GDAL does not read (ASCII PGM, ...): Pillow, whole
@@ -417,19 +431,84 @@ def _read_image(image: Path, where: Path, bounds, ox: float, oy: float, yaw: flo
 
         try:
             with Image.open(image) as im:
-                full = np.asarray(im.convert("L"), float)[None]
+                if im.mode in ("P", "PA"):
+                    im = im.convert("RGBA")
+                elif im.mode == "1":
+                    im = im.convert("L")
+                # Pillow scales a PNM's maxval to 8 or 16 bits full scale
+                scale = 255.0 if im.mode in ("L", "LA", "RGB", "RGBA") else 65535.0
+                bands = {"L": ["gray"], "LA": ["gray", "alpha"], "RGB": ["red", "green", "blue"], "RGBA": ["red", "green", "blue", "alpha"]}
+                interp = bands.get(im.mode, ["gray"])
+                full = np.asarray(im, float)
         except OSError as e:
             raise InputError(f"{where}: image {image.name}: cannot read: {e}") from None
+        full = full[None] if full.ndim == 2 else np.moveaxis(full, -1, 0)
         full_h, full_w = full.shape[1:]
         c, r, w, h = (0, 0, full_w, full_h) if bounds is None else _window(full_w, full_h, *_image_cols_rows(bounds, ox, oy, yaw, res, full_h))
         if w == 0:
             raise InputError(f"{where}: the occupancy image does not cover bounds_m {list(bounds)}")
         arr = full[:, r:r + h, c:c + w]
-    if arr.shape[0] >= 3:  # colour: map_server averages the channels
-        px = arr[:3].mean(axis=0)
-    else:
-        px = arr[0]
-    return px, full_h, full_w, c, r
+    return *image_shade(arr, interp, scale), full_h, full_w, c, r
+
+
+def _full_scale(image: Path, dtype: Any) -> float:
+    """The pixel value of white: a PNM's maxval, a PNG's bit depth, else the type's range.
+
+    GDAL hands PGM and low-bit-depth PNG samples over unscaled (a 1-bit PNG reads 0/1, a
+    PGM with maxval 1023 up to 1023), so the file's own header says what full scale is."""
+    try:
+        with open(image, "rb") as f:
+            head = f.read(64)
+    except OSError:
+        head = b""
+    if head[:8] == b"\x89PNG\r\n\x1a\n" and len(head) >= 26:
+        depth = head[24]
+        return float(2 ** depth - 1) if head[25] != 3 else 255.0
+    if head[:1] == b"P" and head[1:2] in (b"2", b"5"):
+        import re
+
+        text = re.sub(rb"#[^\n]*", b" ", head)
+        fields = text[2:].split()
+        if len(fields) >= 3 and fields[2].isdigit() and int(fields[2]) > 0:
+            return float(int(fields[2]))
+    kind = np.dtype(dtype)
+    if kind.kind in "ui":
+        return float(np.iinfo(kind).max)
+    raise InputError(f"{image}: occupancy image of {kind} samples: map_server images are 8- or 16-bit integer grey or colour")
+
+
+def image_shade(arr: np.ndarray, bands: list[str], full_scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """A map_server image's brightness and opacity per pixel, each 0 to 1.
+
+    Every bit depth the spec allows (8- and 16-bit grey or colour, with or without alpha,
+    palette, 1-bit) is scaled by its own full scale, so a 16-bit wall (0) is as black as an
+    8-bit one. Colour channels are averaged (map_server's grey value).
+
+    Parameters
+    ----------
+    arr : ndarray, shape (B, H, W)
+        The image's bands.
+    bands : list of str
+        Each band's colour interpretation (``gray``, ``red``, ``green``, ``blue``, ``alpha``).
+    full_scale : float
+        The value of white (255, 65535, a PGM's maxval).
+
+    Returns
+    -------
+    shade : ndarray, shape (H, W)
+        Brightness in [0, 1] of the colour channels.
+    opacity : ndarray, shape (H, W)
+        Alpha in [0, 1] (1 where the image has no alpha).
+    """
+    a = np.asarray(arr, float) / full_scale
+    names = list(bands) + ["undefined"] * (a.shape[0] - len(bands))
+    alpha = [k for k, n in enumerate(names) if n == "alpha"]
+    if not alpha and a.shape[0] in (2, 4):
+        alpha = [a.shape[0] - 1]  # grey+alpha, RGBA without a tag
+    colour = [k for k in range(a.shape[0]) if k not in alpha][:3]
+    grey = np.clip(a[colour].mean(axis=0), 0.0, 1.0)
+    opacity = np.clip(a[alpha[0]], 0.0, 1.0) if alpha else np.ones_like(grey)
+    return grey, opacity
 
 
 def _image_cols_rows(bounds, ox, oy, yaw, res, full_h):
