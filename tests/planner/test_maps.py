@@ -112,6 +112,28 @@ def test_bad_map_file_names_file_and_field(tmp_path, body, field):
     assert "\n" not in msg
 
 
+_B = 'bounds_m = [0, 0, 5, 5]\ndefault_terrain = "vinyl"\n'
+
+
+@pytest.mark.parametrize("body, where, near", [
+    (_B + "radus_m = [1.0]\n", "bad.toml", "radii_m"),
+    (_B + "robot_radis_m = 0.2\n", "bad.toml", "robot_radius_m"),
+    (_B + "start = { x = 1, y = 1, heading = 90 }\n", "start", "heading_deg"),
+    (_B + "[[obstacles]]\ncircle = [1, 1, 0.5]\nlabl = 'tree'\n", "obstacles[0]", "label"),
+    (_B + "[[regions]]\nterrain = 'vinyl'\nrect = [0, 0, 1, 1]\nterain = 'x'\n", "regions[0]", "terrain"),
+    (_B + "[[elevation.hills]]\nx = 1\ny = 1\nheight_m = 1\nsigma_m = 2\nsigma = 1\n", "elevation.hills[0]", "sigma_m"),
+    (_B + "[elevation]\nhill = []\n", "elevation", "hills"),
+    (_B + "[elevation.grid]\nspacing_m = 1\nz_m = [[0, 0], [0, 0]]\norigin = [0, 0]\n", "elevation.grid", "origin_m"),
+    ('bounds_m = [0, 0, 5, 5]\ndefault_terrain = "mud"\n[terrains.mud]\nmu = 0.5\nK = 0.01\nc_rr = 0.1\nalpha = 2\nalfa = 3\n', "terrains.mud", "alpha"),
+])
+def test_misspelt_map_keys_are_refused_with_the_nearest_name(tmp_path, body, where, near):
+    f = _write(tmp_path, body)
+    with pytest.raises(InputError) as ei:
+        load_map(f)
+    msg = str(ei.value)
+    assert "bad.toml" in msg and where in msg and f"did you mean {near!r}" in msg, msg
+
+
 def test_not_toml_and_missing_file(tmp_path):
     with pytest.raises(InputError, match="not valid TOML"):
         load_map(_write(tmp_path, "a = = b"))
