@@ -13,7 +13,7 @@ field it comes from, in which unit and with which sign::
     type = "sensor_msgs/msg/JointState"
     joints = ["front_left_wheel", "rear_left_wheel"]   # JointState: averaged
     field = "velocity"              # dotted path into the message ("twist.linear.x")
-    unit = "rad/s"                  # see UNIT_SCALE
+    unit = "rad/s"                  # a unit of the column's quantity (UNITS_BY_COLUMN)
     sign = 1                        # +1 or -1 (the log's conventions: positive forward, ...)
     stamp = "auto"                  # header stamp where present, else receive time
     [channels.cmd_radius]
@@ -57,6 +57,7 @@ import numpy as np
 
 from .errors import InputError
 from .logs import GAP_FACTOR, REQUIRED, MeasurementLog, Repair, read_log, write_log
+from .validate import known_keys, number
 
 COLUMN_ORDER = ("t", "omega_l", "omega_r", "i_l", "i_r", "u_l", "u_r", "cmd_v", "cmd_radius", "x", "y", "heading", "pitch", "roll")
 UNIT_SCALE = {
@@ -66,7 +67,23 @@ UNIT_SCALE = {
     "m": 1.0, "mm": 1e-3, "cm": 1e-2, "rad": 1.0, "deg": math.pi / 180.0,
 }
 ANGLES = ("roll", "pitch", "yaw")
-_KEYS = {"name", "description", "source", "vehicle", "terrain", "current", "channels", "types"}
+#: the units each log column may be given in (its physical quantity); the factor to SI is
+#: UNIT_SCALE's. A wheel speed given as a surface speed (m/s, km/h, mm/s) needs the wheel
+#: radius (``wheel_radius_m`` in the mapping, else the mapping's vehicle's ``r``).
+_ANGULAR_SPEED = ("rad/s", "rpm", "deg/s")
+_SPEED = ("m/s", "km/h", "mm/s")
+_LENGTH = ("m", "cm", "mm")
+_ANGLE = ("rad", "deg")
+UNITS_BY_COLUMN: dict[str, tuple[str, ...]] = {
+    "omega_l": _ANGULAR_SPEED + _SPEED, "omega_r": _ANGULAR_SPEED + _SPEED,
+    "i_l": ("A", "mA"), "i_r": ("A", "mA"), "u_l": ("V", "mV"), "u_r": ("V", "mV"),
+    "cmd_v": _SPEED, "cmd_radius": _LENGTH, "x": _LENGTH, "y": _LENGTH,
+    "heading": _ANGLE, "pitch": _ANGLE, "roll": _ANGLE,
+}
+_QUANTITY = {"omega_l": "a wheel speed", "omega_r": "a wheel speed", "i_l": "a current", "i_r": "a current",
+             "u_l": "a voltage", "u_r": "a voltage", "cmd_v": "a speed", "cmd_radius": "a radius",
+             "x": "a position", "y": "a position", "heading": "an angle", "pitch": "an angle", "roll": "an angle"}
+_KEYS = {"name", "description", "source", "vehicle", "terrain", "current", "channels", "types", "wheel_radius_m"}
 _CHANNEL_KEYS = {"topic", "type", "field", "joints", "unit", "sign", "angle", "stamp"}
 
 
@@ -184,9 +201,7 @@ def mapping_from_dict(data: Mapping[str, Any], path: str | Path = "<mapping>") -
         One line naming the file and the field for anything malformed.
     """
     where = str(path)
-    unknown = set(data) - _KEYS
-    if unknown:
-        raise InputError(f"{where}: unknown key(s) {', '.join(sorted(unknown))}; known: {', '.join(sorted(_KEYS))}")
+    known_keys(data, _KEYS, where)
     chans = data.get("channels")
     if not isinstance(chans, Mapping) or not chans:
         raise InputError(f"{where}: no [channels.NAME] tables; the log needs at least {', '.join(REQUIRED[1:])}")
@@ -197,9 +212,7 @@ def mapping_from_dict(data: Mapping[str, Any], path: str | Path = "<mapping>") -
             raise InputError(f"{w}: not a log column; known: {', '.join(COLUMN_ORDER[1:])}")
         if not isinstance(c, Mapping):
             raise InputError(f"{w}: must be a table")
-        bad = set(c) - _CHANNEL_KEYS
-        if bad:
-            raise InputError(f"{w}: unknown key(s) {', '.join(sorted(bad))}; known: {', '.join(sorted(_CHANNEL_KEYS))}")
+        known_keys(c, _CHANNEL_KEYS, w)
         for k in ("topic", "type", "field"):
             if not isinstance(c.get(k), str) or not c[k].strip():
                 raise InputError(f"{w}: {k} must be a non-empty string")
@@ -214,6 +227,7 @@ def mapping_from_dict(data: Mapping[str, Any], path: str | Path = "<mapping>") -
         unit = c.get("unit", "rad" if angle else None)
         if unit not in UNIT_SCALE:
             raise InputError(f"{w}: unit {unit!r} unknown; known: {', '.join(UNIT_SCALE)}")
+        scale = _unit_scale(data, where, w, col, unit, angle)
         sign = c.get("sign", 1)
         if sign not in (1, -1) or isinstance(sign, bool):
             raise InputError(f"{w}: sign must be 1 or -1, got {sign!r}")
@@ -221,7 +235,7 @@ def mapping_from_dict(data: Mapping[str, Any], path: str | Path = "<mapping>") -
         if stamp not in ("auto", "header", "receive"):
             raise InputError(f"{w}: stamp {stamp!r} must be auto, header or receive")
         out[col] = Channel(col, c["topic"], _norm_type(c["type"]), c["field"].strip(), tuple(joints),
-                           UNIT_SCALE[unit] * sign, angle, stamp)
+                           scale * sign, angle, stamp)
     missing = [c for c in REQUIRED[1:] if c not in out]
     if missing:
         raise InputError(f"{where}: no channel for the required log column(s) {', '.join(missing)}")
@@ -237,6 +251,38 @@ def mapping_from_dict(data: Mapping[str, Any], path: str | Path = "<mapping>") -
     if meta.get("current", "signed") not in ("signed", "magnitude"):
         raise InputError(f"{where}: current {meta['current']!r} must be 'signed' or 'magnitude'")
     return TopicMapping(str(data.get("name", Path(where).stem)), where, out, {_norm_type(k): v for k, v in types.items()}, meta)
+
+
+def _unit_scale(data: Mapping[str, Any], where: str, w: str, col: str, unit: str, angle: str | None) -> float:
+    """The factor from a channel's unit to its log column's SI unit, refusing a unit of
+    another quantity (``rpm`` on a current, ``deg`` on a radius)."""
+    allowed = UNITS_BY_COLUMN[col]
+    if unit not in allowed:
+        raise InputError(f"{w}: unit {unit!r} is not a unit of {_QUANTITY[col]} ({col}); use one of {', '.join(allowed)}")
+    if angle and unit != "rad":
+        # the roll/pitch/yaw of a quaternion is computed here, in rad, whatever the message
+        raise InputError(f"{w}: unit {unit!r} on a quaternion's {angle}: the angle is computed in rad; leave unit out")
+    if col in ("omega_l", "omega_r") and unit in _SPEED:
+        r = _wheel_radius(data, where)
+        if r is None:
+            raise InputError(f"{w}: unit {unit!r} is a surface speed; a wheel speed in {unit} needs the wheel radius: "
+                             f"set wheel_radius_m (or vehicle) in the mapping, or give the channel in rad/s, rpm or deg/s")
+        return UNIT_SCALE[unit] / r  # v = omega r
+    return UNIT_SCALE[unit]
+
+
+def _wheel_radius(data: Mapping[str, Any], where: str) -> float | None:
+    """The mapping's wheel radius [m]: ``wheel_radius_m``, else its vehicle's ``r``."""
+    if "wheel_radius_m" in data:
+        return number(data["wheel_radius_m"], f"{where}: wheel_radius_m", positive=True)
+    if isinstance(data.get("vehicle"), str):
+        from . import params as P
+
+        try:
+            return float(P.vehicle(data["vehicle"]).r)
+        except InputError as e:
+            raise InputError(f"{where}: vehicle {data['vehicle']!r} (for the wheel radius): {e}") from None
+    return None
 
 
 def _norm_type(t: str) -> str:
@@ -552,6 +598,11 @@ def bag_columns(bag: str | Path, mapping: TopicMapping | str | Path, progress: A
             repairs.append(Repair("gap", col, holes, "excluded",
                                   f"{holes} sample(s) of {col} fall in holes of {ch.topic} (no message within "
                                   f"{GAP_FACTOR} x its median step): left empty, the log format's rules apply there"))
+        if col in REQUIRED and np.isnan(vals).all():
+            # every value NaN (or none on the clock's span): refused here, before `convert`
+            # writes rows of empty cells (an optional one is "not logged" in the reader)
+            raise InputError(f"{bag}: channel {col} ({ch.topic} {ch.field}) is NaN in every message on the clock's span: "
+                             "nothing was logged there (check the mapping's field and joints)")
         cols[col] = vals
     meta = dict(m.meta)
     meta["source"] = f"{bag.name} via topic mapping {m.name} (clock: {base.topic}, {stamp_kind['omega_l']})"
@@ -640,4 +691,4 @@ def mapping_meta(mapping: str | Path) -> dict[str, str]:
 
 
 __all__ = ["Channel", "TopicMapping", "load_mapping", "mapping_from_dict", "is_bag", "typestore_for",
-           "bag_columns", "read_bag", "convert_bag", "mapping_meta", "UNIT_SCALE"]
+           "bag_columns", "read_bag", "convert_bag", "mapping_meta", "UNIT_SCALE", "UNITS_BY_COLUMN"]

@@ -305,6 +305,7 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
     _note_nan_cells(data, t, repairs)
 
     where_line = lambda j: int(kept_lines[j])  # noqa: E731
+    _check_dead_channels(where, data)
     _check_wheel_units(where, data, t, vehicle, repairs, where_line)
     _check_angles(where, data, t, vehicle, repairs, where_line)
     _check_current_range(where, data, vehicle, where_line)
@@ -453,6 +454,10 @@ def _nan_required_rows(where: str, data: Mapping[str, np.ndarray], repairs: list
     nan_req = np.zeros(data["t"].size, bool)
     for c in REQUIRED:
         nan_req |= np.isnan(data[c])
+    empty = [c for c in REQUIRED if np.isnan(data[c]).all()]
+    if empty:
+        raise InputError(f"{where}: column(s) {', '.join(empty)} empty or NaN in every row: "
+                         "nothing was logged there (a required column of the log format)")
     if nan_req.all():
         raise InputError(f"{where}: every row has an empty or NaN value in a required column ({', '.join(REQUIRED)})")
     if nan_req.any():
@@ -588,7 +593,15 @@ def _time_in_seconds(where: str, cells: Sequence[str], t: np.ndarray, meta: dict
         return t
     tv = t[ok]
     d = np.diff(tv)
-    step = float(np.median(d[d > 0])) if np.any(d > 0) else 0.0
+    if np.sum(d < 0) > np.sum(d > 0):
+        # judged before the unit: a reversed file has no positive step to measure
+        raise InputError(
+            f"{where}: column 't' decreases in {int(np.sum(d < 0))} of {d.size} steps (from {tv[0]:g} to {tv[-1]:g}): "
+            "the rows are in reverse time order (not in time order); sort the file by t"
+        )
+    if not np.any(d > 0):
+        raise InputError(f"{where}: column 't' is {tv[0]:g} in every row: not a time (no step between rows)")
+    step = float(np.median(d[d > 0]))
 
     def plausible(div: int) -> tuple[bool, bool]:
         first, top, dt = tv[0] / div, float(np.max(np.abs(tv))) / div, step / div
@@ -760,6 +773,19 @@ def _check_tilt(where, data, t, repairs, line) -> None:
                     ))
                 else:
                     raise InputError(f"{where}: line {line(j)}: column {c!r} = {a[j]:g} is not an angle in rad or degrees")
+
+
+def _check_dead_channels(where: str, data: Mapping[str, np.ndarray]) -> None:
+    """Refuse a wheel speed or current that is exactly zero in every row: a sensor that
+    logged nothing (unplugged, a wrong field) reads as a robot that draws no current, and a
+    fit or diagnosis would explain that silence with an effect."""
+    dead = [c for c in REQUIRED[1:] if data[c].size and not np.any(data[c])]
+    if dead:
+        what = {"omega_l": "wheel speed", "omega_r": "wheel speed", "i_l": "current", "i_r": "current"}
+        raise InputError(
+            f"{where}: column(s) {', '.join(dead)} are 0 in every row ({', '.join(what[c] for c in dead)}): "
+            "nothing was measured there (a sensor not logged, a wrong field or mapping); the model cannot be compared with silence"
+        )
 
 
 def _check_current_range(where, data, vehicle, line) -> None:

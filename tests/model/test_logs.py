@@ -180,3 +180,35 @@ def test_pitch_in_degrees_converted_when_the_heading_is_unwrapped_radians(tmp_pa
     assert [(r.rule, r.column) for r in log.repairs] == [("degrees", "pitch")]
     np.testing.assert_array_equal(log["heading"], cols["heading"])
     np.testing.assert_allclose(log["pitch"], np.radians(pitch_deg), rtol=1e-12)
+
+
+@pytest.mark.parametrize("dead, words", [
+    ("i_l", r"i_l are 0 in every row \(current\)"),
+    ("omega_r", r"omega_r are 0 in every row \(wheel speed\)"),
+])
+def test_an_all_zero_required_channel_is_refused(tmp_path, dead, words):
+    """Silence is not a measurement: a fit or diagnosis would explain it with an effect."""
+    cols = {"omega_l": 2.0, "omega_r": 2.5, "i_l": 1.5, "i_r": 1.7, dead: 0.0}
+    p = tmp_path / "z.csv"
+    p.write_text("t,omega_l,omega_r,i_l,i_r\n" + "".join(
+        f"{0.1 * k},{cols['omega_l']},{cols['omega_r']},{cols['i_l']},{cols['i_r']}\n" for k in range(30)))
+    with pytest.raises(InputError, match=r"z\.csv: column\(s\) " + words):
+        read_log(p)
+
+
+def test_an_all_nan_required_column_is_named(tmp_path):
+    p = tmp_path / "n.csv"
+    p.write_text("t,omega_l,omega_r,i_l,i_r\n" + "".join(f"{0.1 * k},1,1,nan,1\n" for k in range(10)))
+    with pytest.raises(InputError, match=r"n\.csv: column\(s\) i_l empty or NaN in every row"):
+        read_log(p)
+
+
+def test_bom_header_and_reverse_time_order(tmp_path):
+    rows = "".join(f"{0.1 * k},1,1.2,1,1.1\n" for k in range(10))
+    p = tmp_path / "bom.csv"
+    p.write_bytes("\ufefft,omega_l,omega_r,i_l,i_r\n".encode() + rows.encode())
+    assert len(read_log(p)) == 10
+    q = tmp_path / "rev.csv"
+    q.write_text("t,omega_l,omega_r,i_l,i_r\n" + "".join(reversed(rows.splitlines(True))))
+    with pytest.raises(InputError, match="not in time order"):
+        read_log(q)
