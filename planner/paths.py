@@ -836,7 +836,7 @@ def read_columns(path: str | FsPath, required: Sequence[str], optional: Sequence
     """
     p = FsPath(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        text = p.read_text(encoding="utf-8-sig")  # a byte-order mark before the header is not part of it
     except FileNotFoundError:
         raise InputError(f"{p}: no such file") from None
     except (OSError, UnicodeDecodeError) as e:
@@ -1029,7 +1029,13 @@ def load_path(
     cols = read_columns(p, ["x", "y"], ["heading"])
     if cols["x"].size == 0:
         raise InputError(f"{p}: no waypoints (header only)")
-    return from_waypoints(cols["x"], cols["y"], cols.get("heading"), terrain=terrain, pitch=pitch, smoothing=smoothing, source=str(p))
+    heading, note = cols.get("heading"), None
+    if heading is not None and np.all(np.isfinite(heading)):
+        from .samples import heading_radians  # a heading column in degrees, told by the course
+
+        heading, note = heading_radians(heading, cols["x"], cols["y"], source=str(p))
+    path = from_waypoints(cols["x"], cols["y"], heading, terrain=terrain, pitch=pitch, smoothing=smoothing, source=str(p))
+    return replace(path, notes=tuple(path.notes) + (note,)) if note else path
 
 
 __all__ = [

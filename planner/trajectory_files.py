@@ -175,7 +175,7 @@ def table_columns(path: Path) -> list[str]:
     list of str
         Empty when the file has no header line.
     """
-    for line in path.read_text(encoding="utf-8", errors="replace").splitlines():
+    for line in path.read_text(encoding="utf-8-sig", errors="replace").splitlines():
         s = line.strip()
         if s and not s.startswith("#"):
             return [c.strip() for c in s.lower().replace("\t", ",").replace(" ", ",").split(",") if c.strip()]
@@ -214,6 +214,7 @@ def _table(path: Path, vehicle: Vehicle, terrain: Terrain, pitch: float, law: st
 
     cols = table_columns(path)
     src = str(path)
+    _one_format(src, cols)
     if "cmd_v" in cols and "cmd_radius" in cols:
         return _log_commands(path, vehicle, terrain, pitch, law, mapping)
     if "t" in cols and "v" in cols and "radius" in cols:
@@ -224,9 +225,42 @@ def _table(path: Path, vehicle: Vehicle, terrain: Terrain, pitch: float, law: st
     if "t" in cols and "x" in cols and "y" in cols:
         d = read_columns(path, ["t", "x", "y"], ["heading", "pitch"])
         th = d.get("pitch", pitch)
-        res = K.check_poses(vehicle, terrain, d["t"], d["x"], d["y"], d.get("heading"), th, law=law, source=src)
+        x, y, heading, notes = _sampled_poses(src, d, vehicle, terrain)
+        res = K.check_poses(vehicle, terrain, d["t"], x, y, heading, th, law=law, source=src, notes=notes)
         return res, _timed(res, d["t"], th, terrain)
     raise InputError(f"{src}: unknown columns ({', '.join(cols) or 'none'}); expected t,x,y[,heading], t,v,radius, or a log with cmd_v,cmd_radius")
+
+
+def _one_format(src: str, cols: list[str]) -> None:
+    """Refuse a table that is two formats at once: which one it means cannot be told."""
+    formats = [name for name, need in (("t,x,y (poses)", ("t", "x", "y")), ("t,v,radius (commands)", ("t", "v", "radius")),
+                                       ("cmd_v,cmd_radius (a log's commands)", ("cmd_v", "cmd_radius"))) if all(c in cols for c in need)]
+    if len(formats) > 1:
+        raise InputError(f"{src}: the columns ({', '.join(cols)}) are both {' and '.join(formats)}: ambiguous; keep the columns of one")
+
+
+def _sampled_poses(src: str, d: Mapping[str, Any], vehicle: Vehicle, terrain: Terrain) -> tuple[np.ndarray, np.ndarray, Any, list[str]]:
+    """A t,x,y table's positions smoothed to their resolution and its heading in radians
+    (``planner.samples``), with the notes saying what was done."""
+    from .samples import heading_radians, smooth_samples, smoothing_note
+
+    t, x, y, h = d["t"], d["x"], d["y"], d.get("heading")
+    notes: list[str] = []
+    if not all(np.all(np.isfinite(a)) for a in (t, x, y) + ((h,) if h is not None else ())) or np.any(np.diff(t) <= 0):
+        return x, y, h, notes  # check_poses refuses these, naming the sample
+    if h is not None:
+        top = getattr(vehicle, "v_max", math.inf)
+        yaw_max = 2.0 * top / (terrain.alpha * vehicle.B) if math.isfinite(top) else None
+        h, note = heading_radians(h, x, y, t, yaw_rate_max=yaw_max, source=src)
+        if note:
+            notes.append(note)
+    out = []
+    for name, a, unit in (("x", x, "m"), ("y", y, "m")) + ((("heading", np.unwrap(h), "rad"),) if h is not None else ()):
+        sm = smooth_samples(t, a)
+        out.append(sm.values)
+        if sm.smoothed:
+            notes.append(smoothing_note(name, sm, unit))
+    return out[0], out[1], (out[2] if h is not None else None), notes
 
 
 def _profile(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain: Terrain, law: str) -> tuple[Any, Trajectory]:
