@@ -41,6 +41,10 @@ import tomli_w
 from .effect_api import effect_params
 from .errors import InputError
 from .params import PARAMETER_SPEC, Parameter, Terrain, Vehicle, _entry_value, read_toml, with_values
+from .validate import known_keys, nearest, number
+
+#: the tables a parameter file may have (a misspelt one would be ignored)
+TABLES = ("fit", "parameters", "effects", "uncertainty", "coverage", "correlations")
 
 
 # ---------------------------------------------------------------------------------------
@@ -90,19 +94,104 @@ def load_params_file(path: str | Path) -> dict[str, Parameter]:
         a value that is not a number.
     """
     path = Path(path)
-    table = read_toml(path).get("parameters")
+    data = read_toml(path)
+    known_keys(data, TABLES, str(path))
+    table = data.get("parameters")
     if not isinstance(table, Mapping):
         raise InputError(f"{path}: missing table [parameters]")
     out: dict[str, Parameter] = {}
     for key, entry in table.items():
         if key not in PARAMETER_SPEC:
-            raise InputError(f"{path}: unknown parameter {key!r} in [parameters]")
+            near = nearest(key, PARAMETER_SPEC)
+            raise InputError(f"{path}: unknown parameter {key!r} in [parameters]" + (f"; did you mean {near!r}?" if near else ""))
         unit = PARAMETER_SPEC[key][0]
         val, src = _entry_value(path, key, entry, unit)
-        stderr = entry.get("stderr") if isinstance(entry, Mapping) else None
-        if stderr is not None and (isinstance(stderr, bool) or not isinstance(stderr, (int, float))):
-            raise InputError(f"{path}: field {key!r} has stderr {stderr!r}, not a number")
-        out[key] = Parameter(key, val, unit, source=src or str(path), stderr=None if stderr is None else float(stderr))
+        stderr = _stderr(path, f"[parameters] {key}", entry)
+        out[key] = Parameter(key, val, unit, source=src or str(path), stderr=stderr)
+    # the other tables are checked here too, so a bad one is refused before any work
+    read_correlations(path, out)
+    from .uncertainty import read_uncertainty
+
+    read_uncertainty(path)
+    return out
+
+
+def _stderr(path: Path, where: str, entry: Any) -> float | None:
+    """An entry's ``stderr``: a number >= 0 (``inf``: not identified), None when absent."""
+    stderr = entry.get("stderr") if isinstance(entry, Mapping) else None
+    if stderr is None:
+        return None
+    if isinstance(stderr, bool) or not isinstance(stderr, (int, float)):
+        raise InputError(f"{path}: {where} has stderr {stderr!r}, not a number")
+    x = float(stderr)
+    if math.isnan(x):
+        raise InputError(f"{path}: {where} has stderr NaN (a standard error is a number >= 0, inf when not identified)")
+    if x < 0:
+        raise InputError(f"{path}: {where} has stderr {x:g}, negative (a standard error is >= 0)")
+    return x
+
+
+def read_correlations(path: str | Path, params: Mapping[str, Parameter] | None = None) -> dict[tuple[str, str], float]:
+    """The ``[correlations]`` of a parameter file (``a.b = rho``), checked.
+
+    Parameters
+    ----------
+    path : str or Path
+        The parameter file.
+    params : mapping of str to Parameter, optional
+        Its ``[parameters]`` (read when not given).
+
+    Returns
+    -------
+    dict of (str, str) to float
+        Each pair once (names sorted), its correlation.
+
+    Raises
+    ------
+    InputError
+        A name that is not one of the file's parameters (the nearest named), a correlation
+        that is not a number or outside [-1, 1], a pair given twice with different values
+        (asymmetric), a self-correlation other than 1, or a set of correlations that no
+        joint distribution has (not positive semi-definite).
+    """
+    import numpy as np
+
+    p = Path(path)
+    table = read_toml(p).get("correlations")
+    if table is None:
+        return {}
+    if not isinstance(table, Mapping):
+        raise InputError(f"{p}: [correlations] must be a table of dotted keys (mu.K = 0.3)")
+    names = list(params) if params is not None else list(load_params_file(p))
+    out: dict[tuple[str, str], float] = {}
+    for a, row in table.items():
+        if not isinstance(row, Mapping):
+            raise InputError(f"{p}: [correlations] {a} = {row!r}: give a pair as {a}.OTHER = rho")
+        for b, rho in row.items():
+            where = f"{p}: [correlations] {a}.{b}"
+            for n in (a, b):
+                if n not in names:
+                    near = nearest(n, names)
+                    raise InputError(f"{where}: {n!r} is not a parameter of the file" + (f"; did you mean {near!r}?" if near else "")
+                                     + f" (its parameters: {', '.join(names)})")
+            r = number(rho, where)
+            if not -1.0 <= r <= 1.0:
+                raise InputError(f"{where} = {r:g} is outside [-1, 1]: not a correlation")
+            if a == b and r != 1.0:
+                raise InputError(f"{where} = {r:g}: a parameter's correlation with itself is 1")
+            key = (min(a, b), max(a, b))
+            if key in out and out[key] != r:
+                raise InputError(f"{where} = {r:g} but {b}.{a} = {out[key]:g}: a correlation matrix is symmetric")
+            out[key] = r
+    used = sorted({n for k in out for n in k})
+    R = np.eye(len(used))
+    for (a, b), r in out.items():
+        i, j = used.index(a), used.index(b)
+        R[i, j] = R[j, i] = r
+    lam = float(np.min(np.linalg.eigvalsh(R))) if used else 1.0
+    if lam < -1e-9:
+        raise InputError(f"{p}: [correlations] are not a valid correlation matrix: not positive semi-definite "
+                         f"(smallest eigenvalue {lam:.3g}); no joint distribution has these correlations")
     return out
 
 
@@ -196,13 +285,15 @@ def apply_params_file(vehicle: Vehicle, terrain: Terrain, path: str | Path | Non
         raise InputError(f"{path}: {e}") from None
 
 
-def read_params_effects(path: str | Path | None) -> tuple[list[str], dict[str, float]]:
-    """The ``[effects]`` of a parameter file.
+def read_params_effects(path: str | Path | None, effects_from: Sequence[str | Path] = ()) -> tuple[list[str], dict[str, float]]:
+    """The ``[effects]`` of a parameter file, checked against the effect library.
 
     Parameters
     ----------
     path : str or Path or None
         The parameter file (None: no file).
+    effects_from : sequence of str or Path
+        Users' effect files (``--effects-from``): their effects are known names too.
 
     Returns
     -------
@@ -210,6 +301,12 @@ def read_params_effects(path: str | Path | None) -> tuple[list[str], dict[str, f
         Effect names, in the file's order (empty when the file has no ``[effects]``).
     values : dict of str to float
         The effects' parameter values (``[effects.values]``), in their units.
+
+    Raises
+    ------
+    InputError
+        An unknown effect, or a value that is not a parameter of the named effects (the
+        nearest name given), a unit other than the parameter's, a bad stderr.
     """
     if path is None:
         return [], {}
@@ -222,16 +319,41 @@ def read_params_effects(path: str | Path | None) -> tuple[list[str], dict[str, f
     names = eff.get("names", [])
     if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
         raise InputError(f"{p}: [effects] names must be a list of effect names")
+    known_keys(eff, ("names", "values"), f"{p}: [effects]")
     table = eff.get("values", {})
     if not isinstance(table, Mapping):
         raise InputError(f"{p}: [effects.values] must be a table")
+    params = _check_effect_names(p, names, effects_from)
     vals: dict[str, float] = {}
     for k, v in table.items():
+        if k not in params:
+            near = nearest(k, params)
+            raise InputError(f"{p}: [effects.values] {k!r} is not a parameter of the effects {', '.join(names) or '(none named)'}"
+                             + (f"; did you mean {near!r}?" if near else "") + f" (their parameters: {', '.join(params) or 'none'})")
         x = v.get("value") if isinstance(v, Mapping) else v
         if isinstance(x, bool) or not isinstance(x, (int, float)):
             raise InputError(f"{p}: [effects.values] {k!r} must be a number or {{ value = ... }}")
-        vals[k] = float(x)
+        unit = v.get("unit") if isinstance(v, Mapping) else None
+        if unit is not None and unit != params[k].unit:
+            raise InputError(f"{p}: [effects.values] {k!r} has unit {unit!r}; {k} is in {params[k].unit}")
+        _stderr(p, f"[effects.values] {k}", v)
+        vals[k] = number(x, f"{p}: [effects.values] {k}", finite=False)
     return names, vals
+
+
+def _check_effect_names(p: Path, names: Sequence[str], effects_from: Sequence[str | Path]) -> dict[str, Parameter]:
+    """Refuse an effect name the library (and ``--effects-from`` files) do not define,
+    naming the nearest; the named effects' parameters by name."""
+    from .effects import candidates
+
+    known = candidates(effects_from)
+    for n in names:
+        if n not in known:
+            near = nearest(n, known)
+            hint = "" if effects_from else " (an effect of your own is known with --effects-from FILE.py)"
+            raise InputError(f"{p}: [effects] names: unknown effect {n!r}" + (f"; did you mean {near!r}?" if near else "")
+                             + f" known: {', '.join(known)}{hint}")
+    return effect_params([known[n] for n in dict.fromkeys(names)])
 
 
 # ---------------------------------------------------------------------------------------
@@ -350,5 +472,5 @@ def write_params_file(path: str | Path, result: Any, *, train_files: Sequence[st
 
 __all__ = [
     "params_file_table", "load_params_file", "params_file_terrain", "params_file_vehicle", "require_params_vehicle",
-    "apply_params_file", "read_params_effects", "params_file_text", "write_params_file",
+    "apply_params_file", "read_params_effects", "read_correlations", "params_file_text", "write_params_file", "TABLES",
 ]

@@ -322,12 +322,11 @@ def assess_trajectory(params_path: str, tr: Trajectory, vehicle: P.Vehicle, *, c
     e_eval = float(np.sum(drawn * w))
     energy = tr.energy_j if math.isfinite(tr.energy_j) else e_eval
     e_fx, fx_notes = None, []
-    try:
-        from skidsteer.model.logfit import read_params_effects
+    from skidsteer.model.logfit import read_params_effects
 
-        names, fx_values = read_params_effects(params_path)
-    except InputError:  # a hand-written file with a malformed [effects]
-        names, fx_values = [], {}
+    # checked against the effect library: an unknown effect or a misspelt parameter is
+    # refused, not silently left out of the energy
+    names, fx_values = read_params_effects(params_path)
     fx, left_out = power_effects(names)
     if fx:
         # the motors draw what the fit found (a no-load current runs whatever the load):
@@ -531,10 +530,7 @@ def map_with_params_file(tmap: Any, vehicle: P.Vehicle, path: str, terrain_name:
             raise InputError(f"{path}: terrain {name!r} is not on map {tmap.name!r} (its terrains: {', '.join(names)}); pass `terrain_name`", param="terrain_name")
         notes.append(f"{path}: terrain values {', '.join(tkeys)} applied to {name!r}")
     tmap, vehicle = map_with_values(tmap, vehicle, vals, name)
-    try:
-        eff_names, _ = read_params_effects(path)
-    except InputError:  # a hand-written file with a malformed [effects]: not the planner's concern
-        eff_names = []
+    eff_names, _ = read_params_effects(path)  # checked: an unknown effect is refused, not ignored
     if eff_names:
         notes.append(f"{path}: effects {', '.join(eff_names)} are not in the planner's search cost; the route's energy with those "
                      "that draw power is energy_with_effects_j")

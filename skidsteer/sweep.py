@@ -555,16 +555,15 @@ def sample_parameters(path: str | Path, n: int, seed: int) -> tuple[list[str], d
     mu = np.array([nominal[k] for k in names])
     sd = np.array([float(params[k].stderr) for k in names])
     corr = np.eye(len(names))
-    data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    table = data.get("correlations", {})
     used = 0
-    if isinstance(table, Mapping):
-        for a, row in table.items():
-            for b, rho in (row.items() if isinstance(row, Mapping) else []):
-                if a in names and b in names and isinstance(rho, (int, float)):
-                    i, j = names.index(a), names.index(b)
-                    corr[i, j] = corr[j, i] = float(rho)
-                    used += 1
+    # checked by the reader: names, [-1, 1], symmetric, positive semi-definite
+    from skidsteer.model.params_file import read_correlations
+
+    for (a, b), rho in read_correlations(path, params).items():
+        if a in names and b in names and a != b:
+            i, j = names.index(a), names.index(b)
+            corr[i, j] = corr[j, i] = rho
+            used += 1
     cov = corr * np.outer(sd, sd)
     note = (f"jointly normal with the file's stderrs and {used} correlation(s)" if used else
             "independent normal with the file's stderrs (the file has no [correlations]: the fit's parameter correlations are not written to parameter files today)")

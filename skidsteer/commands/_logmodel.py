@@ -72,7 +72,7 @@ def effects_and_values(args: argparse.Namespace) -> tuple[list[Any], dict[str, f
     -------
     tuple of (list of effects, dict of str to float)
     """
-    names, vals = read_params_effects(args.params)
+    names, vals = read_params_effects(args.params, args.effects_from)
     effects = effects_from_names(names, args.effects_from)
     if args.effects:
         from skidsteer.model.effects import candidates, parse_effect_specs

@@ -96,11 +96,17 @@ def test_layout_is_the_documented_one():
 
 
 def test_write_and_read_back(tmp_path):
-    res = _result("pioneer3at", effects=[_Effect()])
+    from skidsteer.model.effects import library
+
+    res = _result("pioneer3at", effects=[library()["no-load-current"]])
     path = params_file.write_params_file(tmp_path / "sub" / "cal.toml", res, train_files=["a.csv"])
     loaded = params_file.load_params_file(path)
     assert loaded["mu"].value == 0.52 and loaded["mu"].stderr == 0.003 and loaded["mu"].unit == "1"
-    assert params_file.read_params_effects(path) == (["no-load-current"], {"i_0": 1.3, "i_fixed": 0.2})
+    assert params_file.read_params_effects(path) == (["no-load-current"], {"i_0": 1.3})
+    # the fake effect's extra parameter is not one of the library's no-load-current: refused
+    fake = params_file.write_params_file(tmp_path / "fake.toml", _result("pioneer3at", effects=[_Effect()]), train_files=["a.csv"])
+    with pytest.raises(InputError, match=r"'i_fixed' is not a parameter of the effects no-load-current"):
+        params_file.read_params_effects(fake)
     assert params_file.params_file_vehicle(path) == "pioneer3at" and params_file.params_file_terrain(path) == "pioneer3at"
     v, t = params_file.apply_params_file(params.vehicle("pioneer3at"), params.terrain("vinyl"), path)
     assert t.mu == 0.52 and v == params.vehicle("pioneer3at")
@@ -138,3 +144,101 @@ def test_old_private_toml_writers_are_gone():
 def test_default_free_is_one_tuple():
     assert logfit.DEFAULT_FREE is params.DEFAULT_FREE == ("mu", "K", "c_rr")
     assert logfit.fit_logs.__defaults__[0] is params.DEFAULT_FREE
+
+
+# --------------------------------------------------------------------------- every table checked
+
+_GOOD = """[fit]
+vehicle = "pioneer3at"
+terrain = "vinyl"
+
+[parameters]
+mu = {{ value = 0.5, unit = "1", stderr = {se_mu} }}
+K = {{ value = 0.003, unit = "m", stderr = 0.0001 }}
+
+[effects]
+names = ["no-load-current"]
+
+[effects.values]
+i_0 = {{ value = 0.2, unit = "A", stderr = 0.01 }}
+
+[uncertainty]
+names = {names}
+covariance = {cov}
+
+[uncertainty.noise]
+sigma_a = 0.3
+rho1 = {rho1}
+q_a2s = 0.02
+run_rel_sd = 0.05
+n_runs = 3
+ess_fraction = 1.0
+unseen_rel_sd = 0.25
+sigma_i_a = 0.2
+{extra}"""
+
+
+def _pfile(tmp_path, **kw):
+    cov = [[0.01**2, 0.5 * 0.01 * 1e-4, 0.0], [0.5 * 0.01 * 1e-4, 1e-4**2, 0.0], [0.0, 0.0, 0.01**2]]
+    fields = {"se_mu": 0.01, "names": '["mu", "K", "i_0"]', "cov": repr(cov), "rho1": 0.3, "extra": ""}
+    fields.update(kw)
+    f = tmp_path / "p.toml"
+    f.write_text(_GOOD.format(**fields))
+    return f
+
+
+def test_a_consistent_file_reads(tmp_path):
+    from skidsteer.model.uncertainty import read_uncertainty
+
+    f = _pfile(tmp_path, extra="\n[correlations]\nmu.K = 0.5\n")
+    assert set(params_file.load_params_file(f)) == {"mu", "K"}
+    assert read_uncertainty(f).names == ("mu", "K", "i_0")
+    assert params_file.read_correlations(f) == {("K", "mu"): 0.5}
+    assert params_file.read_params_effects(f) == (["no-load-current"], {"i_0": 0.2})
+
+
+@pytest.mark.parametrize("kw, words", [
+    ({"names": '["mu", "Kk", "i_0"]'}, r"names: 'Kk' is not a parameter of the file; did you mean 'K'"),
+    ({"names": '["mu", "mu", "i_0"]'}, "lists 'mu' twice"),
+    ({"cov": "[[1e-4, 2e-7, 0.0], [-2e-7, 1e-8, 0.0], [0.0, 0.0, 1e-4]]"}, r"covariance\[0\]\[1\] = 2e-07 but covariance\[1\]\[0\] = -2e-07"),
+    ({"cov": "[[1e-4, 2e-6, 0.0], [2e-6, 1e-8, 0.0], [0.0, 0.0, 1e-4]]"}, "not positive semi-definite"),
+    ({"cov": "[[nan, 0.0, 0.0], [0.0, 1e-8, 0.0], [0.0, 0.0, 1e-4]]"}, r"covariance\[0\]\[0\] \(mu, mu\) is NaN"),
+    ({"cov": "[[-1e-4, 0.0, 0.0], [0.0, 1e-8, 0.0], [0.0, 0.0, 1e-4]]"}, "the variance of mu, is -0.0001: negative"),
+    ({"cov": "[[4e-4, 0.0, 0.0], [0.0, 1e-8, 0.0], [0.0, 0.0, 1e-4]]"}, r"variance of mu \(0.0004\) gives a standard error 0.02.*stderr in the file is 0.01.*contradict"),
+    ({"rho1": 1.5}, r"rho1 = 1.5 must be within \(-1, 1\)"),
+    ({"rho1": 1.0}, r"rho1 = 1 must be within \(-1, 1\)"),
+    ({"se_mu": -0.01}, r"\[parameters\] mu has stderr -0.01, negative"),
+    ({"se_mu": "nan"}, r"\[parameters\] mu has stderr NaN"),
+    ({"extra": "\n[uncertainy]\nx = 1\n"}, r"unknown key 'uncertainy'; did you mean 'uncertainty'"),
+    ({"extra": "\n[correlations]\nmu.K = 1.5\n"}, r"\[correlations\] mu.K = 1.5 is outside \[-1, 1\]"),
+    ({"extra": "\n[correlations]\nmu.K = nan\n"}, r"\[correlations\] mu.K nan is not a finite number"),
+    ({"extra": "\n[correlations]\nmu.KK = 0.2\n"}, r"'KK' is not a parameter of the file; did you mean 'K'"),
+    ({"extra": "\n[correlations]\nmu.K = 0.3\nK.mu = 0.4\n"}, "symmetric"),
+])
+def test_bad_uncertainty_and_correlations_are_refused_naming_the_field(tmp_path, kw, words):
+    f = _pfile(tmp_path, **kw)
+    with pytest.raises(InputError, match=words) as e:
+        params_file.load_params_file(f)
+    assert str(e.value).startswith(str(f)) and "\n" not in str(e.value)
+
+
+def test_correlations_no_distribution_has_are_refused(tmp_path):
+    # each pair possible, the three together not: rho(a,b) = rho(b,c) = 0.9, rho(a,c) = -0.9
+    f = tmp_path / "c.toml"
+    f.write_text('[parameters]\nmu = { value = 0.5, stderr = 0.01 }\nK = { value = 0.003, stderr = 1e-4 }\n'
+                 'c_rr = { value = 0.1, stderr = 0.01 }\n[correlations]\nmu.K = 0.9\nK.c_rr = 0.9\nmu.c_rr = -0.9\n')
+    with pytest.raises(InputError, match="not positive semi-definite"):
+        params_file.load_params_file(f)
+
+
+@pytest.mark.parametrize("names, values, words", [
+    ('["no-load-curent"]', "i_0 = 0.1", r"unknown effect 'no-load-curent'; did you mean 'no-load-current'"),
+    ('["no-load-current"]', "i0 = 0.1", r"'i0' is not a parameter of the effects no-load-current; did you mean 'i_0'"),
+    ('["viscous"]', 'visc_c = { value = 0.1, unit = "A" }', r"'visc_c' has unit 'A'"),
+    ('["viscous"]', "visc_c = { value = 0.1, stderr = -1.0 }", "stderr -1, negative"),
+])
+def test_effects_are_checked_against_the_library(tmp_path, names, values, words):
+    f = tmp_path / "e.toml"
+    f.write_text(f"[parameters]\nmu = 0.5\n[effects]\nnames = {names}\n[effects.values]\n{values}\n")
+    with pytest.raises(InputError, match=words):
+        params_file.read_params_effects(f)
