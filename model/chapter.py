@@ -253,6 +253,60 @@ class Calibration:
         }
 
 
+#: the floor the chapter's characteristic numbers were measured on
+CHAPTER_TERRAIN = "vinyl"
+#: the robot they were measured with (its embedded file)
+CHAPTER_VEHICLE = "pioneer3at"
+
+
+def require_chapter_model(vehicle: Vehicle, terrain: Terrain, free: Sequence[str] = ()) -> None:
+    """Refuse to fit another robot or floor to the chapter's numbers.
+
+    The published characteristics (transition radii, powers) are those of the chapter's
+    modified Pioneer 3-AT on lab vinyl: fitting a Husky on ice to them gives the Pioneer's
+    friction labelled as the Husky's. The vehicle is the chapter's when every value its
+    embedded file marks ``published`` (B, r, R_e, K_T, gear, eta, P_max, ...) is the same
+    (those being fitted aside); the terrain when it is the lab's vinyl.
+
+    Parameters
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+        The model to calibrate.
+    free : sequence of str
+        The parameters being fitted (their starting values may differ).
+
+    Raises
+    ------
+    InputError
+        Naming the values that differ, and pointing to ``skidsteer fit`` for other robots.
+    """
+    from .errors import InputError
+    from .params import vehicle as load_vehicle
+
+    ref = load_vehicle(CHAPTER_VEHICLE)
+    keys = [k for k, src in ref.sources.items() if str(src).startswith("published") and k not in free and hasattr(vehicle, k)]
+    differ = [k for k in keys if not _same(getattr(vehicle, k), getattr(ref, k))]
+    if differ:
+        shown = ", ".join(f"{k} {getattr(vehicle, k):g} vs {getattr(ref, k):g}" for k in differ[:4])
+        raise InputError(
+            f"calibrate fits to the chapter's published numbers, measured with its Pioneer 3-AT on lab vinyl: vehicle "
+            f"{vehicle.name!r} is not that robot ({shown}); calibrate another vehicle from its own logs with `skidsteer fit`",
+            param="vehicle",
+        )
+    if terrain.name != CHAPTER_TERRAIN:
+        raise InputError(
+            f"calibrate fits to the chapter's published numbers, measured on lab vinyl: terrain {terrain.name!r} is another "
+            f"floor (its values would be vinyl's under its name); fit it from logs with `skidsteer fit`",
+            param="terrain",
+        )
+
+
+def _same(a: Any, b: Any) -> bool:
+    if a is None or b is None:
+        return a is b
+    return math.isclose(float(a), float(b), rel_tol=1e-9, abs_tol=0.0) or (math.isinf(float(a)) and a == b)
+
+
 def calibrate(vehicle: Vehicle, terrain: Terrain, free: Sequence[str] | dict[str, tuple[float, float]] = DEFAULT_FREE, max_nfev: int = 60) -> Calibration:
     """Fit the unpublished parameters to the chapter's characteristic numbers.
 
@@ -274,6 +328,7 @@ def calibrate(vehicle: Vehicle, terrain: Terrain, free: Sequence[str] | dict[str
     Calibration
     """
     bounds = free if isinstance(free, dict) else {k: CALIBRATION_BOUNDS.get(k, (0.0, math.inf)) for k in free}
+    require_chapter_model(vehicle, terrain, free=tuple(bounds))
     from .params import PARAMETER_SPEC
 
     start = {**{k: getattr(vehicle, k) for k in PARAMETER_SPEC if hasattr(vehicle, k)}, **{k: getattr(terrain, k) for k in PARAMETER_SPEC if hasattr(terrain, k)}}
@@ -291,7 +346,8 @@ def calibrate(vehicle: Vehicle, terrain: Terrain, free: Sequence[str] | dict[str
     return Calibration(res, v, t, characteristics(vehicle, terrain), characteristics(v, t))
 
 
-__all__ = ["PUBLISHED", "CALIBRATION_BOUNDS", "Characteristics", "characteristics", "inner_transition_radii", "calibrate", "Calibration"]
+__all__ = ["PUBLISHED", "CALIBRATION_BOUNDS", "Characteristics", "characteristics", "inner_transition_radii", "calibrate", "Calibration",
+           "require_chapter_model", "CHAPTER_VEHICLE", "CHAPTER_TERRAIN"]
 
 
 FIG18_DURATION_S = 10.0  # [s] long enough for the outer wheel to settle at its power limit

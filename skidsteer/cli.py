@@ -16,6 +16,7 @@ interrupted run leaves no partial output.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import os
 import pkgutil
@@ -85,7 +86,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     from skidsteer.model.fileio import Terminated, remove_pending
 
     try:
-        return int(args._run(args) or 0)
+        # the report alone goes to stdout (emit writes it there): anything else printed while
+        # the command runs (a print() in a user's --effects-from file) goes to stderr, so
+        # `--json` output stays one JSON object
+        args._stdout = sys.stdout
+        with contextlib.redirect_stdout(sys.stderr):
+            return int(args._run(args) or 0)
     except InputError as e:
         return _fail(prog, f"error: {flag_message(e, getattr(args, '_flags', {}))}", 2)
     except BrokenPipeError:  # output piped into `head` and closed: not an error of ours

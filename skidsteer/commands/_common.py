@@ -51,12 +51,14 @@ def load_model(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain]:
 
 
 def emit(args: argparse.Namespace, report: dict[str, Any], text: str | Callable[[], str]) -> None:
-    """Print the report: JSON with --json, else the readable text."""
+    """Print the report: JSON with --json, else the readable text (to the command's stdout,
+    ``args._stdout``: the CLI sends everything else printed during the run to stderr)."""
+    out = getattr(args, "_stdout", None) or sys.stdout
     if getattr(args, "json", False):
-        json.dump(jsonable(report), sys.stdout, indent=2, allow_nan=False)
-        sys.stdout.write("\n")
+        json.dump(jsonable(report), out, indent=2, allow_nan=False)
+        out.write("\n")
     else:
-        sys.stdout.write((text() if callable(text) else text).rstrip() + "\n")
+        out.write((text() if callable(text) else text).rstrip() + "\n")
 
 
 def out_dir(args: argparse.Namespace) -> Path | None:

@@ -489,3 +489,91 @@ def test_simulate_sizes_and_levels_refused(capsys, tmp_path, extra, match):
 def test_compare_charge_window_shorter_than_the_samples(capsys, log, window):
     code, _, err = run(capsys, "compare", log, "--no-rollout", "--window", window)
     assert code == 2 and one_line(err) and "--window" in err
+
+
+# --- every field checked against its meaning (issue 21) --------------------------------
+
+NON_PSD = """[fit]
+vehicle = "pioneer3at"
+terrain = "vinyl"
+
+[parameters]
+mu = { value = 0.5, unit = "1", stderr = 0.01 }
+K = { value = 0.003, unit = "m", stderr = 0.0001 }
+
+[uncertainty]
+names = ["mu", "K"]
+covariance = [[1e-4, 2e-6], [2e-6, 1e-8]]
+
+[uncertainty.noise]
+sigma_a = 0.3
+rho1 = 0.3
+q_a2s = 0.02
+run_rel_sd = 0.05
+n_runs = 3
+"""
+
+
+@pytest.mark.parametrize("argv", [["plan", "lab"], ["check", "--speed", "0.5", "--radius", "2"], ["compare", "{log}"]], ids=lambda a: a[0])
+def test_a_covariance_no_distribution_has_is_a_clean_refusal(capsys, tmp_path, log, argv):
+    f = tmp_path / "cal.toml"
+    f.write_text(NON_PSD)
+    model = ["--vehicle", "pioneer3at"] if argv[0] == "plan" else MODEL
+    code, out, err = run(capsys, *[a.format(log=log) for a in argv], *model, "--params", f, "--json")
+    assert code == 2 and one_line(err) and "not positive semi-definite" in err and "cal.toml" in err, err
+    assert out == ""
+
+
+@pytest.mark.parametrize("argv", [["plan", "lab"], ["check", "--speed", "0.5", "--radius", "2"], ["compare", "{log}"]], ids=lambda a: a[0])
+@pytest.mark.parametrize("effects, words", [
+    ('names = ["no-load-curent"]\n[effects.values]\ni_0 = 0.1', "did you mean 'no-load-current'"),
+    ('names = ["no-load-current"]\n[effects.values]\ni0 = 0.1', "did you mean 'i_0'"),
+], ids=["effect", "parameter"])
+def test_a_params_files_effects_are_checked_not_ignored(capsys, tmp_path, log, argv, effects, words):
+    f = tmp_path / "cal.toml"
+    f.write_text(f'[fit]\nvehicle = "pioneer3at"\nterrain = "vinyl"\n[parameters]\nmu = 0.5\n[effects]\n{effects}\n')
+    model = ["--vehicle", "pioneer3at"] if argv[0] == "plan" else MODEL
+    code, _, err = run(capsys, *[a.format(log=log) for a in argv], *model, "--params", f)
+    assert code == 2 and one_line(err) and words in err, err
+
+
+def test_a_sweep_with_a_correlation_beyond_one_is_refused_before_running(capsys, tmp_path):
+    src = ROOT / "scenarios" / "sweeps" / "data" / "outdoor-asphalt-fit.toml"
+    (tmp_path / "data").mkdir()
+    (tmp_path / "data" / "outdoor-asphalt-fit.toml").write_text(src.read_text().replace("mu.K = 0.9604949195513439", "mu.K = 1.5"))
+    spec = tmp_path / "s.toml"
+    spec.write_text((ROOT / "scenarios" / "sweeps" / "route-uncertainty.toml").read_text())
+    code, _, err = run(capsys, "sweep", spec, "--out", tmp_path / "out", "--json")
+    assert code == 2 and one_line(err) and "mu.K = 1.5 is outside [-1, 1]" in err, err
+    assert not (tmp_path / "out" / "results.jsonl").exists()
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--vehicle", "husky-a200", "--terrain", "ice"], "vehicle 'husky-a200' is not that robot"),
+    (["--vehicle", "pioneer3at", "--terrain", "ice"], "terrain 'ice' is another floor"),
+])
+def test_calibrate_only_the_chapters_robot_on_its_floor(capsys, argv, words):
+    code, out, err = run(capsys, "calibrate", *argv, "--json")
+    assert code == 2 and one_line(err) and words in err and "skidsteer fit" in err, err
+    assert out == ""
+
+
+def test_a_print_in_a_user_effect_does_not_land_in_json_stdout(capsys, tmp_path, log):
+    f = tmp_path / "chatty.py"
+    f.write_text(EFFECT.format(body="print('hello from the effect'); z = np.zeros(np.size(ctx.t)); return z, z")
+                 .replace("import numpy as np", "import numpy as np\nprint('imported')"))
+    code, out, err = run(capsys, "compare", log, *MODEL, "--effects-from", f, "--effects", "hostile", "--json")
+    assert code == 0, err
+    json.loads(out)  # one JSON object, nothing else
+    assert "hello from the effect" in err and "imported" in err
+
+
+def test_diagnose_on_all_zero_currents_refuses_naming_the_columns(capsys, tmp_path, log):
+    def zero_currents(c):
+        c["i_l"][:] = 0.0
+        c["i_r"][:] = 0.0
+
+    f = _variant(log, tmp_path / "z.csv", zero_currents)
+    code, out, err = run(capsys, "diagnose", f, *MODEL, "--json")
+    assert code == 2 and one_line(err) and "i_l, i_r are 0 in every row" in err, err
+    assert out == ""
