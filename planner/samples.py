@@ -64,8 +64,10 @@ class Smoothed:
 
 
 def quantum(a: np.ndarray) -> float:
-    """The decimal resolution of samples: the largest ``10^-d`` (d = 0..9) every value is a
-    whole multiple of (within float rounding), 0 when none is.
+    """The decimal resolution of samples (0 when they have none).
+
+    The largest ``10^-d`` (d = 0..9) every value is a whole multiple of, within the float's
+    own rounding.
 
     Parameters
     ----------
