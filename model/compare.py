@@ -48,6 +48,8 @@ class ChannelMetrics:
     n : int
         Samples compared.
     unit : str
+    note : str
+        Why a metric is not a number (no sample compared, a constant measurement), else "".
     """
 
     fit_pct: float
@@ -55,6 +57,7 @@ class ChannelMetrics:
     bias: float
     n: int
     unit: str = ""
+    note: str = ""
 
     def to_dict(self) -> dict[str, Any]:
         """The metrics as the ``compare --json`` channel object.
@@ -62,9 +65,10 @@ class ChannelMetrics:
         Returns
         -------
         dict
-            ``fit_pct``, ``rmse``, ``bias``, ``n``, ``unit``.
+            ``fit_pct``, ``rmse``, ``bias``, ``n``, ``unit``, and ``note`` (why a metric is
+            missing, "" when none is).
         """
-        return {"fit_pct": self.fit_pct, "rmse": self.rmse, "bias": self.bias, "n": self.n, "unit": self.unit}
+        return {"fit_pct": self.fit_pct, "rmse": self.rmse, "bias": self.bias, "n": self.n, "unit": self.unit, "note": self.note}
 
 
 def channel_metrics(y: np.ndarray, yhat: np.ndarray, unit: str = "") -> ChannelMetrics:
@@ -86,11 +90,12 @@ def channel_metrics(y: np.ndarray, yhat: np.ndarray, unit: str = "") -> ChannelM
     ok = np.isfinite(y) & np.isfinite(yhat)
     n = int(ok.sum())
     if n == 0:
-        return ChannelMetrics(math.nan, math.nan, math.nan, 0, unit)
+        return ChannelMetrics(math.nan, math.nan, math.nan, 0, unit, "no sample has both a measured and a predicted value")
     e = yhat[ok] - y[ok]
     spread = float(np.linalg.norm(y[ok] - y[ok].mean()))
     fit = 100.0 * (1.0 - float(np.linalg.norm(e)) / spread) if spread > 0 else math.nan
-    return ChannelMetrics(fit, float(np.sqrt(np.mean(e**2))), float(np.mean(e)), n, unit)
+    note = "" if spread > 0 else f"fit % undefined: the measurement is constant ({float(y[ok][0]):g} {unit}) over the {n} samples"
+    return ChannelMetrics(fit, float(np.sqrt(np.mean(e**2))), float(np.mean(e)), n, unit, note)
 
 
 def measured_channels(log: MeasurementLog) -> dict[str, np.ndarray]:

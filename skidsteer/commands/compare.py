@@ -101,7 +101,7 @@ def text_report(results: Sequence[LogComparison], plots: dict[str, list[str]] | 
         lines.append(f"  one-step (inverse dynamics from measured speeds), {int(c.one_step.mask.sum())} samples; ground {c.ground}:")
         lines.append(f"    {'channel':8s} {'fit %':>7s} {'RMSE':>9s} {'bias':>9s}")
         for k, m in c.channels.items():
-            lines.append(f"    {k:8s} {fmt(m.fit_pct):>7s} {fmt(m.rmse, '.3g'):>9s} {fmt(m.bias, '+.3g'):>9s} {m.unit}")
+            lines.append(f"    {k:8s} {fmt(m.fit_pct):>7s} {fmt(m.rmse, '.3g'):>9s} {fmt(m.bias, '+.3g'):>9s} {m.unit}" + (f"  ({m.note})" if m.note else ""))
         lines.append(f"    charge error (integral of |i_l|+|i_r|): {fmt(c.charge_error_pct, '+.2f')} % "
                      f"(the excluded samples hold {fmt(c.charge_excluded_pct, '.1f')} % of the measured charge)")
         if c.energy_error_pct is not None:
@@ -123,7 +123,7 @@ def text_report(results: Sequence[LogComparison], plots: dict[str, list[str]] | 
         if c.rollout is not None:
             lines.append("  rollout (closed-loop simulation from the logged commands)" + (f", {c.rollout_note}" if c.rollout_note else "") + ":")
             for k, m in c.rollout_channels.items():
-                lines.append(f"    {k:8s} {fmt(m.fit_pct):>7s} {fmt(m.rmse, '.3g'):>9s} {fmt(m.bias, '+.3g'):>9s} {m.unit}")
+                lines.append(f"    {k:8s} {fmt(m.fit_pct):>7s} {fmt(m.rmse, '.3g'):>9s} {fmt(m.bias, '+.3g'):>9s} {m.unit}" + (f"  ({m.note})" if m.note else ""))
         elif c.rollout_note:
             lines.append(f"  rollout: not run ({c.rollout_note})")
         for p in (plots or {}).get(L.path, []):
