@@ -566,7 +566,7 @@ def map_from_dict(data: Mapping[str, Any], path: Path | str = "<map>") -> Terrai
     data = relative_to_map(data, path)
     if WORLD_KEYS & set(data) or isinstance(data.get("elevation"), str):
         return with_world(data, path, map_from_dict)
-    known_keys(data, _KNOWN, str(path))
+    known_keys(data, _KNOWN | WORLD_KEYS | {"elevation"}, str(path))  # world keys: for the nearest name only
     b = data.get("bounds_m")
     if not isinstance(b, list) or len(b) != 4:
         raise InputError(f"{path}: bounds_m must be [x_min, y_min, x_max, y_max] in metres")

@@ -219,16 +219,29 @@ def _table(path: Path, vehicle: Vehicle, terrain: Terrain, pitch: float, law: st
         return _log_commands(path, vehicle, terrain, pitch, law, mapping)
     if "t" in cols and "v" in cols and "radius" in cols:
         d = read_columns(path, ["t", "v", "radius"], ["pitch"])
+        _time_order(src, d)
         th = d.get("pitch", pitch)
         res = K.check_speed_radius(vehicle, terrain, d["t"], d["v"], d["radius"], th, law=law, source=src)
         return res, _timed(res, d["t"], th, terrain)
     if "t" in cols and "x" in cols and "y" in cols:
         d = read_columns(path, ["t", "x", "y"], ["heading", "pitch"])
+        _time_order(src, d)
         th = d.get("pitch", pitch)
         x, y, heading, notes = _sampled_poses(src, d, vehicle, terrain)
         res = K.check_poses(vehicle, terrain, d["t"], x, y, heading, th, law=law, source=src, notes=notes)
         return res, _timed(res, d["t"], th, terrain)
     raise InputError(f"{src}: unknown columns ({', '.join(cols) or 'none'}); expected t,x,y[,heading], t,v,radius, or a log with cmd_v,cmd_radius")
+
+
+def _time_order(src: str, d: Mapping[str, Any]) -> None:
+    """Refuse rows in reverse time order as such (the sample checks would name only the
+    first step that does not increase)."""
+    t = np.asarray(d["t"], float)
+    dt = np.diff(t[np.isfinite(t)])
+    if dt.size and np.sum(dt < 0) > np.sum(dt > 0):
+        rows = d.get("_rows") or [0, 0]
+        raise InputError(f"{src}: column 't' decreases in {int(np.sum(dt < 0))} of {dt.size} steps (lines {rows[0]} to {rows[-1]}): "
+                         "the rows are in reverse time order; sort the file by t")
 
 
 def _one_format(src: str, cols: list[str]) -> None:

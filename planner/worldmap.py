@@ -338,6 +338,22 @@ def read_raster_window(path: Path, bounds: tuple[float, float, float, float] | N
         return RasterWindow(np.ascontiguousarray(vals), x0w, y0w, res, np.ascontiguousarray(nod), (ds.height, ds.width))
 
 
+#: the keys of a map_server YAML (ROS 1 map_server, nav2 map_io)
+MAP_YAML_KEYS = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh", "mode")
+
+
+def _misspelt_keys(where: str, d: Mapping[str, Any]) -> None:
+    """Refuse a key that is a misspelling of a map_server key (``occupied_tresh``: its
+    default would be used silently); other keys are left to the tools that write them."""
+    from skidsteer.model.validate import nearest
+
+    for k in d:
+        if k not in MAP_YAML_KEYS:
+            near = nearest(str(k), MAP_YAML_KEYS)
+            if near is not None:
+                raise InputError(f"{where}: unknown key {k!r}; did you mean {near!r}? (map_server keys: {', '.join(MAP_YAML_KEYS)})")
+
+
 def read_occupancy(yaml_path: Path, bounds: tuple[float, float, float, float] | None) -> tuple[GridShape, tuple[float, float, float, float]]:
     """A map_server occupancy map as a no-go :class:`GridShape` (occupied and unknown cells).
 
@@ -356,6 +372,7 @@ def read_occupancy(yaml_path: Path, bounds: tuple[float, float, float, float] | 
     """
     d = _yaml(yaml_path)
     where = str(yaml_path)
+    _misspelt_keys(where, d)
     img = d.get("image")
     if not isinstance(img, str):
         raise InputError(f"{where}: missing 'image' (the PGM/PNG file)")

@@ -132,3 +132,10 @@ def test_a_table_of_two_formats_is_ambiguous_and_a_bom_header_reads(tmp_path):
     plain = check_file(_write(tmp_path / "plain.csv", {"t": t, "x": x, "y": y}), VEH, TER)
     bom = check_file(_write(tmp_path / "bom.csv", {"t": t, "x": x, "y": y}, bom=True), VEH, TER)
     np.testing.assert_array_equal(bom.result.right.P, plain.result.right.P)
+
+
+def test_rows_in_reverse_time_order_are_named_as_such(tmp_path):
+    t, x, y, _ = _circle(1.0, 0.3, 10.0, 0.2)
+    f = _write(tmp_path / "rev.csv", {"t": t[::-1], "x": x[::-1], "y": y[::-1]})
+    with pytest.raises(InputError, match="reverse time order"):
+        check_file(f, VEH, TER)

@@ -290,3 +290,14 @@ def test_occupancy_origin_nan_named_in_the_yaml(tmp_path, bad):
     (tmp_path / "m.yaml").write_text(f"image: s.pgm\nresolution: 0.1\norigin: [{bad}, 0.0, 0.0]\n")
     with pytest.raises(InputError, match=r"m\.yaml: origin\[0\] .* not a finite number"):
         read_occupancy(tmp_path / "m.yaml", None)
+
+
+def test_occupancy_yaml_misspelt_key_is_refused_and_extra_keys_kept(tmp_path):
+    from skidsteer.planner.worldmap import read_occupancy
+
+    write_pgm(tmp_path / "s.pgm", np.full((4, 4), 254))
+    (tmp_path / "m.yaml").write_text("image: s.pgm\nresolution: 0.1\norigin: [0, 0, 0]\noccupied_tresh: 0.9\n")
+    with pytest.raises(InputError, match=r"m\.yaml: unknown key 'occupied_tresh'; did you mean 'occupied_thresh'"):
+        read_occupancy(tmp_path / "m.yaml", None)
+    (tmp_path / "m.yaml").write_text("image: s.pgm\nresolution: 0.1\norigin: [0, 0, 0]\nfloor_name: lab\n")
+    read_occupancy(tmp_path / "m.yaml", None)  # an unrelated key of another tool: kept
