@@ -245,9 +245,13 @@ def _time_order(src: str, d: Mapping[str, Any]) -> None:
 
 
 def _one_format(src: str, cols: list[str]) -> None:
-    """Refuse a table that is two formats at once: which one it means cannot be told."""
-    formats = [name for name, need in (("t,x,y (poses)", ("t", "x", "y")), ("t,v,radius (commands)", ("t", "v", "radius")),
-                                       ("cmd_v,cmd_radius (a log's commands)", ("cmd_v", "cmd_radius"))) if all(c in cols for c in need)]
+    """Refuse a table that is both generic formats at once (poses and commands): which one
+    it means cannot be told. A measurement log (cmd_v, cmd_radius) is its own format: its
+    pose columns are measurements, its commands what is checked."""
+    if "cmd_v" in cols and "cmd_radius" in cols:
+        return
+    formats = [name for name, need in (("t,x,y (poses)", ("t", "x", "y")), ("t,v,radius (commands)", ("t", "v", "radius")))
+               if all(c in cols for c in need)]
     if len(formats) > 1:
         raise InputError(f"{src}: the columns ({', '.join(cols)}) are both {' and '.join(formats)}: ambiguous; keep the columns of one")
 
