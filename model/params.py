@@ -412,6 +412,13 @@ def _entry_value(path: Path, key: str, entry: Any, unit: str) -> tuple[float, st
 def _load_section(path: Path, data: Mapping[str, Any], spec, defaults, what: str):
     values: dict[str, float] = {}
     sources: dict[str, str] = {}
+    known = set(spec) | {"name", "description", "recover_regen", "P_total_max", "limits", "source", "sources", "notes", "calibration"}
+    unknown = [k for k in data if k not in known]
+    if unknown:  # before the missing ones: a misspelt field is both
+        from .validate import nearest
+
+        near = nearest(unknown[0], known)
+        raise InputError(f"{path}: unknown field(s) {', '.join(unknown)} in {what}" + (f"; did you mean {near!r}?" if near else ""))
     for key, (unit, *_rest) in spec.items():
         if key not in data:
             if key in defaults:
@@ -419,10 +426,6 @@ def _load_section(path: Path, data: Mapping[str, Any], spec, defaults, what: str
                 continue
             raise InputError(f"{path}: missing field {key!r} ({_rest[-1]}, {unit})")
         values[key], sources[key] = _entry_value(path, key, data[key], unit)
-    known = set(spec) | {"name", "description", "recover_regen", "P_total_max", "limits", "source", "sources", "notes", "calibration"}
-    unknown = [k for k in data if k not in known]
-    if unknown:
-        raise InputError(f"{path}: unknown field(s) {', '.join(unknown)} in {what}")
     return values, sources
 
 

@@ -94,3 +94,11 @@ def test_params_file_round_trip(tmp_path, p3at, vinyl):
     with pytest.raises(InputError, match="unknown parameter 'zeta'"):
         P.apply_params_file(p3at, vinyl, f)
     assert math.isinf(P.Vehicle(name="x", **{**BASE}).U_max)
+
+
+def test_a_misspelt_vehicle_or_terrain_field_names_the_nearest(tmp_path):
+    src = P.resolve("terrains", "vinyl").read_text()
+    bad = tmp_path / "t.toml"
+    bad.write_text(src.replace("\nmu ", "\nmue ", 1))
+    with pytest.raises(InputError, match=r"unknown field\(s\) mue .*did you mean 'mu'"):
+        P.load_terrain(bad)
