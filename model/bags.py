@@ -603,6 +603,9 @@ def bag_columns(bag: str | Path, mapping: TopicMapping | str | Path, progress: A
             # writes rows of empty cells (an optional one is "not logged" in the reader)
             raise InputError(f"{bag}: channel {col} ({ch.topic} {ch.field}) is NaN in every message on the clock's span: "
                              "nothing was logged there (check the mapping's field and joints)")
+        if col in REQUIRED and not np.any(vals[np.isfinite(vals)]):
+            raise InputError(f"{bag}: channel {col} ({ch.topic} {ch.field}) is 0 in every message: nothing was measured there "
+                             "(check the mapping's field and joints); the log reader refuses a required column of zeros")
         cols[col] = vals
     meta = dict(m.meta)
     meta["source"] = f"{bag.name} via topic mapping {m.name} (clock: {base.topic}, {stamp_kind['omega_l']})"

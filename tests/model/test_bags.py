@@ -423,3 +423,9 @@ def test_a_bag_with_all_nan_wheel_speeds_is_refused_not_converted(simulated_log,
     with pytest.raises(InputError, match=r"nanwheels\.bag: .*NaN in every message"):
         convert_bag(bag, sim_mapping, out)
     assert not out.exists()
+    cols["omega_l"], cols["omega_r"] = np.asarray(csv["omega_l"], float), np.asarray(csv["omega_r"], float)
+    cols["i_r"] = np.zeros(len(csv))
+    bag = write_husky_bag(_Cols(cols), tmp_path / "zerocurrent.bag", "ros1")
+    with pytest.raises(InputError, match=r"zerocurrent\.bag: channel i_r .* is 0 in every message"):
+        convert_bag(bag, sim_mapping, out)
+    assert not out.exists()
