@@ -261,3 +261,15 @@ def test_prediction_holds_left_and_right_motor_states(tmp_path):
         np.testing.assert_allclose(s.P[m], s.U[m] * s.i[m], rtol=1e-12)
         np.testing.assert_allclose(s.P_m[m] + s.P_e[m], s.P[m], rtol=1e-12)
         np.testing.assert_allclose(s.P_e[m], V.R_e * s.i[m] ** 2, rtol=1e-9, atol=1e-12)
+
+
+def test_a_metric_that_is_not_a_number_says_why():
+    import numpy as np
+
+    from skidsteer.model.compare import channel_metrics
+
+    m = channel_metrics(np.full(10, 2.0), np.linspace(1, 3, 10), "A")
+    assert np.isnan(m.fit_pct) and "constant (2 A)" in m.note and m.to_dict()["note"] == m.note
+    m = channel_metrics(np.full(3, np.nan), np.ones(3), "A")
+    assert m.n == 0 and "no sample" in m.note
+    assert channel_metrics(np.arange(5.0), np.arange(5.0)).note == ""
