@@ -5,9 +5,9 @@ positions smoothed to their own resolution before they are differentiated.
 degrees is common and reads as a robot spinning 57 times too fast. :func:`heading_radians`
 tells the unit from the data itself, and converts (with a note) or refuses:
 
-- the course: where the positions move, the heading follows the direction of travel (up to
-  sideslip, and modulo pi for driving backwards); whichever unit makes the heading agree
-  with the course is the file's;
+- the course: where the positions move and turn, the heading turns with the direction of
+  travel (up to sideslip, modulo pi for driving backwards, whatever offset its frame has):
+  whichever unit makes it turn one radian per radian of course is the file's;
 - the steps: a heading read in radians may not turn faster than the vehicle can
   (``yaw_rate_max``), nor jump by 360 at a wrap;
 - the range: beyond 2 pi with nothing else to tell, a heading within +-360 is degrees and
@@ -163,9 +163,13 @@ def _wrap(a: np.ndarray, period: float) -> np.ndarray:
     return (a + period / 2.0) % period - period / 2.0
 
 
-def _course_error(h: np.ndarray, course: np.ndarray) -> float:
-    """Median angle [rad] between a heading and the course, modulo pi (reversing)."""
-    return float(np.median(np.abs(_wrap(h - course, math.pi))))
+def _turn_ratio(h: np.ndarray, course: np.ndarray) -> float:
+    """How fast a heading [rad] turns per radian of course turned (least squares slope):
+    1 when they agree, whatever constant offset the heading's frame has."""
+    cu = np.unwrap(2.0 * course) / 2.0  # modulo pi: driving backwards flips the course
+    hu = np.unwrap(h)
+    c0, h0 = cu - cu.mean(), hu - hu.mean()
+    return float(np.dot(c0, h0) / np.dot(c0, c0))
 
 
 def _course(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
@@ -214,13 +218,14 @@ def heading_radians(h: np.ndarray, x: np.ndarray, y: np.ndarray, t: np.ndarray |
     deg = h * (math.pi / 180.0)
     peak = float(np.max(np.abs(h))) if h.size else 0.0
     course = _course(np.asarray(x, float), np.asarray(y, float))
-    if course is not None and np.ptp(h) > 1e-9:
+    if course is not None and np.ptp(np.unwrap(2.0 * course[1]) / 2.0) > 0.2:
+        # the course turns: the heading turns with it, one radian per radian in its unit
         idx, c = course
-        e_rad, e_deg = _course_error(h[idx], c), _course_error(deg[idx], c)
-        if e_deg < 0.2 and e_rad > max(3.0 * e_deg, 0.3):
-            return deg, (f"heading read as degrees: it follows the direction of travel in degrees (median {math.degrees(e_deg):.1f} deg off) "
-                         f"and not in radians ({math.degrees(e_rad):.0f} deg off); multiplied by pi/180")
-        if e_rad < 0.2 and e_deg > max(3.0 * e_rad, 0.3):
+        s_rad, s_deg = _turn_ratio(h[idx], c), _turn_ratio(deg[idx], c)
+        if abs(s_deg - 1.0) < 0.3 and abs(s_rad - 1.0) > 0.5:
+            return deg, (f"heading read as degrees: read so it turns {s_deg:.2f} rad per radian of the direction of travel, "
+                         f"read as radians {s_rad:.3g}; multiplied by pi/180")
+        if abs(s_rad - 1.0) < 0.3 and abs(s_deg - 1.0) > 0.5:
             return h, None
     if t is not None and yaw_rate_max and h.size >= 3:
         dt = np.diff(np.asarray(t, float))

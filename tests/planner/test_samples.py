@@ -139,3 +139,16 @@ def test_rows_in_reverse_time_order_are_named_as_such(tmp_path):
     f = _write(tmp_path / "rev.csv", {"t": t[::-1], "x": x[::-1], "y": y[::-1]})
     with pytest.raises(InputError, match="reverse time order"):
         check_file(f, VEH, TER)
+
+
+def test_a_heading_with_a_frame_offset_on_a_straight_is_not_taken_for_degrees():
+    # a straight line with a radian heading 0.5 off the course (another frame): nothing
+    # says degrees; and the same offset on a turn is still radians
+    t = np.linspace(0, 10, 101)
+    h, note = heading_radians(np.full(t.size, 0.5), 0.3 * t, np.zeros_like(t), t, yaw_rate_max=2.0)
+    assert note is None and np.all(h == 0.5)
+    t, x, y, phi = _circle(1.0, 0.3, 10.0, 0.5)
+    h, note = heading_radians(phi + 0.5, x, y, t, yaw_rate_max=2.0)
+    assert note is None
+    h, note = heading_radians(np.degrees(phi + 0.5), x, y, t, yaw_rate_max=2.0)
+    assert note and np.allclose(h, phi + 0.5)
