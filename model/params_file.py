@@ -285,15 +285,16 @@ def apply_params_file(vehicle: Vehicle, terrain: Terrain, path: str | Path | Non
         raise InputError(f"{path}: {e}") from None
 
 
-def read_params_effects(path: str | Path | None, effects_from: Sequence[str | Path] = ()) -> tuple[list[str], dict[str, float]]:
+def read_params_effects(path: str | Path | None, effects_from: Sequence[Any] = ()) -> tuple[list[str], dict[str, float]]:
     """The ``[effects]`` of a parameter file, checked against the effect library.
 
     Parameters
     ----------
     path : str or Path or None
         The parameter file (None: no file).
-    effects_from : sequence of str or Path
-        Users' effect files (``--effects-from``): their effects are known names too.
+    effects_from : sequence of str, Path or effect
+        Users' effect files (``--effects-from``) or effect objects: their effects are known
+        names too.
 
     Returns
     -------
@@ -341,12 +342,14 @@ def read_params_effects(path: str | Path | None, effects_from: Sequence[str | Pa
     return names, vals
 
 
-def _check_effect_names(p: Path, names: Sequence[str], effects_from: Sequence[str | Path]) -> dict[str, Parameter]:
-    """Refuse an effect name the library (and ``--effects-from`` files) do not define,
-    naming the nearest; the named effects' parameters by name."""
-    from .effects import candidates
+def _check_effect_names(p: Path, names: Sequence[str], effects_from: Sequence[Any]) -> dict[str, Parameter]:
+    """Refuse an effect name the library (and ``--effects-from`` files, or effect objects)
+    do not define, naming the nearest; the named effects' parameters by name."""
+    from .effects import candidates, is_effect
 
-    known = candidates(effects_from)
+    objects = [e for e in effects_from if is_effect(e)]
+    known = candidates([f for f in effects_from if not is_effect(f)])
+    known.update({e.name: e for e in objects})
     for n in names:
         if n not in known:
             near = nearest(n, known)

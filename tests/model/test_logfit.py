@@ -108,7 +108,9 @@ def test_params_file_round_trip_through_load_params_file(sim_logs, tmp_path):
     assert loaded["mu"].value == pytest.approx(res.fit.values["mu"], rel=1e-15)
     assert loaded["mu"].stderr == pytest.approx(res.fit.params["mu"].stderr, rel=1e-15)
     assert loaded["mu"].unit == "1"
-    names, vals = read_params_effects(path)
+    with pytest.raises(InputError, match="unknown effect 'offset'"):
+        read_params_effects(path)  # the library does not know the test's own effect
+    names, vals = read_params_effects(path, [_Offset()])
     assert names == ["offset"] and vals["off_i"] == pytest.approx(res.fit.values["off_i"], rel=1e-15)
     # the calibrated model, applied through the file, gives the fit's own score back
     v2, t2 = P.apply_params_file(V, T, path)
