@@ -178,7 +178,11 @@ def load_spec(name_or_path: str | Path) -> SweepSpec:
     src = str(fs)
     bad = sorted(set(data) - SECTIONS)
     if bad:
-        raise InputError(f"{src}: unknown section(s) {', '.join(bad)}; a spec has {', '.join(sorted(SECTIONS))}")
+        from skidsteer.model.validate import nearest
+
+        near = nearest(bad[0], SECTIONS)
+        raise InputError(f"{src}: unknown section(s) {', '.join(bad)}{f' (did you mean {near!r}?)' if near else ''}; "
+                         f"a spec has {', '.join(sorted(SECTIONS))}")
     head = _table(data, "sweep", src)
     _no_unknown(head, SWEEP_KEYS, f"{src}: [sweep]")
     task = head.get("task")
@@ -237,9 +241,14 @@ def _table(data: Mapping[str, Any], name: str, src: str) -> dict[str, Any]:
 
 
 def _no_unknown(d: Mapping[str, Any], allowed: Iterable[str], where: str) -> None:
+    from skidsteer.model.validate import nearest
+
+    allowed = sorted(allowed)
     bad = sorted(set(d) - set(allowed))
     if bad:
-        raise InputError(f"{where}: unknown key(s) {', '.join(bad)}; known: {', '.join(sorted(allowed))}")
+        near = nearest(bad[0], allowed)
+        hint = f" (did you mean {near!r} for {bad[0]!r}?)" if near else ""
+        raise InputError(f"{where}: unknown key(s) {', '.join(bad)}{hint}; known: {', '.join(allowed)}")
 
 
 def _file(v: Any, where: str, base: Path, embedded: bool, folder_ok: bool = False) -> str:

@@ -322,6 +322,7 @@ def test_parameter_samples_have_the_files_moments():
         ('[sweep]\ntask = "check"\n[set]\nspeed = 0.2\n', "needs radius"),
         ('[sweep]\ntask = "fit"\n[set]\nlogs = "."\n', "no *.csv logs"),
         ('[sweep]\ntask = "check"\n[gird]\n', "unknown section(s) gird"),
+        ('[sweep]\ntask = "check"\n[set]\nspeed = 0.2\nradiuss = 1.0\n', "did you mean 'radius'"),
     ],
 )
 def test_bad_spec_refused_before_anything_runs(tmp_path, capsys, body, needle):
