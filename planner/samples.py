@@ -64,10 +64,11 @@ class Smoothed:
 
 
 def quantum(a: np.ndarray) -> float:
-    """The decimal resolution of samples (0 when they have none).
+    """The resolution of samples (0 when they have none).
 
-    The largest ``10^-d`` (d = 0..9) every value is a whole multiple of, within the float's
-    own rounding.
+    The larger of: the largest ``10^-d`` (d = 0..9) every value is a whole multiple of,
+    within the float's own rounding, and the step of a lattice every value lies on (encoder
+    ticks in metres: every gap between distinct values a whole number of the smallest gap).
 
     Parameters
     ----------
@@ -79,12 +80,28 @@ def quantum(a: np.ndarray) -> float:
     float
     """
     a = np.asarray(a, float)
+    decimal = 0.0
     for d in range(10):
         q = 10.0 ** -d
         # a decimal printed to d places: a whole multiple of q up to the float's own rounding
         if np.all(np.abs(a / q - np.round(a / q)) <= 64.0 * np.finfo(float).eps * np.maximum(np.abs(a) / q, 1.0)):
-            return q
-    return 0.0
+            decimal = q
+            break
+    return max(decimal, _lattice_step(a))
+
+
+def _lattice_step(a: np.ndarray) -> float:
+    """The step of a lattice the values lie on, 0 for none (or too few distinct values)."""
+    u = np.unique(a[np.isfinite(a)])
+    if u.size < 8:
+        return 0.0
+    d = np.diff(u)
+    q = float(d.min())
+    scale = float(np.max(np.abs(u)))
+    if not q > 1e-9 * max(scale, 1e-300):
+        return 0.0
+    m = d / q
+    return q if np.all(np.abs(m - np.round(m)) <= 1e-6 * np.maximum(m, 1.0)) else 0.0
 
 
 def noise_sigma(a: np.ndarray) -> float:
@@ -107,7 +124,7 @@ def noise_sigma(a: np.ndarray) -> float:
     return float(1.4826 * np.median(np.abs(d - np.median(d))) / math.sqrt(70.0))
 
 
-def smooth_samples(t: np.ndarray, a: np.ndarray) -> Smoothed:
+def smooth_samples(t: np.ndarray, a: np.ndarray, resolution: float | None = None) -> Smoothed:
     """Samples smoothed to their own resolution (see the module docstring).
 
     Parameters
@@ -116,6 +133,9 @@ def smooth_samples(t: np.ndarray, a: np.ndarray) -> Smoothed:
         Increasing times [s].
     a : ndarray (N,)
         Values (positions [m], an unwrapped heading [rad]).
+    resolution : float, optional
+        Their quantisation step in the values' unit, when the file's own unit differs (a
+        heading written in degrees to 0.01: 0.01 pi/180 rad); else found by :func:`quantum`.
 
     Returns
     -------
@@ -127,7 +147,7 @@ def smooth_samples(t: np.ndarray, a: np.ndarray) -> Smoothed:
     a = np.asarray(a, float)
     if a.size < MIN_SMOOTH_SAMPLES:
         return Smoothed(a, 0.0, 0.0, False)
-    q = quantum(a)
+    q = quantum(a) if resolution is None else float(resolution)
     sigma = max(q / math.sqrt(12.0), noise_sigma(a))
     dt = float(np.median(np.diff(t)))
     if not (dt > 0 and math.sqrt(6.0) * sigma / dt**2 > ACCEL_TOLERANCE):

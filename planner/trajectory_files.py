@@ -259,21 +259,24 @@ def _one_format(src: str, cols: list[str]) -> None:
 def _sampled_poses(src: str, d: Mapping[str, Any], vehicle: Vehicle, terrain: Terrain) -> tuple[np.ndarray, np.ndarray, Any, list[str]]:
     """A t,x,y table's positions smoothed to their resolution and its heading in radians
     (``planner.samples``), with the notes saying what was done."""
-    from .samples import heading_radians, smooth_samples, smoothing_note
+    from .samples import heading_radians, quantum, smooth_samples, smoothing_note
 
     t, x, y, h = d["t"], d["x"], d["y"], d.get("heading")
     notes: list[str] = []
     if not all(np.all(np.isfinite(a)) for a in (t, x, y) + ((h,) if h is not None else ())) or np.any(np.diff(t) <= 0):
         return x, y, h, notes  # check_poses refuses these, naming the sample
+    h_res = None
     if h is not None:
         top = getattr(vehicle, "v_max", math.inf)
         yaw_max = 2.0 * top / (terrain.alpha * vehicle.B) if math.isfinite(top) else None
+        h_res = quantum(h)  # in the file's unit: degrees lose their decimals in radians
         h, note = heading_radians(h, x, y, t, yaw_rate_max=yaw_max, source=src)
-        if note:
+        if note:  # converted from degrees
             notes.append(note)
+            h_res *= math.pi / 180.0
     out = []
     for name, a, unit in (("x", x, "m"), ("y", y, "m")) + ((("heading", np.unwrap(h), "rad"),) if h is not None else ()):
-        sm = smooth_samples(t, a)
+        sm = smooth_samples(t, a, h_res if name == "heading" else None)
         out.append(sm.values)
         if sm.smoothed:
             notes.append(smoothing_note(name, sm, unit))

@@ -152,3 +152,29 @@ def test_a_heading_with_a_frame_offset_on_a_straight_is_not_taken_for_degrees():
     assert note is None
     h, note = heading_radians(np.degrees(phi + 0.5), x, y, t, yaw_rate_max=2.0)
     assert note and np.allclose(h, phi + 0.5)
+
+
+def test_rounded_positions_and_a_heading_in_rounded_degrees_give_the_steady_power(tmp_path):
+    """A heading written in degrees to 0.01 keeps its resolution when converted (0.01 deg in
+    rad), so it is smoothed as much as its rounding needs."""
+    from skidsteer.model.steady import steady_state
+
+    R, v = 1.0, 0.3
+    t, x, y, phi = _circle(R, v, 100.0, 0.5)
+    st = steady_state(VEH, TER, v, R / TER.alpha)
+    truth = max(st.left.P[0], st.right.P[0])
+    cols = {"t": t, "x": np.round(x, 3), "y": np.round(y, 3), "heading": np.round(np.degrees(phi), 2)}
+    fc = check_file(_write(tmp_path / "both.csv", cols, fmt="{:.12g}"), VEH, TER)
+    assert _peak(fc.result) == pytest.approx(truth, rel=0.02)
+    assert any("degrees" in n for n in fc.result.notes) and any(n.startswith("heading smoothed") for n in fc.result.notes)
+
+
+def test_positions_on_an_encoder_lattice_are_smoothed_to_its_step(tmp_path):
+    """Positions quantised to a tick that is no decimal (0.7 mm) are found on their lattice."""
+    tick = 7.0e-4
+    t, x, y, _ = _circle(1.0, 0.3, 100.0, 1.0)
+    exact = _peak(check_poses(VEH, TER, t, x, y))
+    xq, yq = np.round(x / tick) * tick, np.round(y / tick) * tick
+    assert quantum(xq) == pytest.approx(tick, rel=1e-6)
+    fc = check_file(_write(tmp_path / "ticks.csv", {"t": t, "x": xq, "y": yq}, fmt="{:.17g}"), VEH, TER)
+    assert _peak(fc.result) == pytest.approx(exact, rel=0.05)
