@@ -18,8 +18,10 @@ noise by about ``sqrt(6) sigma / dt^2``: positions rounded to 1 mm at 100 Hz (si
 mm) give accelerations of 7 m/s^2 and powers of 1e7 W. :func:`smooth_samples` fits a quintic
 smoothing spline whose residual rms is the samples' noise ``sigma`` (``s = N sigma^2``,
 scipy ``UnivariateSpline``), with ``sigma`` estimated from the data: the larger of the
-quantisation (the positions' decimal resolution ``q``, ``sigma = q / sqrt(12)``) and a robust
-estimate from the 4th differences (MAD, white-noise variance ``70 sigma^2``). It is applied
+quantisation (the samples' resolution ``q``, decimal or the step of a lattice such as
+encoder ticks, in the file's own unit: a heading in degrees to 0.01 has ``q`` = 0.01 deg;
+``sigma = q / sqrt(12)``) and a robust estimate from the 4th differences (MAD, white-noise
+variance ``70 sigma^2``; it underestimates a regular rounding pattern, hence the first). It is applied
 only where an interpolating spline's acceleration noise exceeds ``ACCEL_TOLERANCE`` (exact
 samples are left exactly as given).
 """
