@@ -180,7 +180,7 @@ def table_columns(path: Path) -> list[str]:
     list of str
         Empty when the file has no header line.
     """
-    for line in path.read_text(encoding="utf-8", errors="replace").splitlines():
+    for line in path.read_text(encoding="utf-8-sig", errors="replace").splitlines():
         s = line.strip()
         if s and not s.startswith("#"):
             return [c.strip() for c in s.lower().replace("\t", ",").replace(" ", ",").split(",") if c.strip()]
@@ -305,21 +305,75 @@ def _table(path: Path, vehicle: Vehicle, terrain: Terrain, pitch: float, law: st
 
     cols = table_columns(path)
     src = str(path)
+    _one_format(src, cols)
     if "cmd_v" in cols and "cmd_radius" in cols:
         return _log_commands(path, vehicle, terrain, pitch, law, mapping)
     if "t" in cols and "v" in cols and "radius" in cols:
         d = read_columns(path, ["t", "v", "radius"], ["pitch"])
+        _time_order(src, d)
         th = d.get("pitch", pitch)
         res = K.check_speed_radius(vehicle, terrain, d["t"], d["v"], d["radius"], th, law=law, source=src)
         return res, _timed(res, d["t"], th, terrain)
     if "t" in cols and "x" in cols and "y" in cols:
         d = read_columns(path, ["t", "x", "y"], ["heading", "pitch"])
+        _time_order(src, d)
         if d.get("heading") is None:
             _refuse_turns_without_heading(src, d["t"], d["x"], d["y"])
         th = d.get("pitch", pitch)
-        res = K.check_poses(vehicle, terrain, d["t"], d["x"], d["y"], d.get("heading"), th, law=law, source=src)
+        x, y, heading, notes = _sampled_poses(src, d, vehicle, terrain)
+        res = K.check_poses(vehicle, terrain, d["t"], x, y, heading, th, law=law, source=src, notes=notes)
         return res, _timed(res, d["t"], th, terrain)
     raise InputError(f"{src}: unknown columns ({', '.join(cols) or 'none'}); expected t,x,y[,heading], t,v,radius, or a log with cmd_v,cmd_radius")
+
+
+def _time_order(src: str, d: Mapping[str, Any]) -> None:
+    """Refuse rows in reverse time order as such (the sample checks would name only the
+    first step that does not increase)."""
+    t = np.asarray(d["t"], float)
+    dt = np.diff(t[np.isfinite(t)])
+    if dt.size and np.sum(dt < 0) > np.sum(dt > 0):
+        rows = d.get("_rows") or [0, 0]
+        raise InputError(f"{src}: column 't' decreases in {int(np.sum(dt < 0))} of {dt.size} steps (lines {rows[0]} to {rows[-1]}): "
+                         "the rows are in reverse time order; sort the file by t")
+
+
+def _one_format(src: str, cols: list[str]) -> None:
+    """Refuse a table that is both generic formats at once (poses and commands): which one
+    it means cannot be told. A measurement log (cmd_v, cmd_radius) is its own format: its
+    pose columns are measurements, its commands what is checked."""
+    if "cmd_v" in cols and "cmd_radius" in cols:
+        return
+    formats = [name for name, need in (("t,x,y (poses)", ("t", "x", "y")), ("t,v,radius (commands)", ("t", "v", "radius")))
+               if all(c in cols for c in need)]
+    if len(formats) > 1:
+        raise InputError(f"{src}: the columns ({', '.join(cols)}) are both {' and '.join(formats)}: ambiguous; keep the columns of one")
+
+
+def _sampled_poses(src: str, d: Mapping[str, Any], vehicle: Vehicle, terrain: Terrain) -> tuple[np.ndarray, np.ndarray, Any, list[str]]:
+    """A t,x,y table's positions smoothed to their resolution and its heading in radians
+    (``planner.samples``), with the notes saying what was done."""
+    from .samples import heading_radians, quantum, smooth_samples, smoothing_note
+
+    t, x, y, h = d["t"], d["x"], d["y"], d.get("heading")
+    notes: list[str] = []
+    if not all(np.all(np.isfinite(a)) for a in (t, x, y) + ((h,) if h is not None else ())) or np.any(np.diff(t) <= 0):
+        return x, y, h, notes  # check_poses refuses these, naming the sample
+    h_res = None
+    if h is not None:
+        top = getattr(vehicle, "v_max", math.inf)
+        yaw_max = 2.0 * top / (terrain.alpha * vehicle.B) if math.isfinite(top) else None
+        h_res = quantum(h)  # in the file's unit: degrees lose their decimals in radians
+        h, note = heading_radians(h, x, y, t, yaw_rate_max=yaw_max, source=src)
+        if note:  # converted from degrees
+            notes.append(note)
+            h_res *= math.pi / 180.0
+    out = []
+    for name, a, unit in (("x", x, "m"), ("y", y, "m")) + ((("heading", np.unwrap(h), "rad"),) if h is not None else ()):
+        sm = smooth_samples(t, a, h_res if name == "heading" else None)
+        out.append(sm.values)
+        if sm.smoothed:
+            notes.append(smoothing_note(name, sm, unit))
+    return out[0], out[1], (out[2] if h is not None else None), notes
 
 
 def _profile(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain: Terrain, law: str) -> tuple[Any, Trajectory]:

@@ -178,7 +178,11 @@ def load_spec(name_or_path: str | Path) -> SweepSpec:
     src = str(fs)
     bad = sorted(set(data) - SECTIONS)
     if bad:
-        raise InputError(f"{src}: unknown section(s) {', '.join(bad)}; a spec has {', '.join(sorted(SECTIONS))}")
+        from skidsteer.model.validate import nearest
+
+        near = nearest(bad[0], SECTIONS)
+        raise InputError(f"{src}: unknown section(s) {', '.join(bad)}{f' (did you mean {near!r}?)' if near else ''}; "
+                         f"a spec has {', '.join(sorted(SECTIONS))}")
     head = _table(data, "sweep", src)
     _no_unknown(head, SWEEP_KEYS, f"{src}: [sweep]")
     task = head.get("task")
@@ -269,9 +273,14 @@ def _table(data: Mapping[str, Any], name: str, src: str) -> dict[str, Any]:
 
 
 def _no_unknown(d: Mapping[str, Any], allowed: Iterable[str], where: str) -> None:
+    from skidsteer.model.validate import nearest
+
+    allowed = sorted(allowed)
     bad = sorted(set(d) - set(allowed))
     if bad:
-        raise InputError(f"{where}: unknown key(s) {', '.join(bad)}; known: {', '.join(sorted(allowed))}")
+        near = nearest(bad[0], allowed)
+        hint = f" (did you mean {near!r} for {bad[0]!r}?)" if near else ""
+        raise InputError(f"{where}: unknown key(s) {', '.join(bad)}{hint}; known: {', '.join(allowed)}")
 
 
 def _file(v: Any, where: str, base: Path, embedded: bool, folder_ok: bool = False) -> str:
@@ -587,16 +596,15 @@ def sample_parameters(path: str | Path, n: int, seed: int) -> tuple[list[str], d
     mu = np.array([nominal[k] for k in names])
     sd = np.array([float(params[k].stderr) for k in names])
     corr = np.eye(len(names))
-    data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    table = data.get("correlations", {})
     used = 0
-    if isinstance(table, Mapping):
-        for a, row in table.items():
-            for b, rho in (row.items() if isinstance(row, Mapping) else []):
-                if a in names and b in names and isinstance(rho, (int, float)):
-                    i, j = names.index(a), names.index(b)
-                    corr[i, j] = corr[j, i] = float(rho)
-                    used += 1
+    # checked by the reader: names, [-1, 1], symmetric, positive semi-definite
+    from skidsteer.model.params_file import read_correlations
+
+    for (a, b), rho in read_correlations(path, params).items():
+        if a in names and b in names and a != b:
+            i, j = names.index(a), names.index(b)
+            corr[i, j] = corr[j, i] = rho
+            used += 1
     cov = corr * np.outer(sd, sd)
     note = (f"jointly normal with the file's stderrs and {used} correlation(s)" if used else
             "independent normal with the file's stderrs (the file has no [correlations]: the fit's parameter correlations are not written to parameter files today)")
