@@ -10,7 +10,9 @@ input (one line on stderr naming the file, field or value; never a traceback), 3
 internal error (a bug: one line, the traceback only with ``SKIDSTEER_DEBUG=1``), 130
 interrupted (Ctrl-C), 143 terminated (SIGTERM while a file is written; otherwise SIGTERM ends
 the process at once, so a long computation stops without delay). Files are written whole or not at all, so an
-interrupted run leaves no partial output.
+interrupted run leaves no partial output. With ``--json`` every error (2, 3, 130, 143) is also
+one JSON object on stdout (see :func:`json_error`); a negative answer (1) is the command's own
+JSON report.
 """
 
 from __future__ import annotations
@@ -31,7 +33,10 @@ DEBUG_ENV = "SKIDSTEER_DEBUG"
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # argparse's own usage errors: exit 2, one line
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        e = SystemExit(2)
+        e.usage_error = (self.prog, message)  # for the --json error object (main)
+        raise e
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -74,9 +79,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         The exit status (see the module's docstring).
     """
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
     try:
         args = parser.parse_args(argv)
     except SystemExit as e:  # argparse: usage errors (2, one line) and --help/--version (0)
+        if getattr(e, "usage_error", None) and _wants_json(argv):
+            prog, message = e.usage_error
+            m = re.match(r"argument ([^:]+): ", message)
+            json_error(f"{prog}: error: {message}", 2, field=m.group(1).split("/")[-1] if m else None)
         return e.code if isinstance(e.code, int) else (0 if e.code is None else 2)
     if not getattr(args, "command", None):
         parser.print_help()
@@ -84,10 +94,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     prog = f"skidsteer {args.command}"
     from skidsteer.model.fileio import Terminated, remove_pending
 
+    as_json = bool(getattr(args, "json", False))
     try:
         return int(args._run(args) or 0)
     except InputError as e:
-        return _fail(prog, f"error: {flag_message(e, getattr(args, '_flags', {}))}", 2)
+        flags = getattr(args, "_flags", {})
+        field = (flags.get(e.param, "--" + e.param.replace("_", "-")) if e.param else None)
+        head = str(e).split(": ", 1)[0].strip()  # messages name their file first ("map.toml: ...")
+        file = head if head and os.path.isfile(head) else None
+        if field is None and head.startswith("--"):  # "--start '1,2': ..." names its flag first
+            field = head.split()[0]
+        return _fail(prog, f"error: {flag_message(e, flags)}", 2, as_json=as_json, field=field, file=file)
     except BrokenPipeError:  # output piped into `head` and closed: not an error of ours
         try:
             sys.stdout = open(os.devnull, "w")
@@ -95,24 +112,26 @@ def main(argv: Sequence[str] | None = None) -> int:
             pass
         return 0
     except Terminated:  # SIGTERM while writing a file (otherwise SIGTERM ends the process at once)
-        print(f"{prog}: terminated", file=sys.stderr)
-        return 143
+        return _fail(prog, "terminated", 143, as_json=as_json)
     except KeyboardInterrupt:
-        print(f"{prog}: interrupted", file=sys.stderr)
-        return 130
+        return _fail(prog, "interrupted", 130, as_json=as_json)
     except SystemExit as e:  # argparse is done: this is a user's code (an effect) exiting
         where = _user_frame(e.__traceback__, args)
-        return _fail(prog, f"error: {where or 'user code'} called sys.exit({e.code!r}) during the run; nothing was written", 2)
+        return _fail(prog, f"error: {where or 'user code'} called sys.exit({e.code!r}) during the run; nothing was written", 2,
+                     as_json=as_json, file=where)
     except MemoryError:
-        return _fail(prog, "error: out of memory: the input is too large for this machine (reduce the log, window, map or resolution)", 2)
+        return _fail(prog, "error: out of memory: the input is too large for this machine (reduce the log, window, map or resolution)", 2,
+                     as_json=as_json)
     except OSError as e:  # the environment (disk full, permissions, a vanished file): one line
         name = f"{e.filename}: " if getattr(e, "filename", None) else ""
-        return _fail(prog, f"error: {name}{e.strerror or e}", 2, e)
+        return _fail(prog, f"error: {name}{e.strerror or e}", 2, e, as_json=as_json,
+                     file=str(e.filename) if getattr(e, "filename", None) else None)
     except Exception as e:
         where = _user_frame(e.__traceback__, args)
         if where:  # raised in a user's --effects-from file: the user's input, not our bug
-            return _fail(prog, f"error: {where}: {type(e).__name__}: {e}", 2, e)
-        return _fail(prog, f"internal error: {type(e).__name__}: {_one_line(e)} (a bug; set {DEBUG_ENV}=1 for the traceback)", EXIT_INTERNAL, e)
+            return _fail(prog, f"error: {where}: {type(e).__name__}: {e}", 2, e, as_json=as_json, file=where)
+        return _fail(prog, f"internal error: {type(e).__name__}: {_one_line(e)} (a bug; set {DEBUG_ENV}=1 for the traceback)", EXIT_INTERNAL, e,
+                     as_json=as_json)
     finally:
         remove_pending()  # temporary files an interrupted write left (never the outputs)
 
@@ -155,13 +174,61 @@ def _one_line(e: BaseException) -> str:
     return text if len(text) <= 300 else text[:297] + "..."
 
 
-def _fail(prog: str, message: str, status: int, exc: BaseException | None = None) -> int:
+def _fail(prog: str, message: str, status: int, exc: BaseException | None = None, *, as_json: bool = False,
+          field: str | None = None, file: str | None = None) -> int:
     if exc is not None and os.environ.get(DEBUG_ENV, "") not in ("", "0"):
         import traceback
 
         traceback.print_exception(exc)
-    print(f"{prog}: {' '.join(message.split())}", file=sys.stderr)
+    line = f"{prog}: {' '.join(message.split())}"
+    print(line, file=sys.stderr)
+    if as_json:
+        json_error(line, status, field=field, file=file)
     return status
+
+
+ERROR_STATUS = {1: "failed", 2: "bad_input", EXIT_INTERNAL: "internal_error", 130: "interrupted", 143: "terminated"}
+
+
+def json_error(message: str, exit_status: int, *, field: str | None = None, file: str | None = None) -> None:
+    """Print an error as one JSON object on stdout (``--json``), beside the line on stderr.
+
+    A script that parses the output of ``--json`` gets an object on failure too:
+    ``{"status": "bad_input" | "internal_error" | "interrupted" | "terminated" | "failed",
+    "message": the stderr line, "exit_status": the process's exit status}``, plus ``field``
+    (the flag or file field at fault) and ``file`` when they are known.
+
+    Parameters
+    ----------
+    message : str
+        The one-line error (as printed on stderr).
+    exit_status : int
+        The exit status the process ends with.
+    field, file : str, optional
+        The flag or field, and the file, the error is about.
+    """
+    import json
+
+    obj: dict[str, object] = {"status": ERROR_STATUS.get(exit_status, "error"), "message": message, "exit_status": int(exit_status)}
+    if field:
+        obj["field"] = field
+    if file:
+        obj["file"] = file
+    try:
+        sys.stdout.write(json.dumps(obj) + "\n")
+        sys.stdout.flush()
+    except (OSError, ValueError):  # stdout closed (a pipe's reader gone): the stderr line stands
+        pass
+
+
+def _wants_json(argv: Sequence[str]) -> bool:
+    """``--json`` among the arguments (before ``--``; argparse's unique prefixes such as ``--js`` too)."""
+    for tok in argv:
+        if tok == "--":
+            return False
+        if len(tok) >= 3 and "--json".startswith(tok):
+            return True
+    return False
 
 
 def _user_frame(tb, args: argparse.Namespace) -> str | None:

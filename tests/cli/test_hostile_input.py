@@ -272,7 +272,10 @@ def test_user_effect_misbehaving(capsys, tmp_path, log, body, match, cmd):
     argv = [cmd, log, *MODEL, "--effects-from", f, "--effects", "hostile", "--json"]
     code, out, err = run(capsys, *argv)
     assert code == 2 and one_line(err) and match in err, err
-    assert out == ""  # never "converged", never "-100 %"
+    # never "converged", never "-100 %": only the --json error object (issue 25)
+    obj = json.loads(out)
+    assert (obj["status"], obj["message"], obj["exit_status"]) == ("bad_input", err.strip(), 2)
+    assert set(obj) <= {"status", "message", "exit_status", "field", "file"}
 
 
 def test_internal_error_is_one_line_exit_3_and_debug_shows_the_traceback(capsys, monkeypatch):
