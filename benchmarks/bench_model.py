@@ -40,7 +40,8 @@ def main() -> None:
     ap.add_argument("--vehicle", default="pioneer3at")
     ap.add_argument("--terrain", default="vinyl")
     a = ap.parse_args()
-    v, t = vehicle(a.vehicle), terrain(a.terrain)
+    v = vehicle(a.vehicle)
+    t = terrain(a.terrain, vehicle=v)
     rng = np.random.default_rng(0)
     n = a.points
     speed = rng.uniform(0.05, v.v_max, n)

@@ -51,7 +51,13 @@ def log_models(meta: Mapping[str, str], *, vehicle: str | None = None, terrain: 
     """
     vname = _resolve("vehicles", vehicle, meta.get("vehicle"), DEFAULT_VEHICLE, where)
     tname = _resolve("terrains", terrain, meta.get("terrain"), DEFAULT_TERRAIN, where)
-    return P.apply_params_file(P.vehicle(vname), P.terrain(tname), params)
+    veh = P.vehicle(vname)
+    owners = P.terrain_vehicles(tname)
+    if not terrain and not meta.get("terrain") and owners and veh.name not in owners:
+        # the default floor is the Pioneer's vinyl: never another robot's values in silence
+        raise InputError(f"{where + ': ' if where else ''}the log names no terrain ('# terrain:') and the default {tname!r} has no values for vehicle "
+                         f"{veh.name!r}: pass `terrain` NAME_OR_FILE", param="terrain")
+    return P.apply_params_file(veh, P.terrain(tname, vehicle=veh), params)
 
 
 def read_log_models(path: str | Path, *, mapping: str | None = None, vehicle: str | None = None, terrain: str | None = None,

@@ -461,13 +461,21 @@ def load_vehicle(path: str | Path) -> Vehicle:
         raise InputError(f"{path}: {e}") from None
 
 
-def load_terrain(path: str | Path) -> Terrain:
-    """Read a terrain TOML file (``mu``, ``K``, ``c_rr``, ``alpha``).
+def load_terrain(path: str | Path, vehicle: "str | Vehicle | None" = None) -> Terrain:
+    """Read a terrain TOML file (``mu``, ``K``, ``c_rr``, ``alpha``) for one vehicle.
+
+    The chapter's terrain parameters belong to a tyre on a ground, not to the ground alone, so
+    a terrain file holds one table of values per vehicle (``[vehicles.pioneer3at]``,
+    ``[vehicles.husky-a200]``). A file with the values at its top level is one vehicle's: an
+    optional ``vehicle = "NAME"`` says whose, and a different vehicle is refused.
 
     Parameters
     ----------
     path : str or Path
         The file.
+    vehicle : str or Vehicle, optional
+        The vehicle (its name) the values are for. Without it a file with values for one
+        vehicle gives those; one with several is refused (which vehicle is meant?).
 
     Returns
     -------
@@ -476,16 +484,67 @@ def load_terrain(path: str | Path) -> Terrain:
     Raises
     ------
     InputError
-        As :func:`load_vehicle`.
+        As :func:`load_vehicle`; the file has no values for ``vehicle``.
     """
     path = Path(path)
     data = read_toml(path)
-    values, sources = _load_section(path, data, _TERRAIN_SPEC, {}, "terrain")
+    section = _terrain_section(path, data, vehicle.name if isinstance(vehicle, Vehicle) else vehicle)
+    values, sources = _load_section(path, section, _TERRAIN_SPEC, {}, "terrain")
     name = str(data.get("name", path.stem))
     try:
         return Terrain(name=name, sources=sources, **values)
     except InputError as e:
         raise InputError(f"{path}: {e}") from None
+
+
+def _terrain_section(path: Path, data: Mapping[str, Any], vname: str | None) -> dict[str, Any]:
+    """The values of ``vname`` in a terrain file (see :func:`load_terrain`)."""
+    name = str(data.get("name", path.stem))
+    tables = data.get("vehicles")
+    if tables is None:
+        owner = data.get("vehicle")
+        if owner is not None and not isinstance(owner, str):
+            raise InputError(f"{path}: vehicle must be the name of the vehicle the values are for, got {owner!r}")
+        if owner is not None and vname is not None and owner != vname:
+            raise InputError(f"{path}: terrain {name!r} holds values for vehicle {owner!r}, not {vname!r}: terrain parameters "
+                             f"belong to a tyre on a ground; give a terrain file for {vname!r}")
+        return {k: v for k, v in data.items() if k != "vehicle"}
+    if not isinstance(tables, Mapping) or not tables or not all(isinstance(t, Mapping) for t in tables.values()):
+        raise InputError(f"{path}: vehicles must hold one table of terrain values per vehicle ([vehicles.NAME])")
+    top = {k: v for k, v in data.items() if k != "vehicles"}
+    misplaced = sorted(set(top) & set(_TERRAIN_SPEC))
+    if misplaced:
+        raise InputError(f"{path}: {', '.join(misplaced)} at the top level beside [vehicles.*] tables: put each vehicle's values in its table")
+    if vname is None:
+        if len(tables) > 1:
+            raise InputError(f"{path}: terrain {name!r} has values for several vehicles ({', '.join(sorted(tables))}): say which vehicle")
+        vname = next(iter(tables))
+    if vname not in tables:
+        raise InputError(f"{path}: terrain {name!r} has no values for vehicle {vname!r} (values for: {', '.join(sorted(tables))}): "
+                         f"terrain parameters belong to a tyre on a ground; give a terrain file for {vname!r}")
+    return {**top, **tables[vname]}
+
+
+def terrain_vehicles(name_or_path: str | Path) -> list[str]:
+    """The vehicles a terrain file holds values for (empty: a top-level file for any vehicle).
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        An embedded terrain name or a terrain TOML file.
+
+    Returns
+    -------
+    list of str
+        Sorted vehicle names.
+    """
+    path = resolve("terrains", name_or_path)
+    data = read_toml(path)
+    tables = data.get("vehicles")
+    if isinstance(tables, Mapping):
+        return sorted(tables)
+    owner = data.get("vehicle")
+    return [owner] if isinstance(owner, str) else []
 
 
 def _scenario_dir(kind: str) -> Path:
@@ -558,20 +617,23 @@ def vehicle(name_or_path: str | Path = "pioneer3at") -> Vehicle:
     return load_vehicle(resolve("vehicles", name_or_path))
 
 
-def terrain(name_or_path: str | Path = "vinyl") -> Terrain:
-    """Load an embedded terrain by name or a terrain TOML file.
+def terrain(name_or_path: str | Path = "vinyl", vehicle: "str | Vehicle | None" = None) -> Terrain:
+    """Load an embedded terrain by name or a terrain TOML file, for one vehicle.
 
     Parameters
     ----------
     name_or_path : str or Path
         ``"vinyl"`` (the chapter's floor), ``"asphalt"``, ... (``available("terrains")``),
         or a path.
+    vehicle : str or Vehicle, optional
+        The vehicle the values are for (see :func:`load_terrain`); a terrain without values
+        for it is refused, never another vehicle's values used.
 
     Returns
     -------
     Terrain
     """
-    return load_terrain(resolve("terrains", name_or_path))
+    return load_terrain(resolve("terrains", name_or_path), vehicle)
 
 
 #: names that moved to ``skidsteer.model.params_file`` (the parameter file's one module);
@@ -605,6 +667,7 @@ __all__ = [
     "terrain",
     "load_vehicle",
     "load_terrain",
+    "terrain_vehicles",
     "available",
     "resolve",
     "parameters_dict",

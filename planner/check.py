@@ -308,14 +308,14 @@ def evaluate_path_motion(
 # files written by `skidsteer profile` and `skidsteer plan`
 
 
-def _terrain_lookup(known: Mapping[str, Terrain], default: Terrain) -> Any:
+def _terrain_lookup(known: Mapping[str, Terrain], default: Terrain, vehicle: Vehicle | None = None) -> Any:
     from skidsteer.model import params as P
 
     cache: dict[str, Terrain] = {**known, default.name: default}
 
     def get(name: str) -> Terrain:
         if name not in cache:
-            cache[name] = P.terrain(name)
+            cache[name] = P.terrain(name, vehicle=vehicle)
         return cache[name]
 
     return get
@@ -372,7 +372,7 @@ def check_profile_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terr
     path = pp.path_from_dict(data["path"], src, terrain.name)
     if tmap is not None:
         path = pp.with_map(replace(path, pitch_s=None, pitch_values=None), tmap)
-    get = _terrain_lookup(known or {}, terrain)
+    get = _terrain_lookup(known or {}, terrain, vehicle)
     terrains = {n: get(n) for n in dict.fromkeys(path.zone_terrain)}
     res = evaluate_path_motion(vehicle, terrains, path, s, v, spacing_m=spacing_m, law=law, rtol=rtol, source=src)
     notes = [f"checked every {1e3 * res.spacing_m:.1f} mm along the path's curvature knots, v^2 linear in s between the profile's nodes",
@@ -418,7 +418,7 @@ def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain
         raise InputError(f"{src}: 'segments' must be a list (got {type(segs).__name__})")
     if not segs:
         raise InputError(f"{src}: the plan has no segments: nothing to check")
-    get = _terrain_lookup(known or {}, terrain)
+    get = _terrain_lookup(known or {}, terrain, vehicle)
     viol: list[dict[str, Any]] = []
     notes: list[str] = []
     s0, checked, points, peak = 0.0, 0, 0, {"left": -math.inf, "right": -math.inf}

@@ -484,9 +484,9 @@ def _pose(path: Path, where: str, d: Any) -> Pose:
     return Pose(_num(path, f"{where}.x", d["x"]), _num(path, f"{where}.y", d["y"]), math.radians(_num(path, f"{where}.heading_deg", d.get("heading_deg", 0.0))))
 
 
-def _terrain(path: Path, name: str, d: Any) -> P.Terrain:
+def _terrain(path: Path, name: str, d: Any, vehicle: P.Vehicle | None = None) -> P.Terrain:
     if isinstance(d, str):
-        return P.terrain(d)
+        return P.terrain(d, vehicle=vehicle)
     if not isinstance(d, Mapping):
         raise InputError(f"{path}: terrains.{name} must be a table of mu, K, c_rr, alpha")
     values, sources = {}, {}
@@ -514,12 +514,15 @@ _KNOWN = {
 MIN_RADIUS_M = 0.01
 
 
-def load_map(name_or_path: str | Path = DEFAULT_MAP) -> TerrainMap:
+def load_map(name_or_path: str | Path = DEFAULT_MAP, vehicle: str | None = None) -> TerrainMap:
     """Load an embedded map by name (``lab``, ``outdoor``, ``narrow``) or a TOML file.
 
     Parameters
     ----------
     name_or_path : str or Path
+    vehicle : str, optional
+        A vehicle name or TOML file that replaces the map's ``vehicle``: the embedded
+        terrains' values are that vehicle's (terrain values belong to a tyre on a ground).
 
     Returns
     -------
@@ -538,6 +541,9 @@ def load_map(name_or_path: str | Path = DEFAULT_MAP) -> TerrainMap:
         raise InputError(f"{path}: not valid TOML: {e}") from None
     except OSError as e:
         raise InputError(f"{path}: cannot read: {e.strerror}") from None
+    if vehicle is not None:  # a file named on the command line: from the working folder, not the map's
+        v = Path(vehicle).expanduser()
+        data = {**data, "vehicle": str(v.resolve()) if v.suffix == ".toml" or v.exists() else str(vehicle)}
     return map_from_dict(data, path)
 
 
@@ -575,6 +581,7 @@ def map_from_dict(data: Mapping[str, Any], path: Path | str = "<map>") -> Terrai
     bounds = tuple(_num(path, "bounds_m", v) for v in b)
     if not (bounds[2] > bounds[0] and bounds[3] > bounds[1]):
         raise InputError(f"{path}: bounds_m = {list(bounds)} must have x_max > x_min and y_max > y_min")
+    veh = _map_vehicle(path, data)  # embedded terrains hold one table of values per vehicle
     inline = data.get("terrains", {})
     if not isinstance(inline, Mapping):
         raise InputError(f"{path}: terrains must be a table of terrain tables")
@@ -593,7 +600,7 @@ def map_from_dict(data: Mapping[str, Any], path: Path | str = "<map>") -> Terrai
     terrains = []
     for n in names:
         try:
-            terrains.append(_terrain(path, n, inline[n]) if n in inline else P.terrain(n))
+            terrains.append(_terrain(path, n, inline[n], veh) if n in inline else P.terrain(n, vehicle=veh))
         except InputError as e:
             msg = str(e)
             raise InputError(msg if msg.startswith(str(path)) else f"{path}: terrain {n!r}: {msg}") from None
@@ -648,14 +655,24 @@ def map_from_dict(data: Mapping[str, Any], path: Path | str = "<map>") -> Terrai
     if rr < 0:
         raise InputError(f"{path}: robot_radius_m must be >= 0, got {rr}")
     vname = data.get("vehicle", "pioneer3at")
-    if not isinstance(vname, str):
-        raise InputError(f"{path}: vehicle must be a vehicle name or path")
     m = TerrainMap(
         name=str(data.get("name", path.stem)), bounds=bounds, terrains=tuple(terrains), regions=regions,
         obstacles=obstacles, nogo=nogo, hills=tuple(hills), grid=grid, robot_radius_m=rr, radii_m=radii_t, turn_in_place=tip, arcs=bool(radii_t) or "radii_m" not in data, reverse=rev,
         vehicle_name=vname, start=start, goal=goal, description=str(data.get("description", "")), source=str(path),
     )
     return _with_max_slope(m)
+
+
+def _map_vehicle(path: Path, data: Mapping[str, Any]) -> P.Vehicle:
+    """The map's vehicle (``vehicle``, default pioneer3at): the embedded terrains' values are its."""
+    vname = data.get("vehicle", "pioneer3at")
+    if not isinstance(vname, str):
+        raise InputError(f"{path}: vehicle must be a vehicle name or path")
+    try:
+        return P.vehicle(vname)
+    except InputError as e:
+        msg = str(e)
+        raise InputError(msg if msg.startswith(str(path)) else f"{path}: vehicle: {msg}") from None
 
 
 def _list(path: Path, data: Mapping[str, Any], key: str) -> list[Any]:

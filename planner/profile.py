@@ -157,7 +157,7 @@ class ProfileProblem:
         """
         if self.terrains and name in self.terrains:
             return self.terrains[name]
-        return P.terrain(name)
+        return P.terrain(name, vehicle=self.vehicle)
 
 
 @dataclass(frozen=True)
@@ -1265,7 +1265,7 @@ def plan_scenario_path(name: str, *, vehicle: str | None = None, transition_m: f
     from .maps import load_map
     from .plan import solve
 
-    tmap = load_map(name)
+    tmap = load_map(name, vehicle=vehicle)
     veh = P.vehicle(vehicle or tmap.vehicle_name)
     r = solve(tmap, veh, "energy", seed=seed, progress=progress)
     if not r.ok:

@@ -246,7 +246,7 @@ def _profile(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain: Terra
     names = path.terrain_at(s)
     from skidsteer.model.params import terrain as load_terrain
 
-    under = [terrains[n] if n in terrains else terrains.setdefault(n, load_terrain(n)) for n in names]
+    under = [terrains[n] if n in terrains else terrains.setdefault(n, load_terrain(n, vehicle=vehicle)) for n in names]
     return res, Trajectory(t, wl, wr, np.asarray(path.pitch(s), float), under, float(res.energy_j))
 
 

@@ -570,7 +570,8 @@ def _terrain_raster(data: Mapping[str, Any], path: Path, m: Any, make_terrain: C
             continue
         if name not in names:
             try:
-                terrains.append(make_terrain(path, name, inline[name]) if name in inline else P.terrain(name))
+                veh = P.vehicle(m.vehicle_name)  # embedded terrains: this vehicle's values
+                terrains.append(make_terrain(path, name, inline[name], veh) if name in inline else P.terrain(name, vehicle=veh))
             except InputError as e:
                 raise InputError(f"{path}: terrain_legend.{code}: {e}") from None
             names.append(name)

@@ -307,7 +307,8 @@ def _check_names(spec: SweepSpec) -> None:
     for v in values("vehicle"):
         P.vehicle(v)
     for t in values("terrain"):
-        P.terrain(t)
+        for v in values("vehicle") or ["pioneer3at"]:
+            P.terrain(t, vehicle=P.vehicle(v))
     for pf in values("params"):
         P.load_params_file(pf)
     if values("planner"):
@@ -590,7 +591,7 @@ def sample_parameters(path: str | Path, n: int, seed: int) -> tuple[list[str], d
 def _plan_model(inp: Mapping[str, Any]) -> tuple[Any, P.Vehicle]:
     from skidsteer.planner.maps import load_map
 
-    tmap = load_map(inp.get("map") or "outdoor")
+    tmap = load_map(inp.get("map") or "outdoor", vehicle=inp.get("vehicle"))
     veh = P.vehicle(inp.get("vehicle") or tmap.vehicle_name)
     vals = inp.get("values")
     if vals is None and inp.get("params"):
@@ -639,7 +640,8 @@ def _run_route_profile(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dic
 
 
 def _model(inp: Mapping[str, Any]) -> tuple[P.Vehicle, P.Terrain]:
-    return P.apply_params_file(P.vehicle(inp.get("vehicle") or "pioneer3at"), P.terrain(inp.get("terrain") or "vinyl"), inp.get("params"))
+    v = P.vehicle(inp.get("vehicle") or "pioneer3at")
+    return P.apply_params_file(v, P.terrain(inp.get("terrain") or "vinyl", vehicle=v), inp.get("params"))
 
 
 def _run_check(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dict[str, Any], dict[str, Any]]:
@@ -668,7 +670,7 @@ def _run_profile(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dict[str,
 def _log_model(inp: Mapping[str, Any], first_log: str) -> tuple[P.Vehicle, P.Terrain]:
     meta = _log_meta(first_log)
     v = P.vehicle(inp.get("vehicle") or meta.get("vehicle") or "pioneer3at")
-    t = P.terrain(inp.get("terrain") or meta.get("terrain") or "vinyl")
+    t = P.terrain(inp.get("terrain") or meta.get("terrain") or "vinyl", vehicle=v)
     return P.apply_params_file(v, t, inp.get("params"))
 
 

@@ -66,7 +66,7 @@ def make(name: str, spec: str, d: Path, seed: int = 0, quality: str = "husky"):
     from skidsteer.model.programs import random_program
     from skidsteer.model.simulate import Ground, Noise, simulate, write_simulated_log
 
-    v, t = P.vehicle("husky-a200"), P.terrain("asphalt")
+    v, t = P.vehicle("husky-a200"), P.terrain("asphalt", vehicle="husky-a200")
     rate = RATE_HZ if quality == "husky" else 50.0
     prog = random_program(duration=DURATION_S, seed=seed + 3, speed_min=0.2, speed_max=0.8, radius_min=0.4, radius_max=20.0)
     effs, vals = parse_effect_specs([spec] if spec else [], library())

@@ -37,7 +37,7 @@ def main(argv=None) -> dict:
     for ter in ("asphalt", "flooring", "ice"):
         files = sorted((DATA / ter).glob("run_*.csv"))
         logs = [read_log(f, vehicle=v) for f in files]
-        res = fit_logs(logs, v, P.terrain(ter), FREE, effects)
+        res = fit_logs(logs, v, P.terrain(ter, vehicle="husky-a200"), FREE, effects)
         ev = {k: x for k, x in res.values.items() if k not in P.PARAMETER_SPEC}
         rows = []
         for f, L in zip(files, logs):

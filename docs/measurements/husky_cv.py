@@ -55,7 +55,7 @@ def one_fold(job):
     from skidsteer.model.logfit import fit_logs
     from skidsteer.model.logs import read_log
 
-    v, t = P.vehicle("husky-a200"), P.terrain(terrain)
+    v, t = P.vehicle("husky-a200"), P.terrain(terrain, vehicle="husky-a200")
     logs = [read_log(f, vehicle=v) for f in files]
     effects, free = VARIANTS[variant]
     t0 = time.perf_counter()

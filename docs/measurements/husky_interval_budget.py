@@ -152,7 +152,7 @@ def main(argv=None) -> dict:
     out: dict = {"source": Path(a.intervals).name, "width": {}, "runs": {}}
     errors: dict[str, list[float]] = {}
     for ter, rows in res["terrains"].items():
-        t = P.terrain(ter)
+        t = P.terrain(ter, vehicle="husky-a200")
         shared = [r for r in rows if r["run"].endswith(".csv")]
         errors[ter] = [r["measured_vs_predicted_pct"] for r in shared]
         parts = {k: float(np.mean([r["variance_parts_pct"].get(k, 0.0) for r in rows])) for k in rows[0]["variance_parts_pct"]}

@@ -160,7 +160,7 @@ def main(argv=None):
     free = [f for f in a.free.split(",") if f]
     out = {"effects": a.effects, "free": free, "terrains": {}}
     for ter in a.terrains.split(","):
-        t = P.terrain(ter)
+        t = P.terrain(ter, vehicle="husky-a200")
         files = sorted((DATA / ter).glob("run_*.csv"))
         logs = [read_log(f, vehicle=v) for f in files]
         rows = []

@@ -52,7 +52,7 @@ def main(argv=None) -> int:
     out = {}
     fig_h, ax_h = plt.subplots(1, 3, figsize=(12, 3.2))
     for j, terr in enumerate(("asphalt", "flooring", "ice")):
-        t = P.terrain(terr)
+        t = P.terrain(terr, vehicle="husky-a200")
         logs = [read_log(f, vehicle=v) for f in sorted(glob.glob(os.path.join(a.data, terr, "run_*.csv")))]
         res = fit_logs(logs, v, t, list(FREE), [nl, mo])
         vals = {k: x for k, x in res.values.items() if k not in P.PARAMETER_SPEC}
@@ -98,7 +98,7 @@ def main(argv=None) -> int:
     fig_h.savefig(Path(a.out) / "husky_braking_side_current.png", dpi=110)
     # a turn where the inner (braking) side chatters: asphalt run_01
     L = read_log(os.path.join(a.data, "asphalt", "run_01.csv"), vehicle=v)
-    t = P.terrain("asphalt")
+    t = P.terrain("asphalt", vehicle="husky-a200")
     logs = [read_log(f, vehicle=v) for f in sorted(glob.glob(os.path.join(a.data, "asphalt", "run_*.csv")))]
     res = fit_logs(logs, v, t, list(FREE), [nl, mo])
     vals = {k: x for k, x in res.values.items() if k not in P.PARAMETER_SPEC}

@@ -140,7 +140,7 @@ def loo(v, terrains, effects, free, label) -> dict:
 
     out = {}
     for ter in terrains:
-        t = P.terrain(ter)
+        t = P.terrain(ter, vehicle="husky-a200")
         files = sorted((DATA / ter).glob("run_*.csv"))
         logs = [read_log(f, vehicle=v) for f in files]
         rows = []
@@ -183,7 +183,7 @@ def prediction(v, ter, run, values, effects):
     from skidsteer.model.logs import read_log
     from skidsteer.model.predict import one_step, prepare
 
-    veh, tt = P.with_values(v, P.terrain(ter), {k: x for k, x in values.items() if k in P.PARAMETER_SPEC})
+    veh, tt = P.with_values(v, P.terrain(ter, vehicle="husky-a200"), {k: x for k, x in values.items() if k in P.PARAMETER_SPEC})
     ev = {k: x for k, x in values.items() if k not in P.PARAMETER_SPEC}
     L = read_log(DATA / ter / run, vehicle=v)
     prep = prepare(L, veh)

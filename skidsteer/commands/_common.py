@@ -46,7 +46,7 @@ def load_model(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain]:
     tuple of Vehicle, Terrain
     """
     v = P.vehicle(args.vehicle)
-    t = P.terrain(args.terrain)
+    t = P.terrain(args.terrain, vehicle=v)
     return P.apply_params_file(v, t, getattr(args, "params", None))
 
 

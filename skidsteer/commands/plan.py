@@ -68,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
     from skidsteer.planner.maps import load_map, parse_pose
     from skidsteer.planner.routes import plan_routes
 
-    tmap = load_map(args.scenario)
+    tmap = load_map(args.scenario, vehicle=args.vehicle)
     start = parse_pose(args.start, "--start") if args.start is not None else None
     goal = parse_pose(args.goal, "--goal") if args.goal is not None else None
     veh = P.vehicle(args.vehicle or tmap.vehicle_name)

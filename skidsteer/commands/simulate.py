@@ -57,7 +57,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def _scenario(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain, Ground | None, Controller | None]:
     sc = read_scenario(args.scenario)
-    vehicle, terrain = P.apply_params_file(P.vehicle(args.vehicle or sc.vehicle), P.terrain(args.terrain or sc.terrain), args.params)
+    veh = P.vehicle(args.vehicle or sc.vehicle)
+    vehicle, terrain = P.apply_params_file(veh, P.terrain(args.terrain or sc.terrain, vehicle=veh), args.params)
     return vehicle, terrain, sc.ground, sc.controller
 
 

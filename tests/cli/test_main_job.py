@@ -111,12 +111,19 @@ def test_calibrate_meets_the_chapters_numbers_except_the_recorded_miss(capsys):
     assert re.search(r"log10_r_lower.*MISSED", capsys.readouterr().out)
 
 
-@pytest.mark.parametrize("vehicle", VEHICLES)
-@pytest.mark.parametrize("terrain", TERRAINS)
+def _pairs() -> list[tuple[str, str]]:
+    """Every (vehicle, terrain) a shipped terrain file holds values for (terrain values belong
+    to a tyre on a ground: tests/model/test_terrain_per_vehicle.py checks the others are refused)."""
+    from skidsteer.model import params as P
+
+    return [(v, t) for t in TERRAINS for v in P.terrain_vehicles(t)]
+
+
+@pytest.mark.parametrize("vehicle, terrain", _pairs())
 def test_every_vehicle_on_every_terrain(capsys, vehicle, terrain):
     from skidsteer.model import params as P
 
-    veh, ter = P.vehicle(vehicle), P.terrain(terrain)
+    veh, ter = P.vehicle(vehicle), P.terrain(terrain, vehicle=vehicle)
     v = 0.4
     assert main(["steady", "--vehicle", vehicle, "--terrain", terrain, "--speed", str(v), "--radius", "2,inf,-2", "--json"]) == 0
     pts = json.loads(capsys.readouterr().out)["points"]

@@ -286,6 +286,8 @@ def test_cli_compare_diagnose_convert_check_on_a_bag(simulated_log, sim_mapping,
     assert rc == 2 and "--mapping" in err and err.count("\n") == 1
     bad = write_husky_bag(csv, tmp_path / "bad.bag", "ros1", joint_names=["a", "b", "c", "d"])
     rc, out, err = run("compare", str(bad), "--mapping", "husky-a200")
+    assert rc == 2 and "names no terrain" in err and "--terrain" in err  # never the Pioneer's vinyl for a Husky
+    rc, out, err = run("compare", str(bad), "--mapping", "husky-a200", "--terrain", "asphalt")
     assert rc == 2 and "front_left_wheel" in err and err.count("\n") == 1 and "Traceback" not in err
 
 
@@ -295,7 +297,7 @@ def test_borealtc_run_as_a_husky_bag(tmp_path, shared_data):
     from skidsteer.model import params as P
     from skidsteer.model.compare import compare_log
 
-    v, t = P.vehicle("husky-a200"), P.terrain("asphalt")
+    v, t = P.vehicle("husky-a200"), P.terrain("asphalt", vehicle="husky-a200")
     csv = read_log(shared_data / "borealtc" / "asphalt" / "run_00.csv", vehicle=v)
     bag = write_husky_bag(csv, tmp_path / "husky_sqlite", "sqlite3", skip=("/imu/data", "/husky_velocity_controller/cmd_vel", "/odometry/filtered"))
     log = read_bag(bag, "husky-a200", vehicle=v)

@@ -49,7 +49,7 @@ def _degrade(sim, vehicle, rng) -> dict:
 
 
 def _run(case: str, quality: str, folder, seed: int = 0):
-    v, t = P.vehicle("husky-a200"), P.terrain("asphalt")
+    v, t = P.vehicle("husky-a200"), P.terrain("asphalt", vehicle="husky-a200")
     rate = HUSKY_HZ if quality == "husky" else 50.0
     prog = random_program(duration=DURATION_S, seed=seed + 3, speed_min=0.2, speed_max=0.8, radius_min=0.4, radius_max=20.0)
     effs, vals = parse_effect_specs([CASES[case][0]] if CASES[case][0] else [], library())
@@ -126,7 +126,7 @@ def test_a_payload_added_mid_run_is_unexplained_with_its_time_window(verdicts):
 def test_the_payload_is_found_when_the_terrain_is_refitted_too(verdicts):
     # refitted mu, K, c_rr make a compromise between the two conditions: neither half is
     # explained, yet the change is located (and confirmed by refitting each side alone)
-    v, t = P.vehicle("husky-a200"), P.terrain("asphalt")
+    v, t = P.vehicle("husky-a200"), P.terrain("asphalt", vehicle="husky-a200")
     for quality in ("50hz", "husky"):
         log, _ = verdicts[("payload", quality)]
         r = diagnose([log], v, t, library(), free=("mu", "K", "c_rr"))
@@ -138,7 +138,7 @@ def test_the_payload_is_found_when_the_terrain_is_refitted_too(verdicts):
 def test_a_missing_effect_present_all_run_is_not_a_change(verdicts):
     # viscous hidden, but not among the candidates: unexplained, and no change span, with
     # the terrain fixed or refitted
-    v, t = P.vehicle("husky-a200"), P.terrain("asphalt")
+    v, t = P.vehicle("husky-a200"), P.terrain("asphalt", vehicle="husky-a200")
     cands = {k: e for k, e in library().items() if k not in ("viscous", "rolling-speed")}
     log, _ = verdicts[("viscous", "husky")]
     for free in ((), ("mu", "K", "c_rr")):

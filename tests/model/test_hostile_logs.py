@@ -224,7 +224,7 @@ def test_params_file_of_another_vehicle_is_refused(tmp_path):
     f.write_text('[fit]\nvehicle = "husky-a200"\nterrain = "ice"\n\n[parameters]\nmu = { value = 0.1, unit = "1" }\n')
     with pytest.raises(InputError, match="fitted on vehicle 'husky-a200'"):
         P.apply_params_file(P.vehicle("pioneer3at"), P.terrain("vinyl"), f)
-    v, t = P.apply_params_file(P.vehicle("husky-a200"), P.terrain("ice"), f)
+    v, t = P.apply_params_file(P.vehicle("husky-a200"), P.terrain("ice", vehicle="husky-a200"), f)
     assert t.mu == 0.1
 
 
@@ -259,7 +259,7 @@ def test_motoring_rule_on_real_wheel_speeds(tmp_path, run, shared_data):
     is repaired on exactly that side."""
     from skidsteer.model.predict import one_step
 
-    veh, ter = P.vehicle("husky-a200"), P.terrain(run.split("/")[0])
+    veh, ter = P.vehicle("husky-a200"), P.terrain(run.split("/")[0], vehicle="husky-a200")
     log = read_log(shared_data / "borealtc" / run, vehicle=veh)
     pred = one_step(log, veh, ter)
     for s in ("l", "r"):

@@ -234,7 +234,7 @@ def test_point_turn_heavy_husky_run_is_flagged_outside_and_widened():
     vals = {k: p.value for k, p in P.load_params_file(pf).items()}
     names, ev = read_params_effects(pf)
     eff = effects_from_names(names)
-    v, t = P.with_values(v0, P.terrain("asphalt"), {k: x for k, x in vals.items() if k in P.PARAMETER_SPEC})
+    v, t = P.with_values(v0, P.terrain("asphalt", vehicle=v0), {k: x for k, x in vals.items() if k in P.PARAMETER_SPEC})
     from skidsteer.model.compare import log_features
 
     feats, wts = {}, {}

@@ -118,7 +118,7 @@ def test_an_older_parameter_file_gives_no_invented_interval(fits, tmp_path):
 def test_samples_on_another_terrain_are_outside(fits):
     v, t = _model(fits["mixed"])
     tr = _cruise(v, t)
-    other = P.terrain("asphalt")
+    other = P.terrain("asphalt", vehicle=v)
     half = [t] * 200 + [other] * (tr.t.size - 200)
     a = assess_trajectory(str(fits["mixed"]), Trajectory(tr.t, tr.omega_l, tr.omega_r, tr.pitch, half), v)
     assert a.coverage.by["terrain"] == pytest.approx(50.0, abs=2.0)

@@ -27,7 +27,7 @@ def s_path(r1: float = 0.8) -> pp.Path:
 def recheck(res: pr.ProfileResult, vehicle=VEH):
     """The profile evaluated every 5 mm on its path by the checker (exact model)."""
     path = res.problem.path
-    return K.evaluate_path_motion(vehicle, {n: P.terrain(n) for n in path.zone_terrain}, path, res.s, res.v, spacing_m=0.005)
+    return K.evaluate_path_motion(vehicle, {n: P.terrain(n, vehicle=vehicle) for n in path.zone_terrain}, path, res.s, res.v, spacing_m=0.005)
 
 
 def test_min_time_matches_toppra_with_only_speed_and_acceleration_bounds():
