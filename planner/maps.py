@@ -261,6 +261,9 @@ class TerrainMap:
     description: str = ""
     source: str = ""
     max_slope: float = field(default=0.0)  # largest |grade| on the map [rad], set by build
+    #: the coordinate reference system of x, y (a projected CRS in metres: an elevation
+    #: GeoTIFF's, or the map file's ``crs = "EPSG:32617"``); None: a local frame
+    crs: str | None = None
 
     # -------------------------------------------------------------- geometry queries
     def is_free(self, x: Any, y: Any) -> np.ndarray:
@@ -416,6 +419,7 @@ class TerrainMap:
             "max_slope_rad": self.max_slope,
             "obstacles": [s.to_dict() for s in self.obstacles],
             "nogo": [s.to_dict() for s in self.nogo],
+            "crs": self.crs,
         }
 
 
@@ -507,7 +511,7 @@ def _terrain(path: Path, name: str, d: Any, vehicle: P.Vehicle | None = None) ->
 
 _KNOWN = {
     "name", "description", "source", "vehicle", "bounds_m", "robot_radius_m", "default_terrain", "radii_m",
-    "start", "goal", "terrains", "regions", "obstacles", "nogo", "elevation", "turn_in_place", "reverse",
+    "start", "goal", "terrains", "regions", "obstacles", "nogo", "elevation", "turn_in_place", "reverse", "crs",
 }
 
 #: the smallest arc radius a map may list [m]: anything tighter is a turn in place (list 0)
@@ -655,12 +659,31 @@ def map_from_dict(data: Mapping[str, Any], path: Path | str = "<map>") -> Terrai
     if rr < 0:
         raise InputError(f"{path}: robot_radius_m must be >= 0, got {rr}")
     vname = data.get("vehicle", "pioneer3at")
+    crs = _map_crs(path, data.get("crs"))
     m = TerrainMap(
         name=str(data.get("name", path.stem)), bounds=bounds, terrains=tuple(terrains), regions=regions,
         obstacles=obstacles, nogo=nogo, hills=tuple(hills), grid=grid, robot_radius_m=rr, radii_m=radii_t, turn_in_place=tip, arcs=bool(radii_t) or "radii_m" not in data, reverse=rev,
-        vehicle_name=vname, start=start, goal=goal, description=str(data.get("description", "")), source=str(path),
+        vehicle_name=vname, start=start, goal=goal, description=str(data.get("description", "")), source=str(path), crs=crs,
     )
     return _with_max_slope(m)
+
+
+def _map_crs(path: Path, value: Any) -> str | None:
+    """The map file's ``crs`` (any form rasterio's ``CRS.from_user_input`` reads), projected: x, y are metres."""
+    if value is None:
+        return None
+    if not isinstance(value, str) or not value.strip():
+        raise InputError(f"{path}: crs must name a projected coordinate reference system (\"EPSG:32617\", a WKT or PROJ string)")
+    from rasterio.crs import CRS
+    from rasterio.errors import CRSError
+
+    try:
+        crs = CRS.from_user_input(value)
+    except CRSError as e:
+        raise InputError(f"{path}: crs = {value!r} is not a coordinate reference system ({e})") from None
+    if not crs.is_projected:
+        raise InputError(f"{path}: crs = {value!r} is not projected: the map's x, y are metres (use a UTM zone or another metric CRS)")
+    return value.strip()
 
 
 def _map_vehicle(path: Path, data: Mapping[str, Any]) -> P.Vehicle:

@@ -11,10 +11,11 @@ Topics of ``route.mcap`` (one message each, ROS 2 CDR, MCAP storage), per route 
 - ``/route/LABEL/speed``: ``std_msgs/msg/Float64MultiArray``, the planned speed [m/s] of
   every pose of the Path, in order (dimension label ``pose_speed_mps``).
 
-``route.geojson``: a FeatureCollection with one LineString per route in the map frame
-[m] (the map's own coordinates, as ``bounds_m``: not WGS84 longitude/latitude unless the
-map is), with per-vertex ``t_s``, ``speed_mps``, ``heading_rad``, ``pitch_rad`` and the
-route's totals as properties.
+``route.geojson`` (the map has a CRS): RFC 7946 GeoJSON, a FeatureCollection with one
+LineString per route in WGS84 ``[longitude, latitude, elevation]``; ``route.local.json``
+(no CRS): the same in the map frame [m], saying so in its ``frame`` member (not RFC 7946).
+Per-vertex ``t_s``, ``speed_mps``, ``heading_rad``, ``pitch_rad`` and the route's totals as
+properties (:func:`route_geojson`).
 """
 
 from __future__ import annotations
@@ -198,12 +199,72 @@ def write_route_mcap(path: str | Path, routes: Sequence[TimedRoute], frame_id: s
     return str(path)
 
 
-def route_geojson(routes: Sequence[TimedRoute]) -> dict[str, Any]:
-    """The routes as a GeoJSON FeatureCollection (map-frame coordinates [m]).
+def to_lonlat(crs: str, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Map coordinates in a projected CRS as WGS84 longitude and latitude [deg].
+
+    Through rasterio's ``warp.transform`` (GDAL/PROJ, already a dependency for the rasters),
+    in the traditional GIS order: longitude first.
+
+    Parameters
+    ----------
+    crs : str
+        The map's CRS (``"EPSG:32617"``, WKT, PROJ).
+    x, y : array
+        Eastings and northings [m].
+
+    Returns
+    -------
+    tuple of ndarray
+        Longitude, latitude [deg].
+    """
+    from rasterio.warp import transform
+
+    lon, lat = transform(crs, "EPSG:4326", np.asarray(x, float).tolist(), np.asarray(y, float).tolist())
+    return np.asarray(lon, float), np.asarray(lat, float)
+
+
+def from_lonlat(crs: str, lon: np.ndarray, lat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """WGS84 longitude and latitude [deg] as map coordinates [m] of a projected CRS (see :func:`to_lonlat`).
+
+    Parameters
+    ----------
+    crs : str
+    lon, lat : array
+        [deg].
+
+    Returns
+    -------
+    tuple of ndarray
+        Eastings, northings [m].
+    """
+    from rasterio.warp import transform
+
+    x, y = transform("EPSG:4326", crs, np.asarray(lon, float).tolist(), np.asarray(lat, float).tolist())
+    return np.asarray(x, float), np.asarray(y, float)
+
+
+#: the member of a local-frame route file that says what its coordinates are
+LOCAL_FRAME = {"id": "map", "units": "m", "rfc7946": False,
+               "note": "map-frame metres (the map's bounds_m), not WGS84 longitude/latitude: the map has no CRS; "
+                       "give the map a CRS (an elevation GeoTIFF, or crs = \"EPSG:...\" in its file) for an RFC 7946 route.geojson"}
+
+
+def route_geojson(routes: Sequence[TimedRoute], crs: str | None = None) -> dict[str, Any]:
+    """The routes as a FeatureCollection: RFC 7946 GeoJSON with a CRS, else in the map frame.
+
+    With ``crs`` (the map's projected CRS) each LineString's positions are ``[longitude,
+    latitude, elevation]`` in WGS84 (degrees, metres), as RFC 7946 requires, and each
+    feature's ``map_crs`` property names the map's CRS. Without one the positions are
+    map-frame ``[x, y, z]`` metres and the collection's ``frame`` member (:data:`LOCAL_FRAME`)
+    says so: that is not RFC 7946 GeoJSON, and :func:`write_route_files` does not give it
+    a ``.geojson`` name. Per-vertex properties either way: ``t_s``, ``speed_mps``,
+    ``heading_rad`` (CCW from the map's x axis), ``pitch_rad``, and the route's totals.
 
     Parameters
     ----------
     routes : sequence of TimedRoute
+    crs : str, optional
+        The map's CRS.
 
     Returns
     -------
@@ -215,21 +276,51 @@ def route_geojson(routes: Sequence[TimedRoute]) -> dict[str, Any]:
 
     feats = []
     for r in routes:
-        props = dict(r.properties) | {"name": r.label, "coordinates": "map frame [m]", "t_s": fin(r.t),
-                                      "speed_mps": fin(r.speed), "heading_rad": fin(r.heading), "pitch_rad": fin(r.pitch)}
-        coords = [[float(a), float(b), float(c)] for a, b, c in zip(r.x, r.y, r.z)]
+        props = dict(r.properties) | {"name": r.label, "t_s": fin(r.t), "speed_mps": fin(r.speed), "heading_rad": fin(r.heading),
+                                      "pitch_rad": fin(r.pitch)}
+        if crs:
+            lon, lat = to_lonlat(crs, r.x, r.y)
+            coords = [[float(a), float(b), float(c)] for a, b, c in zip(lon, lat, r.z)]
+            props |= {"coordinates": "WGS84 longitude, latitude [deg], elevation [m] (RFC 7946)", "map_crs": crs}
+        else:
+            coords = [[float(a), float(b), float(c)] for a, b, c in zip(r.x, r.y, r.z)]
+            props |= {"coordinates": "map frame [m]"}
         feats.append({"type": "Feature", "geometry": {"type": "LineString", "coordinates": coords}, "properties": props})
-    return {"type": "FeatureCollection", "features": feats}
+    out: dict[str, Any] = {"type": "FeatureCollection", "features": feats}
+    if not crs:
+        out["frame"] = dict(LOCAL_FRAME)
+    return out
 
 
-def write_route_files(out_dir: str | Path, routes: Sequence[TimedRoute], stem: str = "route") -> list[str]:
-    """Write ``DIR/<stem>.mcap`` and ``DIR/<stem>.geojson`` (each whole or not at all).
+def route_file_names(stem: str = "route", crs: str | None = None) -> tuple[str, str]:
+    """The names :func:`write_route_files` writes.
+
+    ``STEM.mcap`` and ``STEM.geojson`` (RFC 7946, with a CRS) or ``STEM.local.json``
+    (map-frame metres, without one).
+
+    Parameters
+    ----------
+    stem : str
+    crs : str, optional
+
+    Returns
+    -------
+    tuple of str
+    """
+    return f"{stem}.mcap", f"{stem}.geojson" if crs else f"{stem}.local.json"
+
+
+def write_route_files(out_dir: str | Path, routes: Sequence[TimedRoute], stem: str = "route", *, crs: str | None = None) -> list[str]:
+    """Write ``DIR/<stem>.mcap`` and the route's GeoJSON (each whole or not at all).
 
     Parameters
     ----------
     out_dir : str or Path
     routes : sequence of TimedRoute
     stem : str
+    crs : str, optional
+        The map's CRS: ``<stem>.geojson`` in WGS84 (RFC 7946); without one
+        ``<stem>.local.json`` in map-frame metres (see :func:`route_geojson`).
 
     Returns
     -------
@@ -237,9 +328,11 @@ def write_route_files(out_dir: str | Path, routes: Sequence[TimedRoute], stem: s
         The paths written.
     """
     d = Path(out_dir)
-    mcap = write_route_mcap(d / f"{stem}.mcap", routes)
-    gj = write_text_atomic(d / f"{stem}.geojson", json.dumps(route_geojson(routes), allow_nan=False) + "\n")
+    mcap_name, gj_name = route_file_names(stem, crs)
+    mcap = write_route_mcap(d / mcap_name, routes)
+    gj = write_text_atomic(d / gj_name, json.dumps(route_geojson(routes, crs), allow_nan=False) + "\n")
     return [mcap, str(gj)]
 
 
-__all__ = ["TimedRoute", "route_from_plan", "route_from_profile", "write_route_mcap", "route_geojson", "write_route_files"]
+__all__ = ["TimedRoute", "route_from_plan", "route_from_profile", "write_route_mcap", "route_geojson", "write_route_files",
+           "route_file_names", "to_lonlat", "from_lonlat", "LOCAL_FRAME"]

@@ -280,6 +280,8 @@ class RasterWindow:
     nodata : array of bool, shape (ny, nx)
     shape_full : (int, int)
         (rows, cols) of the whole raster.
+    crs : str or None
+        The raster's coordinate reference system (``"EPSG:32617"``, or WKT), None without one.
     """
 
     values: np.ndarray
@@ -288,6 +290,7 @@ class RasterWindow:
     res_m: float
     nodata: np.ndarray  # (ny, nx) bool
     shape_full: tuple[int, int]  # (rows, cols) of the whole raster
+    crs: str | None = None
 
 
 def read_raster_window(path: Path, bounds: tuple[float, float, float, float] | None) -> RasterWindow:
@@ -333,7 +336,8 @@ def read_raster_window(path: Path, bounds: tuple[float, float, float, float] | N
         nod = np.asarray(np.ma.getmaskarray(a))[::-1]
         x0w = T.c + c * res
         y0w = T.f - (r + h) * res
-        return RasterWindow(np.ascontiguousarray(vals), x0w, y0w, res, np.ascontiguousarray(nod), (ds.height, ds.width))
+        crs = ds.crs.to_string() if ds.crs is not None else None
+        return RasterWindow(np.ascontiguousarray(vals), x0w, y0w, res, np.ascontiguousarray(nod), (ds.height, ds.width), crs or None)
 
 
 def read_occupancy(yaml_path: Path, bounds: tuple[float, float, float, float] | None) -> tuple[GridShape, tuple[float, float, float, float]]:
@@ -523,6 +527,9 @@ def with_world(data: Mapping[str, Any], path: Path, build: Callable[[Mapping[str
         changes["nogo"] = m.nogo + (occ,)
     if elev is not None:
         changes["grid"] = elev
+        crs = _same_crs(path, m.crs, rw.crs, Path(data["elevation"]))
+        if crs != m.crs:
+            changes["crs"] = crs
     if "terrain_raster" in data or "terrain_legend" in data:
         changes.update(_terrain_raster(data, path, m, _terrain))
     if not changes:
@@ -579,6 +586,18 @@ def _terrain_raster(data: Mapping[str, Any], path: Path, m: Any, make_terrain: C
         regions.append((_mask_shape(mask, rw, f"{Path(rp).name}: class {code}"), names.index(name)))
     # the raster first: [[regions]] in the TOML drawn over it win (later regions win)
     return {"terrains": tuple(terrains), "regions": tuple(regions) + tuple(m.regions)}
+
+
+def _same_crs(path: Path, declared: str | None, raster: str | None, raster_path: Path) -> str | None:
+    """The map's CRS: the raster's, which a ``crs`` key in the map file must agree with."""
+    if raster is None:
+        return declared
+    if declared is not None:
+        from rasterio.crs import CRS
+
+        if CRS.from_user_input(declared) != CRS.from_user_input(raster):
+            raise InputError(f"{path}: crs = {declared!r} but {raster_path} is in {raster}: the map's x, y are the raster's coordinates")
+    return raster
 
 
 def _mask_shape(mask: np.ndarray, rw: RasterWindow, label: str) -> GridShape:

@@ -96,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
     if d is not None and any(r.ok for r in results):
         from skidsteer.planner.route_export import route_from_plan, write_route_files
 
-        report["route_files"] = write_route_files(d, [route_from_plan(r, tmap) for r in results if r.ok])
+        report["route_files"] = write_route_files(d, [route_from_plan(r, tmap) for r in results if r.ok], crs=tmap.crs)
     emit(args, report, lambda: _text(tmap, results, plans.route_reports(), plot, plans.assessments) + "".join(f"\nroute: {p}" for p in report.get("route_files", [])))
     return 0 if plans.status == PlanStatus.OK else 1
 

@@ -171,7 +171,9 @@ def run(args: argparse.Namespace) -> int:
         report["plots"] = [plot_profiles([res], [res.objective], d / f"profile_{res.objective}.png")]
         from skidsteer.planner.route_export import route_from_profile, write_route_files
 
-        report["route_files"] = write_route_files(d, [route_from_profile(res)])
+        from skidsteer.planner.paths import scenario_map
+
+        report["route_files"] = write_route_files(d, [route_from_profile(res)], crs=getattr(scenario_map(scen), "crs", None) if scen else None)
     elif d is not None:
         report["plots"] = []
         report.setdefault("notes", [])

@@ -33,7 +33,8 @@ def test_plan_out_writes_mcap_and_geojson(tmp_path, capsys):
     d = tmp_path / "out"
     assert main(["plan", "lab", "--iterations", "600", "--time", "10", "--json", "--out", str(d)]) == 0
     rep = json.loads(capsys.readouterr().out)
-    assert sorted(rep["route_files"]) == sorted([str(d / "route.mcap"), str(d / "route.geojson")])
+    # lab has no CRS: the GeoJSON-shaped file is in map-frame metres, named so (tests/planner/test_route_geojson.py)
+    assert sorted(rep["route_files"]) == sorted([str(d / "route.mcap"), str(d / "route.local.json")])
     topics = read_route_mcap(d / "route.mcap")
     assert topics["/route/energy"][0] == "nav_msgs/msg/Path"
     path = topics["/route/energy"][1]
@@ -55,7 +56,7 @@ def test_plan_out_writes_mcap_and_geojson(tmp_path, capsys):
     # heading is the direction of travel between poses
     mid = np.arctan2(np.diff(y), np.diff(x))
     assert np.median(np.cos(mid - h[:-1])) > 0.99
-    gj = json.loads((d / "route.geojson").read_text())
+    gj = json.loads((d / "route.local.json").read_text())
     f = gj["features"][0]
     assert gj["type"] == "FeatureCollection" and f["geometry"]["type"] == "LineString"
     assert len(f["geometry"]["coordinates"]) == n and f["properties"]["energy_j"] == pytest.approx(rep["energy_j"])
@@ -84,4 +85,4 @@ def test_profile_out_writes_the_timed_profile(tmp_path, capsys):
     ds = np.hypot(np.diff(x), np.diff(y))
     dt = 2 * ds / (v[1:] + v[:-1])
     np.testing.assert_allclose(np.sum(dt), t[-1], rtol=0.02)
-    assert json.loads((d / "route.geojson").read_text())["features"][0]["properties"]["objective"] == "energy"
+    assert json.loads((d / "route.local.json").read_text())["features"][0]["properties"]["objective"] == "energy"
