@@ -5,11 +5,18 @@ Topics of ``route.mcap`` (one message each, ROS 2 CDR, MCAP storage), per route 
 (the objective: ``energy``, ``time``, ...):
 
 - ``/route/LABEL``: ``nav_msgs/msg/Path`` in frame ``map``; pose ``k`` at the planned
-  position (z: the map's elevation, 0 without one), its orientation the heading (yaw;
-  the grade is in ``pitch`` of the GeoJSON), its header stamp the planned time since the
-  start of the route (the plan has no wall-clock time);
+  position (z: the map's elevation, 0 without one), its orientation the heading and the
+  map's grade (:func:`quaternion_yaw_pitch`), its header stamp the start time plus the
+  planned time of the pose (the last pose at the route's time; strictly increasing);
 - ``/route/LABEL/speed``: ``std_msgs/msg/Float64MultiArray``, the planned speed [m/s] of
-  every pose of the Path, in order (dimension label ``pose_speed_mps``).
+  every pose of the Path, in order (dimension label ``pose_speed_mps``);
+- ``/route/LABEL/pose``: ``geometry_msgs/msg/PoseStamped``, one message per pose at its time;
+- ``/route/LABEL/state``: ``skidsteer_msgs/msg/RouteState`` (:data:`ROUTE_STATE_MSG`, its
+  definition stored in the file), one per pose: speed, power per motor, energy drawn so far,
+  grade, for a plot over time.
+
+Every message is logged at its header stamp; the start time is the writer's
+``start_time_ns`` (``--start-time``; default: when the file is written).
 
 ``route.geojson`` (the map has a CRS): RFC 7946 GeoJSON, a FeatureCollection with one
 LineString per route in WGS84 ``[longitude, latitude, elevation]``; ``route.local.json``
@@ -31,7 +38,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from skidsteer.model.errors import SolverError
+from skidsteer.model.errors import InputError, SolverError
 from skidsteer.model.fileio import atomic_path, write_text_atomic
 
 
@@ -53,6 +60,10 @@ class TimedRoute:
         Planned speed [m/s].
     properties : mapping
         Totals (energy_j, time_s, length_m, ...) for the GeoJSON.
+    power_left_w, power_right_w : ndarray
+        Power each motor supplies at the pose [W] (empty: not known).
+    energy_j : ndarray
+        Energy drawn from the battery since the start [J] (empty: not known).
     """
 
     label: str
@@ -64,6 +75,9 @@ class TimedRoute:
     pitch: np.ndarray
     speed: np.ndarray
     properties: Mapping[str, Any] = field(default_factory=dict)
+    power_left_w: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    power_right_w: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    energy_j: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 def route_from_plan(result: Any, tmap: Any) -> TimedRoute:
@@ -92,15 +106,80 @@ def route_from_plan(result: Any, tmap: Any) -> TimedRoute:
     heading = np.concatenate([[h0], np.asarray(ex.heading, float), [h1]])
     v = np.asarray(ex.speed, float)
     v = np.concatenate([v[:1], v, v[-1:]])  # the speed of the first and last segment
-    pitch = np.asarray(ex.pitch, float)
-    pitch = np.concatenate([pitch[:1], pitch, pitch[-1:]])
+    # the start and goal poses' own grade (at their headings: the first sample may be in a turn)
+    ends = np.asarray(tmap.pitch(np.array([x0, x1]), np.array([y0, y1]), np.array([h0, h1])), float)
+    pitch = np.concatenate([ends[:1], np.asarray(ex.pitch, float), ends[1:]])
     yaw = np.asarray(getattr(ex, "yaw_rate", np.zeros(0)), float)
     yaw = np.concatenate([[0.0], yaw, [0.0]]) if yaw.size == ex.s.size else np.zeros_like(v)
-    t = np.concatenate([[0.0], np.cumsum(_pose_dt(s, heading, v, yaw))])
     z = np.asarray(tmap.elevation(x, y), float) if tmap.has_elevation else np.zeros_like(x)
     props = {"objective": result.objective, "scenario": tmap.name, "energy_j": float(ex.energy_j),
              "time_s": float(ex.time_s), "length_m": float(ex.length_m), "feasible": bool(ex.feasible)}
-    return TimedRoute(result.objective, t, x, y, z, heading, pitch, v, props)
+    timed = _exact_pose_times(ex, getattr(result, "speeds", ()))
+    if timed is not None:  # the exact evaluation's own times: the last pose at the route's time
+        ts, es = timed
+        t = np.concatenate([[0.0], ts, [float(ex.time_s)]])
+        energy = np.concatenate([[0.0], es, [float(ex.energy_j)]])
+    else:  # pragma: no cover - samples that do not match their chunks
+        t = np.concatenate([[0.0], np.cumsum(_pose_dt(s, heading, v, yaw))])
+        energy = np.zeros(0)
+    pl, pr = np.asarray(ex.P_l, float), np.asarray(ex.P_r, float)
+    return TimedRoute(result.objective, t, x, y, z, heading, pitch, v, props,
+                      np.concatenate([pl[:1], pl, pl[-1:]]), np.concatenate([pr[:1], pr, pr[-1:]]), energy)
+
+
+def _exact_pose_times(ex: Any, speeds: Sequence[float]) -> tuple[np.ndarray, np.ndarray] | None:
+    """Time [s] and energy drawn [J] at each sample of an exact evaluation, from its chunks.
+
+    A chunk is driven at one speed: a driving chunk of time ``T`` at speed ``v`` is ``|v| T``
+    long, so a sample at arc length ``s`` inside it is reached ``(s - S_c) / |v|`` after the
+    chunk starts; a turn in place (yaw rate ``w``, angle ``w T``) splits its time equally
+    among its samples (equal angle steps), back-to-back turns their samples by angle.
+    Energy is linear in time within a chunk (the chunk's total exact). None when the samples
+    do not match the chunks (then the caller integrates the speeds).
+    """
+    T, E = np.asarray(ex.chunk_time_s, float), np.asarray(ex.chunk_energy_j, float)
+    rate = np.abs(np.asarray(speeds, float))
+    s = np.asarray(ex.s, float)
+    n = s.size
+    yaw = np.asarray(ex.yaw_rate, float)
+    if rate.size != T.size or n == 0 or yaw.size != n:
+        return None
+    tip, speed = yaw != 0, np.asarray(ex.speed, float)
+    t_out, e_out = np.empty(n), np.empty(n)
+    k, c, t0, e0, s0 = 0, 0, 0.0, 0.0, 0.0
+    while c < T.size and k <= n:
+        if k < n and tip[k]:  # one turn in place or several back to back: their samples by angle
+            j = k
+            while j < n and tip[j]:
+                j += 1
+            c1 = c
+            while c1 < T.size and (c1 == c or _turn_chunk(c1, rate, speed, j)):
+                c1 += 1
+            share = np.cumsum(T[c:c1] * rate[c:c1]) / np.sum(T[c:c1] * rate[c:c1])
+            bounds = np.concatenate([[k], k + np.round(share * (j - k)).astype(int)])
+            for q, cc in enumerate(range(c, c1)):
+                a, b = bounds[q], bounds[q + 1]
+                frac = (np.arange(b - a) + 0.5) / max(b - a, 1)
+                t_out[a:b], e_out[a:b] = t0 + frac * T[cc], e0 + frac * E[cc]
+                t0, e0 = t0 + T[cc], e0 + E[cc]
+            k, c = j, c1
+            continue
+        length = T[c] * rate[c]
+        j = k
+        while j < n and not tip[j] and s[j] < s0 + length + 1e-9:
+            j += 1
+        frac = (s[k:j] - s0) / length if length > 0 else np.full(j - k, 0.5)
+        t_out[k:j], e_out[k:j] = t0 + frac * T[c], e0 + frac * E[c]
+        t0, e0, s0, k, c = t0 + T[c], e0 + E[c], s0 + length, j, c + 1
+    if k != n or c != T.size or not np.all(np.diff(t_out) > 0) or not math.isclose(t0, float(ex.time_s), rel_tol=1e-9, abs_tol=1e-12):
+        return None
+    return t_out, e_out
+
+
+def _turn_chunk(c: int, rate: np.ndarray, speed: np.ndarray, j: int) -> bool:
+    """Whether chunk ``c`` (after a turn in place) is another turn in place: a driving chunk
+    is driven at the speed of the next driving sample, ``speed[j]``."""
+    return j >= speed.size or not math.isclose(abs(float(speed[j])), float(rate[c]), rel_tol=1e-12, abs_tol=1e-15)
 
 
 def _pose_dt(s: np.ndarray, heading: np.ndarray, v: np.ndarray, yaw: np.ndarray) -> np.ndarray:
@@ -135,16 +214,61 @@ def route_from_profile(res: Any) -> TimedRoute:
     x, y = np.asarray(nd.x, float), np.asarray(nd.y, float)
     props = {"objective": res.objective, "energy_j": float(res.total_energy_J), "time_s": float(res.total_time_s),
              "length_m": float(res.s[-1])}
+    pl = pr = energy = np.zeros(0)
+    arr = getattr(res, "arrays", {}) or {}
+    if "P_l" in arr and np.asarray(arr["P_l"]).size == 3 * (x.size - 1):  # start, middle, end of each interval
+        P3l, P3r = np.asarray(arr["P_l"], float).reshape(-1, 3), np.asarray(arr["P_r"], float).reshape(-1, 3)
+        pl, pr = np.append(P3l[:, 0], P3l[-1, 2]), np.append(P3r[:, 0], P3r[-1, 2])
+        energy = np.concatenate([[0.0], np.cumsum(res.interval_energy())])
     return TimedRoute(f"profile_{res.objective}", np.asarray(res.t, float), x, y, np.zeros_like(x),
-                      np.asarray(nd.heading, float), np.asarray(nd.pitch, float), np.asarray(res.v, float), props)
+                      np.asarray(nd.heading, float), np.asarray(nd.pitch, float), np.asarray(res.v, float), props, pl, pr, energy)
 
 
-def _quat_yaw(h: float) -> tuple[float, float, float, float]:
-    return 0.0, 0.0, math.sin(h / 2), math.cos(h / 2)
+def quaternion_yaw_pitch(heading: float, grade: float) -> tuple[float, float, float, float]:
+    """The body's orientation ``(x, y, z, w)`` for a heading and a grade (REP 103: x forward, z up).
+
+    Yaw ``heading`` about z, then the body's pitch about its y axis: a nose-up grade is a
+    negative rotation about y (y points left), so the body's x axis points along
+    ``(cos h cos g, sin h cos g, sin g)``.
+
+    Parameters
+    ----------
+    heading : float
+        Yaw, CCW from the map's x axis [rad].
+    grade : float
+        Grade along the heading, nose up positive [rad].
+
+    Returns
+    -------
+    tuple of float
+        Quaternion ``(x, y, z, w)``.
+    """
+    ch, sh = math.cos(heading / 2), math.sin(heading / 2)
+    cp, sp = math.cos(-grade / 2), math.sin(-grade / 2)
+    return -sh * sp, ch * sp, sh * cp, ch * cp
 
 
-def write_route_mcap(path: str | Path, routes: Sequence[TimedRoute], frame_id: str = "map") -> str:
+#: the per-pose state message of ``route.mcap`` (ROS 2 .msg text, stored in the file's schema)
+ROUTE_STATE_MSG = """# One pose of a planned route (skidsteer): what the robot is planned to do there.
+std_msgs/Header header
+# planned linear speed [m/s] (negative reversing, 0 turning in place)
+float64 speed_mps
+# power each drive supplies [W] (negative: generating)
+float64 power_left_w
+float64 power_right_w
+# energy drawn from the battery since the start of the route [J]
+float64 energy_j
+# grade along the heading [rad], nose up positive
+float64 pitch_rad
+"""
+ROUTE_STATE_TYPE = "skidsteer_msgs/msg/RouteState"
+
+
+def write_route_mcap(path: str | Path, routes: Sequence[TimedRoute], frame_id: str = "map", start_time_ns: int | None = None) -> str:
     """Write routes as one MCAP file (whole or not at all); see the module docstring.
+
+    Every message's log time is its header stamp: ``start_time_ns`` plus the planned time
+    of the pose, so a player's timeline spans the route's time (strictly increasing stamps).
 
     Parameters
     ----------
@@ -152,26 +276,37 @@ def write_route_mcap(path: str | Path, routes: Sequence[TimedRoute], frame_id: s
     routes : sequence of TimedRoute
     frame_id : str
         The poses' frame.
+    start_time_ns : int, optional
+        When the route starts [ns since the Unix epoch, UTC]; default: now.
 
     Returns
     -------
     str
         The path written.
     """
+    import time
+
     from rosbags.rosbag2 import StoragePlugin, Writer
-    from rosbags.typesys import Stores, get_typestore
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
     ts = get_typestore(Stores.ROS2_HUMBLE)
+    ts.register(get_types_from_msg(ROUTE_STATE_MSG, ROUTE_STATE_TYPE))
     T = ts.types
     Time, Header = T["builtin_interfaces/msg/Time"], T["std_msgs/msg/Header"]
     PoseStamped, Pose = T["geometry_msgs/msg/PoseStamped"], T["geometry_msgs/msg/Pose"]
     Point, Quat = T["geometry_msgs/msg/Point"], T["geometry_msgs/msg/Quaternion"]
-    PathMsg = T["nav_msgs/msg/Path"]
+    PathMsg, State = T["nav_msgs/msg/Path"], T[ROUTE_STATE_TYPE]
     F64, Layout, Dim = T["std_msgs/msg/Float64MultiArray"], T["std_msgs/msg/MultiArrayLayout"], T["std_msgs/msg/MultiArrayDimension"]
+    t0 = time.time_ns() if start_time_ns is None else int(start_time_ns)
 
-    def stamp(sec: float) -> Any:
-        ns = int(round(sec * 1e9))
+    def at(sec: float) -> int:
+        return t0 + int(round(sec * 1e9))
+
+    def stamp(ns: int) -> Any:
         return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+    def opt(a: np.ndarray, k: int) -> float:
+        return float(a[k]) if a.size > k and math.isfinite(a[k]) else math.nan
 
     path = Path(path)
     with atomic_path(path) as tmp:
@@ -180,23 +315,73 @@ def write_route_mcap(path: str | Path, routes: Sequence[TimedRoute], frame_id: s
             bag = work / "bag"
             with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as w:
                 for r in routes:
+                    ns = [at(float(tk)) for tk in r.t]
+                    if any(b <= a for a, b in zip(ns, ns[1:])):
+                        raise SolverError(f"route {r.label}: pose times are not strictly increasing")
                     poses = []
                     for k in range(r.t.size):
-                        qx, qy, qz, qw = _quat_yaw(float(r.heading[k]))
-                        poses.append(PoseStamped(header=Header(stamp=stamp(float(r.t[k])), frame_id=frame_id),
+                        qx, qy, qz, qw = quaternion_yaw_pitch(float(r.heading[k]), float(r.pitch[k]))
+                        poses.append(PoseStamped(header=Header(stamp=stamp(ns[k]), frame_id=frame_id),
                                                  pose=Pose(position=Point(x=float(r.x[k]), y=float(r.y[k]), z=float(r.z[k])),
                                                            orientation=Quat(x=qx, y=qy, z=qz, w=qw))))
-                    msg = PathMsg(header=Header(stamp=stamp(0.0), frame_id=frame_id), poses=poses)
+                    msg = PathMsg(header=Header(stamp=stamp(ns[0]), frame_id=frame_id), poses=poses)
                     c = w.add_connection(f"/route/{r.label}", "nav_msgs/msg/Path", typestore=ts)
-                    w.write(c, 1, ts.serialize_cdr(msg, c.msgtype))
+                    w.write(c, ns[0], ts.serialize_cdr(msg, c.msgtype))
                     sp = F64(layout=Layout(dim=[Dim(label="pose_speed_mps", size=r.speed.size, stride=r.speed.size)], data_offset=0),
                              data=np.asarray(r.speed, np.float64))
                     c2 = w.add_connection(f"/route/{r.label}/speed", "std_msgs/msg/Float64MultiArray", typestore=ts)
-                    w.write(c2, 1, ts.serialize_cdr(sp, c2.msgtype))
+                    w.write(c2, ns[0], ts.serialize_cdr(sp, c2.msgtype))
+                    c3 = w.add_connection(f"/route/{r.label}/pose", "geometry_msgs/msg/PoseStamped", typestore=ts)
+                    c4 = w.add_connection(f"/route/{r.label}/state", ROUTE_STATE_TYPE, typestore=ts)
+                    for k in range(r.t.size):
+                        w.write(c3, ns[k], ts.serialize_cdr(poses[k], c3.msgtype))
+                        st = State(header=Header(stamp=stamp(ns[k]), frame_id=frame_id), speed_mps=float(r.speed[k]),
+                                   power_left_w=opt(r.power_left_w, k), power_right_w=opt(r.power_right_w, k),
+                                   energy_j=opt(r.energy_j, k), pitch_rad=float(r.pitch[k]))
+                        w.write(c4, ns[k], ts.serialize_cdr(st, c4.msgtype))
             os.replace(next(bag.glob("*.mcap")), tmp)
         finally:
             shutil.rmtree(work, ignore_errors=True)
     return str(path)
+
+
+def parse_start_time(text: str) -> int | None:
+    """A route's start time as ns since the Unix epoch (None: now, when the file is written).
+
+    Parameters
+    ----------
+    text : str
+        ``now``, Unix seconds (``1767268800.5``) or ISO 8601 with a time zone.
+
+    Returns
+    -------
+    int or None
+    """
+    from datetime import datetime
+
+    s = str(text).strip()
+    if s.lower() == "now":
+        return None
+    try:
+        sec = float(s)
+    except ValueError:
+        try:
+            dt = datetime.fromisoformat(s.replace("Z", "+00:00") if s.endswith("Z") else s)
+        except ValueError:
+            raise InputError(f"`start_time` {text!r}: give ISO 8601 (2026-05-01T09:30:00Z), Unix seconds or now", param="start_time") from None
+        if dt.tzinfo is None:
+            raise InputError(f"`start_time` {text!r}: say the time zone (Z for UTC, or +02:00): a bare local time is ambiguous", param="start_time")
+        sec = dt.timestamp()
+        return int(dt.timestamp()) * 1_000_000_000 + dt.microsecond * 1000 if sec >= 0 else _before_epoch(text)
+    if not math.isfinite(sec) or sec < 0 or sec > 2**63 / 1e9 - 1e6:
+        return _before_epoch(text)
+    from decimal import Decimal
+
+    return int(Decimal(s) * 1_000_000_000)  # exact: a float of 1.7e9 s keeps only ~0.2 us
+
+
+def _before_epoch(text: str) -> int:
+    raise InputError(f"`start_time` {text!r}: ROS stamps are unsigned seconds since 1970-01-01 UTC (a time from 1970 to 2262)", param="start_time")
 
 
 def to_lonlat(crs: str, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -310,7 +495,8 @@ def route_file_names(stem: str = "route", crs: str | None = None) -> tuple[str, 
     return f"{stem}.mcap", f"{stem}.geojson" if crs else f"{stem}.local.json"
 
 
-def write_route_files(out_dir: str | Path, routes: Sequence[TimedRoute], stem: str = "route", *, crs: str | None = None) -> list[str]:
+def write_route_files(out_dir: str | Path, routes: Sequence[TimedRoute], stem: str = "route", *, crs: str | None = None,
+                      start_time_ns: int | None = None) -> list[str]:
     """Write ``DIR/<stem>.mcap`` and the route's GeoJSON (each whole or not at all).
 
     Parameters
@@ -321,6 +507,8 @@ def write_route_files(out_dir: str | Path, routes: Sequence[TimedRoute], stem: s
     crs : str, optional
         The map's CRS: ``<stem>.geojson`` in WGS84 (RFC 7946); without one
         ``<stem>.local.json`` in map-frame metres (see :func:`route_geojson`).
+    start_time_ns : int, optional
+        When the route starts, for ``route.mcap``'s stamps [ns since the Unix epoch]; default now.
 
     Returns
     -------
@@ -329,10 +517,11 @@ def write_route_files(out_dir: str | Path, routes: Sequence[TimedRoute], stem: s
     """
     d = Path(out_dir)
     mcap_name, gj_name = route_file_names(stem, crs)
-    mcap = write_route_mcap(d / mcap_name, routes)
+    mcap = write_route_mcap(d / mcap_name, routes, start_time_ns=start_time_ns)
     gj = write_text_atomic(d / gj_name, json.dumps(route_geojson(routes, crs), allow_nan=False) + "\n")
     return [mcap, str(gj)]
 
 
 __all__ = ["TimedRoute", "route_from_plan", "route_from_profile", "write_route_mcap", "route_geojson", "write_route_files",
-           "route_file_names", "to_lonlat", "from_lonlat", "LOCAL_FRAME"]
+           "route_file_names", "to_lonlat", "from_lonlat", "LOCAL_FRAME",
+           "quaternion_yaw_pitch", "ROUTE_STATE_MSG", "ROUTE_STATE_TYPE", "parse_start_time"]

@@ -16,7 +16,7 @@ from skidsteer.model.reporting import fmt, jsonable
 from skidsteer.plots import OUTSIDE, savefig, use_agg
 from skidsteer.progress import Progress
 
-__all__ = ["OUTSIDE", "Progress", "add_mapping_argument", "add_model_arguments", "add_output_arguments", "emit", "finite_arg", "fmt",
+__all__ = ["OUTSIDE", "Progress", "add_mapping_argument", "add_model_arguments", "add_start_time_argument", "add_output_arguments", "emit", "finite_arg", "fmt",
            "jsonable", "load_model", "out_dir", "parse_float_list", "refuse_out", "savefig", "say", "seed_type", "use_agg"]
 
 
@@ -179,6 +179,13 @@ def say(command: str) -> Callable[[str], None]:
         sys.stderr.flush()
 
     return note
+
+
+def add_start_time_argument(p: argparse.ArgumentParser) -> None:
+    """``--start-time``: when the route in ``route.mcap`` starts (ISO 8601 or Unix seconds; default now)."""
+    p.add_argument("--start-time", default="now", metavar="TIME",
+                   help="start time of the route in route.mcap: ISO 8601 with a zone (2026-05-01T09:30:00Z), "
+                        "Unix seconds, or now (default: when the file is written)")
 
 
 def add_mapping_argument(p: argparse.ArgumentParser) -> None:

@@ -14,7 +14,7 @@ from skidsteer.model.status import PlanStatus
 
 from skidsteer.plan_figures import plot_routes
 
-from ._common import emit, out_dir, say, seed_type
+from ._common import add_start_time_argument, emit, out_dir, say, seed_type
 
 FLAGS = {"terrain_name": "--params-terrain", "speed_mps": "--speed", "time_s": "--time"}
 NAME = "plan"
@@ -48,7 +48,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit`: vehicle values replace the vehicle's, terrain values the fitted terrain's on the map; each route also gets the calibration's coverage and a 95 %% energy interval")
     p.add_argument("--params-terrain", default=None, help="the map terrain that --params' terrain values describe (default: the terrain the file was fitted on)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
-    p.add_argument("--out", default=None, help="directory for the PNG plot (none by default)")
+    p.add_argument("--out", default=None, help="directory for the PNG plot and the route files (none by default)")
+    add_start_time_argument(p)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -84,6 +85,9 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--iterations {args.iterations}: must be a positive integer")
     kw = dict(planner=args.planner, weight_w=args.weight, speed_mps=args.speed, time_s=args.time, iterations=args.iterations, seed=args.seed, start=start, goal=goal, reverse=True if args.reverse else None)
     d = out_dir(args)  # before planning: a bad --out fails at once, not after the search
+    from skidsteer.planner.route_export import parse_start_time
+
+    t0_ns = parse_start_time(args.start_time)
     plans = plan_routes(tmap, veh, args.objective, compare=args.compare, params=args.params, calibrated_terrain=calibrated, progress=say("plan"), **kw)
     results, report = list(plans.results), plans.to_dict()
     plot = None
@@ -96,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
     if d is not None and any(r.ok for r in results):
         from skidsteer.planner.route_export import route_from_plan, write_route_files
 
-        report["route_files"] = write_route_files(d, [route_from_plan(r, tmap) for r in results if r.ok], crs=tmap.crs)
+        report["route_files"] = write_route_files(d, [route_from_plan(r, tmap) for r in results if r.ok], crs=tmap.crs, start_time_ns=t0_ns)
     emit(args, report, lambda: _text(tmap, results, plans.route_reports(), plot, plans.assessments) + "".join(f"\nroute: {p}" for p in report.get("route_files", [])))
     return 0 if plans.status == PlanStatus.OK else 1
 

@@ -47,6 +47,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--time-cost", type=float, default=10.0, help="price of time for --objective weighted [J/s = W] (default 10)")
     C.add_model_arguments(p)
     C.add_output_arguments(p)
+    C.add_start_time_argument(p)
 
 
 def _verified_text(res: Any) -> str:
@@ -156,6 +157,9 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
     """
+    from skidsteer.planner.route_export import parse_start_time
+
+    t0_ns = parse_start_time(args.start_time)  # a bad --start-time fails before the solve
     from skidsteer.planner import profile as pr
 
     pb = problem_from_args(args, deadline=args.deadline)
@@ -169,11 +173,11 @@ def run(args: argparse.Namespace) -> int:
     d = C.out_dir(args)
     if d is not None and res.success:
         report["plots"] = [plot_profiles([res], [res.objective], d / f"profile_{res.objective}.png")]
+        from skidsteer.planner.paths import scenario_map
         from skidsteer.planner.route_export import route_from_profile, write_route_files
 
-        from skidsteer.planner.paths import scenario_map
-
-        report["route_files"] = write_route_files(d, [route_from_profile(res)], crs=getattr(scenario_map(scen), "crs", None) if scen else None)
+        crs = getattr(scenario_map(scen), "crs", None) if scen else None
+        report["route_files"] = write_route_files(d, [route_from_profile(res)], crs=crs, start_time_ns=t0_ns)
     elif d is not None:
         report["plots"] = []
         report.setdefault("notes", [])

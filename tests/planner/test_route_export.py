@@ -44,7 +44,8 @@ def test_plan_out_writes_mcap_and_geojson(tmp_path, capsys):
     assert n > 10 and speed.size == n and np.all(speed >= 0) and np.mean(speed > 0) > 0.5
     x = np.array([p.pose.position.x for p in path.poses])
     y = np.array([p.pose.position.y for p in path.poses])
-    t = np.array([p.header.stamp.sec + 1e-9 * p.header.stamp.nanosec for p in path.poses])
+    t = np.array([p.header.stamp.sec * 10**9 + p.header.stamp.nanosec for p in path.poses])
+    t = (t - t[0]) * 1e-9  # stamps start at --start-time (default: now); integer ns first: a float of 1.7e9 s is 0.2 us coarse
     h = np.array([_yaw(p.pose.orientation) for p in path.poses])
     # the route goes from the scenario's start to its goal
     assert (x[0], y[0]) == pytest.approx((rep["start"]["x"], rep["start"]["y"]), abs=1e-6)
@@ -52,7 +53,7 @@ def test_plan_out_writes_mcap_and_geojson(tmp_path, capsys):
     assert np.max(np.hypot(np.diff(x), np.diff(y))) < 0.1  # no jumps: the start and goal poses join the samples
     assert math.cos(h[0] - rep["start"]["heading"]) > 0.999
     # times: increasing; the length over the speeds adds up to the route's exact time
-    assert np.all(np.diff(t) > 0) and t[-1] == pytest.approx(rep["time_s"], rel=0.02)
+    assert np.all(np.diff(t) > 0) and t[-1] == pytest.approx(rep["time_s"], rel=1e-9)  # the last pose at the route's time
     # heading is the direction of travel between poses
     mid = np.arctan2(np.diff(y), np.diff(x))
     assert np.median(np.cos(mid - h[:-1])) > 0.99
@@ -74,7 +75,8 @@ def test_profile_out_writes_the_timed_profile(tmp_path, capsys):
     topics = read_route_mcap(d / "route.mcap")
     path = topics["/route/profile_energy"][1]
     v = topics["/route/profile_energy/speed"][1].data
-    t = np.array([p.header.stamp.sec + 1e-9 * p.header.stamp.nanosec for p in path.poses])
+    t = np.array([p.header.stamp.sec * 10**9 + p.header.stamp.nanosec for p in path.poses])
+    t = (t - t[0]) * 1e-9  # stamps start at --start-time (default: now); integer ns first: a float of 1.7e9 s is 0.2 us coarse
     assert len(path.poses) == v.size == 60
     assert t[-1] == pytest.approx(rep["total_time_s"], rel=1e-6)
     # a profile from rest to rest: the sidecar speed is that profile (0 at both ends)
