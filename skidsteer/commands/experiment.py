@@ -36,7 +36,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--noise", default="realistic", help="the robot logger's noise: none, realistic or omega=..,i=.. (SI; default realistic)")
     p.add_argument("--rate-hz", default="50", help="the robot's log rate [Hz] (default 50)")
     p.add_argument("--json", action="store_true", help="print one JSON object for machines instead of text")
-    p.add_argument("--out", default=None, help="directory for the program TOML, the command CSV and a plot")
+    p.add_argument("--out", default=None, help="directory for the program TOML, the command CSV, the Twist command bag and a plot")
+    p.add_argument("--cmd-topic", default="/cmd_vel", help="topic of the Twist command bag (default /cmd_vel; a namespaced robot's, e.g. /a200_0000/cmd_vel)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -80,16 +81,28 @@ def run(args: argparse.Namespace) -> int:
     d = design(vehicle, terrain, free, budget_s=budget, effects=effects, values=vals, noise=Noise.parse(args.noise),
                ess_fraction=unc.noise.ess_fraction if unc else 1.0, rate_hz=rate, progress=say)
     prog.done()
+    from skidsteer.model.command_bag import drive_space, write_twist_bag
+
     files: list[str] = []
     od = out_dir(args)
     if od is not None:
         files.append(write_text_atomic(od / "calibration_program.toml", program_toml(d.program)))
         files.append(write_text_atomic(od / "calibration_commands.csv", commands_csv(d.program)))
+        files.append(write_twist_bag(od / "calibration_commands", d.program, topic=args.cmd_topic))
         files.append(_plot(d, od))
+    space = drive_space(d.program, vehicle, terrain)
     report = d.to_dict() | {"command": "experiment", "vehicle": vehicle.name, "terrain": terrain.name, "budget_s": budget, "files": files,
-                            "segments": [{"duration": s.duration, "speed": s.speed, "radius": s.radius} for s in d.program.segments]}
-    emit(args, report, lambda: _text(d, files))
+                            "segments": [{"duration": s.duration, "speed": s.speed, "radius": s.radius} for s in d.program.segments],
+                            "space": space.to_dict()}
+    emit(args, report, lambda: _text(d, files) + "\n" + _space_text(space))
     return 0
+
+
+def _space_text(sp) -> str:
+    lx, ly = sp.size_m
+    return (f"space the drive needs: {lx:.1f} m x {ly:.1f} m (x {sp.x_min_m:+.1f} .. {sp.x_max_m:+.1f} m ahead, "
+            f"y {sp.y_min_m:+.1f} .. {sp.y_max_m:+.1f} m to the left of the start pose; wheel patches, alpha {sp.alpha:g}: "
+            f"add the body's overhang and a margin)")
 
 
 def _fmt_se(x: float, v: float) -> str:
