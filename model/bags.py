@@ -66,7 +66,7 @@ UNIT_SCALE = {
     "m": 1.0, "mm": 1e-3, "cm": 1e-2, "rad": 1.0, "deg": math.pi / 180.0,
 }
 ANGLES = ("roll", "pitch", "yaw")
-_KEYS = {"name", "description", "source", "vehicle", "terrain", "current", "channels", "types"}
+_KEYS = {"name", "description", "source", "vehicle", "terrain", "current", "channels", "types", "namespace"}
 _CHANNEL_KEYS = {"topic", "type", "field", "joints", "unit", "sign", "angle", "stamp"}
 
 
@@ -144,10 +144,14 @@ class TopicMapping:
 def load_mapping(name_or_path: str | Path) -> TopicMapping:
     """An embedded mapping by name (``husky-a200``, ``generic-diff-drive``) or a TOML file.
 
+    A mapping whose topics start with ``{namespace}`` (a namespaced robot, such as
+    Clearpath's ROS 2 ``/a200_0000/platform/...``) takes the robot's namespace after an
+    ``@``: ``clearpath-a200@/a200_0421`` (default: the mapping's ``namespace`` key).
+
     Parameters
     ----------
     name_or_path : str or Path
-        The mapping's name or file.
+        The mapping's name or file, optionally ``@NAMESPACE``.
 
     Returns
     -------
@@ -160,8 +164,46 @@ def load_mapping(name_or_path: str | Path) -> TopicMapping:
     """
     from . import params as P
 
-    path = P.resolve("mappings", name_or_path)
-    return mapping_from_dict(P._read_toml(path), path)
+    text, ns = str(name_or_path), None
+    if "@" in text and not Path(text).exists():
+        text, ns = text.rsplit("@", 1)
+    path = P.resolve("mappings", text)
+    return mapping_from_dict(with_namespace(P._read_toml(path), ns, path), path)
+
+
+def with_namespace(data: Mapping[str, Any], namespace: str | None, where: str | Path) -> dict[str, Any]:
+    """A mapping table with ``{namespace}`` in its topics replaced (``namespace``, else the
+    table's ``namespace`` key).
+
+    Parameters
+    ----------
+    data : mapping
+        The parsed mapping TOML.
+    namespace : str, optional
+        The robot's namespace (``/a200_0421``); ``""`` or ``/`` for none.
+    where : str or Path
+        The mapping, named in errors.
+
+    Returns
+    -------
+    dict
+    """
+    ns = data.get("namespace") if namespace is None else namespace
+    chans = data.get("channels")
+    uses = isinstance(chans, Mapping) and any(isinstance(c, Mapping) and "{namespace}" in str(c.get("topic", "")) for c in chans.values())
+    if not uses:
+        if namespace:
+            raise InputError(f"{where}: its topics take no namespace; drop '@{namespace}'")
+        return dict(data)
+    if not isinstance(ns, str):
+        raise InputError(f"{where}: its topics start with {{namespace}}: give the robot's namespace as MAPPING@/NAMESPACE")
+    ns = "/" + ns.strip().strip("/") if ns.strip().strip("/") else ""
+    if any(c.isspace() for c in ns) or "//" in ns:
+        raise InputError(f"{where}: namespace {ns!r} is not a ROS namespace (/a200_0000)")
+    out = dict(data)
+    out["channels"] = {k: ({**c, "topic": str(c["topic"]).replace("{namespace}", ns)} if isinstance(c, Mapping) and "topic" in c else c)
+                       for k, c in chans.items()}
+    return out
 
 
 def mapping_from_dict(data: Mapping[str, Any], path: str | Path = "<mapping>") -> TopicMapping:
@@ -307,8 +349,14 @@ class _Series:
 def _path_get(msg: Any, dotted: str, ch: Channel) -> Any:
     obj = msg
     for part in dotted.split("."):
+        part, _, index = part.partition("[")  # "measured_currents[1]": one element of an array
         try:
             obj = getattr(obj, part)
+            if index:
+                k = int(index.rstrip("]"))
+                if k >= len(obj):
+                    raise InputError(f"topic {ch.topic} ({ch.msgtype}): {part} has {len(obj)} values, no [{k}] for channel {ch.column}")
+                obj = obj[k]
         except AttributeError:
             names = [f.name for f in dataclasses.fields(obj) if not f.name.startswith("__")] if dataclasses.is_dataclass(obj) else []
             raise InputError(

@@ -191,4 +191,5 @@ def add_start_time_argument(p: argparse.ArgumentParser) -> None:
 def add_mapping_argument(p: argparse.ArgumentParser) -> None:
     """``--mapping NAME|FILE``: how a ROS bag / MCAP file given as a log maps to the log's columns."""
     p.add_argument("--mapping", default=None, metavar="NAME|FILE",
-                   help=f"topic mapping for logs given as ROS bags (.bag, .mcap, ROS 2 bag folder): embedded {', '.join(P.available('mappings'))} or a TOML file")
+                   help=f"topic mapping for logs given as ROS bags (.bag, .mcap, ROS 2 bag folder): embedded {', '.join(P.available('mappings'))} or a TOML file; "
+                        "NAME@/NAMESPACE for a namespaced robot (husky-a200-ros2@/a200_0421)")
