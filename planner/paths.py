@@ -991,8 +991,9 @@ def load_path(
     """A path from a file.
 
     ``skidsteer plan --json`` output (``.json`` with ``segments``, or a ``skidsteer profile
-    --json`` output, whose path is re-read) or a table of ``x,y[,heading]`` waypoints (CSV
-    with a header).
+    --json`` output, whose path is re-read), a table of ``x,y[,heading]`` waypoints (CSV
+    with a header), or a route file (``route.mcap``, a bag's ``nav_msgs/msg/Path``,
+    ``route.geojson``, ``route.local.json``: :mod:`skidsteer.planner.route_files`).
 
     Parameters
     ----------
@@ -1013,6 +1014,10 @@ def load_path(
     InputError
         A missing or unreadable file, or content that is not a path.
     """
+    from .route_files import is_route_file, read_route, route_ground_path
+
+    if is_route_file(path):  # route.mcap, a bag's nav_msgs/Path, route.geojson, route.local.json
+        return route_ground_path(read_route(path), terrain=terrain)
     p = FsPath(path)
     if not p.exists():
         raise InputError(f"{p}: no such file")

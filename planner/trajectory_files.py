@@ -123,8 +123,9 @@ def load_profile_path(arg: str, terrain_name: str, *, smoothing: float = 0.0, tr
     Parameters
     ----------
     arg : str
-        ``skidsteer plan --json`` output, a CSV of ``x,y[,heading]`` waypoints, or a map
-        scenario name or TOML file (planned with the map's defaults).
+        ``skidsteer plan --json`` output, a CSV of ``x,y[,heading]`` waypoints, a route file
+        (``route.mcap[@TOPIC]``, a bag's ``nav_msgs/msg/Path``, ``route.geojson[@NAME]``,
+        ``route.local.json``), or a map scenario name or TOML file (planned with the map's defaults).
     terrain_name : str
         The terrain of a path file that names none.
     smoothing : float
@@ -148,6 +149,10 @@ def load_profile_path(arg: str, terrain_name: str, *, smoothing: float = 0.0, tr
     from . import profile as pr
 
     trans = pp.DEFAULT_TRANSITION_M if transition_m is None else transition_m
+    from .route_files import is_route_file
+
+    if is_route_file(arg):  # route.mcap[@TOPIC], a bag folder with a nav_msgs/Path, route.geojson: their own grade
+        return pp.load_path(arg, terrain=terrain_name, smoothing=smoothing, transition_m=trans)
     fs = Path(arg)
     if fs.exists():
         if fs.is_dir():
@@ -207,6 +212,18 @@ def _log_commands(path: Path, vehicle: Vehicle, terrain: Terrain, pitch: float, 
     notes = log.repairs_text() + ["log commands checked as given (cmd_v, cmd_radius), linear between samples"]
     res = K.check_speed_radius(vehicle, terrain, t, v, rc, th, law=law, source=str(path), notes=notes)
     return res, _timed(res, t, th, terrain)
+
+
+def _route(path: Any, vehicle: Vehicle, terrain: Terrain, law: str) -> tuple[Any, Trajectory]:
+    """A route file's poses checked as the timed trajectory they are (``route_files``)."""
+    from .route_files import read_route
+
+    tr = read_route(path)
+    if not tr.timed:
+        raise InputError(f"{tr.source}: the poses have no increasing times: nothing to check against the motors "
+                         "(give `skidsteer profile` the file for a speed profile along it)")
+    res = K.check_poses(vehicle, terrain, tr.t, tr.x, tr.y, tr.heading, tr.pitch, law=law, source=tr.source)
+    return res, _timed(res, tr.t, tr.pitch, terrain)
 
 
 def _table(path: Path, vehicle: Vehicle, terrain: Terrain, pitch: float, law: str, mapping: str | None) -> tuple[Any, Trajectory]:
@@ -278,6 +295,11 @@ def check_file(path: str | Path, vehicle: Vehicle, terrain: Terrain, *, pitch: f
 
     from .paths import load_json
 
+    from .route_files import is_route_file
+
+    if mapping is None and is_route_file(path):  # a route file: its poses, timed
+        kind, (res, tr) = "route", _route(path, vehicle, terrain, law)
+        return FileCheck(kind, str(path), res, tr, assess_trajectory(params, tr, vehicle, law=law) if params else None)
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path}: no such file")
