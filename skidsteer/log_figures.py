@@ -50,7 +50,7 @@ def plot_comparison(c: LogComparison, d: Path) -> list[str]:
     if c.rollout is not None:
         ax[0].plot(L.t, c.rollout.omega_l, "--", lw=0.8, color="C0", label="omega_l rollout")
         ax[0].plot(L.t, c.rollout.omega_r, "--", lw=0.8, color="C3", label="omega_r rollout")
-    ax[0].set_ylabel("rad/s")
+    ax[0].set_ylabel("wheel speed [rad/s]")
     ax[0].legend(fontsize=7, **OUTSIDE)
     for a, k in zip(ax[1:], chans):
         a.plot(L.t, meas[k], "-", lw=0.7, color="k", label=f"{k} measured")
@@ -61,7 +61,7 @@ def plot_comparison(c: LogComparison, d: Path) -> list[str]:
         if ex.any():
             a.plot(L.t[ex], meas[k][ex], "x", ms=3, color="0.6", label="excluded")
         m = c.channels[k]
-        a.set_ylabel(m.unit)
+        a.set_ylabel(f"{k} [{m.unit}]")
         a.set_title(f"{k}: one-step fit {_fmt(m.fit_pct)} %, RMSE {_fmt(m.rmse, '.3g')} {m.unit}", fontsize=8, loc="left")
         a.legend(fontsize=7, **OUTSIDE)
     ax[-1].set_xlabel("t [s]")

@@ -155,9 +155,11 @@ def plot_diagnosis(res: DiagnoseResult, d: Path) -> list[str]:
         ax.barh(y + 0.2, [fin.get((b.variable, b.label), math.nan) for b in bins], 0.4, color="C0", label="final")
         ax.set_yticks(y, [f"{b.variable}: {b.label}" for b in bins], fontsize=7)
         ax.axvline(1.0, color="k", ls=":", lw=1)
-        ax.set_xlabel("rms of the residual / noise level")
+        ax.set_xlabel("rms of the residual / noise level [1]")
+        ax.set_ylabel("operating condition: bin")
         ax.legend(fontsize=8)
-        ax.set_title("where the model fails (red: stands out)")
+        ax.set_title("where the model fails (red: rms above 1.5 x the overall rms, or a mean offset,\n"
+                     "in a bin with at least 3 % of the samples; a long grey bar is a small bin)", fontsize=9)
         out.append(savefig(fig, d / "diagnose_where.png"))
     if res.ranking:
         fig, ax = plt.subplots(figsize=(8, 0.4 * len(res.ranking) + 1))
@@ -167,7 +169,8 @@ def plot_diagnosis(res: DiagnoseResult, d: Path) -> list[str]:
         ax.set_yticks(range(len(names)), names)
         ax.invert_yaxis()
         ax.set_xscale("symlog")
-        ax.set_xlabel("BIC change when added to the baseline (negative: better)")
+        ax.set_xlabel("BIC change when added to the baseline [1] (negative: better)")
+        ax.set_ylabel("candidate effect")
         ax.set_title("candidate effects, first round")
         out.append(savefig(fig, d / "diagnose_ranking.png"))
     return out
