@@ -1059,7 +1059,7 @@ def _search_round(models: _Models, candidates: Mapping[str, Any], added: list[An
             stable = _stability_gain(models, added, e, current, f, n, th, say)
             if stable < th.min_gain:
                 messages.append(f"round {round_no}: {cand.effect} pays on alternating time blocks but not from one half of a log to the other "
-                                f"(held-out gain {100 * stable:.0f} %): what it fits changes during the log")
+                                f"(held-out gain {_gain_text(stable)}): what it fits changes during the log")
                 scored[cand.effect] = gain
                 continue
             chosen = (cand.effect, e, f, cv)
@@ -1078,6 +1078,15 @@ def _stability_gain(models: _Models, added: list[Any], e: Any, current: FitResul
     cur = models.heldout(added, current.params, folds="half")
     cv = models.heldout(added + [e], f.params, folds="half")
     return (cur - cv) / max(cur - n, th.min_abs_gain * n)
+
+
+def _gain_text(gain: float) -> str:
+    """A held-out gain as the share of the baseline's held-out excess over the noise it
+    removes; above 1 the excess is at the floor the gain is scaled by, so a percentage (2859 %)
+    would mislead: said as such."""
+    if not math.isfinite(gain) or gain <= 1.0:
+        return f"{100 * gain:.0f} %"
+    return f"> 100 % (ratio {gain:.3g}: it removes more than the baseline's held-out excess over the noise, or that excess is below the floor it is scaled by)"
 
 
 def _forward_search(models: _Models, candidates: Mapping[str, Any], base: FitResult, n: int, max_effects: int, th: _Thresholds,
@@ -1428,7 +1437,7 @@ def report_text(res: DiagnoseResult, files: Sequence[str]) -> str:
     L: list[str] = []
     L.append(f"diagnose: {len(files)} log(s): {', '.join(files)}")
     L.append("noise level of the one-step residual: " + ", ".join(f"{c} {s:.3g} {UNITS[c]}" for c, s in res.sigma.items()))
-    L.append("baseline fit (one-step NRMSE %): " + ", ".join(f"{c} {v:.1f}" for c, v in res.baseline.items()) + f"; rms {res.rms_baseline:.2f}x noise")
+    L.append("baseline fit (one-step fit % = 100 (1 - NRMSE), higher is better): " + ", ".join(f"{c} {v:.1f}" for c, v in res.baseline.items()) + f"; rms {res.rms_baseline:.2f}x noise")
     so = _describe_bins(res.where_baseline)
     if so:
         L.append("where the baseline fails:")
@@ -1438,7 +1447,7 @@ def report_text(res: DiagnoseResult, files: Sequence[str]) -> str:
     for k, rnd in enumerate(res.rounds):
         L.append(f"round {k + 1}: candidates ranked by BIC change (held-out gain where scored)")
         for c in rnd[:10]:
-            g = "" if c.heldout_gain is None else f", held-out gain {100 * c.heldout_gain:.0f} %"
+            g = "" if c.heldout_gain is None else f", held-out gain {_gain_text(c.heldout_gain)}"
             ps = ", ".join(f"{n} = {p.value:.4g} {p.unit}" for n, p in c.params.items() if p.vary)
             mark = "  <- added" if c.pays else ""
             L.append(f"  {c.effect:20s} dBIC {c.delta_bic:10.1f}{g}; {ps}{mark}")
@@ -1458,7 +1467,7 @@ def report_text(res: DiagnoseResult, files: Sequence[str]) -> str:
     for k, p in res.base_params.items():
         se = "" if p.stderr is None else f" +- {p.stderr:.2g}"
         L.append(f"  refitted {k} = {p.value:.5g}{se} {p.unit}")
-    L.append("final fit (one-step NRMSE %): " + ", ".join(f"{c} {v:.1f} (was {res.baseline.get(c, math.nan):.1f})" for c, v in res.final.items()) + f"; rms {res.rms_final:.2f}x noise")
+    L.append("final fit (one-step fit %, higher is better): " + ", ".join(f"{c} {v:.1f} (was {res.baseline.get(c, math.nan):.1f})" for c, v in res.final.items()) + f"; rms {res.rms_final:.2f}x noise")
     if res.status == Verdict.EXPLAINED:
         if res.added:
             L.append("verdict: with " + " + ".join(res.added) + " the model explains the log(s) to their noise level")

@@ -78,10 +78,17 @@ class Progress:
     def done(self) -> None:
         """End the progress: a terminal's bar stays on its own line; off a terminal, a run
         long enough to have printed a line ends with a line of its final count."""
+        # the work is done: a total that was an upper bound (an evaluation budget a fit did not
+        # need) becomes the count reached, so the bar ends at 100 %, never at 48 %
         if self.bar is not None:
+            if self.bar.total and self.bar.n and self.bar.n < self.bar.total:
+                self.bar.total = self.bar.n
+                self.bar.refresh()
             self.bar.close()
             self.bar = None
         elif self.printed is not None and self.printed != self.state[0]:
+            if self.total and 0 < self.state[0] < self.total:
+                self.total = self.state[0]
             self._write(time.monotonic())
 
 

@@ -292,10 +292,16 @@ def plot_planner_cost(records: Sequence[Mapping[str, Any]], path: Path) -> str:
                         label=p if p not in [h.get_label() for h in ax.get_lines()] else None)
         ax.set_title(f"{key[0]} / {key[1]}")
         ax.set_xlabel("planning time [s]")
-        ax.set_ylabel("best cost (" + ("m" if key[1] == "length" else "s" if key[1] == "time" else "J") + ")")
+        ax.set_ylabel("best cost [" + ("m" if key[1] == "length" else "s" if key[1] == "time" else "J") + "]")
         ax.grid(alpha=0.3)
         if ax.get_lines():
             ax.legend(fontsize=8)
+        else:  # never an empty 0-1 panel without a word: say why there is no line
+            runs = panels.get(key, [])
+            why = ("no finished plan run for this map and objective" if not runs else
+                   "no cost trace: " + ", ".join(sorted({str(r["inputs"].get("planner", "bitstar")) for r in runs}))
+                   + " reported none (the lattice searches once; an OMPL run that found no route has none)")
+            ax.text(0.5, 0.5, why, transform=ax.transAxes, ha="center", va="center", fontsize=8, wrap=True)
     fig.suptitle("planner cost over time (one line per seed)")
     return savefig(fig, path)
 
@@ -477,9 +483,15 @@ def plot_drift(summary: Mapping[str, Any], path: Path) -> str:
             ax.errorbar(x, y, yerr=[0.0 if w else ei for w, ei in zip(weak, e)], marker="o", capsize=3, color=f"C{j}", label=robot)
             if any(weak):
                 ax.plot([xi for xi, w in zip(x, weak) if w], [yi for yi, w in zip(y, weak) if w], "x", color="k", ms=9, label="stderr > value: not identified")
-        ax.set_ylabel(k)
+        from skidsteer.model.params import PARAMETER_SPEC
+
+        unit = PARAMETER_SPEC[k][0] if k in PARAMETER_SPEC else ""
+        ax.set_ylabel(f"{k} [{unit or '1'}]")  # the symbol's SI unit (an effect's value: as fitted)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        if ax.get_lines():
+            ax.legend(fontsize=8)
+        else:
+            ax.text(0.5, 0.5, "no finished fit gives this value", transform=ax.transAxes, ha="center", va="center", fontsize=8)
     axes[-1, 0].set_xticks(range(len(days)), days, rotation=30)
     axes[-1, 0].set_xlabel("day")
     fig.suptitle("fitted parameters per robot and day (error bars: one stderr)")

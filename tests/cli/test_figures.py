@@ -80,3 +80,36 @@ def test_every_plot_of_every_command(seen, tmp_path):
     bad = {k: v for k, v in seen.items() if v}
     assert not bad, bad
     assert {"plan_compare.png", "diagnose_where.png", "calibration_drive.png", "check.png", "pareto.png"} <= set(seen)
+
+
+def test_sweep_panels_without_data_say_why(seen, tmp_path):
+    from skidsteer.sweep_report import plot_planner_cost
+
+    recs = [{"kind": "plan", "status": "done", "inputs": {"map": "lab", "objective": "energy", "planner": "lattice"}, "detail": {}},
+            {"kind": "plan", "status": "done", "inputs": {"map": "lab", "objective": "time", "planner": "bitstar"},
+             "detail": {"cost_trace": [[0.1, 0, 20.0], [0.5, 0, 15.0]]}}]
+    plot_planner_cost(recs, tmp_path / "planner_cost.png")
+    assert seen["planner_cost.png"] == []
+
+
+def test_a_finished_progress_bar_ends_full(monkeypatch):
+    from skidsteer.progress import Progress
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    tty = Tty()
+    monkeypatch.setattr("sys.stderr", tty)
+    monkeypatch.setenv("SKIDSTEER_PROGRESS", "1")
+    q = Progress("fit", 100, every_s=0.0)
+    q.update(48, "model evaluations")
+    q.done()  # converged within 48 of up to 100 evaluations
+    assert "48/48" in tty.getvalue() and "100%" in tty.getvalue()
+
+
+def test_a_held_out_gain_above_one_is_not_a_huge_percentage():
+    from skidsteer.model.diagnose import _gain_text
+
+    assert _gain_text(0.42) == "42 %"
+    assert _gain_text(28.59).startswith("> 100 % (ratio 28.6")
