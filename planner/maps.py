@@ -261,6 +261,9 @@ class TerrainMap:
     description: str = ""
     source: str = ""
     max_slope: float = field(default=0.0)  # largest |grade| on the map [rad], set by build
+    #: the coordinate reference system of x, y (a projected CRS in metres: an elevation
+    #: GeoTIFF's, or the map file's ``crs = "EPSG:32617"``); None: a local frame
+    crs: str | None = None
 
     # -------------------------------------------------------------- geometry queries
     def is_free(self, x: Any, y: Any) -> np.ndarray:
@@ -416,6 +419,7 @@ class TerrainMap:
             "max_slope_rad": self.max_slope,
             "obstacles": [s.to_dict() for s in self.obstacles],
             "nogo": [s.to_dict() for s in self.nogo],
+            "crs": self.crs,
         }
 
 
@@ -483,9 +487,9 @@ def _pose(path: Path, where: str, d: Any) -> Pose:
     return Pose(_num(path, f"{where}.x", d["x"]), _num(path, f"{where}.y", d["y"]), math.radians(_num(path, f"{where}.heading_deg", d.get("heading_deg", 0.0))))
 
 
-def _terrain(path: Path, name: str, d: Any) -> P.Terrain:
+def _terrain(path: Path, name: str, d: Any, vehicle: P.Vehicle | None = None) -> P.Terrain:
     if isinstance(d, str):
-        return P.terrain(d)
+        return P.terrain(d, vehicle=vehicle)
     if not isinstance(d, Mapping):
         raise InputError(f"{path}: terrains.{name} must be a table of mu, K, c_rr, alpha")
     known_keys(d, ("mu", "K", "c_rr", "alpha", "source", "description"), f"{path}: terrains.{name}")
@@ -507,19 +511,22 @@ def _terrain(path: Path, name: str, d: Any) -> P.Terrain:
 
 _KNOWN = {
     "name", "description", "source", "vehicle", "bounds_m", "robot_radius_m", "default_terrain", "radii_m",
-    "start", "goal", "terrains", "regions", "obstacles", "nogo", "elevation", "turn_in_place", "reverse",
+    "start", "goal", "terrains", "regions", "obstacles", "nogo", "elevation", "turn_in_place", "reverse", "crs",
 }
 
 #: the smallest arc radius a map may list [m]: anything tighter is a turn in place (list 0)
 MIN_RADIUS_M = 0.01
 
 
-def load_map(name_or_path: str | Path = DEFAULT_MAP) -> TerrainMap:
+def load_map(name_or_path: str | Path = DEFAULT_MAP, vehicle: str | None = None) -> TerrainMap:
     """Load an embedded map by name (``lab``, ``outdoor``, ``narrow``) or a TOML file.
 
     Parameters
     ----------
     name_or_path : str or Path
+    vehicle : str, optional
+        A vehicle name or TOML file that replaces the map's ``vehicle``: the embedded
+        terrains' values are that vehicle's (terrain values belong to a tyre on a ground).
 
     Returns
     -------
@@ -538,6 +545,9 @@ def load_map(name_or_path: str | Path = DEFAULT_MAP) -> TerrainMap:
         raise InputError(f"{path}: not valid TOML: {e}") from None
     except OSError as e:
         raise InputError(f"{path}: cannot read: {e.strerror}") from None
+    if vehicle is not None:  # a file named on the command line: from the working folder, not the map's
+        v = Path(vehicle).expanduser()
+        data = {**data, "vehicle": str(v.resolve()) if v.suffix == ".toml" or v.exists() else str(vehicle)}
     return map_from_dict(data, path)
 
 
@@ -573,6 +583,7 @@ def map_from_dict(data: Mapping[str, Any], path: Path | str = "<map>") -> Terrai
     bounds = tuple(_num(path, "bounds_m", v) for v in b)
     if not (bounds[2] > bounds[0] and bounds[3] > bounds[1]):
         raise InputError(f"{path}: bounds_m = {list(bounds)} must have x_max > x_min and y_max > y_min")
+    veh = _map_vehicle(path, data)  # embedded terrains hold one table of values per vehicle
     inline = data.get("terrains", {})
     if not isinstance(inline, Mapping):
         raise InputError(f"{path}: terrains must be a table of terrain tables")
@@ -591,7 +602,7 @@ def map_from_dict(data: Mapping[str, Any], path: Path | str = "<map>") -> Terrai
     terrains = []
     for n in names:
         try:
-            terrains.append(_terrain(path, n, inline[n]) if n in inline else P.terrain(n))
+            terrains.append(_terrain(path, n, inline[n], veh) if n in inline else P.terrain(n, vehicle=veh))
         except InputError as e:
             msg = str(e)
             raise InputError(msg if msg.startswith(str(path)) else f"{path}: terrain {n!r}: {msg}") from None
@@ -650,14 +661,43 @@ def map_from_dict(data: Mapping[str, Any], path: Path | str = "<map>") -> Terrai
     if rr < 0:
         raise InputError(f"{path}: robot_radius_m must be >= 0, got {rr}")
     vname = data.get("vehicle", "pioneer3at")
-    if not isinstance(vname, str):
-        raise InputError(f"{path}: vehicle must be a vehicle name or path")
+    crs = _map_crs(path, data.get("crs"))
     m = TerrainMap(
         name=str(data.get("name", path.stem)), bounds=bounds, terrains=tuple(terrains), regions=regions,
         obstacles=obstacles, nogo=nogo, hills=tuple(hills), grid=grid, robot_radius_m=rr, radii_m=radii_t, turn_in_place=tip, arcs=bool(radii_t) or "radii_m" not in data, reverse=rev,
-        vehicle_name=vname, start=start, goal=goal, description=str(data.get("description", "")), source=str(path),
+        vehicle_name=vname, start=start, goal=goal, description=str(data.get("description", "")), source=str(path), crs=crs,
     )
     return _with_max_slope(m)
+
+
+def _map_crs(path: Path, value: Any) -> str | None:
+    """The map file's ``crs`` (any form rasterio's ``CRS.from_user_input`` reads), projected: x, y are metres."""
+    if value is None:
+        return None
+    if not isinstance(value, str) or not value.strip():
+        raise InputError(f"{path}: crs must name a projected coordinate reference system (\"EPSG:32617\", a WKT or PROJ string)")
+    from rasterio.crs import CRS
+    from rasterio.errors import CRSError
+
+    try:
+        crs = CRS.from_user_input(value)
+    except CRSError as e:
+        raise InputError(f"{path}: crs = {value!r} is not a coordinate reference system ({e})") from None
+    if not crs.is_projected:
+        raise InputError(f"{path}: crs = {value!r} is not projected: the map's x, y are metres (use a UTM zone or another metric CRS)")
+    return value.strip()
+
+
+def _map_vehicle(path: Path, data: Mapping[str, Any]) -> P.Vehicle:
+    """The map's vehicle (``vehicle``, default pioneer3at): the embedded terrains' values are its."""
+    vname = data.get("vehicle", "pioneer3at")
+    if not isinstance(vname, str):
+        raise InputError(f"{path}: vehicle must be a vehicle name or path")
+    try:
+        return P.vehicle(vname)
+    except InputError as e:
+        msg = str(e)
+        raise InputError(msg if msg.startswith(str(path)) else f"{path}: vehicle: {msg}") from None
 
 
 def _list(path: Path, data: Mapping[str, Any], key: str) -> list[Any]:

@@ -349,13 +349,16 @@ def _integrate(path: GroundPath, s: np.ndarray) -> tuple[np.ndarray, np.ndarray,
     return np.interp(s, fine, x), np.interp(s, fine, y), np.interp(s, fine, h)
 
 
-def scenario_map(name: Any) -> Any:
+def scenario_map(name: Any, vehicle: str | None = None) -> Any:
     """The map a plan or profile names in its ``scenario``.
 
     Parameters
     ----------
     name : Any
         A map name, a TOML path, or ``{"name": ...}``.
+    vehicle : str, optional
+        The vehicle whose terrain values the map's embedded terrains take (``load_map``);
+        default the map's own.
 
     Returns
     -------
@@ -368,7 +371,7 @@ def scenario_map(name: Any) -> Any:
     if not isinstance(name, str):
         return None
     try:
-        return load_map(name)
+        return load_map(name, vehicle=vehicle)
     except InputError:
         return None
 
@@ -999,8 +1002,9 @@ def load_path(
     """A path from a file.
 
     ``skidsteer plan --json`` output (``.json`` with ``segments``, or a ``skidsteer profile
-    --json`` output, whose path is re-read) or a table of ``x,y[,heading]`` waypoints (CSV
-    with a header).
+    --json`` output, whose path is re-read), a table of ``x,y[,heading]`` waypoints (CSV
+    with a header), or a route file (``route.mcap``, a bag's ``nav_msgs/msg/Path``,
+    ``route.geojson``, ``route.local.json``: :mod:`skidsteer.planner.route_files`).
 
     Parameters
     ----------
@@ -1021,6 +1025,10 @@ def load_path(
     InputError
         A missing or unreadable file, or content that is not a path.
     """
+    from .route_files import is_route_file, read_route, route_ground_path
+
+    if is_route_file(path):  # route.mcap, a bag's nav_msgs/Path, route.geojson, route.local.json
+        return route_ground_path(read_route(path), terrain=terrain)
     p = FsPath(path)
     if not p.exists():
         raise InputError(f"{p}: no such file")

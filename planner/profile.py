@@ -157,7 +157,7 @@ class ProfileProblem:
         """
         if self.terrains and name in self.terrains:
             return self.terrains[name]
-        return P.terrain(name)
+        return P.terrain(name, vehicle=self.vehicle)
 
 
 @dataclass(frozen=True)

@@ -624,7 +624,7 @@ def load_route_input(arg: str, vehicle: str, terrain: str, params: str | None = 
             return None
     elif fs.exists() or not (arg in P.available("maps") or fs.suffix == ".toml"):
         return None
-    tmap = load_map(arg) if data is None else scenario_map(TF.path_scenario(arg))
+    tmap = load_map(arg, vehicle=vehicle) if data is None else scenario_map(TF.path_scenario(arg), vehicle=vehicle)
     notes: list[str] = []
     if tmap is not None:
         veh = P.vehicle(vehicle)

@@ -343,6 +343,8 @@ class RasterWindow:
     nodata : array of bool, shape (ny, nx)
     shape_full : (int, int)
         (rows, cols) of the whole raster.
+    crs : str or None
+        The raster's coordinate reference system (``"EPSG:32617"``, or WKT), None without one.
     """
 
     values: np.ndarray
@@ -351,6 +353,7 @@ class RasterWindow:
     res_m: float
     nodata: np.ndarray  # (ny, nx) bool
     shape_full: tuple[int, int]  # (rows, cols) of the whole raster
+    crs: str | None = None
 
 
 def read_raster_window(path: Path, bounds: tuple[float, float, float, float] | None) -> RasterWindow:
@@ -397,7 +400,8 @@ def read_raster_window(path: Path, bounds: tuple[float, float, float, float] | N
         nod = np.asarray(np.ma.getmaskarray(a))[::-1]
         x0w = T.c + c * res
         y0w = T.f - (r + h) * res
-        return RasterWindow(np.ascontiguousarray(vals), x0w, y0w, res, np.ascontiguousarray(nod), (ds.height, ds.width))
+        crs = ds.crs.to_string() if ds.crs is not None else None
+        return RasterWindow(np.ascontiguousarray(vals), x0w, y0w, res, np.ascontiguousarray(nod), (ds.height, ds.width), crs or None)
 
 
 #: the keys of a map_server YAML (ROS 1 map_server, nav2 map_io)
@@ -688,6 +692,9 @@ def with_world(data: Mapping[str, Any], path: Path, build: Callable[[Mapping[str
         changes["nogo"] = m.nogo + (occ,)
     if elev is not None:
         changes["grid"] = elev
+        crs = _same_crs(path, m.crs, rw.crs, Path(data["elevation"]))
+        if crs != m.crs:
+            changes["crs"] = crs
     if "terrain_raster" in data or "terrain_legend" in data:
         changes.update(_terrain_raster(data, path, m, _terrain))
     if not changes:
@@ -735,7 +742,8 @@ def _terrain_raster(data: Mapping[str, Any], path: Path, m: Any, make_terrain: C
             continue
         if name not in names:
             try:
-                terrains.append(make_terrain(path, name, inline[name]) if name in inline else P.terrain(name))
+                veh = P.vehicle(m.vehicle_name)  # embedded terrains: this vehicle's values
+                terrains.append(make_terrain(path, name, inline[name], veh) if name in inline else P.terrain(name, vehicle=veh))
             except InputError as e:
                 raise InputError(f"{path}: terrain_legend.{code}: {e}") from None
             names.append(name)
@@ -743,6 +751,18 @@ def _terrain_raster(data: Mapping[str, Any], path: Path, m: Any, make_terrain: C
         regions.append((_mask_shape(mask, rw, f"{Path(rp).name}: class {code}"), names.index(name)))
     # the raster first: [[regions]] in the TOML drawn over it win (later regions win)
     return {"terrains": tuple(terrains), "regions": tuple(regions) + tuple(m.regions)}
+
+
+def _same_crs(path: Path, declared: str | None, raster: str | None, raster_path: Path) -> str | None:
+    """The map's CRS: the raster's, which a ``crs`` key in the map file must agree with."""
+    if raster is None:
+        return declared
+    if declared is not None:
+        from rasterio.crs import CRS
+
+        if CRS.from_user_input(declared) != CRS.from_user_input(raster):
+            raise InputError(f"{path}: crs = {declared!r} but {raster_path} is in {raster}: the map's x, y are the raster's coordinates")
+    return raster
 
 
 def _mask_shape(mask: np.ndarray, rw: RasterWindow, label: str) -> GridShape:

@@ -16,7 +16,7 @@ from skidsteer.model.reporting import fmt, jsonable
 from skidsteer.plots import OUTSIDE, savefig, use_agg
 from skidsteer.progress import Progress
 
-__all__ = ["OUTSIDE", "Progress", "add_mapping_argument", "check_io", "checked_run", "add_model_arguments", "add_output_arguments", "emit", "finite_arg", "fmt",
+__all__ = ["OUTSIDE", "Progress", "add_mapping_argument", "check_io", "checked_run", "add_model_arguments", "add_start_time_argument", "add_output_arguments", "emit", "finite_arg", "fmt",
            "jsonable", "load_model", "out_dir", "parse_float_list", "refuse_out", "savefig", "say", "seed_type", "use_agg"]
 
 
@@ -142,7 +142,7 @@ def load_model(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain]:
     tuple of Vehicle, Terrain
     """
     v = P.vehicle(args.vehicle)
-    t = P.terrain(args.terrain)
+    t = P.terrain(args.terrain, vehicle=v)
     return P.apply_params_file(v, t, getattr(args, "params", None))
 
 
@@ -279,7 +279,15 @@ def say(command: str) -> Callable[[str], None]:
     return note
 
 
+def add_start_time_argument(p: argparse.ArgumentParser) -> None:
+    """``--start-time``: when the route in ``route.mcap`` starts (ISO 8601 or Unix seconds; default now)."""
+    p.add_argument("--start-time", default="now", metavar="TIME",
+                   help="start time of the route in route.mcap: ISO 8601 with a zone (2026-05-01T09:30:00Z), "
+                        "Unix seconds, or now (default: when the file is written)")
+
+
 def add_mapping_argument(p: argparse.ArgumentParser) -> None:
     """``--mapping NAME|FILE``: how a ROS bag / MCAP file given as a log maps to the log's columns."""
     p.add_argument("--mapping", default=None, metavar="NAME|FILE",
-                   help=f"topic mapping for logs given as ROS bags (.bag, .mcap, ROS 2 bag folder): embedded {', '.join(P.available('mappings'))} or a TOML file")
+                   help=f"topic mapping for logs given as ROS bags (.bag, .mcap, ROS 2 bag folder): embedded {', '.join(P.available('mappings'))} or a TOML file; "
+                        "NAME@/NAMESPACE for a namespaced robot (husky-a200-ros2@/a200_0421)")

@@ -50,6 +50,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--time-cost", type=float, default=10.0, help="price of time for --objective weighted [J/s = W] (default 10)")
     C.add_model_arguments(p)
     C.add_output_arguments(p)
+    C.add_start_time_argument(p)
 
 
 def _verified_text(res: Any) -> str:
@@ -160,6 +161,9 @@ def run(args: argparse.Namespace) -> int:
         The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
     """
     from skidsteer.planner import assessment as A
+    from skidsteer.planner.route_export import parse_start_time
+
+    t0_ns = parse_start_time(args.start_time)  # a bad --start-time fails before the solve
     from skidsteer.planner import profile as pr
     from skidsteer.planner import route_export as X
     from skidsteer.planner.trajectory_files import path_scenario
@@ -183,7 +187,10 @@ def run(args: argparse.Namespace) -> int:
     d = C.out_dir(args)
     if d is not None and res.success:
         report["plots"] = [plot_profiles(runs, labels, d / f"profile_{res.objective}.png")]
-        report["route_files"] = X.write_route_files(d, [timed()])
+        from skidsteer.planner.paths import scenario_map
+
+        tm = found.tmap if found is not None and found.tmap is not None else (scenario_map(scen) if scen else None)
+        report["route_files"] = X.write_route_files(d, [timed()], crs=getattr(tm, "crs", None), start_time_ns=t0_ns)
     elif d is not None:
         report["plots"] = []
         report["notes"] = list(report.get("notes", [])) + [f"--out {d}: nothing written, the profile did not solve ({res.status_text})"]
