@@ -41,6 +41,16 @@ effects' parameters), so an effect reads its own parameters by name; ``ctx`` is 
     The state update of a time-dependent effect over one simulator step (see
     ``skidsteer.model.effects``).
 
+Steady operating points and CasADi
+----------------------------------
+The planner, ``steady``, ``check`` and the velocity profile evaluate the same hooks at
+steady operating points: ``ctx.domega_* = 0``, ``ctx.t = 0``, and ``ctx.extra[STEADY]`` is
+True (a time-dependent effect then uses its equilibrium, e.g. the winding's heat at a held
+current). The profile builds CasADi expressions: there ``ctx.omega_l`` etc. are CasADi
+scalars, and a hook must use only arithmetic and the operations of
+``skidsteer.model.backend.backend_of(x)`` (``tanh``, ``where``, ``cos``, ...), not numpy
+functions. ``skidsteer.model.robot.require_casadi`` refuses an effect whose hooks cannot.
+
 Hooks are applied in this order for one-step prediction: ``loads`` -> resistance torque ->
 ``torques`` -> motor currents/voltages (eqs 36, 45) -> ``electrical``. Every value a hook
 returns must be finite (:func:`checked_output`). An object that is not an ``EffectBase``
@@ -58,6 +68,10 @@ import numpy as np
 
 from .errors import InputError, SkidsteerError
 from .params import Parameter, Terrain, Vehicle
+
+
+#: key of ``StepContext.extra`` set at steady operating points (planning, profiles)
+STEADY = "steady"
 
 
 @dataclass(frozen=True)
@@ -356,6 +370,8 @@ def checked_output(effect: Any, hook: str, out: Any) -> Any:
     if len(parts) == 1 and hasattr(parts[0], "front_left"):  # a Loads split
         parts = tuple(getattr(parts[0], k) for k in ("front_left", "rear_left", "front_right", "rear_right"))
     for p in parts:
+        if type(p).__module__.startswith("casadi"):  # an expression: checked where evaluated
+            continue
         if isinstance(p, float):
             if p - p == 0.0:  # NaN for NaN and +-inf
                 continue
@@ -376,4 +392,4 @@ def checked_output(effect: Any, hook: str, out: Any) -> Any:
     return out
 
 
-__all__ = ["StepContext", "Effect", "EffectBase", "HOOKS", "has_hook", "with_hook", "effect_params", "checked_output"]
+__all__ = ["STEADY", "StepContext", "Effect", "EffectBase", "HOOKS", "has_hook", "with_hook", "effect_params", "checked_output"]

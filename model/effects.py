@@ -52,9 +52,10 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
+from .backend import backend_of, is_symbolic
 from .dynamics import EVEN_LOADS, Loads, gravity_torques, rolling_resistance
 from .kinematics import body_velocity
-from .effect_api import EffectBase, StepContext, checked_output, effect_params, has_hook
+from .effect_api import STEADY, EffectBase, StepContext, checked_output, effect_params, has_hook
 from .errors import InputError, SkidsteerError
 from .params import G, Parameter
 
@@ -87,8 +88,15 @@ def param(value: float, unit: str, min: float = -math.inf, max: float = math.inf
     return Parameter("", float(value), unit, float(min), float(max), vary, "effect", None, description)
 
 
+def _arr(x: Any) -> Any:
+    """``x`` as a float array, or unchanged when it is a CasADi expression (the hooks build
+    CasADi expressions through the model's back end: ``skidsteer.model.backend``)."""
+    return x if is_symbolic(x) else np.asarray(x, float)
+
+
 def _sgn(x: Any) -> Any:
-    return np.tanh(np.asarray(x, float) / SIGN_SPEED)
+    x = _arr(x)
+    return backend_of(x).tanh(x / SIGN_SPEED)
 
 
 def rolling_torque(ctx: StepContext) -> float:
@@ -138,11 +146,12 @@ class Grade(EffectBase):
 
     def torques(self, ctx: StepContext, values: Mapping[str, float]) -> tuple[Any, Any]:
         # the base model is flat (predict.one_step): this is the only place the pitch acts
-        g, _ = gravity_torques(ctx.vehicle, values["grade_k"] * np.asarray(ctx.pitch, float))
+        g, _ = gravity_torques(ctx.vehicle, values["grade_k"] * _arr(ctx.pitch))
         return g, g
 
     def loads(self, ctx: StepContext, values: Mapping[str, float]) -> Loads:
-        c = np.cos(values["grade_k"] * np.asarray(ctx.pitch, float))
+        th = values["grade_k"] * _arr(ctx.pitch)
+        c = backend_of(th).cos(th)
         return Loads(*(getattr(EVEN_LOADS, k) * c for k in ("front_left", "rear_left", "front_right", "rear_right")))
 
 
@@ -167,7 +176,7 @@ class Viscous(EffectBase):
 
     def torques(self, ctx: StepContext, values: Mapping[str, float]) -> tuple[Any, Any]:
         c = values["visc_c"]
-        return c * np.asarray(ctx.omega_l, float), c * np.asarray(ctx.omega_r, float)
+        return c * _arr(ctx.omega_l), c * _arr(ctx.omega_r)
 
 
 class RollingSpeed(EffectBase):
@@ -194,7 +203,7 @@ class RollingSpeed(EffectBase):
         k, r, tr = values["crr_v2"], ctx.vehicle.r, rolling_torque(ctx)
         out = []
         for w in (ctx.omega_l, ctx.omega_r):
-            w = np.asarray(w, float)
+            w = _arr(w)
             out.append(tr * k * (r * w) ** 2 * _sgn(w))
         return out[0], out[1]
 
@@ -226,6 +235,9 @@ class LoadSplit(EffectBase):
 
     def loads(self, ctx: StepContext, values: Mapping[str, float]) -> Loads:
         front = 0.5 + values["cg_dy"] / (2.0 * _patch_arm(ctx))
+        if is_symbolic(ctx.omega_l):  # one CasADi operating point: the shares are numbers
+            f, r = front / 2.0, (1.0 - front) / 2.0
+            return Loads(front_left=f, rear_left=r, front_right=f, rear_right=r)
         n = np.shape(ctx.omega_l)
         f = np.full(n, front / 2.0)
         r = np.full(n, (1.0 - front) / 2.0)
@@ -257,8 +269,8 @@ class LoadTransfer(EffectBase):
     def loads(self, ctx: StepContext, values: Mapping[str, float]) -> Loads:
         v, t = ctx.vehicle, ctx.terrain
         h = values["cg_h"]
-        wl, wr = np.asarray(ctx.omega_l, float), np.asarray(ctx.omega_r, float)
-        a_x, _ = body_velocity(np.asarray(ctx.domega_l, float), np.asarray(ctx.domega_r, float), v.r, v.B, t.alpha)
+        wl, wr = _arr(ctx.omega_l), _arr(ctx.omega_r)
+        a_x, _ = body_velocity(_arr(ctx.domega_l), _arr(ctx.domega_r), v.r, v.B, t.alpha)
         speed, yaw = body_velocity(wl, wr, v.r, v.B, t.alpha)  # eq (3)
         front = 0.5 - h * a_x / (G * 2.0 * _patch_arm(ctx))
         right = 0.5 + h * speed * yaw / (G * v.B)
@@ -307,7 +319,9 @@ class WindingTemperature(EffectBase):
         ----------
         ctx : StepContext
             The samples; ``ctx.extra["memory"]`` (the simulator's state) is used when
-            present, else the logged currents ``ctx.extra["i_l"]``, ``ctx.extra["i_r"]``.
+            present; at steady operating points (``ctx.extra[STEADY]``, or CasADi currents)
+            the equilibrium ``R_e i^2`` of the held current; else the logged currents
+            ``ctx.extra["i_l"]``, ``ctx.extra["i_r"]``.
         values : mapping of str to float
             Parameter values (``wt_tau`` [s] is read).
         i_l, i_r : ndarray (N,)
@@ -321,6 +335,11 @@ class WindingTemperature(EffectBase):
         mem = ctx.extra.get("memory") if ctx.extra else None
         if mem is not None:
             return mem.get("wt_heat_l", 0.0), mem.get("wt_heat_r", 0.0)
+        if (ctx.extra and ctx.extra.get(STEADY)) or is_symbolic(i_l) or is_symbolic(i_r):
+            # steady operating points (planning, profiles): the low-pass's equilibrium at a
+            # held current, T = R_e i^2 (a route long against tau_th, and the conservative end)
+            R = ctx.vehicle.R_e
+            return R * i_l * i_l, R * i_r * i_r
         t = np.asarray(ctx.t, float)
         il = np.asarray(ctx.extra.get("i_l", i_l), float)
         ir = np.asarray(ctx.extra.get("i_r", i_r), float)
@@ -425,8 +444,9 @@ class RegenEfficiency(EffectBase):
         k = eta * values["eta_gen"]
         out = []
         for w, i, u in ((ctx.omega_l, i_l, u_l), (ctx.omega_r, i_r, u_r)):
-            gen = np.asarray(i, float) * np.asarray(w, float) < 0
-            i2 = np.where(gen, i * k, i)
+            i, w = _arr(i), _arr(w)
+            gen = i * w < 0
+            i2 = backend_of(i, w).where(gen, i * k, i)
             out += [i2, u + R * (i2 - i)]
         return out[0], out[2], out[1], out[3]
 
@@ -540,9 +560,10 @@ class MotoringOnlyCurrent(EffectBase):
     def electrical(self, ctx: StepContext, values: Mapping[str, float], i_l: Any, i_r: Any, u_l: Any, u_r: Any) -> tuple[Any, Any, Any, Any]:
         out = []
         for w, i in ((ctx.omega_l, i_l), (ctx.omega_r, i_r)):
-            i = np.asarray(i, float)
-            gen = i * np.asarray(w, float) < 0
-            out.append(np.where(gen, values["i_gen"] * np.sign(i), i))
+            i, w = _arr(i), _arr(w)
+            xp = backend_of(i, w)
+            gen = i * w < 0
+            out.append(xp.where(gen, values["i_gen"] * xp.sign(i), i))
         return out[0], out[1], u_l, u_r
 
 
