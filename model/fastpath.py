@@ -238,6 +238,48 @@ class FastModel:
         cp = np.cos(np.asarray(pitch, float))
         return cp * (Fl + self.rolling_torque * np.sign(wl)), cp * (Fr + self.rolling_torque * np.sign(wr))
 
+    def resistance_loads(self, omega_l: Any, omega_r: Any, pitch: Any = 0.0, loads: Any = None) -> tuple[np.ndarray, np.ndarray]:
+        """Resistance torques with any normal-load split, from the per-patch tables.
+
+        As ``dynamics.resistance_torques(..., loads=loads)``: friction is linear in each
+        patch's pressure, so ``coef_patch`` gives it exactly for any split; the rolling
+        resistance takes each side's share of the weight.
+
+        Parameters
+        ----------
+        omega_l, omega_r : array_like (N,)
+            Wheel speeds [rad/s].
+        pitch : array_like (N,) or float
+            Grade [rad] (normal loads times its cosine).
+        loads : Loads, optional
+            Fractions of the weight on the four patches (default even).
+
+        Returns
+        -------
+        tau_l_Res, tau_r_Res : ndarray (N,)
+            [N m].
+        """
+        from .dynamics import EVEN_LOADS, patch_area
+
+        if loads is None or loads is EVEN_LOADS:
+            return self.resistance(omega_l, omega_r, pitch)
+        wl = np.asarray(omega_l, float)
+        wr = np.asarray(omega_r, float)
+        th = np.arctan2(wr, wl)
+        cp_ = self.coef_patch
+        k = np.clip(np.searchsorted(self.breaks, th, side="right") - 1, 0, cp_.shape[2] - 1)
+        d = th - self.breaks[k]
+        per = [((cp_[q, 0, k] * d + cp_[q, 1, k]) * d + cp_[q, 2, k]) * d + cp_[q, 3, k] for q in range(4)]
+        v = self.vehicle
+        w = v.m * G * np.cos(np.asarray(pitch, float))
+        p = w / patch_area(v)
+        fl, rl, fr, rr = (np.asarray(getattr(loads, n), float) for n in ("front_left", "rear_left", "front_right", "rear_right"))
+        straight = wl == wr
+        Fl = np.where(straight, 0.0, per[0] * fl * p + per[1] * rl * p)
+        Fr = np.where(straight, 0.0, per[2] * fr * p + per[3] * rr * p)
+        roll = v.r * self.terrain.c_rr * w
+        return Fl + roll * (fl + rl) * np.sign(wl), Fr + roll * (fr + rr) * np.sign(wr)
+
     def arc(self, speed: Any, curvature: Any, pitch: Any = 0.0) -> ArcPower:
         """Steady arcs at a commanded speed and commanded curvature, vectorised.
 

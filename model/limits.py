@@ -267,4 +267,35 @@ def speed_interval(
     return lo, hi, label[lo_k], label[hi_k]
 
 
-__all__ = ["Violation", "check_limits", "side_margins", "roles_from_speeds", "speed_interval"]
+def within_limits(left: MotorState, right: MotorState, vehicle: Vehicle, scale: float = 1.0) -> np.ndarray:
+    """Whether every limit holds at each point, with every limit multiplied by ``scale``.
+
+    The limits of :func:`check_limits` (each motor's power, voltage, current and wheel
+    speed, and the vehicle's total ``sigma(P_l) + sigma(P_r)``), on whatever the states say
+    the motors draw (e.g. with effects' currents), vectorised for the planner's tables.
+
+    Parameters
+    ----------
+    left, right : MotorState
+        Arrays of one shape.
+    vehicle : Vehicle
+    scale : float
+        Every limit multiplied by it (< 1 keeps a reserve).
+
+    Returns
+    -------
+    ndarray of bool
+        The shape of the states' arrays.
+    """
+    ok = np.ones(np.shape(np.asarray(left.P, float)), bool)
+    for st in (left, right):
+        for req, lim in side_margins(st, vehicle).values():
+            if math.isfinite(lim):
+                ok &= np.asarray(req, float) <= lim * scale
+    lim = vehicle.total_power_limit
+    if math.isfinite(lim):
+        ok &= np.asarray(PW.total_power(np.asarray(left.P, float), np.asarray(right.P, float), vehicle)) <= lim * scale
+    return ok
+
+
+__all__ = ["Violation", "check_limits", "side_margins", "roles_from_speeds", "speed_interval", "within_limits"]

@@ -25,13 +25,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
 from . import power as PW
 from .backend import is_symbolic
-from .dynamics import inverse_dynamics, resistance_torques
+from .dynamics import EVEN_LOADS, inverse_dynamics, resistance_torques
 from .effect_api import STEADY, StepContext, effect_params, has_hook
 from .errors import InputError
 from .friction import DEFAULT_QUADRATURE, FrictionLaw, Quadrature
@@ -77,6 +77,7 @@ def steady_wheels(
     law: FrictionLaw = "exponential",
     quadrature: Quadrature = DEFAULT_QUADRATURE,
     reported: bool = False,
+    resistance: Callable[[Any, Any, Any], tuple[Any, Any]] | None = None,
 ) -> tuple[PW.MotorState, PW.MotorState]:
     """Each motor's steady state at constant wheel speeds with the effects' hooks applied.
 
@@ -100,6 +101,10 @@ def steady_wheels(
     reported : bool
         Also apply reporting-only effects (what a drive's log would record); by default
         only the effects that change what the motors draw.
+    resistance : callable, optional
+        ``resistance(omega_l, omega_r, pitch, loads) -> (tau_l, tau_r)``: the chapter's
+        resistance under a load split (e.g. the planner's tabulated
+        ``FastModel.resistance_loads``), used instead of the quadrature.
 
     Returns
     -------
@@ -118,14 +123,18 @@ def steady_wheels(
         zero = np.zeros(wl.shape)
     fx = [e for e in effects if reported or not getattr(e, "reporting_only", False)]
     if not fx:
-        tl, tr = inverse_dynamics(wl, wr, 0.0, 0.0, vehicle, terrain, pitch=th, law=law, quadrature=quadrature)
+        res = None if resistance is None else resistance(wl, wr, th, EVEN_LOADS)
+        tl, tr = inverse_dynamics(wl, wr, 0.0, 0.0, vehicle, terrain, pitch=th, law=law, quadrature=quadrature, resistance=res)
         return PW.motor_state(tl, wl, vehicle), PW.motor_state(tr, wr, vehicle)
     vals = effect_values(fx, values, vehicle, terrain)
     ctx = StepContext(zero, wl, wr, zero, zero, th, vehicle, terrain, {STEADY: True})
     loads = combined_loads(fx, ctx, vals)
     # a fitted grade effect supplies gravity and the cos(pitch) loads itself (module doc)
     base_pitch: Any = 0.0 if any(_is_grade(e) for e in fx) else th
-    res = resistance_torques(wl, wr, vehicle, terrain, pitch=base_pitch, law=law, loads=loads, quadrature=quadrature)
+    if resistance is not None:
+        res = resistance(wl, wr, base_pitch, loads)
+    else:
+        res = resistance_torques(wl, wr, vehicle, terrain, pitch=base_pitch, law=law, loads=loads, quadrature=quadrature)
     tl, tr = inverse_dynamics(wl, wr, 0.0, 0.0, vehicle, terrain, pitch=base_pitch, resistance=res)
     dl, dr = extra_torques(fx, ctx, vals)
     tl, tr = tl + dl, tr + dr

@@ -27,13 +27,24 @@ route and the radius they choose, not in the speed.
 ``tests/planner/test_arcs_local.py::test_energy_optimal_speed_is_the_fastest_feasible``
 checks this against a brute-force minimisation with the exact model. The interval itself is
 ``skidsteer.model.limits.speed_interval``.
+
+With the calibrated robot's effects (``ArcModel(..., robot=RobotModel)``) the torques are no
+longer speed independent (a viscous loss grows with ``omega``) and the current has terms of
+its own (a no-load current ``i_0`` is drawn per second, so time costs energy): each piece's
+energy per metre ``e(v)`` is tabulated on a geometric grid of rates (:func:`rate_grid`),
+from the model's steady operating points with every effect's hook
+(``skidsteer.model.robot.steady_wheels``) and every limit checked on what the motors draw
+(``limits.within_limits``), and each chunk is driven at the rate that minimises its cost
+(:func:`choose_rates`: the least energy within the feasible rates for the energy
+objective, refined between grid points by a parabola; the fastest for time). Without
+effects nothing changes: the affine model above, and its closed-form speeds.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
@@ -45,8 +56,13 @@ from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, s
 from skidsteer.model.dynamics import gravity_torques
 from skidsteer.model.params import Vehicle
 from skidsteer.model.steady import steady_state, turn_in_place
+from skidsteer.model.kinematics import commanded_wheel_speeds, point_turn_wheel_speeds
+from skidsteer.model.limits import within_limits
 
 from .maps import TerrainMap, raster
+
+if TYPE_CHECKING:
+    from skidsteer.model.robot import RobotModel
 
 DEFAULT_DS_M = 0.2  # sample spacing along pieces inside the planner [m] (the report uses 0.05)
 DEFAULT_CHUNK_M = 1.0  # longest stretch planned at one speed [m]
@@ -247,6 +263,114 @@ class SampleLines:
     hi: np.ndarray
 
 
+#: number of rates of the tables of a model with effects (geometric from MIN_SPEED)
+RATE_GRID_N = 48
+#: top of the yaw-rate grid of a turn in place with effects [rad/s]
+TURN_RATE_MAX = 2.0 * math.pi
+
+
+def rate_grid(top: float, n: int = RATE_GRID_N) -> np.ndarray:
+    """Geometric grid of rates from ``MIN_SPEED`` to ``top``.
+
+    Parameters
+    ----------
+    top : float
+        Highest rate [m/s or rad/s].
+    n : int
+
+    Returns
+    -------
+    ndarray (n,)
+    """
+    return np.geomspace(MIN_SPEED, max(float(top), 2.0 * MIN_SPEED), n)
+
+
+def interp_rate(e: np.ndarray, grid: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Each row of ``e`` (values on ``grid``) at its own rate ``v``, linear in log rate.
+
+    Parameters
+    ----------
+    e : ndarray (N, K)
+    grid : ndarray (K,)
+        Geometric.
+    v : ndarray (N,)
+        Rates, clipped to the grid.
+
+    Returns
+    -------
+    ndarray (N,)
+    """
+    lr = math.log(grid[1] / grid[0])
+    u = np.clip(np.log(np.maximum(v, grid[0]) / grid[0]) / lr, 0.0, len(grid) - 1.0)
+    k = np.minimum(u.astype(np.intp), len(grid) - 2)
+    f = u - k
+    rows = np.arange(len(v))
+    return e[rows, k] * (1.0 - f) + e[rows, k + 1] * f
+
+
+def choose_rates(e: np.ndarray, lo: np.ndarray, hi: np.ndarray, ds: np.ndarray, starts: np.ndarray, grid: np.ndarray, cap: np.ndarray,
+                 objective: str, weight_w: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """The rate of each chunk that minimises its cost, from per-sample tables.
+
+    Parameters
+    ----------
+    e : ndarray (N, K)
+        Each sample's energy per unit (J/m, or J/rad turning in place) at the rates
+        ``grid``.
+    lo, hi : ndarray (N,)
+        Each sample's feasible rates.
+    ds : ndarray (N,)
+        Length (or angle) each sample stands for.
+    starts : ndarray of int
+        First sample of each chunk.
+    grid : ndarray (K,)
+        Geometric rates.
+    cap : ndarray (chunks,)
+        Highest rate of each chunk (the speed cap; ``inf`` turning in place).
+    objective : str
+        ``"time"`` (and ``"length"``): the fastest feasible rate; ``"energy"``: the least
+        energy; ``"weighted"``: the least ``E + weight_w T``.
+    weight_w : float
+        Price of a second [J/s] of the weighted objective.
+
+    Returns
+    -------
+    rate : ndarray (chunks,)
+        1 where infeasible (so that costs stay finite).
+    ok : ndarray of bool (chunks,)
+        Feasible at some rate.
+    """
+    lo_c = np.maximum.reduceat(lo, starts)
+    top = np.minimum(np.minimum(np.minimum.reduceat(hi, starts), cap), grid[-1])
+    ok = top >= np.maximum(lo_c, MIN_SPEED)
+    if objective in ("time", "length"):
+        return np.where(ok, top, 1.0), ok
+    n_of = np.diff(np.append(starts, len(ds)))
+    chunk = np.repeat(np.arange(len(starts)), n_of)
+    Ec = np.add.reduceat(ds[:, None] * e, starts, axis=0)
+    E_top = np.add.reduceat(ds * interp_rate(e, grid, top[chunk]), starts)
+    if objective == "weighted":
+        L = np.add.reduceat(ds, starts)
+        Ec = Ec + weight_w * L[:, None] / grid[None, :]
+        E_top = E_top + weight_w * L / np.where(top > 0, top, 1.0)
+    allowed = (grid[None, :] >= lo_c[:, None]) & (grid[None, :] <= top[:, None])
+    Em = np.where(allowed, Ec, np.inf)
+    k = np.argmin(Em, axis=1)
+    rows = np.arange(len(starts))
+    best = Em[rows, k]
+    # a parabola through the best grid point and its allowed neighbours (in log rate)
+    kk = np.clip(k, 1, len(grid) - 2)
+    a, b, c = Em[rows, kk - 1], Em[rows, kk], Em[rows, kk + 1]
+    curv = a - 2.0 * b + c
+    inner = (kk == k) & np.isfinite(a) & np.isfinite(c) & (curv > 0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        du = np.where(inner, np.clip(0.5 * (a - c) / np.where(inner, curv, 1.0), -1.0, 1.0), 0.0)
+    lr = math.log(grid[1] / grid[0])
+    v = grid[k] * np.exp(du * lr)
+    v = np.where(E_top <= best, top, np.clip(v, np.maximum(lo_c, MIN_SPEED), top))
+    return np.where(ok, v, 1.0), ok
+
+
 class ArcModel:
     """The vehicle on one map: fast per-sample motor model and exact re-evaluation.
 
@@ -259,15 +383,170 @@ class ArcModel:
         speed assignment (``exact_speeds``) alike, so that the route is driven at the
         speeds its planned cost assumed (a different reserve there ranked routes
         differently from the exact model: docs/planner.md).
+    robot : RobotModel, optional
+        The calibrated robot (``skidsteer.model.robot``): its effects that draw power take
+        part in every evaluation (tables, speeds, exact energy and limits); reporting-only
+        effects are left out.
     """
 
-    def __init__(self, vehicle: Vehicle, tmap: TerrainMap, margin: float = DEFAULT_MARGIN) -> None:
+    def __init__(self, vehicle: Vehicle, tmap: TerrainMap, margin: float = DEFAULT_MARGIN, robot: "RobotModel | None" = None) -> None:
         self.vehicle = vehicle
         self.map = tmap
         self.margin = margin
+        self.robot = robot
+        #: the effects in every evaluation (empty: the chapter's model)
+        self.effects = tuple(robot.drawing_effects) if robot is not None else ()
+        self.values = dict(robot.values) if robot is not None else {}
+        self.law = robot.law if robot is not None else "exponential"
         self.fast = [FastModel.build(vehicle, t, check_points=0) for t in tmap.terrains]
         self.alpha = np.array([t.alpha for t in tmap.terrains])
         self.raster = raster(tmap)
+
+    # ------------------------------------------------------------------ with effects
+    def states(self, tid: np.ndarray, omega_l: np.ndarray, omega_r: np.ndarray, pitch: np.ndarray, exact: bool = False,
+               resistance: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[PW.MotorState, PW.MotorState]:
+        """Steady states of both motors with the model's effects (``robot.steady_wheels``).
+
+        Parameters
+        ----------
+        tid : ndarray of int (N,)
+            Terrain index on the map.
+        omega_l, omega_r : ndarray (N,)
+            Wheel speeds [rad/s].
+        pitch : ndarray (N,)
+            Grade along the heading [rad].
+        exact : bool
+            The chapter's resistance by its quadrature (else the fast path's table).
+        resistance : (ndarray (N,), ndarray (N,)), optional
+            The chapter's resistance at even loads already computed (at the base pitch:
+            flat when a ``grade`` effect is in the model).
+
+        Returns
+        -------
+        left, right : MotorState
+            Arrays (N,).
+        """
+        from skidsteer.model.robot import steady_wheels
+
+        n = len(omega_l)
+        out = {side: {f: np.empty(n) for f in _STATE_FIELDS} for side in ("left", "right")}
+        for k in np.unique(tid):
+            sel = np.flatnonzero(tid == k)
+            if resistance is not None:
+                res = (lambda a, b, p, ld, s=sel: (resistance[0][s], resistance[1][s]))
+            elif exact:
+                res = None
+            else:
+                res = self.fast[k].resistance_loads
+            L, R = steady_wheels(self.vehicle, self.map.terrains[k], omega_l[sel], omega_r[sel], pitch=pitch[sel], effects=self.effects,
+                                 values=self.values, law=self.law, resistance=res)
+            for side, ms in (("left", L), ("right", R)):
+                for f in _STATE_FIELDS:
+                    out[side][f][sel] = getattr(ms, f)
+        return PW.MotorState(**out["left"]), PW.MotorState(**out["right"])
+
+    def _base_resistance(self, tid: np.ndarray, w1l: np.ndarray, w1r: np.ndarray, pitch: np.ndarray, exact: bool) -> tuple[np.ndarray, np.ndarray] | None:
+        """The chapter's even-load resistance at unit rates (rate independent), or None when
+        an effect changes the loads (then it depends on the effects' loads)."""
+        from skidsteer.model.effect_api import has_hook
+        from skidsteer.model.dynamics import resistance_torques
+        from skidsteer.model.robot import _is_grade
+
+        if not exact or any(has_hook(e, "loads") for e in self.effects):
+            return None  # the fast path's table takes any load split at every call
+        base = np.zeros_like(pitch) if any(_is_grade(e) for e in self.effects) else pitch
+        tl, tr = np.empty(len(w1l)), np.empty(len(w1l))
+        for k in np.unique(tid):
+            sel = tid == k
+            tl[sel], tr[sel] = resistance_torques(w1l[sel], w1r[sel], self.vehicle, self.map.terrains[k], pitch=base[sel], law=self.law)
+        return tl, tr
+
+    def rate_table(self, tid: np.ndarray, w1l: np.ndarray, w1r: np.ndarray, pitch: np.ndarray, rates: np.ndarray, margin: float | None = None,
+                   exact: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """Energy per unit rate and feasibility of each sample at each rate, with the effects.
+
+        Parameters
+        ----------
+        tid : ndarray of int (N,)
+        w1l, w1r : ndarray (N,)
+            Wheel speeds per unit rate (per m/s, or per rad/s turning in place).
+        pitch : ndarray (N,)
+        rates : ndarray (K,) or (N, K)
+            Rates [m/s or rad/s], positive.
+        margin : float, optional
+            Reserve of every limit (default the model's).
+        exact : bool
+            The chapter's resistance by its quadrature.
+
+        Returns
+        -------
+        e : ndarray (N, K)
+            Energy drawn per unit [J/m or J/rad]: ``(sigma(P_l) + sigma(P_r)) / rate``.
+        feasible : ndarray of bool (N, K)
+            Every limit within ``1 - margin`` of itself, on what the motors draw.
+        """
+        m = self.margin if margin is None else margin
+        N = len(w1l)
+        R = np.broadcast_to(np.asarray(rates, float), (N, np.shape(rates)[-1]))
+        K = R.shape[1]
+        res = self._base_resistance(tid, w1l, w1r, pitch, exact)
+        if res is not None:
+            res = (np.repeat(res[0], K), np.repeat(res[1], K))
+        L, Rs = self.states(np.repeat(tid, K), (w1l[:, None] * R).ravel(), (w1r[:, None] * R).ravel(), np.repeat(pitch, K), exact=exact, resistance=res)
+        P = PW.total_power(L.P, Rs.P, self.vehicle)
+        e = (P / R.ravel()).reshape(N, K)
+        return e, within_limits(L, Rs, self.vehicle, 1.0 - m).reshape(N, K)
+
+    def rate_bounds(self, tid: np.ndarray, w1l: np.ndarray, w1r: np.ndarray, pitch: np.ndarray, grid: np.ndarray, feasible: np.ndarray,
+                    margin: float | None = None, exact: bool = False, steps: int = 14) -> tuple[np.ndarray, np.ndarray]:
+        """The feasible rates ``[lo, hi]`` of each sample, from its feasibility on the grid
+        refined by bisection at both ends.
+
+        The feasible set is taken as one interval (the limits that bind grow with the
+        rate at the top, and regenerated power or a low-speed current at the bottom).
+
+        Parameters
+        ----------
+        tid, w1l, w1r, pitch : ndarray (N,)
+            As :meth:`rate_table`.
+        grid : ndarray (K,)
+        feasible : ndarray of bool (N, K)
+            From :meth:`rate_table` on ``grid``.
+        margin : float, optional
+        exact : bool
+        steps : int
+            Bisection steps (each halves the bracket of one grid step).
+
+        Returns
+        -------
+        lo, hi : ndarray (N,)
+            ``lo = 0`` when the lowest grid rate is feasible, ``hi = inf`` when the highest
+            is; ``lo > hi`` where no grid rate is.
+        """
+        N, K = feasible.shape
+        anyf = feasible.any(axis=1)
+        kmax = K - 1 - np.argmax(feasible[:, ::-1], axis=1)
+        kmin = np.argmax(feasible, axis=1)
+        lo = np.where(kmin == 0, 0.0, grid[kmin])
+        hi = np.where(kmax == K - 1, math.inf, grid[kmax])
+        for end in ("hi", "lo"):
+            sel = np.flatnonzero(anyf & ((kmax < K - 1) if end == "hi" else (kmin > 0)))
+            if sel.size == 0:
+                continue
+            good = grid[kmax[sel]] if end == "hi" else grid[kmin[sel]]
+            bad = grid[kmax[sel] + 1] if end == "hi" else grid[kmin[sel] - 1]
+            for _ in range(steps):
+                mid = np.sqrt(good * bad)
+                _, f = self.rate_table(tid[sel], w1l[sel], w1r[sel], pitch[sel], mid[:, None], margin, exact)
+                f = f[:, 0]
+                good, bad = np.where(f, mid, good), np.where(f, bad, mid)
+            if end == "hi":
+                hi[sel] = good
+            else:
+                lo[sel] = good
+        lo = np.where(anyf, lo, 1.0)
+        hi = np.where(anyf, hi, -math.inf)
+        return lo, hi
 
     # ------------------------------------------------------------------ fast path
     def lines(self, smp: Samples, margin: float | None = None, exact_map: bool = False, where: tuple[np.ndarray, np.ndarray] | None = None) -> SampleLines:
@@ -342,6 +621,11 @@ class ArcModel:
         at every sample: moving samples at linear speed ``rate`` [m/s], turn-in-place
         samples at yaw rate ``rate`` [rad/s] (magnitude; the sign is the turn's). Returns
         the per-sample states of the left and right motors and the limits violated."""
+        if self.effects:
+            w1l, w1r = self._unit_wheel_speeds(smp, tid)
+            left, right = self.states(tid, w1l * rate, w1r * rate, pitch, exact=True)
+            viol = check_limits(left, right, self.vehicle, at=smp.s, roles=roles_from_speeds(left.omega, right.omega))
+            return left, right, viol
         n = len(smp.x)
         out = {side: {f: np.empty(n) for f in _STATE_FIELDS} for side in ("left", "right")}
         viol: list[Violation] = []
@@ -367,7 +651,26 @@ class ArcModel:
                 viol += check_limits(st.left, st.right, self.vehicle, at=smp.s[sel], roles=roles_from_speeds(st.left.omega, st.right.omega))
         return PW.MotorState(**out["left"]), PW.MotorState(**out["right"]), viol
 
-    def exact_speeds(self, pieces: Sequence[Piece], cap_mps: float, margin: float | None = None, ds: float = 0.05, chunk_m: float = DEFAULT_CHUNK_M) -> np.ndarray:
+    def _unit_wheel_speeds(self, smp: Samples, tid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Wheel speeds [rad/s] of every sample at unit rate (1 m/s moving, 1 rad/s
+        turning in place), in the vehicle's frame (backwards: speed -1 on the commanded
+        radius ``-1/(alpha kappa)``), as ``_exact_states`` commands them."""
+        veh = self.vehicle
+        alpha = self.alpha[tid]
+        tip = smp.dpsi != 0
+        sgn = np.where(smp.reverse, -1.0, 1.0) if smp.reverse.size else np.ones(len(smp.x))
+        kap = smp.curvature * sgn
+        rc = np.where(kap == 0, math.inf, 1.0 / (alpha * np.where(kap == 0, 1.0, kap)))
+        wl, wr = commanded_wheel_speeds(sgn, rc, veh.r, veh.B)
+        wl, wr = np.array(wl, float), np.array(wr, float)
+        if tip.any():
+            # turn in place: the command is alpha times the actual yaw rate (eq 3)
+            tl, tr = point_turn_wheel_speeds(alpha[tip] * np.sign(smp.dpsi[tip]), veh.r, veh.B)
+            wl[tip], wr[tip] = tl, tr
+        return wl, wr
+
+    def exact_speeds(self, pieces: Sequence[Piece], cap_mps: float, margin: float | None = None, ds: float = 0.05, chunk_m: float = DEFAULT_CHUNK_M,
+                     objective: str = "time", weight_w: float = 0.0) -> np.ndarray:
         """Highest feasible speed of each chunk by the exact model.
 
         Torques from ``steady_state`` on the exact map, every ``ds`` metres, with ``margin`` of
@@ -386,6 +689,13 @@ class ArcModel:
             Sample spacing [m].
         chunk_m : float
             Longest chunk [m].
+        objective : str
+            With the robot's effects, each chunk's rate minimises this objective's cost
+            (:func:`choose_rates`: the least energy for ``"energy"``, the fastest for
+            ``"time"``); without effects the fastest feasible rate is optimal for every
+            objective (module docstring) and this is not read.
+        weight_w : float
+            Price of a second [J/s] of the ``"weighted"`` objective.
 
         Returns
         -------
@@ -397,6 +707,16 @@ class ArcModel:
         smp = sample_pieces(pieces, ds=ds, chunk_m=chunk_m)
         tid = self.map.terrain_index(smp.x, smp.y)
         pitch = self.map.pitch(smp.x, smp.y, smp.heading)
+        if self.effects:
+            w1l, w1r = self._unit_wheel_speeds(smp, tid)
+            grid = rate_grid(max(cap_mps, TURN_RATE_MAX))
+            e, feas = self.rate_table(tid, w1l, w1r, pitch, grid, margin, exact=True)
+            lo, hi = self.rate_bounds(tid, w1l, w1r, pitch, grid, feas, margin, exact=True)
+            cs = smp.chunk_starts
+            cap = np.where(smp.dpsi[cs] != 0, math.inf, cap_mps)
+            amount = np.where(smp.dpsi != 0, np.abs(smp.dpsi), smp.ds)
+            v, ok = choose_rates(e, lo, hi, amount, cs, grid, cap, objective, weight_w)
+            return np.where(ok, v, np.nan)
         # torques do not depend on the speed (nor on the yaw rate): unit rates give the
         # wheel speeds per unit rate and the torques
         left, right, _ = self._exact_states(smp, np.ones(len(smp.x)), tid, pitch)
@@ -505,4 +825,4 @@ class ExactEvaluation(PW.PerSide):
         return {"left": float(np.max(self.P_l)), "right": float(np.max(self.P_r))}
 
 
-__all__ = ["Piece", "Samples", "sample_pieces", "ArcModel", "SampleLines", "speed_interval", "ExactEvaluation", "DEFAULT_DS_M", "DEFAULT_CHUNK_M", "MIN_SPEED", "TURN_DPSI_RAD"]
+__all__ = ["rate_grid", "interp_rate", "choose_rates", "RATE_GRID_N", "TURN_RATE_MAX", "Piece", "Samples", "sample_pieces", "ArcModel", "SampleLines", "speed_interval", "ExactEvaluation", "DEFAULT_DS_M", "DEFAULT_CHUNK_M", "MIN_SPEED", "TURN_DPSI_RAD"]

@@ -34,7 +34,7 @@ from skidsteer.model.kinematics import arc_pose, wheel_speeds_from_curvature
 from skidsteer.model.params import G
 from skidsteer.model.steady import turn_in_place_wheel_speeds
 
-from .arcs import DEFAULT_CHUNK_M, DEFAULT_DS_M, MIN_SPEED, TURN_DPSI_RAD, ArcModel, Piece, speed_interval
+from .arcs import DEFAULT_CHUNK_M, DEFAULT_DS_M, MIN_SPEED, TURN_DPSI_RAD, TURN_RATE_MAX, ArcModel, Piece, choose_rates, interp_rate, rate_grid, speed_interval
 from .dubins import shortest
 
 OBJECTIVES = ("energy", "time", "weighted", "length")
@@ -260,7 +260,7 @@ class LocalPlanner:
         self.evaluations = 0  # connections computed (cache misses)
         self.evaluation_s = 0.0  # time spent computing them [s]
         self.energy_per_m_lb, self.speed_ub = self._bounds()
-        self._tables = EdgeTables.build(model, self.radii_m)
+        self._tables = EdgeTables.build(model, self.radii_m, rate_top=max(self.max_speed_mps, self.speed_mps or 0.0, TURN_RATE_MAX))
         self._lines = self._energy_lines()
         self._flat = not model.map.has_elevation
         if self._flat:  # no climb: the best line is the one without a grade term
@@ -308,14 +308,24 @@ class LocalPlanner:
         # driving rows only; backwards ones only where reversing is allowed
         mv = tb.moving_rows() & (~back if not self.reverse else True)
         lo, hi, al, cl, ar, cr = tb.table[mv].T
-        if self.speed_mps is None:
+        if tb.e_grid is not None:
+            # with effects: the least energy per metre at any feasible rate of the row (the
+            # chunk's rate is one of them), a lower bound whatever the rate chosen
+            g = tb.rate_grid
+            allowed = (g[None, :] >= lo[:, None]) & (g[None, :] <= np.minimum(hi, self.max_speed_mps if self.speed_mps is None else self.speed_mps)[:, None])
+            ok = allowed.any(axis=1)
+            e_rows = np.min(np.where(allowed, tb.e_grid[mv], np.inf), axis=1)
+            v = np.ones(hi.shape)
+        elif self.speed_mps is None:
             v = np.minimum(hi, self.max_speed_mps)
             ok = v >= np.maximum(lo, MIN_SPEED)
         else:
             v = np.full(hi.shape, self.speed_mps)
             ok = (lo <= v) & (v <= hi)
         v = np.where(ok, v, 1.0)
-        if tb.recover:
+        if tb.e_grid is not None:
+            e = np.where(ok, e_rows, 0.0)
+        elif tb.recover:
             e = al + ar + (cl + cr) / v
         else:
             e = np.maximum(al + cl / v, 0.0) + np.maximum(ar + cr / v, 0.0)
@@ -496,13 +506,17 @@ class LocalPlanner:
             return [self._no_motion(a, ws) for a, _, ws in queries]
         sm = self._sample(pc)
         row, free = self._table_rows(sm, pc)
-        v_c, ok_c = self._chunk_speeds(row, sm.starts, sm.turn)
-        _, _, al, cl, ar, cr = self._tables.table[row].T
-        v = v_c[sm.chunk]
-        if self._tables.recover:
-            e = sm.ds * (al + ar + (cl + cr) / v)
+        if self._tables.e_grid is not None:
+            v_c, ok_c, e = self._effect_chunks(row, sm)
+            v = v_c[sm.chunk]
         else:
-            e = sm.ds * (np.maximum(al + cl / v, 0.0) + np.maximum(ar + cr / v, 0.0))
+            v_c, ok_c = self._chunk_speeds(row, sm.starts, sm.turn)
+            v = v_c[sm.chunk]
+            _, _, al, cl, ar, cr = self._tables.table[row].T
+            if self._tables.recover:
+                e = sm.ds * (al + ar + (cl + cr) / v)
+            else:
+                e = sm.ds * (np.maximum(al + cl / v, 0.0) + np.maximum(ar + cr / v, 0.0))
         nw = len(words)
         cand = pc.word[sm.piece]
         E = np.bincount(cand, weights=e, minlength=nw)
@@ -625,6 +639,26 @@ class LocalPlanner:
             row = row + np.minimum(np.maximum(np.rint((g + tb.g_max) * tb.inv_dg).astype(np.intp), 0), tb.n_grade - 1)
         return row, free
 
+    def _effect_chunks(self, row: np.ndarray, sm: "_EdgeSamples") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """With the robot's effects: each chunk's rate (``arcs.choose_rates`` on the rows'
+        tabulated energy per unit; a fixed ``speed_mps`` where given, turns in place at
+        their own best rate), whether it is feasible, and each sample's energy [J]."""
+        tb = self._tables
+        lo, hi = tb.table[row, 0], tb.table[row, 1]
+        eg = tb.e_grid[row]
+        turn_c = sm.turn[sm.starts]
+        cap = np.where(turn_c, math.inf, self.max_speed_mps)
+        objective = self.objective if self.objective != "length" else "time"
+        v_c, ok_c = choose_rates(eg, lo, hi, sm.ds, sm.starts, tb.rate_grid, cap, objective, self.weight_w)
+        if self.speed_mps is not None:
+            lo_c = np.maximum.reduceat(lo, sm.starts)
+            hi_c = np.minimum.reduceat(hi, sm.starts)
+            fixed_ok = (lo_c <= self.speed_mps) & (self.speed_mps <= hi_c)
+            v_c = np.where(turn_c, v_c, np.where(fixed_ok, self.speed_mps, 1.0))
+            ok_c = np.where(turn_c, ok_c, fixed_ok)
+        e = sm.ds * interp_rate(eg, tb.rate_grid, v_c[sm.chunk])
+        return v_c, ok_c, e
+
     def _chunk_speeds(self, row: np.ndarray, starts: np.ndarray, turn: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The speed of each chunk (its highest feasible speed within the cap, or the fixed
         speed; a turn in place: its highest feasible yaw rate [rad/s]) and whether it is
@@ -703,6 +737,12 @@ class EdgeTables:
     tip_cw: int = -1
     #: curvature id of the first backwards row (straight backwards; + forward id)
     rev0: int = -1
+    #: with the robot's effects: the rates [m/s or rad/s] of ``e_grid`` (geometric) ...
+    rate_grid: np.ndarray | None = None
+    #: ... and each row's energy per unit [J/m or J/rad] at them, from the steady states
+    #: with every effect (``ArcModel.rate_table``); ``lo, hi`` then come from the same
+    #: states (``ArcModel.rate_bounds``) and the ``a, c`` columns are not used
+    e_grid: np.ndarray | None = None
 
     DG = 0.0005
 
@@ -724,7 +764,7 @@ class EdgeTables:
         return 0 <= i < self.nx and 0 <= j < self.ny and bool(self.free[j * self.nx + i])
 
     @classmethod
-    def build(cls, model: ArcModel, radii_m: Sequence[float]) -> "EdgeTables":
+    def build(cls, model: ArcModel, radii_m: Sequence[float], rate_top: float = TURN_RATE_MAX) -> "EdgeTables":
         """The tables of a model's map for the candidate radii.
 
         Parameters
@@ -732,6 +772,9 @@ class EdgeTables:
         model : ArcModel
         radii_m : sequence of float
             Candidate turning radii [m] (geometric, positive).
+        rate_top : float
+            With the robot's effects: the highest rate tabulated [m/s and rad/s] (the speed
+            cap or more).
 
         Returns
         -------
@@ -744,6 +787,8 @@ class EdgeTables:
         grades = np.linspace(-g_max, g_max, n_grade)
         pitch = np.arctan(grades)
         rows = []
+        e_rows = []
+        grid = rate_grid(rate_top) if model.effects else None
         for k, fm in enumerate(model.fast):
             kc = model.alpha[k] * kap
             # turn in place at unit yaw rate, CCW then CW (curvature ids len(kap), +1);
@@ -758,6 +803,13 @@ class EdgeTables:
             tl, tr = fm.resistance(w1l, w1r, p)
             grav, _ = gravity_torques(veh, p)
             tl, tr = tl + grav, tr + grav
+            if grid is not None:  # the effects: tabulated on rates, the limits on what is drawn
+                tid = np.full(w1l.shape, k, np.intp)
+                e, feas = model.rate_table(tid, w1l, w1r, p, grid)
+                lo, hi = model.rate_bounds(tid, w1l, w1r, p, grid, feas)
+                e_rows.append(e)
+                rows.append(np.column_stack([lo, hi] + [np.zeros(lo.shape)] * 4))
+                continue
             lo, hi = speed_interval(veh, w1l, w1r, tl, tr, 1.0 - model.margin)
             # power = a v + c per motor: mechanical part per m/s of speed, copper part
             rows.append(np.column_stack([lo, hi, PW.mechanical_power(tl, w1l, veh), PW.electrical_power(tl, veh), PW.mechanical_power(tr, w1r, veh), PW.electrical_power(tr, veh)]))
@@ -766,7 +818,7 @@ class EdgeTables:
         return cls(
             np.vstack(rows), len(model.fast), 2 * len(kap) + 2, n_grade, g_max, (n_grade - 1) / (2 * g_max) if n_grade > 1 else 0.0,
             rs.x0, rs.y0, 1.0 / rs.res_m, nx, ny, rs.free.ravel().copy(), rs.terrain.ravel().astype(np.intp), rs.gx.ravel().copy(), rs.gy.ravel().copy(),
-            bool(veh.recover_regen), len(kap), len(kap) + 1, len(kap) + 2,
+            bool(veh.recover_regen), len(kap), len(kap) + 1, len(kap) + 2, grid, np.vstack(e_rows) if e_rows else None,
         )
 
     def moving_rows(self) -> np.ndarray:
