@@ -248,8 +248,40 @@ def min_feasible_radius(
     return hi, note
 
 
+def _effect_speed_interval(vehicle: Vehicle, terrain: Terrain, radius: float, pitch: float, law: str, effects: Any, values: Any) -> SpeedInterval:
+    """Feasible steady speeds with a robot's effects: a geometric scan of speeds, each end
+    refined by bisection (with effects the torques depend on the speed, so the chapter's
+    affine interval does not hold)."""
+    import numpy as np
+
+    from .limits import within_limits
+
+    top = vehicle.omega_max * vehicle.r * 1.05 if math.isfinite(vehicle.omega_max) else 5.0
+    v = np.geomspace(1e-3, top, 400)
+
+    def ok(x: Any) -> Any:
+        st = steady_state(vehicle, terrain, x, radius, pitch=pitch, law=law, effects=effects, values=values)  # type: ignore[arg-type]
+        return within_limits(st.left, st.right, vehicle)
+
+    f = ok(v)
+    if not f.any():
+        return SpeedInterval(1.0, -math.inf, None, None)
+    i0, i1 = int(np.argmax(f)), len(f) - 1 - int(np.argmax(f[::-1]))
+
+    def bisect(good: float, bad: float) -> float:
+        for _ in range(40):
+            mid = math.sqrt(good * bad)
+            good, bad = (mid, bad) if bool(ok(np.array([mid]))[0]) else (good, mid)
+        return good
+
+    lo = 0.0 if i0 == 0 else bisect(float(v[i0]), float(v[i0 - 1]))
+    hi = math.inf if i1 == len(v) - 1 else bisect(float(v[i1]), float(v[i1 + 1]))
+    return SpeedInterval(lo, hi, None, None)
+
+
 def check_arc(
-    vehicle: Vehicle, terrain: Terrain, speed: float, radius: float, *, pitch: float = 0.0, law: str = "exponential"
+    vehicle: Vehicle, terrain: Terrain, speed: float, radius: float, *, pitch: float = 0.0, law: str = "exponential",
+    effects: Any = (), values: Any = None,
 ) -> ArcCheck:
     """Feasibility of steady motion at a commanded speed on a commanded radius.
 
@@ -266,6 +298,11 @@ def check_arc(
         Grade along the heading [rad].
     law : str
         Friction law.
+    effects, values : sequence of effects, mapping, optional
+        A calibrated robot's effects and values: the state and its limits are those of
+        what the motors draw with them (``robot.steady_wheels``), and the speed interval
+        is scanned (with effects the torques depend on the speed); the smallest radius
+        stays the chapter's model's (``radius_note`` says so).
 
     Returns
     -------
@@ -282,11 +319,17 @@ def check_arc(
         raise InputError(f"speed {speed}: give a forward speed (>= 0); reversing is the same arc mirrored", param="speed")
     if radius == 0:
         raise InputError("radius 0 is a point turn (zero linear speed); give a non-zero radius", param="radius")
-    st = steady_state(vehicle, terrain, speed, radius, pitch=pitch, law=law)  # type: ignore[arg-type]
+    drawing = [e for e in effects or () if not getattr(e, "reporting_only", False)]
+    st = steady_state(vehicle, terrain, speed, radius, pitch=pitch, law=law, effects=drawing, values=values)  # type: ignore[arg-type]
     viol = tuple(st.violations(0))
-    interval = arc_speed_interval(vehicle, terrain, radius, pitch=pitch, law=law)
+    if drawing:
+        interval = _effect_speed_interval(vehicle, terrain, radius, pitch, law, drawing, values)
+    else:
+        interval = arc_speed_interval(vehicle, terrain, radius, pitch=pitch, law=law)
     vmax = None if interval.empty else interval.hi
     rmin, note = min_feasible_radius(vehicle, terrain, speed, sign=1.0 if radius > 0 else -1.0, pitch=pitch, law=law)
+    if drawing:
+        note = (note + "; " if note else "") + "the chapter's model without the effects"
     pt = st.points()[0]
     pt.pop("violations", None)
     return ArcCheck(float(speed), float(radius), float(pitch), not viol, viol, interval, vmax, rmin, note, pt)

@@ -77,12 +77,11 @@ def steady_wheels(
     law: FrictionLaw = "exponential",
     quadrature: Quadrature = DEFAULT_QUADRATURE,
     reported: bool = False,
-    resistance: Callable[[Any, Any, Any], tuple[Any, Any]] | None = None,
+    resistance: Callable[[Any, Any, Any, Any], tuple[Any, Any]] | None = None,
 ) -> tuple[PW.MotorState, PW.MotorState]:
     """Each motor's steady state at constant wheel speeds with the effects' hooks applied.
 
-    ``loads`` -> resistance (eqs 20-25) -> ``+ G(pitch)`` -> ``torques`` -> current and
-    voltage (eqs 36, 27) -> ``electrical``; ``P = U i``.
+    :func:`wheel_states` at zero wheel acceleration (eq 48 with the effects).
 
     Parameters
     ----------
@@ -112,22 +111,63 @@ def steady_wheels(
         ``tau`` [N m] (required wheel torque), ``omega`` [rad/s], ``i`` [A], ``U`` [V],
         ``P = U i`` [W]; numpy arrays (N,) or CasADi expressions.
     """
+    return wheel_states(vehicle, terrain, omega_l, omega_r, 0.0, 0.0, pitch=pitch, effects=effects, values=values, law=law,
+                        quadrature=quadrature, reported=reported, resistance=resistance)
+
+
+def wheel_states(
+    vehicle: Vehicle,
+    terrain: Terrain,
+    omega_l: Any,
+    omega_r: Any,
+    domega_l: Any = 0.0,
+    domega_r: Any = 0.0,
+    *,
+    pitch: Any = 0.0,
+    effects: Sequence[Any] = (),
+    values: Mapping[str, float] | None = None,
+    law: FrictionLaw = "exponential",
+    quadrature: Quadrature = DEFAULT_QUADRATURE,
+    reported: bool = False,
+    resistance: Callable[[Any, Any, Any, Any], tuple[Any, Any]] | None = None,
+) -> tuple[PW.MotorState, PW.MotorState]:
+    """Each motor's state at wheel speeds and accelerations with the effects' hooks applied.
+
+    ``loads`` -> resistance (eqs 20-25) -> ``M domega + tau_Res + G(pitch)`` (eq 26) ->
+    ``torques`` -> current and voltage (eqs 36, 27) -> ``electrical``; ``P = U i``. The
+    points carry no history: a time-dependent effect is at its equilibrium (``STEADY``).
+
+    Parameters
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+    omega_l, omega_r : array_like (N,) or CasADi scalar
+        Wheel speeds [rad/s].
+    domega_l, domega_r : array_like (N,) or float or CasADi scalar
+        Wheel accelerations [rad/s^2].
+    pitch, effects, values, law, quadrature, reported, resistance
+        As :func:`steady_wheels`.
+
+    Returns
+    -------
+    left, right : MotorState
+    """
     from .effects import apply_electrical, combined_loads, extra_torques
 
-    symbolic = any(is_symbolic(a) for a in (omega_l, omega_r, pitch))
+    symbolic = any(is_symbolic(a) for a in (omega_l, omega_r, pitch, domega_l, domega_r))
     if symbolic:
-        wl, wr, th = omega_l, omega_r, pitch
+        wl, wr, th, al, ar = omega_l, omega_r, pitch, domega_l, domega_r
         zero: Any = 0.0
     else:
-        wl, wr, th = (a.ravel() for a in np.broadcast_arrays(np.asarray(omega_l, float), np.asarray(omega_r, float), np.asarray(pitch, float)))
+        wl, wr, th, al, ar = (a.ravel() for a in np.broadcast_arrays(*(np.asarray(x, float) for x in (omega_l, omega_r, pitch, domega_l, domega_r))))
         zero = np.zeros(wl.shape)
     fx = [e for e in effects if reported or not getattr(e, "reporting_only", False)]
     if not fx:
         res = None if resistance is None else resistance(wl, wr, th, EVEN_LOADS)
-        tl, tr = inverse_dynamics(wl, wr, 0.0, 0.0, vehicle, terrain, pitch=th, law=law, quadrature=quadrature, resistance=res)
+        tl, tr = inverse_dynamics(wl, wr, al, ar, vehicle, terrain, pitch=th, law=law, quadrature=quadrature, resistance=res)
         return PW.motor_state(tl, wl, vehicle), PW.motor_state(tr, wr, vehicle)
     vals = effect_values(fx, values, vehicle, terrain)
-    ctx = StepContext(zero, wl, wr, zero, zero, th, vehicle, terrain, {STEADY: True})
+    # no history here: a time-dependent effect is at its equilibrium (STEADY)
+    ctx = StepContext(zero, wl, wr, al, ar, th, vehicle, terrain, {STEADY: True})
     loads = combined_loads(fx, ctx, vals)
     # a fitted grade effect supplies gravity and the cos(pitch) loads itself (module doc)
     base_pitch: Any = 0.0 if any(_is_grade(e) for e in fx) else th
@@ -135,7 +175,7 @@ def steady_wheels(
         res = resistance(wl, wr, base_pitch, loads)
     else:
         res = resistance_torques(wl, wr, vehicle, terrain, pitch=base_pitch, law=law, loads=loads, quadrature=quadrature)
-    tl, tr = inverse_dynamics(wl, wr, 0.0, 0.0, vehicle, terrain, pitch=base_pitch, resistance=res)
+    tl, tr = inverse_dynamics(wl, wr, al, ar, vehicle, terrain, pitch=base_pitch, resistance=res)
     dl, dr = extra_torques(fx, ctx, vals)
     tl, tr = tl + dl, tr + dr
     i_l, i_r = PW.current(tl, vehicle), PW.current(tr, vehicle)
@@ -275,6 +315,46 @@ class RobotModel:
                 "values": {k: float(v) for k, v in self.values.items()}, "source": self.source}
 
 
+def params_effects(path: str | None) -> tuple[tuple[Any, ...], dict[str, float], list[str]]:
+    """The effects of a parameter file's ``[effects]``, with their values.
+
+    Parameters
+    ----------
+    path : str or None
+        The parameter file (None: none).
+
+    Returns
+    -------
+    effects : tuple of effects
+        The library effects the file names, in its order (reporting-only ones included:
+        :func:`steady_wheels` leaves them out of what the motors draw).
+    values : dict of str to float
+        Their fitted values.
+    notes : list of str
+        What is in the model's energy, what is reporting-only, and names that are not
+        library effects (left out, said so).
+    """
+    from .effects import candidates
+    from .params_file import read_params_effects
+
+    if not path:
+        return (), {}, []
+    names, values = read_params_effects(path)
+    lib = candidates()
+    effects = tuple(lib[n] for n in names if n in lib)
+    notes = []
+    drawing = [e.name for e in effects if not getattr(e, "reporting_only", False)]
+    reporting = [e.name for e in effects if getattr(e, "reporting_only", False)]
+    unknown = [n for n in names if n not in lib]
+    if drawing:
+        notes.append(f"{path}: effects {', '.join(drawing)} are in the model (torques, currents, power, limits)")
+    if reporting:
+        notes.append(f"{path}: effects {', '.join(reporting)} are a report of the drive, left out of what the motors draw")
+    if unknown:
+        notes.append(f"{path}: effects {', '.join(unknown)} are not library effects: left out of the model")
+    return effects, dict(values), notes
+
+
 def robot_from_params_file(path: str, vehicle: Vehicle, terrains: Sequence[Terrain] = (), terrain_name: str | None = None,
                            law: FrictionLaw = "exponential") -> RobotModel:
     """The robot a parameter file describes.
@@ -323,4 +403,4 @@ def robot_from_params_file(path: str, vehicle: Vehicle, terrains: Sequence[Terra
     return RobotModel(veh, out, effects, dict(values), (fitted,) if fitted else (), unc, law, str(path))
 
 
-__all__ = ["RobotModel", "steady_wheels", "require_casadi", "effect_values", "robot_from_params_file"]
+__all__ = ["RobotModel", "steady_wheels", "wheel_states", "params_effects", "require_casadi", "effect_values", "robot_from_params_file"]

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -158,6 +158,8 @@ def steady_state(
     law: FrictionLaw = "exponential",
     loads: Loads = EVEN_LOADS,
     quadrature: Quadrature = DEFAULT_QUADRATURE,
+    effects: Sequence[Any] = (),
+    values: Mapping[str, float] | None = None,
 ) -> SteadyState:
     """Steady motion at commanded linear speed ``speed`` and commanded radius ``radius``.
 
@@ -173,6 +175,9 @@ def steady_state(
         Grade along the heading [rad]; ``speed``, ``radius`` and ``pitch`` broadcast.
     law, loads, quadrature
         Friction law, normal-load split and quadrature of the resistance.
+    effects, values : sequence of effects, mapping, optional
+        A calibrated robot's effects and their values (``model.robot.steady_wheels``: every
+        hook of the effects that draw power; the reporting-only ones are left out).
 
     Returns
     -------
@@ -180,13 +185,15 @@ def steady_state(
         Arrays (N,) for numpy inputs. With CasADi (SX or MX) scalars every field is a CasADi
         expression of them (``points`` and ``violations`` need numbers).
     """
+    kw = dict(pitch=pitch, law=law, loads=loads, quadrature=quadrature, effects=effects, values=values)
     if _symbolic(speed, radius, pitch):
         wl, wr = commanded_wheel_speeds(speed, radius, vehicle.r, vehicle.B)
-        return steady_state_wheels(vehicle, terrain, wl, wr, pitch=pitch, law=law, loads=loads, quadrature=quadrature, speed=speed, radius=radius)
+        return steady_state_wheels(vehicle, terrain, wl, wr, speed=speed, radius=radius, **kw)
     v, rc, th = np.broadcast_arrays(np.asarray(speed, float), np.asarray(radius, float), np.asarray(pitch, float))
     v, rc, th = v.ravel(), rc.ravel(), th.ravel()
     wl, wr = commanded_wheel_speeds(v, rc, vehicle.r, vehicle.B)
-    return steady_state_wheels(vehicle, terrain, wl, wr, pitch=th, law=law, loads=loads, quadrature=quadrature, speed=v, radius=rc)
+    kw["pitch"] = th
+    return steady_state_wheels(vehicle, terrain, wl, wr, speed=v, radius=rc, **kw)
 
 
 def steady_state_wheels(
@@ -201,6 +208,8 @@ def steady_state_wheels(
     quadrature: Quadrature = DEFAULT_QUADRATURE,
     speed: Any = None,
     radius: Any = None,
+    effects: Sequence[Any] = (),
+    values: Mapping[str, float] | None = None,
 ) -> SteadyState:
     """Steady motion at constant wheel speeds (eq 48).
 
@@ -220,6 +229,8 @@ def steady_state_wheels(
         ``steady_state``.
     speed, radius : array_like, optional
         The commanded speed [m/s] and radius [m] to report (default: from the wheel speeds).
+    effects, values : sequence of effects, mapping, optional
+        As ``steady_state``.
 
     Returns
     -------
@@ -232,9 +243,14 @@ def steady_state_wheels(
     else:
         wl, wr, th = (a.ravel() for a in np.broadcast_arrays(np.asarray(omega_l, float), np.asarray(omega_r, float), np.asarray(pitch, float)))
     xp = backend_of(wl, wr, th)
-    tau_l, tau_r = inverse_dynamics(wl, wr, 0.0, 0.0, vehicle, terrain, pitch=th, law=law, loads=loads, quadrature=quadrature)
-    left = motor_state(tau_l, wl, vehicle)
-    right = motor_state(tau_r, wr, vehicle)
+    if any(not getattr(e, "reporting_only", False) for e in effects):
+        from .robot import steady_wheels
+
+        left, right = steady_wheels(vehicle, terrain, wl, wr, pitch=th, effects=effects, values=values, law=law, quadrature=quadrature)
+    else:
+        tau_l, tau_r = inverse_dynamics(wl, wr, 0.0, 0.0, vehicle, terrain, pitch=th, law=law, loads=loads, quadrature=quadrature)
+        left = motor_state(tau_l, wl, vehicle)
+        right = motor_state(tau_r, wr, vehicle)
     v_y, yaw = body_velocity(wl, wr, vehicle.r, vehicle.B, terrain.alpha)
     if speed is None:
         speed = v_y
@@ -290,6 +306,8 @@ def turn_in_place(
     law: FrictionLaw = "exponential",
     loads: Loads = EVEN_LOADS,
     quadrature: Quadrature = DEFAULT_QUADRATURE,
+    effects: Sequence[Any] = (),
+    values: Mapping[str, float] | None = None,
 ) -> SteadyState:
     """Steady turn in place (commanded radius 0, linear speed 0) at an actual yaw rate.
 
@@ -306,7 +324,7 @@ def turn_in_place(
         Actual yaw rate [rad/s], signed (CCW positive); broadcast with ``pitch``.
     pitch : array_like or CasADi scalar
         Grade along the heading [rad].
-    law, loads, quadrature
+    law, loads, quadrature, effects, values
         As ``steady_state``.
 
     Returns
@@ -314,13 +332,14 @@ def turn_in_place(
     SteadyState
         CasADi expressions for CasADi inputs, as in ``steady_state``.
     """
+    kw = dict(law=law, loads=loads, quadrature=quadrature, effects=effects, values=values)
     if _symbolic(yaw_rate, pitch):
         wl, wr = turn_in_place_wheel_speeds(vehicle, terrain, yaw_rate)
-        return steady_state_wheels(vehicle, terrain, wl, wr, pitch=pitch, law=law, loads=loads, quadrature=quadrature, speed=0.0, radius=0.0)
+        return steady_state_wheels(vehicle, terrain, wl, wr, pitch=pitch, speed=0.0, radius=0.0, **kw)
     w, th = np.broadcast_arrays(np.asarray(yaw_rate, float), np.asarray(pitch, float))
     wl, wr = turn_in_place_wheel_speeds(vehicle, terrain, w.ravel())
     n = wl.size
-    return steady_state_wheels(vehicle, terrain, wl, wr, pitch=th.ravel(), law=law, loads=loads, quadrature=quadrature, speed=np.zeros(n), radius=np.zeros(n))
+    return steady_state_wheels(vehicle, terrain, wl, wr, pitch=th.ravel(), speed=np.zeros(n), radius=np.zeros(n), **kw)
 
 
 __all__ = ["SteadyState", "steady_state", "steady_state_wheels", "turn_in_place", "turn_in_place_wheel_speeds"]

@@ -91,9 +91,10 @@ class RouteAssessment:
     interval_notes : tuple of str
         What the interval leaves out or assumes, in words.
     energy_with_effects_j : float or None
-        The route's energy [J] with the fit's effects that draw power through the motors'
-        currents (``electrical`` hooks, e.g. no-load currents), re-evaluated exactly; the
-        interval is about it. None when the file has no such effect.
+        The route's energy [J] with the fit's effects that draw power (every loads, torques
+        and electrical hook; not the reporting-only ones); the interval is about it. For a
+        route planned with the calibrated robot it is the route's own ``energy_j``. None
+        when the file has no such effect.
     """
 
     status: CoverageStatus
@@ -168,37 +169,66 @@ def _thinned(tr: Trajectory) -> Trajectory:
 def _evaluate(tr: Trajectory, vehicle: P.Vehicle, law: str, terrains: Sequence[Any] | None = None,
               effects: Sequence[Any] = (), values: Mapping[str, float] | None = None) -> tuple[np.ndarray, ...]:
     """Per-sample torques, drawn power [W], charge rate [A], and time weights [s] (N,); with
-    ``effects`` (electrical hooks only), their currents and voltages in the power."""
+    ``effects`` (those that draw power), every hook of theirs at the same evaluations
+    (``robot.wheel_states``: loads, torques, currents and voltages)."""
     terrains = list(terrains or tr.terrains)
-    _, _, left, right = evaluate_wheel_trajectory(vehicle, terrains, tr.t, tr.omega_l, tr.omega_r, tr.pitch, law=law)
+    node, _, left, right = evaluate_wheel_trajectory(vehicle, terrains, tr.t, tr.omega_l, tr.omega_r, tr.pitch, law=law)
     n = tr.t.size
     # evaluation 2k is sample k (start of interval k); the last evaluation is the last sample
     pick = np.append(np.arange(0, 2 * (n - 1), 2), 2 * (n - 1) - 1)
     w = np.gradient(tr.t)
     w[0] *= 0.5
     w[-1] *= 0.5
-    tau_l, tau_r = np.asarray(left.tau)[pick], np.asarray(right.tau)[pick]
     if effects:
-        from skidsteer.model.effect_api import StepContext
-        from skidsteer.model.effects import apply_electrical
+        from skidsteer.model.robot import wheel_states
 
-        ctx = StepContext(tr.t, tr.omega_l, tr.omega_r, np.gradient(tr.omega_l, tr.t), np.gradient(tr.omega_r, tr.t), tr.pitch,
-                          vehicle, terrains[0])
-        i_l, i_r, u_l, u_r = apply_electrical(effects, ctx, dict(values or {}), np.asarray(left.i)[pick], np.asarray(right.i)[pick],
-                                              np.asarray(left.U)[pick], np.asarray(right.U)[pick])
-        left = PW.motor_state(tau_l, np.asarray(left.omega)[pick], vehicle, i=i_l, U=u_l)
-        right = PW.motor_state(tau_r, np.asarray(right.omega)[pick], vehicle, i=i_r, U=u_r)
-        pick = slice(None)
+        # the same evaluations (both ends of each interval, with its accelerations)
+        k = np.repeat(np.arange(n - 1), 2)
+        dt = np.diff(tr.t)[k]
+        al = (tr.omega_l[k + 1] - tr.omega_l[k]) / dt
+        ar = (tr.omega_r[k + 1] - tr.omega_r[k]) / dt
+        wl, wr = np.asarray(left.omega, float), np.asarray(right.omega, float)
+        pitch = np.broadcast_to(np.asarray(tr.pitch, float), (n,))[np.asarray(node)]
+        names = np.array([terrains[int(j)].name for j in node])
+        out = {side: {f: np.empty(wl.size) for f in ("tau", "omega", "i", "U", "P")} for side in ("left", "right")}
+        for name in dict.fromkeys(names):
+            sel = np.flatnonzero(names == name)
+            terr = next(t for t in terrains if t.name == name)
+            L, R = wheel_states(vehicle, terr, wl[sel], wr[sel], al[sel], ar[sel], pitch=pitch[sel], effects=effects, values=values, law=law)
+            for side, ms in (("left", L), ("right", R)):
+                for f in out[side]:
+                    out[side][f][sel] = getattr(ms, f)
+        left = PW.motor_state(out["left"]["tau"], out["left"]["omega"], vehicle, i=out["left"]["i"], U=out["left"]["U"], P=out["left"]["P"])
+        right = PW.motor_state(out["right"]["tau"], out["right"]["omega"], vehicle, i=out["right"]["i"], U=out["right"]["U"], P=out["right"]["P"])
+    tau_l, tau_r = np.asarray(left.tau)[pick], np.asarray(right.tau)[pick]
     drawn = np.asarray(PW.total_power(left.P, right.P, vehicle), float)[pick]
     charge = (np.abs(left.i) + np.abs(right.i))[pick]
     return tau_l, tau_r, drawn, charge, w
 
 
+def _steady_energy(tr: Trajectory, vehicle: P.Vehicle, law: str, effects: Sequence[Any], values: Mapping[str, float] | None, w: np.ndarray) -> float:
+    """Energy [J] of the trajectory's samples held steady (no accelerations) with ``effects``:
+    ``sum (sigma(P_l) + sigma(P_r)) w`` over the samples (``robot.steady_wheels``)."""
+    from skidsteer.model.robot import steady_wheels
+
+    names = np.array([t.name for t in tr.terrains])
+    pitch = np.broadcast_to(np.asarray(tr.pitch, float), tr.t.shape)
+    drawn = np.empty(tr.t.size)
+    for name in dict.fromkeys(names):
+        sel = np.flatnonzero(names == name)
+        terr = next(t for t in tr.terrains if t.name == name)
+        L, R = steady_wheels(vehicle, terr, tr.omega_l[sel], tr.omega_r[sel], pitch=pitch[sel], effects=effects, values=values, law=law)
+        drawn[sel] = PW.total_power(L.P, R.P, vehicle)
+    return float(np.sum(drawn * w))
+
+
 def power_effects(names: Sequence[str]) -> tuple[list[Any], list[str]]:
     """The effects of a parameter file that the route's energy includes, and those it leaves out.
 
-    Included are the effects that change the power the motors draw and that the exact
-    re-evaluation can apply: ``electrical`` hooks only, not ``reporting_only``.
+    Included are the effects that change the power the motors draw (every ``loads``,
+    ``torques`` and ``electrical`` hook: ``robot.wheel_states``); left out are the
+    ``reporting_only`` ones (what the drive reports, not what it draws) and names that are
+    not effects of the library.
 
     Parameters
     ----------
@@ -216,8 +246,7 @@ def power_effects(names: Sequence[str]) -> tuple[list[Any], list[str]]:
     used, left = [], []
     for k in names:
         e = lib.get(k)
-        if e is None or getattr(e, "reporting_only", False) or any(has_hook(e, h) for h in ("torques", "loads", "advance")) \
-                or not has_hook(e, "electrical"):
+        if e is None or getattr(e, "reporting_only", False) or not any(has_hook(e, h) for h in ("torques", "loads", "electrical")):
             left.append(k)
         else:
             used.append(e)
@@ -292,7 +321,7 @@ def _param_sd(tr: Trajectory, vehicle: P.Vehicle, law: str, unc: Uncertainty, ca
 
 
 def assess_trajectory(params_path: str, tr: Trajectory, vehicle: P.Vehicle, *, calibrated_terrain: str | None = None,
-                      law: str = "exponential") -> RouteAssessment:
+                      law: str = "exponential", energy_has_effects: bool = False) -> RouteAssessment:
     """Coverage and 95 % energy interval of a trajectory under a fit's parameter file.
 
     Parameters
@@ -309,6 +338,10 @@ def assess_trajectory(params_path: str, tr: Trajectory, vehicle: P.Vehicle, *, c
         The terrain the file's values describe (default: the ``[coverage]`` table's).
     law : str
         Friction law of the re-evaluation (``exponential`` or ``coulomb``).
+    energy_has_effects : bool
+        ``tr.energy_j`` is already the energy with the file's effects (a route planned with
+        the calibrated robot): it is the route's energy and ``energy_with_effects_j``; the
+        dense re-evaluation with the effects is reported beside it in a note.
 
     Returns
     -------
@@ -334,13 +367,21 @@ def assess_trajectory(params_path: str, tr: Trajectory, vehicle: P.Vehicle, *, c
         # the interval is about the route's energy with it
         _, _, drawn_fx, charge_fx, _ = _evaluate(tr, vehicle, law, effects=fx, values=fx_values)
         e_fx = float(np.sum(drawn_fx * w))
-        fx_notes.append(f"with the fit's {', '.join(e.name for e in fx)} the route draws {e_fx:.1f} J (energy_with_effects_j) "
-                        f"against the chapter's {e_eval:.1f} J; the interval is about it")
-        energy = e_fx + (energy - e_eval)  # the planner's own energy, corrected by what the effects add
+        if energy_has_effects and math.isfinite(tr.energy_j):
+            # the planner's model is the calibrated robot: its energy is the route's; the
+            # check beside it is the steady model with the effects at every sample
+            e_st = _steady_energy(tr, vehicle, law, fx, fx_values, w)
+            fx_notes.append(f"the route's energy includes the fit's {', '.join(e.name for e in fx)} (the planner's model); the steady "
+                            f"model with them at every sample gives {e_st:.1f} J ({100.0 * (e_st - tr.energy_j) / max(tr.energy_j, 1e-9):+.2f} %)")
+            energy = e_fx = float(tr.energy_j)
+        else:
+            fx_notes.append(f"with the fit's {', '.join(e.name for e in fx)} the route draws {e_fx:.1f} J (energy_with_effects_j) "
+                            f"against the chapter's {e_eval:.1f} J; the interval is about it")
+            energy = e_fx + (energy - e_eval)  # the planner's own energy, corrected by what the effects add
         drawn, charge = drawn_fx, charge_fx  # (the share outside the coverage is of this energy)
     if left_out:
-        fx_notes.append(f"effects {', '.join(left_out)} are not in the route's energy (a report of the drive, or a torque the "
-                        "planner's model does not carry)")
+        fx_notes.append(f"effects {', '.join(left_out)} are not in the route's energy: a report of the drive (what it records, "
+                        "not what the motors draw), or not an effect of the library")
     cal = calibrated_terrain or (region.terrain if region is not None and region.terrain else None) or P.params_file_terrain(params_path)
     cov, share, note = None, 1.0, ""
     if region is not None:
@@ -536,9 +577,48 @@ def map_with_params_file(tmap: Any, vehicle: P.Vehicle, path: str, terrain_name:
     except InputError:  # a hand-written file with a malformed [effects]: not the planner's concern
         eff_names = []
     if eff_names:
-        notes.append(f"{path}: effects {', '.join(eff_names)} are not in the planner's search cost; the route's energy with those "
-                     "that draw power is energy_with_effects_j")
+        used, left = power_effects(eff_names)
+        if used:
+            notes.append(f"{path}: effects {', '.join(e.name for e in used)} are in the planner's model (search cost, speeds, limits "
+                         "and energy_j)")
+        if left:
+            notes.append(f"{path}: effects {', '.join(left)} are left out of the energy (a report of the drive, not what the motors draw)")
     return tmap, vehicle, name, notes
 
 
-__all__ = ["Trajectory", "RouteAssessment", "distinct_samples", "assess_trajectory", "power_effects", "route_trajectory", "profile_trajectory", "assess_profile", "assess_arc", "map_with_params_file", "TERRAIN_KEYS"]
+def robot_for_map(path: str, tmap: Any, vehicle: P.Vehicle, terrain_name: str | None = None) -> Any:
+    """The calibrated robot of a parameter file on a map (after :func:`map_with_params_file`).
+
+    Parameters
+    ----------
+    path : str
+        The parameter file.
+    tmap : TerrainMap
+        The map with the file's values applied (its terrains are the robot's).
+    vehicle : Vehicle
+        The vehicle with the file's values applied.
+    terrain_name : str, optional
+        The map terrain the file's terrain values describe (default: the file's).
+
+    Returns
+    -------
+    RobotModel
+        Its effects are those of the file that draw power (:func:`power_effects`) and the
+        reporting-only ones (left out of every energy).
+    """
+    from skidsteer.model.logfit import read_params_effects
+    from skidsteer.model.robot import RobotModel
+
+    names, values = read_params_effects(path)
+    used, _ = power_effects(names)
+    from skidsteer.model.effects import candidates
+
+    lib = candidates(None)
+    reporting = [lib[n] for n in names if n in lib and getattr(lib[n], "reporting_only", False)]
+    cal = terrain_name or P.params_file_terrain(path)
+    unc = read_uncertainty(path)
+    return RobotModel(vehicle, {t.name: t for t in tmap.terrains}, tuple(used) + tuple(reporting), dict(values), (cal,) if cal else (), unc,
+                      source=str(path))
+
+
+__all__ = ["Trajectory", "RouteAssessment", "distinct_samples", "assess_trajectory", "power_effects", "route_trajectory", "profile_trajectory", "assess_profile", "assess_arc", "map_with_params_file", "robot_for_map", "TERRAIN_KEYS"]

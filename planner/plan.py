@@ -240,24 +240,26 @@ class PlanResult:
 _MODEL_CACHE: dict[tuple[Any, ...], ArcModel] = {}
 
 
-def arc_model(vehicle: Vehicle, tmap: TerrainMap) -> ArcModel:
+def arc_model(vehicle: Vehicle, tmap: TerrainMap, robot: Any = None) -> ArcModel:
     """The (cached) fast model of this vehicle on this map's terrains.
 
     Parameters
     ----------
     vehicle : Vehicle
     tmap : TerrainMap
+    robot : RobotModel, optional
+        The calibrated robot whose effects every evaluation includes.
 
     Returns
     -------
     ArcModel
     """
-    key = (vehicle, tmap.terrains, id(tmap))
+    key = (vehicle, tmap.terrains, id(tmap), id(robot))
     m = _MODEL_CACHE.get(key)
     if m is None or m.map is not tmap:
         if len(_MODEL_CACHE) > 16:
             _MODEL_CACHE.clear()
-        m = ArcModel(vehicle, tmap)
+        m = ArcModel(vehicle, tmap, robot=robot)
         _MODEL_CACHE[key] = m
     return m
 
@@ -369,6 +371,7 @@ def solve(
     trace_dt: float | None = None,
     lattice_check: bool = True,
     reverse: bool | None = None,
+    robot: Any = None,
 ) -> PlanResult:
     """Plan one route.
 
@@ -410,6 +413,9 @@ def solve(
         alone (``lattice.py``; ``time_s``, ``iterations`` and ``seed`` do not apply).
     reverse : bool, optional
         Allow driving backwards (negative speed; default: the map's ``reverse`` key).
+    robot : RobotModel, optional
+        The calibrated robot (``skidsteer.model.robot``): its effects that draw power are in
+        every evaluation (search cost, speeds, limits, the route's energy).
 
     Returns
     -------
@@ -429,10 +435,11 @@ def solve(
     _check_pose(tmap, g0, "goal")
     if math.hypot(g0[0] - s0[0], g0[1] - s0[1]) < 1e-6 and abs(math.remainder(g0[2] - s0[2], 2 * math.pi)) < 1e-6:
         raise InputError(f"the goal {g0[0]:g}, {g0[1]:g}, {math.degrees(g0[2]):g} deg equals the start: nothing to plan", param="goal")
-    return solve_with(tmap, vehicle, opts, s0, g0, progress)
+    return solve_with(tmap, vehicle, opts, s0, g0, progress, robot=robot)
 
 
-def solve_with(tmap: TerrainMap, vehicle: Vehicle, opts: PlanOptions, s0: Pose3, g0: Pose3, progress: Callable[[str], None] | None = None) -> PlanResult:
+def solve_with(tmap: TerrainMap, vehicle: Vehicle, opts: PlanOptions, s0: Pose3, g0: Pose3, progress: Callable[[str], None] | None = None,
+               robot: Any = None) -> PlanResult:
     """Plan one route with validated options between checked poses (see :func:`solve`).
 
     Parameters
@@ -443,13 +450,15 @@ def solve_with(tmap: TerrainMap, vehicle: Vehicle, opts: PlanOptions, s0: Pose3,
     s0, g0 : (float, float, float)
         Start and goal (x [m], y [m], heading [rad]), free on the map.
     progress : callable, optional
+    robot : RobotModel, optional
+        The calibrated robot (see :func:`solve`).
 
     Returns
     -------
     PlanResult
     """
     objective, key = opts.objective, opts.key
-    local = LocalPlanner(arc_model(vehicle, tmap), objective, weight_w=opts.weight_w, speed_mps=opts.speed_mps, reverse=opts.reverse)
+    local = LocalPlanner(arc_model(vehicle, tmap, robot), objective, weight_w=opts.weight_w, speed_mps=opts.speed_mps, reverse=opts.reverse)
     limits = {"P_max": vehicle.P_max, "P_total_max": vehicle.total_power_limit, "U_max": vehicle.U_max, "i_max": vehicle.i_max}
     t0 = time.monotonic()
     poses, stats = _search(tmap, local, opts, s0, g0, progress)
@@ -643,7 +652,7 @@ def route_result(local: LocalPlanner, poses: Sequence[Pose3], common: dict[str, 
     if local.speed_mps is None:
         # the final speeds come from the exact model (the planner's are from the fast path
         # at coarser samples): the fastest feasible speed of each chunk, 2 % in reserve
-        ex_v = model.exact_speeds(pieces, local.max_speed_mps, chunk_m=local.chunk_m)
+        ex_v = model.exact_speeds(pieces, local.max_speed_mps, chunk_m=local.chunk_m, objective=local.objective, weight_w=local.weight_w)
         if np.isnan(ex_v).any():
             return PlanResult(PlanStatus.NO_FEASIBLE_ROUTE, message="the exact model finds a segment infeasible at any speed", **common)
         speeds = [float(v) for v in ex_v]

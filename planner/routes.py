@@ -78,8 +78,11 @@ def plan_routes(tmap: Any, vehicle: Vehicle, objective: str = "energy", *, compa
         Plan the energy- and the time-optimal route; each is also profiled from rest to
         rest (``profile.profile_routes``) and the savings are reported.
     params : str, optional
-        A fit's parameter file: each route found is assessed against its calibration
-        (``coverage``, ``energy_interval_j`` in its report).
+        A fit's parameter file: the routes are planned with its calibrated robot (its
+        effects that draw power in the search, the speeds, the limits and ``energy_j``;
+        ``assessment.robot_for_map``; the map and vehicle must already carry its values,
+        ``assessment.map_with_params_file``), and each route found is assessed against its
+        calibration (``coverage``, ``energy_interval_j`` in its report).
     calibrated_terrain : str, optional
         The map terrain the file's terrain values describe.
     progress : callable(str), optional
@@ -92,12 +95,18 @@ def plan_routes(tmap: Any, vehicle: Vehicle, objective: str = "energy", *, compa
     from .plan import solve
 
     objectives = ["energy", "time"] if compare else [objective]
-    results = [solve(tmap, vehicle, o, progress=progress, **solve_kw) for o in objectives]
+    robot = None
+    if params:
+        from .assessment import robot_for_map
+
+        robot = robot_for_map(params, tmap, vehicle, calibrated_terrain)
+    results = [solve(tmap, vehicle, o, progress=progress, robot=robot, **solve_kw) for o in objectives]
     reports = [r.to_dict(tmap) for r in results]
     assessed: dict[str, RouteAssessment] = {}
     for r, rep in zip(results, reports):
         if params and r.ok:  # the calibration's coverage and the energy interval of each route found
-            assessed[r.objective] = assess_trajectory(params, route_trajectory(r, tmap), vehicle, calibrated_terrain=calibrated_terrain)
+            assessed[r.objective] = assess_trajectory(params, route_trajectory(r, tmap), vehicle, calibrated_terrain=calibrated_terrain,
+                                                      energy_has_effects=bool(robot is not None and robot.drawing_effects))
             rep.update(assessed[r.objective].to_dict())
     if not compare:
         return RoutePlans(tmap, tuple(results), False, assessed, reports[0])

@@ -60,7 +60,10 @@ def _arc(args: argparse.Namespace, vehicle: P.Vehicle, terrain: P.Terrain) -> tu
     rad = C.parse_float_list(args.radius, "--radius")
     if len(rad) != 1:
         raise InputError(f"--radius: expected one value, got {args.radius!r}")
-    res = K.check_arc(vehicle, terrain, speed, rad[0], pitch=args.pitch, law=args.friction)
+    from skidsteer.model.robot import params_effects
+
+    effects, fx_values, fx_notes = params_effects(getattr(args, "params", None))
+    res = K.check_arc(vehicle, terrain, speed, rad[0], pitch=args.pitch, law=args.friction, effects=effects, values=fx_values)
     d = res.to_dict()
     st = res.state
     lines = [
@@ -73,7 +76,7 @@ def _arc(args: argparse.Namespace, vehicle: P.Vehicle, terrain: P.Terrain) -> tu
     lines += [_fmt_violation(v, False).replace(" at s = ", " at ") for v in d["violations"]]
     mfs = res.max_feasible_speed_mps
     lines.append(
-        f"highest feasible speed at r_c = {rad[0]:g} m: " + (f"{mfs:.4f} m/s (set by {res.speed_interval.hi_limit})" if mfs is not None else f"none (infeasible at any speed: {res.speed_interval.hi_limit})")
+        f"highest feasible speed at r_c = {rad[0]:g} m: " + (f"{mfs:.4f} m/s (set by {res.speed_interval.hi_limit or 'the limits with the effects'})" if mfs is not None else f"none (infeasible at any speed: {res.speed_interval.hi_limit})")
     )
     rmin = res.min_feasible_radius_m
     lines.append(f"smallest feasible radius at {speed:g} m/s: " + ("none" if rmin is None else f"{rmin:.4f} m") + (f" ({res.radius_note})" if res.radius_note else ""))
@@ -83,6 +86,9 @@ def _arc(args: argparse.Namespace, vehicle: P.Vehicle, terrain: P.Terrain) -> tu
         a = assess_arc(args.params, vehicle, terrain, speed, rad[0], pitch=args.pitch, law=args.friction)
         d.update(a.to_dict())
         lines += a.text().splitlines()
+    if fx_notes:
+        d["notes"] = list(d.get("notes", [])) + fx_notes
+        lines += [f"note: {n}" for n in fx_notes]
     return d, "\n".join(lines)
 
 

@@ -44,7 +44,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--goal", default=None, help="goal pose X,Y,HEADING_DEG [m, m, deg] (default: the map's)")
     p.add_argument("--reverse", action="store_true", help="allow driving backwards (negative speed) even where the map says reverse = false")
     p.add_argument("--compare", action="store_true", help="plan the energy-optimal and the time-optimal route and compare them")
-    p.add_argument("--vehicle", default=None, help="vehicle name or TOML file (default: the map's)")
+    p.add_argument("--vehicle", default=None, help="vehicle name or TOML file (default: the one --params was fitted on, else the map's)")
     p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit`: vehicle values replace the vehicle's, terrain values the fitted terrain's on the map; each route also gets the calibration's coverage and a 95 %% energy interval")
     p.add_argument("--params-terrain", default=None, help="the map terrain that --params' terrain values describe (default: the terrain the file was fitted on)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
@@ -71,11 +71,16 @@ def run(args: argparse.Namespace) -> int:
     tmap = load_map(args.scenario)
     start = parse_pose(args.start, "--start") if args.start is not None else None
     goal = parse_pose(args.goal, "--goal") if args.goal is not None else None
-    veh = P.vehicle(args.vehicle or tmap.vehicle_name)
-    notes: list[str] = []
+    from ._common import params_vehicle
+
+    vname, notes = params_vehicle(args.vehicle, args.params, tmap.vehicle_name)
+    veh = P.vehicle(vname)
+    if veh.name != P.vehicle(tmap.vehicle_name).name:
+        notes.append(f"map {tmap.name!r} was made for vehicle {tmap.vehicle_name!r}; planning with {veh.name!r}")
     calibrated = None
     if args.params:
-        tmap, veh, calibrated, notes = map_with_params_file(tmap, veh, args.params, args.params_terrain)
+        tmap, veh, calibrated, more = map_with_params_file(tmap, veh, args.params, args.params_terrain)
+        notes += more
     if args.objective not in ("energy", "time", "weighted", "length"):
         raise InputError(f"--objective {args.objective!r}: use energy, time, weighted or length")
     if not (math.isfinite(args.weight) and args.weight >= 0):

@@ -183,10 +183,18 @@ def run(args: argparse.Namespace) -> int:
 
         assessed = assess_profile(args.params, res)
         report.update(assessed.to_dict())
+        from skidsteer.model.robot import params_effects
+
+        effects, _, _ = params_effects(args.params)
+        drawing = [e.name for e in effects if not getattr(e, "reporting_only", False)]
+        if drawing:  # said, never silently dropped: the NLP is the chapter's model with the fitted values
+            report["notes"] = list(report.get("notes", [])) + [
+                f"the profile optimises the chapter's model with the fitted values; the fit's effects {', '.join(drawing)} are not in its "
+                "objective and limits (plan, check and steady include them); energy_with_effects_j is this profile re-evaluated with them"]
 
     def text() -> str:
         out = summary_text(res) + ("\nplots: " + ", ".join(report.get("plots", [])) if report.get("plots") else "") + "".join(f"\nroute: {p}" for p in report.get("route_files", []))
-        return out + ("\n" + assessed.text() if assessed is not None else "")
+        return out + ("\n" + assessed.text() if assessed is not None else "") + "".join(f"\nnote: {n}" for n in report.get("notes", []) if "profile optimises" in n)
 
     C.emit(args, report, text)
     return 0 if res.success else 1

@@ -40,8 +40,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--effects-from", action="append", default=[], metavar="FILE.py", help="Python file defining more effects")
     p.add_argument("--noise", default="none", help="measurement noise: none, realistic (the practice logs' levels) or omega=..,i=..,u=..,pitch=.. (SI)")
     p.add_argument("--seed", type=seed_type(0), default=0, help="seed of the noise and of a random program (default 0)")
-    p.add_argument("--vehicle", default=None, help="vehicle name or TOML file (overrides SCENARIO)")
-    p.add_argument("--terrain", default=None, help="terrain name or TOML file (overrides SCENARIO)")
+    p.add_argument("--vehicle", default=None, help="vehicle name or TOML file (overrides SCENARIO; default with --params: the one it was fitted on)")
+    p.add_argument("--terrain", default=None, help="terrain name or TOML file (overrides SCENARIO; default with --params: the one it was fitted on)")
     p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit` (chapter values of the plant)")
     p.add_argument("--ground", default=None, choices=["flat", "hilly"], help="ground shape (default: hilly when the grade effect is on, else flat)")
     p.add_argument("--kp", default="4", help="speed-loop proportional gain [V/(rad/s)] (default 4)")
@@ -56,8 +56,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _scenario(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain, Ground | None, Controller | None]:
+    from ._common import params_terrain, params_vehicle, say
+
     sc = read_scenario(args.scenario)
-    vehicle, terrain = P.apply_params_file(P.vehicle(args.vehicle or sc.vehicle), P.terrain(args.terrain or sc.terrain), args.params)
+    vname, vnotes = params_vehicle(args.vehicle, args.params, sc.vehicle)
+    tname, calibrated, tnotes = params_terrain(args.terrain, args.params, sc.terrain)
+    for n in vnotes + tnotes:
+        say("simulate")(f"note: {n}")
+    vehicle, terrain = P.apply_params_file(P.vehicle(vname), P.terrain(tname), args.params)
+    if not calibrated:
+        terrain = P.terrain(tname)
     return vehicle, terrain, sc.ground, sc.controller
 
 

@@ -45,7 +45,10 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
     """
+    from skidsteer.model.robot import params_effects
+
     vehicle, terrain = load_model(args)
+    effects, fx_values, fx_notes = params_effects(getattr(args, "params", None))
     speed = finite_arg(args.speed, "--speed")
     radii = parse_float_list(args.radius, "--radius")
     pitch = finite_arg(args.pitch, "--pitch")
@@ -62,19 +65,26 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"--yaw-rate {args.yaw_rate} rad/s: its wheel speeds are beyond 100x the vehicle's top speed; not a rate the model can evaluate")
         if speed != 0 or any(r != 0 for r in radii):
             raise InputError(f"--yaw-rate {args.yaw_rate}: a turn in place needs --speed 0 --radius 0 (got --speed {args.speed} --radius {args.radius})")
-        st = turn_in_place(vehicle, terrain, yaw, pitch=pitch, law=args.friction)
+        st = turn_in_place(vehicle, terrain, yaw, pitch=pitch, law=args.friction, effects=effects, values=fx_values)
     elif any(r == 0 for r in radii):
         raise InputError("--radius 0: a turn in place has no linear speed; give --speed 0 --radius 0 --yaw-rate W (actual yaw rate, rad/s)")
     else:
-        st = steady_state(vehicle, terrain, speed, radii, pitch=pitch, law=args.friction)
+        st = steady_state(vehicle, terrain, speed, radii, pitch=pitch, law=args.friction, effects=effects, values=fx_values)
     report = {"parameters": st.parameters(), "points": st.points()}
+    if effects:  # the calibrated robot: which effects the numbers include
+        report["effects"] = [e.name for e in effects if not getattr(e, "reporting_only", False)]
+        report["reporting_only_effects"] = [e.name for e in effects if getattr(e, "reporting_only", False)]
+        report["effect_values"] = {k: fx_values[k] for e in effects for k in e.params if k in fx_values}
+    if fx_notes:
+        report["notes"] = fx_notes
     emit(args, report, lambda: _text(report))
     return 0
 
 
 def _text(report: dict) -> str:
     p = report["parameters"]
-    lines = [f"{p['vehicle']} on {p['terrain']} ({p['friction']} friction); wheel-side SI units; limits: {p['P_max']:g} W per side, {p['U_max']:g} V"]
+    fx = f" with effects {', '.join(report['effects'])}" if report.get("effects") else ""
+    lines = [f"{p['vehicle']} on {p['terrain']} ({p['friction']} friction){fx}; wheel-side SI units; limits: {p['P_max']:g} W per side, {p['U_max']:g} V"]
     hdr = f"{'radius':>8s} {'w_l':>7s} {'w_r':>7s} {'tau_l':>7s} {'tau_r':>7s} {'i_l':>7s} {'i_r':>7s} {'u_l':>6s} {'u_r':>6s} {'P_l':>7s} {'(mech':>7s} {'elec)':>6s} {'P_r':>7s} {'(mech':>7s} {'elec)':>6s} {'P_tot':>7s}  limits"
     lines.append(hdr)
     for q in report["points"]:
@@ -87,4 +97,5 @@ def _text(report: dict) -> str:
             f"{rs} {q['omega_l']:7.3f} {q['omega_r']:7.3f} {q['tau_l']:7.3f} {q['tau_r']:7.3f} {q['i_l']:7.3f} {q['i_r']:7.3f} {q['u_l']:6.2f} {q['u_r']:6.2f} "
             f"{q['P_l']:7.2f} {q['P_l_mech']:7.2f} {q['P_l_elec']:6.2f} {q['P_r']:7.2f} {q['P_r_mech']:7.2f} {q['P_r_elec']:6.2f} {q['P_total']:7.2f}  {viol or 'ok'}"
         )
+    lines += [f"note: {n}" for n in report.get("notes", [])]
     return "\n".join(lines)
