@@ -166,6 +166,9 @@ class Design:
     naive_program: Program | None = None
     naive_stderr: dict[str, float] = field(default_factory=dict)
     information_logdet: float = math.nan
+    #: predicted standard errors of a fit on the calibration's logs and this drive together
+    #: (the calibration's covariance as prior information); empty without one
+    stderr_with_calibration: dict[str, float] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """The design for ``--json``.
@@ -181,6 +184,7 @@ class Design:
             "values": dict(self.values), "predicted_stderr": dict(self.stderr), "predicted_stderr_correlated": dict(self.stderr_correlated),
             "sigma_a": self.sigma_a, "naive": {"program": self.naive_program.name if self.naive_program else None, "predicted_stderr": dict(self.naive_stderr)},
             "information_logdet": self.information_logdet,
+            "predicted_stderr_with_calibration": dict(self.stderr_with_calibration),
         }
 
 
@@ -315,14 +319,39 @@ def jacobian(vehicle: Any, terrain: Any, program: Program, free: Sequence[str], 
     m = prep.mask
     cols = []
     x0 = np.array([float(full[k]) for k in free])
+    bounds = _bounds(free, effects)
     for j, k in enumerate(free):
         h = 1e-4 * max(abs(x0[j]), 1e-4)
+        # central differences inside the physical range; one-sided at a bound (a value
+        # fitted at its edge, c_rr at 0): a step outside would be refused by the model
+        lo_b, hi_b = bounds[k]
+        a = x0[j] - h if x0[j] - h >= lo_b else x0[j]
+        b = x0[j] + h if x0[j] + h <= hi_b else x0[j]
+        if b <= a:
+            raise InputError(f"experiment: parameter {k} = {x0[j]:g} has no room within its range [{lo_b:g}, {hi_b:g}] for a derivative", param="free")
         out = []
-        for xx in (x0[j] - h, x0[j] + h):
+        for xx in (a, b):
             p = one_step(prep, vehicle, terrain, effects, {**vals, k: xx})
             out.append(np.r_[p.i_l[m], p.i_r[m]])
-        cols.append((out[1] - out[0]) / (2 * h))
+        cols.append((out[1] - out[0]) / (b - a))
     return np.column_stack(cols) if cols else np.zeros((2 * int(m.sum()), 0)), prep.t[m], x0, (pn.t[mn], r2)
+
+
+def _bounds(free: Sequence[str], effects: Sequence[Any]) -> dict[str, tuple[float, float]]:
+    """The physical range of each free parameter (chapter symbols and effects' parameters)."""
+    from .effect_api import effect_params
+    from .params import PARAMETER_SPEC
+
+    eff = effect_params(effects)
+    out = {}
+    for k in free:
+        if k in PARAMETER_SPEC:
+            out[k] = (float(PARAMETER_SPEC[k][1]), float(PARAMETER_SPEC[k][2]))
+        elif k in eff:
+            out[k] = (float(eff[k].min), float(eff[k].max))
+        else:
+            out[k] = (-math.inf, math.inf)
+    return out
 
 
 def _as_log(sim: Any, cols: Mapping[str, np.ndarray] | None = None) -> Any:
@@ -362,6 +391,7 @@ def _window_stats(tt: np.ndarray, Jx: np.ndarray, trx: np.ndarray, r2x: np.ndarr
 def design(
     vehicle: Any, terrain: Any, free: Sequence[str], *, budget_s: float = 120.0, effects: Sequence[Any] = (), values: Mapping[str, float] | None = None,
     noise: Any = None, ess_fraction: float = 1.0, rate_hz: float = 50.0, naive: Program | None = None, progress: Any = None, seed: int = 0,
+    prior_cov: Any = None,
 ) -> Design:
     """Design a calibration drive of at most ``budget_s`` seconds (see the module docstring).
 
@@ -387,6 +417,10 @@ def design(
         Called with a message at each stage.
     seed : int
         Seed of the simulated logger noise.
+    prior_cov : ndarray (k, k), optional
+        The covariance of an existing calibration of the same ``free`` parameters (in that
+        order): ``stderr_with_calibration`` is then the predicted standard error of one fit
+        on its logs and the designed drive together (information added).
 
     Returns
     -------
@@ -472,10 +506,22 @@ def design(
     Jn, _, _, (_, r2n) = jacobian(vehicle, terrain, naive, free, effects, values, rate_hz, noise, seed + 2)
     se_n = _stderr(Jn.T @ Jn, math.sqrt(float(np.mean(np.abs(r2n)))))
     status = DesignStatus.OK if np.all(np.isfinite(se)) else DesignStatus.NOT_IDENTIFIED
+    with_cal: dict[str, float] = {}
+    if prior_cov is not None:
+        C0 = np.asarray(prior_cov, float)
+        if C0.shape != (len(free), len(free)):
+            raise InputError(f"experiment: the calibration's covariance is {C0.shape}, not {len(free)} x {len(free)} for {', '.join(free)}", param="free")
+        # a parameter the calibration did not identify (infinite variance) brings no prior
+        # information; the pseudo-inverse takes the rest
+        ok = np.isfinite(np.diag(C0))
+        info0 = np.zeros_like(C0)
+        if ok.any():
+            info0[np.ix_(ok, ok)] = np.linalg.pinv(C0[np.ix_(ok, ok)], rcond=1e-12, hermitian=True)
+        with_cal = dict(zip(free, _stderr(info0 * sigma_a**2 + Fd, sigma_a).tolist()))
     return Design(
         status, prog, tuple(c.label for c in order), free, dict(zip(free, x0.tolist())),
         dict(zip(free, se.tolist())), dict(zip(free, (se / math.sqrt(max(ess_fraction, 1e-6))).tolist())), sigma_a,
-        naive, dict(zip(free, se_n.tolist())), float(ld),
+        naive, dict(zip(free, se_n.tolist())), float(ld), with_cal,
     )
 
 

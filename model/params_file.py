@@ -263,6 +263,45 @@ def _number(x: float | None) -> float:
     return math.nan if x is None else float(x)
 
 
+def _log_rate_hz(result: Any) -> float | None:
+    """The training logs' median sample rate [Hz], or None when it cannot be told."""
+    import numpy as np
+
+    dts = []
+    for c in getattr(result, "train", ()) or ():
+        try:
+            t = np.asarray(c.log.t, float)
+        except (AttributeError, KeyError, TypeError, ValueError):
+            continue
+        if t.size > 1:
+            dts.append(np.diff(t))
+    if not dts:
+        return None
+    dt = float(np.median(np.concatenate(dts)))
+    return round(1.0 / dt, 6) if dt > 0 and math.isfinite(dt) else None
+
+
+def params_file_rate_hz(path: str | Path) -> float | None:
+    """The sample rate [Hz] of the logs a parameter file was fitted on (``[fit] rate_hz``), or None.
+
+    Parameters
+    ----------
+    path : str or Path
+        The parameter file.
+
+    Returns
+    -------
+    float or None
+    """
+    fit = read_toml(Path(path)).get("fit")
+    x = fit.get("rate_hz") if isinstance(fit, Mapping) else None
+    if x is None:
+        return None
+    if isinstance(x, bool) or not isinstance(x, (int, float)) or not (math.isfinite(float(x)) and float(x) > 0):
+        raise InputError(f"{path}: [fit] rate_hz must be a positive number of Hz, got {x!r}")
+    return float(x)
+
+
 def params_file_text(result: Any, *, train_files: Sequence[str], held_out_files: Sequence[str] = ()) -> str:
     """The TOML text of a parameter file for a calibration (see the module docstring).
 
@@ -297,7 +336,11 @@ def params_file_text(result: Any, *, train_files: Sequence[str], held_out_files:
         lines.append(_comment(f"Training one-step current fit {tr:.1f} %; status {f.status}"))
     lines += [_comment(f"warning: {w}") for w in f.warnings]
     # machine-readable provenance: `plan --params` applies terrain values to this terrain
-    lines += ["", "[fit]", f"vehicle = {_value(result.vehicle.name)}", f"terrain = {_value(result.terrain.name)}", "", "[parameters]"]
+    lines += ["", "[fit]", f"vehicle = {_value(result.vehicle.name)}", f"terrain = {_value(result.terrain.name)}"]
+    rate = _log_rate_hz(result)
+    if rate is not None:  # the logs' own rate: `experiment --params` designs for it
+        lines.append(f"rate_hz = {_value(rate)}")
+    lines += ["", "[parameters]"]
     eff_lines = []
     for k in result.free:
         p = f.params[k]
@@ -349,6 +392,6 @@ def write_params_file(path: str | Path, result: Any, *, train_files: Sequence[st
 
 
 __all__ = [
-    "params_file_table", "load_params_file", "params_file_terrain", "params_file_vehicle", "require_params_vehicle",
+    "params_file_table", "load_params_file", "params_file_terrain", "params_file_vehicle", "params_file_rate_hz", "require_params_vehicle",
     "apply_params_file", "read_params_effects", "params_file_text", "write_params_file",
 ]

@@ -264,7 +264,7 @@ class SampleLines:
 
 
 #: number of rates of the tables of a model with effects (geometric from MIN_SPEED)
-RATE_GRID_N = 48
+RATE_GRID_N = 40
 #: top of the yaw-rate grid of a turn in place with effects [rad/s]
 TURN_RATE_MAX = 2.0 * math.pi
 
@@ -429,9 +429,10 @@ class ArcModel:
         from skidsteer.model.robot import steady_wheels
 
         n = len(omega_l)
-        out = {side: {f: np.empty(n) for f in _STATE_FIELDS} for side in ("left", "right")}
-        for k in np.unique(tid):
-            sel = np.flatnonzero(tid == k)
+        kinds = np.unique(tid)
+        out = {side: {f: np.empty(n) for f in _STATE_FIELDS} for side in ("left", "right")} if len(kinds) > 1 else None
+        for k in kinds:
+            sel = np.flatnonzero(tid == k) if out is not None else slice(None)
             if resistance is not None:
                 res = (lambda a, b, p, ld, s=sel: (resistance[0][s], resistance[1][s]))
             elif exact:
@@ -440,6 +441,8 @@ class ArcModel:
                 res = self.fast[k].resistance_loads
             L, R = steady_wheels(self.vehicle, self.map.terrains[k], omega_l[sel], omega_r[sel], pitch=pitch[sel], effects=self.effects,
                                  values=self.values, law=self.law, resistance=res)
+            if out is None:  # one terrain: the states as they are
+                return L, R
             for side, ms in (("left", L), ("right", R)):
                 for f in _STATE_FIELDS:
                     out[side][f][sel] = getattr(ms, f)
@@ -498,7 +501,7 @@ class ArcModel:
         return e, within_limits(L, Rs, self.vehicle, 1.0 - m).reshape(N, K)
 
     def rate_bounds(self, tid: np.ndarray, w1l: np.ndarray, w1r: np.ndarray, pitch: np.ndarray, grid: np.ndarray, feasible: np.ndarray,
-                    margin: float | None = None, exact: bool = False, steps: int = 14) -> tuple[np.ndarray, np.ndarray]:
+                    margin: float | None = None, exact: bool = False, steps: int = 10) -> tuple[np.ndarray, np.ndarray]:
         """The feasible rates ``[lo, hi]`` of each sample, from its feasibility on the grid
         refined by bisection at both ends.
 

@@ -33,8 +33,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_model_arguments(p)
     p.add_argument("--budget-s", default="120", help="length of the drive [s] (default 120)")
     p.add_argument("--free", default=None, help="parameters the fit will free, comma-separated (default: those of --params' [uncertainty], else mu,K,c_rr)")
-    p.add_argument("--noise", default="realistic", help="the robot logger's noise: none, realistic or omega=..,i=.. (SI; default realistic)")
-    p.add_argument("--rate-hz", default="50", help="the robot's log rate [Hz] (default 50)")
+    p.add_argument("--noise", default=None, help="the robot logger's noise: none, realistic or omega=..,i=.. (SI; default: with --params the calibration's own current residual, else realistic)")
+    p.add_argument("--rate-hz", default=None, help="the robot's log rate [Hz] (default: with --params the rate of the logs it was fitted on, else 50)")
     p.add_argument("--json", action="store_true", help="print one JSON object for machines instead of text")
     p.add_argument("--out", default=None, help="directory for the program TOML, the command CSV and a plot")
 
@@ -56,14 +56,41 @@ def run(args: argparse.Namespace) -> int:
     from skidsteer.model.simulate import Noise
     from skidsteer.model.uncertainty import read_uncertainty
 
+    import numpy as np
+
+    from skidsteer.model.params_file import params_file_rate_hz
+
     vehicle, terrain = load_model(args)
     budget = finite_arg(args.budget_s, "--budget-s")
-    rate = finite_arg(args.rate_hz, "--rate-hz")
-    if not 1.0 <= rate <= 1000.0:
-        raise InputError(f"--rate-hz {args.rate_hz}: must be between 1 and 1000")
-    if abs(1.0 / (rate * 1e-3) - round(1.0 / (rate * 1e-3))) > 1e-6:
-        raise InputError(f"--rate-hz {args.rate_hz}: 1/rate must be a whole number of milliseconds")
     unc = read_uncertainty(args.params)
+    notes: list[str] = []
+    if args.rate_hz is not None:
+        rate = finite_arg(args.rate_hz, "--rate-hz")
+        rate_text = f"--rate-hz {args.rate_hz}"
+    else:
+        fitted_rate = params_file_rate_hz(args.params) if args.params else None
+        rate = 50.0 if fitted_rate is None else fitted_rate
+        if fitted_rate is not None:
+            # the simulator logs at whole milliseconds: the nearest such rate
+            rate = 1000.0 / max(1, round(1000.0 / rate))
+            notes.append(f"log rate {rate:.4g} Hz: the calibration's logs ({fitted_rate:.4g} Hz)")
+        elif args.params:
+            notes.append(f"{args.params} records no log rate ([fit] rate_hz, written by a newer `skidsteer fit`): 50 Hz assumed")
+        rate_text = f"{rate:g} Hz"
+    if not 1.0 <= rate <= 1000.0:
+        raise InputError(f"--rate-hz {rate_text}: must be between 1 and 1000")
+    if abs(1.0 / (rate * 1e-3) - round(1.0 / (rate * 1e-3))) > 1e-6:
+        raise InputError(f"--rate-hz {rate_text}: 1/rate must be a whole number of milliseconds")
+    if args.noise is not None:
+        noise = Noise.parse(args.noise)
+    elif unc is not None and math.isfinite(unc.noise.sigma_i_a) and unc.noise.sigma_i_a > 0:
+        # the calibration's own one-step current residual per channel: what a fit of these
+        # logs leaves, model error included (the logger's noise alone is far smaller)
+        base = Noise.realistic()
+        noise = Noise(omega=base.omega, i=unc.noise.sigma_i_a, u=base.u, pitch=base.pitch)
+        notes.append(f"current residual {unc.noise.sigma_i_a:.3g} A per sample: the calibration's own (its [uncertainty])")
+    else:
+        noise = Noise.realistic()
     names, vals = read_params_effects(args.params)
     effects = effects_from_names(names)
     free = [s.strip() for s in args.free.split(",") if s.strip()] if args.free else (list(unc.names) if unc else ["mu", "K", "c_rr"])
@@ -77,8 +104,18 @@ def run(args: argparse.Namespace) -> int:
         step[0] += 1
         prog.update(step[0], msg)
 
-    d = design(vehicle, terrain, free, budget_s=budget, effects=effects, values=vals, noise=Noise.parse(args.noise),
-               ess_fraction=unc.noise.ess_fraction if unc else 1.0, rate_hz=rate, progress=say)
+    prior = None
+    if unc is not None and tuple(unc.names) == tuple(free):
+        prior = np.array(unc.cov, float)
+        # a value the calibration did not identify (stderr inf: at its bound, or traded off
+        # against another) brings no information of its own
+        for j, k in enumerate(free):
+            if not math.isfinite(_file_stderr(args.params, k)):
+                prior[j, :] = prior[:, j] = 0.0
+                prior[j, j] = math.inf
+        notes.append("predicted_stderr_with_calibration: a fit on the calibration's logs and this drive together (its covariance as prior)")
+    d = design(vehicle, terrain, free, budget_s=budget, effects=effects, values=vals, noise=noise,
+               ess_fraction=unc.noise.ess_fraction if unc else 1.0, rate_hz=rate, progress=say, prior_cov=prior)
     prog.done()
     files: list[str] = []
     od = out_dir(args)
@@ -87,9 +124,25 @@ def run(args: argparse.Namespace) -> int:
         files.append(write_text_atomic(od / "calibration_commands.csv", commands_csv(d.program)))
         files.append(_plot(d, od))
     report = d.to_dict() | {"command": "experiment", "vehicle": vehicle.name, "terrain": terrain.name, "budget_s": budget, "files": files,
-                            "segments": [{"duration": s.duration, "speed": s.speed, "radius": s.radius} for s in d.program.segments]}
-    emit(args, report, lambda: _text(d, files))
+                            "segments": [{"duration": s.duration, "speed": s.speed, "radius": s.radius} for s in d.program.segments],
+                            "rate_hz": rate, "notes": notes}
+    if unc is not None:
+        report["calibration_stderr"] = {k: float(math.sqrt(c)) if c >= 0 and math.isfinite(c) else math.inf
+                                        for k, c in zip(unc.names, np.diag(np.asarray(unc.cov, float)))}
+    emit(args, report, lambda: _text(d, files) + "".join(f"\nnote: {n}" for n in notes))
     return 0
+
+
+def _file_stderr(path: str, name: str) -> float:
+    """The stderr a parameter file records for a parameter (``inf`` when not identified or absent)."""
+    from skidsteer.model.params import read_toml
+
+    data = read_toml(path)
+    for table in (data.get("parameters", {}), data.get("effects", {}).get("values", {})):
+        e = table.get(name) if isinstance(table, dict) else None
+        if isinstance(e, dict) and isinstance(e.get("stderr"), (int, float)) and not isinstance(e.get("stderr"), bool):
+            return float(e["stderr"])
+    return math.inf
 
 
 def _fmt_se(x: float, v: float) -> str:
@@ -104,7 +157,8 @@ def _text(d, files) -> str:
     lines.append(f"predicted standard errors after it (one-step residual {d.sigma_a:.3g} A per sample; naive = {d.naive_program.name} of the same length):")
     for k in d.free:
         lines.append(f"  {k:8s} = {d.values[k]:.5g}: {_fmt_se(d.stderr[k], d.values[k])}; with correlated residuals {_fmt_se(d.stderr_correlated[k], d.values[k])}; "
-                     f"naive {_fmt_se(d.naive_stderr.get(k, math.nan), d.values[k])}")
+                     f"naive {_fmt_se(d.naive_stderr.get(k, math.nan), d.values[k])}"
+                     + (f"; with the calibration's logs {_fmt_se(d.stderr_with_calibration[k], d.values[k])}" if k in d.stderr_with_calibration else ""))
     for f in files:
         lines.append(f"wrote {f}")
     return "\n".join(lines)
