@@ -354,6 +354,21 @@ def _bounds(free: Sequence[str], effects: Sequence[Any]) -> dict[str, tuple[floa
     return out
 
 
+def _with_prior(prior_cov: Any, Fd: np.ndarray, sigma_a: float, free: Sequence[str]) -> dict[str, float]:
+    """Predicted stderrs of one fit on a calibration's logs (covariance ``prior_cov``) and a
+    drive of information ``Fd / sigma_a^2`` together."""
+    C0 = np.asarray(prior_cov, float)
+    if C0.shape != (len(free), len(free)):
+        raise InputError(f"experiment: the calibration's covariance is {C0.shape}, not {len(free)} x {len(free)} for {', '.join(free)}", param="free")
+    # a parameter the calibration did not identify (infinite variance) brings no prior
+    # information; the pseudo-inverse takes the rest
+    ok = np.isfinite(np.diag(C0))
+    info0 = np.zeros_like(C0)
+    if ok.any():
+        info0[np.ix_(ok, ok)] = np.linalg.pinv(C0[np.ix_(ok, ok)], rcond=1e-12, hermitian=True)
+    return dict(zip(free, _stderr(info0 * sigma_a**2 + Fd, sigma_a).tolist()))
+
+
 def _as_log(sim: Any, cols: Mapping[str, np.ndarray] | None = None) -> Any:
     from .logs import MeasurementLog
 
@@ -411,16 +426,13 @@ def design(
     rate_hz : float
         The robot's log rate [Hz].
     naive : Program, optional
-        A drive to compare with (default: ``programs.random_program`` of equal length,
-        random circles and straights as in the practice logs).
+        A drive to compare with (default: ``programs.random_program`` of equal length).
     progress : callable, optional
         Called with a message at each stage.
     seed : int
         Seed of the simulated logger noise.
     prior_cov : ndarray (k, k), optional
-        The covariance of an existing calibration of the same ``free`` parameters (in that
-        order): ``stderr_with_calibration`` is then the predicted standard error of one fit
-        on its logs and the designed drive together (information added).
+        An existing calibration's covariance of ``free``: ``stderr_with_calibration``.
 
     Returns
     -------
@@ -506,22 +518,10 @@ def design(
     Jn, _, _, (_, r2n) = jacobian(vehicle, terrain, naive, free, effects, values, rate_hz, noise, seed + 2)
     se_n = _stderr(Jn.T @ Jn, math.sqrt(float(np.mean(np.abs(r2n)))))
     status = DesignStatus.OK if np.all(np.isfinite(se)) else DesignStatus.NOT_IDENTIFIED
-    with_cal: dict[str, float] = {}
-    if prior_cov is not None:
-        C0 = np.asarray(prior_cov, float)
-        if C0.shape != (len(free), len(free)):
-            raise InputError(f"experiment: the calibration's covariance is {C0.shape}, not {len(free)} x {len(free)} for {', '.join(free)}", param="free")
-        # a parameter the calibration did not identify (infinite variance) brings no prior
-        # information; the pseudo-inverse takes the rest
-        ok = np.isfinite(np.diag(C0))
-        info0 = np.zeros_like(C0)
-        if ok.any():
-            info0[np.ix_(ok, ok)] = np.linalg.pinv(C0[np.ix_(ok, ok)], rcond=1e-12, hermitian=True)
-        with_cal = dict(zip(free, _stderr(info0 * sigma_a**2 + Fd, sigma_a).tolist()))
     return Design(
         status, prog, tuple(c.label for c in order), free, dict(zip(free, x0.tolist())),
         dict(zip(free, se.tolist())), dict(zip(free, (se / math.sqrt(max(ess_fraction, 1e-6))).tolist())), sigma_a,
-        naive, dict(zip(free, se_n.tolist())), float(ld), with_cal,
+        naive, dict(zip(free, se_n.tolist())), float(ld), {} if prior_cov is None else _with_prior(prior_cov, Fd, sigma_a, free),
     )
 
 

@@ -30,8 +30,30 @@ def _resolve(kind: str, given: str | None, meta_name: str | None, default: str, 
     return default
 
 
+def _params_named(kind: str, given: str | None, meta_name: str | None, params: str | None, where: str, notes: list[str] | None) -> str | None:
+    """The vehicle or terrain a parameter file was fitted on, for a log that names none (or
+    one the library does not know), with a note; None when the file does not apply."""
+    if given or not params:
+        return None
+    one = kind.rstrip("s")
+    fitted = (P.params_file_vehicle if one == "vehicle" else P.params_file_terrain)(params)
+    if not fitted or fitted not in P.available(kind):
+        return None
+    if meta_name:
+        try:
+            P.resolve(kind, meta_name)
+            return None  # the log's own, known: it is used (a mismatch is refused downstream)
+        except InputError:
+            why = f"names {one} {meta_name!r}, which is not a library {one}"
+    else:
+        why = f"names no {one}"
+    if notes is not None:
+        notes.append(f"{where}: the log {why}: using {fitted!r}, the {one} {params} was fitted on")
+    return fitted
+
+
 def log_models(meta: Mapping[str, str], *, vehicle: str | None = None, terrain: str | None = None, params: str | None = None,
-               where: str = "") -> tuple[P.Vehicle, P.Terrain]:
+               where: str = "", notes: list[str] | None = None) -> tuple[P.Vehicle, P.Terrain]:
     """The vehicle and terrain of a log: those given, else the log's metadata, else the defaults.
 
     Parameters
@@ -44,18 +66,25 @@ def log_models(meta: Mapping[str, str], *, vehicle: str | None = None, terrain: 
         A fit's parameter file applied to both.
     where : str
         The log, named in errors.
+    notes : list of str, optional
+        Told (appended) when the parameter file supplies what the log does not name: a log
+        without a vehicle or terrain (or with one the library does not know), read with a
+        file fitted on one, uses the file's.
 
     Returns
     -------
     tuple of Vehicle, Terrain
     """
-    vname = _resolve("vehicles", vehicle, meta.get("vehicle"), DEFAULT_VEHICLE, where)
-    tname = _resolve("terrains", terrain, meta.get("terrain"), DEFAULT_TERRAIN, where)
+    vname = _params_named("vehicles", vehicle, meta.get("vehicle"), params, where, notes) or \
+        _resolve("vehicles", vehicle, meta.get("vehicle"), DEFAULT_VEHICLE, where)
+    tname = _params_named("terrains", terrain, meta.get("terrain"), params, where, notes) or \
+        _resolve("terrains", terrain, meta.get("terrain"), DEFAULT_TERRAIN, where)
     return P.apply_params_file(P.vehicle(vname), P.terrain(tname), params)
 
 
 def read_log_models(path: str | Path, *, mapping: str | None = None, vehicle: str | None = None, terrain: str | None = None,
-                    params: str | None = None, filt: DerivativeFilter = DerivativeFilter()) -> tuple[MeasurementLog, P.Vehicle, P.Terrain]:
+                    params: str | None = None, filt: DerivativeFilter = DerivativeFilter(),
+                    notes: list[str] | None = None) -> tuple[MeasurementLog, P.Vehicle, P.Terrain]:
     """A log and its model, checked: its terrain column agrees, the filter window fits.
 
     The metadata is read first (cheap), so the reader can check the wheel speeds against
@@ -72,17 +101,23 @@ def read_log_models(path: str | Path, *, mapping: str | None = None, vehicle: st
         As for ``log_models``.
     filt : DerivativeFilter
         The derivative filter the log will be differentiated with.
+    notes : list of str, optional
+        As for ``log_models``.
 
     Returns
     -------
     tuple of MeasurementLog, Vehicle, Terrain
     """
     pre = any_log_meta(path, mapping)
-    v, t = log_models(pre, vehicle=vehicle, terrain=terrain, params=params, where=str(path))
+    told: list[str] = []
+    v, t = log_models(pre, vehicle=vehicle, terrain=terrain, params=params, where=str(path), notes=told)
     log = read_any_log(path, mapping, vehicle=v)
     runs = terrain_labels(log)
     if runs and not terrain and not pre.get("terrain") and len({lab for lab, _, _ in runs}) == 1:
-        v, t = log_models(pre | {"terrain": runs[0][0]}, vehicle=vehicle, params=params, where=str(path))  # the column names the terrain
+        told = []  # the column names the terrain
+        v, t = log_models(pre | {"terrain": runs[0][0]}, vehicle=vehicle, params=params, where=str(path), notes=told)
+    if notes is not None:
+        notes += told
     require_terrain_column(log, t.name)
     require_window_fits(filt, log.t, log.segments, str(path))
     return log, v, t
@@ -105,6 +140,7 @@ class LogsComparison:
     results: list[Any]
     effects: list[Any] = field(default_factory=list)
     values: dict[str, float] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
 
     def to_dict(self, plots: Mapping[str, Sequence[str]] | None = None) -> dict[str, Any]:
         """The report of `skidsteer compare`; ``plots`` lists the plot files per log file."""
@@ -115,6 +151,7 @@ class LogsComparison:
             "effects": [{"name": e.name, "explain": getattr(e, "explain", "")} for e in self.effects],
             "values": dict(self.values),
             "parameters": P.parameters_dict(self.results[0].vehicle, self.results[0].terrain) if self.results else {},
+            "notes": list(self.notes),
         }
 
 
@@ -166,8 +203,9 @@ def compare_logs(paths: Sequence[str | Path], *, mapping: str | None = None, veh
         raise InputError(f"charge_window_s {charge_window_s}: must be positive", param="charge_window_s")
     region, unc = read_region(params), read_uncertainty(params)
     results = []
+    notes: list[str] = []
     for k, path in enumerate(paths):
-        log, v, t = read_log_models(path, mapping=mapping, vehicle=vehicle, terrain=terrain, params=params, filt=filt)
+        log, v, t = read_log_models(path, mapping=mapping, vehicle=vehicle, terrain=terrain, params=params, filt=filt, notes=notes)
         if charge_window_s < 2.0 * log.dt_median:
             raise InputError(f"charge_window_s {charge_window_s:g} s: shorter than two samples of {path} ({log.dt_median:.3g} s each); "
                              "a charge error needs a longer window", param="charge_window_s")
@@ -175,7 +213,7 @@ def compare_logs(paths: Sequence[str | Path], *, mapping: str | None = None, veh
                                    window_s=charge_window_s, rollout=rollout, region=region, uncertainty=unc))
         if progress is not None:
             progress(k + 1, Path(path).name)
-    return LogsComparison(results, list(effects), dict(values or {}))
+    return LogsComparison(results, list(effects), dict(values or {}), notes)
 
 
 __all__ = ["log_models", "read_log_models", "LogsComparison", "compare_logs"]

@@ -355,6 +355,86 @@ def params_effects(path: str | None) -> tuple[tuple[Any, ...], dict[str, float],
     return effects, dict(values), notes
 
 
+def params_vehicle(vehicle: str | None, params: str | None, fallback: str | None) -> tuple[str | None, list[str]]:
+    """The vehicle to use: the one a parameter file was fitted on, unless ``--vehicle`` names it.
+
+    Parameters
+    ----------
+    vehicle : str or None
+        ``--vehicle`` as given (None: not given).
+    params : str or None
+        ``--params``.
+    fallback : str or None
+        The command's default vehicle without a parameter file (a map's, a scenario's).
+
+    Returns
+    -------
+    name : str or None
+        Vehicle name or TOML file.
+    notes : list of str
+        Where the vehicle came from, when from the file.
+
+    Raises
+    ------
+    InputError
+        ``--vehicle`` names another vehicle than the file's ``[fit] vehicle``.
+    """
+    from . import params as P
+    from .params_file import params_file_vehicle
+
+    fitted = params_file_vehicle(params) if params else None
+    if fitted is None:
+        return vehicle or fallback, []
+    if vehicle is not None:
+        name = P.vehicle(vehicle).name
+        if name != fitted:
+            raise InputError(f"--vehicle {vehicle}: {params} was fitted on {fitted}, not on {name}; drop --vehicle (the file names "
+                             f"its vehicle) or fit {name}'s own logs", param="vehicle")
+        return vehicle, []
+    if fitted not in P.available("vehicles"):
+        raise InputError(f"{params}: fitted on vehicle {fitted!r}, which is not an embedded vehicle; pass --vehicle FILE.toml of it", param="vehicle")
+    return fitted, [f"vehicle {fitted!r} from {params} (the vehicle it was fitted on)"]
+
+
+def params_terrain(terrain: str | None, params: str | None, fallback: str | None) -> tuple[str | None, bool, list[str]]:
+    """The terrain to use, and whether a parameter file's terrain values apply to it.
+
+    Parameters
+    ----------
+    terrain : str or None
+        ``--terrain`` as given (None: not given).
+    params : str or None
+        ``--params``.
+    fallback : str or None
+        The command's default terrain without a parameter file.
+
+    Returns
+    -------
+    name : str or None
+        Terrain name or TOML file: the file's ``[fit] terrain`` unless ``--terrain`` is given.
+    calibrated : bool
+        The file's terrain values describe it (the same terrain, or the file names none).
+    notes : list of str
+        Where the terrain came from; a terrain the file was not fitted on is outside its
+        calibration (its values stay the terrain's own).
+    """
+    from . import params as P
+    from .params_file import params_file_terrain
+
+    fitted = params_file_terrain(params) if params else None
+    if fitted is None:
+        return terrain or fallback, True, []
+    if terrain is None:
+        if fitted not in P.available("terrains"):
+            raise InputError(f"{params}: fitted on terrain {fitted!r}, which is not an embedded terrain; pass --terrain FILE.toml of it", param="terrain")
+        return fitted, True, [f"terrain {fitted!r} from {params} (the terrain it was fitted on)"]
+    name = P.terrain(terrain).name
+    if name == fitted:
+        return terrain, True, []
+    return terrain, False, [f"terrain {name!r} is not the one {params} was fitted on ({fitted!r}): its fitted terrain values are not applied, "
+                            "and the terrain is outside the calibration's coverage"]
+
+
 def robot_from_params_file(path: str, vehicle: Vehicle, terrains: Sequence[Terrain] = (), terrain_name: str | None = None,
                            law: FrictionLaw = "exponential") -> RobotModel:
     """The robot a parameter file describes.
@@ -403,4 +483,4 @@ def robot_from_params_file(path: str, vehicle: Vehicle, terrains: Sequence[Terra
     return RobotModel(veh, out, effects, dict(values), (fitted,) if fitted else (), unc, law, str(path))
 
 
-__all__ = ["RobotModel", "steady_wheels", "wheel_states", "params_effects", "require_casadi", "effect_values", "robot_from_params_file"]
+__all__ = ["params_vehicle", "params_terrain", "RobotModel", "steady_wheels", "wheel_states", "params_effects", "require_casadi", "effect_values", "robot_from_params_file"]

@@ -17,7 +17,7 @@ from skidsteer.plots import OUTSIDE, savefig, use_agg
 from skidsteer.progress import Progress
 
 __all__ = ["OUTSIDE", "Progress", "add_mapping_argument", "add_model_arguments", "add_output_arguments", "emit", "finite_arg", "fmt",
-           "jsonable", "load_model", "params_vehicle", "params_terrain", "out_dir", "parse_float_list", "refuse_out", "savefig", "say", "seed_type", "use_agg"]
+           "jsonable", "load_model", "out_dir", "parse_float_list", "refuse_out", "savefig", "say", "seed_type", "use_agg"]
 
 
 def add_model_arguments(p: argparse.ArgumentParser, vehicle: str | None = "pioneer3at", terrain: str | None = "vinyl") -> None:
@@ -34,85 +34,10 @@ def add_output_arguments(p: argparse.ArgumentParser, out_default: str | None = N
     p.add_argument("--out", default=out_default, help="directory for PNG plots" + (f" (default {out_default})" if out_default else " (none by default)"))
 
 
-def params_vehicle(vehicle: str | None, params: str | None, fallback: str | None) -> tuple[str | None, list[str]]:
-    """The vehicle to use: the one a parameter file was fitted on, unless ``--vehicle`` names it.
-
-    Parameters
-    ----------
-    vehicle : str or None
-        ``--vehicle`` as given (None: not given).
-    params : str or None
-        ``--params``.
-    fallback : str or None
-        The command's default vehicle without a parameter file (a map's, a scenario's).
-
-    Returns
-    -------
-    name : str or None
-        Vehicle name or TOML file.
-    notes : list of str
-        Where the vehicle came from, when from the file.
-
-    Raises
-    ------
-    InputError
-        ``--vehicle`` names another vehicle than the file's ``[fit] vehicle``.
-    """
-    fitted = P.params_file_vehicle(params) if params else None
-    if fitted is None:
-        return vehicle or fallback, []
-    if vehicle is not None:
-        name = P.vehicle(vehicle).name
-        if name != fitted:
-            raise InputError(f"--vehicle {vehicle}: {params} was fitted on {fitted}, not on {name}; drop --vehicle (the file names "
-                             f"its vehicle) or fit {name}'s own logs", param="vehicle")
-        return vehicle, []
-    if fitted not in P.available("vehicles"):
-        raise InputError(f"{params}: fitted on vehicle {fitted!r}, which is not an embedded vehicle; pass --vehicle FILE.toml of it", param="vehicle")
-    return fitted, [f"vehicle {fitted!r} from {params} (the vehicle it was fitted on)"]
-
-
-def params_terrain(terrain: str | None, params: str | None, fallback: str | None) -> tuple[str | None, bool, list[str]]:
-    """The terrain to use, and whether a parameter file's terrain values apply to it.
-
-    Parameters
-    ----------
-    terrain : str or None
-        ``--terrain`` as given (None: not given).
-    params : str or None
-        ``--params``.
-    fallback : str or None
-        The command's default terrain without a parameter file.
-
-    Returns
-    -------
-    name : str or None
-        Terrain name or TOML file: the file's ``[fit] terrain`` unless ``--terrain`` is given.
-    calibrated : bool
-        The file's terrain values describe it (the same terrain, or the file names none).
-    notes : list of str
-        Where the terrain came from; a terrain the file was not fitted on is outside its
-        calibration (its values stay the terrain's own).
-    """
-    fitted = P.params_file_terrain(params) if params else None
-    if fitted is None:
-        return terrain or fallback, True, []
-    if terrain is None:
-        if fitted not in P.available("terrains"):
-            raise InputError(f"{params}: fitted on terrain {fitted!r}, which is not an embedded terrain; pass --terrain FILE.toml of it", param="terrain")
-        return fitted, True, [f"terrain {fitted!r} from {params} (the terrain it was fitted on)"]
-    name = P.terrain(terrain).name
-    if name == fitted:
-        return terrain, True, []
-    return terrain, False, [f"terrain {name!r} is not the one {params} was fitted on ({fitted!r}): its fitted terrain values are not applied, "
-                            "and the terrain is outside the calibration's coverage"]
-
-
 def load_model(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain]:
     """The vehicle and terrain of ``--vehicle``, ``--terrain`` with ``--params`` applied.
 
-    With ``--params`` the vehicle and terrain default to those the file was fitted on
-    (:func:`params_vehicle`, :func:`params_terrain`); where they came from is told on stderr.
+    With ``--params`` they default to those the file was fitted on (``robot.params_vehicle``).
 
     Parameters
     ----------
@@ -123,6 +48,8 @@ def load_model(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain]:
     -------
     tuple of Vehicle, Terrain
     """
+    from skidsteer.model.robot import params_terrain, params_vehicle
+
     params = getattr(args, "params", None)
     vname, vnotes = params_vehicle(getattr(args, "vehicle", None), params, getattr(args, "_vehicle_default", "pioneer3at"))
     tname, calibrated, tnotes = params_terrain(getattr(args, "terrain", None), params, getattr(args, "_terrain_default", "vinyl"))

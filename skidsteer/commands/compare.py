@@ -70,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
         for c in results:
             plots[c.log.path] = plot_comparison(c, d)
     report = cmp.to_dict(plots)
-    emit(args, report, lambda: text_report(results, plots))
+    emit(args, report, lambda: text_report(results, plots) + "".join(f"\nnote: {n}" for n in cmp.notes))
     return 0
 
 

@@ -71,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
     tmap = load_map(args.scenario)
     start = parse_pose(args.start, "--start") if args.start is not None else None
     goal = parse_pose(args.goal, "--goal") if args.goal is not None else None
-    from ._common import params_vehicle
+    from skidsteer.model.robot import params_vehicle
 
     vname, notes = params_vehicle(args.vehicle, args.params, tmap.vehicle_name)
     veh = P.vehicle(vname)

@@ -56,7 +56,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _scenario(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain, Ground | None, Controller | None]:
-    from ._common import params_terrain, params_vehicle, say
+    from skidsteer.model.robot import params_terrain, params_vehicle
+
+    from ._common import say
 
     sc = read_scenario(args.scenario)
     vname, vnotes = params_vehicle(args.vehicle, args.params, sc.vehicle)
