@@ -311,8 +311,12 @@ class LocalPlanner:
         if tb.e_grid is not None:
             # with effects: the least energy per metre at any feasible rate of the row (the
             # chunk's rate is one of them), a lower bound whatever the rate chosen
+            # a chunk's energy interpolates between the grid rates around its rate: the grid
+            # rates one step beyond the feasible ends count too
             g = tb.rate_grid
-            allowed = (g[None, :] >= lo[:, None]) & (g[None, :] <= np.minimum(hi, self.max_speed_mps if self.speed_mps is None else self.speed_mps)[:, None])
+            step = g[1] / g[0]
+            top = np.minimum(hi, self.max_speed_mps if self.speed_mps is None else self.speed_mps)
+            allowed = (g[None, :] * step >= lo[:, None]) & (g[None, :] <= top[:, None] * step)
             ok = allowed.any(axis=1)
             e_rows = np.min(np.where(allowed, tb.e_grid[mv], np.inf), axis=1)
             v = np.ones(hi.shape)

@@ -171,3 +171,22 @@ def test_grade_effect_scales_the_climb():
     up_steep = LocalPlanner(ArcModel(VEH, steeper), "time", turn_in_place=False).connect(*go)
     assert up2.energy_j == pytest.approx(up_steep.energy_j, rel=0.01)
     assert up2.energy_j > 1.3 * up1.energy_j
+
+
+def test_heuristic_stays_admissible_with_effects():
+    from skidsteer.planner.maps import load_map
+
+    m = load_map("outdoor")
+    am = _model(("viscous", "no-load-current", "regen-efficiency"), {"visc_c": 0.3, "i_0": 1.5, "eta_gen": 0.5}, tmap=m)
+    rng = np.random.default_rng(2)
+    for obj in ("energy",):
+        lp = LocalPlanner(am, obj)
+        n = 0
+        while n < 30:
+            a = (float(rng.uniform(1, 29)), float(rng.uniform(1, 19)), float(rng.uniform(-3, 3)))
+            b = (a[0] + float(rng.uniform(-4, 4)), a[1] + float(rng.uniform(-4, 4)), float(rng.uniform(-3, 3)))
+            c = lp.connect(a, b)
+            if not c.feasible:
+                continue
+            n += 1
+            assert lp.heuristic(a, b) <= c.cost + 1e-9
