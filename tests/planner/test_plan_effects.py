@@ -190,3 +190,33 @@ def test_heuristic_stays_admissible_with_effects():
                 continue
             n += 1
             assert lp.heuristic(a, b) <= c.cost + 1e-9
+
+
+@pytest.mark.parametrize("R,grade", [(1.0, 0.0), (2.5, 0.06), (math.inf, -0.06), (0.6, 0.0)])
+def test_exact_speeds_are_the_brute_force_least_energy_ones(R, grade):
+    """The final speed of a piece (exact model, with effects) against a brute-force search of
+    the exact energy per metre over the feasible speeds (steady_state with the effects)."""
+    from skidsteer.model.limits import within_limits
+    from skidsteer.model.power import total_power
+    from skidsteer.model.steady import steady_state
+
+    names, values = ("viscous", "no-load-current", "regen-efficiency"), {"visc_c": 0.3, "i_0": 1.5, "eta_gen": 0.5}
+    hill = _hill(grade) if grade else FLAT
+    am = _model(names, values, tmap=hill)
+    piece = Piece((5.0, 10.0, 0.0), 0.0 if math.isinf(R) else 1.0 / R, 1.0)
+    v_plan = float(am.exact_speeds([piece], 0.98, objective="energy")[0])
+    ex = am.exact([piece], [v_plan])
+    t = P.terrain("asphalt")
+    pitch = float(np.mean(ex.pitch))
+    rc = math.inf if math.isinf(R) else R / t.alpha
+    v = np.linspace(0.05, 0.98, 4000)
+    lib = library()
+    st = steady_state(VEH, t, v, rc, pitch=pitch, effects=[lib[n] for n in names], values=values)
+    ok = within_limits(st.left, st.right, VEH, 1.0 - am.margin)
+    e = np.where(ok, total_power(st.left.P, st.right.P, VEH) / v, np.inf)
+    v_best = float(v[np.argmin(e)])
+    assert ok.any()
+    # the same least energy per metre (the optimum is flat: compare energies, and speeds loosely)
+    e_plan = ex.energy_j / ex.length_m
+    assert e_plan == pytest.approx(float(np.min(e)), rel=0.003)
+    assert v_plan == pytest.approx(v_best, rel=0.05, abs=0.01)
