@@ -149,6 +149,10 @@ class EffectBase:
     reporting_only : bool
         True for an effect of the drive's *measurement* (what it reports, not what it
         draws): the energy of a planned route leaves it out.
+    smooth : bool
+        Whether its hooks are differentiable in the speeds (False for a hard switch, such
+        as motoring/generating): the velocity profile's optimiser uses only smooth effects
+        and says which it leaves out.
     """
 
     name: str = ""
@@ -157,6 +161,7 @@ class EffectBase:
     params: dict[str, Parameter] = {}
     typical: dict[str, float] = {}
     reporting_only: bool = False
+    smooth: bool = True
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)

@@ -432,6 +432,7 @@ class RegenEfficiency(EffectBase):
     """
 
     name = "regen-efficiency"
+    smooth = False  # a hard switch at i omega = 0
     explain = "when a motor generates, its efficiency multiplies the mechanical power instead of dividing it"
     physics = "i = tau eta_g / (K_T gear) when tau omega < 0 (the chapter: i = tau / (K_T gear eta))"
     # the upper bound 2 > 1/eta lets the fit reproduce the chapter's model (nested models
@@ -552,6 +553,7 @@ class MotoringOnlyCurrent(EffectBase):
 
     name = "motoring-only-current"
     reporting_only = True  # what the drive reports, not what the motor draws
+    smooth = False
     explain = "the drive reports the motor current only while the motor drives; while it brakes (generates) the report is a small constant"
     physics = "reported i_s = i_s when i_s omega_s >= 0, else i_gen sign(i_s) (|i| = i_gen)"
     params = {"i_gen": param(0.3, "A", 0.0, 3.0, "current the drive reports while its motor generates")}

@@ -187,6 +187,67 @@ def wheel_states(
     return (PW.motor_state(tl, wl, vehicle, i=i_l, U=u_l, P=u_l * i_l), PW.motor_state(tr, wr, vehicle, i=i_r, U=u_r, P=u_r * i_r))
 
 
+def with_effects(vehicle: Vehicle, terrain: Terrain, omega_l: Any, omega_r: Any, domega_l: Any, domega_r: Any, pitch: Any,
+                 tau_l: Any, tau_r: Any, effects: Sequence[Any], values: Mapping[str, float] | None) -> tuple[PW.MotorState, PW.MotorState]:
+    """The motors' states from given wheel torques with the effects' torques and electrical hooks.
+
+    numpy or CasADi alike.
+
+    For a caller that has the required torques already (the velocity profile's NLP, the dense
+    check of a profile): ``tau + torques`` -> current and voltage -> ``electrical``,
+    ``P = U i``. ``loads`` hooks are not applied here (the caller's friction is given):
+    :func:`refuse_loads` says so first.
+
+    Parameters
+    ----------
+    vehicle, terrain : Vehicle, Terrain
+        The terrain the hooks see (its ``c_rr`` for side-asymmetry, rolling-speed).
+    omega_l, omega_r, domega_l, domega_r, pitch : array_like or CasADi expression
+        Wheel speeds [rad/s], accelerations [rad/s^2] and grade [rad].
+    tau_l, tau_r : array_like or CasADi expression
+        The chapter's required wheel torques [N m].
+    effects : sequence of effects
+        Reporting-only ones are left out.
+    values : mapping of str to float, optional
+
+    Returns
+    -------
+    left, right : MotorState
+    """
+    from .effects import apply_electrical, extra_torques
+
+    fx = [e for e in effects if not getattr(e, "reporting_only", False)]
+    if not fx:
+        return PW.motor_state(tau_l, omega_l, vehicle), PW.motor_state(tau_r, omega_r, vehicle)
+    vals = effect_values(fx, values, vehicle, terrain)
+    ctx = StepContext(0.0 * omega_l, omega_l, omega_r, domega_l, domega_r, pitch, vehicle, terrain, {STEADY: True})
+    dl, dr = extra_torques(fx, ctx, vals)
+    tl, tr = tau_l + dl, tau_r + dr
+    i_l, i_r = PW.current(tl, vehicle), PW.current(tr, vehicle)
+    u_l, u_r = PW.voltage(tl, omega_l, vehicle), PW.voltage(tr, omega_r, vehicle)
+    i_l, i_r, u_l, u_r = apply_electrical(fx, ctx, vals, i_l, i_r, u_l, u_r)
+    return (PW.motor_state(tl, omega_l, vehicle, i=i_l, U=u_l, P=u_l * i_l), PW.motor_state(tr, omega_r, vehicle, i=i_r, U=u_r, P=u_r * i_r))
+
+
+def refuse_loads(effects: Sequence[Any], where: str) -> None:
+    """Refuse effects that change the normal loads (or the grade) where the friction is given.
+
+    Parameters
+    ----------
+    effects : sequence of effects
+    where : str
+        The stage (named in the message).
+
+    Raises
+    ------
+    InputError
+    """
+    bad = [e.name for e in effects if not getattr(e, "reporting_only", False) and (has_hook(e, "loads") or _is_grade(e))]
+    if bad:
+        raise InputError(f"effects {', '.join(bad)} change the normal loads or the grade, which {where} takes as data per node; "
+                         "plan, check and steady include them: leave them out here", param="effects")
+
+
 def require_casadi(effects: Sequence[Any], vehicle: Vehicle, terrain: Terrain, values: Mapping[str, float] | None = None,
                    where: str = "profile") -> None:
     """Refuse effects whose hooks cannot build CasADi expressions.
@@ -435,6 +496,33 @@ def params_terrain(terrain: str | None, params: str | None, fallback: str | None
                             "and the terrain is outside the calibration's coverage"]
 
 
+def smooth_effects(path: str | None) -> tuple[tuple[Any, ...], dict[str, float], list[str]]:
+    """The effects of a parameter file that an optimiser can use, their values, and notes.
+
+    The velocity profile differentiates its objective and limits: it takes the effects that
+    draw power and are smooth (``EffectBase.smooth``); the notes name what is in the model
+    and what is left out of the optimiser (a hard switch, a report of the drive).
+
+    Parameters
+    ----------
+    path : str or None
+        The parameter file.
+
+    Returns
+    -------
+    effects : tuple of effects
+    values : dict of str to float
+    notes : list of str
+    """
+    effects, values, notes = params_effects(path)
+    rough = [e.name for e in effects if not getattr(e, "reporting_only", False) and not getattr(e, "smooth", True)]
+    if rough:
+        notes.append(f"effects {', '.join(rough)} switch at i omega = 0, which the profile's optimiser cannot differentiate: left out of "
+                     "its objective and limits (plan, check and steady include them); energy_with_effects_j is the profile re-evaluated "
+                     "with every effect")
+    return tuple(e for e in effects if not getattr(e, "reporting_only", False) and getattr(e, "smooth", True)), values, notes
+
+
 def robot_from_params_file(path: str, vehicle: Vehicle, terrains: Sequence[Terrain] = (), terrain_name: str | None = None,
                            law: FrictionLaw = "exponential") -> RobotModel:
     """The robot a parameter file describes.
@@ -483,4 +571,4 @@ def robot_from_params_file(path: str, vehicle: Vehicle, terrains: Sequence[Terra
     return RobotModel(veh, out, effects, dict(values), (fitted,) if fitted else (), unc, law, str(path))
 
 
-__all__ = ["params_vehicle", "params_terrain", "RobotModel", "steady_wheels", "wheel_states", "params_effects", "require_casadi", "effect_values", "robot_from_params_file"]
+__all__ = ["params_vehicle", "params_terrain", "RobotModel", "steady_wheels", "wheel_states", "with_effects", "refuse_loads", "params_effects", "require_casadi", "effect_values", "robot_from_params_file"]

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -205,6 +205,9 @@ def evaluate_path_motion(
     law: str = "exponential",
     rtol: float = 1e-9,
     source: str = "profile",
+    effects: Sequence[Any] = (),
+    effect_values: Mapping[str, float] | None = None,
+    effect_terrain: Terrain | None = None,
 ) -> PathMotionCheck:
     """Evaluate a speed profile densely on its path with the exact model.
 
@@ -227,6 +230,8 @@ def evaluate_path_motion(
         Relative tolerance on each limit.
     source : str
         Named in errors and the result.
+    effects, effect_values, effect_terrain : optional
+        A robot's effects, their values and the terrain they see, as the profile's NLP.
 
     Returns
     -------
@@ -262,6 +267,7 @@ def evaluate_path_motion(
     names = np.array(path.terrain_at(mid), dtype=object)
     tau_l, tau_r = np.empty(s.size), np.empty(s.size)
     wl, wr = np.empty(s.size), np.empty(s.size)
+    al, ar = np.empty(s.size), np.empty(s.size)
     for name in dict.fromkeys(names):
         if name not in terrains:
             raise InputError(f"{source}: terrain {name!r} on the path is unknown (known: {', '.join(terrains)})")
@@ -270,12 +276,18 @@ def evaluate_path_motion(
         kc, dkc = tr.alpha * kap[sel], tr.alpha * dkap[sel]
         wl[sel], wr[sel] = wheel_speeds_from_curvature(v[sel], kc, vehicle.r, vehicle.B)
         dwl, dwr = path_wheel_accelerations(acc[sel], b[sel], kc, dkc, vehicle.r, vehicle.B)
+        al[sel], ar[sel] = dwl, dwr
         # at rest the resistance is its rate-independent limit in the direction of travel
         ul, ur = wheel_speeds_from_curvature(np.ones(kc.size), kc, vehicle.r, vehicle.B)
         moving = v[sel] > 0
         tau_l[sel], tau_r[sel] = D.inverse_dynamics(np.where(moving, wl[sel], ul), np.where(moving, wr[sel], ur), dwl, dwr,
                                                     vehicle, tr, pitch=pitch[sel], law=law)  # type: ignore[arg-type]
-    left, right = PW.motor_state(tau_l, wl, vehicle), PW.motor_state(tau_r, wr, vehicle)
+    if any(not getattr(e, "reporting_only", False) for e in effects):
+        from skidsteer.model.robot import with_effects
+
+        left, right = with_effects(vehicle, effect_terrain or next(iter(terrains.values())), wl, wr, al, ar, pitch, tau_l, tau_r, effects, effect_values)
+    else:
+        left, right = PW.motor_state(tau_l, wl, vehicle), PW.motor_state(tau_r, wr, vehicle)
     # time: constant acceleration between consecutive samples of an interval
     same = k[1:] == k[:-1]
     vs = v[1:] + v[:-1]

@@ -101,6 +101,12 @@ class ProfileProblem:
     v_cap: float = math.inf
     law: str = "exponential"
     extra_nodes: tuple[float, ...] = ()  # arc lengths [m] added as nodes (refinement)
+    #: a calibrated robot's effects in the objective and the limits (``model.robot.with_effects``:
+    #: torques and electrical hooks; effects that change the loads are refused), their values,
+    #: and the terrain their hooks see (the calibrated one)
+    effects: tuple[Any, ...] = ()
+    effect_values: Mapping[str, float] | None = None
+    effect_terrain: P.Terrain | None = None
 
     def validated(self) -> "ProfileProblem":
         """The problem itself, after checking its settings.
@@ -128,7 +134,19 @@ class ProfileProblem:
             raise InputError(f"time_cost_W {self.time_cost_W}: must be >= 0 W", param="time_cost_W")
         if self.nodes is not None and (int(self.nodes) != self.nodes or self.nodes < 3):
             raise InputError(f"nodes {self.nodes}: need an integer >= 3", param="nodes")
+        if self.effects:
+            from skidsteer.model.robot import refuse_loads, require_casadi
+
+            refuse_loads(self.effects, "the profile's NLP")
+            require_casadi(self.effects, self.vehicle, self.fx_terrain(), self.effect_values, where="profile")
         return self
+
+    def fx_terrain(self) -> P.Terrain:
+        """The terrain the effects' hooks see (``effect_terrain``, else the path's first)."""
+        if self.effect_terrain is not None:
+            return self.effect_terrain
+        names = list(self.terrains or {}) or ["vinyl"]
+        return self.terrain(names[0])
 
     def grid(self) -> PathGrid:
         """The nodes of the NLP.
@@ -344,11 +362,12 @@ _IPOPT_WARM = {
 }
 
 
-def _build(n: int, slacks: bool, regen: bool, vehicle: P.Vehicle, warm: bool, deadline: bool) -> _NLP:
+def _build(n: int, slacks: bool, regen: bool, vehicle: P.Vehicle, warm: bool, deadline: bool, fx: tuple[Any, ...] = ()) -> _NLP:
     import casadi as ca
 
     # rows for infinite limits are left out (they only cost Ipopt time)
-    key = (n, slacks, regen, warm, deadline, vehicle)
+    # fx: (effects, values items, terrain) of a calibrated robot, or ()
+    key = (n, slacks, regen, warm, deadline, vehicle, tuple(id(e) for e in fx[0]) if fx else (), fx[1] if fx else (), fx[2] if fx else None)
     if key in _CACHE:
         return _CACHE[key]
     if len(_CACHE) > 32:  # refinement makes many sizes: keep the cache bounded
@@ -385,8 +404,14 @@ def _build(n: int, slacks: bool, regen: bool, vehicle: P.Vehicle, warm: bool, de
     dwl, dwr = path_wheel_accelerations(A, Bq, kc, dkc, vehicle.r, vehicle.B)
     # res_l/res_r already hold gravity (NodeData): no pitch here
     tau_l, tau_r = D.inverse_dynamics(wl, wr, dwl, dwr, vehicle, resistance=(res_l, res_r), mass=(m_a, m_b))
-    st_l = PW.motor_state(tau_l, wl, vehicle)
-    st_r = PW.motor_state(tau_r, wr, vehicle)
+    if fx:  # the calibrated robot's torques and electrical hooks, as CasADi expressions
+        from skidsteer.model.robot import with_effects
+
+        st_l, st_r = with_effects(vehicle, fx[2], wl, wr, dwl, dwr, 0.0 * wl, tau_l, tau_r, fx[0], dict(fx[1]))
+        tau_l, tau_r = st_l.tau, st_r.tau
+    else:
+        st_l = PW.motor_state(tau_l, wl, vehicle)
+        st_r = PW.motor_state(tau_r, wr, vehicle)
     T = ca.sum1(dt)
     if regen:
         E = ca.sum1(Wt * (st_l.P + st_r.P))
@@ -930,7 +955,8 @@ def _solve_once(pb: ProfileProblem, nd: NodeData, objective: str, deadline: floa
     n = nd.s.size
     key = (n, slacks, veh.recover_regen, deadline is not None)
     use_warm = warm is not None and warm.warm.get("key") == key
-    nlp = _build(n, slacks, veh.recover_regen, veh, warm=use_warm, deadline=deadline is not None)
+    fx = (tuple(pb.effects), tuple(sorted(dict(pb.effect_values or {}).items())), pb.fx_terrain()) if pb.effects else ()
+    nlp = _build(n, slacks, veh.recover_regen, veh, warm=use_warm, deadline=deadline is not None, fx=fx)
     if objective == "time":
         weights = (1.0, 0.0, refs[0], refs[1])
     elif objective == "energy":
@@ -1037,7 +1063,8 @@ def verify(res: ProfileResult, spacing_m: float | None = None) -> Any:
     if not isinstance(pb.path, GroundPath) or not res.success:
         return None
     return CK.evaluate_path_motion(pb.vehicle, _terrain_map(pb, pb.path.zone_terrain), pb.path, res.s, res.v,
-                                   spacing_m=spacing_m or CK.DENSE_SPACING_M, law=pb.law, source=pb.path.source or "profile")
+                                   spacing_m=spacing_m or CK.DENSE_SPACING_M, law=pb.law, source=pb.path.source or "profile",
+                                   effects=pb.effects, effect_values=pb.effect_values, effect_terrain=pb.fx_terrain() if pb.effects else None)
 
 
 def _refine(pb: ProfileProblem, res: ProfileResult, objective: str, deadline: float | None, refs: tuple[float, float],

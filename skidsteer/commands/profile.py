@@ -74,15 +74,17 @@ def problem_from_args(args: argparse.Namespace, objective: str | None = None, de
     -------
     ProfileProblem
     """
+    from skidsteer.model.robot import smooth_effects
     from skidsteer.planner import profile as pr
-
     from skidsteer.planner.paths import scenario_map
     from skidsteer.planner.trajectory_files import load_profile_path, map_terrains, path_scenario
 
     vehicle, terrain = C.load_model(args)
     path = load_profile_path(args.path, terrain.name, smoothing=args.smoothing, transition_m=args.transition, vehicle=args.vehicle, progress=C.say("profile"))
-    terrains = {terrain.name: terrain}
-    terrains.update(map_terrains(scenario_map(path_scenario(args.path))))
+    # the map's terrains, the fitted one (with --params' values) over its own name
+    terrains = dict(map_terrains(scenario_map(path_scenario(args.path))))
+    terrains[terrain.name] = terrain
+    effects, fx_values, _ = smooth_effects(getattr(args, "params", None))
     return pr.ProfileProblem(
         path=path,
         vehicle=vehicle,
@@ -97,6 +99,9 @@ def problem_from_args(args: argparse.Namespace, objective: str | None = None, de
         decel_max=args.decel_max,
         v_cap=args.v_cap,
         law=args.friction,
+        effects=effects,
+        effect_values=fx_values,
+        effect_terrain=terrain if effects else None,
     )
 
 
@@ -183,18 +188,13 @@ def run(args: argparse.Namespace) -> int:
 
         assessed = assess_profile(args.params, res)
         report.update(assessed.to_dict())
-        from skidsteer.model.robot import params_effects
+        from skidsteer.model.robot import smooth_effects
 
-        effects, _, _ = params_effects(args.params)
-        drawing = [e.name for e in effects if not getattr(e, "reporting_only", False)]
-        if drawing:  # said, never silently dropped: the NLP is the chapter's model with the fitted values
-            report["notes"] = list(report.get("notes", [])) + [
-                f"the profile optimises the chapter's model with the fitted values; the fit's effects {', '.join(drawing)} are not in its "
-                "objective and limits (plan, check and steady include them); energy_with_effects_j is this profile re-evaluated with them"]
+        report["notes"] = list(report.get("notes", [])) + smooth_effects(args.params)[2]
 
     def text() -> str:
         out = summary_text(res) + ("\nplots: " + ", ".join(report.get("plots", [])) if report.get("plots") else "") + "".join(f"\nroute: {p}" for p in report.get("route_files", []))
-        return out + ("\n" + assessed.text() if assessed is not None else "") + "".join(f"\nnote: {n}" for n in report.get("notes", []) if "profile optimises" in n)
+        return out + ("\n" + assessed.text() if assessed is not None else "") + "".join(f"\nnote: {n}" for n in report.get("notes", []) if "effects" in n)
 
     C.emit(args, report, text)
     return 0 if res.success else 1

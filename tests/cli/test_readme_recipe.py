@@ -102,6 +102,8 @@ def test_readme_recipe_runs_as_printed(shared_data, tmp_path, monkeypatch, capsy
     assert plan["energy_j"] > 1.2 * chapter
     prof = json.loads(outputs["profile"])
     assert prof["success"] and prof.get("energy_with_effects_j") is not None
-    assert any("profile optimises the chapter's model" in n for n in prof.get("notes", []))
+    # the profile optimises with the smooth effects (side-no-load-current) and names the one
+    # it leaves out of the optimiser (regen-efficiency's hard switch)
+    assert any("regen-efficiency switch at i omega = 0" in n for n in prof.get("notes", []))
     chk = json.loads(outputs["check"])
     assert chk["feasible"] in (True, False) and "coverage" in chk

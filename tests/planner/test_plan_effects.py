@@ -220,3 +220,48 @@ def test_exact_speeds_are_the_brute_force_least_energy_ones(R, grade):
     e_plan = ex.energy_j / ex.length_m
     assert e_plan == pytest.approx(float(np.min(e)), rel=0.003)
     assert v_plan == pytest.approx(v_best, rel=0.05, abs=0.01)
+
+
+@pytest.mark.parametrize("i0", [0.0, 1.5])
+def test_profile_cruises_at_the_least_energy_speed(i0):
+    """`profile --objective energy` with the robot's effects: on a long straight from rest to
+    rest, the cruise in the middle is at the v* of dE/dv = 0 (independent energy per metre)."""
+    from skidsteer.planner import paths as pp
+    from skidsteer.planner import profile as pr
+
+    c = 0.45
+    v_star = minimize_scalar(lambda v: _cruise_energy_per_m(v, c, i0), bounds=(0.06, 0.97), method="bounded", options={"xatol": 1e-6}).x
+    lib = library()
+    path = pp.from_pieces([40.0], [0.0], "asphalt")
+    pb = pr.ProfileProblem(path, VEH, terrains={"asphalt": P.terrain("asphalt")}, objective="energy", nodes=60, accel_max=0.5, decel_max=0.5,
+                           effects=(lib["viscous"], lib["no-load-current"]), effect_values={"visc_c": c, "i_0": i0},
+                           effect_terrain=P.terrain("asphalt"))
+    res = pr.solve_profile(pb)
+    assert res.success, res.message
+    mid = (res.s > 15.0) & (res.s < 25.0)
+    np.testing.assert_allclose(res.v[mid], v_star, rtol=0.02)
+    # the dense check evaluates the same robot: its energy agrees with the optimiser's
+    assert res.verification is not None and res.verification.energy_j == pytest.approx(res.total_energy_J, rel=0.01)
+
+
+def test_profile_refuses_load_effects_and_hooks_casadi_cannot_build():
+    from skidsteer.model.errors import InputError
+    from skidsteer.planner import paths as pp
+    from skidsteer.planner import profile as pr
+
+    path = pp.from_pieces([5.0], [0.0], "asphalt")
+    with pytest.raises(InputError, match="load-split.*normal loads"):
+        pr.ProfileProblem(path, VEH, effects=(library()["load-split"],), effect_values={"cg_dy": 0.05}).validated()
+    from skidsteer.model.effects import EffectBase, param
+
+    class NumpyDrag(EffectBase):
+        name = "numpy-drag"
+        explain = "a drag written with numpy functions"
+        params = {"nd_c": param(0.1, "N m", 0.0, 1.0)}
+
+        def torques(self, ctx, values):
+            w = np.asarray(ctx.omega_l, float)
+            return values["nd_c"] * np.sign(w), values["nd_c"] * np.sign(w)
+
+    with pytest.raises(InputError, match="numpy-drag.*cannot build CasADi"):
+        pr.ProfileProblem(path, VEH, effects=(NumpyDrag(),)).validated()
