@@ -649,18 +649,23 @@ class LocalPlanner:
         their own best rate), whether it is feasible, and each sample's energy [J]."""
         tb = self._tables
         lo, hi = tb.table[row, 0], tb.table[row, 1]
-        eg = tb.e_grid[row]
+        # only the grid rates up to the first one above every sample's top rate are read
+        top = float(np.max(np.minimum(hi, np.where(sm.turn, math.inf, self.max_speed_mps)), initial=0.0))
+        top = max(top, self.speed_mps or 0.0)
+        kk = min(len(tb.rate_grid), max(3, int(np.searchsorted(tb.rate_grid, top, side="right")) + 1))
+        grid = tb.rate_grid[:kk]
+        eg = tb.e_grid[row, :kk]
         turn_c = sm.turn[sm.starts]
         cap = np.where(turn_c, math.inf, self.max_speed_mps)
         objective = self.objective if self.objective != "length" else "time"
-        v_c, ok_c = choose_rates(eg, lo, hi, sm.ds, sm.starts, tb.rate_grid, cap, objective, self.weight_w)
+        v_c, ok_c = choose_rates(eg, lo, hi, sm.ds, sm.starts, grid, cap, objective, self.weight_w)
         if self.speed_mps is not None:
             lo_c = np.maximum.reduceat(lo, sm.starts)
             hi_c = np.minimum.reduceat(hi, sm.starts)
             fixed_ok = (lo_c <= self.speed_mps) & (self.speed_mps <= hi_c)
             v_c = np.where(turn_c, v_c, np.where(fixed_ok, self.speed_mps, 1.0))
             ok_c = np.where(turn_c, ok_c, fixed_ok)
-        e = sm.ds * interp_rate(eg, tb.rate_grid, v_c[sm.chunk])
+        e = sm.ds * interp_rate(eg, grid, v_c[sm.chunk])
         return v_c, ok_c, e
 
     def _chunk_speeds(self, row: np.ndarray, starts: np.ndarray, turn: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
