@@ -193,14 +193,17 @@ def husky_params(tmp_path):
 
 @pytest.mark.parametrize(
     "argv",
-    [["compare", "{log}", "--vehicle", "pioneer3at"], ["steady", "--speed", "0.5", "--radius", "1"],
+    [["compare", "{log}"], ["steady", "--speed", "0.5", "--radius", "1"],
      ["check", "--speed", "0.5", "--radius", "2"], ["plan", "lab"], ["simulate", "--program", "straight", "--out", "{d}/x.csv"]],
     ids=lambda a: a[0],
 )
 def test_params_of_another_vehicle_are_refused(capsys, tmp_path, log, husky_params, argv):
-    args = [a.format(log=log, d=tmp_path) for a in argv] + ["--params", str(husky_params)]
+    # the file names its vehicle: the commands take it from there, and a --vehicle that
+    # names another one is refused (one line, exit 2, nothing written)
+    args = [a.format(log=log, d=tmp_path) for a in argv] + ["--vehicle", "pioneer3at", "--params", str(husky_params)]
     code, _, err = run(capsys, *args)
-    assert code == 2 and one_line(err) and "fitted on vehicle 'husky-a200'" in err
+    assert code == 2 and one_line(err) and "husky-a200" in err and "fitted on" in err
+    assert not (tmp_path / "x.csv").exists()
 
 
 # --- seeds and rates -------------------------------------------------------------------
