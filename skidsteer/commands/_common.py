@@ -117,9 +117,10 @@ def check_io(args: argparse.Namespace) -> None:
 
 
 def add_model_arguments(p: argparse.ArgumentParser, vehicle: str | None = "pioneer3at", terrain: str | None = "vinyl") -> None:
-    """Add ``--vehicle``, ``--terrain`` (with these defaults) and ``--params`` to parser ``p``."""
-    p.add_argument("--vehicle", default=vehicle, help=f"embedded vehicle name or TOML file (default {vehicle}); known: {', '.join(P.available('vehicles'))}")
-    p.add_argument("--terrain", default=terrain, help=f"embedded terrain name or TOML file (default {terrain}); known: {', '.join(P.available('terrains'))}")
+    """Add ``--vehicle``, ``--terrain`` (with these defaults unless ``--params`` names them) and ``--params`` to parser ``p``."""
+    p.set_defaults(_vehicle_default=vehicle, _terrain_default=terrain)
+    p.add_argument("--vehicle", default=None, help=f"embedded vehicle name or TOML file (default: the one --params was fitted on, else {vehicle}); known: {', '.join(P.available('vehicles'))}")
+    p.add_argument("--terrain", default=None, help=f"embedded terrain name or TOML file (default: the one --params was fitted on, else {terrain}); known: {', '.join(P.available('terrains'))}")
     p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit` (overrides vehicle/terrain values; `check` and `profile` also report the calibration's coverage and a 95 %% energy interval)")
 
 
@@ -132,6 +133,8 @@ def add_output_arguments(p: argparse.ArgumentParser, out_default: str | None = N
 def load_model(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain]:
     """The vehicle and terrain of ``--vehicle``, ``--terrain`` with ``--params`` applied.
 
+    With ``--params`` they default to those the file was fitted on (``robot.params_vehicle``).
+
     Parameters
     ----------
     args : argparse.Namespace
@@ -141,9 +144,20 @@ def load_model(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain]:
     -------
     tuple of Vehicle, Terrain
     """
-    v = P.vehicle(args.vehicle)
-    t = P.terrain(args.terrain, vehicle=v)
-    return P.apply_params_file(v, t, getattr(args, "params", None))
+    from skidsteer.model.robot import params_terrain, params_vehicle
+
+    params = getattr(args, "params", None)
+    vname, vnotes = params_vehicle(getattr(args, "vehicle", None), params, getattr(args, "_vehicle_default", "pioneer3at"))
+    tname, calibrated, tnotes = params_terrain(getattr(args, "terrain", None), params, getattr(args, "_terrain_default", "vinyl"))
+    args.vehicle, args.terrain = vname, tname
+    for n in vnotes + tnotes:
+        say(getattr(args, "command", None) or "model")(f"note: {n}")
+    v = P.vehicle(vname)
+    t = P.terrain(tname, vehicle=v)
+    if calibrated:
+        return P.apply_params_file(v, t, params)
+    v2, _ = P.apply_params_file(v, t, params)
+    return v2, t
 
 
 def emit(args: argparse.Namespace, report: dict[str, Any], text: str | Callable[[], str]) -> None:

@@ -69,10 +69,17 @@ def route_from_args(args: argparse.Namespace) -> Any:
     return load_route_input(args.path, args.vehicle, args.terrain, args.params, progress=C.say(getattr(args, "command", None) or "profile"))
 
 
-def route_settings(args: argparse.Namespace) -> dict[str, Any]:
-    """The ``ProfileProblem`` settings the flags give a path, or every run of a route."""
-    return {"nodes": args.nodes, "time_cost_W": getattr(args, "time_cost", 10.0), "v_start": args.v_start, "v_end": args.v_end,
-            "accel_max": args.accel_max, "decel_max": args.decel_max, "v_cap": args.v_cap, "law": args.friction}
+def route_settings(args: argparse.Namespace, effect_terrain: Any = None) -> dict[str, Any]:
+    """The ``ProfileProblem`` settings the flags give a path, or every run of a route: with
+    ``--params``, the fit's smooth effects on ``effect_terrain`` (the calibrated terrain)."""
+    from skidsteer.model.robot import smooth_effects
+
+    out = {"nodes": args.nodes, "time_cost_W": getattr(args, "time_cost", 10.0), "v_start": args.v_start, "v_end": args.v_end,
+           "accel_max": args.accel_max, "decel_max": args.decel_max, "v_cap": args.v_cap, "law": args.friction}
+    effects, fx_values, _ = smooth_effects(getattr(args, "params", None))
+    if effects and effect_terrain is not None:
+        out.update(effects=effects, effect_values=fx_values, effect_terrain=effect_terrain)
+    return out
 
 
 def problem_from_args(args: argparse.Namespace, objective: str | None = None, deadline: float | None = None) -> Any:
@@ -91,17 +98,18 @@ def problem_from_args(args: argparse.Namespace, objective: str | None = None, de
     -------
     ProfileProblem
     """
+    from skidsteer.model.robot import smooth_effects
     from skidsteer.planner import profile as pr
-
     from skidsteer.planner.paths import scenario_map
     from skidsteer.planner.trajectory_files import load_profile_path, map_terrains, path_scenario
 
     vehicle, terrain = C.load_model(args)
     path = load_profile_path(args.path, terrain.name, smoothing=args.smoothing, transition_m=args.transition, vehicle=vehicle, progress=C.say("profile"))
-    terrains = {terrain.name: terrain}
-    terrains.update(map_terrains(scenario_map(path_scenario(args.path))))
+    # the map's terrains, the fitted one (with --params' values) over its own name
+    terrains = dict(map_terrains(scenario_map(path_scenario(args.path))))
+    terrains[terrain.name] = terrain
     return pr.ProfileProblem(path=path, vehicle=vehicle, terrains=terrains, objective=objective or getattr(args, "objective", "time"),  # type: ignore[arg-type]
-                             deadline_s=deadline, **route_settings(args))
+                             deadline_s=deadline, **route_settings(args, terrain))
 
 
 def summary_text(res: Any) -> str:
@@ -170,8 +178,12 @@ def run(args: argparse.Namespace) -> int:
 
     found = route_from_args(args)
     if found is not None:  # a plan or a scenario: drive the route as planned, stopping at its turns in place
+        from skidsteer.model import params as P
+
+        cal = P.params_file_terrain(args.params) if args.params else None
         res = pr.profile_route(found.route, found.vehicle, tmap=found.tmap, objective=args.objective, terrains=found.terrains,
-                               settings=route_settings(args), deadline_s=args.deadline, with_min_time=True, transition_m=args.transition)
+                               settings=route_settings(args, found.terrains.get(cal) if cal else None), deadline_s=args.deadline,
+                               with_min_time=True, transition_m=args.transition)
         report = res.to_dict(samples=True) | {"route": found.route.to_dict()} | ({"notes": list(found.notes)} if found.notes else {})
         scen, runs, labels, summary = found.route.scenario, list(res.runs), [f"run {k}" for k in range(len(res.runs))], res.text
         timed = lambda: X.route_from_route_profile(res, found.tmap)  # noqa: E731
@@ -199,10 +211,13 @@ def run(args: argparse.Namespace) -> int:
     if args.params:  # the calibration's coverage and the energy interval of the profile
         assessed = assess()
         report.update(assessed.to_dict())
+        from skidsteer.model.robot import smooth_effects
+
+        report["notes"] = list(report.get("notes", [])) + smooth_effects(args.params)[2]
 
     def text() -> str:
         out = summary() + ("\nplots: " + ", ".join(report.get("plots", [])) if report.get("plots") else "") + "".join(f"\nroute: {p}" for p in report.get("route_files", []))
-        return out + ("\n" + assessed.text() if assessed is not None else "")
+        return out + ("\n" + assessed.text() if assessed is not None else "") + "".join(f"\nnote: {n}" for n in report.get("notes", []) if "effects" in n)
 
     C.emit(args, report, text)
     return 0 if res.success else 1
