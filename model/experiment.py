@@ -359,6 +359,10 @@ def _window_stats(tt: np.ndarray, Jx: np.ndarray, trx: np.ndarray, r2x: np.ndarr
     return Js.T @ Js, s2
 
 
+#: longest calibration drive designed [s]: the design simulates the drive at 1 kHz a few times
+MAX_BUDGET_S = 3600.0
+
+
 def design(
     vehicle: Any, terrain: Any, free: Sequence[str], *, budget_s: float = 120.0, effects: Sequence[Any] = (), values: Mapping[str, float] | None = None,
     noise: Any = None, ess_fraction: float = 1.0, rate_hz: float = 50.0, naive: Program | None = None, progress: Any = None, seed: int = 0,
@@ -397,6 +401,9 @@ def design(
         raise InputError("experiment: no free parameter")
     if not (budget_s >= 10.0 and math.isfinite(budget_s)):
         raise InputError(f"budget_s {budget_s}: must be at least 10 s", param="budget_s")
+    if budget_s > MAX_BUDGET_S:  # bounded work: the drive is simulated several times at 1 kHz
+        raise InputError(f"budget_s {budget_s:g}: at most {MAX_BUDGET_S:g} s (an hour's drive); a longer calibration is several drives, "
+                         "each designed on its own", param="budget_s")
     cands = candidates(vehicle)
     # every candidate once, in one drive; each one's information from its own time window
     allprog = program_of(cands, "all candidates")
@@ -525,4 +532,4 @@ def commands_csv(prog: Program, rate_hz: float = 10.0) -> str:
     return "\n".join(rows) + "\n"
 
 
-__all__ = ["Maneuver", "Design", "candidates", "design", "jacobian", "layout", "program_of", "program_toml", "commands_csv"]
+__all__ = ["MAX_BUDGET_S", "Maneuver", "Design", "candidates", "design", "jacobian", "layout", "program_of", "program_toml", "commands_csv"]

@@ -75,11 +75,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     int
         The exit status (see the module's docstring).
     """
-    parser = build_parser()
+    mask = _hold_sigint()
     try:
-        args = parser.parse_args(argv)
-    except SystemExit as e:  # argparse: usage errors (2, one line) and --help/--version (0)
-        return e.code if isinstance(e.code, int) else (0 if e.code is None else 2)
+        parser = build_parser()
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as e:  # argparse: usage errors (2, one line) and --help/--version (0)
+            return e.code if isinstance(e.code, int) else (0 if e.code is None else 2)
+        finally:
+            _release_sigint(mask)  # a Ctrl-C while the commands loaded is raised here
+    except KeyboardInterrupt:
+        print("skidsteer: interrupted", file=sys.stderr)
+        return 130
     if not getattr(args, "command", None):
         parser.print_help()
         return 2
@@ -117,6 +124,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _fail(prog, f"internal error: {type(e).__name__}: {_one_line(e)} (a bug; set {DEBUG_ENV}=1 for the traceback)", EXIT_INTERNAL, e)
     finally:
         remove_pending()  # temporary files an interrupted write left (never the outputs)
+
+
+def _hold_sigint() -> object:
+    """Block Ctrl-C in this thread while the commands' libraries load, so that the native
+    threads they start (NumPy's BLAS pool, ...) inherit the block and never take a Ctrl-C
+    meant for Python (one that arrives meanwhile waits; see ``sweep.dask_client``)."""
+    import signal
+    import threading
+
+    if not hasattr(signal, "pthread_sigmask") or threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+
+
+def _release_sigint(mask: object) -> None:
+    import signal
+
+    if mask is not None:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # type: ignore[arg-type]
 
 
 def flag_message(e: InputError, flags: dict[str, str]) -> str:

@@ -205,6 +205,10 @@ def load_spec(name_or_path: str | Path) -> SweepSpec:
         if not vs:
             raise InputError(f"{src}: [grid] {k} is an empty list: the sweep would have no task")
         grid[k] = tuple(norm(k, v, f"{src}: [grid] {k}") for v in vs)
+    n_tasks = math.prod(len(v) for v in grid.values())
+    if n_tasks > MAX_TASKS:
+        sizes = " x ".join(f"{len(v)} {k}" for k, v in grid.items())
+        raise InputError(f"{src}: [grid] {sizes} = {n_tasks:,} tasks, more than the {MAX_TASKS:,} a sweep runs; split it into several specs")
     missing = sorted(REQUIRED.get(task, set()) - set(fixed) - set(grid))
     if missing:
         raise InputError(f"{src}: task {task} needs {', '.join(missing)} in [set] or [grid]")
@@ -402,12 +406,24 @@ class Task:
         return {"kind": self.kind, "inputs": dict(self.inputs), "key": self.key, "stage": self.stage, "label": self.label}
 
 
+_DIGESTS: dict[tuple[str, int, int], str] = {}
+
+
 def _digest(path: str | Path) -> str:
+    # a grid names the same files in every task: each file is read once (while unchanged)
+    st = os.stat(path)
+    key = (os.path.realpath(path), st.st_size, st.st_mtime_ns)
+    hit = _DIGESTS.get(key)
+    if hit is not None:
+        return hit
     h = hashlib.sha256()
     with open(path, "rb") as fh:
         for chunk in iter(lambda: fh.read(1 << 20), b""):
             h.update(chunk)
-    return h.hexdigest()
+    if len(_DIGESTS) > 10_000:
+        _DIGESTS.clear()
+    _DIGESTS[key] = h.hexdigest()
+    return _DIGESTS[key]
 
 
 def _named_file(kind: str, name: str) -> str | None:
@@ -486,29 +502,35 @@ def log_groups(logs: str | Sequence[str]) -> dict[tuple[str, str], list[str]]:
     return dict(sorted(out.items()))
 
 
-def expand(spec: SweepSpec) -> list[Task]:
+def expand(spec: SweepSpec, progress: Callable[[int, int], None] | None = None) -> list[Task]:
     """The first-stage tasks of a spec, in a fixed order (grid order, then groups).
 
     Parameters
     ----------
     spec : SweepSpec
         The spec.
+    progress : callable, optional
+        ``progress(done, total)`` over the grid's combinations (each task's key hashes
+        the files it names).
 
     Returns
     -------
     list of Task
     """
     combos = _combinations(spec)
-    if spec.task == "fit":
-        tasks = []
-        for c in combos:
+    tasks: list[Task] = []
+    for k, c in enumerate(combos):
+        if spec.task == "fit":
             logs = c.pop("logs")
             for (robot, day), files in log_groups(logs).items():
                 tasks.append(_task("fit", {**c, "logs": files, "robot": robot, "day": day}, label=f"{robot} {day}"))
-        return tasks
-    if spec.task == "route-uncertainty":
-        return [_task("plan", _candidate_inputs(c), 0, f"candidate {_label(c, spec)}") for c in combos]
-    return [_task(spec.task, c, label=_label(c, spec)) for c in combos]
+        elif spec.task == "route-uncertainty":
+            tasks.append(_task("plan", _candidate_inputs(c), 0, f"candidate {_label(c, spec)}"))
+        else:
+            tasks.append(_task(spec.task, c, label=_label(c, spec)))
+        if progress:
+            progress(k + 1, len(combos))
+    return tasks
 
 
 def _label(c: Mapping[str, Any], spec: SweepSpec) -> str:
@@ -885,6 +907,65 @@ class SweepResult:
         return sum(r["status"] == "failed" for r in self.records)
 
 
+#: most tasks one spec may expand to (a grid's product): beyond it a sweep is refused
+MAX_TASKS = 100_000
+
+
+def check_scheduler_address(address: str) -> str:
+    """A Dask scheduler address, checked before anything runs (``tcp://HOST:PORT``; also
+    ``tls://``, ``ws://``, ``wss://``, ``ucx://``, ``inproc://``; no scheme means tcp).
+
+    Parameters
+    ----------
+    address : str
+
+    Returns
+    -------
+    str
+        The address as given.
+
+    Raises
+    ------
+    InputError
+        Not an address (no port, a port outside 1..65535, an unknown scheme, spaces).
+    """
+    from distributed.comm import parse_address
+    from distributed.comm.addressing import parse_host_port
+
+    where = f"--scheduler {address!r}"
+    hint = "give the scheduler's address, e.g. tcp://host:8786"
+    text = str(address).strip()
+    if not text or any(c.isspace() for c in text):
+        raise InputError(f"{where}: not a scheduler address; {hint}")
+    try:
+        scheme, loc = parse_address(text)
+        if scheme not in ("tcp", "tls", "ws", "wss", "ucx", "inproc"):
+            raise ValueError(f"unknown protocol {scheme!r}")
+        if scheme != "inproc":
+            host, port = parse_host_port(loc)
+            if not host or not 0 < int(port) < 65536:
+                raise ValueError(f"port {port} is outside 1..65535" if host else "no host")
+    except (ValueError, TypeError) as e:
+        raise InputError(f"{where}: not a scheduler address ({e}); {hint}") from None
+    return address
+
+
+def max_local_workers() -> int:
+    """The most worker processes of a local cluster: one per core this process may run on
+    (at least 2). Each worker is a Python process with the model loaded; more than the
+    cores only wait for each other and take memory (50 on 2 cores finished nothing).
+
+    Returns
+    -------
+    int
+    """
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cores = os.cpu_count() or 1
+    return max(2, cores)
+
+
 @contextlib.contextmanager
 def dask_client(scheduler: str | None = None, workers: int | None = None) -> Iterator[Any]:
     """A ``distributed.Client``: of an existing scheduler (``tcp://host:8786``), or of a
@@ -908,9 +989,10 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
     from distributed import Client, LocalCluster
 
     if scheduler:
+        check_scheduler_address(scheduler)
         try:
             client = Client(scheduler, timeout="10s")
-        except (OSError, TimeoutError) as e:
+        except (OSError, TimeoutError, ValueError) as e:
             raise InputError(f"--scheduler {scheduler}: cannot connect: {e}") from None
         try:
             yield client
@@ -919,9 +1001,57 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
         return
     n = workers or os.cpu_count() or 1
     # a free port for the dashboard: other clusters may run on this machine
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=":0", silence_logs=logging.ERROR) as cluster:
-        with Client(cluster) as client:
-            yield client
+    # the worker processes ignore Ctrl-C (started so, and skidsteer._dask_worker, a worker
+    # preload, keeps a restarted one so): a terminal sends it to the whole process group,
+    # and this process closes the cluster
+    cluster = None
+    try:
+        with _children_ignore_sigint():
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=":0",
+                                   silence_logs=logging.ERROR, preload=["skidsteer._dask_worker"])
+    except BaseException:  # a Ctrl-C held while it started: close it quietly
+        if cluster is not None:
+            logging.getLogger("distributed").setLevel(logging.CRITICAL)
+            cluster.close()
+        raise
+    with cluster:
+        try:
+            with Client(cluster) as client:
+                yield client
+        except BaseException:
+            # an interrupted run: closing the cluster cancels what was running, which its
+            # nannies log as errors with tracebacks; the user asked for it, say nothing
+            logging.getLogger("distributed").setLevel(logging.CRITICAL)
+            raise
+
+
+@contextlib.contextmanager
+def _children_ignore_sigint() -> Iterator[None]:
+    """Start processes that ignore SIGINT, without losing a Ctrl-C meant for this one.
+
+    An ignored signal stays ignored across ``exec`` (Python then installs no
+    KeyboardInterrupt handler; a blocked mask does not survive multiprocessing's spawn),
+    so SIGINT is ignored while the cluster starts its processes. It is blocked too, in
+    this thread and so in the threads started meanwhile (the native threads started
+    while the commands loaded are blocked since, ``cli._hold_sigint``): a blocked signal is
+    kept pending, not discarded, and a Ctrl-C during the start is raised as soon as the
+    handler is back."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    from multiprocessing import resource_tracker
+
+    resource_tracker.ensure_running()  # started later it would unblock SIGINT in the starting thread
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)  # the handler first: a pending Ctrl-C then raises at the unblock
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
 
 
 def _has_bokeh() -> bool:
@@ -1013,6 +1143,7 @@ def run_sweep(
     client: Any = None,
     resume: bool = False,
     progress: Callable[[SweepProgress], None] | None = None,
+    expanding: Callable[[int, int], None] | None = None,
 ) -> SweepResult:
     """Run every task of ``spec`` and return the records (also in ``out/tasks/``).
 
@@ -1026,13 +1157,15 @@ def run_sweep(
         inputs and file contents) and run only the others.
     progress : callable, optional
         Called with a :class:`SweepProgress` after each task and about twice a second.
+    expanding : callable, optional
+        ``expanding(done, total)`` while the spec is expanded into tasks (:func:`expand`).
     """
     out = Path(out)
     try:
         (out / "tasks").mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise InputError(f"--out {out}: cannot create directory: {e.strerror}") from None
-    stage_tasks = expand(spec)
+    stage_tasks = expand(spec, expanding)
     records: list[dict[str, Any]] = []
     ran = skipped = 0
     for stage in (0, 1):
@@ -1058,7 +1191,7 @@ def run_sweep(
 
 
 __all__ = [
-    "SweepSpec", "Task", "SweepProgress", "SweepResult", "TASKS", "OUTPUT_NAMES", "load_spec", "spec_input_files", "available_specs", "expand", "route_stage",
+    "SweepSpec", "Task", "SweepProgress", "SweepResult", "TASKS", "OUTPUT_NAMES", "load_spec", "spec_input_files", "MAX_TASKS", "check_scheduler_address", "max_local_workers", "available_specs", "expand", "route_stage",
     "sample_parameters", "log_groups", "task_key", "run_task", "run_sweep", "dask_client", "dashboard_of", "map_with_values",
     "read_record", "write_record",
 ]

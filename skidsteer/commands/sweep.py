@@ -79,22 +79,36 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--workers {args.workers}: must be >= 0")
     if args.scheduler and args.workers is not None:
         raise InputError("give --scheduler or --workers, not both (an existing cluster has its own workers)")
+    if args.workers is not None and args.workers > S.max_local_workers():
+        raise InputError(f"--workers {args.workers}: more worker processes than this machine runs at once (at most {S.max_local_workers()}, one per core): "
+                         "each is a Python process with the model loaded, and more only wait for each other; give at most that, or --scheduler for a cluster")
+    if args.scheduler:
+        S.check_scheduler_address(args.scheduler)
     if not args.out:
         args.out = f"sweep-{spec.name}"
         check_io(args)  # the default folder, checked as a given one was
     d = out_dir(args)
     assert d is not None
     printer = _Printer(spec.name)
+    grid = Progress(f"sweep {spec.name} expanding the spec", None, every_s=None if sys.stderr.isatty() else 10.0, unit="combinations")
+
+    def expanding(done: int, total: int) -> None:
+        grid.total = total
+        grid.update(done)
+        if done >= total:
+            grid.done()
+
     t0 = time.monotonic()
     if args.workers == 0:
-        res = S.run_sweep(spec, d, client=None, resume=args.resume, progress=printer)
+        res = S.run_sweep(spec, d, client=None, resume=args.resume, progress=printer, expanding=expanding)
         where = "this process"
     else:
+        sys.stderr.write(f"sweep {spec.name}: " + (f"connecting to {args.scheduler}" if args.scheduler else f"starting a local cluster of {args.workers or 'one per core'} worker processes") + "\n")
         with S.dask_client(args.scheduler, args.workers) as client:
             dash = S.dashboard_of(client)
             where = args.scheduler or f"local cluster of {len(client.scheduler_info().get('workers', {}))} worker processes"
             sys.stderr.write(f"sweep {spec.name}: {where}" + (f", dashboard {dash}" if dash else ", no dashboard (pip install bokeh for one)") + "\n")
-            res = S.run_sweep(spec, d, client=client, resume=args.resume, progress=printer)
+            res = S.run_sweep(spec, d, client=client, resume=args.resume, progress=printer, expanding=expanding)
     printer.close()
     wall = time.monotonic() - t0
     rep = summarise(res, d)

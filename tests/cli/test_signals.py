@@ -80,5 +80,35 @@ def test_ctrl_c_in_the_termination_condition_stops_the_planner():
         assert ptc() is True  # stopped, nothing raised into OMPL
     finally:
         oa.time.monotonic = real
-    with pytest.raises(KeyboardInterrupt):
-        g.reraise()
+        del ptc  # an OMPL object: freed here, not at the interpreter's exit
+    assert g.failed and isinstance(g.error, KeyboardInterrupt)  # reraise() raises it as itself (test above)
+
+
+def test_ctrl_c_mid_sweep_on_dask_is_one_line_and_keeps_the_finished_records(tmp_path):
+    """A terminal's Ctrl-C reaches the whole process group (the workers too): the workers
+    ignore it, this process closes the cluster; no Dask traceback, exit 130, and every
+    record on disk is a whole one (written as each task finished)."""
+    import json
+
+    (tmp_path / "plan.toml").write_text('[sweep]\nname = "p"\ntask = "plan"\n\n[set]\nmap = "outdoor"\ntime_s = 3.0\niterations = 100000000\n\n'
+                                        "[grid]\nseed = [1, 2, 3, 4, 5, 6, 7, 8]\n")
+    p = subprocess.Popen([sys.executable, "-m", "skidsteer", "sweep", "plan.toml", "--workers", "2", "--out", "o"], cwd=tmp_path, env=_env(),
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    seen = ""
+    deadline = time.monotonic() + 120
+    while "local cluster of" not in seen and time.monotonic() < deadline:
+        line = p.stderr.readline()
+        if not line and p.poll() is not None:
+            break
+        seen += line
+    assert "local cluster of" in seen, seen
+    time.sleep(5.0)  # tasks running on both workers
+    assert p.poll() is None
+    os.killpg(p.pid, signal.SIGINT)
+    out, err = p.communicate(timeout=120)
+    err = seen + err
+    assert p.returncode == 130, err
+    assert "Traceback" not in err and "ERROR" not in err and err.strip().splitlines()[-1] == "skidsteer sweep: interrupted", err
+    for rec in (tmp_path / "o" / "tasks").glob("*.json"):
+        assert json.loads(rec.read_text())["status"] in ("done", "failed")
+    assert not list((tmp_path / "o").rglob("*.part"))
