@@ -360,7 +360,7 @@ def _window_stats(tt: np.ndarray, Jx: np.ndarray, trx: np.ndarray, r2x: np.ndarr
 
 
 #: longest calibration drive designed [s]: the design simulates the drive at 1 kHz a few times
-MAX_BUDGET_S = 3600.0
+MAX_BUDGET_S = 1800.0
 
 
 def design(
@@ -402,8 +402,7 @@ def design(
     if not (budget_s >= 10.0 and math.isfinite(budget_s)):
         raise InputError(f"budget_s {budget_s}: must be at least 10 s", param="budget_s")
     if budget_s > MAX_BUDGET_S:  # bounded work: the drive is simulated several times at 1 kHz
-        raise InputError(f"budget_s {budget_s:g}: at most {MAX_BUDGET_S:g} s (an hour's drive); a longer calibration is several drives, "
-                         "each designed on its own", param="budget_s")
+        raise InputError(f"budget_s {budget_s:g}: at most {MAX_BUDGET_S:g} s (half an hour of driving); design several drives", param="budget_s")
     cands = candidates(vehicle)
     # every candidate once, in one drive; each one's information from its own time window
     allprog = program_of(cands, "all candidates")

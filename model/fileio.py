@@ -281,10 +281,11 @@ def _real(p: str | Path) -> Path:
 
 
 def read_set(path: str | Path) -> tuple[Path, ...]:
-    """The real paths that reading ``path`` reads: the file itself, or every file in a folder
-    (a ROS 2 bag folder: ``metadata.yaml`` and its ``.mcap``/``.db3`` files, searched
-    recursively, symbolic links followed) and the folder itself. A ``metadata.yaml`` stands
-    for its whole bag folder. Paths that do not exist give nothing.
+    """The real paths that reading ``path`` reads: the file, or a folder and all its files.
+
+    A folder (a ROS 2 bag folder: ``metadata.yaml`` and its ``.mcap``/``.db3`` files) is
+    searched recursively, symbolic links followed. A ``metadata.yaml`` stands for its whole
+    bag folder. Paths that do not exist give nothing.
 
     Parameters
     ----------

@@ -227,10 +227,10 @@ def relative_to_map(data: Mapping[str, Any], path: Path) -> dict[str, Any]:
 
 
 def map_input_files(name_or_path: str | Path) -> list[Path]:
-    """Every file reading a map reads: the map TOML, a vehicle file it names, the occupancy
-    YAML and its image, the elevation and terrain rasters (and terrain files named by path).
+    """Every file reading a map reads (the map TOML and the files it names).
 
-    Best effort and cheap (the TOML and the YAML are parsed, no raster is opened): a map
+    Those are a vehicle file, the occupancy YAML and its image, the elevation and terrain
+    rasters, and terrain files named by path. Best effort and cheap (the TOML and the YAML are parsed, no raster is opened): a map
     that cannot be parsed gives what was found so far; loading it reports the problem.
     Used to refuse an output that would overwrite one of them (``fileio.check_outputs``).
 

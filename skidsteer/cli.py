@@ -42,7 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
     argparse.ArgumentParser
     """
     import skidsteer.commands as pkg
-    from skidsteer.commands._common import checked_run
+    from skidsteer.commands._io import checked_run
 
     parser = _Parser(prog="skidsteer", description="skidsteer: energy and time costs for skid-steered wheeled robots (Yu, Collins & Chuy power model).")
     from skidsteer import __version__

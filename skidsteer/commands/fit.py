@@ -9,6 +9,8 @@ scores the fitted model on held-out logs, and writes a parameter file that `comp
 from __future__ import annotations
 
 import argparse
+import os
+import sys
 from typing import Any
 
 from skidsteer.model import params as P
@@ -19,10 +21,12 @@ from skidsteer.log_figures import plot_comparison
 from skidsteer.model.logs import any_log_meta, read_any_log, require_terrain_column
 from skidsteer.model.signals import require_window_fits
 
-from ._common import Progress, emit, fmt, out_dir, use_agg
+from ._common import Progress, emit, fmt, out_dir, say, use_agg
 from ._logmodel import LOG_FLAGS, add_log_model_arguments, effects_and_values, filter_from, models_for
 
 FLAGS = LOG_FLAGS | {"path": "--out"}
+#: a log larger than this [bytes] is announced before it is read (~1e5 rows)
+BIG_LOG_BYTES = 10_000_000
 #: outputs checked against the inputs before the run (``_common.check_io``)
 WRITES = {"out": None, "plots": ("*.png",)}  # a parameter file; a folder of plots
 NAME = "fit"
@@ -104,7 +108,14 @@ def run(args: argparse.Namespace) -> int:
         if len(names) > 1:
             raise InputError(f"the logs are of different vehicles ({', '.join(names)}): fit one vehicle at a time, or pass --vehicle")
     vehicle, terrain = models_for(args, metas[0], args.logs[0])
-    logs = [read_any_log(p, args.mapping, vehicle=vehicle) for p in args.logs]
+    reading = Progress("fit: reading logs", len(args.logs), every_s=None if sys.stderr.isatty() else 5.0)
+    logs = []
+    for k, p in enumerate(args.logs):
+        if os.path.isfile(p) and os.path.getsize(p) > BIG_LOG_BYTES:  # a 1e6-row log takes a while to read and check
+            say("fit")(f"reading {p} ({os.path.getsize(p) / 1e6:.0f} MB)")
+        logs.append(read_any_log(p, args.mapping, vehicle=vehicle))
+        reading.update(k + 1, p)
+    reading.done()
     for L in logs:
         require_terrain_column(L, terrain.name)
         require_window_fits(filt, L.t, L.segments, L.path)

@@ -10,16 +10,12 @@ from typing import Any
 
 import numpy as np
 
-from skidsteer.model.errors import InputError
 from skidsteer.profile_figures import plot_profiles
 
 from . import _common as C
+from ._limits import announce_build, check_nodes
 
 FLAGS = {"deadline_s": "--deadline", "time_cost_W": "--time-cost"}
-#: most nodes ``--nodes`` asks for (bounded work: 1000 nodes take ~50 s to build and solve, 2000 ~2 min)
-MAX_NODES = 2000
-#: from this many nodes a line says the build may take a while (a profile prints nothing until solved)
-SLOW_NODES = 600
 #: outputs checked against the inputs before the run (``_common.check_io``)
 WRITES = {"out": ("*.png", "route.mcap", "route.geojson")}
 READS = {"path": "map"}
@@ -87,10 +83,7 @@ def problem_from_args(args: argparse.Namespace, objective: str | None = None, de
     from skidsteer.planner.paths import scenario_map
     from skidsteer.planner.trajectory_files import load_profile_path, map_terrains, path_scenario
 
-    if args.nodes is not None and args.nodes > MAX_NODES:
-        raise InputError(f"--nodes {args.nodes}: at most {MAX_NODES} (the NLP's build and solve grow faster than the node count: "
-                         f"{MAX_NODES} nodes take minutes); the default (one node per 5 cm, 50..400) and the refinement where a limit "
-                         "is exceeded between nodes are usually enough")
+    check_nodes(args.nodes)
     vehicle, terrain = C.load_model(args)
     path = load_profile_path(args.path, terrain.name, smoothing=args.smoothing, transition_m=args.transition, vehicle=args.vehicle, progress=C.say("profile"))
     terrains = {terrain.name: terrain}
@@ -110,21 +103,6 @@ def problem_from_args(args: argparse.Namespace, objective: str | None = None, de
         v_cap=args.v_cap,
         law=args.friction,
     )
-
-
-def announce_build(pb: Any, command: str = "profile") -> None:
-    """A progress line before a large NLP is built and solved (it prints nothing until then).
-
-    Parameters
-    ----------
-    pb : ProfileProblem
-        The problem.
-    command : str
-        The command, for the line.
-    """
-    n = pb.nodes or getattr(pb.path, "default_nodes", lambda: 0)()
-    if n >= SLOW_NODES:
-        C.say(command)(f"building and solving the speed profile at {n} nodes (CasADi + Ipopt; this takes a minute or more)")
 
 
 def summary_text(res: Any) -> str:

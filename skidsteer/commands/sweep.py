@@ -10,7 +10,8 @@ from typing import Any
 
 from skidsteer.model.errors import InputError
 
-from ._common import Progress, check_io, emit, out_dir
+from ._common import Progress, emit, out_dir
+from ._io import check_io
 
 #: outputs checked against the inputs before the run (``_common.check_io``)
 WRITES = {"out": ("tasks/*.json", "results.parquet", "results.csv", "drift.parquet", "drift.csv", "route_energy.png", "planner_cost.png", "drift.png", "arena/*")}  # skidsteer.sweep.OUTPUT_NAMES

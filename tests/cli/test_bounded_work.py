@@ -31,14 +31,14 @@ def wp(tmp_path):
 
 @pytest.mark.parametrize("cmd", ["profile", "pareto"])
 def test_nodes_beyond_the_bound_are_refused(capsys, wp, cmd):
-    from skidsteer.commands.profile import MAX_NODES
+    from skidsteer.commands._limits import MAX_NODES
 
     code, _, err = run(capsys, cmd, wp, "--nodes", 100000)
     assert code == 2 and one_line(err) and "--nodes 100000" in err and str(MAX_NODES) in err, err
 
 
-@pytest.mark.parametrize("budget", ["1e7", "3601", "inf"])
-def test_experiment_budget_beyond_an_hour_is_refused(capsys, tmp_path, budget):
+@pytest.mark.parametrize("budget", ["1e7", "1801", "inf"])
+def test_experiment_budget_beyond_half_an_hour_is_refused(capsys, tmp_path, budget):
     code, _, err = run(capsys, "experiment", "--budget-s", budget, "--out", tmp_path / "o")
     assert code == 2 and one_line(err) and "--budget-s" in err, err
     assert not (tmp_path / "o").exists()
