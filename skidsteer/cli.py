@@ -48,7 +48,7 @@ def build_parser() -> argparse.ArgumentParser:
     argparse.ArgumentParser
     """
     import skidsteer.commands as pkg
-    from skidsteer.commands._common import checked_run
+    from skidsteer.commands._io import checked_run
 
     parser = _Parser(prog="skidsteer", description="skidsteer: energy and time costs for skid-steered wheeled robots (Yu, Collins & Chuy power model).")
     from skidsteer import __version__
@@ -81,16 +81,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     int
         The exit status (see the module's docstring).
     """
-    parser = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
+    mask = _hold_sigint()
     try:
-        args = parser.parse_args(argv)
-    except SystemExit as e:  # argparse: usage errors (2, one line) and --help/--version (0)
-        if getattr(e, "usage_error", None) and _wants_json(argv):
-            prog, message = e.usage_error
-            m = re.match(r"argument ([^:]+): ", message)
-            json_error(f"{prog}: error: {message}", 2, field=m.group(1).split("/")[-1] if m else None)
-        return e.code if isinstance(e.code, int) else (0 if e.code is None else 2)
+        parser = build_parser()
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as e:  # argparse: usage errors (2, one line) and --help/--version (0)
+            if getattr(e, "usage_error", None) and _wants_json(argv):
+                prog, message = e.usage_error
+                m = re.match(r"argument ([^:]+): ", message)
+                json_error(f"{prog}: error: {message}", 2, field=m.group(1).split("/")[-1] if m else None)
+            return e.code if isinstance(e.code, int) else (0 if e.code is None else 2)
+        finally:
+            _release_sigint(mask)  # a Ctrl-C while the commands loaded is raised here
+    except KeyboardInterrupt:
+        print("skidsteer: interrupted", file=sys.stderr)
+        if _wants_json(argv):
+            json_error("skidsteer: interrupted", 130)
+        return 130
     if not getattr(args, "command", None):
         parser.print_help()
         return 2
@@ -142,6 +151,25 @@ def main(argv: Sequence[str] | None = None) -> int:
                      as_json=as_json)
     finally:
         remove_pending()  # temporary files an interrupted write left (never the outputs)
+
+
+def _hold_sigint() -> object:
+    """Block Ctrl-C in this thread while the commands' libraries load, so that the native
+    threads they start (NumPy's BLAS pool, ...) inherit the block and never take a Ctrl-C
+    meant for Python (one that arrives meanwhile waits; see ``sweep.dask_client``)."""
+    import signal
+    import threading
+
+    if not hasattr(signal, "pthread_sigmask") or threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+
+
+def _release_sigint(mask: object) -> None:
+    import signal
+
+    if mask is not None:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # type: ignore[arg-type]
 
 
 def flag_message(e: InputError, flags: dict[str, str]) -> str:

@@ -13,6 +13,7 @@ import numpy as np
 from skidsteer.profile_figures import plot_profiles
 
 from . import _common as C
+from ._limits import announce_build, check_nodes
 
 FLAGS = {"deadline_s": "--deadline", "time_cost_W": "--time-cost"}
 #: outputs checked against the inputs before the run (``_common.check_io``)
@@ -103,6 +104,7 @@ def problem_from_args(args: argparse.Namespace, objective: str | None = None, de
     from skidsteer.planner.paths import scenario_map
     from skidsteer.planner.trajectory_files import load_profile_path, map_terrains, path_scenario
 
+    check_nodes(args.nodes)
     vehicle, terrain = C.load_model(args)
     path = load_profile_path(args.path, terrain.name, smoothing=args.smoothing, transition_m=args.transition, vehicle=vehicle, progress=C.say("profile"))
     # the map's terrains, the fitted one (with --params' values) over its own name
@@ -176,6 +178,7 @@ def run(args: argparse.Namespace) -> int:
     from skidsteer.planner import route_export as X
     from skidsteer.planner.trajectory_files import path_scenario
 
+    check_nodes(args.nodes)
     found = route_from_args(args)
     if found is not None:  # a plan or a scenario: drive the route as planned, stopping at its turns in place
         from skidsteer.model import params as P
@@ -189,7 +192,9 @@ def run(args: argparse.Namespace) -> int:
         timed = lambda: X.route_from_route_profile(res, found.tmap)  # noqa: E731
         assess = lambda: A.assess_route_profile(args.params, res)  # noqa: E731
     else:
-        res = pr.solve_profile(problem_from_args(args, deadline=args.deadline), with_min_time=True)  # the user sees the minimum time beside the profile
+        pb = problem_from_args(args, deadline=args.deadline)
+        announce_build(pb)
+        res = pr.solve_profile(pb, with_min_time=True)  # the user sees the minimum time beside the profile
         report = res.to_dict()
         scen, runs, labels, summary = path_scenario(args.path), [res], [res.objective], lambda: summary_text(res)
         timed = lambda: X.route_from_profile(res)  # noqa: E731
