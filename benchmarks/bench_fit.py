@@ -1,6 +1,7 @@
 """Time to fit and to diagnose a measurement log, and how it grows with the log's length.
 
 Usage: python benchmarks/bench_fit.py [--json] [--minutes 10] [--rate 50] [--no-diagnose]
+       [--coverage-reps N] [--search-cost] [--search-only]
 
 Makes closed-loop runs of the Pioneer 3-AT on vinyl (random circles and straights,
 ``skidsteer.model.simulate``) at ``--rate`` Hz with logger noise, of 1/8, 1/4, 1/2 and 1
@@ -20,6 +21,13 @@ times ``--minutes`` minutes, and times on each (one core):
 ``--coverage-reps N`` also checks the intervals themselves: N seeded repetitions of a fit
 on one simulated log with AR(1) current noise and the interval of another log's charge;
 the share of repetitions inside should be near 95 %.
+
+``--search-cost`` times ``diagnose``'s model search on the full-length log both ways in this
+process: the earlier greedy forward selection (``search="greedy"``: one candidate at a time,
+stability across the halves only) and the current one (``"lookahead"``: pairs when none pays
+alone, the stability split where the residual shifts most, backward elimination), on the
+clean log and on one with a grade and a viscous loss hidden together; the cost is the ratio
+of the two times. ``--search-only`` runs only that.
 
 Figures are wall times of one run on this machine; the growth is reported as the ratio to
 the shortest log and as the fitted exponent of time ~ length^p.
@@ -68,7 +76,13 @@ def main() -> int:
     ap.add_argument("--rate", type=float, default=50.0)
     ap.add_argument("--no-diagnose", action="store_true")
     ap.add_argument("--coverage-reps", type=int, default=0)
+    ap.add_argument("--search-cost", action="store_true")
+    ap.add_argument("--search-only", action="store_true")
     args = ap.parse_args()
+    if args.search_only:
+        out = {"search_cost": search_cost(args.minutes, args.rate)}
+        _print_search(out["search_cost"], args.json)
+        return 0
     v, t = P.vehicle("pioneer3at"), P.terrain("vinyl")
     start = replace(t, mu=0.3, K=0.01, c_rr=0.03)
     rows = []
@@ -132,6 +146,8 @@ def main() -> int:
         out["interval_coverage"] = interval_coverage(args.coverage_reps)
     if not args.no_diagnose:
         out["diagnose_exponent"] = float(np.polyfit(n, np.log([r["diagnose_s"] for r in rows]), 1)[0])
+    if args.search_cost:
+        out["search_cost"] = search_cost(args.minutes, args.rate)
     if args.json:
         json.dump(out, sys.stdout, indent=2)
         print()
@@ -150,7 +166,50 @@ def main() -> int:
         if "interval_coverage" in out:
             c = out["interval_coverage"]
             print(f"interval coverage: {c['inside']} of {c['reps']} inside ({100 * c['share']:.1f} %; 95 % expected, binomial sd {100 * c['sd']:.1f} %)")
+        if "search_cost" in out:
+            _print_search(out["search_cost"], False)
     return 0
+
+
+def search_cost(minutes: float, rate: float) -> list[dict]:
+    """``diagnose`` on a ``minutes`` log at ``rate`` Hz with the greedy and the look-ahead
+    search, in this process: seconds, ratio, effects added (a clean log, and one with a
+    grade and a viscous loss hidden together)."""
+    from skidsteer.model.diagnose import diagnose
+    from skidsteer.model.effects import library, parse_effect_specs
+    from skidsteer.model.simulate import Noise, write_simulated_log
+
+    v, t = P.vehicle("pioneer3at"), P.terrain("vinyl")
+    out = []
+    with tempfile.TemporaryDirectory() as d:
+        for spec in ("", "grade=1.0,viscous=0.25"):
+            print(f"bench_fit: search cost, {minutes * 60:.0f} s log, hidden {spec or 'nothing'} ...", file=sys.stderr)
+            effs, vals = parse_effect_specs([spec] if spec else [], library())
+            sim = simulate(v, t, random_program(duration=minutes * 60, seed=1), effects=effs, values=vals, rate_hz=rate)
+            path = Path(d) / f"search_{len(out)}.csv"
+            write_simulated_log(path, sim, Noise.realistic(), seed=1)
+            log = read_log(path, vehicle=v)
+            row = {"hidden": spec or "none", "samples": len(log)}
+            for mode in ("greedy", "lookahead"):
+                t0 = time.perf_counter()
+                r = diagnose([log], v, t, library(), search=mode)
+                row[f"{mode}_s"] = time.perf_counter() - t0
+                row[f"{mode}_added"] = list(r.added)
+                row[f"{mode}_status"] = str(r.status)
+            row["ratio"] = row["lookahead_s"] / row["greedy_s"]
+            out.append(row)
+    return out
+
+
+def _print_search(rows: list[dict], as_json: bool) -> None:
+    if as_json:
+        json.dump({"search_cost": rows}, sys.stdout, indent=2)
+        print()
+        return
+    for r in rows:
+        print(f"diagnose search on {r['samples']} samples, hidden {r['hidden']}: greedy {r['greedy_s']:.1f} s ({', '.join(r['greedy_added']) or 'none'}; "
+              f"{r['greedy_status']}), look-ahead {r['lookahead_s']:.1f} s ({', '.join(r['lookahead_added']) or 'none'}; {r['lookahead_status']}): "
+              f"cost x{r['ratio']:.2f}")
 
 
 def interval_coverage(reps: int, rho: float = 0.9, sigma: float = 0.3) -> dict:

@@ -29,7 +29,7 @@ Errors and statuses
     :class:`SkidsteerError`, :class:`InputError`, :class:`SolverError`, and the status enums
     :class:`FitStatus`, :class:`SimStatus`, :class:`PlanStatus`, :class:`ProfileStatus`,
     :class:`Verdict`, :class:`CoverageStatus`, :class:`IntervalStatus`,
-    :class:`DesignStatus`, :class:`CheckStatus`.
+    :class:`DesignStatus`, :class:`CheckStatus`, :class:`IdentStatus`, :class:`SanityStatus`.
 """
 
 from ._lazy import lazy_exports
@@ -37,7 +37,7 @@ from ._lazy import lazy_exports
 _EXPORTS = {
     **dict.fromkeys(["SkidsteerError", "InputError", "SolverError"], ".errors"),
     **dict.fromkeys(["FitStatus", "SimStatus", "PlanStatus", "ProfileStatus", "Verdict", "CoverageStatus", "IntervalStatus",
-                     "DesignStatus", "CheckStatus"], ".status"),
+                     "DesignStatus", "CheckStatus", "IdentStatus", "SanityStatus"], ".status"),
     **dict.fromkeys(["Parameter", "Vehicle", "Terrain", "vehicle", "terrain", "load_vehicle", "load_terrain", "parameters_dict",
                      "with_values"], ".params"),
     **dict.fromkeys(["load_params_file", "apply_params_file", "read_params_effects", "write_params_file"], ".params_file"),

@@ -143,6 +143,13 @@ def _integral_error(meas: np.ndarray, pred: np.ndarray, w: np.ndarray) -> float:
     return 100.0 * (Qh - Q) / Q if Q > 0 else math.nan
 
 
+# one sign for every charge and energy error the reports state (text and JSON), and for the
+# interval printed beside it
+SIGN_CONVENTION = ("errors are predicted relative to measured, 100 (predicted / measured - 1) %: positive when the model "
+                   "predicts more than the robot drew; charge_error_interval_pct is the 95 % interval of that error "
+                   "(charge_interval_pct and measured_vs_predicted_pct state the same interval as measured relative to predicted)")
+
+
 @dataclass(frozen=True)
 class LogComparison:
     """One log's comparison: one-step, and rollout when available.
@@ -172,6 +179,8 @@ class LogComparison:
         Against the calibration's region (None: no region given).
     charge_interval : ChargeInterval or None
         The 95 % interval of the measured charge (None: no uncertainty given).
+    sanity : SanityReport or None
+        The log's sanity checks (``skidsteer.model.sanity``).
     """
 
     log: MeasurementLog
@@ -189,6 +198,7 @@ class LogComparison:
     effects: tuple[str, ...] = ()
     coverage: Any = None  # coverage.Coverage against the calibration's region (None: no region given)
     charge_interval: Any = None  # uncertainty.ChargeInterval (None: no uncertainty given)
+    sanity: Any = None  # sanity.SanityReport of the log (None: not checked)
 
     @property
     def measured_vs_predicted_pct(self) -> float:
@@ -196,6 +206,31 @@ class LogComparison:
         quantity ``charge_interval_pct`` bounds)."""
         e = self.charge_error_pct
         return -e / (1 + e / 100) if math.isfinite(e) and e > -100 else math.nan
+
+    @property
+    def charge_error_interval_pct(self) -> tuple[float, float] | None:
+        """The 95 % interval of ``charge_error_pct``, ``100 (Q_hat / Q - 1)`` [%], in the
+        same sign as the charge error (positive: the model predicts more than was drawn);
+        None without a reported interval. It is ``charge_interval``'s interval of
+        ``100 (Q / Q_hat - 1)`` mapped through ``x -> -x / (1 + x/100)`` (decreasing)."""
+        ci = self.charge_interval
+        if ci is None or ci.interval_pct is None:
+            return None
+        lo, hi = ci.interval_pct
+
+        def err(x: float) -> float:
+            return -x / (1 + x / 100) if x > -100 else math.inf
+
+        return (err(hi), err(lo))
+
+    @property
+    def charge_inside(self) -> bool | None:
+        """Whether the measured charge lies in its 95 % interval (None: no interval reported)."""
+        iv = self.charge_error_interval_pct
+        e = self.charge_error_pct
+        if iv is None or not math.isfinite(e):
+            return None
+        return bool(iv[0] <= e <= iv[1])
 
     @property
     def ground(self) -> str:
@@ -232,9 +267,16 @@ class LogComparison:
             "ground": self.ground,
             "coverage": self.coverage.to_dict() if self.coverage is not None else {"outside_pct": None, "by": {}, "note": "no calibration region (--params from `skidsteer fit`)"},
             "charge_interval_pct": list(self.charge_interval.interval_pct) if self.charge_interval is not None and self.charge_interval.interval_pct else None,
+            # the same interval in the sign of charge_error_pct (predicted relative to measured)
+            "charge_error_interval_pct": list(self.charge_error_interval_pct) if self.charge_error_interval_pct is not None else None,
+            "charge_inside": self.charge_inside,
+            "sign_convention": SIGN_CONVENTION,
+            "sanity": self.sanity.to_dict() if self.sanity is not None else None,
         }
         if self.charge_interval is not None:
-            d["charge_interval"] = self.charge_interval.to_dict() | {"measured_vs_predicted_pct": self.measured_vs_predicted_pct}
+            d["charge_interval"] = self.charge_interval.to_dict() | {"measured_vs_predicted_pct": self.measured_vs_predicted_pct,
+                                                                     "charge_error_interval_pct": d["charge_error_interval_pct"],
+                                                                     "inside": self.charge_inside}
         if self.rollout is not None:
             d["rollout"] = {"kind": "rollout", "channels": {k: m.to_dict() for k, m in self.rollout_channels.items()}}
             if self.rollout_note:
@@ -376,6 +418,11 @@ def compare_log(
         The one-step prediction, per-channel metrics, charge and energy errors [%], windowed
         charge errors, the rollout (if any), the coverage and the charge interval.
     """
+    from .sanity import require_sane
+
+    # patterns that are not motion, units that disagree with the other channels: refused
+    # before any number is computed from them (model.sanity)
+    sanity = require_sane([log], vehicle, terrain)[0]
     prep = prepare(log, vehicle, filt=filt, v_still=v_still)
     if prep.n_used < 3:  # refused as fit and diagnose do: no metric exists without samples
         raise InputError(f"{log.path}: only {prep.n_used} samples can be predicted ({'; '.join(f'{e.count} {e.rule}' for e in prep.exclusions if e.action == 'excluded') or 'none moving'}): nothing to compare")
@@ -403,7 +450,8 @@ def compare_log(
     ro, ro_ch, note = None, {}, ""
     if rollout:
         ro, ro_ch, note = _rollout(log, veh, ter, effects, values, meas)
-    return LogComparison(log, veh, ter, pred, chans, q_err, q_excl, e_err, win, ro, ro_ch, note, tuple(getattr(e, "name", str(e)) for e in effects), cov, ci)
+    return LogComparison(log, veh, ter, pred, chans, q_err, q_excl, e_err, win, ro, ro_ch, note, tuple(getattr(e, "name", str(e)) for e in effects), cov, ci,
+                         sanity)
 
 
 def log_features(prep: Prepared, pred: Prediction, vehicle: Vehicle) -> dict[str, np.ndarray]:
@@ -550,9 +598,14 @@ def log_charge_interval(prep: Prepared, pred: Prediction, vehicle: Vehicle, terr
         Relative interval [%] of the measured charge around the predicted one [C]; its
         ``note`` keeps the interval's own note and adds the widening outside the coverage.
     """
-    from .uncertainty import charge_variance, interval_from_parts
+    from .status import IntervalStatus
+    from .uncertainty import ChargeInterval, charge_variance, interval_from_parts
 
     Q = predicted_charge(pred, prep.weights)
+    if getattr(unc, "not_identified", None):
+        # the covariance of unidentified parameters is a pseudo-inverse's: finite along what
+        # the data fixed, silent on the rest; an interval from it would look fine and mean nothing
+        return ChargeInterval(IntervalStatus.NOT_IDENTIFIED, Q, None, math.inf, {}, unc.advice())
     m = pred.mask
     T = float(prep.weights[m].sum())
     g = charge_sensitivity(prep, vehicle, terrain, effects, values, unc.names, unc.cov)

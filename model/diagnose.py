@@ -24,8 +24,12 @@ Method
    of the noise floor), so a parameter that only fits noise does not win. It must also
    hold from one contiguous half of each log to the other (the *stability check*): an
    effect of the vehicle holds all run long, while a change during the run (a payload put
-   on board) fitted on one half fails on the other. The search repeats while a candidate
-   pays.
+   on board) fitted on one half fails on the other; the check also splits each log where
+   the current model's residual shifts most (``change_split``), so that a change early or
+   late in a log is tested before any global effect is accepted. The search repeats while
+   a candidate pays; when none pays alone, a pair that pays together (each member adding
+   to the other, the set stable) is added (``_lookahead``), and a final backward check
+   removes any effect that no longer pays once the others are in (``_prune``).
 4. **Verdict**: the model explains the logs to their noise level when the final residual's
    rms is within ``1.2x`` its noise level and that noise level is itself reliable (below
    half the channel's spread; else the verdict is *inconclusive*); otherwise the failure is
@@ -52,10 +56,11 @@ from .compare import channel_metrics
 from .effect_api import effect_params
 from .errors import InputError
 from .fitting import FitResult, fit
+from .logfit import fit_parameters
 from .kinematics import commanded_radius
 from .logs import MeasurementLog
 from .status import Verdict
-from .params import PARAMETER_SPEC, Parameter, Terrain, Vehicle, terrain_parameters, vehicle_parameters
+from .params import PARAMETER_SPEC, Parameter, Terrain, Vehicle
 
 CURRENT_CHANNELS = ("i_l", "i_r")
 VOLTAGE_CHANNELS = ("u_l", "u_r")
@@ -91,6 +96,10 @@ class LogData:
         The contiguous half of the log (0: before its middle time, 1: after) of each
         sample: the folds of the stability check (an effect must hold from one half to
         the other).
+    change : ndarray (n_used,) of int or None
+        Before (0) or after (1) the time where the current model's residual shifts most
+        (``change_split``): the second split of the stability check, so that a change
+        early or late in the log is tested as one half-way is (None: no such split).
     """
 
     log: MeasurementLog
@@ -101,6 +110,7 @@ class LogData:
     block: np.ndarray  # cross-validation fold (0/1) of each used sample
     scale: dict = field(default_factory=dict)  # expected residual std per channel and sample (n_used,)
     half: np.ndarray | None = None  # contiguous half (0/1) of each used sample
+    change: np.ndarray | None = None  # before (0) / after (1) the current model's likeliest change (``change_split``)
 
 
 def prepare_logs(
@@ -411,6 +421,8 @@ class Candidate:
         The fit's warnings.
     pays : bool
         True for the candidate added in its round.
+    added_with : str or None
+        The other effect of a pair added together (the look-ahead: neither paid alone).
     """
 
     effect: str
@@ -421,10 +433,12 @@ class Candidate:
     status: str
     warnings: tuple[str, ...] = ()
     pays: bool = False
+    added_with: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON form (``diagnose --json``'s ``ranking`` and ``rounds``)."""
         return {
+            "added_with": self.added_with,
             "effect": self.effect,
             "delta_bic": self.delta_bic,
             "fit_after": self.fit_after,
@@ -512,6 +526,8 @@ class DiagnoseResult:
     detectability : dict of str to dict
         Per candidate not added, whether these logs could have revealed it at its typical
         size (``_detectability``).
+    sanity : list of SanityReport
+        Each log's sanity checks (``skidsteer.model.sanity``), made before any fit.
     """
 
     status: Verdict
@@ -533,10 +549,12 @@ class DiagnoseResult:
     residual_series: dict[str, Any] = field(default_factory=dict, repr=False)
     messages: list[str] = field(default_factory=list)
     detectability: dict[str, dict[str, Any]] = field(default_factory=dict)
+    sanity: list[Any] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON form (``diagnose --json``)."""
         return {
+            "sanity": [r.to_dict() for r in self.sanity],
             "status": self.status,
             "baseline": self.baseline,
             "ranking": [c.to_dict() for c in self.ranking],
@@ -909,6 +927,7 @@ class _Models:
 
     def __init__(self, prob: Problem, include: list[Any], base_free: dict[str, Parameter], inc_params: dict[str, Parameter]) -> None:
         self.prob, self.include, self.base_free, self.inc_params = prob, include, base_free, inc_params
+        self.change_times: list[float] = []  # per log, the stability split of ``change_split`` [s] (NaN: none)
 
     def effects(self, effects: Sequence[Any]) -> list[Any]:
         """The model's effects: the included ones, then ``effects`` (without repeats)."""
@@ -1008,20 +1027,69 @@ class _Thresholds:
     bic_threshold: float
 
 
-def _search_round(models: _Models, candidates: Mapping[str, Any], added: list[Any], current: FitResult, current_cv: float | None,
-                  n: int, th: _Thresholds, round_no: int, say: Callable[[str], None], messages: list[str]):
-    """One round of the forward search: fit every candidate on top of ``added``, rank by
-    the change in BIC, and score the best three on held-out data, in order, until one pays.
+def change_split(prob: Problem, res: list[dict[str, np.ndarray]], trim: float = 0.15, min_offset: float = 0.1) -> list[np.ndarray | None]:
+    """Per log, the folds before (0) and after (1) the time where the scaled residual's
+    mean shifts most: the argmax over the split sample ``k`` of ``sum_c k (n - k) / n
+    (mean_before - mean_after)^2 / var_c`` (the sup-Wald statistic of a mean shift), with
+    at least ``trim`` of the samples on either side.
+
+    A global effect holds across any split, so the stability check can use this one
+    whether or not something changed; when something did (a payload put on board at 20 %
+    of the log), a candidate fitted on one side of it does not hold on the other, which the
+    split at the log's middle may not show.
+
+    Parameters
+    ----------
+    prob : Problem
+    res : list of dict of ndarray (n_used,)
+        Raw residuals of the current model per log and channel.
+    trim : float
+        Smallest share of a log's samples on each side.
+    min_offset : float
+        A split within this share of the log's duration of its middle is the halves'
+        split already: None then.
 
     Returns
     -------
-    ranked : list of Candidate
-        Every candidate fitted (empty when none could be), best BIC first.
-    chosen : (effect, FitResult, held-out rss) or None
-        The candidate that pays.
-    current_cv : float or None
-        The current model's held-out rss (computed once it is needed).
+    list of (ndarray (n_used,) of int, or None)
     """
+    out: list[np.ndarray | None] = []
+    for d, r in zip(prob.data, res):
+        z = np.vstack([r[c] / d.scale[c] for c in d.channels])
+        n = z.shape[1]
+        lo = max(int(trim * n), 20)
+        t = d.prep.t[d.prep.mask]
+        if n - lo <= lo:
+            out.append(None)
+            continue
+        c = np.cumsum(z, axis=1)
+        k = np.arange(lo, n - lo)
+        dm = c[:, k - 1] / k - (c[:, -1:] - c[:, k - 1]) / (n - k)
+        stat = np.sum(k * (n - k) / n * dm**2 / (np.var(z, axis=1)[:, None] + 1e-12), axis=0)
+        kk = int(k[int(np.argmax(stat))])
+        tc = float(t[kk])
+        if abs(tc - 0.5 * (t[0] + t[-1])) < min_offset * (t[-1] - t[0]):
+            out.append(None)
+            continue
+        out.append((np.arange(n) >= kk).astype(int))
+    return out
+
+
+def _with_change_split(models: _Models, res: list[dict[str, np.ndarray]]) -> list[float]:
+    """Set each log's ``change`` folds from the current model's residuals; returns the split
+    times [s] (NaN where there is none)."""
+    prob = models.prob
+    folds = change_split(prob, res)
+    times = [float(d.prep.t[d.prep.mask][int(np.argmax(f))]) if f is not None else math.nan for d, f in zip(prob.data, folds)]
+    # a log without a split of its own is split at its middle (every log takes part in each fold)
+    prob.data = [replace(d, change=f if f is not None else d.half) for d, f in zip(prob.data, folds)]
+    models.change_times = times
+    return times
+
+
+def _fit_candidates(models: _Models, candidates: Mapping[str, Any], added: list[Any], current: FitResult, round_no: int,
+                    say: Callable[[str], None], messages: list[str]) -> list[tuple[Candidate, Any, FitResult]]:
+    """Every candidate fitted on top of ``added``, best BIC first."""
     current_bic = current.bic()
     cands: list[tuple[Candidate, Any, FitResult]] = []
     for name, e in candidates.items():
@@ -1040,8 +1108,48 @@ def _search_round(models: _Models, candidates: Mapping[str, Any], added: list[An
         cands.append((Candidate(effect=name, delta_bic=float(f.bic() - current_bic), fit_after=fit_after, params=cp,
                                 heldout_gain=None, status=f.status, warnings=tuple(f.warnings)), e, f))
     cands.sort(key=lambda c: c[0].delta_bic)
+    return cands
+
+
+def _unidentified(f: FitResult, e: Any) -> dict[str, str]:
+    """The parameters of effect ``e`` that the fit ``f`` does not identify (``FitResult.not_identified``)."""
+    bad = f.not_identified
+    return {k: bad[k] for k in getattr(e, "params", {}) if k in bad}
+
+
+def _gain(before: float, after: float, n: int, th: _Thresholds) -> float:
+    """The fraction of the held-out excess error (above the noise floor) a change removes;
+    at or below the floor it is measured against the smallest change that counts."""
+    return (before - after) / max(before - n, th.min_abs_gain * n)
+
+
+def _pays(before: float, after: float, n: int, th: _Thresholds) -> bool:
+    return _gain(before, after, n, th) >= th.min_gain and (before - after) >= th.min_abs_gain * n
+
+
+def _search_round(models: _Models, candidates: Mapping[str, Any], added: list[Any], current: FitResult, current_cv: float | None,
+                  n: int, th: _Thresholds, round_no: int, say: Callable[[str], None], messages: list[str], greedy: bool = False):
+    """One round of the forward search: fit every candidate on top of ``added``, rank by
+    the change in BIC, and score the best three on held-out data, in order, until one pays
+    (and holds across the stability splits).
+
+    Returns
+    -------
+    ranked : list of Candidate
+        Every candidate fitted (empty when none could be), best BIC first.
+    chosen : (effect, FitResult, held-out rss) or None
+        The candidate that pays.
+    current_cv : float or None
+        The current model's held-out rss (computed once it is needed).
+    cands : list of (Candidate, effect, FitResult)
+        The fits, best BIC first (for the look-ahead).
+    cvs : dict of str to float
+        The held-out rss of each candidate scored.
+    """
+    cands = _fit_candidates(models, candidates, added, current, round_no, say, messages)
     chosen = None
     scored: dict[str, float] = {}
+    cvs: dict[str, float] = {}
     for cand, e, f in cands[:3]:
         if cand.delta_bic > th.bic_threshold:
             break
@@ -1050,53 +1158,217 @@ def _search_round(models: _Models, candidates: Mapping[str, Any], added: list[An
             current_cv = models.heldout(added, current.params)
         say(f"held-out score: {cand.effect}")
         cv = models.heldout(added + [e], f.params)
-        # held-out rss above the noise floor; at or below the floor the gain is measured
-        # against the smallest change that counts (min_abs_gain), not against ~0
-        excess = max(current_cv - n, th.min_abs_gain * n)
-        gain = (current_cv - cv) / excess
+        cvs[cand.effect] = cv
+        gain = _gain(current_cv, cv, n, th)
         scored[cand.effect] = gain
-        if gain >= th.min_gain and (current_cv - cv) >= th.min_abs_gain * n:
-            stable = _stability_gain(models, added, e, current, f, n, th, say)
+        bad = _unidentified(f, e)
+        if bad and _pays(current_cv, cv, n, th):
+            # a degenerate direction (i_0 on top of i_0l and i_0r) "gains" only what the
+            # solver had not finished: not evidence of physics
+            messages.append(f"round {round_no}: {cand.effect} is not added: with the model's other parameters its "
+                            f"{', '.join(bad)} {'is' if len(bad) == 1 else 'are'} not identified ({'; '.join(bad.values())})")
+            continue
+        if _pays(current_cv, cv, n, th):
+            stable, where = _stability_gain(models, added, [e], current, f, n, th, say, greedy=greedy)
             if stable < th.min_gain:
-                messages.append(f"round {round_no}: {cand.effect} pays on alternating time blocks but not from one half of a log to the other "
-                                f"(held-out gain {100 * stable:.0f} %): what it fits changes during the log")
-                scored[cand.effect] = gain
+                messages.append(f"round {round_no}: {cand.effect} pays on alternating time blocks but not from one "
+                                f"{'part' if where else 'half'} of a log to the other{where} (held-out gain {100 * stable:.0f} %): "
+                                "what it fits changes during the log")
                 continue
             chosen = (cand.effect, e, f, cv)
             break
     ranked = [replace(c, heldout_gain=scored.get(c.effect), pays=chosen is not None and c.effect == chosen[0]) for c, _, _ in cands]
-    return ranked, (chosen[1:] if chosen else None), current_cv
+    return ranked, (chosen[1:] if chosen else None), current_cv, cands, cvs
 
 
-def _stability_gain(models: _Models, added: list[Any], e: Any, current: FitResult, f: FitResult, n: int, th: _Thresholds,
-                    say: Callable[[str], None]) -> float:
-    """The held-out gain of adding ``e`` when each contiguous half of every log is fitted and
-    scored on the other: an effect of the vehicle holds in both halves, while a change
-    during the run (a payload added, a tyre going flat) fitted on one half does not hold on
-    the other."""
-    say(f"stability check: {getattr(e, 'name', e)}")
-    cur = models.heldout(added, current.params, folds="half")
-    cv = models.heldout(added + [e], f.params, folds="half")
-    return (cur - cv) / max(cur - n, th.min_abs_gain * n)
+def _stability_gain(models: _Models, added: list[Any], new: list[Any], current: FitResult, f: FitResult, n: int, th: _Thresholds,
+                    say: Callable[[str], None], greedy: bool = False) -> tuple[float, str]:
+    """The held-out gain of adding the effects ``new`` when each contiguous part of every
+    log is fitted and scored on the other: an effect of the vehicle holds in both, while a
+    change during the run (a payload added, a tyre going flat) fitted on one part does not
+    hold on the other. The parts are the halves and, where the current model's residual
+    shifts most away from the middle, the two sides of that time (``change_split``): a
+    change early or late in a log is tested as one half-way is. Returns the smaller gain
+    and where it was measured (text; "" for the halves)."""
+    say(f"stability check: {', '.join(getattr(e, 'name', str(e)) for e in new)}")
+    times = [x for x in getattr(models, "change_times", []) if math.isfinite(x)]
+    splits = ["half"] + ([] if greedy or not times else ["change"])
+    worst, where = math.inf, ""
+    for folds in splits:
+        cur = models.heldout(added, current.params, folds=folds)
+        cv = models.heldout(added + new, f.params, folds=folds)
+        g = _gain(cur, cv, n, th)
+        if g < worst:
+            worst = g
+            if folds == "change":
+                where = " (before and after t = " + ", ".join(f"{x:.1f}" for x in times) + " s, where the residual shifts most)"
+            else:
+                where = ""
+        if worst < th.min_gain:
+            break
+    return worst, where
+
+
+def _lookahead(models: _Models, candidates: Mapping[str, Any], added: list[Any], current: FitResult, current_cv: float, n: int,
+               th: _Thresholds, round_no: int, say: Callable[[str], None], messages: list[str],
+               cands: list[tuple[Candidate, Any, FitResult]], cvs: dict[str, float], top: int = 2):
+    """When no candidate pays alone, a pair may: the truth can need two effects whose
+    held-out gain shows only together (a grade and a viscous loss: the viscous term fits
+    part of the grade's signature, so alone it does not carry to held-out blocks). For each
+    of the ``top`` candidates by BIC with evidence, the next round is run as if it were
+    added; the pair of it and that round's best by BIC is added when the pair pays on
+    held-out data against the current model, each member adds a held-out gain on top of
+    the other, and the set holds across the stability splits.
+
+    Returns
+    -------
+    (first Candidate, next round's ranking, effects, FitResult, held-out rss) or None
+    """
+    tried: set[frozenset[str]] = set()
+    for cand, e, f in [c for c in cands if c[0].delta_bic < th.bic_threshold][:top]:
+        say(f"look-ahead: {cand.effect} and one more")
+        nxt = _fit_candidates(models, candidates, added + [e], f, round_no + 1, say, messages)
+        for cand2, e2, f2 in nxt[:2]:
+            key = frozenset((cand.effect, cand2.effect))
+            if cand2.delta_bic > th.bic_threshold or key in tried:
+                continue
+            tried.add(key)
+            if _unidentified(f2, e) or _unidentified(f2, e2):
+                continue
+            cv_pair = models.heldout(added + [e, e2], f2.params)
+            if not _pays(current_cv, cv_pair, n, th):
+                continue
+            # each must add to the other: a partner that only rides along is not added
+            cv_a = cvs.get(cand.effect)
+            if cv_a is None:
+                cv_a = cvs[cand.effect] = models.heldout(added + [e], f.params)
+            f_b = next((fb for cb, eb, fb in cands if eb is e2), None)
+            cv_b = cvs.get(cand2.effect)
+            if cv_b is None:
+                cv_b = cvs[cand2.effect] = models.heldout(added + [e2], (f_b or current).params)
+            if not (_pays(cv_a, cv_pair, n, th) and _pays(cv_b, cv_pair, n, th)):
+                continue
+            stable, where = _stability_gain(models, added, [e, e2], current, f2, n, th, say)
+            if stable < th.min_gain:
+                messages.append(f"round {round_no}: {cand.effect} and {cand2.effect} pay together on alternating time blocks but not "
+                                f"from one {'part' if where else 'half'} of a log to the other{where} (held-out gain {100 * stable:.0f} %): "
+                                "what they fit changes during the log")
+                continue
+            messages.append(f"round {round_no}: neither {cand.effect} nor {cand2.effect} pays alone on held-out data, together they do "
+                            f"(held-out gain {100 * _gain(current_cv, cv_pair, n, th):.0f} %; {cand2.effect} adds "
+                            f"{100 * _gain(cv_a, cv_pair, n, th):.0f} % to {cand.effect}, {cand.effect} "
+                            f"{100 * _gain(cv_b, cv_pair, n, th):.0f} % to {cand2.effect}): both added")
+            ranked2 = [replace(c, pays=c.effect == cand2.effect, added_with=cand.effect if c.effect == cand2.effect else None,
+                               heldout_gain=_gain(cv_a, cv_pair, n, th) if c.effect == cand2.effect else None) for c, _, _ in nxt]
+            return cand.effect, cand2.effect, ranked2, [e, e2], f2, cv_pair
+    return None
 
 
 def _forward_search(models: _Models, candidates: Mapping[str, Any], base: FitResult, n: int, max_effects: int, th: _Thresholds,
-                    say: Callable[[str], None], messages: list[str]) -> tuple[list[list[Candidate]], list[Any], FitResult]:
+                    say: Callable[[str], None], messages: list[str], greedy: bool = False) -> tuple[list[list[Candidate]], list[Any], FitResult]:
     """Add the candidate that pays, round after round, until none does or ``max_effects``
-    are added. Returns the rounds' rankings, the effects added and the final fit."""
+    are added; when none pays alone, look ahead for a pair that pays together
+    (``_lookahead``). Each round's stability check also splits each log where the current
+    model's residual shifts most (``change_split``). ``greedy`` is the previous search (no
+    look-ahead, halves only), kept for the benchmark. Returns the rounds' rankings, the
+    effects added and the final fit."""
     added: list[Any] = []
     current, current_cv = base, None
     rounds: list[list[Candidate]] = []
     while len(added) < max_effects:
-        ranked, chosen, current_cv = _search_round(models, candidates, added, current, current_cv, n, th, len(rounds) + 1, say, messages)
+        if not greedy:
+            _with_change_split(models, _score_residuals(models, current, added))
+        ranked, chosen, current_cv, cands, cvs = _search_round(models, candidates, added, current, current_cv, n, th, len(rounds) + 1, say,
+                                                               messages, greedy=greedy)
         if not ranked:
             break
+        if chosen is None and not greedy and current_cv is not None and len(added) + 2 <= max_effects:
+            pair = _lookahead(models, candidates, added, current, current_cv, n, th, len(rounds) + 1, say, messages, cands, cvs)
+            if pair is not None:
+                first, second, ranked2, effs, current, current_cv = pair
+                rounds.append([replace(c, pays=c.effect == first, added_with=second if c.effect == first else None) for c in ranked])
+                rounds.append(ranked2)
+                added += effs
+                continue
         rounds.append(ranked)
         if chosen is None:
             break
         e, current, current_cv = chosen
         added.append(e)
+    if not greedy and len(added) >= 2:
+        added, current = _prune(models, added, current, current_cv, n, th, say, messages)
+        merged = _merge(models, candidates, added, current, n, th, say, messages)
+        if merged is not None:
+            added, current = _prune(models, *merged, None, n, th, say, messages)
     return rounds, added, current
+
+
+def _merge(models: _Models, candidates: Mapping[str, Any], added: list[Any], current: FitResult, n: int, th: _Thresholds,
+           say: Callable[[str], None], messages: list[str]) -> tuple[list[Any], FitResult] | None:
+    """Two effects added that one other candidate replaces: over a log's range of speeds a
+    constant current plus a loss growing with the square of the speed mimic a loss
+    proportional to it (no-load-current + rolling-speed for viscous), and the forward
+    search, one step at a time, may take the two. For each pair added, the candidate that
+    fits best (BIC) in their place is scored on held-out data; when the pair does not pay
+    on top of it, the one effect replaces the two (the simpler explanation that predicts as
+    well). Returns the new effects and fit, or None."""
+    from itertools import combinations
+
+    full = models.heldout(added, current.params)
+    best = None
+    for a, b in combinations(added, 2):
+        rest = [x for x in added if x is not a and x is not b]
+        fits = []
+        for name, c in candidates.items():
+            if c in added:
+                continue
+            say(f"merge check: {name} for {getattr(a, 'name', a)} + {getattr(b, 'name', b)}")
+            try:
+                f = models.fit(rest + [c], current.params)
+            except InputError:
+                raise
+            except Exception:  # a user's effect that fails is reported by the search
+                continue
+            if not _unidentified(f, c):
+                fits.append((f.bic(), name, c, f))
+        if not fits:
+            continue
+        _, name, c, f = min(fits, key=lambda x: x[0])
+        cv = models.heldout(rest + [c], f.params)
+        if not _pays(cv, full, n, th) and (best is None or cv < best[0]):
+            best = (cv, name, c, f, a, b, rest)
+    if best is None:
+        return None
+    cv, name, c, f, a, b, rest = best
+    messages.append(f"{getattr(a, 'name', a)} + {getattr(b, 'name', b)} were replaced by {name}: it predicts held-out data as well "
+                    f"(the two gain {100 * _gain(cv, full, n, th):.0f} % on top of it) with fewer parameters")
+    return rest + [c], f
+
+
+def _prune(models: _Models, added: list[Any], current: FitResult, current_cv: float | None, n: int, th: _Thresholds,
+           say: Callable[[str], None], messages: list[str]) -> tuple[list[Any], FitResult]:
+    """Backward elimination over the effects added: one that no longer pays on held-out
+    data once the others are in (an early pick that stood in for a pair found later) is
+    removed and the rest refitted, until each pays on top of the others."""
+    while len(added) >= 2:
+        full = current_cv if current_cv is not None else models.heldout(added, current.params)
+        for e in added:
+            rest = [x for x in added if x is not e]
+            say(f"backward check: {getattr(e, 'name', e)}")
+            f_rest = models.fit(rest, current.params)
+            cv_rest = models.heldout(rest, f_rest.params)
+            if not _pays(cv_rest, full, n, th):
+                messages.append(f"{getattr(e, 'name', e)} was removed: with {', '.join(getattr(x, 'name', str(x)) for x in rest)} it no longer "
+                                f"pays on held-out data (held-out gain {100 * _gain(cv_rest, full, n, th):.0f} %)")
+                added, current, current_cv = rest, f_rest, cv_rest
+                break
+        else:
+            break
+    return added, current
+
+
+def _score_residuals(models: _Models, f: FitResult, effects: Sequence[Any]) -> list[dict[str, np.ndarray]]:
+    return models.prob.raw_residuals(models.effects(effects), f.values)
 
 
 def _noise_sigma(data: Sequence[LogData]) -> dict[str, float]:
@@ -1268,6 +1540,7 @@ def diagnose(
     filt: Any = None,
     v_still: float | None = None,
     progress: Callable[[str], None] | None = None,
+    search: str = "lookahead",
 ) -> DiagnoseResult:
     """Find where the one-step prediction fails on ``logs`` and which candidate effects explain it.
 
@@ -1312,6 +1585,11 @@ def diagnose(
         Derivative filter and standstill threshold [m/s] of ``predict.prepare``.
     progress : callable(str), optional
         Called with a short line at each step of the search.
+    search : str
+        ``"lookahead"`` (default): forward selection that, when no candidate pays alone,
+        looks ahead for a pair that pays together, with the stability check also across
+        the time where the residual shifts most; ``"greedy"``: the earlier search (one
+        candidate at a time, halves only), for comparison (``benchmarks/bench_fit.py``).
 
     Returns
     -------
@@ -1324,19 +1602,27 @@ def diagnose(
     InputError
         For a ``free`` name that is not a chapter symbol, or a log with too few samples.
     """
+    if search not in ("lookahead", "greedy"):
+        raise InputError(f"search {search!r}: must be 'lookahead' or 'greedy'", param="search")
     for k in free:
         if k not in PARAMETER_SPEC:
             raise InputError(f"free {k!r}: not a parameter of the chapter's model; known: {', '.join(PARAMETER_SPEC)}", param="free")
     say = progress or (lambda s: None)
+    from .sanity import require_sane
+
+    sanity = require_sane(logs, vehicle, terrain)  # patterns that are not motion, inconsistent units: refused before any fit
     data = prepare_logs(logs, vehicle, terrain, block_s=block_s, filt=filt, v_still=v_still)
-    base_spec = {**vehicle_parameters(vehicle), **terrain_parameters(terrain)}
+    # the refitted symbols search within their physical bounds, as ``fit``'s do
+    # (``logfit.fit_parameters``): an open range lets a symbol run off where the data do
+    # not hold it (mu = 47412 +- inf on a log that fixes only mu*K)
+    base_spec = fit_parameters(vehicle, terrain, free)
     include = list(include)
     inc_params = _params_of(include)
     for k, x in dict(include_values or {}).items():
         if k in inc_params:
             inc_params[k] = replace(inc_params[k], value=float(x))
     prob = Problem(data, vehicle, terrain, _noise_sigma(data))
-    models = _Models(prob, include, {k: replace(base_spec[k], vary=True) for k in free}, inc_params)
+    models = _Models(prob, include, {k: base_spec[k] for k in free}, inc_params)
 
     say("baseline")
     base = _score(models, models.fit([], {}), [])
@@ -1346,13 +1632,13 @@ def diagnose(
     candidates = {k: e for k, e in candidates.items() if k not in in_base and getattr(e, "name", k) not in in_base}
     messages: list[str] = []
     th = _Thresholds(min_gain=min_gain, min_abs_gain=min_abs_gain, bic_threshold=bic_threshold)
-    rounds, added, final_fit = _forward_search(models, candidates, base.fit, base.n, max_effects, th, say, messages)
+    rounds, added, final_fit = _forward_search(models, candidates, base.fit, base.n, max_effects, th, say, messages, greedy=search == "greedy")
     final = _score(models, final_fit, added)
     status, unexplained = _verdict(final, prob, explained_ratio, unreliable_noise, messages,
                                    confirm=_chow(models, final, added, CHOW_EXPLAINED * explained_ratio))
     detect = _detectability(models, final_fit, added, candidates)
     messages += _quality_notes(final, detect)
-    if not free and any("from one half of a log to the other" in m for m in messages):
+    if not free and any("time blocks but not from one" in m for m in messages):
         # with the terrain's symbols fixed, an effect may be compensating a wrong mu or K
         # differently in each half: refitting them is the first thing to try
         messages.append("with the chapter's symbols fixed at the terrain's values, a candidate that does not hold across a log's "
@@ -1365,7 +1651,8 @@ def diagnose(
         messages.append(f"the baseline explains the logs to their noise level (rms {base.rms:.2f}x the noise)")
     if include:
         messages.append("included in the baseline: " + ", ".join(e.name for e in include))
-    return replace(_result(models, candidates, free, base, final, rounds, added, status, unexplained, messages), detectability=detect)
+    return replace(_result(models, candidates, free, base, final, rounds, added, status, unexplained, messages), detectability=detect,
+                   sanity=sanity)
 
 
 def _result(models: _Models, candidates: Mapping[str, Any], free: Sequence[str], base: _Scored, final: _Scored,
@@ -1427,6 +1714,8 @@ def report_text(res: DiagnoseResult, files: Sequence[str]) -> str:
     """
     L: list[str] = []
     L.append(f"diagnose: {len(files)} log(s): {', '.join(files)}")
+    for r in res.sanity:
+        L += [f"{r.file}: {x}" for x in r.lines()]
     L.append("noise level of the one-step residual: " + ", ".join(f"{c} {s:.3g} {UNITS[c]}" for c, s in res.sigma.items()))
     L.append("baseline fit (one-step NRMSE %): " + ", ".join(f"{c} {v:.1f}" for c, v in res.baseline.items()) + f"; rms {res.rms_baseline:.2f}x noise")
     so = _describe_bins(res.where_baseline)
@@ -1480,4 +1769,4 @@ def report_text(res: DiagnoseResult, files: Sequence[str]) -> str:
 
 
 __all__ = ["diagnose", "DiagnoseResult", "Candidate", "Bin", "noise_level", "prepare_logs", "where_it_fails", "report_text", "Problem",
-           "change_periods", "capped_rms", "CAP_Z", "OUTLIER_Z"]
+           "change_periods", "change_split", "capped_rms", "CAP_Z", "OUTLIER_Z"]

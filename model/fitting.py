@@ -37,7 +37,11 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from .params import Parameter
-from .status import FitStatus
+from .status import FitStatus, IdentStatus
+
+# a pair of free parameters correlated beyond this, or a standard error beyond the value,
+# leaves the parameters not identified by the data (``FitResult.identification``)
+RHO_NOT_IDENTIFIED = 0.99
 
 
 @dataclass(frozen=True)
@@ -120,6 +124,55 @@ class FitResult:
             return n * math.log(max(self.rss / max(n, 1), 1e-300)) + k * math.log(max(n, 1))
         return self.rss / sigma**2 + k * math.log(max(n, 1))
 
+    @property
+    def not_identified(self) -> dict[str, str]:
+        """The free parameters the data do not identify, each with why: a standard error
+        that is infinite or beyond the value's magnitude, or a correlation with another free
+        parameter beyond ``RHO_NOT_IDENTIFIED`` (the data fix only a combination of them).
+        A value pinned to a bound is held there by it, as a fixed one would be (the
+        warnings say so), and is not judged by its standard error."""
+        out: dict[str, str] = {}
+        for k in self.free:
+            p = self.params[k]
+            se = p.stderr
+            if se is None:
+                continue
+            if p.at_bound(1e-4):
+                # pinned to a bound (c_rr = 0 where no-load currents carry the constant
+                # current): the bound holds it, as if it were fixed there (a warning says
+                # so); its standard error, or its ratio to ~0, says nothing more
+                continue
+            if not math.isfinite(se):
+                out[k] = "no finite standard error (a direction the data do not fix)"
+            elif se > abs(p.value) and se > 0:
+                out[k] = f"standard error {se:.3g} beyond the value {p.value:.3g}"
+        for (a, b), rho in self.correlations.items():
+            if abs(rho) > RHO_NOT_IDENTIFIED and not (self.params[a].at_bound(1e-4) or self.params[b].at_bound(1e-4)):
+                for x, y in ((a, b), (b, a)):
+                    out.setdefault(x, f"correlated with {y} (rho = {rho:+.3f}): the data fix a combination only")
+        return out
+
+    @property
+    def identification(self) -> IdentStatus:
+        """``IDENTIFIED`` or ``NOT_IDENTIFIED`` (some free parameter is in ``not_identified``)."""
+        return IdentStatus.NOT_IDENTIFIED if self.not_identified else IdentStatus.IDENTIFIED
+
+    def identification_advice(self) -> str:
+        """What to do about the parameters the data do not identify ("" when all are).
+
+        Returns
+        -------
+        str
+            One sentence: which parameters to hold (fix at a value) or which manoeuvres to
+            add (``skidsteer experiment`` designs them).
+        """
+        bad = self.not_identified
+        if not bad:
+            return ""
+        return (f"not identified: {', '.join(f'{k} ({why})' for k, why in bad.items())}; hold some of them "
+                f"(leave them out of --free, or give their value) or add manoeuvres that separate them "
+                f"(`skidsteer experiment` designs them)")
+
     def aic(self) -> float:
         """Akaike information criterion ``n log(rss/n) + 2 k`` for Gaussian residuals."""
         n, k = self.n_data, self.n_free
@@ -137,6 +190,7 @@ class FitResult:
             "n_free": self.n_free,
             "rss": self.rss,
             "nfev": self.nfev,
+            "identification": {"status": str(self.identification), "not_identified": self.not_identified},
         }
 
     def report(self) -> str:
@@ -154,6 +208,8 @@ class FitResult:
             lines.append(f"  correlation {a}-{b}: {r:+.3f}")
         for w in self.warnings:
             lines.append(f"  warning: {w}")
+        if self.not_identified:
+            lines.append(f"  identification: {self.identification_advice()}")
         return "\n".join(lines)
 
 
@@ -268,4 +324,4 @@ def fit(
     return FitResult(status, out, res, float(sol.cost), corr, warnings, n, k, sol.message, int(sol.nfev), r0, cov_out)
 
 
-__all__ = ["FitResult", "fit"]
+__all__ = ["FitResult", "fit", "RHO_NOT_IDENTIFIED"]

@@ -119,11 +119,14 @@ class LogFitResult:
     def to_dict(self) -> dict[str, Any]:
         """The calibration as a JSON-ready dict (``skidsteer fit --json``)."""
         f = self.fit
+        # the values are this fit's, not the shipped calibration's the fit started from
+        src = "fit: skidsteer fit on " + ", ".join(str(getattr(c.log, "path", "?")) for c in self.train)
         return {
             "status": str(f.status),
             "message": f.message,
+            "identification": {"status": str(f.identification), "not_identified": f.not_identified, "advice": f.identification_advice()},
             "free": list(self.free),
-            "params": {k: f.params[k].to_dict() | {"vary": True} for k in self.free},
+            "params": {k: f.params[k].to_dict() | {"vary": True, "source": src} for k in self.free},
             "correlations": [{"a": a, "b": b, "rho": r} for (a, b), r in f.correlations.items()],
             "warnings": list(f.warnings),
             "n_data": f.n_data,
@@ -270,6 +273,9 @@ def fit_logs(
     if not train_logs:
         raise InputError("fit: no training logs")
     effects = tuple(effects)
+    from .sanity import require_sane
+
+    require_sane(list(train_logs) + list(held_out), vehicle, terrain)  # before any fit (model.sanity)
     params = fit_parameters(vehicle, terrain, free, effects, values)
     if not any(p.vary for p in params.values()):
         raise InputError("free: no parameter to fit", param="free")
@@ -307,6 +313,8 @@ def fit_logs(
     free_names = tuple(k for k, p in params.items() if p.vary)
     cv_err = _cross_validated_charge_errors(preps, vehicle, terrain, effects, {k: replace(p, value=vals[k]) for k, p in params.items()}, n_used, max_nfev)
     region, unc = calibration_record(preps, veh, ter, effects, eff_vals, free_names, res.covariance, cv_err)
+    # the parameters the data do not identify travel with the uncertainty: no interval rests on them
+    unc = replace(unc, not_identified=dict(res.not_identified))
     # held-out logs are scored with the training runs' coverage and charge interval (their
     # own errors must not widen the interval they are judged by) ...
     test = tuple(compare_log(L, veh, ter, effects, eff_vals, filt=filt, v_still=v_still, rollout=False, region=region, uncertainty=unc) for L in held_out)
@@ -314,6 +322,7 @@ def fit_logs(
         # ... while the parameter file's run-to-run spread uses their out-of-sample errors too
         held_preps = [prepare(L, vehicle, filt=filt, v_still=v_still) for L in held_out]
         _, unc = calibration_record(preps, veh, ter, effects, eff_vals, free_names, res.covariance, cv_err, held_out=held_preps)
+        unc = replace(unc, not_identified=dict(res.not_identified))
     return LogFitResult(res, free_names, veh, ter, effects, dict(vals), train, test, excl, initial_train, region, unc)
 
 

@@ -296,6 +296,8 @@ def params_file_text(result: Any, *, train_files: Sequence[str], held_out_files:
     if tr is not None:
         lines.append(_comment(f"Training one-step current fit {tr:.1f} %; status {f.status}"))
     lines += [_comment(f"warning: {w}") for w in f.warnings]
+    if getattr(f, "not_identified", None):  # (a FitResult; stand-ins without it have nothing to say)
+        lines.append(_comment(f"identification: {f.identification_advice()}"))
     # machine-readable provenance: `plan --params` applies terrain values to this terrain
     lines += ["", "[fit]", f"vehicle = {_value(result.vehicle.name)}", f"terrain = {_value(result.terrain.name)}", "", "[parameters]"]
     eff_lines = []

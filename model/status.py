@@ -20,6 +20,22 @@ class FitStatus(StrEnum):
     FAILED = "failed"
 
 
+class IdentStatus(StrEnum):
+    """Whether a fit's free parameters are identified by its data (``FitResult.identification``)."""
+
+    IDENTIFIED = "identified"
+    NOT_IDENTIFIED = "not identified"
+
+
+class SanityStatus(StrEnum):
+    """Outcome of one sanity check of a log (``sanity.check_log``)."""
+
+    OK = "ok"
+    FLAGGED = "flagged"
+    REFUSED = "refused"
+    NOT_CHECKED = "not checked"
+
+
 class SimStatus(StrEnum):
     """Outcome of a closed-loop simulation."""
 
@@ -72,6 +88,7 @@ class IntervalStatus(StrEnum):
 
     OK = "ok"
     NOT_IDENTIFIED = "not identified"
+    TOO_WIDE = "too wide"
     NOT_COVERED = "not covered"
     NO_SAMPLES = "no samples"
 
@@ -105,4 +122,4 @@ class CheckStatus(StrEnum):
         return cls.FEASIBLE if feasible else cls.INFEASIBLE
 
 
-__all__ = ["FitStatus", "SimStatus", "PlanStatus", "ProfileStatus", "Verdict", "CoverageStatus", "IntervalStatus", "DesignStatus", "CheckStatus"]
+__all__ = ["FitStatus", "IdentStatus", "SanityStatus", "SimStatus", "PlanStatus", "ProfileStatus", "Verdict", "CoverageStatus", "IntervalStatus", "DesignStatus", "CheckStatus"]

@@ -99,11 +99,29 @@ class Uncertainty:
         fit could not identify.
     noise : NoiseModel
         The charge residual's noise model.
+    not_identified : dict of str to str
+        The free parameters the fit's data did not identify, each with why
+        (``FitResult.not_identified``): an interval resting on them is not reported.
     """
 
     names: tuple[str, ...]
     cov: np.ndarray
     noise: NoiseModel
+    not_identified: dict = field(default_factory=dict)
+
+    def advice(self) -> str:
+        """Why the intervals of this calibration are not reported, and what to do ("" when
+        every parameter is identified).
+
+        Returns
+        -------
+        str
+        """
+        if not self.not_identified:
+            return ""
+        return (f"the calibration's parameters {', '.join(self.not_identified)} are not identified by its logs "
+                f"({'; '.join(f'{k}: {w}' for k, w in self.not_identified.items())}): no interval; hold some of them in the fit "
+                f"(leave them out of --free or give their value) or add manoeuvres that separate them (`skidsteer experiment`)")
 
     def to_toml(self) -> str:
         """The ``[uncertainty]`` table of a parameter file (read back by ``read_uncertainty``).
@@ -117,7 +135,10 @@ class Uncertainty:
 
         cov = [[float(x) for x in row] for row in np.atleast_2d(self.cov)]
         noise = {k: (float(v) if isinstance(v, float) else v) for k, v in self.noise.to_dict().items() if v is not None}
-        return tomli_w.dumps({"uncertainty": {"names": [str(n) for n in self.names], "covariance": cov, "noise": noise}})
+        table: dict[str, Any] = {"names": [str(n) for n in self.names], "covariance": cov, "noise": noise}
+        if self.not_identified:
+            table["not_identified"] = {str(k): str(v) for k, v in self.not_identified.items()}
+        return tomli_w.dumps({"uncertainty": table})
 
 
 def ar1(s: np.ndarray, segments: Sequence[tuple[int, int]] | None = None) -> tuple[float, float]:
@@ -296,7 +317,9 @@ def interval_from_parts(Q_hat: float, var: Mapping[str, float], noise: NoiseMode
     Returns
     -------
     ChargeInterval
-        ``not identified`` when a part is infinite, ``no samples`` when ``Q_hat <= 0``.
+        ``not identified`` when a part is infinite, ``no samples`` when ``Q_hat <= 0``,
+        ``too wide`` (and no interval) when its half-width exceeds ``MAX_HALF_WIDTH_PCT``:
+        such an interval says nothing a run could be "inside" of.
     """
     tot = float(sum(var.values()))
     if not math.isfinite(tot):
@@ -306,7 +329,35 @@ def interval_from_parts(Q_hat: float, var: Mapping[str, float], noise: NoiseMode
     sd = math.sqrt(tot) / Q_hat
     z = quantile(noise, var.get("run", 0.0), tot)
     parts = {k: (100.0 * v / tot if tot > 0 else 0.0) for k, v in var.items()}
+    if 100.0 * z * sd > MAX_HALF_WIDTH_PCT:
+        return ChargeInterval(IntervalStatus.TOO_WIDE, Q_hat, None, 100.0 * sd, parts, too_wide_note(100.0 * z * sd, parts))
     return ChargeInterval(IntervalStatus.OK, Q_hat, (-100.0 * z * sd, 100.0 * z * sd), 100.0 * sd, parts, few_runs_note(noise))
+
+
+# a 95 % half-width beyond this [% of the prediction] is not reported as an interval
+MAX_HALF_WIDTH_PCT = 100.0
+
+
+def too_wide_note(half_width_pct: float, parts: Mapping[str, float]) -> str:
+    """Why an interval is not reported (its half-width, its largest part) and what would narrow it.
+
+    Parameters
+    ----------
+    half_width_pct : float
+        The 95 % half-width [% of the prediction].
+    parts : mapping of str to float
+        Variance shares [% of the total] (``charge_variance``'s names).
+
+    Returns
+    -------
+    str
+    """
+    big = max(parts, key=lambda k: parts[k]) if parts else "parameters"
+    what = {"parameters": "hold the poorly identified parameters in the fit or add manoeuvres that separate them (`skidsteer experiment`)",
+            "outside coverage": "calibrate on driving like this run's (`skidsteer experiment`): most of it is outside the coverage",
+            "run": "calibrate on more runs: the run-to-run spread rests on too few",
+            "noise": "calibrate on longer runs"}.get(big, "add calibration runs (`skidsteer experiment`)")
+    return f"the 95 % interval would be +-{half_width_pct:.0f} % (beyond +-{MAX_HALF_WIDTH_PCT:.0f} %, mostly its {big} part): not reported; {what}"
 
 
 def few_runs_note(noise: NoiseModel) -> str:
@@ -456,7 +507,8 @@ def energy_interval(energy_j: float, duration_s: float, unc: Uncertainty, *, cha
 
 
 __all__ = ["NoiseModel", "Uncertainty", "ChargeInterval", "ar1", "long_run_variance", "charge_residual", "charge_variance",
-           "interval_from_parts", "energy_interval", "quantile", "run_variance", "few_runs_note", "UNSEEN_REL_SD"]
+           "interval_from_parts", "energy_interval", "quantile", "run_variance", "few_runs_note", "UNSEEN_REL_SD",
+           "MAX_HALF_WIDTH_PCT", "too_wide_note"]
 
 
 def read_uncertainty(path: Any) -> Uncertainty | None:
@@ -494,7 +546,10 @@ def read_uncertainty(path: Any) -> Uncertainty | None:
         raise InputError(f"{p}: [uncertainty] is malformed ({type(e).__name__}: {e}); write it with `skidsteer fit --out`") from None
     if noise.q_a2s < 0 or noise.run_rel_sd < 0 or not np.all(np.diag(cov) >= 0):
         raise InputError(f"{p}: [uncertainty] has a negative variance")
-    return Uncertainty(names, cov, noise)
+    bad = u.get("not_identified", {})
+    if not isinstance(bad, dict):
+        raise InputError(f"{p}: [uncertainty] not_identified must be a table of parameter = reason")
+    return Uncertainty(names, cov, noise, {str(k): str(v) for k, v in bad.items()})
 
 
 __all__ += ["read_uncertainty"]

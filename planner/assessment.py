@@ -29,7 +29,7 @@ from skidsteer.model import power as PW
 from skidsteer.model.coverage import Coverage, read_region, route_coverage
 from skidsteer.model.errors import InputError
 from skidsteer.model.status import CoverageStatus, IntervalStatus
-from skidsteer.model.uncertainty import Uncertainty, energy_interval, read_uncertainty
+from skidsteer.model.uncertainty import MAX_HALF_WIDTH_PCT, Uncertainty, energy_interval, read_uncertainty
 
 from .check import evaluate_wheel_trajectory
 
@@ -76,8 +76,9 @@ class RouteAssessment:
     coverage : Coverage or None
         The coverage report (None without a ``[coverage]`` table).
     interval_status : IntervalStatus
-        ``ok``, ``not identified`` (a free parameter is not identified) or ``not covered``
-        (no ``[uncertainty]`` table).
+        ``ok``, ``not identified`` (a free parameter of the fit is not identified: no
+        interval, the notes say which to hold or which manoeuvres to add), ``too wide``
+        (beyond +-100 %: not reported) or ``not covered`` (no ``[uncertainty]`` table).
     energy_j : float
         The point prediction the interval is about [J].
     interval_j : tuple of float or None
@@ -364,6 +365,16 @@ def assess_trajectory(params_path: str, tr: Trajectory, vehicle: P.Vehicle, *, c
         istat = IntervalStatus.OK if interval is not None else IntervalStatus.NOT_IDENTIFIED
         if interval is None:
             notes.append("a free parameter of the fit is not identified: no finite interval")
+        elif unc.not_identified:
+            # a pseudo-inverse covariance is silent along what the data did not fix: the
+            # interval would look fine and mean nothing
+            istat, interval = IntervalStatus.NOT_IDENTIFIED, None
+            notes.append(unc.advice())
+        elif energy > 0 and 100.0 * (interval[1] - energy) / energy > MAX_HALF_WIDTH_PCT:
+            half = 100.0 * (interval[1] - energy) / energy
+            istat, interval = IntervalStatus.TOO_WIDE, None
+            notes.append(f"the 95 % interval of the energy would be +-{half:.0f} % (beyond +-{MAX_HALF_WIDTH_PCT:.0f} %): not reported; "
+                         "hold the poorly identified parameters in the fit, or calibrate on driving like this route's (`skidsteer experiment`)")
         if region is None:
             notes.append("widened as if the whole route were outside the calibration (no [coverage] recorded)")
     return RouteAssessment(status, cov, istat, energy, interval, share, rel, note, tuple(fx_notes + notes),

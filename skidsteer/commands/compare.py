@@ -96,23 +96,24 @@ def text_report(results: Sequence[LogComparison], plots: dict[str, list[str]] | 
                      + (f"; effects: {', '.join(c.effects)}" if c.effects else ""))
         for r in L.repairs:
             lines.append(f"  reader: {r.rule}{'/' + r.column if r.column else ''}: {r.detail}")
+        if c.sanity is not None:
+            lines += [f"  {x}" for x in c.sanity.lines()]
         for e in c.one_step.exclusions:
             lines.append(f"  {e.action} {e.count} samples ({e.rule}): {e.reason}")
         lines.append(f"  one-step (inverse dynamics from measured speeds), {int(c.one_step.mask.sum())} samples; ground {c.ground}:")
         lines.append(f"    {'channel':8s} {'fit %':>7s} {'RMSE':>9s} {'bias':>9s}")
         for k, m in c.channels.items():
             lines.append(f"    {k:8s} {fmt(m.fit_pct):>7s} {fmt(m.rmse, '.3g'):>9s} {fmt(m.bias, '+.3g'):>9s} {m.unit}")
-        lines.append(f"    charge error (integral of |i_l|+|i_r|): {fmt(c.charge_error_pct, '+.2f')} % "
+        lines.append(f"    charge error (predicted relative to measured, integral of |i_l|+|i_r|): {fmt(c.charge_error_pct, '+.2f')} % "
                      f"(the excluded samples hold {fmt(c.charge_excluded_pct, '.1f')} % of the measured charge)")
         if c.energy_error_pct is not None:
-            lines.append(f"    energy error (sigma(u_l i_l)+sigma(u_r i_r)): {fmt(c.energy_error_pct, '+.2f')} %")
+            lines.append(f"    energy error (predicted relative to measured, sigma(u_l i_l)+sigma(u_r i_r)): {fmt(c.energy_error_pct, '+.2f')} %")
         ci = c.charge_interval
         if ci is not None:
-            if ci.interval_pct is not None:
-                meas = c.measured_vs_predicted_pct
-                inside = ci.interval_pct[0] <= meas <= ci.interval_pct[1]
-                lines.append(f"    95 % interval of the measured charge: {ci.interval_pct[0]:+.1f} to {ci.interval_pct[1]:+.1f} % of the predicted; "
-                             f"measured {fmt(meas, '+.1f')} % ({'inside' if inside else 'OUTSIDE'})" + (f"; {ci.note}" if ci.note else ""))
+            iv = c.charge_error_interval_pct
+            if iv is not None:
+                lines.append(f"    95 % interval of the charge error: {iv[0]:+.1f} to {iv[1]:+.1f} %; charge error {fmt(c.charge_error_pct, '+.1f')} % "
+                             f"({'inside' if c.charge_inside else 'OUTSIDE'})" + (f"; {ci.note}" if ci.note else ""))
             else:
                 lines.append(f"    charge interval: {ci.status} ({ci.note})")
         if c.coverage is not None:

@@ -137,11 +137,15 @@ def _run_line(c: Any) -> str:
     ch = c.channels
     line = (f"    {c.log.name:28s} i_l {fmt(ch['i_l'].fit_pct):>6s} %  i_r {fmt(ch['i_r'].fit_pct):>6s} %  "
             f"charge error {fmt(c.charge_error_pct, '+.1f'):>6s} %  ({int(c.one_step.mask.sum())} samples)")
-    ci = c.charge_interval
-    if ci is not None and ci.interval_pct is not None:
-        line += f"; measured {fmt(c.measured_vs_predicted_pct, '+.1f')} % in the 95 % interval +-{ci.interval_pct[1]:.1f} %"
+    iv = c.charge_error_interval_pct
+    if iv is not None:
+        line += f"; 95 % interval of the charge error {iv[0]:+.1f} to {iv[1]:+.1f} % ({'inside' if c.charge_inside else 'OUTSIDE'})"
+    elif c.charge_interval is not None:
+        line += f"; charge interval {c.charge_interval.status}"
     if c.coverage is not None:
         line += f"; {c.coverage.outside_pct:.1f} % outside the coverage"
+    if c.sanity is not None:
+        line += "".join(f"\n      {x}" for x in c.sanity.lines())
     return line
 
 

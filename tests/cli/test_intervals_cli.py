@@ -9,6 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -34,5 +36,12 @@ def test_fit_then_compare_reports_coverage_and_interval(simulated_log, tmp_path)
     e = log["charge_error_pct"]
     assert lo <= -e / (1 + e / 100) <= hi  # the same simulator: the measured charge is inside
     assert set(log["coverage"]) >= {"outside_pct", "by"} and 0 <= log["coverage"]["outside_pct"] <= 100
+    # one sign convention: the interval stated in the charge error's own sign holds it
+    # exactly when the measured charge is in the measured-relative interval
+    elo, ehi = log["charge_error_interval_pct"]
+    assert elo == pytest.approx(-hi / (1 + hi / 100)) and ehi == pytest.approx(-lo / (1 + lo / 100))
+    assert log["charge_inside"] is True and elo <= e <= ehi
     t = _run("compare", str(b), "--params", str(params), "--no-rollout")
-    assert "95 % interval of the measured charge" in t.stdout and "coverage:" in t.stdout
+    assert "95 % interval of the charge error" in t.stdout and "coverage:" in t.stdout
+    line = next(x for x in t.stdout.splitlines() if "95 % interval of the charge error" in x)
+    assert f"charge error {e:+.1f} %" in line and "(inside)" in line
