@@ -190,6 +190,7 @@ def search_cost(minutes: float, rate: float) -> list[dict]:
             write_simulated_log(path, sim, Noise.realistic(), seed=1)
             log = read_log(path, vehicle=v)
             row = {"hidden": spec or "none", "samples": len(log)}
+            diagnose([log], v, t, library(), max_effects=0)  # untimed: imports and caches, paid by neither mode
             for mode in ("greedy", "lookahead"):
                 t0 = time.perf_counter()
                 r = diagnose([log], v, t, library(), search=mode)
