@@ -1028,10 +1028,11 @@ class _Thresholds:
 
 
 def change_split(prob: Problem, res: list[dict[str, np.ndarray]], trim: float = 0.15, min_offset: float = 0.1) -> list[np.ndarray | None]:
-    """Per log, the folds before (0) and after (1) the time where the scaled residual's
-    mean shifts most: the argmax over the split sample ``k`` of ``sum_c k (n - k) / n
-    (mean_before - mean_after)^2 / var_c`` (the sup-Wald statistic of a mean shift), with
-    at least ``trim`` of the samples on either side.
+    """Per log, the folds before (0) and after (1) the time where the residual's mean shifts most.
+
+    The split is the argmax over the split sample ``k`` of ``sum_c k (n - k) / n
+    (mean_before - mean_after)^2 / var_c`` (the sup-Wald statistic of a mean shift of the
+    scaled residual), with at least ``trim`` of the samples on either side.
 
     A global effect holds across any split, so the stability check can use this one
     whether or not something changed; when something did (a payload put on board at 20 %
@@ -1602,27 +1603,12 @@ def diagnose(
     InputError
         For a ``free`` name that is not a chapter symbol, or a log with too few samples.
     """
-    if search not in ("lookahead", "greedy"):
-        raise InputError(f"search {search!r}: must be 'lookahead' or 'greedy'", param="search")
-    for k in free:
-        if k not in PARAMETER_SPEC:
-            raise InputError(f"free {k!r}: not a parameter of the chapter's model; known: {', '.join(PARAMETER_SPEC)}", param="free")
+    sanity = _checked_inputs(logs, vehicle, terrain, free, search)
     say = progress or (lambda s: None)
-    from .sanity import require_sane
-
-    sanity = require_sane(logs, vehicle, terrain)  # patterns that are not motion, inconsistent units: refused before any fit
     data = prepare_logs(logs, vehicle, terrain, block_s=block_s, filt=filt, v_still=v_still)
-    # the refitted symbols search within their physical bounds, as ``fit``'s do
-    # (``logfit.fit_parameters``): an open range lets a symbol run off where the data do
-    # not hold it (mu = 47412 +- inf on a log that fixes only mu*K)
-    base_spec = fit_parameters(vehicle, terrain, free)
     include = list(include)
-    inc_params = _params_of(include)
-    for k, x in dict(include_values or {}).items():
-        if k in inc_params:
-            inc_params[k] = replace(inc_params[k], value=float(x))
-    prob = Problem(data, vehicle, terrain, _noise_sigma(data))
-    models = _Models(prob, include, {k: base_spec[k] for k in free}, inc_params)
+    models = _models(Problem(data, vehicle, terrain, _noise_sigma(data)), vehicle, terrain, free, include, include_values)
+    prob = models.prob
 
     say("baseline")
     base = _score(models, models.fit([], {}), [])
@@ -1653,6 +1639,34 @@ def diagnose(
         messages.append("included in the baseline: " + ", ".join(e.name for e in include))
     return replace(_result(models, candidates, free, base, final, rounds, added, status, unexplained, messages), detectability=detect,
                    sanity=sanity)
+
+
+def _checked_inputs(logs: Sequence[MeasurementLog], vehicle: Vehicle, terrain: Terrain, free: Sequence[str], search: str) -> list[Any]:
+    """Refuse a bad ``search`` or ``free`` name, and any log the sanity checks refuse
+    (patterns that are not motion, inconsistent units: before any fit); returns the logs'
+    ``SanityReport``."""
+    from .sanity import require_sane
+
+    if search not in ("lookahead", "greedy"):
+        raise InputError(f"search {search!r}: must be 'lookahead' or 'greedy'", param="search")
+    for k in free:
+        if k not in PARAMETER_SPEC:
+            raise InputError(f"free {k!r}: not a parameter of the chapter's model; known: {', '.join(PARAMETER_SPEC)}", param="free")
+    return require_sane(logs, vehicle, terrain)
+
+
+def _models(prob: Problem, vehicle: Vehicle, terrain: Terrain, free: Sequence[str], include: list[Any],
+            include_values: Mapping[str, float] | None) -> _Models:
+    """The search's models: the refitted symbols within their physical bounds, as ``fit``'s
+    (``logfit.fit_parameters``: an open range lets a symbol run off where the data do not
+    hold it, mu = 47412 +- inf on a log that fixes only mu*K), the included effects started
+    at ``include_values``."""
+    base_spec = fit_parameters(vehicle, terrain, free)
+    inc_params = _params_of(include)
+    for k, x in dict(include_values or {}).items():
+        if k in inc_params:
+            inc_params[k] = replace(inc_params[k], value=float(x))
+    return _Models(prob, include, {k: base_spec[k] for k in free}, inc_params)
 
 
 def _result(models: _Models, candidates: Mapping[str, Any], free: Sequence[str], base: _Scored, final: _Scored,

@@ -140,9 +140,10 @@ def _time_stamps(log: Any) -> SanityNote:
 
 
 def alias_share(omega: np.ndarray, current: np.ndarray, segments: Sequence[tuple[int, int]] | None = None) -> tuple[float, int, int]:
-    """The share of the moving samples whose wheel speed reads about half of its two
-    neighbours (0.25-0.75 of their mean, the neighbours within 20 % of each other) while
-    the current stays flat (within 3 noise levels and 10 % of its neighbours' mean).
+    """The share of the moving samples whose speed reads half its neighbours while the current stays flat.
+
+    Half: 0.25-0.75 of the neighbours' mean, the neighbours within 20 % of each other;
+    flat: within 3 noise levels and 10 % of its neighbours' mean.
 
     Parameters
     ----------
@@ -207,8 +208,9 @@ def _aliasing(log: Any) -> SanityNote:
 def implied_alpha(log: Any, vehicle: Any, min_yaw: float = 0.1) -> tuple[float, int] | None:
     """The expansion factor the wheel speeds imply against the measured yaw rate.
 
-    ``alpha = r (omega_r - omega_l) / (B yaw_rate)`` by least squares over the samples
-    turning faster than ``min_yaw`` [rad/s]; the yaw rate is a gyro's ``yaw_rate`` column
+    ``alpha = r (omega_r - omega_l) / (B yaw_rate)``, the median of the per-sample ratios
+    over the samples turning faster than ``min_yaw`` [rad/s] (robust to a
+    glitch or a jump of the heading); the yaw rate is a gyro's ``yaw_rate`` column
     [rad/s] or else the logged heading, unwrapped and differentiated within each segment.
 
     Parameters
@@ -242,7 +244,9 @@ def implied_alpha(log: Any, vehicle: Any, min_yaw: float = 0.1) -> tuple[float, 
     sel = np.isfinite(rate) & (np.abs(rate) > min_yaw)
     if sel.sum() < 20:
         return None
-    return float(np.sum(wy[sel] * rate[sel]) / np.sum(rate[sel] ** 2)), int(sel.sum())
+    # the median of the per-sample ratios: a glitch or a jump of the heading (one sample at
+    # a huge rate) must not decide it, as it would a least-squares slope
+    return float(np.median(wy[sel] / rate[sel])), int(sel.sum())
 
 
 def _yaw_units(log: Any, vehicle: Any, terrain: Any) -> SanityNote:
@@ -253,6 +257,10 @@ def _yaw_units(log: Any, vehicle: Any, terrain: Any) -> SanityNote:
                else "fewer than 20 samples turning faster than 0.1 rad/s")
         return SanityNote(name, SanityStatus.NOT_CHECKED, why)
     a, n = got
+    if a < 0:
+        return SanityNote(name, SanityStatus.FLAGGED, (
+            f"the logged yaw rate turns against the wheel-speed difference (ratio {a:.3g} over {n} turning samples): "
+            "a heading or yaw rate positive clockwise (the log format's is counter-clockwise), or the sides swapped"))
     if a < ALPHA_REFUSE:
         return SanityNote(name, SanityStatus.REFUSED, (
             f"the wheel-speed difference per logged yaw rate implies alpha = {a:.3g} over {n} turning samples; alpha >= 1 for a "

@@ -7,7 +7,7 @@
 * The earlier greedy search (one candidate at a time, held-out gate on each step) misses
   the grade + viscous pair on a 60 s Pioneer log: it adds no-load-current and stops.
 * A +25 kg payload put on board at 20 %, 50 % or 80 % of a log is flagged as a change with
-  its window at the Husky's quality, and no candidate absorbs it.
+  its window at the Husky's quality (and at 50 Hz), and no candidate absorbs it.
 """
 
 from __future__ import annotations
@@ -109,9 +109,10 @@ def test_the_greedy_search_misses_grade_and_viscous_together_and_the_look_ahead_
 DURATION_S = 150.0
 
 
-@pytest.mark.parametrize("share", [0.2, 0.5, 0.8])
-def test_a_payload_at_any_time_is_flagged_with_its_window(share, tmp_path):
-    log = husky_log(tmp_path, "", "husky", DURATION_S, payload_at=share)
+@pytest.mark.parametrize("share, quality", [(0.2, "husky"), (0.5, "husky"), (0.8, "husky"), (0.2, "50hz"), (0.8, "50hz")])
+def test_a_payload_at_any_time_is_flagged_with_its_window(share, quality, tmp_path):
+    # (half-way at 50 Hz: tests/model/test_diagnose_data_quality.py)
+    log = husky_log(tmp_path, "", quality, DURATION_S, payload_at=share)
     r = diagnose([log], P.vehicle("husky-a200"), P.terrain("asphalt"), library())
     assert r.added == [] and r.status == "unexplained", (share, r.added, r.messages)
     first = r.unexplained["windows"][0]
