@@ -407,6 +407,15 @@ def _window_stats(tt: np.ndarray, Jx: np.ndarray, trx: np.ndarray, r2x: np.ndarr
 MAX_BUDGET_S = 1800.0
 
 
+def _check_request(free: tuple[str, ...], budget_s: float) -> None:
+    if not free:
+        raise InputError("experiment: no free parameter")
+    if not (budget_s >= 10.0 and math.isfinite(budget_s)):
+        raise InputError(f"budget_s {budget_s}: must be at least 10 s", param="budget_s")
+    if budget_s > MAX_BUDGET_S:  # bounded work: the drive is simulated several times at 1 kHz
+        raise InputError(f"budget_s {budget_s:g}: at most {MAX_BUDGET_S:g} s (half an hour of driving); design several drives", param="budget_s")
+
+
 def design(
     vehicle: Any, terrain: Any, free: Sequence[str], *, budget_s: float = 120.0, effects: Sequence[Any] = (), values: Mapping[str, float] | None = None,
     noise: Any = None, ess_fraction: float = 1.0, rate_hz: float = 50.0, naive: Program | None = None, progress: Any = None, seed: int = 0,
@@ -443,12 +452,7 @@ def design(
     Design
     """
     free = tuple(free)
-    if not free:
-        raise InputError("experiment: no free parameter")
-    if not (budget_s >= 10.0 and math.isfinite(budget_s)):
-        raise InputError(f"budget_s {budget_s}: must be at least 10 s", param="budget_s")
-    if budget_s > MAX_BUDGET_S:  # bounded work: the drive is simulated several times at 1 kHz
-        raise InputError(f"budget_s {budget_s:g}: at most {MAX_BUDGET_S:g} s (half an hour of driving); design several drives", param="budget_s")
+    _check_request(free, budget_s)
     cands = candidates(vehicle)
     # every candidate once, in one drive; each one's information from its own time window
     allprog = program_of(cands, "all candidates")

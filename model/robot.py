@@ -23,7 +23,6 @@ flat), so ``grade_k = 1`` is the chapter's grade and ``grade_k != 1`` scales it.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, replace
 from typing import Any, Callable, Mapping, Sequence
 
@@ -571,4 +570,40 @@ def robot_from_params_file(path: str, vehicle: Vehicle, terrains: Sequence[Terra
     return RobotModel(veh, out, effects, dict(values), (fitted,) if fitted else (), unc, law, str(path))
 
 
-__all__ = ["params_vehicle", "params_terrain", "RobotModel", "steady_wheels", "wheel_states", "with_effects", "refuse_loads", "params_effects", "require_casadi", "effect_values", "robot_from_params_file"]
+
+def resolve_models(vehicle: str | None, terrain: str | None, params: str | None, vehicle_default: str | None = "pioneer3at",
+                   terrain_default: str | None = "vinyl") -> tuple[Any, Any, tuple[str, str], list[str]]:
+    """The vehicle and terrain a command evaluates, with a parameter file's values applied.
+
+    Those given, else those ``params`` was fitted on (:func:`params_vehicle`,
+    :func:`params_terrain`), else the defaults; the file's terrain values apply only to the
+    terrain it was fitted on.
+
+    Parameters
+    ----------
+    vehicle, terrain : str or None
+        ``--vehicle``, ``--terrain`` as given (None: not given).
+    params : str or None
+        ``--params``.
+    vehicle_default, terrain_default : str or None
+        The command's defaults without a parameter file.
+
+    Returns
+    -------
+    vehicle : Vehicle
+    terrain : Terrain
+    names : (str, str)
+        The vehicle's and the terrain's name or file, as resolved.
+    notes : list of str
+        Where each came from, when from the file.
+    """
+    from . import params as P
+
+    vname, vnotes = params_vehicle(vehicle, params, vehicle_default)
+    tname, calibrated, tnotes = params_terrain(terrain, params, terrain_default)
+    v = P.vehicle(vname)
+    t = P.terrain(tname, vehicle=v)
+    v2, t2 = P.apply_params_file(v, t, params)
+    return v2, (t2 if calibrated else t), (vname, tname), vnotes + tnotes
+
+__all__ = ["params_vehicle", "params_terrain", "resolve_models", "RobotModel", "steady_wheels", "wheel_states", "with_effects", "refuse_loads", "params_effects", "require_casadi", "effect_values", "robot_from_params_file"]

@@ -579,7 +579,7 @@ class RouteInput:
     notes: tuple[str, ...] = ()
 
 
-def load_route_input(arg: str, vehicle: str, terrain: str, params: str | None = None, *, seed: int = 1, progress: Any = None) -> RouteInput | None:
+def load_route_input(arg: str, vehicle: str | None, terrain: str | None, params: str | None = None, *, seed: int = 1, progress: Any = None) -> RouteInput | None:
     """The route of a plan's JSON or of a map scenario (planned first), with its model.
 
     Every option that changes the model reaches every stage alike: the vehicle (``vehicle``
@@ -590,8 +590,9 @@ def load_route_input(arg: str, vehicle: str, terrain: str, params: str | None = 
     ----------
     arg : str
         ``skidsteer plan --json`` output, or a map scenario name or TOML file.
-    vehicle, terrain : str
-        Vehicle and terrain names or files (the terrain only for a plan that names no map).
+    vehicle, terrain : str or None
+        Vehicle and terrain names or files (the terrain only for a plan that names no map);
+        None: the map's vehicle (``pioneer3at`` and ``vinyl`` for a plan that names no map).
     params : str, optional
         A fit's parameter file.
     seed : int
@@ -627,12 +628,13 @@ def load_route_input(arg: str, vehicle: str, terrain: str, params: str | None = 
     tmap = load_map(arg, vehicle=vehicle) if data is None else scenario_map(TF.path_scenario(arg), vehicle=vehicle)
     notes: list[str] = []
     if tmap is not None:
-        veh = P.vehicle(vehicle)
+        veh = P.vehicle(vehicle or tmap.vehicle_name)  # no vehicle given: the map's own
         if params:
             tmap, veh, _, notes = map_with_params_file(tmap, veh, params, None)
         terrains = TF.map_terrains(tmap)  # the map's terrains by one function (check finds them alike)
     else:
-        veh, terr = P.apply_params_file(P.vehicle(vehicle), P.terrain(terrain), params)
+        veh = P.vehicle(vehicle or "pioneer3at")
+        veh, terr = P.apply_params_file(veh, P.terrain(terrain or "vinyl", vehicle=veh), params)
         terrains = {terr.name: terr}
     if data is None:
         route, tmap = plan_scenario_route(arg, veh, tmap=tmap, seed=seed, progress=progress)

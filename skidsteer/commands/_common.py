@@ -16,7 +16,7 @@ from skidsteer.model.reporting import fmt, jsonable
 from skidsteer.plots import OUTSIDE, savefig, use_agg
 from skidsteer.progress import Progress
 
-__all__ = ["OUTSIDE", "Progress", "add_mapping_argument", "add_model_arguments", "add_start_time_argument", "add_output_arguments", "emit", "finite_arg", "fmt",
+__all__ = ["OUTSIDE", "Progress", "add_mapping_argument", "add_model_arguments", "add_output_arguments", "emit", "finite_arg", "fmt",
            "jsonable", "load_model", "out_dir", "parse_float_list", "refuse_out", "savefig", "say", "seed_type", "use_agg"]
 
 
@@ -48,20 +48,13 @@ def load_model(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain]:
     -------
     tuple of Vehicle, Terrain
     """
-    from skidsteer.model.robot import params_terrain, params_vehicle
+    from skidsteer.model.robot import resolve_models
 
-    params = getattr(args, "params", None)
-    vname, vnotes = params_vehicle(getattr(args, "vehicle", None), params, getattr(args, "_vehicle_default", "pioneer3at"))
-    tname, calibrated, tnotes = params_terrain(getattr(args, "terrain", None), params, getattr(args, "_terrain_default", "vinyl"))
-    args.vehicle, args.terrain = vname, tname
-    for n in vnotes + tnotes:
+    v, t, (args.vehicle, args.terrain), notes = resolve_models(getattr(args, "vehicle", None), getattr(args, "terrain", None), getattr(args, "params", None),
+                                 getattr(args, "_vehicle_default", "pioneer3at"), getattr(args, "_terrain_default", "vinyl"))
+    for n in notes:
         say(getattr(args, "command", None) or "model")(f"note: {n}")
-    v = P.vehicle(vname)
-    t = P.terrain(tname, vehicle=v)
-    if calibrated:
-        return P.apply_params_file(v, t, params)
-    v2, _ = P.apply_params_file(v, t, params)
-    return v2, t
+    return v, t
 
 
 def emit(args: argparse.Namespace, report: dict[str, Any], text: str | Callable[[], str]) -> None:
@@ -195,13 +188,6 @@ def say(command: str) -> Callable[[str], None]:
         sys.stderr.flush()
 
     return note
-
-
-def add_start_time_argument(p: argparse.ArgumentParser) -> None:
-    """``--start-time``: when the route in ``route.mcap`` starts (ISO 8601 or Unix seconds; default now)."""
-    p.add_argument("--start-time", default="now", metavar="TIME",
-                   help="start time of the route in route.mcap: ISO 8601 with a zone (2026-05-01T09:30:00Z), "
-                        "Unix seconds, or now (default: when the file is written)")
 
 
 def add_mapping_argument(p: argparse.ArgumentParser) -> None:

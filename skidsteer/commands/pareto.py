@@ -9,7 +9,7 @@ import argparse
 from . import _common as C
 from skidsteer.profile_figures import plot_profiles
 
-from .profile import add_path_arguments, problem_from_args, route_from_args, route_settings
+from ._path_args import add_path_arguments, problem_from_args, route_from_args, route_settings
 
 #: outputs checked against the inputs before the run (``_common.check_io``)
 WRITES = {"out": ("*.png",)}

@@ -14,11 +14,12 @@ from skidsteer.model.status import PlanStatus
 
 from skidsteer.plan_figures import plot_routes
 
-from ._common import add_start_time_argument, emit, out_dir, say, seed_type
+from ._common import emit, out_dir, say, seed_type
+from ._path_args import add_start_time_argument
 
 FLAGS = {"terrain_name": "--params-terrain", "speed_mps": "--speed", "time_s": "--time"}
 #: outputs checked against the inputs before the run (``_common.check_io``)
-WRITES = {"out": ("*.png", "route.mcap", "route.geojson")}
+WRITES = {"out": ("*.png", "route.mcap", "route.geojson", "route.local.json")}
 READS = {"scenario": "map"}
 NAME = "plan"
 HELP = "plan a route on a terrain map (energy, time or weighted cost) with OMPL"

@@ -4,7 +4,6 @@ under each motor's power, current and voltage limits (CasADi + Ipopt)."""
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from typing import Any
 
@@ -14,27 +13,14 @@ from skidsteer.profile_figures import plot_profiles
 
 from . import _common as C
 from ._limits import announce_build, check_nodes
+from ._path_args import add_path_arguments, add_start_time_argument, problem_from_args, route_from_args, route_settings
 
 FLAGS = {"deadline_s": "--deadline", "time_cost_W": "--time-cost"}
 #: outputs checked against the inputs before the run (``_common.check_io``)
-WRITES = {"out": ("*.png", "route.mcap", "route.geojson")}
+WRITES = {"out": ("*.png", "route.mcap", "route.geojson", "route.local.json")}
 READS = {"path": "map"}
 NAME = "profile"
 HELP = "optimal speed profile along a path (minimum time, minimum energy, weighted, deadline)"
-
-
-def add_path_arguments(p: argparse.ArgumentParser) -> None:
-    """Add the flags of a path and its speed bounds (shared with `pareto`) to parser ``p``."""
-    p.add_argument("path", metavar="PATHFILE|SCENARIO", help="`skidsteer plan --json` output (the route as planned: each run between turns in place and changes of direction profiled from rest to rest), a CSV of x,y[,heading] waypoints, or a map scenario name (planned with `skidsteer plan`, with --vehicle and --params)")
-    p.add_argument("--nodes", type=int, default=None, help="number of nodes along the path (default: one per 5 cm, 50..400)")
-    p.add_argument("--v-start", type=float, default=0.0, help="speed at the start [m/s] (default 0)")
-    p.add_argument("--v-end", type=float, default=0.0, help="speed at the end [m/s] (default 0)")
-    p.add_argument("--accel-max", type=float, default=math.inf, help="linear acceleration bound [m/s^2] (default none: the motors limit it)")
-    p.add_argument("--decel-max", type=float, default=math.inf, help="linear deceleration bound [m/s^2] (default none)")
-    p.add_argument("--v-cap", type=float, default=math.inf, help="extra cap on the linear speed [m/s] (default: only the wheel-speed limit v_max)")
-    p.add_argument("--transition", type=float, default=None, help="curvature ramp between the plan's constant-curvature pieces [m] (default 0.2)")
-    p.add_argument("--smoothing", type=float, default=0.0, help="smoothing of a waypoint spline (scipy splprep s, m^2; default 0: interpolate)")
-    p.add_argument("--friction", choices=("exponential", "coulomb"), default="exponential", help="friction law (default exponential, eq 9)")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -51,7 +37,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--time-cost", type=float, default=10.0, help="price of time for --objective weighted [J/s = W] (default 10)")
     C.add_model_arguments(p)
     C.add_output_arguments(p)
-    C.add_start_time_argument(p)
+    add_start_time_argument(p)
 
 
 def _verified_text(res: Any) -> str:
@@ -61,57 +47,6 @@ def _verified_text(res: Any) -> str:
     ex = ", ".join(f"{k} {v:+.2f} %" for k, v in ver["max_excess_pct"].items() if v is not None and k in ("power", "voltage", "current"))
     return (f"verified     {ver['points']} points every {1e3 * ver['spacing_m']:.1f} mm with the exact model: largest excess over each limit {ex}"
             f" ({res.refinements} refinement(s)); energy {ver['energy_j']:.3f} J, time {ver['time_s']:.4f} s")
-
-
-def route_from_args(args: argparse.Namespace) -> Any:
-    """The route (``route.RouteInput``) when ``PATHFILE|SCENARIO`` is a plan or a map scenario, else None."""
-    from skidsteer.planner.route import load_route_input
-
-    return load_route_input(args.path, args.vehicle, args.terrain, args.params, progress=C.say(getattr(args, "command", None) or "profile"))
-
-
-def route_settings(args: argparse.Namespace, effect_terrain: Any = None) -> dict[str, Any]:
-    """The ``ProfileProblem`` settings the flags give a path, or every run of a route: with
-    ``--params``, the fit's smooth effects on ``effect_terrain`` (the calibrated terrain)."""
-    from skidsteer.model.robot import smooth_effects
-
-    out = {"nodes": args.nodes, "time_cost_W": getattr(args, "time_cost", 10.0), "v_start": args.v_start, "v_end": args.v_end,
-           "accel_max": args.accel_max, "decel_max": args.decel_max, "v_cap": args.v_cap, "law": args.friction}
-    effects, fx_values, _ = smooth_effects(getattr(args, "params", None))
-    if effects and effect_terrain is not None:
-        out.update(effects=effects, effect_values=fx_values, effect_terrain=effect_terrain)
-    return out
-
-
-def problem_from_args(args: argparse.Namespace, objective: str | None = None, deadline: float | None = None) -> Any:
-    """The speed-profile problem the flags describe.
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        The parsed flags (``add_path_arguments`` and the model's).
-    objective : str, optional
-        Overrides ``--objective``.
-    deadline : float, optional
-        Upper bound on the total time [s].
-
-    Returns
-    -------
-    ProfileProblem
-    """
-    from skidsteer.model.robot import smooth_effects
-    from skidsteer.planner import profile as pr
-    from skidsteer.planner.paths import scenario_map
-    from skidsteer.planner.trajectory_files import load_profile_path, map_terrains, path_scenario
-
-    check_nodes(args.nodes)
-    vehicle, terrain = C.load_model(args)
-    path = load_profile_path(args.path, terrain.name, smoothing=args.smoothing, transition_m=args.transition, vehicle=vehicle, progress=C.say("profile"))
-    # the map's terrains, the fitted one (with --params' values) over its own name
-    terrains = dict(map_terrains(scenario_map(path_scenario(args.path))))
-    terrains[terrain.name] = terrain
-    return pr.ProfileProblem(path=path, vehicle=vehicle, terrains=terrains, objective=objective or getattr(args, "objective", "time"),  # type: ignore[arg-type]
-                             deadline_s=deadline, **route_settings(args, terrain))
 
 
 def summary_text(res: Any) -> str:
