@@ -488,7 +488,8 @@ def params_terrain(terrain: str | None, params: str | None, fallback: str | None
         if fitted not in P.available("terrains"):
             raise InputError(f"{params}: fitted on terrain {fitted!r}, which is not an embedded terrain; pass --terrain FILE.toml of it", param="terrain")
         return fitted, True, [f"terrain {fitted!r} from {params} (the terrain it was fitted on)"]
-    name = P.terrain(terrain).name
+    # an embedded terrain is its name (its values may be several vehicles'); a file names itself
+    name = terrain if terrain in P.available("terrains") else P.terrain(terrain).name
     if name == fitted:
         return terrain, True, []
     return terrain, False, [f"terrain {name!r} is not the one {params} was fitted on ({fitted!r}): its fitted terrain values are not applied, "

@@ -507,7 +507,8 @@ def route_profile_trajectory(rp: Any) -> Trajectory:
             t0 += float(leg.total_time_s)
         else:
             seg = next(turns)
-            terr = rp.legs[0].problem.terrain(seg.terrain) if isinstance(rp.legs[0], ProfileResult) else P.terrain(seg.terrain)
+            # the turn's terrain as the runs have it (the vehicle's values; a route starting with a turn too)
+            terr = rp.runs[0].problem.terrain(seg.terrain) if rp.runs else P.terrain(seg.terrain)
             parts.append((t0 + np.linspace(0.0, leg.time_s, leg.points), np.asarray(leg.left.omega, float), np.asarray(leg.right.omega, float), leg.pitch, [terr] * leg.points))
             t0 += float(leg.time_s)
     t = np.concatenate([p[0] for p in parts])

@@ -236,6 +236,11 @@ class RoutePoint:
     turns_peak_w: tuple[float, float] = (-np.inf, -np.inf)
 
     @property
+    def success(self) -> bool:
+        """Every run's profile solved (a point of the front is a combination of solved ones)."""
+        return all(r.success for r in self.runs)
+
+    @property
     def total_time_s(self) -> float:
         """The route's time [s]."""
         return float(sum(r.total_time_s for r in self.runs) + self.turns_time_s)

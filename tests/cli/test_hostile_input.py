@@ -32,6 +32,12 @@ def run(capsys, *argv):
     return code, out.out, out.err
 
 
+def json_error_only(out: str) -> bool:
+    """With ``--json``, stdout of a refused run is one JSON error object and nothing else."""
+    obj = json.loads(out)
+    return isinstance(obj, dict) and obj.get("status") == "bad_input" and obj.get("exit_status") == 2
+
+
 def one_line(err: str) -> bool:
     """One error line (progress lines of a long command aside) and no traceback."""
     errors = [s for s in err.strip().splitlines() if ": error:" in s or "internal error" in s]
@@ -527,7 +533,7 @@ def test_a_covariance_no_distribution_has_is_a_clean_refusal(capsys, tmp_path, l
     model = ["--vehicle", "pioneer3at"] if argv[0] == "plan" else MODEL
     code, out, err = run(capsys, *[a.format(log=log) for a in argv], *model, "--params", f, "--json")
     assert code == 2 and one_line(err) and "not positive semi-definite" in err and "cal.toml" in err, err
-    assert out == ""
+    assert json_error_only(out), out
 
 
 @pytest.mark.parametrize("argv", [["plan", "lab"], ["check", "--speed", "0.5", "--radius", "2"], ["compare", "{log}"]], ids=lambda a: a[0])
@@ -556,12 +562,12 @@ def test_a_sweep_with_a_correlation_beyond_one_is_refused_before_running(capsys,
 
 @pytest.mark.parametrize("argv, words", [
     (["--vehicle", "husky-a200", "--terrain", "ice"], "vehicle 'husky-a200' is not that robot"),
-    (["--vehicle", "pioneer3at", "--terrain", "ice"], "terrain 'ice' is another floor"),
+    (["--vehicle", "pioneer3at", "--terrain", "asphalt"], "terrain 'asphalt' is another floor"),
 ])
 def test_calibrate_only_the_chapters_robot_on_its_floor(capsys, argv, words):
     code, out, err = run(capsys, "calibrate", *argv, "--json")
     assert code == 2 and one_line(err) and words in err and "skidsteer fit" in err, err
-    assert out == ""
+    assert json_error_only(out), out
 
 
 def test_a_print_in_a_user_effect_does_not_land_in_json_stdout(capsys, tmp_path, log):
@@ -582,4 +588,4 @@ def test_diagnose_on_all_zero_currents_refuses_naming_the_columns(capsys, tmp_pa
     f = _variant(log, tmp_path / "z.csv", zero_currents)
     code, out, err = run(capsys, "diagnose", f, *MODEL, "--json")
     assert code == 2 and one_line(err) and "i_l, i_r are 0 in every row" in err, err
-    assert out == ""
+    assert json_error_only(out), out

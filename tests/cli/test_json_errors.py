@@ -64,7 +64,7 @@ def test_a_bad_file_is_named_in_the_object(capsys, tmp_path):
     bad.write_text("[map]\nfoo = 1\n")
     code, out, _ = run(capsys, "plan", str(bad), "--json")
     obj = one_object(out)
-    assert code == 2 and obj["file"] == str(bad) and "unknown field" in obj["message"]
+    assert code == 2 and obj["file"] == str(bad) and "unknown key 'map'" in obj["message"]
     code, out, _ = run(capsys, "plan", str(tmp_path / "missing.toml"), "--json")
     assert code == 2 and one_object(out)["status"] == "bad_input"
 

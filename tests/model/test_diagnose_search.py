@@ -46,7 +46,7 @@ def _sim(spec: str, rate: float, duration: float, seed: int, heavy: bool):
         prog = random_program(duration=duration, seed=seed + 3, speed_min=0.2, speed_max=0.8, radius_min=0.4, radius_max=20.0)
         effs, vals = parse_effect_specs([spec] if spec else [], library())
         ground = Ground(ramp_x=0.06) if "grade" in spec else None
-        _SIMS[key] = simulate(replace(v, m=v.m + 25.0) if heavy else v, P.terrain("asphalt"), prog, effects=effs, values=vals,
+        _SIMS[key] = simulate(replace(v, m=v.m + 25.0) if heavy else v, P.terrain("asphalt", vehicle="husky-a200"), prog, effects=effs, values=vals,
                               rate_hz=rate, ground=ground)
     return _SIMS[key]
 
@@ -85,7 +85,7 @@ def husky_log(folder, spec: str, quality: str, duration: float, seed: int = 0, p
 def test_two_hidden_effects_are_both_found_at_both_qualities(pair, quality, tmp_path):
     spec, truth = PAIRS[pair]
     log = husky_log(tmp_path, spec, quality, 60.0 if quality == "50hz" else 150.0)
-    r = diagnose([log], P.vehicle("husky-a200"), P.terrain("asphalt"), library())
+    r = diagnose([log], P.vehicle("husky-a200"), P.terrain("asphalt", vehicle="husky-a200"), library())
     assert sorted(r.added) == sorted(set(NAMES[k] for k in truth)), (pair, quality, r.added, r.messages)
     assert r.status == "explained", (pair, quality, r.rms_final)
     for k, x in truth.items():
@@ -113,7 +113,7 @@ DURATION_S = 150.0
 def test_a_payload_at_any_time_is_flagged_with_its_window(share, quality, tmp_path):
     # (half-way at 50 Hz: tests/model/test_diagnose_data_quality.py)
     log = husky_log(tmp_path, "", quality, DURATION_S, payload_at=share)
-    r = diagnose([log], P.vehicle("husky-a200"), P.terrain("asphalt"), library())
+    r = diagnose([log], P.vehicle("husky-a200"), P.terrain("asphalt", vehicle="husky-a200"), library())
     assert r.added == [] and r.status == "unexplained", (share, r.added, r.messages)
     first = r.unexplained["windows"][0]
     assert first["kind"] == "change", (share, r.unexplained["windows"])

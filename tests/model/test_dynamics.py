@@ -167,7 +167,7 @@ def test_predict_check_and_profile_all_use_the_one_inverse_dynamics(monkeypatch,
     monkeypatch.setattr(D, "inverse_dynamics", spy)
     t = np.arange(0.0, 4.0, 0.02)
     wl, wr = 3.0 + np.sin(t), 4.0 + 0.5 * np.cos(t)
-    log = read_log(write_log(tmp_path / "l.csv", {"t": t, "omega_l": wl, "omega_r": wr, "i_l": 0 * t, "i_r": 0 * t}, {"vehicle": "pioneer3at", "terrain": "vinyl"}))
+    log = read_log(write_log(tmp_path / "l.csv", {"t": t, "omega_l": wl, "omega_r": wr, "i_l": 1.0 + 0 * t, "i_r": 1.0 + 0 * t}, {"vehicle": "pioneer3at", "terrain": "vinyl"}))
     pred = predict.one_step(log, p3at, vinyl)
     assert np.all(pred.tau_l[pred.mask] > 500)
     node, _, left, _ = check.evaluate_wheel_trajectory(p3at, vinyl, t, wl, wr)

@@ -29,7 +29,7 @@ def _casadi_states(veh, terr, effects, values):
 
 @pytest.mark.parametrize("name", list(library()))
 def test_every_library_effect_same_in_numpy_and_casadi(name):
-    veh, terr = P.vehicle("husky-a200"), P.terrain("asphalt")
+    veh, terr = P.vehicle("husky-a200"), P.terrain("asphalt", vehicle="husky-a200")
     e = library()[name]
     values = {k: float(e.typical.get(k, p.value)) for k, p in e.params.items()}
     if name == "grade":  # grade_k = 1 is the chapter's own grade: scale it to see the hook act
@@ -60,7 +60,7 @@ def test_no_effects_is_the_chapters_steady_state():
 
 
 def test_grade_effect_at_one_is_the_chapters_grade_and_scales_it():
-    veh, terr = P.vehicle("husky-a200"), P.terrain("asphalt")
+    veh, terr = P.vehicle("husky-a200"), P.terrain("asphalt", vehicle="husky-a200")
     g = library()["grade"]
     wl = wr = np.full(3, 4.0)
     th = np.array([0.0, 0.1, -0.1])
@@ -74,7 +74,7 @@ def test_grade_effect_at_one_is_the_chapters_grade_and_scales_it():
 
 def test_no_load_current_adds_i0_and_its_power():
     # independent arithmetic: i = i_model + i_0, U = U_model + R_e i_0, P = U i
-    veh, terr = P.vehicle("husky-a200"), P.terrain("asphalt")
+    veh, terr = P.vehicle("husky-a200"), P.terrain("asphalt", vehicle="husky-a200")
     e = library()["no-load-current"]
     L0, _ = steady_wheels(veh, terr, np.array([5.0]), np.array([5.0]))
     L, _ = steady_wheels(veh, terr, np.array([5.0]), np.array([5.0]), effects=[e], values={"i_0": 1.5})
@@ -84,7 +84,7 @@ def test_no_load_current_adds_i0_and_its_power():
 
 
 def test_reporting_only_effect_is_left_out_of_what_the_motors_draw():
-    veh, terr = P.vehicle("husky-a200"), P.terrain("asphalt")
+    veh, terr = P.vehicle("husky-a200"), P.terrain("asphalt", vehicle="husky-a200")
     e = library()["motoring-only-current"]
     wl, wr = np.array([2.0]), np.array([6.0])  # the inner wheel brakes
     L0, _ = steady_wheels(veh, terr, wl, wr)
@@ -105,7 +105,7 @@ class NumpyOnly(EffectBase):
 
 
 def test_a_hook_casadi_cannot_build_is_refused_by_name():
-    veh, terr = P.vehicle("husky-a200"), P.terrain("asphalt")
+    veh, terr = P.vehicle("husky-a200"), P.terrain("asphalt", vehicle="husky-a200")
     with pytest.raises(InputError, match="numpy-only.*torques hook cannot build CasADi"):
         require_casadi([NumpyOnly()], veh, terr, where="profile")
     require_casadi(list(library().values()), veh, terr)  # every library effect can

@@ -19,7 +19,7 @@ from skidsteer.planner.local import LocalPlanner
 from skidsteer.planner.maps import map_from_dict
 
 VEH = P.vehicle("husky-a200")
-FLAT = map_from_dict({"bounds_m": [0, 0, 20, 20], "default_terrain": "asphalt"})
+FLAT = map_from_dict({"bounds_m": [0, 0, 20, 20], "default_terrain": "asphalt", "vehicle": "husky-a200"})
 
 
 def _model(names=(), values=None, tmap=FLAT, veh=VEH):
@@ -32,7 +32,7 @@ def _cruise_energy_per_m(v, c_visc, i0):
     per side a rolling torque r c_rr m g / 2 plus c omega (omega = v / r), the motor current
     tau / (K_T gear eta) plus the no-load current, the voltage K_T gear omega + R_e i, the
     power U i, both sides."""
-    veh, t = VEH, P.terrain("asphalt")
+    veh, t = VEH, P.terrain("asphalt", vehicle="husky-a200")
     w = v / veh.r
     tau = veh.r * t.c_rr * veh.m * G / 2.0 + c_visc * w
     i = tau / (veh.K_T * veh.gear * veh.eta) + i0 * math.tanh(w / SIGN_SPEED)
@@ -155,7 +155,7 @@ def test_reporting_only_effect_leaves_the_plan_as_it_is():
 
 
 def _hill(g):
-    return map_from_dict({"bounds_m": [0, 0, 20, 20], "default_terrain": "asphalt",
+    return map_from_dict({"bounds_m": [0, 0, 20, 20], "default_terrain": "asphalt", "vehicle": "husky-a200",
                           "elevation": {"grid": {"origin_m": [0, 0], "spacing_m": 5.0, "z_m": [[g * 5.0 * i for i in range(5)]] * 5}}})
 
 
@@ -206,7 +206,7 @@ def test_exact_speeds_are_the_brute_force_least_energy_ones(R, grade):
     piece = Piece((5.0, 10.0, 0.0), 0.0 if math.isinf(R) else 1.0 / R, 1.0)
     v_plan = float(am.exact_speeds([piece], 0.98, objective="energy")[0])
     ex = am.exact([piece], [v_plan])
-    t = P.terrain("asphalt")
+    t = P.terrain("asphalt", vehicle="husky-a200")
     pitch = float(np.mean(ex.pitch))
     rc = math.inf if math.isinf(R) else R / t.alpha
     v = np.linspace(0.05, 0.98, 4000)
@@ -233,9 +233,9 @@ def test_profile_cruises_at_the_least_energy_speed(i0):
     v_star = minimize_scalar(lambda v: _cruise_energy_per_m(v, c, i0), bounds=(0.06, 0.97), method="bounded", options={"xatol": 1e-6}).x
     lib = library()
     path = pp.from_pieces([40.0], [0.0], "asphalt")
-    pb = pr.ProfileProblem(path, VEH, terrains={"asphalt": P.terrain("asphalt")}, objective="energy", nodes=60, accel_max=0.5, decel_max=0.5,
+    pb = pr.ProfileProblem(path, VEH, terrains={"asphalt": P.terrain("asphalt", vehicle="husky-a200")}, objective="energy", nodes=60, accel_max=0.5, decel_max=0.5,
                            effects=(lib["viscous"], lib["no-load-current"]), effect_values={"visc_c": c, "i_0": i0},
-                           effect_terrain=P.terrain("asphalt"))
+                           effect_terrain=P.terrain("asphalt", vehicle="husky-a200"))
     res = pr.solve_profile(pb)
     assert res.success, res.message
     mid = (res.s > 15.0) & (res.s < 25.0)
@@ -250,8 +250,10 @@ def test_profile_refuses_load_effects_and_hooks_casadi_cannot_build():
     from skidsteer.planner import profile as pr
 
     path = pp.from_pieces([5.0], [0.0], "asphalt")
+    TA = P.terrain("asphalt", vehicle=VEH)
     with pytest.raises(InputError, match="load-split.*normal loads"):
-        pr.ProfileProblem(path, VEH, effects=(library()["load-split"],), effect_values={"cg_dy": 0.05}).validated()
+        pr.ProfileProblem(path, VEH, terrains={"asphalt": TA}, effects=(library()["load-split"],), effect_values={"cg_dy": 0.05},
+                          effect_terrain=TA).validated()
     from skidsteer.model.effects import EffectBase, param
 
     class NumpyDrag(EffectBase):
@@ -264,4 +266,4 @@ def test_profile_refuses_load_effects_and_hooks_casadi_cannot_build():
             return values["nd_c"] * np.sign(w), values["nd_c"] * np.sign(w)
 
     with pytest.raises(InputError, match="numpy-drag.*cannot build CasADi"):
-        pr.ProfileProblem(path, VEH, effects=(NumpyDrag(),)).validated()
+        pr.ProfileProblem(path, VEH, terrains={"asphalt": TA}, effects=(NumpyDrag(),), effect_terrain=TA).validated()

@@ -129,8 +129,11 @@ def test_power_and_energy_per_pose(planned):
     pr = np.array([s.power_right_w for s in state])
     e = np.array([s.energy_j for s in state])
     assert np.all(np.isfinite(pl)) and np.all(np.isfinite(pr))
-    assert max(pl.max(), pr.max()) <= veh.P_max * (1 + 1e-9) and max(pl.max(), pr.max()) == pytest.approx(
-        max(rep["peak_power_w"].values()), rel=1e-9)
+    # the poses are samples of the route; its peak is the dense verification's (every 5 mm):
+    # no pose above it, and the poses come close to it
+    peak = max(rep["peak_power_w"].values())
+    assert max(pl.max(), pr.max()) <= min(peak, veh.P_max) * (1 + 1e-9)
+    assert max(pl.max(), pr.max()) >= 0.995 * peak
     assert e[0] == 0 and np.all(np.diff(e) >= -1e-9) and e[-1] == pytest.approx(rep["energy_j"], rel=1e-9)
     # a pose driving straight: its power is the chapter model's steady state there, on the grade
     poses = [m for _, m in topics["/route/energy/pose"]]
