@@ -14,12 +14,12 @@ from skidsteer.model.status import PlanStatus
 
 from skidsteer.plan_figures import plot_routes
 
-from ._common import emit, out_dir, say, seed_type
+from ._common import add_html_argument, emit, html_path, out_dir, say, seed_type
 from ._path_args import add_start_time_argument
 
 FLAGS = {"terrain_name": "--params-terrain", "speed_mps": "--speed", "time_s": "--time"}
 #: outputs checked against the inputs before the run (``_common.check_io``)
-WRITES = {"out": ("*.png", "route.mcap", "route.geojson", "route.local.json")}
+WRITES = {"out": ("*.png", "route.mcap", "route.geojson", "route.local.json"), "html": None}  # a folder; a file
 READS = {"scenario": "map"}
 NAME = "plan"
 HELP = "plan a route on a terrain map (energy, time or weighted cost) with OMPL"
@@ -54,6 +54,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.add_argument("--out", default=None, help="directory for the PNG plot and the route files (none by default)")
     add_start_time_argument(p)
+    add_html_argument(p, "each route on its map; hover a segment for its speed, power per motor and energy (with --compare both routes)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -94,6 +95,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--iterations {args.iterations}: must be a positive integer")
     kw = dict(planner=args.planner, weight_w=args.weight, speed_mps=args.speed, time_s=args.time, iterations=args.iterations, seed=args.seed, start=start, goal=goal, reverse=True if args.reverse else None)
     d = out_dir(args)  # before planning: a bad --out fails at once, not after the search
+    html = html_path(args, WRITES["out"])
     from skidsteer.planner.route_export import parse_start_time
 
     t0_ns = parse_start_time(args.start_time)
@@ -110,7 +112,12 @@ def run(args: argparse.Namespace) -> int:
         from skidsteer.planner.route_export import route_from_plan, write_route_files
 
         report["route_files"] = write_route_files(d, [route_from_plan(r, tmap) for r in results if r.ok], crs=tmap.crs, start_time_ns=t0_ns)
-    emit(args, report, lambda: _text(tmap, results, plans.route_reports(), plot, plans.assessments) + "".join(f"\nroute: {p}" for p in report.get("route_files", [])))
+    if html is not None:  # no route: no view (as no plot), said in the report
+        from skidsteer.html_view import plan_view, write_view
+
+        report["html"] = write_view(html, plan_view(tmap, results, plans.route_reports())) if any(r.ok for r in results) else None
+    emit(args, report, lambda: _text(tmap, results, plans.route_reports(), plot, plans.assessments) + "".join(f"\nroute: {p}" for p in report.get("route_files", []))
+         + ("" if "html" not in report else f"\nhtml: {report['html'] or 'not written (no route found)'}"))
     return 0 if plans.status == PlanStatus.OK else 1
 
 
