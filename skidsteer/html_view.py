@@ -49,7 +49,7 @@ svg { background: #fff; border: 1px solid #ccc; }
 .flag:hover, .flag:focus, .flag.on { fill-opacity: 0.35; outline: none; }
 .bg { pointer-events: none; }
 #tip { position: fixed; z-index: 10; background: #fffff4; border: 1px solid #888; padding: 6px 8px; font-size: 12px;
-       box-shadow: 2px 2px 6px rgba(0,0,0,.25); pointer-events: none; max-width: 460px; }
+       box-shadow: 2px 2px 6px rgba(0,0,0,.25); pointer-events: none; max-width: 720px; }
 #tip table { border-collapse: collapse; } #tip th, #tip td { padding: 1px 6px; text-align: right; white-space: nowrap; }
 #tip th:first-child, #tip td:first-child { text-align: left; } #tip .head { font-weight: bold; margin-bottom: 3px; }
 """
@@ -100,9 +100,10 @@ _JS = r"""
     },
     dwin: function (e) {
       const L = DATA.logs[+e.dataset.log], w = L.windows[+e.dataset.index];
-      const rows = L.channels.map(c => { const s = w.channels[c]; return [c, c + " [" + s.unit + "]", sig(s.rms_baseline), sig(s.rms_final), sig(s.final_over_noise)]; });
+      const rows = L.channels.map(c => { const s = w.channels[c]; return [c, c + " [" + s.unit + "]", sig(s.rms_baseline), sig(s.rms_final), num(s.baseline_over_noise, 2), num(s.final_over_noise, 2)]; });
+      rows.push(["all", "all channels", "", "", "", num(w.final_over_noise, 2)]);
       return ["window " + (+e.dataset.index + 1) + " of " + L.windows.length + ": t = " + num(w.start_s, 2) + " to " + num(w.end_s, 2) + " s, " + w.n + " samples",
-              table(["channel", "baseline rms", "final rms", "final rms / noise"], rows)];
+              table(["channel", "baseline rms", "final rms", "baseline / noise", "final / noise"], rows)];
     },
     flag: function (e) {
       const f = DATA.logs[+e.dataset.log].flagged[+e.dataset.index];
@@ -350,16 +351,17 @@ def _residual_svg(k: int, t: np.ndarray, series: Mapping[str, Sequence[tuple[np.
     rectangle per window spanning every panel (``data-tip`` ``win_kind``) and the flagged
     windows (``flag``) drawn over them."""
     chans = list(series)
+    top0 = _TOP + (14 if flagged else 0)  # a strip above the panels for the flagged windows
     t0, t1 = float(t[0]), float(t[-1]) if float(t[-1]) > float(t[0]) else float(t[0]) + 1.0
     W = PANEL_W
-    H = _TOP + PANEL_H * len(chans) + _BOTTOM
+    H = top0 + PANEL_H * len(chans) + _BOTTOM
 
     def X(v: Any) -> Any:
         return _LEFT + (np.asarray(v, float) - t0) / (t1 - t0) * W
 
     out = [f'<svg class="residuals" id="log-{k}" width="{_LEFT + W + _RIGHT}" height="{H}" xmlns="http://www.w3.org/2000/svg" font-size="11">']
     for j, c in enumerate(chans):
-        top = _TOP + PANEL_H * j
+        top = top0 + PANEL_H * j
         ys = np.concatenate([np.asarray(y, float)[np.isfinite(y)] for y, _, _ in series[c]] + [np.zeros(1)])
         lo, hi = float(np.min(ys)), float(np.max(ys))
         pad = 0.05 * (hi - lo) if hi > lo else 1.0
@@ -378,7 +380,7 @@ def _residual_svg(k: int, t: np.ndarray, series: Mapping[str, Sequence[tuple[np.
         for y, colour, label in series[c]:
             out.append(f'<path d="{_series_path(t, np.asarray(y, float), X, Y)}" fill="none" stroke="{colour}" stroke-width="1"><title>{_html.escape(label)}</title></path>')
         out.append("</g>")
-    base = _TOP + PANEL_H * len(chans)
+    base = top0 + PANEL_H * len(chans)
     out.append('<g class="bg">')
     for v in _ticks(t0, t1, 8):
         out.append(f'<text x="{float(X(v)):.1f}" y="{base + 14}" text-anchor="middle">{v:g}</text>')
@@ -386,11 +388,11 @@ def _residual_svg(k: int, t: np.ndarray, series: Mapping[str, Sequence[tuple[np.
     for i, w in enumerate(windows):
         a, b = float(X(max(w["start_s"], t0))), float(X(min(w["end_s"], t1)))
         out.append(f'<rect id="{win_kind}-{k}-{i}" class="win" data-tip="{win_kind}" data-log="{k}" data-index="{i}" tabindex="0" '
-                   f'x="{a:.2f}" y="{_TOP}" width="{max(b - a, 1.0):.2f}" height="{PANEL_H * len(chans)}"/>')
+                   f'x="{a:.2f}" y="{top0}" width="{max(b - a, 1.0):.2f}" height="{PANEL_H * len(chans)}"/>')
     for i, w in enumerate(flagged):
         a, b = float(X(max(w["start_s"], t0))), float(X(min(w["end_s"], t1)))
         out.append(f'<rect id="flag-{k}-{i}" class="flag" data-tip="flag" data-log="{k}" data-index="{i}" tabindex="0" '
-                   f'x="{a:.2f}" y="{_TOP}" width="{max(b - a, 1.0):.2f}" height="8"/>')
+                   f'x="{a:.2f}" y="{_TOP - 4}" width="{max(b - a, 1.0):.2f}" height="14"/>')
     out.append("</svg>")
     return "".join(out)
 
@@ -485,38 +487,42 @@ def comparison_view(results: Sequence[Any], title: str = "skidsteer compare") ->
 
 
 def diagnosis_windows(res: Any, window_s: float = 10.0) -> list[list[dict[str, Any]]]:
-    """Per log of a diagnosis, consecutive windows of ``window_s`` seconds from its first
-    used sample (as the report's worst windows), each channel's residual rms there.
+    """Per log of a diagnosis, consecutive windows of ``window_s`` seconds of its used samples,
+    as the report's worst windows (``diagnose._windows``): each channel's residual rms there.
 
     Parameters
     ----------
     res : DiagnoseResult
-        The diagnosis (``residual_series``, ``sigma``).
+        The diagnosis (``residual_series``).
     window_s : float
         Window length [s].
 
     Returns
     -------
     list of list of dict
-        Per log, per window holding samples: ``start_s``, ``end_s`` [s], ``n`` and
-        ``channels``: per channel ``rms_baseline``, ``rms_final`` [A or V],
-        ``final_over_noise`` (the final rms over the channel's noise level) and ``unit``.
+        Per log, per window holding samples: ``start_s``, ``end_s`` (its first and last
+        sample's time [s]), ``n``, ``final_over_noise`` (rms of the final residual scaled by
+        its expected noise, all channels: the report's window ``rms``) and ``channels``: per
+        channel ``rms_baseline``, ``rms_final`` [A or V], ``baseline_over_noise``,
+        ``final_over_noise`` (scaled as the report scales them) and ``unit``.
     """
     s = res.residual_series
     out = []
-    for t, before, after in zip(s["t"], s["before"], s["after"]):
+    for t, before, after, d in zip(s["t"], s["before"], s["after"], s["data"]):
         t = np.asarray(t, float)
         wins = []
-        if t.size:
-            idx = np.floor((t - t[0]) / window_s).astype(int)
-            for j in np.unique(idx):
-                sel = idx == j
-                chans = {}
-                for c in before:
-                    rb, rf = _stats(np.asarray(before[c], float)[sel])[0], _stats(np.asarray(after[c], float)[sel])[0]
-                    sig = float(res.sigma.get(c, math.nan))
-                    chans[c] = {"rms_baseline": rb, "rms_final": rf, "final_over_noise": rf / sig if sig > 0 else math.nan, "unit": UNITS.get(c, "")}
-                wins.append({"start_s": float(t[0] + j * window_s), "end_s": float(t[0] + (j + 1) * window_s), "n": int(sel.sum()), "channels": chans})
+        idx = np.floor((t - t[0]) / window_s).astype(int) if t.size else np.zeros(0, int)
+        for j in np.unique(idx):
+            sel = idx == j
+            chans, z2 = {}, []
+            for c in d.channels:
+                rb, rf, sc = (np.asarray(x, float)[sel] for x in (before[c], after[c], d.scale[c]))
+                z2.append((rf / sc) ** 2)
+                chans[c] = {"rms_baseline": _stats(rb)[0], "rms_final": _stats(rf)[0], "baseline_over_noise": _stats(rb / sc)[0],
+                            "final_over_noise": _stats(rf / sc)[0], "unit": UNITS.get(c, "")}
+            z = np.concatenate(z2) if z2 else np.zeros(0)
+            wins.append({"start_s": float(t[sel][0]), "end_s": float(t[sel][-1]), "n": int(sel.sum()),
+                         "final_over_noise": math.sqrt(float(np.mean(z))) if z.size else math.nan, "channels": chans})
         out.append(wins)
     return out
 
@@ -548,12 +554,12 @@ def diagnosis_view(res: Any, window_s: float = 10.0, title: str = "skidsteer dia
         t = np.asarray(t, float)
         flagged = [dict(w) for w in flagged_all if w["file"] == path]
         label = "final" + (" (+" + ", ".join(res.added) + ")" if res.added else " (no effect added)")
-        series = {c: [(np.asarray(before[c], float), "#d62728", "baseline"), (np.asarray(after[c], float), "#1f77b4", label)] for c in before}
+        series = {c: [(np.asarray(before[c], float), "#d62728", "baseline"), (np.asarray(after[c], float), "#1f77b4", label)] for c in s["data"][k].channels}
         body.append(f"<h2>{_html.escape(str(path))}</h2><p class=\"note\">red: baseline residual, blue: {_html.escape(label)}; "
                     f"{len(wins)} windows of {window_s:g} s; orange marks above: where the report finds the failure ({len(flagged)})</p>")
         if t.size >= 2:
             body.append(_residual_svg(k, t, series, wins, "dwin", flagged))
-        logs.append({"file": str(path), "channels": list(before), "windows": wins, "flagged": flagged})
+        logs.append({"file": str(path), "channels": list(series), "windows": wins, "flagged": flagged})
     notes = [f"verdict: {res.status}; effects added: {', '.join(res.added) or 'none'}. One-step residuals (predicted - measured); "
-             "hover or tab to a window for each channel's rms."]
+             "hover or tab to a window for each channel's rms (in its unit, and over its expected noise: 1 is the noise level)."]
     return _page(title, notes, "".join(body), {"kind": "diagnose", "status": str(res.status), "logs": logs})

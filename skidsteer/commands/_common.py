@@ -16,8 +16,8 @@ from skidsteer.model.reporting import fmt, jsonable
 from skidsteer.plots import OUTSIDE, savefig, use_agg
 from skidsteer.progress import Progress
 
-__all__ = ["OUTSIDE", "Progress", "add_html_argument", "add_mapping_argument", "add_model_arguments", "add_output_arguments", "emit", "finite_arg", "fmt",
-           "html_path", "jsonable", "load_model", "out_dir", "parse_float_list", "refuse_out", "savefig", "say", "seed_type", "use_agg"]
+__all__ = ["OUTSIDE", "Progress", "add_mapping_argument", "add_model_arguments", "add_output_arguments", "emit", "finite_arg", "fmt",
+           "jsonable", "load_model", "out_dir", "parse_float_list", "refuse_out", "savefig", "say", "seed_type", "use_agg"]
 
 
 def add_model_arguments(p: argparse.ArgumentParser, vehicle: str | None = "pioneer3at", terrain: str | None = "vinyl") -> None:
@@ -90,32 +90,6 @@ def out_dir(args: argparse.Namespace) -> Path | None:
         raise InputError(f"--out {d}: cannot create directory: {e.strerror}") from None
     if not os.access(path, os.W_OK | os.X_OK):
         raise InputError(f"--out {d}: the folder is not writable")
-    return path
-
-
-def add_html_argument(p: argparse.ArgumentParser, shows: str) -> None:
-    """Add ``--html PATH``: one self-contained interactive HTML file (``skidsteer.html_view``)."""
-    p.add_argument("--html", default=None, metavar="PATH",
-                   help=f"write one self-contained interactive HTML file (no network needed to open it): {shows} (none by default)")
-
-
-def html_path(args: argparse.Namespace, out_names: tuple[str, ...] = ()) -> Path | None:
-    """The ``--html`` file, checked before the work: its folder exists and is writable, and it
-    is not a file the command also writes into ``--out`` (``out_names``); None without it."""
-    import fnmatch
-
-    given = getattr(args, "html", None)
-    if not given:
-        return None
-    path = Path(given)
-    parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"--html {given}: the folder {parent} does not exist")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise InputError(f"--html {given}: the folder {parent} is not writable")
-    out = getattr(args, "out", None)
-    if out and parent.resolve() == Path(out).resolve() and any(fnmatch.fnmatch(path.name, n) for n in out_names):
-        raise InputError(f"--html {given}: is a file the command also writes into --out {out} ({', '.join(out_names)}): name another file")
     return path
 
 

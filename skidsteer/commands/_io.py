@@ -6,11 +6,12 @@ from __future__ import annotations
 
 import argparse
 import os
+from pathlib import Path
 from typing import Any, Callable
 
 from skidsteer.model.errors import InputError
 
-__all__ = ["FILE", "check_io", "checked_run"]
+__all__ = ["FILE", "add_html_argument", "check_io", "checked_run", "html_path"]
 
 
 #: ``WRITES`` value of an output that is one file (a folder output lists the names it writes)
@@ -107,3 +108,29 @@ def check_io(args: argparse.Namespace) -> None:
     outputs = [Output(labels.get(dest, "--" + dest.replace("_", "-")), str(getattr(args, dest)), names is not FILE, tuple(names or ("*",)))
                for dest, names in writes.items() if getattr(args, dest, None)]
     check_outputs(inputs, outputs)
+
+
+def add_html_argument(p: argparse.ArgumentParser, shows: str) -> None:
+    """Add ``--html PATH``: one self-contained interactive HTML file (``skidsteer.html_view``)."""
+    p.add_argument("--html", default=None, metavar="PATH",
+                   help=f"write one self-contained interactive HTML file (no network needed to open it): {shows} (none by default)")
+
+
+def html_path(args: argparse.Namespace, out_names: tuple[str, ...] = ()) -> Path | None:
+    """The ``--html`` file, checked before the work: its folder exists and is writable, and it
+    is not a file the command also writes into ``--out`` (``out_names``); None without it."""
+    import fnmatch
+
+    given = getattr(args, "html", None)
+    if not given:
+        return None
+    path = Path(given)
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"--html {given}: the folder {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError(f"--html {given}: the folder {parent} is not writable")
+    out = getattr(args, "out", None)
+    if out and parent.resolve() == Path(out).resolve() and any(fnmatch.fnmatch(path.name, n) for n in out_names):
+        raise InputError(f"--html {given}: is a file the command also writes into --out {out} ({', '.join(out_names)}): name another file")
+    return path

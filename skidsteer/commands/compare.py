@@ -14,12 +14,13 @@ from skidsteer.log_figures import plot_comparison
 from skidsteer.model.compare import LogComparison
 from skidsteer.model.errors import InputError
 
+from ._io import add_html_argument, html_path
 from ._common import Progress, emit, finite_arg, fmt, out_dir, use_agg
 from ._logmodel import LOG_FLAGS, add_log_model_arguments, effects_and_values, filter_from
 
 FLAGS = LOG_FLAGS
 #: outputs checked against the inputs before the run (``_common.check_io``)
-WRITES = {"out": ("*.png",)}
+WRITES = {"out": ("*.png",), "html": None}  # a folder; a file
 NAME = "compare"
 HELP = "compare the model with measurement logs: one-step and rollout fit %, RMSE, bias, charge error"
 
@@ -38,6 +39,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-rollout", action="store_true", help="skip the closed-loop rollout even where commands are logged")
     p.add_argument("--json", action="store_true", help="print one JSON object for machines instead of text")
     p.add_argument("--out", default=None, help="directory for PNG plots (time series, residuals, predicted vs measured)")
+    add_html_argument(p, "each log's residuals over time; hover a --window window for its charge error and each channel's statistics")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -61,6 +63,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--window {window}: must be positive")
     effects, vals = effects_and_values(args)
     d = out_dir(args)
+    html = html_path(args, WRITES["out"])
     prog = Progress("compare", len(args.logs))
     cmp = compare_logs(args.logs, mapping=args.mapping, vehicle=args.vehicle, terrain=args.terrain, params=args.params, effects=effects,
                        values=vals, filt=filt, v_still=v_still, charge_window_s=window, rollout=not args.no_rollout, progress=prog.update)
@@ -72,7 +75,11 @@ def run(args: argparse.Namespace) -> int:
         for c in results:
             plots[c.log.path] = plot_comparison(c, d)
     report = cmp.to_dict(plots)
-    emit(args, report, lambda: text_report(results, plots) + "".join(f"\nnote: {n}" for n in cmp.notes))
+    if html is not None:
+        from skidsteer.html_view import comparison_view, write_view
+
+        report["html"] = write_view(html, comparison_view(results))
+    emit(args, report, lambda: text_report(results, plots) + "".join(f"\nnote: {n}" for n in cmp.notes) + (f"\nhtml: {report['html']}" if html else ""))
     return 0
 
 

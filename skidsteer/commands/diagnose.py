@@ -14,12 +14,13 @@ from skidsteer.model.effects import candidates as effect_candidates
 from skidsteer.model.errors import InputError
 from skidsteer.model.params import PARAMETER_SPEC
 
+from ._io import add_html_argument, html_path
 from ._common import OUTSIDE, Progress, emit, finite_arg, out_dir, savefig, use_agg
 from ._logmodel import LOG_FLAGS, add_log_model_arguments, effects_and_values, filter_from, read_with_models
 
 FLAGS = LOG_FLAGS
 #: outputs checked against the inputs before the run (``_common.check_io``)
-WRITES = {"out": ("*.png",)}
+WRITES = {"out": ("*.png",), "html": None}  # a folder; a file
 NAME = "diagnose"
 HELP = "where the model fails on logs and which physical effect is missing (ranked candidates, BIC + held-out error)"
 
@@ -40,6 +41,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--min-gain", default="0.1", help="smallest fraction of the held-out error above the noise level an effect must remove (default 0.1)")
     p.add_argument("--json", action="store_true", help="print one JSON object for machines instead of text")
     p.add_argument("--out", default=None, help="directory for PNG plots (residuals before/after, where it fails, ranking)")
+    add_html_argument(p, "each log's residuals before and after; hover a 10 s window for each channel's rms, a marked one for where it fails")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -83,6 +85,7 @@ def run(args: argparse.Namespace) -> int:
     min_gain = finite_arg(args.min_gain, "--min-gain")
     if not 0 < min_gain <= 1:
         raise InputError(f"--min-gain {args.min_gain}: must be in (0, 1]")
+    html = html_path(args, WRITES["out"])  # checked before the search
     prog = Progress("diagnose", len(cands) * (max_eff + 1))
     count = [0]
 
@@ -106,7 +109,11 @@ def run(args: argparse.Namespace) -> int:
                      "exclusions": [e.to_dict() for e in dd.prep.exclusions]} for l, dd in zip(logs, res.residual_series["data"])],
         "plots": plots,
     }
-    text = report_text(res, list(args.logs)) + "".join(f"\nplot: {p}" for p in plots)
+    if html is not None:
+        from skidsteer.html_view import diagnosis_view, write_view
+
+        report["html"] = write_view(html, diagnosis_view(res))
+    text = report_text(res, list(args.logs)) + "".join(f"\nplot: {p}" for p in plots) + (f"\nhtml: {report['html']}" if html else "")
     emit(args, report, text)
     return 0
 

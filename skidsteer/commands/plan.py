@@ -14,7 +14,8 @@ from skidsteer.model.status import PlanStatus
 
 from skidsteer.plan_figures import plot_routes
 
-from ._common import add_html_argument, emit, html_path, out_dir, say, seed_type
+from ._io import add_html_argument, html_path
+from ._common import emit, out_dir, say, seed_type
 from ._path_args import add_start_time_argument
 
 FLAGS = {"terrain_name": "--params-terrain", "speed_mps": "--speed", "time_s": "--time"}
