@@ -41,7 +41,7 @@ h1 { font-size: 18px; margin: 0 0 6px; } h2 { font-size: 15px; margin: 18px 0 4p
 .note { color: #555; font-size: 12px; margin: 2px 0; }
 .views { display: flex; flex-wrap: wrap; gap: 16px; }
 svg { background: #fff; border: 1px solid #ccc; }
-.seg { fill: none; stroke-linecap: round; stroke-width: 5px; cursor: crosshair; }
+.seg { fill: none; stroke-linecap: butt; stroke-linejoin: round; stroke-width: 5px; cursor: crosshair; }
 .seg:hover, .seg:focus, .seg.on { stroke: #00bcd4 !important; stroke-width: 8px; outline: none; }
 .win { fill: #1f77b4; fill-opacity: 0.0; stroke: #1f77b4; stroke-opacity: 0.25; cursor: crosshair; }
 .win:hover, .win:focus, .win.on { fill-opacity: 0.18; outline: none; }
@@ -249,12 +249,21 @@ def _route_panel(tmap: Any, result: Any, k: int, rep: Mapping[str, Any], bg: str
     w, h = x1 - x0, y1 - y0
     turn_r = 0.025 * math.hypot(w, h)
     limit = float(rep.get("limit_w") or math.nan)
-    segs = []
+    segs, ring, spot = [], 0, None
     for i, (seg, sd) in enumerate(zip(result.segments, rep["segments"])):
         pk = sd["peak_power_w"]
         frac = max(pk["left"], pk["right"]) / limit if math.isfinite(limit) and limit > 0 else 0.5
-        segs.append(f'<path id="seg-{k}-{i}" class="seg" data-tip="seg" data-route="{k}" data-index="{i}" tabindex="0" '
-                    f'vector-effect="non-scaling-stroke" stroke="{_colour(frac)}" d="{_path_d(_segment_points(seg, turn_r))}"/>')
+        if seg.kind == "turn-in-place":  # back-to-back turns at one spot: each on its own ring, each can be hovered
+            here = (round(seg.start[0], 3), round(seg.start[1], 3))
+            ring, spot = (ring + 1 if here == spot else 0), here
+        else:
+            spot = None
+        pts = _segment_points(seg, turn_r * (1.0 + 0.4 * ring))
+        drawn = sum(math.dist(a, b) for a, b in zip(pts, pts[1:]))
+        segs.append((drawn, f'<path id="seg-{k}-{i}" class="seg" data-tip="seg" data-route="{k}" data-index="{i}" tabindex="0" '
+                    f'vector-effect="non-scaling-stroke" stroke="{_colour(frac)}" d="{_path_d(pts)}"/>'))
+    # the shortest on top: a segment a few pixels long is not hidden under its neighbours
+    segs = [svg for _, svg in sorted(segs, key=lambda p: -p[0])]
     (sx, sy, _), (gx, gy, _) = result.start, result.goal
     mark = (f'<circle cx="{sx}" cy="{sy}" r="{turn_r * 0.5:.4f}" fill="#2ca02c" class="bg"/>'
             f'<circle cx="{gx}" cy="{gy}" r="{turn_r * 0.5:.4f}" fill="#d62728" class="bg"/>')
