@@ -343,13 +343,14 @@ def _series_path(t: np.ndarray, y: np.ndarray, X: Any, Y: Any) -> str:
             parts.append(f"{pen}{tx:.1f} {Y(yv):.1f}")
             pen = "L"
         return " ".join(parts)
-    for c in np.unique(cols):
-        sel = (cols == c) & ok
-        if not sel.any():
+    starts = np.r_[0, np.flatnonzero(np.diff(cols)) + 1]  # the samples of each pixel column (times ascending)
+    with np.errstate(invalid="ignore"):
+        lo, hi = np.fmin.reduceat(y, starts), np.fmax.reduceat(y, starts)  # NaN only where a column has no sample
+    for c, a, b in zip(cols[starts], lo, hi):
+        if not (math.isfinite(a) and math.isfinite(b)):
             pen = "M"
             continue
-        lo, hi = float(np.min(y[sel])), float(np.max(y[sel]))
-        parts.append(f"{pen}{c + 0.5:.1f} {Y(lo):.1f} L{c + 0.5:.1f} {Y(hi):.1f}")
+        parts.append(f"{pen}{c + 0.5:.1f} {Y(a):.1f} L{c + 0.5:.1f} {Y(b):.1f}")
         pen = "L"
     return " ".join(parts)
 

@@ -188,9 +188,12 @@ def test_turns_in_place_back_to_back_are_each_shown(browser, tmp_path):
     rep = {"objective": "energy", "segments": [s.to_dict() for s in segs], "limit_w": 50.0, "length_m": 2.0, "time_s": 7.0, "energy_j": 69.5}
     res = SimpleNamespace(ok=True, segments=segs, start=(1.0, 1.0, 0.0), goal=(1.0, 3.0, math.pi / 2))
     path = tmp_path / "turns.html"
-    write_view(path, plan_view(load_map("lab"), [res], [rep]))
+    title = "turns </script><script>document.title='x'</script> <!-- &amp;"  # text, never markup
+    write_view(path, plan_view(load_map("lab"), [res], [rep], title=title))
+    assert path.read_text().count("</script>") == 2  # the data's and the code's own end tags only
     page = _load(browser, path)
     _no_network_no_errors(page, path)
+    assert page.js("document.querySelector('h1').textContent") == page.js("document.title") == title
     assert page.js("document.querySelectorAll('.seg').length") == 4
     for i, s in enumerate(rep["segments"]):
         r = _hover(page, f"seg-0-{i}")["rows"]
