@@ -689,4 +689,44 @@ def robot_for_map(path: str, tmap: Any, vehicle: P.Vehicle, terrain_name: str | 
                       source=str(path))
 
 
-__all__ = ["Trajectory", "RouteAssessment", "distinct_samples", "assess_trajectory", "power_effects", "route_trajectory", "profile_trajectory", "route_profile_trajectory", "assess_profile", "assess_route_profile", "assess_arc", "map_with_params_file", "robot_for_map", "TERRAIN_KEYS"]
+def robot_on_map(robot: Any, tmap: Any) -> tuple[Any, Any, list[str]]:
+    """A calibrated robot on a map: the map with the robot's fitted terrain values, and the robot with the map's terrains.
+
+    The map's zones of the terrain the robot was calibrated on take its fitted values (the
+    parameter file's, by :func:`map_with_params_file`, as ``plan`` applies them); the other
+    zones keep their own values and lie outside the calibration. A map without the
+    calibrated terrain keeps all its values (a note says so).
+
+    Parameters
+    ----------
+    robot : RobotModel
+        The robot (``model.robot.robot_from_params_file``).
+    tmap : TerrainMap or None
+        The map (None: nothing to apply).
+
+    Returns
+    -------
+    tmap : TerrainMap or None
+    robot : RobotModel
+        Its ``terrains`` those of the map (the calibrated one with the fitted values).
+    notes : list of str
+    """
+    from dataclasses import replace as dc_replace
+
+    if tmap is None:
+        return None, robot, []
+    names = [t.name for t in tmap.terrains]
+    cal = robot.calibrated[0] if robot.calibrated else None
+    notes: list[str] = []
+    if robot.source and (cal is None or cal in names):
+        tmap, veh, _, notes = map_with_params_file(tmap, robot.vehicle, robot.source, cal)
+        robot = robot.with_vehicle(veh)
+    else:
+        tmap = dc_replace(tmap, terrains=tuple(robot.terrains.get(t.name, t) if t.name in robot.calibrated else t for t in tmap.terrains))
+        if cal is not None and cal not in names:
+            notes.append(f"map {tmap.name!r} has no {cal!r} (the terrain the robot was calibrated on): its terrains keep their own values, "
+                         "outside the calibration")
+    return tmap, dc_replace(robot, terrains={t.name: t for t in tmap.terrains}), notes
+
+
+__all__ = ["robot_on_map", "Trajectory", "RouteAssessment", "distinct_samples", "assess_trajectory", "power_effects", "route_trajectory", "profile_trajectory", "route_profile_trajectory", "assess_profile", "assess_route_profile", "assess_arc", "map_with_params_file", "robot_for_map", "TERRAIN_KEYS"]

@@ -41,7 +41,7 @@ from skidsteer.model.feasibility import (
     violation_dict,
 )
 from skidsteer.model.kinematics import wheel_speeds_from_curvature
-from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, side_margins
+from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, side_margins, traction_violations
 from skidsteer.model.params import Terrain, Vehicle
 from skidsteer.model.status import CheckStatus
 from skidsteer.model.steady import steady_state
@@ -208,6 +208,7 @@ def evaluate_path_motion(
     effects: Sequence[Any] = (),
     effect_values: Mapping[str, float] | None = None,
     effect_terrain: Terrain | None = None,
+    robot: Any = None,
 ) -> PathMotionCheck:
     """Evaluate a speed profile densely on its path with the exact model.
 
@@ -231,7 +232,12 @@ def evaluate_path_motion(
     source : str
         Named in errors and the result.
     effects, effect_values, effect_terrain : optional
-        A robot's effects, their values and the terrain they see, as the profile's NLP.
+        A robot's effects, their values and the terrain they see, as the profile's NLP
+        (torques and electrical hooks on the chapter's required torques).
+    robot : RobotModel, optional
+        A calibrated robot, evaluated as ``check`` and the planner do (``robot.wheel_states``:
+        every hook of every effect that draws power, loads and grade included, each point's
+        hooks seeing the terrain under it); instead of ``effects``.
 
     Returns
     -------
@@ -268,6 +274,9 @@ def evaluate_path_motion(
     tau_l, tau_r = np.empty(s.size), np.empty(s.size)
     wl, wr = np.empty(s.size), np.empty(s.size)
     al, ar = np.empty(s.size), np.empty(s.size)
+    rfx = tuple(robot.drawing_effects) if robot is not None else ()
+    fields = ("tau", "i", "U", "P")
+    got = {side: {f: np.empty(s.size) for f in fields} for side in ("left", "right")} if rfx else {}
     for name in dict.fromkeys(names):
         if name not in terrains:
             raise InputError(f"{source}: terrain {name!r} on the path is unknown (known: {', '.join(terrains)})")
@@ -280,9 +289,26 @@ def evaluate_path_motion(
         # at rest the resistance is its rate-independent limit in the direction of travel
         ul, ur = wheel_speeds_from_curvature(np.ones(kc.size), kc, vehicle.r, vehicle.B)
         moving = v[sel] > 0
+        if rfx:  # the calibrated robot: every hook, the resistance at rest as without effects
+            from skidsteer.model.robot import wheel_states
+
+            wl_res, wr_res = np.where(moving, wl[sel], ul), np.where(moving, wr[sel], ur)
+
+            def resistance(_wl: Any, _wr: Any, th: Any, loads: Any, wl_res: Any = wl_res, wr_res: Any = wr_res, tr: Terrain = tr) -> Any:
+                return D.resistance_torques(wl_res, wr_res, vehicle, tr, pitch=th, law=law, loads=loads)  # type: ignore[arg-type]
+
+            L, R = wheel_states(vehicle, tr, wl[sel], wr[sel], dwl, dwr, pitch=pitch[sel], effects=rfx, values=robot.values, law=law,  # type: ignore[arg-type]
+                                resistance=resistance)
+            for side, ms in (("left", L), ("right", R)):
+                for f in fields:
+                    got[side][f][sel] = np.asarray(getattr(ms, f), float)
+            continue
         tau_l[sel], tau_r[sel] = D.inverse_dynamics(np.where(moving, wl[sel], ul), np.where(moving, wr[sel], ur), dwl, dwr,
                                                     vehicle, tr, pitch=pitch[sel], law=law)  # type: ignore[arg-type]
-    if any(not getattr(e, "reporting_only", False) for e in effects):
+    if rfx:
+        left = PW.motor_state(got["left"]["tau"], wl, vehicle, i=got["left"]["i"], U=got["left"]["U"], P=got["left"]["P"])
+        right = PW.motor_state(got["right"]["tau"], wr, vehicle, i=got["right"]["i"], U=got["right"]["U"], P=got["right"]["P"])
+    elif any(not getattr(e, "reporting_only", False) for e in effects):
         from skidsteer.model.robot import with_effects
 
         left, right = with_effects(vehicle, effect_terrain or next(iter(terrains.values())), wl, wr, al, ar, pitch, tau_l, tau_r, effects, effect_values)
@@ -333,13 +359,28 @@ def _terrain_lookup(known: Mapping[str, Terrain], default: Terrain, vehicle: Veh
     return get
 
 
+def _robot_notes(robot: Any) -> list[str]:
+    """What of a calibrated robot a check evaluates (empty without one)."""
+    if robot is None:
+        return []
+    fx = [e.name for e in robot.drawing_effects]
+    out = [f"the calibrated robot of {robot.source or 'the parameter file'}" + (f", with effects {', '.join(fx)} (every hook: loads, torques, currents)" if fx else "")
+           + (f"; its fitted terrain values on {', '.join(robot.calibrated)}" if robot.calibrated else "")]
+    rep = [e.name for e in robot.reporting_effects]
+    if rep:
+        out.append(f"effects {', '.join(rep)} are a report of the drive, left out of what the motors draw")
+    return out
+
+
 def check_profile_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain: Terrain, *, known: Mapping[str, Terrain] | None = None,
-                       tmap: Any = None, law: str = "exponential", spacing_m: float = DENSE_SPACING_M, rtol: float = 0.005) -> PathMotionCheck:
+                       tmap: Any = None, law: str = "exponential", spacing_m: float = DENSE_SPACING_M, rtol: float = 0.005,
+                       robot: Any = None) -> PathMotionCheck:
     """A ``skidsteer profile --json`` output checked on its continuous path.
 
     The node speeds (``v^2`` linear in arc length between nodes) on the path's curvature
     knots, with the map's grade when ``tmap`` is given (else the grade stored with the path),
-    evaluated every ``spacing_m`` with the exact model.
+    evaluated every ``spacing_m`` with the exact model; a grade beyond the traction of the
+    terrain under it (``limits.traction_violations``, the planner's rule) is a violation.
 
     Parameters
     ----------
@@ -358,6 +399,9 @@ def check_profile_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terr
         Largest distance between evaluated points [m].
     rtol : float
         Tolerance on each limit (the profile's own verification accepts 0.5 %).
+    robot : RobotModel, optional
+        The calibrated robot (``evaluate_path_motion(robot=...)``); ``vehicle`` and the
+        terrains must carry its values (``assessment.robot_on_map``).
 
     Returns
     -------
@@ -386,22 +430,26 @@ def check_profile_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terr
         path = pp.with_map(replace(path, pitch_s=None, pitch_values=None), tmap)
     get = _terrain_lookup(known or {}, terrain, vehicle)
     terrains = {n: get(n) for n in dict.fromkeys(path.zone_terrain)}
-    res = evaluate_path_motion(vehicle, terrains, path, s, v, spacing_m=spacing_m, law=law, rtol=rtol, source=src)
+    res = evaluate_path_motion(vehicle, terrains, path, s, v, spacing_m=spacing_m, law=law, rtol=rtol, source=src, robot=robot)
+    # the tyres' traction on the grade under each point (the planner's rule)
+    under = [terrains[n] if n in terrains else get(n) for n in path.terrain_at(res.s)]
+    slip = traction_violations(np.asarray(path.pitch(res.s), float), under, at=res.s)
     notes = [f"checked every {1e3 * res.spacing_m:.1f} mm along the path's curvature knots, v^2 linear in s between the profile's nodes",
-             "grade from the map along the path" if tmap is not None else "grade as stored with the path"]
+             "grade from the map along the path" if tmap is not None else "grade as stored with the path"] + _robot_notes(robot)
     vname = (data.get("vehicle") or {}).get("vehicle") if isinstance(data.get("vehicle"), Mapping) else None
     if vname and vname != vehicle.name:
         notes.append(f"profile computed for vehicle {vname!r}, checked for {vehicle.name!r}")
-    return replace(res, notes=tuple(notes))
+    return replace(res, notes=tuple(notes), violations=tuple(res.violations) + tuple(slip))
 
 
 def check_route_profile_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain: Terrain, *, known: Mapping[str, Terrain] | None = None,
-                             tmap: Any = None, law: str = "exponential", spacing_m: float = DENSE_SPACING_M) -> dict[str, Any]:
+                             tmap: Any = None, law: str = "exponential", spacing_m: float = DENSE_SPACING_M, robot: Any = None) -> dict[str, Any]:
     """A profiled route (``skidsteer profile PLAN.json --json``) checked leg by leg.
 
     Each run's profile on its continuous path (:func:`check_profile_data`), each turn in
     place at its planned yaw rate every 0.01 rad of heading (``route.evaluate_turn``), with
-    the map's grade when ``tmap`` is given.
+    the map's grade when ``tmap`` is given; the legs paired with the route's by
+    ``route.driven_legs``.
 
     Parameters
     ----------
@@ -414,6 +462,9 @@ def check_route_profile_data(data: Mapping[str, Any], src: str, vehicle: Vehicle
     tmap : TerrainMap, optional
     law : str
     spacing_m : float
+    robot : RobotModel, optional
+        The calibrated robot every run and turn is evaluated with (its values already in
+        ``vehicle`` and ``known``: ``assessment.robot_on_map``).
 
     Returns
     -------
@@ -422,7 +473,7 @@ def check_route_profile_data(data: Mapping[str, Any], src: str, vehicle: Vehicle
         ``leg``), ``checked`` (``points``, ``spacing_m``, ``turn_spacing_rad``), ``verified``,
         ``duration_s``, ``energy_j``, ``peak_power_w``, ``notes``.
     """
-    from .route import Route, evaluate_turn, merge_excess
+    from .route import Route, driven_legs, evaluate_turn, merge_excess
 
     if data.get("success") is False:
         raise InputError(f"{src}: the route was not profiled ({data.get('status')}): nothing to check")
@@ -431,33 +482,30 @@ def check_route_profile_data(data: Mapping[str, Any], src: str, vehicle: Vehicle
         raise InputError(f"{src}: no 'legs' list (expected the output of `skidsteer profile PLAN.json --json`)")
     if not isinstance(data.get("route"), Mapping):
         raise InputError(f"{src}: no 'route' object: its turns in place cannot be checked")
+    for k, leg in enumerate(legs):
+        if not isinstance(leg, Mapping) or leg.get("kind") not in ("run", "turn-in-place"):
+            raise InputError(f"{src}: leg {k}: expected an object of kind run or turn-in-place")
     route = Route.from_dict(data["route"], source=f"{src}: route")
-    turns = iter(route.turns)
-    get = _terrain_lookup(known or {}, terrain)
+    get = _terrain_lookup(known or {}, terrain, vehicle)
     terrains = {n: get(n) for n in dict.fromkeys([*(known or {}), *(s.terrain for s in route.segments)])}
     viol: list[dict[str, Any]] = []
     excess: dict[str, float] = {}
     points, spacing, tspace, T, E = 0, 0.0, 0.0, 0.0, 0.0
     peak = {"left": -math.inf, "right": -math.inf}
-    for k, leg in enumerate(legs):
-        if not isinstance(leg, Mapping) or leg.get("kind") not in ("run", "turn-in-place"):
-            raise InputError(f"{src}: leg {k}: expected an object of kind run or turn-in-place")
-        if leg["kind"] == "run":
+    for dl in driven_legs(route, legs, source=src):
+        k, leg = dl.index, dl.result
+        if not dl.is_turn:
             if not isinstance(leg.get("profile"), Mapping):
                 raise InputError(f"{src}: leg {k}: no 'profile' object")
-            res = check_profile_data(leg["profile"], f"{src}: leg {k}", vehicle, terrain, known=terrains, tmap=tmap, law=law, spacing_m=spacing_m)
-            rev = bool(leg.get("reverse"))
+            res = check_profile_data(leg["profile"], f"{src}: leg {k}", vehicle, terrain, known=terrains, tmap=tmap, law=law, spacing_m=spacing_m, robot=robot)
             pl, pr_ = float(np.max(res.left.P)), float(np.max(res.right.P))
-            if rev:
+            if dl.reverse:  # driven backwards: the profile's left motor is the vehicle's right one
                 pl, pr_ = pr_, pl
             points, spacing, T, E = points + res.points, max(spacing, res.spacing_m), T + res.time_s, E + res.energy_j
             merge_excess(excess, res.max_excess_pct)
             found = [dict(violation_dict(v), at_s_m=v.at, leg=k) for v in res.violations]
         else:
-            seg = next(turns, None)
-            if seg is None:
-                raise InputError(f"{src}: leg {k}: a turn in place the route does not have")
-            ev = evaluate_turn(seg, vehicle, terrains, tmap, law=law)
+            ev = evaluate_turn(dl.leg, vehicle, terrains, tmap, law=law, robot=robot)  # type: ignore[arg-type]
             pl, pr_ = ev.peak_power_w["left"], ev.peak_power_w["right"]
             points, tspace, T, E = points + ev.points, max(tspace, ev.turn_spacing_rad), T + ev.time_s, E + ev.energy_j
             merge_excess(excess, ev.max_excess_pct)
@@ -469,30 +517,34 @@ def check_route_profile_data(data: Mapping[str, Any], src: str, vehicle: Vehicle
             "verified": {"points": points, "spacing_m": spacing, "turn_spacing_rad": tspace, "max_excess_pct": excess, "energy_j": E, "time_s": T},
             "duration_s": T, "energy_j": E, "peak_power_w": peak,
             "notes": ["each run checked on its continuous path, v^2 linear in s between the profile's nodes; each turn in place at its planned yaw rate",
-                      "grade from the map" if tmap is not None else "grade as stored with each path"]}
+                      "grade from the map" if tmap is not None else "grade as stored with each path"] + _robot_notes(robot)}
 
 
 def _check_turn_segment(seg: Mapping[str, Any], where: str, k: int, vehicle: Vehicle, get: Any, tmap: Any, law: str,
-                        peak: dict[str, float]) -> tuple[int, list[dict[str, Any]]]:
-    """A plan's turn in place checked (``route.evaluate_turn``): its points and violations;
-    ``peak`` updated in place."""
+                        peak: dict[str, float], robot: Any = None) -> tuple[Any, list[dict[str, Any]]]:
+    """A plan's turn in place checked (``route.evaluate_turn``): its evaluation and
+    violations; ``peak`` updated in place."""
     from .route import evaluate_turn, segment_from_dict
 
     tseg = segment_from_dict(seg, where)
     terrains = {t.name: get(t.name) for t in tmap.terrains} if tmap is not None else {}
-    ev = evaluate_turn(tseg, vehicle, {**terrains, tseg.terrain: get(tseg.terrain)}, tmap, law=law)
+    ev = evaluate_turn(tseg, vehicle, {**terrains, tseg.terrain: get(tseg.terrain)}, tmap, law=law, robot=robot)
     peak["left"], peak["right"] = max(peak["left"], ev.peak_power_w["left"]), max(peak["right"], ev.peak_power_w["right"])
-    return ev.points, [dict(violation_dict(v), segment=k, at_heading_change_rad=v.at) for v in ev.violations]
+    return ev, [dict(violation_dict(v), segment=k, at_heading_change_rad=v.at) for v in ev.violations]
 
 
 def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain: Terrain, *, known: Mapping[str, Terrain] | None = None,
-                    tmap: Any = None, law: str = "exponential", spacing_m: float = DENSE_SPACING_M) -> dict[str, Any]:
+                    tmap: Any = None, law: str = "exponential", spacing_m: float = DENSE_SPACING_M, robot: Any = None) -> dict[str, Any]:
     """A ``skidsteer plan --json`` output checked as planned.
 
-    Each segment steady at its planned speed, every ``spacing_m`` along it, with the map's
-    grade and terrain at each point when ``tmap`` is given (else the segment's), both ends of
-    each segment included. Each turn in place is checked at its planned yaw rate every 0.01
-    rad of heading, with the map's grade along the heading (``route.evaluate_turn``).
+    Each segment steady at its planned speed (its sign the direction of travel), every
+    ``spacing_m`` along it, with the map's grade and terrain at each point when ``tmap`` is
+    given (else the segment's), both ends of each segment included; a grade beyond the
+    traction of the terrain under it (``limits.traction_violations``, the planner's rule) is
+    a violation. Each turn in place is checked at its planned yaw rate every 0.01 rad of
+    heading, with the map's grade along the heading (``route.evaluate_turn``). Speed changes
+    between segments are instantaneous, as the plan states: the energy is each segment's
+    steady power (trapezoid over its points) times its time, plus the turns'.
 
     Parameters
     ----------
@@ -506,13 +558,16 @@ def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain
     law : str
     spacing_m : float
         Spacing of the checked points along each segment [m].
+    robot : RobotModel, optional
+        The calibrated robot every segment and turn is evaluated with (its values already
+        in ``vehicle`` and ``known``: ``assessment.robot_on_map``).
 
     Returns
     -------
     dict
         The ``check --json`` object of a plan: ``kind``, ``source``, ``feasible``,
         ``violations`` (with ``segment``), ``segments_checked``, ``checked``,
-        ``peak_power_w``, ``notes``.
+        ``peak_power_w``, ``energy_j`` [J], ``duration_s`` [s], ``notes``.
     """
     from . import paths as pp
 
@@ -522,9 +577,12 @@ def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain
     if not segs:
         raise InputError(f"{src}: the plan has no segments: nothing to check")
     get = _terrain_lookup(known or {}, terrain, vehicle)
+    fx = tuple(robot.drawing_effects) if robot is not None else ()
+    fx_values = dict(robot.values) if robot is not None else None
     viol: list[dict[str, Any]] = []
     notes: list[str] = []
     s0, checked, points, turns, peak = 0.0, 0, 0, 0, {"left": -math.inf, "right": -math.inf}
+    energy, duration = 0.0, 0.0
     for k, seg in enumerate(segs):
         where = f"{src}: segment {k}"
         if not isinstance(seg, Mapping):
@@ -533,8 +591,9 @@ def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain
         if length < 0:
             raise InputError(f"{where}: length {length:g} m is negative")
         if pp.is_turn_in_place(seg):  # at its yaw rate, every 0.01 rad of heading, with the map's grade along the heading
-            n_pts, found = _check_turn_segment(seg, where, k, vehicle, get, tmap, law, peak)
-            checked, points, turns = checked + 1, points + n_pts, turns + 1
+            ev, found = _check_turn_segment(seg, where, k, vehicle, get, tmap, law, peak, robot)
+            checked, points, turns = checked + 1, points + ev.points, turns + 1
+            energy, duration = energy + ev.energy_j, duration + ev.time_s
             viol += found
             continue
         if length == 0:
@@ -551,9 +610,12 @@ def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain
         sp = pp._first(seg, ("speed_mps", "speed", "v_mps"))
         if sp is None:
             raise InputError(f"{where}: no speed_mps: a plan segment is checked at its planned speed")
-        speed = abs(pp._number(sp, f"{where}: speed_mps"))
+        signed = pp._number(sp, f"{where}: speed_mps")
+        speed = abs(signed)
         if speed == 0:
             raise InputError(f"{where}: speed 0 m/s on a {length:g} m segment: it never gets there")
+        if pp.is_reverse(seg):
+            signed = -speed
         tname = str(seg.get("terrain", terrain.name))
         n = max(1, int(math.ceil(length / spacing_m)))
         u = np.arange(n + 1) / n * length  # equal parts, both ends included (a limit at an end must not fall between points)
@@ -563,8 +625,11 @@ def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain
             from .dubins import propagate
 
             x0 = (pp._number(st0.get("x", 0.0), f"{where}: start x"), pp._number(st0.get("y", 0.0), f"{where}: start y"), pp._number(st0.get("heading", 0.0), f"{where}: start heading"))
-            curv = kap if kap is not None else kc_cmd / get(tname).alpha
-            poses = np.array([propagate(x0, curv, float(d)) for d in u])
+            rev = signed < 0  # driven backwards: the ground track runs along heading + pi, its curvature the travel's
+            curv = kap if kap is not None else (-1.0 if rev else 1.0) * kc_cmd / get(tname).alpha
+            poses = np.array([propagate((x0[0], x0[1], x0[2] + (math.pi if rev else 0.0)), curv, float(d)) for d in u])
+            if rev:
+                poses[:, 2] -= math.pi
             pitch = np.asarray(tmap.pitch(poses[:, 0], poses[:, 1], poses[:, 2]), float)
             names = [tmap.terrains[int(i)].name for i in np.asarray(tmap.terrain_index(poses[:, 0], poses[:, 1])).ravel()]
         else:
@@ -575,17 +640,24 @@ def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain
         checked += 1
         points += n
         arr = np.array(names, dtype=object)
+        drawn = np.empty(n)
         for name in dict.fromkeys(names):
             tr = get(name)
             sel = arr == name
-            kc = kc_cmd if kc_cmd is not None else tr.alpha * kap
+            kc = kc_cmd if kc_cmd is not None else tr.alpha * kap * (-1.0 if signed < 0 else 1.0)  # the command in the vehicle's frame
             rc = math.inf if kc == 0 else 1.0 / kc
-            st = steady_state(vehicle, tr, speed, np.full(int(sel.sum()), rc), pitch=pitch[sel], law=law)  # type: ignore[arg-type]
+            st = steady_state(vehicle, tr, signed, np.full(int(sel.sum()), rc), pitch=pitch[sel], law=law, effects=fx, values=fx_values)  # type: ignore[arg-type]
+            drawn[sel] = np.asarray(PW.total_power(st.left.P, st.right.P, vehicle), float)
             peak["left"], peak["right"] = max(peak["left"], float(np.max(st.left.P))), max(peak["right"], float(np.max(st.right.P)))
             for v in check_limits(st.left, st.right, vehicle, at=s0 + u[sel], roles=roles_from_speeds(st.left.omega, st.right.omega)):
                 d = violation_dict(v)
                 d["segment"] = k
                 viol.append(d)
+        for v in traction_violations(pitch, [get(nm) for nm in names], at=s0 + u):
+            viol.append(dict(violation_dict(v), segment=k))
+        dt = length / speed
+        energy += float(np.sum(0.5 * (drawn[1:] + drawn[:-1]))) / (n - 1) * dt
+        duration += dt
         s0 += length
     if checked == 0:
         raise InputError(f"{src}: no segment with a length and a speed: nothing to check")
@@ -593,9 +665,12 @@ def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain
         raise InputError(f"{src}: the segments add up to {s0:g} m (< {pp.MIN_LENGTH_M:g} m): nothing to check")
     notes.append("each segment checked as a steady arc at its planned speed" + (", with the map's grade and terrain" if tmap is not None else ", with the segment's grade")
                  + (f"; {turns} turn(s) in place checked at their planned yaw rate every 0.01 rad of heading" if turns else "")
-                 + "; speed changes between segments are not timed in a plan (profile it with `skidsteer profile` to check them)")
+                 + "; speed changes between segments are instantaneous, as planned (energy_j is the steady segments' and turns'; "
+                 "profile it with `skidsteer profile` to time them)")
+    notes += _robot_notes(robot)
     return {"kind": "plan", "source": src, "feasible": not viol, "violations": viol, "segments_checked": checked,
-            "checked": {"points": points, "spacing_m": spacing_m, "along": "arc length"}, "peak_power_w": peak, "notes": notes}
+            "checked": {"points": points, "spacing_m": spacing_m, "along": "arc length"}, "peak_power_w": peak,
+            "energy_j": energy, "duration_s": duration, "notes": notes}
 
 
 __all__ = [

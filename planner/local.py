@@ -30,6 +30,7 @@ import numpy as np
 from skidsteer.model import power as PW
 from skidsteer.model.dynamics import gravity_torques
 from skidsteer.model.errors import InputError
+from skidsteer.model.limits import traction_grade
 from skidsteer.model.kinematics import arc_pose, wheel_speeds_from_curvature
 from skidsteer.model.params import G
 from skidsteer.model.steady import turn_in_place_wheel_speeds
@@ -818,9 +819,8 @@ class EdgeTables:
         """The steepest grade [-] (uphill or downhill) the tables must hold, at most the map's.
 
         A grade is drivable when it is within the traction limit of some terrain of the map,
-        ``tan p <= mu + c_rr`` (downhill, the least strict direction: beyond it the ground's
-        friction cannot hold the vehicle on the slope, whatever the motors do; the steady
-        model's gravity is a torque load and has no such limit of its own), and some piece
+        ``tan p <= mu + c_rr`` (``model.limits.traction_grade``, the rule ``check`` applies to
+        the terrain under each point), and some piece
         (any terrain, curvature, direction, or a turn in place) is drivable there at some
         speed within every motor limit. The result is the steepest drivable grade plus one
         scan step: the tables' edge rows, which then stand for every steeper grade, are
@@ -839,7 +839,7 @@ class EdgeTables:
         p_map = float(model.map.max_slope) if model.map.has_elevation else 0.0
         if p_map <= 0.0:
             return 0.0
-        g_traction = max(t.mu + t.c_rr for t in model.map.terrains)
+        g_traction = max(traction_grade(t) for t in model.map.terrains)  # the one traction rule (check applies it per terrain)
         p_lim = min(p_map, math.atan(g_traction))
         pitch = np.linspace(-p_lim, p_lim, cls.N_PITCH_SCAN)
         ok = np.zeros(len(pitch), bool)

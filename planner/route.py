@@ -19,7 +19,7 @@ import numpy as np
 from skidsteer.model import params as P
 from skidsteer.model import power as PW
 from skidsteer.model.errors import InputError
-from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, side_margins
+from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, side_margins, traction_violations
 from skidsteer.model.steady import turn_in_place
 
 from .arcs import VERIFY_DPSI_RAD
@@ -366,6 +366,81 @@ class Route:
 
 
 @dataclass(frozen=True)
+class DrivenLeg:
+    """One leg of a route as driven, paired with what was computed for it.
+
+    Attributes
+    ----------
+    index : int
+        The leg's position in ``Route.legs()``.
+    leg : RouteRun or Segment
+        The run, or the turn-in-place segment.
+    result : Any
+        What was computed for the leg: a run's profile (``ProfileResult`` or its JSON), a
+        turn's ``TurnEvaluation`` (or its JSON).
+    """
+
+    index: int
+    leg: "RouteRun | Segment"
+    result: Any
+
+    @property
+    def is_turn(self) -> bool:
+        """A turn in place (else a run)."""
+        return not isinstance(self.leg, RouteRun)
+
+    @property
+    def reverse(self) -> bool:
+        """A run driven backwards (its profile's left motor is the vehicle's right one)."""
+        return isinstance(self.leg, RouteRun) and self.leg.reverse
+
+
+def _is_turn_result(x: Any) -> bool:
+    """Whether a leg's result is a turn in place's (a ``TurnEvaluation`` or its JSON)."""
+    if isinstance(x, Mapping):
+        return x.get("kind") == "turn-in-place"
+    return isinstance(x, TurnEvaluation)
+
+
+def driven_legs(route: "Route", results: Sequence[Any], *, source: str = "route") -> tuple[DrivenLeg, ...]:
+    """The route's legs (``Route.legs()``: runs and turns in place, in order) paired with their results.
+
+    The one walk over a driven route's legs: ``RouteProfile``, the route files
+    (``route_export``), the assessment's samples and ``check`` of a profiled route all
+    take each run with its profile and each turn in place with its evaluation from here.
+
+    Parameters
+    ----------
+    route : Route
+    results : sequence
+        One per leg, in order (fewer: a route profile that stopped at a failed run): a
+        run's profile (``ProfileResult``, or a JSON object of kind ``run``), a turn's
+        ``TurnEvaluation`` (or a JSON object of kind ``turn-in-place``).
+    source : str
+        Named in errors.
+
+    Returns
+    -------
+    tuple of DrivenLeg
+
+    Raises
+    ------
+    InputError
+        More results than legs, or a result whose kind is not its leg's.
+    """
+    legs = route.legs()
+    if len(results) > len(legs):
+        raise InputError(f"{source}: {len(results)} legs but the route has {len(legs)} (runs and turns in place)")
+    out = []
+    for k, (leg, res) in enumerate(zip(legs, results)):
+        turn = not isinstance(leg, RouteRun)
+        if _is_turn_result(res) != turn:
+            raise InputError(f"{source}: leg {k}: " + ("a turn in place the route does not have" if not turn else "a run where the route turns in place"))
+        out.append(DrivenLeg(k, leg, res))
+    return tuple(out)
+
+
+@dataclass(frozen=True)
 class TurnEvaluation:
     """A turn in place evaluated with the exact model at its yaw rate.
 
@@ -431,12 +506,22 @@ def max_excess_pct(left: PW.MotorState, right: PW.MotorState, vehicle: P.Vehicle
     return out
 
 
+def _robot_effects(robot: Any) -> tuple[tuple[Any, ...], Mapping[str, float] | None]:
+    """A calibrated robot's effects that draw power and their values (none without a robot)."""
+    if robot is None:
+        return (), None
+    return tuple(robot.drawing_effects), dict(robot.values)
+
+
 def evaluate_turn(seg: Segment, vehicle: P.Vehicle, terrains: Mapping[str, P.Terrain], tmap: Any = None, *,
-                  dpsi: float = VERIFY_DPSI_RAD, law: str = "exponential") -> TurnEvaluation:
+                  dpsi: float = VERIFY_DPSI_RAD, law: str = "exponential", robot: Any = None) -> TurnEvaluation:
     """A turn in place at its yaw rate, every ``dpsi`` of heading (both ends included).
 
     With the map's grade along the heading and terrain at the turn's point when ``tmap`` is
-    given, else the segment's.
+    given, else the segment's. With ``robot`` (a calibrated ``RobotModel``) the motors' states
+    are the robot's: every effect that draws power (``robot.steady_wheels``), as the planner
+    and ``check`` evaluate a run. A grade beyond the terrain's traction limit
+    (``limits.traction_violations``) is a violation too.
 
     Parameters
     ----------
@@ -450,6 +535,8 @@ def evaluate_turn(seg: Segment, vehicle: P.Vehicle, terrains: Mapping[str, P.Ter
         Largest heading step [rad].
     law : str
         Friction law.
+    robot : RobotModel, optional
+        The calibrated robot (its drawing effects and their values).
 
     Returns
     -------
@@ -470,16 +557,18 @@ def evaluate_turn(seg: Segment, vehicle: P.Vehicle, terrains: Mapping[str, P.Ter
         pitch, name = np.full(n + 1, seg.pitch_rad), seg.terrain
     if name not in terrains:
         raise InputError(f"turn in place at ({x:g}, {y:g}): terrain {name!r} is unknown (known: {', '.join(terrains)})")
-    st = turn_in_place(vehicle, terrains[name], np.full(n + 1, seg.yaw_rate_rps), pitch=pitch, law=law)  # type: ignore[arg-type]
+    fx, vals = _robot_effects(robot)
+    st = turn_in_place(vehicle, terrains[name], np.full(n + 1, seg.yaw_rate_rps), pitch=pitch, law=law, effects=fx, values=vals)  # type: ignore[arg-type]
     drawn = np.asarray(PW.total_power(st.left.P, st.right.P, vehicle), float)
     dt = abs(seg.angle_rad) / n / abs(seg.yaw_rate_rps)
     viol = check_limits(st.left, st.right, vehicle, at=np.abs(h - h0), roles=roles_from_speeds(st.left.omega, st.right.omega), rtol=1e-9)
+    viol = list(viol) + traction_violations(pitch, [terrains[name]] * (n + 1), at=np.abs(h - h0))
     return TurnEvaluation(n + 1, abs(seg.angle_rad) / n, h, pitch, st.left, st.right, float(np.sum(0.5 * (drawn[1:] + drawn[:-1])) * dt),
                           n * dt, max_excess_pct(st.left, st.right, vehicle), tuple(viol), seg.yaw_rate_rps)
 
 
 def fastest_turn_rate(seg: Segment, vehicle: P.Vehicle, terrains: Mapping[str, P.Terrain], tmap: Any = None, *, dpsi: float = VERIFY_DPSI_RAD,
-                      margin: float = 0.0, law: str = "exponential") -> float:
+                      margin: float = 0.0, law: str = "exponential", robot: Any = None) -> float:
     """The fastest yaw rate that keeps every limit through a turn in place (magnitude) [rad/s].
 
     The friction is rate-independent, so the turn's torques do not depend on its yaw rate and
@@ -498,6 +587,10 @@ def fastest_turn_rate(seg: Segment, vehicle: P.Vehicle, terrains: Mapping[str, P
     margin : float
         Fraction of every limit kept in reserve.
     law : str
+    robot : RobotModel, optional
+        The calibrated robot: its effects make the torques and currents depend on the rate,
+        so the fastest rate is found by bisection on :func:`evaluate_turn`'s limits (below
+        the chapter's affine bound, which the effects only lower or keep).
 
     Returns
     -------
@@ -509,9 +602,37 @@ def fastest_turn_rate(seg: Segment, vehicle: P.Vehicle, terrains: Mapping[str, P
     from skidsteer.model.limits import speed_interval
 
     unit = evaluate_turn(dc_replace(seg, yaw_rate_rps=math.copysign(1.0, seg.angle_rad)), vehicle, terrains, tmap, dpsi=dpsi, law=law)
+    if any(v.quantity == "grade" for v in unit.violations):
+        return math.nan  # beyond the tyres' traction at any rate
     lo, hi = speed_interval(vehicle, unit.left.omega, unit.right.omega, unit.left.tau, unit.right.tau, 1.0 - margin)
     w_lo, w_hi = float(np.max(lo)), float(np.min(hi))
-    return w_hi if w_hi >= w_lo and w_hi > 0 else math.nan
+    if not _robot_effects(robot)[0]:
+        return w_hi if w_hi >= w_lo and w_hi > 0 else math.nan
+
+    def ok(w: float) -> bool:
+        ev = evaluate_turn(dc_replace(seg, yaw_rate_rps=math.copysign(w, seg.angle_rad)), vehicle, terrains, tmap, dpsi=dpsi, law=law, robot=robot)
+        return max(ev.max_excess_pct.values(), default=-100.0) <= -100.0 * margin + 1e-9
+
+    # the effects' currents (a no-load current) add to the chapter's: scan down from its bound
+    top = w_hi if w_hi > 0 and math.isfinite(w_hi) else 10.0
+    hi_w, lo_w = top, None
+    for _ in range(40):
+        if ok(hi_w):
+            lo_w = hi_w
+            break
+        hi_w *= 0.5
+        if hi_w < 1e-4:
+            return math.nan
+    if lo_w is None:
+        return math.nan
+    hi_w = min(2.0 * lo_w, top) if lo_w < top else lo_w
+    if hi_w > lo_w and not ok(hi_w):
+        for _ in range(30):  # bisect between a feasible and an infeasible rate
+            mid = 0.5 * (lo_w + hi_w)
+            lo_w, hi_w = (mid, hi_w) if ok(mid) else (lo_w, mid)
+            if hi_w - lo_w <= 1e-6 * hi_w:
+                break
+    return lo_w
 
 
 def merge_excess(into: dict[str, float], more: Mapping[str, float | None]) -> dict[str, float]:
@@ -643,4 +764,4 @@ def load_route_input(arg: str, vehicle: str | None, terrain: str | None, params:
     return RouteInput(route, tmap, veh, terrains, tuple(notes))
 
 
-__all__ = ["Route", "RouteInput", "load_route_input", "is_reversed", "fastest_turn_rate", "RouteRun", "TurnEvaluation", "segment_from_dict", "segment_end", "evaluate_turn", "max_excess_pct", "merge_excess", "route_terrains"]
+__all__ = ["DrivenLeg", "driven_legs", "Route", "RouteInput", "load_route_input", "is_reversed", "fastest_turn_rate", "RouteRun", "TurnEvaluation", "segment_from_dict", "segment_end", "evaluate_turn", "max_excess_pct", "merge_excess", "route_terrains"]

@@ -13,7 +13,12 @@ Topics of ``route.mcap`` (one message each, ROS 2 CDR, MCAP storage), per route 
 - ``/route/LABEL/pose``: ``geometry_msgs/msg/PoseStamped``, one message per pose at its time;
 - ``/route/LABEL/state``: ``skidsteer_msgs/msg/RouteState`` (:data:`ROUTE_STATE_MSG`, its
   definition stored in the file), one per pose: speed, power per motor, energy drawn so far,
-  grade, for a plot over time.
+  grade, for a plot over time;
+- ``/route/LABEL/plan`` (a planned route only): ``std_msgs/msg/String``, the route as
+  planned in JSON (``scenario``, ``objective``, ``segments`` as ``skidsteer plan --json``
+  writes them), so ``check route.mcap`` checks the plan itself: its piecewise-constant
+  speeds change instantaneously between segments, as the plan states, where the poses'
+  speeds read as a trajectory would be steps of infinite acceleration.
 
 Every message is logged at its header stamp; the start time is the writer's
 ``start_time_ns`` (``--start-time``; default: when the file is written).
@@ -64,6 +69,9 @@ class TimedRoute:
         Power each motor supplies at the pose [W] (empty: not known).
     energy_j : ndarray
         Energy drawn from the battery since the start [J] (empty: not known).
+    plan : mapping or None
+        The route as planned (``scenario``, ``objective``, ``segments``: the plan's JSON),
+        written as the ``/route/LABEL/plan`` topic; None for a profile.
     """
 
     label: str
@@ -78,6 +86,7 @@ class TimedRoute:
     power_left_w: np.ndarray = field(default_factory=lambda: np.zeros(0))
     power_right_w: np.ndarray = field(default_factory=lambda: np.zeros(0))
     energy_j: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    plan: Mapping[str, Any] | None = None
 
 
 def route_from_plan(result: Any, tmap: Any) -> TimedRoute:
@@ -123,8 +132,12 @@ def route_from_plan(result: Any, tmap: Any) -> TimedRoute:
         t = np.concatenate([[0.0], np.cumsum(_pose_dt(s, heading, v, yaw))])
         energy = np.zeros(0)
     pl, pr = np.asarray(ex.P_l, float), np.asarray(ex.P_r, float)
+    from skidsteer.model.reporting import jsonable
+
+    plan = jsonable({"kind": "plan", "scenario": result.map_name, "objective": result.objective, "energy_j": float(ex.energy_j),
+                     "time_s": float(ex.time_s), "length_m": float(ex.length_m), "segments": [sg.to_dict() for sg in result.segments]})
     return TimedRoute(result.objective, t, x, y, z, heading, pitch, v, props,
-                      np.concatenate([pl[:1], pl, pl[-1:]]), np.concatenate([pr[:1], pr, pr[-1:]]), energy)
+                      np.concatenate([pl[:1], pl, pl[-1:]]), np.concatenate([pr[:1], pr, pr[-1:]]), energy, plan)
 
 
 def _exact_pose_times(ex: Any, speeds: Sequence[float]) -> tuple[np.ndarray, np.ndarray] | None:
@@ -398,6 +411,9 @@ def write_route_mcap(path: str | Path, routes: Sequence[TimedRoute], frame_id: s
                     w.write(c2, ns[0], ts.serialize_cdr(sp, c2.msgtype))
                     c3 = w.add_connection(f"/route/{r.label}/pose", "geometry_msgs/msg/PoseStamped", typestore=ts)
                     c4 = w.add_connection(f"/route/{r.label}/state", ROUTE_STATE_TYPE, typestore=ts)
+                    if r.plan is not None:  # the route as planned, for `check route.mcap`
+                        c5 = w.add_connection(f"/route/{r.label}/plan", "std_msgs/msg/String", typestore=ts)
+                        w.write(c5, ns[0], ts.serialize_cdr(T["std_msgs/msg/String"](data=json.dumps(r.plan, allow_nan=False)), c5.msgtype))
                     for k in range(r.t.size):
                         w.write(c3, ns[k], ts.serialize_cdr(poses[k], c3.msgtype))
                         st = State(header=Header(stamp=stamp(ns[k]), frame_id=frame_id), speed_mps=float(r.speed[k]),

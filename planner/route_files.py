@@ -153,6 +153,54 @@ def _from_bag(p: Path, sel: str | None) -> RouteTrack:
     return RouteTrack(f"{p}@{topic}", t, x, y, heading, pitch)
 
 
+PLAN_TYPE = "std_msgs/msg/String"
+
+
+def read_route_plan(path: str | Path) -> dict[str, Any] | None:
+    """The route as planned that a ``route.mcap`` carries beside its Path (``/route/LABEL/plan``).
+
+    ``skidsteer plan --out`` writes the plan's JSON (``scenario``, ``objective``,
+    ``segments``) in that topic (``route_export``), so the route can be checked as planned.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file, optionally ``@TOPIC`` (the Path topic).
+
+    Returns
+    -------
+    dict or None
+        The plan's JSON; None for a GeoJSON file, or a bag whose chosen Path topic has no
+        plan topic beside it (a profile's route, another tool's path).
+
+    Raises
+    ------
+    InputError
+        A plan topic that is not the JSON of a plan.
+    """
+    p, sel = _split(path)
+    if p.name.lower().endswith((".geojson", ".local.json")) or not p.exists():
+        return None
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    topic = _choose(p, _path_topics(p), sel, f"{PATH_TYPE} topic")
+    with AnyReader([p], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as r:
+        conns = [c for c in r.connections if c.topic == f"{topic}/plan" and c.msgtype == PLAN_TYPE]
+        if not conns:
+            return None
+        last = None
+        for c, _, raw in r.messages(connections=conns):
+            last = r.deserialize(raw, c.msgtype)
+    try:
+        data = json.loads(last.data) if last is not None else None
+    except ValueError as e:
+        raise InputError(f"{p}@{topic}/plan: not the JSON of a plan ({e})") from None
+    if not isinstance(data, dict) or not isinstance(data.get("segments"), list):
+        raise InputError(f"{p}@{topic}/plan: not the JSON of a plan (no 'segments' list)")
+    return data
+
+
 def _from_geojson(p: Path, sel: str | None) -> RouteTrack:
     try:
         d = json.loads(p.read_text(encoding="utf-8"))
@@ -246,4 +294,4 @@ def route_ground_path(track: RouteTrack, terrain: str = "vinyl") -> Any:
     return replace(gp, pitch_s=s * (gp.length / s[-1]), pitch_values=np.asarray(pitch, float), notes=tuple(gp.notes) + tuple(notes))
 
 
-__all__ = ["RouteTrack", "is_route_file", "read_route", "route_ground_path", "PATH_TYPE"]
+__all__ = ["RouteTrack", "is_route_file", "read_route", "read_route_plan", "PLAN_TYPE", "route_ground_path", "PATH_TYPE"]

@@ -393,14 +393,31 @@ def _sampled_poses(src: str, d: Mapping[str, Any], vehicle: Vehicle, terrain: Te
     return out[0], out[1], (out[2] if h is not None else None), notes
 
 
-def _profile(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain: Terrain, law: str) -> tuple[Any, Trajectory]:
+def _map_and_robot(data: Mapping[str, Any], vehicle: Vehicle, robot: Any) -> tuple[Any, Vehicle, Any, list[str]]:
+    """The map a plan's or profile's JSON names, loaded with the checked vehicle's terrain
+    values, and the calibrated robot on it (``assessment.robot_on_map``): the map's zones of
+    the calibrated terrain with the fitted values, as ``plan`` and ``profile`` had them."""
+    from skidsteer.model.params import available
+
+    from .paths import scenario_map
+
+    tmap = scenario_map(data.get("scenario"), vehicle=vehicle.name if vehicle.name in available("vehicles") else None)
+    if robot is None:
+        return tmap, vehicle, None, []
+    from .assessment import robot_on_map
+
+    tmap, robot, notes = robot_on_map(robot, tmap)
+    return tmap, robot.vehicle, robot, notes
+
+
+def _profile(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain: Terrain, law: str, robot: Any = None) -> tuple[Any, Trajectory]:
     from dataclasses import replace
 
     from . import paths as pp
 
-    tmap = pp.scenario_map(data.get("scenario"))  # the map's terrains and grade along the path
+    tmap, vehicle, robot, _ = _map_and_robot(data, vehicle, robot)  # the map's terrains and grade along the path
     known = map_terrains(tmap)
-    res = K.check_profile_data(data, src, vehicle, terrain, known=known, tmap=tmap, law=law)
+    res = K.check_profile_data(data, src, vehicle, terrain, known=known, tmap=tmap, law=law, robot=robot)
     # the same path as the check's, for the grade and terrain at each checked point
     path = pp.path_from_dict(data["path"], src, terrain.name)
     if tmap is not None:
@@ -415,7 +432,7 @@ def _profile(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain: Terra
 
 
 def check_file(path: str | Path, vehicle: Vehicle, terrain: Terrain, *, pitch: float = 0.0, law: str = "exponential",
-               mapping: str | None = None, params: str | None = None) -> FileCheck:
+               mapping: str | None = None, params: str | None = None, robot: Any = None) -> FileCheck:
     """Feasibility of the trajectory in a file (see the module's formats).
 
     Parameters
@@ -433,6 +450,11 @@ def check_file(path: str | Path, vehicle: Vehicle, terrain: Terrain, *, pitch: f
         Topic mapping (name or TOML file) for a ROS bag.
     params : str, optional
         A fit's parameter file: the checked trajectory is assessed against its calibration.
+    robot : RobotModel, optional
+        The calibrated robot (``model.robot.robot_from_params_file``): a plan, a profile and
+        a profiled route (and a ``route.mcap`` that carries its plan) are evaluated with it,
+        its fitted terrain values on the map's zones of that terrain, every effect that
+        draws power in the torques, currents, limits and energy, as the planner has them.
 
     Returns
     -------
@@ -444,7 +466,15 @@ def check_file(path: str | Path, vehicle: Vehicle, terrain: Terrain, *, pitch: f
 
     from .route_files import is_route_file
 
-    if mapping is None and is_route_file(path):  # a route file: its poses, timed
+    if mapping is None and is_route_file(path):  # a route file: the plan it carries, else its poses, timed
+        from .route_files import read_route_plan
+
+        planned = read_route_plan(path)
+        if planned is not None:  # the route as planned (route.mcap of `plan`): checked as the plan's JSON is
+            tmap, veh, rb, notes = _map_and_robot(planned, vehicle, robot)
+            report = K.check_plan_data(planned, str(path), veh, terrain, known=map_terrains(tmap), tmap=tmap, law=law, robot=rb)
+            report["notes"] = ["the route as planned, read from the file's plan topic"] + list(report["notes"]) + notes
+            return FileCheck("plan", str(path), report)
         kind, (res, tr) = "route", _route(path, vehicle, terrain, law)
         return FileCheck(kind, str(path), res, tr, assess_trajectory(params, tr, vehicle, law=law) if params else None)
     path = Path(path)
@@ -457,20 +487,18 @@ def check_file(path: str | Path, vehicle: Vehicle, terrain: Terrain, *, pitch: f
         if not isinstance(data, Mapping):
             raise InputError(f"{path}: expected a JSON object")
         if data.get("kind") == "route-profile":  # `skidsteer profile PLAN.json --json`: leg by leg
-            from .paths import scenario_map
-
-            tmap = scenario_map(data.get("scenario"))
-            report = K.check_route_profile_data(data, str(path), vehicle, terrain, known=map_terrains(tmap), tmap=tmap, law=law)
+            tmap, veh, rb, notes = _map_and_robot(data, vehicle, robot)
+            report = K.check_route_profile_data(data, str(path), veh, terrain, known=map_terrains(tmap), tmap=tmap, law=law, robot=rb)
+            report["notes"] = list(report["notes"]) + notes
             return FileCheck("route-profile", str(path), report)
         if "segments" in data and "profile" not in data:
-            from .paths import scenario_map
-
-            tmap = scenario_map(data.get("scenario"))
-            report = K.check_plan_data(data, str(path), vehicle, terrain, known=map_terrains(tmap), tmap=tmap, law=law)
+            tmap, veh, rb, notes = _map_and_robot(data, vehicle, robot)
+            report = K.check_plan_data(data, str(path), veh, terrain, known=map_terrains(tmap), tmap=tmap, law=law, robot=rb)
+            report["notes"] = list(report["notes"]) + notes
             return FileCheck("plan", str(path), report)
         if "profile" not in data:
             raise InputError(f"{path}: JSON with neither 'segments' (a plan) nor 'profile' (a profile): nothing to check")
-        kind, (res, tr) = "profile", _profile(data, str(path), vehicle, terrain, law)
+        kind, (res, tr) = "profile", _profile(data, str(path), vehicle, terrain, law, robot)
     else:
         kind, (res, tr) = "trajectory", _table(path, vehicle, terrain, pitch, law, mapping)
     assessment = assess_trajectory(params, tr, vehicle, law=law) if params else None

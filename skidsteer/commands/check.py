@@ -161,12 +161,19 @@ def run(args: argparse.Namespace) -> int:
         return 0 if report["feasible"] else 1
     if args.speed is not None or args.radius is not None:
         raise InputError("give either FILE or --speed/--radius, not both")
-    fc = check_file(args.file, vehicle, terrain, pitch=args.pitch, law=args.friction, mapping=args.mapping, params=args.params)
+    robot = None
+    if args.params:  # the calibrated robot: plans, profiles and routes are evaluated with it, as planned
+        from skidsteer.model.robot import robot_from_params_file
+
+        robot = robot_from_params_file(args.params, vehicle, [terrain], law=args.friction)
+    fc = check_file(args.file, vehicle, terrain, pitch=args.pitch, law=args.friction, mapping=args.mapping, params=args.params, robot=robot)
     report = fc.to_dict()
     if fc.kind == "plan":
         C.refuse_out(args, f"{fc.source} is a plan checked as steady arcs, which has no plot; --out DIR applies to a log, table or profile")
         ck = report["checked"]
+        pk = report["peak_power_w"]
         lines = [f"{fc.source}: plan with {report['segments_checked']} segments checked as steady arcs at {ck['points']} points (every {1e3 * ck['spacing_m']:.0f} mm)",
+                 f"  duration {report['duration_s']:.3f} s, energy {report['energy_j']:.2f} J, peak power left {pk['left']:.2f} W, right {pk['right']:.2f} W",
                  "FEASIBLE" if fc.feasible else "INFEASIBLE"] + [_fmt_violation(v, False) for v in report["violations"]] + [f"notes: {'; '.join(report['notes'])}"]
         if args.params:
             lines.append("coverage: not assessed for a plan checked as steady arcs (check its `skidsteer profile` output for coverage and an energy interval)")

@@ -79,6 +79,8 @@ def run(args: argparse.Namespace) -> int:
     from skidsteer.model.robot import params_vehicle
 
     vname, notes = params_vehicle(args.vehicle, args.params, tmap.vehicle_name)
+    if args.vehicle is None and vname != tmap.vehicle_name:  # the parameter file's vehicle: the map's terrains take its values
+        tmap = load_map(args.scenario, vehicle=vname)
     veh = P.vehicle(vname)
     if veh.name != P.vehicle(tmap.vehicle_name).name:
         notes.append(f"map {tmap.name!r} was made for vehicle {tmap.vehicle_name!r}; planning with {veh.name!r}")
