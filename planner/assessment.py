@@ -495,18 +495,18 @@ def route_profile_trajectory(rp: Any) -> Trajectory:
     Trajectory
         With the route's total energy [J].
     """
-    from .profile import ProfileResult
+    from .route import driven_legs
 
     t0, parts = 0.0, []
-    turns = iter(s for s in rp.route.segments if s.kind == "turn-in-place")
-    for leg, rev in zip(rp.legs, rp.reverse):
-        if isinstance(leg, ProfileResult):
+    for dl in driven_legs(rp.route, rp.legs):
+        leg, rev = dl.result, dl.reverse
+        if not dl.is_turn:
             tr = profile_trajectory(leg)
             wl, wr = (-tr.omega_r, -tr.omega_l) if rev else (tr.omega_l, tr.omega_r)
             parts.append((tr.t + t0, wl, wr, -tr.pitch if rev else tr.pitch, tr.terrains))
             t0 += float(leg.total_time_s)
         else:
-            seg = next(turns)
+            seg = dl.leg
             # the turn's terrain as the runs have it (the vehicle's values; a route starting with a turn too)
             terr = rp.runs[0].problem.terrain(seg.terrain) if rp.runs else P.terrain(seg.terrain)
             parts.append((t0 + np.linspace(0.0, leg.time_s, leg.points), np.asarray(leg.left.omega, float), np.asarray(leg.right.omega, float), leg.pitch, [terr] * leg.points))
@@ -519,7 +519,48 @@ def route_profile_trajectory(rp: Any) -> Trajectory:
     return Trajectory(t, np.asarray(wl, float), np.asarray(wr, float), np.asarray(th, float), [terrs[int(j)] for j in k], float(rp.energy_j))
 
 
-def assess_route_profile(params_path: str, rp: Any) -> RouteAssessment:
+def route_profile_energy(rp: Any, robot: Any, tmap: Any = None) -> float:
+    """A profiled route's energy [J] with every effect of a calibrated robot that draws power.
+
+    Each run's profile re-evaluated densely on its path (``check.evaluate_path_motion`` with
+    the robot: the hard switches the profile's optimiser leaves out included), each turn in
+    place at its evaluated yaw rate (``route.evaluate_turn`` with the robot): what
+    ``check`` reports for the route profile's JSON.
+
+    Parameters
+    ----------
+    rp : RouteProfile
+        A route profile that solved.
+    robot : RobotModel
+    tmap : TerrainMap, optional
+        Its map (the grade along each turn's heading).
+
+    Returns
+    -------
+    float
+    """
+    from dataclasses import replace as dc_replace
+
+    from .check import evaluate_path_motion
+    from .route import driven_legs, evaluate_turn
+
+    total = 0.0
+    for dl in driven_legs(rp.route, rp.legs):
+        if dl.is_turn:
+            pb = rp.runs[0].problem if rp.runs else None
+            terr = {dl.leg.terrain: pb.terrain(dl.leg.terrain)} if pb is not None else dict(robot.terrains)
+            if tmap is not None:
+                terr.update({t.name: t for t in tmap.terrains})
+            ev = evaluate_turn(dc_replace(dl.leg, yaw_rate_rps=dl.result.yaw_rate_rps), robot.vehicle, terr, tmap, law=robot.law, robot=robot)
+            total += ev.energy_j
+        else:
+            res, pb = dl.result, dl.result.problem
+            terrains = {n: pb.terrain(n) for n in dict.fromkeys(pb.path.zone_terrain)}
+            total += evaluate_path_motion(pb.vehicle, terrains, pb.path, res.s, res.v, law=pb.law, robot=robot).energy_j
+    return float(total)
+
+
+def assess_route_profile(params_path: str, rp: Any, *, robot: Any = None, tmap: Any = None) -> RouteAssessment:
     """Coverage and energy interval of a profiled route under a fit's parameter file.
 
     Parameters
@@ -528,6 +569,12 @@ def assess_route_profile(params_path: str, rp: Any) -> RouteAssessment:
         The parameter file (``skidsteer fit --out``).
     rp : RouteProfile
         A route profile that solved.
+    robot : RobotModel, optional
+        The calibrated robot: the route's ``energy_with_effects_j`` is then its exact dense
+        re-evaluation with every effect that draws power (:func:`route_profile_energy`,
+        as ``check`` of the profile reports it), and the interval is about it.
+    tmap : TerrainMap, optional
+        The route's map.
 
     Returns
     -------
@@ -537,7 +584,11 @@ def assess_route_profile(params_path: str, rp: Any) -> RouteAssessment:
         why = f"the route was not profiled ({rp.status})"
         return RouteAssessment(CoverageStatus.NOT_COVERED, None, IntervalStatus.NOT_COVERED, math.nan, None, coverage_note=why, interval_notes=(why,))
     veh = rp.runs[0].problem.vehicle
-    return assess_trajectory(params_path, route_profile_trajectory(rp), veh, law=rp.runs[0].problem.law if rp.runs else "exponential")
+    tr = route_profile_trajectory(rp)
+    exact = robot is not None and bool(robot.drawing_effects)
+    if exact:
+        tr = replace(tr, energy_j=route_profile_energy(rp, robot, tmap))
+    return assess_trajectory(params_path, tr, veh, law=rp.runs[0].problem.law if rp.runs else "exponential", energy_has_effects=exact)
 
 
 def assess_profile(params_path: str, res: Any) -> RouteAssessment:
@@ -729,4 +780,4 @@ def robot_on_map(robot: Any, tmap: Any) -> tuple[Any, Any, list[str]]:
     return tmap, dc_replace(robot, terrains={t.name: t for t in tmap.terrains}), notes
 
 
-__all__ = ["robot_on_map", "Trajectory", "RouteAssessment", "distinct_samples", "assess_trajectory", "power_effects", "route_trajectory", "profile_trajectory", "route_profile_trajectory", "assess_profile", "assess_route_profile", "assess_arc", "map_with_params_file", "robot_for_map", "TERRAIN_KEYS"]
+__all__ = ["robot_on_map", "route_profile_energy", "Trajectory", "RouteAssessment", "distinct_samples", "assess_trajectory", "power_effects", "route_trajectory", "profile_trajectory", "route_profile_trajectory", "assess_profile", "assess_route_profile", "assess_arc", "map_with_params_file", "robot_for_map", "TERRAIN_KEYS"]

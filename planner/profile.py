@@ -1363,9 +1363,12 @@ class RouteProfile:
     @property
     def peak_power_w(self) -> dict[str, float | None]:
         """Largest power of each motor over the route, by the dense checks [W]."""
+        from .route import driven_legs
+
         peak = {"left": -math.inf, "right": -math.inf}
-        for x, rev in zip(self.legs, self.reverse):
-            if isinstance(x, ProfileResult):
+        for dl in driven_legs(self.route, self.legs):
+            x, rev = dl.result, dl.reverse
+            if not dl.is_turn:
                 chk = x.verification
                 pl = float(np.max(chk.left.P)) if chk is not None else float(np.max(x.P_l))
                 pr_ = float(np.max(chk.right.P)) if chk is not None else float(np.max(x.P_r))
@@ -1416,9 +1419,12 @@ class RouteProfile:
         ex = ", ".join(f"{k} {v:+.2f} %" for k, v in ver["max_excess_pct"].items() if k in ("power", "voltage", "current"))
         lines.append(f"verified     {ver['points']} points (runs every {1e3 * ver['spacing_m']:.1f} mm, turns every {ver['turn_spacing_rad']:.3f} rad) "
                      f"with the exact model: largest excess over each limit {ex}")
+        from .route import driven_legs
+
         k = 0
-        for leg, rev in zip(self.legs, self.reverse):
-            if isinstance(leg, ProfileResult):
+        for dl in driven_legs(self.route, self.legs):
+            leg, rev = dl.result, dl.reverse
+            if not dl.is_turn:
                 lines.append(f"  run {k}{' (reverse)' if rev else ''}: {leg.s[-1]:.3f} m, {leg.total_time_s:.3f} s, {leg.total_energy_J:.2f} J")
                 k += 1
             else:
@@ -1458,9 +1464,12 @@ class RouteProfile:
             + ", on the map's grade, verified every 5 mm (turns every 0.01 rad) with the exact model",
         }
         if legs:
+            from .route import driven_legs
+
             out = []
-            for x, rev in zip(self.legs, self.reverse):
-                if isinstance(x, ProfileResult):
+            for dl in driven_legs(self.route, self.legs):
+                x, rev = dl.result, dl.reverse
+                if not dl.is_turn:
                     out.append({"kind": "run", "reverse": rev, "length_m": float(x.s[-1]), "energy_j": x.total_energy_J, "time_s": x.total_time_s,
                                 "profile": x.to_dict(samples=samples)})
                 else:
@@ -1473,7 +1482,7 @@ class RouteProfile:
 
 def profile_route(route: Any, vehicle: P.Vehicle, *, tmap: Any = None, objective: str = "time", terrains: Mapping[str, P.Terrain] | None = None,
                   settings: Mapping[str, Any] | None = None, deadline_s: float | None = None, with_min_time: bool = False,
-                  transition_m: float | None = None) -> RouteProfile:
+                  transition_m: float | None = None, robot: Any = None) -> RouteProfile:
     """A planned route as a drivable trajectory: each run's speed profile from rest to rest, verified densely.
 
     A turn in place (length 0) and a change between forward and reverse are stops: the route
@@ -1509,6 +1518,10 @@ def profile_route(route: Any, vehicle: P.Vehicle, *, tmap: Any = None, objective
         Also report each run's minimum time.
     transition_m : float, optional
         Curvature ramp between a run's pieces [m].
+    robot : RobotModel, optional
+        The calibrated robot: each turn in place is evaluated with it (every effect that
+        draws power, as ``check`` and the planner have it; the runs take its smooth effects
+        through ``settings``).
 
     Returns
     -------
@@ -1533,15 +1546,15 @@ def profile_route(route: Any, vehicle: P.Vehicle, *, tmap: Any = None, objective
     turned: dict[int, Any] = {}
     for i, x in enumerate(legs):
         if not isinstance(x, RouteRun):
-            ev = evaluate_turn(x, vehicle, terr, tmap, law=law)
+            ev = evaluate_turn(x, vehicle, terr, tmap, law=law, robot=robot)
             if max(ev.max_excess_pct.values(), default=-100.0) > VERIFY_TOL_PCT:
                 # over a limit at its planned yaw rate (another model than the plan's): the
                 # fastest rate that holds them, as the profile of a run would slow down
-                w = fastest_turn_rate(x, vehicle, terr, tmap, law=law)
+                w = fastest_turn_rate(x, vehicle, terr, tmap, law=law, robot=robot)
                 if not math.isfinite(w):
                     return RouteProfile(route, obj, (), (), ProfileStatus.INFEASIBLE, f"the turn in place at ({x.start[0]:.2f}, {x.start[1]:.2f}) "
                                         f"of {math.degrees(x.angle_rad):+.1f} deg is infeasible at any yaw rate")
-                ev = evaluate_turn(replace(x, yaw_rate_rps=math.copysign(w, x.angle_rad)), vehicle, terr, tmap, law=law)
+                ev = evaluate_turn(replace(x, yaw_rate_rps=math.copysign(w, x.angle_rad)), vehicle, terr, tmap, law=law, robot=robot)
             turned[i] = ev
     turn_time = float(sum(ev.time_s for ev in turned.values()))
     if deadline_s is not None and len(runs) != 1:

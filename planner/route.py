@@ -691,6 +691,8 @@ class RouteInput:
     terrains : dict of str to Terrain
     notes : tuple of str
         What of a parameter file was applied.
+    robot : RobotModel or None
+        The calibrated robot of the parameter file on the map (None without one).
     """
 
     route: Route
@@ -698,6 +700,7 @@ class RouteInput:
     vehicle: P.Vehicle
     terrains: dict[str, P.Terrain]
     notes: tuple[str, ...] = ()
+    robot: Any = None
 
 
 def load_route_input(arg: str, vehicle: str | None, terrain: str | None, params: str | None = None, *, seed: int = 1, progress: Any = None) -> RouteInput | None:
@@ -748,20 +751,28 @@ def load_route_input(arg: str, vehicle: str | None, terrain: str | None, params:
         return None
     tmap = load_map(arg, vehicle=vehicle) if data is None else scenario_map(TF.path_scenario(arg), vehicle=vehicle)
     notes: list[str] = []
+    robot = None
     if tmap is not None:
         veh = P.vehicle(vehicle or tmap.vehicle_name)  # no vehicle given: the map's own
         if params:
-            tmap, veh, _, notes = map_with_params_file(tmap, veh, params, None)
+            from .assessment import robot_for_map
+
+            tmap, veh, cal, notes = map_with_params_file(tmap, veh, params, None)
+            robot = robot_for_map(params, tmap, veh, cal)
         terrains = TF.map_terrains(tmap)  # the map's terrains by one function (check finds them alike)
     else:
         veh = P.vehicle(vehicle or "pioneer3at")
         veh, terr = P.apply_params_file(veh, P.terrain(terrain or "vinyl", vehicle=veh), params)
         terrains = {terr.name: terr}
+        if params:
+            from skidsteer.model.robot import robot_from_params_file
+
+            robot = robot_from_params_file(params, veh, [terr])
     if data is None:
         route, tmap = plan_scenario_route(arg, veh, tmap=tmap, seed=seed, progress=progress)
     else:
         route = Route.from_dict(data, source=str(fs))
-    return RouteInput(route, tmap, veh, terrains, tuple(notes))
+    return RouteInput(route, tmap, veh, terrains, tuple(notes), robot)
 
 
 __all__ = ["DrivenLeg", "driven_legs", "Route", "RouteInput", "load_route_input", "is_reversed", "fastest_turn_rate", "RouteRun", "TurnEvaluation", "segment_from_dict", "segment_end", "evaluate_turn", "max_excess_pct", "merge_excess", "route_terrains"]

@@ -256,14 +256,14 @@ def route_from_route_profile(rp: Any, tmap: Any = None) -> TimedRoute:
     -------
     TimedRoute
     """
-    from .profile import ProfileResult
+    from .route import driven_legs
 
     t0 = e0 = 0.0
     keys = ("t", "x", "y", "heading", "pitch", "speed", "pl", "pr", "energy")
     cols: dict[str, list[np.ndarray]] = {k: [] for k in keys}
-    turns = iter(s for s in rp.route.segments if s.kind == "turn-in-place")
-    for leg, rev in zip(rp.legs, rp.reverse):
-        if isinstance(leg, ProfileResult):
+    for dl in driven_legs(rp.route, rp.legs):
+        leg, rev = dl.result, dl.reverse
+        if not dl.is_turn:
             nd = leg.problem.grid()
             n = np.asarray(nd.x).size
             arr = getattr(leg, "arrays", {}) or {}
@@ -281,7 +281,7 @@ def route_from_route_profile(rp: Any, tmap: Any = None) -> TimedRoute:
             t0 += float(leg.total_time_s)
             e0 = float(energy[-1])
         else:
-            seg = next(turns)
+            seg = dl.leg
             n = leg.points
             pl, pr = np.asarray(leg.left.P, float), np.asarray(leg.right.P, float)
             # the turn's energy so far, shaped by its power and ending at its evaluated energy

@@ -121,11 +121,11 @@ def run(args: argparse.Namespace) -> int:
         cal = P.params_file_terrain(args.params) if args.params else None
         res = pr.profile_route(found.route, found.vehicle, tmap=found.tmap, objective=args.objective, terrains=found.terrains,
                                settings=route_settings(args, found.terrains.get(cal) if cal else None), deadline_s=args.deadline,
-                               with_min_time=True, transition_m=args.transition)
+                               with_min_time=True, transition_m=args.transition, robot=found.robot)
         report = res.to_dict(samples=True) | {"route": found.route.to_dict()} | ({"notes": list(found.notes)} if found.notes else {})
         scen, runs, labels, summary = found.route.scenario, list(res.runs), [f"run {k}" for k in range(len(res.runs))], res.text
         timed = lambda: X.route_from_route_profile(res, found.tmap)  # noqa: E731
-        assess = lambda: A.assess_route_profile(args.params, res)  # noqa: E731
+        assess = lambda: A.assess_route_profile(args.params, res, robot=found.robot, tmap=found.tmap)  # noqa: E731
     else:
         pb = problem_from_args(args, deadline=args.deadline)
         announce_build(pb)
