@@ -14,7 +14,7 @@ import pytest
 from skidsteer.cli import main
 
 # a short route on the outdoor map: asphalt, up the grass hill's foot (grade and two terrains)
-ROUTE = ("--start", "7,8,0", "--goal", "11,10.5,90")
+ROUTE = ("--start", "7,8,0", "--goal", "9,9.5,90")
 
 # a fitted file as `skidsteer fit` writes it (the Husky on asphalt, a no-load current per side)
 PARAMS = """[fit]
@@ -49,7 +49,8 @@ def _run(capsys, *argv):
 @pytest.mark.parametrize("effects", [(), ("side-no-load-current",)])
 def test_plan_profile_and_check_agree_on_the_energy(tmp_path, capsys, effects):
     params = _params(tmp_path / "robot.toml", effects, {"i_0l": 1.8, "i_0r": 2.4} if effects else {})
-    code, plan = _run(capsys, "plan", "outdoor", *ROUTE, "--planner", "lattice", "--params", params, "--json", "--out", tmp_path / "p")
+    out = ("--out", tmp_path / "p") if effects else ()  # route.mcap (and its plot) once
+    code, plan = _run(capsys, "plan", "outdoor", *ROUTE, "--planner", "lattice", "--params", params, "--json", *out)
     assert code == 0 and plan["status"] == "ok"
     (tmp_path / "plan.json").write_text(json.dumps(plan))
     # check of the plan (steady segments at their planned speeds, the calibrated robot)
@@ -57,10 +58,10 @@ def test_plan_profile_and_check_agree_on_the_energy(tmp_path, capsys, effects):
     assert chk["kind"] == "plan" and chk["feasible"] == plan["feasible"] and code == (0 if plan["feasible"] else 1)
     assert chk["energy_j"] == pytest.approx(plan["energy_j"], rel=0.005)
     assert chk["duration_s"] == pytest.approx(plan["time_s"], rel=1e-6)
-    # route.mcap of the plan carries the plan: the same verdict and energy
-    code, chk_mcap = _run(capsys, "check", tmp_path / "p" / "route.mcap", "--params", params, "--json")
-    assert chk_mcap["kind"] == "plan" and chk_mcap["feasible"] == chk["feasible"]
-    assert chk_mcap["energy_j"] == pytest.approx(chk["energy_j"], rel=0.005)
+    if effects:  # route.mcap of the plan carries the plan: the same verdict and energy
+        code, chk_mcap = _run(capsys, "check", tmp_path / "p" / "route.mcap", "--params", params, "--json")
+        assert chk_mcap["kind"] == "plan" and chk_mcap["feasible"] == chk["feasible"]
+        assert chk_mcap["energy_j"] == pytest.approx(chk["energy_j"], rel=0.005)
     # the profile of the plan, and check of the profile at the profile's own speeds
     code, prof = _run(capsys, "profile", tmp_path / "plan.json", "--params", params, "--objective", "energy", "--json")
     assert code == 0, prof

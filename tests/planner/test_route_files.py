@@ -71,7 +71,7 @@ def test_profile_and_pareto_run_on_a_route_file(planned, capsys):
 
 def test_check_of_a_route_is_the_check_of_its_poses_as_a_table(planned, capsys, tmp_path):
     d, _ = planned
-    src = f"{d / 'o' / 'route.mcap'}@/route/energy"
+    src = f"{d / 'o' / 'route.local.json'}@energy"  # a route file without the plan: its poses, timed
     tr = read_route(src)
     table = tmp_path / "poses.csv"
     table.write_text("t,x,y,heading\n" + "\n".join(f"{float(a)!r},{float(b)!r},{float(c)!r},{float(h)!r}" for a, b, c, h in zip(tr.t, tr.x, tr.y, tr.heading)) + "\n")
@@ -81,6 +81,20 @@ def test_check_of_a_route_is_the_check_of_its_poses_as_a_table(planned, capsys, 
     assert code_a == code_b and a["feasible"] == b["feasible"]
     same = [k for k in a if k not in ("source", "notes", "kind")]
     assert len(same) > 3 and {k: a[k] for k in same} == {k: b.get(k) for k in same}
+
+
+def test_check_of_a_plans_route_mcap_is_the_check_of_the_plan(planned, capsys, tmp_path):
+    """route.mcap carries the plan (/route/LABEL/plan): its speed steps are the plan's
+    instantaneous changes, checked as `check PLAN.json` checks them, not accelerations."""
+    d, rep = planned
+    plan = tmp_path / "energy.json"
+    plan.write_text(json.dumps(rep["routes"]["energy"]))
+    code_a, out_a, _ = _run(capsys, "check", f"{d / 'o' / 'route.mcap'}@/route/energy", "--json")
+    code_b, out_b, _ = _run(capsys, "check", plan, "--json")
+    a, b = json.loads(out_a), json.loads(out_b)
+    assert a["kind"] == b["kind"] == "plan" and code_a == code_b and a["feasible"] == b["feasible"]
+    assert a["energy_j"] == pytest.approx(b["energy_j"], rel=1e-9) and a["energy_j"] == pytest.approx(rep["routes"]["energy"]["energy_j"], rel=0.005)
+    assert a["peak_power_w"] == b["peak_power_w"]
 
 
 def test_a_bags_nav_msgs_path(tmp_path, capsys):
