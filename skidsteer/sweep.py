@@ -651,10 +651,15 @@ def sample_parameters(path: str | Path, n: int, seed: int) -> tuple[list[str], d
 
 
 def _plan_model(inp: Mapping[str, Any]) -> tuple[Any, P.Vehicle]:
+    from skidsteer.model.robot import params_vehicle
     from skidsteer.planner.maps import load_map
 
     tmap = load_map(inp.get("map") or "outdoor", vehicle=inp.get("vehicle"))
-    veh = P.vehicle(inp.get("vehicle") or tmap.vehicle_name)
+    # a parameter file names its vehicle: the map's terrains take that vehicle's values
+    vname, _ = params_vehicle(inp.get("vehicle"), inp.get("params"), tmap.vehicle_name)
+    if inp.get("vehicle") is None and vname != tmap.vehicle_name:
+        tmap = load_map(inp.get("map") or "outdoor", vehicle=vname)
+    veh = P.vehicle(vname)
     vals = inp.get("values")
     if vals is None and inp.get("params"):
         vals = {k: p.value for k, p in P.load_params_file(inp["params"]).items()}
@@ -664,13 +669,29 @@ def _plan_model(inp: Mapping[str, Any]) -> tuple[Any, P.Vehicle]:
     return tmap, veh
 
 
+def _plan_robot(inp: Mapping[str, Any], tmap: Any, veh: P.Vehicle) -> Any:
+    """The calibrated robot of a task's parameter file on its map (``assessment.robot_for_map``:
+    the file's effects that draw power, with its values and any sampled effect ``values``),
+    as ``skidsteer plan --params`` plans with it; None without a file."""
+    from dataclasses import replace
+
+    if not inp.get("params"):
+        return None
+    from skidsteer.planner.assessment import robot_for_map
+
+    terr = inp.get("params_terrain") or P.params_file_terrain(inp["params"])
+    robot = robot_for_map(inp["params"], tmap, veh, terr)
+    sampled = {k: float(v) for k, v in (inp.get("values") or {}).items() if k in robot.values}
+    return replace(robot, values={**robot.values, **sampled}) if sampled else robot
+
+
 def _run_plan(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dict[str, Any], dict[str, Any]]:
     from skidsteer.planner.plan import solve
 
     tmap, veh = _plan_model(inp)
     r = solve(tmap, veh, inp.get("objective", "energy"), planner=inp.get("planner", "bitstar"), weight_w=inp.get("weight_w", 20.0),
               speed_mps=inp.get("speed_mps"), time_s=inp.get("time_s", 2.0), iterations=inp.get("iterations"), seed=inp.get("seed", 1),
-              trace_dt=inp.get("trace_dt"), lattice_check=inp.get("lattice_check", True))
+              trace_dt=inp.get("trace_dt"), lattice_check=inp.get("lattice_check", True), robot=_plan_robot(inp, tmap, veh))
     st = r.stats
     ex = r.exact
     trace = st.get("cost_trace") or []
@@ -695,7 +716,13 @@ def _run_route_profile(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dic
     # the candidate's route as planned: its runs from rest to rest, its turns in place, on the map's grade
     route = Route.from_dict(inp["route"], source=f"candidate {inp.get('candidate_label', '')}")
     obj = inp.get("profile_objective", "weighted")
-    rp = pr.profile_route(route, veh, tmap=tmap, objective=obj, settings={"nodes": inp.get("nodes"), "time_cost_W": inp.get("time_cost_w", 10.0)})
+    robot = _plan_robot(inp, tmap, veh)
+    settings: dict[str, Any] = {"nodes": inp.get("nodes"), "time_cost_W": inp.get("time_cost_w", 10.0)}
+    smooth = tuple(e for e in robot.drawing_effects if getattr(e, "smooth", True)) if robot is not None else ()
+    if smooth:  # the optimiser takes the smooth effects (as `skidsteer profile --params`), the turns every one
+        cal = robot.calibrated[0] if robot.calibrated else None
+        settings.update(effects=smooth, effect_values=dict(robot.values), effect_terrain=robot.terrains.get(cal) if cal else None)
+    rp = pr.profile_route(route, veh, tmap=tmap, objective=obj, settings=settings, robot=robot)
     figures = {"energy_j": rp.energy_j if rp.success else None, "time_s": rp.time_s if rp.success else None,
                "sample": inp["sample"], "candidate": inp["candidate"], "iterations": int(sum(r.iterations for r in rp.runs))}
     return str(rp.status), figures, {"message": rp.message, "values": dict(inp["values"])}, {"solve_s": float(sum(r.solve_time_s for r in rp.runs))}
