@@ -47,8 +47,9 @@ import importlib.util
 import inspect
 import math
 import sys
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -675,13 +676,46 @@ def _validate_effect(e: Any, where: str) -> None:
         raise InputError(f"{where}: effect {e.name!r} parameter(s) {', '.join(sorted(clash))} collide with the chapter's symbols")
 
 
+#: the effects of users' files made known to the running command (:func:`user_effects`)
+_IN_SCOPE: list[Any] = []
+
+
+@contextmanager
+def user_effects(files: Sequence[str | Path] = ()) -> Iterator[list[Any]]:
+    """Make the effects of users' files known to every effect look-up while a command runs.
+
+    A parameter file names its effects; one fitted with a user's effect
+    (``fit --effects-from FILE.py``) needs that effect wherever the file is read (the plan's
+    robot, the profile's optimiser, the check, the assessment). Inside this context
+    :func:`candidates` knows them; the files are imported once, at entry.
+
+    Parameters
+    ----------
+    files : sequence of str or Path
+        Python files of effects (``--effects-from``).
+
+    Yields
+    ------
+    list of effects
+        The effects the files define.
+    """
+    loaded = [e for f in files or () for e in load_effects_file(f)]
+    old = list(_IN_SCOPE)
+    _IN_SCOPE[:] = old + loaded
+    try:
+        yield loaded
+    finally:
+        _IN_SCOPE[:] = old
+
+
 def candidates(extra_files: Sequence[str | Path] = ()) -> dict[str, Any]:
     """The effects library plus the effects of users' files.
 
     Parameters
     ----------
     extra_files : sequence of str or Path
-        Python files of effects (``--effects-from``).
+        Python files of effects (``--effects-from``); the effects made known by
+        :func:`user_effects` are included too.
 
     Returns
     -------
@@ -690,8 +724,15 @@ def candidates(extra_files: Sequence[str | Path] = ()) -> dict[str, Any]:
         ``InputError``.
     """
     out = library()
+    for e in _IN_SCOPE:
+        if e.name in out:
+            raise InputError(f"--effects-from: effect name {e.name!r} is already defined", param="effects_from")
+        out[e.name] = e
+    scoped = {e.name for e in _IN_SCOPE}
     for f in extra_files or ():
         for e in load_effects_file(f):
+            if e.name in scoped:  # the same file as the command's own --effects-from
+                continue
             if e.name in out:
                 raise InputError(f"effects_from {f}: effect name {e.name!r} is already defined", param="effects_from")
             out[e.name] = e
@@ -850,6 +891,7 @@ __all__ = [
     "EffectBase",
     "param",
     "library",
+    "user_effects",
     "LIBRARY_CLASSES",
     "candidates",
     "load_effects_file",

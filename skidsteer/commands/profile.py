@@ -36,6 +36,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--deadline", type=float, default=None, help="upper bound on the total time [s] (with --objective energy: minimum energy under a deadline)")
     p.add_argument("--time-cost", type=float, default=10.0, help="price of time for --objective weighted [J/s = W] (default 10)")
     C.add_model_arguments(p)
+    p.add_argument("--effects-from", action="append", default=[], metavar="FILE.py",
+                   help="Python file of your own effects, for a --params file fitted with them (their hooks must build CasADi expressions: the optimiser uses them)")
     C.add_output_arguments(p)
     add_start_time_argument(p)
 
@@ -105,6 +107,13 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
     """
+    from skidsteer.model.effects import user_effects
+
+    with user_effects(args.effects_from):  # a parameter file's own effects, known wherever it is read
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
     from skidsteer.planner import assessment as A
     from skidsteer.planner.route_export import parse_start_time
 

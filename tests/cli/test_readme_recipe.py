@@ -76,7 +76,7 @@ def test_readme_recipe_runs_as_printed(shared_data, tmp_path, monkeypatch, capsy
     from skidsteer.planner.assessment import map_with_params_file
     from skidsteer.planner.maps import load_map
 
-    tmap, veh, _, _ = map_with_params_file(load_map("outdoor"), P.vehicle("husky-a200"), "robot.toml")
+    tmap, veh, _, _ = map_with_params_file(load_map("outdoor", vehicle="husky-a200"), P.vehicle("husky-a200"), "robot.toml")  # the Husky's terrain values
     effects, values, _ = params_effects("robot.toml")
     terr = {t.name: t for t in tmap.terrains}
     total = chapter = 0.0
@@ -107,3 +107,9 @@ def test_readme_recipe_runs_as_printed(shared_data, tmp_path, monkeypatch, capsy
     assert any("regen-efficiency switch at i omega = 0" in n for n in prof.get("notes", []))
     chk = json.loads(outputs["check"])
     assert chk["feasible"] in (True, False) and "coverage" in chk
+    # check of the plan evaluates the same calibrated robot: the plan's energy and verdict
+    Path("plan.json").write_text(outputs["plan"])
+    code, out, err = _run(capsys, "skidsteer check plan.json --params robot.toml --json")
+    chk_plan = json.loads(out)
+    assert chk_plan["kind"] == "plan" and chk_plan["feasible"] == plan["feasible"], err
+    assert chk_plan["energy_j"] == pytest.approx(plan["energy_j"], rel=0.005)
