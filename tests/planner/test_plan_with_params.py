@@ -91,3 +91,19 @@ def test_the_sweeps_plan_task_plans_with_the_params_effects(tmp_path):
     without = K.check_plan_data(detail["plan"], "task", robot.vehicle, ter, known=known, tmap=tmap)
     assert figures["energy_j"] == pytest.approx(with_fx["energy_j"], rel=0.005)
     assert figures["energy_j"] > 1.2 * without["energy_j"]  # the no-load currents are in it
+
+
+def test_a_no_load_current_makes_the_planned_route_faster(tmp_path):
+    # with a speed-dependent loss the least-energy speed is inside the limits; a no-load
+    # current charges i_0 U per second, so the planned route is driven faster
+    from skidsteer.planner.maps import load_map
+
+    (tmp_path / "pad.toml").write_text(FLAT)
+    m = load_map(str(tmp_path / "pad.toml"))
+    lib = library()
+    terr = {t.name: t for t in m.terrains}
+    visc = solve(m, VEH, "energy", planner="lattice", robot=RobotModel(VEH, terr, (lib["viscous"],), {"visc_c": 0.45}))
+    idle = solve(m, VEH, "energy", planner="lattice", robot=RobotModel(VEH, terr, (lib["viscous"], lib["no-load-current"]), {"visc_c": 0.45, "i_0": 2.0}))
+    assert visc.ok and idle.ok
+    v0, v1 = visc.exact.length_m / visc.exact.time_s, idle.exact.length_m / idle.exact.time_s
+    assert v1 > 1.15 * v0 and idle.exact.time_s < visc.exact.time_s
