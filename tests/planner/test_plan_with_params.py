@@ -19,21 +19,21 @@ VEH = P.vehicle("husky-a200")
 
 
 def _hill(h: float):
-    return map_from_dict({"name": "hill", "bounds_m": [0, 0, 8, 6], "default_terrain": "asphalt", "vehicle": "husky-a200", "radii_m": [0.8],
-                          "turn_in_place": False, "start": {"x": 1, "y": 3, "heading_deg": 0}, "goal": {"x": 7, "y": 3, "heading_deg": 0},
-                          "elevation": {"hills": [{"x": 4, "y": 3, "height_m": h, "sigma_m": 0.6}]}})
+    return map_from_dict({"name": "hill", "bounds_m": [0, 0, 6, 4], "default_terrain": "asphalt", "vehicle": "husky-a200", "radii_m": [0.8],
+                          "turn_in_place": False, "start": {"x": 0.8, "y": 2, "heading_deg": 0}, "goal": {"x": 5.2, "y": 2, "heading_deg": 0},
+                          "elevation": {"hills": [{"x": 3, "y": 2, "height_m": h, "sigma_m": 0.5}]}})
 
 
 def test_a_robot_that_feels_the_grade_more_detours_around_the_hill():
     # grade_k = 3: the robot climbs as the chapter's model would climb a grade three times as
     # steep; over the hill then costs more than the way round, which the chapter's robot
     # (grade_k = 1, the same as no grade effect) does not take
-    m = _hill(0.45)
+    m = _hill(0.35)
     plain = solve(m, VEH, "energy", planner="lattice")
     feels = solve(m, VEH, "energy", planner="lattice", robot=RobotModel(VEH, {t.name: t for t in m.terrains}, (library()["grade"],), {"grade_k": 3.0}))
     assert plain.ok and feels.ok
     z0, z1 = (float(np.max(m.elevation(r.exact.x, r.exact.y))) for r in (plain, feels))
-    assert z0 == pytest.approx(0.45, rel=0.05)  # straight over the top
+    assert z0 == pytest.approx(0.35, rel=0.05)  # straight over the top
     assert z1 < 0.5 * z0 and feels.exact.length_m > plain.exact.length_m  # round it: longer, lower
     # the detour is the cheaper way for that robot: its energy over the plain route is higher
     over = RobotModel(VEH, {t.name: t for t in m.terrains}, (library()["grade"],), {"grade_k": 3.0})
