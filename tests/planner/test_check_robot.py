@@ -63,7 +63,7 @@ def test_plan_profile_and_check_agree_on_the_energy(tmp_path, capsys, effects):
         assert chk_mcap["kind"] == "plan" and chk_mcap["feasible"] == chk["feasible"]
         assert chk_mcap["energy_j"] == pytest.approx(chk["energy_j"], rel=0.005)
     # the profile of the plan, and check of the profile at the profile's own speeds
-    code, prof = _run(capsys, "profile", tmp_path / "plan.json", "--params", params, "--objective", "energy", "--json")
+    code, prof = _run(capsys, "profile", tmp_path / "plan.json", "--params", params, "--objective", "energy", "--nodes", "60", "--json")
     assert code == 0, prof
     assert code == 0 and prof["success"]
     (tmp_path / "prof.json").write_text(json.dumps(prof))
