@@ -192,6 +192,20 @@ def table_columns(path: Path) -> list[str]:
     return []
 
 
+def _with_traction(res: Any, t: Any, pitch: Any, terrain: Terrain) -> Any:
+    """The trajectory check with the grades beyond the tyres' traction as violations
+    (``limits.traction_violations``, the planner's rule; ``at`` the sample's time [s])."""
+    from dataclasses import replace
+
+    from skidsteer.model.limits import traction_violations
+
+    t = np.asarray(t, float)
+    th = np.broadcast_to(np.asarray(pitch, float), t.shape)
+    ok = np.isfinite(th) & np.isfinite(t)
+    slip = traction_violations(th[ok], terrain, at=t[ok]) if ok.any() else []
+    return replace(res, feasible=False, violations=tuple(res.violations) + tuple(slip)) if slip else res
+
+
 def _timed(res: Any, t_in: np.ndarray, pitch: Any, terrain: Terrain) -> Trajectory:
     t, wl, wr = distinct_samples(res.t_eval, res.left.omega, res.right.omega)
     th = np.interp(t, t_in, np.broadcast_to(np.asarray(pitch, float), t_in.shape))
@@ -215,7 +229,7 @@ def _log_commands(path: Path, vehicle: Vehicle, terrain: Terrain, pitch: float, 
     th = np.asarray(log.data["pitch"], float) if log.has("pitch") else pitch
     # the commands are steps: hold each until the next sample (no acceleration is commanded)
     notes = log.repairs_text() + ["log commands checked as given (cmd_v, cmd_radius), linear between samples"]
-    res = K.check_speed_radius(vehicle, terrain, t, v, rc, th, law=law, source=str(path), notes=notes)
+    res = _with_traction(K.check_speed_radius(vehicle, terrain, t, v, rc, th, law=law, source=str(path), notes=notes), t, th, terrain)
     return res, _timed(res, t, th, terrain)
 
 
@@ -313,7 +327,7 @@ def _route(path: Any, vehicle: Vehicle, terrain: Terrain, law: str) -> tuple[Any
     if not tr.timed:
         raise InputError(f"{tr.source}: the poses have no increasing times: nothing to check against the motors "
                          "(give `skidsteer profile` the file for a speed profile along it)")
-    res = K.check_poses(vehicle, terrain, tr.t, tr.x, tr.y, tr.heading, tr.pitch, law=law, source=tr.source)
+    res = _with_traction(K.check_poses(vehicle, terrain, tr.t, tr.x, tr.y, tr.heading, tr.pitch, law=law, source=tr.source), tr.t, tr.pitch, terrain)
     return res, _timed(res, tr.t, tr.pitch, terrain)
 
 
@@ -329,7 +343,7 @@ def _table(path: Path, vehicle: Vehicle, terrain: Terrain, pitch: float, law: st
         d = read_columns(path, ["t", "v", "radius"], ["pitch"])
         _time_order(src, d)
         th = d.get("pitch", pitch)
-        res = K.check_speed_radius(vehicle, terrain, d["t"], d["v"], d["radius"], th, law=law, source=src)
+        res = _with_traction(K.check_speed_radius(vehicle, terrain, d["t"], d["v"], d["radius"], th, law=law, source=src), d["t"], th, terrain)
         return res, _timed(res, d["t"], th, terrain)
     if "t" in cols and "x" in cols and "y" in cols:
         d = read_columns(path, ["t", "x", "y"], ["heading", "pitch"])
@@ -338,7 +352,7 @@ def _table(path: Path, vehicle: Vehicle, terrain: Terrain, pitch: float, law: st
             _refuse_turns_without_heading(src, d["t"], d["x"], d["y"])
         th = d.get("pitch", pitch)
         x, y, heading, notes = _sampled_poses(src, d, vehicle, terrain)
-        res = K.check_poses(vehicle, terrain, d["t"], x, y, heading, th, law=law, source=src, notes=notes)
+        res = _with_traction(K.check_poses(vehicle, terrain, d["t"], x, y, heading, th, law=law, source=src, notes=notes), d["t"], th, terrain)
         return res, _timed(res, d["t"], th, terrain)
     raise InputError(f"{src}: unknown columns ({', '.join(cols) or 'none'}); expected t,x,y[,heading], t,v,radius, or a log with cmd_v,cmd_radius")
 

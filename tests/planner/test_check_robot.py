@@ -160,3 +160,16 @@ def test_the_fastest_turn_rate_of_the_robot_is_at_its_limit():
     at = evaluate_turn(replace(seg, yaw_rate_rps=w1), veh, t, robot=robot)
     above = evaluate_turn(replace(seg, yaw_rate_rps=1.01 * w1), veh, t, robot=robot)
     assert -0.01 < max(at.max_excess_pct.values()) <= 1e-6 and not at.violations and above.violations
+
+
+def test_a_timed_trajectory_over_a_grade_beyond_traction_is_infeasible(tmp_path, capsys):
+    from skidsteer.model import params as P
+    from skidsteer.model.limits import traction_grade
+
+    g = traction_grade(P.terrain("ice", vehicle=P.vehicle("husky-a200")))
+    for pitch, ok in ((0.9 * math.atan(g), True), (1.1 * math.atan(g), False)):
+        f = tmp_path / "cmd.csv"
+        f.write_text("t,v,radius,pitch\n" + "".join(f"{0.1 * k},0.1,inf,{pitch}\n" for k in range(11)))
+        code, chk = _run(capsys, "check", f, "--vehicle", "husky-a200", "--terrain", "ice", "--json")
+        grade = [v for v in chk["violations"] if v["quantity"] == "grade"]
+        assert bool(grade) == (not ok) and (code == 1 if grade else True)
