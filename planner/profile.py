@@ -1581,7 +1581,7 @@ def profile_route(route: Any, vehicle: P.Vehicle, *, tmap: Any = None, objective
     return RouteProfile(route, obj, tuple(out), tuple(rev))
 
 
-def profile_routes(report: dict[str, Any], vehicle: P.Vehicle, tmap: Any, progress: Any = None) -> None:
+def profile_routes(report: dict[str, Any], vehicle: P.Vehicle, tmap: Any, progress: Any = None, robot: Any = None) -> None:
     """``plan --compare``: add ``"profiled"`` to each route of ``report["routes"]``, in place.
 
     Minimum time for the time route, minimum energy for the others, rest to rest; the
@@ -1594,11 +1594,16 @@ def profile_routes(report: dict[str, Any], vehicle: P.Vehicle, tmap: Any, progre
     vehicle : Vehicle
     tmap : TerrainMap
     progress : callable (str), optional
+    robot : RobotModel, optional
+        The calibrated robot the routes were planned with: each run optimised with its
+        smooth effects, each turn evaluated with every effect.
 
     Returns
     -------
     None
     """
+    from .route import robot_profile_settings
+
     routes = report.get("routes") or {}
     for name, rep in routes.items():
         if not isinstance(rep, dict) or rep.get("status") != PlanStatus.OK:
@@ -1608,7 +1613,8 @@ def profile_routes(report: dict[str, Any], vehicle: P.Vehicle, tmap: Any, progre
         from .route import Route
 
         try:
-            prof = profile_route(Route.from_dict(rep, source=f"the {name} route"), vehicle, tmap=tmap, objective="time" if name == "time" else "energy")
+            prof = profile_route(Route.from_dict(rep, source=f"the {name} route"), vehicle, tmap=tmap, objective="time" if name == "time" else "energy",
+                                 settings=robot_profile_settings(robot), robot=robot)
             rep["profiled"] = prof.to_dict(legs=False)
         except InputError as e:  # a segment kind the profile cannot read: say so, keep the plan
             rep["profiled"] = {"status": ProfileStatus.NOT_PROFILED, "message": str(e)}

@@ -677,6 +677,30 @@ def route_terrains(tmap: Any, extra: Mapping[str, P.Terrain] | None = None, name
     return out
 
 
+def robot_profile_settings(robot: Any) -> dict[str, Any]:
+    """The ``ProfileProblem`` settings that put a calibrated robot's smooth effects in a profile.
+
+    The optimiser differentiates its objective and limits: it takes the effects that draw
+    power and are smooth (``EffectBase.smooth``), their values, and the calibrated terrain
+    their hooks see, as ``skidsteer profile --params`` does; the turns in place take every
+    effect (``profile_route(robot=...)``).
+
+    Parameters
+    ----------
+    robot : RobotModel or None
+
+    Returns
+    -------
+    dict
+        ``effects``, ``effect_values``, ``effect_terrain``; empty without smooth effects.
+    """
+    smooth = tuple(e for e in robot.drawing_effects if getattr(e, "smooth", True)) if robot is not None else ()
+    if not smooth:
+        return {}
+    cal = robot.calibrated[0] if robot.calibrated else None
+    return {"effects": smooth, "effect_values": dict(robot.values), "effect_terrain": robot.terrains.get(cal) if cal else None}
+
+
 @dataclass(frozen=True)
 class RouteInput:
     """A route to drive with the model every stage uses.
@@ -775,4 +799,4 @@ def load_route_input(arg: str, vehicle: str | None, terrain: str | None, params:
     return RouteInput(route, tmap, veh, terrains, tuple(notes), robot)
 
 
-__all__ = ["DrivenLeg", "driven_legs", "Route", "RouteInput", "load_route_input", "is_reversed", "fastest_turn_rate", "RouteRun", "TurnEvaluation", "segment_from_dict", "segment_end", "evaluate_turn", "max_excess_pct", "merge_excess", "route_terrains"]
+__all__ = ["robot_profile_settings", "DrivenLeg", "driven_legs", "Route", "RouteInput", "load_route_input", "is_reversed", "fastest_turn_rate", "RouteRun", "TurnEvaluation", "segment_from_dict", "segment_end", "evaluate_turn", "max_excess_pct", "merge_excess", "route_terrains"]

@@ -716,12 +716,11 @@ def _run_route_profile(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dic
     # the candidate's route as planned: its runs from rest to rest, its turns in place, on the map's grade
     route = Route.from_dict(inp["route"], source=f"candidate {inp.get('candidate_label', '')}")
     obj = inp.get("profile_objective", "weighted")
+    from skidsteer.planner.route import robot_profile_settings
+
     robot = _plan_robot(inp, tmap, veh)
-    settings: dict[str, Any] = {"nodes": inp.get("nodes"), "time_cost_W": inp.get("time_cost_w", 10.0)}
-    smooth = tuple(e for e in robot.drawing_effects if getattr(e, "smooth", True)) if robot is not None else ()
-    if smooth:  # the optimiser takes the smooth effects (as `skidsteer profile --params`), the turns every one
-        cal = robot.calibrated[0] if robot.calibrated else None
-        settings.update(effects=smooth, effect_values=dict(robot.values), effect_terrain=robot.terrains.get(cal) if cal else None)
+    # the optimiser takes the smooth effects (as `skidsteer profile --params`), the turns every one
+    settings = {"nodes": inp.get("nodes"), "time_cost_W": inp.get("time_cost_w", 10.0), **robot_profile_settings(robot)}
     rp = pr.profile_route(route, veh, tmap=tmap, objective=obj, settings=settings, robot=robot)
     figures = {"energy_j": rp.energy_j if rp.success else None, "time_s": rp.time_s if rp.success else None,
                "sample": inp["sample"], "candidate": inp["candidate"], "iterations": int(sum(r.iterations for r in rp.runs))}
