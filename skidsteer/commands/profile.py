@@ -36,6 +36,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--deadline", type=float, default=None, help="upper bound on the total time [s] (with --objective energy: minimum energy under a deadline)")
     p.add_argument("--time-cost", type=float, default=10.0, help="price of time for --objective weighted [J/s = W] (default 10)")
     C.add_model_arguments(p)
+    p.add_argument("--effects-from", action="append", default=[], metavar="FILE.py",
+                   help="Python file of your own effects, for a --params file fitted with them (their hooks must build CasADi expressions: the optimiser uses them)")
     C.add_output_arguments(p)
     add_start_time_argument(p)
 
@@ -105,6 +107,13 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
     """
+    from skidsteer.model.effects import user_effects
+
+    with user_effects(args.effects_from):  # a parameter file's own effects, known wherever it is read
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
     from skidsteer.planner import assessment as A
     from skidsteer.planner.route_export import parse_start_time
 
@@ -121,11 +130,11 @@ def run(args: argparse.Namespace) -> int:
         cal = P.params_file_terrain(args.params) if args.params else None
         res = pr.profile_route(found.route, found.vehicle, tmap=found.tmap, objective=args.objective, terrains=found.terrains,
                                settings=route_settings(args, found.terrains.get(cal) if cal else None), deadline_s=args.deadline,
-                               with_min_time=True, transition_m=args.transition)
+                               with_min_time=True, transition_m=args.transition, robot=found.robot)
         report = res.to_dict(samples=True) | {"route": found.route.to_dict()} | ({"notes": list(found.notes)} if found.notes else {})
         scen, runs, labels, summary = found.route.scenario, list(res.runs), [f"run {k}" for k in range(len(res.runs))], res.text
         timed = lambda: X.route_from_route_profile(res, found.tmap)  # noqa: E731
-        assess = lambda: A.assess_route_profile(args.params, res)  # noqa: E731
+        assess = lambda: A.assess_route_profile(args.params, res, robot=found.robot, tmap=found.tmap)  # noqa: E731
     else:
         pb = problem_from_args(args, deadline=args.deadline)
         announce_build(pb)
