@@ -518,6 +518,29 @@ _KNOWN = {
 MIN_RADIUS_M = 0.01
 
 
+def map_file(tmap: TerrainMap) -> str | None:
+    """The TOML file a map was read from, when it is not an embedded map.
+
+    A plan or profile records it (JSON key ``map_file``) so that ``profile`` and ``check`` of
+    that JSON load the same map again, whatever the working folder.
+
+    Parameters
+    ----------
+    tmap : TerrainMap
+
+    Returns
+    -------
+    str or None
+        The file's absolute path; ``None`` for an embedded map or a map built in code.
+    """
+    if not tmap.source or tmap.source.startswith("<"):
+        return None
+    src = Path(tmap.source).expanduser().resolve()
+    if not src.is_file() or (src.stem in P.available("maps") and P.resolve("maps", src.stem).resolve() == src):
+        return None
+    return str(src)
+
+
 def load_map(name_or_path: str | Path = DEFAULT_MAP, vehicle: str | None = None) -> TerrainMap:
     """Load an embedded map by name (``lab``, ``outdoor``, ``narrow``) or a TOML file.
 

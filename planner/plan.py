@@ -33,7 +33,7 @@ from .arcs import MIN_SPEED, ArcModel, ExactEvaluation, Piece, RouteVerification
 VERIFY_TOL_PCT = 0.5
 from .local import OBJECTIVES, Connection, LocalPlanner
 from .lattice import lattice_route
-from .maps import Pose, TerrainMap
+from .maps import Pose, TerrainMap, map_file
 
 Pose3 = tuple[float, float, float]
 
@@ -134,6 +134,9 @@ class PlanResult:
     verified : dict, optional
         How the route was verified (``points``, ``spacing_m``, ``turn_spacing_rad``,
         ``max_excess_pct``, ``repaired_chunks``, ``peak_power_w``; ``RouteVerification``).
+    map_file : str or None
+        The map's TOML file when it is not an embedded map (``maps.map_file``), so that a
+        plan JSON finds its map again.
     """
 
     status: str
@@ -155,6 +158,7 @@ class PlanResult:
     stats: dict[str, Any] = field(default_factory=dict)
     limits: dict[str, float] = field(default_factory=dict)
     verified: dict[str, Any] | None = None
+    map_file: str | None = None
 
     @property
     def ok(self) -> bool:
@@ -213,6 +217,7 @@ class PlanResult:
             "weight_w": self.weight_w,
             "planner": self.planner,
             "scenario": self.map_name,
+            **({"map_file": self.map_file} if self.map_file else {}),
             "start": {"x": self.start[0], "y": self.start[1], "heading": self.start[2]},
             "goal": {"x": self.goal[0], "y": self.goal[1], "heading": self.goal[2]},
             "speed_policy": "fixed" if self.speed_mps is not None else "fastest feasible per segment",
@@ -484,7 +489,7 @@ def solve_with(tmap: TerrainMap, vehicle: Vehicle, opts: PlanOptions, s0: Pose3,
     t0 = time.monotonic()
     poses, stats = _search(tmap, local, opts, s0, g0, progress)
     stats["planning_s"] = time.monotonic() - t0
-    common = dict(objective=objective, planner=key, map_name=tmap.name, start=s0, goal=g0, weight_w=opts.weight_w if objective == "weighted" else None,
+    common = dict(objective=objective, planner=key, map_name=tmap.name, map_file=map_file(tmap), start=s0, goal=g0, weight_w=opts.weight_w if objective == "weighted" else None,
                   speed_mps=opts.speed_mps, stats=stats, limits=limits)
     stats["route_from"] = key if poses is not None else None
     if opts.shortcut and poses is not None:

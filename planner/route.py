@@ -253,7 +253,7 @@ class Route:
         -------
         Route
         """
-        return cls(tuple(result.segments), result.map_name, result.objective, result.verified)
+        return cls(tuple(result.segments), result.map_file or result.map_name, result.objective, result.verified)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], source: str = "plan") -> "Route":
@@ -280,7 +280,7 @@ class Route:
         out: list[Segment] = []
         for k, d in enumerate(segs):
             out.append(segment_from_dict(d, f"{source}: segment {k}", segment_end(out[-1]) if out else None))
-        scen = data.get("scenario")
+        scen = data.get("map_file") if isinstance(data.get("map_file"), str) else data.get("scenario")
         scen = scen.get("name") if isinstance(scen, Mapping) else scen
         ver = data.get("verified")
         obj = data.get("objective")

@@ -134,7 +134,7 @@ def route_from_plan(result: Any, tmap: Any) -> TimedRoute:
     pl, pr = np.asarray(ex.P_l, float), np.asarray(ex.P_r, float)
     from skidsteer.model.reporting import jsonable
 
-    plan = jsonable({"kind": "plan", "scenario": result.map_name, "objective": result.objective, "energy_j": float(ex.energy_j),
+    plan = jsonable({"kind": "plan", "scenario": result.map_name, **({"map_file": result.map_file} if result.map_file else {}), "objective": result.objective, "energy_j": float(ex.energy_j),
                      "time_s": float(ex.time_s), "length_m": float(ex.length_m), "segments": [sg.to_dict() for sg in result.segments]})
     return TimedRoute(result.objective, t, x, y, z, heading, pitch, v, props,
                       np.concatenate([pl[:1], pl, pl[-1:]]), np.concatenate([pr[:1], pr, pr[-1:]]), energy, plan)

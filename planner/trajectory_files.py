@@ -108,7 +108,7 @@ def path_scenario(arg: str) -> str | None:
             data = json.loads(fs.read_text())
         except (OSError, ValueError):
             return None
-        name = data.get("scenario") if isinstance(data, dict) else None
+        name = data.get("map_file") or data.get("scenario") if isinstance(data, dict) else None
         name = name.get("name") if isinstance(name, dict) else name
         return name if isinstance(name, str) else None
     if arg in available("maps") or (fs.suffix == ".toml" and fs.is_file()):
@@ -415,7 +415,7 @@ def _map_and_robot(data: Mapping[str, Any], vehicle: Vehicle, robot: Any) -> tup
 
     from .paths import scenario_map
 
-    tmap = scenario_map(data.get("scenario"), vehicle=vehicle.name if vehicle.name in available("vehicles") else None)
+    tmap = scenario_map(data.get("map_file") or data.get("scenario"), vehicle=vehicle.name if vehicle.name in available("vehicles") else None)
     if robot is None:
         return tmap, vehicle, None, []
     from .assessment import robot_on_map
