@@ -431,7 +431,7 @@ class LocalPlanner:
         self._cache[key] = c
         return c
 
-    def words(self, a: Pose3, b: Pose3) -> list[WordTuple]:
+    def words(self, a: Pose3, b: Pose3, radii_m: Sequence[float] | None = None) -> list[WordTuple]:
         """Candidate words a -> b as plain tuples ``(types, amounts, radius)``.
 
         See :class:`Word`: the shortest Dubins word at each radius; with turns in place also
@@ -444,13 +444,17 @@ class LocalPlanner:
         ----------
         a, b : (float, float, float)
             Start and goal poses (x [m], y [m], heading [rad]).
+        radii_m : sequence of float, optional
+            Only the words at these of the planner's radii (and those without arcs); default
+            every radius.
 
         Returns
         -------
         list of (str, tuple of float, float)
         """
         out: list[WordTuple] = []
-        for r in self.radii_m:
+        radii = self.radii_m if radii_m is None else tuple(r for r in self.radii_m if r in radii_m)
+        for r in radii:
             t, l0, l1, l2 = shortest(a, b, r)
             out.append((t, (l0, l1, l2), r))
         if self.turn_in_place:
@@ -461,7 +465,7 @@ class LocalPlanner:
                 phi = math.atan2(b[1] - a[1], b[0] - a[0])
                 t0, t1 = wrap_angle(phi - a[2]), wrap_angle(b[2] - phi)
                 out.append(("TST", (t0, d, t1), math.inf))
-                for r in self.radii_m:
+                for r in radii:
                     t, l0, l1, l2 = shortest((a[0], a[1], phi), b, r)
                     out.append(("T" + t, (t0, l0, l1, l2), r))
                     t, l0, l1, l2 = shortest(a, (b[0], b[1], phi), r)
@@ -471,7 +475,7 @@ class LocalPlanner:
         if self.reverse:
             # Dubins words driven backwards: forward words between the flipped poses
             fa, fb = (a[0], a[1], a[2] + math.pi), (b[0], b[1], b[2] + math.pi)
-            for r in self.radii_m:
+            for r in radii:
                 t, l0, l1, l2 = shortest(fa, fb, r)
                 out.append((t.lower(), (l0, l1, l2), r))
         return out
