@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable
 
 from .dubins import shortest
-from .local import LocalPlanner, wrap_angle
+from .local import LocalPlanner, Primitives, wrap_angle
 
 Pose3 = tuple[float, float, float]
 
@@ -147,6 +147,21 @@ def _successors(local: LocalPlanner, pose: Callable[[int, int, int], Pose3], nod
     return out
 
 
+def _primitive_set(local: LocalPlanner, res: float, k: int) -> tuple[list[tuple[int, int, int]], Primitives]:
+    """The successors of every lattice state of heading ``k`` as node offsets and their
+    connections prepared from the origin (the same words as ``_successors``: a primitive's
+    geometry does not depend on where it starts)."""
+    origin = (0.0, 0.0, HEADINGS[k])
+
+    def pose(i: int, j: int, kk: int) -> Pose3:
+        return (i * res, j * res, HEADINGS[kk])
+
+    succ = _successors(local, pose, (0, 0, k), origin)
+    offs = [n for n, _, _ in succ]
+    prim = local.primitives(HEADINGS[k], [(b, w if w is not None else local.words(origin, b)) for _, b, w in succ])
+    return offs, prim
+
+
 def lattice_search(
     local: LocalPlanner,
     s0: Pose3,
@@ -197,6 +212,7 @@ def lattice_search(
     tie = 0
     heapq.heappush(heap, (local.heuristic(s0, g0), 0.0, tie, START))
     closed: set[Any] = set()
+    prims: dict[int, tuple[list[tuple[int, int, int]], Primitives]] = {}
     expansions = 0
     stopped = "exhausted"
     goal_r2 = spec.goal_radius_m**2
@@ -218,19 +234,29 @@ def lattice_search(
         if progress and expansions % 2000 == 0:
             progress(f"lattice: {expansions} states expanded, best f = {f:.1f}")
         a = where[u]
+        near_goal = (a[0] - g0[0]) ** 2 + (a[1] - g0[1]) ** 2 <= goal_r2
         if u == START:
             k0 = _nearest_heading(s0[2])
             cand = [((0, 0, k), pose(0, 0, k), [("T", (wrap_angle(HEADINGS[k] - s0[2]),), math.inf)]) for k in range(nh) if local.turn_in_place]
             cand += [c for c in _successors(local, pose, (0, 0, k0), s0) if c[0] != (0, 0, k0)]
+            if near_goal:
+                cand.append((GOAL, g0, None))
+            cand = [c for c in cand if c[0] not in closed]
+            if not cand:
+                continue
+            scored = list(zip([(v, b) for v, b, _ in cand], local.connect_many([(a, b, w) for _, b, w in cand])))
         else:
-            cand = _successors(local, pose, u, a)
-        if (a[0] - g0[0]) ** 2 + (a[1] - g0[1]) ** 2 <= goal_r2:
-            cand.append((GOAL, g0, None))
-        cand = [c for c in cand if c[0] not in closed]
-        if not cand:
-            continue
-        conns = local.connect_many([(a, b, w) for _, b, w in cand])
-        for (v, b, _), c in zip(cand, conns):
+            # a lattice state: its successors' geometry is its heading's, prepared once
+            i, j, k = u
+            if k not in prims:
+                prims[k] = _primitive_set(local, res, k)
+            offs, prim = prims[k]
+            scored = [(((i + di, j + dj, k2), pose(i + di, j + dj, k2)), c) for (di, dj, k2), c in zip(offs, local.connect_primitives(prim, a[0], a[1]))]
+            if near_goal and GOAL not in closed:
+                scored.append(((GOAL, g0), local.connect_many([(a, g0, None)])[0]))
+        for (v, b), c in scored:
+            if v in closed:
+                continue
             if not c.feasible:
                 continue
             nv = g + c.cost

@@ -191,6 +191,33 @@ class _Pieces:
 
 
 @dataclass(frozen=True)
+class Primitives:
+    """Connections prepared from the origin (``LocalPlanner.primitives``): their words,
+    pieces and samples, to be costed from any start (``connect_primitives``).
+
+    Attributes
+    ----------
+    counts : list of int
+        Candidate words per connection.
+    words : list of (str, tuple of float, float)
+    query_of : array
+        The connection of each word.
+    pieces : _Pieces
+    samples : _EdgeSamples
+        Relative to the origin.
+    ends : array, shape (Q, 2)
+        Each connection's end relative to its start [m].
+    """
+
+    counts: list[int]
+    words: list[WordTuple]
+    query_of: np.ndarray
+    pieces: "_Pieces"
+    samples: "_EdgeSamples"
+    ends: np.ndarray
+
+
+@dataclass(frozen=True)
 class _EdgeSamples:
     """Midpoint samples of a batch of pieces, arrays of shape (N,) (``starts``: (C,))."""
 
@@ -514,6 +541,62 @@ class LocalPlanner:
         if pc.length.size == 0:  # identical poses only
             return [self._no_motion(a, ws) for a, _, ws in queries]
         sm = self._sample(pc)
+        free_end = np.array([self._tables.free_at(b[0], b[1]) for _, b, _ in queries], bool)
+        return self._score([len(ws) for _, _, ws in queries], words, query_of, pc, sm, free_end)
+
+    def primitives(self, heading: float, queries: Sequence[tuple[Pose3, Sequence[WordTuple]]]) -> "Primitives":
+        """Connections from the origin at ``heading`` prepared once, to be costed anywhere
+        (:meth:`connect_primitives`): the geometry of a word does not depend on where it
+        starts, only its terrain and grades do (the lattice's successors of one heading).
+
+        Parameters
+        ----------
+        heading : float
+            The start heading [rad].
+        queries : sequence of (pose, words)
+            Each connection's end relative to the start (x [m], y [m], heading [rad]) and its
+            candidate words (as :meth:`words` gives them).
+
+        Returns
+        -------
+        Primitives
+        """
+        a = (0.0, 0.0, heading)
+        qs = [(a, b, list(ws)) for b, ws in queries]
+        words = [w for _, _, ws in qs for w in ws]
+        query_of = np.repeat(np.arange(len(qs)), [len(ws) for _, _, ws in qs])
+        pc = self._word_pieces(qs, words, query_of)
+        if pc.length.size == 0:
+            raise ValueError("primitives need motion")
+        return Primitives([len(ws) for _, _, ws in qs], words, query_of, pc, self._sample(pc), np.array([b[:2] for b, _ in queries], float).reshape(-1, 2))
+
+    def connect_primitives(self, prim: "Primitives", x: float, y: float) -> list[Connection]:
+        """The connections of ``prim`` started at (x, y): the same costs as
+        :meth:`connect_many` of the same words from there (to rounding); not cached.
+
+        Parameters
+        ----------
+        prim : Primitives
+            From :meth:`primitives`.
+        x, y : float
+            Start [m].
+
+        Returns
+        -------
+        list of Connection
+            One per query of ``prim``, in order.
+        """
+        t0 = time.perf_counter()
+        self.evaluations += len(prim.counts)
+        sm = prim.samples
+        sm = _EdgeSamples(sm.x + x, sm.y + y, sm.heading, sm.ds, sm.piece, sm.chunk, sm.starts, sm.turn)
+        free_end = np.array([self._tables.free_at(x + ex, y + ey) for ex, ey in prim.ends], bool)
+        out = self._score(prim.counts, prim.words, prim.query_of, prim.pieces, sm, free_end)
+        self.evaluation_s += time.perf_counter() - t0
+        return out
+
+    def _score(self, counts: Sequence[int], words: Sequence[WordTuple], query_of: np.ndarray, pc: "_Pieces", sm: "_EdgeSamples", free_end: np.ndarray) -> list[Connection]:
+        """The cheapest feasible word of each query from the samples of every word."""
         row, free = self._table_rows(sm, pc)
         if self._tables.e_grid is not None:
             v_c, ok_c, e = self._effect_chunks(row, sm)
@@ -540,13 +623,12 @@ class LocalPlanner:
             cost = E + self.weight_w * T
         else:
             cost = pc.word_length
-        free_end = np.array([self._tables.free_at(b[0], b[1]) for _, b, _ in queries], bool)
         feasible = ~blocked & ~bad_chunk & free_end[query_of]
         chunk_word = cand[sm.starts]
         out = []
         lo_w = 0
-        for q in range(len(queries)):
-            hi_w = lo_w + len(queries[q][2])
+        for q in range(len(counts)):
+            hi_w = lo_w + counts[q]
             sl = slice(lo_w, hi_w)
             if not feasible[sl].any():
                 reason = "blocked by an obstacle or the map edge" if blocked[sl].all() or not free_end[q] else "a motor limit is exceeded at every candidate radius"
@@ -941,4 +1023,4 @@ def drivable_radii(model: ArcModel, candidates: Sequence[float] = FREE_RADII_M) 
     return tuple(r for r, o in zip(candidates, ok) if o)
 
 
-__all__ = ["LocalPlanner", "Connection", "Word", "EdgeTables", "OBJECTIVES", "INFEASIBLE", "FREE_RADII_M", "drivable_radii", "wrap_angle"]
+__all__ = ["LocalPlanner", "Connection", "Word", "Primitives", "EdgeTables", "OBJECTIVES", "INFEASIBLE", "FREE_RADII_M", "drivable_radii", "wrap_angle"]

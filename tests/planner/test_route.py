@@ -289,3 +289,31 @@ def test_a_turn_too_fast_for_the_model_is_driven_at_the_fastest_rate_that_holds(
         peak = float(max(np.max(st.left.P), np.max(st.right.P)))
         assert (peak <= veh.P_max * (1 + 1e-9)) == holds
     assert ev.time_s == pytest.approx(1.0 / abs(ev.yaw_rate_rps))
+
+
+def small_hill_map():
+    """A 2 m hill (sigma 1.8 m) on the straight line across 12 m x 8 m of asphalt, turns in
+    place and two radii: the lattice and the vertex polish put turns and arcs on its flanks
+    (the kind of map tests/data/optimum_maps/hill.toml is; smaller, so the test is quick)."""
+    return M.map_from_dict({
+        "name": "small-hill", "bounds_m": [0, 0, 12, 8], "robot_radius_m": 0.3, "default_terrain": "asphalt", "vehicle": "pioneer3at",
+        "radii_m": [0, 0.6, 1.5], "start": {"x": 1.0, "y": 4.0, "heading_deg": 0}, "goal": {"x": 11.0, "y": 4.4, "heading_deg": 0},
+        "elevation": {"hills": [{"x": 6.0, "y": 4.1, "height_m": 2.0, "sigma_m": 1.8}]},
+    })
+
+
+@pytest.mark.parametrize("objective", ["energy", "time"])
+def test_every_route_on_the_hill_passes_the_dense_limit_check(objective):
+    # issue 23: a 2 m hill on the straight line gave an energy route at 59.4 W (limit 51 W);
+    # the polished vertices move turns and arcs onto the flanks: every route returned holds
+    # every limit by the independent 5 mm / 0.01 rad re-evaluation
+    tmap = small_hill_map()
+    veh = P.vehicle(tmap.vehicle_name)
+    r = solve(tmap, veh, objective, **DETERMINISTIC)
+    assert r.ok, r.message
+    d = r.to_dict(tmap)
+    pk, uk = independent_peaks(d, tmap, veh)
+    assert pk <= TOL * veh.P_max, f"{objective}: {pk:.2f} W > {veh.P_max} W"
+    assert uk <= TOL * veh.U_max
+    assert max(d["verified"]["max_excess_pct"].values()) <= 0.5
+    assert d["grade"]["max_uphill_rad"] > 0.05 or d["grade"]["max_downhill_rad"] > 0.05  # the route is on the hill's flanks
