@@ -33,8 +33,11 @@ the lattice check) for seeds 1..``--seeds``, planner / reference, the seeds' spr
 (max - min) / min, every route's dense worst excess over a limit and peak motor power,
 and the lattice pass's time (``stats["lattice_check"]["seconds"]``, outside ``--time``).
 
+``--before DIR`` plans the same maps and seeds with the code of another checkout (today's
+main: ``mkdir DIR && git archive main | tar -x -C DIR``) in a subprocess, in the same run.
+
 Usage: python benchmarks/bench_optimum.py [--json] [--maps outdoor,maze,band,hill,reverse]
-       [--seeds 3] [--res 0.5] [--reach 8]
+       [--seeds 3] [--res 0.5] [--reach 8] [--before DIR]
 """
 
 from __future__ import annotations
@@ -126,6 +129,17 @@ class _Polyline:
         return out + [self.g0]
 
 
+def _clear(local: Any, pts: Sequence[np.ndarray], ds: float = 0.01) -> bool:
+    """The straight legs between ``pts`` clear of obstacles every ``ds`` [m] (the costs
+    sample every 0.2 m: a polished vertex must not slip a corner between two samples)."""
+    for a, b in zip(pts[:-1], pts[1:]):
+        n = max(2, math.ceil(float(np.hypot(*(b - a))) / ds) + 1)
+        t = np.linspace(0.0, 1.0, n)
+        if not bool(np.all(local.model.raster.is_free(a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])))):
+            return False
+    return True
+
+
 def _polish(pl: _Polyline, step0: float = 1.0, step_min: float = 0.002, insert_m: float = 1.5, max_vertices: int = 40) -> int:
     """Compass search over the interior vertices (in place); returns the trials made."""
     dirs = [(math.cos(k * math.pi / 4), math.sin(k * math.pi / 4)) for k in range(8)]
@@ -146,7 +160,7 @@ def _polish(pl: _Polyline, step0: float = 1.0, step_min: float = 0.002, insert_m
                     c = float(np.sum(pl.leg_costs(trial, pl.back, legs)))
                     if c < best - 1e-9:
                         best, best_p = c, q
-                if best_p is not None:
+                if best_p is not None and _clear(pl.local, [pl.pts[i - 1], best_p, pl.pts[i + 1]]):
                     pl.pts[i] = best_p
                     improved = True
                 # delete the vertex when that is cheaper (legs of the same direction only)
@@ -154,7 +168,7 @@ def _polish(pl: _Polyline, step0: float = 1.0, step_min: float = 0.002, insert_m
                     trial, tb = pl.pts[:i] + pl.pts[i + 1 :], pl.back[:i] + pl.back[i + 1 :]
                     legs2 = [j for j in (i - 2, i - 1, i) if 0 <= j < len(trial) - 1]
                     now = float(np.sum(pl.leg_costs(pl.pts, pl.back, [j for j in (i - 2, i - 1, i, i + 1) if 0 <= j < len(pl.pts) - 1])))
-                    if float(np.sum(pl.leg_costs(trial, tb, legs2))) < now - 1e-9:
+                    if float(np.sum(pl.leg_costs(trial, tb, legs2))) < now - 1e-9 and _clear(pl.local, [pl.pts[i - 1], pl.pts[i + 1]]):
                         pl.pts, pl.back = trial, tb
                         improved = True
                         continue
@@ -340,6 +354,17 @@ def plan_energy(tmap: Any, veh: Any, seed: int) -> dict[str, Any]:
     }
 
 
+def _plans_of(checkout: str, name: str, seeds: int) -> list[dict[str, Any]]:
+    """``plan_energy`` of seeds 1..``seeds`` on map ``name`` with the code of another checkout."""
+    import os
+    import subprocess
+
+    env = dict(os.environ, PYTHONPATH=str(Path(checkout).resolve()))
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--plans-only", "--maps", name, "--seeds", str(seeds)]
+    out = subprocess.run(cmd, env=env, cwd=checkout, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])[name]
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print its table (or JSON)."""
     from skidsteer.model import vehicle
@@ -349,31 +374,41 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--res", type=float, default=0.5)
     ap.add_argument("--reach", type=int, default=8)
+    ap.add_argument("--before", metavar="DIR", help="also plan with the checkout in DIR (e.g. `git archive main | tar -x -C DIR`), in a subprocess")
+    ap.add_argument("--plans-only", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
+    if a.plans_only:  # the --before subprocess: this checkout's plans as JSON
+        out = {}
+        for name in a.maps.split(","):
+            m = load(name)
+            out[name] = [plan_energy(m, vehicle(m.vehicle_name), s) for s in range(1, a.seeds + 1)]
+        print(json.dumps(out, default=float))
+        return 0
     rows = []
     for name in a.maps.split(","):
         m = load(name)
         v = vehicle(m.vehicle_name)
         ref = reference_optimum(m, v, res_m=a.res, reach=a.reach)
-        plans = [plan_energy(m, v, s) for s in range(1, a.seeds + 1)]
-        es = [p["energy_j"] for p in plans]
-        row = {
-            "map": name,
-            "reference": ref,
-            "plans": plans,
-            "ratio": [e / ref["energy_j"] for e in es],
-            "spread": (max(es) - min(es)) / min(es),
-        }
+        runs = {"after": [plan_energy(m, v, s) for s in range(1, a.seeds + 1)]}
+        if a.before:
+            runs["before"] = _plans_of(a.before, name, a.seeds)
+        row: dict[str, Any] = {"map": name, "reference": ref}
+        for label, plans in runs.items():
+            es = [p["energy_j"] for p in plans]
+            row[label] = {"plans": plans, "ratio": [e / ref["energy_j"] for e in es], "spread": (max(es) - min(es)) / min(es)}
         rows.append(row)
         if not a.json:
-            print(
-                f"{name:8s} reference {ref['energy_j']:8.2f} J ({ref['headings']} headings, {ref['vertices']} vertices, {ref['seconds']:.0f} s)  "
-                f"planner {' / '.join(f'{e:.2f}' for e in es)} J  ratio {' / '.join(f'{x:.3f}' for x in row['ratio'])}  spread {100 * row['spread']:.2f} %  "
-                f"excess {max(p['max_excess_pct'] for p in plans):.2f} %  peak {max(p['peak_power_w'] for p in plans):.2f} W  "
-                f"lattice pass {' / '.join(format(p['lattice_pass_s'], '.1f') for p in plans)} s",
-                flush=True,
-            )
+            print(f"{name:8s} reference {ref['energy_j']:8.2f} J ({ref['headings']} headings, {ref['vertices']} vertices, {ref['seconds']:.0f} s)", flush=True)
+            for label in sorted(runs, reverse=True):
+                r = row[label]
+                es = [p["energy_j"] for p in r["plans"]]
+                print(
+                    f"    {label:6s} planner {' / '.join(f'{e:.2f}' for e in es)} J  ratio {' / '.join(f'{x:.4f}' for x in r['ratio'])}  spread {100 * r['spread']:.2f} %  "
+                    f"excess {max(p['max_excess_pct'] for p in r['plans']):.2f} %  peak {max(p['peak_power_w'] for p in r['plans']):.2f} W  "
+                    f"lattice pass {' / '.join(format(p['lattice_pass_s'], '.1f') for p in r['plans'])} s",
+                    flush=True,
+                )
     if a.json:
         print(json.dumps(rows, indent=1, default=float))
     return 0

@@ -579,8 +579,10 @@ def _lattice_post_pass(local: LocalPlanner, s0: Pose3, g0: Pose3, poses: list[Po
 
 
 #: the lattice check searches below this multiple of the sampled route's planner cost (a raw
-#: lattice route costs up to ~10 % more than after its descent: narrow 541 -> 487 J)
-LATTICE_CHECK_ALLOWANCE = 1.15
+#: lattice route costs up to ~50 % more than after its refinement: a dead-end corridor to back
+#: out of, 163 -> 110 J; narrow 541 -> 487 J). A* stops at the lattice's optimum, so a wider
+#: allowance costs search time only where the lattice has nothing below it
+LATTICE_CHECK_ALLOWANCE = 1.6
 
 
 def _pose3(p: Pose | Pose3 | None, what: str, tmap: TerrainMap) -> Pose3:
@@ -1033,9 +1035,11 @@ def _polish_pass(local: LocalPlanner, pts: list[Pose3], st: RefineStats, budget:
             moves = [(d, aim) for d in dirs for aim in aims if free(p[0] + step * d[0], p[1] + step * d[1])]
             cands = [pose(a, p, b, p[0] + step * d[0], p[1] + step * d[1], aim) for d, aim in moves]
             cs = costs(a, b, cands, ca, cb) if cands else []
-            k = min(range(len(cs)), key=cs.__getitem__) if cs else -1
             tol = 1e-9 * max(1.0, abs(base))
-            if cs and cs[k] < base - tol:
+            # the cheapest candidate whose edges are clear at dense samples too (the costs
+            # sample every ds; a move must not slip a corner between two samples)
+            k = next((k for k in sorted(range(len(cs)), key=cs.__getitem__)[:4] if cs[k] < base - tol and _dense_clear(local, a, cands[k], b)), -1)
+            if k >= 0:
                 q, best = cands[k], cs[k]
                 (dx, dy), aim = moves[k]
                 far = 2 * step
@@ -1043,14 +1047,12 @@ def _polish_pass(local: LocalPlanner, pts: list[Pose3], st: RefineStats, budget:
                 while not out_of_budget() and free(p[0] + far * dx, p[1] + far * dy):
                     q2 = pose(a, p, b, p[0] + far * dx, p[1] + far * dy, aim)
                     c2 = costs(a, b, [q2], ca, cb)[0]
-                    if not c2 < best - tol:
+                    if not c2 < best - tol or not _dense_clear(local, a, q2, b):
                         break
                     q, best, far = q2, c2, 2 * far
                 pts[i] = q
                 st.polish_accepted += 1
                 improved = True
-            elif i + 2 < len(pts) and _pair_move(local, pts, i, step, dirs, budget, free, st):
-                improved = True  # the vertex and the next one moved together (a flat stretch slid)
             elif drop:
                 # no move helps: drop the vertex if the route is no dearer without it
                 # (collinear vertices differ by their chunking only)
@@ -1062,16 +1064,23 @@ def _polish_pass(local: LocalPlanner, pts: list[Pose3], st: RefineStats, budget:
                     continue
             i += 1
         if not improved:
+            # no vertex moves alone: slide neighbouring pairs together (both edges of a
+            # crossing move at once) before the step is halved
+            for i in range(1, len(pts) - 2):
+                if out_of_budget():
+                    break
+                improved |= _pair_move(local, pts, i, step, dirs, budget, st)
+        if not improved:
             step /= 2
 
 
-def _pair_move(local: LocalPlanner, pts: list[Pose3], i: int, step: float, dirs: Sequence[tuple[float, float]], budget: list[int],
-               free: Callable[[float, float], bool], st: RefineStats) -> bool:
+def _pair_move(local: LocalPlanner, pts: list[Pose3], i: int, step: float, dirs: Sequence[tuple[float, float]], budget: list[int], st: RefineStats) -> bool:
     """Translate vertices ``i`` and ``i + 1`` together by ``step`` in the cheapest of ``dirs``
-    (their edge unchanged; in place); True when that made the route cheaper."""
+    where that makes the route cheaper and stays clear (in place; True if moved)."""
+    free = local._tables.free_at
     a, p, q, b = pts[i - 1], pts[i], pts[i + 1], pts[i + 2]
-    c0, c2 = local.connect(a, p), local.connect(q, b)
-    base = c0.cost + c2.cost
+    c0, c1, c2 = local.connect(a, p), local.connect(p, q), local.connect(q, b)
+    base = c0.cost + c1.cost + c2.cost
     if not math.isfinite(base):
         return False
     moved = [((p[0] + step * dx, p[1] + step * dy, p[2]), (q[0] + step * dx, q[1] + step * dy, q[2])) for dx, dy in dirs]
@@ -1080,16 +1089,38 @@ def _pair_move(local: LocalPlanner, pts: list[Pose3], i: int, step: float, dirs:
         return False
     budget[0] += len(moved)
     n = len(moved)
-    cs = local.connect_many([(a, m[0], _edge_words(local, a, m[0], c0)) for m in moved] + [(m[1], b, _edge_words(local, m[1], b, c2)) for m in moved]
-                            + [(m[0], m[1], None) for m in moved])
-    mid = local.connect(p, q).cost
+    cs = local.connect_many([(a, m[0], _edge_words(local, a, m[0], c0)) for m in moved] + [(m[0], m[1], _edge_words(local, m[0], m[1], c1)) for m in moved]
+                            + [(m[1], b, _edge_words(local, m[1], b, c2)) for m in moved])
     tot = [cs[k].cost + cs[n + k].cost + cs[2 * n + k].cost if cs[k].feasible and cs[n + k].feasible and cs[2 * n + k].feasible else math.inf for k in range(n)]
-    k = min(range(n), key=tot.__getitem__)
-    if tot[k] < base + mid - 1e-9 * max(1.0, abs(base + mid)):
-        pts[i], pts[i + 1] = moved[k]
-        st.polish_accepted += 1
-        return True
+    for k in sorted(range(n), key=tot.__getitem__)[:4]:
+        if not tot[k] < base - 1e-9 * max(1.0, abs(base)):
+            break
+        if _dense_clear(local, a, moved[k][0], moved[k][1]) and _dense_clear(local, moved[k][0], moved[k][1], b):
+            pts[i], pts[i + 1] = moved[k]
+            st.polish_accepted += 1
+            return True
     return False
+
+
+#: spacing of the polish's clearance check along a moved vertex's edges [m]
+CLEAR_DS_M = 0.01
+
+
+def _dense_clear(local: LocalPlanner, a: Pose3, q: Pose3, b: Pose3) -> bool:
+    """Whether the route's connections a -> q -> b are clear of obstacles every
+    ``CLEAR_DS_M`` along their pieces (the search checks every ``ds``)."""
+    from skidsteer.model.kinematics import arc_pose
+
+    for u, w in ((a, q), (q, b)):
+        for p in local.connect(u, w).pieces(u):
+            if p.turn_in_place:
+                continue
+            s = np.linspace(0.0, p.length_m, max(2, math.ceil(p.length_m / CLEAR_DS_M) + 1))
+            x0, y0, h0 = p.travel_start
+            x, y, _ = arc_pose(np.full(s.shape, x0), np.full(s.shape, y0), np.full(s.shape, h0), s, p.curvature * s)
+            if not bool(np.all(local.model.raster.is_free(x, y))):
+                return False
+    return True
 
 
 #: the coarse descent's last step [m] (the polish takes over below it)
