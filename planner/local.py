@@ -192,8 +192,10 @@ class _Pieces:
 
 @dataclass(frozen=True)
 class Primitives:
-    """Connections prepared from the origin (``LocalPlanner.primitives``): their words,
-    pieces and samples, to be costed from any start (``connect_primitives``).
+    """Connections prepared from the origin, to be costed from any start.
+
+    Made by ``LocalPlanner.primitives`` (their words, pieces and samples), costed by
+    ``LocalPlanner.connect_primitives``.
 
     Attributes
     ----------
