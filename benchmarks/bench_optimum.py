@@ -14,8 +14,10 @@ polish are its own:
    turn-straight-turn. Dijkstra (``scipy.sparse.csgraph``) over these moves.
 2. **Continuous polish.** The graph route as a polyline (its vertices where it turns or
    changes between forward and backward), then a compass search over every interior
-   vertex's position in 8 directions from 1 m down to 2 mm, vertex deletion, and vertex
-   insertion at the middle of legs longer than 1.5 m (so the route can bend round a hill);
+   vertex's position in 8 directions from 1 m down to 2 mm, neighbouring pairs slid
+   together where no vertex moves alone, vertex deletion, and vertex insertion at the middle
+   of legs longer than 1.5 m (so the route can bend round a hill); every move clear of
+   obstacles every 1 cm;
    each leg is a straight at the bearing between its vertices, the vertices turn in
    place: the heading of every leg is continuous, not from a set.
 3. **Exact.** The polished route goes through the planner's ``route_result`` (every limit
@@ -168,11 +170,24 @@ def _polish(pl: _Polyline, step0: float = 1.0, step_min: float = 0.002, insert_m
                     trial, tb = pl.pts[:i] + pl.pts[i + 1 :], pl.back[:i] + pl.back[i + 1 :]
                     legs2 = [j for j in (i - 2, i - 1, i) if 0 <= j < len(trial) - 1]
                     now = float(np.sum(pl.leg_costs(pl.pts, pl.back, [j for j in (i - 2, i - 1, i, i + 1) if 0 <= j < len(pl.pts) - 1])))
-                    if float(np.sum(pl.leg_costs(trial, tb, legs2))) < now - 1e-9 and _clear(pl.local, [pl.pts[i - 1], pl.pts[i + 1]]):
+                    if float(np.sum(pl.leg_costs(trial, tb, legs2))) <= now * (1 + 1e-9) and _clear(pl.local, [pl.pts[i - 1], pl.pts[i + 1]]):
                         pl.pts, pl.back = trial, tb
                         improved = True
                         continue
                 i += 1
+            if not improved:
+                # slide neighbouring vertices together (a crossing's two ends, a corridor's exit)
+                for i in range(1, len(pl.pts) - 2):
+                    legs = [j for j in (i - 1, i, i + 1) if 0 <= j < len(pl.pts) - 1] + ([i + 2] if i + 2 < len(pl.pts) - 1 else [])
+                    base = float(np.sum(pl.leg_costs(pl.pts, pl.back, legs)))
+                    for dx, dy in dirs:
+                        d = step * np.array([dx, dy])
+                        trial = pl.pts[:i] + [pl.pts[i] + d, pl.pts[i + 1] + d] + pl.pts[i + 2 :]
+                        trials += 1
+                        if float(np.sum(pl.leg_costs(trial, pl.back, legs))) < base - 1e-9 and _clear(pl.local, trial[i - 1 : i + 3]):
+                            pl.pts = trial
+                            improved = True
+                            break
             if not improved:
                 step /= 2
         if rnd == 2 or len(pl.pts) >= max_vertices:
