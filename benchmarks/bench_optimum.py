@@ -7,9 +7,9 @@ polish are its own:
 
 1. **Dense-heading graph.** Nodes on a square grid of ``res_m`` (anchored at the start);
    headings = every primitive grid vector ``(dx, dy)`` (``gcd = 1``) no longer than
-   ``reach`` cells (reach 8: 196 headings, 1.8 deg apart on average, ~0.9 deg at the
-   finest). States (node, heading); moves: one grid vector straight ahead (and back where
-   the map allows reversing), a turn in place to the next heading either way; the start
+   ``reach`` cells (reach 8: 120 headings, 3 deg apart on average, 1.1-8.1 deg). States
+   (node, heading); moves: one grid vector straight ahead (and back where the map allows
+   reversing), a turn in place to the next heading either way; the start
    turns in place to every heading, nodes within ``goal_reach_m`` of the goal join it by
    turn-straight-turn. Dijkstra (``scipy.sparse.csgraph``) over these moves.
 2. **Continuous polish.** The graph route as a polyline (its vertices where it turns or
@@ -24,7 +24,8 @@ polish are its own:
    verified densely, the exact model's energy), as the planner's own routes do.
 
 It has no arcs: where an arc is cheaper than the polyline (a hill's flank) the planner can
-come out below it (ratio < 1).
+come out below it (ratio < 1); its polish is a local descent from its graph route, so it is
+an upper bound of the optimum (the dead-end corridor: the planner's route is 2.7 % cheaper).
 
 Maps: ``outdoor`` and the four of ``tests/data/optimum_maps`` (a maze of rectangles, an
 oblique grass band in asphalt, a 2 m hill on the straight line, a dead-end corridor to back
