@@ -194,6 +194,94 @@ def dense_arc_lengths(s_nodes: np.ndarray, spacing_m: float) -> tuple[np.ndarray
     return s, k
 
 
+def _profile_nodes(s_nodes: Any, v_nodes: Any, length_m: float, spacing_m: float, source: str) -> tuple[np.ndarray, np.ndarray]:
+    """A profile's node arc lengths [m] and speeds [m/s], refused with the node named when unusable."""
+    s_n = np.asarray(s_nodes, float)
+    v_n = np.asarray(v_nodes, float)
+    if s_n.shape != v_n.shape or s_n.size < 2:
+        raise InputError(f"{source}: {s_n.size} node positions but {v_n.size} speeds (need two or more of each)")
+    if not (np.all(np.isfinite(s_n)) and np.all(np.isfinite(v_n))):
+        raise InputError(f"{source}: node positions and speeds must be finite numbers")
+    if np.any(np.diff(s_n) <= 0):
+        k = int(np.flatnonzero(np.diff(s_n) <= 0)[0])
+        raise InputError(f"{source}: node {k + 1}: arc length {s_n[k + 1]:g} m does not increase")
+    if np.any(v_n < 0):
+        raise InputError(f"{source}: node {int(np.argmax(v_n < 0))}: speed {float(np.min(v_n)):g} m/s is negative")
+    if abs(s_n[0]) > 1e-9 or abs(s_n[-1] - length_m) > 1e-6 * max(1.0, length_m):
+        raise InputError(f"{source}: the nodes span {s_n[0]:g}..{s_n[-1]:g} m but the path is {length_m:g} m long")
+    if not (math.isfinite(spacing_m) and spacing_m > 0):
+        raise InputError(f"spacing {spacing_m}: must be > 0 m")
+    return s_n, v_n
+
+
+def _limit_excess(left: Any, right: Any, drawn: np.ndarray, vehicle: Vehicle) -> dict[str, float | None]:
+    """Largest excess [%] over each limit on either side (``None``: the limit is not set)."""
+    excess: dict[str, float | None] = {}
+    for q in ("power", "voltage", "current", "speed"):
+        worst = None
+        for st in (left, right):
+            req, lim = side_margins(st, vehicle)[q]
+            if math.isfinite(lim):
+                e = 100.0 * (float(np.max(req)) / lim - 1.0)
+                worst = e if worst is None else max(worst, e)
+        excess[q] = worst
+    if math.isfinite(vehicle.total_power_limit):
+        excess["total-power"] = 100.0 * (float(np.max(drawn)) / vehicle.total_power_limit - 1.0)
+    return excess
+
+
+def _motor_states_on_path(vehicle: Vehicle, terrains: Mapping[str, Terrain], names: np.ndarray, v: np.ndarray, b: np.ndarray,
+                          acc: np.ndarray, kap: np.ndarray, dkap: np.ndarray, pitch: np.ndarray, *, law: str, source: str,
+                          effects: Sequence[Any], effect_values: Mapping[str, float] | None, effect_terrain: Terrain | None,
+                          robot: Any) -> tuple[np.ndarray, np.ndarray, Any, Any]:
+    """Wheel speeds [rad/s] and both motors' states at dense samples, each on the terrain under it."""
+    n = v.size
+    tau_l, tau_r = np.empty(n), np.empty(n)
+    wl, wr = np.empty(n), np.empty(n)
+    al, ar = np.empty(n), np.empty(n)
+    rfx = tuple(robot.drawing_effects) if robot is not None else ()
+    fields = ("tau", "i", "U", "P")
+    got = {side: {f: np.empty(n) for f in fields} for side in ("left", "right")} if rfx else {}
+    for name in dict.fromkeys(names):
+        if name not in terrains:
+            raise InputError(f"{source}: terrain {name!r} on the path is unknown (known: {', '.join(terrains)})")
+        tr = terrains[name]
+        sel = names == name
+        kc, dkc = tr.alpha * kap[sel], tr.alpha * dkap[sel]
+        wl[sel], wr[sel] = wheel_speeds_from_curvature(v[sel], kc, vehicle.r, vehicle.B)
+        dwl, dwr = path_wheel_accelerations(acc[sel], b[sel], kc, dkc, vehicle.r, vehicle.B)
+        al[sel], ar[sel] = dwl, dwr
+        # at rest the resistance is its rate-independent limit in the direction of travel
+        ul, ur = wheel_speeds_from_curvature(np.ones(kc.size), kc, vehicle.r, vehicle.B)
+        moving = v[sel] > 0
+        if rfx:  # the calibrated robot: every hook, the resistance at rest as without effects
+            from skidsteer.model.robot import wheel_states
+
+            wl_res, wr_res = np.where(moving, wl[sel], ul), np.where(moving, wr[sel], ur)
+
+            def resistance(_wl: Any, _wr: Any, th: Any, loads: Any, wl_res: Any = wl_res, wr_res: Any = wr_res, tr: Terrain = tr) -> Any:
+                return D.resistance_torques(wl_res, wr_res, vehicle, tr, pitch=th, law=law, loads=loads)  # type: ignore[arg-type]
+
+            L, R = wheel_states(vehicle, tr, wl[sel], wr[sel], dwl, dwr, pitch=pitch[sel], effects=rfx, values=robot.values, law=law,  # type: ignore[arg-type]
+                                resistance=resistance)
+            for side, ms in (("left", L), ("right", R)):
+                for f in fields:
+                    got[side][f][sel] = np.asarray(getattr(ms, f), float)
+            continue
+        tau_l[sel], tau_r[sel] = D.inverse_dynamics(np.where(moving, wl[sel], ul), np.where(moving, wr[sel], ur), dwl, dwr,
+                                                    vehicle, tr, pitch=pitch[sel], law=law)  # type: ignore[arg-type]
+    if rfx:
+        left = PW.motor_state(got["left"]["tau"], wl, vehicle, i=got["left"]["i"], U=got["left"]["U"], P=got["left"]["P"])
+        right = PW.motor_state(got["right"]["tau"], wr, vehicle, i=got["right"]["i"], U=got["right"]["U"], P=got["right"]["P"])
+    elif any(not getattr(e, "reporting_only", False) for e in effects):
+        from skidsteer.model.robot import with_effects
+
+        left, right = with_effects(vehicle, effect_terrain or next(iter(terrains.values())), wl, wr, al, ar, pitch, tau_l, tau_r, effects, effect_values)
+    else:
+        left, right = PW.motor_state(tau_l, wl, vehicle), PW.motor_state(tau_r, wr, vehicle)
+    return wl, wr, left, right
+
+
 def evaluate_path_motion(
     vehicle: Vehicle,
     terrains: Mapping[str, Terrain],
@@ -243,21 +331,7 @@ def evaluate_path_motion(
     -------
     PathMotionCheck
     """
-    s_n = np.asarray(s_nodes, float)
-    v_n = np.asarray(v_nodes, float)
-    if s_n.shape != v_n.shape or s_n.size < 2:
-        raise InputError(f"{source}: {s_n.size} node positions but {v_n.size} speeds (need two or more of each)")
-    if not (np.all(np.isfinite(s_n)) and np.all(np.isfinite(v_n))):
-        raise InputError(f"{source}: node positions and speeds must be finite numbers")
-    if np.any(np.diff(s_n) <= 0):
-        k = int(np.flatnonzero(np.diff(s_n) <= 0)[0])
-        raise InputError(f"{source}: node {k + 1}: arc length {s_n[k + 1]:g} m does not increase")
-    if np.any(v_n < 0):
-        raise InputError(f"{source}: node {int(np.argmax(v_n < 0))}: speed {float(np.min(v_n)):g} m/s is negative")
-    if abs(s_n[0]) > 1e-9 or abs(s_n[-1] - path.length) > 1e-6 * max(1.0, path.length):
-        raise InputError(f"{source}: the nodes span {s_n[0]:g}..{s_n[-1]:g} m but the path is {path.length:g} m long")
-    if not (math.isfinite(spacing_m) and spacing_m > 0):
-        raise InputError(f"spacing {spacing_m}: must be > 0 m")
+    s_n, v_n = _profile_nodes(s_nodes, v_nodes, path.length, spacing_m, source)
     s, k = dense_arc_lengths(s_n, spacing_m)
     ds_k = np.diff(s_n)[k]
     mid = 0.5 * (s_n[k] + s_n[k + 1])
@@ -271,49 +345,8 @@ def evaluate_path_motion(
     dkap = path.curvature_slope(s, toward=mid)
     pitch = path.pitch(probe)
     names = np.array(path.terrain_at(mid), dtype=object)
-    tau_l, tau_r = np.empty(s.size), np.empty(s.size)
-    wl, wr = np.empty(s.size), np.empty(s.size)
-    al, ar = np.empty(s.size), np.empty(s.size)
-    rfx = tuple(robot.drawing_effects) if robot is not None else ()
-    fields = ("tau", "i", "U", "P")
-    got = {side: {f: np.empty(s.size) for f in fields} for side in ("left", "right")} if rfx else {}
-    for name in dict.fromkeys(names):
-        if name not in terrains:
-            raise InputError(f"{source}: terrain {name!r} on the path is unknown (known: {', '.join(terrains)})")
-        tr = terrains[name]
-        sel = names == name
-        kc, dkc = tr.alpha * kap[sel], tr.alpha * dkap[sel]
-        wl[sel], wr[sel] = wheel_speeds_from_curvature(v[sel], kc, vehicle.r, vehicle.B)
-        dwl, dwr = path_wheel_accelerations(acc[sel], b[sel], kc, dkc, vehicle.r, vehicle.B)
-        al[sel], ar[sel] = dwl, dwr
-        # at rest the resistance is its rate-independent limit in the direction of travel
-        ul, ur = wheel_speeds_from_curvature(np.ones(kc.size), kc, vehicle.r, vehicle.B)
-        moving = v[sel] > 0
-        if rfx:  # the calibrated robot: every hook, the resistance at rest as without effects
-            from skidsteer.model.robot import wheel_states
-
-            wl_res, wr_res = np.where(moving, wl[sel], ul), np.where(moving, wr[sel], ur)
-
-            def resistance(_wl: Any, _wr: Any, th: Any, loads: Any, wl_res: Any = wl_res, wr_res: Any = wr_res, tr: Terrain = tr) -> Any:
-                return D.resistance_torques(wl_res, wr_res, vehicle, tr, pitch=th, law=law, loads=loads)  # type: ignore[arg-type]
-
-            L, R = wheel_states(vehicle, tr, wl[sel], wr[sel], dwl, dwr, pitch=pitch[sel], effects=rfx, values=robot.values, law=law,  # type: ignore[arg-type]
-                                resistance=resistance)
-            for side, ms in (("left", L), ("right", R)):
-                for f in fields:
-                    got[side][f][sel] = np.asarray(getattr(ms, f), float)
-            continue
-        tau_l[sel], tau_r[sel] = D.inverse_dynamics(np.where(moving, wl[sel], ul), np.where(moving, wr[sel], ur), dwl, dwr,
-                                                    vehicle, tr, pitch=pitch[sel], law=law)  # type: ignore[arg-type]
-    if rfx:
-        left = PW.motor_state(got["left"]["tau"], wl, vehicle, i=got["left"]["i"], U=got["left"]["U"], P=got["left"]["P"])
-        right = PW.motor_state(got["right"]["tau"], wr, vehicle, i=got["right"]["i"], U=got["right"]["U"], P=got["right"]["P"])
-    elif any(not getattr(e, "reporting_only", False) for e in effects):
-        from skidsteer.model.robot import with_effects
-
-        left, right = with_effects(vehicle, effect_terrain or next(iter(terrains.values())), wl, wr, al, ar, pitch, tau_l, tau_r, effects, effect_values)
-    else:
-        left, right = PW.motor_state(tau_l, wl, vehicle), PW.motor_state(tau_r, wr, vehicle)
+    wl, wr, left, right = _motor_states_on_path(vehicle, terrains, names, v, b, acc, kap, dkap, pitch, law=law, source=source, effects=effects,
+                                                effect_values=effect_values, effect_terrain=effect_terrain, robot=robot)
     # time: constant acceleration between consecutive samples of an interval
     same = k[1:] == k[:-1]
     vs = v[1:] + v[:-1]
@@ -325,17 +358,7 @@ def evaluate_path_motion(
     energy = float(np.sum(e_pairs))
     per = np.zeros(s_n.size - 1)
     np.add.at(per, k[1:], e_pairs)
-    excess: dict[str, float | None] = {}
-    for q in ("power", "voltage", "current", "speed"):
-        worst = None
-        for st in (left, right):
-            req, lim = side_margins(st, vehicle)[q]
-            if math.isfinite(lim):
-                e = 100.0 * (float(np.max(req)) / lim - 1.0)
-                worst = e if worst is None else max(worst, e)
-        excess[q] = worst
-    if math.isfinite(vehicle.total_power_limit):
-        excess["total-power"] = 100.0 * (float(np.max(drawn)) / vehicle.total_power_limit - 1.0)
+    excess = _limit_excess(left, right, drawn, vehicle)
     roles = roles_from_speeds(left.omega, right.omega)
     viol = check_limits(left, right, vehicle, at=s, roles=roles, rtol=rtol)
     spacing = float(np.max(np.diff(s)[same])) if np.any(same) else 0.0
@@ -533,6 +556,45 @@ def _check_turn_segment(seg: Mapping[str, Any], where: str, k: int, vehicle: Veh
     return ev, [dict(violation_dict(v), segment=k, at_heading_change_rad=v.at) for v in ev.violations]
 
 
+def _segment_motion(seg: Mapping[str, Any], where: str, length: float) -> tuple[float | None, float | None, float]:
+    """A plan segment's ground-track curvature [1/m] (or its commanded curvature) and signed speed [m/s]."""
+    from . import paths as pp
+
+    if "commanded_radius_m" in seg:
+        kc_cmd, kap = pp._radius_to_curvature(seg["commanded_radius_m"], where), None
+    else:
+        kap, kc_cmd = pp._radius_to_curvature(pp._first(seg, ("radius_m", "radius")), where), None
+    if not math.isfinite(kap if kap is not None else kc_cmd):
+        raise InputError(f"{where}: radius 0 (a point turn) with length {length:g} m: a point turn has no arc length")
+    sp = pp._first(seg, ("speed_mps", "speed", "v_mps"))
+    if sp is None:
+        raise InputError(f"{where}: no speed_mps: a plan segment is checked at its planned speed")
+    signed = pp._number(sp, f"{where}: speed_mps")
+    if signed == 0:
+        raise InputError(f"{where}: speed 0 m/s on a {length:g} m segment: it never gets there")
+    return kap, kc_cmd, -abs(signed) if pp.is_reverse(seg) else signed
+
+
+def _segment_ground(seg: Mapping[str, Any], where: str, tmap: Any, u: np.ndarray, curv: float, rev: bool, tname: str) -> tuple[np.ndarray, list[str]]:
+    """Grade [rad] along the heading and terrain names at arc lengths ``u`` [m] of a segment: the map's where
+    the segment has a start pose, else the segment's own."""
+    from . import paths as pp
+
+    st0 = seg.get("start")
+    if tmap is not None and isinstance(st0, Mapping):
+        from .dubins import propagate
+
+        x0 = (pp._number(st0.get("x", 0.0), f"{where}: start x"), pp._number(st0.get("y", 0.0), f"{where}: start y"), pp._number(st0.get("heading", 0.0), f"{where}: start heading"))
+        # driven backwards: the ground track runs along heading + pi, its curvature the travel's
+        poses = np.array([propagate((x0[0], x0[1], x0[2] + (math.pi if rev else 0.0)), curv, float(d)) for d in u])
+        if rev:
+            poses[:, 2] -= math.pi
+        pitch = np.asarray(tmap.pitch(poses[:, 0], poses[:, 1], poses[:, 2]), float)
+        return pitch, [tmap.terrains[int(i)].name for i in np.asarray(tmap.terrain_index(poses[:, 0], poses[:, 1])).ravel()]
+    pit = pp._number(pp._first(seg, ("pitch_rad", "pitch"), 0.0) or 0.0, f"{where}: pitch_rad")
+    return np.full(u.size, pit), [tname] * u.size
+
+
 def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain: Terrain, *, known: Mapping[str, Terrain] | None = None,
                     tmap: Any = None, law: str = "exponential", spacing_m: float = DENSE_SPACING_M, robot: Any = None) -> dict[str, Any]:
     """A ``skidsteer plan --json`` output checked as planned.
@@ -599,42 +661,14 @@ def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain
         if length == 0:
             notes.append(f"segment {k}: zero length: nothing to check")
             continue
-        if "commanded_radius_m" in seg:
-            kc_cmd = pp._radius_to_curvature(seg["commanded_radius_m"], where)
-            kap = None
-        else:
-            kap = pp._radius_to_curvature(pp._first(seg, ("radius_m", "radius")), where)
-            kc_cmd = None
-        if not math.isfinite(kap if kap is not None else kc_cmd):
-            raise InputError(f"{where}: radius 0 (a point turn) with length {length:g} m: a point turn has no arc length")
-        sp = pp._first(seg, ("speed_mps", "speed", "v_mps"))
-        if sp is None:
-            raise InputError(f"{where}: no speed_mps: a plan segment is checked at its planned speed")
-        signed = pp._number(sp, f"{where}: speed_mps")
+        kap, kc_cmd, signed = _segment_motion(seg, where, length)
         speed = abs(signed)
-        if speed == 0:
-            raise InputError(f"{where}: speed 0 m/s on a {length:g} m segment: it never gets there")
-        if pp.is_reverse(seg):
-            signed = -speed
         tname = str(seg.get("terrain", terrain.name))
         n = max(1, int(math.ceil(length / spacing_m)))
         u = np.arange(n + 1) / n * length  # equal parts, both ends included (a limit at an end must not fall between points)
         n += 1
-        st0 = seg.get("start")
-        if tmap is not None and isinstance(st0, Mapping):
-            from .dubins import propagate
-
-            x0 = (pp._number(st0.get("x", 0.0), f"{where}: start x"), pp._number(st0.get("y", 0.0), f"{where}: start y"), pp._number(st0.get("heading", 0.0), f"{where}: start heading"))
-            rev = signed < 0  # driven backwards: the ground track runs along heading + pi, its curvature the travel's
-            curv = kap if kap is not None else (-1.0 if rev else 1.0) * kc_cmd / get(tname).alpha
-            poses = np.array([propagate((x0[0], x0[1], x0[2] + (math.pi if rev else 0.0)), curv, float(d)) for d in u])
-            if rev:
-                poses[:, 2] -= math.pi
-            pitch = np.asarray(tmap.pitch(poses[:, 0], poses[:, 1], poses[:, 2]), float)
-            names = [tmap.terrains[int(i)].name for i in np.asarray(tmap.terrain_index(poses[:, 0], poses[:, 1])).ravel()]
-        else:
-            pit = pp._number(pp._first(seg, ("pitch_rad", "pitch"), 0.0) or 0.0, f"{where}: pitch_rad")
-            pitch, names = np.full(n, pit), [tname] * n
+        pitch, names = _segment_ground(seg, where, tmap, u, kap if kap is not None else (-1.0 if signed < 0 else 1.0) * kc_cmd / get(tname).alpha,
+                                       signed < 0, tname)
         if np.any(np.abs(pitch) >= 1.0):
             raise InputError(f"{where}: pitch {float(np.max(np.abs(pitch))):g} rad is not a grade")
         checked += 1
