@@ -1040,7 +1040,11 @@ def _run_ompl(
                     stats["cost_trace"] = trace
                 if ss.haveExactSolutionPath() and not guard.failed:
                     poses = [oa.pose_of(s) for s in ss.getSolutionPath().getStates()]
+            # OMPL's own answer, before any refinement or lattice check (the benchmarks'
+            # "OMPL alone"): whether it found an exact solution and what the objective says it costs
             spent = time.monotonic() - t0
+            stats["ompl_solved"] = poses is not None
+            stats["ompl_cost"] = _route_cost(local, poses) if poses is not None else None
             stats["iterations"] = counter[0]
             stats["stopped_by"] = "iterations" if counter[0] > iterations else "time" if spent >= time_s * 0.999 else "converged"
             stats.update(_graph_size(planner, si, key))

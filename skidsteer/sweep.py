@@ -360,10 +360,12 @@ def _check_names(spec: SweepSpec) -> None:
         from skidsteer.planner.ompl_adapter import planner_key
 
         for p in values("planner"):
+            if str(p).strip().lower() == "lattice":  # the deterministic reference (plan --planner lattice)
+                continue
             try:
                 planner_key(p)
             except KeyError as e:
-                raise InputError(f"{where}: planner {p!r}: {e.args[0]}") from None
+                raise InputError(f"{where}: planner {p!r}: {e.args[0]}, lattice") from None
     prof_objs = ("time", "energy", "weighted")
     objs = OBJECTIVES if spec.task in ("plan", "route-uncertainty") else prof_objs
     for o in values("objective"):
@@ -529,6 +531,7 @@ def expand(spec: SweepSpec, progress: Callable[[int, int], None] | None = None) 
     """
     combos = _combinations(spec)
     tasks: list[Task] = []
+    seen: set[str] = set()
     for k, c in enumerate(combos):
         if spec.task == "fit":
             logs = c.pop("logs")
@@ -536,6 +539,15 @@ def expand(spec: SweepSpec, progress: Callable[[int, int], None] | None = None) 
                 tasks.append(_task("fit", {**c, "logs": files, "robot": robot, "day": day}, label=f"{robot} {day}"))
         elif spec.task == "route-uncertainty":
             tasks.append(_task("plan", _candidate_inputs(c), 0, f"candidate {_label(c, spec)}"))
+        elif spec.task == "plan":
+            # inputs that do not apply are dropped, so a grid over them does not repeat a
+            # run: the lattice is deterministic (no seed) and is its own check, and the
+            # lattice check is not made for the length objective
+            c = plan_inputs(c)
+            t = _task("plan", c, label=_label(c, spec))
+            if t.key not in seen:
+                seen.add(t.key)
+                tasks.append(t)
         else:
             tasks.append(_task(spec.task, c, label=_label(c, spec)))
         if progress:
@@ -543,8 +555,52 @@ def expand(spec: SweepSpec, progress: Callable[[int, int], None] | None = None) 
     return tasks
 
 
+def plan_inputs(c: Mapping[str, Any]) -> dict[str, Any]:
+    """A plan task's inputs without those that do not apply: ``seed`` and ``lattice_check``
+    for the state lattice (deterministic, its own reference), ``lattice_check`` for the
+    length objective (OMPL's path length is not checked against the lattice).
+
+    Parameters
+    ----------
+    c : dict
+        The task's inputs.
+
+    Returns
+    -------
+    dict
+    """
+    out = dict(c)
+    if str(out.get("planner", "bitstar")).strip().lower() == "lattice":
+        out.pop("seed", None)
+        out.pop("lattice_check", None)
+    elif out.get("objective", "energy") == "length":
+        out.pop("lattice_check", None)
+    return out
+
+
+def planner_label(inputs: Mapping[str, Any]) -> str:
+    """How a plan task's planner is named in the benchmark's summary and logs: the OMPL
+    planner alone (``bitstar``), OMPL with the deterministic lattice check after it
+    (``bitstar+lattice``: ``plan``'s default for energy, time and weighted), or
+    ``lattice``.
+
+    Parameters
+    ----------
+    inputs : dict
+        The task's inputs.
+
+    Returns
+    -------
+    str
+    """
+    p = str(inputs.get("planner", "bitstar"))
+    if p.strip().lower() == "lattice" or inputs.get("objective", "energy") == "length" or not inputs.get("lattice_check", True):
+        return p
+    return f"{p}+lattice"
+
+
 def _label(c: Mapping[str, Any], spec: SweepSpec) -> str:
-    return " ".join(f"{k}={Path(c[k]).name if _TYPES[k] in ('file', 'files') and isinstance(c[k], str) else c[k]}" for k in spec.grid) or spec.name
+    return " ".join(f"{k}={Path(c[k]).name if _TYPES[k] in ('file', 'files') and isinstance(c[k], str) else c[k]}" for k in spec.grid if k in c) or spec.name
 
 
 def _candidate_inputs(c: Mapping[str, Any]) -> dict[str, Any]:
@@ -668,6 +724,7 @@ def _run_plan(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dict[str, An
     from skidsteer.planner.plan import solve
 
     tmap, veh = _plan_model(inp)
+    mem0 = _rss_mb()
     r = solve(tmap, veh, inp.get("objective", "energy"), planner=inp.get("planner", "bitstar"), weight_w=inp.get("weight_w", 20.0),
               speed_mps=inp.get("speed_mps"), time_s=inp.get("time_s", 2.0), iterations=inp.get("iterations"), seed=inp.get("seed", 1),
               trace_dt=inp.get("trace_dt"), lattice_check=inp.get("lattice_check", True))
@@ -679,12 +736,29 @@ def _run_plan(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dict[str, An
         "feasible": bool(ex.feasible) if ex else None, "planner_cost": r.planner_cost if r.ok else None,
         "iterations": st.get("iterations"), "stopped_by": st.get("stopped_by"),
         "final_trace_cost": trace[-1][2] if trace else None,
+        # OMPL's own answer (before the refinement and the lattice check): found or not, its cost
+        "ompl_solved": st.get("ompl_solved"), "ompl_cost": st.get("ompl_cost"), "route_from": st.get("route_from"),
+        "seed": st.get("seed"),
     }
-    timing = {"planning_s": st.get("planning_s"), "solve_s": st.get("solve_s")}
+    # the memory this run took: the process's resident set after the run less before, as
+    # OMPL's Benchmark measures it [MB]
+    timing = {"planning_s": st.get("planning_s"), "solve_s": st.get("solve_s"), "memory_mb": max(_rss_mb() - mem0, 0.0)}
     d = r.to_dict(tmap)
     detail = {"plan": {k: d[k] for k in ("status", "scenario", "objective", "planner", "segments", "poses", "energy_j", "time_s", "length_m") if k in d},
               "cost_trace": trace, "message": r.message}
     return r.status, figures, detail, timing
+
+
+def _rss_mb() -> float:
+    """This process's resident set size [MB] (``/proc/self/statm``; elsewhere the peak from
+    ``resource``)."""
+    try:
+        with open("/proc/self/statm", encoding="ascii") as fh:
+            return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+    except (OSError, ValueError, IndexError):
+        import resource
+
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
 def _run_route_profile(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dict[str, Any], dict[str, Any]]:
@@ -1201,7 +1275,7 @@ def run_sweep(
 
 
 __all__ = [
-    "SweepSpec", "Task", "SweepProgress", "SweepResult", "TASKS", "OUTPUT_NAMES", "load_spec", "spec_input_files", "MAX_TASKS", "check_scheduler_address", "max_local_workers", "available_specs", "expand", "route_stage",
+    "SweepSpec", "Task", "SweepProgress", "SweepResult", "TASKS", "OUTPUT_NAMES", "load_spec", "spec_input_files", "MAX_TASKS", "check_scheduler_address", "max_local_workers", "available_specs", "expand", "plan_inputs", "planner_label", "route_stage",
     "sample_parameters", "log_groups", "task_key", "run_task", "run_sweep", "dask_client", "dashboard_of", "map_with_values",
     "read_record", "write_record",
 ]

@@ -220,8 +220,11 @@ def plot_route(summary: Mapping[str, Any], records: Sequence[Mapping[str, Any]],
 
 
 def planner_summary(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-    """Per map, objective and planner: runs, solved share, median exact energy, time and
-    final planner cost.
+    """Per map, objective and planner (``sweep.planner_label``: an OMPL planner alone, with
+    the lattice check after it, or the lattice): runs, runs with a route, runs where OMPL
+    itself found one, median exact energy, time, length and planner cost, and the median
+    exact objective over the lattice's (the deterministic reference; ``None`` without a
+    lattice run for that map and objective).
 
     Parameters
     ----------
@@ -232,24 +235,35 @@ def planner_summary(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     -------
     dict
     """
+    from skidsteer.sweep import planner_label
+
     groups: dict[tuple[str, str, str], list[Mapping[str, Any]]] = {}
     for r in records:
         if r["kind"] != "plan":
             continue
         i = r["inputs"]
-        groups.setdefault((str(i.get("map")), str(i.get("objective", "energy")), str(i.get("planner", "bitstar"))), []).append(r)
+        groups.setdefault((str(i.get("map")), str(i.get("objective", "energy")), planner_label(i)), []).append(r)
+    key_of = {"energy": "energy_j", "time": "time_s", "length": "length_m"}
     out = []
     for (m, o, p), rs in sorted(groups.items()):
         ok = [r for r in rs if r["status"] == "done" and r.get("result") == "ok"]
 
-        def med(name: str) -> float | None:
-            vals = [_num(r["figures"].get(name)) for r in ok]
+        def med(name: str, runs: Sequence[Mapping[str, Any]] = ok) -> float | None:
+            vals = [_num(r["figures"].get(name)) for r in runs]
             vals = [v for v in vals if math.isfinite(v)]
             return float(np.median(vals)) if vals else None
 
         out.append({"map": m, "objective": o, "planner": p, "runs": len(rs), "solved": len(ok), "failed": sum(r["status"] == "failed" for r in rs),
+                    "ompl_solved": sum(bool((r.get("figures") or {}).get("ompl_solved")) for r in rs) if p != "lattice" else None,
                     "median_energy_j": med("energy_j"), "median_time_s": med("time_s"), "median_length_m": med("length_m"),
                     "median_planner_cost": med("planner_cost")})
+    ref = {(g["map"], g["objective"]): g for g in out if g["planner"] == "lattice"}
+    for g in out:
+        k = key_of.get(g["objective"])
+        lat = ref.get((g["map"], g["objective"]))
+        mine = g.get(f"median_{k}") if k else None
+        base = lat.get(f"median_{k}") if lat and k else None
+        g["vs_lattice"] = mine / base if mine is not None and base else None
     return {"groups": out}
 
 
@@ -269,6 +283,8 @@ def plot_planner_cost(records: Sequence[Mapping[str, Any]], path: Path) -> str:
     str
         The file written.
     """
+    from skidsteer.sweep import planner_label
+
     from skidsteer.plots import savefig, use_agg
 
     use_agg()
@@ -284,7 +300,7 @@ def plot_planner_cost(records: Sequence[Mapping[str, Any]], path: Path) -> str:
     for ax, key in zip(axes.ravel(), [(m, o) for m in maps for o in objs]):
         colours: dict[str, str] = {}
         for r in panels.get(key, []):
-            p = str(r["inputs"].get("planner", "bitstar"))
+            p = planner_label(r["inputs"])
             col = colours.setdefault(p, f"C{len(colours)}")
             tr = [(t, c) for t, _, c in ((r.get("detail") or {}).get("cost_trace") or []) if math.isfinite(_num(c))]
             if tr:
@@ -299,7 +315,7 @@ def plot_planner_cost(records: Sequence[Mapping[str, Any]], path: Path) -> str:
         else:  # never an empty 0-1 panel without a word: say why there is no line
             runs = panels.get(key, [])
             why = ("no finished plan run for this map and objective" if not runs else
-                   "no cost trace: " + ", ".join(sorted({str(r["inputs"].get("planner", "bitstar")) for r in runs}))
+                   "no cost trace: " + ", ".join(sorted({planner_label(r["inputs"]) for r in runs}))
                    + " reported none (the lattice searches once; an OMPL run that found no route has none)")
             ax.text(0.5, 0.5, why, transform=ax.transAxes, ha="center", va="center", fontsize=8, wrap=True)
     fig.suptitle("planner cost over time (one line per seed)")
@@ -308,9 +324,16 @@ def plot_planner_cost(records: Sequence[Mapping[str, Any]], path: Path) -> str:
 
 def write_ompl_logs(records: Sequence[Mapping[str, Any]], out: Path) -> dict[str, Any]:
     """OMPL Benchmark logs of a plan sweep, one experiment per map and objective, each
-    seed one run of its planner, the cost trace as the "best cost" progress property; then
+    seed one run of its planner (``sweep.planner_label``: OMPL alone, OMPL with the
+    lattice check, the lattice), the cost trace as the "best cost" progress property; then
     ``planner_arena.db`` through ``ompl.tools.readBenchmarkLog`` (what
     ``ompl_benchmark_statistics`` does), which Planner Arena opens.
+
+    Every value is the run's own: ``solved`` and the status "Exact solution" only when the
+    planner itself found a route (for OMPL alone: OMPL's exact solution; a run without one
+    is "Timeout" with cost ``inf``), each run's seed (a run property; the header's seed is
+    the first run's), and the memory each run took (the process's resident set after the
+    run less before, MB; the header's per-run memory is the largest measured).
 
     Parameters
     ----------
@@ -327,37 +350,40 @@ def write_ompl_logs(records: Sequence[Mapping[str, Any]], out: Path) -> dict[str
     from ompl import tools as ot
 
     from skidsteer.planner.ompl_adapter import PLANNERS
+    from skidsteer.sweep import planner_label
 
     out.mkdir(parents=True, exist_ok=True)
     exps: dict[tuple[str, str], dict[str, list[Mapping[str, Any]]]] = {}
     for r in records:
         if r["kind"] == "plan":
             i = r["inputs"]
-            exps.setdefault((str(i.get("map")), str(i.get("objective", "energy"))), {}).setdefault(str(i.get("planner", "bitstar")), []).append(r)
+            exps.setdefault((str(i.get("map")), str(i.get("objective", "energy"))), {}).setdefault(planner_label(i), []).append(r)
     logs = []
     host = socket.gethostname()
     props = [("best cost", "REAL"), ("correct solution", "BOOLEAN"), ("iterations", "INTEGER"), ("solution length", "REAL"),
-             ("solved", "BOOLEAN"), ("status", "ENUM"), ("time", "REAL"), ("exact energy", "REAL"), ("exact time", "REAL")]
+             ("solved", "BOOLEAN"), ("status", "ENUM"), ("time", "REAL"), ("memory", "REAL"), ("seed", "INTEGER"),
+             ("exact energy", "REAL"), ("exact time", "REAL")]
     for (m, o), planners in sorted(exps.items()):
         n_runs = max(len(v) for v in planners.values())
         max_time = max(_num(r["inputs"].get("time_s", 2.0)) for v in planners.values() for r in v)
+        runs_all = [r for v in planners.values() for r in v]
+        seeds = [int(r["inputs"]["seed"]) for r in runs_all if r["inputs"].get("seed") is not None]
+        mems = [_num((r.get("timing") or {}).get("memory_mb")) for r in runs_all]
+        mem_max = max([x for x in mems if math.isfinite(x)], default=0.0)
         L = ["OMPL version 2.0.1", f"Experiment {m}-{o}", "2 experiment properties", f"objective STRING = {o}", "source STRING = skidsteer sweep",
              f"Running on {host}", f"Starting at {time.strftime('%Y-%m-%d %H:%M:%S')}", "<<<|", f"skidsteer sweep: map {m}, objective {o}", "|>>>",
-             "<<<|", "|>>>", "0 is the random seed", f"{max_time:g} seconds per run", "4096 MB per run", f"{n_runs} runs per planner",
-             f"{sum(_num(r.get('timing', {}).get('seconds')) for v in planners.values() for r in v):g} seconds spent to collect the data",
+             "<<<|", "|>>>", f"{seeds[0] if seeds else 0} is the random seed", f"{max_time:g} seconds per run", f"{math.ceil(mem_max):d} MB per run",
+             f"{n_runs} runs per planner",
+             f"{sum(_num(r.get('timing', {}).get('seconds')) for r in runs_all):g} seconds spent to collect the data",
              "1 enum type", "status|Unknown status|Invalid start|Invalid goal|Unrecognized goal type|Timeout|Approximate solution|Exact solution|Crash|Unknown status|Unknown status",
              f"{len(planners)} planners"]
         for p, runs in sorted(planners.items()):
-            L += [f"geometric_{PLANNERS.get(p, p)}", "1 common properties", "seeds = " + " ".join(str(r["inputs"].get("seed", 1)) for r in runs),
+            base, _, plus = p.partition("+")
+            name = f"geometric_{PLANNERS.get(base, base)}" + (f"+{plus}" if plus else "")
+            L += [name, "1 common properties", "seeds = " + " ".join(str(r["inputs"].get("seed", "-")) for r in runs),
                   f"{len(props)} properties for each run"] + [f"{a} {b}" for a, b in props] + [f"{len(runs)} runs"]
             for r in runs:
-                f = r.get("figures") or {}
-                solved = r["status"] == "done" and r.get("result") == "ok"
-                cost = _num(f.get("final_trace_cost") if f.get("final_trace_cost") is not None else f.get("planner_cost"))
-                vals = [cost if solved else math.inf, int(solved and bool(f.get("feasible"))), int(f.get("iterations") or 0),
-                        _num(f.get("length_m")) if solved else math.inf, int(solved), 6 if solved else 4,
-                        _num((r.get("timing") or {}).get("planning_s")), _num(f.get("energy_j")), _num(f.get("time_s"))]
-                L.append("; ".join(_ompl(v) for v in vals) + "; ")
+                L.append("; ".join(_ompl(v) for v in _run_values(r, alone=not plus and base != "lattice")) + "; ")
             L += ["3 progress properties for each run", "best cost REAL", "iterations INTEGER", "time REAL", f"{len(runs)} runs"]
             for r in runs:
                 tr = (r.get("detail") or {}).get("cost_trace") or []
@@ -375,6 +401,32 @@ def write_ompl_logs(records: Sequence[Mapping[str, Any]], out: Path) -> dict[str
         ot.readBenchmarkLog(str(tmp), logs, False)
         ot.computeViews(str(tmp), False)
     return {"logs": logs, "database": str(db)}
+
+
+#: the status enum's values (the order of the log's "status" enum line)
+_TIMEOUT, _EXACT = 4, 6
+
+
+def _run_values(r: Mapping[str, Any], alone: bool) -> list[Any]:
+    """One run's property values, in the order of ``write_ompl_logs``'s ``props``.
+
+    ``alone``: the run is an OMPL planner without the lattice check, so it is solved when
+    OMPL itself found an exact solution and its cost is OMPL's; otherwise (with the lattice
+    check, or the lattice) when the run returned a route, at that route's planner cost."""
+    f = r.get("figures") or {}
+    tm = r.get("timing") or {}
+    done = r["status"] == "done" and r.get("result") == "ok"
+    if alone:
+        cost = _num(f.get("final_trace_cost") if f.get("final_trace_cost") is not None else f.get("ompl_cost"))
+        solved = bool(f.get("ompl_solved")) and done and math.isfinite(cost)
+    else:
+        cost = _num(f.get("planner_cost"))
+        solved = done and math.isfinite(cost)
+    seed = r["inputs"].get("seed")
+    return [cost if solved else math.inf, int(solved and bool(f.get("feasible"))), int(f.get("iterations") or 0),
+            _num(f.get("length_m")) if solved else math.inf, int(solved), _EXACT if solved else _TIMEOUT,
+            _num(tm.get("planning_s")), _num(tm.get("memory_mb")), int(seed) if seed is not None else -1,
+            _num(f.get("energy_j")) if solved else math.inf, _num(f.get("time_s")) if solved else math.inf]
 
 
 def _ompl(v: float) -> str:

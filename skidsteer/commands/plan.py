@@ -47,6 +47,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--start", default=None, help="start pose X,Y,HEADING_DEG [m, m, deg] (default: the map's); a heading like 1.57 is refused as radians-looking: write 90, or 1.57rad")
     p.add_argument("--goal", default=None, help="goal pose X,Y,HEADING_DEG [m, m, deg] (default: the map's)")
     p.add_argument("--reverse", action="store_true", help="allow driving backwards (negative speed) even where the map says reverse = false")
+    p.add_argument("--no-lattice", action="store_true", help="OMPL's own route: no deterministic state-lattice check after the OMPL search (the route is still refined locally and verified densely)")
+    p.add_argument("--no-refine", action="store_true", help="no local descent of the planner's route (with --no-lattice: the route exactly as OMPL returned it, verified densely)")
     p.add_argument("--compare", action="store_true", help="plan the energy-optimal and the time-optimal route and compare them")
     p.add_argument("--vehicle", default=None, help="vehicle name or TOML file (default: the one --params was fitted on, else the map's)")
     p.add_argument("--params", default=None, help="parameter file written by `skidsteer fit`: vehicle values replace the vehicle's, terrain values the fitted terrain's on the map; each route also gets the calibration's coverage and a 95 %% energy interval")
@@ -92,7 +94,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--weight {args.weight}: must be a finite number of J/s >= 0")
     if args.iterations is not None and args.iterations <= 0:
         raise InputError(f"--iterations {args.iterations}: must be a positive integer")
-    kw = dict(planner=args.planner, weight_w=args.weight, speed_mps=args.speed, time_s=args.time, iterations=args.iterations, seed=args.seed, start=start, goal=goal, reverse=True if args.reverse else None)
+    kw = dict(planner=args.planner, weight_w=args.weight, speed_mps=args.speed, time_s=args.time, iterations=args.iterations, seed=args.seed, start=start, goal=goal, reverse=True if args.reverse else None,
+              lattice_check=not args.no_lattice, shortcut=not args.no_refine)
     d = out_dir(args)  # before planning: a bad --out fails at once, not after the search
     from skidsteer.planner.route_export import parse_start_time
 

@@ -341,7 +341,7 @@ def test_embedded_specs_load(tmp_path, monkeypatch):
     ru = S.load_spec("route-uncertainty")
     assert len(S.expand(ru)) == 3 and ru.samples["n"] == 100
     pb = S.load_spec("planner-benchmark")
-    assert len(S.expand(pb)) == 2 * 2 * 3 * 3 and pb.arena
+    assert len(S.expand(pb)) == 2 * 2 * 3 * (2 * 2 + 1) + 2 * 3 and pb.arena  # tests/cli/test_sweep_arena.py
     monkeypatch.chdir(tmp_path)
     with pytest.raises(InputError, match="fleet-logs: no such file or folder"):
         S.load_spec("fleet-fit")
