@@ -28,9 +28,13 @@ property is the cost over time per run.
 time) the state lattice's route (``--planner lattice``, deterministic: the reference) and
 each planner's route for seeds 1..``--seeds`` (a scenario ``outdoor:free`` is the map with its
 ``radii_m`` removed), each judged by its exact re-evaluation, with
-``plan``'s default deterministic lattice check after OMPL (``default``) and without it
-(``ompl``: the sampled route plus its local descent alone); reported as cost / lattice cost
-and the spread (max - min) / min over the seeds.
+``plan``'s default deterministic lattice check after OMPL (``default``), without it
+(``ompl``: the sampled route plus its local descent alone) and OMPL's own route (``raw``:
+``plan --no-lattice --no-refine``); reported as cost / lattice cost and the spread
+(max - min) / min over the seeds.
+
+Iteration rates are per second of the search thread's CPU time (``solve_cpu_s``; the
+wall-clock rate is reported too): on a shared machine the wall clock measures the load.
 
 ``--verification`` measures what the dense verification of every returned route costs:
 the outdoor energy route planned with and without it (``solve(verify=False)``: the speeds
@@ -84,11 +88,13 @@ def _optimality(scenarios: list[str], planners: list[str], objectives: list[str]
             row: dict[str, Any] = {"scenario": name, "objective": objective, "lattice": {"cost": c_ref, "feasible": bool(ref.exact and ref.exact.feasible),
                                                                                      "planning_s": ref.stats.get("planning_s"), "lattice": ref.stats.get("lattice")}, "planners": {}}
             for p in planners:
-                for mode, check in (("default", True), ("ompl", False)):
+                # default: plan as shipped (OMPL, local descent, lattice check); ompl: OMPL and
+                # its local descent; raw: OMPL's own route (plan --no-lattice --no-refine)
+                for mode, check, refine in (("default", True, True), ("ompl", False, True), ("raw", False, False)):
                     costs, froms, feas = [], [], []
                     for seed in range(1, seeds + 1):
                         print(f"bench_planner: optimality {name} / {objective} / {p} / {mode} / seed {seed}", file=sys.stderr)
-                        r = solve(m, v, objective, planner=p, time_s=time_s, seed=seed, lattice_check=check)
+                        r = solve(m, v, objective, planner=p, time_s=time_s, seed=seed, lattice_check=check, shortcut=refine)
                         costs.append(_exact_cost(r, objective))
                         froms.append(r.stats.get("route_from"))
                         feas.append(bool(r.exact and r.exact.feasible))
@@ -125,6 +131,10 @@ def _run(m: Any, v: Any, objective: str, planner: str, time_s: float, dt: float,
         "iterations": st["iterations"],
         "solve_s": st["solve_s"],
         "iterations_per_s": st["iterations"] / st["solve_s"] if st["solve_s"] > 0 else math.nan,
+        # per second of the search thread's CPU time: on a loaded machine the wall-clock
+        # rate measures the load, this one the planner (the ratio is taken on it)
+        "solve_cpu_s": st.get("solve_cpu_s"),
+        "iterations_per_cpu_s": st["iterations"] / st["solve_cpu_s"] if st.get("solve_cpu_s") else math.nan,
         "callbacks_per_iteration": {k: c / it for k, c in st["callbacks"].items()},
         "local_evaluations": ev,
         "local_evaluation_us": 1e6 * st["local_evaluation_s"] / ev if ev else None,
@@ -287,7 +297,8 @@ def main() -> int:
             E = _run(m, v, "energy", p, a.time, a.dt, a.seed)
             row: dict[str, Any] = {"scenario": name, "planner": p, "runs": {"length": L, "energy": E}}
             comparable = L["stopped_by"] != "converged" and E["stopped_by"] != "converged"
-            row["iteration_rate_ratio"] = E["iterations_per_s"] / L["iterations_per_s"] if comparable else None
+            row["iteration_rate_ratio"] = E["iterations_per_cpu_s"] / L["iterations_per_cpu_s"] if comparable else None
+            row["iteration_rate_ratio_wall"] = E["iterations_per_s"] / L["iterations_per_s"] if comparable else None
             row["meets_target"] = None if not comparable else row["iteration_rate_ratio"] >= TARGET_RATIO
             row["explanation"] = _explain(L, E)
             if L["exact_energy_j"] and E["exact_energy_j"]:
@@ -316,7 +327,7 @@ def main() -> int:
                 continue
             tr = ", ".join(f"{t:.2f}s:{c:.4g}" for t, _, c in r["cost_trace"][:: max(1, len(r["cost_trace"]) // 4)] if math.isfinite(c))
             print(
-                f"  {k:6s} {r['iterations_per_s']:7.0f} it/s ({r['iterations']} it, stopped by {r['stopped_by']})  "
+                f"  {k:6s} {r['iterations_per_cpu_s']:7.0f} it/CPU-s, {r['iterations_per_s']:7.0f} it/s wall ({r['iterations']} it, stopped by {r['stopped_by']})  "
                 f"exact energy {r['exact_energy_j']:.0f} J, length {r['length_m']:.2f} m  cost over time [{r['cost_unit']}]: {tr or 'none'}"
             )
         ratio = row["iteration_rate_ratio"]

@@ -18,8 +18,8 @@ def plan_energy(seconds=2.0):
     start.setX(tmap.start.x); start.setY(tmap.start.y); start.setYaw(tmap.start.heading)
     goal.setX(tmap.goal.x); goal.setY(tmap.goal.y); goal.setYaw(tmap.goal.heading)
     setup.setStartAndGoalStates(start, goal)
-    setup.setPlanner(og.BITstar(si))
-    with ss.quiet_ompl():
+    setup.setPlanner(ss.make_planner("bitstar", si))  # BIT* as this plug-in recommends it
+    with ss.ompl_log():  # OMPL's expected messages counted, any other one on stderr
         solved = setup.solve(seconds)
     guard.reraise()
     cost = setup.getSolutionPath().cost(setup.getOptimizationObjective()).value() if solved else None

@@ -20,7 +20,7 @@ Checks
 The plugin in your own OMPL setup
     :func:`make_space`, :class:`MapValidityChecker`, :class:`ArcMotionValidator`,
     :class:`ArcObjective`, :class:`CallbackGuard`, :class:`CallbackError`,
-    :func:`quiet_ompl`, :func:`make_planner`.
+    :func:`quiet_ompl`, :func:`ompl_log`, :func:`make_planner`.
 """
 
 from skidsteer.model._lazy import lazy_exports
@@ -36,7 +36,7 @@ _EXPORTS = {
     **dict.fromkeys(["check_arc", "check_poses", "check_wheel_trajectory", "check_speed_radius", "check_speed_curvature",
                      "min_feasible_radius", "ArcCheck", "TrajectoryCheck"], ".check"),
     **dict.fromkeys(["make_space", "MapValidityChecker", "ArcMotionValidator", "ArcObjective", "CallbackGuard", "CallbackError",
-                     "quiet_ompl", "make_planner"], ".ompl_adapter"),
+                     "quiet_ompl", "ompl_log", "make_planner"], ".ompl_adapter"),
 }
 
 __all__ = list(_EXPORTS)

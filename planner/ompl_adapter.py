@@ -513,8 +513,18 @@ def make_space(tmap: TerrainMap, local: LocalPlanner, symmetric: bool = False) -
     return space
 
 
+#: BIT*'s samples per batch with this plug-in's objectives (OMPL's default is 100). A motion
+#: costs ~1 ms of Python here against ~1 us for OMPL's path length, so a batch of 100 takes
+#: seconds before BIT* can improve on the direct connection; small batches give a first
+#: route around the outdoor hill within the first half second (docs/planner.md, measured)
+BITSTAR_SAMPLES_PER_BATCH = 15
+
+
 def make_planner(name: str, si: ob.SpaceInformation) -> Any:
     """An OMPL geometric planner by (case-insensitive) name; see ``PLANNERS``.
+
+    BIT* gets ``BITSTAR_SAMPLES_PER_BATCH`` samples per batch (the setting this plug-in
+    recommends with its objectives); the other planners keep OMPL's defaults.
 
     Parameters
     ----------
@@ -525,7 +535,11 @@ def make_planner(name: str, si: ob.SpaceInformation) -> Any:
     -------
     ompl.base.Planner
     """
-    return getattr(og, PLANNERS[planner_key(name)])(si)
+    key = planner_key(name)
+    planner = getattr(og, PLANNERS[key])(si)
+    if key == "bitstar":
+        planner.setSamplesPerBatch(BITSTAR_SAMPLES_PER_BATCH)
+    return planner
 
 
 def termination(guard: CallbackGuard, time_s: float, iterations: int | None, counter: list[int]) -> ob.PlannerTerminationCondition:
@@ -586,5 +600,6 @@ __all__ = [
     "EnergyObjective",
     "make_space",
     "make_planner",
+    "BITSTAR_SAMPLES_PER_BATCH",
     "termination",
 ]

@@ -1016,7 +1016,7 @@ def _run_ompl(
         try:
             ss.setPlanner(planner)
             ss.setup()
-            t0 = time.monotonic()
+            t0, c0 = time.monotonic(), time.thread_time()
             if key == "prmstar":
                 planner.growRoadmapPtc(oa.termination(guard, time_s, iterations, counter))
                 stats["solve_s"] = time.monotonic() - t0
@@ -1043,6 +1043,8 @@ def _run_ompl(
             # OMPL's own answer, before any refinement or lattice check (the benchmarks'
             # "OMPL alone"): whether it found an exact solution and what the objective says it costs
             spent = time.monotonic() - t0
+            # this thread's CPU time in the search (the planners run on it): a rate apart from the machine's load
+            stats["solve_cpu_s"] = time.thread_time() - c0
             stats["ompl_solved"] = poses is not None
             stats["ompl_cost"] = _route_cost(local, poses) if poses is not None else None
             stats["iterations"] = counter[0]
