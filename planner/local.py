@@ -265,6 +265,8 @@ class LocalPlanner:
         self._flat = not model.map.has_elevation
         if self._flat:  # no climb: the best line is the one without a grade term
             self._lines = (max(self._lines, key=lambda l: l[0] if l[1] == 0.0 else -1.0),)
+        #: some line prices turning (else the turn term is skipped: it would add 0)
+        self._turn_priced = any(l[2] > 0.0 for l in self._lines)
         self._zcache: dict[tuple[float, float], float] = {}
 
     # ------------------------------------------------------------------ bounds
@@ -339,15 +341,83 @@ class LocalPlanner:
         g = (np.tile(grades, tb.n_terrain * tb.n_curv) * np.where(back, -1.0, 1.0))[mv][ok]
         e = e[ok]
         if e.size == 0:
-            return ((0.0, 0.0),)
+            return ((0.0, 0.0, 0.0),)
+        # each row's |curvature| [1/m] (backwards rows: their forward id's)
+        kap = np.concatenate([[0.0], 1.0 / np.asarray(self.radii_m, float), 1.0 / np.asarray(self.radii_m, float)]) if self.radii_m else np.zeros(1)
+        base = cid[mv][ok]
+        kap_abs = kap[np.where(base >= tb.rev0, base - tb.rev0, base)]
+        arc = kap_abs > 0
+        e_tip = self._turn_energy_lb()
         veh = self.model.vehicle
         b_grav = veh.m * G / veh.eta  # the climb's work per metre per unit grade, at most
         out = []
         for B in np.linspace(0.0, 1.0, 11) * b_grav:
-            A = float(np.min(e - B * g)) - B * self.GRADE_SLACK
+            r = e - B * g
+            A_raw = float(np.min(r))
+            # the turning price: every driving row costs at least A_raw + B g + tau |kappa|
+            tau = float(np.min((r[arc] - A_raw) / kap_abs[arc])) if arc.any() else math.inf
+            tau = min(tau, e_tip)
+            tau = max(tau, 0.0) if math.isfinite(tau) else 0.0
+            A = A_raw - B * self.GRADE_SLACK
             if A >= 0.0:
-                out.append((A, float(B)))
-        return tuple(out) or ((0.0, 0.0),)
+                out.append((A, float(B), tau))
+        return tuple(out) or ((0.0, 0.0, 0.0),)
+
+    def _turn_energy_lb(self) -> float:
+        """The least energy per radian [J/rad] of a feasible turn in place (any terrain and
+        grade of the tables, at its highest feasible yaw rate: its energy per radian falls
+        with the rate, and the planner turns at the highest feasible one; with the robot's
+        effects at any tabulated rate); ``inf`` without turns in place."""
+        tb = self._tables
+        if not self.turn_in_place:
+            return math.inf
+        c = (np.arange(len(tb.table)) // tb.n_grade) % tb.n_curv
+        tip = (c == tb.tip_ccw) | (c == tb.tip_cw)
+        lo, hi, al, cl, ar, cr = tb.table[tip].T
+        ok = hi >= np.maximum(lo, MIN_SPEED)
+        if not ok.any():
+            return math.inf
+        if tb.e_grid is not None:
+            return float(np.min(tb.e_grid[tip][ok]))
+        w = hi[ok]
+        if tb.recover:
+            e_rows = al[ok] + ar[ok] + (cl[ok] + cr[ok]) / w
+        else:
+            e_rows = np.maximum(al[ok] + cl[ok] / w, 0.0) + np.maximum(ar[ok] + cr[ok] / w, 0.0)
+        return float(np.min(e_rows))
+
+    def min_turn(self, a: Pose3, b: Pose3) -> float:
+        """The least total turning [rad] of any route a -> b (heading change by arcs and turns
+        in place, summed in absolute value).
+
+        At least the heading difference. Driving forwards only, also: the route's chord is
+        the integral of its unit heading vector, so somewhere the heading is within pi/2 of
+        the bearing ``phi`` of b from a; the route turns at least from a's heading to such a
+        heading and on to b's. The least such sum over the headings within pi/2 of ``phi``
+        is at an end of that arc or at a break of the (piecewise linear) sum.
+
+        Parameters
+        ----------
+        a, b : (float, float, float)
+            Start and goal poses (x [m], y [m], heading [rad]).
+
+        Returns
+        -------
+        float
+        """
+        dth = abs(wrap_angle(b[2] - a[2]))
+        dx, dy = b[0] - a[0], b[1] - a[1]
+        if self.reverse or dx * dx + dy * dy < 1e-18:
+            return dth
+        phi = math.atan2(dy, dx)
+        half = 0.5 * math.pi
+        best = math.inf
+        for t in (phi - half, phi + half, a[2], b[2], a[2] + math.pi, b[2] + math.pi):
+            if abs(wrap_angle(t - phi)) <= half + 1e-12:
+                v = abs(wrap_angle(t - a[2])) + abs(wrap_angle(b[2] - t))
+                if v < best:
+                    best = v
+        return max(best, dth)
 
     def _z(self, x: float, y: float) -> float:
         key = (x, y)
@@ -359,13 +429,19 @@ class LocalPlanner:
             self._zcache[key] = z
         return z
 
-    def energy_lower_bound(self, a: Pose3, b: Pose3) -> float:
+    def energy_lower_bound(self, a: Pose3, b: Pose3, turns: bool = False) -> float:
         """Admissible lower bound of the energy of any route of connections a -> b.
 
         Parameters
         ----------
         a, b : (float, float, float)
             Start and goal poses (x [m], y [m], heading [rad]).
+        turns : bool
+            Also price the least turning the route needs (:meth:`min_turn`) at each line's
+            turning price ``tau`` [J/rad] (every driving row costs at least
+            ``A + B g + tau |kappa|`` per metre, a turn in place at least ``tau`` per
+            radian). Tighter, but not consistent (the A* of the lattice keeps the plain
+            bound); :meth:`bound` uses it.
 
         Returns
         -------
@@ -373,12 +449,14 @@ class LocalPlanner:
             Energy [J] no route from ``a`` to ``b`` can undercut.
         """
         d = math.hypot(b[0] - a[0], b[1] - a[1])
+        turn = self.min_turn(a, b) if turns and self._turn_priced else 0.0
         if self._flat:
-            return self._lines[0][0] * d
+            A, _, tau = self._lines[0]
+            return A * d + tau * turn
         dz = self._z(b[0], b[1]) - self._z(a[0], a[1])
         best = self.energy_per_m_lb * d
-        for A, B in self._lines:
-            h = A * d + B * dz
+        for A, B, tau in self._lines:
+            h = A * d + B * dz + tau * turn
             if h > best:
                 best = h
         return best
@@ -404,6 +482,31 @@ class LocalPlanner:
         if self.objective == "weighted":
             return self.energy_lower_bound(a, b) + self.weight_w * d / self.speed_ub
         return d
+
+    def bound(self, a: Pose3, b: Pose3) -> float:
+        """Admissible lower bound of the cost of any route a -> b that prices the least
+        turning too (``energy_lower_bound(turns=True)``; time: as :meth:`heuristic`).
+
+        At least :meth:`heuristic` and never above the cost of a route a -> b, but not
+        consistent (the turning bound of a -> c may exceed that of a -> b plus b -> c's):
+        for OMPL's planners (``ompl_adapter.ArcObjective.motionCostHeuristic``), which need
+        an admissible cost-to-come and cost-to-go, not for an A* that closes states.
+
+        Parameters
+        ----------
+        a, b : (float, float, float)
+            Start and goal poses (x [m], y [m], heading [rad]).
+
+        Returns
+        -------
+        float
+            In the objective's unit (J, s, J + W s or m).
+        """
+        if self.objective == "energy":
+            return self.energy_lower_bound(a, b, turns=True)
+        if self.objective == "weighted":
+            return self.energy_lower_bound(a, b, turns=True) + self.weight_w * math.hypot(b[0] - a[0], b[1] - a[1]) / self.speed_ub
+        return self.heuristic(a, b)
 
     # ------------------------------------------------------------------ connect
     def connect(self, a: Pose3, b: Pose3) -> Connection:

@@ -437,7 +437,10 @@ class ArcObjective(ob.OptimizationObjective):
             return ob.Cost(math.inf)
 
     def motionCostHeuristic(self, s1: Any, s2: Any) -> ob.Cost:
-        """The local planner's admissible lower bound of the motion's cost.
+        """The local planner's admissible lower bound of the motion's cost (``LocalPlanner.bound``:
+        distance, climb and the least turning the motion needs, each at its least price on
+        the map; also a bound of any route between the states, so BIT* uses it as cost-to-go
+        to the goal and cost-to-come from the start).
 
         Parameters
         ----------
@@ -450,7 +453,7 @@ class ArcObjective(ob.OptimizationObjective):
         """
         try:  # the count too: Ctrl-C may be raised at any line of a callback
             self._guard.calls["motionCostHeuristic"] += 1
-            return ob.Cost(self._local.heuristic(pose_of(s1), pose_of(s2)))
+            return ob.Cost(self._local.bound(pose_of(s1), pose_of(s2)))
         except BaseException as e:  # noqa: BLE001
             self._guard.record(e, "objective (motionCostHeuristic)")
             return ob.Cost(0.0)
