@@ -20,11 +20,17 @@ def plan_energy(seconds=2.0):
     setup.setStartAndGoalStates(start, goal)
     setup.setPlanner(ss.make_planner("bitstar", si))  # BIT* as this plug-in recommends it
     with ss.ompl_log():  # OMPL's expected messages counted, any other one on stderr
-        solved = setup.solve(seconds)
+        setup.solve(seconds)
     guard.reraise()
-    cost = setup.getSolutionPath().cost(setup.getOptimizationObjective()).value() if solved else None
+    solved, cost, refined = setup.haveExactSolutionPath(), None, None
+    if solved:
+        path = setup.getSolutionPath()
+        cost = path.cost(setup.getOptimizationObjective()).value()  # OMPL's own route [J]
+        poses = [(s.getX(), s.getY(), s.getYaw()) for s in path.getStates()]
+        del path
+        refined = ss.refine_route(local, poses)[1].cost_after  # optional: the plug-in's local descent [J]
     setup.clear()  # build and tear down inside a function: nothing OMPL outlives it
-    return bool(solved), cost
+    return solved, cost, refined
 
 
 if __name__ == "__main__":

@@ -7,7 +7,8 @@ on their own (``skidsteer.planner.ompl_adapter``, ...).
 
 Maps and routes
     :func:`load_map`, :class:`TerrainMap`, :class:`Pose`, :func:`solve` (plan a route on a
-    map), :class:`PlanResult`, :func:`arc_model`, :class:`LocalPlanner`,
+    map), :class:`PlanResult`, :func:`arc_model`, :func:`refine_route` (the local descent of a
+    route's poses), :class:`LocalPlanner`,
     :func:`lattice_route`, :class:`GroundPath`, :func:`load_path`, :class:`Route` (the
     route a plan returns, ``PlanResult.route``, read back from its JSON by ``Route.from_dict``).
 Velocity profiles
@@ -27,7 +28,7 @@ from skidsteer.model._lazy import lazy_exports
 
 _EXPORTS = {
     **dict.fromkeys(["load_map", "TerrainMap", "Pose"], ".maps"),
-    **dict.fromkeys(["solve", "PlanResult", "arc_model"], ".plan"),
+    **dict.fromkeys(["solve", "PlanResult", "arc_model", "refine_route"], ".plan"),
     **dict.fromkeys(["LocalPlanner"], ".local"),
     **dict.fromkeys(["lattice_route"], ".lattice"),
     **dict.fromkeys(["GroundPath", "load_path"], ".paths"),

@@ -405,16 +405,18 @@ class LocalPlanner:
         -------
         float
         """
-        dth = abs(wrap_angle(b[2] - a[2]))
+        pi, tau = math.pi, 2.0 * math.pi
+        ta, tb = a[2], b[2]
+        dth = abs((tb - ta + pi) % tau - pi)
         dx, dy = b[0] - a[0], b[1] - a[1]
         if self.reverse or dx * dx + dy * dy < 1e-18:
             return dth
         phi = math.atan2(dy, dx)
-        half = 0.5 * math.pi
+        half = 0.5 * pi
         best = math.inf
-        for t in (phi - half, phi + half, a[2], b[2], a[2] + math.pi, b[2] + math.pi):
-            if abs(wrap_angle(t - phi)) <= half + 1e-12:
-                v = abs(wrap_angle(t - a[2])) + abs(wrap_angle(b[2] - t))
+        for t in (phi - half, phi + half, ta, tb, ta + pi, tb + pi):
+            if abs((t - phi + pi) % tau - pi) <= half + 1e-12:  # wrap_angle, inlined: a hot path
+                v = abs((t - ta + pi) % tau - pi) + abs((tb - t + pi) % tau - pi)
                 if v < best:
                     best = v
         return max(best, dth)

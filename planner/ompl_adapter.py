@@ -408,10 +408,16 @@ class ArcObjective(ob.OptimizationObjective):
         heuristic 0).
     """
 
+    #: most heuristic values kept (then the cache starts again)
+    HEURISTIC_CACHE_SIZE = 200_000
+
     def __init__(self, si: ob.SpaceInformation, local: LocalPlanner, guard: CallbackGuard) -> None:
         super().__init__(si)
         self._local = local
         self._guard = guard
+        # BIT* asks for the same pairs again and again (every cost-to-go to the goal, each
+        # queue edge's estimate): on outdoor ~25 calls per distinct pair
+        self._h: dict[tuple[float, ...], float] = {}
 
     def stateCost(self, s: Any) -> ob.Cost:
         """No cost for being at a state (identity cost)."""
@@ -453,7 +459,13 @@ class ArcObjective(ob.OptimizationObjective):
         """
         try:  # the count too: Ctrl-C may be raised at any line of a callback
             self._guard.calls["motionCostHeuristic"] += 1
-            return ob.Cost(self._local.bound(pose_of(s1), pose_of(s2)))
+            key = (s1.getX(), s1.getY(), s1.getYaw(), s2.getX(), s2.getY(), s2.getYaw())
+            h = self._h.get(key)
+            if h is None:
+                if len(self._h) >= self.HEURISTIC_CACHE_SIZE:
+                    self._h.clear()
+                h = self._h[key] = self._local.bound(key[:3], key[3:])
+            return ob.Cost(h)
         except BaseException as e:  # noqa: BLE001
             self._guard.record(e, "objective (motionCostHeuristic)")
             return ob.Cost(0.0)

@@ -28,8 +28,8 @@ def test_readme_ompl_block_runs_as_printed(tmp_path):
     script.write_text(block + "\nprint(plan_energy(1.0))\n", encoding="utf-8")
     p = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
-    solved, cost = eval(p.stdout.strip().splitlines()[-1])
-    assert solved and cost > 0
+    solved, cost, refined = eval(p.stdout.strip().splitlines()[-1])
+    assert solved and cost > 0 and 0 < refined <= cost  # the descent never returns a dearer route
     assert "leaked" not in p.stderr and "Traceback" not in p.stderr
 
 
