@@ -38,7 +38,12 @@ Traps of the 2.0.1 wheel handled here:
 - ``PRMstar.solve`` checks for solutions on a second thread that deadlocks on Python
   callbacks (the binding does not release the GIL), so the roadmap is grown with
   ``growRoadmapPtc`` on this thread and queried in Python;
-- ``oc.SST`` has no Python constructor: only geometric planners are offered.
+- ``oc.SST`` has no Python constructor: only geometric planners are offered;
+- ``setCostToGoHeuristic`` refuses every Python callable (no caster for its
+  ``std::function``) and ``costToGo``/``allocInformedStateSampler`` cannot be overridden:
+  BIT*'s informed sampler rejects on the cost-to-come bound alone, while its queue and
+  pruning use ``motionCostHeuristic`` (``LocalPlanner.bound``, which prices the least
+  turning too) both ways (docs/planner.md, "OMPL alone").
 """
 
 from __future__ import annotations
