@@ -2,6 +2,7 @@
 the public API, and is the same code as docs/own_ompl_setup.py (a tested doc)."""
 
 import ast
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -26,7 +27,9 @@ def test_readme_ompl_block_runs_as_printed(tmp_path):
     script = tmp_path / "readme_block.py"
     block = block.split('if __name__ == "__main__":')[0]  # run our own, shorter call below
     script.write_text(block + "\nprint(plan_energy(1.0))\n", encoding="utf-8")
-    p = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
+    # the checkout's package, not an installed copy (the script runs from a temporary folder)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(x for x in (str(ROOT), os.environ.get("PYTHONPATH", "")) if x)}
+    p = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120, env=env)
     assert p.returncode == 0, p.stderr
     solved, cost, refined = eval(p.stdout.strip().splitlines()[-1])
     assert solved and cost > 0 and 0 < refined <= cost  # the descent never returns a dearer route
