@@ -295,8 +295,10 @@ class LocalPlanner:
     #: their sum of grade x length differs from the true height gain by up to ~this per m
     GRADE_SLACK = 0.01
 
-    def _energy_lines(self) -> tuple[tuple[float, float], ...]:
-        """Lines ``(A [J/m], B [J/m per unit grade])`` with ``e >= A + B g`` for the energy
+    def _energy_lines(self) -> tuple[tuple[float, float, float], ...]:
+        """Lines ``(A [J/m], B [J/m per unit grade], tau [J/rad])`` with
+        ``e >= A + B g + tau |kappa|`` (``tau``: the turning price, at most a turn in place's
+        least energy per radian; used only by ``energy_lower_bound(turns=True)``) for the energy
         per metre ``e`` of every (terrain, candidate curvature, grade) row of the edge
         tables at the speed the local planner would drive it (the highest feasible speed
         within the cap, or the fixed speed; ``e`` only grows at lower speeds, so any chunk

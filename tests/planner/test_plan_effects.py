@@ -189,7 +189,7 @@ def test_heuristic_stays_admissible_with_effects():
             if not c.feasible:
                 continue
             n += 1
-            assert lp.heuristic(a, b) <= c.cost + 1e-9
+            assert lp.heuristic(a, b) <= lp.bound(a, b) <= c.cost + 1e-9  # the OMPL bound prices turning too
 
 
 @pytest.mark.parametrize("R,grade", [(1.0, 0.0), (2.5, 0.06), (math.inf, -0.06), (0.6, 0.0)])
