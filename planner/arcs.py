@@ -376,9 +376,9 @@ def choose_rates(e: np.ndarray, lo: np.ndarray, hi: np.ndarray, ds: np.ndarray, 
     # a parabola through the best grid point and its allowed neighbours (in log rate)
     kk = np.clip(k, 1, len(grid) - 2)
     a, b, c = Em[rows, kk - 1], Em[rows, kk], Em[rows, kk + 1]
-    curv = a - 2.0 * b + c
-    inner = (kk == k) & np.isfinite(a) & np.isfinite(c) & (curv > 0)
-    with np.errstate(invalid="ignore", divide="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore"):  # inf - inf where a neighbour is not allowed: not inner
+        curv = a - 2.0 * b + c
+        inner = (kk == k) & np.isfinite(a) & np.isfinite(c) & (curv > 0)
         du = np.where(inner, np.clip(0.5 * (a - c) / np.where(inner, curv, 1.0), -1.0, 1.0), 0.0)
     lr = math.log(grid[1] / grid[0])
     v = grid[k] * np.exp(du * lr)
