@@ -170,8 +170,75 @@ def shortest(start: tuple[float, float, float], goal: tuple[float, float, float]
     (str, float, float, float)
         ``(types, l0, l1, l2)``, lengths [m].
     """
-    best = min(_words(*_normalised(start, goal, radius_m)), key=lambda w: w[1] + w[2] + w[3])
-    return best[0], best[1] * radius_m, best[2] * radius_m, best[3] * radius_m
+    t, l0, l1, l2 = _shortest(*_normalised(start, goal, radius_m))
+    return t, l0 * radius_m, l1 * radius_m, l2 * radius_m
+
+
+def _shortest(d: float, a: float, b: float) -> tuple[str, float, float, float]:
+    """``min(_words(d, a, b))`` by total length (the first of equal ones, in ``_words``'s
+    order), with the same arithmetic, without building the other words (the local planner
+    asks for a dozen per motion)."""
+    sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
+    cab = math.cos(a - b)
+    floor, atan2, sqrt = math.floor, math.atan2, math.sqrt
+    best = ("", 0.0, 0.0, 0.0)
+    top = math.inf
+    dd = d * d
+    # LSL
+    tmp = 2.0 + dd - 2.0 * cab + 2.0 * d * (sa - sb)
+    if tmp >= 0.0:
+        th = atan2(cb - ca, d + sa - sb)
+        u, v = -a + th, b - th
+        u, p, v = u - TWO_PI * floor(u / TWO_PI), sqrt(tmp), v - TWO_PI * floor(v / TWO_PI)
+        if u + p + v < top:
+            top, best = u + p + v, ("LSL", u, p, v)
+    # RSR
+    tmp = 2.0 + dd - 2.0 * cab + 2.0 * d * (sb - sa)
+    if tmp >= 0.0:
+        th = atan2(ca - cb, d - sa + sb)
+        u, v = a - th, -b + th
+        u, p, v = u - TWO_PI * floor(u / TWO_PI), sqrt(tmp), v - TWO_PI * floor(v / TWO_PI)
+        if u + p + v < top:
+            top, best = u + p + v, ("RSR", u, p, v)
+    # LSR
+    tmp = -2.0 + dd + 2.0 * cab + 2.0 * d * (sa + sb)
+    if tmp >= 0.0:
+        p = sqrt(tmp)
+        th = atan2(-ca - cb, d + sa + sb) - atan2(-2.0, p)
+        u = -a + th
+        bm = b - TWO_PI * floor(b / TWO_PI)
+        v = -bm + th
+        u, v = u - TWO_PI * floor(u / TWO_PI), v - TWO_PI * floor(v / TWO_PI)
+        if u + p + v < top:
+            top, best = u + p + v, ("LSR", u, p, v)
+    # RSL
+    tmp = -2.0 + dd + 2.0 * cab - 2.0 * d * (sa + sb)
+    if tmp >= 0.0:
+        p = sqrt(tmp)
+        th = atan2(ca + cb, d - sa - sb) - atan2(2.0, p)
+        u, v = a - th, b - th
+        u, v = u - TWO_PI * floor(u / TWO_PI), v - TWO_PI * floor(v / TWO_PI)
+        if u + p + v < top:
+            top, best = u + p + v, ("RSL", u, p, v)
+    # RLR
+    tmp = (6.0 - dd + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0
+    if abs(tmp) <= 1.0:
+        p = mod2pi(TWO_PI - math.acos(tmp))
+        t = mod2pi(a - atan2(ca - cb, d - sa + sb) + p / 2.0)
+        v = mod2pi(a - b - t + p)
+        if t + p + v < top:
+            top, best = t + p + v, ("RLR", t, p, v)
+    # LRL
+    tmp = (6.0 - dd + 2.0 * cab + 2.0 * d * (sb - sa)) / 8.0
+    if abs(tmp) <= 1.0:
+        p = mod2pi(TWO_PI - math.acos(tmp))
+        t = mod2pi(-a - atan2(ca - cb, d + sa - sb) + p / 2.0)
+        v = mod2pi(mod2pi(b) - a - t + p)
+        if t + p + v < top:
+            top, best = t + p + v, ("LRL", t, p, v)
+    if not best[0]:  # cannot happen for finite inputs (LSL or RSR always exists)
+        raise SolverError("no Dubins word")
+    return best
 
 
 def propagate(pose: tuple[float, float, float], curvature: float, length: float) -> tuple[float, float, float]:

@@ -583,107 +583,15 @@ class LocalPlanner:
                 out.append((t.lower(), (l0, l1, l2), r))
         return out
 
-    #: words costed in the first pass of a single connection (those of least lower bound)
-    FIRST_PASS_WORDS = 3
-
     def _connect(self, a: Pose3, b: Pose3) -> Connection:
-        """One connection, the same as ``_evaluate`` over all its words, in fewer words.
-
-        An end pose off the free cells makes every word infeasible (as ``_evaluate`` finds,
-        with its reason). Otherwise the words of least lower bound (``_word_bounds``) are
-        costed first, then only the others whose bound does not exceed the best cost found:
-        a word skipped costs more than that one, so it could not have been chosen. Ties keep
-        ``_evaluate``'s choice (the first word in candidate order): each pass is in that
-        order, and across passes the earlier candidate wins."""
+        """One connection: ``_evaluate`` over its words, after the end pose's cell: off the
+        free cells every word is infeasible, for the reason ``_evaluate`` gives (OMPL asks
+        for many such motions, and costing their words is most of a connection's time)."""
         self.evaluations += 1
         words = self.words(a, b)
         if math.hypot(b[0] - a[0], b[1] - a[1]) > 1e-6 and not self._tables.free_at(b[0], b[1]):
             return Connection(False, math.inf, reason="blocked by an obstacle or the map edge")
-        n = len(words)
-        if n <= self.FIRST_PASS_WORDS:
-            return self._evaluate([(a, b, words)])[0]
-        lbs = self._word_bounds(a, words)
-        order = sorted(range(n), key=lbs.__getitem__)
-        first = sorted(order[: self.FIRST_PASS_WORDS])
-        c1 = self._evaluate([(a, b, [words[i] for i in first])])[0]
-        # strictly cheaper than the best only: float noise and pieces under 1e-9 m left out
-        top = c1.cost + 1e-9 * abs(c1.cost) + 1e-5 if c1.feasible else math.inf
-        rest = sorted(i for i in order[self.FIRST_PASS_WORDS:] if lbs[i] <= top)
-        if not rest:
-            return c1
-        c2 = self._evaluate([(a, b, [words[i] for i in rest])])[0]
-        if not c1.feasible and not c2.feasible:
-            # over all words: blocked only when every word is (both passes say so)
-            return c1 if c2.reason == c1.reason else Connection(False, math.inf, reason="a motor limit is exceeded at every candidate radius")
-        if c2.cost < c1.cost:
-            return c2
-        if c1.cost < c2.cost:
-            return c1
-        # equal costs: the earlier candidate, as one pass over all words would choose
-        def index(c: Connection, idx: list[int]) -> int:
-            w = c.word
-            return next(i for i in idx if words[i][0] == w.types and tuple(words[i][1]) == w.amounts and words[i][2] == w.radius_m)
-        return c1 if index(c1, first) < index(c2, rest) else c2
-
-    def _word_bounds(self, a: Pose3, words: Sequence[WordTuple]) -> list[float]:
-        """A lower bound of each word's cost as ``_evaluate`` computes it, from its length
-        ``L`` and turning ``Th`` (arcs' angles and turns in place) only.
-
-        Every sample of a feasible word is on a row the energy lines cover
-        (``_energy_lines``: ``e >= A + B g + tau |kappa|`` per metre, a turn in place at
-        least ``tau`` per radian, at the chunk's speed too, as ``e`` only grows at lower
-        speeds), so the word's energy is at least ``A L + tau Th + B sum(g ds)``; the grade
-        term is bounded by the steepest raster gradient within ``L`` of the start
-        (``_grade_within``) plus half a grade step of the tables: ``sum(g ds) >= -G L``. Time: no
-        chunk is faster than ``speed_ub``; length: the word's length."""
-        geo = []
-        for types, amts, r in words:
-            L = th = 0.0
-            for t, x in zip(types, amts):
-                if t == "T":
-                    th += abs(x)
-                else:
-                    L += x
-                    if t not in "Ss":
-                        th += x / r
-            geo.append((L, th))
-        if self.objective == "length":
-            return [L for L, _ in geo]
-        time_lb = [L / self.speed_ub for L, _ in geo]
-        if self.objective == "time":
-            return time_lb
-        if self._flat:
-            lines = [(A, tau) for A, _, tau in self._lines]
-        else:
-            G = self._grade_within(a, max(L for L, _ in geo))
-            lines = [(A - B * G, tau) for A, B, tau in self._lines]
-        e_lb = [max(A * L + tau * th for A, tau in lines) for L, th in geo]
-        if self.objective == "energy":
-            return e_lb
-        return [e + self.weight_w * t for e, t in zip(e_lb, time_lb)]
-
-    def _grade_within(self, a: Pose3, reach_m: float) -> float:
-        """An upper bound of ``|g|`` of any table row a sample within ``reach_m`` of ``a``
-        takes: the steepest raster cell gradient there (per block of cells, precomputed),
-        plus half a step of the grade grid, at most the grid's steepest grade."""
-        tb = self._tables
-        blk = getattr(self, "_grad_blocks", None)
-        if blk is None:
-            # blocks of ~1 m: a cheap max over the square around the start
-            bs = max(1, int(round(tb.inv_res)))
-            mag = np.hypot(tb.gx, tb.gy).reshape(tb.ny, tb.nx)
-            pad_y, pad_x = (-tb.ny) % bs, (-tb.nx) % bs
-            mag = np.pad(mag, ((0, pad_y), (0, pad_x)))
-            blk = self._grad_blocks = (bs, mag.reshape(mag.shape[0] // bs, bs, mag.shape[1] // bs, bs).max(axis=(1, 3)))
-        bs, m = blk
-        f = tb.inv_res / bs
-        i0 = max(0, int(math.floor((a[0] - reach_m - tb.x0) * f)))
-        i1 = min(m.shape[1], int(math.floor((a[0] + reach_m - tb.x0) * f)) + 1)
-        j0 = max(0, int(math.floor((a[1] - reach_m - tb.y0) * f)))
-        j1 = min(m.shape[0], int(math.floor((a[1] + reach_m - tb.y0) * f)) + 1)
-        g = float(m[j0:j1, i0:i1].max()) if i1 > i0 and j1 > j0 else 0.0
-        half_step = 0.5 / tb.inv_dg if tb.inv_dg > 0 else 0.0
-        return min(g + half_step, tb.g_max)
+        return self._evaluate([(a, b, words)])[0]
 
     def connect_many(self, queries: Sequence[tuple[Pose3, Pose3, Sequence[WordTuple] | None]]) -> list[Connection]:
         """Several connections in one vectorised pass (the lattice's successors).
@@ -796,7 +704,12 @@ class LocalPlanner:
                 if L > 1e-9:
                     cid = 0 if T_ == "S" else 1 + ridx[r] if T_ == "L" else 1 + nr + ridx[r]
                     rows.append((x, y, h, k, 1.0, L, cid + tb.rev0 if back else cid, w, back))
-                x, y, h = arc_pose(x, y, h, L, k * L)
+                # arc_pose on floats, inlined (same arithmetic): a dozen words per motion
+                turn = k * L
+                half = 0.5 * turn
+                chord = L * (1.0 - half * half / 6.0 if -1e-4 < half < 1e-4 else math.sin(half) / half)
+                mid = h + half
+                x, y, h = x + chord * math.cos(mid), y + chord * math.sin(mid), h + turn
                 if back:
                     h = h - math.pi
             lengths.append(driven)
