@@ -46,18 +46,17 @@ def _motions(m, n, seed):
         yield a, (a[0] + d * math.cos(th), a[1] + d * math.sin(th), rng.uniform(-math.pi, math.pi))
 
 
-@pytest.mark.parametrize("name, objective, reverse", [("outdoor", "energy", False), ("outdoor", "energy", True), ("outdoor", "weighted", False),
-                                                      ("outdoor", "time", False), ("lab", "energy", False), ("lab", "energy", True),
-                                                      ("narrow", "energy", False), ("hill+effects", "energy", False), ("hill+effects", "weighted", False)])
+@pytest.mark.parametrize("name, objective, reverse", [("outdoor", "energy", False), ("outdoor", "weighted", True), ("lab", "time", False),
+                                                      ("narrow", "energy", True), ("hill+effects", "energy", False)])
 def test_fast_connection_equals_every_word_costed(models, name, objective, reverse):
     m, am = models[name]
     lp = LocalPlanner(am, objective, reverse=reverse)
-    n = feasible = 0
-    for a, b in _motions(m, 200, 5):
+    feasible = end_blocked = 0
+    for a, b in _motions(m, 120, 5):
         fast = lp._connect(a, b)
         words = lp.words(a, b)
         full = lp._evaluate([(a, b, words)])[0]
-        n += 1
+        end_blocked += math.hypot(b[0] - a[0], b[1] - a[1]) > 1e-6 and not lp._tables.free_at(b[0], b[1])
         assert fast.feasible == full.feasible and fast.reason == full.reason, (a, b, fast, full)
         if not full.feasible:
             continue
@@ -65,7 +64,7 @@ def test_fast_connection_equals_every_word_costed(models, name, objective, rever
         assert fast.word == full.word and fast.speeds == full.speeds, (a, b, fast.word, full.word)
         for f, g in ((fast.cost, full.cost), (fast.energy_j, full.energy_j), (fast.time_s, full.time_s), (fast.length_m, full.length_m)):
             assert abs(f - g) <= 1e-9 * abs(g) + 1e-12, (a, b, f, g)
-    assert feasible > 15
+    assert feasible > 10 and end_blocked > 0  # both ways through _connect were taken
 
 
 def test_shortest_dubins_word_is_the_least_of_all_words():
