@@ -7,7 +7,8 @@ on their own (``skidsteer.planner.ompl_adapter``, ...).
 
 Maps and routes
     :func:`load_map`, :class:`TerrainMap`, :class:`Pose`, :func:`solve` (plan a route on a
-    map), :class:`PlanResult`, :func:`arc_model`, :class:`LocalPlanner`,
+    map), :class:`PlanResult`, :func:`arc_model`, :func:`refine_route` (the local descent of a
+    route's poses), :class:`LocalPlanner`,
     :func:`lattice_route`, :class:`GroundPath`, :func:`load_path`, :class:`Route` (the
     route a plan returns, ``PlanResult.route``, read back from its JSON by ``Route.from_dict``).
 Velocity profiles
@@ -20,14 +21,14 @@ Checks
 The plugin in your own OMPL setup
     :func:`make_space`, :class:`MapValidityChecker`, :class:`ArcMotionValidator`,
     :class:`ArcObjective`, :class:`CallbackGuard`, :class:`CallbackError`,
-    :func:`quiet_ompl`, :func:`make_planner`.
+    :func:`quiet_ompl`, :func:`ompl_log`, :func:`make_planner`.
 """
 
 from skidsteer.model._lazy import lazy_exports
 
 _EXPORTS = {
     **dict.fromkeys(["load_map", "TerrainMap", "Pose"], ".maps"),
-    **dict.fromkeys(["solve", "PlanResult", "arc_model"], ".plan"),
+    **dict.fromkeys(["solve", "PlanResult", "arc_model", "refine_route"], ".plan"),
     **dict.fromkeys(["LocalPlanner"], ".local"),
     **dict.fromkeys(["lattice_route"], ".lattice"),
     **dict.fromkeys(["GroundPath", "load_path"], ".paths"),
@@ -36,7 +37,7 @@ _EXPORTS = {
     **dict.fromkeys(["check_arc", "check_poses", "check_wheel_trajectory", "check_speed_radius", "check_speed_curvature",
                      "min_feasible_radius", "ArcCheck", "TrajectoryCheck"], ".check"),
     **dict.fromkeys(["make_space", "MapValidityChecker", "ArcMotionValidator", "ArcObjective", "CallbackGuard", "CallbackError",
-                     "quiet_ompl", "make_planner"], ".ompl_adapter"),
+                     "quiet_ompl", "ompl_log", "make_planner"], ".ompl_adapter"),
 }
 
 __all__ = list(_EXPORTS)

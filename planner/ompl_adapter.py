@@ -38,7 +38,12 @@ Traps of the 2.0.1 wheel handled here:
 - ``PRMstar.solve`` checks for solutions on a second thread that deadlocks on Python
   callbacks (the binding does not release the GIL), so the roadmap is grown with
   ``growRoadmapPtc`` on this thread and queried in Python;
-- ``oc.SST`` has no Python constructor: only geometric planners are offered.
+- ``oc.SST`` has no Python constructor: only geometric planners are offered;
+- ``setCostToGoHeuristic`` refuses every Python callable (no caster for its
+  ``std::function``) and ``costToGo``/``allocInformedStateSampler`` cannot be overridden:
+  BIT*'s informed sampler rejects on the cost-to-come bound alone, while its queue and
+  pruning use ``motionCostHeuristic`` (``LocalPlanner.bound``, which prices the least
+  turning too) both ways (docs/planner.md, "OMPL alone").
 """
 
 from __future__ import annotations
@@ -408,10 +413,16 @@ class ArcObjective(ob.OptimizationObjective):
         heuristic 0).
     """
 
+    #: most heuristic values kept (then the cache starts again)
+    HEURISTIC_CACHE_SIZE = 200_000
+
     def __init__(self, si: ob.SpaceInformation, local: LocalPlanner, guard: CallbackGuard) -> None:
         super().__init__(si)
         self._local = local
         self._guard = guard
+        # BIT* asks for the same pairs again and again (every cost-to-go to the goal, each
+        # queue edge's estimate): on outdoor ~25 calls per distinct pair
+        self._h: dict[tuple[float, ...], float] = {}
 
     def stateCost(self, s: Any) -> ob.Cost:
         """No cost for being at a state (identity cost)."""
@@ -437,7 +448,10 @@ class ArcObjective(ob.OptimizationObjective):
             return ob.Cost(math.inf)
 
     def motionCostHeuristic(self, s1: Any, s2: Any) -> ob.Cost:
-        """The local planner's admissible lower bound of the motion's cost.
+        """The local planner's admissible lower bound of the motion's cost (``LocalPlanner.bound``:
+        distance, climb and the least turning the motion needs, each at its least price on
+        the map; also a bound of any route between the states, so BIT* uses it as cost-to-go
+        to the goal and cost-to-come from the start).
 
         Parameters
         ----------
@@ -450,7 +464,13 @@ class ArcObjective(ob.OptimizationObjective):
         """
         try:  # the count too: Ctrl-C may be raised at any line of a callback
             self._guard.calls["motionCostHeuristic"] += 1
-            return ob.Cost(self._local.heuristic(pose_of(s1), pose_of(s2)))
+            key = (s1.getX(), s1.getY(), s1.getYaw(), s2.getX(), s2.getY(), s2.getYaw())
+            h = self._h.get(key)
+            if h is None:
+                if len(self._h) >= self.HEURISTIC_CACHE_SIZE:
+                    self._h.clear()
+                h = self._h[key] = self._local.bound(key[:3], key[3:])
+            return ob.Cost(h)
         except BaseException as e:  # noqa: BLE001
             self._guard.record(e, "objective (motionCostHeuristic)")
             return ob.Cost(0.0)
@@ -513,8 +533,18 @@ def make_space(tmap: TerrainMap, local: LocalPlanner, symmetric: bool = False) -
     return space
 
 
+#: BIT*'s samples per batch with this plug-in's objectives (OMPL's default is 100). A motion
+#: costs ~1 ms of Python here against ~1 us for OMPL's path length, so a batch of 100 takes
+#: seconds before BIT* can improve on the direct connection; small batches give a first
+#: route around the outdoor hill within the first half second (docs/planner.md, measured)
+BITSTAR_SAMPLES_PER_BATCH = 15
+
+
 def make_planner(name: str, si: ob.SpaceInformation) -> Any:
     """An OMPL geometric planner by (case-insensitive) name; see ``PLANNERS``.
+
+    BIT* gets ``BITSTAR_SAMPLES_PER_BATCH`` samples per batch (the setting this plug-in
+    recommends with its objectives); the other planners keep OMPL's defaults.
 
     Parameters
     ----------
@@ -525,7 +555,11 @@ def make_planner(name: str, si: ob.SpaceInformation) -> Any:
     -------
     ompl.base.Planner
     """
-    return getattr(og, PLANNERS[planner_key(name)])(si)
+    key = planner_key(name)
+    planner = getattr(og, PLANNERS[key])(si)
+    if key == "bitstar":
+        planner.setSamplesPerBatch(BITSTAR_SAMPLES_PER_BATCH)
+    return planner
 
 
 def termination(guard: CallbackGuard, time_s: float, iterations: int | None, counter: list[int]) -> ob.PlannerTerminationCondition:
@@ -586,5 +620,6 @@ __all__ = [
     "EnergyObjective",
     "make_space",
     "make_planner",
+    "BITSTAR_SAMPLES_PER_BATCH",
     "termination",
 ]
