@@ -362,44 +362,56 @@ _IPOPT_WARM = {
 }
 
 
-def _build(n: int, slacks: bool, regen: bool, vehicle: P.Vehicle, warm: bool, deadline: bool, fx: tuple[Any, ...] = ()) -> _NLP:
+@dataclass(frozen=True)
+class _Interval:
+    """The model on one node interval, built once per (vehicle, formulation) and mapped over
+    every interval of a problem of any size: the local functions and their derivatives (SX)."""
+
+    n_z: int  # local variables: v_k, v_k+1 (and the interval's six slacks)
+    blocks: tuple[tuple[str, str, int, int], ...]  # (quantity, motor, width 1 or 3, local start row)
+    n_rows: int  # local constraint rows
+    f: Any  # (z, pk, w) -> f_k
+    g: Any  # (z, pk) -> (g_k, dt_k)
+    grad: Any  # (z, pk, w) -> (f_k, df_k/dz)
+    jac: Any  # (z, pk) -> (g_k, dt_k, nonzeros of dg_k/dz, nonzeros of ddt_k/dz)
+    jac_rc: tuple[np.ndarray, np.ndarray]  # (local row, local variable) of each nonzero of dg_k/dz
+    dt_c: np.ndarray  # local variable of each nonzero of ddt_k/dz
+    hess: Any  # (z, pk, w, lam_f, lam_k, lam_T) -> nonzeros of the upper triangle of the local Hessian
+    hess_rc: tuple[np.ndarray, np.ndarray]
+    out: Any  # (z, pk) -> the reported quantities (``_OUT``)
+
+
+#: the quantities of each interval that a solved profile reports, in the order of ``_Interval.out``
+_OUT = ("dt", "E", "acc", "v_eval", "wl", "wr", "dwl", "dwr", "tau_l", "tau_r", "i_l", "i_r", "u_l", "u_r", "P_l", "P_r", "Pe_l", "Pe_r", "wt")
+_N_PK = 19  # constants of an interval: kc, dkc, res_l, res_r, m_a, m_b at its three evaluation points, and ds
+_INTERVALS: dict[tuple, _Interval] = {}
+
+
+def _interval(slacks: bool, regen: bool, vehicle: P.Vehicle, fx: tuple[Any, ...]) -> _Interval:
+    """The model on one interval (cached): its speeds ``v_k, v_k+1``, slacks and constants
+    (``_N_PK``) in, objective, constraint rows and derivatives out."""
     import casadi as ca
 
-    # rows for infinite limits are left out (they only cost Ipopt time)
-    # fx: (effects, values items, terrain) of a calibrated robot, or ()
-    key = (n, slacks, regen, warm, deadline, vehicle, tuple(id(e) for e in fx[0]) if fx else (), fx[1] if fx else (), fx[2] if fx else None)
-    if key in _CACHE:
-        return _CACHE[key]
-    if len(_CACHE) > 32:  # refinement makes many sizes: keep the cache bounded
-        _CACHE.clear()
-    t0 = time.perf_counter()
-    m = n - 1  # intervals
-    ne = 3 * m  # evaluations: 3k start, 3k+1 middle, 3k+2 end of interval k
-    v = ca.SX.sym("v", n)
-    e_l = ca.SX.sym("e_l", ne) if slacks else None
-    e_r = ca.SX.sym("e_r", ne) if slacks else None
-    kc, dkc = ca.SX.sym("kc", ne), ca.SX.sym("dkc", ne)
-    res_l, res_r = ca.SX.sym("res_l", ne), ca.SX.sym("res_r", ne)
-    m_a, m_b = ca.SX.sym("m_a", ne), ca.SX.sym("m_b", ne)
-    ds = ca.SX.sym("ds", m)
+    key = (slacks, regen, vehicle, tuple(id(e) for e in fx[0]) if fx else (), fx[1] if fx else (), fx[2] if fx else None)
+    if key in _INTERVALS:
+        return _INTERVALS[key]
+    z = ca.SX.sym("z", 8 if slacks else 2)
+    v0, v1 = z[0], z[1]
+    e_l, e_r = (z[2:5], z[5:8]) if slacks else (None, None)
+    pk = ca.SX.sym("pk", _N_PK)
+    kc, dkc, res_l, res_r, m_a, m_b = (pk[3 * i:3 * i + 3] for i in range(6))
+    ds = pk[18]
     w = ca.SX.sym("w", 4)  # weight of T, weight of E, T_ref, E_ref
-    p = ca.vertcat(kc, dkc, res_l, res_r, m_a, m_b, ds, w)
-
-    v0, v1 = v[:-1], v[1:]
     b0, b1 = v0 * v0, v1 * v1
     bm = (b0 + b1) / 2
     vm = ca.sqrt(bm)  # the speed at the middle of the interval (v^2 linear in s)
     acc = (b1 - b0) / (2 * ds)
     dt1, dt2 = ds / (v0 + vm), ds / (vm + v1)  # the two halves, exact for constant acceleration
     dt = dt1 + dt2
-
-    def three(a: Any, b: Any, c: Any) -> Any:  # (m,) x3 -> (3m,) in evaluation order
-        return ca.vec(ca.horzcat(a, b, c).T)
-
-    V = three(v0, vm, v1)
-    Bq = three(b0, bm, b1)
-    A = three(acc, acc, acc)
-    Wt = three(dt1 / 2, dt / 2, dt2 / 2)  # trapezoid weights in time over the two halves
+    V = ca.vertcat(v0, vm, v1)  # start, middle, end
+    Bq = ca.vertcat(b0, bm, b1)
+    A = ca.vertcat(acc, acc, acc)
+    Wt = ca.vertcat(dt1 / 2, dt / 2, dt2 / 2)  # trapezoid weights in time over the two halves
     wl, wr = K.wheel_speeds_from_curvature(V, kc, vehicle.r, vehicle.B)
     dwl, dwr = path_wheel_accelerations(A, Bq, kc, dkc, vehicle.r, vehicle.B)
     # res_l/res_r already hold gravity (NodeData): no pitch here
@@ -412,58 +424,170 @@ def _build(n: int, slacks: bool, regen: bool, vehicle: P.Vehicle, warm: bool, de
     else:
         st_l = PW.motor_state(tau_l, wl, vehicle)
         st_r = PW.motor_state(tau_r, wr, vehicle)
-    T = ca.sum1(dt)
     if regen:
-        E = ca.sum1(Wt * (st_l.P + st_r.P))
+        E = ca.dot(Wt, st_l.P + st_r.P)
     elif slacks:
-        E = ca.sum1(Wt * (e_l + e_r))
+        E = ca.dot(Wt, e_l + e_r)
     else:
-        E = ca.sum1(Wt * (PW.sigma(st_l.P) + PW.sigma(st_r.P)))  # reported only, never optimised
-    J = w[0] * T / w[2] + w[1] * E / w[3]
-
-    g_parts: list[Any] = []
-    blocks: list[tuple[str, str, int, int]] = []
-    row = 0
-
-    def add(q: str, motor: str, expr: Any) -> None:
-        nonlocal row
-        g_parts.append(expr)
-        blocks.append((q, motor, row, expr.shape[0]))
-        row += expr.shape[0]
-
-    add("acceleration", "both", acc)
-    if deadline:
-        add("time", "both", T)
-    # wheel speeds: bounded at the nodes (variable bounds); between them the dense
-    # verification checks them and refines (rows here would cost ~15 % of the solve time)
+        E = ca.dot(Wt, PW.sigma(st_l.P) + PW.sigma(st_r.P))  # reported only, never optimised
+    f = w[0] * dt / w[2] + w[1] * E / w[3]
+    # the constraint rows of the interval, block by block (rows for infinite limits are left
+    # out: they only cost Ipopt time); wheel speeds are bounded at the nodes (variable
+    # bounds), between them the dense verification checks them and refines
+    rows: list[tuple[str, str, Any]] = [("acceleration", "both", acc)]
     if math.isfinite(vehicle.i_max):
-        add("current", "left", st_l.i)
-        add("current", "right", st_r.i)
+        rows += [("current", "left", st_l.i), ("current", "right", st_r.i)]
     if math.isfinite(vehicle.U_max):
-        add("voltage", "left", st_l.U)
-        add("voltage", "right", st_r.U)
+        rows += [("voltage", "left", st_l.U), ("voltage", "right", st_r.U)]
     if slacks:
-        add("power-epigraph", "left", st_l.P - e_l)
-        add("power-epigraph", "right", st_r.P - e_r)
+        rows += [("power-epigraph", "left", st_l.P - e_l), ("power-epigraph", "right", st_r.P - e_r)]
         if vehicle.total_power_limit < 2 * vehicle.P_max:
-            add("total-power", "both", e_l + e_r)
+            rows.append(("total-power", "both", e_l + e_r))
     else:
-        add("power", "left", st_l.P)
-        add("power", "right", st_r.P)
+        rows += [("power", "left", st_l.P), ("power", "right", st_r.P)]
         if regen and math.isfinite(vehicle.total_power_limit):
-            add("total-power", "both", st_l.P + st_r.P)
-    x = ca.vertcat(v, e_l, e_r) if slacks else v
-    g = ca.vertcat(*g_parts)
-    opts = {"ipopt": dict(_IPOPT_BASE, **(_IPOPT_WARM if warm else {})), "print_time": False, "error_on_fail": False}
-    solver = ca.nlpsol("profile", "ipopt", {"x": x, "p": p, "f": J, "g": g}, opts)
-    outputs = ca.Function(
-        "profile_out",
-        [x, p],
-        [T, E, dt, acc, V, wl, wr, dwl, dwr, tau_l, tau_r, st_l.i, st_r.i, st_l.U, st_r.U, st_l.P, st_r.P, st_l.P_e, st_r.P_e, Wt, g],
-        ["x", "p"],
-        ["T", "E", "dt", "acc", "v_eval", "wl", "wr", "dwl", "dwr", "tau_l", "tau_r", "i_l", "i_r", "u_l", "u_r", "P_l", "P_r", "Pe_l", "Pe_r", "wt", "g"],
+            rows.append(("total-power", "both", st_l.P + st_r.P))
+    blocks, at = [], 0
+    for q, motor, expr in rows:
+        blocks.append((q, motor, int(expr.shape[0]), at))
+        at += int(expr.shape[0])
+    g = ca.vertcat(*(r[2] for r in rows))
+    lam_f, lam_k, lam_T = ca.SX.sym("lam_f"), ca.SX.sym("lam_k", at), ca.SX.sym("lam_T")
+
+    def nonzeros(M: Any) -> tuple[Any, np.ndarray, np.ndarray]:
+        sp = M.sparsity()
+        r, c = sp.get_triplet()
+        return ca.vertcat(*M.nonzeros()) if sp.nnz() else ca.SX(0, 1), np.asarray(r, np.intp), np.asarray(c, np.intp)
+
+    jg, jr, jc = nonzeros(ca.jacobian(g, z))
+    jt, _, tc = nonzeros(ca.jacobian(dt, z))
+    hs, hr, hc = nonzeros(ca.triu(ca.hessian(lam_f * f + ca.dot(lam_k, g) + lam_T * dt, z)[0]))
+    outs = {"dt": dt, "E": E, "acc": acc, "v_eval": V, "wl": wl, "wr": wr, "dwl": dwl, "dwr": dwr, "tau_l": tau_l, "tau_r": tau_r,
+            "i_l": st_l.i, "i_r": st_r.i, "u_l": st_l.U, "u_r": st_r.U, "P_l": st_l.P, "P_r": st_r.P, "Pe_l": st_l.P_e, "Pe_r": st_r.P_e, "wt": Wt}
+    it = _Interval(
+        n_z=int(z.shape[0]), blocks=tuple(blocks), n_rows=at,
+        f=ca.Function("interval_f", [z, pk, w], [f]),
+        g=ca.Function("interval_g", [z, pk], [g, dt]),
+        grad=ca.Function("interval_grad", [z, pk, w], [f, ca.gradient(f, z)]),
+        jac=ca.Function("interval_jac", [z, pk], [g, dt, jg, jt]), jac_rc=(jr, jc), dt_c=tc,
+        hess=ca.Function("interval_hess", [z, pk, w, lam_f, lam_k, lam_T], [hs]), hess_rc=(hr, hc),
+        out=ca.Function("interval_out", [z, pk], [outs[k] for k in _OUT]),
     )
-    nlp = _NLP(n, slacks, regen, solver, outputs, blocks, int(x.shape[0]), int(g.shape[0]), time.perf_counter() - t0)
+    if len(_INTERVALS) > 16:
+        _INTERVALS.clear()
+    _INTERVALS[key] = it
+    return it
+
+
+def _ccs(nrow: int, ncol: int, r: np.ndarray, c: np.ndarray) -> tuple[Any, np.ndarray]:
+    """The sparsity of the entries ``(r, c)`` (repeats summed) and, for each entry, the index
+    of its nonzero in CasADi's column-major order."""
+    import casadi as ca
+
+    lin = c.astype(np.int64) * nrow + r
+    uniq, where = np.unique(lin, return_inverse=True)  # sorted column-major
+    sp = ca.Sparsity.triplet(nrow, ncol, (uniq % nrow).astype(int).tolist(), (uniq // nrow).astype(int).tolist())
+    return sp, where
+
+
+def _gather(n_out: int, where: np.ndarray) -> Any:
+    """The constant sparse matrix that sums local nonzeros into their global places."""
+    import casadi as ca
+
+    cols = np.arange(where.size)
+    return ca.DM(ca.Sparsity.triplet(n_out, where.size, where.astype(int).tolist(), cols.tolist()), 1.0)
+
+
+def _build(n: int, slacks: bool, regen: bool, vehicle: P.Vehicle, warm: bool, deadline: bool, fx: tuple[Any, ...] = ()) -> _NLP:
+    """The NLP of ``n`` nodes (cached): the interval model (``_interval``, built once) mapped
+    over the ``n - 1`` intervals, with its derivatives assembled from the intervals' own (so
+    the build takes milliseconds at any node count and Ipopt evaluates compiled SX)."""
+    import casadi as ca
+
+    # fx: (effects, values items, terrain) of a calibrated robot, or ()
+    key = (n, slacks, regen, warm, deadline, vehicle, tuple(id(e) for e in fx[0]) if fx else (), fx[1] if fx else (), fx[2] if fx else None)
+    if key in _CACHE:
+        return _CACHE[key]
+    if len(_CACHE) > 32:  # refinement makes many sizes: keep the cache bounded
+        _CACHE.clear()
+    t0 = time.perf_counter()
+    it = _interval(slacks, regen, vehicle, fx)
+    m = n - 1  # intervals
+    ne = 3 * m  # evaluations: 3k start, 3k+1 middle, 3k+2 end of interval k
+    n_x = n + (2 * ne if slacks else 0)
+    # global rows: each local block becomes a block of width * m rows (interval by interval,
+    # the order of NodeData's evaluation points); the deadline's row after the accelerations
+    blocks: list[tuple[str, str, int, int]] = []
+    g_row = np.empty((it.n_rows, m), np.intp)  # global row of each local row of each interval
+    row = 0
+    for q, motor, width, at in it.blocks:
+        blocks.append((q, motor, row, width * m))
+        g_row[at:at + width] = row + np.arange(width * m).reshape(m, width).T
+        row += width * m
+        if q == "acceleration" and deadline:
+            blocks.append(("time", "both", row, 1))
+            t_row, row = row, row + 1
+    n_g = row
+    # global variable of each local variable of each interval
+    k = np.arange(m)
+    z_var = [k, k + 1] + ([n + 3 * k + j for j in range(3)] + [n + ne + 3 * k + j for j in range(3)] if slacks else [])
+    z_var = np.vstack(z_var)  # (n_z, m)
+
+    x = ca.MX.sym("x", n_x)
+    p = ca.MX.sym("p", 6 * ne + m + 4)  # kc, dkc, res_l, res_r, m_a, m_b (ne each), ds (m), w (4): ``_params``
+    Z = ca.vertcat(ca.reshape(x[:m], 1, m), ca.reshape(x[1:n], 1, m),
+                   *([ca.reshape(x[n:n + ne], 3, m), ca.reshape(x[n + ne:], 3, m)] if slacks else []))
+    PK = ca.vertcat(*(ca.reshape(p[i * ne:(i + 1) * ne], 3, m) for i in range(6)), ca.reshape(p[6 * ne:6 * ne + m], 1, m))
+    w = p[6 * ne + m:]
+
+    # constraints: local rows (interval by interval) to their global places, the deadline's
+    # row the sum of the intervals' times
+    flat_rows = g_row.ravel(order="F")
+    order = np.full(n_g, flat_rows.size, np.intp)  # the deadline's row: the entry after the local rows
+    order[flat_rows] = np.arange(flat_rows.size)
+
+    def g_of(G: Any, DT: Any) -> Any:
+        gv = ca.vertcat(ca.vec(G), ca.sum2(DT)) if deadline else ca.vec(G)
+        return gv[order.tolist()]
+
+    G, DT = it.g.map(m, "serial")(Z, PK)
+    g = g_of(G, DT)
+    F_all = it.f.map(m, "serial")(Z, PK, w)
+    f = ca.sum2(F_all)
+    # gradient: each local entry added to its variable
+    Fg_all, GR = it.grad.map(m, "serial")(Z, PK, w)
+    grad = ca.mtimes(_gather(n_x, z_var.ravel(order="F")), ca.vec(GR))
+    # Jacobian of the constraints: every local nonzero to its (row, variable)
+    jr, jc = it.jac_rc
+    rows_j = g_row[jr, :].ravel(order="F")  # per interval, its nonzeros in local order
+    cols_j = z_var[jc, :].ravel(order="F")
+    if deadline:
+        rows_j = np.concatenate([rows_j, np.full(it.dt_c.size * m, t_row)])
+        cols_j = np.concatenate([cols_j, z_var[it.dt_c, :].ravel(order="F")])
+    jsp, jwhere = _ccs(n_g, n_x, rows_j, cols_j)
+    Gj, DTj, JN, JT = it.jac.map(m, "serial")(Z, PK)
+    jn = ca.vertcat(ca.vec(JN), ca.vec(JT)) if deadline else ca.vec(JN)
+    jac = ca.MX(jsp, ca.mtimes(_gather(jsp.nnz(), jwhere), jn))
+    # Hessian of the Lagrangian (upper triangle): local nonzeros summed into their places
+    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", n_g)
+    lam_k = ca.reshape(lam_g[flat_rows.tolist()], it.n_rows, m)
+    lam_T = lam_g[t_row] if deadline else ca.MX(0)
+    HN = it.hess.map(m, "serial")(Z, PK, w, lam_f, lam_k, lam_T)
+    hr, hc = it.hess_rc
+    a, b = z_var[hr, :].ravel(order="F"), z_var[hc, :].ravel(order="F")
+    hsp, hwhere = _ccs(n_x, n_x, np.minimum(a, b), np.maximum(a, b))
+    hess = ca.MX(hsp, ca.mtimes(_gather(hsp.nnz(), hwhere), ca.vec(HN)))
+
+    opts = {"ipopt": dict(_IPOPT_BASE, **(_IPOPT_WARM if warm else {})), "print_time": False, "error_on_fail": False,
+            "grad_f": ca.Function("nlp_grad_f", [x, p], [ca.sum2(Fg_all), grad], ["x", "p"], ["f", "grad_f_x"]),
+            "jac_g": ca.Function("nlp_jac_g", [x, p], [g_of(Gj, DTj), jac], ["x", "p"], ["g", "jac_g_x"]),
+            "hess_lag": ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])}
+    solver = ca.nlpsol("profile", "ipopt", {"x": x, "p": p, "f": f, "g": g}, opts)
+    o = dict(zip(_OUT, (ca.vec(y) for y in it.out.map(m, "serial")(Z, PK))))
+    T, E = ca.sum1(o["dt"]), ca.sum1(o["E"])
+    out_names = ["T", "E", "dt", "acc", "v_eval", "wl", "wr", "dwl", "dwr", "tau_l", "tau_r", "i_l", "i_r", "u_l", "u_r", "P_l", "P_r", "Pe_l", "Pe_r", "wt", "g"]
+    outputs = ca.Function("profile_out", [x, p], [T, E] + [o[k] for k in out_names[2:-1]] + [g], ["x", "p"], out_names)
+    nlp = _NLP(n, slacks, regen, solver, outputs, blocks, n_x, n_g, time.perf_counter() - t0)
     _CACHE[key] = nlp
     return nlp
 
