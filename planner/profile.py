@@ -40,10 +40,11 @@ is handled exactly by an epigraph: slacks ``0 <= e <= P_max``, ``e >= P``; minim
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from dataclasses import dataclass, field, replace
-from typing import Any, Literal, Mapping, Sequence
+from typing import Any, Iterator, Literal, Mapping, Sequence
 
 import numpy as np
 
@@ -430,7 +431,9 @@ def _interval(slacks: bool, regen: bool, vehicle: P.Vehicle, fx: tuple[Any, ...]
         E = ca.dot(Wt, e_l + e_r)
     else:
         E = ca.dot(Wt, PW.sigma(st_l.P) + PW.sigma(st_r.P))  # reported only, never optimised
-    f = w[0] * dt / w[2] + w[1] * E / w[3]
+    # without slacks or recovery the objective is the time alone (``E`` is reported, never
+    # optimised): it stays out of the objective's derivatives
+    f = w[0] * dt / w[2] + (w[1] * E / w[3] if slacks or regen else 0.0)
     # the constraint rows of the interval, block by block (rows for infinite limits are left
     # out: they only cost Ipopt time); wheel speeds are bounded at the nodes (variable
     # bounds), between them the dense verification checks them and refines
@@ -1106,7 +1109,8 @@ def _solve_once(pb: ProfileProblem, nd: NodeData, objective: str, deadline: floa
             args["x0"] = v0
     t0 = time.perf_counter()
     try:
-        sol = nlp.solver(**args)
+        with interruptible():
+            sol = nlp.solver(**args)
     except RuntimeError as e:  # CasADi refuses the problem (e.g. "Ill-posed problem detected")
         why = str(e).strip().splitlines()[-1] if str(e).strip() else type(e).__name__
         return ProfileResult(status=ProfileStatus.FAILED, success=False, objective=pb.objective, problem=pb, nodes=nd, solver_status="solver error",
@@ -1129,6 +1133,54 @@ def _solve_once(pb: ProfileProblem, nd: NodeData, objective: str, deadline: floa
         return replace(_finish(nlp, x, p, nd, pb, ProfileStatus.INFEASIBLE, False, message=msg, **common), violations=tuple(viol))
     msg = f"solver did not converge (Ipopt: {rs})" + (f"; worst constraint at the last iterate: {_describe(viol[0])}" if viol else "")
     return replace(_finish(nlp, x, p, nd, pb, ProfileStatus.FAILED, False, message=msg, **common), violations=tuple(viol))
+
+
+@contextlib.contextmanager
+def interruptible() -> Iterator[None]:
+    """Let Ctrl-C stop an Ipopt solve at its next iteration and raise ``KeyboardInterrupt``.
+
+    CasADi checks Python's signals at every Ipopt iteration: a pending ``KeyboardInterrupt``
+    ends the solve at once, but it is swallowed (the solve returns
+    ``NonIpopt_Exception_Thrown`` after a warning on stderr). Inside this block, in the main
+    thread with Python's default SIGINT handler, a Ctrl-C is recorded by a handler of our own,
+    CasADi's warning dropped, and the interrupt raised again once the solver has returned, so
+    the command stops within one iteration and exits 130 like any interrupted command.
+    Elsewhere (a worker thread, a handler of the caller's) the block does nothing.
+
+    Yields
+    ------
+    None
+
+    Raises
+    ------
+    KeyboardInterrupt
+        Ctrl-C during the block.
+    """
+    import io
+    import signal
+    import sys
+    import threading
+
+    if threading.current_thread() is not threading.main_thread() or signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        yield
+        return
+    hit: list[bool] = []
+
+    def handler(signum: int, frame: Any) -> None:
+        hit.append(True)
+        raise KeyboardInterrupt  # seen by CasADi's check: it stops Ipopt
+
+    err, buf = sys.stderr, io.StringIO()
+    old = signal.signal(signal.SIGINT, handler)
+    try:
+        with contextlib.redirect_stderr(buf):  # CasADi's warnings, shown after the solve unless interrupted
+            yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+        if not hit and buf.getvalue():
+            err.write(buf.getvalue())
+    if hit:
+        raise KeyboardInterrupt
 
 
 def _describe(v: Violation) -> str:
