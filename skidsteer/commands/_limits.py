@@ -11,7 +11,8 @@ from ._common import say
 
 __all__ = ["MAX_NODES", "SLOW_NODES", "check_nodes", "announce_build"]
 
-#: most nodes ``--nodes`` asks for (bounded work: 1000 nodes take ~50 s to build and solve, 2000 ~2 min)
+#: most nodes ``--nodes`` asks for (bounded work: the NLP builds in ~0.1 s at any size, Ipopt takes ~1 s of CPU per
+#: 1000 nodes and solve; 2000 nodes with refinements take tens of seconds on a loaded machine)
 MAX_NODES = 2000
 #: from this many nodes a line says the build may take a while
 SLOW_NODES = 600
@@ -26,8 +27,8 @@ def check_nodes(nodes: int | None) -> None:
         The flag's value.
     """
     if nodes is not None and nodes > MAX_NODES:
-        raise InputError(f"--nodes {nodes}: at most {MAX_NODES} (the NLP's build and solve grow faster than the node count: "
-                         f"{MAX_NODES} nodes take minutes); the default (one node per 5 cm, 50..400) and the refinement where a limit "
+        raise InputError(f"--nodes {nodes}: at most {MAX_NODES} (Ipopt's work grows with the node count and every "
+                         f"refinement solves again: {MAX_NODES} nodes take tens of seconds on a shared machine); the default (one node per 5 cm, 50..400) and the refinement where a limit "
                          "is exceeded between nodes are usually enough")
 
 
@@ -43,4 +44,4 @@ def announce_build(pb: Any, command: str = "profile") -> None:
     """
     n = pb.nodes or getattr(pb.path, "default_nodes", lambda: 0)()
     if n >= SLOW_NODES:
-        say(command)(f"building and solving the speed profile at {n} nodes (CasADi + Ipopt; this takes a minute or more)")
+        say(command)(f"building and solving the speed profile at {n} nodes (CasADi + Ipopt; this takes seconds to a minute)")
