@@ -1,0 +1,63 @@
+"""The profile NLP's derivatives, assembled from one interval's (``profile._build``), equal
+CasADi's own differentiation of the whole NLP, for every formulation (slacks, recovery,
+deadline, total-power rows) and at any node count: Ipopt sees the same problem as a
+symbolic build of the whole NLP would give it."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from skidsteer.model import params as P
+from skidsteer.planner import paths as pp
+from skidsteer.planner import profile as pr
+
+
+def _reference(nlp):
+    """Jacobian and Hessian of the NLP by CasADi's AD through the assembled f and g."""
+    import casadi as ca
+
+    fF, fG = nlp.solver.get_function("nlp_f"), nlp.solver.get_function("nlp_g")
+    x, p = ca.MX.sym("x", nlp.n_x), ca.MX.sym("p", fF.size1_in(1))
+    lf, lg = ca.MX.sym("lf"), ca.MX.sym("lg", nlp.n_g)
+    f, g = fF(x, p), fG(x, p)
+    jac = ca.Function("j", [x, p], [ca.jacobian(g, x)])
+    grad = ca.Function("gr", [x, p], [ca.gradient(f, x)])
+    hess = ca.Function("h", [x, p, lf, lg], [ca.triu(ca.hessian(lf * f + ca.dot(lg, g), x)[0])])
+    return grad, jac, hess
+
+
+@pytest.mark.parametrize("slacks, regen, deadline, total", [(True, False, True, True), (True, False, False, False), (False, False, False, False),
+                                                            (False, True, True, True)])
+def test_assembled_derivatives_equal_casadis_own(slacks, regen, deadline, total):
+    veh = P.vehicle("pioneer3at")
+    veh = dataclasses.replace(veh, recover_regen=regen, P_total_max=1.3 * veh.P_max if total else veh.P_total_max, i_max=6.0)
+    path = pp.from_pieces([0.6, 0.8 * math.pi / 4, 0.5], [0, 1 / 0.8, 0])
+    pb = pr.ProfileProblem(path, veh, objective="energy", nodes=9)
+    nd = pr.node_data(pb)
+    n = nd.s.size
+    nlp = pr._build(n, slacks, regen, veh, warm=False, deadline=deadline)
+    rng = np.random.default_rng(3)
+    x = np.concatenate([rng.uniform(0.05, 0.6, n), rng.uniform(0.0, 40.0, nlp.n_x - n)])
+    p = pr._params(nd, (0.3, 0.7, 5.0, 100.0))
+    lam = rng.normal(size=nlp.n_g)
+    grad, jac, hess = _reference(nlp)
+    got_grad = np.asarray(nlp.solver.get_function("nlp_grad_f")(x, p)[1]).ravel()
+    got_jac = nlp.solver.get_function("nlp_jac_g")(x, p)[1]
+    got_hess = nlp.solver.get_function("nlp_hess_l")(x, p, 0.8, lam)
+    np.testing.assert_allclose(got_grad, np.asarray(grad(x, p)).ravel(), rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(np.asarray(got_jac.full()), np.asarray(jac(x, p).full()), rtol=1e-10, atol=1e-10)
+    np.testing.assert_allclose(np.asarray(got_hess.full()), np.asarray(hess(x, p, 0.8, lam).full()), rtol=1e-9, atol=1e-9)
+    # the rows are where the blocks say (the deadline's row is the total time)
+    g = np.asarray(nlp.solver.get_function("nlp_g")(x, p)).ravel()
+    out = nlp.outputs(x=x, p=p)
+    for q, _motor, start, length in nlp.blocks:
+        if q == "time":
+            assert length == 1 and g[start] == pytest.approx(float(out["T"]), rel=1e-12)
+        elif q == "acceleration":
+            np.testing.assert_allclose(g[start:start + length], np.asarray(out["acc"]).ravel(), rtol=1e-12)
+    assert (not deadline) or any(q == "time" for q, *_ in nlp.blocks)
+    assert (not total) or any(q == "total-power" for q, *_ in nlp.blocks)
