@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import threading
 import time
 from dataclasses import dataclass, field, replace
 from typing import Any, Iterator, Literal, Mapping, Sequence
@@ -393,7 +394,8 @@ def _interval(slacks: bool, regen: bool, vehicle: P.Vehicle, fx: tuple[Any, ...]
     (``_N_PK``) in, objective, constraint rows and derivatives out."""
     import casadi as ca
 
-    key = (slacks, regen, vehicle, tuple(id(e) for e in fx[0]) if fx else (), fx[1] if fx else (), fx[2] if fx else None)
+    # per thread: CasADi functions and solvers keep their work memory; two threads must not share one
+    key = (threading.get_ident(), slacks, regen, vehicle, tuple(id(e) for e in fx[0]) if fx else (), fx[1] if fx else (), fx[2] if fx else None)
     if key in _INTERVALS:
         return _INTERVALS[key]
     z = ca.SX.sym("z", 8 if slacks else 2)
@@ -508,7 +510,9 @@ def _build(n: int, slacks: bool, regen: bool, vehicle: P.Vehicle, warm: bool, de
     import casadi as ca
 
     # fx: (effects, values items, terrain) of a calibrated robot, or ()
-    key = (n, slacks, regen, warm, deadline, vehicle, tuple(id(e) for e in fx[0]) if fx else (), fx[1] if fx else (), fx[2] if fx else None)
+    # per thread (a solver used by two threads at once crashes), per size and formulation
+    key = (threading.get_ident(), n, slacks, regen, warm, deadline, vehicle, tuple(id(e) for e in fx[0]) if fx else (), fx[1] if fx else (),
+           fx[2] if fx else None)
     if key in _CACHE:
         return _CACHE[key]
     if len(_CACHE) > 32:  # refinement makes many sizes: keep the cache bounded

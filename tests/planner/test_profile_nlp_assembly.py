@@ -61,3 +61,24 @@ def test_assembled_derivatives_equal_casadis_own(slacks, regen, deadline, total)
             np.testing.assert_allclose(g[start:start + length], np.asarray(out["acc"]).ravel(), rtol=1e-12)
     assert (not deadline) or any(q == "time" for q, *_ in nlp.blocks)
     assert (not total) or any(q == "total-power" for q, *_ in nlp.blocks)
+
+
+def test_profiles_solved_in_threads_at_once_agree_with_one_solved_alone():
+    """Each thread builds its own solver (a CasADi solver used by two threads at once
+    crashes): a Dask worker with several threads profiles safely."""
+    import threading
+
+    path = pp.from_pieces([1.0, 0.8 * math.pi / 2, 1.0], [0, 1 / 0.8, 0])
+    pb = pr.ProfileProblem(path, P.vehicle("pioneer3at"), objective="energy", nodes=60)
+    alone = pr.solve_profile(pb).total_energy_J
+    got: dict[int, float] = {}
+
+    def solve(k: int) -> None:
+        got[k] = pr.solve_profile(pb).total_energy_J
+
+    threads = [threading.Thread(target=solve, args=(k,)) for k in range(3)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert sorted(got) == [0, 1, 2] and all(e == alone for e in got.values())
