@@ -336,9 +336,46 @@ class _NLP:
     n_x: int
     n_g: int
     build_s: float
+    keep: Any = None  # the iteration callback (CasADi holds no reference of its own)
 
 
 _CACHE: dict[tuple, _NLP] = {}
+#: set to stop every solve running outside the main thread at its next Ipopt iteration
+#: (``profile_routes`` on Ctrl-C; the main thread's solves stop by the signal itself)
+_CANCEL = threading.Event()
+
+
+def _cancel_callback(n_x: int, n_g: int, n_p: int) -> Any:
+    """An Ipopt iteration callback that stops the solve when :data:`_CANCEL` is set."""
+    import casadi as ca
+
+    sizes = {"f": 1, "x": n_x, "lam_x": n_x, "g": n_g, "lam_g": n_g, "lam_p": n_p}
+
+    class Cancel(ca.Callback):  # type: ignore[misc]
+        def __init__(self) -> None:
+            ca.Callback.__init__(self)
+            self.construct("profile_cancel", {})
+
+        def get_n_in(self) -> int:
+            return ca.nlpsol_n_out()
+
+        def get_n_out(self) -> int:
+            return 1
+
+        def get_name_in(self, i: int) -> str:
+            return ca.nlpsol_out(i)
+
+        def get_name_out(self, i: int) -> str:
+            return "stop"
+
+        def get_sparsity_in(self, i: int) -> Any:
+            k = sizes.get(ca.nlpsol_out(i))
+            return ca.Sparsity.dense(k) if k else ca.Sparsity(0, 0)
+
+        def eval(self, arg: Any) -> list[int]:
+            return [1 if _CANCEL.is_set() else 0]  # 1: Ipopt stops (User_Requested_Stop)
+
+    return Cancel()
 
 _IPOPT_BASE = {
     "print_level": 0,
@@ -589,12 +626,15 @@ def _build(n: int, slacks: bool, regen: bool, vehicle: P.Vehicle, warm: bool, de
             "grad_f": ca.Function("nlp_grad_f", [x, p], [ca.sum2(Fg_all), grad], ["x", "p"], ["f", "grad_f_x"]),
             "jac_g": ca.Function("nlp_jac_g", [x, p], [g_of(Gj, DTj), jac], ["x", "p"], ["g", "jac_g_x"]),
             "hess_lag": ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])}
+    keep = None
+    if threading.current_thread() is not threading.main_thread():  # Ctrl-C reaches the main thread only: it cancels this one
+        keep = opts["iteration_callback"] = _cancel_callback(n_x, n_g, 6 * ne + m + 4)
     solver = ca.nlpsol("profile", "ipopt", {"x": x, "p": p, "f": f, "g": g}, opts)
     o = dict(zip(_OUT, (ca.vec(y) for y in it.out.map(m, "serial")(Z, PK))))
     T, E = ca.sum1(o["dt"]), ca.sum1(o["E"])
     out_names = ["T", "E", "dt", "acc", "v_eval", "wl", "wr", "dwl", "dwr", "tau_l", "tau_r", "i_l", "i_r", "u_l", "u_r", "P_l", "P_r", "Pe_l", "Pe_r", "wt", "g"]
     outputs = ca.Function("profile_out", [x, p], [T, E] + [o[k] for k in out_names[2:-1]] + [g], ["x", "p"], out_names)
-    nlp = _NLP(n, slacks, regen, solver, outputs, blocks, n_x, n_g, time.perf_counter() - t0)
+    nlp = _NLP(n, slacks, regen, solver, outputs, blocks, n_x, n_g, time.perf_counter() - t0, keep)
     _CACHE[key] = nlp
     return nlp
 
@@ -1120,6 +1160,8 @@ def _solve_once(pb: ProfileProblem, nd: NodeData, objective: str, deadline: floa
         return ProfileResult(status=ProfileStatus.FAILED, success=False, objective=pb.objective, problem=pb, nodes=nd, solver_status="solver error",
                              message=f"the solver refused the problem ({why[:200]}); is the path degenerate?", deadline_s=deadline)
     solve_s = time.perf_counter() - t0
+    if _CANCEL.is_set() and threading.current_thread() is not threading.main_thread():
+        raise KeyboardInterrupt  # cancelled (``profile_routes``): unwind this thread's work
     stats = nlp.solver.stats()
     rs = str(stats.get("return_status", "unknown"))
     x = np.asarray(sol["x"]).ravel()
@@ -1766,19 +1808,48 @@ def profile_routes(report: dict[str, Any], vehicle: P.Vehicle, tmap: Any, progre
     -------
     None
     """
-    routes = report.get("routes") or {}
-    for name, rep in routes.items():
-        if not isinstance(rep, dict) or rep.get("status") != PlanStatus.OK:
-            continue
-        if progress:
-            progress(f"profiling the {name} route (minimum {'time' if name == 'time' else 'energy'}, rest to rest)")
-        from .route import Route
+    from .route import Route
 
+    routes = report.get("routes") or {}
+    jobs = [(name, rep) for name, rep in routes.items() if isinstance(rep, dict) and rep.get("status") == PlanStatus.OK]
+
+    def one(name: str, rep: dict[str, Any]) -> None:
         try:
             prof = profile_route(Route.from_dict(rep, source=f"the {name} route"), vehicle, tmap=tmap, objective="time" if name == "time" else "energy")
             rep["profiled"] = prof.to_dict(legs=False)
         except InputError as e:  # a segment kind the profile cannot read: say so, keep the plan
             rep["profiled"] = {"status": ProfileStatus.NOT_PROFILED, "message": str(e)}
+
+    for name, _rep in jobs:
+        if progress:
+            progress(f"profiling the {name} route (minimum {'time' if name == 'time' else 'energy'}, rest to rest)")
+    if len(jobs) == 2 and threading.current_thread() is threading.main_thread():
+        # the second route in a thread of its own beside this one: CasADi releases the GIL
+        # while Ipopt works and each thread has its own solvers, so on two cores the two
+        # profiles take about as long as the longer one; the results are the same
+        errors: list[BaseException] = []
+
+        def work() -> None:
+            try:
+                one(*jobs[1])
+            except BaseException as e:  # noqa: BLE001  (re-raised below, in this thread)
+                errors.append(e)
+
+        t = threading.Thread(target=work, name=f"profile the {jobs[1][0]} route", daemon=True)
+        t.start()
+        try:
+            one(*jobs[0])
+            t.join()
+        except BaseException:  # Ctrl-C (or an error) here: stop the other solve at its next iteration
+            _CANCEL.set()
+            t.join()
+            _CANCEL.clear()
+            raise
+        if errors:
+            raise errors[0]
+    else:
+        for job in jobs:
+            one(*job)
     e, t = (routes.get("energy") or {}).get("profiled", {}), (routes.get("time") or {}).get("profiled", {})
     if e.get("status") == ProfileStatus.OK and t.get("status") == ProfileStatus.OK and isinstance(report.get("difference"), dict):
         report["difference"]["profiled"] = {"energy_saved_j": t["energy_j"] - e["energy_j"],

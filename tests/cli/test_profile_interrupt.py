@@ -78,3 +78,47 @@ def test_ctrl_c_during_a_profile_solve_exits_130_with_one_line(tmp_path):
     lines = [s for s in (seen + err).strip().splitlines() if "building and solving" not in s]
     assert p.returncode == 130 and lines == ["skidsteer profile: interrupted"], seen + err
     assert out == "" and not (tmp_path / "plots").exists()
+
+
+def _endless(monkeypatch):
+    """A profile problem whose solve would run into Ipopt's 60 s cap (a tolerance it never meets)."""
+    from skidsteer.model import params as P
+    from skidsteer.planner import paths as pp
+    from skidsteer.planner import profile as pr
+
+    monkeypatch.setattr(pr, "_CACHE", {})
+    monkeypatch.setattr(pr, "_IPOPT_BASE", dict(pr._IPOPT_BASE, tol=1e-300, acceptable_iter=0, max_iter=10**6, max_cpu_time=60.0))
+    path = pp.from_pieces([1.5, 0.8 * math.pi / 2, 1.5], [0, 1 / 0.8, 0])
+    return pr.ProfileProblem(path, P.vehicle("pioneer3at"), objective="energy", nodes=200)
+
+
+def test_ctrl_c_while_plan_compare_profiles_stops_the_other_routes_thread_too(monkeypatch):
+    """`plan --compare` profiles the time route in a second thread: a Ctrl-C in the main
+    thread's profile cancels that thread's solve at its next Ipopt iteration, and the
+    interrupt leaves profile_routes with no thread left running."""
+    from skidsteer.planner import profile as pr
+    from skidsteer.planner import route as R
+
+    pb = _endless(monkeypatch)
+    seen: dict[str, BaseException] = {}
+
+    def fake_profile_route(route, vehicle, *, tmap=None, objective="time", **kw):
+        if objective == "energy":  # the main thread: the user presses Ctrl-C a second in
+            time.sleep(1.0)
+            raise KeyboardInterrupt
+        try:  # the worker: a solve that would take a minute
+            pr.solve_profile(pb, verify_refine=False)
+        except BaseException as e:
+            seen["worker"] = e
+            raise
+
+    monkeypatch.setattr(pr, "profile_route", fake_profile_route)
+    monkeypatch.setattr(R.Route, "from_dict", classmethod(lambda cls, d, source="": None))
+    report = {"routes": {"energy": {"status": "ok"}, "time": {"status": "ok"}}}
+    t0 = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        pr.profile_routes(report, None, None)
+    assert time.monotonic() - t0 < 30.0  # the worker's solve had a minute to go
+    assert isinstance(seen.get("worker"), KeyboardInterrupt)  # cancelled, not finished
+    assert not any(t.name.startswith("profile the") for t in threading.enumerate())
+    assert not pr._CANCEL.is_set()
