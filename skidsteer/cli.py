@@ -40,32 +40,14 @@ class _Parser(argparse.ArgumentParser):
         raise e
 
 
-def command_names() -> list[str]:
-    """The sub-commands: the public modules of ``skidsteer.commands`` (found without importing them).
-
-    Returns
-    -------
-    list of str
-    """
-    import skidsteer.commands as pkg
-
-    return sorted(i.name for i in pkgutil.iter_modules(pkg.__path__) if not i.name.startswith("_"))
-
-
-def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+def build_parser() -> argparse.ArgumentParser:
     """The ``skidsteer`` parser with one sub-parser per module of ``skidsteer.commands``.
-
-    Parameters
-    ----------
-    only : str, optional
-        Import and register this command alone (``main`` does when the command line starts
-        with a command: the other commands' modules and libraries are never loaded, which
-        keeps the start-up short).
 
     Returns
     -------
     argparse.ArgumentParser
     """
+    import skidsteer.commands as pkg
     from skidsteer.commands._io import checked_run
 
     parser = _Parser(prog="skidsteer", description="skidsteer: energy and time costs for skid-steered wheeled robots (Yu, Collins & Chuy power model).")
@@ -73,10 +55,10 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
 
     parser.add_argument("--version", action="version", version=f"skidsteer {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for name in command_names():
-        if only is not None and name != only:
+    for info in sorted(pkgutil.iter_modules(pkg.__path__), key=lambda i: i.name):
+        if info.name.startswith("_"):
             continue
-        mod = importlib.import_module(f"skidsteer.commands.{name}")
+        mod = importlib.import_module(f"skidsteer.commands.{info.name}")
         # argparse formats help strings with %: a literal "fit %" must not break --help
         text = mod.HELP.replace("%", "%%")
         p = sub.add_parser(mod.NAME, help=text, description=text)
@@ -102,10 +84,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     mask = _hold_sigint()
     try:
-        # `skidsteer COMMAND ...`: that command's parser alone; anything else (--help,
-        # --version, no or an unknown command) the whole parser, for its listing and errors
-        first = argv[0] if argv else None
-        parser = build_parser(only=first if first in command_names() else None)
+        parser = build_parser()
         try:
             args = parser.parse_args(argv)
         except SystemExit as e:  # argparse: usage errors (2, one line) and --help/--version (0)
