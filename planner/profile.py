@@ -1794,7 +1794,8 @@ def profile_routes(report: dict[str, Any], vehicle: P.Vehicle, tmap: Any, progre
     """``plan --compare``: add ``"profiled"`` to each route of ``report["routes"]``, in place.
 
     Minimum time for the time route, minimum energy for the others, rest to rest; the
-    profiled differences go to ``report["difference"]``.
+    profiled differences go to ``report["difference"]``. Two routes are profiled at once
+    (the second in a thread of its own; the results are those of one after the other).
 
     Parameters
     ----------
@@ -1835,14 +1836,14 @@ def profile_routes(report: dict[str, Any], vehicle: P.Vehicle, tmap: Any, progre
             except BaseException as e:  # noqa: BLE001  (re-raised below, in this thread)
                 errors.append(e)
 
-        t = threading.Thread(target=work, name=f"profile the {jobs[1][0]} route", daemon=True)
-        t.start()
+        worker = threading.Thread(target=work, name=f"profile the {jobs[1][0]} route", daemon=True)
+        worker.start()
         try:
             one(*jobs[0])
-            t.join()
+            worker.join()
         except BaseException:  # Ctrl-C (or an error) here: stop the other solve at its next iteration
             _CANCEL.set()
-            t.join()
+            worker.join()
             _CANCEL.clear()
             raise
         if errors:
