@@ -19,6 +19,7 @@ import math
 import time
 from typing import Any
 
+import _checkout  # noqa: F401  (this checkout, not an installed copy)
 from skidsteer.model import params as P
 from skidsteer.model.effects import library
 from skidsteer.model.robot import RobotModel

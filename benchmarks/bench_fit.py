@@ -48,6 +48,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np
 
+import _checkout  # noqa: F401  (this checkout, not an installed copy)
 from skidsteer.model import params as P
 from skidsteer.model.logfit import fit_logs
 from skidsteer.model.logs import read_log, write_log

@@ -18,6 +18,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core, as the targets are st
 
 import numpy as np
 
+import _checkout  # noqa: F401  (this checkout, not an installed copy)
 from skidsteer.model import terrain, vehicle
 from skidsteer.model.dynamics import resistance_torques
 from skidsteer.model.fastpath import FastModel

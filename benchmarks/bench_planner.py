@@ -56,6 +56,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import _checkout  # noqa: F401  (this checkout, not an installed copy)
 from skidsteer.model import vehicle
 from skidsteer.planner.maps import load_map
 from skidsteer.planner.plan import solve

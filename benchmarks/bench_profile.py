@@ -29,6 +29,7 @@ import time
 
 import numpy as np
 
+import _checkout  # noqa: F401  (this checkout, not an installed copy)
 from skidsteer.model import params as P
 from skidsteer.planner import paths as pp
 from skidsteer.planner import profile as pr

@@ -22,6 +22,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import _checkout  # noqa: F401  (this checkout, not an installed copy)
 from skidsteer import sweep as S
 
 TARGET = 1.6
