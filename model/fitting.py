@@ -74,7 +74,11 @@ class FitResult:
     covariance : ndarray (k, k)
         Covariance of the free parameters (order of :attr:`free`), ``s^2 (J^T J)^+`` from
         the Jacobian at the solution (pseudo-inverse: unidentified directions, named in the
-        warnings, carry no variance).
+        warnings, carry no variance); a held parameter's row and column are zero.
+    held : tuple of str
+        Free parameters the solution left on a bound the data push beyond: the bound holds
+        them (an active constraint, no standard error), and the covariance of the others
+        is the one given them.
     """
 
     status: FitStatus
@@ -89,6 +93,7 @@ class FitResult:
     nfev: int = 0
     initial_residuals: np.ndarray = field(default_factory=lambda: np.zeros(0))
     covariance: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    held: tuple[str, ...] = ()
 
     @property
     def values(self) -> dict[str, float]:
@@ -137,7 +142,7 @@ class FitResult:
             se = p.stderr
             if se is None:
                 continue
-            if p.at_bound(1e-4):
+            if k in self.held or p.at_bound(1e-4):
                 # pinned to a bound (c_rr = 0 where no-load currents carry the constant
                 # current): the bound holds it, as if it were fixed there (a warning says
                 # so); its standard error, or its ratio to ~0, says nothing more
@@ -147,7 +152,7 @@ class FitResult:
             elif se > abs(p.value) and se > 0:
                 out[k] = f"standard error {se:.3g} beyond the value {p.value:.3g}"
         for (a, b), rho in self.correlations.items():
-            if abs(rho) > RHO_NOT_IDENTIFIED and not (self.params[a].at_bound(1e-4) or self.params[b].at_bound(1e-4)):
+            if abs(rho) > RHO_NOT_IDENTIFIED and not any(x in self.held or self.params[x].at_bound(1e-4) for x in (a, b)):
                 for x, y in ((a, b), (b, a)):
                     out.setdefault(x, f"correlated with {y} (rho = {rho:+.3f}): the data fix a combination only")
         return out
@@ -190,7 +195,7 @@ class FitResult:
             "n_free": self.n_free,
             "rss": self.rss,
             "nfev": self.nfev,
-            "identification": {"status": str(self.identification), "not_identified": self.not_identified},
+            "identification": {"status": str(self.identification), "not_identified": self.not_identified, "held_at_bound": list(self.held)},
         }
 
     def report(self) -> str:
@@ -198,7 +203,7 @@ class FitResult:
         lines = [f"fit {self.status}: {self.n_free} free parameter(s), {self.n_data} residuals, rss {self.rss:.6g}"]
         for k, p in self.params.items():
             if p.vary:
-                se = "" if p.stderr is None else (f" +- {p.stderr:.3g}" if math.isfinite(p.stderr) else " +- (not identified)")
+                se = " (held at its bound)" if k in self.held else "" if p.stderr is None else (f" +- {p.stderr:.3g}" if math.isfinite(p.stderr) else " +- (not identified)")
                 rel = ""
                 if p.stderr is not None and math.isfinite(p.stderr) and p.value != 0:
                     rel = f" ({100 * p.stderr / abs(p.value):.1f} %)"
@@ -280,33 +285,49 @@ def fit(
     res = sol.fun
     n, k = res.size, len(free)
     J = sol.jac
-    dof = max(n - k, 1)
+    # A free parameter the solution leaves on a bound (the data push it beyond) is held
+    # there by an active constraint: locally the estimate is the one with that parameter
+    # fixed at the bound, so its covariance is that of the other parameters given it (their
+    # Jacobian's, as for a fixed parameter), and the held one carries none. Left in, its
+    # column would make its trade-off partners look unidentified (c_rr = 0 against the
+    # no-load currents: rho = -1) although the bound fixes it.
+    held = np.array([replace(params[name], value=float(x)).at_bound(1e-4) or a != 0
+                     for name, x, a in zip(free, sol.x, getattr(sol, "active_mask", np.zeros(k)))], bool)
+    act = np.flatnonzero(~held)
+    Ja = J[:, act]
+    dof = max(n - act.size, 1)
     s2 = float(res @ res) / dof
     warnings: list[str] = []
+    cov = np.zeros((k, k))
+    stderr = np.zeros(k)
     try:
         # pseudo-inverse via SVD: a rank-deficient Jacobian means unidentified directions
-        U, S, Vt = np.linalg.svd(J, full_matrices=False)
-        tol = S.max() * max(J.shape) * np.finfo(float).eps if S.size else 0.0
+        U, S, Vt = np.linalg.svd(Ja, full_matrices=False)
+        tol = S.max() * max(Ja.shape) * np.finfo(float).eps if S.size else 0.0
         inv = np.where(S > tol, 1.0 / np.where(S > tol, S, 1.0) ** 2, np.inf)
-        cov = (Vt.T * np.where(np.isfinite(inv), inv, 0.0)) @ Vt * s2
+        cov_a = (Vt.T * np.where(np.isfinite(inv), inv, 0.0)) @ Vt * s2
         unident = ~np.isfinite(inv)
         if unident.any():
             for idx in np.flatnonzero(unident):
-                names = [free[j] for j in np.flatnonzero(np.abs(Vt[idx]) > 0.3)]
+                names = [free[act[j]] for j in np.flatnonzero(np.abs(Vt[idx]) > 0.3)]
                 warnings.append(f"not identified by these data: {', '.join(names) or 'a combination of parameters'}")
-        stderr = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+        se_a = np.sqrt(np.clip(np.diag(cov_a), 0.0, None))
         if unident.any():
             bad = np.abs(Vt[unident]).max(axis=0) > 0.3
-            stderr = np.where(bad, math.inf, stderr)
+            se_a = np.where(bad, math.inf, se_a)
+        cov[np.ix_(act, act)] = cov_a
+        stderr[act] = se_a
     except np.linalg.LinAlgError:
-        cov = np.full((k, k), np.nan)
-        stderr = np.full(k, math.inf)
+        cov[np.ix_(act, act)] = np.nan
+        stderr[act] = math.inf
     out = dict(params)
     for j, name in enumerate(free):
-        p = replace(params[name], value=float(sol.x[j]), stderr=float(stderr[j]))
+        # a held parameter has no standard error of its own (None): the bound fixes it
+        p = replace(params[name], value=float(sol.x[j]), stderr=None if held[j] else float(stderr[j]))
         out[name] = p
-        if p.at_bound(1e-4):
-            warnings.append(f"{name} = {p.value:.6g} is at its bound [{p.min:g}, {p.max:g}]: the data push it beyond")
+        if held[j]:
+            warnings.append(f"{name} = {p.value:.6g} is at its bound [{p.min:g}, {p.max:g}]: the data push it beyond; "
+                            f"held there, the other parameters' uncertainty is given it")
         elif math.isfinite(p.stderr) and p.value != 0 and p.stderr > rel_stderr_warn * abs(p.value):
             warnings.append(f"{name} is poorly identified: stderr {p.stderr:.3g} is {100 * p.stderr / abs(p.value):.0f} % of its value")
     corr: dict[tuple[str, str], float] = {}
@@ -321,7 +342,8 @@ def fit(
     # the pseudo-inverse covariance: finite; unidentified directions carry no variance here
     # (the warnings name them), so a prediction along the data's combination stays finite
     cov_out = np.where(np.isfinite(cov), cov, 0.0)
-    return FitResult(status, out, res, float(sol.cost), corr, warnings, n, k, sol.message, int(sol.nfev), r0, cov_out)
+    return FitResult(status, out, res, float(sol.cost), corr, warnings, n, k, sol.message, int(sol.nfev), r0, cov_out,
+                     tuple(name for name, h in zip(free, held) if h))
 
 
 __all__ = ["FitResult", "fit", "RHO_NOT_IDENTIFIED"]

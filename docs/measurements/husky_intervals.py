@@ -23,6 +23,9 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 DATA = ROOT.parent / "shared" / "data" / "borealtc"
+# measure this checkout's code, not an installed copy (the script's folder comes first on
+# sys.path, and `skidsteer` would otherwise resolve to site-packages)
+sys.path.insert(0, str(ROOT))
 
 DEFAULT_EFFECTS = "side-no-load-current,motoring-only-current"
 
