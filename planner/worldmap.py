@@ -482,10 +482,127 @@ def read_occupancy(yaml_path: Path, bounds: tuple[float, float, float, float] | 
     return shape, (float(xs.min()), float(ys.min()), float(xs.max()), float(ys.max()))
 
 
+def _pnm_header(data: bytes) -> tuple[bytes, list[int], int] | None:
+    """A PNM's magic, its numeric header fields (width, height and, but for a bitmap,
+    maxval) and the offset of its pixel data; None when the header is not whole."""
+    magic, fields, k = data[:2], [], 2
+    need = 2 if magic in (b"P1", b"P4") else 3
+    while len(fields) < need:
+        while k < len(data) and data[k:k + 1].isspace():
+            k += 1
+        if data[k:k + 1] == b"#":  # a comment runs to the end of its line
+            while k < len(data) and data[k:k + 1] not in (b"\n", b"\r"):
+                k += 1
+            continue
+        j = k
+        while j < len(data) and data[j:j + 1].isdigit():
+            j += 1
+        if j == k:
+            return None
+        fields.append(int(data[k:j]))
+        k = j
+    return magic, fields, k + 1  # one whitespace byte ends the header
+
+
+def _png_pixels(data: bytes) -> tuple[int, int, int, int, bool] | None:
+    """A PNG's width, height, the bytes its pixel rows need once inflated, the bytes its
+    IDAT chunks inflate to, and whether its IEND chunk is there (None: no IHDR)."""
+    import struct
+    import zlib
+
+    if len(data) < 33 or data[12:16] != b"IHDR":
+        return None
+    w, h, depth, colour, _, _, interlace = struct.unpack(">IIBBBBB", data[16:29])
+    channels = {0: 1, 2: 3, 3: 1, 4: 2, 6: 4}.get(colour, 1)
+    row = 1 + (w * channels * depth + 7) // 8  # a filter byte per row
+    if interlace:  # Adam7: seven passes, each its own rows
+        need = 0
+        for x0, y0, dx, dy in ((0, 0, 8, 8), (4, 0, 8, 8), (0, 4, 4, 8), (2, 0, 4, 4), (0, 2, 2, 4), (1, 0, 2, 2), (0, 1, 1, 2)):
+            pw, ph = (w - x0 + dx - 1) // dx, (h - y0 + dy - 1) // dy
+            need += ph * (1 + (pw * channels * depth + 7) // 8) if pw and ph else 0
+    else:
+        need = h * row
+    inflate, got, k, end = zlib.decompressobj(), 0, 8, False
+    while k + 8 <= len(data):
+        n, kind = struct.unpack(">I4s", data[k:k + 8])
+        chunk = data[k + 8:k + 8 + n]
+        if kind == b"IDAT":
+            try:
+                while chunk and got <= need:  # inflated in pieces: a bomb cannot fill memory
+                    got += len(inflate.decompress(chunk, 1 << 20))
+                    chunk = inflate.unconsumed_tail
+            except zlib.error:
+                break
+        elif kind == b"IEND":
+            end = True
+            break
+        if len(data) < k + 12 + n:
+            break  # the chunk runs past the end of the file
+        k += 12 + n
+    return w, h, need, got, end
+
+
+def _check_whole(image: Path, where: Path) -> None:
+    """Refuse an occupancy image that holds fewer pixels than its header declares.
+
+    GDAL reads the missing part of a truncated binary PGM as zeros (occupied, silently) and
+    Pillow fails mid-way on a short ASCII one or a cut PNG; either way the map would not be
+    the file's. Formats other than PNM and PNG are left to their readers."""
+    import os
+
+    try:
+        size = os.path.getsize(image)
+        with open(image, "rb") as f:
+            data = f.read(4096)
+    except OSError as e:
+        raise InputError(f"{where}: image {image.name}: cannot read: {e}") from None
+    if data[:1] == b"P" and data[1:2] in (b"1", b"2", b"3", b"4", b"5", b"6"):
+        head = _pnm_header(data)
+        if head is None:
+            raise InputError(f"{where}: image {image.name} is truncated or not a PNM: its header (magic, width, height, maxval) is incomplete "
+                             f"({size} bytes in the file)")
+        magic, fields, off = head
+        w, h = fields[0], fields[1]
+        maxval = fields[2] if len(fields) > 2 else 1
+        channels = 3 if magic in (b"P3", b"P6") else 1
+        if magic in (b"P1", b"P2", b"P3"):  # ASCII: one number per sample (P1's may touch)
+            if w * h > MAX_READ_CELLS:
+                return  # Pillow reads it whole and refuses the size first
+            data = image.read_bytes()
+            body = data[off - 1:]
+            found = len(body.replace(b" ", b"").replace(b"\n", b"").replace(b"\r", b"").replace(b"\t", b"")) if magic == b"P1" \
+                else len(body.split())
+            need = w * h * channels
+            if found < need:
+                raise InputError(f"{where}: image {image.name} is truncated: its header declares {w} x {h} = {w * h:,} pixels "
+                                 f"({need:,} samples), the file holds {found:,} samples ({found // channels:,} pixels)")
+            return
+        per = (w + 7) // 8 * h if magic == b"P4" else w * h * channels * (1 if maxval < 256 else 2)
+        found = size - off
+        if found < per:
+            px = found * 8 if magic == b"P4" else found // (channels * (1 if maxval < 256 else 2))
+            raise InputError(f"{where}: image {image.name} is truncated: its header declares {w} x {h} = {w * h:,} pixels "
+                             f"({per:,} bytes of pixel data), the file holds {max(found, 0):,} bytes (about {min(max(px, 0), w * h):,} pixels)")
+    elif data[:8] == b"\x89PNG\r\n\x1a\n":
+        if len(data) >= 24 and int.from_bytes(data[16:20], "big") * int.from_bytes(data[20:24], "big") > MAX_READ_CELLS:
+            return  # the size is refused (or windowed) by the reader; inflating it here would cost as much
+        data = image.read_bytes()
+        info = _png_pixels(data)
+        if info is None:
+            raise InputError(f"{where}: image {image.name} is truncated or not a PNG: no image header (IHDR) ({len(data)} bytes in the file)")
+        w, h, need, got, end = info
+        if got < need or not end:
+            rows = min(h, got * h // need) if need else 0
+            raise InputError(f"{where}: image {image.name} is truncated: its header declares {w} x {h} = {w * h:,} pixels "
+                             f"({need:,} bytes once inflated), the file holds {got:,} of them (about {rows * w:,} pixels, {size:,} bytes"
+                             + ("" if end else ", no IEND chunk") + ")")
+
+
 def _read_image(image: Path, where: Path, bounds, ox: float, oy: float, yaw: float, res: float):
     """Brightness and opacity in [0, 1] of the window under ``bounds``: rasterio (windowed)
     for formats GDAL reads, else Pillow (whole image). See :func:`image_shade`."""
     win = None
+    _check_whole(image, where)
     try:
         import rasterio
         from rasterio.windows import Window

@@ -150,3 +150,42 @@ def test_bounds_too_large_for_the_planner_raster_are_refused(capsys, tmp_path):
     code = main(["plan", str(tmp_path / "map.toml"), "--time", "0.2"])
     err = capsys.readouterr().err
     assert code == 2 and "bounds_m" in err and "400,000,000 cells" in err and len(err.strip().splitlines()) == 1, err
+
+
+def _cut_images(d):
+    """One 60 x 40 occupancy image (a wall in it) in three encodings, each cut short: a
+    binary PGM missing its last 600 pixels, an ASCII PGM with 30 of its 40 rows, a PNG cut
+    in half. Returns {file name: (pixels declared, pixels found)}."""
+    from PIL import Image
+
+    h, w = 40, 60
+    g = np.full((h, w), 254, np.uint8)
+    g[10:20, 10:20] = 0
+    full = f"P5\n{w} {h}\n255\n".encode() + g.tobytes()
+    (d / "cut.pgm").write_bytes(full[:-600])
+    (d / "short.pgm").write_text(f"P2\n{w} {h}\n255\n" + "\n".join(" ".join(str(v) for v in row) for row in g[:30]))
+    Image.fromarray(g).save(d / "whole.png")
+    b = (d / "whole.png").read_bytes()
+    (d / "cut.png").write_bytes(b[: len(b) // 2])
+    return {"cut.pgm": "1,800 bytes", "short.pgm": "1,800 samples", "cut.png": "no IEND"}
+
+
+@pytest.mark.parametrize("bounds", ["", "bounds_m = [0, 0, 3, 2]\n"])
+def test_a_truncated_occupancy_image_is_refused_naming_what_is_missing(capsys, tmp_path, bounds):
+    """GDAL read a cut binary PGM's missing pixels as 0 (occupied) without a word, with
+    bounds_m or without: every cut image is one line naming the file, the pixels its header
+    declares and what the file holds; the whole PNG still reads."""
+    from skidsteer.cli import main
+    from skidsteer.planner.worldmap import read_occupancy
+
+    found = _cut_images(tmp_path)
+    for name, holds in found.items():
+        (tmp_path / "site.yaml").write_text(f"image: {name}\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\n")
+        (tmp_path / "map.toml").write_text(BOMB_MAP.format(bounds=bounds))
+        code = main(["plan", str(tmp_path / "map.toml"), "--time", "0.2"])
+        err = capsys.readouterr().err
+        assert code == 2 and len(err.strip().splitlines()) == 1, err
+        assert f"image {name} is truncated" in err and "60 x 40 = 2,400 pixels" in err and holds in err, err
+    (tmp_path / "site.yaml").write_text("image: whole.png\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\n")
+    shape, _ = read_occupancy(tmp_path / "site.yaml", (0.0, 0.0, 3.0, 2.0) if bounds else None)
+    assert shape.inside.sum() == (10 if bounds else 100)  # the wall's cells under the window
