@@ -1,7 +1,7 @@
 """Time to fit and to diagnose a measurement log, and how it grows with the log's length.
 
 Usage: python benchmarks/bench_fit.py [--json] [--minutes 10] [--rate 50] [--no-diagnose]
-       [--coverage-reps N] [--search-cost] [--search-only]
+       [--coverage-reps N] [--coverage-only] [--search-cost] [--search-only]
 
 Makes closed-loop runs of the Pioneer 3-AT on vinyl (random circles and straights,
 ``skidsteer.model.simulate``) at ``--rate`` Hz with logger noise, of 1/8, 1/4, 1/2 and 1
@@ -80,7 +80,14 @@ def main() -> int:
     ap.add_argument("--coverage-reps", type=int, default=0)
     ap.add_argument("--search-cost", action="store_true")
     ap.add_argument("--search-only", action="store_true")
+    ap.add_argument("--coverage-only", action="store_true", help="only the interval coverage check (--coverage-reps, default 200)")
     args = ap.parse_args()
+    if args.coverage_only:
+        out = {"interval_coverage": interval_coverage(args.coverage_reps or 200)}
+        c = out["interval_coverage"]
+        print(json.dumps(out, indent=1) if args.json else
+              f"interval coverage: {c['inside']} of {c['reps']} seeded repetitions inside their 95 % interval ({100 * c['share']:.1f} %, binomial sd {100 * c['sd']:.1f} %)")
+        return 0
     if args.search_only:
         out = {"search_cost": search_cost(args.minutes, args.rate)}
         _print_search(out["search_cost"], args.json)

@@ -19,6 +19,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 DATA = HERE.parents[1].parent / "shared" / "data" / "borealtc"
 EFFECTS = "side-no-load-current,motoring-only-current"
+sys.path.insert(0, str(HERE.parents[1]))  # measure this checkout, not an installed copy
 FREE = ["mu", "K", "c_rr", "i_0l", "i_0r", "i_gen"]
 
 

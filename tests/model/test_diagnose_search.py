@@ -6,6 +6,9 @@
   to 0.01 A, no commands, voltages or pose; the pitch kept where a grade is hidden).
 * The earlier greedy search (one candidate at a time, held-out gate on each step) misses
   the grade + viscous pair on a 60 s Pioneer log: it adds no-load-current and stops.
+* A rolling resistance linear in speed (not in the library's form) is represented by the one
+  library effect that has its form on flat ground, viscous, with its coefficient, and by
+  nothing else (regen-efficiency was once added besides), at both qualities.
 * A +25 kg payload put on board at 20 %, 50 % or 80 % of a log is flagged as a change with
   its window at the Husky's quality (and at 50 Hz), and no candidate absorbs it.
 """
@@ -19,7 +22,8 @@ import pytest
 
 from skidsteer.model import params as P
 from skidsteer.model.diagnose import diagnose
-from skidsteer.model.effects import library, parse_effect_specs
+from skidsteer.model.effect_api import EffectBase
+from skidsteer.model.effects import library, param, parse_effect_specs, rolling_torque
 from skidsteer.model.logs import read_log, write_log
 from skidsteer.model.programs import random_program
 from skidsteer.model.simulate import Ground, Noise, simulate, write_simulated_log
@@ -38,27 +42,56 @@ NAMES = {"grade_k": "grade", "visc_c": "viscous", "i_0l": "side-no-load-current"
 _SIMS: dict = {}
 
 
+class RollingLinear(EffectBase):
+    """Rolling resistance linear in the wheel's ground speed, ``f_r (1 + k |r omega|)`` per
+    side: not in the library's form (``rolling-speed`` grows with its square). On flat
+    ground its added torque ``r f_r k r omega`` is a viscous loss of coefficient
+    ``c = k r^2 f_r`` exactly."""
+
+    name = "rolling-linear"
+    explain = "rolling resistance linear in speed"
+    physics = "f_r (1 + k |r omega|) sign(omega) per side"
+    params = {"crr_v1": param(0.0, "s/m", 0.0, 50.0, "relative growth of rolling resistance per m/s")}
+
+    def torques(self, ctx, values):
+        k, r, tr = values["crr_v1"], ctx.vehicle.r, rolling_torque(ctx)
+        return tuple(tr * k * r * np.asarray(w, float) for w in (ctx.omega_l, ctx.omega_r))
+
+
+# effects hidden in the plant that the library does not have, by name
+UNLISTED = {"rolling-linear": (RollingLinear(), {"crr_v1": 2.0})}
+
+
 def _sim(spec: str, rate: float, duration: float, seed: int, heavy: bool):
     """A closed-loop Husky run on asphalt (cached: the payload cases share theirs)."""
     key = (spec, rate, duration, seed, heavy)
     if key not in _SIMS:
         v = P.vehicle("husky-a200")
         prog = random_program(duration=duration, seed=seed + 3, speed_min=0.2, speed_max=0.8, radius_min=0.4, radius_max=20.0)
-        effs, vals = parse_effect_specs([spec] if spec else [], library())
+        effs, vals = ([UNLISTED[spec][0]], dict(UNLISTED[spec][1])) if spec in UNLISTED else parse_effect_specs([spec] if spec else [], library())
         ground = Ground(ramp_x=0.06) if "grade" in spec else None
         _SIMS[key] = simulate(replace(v, m=v.m + 25.0) if heavy else v, P.terrain("asphalt", vehicle="husky-a200"), prog, effects=effs, values=vals,
                               rate_hz=rate, ground=ground)
     return _SIMS[key]
 
 
-def husky_log(folder, spec: str, quality: str, duration: float, seed: int = 0, payload_at: float | None = None):
+def _every(sim, rate: float, until_s: float | None = None):
+    """The samples of a simulated run nearest to a ``rate`` Hz logger's stamps (up to
+    ``until_s``): one run serves both qualities."""
+    t = sim.t if until_s is None else sim.t[sim.t <= until_s + 1e-9]
+    idx = np.unique(np.searchsorted(sim.t, np.arange(0.0, t[-1] + 1e-9, 1.0 / rate)).clip(0, t.size - 1))
+    return replace(sim, **{k: getattr(sim, k)[idx] for k in sim.__dataclass_fields__
+                           if isinstance(getattr(sim, k), np.ndarray) and getattr(sim, k).shape == sim.t.shape})
+
+
+def husky_log(folder, spec: str, quality: str, duration: float, seed: int = 0, payload_at: float | None = None, sim=None):
     """A closed-loop Husky run on asphalt with ``spec`` hidden (a 6 % ramp along x under a
     grade), optionally 25 kg heavier from ``payload_at`` (share of the duration) on, logged
-    at ``quality``."""
+    at ``quality`` (``sim``: that run, already simulated, resampled to the quality's rate)."""
     v = P.vehicle("husky-a200")
     rate = HUSKY_HZ if quality == "husky" else 50.0
     ground = "grade" in spec
-    sim = _sim(spec, rate, duration, seed, False)
+    sim = _sim(spec, rate, duration, seed, False) if sim is None else _every(sim, rate, duration)
     if payload_at is not None:
         heavy = _sim(spec, rate, duration, seed, True)
         after = sim.t >= payload_at * duration
@@ -122,3 +155,15 @@ def test_a_payload_at_any_time_is_flagged_with_its_window(share, quality, tmp_pa
     p = r.unexplained["periods"][0]
     # the heavier robot draws more than predicted there: predicted - measured < 0
     assert all(s < 0 for s in p["shift"].values())
+
+
+@pytest.mark.parametrize("quality, duration", [("50hz", 20.0), ("husky", 60.0)])
+def test_a_rolling_resistance_linear_in_speed_gets_viscous_and_nothing_else(quality, duration, tmp_path):
+    v, t = P.vehicle("husky-a200"), P.terrain("asphalt", vehicle="husky-a200")
+    # one 60 s run at 50 Hz for both: its first half at 50 Hz, all of it at the Husky's rate
+    log = husky_log(tmp_path, "rolling-linear", quality, duration, sim=_sim("rolling-linear", 50.0, 60.0, 0, False))
+    r = diagnose([log], v, t, library())
+    assert r.added == ["viscous"], (quality, r.added, r.messages)
+    # c = k r^2 c_rr m g / 2, the plant's torque written as a viscous one (2.90 N m s/rad)
+    c = UNLISTED["rolling-linear"][1]["crr_v1"] * v.r**2 * t.c_rr * v.m * P.G / 2
+    assert r.added_params["visc_c"].value == pytest.approx(c, rel=0.05), (quality, r.added_params["visc_c"], c)
