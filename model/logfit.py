@@ -228,6 +228,7 @@ def fit_logs(
     v_still: float = V_STILL,
     max_nfev: int = 200,
     progress: Any = None,
+    stages: Any = None,
 ) -> LogFitResult:
     """Least-squares calibration of parameters over logs, scored on held-out logs.
 
@@ -257,6 +258,12 @@ def fit_logs(
         Most residual evaluations of the least-squares solver.
     progress : object, optional
         Anything with ``update(count, what)``, told of each model evaluation.
+    stages : callable, optional
+        Told ``stages(phase, k, n, what)`` as a phase begins (``k = 0``) and as each of its
+        steps ends (``k`` of the phase's ``n`` steps, each one a long log makes take seconds):
+        phase ``"checking"`` (the data checks, preparing each training log) before the
+        solver, ``"scoring"`` (each log's scores, the cross-validated refits, the
+        uncertainty) after it.
 
     Returns
     -------
@@ -275,11 +282,26 @@ def fit_logs(
     effects = tuple(effects)
     from .sanity import require_sane
 
+    n_check = 1 + len(train_logs)
+    cv_runs = len(train_logs) >= 3  # cross-validated refits (and a second record with the held-out errors)
+    n_score = 2 * len(train_logs) + (len(train_logs) if cv_runs else 0) + 1 + 2 * len(held_out) + (1 if held_out and cv_runs else 0)
+    done = {"checking": 0, "scoring": 0}
+
+    def stage(phase: str, what: str, begins: bool = False) -> None:
+        done[phase] += 0 if begins else 1
+        if stages is not None:
+            stages(phase, done[phase], n_check if phase == "checking" else n_score, what)
+
+    stage("checking", "data checks", begins=True)
     require_sane(list(train_logs) + list(held_out), vehicle, terrain)  # before any fit (model.sanity)
+    stage("checking", "data checks")
     params = fit_parameters(vehicle, terrain, free, effects, values)
     if not any(p.vary for p in params.values()):
         raise InputError("free: no parameter to fit", param="free")
-    preps = [prepare(L, vehicle, filt=filt, v_still=v_still) for L in train_logs]
+    preps = []
+    for L in train_logs:
+        preps.append(prepare(L, vehicle, filt=filt, v_still=v_still))
+        stage("checking", f"prepared {getattr(L, 'name', None) or getattr(L, 'path', '?')}")
     n_used = sum(p.n_used for p in preps)
     if n_used < 10 * max(1, sum(p.vary for p in params.values())):
         per = ", ".join(f"{getattr(L, 'path', '?')}: {p.n_used}" for L, p in zip(train_logs, preps))
@@ -298,36 +320,48 @@ def fit_logs(
 
     initial = {k: p.value for k, p in params.items()}
     res = fit(residual, params, max_nfev=max_nfev)
+    stage("scoring", "scoring the training logs", begins=True)
     vals = res.values
     chapter = {k: v for k, v in vals.items() if k in P.PARAMETER_SPEC}
     veh, ter = P.with_values(vehicle, terrain, chapter)
     eff_vals = {k: v for k, v in vals.items() if k not in P.PARAMETER_SPEC}
-    train = tuple(compare_log(L, veh, ter, effects, eff_vals, filt=filt, v_still=v_still, rollout=False) for L in train_logs)
+    def scored(L: MeasurementLog, what: str, *a: Any, **k: Any) -> LogComparison:
+        c = compare_log(L, *a, filt=filt, v_still=v_still, rollout=False, **k)
+        stage("scoring", f"{what} {getattr(L, 'name', None) or getattr(L, 'path', '?')}")
+        return c
+
+    train = tuple(scored(L, "scored", veh, ter, effects, eff_vals) for L in train_logs)
     init_eff = {k: v for k, v in initial.items() if k not in P.PARAMETER_SPEC}
     v0, t0 = P.with_values(vehicle, terrain, {k: v for k, v in initial.items() if k in P.PARAMETER_SPEC})
-    initial_train = tuple(compare_log(L, v0, t0, effects, init_eff, filt=filt, v_still=v_still, rollout=False) for L in train_logs)
+    initial_train = tuple(scored(L, "scored the start on", v0, t0, effects, init_eff) for L in train_logs)
     excl: dict[str, int] = {}
     for p in preps:
         for e in p.exclusions:
             excl[f"{e.rule} ({e.action})"] = excl.get(f"{e.rule} ({e.action})", 0) + e.count
     free_names = tuple(k for k, p in params.items() if p.vary)
-    cv_err = _cross_validated_charge_errors(preps, vehicle, terrain, effects, {k: replace(p, value=vals[k]) for k, p in params.items()}, n_used, max_nfev)
+    cv_err = _cross_validated_charge_errors(preps, vehicle, terrain, effects, {k: replace(p, value=vals[k]) for k, p in params.items()}, n_used, max_nfev,
+                                            lambda k: stage("scoring", f"refit without training log {k + 1}"))
     region, unc = calibration_record(preps, veh, ter, effects, eff_vals, free_names, res.covariance, cv_err)
+    stage("scoring", "uncertainty and operating region")
     # the parameters the data do not identify travel with the uncertainty: no interval rests on them
     unc = replace(unc, not_identified=dict(res.not_identified))
     # held-out logs are scored with the training runs' coverage and charge interval (their
     # own errors must not widen the interval they are judged by) ...
-    test = tuple(compare_log(L, veh, ter, effects, eff_vals, filt=filt, v_still=v_still, rollout=False, region=region, uncertainty=unc) for L in held_out)
+    test = tuple(scored(L, "scored held-out", veh, ter, effects, eff_vals, region=region, uncertainty=unc) for L in held_out)
+    held_preps = []
+    for L in held_out:
+        held_preps.append(prepare(L, vehicle, filt=filt, v_still=v_still) if cv_err is not None else None)
+        stage("scoring", f"prepared held-out {getattr(L, 'name', None) or getattr(L, 'path', '?')}")
     if held_out and cv_err is not None:
         # ... while the parameter file's run-to-run spread uses their out-of-sample errors too
-        held_preps = [prepare(L, vehicle, filt=filt, v_still=v_still) for L in held_out]
         _, unc = calibration_record(preps, veh, ter, effects, eff_vals, free_names, res.covariance, cv_err, held_out=held_preps)
+        stage("scoring", "uncertainty with the held-out runs")
         unc = replace(unc, not_identified=dict(res.not_identified))
     return LogFitResult(res, free_names, veh, ter, effects, dict(vals), train, test, excl, initial_train, region, unc)
 
 
 def _cross_validated_charge_errors(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P.Terrain, effects: Sequence[Any],
-                                   params: Mapping[str, P.Parameter], n_used: int, max_nfev: int) -> list[float] | None:
+                                   params: Mapping[str, P.Parameter], n_used: int, max_nfev: int, refitted: Any = None) -> list[float] | None:
     """Relative charge error (Q_hat - Q)/Q_hat of each training log predicted by a fit on the
     other training logs (started at the full fit), when there are 3 or more: in-sample
     errors understate a run's discrepancy, most for the runs that dominate the fit."""
@@ -351,6 +385,8 @@ def _cross_validated_charge_errors(preps: Sequence[Prepared], vehicle: P.Vehicle
         Qh = predicted_charge(pred, prep.weights)
         Q = float(np.sum(prep.weights[m] * (np.abs(prep.log["i_l"][m]) + np.abs(prep.log["i_r"][m]))))
         out.append((Qh - Q) / Qh if Qh > 0 else math.nan)
+        if refitted is not None:
+            refitted(k)
     return out
 
 

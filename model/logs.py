@@ -53,7 +53,7 @@ import io
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator, Mapping, Sequence
+from typing import Any, Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -262,7 +262,7 @@ def _parse_number(cell: str) -> float:
     return float(s)  # ValueError for text; 'inf' parses
 
 
-def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
+def read_log(path: str | Path, *, vehicle: Any = None, progress: Any = None) -> MeasurementLog:
     """Read one measurement log, applying the bad-data rules of the module docstring.
 
     Parameters
@@ -273,6 +273,9 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
         Used only to judge units: the wheel speeds (rpm vs rad/s) from the vehicle's wheel
         radius and top speed (without it an absolute bound of 60 rad/s is used), the
         heading from its yaw rate, and the plausible current from its stall current.
+    progress : object, optional
+        Anything with ``update(percent, what)``, told how much of the reading is done
+        (0-100: the rows, the columns' numbers, the checks): a 1e6-row log takes a minute.
 
     Returns
     -------
@@ -286,10 +289,15 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
     """
     path = Path(path)
     where = str(path)
-    meta, header, header_line, reader = _split_header(where, _read_text(path))
-    cols, line_arr = _read_rows(where, reader, header, header_line)
+    tell = (lambda pct, what: progress.update(int(pct), what)) if progress is not None else (lambda pct, what: None)
+    text = _read_text(path)
+    n_lines = max(text.count("\n"), 1)
+    meta, header, header_line, reader = _split_header(where, text)
+    cols, line_arr = _read_rows(where, reader, header, header_line, lambda j: tell(60.0 * j / n_lines, "rows"))
+    del text
     n_file = line_arr.size
-    data, labels = _parse_columns(where, header, cols, line_arr)
+    data, labels = _parse_columns(where, header, cols, line_arr, lambda k, h: tell(60.0 + 30.0 * k / max(len(header), 1), f"column {h}"))
+    tell(90, "checks")
     magnitude = _current_is_magnitude(where, meta)
 
     repairs: list[Repair] = []
@@ -310,6 +318,7 @@ def read_log(path: str | Path, *, vehicle: Any = None) -> MeasurementLog:
     _check_angles(where, data, t, vehicle, repairs, where_line)
     _check_current_range(where, data, vehicle, where_line)
     _check_currents(where, data, t, magnitude, repairs, where_line)
+    tell(100, "read")
 
     return MeasurementLog(
         path=str(path), meta=meta, data=data, text=labels, current_magnitude=magnitude,
@@ -380,13 +389,17 @@ def _split_header(where: str, text: str) -> tuple[dict[str, str], list[str], int
     return meta, header, header_line, reader
 
 
-def _read_rows(where: str, reader: Iterator[list[str]], header: Sequence[str], header_line: int) -> tuple[dict[str, list[str]], np.ndarray]:
+def _read_rows(where: str, reader: Iterator[list[str]], header: Sequence[str], header_line: int,
+               tell: Callable[[int], None] | None = None) -> tuple[dict[str, list[str]], np.ndarray]:
     """The cells of every non-blank data row by column, and the file line of each row.
-    Refuses a row with a wrong field count, unparseable CSV and a file without data rows."""
+    Refuses a row with a wrong field count, unparseable CSV and a file without data rows.
+    ``tell(rows)`` is told every 50000 rows."""
     cols: dict[str, list[str]] = {h: [] for h in header}
     rows_line: list[int] = []
     try:
         for j, row in enumerate(reader):
+            if tell is not None and j % 50000 == 0 and j:
+                tell(j)
             line_no = header_line + 1 + j
             if not row or all(not c.strip() for c in row):
                 continue
@@ -402,25 +415,34 @@ def _read_rows(where: str, reader: Iterator[list[str]], header: Sequence[str], h
     return cols, np.asarray(rows_line)
 
 
-def _parse_columns(where: str, header: Sequence[str], cols: Mapping[str, list[str]], line_arr: np.ndarray) -> tuple[dict[str, np.ndarray], dict[str, tuple[str, ...]]]:
+def _parse_columns(where: str, header: Sequence[str], cols: Mapping[str, list[str]], line_arr: np.ndarray,
+                   tell: Callable[[int, str], None] | None = None) -> tuple[dict[str, np.ndarray], dict[str, tuple[str, ...]]]:
     """Numeric columns as float arrays (empty/NaN cells NaN; an empty ``cmd_radius`` is
     straight, ``inf``) and text columns as tuples (labels, and unknown columns that are not
-    numbers). Refuses text or an infinity in a column of the format."""
+    numbers). Refuses text or an infinity in a column of the format. ``tell(k, name)`` is
+    told before the k-th column."""
     data: dict[str, np.ndarray] = {}
     labels: dict[str, tuple[str, ...]] = {}
-    for h in header:
+    for k, h in enumerate(header):
+        if tell is not None:
+            tell(k, h)
         cells = cols[h]
         if h in LABELS:
             labels[h] = tuple(c.strip() for c in cells)
             continue
-        vals = np.empty(len(cells))
         bad = None
-        for j, c in enumerate(cells):
-            try:
-                vals[j] = _parse_number(c)
-            except ValueError:
-                bad = (j, c)
-                break
+        try:
+            # a column of plain numbers at C speed (float() is _parse_number's last step and
+            # strips blanks alike); one empty or NA cell: the cell-by-cell rules below
+            vals = np.fromiter(map(float, cells), float, len(cells))
+        except ValueError:
+            vals = np.empty(len(cells))
+            for j, c in enumerate(cells):
+                try:
+                    vals[j] = _parse_number(c)
+                except ValueError:
+                    bad = (j, c)
+                    break
         if bad is not None:
             if h in NUMERIC:
                 j, c = bad
@@ -1074,7 +1096,7 @@ def read_log_meta(path: str | Path) -> dict[str, str]:
 __all__ += ["read_log_meta"]
 
 
-def read_any_log(path: str | Path, mapping: str | Path | None = None, *, vehicle: Any = None) -> MeasurementLog:
+def read_any_log(path: str | Path, mapping: str | Path | None = None, *, vehicle: Any = None, progress: Any = None) -> MeasurementLog:
     """A measurement log from a CSV file, or from a ROS bag / MCAP file through a topic mapping.
 
     Parameters
@@ -1086,6 +1108,8 @@ def read_any_log(path: str | Path, mapping: str | Path | None = None, *, vehicle
         The topic mapping (an embedded name or a TOML file); required for a bag.
     vehicle : Vehicle, optional
         Checks the wheel speeds against its top speed.
+    progress : object, optional
+        A CSV log's reading progress (``read_log``'s ``progress``).
 
     Returns
     -------
@@ -1095,7 +1119,7 @@ def read_any_log(path: str | Path, mapping: str | Path | None = None, *, vehicle
 
     if is_bag(path):
         return read_bag(path, require_mapping(path, mapping), vehicle=vehicle)
-    return read_log(path, vehicle=vehicle)
+    return read_log(path, vehicle=vehicle, progress=progress)
 
 
 def require_mapping(path: str | Path, mapping: str | Path | None) -> str | Path:

@@ -108,20 +108,36 @@ def run(args: argparse.Namespace) -> int:
         if len(names) > 1:
             raise InputError(f"the logs are of different vehicles ({', '.join(names)}): fit one vehicle at a time, or pass --vehicle")
     vehicle, terrain = models_for(args, metas[0], args.logs[0])
-    reading = Progress("fit: reading logs", len(args.logs), every_s=None if sys.stderr.isatty() else 5.0)
+    every = None if sys.stderr.isatty() else 5.0  # off a terminal a line every 5 s (Progress's 30 s is for sweeps)
     logs = []
     for k, p in enumerate(args.logs):
-        if os.path.isfile(p) and os.path.getsize(p) > BIG_LOG_BYTES:  # a 1e6-row log takes a while to read and check
+        # each log's own bar (percent of its rows, numbers, checks): a 1e6-row log takes a minute
+        reading = Progress(f"fit: reading log {k + 1} of {len(args.logs)} ({os.path.basename(p)})", 100, every_s=every, unit="%")
+        if os.path.isfile(p) and os.path.getsize(p) > BIG_LOG_BYTES:
             say("fit")(f"reading {p} ({os.path.getsize(p) / 1e6:.0f} MB)")
-        logs.append(read_any_log(p, args.mapping, vehicle=vehicle))
-        reading.update(k + 1, p)
-    reading.done()
+        logs.append(read_any_log(p, args.mapping, vehicle=vehicle, progress=reading))
+        reading.update(100, "read")
+        reading.done()
     for L in logs:
         require_terrain_column(L, terrain.name)
         require_window_fits(filt, L.t, L.segments, L.path)
     train, held = split_holdout(logs, args.holdout)
-    prog = Progress("fit", args.max_nfev * (1 + len(free)))
-    res = fit_logs(train, vehicle, terrain, free, effects, vals, held_out=held, filt=filt, v_still=v_still, max_nfev=args.max_nfev, progress=prog)
+    bars: dict[str, Progress] = {}
+    prog = _FirstUse(lambda: Progress("fit: solver", args.max_nfev * (1 + len(free)), every_s=every))  # its clock starts at its first evaluation
+
+    def stage(phase: str, k: int, n: int, what: str) -> None:
+        # the steps before the solver (checks, preparing each log) and after it (scores,
+        # cross-validated refits, the uncertainty), each with its bar from its start
+        if phase == "scoring":
+            prog.done()  # the solver has finished
+        if phase not in bars:
+            bars[phase] = Progress(f"fit: {phase}", n, every_s=every, unit="steps")
+        bars[phase].update(k, what)
+        if k >= n:
+            bars[phase].done()
+
+    res = fit_logs(train, vehicle, terrain, free, effects, vals, held_out=held, filt=filt, v_still=v_still, max_nfev=args.max_nfev,
+                   progress=prog, stages=stage)
     prog.done()
     written = None
     if args.out:
@@ -144,6 +160,22 @@ def run(args: argparse.Namespace) -> int:
     }
     emit(args, report, lambda: _text(res, written, plots))
     return 0
+
+
+class _FirstUse:
+    """A progress made at its first ``update`` (its clock and ETA start with the work)."""
+
+    def __init__(self, make: Any) -> None:
+        self.make, self.bar = make, None
+
+    def update(self, done: int, note: str = "") -> None:
+        if self.bar is None:
+            self.bar = self.make()
+        self.bar.update(done, note)
+
+    def done(self) -> None:
+        if self.bar is not None:
+            self.bar.done()
 
 
 def _run_line(c: Any) -> str:

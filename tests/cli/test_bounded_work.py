@@ -113,3 +113,38 @@ def test_sweep_command_declares_what_the_library_writes():
 
     assert cmd.WRITES["out"] == S.OUTPUT_NAMES
     assert Path(S.__file__).name == "sweep.py"
+
+
+def test_fit_reports_progress_on_every_long_step(simulated_log, pioneer, capsys, monkeypatch):
+    """`fit` of a 1e6-row log showed one start line for minutes: reading (per cent of the
+    rows, the columns, the checks), the data checks and preparing, the solver's evaluations,
+    and each step after it (the scores, the uncertainty) are told, each bar ending at its end."""
+    from skidsteer.model.logfit import fit_logs
+    from skidsteer.model.logs import read_log
+
+    v, t = pioneer
+    path, _, _ = simulated_log("")
+    pct = []
+
+    class Seen:
+        def update(self, done, what=""):
+            pct.append(done)
+
+    log = read_log(path, vehicle=v, progress=Seen())
+    assert pct[-1] == 100 and pct == sorted(pct) and any(60 <= p < 90 for p in pct)
+    steps = []
+    fit_logs([log, log, log], v, t, ["mu"], held_out=[log], stages=lambda phase, k, n, what: steps.append((phase, k, n, what)))
+    for phase, n in (("checking", 1 + 3), ("scoring", 2 * 3 + 3 + 1 + 2 + 1)):  # scores, refits, record; held out: score, prepare, record
+        ks = [k for p, k, m, _ in steps if p == phase and m == n]
+        assert ks == list(range(n + 1)), (phase, steps)
+    assert any("refit without training log 3" in w for *_, w in steps)
+    # the command: a line for each (every 0 s off a terminal)
+    import skidsteer.commands.fit as F
+
+    real = F.Progress
+    monkeypatch.setattr(F, "Progress", lambda *a, **k: real(*a, **{**k, "every_s": 0.0}))
+    assert main(["fit", str(path), "--free", "mu"]) == 0
+    err = capsys.readouterr().err
+    for line in ("fit: reading log 1 of 1", "100/100 % read", "fit: checking: 2/2 steps", "fit: solver:", "model evaluations",
+                 "fit: scoring: 3/3 steps"):
+        assert line in err, (line, err)
