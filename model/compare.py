@@ -619,6 +619,10 @@ def log_charge_interval(prep: Prepared, pred: Prediction, vehicle: Vehicle, terr
         rate = (np.abs(pred.i_l[m]) + np.abs(pred.i_r[m])) * prep.weights[m]
         Q_out = float(rate[outside].sum())
     ci = interval_from_parts(Q, charge_variance(Q, T, g, unc, Q_out), unc.noise)
+    if getattr(unc, "held", None):
+        from dataclasses import replace as _replace
+
+        ci = _replace(ci, note="; ".join(n for n in (ci.note, unc.held_note()) if n))
     if Q_out > 0 and ci.interval_pct is not None:
         from dataclasses import replace as _replace
 

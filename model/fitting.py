@@ -158,6 +158,15 @@ class FitResult:
         return out
 
     @property
+    def held_at(self) -> dict[str, float]:
+        """The bound each parameter of :attr:`held` is held at, by name."""
+        out = {}
+        for k in self.held:
+            p = self.params[k]
+            out[k] = p.min if abs(p.value - p.min) <= abs(p.max - p.value) else p.max
+        return out
+
+    @property
     def identification(self) -> IdentStatus:
         """``IDENTIFIED`` or ``NOT_IDENTIFIED`` (some free parameter is in ``not_identified``)."""
         return IdentStatus.NOT_IDENTIFIED if self.not_identified else IdentStatus.IDENTIFIED

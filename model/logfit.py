@@ -344,7 +344,7 @@ def fit_logs(
     region, unc = calibration_record(preps, veh, ter, effects, eff_vals, free_names, res.covariance, cv_err)
     stage("scoring", "uncertainty and operating region")
     # the parameters the data do not identify travel with the uncertainty: no interval rests on them
-    unc = replace(unc, not_identified=dict(res.not_identified))
+    unc = replace(unc, not_identified=dict(res.not_identified), held=res.held_at)
     # held-out logs are scored with the training runs' coverage and charge interval (their
     # own errors must not widen the interval they are judged by) ...
     test = tuple(scored(L, "scored held-out", veh, ter, effects, eff_vals, region=region, uncertainty=unc) for L in held_out)
@@ -356,7 +356,7 @@ def fit_logs(
         # ... while the parameter file's run-to-run spread uses their out-of-sample errors too
         _, unc = calibration_record(preps, veh, ter, effects, eff_vals, free_names, res.covariance, cv_err, held_out=held_preps)
         stage("scoring", "uncertainty with the held-out runs")
-        unc = replace(unc, not_identified=dict(res.not_identified))
+        unc = replace(unc, not_identified=dict(res.not_identified), held=res.held_at)
     return LogFitResult(res, free_names, veh, ter, effects, dict(vals), train, test, excl, initial_train, region, unc)
 
 

@@ -102,12 +102,29 @@ class Uncertainty:
     not_identified : dict of str to str
         The free parameters the fit's data did not identify, each with why
         (``FitResult.not_identified``): an interval resting on them is not reported.
+    held : dict of str to float
+        Free parameters the fit left on a bound the data push beyond, with that bound
+        (``FitResult.held``): their rows and columns of ``cov`` are zero, the interval is
+        the one given them, and says so.
     """
 
     names: tuple[str, ...]
     cov: np.ndarray
     noise: NoiseModel
     not_identified: dict = field(default_factory=dict)
+    held: dict = field(default_factory=dict)
+
+    def held_note(self) -> str:
+        """The interval's condition on the parameters held at a bound ("" when none).
+
+        Returns
+        -------
+        str
+        """
+        if not self.held:
+            return ""
+        return ("given " + ", ".join(f"{k} = {v:g}" for k, v in self.held.items())
+                + " (held at its bound by the fit: the data push it beyond; its own uncertainty is not in the interval)")
 
     def advice(self) -> str:
         """Why the intervals of this calibration are not reported, and what to do ("" when
@@ -138,6 +155,8 @@ class Uncertainty:
         table: dict[str, Any] = {"names": [str(n) for n in self.names], "covariance": cov, "noise": noise}
         if self.not_identified:
             table["not_identified"] = {str(k): str(v) for k, v in self.not_identified.items()}
+        if self.held:
+            table["held"] = {str(k): float(v) for k, v in self.held.items()}
         return tomli_w.dumps({"uncertainty": table})
 
 
@@ -540,7 +559,7 @@ def read_uncertainty(path: Any) -> Uncertainty | None:
 
     if not isinstance(u, Mapping):
         raise InputError(f"{p}: [uncertainty] must be a table (names, covariance, [uncertainty.noise])")
-    known_keys(u, ("names", "covariance", "noise", "not_identified"), f"{p}: [uncertainty]")
+    known_keys(u, ("names", "covariance", "noise", "not_identified", "held"), f"{p}: [uncertainty]")
     try:
         names = tuple(str(n) for n in u["names"])
         cov = np.array(u["covariance"], float).reshape(len(names), len(names))
@@ -556,7 +575,13 @@ def read_uncertainty(path: Any) -> Uncertainty | None:
     bad = u.get("not_identified", {})
     if not isinstance(bad, dict):
         raise InputError(f"{p}: [uncertainty] not_identified must be a table of parameter = reason")
-    return Uncertainty(names, cov, noise, {str(k): str(v) for k, v in bad.items()})
+    held = u.get("held", {})
+    if not isinstance(held, dict) or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in held.values()):
+        raise InputError(f"{p}: [uncertainty] held must be a table of parameter = the bound it is held at (a finite number)")
+    for k in held:
+        if k not in names:
+            raise InputError(f"{p}: [uncertainty] held: {k!r} is not one of names ({', '.join(names)})")
+    return Uncertainty(names, cov, noise, {str(k): str(v) for k, v in bad.items()}, {str(k): float(v) for k, v in held.items()})
 
 
 _NOISE_KEYS = ("sigma_a", "rho1", "q_a2s", "run_rel_sd", "n_runs", "ess_fraction", "unseen_rel_sd", "sigma_i_a")

@@ -415,6 +415,8 @@ def assess_trajectory(params_path: str, tr: Trajectory, vehicle: P.Vehicle, *, c
             istat, interval = IntervalStatus.TOO_WIDE, None
             notes.append(f"the 95 % interval of the energy would be +-{half:.0f} % (beyond +-{MAX_HALF_WIDTH_PCT:.0f} %): not reported; "
                          "hold the poorly identified parameters in the fit, or calibrate on driving like this route's (`skidsteer experiment`)")
+        if interval is not None and getattr(unc, "held", None):
+            notes.append(unc.held_note())
         if region is None:
             notes.append("widened as if the whole route were outside the calibration (no [coverage] recorded)")
     return RouteAssessment(status, cov, istat, energy, interval, share, rel, note, tuple(fx_notes + notes),

@@ -96,3 +96,43 @@ def test_diagnose_free_refits_within_the_physical_bounds(simulated_log, pioneer)
         lo, hi = FIT_BOUNDS[k]
         assert lo <= r.base_params[k].value <= hi, (k, r.base_params[k])
     assert all(math.isfinite(r.base_params[k].value) for k in ("mu", "K", "c_rr"))
+
+
+def test_a_parameter_pushed_beyond_its_bound_is_held_there_and_its_partners_stay_identified():
+    """c_rr = 0 beside no-load currents: the data push c_rr below its bound 0, and along
+    c_rr the fit trades it against the constant currents (rho = -1). Held at the bound (an
+    active constraint), the covariance is that of the others given it: the currents are
+    identified, each to its own side's noise, and nothing is called unidentified."""
+    rng = np.random.default_rng(0)
+    n = 400
+    on = (rng.uniform(size=n) > 0.2).astype(float)  # moving (1) or standing (0)
+    turn = on * (rng.uniform(size=n) > 0.5)  # turning, where rolling resistance draws twice
+    # the robot draws a constant current while moving, a little less in turns: a rolling
+    # resistance would draw more there, so the data push c_rr below 0
+    i_l = 1.5 * on - 0.1 * turn + 0.05 * rng.normal(size=n)
+    i_r = 2.5 * on - 0.1 * turn + 0.05 * rng.normal(size=n)
+    ps = {"c_rr": P.Parameter("c_rr", 0.05, min=0.0, max=0.5, vary=True),
+          "i_0l": P.Parameter("i_0l", 1.0, min=0.0, max=5.0, vary=True), "i_0r": P.Parameter("i_0r", 1.0, min=0.0, max=5.0, vary=True)}
+    per_crr = 20.0  # [A] per unit c_rr while moving, twice that turning
+
+    def residual(v):
+        crr = per_crr * v["c_rr"] * (on + turn)
+        return np.r_[on * v["i_0l"] + crr - i_l, on * v["i_0r"] + crr - i_r]
+
+    f = fit(residual, ps)
+    assert f.held == ("c_rr",) and f.held_at == {"c_rr": 0.0} and f.params["c_rr"].stderr is None
+    assert f.identification == "identified" and f.not_identified == {}
+    # given c_rr = 0, each current is the mean of its side's moving samples, with that
+    # mean's standard error (the residual's sd over sqrt(samples moving))
+    for k, y in (("i_0l", i_l), ("i_0r", i_r)):
+        moving = y[on > 0]
+        assert f.params[k].value == pytest.approx(moving.mean(), abs=1e-6)
+        sd = math.sqrt(np.sum(f.residuals**2) / (f.n_data - 2))
+        assert f.params[k].stderr == pytest.approx(sd / math.sqrt(moving.size), rel=0.01)
+    assert "held at its bound" in f.report() and f.to_dict()["identification"]["held_at_bound"] == ["c_rr"]
+    assert np.all(f.covariance[0] == 0) and np.all(f.covariance[:, 0] == 0)
+    # the interval of a calibration that holds a parameter says it is given it
+    from skidsteer.model.uncertainty import Uncertainty
+
+    u = Uncertainty(("c_rr", "i_0l"), np.diag([0.0, 1e-4]), NoiseModel(0.1, 0.0, 0.01, 0.05, 3), held=f.held_at)
+    assert "given c_rr = 0 (held at its bound" in u.held_note()
