@@ -1,3 +1,4 @@
+import numpy as np
 import pytest
 
 from skidsteer.model import terrain, vehicle
@@ -11,3 +12,45 @@ def p3at():
 @pytest.fixture(scope="session")
 def vinyl():
     return terrain("vinyl")
+
+
+HUSKY_HZ = 1000.0 / 154.0  # the BorealTC logs' rate
+# 2 ms: 50 Hz (every 10th sample) and the Husky's 154 ms (every 77th) are both its samples,
+# and the simulator only samples its 1 ms integration (model.simulate), so one run at this
+# rate is, sample for sample, the run at either
+BASE_HZ = 500.0
+
+
+@pytest.fixture(scope="session")
+def husky_run():
+    """``husky_run(spec="", duration=150.0, seed=0, heavy=False, rate=50.0, effects=None)``:
+    a closed-loop Husky A200 run on asphalt (random circles and straights, program seed
+    ``seed + 3``) with the effects of ``spec`` in the plant (``effects=(list, values)`` for
+    ones the library does not have, ``spec`` then only names them), on a 6 % ramp along x
+    when ``spec`` names a grade, 25 kg heavier with ``heavy``; sampled at ``rate`` (50 Hz or
+    the Husky's ``HUSKY_HZ``). Simulated once per session at ``BASE_HZ`` for every module
+    and both rates."""
+    from dataclasses import replace
+
+    from skidsteer.model import params as P
+    from skidsteer.model.effects import library, parse_effect_specs
+    from skidsteer.model.programs import random_program
+    from skidsteer.model.simulate import Ground, simulate
+
+    cache: dict = {}
+
+    def run(spec: str = "", duration: float = 150.0, seed: int = 0, heavy: bool = False, rate: float = 50.0, effects=None):
+        key = (spec, duration, seed, heavy)
+        if key not in cache:
+            v = P.vehicle("husky-a200")
+            prog = random_program(duration=duration, seed=seed + 3, speed_min=0.2, speed_max=0.8, radius_min=0.4, radius_max=20.0)
+            effs, vals = effects if effects is not None else parse_effect_specs([spec] if spec else [], library())
+            cache[key] = simulate(replace(v, m=v.m + 25.0) if heavy else v, P.terrain("asphalt", vehicle="husky-a200"), prog,
+                                  effects=effs, values=vals, rate_hz=BASE_HZ, ground=Ground(ramp_x=0.06) if "grade" in spec else None)
+        sim = cache[key]
+        step = int(round(BASE_HZ / rate))
+        assert abs(step * rate - BASE_HZ) < 1e-6 * BASE_HZ, rate
+        return replace(sim, **{k: getattr(sim, k)[::step] for k in sim.__dataclass_fields__
+                               if isinstance(getattr(sim, k), np.ndarray) and getattr(sim, k).shape == sim.t.shape})
+
+    return run

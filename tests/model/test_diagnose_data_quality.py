@@ -20,10 +20,9 @@ import pytest
 
 from skidsteer.model import params as P
 from skidsteer.model.diagnose import CAP_Z, capped_rms, change_periods, diagnose
-from skidsteer.model.effects import library, parse_effect_specs
+from skidsteer.model.effects import library
 from skidsteer.model.logs import read_log, write_log
-from skidsteer.model.programs import random_program
-from skidsteer.model.simulate import Noise, simulate, write_simulated_log
+from skidsteer.model.simulate import Noise, write_simulated_log
 
 HUSKY_HZ = 1000.0 / 154.0  # the BorealTC logs' rate
 DURATION_S = 150.0
@@ -48,15 +47,16 @@ def _degrade(sim, vehicle, rng) -> dict:
     return cols
 
 
-def _run(case: str, quality: str, folder, seed: int = 0):
+def _run(case: str, quality: str, folder, run, seed: int = 0):
     v, t = P.vehicle("husky-a200"), P.terrain("asphalt", vehicle="husky-a200")
     rate = HUSKY_HZ if quality == "husky" else 50.0
-    prog = random_program(duration=DURATION_S, seed=seed + 3, speed_min=0.2, speed_max=0.8, radius_min=0.4, radius_max=20.0)
-    effs, vals = parse_effect_specs([CASES[case][0]] if CASES[case][0] else [], library())
-    sim = simulate(v, t, prog, effects=effs, values=vals, rate_hz=rate)
+    # the session's runs (tests/model/conftest.py): one per case for both rates, and the
+    # clean and heavy ones shared with test_diagnose_search's payloads
+    sim = run(CASES[case][0], DURATION_S, seed, rate=rate)
     if case == "payload":
         # the payload goes on board half-way: the plant is the heavier robot from then on
-        heavy = simulate(replace(v, m=v.m + PAYLOAD_KG), t, prog, effects=effs, values=vals, rate_hz=rate)
+        assert PAYLOAD_KG == 25.0  # husky_run's heavy robot
+        heavy = run(CASES[case][0], DURATION_S, seed, heavy=True, rate=rate)
         after = sim.t >= DURATION_S / 2
         fields = {k: np.where(after, getattr(heavy, k), getattr(sim, k)) for k in sim.__dataclass_fields__
                   if k != "t" and isinstance(getattr(sim, k), np.ndarray) and getattr(sim, k).shape == sim.t.shape}
@@ -71,9 +71,9 @@ def _run(case: str, quality: str, folder, seed: int = 0):
 
 
 @pytest.fixture(scope="module")
-def verdicts(tmp_path_factory):
+def verdicts(tmp_path_factory, husky_run):
     folder = tmp_path_factory.mktemp("quality")
-    return {(c, q): _run(c, q, folder) for c in CASES for q in ("50hz", "husky")}
+    return {(c, q): _run(c, q, folder, husky_run) for c in CASES for q in ("50hz", "husky")}
 
 
 def test_the_degraded_logs_are_as_poor_as_the_husky_ones(verdicts):

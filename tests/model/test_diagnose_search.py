@@ -25,10 +25,9 @@ from skidsteer.model.diagnose import diagnose
 from skidsteer.model.effect_api import EffectBase
 from skidsteer.model.effects import library, param, parse_effect_specs, rolling_torque
 from skidsteer.model.logs import read_log, write_log
-from skidsteer.model.programs import random_program
-from skidsteer.model.simulate import Ground, Noise, simulate, write_simulated_log
+from skidsteer.model.simulate import Noise, write_simulated_log
 
-HUSKY_HZ = 1000.0 / 154.0
+HUSKY_HZ = 1000.0 / 154.0  # (the session's runs: ``husky_run`` in tests/model/conftest.py)
 PAIRS = {
     "grade+viscous": ("grade=1.0,viscous=1.0", {"grade_k": 1.0, "visc_c": 1.0}),
     "drive effects": ("side-no-load-current.i_0l=1.6,side-no-load-current.i_0r=2.5,motoring-only-current=0.6",
@@ -37,9 +36,6 @@ PAIRS = {
 }
 NAMES = {"grade_k": "grade", "visc_c": "viscous", "i_0l": "side-no-load-current", "i_0r": "side-no-load-current",
          "i_gen": "motoring-only-current", "asym_k": "side-asymmetry"}
-
-
-_SIMS: dict = {}
 
 
 class RollingLinear(EffectBase):
@@ -62,41 +58,25 @@ class RollingLinear(EffectBase):
 UNLISTED = {"rolling-linear": (RollingLinear(), {"crr_v1": 2.0})}
 
 
-def _sim(spec: str, rate: float, duration: float, seed: int, heavy: bool):
-    """A closed-loop Husky run on asphalt (cached: the payload cases share theirs)."""
-    key = (spec, rate, duration, seed, heavy)
-    if key not in _SIMS:
-        v = P.vehicle("husky-a200")
-        prog = random_program(duration=duration, seed=seed + 3, speed_min=0.2, speed_max=0.8, radius_min=0.4, radius_max=20.0)
-        effs, vals = ([UNLISTED[spec][0]], dict(UNLISTED[spec][1])) if spec in UNLISTED else parse_effect_specs([spec] if spec else [], library())
-        ground = Ground(ramp_x=0.06) if "grade" in spec else None
-        _SIMS[key] = simulate(replace(v, m=v.m + 25.0) if heavy else v, P.terrain("asphalt", vehicle="husky-a200"), prog, effects=effs, values=vals,
-                              rate_hz=rate, ground=ground)
-    return _SIMS[key]
-
-
-def _every(sim, rate: float, until_s: float | None = None):
-    """The samples of a simulated run nearest to a ``rate`` Hz logger's stamps (up to
-    ``until_s``): one run serves both qualities."""
-    t = sim.t if until_s is None else sim.t[sim.t <= until_s + 1e-9]
-    idx = np.unique(np.searchsorted(sim.t, np.arange(0.0, t[-1] + 1e-9, 1.0 / rate)).clip(0, t.size - 1))
-    return replace(sim, **{k: getattr(sim, k)[idx] for k in sim.__dataclass_fields__
-                           if isinstance(getattr(sim, k), np.ndarray) and getattr(sim, k).shape == sim.t.shape})
-
-
-def husky_log(folder, spec: str, quality: str, duration: float, seed: int = 0, payload_at: float | None = None, sim=None):
+def husky_log(run, folder, spec: str, quality: str, duration: float, seed: int = 0, payload_at: float | None = None, until_s: float | None = None):
     """A closed-loop Husky run on asphalt with ``spec`` hidden (a 6 % ramp along x under a
-    grade), optionally 25 kg heavier from ``payload_at`` (share of the duration) on, logged
-    at ``quality`` (``sim``: that run, already simulated, resampled to the quality's rate)."""
+    grade; ``run`` the session's ``husky_run``), optionally 25 kg heavier from ``payload_at``
+    (share of the duration) on, logged at ``quality`` (up to ``until_s`` when given)."""
     v = P.vehicle("husky-a200")
     rate = HUSKY_HZ if quality == "husky" else 50.0
     ground = "grade" in spec
-    sim = _sim(spec, rate, duration, seed, False) if sim is None else _every(sim, rate, duration)
+    effects = UNLISTED.get(spec)
+    effects = None if effects is None else ([effects[0]], dict(effects[1]))
+    sim = run(spec, duration, seed, rate=rate, effects=effects)
     if payload_at is not None:
-        heavy = _sim(spec, rate, duration, seed, True)
+        heavy = run(spec, duration, seed, heavy=True, rate=rate, effects=effects)
         after = sim.t >= payload_at * duration
         sim = replace(sim, **{k: np.where(after, getattr(heavy, k), getattr(sim, k)) for k in sim.__dataclass_fields__
                               if k != "t" and isinstance(getattr(sim, k), np.ndarray) and getattr(sim, k).shape == sim.t.shape})
+    if until_s is not None:
+        keep = sim.t <= until_s + 1e-9
+        sim = replace(sim, **{k: getattr(sim, k)[keep] for k in sim.__dataclass_fields__
+                              if isinstance(getattr(sim, k), np.ndarray) and getattr(sim, k).shape == sim.t.shape})
     path = folder / f"{(spec or 'none').replace(',', '+').replace('=', '_')}_{quality}_{payload_at}_{seed}.csv"
     if quality == "husky":
         rng = np.random.default_rng(seed)
@@ -115,9 +95,9 @@ def husky_log(folder, spec: str, quality: str, duration: float, seed: int = 0, p
 
 @pytest.mark.parametrize("quality", ["50hz", "husky"])
 @pytest.mark.parametrize("pair", list(PAIRS))
-def test_two_hidden_effects_are_both_found_at_both_qualities(pair, quality, tmp_path):
+def test_two_hidden_effects_are_both_found_at_both_qualities(pair, quality, tmp_path, husky_run):
     spec, truth = PAIRS[pair]
-    log = husky_log(tmp_path, spec, quality, 60.0 if quality == "50hz" else 150.0)
+    log = husky_log(husky_run, tmp_path, spec, quality, 60.0 if quality == "50hz" else 150.0)
     r = diagnose([log], P.vehicle("husky-a200"), P.terrain("asphalt", vehicle="husky-a200"), library())
     assert sorted(r.added) == sorted(set(NAMES[k] for k in truth)), (pair, quality, r.added, r.messages)
     assert r.status == "explained", (pair, quality, r.rms_final)
@@ -143,9 +123,9 @@ DURATION_S = 150.0
 
 
 @pytest.mark.parametrize("share, quality", [(0.2, "husky"), (0.5, "husky"), (0.8, "husky"), (0.2, "50hz"), (0.8, "50hz")])
-def test_a_payload_at_any_time_is_flagged_with_its_window(share, quality, tmp_path):
-    # (half-way at 50 Hz: tests/model/test_diagnose_data_quality.py)
-    log = husky_log(tmp_path, "", quality, DURATION_S, payload_at=share)
+def test_a_payload_at_any_time_is_flagged_with_its_window(share, quality, tmp_path, husky_run):
+    # (half-way at 50 Hz: tests/model/test_diagnose_data_quality.py; the same two runs)
+    log = husky_log(husky_run, tmp_path, "", quality, DURATION_S, payload_at=share)
     r = diagnose([log], P.vehicle("husky-a200"), P.terrain("asphalt", vehicle="husky-a200"), library())
     assert r.added == [] and r.status == "unexplained", (share, r.added, r.messages)
     first = r.unexplained["windows"][0]
@@ -157,11 +137,11 @@ def test_a_payload_at_any_time_is_flagged_with_its_window(share, quality, tmp_pa
     assert all(s < 0 for s in p["shift"].values())
 
 
-@pytest.mark.parametrize("quality, duration", [("50hz", 20.0), ("husky", 60.0)])
-def test_a_rolling_resistance_linear_in_speed_gets_viscous_and_nothing_else(quality, duration, tmp_path):
+@pytest.mark.parametrize("quality, duration", [("50hz", 20.0), ("husky", 60.0)])  # duration: the part logged
+def test_a_rolling_resistance_linear_in_speed_gets_viscous_and_nothing_else(quality, duration, tmp_path, husky_run):
     v, t = P.vehicle("husky-a200"), P.terrain("asphalt", vehicle="husky-a200")
-    # one 60 s run at 50 Hz for both: its first half at 50 Hz, all of it at the Husky's rate
-    log = husky_log(tmp_path, "rolling-linear", quality, duration, sim=_sim("rolling-linear", 50.0, 60.0, 0, False))
+    # one 60 s run for both: its first 20 s at 50 Hz, all of it at the Husky's rate
+    log = husky_log(husky_run, tmp_path, "rolling-linear", quality, 60.0, until_s=duration)
     r = diagnose([log], v, t, library())
     assert r.added == ["viscous"], (quality, r.added, r.messages)
     # c = k r^2 c_rr m g / 2, the plant's torque written as a viscous one (2.90 N m s/rad)
