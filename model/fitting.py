@@ -227,6 +227,41 @@ class FitResult:
         return "\n".join(lines)
 
 
+def _covariance(J: np.ndarray, res: np.ndarray, free: list[str], held: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """The free parameters' covariance ``s^2 (J^T J)^+`` over the columns not ``held`` (a
+    held one's row and column zero), their standard errors (inf along a direction the data
+    do not fix), and the warnings naming such directions."""
+    n, k = J.shape
+    act = np.flatnonzero(~held)
+    Ja = J[:, act]
+    dof = max(n - act.size, 1)
+    s2 = float(res @ res) / dof
+    warnings: list[str] = []
+    cov = np.zeros((k, k))
+    stderr = np.zeros(k)
+    try:
+        # pseudo-inverse via SVD: a rank-deficient Jacobian means unidentified directions
+        U, S, Vt = np.linalg.svd(Ja, full_matrices=False)
+        tol = S.max() * max(Ja.shape) * np.finfo(float).eps if S.size else 0.0
+        inv = np.where(S > tol, 1.0 / np.where(S > tol, S, 1.0) ** 2, np.inf)
+        cov_a = (Vt.T * np.where(np.isfinite(inv), inv, 0.0)) @ Vt * s2
+        unident = ~np.isfinite(inv)
+        if unident.any():
+            for idx in np.flatnonzero(unident):
+                names = [free[act[j]] for j in np.flatnonzero(np.abs(Vt[idx]) > 0.3)]
+                warnings.append(f"not identified by these data: {', '.join(names) or 'a combination of parameters'}")
+        se_a = np.sqrt(np.clip(np.diag(cov_a), 0.0, None))
+        if unident.any():
+            bad = np.abs(Vt[unident]).max(axis=0) > 0.3
+            se_a = np.where(bad, math.inf, se_a)
+        cov[np.ix_(act, act)] = cov_a
+        stderr[act] = se_a
+    except np.linalg.LinAlgError:
+        cov[np.ix_(act, act)] = np.nan
+        stderr[act] = math.inf
+    return cov, stderr, warnings
+
+
 def fit(
     residual: Callable[[dict[str, float]], np.ndarray],
     params: Mapping[str, Parameter],
@@ -302,33 +337,7 @@ def fit(
     # no-load currents: rho = -1) although the bound fixes it.
     held = np.array([replace(params[name], value=float(x)).at_bound(1e-4) or a != 0
                      for name, x, a in zip(free, sol.x, getattr(sol, "active_mask", np.zeros(k)))], bool)
-    act = np.flatnonzero(~held)
-    Ja = J[:, act]
-    dof = max(n - act.size, 1)
-    s2 = float(res @ res) / dof
-    warnings: list[str] = []
-    cov = np.zeros((k, k))
-    stderr = np.zeros(k)
-    try:
-        # pseudo-inverse via SVD: a rank-deficient Jacobian means unidentified directions
-        U, S, Vt = np.linalg.svd(Ja, full_matrices=False)
-        tol = S.max() * max(Ja.shape) * np.finfo(float).eps if S.size else 0.0
-        inv = np.where(S > tol, 1.0 / np.where(S > tol, S, 1.0) ** 2, np.inf)
-        cov_a = (Vt.T * np.where(np.isfinite(inv), inv, 0.0)) @ Vt * s2
-        unident = ~np.isfinite(inv)
-        if unident.any():
-            for idx in np.flatnonzero(unident):
-                names = [free[act[j]] for j in np.flatnonzero(np.abs(Vt[idx]) > 0.3)]
-                warnings.append(f"not identified by these data: {', '.join(names) or 'a combination of parameters'}")
-        se_a = np.sqrt(np.clip(np.diag(cov_a), 0.0, None))
-        if unident.any():
-            bad = np.abs(Vt[unident]).max(axis=0) > 0.3
-            se_a = np.where(bad, math.inf, se_a)
-        cov[np.ix_(act, act)] = cov_a
-        stderr[act] = se_a
-    except np.linalg.LinAlgError:
-        cov[np.ix_(act, act)] = np.nan
-        stderr[act] = math.inf
+    cov, stderr, warnings = _covariance(J, res, free, held)
     out = dict(params)
     for j, name in enumerate(free):
         # a held parameter has no standard error of its own (None): the bound fixes it

@@ -282,16 +282,7 @@ def fit_logs(
     effects = tuple(effects)
     from .sanity import require_sane
 
-    n_check = 1 + len(train_logs)
-    cv_runs = len(train_logs) >= 3  # cross-validated refits (and a second record with the held-out errors)
-    n_score = 2 * len(train_logs) + (len(train_logs) if cv_runs else 0) + 1 + 2 * len(held_out) + (1 if held_out and cv_runs else 0)
-    done = {"checking": 0, "scoring": 0}
-
-    def stage(phase: str, what: str, begins: bool = False) -> None:
-        done[phase] += 0 if begins else 1
-        if stages is not None:
-            stages(phase, done[phase], n_check if phase == "checking" else n_score, what)
-
+    stage = _Stages(stages, len(train_logs), len(held_out))
     stage("checking", "data checks", begins=True)
     require_sane(list(train_logs) + list(held_out), vehicle, terrain)  # before any fit (model.sanity)
     stage("checking", "data checks")
@@ -301,7 +292,7 @@ def fit_logs(
     preps = []
     for L in train_logs:
         preps.append(prepare(L, vehicle, filt=filt, v_still=v_still))
-        stage("checking", f"prepared {getattr(L, 'name', None) or getattr(L, 'path', '?')}")
+        stage("checking", f"prepared {_name(L)}")
     n_used = sum(p.n_used for p in preps)
     if n_used < 10 * max(1, sum(p.vary for p in params.values())):
         per = ", ".join(f"{getattr(L, 'path', '?')}: {p.n_used}" for L, p in zip(train_logs, preps))
@@ -327,7 +318,7 @@ def fit_logs(
     eff_vals = {k: v for k, v in vals.items() if k not in P.PARAMETER_SPEC}
     def scored(L: MeasurementLog, what: str, *a: Any, **k: Any) -> LogComparison:
         c = compare_log(L, *a, filt=filt, v_still=v_still, rollout=False, **k)
-        stage("scoring", f"{what} {getattr(L, 'name', None) or getattr(L, 'path', '?')}")
+        stage("scoring", f"{what} {_name(L)}")
         return c
 
     train = tuple(scored(L, "scored", veh, ter, effects, eff_vals) for L in train_logs)
@@ -339,6 +330,38 @@ def fit_logs(
         for e in p.exclusions:
             excl[f"{e.rule} ({e.action})"] = excl.get(f"{e.rule} ({e.action})", 0) + e.count
     free_names = tuple(k for k, p in params.items() if p.vary)
+    region, unc, test = _record_and_held_out(res, params, preps, held_out, vehicle, terrain, veh, ter, effects, eff_vals, free_names, n_used, max_nfev,
+                                             filt, v_still, stage, scored)
+    return LogFitResult(res, free_names, veh, ter, effects, dict(vals), train, test, excl, initial_train, region, unc)
+
+
+class _Stages:
+    """``fit_logs``'s steps besides the model evaluations, told to its ``stages`` callback
+    with their count per phase (``checking``: the data checks and each training log
+    prepared; ``scoring``: each log's scores, the refits, the records)."""
+
+    def __init__(self, tell: Any, n_train: int, n_held: int) -> None:
+        cv = n_train >= 3  # cross-validated refits, and a second record with the held-out errors
+        self.tell, self.done = tell, {"checking": 0, "scoring": 0}
+        self.n = {"checking": 1 + n_train, "scoring": 2 * n_train + (n_train if cv else 0) + 1 + 2 * n_held + (1 if n_held and cv else 0)}
+
+    def __call__(self, phase: str, what: str, begins: bool = False) -> None:
+        self.done[phase] += 0 if begins else 1
+        if self.tell is not None:
+            self.tell(phase, self.done[phase], self.n[phase], what)
+
+
+def _name(L: Any) -> str:
+    return str(getattr(L, "name", None) or getattr(L, "path", "?"))
+
+
+def _record_and_held_out(res: FitResult, params: Mapping[str, P.Parameter], preps: Sequence[Prepared], held_out: Sequence[MeasurementLog],
+                         vehicle: P.Vehicle, terrain: P.Terrain, veh: P.Vehicle, ter: P.Terrain, effects: Sequence[Any],
+                         eff_vals: Mapping[str, float], free_names: tuple[str, ...], n_used: int, max_nfev: int,
+                         filt: DerivativeFilter, v_still: float, stage: _Stages, scored: Any) -> tuple[Any, Any, tuple[LogComparison, ...]]:
+    """The fit's operating region and uncertainty (cross-validated over the training logs
+    when there are 3 or more), and the held-out logs scored with them."""
+    vals = res.values
     cv_err = _cross_validated_charge_errors(preps, vehicle, terrain, effects, {k: replace(p, value=vals[k]) for k, p in params.items()}, n_used, max_nfev,
                                             lambda k: stage("scoring", f"refit without training log {k + 1}"))
     region, unc = calibration_record(preps, veh, ter, effects, eff_vals, free_names, res.covariance, cv_err)
@@ -351,13 +374,13 @@ def fit_logs(
     held_preps = []
     for L in held_out:
         held_preps.append(prepare(L, vehicle, filt=filt, v_still=v_still) if cv_err is not None else None)
-        stage("scoring", f"prepared held-out {getattr(L, 'name', None) or getattr(L, 'path', '?')}")
+        stage("scoring", f"prepared held-out {_name(L)}")
     if held_out and cv_err is not None:
         # ... while the parameter file's run-to-run spread uses their out-of-sample errors too
         _, unc = calibration_record(preps, veh, ter, effects, eff_vals, free_names, res.covariance, cv_err, held_out=held_preps)
         stage("scoring", "uncertainty with the held-out runs")
         unc = replace(unc, not_identified=dict(res.not_identified), held=res.held_at)
-    return LogFitResult(res, free_names, veh, ter, effects, dict(vals), train, test, excl, initial_train, region, unc)
+    return region, unc, test
 
 
 def _cross_validated_charge_errors(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P.Terrain, effects: Sequence[Any],

@@ -92,4 +92,58 @@ class Progress:
             self._write(time.monotonic())
 
 
-__all__ = ["Progress"]
+class FirstUse:
+    """A :class:`Progress` made at its first ``update``, so its clock and ETA start with the
+    work, not when it was set up.
+
+    Parameters
+    ----------
+    make : callable
+        ``make()`` -> Progress.
+    """
+
+    def __init__(self, make: Any) -> None:
+        self.make, self.bar = make, None
+
+    def update(self, done: int, note: str = "") -> None:
+        """Report ``done`` steps (:meth:`Progress.update`), making the bar first."""
+        if self.bar is None:
+            self.bar = self.make()
+        self.bar.update(done, note)
+
+    def done(self) -> None:
+        """End it (:meth:`Progress.done`), when it was made."""
+        if self.bar is not None:
+            self.bar.done()
+
+
+class Phases:
+    """One :class:`Progress` per phase of a computation told ``(phase, k, n, what)``: made
+    when the phase first reports (``k = 0`` as it begins), ended at ``k = n``.
+
+    Parameters
+    ----------
+    label : str
+        The start of each bar's label (``"fit"`` gives ``"fit: scoring"``).
+    every_s : float, optional
+        :class:`Progress`'s least time between two lines.
+    before : dict of str to object, optional
+        Something with ``done()`` to end when a phase begins (the solver's bar, ended when
+        scoring starts).
+    """
+
+    def __init__(self, label: str, every_s: float | None = None, before: dict[str, Any] | None = None) -> None:
+        self.label, self.every, self.before, self.bars = label, every_s, dict(before or {}), {}
+
+    def __call__(self, phase: str, k: int, n: int, what: str) -> None:
+        """Report step ``k`` of the phase's ``n`` with a note ``what``."""
+        if phase in self.before:
+            self.before.pop(phase).done()
+        if phase not in self.bars:
+            self.bars[phase] = Progress(f"{self.label}: {phase}", n, every_s=self.every, unit="steps")
+        self.bars[phase].update(k, what)
+        if k >= n:
+            self.bars[phase].done()
+
+
+__all__ = ["Progress", "FirstUse", "Phases"]

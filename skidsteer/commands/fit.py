@@ -21,6 +21,8 @@ from skidsteer.log_figures import plot_comparison
 from skidsteer.model.logs import any_log_meta, read_any_log, require_terrain_column
 from skidsteer.model.signals import require_window_fits
 
+from skidsteer.progress import FirstUse, Phases
+
 from ._common import Progress, emit, fmt, out_dir, say, use_agg
 from ._logmodel import LOG_FLAGS, add_log_model_arguments, effects_and_values, filter_from, models_for
 
@@ -122,20 +124,9 @@ def run(args: argparse.Namespace) -> int:
         require_terrain_column(L, terrain.name)
         require_window_fits(filt, L.t, L.segments, L.path)
     train, held = split_holdout(logs, args.holdout)
-    bars: dict[str, Progress] = {}
-    prog = _FirstUse(lambda: Progress("fit: solver", args.max_nfev * (1 + len(free)), every_s=every))  # its clock starts at its first evaluation
-
-    def stage(phase: str, k: int, n: int, what: str) -> None:
-        # the steps before the solver (checks, preparing each log) and after it (scores,
-        # cross-validated refits, the uncertainty), each with its bar from its start
-        if phase == "scoring":
-            prog.done()  # the solver has finished
-        if phase not in bars:
-            bars[phase] = Progress(f"fit: {phase}", n, every_s=every, unit="steps")
-        bars[phase].update(k, what)
-        if k >= n:
-            bars[phase].done()
-
+    # the solver's bar starts at its first evaluation; the steps before and after it have their own
+    prog = FirstUse(lambda: Progress("fit: solver", args.max_nfev * (1 + len(free)), every_s=every))
+    stage = Phases("fit", every, before={"scoring": prog})
     res = fit_logs(train, vehicle, terrain, free, effects, vals, held_out=held, filt=filt, v_still=v_still, max_nfev=args.max_nfev,
                    progress=prog, stages=stage)
     prog.done()
@@ -160,22 +151,6 @@ def run(args: argparse.Namespace) -> int:
     }
     emit(args, report, lambda: _text(res, written, plots))
     return 0
-
-
-class _FirstUse:
-    """A progress made at its first ``update`` (its clock and ETA start with the work)."""
-
-    def __init__(self, make: Any) -> None:
-        self.make, self.bar = make, None
-
-    def update(self, done: int, note: str = "") -> None:
-        if self.bar is None:
-            self.bar = self.make()
-        self.bar.update(done, note)
-
-    def done(self) -> None:
-        if self.bar is not None:
-            self.bar.done()
 
 
 def _run_line(c: Any) -> str:

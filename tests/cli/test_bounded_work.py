@@ -140,9 +140,11 @@ def test_fit_reports_progress_on_every_long_step(simulated_log, pioneer, capsys,
     assert any("refit without training log 3" in w for *_, w in steps)
     # the command: a line for each (every 0 s off a terminal)
     import skidsteer.commands.fit as F
+    import skidsteer.progress as SP
 
-    real = F.Progress
-    monkeypatch.setattr(F, "Progress", lambda *a, **k: real(*a, **{**k, "every_s": 0.0}))
+    real = SP.Progress
+    for where in (F, SP):
+        monkeypatch.setattr(where, "Progress", lambda *a, **k: real(*a, **{**k, "every_s": 0.0}))
     assert main(["fit", str(path), "--free", "mu"]) == 0
     err = capsys.readouterr().err
     for line in ("fit: reading log 1 of 1", "100/100 % read", "fit: checking: 2/2 steps", "fit: solver:", "model evaluations",
