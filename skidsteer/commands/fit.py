@@ -21,6 +21,8 @@ from skidsteer.log_figures import plot_comparison
 from skidsteer.model.logs import any_log_meta, read_any_log, require_terrain_column
 from skidsteer.model.signals import require_window_fits
 
+from skidsteer.progress import FirstUse, Phases
+
 from ._common import Progress, emit, fmt, out_dir, say, use_agg
 from ._logmodel import LOG_FLAGS, add_log_model_arguments, effects_and_values, filter_from, models_for
 
@@ -108,20 +110,25 @@ def run(args: argparse.Namespace) -> int:
         if len(names) > 1:
             raise InputError(f"the logs are of different vehicles ({', '.join(names)}): fit one vehicle at a time, or pass --vehicle")
     vehicle, terrain = models_for(args, metas[0], args.logs[0])
-    reading = Progress("fit: reading logs", len(args.logs), every_s=None if sys.stderr.isatty() else 5.0)
+    every = None if sys.stderr.isatty() else 5.0  # off a terminal a line every 5 s (Progress's 30 s is for sweeps)
     logs = []
     for k, p in enumerate(args.logs):
-        if os.path.isfile(p) and os.path.getsize(p) > BIG_LOG_BYTES:  # a 1e6-row log takes a while to read and check
+        # each log's own bar (percent of its rows, numbers, checks): a 1e6-row log takes a minute
+        reading = Progress(f"fit: reading log {k + 1} of {len(args.logs)} ({os.path.basename(p)})", 100, every_s=every, unit="%")
+        if os.path.isfile(p) and os.path.getsize(p) > BIG_LOG_BYTES:
             say("fit")(f"reading {p} ({os.path.getsize(p) / 1e6:.0f} MB)")
-        logs.append(read_any_log(p, args.mapping, vehicle=vehicle))
-        reading.update(k + 1, p)
-    reading.done()
+        logs.append(read_any_log(p, args.mapping, vehicle=vehicle, progress=reading))
+        reading.update(100, "read")
+        reading.done()
     for L in logs:
         require_terrain_column(L, terrain.name)
         require_window_fits(filt, L.t, L.segments, L.path)
     train, held = split_holdout(logs, args.holdout)
-    prog = Progress("fit", args.max_nfev * (1 + len(free)))
-    res = fit_logs(train, vehicle, terrain, free, effects, vals, held_out=held, filt=filt, v_still=v_still, max_nfev=args.max_nfev, progress=prog)
+    # the solver's bar starts at its first evaluation; the steps before and after it have their own
+    prog = FirstUse(lambda: Progress("fit: solver", args.max_nfev * (1 + len(free)), every_s=every))
+    stage = Phases("fit", every, before={"scoring": prog})
+    res = fit_logs(train, vehicle, terrain, free, effects, vals, held_out=held, filt=filt, v_still=v_still, max_nfev=args.max_nfev,
+                   progress=prog, stages=stage)
     prog.done()
     written = None
     if args.out:
