@@ -45,8 +45,6 @@ from dataclasses import replace
 from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
-# time this checkout's code, not an installed copy (the script's folder comes first on sys.path)
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np
 
