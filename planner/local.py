@@ -36,6 +36,7 @@ from skidsteer.model.steady import turn_in_place_wheel_speeds
 
 from .arcs import DEFAULT_CHUNK_M, DEFAULT_DS_M, MIN_SPEED, TURN_DPSI_RAD, TURN_RATE_MAX, ArcModel, Piece, choose_rates, interp_rate, rate_grid, speed_interval
 from .dubins import shortest
+from .maps import sample_radius_m
 
 OBJECTIVES = ("energy", "time", "weighted", "length")
 
@@ -289,6 +290,10 @@ class LocalPlanner:
         self.evaluations = 0  # connections computed (cache misses)
         self.evaluation_s = 0.0  # time spent computing them [s]
         self._tables = EdgeTables.build(model, self.radii_m, rate_top=max(self.max_speed_mps, self.speed_mps or 0.0, TURN_RATE_MAX))
+        #: the radius samples along a driven piece must clear (``maps.sample_radius_m``): with
+        #: the samples ``ds`` apart, the continuous piece then clears the robot's radius
+        self.sample_radius_m = sample_radius_m(model.map.robot_radius_m, ds, min(self.radii_m, default=math.inf))
+        self._free_path = (model.raster.clear_m > self.sample_radius_m).ravel()
         self.energy_per_m_lb, self.speed_ub = self._bounds()
         self._lines = self._energy_lines()
         self._flat = not model.map.has_elevation
@@ -715,7 +720,8 @@ class LocalPlanner:
         fj = (sm.y - tb.y0) * tb.inv_res
         inside = (fi >= 0) & (fi < tb.nx) & (fj >= 0) & (fj < tb.ny)
         cell = np.where(inside, fj.astype(np.intp) * tb.nx + fi.astype(np.intp), 0)
-        free = tb.free[cell] & inside
+        # driven samples clear the inflated radius; a turn in place stays at its point
+        free = np.where(sm.turn, tb.free[cell], self._free_path[cell]) & inside
         row = pc.cid[sm.piece]
         if tb.n_terrain > 1:
             row = row + tb.terrain[cell] * tb.n_curv

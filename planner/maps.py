@@ -287,6 +287,31 @@ class TerrainMap:
             ok &= s.signed_distance(x, y) > r
         return ok
 
+    def clearance_m(self, x: Any, y: Any) -> np.ndarray:
+        """Distance from points (the robot disc's centre) to the nearest bound, obstacle or no-go area.
+
+        The one clearance rule of the planner: a point is free when this exceeds
+        ``robot_radius_m`` (``is_free``); ``clearance_m - robot_radius_m`` is the gap between
+        the robot's disc and the nearest thing it must not touch.
+
+        Parameters
+        ----------
+        x, y : array
+            Points [m], broadcast together.
+
+        Returns
+        -------
+        array
+            [m], negative inside an obstacle or outside the bounds.
+        """
+        x = np.asarray(x, float)
+        y = np.asarray(y, float)
+        x0, y0, x1, y1 = self.bounds
+        c = np.minimum(np.minimum(x - x0, x1 - x), np.minimum(y - y0, y1 - y))
+        for s in self.obstacles + self.nogo:
+            c = np.minimum(c, s.signed_distance(x, y))
+        return c
+
     def blocked_by(self, x: float, y: float) -> str | None:
         """Why a point is not free (for messages).
 
@@ -810,7 +835,7 @@ def map_with_values(tmap: "TerrainMap", vehicle: P.Vehicle, values: dict[str, fl
         tmap = replace(tmap, terrains=tuple(P.with_values(vehicle, t, tvals)[1] if t.name == terrain_name else t for t in tmap.terrains))
     return tmap, vehicle
 
-__all__ = ["TerrainMap", "Shape", "Hill", "ElevationGrid", "Pose", "parse_pose", "load_map", "map_from_dict", "available", "DEFAULT_MAP", "map_with_values"]
+__all__ = ["TerrainMap", "Shape", "Hill", "ElevationGrid", "Pose", "parse_pose", "load_map", "map_from_dict", "available", "DEFAULT_MAP", "map_with_values", "sample_radius_m"]
 
 
 # ---------------------------------------------------------------------------------------
@@ -834,6 +859,10 @@ class MapRaster:
         Cell size [m].
     free, terrain, gx, gy : array, shape (ny, nx)
         Free cells, terrain index, dz/dx and dz/dy.
+    clear_m : array, shape (ny, nx)
+        A lower bound of ``TerrainMap.clearance_m`` at every point of the cell (at the
+        centre less the half diagonal) [m]: ``clear_m > r'`` is the cell free for a disc of
+        radius ``r'`` (``free`` is ``r' = robot_radius_m``).
     """
 
     x0: float
@@ -843,6 +872,7 @@ class MapRaster:
     terrain: np.ndarray  # (ny, nx) intp
     gx: np.ndarray  # (ny, nx) dz/dx
     gy: np.ndarray
+    clear_m: np.ndarray  # (ny, nx) float32: least clearance of any point of the cell [m]
 
     def _ij(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         i = np.floor((x - self.x0) / self.res_m).astype(np.intp)
@@ -921,6 +951,41 @@ class MapRaster:
         return np.arctan(self.gx[j, i] * np.cos(heading) + self.gy[j, i] * np.sin(heading))
 
 
+def sample_radius_m(robot_radius_m: float, ds_m: float, min_turn_radius_m: float = math.inf) -> float:
+    """The clearance samples spaced ``ds_m`` along a path must have for the whole continuous path to clear ``robot_radius_m``.
+
+    Two samples at most ``ds_m`` apart along a path whose curvature is at most
+    ``1 / min_turn_radius_m`` bound a piece of it that lies within the sagitta
+    ``s = R (1 - cos(ds / 2R))`` of their chord, the chord at most ``ds`` long. A point
+    obstacle farther than ``r'`` from both ends of the chord is at least
+    ``sqrt(r'^2 - (ds/2)^2)`` from the chord, so ``r' = sqrt((r + s)^2 + (ds/2)^2)`` keeps
+    the path ``r`` clear (a straight chord: ``s = 0``); ``r + ds/2`` (every point of the
+    path within ``ds/2`` of a sample) bounds it when the arc turns more than half a turn
+    between samples.
+
+    Parameters
+    ----------
+    robot_radius_m : float
+        The clearance the continuous path must keep [m].
+    ds_m : float
+        Largest distance along the path between consecutive samples [m].
+    min_turn_radius_m : float
+        Smallest turning radius of the path [m] (``inf``: straight).
+
+    Returns
+    -------
+    float
+        [m], ``>= robot_radius_m``.
+    """
+    r, h = float(robot_radius_m), float(ds_m)
+    loose = r + h / 2
+    big = min_turn_radius_m
+    if not big > 0 or h / (2 * big) > math.pi / 2:
+        return loose
+    sag = 0.0 if math.isinf(big) else big * (1.0 - math.cos(h / (2 * big)))
+    return min(loose, math.hypot(r + sag, h / 2))
+
+
 _RASTERS: dict[int, tuple[TerrainMap, MapRaster]] = {}
 
 
@@ -960,7 +1025,8 @@ def raster(m: TerrainMap, res_m: float = 0.05) -> MapRaster:
         free &= s.signed_distance(X, Y) > r
     terr = m.terrain_index(X, Y)
     gx, gy = m.gradient(X, Y) if m.has_elevation else (np.zeros_like(X), np.zeros_like(X))
-    out = MapRaster(x0, y0, res_m, free, terr, gx, gy)
+    clear = (m.clearance_m(X, Y) - half_diag).astype(np.float32)
+    out = MapRaster(x0, y0, res_m, free, terr, gx, gy, clear)
     if len(_RASTERS) > 16:
         _RASTERS.clear()
     _RASTERS[id(m)] = (m, out)

@@ -133,7 +133,9 @@ class PlanResult:
         The planner's statistics; the vehicle's limits.
     verified : dict, optional
         How the route was verified (``points``, ``spacing_m``, ``turn_spacing_rad``,
-        ``max_excess_pct``, ``repaired_chunks``, ``peak_power_w``; ``RouteVerification``).
+        ``max_excess_pct``, ``repaired_chunks``, ``peak_power_w``; ``RouteVerification``;
+        ``min_clearance_m``: the least gap between the robot disc and any bound, obstacle or
+        no-go area on the exact map, every ``clearance_spacing_m`` along the route).
     """
 
     status: str
@@ -693,7 +695,13 @@ def route_result(local: LocalPlanner, poses: Sequence[Pose3], common: dict[str, 
             return PlanResult(PlanStatus.NO_FEASIBLE_ROUTE, message="the exact model finds a segment infeasible at any speed", **common)
         speeds = [float(v) for v in ex_v]
     ver = None
+    clear = math.nan
     if verify:
+        # continuously clear, not only at the search's samples: refused like a limit exceeded
+        clear = min_clearance_m(model.map, pieces)
+        if not clear > 0.0:
+            return PlanResult(PlanStatus.NO_FEASIBLE_ROUTE, message=f"the dense verification finds the robot disc (radius {model.map.robot_radius_m:g} m) "
+                              f"{-clear * 100:.1f} cm into an obstacle, no-go area or the map's bounds (checked every {CLEAR_DS_M * 100:g} cm)", **common)
         ver = model.verify(pieces, speeds, chunk_m=local.chunk_m)
         bad = np.flatnonzero(ver.chunk_excess_pct > VERIFY_TOL_PCT)
         if bad.size:  # a fixed speed (or yaw rate) over a limit somewhere: slow that chunk down
@@ -714,7 +722,7 @@ def route_result(local: LocalPlanner, poses: Sequence[Pose3], common: dict[str, 
     msg = "" if ex.feasible else "the exact model finds a limit exceeded (see violations)"
     verified = None
     if ver is not None:
-        verified = ver.to_dict() | {"repaired_chunks": repaired, "peak_power_w": ver.peak_power_w}
+        verified = ver.to_dict() | {"repaired_chunks": repaired, "peak_power_w": ver.peak_power_w, "min_clearance_m": clear, "clearance_spacing_m": CLEAR_DS_M}
     return PlanResult(status, message=msg, poses=tuple(poses), pieces=tuple(pieces), speeds=tuple(speeds), planner_cost=cost, fast=fast, exact=ex, segments=segs,
                       verified=verified, **common)
 
@@ -1106,20 +1114,63 @@ def _pair_move(local: LocalPlanner, pts: list[Pose3], i: int, step: float, dirs:
 CLEAR_DS_M = 0.01
 
 
-def _dense_clear(local: LocalPlanner, a: Pose3, q: Pose3, b: Pose3) -> bool:
-    """Whether the route's connections a -> q -> b are clear of obstacles every
-    ``CLEAR_DS_M`` along their pieces (the search checks every ``ds``)."""
+def path_points(pieces: Sequence[Piece], ds_m: float = CLEAR_DS_M) -> tuple[np.ndarray, np.ndarray]:
+    """Points of the robot's centre along pieces, at most ``ds_m`` apart, both ends of
+    every piece included (a turn in place: its point).
+
+    Parameters
+    ----------
+    pieces : sequence of Piece
+    ds_m : float
+        Largest spacing along a piece [m].
+
+    Returns
+    -------
+    x, y : ndarray
+        [m].
+    """
     from skidsteer.model.kinematics import arc_pose
 
+    xs, ys = [np.zeros(0)], [np.zeros(0)]
+    for p in pieces:
+        x0, y0, h0 = p.travel_start
+        if p.turn_in_place:
+            xs.append(np.array([x0])), ys.append(np.array([y0]))
+            continue
+        s = np.linspace(0.0, p.length_m, max(2, math.ceil(p.length_m / ds_m) + 1))
+        x, y, _ = arc_pose(np.full(s.shape, x0), np.full(s.shape, y0), np.full(s.shape, h0), s, p.curvature * s)
+        xs.append(x), ys.append(y)
+    return np.concatenate(xs), np.concatenate(ys)
+
+
+def min_clearance_m(tmap: TerrainMap, pieces: Sequence[Piece], ds_m: float = CLEAR_DS_M) -> float:
+    """The least gap between the robot's disc and the nearest bound, obstacle or no-go area
+    along pieces, checked every ``ds_m`` on the exact map (``TerrainMap.clearance_m`` less
+    ``robot_radius_m``; > 0: clear).
+
+    Parameters
+    ----------
+    tmap : TerrainMap
+    pieces : sequence of Piece
+    ds_m : float
+        Spacing of the check along a piece [m].
+
+    Returns
+    -------
+    float
+        [m] (``inf`` without pieces).
+    """
+    x, y = path_points(pieces, ds_m)
+    return float(np.min(tmap.clearance_m(x, y)) - tmap.robot_radius_m) if x.size else math.inf
+
+
+def _dense_clear(local: LocalPlanner, a: Pose3, q: Pose3, b: Pose3) -> bool:
+    """Whether the route's connections a -> q -> b are clear of obstacles every
+    ``CLEAR_DS_M`` along their pieces (on the conservative raster: the polish is fast)."""
     for u, w in ((a, q), (q, b)):
-        for p in local.connect(u, w).pieces(u):
-            if p.turn_in_place:
-                continue
-            s = np.linspace(0.0, p.length_m, max(2, math.ceil(p.length_m / CLEAR_DS_M) + 1))
-            x0, y0, h0 = p.travel_start
-            x, y, _ = arc_pose(np.full(s.shape, x0), np.full(s.shape, y0), np.full(s.shape, h0), s, p.curvature * s)
-            if not bool(np.all(local.model.raster.is_free(x, y))):
-                return False
+        x, y = path_points(local.connect(u, w).pieces(u))
+        if not bool(np.all(local.model.raster.is_free(x, y))):
+            return False
     return True
 
 
