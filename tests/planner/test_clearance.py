@@ -60,7 +60,9 @@ def test_samples_clear_of_the_inflated_radius_make_the_continuous_piece_clear():
         a = rng.uniform(0, 2 * math.pi)
         d = rng.uniform(0.3, 1.2)
         x0, y0 = c[0] + d * math.cos(a), c[1] + d * math.sin(a)
-        h0 = math.atan2(c[1] - y0, c[0] - x0) + rng.uniform(-1.2, 1.2)
+        # half of them aimed to pass the corner at about the robot's radius
+        off = math.asin(min(1.0, rng.uniform(0.29, 0.33) / d)) * rng.choice([-1.0, 1.0]) if rng.random() < 0.5 else rng.uniform(-1.2, 1.2)
+        h0 = math.atan2(c[1] - y0, c[0] - x0) + off
         radius = float(rng.choice([math.inf, *FREE_RADII_M]))
         k = 0.0 if math.isinf(radius) else float(rng.choice([-1.0, 1.0])) / radius
         parts = [(rng.uniform(0.05, 1.5), k)] + ([(rng.uniform(0.05, 1.5), 0.0)] if rng.random() < 0.5 else [])
@@ -77,7 +79,7 @@ def test_samples_clear_of_the_inflated_radius_make_the_continuous_piece_clear():
             passed += 1
             assert dense > R_ROBOT, f"samples clear {rr:.4f} m, the piece comes within {dense:.4f} m (radius {radius} m, parts {parts})"
     assert passed > 200  # enough pieces near the corners passed their samples
-    assert clipped_plain > 0  # and without the inflation some would clip a corner
+    assert clipped_plain > 2  # and without the inflation some would clip a corner
 
 
 def test_the_inflated_radius_is_the_chord_bound_and_grows_with_the_sagitta():
