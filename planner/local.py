@@ -290,10 +290,11 @@ class LocalPlanner:
         self.evaluations = 0  # connections computed (cache misses)
         self.evaluation_s = 0.0  # time spent computing them [s]
         self._tables = EdgeTables.build(model, self.radii_m, rate_top=max(self.max_speed_mps, self.speed_mps or 0.0, TURN_RATE_MAX))
-        #: the radius samples along a driven piece must clear (``maps.sample_radius_m``): with
-        #: the samples ``ds`` apart, the continuous piece then clears the robot's radius
+        #: the most a sample along a driven piece must clear (``maps.sample_radius_m`` at the
+        #: smallest radius; a straight's samples clear less): with the samples ``ds`` apart,
+        #: the continuous piece then clears the robot's radius
         self.sample_radius_m = sample_radius_m(model.map.robot_radius_m, ds, min(self.radii_m, default=math.inf))
-        self._free_path = (model.raster.clear_m > self.sample_radius_m).ravel()
+        self._clear = model.raster.clear_m.ravel()
         self.energy_per_m_lb, self.speed_ub = self._bounds()
         self._lines = self._energy_lines()
         self._flat = not model.map.has_elevation
@@ -712,6 +713,23 @@ class LocalPlanner:
         starts = np.concatenate(([0], np.cumsum(np.bincount(chunk))[:-1]))
         return _EdgeSamples(x, y, hh, h, pid, chunk, starts, ~mv[pid])
 
+    def _sample_radii(self, sm: "_EdgeSamples", pc: "_Pieces") -> np.ndarray:
+        """The clearance each sample must have [m]: ``sample_radius_m`` at its piece's
+        curvature, at a piece's first and last sample the larger of its and the
+        neighbouring piece's (the path between them runs on both)."""
+        kap = np.abs(pc.turn_per) * pc.moving
+        same_prev = np.concatenate(([False], pc.word[1:] == pc.word[:-1]))
+        same_next = np.concatenate((pc.word[:-1] == pc.word[1:], [False]))
+        k_prev = np.maximum(kap, np.where(same_prev, np.roll(kap, 1), 0.0))
+        k_next = np.maximum(kap, np.where(same_next, np.roll(kap, -1), 0.0))
+        pid = sm.piece
+        first = np.concatenate(([True], pid[1:] != pid[:-1]))
+        last = np.concatenate((pid[:-1] != pid[1:], [True]))
+        k = np.where(first, k_prev[pid], kap[pid])
+        k = np.where(last, np.maximum(k, k_next[pid]), k)
+        with np.errstate(divide="ignore"):
+            return sample_radius_m(self.model.map.robot_radius_m, self.ds, 1.0 / k)
+
     def _table_rows(self, sm: "_EdgeSamples", pc: "_Pieces") -> tuple[np.ndarray, np.ndarray]:
         """Each sample's row of the edge tables (terrain, curvature, grade along the
         heading) and whether its raster cell is free."""
@@ -720,8 +738,9 @@ class LocalPlanner:
         fj = (sm.y - tb.y0) * tb.inv_res
         inside = (fi >= 0) & (fi < tb.nx) & (fj >= 0) & (fj < tb.ny)
         cell = np.where(inside, fj.astype(np.intp) * tb.nx + fi.astype(np.intp), 0)
-        # driven samples clear the inflated radius; a turn in place stays at its point
-        free = np.where(sm.turn, tb.free[cell], self._free_path[cell]) & inside
+        # a driven sample clears the radius that makes the path to its neighbours clear
+        # (the sagitta of the dearest curvature between them); a turn in place stays at its point
+        free = np.where(sm.turn, tb.free[cell], self._clear[cell] > self._sample_radii(sm, pc)) & inside
         row = pc.cid[sm.piece]
         if tb.n_terrain > 1:
             row = row + tb.terrain[cell] * tb.n_curv

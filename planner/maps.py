@@ -951,7 +951,7 @@ class MapRaster:
         return np.arctan(self.gx[j, i] * np.cos(heading) + self.gy[j, i] * np.sin(heading))
 
 
-def sample_radius_m(robot_radius_m: float, ds_m: float, min_turn_radius_m: float = math.inf) -> float:
+def sample_radius_m(robot_radius_m: float, ds_m: float, min_turn_radius_m: Any = math.inf) -> Any:
     """The clearance samples spaced ``ds_m`` along a path must have for the whole continuous path to clear ``robot_radius_m``.
 
     Two samples at most ``ds_m`` apart along a path whose curvature is at most
@@ -969,21 +969,22 @@ def sample_radius_m(robot_radius_m: float, ds_m: float, min_turn_radius_m: float
         The clearance the continuous path must keep [m].
     ds_m : float
         Largest distance along the path between consecutive samples [m].
-    min_turn_radius_m : float
-        Smallest turning radius of the path [m] (``inf``: straight).
+    min_turn_radius_m : float or array
+        Smallest turning radius of the path between the samples [m] (``inf``: straight).
 
     Returns
     -------
-    float
-        [m], ``>= robot_radius_m``.
+    float or array
+        [m], ``>= robot_radius_m`` (an array for an array of radii).
     """
     r, h = float(robot_radius_m), float(ds_m)
+    big = np.asarray(min_turn_radius_m, float)
     loose = r + h / 2
-    big = min_turn_radius_m
-    if not big > 0 or h / (2 * big) > math.pi / 2:
-        return loose
-    sag = 0.0 if math.isinf(big) else big * (1.0 - math.cos(h / (2 * big)))
-    return min(loose, math.hypot(r + sag, h / 2))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        half = h / (2 * big)
+        sag = np.where(np.isinf(big), 0.0, big * (1.0 - np.cos(half)))
+        out = np.where((big > 0) & (half <= math.pi / 2), np.minimum(loose, np.hypot(r + sag, h / 2)), loose)
+    return float(out) if out.ndim == 0 else out
 
 
 _RASTERS: dict[int, tuple[TerrainMap, MapRaster]] = {}

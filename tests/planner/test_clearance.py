@@ -66,18 +66,23 @@ def test_samples_clear_of_the_inflated_radius_make_the_continuous_piece_clear():
         radius = float(rng.choice([math.inf, *FREE_RADII_M]))
         k = 0.0 if math.isinf(radius) else float(rng.choice([-1.0, 1.0])) / radius
         parts = [(rng.uniform(0.05, 1.5), k)] + ([(rng.uniform(0.05, 1.5), 0.0)] if rng.random() < 0.5 else [])
-        rr = sample_radius_m(R_ROBOT, DS, radius)
-        mid = _path(x0, y0, h0, parts, DS)
+        # each sample's radius: its piece's; next to the other piece, the larger (as the search)
+        mids = [_path(x0, y0, h0, parts, DS)]
+        n1 = _path(x0, y0, h0, parts[:1], DS).shape[1]
+        rr = np.full(mids[0].shape[1], sample_radius_m(R_ROBOT, DS, radius))
+        if len(parts) == 2:
+            rr[n1 + 1:] = sample_radius_m(R_ROBOT, DS, math.inf)
+        mid = mids[0]
         ends = np.array([[x0], [y0]]), _path(x0, y0, h0, parts, None)[:, -1:]
         if not all(bool(np.all(m.clearance_m(*e) > R_ROBOT)) for e in ends):
             continue
         dense = float(np.min(m.clearance_m(*_path(x0, y0, h0, parts, None))))
-        mid_c = float(np.min(m.clearance_m(*mid)))
-        if mid_c > R_ROBOT and dense <= R_ROBOT:
+        mid_c = m.clearance_m(*mid)
+        if np.all(mid_c > R_ROBOT) and dense <= R_ROBOT:
             clipped_plain += 1  # the defect: samples at the plain radius pass, the piece clips
-        if mid_c > rr:
+        if np.all(mid_c > rr):
             passed += 1
-            assert dense > R_ROBOT, f"samples clear {rr:.4f} m, the piece comes within {dense:.4f} m (radius {radius} m, parts {parts})"
+            assert dense > R_ROBOT, f"samples clear {rr.max():.4f} m, the piece comes within {dense:.4f} m (radius {radius} m, parts {parts})"
     assert passed > 200  # enough pieces near the corners passed their samples
     assert clipped_plain > 2  # and without the inflation some would clip a corner
 
@@ -88,6 +93,7 @@ def test_the_inflated_radius_is_the_chord_bound_and_grows_with_the_sagitta():
     assert sample_radius_m(0.3, 0.2, 0.5) > sample_radius_m(0.3, 0.2, 1.0) > sample_radius_m(0.3, 0.2)
     assert sample_radius_m(0.3, 0.2, 0.01) == pytest.approx(0.4)  # more than half a turn between samples: every point within ds/2
     assert sample_radius_m(0.3, 1e-9) == pytest.approx(0.3)
+    assert sample_radius_m(0.3, 0.2, np.array([math.inf, 1.0, 0.01])) == pytest.approx([sample_radius_m(0.3, 0.2), sample_radius_m(0.3, 0.2, 1.0), 0.4])
 
 
 @pytest.fixture(scope="module")
@@ -122,7 +128,7 @@ def test_the_search_edges_near_a_corner_are_clear_every_millimetre(corner_planne
 def test_a_route_that_clips_an_obstacle_is_refused_not_returned(corner_planner, monkeypatch):
     m, lp = corner_planner
     # a search that checked no sample along its pieces: its straight through the triangle
-    monkeypatch.setattr(lp, "_free_path", np.ones_like(lp._free_path))
+    monkeypatch.setattr(lp, "_clear", np.full_like(lp._clear, np.inf))
     lp._cache.clear()
     p, q = (2.4, 3.6, 0.0), (5.2, 3.6, 0.0)
     assert m.is_free(p[0], p[1]) and m.is_free(q[0], q[1])
