@@ -136,7 +136,8 @@ def _fmt_route(rep: dict[str, Any]) -> list[str]:
 def _fmt_verified(v: dict[str, Any]) -> str:
     worst = max(v["max_excess_pct"].values(), default=float("nan"))
     return (f"  verified {v['points']} points (every {1e3 * v['spacing_m']:.1f} mm of wheel travel, {v['turn_spacing_rad']:.3f} rad of turn): "
-            f"largest excess over a limit {worst:+.2f} %" + (f"; {v['repaired_chunks']} chunk(s) slowed to hold the limits" if v.get("repaired_chunks") else ""))
+            f"largest excess over a limit {worst:+.2f} %" + (f"; {v['repaired_chunks']} chunk(s) slowed to hold the limits" if v.get("repaired_chunks") else "")
+            + (f"; least clearance {100 * v['min_clearance_m']:.1f} cm (every {100 * v['clearance_spacing_m']:g} cm)" if "min_clearance_m" in v else ""))
 
 
 def _text(tmap: Any, results: list[Any], reports: list[dict[str, Any]], plot: str | None, assessed: dict[str, Any]) -> str:
