@@ -725,10 +725,10 @@ class LocalPlanner:
         pid = sm.piece
         first = np.concatenate(([True], pid[1:] != pid[:-1]))
         last = np.concatenate((pid[:-1] != pid[1:], [True]))
-        k = np.where(first, k_prev[pid], kap[pid])
-        k = np.where(last, np.maximum(k, k_next[pid]), k)
-        with np.errstate(divide="ignore"):
-            return sample_radius_m(self.model.map.robot_radius_m, self.ds, 1.0 / k)
+        with np.errstate(divide="ignore"):  # per piece (the radius grows with the curvature)
+            own, r_prev, r_next = (sample_radius_m(self.model.map.robot_radius_m, self.ds, 1.0 / k) for k in (kap, k_prev, k_next))
+        out = np.where(first, r_prev[pid], own[pid])
+        return np.where(last, np.maximum(out, r_next[pid]), out)
 
     def _table_rows(self, sm: "_EdgeSamples", pc: "_Pieces") -> tuple[np.ndarray, np.ndarray]:
         """Each sample's row of the edge tables (terrain, curvature, grade along the
