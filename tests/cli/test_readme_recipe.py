@@ -74,6 +74,7 @@ def test_readme_recipe_runs_as_printed(shared_data, tmp_path, monkeypatch, capsy
     from skidsteer.model.power import total_power
     from skidsteer.model.robot import params_effects, steady_wheels
     from skidsteer.planner.assessment import map_with_params_file
+    from skidsteer.planner.dubins import propagate
     from skidsteer.planner.maps import load_map
 
     tmap, veh, _, _ = map_with_params_file(load_map("outdoor", vehicle="husky-a200"), P.vehicle("husky-a200"), "robot.toml")  # the Husky's terrain values
@@ -81,21 +82,36 @@ def test_readme_recipe_runs_as_printed(shared_data, tmp_path, monkeypatch, capsy
     terr = {t.name: t for t in tmap.terrains}
     total = chapter = 0.0
     for seg in plan["segments"]:
-        t = terr[seg["terrain"]]
         if seg["kind"] == "turn-in-place":
+            t = terr[seg["terrain"]]
             wl, wr = point_turn_wheel_speeds(t.alpha * seg["yaw_rate_rps"], veh.r, veh.B)
             dur = abs(seg["angle_rad"] / seg["yaw_rate_rps"])
-        else:
+            ground, pitch = [t] * 1, np.atleast_1d(seg["pitch_rad"])
+            wl, wr = np.atleast_1d(wl), np.atleast_1d(wr)
+        else:  # the map's terrain and grade under 201 points of the segment's ground track
             rc = seg["commanded_radius_m"]
             rc = math.inf if rc in ("inf", "-inf") else float(rc)
-            wl, wr = commanded_wheel_speeds(seg["speed_mps"], rc, veh.r, veh.B)
             dur = seg["length_m"] / abs(seg["speed_mps"])
-        L, R = steady_wheels(veh, t, np.atleast_1d(wl), np.atleast_1d(wr), pitch=seg["pitch_rad"], effects=effects, values=values)
-        e = float(total_power(L.P, R.P, veh)[0]) * dur
-        assert e == pytest.approx(seg["energy_j"], rel=0.01, abs=0.05), seg
+            st, kap = seg["start"], 0.0 if rc == math.inf else math.copysign(1.0 / seg["radius_m"], rc)
+            pts = np.array([propagate((st["x"], st["y"], st["heading"]), kap, d) for d in np.linspace(0.0, seg["length_m"], 201)])
+            ground = [tmap.terrains[int(i)] for i in np.asarray(tmap.terrain_index(pts[:, 0], pts[:, 1])).ravel()]
+            pitch = np.asarray(tmap.pitch(pts[:, 0], pts[:, 1], pts[:, 2]), float)
+            wl, wr = (np.full(pitch.size, w) for w in commanded_wheel_speeds(seg["speed_mps"], rc, veh.r, veh.B))
+        drawn, drawn0 = np.empty(pitch.size), np.empty(pitch.size)
+        for t in {g.name: g for g in ground}.values():
+            sel = np.array([g.name == t.name for g in ground])
+            L, R = steady_wheels(veh, t, wl[sel], wr[sel], pitch=pitch[sel], effects=effects, values=values)
+            drawn[sel] = total_power(L.P, R.P, veh)
+            L0, R0 = steady_wheels(veh, t, wl[sel], wr[sel], pitch=pitch[sel])
+            drawn0[sel] = total_power(L0.P, R0.P, veh)
+        mean = (lambda p: float(np.mean(p)) if p.size == 1 else float(np.sum(p[1:] + p[:-1]) / (2 * (p.size - 1))))
+        e = mean(drawn) * dur
+        # the plan's exact evaluation samples every 5 cm: a terrain boundary inside a segment
+        # falls between its samples, so such a segment is held to 3 %, the others to 1 %
+        crosses = len({g.name for g in ground}) > 1
+        assert e == pytest.approx(seg["energy_j"], rel=0.03 if crosses else 0.01, abs=0.05), json.dumps(seg)
         total += e
-        L0, R0 = steady_wheels(veh, t, np.atleast_1d(wl), np.atleast_1d(wr), pitch=seg["pitch_rad"])
-        chapter += float(total_power(L0.P, R0.P, veh)[0]) * dur
+        chapter += mean(drawn0) * dur
     assert total == pytest.approx(plan["energy_j"], rel=0.005)
     # the fitted no-load currents are a large part of the Husky's draw: the chapter's model
     # with the fitted values alone sees much less
