@@ -56,7 +56,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .errors import InputError
-from .logs import GAP_FACTOR, REQUIRED, MeasurementLog, Repair, read_log, write_log
+from .logs import GAP_FACTOR, REQUIRED, MeasurementLog, Repair, read_log, read_log_meta, write_log
 from .validate import known_keys, number
 
 COLUMN_ORDER = ("t", "omega_l", "omega_r", "i_l", "i_r", "u_l", "u_r", "cmd_v", "cmd_radius", "x", "y", "heading", "pitch", "roll")
@@ -743,3 +743,76 @@ def mapping_meta(mapping: str | Path) -> dict[str, str]:
 
 __all__ = ["Channel", "TopicMapping", "load_mapping", "mapping_from_dict", "is_bag", "typestore_for",
            "bag_columns", "read_bag", "convert_bag", "mapping_meta", "UNIT_SCALE", "UNITS_BY_COLUMN"]
+
+
+# Either format, by what the file is: the CSV reader (logs) or a bag through its mapping.
+def read_any_log(path: str | Path, mapping: str | Path | None = None, *, vehicle: Any = None) -> MeasurementLog:
+    """A measurement log from a CSV file, or from a ROS bag / MCAP file through a topic mapping.
+
+    Parameters
+    ----------
+    path : str or Path
+        A CSV log (``docs/measurement-log.md``), a ROS 1 ``.bag``, an ``.mcap`` file or a
+        ROS 2 bag folder.
+    mapping : str or Path, optional
+        The topic mapping (an embedded name or a TOML file); required for a bag.
+    vehicle : Vehicle, optional
+        Checks the wheel speeds against its top speed.
+
+    Returns
+    -------
+    MeasurementLog
+    """
+    if is_bag(path):
+        return read_bag(path, require_mapping(path, mapping), vehicle=vehicle)
+    return read_log(path, vehicle=vehicle)
+
+
+def require_mapping(path: str | Path, mapping: str | Path | None) -> str | Path:
+    """``mapping``, or an ``InputError`` (``param="mapping"``) saying that the bag ``path`` needs one.
+
+    Parameters
+    ----------
+    path : str or Path
+        The bag, named in the error.
+    mapping : str or Path or None
+        The topic mapping (a name or a file), if any.
+
+    Returns
+    -------
+    str or Path
+        ``mapping`` itself.
+
+    Raises
+    ------
+    InputError
+        When ``mapping`` is empty or ``None``.
+    """
+    if not mapping:
+        from .params import available
+
+        raise InputError(f"{path}: a ROS bag needs `mapping` NAME|FILE (embedded: {', '.join(available('mappings'))})", param="mapping")
+    return mapping
+
+
+def any_log_meta(path: str | Path, mapping: str | Path | None = None) -> dict[str, str]:
+    """The metadata of a log without reading its rows.
+
+    A CSV's ``# key: value`` lines, or what a bag's mapping says (vehicle, terrain, current).
+
+    Parameters
+    ----------
+    path : str or Path
+        A CSV log or a bag.
+    mapping : str or Path, optional
+        The topic mapping; required for a bag.
+
+    Returns
+    -------
+    dict of str to str
+        Metadata key to value.
+    """
+    return mapping_meta(require_mapping(path, mapping)) if is_bag(path) else read_log_meta(path)
+
+
+__all__ += ["read_any_log", "require_mapping", "any_log_meta"]

@@ -373,7 +373,7 @@ def read_region(path: str | Path | None) -> Region | None:
     InputError
         A malformed table, naming the file.
     """
-    from .params import params_file_table
+    from .params_file import params_file_table
 
     found = params_file_table(path, "coverage")
     if found is None:

@@ -59,6 +59,7 @@ from .fitting import FitResult, fit
 from .logfit import fit_parameters
 from .kinematics import commanded_radius
 from .logs import MeasurementLog
+from .signals import noise_level
 from .status import Verdict
 from .params import PARAMETER_SPEC, Parameter, Terrain, Vehicle
 
@@ -256,31 +257,6 @@ def _exclude_transients(prep: Prepared, k_sigma: float = 5.0, floor: float = 20.
 
     ex = Exclusion("transient", n, "excluded", f"at kinks of the wheel acceleration (jerk above {k_sigma:g}x its noise level and {floor:g} rad/s^3): the derivative filter lags there")
     return replace(prep, mask=m & ~bad, exclusions=prep.exclusions + (ex,), weights=np.where(m & ~bad, prep.weights, 0.0))
-
-
-def noise_level(r: np.ndarray) -> float:
-    """The white-noise standard deviation of a residual series.
-
-    A robust (MAD) estimate from second differences, ``d = r[k] - (r[k-1] + r[k+1])/2`` with
-    ``var(d) = 1.5 sigma^2``.
-
-    Parameters
-    ----------
-    r : array_like (N,)
-        The series.
-
-    Returns
-    -------
-    float
-        The noise std in the unit of ``r`` (the plain std, or 1, when the estimate is 0).
-    """
-    r = np.asarray(r, float)
-    if r.size < 5:
-        return float(np.std(r)) or 1.0
-    d = r[1:-1] - 0.5 * (r[:-2] + r[2:])
-    mad = float(np.median(np.abs(d - np.median(d))))
-    s = 1.4826 * mad / math.sqrt(1.5)
-    return s if s > 0 else (float(np.std(r)) or 1.0)
 
 
 # ---------------------------------------------------------------------------------------
@@ -1792,5 +1768,5 @@ def report_text(res: DiagnoseResult, files: Sequence[str]) -> str:
     return "\n".join(L)
 
 
-__all__ = ["diagnose", "DiagnoseResult", "Candidate", "Bin", "noise_level", "prepare_logs", "where_it_fails", "report_text", "Problem",
+__all__ = ["diagnose", "DiagnoseResult", "Candidate", "Bin", "prepare_logs", "where_it_fails", "report_text", "Problem",
            "change_periods", "change_split", "capped_rms", "CAP_Z", "OUTLIER_Z"]

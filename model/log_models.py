@@ -9,8 +9,10 @@ from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
 from . import params as P
+from . import params_file as PF
 from .errors import InputError
-from .logs import MeasurementLog, any_log_meta, read_any_log, require_terrain_column, terrain_labels
+from .bags import any_log_meta, read_any_log
+from .logs import MeasurementLog, require_terrain_column, terrain_labels
 from .signals import DerivativeFilter, require_window_fits
 
 DEFAULT_VEHICLE, DEFAULT_TERRAIN = "pioneer3at", "vinyl"
@@ -36,7 +38,7 @@ def _params_named(kind: str, given: str | None, meta_name: str | None, params: s
     if given or not params:
         return None
     one = kind.rstrip("s")
-    fitted = (P.params_file_vehicle if one == "vehicle" else P.params_file_terrain)(params)
+    fitted = (PF.params_file_vehicle if one == "vehicle" else PF.params_file_terrain)(params)
     if not fitted or fitted not in P.available(kind):
         return None
     if meta_name:
@@ -59,7 +61,7 @@ def log_models(meta: Mapping[str, str], *, vehicle: str | None = None, terrain: 
     Parameters
     ----------
     meta : dict of str to str
-        The log's metadata (``logs.any_log_meta``).
+        The log's metadata (``bags.any_log_meta``).
     vehicle, terrain : str, optional
         Names or TOML files that override the metadata.
     params : str, optional
@@ -85,7 +87,7 @@ def log_models(meta: Mapping[str, str], *, vehicle: str | None = None, terrain: 
         # the default floor is the Pioneer's vinyl: never another robot's values in silence
         raise InputError(f"{where + ': ' if where else ''}the log names no terrain ('# terrain:') and the default {tname!r} has no values for vehicle "
                          f"{veh.name!r}: pass `terrain` NAME_OR_FILE", param="terrain")
-    return P.apply_params_file(veh, P.terrain(tname, vehicle=veh), params)
+    return PF.apply_params_file(veh, P.terrain(tname, vehicle=veh), params)
 
 
 def read_log_models(path: str | Path, *, mapping: str | None = None, vehicle: str | None = None, terrain: str | None = None,

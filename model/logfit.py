@@ -27,8 +27,6 @@ from .compare import LogComparison, compare_log
 from .effect_api import effect_params
 from .errors import InputError
 from .fitting import FitResult, fit
-# the parameter file is read and written by params_file; imported here under the old names
-from .params_file import params_file_text, read_params_effects, write_params_file
 from .logs import MeasurementLog
 from .signals import DerivativeFilter
 from .status import FitStatus
@@ -42,7 +40,6 @@ FIT_BOUNDS: dict[str, tuple[float, float]] = {
     "alpha": (1.0, 10.0),
     "eta": (0.05, 1.0),
 }
-DEFAULT_FREE = P.DEFAULT_FREE  # the one default (model.params), imported under its old name
 
 
 @dataclass(frozen=True)
@@ -219,7 +216,7 @@ def fit_logs(
     train_logs: Sequence[MeasurementLog],
     vehicle: P.Vehicle,
     terrain: P.Terrain,
-    free: Sequence[str] = DEFAULT_FREE,
+    free: Sequence[str] = P.DEFAULT_FREE,
     effects: Sequence[Any] = (),
     values: Mapping[str, float] | None = None,
     *,
@@ -510,6 +507,5 @@ def effects_from_names(names: Sequence[str], effects_from: Sequence[str] = ()) -
 
 
 __all__ = [
-    "DEFAULT_FREE", "FIT_BOUNDS", "LogFitResult", "fit_parameters", "fit_logs", "split_holdout",
-    "params_file_text", "write_params_file", "read_params_effects", "effects_from_names",
+    "FIT_BOUNDS", "LogFitResult", "fit_parameters", "fit_logs", "split_holdout", "effects_from_names",
 ]

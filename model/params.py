@@ -16,10 +16,10 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any, Mapping
 
 from .errors import InputError
 
@@ -404,8 +404,6 @@ def _entry_value(path: Path, key: str, entry: Any, unit: str) -> tuple[float, st
         val, src = entry, ""
     if isinstance(val, bool) or not isinstance(val, (int, float)):
         raise InputError(f"{path}: field {key!r} must be a number [{unit}], got {val!r}")
-    if isinstance(val, str) and val == "inf":
-        val = math.inf
     return float(val), src
 
 
@@ -639,28 +637,6 @@ def terrain(name_or_path: str | Path = "vinyl", vehicle: "str | Vehicle | None" 
     return load_terrain(resolve("terrains", name_or_path), vehicle)
 
 
-#: names that moved to ``skidsteer.model.params_file`` (the parameter file's one module);
-#: still importable from here, resolved on first use (PEP 562) so that neither module
-#: imports the other at import time
-_MOVED_TO_PARAMS_FILE = frozenset({
-    "params_file_table", "load_params_file", "params_file_terrain", "params_file_vehicle",
-    "require_params_vehicle", "apply_params_file",
-})
-
-
-def __getattr__(name: str) -> Any:
-    if name in _MOVED_TO_PARAMS_FILE:
-        from . import params_file
-
-        return getattr(params_file, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def iter_fields(obj: Any) -> Iterable[str]:
-    """The names of a vehicle's or terrain's value fields (``name`` and ``sources`` aside)."""
-    return (f.name for f in fields(obj) if f.name not in ("name", "sources"))
-
-
 __all__ = [
     "G",
     "Parameter",
@@ -677,9 +653,6 @@ __all__ = [
     "with_values",
     "vehicle_parameters",
     "terrain_parameters",
-    "load_params_file",
-    "apply_params_file",
-    "params_file_terrain",
     "PARAMETER_NAMES",
     "PARAMETER_SPEC",
     "DEFAULT_FREE",

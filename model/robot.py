@@ -599,12 +599,13 @@ def resolve_models(vehicle: str | None, terrain: str | None, params: str | None,
         Where each came from, when from the file.
     """
     from . import params as P
+    from .params_file import apply_params_file
 
     vname, vnotes = params_vehicle(vehicle, params, vehicle_default)
     tname, calibrated, tnotes = params_terrain(terrain, params, terrain_default)
     v = P.vehicle(vname)
     t = P.terrain(tname, vehicle=v)
-    v2, t2 = P.apply_params_file(v, t, params)
+    v2, t2 = apply_params_file(v, t, params)
     return v2, (t2 if calibrated else t), (vname, tname), vnotes + tnotes
 
 __all__ = ["params_vehicle", "params_terrain", "resolve_models", "RobotModel", "steady_wheels", "wheel_states", "with_effects", "refuse_loads", "params_effects", "require_casadi", "effect_values", "robot_from_params_file"]

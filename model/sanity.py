@@ -115,7 +115,7 @@ class SanityReport:
 
 
 def _noise(x: np.ndarray) -> float:
-    from .diagnose import noise_level
+    from .signals import noise_level
 
     return noise_level(x)
 

@@ -246,4 +246,29 @@ def quantum(y: np.ndarray, tol: float = 0.01) -> float:
     return math.nan
 
 
-__all__ = ["DerivativeFilter", "Smoothed", "smooth_derivative", "require_window_fits", "quantum"]
+def noise_level(r: np.ndarray) -> float:
+    """The white-noise standard deviation of a residual series.
+
+    A robust (MAD) estimate from second differences, ``d = r[k] - (r[k-1] + r[k+1])/2`` with
+    ``var(d) = 1.5 sigma^2``.
+
+    Parameters
+    ----------
+    r : array_like (N,)
+        The series.
+
+    Returns
+    -------
+    float
+        The noise std in the unit of ``r`` (the plain std, or 1, when the estimate is 0).
+    """
+    r = np.asarray(r, float)
+    if r.size < 5:
+        return float(np.std(r)) or 1.0
+    d = r[1:-1] - 0.5 * (r[:-2] + r[2:])
+    mad = float(np.median(np.abs(d - np.median(d))))
+    s = 1.4826 * mad / math.sqrt(1.5)
+    return s if s > 0 else (float(np.std(r)) or 1.0)
+
+
+__all__ = ["DerivativeFilter", "Smoothed", "smooth_derivative", "require_window_fits", "quantum", "noise_level"]

@@ -931,17 +931,6 @@ def write_simulated_log(path: Any, result: SimResult, noise: Noise = Noise(), se
     return cols
 
 
-def __getattr__(name: str) -> Any:
-    # ``write_log`` was this writer's name, the same as ``logs.write_log`` (the writer of plain
-    # columns) with another signature: still importable for users' scripts, with a warning
-    if name == "write_log":
-        import warnings
-
-        warnings.warn("skidsteer.model.simulate.write_log is now write_simulated_log", DeprecationWarning, stacklevel=2)
-        return write_simulated_log
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
 def _fmt(v: float) -> str:
     if math.isinf(v):
         return "inf" if v > 0 else "-inf"

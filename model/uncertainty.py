@@ -529,13 +529,17 @@ def read_uncertainty(path: Any) -> Uncertainty | None:
     InputError
         A malformed table or a negative variance, naming the file.
     """
-    from .errors import InputError
-    from .params import params_file_table
+    from pathlib import Path
 
-    found = params_file_table(path, "uncertainty")
-    if found is None:
+    from .errors import InputError
+    from .params import read_toml
+
+    if path is None:
         return None
-    p, u = found
+    p = Path(path)
+    u = read_toml(p).get("uncertainty")  # the file's table; params_file reads the file through here
+    if u is None:
+        return None
     from .validate import known_keys
 
     if not isinstance(u, Mapping):

@@ -34,7 +34,7 @@ _EXPORTS = {
     **dict.fromkeys(["Route"], ".route"),
     **dict.fromkeys(["profile_route", "solve_profile", "ProfileProblem", "ProfileResult", "path_of_plan"], ".profile"),
     **dict.fromkeys(["check_arc", "check_poses", "check_wheel_trajectory", "check_speed_radius", "check_speed_curvature",
-                     "min_feasible_radius", "ArcCheck", "TrajectoryCheck"], ".check"),
+                     "min_feasible_radius", "ArcCheck", "TrajectoryCheck"], "skidsteer.model.feasibility"),
     **dict.fromkeys(["make_space", "MapValidityChecker", "ArcMotionValidator", "ArcObjective", "CallbackGuard", "CallbackError",
                      "quiet_ompl", "make_planner"], ".ompl_adapter"),
 }

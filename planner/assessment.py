@@ -25,13 +25,13 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from skidsteer.model import params as P
+from skidsteer.model import params_file as PF
 from skidsteer.model import power as PW
 from skidsteer.model.coverage import Coverage, read_region, route_coverage
 from skidsteer.model.errors import InputError
+from skidsteer.model.feasibility import evaluate_wheel_trajectory
 from skidsteer.model.status import CoverageStatus, IntervalStatus
 from skidsteer.model.uncertainty import MAX_HALF_WIDTH_PCT, Uncertainty, energy_interval, read_uncertainty
-
-from .check import evaluate_wheel_trajectory
 
 TERRAIN_KEYS = ("mu", "K", "c_rr", "alpha")  # the chapter's terrain symbols; the others are the vehicle's
 MAX_SAMPLES = 300  # a denser trajectory is assessed at every k-th sample: shares and relative sds do not need more
@@ -356,7 +356,7 @@ def assess_trajectory(params_path: str, tr: Trajectory, vehicle: P.Vehicle, *, c
     e_eval = float(np.sum(drawn * w))
     energy = tr.energy_j if math.isfinite(tr.energy_j) else e_eval
     e_fx, fx_notes = None, []
-    from skidsteer.model.logfit import read_params_effects
+    from skidsteer.model.params_file import read_params_effects
 
     # checked against the effect library: an unknown effect or a misspelt parameter is
     # refused, not silently left out of the energy
@@ -382,7 +382,7 @@ def assess_trajectory(params_path: str, tr: Trajectory, vehicle: P.Vehicle, *, c
     if left_out:
         fx_notes.append(f"effects {', '.join(left_out)} are not in the route's energy: a report of the drive (what it records, "
                         "not what the motors draw), or not an effect of the library")
-    cal = calibrated_terrain or (region.terrain if region is not None and region.terrain else None) or P.params_file_terrain(params_path)
+    cal = calibrated_terrain or (region.terrain if region is not None and region.terrain else None) or PF.params_file_terrain(params_path)
     cov, share, note = None, 1.0, ""
     if region is not None:
         cov = route_coverage(region, vehicle, tr.t, tr.omega_l, tr.omega_r, pitch=tr.pitch, tau_l=tau_l, tau_r=tau_r)
@@ -624,18 +624,18 @@ def map_with_params_file(tmap: Any, vehicle: P.Vehicle, path: str, terrain_name:
         terrain that received the terrain values (None when the file has none), and one
         note per thing applied or ignored.
     """
-    from skidsteer.model.logfit import read_params_effects
+    from skidsteer.model.params_file import read_params_effects
 
     from .maps import map_with_values
 
-    params = P.load_params_file(path)
-    P.require_params_vehicle(path, vehicle)
+    params = PF.load_params_file(path)
+    PF.require_params_vehicle(path, vehicle)
     vals = {k: p.value for k, p in params.items()}
     tkeys = sorted(k for k in vals if k in TERRAIN_KEYS)
     notes = [f"{path}: vehicle values {', '.join(sorted(k for k in vals if k not in TERRAIN_KEYS)) or 'none'} applied"]
     name = None
     if tkeys:
-        name = terrain_name or P.params_file_terrain(path)
+        name = terrain_name or PF.params_file_terrain(path)
         names = [t.name for t in tmap.terrains]
         if name is None:
             raise InputError(f"{path}: the file does not say which terrain it was fitted on; pass `terrain_name` (one of {', '.join(names)})", param="terrain_name")
@@ -674,7 +674,7 @@ def robot_for_map(path: str, tmap: Any, vehicle: P.Vehicle, terrain_name: str | 
         Its effects are those of the file that draw power (:func:`power_effects`) and the
         reporting-only ones (left out of every energy).
     """
-    from skidsteer.model.logfit import read_params_effects
+    from skidsteer.model.params_file import read_params_effects
     from skidsteer.model.robot import RobotModel
 
     names, values = read_params_effects(path)
@@ -683,7 +683,7 @@ def robot_for_map(path: str, tmap: Any, vehicle: P.Vehicle, terrain_name: str | 
 
     lib = candidates(None)
     reporting = [lib[n] for n in names if n in lib and getattr(lib[n], "reporting_only", False)]
-    cal = terrain_name or P.params_file_terrain(path)
+    cal = terrain_name or PF.params_file_terrain(path)
     unc = read_uncertainty(path)
     return RobotModel(vehicle, {t.name: t for t in tmap.terrains}, tuple(used) + tuple(reporting), dict(values), (cal,) if cal else (), unc,
                       source=str(path))

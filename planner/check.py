@@ -2,8 +2,7 @@
 (``evaluate_path_motion``) and the JSON of ``skidsteer profile`` and ``skidsteer plan``.
 
 The model-level checks (constant arcs, timed wheel trajectories, poses) live in
-``skidsteer.model.feasibility`` and are re-exported here, so
-``from skidsteer.planner.check import check_arc, ...`` keeps working.
+``skidsteer.model.feasibility`` (the package ``skidsteer.planner`` exports them too).
 
 Profiles on a path (``evaluate_path_motion``): node speeds with ``v^2`` linear in arc length
 between nodes, on the path's own curvature and grade, every 5 mm, with the exact model. At a
@@ -23,23 +22,7 @@ import numpy as np
 from skidsteer.model import dynamics as D
 from skidsteer.model import power as PW
 from skidsteer.model.errors import InputError
-from skidsteer.model.feasibility import (
-    DENSE_SPACING_M,
-    ArcCheck,
-    SpeedInterval,
-    TrajectoryCheck,
-    arc_speed_interval,
-    check_arc,
-    check_poses,
-    check_speed_curvature,
-    check_speed_radius,
-    check_wheel_trajectory,
-    evaluate_wheel_trajectory,
-    min_feasible_radius,
-    path_wheel_accelerations,
-    peak_values,
-    violation_dict,
-)
+from skidsteer.model.feasibility import DENSE_SPACING_M, path_wheel_accelerations, peak_values, violation_dict
 from skidsteer.model.kinematics import wheel_speeds_from_curvature
 from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, side_margins
 from skidsteer.model.params import Terrain, Vehicle
@@ -602,20 +585,7 @@ __all__ = [
     "check_profile_data",
     "check_route_profile_data",
     "check_plan_data",
-    "DENSE_SPACING_M",
     "PathMotionCheck",
-    "path_wheel_accelerations",
     "dense_arc_lengths",
     "evaluate_path_motion",
-    "SpeedInterval",
-    "ArcCheck",
-    "TrajectoryCheck",
-    "arc_speed_interval",
-    "min_feasible_radius",
-    "check_arc",
-    "check_wheel_trajectory",
-    "check_speed_radius",
-    "check_speed_curvature",
-    "check_poses",
-    "evaluate_wheel_trajectory",
 ]

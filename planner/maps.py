@@ -575,7 +575,7 @@ def map_from_dict(data: Mapping[str, Any], path: Path | str = "<map>") -> Terrai
 
     data = relative_to_map(data, path)
     if WORLD_KEYS & set(data) or isinstance(data.get("elevation"), str):
-        return with_world(data, path, map_from_dict)
+        return with_world(data, path, map_from_dict, _terrain, ElevationGrid, _with_max_slope)
     known_keys(data, _KNOWN | WORLD_KEYS | {"elevation"}, str(path))  # world keys: for the nearest name only
     b = data.get("bounds_m")
     if not isinstance(b, list) or len(b) != 4:

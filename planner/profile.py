@@ -1057,13 +1057,15 @@ def verify(res: ProfileResult, spacing_m: float | None = None) -> Any:
         ``check.evaluate_path_motion``'s result; ``None`` for a failed profile or one on a
         bare grid (no continuous path to evaluate).
     """
+    from skidsteer.model.feasibility import DENSE_SPACING_M
+
     from . import check as CK
 
     pb = res.problem
     if not isinstance(pb.path, GroundPath) or not res.success:
         return None
     return CK.evaluate_path_motion(pb.vehicle, _terrain_map(pb, pb.path.zone_terrain), pb.path, res.s, res.v,
-                                   spacing_m=spacing_m or CK.DENSE_SPACING_M, law=pb.law, source=pb.path.source or "profile",
+                                   spacing_m=spacing_m or DENSE_SPACING_M, law=pb.law, source=pb.path.source or "profile",
                                    effects=pb.effects, effect_values=pb.effect_values, effect_terrain=pb.fx_terrain() if pb.effects else None)
 
 

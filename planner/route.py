@@ -17,6 +17,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from skidsteer.model import params as P
+from skidsteer.model import params_file as PF
 from skidsteer.model import power as PW
 from skidsteer.model.errors import InputError
 from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, side_margins
@@ -634,7 +635,7 @@ def load_route_input(arg: str, vehicle: str | None, terrain: str | None, params:
         terrains = TF.map_terrains(tmap)  # the map's terrains by one function (check finds them alike)
     else:
         veh = P.vehicle(vehicle or "pioneer3at")
-        veh, terr = P.apply_params_file(veh, P.terrain(terrain or "vinyl", vehicle=veh), params)
+        veh, terr = PF.apply_params_file(veh, P.terrain(terrain or "vinyl", vehicle=veh), params)
         terrains = {terr.name: terr}
     if data is None:
         route, tmap = plan_scenario_route(arg, veh, tmap=tmap, seed=seed, progress=progress)

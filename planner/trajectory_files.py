@@ -18,6 +18,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from skidsteer.model import feasibility as F
 from skidsteer.model.errors import InputError
 from skidsteer.model.params import Terrain, Vehicle
 from skidsteer.model.status import CheckStatus
@@ -200,7 +201,7 @@ def _timed(res: Any, t_in: np.ndarray, pitch: Any, terrain: Terrain) -> Trajecto
 
 def _log_commands(path: Path, vehicle: Vehicle, terrain: Terrain, pitch: float, law: str, mapping: str | None) -> tuple[Any, Trajectory]:
     """The commands of a measurement log (``cmd_v``, ``cmd_radius`` over ``t``)."""
-    from skidsteer.model.logs import read_any_log
+    from skidsteer.model.bags import read_any_log
 
     log = read_any_log(path, mapping, vehicle=vehicle)
     if not log.has("cmd_v"):
@@ -215,7 +216,7 @@ def _log_commands(path: Path, vehicle: Vehicle, terrain: Terrain, pitch: float, 
     th = np.asarray(log.data["pitch"], float) if log.has("pitch") else pitch
     # the commands are steps: hold each until the next sample (no acceleration is commanded)
     notes = log.repairs_text() + ["log commands checked as given (cmd_v, cmd_radius), linear between samples"]
-    res = K.check_speed_radius(vehicle, terrain, t, v, rc, th, law=law, source=str(path), notes=notes)
+    res = F.check_speed_radius(vehicle, terrain, t, v, rc, th, law=law, source=str(path), notes=notes)
     return res, _timed(res, t, th, terrain)
 
 
@@ -313,7 +314,7 @@ def _route(path: Any, vehicle: Vehicle, terrain: Terrain, law: str) -> tuple[Any
     if not tr.timed:
         raise InputError(f"{tr.source}: the poses have no increasing times: nothing to check against the motors "
                          "(give `skidsteer profile` the file for a speed profile along it)")
-    res = K.check_poses(vehicle, terrain, tr.t, tr.x, tr.y, tr.heading, tr.pitch, law=law, source=tr.source)
+    res = F.check_poses(vehicle, terrain, tr.t, tr.x, tr.y, tr.heading, tr.pitch, law=law, source=tr.source)
     return res, _timed(res, tr.t, tr.pitch, terrain)
 
 
@@ -329,7 +330,7 @@ def _table(path: Path, vehicle: Vehicle, terrain: Terrain, pitch: float, law: st
         d = read_columns(path, ["t", "v", "radius"], ["pitch"])
         _time_order(src, d)
         th = d.get("pitch", pitch)
-        res = K.check_speed_radius(vehicle, terrain, d["t"], d["v"], d["radius"], th, law=law, source=src)
+        res = F.check_speed_radius(vehicle, terrain, d["t"], d["v"], d["radius"], th, law=law, source=src)
         return res, _timed(res, d["t"], th, terrain)
     if "t" in cols and "x" in cols and "y" in cols:
         d = read_columns(path, ["t", "x", "y"], ["heading", "pitch"])
@@ -338,7 +339,7 @@ def _table(path: Path, vehicle: Vehicle, terrain: Terrain, pitch: float, law: st
             _refuse_turns_without_heading(src, d["t"], d["x"], d["y"])
         th = d.get("pitch", pitch)
         x, y, heading, notes = _sampled_poses(src, d, vehicle, terrain)
-        res = K.check_poses(vehicle, terrain, d["t"], x, y, heading, th, law=law, source=src, notes=notes)
+        res = F.check_poses(vehicle, terrain, d["t"], x, y, heading, th, law=law, source=src, notes=notes)
         return res, _timed(res, d["t"], th, terrain)
     raise InputError(f"{src}: unknown columns ({', '.join(cols) or 'none'}); expected t,x,y[,heading], t,v,radius, or a log with cmd_v,cmd_radius")
 

@@ -611,9 +611,7 @@ def _image_cols_rows(bounds, ox, oy, yaw, res, full_h):
     return float(u.min()), float(rows.min()), float(u.max()), float(rows.max())
 
 
-def _elevation(path: Path, bounds) -> Any:
-    from .maps import ElevationGrid
-
+def _elevation(path: Path, bounds, grid: Callable[..., Any]) -> Any:
     rw = read_raster_window(path, bounds)
     if rw.values.shape[0] < 2 or rw.values.shape[1] < 2:
         raise InputError(f"{path}: fewer than 2 x 2 cells under bounds_m {list(bounds) if bounds else ''}")
@@ -623,7 +621,7 @@ def _elevation(path: Path, bounds) -> Any:
         raise InputError(f"{path}: no height (nodata) at x = {rw.x0 + (i + 0.5) * rw.res_m:g} m, y = {rw.y0 + (j + 0.5) * rw.res_m:g} m "
                          "inside the planning area; fill it or make bounds_m smaller")
     # heights at the cell centres, as elevation.grid's nodes
-    return ElevationGrid(rw.x0 + 0.5 * rw.res_m, rw.y0 + 0.5 * rw.res_m, rw.res_m, z), rw
+    return grid(rw.x0 + 0.5 * rw.res_m, rw.y0 + 0.5 * rw.res_m, rw.res_m, z), rw
 
 
 def _grid_max_slope(g: Any) -> float:
@@ -638,10 +636,12 @@ def _grid_max_slope(g: Any) -> float:
     return math.atan(best)
 
 
-def with_world(data: Mapping[str, Any], path: Path, build: Callable[[Mapping[str, Any], Path], Any]) -> Any:
+def with_world(data: Mapping[str, Any], path: Path, build: Callable[[Mapping[str, Any], Path], Any], make_terrain: Callable[..., Any],
+               grid: Callable[..., Any], with_max_slope: Callable[[Any], Any]) -> Any:
     """Build a map whose TOML names an occupancy map, an elevation raster and/or a terrain raster.
 
-    ``build`` (``maps.map_from_dict``) makes the rest; this adds the rasters.
+    ``build`` (``maps.map_from_dict``) makes the rest; this adds the rasters. The map's own
+    pieces come from ``maps`` as arguments (this module imports nothing of it: no cycle).
 
     Parameters
     ----------
@@ -650,13 +650,17 @@ def with_world(data: Mapping[str, Any], path: Path, build: Callable[[Mapping[str
         The map file.
     build : callable
         ``build(data, path)`` -> TerrainMap for the TOML without the world keys.
+    make_terrain : callable
+        ``make_terrain(path, name, table, vehicle)`` -> Terrain of a legend entry (``maps._terrain``).
+    grid : callable
+        ``grid(origin_x, origin_y, spacing_m, z_m)`` -> the map's elevation grid (``maps.ElevationGrid``).
+    with_max_slope : callable
+        The map with its steepest grade sampled (``maps._with_max_slope``).
 
     Returns
     -------
     TerrainMap
     """
-    from .maps import _terrain
-
     rest = {k: v for k, v in data.items() if k not in WORLD_KEYS and not (k == "elevation" and isinstance(v, str))}
     bounds = tuple(data["bounds_m"]) if isinstance(data.get("bounds_m"), list) and len(data["bounds_m"]) == 4 else None
     if bounds is not None and not all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in bounds):
@@ -676,7 +680,7 @@ def with_world(data: Mapping[str, Any], path: Path, build: Callable[[Mapping[str
         ep = Path(data["elevation"])
         if not ep.exists():
             raise InputError(f"{path}: elevation {ep}: no such file")
-        elev, rw = _elevation(ep, bounds)
+        elev, rw = _elevation(ep, bounds, grid)
         if bounds is None:
             bounds = (rw.x0, rw.y0, rw.x0 + rw.res_m * rw.values.shape[1], rw.y0 + rw.res_m * rw.values.shape[0])
     if bounds is None and "terrain_raster" in data:
@@ -696,14 +700,12 @@ def with_world(data: Mapping[str, Any], path: Path, build: Callable[[Mapping[str
         if crs != m.crs:
             changes["crs"] = crs
     if "terrain_raster" in data or "terrain_legend" in data:
-        changes.update(_terrain_raster(data, path, m, _terrain))
+        changes.update(_terrain_raster(data, path, m, make_terrain))
     if not changes:
         return m
     m2 = replace(m, **changes)
     if elev is not None:
-        from .maps import _with_max_slope
-
-        m2 = _with_max_slope(m2)
+        m2 = with_max_slope(m2)
         m2 = replace(m2, max_slope=max(m2.max_slope, min(_grid_max_slope(elev) + 1e-4, math.pi / 2 - 1e-3)))
     return m2
 

@@ -21,7 +21,7 @@ values of its inputs::
     seed = 1
 
 Each task is one library call (``planner.plan.solve``, ``planner.profile.solve_profile``,
-``planner.check.check_arc``, ``model.logfit.fit_logs``, ``model.compare.compare_log``) made
+``model.feasibility.check_arc``, ``model.logfit.fit_logs``, ``model.compare.compare_log``) made
 by :func:`run_task` from plain inputs, so a worker on any machine with skidsteer installed
 can run it. Its key is a hash of its inputs and of the bytes of every file it reads (a
 changed log or map makes a new task); its record is written atomically to
@@ -56,6 +56,7 @@ from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 import numpy as np
 
 from skidsteer.model import params as P
+from skidsteer.model import params_file as PF
 from skidsteer.model.errors import InputError
 from skidsteer.planner.maps import map_with_values  # re-exported: a fit's values applied to a map
 
@@ -355,7 +356,7 @@ def _check_names(spec: SweepSpec) -> None:
         for v in values("vehicle") or ["pioneer3at"]:
             P.terrain(t, vehicle=P.vehicle(v))
     for pf in values("params"):
-        P.load_params_file(pf)
+        PF.load_params_file(pf)
     if values("planner"):
         from skidsteer.planner.ompl_adapter import planner_key
 
@@ -611,7 +612,7 @@ def sample_parameters(path: str | Path, n: int, seed: int) -> tuple[list[str], d
         ``(names, nominal, samples, how)``: the sampled parameters, their file values, one
         dict of values per sample, and a sentence saying how they were drawn.
     """
-    params = P.load_params_file(path)
+    params = PF.load_params_file(path)
     names = sorted(k for k, p in params.items() if p.stderr is not None and float(p.stderr) > 0 and math.isfinite(float(p.stderr)))
     nominal = {k: float(p.value) for k, p in params.items()}
     if not names:
@@ -657,9 +658,9 @@ def _plan_model(inp: Mapping[str, Any]) -> tuple[Any, P.Vehicle]:
     veh = P.vehicle(inp.get("vehicle") or tmap.vehicle_name)
     vals = inp.get("values")
     if vals is None and inp.get("params"):
-        vals = {k: p.value for k, p in P.load_params_file(inp["params"]).items()}
+        vals = {k: p.value for k, p in PF.load_params_file(inp["params"]).items()}
     if vals:
-        terr = inp.get("params_terrain") or (P.params_file_terrain(inp["params"]) if inp.get("params") else None)
+        terr = inp.get("params_terrain") or (PF.params_file_terrain(inp["params"]) if inp.get("params") else None)
         tmap, veh = map_with_values(tmap, veh, vals, terr)
     return tmap, veh
 
@@ -703,11 +704,11 @@ def _run_route_profile(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dic
 
 def _model(inp: Mapping[str, Any]) -> tuple[P.Vehicle, P.Terrain]:
     v = P.vehicle(inp.get("vehicle") or "pioneer3at")
-    return P.apply_params_file(v, P.terrain(inp.get("terrain") or "vinyl", vehicle=v), inp.get("params"))
+    return PF.apply_params_file(v, P.terrain(inp.get("terrain") or "vinyl", vehicle=v), inp.get("params"))
 
 
 def _run_check(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dict[str, Any], dict[str, Any]]:
-    from skidsteer.planner.check import check_arc
+    from skidsteer.model.feasibility import check_arc
 
     v, t = _model(inp)
     res = check_arc(v, t, inp["speed"], inp["radius"], pitch=inp.get("pitch", 0.0), law=inp.get("friction", "exponential"))
@@ -733,11 +734,12 @@ def _log_model(inp: Mapping[str, Any], first_log: str) -> tuple[P.Vehicle, P.Ter
     meta = _log_meta(first_log)
     v = P.vehicle(inp.get("vehicle") or meta.get("vehicle") or "pioneer3at")
     t = P.terrain(inp.get("terrain") or meta.get("terrain") or "vinyl", vehicle=v)
-    return P.apply_params_file(v, t, inp.get("params"))
+    return PF.apply_params_file(v, t, inp.get("params"))
 
 
 def _run_fit(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dict[str, Any], dict[str, Any]]:
-    from skidsteer.model.logfit import DEFAULT_FREE, effects_from_names, fit_logs, split_holdout
+    from skidsteer.model.logfit import effects_from_names, fit_logs, split_holdout
+    from skidsteer.model.params import DEFAULT_FREE
     from skidsteer.model.logs import read_log
 
     files = list(inp["logs"])
@@ -760,7 +762,8 @@ def _run_fit(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dict[str, Any
 
 def _run_compare(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dict[str, Any], dict[str, Any]]:
     from skidsteer.model.compare import compare_log
-    from skidsteer.model.logfit import effects_from_names, read_params_effects
+    from skidsteer.model.logfit import effects_from_names
+    from skidsteer.model.params_file import read_params_effects
     from skidsteer.model.logs import read_log
 
     v, t = _log_model(inp, inp["log"])

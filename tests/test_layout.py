@@ -99,3 +99,97 @@ def test_the_checks_above_can_fail(tmp_path):
     fake = ROOT / "skidsteer" / "sub" / "x.py"
     mods = _imports(ast.parse(src.read_text()), fake)
     assert ("skidsteer.commands", ["compare"]) in mods
+
+
+PACKAGES = {"model": "skidsteer.model", "planner": "skidsteer.planner", "scenarios": "skidsteer.scenarios", "skidsteer": "skidsteer"}
+
+
+def _module_name(path: Path) -> str:
+    rel = path.relative_to(ROOT)
+    parts = [PACKAGES[rel.parts[0]], *rel.parts[1:-1]]
+    if rel.name != "__init__.py":
+        parts.append(rel.stem)
+    return ".".join(parts)
+
+
+def _import_graph() -> dict[str, set[str]]:
+    """Module -> the project's modules it imports, anywhere in it (inside functions too).
+
+    ``from pkg import name`` imports ``pkg`` and, where ``pkg.name`` is a module, that module;
+    ``import a.b.c`` imports ``a``, ``a.b`` and ``a.b.c``.
+    """
+    paths = _modules(*PACKAGES)
+    names = {_module_name(p) for p in paths}
+    graph: dict[str, set[str]] = {}
+    for p in paths:
+        me = _module_name(p)
+        deps: set[str] = set()
+        for mod, imported in _imports(_tree(p), p):
+            parts = mod.split(".")
+            deps |= {".".join(parts[:k]) for k in range(1, len(parts) + 1)}
+            deps |= {f"{mod}.{n}" for n in imported}
+        graph[me] = {d for d in deps if d in names and d != me and not me.startswith(d + ".")}
+    return graph
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan, iterative)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on: set[str] = set()
+    out: list[list[str]] = []
+    for root in sorted(graph):
+        if root in index:
+            continue
+        work = [(root, iter(sorted(graph[root])))]
+        index[root] = low[root] = len(index)
+        stack.append(root)
+        on.add(root)
+        while work:
+            v, it = work[-1]
+            w = next(it, None)
+            if w is None:
+                work.pop()
+                if work:
+                    low[work[-1][0]] = min(low[work[-1][0]], low[v])
+                if low[v] == index[v]:
+                    comp = []
+                    while True:
+                        x = stack.pop()
+                        on.discard(x)
+                        comp.append(x)
+                        if x == v:
+                            break
+                    if len(comp) > 1:
+                        out.append(sorted(comp))
+            elif w not in index:
+                index[w] = low[w] = len(index)
+                stack.append(w)
+                on.add(w)
+                work.append((w, iter(sorted(graph.get(w, ())))))
+            elif w in on:
+                low[v] = min(low[v], index[w])
+    return out
+
+
+# The one cycle left: the planner's route modules (a plan's Route and its Segment, a path file
+# read as a route, the scenario route that profiles and checks itself). Breaking it moves code
+# between those modules (issue 26's layout work); until then it may only shrink.
+KNOWN_CYCLE = frozenset(f"skidsteer.planner.{m}" for m in ("assessment", "check", "paths", "plan", "profile", "route", "route_export",
+                                                              "route_files", "trajectory_files"))
+
+
+def test_no_import_cycles():
+    """No two modules of the project import each other, directly or through others, counting
+    the imports inside functions (which hide a cycle from the interpreter, not from a reader);
+    the planner's route modules, one known cycle, may only lose members."""
+    cycles = [c for c in _cycles(_import_graph()) if not set(c) <= KNOWN_CYCLE]
+    assert not cycles, "import cycles:\n" + "\n".join(" <-> ".join(c) for c in cycles)
+
+
+def test_the_cycle_finder_finds_cycles():
+    g = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}, "e": {"e"}, "f": {"g"}, "g": {"f"}}
+    assert sorted(_cycles(g)) == [["a", "b", "c"], ["f", "g"]]
+    graph = _import_graph()
+    assert "skidsteer.model.params" in graph["skidsteer.model.params_file"]  # a function-level import is seen too

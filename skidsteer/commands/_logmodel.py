@@ -8,7 +8,8 @@ from typing import Any
 
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
-from skidsteer.model.logfit import effects_from_names, read_params_effects
+from skidsteer.model.logfit import effects_from_names
+from skidsteer.model.params_file import read_params_effects
 from skidsteer.model.log_models import log_models, read_log_models
 from skidsteer.model.logs import MeasurementLog
 from skidsteer.model.predict import V_STILL
@@ -49,7 +50,7 @@ def models_for(args: argparse.Namespace, log_meta: dict[str, str], where: str) -
     args : argparse.Namespace
         The parsed flags.
     log_meta : dict of str to str
-        The log's metadata (``model.logs.any_log_meta``).
+        The log's metadata (``model.bags.any_log_meta``).
     where : str
         The log, named in errors.
 

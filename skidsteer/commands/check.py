@@ -59,7 +59,7 @@ def _fmt_violation(v: Mapping[str, Any], time_axis: bool) -> str:
 
 
 def _arc(args: argparse.Namespace, vehicle: P.Vehicle, terrain: P.Terrain) -> tuple[dict, str]:
-    from skidsteer.planner import check as K
+    from skidsteer.model import feasibility as K
 
     if args.speed is None or args.radius is None:
         raise InputError("a constant-arc check needs both --speed and --radius")

@@ -7,7 +7,7 @@ import argparse
 
 from skidsteer.model.bags import convert_bag
 
-from skidsteer.model.logs import require_mapping
+from skidsteer.model.bags import require_mapping
 
 from ._common import Progress, add_mapping_argument, emit
 

@@ -55,7 +55,8 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
     """
-    from skidsteer.model.logfit import effects_from_names, read_params_effects
+    from skidsteer.model.logfit import effects_from_names
+    from skidsteer.model.params_file import read_params_effects
     from skidsteer.model.simulate import Noise
     from skidsteer.model.uncertainty import read_uncertainty
 

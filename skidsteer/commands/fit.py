@@ -15,10 +15,13 @@ from typing import Any
 
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
-from skidsteer.model.logfit import DEFAULT_FREE, LogFitResult, fit_logs, split_holdout, write_params_file
+from skidsteer.model.logfit import LogFitResult, fit_logs, split_holdout
+from skidsteer.model.params import DEFAULT_FREE
+from skidsteer.model.params_file import write_params_file
 
 from skidsteer.log_figures import plot_comparison
-from skidsteer.model.logs import any_log_meta, read_any_log, require_terrain_column
+from skidsteer.model.bags import any_log_meta, read_any_log
+from skidsteer.model.logs import require_terrain_column
 from skidsteer.model.signals import require_window_fits
 
 from ._common import Progress, emit, fmt, out_dir, say, use_agg

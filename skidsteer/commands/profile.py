@@ -116,9 +116,9 @@ def run(args: argparse.Namespace) -> int:
     check_nodes(args.nodes)
     found = route_from_args(args)
     if found is not None:  # a plan or a scenario: drive the route as planned, stopping at its turns in place
-        from skidsteer.model import params as P
+        from skidsteer.model.params_file import params_file_terrain
 
-        cal = P.params_file_terrain(args.params) if args.params else None
+        cal = params_file_terrain(args.params) if args.params else None
         res = pr.profile_route(found.route, found.vehicle, tmap=found.tmap, objective=args.objective, terrains=found.terrains,
                                settings=route_settings(args, found.terrains.get(cal) if cal else None), deadline_s=args.deadline,
                                with_min_time=True, transition_m=args.transition)

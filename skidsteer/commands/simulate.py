@@ -7,6 +7,7 @@ import argparse
 from pathlib import Path
 
 from skidsteer.model import params as P
+from skidsteer.model import params_file as PF
 from skidsteer.model.effects import candidates, parse_effect_specs
 from skidsteer.model.errors import InputError
 from skidsteer.model.programs import available_programs, program
@@ -68,7 +69,7 @@ def _scenario(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain, Ground | 
     for n in vnotes + tnotes:
         say("simulate")(f"note: {n}")
     veh = P.vehicle(vname)
-    vehicle, terrain = P.apply_params_file(veh, P.terrain(tname, vehicle=veh), args.params)
+    vehicle, terrain = PF.apply_params_file(veh, P.terrain(tname, vehicle=veh), args.params)
     if not calibrated:
         terrain = P.terrain(tname, vehicle=veh)
     return vehicle, terrain, sc.ground, sc.controller

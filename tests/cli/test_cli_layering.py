@@ -59,15 +59,15 @@ def test_no_command_imports_a_private_name_of_another_command():
 def test_one_log_metadata_reader_and_one_jsonable(monkeypatch, tmp_path):
     import skidsteer.sweep as S
     from skidsteer.commands import _common, fit
-    from skidsteer.model import log_models, logs, reporting
+    from skidsteer.model import bags, log_models, logs, reporting
 
-    assert S._log_meta is logs.read_log_meta
-    assert fit.any_log_meta is logs.any_log_meta and log_models.any_log_meta is logs.any_log_meta
+    assert S._log_meta is logs.read_log_meta and bags.read_log_meta is logs.read_log_meta
+    assert fit.any_log_meta is bags.any_log_meta and log_models.any_log_meta is bags.any_log_meta
     seen = []
-    monkeypatch.setattr(logs, "read_log_meta", lambda p: seen.append(p) or {"vehicle": "v"})
+    monkeypatch.setattr(bags, "read_log_meta", lambda p: seen.append(p) or {"vehicle": "v"})
     f = tmp_path / "a.csv"
     f.write_text("# vehicle: v\nt\n0\n")
-    assert logs.any_log_meta(f) == {"vehicle": "v"} and seen == [f]  # a CSV's metadata: the one reader
+    assert bags.any_log_meta(f) == {"vehicle": "v"} and seen == [f]  # a CSV's metadata: the one reader
     assert S._jsonable is reporting.jsonable and _common.jsonable is reporting.jsonable
     from skidsteer.commands import compare
 

@@ -10,7 +10,8 @@ import pytest
 
 from skidsteer.model.predict import one_step
 from skidsteer.model.compare import channel_metrics
-from skidsteer.model.diagnose import diagnose, noise_level, prepare_logs
+from skidsteer.model.diagnose import diagnose, prepare_logs
+from skidsteer.model.signals import noise_level
 from skidsteer.model.effects import library
 from skidsteer.model.logs import read_log
 

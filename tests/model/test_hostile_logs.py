@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from skidsteer.model import params as P
+from skidsteer.model import params_file as PF
 from skidsteer.model.errors import InputError
 from skidsteer.model.logs import motoring_samples, read_log, require_terrain_column, write_log
 from skidsteer.model.signals import DerivativeFilter, require_window_fits, smooth_derivative
@@ -191,7 +192,7 @@ def test_wide_window_that_fits_is_exact_and_chunked():
 # --- TOML and parameter files --------------------------------------------------------
 
 
-@pytest.mark.parametrize("loader", [P.load_vehicle, P.load_terrain, P.load_params_file])
+@pytest.mark.parametrize("loader", [P.load_vehicle, P.load_terrain, PF.load_params_file])
 @pytest.mark.parametrize("content", [bytes(range(256)), b"a = [1,\n", "\ufeffr = 1\n".encode("utf-16")])
 def test_binary_or_malformed_toml_is_an_input_error(tmp_path, loader, content):
     f = tmp_path / "x.toml"
@@ -223,8 +224,8 @@ def test_params_file_of_another_vehicle_is_refused(tmp_path):
     f = tmp_path / "husky.toml"
     f.write_text('[fit]\nvehicle = "husky-a200"\nterrain = "ice"\n\n[parameters]\nmu = { value = 0.1, unit = "1" }\n')
     with pytest.raises(InputError, match="fitted on vehicle 'husky-a200'"):
-        P.apply_params_file(P.vehicle("pioneer3at"), P.terrain("vinyl"), f)
-    v, t = P.apply_params_file(P.vehicle("husky-a200"), P.terrain("ice", vehicle="husky-a200"), f)
+        PF.apply_params_file(P.vehicle("pioneer3at"), P.terrain("vinyl"), f)
+    v, t = PF.apply_params_file(P.vehicle("husky-a200"), P.terrain("ice", vehicle="husky-a200"), f)
     assert t.mu == 0.1
 
 

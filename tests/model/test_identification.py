@@ -12,11 +12,13 @@ import numpy as np
 import pytest
 
 from skidsteer.model import params as P
+from skidsteer.model import params_file as PF
 from skidsteer.model.compare import compare_log
 from skidsteer.model.diagnose import diagnose
 from skidsteer.model.effects import library
 from skidsteer.model.fitting import fit
-from skidsteer.model.logfit import FIT_BOUNDS, fit_logs, write_params_file
+from skidsteer.model.logfit import FIT_BOUNDS, fit_logs
+from skidsteer.model.params_file import write_params_file
 from skidsteer.model.logs import read_log
 from skidsteer.model.uncertainty import MAX_HALF_WIDTH_PCT, NoiseModel, interval_from_parts, read_uncertainty
 from skidsteer.planner.assessment import Trajectory, assess_trajectory
@@ -64,7 +66,7 @@ def test_an_unidentified_calibration_reports_no_interval_and_says_what_to_do(str
     unc = read_uncertainty(path)
     assert set(unc.not_identified) == {"c_rr", "i_0l", "i_0r"}
     lib = library()
-    veh, ter = P.apply_params_file(*pioneer, str(path))
+    veh, ter = PF.apply_params_file(*pioneer, str(path))
     c = compare_log(other, veh, ter, [lib["side-no-load-current"]], {k: res.values[k] for k in ("i_0l", "i_0r")}, rollout=False,
                     uncertainty=unc)
     ci = c.charge_interval

@@ -10,9 +10,11 @@ import numpy as np
 import pytest
 
 from skidsteer.model import params as P
+from skidsteer.model import params_file as PF
 from skidsteer.model.compare import compare_log
 from skidsteer.model.errors import InputError
-from skidsteer.model.logfit import fit_logs, fit_parameters, params_file_text, read_params_effects, split_holdout, write_params_file
+from skidsteer.model.logfit import fit_logs, fit_parameters, split_holdout
+from skidsteer.model.params_file import params_file_text, read_params_effects, write_params_file
 from skidsteer.model.logs import read_log, write_log
 from skidsteer.model.programs import random_program
 from skidsteer.model.simulate import simulate
@@ -103,7 +105,7 @@ def test_params_file_round_trip_through_load_params_file(sim_logs, tmp_path):
     start = replace(T, mu=0.35)
     res = fit_logs(sim_logs[:1], V, start, ["mu", "off_i"], [_Offset()], max_nfev=40)
     path = write_params_file(tmp_path / "cal.toml", res, train_files=[sim_logs[0].path])
-    loaded = P.load_params_file(path)
+    loaded = PF.load_params_file(path)
     assert set(loaded) == {"mu"}
     assert loaded["mu"].value == pytest.approx(res.fit.values["mu"], rel=1e-15)
     assert loaded["mu"].stderr == pytest.approx(res.fit.params["mu"].stderr, rel=1e-15)
@@ -113,7 +115,7 @@ def test_params_file_round_trip_through_load_params_file(sim_logs, tmp_path):
     names, vals = read_params_effects(path, [_Offset()])
     assert names == ["offset"] and vals["off_i"] == pytest.approx(res.fit.values["off_i"], rel=1e-15)
     # the calibrated model, applied through the file, gives the fit's own score back
-    v2, t2 = P.apply_params_file(V, T, path)
+    v2, t2 = PF.apply_params_file(V, T, path)
     c = compare_log(sim_logs[0], v2, t2, [_Offset()], vals, rollout=False)
     assert c.channels["i_l"].fit_pct == pytest.approx(res.train[0].channels["i_l"].fit_pct, abs=1e-9)
     assert "# Training logs:" in params_file_text(res, train_files=["x.csv"])

@@ -3,6 +3,7 @@ import math
 import pytest
 
 from skidsteer.model import params as P
+from skidsteer.model import params_file as PF
 from skidsteer.model.chapter import calibrate
 from skidsteer.model.errors import InputError
 
@@ -88,11 +89,11 @@ def test_unknown_names():
 
 def test_params_file_round_trip(tmp_path, p3at, vinyl):
     f = _write(tmp_path, '[parameters]\nmu = { value = 0.5, unit = "1", stderr = 0.01 }\nK = 0.004\n', "p.toml")
-    v, t = P.apply_params_file(p3at, vinyl, f)
+    v, t = PF.apply_params_file(p3at, vinyl, f)
     assert (t.mu, t.K, v.m) == (0.5, 0.004, p3at.m)
     f = _write(tmp_path, "[parameters]\nzeta = 1\n", "q.toml")
     with pytest.raises(InputError, match="unknown parameter 'zeta'"):
-        P.apply_params_file(p3at, vinyl, f)
+        PF.apply_params_file(p3at, vinyl, f)
     assert math.isinf(P.Vehicle(name="x", **{**BASE}).U_max)
 
 

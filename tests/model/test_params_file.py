@@ -1,6 +1,6 @@
 """The parameter file's one module: hostile strings survive the round trip (tomli-w writes
-them), the layout users and other code read is the documented one, and the old import
-locations resolve to the single implementation."""
+them), the layout users and other code read is the documented one, and its functions live
+in that module only (no aliases under old import locations)."""
 
 from __future__ import annotations
 
@@ -128,13 +128,13 @@ def test_bad_entries_are_input_errors(tmp_path):
 
 @pytest.mark.parametrize("name", ["params_file_table", "load_params_file", "params_file_terrain", "params_file_vehicle",
                                   "require_params_vehicle", "apply_params_file"])
-def test_old_names_in_params_are_the_one_implementation(name):
-    assert getattr(params, name) is getattr(params_file, name)
+def test_moved_names_are_not_aliased_in_params(name):
+    assert callable(getattr(params_file, name)) and not hasattr(params, name)
 
 
 @pytest.mark.parametrize("name", ["params_file_text", "write_params_file", "read_params_effects"])
-def test_old_names_in_logfit_are_the_one_implementation(name):
-    assert getattr(logfit, name) is getattr(params_file, name)
+def test_moved_names_are_not_aliased_in_logfit(name):
+    assert callable(getattr(params_file, name)) and not hasattr(logfit, name)
 
 
 def test_old_private_toml_writers_are_gone():
@@ -142,7 +142,7 @@ def test_old_private_toml_writers_are_gone():
 
 
 def test_default_free_is_one_tuple():
-    assert logfit.DEFAULT_FREE is params.DEFAULT_FREE == ("mu", "K", "c_rr")
+    assert params.DEFAULT_FREE == ("mu", "K", "c_rr") and not hasattr(logfit, "DEFAULT_FREE")
     assert logfit.fit_logs.__defaults__[0] is params.DEFAULT_FREE
 
 

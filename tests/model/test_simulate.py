@@ -106,9 +106,8 @@ def test_status_and_the_writer_names(fig18):
     from skidsteer.model.status import SimStatus
 
     assert fig18.status is SimStatus.OK and fig18.status == "ok" and fig18.summary()["status"] == "ok"
-    # the old name of the simulated-log writer is the same function
-    with pytest.warns(DeprecationWarning, match="write_simulated_log"):
-        assert S.write_log is S.write_simulated_log  # the former name, for users' scripts
+    # the simulated-log writer has one name (the old ``write_log`` is gone, no shim)
+    assert callable(S.write_simulated_log) and not hasattr(S, "write_log")
 
 
 def test_rest_on_a_gentle_grade_holds_by_static_friction(pioneer):

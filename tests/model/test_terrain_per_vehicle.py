@@ -17,7 +17,7 @@ import pytest
 from skidsteer.cli import main
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
-from skidsteer.planner.check import check_arc
+from skidsteer.model.feasibility import check_arc
 
 ROOT = Path(__file__).resolve().parents[2]
 TERRAINS = sorted(p.stem for p in (ROOT / "scenarios" / "terrains").glob("*.toml"))

@@ -19,7 +19,8 @@ import pytest
 from skidsteer.model.predict import one_step, prepare
 from skidsteer.model.compare import compare_log, log_coverage
 from skidsteer.model.coverage import Region, coverage, features, read_region, region_of, route_coverage
-from skidsteer.model.logfit import fit_logs, params_file_text
+from skidsteer.model.logfit import fit_logs
+from skidsteer.model.params_file import params_file_text
 from skidsteer.model.logs import read_log
 from skidsteer.model.uncertainty import energy_interval, long_run_variance, read_uncertainty
 
@@ -225,13 +226,15 @@ def test_point_turn_heavy_husky_run_is_flagged_outside_and_widened():
     interval is wider with the region than without it (it never pretends the calibration
     saw them)."""
     from skidsteer.model import params as P
+    from skidsteer.model import params_file as PF
     from skidsteer.model.kinematics import commanded_radius
-    from skidsteer.model.logfit import effects_from_names, read_params_effects
+    from skidsteer.model.logfit import effects_from_names
+    from skidsteer.model.params_file import read_params_effects
     from skidsteer.model.uncertainty import NoiseModel, Uncertainty
 
     pf = Path(__file__).resolve().parents[2] / "docs" / "measurements" / "husky_asphalt.toml"
     v0 = P.vehicle("husky-a200")
-    vals = {k: p.value for k, p in P.load_params_file(pf).items()}
+    vals = {k: p.value for k, p in PF.load_params_file(pf).items()}
     names, ev = read_params_effects(pf)
     eff = effects_from_names(names)
     v, t = P.with_values(v0, P.terrain("asphalt", vehicle=v0), {k: x for k, x in vals.items() if k in P.PARAMETER_SPEC})

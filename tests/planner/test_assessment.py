@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from skidsteer.model import params as P
+from skidsteer.model import params_file as PF
 from skidsteer.model.uncertainty import energy_interval, read_uncertainty
 from skidsteer.planner.assessment import Trajectory, assess_trajectory, distinct_samples
 
@@ -37,7 +38,7 @@ def fits(simulated_log, tmp_path_factory):
 
 
 def _model(params: Path):
-    return P.apply_params_file(P.vehicle("pioneer3at"), P.terrain("vinyl"), str(params))
+    return PF.apply_params_file(P.vehicle("pioneer3at"), P.terrain("vinyl"), str(params))
 
 
 def _cruise(vehicle, terrain, v: float = 0.6, T: float = 20.0) -> Trajectory:
@@ -146,7 +147,7 @@ def test_a_no_load_current_adds_its_power_to_the_route_energy(fits, tmp_path):
     route's energy grows by sum over motors of i_0 (U + R_e i) + R_e i_0^2 (with U, i of
     the chapter's exact evaluation), and the interval is about that energy; a report of
     the drive (motoring-only-current) adds nothing."""
-    from skidsteer.planner.check import evaluate_wheel_trajectory
+    from skidsteer.model.feasibility import evaluate_wheel_trajectory
 
     v, t = _model(fits["mixed"])
     tr = _cruise(v, t, T=20.0)

@@ -100,10 +100,10 @@ def test_a_mild_map_keeps_its_whole_grade_range():
 def test_the_steepest_drivable_grade_matches_the_exact_model():
     """Within the traction limit, the motor limits decide: a drive whose current is limited
     to 2 A can neither climb nor brake down the map's steepest grade, and its table stops
-    where the exact steady model (planner.check) says no speed is feasible on the straight
+    where the exact steady model (model.feasibility) says no speed is feasible on the straight
     up or down, and reaches the grades it can drive."""
     from skidsteer.model import params as P
-    from skidsteer.planner import check as K
+    from skidsteer.model import feasibility as K
     from skidsteer.planner.arcs import ArcModel
     from skidsteer.planner.local import EdgeTables
     from skidsteer.planner.maps import load_map

@@ -12,6 +12,7 @@ import pytest
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
 from skidsteer.model.steady import steady_state
+from skidsteer.model import feasibility as F
 from skidsteer.planner import check as K
 
 VEH = P.vehicle("pioneer3at")
@@ -19,7 +20,7 @@ TER = P.terrain("vinyl")
 
 
 def test_chapter_example_outer_motor_over_its_limit_while_total_is_below():
-    res = K.check_arc(VEH, TER, 0.7, 1.2)
+    res = F.check_arc(VEH, TER, 0.7, 1.2)
     assert not res.feasible
     power = [v for v in res.violations if v.quantity == "power"]
     assert len(power) == 1
@@ -29,14 +30,14 @@ def test_chapter_example_outer_motor_over_its_limit_while_total_is_below():
     assert res.state["P_total"] < VEH.total_power_limit  # the total alone would pass
     vmax = res.max_feasible_speed_mps
     assert vmax is not None and vmax < 0.7
-    assert K.check_arc(VEH, TER, 0.999 * vmax, 1.2).feasible
-    assert not K.check_arc(VEH, TER, 1.001 * vmax, 1.2).feasible
+    assert F.check_arc(VEH, TER, 0.999 * vmax, 1.2).feasible
+    assert not F.check_arc(VEH, TER, 1.001 * vmax, 1.2).feasible
 
 
 def test_max_speed_agrees_with_brute_force_on_the_model():
     # independent: a fine speed sweep through steady_state + limits, no closed form
     for radius in (0.3, 1.2, 5.0, math.inf, -0.8):
-        vmax = K.arc_speed_interval(VEH, TER, radius).hi
+        vmax = F.arc_speed_interval(VEH, TER, radius).hi
         speeds = np.linspace(0.001, 1.2, 4000)
         st = steady_state(VEH, TER, speeds, radius)
         ok = np.array([not st.violations(k) for k in range(speeds.size)])
@@ -45,19 +46,19 @@ def test_max_speed_agrees_with_brute_force_on_the_model():
 
 
 def test_min_radius_is_the_feasibility_boundary():
-    res = K.check_arc(VEH, TER, 0.7, 1.2)
+    res = F.check_arc(VEH, TER, 0.7, 1.2)
     rmin = res.min_feasible_radius_m
     assert rmin is not None and rmin > 1.2
-    assert K.check_arc(VEH, TER, 0.7, 1.001 * rmin).feasible
-    assert not K.check_arc(VEH, TER, 0.7, 0.999 * rmin).feasible
+    assert F.check_arc(VEH, TER, 0.7, 1.001 * rmin).feasible
+    assert not F.check_arc(VEH, TER, 0.7, 0.999 * rmin).feasible
     # and at the highest feasible speed for 1.2 m, 1.2 m is (just) the smallest radius
     vmax = res.max_feasible_speed_mps
-    r2 = K.check_arc(VEH, TER, vmax * (1 - 1e-6), 1.2).min_feasible_radius_m
+    r2 = F.check_arc(VEH, TER, vmax * (1 - 1e-6), 1.2).min_feasible_radius_m
     assert r2 == pytest.approx(1.2, rel=1e-3)
 
 
 def test_mirror_turn_swaps_the_motors():
-    a, b = K.check_arc(VEH, TER, 0.7, 1.2), K.check_arc(VEH, TER, 0.7, -1.2)
+    a, b = F.check_arc(VEH, TER, 0.7, 1.2), F.check_arc(VEH, TER, 0.7, -1.2)
     assert [v.motor for v in b.violations] == ["left" for _ in a.violations]
     assert b.max_feasible_speed_mps == pytest.approx(a.max_feasible_speed_mps, rel=1e-12)
     assert b.min_feasible_radius_m == pytest.approx(a.min_feasible_radius_m, rel=1e-5)
@@ -65,7 +66,7 @@ def test_mirror_turn_swaps_the_motors():
 
 def test_a_current_limit_makes_tight_arcs_infeasible_at_any_speed():
     weak = dataclasses.replace(VEH, i_max=3.0)
-    res = K.check_arc(weak, TER, 0.05, 0.3)
+    res = F.check_arc(weak, TER, 0.05, 0.3)
     assert not res.feasible and res.max_feasible_speed_mps is None
     assert any(v.quantity == "current" for v in res.violations)
     # at zero speed the current is the same: the resistance torque depends on the radius only
@@ -75,7 +76,7 @@ def test_a_current_limit_makes_tight_arcs_infeasible_at_any_speed():
 
 def test_steady_trajectory_reproduces_the_steady_state():
     t = np.linspace(0.0, 4.0, 9)
-    res = K.check_speed_radius(VEH, TER, t, np.full(9, 0.7), np.full(9, 1.2))
+    res = F.check_speed_radius(VEH, TER, t, np.full(9, 0.7), np.full(9, 1.2))
     st = steady_state(VEH, TER, 0.7, 1.2)
     assert np.allclose(res.right.P, st.right.P[0], rtol=1e-12)
     assert not res.feasible and {(v.motor, v.quantity) for v in res.violations} >= {("right", "power")}
@@ -84,8 +85,8 @@ def test_steady_trajectory_reproduces_the_steady_state():
 
 def test_acceleration_adds_inertial_torque():
     t = np.array([0.0, 1.0])
-    still = K.check_speed_radius(VEH, TER, t, [0.3, 0.3], [math.inf, math.inf])
-    accel = K.check_speed_radius(VEH, TER, t, [0.3, 0.6], [math.inf, math.inf])
+    still = F.check_speed_radius(VEH, TER, t, [0.3, 0.3], [math.inf, math.inf])
+    accel = F.check_speed_radius(VEH, TER, t, [0.3, 0.6], [math.inf, math.inf])
     # straight: tau = (m r^2/2) * domega per side ... by the mass matrix, M00 + M01 = m r^2 / 2
     dw = 0.3 / VEH.r
     assert accel.left.tau[0] - still.left.tau[0] == pytest.approx(VEH.m * VEH.r**2 / 2 * dw, rel=1e-12)
@@ -96,7 +97,7 @@ def test_circle_poses_give_the_commanded_radius_by_eq3():
     t = np.linspace(0, 10, 201)
     phi = v * t / R
     x, y, h = R * np.sin(phi), R * (1 - np.cos(phi)), phi
-    res = K.check_poses(VEH, TER, t, x, y, h)
+    res = F.check_poses(VEH, TER, t, x, y, h)
     st = steady_state(VEH, TER, v, R / TER.alpha)
     k = slice(40, -40)  # away from the spline ends
     assert np.allclose(res.left.omega[k], st.left.omega[0], rtol=1e-4)
@@ -105,11 +106,11 @@ def test_circle_poses_give_the_commanded_radius_by_eq3():
 
 def test_bad_trajectories():
     with pytest.raises(InputError, match="at least 2"):
-        K.check_speed_radius(VEH, TER, [0.0], [0.1], [1.0])
+        F.check_speed_radius(VEH, TER, [0.0], [0.1], [1.0])
     with pytest.raises(InputError, match="does not increase"):
-        K.check_speed_radius(VEH, TER, [0.0, 0.0], [0.1, 0.1], [1.0, 1.0])
+        F.check_speed_radius(VEH, TER, [0.0, 0.0], [0.1, 0.1], [1.0, 1.0])
     with pytest.raises(InputError, match="point turn"):
-        K.check_arc(VEH, TER, 0.3, 0.0)
+        F.check_arc(VEH, TER, 0.3, 0.0)
 
 
 def test_circle_as_poses_is_the_steady_arc_to_its_ends():
@@ -118,7 +119,7 @@ def test_circle_as_poses_is_the_steady_arc_to_its_ends():
     R, v = 1.2, 0.7
     t = np.arange(0.0, 10.0 + 1e-9, 0.1)
     phi = v * t / R
-    res = K.check_poses(VEH, TER, t, R * np.sin(phi), R * (1 - np.cos(phi)))
+    res = F.check_poses(VEH, TER, t, R * np.sin(phi), R * (1 - np.cos(phi)))
     st = steady_state(VEH, TER, v, R / TER.alpha)
     for got, want in ((res.right.P, st.right.P[0]), (res.left.P, st.left.P[0])):
         assert np.allclose(got, want, rtol=0.01, atol=0.01 * VEH.P_max)  # everywhere, ends included
@@ -129,8 +130,8 @@ def test_circle_as_poses_is_the_steady_arc_to_its_ends():
 
 
 def test_speed_radius_trajectory_equals_the_arc_and_is_checked_between_samples():
-    res = K.check_speed_radius(VEH, TER, [0.0, 2.0], [0.7, 0.7], [1.2, 1.2])
-    arc = K.check_arc(VEH, TER, 0.7, 1.2)
+    res = F.check_speed_radius(VEH, TER, [0.0, 2.0], [0.7, 0.7], [1.2, 1.2])
+    arc = F.check_arc(VEH, TER, 0.7, 1.2)
     assert np.allclose(res.right.P, arc.state["P_r"], rtol=1e-9)
     assert res.points > 100 and res.spacing_m <= 0.005
 
@@ -139,33 +140,35 @@ def test_speed_change_between_two_samples_is_evaluated_in_between():
     # straight to a tight turn between two samples: the wheel speeds are linear in time, the
     # commanded curvature (their ratio) is not, and the peak lies between the samples
     t = [0.0, 1.0]
-    coarse = K.check_speed_radius(VEH, TER, t, [0.6, 0.05], [math.inf, 0.25], spacing_m=None)
-    dense = K.check_speed_radius(VEH, TER, t, [0.6, 0.05], [math.inf, 0.25])
+    coarse = F.check_speed_radius(VEH, TER, t, [0.6, 0.05], [math.inf, 0.25], spacing_m=None)
+    dense = F.check_speed_radius(VEH, TER, t, [0.6, 0.05], [math.inf, 0.25])
     assert dense.points > coarse.points
     assert max(np.max(dense.left.P), np.max(dense.right.P)) >= max(np.max(coarse.left.P), np.max(coarse.right.P)) - 1e-9
 
 
 def test_absurd_pitch_is_an_input_error():
     with pytest.raises(InputError, match="pitch"):
-        K.check_arc(VEH, TER, 0.5, 1.0, pitch=10.0)
+        F.check_arc(VEH, TER, 0.5, 1.0, pitch=10.0)
 
 
-def test_planner_check_re_exports_the_model_level_checks():
-    """The model-level checks live once, in ``skidsteer.model.feasibility``; the planner's
-    module re-exports them (the same objects), so old imports keep working."""
-    from skidsteer.model import feasibility as F
+def test_the_model_level_checks_live_once():
+    """The model-level checks live once, in ``skidsteer.model.feasibility``: the planner's
+    module does not re-export them, the package ``skidsteer.planner`` exports those objects."""
+    import skidsteer.planner as SP
 
     for name in ("check_arc", "arc_speed_interval", "min_feasible_radius", "check_wheel_trajectory", "check_speed_radius",
                  "check_speed_curvature", "check_poses", "evaluate_wheel_trajectory", "path_wheel_accelerations",
                  "SpeedInterval", "ArcCheck", "TrajectoryCheck", "DENSE_SPACING_M"):
-        assert getattr(K, name) is getattr(F, name), name
-        assert name in K.__all__, name
+        assert callable(getattr(F, name)) or name == "DENSE_SPACING_M", name
+        assert name not in K.__all__, name
+        if name in SP.__all__:
+            assert getattr(SP, name) is getattr(F, name), name
 
 
 def test_check_results_carry_a_check_status():
     from skidsteer.model.status import CheckStatus
 
-    ok = K.check_arc(VEH, TER, 0.3, 2.0)
-    bad = K.check_arc(VEH, TER, 0.7, 0.05)
+    ok = F.check_arc(VEH, TER, 0.3, 2.0)
+    bad = F.check_arc(VEH, TER, 0.7, 0.05)
     assert ok.status is CheckStatus.FEASIBLE and ok.feasible
     assert bad.status is CheckStatus.INFEASIBLE and not bad.feasible
