@@ -15,7 +15,6 @@ evaluate many points.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -168,25 +167,6 @@ def sinc(xp: Backend, z: Any) -> Any:
     return xp.where(small, 1.0 - z * z / 6.0, xp.sin(zs) / zs)
 
 
-def sinc_minus_one(xp: Backend, z: Any) -> Any:
-    """``sin(z)/z - 1`` without cancellation for small z.
-
-    Parameters
-    ----------
-    xp : Backend
-    z : array_like or CasADi expression
-
-    Returns
-    -------
-    like ``z``
-    """
-    small = xp.fabs(z) < 1e-2
-    zs = xp.where(small, 1.0, z)
-    z2 = z * z
-    series = -z2 / 6.0 + z2 * z2 / 120.0 - z2 * z2 * z2 / 5040.0
-    return xp.where(small, series, xp.sin(zs) / zs - 1.0)
-
-
 def safe_div(xp: Backend, num: Any, den: Any, fill: float = 0.0) -> Any:
     """``num/den`` where ``den != 0``, else ``fill``; no division by zero is ever evaluated.
 
@@ -204,5 +184,3 @@ def safe_div(xp: Backend, num: Any, den: Any, fill: float = 0.0) -> Any:
     zero = den == 0
     return xp.where(zero, fill, num / xp.where(zero, 1.0, den))
 
-
-INF = math.inf

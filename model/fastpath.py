@@ -303,30 +303,6 @@ class FastModel:
         g, _ = gravity_torques(v, pitch)
         return ArcPower(motor_state(tl + g, wl, v), motor_state(tr + g, wr, v))
 
-    def friction_scalar(self, omega_l: float, omega_r: float) -> tuple[float, float]:
-        """Sliding-friction torques ``r F_f`` of one operating point at zero pitch, plain floats,
-        for per-step callers such as the closed-loop simulation.
-
-        Parameters
-        ----------
-        omega_l, omega_r : float
-            Wheel speeds [rad/s].
-
-        Returns
-        -------
-        tau_l, tau_r : float
-            [N m].
-        """
-        if omega_l == omega_r:  # straight motion (or rest): no sliding friction
-            return 0.0, 0.0
-        brk, cl, cr = self._py[:3]
-        th = math.atan2(omega_r, omega_l)
-        k = min(max(bisect_right(brk, th) - 1, 0), len(cl) - 1)
-        d = th - brk[k]
-        a0, a1, a2, a3 = cl[k]
-        b0, b1, b2, b3 = cr[k]
-        return ((a0 * d + a1) * d + a2) * d + a3, ((b0 * d + b1) * d + b2) * d + b3
-
     def patch_scalar(self, omega_l: float, omega_r: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """Friction torque per unit pressure of the four patches and its derivative with respect
         to the wheel-speed direction theta, plain floats. Zero for straight motion (no sliding).

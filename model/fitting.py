@@ -173,11 +173,6 @@ class FitResult:
                 f"(leave them out of --free, or give their value) or add manoeuvres that separate them "
                 f"(`skidsteer experiment` designs them)")
 
-    def aic(self) -> float:
-        """Akaike information criterion ``n log(rss/n) + 2 k`` for Gaussian residuals."""
-        n, k = self.n_data, self.n_free
-        return n * math.log(max(self.rss / max(n, 1), 1e-300)) + 2 * k
-
     def to_dict(self) -> dict[str, Any]:
         """The result as a JSON-ready dict (``status`` as its string)."""
         return {

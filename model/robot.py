@@ -23,7 +23,7 @@ flat), so ``grade_k = 1`` is the chapter's grade and ``grade_k != 1`` scales it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
@@ -327,19 +327,6 @@ class RobotModel:
     def reporting_effects(self) -> tuple[Any, ...]:
         """The effects that change only what the drive reports (left out of energy)."""
         return tuple(e for e in self.effects if getattr(e, "reporting_only", False))
-
-    def with_vehicle(self, vehicle: Vehicle) -> "RobotModel":
-        """The same model on another vehicle value set.
-
-        Parameters
-        ----------
-        vehicle : Vehicle
-
-        Returns
-        -------
-        RobotModel
-        """
-        return replace(self, vehicle=vehicle)
 
     def steady_wheels(self, terrain: Terrain, omega_l: Any, omega_r: Any, pitch: Any = 0.0, *, reported: bool = False) -> tuple[PW.MotorState, PW.MotorState]:
         """Each motor's steady state on ``terrain`` with the model's effects (:func:`steady_wheels`).

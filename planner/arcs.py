@@ -609,30 +609,6 @@ class ArcModel:
         lo, hi = speed_interval(veh, w1l, w1r, tl, tr, 1.0 - m)
         return SampleLines(tid, pitch, kc, w1l, w1r, tl, tr, lo, hi)
 
-    def energy_time(self, ln: SampleLines, v: np.ndarray, ds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Energy (with sigma unless the vehicle recovers power) and time of each sample at given
-        speeds, by the fast affine model.
-
-        Parameters
-        ----------
-        ln : SampleLines
-        v : ndarray (N,)
-            Speeds [m/s].
-        ds : ndarray (N,)
-            Lengths [m].
-
-        Returns
-        -------
-        energy : ndarray (N,)
-            [J].
-        time : ndarray (N,)
-            [s].
-        """
-        veh = self.vehicle
-        P = PW.total_power(PW.motor_power(ln.tau_l, ln.w1_l * v, veh), PW.motor_power(ln.tau_r, ln.w1_r * v, veh), veh)
-        t = ds / v
-        return P * t, t
-
     # ------------------------------------------------------------------ exact model
     def _exact_states(self, smp: Samples, rate: np.ndarray, tid: np.ndarray, pitch: np.ndarray) -> tuple[PW.MotorState, PW.MotorState, list[Violation]]:
         """The exact model (``steady_state``, or ``turn_in_place`` where ``smp.dpsi != 0``)

@@ -866,27 +866,6 @@ class MapRaster:
         i, j, inside = self._ij(x, y)
         return self.free[j, i] & inside
 
-    def lookup(self, x: np.ndarray, y: np.ndarray, heading: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Free, terrain index and pitch of samples in one pass.
-
-        Parameters
-        ----------
-        x, y : array
-            Points [m], broadcast together.
-        heading : array
-            [rad].
-
-        Returns
-        -------
-        free : array of bool
-        terrain : array of int
-        pitch : array
-            [rad].
-        """
-        i, j, inside = self._ij(x, y)
-        pitch = np.arctan(self.gx[j, i] * np.cos(heading) + self.gy[j, i] * np.sin(heading))
-        return self.free[j, i] & inside, self.terrain[j, i], pitch
-
     def terrain_index(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Terrain index of the cells under points.
 

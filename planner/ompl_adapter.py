@@ -460,24 +460,6 @@ class ArcObjective(ob.OptimizationObjective):
         return False
 
 
-def EnergyObjective(si: ob.SpaceInformation, local: LocalPlanner, guard: CallbackGuard) -> ArcObjective:
-    """The energy objective: energy drawn from the battery [J] (sigma per motor unless power is recovered).
-
-    Parameters
-    ----------
-    si : ompl.base.SpaceInformation
-    local : LocalPlanner
-        Of the ``energy`` objective.
-    guard : CallbackGuard
-
-    Returns
-    -------
-    ArcObjective
-    """
-    assert local.objective == "energy"
-    return ArcObjective(si, local, guard)
-
-
 #: the Dubins radius [m] of the steering space when the vehicle only turns in place
 #: (``radii_m = [0]``): OMPL's distance then just prefers nearby states with similar headings
 TIP_ONLY_SPACE_RADIUS_M = 0.2
@@ -583,7 +565,6 @@ __all__ = [
     "MapValidityChecker",
     "ArcMotionValidator",
     "ArcObjective",
-    "EnergyObjective",
     "make_space",
     "make_planner",
     "termination",

@@ -181,10 +181,6 @@ def smoothing_note(name: str, sm: Smoothed, unit: str = "m") -> str:
             f"quintic smoothing spline, residual rms = sigma)")
 
 
-def _wrap(a: np.ndarray, period: float) -> np.ndarray:
-    return (a + period / 2.0) % period - period / 2.0
-
-
 def _turn_ratio(h: np.ndarray, course: np.ndarray) -> float:
     """How fast a heading [rad] turns per radian of course turned (least squares slope):
     1 when they agree, whatever constant offset the heading's frame has."""

@@ -870,8 +870,6 @@ class SweepProgress:
         The stage running.
     total, done, failed, skipped, running : int
         Task counts of the stage.
-    started : float
-        ``time.monotonic()`` at the start of the stage.
     """
 
     stage: int
@@ -880,16 +878,6 @@ class SweepProgress:
     failed: int = 0
     skipped: int = 0
     running: int = 0
-    started: float = field(default_factory=time.monotonic)
-
-    @property
-    def eta_s(self) -> float | None:
-        """Estimated seconds left in the stage [s] (None before a task has run)."""
-        ran = self.done - self.skipped
-        left = self.total - self.done
-        if ran <= 0:
-            return None
-        return (time.monotonic() - self.started) / ran * left
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,13 @@ cached by their arguments, so tests that share a log share its cost (~1 s each).
 ``../shared/data`` beside the repository root, as CI lays it out (CI clones the repository
 and copies ``shared/`` beside it). Every test that reads shared data goes through it.
 
+``cli_run(*args, cwd=None, env=None)`` (``tests/cli_inprocess.py``, importable by a test module's
+helpers as ``from cli_inprocess import run_in_process``) runs ``skidsteer ARGS`` in this process
+(``skidsteer.cli.main``) and returns a ``subprocess.CompletedProcess`` with its exit status
+and what it wrote to file descriptors 1 and 2 (C++ libraries' output too): for tests of what
+a command prints and returns, not of the process boundary (signals, the interpreter's exit),
+which is the same without a new interpreter's ~1.5 s of imports per call.
+
 Under CI (``CI=true``) no test may be skipped: missing shared data, a missing test
 dependency or any other skip is reported as a failure, loudly.
 """
@@ -17,6 +24,7 @@ dependency or any other skip is reported as a failure, loudly.
 from __future__ import annotations
 
 import os
+import subprocess
 from pathlib import Path
 from typing import Any, Callable
 
@@ -82,3 +90,11 @@ def simulated_log(tmp_path_factory, pioneer) -> Callable[..., tuple[Path, list[A
         return cache[key]
 
     return make
+
+
+@pytest.fixture(scope="session")
+def cli_run() -> Callable[..., subprocess.CompletedProcess]:
+    """``cli_run(*args, cwd=None, env=None)``: ``skidsteer ARGS`` in this process (see the module docstring)."""
+    from cli_inprocess import run_in_process
+
+    return run_in_process

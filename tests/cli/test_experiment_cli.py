@@ -4,18 +4,15 @@ input is one line and exit status 2."""
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
+
+from cli_inprocess import run_in_process
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def _run(*args):
-    import os
-
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    return subprocess.run([sys.executable, "-m", "skidsteer", *args], capture_output=True, text=True, env=env, cwd=ROOT)
+    return run_in_process(*args, cwd=ROOT)
 
 
 def test_experiment_writes_a_program_simulate_runs(tmp_path):

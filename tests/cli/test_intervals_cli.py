@@ -4,19 +4,16 @@ per log `coverage` and `charge_interval_pct` (JSON) and a line of each (text).""
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from cli_inprocess import run_in_process
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def _run(*args):
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    return subprocess.run([sys.executable, "-m", "skidsteer", *args], capture_output=True, text=True, env=env, cwd=ROOT)
+    return run_in_process(*args, cwd=ROOT)
 
 
 def test_fit_then_compare_reports_coverage_and_interval(simulated_log, tmp_path):

@@ -6,6 +6,7 @@ import pytest
 
 
 def _run(*args):
+    """A new interpreter: for what only the process shows (the bindings' leak report at its exit)."""
     return subprocess.run([sys.executable, "-m", "skidsteer.cli", "plan", *args], capture_output=True, text=True, timeout=120)
 
 
@@ -16,33 +17,33 @@ def _run(*args):
         (["lab", "--objective", "fast"], "--objective"),
     ],
 )
-def test_bad_arguments_exit_2(args, needle):
-    r = _run(*args)
+def test_bad_arguments_exit_2(args, needle, cli_run):
+    r = cli_run("plan", *args)
     assert r.returncode == 2 and needle in r.stderr and "Traceback" not in r.stderr
 
 
-def test_start_in_obstacle_and_outside_map(tmp_path):
+def test_start_in_obstacle_and_outside_map(tmp_path, cli_run):
     base = open(__import__("skidsteer.planner.maps", fromlist=["x"]).maps_dir() / "lab.toml").read()
     f = tmp_path / "m.toml"
     f.write_text(base.replace("start = { x = 1.0, y = 1.0", "start = { x = 2.8, y = 1.0"))
-    r = _run(str(f))
+    r = cli_run("plan", str(f))
     assert r.returncode == 2 and "obstacle" in r.stderr
     f.write_text(base.replace("goal  = { x = 7.0", "goal  = { x = 70.0"))
-    r = _run(str(f))
+    r = cli_run("plan", str(f))
     assert r.returncode == 2 and "outside the map" in r.stderr
 
 
-def test_malformed_scenario(tmp_path):
+def test_malformed_scenario(tmp_path, cli_run):
     f = tmp_path / "bad.toml"
     f.write_text("bounds_m = [0, 0, 5]\n")
-    r = _run(str(f))
+    r = cli_run("plan", str(f))
     assert r.returncode == 2 and "bad.toml" in r.stderr and "Traceback" not in r.stderr
     f.write_text("this is = = not toml")
-    assert _run(str(f)).returncode == 2
+    assert cli_run("plan", str(f)).returncode == 2
 
 
-def test_json_contract_and_clean_stdout():
-    r = _run("lab", "--json", "--time", "5", "--iterations", "1500")
+def test_json_contract_and_clean_stdout(cli_run):
+    r = cli_run("plan", "lab", "--json", "--time", "5", "--iterations", "1500")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     for k in ("status", "length_m", "time_s", "energy_j", "peak_power_w", "limit_w", "segments"):
@@ -58,14 +59,14 @@ def test_json_contract_and_clean_stdout():
             assert seg["time_s"] == pytest.approx(seg["angle_rad"] / seg["yaw_rate_rps"], rel=1e-9)
 
 
-def test_no_route_exits_1_and_names_the_blocking_limit(tmp_path):
+def test_no_route_exits_1_and_names_the_blocking_limit(tmp_path, cli_run):
     """narrow without turns in place at a fixed 0.7 m/s: every radius it lists breaks the
     outer motor's 51 W (81 W at 0.45 m on vinyl), and the message says so."""
     from skidsteer.planner.maps import maps_dir
 
     f = tmp_path / "narrow_no_tip.toml"
     f.write_text((maps_dir() / "narrow.toml").read_text().replace("radii_m = [", "turn_in_place = false\nradii_m = ["))
-    r = _run(str(f), "--speed", "0.7", "--iterations", "300", "--json")
+    r = cli_run("plan", str(f), "--speed", "0.7", "--iterations", "300", "--json")
     assert r.returncode == 1
     d = json.loads(r.stdout)
     assert d["status"] == "no feasible route"
@@ -82,14 +83,14 @@ def test_no_route_exits_1_and_names_the_blocking_limit(tmp_path):
         (["outdoor", "--start", "28,9,0"], "equals the start"),
     ],
 )
-def test_bad_start_and_goal_exit_2(args, needle):
-    r = _run(*args, "--time", "0.5")
+def test_bad_start_and_goal_exit_2(args, needle, cli_run):
+    r = cli_run("plan", *args, "--time", "0.5")
     assert r.returncode == 2 and needle in r.stderr and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
 
 
-def test_aorrtc_with_energy_is_refused_with_a_reason():
-    r = _run("lab", "--planner", "aorrtc")
+def test_aorrtc_with_energy_is_refused_with_a_reason(cli_run):
+    r = cli_run("plan", "lab", "--planner", "aorrtc")
     assert r.returncode == 2 and "ignores the optimisation objective" in r.stderr and "Traceback" not in r.stderr
 
 
@@ -120,9 +121,9 @@ def test_plan_takes_a_fitted_parameter_file(tmp_path, capsys):
     assert "--params-terrain" in err and "Traceback" not in err
 
 
-def test_lattice_planner_gives_the_same_route_every_time():
-    a = _run("lab", "--planner", "lattice", "--json", "--seed", "1")
-    b = _run("lab", "--planner", "lattice", "--json", "--seed", "5")
+def test_lattice_planner_gives_the_same_route_every_time(cli_run):
+    a = cli_run("plan", "lab", "--planner", "lattice", "--json", "--seed", "1")
+    b = cli_run("plan", "lab", "--planner", "lattice", "--json", "--seed", "5")
     assert a.returncode == 0 and b.returncode == 0, a.stderr
     da, db = json.loads(a.stdout), json.loads(b.stdout)
     assert da["planner"] == "lattice" and da["stats"]["route_from"] == "lattice"

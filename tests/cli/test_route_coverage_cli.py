@@ -5,20 +5,17 @@ route and the 95 % interval of its energy (issue 14): JSON `coverage` and
 from __future__ import annotations
 
 import json
-import os
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from cli_inprocess import run_in_process
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def _run(*args, timeout=600):
-    env = dict(os.environ, PYTHONPATH=str(ROOT), SKIDSTEER_PROGRESS="0")
-    return subprocess.run([sys.executable, "-m", "skidsteer", *args], capture_output=True, text=True, env=env, cwd=ROOT, timeout=timeout)
+def _run(*args):
+    return run_in_process(*args, cwd=ROOT, env={"SKIDSTEER_PROGRESS": "0"})
 
 
 @pytest.fixture(scope="module")

@@ -4,14 +4,12 @@
 from __future__ import annotations
 
 import math
-import os
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_inprocess import run_in_process
 
 from skidsteer.model import params as P
 from skidsteer.model import params_file as PF
@@ -22,9 +20,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def _fit(log: Path, out: Path) -> Path:
-    env = dict(os.environ, PYTHONPATH=str(ROOT), SKIDSTEER_PROGRESS="0")
-    r = subprocess.run([sys.executable, "-m", "skidsteer", "fit", str(log), "--free", "mu,c_rr", "--holdout", "0", "--out", str(out)],
-                       capture_output=True, text=True, env=env, cwd=ROOT, timeout=600)
+    r = run_in_process("fit", str(log), "--free", "mu,c_rr", "--holdout", "0", "--out", str(out), cwd=ROOT, env={"SKIDSTEER_PROGRESS": "0"})
     assert r.returncode == 0, r.stderr
     return out
 

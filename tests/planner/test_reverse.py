@@ -5,11 +5,10 @@ and the dead-end corridor that only reversing gets out of."""
 import json
 import math
 import random
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from cli_inprocess import run_in_process
 
 from skidsteer.model import terrain, vehicle
 from skidsteer.model.steady import steady_state
@@ -65,7 +64,7 @@ def test_backwards_words_reach_their_goal_and_are_used_only_when_allowed():
 
 
 def _run(*args):
-    return subprocess.run([sys.executable, "-m", "skidsteer.cli", "plan", "dead_end", *args], capture_output=True, text=True, timeout=300)
+    return run_in_process("plan", "dead_end", *args)
 
 
 def test_dead_end_needs_reversing():

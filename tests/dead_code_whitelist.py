@@ -1,0 +1,33 @@
+"""Names the dead-code check (``tests/test_dead_code.py``, vulture) must not report: used
+from outside the library's own source, so no call to them appears in it. Each line is an
+attribute access vulture counts as a use; this file is parsed, never run.
+"""
+# ruff: noqa
+# fmt: off
+
+# OMPL calls these overrides of its C++ virtuals (planner/ompl_adapter.py)
+_.isValid; _.checkMotion; _.stateCost; _.motionCost; _.motionCostHeuristic; _.isSymmetric
+
+# Dask calls the worker preload's hook with the worker (skidsteer/_dask_worker.py)
+_.dask_setup; _.worker
+
+# signatures a protocol fixes: a signal handler's (signum, frame), a descriptor's
+# __get__(obj, objtype), the per-side attribute's __doc__ read by help(); os.walk's triple
+_.signum; _.frame; _.objtype; _.__doc__; _.dirs
+
+# a status value users and JSON read (PlanStatus.NO_ROUTE, "no feasible route")
+_.NO_ROUTE
+
+# public helpers and fields of result records, read by users, tests and benchmarks
+_.maps_dir            # planner.maps: the embedded maps' folder
+_.arc_scalar          # FastModel: one operating point in plain floats (benchmarks/bench_model.py)
+_.max_rel_error; _.max_abs_error    # FastModel: its measured accuracy against the exact model
+_.lo_limit            # feasibility.SpeedInterval: what bounds the interval from below
+_.initial_residuals   # fitting.FitResult
+_.sat_voltage_l; _.sat_voltage_r    # simulate.Controller: the drive's voltage limit per side
+_.end_x; _.end_y; _.kappa_cmd; _.worst_pct   # planner.arcs records
+_.free_radii          # LocalPlanner: the radii a free search may use
+_.accepted; _.seconds  # plan: the cost trace's points
+_.e_terrain; _.n_g; _.main_solve_time_s      # planner.profile: the NLP's records
+_.trajectory          # trajectory_files: the trajectory checked
+_.shape_full          # worldmap.RasterWindow: the raster's whole size
