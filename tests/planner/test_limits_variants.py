@@ -24,7 +24,8 @@ from skidsteer.model import power as PW
 from skidsteer.model.power import total_power
 from skidsteer.model.status import ProfileStatus
 from skidsteer.model.steady import steady_state
-from skidsteer.planner import arcs, check as K
+from skidsteer.model import feasibility as K
+from skidsteer.planner import arcs
 from skidsteer.planner import paths as pp
 from skidsteer.planner import profile as pr
 
