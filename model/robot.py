@@ -23,7 +23,7 @@ flat), so ``grade_k = 1`` is the chapter's grade and ``grade_k != 1`` scales it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
@@ -328,19 +328,6 @@ class RobotModel:
         """The effects that change only what the drive reports (left out of energy)."""
         return tuple(e for e in self.effects if getattr(e, "reporting_only", False))
 
-    def with_vehicle(self, vehicle: Vehicle) -> "RobotModel":
-        """The same model on another vehicle value set.
-
-        Parameters
-        ----------
-        vehicle : Vehicle
-
-        Returns
-        -------
-        RobotModel
-        """
-        return replace(self, vehicle=vehicle)
-
     def steady_wheels(self, terrain: Terrain, omega_l: Any, omega_r: Any, pitch: Any = 0.0, *, reported: bool = False) -> tuple[PW.MotorState, PW.MotorState]:
         """Each motor's steady state on ``terrain`` with the model's effects (:func:`steady_wheels`).
 
@@ -599,12 +586,13 @@ def resolve_models(vehicle: str | None, terrain: str | None, params: str | None,
         Where each came from, when from the file.
     """
     from . import params as P
+    from .params_file import apply_params_file
 
     vname, vnotes = params_vehicle(vehicle, params, vehicle_default)
     tname, calibrated, tnotes = params_terrain(terrain, params, terrain_default)
     v = P.vehicle(vname)
     t = P.terrain(tname, vehicle=v)
-    v2, t2 = P.apply_params_file(v, t, params)
+    v2, t2 = apply_params_file(v, t, params)
     return v2, (t2 if calibrated else t), (vname, tname), vnotes + tnotes
 
 __all__ = ["params_vehicle", "params_terrain", "resolve_models", "RobotModel", "steady_wheels", "wheel_states", "with_effects", "refuse_loads", "params_effects", "require_casadi", "effect_values", "robot_from_params_file"]

@@ -84,7 +84,9 @@ def test_the_sweeps_plan_task_plans_with_the_params_effects(tmp_path):
     status, figures, detail, _ = S._run_plan({"map": str(tmp_path / "pad.toml"), "params": params, "planner": "lattice", "objective": "energy"})
     assert status == "ok"
     # the task's energy is the calibrated robot's: the plan re-evaluated with the file's effects
-    veh, ter = P.apply_params_file(VEH, P.terrain("asphalt", vehicle=VEH), params)
+    from skidsteer.model.params_file import apply_params_file
+
+    veh, ter = apply_params_file(VEH, P.terrain("asphalt", vehicle=VEH), params)
     tmap, robot, _ = robot_on_map(robot_from_params_file(params, veh, [ter]), load_map(str(tmp_path / "pad.toml"), vehicle="husky-a200"))
     known = {t.name: t for t in tmap.terrains}
     with_fx = K.check_plan_data(detail["plan"], "task", robot.vehicle, ter, known=known, tmap=tmap, robot=robot)
