@@ -31,3 +31,11 @@ _.accepted; _.seconds  # plan: the cost trace's points
 _.e_terrain; _.n_g; _.main_solve_time_s      # planner.profile: the NLP's records
 _.trajectory          # trajectory_files: the trajectory checked
 _.shape_full          # worldmap.RasterWindow: the raster's whole size
+
+# plan.RefineStats: the vertex polish's counters, written to JSON stats["refine"] by to_dict
+_.polish_accepted; _.polish_removed
+# planner.profile.n_z: the interval model's size, a record field read when debugging
+_.n_z
+
+# CasADi calls these overrides of casadi.Callback (planner/profile.py's assembled NLP)
+_.get_n_in; _.get_n_out; _.get_name_in; _.get_name_out; _.get_sparsity_in; _.eval

@@ -1,9 +1,8 @@
 """`skidsteer fit`: calibrate chosen parameters by least squares over measurement logs.
 
-Minimises the one-step current residuals over the training logs; reports standard errors
-and correlations from the Jacobian, warns about parameters at a bound or poorly identified,
-scores the fitted model on held-out logs, and writes a parameter file that `compare`,
-`diagnose`, `check`, `plan` and `profile` accept through `--params`.
+Minimises the one-step current residuals over the training logs; reports standard errors and
+correlations, warns about parameters at a bound or poorly identified, scores the model on
+held-out logs, and writes a parameter file the other commands accept through `--params`.
 """
 
 from __future__ import annotations
@@ -13,17 +12,15 @@ import os
 import sys
 from typing import Any
 
+from skidsteer.log_figures import plot_comparison
 from skidsteer.model import params as P
+from skidsteer.model.bags import any_log_meta, read_any_log
 from skidsteer.model.errors import InputError
 from skidsteer.model.logfit import LogFitResult, fit_logs, split_holdout
+from skidsteer.model.logs import require_terrain_column
 from skidsteer.model.params import DEFAULT_FREE
 from skidsteer.model.params_file import write_params_file
-
-from skidsteer.log_figures import plot_comparison
-from skidsteer.model.bags import any_log_meta, read_any_log
-from skidsteer.model.logs import require_terrain_column
 from skidsteer.model.signals import require_window_fits
-
 from skidsteer.progress import FirstUse, Phases
 
 from ._common import Progress, emit, fmt, out_dir, say, use_agg
