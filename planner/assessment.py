@@ -773,7 +773,7 @@ def robot_on_map(robot: Any, tmap: Any) -> tuple[Any, Any, list[str]]:
     notes: list[str] = []
     if robot.source and (cal is None or cal in names):
         tmap, veh, _, notes = map_with_params_file(tmap, robot.vehicle, robot.source, cal)
-        robot = robot.with_vehicle(veh)
+        robot = replace(robot, vehicle=veh)
     else:
         tmap = dc_replace(tmap, terrains=tuple(robot.terrains.get(t.name, t) if t.name in robot.calibrated else t for t in tmap.terrains))
         if cal is not None and cal not in names:

@@ -469,7 +469,10 @@ class ArcObjective(ob.OptimizationObjective):
             if h is None:
                 if len(self._h) >= self.HEURISTIC_CACHE_SIZE:
                     self._h.clear()
-                h = self._h[key] = self._local.bound(key[:3], key[3:])
+                # strictly below the motion's cost: a bound equal to it (a turn in place at
+                # its own rate) comes out a few ulps above by rounding, and BIT* crashed
+                # (segfault) on a heuristic above a motion's cost
+                h = self._h[key] = self._local.bound(key[:3], key[3:]) * (1.0 - 1e-9)
             return ob.Cost(h)
         except BaseException as e:  # noqa: BLE001
             self._guard.record(e, "objective (motionCostHeuristic)")

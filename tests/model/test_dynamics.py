@@ -177,7 +177,10 @@ def test_predict_check_and_profile_all_use_the_one_inverse_dynamics(monkeypatch,
     mot = check.evaluate_path_motion(p3at, {path.zone_terrain[0]: vinyl}, path, [0.0, 1.0, 2.0], [0.1, 0.5, 0.2])
     assert np.all(mot.left.tau > 500)
     profile._CACHE.clear()
+    profile._INTERVALS.clear()  # the NLP's one-interval model, built once per vehicle and formulation
     nlp = profile._build(5, False, False, p3at, warm=False, deadline=False)
     profile._CACHE.clear()
-    assert {"one_step", "evaluate_wheel_trajectory", "evaluate_path_motion", "_build"} <= set(callers)
+    profile._INTERVALS.clear()
+    # predict, the wheel-trajectory check, the path check (its motor states) and the profile's interval model
+    assert {"one_step", "evaluate_wheel_trajectory", "_motor_states_on_path", "_interval"} <= set(callers)
     assert nlp.n == 5

@@ -66,7 +66,9 @@ def test_weighted_route_cost_is_weighted_sum_of_reevaluated_energy_and_time():
 
 @pytest.mark.parametrize("objective", ["energy", "time", "weighted"])
 def test_heuristic_admissible_on_random_pairs_through_ompl(outdoor, objective):
-    """motionCostHeuristic <= motionCost for random OMPL states (via the adapter)."""
+    """motionCostHeuristic < motionCost for random OMPL states (via the adapter), strictly:
+    BIT* crashed (segfault) when a bound equal to the cost (a pure turn in place) came out a
+    few ulps above it by rounding."""
     m, _, am = outdoor
     local = LocalPlanner(am, objective)
     guard = oa.CallbackGuard()
@@ -76,14 +78,44 @@ def test_heuristic_admissible_on_random_pairs_through_ompl(outdoor, objective):
         sp = si.getStateSpace()
         s1, s2 = sp.allocState(), sp.allocState()
         n = 0
-        for a, b in _pairs(400, 7):
+        turns = [((x, 9.0, h0), (x, 9.0, h0 + dh)) for x in (2.0, 5.0, 11.0) for h0 in (0.0, 1.0, -2.5) for dh in (0.3, 1.7, -2.9, math.pi)]
+        for a, b in list(_pairs(400, 7)) + turns:
             for s, p in ((s1, a), (s2, b)):
                 s.setX(p[0]); s.setY(p[1]); s.setYaw(p[2])  # noqa: E702
             c = obj.motionCost(s1, s2).value()
             if not math.isfinite(c):
                 continue
             n += 1
-            assert obj.motionCostHeuristic(s1, s2).value() <= c + 1e-9
+            assert obj.motionCostHeuristic(s1, s2).value() < c, (a, b)
+        del s1, s2, sp, obj, si
+    guard.reraise()
+    assert n > 100
+
+
+def test_heuristic_strictly_below_a_turn_in_place_on_lab():
+    """A pure turn in place: the bound prices it exactly (its energy per radian), so only the
+    adapter's slack keeps OMPL's heuristic below the motion's cost (without it, on lab, some
+    come out 1e-13 J above: BIT* crashed on such a heuristic)."""
+    m = load_map("lab")
+    local = LocalPlanner(arc_model(vehicle(m.vehicle_name), m), "energy")
+    guard = oa.CallbackGuard()
+    rng = np.random.default_rng(3)
+    x0, y0, x1, y1 = m.bounds
+    with ompl_setup(m, local, (1.0, 1.0, 0.0), (x1 - 1.0, y1 - 1.0, 0.0), guard) as ss:
+        si, obj = ss.getSpaceInformation(), ss.getOptimizationObjective()
+        sp = si.getStateSpace()
+        s1, s2 = sp.allocState(), sp.allocState()
+        n = 0
+        for _ in range(600):
+            a = (rng.uniform(x0, x1), rng.uniform(y0, y1), rng.uniform(-math.pi, math.pi))
+            b = (a[0], a[1], a[2] + rng.uniform(-math.pi, math.pi))
+            for s, p in ((s1, a), (s2, b)):
+                s.setX(p[0]); s.setY(p[1]); s.setYaw(p[2])  # noqa: E702
+            c = obj.motionCost(s1, s2).value()
+            if not math.isfinite(c):
+                continue
+            n += 1
+            assert obj.motionCostHeuristic(s1, s2).value() < c, (a, b)
         del s1, s2, sp, obj, si
     guard.reraise()
     assert n > 100
