@@ -738,7 +738,9 @@ def load_route_input(arg: str, vehicle: str | None, terrain: str | None, params:
     Parameters
     ----------
     arg : str
-        ``skidsteer plan --json`` output, or a map scenario name or TOML file.
+        ``skidsteer plan --json`` output, a ``route.mcap`` that ``plan --out`` wrote (its plan
+        topic, ``route_files.read_route_plan``; ``FILE@TOPIC`` names one of several routes), or
+        a map scenario name or TOML file.
     vehicle, terrain : str or None
         Vehicle and terrain names or files (the terrain only for a plan that names no map);
         None: the map's vehicle (``pioneer3at`` and ``vinyl`` for a plan that names no map).
@@ -751,7 +753,8 @@ def load_route_input(arg: str, vehicle: str | None, terrain: str | None, params:
     Returns
     -------
     RouteInput or None
-        None: ``arg`` is a file that is not a plan (waypoints, a path JSON).
+        None: ``arg`` is a file that is not a plan (waypoints, a path JSON, a route file
+        without a plan topic: read as a path).
 
     Raises
     ------
@@ -766,15 +769,22 @@ def load_route_input(arg: str, vehicle: str | None, terrain: str | None, params:
     from .profile import plan_scenario_route
     from . import trajectory_files as TF
 
+    from .route_files import is_route_file, read_route_plan
+
     fs = Path(arg)
     data = None
     if fs.is_file() and fs.suffix == ".json":
         data = load_json(fs)
         if not Route.is_route(data):
             return None
+    elif is_route_file(arg):  # a route.mcap of `plan`: the route as planned (its turns in place kept), else a path
+        data = read_route_plan(arg)
+        if data is None:
+            return None
     elif fs.exists() or not (arg in P.available("maps") or fs.suffix == ".toml"):
         return None
-    tmap = load_map(arg, vehicle=vehicle) if data is None else scenario_map(TF.path_scenario(arg), vehicle=vehicle)
+    ref = data.get("map_file") or data.get("scenario") if data is not None else None
+    tmap = load_map(arg, vehicle=vehicle) if data is None else scenario_map(ref, vehicle=vehicle)
     notes: list[str] = []
     robot = None
     if tmap is not None:

@@ -140,3 +140,24 @@ def test_a_turn_in_place_inside_a_route_is_refused(tmp_path):
     tr = RouteTrack("r", np.arange(5.0), x, y, h, np.zeros(5))
     with pytest.raises(InputError, match=r"turns in place at x = 1.000, y = 0.000 m"):
         route_ground_path(tr)
+
+
+def test_profile_of_a_plans_route_mcap_is_the_profile_of_the_plan(tmp_path, capsys):
+    """A plan with turns in place: its route.mcap is profiled as the route planned (read from
+    the plan topic, turns kept), the same answer as profiling the plan's JSON; before, the
+    file's poses were read as one path and refused at the first turn in place."""
+    (tmp_path / "turns.toml").write_text(FLAT.replace("turn_in_place = false", "turn_in_place = true")
+                                         .replace("goal = { x = 10, y = 6, heading_deg = 0 }", "goal = { x = 3, y = 6, heading_deg = 180 }"))
+    code, out, err = _run(capsys, "plan", tmp_path / "turns.toml", "--planner", "lattice", "--json", "--out", tmp_path / "o")
+    assert code == 0, err
+    rep = json.loads(out)
+    assert any(s["kind"] == "turn-in-place" for s in rep["segments"])
+    (tmp_path / "plan.json").write_text(out)
+    runs = {}
+    for src in (tmp_path / "plan.json", tmp_path / "o" / "route.mcap"):
+        code, out, err = _run(capsys, "profile", src, "--objective", "energy", "--nodes", "40", "--json")
+        assert code == 0, err
+        runs[src.suffix] = json.loads(out)
+    a, b = runs[".json"], runs[".mcap"]
+    assert a["kind"] == b["kind"] == "route-profile" and len(a["legs"]) == len(b["legs"]) > 1
+    assert b["energy_j"] == pytest.approx(a["energy_j"], rel=1e-9) and b["time_s"] == pytest.approx(a["time_s"], rel=1e-9)
