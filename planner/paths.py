@@ -349,6 +349,29 @@ def _integrate(path: GroundPath, s: np.ndarray) -> tuple[np.ndarray, np.ndarray,
     return np.interp(s, fine, x), np.interp(s, fine, y), np.interp(s, fine, h)
 
 
+def map_reference(data: Any) -> str | None:
+    """What a plan or profile JSON names as its map.
+
+    Its ``map_file`` (a user's TOML file, ``maps.map_file``), else its ``scenario`` (a map
+    name, a TOML path or ``{"name": ...}``).
+
+    Parameters
+    ----------
+    data : Any
+        The JSON object.
+
+    Returns
+    -------
+    str or None
+        What ``load_map`` takes; None when it names no map.
+    """
+    if not isinstance(data, Mapping):
+        return None
+    ref = data.get("map_file") if isinstance(data.get("map_file"), str) else data.get("scenario")
+    ref = ref.get("name") if isinstance(ref, Mapping) else ref
+    return ref if isinstance(ref, str) else None
+
+
 def scenario_map(name: Any, vehicle: str | None = None) -> Any:
     """The map a plan or profile names in its ``scenario``.
 
@@ -1055,6 +1078,7 @@ def load_path(
 
 
 __all__ = [
+    "map_reference",
     "GroundPath",
     "PathGrid",
     "DEFAULT_TRANSITION_M",

@@ -281,11 +281,11 @@ class Route:
         out: list[Segment] = []
         for k, d in enumerate(segs):
             out.append(segment_from_dict(d, f"{source}: segment {k}", segment_end(out[-1]) if out else None))
-        scen = data.get("map_file") if isinstance(data.get("map_file"), str) else data.get("scenario")
-        scen = scen.get("name") if isinstance(scen, Mapping) else scen
+        from .paths import map_reference
+
         ver = data.get("verified")
         obj = data.get("objective")
-        return cls(tuple(out), scen if isinstance(scen, str) else None, obj if isinstance(obj, str) else None, ver if isinstance(ver, Mapping) else None)
+        return cls(tuple(out), map_reference(data), obj if isinstance(obj, str) else None, ver if isinstance(ver, Mapping) else None)
 
     @staticmethod
     def is_route(data: Any) -> bool:
@@ -765,7 +765,7 @@ def load_route_input(arg: str, vehicle: str | None, terrain: str | None, params:
 
     from .assessment import map_with_params_file
     from .maps import load_map
-    from .paths import load_json, scenario_map
+    from .paths import load_json, map_reference, scenario_map
     from .profile import plan_scenario_route
     from . import trajectory_files as TF
 
@@ -783,8 +783,7 @@ def load_route_input(arg: str, vehicle: str | None, terrain: str | None, params:
             return None
     elif fs.exists() or not (arg in P.available("maps") or fs.suffix == ".toml"):
         return None
-    ref = data.get("map_file") or data.get("scenario") if data is not None else None
-    tmap = load_map(arg, vehicle=vehicle) if data is None else scenario_map(ref, vehicle=vehicle)
+    tmap = load_map(arg, vehicle=vehicle) if data is None else scenario_map(map_reference(data), vehicle=vehicle)
     notes: list[str] = []
     robot = None
     if tmap is not None:

@@ -109,9 +109,9 @@ def path_scenario(arg: str) -> str | None:
             data = json.loads(fs.read_text())
         except (OSError, ValueError):
             return None
-        name = data.get("map_file") or data.get("scenario") if isinstance(data, dict) else None
-        name = name.get("name") if isinstance(name, dict) else name
-        return name if isinstance(name, str) else None
+        from .paths import map_reference
+
+        return map_reference(data)
     if arg in available("maps") or (fs.suffix == ".toml" and fs.is_file()):
         return arg
     return None
@@ -414,9 +414,9 @@ def _map_and_robot(data: Mapping[str, Any], vehicle: Vehicle, robot: Any) -> tup
     the calibrated terrain with the fitted values, as ``plan`` and ``profile`` had them."""
     from skidsteer.model.params import available
 
-    from .paths import scenario_map
+    from .paths import map_reference, scenario_map
 
-    tmap = scenario_map(data.get("map_file") or data.get("scenario"), vehicle=vehicle.name if vehicle.name in available("vehicles") else None)
+    tmap = scenario_map(map_reference(data), vehicle=vehicle.name if vehicle.name in available("vehicles") else None)
     if robot is None:
         return tmap, vehicle, None, []
     from .assessment import robot_on_map
