@@ -23,7 +23,7 @@ flat), so ``grade_k = 1`` is the chapter's grade and ``grade_k != 1`` scales it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
@@ -285,6 +285,45 @@ def require_casadi(effects: Sequence[Any], vehicle: Vehicle, terrain: Terrain, v
 
 
 @dataclass(frozen=True)
+class DriveModel:
+    """One vehicle on one terrain with its effects: the model a log comparison, a fit, an
+    experiment design or a simulation evaluates (in place of a ``vehicle, terrain, effects,
+    values`` tail of arguments).
+
+    Attributes
+    ----------
+    vehicle : Vehicle
+    terrain : Terrain
+    effects : tuple of effects
+        Effects in the order their hooks apply.
+    values : dict of str to float
+        The effects' parameter values (missing ones take each parameter's default).
+    law : str
+        Friction law (``"exponential"`` shear stress or ``"coulomb"``, eq 24).
+    """
+
+    vehicle: Vehicle
+    terrain: Terrain
+    effects: tuple[Any, ...] = ()
+    values: Mapping[str, float] = field(default_factory=dict)
+    law: FrictionLaw = "exponential"
+
+    def replace(self, **changes: Any) -> "DriveModel":
+        """A copy with some fields changed (``dataclasses.replace``).
+
+        Parameters
+        ----------
+        **changes
+            ``vehicle``, ``terrain``, ``effects``, ``values`` or ``law``.
+
+        Returns
+        -------
+        DriveModel
+        """
+        return replace(self, **changes)
+
+
+@dataclass(frozen=True)
 class RobotModel:
     """The robot a calibration describes: vehicle, terrains, effects with values, uncertainty.
 
@@ -347,6 +386,19 @@ class RobotModel:
         """
         return steady_wheels(self.vehicle, terrain, omega_l, omega_r, pitch=pitch, effects=self.effects, values=self.values, law=self.law,
                              reported=reported)
+
+    def on(self, terrain: Terrain) -> DriveModel:
+        """The robot on one terrain, as the model a comparison or simulation evaluates.
+
+        Parameters
+        ----------
+        terrain : Terrain
+
+        Returns
+        -------
+        DriveModel
+        """
+        return DriveModel(self.vehicle, terrain, tuple(self.effects), dict(self.values), self.law)
 
     def describe(self) -> dict[str, Any]:
         """The model as a JSON-ready dict.
@@ -595,4 +647,4 @@ def resolve_models(vehicle: str | None, terrain: str | None, params: str | None,
     v2, t2 = apply_params_file(v, t, params)
     return v2, (t2 if calibrated else t), (vname, tname), vnotes + tnotes
 
-__all__ = ["params_vehicle", "params_terrain", "resolve_models", "RobotModel", "steady_wheels", "wheel_states", "with_effects", "refuse_loads", "params_effects", "require_casadi", "effect_values", "robot_from_params_file"]
+__all__ = ["DriveModel", "params_vehicle", "params_terrain", "resolve_models", "RobotModel", "steady_wheels", "wheel_states", "with_effects", "refuse_loads", "params_effects", "require_casadi", "effect_values", "robot_from_params_file"]
