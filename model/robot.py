@@ -286,9 +286,10 @@ def require_casadi(effects: Sequence[Any], vehicle: Vehicle, terrain: Terrain, v
 
 @dataclass(frozen=True)
 class DriveModel:
-    """One vehicle on one terrain with its effects: the model a log comparison, a fit, an
-    experiment design or a simulation evaluates (in place of a ``vehicle, terrain, effects,
-    values`` tail of arguments).
+    """One vehicle on one terrain with its effects, the model a comparison or fit evaluates.
+
+    A log comparison, a fit, an experiment design or a simulation takes one of these in
+    place of a ``vehicle, terrain, effects, values`` tail of arguments.
 
     Attributes
     ----------
