@@ -1,0 +1,153 @@
+"""Every command's ``--json`` report on the shipped scenarios, of this tree and of an older
+checkout, compared key by key: the check that a refactor changed no command, flag, JSON key
+or value (issue 26's "identical JSON up to the last float digit").
+
+Each command runs as its own process (``python3 -m skidsteer ...`` from the tree's root, the
+tree on ``PYTHONPATH``) in a fresh output folder per tree; later commands read what earlier
+ones wrote (a plan's JSON and route.mcap are checked and profiled), as a user chains them.
+Before comparing, the tree's root and its output folder are replaced by placeholders in every
+string, and wall-clock fields (``--ignore``, default: keys that measure the computer, not the
+robot) are dropped. Exit statuses are compared too. Prints one line per command (``same`` or
+the differing JSON paths with both values) and exits 1 when any differ.
+
+Usage::
+
+    git archive 3d4ec8a | tar -x -C /tmp/base
+    python3 benchmarks/contract_json.py --baseline /tmp/base [--only plan,check] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT.parent / "shared" / "data"
+
+# (label, argv); {W} is the tree's output folder, {D} the shared data folder
+JOBS: list[tuple[str, list[str]]] = [
+    ("steady pioneer", ["steady", "--vehicle", "pioneer3at", "--terrain", "vinyl", "--speed", "0.5", "--radius", "2"]),
+    ("steady husky grade", ["steady", "--vehicle", "husky-a200", "--terrain", "asphalt", "--speed", "1.0", "--radius", "-3", "--pitch", "0.05"]),
+    ("steady coulomb turn", ["steady", "--speed", "0", "--radius", "0", "--yaw-rate", "1.0", "--friction", "coulomb"]),
+    ("check arc", ["check", "--speed", "0.6", "--radius", "1.0"]),
+    ("check arc infeasible", ["check", "--speed", "1.5", "--radius", "0.3"]),
+    ("calibrate", ["calibrate"]),
+    ("reproduce", ["reproduce", "--out", "{W}/reproduce"]),
+    ("plan outdoor", ["plan", "outdoor", "--out", "{W}/plan_outdoor"]),
+    ("plan lab time", ["plan", "lab", "--objective", "time", "--out", "{W}/plan_lab"]),
+    ("plan narrow", ["plan", "narrow", "--out", "{W}/plan_narrow"]),
+    ("plan dead_end", ["plan", "dead_end", "--out", "{W}/plan_dead_end"]),
+    ("plan compare", ["plan", "--compare", "--out", "{W}/plan_compare"]),
+    ("plan husky weighted", ["plan", "outdoor", "--vehicle", "husky-a200", "--objective", "weighted", "--weight", "20", "--out", "{W}/plan_husky"]),
+    ("check plan", ["check", "{W}/plan_outdoor/plan.json"]),
+    ("check route.mcap", ["check", "{W}/plan_outdoor/route.mcap"]),
+    ("profile outdoor", ["profile", "outdoor", "--out", "{W}/profile_outdoor"]),
+    ("profile of plan energy", ["profile", "{W}/plan_outdoor/plan.json", "--objective", "energy", "--out", "{W}/profile_plan"]),
+    ("profile deadline", ["profile", "lab", "--deadline", "40", "--out", "{W}/profile_deadline"]),
+    ("check profile", ["check", "{W}/profile_plan/profile.json"]),
+    ("pareto lab", ["pareto", "lab", "--points", "4", "--out", "{W}/pareto"]),
+    ("simulate mixed", ["simulate", "--program", "mixed-short", "--seed", "3", "--noise", "0.01", "--effect", "viscous", "--out", "{W}/sim.csv"]),
+    ("check log", ["check", "{W}/sim.csv"]),
+    ("compare sim", ["compare", "{W}/sim.csv"]),
+    ("fit sim", ["fit", "{W}/sim.csv", "--free", "mu,c_rr", "--out", "{W}/sim_params.toml"]),
+    ("compare fitted", ["compare", "{W}/sim.csv", "--params", "{W}/sim_params.toml"]),
+    ("diagnose sim", ["diagnose", "{W}/sim.csv", "--max-effects", "1", "--candidates", "viscous,grade", "--out", "{W}/diag"]),
+    ("compare husky", ["compare", "{D}/borealtc/asphalt/run_00.csv", "{D}/borealtc/asphalt/run_01.csv", "--vehicle", "husky-a200"]),
+    ("fit husky", ["fit", "{D}/borealtc/asphalt/run_00.csv", "{D}/borealtc/asphalt/run_01.csv", "--vehicle", "husky-a200",
+                   "--out", "{W}/husky.toml"]),
+    ("plan with fit", ["plan", "outdoor", "--params", "{W}/husky.toml", "--out", "{W}/plan_fit"]),
+    ("check plan with fit", ["check", "{W}/plan_fit/plan.json", "--params", "{W}/husky.toml"]),
+    ("compare synthetic", ["compare", "{D}/synthetic/practice_viscous.csv"]),
+    ("experiment", ["experiment", "--vehicle", "pioneer3at", "--terrain", "vinyl", "--budget-s", "30", "--free", "mu,c_rr", "--out", "{W}/exp"]),
+    ("sweep route-uncertainty", ["sweep", "scenarios/sweeps/route-uncertainty.toml", "--workers", "1", "--out", "{W}/sweep"]),
+]
+
+# keys that measure the computer (wall or CPU time, memory, host), not the robot or the route
+WALL_CLOCK = ("seconds", "wall_s", "elapsed_s", "cpu_s", "solve_time_s", "main_solve_time_s", "build_time_s", "build_s", "t_solve_s",
+              "time_s_wall", "memory_mb", "host", "started", "finished", "date")
+
+
+def run_tree(tree: Path, out: Path, only: set[str] | None) -> dict[str, dict[str, Any]]:
+    """Run the jobs in one tree; label -> {"rc", "json" or "stdout"}."""
+    env = dict(os.environ, PYTHONPATH=str(tree), MPLBACKEND="Agg")
+    res: dict[str, dict[str, Any]] = {}
+    for label, argv in JOBS:
+        if only and label.split()[0] not in only and label not in only:
+            continue
+        args = [a.replace("{W}", str(out)).replace("{D}", str(DATA)) for a in argv] + ["--json"]
+        p = subprocess.run([sys.executable, "-m", "skidsteer", *args], cwd=tree, env=env, capture_output=True, text=True)
+        try:
+            doc: Any = json.loads(p.stdout)
+        except ValueError:
+            doc = {"stdout": p.stdout[-2000:], "stderr": p.stderr[-2000:]}
+        res[label] = {"rc": p.returncode, "json": _normalise(doc, tree, out)}
+        print(f"  {tree.name}: {label} (exit {p.returncode})", file=sys.stderr, flush=True)
+    return res
+
+
+def _normalise(doc: Any, tree: Path, out: Path) -> Any:
+    if isinstance(doc, dict):
+        return {k: _normalise(v, tree, out) for k, v in doc.items()}
+    if isinstance(doc, list):
+        return [_normalise(v, tree, out) for v in doc]
+    if isinstance(doc, str):
+        doc = doc.replace(str(out), "<OUT>").replace(str(tree.resolve()), "<ROOT>").replace(str(tree), "<ROOT>")
+        return re.sub(r"/tmp/[\w./-]*?(?=/|$)", "<TMP>", doc) if "/tmp/" in doc and "<OUT>" not in doc else doc
+    return doc
+
+
+def diff(a: Any, b: Any, ignore: tuple[str, ...], path: str = "") -> list[str]:
+    """JSON paths where a and b differ (keys in ``ignore`` skipped), with both values."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        out = []
+        for k in sorted(set(a) | set(b)):
+            if k in ignore:
+                continue
+            if k not in a or k not in b:
+                out.append(f"{path}.{k}: only in {'this tree' if k in a else 'baseline'}")
+            else:
+                out += diff(a[k], b[k], ignore, f"{path}.{k}")
+        return out
+    if isinstance(a, list) and isinstance(b, list):
+        if len(a) != len(b):
+            return [f"{path}: {len(a)} items against {len(b)}"]
+        return [d for i, (x, y) in enumerate(zip(a, b)) for d in diff(x, y, ignore, f"{path}[{i}]")]
+    return [] if a == b else [f"{path}: {a!r} against {b!r}"]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--baseline", type=Path, required=True, help="an older checkout to compare with")
+    ap.add_argument("--only", help="comma-separated commands or job labels")
+    ap.add_argument("--ignore", default=",".join(WALL_CLOCK), help="comma-separated JSON keys left out of the comparison")
+    ap.add_argument("--json", action="store_true")
+    a = ap.parse_args()
+    only = set(a.only.split(",")) if a.only else None
+    ignore = tuple(k for k in a.ignore.split(",") if k)
+    with tempfile.TemporaryDirectory() as t1, tempfile.TemporaryDirectory() as t2:
+        mine = run_tree(ROOT, Path(t1), only)
+        base = run_tree(a.baseline.resolve(), Path(t2), only)
+    report = {}
+    for label in mine:
+        d = ([f"exit {mine[label]['rc']} against {base[label]['rc']}"] if mine[label]["rc"] != base[label]["rc"] else [])
+        d += diff(mine[label]["json"], base[label]["json"], ignore)
+        report[label] = d
+    if a.json:
+        print(json.dumps(report, indent=1))
+    else:
+        for label, d in report.items():
+            print(f"{label}: {'same' if not d else f'{len(d)} differences'}")
+            for line in d[:12]:
+                print(f"    {line}")
+    return 1 if any(report.values()) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
