@@ -1,4 +1,4 @@
-"""One source of truth: numpy and CasADi evaluate the same functions; the fast path."""
+"""One source of truth: numpy and CasADi evaluate the same functions (``model.backend``)."""
 
 import math
 
@@ -7,10 +7,15 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
 from skidsteer.model import power as pw
+from skidsteer.model.backend import (
+    backend_of,
+    casadi_backend,
+    is_symbolic,
+    safe_div,
+    sinc,
+)
 from skidsteer.model.dynamics import inverse_dynamics, resistance_torques
-from skidsteer.model.fastpath import FastModel
 from skidsteer.model.steady import steady_state
 
 
@@ -45,59 +50,11 @@ def test_casadi_gradient_matches_finite_differences(p3at, vinyl, casadi_model):
     assert np.array(J(*x)) == pytest.approx(fd, rel=1e-5, abs=1e-7)
 
 
-@pytest.fixture(scope="module")
-def fast(p3at, vinyl):
-    return FastModel.build(p3at, vinyl)
-
-
-def test_fast_path_within_half_a_percent_over_the_envelope(p3at, vinyl, fast):
-    assert fast.max_rel_error < 5e-3
-    # independent check on a fresh grid: all radii both ways, reversing, point turns, grades
-    rc = np.concatenate([10 ** np.linspace(-1.5, 5, 200), -(10 ** np.linspace(-1.5, 5, 200))])
-    v = np.linspace(-0.93, 0.93, 7)
-    V, RC, TH = np.meshgrid(v[v != 0], rc, [-0.2, 0.0, 0.25], indexing="ij")
-    exact = steady_state(p3at, vinyl, V.ravel(), RC.ravel(), pitch=TH.ravel())
-    arc = fast.arc(V.ravel(), 1 / RC.ravel(), TH.ravel())
-    scale = 0.01 * np.max(np.abs(exact.right.tau))
-    for e, f in ((exact.left, (arc.tau_l, arc.i_l, arc.P_l)), (exact.right, (arc.tau_r, arc.i_r, arc.P_r))):
-        assert np.max(np.abs(f[0] - e.tau) / np.maximum(np.abs(e.tau), scale)) < 5e-3
-    assert np.max(np.abs(arc.P_r - exact.right.P)) < 0.01  # W
-
-
-def test_fast_scalar_call_equals_vector_call(fast):
-    for v, k, th in [(0.7, 1 / 1.2, 0.0), (0.3, -2.0, 0.1), (0.5, 0.0, -0.05), (-0.4, 0.7, 0.0), (0.0, 0.0, 0.0)]:
-        s = fast.arc_scalar(v, k, th)
-        a = fast.arc(v, k, th)
-        assert s == pytest.approx((a.P_l, a.P_r, a.i_l, a.i_r, a.u_l, a.u_r), rel=1e-12, abs=1e-12)
-
-
-def test_fast_path_coulomb_and_straight_line(p3at, vinyl):
-    fc = FastModel.build(p3at, vinyl, law="coulomb")
-    assert fc.max_rel_error < 1e-9
-    w = np.array([3.0])
-    assert fc.resistance(w, w)[0][0] == pytest.approx(resistance_torques(w, w, p3at, vinyl)[0][0], rel=1e-12)
-
-
-def test_arc_power_holds_left_and_right_motor_states(p3at, vinyl):
-    from skidsteer.model.fastpath import FastModel
-    from skidsteer.model.power import MotorState
-
-    fast = FastModel.build(p3at, vinyl, check_points=0)
-    a = fast.arc(np.array([0.3, 0.6]), np.array([1.0, -0.5]))
-    assert isinstance(a.left, MotorState) and a.i_l is a.left.i and a.P_r is a.right.P and a.u_l is a.left.U
-    # P = U i (eq 40) on both sides, and a CW arc mirrors the CCW one with the sides swapped
-    np.testing.assert_allclose(a.P_l, a.u_l * a.i_l, rtol=1e-12)
-    b = fast.arc(np.array([0.3, 0.6]), np.array([-1.0, 0.5]))
-    np.testing.assert_allclose(b.P_l, a.P_r, rtol=1e-9)
-    np.testing.assert_allclose(b.tau_r, a.tau_l, rtol=1e-9)
-
-
 @pytest.mark.parametrize("sym", ["SX", "MX"])
 def test_steady_state_builds_casadi_expressions(p3at, vinyl, sym):
     """``steady_state`` on CasADi symbols: the expression evaluated at numbers is the numpy
     result, and its gradient matches central finite differences of the numpy result."""
     ca = pytest.importorskip("casadi")
-    from skidsteer.model.steady import steady_state
 
     X = getattr(ca, sym)
     v, r, th = X.sym("v"), X.sym("r"), X.sym("th")
@@ -133,7 +90,6 @@ def test_steady_state_builds_casadi_expressions(p3at, vinyl, sym):
 def test_steady_state_refuses_casadi_vectors(p3at, vinyl):
     ca = pytest.importorskip("casadi")
     from skidsteer.model.errors import InputError
-    from skidsteer.model.steady import steady_state
 
     with pytest.raises(InputError, match="scalar"):
         steady_state(p3at, vinyl, ca.SX.sym("v", 3), 1.0)
@@ -150,3 +106,20 @@ def test_turn_in_place_builds_casadi_expressions(p3at, vinyl):
         n = turn_in_place(p3at, vinyl, rate, pitch=0.05)
         got = [float(a) for a in f(rate)]
         np.testing.assert_allclose(got, [n.left.tau[0], n.right.P[0], n.P_total[0]], rtol=1e-9)
+
+
+def test_sinc_is_one_at_zero_and_agrees_between_backends():
+    xp_np, xp_ca = backend_of(0.0), casadi_backend()
+    z = np.array([0.0, 1e-9, 0.3, -2.0, 10.0])
+    expect = np.array([1.0, 1.0, math.sin(0.3) / 0.3, math.sin(-2.0) / -2.0, math.sin(10.0) / 10.0])
+    assert np.allclose(sinc(xp_np, z), expect, rtol=1e-12, atol=1e-15)
+    s = ca.SX.sym("z")
+    f = ca.Function("f", [s], [sinc(xp_ca, s)])
+    assert [float(f(x)) for x in z] == pytest.approx(expect.tolist(), rel=1e-9, abs=1e-12)
+
+
+def test_safe_div_fills_where_the_denominator_vanishes():
+    xp = backend_of(0.0)
+    out = safe_div(xp, np.array([1.0, 2.0, 3.0]), np.array([2.0, 0.0, -1.0]), fill=7.0)
+    assert out.tolist() == [0.5, 7.0, -3.0]
+    assert not is_symbolic(out) and is_symbolic(ca.SX.sym("x"))
