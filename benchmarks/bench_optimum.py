@@ -209,6 +209,117 @@ def _polish(pl: _Polyline, step0: float = 1.0, step_min: float = 0.002, insert_m
     return trials
 
 
+class _Grid:
+    """The reference's graph: grid nodes (x, y) anchored at the start, times the headings of
+    the primitive grid vectors; state ``node * D + heading``, plus the start ``S`` and the
+    goal ``G``."""
+
+    def __init__(self, tmap: Any, s0: Pose3, res_m: float, reach: int) -> None:
+        x0, y0, x1, y1 = tmap.bounds
+        i0, i1 = math.ceil((x0 - s0[0]) / res_m), math.floor((x1 - s0[0]) / res_m)
+        j0, j1 = math.ceil((y0 - s0[1]) / res_m), math.floor((y1 - s0[1]) / res_m)
+        self.res_m = res_m
+        self.nx, self.ny = i1 - i0 + 1, j1 - j0 + 1
+        self.X = s0[0] + res_m * (i0 + np.arange(self.nx))
+        self.Y = s0[1] + res_m * (j0 + np.arange(self.ny))
+        XX, YY = np.meshgrid(self.X, self.Y)
+        self.free = np.asarray(tmap.is_free(XX.ravel(), YY.ravel()), bool)
+        self.N = self.nx * self.ny
+        self.vecs = headings(reach)
+        self.D = len(self.vecs)
+        self.th = np.array([math.atan2(dy, dx) for dx, dy in self.vecs])
+        self.start_node = (0 - j0) * self.nx + (0 - i0)
+        self.S, self.G = self.N * self.D, self.N * self.D + 1
+        self.nodes = np.flatnonzero(self.free)
+        self.ii, self.jj = self.nodes % self.nx, self.nodes // self.nx
+
+    def pose(self, u: int, d: int) -> Pose3:
+        """Node ``u`` at heading ``d``."""
+        return (float(self.X[u % self.nx]), float(self.Y[u // self.nx]), float(self.th[d]))
+
+    def xy(self, state: int) -> np.ndarray:
+        """The position of a graph state."""
+        u = state // self.D
+        return np.array([self.X[u % self.nx], self.Y[u // self.nx]])
+
+
+def _graph_edges(local: Any, g: _Grid, s0: Pose3, g0: Pose3, goal_reach_m: float) -> Any:
+    """The moves as a sparse matrix of costs [J]: a grid vector straight ahead (and back where
+    reversing is allowed), a turn in place to the next heading either way, the start's turn
+    to every heading, and the goal's joins from nodes within ``goal_reach_m``."""
+    from scipy.sparse import csr_matrix
+
+    D, nodes = g.D, g.nodes
+    rows: list[np.ndarray] = []
+    cols: list[np.ndarray] = []
+    vals: list[np.ndarray] = []
+
+    def add(r: np.ndarray, c: np.ndarray, v: np.ndarray) -> None:
+        ok = np.isfinite(v)
+        rows.append(r[ok]); cols.append(c[ok]); vals.append(v[ok] + 1e-9)  # noqa: E702
+
+    for d, (dx, dy) in enumerate(g.vecs):
+        L = g.res_m * math.hypot(dx, dy)
+        for sgn, t in ((1, "S"), (-1, "s")) if local.reverse else ((1, "S"),):
+            ti, tj = g.ii + sgn * dx, g.jj + sgn * dy
+            ok = (ti >= 0) & (ti < g.nx) & (tj >= 0) & (tj < g.ny)
+            src, dst = nodes[ok], (tj * g.nx + ti)[ok]
+            ok2 = g.free[dst]
+            src, dst = src[ok2], dst[ok2]
+            add(src * D + d, dst * D + d, _costs(local, [(g.pose(u, d), t, (L,)) for u in src]))
+        for sg in (-1, 1):
+            d2 = (d + sg) % D
+            ang = float(_wrap(g.th[d2] - g.th[d]))
+            add(nodes * D + d, nodes * D + d2, _costs(local, [(g.pose(u, d), "T", (ang,)) for u in nodes]))
+    # the start turns to every heading; nodes near the goal join it (turn, straight or back, turn)
+    c = _costs(local, [(s0, "T", (float(_wrap(g.th[d] - s0[2])),)) for d in range(D)])
+    add(np.full(D, g.S), g.start_node * D + np.arange(D), c)
+    near = nodes[np.hypot(g.X[g.ii] - g0[0], g.Y[g.jj] - g0[1]) <= goal_reach_m]
+    qs, src = [], []
+    for u in near:
+        a = np.array([g.X[u % g.nx], g.Y[u // g.nx]])
+        for d in range(D):
+            for back in (False, True) if local.reverse else (False,):
+                if np.hypot(*(np.array(g0[:2]) - a)) < 1e-9:
+                    t, amt = "T", (float(_wrap(g0[2] - g.th[d])),)
+                else:
+                    t, amt, h = _word(float(g.th[d]), a, np.array(g0[:2]), back, 0.0)
+                    amt = (amt[0], amt[1], float(_wrap(g0[2] - h)))
+                qs.append(((float(a[0]), float(a[1]), float(g.th[d])), t, amt))
+                src.append(u * D + d)
+    add(np.array(src, np.intp), np.full(len(src), g.G), _costs(local, qs))
+    n = g.N * D + 2
+    return csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+
+
+def _polyline_of(g: _Grid, path: list[int], s0: Pose3, g0: Pose3) -> tuple[list[np.ndarray], list[bool]]:
+    """The graph route's vertices where its position sequence changes direction or between
+    forward and back, from the start to the goal, and whether each leg is driven back."""
+    pos = [g.xy(s) for s in path]
+    pts = [np.array(s0[:2])]
+    back: list[bool] = []
+    for k in range(1, len(pos)):
+        if np.allclose(pos[k], pos[k - 1]):
+            continue
+        dvec = pos[k] - pos[k - 1]
+        h_k = g.th[path[k] % g.D]
+        bk = bool(np.dot(dvec, [math.cos(h_k), math.sin(h_k)]) < 0)
+        if len(pts) >= 2:
+            prev = pts[-1] - pts[-2]
+            if back[-1] == bk and abs(prev[0] * dvec[1] - prev[1] * dvec[0]) < 1e-9 and np.dot(prev, dvec) > 0:
+                pts[-1] = pos[k]
+                continue
+        pts.append(pos[k])
+        back.append(bk)
+    gp = np.array(g0[:2])
+    if np.hypot(*(pts[-1] - gp)) < 1e-9:
+        pts[-1] = gp
+    else:
+        pts.append(gp)
+        back.append(False)
+    return pts, back
+
+
 def reference_optimum(tmap: Any, veh: Any, *, res_m: float = 0.5, reach: int = 8, goal_reach_m: float = 3.0) -> dict[str, Any]:
     """The reference energy route of ``tmap`` (see the module docstring).
 
@@ -229,7 +340,6 @@ def reference_optimum(tmap: Any, veh: Any, *, res_m: float = 0.5, reach: int = 8
         ``energy_j`` (exact, densely verified), ``graph_j``, ``polished_j`` (the planner's
         accounting), ``headings``, ``vertices``, ``poses``, ``seconds``, ``verified``.
     """
-    from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import dijkstra
 
     from skidsteer.planner.local import LocalPlanner
@@ -239,94 +349,14 @@ def reference_optimum(tmap: Any, veh: Any, *, res_m: float = 0.5, reach: int = 8
     local = LocalPlanner(arc_model(veh, tmap), "energy")
     s0 = (tmap.start.x, tmap.start.y, tmap.start.heading)
     g0 = (tmap.goal.x, tmap.goal.y, tmap.goal.heading)
-    x0, y0, x1, y1 = tmap.bounds
-    i0, i1 = math.ceil((x0 - s0[0]) / res_m), math.floor((x1 - s0[0]) / res_m)
-    j0, j1 = math.ceil((y0 - s0[1]) / res_m), math.floor((y1 - s0[1]) / res_m)
-    nx, ny = i1 - i0 + 1, j1 - j0 + 1
-    X = s0[0] + res_m * (i0 + np.arange(nx))
-    Y = s0[1] + res_m * (j0 + np.arange(ny))
-    XX, YY = np.meshgrid(X, Y)
-    free = np.asarray(tmap.is_free(XX.ravel(), YY.ravel()), bool)
-    N = nx * ny
-    vecs = headings(reach)
-    D = len(vecs)
-    th = np.array([math.atan2(dy, dx) for dx, dy in vecs])
-    start_node = (0 - j0) * nx + (0 - i0)
-    S, G = N * D, N * D + 1
-    rows: list[np.ndarray] = []
-    cols: list[np.ndarray] = []
-    vals: list[np.ndarray] = []
-    nodes = np.flatnonzero(free)
-    ii, jj = nodes % nx, nodes // nx
-
-    def add(r: np.ndarray, c: np.ndarray, v: np.ndarray) -> None:
-        ok = np.isfinite(v)
-        rows.append(r[ok]); cols.append(c[ok]); vals.append(v[ok] + 1e-9)  # noqa: E702
-
-    for d, (dx, dy) in enumerate(vecs):
-        L = res_m * math.hypot(dx, dy)
-        for sgn, t in ((1, "S"), (-1, "s")) if local.reverse else ((1, "S"),):
-            ti, tj = ii + sgn * dx, jj + sgn * dy
-            ok = (ti >= 0) & (ti < nx) & (tj >= 0) & (tj < ny)
-            src, dst = nodes[ok], (tj * nx + ti)[ok]
-            ok2 = free[dst]
-            src, dst = src[ok2], dst[ok2]
-            c = _costs(local, [((float(X[u % nx]), float(Y[u // nx]), float(th[d])), t, (L,)) for u in src])
-            add(src * D + d, dst * D + d, c)
-        for s in (-1, 1):
-            d2 = (d + s) % D
-            ang = float(_wrap(th[d2] - th[d]))
-            c = _costs(local, [((float(X[u % nx]), float(Y[u // nx]), float(th[d])), "T", (ang,)) for u in nodes])
-            add(nodes * D + d, nodes * D + d2, c)
-    # the start turns to every heading; nodes near the goal join it (turn, straight or back, turn)
-    c = _costs(local, [(s0, "T", (float(_wrap(th[d] - s0[2])),)) for d in range(D)])
-    add(np.full(D, S), start_node * D + np.arange(D), c)
-    near = nodes[np.hypot(X[ii] - g0[0], Y[jj] - g0[1]) <= goal_reach_m]
-    qs, src = [], []
-    for u in near:
-        a = np.array([X[u % nx], Y[u // nx]])
-        for d in range(D):
-            for back in (False, True) if local.reverse else (False,):
-                if np.hypot(*(np.array(g0[:2]) - a)) < 1e-9:
-                    t, amt = "T", (float(_wrap(g0[2] - th[d])),)
-                else:
-                    t, amt, h = _word(float(th[d]), a, np.array(g0[:2]), back, 0.0)
-                    amt = (amt[0], amt[1], float(_wrap(g0[2] - h)))
-                qs.append(((float(a[0]), float(a[1]), float(th[d])), t, amt))
-                src.append(u * D + d)
-    add(np.array(src, np.intp), np.full(len(src), G), _costs(local, qs))
-    A = csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(N * D + 2, N * D + 2))
-    dist, pred = dijkstra(A, indices=S, return_predecessors=True)
-    if not math.isfinite(dist[G]):
-        return {"energy_j": math.inf, "seconds": time.monotonic() - t0, "headings": D}
-    path = [G]
-    while path[-1] != S:
+    g = _Grid(tmap, s0, res_m, reach)
+    dist, pred = dijkstra(_graph_edges(local, g, s0, g0, goal_reach_m), indices=g.S, return_predecessors=True)
+    if not math.isfinite(dist[g.G]):
+        return {"energy_j": math.inf, "seconds": time.monotonic() - t0, "headings": g.D}
+    path = [g.G]
+    while path[-1] != g.S:
         path.append(int(pred[path[-1]]))
-    path = path[::-1][1:-1]
-    # the polyline: vertices where the position sequence changes direction or forward/back
-    pos = [np.array([X[s // D % nx], Y[s // D // nx]]) for s in path]
-    pts = [np.array(s0[:2])]
-    back: list[bool] = []
-    for k in range(1, len(pos)):
-        if np.allclose(pos[k], pos[k - 1]):
-            continue
-        dvec = pos[k] - pos[k - 1]
-        h_k = th[path[k] % D]
-        bk = bool(np.dot(dvec, [math.cos(h_k), math.sin(h_k)]) < 0)
-        if len(pts) >= 2:
-            prev = pts[-1] - pts[-2]
-            if back[-1] == bk and abs(prev[0] * dvec[1] - prev[1] * dvec[0]) < 1e-9 and np.dot(prev, dvec) > 0:
-                pts[-1] = pos[k]
-                continue
-        pts.append(pos[k])
-        back.append(bk)
-    gp = np.array(g0[:2])
-    if np.hypot(*(pts[-1] - gp)) < 1e-9:
-        pts[-1] = gp
-    else:
-        pts.append(gp)
-        back.append(False)
-    pl = _Polyline(local, s0, g0, pts, back)
+    pl = _Polyline(local, s0, g0, *_polyline_of(g, path[::-1][1:-1], s0, g0))
     graph_j = pl.total()
     if not math.isfinite(graph_j):  # the goal's join was backwards: take it from the graph
         pl.back[-1] = True
@@ -337,10 +367,10 @@ def reference_optimum(tmap: Any, veh: Any, *, res_m: float = 0.5, reach: int = 8
     r = route_result(local, pl.poses(), common)
     return {
         "energy_j": r.exact.energy_j if r.ok and r.exact is not None else math.inf,
-        "graph_j": float(dist[G]),
+        "graph_j": float(dist[g.G]),
         "polyline_j": graph_j,
         "polished_j": polished_j,
-        "headings": D,
+        "headings": g.D,
         "vertices": len(pl.pts),
         "trials": trials,
         "poses": [[round(v, 4) for v in p] for p in pl.poses()],

@@ -36,6 +36,14 @@ each planner's route for seeds 1..``--seeds`` (a scenario ``outdoor:free`` is th
 Iteration rates are per second of the search thread's CPU time (``solve_cpu_s``; the
 wall-clock rate is reported too): on a shared machine the wall clock measures the load.
 
+``--alone`` measures OMPL alone as the README's example sets it up (the plug-in's map
+checker, motion validator and energy objective on its Dubins space, ``make_planner``'s
+settings; no lattice, no local descent): per planner and seed 1..``--seeds``, OMPL's own
+route after ``--cpu`` seconds of the search thread's CPU time (the outcome of issue 23:
+within 5 % of the lattice route in 5 s on ``outdoor``), costed by the same local planner as
+the lattice route, with its cost over CPU time and where the callbacks went. The shipped
+``plan`` (OMPL, local descent, lattice check) is ``--optimality``'s ``default``.
+
 ``--verification`` measures what the dense verification of every returned route costs:
 the outdoor energy route planned with and without it (``solve(verify=False)``: the speeds
 from 5 cm samples, as before the verification), alternated ``--runs`` times in one run,
@@ -44,6 +52,7 @@ as a ratio of the median plan times.
 Usage: python benchmarks/bench_planner.py [--json] [--scenarios outdoor,lab]
        [--planners bitstar,rrtstar] [--time 2] [--dt 0.25] [--seed 1] [--arena DIR] [--runs 3]
        [--optimality [--seeds 3] [--objectives energy,time]] [--verification [--runs 3]]
+       [--alone [--cpu 5] [--seeds 3]]
 """
 
 from __future__ import annotations
@@ -120,6 +129,75 @@ def _print_optimality(rows: list[dict[str, Any]]) -> None:
             print(f"  {k:18s} seeds: {cs} {unit}; / lattice: {rel}; spread {sp}; from {', '.join(str(f) for f in d['route_from'])}")
 
 
+def _alone_run(m: Any, local: Any, planner: str, cpu_s: float, seed: int) -> dict[str, Any]:
+    """OMPL alone in the README example's setup for ``cpu_s`` seconds of this thread's CPU
+    time (solved in 0.25 s increments; the planners continue across them)."""
+    import time
+
+    from skidsteer.planner import ompl_adapter as oa
+    from skidsteer.planner.ompl_messages import ompl_log
+    from skidsteer.planner.plan import ompl_setup
+
+    s0, g0 = (m.start.x, m.start.y, m.start.heading), (m.goal.x, m.goal.y, m.goal.heading)
+    guard = oa.CallbackGuard()
+    oa.seed_ompl(seed)
+    counter, trace, poses = [0, 0], [], None
+    key = oa.planner_key(planner)
+    with ompl_log() as log, ompl_setup(m, local, s0, g0, guard, symmetric=key in oa._SYMMETRIC_SPACE) as ss:
+        pl = oa.make_planner(key, ss.getSpaceInformation())
+        ss.setPlanner(pl)
+        ss.setup()
+        c0 = time.thread_time()
+        while time.thread_time() - c0 < cpu_s and not guard.failed:
+            ss.solve(oa.termination(guard, 0.25, None, counter))
+            trace.append([time.thread_time() - c0, counter[0], float(pl.bestCost().value())])
+        if ss.haveExactSolutionPath():
+            poses = [oa.pose_of(s) for s in ss.getSolutionPath().getStates()]
+        pl.clear()
+        del pl
+    del ss
+    guard.reraise()
+    cost = math.inf
+    if poses:
+        poses[0], poses[-1] = s0, g0
+        cost = sum(local.connect(a, b).cost for a, b in zip(poses, poses[1:]))
+    return {"seed": seed, "cost": cost, "vertices": len(poses) if poses else 0, "iterations": counter[0], "cost_trace": trace,
+            "callbacks": dict(guard.calls), "local_evaluations": local.evaluations, "ompl_messages": log.to_dict()}
+
+
+def _alone(scenarios: list[str], planners: list[str], seeds: int, cpu_s: float) -> list[dict[str, Any]]:
+    from skidsteer.planner.local import LocalPlanner
+    from skidsteer.planner.plan import arc_model
+
+    rows = []
+    for name in scenarios:
+        m = load_map(name)
+        v = vehicle(m.vehicle_name)
+        print(f"bench_planner: alone {name} / lattice", file=sys.stderr)
+        ref = solve(m, v, "energy", planner="lattice")
+        row: dict[str, Any] = {"scenario": name, "cpu_s": cpu_s, "lattice_cost": ref.planner_cost, "lattice_exact_energy_j": _exact_cost(ref, "energy"), "planners": {}}
+        for p in planners:
+            runs = []
+            for seed in range(1, seeds + 1):
+                print(f"bench_planner: alone {name} / {p} / seed {seed}", file=sys.stderr)
+                # a fresh local planner per run: no motion cached from an earlier search
+                runs.append(_alone_run(m, LocalPlanner(arc_model(v, m), "energy"), p, cpu_s, seed))
+            row["planners"][p] = {"runs": runs, "vs_lattice": [r["cost"] / ref.planner_cost for r in runs]}
+        rows.append(row)
+    return rows
+
+
+def _print_alone(rows: list[dict[str, Any]]) -> None:
+    for row in rows:
+        print(f"{row['scenario']}: OMPL alone, {row['cpu_s']:g} CPU-s, README setup; lattice route {row['lattice_cost']:.1f} J (planner cost)")
+        for p, d in row["planners"].items():
+            for r, q in zip(d["runs"], d["vs_lattice"]):
+                first = next((t for t, _, c in r["cost_trace"] if math.isfinite(c)), None)
+                print(f"  {p:8s} seed {r['seed']}: {r['cost']:.1f} J = {q:.3f} x lattice; {r['iterations']} iterations, "
+                      f"{r['local_evaluations']} motions evaluated, {r['callbacks']['motionCostHeuristic']} heuristic calls; "
+                      f"first route at {first:.2f} CPU-s" if first is not None else f"  {p:8s} seed {r['seed']}: no route")
+
+
 def _run(m: Any, v: Any, objective: str, planner: str, time_s: float, dt: float, seed: int) -> dict[str, Any]:
     # the OMPL search alone (no lattice check): its iteration rate is what is measured
     r = solve(m, v, objective, planner=planner, time_s=time_s, iterations=10**9, seed=seed, trace_dt=dt, lattice_check=False)
@@ -177,6 +255,7 @@ def _arena(scenarios: list[str], planners: list[str], time_s: float, dt: float, 
 
     from skidsteer.planner import ompl_adapter as oa
     from skidsteer.planner.local import LocalPlanner
+    from skidsteer.planner.ompl_messages import ompl_log
     from skidsteer.planner.plan import arc_model, ompl_setup
 
     out.mkdir(parents=True, exist_ok=True)
@@ -190,7 +269,7 @@ def _arena(scenarios: list[str], planners: list[str], time_s: float, dt: float, 
             local = LocalPlanner(arc_model(v, m), objective)
             guard = oa.CallbackGuard()
             oa.seed_ompl(seed)
-            with oa.ompl_log(), ompl_setup(m, local, s0, g0, guard, symmetric=True) as ss:
+            with ompl_log(), ompl_setup(m, local, s0, g0, guard, symmetric=True) as ss:
                 bench = ot.Benchmark(ss, f"{name}-{objective}")
                 bench.addExperimentParameter("objective", "STRING", objective)
                 for p in planners:
@@ -250,52 +329,16 @@ def _verification(scenario: str, objective: str, runs: int, iterations: int) -> 
             "energy_j_with": r_on.exact.energy_j if r_on.ok else None, "energy_j_without": r_off.exact.energy_j if r_off.ok else None}
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--json", action="store_true")
-    ap.add_argument("--scenarios", default="outdoor,lab")
-    ap.add_argument("--planners", default="bitstar,rrtstar")
-    ap.add_argument("--time", type=float, default=2.0, help="time budget per route [s]")
-    ap.add_argument("--dt", type=float, default=0.25, help="cost-over-time sampling interval [s]")
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--arena", default=None, help="directory for OMPL Benchmark logs and the Planner Arena database")
-    ap.add_argument("--runs", type=int, default=3, help="runs per planner in the --arena benchmark")
-    ap.add_argument("--optimality", action="store_true", help="route quality against the state lattice and the spread over seeds")
-    ap.add_argument("--seeds", type=int, default=3, help="--optimality: seeds 1..N per planner")
-    ap.add_argument("--objectives", default="energy,time", help="--optimality: objectives")
-    ap.add_argument("--verification", action="store_true", help="plan time with / without the dense route verification (outdoor, energy)")
-    a = ap.parse_args()
-    if a.verification:
-        row = _verification("outdoor", "energy", a.runs, 1500)
-        if a.json:
-            json.dump(row, sys.stdout, indent=2, default=float)
-            print()
-        else:
-            print(f"{row['scenario']} / {row['objective']}: plan {row['plan_s_with']:.2f} s with the dense verification, {row['plan_s_without']:.2f} s without "
-                  f"(ratio {row['ratio']:.3f}, median of {row['runs']}); verified {row['verified']['points']} points, "
-                  f"largest excess {max(row['verified']['max_excess_pct'].values()):+.2f} %")
-        return 0
-    scenarios = [s for s in a.scenarios.split(",") if s]
-    planners = [p for p in a.planners.split(",") if p]
-    if any(p.lower().startswith("prm") for p in planners):
-        print("PRM* is not benchmarked: PRMstar.solve deadlocks with a Python objective in the ompl 2.0.1 wheel", file=sys.stderr)
-        planners = [p for p in planners if not p.lower().startswith("prm")]
-    if a.optimality:
-        rows = _optimality(scenarios, planners, [o for o in a.objectives.split(",") if o], a.seeds, a.time)
-        if a.json:
-            json.dump({"time_budget_s": a.time, "optimality": rows}, sys.stdout, indent=2, default=float)
-            print()
-        else:
-            _print_optimality(rows)
-        return 0
-    out: dict[str, Any] = {"time_budget_s": a.time, "dt_s": a.dt, "seed": a.seed, "target_ratio": TARGET_RATIO, "results": []}
+def _rate_rows(scenarios: list[str], planners: list[str], time_s: float, dt: float, seed: int) -> list[dict[str, Any]]:
+    """Per scenario and planner: the path-length run, the energy run and their iteration-rate ratio."""
+    rows = []
     for name in scenarios:
         m = load_map(name)
         v = vehicle(m.vehicle_name)
         for p in planners:
             print(f"bench_planner: {name} / {p}", file=sys.stderr)
-            L = _run(m, v, "length", p, a.time, a.dt, a.seed)
-            E = _run(m, v, "energy", p, a.time, a.dt, a.seed)
+            L = _run(m, v, "length", p, time_s, dt, seed)
+            E = _run(m, v, "energy", p, time_s, dt, seed)
             row: dict[str, Any] = {"scenario": name, "planner": p, "runs": {"length": L, "energy": E}}
             comparable = L["stopped_by"] != "converged" and E["stopped_by"] != "converged"
             row["iteration_rate_ratio"] = E["iterations_per_cpu_s"] / L["iterations_per_cpu_s"] if comparable else None
@@ -305,21 +348,11 @@ def main() -> int:
             if L["exact_energy_j"] and E["exact_energy_j"]:
                 row["energy_saved_vs_shortest_j"] = L["exact_energy_j"] - E["exact_energy_j"]
                 row["energy_saved_vs_shortest_pct"] = 100 * (L["exact_energy_j"] - E["exact_energy_j"]) / L["exact_energy_j"]
-            out["results"].append(row)
-    if a.arena:
-        print(f"bench_planner: OMPL Benchmark -> {a.arena}", file=sys.stderr)
-        if any(p.lower().startswith("bit") for p in planners):
-            print(
-                "bench_planner: note: OMPL's Benchmark asks BIT* for its planner data, which BIT* copies into a static set "
-                "inside OMPL (BITstar::ImplicitGraph::getGraphAsPlannerData); that keeps one SpaceInformation per "
-                "experiment alive until exit, so nanobind reports them as leaked (docs/planner.md)",
-                file=sys.stderr,
-            )
-        out["arena"] = _arena(scenarios, planners, a.time, a.dt, a.runs, a.seed, Path(a.arena))
-    if a.json:
-        json.dump(out, sys.stdout, indent=2, default=float)
-        print()
-        return 0
+            rows.append(row)
+    return rows
+
+
+def _print_rates(out: dict[str, Any]) -> None:
     for row in out["results"]:
         print(f"{row['scenario']} / {row['planner']}:")
         for k, r in row["runs"].items():
@@ -342,7 +375,71 @@ def main() -> int:
             print(f"  energy saved vs shortest: {row['energy_saved_vs_shortest_j']:.0f} J ({row['energy_saved_vs_shortest_pct']:.0f} %)")
     if "arena" in out:
         print(f"Planner Arena database: {out['arena']['database']} (open at https://plannerarena.org, or run the plannerarena app locally)")
+
+
+def _print_verification(row: dict[str, Any]) -> None:
+    print(f"{row['scenario']} / {row['objective']}: plan {row['plan_s_with']:.2f} s with the dense verification, {row['plan_s_without']:.2f} s without "
+          f"(ratio {row['ratio']:.3f}, median of {row['runs']}); verified {row['verified']['points']} points, "
+          f"largest excess {max(row['verified']['max_excess_pct'].values()):+.2f} %")
+
+
+def _emit(as_json: bool, data: Any, printer: Any, rows: Any = None) -> int:
+    """Write ``data`` as JSON, or print ``rows`` (default ``data``) with ``printer``."""
+    if as_json:
+        json.dump(data, sys.stdout, indent=2, default=float)
+        print()
+    else:
+        printer(data if rows is None else rows)
     return 0
+
+
+def _args() -> argparse.Namespace:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--scenarios", default="outdoor,lab")
+    ap.add_argument("--planners", default="bitstar,rrtstar")
+    ap.add_argument("--time", type=float, default=2.0, help="time budget per route [s]")
+    ap.add_argument("--dt", type=float, default=0.25, help="cost-over-time sampling interval [s]")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--arena", default=None, help="directory for OMPL Benchmark logs and the Planner Arena database")
+    ap.add_argument("--runs", type=int, default=3, help="runs per planner in the --arena benchmark")
+    ap.add_argument("--optimality", action="store_true", help="route quality against the state lattice and the spread over seeds")
+    ap.add_argument("--seeds", type=int, default=3, help="--optimality, --alone: seeds 1..N per planner")
+    ap.add_argument("--objectives", default="energy,time", help="--optimality: objectives")
+    ap.add_argument("--verification", action="store_true", help="plan time with / without the dense route verification (outdoor, energy)")
+    ap.add_argument("--alone", action="store_true", help="OMPL alone in the README example's setup against the lattice route")
+    ap.add_argument("--cpu", type=float, default=5.0, help="--alone: CPU seconds of search per run")
+    return ap.parse_args()
+
+
+def main() -> int:
+    a = _args()
+    if a.verification:
+        return _emit(a.json, _verification("outdoor", "energy", a.runs, 1500), _print_verification)
+    scenarios = [s for s in a.scenarios.split(",") if s]
+    planners = [p for p in a.planners.split(",") if p]
+    if any(p.lower().startswith("prm") for p in planners):
+        print("PRM* is not benchmarked: PRMstar.solve deadlocks with a Python objective in the ompl 2.0.1 wheel", file=sys.stderr)
+        planners = [p for p in planners if not p.lower().startswith("prm")]
+    if a.alone:
+        rows = _alone(scenarios, planners, a.seeds, a.cpu)
+        return _emit(a.json, {"alone": rows}, _print_alone, rows)
+    if a.optimality:
+        rows = _optimality(scenarios, planners, [o for o in a.objectives.split(",") if o], a.seeds, a.time)
+        return _emit(a.json, {"time_budget_s": a.time, "optimality": rows}, _print_optimality, rows)
+    out: dict[str, Any] = {"time_budget_s": a.time, "dt_s": a.dt, "seed": a.seed, "target_ratio": TARGET_RATIO,
+                           "results": _rate_rows(scenarios, planners, a.time, a.dt, a.seed)}
+    if a.arena:
+        print(f"bench_planner: OMPL Benchmark -> {a.arena}", file=sys.stderr)
+        if any(p.lower().startswith("bit") for p in planners):
+            print(
+                "bench_planner: note: OMPL's Benchmark asks BIT* for its planner data, which BIT* copies into a static set "
+                "inside OMPL (BITstar::ImplicitGraph::getGraphAsPlannerData); that keeps one SpaceInformation per "
+                "experiment alive until exit, so nanobind reports them as leaked (docs/planner.md)",
+                file=sys.stderr,
+            )
+        out["arena"] = _arena(scenarios, planners, a.time, a.dt, a.runs, a.seed, Path(a.arena))
+    return _emit(a.json, out, _print_rates)
 
 
 if __name__ == "__main__":

@@ -37,7 +37,8 @@ _EXPORTS = {
     **dict.fromkeys(["check_arc", "check_poses", "check_wheel_trajectory", "check_speed_radius", "check_speed_curvature",
                      "min_feasible_radius", "ArcCheck", "TrajectoryCheck"], "skidsteer.model.feasibility"),
     **dict.fromkeys(["make_space", "MapValidityChecker", "ArcMotionValidator", "ArcObjective", "CallbackGuard", "CallbackError",
-                     "quiet_ompl", "ompl_log", "make_planner"], ".ompl_adapter"),
+                     "make_planner"], ".ompl_adapter"),
+    **dict.fromkeys(["quiet_ompl", "ompl_log"], ".ompl_messages"),
 }
 
 __all__ = list(_EXPORTS)

@@ -1,7 +1,7 @@
-"""Curvature pieces and their physics: straight and circular pieces of known signed
-curvature, sampled along their length, with the terrain and grade under each sample; the
-speed each piece is planned at; and the route's energy, time and per-motor power by the
-model's fast path (for the planner's callbacks) or by the exact model (for the report).
+"""The physics of curvature pieces (``arcs_pieces``) on a map: the terrain and grade under
+each sample, the speed each piece is planned at, and the route's energy, time and per-motor
+power by the model's fast path (for the planner's callbacks) or by the exact model (for the
+report, ``arcs_exact``).
 
 Geometry vs command. A piece's curvature is *geometric*: the path the vehicle's centre
 follows on the ground. The wheels are commanded the differential-drive curvature
@@ -31,11 +31,11 @@ checks this against a brute-force minimisation with the exact model. The interva
 With the calibrated robot's effects (``ArcModel(..., robot=RobotModel)``) the torques are no
 longer speed independent (a viscous loss grows with ``omega``) and the current has terms of
 its own (a no-load current ``i_0`` is drawn per second, so time costs energy): each piece's
-energy per metre ``e(v)`` is tabulated on a geometric grid of rates (:func:`rate_grid`),
+energy per metre ``e(v)`` is tabulated on a geometric grid of rates (``arcs_rates.rate_grid``),
 from the model's steady operating points with every effect's hook
 (``skidsteer.model.robot.steady_wheels``) and every limit checked on what the motors draw
 (``limits.within_limits``), and each chunk is driven at the rate that minimises its cost
-(:func:`choose_rates`: the least energy within the feasible rates for the energy
+(``arcs_rates.choose_rates``: the least energy within the feasible rates for the energy
 objective, refined between grid points by a parabola; the fastest for time). Without
 effects nothing changes: the affine model above, and its closed-form speeds.
 """
@@ -43,208 +43,30 @@ effects nothing changes: the affine model above, and its closed-form speeds.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
-from typing import TYPE_CHECKING, Any, Sequence
+from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
 from skidsteer.model import power as PW
 from skidsteer.model.errors import InputError
 from skidsteer.model.fastpath import FastModel
-from skidsteer.model.kinematics import arc_pose, wheel_speeds_from_curvature
-from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, speed_interval
 from skidsteer.model.dynamics import gravity_torques
+from skidsteer.model.kinematics import commanded_wheel_speeds, point_turn_wheel_speeds, wheel_speeds_from_curvature
+from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, speed_interval, within_limits
 from skidsteer.model.params import Vehicle
 from skidsteer.model.steady import steady_state, turn_in_place
-from skidsteer.model.kinematics import commanded_wheel_speeds, point_turn_wheel_speeds
-from skidsteer.model.limits import within_limits
 
+from .arcs_exact import VERIFY_DPSI_RAD, VERIFY_DS_M, ExactEvaluation, RouteVerification
+from .arcs_pieces import DEFAULT_CHUNK_M, Piece, Samples, sample_pieces
+from .arcs_rates import MIN_SPEED, TURN_RATE_MAX, choose_rates, rate_grid
 from .maps import TerrainMap, raster
 
 if TYPE_CHECKING:
     from skidsteer.model.robot import RobotModel
 
-DEFAULT_DS_M = 0.2  # sample spacing along pieces inside the planner [m] (the report uses 0.05)
-DEFAULT_CHUNK_M = 1.0  # longest stretch planned at one speed [m]
 DEFAULT_MARGIN = 0.02  # fraction of every limit kept in reserve (planner and final speeds alike)
-MIN_SPEED = 0.05  # slowest speed a piece may be planned at [m/s]
 _STATE_FIELDS = tuple(f.name for f in fields(PW.MotorState))
-
-
-@dataclass(frozen=True)
-class Piece:
-    """A constant-curvature piece, or a turn in place.
-
-    Attributes
-    ----------
-    start : (float, float, float)
-        Start pose: x [m], y [m], heading [rad].
-    curvature : float
-        Signed geometric curvature [1/m] (left positive, 0 straight).
-    length_m : float
-        Length [m] (0 for a turn in place).
-    angle_rad : float
-        A turn in place's signed angle [rad] (CCW positive; ``length_m == 0``,
-        ``curvature == 0``).
-    reverse : bool
-        Driven backwards (negative speed): the centre follows the curve of ``curvature``
-        (signed in the direction of travel) with the vehicle's heading opposite to it.
-    """
-
-    start: tuple[float, float, float]
-    curvature: float
-    length_m: float
-    angle_rad: float = 0.0
-    reverse: bool = False
-
-    @property
-    def travel_start(self) -> tuple[float, float, float]:
-        """Start pose in the direction of travel (heading + pi when reversing)."""
-        x, y, h = self.start
-        return (x, y, h + math.pi) if self.reverse else self.start
-
-    @property
-    def turn_in_place(self) -> bool:
-        """Whether the piece is a turn in place (no length, a non-zero angle)."""
-        return self.length_m == 0.0 and self.angle_rad != 0.0
-
-    @property
-    def kind(self) -> str:
-        """``"straight"``, ``"arc"`` or ``"turn-in-place"`` (the segment JSON's ``kind``)."""
-        return "turn-in-place" if self.turn_in_place else "straight" if self.curvature == 0 else "arc"
-
-    @property
-    def radius_m(self) -> float:
-        """Signed geometric radius [m] (``inf`` straight, 0 for a turn in place)."""
-        if self.turn_in_place:
-            return 0.0
-        return math.inf if self.curvature == 0 else 1.0 / self.curvature
-
-    def end(self) -> tuple[float, float, float]:
-        """End pose in the vehicle's frame: (x [m], y [m], heading [rad]).
-
-        Returns
-        -------
-        tuple of 3 float
-        """
-        from .dubins import propagate
-
-        x, y, h = propagate(self.travel_start, self.curvature, self.length_m)
-        return x, y, h + self.angle_rad - (math.pi if self.reverse else 0.0)
-
-
-@dataclass
-class Samples:
-    """Midpoint samples of pieces.
-
-    Attributes
-    ----------
-    x, y, heading : ndarray (N,)
-        Position [m] and vehicle heading [rad].
-    curvature : ndarray (N,)
-        Geometric curvature [1/m].
-    ds : ndarray (N,)
-        Length each sample stands for [m].
-    s : ndarray (N,)
-        Arc length of the sample from the start of the first piece [m].
-    piece : ndarray of int (N,)
-        Index of the piece.
-    chunk_starts : ndarray of int
-        Index of the first sample of each chunk.
-    chunk_piece : ndarray of int
-        Piece of each chunk.
-    end_x, end_y : ndarray (pieces,)
-        Piece end points [m].
-    dpsi : ndarray (N,)
-        Turn-in-place angle per sample [rad] (0 moving).
-    reverse : ndarray of bool (N,)
-        Driven backwards.
-    """
-
-    x: np.ndarray
-    y: np.ndarray
-    heading: np.ndarray
-    curvature: np.ndarray  # geometric [1/m]
-    ds: np.ndarray  # length each sample stands for [m]
-    s: np.ndarray  # arc length of the sample from the start of the first piece [m]
-    piece: np.ndarray  # index of the piece
-    chunk_starts: np.ndarray  # index of the first sample of each chunk
-    chunk_piece: np.ndarray  # piece of each chunk
-    end_x: np.ndarray = field(default_factory=lambda: np.zeros(0))  # piece end points
-    end_y: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    dpsi: np.ndarray = field(default_factory=lambda: np.zeros(0))  # turn-in-place angle per sample [rad] (0 moving)
-    reverse: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))  # driven backwards
-
-
-#: largest heading step between the samples of a turn in place [rad] (its grade along the
-#: heading changes as it turns)
-TURN_DPSI_RAD = 0.1
-
-
-def sample_pieces(pieces: Sequence[Piece], ds: float = DEFAULT_DS_M, chunk_m: float = DEFAULT_CHUNK_M, dpsi: float = TURN_DPSI_RAD, *,
-                  wheel_offset_m: float = 0.0, endpoints: bool = False) -> Samples:
-    """Sample pieces at the midpoints of equal sub-intervals no longer than ``ds``.
-
-    A turn in place is sampled every ``dpsi`` of heading (``ds = 0``). Consecutive samples of
-    one piece are grouped into chunks no longer than ``chunk_m`` (a turn in place is one
-    chunk: one yaw rate). Vectorised: this runs inside OMPL callbacks.
-
-    Parameters
-    ----------
-    pieces : sequence of Piece
-    ds : float
-        Largest sample spacing [m]: of the centre, or of the outer wheel's travel when
-        ``wheel_offset_m`` is given.
-    chunk_m : float
-        Longest chunk [m].
-    dpsi : float
-        Largest heading step of a turn in place [rad].
-    wheel_offset_m : float
-        Distance of the outer wheel from the centre line, in the sense of its travel
-        ``L (1 + |kappa| wheel_offset_m)`` on an arc [m] (0: space the centre's travel).
-    endpoints : bool
-        Sample both ends of every sub-interval (``n + 1`` points a piece, the piece's ends
-        included; ``ds`` then holds trapezoid weights) instead of the midpoints: for
-        verification, where a limit at a piece's end must not fall between samples.
-
-    Returns
-    -------
-    Samples
-    """
-    P = len(pieces)
-    x0 = np.fromiter((p.start[0] for p in pieces), float, P)
-    y0 = np.fromiter((p.start[1] for p in pieces), float, P)
-    rev = np.fromiter((p.reverse for p in pieces), bool, P)
-    # geometry in the direction of travel; the heading of the samples is the vehicle's
-    h0 = np.fromiter((p.travel_start[2] for p in pieces), float, P)
-    kap = np.fromiter((p.curvature for p in pieces), float, P)
-    L = np.fromiter((p.length_m for p in pieces), float, P)
-    ang = np.fromiter((p.angle_rad if p.turn_in_place else 0.0 for p in pieces), float, P)
-    tip = ang != 0.0
-    travel = L * (1.0 + np.abs(kap) * wheel_offset_m)
-    n = np.where(tip, np.maximum(1, np.ceil(np.abs(ang) / dpsi - 1e-9)), np.maximum(1, np.ceil(travel / ds - 1e-9))).astype(np.intp)
-    nc = np.where(tip, 1, np.minimum(np.maximum(1, np.ceil(L / chunk_m - 1e-9)).astype(np.intp), n))
-    m = n + 1 if endpoints else n  # points a piece
-    offsets = np.concatenate([[0], np.cumsum(m)[:-1]])
-    pid = np.repeat(np.arange(P), m)
-    idx = np.arange(int(m.sum())) - offsets[pid]
-    h = (L / n)[pid]
-    u = idx.astype(float) if endpoints else idx + 0.5  # position in steps from the piece's start
-    loc = u * h
-    k = kap[pid]
-    dps = (ang / n)[pid]
-    x, y, hh = arc_pose(x0[pid], y0[pid], h0[pid], loc, k * loc + u * dps)
-    s = (np.concatenate([[0.0], np.cumsum(L)[:-1]]))[pid] + loc
-    w = h
-    if endpoints:  # trapezoid weights: the piece's two ends stand for half a step each
-        w = np.where((idx == 0) | (idx == n[pid]), 0.5 * h, h)
-    # chunk of each sample within its piece: equal shares of the piece's samples
-    # geometric chunk boundaries (k L/nc), so any sampling assigns a point to the same chunk
-    cidx = np.minimum((loc / np.where(tip | (L <= 0), 1.0, L / nc)[pid]).astype(np.intp), nc[pid] - 1)
-    key = np.concatenate([[-1], pid * (int(nc.max()) + 1) + cidx])
-    starts = np.flatnonzero(np.diff(key) != 0)
-    ex, ey, _ = arc_pose(x0, y0, h0, L, kap * L)
-    return Samples(x, y, hh - np.where(rev[pid], math.pi, 0.0), k, w, s, pid, starts.astype(np.intp), pid[starts], ex, ey, dps, rev[pid])
 
 
 @dataclass(frozen=True)
@@ -278,112 +100,6 @@ class SampleLines:
     hi: np.ndarray
 
 
-#: number of rates of the tables of a model with effects (geometric from MIN_SPEED)
-RATE_GRID_N = 40
-#: top of the yaw-rate grid of a turn in place with effects [rad/s]
-TURN_RATE_MAX = 2.0 * math.pi
-
-
-def rate_grid(top: float, n: int = RATE_GRID_N) -> np.ndarray:
-    """Geometric grid of rates from ``MIN_SPEED`` to ``top``.
-
-    Parameters
-    ----------
-    top : float
-        Highest rate [m/s or rad/s].
-    n : int
-
-    Returns
-    -------
-    ndarray (n,)
-    """
-    return np.geomspace(MIN_SPEED, max(float(top), 2.0 * MIN_SPEED), n)
-
-
-def interp_rate(e: np.ndarray, grid: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Each row of ``e`` (values on ``grid``) at its own rate ``v``, linear in log rate.
-
-    Parameters
-    ----------
-    e : ndarray (N, K)
-    grid : ndarray (K,)
-        Geometric.
-    v : ndarray (N,)
-        Rates, clipped to the grid.
-
-    Returns
-    -------
-    ndarray (N,)
-    """
-    lr = math.log(grid[1] / grid[0])
-    u = np.clip(np.log(np.maximum(v, grid[0]) / grid[0]) / lr, 0.0, len(grid) - 1.0)
-    k = np.minimum(u.astype(np.intp), len(grid) - 2)
-    f = u - k
-    rows = np.arange(len(v))
-    return e[rows, k] * (1.0 - f) + e[rows, k + 1] * f
-
-
-def choose_rates(e: np.ndarray, lo: np.ndarray, hi: np.ndarray, ds: np.ndarray, starts: np.ndarray, grid: np.ndarray, cap: np.ndarray,
-                 objective: str, weight_w: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """The rate of each chunk that minimises its cost, from per-sample tables.
-
-    Parameters
-    ----------
-    e : ndarray (N, K)
-        Each sample's energy per unit (J/m, or J/rad turning in place) at the rates
-        ``grid``.
-    lo, hi : ndarray (N,)
-        Each sample's feasible rates.
-    ds : ndarray (N,)
-        Length (or angle) each sample stands for.
-    starts : ndarray of int
-        First sample of each chunk.
-    grid : ndarray (K,)
-        Geometric rates.
-    cap : ndarray (chunks,)
-        Highest rate of each chunk (the speed cap; ``inf`` turning in place).
-    objective : str
-        ``"time"`` (and ``"length"``): the fastest feasible rate; ``"energy"``: the least
-        energy; ``"weighted"``: the least ``E + weight_w T``.
-    weight_w : float
-        Price of a second [J/s] of the weighted objective.
-
-    Returns
-    -------
-    rate : ndarray (chunks,)
-        1 where infeasible (so that costs stay finite).
-    ok : ndarray of bool (chunks,)
-        Feasible at some rate.
-    """
-    lo_c = np.maximum.reduceat(lo, starts)
-    top = np.minimum(np.minimum(np.minimum.reduceat(hi, starts), cap), grid[-1])
-    ok = top >= np.maximum(lo_c, MIN_SPEED)
-    if objective in ("time", "length"):
-        return np.where(ok, top, 1.0), ok
-    n_of = np.diff(np.append(starts, len(ds)))
-    chunk = np.repeat(np.arange(len(starts)), n_of)
-    Ec = np.add.reduceat(ds[:, None] * e, starts, axis=0)
-    E_top = np.add.reduceat(ds * interp_rate(e, grid, top[chunk]), starts)
-    if objective == "weighted":
-        L = np.add.reduceat(ds, starts)
-        Ec = Ec + weight_w * L[:, None] / grid[None, :]
-        E_top = E_top + weight_w * L / np.where(top > 0, top, 1.0)
-    allowed = (grid[None, :] >= lo_c[:, None]) & (grid[None, :] <= top[:, None])
-    Em = np.where(allowed, Ec, np.inf)
-    k = np.argmin(Em, axis=1)
-    rows = np.arange(len(starts))
-    best = Em[rows, k]
-    # a parabola through the best grid point and its allowed neighbours (in log rate)
-    kk = np.clip(k, 1, len(grid) - 2)
-    a, b, c = Em[rows, kk - 1], Em[rows, kk], Em[rows, kk + 1]
-    with np.errstate(invalid="ignore", divide="ignore"):  # inf - inf where a neighbour is not allowed: not inner
-        curv = a - 2.0 * b + c
-        inner = (kk == k) & np.isfinite(a) & np.isfinite(c) & (curv > 0)
-        du = np.where(inner, np.clip(0.5 * (a - c) / np.where(inner, curv, 1.0), -1.0, 1.0), 0.0)
-    lr = math.log(grid[1] / grid[0])
-    v = grid[k] * np.exp(du * lr)
-    v = np.where(E_top <= best, top, np.clip(v, np.maximum(lo_c, MIN_SPEED), top))
-    return np.where(ok, v, 1.0), ok
 
 
 class ArcModel:
@@ -685,7 +401,7 @@ class ArcModel:
             Longest chunk [m].
         objective : str
             With the robot's effects, each chunk's rate minimises this objective's cost
-            (:func:`choose_rates`: the least energy for ``"energy"``, the fastest for
+            (``arcs_rates.choose_rates``: the least energy for ``"energy"``, the fastest for
             ``"time"``); without effects the fastest feasible rate is optimal for every
             objective (module docstring) and this is not read.
         weight_w : float
@@ -864,122 +580,4 @@ class ArcModel:
         )
 
 
-#: largest outer-wheel travel between a route's verification points [m]
-VERIFY_DS_M = 0.005
-#: largest heading step between a turn in place's verification points [rad]
-VERIFY_DPSI_RAD = 0.01
-
-
-@dataclass(frozen=True)
-class RouteVerification:
-    """A route evaluated with the exact model at every verification point.
-
-    Attributes
-    ----------
-    points : int
-        Points evaluated.
-    spacing_m : float
-        Largest outer-wheel travel between two points of a straight or an arc [m].
-    turn_spacing_rad : float
-        Largest heading step between two points of a turn in place [rad].
-    max_excess_pct : dict of str to float
-        Largest excess over each limit (``power``, ``voltage``, ``current``, ``speed``,
-        ``total-power``) [%]; negative: headroom.
-    chunk_excess_pct : ndarray (chunks,)
-        The largest excess over any limit in each chunk [%].
-    s, x, y, heading, pitch : ndarray (points,)
-        Arc length [m], position [m], vehicle heading [rad] and grade along it [rad] at each point.
-    terrain : ndarray of int (points,)
-        Terrain index on the map.
-    worst_pct : ndarray (points,)
-        The largest excess over any limit at each point [%].
-    peak_power_w : dict of str to float
-        Largest power of each motor [W] (``left``, ``right``).
-    chunk_peak_power_w : (ndarray, ndarray)
-        Largest power of the left and the right motor in each chunk [W].
-    """
-
-    points: int
-    spacing_m: float
-    turn_spacing_rad: float
-    max_excess_pct: dict[str, float]
-    chunk_excess_pct: np.ndarray
-    s: np.ndarray
-    x: np.ndarray
-    y: np.ndarray
-    heading: np.ndarray
-    pitch: np.ndarray
-    terrain: np.ndarray
-    worst_pct: np.ndarray
-    peak_power_w: dict[str, float] = field(default_factory=dict)
-    chunk_peak_power_w: tuple[np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0))
-
-    @property
-    def worst_excess_pct(self) -> float:
-        """The largest excess over any limit anywhere on the route [%]."""
-        return max(self.max_excess_pct.values(), default=-100.0)
-
-    def to_dict(self) -> dict[str, Any]:
-        """The route JSON's ``verified`` object: ``points``, ``spacing_m``, ``turn_spacing_rad``,
-        ``max_excess_pct``."""
-        return {"points": self.points, "spacing_m": self.spacing_m, "turn_spacing_rad": self.turn_spacing_rad, "max_excess_pct": dict(self.max_excess_pct)}
-
-
-@dataclass(frozen=True)
-class ExactEvaluation(PW.PerSide):
-    """A route re-evaluated with the exact model at samples every ``ds`` metres.
-
-    Attributes
-    ----------
-    s, x, y, heading, curvature : ndarray (N,)
-        Arc length [m], position [m], vehicle heading [rad] and geometric curvature [1/m]
-        of each sample.
-    speed : ndarray (N,)
-        Signed linear speed [m/s] (0 in a turn in place, negative reversing).
-    terrain, pitch : ndarray (N,)
-        Terrain index on the map and grade along the heading [rad].
-    left, right : MotorState
-        Per-motor states (arrays (N,)): ``P`` the power each drive supplies (negative when
-        generating); ``omega_l``, ``tau_l``, ``i_l``, ``u_l``, ``P_l`` and their ``_r`` read
-        them.
-    energy_j, time_s, length_m : float
-        Energy drawn from the battery [J] (sigma unless the vehicle recovers power), time
-        [s] and length [m] of the route.
-    chunk_energy_j, chunk_time_s : ndarray (chunks,)
-        The same per chunk.
-    violations : tuple of Violation
-        Every limit exceeded (empty: feasible).
-    yaw_rate : ndarray (N,)
-        Turn-in-place yaw rate [rad/s] (0 moving).
-    """
-
-    s: np.ndarray
-    x: np.ndarray
-    y: np.ndarray
-    heading: np.ndarray
-    curvature: np.ndarray
-    speed: np.ndarray
-    terrain: np.ndarray
-    pitch: np.ndarray
-    left: PW.MotorState
-    right: PW.MotorState
-    energy_j: float
-    time_s: float
-    length_m: float
-    chunk_energy_j: np.ndarray
-    chunk_time_s: np.ndarray
-    violations: tuple[Violation, ...]
-    yaw_rate: np.ndarray = field(default_factory=lambda: np.zeros(0))  # turn-in-place yaw rate [rad/s] (0 moving)
-
-    @property
-    def feasible(self) -> bool:
-        """No limit violated."""
-        return not self.violations
-
-    @property
-    def peak_power_w(self) -> dict[str, float]:
-        """Largest power of each motor [W]: ``{"left", "right"}``."""
-        return {"left": float(np.max(self.P_l)), "right": float(np.max(self.P_r))}
-
-
-__all__ = ["rate_grid", "interp_rate", "choose_rates", "RATE_GRID_N", "TURN_RATE_MAX", "Piece", "Samples", "sample_pieces", "ArcModel", "SampleLines", "speed_interval", "ExactEvaluation", "RouteVerification", "VERIFY_DS_M", "VERIFY_DPSI_RAD", "DEFAULT_DS_M", "DEFAULT_CHUNK_M", "MIN_SPEED", "TURN_DPSI_RAD"]
+__all__ = ["ArcModel", "SampleLines", "DEFAULT_MARGIN"]

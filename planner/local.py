@@ -30,12 +30,14 @@ import numpy as np
 from skidsteer.model import power as PW
 from skidsteer.model.dynamics import gravity_torques
 from skidsteer.model.errors import InputError
-from skidsteer.model.limits import traction_grade
+from skidsteer.model.limits import speed_interval, traction_grade
 from skidsteer.model.kinematics import arc_pose, wheel_speeds_from_curvature
 from skidsteer.model.params import G
 from skidsteer.model.steady import turn_in_place_wheel_speeds
 
-from .arcs import DEFAULT_CHUNK_M, DEFAULT_DS_M, MIN_SPEED, TURN_DPSI_RAD, TURN_RATE_MAX, ArcModel, Piece, choose_rates, interp_rate, rate_grid, speed_interval
+from .arcs import ArcModel
+from .arcs_pieces import DEFAULT_CHUNK_M, DEFAULT_DS_M, TURN_DPSI_RAD, Piece
+from .arcs_rates import MIN_SPEED, TURN_RATE_MAX, choose_rates, interp_rate, rate_grid
 from .dubins import shortest
 from .maps import sample_radius_m
 
@@ -826,7 +828,7 @@ class LocalPlanner:
         x, y, hh = arc_pose(pc.x[pid], pc.y[pid], pc.heading[pid], pc.moving[pid] * loc, pc.turn_per[pid] * loc)
         if self.reverse:  # the grade is along the vehicle's heading, not the travel direction
             hh = hh - np.where(pc.back[pid], math.pi, 0.0)
-        # chunk of each sample: equal geometric shares of its piece (as arcs.sample_pieces)
+        # chunk of each sample: equal geometric shares of its piece (as arcs_pieces.sample_pieces)
         c_of = np.minimum((loc / (pc.length / nc)[pid]).astype(np.intp), nc[pid] - 1)
         chunk = np.concatenate(([0], np.cumsum(nc)[:-1]))[pid] + c_of
         starts = np.concatenate(([0], np.cumsum(np.bincount(chunk))[:-1]))
@@ -877,7 +879,7 @@ class LocalPlanner:
         return row, free
 
     def _effect_chunks(self, row: np.ndarray, sm: "_EdgeSamples") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """With the robot's effects: each chunk's rate (``arcs.choose_rates`` on the rows'
+        """With the robot's effects: each chunk's rate (``arcs_rates.choose_rates`` on the rows'
         tabulated energy per unit; a fixed ``speed_mps`` where given, turns in place at
         their own best rate), whether it is feasible, and each sample's energy [J]."""
         tb = self._tables

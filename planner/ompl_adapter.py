@@ -25,7 +25,7 @@ Traps of the 2.0.1 wheel handled here:
   every callback runs under a ``CallbackGuard`` that records the first exception, answers
   "invalid"/"infinite cost" and stops the planner through its termination condition; the
   exception is re-raised after ``solve()`` returns;
-- OMPL's log defaults to debug on stdout: ``quiet_ompl()`` sets it to warnings (which go
+- OMPL's log defaults to debug on stdout: ``ompl_messages.quiet_ompl()`` sets it to warnings (which go
   to stderr) for the duration of a solve and restores it;
 - objects alive at interpreter exit print nanobind "leaked" reports: the subclasses here
   keep no ``SpaceInformation`` (they only pass it to the base class) and ``plan.solve``
@@ -48,11 +48,9 @@ Traps of the 2.0.1 wheel handled here:
 
 from __future__ import annotations
 
-import contextlib
 import math
 import time
-from dataclasses import dataclass, field
-from typing import Any, Iterator
+from typing import Any
 
 from ompl import base as ob
 from ompl import geometric as og
@@ -94,123 +92,6 @@ def planner_key(name: str) -> str:
     if key not in PLANNERS:
         raise KeyError(f"unknown planner {name!r}; known: {', '.join(PLANNERS)}")
     return key
-
-
-@contextlib.contextmanager
-def quiet_ompl(level: Any = None) -> Iterator[None]:
-    """OMPL's log at ``LOG_WARN`` (warnings and errors, on stderr) inside the block.
-
-    Parameters
-    ----------
-    level : ompl.util.LogLevel, optional
-        The lowest level kept (default ``LOG_WARN``).
-
-    Yields
-    ------
-    None
-    """
-    old = ou.getLogLevel()
-    ou.setLogLevel(ou.LOG_WARN if level is None else level)
-    try:
-        yield
-    finally:
-        ou.setLogLevel(old)
-
-
-#: OMPL messages this plug-in expects, with why (docs/planner.md, "OMPL traps"): they are
-#: counted in the result's ``stats["ompl_messages"]`` instead of being printed; any other
-#: warning or error is passed through to stderr.
-EXPLAINED_MESSAGES = {
-    "does not have a cost-to-go heuristic defined": (
-        "informed_sampler_without_cost_to_go",
-        "the 2.0.1 wheel cannot pass a Python cost-to-go to setCostToGoHeuristic, so BIT*'s informed "
-        "sampler rejects samples on the admissible cost-to-come heuristic alone (BIT*'s queue still uses "
-        "the full motionCostHeuristic)",
-    ),
-    "Failed to find any neighbours for a state": (
-        "aorrtc_sample_without_neighbour",
-        "AORRTC's radius search assumes a metric; Dubins distance violates the triangle inequality, so "
-        "some samples find no neighbour and are dropped",
-    ),
-}
-
-
-@dataclass
-class OmplLog:
-    """OMPL's messages of one solve.
-
-    Attributes
-    ----------
-    explained : dict of str to int
-        Counts of the expected messages by key.
-    passed : list of str
-        The others (also written to stderr).
-    """
-
-    explained: dict[str, int] = field(default_factory=dict)
-    passed: list[str] = field(default_factory=list)
-
-    def to_dict(self) -> dict[str, Any]:
-        """The counts and messages as a JSON-ready dict."""
-        return {"explained": dict(self.explained), "other": list(self.passed)}
-
-
-@contextlib.contextmanager
-def ompl_log(level: Any = None) -> Iterator[OmplLog]:
-    """OMPL's log sorted into explained counts and passed-on messages for the block.
-
-    OMPL's log (warnings and errors by default; OMPL's default is debug on stdout) goes
-    through OMPL's own ``OutputHandlerFile`` into a temporary file, then is sorted: messages
-    in ``EXPLAINED_MESSAGES`` are counted, every other one is written to stderr as
-    ``OMPL <level>: <text>``. stdout stays clean for ``--json``.
-
-    Parameters
-    ----------
-    level : ompl.util.LogLevel, optional
-        The lowest level kept (default ``LOG_WARN``).
-
-    Yields
-    ------
-    OmplLog
-        Filled when the block exits.
-    """
-    import os
-    import tempfile
-
-    log = OmplLog()
-    fd, path = tempfile.mkstemp(prefix="ompl-", suffix=".log")
-    os.close(fd)
-    old = ou.getLogLevel()
-    handler = ou.OutputHandlerFile(path)
-    ou.useOutputHandler(handler)
-    ou.setLogLevel(ou.LOG_WARN if level is None else level)
-    try:
-        yield log
-    finally:
-        ou.setLogLevel(old)
-        ou.restorePreviousOutputHandler()
-        del handler  # closes the file
-        try:
-            with open(path, encoding="utf-8", errors="replace") as fh:
-                text = fh.read()
-        finally:
-            os.unlink(path)
-        _sort_messages(text, log)
-
-
-def _sort_messages(text: str, log: OmplLog) -> None:
-    import re
-    import sys
-
-    for m in re.finditer(r"^(Debug|Info|Warning|Error|DevMsg\d?):\s*(.*?)\n\s+at line \d+ in \S+$", text, flags=re.M | re.S):
-        kind, msg = m.group(1), " ".join(m.group(2).split())
-        for needle, (key, _why) in EXPLAINED_MESSAGES.items():
-            if needle in msg:
-                log.explained[key] = log.explained.get(key, 0) + 1
-                break
-        else:
-            log.passed.append(f"{kind}: {msg}")
-            sys.stderr.write(f"OMPL {kind.lower()}: {msg}\n")
 
 
 def seed_ompl(seed: int) -> None:
@@ -592,10 +473,6 @@ __all__ = [
     "PLANNERS",
     "DEFAULT_PLANNER",
     "planner_key",
-    "quiet_ompl",
-    "ompl_log",
-    "OmplLog",
-    "EXPLAINED_MESSAGES",
     "seed_ompl",
     "CallbackGuard",
     "CallbackError",

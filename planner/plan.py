@@ -24,10 +24,14 @@ from typing import Any, Callable, Iterator, Sequence
 import numpy as np
 
 from skidsteer.model.errors import InputError
+from skidsteer.model.limits import speed_interval
 from skidsteer.model.params import Vehicle
 from skidsteer.model.status import PlanStatus
 
-from .arcs import MIN_SPEED, ArcModel, ExactEvaluation, Piece, RouteVerification, sample_pieces, speed_interval
+from .arcs import ArcModel
+from .arcs_exact import ExactEvaluation, RouteVerification
+from .arcs_pieces import Piece, sample_pieces
+from .arcs_rates import MIN_SPEED
 
 #: a route whose dense verification exceeds a limit by more than this is repaired or refused [%]
 VERIFY_TOL_PCT = 0.5
@@ -1288,13 +1292,14 @@ def _run_ompl(
     continue their search across ``solve`` calls, so the route is the same kind of answer.
     """
     from . import ompl_adapter as oa
+    from .ompl_messages import ompl_log
 
     guard = oa.CallbackGuard()
     oa.seed_ompl(seed)
     counter = [0, 0]
     stats: dict[str, Any] = {"seed": seed}
     poses: list[Pose3] | None = None
-    with oa.ompl_log() as log, ompl_setup(tmap, local, s0, g0, guard, symmetric=key in oa._SYMMETRIC_SPACE) as ss:
+    with ompl_log() as log, ompl_setup(tmap, local, s0, g0, guard, symmetric=key in oa._SYMMETRIC_SPACE) as ss:
         si = ss.getSpaceInformation()
         planner = oa.make_planner(key, si)
         try:

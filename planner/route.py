@@ -23,7 +23,7 @@ from skidsteer.model.errors import InputError
 from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, side_margins, traction_violations
 from skidsteer.model.steady import turn_in_place
 
-from .arcs import VERIFY_DPSI_RAD
+from .arcs_exact import VERIFY_DPSI_RAD
 from .plan import Segment
 
 Pose3 = tuple[float, float, float]

@@ -11,7 +11,8 @@ from skidsteer.model import terrain, vehicle
 from skidsteer.model.params import Terrain
 from skidsteer.model.power import total_power
 from skidsteer.model.steady import steady_state
-from skidsteer.planner.arcs import ArcModel, Piece, sample_pieces
+from skidsteer.planner.arcs import ArcModel
+from skidsteer.planner.arcs_pieces import Piece, sample_pieces
 from skidsteer.planner.dubins import dubins_words, propagate
 from skidsteer.planner.local import LocalPlanner
 from skidsteer.planner.maps import load_map, map_from_dict

@@ -61,7 +61,7 @@ def test_free_radii_reach_below_half_the_track_with_the_inner_wheel_backwards():
     assert lp.free_radii and lp.radii_m == drivable_radii(am) and set(lp.radii_m) <= set(FREE_RADII_M)
     r = min(lp.radii_m)
     assert r / m.terrains[0].alpha < v.B / 2
-    from skidsteer.planner.arcs import Piece
+    from skidsteer.planner.arcs_pieces import Piece
 
     p = [Piece((10, 10, 0), 1 / r, math.pi * r / 2)]
     sp = am.exact_speeds(p, lp.max_speed_mps)

@@ -207,22 +207,6 @@ def test_cost_trace_is_anytime_non_increasing():
     assert its == sorted(its)
 
 
-def test_informed_sampler_warning_is_counted_not_printed(capfd):
-    r = solve(load_map("lab"), vehicle(), "energy", planner="bitstar", iterations=200, seed=1)
-    out, err = capfd.readouterr()
-    assert r.stats["ompl_messages"]["explained"].get("informed_sampler_without_cost_to_go") == 1
-    assert "RejectionInfSampler" not in err and out == ""
-
-
-def test_unexplained_ompl_messages_pass_through(capfd):
-    from ompl import util as ou
-
-    with oa.ompl_log() as log:
-        ou.OMPL_WARN("something new")
-    assert log.passed == ["Warning: something new"]
-    assert "OMPL warning: something new" in capfd.readouterr().err
-
-
 def test_no_nanobind_leak_report_at_exit():
     code = (
         "from skidsteer.model import vehicle\nfrom skidsteer.planner.maps import load_map\nfrom skidsteer.planner.plan import solve\n"

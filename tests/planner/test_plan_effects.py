@@ -14,7 +14,8 @@ from skidsteer.model import params as P
 from skidsteer.model.effects import SIGN_SPEED, library
 from skidsteer.model.params import G
 from skidsteer.model.robot import RobotModel
-from skidsteer.planner.arcs import ArcModel, Piece
+from skidsteer.planner.arcs import ArcModel
+from skidsteer.planner.arcs_pieces import Piece
 from skidsteer.planner.local import LocalPlanner
 from skidsteer.planner.maps import map_from_dict
 

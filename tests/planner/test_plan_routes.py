@@ -11,7 +11,7 @@ from skidsteer.model.limits import check_limits
 from skidsteer.model.steady import steady_state, turn_in_place
 from skidsteer.planner.maps import load_map
 from skidsteer.planner.plan import solve
-from skidsteer.planner.arcs import sample_pieces
+from skidsteer.planner.arcs_pieces import sample_pieces
 
 
 @pytest.fixture(scope="module")

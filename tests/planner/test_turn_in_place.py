@@ -12,7 +12,9 @@ import pytest
 from skidsteer.cli import main
 from skidsteer.model import terrain, vehicle
 from skidsteer.model.steady import steady_state, turn_in_place
-from skidsteer.planner.arcs import ArcModel, Piece, speed_interval
+from skidsteer.model.limits import speed_interval
+from skidsteer.planner.arcs import ArcModel
+from skidsteer.planner.arcs_pieces import Piece
 from skidsteer.planner.local import LocalPlanner, Word
 from skidsteer.planner.maps import map_from_dict
 from skidsteer.planner.plan import route_result
