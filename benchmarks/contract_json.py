@@ -13,7 +13,7 @@ the differing JSON paths with both values) and exits 1 when any differ.
 Usage::
 
     git archive 3d4ec8a | tar -x -C /tmp/base
-    python3 benchmarks/contract_json.py --baseline /tmp/base [--only plan,check] [--json]
+    python3 benchmarks/contract_json.py --baseline /tmp/base [--cache DIR] [--only plan,check] [--json]
 """
 
 from __future__ import annotations
@@ -63,32 +63,46 @@ JOBS: list[tuple[str, list[str]]] = [
     ("fit husky", ["fit", "{D}/borealtc/asphalt/run_00.csv", "{D}/borealtc/asphalt/run_01.csv", "--vehicle", "husky-a200",
                    "--out", "{W}/husky.toml"]),
     ("plan with fit", ["plan", "outdoor", "--params", "{W}/husky.toml", "--out", "{W}/plan_fit"]),
-    ("check plan with fit", ["check", "{W}/plan_fit/plan.json", "--params", "{W}/husky.toml"]),
-    ("compare synthetic", ["compare", "{D}/synthetic/practice_viscous.csv"]),
+    ("check plan with fit", ["check", "{W}/plan_fit/route.mcap", "--params", "{W}/husky.toml"]),
+    ("compare synthetic", ["compare", "{D}/synthetic/practice_viscous.csv", "--vehicle", "pioneer3at", "--terrain", "vinyl"]),
     ("experiment", ["experiment", "--vehicle", "pioneer3at", "--terrain", "vinyl", "--budget-s", "30", "--free", "mu,c_rr", "--out", "{W}/exp"]),
     ("sweep route-uncertainty", ["sweep", "scenarios/sweeps/route-uncertainty.toml", "--workers", "1", "--out", "{W}/sweep"]),
 ]
+
+JOB_TIMEOUT_S = 900
 
 # keys that measure the computer (wall or CPU time, memory, host), not the robot or the route
 WALL_CLOCK = ("seconds", "wall_s", "elapsed_s", "cpu_s", "solve_time_s", "main_solve_time_s", "build_time_s", "build_s", "t_solve_s",
               "time_s_wall", "memory_mb", "host", "started", "finished", "date")
 
 
-def run_tree(tree: Path, out: Path, only: set[str] | None) -> dict[str, dict[str, Any]]:
-    """Run the jobs in one tree; label -> {"rc", "json" or "stdout"}."""
+def run_tree(tree: Path, out: Path, only: set[str] | None, cache: Path | None = None) -> dict[str, dict[str, Any]]:
+    """Run the jobs in one tree; label -> {"rc", "json" or "stdout"}.
+
+    With ``cache``, each job's result is saved there as it finishes (``<tree name>.json``)
+    and a job already saved is not run again (a baseline is run once for many comparisons).
+    """
     env = dict(os.environ, PYTHONPATH=str(tree), MPLBACKEND="Agg")
-    res: dict[str, dict[str, Any]] = {}
+    saved = cache / f"{tree.name}.json" if cache else None
+    res: dict[str, dict[str, Any]] = json.loads(saved.read_text()) if saved and saved.exists() else {}
     for label, argv in JOBS:
-        if only and label.split()[0] not in only and label not in only:
+        if (only and label.split()[0] not in only and label not in only) or label in res:
             continue
         args = [a.replace("{W}", str(out)).replace("{D}", str(DATA)) for a in argv] + ["--json"]
-        p = subprocess.run([sys.executable, "-m", "skidsteer", *args], cwd=tree, env=env, capture_output=True, text=True)
         try:
-            doc: Any = json.loads(p.stdout)
+            p = subprocess.run([sys.executable, "-m", "skidsteer", *args], cwd=tree, env=env, capture_output=True, text=True, timeout=JOB_TIMEOUT_S)
+            rc, stdout, stderr = p.returncode, p.stdout, p.stderr
+        except subprocess.TimeoutExpired:
+            rc, stdout, stderr = "timeout", "", f"over {JOB_TIMEOUT_S} s"
+        try:
+            doc: Any = json.loads(stdout)
         except ValueError:
-            doc = {"stdout": p.stdout[-2000:], "stderr": p.stderr[-2000:]}
-        res[label] = {"rc": p.returncode, "json": _normalise(doc, tree, out)}
-        print(f"  {tree.name}: {label} (exit {p.returncode})", file=sys.stderr, flush=True)
+            doc = {"stdout": stdout[-2000:], "stderr": stderr[-2000:]}
+        res[label] = {"rc": rc, "json": _normalise(doc, tree, out)}
+        print(f"  {tree.name}: {label} (exit {rc})", file=sys.stderr, flush=True)
+        if saved:
+            saved.parent.mkdir(parents=True, exist_ok=True)
+            saved.write_text(json.dumps(res))
     return res
 
 
@@ -127,15 +141,20 @@ def main() -> int:
     ap.add_argument("--baseline", type=Path, required=True, help="an older checkout to compare with")
     ap.add_argument("--only", help="comma-separated commands or job labels")
     ap.add_argument("--ignore", default=",".join(WALL_CLOCK), help="comma-separated JSON keys left out of the comparison")
+    ap.add_argument("--cache", type=Path, help="keep each tree's results here as they come (reused: a baseline runs once)")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args()
     only = set(a.only.split(",")) if a.only else None
     ignore = tuple(k for k in a.ignore.split(",") if k)
     with tempfile.TemporaryDirectory() as t1, tempfile.TemporaryDirectory() as t2:
-        mine = run_tree(ROOT, Path(t1), only)
-        base = run_tree(a.baseline.resolve(), Path(t2), only)
+        base_out = (a.cache / "out_baseline") if a.cache else Path(t2)
+        base_out.mkdir(parents=True, exist_ok=True)
+        base = run_tree(a.baseline.resolve(), base_out, only, a.cache)
+        mine = run_tree(ROOT, Path(t1), only, None)
     report = {}
     for label in mine:
+        if label not in base:
+            continue
         d = ([f"exit {mine[label]['rc']} against {base[label]['rc']}"] if mine[label]["rc"] != base[label]["rc"] else [])
         d += diff(mine[label]["json"], base[label]["json"], ignore)
         report[label] = d
