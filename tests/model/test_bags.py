@@ -12,7 +12,8 @@ import pytest
 
 pytest.importorskip("rosbags")
 
-from skidsteer.model.bags import bag_columns, convert_bag, is_bag, load_mapping, read_bag
+from skidsteer.model.bag_mapping import load_mapping
+from skidsteer.model.bags import bag_columns, convert_bag, is_bag, read_bag
 from skidsteer.model.errors import InputError
 from skidsteer.model.logs import read_log
 
@@ -228,7 +229,7 @@ def test_dropped_wheel_messages_split_the_log(simulated_log, sim_mapping, pionee
 
 
 def test_bad_mapping_lines(tmp_path):
-    from skidsteer.model.bags import mapping_from_dict
+    from skidsteer.model.bag_mapping import mapping_from_dict
 
     with pytest.raises(InputError, match="required log column"):
         mapping_from_dict({"channels": {"omega_l": {"topic": "/a", "type": "std_msgs/msg/Float64", "field": "data", "unit": "rad/s"}}})
@@ -353,7 +354,7 @@ def _mapping(**over):
     ("cmd_v", "rad/s"), ("x", "km/h"), ("heading", "m"), ("u_l", "mA"), ("pitch", "rad/s"),
 ])
 def test_a_unit_of_another_quantity_is_refused(col, unit):
-    from skidsteer.model.bags import mapping_from_dict
+    from skidsteer.model.bag_mapping import mapping_from_dict
 
     with pytest.raises(InputError) as e:
         mapping_from_dict(_mapping(**{col: {"unit": unit}}), "my-map.toml")
@@ -366,7 +367,7 @@ def test_a_unit_of_another_quantity_is_refused(col, unit):
     ("cmd_radius", "cm", 0.01), ("cmd_v", "km/h", 1 / 3.6), ("heading", "deg", math.pi / 180), ("u_r", "mV", 1e-3),
 ])
 def test_a_legitimate_unit_is_converted_to_si(col, unit, factor):
-    from skidsteer.model.bags import mapping_from_dict
+    from skidsteer.model.bag_mapping import mapping_from_dict
 
     m = mapping_from_dict(_mapping(**{col: {"unit": unit, "sign": -1}}))
     assert m.channels[col].scale == pytest.approx(-factor, rel=1e-12)
@@ -374,7 +375,7 @@ def test_a_legitimate_unit_is_converted_to_si(col, unit, factor):
 
 def test_a_wheel_surface_speed_needs_and_uses_the_wheel_radius():
     from skidsteer.model import params as P
-    from skidsteer.model.bags import mapping_from_dict
+    from skidsteer.model.bag_mapping import mapping_from_dict
 
     with pytest.raises(InputError, match=r"channels\.omega_l: unit 'km/h' is a surface speed.*wheel radius"):
         mapping_from_dict(_mapping(omega_l={"unit": "km/h"}), "m.toml")
@@ -389,7 +390,7 @@ def test_a_wheel_surface_speed_needs_and_uses_the_wheel_radius():
 
 
 def test_a_quaternion_angle_takes_no_unit_and_a_misspelt_key_is_named():
-    from skidsteer.model.bags import mapping_from_dict
+    from skidsteer.model.bag_mapping import mapping_from_dict
 
     with pytest.raises(InputError, match=r"channels\.pitch: unit 'deg' on a quaternion"):
         mapping_from_dict(_mapping(pitch={"type": "sensor_msgs/msg/Imu", "field": "orientation", "angle": "pitch", "unit": "deg"}), "m.toml")

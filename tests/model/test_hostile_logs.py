@@ -17,7 +17,8 @@ import pytest
 from skidsteer.model import params as P
 from skidsteer.model import params_file as PF
 from skidsteer.model.errors import InputError
-from skidsteer.model.logs import motoring_samples, read_log, require_terrain_column, write_log
+from skidsteer.model.log_currents import motoring_samples
+from skidsteer.model.logs import read_log, require_terrain_column, write_log
 from skidsteer.model.signals import DerivativeFilter, require_window_fits, smooth_derivative
 
 
