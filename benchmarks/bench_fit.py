@@ -53,6 +53,7 @@ from skidsteer.model import params as P
 from skidsteer.model.logfit import fit_logs
 from skidsteer.model.logs import read_log, write_log
 from skidsteer.model.programs import random_program
+from skidsteer.model.robot import DriveModel
 from skidsteer.model.simulate import simulate
 
 
@@ -111,7 +112,7 @@ def main() -> int:
 
             prep = prepare(log, res.vehicle)
             t0 = time.perf_counter()
-            calibration_record([prep], res.vehicle, res.terrain, (), {}, res.free, res.fit.covariance)
+            calibration_record([prep], DriveModel(res.vehicle, res.terrain), res.free, res.fit.covariance)
             t_record = time.perf_counter() - t0
             t0 = time.perf_counter()
             ci = log_charge_interval(prep, one_step(prep, res.vehicle, res.terrain), res.vehicle, res.terrain, (), {}, res.uncertainty)
@@ -148,7 +149,7 @@ def main() -> int:
     from skidsteer.model.experiment import design
 
     t0 = time.perf_counter()
-    des = design(v, t, ["mu", "K", "c_rr"], budget_s=120.0)
+    des = design(DriveModel(v, t), ["mu", "K", "c_rr"], budget_s=120.0)
     out["experiment"] = {"seconds": time.perf_counter() - t0, "budget_s": 120.0, "predicted_stderr": des.stderr, "naive_stderr": des.naive_stderr}
     if args.coverage_reps:
         out["interval_coverage"] = interval_coverage(args.coverage_reps)

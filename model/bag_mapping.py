@@ -165,8 +165,9 @@ def load_mapping(name_or_path: str | Path) -> TopicMapping:
 
 
 def with_namespace(data: Mapping[str, Any], namespace: str | None, where: str | Path) -> dict[str, Any]:
-    """A mapping table with ``{namespace}`` in its topics replaced (``namespace``, else the
-    table's ``namespace`` key).
+    """A mapping table with ``{namespace}`` in its topics replaced.
+
+    The namespace is ``namespace``, else the table's ``namespace`` key.
 
     Parameters
     ----------

@@ -128,6 +128,33 @@ def _stamp(msg: Any, receive_ns: int, ch: Channel) -> tuple[int, bool]:
 
 
 def read_series(bag: Path, mapping: TopicMapping, progress: Any = None) -> tuple[dict[str, Series], list[Repair], dict[str, str]]:
+    """Every mapped channel's samples in the bag, in bag order.
+
+    Parameters
+    ----------
+    bag : Path
+        ROS 1 ``.bag``, ``.mcap`` file or ROS 2 bag folder.
+    mapping : TopicMapping
+        Which topic and field each column comes from.
+    progress : callable(int), optional
+        Called with the number of messages read, every 5000.
+
+    Returns
+    -------
+    series : dict of str to Series
+        Each column's stamps [ns] and values (SI units); a missing optional topic's columns
+        are left out.
+    repairs : list of Repair
+        Missing optional topics and messages lacking a channel's joints.
+    stamp_kind : dict of str to str
+        How each column is stamped (header stamps, receive time or both).
+
+    Raises
+    ------
+    InputError
+        One line naming the bag for a bag that does not open, a missing required topic, a
+        type other than the mapping's, an undecodable message or a joint in no message.
+    """
     from rosbags.highlevel import AnyReader
 
     where = str(bag)

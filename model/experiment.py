@@ -38,14 +38,22 @@ Algorithm
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from .effect_api import effect_params
 from .errors import InputError
-from .programs import Program, Segment
+from .logs import MeasurementLog
+from .params import PARAMETER_SPEC
+from .predict import one_step, prepare, split_values
+from .programs import Program, Segment, random_program
+from .robot import DriveModel
+from .signals import DerivativeFilter
+from .simulate import Noise, log_columns, simulate
 from .status import DesignStatus
 
 STOP_S = 1.5  # [s] at rest at the end of the drive
@@ -248,8 +256,8 @@ def program_of(maneuvers: Sequence[Maneuver], name: str = "calibration", accel: 
     return Program(name, segs, accel, "designed calibration drive: " + ", ".join(m.label for m in maneuvers))
 
 
-def jacobian(vehicle: Any, terrain: Any, program: Program, free: Sequence[str], effects: Sequence[Any] = (), values: Mapping[str, float] | None = None,
-             rate_hz: float = 50.0, noise: Any = None, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
+def jacobian(model: DriveModel, program: Program, free: Sequence[str], rate_hz: float = 50.0, noise: Any = None,
+             seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
     """One-step Jacobian of the currents over a noise-free simulated drive, and the fit's residual.
 
     The residual is the one-step residual the fit will see on the same drive logged with
@@ -257,17 +265,14 @@ def jacobian(vehicle: Any, terrain: Any, program: Program, free: Sequence[str], 
 
     Parameters
     ----------
-    vehicle, terrain : Vehicle, Terrain
-        The true parameters of the simulated drive.
+    model : DriveModel
+        The true model of the simulated drive: vehicle, terrain, the effects acting in the
+        simulation and included in the one-step model, and the parameter values (chapter
+        symbols and effect parameters; defaults: each effect parameter's ``value``).
     program : Program
         The command program of the drive.
     free : sequence of str (k,)
         The parameters to differentiate by (chapter symbols or effect parameters).
-    effects : sequence of effects
-        Effects acting in the simulation and included in the one-step model.
-    values : mapping of str to float, optional
-        Parameter values (chapter symbols and effect parameters; defaults: each effect
-        parameter's ``value``).
     rate_hz : float
         Logging rate of the simulated drive [Hz].
     noise : simulate.Noise, optional
@@ -294,26 +299,12 @@ def jacobian(vehicle: Any, terrain: Any, program: Program, free: Sequence[str], 
     InputError
         When the simulation of the drive fails.
     """
-    from .predict import one_step, prepare, split_values
-    from .simulate import Noise, log_columns, simulate
-    from .signals import DerivativeFilter
-
-    vals = dict(values or {})
+    vehicle, terrain, effects, vals = model.vehicle, model.terrain, model.effects, dict(model.values)
     sim = simulate(vehicle, terrain, program, effects=effects, values=vals, rate_hz=rate_hz)
     if sim.status != "ok":
         raise InputError(f"experiment: the simulation of the drive failed ({sim.status})")
-    log = _as_log(sim)
-    noisy = _as_log(sim, log_columns(sim, noise if noise is not None else Noise.realistic(), seed))
-    pn = prepare(noisy, vehicle)
-    rn = one_step(pn, vehicle, terrain, effects, vals)
-    mn = rn.mask
-    r2 = ((rn.i_l[mn] - noisy["i_l"][mn]) ** 2 + (rn.i_r[mn] - noisy["i_r"][mn]) ** 2) / 2
-    # a drive at its voltage or power limit reports a capped current the one-step model
-    # does not predict: its residual there is what the fit will see (flagged: a maneuver
-    # mostly at the limit is no candidate)
-    sat = (np.asarray(sim.sat_l, bool) | np.asarray(sim.sat_r, bool))[mn]
-    r2 = np.where(sat, -r2 - 1e-300, r2)  # negative marks a saturated sample
-    prep = prepare(log, vehicle, filt=DerivativeFilter())
+    residual = _noisy_residual(model, sim, noise, seed)
+    prep = prepare(_as_log(sim), vehicle, filt=DerivativeFilter())
     defaults = {k: p.value for e in effects for k, p in dict(getattr(e, "params", {}) or {}).items()}
     _, _, full = split_values({**defaults, **vals}, vehicle, terrain)
     m = prep.mask
@@ -334,14 +325,27 @@ def jacobian(vehicle: Any, terrain: Any, program: Program, free: Sequence[str], 
             p = one_step(prep, vehicle, terrain, effects, {**vals, k: xx})
             out.append(np.r_[p.i_l[m], p.i_r[m]])
         cols.append((out[1] - out[0]) / (b - a))
-    return np.column_stack(cols) if cols else np.zeros((2 * int(m.sum()), 0)), prep.t[m], x0, (pn.t[mn], r2)
+    return np.column_stack(cols) if cols else np.zeros((2 * int(m.sum()), 0)), prep.t[m], x0, residual
+
+
+def _noisy_residual(model: DriveModel, sim: Any, noise: Any, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Times [s] and mean squared one-step current residual [A^2] of the simulated drive
+    ``sim`` logged with ``noise`` (default ``Noise.realistic()``) and predicted at the true
+    values; negative where the drive is at its voltage or power limit."""
+    noisy = _as_log(sim, log_columns(sim, noise if noise is not None else Noise.realistic(), seed))
+    pn = prepare(noisy, model.vehicle)
+    rn = one_step(pn, model.vehicle, model.terrain, model.effects, dict(model.values))
+    mn = rn.mask
+    r2 = ((rn.i_l[mn] - noisy["i_l"][mn]) ** 2 + (rn.i_r[mn] - noisy["i_r"][mn]) ** 2) / 2
+    # a drive at its voltage or power limit reports a capped current the one-step model
+    # does not predict: its residual there is what the fit will see (flagged: a maneuver
+    # mostly at the limit is no candidate)
+    sat = (np.asarray(sim.sat_l, bool) | np.asarray(sim.sat_r, bool))[mn]
+    return pn.t[mn], np.where(sat, -r2 - 1e-300, r2)  # negative marks a saturated sample
 
 
 def _bounds(free: Sequence[str], effects: Sequence[Any]) -> dict[str, tuple[float, float]]:
     """The physical range of each free parameter (chapter symbols and effects' parameters)."""
-    from .effect_api import effect_params
-    from .params import PARAMETER_SPEC
-
     eff = effect_params(effects)
     out = {}
     for k in free:
@@ -369,9 +373,8 @@ def _with_prior(prior_cov: Any, Fd: np.ndarray, sigma_a: float, free: Sequence[s
     return dict(zip(free, _stderr(info0 * sigma_a**2 + Fd, sigma_a).tolist()))
 
 
-def _as_log(sim: Any, cols: Mapping[str, np.ndarray] | None = None) -> Any:
-    from .logs import MeasurementLog
-
+def _as_log(sim: Any, cols: Mapping[str, np.ndarray] | None = None) -> MeasurementLog:
+    """The simulated drive (or its logged columns ``cols``) as a measurement log."""
     src = cols if cols is not None else {"t": sim.t, "omega_l": sim.omega_l, "omega_r": sim.omega_r, "i_l": sim.i_l, "i_r": sim.i_r}
     data = {k: np.asarray(src[k], float) for k in ("t", "omega_l", "omega_r", "i_l", "i_r")}
     n = sim.t.size
@@ -416,20 +419,84 @@ def _check_request(free: tuple[str, ...], budget_s: float) -> None:
         raise InputError(f"budget_s {budget_s:g}: at most {MAX_BUDGET_S:g} s (half an hour of driving); design several drives", param="budget_s")
 
 
+def _greedy(cands: Sequence[Maneuver], G: Sequence[np.ndarray], s2c: Sequence[float], prior: np.ndarray, budget_s: float) -> list[int]:
+    """Greedy D-optimal selection with repetition: the candidate of the largest gain of
+    ``log det F`` per second of driving, until none fits the budget left [s] or none
+    gains. The fit pools one sigma over the drive: the information of a set of maneuvers
+    is sum(G) / (time-weighted mean residual variance), not sum(G / s2)."""
+    k = prior.shape[0]
+    Gs, s2t, Tt = np.zeros((k, k)), 0.0, 0.0
+    chosen: list[int] = []
+    left = budget_s - STOP_S - TURN_BACK_S  # the drive ends at rest; the turn back
+    while True:
+        ld0 = np.linalg.slogdet(prior + Gs / (s2t / Tt))[1] if Tt > 0 else np.linalg.slogdet(prior)[1]
+        pick, best_gain = None, -math.inf
+        for j, c in enumerate(cands):
+            if c.duration > left + 1e-9 or not math.isfinite(s2c[j]):
+                continue
+            d = c.duration
+            _, ld = np.linalg.slogdet(prior + (Gs + G[j]) / ((s2t + s2c[j] * d) / (Tt + d)))
+            gain = (ld - ld0) / d
+            if gain > best_gain:
+                pick, best_gain = j, gain
+        if pick is None or (chosen and best_gain <= 0):
+            return chosen
+        chosen.append(pick)
+        d = cands[pick].duration
+        Gs, s2t, Tt = Gs + G[pick], s2t + s2c[pick] * d, Tt + d
+        left -= d
+
+
+def _designed_drive(model: DriveModel, free: tuple[str, ...], cands: Sequence[Maneuver], G: Sequence[np.ndarray], s2c: list[float],
+                    prior: np.ndarray, budget_s: float, rate_hz: float, noise: Any, seed: int,
+                    progress: Any) -> tuple[float, list[Maneuver], Program, np.ndarray, float]:
+    """Select (``_greedy``), simulate the drive, and select again where a maneuver's residual
+    in the drive (its transitions included) is larger than estimated (``s2c``, updated):
+    at most three drives, the best by its simulated information ``log det(F / sigma_a^2)``.
+    Returns that log det, the maneuvers, the program, ``F = J^T J`` and ``sigma_a`` [A]."""
+    best_design = None
+    for it in range(3):
+        chosen = _greedy(cands, G, s2c, prior, budget_s)
+        if not chosen:
+            raise InputError(f"budget_s {budget_s}: no maneuver fits in the budget", param="budget_s")
+        order = [cands[j] for j in chosen]  # ``layout`` orders the drive
+        prog = program_of(order, f"calibration-{'-'.join(free)}")
+        if progress:
+            progress(f"simulating the designed drive ({it + 1})")
+        # the fit's convention: one pooled sigma over the drive, s^2 (J^T J)^-1
+        Jd, td, _, (trd, r2d) = jacobian(model, prog, free, rate_hz, noise, seed + 1)
+        sigma_a = math.sqrt(float(np.mean(np.abs(r2d))))
+        Fd = Jd.T @ Jd
+        _, ld = np.linalg.slogdet(Fd / sigma_a**2)
+        if best_design is None or ld > best_design[0]:
+            best_design = (ld, order, prog, Fd, sigma_a)
+        # the residual of a maneuver in this drive (its transitions included) replaces the
+        # estimate from the candidates' drive when larger; design again
+        changed = False
+        for j, w in zip(chosen, layout(order)[1]):
+            _, s2_in = _window_stats(td, Jd, trd, r2d, w)
+            if s2_in > 1.2 * s2c[j]:
+                s2c[j], changed = s2_in, True
+        if not changed:
+            break
+    return best_design
+
+
 def design(
-    vehicle: Any, terrain: Any, free: Sequence[str], *, budget_s: float = 120.0, effects: Sequence[Any] = (), values: Mapping[str, float] | None = None,
-    noise: Any = None, ess_fraction: float = 1.0, rate_hz: float = 50.0, naive: Program | None = None, progress: Any = None, seed: int = 0,
-    prior_cov: Any = None,
+    model: DriveModel, free: Sequence[str], *, budget_s: float = 120.0, noise: Any = None, ess_fraction: float = 1.0, rate_hz: float = 50.0,
+    naive: Program | None = None, progress: Any = None, seed: int = 0, prior_cov: Any = None,
 ) -> Design:
     """Design a calibration drive of at most ``budget_s`` seconds (see the module docstring).
 
     Parameters
     ----------
-    vehicle, terrain : the model to calibrate (its current best values).
-    free : names of the parameters the fit will free.
+    model : DriveModel
+        The model to calibrate (its current best values): vehicle, terrain, the effects in
+        it and their parameter values.
+    free : sequence of str
+        Names of the parameters the fit will free.
     budget_s : float
         Length of the drive [s] (at least 10).
-    effects, values : effects in the model and their parameter values.
     noise : simulate.Noise, optional
         The robot's logger noise (the residual each maneuver will leave through the
         derivative filter); default ``simulate.Noise.realistic()``.
@@ -453,79 +520,26 @@ def design(
     """
     free = tuple(free)
     _check_request(free, budget_s)
-    cands = candidates(vehicle)
+    cands = candidates(model.vehicle)
     # every candidate once, in one drive; each one's information from its own time window
-    allprog = program_of(cands, "all candidates")
     if progress:
         progress("simulating the candidate maneuvers")
-    J, t, x0, (tr, r2) = jacobian(vehicle, terrain, allprog, free, effects, values, rate_hz, noise, seed)
-    _, wins = layout(cands)
-
-    stats = [_window_stats(t, J, tr, r2, w) for w in wins]
+    J, t, x0, (tr, r2) = jacobian(model, program_of(cands, "all candidates"), free, rate_hz, noise, seed)
+    stats = [_window_stats(t, J, tr, r2, w) for w in layout(cands)[1]]
     G = [g for g, _ in stats]
     s2c = [s2 for _, s2 in stats]
-    k = len(free)
     # a weak prior (1e-6 of the mean information's scale per parameter) keeps log det finite
     finite = [g / s2 for g, s2 in zip(G, s2c) if math.isfinite(s2)]
     if not finite:
         raise InputError("experiment: every candidate maneuver drives the motors to their limits")
     prior = np.diag(np.maximum(np.diag(sum(finite) / len(finite)), 1e-300)) * 1e-6
-    best_design = None
-    for it in range(3):
-        # the fit pools one sigma over the drive: the information of a set of maneuvers is
-        # sum(G) / (time-weighted mean residual variance), not sum(G / s2)
-        Gs, s2t, Tt = np.zeros((k, k)), 0.0, 0.0
-        chosen: list[int] = []
-        left = budget_s - STOP_S - TURN_BACK_S  # the drive ends at rest; the turn back
-        while True:
-            ld0 = np.linalg.slogdet(prior + Gs / (s2t / Tt))[1] if Tt > 0 else np.linalg.slogdet(prior)[1]
-            pick, best_gain = None, -math.inf
-            for j, c in enumerate(cands):
-                if c.duration > left + 1e-9 or not math.isfinite(s2c[j]):
-                    continue
-                d = c.duration
-                _, ld = np.linalg.slogdet(prior + (Gs + G[j]) / ((s2t + s2c[j] * d) / (Tt + d)))
-                gain = (ld - ld0) / d
-                if gain > best_gain:
-                    pick, best_gain = j, gain
-            if pick is None or (chosen and best_gain <= 0):
-                break
-            chosen.append(pick)
-            d = cands[pick].duration
-            Gs, s2t, Tt = Gs + G[pick], s2t + s2c[pick] * d, Tt + d
-            left -= d
-        if not chosen:
-            raise InputError(f"budget_s {budget_s}: no maneuver fits in the budget", param="budget_s")
-        order = [cands[j] for j in chosen]  # ``layout`` orders the drive
-        prog = program_of(order, f"calibration-{'-'.join(free)}")
-        if progress:
-            progress(f"simulating the designed drive ({it + 1})")
-        # the fit's convention: one pooled sigma over the drive, s^2 (J^T J)^-1
-        Jd, td, _, (trd, r2d) = jacobian(vehicle, terrain, prog, free, effects, values, rate_hz, noise, seed + 1)
-        sigma_a = math.sqrt(float(np.mean(np.abs(r2d))))
-        Fd = Jd.T @ Jd
-        _, ld = np.linalg.slogdet(Fd / sigma_a**2)
-        if best_design is None or ld > best_design[0]:
-            best_design = (ld, order, prog, Fd, sigma_a)
-        # the residual of a maneuver in this drive (its transitions included) replaces the
-        # estimate from the candidates' drive when larger; design again
-        _, dwins = layout(order)
-        changed = False
-        for j, w in zip(chosen, dwins):
-            _, s2_in = _window_stats(td, Jd, trd, r2d, w)
-            if s2_in > 1.2 * s2c[j]:
-                s2c[j], changed = s2_in, True
-        if not changed:
-            break
-    ld, order, prog, Fd, sigma_a = best_design
+    ld, order, prog, Fd, sigma_a = _designed_drive(model, free, cands, G, s2c, prior, budget_s, rate_hz, noise, seed, progress)
     se = _stderr(Fd, sigma_a)
-    from .programs import random_program
-
     # the undesigned drive of the practice logs: random circles and straights
     naive = naive or random_program(duration=prog.duration, seed=1, name="naive (random circles and straights)")
     if progress:
         progress("simulating the naive drive")
-    Jn, _, _, (_, r2n) = jacobian(vehicle, terrain, naive, free, effects, values, rate_hz, noise, seed + 2)
+    Jn, _, _, (_, r2n) = jacobian(model, naive, free, rate_hz, noise, seed + 2)
     se_n = _stderr(Jn.T @ Jn, math.sqrt(float(np.mean(np.abs(r2n)))))
     status = DesignStatus.OK if np.all(np.isfinite(se)) else DesignStatus.NOT_IDENTIFIED
     return Design(
@@ -549,8 +563,6 @@ def program_toml(prog: Program) -> str:
         TOML text (``name``, ``description``, ``accel`` [m/s^2] and ``segments`` with
         duration [s], speed [m/s] and radius [m], ``inf`` for straight).
     """
-    import json
-
     # a JSON string literal is a valid TOML basic string (quotes and backslashes escaped)
     lines = [f"name = {json.dumps(prog.name)}", f"description = {json.dumps(prog.description)}", f"accel = {prog.accel!r}", "segments = ["]
     for s in prog.segments:

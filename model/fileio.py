@@ -18,12 +18,15 @@ from __future__ import annotations
 import atexit
 import contextlib
 import fnmatch
+import glob
 import os
 import secrets
+import signal
 import stat
+import threading
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, Iterable, Iterator, Mapping, Sequence
+from typing import IO, Any, Iterable, Iterator, Mapping, Sequence
 
 from .errors import InputError
 
@@ -105,9 +108,6 @@ _SIGTERM_DEPTH = [0]
 def _sigterm_raises() -> Iterator[None]:
     """While a file is written (and only then, so that SIGTERM still ends a long computation
     at once), SIGTERM raises :class:`Terminated` instead of killing the process."""
-    import signal
-    import threading
-
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -360,57 +360,73 @@ def check_outputs(inputs: Mapping[str, Sequence[str | Path]], outputs: Sequence[
                 continue
             for r in read_set(given):
                 (folders if r.is_dir() else files).append((flag, str(given), r))
-    ids = {}
+    ids: dict[Any, tuple[str, str]] = {}
     for flag, given, r in files:
         i = _ident(r)
         if i is not None:
             ids.setdefault(i, (flag, given))
-
-    def named(flag: str, given: str, r: Path) -> str:
-        return f"{flag} {given}" + (f" ({r})" if str(r) != str(_real(given)) else "")
-
-    def inside(child: Path, parent: Path) -> bool:
-        return child == parent or parent in child.parents
-
     for o in outputs:
         if not o.path:
             continue
-        real = _real(o.path)
-        label = f"{o.flag} {o.path}"
-        if not o.folder:
-            for flag, given, r in files:
-                if r == real:
-                    raise InputError(f"{label}: is also an input ({named(flag, given, r)}); it would be overwritten: write to another file")
-            hit = ids.get(_ident(real)) if real.exists() else None
-            if hit is not None:
-                raise InputError(f"{label}: is the same file as the input {hit[0]} {hit[1]} (a link to it); it would be overwritten: write to another file")
-            for flag, given, r in folders:
-                if inside(real, r):
-                    raise InputError(f"{label}: lies inside the input folder {flag} {given}; write outside it")
-            require_regular_target(real, label)
-            continue
-        for flag, given, r in files:
-            if r == real:
-                raise InputError(f"{label}: is an input file ({flag} {given}), not an output folder")
-        for flag, given, r in folders:
-            if inside(real, r):
-                raise InputError(f"{label}: " + ("is" if real == r else "lies inside") + f" the input folder {flag} {given}; write the outputs outside it")
-        if real.exists() and not real.is_dir():
-            try:
-                mode = os.stat(real).st_mode
-            except OSError:
-                mode = 0
-            raise InputError(f"{label}: is {_kind(mode) if not stat.S_ISREG(mode) else 'a file'}, not a folder")
-        if real.is_dir():  # what is already there under the names written: regular files only
-            import glob
+        if o.folder:
+            _check_folder_output(o, files, folders)
+        else:
+            _check_file_output(o, files, folders, ids)
 
-            for pat in o.names:
-                for hit in sorted(glob.glob(glob.escape(str(real)) + "/" + pat))[:10_000]:
-                    require_regular_target(hit, f"{label}: {Path(hit).relative_to(real).as_posix()}")
-        for flag, given, r in files:
-            if inside(r, real) and r != real and _matches(r.relative_to(real).as_posix(), o.names):
-                raise InputError(f"{label}: the input {named(flag, given, r)} lies in this folder under a name the command writes there "
-                                 f"({', '.join(o.names)}); it would be overwritten: choose another folder")
+
+def _named(flag: str, given: str, r: Path) -> str:
+    """An input as the message names it: its flag, the path given and, when it differs, the real path."""
+    return f"{flag} {given}" + (f" ({r})" if str(r) != str(_real(given)) else "")
+
+
+def _inside(child: Path, parent: Path) -> bool:
+    return child == parent or parent in child.parents
+
+
+def _check_file_output(o: Output, files: Sequence[tuple[str, str, Path]], folders: Sequence[tuple[str, str, Path]],
+                       ids: Mapping[Any, tuple[str, str]]) -> None:
+    """Refuse a file output that is an input (its real path or, for a link, its inode), lies
+    inside an input folder, or exists and is not a regular file."""
+    real = _real(o.path)
+    label = f"{o.flag} {o.path}"
+    for flag, given, r in files:
+        if r == real:
+            raise InputError(f"{label}: is also an input ({_named(flag, given, r)}); it would be overwritten: write to another file")
+    hit = ids.get(_ident(real)) if real.exists() else None
+    if hit is not None:
+        raise InputError(f"{label}: is the same file as the input {hit[0]} {hit[1]} (a link to it); it would be overwritten: write to another file")
+    for flag, given, r in folders:
+        if _inside(real, r):
+            raise InputError(f"{label}: lies inside the input folder {flag} {given}; write outside it")
+    require_regular_target(real, label)
+
+
+def _check_folder_output(o: Output, files: Sequence[tuple[str, str, Path]], folders: Sequence[tuple[str, str, Path]]) -> None:
+    """Refuse a folder output that is an input file, is or lies inside an input folder,
+    exists and is not a folder, holds something other than a regular file under a name the
+    command writes, or holds an input under such a name."""
+    real = _real(o.path)
+    label = f"{o.flag} {o.path}"
+    for flag, given, r in files:
+        if r == real:
+            raise InputError(f"{label}: is an input file ({flag} {given}), not an output folder")
+    for flag, given, r in folders:
+        if _inside(real, r):
+            raise InputError(f"{label}: " + ("is" if real == r else "lies inside") + f" the input folder {flag} {given}; write the outputs outside it")
+    if real.exists() and not real.is_dir():
+        try:
+            mode = os.stat(real).st_mode
+        except OSError:
+            mode = 0
+        raise InputError(f"{label}: is {_kind(mode) if not stat.S_ISREG(mode) else 'a file'}, not a folder")
+    if real.is_dir():  # what is already there under the names written: regular files only
+        for pat in o.names:
+            for hit in sorted(glob.glob(glob.escape(str(real)) + "/" + pat))[:10_000]:
+                require_regular_target(hit, f"{label}: {Path(hit).relative_to(real).as_posix()}")
+    for flag, given, r in files:
+        if _inside(r, real) and r != real and _matches(r.relative_to(real).as_posix(), o.names):
+            raise InputError(f"{label}: the input {_named(flag, given, r)} lies in this folder under a name the command writes there "
+                             f"({', '.join(o.names)}); it would be overwritten: choose another folder")
 
 
 __all__ = ["atomic_path", "atomic_write", "write_text_atomic", "remove_pending", "Terminated", "Output", "check_outputs", "read_set",

@@ -257,6 +257,49 @@ def _covariance(J: np.ndarray, res: np.ndarray, free: list[str], held: np.ndarra
     return cov, stderr, warnings
 
 
+def _start(params: Mapping[str, Parameter], free: list[str]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The free parameters' bounds and starting point, the start strictly inside the
+    bounds (the trust-region reflective solver requires it)."""
+    lo = np.array([params[k].min for k in free])
+    hi = np.array([params[k].max for k in free])
+    x0 = np.clip([params[k].value for k in free], lo, hi)
+    span = np.where(np.isfinite(hi - lo), hi - lo, np.maximum(np.abs(x0), 1.0))
+    return lo, hi, np.minimum(np.maximum(x0, lo + 1e-9 * span), hi - 1e-9 * span)
+
+
+def _fitted(params: Mapping[str, Parameter], free: list[str], x: np.ndarray, stderr: np.ndarray, held: np.ndarray, rel_stderr_warn: float,
+            warnings: list[str]) -> dict[str, Parameter]:
+    """Every parameter with the free ones at the solution ``x`` and their standard errors
+    (None for one held at its bound: the bound fixes it); a held or poorly identified one
+    is warned about (appended to ``warnings``)."""
+    out = dict(params)
+    for j, name in enumerate(free):
+        p = replace(params[name], value=float(x[j]), stderr=None if held[j] else float(stderr[j]))
+        out[name] = p
+        if held[j]:
+            warnings.append(f"{name} = {p.value:.6g} is at its bound [{p.min:g}, {p.max:g}]: the data push it beyond; "
+                            f"held there, the other parameters' uncertainty is given it")
+        elif math.isfinite(p.stderr) and p.value != 0 and p.stderr > rel_stderr_warn * abs(p.value):
+            warnings.append(f"{name} is poorly identified: stderr {p.stderr:.3g} is {100 * p.stderr / abs(p.value):.0f} % of its value")
+    return out
+
+
+def _correlations(cov: np.ndarray, free: list[str], warnings: list[str]) -> dict[tuple[str, str], float]:
+    """The correlation of each pair of free parameters with finite covariances; a pair
+    beyond |rho| = 0.95 is warned about (appended to ``warnings``)."""
+    corr: dict[tuple[str, str], float] = {}
+    d = np.sqrt(np.abs(np.diag(cov)))
+    k = len(free)
+    for a in range(k):
+        for b in range(a + 1, k):
+            if d[a] > 0 and d[b] > 0 and np.isfinite(cov[a, b]):
+                rho = float(cov[a, b] / (d[a] * d[b]))
+                corr[(free[a], free[b])] = rho
+                if abs(rho) > 0.95:
+                    warnings.append(f"{free[a]} and {free[b]} are strongly correlated (rho = {rho:+.3f}): the data fix a combination of them")
+    return corr
+
+
 def fit(
     residual: Callable[[dict[str, float]], np.ndarray],
     params: Mapping[str, Parameter],
@@ -305,12 +348,7 @@ def fit(
     r0 = np.asarray(residual(base), float)
     if not free:
         return FitResult(FitStatus.CONVERGED, params, r0, 0.5 * float(r0 @ r0), {}, [], r0.size, 0, "nothing to fit", 1, r0)
-    lo = np.array([params[k].min for k in free])
-    hi = np.array([params[k].max for k in free])
-    x0 = np.clip([params[k].value for k in free], lo, hi)
-    # keep the start strictly inside the bounds (TRF requires it)
-    span = np.where(np.isfinite(hi - lo), hi - lo, np.maximum(np.abs(x0), 1.0))
-    x0 = np.minimum(np.maximum(x0, lo + 1e-9 * span), hi - 1e-9 * span)
+    lo, hi, x0 = _start(params, free)
 
     def fun(x: np.ndarray) -> np.ndarray:
         r = np.asarray(residual(values_of(x)), float)
@@ -323,7 +361,6 @@ def fit(
     status = FitStatus.CONVERGED if sol.status > 0 else (FitStatus.MAX_EVALUATIONS if sol.status == 0 else FitStatus.FAILED)
     res = sol.fun
     n, k = res.size, len(free)
-    J = sol.jac
     # A free parameter the solution leaves on a bound (the data push it beyond) is held
     # there by an active constraint: locally the estimate is the one with that parameter
     # fixed at the bound, so its covariance is that of the other parameters given it (their
@@ -332,26 +369,9 @@ def fit(
     # no-load currents: rho = -1) although the bound fixes it.
     held = np.array([replace(params[name], value=float(x)).at_bound(1e-4) or a != 0
                      for name, x, a in zip(free, sol.x, getattr(sol, "active_mask", np.zeros(k)))], bool)
-    cov, stderr, warnings = _covariance(J, res, free, held)
-    out = dict(params)
-    for j, name in enumerate(free):
-        # a held parameter has no standard error of its own (None): the bound fixes it
-        p = replace(params[name], value=float(sol.x[j]), stderr=None if held[j] else float(stderr[j]))
-        out[name] = p
-        if held[j]:
-            warnings.append(f"{name} = {p.value:.6g} is at its bound [{p.min:g}, {p.max:g}]: the data push it beyond; "
-                            f"held there, the other parameters' uncertainty is given it")
-        elif math.isfinite(p.stderr) and p.value != 0 and p.stderr > rel_stderr_warn * abs(p.value):
-            warnings.append(f"{name} is poorly identified: stderr {p.stderr:.3g} is {100 * p.stderr / abs(p.value):.0f} % of its value")
-    corr: dict[tuple[str, str], float] = {}
-    d = np.sqrt(np.abs(np.diag(cov)))
-    for a in range(k):
-        for b in range(a + 1, k):
-            if d[a] > 0 and d[b] > 0 and np.isfinite(cov[a, b]):
-                rho = float(cov[a, b] / (d[a] * d[b]))
-                corr[(free[a], free[b])] = rho
-                if abs(rho) > 0.95:
-                    warnings.append(f"{free[a]} and {free[b]} are strongly correlated (rho = {rho:+.3f}): the data fix a combination of them")
+    cov, stderr, warnings = _covariance(sol.jac, res, free, held)
+    out = _fitted(params, free, sol.x, stderr, held, rel_stderr_warn, warnings)
+    corr = _correlations(cov, free, warnings)
     # the pseudo-inverse covariance: finite; unidentified directions carry no variance here
     # (the warnings name them), so a prediction along the data's combination stays finite
     cov_out = np.where(np.isfinite(cov), cov, 0.0)

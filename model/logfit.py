@@ -17,17 +17,22 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
 from . import params as P
-from .predict import Prepared, V_STILL, one_step, prepare
-from .compare import LogComparison, compare_log
+from . import uncertainty as U
+from .compare import LogComparison, charge_sensitivity, compare_log, log_features, predicted_charge
+from .coverage import region_of
 from .effect_api import effect_params
+from .effects import candidates
 from .errors import InputError
 from .fitting import FitResult, fit
 from .logs import MeasurementLog
+from .predict import Prepared, V_STILL, one_step, prepare
+from .robot import DriveModel
+from .sanity import require_sane
 from .signals import DerivativeFilter
 from .status import FitStatus
 
@@ -199,10 +204,12 @@ def fit_parameters(
     return out
 
 
-def _residuals(preps: Sequence[Prepared], vehicle, terrain, effects, vals: Mapping[str, float]) -> np.ndarray:
+def _residuals(preps: Sequence[Prepared], model: DriveModel) -> np.ndarray:
+    """The one-step current residuals ``i_hat - i`` [A] of every prepared log, both sides
+    stacked (``|i_hat| - i`` for a log of current magnitudes)."""
     parts = []
     for prep in preps:
-        pred = one_step(prep, vehicle, terrain, effects, vals)
+        pred = one_step(prep, model.vehicle, model.terrain, model.effects, model.values)
         m = pred.mask
         for s in ("l", "r"):
             ih = pred.channel(f"i_{s}")[m]
@@ -210,6 +217,53 @@ def _residuals(preps: Sequence[Prepared], vehicle, terrain, effects, vals: Mappi
                 ih = np.abs(ih)
             parts.append(ih - prep.log[f"i_{s}"][m])
     return np.concatenate(parts) if parts else np.zeros(0)
+
+
+def _guarded_residuals(preps: Sequence[Prepared], model: DriveModel, n_used: int, progress: Any = None) -> Callable[[dict[str, float]], np.ndarray]:
+    """The least-squares residual of ``model`` at the values ``fit`` tries: parameters
+    outside the model's admissible set (e.g. L <= C) give a large residual, not an error.
+    ``progress.update(count, what)`` is told of each evaluation."""
+    calls = [0]
+
+    def residual(vals: dict[str, float]) -> np.ndarray:
+        calls[0] += 1
+        if progress is not None:
+            progress.update(calls[0], "model evaluations")
+        try:
+            return _residuals(preps, model.replace(values=vals))
+        except InputError:
+            return np.full(2 * n_used, 1e3)
+
+    return residual
+
+
+def _scorer(filt: DerivativeFilter, v_still: float, stage: "_Stages") -> Callable[..., LogComparison]:
+    """``scored(log, what, model, **compare_log options)``: a log's one-step scores under a
+    model with the fit's derivative filter and standstill threshold, told as a step of the
+    scoring phase."""
+
+    def scored(L: MeasurementLog, what: str, model: DriveModel, **k: Any) -> LogComparison:
+        c = compare_log(L, model.vehicle, model.terrain, model.effects, model.values, filt=filt, v_still=v_still, rollout=False, **k)
+        stage("scoring", f"{what} {_name(L)}")
+        return c
+
+    return scored
+
+
+def _exclusions(preps: Sequence[Prepared]) -> dict[str, int]:
+    """Samples excluded or smoothed over the prepared logs, by ``"rule (action)"``."""
+    excl: dict[str, int] = {}
+    for p in preps:
+        for e in p.exclusions:
+            excl[f"{e.rule} ({e.action})"] = excl.get(f"{e.rule} ({e.action})", 0) + e.count
+    return excl
+
+
+def _with_values(start: DriveModel, vals: Mapping[str, float]) -> DriveModel:
+    """``start`` with the chapter's symbols among ``vals`` applied to its vehicle and terrain
+    and the rest (the effects' parameters) as its values."""
+    veh, ter = P.with_values(start.vehicle, start.terrain, {k: v for k, v in vals.items() if k in P.PARAMETER_SPEC})
+    return start.replace(vehicle=veh, terrain=ter, values={k: v for k, v in vals.items() if k not in P.PARAMETER_SPEC})
 
 
 def fit_logs(
@@ -276,60 +330,42 @@ def fit_logs(
     """
     if not train_logs:
         raise InputError("fit: no training logs")
-    effects = tuple(effects)
-    from .sanity import require_sane
-
+    start = DriveModel(vehicle, terrain, tuple(effects))
     stage = _Stages(stages, len(train_logs), len(held_out))
+    params, preps, n_used = _checked_and_prepared(train_logs, held_out, start, free, values, filt, v_still, stage)
+    res = fit(_guarded_residuals(preps, start, n_used, progress), params, max_nfev=max_nfev)
+    stage("scoring", "scoring the training logs", begins=True)
+    fitted = _with_values(start, res.values)
+    scored = _scorer(filt, v_still, stage)
+    train = tuple(scored(L, "scored", fitted) for L in train_logs)
+    initial = _with_values(start, {k: p.value for k, p in params.items()})
+    initial_train = tuple(scored(L, "scored the start on", initial) for L in train_logs)
+    free_names = tuple(k for k, p in params.items() if p.vary)
+    region, unc, test = _record_and_held_out(res, params, preps, held_out, start, fitted, free_names, n_used, max_nfev, filt, v_still, stage, scored)
+    return LogFitResult(res, free_names, fitted.vehicle, fitted.terrain, fitted.effects, dict(res.values), train, test, _exclusions(preps), initial_train, region, unc)
+
+
+def _checked_and_prepared(train_logs: Sequence[MeasurementLog], held_out: Sequence[MeasurementLog], start: DriveModel, free: Sequence[str],
+                          values: Mapping[str, float] | None, filt: DerivativeFilter, v_still: float,
+                          stage: "_Stages") -> tuple[dict[str, P.Parameter], list[Prepared], int]:
+    """``fit_logs``' checking phase: the data checks (``model.sanity``, before any fit), the
+    parameters to fit, each training log prepared, and the count of usable samples (at
+    least 10 per free parameter)."""
     stage("checking", "data checks", begins=True)
-    require_sane(list(train_logs) + list(held_out), vehicle, terrain)  # before any fit (model.sanity)
+    require_sane(list(train_logs) + list(held_out), start.vehicle, start.terrain)
     stage("checking", "data checks")
-    params = fit_parameters(vehicle, terrain, free, effects, values)
+    params = fit_parameters(start.vehicle, start.terrain, free, start.effects, values)
     if not any(p.vary for p in params.values()):
         raise InputError("free: no parameter to fit", param="free")
     preps = []
     for L in train_logs:
-        preps.append(prepare(L, vehicle, filt=filt, v_still=v_still))
+        preps.append(prepare(L, start.vehicle, filt=filt, v_still=v_still))
         stage("checking", f"prepared {_name(L)}")
     n_used = sum(p.n_used for p in preps)
     if n_used < 10 * max(1, sum(p.vary for p in params.values())):
         per = ", ".join(f"{getattr(L, 'path', '?')}: {p.n_used}" for L, p in zip(train_logs, preps))
         raise InputError(f"fit: only {n_used} usable samples in the training logs ({per}) for {sum(p.vary for p in params.values())} free parameter(s)")
-    calls = [0]
-
-    def residual(vals: dict[str, float]) -> np.ndarray:
-        calls[0] += 1
-        if progress is not None:
-            progress.update(calls[0], "model evaluations")
-        try:
-            return _residuals(preps, vehicle, terrain, effects, vals)
-        except InputError:
-            # parameters outside the model's admissible set (e.g. L <= C): a large residual
-            return np.full(2 * n_used, 1e3)
-
-    initial = {k: p.value for k, p in params.items()}
-    res = fit(residual, params, max_nfev=max_nfev)
-    stage("scoring", "scoring the training logs", begins=True)
-    vals = res.values
-    chapter = {k: v for k, v in vals.items() if k in P.PARAMETER_SPEC}
-    veh, ter = P.with_values(vehicle, terrain, chapter)
-    eff_vals = {k: v for k, v in vals.items() if k not in P.PARAMETER_SPEC}
-    def scored(L: MeasurementLog, what: str, *a: Any, **k: Any) -> LogComparison:
-        c = compare_log(L, *a, filt=filt, v_still=v_still, rollout=False, **k)
-        stage("scoring", f"{what} {_name(L)}")
-        return c
-
-    train = tuple(scored(L, "scored", veh, ter, effects, eff_vals) for L in train_logs)
-    init_eff = {k: v for k, v in initial.items() if k not in P.PARAMETER_SPEC}
-    v0, t0 = P.with_values(vehicle, terrain, {k: v for k, v in initial.items() if k in P.PARAMETER_SPEC})
-    initial_train = tuple(scored(L, "scored the start on", v0, t0, effects, init_eff) for L in train_logs)
-    excl: dict[str, int] = {}
-    for p in preps:
-        for e in p.exclusions:
-            excl[f"{e.rule} ({e.action})"] = excl.get(f"{e.rule} ({e.action})", 0) + e.count
-    free_names = tuple(k for k, p in params.items() if p.vary)
-    region, unc, test = _record_and_held_out(res, params, preps, held_out, vehicle, terrain, veh, ter, effects, eff_vals, free_names, n_used, max_nfev,
-                                             filt, v_still, stage, scored)
-    return LogFitResult(res, free_names, veh, ter, effects, dict(vals), train, test, excl, initial_train, region, unc)
+    return params, preps, n_used
 
 
 class _Stages:
@@ -353,54 +389,47 @@ def _name(L: Any) -> str:
 
 
 def _record_and_held_out(res: FitResult, params: Mapping[str, P.Parameter], preps: Sequence[Prepared], held_out: Sequence[MeasurementLog],
-                         vehicle: P.Vehicle, terrain: P.Terrain, veh: P.Vehicle, ter: P.Terrain, effects: Sequence[Any],
-                         eff_vals: Mapping[str, float], free_names: tuple[str, ...], n_used: int, max_nfev: int,
+                         start: DriveModel, fitted: DriveModel, free_names: tuple[str, ...], n_used: int, max_nfev: int,
                          filt: DerivativeFilter, v_still: float, stage: _Stages, scored: Any) -> tuple[Any, Any, tuple[LogComparison, ...]]:
     """The fit's operating region and uncertainty (cross-validated over the training logs
-    when there are 3 or more), and the held-out logs scored with them."""
+    when there are 3 or more), and the held-out logs scored with them (``start``: the model
+    the fit started from, its values those ``fit`` varies; ``fitted``: the fitted model)."""
     vals = res.values
-    cv_err = _cross_validated_charge_errors(preps, vehicle, terrain, effects, {k: replace(p, value=vals[k]) for k, p in params.items()}, n_used, max_nfev,
+    cv_err = _cross_validated_charge_errors(preps, start, {k: replace(p, value=vals[k]) for k, p in params.items()}, n_used, max_nfev,
                                             lambda k: stage("scoring", f"refit without training log {k + 1}"))
-    region, unc = calibration_record(preps, veh, ter, effects, eff_vals, free_names, res.covariance, cv_err)
+    region, unc = calibration_record(preps, fitted, free_names, res.covariance, cv_err)
     stage("scoring", "uncertainty and operating region")
     # the parameters the data do not identify travel with the uncertainty: no interval rests on them
     unc = replace(unc, not_identified=dict(res.not_identified), held=res.held_at)
     # held-out logs are scored with the training runs' coverage and charge interval (their
     # own errors must not widen the interval they are judged by) ...
-    test = tuple(scored(L, "scored held-out", veh, ter, effects, eff_vals, region=region, uncertainty=unc) for L in held_out)
+    test = tuple(scored(L, "scored held-out", fitted, region=region, uncertainty=unc) for L in held_out)
     held_preps = []
     for L in held_out:
-        held_preps.append(prepare(L, vehicle, filt=filt, v_still=v_still) if cv_err is not None else None)
+        held_preps.append(prepare(L, start.vehicle, filt=filt, v_still=v_still) if cv_err is not None else None)
         stage("scoring", f"prepared held-out {_name(L)}")
     if held_out and cv_err is not None:
         # ... while the parameter file's run-to-run spread uses their out-of-sample errors too
-        _, unc = calibration_record(preps, veh, ter, effects, eff_vals, free_names, res.covariance, cv_err, held_out=held_preps)
+        _, unc = calibration_record(preps, fitted, free_names, res.covariance, cv_err, held_out=held_preps)
         stage("scoring", "uncertainty with the held-out runs")
         unc = replace(unc, not_identified=dict(res.not_identified), held=res.held_at)
     return region, unc, test
 
 
-def _cross_validated_charge_errors(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P.Terrain, effects: Sequence[Any],
-                                   params: Mapping[str, P.Parameter], n_used: int, max_nfev: int, refitted: Any = None) -> list[float] | None:
+def _cross_validated_charge_errors(preps: Sequence[Prepared], start: DriveModel, params: Mapping[str, P.Parameter], n_used: int, max_nfev: int,
+                                   refitted: Any = None) -> list[float] | None:
     """Relative charge error (Q_hat - Q)/Q_hat of each training log predicted by a fit on the
     other training logs (started at the full fit), when there are 3 or more: in-sample
-    errors understate a run's discrepancy, most for the runs that dominate the fit."""
-    from .compare import predicted_charge
-
+    errors understate a run's discrepancy, most for the runs that dominate the fit.
+    ``start``'s values are those the refits vary (its vehicle and terrain unfitted)."""
     if len(preps) < 3:
         return None
     out = []
     for k, prep in enumerate(preps):
         rest = [p for j, p in enumerate(preps) if j != k]
-
-        def residual(vals: dict[str, float], rest=rest) -> np.ndarray:
-            try:
-                return _residuals(rest, vehicle, terrain, effects, vals)
-            except InputError:
-                return np.full(2 * n_used, 1e3)
-
-        f = fit(residual, params, max_nfev=min(max_nfev, 60))
-        pred = one_step(prep, vehicle, terrain, effects, f.values)
+        f = fit(_guarded_residuals(rest, start, n_used), params, max_nfev=min(max_nfev, 60))
+        m_k = start.replace(values=f.values)
+        pred = one_step(prep, m_k.vehicle, m_k.terrain, m_k.effects, m_k.values)
         m = pred.mask
         Qh = predicted_charge(pred, prep.weights)
         Q = float(np.sum(prep.weights[m] * (np.abs(prep.log["i_l"][m]) + np.abs(prep.log["i_r"][m]))))
@@ -410,8 +439,7 @@ def _cross_validated_charge_errors(preps: Sequence[Prepared], vehicle: P.Vehicle
     return out
 
 
-def calibration_record(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P.Terrain, effects: Sequence[Any], values: Mapping[str, float],
-                       names: Sequence[str], cov: np.ndarray, cv_errors: Sequence[float] | None = None,
+def calibration_record(preps: Sequence[Prepared], model: DriveModel, names: Sequence[str], cov: np.ndarray, cv_errors: Sequence[float] | None = None,
                        held_out: Sequence[Prepared] = ()) -> tuple[Any, Any]:
     """What a fit records besides its values: its operating region and its uncertainty.
 
@@ -419,13 +447,9 @@ def calibration_record(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P
     ----------
     preps : sequence of Prepared
         The training logs, prepared for one-step prediction.
-    vehicle : Vehicle
-    terrain : Terrain
-        The fitted models.
-    effects : sequence of effects
-        The effects in the model.
-    values : mapping of str to float
-        The effects' parameter values.
+    model : DriveModel
+        The fitted model: vehicle and terrain with the fitted values, the effects and their
+        parameter values.
     names : sequence of str
         The free parameters, in the order of ``cov``.
     cov : ndarray (k, k)
@@ -446,22 +470,18 @@ def calibration_record(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P
         The parameters' covariance (grown for correlated residuals) and the charge
         residual's noise model (see ``skidsteer.model.uncertainty``).
     """
-    from .compare import log_features
-    from .coverage import region_of
-    from .uncertainty import NoiseModel, Uncertainty, long_run_variance, run_variance
-
     feats, wts, runs = [], [], []
     cov = np.asarray(cov, float).reshape(len(names), len(names))
     for prep in preps:
-        pred, s, w, Q, gCg = _charge_terms(prep, vehicle, terrain, effects, values, names, cov)
+        pred, s, w, Q, gCg = _charge_terms(prep, model, names, cov)
         m = pred.mask
-        feats.append(log_features(prep, pred, vehicle))
+        feats.append(log_features(prep, pred, model.vehicle))
         wts.append(w)
         # pairs for the autocorrelation only within a segment of predicted samples
         idx = np.flatnonzero(m)
         cut = np.flatnonzero(np.diff(idx) > 1) + 1
         segs = list(zip(np.r_[0, cut], np.r_[cut, idx.size]))
-        q, sig, rho = long_run_variance(s, w, prep.t[m], segs)
+        q, sig, rho = U.long_run_variance(s, w, prep.t[m], segs)
         runs.append((Q, float(w.sum()), float(np.sum(w * s)), q, sig, rho, gCg))
     Tt = sum(r[1] for r in runs)
     q = sum(r[3] * r[1] for r in runs) / Tt if Tt > 0 else 0.0
@@ -473,40 +493,35 @@ def calibration_record(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P
     errs = list(cv_errors) if cv else [r[2] / r[0] if r[0] > 0 else math.nan for r in runs]
     sel = [(e, (q * r[1] + r[6]) / r[0] ** 2) for e, r in zip(errs, runs) if r[0] > 0 and math.isfinite(e)]
     if cv:
-        sel += _held_out_errors(held_out, vehicle, terrain, effects, values, names, cov, q)
+        sel += _held_out_errors(held_out, model, names, cov, q)
     n = len(sel)
-    run_var = run_variance([e for e, _ in sel], [v for _, v in sel], cross_validated=cv)
-    r_i = _residuals(preps, vehicle, terrain, effects, values)
-    noise = NoiseModel(sig, rho, q, math.sqrt(run_var), n, (1 - rho) / (1 + rho), sigma_i_a=float(np.sqrt(np.mean(r_i**2))) if r_i.size else math.nan)
-    region = region_of(feats, wts, terrain.name, pitch_logged=any(p.log.has("pitch") for p in preps))
+    run_var = U.run_variance([e for e, _ in sel], [v for _, v in sel], cross_validated=cv)
+    r_i = _residuals(preps, model)
+    noise = U.NoiseModel(sig, rho, q, math.sqrt(run_var), n, (1 - rho) / (1 + rho), sigma_i_a=float(np.sqrt(np.mean(r_i**2))) if r_i.size else math.nan)
+    region = region_of(feats, wts, model.terrain.name, pitch_logged=any(p.log.has("pitch") for p in preps))
     # the Jacobian covariance assumes white residuals; correlated ones carry fewer effective
     # samples, (1 - rho)/(1 + rho) per sample (AR(1)): the covariance grows by the inverse
-    return region, Uncertainty(tuple(names), cov / noise.ess_fraction if rho > 0 else cov, noise)
+    return region, U.Uncertainty(tuple(names), cov / noise.ess_fraction if rho > 0 else cov, noise)
 
 
-def _charge_terms(prep: Prepared, vehicle: P.Vehicle, terrain: P.Terrain, effects: Sequence[Any], values: Mapping[str, float],
-                  names: Sequence[str], cov: np.ndarray) -> tuple[Any, np.ndarray, np.ndarray, float, float]:
+def _charge_terms(prep: Prepared, model: DriveModel, names: Sequence[str], cov: np.ndarray) -> tuple[Any, np.ndarray, np.ndarray, float, float]:
     """One log's one-step prediction, its charge residual ``s`` and time weights ``w`` at the
     predicted samples, its predicted charge ``Q`` [C] and the parameters' variance of ``Q``
     (``g^T C g``, C^2)."""
-    from .compare import charge_sensitivity, predicted_charge
-    from .uncertainty import charge_residual
-
-    pred = one_step(prep, vehicle, terrain, effects, values)
+    pred = one_step(prep, model.vehicle, model.terrain, model.effects, model.values)
     m = pred.mask
-    s = charge_residual(pred.i_l[m], pred.i_r[m], prep.log["i_l"][m], prep.log["i_r"][m])
-    g = charge_sensitivity(prep, vehicle, terrain, effects, values, names, cov) if len(names) else np.zeros(0)
+    s = U.charge_residual(pred.i_l[m], pred.i_r[m], prep.log["i_l"][m], prep.log["i_r"][m])
+    g = charge_sensitivity(prep, model.vehicle, model.terrain, model.effects, model.values, names, cov) if len(names) else np.zeros(0)
     C = np.where(np.isfinite(cov), cov, 0.0)
     return pred, s, prep.weights[m], predicted_charge(pred, prep.weights), float(g @ C @ g) if g.size else 0.0
 
 
-def _held_out_errors(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P.Terrain, effects: Sequence[Any], values: Mapping[str, float],
-                     names: Sequence[str], cov: np.ndarray, q: float) -> list[tuple[float, float]]:
+def _held_out_errors(preps: Sequence[Prepared], model: DriveModel, names: Sequence[str], cov: np.ndarray, q: float) -> list[tuple[float, float]]:
     """(relative charge error, its expected variance from noise and parameters) of each log
     the fit did not use, as ``calibration_record`` pairs them for ``run_variance``."""
     out = []
     for prep in preps:
-        _, s, w, Q, gCg = _charge_terms(prep, vehicle, terrain, effects, values, names, cov)
+        _, s, w, Q, gCg = _charge_terms(prep, model, names, cov)
         e = float(np.sum(w * s)) / Q if Q > 0 else math.nan
         if math.isfinite(e):
             out.append((e, (q * float(w.sum()) + gCg) / Q**2))
@@ -553,8 +568,6 @@ def effects_from_names(names: Sequence[str], effects_from: Sequence[str] = ()) -
     """
     if not names:
         return []
-    from .effects import candidates
-
     known = candidates(effects_from)
     out = []
     for n in names:

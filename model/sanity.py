@@ -37,6 +37,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from .errors import InputError
+from .signals import noise_level
 from .status import SanityStatus
 
 # shares of the moving samples that read about half their neighbours with a flat current
@@ -114,12 +115,6 @@ class SanityReport:
         return out
 
 
-def _noise(x: np.ndarray) -> float:
-    from .signals import noise_level
-
-    return noise_level(x)
-
-
 def _time_stamps(log: Any) -> SanityNote:
     t = np.asarray(log.t, float)
     dt = np.diff(t)
@@ -171,7 +166,7 @@ def alias_share(omega: np.ndarray, current: np.ndarray, segments: Sequence[tuple
     # moving: the neighbours' mean above 5 % of the log's typical top speed (a noise level
     # of the speeds themselves would be inflated by the very pattern looked for)
     still = max(0.05 * float(np.percentile(np.abs(w), 95)), 1e-6) if w.size else 1e-6
-    si = _noise(i)
+    si = noise_level(i)
     for a, b in segs:
         if b - a < 3:
             continue

@@ -15,6 +15,7 @@ from pathlib import Path
 from skidsteer.model.errors import InputError
 from skidsteer.model.experiment import commands_csv, design, program_toml
 from skidsteer.model.fileio import write_text_atomic
+from skidsteer.model.robot import DriveModel
 
 from ._common import Progress, add_model_arguments, emit, finite_arg, load_model, out_dir, savefig, use_agg
 
@@ -118,7 +119,7 @@ def run(args: argparse.Namespace) -> int:
                 prior[j, :] = prior[:, j] = 0.0
                 prior[j, j] = math.inf
         notes.append("predicted_stderr_with_calibration: a fit on the calibration's logs and this drive together (its covariance as prior)")
-    d = design(vehicle, terrain, free, budget_s=budget, effects=effects, values=vals, noise=noise,
+    d = design(DriveModel(vehicle, terrain, tuple(effects), dict(vals or {})), free, budget_s=budget, noise=noise,
                ess_fraction=unc.noise.ess_fraction if unc else 1.0, rate_hz=rate, progress=say, prior_cov=prior)
     prog.done()
     from skidsteer.model.command_bag import drive_space, write_twist_bag

@@ -12,6 +12,7 @@ from skidsteer.model.experiment import candidates, commands_csv, design, program
 from skidsteer.model.logfit import fit_logs
 from skidsteer.model.logs import read_log
 from skidsteer.model.programs import program
+from skidsteer.model.robot import DriveModel
 from skidsteer.model.simulate import Noise, simulate, write_simulated_log
 
 FREE = ["mu", "K", "c_rr"]
@@ -31,7 +32,7 @@ def designed(simulated_log, pioneer):
     v, t = pioneer
     path, _, _ = simulated_log("")
     prior = fit_logs([read_log(path, vehicle=v)], v, t, FREE)  # the noise model of the robot's logger
-    return design(v, t, FREE, budget_s=BUDGET_S, noise=Noise.realistic(), ess_fraction=prior.uncertainty.noise.ess_fraction)
+    return design(DriveModel(v, t), FREE, budget_s=BUDGET_S, noise=Noise.realistic(), ess_fraction=prior.uncertainty.noise.ess_fraction)
 
 
 def test_design_fits_the_budget_and_uses_informative_maneuvers(designed):
