@@ -91,7 +91,10 @@ def _quat_angle(q: Any, which: str) -> float:
     return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 
-def _value(msg: Any, ch: Channel) -> float:
+def channel_value(msg: Any, ch: Channel) -> float:
+    """The channel's value in one message, in SI units with its sign: the mean of its joints, a
+    ratio (infinite for a zero denominator: straight), a quaternion's angle [rad] (NaN for an
+    IMU without orientation, REP 145) or a field; NaN for a joint state without velocities."""
     if ch.joints:
         names = list(msg.name)
         arr = np.asarray(_path_get(msg, ch.field, ch), float)
@@ -114,7 +117,9 @@ def _value(msg: Any, ch: Channel) -> float:
     return float(v) * ch.scale
 
 
-def _stamp(msg: Any, receive_ns: int, ch: Channel) -> tuple[int, bool]:
+def channel_stamp(msg: Any, receive_ns: int, ch: Channel) -> tuple[int, bool]:
+    """The sample's stamp [ns] and whether it is the receive time: the header stamp unless the
+    channel asks for the receive time, or the message has none (a zero stamp is none)."""
     if ch.stamp != "receive":
         h = getattr(msg, "header", None)
         st = getattr(h, "stamp", None)
@@ -199,8 +204,8 @@ def read_series(bag: Path, mapping: TopicMapping, progress: Any = None) -> tuple
                     s.lacking += 1  # a partial joint state: this message says nothing of this side
                     continue
                 try:
-                    val = _value(msg, ch)
-                    ns, recv = _stamp(msg, t_recv, ch)
+                    val = channel_value(msg, ch)
+                    ns, recv = channel_stamp(msg, t_recv, ch)
                 except InputError as e:
                     raise InputError(f"{where}: {e}") from None
                 s.stamps.append(ns)

@@ -54,3 +54,38 @@ def husky_run():
                                if isinstance(getattr(sim, k), np.ndarray) and getattr(sim, k).shape == sim.t.shape})
 
     return run
+
+
+TURNS_PROGRAM = """name = "both-ways"
+accel = 1.0
+segments = [
+  { duration = 4.0, speed = 0.4, radius = inf },
+  { duration = 6.0, speed = 0.4, radius = 1.5 },
+  { duration = 3.0, speed = 0.3, radius = inf },
+  { duration = 6.0, speed = 0.4, radius = -1.5 },
+  { duration = 2.0, speed = 0.0, radius = inf },
+]
+"""
+
+
+@pytest.fixture(scope="session")
+def turns_sim(tmp_path_factory):
+    """A 21 s closed-loop run of the pioneer3at on vinyl turning left then right (between
+    straights and accelerations), noise free, signed currents."""
+    from skidsteer.model import params as P
+    from skidsteer.model.programs import program
+    from skidsteer.model.simulate import simulate
+
+    prog = tmp_path_factory.mktemp("turns") / "both.toml"
+    prog.write_text(TURNS_PROGRAM)
+    return simulate(P.vehicle("pioneer3at"), P.terrain("vinyl"), program(prog))
+
+
+@pytest.fixture(scope="session")
+def turns_log(turns_sim, tmp_path_factory):
+    """``turns_sim`` written as a log with the practice logs' noise."""
+    from skidsteer.model.simulate import Noise, write_simulated_log
+
+    path = tmp_path_factory.mktemp("hostile") / "turns.csv"
+    write_simulated_log(path, turns_sim, Noise.parse("realistic"), seed=4)
+    return path
