@@ -36,6 +36,7 @@ import numpy as np
 from skidsteer.model import params as P
 from skidsteer.model.fitting import fit
 from skidsteer.model.logfit import _residuals, fit_parameters
+from skidsteer.model.robot import DriveModel
 from skidsteer.model.logs import read_log, write_log
 from skidsteer.model.predict import prepare
 from skidsteer.model.programs import random_program
@@ -73,7 +74,7 @@ def main() -> None:
         log = make_log(Path(d) / "run.csv", args.seconds)
     preps = [prepare(log, v)]
     for names in (["mu", "K", "c_rr"], ["mu", "K", "c_rr", "K_T", "eta"]):
-        compare(v, start, preps, fit_parameters(v, start, names), args.reps)
+        compare(v, start, preps, fit_parameters(DriveModel(v, start), names), args.reps)
 
 
 def compare(v, start, preps, params, reps: int) -> None:
@@ -83,7 +84,7 @@ def compare(v, start, preps, params, reps: int) -> None:
 
     def residual(vals):
         calls[0] += 1
-        return _residuals(preps, v, start, (), vals)
+        return _residuals(preps, DriveModel(v, start, (), vals))
 
     def ours():
         calls[0] = 0

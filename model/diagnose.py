@@ -62,6 +62,7 @@ from .logs import MeasurementLog
 from .signals import noise_level
 from .status import Verdict
 from .params import PARAMETER_SPEC, Parameter, Terrain, Vehicle
+from .robot import DriveModel
 
 CURRENT_CHANNELS = ("i_l", "i_r")
 VOLTAGE_CHANNELS = ("u_l", "u_r")
@@ -1647,7 +1648,7 @@ def _models(prob: Problem, vehicle: Vehicle, terrain: Terrain, free: Sequence[st
     (``logfit.fit_parameters``: an open range lets a symbol run off where the data do not
     hold it, mu = 47412 +- inf on a log that fixes only mu*K), the included effects started
     at ``include_values``."""
-    base_spec = fit_parameters(vehicle, terrain, free)
+    base_spec = fit_parameters(DriveModel(vehicle, terrain), free)
     inc_params = _params_of(include)
     for k, x in dict(include_values or {}).items():
         if k in inc_params:

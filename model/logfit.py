@@ -145,24 +145,19 @@ class LogFitResult:
         }
 
 
-def fit_parameters(
-    vehicle: P.Vehicle, terrain: P.Terrain, free: Sequence[str], effects: Sequence[Any] = (), values: Mapping[str, float] | None = None
-) -> dict[str, P.Parameter]:
+def fit_parameters(model: DriveModel, free: Sequence[str]) -> dict[str, P.Parameter]:
     """All parameters (chapter and effects) as ``Parameter`` with ``vary`` set for ``free``.
 
     Parameters
     ----------
-    vehicle : Vehicle
-    terrain : Terrain
-        The starting models.
+    model : DriveModel
+        The starting model: vehicle, terrain, the effects in it, and starting values
+        (chapter symbols or effects' parameters) overriding the vehicle's, the terrain's and
+        the effects' defaults.
     free : sequence of str
         Chapter symbols, effect parameters, or effect names (an effect's name frees its
         parameters with ``vary``). Another name, or a limit (``U_max``, ``i_max``,
         ``v_max``, ``P_max``), is an ``InputError``.
-    effects : sequence of effects
-        The effects in the model.
-    values : mapping of str to float, optional
-        Starting values overriding the models' and the effects' defaults.
 
     Returns
     -------
@@ -170,7 +165,8 @@ def fit_parameters(
         Every parameter with its search bounds (``FIT_BOUNDS``, or ``[v/20, 20 v]`` for an
         open-ended symbol).
     """
-    ps = {**P.vehicle_parameters(vehicle), **P.terrain_parameters(terrain)}
+    vehicle, effects = model.vehicle, model.effects
+    ps = {**P.vehicle_parameters(vehicle), **P.terrain_parameters(model.terrain)}
     eff = effect_params(effects)
     names = {getattr(e, "name", ""): e for e in effects}
     want: set[str] = set()
@@ -186,7 +182,7 @@ def fit_parameters(
         if k in want:
             raise InputError(f"free: {k} is a limit, not a model parameter; the logs do not identify it", param="free")
     out: dict[str, P.Parameter] = {}
-    vals = dict(values or {})
+    vals = dict(model.values)
     for k, p in {**ps, **{n: replace(q, name=n) for n, q in eff.items()}}.items():
         v = float(vals.get(k, p.value))
         lo, hi = p.min, p.max
@@ -354,7 +350,7 @@ def _checked_and_prepared(train_logs: Sequence[MeasurementLog], held_out: Sequen
     stage("checking", "data checks", begins=True)
     require_sane(list(train_logs) + list(held_out), start.vehicle, start.terrain)
     stage("checking", "data checks")
-    params = fit_parameters(start.vehicle, start.terrain, free, start.effects, values)
+    params = fit_parameters(start.replace(values=dict(values or {})), free)
     if not any(p.vary for p in params.values()):
         raise InputError("free: no parameter to fit", param="free")
     preps = []

@@ -101,7 +101,8 @@ def run(args: argparse.Namespace) -> int:
     free = [s.strip() for s in args.free.split(",") if s.strip()] if args.free else (list(unc.names) if unc else ["mu", "K", "c_rr"])
     from skidsteer.model.logfit import fit_parameters
 
-    fit_parameters(vehicle, terrain, free, effects, vals)  # names are checked as `fit` checks them
+    model = DriveModel(vehicle, terrain, tuple(effects), dict(vals or {}))
+    fit_parameters(model, free)  # names are checked as `fit` checks them
     prog = Progress("experiment", 4)
     step = [0]
 
@@ -119,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
                 prior[j, :] = prior[:, j] = 0.0
                 prior[j, j] = math.inf
         notes.append("predicted_stderr_with_calibration: a fit on the calibration's logs and this drive together (its covariance as prior)")
-    d = design(DriveModel(vehicle, terrain, tuple(effects), dict(vals or {})), free, budget_s=budget, noise=noise,
+    d = design(model, free, budget_s=budget, noise=noise,
                ess_fraction=unc.noise.ess_fraction if unc else 1.0, rate_hz=rate, progress=say, prior_cov=prior)
     prog.done()
     from skidsteer.model.command_bag import drive_space, write_twist_bag

@@ -14,6 +14,7 @@ from skidsteer.model import params_file as PF
 from skidsteer.model.compare import compare_log
 from skidsteer.model.errors import InputError
 from skidsteer.model.logfit import fit_logs, fit_parameters, split_holdout
+from skidsteer.model.robot import DriveModel
 from skidsteer.model.params_file import params_file_text, read_params_effects, write_params_file
 from skidsteer.model.logs import read_log, write_log
 from skidsteer.model.programs import random_program
@@ -76,10 +77,10 @@ def test_unidentified_combination_is_warned(sim_logs):
 
 def test_free_names_are_checked():
     with pytest.raises(InputError, match="'muu' is not a parameter"):
-        fit_parameters(V, T, ["muu"])
+        fit_parameters(DriveModel(V, T), ["muu"])
     with pytest.raises(InputError, match="P_max is a limit"):
-        fit_parameters(V, T, ["P_max"])
-    ps = fit_parameters(V, T, ["L"])
+        fit_parameters(DriveModel(V, T), ["P_max"])
+    ps = fit_parameters(DriveModel(V, T), ["L"])
     assert ps["L"].vary and ps["L"].min > V.C  # the search keeps the patches ordered (L > C)
 
 
