@@ -10,7 +10,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -175,20 +175,7 @@ def read_series(bag: Path, mapping: TopicMapping, progress: Any = None) -> tuple
     except Exception as e:  # rosbags' reader errors: not a bag, unknown storage, ...
         raise InputError(f"{where}: cannot open as a ROS bag / MCAP file: {e}") from None
     try:
-        present = {c.topic: c.msgtype for c in reader.connections}
-        for topic, chans in by_topic.items():
-            if topic not in present:
-                cols = ", ".join(c.column for c in chans)
-                req = [c.column for c in chans if c.column in REQUIRED]
-                if req:
-                    raise InputError(f"{where}: topic {topic} (log column(s) {cols}) is not in the bag; its topics: {', '.join(sorted(present)) or 'none'}")
-                repairs.append(Repair("missing-topic", ",".join(c.column for c in chans), 0, "noted",
-                                      f"topic {topic} is not in the bag: column(s) {cols} not logged"))
-                for c in chans:
-                    series.pop(c.column)
-                continue
-            if present[topic] != chans[0].msgtype:
-                raise InputError(f"{where}: topic {topic} has type {present[topic]} in the bag, the mapping {mapping.name} says {chans[0].msgtype}")
+        present = _topics_present(where, reader, mapping, series, repairs)
         conns = [c for c in reader.connections if c.topic in by_topic and c.topic in present]
         n = 0
         for conn, t_recv, raw in reader.messages(connections=conns):
@@ -220,6 +207,37 @@ def read_series(bag: Path, mapping: TopicMapping, progress: Any = None) -> tuple
         raise InputError(f"{where}: cannot read the bag: {type(e).__name__}: {e}") from None
     finally:
         reader.close()
+    _check_joints(bag, mapping, series, ts, repairs)
+    stamp_kind = {col: ("receive time" if s.receive == len(s.stamps) else "header stamps" if s.receive == 0 else "header stamps and receive time") for col, s in series.items()}
+    return series, repairs, stamp_kind
+
+
+def _topics_present(where: str, reader: Any, mapping: TopicMapping, series: dict[str, Series], repairs: list[Repair]) -> dict[str, str]:
+    """The bag's topics and their types; a mapped topic the bag lacks refuses for a required
+    column, and is noted (its columns dropped from ``series``) for an optional one; a type
+    other than the mapping's refuses."""
+    present = {c.topic: c.msgtype for c in reader.connections}
+    for topic, chans in mapping.topics().items():
+        if topic not in present:
+            cols = ", ".join(c.column for c in chans)
+            req = [c.column for c in chans if c.column in REQUIRED]
+            if req:
+                raise InputError(f"{where}: topic {topic} (log column(s) {cols}) is not in the bag; its topics: {', '.join(sorted(present)) or 'none'}")
+            repairs.append(Repair("missing-topic", ",".join(c.column for c in chans), 0, "noted",
+                                  f"topic {topic} is not in the bag: column(s) {cols} not logged"))
+            for c in chans:
+                series.pop(c.column)
+            continue
+        if present[topic] != chans[0].msgtype:
+            raise InputError(f"{where}: topic {topic} has type {present[topic]} in the bag, the mapping {mapping.name} says {chans[0].msgtype}")
+    return present
+
+
+def _check_joints(bag: Path, mapping: TopicMapping, series: Mapping[str, Series], ts: Any, repairs: list[Repair]) -> None:
+    """A channel whose joints are in none of its topic's messages refuses (naming the joints
+    there), a required column without messages refuses; messages lacking a channel's joints
+    are noted."""
+    where = str(bag)
     for col, s in series.items():
         ch = mapping.channels[col]
         if not s.stamps:
@@ -233,8 +251,6 @@ def read_series(bag: Path, mapping: TopicMapping, progress: Any = None) -> tuple
         elif s.lacking:
             repairs.append(Repair("nan-cells", col, s.lacking, "excluded",
                                   f"{s.lacking} message(s) of {ch.topic} lack joint(s) {', '.join(ch.joints)}: not used for {col}"))
-    stamp_kind = {col: ("receive time" if s.receive == len(s.stamps) else "header stamps" if s.receive == 0 else "header stamps and receive time") for col, s in series.items()}
-    return series, repairs, stamp_kind
 
 
 def _joint_hint(bag: Path, ch: Channel, ts: Any) -> str:

@@ -323,7 +323,7 @@ def jacobian(model: DriveModel, program: Program, free: Sequence[str], rate_hz: 
         out = []
         for xx in (a, b):
             p = one_step(prep, vehicle, terrain, effects, {**vals, k: xx})
-            out.append(np.r_[p.i_l[m], p.i_r[m]])
+            out.append(np.r_[p.left.i[m], p.right.i[m]])
         cols.append((out[1] - out[0]) / (b - a))
     return np.column_stack(cols) if cols else np.zeros((2 * int(m.sum()), 0)), prep.t[m], x0, residual
 
@@ -336,7 +336,7 @@ def _noisy_residual(model: DriveModel, sim: Any, noise: Any, seed: int) -> tuple
     pn = prepare(noisy, model.vehicle)
     rn = one_step(pn, model.vehicle, model.terrain, model.effects, dict(model.values))
     mn = rn.mask
-    r2 = ((rn.i_l[mn] - noisy["i_l"][mn]) ** 2 + (rn.i_r[mn] - noisy["i_r"][mn]) ** 2) / 2
+    r2 = ((rn.left.i[mn] - noisy["i_l"][mn]) ** 2 + (rn.right.i[mn] - noisy["i_r"][mn]) ** 2) / 2
     # a drive at its voltage or power limit reports a capped current the one-step model
     # does not predict: its residual there is what the fit will see (flagged: a maneuver
     # mostly at the limit is no candidate)

@@ -80,6 +80,10 @@ def motoring_samples(data: Mapping[str, np.ndarray], t: np.ndarray, side: str) -
 
 
 def check_currents(where, data, t, magnitude: bool, repairs, line) -> None:
+    """The current rules of each side: a negative magnitude refused; a signed current that
+    opposes its wheel in more than 80 % of the samples where that side must be motoring
+    (``motoring_samples``, at least 20) flipped, 20-80 % noted as ambiguous; a current never
+    negative while its wheel turns backwards noted (perhaps a magnitude)."""
     for side in ("l", "r"):
         i, w = data[f"i_{side}"], data[f"omega_{side}"]
         col = f"i_{side}"

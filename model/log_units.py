@@ -77,6 +77,9 @@ def time_in_seconds(where: str, cells: Sequence[str], t: np.ndarray, meta: dict[
 
 
 def check_wheel_units(where, data, t, vehicle, repairs, line) -> None:
+    """Wheel speeds in rpm converted to rad/s when the pose's path (the wheels travel
+    60/2pi times farther) or the vehicle's top wheel speed (|omega| beyond 3 x it, but not
+    as rpm) says so; refused, naming the line (``line(j)``), when implausible in both."""
     wl, wr = data["omega_l"], data["omega_r"]
     peak = float(max(np.max(np.abs(wl)), np.max(np.abs(wr))))
     r = getattr(vehicle, "r", None)

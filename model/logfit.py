@@ -99,10 +99,10 @@ class LogFitResult:
         """Pooled one-step current fit % over logs (both sides, all included samples)."""
         y, yh = [], []
         for c in cs:
-            for s in ("l", "r"):
-                m = c.one_step.mask
-                y.append(c.log[f"i_{s}"][m])
-                pred = c.one_step.channel(f"i_{s}")[m]
+            m = c.one_step.mask
+            for side, col in ((c.one_step.left, "i_l"), (c.one_step.right, "i_r")):
+                y.append(c.log[col][m])
+                pred = side.i[m]
                 yh.append(np.abs(pred) if c.log.current_magnitude else pred)
         if not y:
             return None
@@ -207,11 +207,11 @@ def _residuals(preps: Sequence[Prepared], model: DriveModel) -> np.ndarray:
     for prep in preps:
         pred = one_step(prep, model.vehicle, model.terrain, model.effects, model.values)
         m = pred.mask
-        for s in ("l", "r"):
-            ih = pred.channel(f"i_{s}")[m]
+        for side, col in ((pred.left, "i_l"), (pred.right, "i_r")):
+            ih = side.i[m]
             if prep.log.current_magnitude:
                 ih = np.abs(ih)
-            parts.append(ih - prep.log[f"i_{s}"][m])
+            parts.append(ih - prep.log[col][m])
     return np.concatenate(parts) if parts else np.zeros(0)
 
 
@@ -506,7 +506,7 @@ def _charge_terms(prep: Prepared, model: DriveModel, names: Sequence[str], cov: 
     (``g^T C g``, C^2)."""
     pred = one_step(prep, model.vehicle, model.terrain, model.effects, model.values)
     m = pred.mask
-    s = U.charge_residual(pred.i_l[m], pred.i_r[m], prep.log["i_l"][m], prep.log["i_r"][m])
+    s = U.charge_residual(pred.left.i[m], pred.right.i[m], prep.log["i_l"][m], prep.log["i_r"][m])
     g = charge_sensitivity(prep, model.vehicle, model.terrain, model.effects, model.values, names, cov) if len(names) else np.zeros(0)
     C = np.where(np.isfinite(cov), cov, 0.0)
     return pred, s, prep.weights[m], predicted_charge(pred, prep.weights), float(g @ C @ g) if g.size else 0.0
