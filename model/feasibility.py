@@ -1,6 +1,6 @@
 """Can this vehicle do this? Feasibility of constant arcs and of timed wheel trajectories for
 each motor (power, current, voltage, wheel speed, and the vehicle's total power), with the
-exact model. Model-level: no paths, maps or plans (those are ``skidsteer.planner.check``).
+exact model. Model-level: no paths, maps or plans (those are ``skidsteer.planner.check``, ``check_plan`` and ``check_profile``).
 
 Constant arcs. At a fixed commanded radius the steady wheel torques do not depend on the
 speed (friction is rate-independent, chapter eqs 20-25), so the current is fixed and the

@@ -13,7 +13,8 @@ than the calibrated one are outside the coverage (variable ``terrain``). A param
 without ``[coverage]`` or ``[uncertainty]`` (an older fit) gives ``"not covered"`` and no
 interval, never an invented one.
 
-Also here: ``map_with_params_file``, a fit's parameter file applied to a map for planning.
+The trajectories of plans and profiles are made in ``assessment_routes``; a parameter file
+is put on a map in ``calibrated_map``.
 """
 
 from __future__ import annotations
@@ -30,10 +31,13 @@ from skidsteer.model import power as PW
 from skidsteer.model.coverage import Coverage, read_region, route_coverage
 from skidsteer.model.errors import InputError
 from skidsteer.model.feasibility import evaluate_wheel_trajectory
+from skidsteer.model.params_file import read_params_effects
+from skidsteer.model.robot import steady_wheels, wheel_states
 from skidsteer.model.status import CoverageStatus, IntervalStatus
 from skidsteer.model.uncertainty import MAX_HALF_WIDTH_PCT, Uncertainty, energy_interval, read_uncertainty
 
-TERRAIN_KEYS = ("mu", "K", "c_rr", "alpha")  # the chapter's terrain symbols; the others are the vehicle's
+from .calibrated_map import TERRAIN_KEYS, power_effects
+
 MAX_SAMPLES = 300  # a denser trajectory is assessed at every k-th sample: shares and relative sds do not need more
 
 
@@ -181,8 +185,6 @@ def _evaluate(tr: Trajectory, vehicle: P.Vehicle, law: str, terrains: Sequence[A
     w[0] *= 0.5
     w[-1] *= 0.5
     if effects:
-        from skidsteer.model.robot import wheel_states
-
         # the same evaluations (both ends of each interval, with its accelerations)
         k = np.repeat(np.arange(n - 1), 2)
         dt = np.diff(tr.t)[k]
@@ -210,8 +212,6 @@ def _evaluate(tr: Trajectory, vehicle: P.Vehicle, law: str, terrains: Sequence[A
 def _steady_energy(tr: Trajectory, vehicle: P.Vehicle, law: str, effects: Sequence[Any], values: Mapping[str, float] | None, w: np.ndarray) -> float:
     """Energy [J] of the trajectory's samples held steady (no accelerations) with ``effects``:
     ``sum (sigma(P_l) + sigma(P_r)) w`` over the samples (``robot.steady_wheels``)."""
-    from skidsteer.model.robot import steady_wheels
-
     names = np.array([t.name for t in tr.terrains])
     pitch = np.broadcast_to(np.asarray(tr.pitch, float), tr.t.shape)
     drawn = np.empty(tr.t.size)
@@ -221,37 +221,6 @@ def _steady_energy(tr: Trajectory, vehicle: P.Vehicle, law: str, effects: Sequen
         L, R = steady_wheels(vehicle, terr, tr.omega_l[sel], tr.omega_r[sel], pitch=pitch[sel], effects=effects, values=values, law=law)
         drawn[sel] = PW.total_power(L.P, R.P, vehicle)
     return float(np.sum(drawn * w))
-
-
-def power_effects(names: Sequence[str]) -> tuple[list[Any], list[str]]:
-    """The effects of a parameter file that the route's energy includes, and those it leaves out.
-
-    Included are the effects that change the power the motors draw (every ``loads``,
-    ``torques`` and ``electrical`` hook: ``robot.wheel_states``); left out are the
-    ``reporting_only`` ones (what the drive reports, not what it draws) and names that are
-    not effects of the library.
-
-    Parameters
-    ----------
-    names : sequence of str
-        The file's effect names.
-
-    Returns
-    -------
-    (list of effects, list of str)
-    """
-    from skidsteer.model.effect_api import has_hook
-    from skidsteer.model.effects import candidates
-
-    lib = candidates(None)
-    used, left = [], []
-    for k in names:
-        e = lib.get(k)
-        if e is None or getattr(e, "reporting_only", False) or not any(has_hook(e, h) for h in ("torques", "loads", "electrical")):
-            left.append(k)
-        else:
-            used.append(e)
-    return used, left
 
 
 def _with_terrain(cov: Coverage, names: np.ndarray, calibrated: str, w: np.ndarray) -> Coverage:
@@ -356,8 +325,6 @@ def assess_trajectory(params_path: str, tr: Trajectory, vehicle: P.Vehicle, *, c
     e_eval = float(np.sum(drawn * w))
     energy = tr.energy_j if math.isfinite(tr.energy_j) else e_eval
     e_fx, fx_notes = None, []
-    from skidsteer.model.params_file import read_params_effects
-
     # checked against the effect library: an unknown effect or a misspelt parameter is
     # refused, not silently left out of the energy
     names, fx_values = read_params_effects(params_path)
@@ -394,12 +361,23 @@ def assess_trajectory(params_path: str, tr: Trajectory, vehicle: P.Vehicle, *, c
     else:
         status = CoverageStatus.NOT_COVERED
         note = f"{params_path} records no operating region ([coverage]; written by an older `skidsteer fit`): the whole route counts as outside the calibration"
+    istat, interval, rel, notes = _interval(params_path, tr, vehicle, law, unc, cal, e_eval if e_fx is None else e_fx, energy, charge, w, share,
+                                            fx, fx_values, region is None)
+    return RouteAssessment(status, cov, istat, energy, interval, share, rel, note, tuple(fx_notes + notes),
+                           energy_with_effects_j=e_fx)
+
+
+def _interval(params_path: str, tr: Trajectory, vehicle: P.Vehicle, law: str, unc: Uncertainty | None, cal: str | None, e_ref: float,
+              energy: float, charge: np.ndarray, w: np.ndarray, share: float, fx: Sequence[Any], fx_values: Mapping[str, float] | None,
+              no_region: bool) -> tuple[IntervalStatus, Any, float, list[str]]:
+    """The 95 % interval of the route's ``energy`` [J] (its status, the interval or None, the
+    parameters' relative sd at the re-evaluated energy ``e_ref``, and notes)."""
     notes: list[str] = []
     if unc is None:
         istat, interval, rel = IntervalStatus.NOT_COVERED, None, 0.0
         notes.append(f"{params_path} records no [uncertainty] (an older `skidsteer fit`): no interval")
     else:
-        rel, notes = _param_sd(tr, vehicle, law, unc, cal, e_eval if e_fx is None else e_fx, effects=fx, values=fx_values)
+        rel, notes = _param_sd(tr, vehicle, law, unc, cal, e_ref, effects=fx, values=fx_values)
         q = float(np.sum(charge * w))
         interval = energy_interval(energy, float(tr.t[-1] - tr.t[0]), unc, charge_c=q if q > 0 else None, outside_share=share, rel_param_sd=rel)
         istat = IntervalStatus.OK if interval is not None else IntervalStatus.NOT_IDENTIFIED
@@ -417,369 +395,9 @@ def assess_trajectory(params_path: str, tr: Trajectory, vehicle: P.Vehicle, *, c
                          "hold the poorly identified parameters in the fit, or calibrate on driving like this route's (`skidsteer experiment`)")
         if interval is not None and getattr(unc, "held", None):
             notes.append(unc.held_note())
-        if region is None:
+        if no_region:
             notes.append("widened as if the whole route were outside the calibration (no [coverage] recorded)")
-    return RouteAssessment(status, cov, istat, energy, interval, share, rel, note, tuple(fx_notes + notes),
-                           energy_with_effects_j=e_fx)
+    return istat, interval, rel, notes
 
 
-def route_trajectory(result: Any, tmap: Any) -> Trajectory:
-    """A planned route (``plan.PlanResult`` with its exact evaluation) as timed samples.
-
-    Each exact sample is reached at its chunk's planned speed: a moving sample after
-    ``ds / |v|``, a turn-in-place sample after ``|d heading| / |yaw rate|``.
-
-    Parameters
-    ----------
-    result : PlanResult
-        A route that was found (``result.exact`` set).
-    tmap : TerrainMap
-        Its map (the terrain under each sample).
-
-    Returns
-    -------
-    Trajectory
-    """
-    ex = result.exact
-    ds = np.abs(np.diff(ex.s))
-    dpsi = np.abs(np.angle(np.exp(1j * np.diff(ex.heading))))
-    tip = np.asarray(ex.yaw_rate, float)[1:] != 0 if len(ex.yaw_rate) else np.zeros(ds.size, bool)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        dt = np.where(tip, dpsi / np.abs(np.asarray(ex.yaw_rate, float)[1:] if tip.any() else 1.0), ds / np.abs(ex.speed[1:]))
-    dt = np.where(np.isfinite(dt), dt, 0.0)
-    t = np.concatenate([[0.0], np.cumsum(dt)])
-    t, wl, wr, th, tid = distinct_samples(t, ex.omega_l, ex.omega_r, ex.pitch, ex.terrain)
-    return Trajectory(t, wl, wr, np.asarray(th, float), [tmap.terrains[int(k)] for k in tid], float(ex.energy_j))
-
-
-def profile_trajectory(res: Any) -> Trajectory:
-    """A solved speed profile (``profile.ProfileResult``) as timed samples.
-
-    The samples are the points of its dense verification (else its nodes), with the path's
-    grade and terrain there.
-
-    Parameters
-    ----------
-    res : ProfileResult
-        A profile that solved.
-
-    Returns
-    -------
-    Trajectory
-        Wheel speeds [rad/s], grade [rad] and terrain at strictly increasing times [s],
-        with the profile's total energy [J].
-    """
-    nd, pb = res.nodes, res.problem
-    chk = res.verification
-    if chk is not None:
-        t, s, wl, wr = distinct_samples(chk.t, chk.s, chk.left.omega, chk.right.omega)
-    else:
-        wl, wr = res.wheel_speeds()
-        t, s, wl, wr = distinct_samples(res.t, res.s, wl, wr)
-    k = np.clip(np.searchsorted(nd.s, s, side="right") - 1, 0, len(nd.s) - 1)  # the node interval of each point
-    pitch = np.interp(s, nd.s, nd.pitch)
-    return Trajectory(t, np.asarray(wl, float), np.asarray(wr, float), pitch, [pb.terrain(nd.terrain[int(j)]) for j in k], float(res.total_energy_J))
-
-
-def route_profile_trajectory(rp: Any) -> Trajectory:
-    """A profiled route (``profile.RouteProfile``) as timed samples.
-
-    Each run's dense points (a reversed run's wheels turning backwards, sides swapped), each
-    turn in place's points.
-
-    Parameters
-    ----------
-    rp : RouteProfile
-        A route profile that solved.
-
-    Returns
-    -------
-    Trajectory
-        With the route's total energy [J].
-    """
-    from .route import driven_legs
-
-    t0, parts = 0.0, []
-    for dl in driven_legs(rp.route, rp.legs):
-        leg, rev = dl.result, dl.reverse
-        if not dl.is_turn:
-            tr = profile_trajectory(leg)
-            wl, wr = (-tr.omega_r, -tr.omega_l) if rev else (tr.omega_l, tr.omega_r)
-            parts.append((tr.t + t0, wl, wr, -tr.pitch if rev else tr.pitch, tr.terrains))
-            t0 += float(leg.total_time_s)
-        else:
-            seg = dl.leg
-            # the turn's terrain as the runs have it (the vehicle's values; a route starting with a turn too)
-            terr = rp.runs[0].problem.terrain(seg.terrain) if rp.runs else P.terrain(seg.terrain)
-            parts.append((t0 + np.linspace(0.0, leg.time_s, leg.points), np.asarray(leg.left.omega, float), np.asarray(leg.right.omega, float), leg.pitch, [terr] * leg.points))
-            t0 += float(leg.time_s)
-    t = np.concatenate([p[0] for p in parts])
-    cols = [np.concatenate([p[i] for p in parts]) for i in (1, 2, 3)]
-    terrs = [x for p in parts for x in p[4]]
-    idx = np.arange(t.size)
-    t, wl, wr, th, k = distinct_samples(t, cols[0], cols[1], cols[2], idx)
-    return Trajectory(t, np.asarray(wl, float), np.asarray(wr, float), np.asarray(th, float), [terrs[int(j)] for j in k], float(rp.energy_j))
-
-
-def route_profile_energy(rp: Any, robot: Any, tmap: Any = None) -> float:
-    """A profiled route's energy [J] with every effect of a calibrated robot that draws power.
-
-    Each run's profile re-evaluated densely on its path (``check.evaluate_path_motion`` with
-    the robot: the hard switches the profile's optimiser leaves out included), each turn in
-    place at its evaluated yaw rate (``route.evaluate_turn`` with the robot): what
-    ``check`` reports for the route profile's JSON.
-
-    Parameters
-    ----------
-    rp : RouteProfile
-        A route profile that solved.
-    robot : RobotModel
-    tmap : TerrainMap, optional
-        Its map (the grade along each turn's heading).
-
-    Returns
-    -------
-    float
-    """
-    from dataclasses import replace as dc_replace
-
-    from .check import evaluate_path_motion
-    from .route import driven_legs, evaluate_turn
-
-    total = 0.0
-    for dl in driven_legs(rp.route, rp.legs):
-        if dl.is_turn:
-            pb = rp.runs[0].problem if rp.runs else None
-            terr = {dl.leg.terrain: pb.terrain(dl.leg.terrain)} if pb is not None else dict(robot.terrains)
-            if tmap is not None:
-                terr.update({t.name: t for t in tmap.terrains})
-            ev = evaluate_turn(dc_replace(dl.leg, yaw_rate_rps=dl.result.yaw_rate_rps), robot.vehicle, terr, tmap, law=robot.law, robot=robot)
-            total += ev.energy_j
-        else:
-            res, pb = dl.result, dl.result.problem
-            terrains = {n: pb.terrain(n) for n in dict.fromkeys(pb.path.zone_terrain)}
-            total += evaluate_path_motion(pb.vehicle, terrains, pb.path, res.s, res.v, law=pb.law, robot=robot).energy_j
-    return float(total)
-
-
-def assess_route_profile(params_path: str, rp: Any, *, robot: Any = None, tmap: Any = None) -> RouteAssessment:
-    """Coverage and energy interval of a profiled route under a fit's parameter file.
-
-    Parameters
-    ----------
-    params_path : str
-        The parameter file (``skidsteer fit --out``).
-    rp : RouteProfile
-        A route profile that solved.
-    robot : RobotModel, optional
-        The calibrated robot: the route's ``energy_with_effects_j`` is then its exact dense
-        re-evaluation with every effect that draws power (:func:`route_profile_energy`,
-        as ``check`` of the profile reports it), and the interval is about it.
-    tmap : TerrainMap, optional
-        The route's map.
-
-    Returns
-    -------
-    RouteAssessment
-    """
-    if not rp.success or not rp.runs:
-        why = f"the route was not profiled ({rp.status})"
-        return RouteAssessment(CoverageStatus.NOT_COVERED, None, IntervalStatus.NOT_COVERED, math.nan, None, coverage_note=why, interval_notes=(why,))
-    veh = rp.runs[0].problem.vehicle
-    tr = route_profile_trajectory(rp)
-    exact = robot is not None and bool(robot.drawing_effects)
-    if exact:
-        tr = replace(tr, energy_j=route_profile_energy(rp, robot, tmap))
-    return assess_trajectory(params_path, tr, veh, law=rp.runs[0].problem.law if rp.runs else "exponential", energy_has_effects=exact)
-
-
-def assess_profile(params_path: str, res: Any) -> RouteAssessment:
-    """Coverage and energy interval of a speed profile under a fit's parameter file.
-
-    Parameters
-    ----------
-    params_path : str
-        The parameter file (``skidsteer fit --out``).
-    res : ProfileResult
-        The profile; one that did not solve is reported ``not covered`` with no interval.
-
-    Returns
-    -------
-    RouteAssessment
-    """
-    if not res.success:
-        why = f"the profile did not solve ({res.status})"
-        return RouteAssessment(CoverageStatus.NOT_COVERED, None, IntervalStatus.NOT_COVERED, math.nan, None, coverage_note=why, interval_notes=(why,))
-    return assess_trajectory(params_path, profile_trajectory(res), res.problem.vehicle, law=res.problem.law)
-
-
-ARC_ASSESS_S = 10.0  # [s] a constant arc is assessed as this long a steady run
-
-
-def assess_arc(params_path: str, vehicle: P.Vehicle, terrain: Any, speed: float, radius: float, *, pitch: float = 0.0,
-               law: str = "exponential") -> RouteAssessment:
-    """Coverage of a constant arc (``check --speed --radius``) under a fit's parameter file.
-
-    The arc is assessed as a steady run of ``ARC_ASSESS_S``; it has no duration of its own,
-    so no energy interval is given (the report says so).
-
-    Parameters
-    ----------
-    params_path : str
-        The parameter file (``skidsteer fit --out``).
-    vehicle, terrain : Vehicle, Terrain
-        The model.
-    speed : float
-        Commanded speed [m/s].
-    radius : float
-        Commanded radius [m] (signed, ``inf`` straight).
-    pitch : float
-        Grade [rad].
-    law : str
-        Friction law.
-
-    Returns
-    -------
-    RouteAssessment
-        With ``interval_j`` None.
-    """
-    from skidsteer.model.kinematics import commanded_wheel_speeds
-
-    t = np.linspace(0.0, ARC_ASSESS_S, 21)
-    wl, wr = commanded_wheel_speeds(np.full(t.size, float(speed)), np.full(t.size, float(radius)), vehicle.r, vehicle.B)
-    a = assess_trajectory(params_path, Trajectory(t, np.asarray(wl, float), np.asarray(wr, float), np.full(t.size, float(pitch)), [terrain] * t.size),
-                          vehicle, law=law)
-    return replace(a, interval_status=IntervalStatus.NOT_COVERED, interval_j=None, energy_j=math.nan,
-                   interval_notes=("a constant arc has no duration: check a timed trajectory (t,v,radius) for an energy interval",))
-
-
-def map_with_params_file(tmap: Any, vehicle: P.Vehicle, path: str, terrain_name: str | None = None) -> tuple[Any, P.Vehicle, str | None, list[str]]:
-    """A fit's parameter file applied to a map for planning.
-
-    The file's vehicle symbols replace the vehicle's values, its terrain symbols those of one
-    map terrain: ``terrain_name``, else the terrain the file was fitted on.
-
-    Parameters
-    ----------
-    tmap : TerrainMap
-        The map.
-    vehicle : Vehicle
-        The map's (or the user's) vehicle; the file must have been fitted on it.
-    path : str
-        The parameter file (``skidsteer fit --out``).
-    terrain_name : str, optional
-        The map terrain the file's terrain values describe.
-
-    Returns
-    -------
-    tuple
-        ``(map, vehicle, terrain, notes)``: the map and vehicle with the values, the map
-        terrain that received the terrain values (None when the file has none), and one
-        note per thing applied or ignored.
-    """
-    from skidsteer.model.params_file import read_params_effects
-
-    from .maps import map_with_values
-
-    params = PF.load_params_file(path)
-    PF.require_params_vehicle(path, vehicle)
-    vals = {k: p.value for k, p in params.items()}
-    tkeys = sorted(k for k in vals if k in TERRAIN_KEYS)
-    notes = [f"{path}: vehicle values {', '.join(sorted(k for k in vals if k not in TERRAIN_KEYS)) or 'none'} applied"]
-    name = None
-    if tkeys:
-        name = terrain_name or PF.params_file_terrain(path)
-        names = [t.name for t in tmap.terrains]
-        if name is None:
-            raise InputError(f"{path}: the file does not say which terrain it was fitted on; pass `terrain_name` (one of {', '.join(names)})", param="terrain_name")
-        if name not in names:
-            raise InputError(f"{path}: terrain {name!r} is not on map {tmap.name!r} (its terrains: {', '.join(names)}); pass `terrain_name`", param="terrain_name")
-        notes.append(f"{path}: terrain values {', '.join(tkeys)} applied to {name!r}")
-    tmap, vehicle = map_with_values(tmap, vehicle, vals, name)
-    eff_names, _ = read_params_effects(path)  # checked: an unknown effect is refused, not ignored
-    if eff_names:
-        used, left = power_effects(eff_names)
-        if used:
-            notes.append(f"{path}: effects {', '.join(e.name for e in used)} are in the planner's model (search cost, speeds, limits "
-                         "and energy_j)")
-        if left:
-            notes.append(f"{path}: effects {', '.join(left)} are left out of the energy (a report of the drive, not what the motors draw)")
-    return tmap, vehicle, name, notes
-
-
-def robot_for_map(path: str, tmap: Any, vehicle: P.Vehicle, terrain_name: str | None = None) -> Any:
-    """The calibrated robot of a parameter file on a map (after :func:`map_with_params_file`).
-
-    Parameters
-    ----------
-    path : str
-        The parameter file.
-    tmap : TerrainMap
-        The map with the file's values applied (its terrains are the robot's).
-    vehicle : Vehicle
-        The vehicle with the file's values applied.
-    terrain_name : str, optional
-        The map terrain the file's terrain values describe (default: the file's).
-
-    Returns
-    -------
-    RobotModel
-        Its effects are those of the file that draw power (:func:`power_effects`) and the
-        reporting-only ones (left out of every energy).
-    """
-    from skidsteer.model.params_file import read_params_effects
-    from skidsteer.model.robot import RobotModel
-
-    names, values = read_params_effects(path)
-    used, _ = power_effects(names)
-    from skidsteer.model.effects import candidates
-
-    lib = candidates(None)
-    reporting = [lib[n] for n in names if n in lib and getattr(lib[n], "reporting_only", False)]
-    cal = terrain_name or PF.params_file_terrain(path)
-    unc = read_uncertainty(path)
-    return RobotModel(vehicle, {t.name: t for t in tmap.terrains}, tuple(used) + tuple(reporting), dict(values), (cal,) if cal else (), unc,
-                      source=str(path))
-
-
-def robot_on_map(robot: Any, tmap: Any) -> tuple[Any, Any, list[str]]:
-    """A calibrated robot on a map: the map with the robot's fitted terrain values, and the robot with the map's terrains.
-
-    The map's zones of the terrain the robot was calibrated on take its fitted values (the
-    parameter file's, by :func:`map_with_params_file`, as ``plan`` applies them); the other
-    zones keep their own values and lie outside the calibration. A map without the
-    calibrated terrain keeps all its values (a note says so).
-
-    Parameters
-    ----------
-    robot : RobotModel
-        The robot (``model.robot.robot_from_params_file``).
-    tmap : TerrainMap or None
-        The map (None: nothing to apply).
-
-    Returns
-    -------
-    tmap : TerrainMap or None
-    robot : RobotModel
-        Its ``terrains`` those of the map (the calibrated one with the fitted values).
-    notes : list of str
-    """
-    from dataclasses import replace as dc_replace
-
-    if tmap is None:
-        return None, robot, []
-    names = [t.name for t in tmap.terrains]
-    cal = robot.calibrated[0] if robot.calibrated else None
-    notes: list[str] = []
-    if robot.source and (cal is None or cal in names):
-        tmap, veh, _, notes = map_with_params_file(tmap, robot.vehicle, robot.source, cal)
-        robot = replace(robot, vehicle=veh)
-    else:
-        tmap = dc_replace(tmap, terrains=tuple(robot.terrains.get(t.name, t) if t.name in robot.calibrated else t for t in tmap.terrains))
-        if cal is not None and cal not in names:
-            notes.append(f"map {tmap.name!r} has no {cal!r} (the terrain the robot was calibrated on): its terrains keep their own values, "
-                         "outside the calibration")
-    return tmap, dc_replace(robot, terrains={t.name: t for t in tmap.terrains}), notes
-
-
-__all__ = ["robot_on_map", "route_profile_energy", "Trajectory", "RouteAssessment", "distinct_samples", "assess_trajectory", "power_effects", "route_trajectory", "profile_trajectory", "route_profile_trajectory", "assess_profile", "assess_route_profile", "assess_arc", "map_with_params_file", "robot_for_map", "TERRAIN_KEYS"]
+__all__ = ["Trajectory", "RouteAssessment", "distinct_samples", "assess_trajectory"]

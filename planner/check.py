@@ -1,5 +1,6 @@
-"""Feasibility of what the planner writes: speed profiles on their continuous paths
-(``evaluate_path_motion``) and the JSON of ``skidsteer profile`` and ``skidsteer plan``.
+"""Feasibility of a speed profile on its continuous path (``evaluate_path_motion``), the
+dense check the profile's verification, ``check`` of a profile's JSON (``check_profile``) and
+the assessment share; ``check_plan`` checks a plan's JSON as planned.
 
 The model-level checks (constant arcs, timed wheel trajectories, poses) live in
 ``skidsteer.model.feasibility`` (the package ``skidsteer.planner`` exports them too).
@@ -14,20 +15,21 @@ interval it is zero (static friction holds).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from skidsteer.model import dynamics as D
+from skidsteer.model import params as P
 from skidsteer.model import power as PW
 from skidsteer.model.errors import InputError
 from skidsteer.model.feasibility import DENSE_SPACING_M, path_wheel_accelerations, peak_values, violation_dict
 from skidsteer.model.kinematics import wheel_speeds_from_curvature
-from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, side_margins, traction_violations
+from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, side_margins
 from skidsteer.model.params import Terrain, Vehicle
+from skidsteer.model.robot import wheel_states, with_effects
 from skidsteer.model.status import CheckStatus
-from skidsteer.model.steady import steady_state
 
 
 @dataclass(frozen=True)
@@ -238,8 +240,6 @@ def _motor_states_on_path(vehicle: Vehicle, terrains: Mapping[str, Terrain], nam
         ul, ur = wheel_speeds_from_curvature(np.ones(kc.size), kc, vehicle.r, vehicle.B)
         moving = v[sel] > 0
         if rfx:  # the calibrated robot: every hook, the resistance at rest as without effects
-            from skidsteer.model.robot import wheel_states
-
             wl_res, wr_res = np.where(moving, wl[sel], ul), np.where(moving, wr[sel], ur)
 
             def resistance(_wl: Any, _wr: Any, th: Any, loads: Any, wl_res: Any = wl_res, wr_res: Any = wr_res, tr: Terrain = tr) -> Any:
@@ -257,8 +257,6 @@ def _motor_states_on_path(vehicle: Vehicle, terrains: Mapping[str, Terrain], nam
         left = PW.motor_state(got["left"]["tau"], wl, vehicle, i=got["left"]["i"], U=got["left"]["U"], P=got["left"]["P"])
         right = PW.motor_state(got["right"]["tau"], wr, vehicle, i=got["right"]["i"], U=got["right"]["U"], P=got["right"]["P"])
     elif any(not getattr(e, "reporting_only", False) for e in effects):
-        from skidsteer.model.robot import with_effects
-
         left, right = with_effects(vehicle, effect_terrain or next(iter(terrains.values())), wl, wr, al, ar, pitch, tau_l, tau_r, effects, effect_values)
     else:
         left, right = PW.motor_state(tau_l, wl, vehicle), PW.motor_state(tau_r, wr, vehicle)
@@ -289,7 +287,7 @@ def evaluate_path_motion(
         The vehicle model (geometry, mass, motors and their limits).
     terrains : mapping name -> Terrain
         The terrain of every name on the path.
-    path : skidsteer.planner.paths.GroundPath
+    path : skidsteer.planner.ground_path.GroundPath
         The geometric path (curvature knots, terrain zones, grade).
     s_nodes, v_nodes : array_like (N,)
         Node arc lengths [m] (increasing, from 0 to the path's length) and speeds [m/s];
@@ -342,19 +340,31 @@ def evaluate_path_motion(
     per = np.zeros(s_n.size - 1)
     np.add.at(per, k[1:], e_pairs)
     excess = _limit_excess(left, right, drawn, vehicle)
-    roles = roles_from_speeds(left.omega, right.omega)
-    viol = check_limits(left, right, vehicle, at=s, roles=roles, rtol=rtol)
+    viol = check_limits(left, right, vehicle, at=s, roles=roles_from_speeds(left.omega, right.omega), rtol=rtol)
     spacing = float(np.max(np.diff(s)[same])) if np.any(same) else 0.0
     return PathMotionCheck(s, t, v, k, left, right, spacing, excess, energy, float(t[-1]), tuple(viol), source, interval_energy_j=per)
 
 
 # ---------------------------------------------------------------------------------------
-# files written by `skidsteer profile` and `skidsteer plan`
+# what the checks of a plan and of a profile share (``check_plan``, ``check_profile``)
 
 
-def _terrain_lookup(known: Mapping[str, Terrain], default: Terrain, vehicle: Vehicle | None = None) -> Any:
-    from skidsteer.model import params as P
+def terrain_lookup(known: Mapping[str, Terrain], default: Terrain, vehicle: Vehicle | None = None) -> Any:
+    """The terrain of each name a checked file uses, each loaded once.
 
+    ``known`` (the map's), ``default``, else the embedded terrain of that name (with the
+    vehicle's values).
+
+    Parameters
+    ----------
+    known : mapping of str to Terrain
+    default : Terrain
+    vehicle : Vehicle, optional
+
+    Returns
+    -------
+    callable(str) -> Terrain
+    """
     cache: dict[str, Terrain] = {**known, default.name: default}
 
     def get(name: str) -> Terrain:
@@ -365,8 +375,18 @@ def _terrain_lookup(known: Mapping[str, Terrain], default: Terrain, vehicle: Veh
     return get
 
 
-def _robot_notes(robot: Any) -> list[str]:
-    """What of a calibrated robot a check evaluates (empty without one)."""
+def robot_notes(robot: Any) -> list[str]:
+    """What of a calibrated robot a check evaluates, for the check's notes.
+
+    Parameters
+    ----------
+    robot : RobotModel or None
+
+    Returns
+    -------
+    list of str
+        Empty without a robot.
+    """
     if robot is None:
         return []
     fx = [e.name for e in robot.drawing_effects]
@@ -378,323 +398,4 @@ def _robot_notes(robot: Any) -> list[str]:
     return out
 
 
-def check_profile_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain: Terrain, *, known: Mapping[str, Terrain] | None = None,
-                       tmap: Any = None, law: str = "exponential", spacing_m: float = DENSE_SPACING_M, rtol: float = 0.005,
-                       robot: Any = None) -> PathMotionCheck:
-    """A ``skidsteer profile --json`` output checked on its continuous path.
-
-    The node speeds (``v^2`` linear in arc length between nodes) on the path's curvature
-    knots, with the map's grade when ``tmap`` is given (else the grade stored with the path),
-    evaluated every ``spacing_m`` with the exact model; a grade beyond the traction of the
-    terrain under it (``limits.traction_violations``, the planner's rule) is a violation.
-
-    Parameters
-    ----------
-    data : mapping
-        The profile's JSON.
-    src : str
-        Its name (in errors).
-    vehicle, terrain : Vehicle, Terrain
-        The vehicle checked, and the terrain of names not in ``known``.
-    known : mapping str -> Terrain, optional
-        Terrains by name (e.g. the map's).
-    tmap : TerrainMap, optional
-        The map whose grade applies along the path.
-    law : str
-    spacing_m : float
-        Largest distance between evaluated points [m].
-    rtol : float
-        Tolerance on each limit (the profile's own verification accepts 0.5 %).
-    robot : RobotModel, optional
-        The calibrated robot (``evaluate_path_motion(robot=...)``); ``vehicle`` and the
-        terrains must carry its values (``assessment.robot_on_map``).
-
-    Returns
-    -------
-    PathMotionCheck
-    """
-    from . import paths as pp
-
-    if data.get("success") is False:
-        raise InputError(f"{src}: the profile was not solved ({data.get('status')}): nothing to check")
-    prof = data.get("profile")
-    if not isinstance(prof, Mapping):
-        raise InputError(f"{src}: no 'profile' object")
-    if not isinstance(data.get("path"), Mapping):
-        raise InputError(f"{src}: no 'path' object (curvature knots): the profile cannot be checked between its nodes")
-    s = pp._array(prof, "s_m", f"{src}: profile")
-    v = pp._array(prof, "v_mps", f"{src}: profile")
-    for key in ("t_s", "curvature_per_m", "pitch_rad"):
-        if key in prof:
-            a = pp._array(prof, key, f"{src}: profile")
-            if a.size != s.size:
-                raise InputError(f"{src}: profile: {key} has {a.size} values but s_m has {s.size}")
-    if v.size != s.size:
-        raise InputError(f"{src}: profile: v_mps has {v.size} values but s_m has {s.size}")
-    path = pp.path_from_dict(data["path"], src, terrain.name)
-    if tmap is not None:
-        path = pp.with_map(replace(path, pitch_s=None, pitch_values=None), tmap)
-    get = _terrain_lookup(known or {}, terrain, vehicle)
-    terrains = {n: get(n) for n in dict.fromkeys(path.zone_terrain)}
-    res = evaluate_path_motion(vehicle, terrains, path, s, v, spacing_m=spacing_m, law=law, rtol=rtol, source=src, robot=robot)
-    # the tyres' traction on the grade under each point (the planner's rule)
-    under = [terrains[n] if n in terrains else get(n) for n in path.terrain_at(res.s)]
-    slip = traction_violations(np.asarray(path.pitch(res.s), float), under, at=res.s)
-    notes = [f"checked every {1e3 * res.spacing_m:.1f} mm along the path's curvature knots, v^2 linear in s between the profile's nodes",
-             "grade from the map along the path" if tmap is not None else "grade as stored with the path"] + _robot_notes(robot)
-    vname = (data.get("vehicle") or {}).get("vehicle") if isinstance(data.get("vehicle"), Mapping) else None
-    if vname and vname != vehicle.name:
-        notes.append(f"profile computed for vehicle {vname!r}, checked for {vehicle.name!r}")
-    return replace(res, notes=tuple(notes), violations=tuple(res.violations) + tuple(slip))
-
-
-def check_route_profile_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain: Terrain, *, known: Mapping[str, Terrain] | None = None,
-                             tmap: Any = None, law: str = "exponential", spacing_m: float = DENSE_SPACING_M, robot: Any = None) -> dict[str, Any]:
-    """A profiled route (``skidsteer profile PLAN.json --json``) checked leg by leg.
-
-    Each run's profile on its continuous path (:func:`check_profile_data`), each turn in
-    place at its planned yaw rate every 0.01 rad of heading (``route.evaluate_turn``), with
-    the map's grade when ``tmap`` is given; the legs paired with the route's by
-    ``route.driven_legs``.
-
-    Parameters
-    ----------
-    data : mapping
-        The route profile's JSON (``kind`` ``"route-profile"``, with ``legs`` and ``route``).
-    src : str
-        Its name (in errors).
-    vehicle, terrain : Vehicle, Terrain
-    known : mapping str -> Terrain, optional
-    tmap : TerrainMap, optional
-    law : str
-    spacing_m : float
-    robot : RobotModel, optional
-        The calibrated robot every run and turn is evaluated with (its values already in
-        ``vehicle`` and ``known``: ``assessment.robot_on_map``).
-
-    Returns
-    -------
-    dict
-        ``kind`` ``"route-profile"``, ``source``, ``feasible``, ``violations`` (each with its
-        ``leg``), ``checked`` (``points``, ``spacing_m``, ``turn_spacing_rad``), ``verified``,
-        ``duration_s``, ``energy_j``, ``peak_power_w``, ``notes``.
-    """
-    from .route import Route, driven_legs, evaluate_turn, merge_excess
-
-    if data.get("success") is False:
-        raise InputError(f"{src}: the route was not profiled ({data.get('status')}): nothing to check")
-    legs = data.get("legs")
-    if not isinstance(legs, list) or not legs:
-        raise InputError(f"{src}: no 'legs' list (expected the output of `skidsteer profile PLAN.json --json`)")
-    if not isinstance(data.get("route"), Mapping):
-        raise InputError(f"{src}: no 'route' object: its turns in place cannot be checked")
-    for k, leg in enumerate(legs):
-        if not isinstance(leg, Mapping) or leg.get("kind") not in ("run", "turn-in-place"):
-            raise InputError(f"{src}: leg {k}: expected an object of kind run or turn-in-place")
-    route = Route.from_dict(data["route"], source=f"{src}: route")
-    get = _terrain_lookup(known or {}, terrain, vehicle)
-    terrains = {n: get(n) for n in dict.fromkeys([*(known or {}), *(s.terrain for s in route.segments)])}
-    viol: list[dict[str, Any]] = []
-    excess: dict[str, float] = {}
-    points, spacing, tspace, T, E = 0, 0.0, 0.0, 0.0, 0.0
-    peak = {"left": -math.inf, "right": -math.inf}
-    for dl in driven_legs(route, legs, source=src):
-        k, leg = dl.index, dl.result
-        if not dl.is_turn:
-            if not isinstance(leg.get("profile"), Mapping):
-                raise InputError(f"{src}: leg {k}: no 'profile' object")
-            res = check_profile_data(leg["profile"], f"{src}: leg {k}", vehicle, terrain, known=terrains, tmap=tmap, law=law, spacing_m=spacing_m, robot=robot)
-            pl, pr_ = float(np.max(res.left.P)), float(np.max(res.right.P))
-            if dl.reverse:  # driven backwards: the profile's left motor is the vehicle's right one
-                pl, pr_ = pr_, pl
-            points, spacing, T, E = points + res.points, max(spacing, res.spacing_m), T + res.time_s, E + res.energy_j
-            merge_excess(excess, res.max_excess_pct)
-            found = [dict(violation_dict(v), at_s_m=v.at, leg=k) for v in res.violations]
-        else:
-            ev = evaluate_turn(dl.leg, vehicle, terrains, tmap, law=law, robot=robot)  # type: ignore[arg-type]
-            pl, pr_ = ev.peak_power_w["left"], ev.peak_power_w["right"]
-            points, tspace, T, E = points + ev.points, max(tspace, ev.turn_spacing_rad), T + ev.time_s, E + ev.energy_j
-            merge_excess(excess, ev.max_excess_pct)
-            found = [dict(violation_dict(v), at_heading_change_rad=v.at, leg=k) for v in ev.violations]
-        peak["left"], peak["right"] = max(peak["left"], pl), max(peak["right"], pr_)
-        viol += found
-    return {"kind": "route-profile", "source": src, "feasible": not viol, "violations": viol,
-            "checked": {"points": points, "spacing_m": spacing, "turn_spacing_rad": tspace, "along": "arc length of each run, heading of each turn in place"},
-            "verified": {"points": points, "spacing_m": spacing, "turn_spacing_rad": tspace, "max_excess_pct": excess, "energy_j": E, "time_s": T},
-            "duration_s": T, "energy_j": E, "peak_power_w": peak,
-            "notes": ["each run checked on its continuous path, v^2 linear in s between the profile's nodes; each turn in place at its planned yaw rate",
-                      "grade from the map" if tmap is not None else "grade as stored with each path"] + _robot_notes(robot)}
-
-
-def _check_turn_segment(seg: Mapping[str, Any], where: str, k: int, vehicle: Vehicle, get: Any, tmap: Any, law: str,
-                        peak: dict[str, float], robot: Any = None) -> tuple[Any, list[dict[str, Any]]]:
-    """A plan's turn in place checked (``route.evaluate_turn``): its evaluation and
-    violations; ``peak`` updated in place."""
-    from .route import evaluate_turn, segment_from_dict
-
-    tseg = segment_from_dict(seg, where)
-    terrains = {t.name: get(t.name) for t in tmap.terrains} if tmap is not None else {}
-    ev = evaluate_turn(tseg, vehicle, {**terrains, tseg.terrain: get(tseg.terrain)}, tmap, law=law, robot=robot)
-    peak["left"], peak["right"] = max(peak["left"], ev.peak_power_w["left"]), max(peak["right"], ev.peak_power_w["right"])
-    return ev, [dict(violation_dict(v), segment=k, at_heading_change_rad=v.at) for v in ev.violations]
-
-
-def _segment_motion(seg: Mapping[str, Any], where: str, length: float) -> tuple[float | None, float | None, float]:
-    """A plan segment's ground-track curvature [1/m] (or its commanded curvature) and signed speed [m/s]."""
-    from . import paths as pp
-
-    if "commanded_radius_m" in seg:
-        kc_cmd, kap = pp._radius_to_curvature(seg["commanded_radius_m"], where), None
-    else:
-        kap, kc_cmd = pp._radius_to_curvature(pp._first(seg, ("radius_m", "radius")), where), None
-    if not math.isfinite(kap if kap is not None else kc_cmd):
-        raise InputError(f"{where}: radius 0 (a point turn) with length {length:g} m: a point turn has no arc length")
-    sp = pp._first(seg, ("speed_mps", "speed", "v_mps"))
-    if sp is None:
-        raise InputError(f"{where}: no speed_mps: a plan segment is checked at its planned speed")
-    signed = pp._number(sp, f"{where}: speed_mps")
-    if signed == 0:
-        raise InputError(f"{where}: speed 0 m/s on a {length:g} m segment: it never gets there")
-    return kap, kc_cmd, -abs(signed) if pp.is_reverse(seg) else signed
-
-
-def _segment_ground(seg: Mapping[str, Any], where: str, tmap: Any, u: np.ndarray, curv: float, rev: bool, tname: str) -> tuple[np.ndarray, list[str]]:
-    """Grade [rad] along the heading and terrain names at arc lengths ``u`` [m] of a segment: the map's where
-    the segment has a start pose, else the segment's own."""
-    from . import paths as pp
-
-    st0 = seg.get("start")
-    if tmap is not None and isinstance(st0, Mapping):
-        from .dubins import propagate
-
-        x0 = (pp._number(st0.get("x", 0.0), f"{where}: start x"), pp._number(st0.get("y", 0.0), f"{where}: start y"), pp._number(st0.get("heading", 0.0), f"{where}: start heading"))
-        # driven backwards: the ground track runs along heading + pi, its curvature the travel's
-        poses = np.array([propagate((x0[0], x0[1], x0[2] + (math.pi if rev else 0.0)), curv, float(d)) for d in u])
-        if rev:
-            poses[:, 2] -= math.pi
-        pitch = np.asarray(tmap.pitch(poses[:, 0], poses[:, 1], poses[:, 2]), float)
-        return pitch, [tmap.terrains[int(i)].name for i in np.asarray(tmap.terrain_index(poses[:, 0], poses[:, 1])).ravel()]
-    pit = pp._number(pp._first(seg, ("pitch_rad", "pitch"), 0.0) or 0.0, f"{where}: pitch_rad")
-    return np.full(u.size, pit), [tname] * u.size
-
-
-def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain: Terrain, *, known: Mapping[str, Terrain] | None = None,
-                    tmap: Any = None, law: str = "exponential", spacing_m: float = DENSE_SPACING_M, robot: Any = None) -> dict[str, Any]:
-    """A ``skidsteer plan --json`` output checked as planned.
-
-    Each segment steady at its planned speed (its sign the direction of travel), every
-    ``spacing_m`` along it, with the map's grade and terrain at each point when ``tmap`` is
-    given (else the segment's), both ends of each segment included; a grade beyond the
-    traction of the terrain under it (``limits.traction_violations``, the planner's rule) is
-    a violation. Each turn in place is checked at its planned yaw rate every 0.01 rad of
-    heading, with the map's grade along the heading (``route.evaluate_turn``). Speed changes
-    between segments are instantaneous, as the plan states: the energy is each segment's
-    steady power (trapezoid over its points) times its time, plus the turns'.
-
-    Parameters
-    ----------
-    data : mapping
-        The plan's JSON.
-    src : str
-        Its name (in errors).
-    vehicle, terrain : Vehicle, Terrain
-    known : mapping str -> Terrain, optional
-    tmap : TerrainMap, optional
-    law : str
-    spacing_m : float
-        Spacing of the checked points along each segment [m].
-    robot : RobotModel, optional
-        The calibrated robot every segment and turn is evaluated with (its values already
-        in ``vehicle`` and ``known``: ``assessment.robot_on_map``).
-
-    Returns
-    -------
-    dict
-        The ``check --json`` object of a plan: ``kind``, ``source``, ``feasible``,
-        ``violations`` (with ``segment``), ``segments_checked``, ``checked``,
-        ``peak_power_w``, ``energy_j`` [J], ``duration_s`` [s], ``notes``.
-    """
-    from . import paths as pp
-
-    segs = data.get("segments")
-    if not isinstance(segs, list):
-        raise InputError(f"{src}: 'segments' must be a list (got {type(segs).__name__})")
-    if not segs:
-        raise InputError(f"{src}: the plan has no segments: nothing to check")
-    get = _terrain_lookup(known or {}, terrain, vehicle)
-    fx = tuple(robot.drawing_effects) if robot is not None else ()
-    fx_values = dict(robot.values) if robot is not None else None
-    viol: list[dict[str, Any]] = []
-    notes: list[str] = []
-    s0, checked, points, turns, peak = 0.0, 0, 0, 0, {"left": -math.inf, "right": -math.inf}
-    energy, duration = 0.0, 0.0
-    for k, seg in enumerate(segs):
-        where = f"{src}: segment {k}"
-        if not isinstance(seg, Mapping):
-            raise InputError(f"{where}: not an object")
-        length = pp._number(pp._first(seg, ("length_m", "length", "arc_length_m"), None), f"{where}: length_m")
-        if length < 0:
-            raise InputError(f"{where}: length {length:g} m is negative")
-        if pp.is_turn_in_place(seg):  # at its yaw rate, every 0.01 rad of heading, with the map's grade along the heading
-            ev, found = _check_turn_segment(seg, where, k, vehicle, get, tmap, law, peak, robot)
-            checked, points, turns = checked + 1, points + ev.points, turns + 1
-            energy, duration = energy + ev.energy_j, duration + ev.time_s
-            viol += found
-            continue
-        if length == 0:
-            notes.append(f"segment {k}: zero length: nothing to check")
-            continue
-        kap, kc_cmd, signed = _segment_motion(seg, where, length)
-        speed = abs(signed)
-        tname = str(seg.get("terrain", terrain.name))
-        n = max(1, int(math.ceil(length / spacing_m)))
-        u = np.arange(n + 1) / n * length  # equal parts, both ends included (a limit at an end must not fall between points)
-        n += 1
-        pitch, names = _segment_ground(seg, where, tmap, u, kap if kap is not None else (-1.0 if signed < 0 else 1.0) * kc_cmd / get(tname).alpha,
-                                       signed < 0, tname)
-        if np.any(np.abs(pitch) >= 1.0):
-            raise InputError(f"{where}: pitch {float(np.max(np.abs(pitch))):g} rad is not a grade")
-        checked += 1
-        points += n
-        arr = np.array(names, dtype=object)
-        drawn = np.empty(n)
-        for name in dict.fromkeys(names):
-            tr = get(name)
-            sel = arr == name
-            kc = kc_cmd if kc_cmd is not None else tr.alpha * kap * (-1.0 if signed < 0 else 1.0)  # the command in the vehicle's frame
-            rc = math.inf if kc == 0 else 1.0 / kc
-            st = steady_state(vehicle, tr, signed, np.full(int(sel.sum()), rc), pitch=pitch[sel], law=law, effects=fx, values=fx_values)  # type: ignore[arg-type]
-            drawn[sel] = np.asarray(PW.total_power(st.left.P, st.right.P, vehicle), float)
-            peak["left"], peak["right"] = max(peak["left"], float(np.max(st.left.P))), max(peak["right"], float(np.max(st.right.P)))
-            for v in check_limits(st.left, st.right, vehicle, at=s0 + u[sel], roles=roles_from_speeds(st.left.omega, st.right.omega)):
-                d = violation_dict(v)
-                d["segment"] = k
-                viol.append(d)
-        for v in traction_violations(pitch, [get(nm) for nm in names], at=s0 + u):
-            viol.append(dict(violation_dict(v), segment=k))
-        dt = length / speed
-        energy += float(np.sum(0.5 * (drawn[1:] + drawn[:-1]))) / (n - 1) * dt
-        duration += dt
-        s0 += length
-    if checked == 0:
-        raise InputError(f"{src}: no segment with a length and a speed: nothing to check")
-    if s0 < pp.MIN_LENGTH_M and turns == 0:
-        raise InputError(f"{src}: the segments add up to {s0:g} m (< {pp.MIN_LENGTH_M:g} m): nothing to check")
-    notes.append("each segment checked as a steady arc at its planned speed" + (", with the map's grade and terrain" if tmap is not None else ", with the segment's grade")
-                 + (f"; {turns} turn(s) in place checked at their planned yaw rate every 0.01 rad of heading" if turns else "")
-                 + "; speed changes between segments are instantaneous, as planned (energy_j is the steady segments' and turns'; "
-                 "profile it with `skidsteer profile` to time them)")
-    notes += _robot_notes(robot)
-    return {"kind": "plan", "source": src, "feasible": not viol, "violations": viol, "segments_checked": checked,
-            "checked": {"points": points, "spacing_m": spacing_m, "along": "arc length"}, "peak_power_w": peak,
-            "energy_j": energy, "duration_s": duration, "notes": notes}
-
-
-__all__ = [
-    "check_profile_data",
-    "check_route_profile_data",
-    "check_plan_data",
-    "PathMotionCheck",
-    "dense_arc_lengths",
-    "evaluate_path_motion",
-]
+__all__ = ["PathMotionCheck", "dense_arc_lengths", "evaluate_path_motion", "terrain_lookup", "robot_notes"]

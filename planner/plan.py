@@ -34,72 +34,13 @@ VERIFY_TOL_PCT = 0.5
 from .local import OBJECTIVES, Connection, LocalPlanner
 from .lattice import lattice_route
 from .maps import Pose, TerrainMap, map_file
+from .route import Route, Segment
 
 Pose3 = tuple[float, float, float]
 
 #: default iteration budget per planner (checks of the termination condition), sized to
 #: finish in about a second on one core for the embedded maps
 DEFAULT_ITERATIONS = {"rrtstar": 1500, "bitstar": 4000, "prmstar": 400, "aorrtc": 3000}
-
-
-@dataclass(frozen=True)
-class Segment:
-    """One stretch of the route planned at one speed (SI units).
-
-    Attributes
-    ----------
-    start : (float, float, float)
-        x [m], y [m], heading [rad].
-    length_m : float
-    radius_m : float
-        Signed geometric radius [m] (``inf`` straight, positive left).
-    commanded_radius_m : float
-        The differential-drive radius sent to the wheels [m] (radius/alpha of the terrain at
-        the segment's start).
-    speed_mps : float
-    terrain : str
-    pitch_rad : float
-    energy_j, time_s : float
-        From the exact model [J, s].
-    peak_power_w : dict of str to float
-        From the exact model [W].
-    kind : str
-        ``"straight"``, ``"arc"`` or ``"turn-in-place"``.
-    angle_rad, yaw_rate_rps : float
-        A turn in place's signed heading change [rad] and actual yaw rate [rad/s].
-    """
-
-    start: Pose3
-    length_m: float
-    radius_m: float
-    commanded_radius_m: float
-    speed_mps: float
-    terrain: str
-    pitch_rad: float
-    energy_j: float
-    time_s: float
-    peak_power_w: dict[str, float]
-    kind: str = "straight"  # "straight", "arc" or "turn-in-place"
-    angle_rad: float = 0.0  # turn in place: signed heading change (CCW +) [rad]
-    yaw_rate_rps: float = 0.0  # turn in place: signed actual yaw rate [rad/s]
-
-    def to_dict(self) -> dict[str, Any]:
-        """The segment as its JSON object (``kind`` first; a turn in place adds its angle and yaw rate)."""
-        d: dict[str, Any] = {"kind": self.kind}
-        if self.kind == "turn-in-place":
-            d |= {"angle_rad": self.angle_rad, "yaw_rate_rps": self.yaw_rate_rps}
-        return d | {
-            "start": {"x": self.start[0], "y": self.start[1], "heading": self.start[2]},
-            "length_m": self.length_m,
-            "radius_m": self.radius_m,
-            "commanded_radius_m": self.commanded_radius_m,
-            "speed_mps": self.speed_mps,
-            "terrain": self.terrain,
-            "pitch_rad": self.pitch_rad,
-            "energy_j": self.energy_j,
-            "time_s": self.time_s,
-            "peak_power_w": self.peak_power_w,
-        }
 
 
 @dataclass(frozen=True)
@@ -171,8 +112,6 @@ class PlanResult:
     def route(self) -> Any:
         """The route found (``route.Route``: its segments, as ``to_dict`` writes them and
         ``Route.from_dict`` reads them back)."""
-        from .route import Route
-
         return Route.from_result(self)
 
     def terrains_crossed(self, tmap: TerrainMap) -> dict[str, float]:
@@ -1418,4 +1357,4 @@ def _roadmap_query(planner: Any, si: Any, local: LocalPlanner, s0: Pose3, g0: Po
     return None
 
 
-__all__ = ["solve", "solve_with", "PlanOptions", "PlanResult", "Segment", "route_result", "VERIFY_TOL_PCT", "shortcut_route", "refine_route", "polish_vertices", "RefineStats", "POLISH_TRIALS", "arc_model", "DEFAULT_ITERATIONS"]
+__all__ = ["solve", "solve_with", "PlanOptions", "PlanResult", "route_result", "VERIFY_TOL_PCT", "shortcut_route", "refine_route", "polish_vertices", "RefineStats", "POLISH_TRIALS", "arc_model", "DEFAULT_ITERATIONS"]

@@ -58,7 +58,7 @@ from skidsteer.model.feasibility import path_wheel_accelerations
 from skidsteer.model.limits import Violation, roles_from_speeds, speed_interval
 from skidsteer.model.status import PlanStatus, ProfileStatus
 
-from .paths import GroundPath, PathGrid
+from .ground_path import GroundPath, PathGrid
 
 Objective = Literal["time", "energy", "weighted"]
 OBJECTIVES = ("time", "energy", "weighted")
@@ -1478,10 +1478,11 @@ def path_of_plan(data: Mapping[str, Any], *, tmap: Any = None, source: str = "pl
     -------
     GroundPath
     """
-    from . import paths as pp
+    from . import ground_path as gp
+    from .ground_path_plan import from_plan
 
-    path = pp.from_plan(data, source=source, transition_m=pp.DEFAULT_TRANSITION_M if transition_m is None else transition_m)
-    return pp.with_map(path, tmap) if tmap is not None else path
+    path = from_plan(data, source=source, transition_m=gp.DEFAULT_TRANSITION_M if transition_m is None else transition_m)
+    return gp.with_map(path, tmap) if tmap is not None else path
 
 
 def plan_scenario_route(name: str, vehicle: P.Vehicle | None = None, *, tmap: Any = None, seed: int = 1, progress: Any = None) -> tuple[Any, Any]:
@@ -1606,7 +1607,7 @@ class RouteProfile:
     def verified(self) -> dict[str, Any]:
         """How the whole route was verified: ``points``, ``spacing_m``, ``turn_spacing_rad``,
         ``max_excess_pct`` over every run and turn in place, ``energy_j``, ``time_s``."""
-        from .route import merge_excess
+        from .route_turns import merge_excess
 
         excess: dict[str, float] = {}
         points, spacing, turn = 0, 0.0, 0.0
@@ -1714,9 +1715,9 @@ def profile_route(route: Any, vehicle: P.Vehicle, *, tmap: Any = None, objective
     reversed run as forward travel along the same track, the model being front-back
     symmetric), on the map's grade, and verified densely with the exact model; each turn in
     place is evaluated at its planned yaw rate every 0.01 rad of heading with the map's grade
-    along the heading (``route.evaluate_turn``), or, where that rate breaks a limit by more
+    along the heading (``route_turns.evaluate_turn``), or, where that rate breaks a limit by more
     than ``VERIFY_TOL_PCT`` (a model other than the plan's), at the fastest rate that keeps
-    them (``route.fastest_turn_rate``). The totals are those of the whole route.
+    them (``route_turns.fastest_turn_rate``). The totals are those of the whole route.
 
     Parameters
     ----------
@@ -1756,7 +1757,9 @@ def profile_route(route: Any, vehicle: P.Vehicle, *, tmap: Any = None, objective
     InputError
         A deadline on a route of several runs, or shorter than the minimum time.
     """
-    from .route import RouteRun, evaluate_turn, fastest_turn_rate, route_terrains
+    from .route import RouteRun
+    from .route_map import route_terrains
+    from .route_turns import evaluate_turn, fastest_turn_rate
 
     legs = route.legs()
     runs = [x for x in legs if isinstance(x, RouteRun)]
@@ -1827,7 +1830,8 @@ def profile_routes(report: dict[str, Any], vehicle: P.Vehicle, tmap: Any, progre
     -------
     None
     """
-    from .route import Route, robot_profile_settings
+    from .calibrated_map import robot_profile_settings
+    from .route import Route
 
     routes = report.get("routes") or {}
     jobs = [(name, rep) for name, rep in routes.items() if isinstance(rep, dict) and rep.get("status") == PlanStatus.OK]

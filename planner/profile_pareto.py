@@ -379,7 +379,9 @@ def route_pareto_front(route: Any, vehicle: Any, *, tmap: Any = None, terrains: 
     InputError
         ``points`` < 2.
     """
-    from .route import RouteRun, evaluate_turn, route_terrains
+    from .route import RouteRun
+    from .route_map import route_terrains
+    from .route_turns import evaluate_turn
 
     if points < 2:
         raise InputError(f"points {points}: need at least 2", param="points")

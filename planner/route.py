@@ -1,11 +1,12 @@
 """One route from the planner to the robot: the :class:`Route` a plan returns (its
-segments: straights, arcs, turns in place, reversing pieces), read back from a plan's JSON
-as the same route, split into the runs a speed profile drives from rest to rest, and its
-turns in place evaluated densely with the exact model.
+segments, :class:`Segment`: straights, arcs, turns in place, reversing pieces), read back from a
+plan's JSON as the same route, split into the runs a speed profile drives from rest to rest,
+and each leg paired with what was computed for it (:func:`driven_legs`).
 
-``profile``, ``pareto``, ``check``, ``route_export``, the sweep and the plots take a
+``plan``, ``profile``, ``pareto``, ``check``, ``timed_route``, the sweep and the plots take a
 ``Route`` as it is: ``Route.from_result`` (a ``PlanResult``) and ``Route.from_dict`` (its
-JSON, ``skidsteer plan --json``) give the identical route.
+JSON, ``skidsteer plan --json``) give the identical route. Its turns in place are evaluated
+in ``route_turns``.
 """
 
 from __future__ import annotations
@@ -16,17 +17,76 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from skidsteer.model import params as P
-from skidsteer.model import params_file as PF
 from skidsteer.model import power as PW
 from skidsteer.model.errors import InputError
-from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, side_margins, traction_violations
-from skidsteer.model.steady import turn_in_place
+from skidsteer.model.limits import Violation
 
-from .arcs import VERIFY_DPSI_RAD
-from .plan import Segment
+from .dubins import propagate
+from .ground_path import DEFAULT_TRANSITION_M, MAX_PITCH_RAD, from_pieces, with_map
+from .ground_path_plan import is_reverse, is_turn_in_place
+from .route_map import map_reference
 
 Pose3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One stretch of the route planned at one speed (SI units).
+
+    Attributes
+    ----------
+    start : (float, float, float)
+        x [m], y [m], heading [rad].
+    length_m : float
+    radius_m : float
+        Signed geometric radius [m] (``inf`` straight, positive left).
+    commanded_radius_m : float
+        The differential-drive radius sent to the wheels [m] (radius/alpha of the terrain at
+        the segment's start).
+    speed_mps : float
+    terrain : str
+    pitch_rad : float
+    energy_j, time_s : float
+        From the exact model [J, s].
+    peak_power_w : dict of str to float
+        From the exact model [W].
+    kind : str
+        ``"straight"``, ``"arc"`` or ``"turn-in-place"``.
+    angle_rad, yaw_rate_rps : float
+        A turn in place's signed heading change [rad] and actual yaw rate [rad/s].
+    """
+
+    start: Pose3
+    length_m: float
+    radius_m: float
+    commanded_radius_m: float
+    speed_mps: float
+    terrain: str
+    pitch_rad: float
+    energy_j: float
+    time_s: float
+    peak_power_w: dict[str, float]
+    kind: str = "straight"  # "straight", "arc" or "turn-in-place"
+    angle_rad: float = 0.0  # turn in place: signed heading change (CCW +) [rad]
+    yaw_rate_rps: float = 0.0  # turn in place: signed actual yaw rate [rad/s]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The segment as its JSON object (``kind`` first; a turn in place adds its angle and yaw rate)."""
+        d: dict[str, Any] = {"kind": self.kind}
+        if self.kind == "turn-in-place":
+            d |= {"angle_rad": self.angle_rad, "yaw_rate_rps": self.yaw_rate_rps}
+        return d | {
+            "start": {"x": self.start[0], "y": self.start[1], "heading": self.start[2]},
+            "length_m": self.length_m,
+            "radius_m": self.radius_m,
+            "commanded_radius_m": self.commanded_radius_m,
+            "speed_mps": self.speed_mps,
+            "terrain": self.terrain,
+            "pitch_rad": self.pitch_rad,
+            "energy_j": self.energy_j,
+            "time_s": self.time_s,
+            "peak_power_w": self.peak_power_w,
+        }
 
 
 def _num(v: Any, where: str) -> float:
@@ -69,17 +129,9 @@ def segment_from_dict(d: Mapping[str, Any], where: str, start: Pose3 | None = No
     InputError
         A missing or malformed field, named.
     """
-    from . import paths as pp
-
     if not isinstance(d, Mapping):
         raise InputError(f"{where}: not an object")
-    if "kind" in d:
-        kind = str(d.get("kind", "")).lower().replace("_", "-")
-        if kind not in ("straight", "arc", "turn-in-place"):
-            raise InputError(f"{where}: kind {d.get('kind')!r}: use straight, arc or turn-in-place")
-    else:  # a hand-written segment: its kind from its length and radius
-        r = d.get("radius_m")
-        kind = "turn-in-place" if pp.is_turn_in_place(d) else "straight" if r is None or (isinstance(r, (str, int, float)) and not math.isfinite(_num(r, f"{where}: radius_m"))) else "arc"
+    kind = _segment_kind(d, where)
     st = d.get("start")
     if isinstance(st, Mapping):
         pose = tuple(_finite(st.get(c), f"{where}: start {c}") for c in ("x", "y", "heading"))
@@ -113,15 +165,15 @@ def segment_from_dict(d: Mapping[str, Any], where: str, start: Pose3 | None = No
     speed = 0.0 if tip else _finite(d["speed_mps"], f"{where}: speed_mps") if d.get("speed_mps") is not None else math.nan
     if not tip and speed == 0.0:
         raise InputError(f"{where}: speed_mps 0 on a {length:g} m {kind}: it never gets there")
-    if not tip and pp.is_reverse(d):
+    if not tip and is_reverse(d):
         speed = -abs(speed)  # a NaN keeps the sign: ``is_reversed``
     pk = d.get("peak_power_w") or {}
     if not isinstance(pk, Mapping):
         raise InputError(f"{where}: peak_power_w {pk!r} is not an object")
     peak = {k: _num(v, f"{where}: peak_power_w {k}") for k, v in pk.items() if v is not None}
     pitch = _finite(d.get("pitch_rad", 0.0), f"{where}: pitch_rad")
-    if abs(pitch) >= pp.MAX_PITCH_RAD:
-        raise InputError(f"{where}: pitch {pitch:g} rad is not a grade (|pitch| < {pp.MAX_PITCH_RAD:g} rad)")
+    if abs(pitch) >= MAX_PITCH_RAD:
+        raise InputError(f"{where}: pitch {pitch:g} rad is not a grade (|pitch| < {MAX_PITCH_RAD:g} rad)")
     terrain = d.get("terrain", "vinyl")
     if not isinstance(terrain, str):
         raise InputError(f"{where}: terrain {terrain!r} is not a name")
@@ -133,6 +185,17 @@ def segment_from_dict(d: Mapping[str, Any], where: str, start: Pose3 | None = No
         time_s=_num(d.get("time_s", math.nan), f"{where}: time_s") if d.get("time_s") is not None else math.nan,
         peak_power_w=peak, kind=kind, angle_rad=angle, yaw_rate_rps=yaw,
     )
+
+
+def _segment_kind(d: Mapping[str, Any], where: str) -> str:
+    """A segment's ``kind``: as written, else (a hand-written segment) from its length and radius."""
+    if "kind" in d:
+        kind = str(d.get("kind", "")).lower().replace("_", "-")
+        if kind not in ("straight", "arc", "turn-in-place"):
+            raise InputError(f"{where}: kind {d.get('kind')!r}: use straight, arc or turn-in-place")
+        return kind
+    r = d.get("radius_m")
+    return "turn-in-place" if is_turn_in_place(d) else "straight" if r is None or (isinstance(r, (str, int, float)) and not math.isfinite(_num(r, f"{where}: radius_m"))) else "arc"
 
 
 def is_reversed(seg: Segment) -> bool:
@@ -160,8 +223,6 @@ def segment_end(seg: Segment) -> Pose3:
     -------
     tuple of 3 float
     """
-    from .dubins import propagate
-
     x, y, h = seg.start
     if seg.kind == "turn-in-place":
         return (x, y, h + seg.angle_rad)
@@ -201,23 +262,21 @@ class RouteRun:
         tmap : TerrainMap, optional
             The map: the grade along the direction of travel and the terrain under the path.
         transition_m : float, optional
-            Curvature ramp between pieces [m] (default ``paths.DEFAULT_TRANSITION_M``).
+            Curvature ramp between pieces [m] (default ``ground_path.DEFAULT_TRANSITION_M``).
         source : str
 
         Returns
         -------
         GroundPath
         """
-        from . import paths as pp
-
         s0 = self.segments[0].start
         start = (s0[0], s0[1], s0[2] + (math.pi if self.reverse else 0.0))
         kaps = [0.0 if not math.isfinite(s.radius_m) else 1.0 / s.radius_m for s in self.segments]
         # the mean grade along the direction of travel (reversed: the other way round)
         pits = [(-s.pitch_rad if self.reverse else s.pitch_rad) for s in self.segments]
-        path = pp.from_pieces([s.length_m for s in self.segments], kaps, [s.terrain for s in self.segments], pits, start=start,
-                              transition_m=pp.DEFAULT_TRANSITION_M if transition_m is None else transition_m, source=source)
-        return pp.with_map(path, tmap) if tmap is not None else path
+        path = from_pieces([s.length_m for s in self.segments], kaps, [s.terrain for s in self.segments], pits, start=start,
+                           transition_m=DEFAULT_TRANSITION_M if transition_m is None else transition_m, source=source)
+        return with_map(path, tmap) if tmap is not None else path
 
 
 @dataclass(frozen=True)
@@ -281,8 +340,6 @@ class Route:
         out: list[Segment] = []
         for k, d in enumerate(segs):
             out.append(segment_from_dict(d, f"{source}: segment {k}", segment_end(out[-1]) if out else None))
-        from .paths import map_reference
-
         ver = data.get("verified")
         obj = data.get("objective")
         return cls(tuple(out), map_reference(data), obj if isinstance(obj, str) else None, ver if isinstance(ver, Mapping) else None)
@@ -407,7 +464,7 @@ def driven_legs(route: "Route", results: Sequence[Any], *, source: str = "route"
     """The route's legs (``Route.legs()``: runs and turns in place, in order) paired with their results.
 
     The one walk over a driven route's legs: ``RouteProfile``, the route files
-    (``route_export``), the assessment's samples and ``check`` of a profiled route all
+    (``timed_route``, ``route_write``), the assessment's samples and ``check`` of a profiled route all
     take each run with its profile and each turn in place with its evaluation from here.
 
     Parameters
@@ -483,330 +540,4 @@ class TurnEvaluation:
         return {"left": float(np.max(self.left.P)), "right": float(np.max(self.right.P))}
 
 
-def max_excess_pct(left: PW.MotorState, right: PW.MotorState, vehicle: P.Vehicle) -> dict[str, float]:
-    """Largest excess over each finite limit of both motors [%] (negative: headroom).
-
-    Parameters
-    ----------
-    left, right : MotorState
-    vehicle : Vehicle
-
-    Returns
-    -------
-    dict of str to float
-        ``power``, ``voltage``, ``current``, ``speed`` and ``total-power`` (finite limits only).
-    """
-    out: dict[str, float] = {}
-    for st in (left, right):
-        for q, (req, lim) in side_margins(st, vehicle).items():
-            if math.isfinite(lim) and lim > 0:
-                out[q] = max(out.get(q, -math.inf), 100.0 * (float(np.max(req)) / lim - 1.0))
-    if math.isfinite(vehicle.total_power_limit) and vehicle.total_power_limit > 0:
-        drawn = np.asarray(PW.total_power(left.P, right.P, vehicle), float)
-        out["total-power"] = 100.0 * (float(np.max(drawn)) / vehicle.total_power_limit - 1.0)
-    return out
-
-
-def _robot_effects(robot: Any) -> tuple[tuple[Any, ...], Mapping[str, float] | None]:
-    """A calibrated robot's effects that draw power and their values (none without a robot)."""
-    if robot is None:
-        return (), None
-    return tuple(robot.drawing_effects), dict(robot.values)
-
-
-def evaluate_turn(seg: Segment, vehicle: P.Vehicle, terrains: Mapping[str, P.Terrain], tmap: Any = None, *,
-                  dpsi: float = VERIFY_DPSI_RAD, law: str = "exponential", robot: Any = None) -> TurnEvaluation:
-    """A turn in place at its yaw rate, every ``dpsi`` of heading (both ends included).
-
-    With the map's grade along the heading and terrain at the turn's point when ``tmap`` is
-    given, else the segment's. With ``robot`` (a calibrated ``RobotModel``) the motors' states
-    are the robot's: every effect that draws power (``robot.steady_wheels``), as the planner
-    and ``check`` evaluate a run. A grade beyond the terrain's traction limit
-    (``limits.traction_violations``) is a violation too.
-
-    Parameters
-    ----------
-    seg : Segment
-        A ``turn-in-place`` segment.
-    vehicle : Vehicle
-    terrains : mapping str -> Terrain
-        The terrains by name (the map's).
-    tmap : TerrainMap, optional
-    dpsi : float
-        Largest heading step [rad].
-    law : str
-        Friction law.
-    robot : RobotModel, optional
-        The calibrated robot (its drawing effects and their values).
-
-    Returns
-    -------
-    TurnEvaluation
-
-    Raises
-    ------
-    InputError
-        An unknown terrain.
-    """
-    n = max(1, int(math.ceil(abs(seg.angle_rad) / dpsi - 1e-9)))
-    x, y, h0 = seg.start
-    h = h0 + seg.angle_rad * np.arange(n + 1) / n
-    if tmap is not None:
-        pitch = np.asarray(tmap.pitch(np.full(n + 1, x), np.full(n + 1, y), h), float)
-        name = tmap.terrains[int(np.asarray(tmap.terrain_index(np.array([x]), np.array([y]))).ravel()[0])].name
-    else:
-        pitch, name = np.full(n + 1, seg.pitch_rad), seg.terrain
-    if name not in terrains:
-        raise InputError(f"turn in place at ({x:g}, {y:g}): terrain {name!r} is unknown (known: {', '.join(terrains)})")
-    fx, vals = _robot_effects(robot)
-    st = turn_in_place(vehicle, terrains[name], np.full(n + 1, seg.yaw_rate_rps), pitch=pitch, law=law, effects=fx, values=vals)  # type: ignore[arg-type]
-    drawn = np.asarray(PW.total_power(st.left.P, st.right.P, vehicle), float)
-    dt = abs(seg.angle_rad) / n / abs(seg.yaw_rate_rps)
-    viol = check_limits(st.left, st.right, vehicle, at=np.abs(h - h0), roles=roles_from_speeds(st.left.omega, st.right.omega), rtol=1e-9)
-    viol = list(viol) + traction_violations(pitch, [terrains[name]] * (n + 1), at=np.abs(h - h0))
-    return TurnEvaluation(n + 1, abs(seg.angle_rad) / n, h, pitch, st.left, st.right, float(np.sum(0.5 * (drawn[1:] + drawn[:-1])) * dt),
-                          n * dt, max_excess_pct(st.left, st.right, vehicle), tuple(viol), seg.yaw_rate_rps)
-
-
-def fastest_turn_rate(seg: Segment, vehicle: P.Vehicle, terrains: Mapping[str, P.Terrain], tmap: Any = None, *, dpsi: float = VERIFY_DPSI_RAD,
-                      margin: float = 0.0, law: str = "exponential", robot: Any = None) -> float:
-    """The fastest yaw rate that keeps every limit through a turn in place (magnitude) [rad/s].
-
-    The friction is rate-independent, so the turn's torques do not depend on its yaw rate and
-    each limit is affine in it (``model.limits.speed_interval`` at unit yaw rate); the
-    heading's grades every ``dpsi`` as :func:`evaluate_turn` has them. It is also the rate of
-    least energy (copper is paid per second).
-
-    Parameters
-    ----------
-    seg : Segment
-    vehicle : Vehicle
-    terrains : mapping str -> Terrain
-    tmap : TerrainMap, optional
-    dpsi : float
-        [rad].
-    margin : float
-        Fraction of every limit kept in reserve.
-    law : str
-    robot : RobotModel, optional
-        The calibrated robot: its effects make the torques and currents depend on the rate,
-        so the fastest rate is found by bisection on :func:`evaluate_turn`'s limits (below
-        the chapter's affine bound, which the effects only lower or keep).
-
-    Returns
-    -------
-    float
-        NaN when no yaw rate is feasible.
-    """
-    from dataclasses import replace as dc_replace
-
-    from skidsteer.model.limits import speed_interval
-
-    unit = evaluate_turn(dc_replace(seg, yaw_rate_rps=math.copysign(1.0, seg.angle_rad)), vehicle, terrains, tmap, dpsi=dpsi, law=law)
-    if any(v.quantity == "grade" for v in unit.violations):
-        return math.nan  # beyond the tyres' traction at any rate
-    lo, hi = speed_interval(vehicle, unit.left.omega, unit.right.omega, unit.left.tau, unit.right.tau, 1.0 - margin)
-    w_lo, w_hi = float(np.max(lo)), float(np.min(hi))
-    if not _robot_effects(robot)[0]:
-        return w_hi if w_hi >= w_lo and w_hi > 0 else math.nan
-
-    def ok(w: float) -> bool:
-        ev = evaluate_turn(dc_replace(seg, yaw_rate_rps=math.copysign(w, seg.angle_rad)), vehicle, terrains, tmap, dpsi=dpsi, law=law, robot=robot)
-        return max(ev.max_excess_pct.values(), default=-100.0) <= -100.0 * margin + 1e-9
-
-    # the effects' currents (a no-load current) add to the chapter's: scan down from its bound
-    top = w_hi if w_hi > 0 and math.isfinite(w_hi) else 10.0
-    hi_w, lo_w = top, None
-    for _ in range(40):
-        if ok(hi_w):
-            lo_w = hi_w
-            break
-        hi_w *= 0.5
-        if hi_w < 1e-4:
-            return math.nan
-    if lo_w is None:
-        return math.nan
-    hi_w = min(2.0 * lo_w, top) if lo_w < top else lo_w
-    if hi_w > lo_w and not ok(hi_w):
-        for _ in range(30):  # bisect between a feasible and an infeasible rate
-            mid = 0.5 * (lo_w + hi_w)
-            lo_w, hi_w = (mid, hi_w) if ok(mid) else (lo_w, mid)
-            if hi_w - lo_w <= 1e-6 * hi_w:
-                break
-    return lo_w
-
-
-def merge_excess(into: dict[str, float], more: Mapping[str, float | None]) -> dict[str, float]:
-    """The larger excess of each limit of two ``max_excess_pct`` dicts (``into``, updated).
-
-    Parameters
-    ----------
-    into : dict
-    more : mapping
-
-    Returns
-    -------
-    dict
-        ``into``.
-    """
-    for q, e in more.items():
-        if e is not None:
-            into[q] = max(into.get(q, -math.inf), float(e))
-    return into
-
-
-def route_terrains(tmap: Any, extra: Mapping[str, P.Terrain] | None = None, names: Sequence[str] = ()) -> dict[str, P.Terrain]:
-    """The terrains a route may name: the map's, then ``extra``, then any other by its name.
-
-    Parameters
-    ----------
-    tmap : TerrainMap, optional
-    extra : mapping, optional
-    names : sequence of str
-        Further names, loaded as embedded terrains.
-
-    Returns
-    -------
-    dict of str to Terrain
-    """
-    out: dict[str, P.Terrain] = dict(extra or {})
-    if tmap is not None:
-        out.update({t.name: t for t in tmap.terrains})
-    for nm in names:
-        if nm not in out:
-            out[nm] = P.terrain(nm)
-    return out
-
-
-def robot_profile_settings(robot: Any) -> dict[str, Any]:
-    """The ``ProfileProblem`` settings that put a calibrated robot's smooth effects in a profile.
-
-    The optimiser differentiates its objective and limits: it takes the effects that draw
-    power and are smooth (``EffectBase.smooth``), their values, and the calibrated terrain
-    their hooks see, as ``skidsteer profile --params`` does; the turns in place take every
-    effect (``profile_route(robot=...)``).
-
-    Parameters
-    ----------
-    robot : RobotModel or None
-
-    Returns
-    -------
-    dict
-        ``effects``, ``effect_values``, ``effect_terrain``; empty without smooth effects.
-    """
-    smooth = tuple(e for e in robot.drawing_effects if getattr(e, "smooth", True)) if robot is not None else ()
-    if not smooth:
-        return {}
-    cal = robot.calibrated[0] if robot.calibrated else None
-    return {"effects": smooth, "effect_values": dict(robot.values), "effect_terrain": robot.terrains.get(cal) if cal else None}
-
-
-@dataclass(frozen=True)
-class RouteInput:
-    """A route to drive with the model every stage uses.
-
-    Attributes
-    ----------
-    route : Route
-    tmap : TerrainMap or None
-        The map (with a parameter file's terrain values), None for a plan that names none.
-    vehicle : Vehicle
-        With a parameter file's vehicle values.
-    terrains : dict of str to Terrain
-    notes : tuple of str
-        What of a parameter file was applied.
-    robot : RobotModel or None
-        The calibrated robot of the parameter file on the map (None without one).
-    """
-
-    route: Route
-    tmap: Any
-    vehicle: P.Vehicle
-    terrains: dict[str, P.Terrain]
-    notes: tuple[str, ...] = ()
-    robot: Any = None
-
-
-def load_route_input(arg: str, vehicle: str | None, terrain: str | None, params: str | None = None, *, seed: int = 1, progress: Any = None) -> RouteInput | None:
-    """The route of a plan's JSON or of a map scenario (planned first), with its model.
-
-    Every option that changes the model reaches every stage alike: the vehicle (``vehicle``
-    with ``params``' vehicle values) and the map (``params``' terrain values on the map
-    terrain the file was fitted on) plan a scenario's route and drive it.
-
-    Parameters
-    ----------
-    arg : str
-        ``skidsteer plan --json`` output, a ``route.mcap`` that ``plan --out`` wrote (its plan
-        topic, ``route_files.read_route_plan``; ``FILE@TOPIC`` names one of several routes), or
-        a map scenario name or TOML file.
-    vehicle, terrain : str or None
-        Vehicle and terrain names or files (the terrain only for a plan that names no map);
-        None: the map's vehicle (``pioneer3at`` and ``vinyl`` for a plan that names no map).
-    params : str, optional
-        A fit's parameter file.
-    seed : int
-        The planner's seed for a scenario.
-    progress : callable(str), optional
-
-    Returns
-    -------
-    RouteInput or None
-        None: ``arg`` is a file that is not a plan (waypoints, a path JSON, a route file
-        without a plan topic: read as a path).
-
-    Raises
-    ------
-    InputError
-        A bad plan, an unknown map, or no route found.
-    """
-    from pathlib import Path
-
-    from .assessment import map_with_params_file
-    from .maps import load_map
-    from .paths import load_json, map_reference, scenario_map
-    from .profile import plan_scenario_route
-    from . import trajectory_files as TF
-
-    from .route_files import is_route_file, read_route_plan
-
-    fs = Path(arg)
-    data = None
-    if fs.is_file() and fs.suffix == ".json":
-        data = load_json(fs)
-        if not Route.is_route(data):
-            return None
-    elif is_route_file(arg):  # a route.mcap of `plan`: the route as planned (its turns in place kept), else a path
-        data = read_route_plan(arg)
-        if data is None:
-            return None
-    elif fs.exists() or not (arg in P.available("maps") or fs.suffix == ".toml"):
-        return None
-    tmap = load_map(arg, vehicle=vehicle) if data is None else scenario_map(map_reference(data), vehicle=vehicle)
-    notes: list[str] = []
-    robot = None
-    if tmap is not None:
-        veh = P.vehicle(vehicle or tmap.vehicle_name)  # no vehicle given: the map's own
-        if params:
-            from .assessment import robot_for_map
-
-            tmap, veh, cal, notes = map_with_params_file(tmap, veh, params, None)
-            robot = robot_for_map(params, tmap, veh, cal)
-        terrains = TF.map_terrains(tmap)  # the map's terrains by one function (check finds them alike)
-    else:
-        veh = P.vehicle(vehicle or "pioneer3at")
-        veh, terr = PF.apply_params_file(veh, P.terrain(terrain or "vinyl", vehicle=veh), params)
-        terrains = {terr.name: terr}
-        if params:
-            from skidsteer.model.robot import robot_from_params_file
-
-            robot = robot_from_params_file(params, veh, [terr])
-    if data is None:
-        route, tmap = plan_scenario_route(arg, veh, tmap=tmap, seed=seed, progress=progress)
-    else:
-        route = Route.from_dict(data, source=str(fs))
-    return RouteInput(route, tmap, veh, terrains, tuple(notes), robot)
-
-
-__all__ = ["robot_profile_settings", "DrivenLeg", "driven_legs", "Route", "RouteInput", "load_route_input", "is_reversed", "fastest_turn_rate", "RouteRun", "TurnEvaluation", "segment_from_dict", "segment_end", "evaluate_turn", "max_excess_pct", "merge_excess", "route_terrains"]
+__all__ = ["Segment", "DrivenLeg", "driven_legs", "Route", "is_reversed", "RouteRun", "TurnEvaluation", "segment_from_dict", "segment_end"]

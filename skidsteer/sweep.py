@@ -727,14 +727,14 @@ def _plan_model(inp: Mapping[str, Any]) -> tuple[Any, P.Vehicle]:
 
 
 def _plan_robot(inp: Mapping[str, Any], tmap: Any, veh: P.Vehicle) -> Any:
-    """The calibrated robot of a task's parameter file on its map (``assessment.robot_for_map``:
+    """The calibrated robot of a task's parameter file on its map (``calibrated_map.robot_for_map``:
     the file's effects that draw power, with its values and any sampled effect ``values``),
     as ``skidsteer plan --params`` plans with it; None without a file."""
     from dataclasses import replace
 
     if not inp.get("params"):
         return None
-    from skidsteer.planner.assessment import robot_for_map
+    from skidsteer.planner.calibrated_map import robot_for_map
 
     terr = inp.get("params_terrain") or PF.params_file_terrain(inp["params"])
     robot = robot_for_map(inp["params"], tmap, veh, terr)
@@ -791,7 +791,7 @@ def _run_route_profile(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dic
     # the candidate's route as planned: its runs from rest to rest, its turns in place, on the map's grade
     route = Route.from_dict(inp["route"], source=f"candidate {inp.get('candidate_label', '')}")
     obj = inp.get("profile_objective", "weighted")
-    from skidsteer.planner.route import robot_profile_settings
+    from skidsteer.planner.calibrated_map import robot_profile_settings
 
     robot = _plan_robot(inp, tmap, veh)
     # the optimiser takes the smooth effects (as `skidsteer profile --params`), the turns every one
@@ -819,11 +819,11 @@ def _run_check(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dict[str, A
 
 
 def _run_profile(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dict[str, Any], dict[str, Any]]:
-    from skidsteer.planner import paths as pp
+    from skidsteer.planner import ground_path_files as gpf
     from skidsteer.planner import profile as pr
 
     v, t = _model(inp)
-    path = pp.load_path(inp["path"], terrain=t.name)
+    path = gpf.load_path(inp["path"], terrain=t.name)
     res = pr.solve_profile(pr.ProfileProblem(path=path, vehicle=v, terrains={t.name: t}, objective=inp.get("objective", "time"),
                                              nodes=inp.get("nodes"), deadline_s=inp.get("deadline_s"), time_cost_W=inp.get("time_cost_w", 10.0)))
     figures = {"energy_j": res.total_energy_J if res.success else None, "time_s": res.total_time_s if res.success else None, "iterations": res.iterations}

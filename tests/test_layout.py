@@ -173,18 +173,10 @@ def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
     return out
 
 
-# The one cycle left: the planner's route modules (a plan's Route and its Segment, a path file
-# read as a route, the scenario route that profiles and checks itself). Breaking it moves code
-# between those modules (issue 26's layout work); until then it may only shrink.
-KNOWN_CYCLE = frozenset(f"skidsteer.planner.{m}" for m in ("assessment", "check", "paths", "plan", "profile", "route", "route_export",
-                                                              "route_files", "trajectory_files"))
-
-
 def test_no_import_cycles():
     """No two modules of the project import each other, directly or through others, counting
-    the imports inside functions (which hide a cycle from the interpreter, not from a reader);
-    the planner's route modules, one known cycle, may only lose members."""
-    cycles = [c for c in _cycles(_import_graph()) if not set(c) <= KNOWN_CYCLE]
+    the imports inside functions (which hide a cycle from the interpreter, not from a reader)."""
+    cycles = _cycles(_import_graph())
     assert not cycles, "import cycles:\n" + "\n".join(" <-> ".join(c) for c in cycles)
 
 

@@ -30,7 +30,7 @@ def add_path_arguments(p: argparse.ArgumentParser) -> None:
 def route_from_args(args: argparse.Namespace) -> Any:
     """The route (``route.RouteInput``) when ``PATHFILE|SCENARIO`` is a plan or a map scenario, else None."""
     from skidsteer.model.robot import params_vehicle
-    from skidsteer.planner.route import load_route_input
+    from skidsteer.planner.route_input import load_route_input
 
     # the vehicle: --vehicle, else the one --params was fitted on, else the map's (or the plan's)
     vehicle, notes = params_vehicle(args.vehicle, args.params, None)
@@ -69,8 +69,9 @@ def problem_from_args(args: argparse.Namespace, objective: str | None = None, de
     ProfileProblem
     """
     from skidsteer.planner import profile as pr
-    from skidsteer.planner.paths import scenario_map
-    from skidsteer.planner.trajectory_files import load_profile_path, map_terrains, path_scenario
+    from skidsteer.planner.route_map import scenario_map
+    from skidsteer.planner.route_input import load_profile_path
+    from skidsteer.planner.route_map import map_terrains, path_scenario
 
     check_nodes(args.nodes)
     vehicle, terrain = C.load_model(args)

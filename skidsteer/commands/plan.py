@@ -75,9 +75,9 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
     """
-    from skidsteer.planner.assessment import map_with_params_file
+    from skidsteer.planner.calibrated_map import map_with_params_file
     from skidsteer.planner.maps import load_map, parse_pose
-    from skidsteer.planner.routes import plan_routes
+    from skidsteer.planner.route_plans import plan_routes
 
     tmap = load_map(args.scenario, vehicle=args.vehicle)
     start = parse_pose(args.start, "--start") if args.start is not None else None
@@ -104,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
               lattice_check=not args.no_lattice, shortcut=not args.no_refine)
     d = out_dir(args)  # before planning: a bad --out fails at once, not after the search
     html = html_path(args, WRITES["out"])
-    from skidsteer.planner.route_export import parse_start_time
+    from skidsteer.planner.route_write import parse_start_time
 
     t0_ns = parse_start_time(args.start_time)
     plans = plan_routes(tmap, veh, args.objective, compare=args.compare, params=args.params, calibrated_terrain=calibrated, progress=say("plan"), **kw)
@@ -117,7 +117,8 @@ def run(args: argparse.Namespace) -> int:
     if plot:
         report["plot"] = plot
     if d is not None and any(r.ok for r in results):
-        from skidsteer.planner.route_export import route_from_plan, write_route_files
+        from skidsteer.planner.route_write import write_route_files
+        from skidsteer.planner.timed_route import route_from_plan
 
         report["route_files"] = write_route_files(d, [route_from_plan(r, tmap) for r in results if r.ok], crs=tmap.crs, start_time_ns=t0_ns)
     if html is not None:  # no route: no view (as no plot), said in the report

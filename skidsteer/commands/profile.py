@@ -114,13 +114,14 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from skidsteer.planner import assessment as A
-    from skidsteer.planner.route_export import parse_start_time
+    from skidsteer.planner import assessment_routes as A
+    from skidsteer.planner.route_write import parse_start_time
 
     t0_ns = parse_start_time(args.start_time)  # a bad --start-time fails before the solve
     from skidsteer.planner import profile as pr
-    from skidsteer.planner import route_export as X
-    from skidsteer.planner.trajectory_files import path_scenario
+    from skidsteer.planner import route_write as RW
+    from skidsteer.planner import timed_route as TR
+    from skidsteer.planner.route_map import path_scenario
 
     check_nodes(args.nodes)
     found = route_from_args(args)
@@ -133,7 +134,7 @@ def _run(args: argparse.Namespace) -> int:
                                with_min_time=True, transition_m=args.transition, robot=found.robot)
         report = res.to_dict(samples=True) | {"route": found.route.to_dict()} | ({"notes": list(found.notes)} if found.notes else {})
         scen, runs, labels, summary = found.route.scenario, list(res.runs), [f"run {k}" for k in range(len(res.runs))], res.text
-        timed = lambda: X.route_from_route_profile(res, found.tmap)  # noqa: E731
+        timed = lambda: TR.route_from_route_profile(res, found.tmap)  # noqa: E731
         assess = lambda: A.assess_route_profile(args.params, res, robot=found.robot, tmap=found.tmap)  # noqa: E731
     else:
         pb = problem_from_args(args, deadline=args.deadline)
@@ -141,17 +142,17 @@ def _run(args: argparse.Namespace) -> int:
         res = pr.solve_profile(pb, with_min_time=True)  # the user sees the minimum time beside the profile
         report = res.to_dict()
         scen, runs, labels, summary = path_scenario(args.path), [res], [res.objective], lambda: summary_text(res)
-        timed = lambda: X.route_from_profile(res)  # noqa: E731
+        timed = lambda: TR.route_from_profile(res)  # noqa: E731
         assess = lambda: A.assess_profile(args.params, res)  # noqa: E731
     if scen:
         report["scenario"] = scen  # lets `check` find the map's terrains again
     d = C.out_dir(args)
     if d is not None and res.success:
         report["plots"] = [plot_profiles(runs, labels, d / f"profile_{res.objective}.png")]
-        from skidsteer.planner.paths import scenario_map
+        from skidsteer.planner.route_map import scenario_map
 
         tm = found.tmap if found is not None and found.tmap is not None else (scenario_map(scen) if scen else None)
-        report["route_files"] = X.write_route_files(d, [timed()], crs=getattr(tm, "crs", None), start_time_ns=t0_ns)
+        report["route_files"] = RW.write_route_files(d, [timed()], crs=getattr(tm, "crs", None), start_time_ns=t0_ns)
     elif d is not None:
         report["plots"] = []
         report["notes"] = list(report.get("notes", [])) + [f"--out {d}: nothing written, the profile did not solve ({res.status_text})"]

@@ -86,11 +86,11 @@ def test_read_log_meta_reads_the_head_only(tmp_path):
 def test_check_and_profile_take_map_terrains_from_one_function(monkeypatch, capsys, tmp_path):
     import json
 
-    import skidsteer.planner.trajectory_files as TF
+    import skidsteer.planner.route_map as rmap
 
     calls = []
-    real = TF.map_terrains
-    monkeypatch.setattr(TF, "map_terrains", lambda tmap: calls.append(getattr(tmap, "name", None)) or real(tmap))
+    real = rmap.map_terrains
+    monkeypatch.setattr(rmap, "map_terrains", lambda tmap: calls.append(getattr(tmap, "name", None)) or real(tmap))
     assert main(["profile", "lab", "--nodes", "60", "--json"]) == 0
     prof = tmp_path / "p.json"
     prof.write_text(capsys.readouterr().out)

@@ -73,7 +73,7 @@ def test_readme_recipe_runs_as_printed(shared_data, tmp_path, monkeypatch, capsy
     from skidsteer.model.kinematics import commanded_wheel_speeds, point_turn_wheel_speeds
     from skidsteer.model.power import total_power
     from skidsteer.model.robot import params_effects, steady_wheels
-    from skidsteer.planner.assessment import map_with_params_file
+    from skidsteer.planner.calibrated_map import map_with_params_file
     from skidsteer.planner.dubins import propagate
     from skidsteer.planner.maps import load_map
 

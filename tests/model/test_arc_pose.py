@@ -117,9 +117,9 @@ def test_every_pose_integration_goes_through_arc_pose(monkeypatch):
     """Single source: the simulator, the planner's pieces, samples and edges, the Dubins
     propagation and the ground paths all call kinematics.arc_pose."""
     from skidsteer.model import simulate
-    from skidsteer.planner import arcs, dubins, local, paths
+    from skidsteer.planner import arcs, dubins, ground_path, local
 
-    for mod in (simulate, arcs, dubins, local, paths):
+    for mod in (simulate, arcs, dubins, local, ground_path):
         assert mod.arc_pose is K.arc_pose, mod.__name__
     calls: dict[str, int] = {}
     real = K.arc_pose
@@ -131,7 +131,7 @@ def test_every_pose_integration_goes_through_arc_pose(monkeypatch):
 
         return f
 
-    for mod in (simulate, arcs, dubins, local, paths, K):
+    for mod in (simulate, arcs, dubins, local, ground_path, K):
         monkeypatch.setattr(mod, "arc_pose", spy(mod.__name__))
     from skidsteer.model.params import terrain, vehicle
     from skidsteer.planner.arcs import Piece, sample_pieces
@@ -140,13 +140,13 @@ def test_every_pose_integration_goes_through_arc_pose(monkeypatch):
     K.integrate_pose(np.linspace(0, 1, 5), np.ones(5), np.ones(5))
     dubins.propagate((0.0, 0.0, 0.0), 1.0, 1.0)
     sample_pieces([Piece((1.0, 1.0, 0.0), 0.5, 1.0)])
-    paths.from_pieces([1.0], [0.5], ["vinyl"], [0.0]).poses([0.5])
+    ground_path.from_pieces([1.0], [0.5], ["vinyl"], [0.0]).poses([0.5])
     m = map_from_dict({"bounds_m": [0, 0, 20, 20], "default_terrain": "vinyl"})
     lp = local.LocalPlanner(arcs.ArcModel(vehicle(), m), "energy")
     lp.connect((5.0, 5.0, 0.0), (8.0, 7.0, 1.0))
     prog = simulate_program()
     simulate.simulate(vehicle(), terrain("vinyl"), prog, dt=0.002)
-    assert set(calls) == {"skidsteer.model.kinematics", "skidsteer.planner.dubins", "skidsteer.planner.arcs", "skidsteer.planner.paths", "skidsteer.planner.local", "skidsteer.model.simulate"}
+    assert set(calls) == {"skidsteer.model.kinematics", "skidsteer.planner.dubins", "skidsteer.planner.arcs", "skidsteer.planner.ground_path", "skidsteer.planner.local", "skidsteer.model.simulate"}
 
 
 def simulate_program():
@@ -157,9 +157,9 @@ def simulate_program():
 
 def test_a_ground_path_of_one_arc_lies_on_its_circle():
     """GroundPath poses are exact on constant curvature (a trapezoid rule is off by ~1e-7 m here)."""
-    from skidsteer.planner import paths
+    from skidsteer.planner import ground_path as gp
 
-    p = paths.from_pieces([math.pi], [0.5], "vinyl", 0.0, start=(1.0, 2.0, 0.3))
+    p = gp.from_pieces([math.pi], [0.5], "vinyl", 0.0, start=(1.0, 2.0, 0.3))
     s = np.linspace(0.0, p.length, 7)
     x, y, h = p.poses(s)
     cx, cy = 1.0 - 2.0 * math.sin(0.3), 2.0 + 2.0 * math.cos(0.3)  # centre: radius 2 to the left

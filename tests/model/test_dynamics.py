@@ -155,7 +155,7 @@ def test_predict_check_and_profile_all_use_the_one_inverse_dynamics(monkeypatch,
     from skidsteer.model.logs import read_log, write_log
     from skidsteer.model import feasibility
     from skidsteer.planner import check, profile
-    from skidsteer.planner import paths as pp
+    from skidsteer.planner import ground_path as gp
 
     real = D.inverse_dynamics
     callers: list[str] = []
@@ -173,7 +173,7 @@ def test_predict_check_and_profile_all_use_the_one_inverse_dynamics(monkeypatch,
     assert np.all(pred.tau_l[pred.mask] > 500)
     node, _, left, _ = feasibility.evaluate_wheel_trajectory(p3at, vinyl, t, wl, wr)
     assert np.all(left.tau > 500)
-    path = pp.from_pieces([1.0, 1.0], [0.0, 1.0])
+    path = gp.from_pieces([1.0, 1.0], [0.0, 1.0])
     mot = check.evaluate_path_motion(p3at, {path.zone_terrain[0]: vinyl}, path, [0.0, 1.0, 2.0], [0.1, 0.5, 0.2])
     assert np.all(mot.left.tau > 500)
     profile._CACHE.clear()

@@ -13,9 +13,9 @@ from pathlib import Path
 from skidsteer.cli import main
 from skidsteer.model.params import resolve
 from skidsteer.planner.maps import load_map, map_file
-from skidsteer.planner.paths import scenario_map
+from skidsteer.planner.route_map import scenario_map
 from skidsteer.planner.route import Route
-from skidsteer.planner.trajectory_files import path_scenario
+from skidsteer.planner.route_map import path_scenario
 
 
 def _user_map(tmp_path: Path) -> Path:

@@ -12,16 +12,16 @@ import pytest
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
 from skidsteer.planner import check as K
-from skidsteer.planner import paths as pp
+from skidsteer.planner import ground_path as gp
 from skidsteer.planner import profile as pr
 
 VEH = P.vehicle("pioneer3at")
 TER = P.terrain("vinyl")
 
 
-def s_path(r1: float = 0.8) -> pp.Path:
+def s_path(r1: float = 0.8) -> gp.GroundPath:
     """Straight, left turn, straight, right turn: both inner/outer roles, ramps between."""
-    return pp.from_pieces([1.5, r1 * math.pi / 2, 1.0, 1.2 * math.pi / 3, 1.0], [0, 1 / r1, 0, -1 / 1.2, 0])
+    return gp.from_pieces([1.5, r1 * math.pi / 2, 1.0, 1.2 * math.pi / 3, 1.0], [0, 1 / r1, 0, -1 / 1.2, 0])
 
 
 def recheck(res: pr.ProfileResult, vehicle=VEH):
@@ -59,7 +59,7 @@ def test_min_time_matches_toppra_with_only_speed_and_acceleration_bounds():
 
 @pytest.mark.parametrize("pitch", [0.0, 0.08])
 def test_min_energy_uses_no_more_energy_and_is_never_faster(pitch):
-    path = pp.from_pieces([1.5, 0.8 * math.pi / 2, 1.5], [0, 1 / 0.8, 0], pitches=pitch)
+    path = gp.from_pieces([1.5, 0.8 * math.pi / 2, 1.5], [0, 1 / 0.8, 0], pitches=pitch)
     fast = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="time", nodes=90))
     slow = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="energy", nodes=90))
     assert fast.success and slow.success
@@ -110,8 +110,8 @@ def test_kinetic_energy_telescopes_and_energy_parts_add_up():
 
 
 def test_mirrored_path_swaps_motors_and_keeps_time_and_energy():
-    a = pp.from_pieces([1.0, 1.0, 1.0], [0, 1.0, 0])
-    b = pp.from_pieces([1.0, 1.0, 1.0], [0, -1.0, 0])
+    a = gp.from_pieces([1.0, 1.0, 1.0], [0, 1.0, 0])
+    b = gp.from_pieces([1.0, 1.0, 1.0], [0, -1.0, 0])
     ra = pr.solve_profile(pr.ProfileProblem(a, VEH, objective="energy", nodes=70))
     rb = pr.solve_profile(pr.ProfileProblem(b, VEH, objective="energy", nodes=70))
     assert ra.total_time_s == pytest.approx(rb.total_time_s, rel=1e-5)
@@ -122,7 +122,7 @@ def test_mirrored_path_swaps_motors_and_keeps_time_and_energy():
 def test_uphill_costs_more_than_flat_and_downhill():
     e = {}
     for pitch in (-0.05, 0.0, 0.05):
-        path = pp.from_pieces([3.0], [0.0], pitches=pitch)
+        path = gp.from_pieces([3.0], [0.0], pitches=pitch)
         e[pitch] = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="energy", nodes=60)).total_energy_J
     assert e[0.05] > e[0.0] > e[-0.05]
 
@@ -130,7 +130,7 @@ def test_uphill_costs_more_than_flat_and_downhill():
 def test_infeasible_at_any_speed_names_motor_limit_and_place():
     # a 2.5 A current limit: the tight turn's resistance torque needs more even at rest
     weak = dataclasses.replace(VEH, i_max=2.5)
-    path = pp.from_pieces([1.0, 0.3, 1.0], [0, 1 / 0.25, 0])
+    path = gp.from_pieces([1.0, 0.3, 1.0], [0, 1 / 0.25, 0])
     res = pr.solve_profile(pr.ProfileProblem(path, weak, objective="time", nodes=60))
     assert res.status == "infeasible" and not res.success
     v = res.violations[0]
@@ -140,13 +140,13 @@ def test_infeasible_at_any_speed_names_motor_limit_and_place():
 
 
 def test_start_speed_above_what_the_motors_allow_is_reported():
-    path = pp.from_pieces([2.0], [1 / 0.5])
+    path = gp.from_pieces([2.0], [1 / 0.5])
     res = pr.solve_profile(pr.ProfileProblem(path, VEH, nodes=40, v_start=0.9))
     assert res.status == "infeasible" and "start speed" in res.message
 
 
 def test_deadline_shorter_than_minimum_time_names_the_minimum_time():
-    path = pp.from_pieces([2.0], [0.0])
+    path = gp.from_pieces([2.0], [0.0])
     t_min = pr.solve_profile(pr.ProfileProblem(path, VEH, nodes=40)).total_time_s
     with pytest.raises(InputError, match=r"minimum time %.3f" % t_min):
         pr.solve_profile(pr.ProfileProblem(path, VEH, objective="energy", nodes=40, deadline_s=0.5 * t_min))
@@ -161,7 +161,7 @@ def test_warm_start_reproduces_the_solution_in_few_iterations():
 
 
 def test_bad_problem_values_are_input_errors():
-    path = pp.from_pieces([2.0], [0.0])
+    path = gp.from_pieces([2.0], [0.0])
     for kw in ({"objective": "fast"}, {"v_start": -1.0}, {"nodes": 2}, {"deadline_s": -1.0}, {"accel_max": 0.0}):
         with pytest.raises(InputError):
             pr.solve_profile(pr.ProfileProblem(path, VEH, **kw))
@@ -169,7 +169,7 @@ def test_bad_problem_values_are_input_errors():
 
 def test_unreachable_end_speed_is_reported_by_the_solver_not_a_traceback():
     # 0 -> 0.9 m/s in 1 m needs 0.405 m/s^2 on average; the bound is 0.1
-    res = pr.solve_profile(pr.ProfileProblem(pp.from_pieces([1.0], [0.0]), VEH, nodes=40, v_end=0.9, accel_max=0.1))
+    res = pr.solve_profile(pr.ProfileProblem(gp.from_pieces([1.0], [0.0]), VEH, nodes=40, v_end=0.9, accel_max=0.1))
     assert res.status == "infeasible"
     assert res.violations and res.violations[0].quantity == "acceleration"
     assert res.violations[0].required > 0.1
@@ -179,7 +179,7 @@ def test_profile_result_gives_left_and_right_motor_states():
     from skidsteer.model.power import MotorState
 
     veh = P.vehicle("pioneer3at")
-    res = pr.solve_profile(pr.ProfileProblem(pp.from_pieces([1.0, 1.0], [0.0, 1.0]), veh, objective="time", nodes=20), verify_refine=False)
+    res = pr.solve_profile(pr.ProfileProblem(gp.from_pieces([1.0, 1.0], [0.0, 1.0]), veh, objective="time", nodes=20), verify_refine=False)
     assert res.success
     for side, st in (("l", res.left), ("r", res.right)):
         assert isinstance(st, MotorState)

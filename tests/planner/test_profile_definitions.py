@@ -20,12 +20,12 @@ import math
 import pytest
 
 from skidsteer.model import params as P
-from skidsteer.planner import paths as pp
+from skidsteer.planner import ground_path as gp
 from skidsteer.planner import profile as pr
 from skidsteer.planner.profile_pareto import pareto_front
 
 VEH = P.vehicle("pioneer3at")
-PATH = pp.from_pieces([1.5, 0.8 * math.pi / 2, 1.0], [0, 1 / 0.8, 0])
+PATH = gp.from_pieces([1.5, 0.8 * math.pi / 2, 1.0], [0, 1 / 0.8, 0])
 NODES = 80
 
 

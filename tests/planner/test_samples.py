@@ -1,6 +1,6 @@
 """Sampled trajectories as users write them: positions rounded to their resolution are
 smoothed before they are differentiated (the true power within 5 %, exact samples exactly
-as before), headings in degrees told from the data, ambiguous or BOM-headed tables."""
+as before), headings in degrees told from the data. (Ambiguous or BOM-headed tables: test_check_files.py.)"""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
 from skidsteer.model.feasibility import check_poses
 from skidsteer.planner.samples import heading_radians, noise_sigma, quantum, smooth_samples
-from skidsteer.planner.trajectory_files import check_file
+from skidsteer.planner.check_files import check_file
 
 VEH = P.vehicle("pioneer3at")
 TER = P.terrain("vinyl")
@@ -115,30 +115,13 @@ def test_heading_units_told_by_the_course_rate_and_range():
 
 
 def test_profile_waypoints_with_headings_in_degrees(tmp_path):
-    from skidsteer.planner.paths import load_path
+    from skidsteer.planner.ground_path_files import load_path
 
     _, x, y, phi = _circle(2.0, 1.0, 2.0, 0.25)
     rad = load_path(_write(tmp_path / "w_rad.csv", {"x": x, "y": y, "heading": phi}))
     deg = load_path(_write(tmp_path / "w_deg.csv", {"x": x, "y": y, "heading": np.degrees(phi)}))
     assert deg.length == pytest.approx(rad.length, rel=1e-9)
     assert any("degrees" in n for n in deg.notes)
-
-
-def test_a_table_of_two_formats_is_ambiguous_and_a_bom_header_reads(tmp_path):
-    t, x, y, _ = _circle(1.0, 0.3, 10.0, 0.2)
-    both = {"t": t, "x": x, "y": y, "v": np.full(t.size, 0.3), "radius": np.full(t.size, 1.0)}
-    with pytest.raises(InputError, match=r"both\.csv: .*ambiguous"):
-        check_file(_write(tmp_path / "both.csv", both), VEH, TER)
-    plain = check_file(_write(tmp_path / "plain.csv", {"t": t, "x": x, "y": y}), VEH, TER)
-    bom = check_file(_write(tmp_path / "bom.csv", {"t": t, "x": x, "y": y}, bom=True), VEH, TER)
-    np.testing.assert_array_equal(bom.result.right.P, plain.result.right.P)
-
-
-def test_rows_in_reverse_time_order_are_named_as_such(tmp_path):
-    t, x, y, _ = _circle(1.0, 0.3, 10.0, 0.2)
-    f = _write(tmp_path / "rev.csv", {"t": t[::-1], "x": x[::-1], "y": y[::-1]})
-    with pytest.raises(InputError, match="reverse time order"):
-        check_file(f, VEH, TER)
 
 
 def test_a_heading_with_a_frame_offset_on_a_straight_is_not_taken_for_degrees():

@@ -1,7 +1,7 @@
 """Routes read back from the files other tools and the project exchange: ``route.mcap`` or
 any ROS bag's ``nav_msgs/msg/Path`` topic, RFC 7946 ``route.geojson`` and the map-frame
-``route.local.json`` (``planner/route_export.py`` writes both), for ``profile``, ``pareto``
-(through :func:`skidsteer.planner.paths.load_path`) and ``check`` (a timed route).
+``route.local.json`` (``planner/route_write.py`` writes both), for ``profile``, ``pareto``
+(through :func:`skidsteer.planner.ground_path_files.load_path`) and ``check`` (a timed route).
 
 A file with several routes names one after an ``@``: ``route.mcap@/route/time`` (a topic),
 ``route.geojson@time`` (a feature's ``name``). The last message of a Path topic is the route
@@ -12,13 +12,16 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from skidsteer.model.errors import InputError
+
+from .ground_path_waypoints import from_waypoints
+from .route_write import from_lonlat
 
 PATH_TYPE = "nav_msgs/msg/Path"
 
@@ -160,7 +163,7 @@ def read_route_plan(path: str | Path) -> dict[str, Any] | None:
     """The route as planned that a ``route.mcap`` carries beside its Path (``/route/LABEL/plan``).
 
     ``skidsteer plan --out`` writes the plan's JSON (``scenario``, ``objective``,
-    ``segments``) in that topic (``route_export``), so the route can be checked as planned.
+    ``segments``) in that topic (``timed_route``, ``route_write``), so the route can be checked as planned.
 
     Parameters
     ----------
@@ -221,8 +224,6 @@ def _from_geojson(p: Path, sel: str | None) -> RouteTrack:
         crs = props.get("map_crs")
         if not isinstance(crs, str):
             raise InputError(f"{p}: WGS84 positions without a 'map_crs' property: the map frame to plan in is unknown")
-        from .route_export import from_lonlat
-
         x, y = from_lonlat(crs, c[:, 0], c[:, 1])
 
     def per_vertex(key: str) -> np.ndarray:
@@ -236,7 +237,7 @@ def _from_geojson(p: Path, sel: str | None) -> RouteTrack:
 
 
 def route_ground_path(track: RouteTrack, terrain: str = "vinyl") -> Any:
-    """The route as a :class:`~skidsteer.planner.paths.GroundPath` with its grade along the way.
+    """The route as a :class:`~skidsteer.planner.ground_path.GroundPath` with its grade along the way.
 
     A spline through its poses. A turn in place before the first or after the last move is
     left out (said in the path's notes); one in between, or driving backwards, is refused (a
@@ -252,10 +253,6 @@ def route_ground_path(track: RouteTrack, terrain: str = "vinyl") -> Any:
     -------
     GroundPath
     """
-    from dataclasses import replace
-
-    from .paths import from_waypoints
-
     x, y, h = track.x, track.y, track.heading
     step = np.hypot(np.diff(x), np.diff(y))
     same = np.concatenate([[False], step < 1e-6])

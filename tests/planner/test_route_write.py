@@ -33,7 +33,7 @@ def test_plan_out_writes_mcap_and_geojson(tmp_path, capsys):
     d = tmp_path / "out"
     assert main(["plan", "lab", "--iterations", "600", "--time", "10", "--json", "--out", str(d)]) == 0
     rep = json.loads(capsys.readouterr().out)
-    # lab has no CRS: the GeoJSON-shaped file is in map-frame metres, named so (tests/planner/test_route_geojson.py)
+    # lab has no CRS: the GeoJSON-shaped file is in map-frame metres, named so (tests/planner/test_route_write_geojson.py)
     assert sorted(rep["route_files"]) == sorted([str(d / "route.mcap"), str(d / "route.local.json")])
     topics = read_route_mcap(d / "route.mcap")
     assert topics["/route/energy"][0] == "nav_msgs/msg/Path"

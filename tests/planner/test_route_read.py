@@ -13,7 +13,7 @@ import pytest
 
 from skidsteer.cli import main
 from skidsteer.model.errors import InputError
-from skidsteer.planner.route_files import read_route, route_ground_path
+from skidsteer.planner.route_read import read_route, route_ground_path
 
 FLAT = ('name = "flat"\nvehicle = "pioneer3at"\ndefault_terrain = "vinyl"\nbounds_m = [0, 0, 12, 8]\nradii_m = [1.2, 2.4]\n'
         'turn_in_place = false\nstart = { x = 1, y = 2, heading_deg = 0 }\ngoal = { x = 10, y = 6, heading_deg = 0 }\n')
@@ -132,7 +132,7 @@ def test_a_bags_nav_msgs_path(tmp_path, capsys):
 
 
 def test_a_turn_in_place_inside_a_route_is_refused(tmp_path):
-    from skidsteer.planner.route_files import RouteTrack
+    from skidsteer.planner.route_read import RouteTrack
 
     x = np.array([0.0, 1.0, 1.0, 1.0, 1.0])
     y = np.array([0.0, 0.0, 0.0, 0.0, 1.0])

@@ -1,9 +1,9 @@
-"""paths.read_columns: the generic trajectory table reader (not the log format)."""
+"""input_files: the generic trajectory table reader (not the log format), table headers and JSON files."""
 
 import numpy as np
 import pytest
 from skidsteer.model.errors import InputError
-from skidsteer.planner.paths import read_columns
+from skidsteer.planner.input_files import read_columns
 
 
 def test_comma_and_blank_separated_tables_read_alike(tmp_path):
@@ -45,3 +45,26 @@ def test_bad_tables_name_the_line_and_column(tmp_path, content, match):
 def test_a_missing_file_is_an_input_error(tmp_path):
     with pytest.raises(InputError, match="no such file"):
         read_columns(tmp_path / "nope.csv", ["t"])
+
+
+def test_a_tables_header_is_its_first_line_that_is_not_a_comment(tmp_path):
+    from skidsteer.planner.input_files import table_columns
+
+    f = tmp_path / "t.csv"
+    f.write_text("# vehicle: x\n\n T , X\ty \n1,2,3\n")
+    assert table_columns(f) == ["t", "x", "y"]
+    (tmp_path / "e.csv").write_text("# only comments\n")
+    assert table_columns(tmp_path / "e.csv") == []
+
+
+def test_a_json_file_is_read_or_its_problem_named(tmp_path):
+    from skidsteer.planner.input_files import load_json
+
+    f = tmp_path / "p.json"
+    f.write_text('{"segments": [1, 2]}')
+    assert load_json(f) == {"segments": [1, 2]}
+    f.write_text("{nope")
+    with pytest.raises(InputError, match="p.json: not valid JSON"):
+        load_json(f)
+    with pytest.raises(InputError, match="no such file"):
+        load_json(tmp_path / "missing.json")

@@ -12,7 +12,7 @@ parameter file the checked trajectory is also assessed against the calibration
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -20,11 +20,21 @@ import numpy as np
 
 from skidsteer.model import feasibility as F
 from skidsteer.model.errors import InputError
-from skidsteer.model.params import Terrain, Vehicle
+from skidsteer.model.limits import traction_violations
+from skidsteer.model.params import Terrain, Vehicle, available
+from skidsteer.model.params import terrain as load_terrain
 from skidsteer.model.status import CheckStatus
 
-from . import check as K
+from . import route_map as RM
 from .assessment import RouteAssessment, Trajectory, assess_trajectory, distinct_samples
+from .calibrated_map import robot_on_map
+from .check_plan import check_plan_data
+from .check_profile import check_profile_data, check_route_profile_data
+from .ground_path import with_map
+from .ground_path_files import path_from_dict
+from .input_files import load_json, read_columns, table_columns
+from .route_read import is_route_file, read_route, read_route_plan
+from .samples import heading_radians, quantum, smooth_samples, smoothing_note
 
 
 @dataclass(frozen=True)
@@ -68,138 +78,9 @@ class FileCheck:
         return d | (self.assessment.to_dict() if self.assessment is not None else {})
 
 
-def map_terrains(tmap: Any) -> dict[str, Terrain]:
-    """The terrains of a map by name.
-
-    A plan's segments name the map's terrains, which need not be embedded terrain files.
-
-    Parameters
-    ----------
-    tmap : TerrainMap or None
-        The map a plan or profile comes from.
-
-    Returns
-    -------
-    dict of str to Terrain
-        Empty for None.
-    """
-    return {} if tmap is None else {t.name: t for t in tmap.terrains}
-
-
-def path_scenario(arg: str) -> str | None:
-    """The map a path comes from: a map name or TOML file, or the ``scenario`` a plan's JSON names.
-
-    Parameters
-    ----------
-    arg : str
-        A path file (plan JSON, waypoint CSV) or a map scenario name or TOML file.
-
-    Returns
-    -------
-    str or None
-        The map's name or file; None when ``arg`` names no map.
-    """
-    import json
-
-    from skidsteer.model.params import available
-
-    fs = Path(arg)
-    if fs.suffix == ".json" and fs.is_file():
-        try:
-            data = json.loads(fs.read_text())
-        except (OSError, ValueError):
-            return None
-        from .paths import map_reference
-
-        return map_reference(data)
-    if arg in available("maps") or (fs.suffix == ".toml" and fs.is_file()):
-        return arg
-    return None
-
-
-def load_profile_path(arg: str, terrain_name: str, *, smoothing: float = 0.0, transition_m: float | None = None,
-                      vehicle: Any = None, progress: Any = None) -> Any:
-    """The path a speed profile runs along: a path file, or a map scenario planned first.
-
-    Parameters
-    ----------
-    arg : str
-        ``skidsteer plan --json`` output, a CSV of ``x,y[,heading]`` waypoints, a route file
-        (``route.mcap[@TOPIC]``, a bag's ``nav_msgs/msg/Path``, ``route.geojson[@NAME]``,
-        ``route.local.json``), or a map scenario name or TOML file (planned with the map's defaults).
-    terrain_name : str
-        The terrain of a path file that names none.
-    smoothing : float
-        Smoothing of a waypoint spline (scipy ``splprep`` s) [m^2].
-    transition_m : float, optional
-        Curvature ramp between a plan's constant-curvature pieces [m] (default
-        ``paths.DEFAULT_TRANSITION_M``).
-    vehicle : Vehicle, optional
-        The vehicle planning a scenario (default the map's).
-    progress : callable(str), optional
-        Told what is being done while a scenario is planned.
-
-    Returns
-    -------
-    GroundPath
-        With the map's grade along it when the path comes from a map.
-    """
-    from skidsteer.model.params import available
-
-    from . import paths as pp
-    from . import profile as pr
-
-    trans = pp.DEFAULT_TRANSITION_M if transition_m is None else transition_m
-    from .route_files import is_route_file
-
-    if is_route_file(arg):  # route.mcap[@TOPIC], a bag folder with a nav_msgs/Path, route.geojson: their own grade
-        return pp.load_path(arg, terrain=terrain_name, smoothing=smoothing, transition_m=trans)
-    fs = Path(arg)
-    if fs.exists():
-        if fs.is_dir():
-            raise InputError(f"{arg}: is a directory, not a path file")
-        path = pp.load_path(fs, terrain=terrain_name, smoothing=smoothing, transition_m=trans)
-        tmap = pp.scenario_map(path_scenario(arg))
-        # a plan's segments carry a mean grade each: the map's grade along the path replaces it
-        return pp.with_map(path, tmap) if tmap is not None and path.pitch_s is None else path
-    maps = available("maps")
-    if arg in maps or fs.suffix == ".toml":
-        route, tmap = pr.plan_scenario_route(arg, vehicle, progress=progress)
-        runs = route.runs()
-        if len(runs) != 1:
-            raise InputError(f"scenario {arg}: the planned route has {len(runs)} runs (it stops at turns in place or changes of direction): "
-                             "one path cannot hold it; profile the route (`skidsteer profile {arg}`)")
-        return runs[0].path(tmap, transition_m=trans, source=f"scenario {arg} (skidsteer plan)")
-    raise InputError(f"{arg}: no such path file, and not a map scenario (known: {', '.join(maps) or 'none yet'})")
-
-
-def table_columns(path: Path) -> list[str]:
-    """The lower-case column names of a table's header (the first line not a comment).
-
-    Parameters
-    ----------
-    path : Path
-        A CSV or whitespace-separated table.
-
-    Returns
-    -------
-    list of str
-        Empty when the file has no header line.
-    """
-    for line in path.read_text(encoding="utf-8-sig", errors="replace").splitlines():
-        s = line.strip()
-        if s and not s.startswith("#"):
-            return [c.strip() for c in s.lower().replace("\t", ",").replace(" ", ",").split(",") if c.strip()]
-    return []
-
-
 def _with_traction(res: Any, t: Any, pitch: Any, terrain: Terrain) -> Any:
     """The trajectory check with the grades beyond the tyres' traction as violations
     (``limits.traction_violations``, the planner's rule; ``at`` the sample's time [s])."""
-    from dataclasses import replace
-
-    from skidsteer.model.limits import traction_violations
-
     t = np.asarray(t, float)
     th = np.broadcast_to(np.asarray(pitch, float), t.shape)
     ok = np.isfinite(th) & np.isfinite(t)
@@ -321,9 +202,7 @@ def _refuse_turns_without_heading(src: str, t: np.ndarray, x: np.ndarray, y: np.
 
 
 def _route(path: Any, vehicle: Vehicle, terrain: Terrain, law: str) -> tuple[Any, Trajectory]:
-    """A route file's poses checked as the timed trajectory they are (``route_files``)."""
-    from .route_files import read_route
-
+    """A route file's poses checked as the timed trajectory they are (``route_read``)."""
     tr = read_route(path)
     if not tr.timed:
         raise InputError(f"{tr.source}: the poses have no increasing times: nothing to check against the motors "
@@ -333,8 +212,6 @@ def _route(path: Any, vehicle: Vehicle, terrain: Terrain, law: str) -> tuple[Any
 
 
 def _table(path: Path, vehicle: Vehicle, terrain: Terrain, pitch: float, law: str, mapping: str | None) -> tuple[Any, Trajectory]:
-    from .paths import read_columns
-
     cols = table_columns(path)
     src = str(path)
     _one_format(src, cols)
@@ -384,8 +261,6 @@ def _one_format(src: str, cols: list[str]) -> None:
 def _sampled_poses(src: str, d: Mapping[str, Any], vehicle: Vehicle, terrain: Terrain) -> tuple[np.ndarray, np.ndarray, Any, list[str]]:
     """A t,x,y table's positions smoothed to their resolution and its heading in radians
     (``planner.samples``), with the notes saying what was done."""
-    from .samples import heading_radians, quantum, smooth_samples, smoothing_note
-
     t, x, y, h = d["t"], d["x"], d["y"], d.get("heading")
     notes: list[str] = []
     if not all(np.all(np.isfinite(a)) for a in (t, x, y) + ((h,) if h is not None else ())) or np.any(np.diff(t) <= 0):
@@ -410,38 +285,26 @@ def _sampled_poses(src: str, d: Mapping[str, Any], vehicle: Vehicle, terrain: Te
 
 def _map_and_robot(data: Mapping[str, Any], vehicle: Vehicle, robot: Any) -> tuple[Any, Vehicle, Any, list[str]]:
     """The map a plan's or profile's JSON names, loaded with the checked vehicle's terrain
-    values, and the calibrated robot on it (``assessment.robot_on_map``): the map's zones of
+    values, and the calibrated robot on it (``calibrated_map.robot_on_map``): the map's zones of
     the calibrated terrain with the fitted values, as ``plan`` and ``profile`` had them."""
-    from skidsteer.model.params import available
-
-    from .paths import map_reference, scenario_map
-
-    tmap = scenario_map(map_reference(data), vehicle=vehicle.name if vehicle.name in available("vehicles") else None)
+    tmap = RM.scenario_map(RM.map_reference(data), vehicle=vehicle.name if vehicle.name in available("vehicles") else None)
     if robot is None:
         return tmap, vehicle, None, []
-    from .assessment import robot_on_map
-
     tmap, robot, notes = robot_on_map(robot, tmap)
     return tmap, robot.vehicle, robot, notes
 
 
 def _profile(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain: Terrain, law: str, robot: Any = None) -> tuple[Any, Trajectory]:
-    from dataclasses import replace
-
-    from . import paths as pp
-
     tmap, vehicle, robot, _ = _map_and_robot(data, vehicle, robot)  # the map's terrains and grade along the path
-    known = map_terrains(tmap)
-    res = K.check_profile_data(data, src, vehicle, terrain, known=known, tmap=tmap, law=law, robot=robot)
+    known = RM.map_terrains(tmap)
+    res = check_profile_data(data, src, vehicle, terrain, known=known, tmap=tmap, law=law, robot=robot)
     # the same path as the check's, for the grade and terrain at each checked point
-    path = pp.path_from_dict(data["path"], src, terrain.name)
+    path = path_from_dict(data["path"], src, terrain.name)
     if tmap is not None:
-        path = pp.with_map(replace(path, pitch_s=None, pitch_values=None), tmap)
+        path = with_map(replace(path, pitch_s=None, pitch_values=None), tmap)
     t, s, wl, wr = distinct_samples(res.t, res.s, res.left.omega, res.right.omega)
     terrains = {**known, terrain.name: terrain}
     names = path.terrain_at(s)
-    from skidsteer.model.params import terrain as load_terrain
-
     under = [terrains[n] if n in terrains else terrains.setdefault(n, load_terrain(n, vehicle=vehicle)) for n in names]
     return res, Trajectory(t, wl, wr, np.asarray(path.pitch(s), float), under, float(res.energy_j))
 
@@ -475,19 +338,13 @@ def check_file(path: str | Path, vehicle: Vehicle, terrain: Terrain, *, pitch: f
     -------
     FileCheck
     """
-    from skidsteer.model.bags import is_bag
-
-    from .paths import load_json
-
-    from .route_files import is_route_file
+    from skidsteer.model.bags import is_bag  # reads ROS bags: loaded when a file is checked
 
     if mapping is None and is_route_file(path):  # a route file: the plan it carries, else its poses, timed
-        from .route_files import read_route_plan
-
         planned = read_route_plan(path)
         if planned is not None:  # the route as planned (route.mcap of `plan`): checked as the plan's JSON is
             tmap, veh, rb, notes = _map_and_robot(planned, vehicle, robot)
-            report = K.check_plan_data(planned, str(path), veh, terrain, known=map_terrains(tmap), tmap=tmap, law=law, robot=rb)
+            report = check_plan_data(planned, str(path), veh, terrain, known=RM.map_terrains(tmap), tmap=tmap, law=law, robot=rb)
             report["notes"] = ["the route as planned, read from the file's plan topic"] + list(report["notes"]) + notes
             return FileCheck("plan", str(path), report)
         kind, (res, tr) = "route", _route(path, vehicle, terrain, law)
@@ -503,12 +360,12 @@ def check_file(path: str | Path, vehicle: Vehicle, terrain: Terrain, *, pitch: f
             raise InputError(f"{path}: expected a JSON object")
         if data.get("kind") == "route-profile":  # `skidsteer profile PLAN.json --json`: leg by leg
             tmap, veh, rb, notes = _map_and_robot(data, vehicle, robot)
-            report = K.check_route_profile_data(data, str(path), veh, terrain, known=map_terrains(tmap), tmap=tmap, law=law, robot=rb)
+            report = check_route_profile_data(data, str(path), veh, terrain, known=RM.map_terrains(tmap), tmap=tmap, law=law, robot=rb)
             report["notes"] = list(report["notes"]) + notes
             return FileCheck("route-profile", str(path), report)
         if "segments" in data and "profile" not in data:
             tmap, veh, rb, notes = _map_and_robot(data, vehicle, robot)
-            report = K.check_plan_data(data, str(path), veh, terrain, known=map_terrains(tmap), tmap=tmap, law=law, robot=rb)
+            report = check_plan_data(data, str(path), veh, terrain, known=RM.map_terrains(tmap), tmap=tmap, law=law, robot=rb)
             report["notes"] = list(report["notes"]) + notes
             return FileCheck("plan", str(path), report)
         if "profile" not in data:
@@ -520,4 +377,4 @@ def check_file(path: str | Path, vehicle: Vehicle, terrain: Terrain, *, pitch: f
     return FileCheck(kind, str(path), res, tr, assessment)
 
 
-__all__ = ["FileCheck", "check_file", "turns_at_rest", "REST_TURN_RAD", "DIRECTION_CHORD_M", "map_terrains", "path_scenario", "load_profile_path", "table_columns"]
+__all__ = ["FileCheck", "check_file", "turns_at_rest", "REST_TURN_RAD", "DIRECTION_CHORD_M"]

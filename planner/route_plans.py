@@ -10,7 +10,11 @@ from typing import Any, Callable, Mapping
 from skidsteer.model.params import Vehicle
 from skidsteer.model.status import PlanStatus
 
-from .assessment import RouteAssessment, assess_trajectory, route_trajectory
+from .assessment import RouteAssessment, assess_trajectory
+from .assessment_routes import route_trajectory
+from .calibrated_map import robot_for_map
+from .plan import solve
+from .profile import profile_routes
 
 
 @dataclass(frozen=True)
@@ -80,8 +84,8 @@ def plan_routes(tmap: Any, vehicle: Vehicle, objective: str = "energy", *, compa
     params : str, optional
         A fit's parameter file: the routes are planned with its calibrated robot (its
         effects that draw power in the search, the speeds, the limits and ``energy_j``;
-        ``assessment.robot_for_map``; the map and vehicle must already carry its values,
-        ``assessment.map_with_params_file``), and each route found is assessed against its
+        ``calibrated_map.robot_for_map``; the map and vehicle must already carry its values,
+        ``calibrated_map.map_with_params_file``), and each route found is assessed against its
         calibration (``coverage``, ``energy_interval_j`` in its report).
     calibrated_terrain : str, optional
         The map terrain the file's terrain values describe.
@@ -92,13 +96,9 @@ def plan_routes(tmap: Any, vehicle: Vehicle, objective: str = "energy", *, compa
     -------
     RoutePlans
     """
-    from .plan import solve
-
     objectives = ["energy", "time"] if compare else [objective]
     robot = None
     if params:
-        from .assessment import robot_for_map
-
         robot = robot_for_map(params, tmap, vehicle, calibrated_terrain)
     results = [solve(tmap, vehicle, o, progress=progress, robot=robot, **solve_kw) for o in objectives]
     reports = [r.to_dict(tmap) for r in results]
@@ -115,9 +115,7 @@ def plan_routes(tmap: Any, vehicle: Vehicle, objective: str = "energy", *, compa
                               "routes": dict(zip(objectives, reports))}
     if ok:
         report["difference"] = _difference(*reports)
-    from .profile import profile_routes  # the routes compared as drivable trajectories
-
-    profile_routes(report, vehicle, tmap, progress=progress, robot=robot)
+    profile_routes(report, vehicle, tmap, progress=progress, robot=robot)  # the routes compared as drivable trajectories
     return RoutePlans(tmap, tuple(results), True, assessed, report)
 
 

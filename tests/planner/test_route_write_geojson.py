@@ -19,7 +19,7 @@ import pytest
 import geojson
 
 from skidsteer.cli import main
-from skidsteer.planner.route_export import from_lonlat
+from skidsteer.planner.route_write import from_lonlat
 
 E0, N0 = 500000.0, 4500000.0  # UTM zone 17N: easting 500 km is its central meridian, 81 deg W
 W, H = 12.0, 6.0
