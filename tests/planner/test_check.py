@@ -172,3 +172,26 @@ def test_check_results_carry_a_check_status():
     bad = F.check_arc(VEH, TER, 0.7, 0.05)
     assert ok.status is CheckStatus.FEASIBLE and ok.feasible
     assert bad.status is CheckStatus.INFEASIBLE and not bad.feasible
+
+
+def test_a_constant_speed_on_one_arc_is_the_steady_state_of_its_commanded_radius():
+    # eq (3): the wheels see the commanded radius R / alpha of the ground track's radius R;
+    # at a constant speed on one arc the dense check is the steady state there
+    from skidsteer.model import power as PW
+    from skidsteer.planner.ground_path import from_pieces
+
+    R, v = 1.5, 0.35
+    path = from_pieces([R * math.pi / 2], [1.0 / R], "vinyl", transition_m=0.0)
+    s = np.linspace(0.0, path.length, 9)
+    res = K.evaluate_path_motion(VEH, {"vinyl": TER}, path, s, np.full(s.size, v))
+    st = steady_state(VEH, TER, v, np.array([R / TER.alpha]))
+    assert res.time_s == pytest.approx(path.length / v, rel=1e-9)
+    assert np.allclose(res.left.P, st.left.P[0], rtol=1e-6) and np.allclose(res.right.P, st.right.P[0], rtol=1e-6)
+    assert res.energy_j == pytest.approx(float(PW.total_power(st.left.P, st.right.P, VEH)[0]) * path.length / v, rel=1e-6)
+
+
+def test_a_check_finds_a_terrain_by_name_once_and_says_what_of_a_robot_it_evaluates():
+    get = K.terrain_lookup({"grass": TER}, P.terrain("asphalt", vehicle=VEH), VEH)
+    assert get("grass") is TER and get("asphalt").name == "asphalt" and get("vinyl") is get("vinyl")  # loaded once
+    assert get("vinyl") == P.terrain("vinyl", vehicle=VEH)
+    assert K.robot_notes(None) == []
