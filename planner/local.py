@@ -233,6 +233,7 @@ class _EdgeSamples:
     chunk: np.ndarray  # index of the chunk
     starts: np.ndarray  # first sample of each chunk
     turn: np.ndarray  # the sample is on a turn in place
+    need: np.ndarray  # the clearance a driven sample must have [m] (``LocalPlanner._sample_radii``)
 
 
 class LocalPlanner:
@@ -711,7 +712,7 @@ class LocalPlanner:
         t0 = time.perf_counter()
         self.evaluations += len(prim.counts)
         sm = prim.samples
-        sm = _EdgeSamples(sm.x + x, sm.y + y, sm.heading, sm.ds, sm.piece, sm.chunk, sm.starts, sm.turn)
+        sm = _EdgeSamples(sm.x + x, sm.y + y, sm.heading, sm.ds, sm.piece, sm.chunk, sm.starts, sm.turn, sm.need)
         free_end = np.array([self._tables.free_at(x + ex, y + ey) for ex, ey in prim.ends], bool)
         out = self._score(prim.counts, prim.words, prim.query_of, prim.pieces, sm, free_end)
         self.evaluation_s += time.perf_counter() - t0
@@ -746,21 +747,28 @@ class LocalPlanner:
         else:
             cost = pc.word_length
         feasible = ~blocked & ~bad_chunk & free_end[query_of]
+        nq = len(counts)
+        any_ok = np.bincount(query_of, weights=feasible, minlength=nq) > 0
+        all_blocked = np.bincount(query_of, weights=~blocked, minlength=nq) == 0
+        # each query's cheapest feasible word, the first of equals (as argmin): words sorted
+        # by query, then cost, then index; the first of each query's run
+        order = np.lexsort((np.arange(nw), np.where(feasible, cost, np.inf), query_of))
+        first = np.concatenate(([0], np.cumsum(counts)[:-1])).astype(np.intp)
+        best = order[np.minimum(first, max(nw - 1, 0))] if nw else first
+        # a word's chunks are contiguous (pieces word-major, samples piece-major)
         chunk_word = cand[sm.starts]
+        c0 = np.searchsorted(chunk_word, best, side="left").tolist()
+        c1 = np.searchsorted(chunk_word, best, side="right").tolist()
+        v_list = v_c.tolist()
+        cost_b, e_b, t_b, l_b = (a[best].tolist() for a in (cost, E, T, pc.word_length))
         out = []
-        lo_w = 0
-        for q in range(len(counts)):
-            hi_w = lo_w + counts[q]
-            sl = slice(lo_w, hi_w)
-            if not feasible[sl].any():
-                reason = "blocked by an obstacle or the map edge" if blocked[sl].all() or not free_end[q] else "a motor limit is exceeded at every candidate radius"
+        for q, (ok, w) in enumerate(zip(any_ok.tolist(), best.tolist())):
+            if not ok:
+                reason = "blocked by an obstacle or the map edge" if all_blocked[q] or not free_end[q] else "a motor limit is exceeded at every candidate radius"
                 out.append(Connection(False, math.inf, reason=reason))
             else:
-                w = lo_w + int(np.argmin(np.where(feasible[sl], cost[sl], np.inf)))
                 types, amts, r = words[w]
-                speeds = tuple(v_c[chunk_word == w].tolist())
-                out.append(Connection(True, float(cost[w]), float(E[w]), float(T[w]), float(pc.word_length[w]), Word(types, amts, r), speeds))
-            lo_w = hi_w
+                out.append(Connection(True, cost_b[q], e_b[q], t_b[q], l_b[q], Word(types, amts, r), tuple(v_list[c0[q]:c1[q]])))
         return out
 
     def _no_motion(self, a: Pose3, ws: Sequence[WordTuple]) -> Connection:
@@ -830,18 +838,19 @@ class LocalPlanner:
         c_of = np.minimum((loc / (pc.length / nc)[pid]).astype(np.intp), nc[pid] - 1)
         chunk = np.concatenate(([0], np.cumsum(nc)[:-1]))[pid] + c_of
         starts = np.concatenate(([0], np.cumsum(np.bincount(chunk))[:-1]))
-        return _EdgeSamples(x, y, hh, h, pid, chunk, starts, ~mv[pid])
+        return _EdgeSamples(x, y, hh, h, pid, chunk, starts, ~mv[pid], self._sample_radii(pid, pc))
 
-    def _sample_radii(self, sm: "_EdgeSamples", pc: "_Pieces") -> np.ndarray:
+    def _sample_radii(self, pid: np.ndarray, pc: "_Pieces") -> np.ndarray:
         """The clearance each sample must have [m]: ``sample_radius_m`` at its piece's
         curvature, at a piece's first and last sample the larger of its and the
         neighbouring piece's (the path between them runs on both)."""
         kap = np.abs(pc.turn_per) * pc.moving
         same_prev = np.concatenate(([False], pc.word[1:] == pc.word[:-1]))
         same_next = np.concatenate((pc.word[:-1] == pc.word[1:], [False]))
-        k_prev = np.maximum(kap, np.where(same_prev, np.roll(kap, 1), 0.0))
-        k_next = np.maximum(kap, np.where(same_next, np.roll(kap, -1), 0.0))
-        pid = sm.piece
+        # the neighbouring piece's curvature (where it is of the same word; position-free:
+        # computed once per batch of pieces, shared by every start of a primitive)
+        k_prev = np.maximum(kap, np.where(same_prev, np.concatenate((kap[-1:], kap[:-1])), 0.0))
+        k_next = np.maximum(kap, np.where(same_next, np.concatenate((kap[1:], kap[:1])), 0.0))
         first = np.concatenate(([True], pid[1:] != pid[:-1]))
         last = np.concatenate((pid[:-1] != pid[1:], [True]))
         with np.errstate(divide="ignore"):  # per piece (the radius grows with the curvature)
@@ -859,7 +868,7 @@ class LocalPlanner:
         cell = np.where(inside, fj.astype(np.intp) * tb.nx + fi.astype(np.intp), 0)
         # a driven sample clears the radius that makes the path to its neighbours clear
         # (the sagitta of the dearest curvature between them); a turn in place stays at its point
-        free = np.where(sm.turn, tb.free[cell], self._clear[cell] > self._sample_radii(sm, pc)) & inside
+        free = np.where(sm.turn, tb.free[cell], self._clear[cell] > sm.need) & inside
         row = pc.cid[sm.piece]
         if tb.n_terrain > 1:
             row = row + tb.terrain[cell] * tb.n_curv
