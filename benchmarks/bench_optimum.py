@@ -233,7 +233,8 @@ def reference_optimum(tmap: Any, veh: Any, *, res_m: float = 0.5, reach: int = 8
     from scipy.sparse.csgraph import dijkstra
 
     from skidsteer.planner.local import LocalPlanner
-    from skidsteer.planner.plan import arc_model, route_result
+    from skidsteer.planner.plan import arc_model
+    from skidsteer.planner.plan_verify import route_result
 
     t0 = time.monotonic()
     local = LocalPlanner(arc_model(veh, tmap), "energy")

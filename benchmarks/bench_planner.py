@@ -177,7 +177,8 @@ def _arena(scenarios: list[str], planners: list[str], time_s: float, dt: float, 
 
     from skidsteer.planner import ompl_adapter as oa
     from skidsteer.planner.local import LocalPlanner
-    from skidsteer.planner.plan import arc_model, ompl_setup
+    from skidsteer.planner.plan import arc_model
+    from skidsteer.planner.plan_ompl import ompl_setup
 
     out.mkdir(parents=True, exist_ok=True)
     logs = []

@@ -10,7 +10,7 @@ Maps and routes
     map), :class:`PlanResult`, :func:`arc_model`, :func:`refine_route` (the local descent of a
     route's poses), :class:`LocalPlanner`,
     :func:`lattice_route`, :class:`GroundPath`, :func:`load_path`, :class:`Route` (the
-    route a plan returns, ``PlanResult.route``, read back from its JSON by ``Route.from_dict``).
+    route of a plan, ``Route.from_result``, read back from its JSON by ``Route.from_dict``).
 Velocity profiles
     :func:`profile_route`, :func:`solve_profile`, :class:`ProfileProblem`,
     :class:`ProfileResult`, :func:`path_of_plan`.
@@ -28,7 +28,9 @@ from skidsteer.model._lazy import lazy_exports
 
 _EXPORTS = {
     **dict.fromkeys(["load_map", "TerrainMap", "Pose"], ".maps"),
-    **dict.fromkeys(["solve", "PlanResult", "arc_model", "refine_route"], ".plan"),
+    **dict.fromkeys(["solve", "arc_model"], ".plan"),
+    **dict.fromkeys(["PlanResult"], ".plan_result"),
+    **dict.fromkeys(["refine_route"], ".plan_refine"),
     **dict.fromkeys(["LocalPlanner"], ".local"),
     **dict.fromkeys(["lattice_route"], ".lattice"),
     **dict.fromkeys(["GroundPath", "load_path"], ".paths"),

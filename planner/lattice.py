@@ -31,7 +31,9 @@ from dataclasses import dataclass, field
 from typing import Any, Callable
 
 from .dubins import shortest
-from .local import LocalPlanner, Primitives, wrap_angle
+from .local import LocalPlanner
+from .local_costing import Primitives
+from .local_words import wrap_angle
 
 Pose3 = tuple[float, float, float]
 
@@ -162,6 +164,47 @@ def _primitive_set(local: LocalPlanner, res: float, k: int) -> tuple[list[tuple[
     return offs, prim
 
 
+@dataclass
+class _Lattice:
+    """The lattice of one search: the pose of each state (anchored at the start) and the
+    costed successors of a state, each heading's primitives prepared once."""
+
+    local: LocalPlanner
+    s0: Pose3
+    g0: Pose3
+    res: float
+    prims: dict[int, tuple[list[tuple[int, int, int]], Primitives]] = field(default_factory=dict)
+
+    def pose(self, i: int, j: int, k: int) -> Pose3:
+        return (self.s0[0] + i * self.res, self.s0[1] + j * self.res, HEADINGS[k])
+
+    def successors(self, u: Any, a: Pose3, near_goal: bool, closed: set[Any]) -> list[tuple[tuple[Any, Pose3], Any]]:
+        """((state, pose), connection) of every successor of state ``u`` at pose ``a`` not
+        yet closed (the goal's direct connection where ``near_goal``)."""
+        local, pose = self.local, self.pose
+        if u == START:
+            k0 = _nearest_heading(self.s0[2])
+            cand = [((0, 0, k), pose(0, 0, k), [("T", (wrap_angle(HEADINGS[k] - self.s0[2]),), math.inf)]) for k in range(len(HEADINGS)) if local.turn_in_place]
+            cand += [c for c in _successors(local, pose, (0, 0, k0), self.s0) if c[0] != (0, 0, k0)]
+            if near_goal:
+                cand.append((GOAL, self.g0, None))
+            cand = [c for c in cand if c[0] not in closed]
+            return list(zip([(v, b) for v, b, _ in cand], local.connect_many([(a, b, w) for _, b, w in cand]))) if cand else []
+        # a lattice state: its successors' geometry is its heading's, prepared once
+        i, j, k = u
+        if k not in self.prims:
+            self.prims[k] = _primitive_set(local, self.res, k)
+        offs, prim = self.prims[k]
+        scored = [(((i + di, j + dj, k2), pose(i + di, j + dj, k2)), c) for (di, dj, k2), c in zip(offs, local.connect_primitives(prim, a[0], a[1]))]
+        if near_goal and GOAL not in closed:
+            scored.append(((GOAL, self.g0), local.connect_many([(a, self.g0, None)])[0]))
+        return scored
+
+
+#: the search's start and goal states (the lattice's are (i, j, k) tuples)
+START, GOAL = "start", "goal"
+
+
 def lattice_search(
     local: LocalPlanner,
     s0: Pose3,
@@ -196,23 +239,13 @@ def lattice_search(
     LatticeResult
     """
     t0 = time.monotonic()
-    res = spec.res_m
-    nh = len(HEADINGS)
-
-    def pose(i: int, j: int, k: int) -> Pose3:
-        return (s0[0] + i * res, s0[1] + j * res, HEADINGS[k])
-
-    g_best: dict[Any, float] = {}
+    lat = _Lattice(local, s0, g0, spec.res_m)
+    g_best: dict[Any, float] = {START: 0.0}
     parent: dict[Any, Any] = {}
-    where: dict[Any, Pose3] = {}
-    START, GOAL = "start", "goal"
-    where[START], where[GOAL] = s0, g0
-    g_best[START] = 0.0
-    heap: list[tuple[float, float, int, Any]] = []
+    where: dict[Any, Pose3] = {START: s0, GOAL: g0}
+    heap: list[tuple[float, float, int, Any]] = [(local.heuristic(s0, g0), 0.0, 0, START)]
     tie = 0
-    heapq.heappush(heap, (local.heuristic(s0, g0), 0.0, tie, START))
     closed: set[Any] = set()
-    prims: dict[int, tuple[list[tuple[int, int, int]], Primitives]] = {}
     expansions = 0
     stopped = "exhausted"
     goal_r2 = spec.goal_radius_m**2
@@ -234,49 +267,24 @@ def lattice_search(
         if progress and expansions % 2000 == 0:
             progress(f"lattice: {expansions} states expanded, best f = {f:.1f}")
         a = where[u]
-        near_goal = (a[0] - g0[0]) ** 2 + (a[1] - g0[1]) ** 2 <= goal_r2
-        if u == START:
-            k0 = _nearest_heading(s0[2])
-            cand = [((0, 0, k), pose(0, 0, k), [("T", (wrap_angle(HEADINGS[k] - s0[2]),), math.inf)]) for k in range(nh) if local.turn_in_place]
-            cand += [c for c in _successors(local, pose, (0, 0, k0), s0) if c[0] != (0, 0, k0)]
-            if near_goal:
-                cand.append((GOAL, g0, None))
-            cand = [c for c in cand if c[0] not in closed]
-            if not cand:
-                continue
-            scored = list(zip([(v, b) for v, b, _ in cand], local.connect_many([(a, b, w) for _, b, w in cand])))
-        else:
-            # a lattice state: its successors' geometry is its heading's, prepared once
-            i, j, k = u
-            if k not in prims:
-                prims[k] = _primitive_set(local, res, k)
-            offs, prim = prims[k]
-            scored = [(((i + di, j + dj, k2), pose(i + di, j + dj, k2)), c) for (di, dj, k2), c in zip(offs, local.connect_primitives(prim, a[0], a[1]))]
-            if near_goal and GOAL not in closed:
-                scored.append(((GOAL, g0), local.connect_many([(a, g0, None)])[0]))
-        for (v, b), c in scored:
-            if v in closed:
-                continue
-            if not c.feasible:
+        for (v, b), c in lat.successors(u, a, (a[0] - g0[0]) ** 2 + (a[1] - g0[1]) ** 2 <= goal_r2, closed):
+            if v in closed or not c.feasible:
                 continue
             nv = g + c.cost
-            if nv < g_best.get(v, math.inf) - 1e-12:
-                fv = nv + local.heuristic(b, g0)
-                if fv >= upper_bound:
-                    continue
+            # better than before, and below the known route's cost by the admissible estimate
+            if nv < g_best.get(v, math.inf) - 1e-12 and (fv := nv + local.heuristic(b, g0)) < upper_bound:
                 g_best[v] = nv
                 parent[v] = u
                 where[v] = b
                 tie += 1
                 heapq.heappush(heap, (fv, nv, tie, v))
-    stats = {"expansions": expansions, "states": len(g_best), "stopped_by": stopped, "search_s": time.monotonic() - t0, "res_m": res, "headings": nh}
+    stats = {"expansions": expansions, "states": len(g_best), "stopped_by": stopped, "search_s": time.monotonic() - t0, "res_m": spec.res_m, "headings": len(HEADINGS)}
     if stopped != "goal":
         return LatticeResult(None, math.inf, stats)
     path = [GOAL]
     while path[-1] != START:
         path.append(parent[path[-1]])
-    poses = [where[n] for n in reversed(path)]
-    return LatticeResult(poses, g_best[GOAL], stats)
+    return LatticeResult([where[n] for n in reversed(path)], g_best[GOAL], stats)
 
 
 __all__ = ["LatticeSpec", "LatticeResult", "lattice_search", "lattice_route", "RESOLUTIONS_M", "DIRECTIONS", "HEADINGS"]

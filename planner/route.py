@@ -24,7 +24,7 @@ from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, s
 from skidsteer.model.steady import turn_in_place
 
 from .arcs import VERIFY_DPSI_RAD
-from .plan import Segment
+from .plan_result import Segment
 
 Pose3 = tuple[float, float, float]
 

@@ -32,7 +32,7 @@ _.e_terrain; _.n_g; _.main_solve_time_s      # planner.profile: the NLP's record
 _.trajectory          # trajectory_files: the trajectory checked
 _.shape_full          # worldmap.RasterWindow: the raster's whole size
 
-# plan.RefineStats: the vertex polish's counters, written to JSON stats["refine"] by to_dict
+# plan_refine.RefineStats: the vertex polish's counters, written to JSON stats["refine"] by to_dict
 _.polish_accepted; _.polish_removed
 # planner.profile.n_z: the interval model's size, a record field read when debugging
 _.n_z

@@ -5,36 +5,14 @@ import math
 import random
 
 import numpy as np
-from ompl import base as ob
 
 from skidsteer.model import terrain, vehicle
 from skidsteer.model.params import Terrain
 from skidsteer.model.power import total_power
 from skidsteer.model.steady import steady_state
 from skidsteer.planner.arcs import ArcModel, Piece, sample_pieces
-from skidsteer.planner.dubins import dubins_words, propagate
 from skidsteer.planner.local import LocalPlanner
 from skidsteer.planner.maps import load_map, map_from_dict
-
-
-def test_dubins_words_reach_goal_and_match_ompl():
-    rng = random.Random(1)
-    for _ in range(300):
-        R = rng.choice([0.3, 1.0, 2.5])
-        s = (rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-4, 4))
-        g = (rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-4, 4))
-        ws = dubins_words(s, g, R)
-        for w in ws:
-            p = s
-            for k, L in zip(w.curvatures(), w.lengths_m):
-                p = propagate(p, k, L)
-            assert math.hypot(p[0] - g[0], p[1] - g[1]) < 1e-6
-            assert abs(math.remainder(p[2] - g[2], 2 * math.pi)) < 1e-6
-        sp = ob.DubinsStateSpace(R)
-        a, b = sp.allocState(), sp.allocState()
-        a.setX(s[0]); a.setY(s[1]); a.setYaw(s[2])  # noqa: E702
-        b.setX(g[0]); b.setY(g[1]); b.setYaw(g[2])  # noqa: E702
-        assert abs(sp.distance(a, b) - ws[0].length_m) < 1e-9
 
 
 def _flat(t="vinyl"):

@@ -66,7 +66,7 @@ def _tables(m: Path):
 
 
 def test_the_grade_table_stops_at_the_traction_limit_and_steeper_rows_are_no_go(tmp_path):
-    from skidsteer.planner.local import EdgeTables
+    from skidsteer.planner.local_tables import EdgeTables
 
     tmap, lp = _tables(write_step_map(tmp_path, 50.0))
     tb = lp._tables
@@ -105,7 +105,7 @@ def test_the_steepest_drivable_grade_matches_the_exact_model():
     from skidsteer.model import params as P
     from skidsteer.model import feasibility as K
     from skidsteer.planner.arcs import ArcModel
-    from skidsteer.planner.local import EdgeTables
+    from skidsteer.planner.local_tables import EdgeTables
     from skidsteer.planner.maps import load_map
 
     from dataclasses import replace

@@ -100,7 +100,7 @@ def test_the_planner_and_check_use_one_traction_rule():
     # the planner's tables stop at the steepest grade some terrain of the map can hold
     from skidsteer.model.limits import traction_grade
     from skidsteer.planner.arcs import ArcModel
-    from skidsteer.planner.local import EdgeTables
+    from skidsteer.planner.local_tables import EdgeTables
     from skidsteer.planner.maps import map_from_dict
     from skidsteer.model import params as P
 
@@ -119,7 +119,7 @@ def test_a_turn_in_place_is_evaluated_with_the_robots_effects():
     from skidsteer.model.effects import SIGN_SPEED, library
     from skidsteer.model.power import total_power
     from skidsteer.model.robot import RobotModel
-    from skidsteer.planner.plan import Segment
+    from skidsteer.planner.plan_result import Segment
     from skidsteer.planner.route import evaluate_turn
 
     veh = P.vehicle("husky-a200")
@@ -147,7 +147,7 @@ def test_the_fastest_turn_rate_of_the_robot_is_at_its_limit():
     from skidsteer.model import params as P
     from skidsteer.model.effects import library
     from skidsteer.model.robot import RobotModel
-    from skidsteer.planner.plan import Segment
+    from skidsteer.planner.plan_result import Segment
     from skidsteer.planner.route import evaluate_turn, fastest_turn_rate
 
     veh = P.vehicle("husky-a200")

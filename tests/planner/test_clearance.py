@@ -6,6 +6,7 @@ either (1.7 cm for r = 0.3 m, ds = 0.2 m). The samples clear the inflated radius
 ``maps.sample_radius_m`` instead, and the route's dense verification checks every 1 cm on
 the exact map and refuses a route that touches anything."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -13,8 +14,10 @@ import pytest
 
 from skidsteer.model import vehicle
 from skidsteer.model.kinematics import arc_pose
-from skidsteer.planner import plan as P
-from skidsteer.planner.local import FREE_RADII_M
+from skidsteer.model.status import PlanStatus
+from skidsteer.planner.plan import arc_model
+from skidsteer.planner.plan_verify import min_clearance_m, route_result
+from skidsteer.planner.local_tables import FREE_RADII_M
 from skidsteer.planner.local import LocalPlanner
 from skidsteer.planner.maps import map_from_dict, sample_radius_m
 
@@ -99,7 +102,7 @@ def test_the_inflated_radius_is_the_chord_bound_and_grows_with_the_sagitta():
 @pytest.fixture(scope="module")
 def corner_planner():
     m = corner_map(radii=(0, 0.4, 1.0))
-    return m, LocalPlanner(P.arc_model(vehicle(m.vehicle_name), m), "energy")
+    return m, LocalPlanner(arc_model(vehicle(m.vehicle_name), m), "energy")
 
 
 def _corner_edges(m, n, seed):
@@ -121,20 +124,20 @@ def test_the_search_edges_near_a_corner_are_clear_every_millimetre(corner_planne
         c = lp.connect(p, q)
         if c.feasible:
             feasible += 1
-            assert P.min_clearance_m(m, c.pieces(p), 0.001) > 0.0, (p, q, c.word)
+            assert min_clearance_m(m, c.pieces(p), 0.001) > 0.0, (p, q, c.word)
     assert feasible > 20
 
 
 def test_a_route_that_clips_an_obstacle_is_refused_not_returned(corner_planner, monkeypatch):
     m, lp = corner_planner
     # a search that checked no sample along its pieces: its straight through the triangle
-    monkeypatch.setattr(lp, "_clear", np.full_like(lp._clear, np.inf))
+    monkeypatch.setattr(lp, "costing", dataclasses.replace(lp.costing, clear=np.full_like(lp.costing.clear, np.inf)))
     lp._cache.clear()
     p, q = (2.4, 3.6, 0.0), (5.2, 3.6, 0.0)
     assert m.is_free(p[0], p[1]) and m.is_free(q[0], q[1])
-    assert lp.connect(p, q).feasible and P.min_clearance_m(m, lp.connect(p, q).pieces(p)) < 0.0
-    res = P.route_result(lp, [p, q], _common(m, p, q))
-    assert res.status == P.PlanStatus.NO_FEASIBLE_ROUTE and "obstacle" in res.message and not res.pieces
+    assert lp.connect(p, q).feasible and min_clearance_m(m, lp.connect(p, q).pieces(p)) < 0.0
+    res = route_result(lp, [p, q], _common(m, p, q))
+    assert res.status == PlanStatus.NO_FEASIBLE_ROUTE and "obstacle" in res.message and not res.pieces
     lp._cache.clear()
 
 
@@ -146,7 +149,7 @@ def test_verified_reports_the_routes_least_clearance(corner_planner):
     m, lp = corner_planner
     h = math.atan2(0.5, 1.0)
     p, q = (1.0, 1.0, h), (2.0, 1.5, h)  # one straight; the nearest thing is the map's edge y = 0 (and x = 0) at the start
-    res = P.route_result(lp, [p, q], _common(m, p, q))
-    assert res.status == P.PlanStatus.OK, res.message
+    res = route_result(lp, [p, q], _common(m, p, q))
+    assert res.status == PlanStatus.OK, res.message
     assert res.verified["min_clearance_m"] == pytest.approx(1.0 - R_ROBOT, abs=1e-9)
     assert res.verified["clearance_spacing_m"] == pytest.approx(0.01)

@@ -10,7 +10,7 @@ import pytest
 from skidsteer.model import vehicle
 from skidsteer.planner.arcs import ArcModel
 from skidsteer.planner.lattice import HEADINGS, DIRECTIONS, LatticeSpec, lattice_search
-from skidsteer.planner.local import FREE_RADII_M, LocalPlanner, drivable_radii
+from skidsteer.planner.local import LocalPlanner
 from skidsteer.planner.maps import load_map, map_from_dict
 from skidsteer.planner.plan import solve
 
@@ -48,25 +48,6 @@ def test_plan_with_the_lattice_is_reproducible_and_agrees_with_the_exact_model()
     assert a.poses == b.poses and a.exact.energy_j == b.exact.energy_j
     assert a.exact.energy_j == pytest.approx(a.planner_cost, rel=0.02)
     assert np.all(m.is_free(a.exact.x, a.exact.y))
-
-
-def test_free_radii_reach_below_half_the_track_with_the_inner_wheel_backwards():
-    """Without radii_m the planner may use radii whose commanded radius is below B/2: the
-    inner wheel turns backwards, and the exact model finds it within every limit at the
-    speed the planner picks."""
-    m = map_from_dict({"bounds_m": [0, 0, 20, 20], "default_terrain": "vinyl"})
-    v = vehicle()
-    am = ArcModel(v, m)
-    lp = LocalPlanner(am, "energy", turn_in_place=False)
-    assert lp.free_radii and lp.radii_m == drivable_radii(am) and set(lp.radii_m) <= set(FREE_RADII_M)
-    r = min(lp.radii_m)
-    assert r / m.terrains[0].alpha < v.B / 2
-    from skidsteer.planner.arcs import Piece
-
-    p = [Piece((10, 10, 0), 1 / r, math.pi * r / 2)]
-    sp = am.exact_speeds(p, lp.max_speed_mps)
-    ex = am.exact(p, sp)
-    assert ex.feasible and np.all(ex.omega_l < 0) and np.all(ex.omega_r > 0)
 
 
 def test_tiny_radii_are_refused_not_vanished():

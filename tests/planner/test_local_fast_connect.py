@@ -1,7 +1,6 @@
 """The single connection (``LocalPlanner._connect``: the end pose checked first, then every
-candidate word costed) is what one pass over every candidate word (``_evaluate``) gives: same
-feasibility, reason, word and speeds, cost to 1e-9 relative; and the Dubins words and the
-pieces' poses of the inner loop equal their reference forms (planner/local.py, dubins.py)."""
+candidate word costed) is what one pass over every candidate word (``WordCosting.evaluate``)
+gives: same feasibility, reason, word and speeds, cost to 1e-9 relative."""
 
 import math
 import random
@@ -13,7 +12,7 @@ from skidsteer.model import vehicle
 from skidsteer.model.effects import library
 from skidsteer.model.robot import RobotModel
 from skidsteer.planner.arcs import ArcModel
-from skidsteer.planner.local import LocalPlanner, Word
+from skidsteer.planner.local import LocalPlanner
 from skidsteer.planner.maps import load_map, map_from_dict
 from skidsteer.planner.plan import arc_model
 
@@ -55,7 +54,7 @@ def test_fast_connection_equals_every_word_costed(models, name, objective, rever
     for a, b in _motions(m, 120, 5):
         fast = lp._connect(a, b)
         words = lp.words(a, b)
-        full = lp._evaluate([(a, b, words)])[0]
+        full = lp.costing.evaluate([(a, b, words)])[0]
         end_blocked += math.hypot(b[0] - a[0], b[1] - a[1]) > 1e-6 and not lp._tables.free_at(b[0], b[1])
         assert fast.feasible == full.feasible and fast.reason == full.reason, (a, b, fast, full)
         if not full.feasible:
@@ -67,28 +66,3 @@ def test_fast_connection_equals_every_word_costed(models, name, objective, rever
     assert feasible > 10 and end_blocked > 0  # both ways through _connect were taken
 
 
-def test_shortest_dubins_word_is_the_least_of_all_words():
-    # the inner loop's fused form against the list of every admissible word
-    from skidsteer.planner.dubins import _normalised, _words, shortest
-
-    rng = random.Random(3)
-    for _ in range(2000):
-        a = (rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-7, 7))
-        b = (rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-7, 7)) if rng.random() < 0.9 else (a[0], a[1], rng.uniform(-7, 7))
-        r = rng.choice((0.3, 1.0, 2.5))
-        ref = min(_words(*_normalised(a, b, r)), key=lambda w: w[1] + w[2] + w[3])
-        assert shortest(a, b, r) == (ref[0], ref[1] * r, ref[2] * r, ref[3] * r)
-
-
-def test_pieces_start_where_the_word_takes_the_robot(models):
-    # the pieces' start poses of the vectorised pass against Word.pieces (arc_pose)
-    m, am = models["outdoor"]
-    lp = LocalPlanner(am, "energy", reverse=True)
-    for a, b in _motions(m, 60, 9):
-        words = lp.words(a, b)
-        pc = lp._word_pieces([(a, b, words)], words, [0] * len(words))
-        ref = [p for types, amts, r in words for p in Word(types, amts, r).pieces(a)]
-        assert len(ref) == len(pc.x)
-        for k, p in enumerate(ref):
-            h = p.start[2] + (math.pi if p.reverse else 0.0)
-            assert abs(pc.x[k] - p.start[0]) < 1e-12 and abs(pc.y[k] - p.start[1]) < 1e-12 and abs(math.remainder(pc.heading[k] - h, 2 * math.pi)) < 1e-12

@@ -17,7 +17,8 @@ from skidsteer.model.steady import steady_state
 from skidsteer.planner import ompl_adapter as oa
 from skidsteer.planner.local import LocalPlanner
 from skidsteer.planner.maps import load_map
-from skidsteer.planner.plan import arc_model, ompl_setup, solve
+from skidsteer.planner.plan import arc_model, solve
+from skidsteer.planner.plan_ompl import ompl_setup
 
 
 @pytest.fixture(scope="module")

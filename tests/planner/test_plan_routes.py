@@ -119,24 +119,6 @@ def test_planner_cost_agrees_with_the_exact_model(scenario, lab_routes, outdoor)
     assert abs(r.planner_cost - e_exact) <= 0.02 * e_exact, (r.planner_cost, e_exact)
 
 
-def test_refinement_never_returns_a_dearer_route_and_keeps_it_feasible(lab_routes):
-    from skidsteer.planner.local import LocalPlanner
-    from skidsteer.planner.plan import arc_model, refine_route
-
-    m, v, res = lab_routes
-    lp = LocalPlanner(arc_model(v, m), "energy")
-    # a deliberately poor (feasible) route: wiggles north of the bench, south of the cabinet
-    poses = [res["energy"].start, (1.6, 3.2, 1.2), (3.8, 3.3, -0.3), (6.0, 2.8, 0.4), res["energy"].goal]
-    before = sum(lp.connect(a, b).cost for a, b in zip(poses[:-1], poses[1:]))
-    assert math.isfinite(before)
-    out, st = refine_route(lp, poses, max_trials=400)
-    after = sum(lp.connect(a, b).cost for a, b in zip(out[:-1], out[1:]))
-    assert all(lp.connect(a, b).feasible for a, b in zip(out[:-1], out[1:]))
-    assert out[0] == poses[0] and out[-1] == poses[-1]
-    assert after <= before and after < 0.95 * before
-    assert st.cost_after == pytest.approx(after)
-
-
 def test_energy_routes_of_different_seeds_agree_and_beat_the_hand_built_routes():
     """The issue's outcome on `outdoor`: seeds agree within 1 % and, re-evaluated
     independently, beat the hand-built routes kept aside (536 J with 0.6 m turns, 523 J

@@ -13,7 +13,8 @@ from cli_inprocess import run_in_process
 from skidsteer.model import terrain, vehicle
 from skidsteer.model.steady import steady_state
 from skidsteer.planner.arcs import ArcModel, Piece
-from skidsteer.planner.local import LocalPlanner, Word
+from skidsteer.planner.local import LocalPlanner
+from skidsteer.planner.local_words import Word
 from skidsteer.planner.maps import map_from_dict
 
 

@@ -139,7 +139,7 @@ def test_a_plan_read_back_from_its_json_is_the_identical_route(name):
     r = solve(tmap, veh, "energy", planner="lattice", reverse=True if name == "dead_end" else None)
     assert r.ok, r.message
     back = Route.from_dict(_plan_json(tmap, r), source=f"{name}.json")
-    assert back == r.route
+    assert back == Route.from_result(r)
     assert back.segments and back.verified is not None
     # consecutive segments join: each starts where the previous ended
     for a, b in zip(back.segments[:-1], back.segments[1:]):

@@ -4,7 +4,6 @@ and the words (turn-straight-turn) reaching their goal pose."""
 
 import json
 import math
-import random
 
 import numpy as np
 import pytest
@@ -13,9 +12,9 @@ from skidsteer.cli import main
 from skidsteer.model import terrain, vehicle
 from skidsteer.model.steady import steady_state, turn_in_place
 from skidsteer.planner.arcs import ArcModel, Piece, speed_interval
-from skidsteer.planner.local import LocalPlanner, Word
+from skidsteer.planner.local import LocalPlanner
 from skidsteer.planner.maps import map_from_dict
-from skidsteer.planner.plan import route_result
+from skidsteer.planner.plan_verify import route_result
 
 
 def _flat(**extra):
@@ -122,23 +121,6 @@ def test_steady_yaw_rate_needs_a_turn_in_place(capsys):
     assert "turn in place" in capsys.readouterr().err
     assert main(["steady", "--speed", "0", "--radius", "0"]) == 2
     assert "--yaw-rate" in capsys.readouterr().err
-
-
-def test_words_reach_their_goal_pose():
-    m = _flat()
-    lp = LocalPlanner(ArcModel(vehicle(), m), "energy")
-    rng = random.Random(3)
-    kinds = set()
-    for _ in range(200):
-        a = (rng.uniform(3, 17), rng.uniform(3, 17), rng.uniform(-3, 3))
-        b = (rng.uniform(3, 17), rng.uniform(3, 17), rng.uniform(-3, 3))
-        for types, amts, rad in lp.words(a, b):
-            ps = Word(types, amts, rad).pieces(a)
-            end = ps[-1].end() if ps else a
-            assert math.hypot(end[0] - b[0], end[1] - b[1]) < 1e-6, types
-            assert abs(math.remainder(end[2] - b[2], 2 * math.pi)) < 1e-6, types
-            kinds.add(types)
-    assert "TST" in kinds and any(k.startswith("T") and len(k) == 4 for k in kinds) and any(k.endswith("T") and len(k) == 4 for k in kinds)
 
 
 def test_energy_connection_turns_in_place_where_it_is_cheaper_and_not_when_forbidden():

@@ -1,4 +1,4 @@
-"""The continuous vertex polish (``plan.polish_vertices``): a route is not bound to the
+"""Route refinement (``plan_refine``). The continuous vertex polish (``polish_vertices``): a route is not bound to the
 lattice's 16 headings. Across a band of dear terrain the cheapest route refracts (it
 crosses the band more steeply than the straight line, Snell-like) at headings that no
 grid vector has; the polished route takes them and is cheaper by the exact model, within
@@ -9,7 +9,10 @@ import math
 import pytest
 
 from skidsteer.model import vehicle
-from skidsteer.planner import plan as P
+from skidsteer.planner.maps import load_map
+from skidsteer.planner.plan import arc_model
+from skidsteer.planner.plan_refine import polish_vertices, refine_route
+from skidsteer.planner.plan_verify import VERIFY_TOL_PCT, route_result
 from skidsteer.planner.lattice import HEADINGS, LatticeSpec, lattice_search
 from skidsteer.planner.local import LocalPlanner
 from skidsteer.planner.maps import map_from_dict
@@ -33,11 +36,11 @@ def band_map():
 def band_routes():
     m = band_map()
     v = vehicle(m.vehicle_name)
-    lp = LocalPlanner(P.arc_model(v, m), "energy")
+    lp = LocalPlanner(arc_model(v, m), "energy")
     s0, g0 = (m.start.x, m.start.y, m.start.heading), (m.goal.x, m.goal.y, m.goal.heading)
     lat = lattice_search(lp, s0, g0, LatticeSpec(res_m=1.0))
     assert lat.poses is not None
-    pol = P.polish_vertices(lp, lat.poses)
+    pol = polish_vertices(lp, lat.poses)
     return m, v, lp, lat.poses, pol
 
 
@@ -69,19 +72,34 @@ def test_the_band_crossing_takes_an_oblique_heading_no_lattice_direction_has(ban
 def test_the_polished_route_beats_the_16_heading_route_by_the_exact_model(band_routes):
     m, v, lp, lat, pol = band_routes
     common = dict(objective="energy", planner="lattice", map_name=m.name, start=lat[0], goal=lat[-1], stats={}, limits={"P_max": v.P_max})
-    r16, rp = P.route_result(lp, lat, common), P.route_result(lp, pol, common)
+    r16, rp = route_result(lp, lat, common), route_result(lp, pol, common)
     assert r16.ok and rp.ok and r16.exact.feasible and rp.exact.feasible
     assert rp.exact.energy_j < 0.99 * r16.exact.energy_j
-    assert max(rp.verified["max_excess_pct"].values()) <= P.VERIFY_TOL_PCT
+    assert max(rp.verified["max_excess_pct"].values()) <= VERIFY_TOL_PCT
     assert pol[0] == lat[0] and pol[-1] == lat[-1]
 
 
 def test_the_polish_is_deterministic_and_never_dearer(band_routes):
     m, v, lp, lat, pol = band_routes
-    again = P.polish_vertices(LocalPlanner(P.arc_model(v, m), "energy"), lat)
+    again = polish_vertices(LocalPlanner(arc_model(v, m), "energy"), lat)
     assert again == pol
     cost = lambda ps: sum(lp.connect(a, b).cost for a, b in zip(ps[:-1], ps[1:]))  # noqa: E731
     assert cost(pol) < cost(lat)
     # a route that is already a straight line stays one
     line = [lat[0], ((lat[0][0] + lat[-1][0]) / 2, (lat[0][1] + lat[-1][1]) / 2, 0.0), lat[-1]]
-    assert cost(P.polish_vertices(lp, line)) <= cost(line)
+    assert cost(polish_vertices(lp, line)) <= cost(line)
+
+
+def test_refinement_never_returns_a_dearer_route_and_keeps_it_feasible():
+    m = load_map("lab")
+    lp = LocalPlanner(arc_model(vehicle(m.vehicle_name), m), "energy")
+    # a deliberately poor (feasible) route: wiggles north of the bench, south of the cabinet
+    poses = [(m.start.x, m.start.y, m.start.heading), (1.6, 3.2, 1.2), (3.8, 3.3, -0.3), (6.0, 2.8, 0.4), (m.goal.x, m.goal.y, m.goal.heading)]
+    before = sum(lp.connect(a, b).cost for a, b in zip(poses[:-1], poses[1:]))
+    assert math.isfinite(before)
+    out, st = refine_route(lp, poses, max_trials=400)
+    after = sum(lp.connect(a, b).cost for a, b in zip(out[:-1], out[1:]))
+    assert all(lp.connect(a, b).feasible for a, b in zip(out[:-1], out[1:]))
+    assert out[0] == poses[0] and out[-1] == poses[-1]
+    assert after <= before and after < 0.95 * before
+    assert st.cost_after == pytest.approx(after)
