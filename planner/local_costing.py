@@ -8,7 +8,7 @@ successors of one heading are prepared once (:class:`Primitives`) and costed any
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
@@ -80,7 +80,13 @@ class _EdgeSamples:
     chunk: np.ndarray  # index of the chunk
     starts: np.ndarray  # first sample of each chunk
     turn: np.ndarray  # the sample is on a turn in place
-    need: np.ndarray  # the clearance a driven sample must have [m] (``LocalPlanner._sample_radii``)
+    need: np.ndarray  # the clearance a driven sample must have [m] (``WordCosting._sample_radii``)
+    # position-free, so computed once per batch (a primitive's are shared by every start):
+    cos_h: np.ndarray  # cos and sin of ``heading``
+    sin_h: np.ndarray
+    cid: np.ndarray  # the curvature id of the sample's piece
+    word: np.ndarray  # the word of the sample's piece
+    any_turn: bool  # some sample is on a turn in place
 
 
 @dataclass(frozen=True)
@@ -171,8 +177,7 @@ class WordCosting:
         list of Connection
             One per query of ``prim``, in order.
         """
-        sm = prim.samples
-        sm = _EdgeSamples(sm.x + x, sm.y + y, sm.heading, sm.ds, sm.piece, sm.chunk, sm.starts, sm.turn, sm.need)
+        sm = replace(prim.samples, x=prim.samples.x + x, y=prim.samples.y + y)
         free_end = np.array([self.tables.free_at(x + ex, y + ey) for ex, ey in prim.ends], bool)
         return self._score(prim.counts, prim.words, prim.query_of, prim.pieces, sm, free_end)
 
@@ -191,7 +196,7 @@ class WordCosting:
             else:
                 e = sm.ds * (np.maximum(al + cl / v, 0.0) + np.maximum(ar + cr / v, 0.0))
         nw = len(words)
-        cand = pc.word[sm.piece]
+        cand = sm.word
         E = np.bincount(cand, weights=e, minlength=nw)
         T = np.bincount(cand, weights=sm.ds / v, minlength=nw)
         blocked = np.bincount(cand, weights=~free, minlength=nw) > 0
@@ -296,7 +301,8 @@ class WordCosting:
         c_of = np.minimum((loc / (pc.length / nc)[pid]).astype(np.intp), nc[pid] - 1)
         chunk = np.concatenate(([0], np.cumsum(nc)[:-1]))[pid] + c_of
         starts = np.concatenate(([0], np.cumsum(np.bincount(chunk))[:-1]))
-        return _EdgeSamples(x, y, hh, h, pid, chunk, starts, ~mv[pid], self._sample_radii(pid, pc))
+        turn = ~mv[pid]
+        return _EdgeSamples(x, y, hh, h, pid, chunk, starts, turn, self._sample_radii(pid, pc), np.cos(hh), np.sin(hh), pc.cid[pid], pc.word[pid], bool(turn.any()))
 
     def _sample_radii(self, pid: np.ndarray, pc: "_Pieces") -> np.ndarray:
         """The clearance each sample must have [m]: ``sample_radius_m`` at its piece's
@@ -327,19 +333,19 @@ class WordCosting:
         # a driven sample clears the radius that makes the path to its neighbours clear
         # (the sagitta of the dearest curvature between them); a turn in place stays at its point
         free = np.where(sm.turn, tb.free[cell], self.clear[cell] > sm.need) & inside
-        row = pc.cid[sm.piece]
+        row = sm.cid
         if tb.n_terrain > 1:
             row = row + tb.terrain[cell] * tb.n_curv
         row = row * tb.n_grade
         if tb.n_grade > 1:
             gx, gy = tb.gx[cell], tb.gy[cell]
-            if self.turn_in_place and sm.turn.any():
+            if self.turn_in_place and sm.any_turn:
                 # a turn in place stays at one point, and its top yaw rate is steep in the
                 # grade: the map's exact gradient there, not the raster cell centre's
                 ex_gx, ex_gy = self.model.map.gradient(sm.x[sm.turn], sm.y[sm.turn])
                 gx, gy = gx.copy(), gy.copy()
                 gx[sm.turn], gy[sm.turn] = ex_gx, ex_gy
-            g = gx * np.cos(sm.heading) + gy * np.sin(sm.heading)
+            g = gx * sm.cos_h + gy * sm.sin_h
             row = row + np.minimum(np.maximum(np.rint((g + tb.g_max) * tb.inv_dg).astype(np.intp), 0), tb.n_grade - 1)
         return row, free
 

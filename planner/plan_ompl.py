@@ -83,37 +83,23 @@ def ompl_setup(tmap: TerrainMap, local: LocalPlanner, s0: Pose3, g0: Pose3, guar
 def run_ompl(
     tmap: TerrainMap, local: LocalPlanner, key: str, s0: Pose3, g0: Pose3, time_s: float, iterations: int, seed: int, trace_dt: float | None = None
 ) -> tuple[list[Pose3] | None, dict[str, Any]]:
-    """Build the OMPL setup, solve, and return plain poses and statistics.
-
-    Everything OMPL is created and released inside this function, also when a callback
-    failed. The search stops at ``time_s`` or ``iterations``, whichever comes first.
+    """Build the OMPL setup, solve, and return plain poses and statistics (all OMPL released).
 
     Parameters
     ----------
-    tmap : TerrainMap
-    local : LocalPlanner
-        The local planner of the objective and map (its connections cost the edges).
-    key : str
-        The planner (a key of ``ompl_adapter.PLANNERS``).
+    tmap, local, key : TerrainMap, LocalPlanner, str
+        The map, its local planner (the edges' costs) and the planner (``ompl_adapter.PLANNERS``).
     s0, g0 : (float, float, float)
         Start and goal (x [m], y [m], heading [rad]).
-    time_s : float
-        Wall-clock budget of the search [s].
-    iterations : int
-        Iteration budget (checks of the termination condition).
-    seed : int
-        OMPL's RNG seed.
+    time_s, iterations, seed : float, int, int
+        The budgets (wall clock [s], iterations: whichever ends first) and OMPL's RNG seed.
     trace_dt : float, optional
-        Solve in increments of this length [s] and record the best cost after each
-        (``stats["cost_trace"]``: [elapsed s, iterations, best cost]); the planners continue
-        their search across ``solve`` calls, so the route is the same kind of answer.
+        Solve in steps of this length [s]; ``stats["cost_trace"]``: [elapsed s, iterations, best cost].
 
     Returns
     -------
-    poses : list of (float, float, float) or None
-        OMPL's route (None: no exact solution), its ends set to ``s0`` and ``g0``.
-    stats : dict
-        What the search did (``ompl_solved``, ``ompl_cost``, ``iterations``, ``stopped_by``, ...).
+    poses, stats : list of (float, float, float) or None, dict
+        OMPL's route (None: no exact solution; its ends set to ``s0``, ``g0``), what it did.
     """
     from . import ompl_adapter as oa
 
