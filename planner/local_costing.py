@@ -317,8 +317,8 @@ class WordCosting:
         k_next = np.maximum(kap, np.where(same_next, np.concatenate((kap[1:], kap[:1])), 0.0))
         first = np.concatenate(([True], pid[1:] != pid[:-1]))
         last = np.concatenate((pid[:-1] != pid[1:], [True]))
-        with np.errstate(divide="ignore"):  # per piece (the radius grows with the curvature)
-            own, r_prev, r_next = (sample_radius_m(self.model.map.robot_radius_m, self.ds, 1.0 / k) for k in (kap, k_prev, k_next))
+        with np.errstate(divide="ignore"):  # per piece (the radius grows with the curvature), in one call
+            own, r_prev, r_next = np.split(sample_radius_m(self.model.map.robot_radius_m, self.ds, 1.0 / np.concatenate((kap, k_prev, k_next))), 3)
         out = np.where(first, r_prev[pid], own[pid])
         return np.where(last, np.maximum(out, r_next[pid]), out)
 
