@@ -14,7 +14,8 @@ from skidsteer.model import terrain, vehicle
 from skidsteer.model.steady import steady_state
 from skidsteer.planner.arcs import ArcModel
 from skidsteer.planner.arcs_pieces import Piece
-from skidsteer.planner.local import LocalPlanner, Word
+from skidsteer.planner.local import LocalPlanner
+from skidsteer.planner.local_words import Word
 from skidsteer.planner.maps import map_from_dict
 
 
