@@ -120,7 +120,7 @@ def test_a_turn_in_place_is_evaluated_with_the_robots_effects():
     from skidsteer.model.power import total_power
     from skidsteer.model.robot import RobotModel
     from skidsteer.planner.route import Segment
-    from skidsteer.planner.route import evaluate_turn
+    from skidsteer.planner.route_turns import evaluate_turn
 
     veh = P.vehicle("husky-a200")
     t = P.terrain("asphalt", vehicle=veh)
@@ -148,7 +148,7 @@ def test_the_fastest_turn_rate_of_the_robot_is_at_its_limit():
     from skidsteer.model.effects import library
     from skidsteer.model.robot import RobotModel
     from skidsteer.planner.route import Segment
-    from skidsteer.planner.route import evaluate_turn, fastest_turn_rate
+    from skidsteer.planner.route_turns import evaluate_turn, fastest_turn_rate
 
     veh = P.vehicle("husky-a200")
     t = {"asphalt": P.terrain("asphalt", vehicle=veh)}
