@@ -27,7 +27,8 @@ The plugin in your own OMPL setup
 from skidsteer.model._lazy import lazy_exports
 
 _EXPORTS = {
-    **dict.fromkeys(["load_map", "TerrainMap", "Pose"], ".maps"),
+    **dict.fromkeys(["load_map"], ".maps"),
+    **dict.fromkeys(["TerrainMap", "Pose"], ".maps_model"),
     **dict.fromkeys(["solve", "PlanResult", "arc_model", "refine_route"], ".plan"),
     **dict.fromkeys(["LocalPlanner"], ".local"),
     **dict.fromkeys(["lattice_route"], ".lattice"),

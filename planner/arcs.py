@@ -59,7 +59,8 @@ from skidsteer.model.steady import steady_state, turn_in_place
 from skidsteer.model.kinematics import commanded_wheel_speeds, point_turn_wheel_speeds
 from skidsteer.model.limits import within_limits
 
-from .maps import TerrainMap, raster
+from .maps_model import TerrainMap
+from .maps_raster import raster
 
 if TYPE_CHECKING:
     from skidsteer.model.robot import RobotModel

@@ -37,7 +37,7 @@ from skidsteer.model.steady import turn_in_place_wheel_speeds
 
 from .arcs import DEFAULT_CHUNK_M, DEFAULT_DS_M, MIN_SPEED, TURN_DPSI_RAD, TURN_RATE_MAX, ArcModel, Piece, choose_rates, interp_rate, rate_grid, speed_interval
 from .dubins import shortest
-from .maps import sample_radius_m
+from .maps_raster import sample_radius_m
 
 OBJECTIVES = ("energy", "time", "weighted", "length")
 
@@ -291,7 +291,7 @@ class LocalPlanner:
         self.evaluations = 0  # connections computed (cache misses)
         self.evaluation_s = 0.0  # time spent computing them [s]
         self._tables = EdgeTables.build(model, self.radii_m, rate_top=max(self.max_speed_mps, self.speed_mps or 0.0, TURN_RATE_MAX))
-        #: the most a sample along a driven piece must clear (``maps.sample_radius_m`` at the
+        #: the most a sample along a driven piece must clear (``maps_raster.sample_radius_m`` at the
         #: smallest radius; a straight's samples clear less): with the samples ``ds`` apart,
         #: the continuous piece then clears the robot's radius
         self.sample_radius_m = sample_radius_m(model.map.robot_radius_m, ds, min(self.radii_m, default=math.inf))

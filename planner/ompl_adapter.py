@@ -59,7 +59,7 @@ from ompl import geometric as og
 from ompl import util as ou
 
 from .local import LocalPlanner
-from .maps import TerrainMap
+from .maps_model import TerrainMap
 
 #: planner names accepted by ``--planner`` (case-insensitive) -> OMPL class name
 PLANNERS = {

@@ -33,7 +33,8 @@ from .arcs import MIN_SPEED, ArcModel, ExactEvaluation, Piece, RouteVerification
 VERIFY_TOL_PCT = 0.5
 from .local import OBJECTIVES, Connection, LocalPlanner
 from .lattice import lattice_route
-from .maps import Pose, TerrainMap, map_file
+from .maps import map_file
+from .maps_model import Pose, TerrainMap
 
 Pose3 = tuple[float, float, float]
 

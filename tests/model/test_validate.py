@@ -37,9 +37,9 @@ def test_good_numbers_pass_unchanged():
 
 def test_every_file_reader_checks_its_numbers_with_the_one_helper(monkeypatch, tmp_path):
     from skidsteer.model import programs
-    from skidsteer.planner import maps, paths, worldmap
+    from skidsteer.planner import maps, paths, worldmap_occupancy
 
-    for mod in (programs, paths, maps, worldmap):
+    for mod in (programs, paths, maps, worldmap_occupancy):
         assert mod.number is V.number, mod.__name__
     seen: set[str] = set()
     real = V.number
@@ -51,11 +51,11 @@ def test_every_file_reader_checks_its_numbers_with_the_one_helper(monkeypatch, t
 
         return f
 
-    for mod in (programs, paths, maps, worldmap):
+    for mod in (programs, paths, maps, worldmap_occupancy):
         monkeypatch.setattr(mod, "number", spy(mod))
     programs.program_from_dict({"segments": [{"duration": 1.0, "speed": 0.3, "radius": 1.0}]})
     maps.map_from_dict({"bounds_m": [0, 0, 5, 5], "default_terrain": "vinyl"})
     paths.from_plan({"segments": [{"start": {"x": 0, "y": 0, "heading": 0}, "length_m": 1.0, "radius_m": "inf", "terrain": "vinyl"}]})
     with pytest.raises(InputError, match="resolution 'fine' is not a number"):
-        worldmap._num("map.yaml", {"resolution": "fine"}, "resolution")
-    assert seen == {programs.__name__, paths.__name__, maps.__name__, worldmap.__name__}
+        worldmap_occupancy._num("map.yaml", {"resolution": "fine"}, "resolution")
+    assert seen == {programs.__name__, paths.__name__, maps.__name__, worldmap_occupancy.__name__}

@@ -3,7 +3,7 @@
 The search checks the robot disc at samples ``ds`` apart along a piece; between two of
 them a corner of an obstacle can come up to ``r - sqrt(r^2 - (ds/2)^2)`` closer than at
 either (1.7 cm for r = 0.3 m, ds = 0.2 m). The samples clear the inflated radius
-``maps.sample_radius_m`` instead, and the route's dense verification checks every 1 cm on
+``maps_raster.sample_radius_m`` instead, and the route's dense verification checks every 1 cm on
 the exact map and refuses a route that touches anything."""
 
 import math
@@ -16,7 +16,8 @@ from skidsteer.model.kinematics import arc_pose
 from skidsteer.planner import plan as P
 from skidsteer.planner.local import FREE_RADII_M
 from skidsteer.planner.local import LocalPlanner
-from skidsteer.planner.maps import map_from_dict, sample_radius_m
+from skidsteer.planner.maps import map_from_dict
+from skidsteer.planner.maps_raster import sample_radius_m
 
 R_ROBOT = 0.3
 DS = 0.2
@@ -85,15 +86,6 @@ def test_samples_clear_of_the_inflated_radius_make_the_continuous_piece_clear():
             assert dense > R_ROBOT, f"samples clear {rr.max():.4f} m, the piece comes within {dense:.4f} m (radius {radius} m, parts {parts})"
     assert passed > 200  # enough pieces near the corners passed their samples
     assert clipped_plain > 2  # and without the inflation some would clip a corner
-
-
-def test_the_inflated_radius_is_the_chord_bound_and_grows_with_the_sagitta():
-    assert sample_radius_m(0.3, 0.2) == pytest.approx(math.hypot(0.3, 0.1))
-    assert sample_radius_m(0.3, 0.2, 1.0) == pytest.approx(math.hypot(0.3 + 1.0 * (1 - math.cos(0.1)), 0.1))
-    assert sample_radius_m(0.3, 0.2, 0.5) > sample_radius_m(0.3, 0.2, 1.0) > sample_radius_m(0.3, 0.2)
-    assert sample_radius_m(0.3, 0.2, 0.01) == pytest.approx(0.4)  # more than half a turn between samples: every point within ds/2
-    assert sample_radius_m(0.3, 1e-9) == pytest.approx(0.3)
-    assert sample_radius_m(0.3, 0.2, np.array([math.inf, 1.0, 0.01])) == pytest.approx([sample_radius_m(0.3, 0.2), sample_radius_m(0.3, 0.2, 1.0), 0.4])
 
 
 @pytest.fixture(scope="module")

@@ -1,13 +1,11 @@
 """Terrain maps: loading, terrain look-up, elevation and grade, the planner's raster, and
 clear errors for malformed files."""
 
-import math
 
-import numpy as np
 import pytest
 
 from skidsteer.model.errors import InputError
-from skidsteer.planner.maps import available, load_map, map_from_dict, raster
+from skidsteer.planner.maps import available, load_map
 
 BASE = {"bounds_m": [0, 0, 20, 10], "default_terrain": "vinyl"}
 
@@ -19,66 +17,6 @@ def test_embedded_maps_load_with_start_goal_free():
         assert m.start is not None and m.goal is not None
         assert m.blocked_by(m.start.x, m.start.y) is None
         assert m.blocked_by(m.goal.x, m.goal.y) is None
-
-
-def test_outdoor_terrain_lookup():
-    m = load_map("outdoor")
-    names = m.terrain_names()
-    assert names[0] == "asphalt" and {"grass", "gravel"} <= set(names)
-    x = np.array([15.0, 15.0 + 5.4, 10.0, 2.0, 28.0])
-    y = np.array([9.0, 9.0, 1.0, 18.0, 9.0])
-    got = [names[k] for k in m.terrain_index(x, y)]
-    assert got == ["grass", "grass", "gravel", "asphalt", "asphalt"]
-
-
-def test_later_region_wins_and_polygon_contains():
-    d = dict(BASE, regions=[{"terrain": "grass", "rect": [0, 0, 10, 10]}, {"terrain": "vinyl", "polygon": [[2, 2], [6, 2], [4, 6]]}],
-             terrains={"grass": {"mu": 0.5, "K": 0.01, "c_rr": 0.1, "alpha": 2.0}})
-    m = map_from_dict(d)
-    names = m.terrain_names()
-    pts = np.array([[4.0, 3.0], [1.0, 1.0], [5.5, 5.5], [15.0, 5.0]])
-    got = [names[k] for k in m.terrain_index(pts[:, 0], pts[:, 1])]
-    # inside the triangle: vinyl (later region); in the rect outside the triangle: grass
-    assert got == ["vinyl", "grass", "grass", "vinyl"]
-
-
-@pytest.mark.parametrize("elev", [
-    {"hills": [{"x": 8, "y": 5, "height_m": 1.5, "sigma_m": 2.0}, {"x": 14, "y": 3, "height_m": -0.7, "sigma_m": 1.2}]},
-    {"grid": {"origin_m": [0, 0], "spacing_m": 2.5, "z_m": [[0, 0.3, 0.9, 0.2, 0, 0.1, 0, 0, 0.4], [0.2, 0.8, 1.4, 0.5, 0, 0, 0.3, 0.1, 0],
-                                                          [0, 0.4, 0.6, 0.1, 0.2, 0, 0, 0, 0], [0, 0, 0.1, 0.2, 0.1, 0.5, 0.9, 0.3, 0],
-                                                          [0, 0, 0, 0, 0, 0.2, 0.4, 0.1, 0]]}},
-])
-def test_pitch_along_heading_matches_finite_difference_of_elevation(elev):
-    m = map_from_dict(dict(BASE, elevation=elev))
-    rng = np.random.default_rng(4)
-    x = rng.uniform(1, 19, 400)
-    y = rng.uniform(1, 9, 400)
-    h = rng.uniform(-math.pi, math.pi, 400)
-    if "grid" in elev:  # bilinear: differentiable inside cells, keep clear of cell edges
-        u, v = (x / 2.5) % 1, (y / 2.5) % 1
-        keep = (np.minimum(u, 1 - u) > 0.02) & (np.minimum(v, 1 - v) > 0.02)
-        x, y, h = x[keep], y[keep], h[keep]
-    e = 1e-5
-    dz = (m.elevation(x + e * np.cos(h), y + e * np.sin(h)) - m.elevation(x - e * np.cos(h), y - e * np.sin(h))) / (2 * e)
-    np.testing.assert_allclose(m.pitch(x, y, h), np.arctan(dz), atol=1e-7)
-    # nose-up positive: heading up the slope climbs
-    assert np.all(np.sign(m.pitch(x, y, h))[np.abs(dz) > 1e-3] == np.sign(dz[np.abs(dz) > 1e-3]))
-    # the map's max slope bounds every grade (it feeds the admissible heuristic)
-    gx, gy = m.gradient(x, y)
-    assert np.all(np.arctan(np.hypot(gx, gy)) <= m.max_slope)
-
-
-def test_raster_is_conservative_and_matches_terrain():
-    m = load_map("outdoor")
-    rs = raster(m)
-    rng = np.random.default_rng(1)
-    x, y = rng.uniform(0, 30, 20000), rng.uniform(0, 20, 20000)
-    free_r = rs.is_free(x, y)
-    assert np.all(m.is_free(x, y)[free_r]), "raster says free where the map is blocked"
-    assert free_r.mean() > 0.8 * m.is_free(x, y).mean()
-    # terrain from the cell centre: equal to the exact look-up away from region boundaries
-    same = rs.terrain_index(x, y) == m.terrain_index(x, y)
-    assert same.mean() > 0.99
 
 
 def _write(tmp_path, text, name="bad.toml"):

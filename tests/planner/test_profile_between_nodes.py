@@ -17,6 +17,7 @@ from skidsteer.model import params as P
 from skidsteer.model import power as PW
 from skidsteer.model.steady import steady_state, turn_in_place
 from skidsteer.planner import maps as M
+from skidsteer.planner.maps_model import Hill, TerrainMap
 from skidsteer.planner import paths as pp
 from skidsteer.planner import profile as pr
 from skidsteer.planner.paths import PathGrid
@@ -114,8 +115,8 @@ def test_curvature_ramps_between_grid_nodes(objective):
     assert independent(path, old.s, old.v, {"vinyl": VINYL})["P"] > TOL * VEH.P_max
 
 
-def hill_map() -> M.TerrainMap:
-    return M.TerrainMap("flank", (0.0, 0.0, 20.0, 10.0), (VINYL,), hills=(M.Hill(10.0, 5.0, 0.5, 2.0),))
+def hill_map() -> TerrainMap:
+    return TerrainMap("flank", (0.0, 0.0, 20.0, 10.0), (VINYL,), hills=(Hill(10.0, 5.0, 0.5, 2.0),))
 
 
 def test_path_over_a_hills_flank_uses_the_maps_grade_at_each_node():

@@ -24,7 +24,7 @@ from skidsteer.model.reporting import jsonable
 from skidsteer.model.steady import steady_state, turn_in_place
 from skidsteer.planner import maps as M
 from skidsteer.planner import profile as pr
-from skidsteer.planner.maps import Hill
+from skidsteer.planner.maps_model import Hill
 from skidsteer.planner.plan import solve
 from skidsteer.planner.route import Route, segment_end
 
