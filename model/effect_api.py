@@ -2,7 +2,8 @@
 
 An *effect* is a named, physically meaningful addition to the chapter's model (a CG offset,
 a speed-dependent loss, a drive's current limit, ...). ``skidsteer.model.effects`` holds the
-library of effects; ``skidsteer.model.predict.one_step`` (measured logs: ``compare``,
+library of effects (one module per physical kind, ``effects_*``) and their registry; an effect's
+parameters are made with :func:`param`; ``skidsteer.model.predict.one_step`` (measured logs: ``compare``,
 ``fit``, ``diagnose``) and the closed-loop simulation consume them through the hooks below.
 
 An effect subclasses :class:`EffectBase` and sets
@@ -61,11 +62,14 @@ but has ``name``, ``params``, ``explain`` and callables named like hooks is acce
 from __future__ import annotations
 
 import difflib
+import math
 from dataclasses import dataclass, replace
 from typing import Any, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
+from .backend import backend_of, is_symbolic
+from .dynamics import rolling_resistance
 from .errors import InputError, SkidsteerError
 from .params import Parameter, Terrain, Vehicle
 
@@ -397,4 +401,62 @@ def checked_output(effect: Any, hook: str, out: Any) -> Any:
     return out
 
 
-__all__ = ["STEADY", "StepContext", "Effect", "EffectBase", "HOOKS", "has_hook", "with_hook", "effect_params", "checked_output"]
+#: smoothing speed [rad/s] of sign(omega) in effects that act against the rotation
+SIGN_SPEED = 0.05
+
+
+def param(value: float, unit: str, min: float = -math.inf, max: float = math.inf, description: str = "", vary: bool = True) -> Parameter:
+    """A parameter of an effect, for its ``params`` (the name is filled in by ``EffectBase``).
+
+    Parameters
+    ----------
+    value : float
+        Starting (default) value, in ``unit``.
+    unit : str
+        The unit (``"N m s/rad"``, ``"A"``, ``"1"`` for dimensionless).
+    min, max : float
+        Bounds of the value (a fit searches inside them; ``--effect`` values outside are
+        refused).
+    description : str
+        One line for reports.
+    vary : bool
+        Whether a fit that names the effect frees this parameter.
+
+    Returns
+    -------
+    Parameter
+        With ``source = "effect"``.
+    """
+    return Parameter("", float(value), unit, float(min), float(max), vary, "effect", None, description)
+
+
+def as_array(x: Any) -> Any:
+    """``x`` as a float array, or unchanged when it is a CasADi expression (the hooks build
+    CasADi expressions through the model's back end: ``skidsteer.model.backend``)."""
+    return x if is_symbolic(x) else np.asarray(x, float)
+
+
+def smooth_sign(x: Any) -> Any:
+    """``sign(x)`` smoothed over ``SIGN_SPEED`` (``tanh(x / SIGN_SPEED)``), numpy or CasADi."""
+    x = as_array(x)
+    return backend_of(x).tanh(x / SIGN_SPEED)
+
+
+def rolling_torque(ctx: StepContext) -> float:
+    """The chapter's rolling-resistance torque ``r c_rr m g / 2`` [N m] of one side on flat ground.
+
+    Parameters
+    ----------
+    ctx : StepContext
+        Supplies the vehicle (``r``, ``m``) and terrain (``c_rr``).
+
+    Returns
+    -------
+    float
+    """
+    v, t = ctx.vehicle, ctx.terrain
+    return v.r * float(rolling_resistance(1.0, v, t.c_rr))
+
+
+__all__ = ["STEADY", "StepContext", "Effect", "EffectBase", "HOOKS", "has_hook", "with_hook", "effect_params", "checked_output",
+           "param", "SIGN_SPEED", "as_array", "smooth_sign", "rolling_torque"]

@@ -38,7 +38,7 @@ from .params import PARAMETER_SPEC, Terrain, Vehicle
 
 
 def _is_grade(e: Any) -> bool:
-    from .effects import Grade
+    from .effects_grade import Grade
 
     return isinstance(e, Grade)
 

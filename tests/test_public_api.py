@@ -65,11 +65,10 @@ def test_top_level_names_are_the_modules_objects():
         assert getattr(skidsteer, n) is getattr(skidsteer.planner, n), n
 
 
-def test_effect_base_importable_from_users_old_location():
-    from skidsteer.model.effect_api import EffectBase
-    from skidsteer.model.effects import EffectBase as old, param
+def test_an_effects_file_imports_what_it_needs_from_the_effect_api():
+    from skidsteer.model.effect_api import EffectBase, param
 
-    assert old is EffectBase is skidsteer.EffectBase and param is skidsteer.param
+    assert EffectBase is skidsteer.EffectBase and param is skidsteer.param
 
 
 def test_unknown_name_is_an_attribute_error():

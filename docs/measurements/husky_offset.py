@@ -53,14 +53,14 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 import husky_intervals as H
-from skidsteer.model.effects import EffectBase, param
+from skidsteer.model.effect_api import EffectBase, param
 
 DATA = H.DATA
 FREE = ["mu", "K", "c_rr", "i_0l", "i_0r", "i_gen"]
 
 
 def _sgn(x: Any) -> Any:
-    from skidsteer.model.effects import SIGN_SPEED
+    from skidsteer.model.effect_api import SIGN_SPEED
 
     return np.tanh(np.asarray(x, float) / SIGN_SPEED)
 

@@ -9,7 +9,7 @@ import pytest
 from skidsteer.cli import main
 
 USER_EFFECT = '''
-from skidsteer.model.effects import EffectBase, param
+from skidsteer.model.effect_api import EffectBase, param
 
 class YawDamping(EffectBase):
     name = "yaw-damping"

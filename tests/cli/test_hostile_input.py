@@ -250,7 +250,7 @@ def test_simulate_rate_too_low_for_a_log(capsys, tmp_path, rate):
 
 EFFECT = '''
 import numpy as np
-from skidsteer.model.effects import EffectBase
+from skidsteer.model.effect_api import EffectBase
 
 
 class Hostile(EffectBase):

@@ -13,7 +13,7 @@ from skidsteer.cli import main
 EFFECTS = '''
 import numpy as np
 
-from skidsteer.model.effects import EffectBase, param
+from skidsteer.model.effect_api import EffectBase, param
 
 
 class LinDrag(EffectBase):

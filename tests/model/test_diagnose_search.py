@@ -23,7 +23,8 @@ import pytest
 from skidsteer.model import params as P
 from skidsteer.model.diagnose import diagnose
 from skidsteer.model.effect_api import EffectBase
-from skidsteer.model.effects import library, param, parse_effect_specs, rolling_torque
+from skidsteer.model.effect_api import param, rolling_torque
+from skidsteer.model.effects import library, parse_effect_specs
 from skidsteer.model.logs import read_log, write_log
 from skidsteer.model.simulate import Noise, write_simulated_log
 

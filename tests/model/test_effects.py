@@ -9,16 +9,8 @@ import pytest
 
 from skidsteer.model import dynamics as D
 from skidsteer.model.effect_api import EffectBase, StepContext
-from skidsteer.model.effects import (
-    LIBRARY_CLASSES,
-    apply_electrical,
-    candidates,
-    causal_lowpass,
-    combined_loads,
-    library,
-    load_effects_file,
-    parse_effect_specs,
-)
+from skidsteer.model.effects import apply_electrical, candidates, combined_loads, library, LIBRARY_CLASSES, load_effects_file, parse_effect_specs
+from skidsteer.model.effects_electrical import causal_lowpass
 from skidsteer.model.errors import InputError
 from skidsteer.model.params import G
 
@@ -190,7 +182,7 @@ def test_causal_lowpass_is_exact_for_ramps_and_over_gaps():
 
 USER_EFFECT = '''
 import numpy as np
-from skidsteer.model.effects import EffectBase, param
+from skidsteer.model.effect_api import EffectBase, param
 
 class BrakeDrag(EffectBase):
     name = "brake-drag"
@@ -307,10 +299,12 @@ def test_every_library_effect_documents_its_parameters_with_units(cls):
         assert f"``{k}`` [{p.unit}], in [{p.min:g}, {p.max:g}]" in doc or (f"``{k}``" in doc and f"[{p.unit}], in [{p.min:g}, {p.max:g}]" in doc), k
 
 
-def test_every_library_class_is_public():
-    import skidsteer.model.effects as E
+def test_every_library_class_is_public_in_its_kind_module():
+    import importlib
 
-    assert {c.__name__ for c in LIBRARY_CLASSES} <= set(E.__all__)
+    for c in LIBRARY_CLASSES:
+        assert c.__module__.startswith("skidsteer.model.effects_"), c
+        assert c.__name__ in importlib.import_module(c.__module__).__all__, c
 
 
 def test_readme_own_effect_block_loads_as_printed(tmp_path, pioneer):
@@ -356,7 +350,7 @@ def test_a_parameter_name_used_by_two_effects(tmp_path):
     from skidsteer.model.errors import SkidsteerError
 
     f = tmp_path / "dup.py"
-    f.write_text("from skidsteer.model.effects import EffectBase, param\n"
+    f.write_text("from skidsteer.model.effect_api import EffectBase, param\n"
                  "class Dup(EffectBase):\n    name = 'dup'\n    explain = 'x'\n"
                  "    params = {'visc_c': param(0.1, 'N m s/rad', 0.0, 1.0)}\n"
                  "    def torques(self, ctx, values):\n        return 0.0, 0.0\n")

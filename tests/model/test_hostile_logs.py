@@ -235,7 +235,7 @@ def test_params_file_of_another_vehicle_is_refused(tmp_path):
 @pytest.mark.parametrize("fraction", [1.0, 0.5])
 def test_effect_returning_nan_is_refused(turns_log, fraction):
     from skidsteer.model.compare import compare_log
-    from skidsteer.model.effects import EffectBase
+    from skidsteer.model.effect_api import EffectBase
 
     class Broken(EffectBase):
         name = "broken"

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from skidsteer.model import params as P
-from skidsteer.model.effects import EffectBase, library, param
+from skidsteer.model.effect_api import EffectBase, param
+from skidsteer.model.effects import library
 from skidsteer.model.errors import InputError
 from skidsteer.model.robot import require_casadi, steady_wheels
 from skidsteer.model.steady import steady_state_wheels

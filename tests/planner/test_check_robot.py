@@ -116,7 +116,8 @@ def test_a_turn_in_place_is_evaluated_with_the_robots_effects():
     # a no-load current i_0 per motor: i' = i + i_0 sign(omega), U' = U + R_e i_0 sign(omega),
     # P' = U' i' at every point of the turn, from the chapter's turn without the effect
     from skidsteer.model import params as P
-    from skidsteer.model.effects import SIGN_SPEED, library
+    from skidsteer.model.effect_api import SIGN_SPEED
+    from skidsteer.model.effects import library
     from skidsteer.model.power import total_power
     from skidsteer.model.robot import RobotModel
     from skidsteer.planner.plan import Segment

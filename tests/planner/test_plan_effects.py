@@ -11,7 +11,8 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 from skidsteer.model import params as P
-from skidsteer.model.effects import SIGN_SPEED, library
+from skidsteer.model.effect_api import SIGN_SPEED
+from skidsteer.model.effects import library
 from skidsteer.model.params import G
 from skidsteer.model.robot import RobotModel
 from skidsteer.planner.arcs import ArcModel, Piece
@@ -254,7 +255,7 @@ def test_profile_refuses_load_effects_and_hooks_casadi_cannot_build():
     with pytest.raises(InputError, match="load-split.*normal loads"):
         pr.ProfileProblem(path, VEH, terrains={"asphalt": TA}, effects=(library()["load-split"],), effect_values={"cg_dy": 0.05},
                           effect_terrain=TA).validated()
-    from skidsteer.model.effects import EffectBase, param
+    from skidsteer.model.effect_api import EffectBase, param
 
     class NumpyDrag(EffectBase):
         name = "numpy-drag"
