@@ -15,7 +15,8 @@ from pathlib import Path
 from typing import Any
 
 from .errors import InputError
-from .simulate import Controller, Ground, Noise, SimResult, simulate, write_simulated_log
+from .simulate import Ground, Noise, SimResult, simulate, write_simulated_log
+from .simulate_control import Controller
 from .status import SimStatus
 
 FIELDS = ("vehicle", "terrain", "ground", "controller", "name", "description")

@@ -30,51 +30,25 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from functools import lru_cache
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .power import MotorState, back_emf, mechanical_power, torque_from_current
-from .fastpath import FastModel
-from .dynamics import EVEN_LOADS, mass_matrix, patch_area
-from .effect_api import StepContext, has_hook, with_hook
-from .effects import apply_electrical, combined_loads, extra_torques
 from .errors import InputError
 from .fileio import atomic_write
-from .kinematics import arc_pose, body_velocity, commanded_wheel_speeds
-from .params import G, Terrain, Vehicle
+from .kinematics import commanded_wheel_speeds
+from .params import Terrain, Vehicle
+from .power import MotorState, back_emf, mechanical_power
 from .programs import Program
+from .robot import DriveModel
+from .simulate_control import Controller
+from .simulate_loop import RECORD, Run, integrate
+from .simulate_plant import plant
 from .status import SimStatus
 
 
 # ---------------------------------------------------------------------------------------
 # Configuration
-
-
-@dataclass(frozen=True)
-class Controller:
-    """Per-side wheel-speed loop on the drive voltage, ``U = kp e + ki integral(e) + kd de/dt``.
-
-    Attributes
-    ----------
-    kp : float
-        Proportional gain [V/(rad/s)].
-    ki : float
-        Integral gain [V/rad].
-    kd : float
-        Derivative gain [V s/rad].
-    """
-
-    kp: float = 4.0
-    ki: float = 40.0
-    kd: float = 0.0
-
-    def __post_init__(self) -> None:
-        for k in ("kp", "ki", "kd"):
-            v = getattr(self, k)
-            if not (math.isfinite(v) and v >= 0):
-                raise InputError(f"controller gain {k} = {v} must be finite and >= 0", param=k)
 
 
 @dataclass(frozen=True)
@@ -132,15 +106,6 @@ class Ground:
 
 #: the hilly ground used when the ``grade`` effect is switched on without a ground of its own
 HILLY = Ground(hill_height=0.4, hill_x=1.5, hill_y=2.0, hill_sigma=2.0, ramp_x=0.04, ramp_y=0.02)
-
-
-# ---------------------------------------------------------------------------------------
-# Friction table: the fast path's per-patch tables (exact in the load split)
-
-
-@lru_cache(maxsize=16)
-def _fast_model(vehicle: Vehicle, terrain: Terrain) -> FastModel:
-    return FastModel.build(vehicle, terrain, check_points=0)
 
 
 # ---------------------------------------------------------------------------------------
@@ -310,76 +275,22 @@ class SimResult:
 MAX_STEPS = 1e7  # largest run (~1 GB of step arrays; 2.8 h of simulated time at 1 kHz)
 
 
-@dataclass(frozen=True)
-class _Plant:
-    """The plant's constants as plain floats for the step loop (it runs 1000 times per
-    simulated second): the mass matrix (eq 26), the motor model's linear coefficients
-    (eqs 27, 36, 37, taken from ``power`` once), the drive's limits and the resistance scales."""
-
-    m11: float
-    m12: float
-    m22: float
-    r: float
-    B: float
-    alpha: float
-    Kc: float  # wheel torque per ampere [N m / A]
-    Ke: float  # back-EMF per rad/s of wheel speed [V s]
-    Re: float
-    Umax: float
-    Pmax: float
-    eta: float
-    p_unit: float  # pressure [Pa] per unit load fraction of a patch
-    roll_unit: float  # rolling torque [N m] per unit side load fraction
-    patch_friction: Callable[[float, float], Any]
-
-
-def _plant(vehicle: Vehicle, terrain: Terrain) -> _Plant:
-    M = mass_matrix(vehicle, terrain.alpha)
-    weight = vehicle.m * G
-    return _Plant(
-        m11=float(M[0, 0]), m12=float(M[0, 1]), m22=float(M[1, 1]), r=vehicle.r, B=vehicle.B, alpha=terrain.alpha,
-        Kc=float(torque_from_current(1.0, vehicle)), Ke=float(back_emf(1.0, vehicle)), Re=vehicle.R_e,
-        Umax=vehicle.U_max, Pmax=vehicle.P_max, eta=vehicle.eta,
-        p_unit=weight / patch_area(vehicle), roll_unit=vehicle.r * terrain.c_rr * weight,
-        patch_friction=_fast_model(vehicle, terrain).patch_scalar,
-    )
-
-
-@dataclass(frozen=True)
-class _Run:
-    """A validated run: the inputs of ``simulate`` resolved to what the step loop needs."""
-
-    vehicle: Vehicle
-    terrain: Terrain
-    program: Program
-    effects: tuple
-    vals: dict[str, float]
-    controller: Controller
-    dt: float
-    n_sub: int  # steps per log row
-    n_steps: int
-    wl_cmd: list[float]  # commanded wheel speeds at every step [rad/s]
-    wr_cmd: list[float]
-    pitch_steps: list[float] | None  # pitch at every step [rad] (None: from the ground)
-    ground: Ground
-    plant: _Plant
-
-
-def _setup(vehicle, terrain, program, effects, values, controller, dt, rate_hz, ground, duration, pitch_series) -> _Run:
-    """Validate ``simulate``'s arguments and resolve them (see ``simulate``)."""
+def _setup(model: DriveModel, program: Program, controller: Controller, dt: float, rate_hz: float, ground: Ground | None,
+           duration: float | None, pitch_series: tuple[Any, Any] | None) -> Run:
+    """Validate ``simulate``'s arguments and resolve them (see ``simulate``); ``model.values``
+    are the given effect values, completed here with each parameter's default."""
     if not (dt > 0 and math.isfinite(dt)):
         raise InputError(f"step dt = {dt} must be positive", param="dt")
     n_sub = int(round(1.0 / (rate_hz * dt)))
     if n_sub < 1 or abs(n_sub * dt * rate_hz - 1.0) > 1e-9:
         raise InputError(f"log rate {rate_hz} Hz is not a whole number of {dt} s steps", param="rate_hz")
-    effects = tuple(effects)
     vals: dict[str, float] = {}
-    for e in effects:
+    for e in model.effects:
         for k, p in e.params.items():
             vals[k] = float(p.value)
-    vals.update(values or {})
+    vals.update(model.values or {})
     if ground is None:
-        ground = HILLY if any(e.name == "grade" for e in effects) else Ground()
+        ground = HILLY if any(e.name == "grade" for e in model.effects) else Ground()
     T = program.duration if duration is None else float(duration)
     if not (T > 0 and math.isfinite(T)):
         raise InputError(f"duration {T} s must be positive and finite", param="duration")
@@ -391,6 +302,7 @@ def _setup(vehicle, terrain, program, effects, values, controller, dt, rate_hz, 
     n_steps = int(round(T / dt))
     t_steps = np.arange(n_steps + 1) * dt
     v_cmd, r_cmd = program.commands(t_steps)
+    vehicle = model.vehicle
     wl_cmd, wr_cmd = commanded_wheel_speeds(v_cmd, r_cmd, vehicle.r, vehicle.B)
     pitch_steps = None
     if pitch_series is not None:
@@ -399,307 +311,19 @@ def _setup(vehicle, terrain, program, effects, values, controller, dt, rate_hz, 
         if not ok.any():
             raise InputError("pitch_series has no finite samples", param="pitch_series")
         pitch_steps = np.interp(t_steps, tp[ok], pp[ok]).tolist()
-    return _Run(vehicle, terrain, program, effects, vals, controller, dt, n_sub, n_steps,
-                wl_cmd.tolist(), wr_cmd.tolist(), pitch_steps, ground, _plant(vehicle, terrain))
+    return Run(model.replace(values=vals), program, controller, dt, n_sub, n_steps,
+               wl_cmd.tolist(), wr_cmd.tolist(), pitch_steps, ground, plant(vehicle, model.terrain))
 
 
-# ---------------------------------------------------------------------------------------
-# The step: controller and drive, dynamics, pose
-
-
-def _control_side(cmd: float, w: float, integral: float, e_prev: float, first: bool, aff: tuple[float, float, float, float],
-                  gains: Controller, p: _Plant, dt: float) -> tuple[float, bool, bool, float, float]:
-    """One side's sampled speed loop and drive over a step.
-
-    ``U = kp e + ki integral(e) + kd de/dt`` from the state at the step's start (error
-    ``e = cmd - w`` [rad/s]), delivered as the motor torque whose reported voltage is ``U``
-    within the drive's limits ``|U| <= U_max`` and ``U i <= P_max``; ``aff = (a_u, b_u, a_i,
-    b_i)`` gives the reported voltage ``a_u + b_u tau`` and current ``a_i + b_i tau`` as
-    functions of the torque. Anti-windup by conditional integration: the integral stops
-    while the output is clipped and the error would push it further. (The drive is inline:
-    this runs twice per step, 1000 times per simulated second.)
-
-    Returns
-    -------
-    tuple
-        ``(tau [N m], voltage-limited, power-limited, integral [rad], error [rad/s])``.
-    """
-    e = cmd - w
-    U = gains.kp * e + gains.ki * integral + (gains.kd * (e - e_prev) / dt if not first else 0.0)
-    a_u, b_u, a_i, b_i = aff
-    tau = (U - a_u) / b_u
-    sat_v = sat_p = False
-    Umax, Pmax = p.Umax, p.Pmax
-    if math.isfinite(Umax):
-        t_hi, t_lo = (Umax - a_u) / b_u, (-Umax - a_u) / b_u
-        if tau > t_hi:
-            tau, sat_v = t_hi, True
-        elif tau < t_lo:
-            tau, sat_v = t_lo, True
-    if math.isfinite(Pmax):
-        # P(tau) = (a_u + b_u tau)(a_i + b_i tau) <= Pmax: a convex quadratic in tau
-        A = b_u * b_i
-        Bq = a_u * b_i + a_i * b_u
-        Cq = a_u * a_i - Pmax
-        if (a_u + b_u * tau) * (a_i + b_i * tau) > Pmax and A > 0:
-            disc = math.sqrt(max(Bq * Bq - 4 * A * Cq, 0.0))
-            lo, hi = (-Bq - disc) / (2 * A), (-Bq + disc) / (2 * A)
-            tau = min(max(tau, lo), hi)
-            sat_p, sat_v = True, False
-    if not ((sat_v or sat_p) and e * (U - (a_u + b_u * tau)) > 0):
-        integral += e * dt
-    return tau, sat_v, sat_p, integral, e
-
-
-class _ElectricalMap:
-    """The drive's view of the motors under the effects' ``electrical`` hooks.
-
-    The hooks evaluated at two torques per side give their affine map torque -> reported
-    (U, i), ``(a_u, b_u, a_i, b_i)`` per side. The step loop refreshes it every
-    ``REFRESH`` steps, when a speed moved by more than ``MOVE`` [rad/s] or when a torque
-    changed sign (the hooks' kinks), and moves its back-EMF part with the speed in between.
-    """
-
-    REFRESH = 10
-    MOVE = 0.02
-
-    def __init__(self, elec: Sequence[Any], run: _Run, extra: dict[str, Any]) -> None:
-        self.elec, self.vals, self.p = elec, run.vals, run.plant
-        self.buf = np.zeros((6, 2))
-        self.tq = np.zeros((2, 2))
-        b = self.buf
-        self.ctx = StepContext(t=b[0], omega_l=b[1], omega_r=b[2], domega_l=b[3], domega_r=b[4], pitch=b[5],
-                               vehicle=run.vehicle, terrain=run.terrain, extra=extra)
-
-    def maps(self, t: float, wl: float, wr: float, dwl: float, dwr: float, pitch: float, El: float, Er: float,
-             tau_l: float, tau_r: float) -> tuple[tuple[float, float, float, float], tuple[float, float, float, float]]:
-        """Both sides' maps at time ``t`` [s], from the state at the step's start (speeds
-        [rad/s], accelerations [rad/s^2], pitch [rad]), the back-EMFs ``El``, ``Er`` [V],
-        linearised about the previous step's torques ``tau_*`` [N m]."""
-        self.buf[:, 0] = self.buf[:, 1] = (t, wl, wr, dwl, dwr, pitch)
-        tq = self.tq
-        tq[0, 0], tq[1, 0] = tau_l, tau_r
-        tq[0, 1], tq[1, 1] = tau_l + 1.0, tau_r + 1.0
-        im = tq / self.p.Kc
-        Re = self.p.Re
-        il_o, ir_o, ul_o, ur_o = apply_electrical(self.elec, self.ctx, self.vals, im[0], im[1], El + Re * im[0], Er + Re * im[1])
-        ul0, ul1 = _pair(ul_o)
-        ur0, ur1 = _pair(ur_o)
-        il0, il1 = _pair(il_o)
-        ir0, ir1 = _pair(ir_o)
-        return ((ul0 - tau_l * (ul1 - ul0), ul1 - ul0, il0 - tau_l * (il1 - il0), il1 - il0),
-                (ur0 - tau_r * (ur1 - ur0), ur1 - ur0, ir0 - tau_r * (ir1 - ir0), ir1 - ir0))
-
-
-def _pair(a: Any) -> tuple[float, float]:
-    if isinstance(a, np.ndarray) and a.shape == (2,):
-        return float(a[0]), float(a[1])
-    a = np.broadcast_to(np.asarray(a, float), (2,))
-    return float(a[0]), float(a[1])
-
-
-def _dynamics(wl: float, wr: float, tau_l: float, tau_r: float, dtl: float, dtr: float, loads: tuple[float, float, float, float],
-              p: _Plant, dt: float) -> tuple[float, float, float, float, float, float, float, float]:
-    """One step of the mechanics (eq 26): ``M domega = tau - tau_Res - dtau_effects``.
-
-    The sliding friction comes from the per-patch tables at the direction of the
-    wheel-speed vector (none when both wheels are at rest) under the patch loads ``loads``
-    (front-left, rear-left, front-right, rear-right fractions); ``dtl``, ``dtr`` are the
-    effects' extra torques [N m]. The speeds advance by a linearly implicit Euler step in
-    the friction (its stiffness grows as 1/|omega| near rest), then the stick-slip rule: a
-    wheel whose speed would change sign within the step stops at zero (static friction
-    decides at the next step whether it breaks away, ``_accelerations``).
-
-    Returns
-    -------
-    tuple of float
-        ``(dwl, dwr, wl_next, wr_next, Fl, Fr, roll_l, roll_r)``: accelerations at the step's
-        start [rad/s^2], speeds at its end [rad/s], sliding friction and rolling (or static)
-        torques that act [N m].
-    """
-    lfl, lrl, lfr, lrr = loads
-    both = wl != 0.0 and wr != 0.0
-    Fl = Fr = 0.0
-    J11 = J12 = J21 = J22 = 0.0
-    if wl != 0.0 or wr != 0.0:
-        (ffl, frl, ffr, frr), (sfl, srl, sfr, srr) = p.patch_friction(wl, wr)
-        pu = p.p_unit
-        Fl = pu * (lfl * ffl + lrl * frl)
-        Fr = pu * (lfr * ffr + lrr * frr)
-        if both:
-            # d/d(omega) of the friction through theta = atan2(wr, wl), for the implicit step
-            sFl = pu * (lfl * sfl + lrl * srl)
-            sFr = pu * (lfr * sfr + lrr * srr)
-            q = wl * wl + wr * wr
-            J11, J12 = -sFl * wr / q, sFl * wl / q
-            J21, J22 = -sFr * wr / q, sFr * wl / q
-    ru = p.roll_unit
-    Rl_mag = ru * (lfl + lrl)
-    Rr_mag = ru * (lfr + lrr)
-    m11, m12, m22 = p.m11, p.m12, p.m22
-    # net torques without rolling resistance
-    dwl, dwr, rl_t, rr_t = _accelerations(wl, wr, tau_l - Fl - dtl, tau_r - Fr - dtr, Rl_mag, Rr_mag, m11, m12, m22)
-    if both:
-        a11, a12, a21, a22 = m11 + dt * J11, m12 + dt * J12, m12 + dt * J21, m22 + dt * J22
-        bl = dt * (m11 * dwl + m12 * dwr)  # = dt * net torque
-        br = dt * (m12 * dwl + m22 * dwr)
-        det = a11 * a22 - a12 * a21
-        wl_new = wl + (a22 * bl - a12 * br) / det
-        wr_new = wr + (-a21 * bl + a11 * br) / det
-    else:
-        wl_new, wr_new = wl + dt * dwl, wr + dt * dwr
-    if wl != 0.0 and wl_new * wl < 0.0:
-        wl_new = 0.0
-    if wr != 0.0 and wr_new * wr < 0.0:
-        wr_new = 0.0
-    return dwl, dwr, wl_new, wr_new, Fl, Fr, rl_t, rr_t
-
-
-def _accelerations(wl: float, wr: float, nl: float, nr: float, Rl: float, Rr: float, m11: float, m12: float, m22: float):
-    """Wheel accelerations under net torques ``nl``, ``nr`` (without rolling resistance) and
-    rolling resistance of breakaway magnitude ``Rl``, ``Rr``; a wheel at rest sticks while
-    the holding torque is within its breakaway torque (Karnopp). Returns (dwl, dwr, roll_l,
-    roll_r) with the rolling (or static) torque that acts."""
-    det = m11 * m22 - m12 * m12
-    stuck_l, stuck_r = wl == 0.0, wr == 0.0
-    # rolling resistance of a moving wheel opposes its rotation
-    rl = math.copysign(Rl, wl) if not stuck_l else 0.0
-    rr = math.copysign(Rr, wr) if not stuck_r else 0.0
-    for _ in range(3):
-        if stuck_l and stuck_r:
-            # holding torques = the net drive torques
-            if abs(nl) <= Rl and abs(nr) <= Rr:
-                return 0.0, 0.0, nl, nr
-            if abs(nl) > Rl:
-                stuck_l, rl = False, math.copysign(Rl, nl)
-            if abs(nr) > Rr:
-                stuck_r, rr = False, math.copysign(Rr, nr)
-            continue
-        if stuck_l:
-            dwr = (nr - rr) / m22
-            hold = nl - m12 * dwr  # static torque the ground must supply to keep omega_l = 0
-            if abs(hold) <= Rl:
-                return 0.0, dwr, hold, rr
-            stuck_l, rl = False, math.copysign(Rl, hold)
-            continue
-        if stuck_r:
-            dwl = (nl - rl) / m11
-            hold = nr - m12 * dwl
-            if abs(hold) <= Rr:
-                return dwl, 0.0, rl, hold
-            stuck_r, rr = False, math.copysign(Rr, hold)
-            continue
-        break
-    bl, br = nl - rl, nr - rr
-    return (m22 * bl - m12 * br) / det, (-m12 * bl + m11 * br) / det, rl, rr
-
-
-# ---------------------------------------------------------------------------------------
-# Recording and the loop
-
-#: one log row of the step loop, in the order it is written
-_RECORD = np.dtype([(n, float) for n in (
-    "t", "cmd_omega_l", "cmd_omega_r", "omega_l", "omega_r", "domega_l", "domega_r", "tau_l", "tau_r",
-    "i_l", "i_r", "u_l", "u_r", "x", "y", "heading", "pitch")] + [(n, bool) for n in (
-    "sat_l", "sat_r", "sat_power_l", "sat_power_r", "sat_voltage_l", "sat_voltage_r")])
-
-
-def _integrate(run: _Run) -> tuple[np.ndarray, dict[str, float], list[str]]:
-    """Step the closed loop over the run; returns the log rows (``_RECORD``), the energy
-    bookkeeping [J] and the messages (divergence)."""
-    p, dt, n_sub, n_steps, gains = run.plant, run.dt, run.n_sub, run.n_steps, run.controller
-    effects, vals, vehicle, terrain = run.effects, run.vals, run.vehicle, run.terrain
-    r, B, alpha, Ke, Re = p.r, p.B, p.alpha, p.Ke, p.Re
-    b_u, b_i = Re / p.Kc, 1.0 / p.Kc  # the motor's own map tau -> (U, i) without electrical hooks
-    has_torques = any(has_hook(e, "torques") for e in effects)
-    has_loads = any(has_hook(e, "loads") for e in effects)
-    stateful = with_hook(effects, "advance")
-    memory: dict[str, float] = {}
-    extra = {"memory": memory}
-    elec = with_hook(effects, "electrical")
-    emap = _ElectricalMap(elec, run, extra) if elec else None
-    last_eval, w_eval, off_l, off_r = -(10**9), (0.0, 0.0, 0.0, 0.0), 0.0, 0.0
-    loads = tuple(float(a) for a in (EVEN_LOADS.front_left, EVEN_LOADS.rear_left, EVEN_LOADS.front_right, EVEN_LOADS.rear_right))
-    wl = wr = dwl = dwr = x = y = h = 0.0  # state
-    Il = Ir = el_prev = er_prev = tau_l = tau_r = 0.0
-    E_elec = E_mech = E_cu = W_motor = W_res = 0.0
-    rec = np.zeros(n_steps // n_sub + 1, _RECORD)
-    messages: list[str] = []
-    pitch_steps, ground, ctx = run.pitch_steps, run.ground, None
-    flat = pitch_steps is None and ground.flat
-    wl_cmd, wr_cmd = run.wl_cmd, run.wr_cmd
-    dtl = dtr = 0.0
-    for k in range(n_steps + 1):
-        t = k * dt
-        if pitch_steps is not None:
-            pitch = pitch_steps[k]
-        else:
-            pitch = 0.0 if flat else ground.pitch(x, y, h)  # flat: what Ground.pitch returns, without the call
-        cl, cr = wl_cmd[k], wr_cmd[k]
-        if effects:  # the effects see the state at the step's start
-            ctx = StepContext(t=t, omega_l=wl, omega_r=wr, domega_l=dwl, domega_r=dwr, pitch=pitch, vehicle=vehicle, terrain=terrain, extra=extra)
-        # --- controller and drive: the map torque -> reported (U, i) per side, then the loops
-        El, Er = Ke * wl, Ke * wr
-        if emap is not None:
-            if (k - last_eval >= emap.REFRESH or abs(wl - w_eval[0]) > emap.MOVE or abs(wr - w_eval[1]) > emap.MOVE
-                    or tau_l * w_eval[2] <= 0.0 or tau_r * w_eval[3] <= 0.0):
-                last_eval, w_eval = k, (wl, wr, tau_l, tau_r)
-                affl, affr = emap.maps(t, wl, wr, dwl, dwr, pitch, El, Er, tau_l, tau_r)
-                off_l, off_r = affl[0] - El, affr[0] - Er
-            else:  # the back-EMF part follows the speed between refreshes
-                affl = (El + off_l, affl[1], affl[2], affl[3])
-                affr = (Er + off_r, affr[1], affr[2], affr[3])
-        else:
-            affl, affr = (El, b_u, 0.0, b_i), (Er, b_u, 0.0, b_i)
-        tau_l, sat_v_l, sat_p_l, Il, el_prev = _control_side(cl, wl, Il, el_prev, k == 0, affl, gains, p, dt)
-        tau_r, sat_v_r, sat_p_r, Ir, er_prev = _control_side(cr, wr, Ir, er_prev, k == 0, affr, gains, p, dt)
-        i_l, u_l = affl[2] + affl[3] * tau_l, affl[0] + affl[1] * tau_l
-        i_r, u_r = affr[2] + affr[3] * tau_r, affr[0] + affr[1] * tau_r
-        # --- resistance and dynamics
-        if has_loads:
-            ld = combined_loads(effects, ctx, vals)
-            loads = (float(ld.front_left), float(ld.rear_left), float(ld.front_right), float(ld.rear_right))
-        if has_torques:
-            a, b = extra_torques(effects, ctx, vals)
-            dtl, dtr = float(a), float(b)
-        dwl, dwr, wl_new, wr_new, Fl, Fr, rl_t, rr_t = _dynamics(wl, wr, tau_l, tau_r, dtl, dtr, loads, p, dt)
-        # --- record (at the log rate) the state at the step's start, in _RECORD's order
-        if k % n_sub == 0:
-            rec[k // n_sub] = (t, cl, cr, wl, wr, dwl, dwr, tau_l, tau_r, i_l, i_r, u_l, u_r, x, y, h, pitch,
-                               sat_v_l or sat_p_l, sat_v_r or sat_p_r, sat_p_l, sat_p_r, sat_v_l, sat_v_r)
-        if k == n_steps:
-            break
-        # --- energy over the step (rectangle rule at its start; work: trapezoid in speed)
-        E_elec += (u_l * i_l + u_r * i_r) * dt
-        E_mech += (tau_l * wl + tau_r * wr) / p.eta * dt
-        E_cu += Re * (i_l * i_l + i_r * i_r) * dt
-        wml, wmr = 0.5 * (wl + wl_new), 0.5 * (wr + wr_new)
-        W_motor += (tau_l * wml + tau_r * wmr) * dt
-        W_res += ((Fl + dtl + rl_t) * wml + (Fr + dtr + rr_t) * wmr) * dt
-        wl, wr = wl_new, wr_new
-        # --- pose: exact arc of eq (3) over the step with the mean speeds
-        v, yaw = body_velocity(wml, wmr, r, B, alpha)
-        x, y, h = arc_pose(x, y, h, v * dt, yaw * dt)
-        for e in stateful:
-            e.advance(memory, dt, vals, vehicle, i_l, i_r)
-        if not (math.isfinite(wl) and math.isfinite(wr)):
-            messages.append(f"the state diverged at t = {t:.3f} s")
-            rec = rec[: k // n_sub + 1]
-            break
-    KE = 0.5 * (p.m11 * wl * wl + 2 * p.m12 * wl * wr + p.m22 * wr * wr)
-    energy = {"electrical": E_elec, "mechanical": E_mech, "copper": E_cu, "motor_work": W_motor, "resistance_work": W_res, "kinetic_final": KE}
-    return rec, energy, messages
-
-
-def _result(run: _Run, rec: np.ndarray, energy: dict[str, float], messages: list[str]) -> SimResult:
+def _result(run: Run, rec: np.ndarray, energy: dict[str, float], messages: list[str]) -> SimResult:
     """The ``SimResult`` of a run from its log rows."""
-    col = {n: np.ascontiguousarray(rec[n]) for n in _RECORD.names}
+    col = {n: np.ascontiguousarray(rec[n]) for n in RECORD.names}
     cmd_v, cmd_radius = run.program.commands(col["t"])
     return SimResult(
         status=SimStatus.DIVERGED if messages else SimStatus.OK,
         cmd_v=cmd_v, cmd_radius=cmd_radius, P_l=col["u_l"] * col["i_l"], P_r=col["u_r"] * col["i_r"], **col,
-        energy=energy, vehicle=run.vehicle, terrain=run.terrain, program=run.program, effects=run.effects,
-        values=run.vals, dt=run.dt, messages=tuple(messages),
+        energy=energy, vehicle=run.model.vehicle, terrain=run.model.terrain, program=run.program, effects=run.model.effects,
+        values=run.model.values, dt=run.dt, messages=tuple(messages),
     )
 
 
@@ -757,8 +381,8 @@ def simulate(
     InputError
         For a step, rate, duration or pitch series that cannot be run.
     """
-    run = _setup(vehicle, terrain, program, effects, values, controller, dt, rate_hz, ground, duration, pitch_series)
-    rec, energy, messages = _integrate(run)
+    run = _setup(DriveModel(vehicle, terrain, tuple(effects), dict(values or {})), program, controller, dt, rate_hz, ground, duration, pitch_series)
+    rec, energy, messages = integrate(run)
     return _result(run, rec, energy, messages)
 
 
@@ -937,4 +561,4 @@ def _fmt(v: float) -> str:
     return f"{v:.7g}"
 
 
-__all__ = ["Controller", "Ground", "HILLY", "SimResult", "simulate", "Noise", "log_columns", "write_simulated_log", "LOG_COLUMNS"]
+__all__ = ["Ground", "HILLY", "SimResult", "simulate", "Noise", "log_columns", "write_simulated_log", "LOG_COLUMNS"]

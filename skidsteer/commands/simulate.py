@@ -12,7 +12,8 @@ from skidsteer.model.effects import candidates, parse_effect_specs
 from skidsteer.model.errors import InputError
 from skidsteer.model.programs import available_programs, program
 from skidsteer.model.scenario import read_scenario, simulate_log
-from skidsteer.model.simulate import HILLY, Controller, Ground, Noise, SimResult
+from skidsteer.model.simulate import HILLY, Ground, Noise, SimResult
+from skidsteer.model.simulate_control import Controller
 from skidsteer.model.status import SimStatus
 
 from skidsteer.simulate_figures import plot_run

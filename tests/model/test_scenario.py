@@ -41,7 +41,8 @@ def test_the_simulated_log_reports_what_the_file_does_not_say(pioneer, tmp_path)
     from skidsteer.model.effects import library, parse_effect_specs
     from skidsteer.model.logs import read_log
     from skidsteer.model.programs import program
-    from skidsteer.model.simulate import Controller, Noise
+    from skidsteer.model.simulate import Noise
+    from skidsteer.model.simulate_control import Controller
 
     v, t = pioneer
     effs, vals = parse_effect_specs(["viscous=0.3"], library())
