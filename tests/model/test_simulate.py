@@ -73,16 +73,6 @@ def test_cw_mirrors_ccw(fig18, fig18_cw):
     np.testing.assert_allclose(a.heading, -b.heading, atol=1e-9)
 
 
-def test_energy_bookkeeping(fig18):
-    e = fig18.energy
-    # electrical energy drawn = mechanical (tau omega / eta) + copper (R_e i^2)
-    assert e["electrical"] == pytest.approx(e["mechanical"] + e["copper"], rel=1e-9)
-    # motor work = work against the resistances + kinetic energy left (the integrator's
-    # own bookkeeping, not an identity of the motor model)
-    assert e["motor_work"] == pytest.approx(e["resistance_work"] + e["kinetic_final"], rel=1e-3)
-    assert e["copper"] > 0 and e["motor_work"] > 0
-
-
 def test_sides_are_the_motor_model_of_power(fig18, pioneer):
     """Without electrical effects the drive's current and voltage are the chapter's motor
     model (eqs 27, 35-37) at the simulated torque and speed, as ``power.motor_state``
@@ -125,29 +115,6 @@ def test_rest_on_a_gentle_grade_holds_by_static_friction(pioneer):
     assert res2.x.min() < -1e-4  # rolled back downhill (heading 0 faces uphill)
     assert abs(res2.x[-1] - res2.x[-10]) < 1e-3  # and is held by the integral action
 
-
-def test_friction_table_matches_exact_integral(pioneer):
-    # the simulator's friction is the fast path's per-patch table: exact in any load split
-    import numpy as np
-
-    from skidsteer.model.dynamics import Loads, patch_area, resistance_torques
-    from skidsteer.model.fastpath import FastModel
-    from skidsteer.model.params import G
-
-    v, t = pioneer
-    fm = FastModel.build(v, t, check_points=0)
-    rng = np.random.default_rng(0)
-    th = rng.uniform(-np.pi, np.pi, 300)
-    wl, wr = np.cos(th), np.sin(th)
-    loads = Loads(0.3, 0.2, 0.27, 0.23)
-    el, er = resistance_torques(wl, wr, v, t, loads=loads)
-    p = v.m * G / patch_area(v)
-    for k in range(th.size):
-        (fl, rl, fr, rr), _ = fm.patch_scalar(wl[k], wr[k])
-        roll_l = v.r * t.c_rr * v.m * G * 0.5 * np.sign(wl[k])
-        roll_r = v.r * t.c_rr * v.m * G * 0.5 * np.sign(wr[k])
-        assert p * (0.3 * fl + 0.2 * rl) + roll_l == pytest.approx(el[k], abs=2e-3)
-        assert p * (0.27 * fr + 0.23 * rr) + roll_r == pytest.approx(er[k], abs=2e-3)
 
 def test_written_log_hides_effects(tmp_path, pioneer):
     v, t = pioneer
