@@ -185,7 +185,7 @@ def load_mapping(name_or_path: str | Path) -> TopicMapping:
     if "@" in text and not Path(text).exists():
         text, ns = text.rsplit("@", 1)
     path = P.resolve("mappings", text)
-    return mapping_from_dict(with_namespace(P._read_toml(path), ns, path), path)
+    return mapping_from_dict(with_namespace(P.read_toml(path), ns, path), path)
 
 
 def with_namespace(data: Mapping[str, Any], namespace: str | None, where: str | Path) -> dict[str, Any]:

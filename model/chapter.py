@@ -20,7 +20,8 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .fitting import FitResult, fit
-from .params import DEFAULT_FREE, Parameter, Terrain, Vehicle, with_values
+from .parameter import Parameter
+from .params import DEFAULT_FREE, Terrain, Vehicle, with_values
 from .steady import steady_state
 
 # (value, tolerance) of each published characteristic

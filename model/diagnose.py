@@ -61,7 +61,8 @@ from .kinematics import commanded_radius
 from .logs import MeasurementLog
 from .signals import noise_level
 from .status import Verdict
-from .params import PARAMETER_SPEC, Parameter, Terrain, Vehicle
+from .parameter import Parameter
+from .params import PARAMETER_SPEC, Terrain, Vehicle
 
 CURRENT_CHANNELS = ("i_l", "i_r")
 VOLTAGE_CHANNELS = ("u_l", "u_r")

@@ -71,7 +71,8 @@ import numpy as np
 from .backend import backend_of, is_symbolic
 from .dynamics import rolling_resistance
 from .errors import InputError, SkidsteerError
-from .params import Parameter, Terrain, Vehicle
+from .parameter import Parameter
+from .params import Terrain, Vehicle
 
 
 #: key of ``StepContext.extra`` set at steady operating points (planning, profiles)

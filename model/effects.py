@@ -68,7 +68,7 @@ from .effects_ground import RollingSpeed, SideAsymmetry, Viscous
 from .effects_loads import LoadSplit, LoadTransfer
 from .effects_reporting import MotoringOnlyCurrent
 from .errors import InputError, SkidsteerError
-from .params import Parameter
+from .parameter import Parameter
 
 
 

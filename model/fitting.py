@@ -36,7 +36,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 from scipy.optimize import least_squares
 
-from .params import Parameter
+from .parameter import Parameter
 from .status import FitStatus, IdentStatus
 
 # a pair of free parameters correlated beyond this, or a standard error beyond the value,

@@ -21,6 +21,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from .parameter import Parameter
 from . import params as P
 from .predict import Prepared, V_STILL, one_step, prepare
 from .compare import LogComparison, compare_log
@@ -142,7 +143,7 @@ class LogFitResult:
 
 def fit_parameters(
     vehicle: P.Vehicle, terrain: P.Terrain, free: Sequence[str], effects: Sequence[Any] = (), values: Mapping[str, float] | None = None
-) -> dict[str, P.Parameter]:
+) -> dict[str, Parameter]:
     """All parameters (chapter and effects) as ``Parameter`` with ``vary`` set for ``free``.
 
     Parameters
@@ -180,7 +181,7 @@ def fit_parameters(
     for k in ("U_max", "i_max", "v_max", "P_max"):
         if k in want:
             raise InputError(f"free: {k} is a limit, not a model parameter; the logs do not identify it", param="free")
-    out: dict[str, P.Parameter] = {}
+    out: dict[str, Parameter] = {}
     vals = dict(values or {})
     for k, p in {**ps, **{n: replace(q, name=n) for n, q in eff.items()}}.items():
         v = float(vals.get(k, p.value))
@@ -352,7 +353,7 @@ def _name(L: Any) -> str:
     return str(getattr(L, "name", None) or getattr(L, "path", "?"))
 
 
-def _record_and_held_out(res: FitResult, params: Mapping[str, P.Parameter], preps: Sequence[Prepared], held_out: Sequence[MeasurementLog],
+def _record_and_held_out(res: FitResult, params: Mapping[str, Parameter], preps: Sequence[Prepared], held_out: Sequence[MeasurementLog],
                          vehicle: P.Vehicle, terrain: P.Terrain, veh: P.Vehicle, ter: P.Terrain, effects: Sequence[Any],
                          eff_vals: Mapping[str, float], free_names: tuple[str, ...], n_used: int, max_nfev: int,
                          filt: DerivativeFilter, v_still: float, stage: _Stages, scored: Any) -> tuple[Any, Any, tuple[LogComparison, ...]]:
@@ -381,7 +382,7 @@ def _record_and_held_out(res: FitResult, params: Mapping[str, P.Parameter], prep
 
 
 def _cross_validated_charge_errors(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P.Terrain, effects: Sequence[Any],
-                                   params: Mapping[str, P.Parameter], n_used: int, max_nfev: int, refitted: Any = None) -> list[float] | None:
+                                   params: Mapping[str, Parameter], n_used: int, max_nfev: int, refitted: Any = None) -> list[float] | None:
     """Relative charge error (Q_hat - Q)/Q_hat of each training log predicted by a fit on the
     other training logs (started at the full fit), when there are 3 or more: in-sample
     errors understate a run's discrepancy, most for the runs that dominate the fit."""

@@ -8,8 +8,8 @@ Field names are the chapter's symbols, the same in TOML files, ``--json`` output
 
 Vehicle and terrain files are read here (:func:`read_toml`, the one TOML reader of the
 project's files); the parameter file a fit writes is read and written by
-``skidsteer.model.params_file`` (its readers stay importable from here under their old
-names).
+``skidsteer.model.params_file``; a parameter as a first-class object (value, unit, bounds,
+free or fixed) is ``skidsteer.model.parameter.Parameter``.
 """
 
 from __future__ import annotations
@@ -22,68 +22,9 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from .errors import InputError
+from .parameter import Parameter
 
 G = 9.80665  # standard gravity [m/s^2]
-
-
-@dataclass(frozen=True)
-class Parameter:
-    """One physical parameter as a user sees it.
-
-    Attributes
-    ----------
-    name : str
-        The chapter's symbol (``mu``, ``K``, ...).
-    value : float
-        Value in SI ``unit``.
-    unit : str
-    min, max : float
-        Bounds used by fitting (``-inf``/``inf`` when open).
-    vary : bool
-        Free in a fit (True) or fixed (False).
-    source : str
-        Where the value comes from (publication, measurement, fit).
-    stderr : float or None
-        Standard error after a fit.
-    """
-
-    name: str
-    value: float
-    unit: str = ""
-    min: float = -math.inf
-    max: float = math.inf
-    vary: bool = False
-    source: str = ""
-    stderr: float | None = None
-    description: str = ""
-
-    def at_bound(self, rtol: float = 1e-6) -> bool:
-        """Whether the value lies within ``rtol`` (relative, at least absolute ``rtol``) of a finite bound.
-
-        Parameters
-        ----------
-        rtol : float
-            Tolerance relative to ``max(|value|, 1)``.
-
-        Returns
-        -------
-        bool
-        """
-        span = max(abs(self.value), 1.0) * rtol
-        return (math.isfinite(self.min) and self.value - self.min <= span) or (
-            math.isfinite(self.max) and self.max - self.value <= span
-        )
-
-    def to_dict(self) -> dict[str, Any]:
-        """Value, unit, source, and the finite bounds and stderr, as a JSON-ready dict."""
-        d = {"value": self.value, "unit": self.unit, "source": self.source}
-        if math.isfinite(self.min):
-            d["min"] = self.min
-        if math.isfinite(self.max):
-            d["max"] = self.max
-        if self.stderr is not None:
-            d["stderr"] = self.stderr
-        return d
 
 
 # (unit, lower bound, upper bound, description): physical admissibility of each symbol.
@@ -389,10 +330,8 @@ def read_toml(path: str | Path) -> dict[str, Any]:
         raise InputError(f"{path}: cannot read: {e.strerror}") from None
 
 
-_read_toml = read_toml  # the old private name (model/bags.py)
-
-
-def _entry_value(path: Path, key: str, entry: Any, unit: str) -> tuple[float, str]:
+def entry_value(path: Path, key: str, entry: Any, unit: str) -> tuple[float, str]:
+    """A TOML entry's ``(value, source)``: a number, or a table ``{ value, unit, source }`` in ``unit``."""
     if isinstance(entry, Mapping):
         if "value" not in entry:
             raise InputError(f"{path}: field {key!r} has no 'value'")
@@ -423,7 +362,7 @@ def _load_section(path: Path, data: Mapping[str, Any], spec, defaults, what: str
                 values[key] = defaults[key]
                 continue
             raise InputError(f"{path}: missing field {key!r} ({_rest[-1]}, {unit})")
-        values[key], sources[key] = _entry_value(path, key, data[key], unit)
+        values[key], sources[key] = entry_value(path, key, data[key], unit)
     return values, sources
 
 
@@ -454,7 +393,7 @@ def load_vehicle(path: str | Path) -> Vehicle:
             raise InputError(f"{path}: field 'recover_regen' must be true or false")
         extra["recover_regen"] = data["recover_regen"]
     if "P_total_max" in data:
-        extra["P_total_max"], sources["P_total_max"] = _entry_value(path, "P_total_max", data["P_total_max"], "W")
+        extra["P_total_max"], sources["P_total_max"] = entry_value(path, "P_total_max", data["P_total_max"], "W")
     name = str(data.get("name", path.stem))
     try:
         return Vehicle(name=name, sources=sources, **values, **extra)
@@ -638,23 +577,7 @@ def terrain(name_or_path: str | Path = "vinyl", vehicle: "str | Vehicle | None" 
 
 
 __all__ = [
-    "G",
-    "Parameter",
-    "Vehicle",
-    "Terrain",
-    "vehicle",
-    "terrain",
-    "load_vehicle",
-    "load_terrain",
-    "terrain_vehicles",
-    "available",
-    "resolve",
-    "parameters_dict",
-    "with_values",
-    "vehicle_parameters",
-    "terrain_parameters",
-    "PARAMETER_NAMES",
-    "PARAMETER_SPEC",
-    "DEFAULT_FREE",
-    "read_toml",
+    "G", "Vehicle", "Terrain", "vehicle", "terrain", "load_vehicle", "load_terrain", "terrain_vehicles",
+    "available", "resolve", "parameters_dict", "with_values", "vehicle_parameters", "terrain_parameters",
+    "PARAMETER_NAMES", "PARAMETER_SPEC", "DEFAULT_FREE", "read_toml"
 ]

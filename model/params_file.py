@@ -40,7 +40,8 @@ import tomli_w
 
 from .effect_api import effect_params
 from .errors import InputError
-from .params import PARAMETER_SPEC, Parameter, Terrain, Vehicle, _entry_value, read_toml, with_values
+from .parameter import Parameter
+from .params import PARAMETER_SPEC, Terrain, Vehicle, entry_value, read_toml, with_values
 from .validate import known_keys, nearest, number
 
 #: the tables a parameter file may have (a misspelt one would be ignored)
@@ -105,7 +106,7 @@ def load_params_file(path: str | Path) -> dict[str, Parameter]:
             near = nearest(key, PARAMETER_SPEC)
             raise InputError(f"{path}: unknown parameter {key!r} in [parameters]" + (f"; did you mean {near!r}?" if near else ""))
         unit = PARAMETER_SPEC[key][0]
-        val, src = _entry_value(path, key, entry, unit)
+        val, src = entry_value(path, key, entry, unit)
         stderr = _stderr(path, f"[parameters] {key}", entry)
         out[key] = Parameter(key, val, unit, source=src or str(path), stderr=stderr)
     # the other tables are checked here too, so a bad one is refused before any work

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from skidsteer.model import dynamics as D
+from skidsteer.model.parameter import Parameter
 from skidsteer.model import params as P
 from skidsteer.model.predict import one_step, prepare, resistance
 from skidsteer.model.compare import channel_metrics, compare_log
@@ -176,7 +177,7 @@ class _Gain:
 
     name = "gain"
     explain = "test"
-    params = {"g_k": P.Parameter("g_k", 1.1, "1")}
+    params = {"g_k": Parameter("g_k", 1.1, "1")}
 
     def electrical(self, ctx, values, i_l, i_r, u_l, u_r):
         return values["g_k"] * i_l, values["g_k"] * i_r, u_l, u_r
@@ -185,7 +186,7 @@ class _Gain:
 class _Visc:
     name = "visc"
     explain = "test"
-    params = {"v_c": P.Parameter("v_c", 0.3, "N m s/rad")}
+    params = {"v_c": Parameter("v_c", 0.3, "N m s/rad")}
 
     def torques(self, ctx, values):
         return values["v_c"] * ctx.omega_l, values["v_c"] * ctx.omega_r

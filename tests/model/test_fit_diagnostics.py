@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from skidsteer.model.fitting import fit
-from skidsteer.model.params import Parameter
+from skidsteer.model.parameter import Parameter
 
 X = np.linspace(0.0, 1.0, 30)
 

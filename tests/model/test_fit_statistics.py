@@ -18,7 +18,7 @@ import pytest
 from scipy import stats
 
 from skidsteer.model.fitting import fit
-from skidsteer.model.params import Parameter
+from skidsteer.model.parameter import Parameter
 
 TRUE = {"a": 1.5, "b": -0.8, "c": 0.3}
 

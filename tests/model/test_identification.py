@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from skidsteer.model import params as P
+from skidsteer.model.parameter import Parameter
 from skidsteer.model import params_file as PF
 from skidsteer.model.compare import compare_log
 from skidsteer.model.diagnose import diagnose
@@ -27,13 +27,13 @@ from skidsteer.planner.assessment import Trajectory, assess_trajectory
 def test_a_sum_the_data_fix_leaves_both_terms_not_identified():
     x = np.linspace(0.0, 1.0, 50)
     y = 3.0 + 0.01 * np.sin(40 * x)
-    both = {"a": P.Parameter("a", 1.0, min=-10, max=10, vary=True), "b": P.Parameter("b", 1.0, min=-10, max=10, vary=True)}
+    both = {"a": Parameter("a", 1.0, min=-10, max=10, vary=True), "b": Parameter("b", 1.0, min=-10, max=10, vary=True)}
     f = fit(lambda v: v["a"] + v["b"] - y, both)
     assert f.identification == "not identified" and set(f.not_identified) == {"a", "b"}
     assert "skidsteer experiment" in f.identification_advice() and "identification: not identified" in f.report()
     assert f.to_dict()["identification"]["status"] == "not identified"
     # a slope and an offset: both identified, nothing said
-    line = {"a": P.Parameter("a", 1.0, vary=True), "b": P.Parameter("b", 1.0, vary=True)}
+    line = {"a": Parameter("a", 1.0, vary=True), "b": Parameter("b", 1.0, vary=True)}
     g = fit(lambda v: v["a"] + v["b"] * x - (2.0 + 0.5 * x + 0.01 * np.sin(40 * x)), line)
     assert g.identification == "identified" and g.not_identified == {} and g.identification_advice() == ""
 
@@ -113,8 +113,8 @@ def test_a_parameter_pushed_beyond_its_bound_is_held_there_and_its_partners_stay
     # resistance would draw more there, so the data push c_rr below 0
     i_l = 1.5 * on - 0.1 * turn + 0.05 * rng.normal(size=n)
     i_r = 2.5 * on - 0.1 * turn + 0.05 * rng.normal(size=n)
-    ps = {"c_rr": P.Parameter("c_rr", 0.05, min=0.0, max=0.5, vary=True),
-          "i_0l": P.Parameter("i_0l", 1.0, min=0.0, max=5.0, vary=True), "i_0r": P.Parameter("i_0r", 1.0, min=0.0, max=5.0, vary=True)}
+    ps = {"c_rr": Parameter("c_rr", 0.05, min=0.0, max=0.5, vary=True),
+          "i_0l": Parameter("i_0l", 1.0, min=0.0, max=5.0, vary=True), "i_0r": Parameter("i_0r", 1.0, min=0.0, max=5.0, vary=True)}
     per_crr = 20.0  # [A] per unit c_rr while moving, twice that turning
 
     def residual(v):

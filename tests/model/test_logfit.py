@@ -9,6 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from skidsteer.model.parameter import Parameter
 from skidsteer.model import params as P
 from skidsteer.model import params_file as PF
 from skidsteer.model.compare import compare_log
@@ -95,7 +96,7 @@ def test_split_holdout_rules(sim_logs):
 class _Offset:
     name = "offset"
     explain = "test: a constant current on both sides"
-    params = {"off_i": P.Parameter("off_i", 0.0, "A", -5.0, 5.0, True)}
+    params = {"off_i": Parameter("off_i", 0.0, "A", -5.0, 5.0, True)}
 
     def electrical(self, ctx, values, i_l, i_r, u_l, u_r):
         return i_l + values["off_i"], i_r + values["off_i"], u_l, u_r

@@ -13,7 +13,7 @@ import pytest
 
 from skidsteer.model import logfit, params, params_file
 from skidsteer.model.errors import InputError
-from skidsteer.model.params import Parameter
+from skidsteer.model.parameter import Parameter
 
 HOSTILE = [
     'quote " and backslash \\ end',
