@@ -753,7 +753,7 @@ def robot_on_map(robot: Any, tmap: Any) -> tuple[Any, Any, list[str]]:
     Parameters
     ----------
     robot : RobotModel
-        The robot (``model.robot.robot_from_params_file``).
+        The robot (``model.robot_files.robot_from_params_file``).
     tmap : TerrainMap or None
         The map (None: nothing to apply).
 

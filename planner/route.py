@@ -799,7 +799,7 @@ def load_route_input(arg: str, vehicle: str | None, terrain: str | None, params:
         veh, terr = PF.apply_params_file(veh, P.terrain(terrain or "vinyl", vehicle=veh), params)
         terrains = {terr.name: terr}
         if params:
-            from skidsteer.model.robot import robot_from_params_file
+            from skidsteer.model.robot_files import robot_from_params_file
 
             robot = robot_from_params_file(params, veh, [terr])
     if data is None:

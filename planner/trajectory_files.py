@@ -466,7 +466,7 @@ def check_file(path: str | Path, vehicle: Vehicle, terrain: Terrain, *, pitch: f
     params : str, optional
         A fit's parameter file: the checked trajectory is assessed against its calibration.
     robot : RobotModel, optional
-        The calibrated robot (``model.robot.robot_from_params_file``): a plan, a profile and
+        The calibrated robot (``model.robot_files.robot_from_params_file``): a plan, a profile and
         a profiled route (and a ``route.mcap`` that carries its plan) are evaluated with it,
         its fitted terrain values on the map's zones of that terrain, every effect that
         draws power in the torques, currents, limits and energy, as the planner has them.

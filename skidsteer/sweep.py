@@ -708,7 +708,7 @@ def sample_parameters(path: str | Path, n: int, seed: int) -> tuple[list[str], d
 
 
 def _plan_model(inp: Mapping[str, Any]) -> tuple[Any, P.Vehicle]:
-    from skidsteer.model.robot import params_vehicle
+    from skidsteer.model.robot_files import params_vehicle
     from skidsteer.planner.maps import load_map
 
     tmap = load_map(inp.get("map") or "outdoor", vehicle=inp.get("vehicle"))

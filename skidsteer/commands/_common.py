@@ -37,7 +37,7 @@ def add_output_arguments(p: argparse.ArgumentParser, out_default: str | None = N
 def load_model(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain]:
     """The vehicle and terrain of ``--vehicle``, ``--terrain`` with ``--params`` applied.
 
-    With ``--params`` they default to those the file was fitted on (``robot.params_vehicle``).
+    With ``--params`` they default to those the file was fitted on (``robot_files.params_vehicle``).
 
     Parameters
     ----------
@@ -48,7 +48,7 @@ def load_model(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain]:
     -------
     tuple of Vehicle, Terrain
     """
-    from skidsteer.model.robot import resolve_models
+    from skidsteer.model.robot_files import resolve_models
 
     v, t, (args.vehicle, args.terrain), notes = resolve_models(getattr(args, "vehicle", None), getattr(args, "terrain", None), getattr(args, "params", None),
                                  getattr(args, "_vehicle_default", "pioneer3at"), getattr(args, "_terrain_default", "vinyl"))

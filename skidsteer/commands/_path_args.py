@@ -29,7 +29,7 @@ def add_path_arguments(p: argparse.ArgumentParser) -> None:
 
 def route_from_args(args: argparse.Namespace) -> Any:
     """The route (``route.RouteInput``) when ``PATHFILE|SCENARIO`` is a plan or a map scenario, else None."""
-    from skidsteer.model.robot import params_vehicle
+    from skidsteer.model.robot_files import params_vehicle
     from skidsteer.planner.route import load_route_input
 
     # the vehicle: --vehicle, else the one --params was fitted on, else the map's (or the plan's)
@@ -42,7 +42,7 @@ def route_from_args(args: argparse.Namespace) -> Any:
 def route_settings(args: argparse.Namespace, effect_terrain: Any = None) -> dict[str, Any]:
     """The ``ProfileProblem`` settings the flags give a path, or every run of a route: with
     ``--params``, the fit's smooth effects on ``effect_terrain`` (the calibrated terrain)."""
-    from skidsteer.model.robot import smooth_effects
+    from skidsteer.model.robot_files import smooth_effects
 
     out = {"nodes": args.nodes, "time_cost_W": getattr(args, "time_cost", 10.0), "v_start": args.v_start, "v_end": args.v_end,
            "accel_max": args.accel_max, "decel_max": args.decel_max, "v_cap": args.v_cap, "law": args.friction}

@@ -67,7 +67,7 @@ def _arc(args: argparse.Namespace, vehicle: P.Vehicle, terrain: P.Terrain) -> tu
     rad = C.parse_float_list(args.radius, "--radius")
     if len(rad) != 1:
         raise InputError(f"--radius: expected one value, got {args.radius!r}")
-    from skidsteer.model.robot import params_effects
+    from skidsteer.model.robot_files import params_effects
 
     effects, fx_values, fx_notes = params_effects(getattr(args, "params", None))
     res = K.check_arc(vehicle, terrain, speed, rad[0], pitch=args.pitch, law=args.friction, effects=effects, values=fx_values)
@@ -163,7 +163,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("give either FILE or --speed/--radius, not both")
     robot = None
     if args.params:  # the calibrated robot: plans, profiles and routes are evaluated with it, as planned
-        from skidsteer.model.robot import robot_from_params_file
+        from skidsteer.model.robot_files import robot_from_params_file
 
         robot = robot_from_params_file(args.params, vehicle, [terrain], law=args.friction)
     fc = check_file(args.file, vehicle, terrain, pitch=args.pitch, law=args.friction, mapping=args.mapping, params=args.params, robot=robot)

@@ -82,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
     tmap = load_map(args.scenario, vehicle=args.vehicle)
     start = parse_pose(args.start, "--start") if args.start is not None else None
     goal = parse_pose(args.goal, "--goal") if args.goal is not None else None
-    from skidsteer.model.robot import params_vehicle
+    from skidsteer.model.robot_files import params_vehicle
 
     vname, notes = params_vehicle(args.vehicle, args.params, tmap.vehicle_name)
     if args.vehicle is None and vname != tmap.vehicle_name:  # the parameter file's vehicle: the map's terrains take its values

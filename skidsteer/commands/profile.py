@@ -160,7 +160,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.params:  # the calibration's coverage and the energy interval of the profile
         assessed = assess()
         report.update(assessed.to_dict())
-        from skidsteer.model.robot import smooth_effects
+        from skidsteer.model.robot_files import smooth_effects
 
         report["notes"] = list(report.get("notes", [])) + smooth_effects(args.params)[2]
 

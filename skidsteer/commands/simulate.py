@@ -60,7 +60,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _scenario(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain, Ground | None, Controller | None]:
-    from skidsteer.model.robot import params_terrain, params_vehicle
+    from skidsteer.model.robot_files import params_terrain, params_vehicle
 
     from ._common import say
 

@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
     """
-    from skidsteer.model.robot import params_effects
+    from skidsteer.model.robot_files import params_effects
 
     vehicle, terrain = load_model(args)
     effects, fx_values, fx_notes = params_effects(getattr(args, "params", None))

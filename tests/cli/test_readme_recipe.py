@@ -72,7 +72,8 @@ def test_readme_recipe_runs_as_printed(shared_data, tmp_path, monkeypatch, capsy
     from skidsteer.model import params as P
     from skidsteer.model.kinematics import commanded_wheel_speeds, point_turn_wheel_speeds
     from skidsteer.model.power import total_power
-    from skidsteer.model.robot import params_effects, steady_wheels
+    from skidsteer.model.robot import steady_wheels
+    from skidsteer.model.robot_files import params_effects
     from skidsteer.planner.assessment import map_with_params_file
     from skidsteer.planner.dubins import propagate
     from skidsteer.planner.maps import load_map

@@ -73,7 +73,7 @@ goal = { x = 4.5, y = 3, heading_deg = 0 }
 
 def test_the_sweeps_plan_task_plans_with_the_params_effects(tmp_path):
     from skidsteer import sweep as S
-    from skidsteer.model.robot import robot_from_params_file
+    from skidsteer.model.robot_files import robot_from_params_file
     from skidsteer.planner import check as K
     from skidsteer.planner.assessment import robot_on_map
     from skidsteer.planner.maps import load_map
