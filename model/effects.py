@@ -69,6 +69,7 @@ from .effects_loads import LoadSplit, LoadTransfer
 from .effects_reporting import MotoringOnlyCurrent
 from .errors import InputError, SkidsteerError
 from .parameter import Parameter
+from .params import PARAMETER_SPEC
 
 
 
@@ -171,7 +172,6 @@ def _validate_effect(e: Any, where: str) -> None:
             raise InputError(f"{where}: effect {e.name!r} parameter {k!r} is not a Parameter (use skidsteer.model.effect_api.param)")
         if not (p.min <= p.value <= p.max):
             raise InputError(f"{where}: effect {e.name!r} parameter {k!r} = {p.value} is outside its bounds [{p.min}, {p.max}]")
-    from .params import PARAMETER_SPEC
 
     clash = set(e.params) & set(PARAMETER_SPEC)
     if clash:

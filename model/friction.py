@@ -40,7 +40,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from .backend import Backend, backend_of, safe_div
+from .backend import NUMPY, Backend, backend_of, safe_div
 from .errors import InputError
 
 FrictionLaw = Literal["exponential", "coulomb"]
@@ -63,7 +63,6 @@ class Quadrature:
     grade : float
         Exponent of the grading (1: plain Gauss-Legendre).
     """
-
     nx: int = 3
     ny: int = 8
     grade: float = 2.0
@@ -311,7 +310,6 @@ class ShearField:
     blocks : tuple
         The displacements, in blocks of operating points.
     """
-
     blocks: tuple[_Shear, ...]
 
     def patch_friction(self, K: float) -> tuple[np.ndarray, np.ndarray]:
@@ -359,8 +357,6 @@ def shear_field(omega_l: Any, omega_r: Any, side: int, *, r: float, B: float, b:
     -------
     ShearField
     """
-    from .backend import NUMPY
-
     wl = np.ravel(np.asarray(omega_l, float))
     wr = np.ravel(np.asarray(omega_r, float))
     geo = dict(side=side, r=r, B=B, b=b, L=L, C=C, alpha=alpha, quadrature=quadrature, xp=NUMPY)

@@ -23,6 +23,7 @@ from typing import Any, Mapping
 
 from .errors import InputError
 from .parameter import Parameter
+from .validate import nearest
 
 G = 9.80665  # standard gravity [m/s^2]
 
@@ -97,7 +98,6 @@ class Vehicle:
     sources : mapping of str to str
         Where each value comes from (publication, measurement, fit).
     """
-
     name: str
     m: float
     I: float
@@ -165,7 +165,6 @@ class Terrain:
     sources : mapping of str to str
         Where each value comes from.
     """
-
     name: str
     mu: float
     K: float
@@ -352,8 +351,6 @@ def _load_section(path: Path, data: Mapping[str, Any], spec, defaults, what: str
     known = set(spec) | {"name", "description", "recover_regen", "P_total_max", "limits", "source", "sources", "notes", "calibration"}
     unknown = [k for k in data if k not in known]
     if unknown:  # before the missing ones: a misspelt field is both
-        from .validate import nearest
-
         near = nearest(unknown[0], known)
         raise InputError(f"{path}: unknown field(s) {', '.join(unknown)} in {what}" + (f"; did you mean {near!r}?" if near else ""))
     for key, (unit, *_rest) in spec.items():

@@ -39,10 +39,13 @@ from typing import Any, Mapping, Sequence
 import tomli_w
 
 from .effect_api import effect_params
+from .effects import candidates, is_effect
 from .errors import InputError
+from .fileio import write_text_atomic
 from .parameter import Parameter
 from .params import PARAMETER_SPEC, Terrain, Vehicle, entry_value, read_toml, with_values
 from .validate import known_keys, nearest, number
+from .uncertainty import read_uncertainty
 
 #: the tables a parameter file may have (a misspelt one would be ignored)
 TABLES = ("fit", "parameters", "effects", "uncertainty", "coverage", "correlations")
@@ -111,7 +114,6 @@ def load_params_file(path: str | Path) -> dict[str, Parameter]:
         out[key] = Parameter(key, val, unit, source=src or str(path), stderr=stderr)
     # the other tables are checked here too, so a bad one is refused before any work
     read_correlations(path, out)
-    from .uncertainty import read_uncertainty
 
     read_uncertainty(path)
     return out
@@ -346,7 +348,6 @@ def read_params_effects(path: str | Path | None, effects_from: Sequence[Any] = (
 def _check_effect_names(p: Path, names: Sequence[str], effects_from: Sequence[Any]) -> dict[str, Parameter]:
     """Refuse an effect name the library (and ``--effects-from`` files, or effect objects)
     do not define, naming the nearest; the named effects' parameters by name."""
-    from .effects import candidates, is_effect
 
     objects = [e for e in effects_from if is_effect(e)]
     known = candidates([f for f in effects_from if not is_effect(f)])
@@ -514,7 +515,6 @@ def write_params_file(path: str | Path, result: Any, *, train_files: Sequence[st
         path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise InputError(f"path {path}: cannot write: {e.strerror}", param="path") from None
-    from .fileio import write_text_atomic
 
     return write_text_atomic(path, params_file_text(result, train_files=train_files, held_out_files=held_out_files))
 

@@ -28,6 +28,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .errors import InputError
+from .params import read_toml
 from .validate import known_keys, number
 
 _PROGRAM_KEYS = ("name", "description", "accel", "segments", "random")
@@ -66,7 +67,6 @@ class Program:
         Ramp rate of the speed command [m/s^2].
     description : str
     """
-
     name: str
     segments: tuple[Segment, ...]
     accel: float = 1.0  # ramp rate of the speed command [m/s^2]
@@ -271,7 +271,6 @@ def program(name_or_path: str | Path, seed: int | None = None) -> Program:
         p = cand
     if not p.exists():
         raise InputError(f"{p}: no such file")
-    from .params import read_toml
 
     data = read_toml(p)
     return program_from_dict(data, str(p), seed)

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import InputError
+from .params import read_toml
 from .simulate import Ground, Noise, SimResult, simulate, write_simulated_log
 from .simulate_control import Controller
 from .status import SimStatus
@@ -37,7 +38,6 @@ class Scenario:
     controller : Controller or None
         The speed-loop gains (None: the caller's default).
     """
-
     vehicle: str = DEFAULT_VEHICLE
     terrain: str = DEFAULT_TERRAIN
     ground: Ground | None = None
@@ -92,7 +92,6 @@ def read_scenario(spec: str | None) -> Scenario:
     if path.suffix != ".toml":
         vname, _, tname = str(spec).partition("/")
         return Scenario(vname, tname or DEFAULT_TERRAIN)
-    from .params import read_toml
 
     data = read_toml(path)
     bad = [k for k in data if k not in FIELDS]
@@ -133,7 +132,6 @@ class SimulatedLog:
     seed : int
         The noise's (and a random program's) seed.
     """
-
     result: SimResult
     log: str
     vehicle: Any
