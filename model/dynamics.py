@@ -42,6 +42,34 @@ class Loads:
 EVEN_LOADS = Loads()
 
 
+@dataclass(frozen=True, eq=False)
+class Contact:
+    """How the wheels meet the ground in one evaluation of the resistance.
+
+    Attributes
+    ----------
+    pitch : float, array_like (N,) or CasADi expression
+        Grade along the heading [rad], nose-up positive: every normal load is
+        ``m g cos(pitch)`` times its fraction (and ``inverse_dynamics`` adds the gravity
+        ``r m g sin(pitch) / 2`` per side).
+    law : {"exponential", "coulomb"}
+        Law of the shear stress in the patches (eq 9, or eq 24's Coulomb limit).
+    loads : Loads
+        Fractions [-] of the weight on the four patches.
+    quadrature : Quadrature
+        Quadrature rule of the friction integral over each patch.
+    """
+
+    pitch: Any = 0.0
+    law: FrictionLaw = "exponential"
+    loads: Loads = EVEN_LOADS
+    quadrature: Quadrature = DEFAULT_QUADRATURE
+
+
+#: flat ground, the exponential law, even loads, the default quadrature
+FLAT = Contact()
+
+
 def patch_area(vehicle: Vehicle) -> float:
     """Area of one contact patch: width b times length (L - C)/2.
 
@@ -115,11 +143,8 @@ def resistance_torques(
     omega_r: Any,
     vehicle: Vehicle,
     terrain: Terrain,
+    contact: Contact = FLAT,
     *,
-    pitch: Any = 0.0,
-    law: FrictionLaw = "exponential",
-    loads: Loads = EVEN_LOADS,
-    quadrature: Quadrature = DEFAULT_QUADRATURE,
     terrain_right: Terrain | None = None,
 ) -> tuple[Any, Any]:
     """Resistance torques (tau_l_Res, tau_r_Res) [N m] at the wheels, eqs (20), (23), (25).
@@ -137,14 +162,8 @@ def resistance_torques(
     terrain : Terrain
         Terrain under the left wheels (mu, K, c_rr), and under the right ones unless
         ``terrain_right`` is given; its ``alpha`` is used on both sides.
-    pitch : float or array_like (N,)
-        Grade along the heading [rad], nose-up positive.
-    law : {"exponential", "coulomb"}
-        Friction law of the shear stress (eq 9 or eq 24).
-    loads : Loads
-        Normal-load split over the four patches (fractions of the weight).
-    quadrature : Quadrature
-        Quadrature rule of the friction integral over each patch.
+    contact : Contact
+        Grade [rad], friction law, normal-load split and quadrature (default flat, even).
     terrain_right : Terrain, optional
         A different terrain under the right wheels (mu, K, c_rr); alpha is always the
         left terrain's (one kinematic model per vehicle).
@@ -154,12 +173,13 @@ def resistance_torques(
     tau_l_Res, tau_r_Res : like the inputs
         Resistance torques [N m].
     """
+    pitch, loads = contact.pitch, contact.loads
     xp = backend_of(omega_l, omega_r, pitch)
     tl, tr = terrain, terrain_right or terrain
     cp = xp.cos(pitch) if xp.name != "numpy" else np.cos(np.asarray(pitch, float))
     weight = vehicle.m * G * cp
     area = patch_area(vehicle)
-    geo = dict(r=vehicle.r, B=vehicle.B, b=vehicle.b, L=vehicle.L, C=vehicle.C, alpha=terrain.alpha, law=law, quadrature=quadrature, xp=xp)
+    geo = dict(r=vehicle.r, B=vehicle.B, b=vehicle.b, L=vehicle.L, C=vehicle.C, alpha=terrain.alpha, law=contact.law, quadrature=contact.quadrature, xp=xp)
     F_l = sliding_friction_side(
         omega_l, omega_r, -1, mu=tl.mu, K=tl.K, p_front=loads.front_left * weight / area, p_rear=loads.rear_left * weight / area, **geo
     )
@@ -205,11 +225,8 @@ def inverse_dynamics(
     domega_r: Any,
     vehicle: Vehicle,
     terrain: Terrain | None = None,
+    contact: Contact = FLAT,
     *,
-    pitch: Any = 0.0,
-    law: FrictionLaw = "exponential",
-    loads: Loads = EVEN_LOADS,
-    quadrature: Quadrature = DEFAULT_QUADRATURE,
     resistance: tuple[Any, Any] | None = None,
     mass: tuple[Any, Any] | None = None,
 ) -> tuple[Any, Any]:
@@ -233,13 +250,10 @@ def inverse_dynamics(
     terrain : Terrain, optional
         Gives ``alpha`` of the mass matrix (eq 7) and the friction; needed unless both
         ``mass`` and ``resistance`` are given.
-    pitch : float, array_like (N,) or CasADi expression
-        Grade along the heading [rad], nose-up positive: gravity ``r m g sin(pitch)/2`` per
-        side, and the cos(pitch) normal load of a computed resistance. A plain 0 adds no
-        gravity term.
-    law, loads, quadrature : FrictionLaw, Loads, Quadrature
-        Friction law, normal-load split and quadrature of a computed resistance
-        (``resistance_torques``).
+    contact : Contact
+        Its ``pitch`` [rad] gives gravity ``r m g sin(pitch)/2`` per side (a plain 0 adds no
+        gravity term); all of it (grade, law, loads, quadrature) gives a computed
+        resistance (``resistance_torques``).
     resistance : (tau_l_Res, tau_r_Res), optional
         Resistance torques [N m] supplied by the caller (cached per-patch friction,
         rate-independent limits at rest, NLP parameters); default
@@ -261,11 +275,11 @@ def inverse_dynamics(
     else:
         m_d, m_o = mass
     if resistance is None:
-        resistance = resistance_torques(omega_l, omega_r, vehicle, terrain, pitch=pitch, law=law, loads=loads, quadrature=quadrature)  # type: ignore[arg-type]
+        resistance = resistance_torques(omega_l, omega_r, vehicle, terrain, contact)  # type: ignore[arg-type]
     tau_l = m_d * domega_l + m_o * domega_r + resistance[0]
     tau_r = m_o * domega_l + m_d * domega_r + resistance[1]
-    if not _no_gravity(pitch):
-        g_l, g_r = gravity_torques(vehicle, pitch)
+    if not _no_gravity(contact.pitch):
+        g_l, g_r = gravity_torques(vehicle, contact.pitch)
         tau_l, tau_r = tau_l + g_l, tau_r + g_r
     return tau_l, tau_r
 
@@ -277,11 +291,8 @@ def forward_dynamics(
     tau_r: Any,
     vehicle: Vehicle,
     terrain: Terrain,
+    contact: Contact = FLAT,
     *,
-    pitch: Any = 0.0,
-    law: FrictionLaw = "exponential",
-    loads: Loads = EVEN_LOADS,
-    quadrature: Quadrature = DEFAULT_QUADRATURE,
     resistance: tuple[Any, Any] | None = None,
 ) -> tuple[Any, Any]:
     """Eq (26) solved for the wheel accelerations under motor torques ``tau``.
@@ -294,7 +305,7 @@ def forward_dynamics(
         Motor torques at the wheels [N m].
     vehicle, terrain : Vehicle, Terrain
         The chapter's vehicle and terrain parameters.
-    pitch, law, loads, quadrature
+    contact : Contact
         As ``inverse_dynamics``.
     resistance : (tau_l_Res, tau_r_Res), optional
         Precomputed resistance torques [N m], e.g. from the fast path.
@@ -306,8 +317,8 @@ def forward_dynamics(
     """
     Minv = np.linalg.inv(mass_matrix(vehicle, terrain.alpha))
     if resistance is None:
-        resistance = resistance_torques(omega_l, omega_r, vehicle, terrain, pitch=pitch, law=law, loads=loads, quadrature=quadrature)
-    g_l, g_r = gravity_torques(vehicle, pitch)
+        resistance = resistance_torques(omega_l, omega_r, vehicle, terrain, contact)
+    g_l, g_r = gravity_torques(vehicle, contact.pitch)
     nl = tau_l - resistance[0] - g_l
     nr = tau_r - resistance[1] - g_r
     return Minv[0, 0] * nl + Minv[0, 1] * nr, Minv[1, 0] * nl + Minv[1, 1] * nr
@@ -316,6 +327,8 @@ def forward_dynamics(
 __all__ = [
     "Loads",
     "EVEN_LOADS",
+    "Contact",
+    "FLAT",
     "patch_area",
     "mass_matrix",
     "rolling_resistance",

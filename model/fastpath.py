@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
-from .dynamics import EVEN_LOADS, gravity_torques, patch_area, resistance_torques
+from .dynamics import Contact, EVEN_LOADS, gravity_torques, patch_area, resistance_torques
 from .kinematics import wheel_speeds_from_curvature
 from .power import MotorState, PerSide, back_emf, motor_state, torque_from_current
 from .friction import DEFAULT_QUADRATURE, FrictionLaw, Quadrature, sliding_friction_side
@@ -241,7 +241,7 @@ class FastModel:
     def resistance_loads(self, omega_l: Any, omega_r: Any, pitch: Any = 0.0, loads: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """Resistance torques with any normal-load split, from the per-patch tables.
 
-        As ``dynamics.resistance_torques(..., loads=loads)``: friction is linear in each
+        As ``dynamics.resistance_torques(..., Contact(pitch, loads=loads))``: friction is linear in each
         patch's pressure, so ``coef_patch`` gives it exactly for any split; the rolling
         resistance takes each side's share of the weight.
 
@@ -400,7 +400,7 @@ class FastModel:
         lam = rng.uniform(0.05, max(self.vehicle.omega_max, 1.0) if math.isfinite(self.vehicle.omega_max) else 10.0, n)
         pitch = rng.uniform(-pitch_max, pitch_max, n)
         wl, wr = lam * np.cos(th), lam * np.sin(th)
-        exact = resistance_torques(wl, wr, self.vehicle, self.terrain, pitch=pitch, law=self.law, loads=EVEN_LOADS, quadrature=quadrature)  # type: ignore[arg-type]
+        exact = resistance_torques(wl, wr, self.vehicle, self.terrain, contact=Contact(pitch=pitch, law=self.law, loads=EVEN_LOADS, quadrature=quadrature))  # type: ignore[arg-type]
         fast = self.resistance(wl, wr, pitch)
         scale = 0.01 * max(np.max(np.abs(exact[0])), np.max(np.abs(exact[1])))
         rel = max(float(np.max(np.abs(f - e) / np.maximum(np.abs(e), scale))) for f, e in zip(fast, exact))

@@ -316,7 +316,7 @@ def resistance(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Resistance torques at the wheels on flat ground, through the cached per-patch friction.
 
-    Equal to ``dynamics.resistance_torques(..., pitch=0, loads=loads)`` (the same quadrature,
+    Equal to ``dynamics.resistance_torques(..., Contact(loads=loads))`` (the same quadrature,
     evaluated per patch through ``patch_basis``): sliding friction plus rolling resistance
     ``c_rr`` times each side's share of the weight.
 

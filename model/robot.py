@@ -30,7 +30,7 @@ import numpy as np
 
 from . import power as PW
 from .backend import is_symbolic
-from .dynamics import EVEN_LOADS, inverse_dynamics, resistance_torques
+from .dynamics import Contact, EVEN_LOADS, inverse_dynamics, resistance_torques
 from .effect_api import STEADY, StepContext, effect_params, has_hook
 from .effects import apply_electrical, combined_loads, extra_torques
 from .effects_grade import Grade
@@ -160,7 +160,7 @@ def wheel_states(
     fx = [e for e in effects if reported or not getattr(e, "reporting_only", False)]
     if not fx:
         res = None if resistance is None else resistance(wl, wr, th, EVEN_LOADS)
-        tl, tr = inverse_dynamics(wl, wr, al, ar, vehicle, terrain, pitch=th, law=law, quadrature=quadrature, resistance=res)
+        tl, tr = inverse_dynamics(wl, wr, al, ar, vehicle, terrain, contact=Contact(pitch=th, law=law, quadrature=quadrature), resistance=res)
         return PW.motor_state(tl, wl, vehicle), PW.motor_state(tr, wr, vehicle)
     vals = effect_values(fx, values, vehicle, terrain)
     # no history here: a time-dependent effect is at its equilibrium (STEADY)
@@ -171,8 +171,8 @@ def wheel_states(
     if resistance is not None:
         res = resistance(wl, wr, base_pitch, loads)
     else:
-        res = resistance_torques(wl, wr, vehicle, terrain, pitch=base_pitch, law=law, loads=loads, quadrature=quadrature)
-    tl, tr = inverse_dynamics(wl, wr, al, ar, vehicle, terrain, pitch=base_pitch, resistance=res)
+        res = resistance_torques(wl, wr, vehicle, terrain, contact=Contact(pitch=base_pitch, law=law, loads=loads, quadrature=quadrature))
+    tl, tr = inverse_dynamics(wl, wr, al, ar, vehicle, terrain, contact=Contact(pitch=base_pitch), resistance=res)
     dl, dr = extra_torques(fx, ctx, vals)
     tl, tr = tl + dl, tr + dr
     i_l, i_r = PW.current(tl, vehicle), PW.current(tr, vehicle)

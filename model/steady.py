@@ -11,7 +11,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from .backend import backend_of, is_symbolic, safe_div
-from .dynamics import EVEN_LOADS, Loads, inverse_dynamics
+from .dynamics import Contact, EVEN_LOADS, inverse_dynamics, Loads
 from .errors import InputError
 from .friction import DEFAULT_QUADRATURE, FrictionLaw, Quadrature
 from .kinematics import body_velocity, commanded_radius, commanded_wheel_speeds, point_turn_wheel_speeds
@@ -248,7 +248,7 @@ def steady_state_wheels(
 
         left, right = steady_wheels(vehicle, terrain, wl, wr, pitch=th, effects=effects, values=values, law=law, quadrature=quadrature)
     else:
-        tau_l, tau_r = inverse_dynamics(wl, wr, 0.0, 0.0, vehicle, terrain, pitch=th, law=law, loads=loads, quadrature=quadrature)
+        tau_l, tau_r = inverse_dynamics(wl, wr, 0.0, 0.0, vehicle, terrain, contact=Contact(pitch=th, law=law, loads=loads, quadrature=quadrature))
         left = motor_state(tau_l, wl, vehicle)
         right = motor_state(tau_r, wr, vehicle)
     v_y, yaw = body_velocity(wl, wr, vehicle.r, vehicle.B, terrain.alpha)

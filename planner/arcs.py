@@ -53,7 +53,7 @@ from skidsteer.model.errors import InputError
 from skidsteer.model.fastpath import FastModel
 from skidsteer.model.kinematics import arc_pose, wheel_speeds_from_curvature
 from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, speed_interval
-from skidsteer.model.dynamics import gravity_torques
+from skidsteer.model.dynamics import Contact, gravity_torques
 from skidsteer.model.params import Vehicle
 from skidsteer.model.steady import steady_state, turn_in_place
 from skidsteer.model.kinematics import commanded_wheel_speeds, point_turn_wheel_speeds
@@ -477,7 +477,7 @@ class ArcModel:
         tl, tr = np.empty(len(w1l)), np.empty(len(w1l))
         for k in np.unique(tid):
             sel = tid == k
-            tl[sel], tr[sel] = resistance_torques(w1l[sel], w1r[sel], self.vehicle, self.map.terrains[k], pitch=base[sel], law=self.law)
+            tl[sel], tr[sel] = resistance_torques(w1l[sel], w1r[sel], self.vehicle, self.map.terrains[k], contact=Contact(pitch=base[sel], law=self.law))
         return tl, tr
 
     def rate_table(self, tid: np.ndarray, w1l: np.ndarray, w1r: np.ndarray, pitch: np.ndarray, rates: np.ndarray, margin: float | None = None,

@@ -243,7 +243,7 @@ def _motor_states_on_path(vehicle: Vehicle, terrains: Mapping[str, Terrain], nam
             wl_res, wr_res = np.where(moving, wl[sel], ul), np.where(moving, wr[sel], ur)
 
             def resistance(_wl: Any, _wr: Any, th: Any, loads: Any, wl_res: Any = wl_res, wr_res: Any = wr_res, tr: Terrain = tr) -> Any:
-                return D.resistance_torques(wl_res, wr_res, vehicle, tr, pitch=th, law=law, loads=loads)  # type: ignore[arg-type]
+                return D.resistance_torques(wl_res, wr_res, vehicle, tr, contact=D.Contact(pitch=th, law=law, loads=loads))  # type: ignore[arg-type]
 
             L, R = wheel_states(vehicle, tr, wl[sel], wr[sel], dwl, dwr, pitch=pitch[sel], effects=rfx, values=robot.values, law=law,  # type: ignore[arg-type]
                                 resistance=resistance)
@@ -251,8 +251,7 @@ def _motor_states_on_path(vehicle: Vehicle, terrains: Mapping[str, Terrain], nam
                 for f in fields:
                     got[side][f][sel] = np.asarray(getattr(ms, f), float)
             continue
-        tau_l[sel], tau_r[sel] = D.inverse_dynamics(np.where(moving, wl[sel], ul), np.where(moving, wr[sel], ur), dwl, dwr,
-                                                    vehicle, tr, pitch=pitch[sel], law=law)  # type: ignore[arg-type]
+        tau_l[sel], tau_r[sel] = D.inverse_dynamics(np.where(moving, wl[sel], ul), np.where(moving, wr[sel], ur), dwl, dwr, vehicle, tr, contact=D.Contact(pitch=pitch[sel], law=law))  # type: ignore[arg-type]
     if rfx:
         left = PW.motor_state(got["left"]["tau"], wl, vehicle, i=got["left"]["i"], U=got["left"]["U"], P=got["left"]["P"])
         right = PW.motor_state(got["right"]["tau"], wr, vehicle, i=got["right"]["i"], U=got["right"]["U"], P=got["right"]["P"])

@@ -249,7 +249,7 @@ def _unit_resistance(pb: ProfileProblem, names: Sequence[str], kc: np.ndarray, p
         sel = arr == name
         # unit forward speed: the resistance is the same at every speed > 0 (rate independence)
         wl, wr = K.wheel_speeds_from_curvature(np.ones(int(sel.sum())), kc[sel], veh.r, veh.B)
-        rl, rr = D.resistance_torques(wl, wr, veh, tr, pitch=pitch[sel], law=pb.law)  # type: ignore[arg-type]
+        rl, rr = D.resistance_torques(wl, wr, veh, tr, contact=D.Contact(pitch=pitch[sel], law=pb.law))  # type: ignore[arg-type]
         gl, gr = D.gravity_torques(veh, pitch[sel])
         res_l[sel], res_r[sel] = rl + gl, rr + gr
         M = D.mass_matrix(veh, tr.alpha)

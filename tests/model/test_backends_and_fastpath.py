@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from skidsteer.model import power as pw
-from skidsteer.model.dynamics import inverse_dynamics, resistance_torques
+from skidsteer.model.dynamics import Contact, inverse_dynamics, resistance_torques
 from skidsteer.model.fastpath import FastModel
 from skidsteer.model.steady import steady_state
 
@@ -17,9 +17,9 @@ from skidsteer.model.steady import steady_state
 @pytest.fixture(scope="module")
 def casadi_model(p3at, vinyl):
     wl, wr, al, ar, th = (ca.SX.sym(n) for n in ("wl", "wr", "al", "ar", "th"))
-    tl, tr = inverse_dynamics(wl, wr, al, ar, p3at, vinyl, pitch=th)
+    tl, tr = inverse_dynamics(wl, wr, al, ar, p3at, vinyl, contact=Contact(pitch=th))
     Pl, Pr = pw.motor_power(tl, wl, p3at), pw.motor_power(tr, wr, p3at)
-    cl, cr = resistance_torques(wl, wr, p3at, vinyl, law="coulomb")
+    cl, cr = resistance_torques(wl, wr, p3at, vinyl, contact=Contact(law="coulomb"))
     return ca.Function("m", [wl, wr, al, ar, th], [tl, tr, Pl, Pr, cl, cr])
 
 
@@ -27,8 +27,8 @@ def casadi_model(p3at, vinyl):
 @given(wl=st.floats(-9, 9), wr=st.floats(-9, 9), al=st.floats(-3, 3), ar=st.floats(-3, 3), th=st.floats(-0.4, 0.4))
 def test_numpy_and_casadi_agree(p3at, vinyl, casadi_model, wl, wr, al, ar, th):
     out = [float(x) for x in casadi_model(wl, wr, al, ar, th)]
-    tl, tr = inverse_dynamics(np.array([wl]), np.array([wr]), al, ar, p3at, vinyl, pitch=th)
-    cl, cr = resistance_torques(np.array([wl]), np.array([wr]), p3at, vinyl, law="coulomb")
+    tl, tr = inverse_dynamics(np.array([wl]), np.array([wr]), al, ar, p3at, vinyl, contact=Contact(pitch=th))
+    cl, cr = resistance_torques(np.array([wl]), np.array([wr]), p3at, vinyl, contact=Contact(law="coulomb"))
     ref = [tl[0], tr[0], pw.motor_power(tl, wl, p3at)[0], pw.motor_power(tr, wr, p3at)[0], cl[0], cr[0]]
     for a, b in zip(out, ref):
         assert a == pytest.approx(b, rel=1e-9, abs=1e-9)

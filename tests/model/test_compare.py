@@ -77,7 +77,7 @@ def test_resistance_is_the_quadrature_for_any_load_split():
     for terr in (T, P.with_values(V, T, {"mu": 0.9, "K": 0.02, "c_rr": 0.01})[1]):
         for loads in (D.EVEN_LOADS, uneven):
             fast = resistance(wl, wr, V, terr, loads)
-            exact = D.resistance_torques(wl, wr, V, terr, loads=loads)
+            exact = D.resistance_torques(wl, wr, V, terr, contact=D.Contact(loads=loads))
             for f, e in zip(fast, exact):
                 np.testing.assert_allclose(f, e, rtol=1e-10, atol=1e-12)
 
@@ -222,7 +222,7 @@ def test_one_step_with_the_grade_effect_is_the_models_inverse_dynamics_on_a_grad
     # the grade effect makes the one-step prediction exactly model.dynamics with pitch:
     # gravity along the heading and every normal load times cos(pitch)
     from skidsteer.model import params as P
-    from skidsteer.model.dynamics import inverse_dynamics
+    from skidsteer.model.dynamics import Contact, inverse_dynamics
     from skidsteer.model.effect_api import StepContext
     from skidsteer.model.effects import combined_loads, extra_torques, library
 
@@ -242,7 +242,7 @@ def test_one_step_with_the_grade_effect_is_the_models_inverse_dynamics_on_a_grad
     gl, gr = extra_torques(grade, ctx, vals)
     tl = M[0, 0] * al + M[0, 1] * ar + rl + gl
     tr = M[1, 0] * al + M[1, 1] * ar + rr + gr
-    ref_l, ref_r = inverse_dynamics(wl, wr, al, ar, v, t, pitch=pitch)
+    ref_l, ref_r = inverse_dynamics(wl, wr, al, ar, v, t, contact=Contact(pitch=pitch))
     assert tl == pytest.approx(ref_l, rel=1e-9, abs=1e-12)
     assert tr == pytest.approx(ref_r, rel=1e-9, abs=1e-12)
 

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from skidsteer.model.dynamics import patch_area, resistance_torques
+from skidsteer.model.dynamics import Contact, patch_area, resistance_torques
 from skidsteer.model.friction import DEFAULT_QUADRATURE, FINE_QUADRATURE, Quadrature, sliding_friction_side
 from skidsteer.model.kinematics import commanded_wheel_speeds
 from skidsteer.model.params import G
@@ -53,8 +53,8 @@ def test_signs_outer_resists_inner_is_dragged(p3at, vinyl):
 @given(v=st.floats(0.01, 1.0), rc=st.floats(0.01, 1e5), pitch=st.floats(-0.4, 0.4), law=st.sampled_from(["exponential", "coulomb"]))
 def test_mirror_symmetry_cw_equals_ccw_with_sides_swapped(p3at, vinyl, v, rc, pitch, law):
     wl, wr = commanded_wheel_speeds(v, rc, p3at.r, p3at.B)
-    ccw = resistance_torques(np.array([wl]), np.array([wr]), p3at, vinyl, pitch=pitch, law=law)
-    cw = resistance_torques(np.array([wr]), np.array([wl]), p3at, vinyl, pitch=pitch, law=law)
+    ccw = resistance_torques(np.array([wl]), np.array([wr]), p3at, vinyl, contact=Contact(pitch=pitch, law=law))
+    cw = resistance_torques(np.array([wr]), np.array([wl]), p3at, vinyl, contact=Contact(pitch=pitch, law=law))
     assert cw[0][0] == pytest.approx(ccw[1][0], rel=1e-12, abs=1e-12)
     assert cw[1][0] == pytest.approx(ccw[0][0], rel=1e-12, abs=1e-12)
 
@@ -112,7 +112,7 @@ def test_large_radius_limit_without_loss_of_digits(p3at, vinyl):
 def test_coulomb_torque_is_independent_of_radius(p3at, vinyl):
     radii = 10.0 ** np.linspace(-0.6, 8, 50)
     wl, wr = commanded_wheel_speeds(0.2, radii, p3at.r, p3at.B)
-    tl, tr = resistance_torques(wl, wr, p3at, vinyl, law="coulomb")
+    tl, tr = resistance_torques(wl, wr, p3at, vinyl, contact=Contact(law="coulomb"))
     # whenever the inner wheel turns forward (r_c > B/2) the sliding direction field is fixed
     assert np.ptp(tl) < 1e-9 and np.ptp(tr) < 1e-9
     # and the exponential law tends to Coulomb as the shear displacement grows (K -> 0)
@@ -149,8 +149,8 @@ def test_quadrature_converges_over_the_envelope(p3at, vinyl):
     wl, wr = commanded_wheel_speeds(v, np.where(rc == 0, np.inf, rc), p3at.r, p3at.B)
     wl = np.append(wl, [-2.0, 0.0, 1.0])
     wr = np.append(wr, [2.0, 3.0, -0.5])
-    finer = resistance_torques(wl, wr, p3at, vinyl, quadrature=Quadrature(nx=20, ny=320))
-    fine = resistance_torques(wl, wr, p3at, vinyl, quadrature=FINE_QUADRATURE)
+    finer = resistance_torques(wl, wr, p3at, vinyl, contact=Contact(quadrature=Quadrature(nx=20, ny=320)))
+    fine = resistance_torques(wl, wr, p3at, vinyl, contact=Contact(quadrature=FINE_QUADRATURE))
     default = resistance_torques(wl, wr, p3at, vinyl)
     scale = max(np.max(np.abs(finer[0])), np.max(np.abs(finer[1])))
     for k in (0, 1):

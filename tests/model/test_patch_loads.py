@@ -15,7 +15,7 @@ AND swapping the front and rear loads of each side must negate both resistance t
 import numpy as np
 import pytest
 
-from skidsteer.model.dynamics import Loads, patch_area, resistance_torques
+from skidsteer.model.dynamics import Contact, Loads, patch_area, resistance_torques
 from skidsteer.model.kinematics import commanded_wheel_speeds
 from skidsteer.model.params import G
 from chapter_reference import chapter_patch_friction
@@ -41,7 +41,7 @@ def reference_torques(wl, wr, veh, ter, loads):
 def test_uneven_front_rear_loads_match_independent_cubature(p3at, vinyl, rc):
     wl, wr = commanded_wheel_speeds(0.3, rc, p3at.r, p3at.B)
     ref_l, ref_r = reference_torques(wl, wr, p3at, vinyl, UNEVEN)
-    tl, tr = resistance_torques(np.atleast_1d(wl), np.atleast_1d(wr), p3at, vinyl, loads=UNEVEN)
+    tl, tr = resistance_torques(np.atleast_1d(wl), np.atleast_1d(wr), p3at, vinyl, contact=Contact(loads=UNEVEN))
     assert float(tl[0]) == pytest.approx(ref_l, rel=2e-3, abs=2e-3)
     assert float(tr[0]) == pytest.approx(ref_r, rel=2e-3, abs=2e-3)
 
@@ -64,7 +64,7 @@ def test_even_front_rear_split_is_the_chapters_one_pressure(p3at, vinyl):
     wl, wr = commanded_wheel_speeds(0.3, 0.8, p3at.r, p3at.B)
     even_lr = Loads(0.2, 0.2, 0.3, 0.3)
     ref_l, ref_r = reference_torques(wl, wr, p3at, vinyl, even_lr)
-    tl, tr = resistance_torques(np.atleast_1d(wl), np.atleast_1d(wr), p3at, vinyl, loads=even_lr)
+    tl, tr = resistance_torques(np.atleast_1d(wl), np.atleast_1d(wr), p3at, vinyl, contact=Contact(loads=even_lr))
     assert float(tl[0]) == pytest.approx(ref_l, rel=2e-3, abs=2e-3)
     assert float(tr[0]) == pytest.approx(ref_r, rel=2e-3, abs=2e-3)
 
@@ -74,13 +74,13 @@ def test_reversing_with_front_and_rear_swapped_negates_the_torques(p3at, vinyl, 
     """Reflection y -> -y: drive backwards on the same arc with each side's front and rear
     loads exchanged; every resistance torque changes sign, magnitudes unchanged."""
     wl, wr = commanded_wheel_speeds(v, rc, p3at.r, p3at.B)
-    fwd = resistance_torques(np.atleast_1d(wl), np.atleast_1d(wr), p3at, vinyl, loads=UNEVEN)
+    fwd = resistance_torques(np.atleast_1d(wl), np.atleast_1d(wr), p3at, vinyl, contact=Contact(loads=UNEVEN))
     mirrored = Loads(front_left=UNEVEN.rear_left, rear_left=UNEVEN.front_left, front_right=UNEVEN.rear_right, rear_right=UNEVEN.front_right)
-    rev = resistance_torques(-np.atleast_1d(wl), -np.atleast_1d(wr), p3at, vinyl, loads=mirrored)
+    rev = resistance_torques(-np.atleast_1d(wl), -np.atleast_1d(wr), p3at, vinyl, contact=Contact(loads=mirrored))
     for a, b in zip(fwd, rev):
         assert float(b[0]) == pytest.approx(-float(a[0]), rel=1e-9, abs=1e-12)
     # and reversing WITHOUT the swap is not a symmetry under uneven loads (the test can fail)
-    plain = resistance_torques(-np.atleast_1d(wl), -np.atleast_1d(wr), p3at, vinyl, loads=UNEVEN)
+    plain = resistance_torques(-np.atleast_1d(wl), -np.atleast_1d(wr), p3at, vinyl, contact=Contact(loads=UNEVEN))
     assert max(abs(float(p[0]) + float(a[0])) for p, a in zip(plain, fwd)) > 1e-3
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from skidsteer.model.dynamics import mass_matrix
+from skidsteer.model.dynamics import Contact, mass_matrix
 from skidsteer.model.params import G
 from skidsteer.model.simulate_plant import plant, step_mechanics
 
@@ -56,7 +56,7 @@ def test_the_friction_is_the_patch_table_under_the_load_split(pioneer):
     p = plant(v, t)
     wl, wr, loads = 0.6, 1.4, (0.3, 0.2, 0.27, 0.23)
     _, _, _, _, Fl, Fr, rl, rr = step_mechanics(wl, wr, 0.0, 0.0, 0.0, 0.0, loads, p, 1e-3)
-    el, er = resistance_torques(np.array([wl]), np.array([wr]), v, t, loads=Loads(*loads))
+    el, er = resistance_torques(np.array([wl]), np.array([wr]), v, t, contact=Contact(loads=Loads(*loads)))
     assert Fl + rl == pytest.approx(el[0], abs=2e-3) and Fr + rr == pytest.approx(er[0], abs=2e-3)
 
 
@@ -74,7 +74,7 @@ def test_friction_table_matches_exact_integral(pioneer):
     th = rng.uniform(-np.pi, np.pi, 300)
     wl, wr = np.cos(th), np.sin(th)
     loads = Loads(0.3, 0.2, 0.27, 0.23)
-    el, er = resistance_torques(wl, wr, v, t, loads=loads)
+    el, er = resistance_torques(wl, wr, v, t, contact=Contact(loads=loads))
     p = v.m * G / patch_area(v)
     for k in range(th.size):
         (fl, rl, fr, rr), _ = fm.patch_scalar(wl[k], wr[k])

@@ -114,7 +114,7 @@ def test_planner_speed_interval_matches_brute_force(name, radius, pitch):
     ok = brute_force_feasible(veh, radius, pitch)
     # unit-speed wheel speeds and the (speed-independent) torques at them, as the planner uses
     w1l, w1r = commanded_wheel_speeds(1.0, radius, veh.r, veh.B)
-    tl, tr = D.resistance_torques(np.atleast_1d(w1l), np.atleast_1d(w1r), veh, TER, pitch=pitch)
+    tl, tr = D.resistance_torques(np.atleast_1d(w1l), np.atleast_1d(w1r), veh, TER, contact=D.Contact(pitch=pitch))
     g, _ = D.gravity_torques(veh, pitch)
     lo, hi = arcs.speed_interval(veh, np.atleast_1d(w1l), np.atleast_1d(w1r), tl + g, tr + g)
     assert_interval_matches(float(lo[0]), float(hi[0]), ok)
@@ -127,7 +127,7 @@ def test_planner_reserve_scales_every_limit(name, radius, pitch):
     falls below the arc's current)."""
     veh = VARIANTS[name]
     w1l, w1r = (np.atleast_1d(w) for w in commanded_wheel_speeds(1.0, radius, veh.r, veh.B))
-    tl, tr = D.resistance_torques(w1l, w1r, veh, TER, pitch=pitch)
+    tl, tr = D.resistance_torques(w1l, w1r, veh, TER, contact=D.Contact(pitch=pitch))
     g, _ = D.gravity_torques(veh, pitch)
     s = 0.8
     scaled = dataclasses.replace(veh, P_max=veh.P_max * s, U_max=veh.U_max * s, i_max=veh.i_max * s, v_max=veh.v_max * s,
