@@ -190,34 +190,42 @@ def read_image_window(image: Path, where: Path, bounds: tuple[float, float, floa
     except InputError:
         raise
     except Exception:  # a format GDAL does not read (ASCII PGM, ...): Pillow, whole
-        from PIL import Image
-
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", Image.DecompressionBombWarning)  # the size is checked here
-                with Image.open(image) as im:
-                    check_cells(image, im.size[0], im.size[1], False)  # Pillow reads it whole
-                    if im.mode in ("P", "PA"):
-                        im = im.convert("RGBA")
-                    elif im.mode == "1":
-                        im = im.convert("L")
-                    # Pillow scales a PNM's maxval to 8 or 16 bits full scale
-                    scale = 255.0 if im.mode in ("L", "LA", "RGB", "RGBA") else 65535.0
-                    bands = {"L": ["gray"], "LA": ["gray", "alpha"], "RGB": ["red", "green", "blue"], "RGBA": ["red", "green", "blue", "alpha"]}
-                    interp = bands.get(im.mode, ["gray"])
-                    full = np.asarray(im, float)
-        except Image.DecompressionBombError:  # declares more than twice Pillow's own limit
-            raise InputError(f"{where}: image {image.name}: declares more pixels than an image may (a decompression bomb, or no map); "
-                             f"a map reads at most {MAX_READ_CELLS:,} cells") from None
-        except OSError as e:
-            raise InputError(f"{where}: image {image.name}: cannot read: {e}") from None
-        full = full[None] if full.ndim == 2 else np.moveaxis(full, -1, 0)
-        full_h, full_w = full.shape[1:]
-        c, r, w, h = (0, 0, full_w, full_h) if bounds is None else cell_window(full_w, full_h, *_image_cols_rows(bounds, ox, oy, yaw, res, full_h))
-        if w == 0:
-            raise InputError(f"{where}: the occupancy image does not cover bounds_m {list(bounds)}")
-        arr = full[:, r:r + h, c:c + w]
+        arr, interp, scale, full_h, full_w, c, r = _read_with_pillow(image, where, bounds, ox, oy, yaw, res)
     return *image_shade(arr, interp, scale), full_h, full_w, c, r
+
+
+def _read_with_pillow(image: Path, where: Path, bounds: tuple[float, float, float, float] | None, ox: float, oy: float, yaw: float,
+                      res: float) -> tuple[np.ndarray, list[str], float, int, int, int, int]:
+    """An image GDAL does not read, through Pillow (whole): its window's bands, their colour
+    interpretation and full scale, the whole image's rows and columns, the window's corner."""
+    from PIL import Image
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)  # the size is checked here
+            with Image.open(image) as im:
+                check_cells(image, im.size[0], im.size[1], False)  # Pillow reads it whole
+                if im.mode in ("P", "PA"):
+                    im = im.convert("RGBA")
+                elif im.mode == "1":
+                    im = im.convert("L")
+                # Pillow scales a PNM's maxval to 8 or 16 bits full scale
+                scale = 255.0 if im.mode in ("L", "LA", "RGB", "RGBA") else 65535.0
+                bands = {"L": ["gray"], "LA": ["gray", "alpha"], "RGB": ["red", "green", "blue"], "RGBA": ["red", "green", "blue", "alpha"]}
+                interp = bands.get(im.mode, ["gray"])
+                full = np.asarray(im, float)
+    except Image.DecompressionBombError:  # declares more than twice Pillow's own limit
+        raise InputError(f"{where}: image {image.name}: declares more pixels than an image may (a decompression bomb, or no map); "
+                         f"a map reads at most {MAX_READ_CELLS:,} cells") from None
+    except OSError as e:
+        raise InputError(f"{where}: image {image.name}: cannot read: {e}") from None
+    full = full[None] if full.ndim == 2 else np.moveaxis(full, -1, 0)
+    full_h, full_w = full.shape[1:]
+    c, r, w, h = (0, 0, full_w, full_h) if bounds is None else cell_window(full_w, full_h, *_image_cols_rows(bounds, ox, oy, yaw, res, full_h))
+    if w == 0:
+        raise InputError(f"{where}: the occupancy image does not cover bounds_m {list(bounds)}")
+    arr = full[:, r:r + h, c:c + w]
+    return arr, interp, scale, full_h, full_w, c, r
 
 
 def _full_scale(image: Path, dtype: Any) -> float:
