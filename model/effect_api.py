@@ -432,13 +432,35 @@ def param(value: float, unit: str, min: float = -math.inf, max: float = math.inf
 
 
 def as_array(x: Any) -> Any:
-    """``x`` as a float array, or unchanged when it is a CasADi expression (the hooks build
-    CasADi expressions through the model's back end: ``skidsteer.model.backend``)."""
+    """``x`` as a float array, or unchanged when it is a CasADi expression.
+
+    The hooks build CasADi expressions through the model's back end
+    (``skidsteer.model.backend``) when the profile optimises with them.
+
+    Parameters
+    ----------
+    x : array_like or CasADi expression
+
+    Returns
+    -------
+    ndarray or CasADi expression
+    """
     return x if is_symbolic(x) else np.asarray(x, float)
 
 
 def smooth_sign(x: Any) -> Any:
-    """``sign(x)`` smoothed over ``SIGN_SPEED`` (``tanh(x / SIGN_SPEED)``), numpy or CasADi."""
+    """``sign(x)`` smoothed over ``SIGN_SPEED`` rad/s: ``tanh(x / SIGN_SPEED)``, numpy or CasADi.
+
+    Parameters
+    ----------
+    x : array_like or CasADi expression
+        A wheel speed [rad/s].
+
+    Returns
+    -------
+    ndarray or CasADi expression
+        In [-1, 1].
+    """
     x = as_array(x)
     return backend_of(x).tanh(x / SIGN_SPEED)
 
