@@ -136,7 +136,7 @@ def _alone_run(m: Any, local: Any, planner: str, cpu_s: float, seed: int) -> dic
 
     from skidsteer.planner import ompl_adapter as oa
     from skidsteer.planner.ompl_messages import ompl_log
-    from skidsteer.planner.plan import ompl_setup
+    from skidsteer.planner.plan_ompl import ompl_setup
 
     s0, g0 = (m.start.x, m.start.y, m.start.heading), (m.goal.x, m.goal.y, m.goal.heading)
     guard = oa.CallbackGuard()

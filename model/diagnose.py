@@ -61,7 +61,8 @@ from .kinematics import commanded_radius
 from .logs import MeasurementLog
 from .signals import noise_level
 from .status import Verdict
-from .params import PARAMETER_SPEC, Parameter, Terrain, Vehicle
+from .params import PARAMETER_SPEC, Terrain, Vehicle
+from .parameter import Parameter
 from .robot import DriveModel
 
 CURRENT_CHANNELS = ("i_l", "i_r")

@@ -22,6 +22,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from . import params as P
+from .parameter import Parameter
 from . import uncertainty as U
 from .compare import LogComparison, charge_sensitivity, compare_log, log_features, predicted_charge
 from .coverage import region_of
@@ -145,7 +146,7 @@ class LogFitResult:
         }
 
 
-def fit_parameters(model: DriveModel, free: Sequence[str]) -> dict[str, P.Parameter]:
+def fit_parameters(model: DriveModel, free: Sequence[str]) -> dict[str, Parameter]:
     """All parameters (chapter and effects) as ``Parameter`` with ``vary`` set for ``free``.
 
     Parameters
@@ -181,7 +182,7 @@ def fit_parameters(model: DriveModel, free: Sequence[str]) -> dict[str, P.Parame
     for k in ("U_max", "i_max", "v_max", "P_max"):
         if k in want:
             raise InputError(f"free: {k} is a limit, not a model parameter; the logs do not identify it", param="free")
-    out: dict[str, P.Parameter] = {}
+    out: dict[str, Parameter] = {}
     vals = dict(model.values)
     for k, p in {**ps, **{n: replace(q, name=n) for n, q in eff.items()}}.items():
         v = float(vals.get(k, p.value))
@@ -343,7 +344,7 @@ def fit_logs(
 
 def _checked_and_prepared(train_logs: Sequence[MeasurementLog], held_out: Sequence[MeasurementLog], start: DriveModel, free: Sequence[str],
                           values: Mapping[str, float] | None, filt: DerivativeFilter, v_still: float,
-                          stage: "_Stages") -> tuple[dict[str, P.Parameter], list[Prepared], int]:
+                          stage: "_Stages") -> tuple[dict[str, Parameter], list[Prepared], int]:
     """``fit_logs``' checking phase: the data checks (``model.sanity``, before any fit), the
     parameters to fit, each training log prepared, and the count of usable samples (at
     least 10 per free parameter)."""
@@ -384,7 +385,7 @@ def _name(L: Any) -> str:
     return str(getattr(L, "name", None) or getattr(L, "path", "?"))
 
 
-def _record_and_held_out(res: FitResult, params: Mapping[str, P.Parameter], preps: Sequence[Prepared], held_out: Sequence[MeasurementLog],
+def _record_and_held_out(res: FitResult, params: Mapping[str, Parameter], preps: Sequence[Prepared], held_out: Sequence[MeasurementLog],
                          start: DriveModel, fitted: DriveModel, free_names: tuple[str, ...], n_used: int, max_nfev: int,
                          filt: DerivativeFilter, v_still: float, stage: _Stages, scored: Any) -> tuple[Any, Any, tuple[LogComparison, ...]]:
     """The fit's operating region and uncertainty (cross-validated over the training logs
@@ -412,7 +413,7 @@ def _record_and_held_out(res: FitResult, params: Mapping[str, P.Parameter], prep
     return region, unc, test
 
 
-def _cross_validated_charge_errors(preps: Sequence[Prepared], start: DriveModel, params: Mapping[str, P.Parameter], n_used: int, max_nfev: int,
+def _cross_validated_charge_errors(preps: Sequence[Prepared], start: DriveModel, params: Mapping[str, Parameter], n_used: int, max_nfev: int,
                                    refitted: Any = None) -> list[float] | None:
     """Relative charge error (Q_hat - Q)/Q_hat of each training log predicted by a fit on the
     other training logs (started at the full fit), when there are 3 or more: in-sample

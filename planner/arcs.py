@@ -51,7 +51,7 @@ import numpy as np
 from skidsteer.model import power as PW
 from skidsteer.model.errors import InputError
 from skidsteer.model.fastpath import FastModel
-from skidsteer.model.dynamics import gravity_torques
+from skidsteer.model.dynamics import Contact, gravity_torques
 from skidsteer.model.kinematics import commanded_wheel_speeds, point_turn_wheel_speeds, wheel_speeds_from_curvature
 from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, speed_interval, within_limits
 from skidsteer.model.params import Vehicle
@@ -60,7 +60,8 @@ from skidsteer.model.steady import steady_state, turn_in_place
 from .arcs_exact import VERIFY_DPSI_RAD, VERIFY_DS_M, ExactEvaluation, RouteVerification
 from .arcs_pieces import DEFAULT_CHUNK_M, Piece, Samples, sample_pieces
 from .arcs_rates import MIN_SPEED, TURN_RATE_MAX, choose_rates, rate_grid
-from .maps import TerrainMap, raster
+from .maps_model import TerrainMap
+from .maps_raster import raster
 
 if TYPE_CHECKING:
     from skidsteer.model.robot import RobotModel
@@ -192,7 +193,7 @@ class ArcModel:
         tl, tr = np.empty(len(w1l)), np.empty(len(w1l))
         for k in np.unique(tid):
             sel = tid == k
-            tl[sel], tr[sel] = resistance_torques(w1l[sel], w1r[sel], self.vehicle, self.map.terrains[k], pitch=base[sel], law=self.law)
+            tl[sel], tr[sel] = resistance_torques(w1l[sel], w1r[sel], self.vehicle, self.map.terrains[k], contact=Contact(pitch=base[sel], law=self.law))
         return tl, tr
 
     def rate_table(self, tid: np.ndarray, w1l: np.ndarray, w1r: np.ndarray, pitch: np.ndarray, rates: np.ndarray, margin: float | None = None,

@@ -36,7 +36,7 @@ from .dubins import shortest
 from .local_costing import Primitives, WordCosting
 from .local_tables import EdgeTables, drivable_radii
 from .local_words import Connection, WordTuple, wrap_angle
-from .maps import sample_radius_m
+from .maps_raster import sample_radius_m
 
 OBJECTIVES = ("energy", "time", "weighted", "length")
 

@@ -20,7 +20,7 @@ from .arcs_pieces import TURN_DPSI_RAD
 from .arcs import ArcModel
 from .local_tables import EdgeTables
 from .local_words import Connection, Word, WordTuple
-from .maps import sample_radius_m
+from .maps_raster import sample_radius_m
 
 Pose3 = tuple[float, float, float]
 

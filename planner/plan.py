@@ -29,7 +29,8 @@ from .arcs import ArcModel
 from ..model.limits import speed_interval
 from .lattice import lattice_route
 from .local import OBJECTIVES, LocalPlanner
-from .maps import Pose, TerrainMap, map_file
+from .maps_model import Pose, TerrainMap
+from .maps import map_file
 from .plan_ompl import DEFAULT_ITERATIONS, run_ompl
 from .plan_refine import refine_route, route_cost, shortcut_route
 from .plan_result import PlanResult

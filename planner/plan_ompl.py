@@ -14,7 +14,7 @@ from typing import Any, Iterator
 import numpy as np
 
 from .local import LocalPlanner
-from .maps import TerrainMap
+from .maps_model import TerrainMap
 from .plan_refine import route_cost
 
 Pose3 = tuple[float, float, float]

@@ -14,7 +14,7 @@ from skidsteer.model.status import PlanStatus
 
 from .arcs_exact import ExactEvaluation
 from .arcs_pieces import Piece
-from .maps import TerrainMap
+from .maps_model import TerrainMap
 from .route import Segment
 
 Pose3 = tuple[float, float, float]

@@ -19,7 +19,7 @@ from .arcs_pieces import Piece, sample_pieces
 from .dubins import propagate
 from .local import LocalPlanner
 from .local_words import Connection
-from .maps import TerrainMap
+from .maps_model import TerrainMap
 from .plan_result import PlanResult
 from .route import Segment
 

@@ -13,7 +13,7 @@ from typing import Any
 from skidsteer.model import params as P
 from skidsteer.model import params_file as PF
 from skidsteer.model.errors import InputError
-from skidsteer.model.robot import robot_from_params_file
+from skidsteer.model.robot_files import robot_from_params_file
 
 from . import route_map as RM
 from .calibrated_map import map_with_params_file, robot_for_map

@@ -12,7 +12,8 @@ from skidsteer.model.effects import candidates, parse_effect_specs
 from skidsteer.model.errors import InputError
 from skidsteer.model.programs import available_programs, program
 from skidsteer.model.scenario import read_scenario, simulate_log
-from skidsteer.model.simulate import HILLY, Controller, Ground, Noise, SimResult
+from skidsteer.model.simulate import HILLY, Ground, Noise, SimResult
+from skidsteer.model.simulate_control import Controller
 from skidsteer.model.status import SimStatus
 
 from skidsteer.simulate_figures import plot_run
@@ -59,7 +60,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _scenario(args: argparse.Namespace) -> tuple[P.Vehicle, P.Terrain, Ground | None, Controller | None]:
-    from skidsteer.model.robot import params_terrain, params_vehicle
+    from skidsteer.model.robot_files import params_terrain, params_vehicle
 
     from ._common import say
 

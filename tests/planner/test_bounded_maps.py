@@ -176,7 +176,7 @@ def test_a_truncated_occupancy_image_is_refused_naming_what_is_missing(capsys, t
     bounds_m or without: every cut image is one line naming the file, the pixels its header
     declares and what the file holds; the whole PNG still reads."""
     from skidsteer.cli import main
-    from skidsteer.planner.worldmap import read_occupancy
+    from skidsteer.planner.worldmap_occupancy import read_occupancy
 
     found = _cut_images(tmp_path)
     for name, holds in found.items():
