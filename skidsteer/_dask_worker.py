@@ -1,5 +1,5 @@
 """Imported by each Dask worker process of a local sweep cluster (a worker ``preload`` of
-``sweep.dask_client``): the worker ignores Ctrl-C. A terminal sends Ctrl-C to the whole
+``sweep_cluster.dask_client``): the worker ignores Ctrl-C. A terminal sends Ctrl-C to the whole
 process group; the sweep's own process handles it and closes the cluster, and the workers
 must not die on it printing tracebacks of their own."""
 

@@ -82,24 +82,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         The exit status (see the module's docstring).
     """
     argv = list(sys.argv[1:] if argv is None else argv)
-    mask = _hold_sigint()
-    try:
-        parser = build_parser()
-        try:
-            args = parser.parse_args(argv)
-        except SystemExit as e:  # argparse: usage errors (2, one line) and --help/--version (0)
-            if getattr(e, "usage_error", None) and _wants_json(argv):
-                prog, message = e.usage_error
-                m = re.match(r"argument ([^:]+): ", message)
-                json_error(f"{prog}: error: {message}", 2, field=m.group(1).split("/")[-1] if m else None)
-            return e.code if isinstance(e.code, int) else (0 if e.code is None else 2)
-        finally:
-            _release_sigint(mask)  # a Ctrl-C while the commands loaded is raised here
-    except KeyboardInterrupt:
-        print("skidsteer: interrupted", file=sys.stderr)
-        if _wants_json(argv):
-            json_error("skidsteer: interrupted", 130)
-        return 130
+    parsed = _parse(argv)
+    if isinstance(parsed, int):
+        return parsed
+    parser, args = parsed
     if not getattr(args, "command", None):
         parser.print_help()
         return 2
@@ -153,10 +139,33 @@ def main(argv: Sequence[str] | None = None) -> int:
         remove_pending()  # temporary files an interrupted write left (never the outputs)
 
 
+def _parse(argv: list[str]) -> tuple[argparse.ArgumentParser, argparse.Namespace] | int:
+    """The parser and the parsed command line, or the exit status when parsing ends the run
+    (a usage error, ``--help``, ``--version``, a Ctrl-C while the commands load)."""
+    mask = _hold_sigint()
+    try:
+        parser = build_parser()
+        try:
+            return parser, parser.parse_args(argv)
+        except SystemExit as e:  # argparse: usage errors (2, one line) and --help/--version (0)
+            if getattr(e, "usage_error", None) and _wants_json(argv):
+                prog, message = e.usage_error
+                m = re.match(r"argument ([^:]+): ", message)
+                json_error(f"{prog}: error: {message}", 2, field=m.group(1).split("/")[-1] if m else None)
+            return e.code if isinstance(e.code, int) else (0 if e.code is None else 2)
+        finally:
+            _release_sigint(mask)  # a Ctrl-C while the commands loaded is raised here
+    except KeyboardInterrupt:
+        print("skidsteer: interrupted", file=sys.stderr)
+        if _wants_json(argv):
+            json_error("skidsteer: interrupted", 130)
+        return 130
+
+
 def _hold_sigint() -> object:
     """Block Ctrl-C in this thread while the commands' libraries load, so that the native
     threads they start (NumPy's BLAS pool, ...) inherit the block and never take a Ctrl-C
-    meant for Python (one that arrives meanwhile waits; see ``sweep.dask_client``)."""
+    meant for Python (one that arrives meanwhile waits; see ``sweep_cluster.dask_client``)."""
     import signal
     import threading
 

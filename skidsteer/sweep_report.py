@@ -22,6 +22,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from skidsteer.model.fileio import atomic_path, write_text_atomic
+from skidsteer.sweep_tasks import planner_label, sample_parameters
 
 _SKIP_INPUTS = {"route", "values"}  # large inputs kept in the task files only
 
@@ -235,8 +236,6 @@ def planner_summary(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     -------
     dict
     """
-    from skidsteer.sweep import planner_label
-
     groups: dict[tuple[str, str, str], list[Mapping[str, Any]]] = {}
     for r in records:
         if r["kind"] != "plan":
@@ -283,8 +282,6 @@ def plot_planner_cost(records: Sequence[Mapping[str, Any]], path: Path) -> str:
     str
         The file written.
     """
-    from skidsteer.sweep import planner_label
-
     from skidsteer.plots import savefig, use_agg
 
     use_agg()
@@ -350,7 +347,6 @@ def write_ompl_logs(records: Sequence[Mapping[str, Any]], out: Path) -> dict[str
     from ompl import tools as ot
 
     from skidsteer.planner.ompl_adapter import PLANNERS
-    from skidsteer.sweep import planner_label
 
     out.mkdir(parents=True, exist_ok=True)
     exps: dict[tuple[str, str], dict[str, list[Mapping[str, Any]]]] = {}
@@ -571,8 +567,6 @@ def summarise(result: Any, out: Path, plots: bool = True) -> dict[str, Any]:
     task = result.spec.task
     if task == "route-uncertainty":
         s = route_summary(recs)
-        from skidsteer.sweep import sample_parameters
-
         s["uncertainty"] = sample_parameters(result.spec.fixed["params"], 1, 0)[3]
         report["routes"] = s
         if plots and s["samples"]:

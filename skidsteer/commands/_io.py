@@ -96,11 +96,11 @@ def check_io(args: argparse.Namespace) -> None:
             for v in vals:
                 found += [str(f) for f in map_input_files(v)] if not os.path.isfile(v) or v.endswith(".toml") else []
         elif kind == "spec":
-            from skidsteer import sweep as S
+            from skidsteer.sweep_spec import load_spec, spec_input_files
 
             for v in vals:
                 try:
-                    found += S.spec_input_files(S.load_spec(v))
+                    found += spec_input_files(load_spec(v))
                 except InputError:  # the command reports it
                     pass
         if found:

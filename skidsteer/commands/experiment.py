@@ -10,13 +10,13 @@ from __future__ import annotations
 
 import argparse
 import math
-from pathlib import Path
 
 from skidsteer.model.errors import InputError
 from skidsteer.model.experiment import commands_csv, design, program_toml
+from skidsteer.experiment_figures import plot_drive
 from skidsteer.model.fileio import write_text_atomic
 
-from ._common import Progress, add_model_arguments, emit, finite_arg, load_model, out_dir, savefig, use_agg
+from ._common import Progress, add_model_arguments, emit, finite_arg, load_model, out_dir
 
 #: outputs checked against the inputs before the run (``_common.check_io``)
 WRITES = {"out": ("calibration_program.toml", "calibration_commands.csv", "*.png")}
@@ -55,19 +55,57 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
     """
-    from skidsteer.model.logfit import effects_from_names
+    from skidsteer.model.logfit import effects_from_names, fit_parameters
     from skidsteer.model.params_file import read_params_effects
-    from skidsteer.model.simulate import Noise
     from skidsteer.model.uncertainty import read_uncertainty
 
     import numpy as np
-
-    from skidsteer.model.params_file import params_file_rate_hz
 
     vehicle, terrain = load_model(args)
     budget = finite_arg(args.budget_s, "--budget-s")
     unc = read_uncertainty(args.params)
     notes: list[str] = []
+    rate = _rate(args, notes)
+    noise = _noise(args, unc, notes)
+    names, vals = read_params_effects(args.params)
+    effects = effects_from_names(names)
+    free = [s.strip() for s in args.free.split(",") if s.strip()] if args.free else (list(unc.names) if unc else ["mu", "K", "c_rr"])
+    fit_parameters(vehicle, terrain, free, effects, vals)  # names are checked as `fit` checks them
+    prog = Progress("experiment", 4)
+    step = [0]
+
+    def say(msg: str) -> None:
+        step[0] += 1
+        prog.update(step[0], msg)
+
+    prior = _prior(args.params, unc, free, notes)
+    d = design(vehicle, terrain, free, budget_s=budget, effects=effects, values=vals, noise=noise,
+               ess_fraction=unc.noise.ess_fraction if unc else 1.0, rate_hz=rate, progress=say, prior_cov=prior)
+    prog.done()
+    from skidsteer.model.command_bag import drive_space, write_twist_bag
+
+    files: list[str] = []
+    od = out_dir(args)
+    if od is not None:
+        files.append(write_text_atomic(od / "calibration_program.toml", program_toml(d.program)))
+        files.append(write_text_atomic(od / "calibration_commands.csv", commands_csv(d.program)))
+        files.append(write_twist_bag(od / "calibration_commands", d.program, topic=args.cmd_topic))
+        files.append(plot_drive(d.program, d.free, od / "calibration_drive.png"))
+    space = drive_space(d.program, vehicle, terrain)
+    report = d.to_dict() | {"command": "experiment", "vehicle": vehicle.name, "terrain": terrain.name, "budget_s": budget, "files": files,
+                            "segments": [{"duration": s.duration, "speed": s.speed, "radius": s.radius} for s in d.program.segments],
+                            "space": space.to_dict(), "rate_hz": rate, "notes": notes}
+    if unc is not None:
+        report["calibration_stderr"] = {k: float(math.sqrt(c)) if c >= 0 and math.isfinite(c) else math.inf
+                                        for k, c in zip(unc.names, np.diag(np.asarray(unc.cov, float)))}
+    emit(args, report, lambda: _text(d, files) + "\n" + _space_text(space) + "".join(f"\nnote: {n}" for n in notes))
+    return 0
+
+
+def _rate(args: argparse.Namespace, notes: list[str]) -> float:
+    """The log rate [Hz]: ``--rate-hz``, else the calibration's (at whole milliseconds), else 50."""
+    from skidsteer.model.params_file import params_file_rate_hz
+
     if args.rate_hz is not None:
         rate = finite_arg(args.rate_hz, "--rate-hz")
         rate_text = f"--rate-hz {args.rate_hz}"
@@ -85,60 +123,39 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--rate-hz {rate_text}: must be between 1 and 1000")
     if abs(1.0 / (rate * 1e-3) - round(1.0 / (rate * 1e-3))) > 1e-6:
         raise InputError(f"--rate-hz {rate_text}: 1/rate must be a whole number of milliseconds")
+    return rate
+
+
+def _noise(args: argparse.Namespace, unc, notes: list[str]):
+    """The simulated logs' noise: ``--noise``, else the calibration's own current residual, else realistic."""
+    from skidsteer.model.simulate import Noise
+
     if args.noise is not None:
-        noise = Noise.parse(args.noise)
-    elif unc is not None and math.isfinite(unc.noise.sigma_i_a) and unc.noise.sigma_i_a > 0:
+        return Noise.parse(args.noise)
+    if unc is not None and math.isfinite(unc.noise.sigma_i_a) and unc.noise.sigma_i_a > 0:
         # the calibration's own one-step current residual per channel: what a fit of these
         # logs leaves, model error included (the logger's noise alone is far smaller)
         base = Noise.realistic()
-        noise = Noise(omega=base.omega, i=unc.noise.sigma_i_a, u=base.u, pitch=base.pitch)
         notes.append(f"current residual {unc.noise.sigma_i_a:.3g} A per sample: the calibration's own (its [uncertainty])")
-    else:
-        noise = Noise.realistic()
-    names, vals = read_params_effects(args.params)
-    effects = effects_from_names(names)
-    free = [s.strip() for s in args.free.split(",") if s.strip()] if args.free else (list(unc.names) if unc else ["mu", "K", "c_rr"])
-    from skidsteer.model.logfit import fit_parameters
+        return Noise(omega=base.omega, i=unc.noise.sigma_i_a, u=base.u, pitch=base.pitch)
+    return Noise.realistic()
 
-    fit_parameters(vehicle, terrain, free, effects, vals)  # names are checked as `fit` checks them
-    prog = Progress("experiment", 4)
-    step = [0]
 
-    def say(msg: str) -> None:
-        step[0] += 1
-        prog.update(step[0], msg)
+def _prior(params: str | None, unc, free: list[str], notes: list[str]):
+    """The calibration's covariance of the free parameters (none unless it fitted exactly these)."""
+    import numpy as np
 
-    prior = None
-    if unc is not None and tuple(unc.names) == tuple(free):
-        prior = np.array(unc.cov, float)
-        # a value the calibration did not identify (stderr inf: at its bound, or traded off
-        # against another) brings no information of its own
-        for j, k in enumerate(free):
-            if not math.isfinite(_file_stderr(args.params, k)):
-                prior[j, :] = prior[:, j] = 0.0
-                prior[j, j] = math.inf
-        notes.append("predicted_stderr_with_calibration: a fit on the calibration's logs and this drive together (its covariance as prior)")
-    d = design(vehicle, terrain, free, budget_s=budget, effects=effects, values=vals, noise=noise,
-               ess_fraction=unc.noise.ess_fraction if unc else 1.0, rate_hz=rate, progress=say, prior_cov=prior)
-    prog.done()
-    from skidsteer.model.command_bag import drive_space, write_twist_bag
-
-    files: list[str] = []
-    od = out_dir(args)
-    if od is not None:
-        files.append(write_text_atomic(od / "calibration_program.toml", program_toml(d.program)))
-        files.append(write_text_atomic(od / "calibration_commands.csv", commands_csv(d.program)))
-        files.append(write_twist_bag(od / "calibration_commands", d.program, topic=args.cmd_topic))
-        files.append(_plot(d, od))
-    space = drive_space(d.program, vehicle, terrain)
-    report = d.to_dict() | {"command": "experiment", "vehicle": vehicle.name, "terrain": terrain.name, "budget_s": budget, "files": files,
-                            "segments": [{"duration": s.duration, "speed": s.speed, "radius": s.radius} for s in d.program.segments],
-                            "space": space.to_dict(), "rate_hz": rate, "notes": notes}
-    if unc is not None:
-        report["calibration_stderr"] = {k: float(math.sqrt(c)) if c >= 0 and math.isfinite(c) else math.inf
-                                        for k, c in zip(unc.names, np.diag(np.asarray(unc.cov, float)))}
-    emit(args, report, lambda: _text(d, files) + "\n" + _space_text(space) + "".join(f"\nnote: {n}" for n in notes))
-    return 0
+    if unc is None or tuple(unc.names) != tuple(free):
+        return None
+    prior = np.array(unc.cov, float)
+    # a value the calibration did not identify (stderr inf: at its bound, or traded off
+    # against another) brings no information of its own
+    for j, k in enumerate(free):
+        if not math.isfinite(_file_stderr(params, k)):
+            prior[j, :] = prior[:, j] = 0.0
+            prior[j, j] = math.inf
+    notes.append("predicted_stderr_with_calibration: a fit on the calibration's logs and this drive together (its covariance as prior)")
+    return prior
 
 
 def _space_text(sp) -> str:
@@ -177,22 +194,3 @@ def _text(d, files) -> str:
     for f in files:
         lines.append(f"wrote {f}")
     return "\n".join(lines)
-
-
-def _plot(d, od: Path) -> str:
-    import numpy as np
-
-    use_agg()
-    import matplotlib.pyplot as plt
-
-    t = np.linspace(0.0, d.program.duration, 2000)
-    v, r = d.program.commands(t)
-    fig, ax = plt.subplots(2, 1, figsize=(9, 4), sharex=True)
-    ax[0].plot(t, v)
-    ax[0].set_ylabel("cmd_v [m/s]")
-    with np.errstate(divide="ignore"):
-        ax[1].plot(t, np.where(np.isfinite(r), 1.0 / r, 0.0))
-    ax[1].set_ylabel("1 / cmd_radius [1/m]")
-    ax[1].set_xlabel("t [s]")
-    fig.suptitle(f"designed calibration drive ({', '.join(d.free)})", fontsize=9)
-    return savefig(fig, od / "calibration_drive.png")

@@ -28,7 +28,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p : argparse.ArgumentParser
         The sub-command's parser.
     """
-    from skidsteer.sweep import available_specs
+    from skidsteer.sweep_spec import available_specs
 
     p.add_argument("spec", metavar="SPEC.toml", help=f"sweep spec: a TOML file or an embedded name ({', '.join(available_specs())})")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on an existing Dask cluster (e.g. tcp://host:8786) instead of a local one")
@@ -72,19 +72,21 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
     """
-    from skidsteer import sweep as S
+    from skidsteer.sweep import run_sweep
+    from skidsteer.sweep_cluster import check_scheduler_address, dashboard_of, dask_client, max_local_workers
     from skidsteer.sweep_report import summarise
+    from skidsteer.sweep_spec import load_spec
 
-    spec = S.load_spec(args.spec)  # every check before anything runs
+    spec = load_spec(args.spec)  # every check before anything runs
     if args.workers is not None and args.workers < 0:
         raise InputError(f"--workers {args.workers}: must be >= 0")
     if args.scheduler and args.workers is not None:
         raise InputError("give --scheduler or --workers, not both (an existing cluster has its own workers)")
-    if args.workers is not None and args.workers > S.max_local_workers():
-        raise InputError(f"--workers {args.workers}: more worker processes than this machine runs at once (at most {S.max_local_workers()}, one per core): "
+    if args.workers is not None and args.workers > max_local_workers():
+        raise InputError(f"--workers {args.workers}: more worker processes than this machine runs at once (at most {max_local_workers()}, one per core): "
                          "each is a Python process with the model loaded, and more only wait for each other; give at most that, or --scheduler for a cluster")
     if args.scheduler:
-        S.check_scheduler_address(args.scheduler)
+        check_scheduler_address(args.scheduler)
     if not args.out:
         args.out = f"sweep-{spec.name}"
         check_io(args)  # the default folder, checked as a given one was
@@ -101,15 +103,15 @@ def run(args: argparse.Namespace) -> int:
 
     t0 = time.monotonic()
     if args.workers == 0:
-        res = S.run_sweep(spec, d, client=None, resume=args.resume, progress=printer, expanding=expanding)
+        res = run_sweep(spec, d, client=None, resume=args.resume, progress=printer, expanding=expanding)
         where = "this process"
     else:
         sys.stderr.write(f"sweep {spec.name}: " + (f"connecting to {args.scheduler}" if args.scheduler else f"starting a local cluster of {args.workers or 'one per core'} worker processes") + "\n")
-        with S.dask_client(args.scheduler, args.workers) as client:
-            dash = S.dashboard_of(client)
+        with dask_client(args.scheduler, args.workers) as client:
+            dash = dashboard_of(client)
             where = args.scheduler or f"local cluster of {len(client.scheduler_info().get('workers', {}))} worker processes"
             sys.stderr.write(f"sweep {spec.name}: {where}" + (f", dashboard {dash}" if dash else ", no dashboard (pip install bokeh for one)") + "\n")
-            res = S.run_sweep(spec, d, client=client, resume=args.resume, progress=printer, expanding=expanding)
+            res = run_sweep(spec, d, client=client, resume=args.resume, progress=printer, expanding=expanding)
     printer.close()
     wall = time.monotonic() - t0
     rep = summarise(res, d)

@@ -55,7 +55,7 @@ def spec(tmp_path):
 
 
 def test_sweep_workers_beyond_the_cores_are_refused_before_anything_starts(capsys, tmp_path, spec):
-    from skidsteer.sweep import max_local_workers
+    from skidsteer.sweep_cluster import max_local_workers
 
     n = max_local_workers() + 1
     code, _, err = run(capsys, "sweep", spec, "--workers", n, "--out", tmp_path / "o")
@@ -73,7 +73,7 @@ def test_sweep_scheduler_that_is_not_an_address(capsys, tmp_path, spec, address,
 
 
 def test_a_grid_of_too_many_tasks_is_refused(capsys, tmp_path):
-    from skidsteer.sweep import MAX_TASKS
+    from skidsteer.sweep_spec import MAX_TASKS
 
     f = tmp_path / "big.toml"
     vals = ", ".join(f"{0.01 * (k + 1):.2f}" for k in range(400))
@@ -84,12 +84,13 @@ def test_a_grid_of_too_many_tasks_is_refused(capsys, tmp_path):
 
 
 def test_sweep_expansion_reports_progress_and_reads_each_file_once(tmp_path, monkeypatch):
-    from skidsteer import sweep as S
+    from skidsteer import sweep_tasks as T
+    from skidsteer.sweep_spec import load_spec
 
     f = tmp_path / "p.toml"
     (tmp_path / "params.toml").write_text('[fit]\nvehicle = "pioneer3at"\nterrain = "vinyl"\n\n[parameters]\nmu = { value = 0.5, unit = "1" }\n')
     f.write_text(SPEC.format(grid="speed = [0.1, 0.2, 0.3]\nradius = [1.0, 2.0]").replace('terrain = "vinyl"\n', 'terrain = "vinyl"\nparams = "params.toml"\n', 1))
-    spec = S.load_spec(f)
+    spec = load_spec(f)
     opened = []
     real_open = open
 
@@ -98,10 +99,10 @@ def test_sweep_expansion_reports_progress_and_reads_each_file_once(tmp_path, mon
             opened.append(p)
         return real_open(p, *a, **k)
 
-    S._DIGESTS.clear()
+    T._DIGESTS.clear()
     monkeypatch.setattr("builtins.open", counting_open)
     seen = []
-    tasks = S.expand(spec, lambda done, total: seen.append((done, total)))
+    tasks = T.expand(spec, lambda done, total: seen.append((done, total)))
     assert len(tasks) == 6 and seen[-1] == (6, 6) and len(seen) == 6
     assert len(opened) == 1  # the parameter file every task names is hashed once
     assert len({t.key for t in tasks}) == 6

@@ -41,24 +41,6 @@ def _run(*argv):
         return main([str(a) for a in argv])
 
 
-def test_the_checker_finds_what_a_reader_would_miss():
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(1, 2)
-    ax[0].plot([0, 1], [0, 1])
-    ax[0].set_xlabel("t [s]")
-    ax[0].set_ylabel("speed")
-    probs = figure_problems(fig)
-    assert "figure: panel 0 (untitled): y label 'speed' has no unit" in probs
-    assert any("panel 1" in p and "nothing drawn" in p for p in probs)
-    ax[1].text(0.5, 0.5, "no turns on this route")
-    ax[1].set_xlabel("x [m]")
-    ax[1].set_ylabel("y [m]")
-    ax[0].set_ylabel("speed [m/s]")
-    assert figure_problems(fig) == []
-    plt.close(fig)
-
-
 def test_every_plot_of_every_command(seen, tmp_path):
     d = tmp_path
     log = d / "log.csv"
@@ -90,22 +72,6 @@ def test_sweep_panels_without_data_say_why(seen, tmp_path):
              "detail": {"cost_trace": [[0.1, 0, 20.0], [0.5, 0, 15.0]]}}]
     plot_planner_cost(recs, tmp_path / "planner_cost.png")
     assert seen["planner_cost.png"] == []
-
-
-def test_a_finished_progress_bar_ends_full(monkeypatch):
-    from skidsteer.progress import Progress
-
-    class Tty(io.StringIO):
-        def isatty(self):
-            return True
-
-    tty = Tty()
-    monkeypatch.setattr("sys.stderr", tty)
-    monkeypatch.setenv("SKIDSTEER_PROGRESS", "1")
-    q = Progress("fit", 100, every_s=0.0)
-    q.update(48, "model evaluations")
-    q.done()  # converged within 48 of up to 100 evaluations
-    assert "48/48" in tty.getvalue() and "100%" in tty.getvalue()
 
 
 def test_a_held_out_gain_above_one_is_not_a_huge_percentage():

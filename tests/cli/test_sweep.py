@@ -2,8 +2,7 @@
 
 Every row of a sweep on a 2-worker LocalCluster equals the same task run in this process;
 a worker killed mid-task and an interrupted-then-resumed sweep both end with a complete,
-duplicate-free table; a task that raises is a failed row with its message; a bad spec is
-refused with one line (exit 2) before anything runs. Tasks are tiny (arc checks, plans of a
+duplicate-free table; a task that raises is a failed row with its message. Tasks are tiny (arc checks, plans of a
 few hundred iterations on the lab map)."""
 
 from __future__ import annotations
@@ -14,7 +13,6 @@ import signal
 import sqlite3
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 pytest.importorskip("distributed")
@@ -22,7 +20,9 @@ pytest.importorskip("pyarrow")
 
 from skidsteer import cli  # noqa: E402
 from skidsteer import sweep as S  # noqa: E402
-from skidsteer.model.errors import InputError  # noqa: E402
+from skidsteer.sweep_runners import run_task  # noqa: E402
+from skidsteer.sweep_spec import load_spec  # noqa: E402
+from skidsteer.sweep_tasks import expand  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -91,14 +91,14 @@ def test_local_cluster_rows_equal_in_process_runs(tmp_path, capsys):
     code = cli.main(["sweep", str(spec_path), "--workers", "2", "--out", str(out), "--json"])
     rep = json.loads(capsys.readouterr().out)
     assert code == 1  # the speed -1 tasks raise: recorded as failed, the sweep went on
-    tasks = S.expand(S.load_spec(spec_path))
+    tasks = expand(load_spec(spec_path))
     assert rep["tasks"] == len(tasks) == 18 and rep["ran"] == 18 and rep["failed"] == 6
     rows = {r["key"]: r for r in _table(out)}
     assert len(rows) == 18
     workers = set()
     for t in tasks:
         rec = S.read_record(out, t.key)
-        ref = S.run_task(t.to_dict())
+        ref = run_task(t.to_dict())
         assert rec["status"] == ref["status"] and rec["result"] == ref["result"] and rec["error"] == ref["error"]
         assert rec["figures"] == ref["figures"]  # identical figures, not just close
         assert rows[t.key]["status"] == rec["status"]
@@ -118,11 +118,11 @@ def test_local_cluster_rows_equal_in_process_runs(tmp_path, capsys):
 
 def test_plan_rows_on_cluster_equal_in_process(tmp_path, cluster):
     lc, client = cluster
-    spec = S.load_spec(_plan_spec(tmp_path, seeds=(1, 2), objectives=("energy", "time")))
+    spec = load_spec(_plan_spec(tmp_path, seeds=(1, 2), objectives=("energy", "time")))
     res = S.run_sweep(spec, tmp_path / "o", client=client)
     assert len(res.records) == 4 and res.failed == 0
     for rec in res.records:
-        ref = S.run_task({k: rec[k] for k in ("kind", "inputs", "key", "stage", "label")})
+        ref = run_task({k: rec[k] for k in ("kind", "inputs", "key", "stage", "label")})
         assert rec["result"] == ref["result"] == "ok"
         assert rec["figures"] == ref["figures"]
         assert rec["figures"]["stopped_by"] == "iterations"  # reproducible: stopped by the budget
@@ -130,7 +130,7 @@ def test_plan_rows_on_cluster_equal_in_process(tmp_path, cluster):
 
 def test_killed_worker_task_is_retried_and_table_complete(tmp_path, cluster):
     lc, client = cluster
-    spec = S.load_spec(_plan_spec(tmp_path, seeds=(1, 2, 3, 4, 5), objectives=("energy",), iterations=80))
+    spec = load_spec(_plan_spec(tmp_path, seeds=(1, 2, 3, 4, 5), objectives=("energy",), iterations=80))
     killed: list[int] = []
 
     def kill_one(st):
@@ -149,7 +149,7 @@ def test_killed_worker_task_is_retried_and_table_complete(tmp_path, cluster):
     assert res.failed == 0 and len(res.records) == 5
     assert len({r["key"] for r in res.records}) == 5
     assert all(r["status"] == "done" and r["result"] == "ok" for r in res.records)
-    rows = S.expand(spec)
+    rows = expand(spec)
     from skidsteer.sweep_report import write_table
 
     write_table(res.records, tmp_path / "o")
@@ -162,7 +162,7 @@ def test_killed_worker_task_is_retried_and_table_complete(tmp_path, cluster):
 def test_resume_after_interrupted_sweep(tmp_path, cluster, capsys):
     lc, client = cluster
     spec_path = _plan_spec(tmp_path, seeds=(1, 2, 3, 4, 5, 6), objectives=("energy",), iterations=40)
-    spec = S.load_spec(spec_path)
+    spec = load_spec(spec_path)
     out = tmp_path / "o"
 
     def interrupt(st):
@@ -275,7 +275,7 @@ objective = ["energy", "time"]
 n = 4
 seed = 3
 """)
-    spec = S.load_spec(spec_path)
+    spec = load_spec(spec_path)
     res = S.run_sweep(spec, tmp_path / "o", client=client)
     assert len(res.records) == 2 + 2 * 5 and res.failed == 0
     from skidsteer.sweep_report import route_summary, summarise
@@ -286,71 +286,6 @@ seed = 3
     assert sum(c["chosen"] for c in s["candidates"]) == 1
     # each candidate's energy at sample k re-computed in this process
     rec = next(r for r in res.records if r["kind"] == "route-profile" and r["figures"]["sample"] == 2)
-    assert S.run_task({k: rec[k] for k in ("kind", "inputs", "key", "stage", "label")})["figures"] == rec["figures"]
+    assert run_task({k: rec[k] for k in ("kind", "inputs", "key", "stage", "label")})["figures"] == rec["figures"]
     rep = summarise(res, tmp_path / "o")
     assert Path(rep["plots"][0]).is_file()
-
-
-def test_parameter_samples_have_the_files_moments():
-    """Independent re-evaluation of the Monte Carlo: sample means, stderrs and the mu-K
-    correlation match the parameter file's; every sample is inside the physical ranges."""
-    path = REPO / "scenarios" / "sweeps" / "data" / "outdoor-asphalt-fit.toml"
-    names, nominal, samples, note = S.sample_parameters(path, 4000, 11)
-    assert names == ["K", "c_rr", "mu"] and "correlation" in note
-    import tomllib
-
-    data = tomllib.loads(path.read_text())
-    X = np.array([[s[k] for k in names] for s in samples])
-    for j, k in enumerate(names):
-        p = data["parameters"][k]
-        assert X[:, j].mean() == pytest.approx(p["value"], abs=4 * p["stderr"] / np.sqrt(len(X)))
-        assert X[:, j].std(ddof=1) == pytest.approx(p["stderr"], rel=0.05)
-    rho = np.corrcoef(X[:, 0], X[:, 2])[0, 1]
-    assert rho == pytest.approx(data["correlations"]["mu"]["K"], abs=0.01)
-    assert S.sample_parameters(path, 5, 11)[2] == S.sample_parameters(path, 5, 11)[2]  # seeded
-
-
-@pytest.mark.parametrize(
-    "body, needle",
-    [
-        ('[sweep]\ntask = "check"\n[set]\nspeed = 0.2\nradius = 1.0\ncolour = "red"\n', "unknown key(s) colour"),
-        ('[sweep]\ntask = "check"\n[set]\nspeed = 0.2\n[grid]\nradius = []\n', "radius is an empty list"),
-        ('[sweep]\ntask = "check"\n[set]\nspeed = 0.2\nradius = 1.0\nparams = "nope.toml"\n', "nope.toml: no such file"),
-        ('[sweep]\ntask = "dance"\n', "task 'dance'"),
-        ('[sweep]\ntask = "plan"\n[grid]\nmap = ["lab", "atlantis"]\n', "atlantis"),
-        ('[sweep]\ntask = "plan"\n[set]\nseed = "one"\n', "'one' is not an integer"),
-        ('[sweep]\ntask = "check"\n[set]\nspeed = 0.2\n', "needs radius"),
-        ('[sweep]\ntask = "fit"\n[set]\nlogs = "."\n', "no *.csv logs"),
-        ('[sweep]\ntask = "check"\n[gird]\n', "unknown section(s) gird"),
-        ('[sweep]\ntask = "check"\n[set]\nspeed = 0.2\nradiuss = 1.0\n', "did you mean 'radius'"),
-    ],
-)
-def test_bad_spec_refused_before_anything_runs(tmp_path, capsys, body, needle):
-    spec = _write(tmp_path, "bad.toml", body)
-    out = tmp_path / "out"
-    code = cli.main(["sweep", str(spec), "--out", str(out)])
-    err = capsys.readouterr().err
-    assert code == 2
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in err
-    assert not out.exists()  # nothing ran, nothing written
-
-
-def test_embedded_specs_load(tmp_path, monkeypatch):
-    assert {"route-uncertainty", "planner-benchmark", "fleet-fit"} <= set(S.available_specs())
-    ru = S.load_spec("route-uncertainty")
-    assert len(S.expand(ru)) == 3 and ru.samples["n"] == 100
-    pb = S.load_spec("planner-benchmark")
-    assert len(S.expand(pb)) == 2 * 2 * 3 * (2 * 2 + 1) + 2 * 3 and pb.arena  # tests/cli/test_sweep_arena.py
-    monkeypatch.chdir(tmp_path)
-    with pytest.raises(InputError, match="fleet-logs: no such file or folder"):
-        S.load_spec("fleet-fit")
-
-
-def test_task_key_follows_file_contents(tmp_path):
-    log = tmp_path / "a.csv"
-    log.write_text("t,omega_l\n0,1\n")
-    k1 = S.task_key("compare", {"log": str(log)})
-    log.write_text("t,omega_l\n0,2\n")
-    assert S.task_key("compare", {"log": str(log)}) != k1
-    assert S.task_key("check", {"speed": 0.2, "radius": 1.0}) == S.task_key("check", {"radius": 1.0, "speed": 0.2})

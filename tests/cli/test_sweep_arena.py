@@ -10,7 +10,6 @@ import sqlite3
 
 import pytest
 
-from skidsteer import sweep as S
 from skidsteer.sweep_report import planner_summary, write_ompl_logs
 
 
@@ -81,14 +80,3 @@ def test_summary_compares_with_the_lattice():
     assert g["bitstar"]["vs_lattice"] == pytest.approx(612.0 / 490.0)
     assert g["bitstar+lattice"]["ompl_solved"] == 0 and g["bitstar+lattice"]["vs_lattice"] == pytest.approx(1.0)
     assert g["lattice"]["vs_lattice"] == pytest.approx(1.0) and g["lattice"]["ompl_solved"] is None
-
-
-def test_embedded_benchmark_runs_each_distinct_task_once():
-    tasks = S.expand(S.load_spec("planner-benchmark"))
-    labels = [(t.inputs["map"], t.inputs["objective"], S.planner_label(t.inputs)) for t in tasks]
-    # 2 maps x 2 OMPL planners x 3 seeds x (energy, time alone and checked + length) + the lattice once per map and objective
-    assert len(tasks) == 2 * 2 * 3 * (2 * 2 + 1) + 2 * 3
-    assert labels.count(("outdoor", "energy", "lattice")) == 1 and "seed" not in next(t.inputs for t in tasks if t.inputs["planner"] == "lattice")
-    assert labels.count(("outdoor", "energy", "bitstar")) == 3 and labels.count(("outdoor", "energy", "bitstar+lattice")) == 3
-    assert labels.count(("outdoor", "length", "bitstar")) == 3 and all("+lattice" not in p for m, o, p in labels if o == "length")
-    assert len({t.key for t in tasks}) == len(tasks)

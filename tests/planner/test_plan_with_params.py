@@ -72,7 +72,7 @@ goal = { x = 4.5, y = 3, heading_deg = 0 }
 
 
 def test_the_sweeps_plan_task_plans_with_the_params_effects(tmp_path):
-    from skidsteer import sweep as S
+    from skidsteer import sweep_runners as R
     from skidsteer.model.robot import robot_from_params_file
     from skidsteer.planner import check as K
     from skidsteer.planner.assessment import robot_on_map
@@ -81,7 +81,7 @@ def test_the_sweeps_plan_task_plans_with_the_params_effects(tmp_path):
     (tmp_path / "robot.toml").write_text(PARAMS)
     (tmp_path / "pad.toml").write_text(FLAT)
     params = str(tmp_path / "robot.toml")
-    status, figures, detail, _ = S._run_plan({"map": str(tmp_path / "pad.toml"), "params": params, "planner": "lattice", "objective": "energy"})
+    status, figures, detail, _ = R._run_plan({"map": str(tmp_path / "pad.toml"), "params": params, "planner": "lattice", "objective": "energy"})
     assert status == "ok"
     # the task's energy is the calibrated robot's: the plan re-evaluated with the file's effects
     from skidsteer.model.params_file import apply_params_file
