@@ -23,27 +23,30 @@ from pathlib import Path
 from typing import Any
 
 import _checkout  # noqa: F401  (this checkout, not an installed copy)
-from skidsteer import sweep as S
+from skidsteer.sweep import run_sweep
+from skidsteer.sweep_runners import run_task
+from skidsteer.sweep_spec import SweepSpec, load_spec
+from skidsteer.sweep_tasks import expand
 
 TARGET = 1.6
 
 
-def _spec(tmp: Path, n: int, iterations: int) -> S.SweepSpec:
+def _spec(tmp: Path, n: int, iterations: int) -> SweepSpec:
     p = tmp / "bench.toml"
     p.write_text(
         "[sweep]\nname = \"bench\"\ntask = \"plan\"\n[set]\nmap = \"lab\"\nplanner = \"rrtstar\"\nobjective = \"energy\"\n"
         f"time_s = 60.0\niterations = {iterations}\n[grid]\nseed = {list(range(1, n + 1))}\n"
     )
-    return S.load_spec(p)
+    return load_spec(p)
 
 
 def _warm(task: dict[str, Any]) -> int:
     """Imports and first-call caches of a process: one task run and thrown away."""
-    S.run_task(task)
+    run_task(task)
     return os.getpid()
 
 
-def _on_cluster(spec: S.SweepSpec, workers: int, out: Path, warm: dict[str, Any]) -> dict[str, Any]:
+def _on_cluster(spec: SweepSpec, workers: int, out: Path, warm: dict[str, Any]) -> dict[str, Any]:
     from distributed import Client, LocalCluster
 
     t0 = time.perf_counter()
@@ -51,7 +54,7 @@ def _on_cluster(spec: S.SweepSpec, workers: int, out: Path, warm: dict[str, Any]
         client.run(_warm, warm)
         start = time.perf_counter() - t0
         t1 = time.perf_counter()
-        res = S.run_sweep(spec, out, client=client)
+        res = run_sweep(spec, out, client=client)
         wall = time.perf_counter() - t1
     busy = sum(r["timing"]["seconds"] for r in res.records)
     cpu = sum(r["timing"]["cpu_s"] for r in res.records)
@@ -68,11 +71,11 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         spec = _spec(tmp, a.tasks, a.iterations)
-        tasks = S.expand(spec)
-        warm = S.expand(_spec(tmp, 1, a.iterations))[0].to_dict()
+        tasks = expand(spec)
+        warm = expand(_spec(tmp, 1, a.iterations))[0].to_dict()
         _warm(warm)
         t0 = time.perf_counter()
-        loop = [S.run_task(t.to_dict()) for t in tasks]
+        loop = [run_task(t.to_dict()) for t in tasks]
         loop_s = time.perf_counter() - t0
         print(f"bench_sweep: plain loop {loop_s:.1f} s", file=sys.stderr)
         one = _on_cluster(spec, 1, tmp / "w1", warm)

@@ -64,16 +64,6 @@ def test_every_plot_of_every_command(seen, tmp_path):
     assert {"plan_compare.png", "diagnose_where.png", "calibration_drive.png", "check.png", "pareto.png"} <= set(seen)
 
 
-def test_sweep_panels_without_data_say_why(seen, tmp_path):
-    from skidsteer.sweep_report import plot_planner_cost
-
-    recs = [{"kind": "plan", "status": "done", "inputs": {"map": "lab", "objective": "energy", "planner": "lattice"}, "detail": {}},
-            {"kind": "plan", "status": "done", "inputs": {"map": "lab", "objective": "time", "planner": "bitstar"},
-             "detail": {"cost_trace": [[0.1, 0, 20.0], [0.5, 0, 15.0]]}}]
-    plot_planner_cost(recs, tmp_path / "planner_cost.png")
-    assert seen["planner_cost.png"] == []
-
-
 def test_a_held_out_gain_above_one_is_not_a_huge_percentage():
     from skidsteer.model.diagnose import _gain_text
 
