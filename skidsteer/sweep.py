@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
 from skidsteer.model.errors import InputError
+from skidsteer.model.fileio import write_text_atomic
 from skidsteer.model.reporting import jsonable
 from skidsteer.sweep_cluster import dashboard_of
 from skidsteer.sweep_runners import run_task
@@ -46,8 +47,6 @@ def write_record(out: Path, rec: Mapping[str, Any]) -> None:
     rec : dict
         The record (``run_task``).
     """
-    from skidsteer.model.fileio import write_text_atomic
-
     write_text_atomic(_record_path(out, rec["key"]), json.dumps(rec, indent=1, allow_nan=False))
 
 

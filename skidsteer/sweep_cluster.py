@@ -9,7 +9,10 @@ checks of a scheduler address and of the local cluster's size, and its dashboard
 from __future__ import annotations
 
 import contextlib
+import logging
 import os
+import signal
+import threading
 from typing import Any, Iterator
 
 from skidsteer.model.errors import InputError
@@ -88,8 +91,6 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Ite
     ------
     distributed.Client
     """
-    import logging
-
     from distributed import Client, LocalCluster
 
     if scheduler:
@@ -140,9 +141,6 @@ def _children_ignore_sigint() -> Iterator[None]:
     while the commands loaded are blocked since, ``cli._hold_sigint``): a blocked signal is
     kept pending, not discarded, and a Ctrl-C during the start is raised as soon as the
     handler is back."""
-    import signal
-    import threading
-
     if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask"):
         yield
         return

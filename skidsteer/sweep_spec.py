@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 import tomllib
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -37,6 +38,8 @@ from skidsteer.model import params_file as PF
 from skidsteer.model.errors import InputError
 from skidsteer.model.logs import read_log_meta
 from skidsteer.model.validate import nearest
+from skidsteer.planner.local import OBJECTIVES
+from skidsteer.planner.maps import load_map
 
 TASKS = ("plan", "profile", "check", "fit", "compare", "route-uncertainty")
 SECTIONS = {"sweep", "set", "grid", "samples"}
@@ -110,8 +113,6 @@ def available_specs() -> list[str]:
 
 
 def _specs_dir() -> Path:
-    from importlib import resources
-
     return Path(str(resources.files("skidsteer.scenarios").joinpath("sweeps")))
 
 
@@ -321,15 +322,11 @@ def _value(key: str, v: Any, where: str, base: Path, embedded: bool) -> Any:
 def _check_names(spec: SweepSpec) -> None:
     """Resolve every map, vehicle, terrain, planner and objective named (cheap; before
     anything runs)."""
-    from skidsteer.planner.local import OBJECTIVES
-
     def values(k: str) -> list[Any]:
         return list(spec.grid[k]) if k in spec.grid else ([spec.fixed[k]] if k in spec.fixed else [])
 
     where = spec.source
     for m in values("map"):
-        from skidsteer.planner.maps import load_map
-
         load_map(m)
     for v in values("vehicle"):
         P.vehicle(v)

@@ -3,8 +3,6 @@ commanded speed and curvature over its duration, zero curvature on straight line
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from skidsteer.experiment_figures import plot_drive
@@ -26,4 +24,3 @@ def test_the_drive_is_its_commands_with_curvature_one_over_the_radius(tmp_path, 
     assert np.array_equal(v, cv)
     straight = ~np.isfinite(cr)
     assert np.all(k[straight] == 0.0) and np.allclose(k[~straight] * cr[~straight], 1.0)
-    assert not math.isnan(float(np.max(np.abs(k))))

@@ -53,7 +53,7 @@ def test_embedded_specs_load(tmp_path, monkeypatch):
     ru = load_spec("route-uncertainty")
     assert len(expand(ru)) == 3 and ru.samples["n"] == 100
     pb = load_spec("planner-benchmark")
-    assert len(expand(pb)) == 2 * 2 * 3 * (2 * 2 + 1) + 2 * 3 and pb.arena  # tests/cli/test_sweep_arena.py
+    assert len(expand(pb)) == 2 * 2 * 3 * (2 * 2 + 1) + 2 * 3 and pb.arena  # tests/cli/test_sweep_tasks.py
     monkeypatch.chdir(tmp_path)
     with pytest.raises(InputError, match="fleet-logs: no such file or folder"):
         load_spec("fleet-fit")
