@@ -22,28 +22,21 @@ def comparison(simulated_log, pioneer):
     return compare_log(read_log(path, vehicle=v), v, t, rollout=False)
 
 
-def test_three_readable_figures_named_after_the_log(tmp_path, saved, comparison):
+def test_three_readable_figures_residuals_prediction_less_measurement_scatter_on_y_equals_x(tmp_path, saved, comparison):
     use_agg()
-    files = plot_comparison(comparison, tmp_path)
+    files = plot_comparison(comparison, tmp_path)  # drawn once: three figures of every sample
     log = Path(comparison.log.path)
     names = [f.rsplit("/", 1)[1] for f in files]
     assert names == [f"{log.parent.name}_{log.stem}_{k}.png" for k in ("timeseries", "residuals", "scatter")]
     for n in names:
         assert figure_problems(saved[n]) == [], n
-
-
-def test_residuals_are_prediction_less_measurement_and_the_scatter_has_y_equals_x(tmp_path, saved, comparison):
-    use_agg()
-    files = plot_comparison(comparison, tmp_path)
     L, mask = comparison.log, comparison.one_step.mask
     meas = measured_channels(L)
     chans = [k for k in ("i_l", "i_r", "u_l", "u_r", "P_l", "P_r") if k in comparison.channels]
-    res_fig = saved[files[1].rsplit("/", 1)[1]]
-    for ax, k in zip(res_fig.get_axes(), chans):
+    for ax, k in zip(saved[names[1]].get_axes(), chans):
         want = np.where(mask, predicted_for_comparison(comparison.one_step, L, k) - meas[k], np.nan)
         assert np.array_equal(ax.get_lines()[0].get_ydata(), want, equal_nan=True), k
-    scatter = saved[files[2].rsplit("/", 1)[1]]
-    for ax in scatter.get_axes():
+    for ax in saved[names[2]].get_axes():
         if ax.axison:
             ref = ax.get_lines()[1].get_xydata()
             assert np.array_equal(ref[:, 0], ref[:, 1])  # the identity line
