@@ -31,7 +31,7 @@ import numpy as np
 import _checkout  # noqa: F401  (this checkout, not an installed copy)
 from skidsteer.model import params as P
 from skidsteer.planner import paths as pp
-from skidsteer.planner import profile as pr
+from skidsteer.planner import profile as pr, profile_problem as pq
 
 
 def make_path(scale: float = 1.0) -> pp.Path:
@@ -39,7 +39,7 @@ def make_path(scale: float = 1.0) -> pp.Path:
     return pp.from_pieces([1.5, 0.8 * math.pi / 2, 1.0, 1.2 * math.pi / 3, 1.5], [0, 1 / r1, 0, -1 / r2, 0])
 
 
-def toppra_time(nd: pr.NodeData, a_max: float, d_max: float) -> tuple[float, float]:
+def toppra_time(nd: pq.NodeData, a_max: float, d_max: float) -> tuple[float, float]:
     import toppra as ta
     import toppra.algorithm as algo
     import toppra.constraint as tc
@@ -80,8 +80,8 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write(f"N = {n} ...\n")
         row: dict[str, object] = {"N": n}
         # --- speed + acceleration bounds only: our NLP vs TOPP-RA on the same grid
-        pb_k = pr.ProfileProblem(path, big, objective="time", nodes=n, accel_max=a_max, decel_max=d_max)
-        nd = pr.node_data(pb_k)
+        pb_k = pq.ProfileProblem(path, big, objective="time", nodes=n, accel_max=a_max, decel_max=d_max)
+        nd = pq.node_data(pb_k)
         pr.solve_profile(pb_k, verify_refine=False)  # build and cache the NLP (build time reported separately)
         t_ta, wall_ta = min((toppra_time(nd, a_max, d_max) for _ in range(args.repeat)), key=lambda x: x[1])
         w_k, r_k = best(lambda: pr.solve_profile(pb_k, verify_refine=False), args.repeat)
@@ -99,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
         }
         # --- full motor model (power, voltage, wheel speed), same acceleration bounds
         for obj in ("time", "energy"):
-            pb = pr.ProfileProblem(path, veh, objective=obj, nodes=n, accel_max=a_max, decel_max=d_max)
+            pb = pq.ProfileProblem(path, veh, objective=obj, nodes=n, accel_max=a_max, decel_max=d_max)
             first = pr.solve_profile(pb, verify_refine=False)
             cold_s, cold = best(lambda: pr.solve_profile(pb, verify_refine=False), args.repeat)
             nb = pr.solve_profile(dataclasses.replace(pb, path=near), verify_refine=False)

@@ -29,7 +29,7 @@ from skidsteer.model import params_file as PF
 from skidsteer.model import power as PW
 from skidsteer.model.coverage import Coverage, read_region, route_coverage
 from skidsteer.model.errors import InputError
-from skidsteer.model.feasibility import evaluate_wheel_trajectory
+from skidsteer.model.feasibility_trajectory import evaluate_wheel_trajectory
 from skidsteer.model.status import CoverageStatus, IntervalStatus
 from skidsteer.model.uncertainty import MAX_HALF_WIDTH_PCT, Uncertainty, energy_interval, read_uncertainty
 

@@ -22,7 +22,8 @@ import numpy as np
 from skidsteer.model import dynamics as D
 from skidsteer.model import power as PW
 from skidsteer.model.errors import InputError
-from skidsteer.model.feasibility import DENSE_SPACING_M, path_wheel_accelerations, peak_values, violation_dict
+from skidsteer.model.feasibility import violation_dict
+from skidsteer.model.feasibility_trajectory import DENSE_SPACING_M, path_wheel_accelerations, peak_values
 from skidsteer.model.kinematics import wheel_speeds_from_curvature
 from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, side_margins, traction_violations
 from skidsteer.model.params import Terrain, Vehicle

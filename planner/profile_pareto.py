@@ -23,7 +23,9 @@ import numpy as np
 from skidsteer.model.errors import InputError
 from skidsteer.model.status import ProfileStatus
 
-from .profile import ProfileProblem, ProfileResult, solve_min_energy_at_time, solve_profile
+from .profile import solve_min_energy_at_time, solve_profile
+from .profile_problem import ProfileProblem
+from .profile_result import ProfileResult
 
 
 @dataclass(frozen=True)

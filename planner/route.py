@@ -766,7 +766,7 @@ def load_route_input(arg: str, vehicle: str | None, terrain: str | None, params:
     from .assessment import map_with_params_file
     from .maps import load_map
     from .paths import load_json, map_reference, scenario_map
-    from .profile import plan_scenario_route
+    from .profile_scenario import plan_scenario_route
     from . import trajectory_files as TF
 
     from .route_files import is_route_file, read_route_plan

@@ -115,7 +115,7 @@ def plan_routes(tmap: Any, vehicle: Vehicle, objective: str = "energy", *, compa
                               "routes": dict(zip(objectives, reports))}
     if ok:
         report["difference"] = _difference(*reports)
-    from .profile import profile_routes  # the routes compared as drivable trajectories
+    from .profile_drive import profile_routes  # the routes compared as drivable trajectories
 
     profile_routes(report, vehicle, tmap, progress=progress, robot=robot)
     return RoutePlans(tmap, tuple(results), True, assessed, report)

@@ -18,7 +18,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from skidsteer.model import feasibility as F
+from skidsteer.model import feasibility_trajectory as FT
 from skidsteer.model.errors import InputError
 from skidsteer.model.params import Terrain, Vehicle
 from skidsteer.model.status import CheckStatus
@@ -147,7 +147,7 @@ def load_profile_path(arg: str, terrain_name: str, *, smoothing: float = 0.0, tr
     from skidsteer.model.params import available
 
     from . import paths as pp
-    from . import profile as pr
+    from .profile_scenario import plan_scenario_route
 
     trans = pp.DEFAULT_TRANSITION_M if transition_m is None else transition_m
     from .route_files import is_route_file
@@ -164,7 +164,7 @@ def load_profile_path(arg: str, terrain_name: str, *, smoothing: float = 0.0, tr
         return pp.with_map(path, tmap) if tmap is not None and path.pitch_s is None else path
     maps = available("maps")
     if arg in maps or fs.suffix == ".toml":
-        route, tmap = pr.plan_scenario_route(arg, vehicle, progress=progress)
+        route, tmap = plan_scenario_route(arg, vehicle, progress=progress)
         runs = route.runs()
         if len(runs) != 1:
             raise InputError(f"scenario {arg}: the planned route has {len(runs)} runs (it stops at turns in place or changes of direction): "
@@ -230,7 +230,7 @@ def _log_commands(path: Path, vehicle: Vehicle, terrain: Terrain, pitch: float, 
     th = np.asarray(log.data["pitch"], float) if log.has("pitch") else pitch
     # the commands are steps: hold each until the next sample (no acceleration is commanded)
     notes = log.repairs_text() + ["log commands checked as given (cmd_v, cmd_radius), linear between samples"]
-    res = _with_traction(F.check_speed_radius(vehicle, terrain, t, v, rc, th, law=law, source=str(path), notes=notes), t, th, terrain)
+    res = _with_traction(FT.check_speed_radius(vehicle, terrain, t, v, rc, th, law=law, source=str(path), notes=notes), t, th, terrain)
     return res, _timed(res, t, th, terrain)
 
 
@@ -328,7 +328,7 @@ def _route(path: Any, vehicle: Vehicle, terrain: Terrain, law: str) -> tuple[Any
     if not tr.timed:
         raise InputError(f"{tr.source}: the poses have no increasing times: nothing to check against the motors "
                          "(give `skidsteer profile` the file for a speed profile along it)")
-    res = _with_traction(F.check_poses(vehicle, terrain, tr.t, tr.x, tr.y, tr.heading, tr.pitch, law=law, source=tr.source), tr.t, tr.pitch, terrain)
+    res = _with_traction(FT.check_poses(vehicle, terrain, tr.t, tr.x, tr.y, tr.heading, tr.pitch, law=law, source=tr.source), tr.t, tr.pitch, terrain)
     return res, _timed(res, tr.t, tr.pitch, terrain)
 
 
@@ -344,7 +344,7 @@ def _table(path: Path, vehicle: Vehicle, terrain: Terrain, pitch: float, law: st
         d = read_columns(path, ["t", "v", "radius"], ["pitch"])
         _time_order(src, d)
         th = d.get("pitch", pitch)
-        res = _with_traction(F.check_speed_radius(vehicle, terrain, d["t"], d["v"], d["radius"], th, law=law, source=src), d["t"], th, terrain)
+        res = _with_traction(FT.check_speed_radius(vehicle, terrain, d["t"], d["v"], d["radius"], th, law=law, source=src), d["t"], th, terrain)
         return res, _timed(res, d["t"], th, terrain)
     if "t" in cols and "x" in cols and "y" in cols:
         d = read_columns(path, ["t", "x", "y"], ["heading", "pitch"])
@@ -353,7 +353,7 @@ def _table(path: Path, vehicle: Vehicle, terrain: Terrain, pitch: float, law: st
             _refuse_turns_without_heading(src, d["t"], d["x"], d["y"])
         th = d.get("pitch", pitch)
         x, y, heading, notes = _sampled_poses(src, d, vehicle, terrain)
-        res = _with_traction(F.check_poses(vehicle, terrain, d["t"], x, y, heading, th, law=law, source=src, notes=notes), d["t"], th, terrain)
+        res = _with_traction(FT.check_poses(vehicle, terrain, d["t"], x, y, heading, th, law=law, source=src, notes=notes), d["t"], th, terrain)
         return res, _timed(res, d["t"], th, terrain)
     raise InputError(f"{src}: unknown columns ({', '.join(cols) or 'none'}); expected t,x,y[,heading], t,v,radius, or a log with cmd_v,cmd_radius")
 

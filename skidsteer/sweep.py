@@ -784,7 +784,7 @@ def _rss_mb() -> float:
 
 
 def _run_route_profile(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dict[str, Any], dict[str, Any]]:
-    from skidsteer.planner import profile as pr
+    from skidsteer.planner import profile_drive as prt
     from skidsteer.planner.route import Route
 
     tmap, veh = _plan_model(inp)
@@ -795,8 +795,8 @@ def _run_route_profile(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dic
 
     robot = _plan_robot(inp, tmap, veh)
     # the optimiser takes the smooth effects (as `skidsteer profile --params`), the turns every one
-    settings = {"nodes": inp.get("nodes"), "time_cost_W": inp.get("time_cost_w", 10.0), **robot_profile_settings(robot)}
-    rp = pr.profile_route(route, veh, tmap=tmap, objective=obj, settings=settings, robot=robot)
+    settings = {"nodes": inp.get("nodes"), "weight_w": inp.get("time_cost_w", 10.0), **robot_profile_settings(robot)}
+    rp = prt.profile_route(route, veh, tmap=tmap, objective=obj, settings=settings, robot=robot)
     figures = {"energy_j": rp.energy_j if rp.success else None, "time_s": rp.time_s if rp.success else None,
                "sample": inp["sample"], "candidate": inp["candidate"], "iterations": int(sum(r.iterations for r in rp.runs))}
     return str(rp.status), figures, {"message": rp.message, "values": dict(inp["values"])}, {"solve_s": float(sum(r.solve_time_s for r in rp.runs))}
@@ -820,12 +820,12 @@ def _run_check(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dict[str, A
 
 def _run_profile(inp: Mapping[str, Any]) -> tuple[str, dict[str, Any], dict[str, Any], dict[str, Any]]:
     from skidsteer.planner import paths as pp
-    from skidsteer.planner import profile as pr
+    from skidsteer.planner import profile as pr, profile_problem as pq
 
     v, t = _model(inp)
     path = pp.load_path(inp["path"], terrain=t.name)
-    res = pr.solve_profile(pr.ProfileProblem(path=path, vehicle=v, terrains={t.name: t}, objective=inp.get("objective", "time"),
-                                             nodes=inp.get("nodes"), deadline_s=inp.get("deadline_s"), time_cost_W=inp.get("time_cost_w", 10.0)))
+    res = pr.solve_profile(pq.ProfileProblem(path=path, vehicle=v, terrains={t.name: t}, objective=inp.get("objective", "time"),
+                                             nodes=inp.get("nodes"), deadline_s=inp.get("deadline_s"), weight_w=inp.get("time_cost_w", 10.0)))
     figures = {"energy_j": res.total_energy_J if res.success else None, "time_s": res.total_time_s if res.success else None, "iterations": res.iterations}
     return res.status_text, figures, {"message": res.message}, {"solve_s": res.solve_time_s}
 

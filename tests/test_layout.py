@@ -176,7 +176,7 @@ def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
 # The one cycle left: the planner's route modules (a plan's Route and its Segment, a path file
 # read as a route, the scenario route that profiles and checks itself). Breaking it moves code
 # between those modules (issue 26's layout work); until then it may only shrink.
-KNOWN_CYCLE = frozenset(f"skidsteer.planner.{m}" for m in ("assessment", "check", "paths", "plan", "profile", "route", "route_export",
+KNOWN_CYCLE = frozenset(f"skidsteer.planner.{m}" for m in ("assessment", "check", "paths", "plan", "profile_scenario", "route", "route_export",
                                                               "route_files", "trajectory_files"))
 
 

@@ -44,7 +44,7 @@ def route_settings(args: argparse.Namespace, effect_terrain: Any = None) -> dict
     ``--params``, the fit's smooth effects on ``effect_terrain`` (the calibrated terrain)."""
     from skidsteer.model.robot import smooth_effects
 
-    out = {"nodes": args.nodes, "time_cost_W": getattr(args, "time_cost", 10.0), "v_start": args.v_start, "v_end": args.v_end,
+    out = {"nodes": args.nodes, "weight_w": getattr(args, "time_cost", 10.0), "v_start": args.v_start, "v_end": args.v_end,
            "accel_max": args.accel_max, "decel_max": args.decel_max, "v_cap": args.v_cap, "law": args.friction}
     effects, fx_values, _ = smooth_effects(getattr(args, "params", None))
     if effects and effect_terrain is not None:
@@ -68,7 +68,7 @@ def problem_from_args(args: argparse.Namespace, objective: str | None = None, de
     -------
     ProfileProblem
     """
-    from skidsteer.planner import profile as pr
+    from skidsteer.planner import profile_problem as pq
     from skidsteer.planner.paths import scenario_map
     from skidsteer.planner.trajectory_files import load_profile_path, map_terrains, path_scenario
 
@@ -78,7 +78,7 @@ def problem_from_args(args: argparse.Namespace, objective: str | None = None, de
     # the map's terrains, the fitted one (with --params' values) over its own name
     terrains = dict(map_terrains(scenario_map(path_scenario(args.path))))
     terrains[terrain.name] = terrain
-    return pr.ProfileProblem(path=path, vehicle=vehicle, terrains=terrains, objective=objective or getattr(args, "objective", "time"),  # type: ignore[arg-type]
+    return pq.ProfileProblem(path=path, vehicle=vehicle, terrains=terrains, objective=objective or getattr(args, "objective", "time"),  # type: ignore[arg-type]
                              deadline_s=deadline, **route_settings(args, terrain))
 
 

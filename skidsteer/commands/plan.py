@@ -163,7 +163,7 @@ def _text(tmap: Any, results: list[Any], reports: list[dict[str, Any]], plot: st
         if r.objective in assessed:
             lines += [f"  {line}" for line in assessed[r.objective].text().splitlines()]
         if "profiled" in rep:  # plan --compare profiles each route
-            from skidsteer.planner.profile import profiled_text
+            from skidsteer.planner.profile_drive import profiled_text
 
             lines.append(profiled_text(rep["profiled"]))
     if len(reports) == 2 and all(r.ok for r in results):

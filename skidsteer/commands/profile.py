@@ -15,7 +15,7 @@ from . import _common as C
 from ._limits import announce_build, check_nodes
 from ._path_args import add_path_arguments, add_start_time_argument, problem_from_args, route_from_args, route_settings
 
-FLAGS = {"deadline_s": "--deadline", "time_cost_W": "--time-cost"}
+FLAGS = {"deadline_s": "--deadline", "weight_w": "--time-cost"}
 #: outputs checked against the inputs before the run (``_common.check_io``)
 WRITES = {"out": ("*.png", "route.mcap", "route.geojson", "route.local.json")}
 READS = {"path": "map"}
@@ -118,7 +118,7 @@ def _run(args: argparse.Namespace) -> int:
     from skidsteer.planner.route_export import parse_start_time
 
     t0_ns = parse_start_time(args.start_time)  # a bad --start-time fails before the solve
-    from skidsteer.planner import profile as pr
+    from skidsteer.planner import profile as pr, profile_drive as prt
     from skidsteer.planner import route_export as X
     from skidsteer.planner.trajectory_files import path_scenario
 
@@ -128,7 +128,7 @@ def _run(args: argparse.Namespace) -> int:
         from skidsteer.model.params_file import params_file_terrain
 
         cal = params_file_terrain(args.params) if args.params else None
-        res = pr.profile_route(found.route, found.vehicle, tmap=found.tmap, objective=args.objective, terrains=found.terrains,
+        res = prt.profile_route(found.route, found.vehicle, tmap=found.tmap, objective=args.objective, terrains=found.terrains,
                                settings=route_settings(args, found.terrains.get(cal) if cal else None), deadline_s=args.deadline,
                                with_min_time=True, transition_m=args.transition, robot=found.robot)
         report = res.to_dict(samples=True) | {"route": found.route.to_dict()} | ({"notes": list(found.notes)} if found.notes else {})

@@ -124,7 +124,7 @@ def test_a_library_message_reaches_the_user_with_the_flag(capsys, tmp_path):
     line.write_text("x,y\n0,0\n1,0\n2,0\n")
     assert main(["profile", str(line), "--time-cost", "-1", "--objective", "weighted"]) == 2
     err = capsys.readouterr().err
-    assert "--time-cost -1" in err and "time_cost_W" not in err
+    assert "--time-cost -1" in err and "weight_w" not in err
 
 
 def test_progress_goes_to_stderr_only_plain_lines_off_a_terminal_and_a_tqdm_bar_on_one(capsys, monkeypatch):

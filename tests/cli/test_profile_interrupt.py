@@ -29,12 +29,12 @@ def test_ctrl_c_stops_ipopt_at_its_next_iteration(monkeypatch):
     stopped by a Ctrl-C one second in: KeyboardInterrupt, long before the cap."""
     from skidsteer.model import params as P
     from skidsteer.planner import paths as pp
-    from skidsteer.planner import profile as pr
+    from skidsteer.planner import profile as pr, profile_nlp as pn, profile_problem as pq
 
-    monkeypatch.setattr(pr, "_CACHE", {})  # a solver built with the options below
-    monkeypatch.setattr(pr, "_IPOPT_BASE", dict(pr._IPOPT_BASE, tol=1e-300, acceptable_iter=0, max_iter=10**6, max_cpu_time=60.0))
+    monkeypatch.setattr(pn, "_CACHE", {})  # a solver built with the options below
+    monkeypatch.setattr(pn, "_IPOPT_BASE", dict(pn._IPOPT_BASE, tol=1e-300, acceptable_iter=0, max_iter=10**6, max_cpu_time=60.0))
     path = pp.from_pieces([1.5, 0.8 * math.pi / 2, 1.5], [0, 1 / 0.8, 0])
-    pb = pr.ProfileProblem(path, P.vehicle("pioneer3at"), objective="energy", nodes=200)
+    pb = pq.ProfileProblem(path, P.vehicle("pioneer3at"), objective="energy", nodes=200)
     started = threading.Event()
     real = pr._solve_once
 
@@ -84,19 +84,19 @@ def _endless(monkeypatch):
     """A profile problem whose solve would run into Ipopt's 60 s cap (a tolerance it never meets)."""
     from skidsteer.model import params as P
     from skidsteer.planner import paths as pp
-    from skidsteer.planner import profile as pr
+    from skidsteer.planner import profile_nlp as pn, profile_problem as pq
 
-    monkeypatch.setattr(pr, "_CACHE", {})
-    monkeypatch.setattr(pr, "_IPOPT_BASE", dict(pr._IPOPT_BASE, tol=1e-300, acceptable_iter=0, max_iter=10**6, max_cpu_time=60.0))
+    monkeypatch.setattr(pn, "_CACHE", {})
+    monkeypatch.setattr(pn, "_IPOPT_BASE", dict(pn._IPOPT_BASE, tol=1e-300, acceptable_iter=0, max_iter=10**6, max_cpu_time=60.0))
     path = pp.from_pieces([1.5, 0.8 * math.pi / 2, 1.5], [0, 1 / 0.8, 0])
-    return pr.ProfileProblem(path, P.vehicle("pioneer3at"), objective="energy", nodes=200)
+    return pq.ProfileProblem(path, P.vehicle("pioneer3at"), objective="energy", nodes=200)
 
 
 def test_ctrl_c_while_plan_compare_profiles_stops_the_other_routes_thread_too(monkeypatch):
     """`plan --compare` profiles the time route in a second thread: a Ctrl-C in the main
     thread's profile cancels that thread's solve at its next Ipopt iteration, and the
     interrupt leaves profile_routes with no thread left running."""
-    from skidsteer.planner import profile as pr
+    from skidsteer.planner import profile as pr, profile_nlp as pn, profile_drive as prt
     from skidsteer.planner import route as R
 
     pb = _endless(monkeypatch)
@@ -112,13 +112,13 @@ def test_ctrl_c_while_plan_compare_profiles_stops_the_other_routes_thread_too(mo
             seen["worker"] = e
             raise
 
-    monkeypatch.setattr(pr, "profile_route", fake_profile_route)
+    monkeypatch.setattr(prt, "profile_route", fake_profile_route)
     monkeypatch.setattr(R.Route, "from_dict", classmethod(lambda cls, d, source="": None))
     report = {"routes": {"energy": {"status": "ok"}, "time": {"status": "ok"}}}
     t0 = time.monotonic()
     with pytest.raises(KeyboardInterrupt):
-        pr.profile_routes(report, None, None)
+        prt.profile_routes(report, None, None)
     assert time.monotonic() - t0 < 30.0  # the worker's solve had a minute to go
     assert isinstance(seen.get("worker"), KeyboardInterrupt)  # cancelled, not finished
     assert not any(t.name.startswith("profile the") for t in threading.enumerate())
-    assert not pr._CANCEL.is_set()
+    assert not pn._CANCEL.is_set()

@@ -153,8 +153,8 @@ def test_predict_check_and_profile_all_use_the_one_inverse_dynamics(monkeypatch,
     from skidsteer.model import dynamics as D
     from skidsteer.model import predict
     from skidsteer.model.logs import read_log, write_log
-    from skidsteer.model import feasibility
-    from skidsteer.planner import check, profile
+    from skidsteer.model import feasibility_trajectory
+    from skidsteer.planner import check, profile_nlp as pn
     from skidsteer.planner import paths as pp
 
     real = D.inverse_dynamics
@@ -171,16 +171,16 @@ def test_predict_check_and_profile_all_use_the_one_inverse_dynamics(monkeypatch,
     log = read_log(write_log(tmp_path / "l.csv", {"t": t, "omega_l": wl, "omega_r": wr, "i_l": 1.0 + 0 * t, "i_r": 1.0 + 0 * t}, {"vehicle": "pioneer3at", "terrain": "vinyl"}))
     pred = predict.one_step(log, p3at, vinyl)
     assert np.all(pred.tau_l[pred.mask] > 500)
-    node, _, left, _ = feasibility.evaluate_wheel_trajectory(p3at, vinyl, t, wl, wr)
+    node, _, left, _ = feasibility_trajectory.evaluate_wheel_trajectory(p3at, vinyl, t, wl, wr)
     assert np.all(left.tau > 500)
     path = pp.from_pieces([1.0, 1.0], [0.0, 1.0])
     mot = check.evaluate_path_motion(p3at, {path.zone_terrain[0]: vinyl}, path, [0.0, 1.0, 2.0], [0.1, 0.5, 0.2])
     assert np.all(mot.left.tau > 500)
-    profile._CACHE.clear()
-    profile._INTERVALS.clear()  # the NLP's one-interval model, built once per vehicle and formulation
-    nlp = profile._build(5, False, False, p3at, warm=False, deadline=False)
-    profile._CACHE.clear()
-    profile._INTERVALS.clear()
+    pn._CACHE.clear()
+    pn._INTERVALS.clear()  # the NLP's one-interval model, built once per vehicle and formulation
+    nlp = pn._build(5, False, False, p3at, warm=False, deadline=False)
+    pn._CACHE.clear()
+    pn._INTERVALS.clear()
     # predict, the wheel-trajectory check, the path check (its motor states) and the profile's interval model
     assert {"one_step", "evaluate_wheel_trajectory", "_motor_states_on_path", "_interval"} <= set(callers)
     assert nlp.n == 5

@@ -179,7 +179,7 @@ def test_the_planner_check_and_profile_share_the_one_speed_interval(monkeypatch)
     from skidsteer.model import limits
     from skidsteer.planner import arcs
     from skidsteer.planner import paths as pp
-    from skidsteer.planner import profile as pr
+    from skidsteer.planner import profile as pr, profile_problem as pq
 
     assert arcs.speed_interval is limits.speed_interval
     calls = []
@@ -193,7 +193,7 @@ def test_the_planner_check_and_profile_share_the_one_speed_interval(monkeypatch)
     monkeypatch.setattr(pr, "speed_interval", spy)
     check.arc_speed_interval(VEH, TER, 2.0)
     path = pp.from_pieces([1.0, 1.0], [0.0, 1.0])
-    pb = pr.ProfileProblem(path, VEH, terrains={t: TER for t in path.zone_terrain}, nodes=5)
-    pr._eval_steady_caps(pr.node_data(pb), pb)
+    pb = pq.ProfileProblem(path, VEH, terrains={t: TER for t in path.zone_terrain}, nodes=5)
+    pr._eval_steady_caps(pq.node_data(pb), pb)
     assert calls == [True, True]
     assert math.isfinite(check.arc_speed_interval(VEH, TER, 2.0).hi)

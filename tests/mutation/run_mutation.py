@@ -40,11 +40,16 @@ FAST_FRICTION = "tests/model/test_friction.py -k not_quadrature"
 # name: (module, top-level functions or None for the whole module, tests)
 TARGETS: dict[str, tuple[str, list[str] | None, str]] = {  # in the order they run
     "power": ("model/power.py", None, "tests/model/test_power.py tests/model/test_power_functions.py tests/model/test_limits_regen.py tests/model/test_dynamics.py"),
-    "limits": ("model/limits.py", None, "tests/model/test_limits_regen.py tests/model/test_power_functions.py tests/planner/test_limits_variants.py tests/planner/test_check.py tests/planner/test_arcs_local.py -k not_profile"),
+    "limits": ("model/limits.py", None, "tests/model/test_limits.py tests/model/test_limits_regen.py tests/model/test_power_functions.py tests/planner/test_limits_variants.py tests/planner/test_check.py tests/planner/test_arcs_local.py -k not_profile"),
     "fitting": ("model/fitting.py", ["fit"], "tests/model/test_fit_statistics.py tests/model/test_fit_diagnostics.py"),
+    "profile_nlp": (
+        "planner/profile_nlp.py",
+        ["_build", "_bounds", "_limit_rows"],  # the objective and the constraints
+        "tests/planner/test_profile_definitions.py tests/planner/test_limits_variants.py tests/planner/test_profile.py -k profile_or_weighted_or_pareto",
+    ),
     "profile": (
         "planner/profile.py",
-        ["_build", "_bounds", "_solve_once"],  # the objective, its weights and the constraints
+        ["_solve_once"],  # the objective's weights, the formulation chosen
         "tests/planner/test_profile_definitions.py tests/planner/test_limits_variants.py tests/planner/test_profile.py -k profile_or_weighted_or_pareto",
     ),
     "dynamics": ("model/dynamics.py", None, "tests/model/test_dynamics.py tests/model/test_patch_loads.py"),

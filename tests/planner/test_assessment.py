@@ -143,7 +143,7 @@ def test_a_no_load_current_adds_its_power_to_the_route_energy(fits, tmp_path):
     route's energy grows by sum over motors of i_0 (U + R_e i) + R_e i_0^2 (with U, i of
     the chapter's exact evaluation), and the interval is about that energy; a report of
     the drive (motoring-only-current) adds nothing."""
-    from skidsteer.model.feasibility import evaluate_wheel_trajectory
+    from skidsteer.model.feasibility_trajectory import evaluate_wheel_trajectory
 
     v, t = _model(fits["mixed"])
     tr = _cruise(v, t, T=20.0)

@@ -13,6 +13,7 @@ from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
 from skidsteer.model.steady import steady_state
 from skidsteer.model import feasibility as F
+from skidsteer.model import feasibility_trajectory as FT
 from skidsteer.planner import check as K
 
 VEH = P.vehicle("pioneer3at")
@@ -76,7 +77,7 @@ def test_a_current_limit_makes_tight_arcs_infeasible_at_any_speed():
 
 def test_steady_trajectory_reproduces_the_steady_state():
     t = np.linspace(0.0, 4.0, 9)
-    res = F.check_speed_radius(VEH, TER, t, np.full(9, 0.7), np.full(9, 1.2))
+    res = FT.check_speed_radius(VEH, TER, t, np.full(9, 0.7), np.full(9, 1.2))
     st = steady_state(VEH, TER, 0.7, 1.2)
     assert np.allclose(res.right.P, st.right.P[0], rtol=1e-12)
     assert not res.feasible and {(v.motor, v.quantity) for v in res.violations} >= {("right", "power")}
@@ -85,8 +86,8 @@ def test_steady_trajectory_reproduces_the_steady_state():
 
 def test_acceleration_adds_inertial_torque():
     t = np.array([0.0, 1.0])
-    still = F.check_speed_radius(VEH, TER, t, [0.3, 0.3], [math.inf, math.inf])
-    accel = F.check_speed_radius(VEH, TER, t, [0.3, 0.6], [math.inf, math.inf])
+    still = FT.check_speed_radius(VEH, TER, t, [0.3, 0.3], [math.inf, math.inf])
+    accel = FT.check_speed_radius(VEH, TER, t, [0.3, 0.6], [math.inf, math.inf])
     # straight: tau = (m r^2/2) * domega per side ... by the mass matrix, M00 + M01 = m r^2 / 2
     dw = 0.3 / VEH.r
     assert accel.left.tau[0] - still.left.tau[0] == pytest.approx(VEH.m * VEH.r**2 / 2 * dw, rel=1e-12)
@@ -97,7 +98,7 @@ def test_circle_poses_give_the_commanded_radius_by_eq3():
     t = np.linspace(0, 10, 201)
     phi = v * t / R
     x, y, h = R * np.sin(phi), R * (1 - np.cos(phi)), phi
-    res = F.check_poses(VEH, TER, t, x, y, h)
+    res = FT.check_poses(VEH, TER, t, x, y, h)
     st = steady_state(VEH, TER, v, R / TER.alpha)
     k = slice(40, -40)  # away from the spline ends
     assert np.allclose(res.left.omega[k], st.left.omega[0], rtol=1e-4)
@@ -106,9 +107,9 @@ def test_circle_poses_give_the_commanded_radius_by_eq3():
 
 def test_bad_trajectories():
     with pytest.raises(InputError, match="at least 2"):
-        F.check_speed_radius(VEH, TER, [0.0], [0.1], [1.0])
+        FT.check_speed_radius(VEH, TER, [0.0], [0.1], [1.0])
     with pytest.raises(InputError, match="does not increase"):
-        F.check_speed_radius(VEH, TER, [0.0, 0.0], [0.1, 0.1], [1.0, 1.0])
+        FT.check_speed_radius(VEH, TER, [0.0, 0.0], [0.1, 0.1], [1.0, 1.0])
     with pytest.raises(InputError, match="point turn"):
         F.check_arc(VEH, TER, 0.3, 0.0)
 
@@ -119,7 +120,7 @@ def test_circle_as_poses_is_the_steady_arc_to_its_ends():
     R, v = 1.2, 0.7
     t = np.arange(0.0, 10.0 + 1e-9, 0.1)
     phi = v * t / R
-    res = F.check_poses(VEH, TER, t, R * np.sin(phi), R * (1 - np.cos(phi)))
+    res = FT.check_poses(VEH, TER, t, R * np.sin(phi), R * (1 - np.cos(phi)))
     st = steady_state(VEH, TER, v, R / TER.alpha)
     for got, want in ((res.right.P, st.right.P[0]), (res.left.P, st.left.P[0])):
         assert np.allclose(got, want, rtol=0.01, atol=0.01 * VEH.P_max)  # everywhere, ends included
@@ -130,7 +131,7 @@ def test_circle_as_poses_is_the_steady_arc_to_its_ends():
 
 
 def test_speed_radius_trajectory_equals_the_arc_and_is_checked_between_samples():
-    res = F.check_speed_radius(VEH, TER, [0.0, 2.0], [0.7, 0.7], [1.2, 1.2])
+    res = FT.check_speed_radius(VEH, TER, [0.0, 2.0], [0.7, 0.7], [1.2, 1.2])
     arc = F.check_arc(VEH, TER, 0.7, 1.2)
     assert np.allclose(res.right.P, arc.state["P_r"], rtol=1e-9)
     assert res.points > 100 and res.spacing_m <= 0.005
@@ -140,8 +141,8 @@ def test_speed_change_between_two_samples_is_evaluated_in_between():
     # straight to a tight turn between two samples: the wheel speeds are linear in time, the
     # commanded curvature (their ratio) is not, and the peak lies between the samples
     t = [0.0, 1.0]
-    coarse = F.check_speed_radius(VEH, TER, t, [0.6, 0.05], [math.inf, 0.25], spacing_m=None)
-    dense = F.check_speed_radius(VEH, TER, t, [0.6, 0.05], [math.inf, 0.25])
+    coarse = FT.check_speed_radius(VEH, TER, t, [0.6, 0.05], [math.inf, 0.25], spacing_m=None)
+    dense = FT.check_speed_radius(VEH, TER, t, [0.6, 0.05], [math.inf, 0.25])
     assert dense.points > coarse.points
     assert max(np.max(dense.left.P), np.max(dense.right.P)) >= max(np.max(coarse.left.P), np.max(coarse.right.P)) - 1e-9
 

@@ -25,9 +25,10 @@ from skidsteer.model.power import total_power
 from skidsteer.model.status import ProfileStatus
 from skidsteer.model.steady import steady_state
 from skidsteer.model import feasibility as K
+from skidsteer.model import feasibility_trajectory as FT
 from skidsteer.planner import arcs
 from skidsteer.planner import paths as pp
-from skidsteer.planner import profile as pr
+from skidsteer.planner import profile as pr, profile_nlp as pn, profile_problem as pq
 
 from chapter_reference import straight_power
 
@@ -200,7 +201,7 @@ def test_trajectory_report_names_the_known_peak_value_and_time():
     pitch = np.array([0.0, 0.05, 0.27, 0.28, 0.30, 0.27, 0.0, 0.29, 0.26, 0.02, 0.0])
     v = 0.6
     w = np.full(t.size, v / VEH.r)
-    res = K.check_wheel_trajectory(VEH, TER, t, w, w, pitch)
+    res = FT.check_wheel_trajectory(VEH, TER, t, w, w, pitch)
     ref = np.array([straight_power(VEH, TER, v, p) for p in pitch])
     assert (ref > VEH.P_max).sum() >= 4  # several violating samples, one peak
     power = [x for x in res.violations if x.quantity == "power"]
@@ -213,7 +214,7 @@ def test_trajectory_report_names_the_known_peak_value_and_time():
     assert res.counts["left power"] >= 2 * int((ref > VEH.P_max).sum())
     # on the samples only (no points inserted between them), every interior sample is
     # evaluated at both ends of its two intervals
-    res_s = K.check_wheel_trajectory(VEH, TER, t, w, w, pitch, spacing_m=None)
+    res_s = FT.check_wheel_trajectory(VEH, TER, t, w, w, pitch, spacing_m=None)
     assert res_s.counts["left power"] == 2 * int((ref > VEH.P_max).sum())
 
 
@@ -227,19 +228,19 @@ def _power_arrays(res):
 
 def test_profile_keeps_regenerated_power_within_the_drive_and_uses_it():
     path = pp.from_pieces([3.0], [0.0], pitches=-0.3)
-    res = pr.solve_profile(pr.ProfileProblem(path, REGEN, objective="time", nodes=60))
+    res = pr.solve_profile(pq.ProfileProblem(path, REGEN, objective="time", nodes=60))
     assert res.success, res.message
     Pl, Pr = _power_arrays(res)
     assert min(Pl.min(), Pr.min()) >= -REGEN.P_max * (1 + 1e-4)
     assert min(Pl.min(), Pr.min()) <= -REGEN.P_max * (1 - 1e-3)  # the regen limit is active
-    chk = K.check_speed_curvature(REGEN, TER, res.t, res.v, res.nodes.curvature_cmd, res.nodes.pitch, s=res.nodes.s)
+    chk = FT.check_speed_curvature(REGEN, TER, res.t, res.v, res.nodes.curvature_cmd, res.nodes.pitch, s=res.nodes.s)
     assert chk.feasible, chk.violations
 
 
 @pytest.mark.parametrize("objective", ["time", "energy"])
 def test_profile_keeps_the_total_power_within_its_limit_and_uses_it(objective):
     path = pp.from_pieces([3.0], [0.0], pitches=0.1)
-    res = pr.solve_profile(pr.ProfileProblem(path, TOTAL, objective=objective, nodes=60, deadline_s=None))
+    res = pr.solve_profile(pq.ProfileProblem(path, TOTAL, objective=objective, nodes=60, deadline_s=None))
     assert res.success, res.message
     Pl, Pr = _power_arrays(res)
     tot = total_power(Pl, Pr, TOTAL)
@@ -248,19 +249,19 @@ def test_profile_keeps_the_total_power_within_its_limit_and_uses_it(objective):
     if objective == "time":
         assert tot.max() >= TOTAL.total_power_limit * (1 - 1e-3)  # the total is the active limit
         assert any(a.constraint == "total-power" for a in res.active)
-    chk = K.check_speed_curvature(TOTAL, TER, res.t, res.v, res.nodes.curvature_cmd, res.nodes.pitch, s=res.nodes.s)
+    chk = FT.check_speed_curvature(TOTAL, TER, res.t, res.v, res.nodes.curvature_cmd, res.nodes.pitch, s=res.nodes.s)
     assert chk.feasible, chk.violations
 
 
 def test_profile_keeps_the_current_within_a_finite_limit_and_uses_it():
     path = pp.from_pieces([2.0], [0.0], pitches=0.05)
     veh = dataclasses.replace(VEH, i_max=2.5)
-    res = pr.solve_profile(pr.ProfileProblem(path, veh, objective="time", nodes=50))
+    res = pr.solve_profile(pq.ProfileProblem(path, veh, objective="time", nodes=50))
     assert res.success, res.message
     i = np.concatenate([np.asarray(res.i_l, float), np.asarray(res.i_r, float)])
     assert np.abs(i).max() <= veh.i_max * (1 + 1e-4)
     assert np.abs(i).max() >= veh.i_max * (1 - 1e-3)  # accelerating uphill on the current limit
-    chk = K.check_speed_curvature(veh, TER, res.t, res.v, res.nodes.curvature_cmd, res.nodes.pitch, s=res.nodes.s)
+    chk = FT.check_speed_curvature(veh, TER, res.t, res.v, res.nodes.curvature_cmd, res.nodes.pitch, s=res.nodes.s)
     assert chk.feasible, chk.violations
 
 
@@ -270,7 +271,7 @@ def test_profile_energy_with_recovery_is_the_integral_of_both_powers():
     over the times of those samples, each half's time from its length and its end speeds at
     constant acceleration, 2 ds / (v_a + v_b)."""
     path = pp.from_pieces([2.0, 0.8 * math.pi / 2], [0.0, 1 / 0.8], pitches=-0.1)
-    res = pr.solve_profile(pr.ProfileProblem(path, REGEN, objective="energy", nodes=50))
+    res = pr.solve_profile(pq.ProfileProblem(path, REGEN, objective="energy", nodes=50))
     assert res.success, res.message
     # (3(n-1),): start, middle and end of each interval, as the robot drives it
     P = np.asarray(res.P_l, float) + np.asarray(res.P_r, float)
@@ -331,10 +332,10 @@ def test_speed_interval_wheel_speed_limit_is_omega_max_over_the_fastest_wheel():
 def test_profile_that_ipopt_does_not_finish_is_a_failure_not_a_success(monkeypatch):
     """A solve stopped by Ipopt's iteration limit has no optimum: ``success`` is False, the
     status names Ipopt's return status (a fresh NLP is built with the lowered limit)."""
-    monkeypatch.setitem(pr._IPOPT_BASE, "max_iter", 2)
-    monkeypatch.setattr(pr, "_CACHE", {})
+    monkeypatch.setitem(pn._IPOPT_BASE, "max_iter", 2)
+    monkeypatch.setattr(pn, "_CACHE", {})
     path = pp.from_pieces([2.0, 0.8 * math.pi / 2], [0.0, 1 / 0.8], pitches=0.05)
-    res = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="time", nodes=30))
+    res = pr.solve_profile(pq.ProfileProblem(path, VEH, objective="time", nodes=30))
     assert not res.success and res.status == ProfileStatus.FAILED
     assert res.solver_status == "Maximum_Iterations_Exceeded", res.solver_status
     assert res.to_dict(samples=False)["status"] == "failed: Maximum_Iterations_Exceeded"  # the JSON value of old
@@ -343,7 +344,7 @@ def test_profile_that_ipopt_does_not_finish_is_a_failure_not_a_success(monkeypat
 def test_profile_the_solver_refuses_says_why(monkeypatch):
     """CasADi refusing the problem (a RuntimeError) is a failed result whose message carries
     the error's last line (the reason), not a crash and not a bare exception name."""
-    build = pr._build
+    build = pn._build
 
     def refusing(*a, **k):
         nlp = dataclasses.replace(build(*a, **k))
@@ -354,9 +355,9 @@ def test_profile_the_solver_refuses_says_why(monkeypatch):
         nlp.solver = solver
         return nlp
 
-    monkeypatch.setattr(pr, "_build", refusing)
+    monkeypatch.setattr(pr, "_build", refusing)  # where solve_profile calls it
     path = pp.from_pieces([2.0], [0.0])
-    res = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="time", nodes=20))
+    res = pr.solve_profile(pq.ProfileProblem(path, VEH, objective="time", nodes=20))
     assert not res.success and res.status == ProfileStatus.FAILED and res.status_text == "failed: solver error"
     assert res.to_dict(samples=False)["status"] == "failed: solver error"
     assert "Ill-posed problem detected" in res.message, res.message
@@ -365,7 +366,7 @@ def test_profile_the_solver_refuses_says_why(monkeypatch):
 def test_profile_that_ipopt_solves_is_optimal():
     """Ipopt's ``Solve_Succeeded`` is the status ``optimal`` (``acceptable`` is only its
     reduced-tolerance stop)."""
-    res = pr.solve_profile(pr.ProfileProblem(pp.from_pieces([2.0], [0.0]), VEH, objective="time", nodes=20))
+    res = pr.solve_profile(pq.ProfileProblem(pp.from_pieces([2.0], [0.0]), VEH, objective="time", nodes=20))
     assert res.success and res.status == "optimal", (res.status, res.message)
 
 
@@ -376,7 +377,7 @@ def test_profile_with_recovery_keeps_the_whole_vehicle_limit_and_reports_its_sol
     import time
 
     t0 = time.perf_counter()
-    res = pr.solve_profile(pr.ProfileProblem(pp.from_pieces([3.0], [0.0]), REGEN_T, objective="time", nodes=30))
+    res = pr.solve_profile(pq.ProfileProblem(pp.from_pieces([3.0], [0.0]), REGEN_T, objective="time", nodes=30))
     wall = time.perf_counter() - t0
     assert res.success, res.message
     tot = np.asarray(res.P_l, float) + np.asarray(res.P_r, float)

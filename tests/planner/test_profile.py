@@ -13,7 +13,7 @@ from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
 from skidsteer.planner import check as K
 from skidsteer.planner import paths as pp
-from skidsteer.planner import profile as pr
+from skidsteer.planner import profile as pr, profile_problem as pq, profile_result as pres
 
 VEH = P.vehicle("pioneer3at")
 TER = P.terrain("vinyl")
@@ -24,7 +24,7 @@ def s_path(r1: float = 0.8) -> pp.Path:
     return pp.from_pieces([1.5, r1 * math.pi / 2, 1.0, 1.2 * math.pi / 3, 1.0], [0, 1 / r1, 0, -1 / 1.2, 0])
 
 
-def recheck(res: pr.ProfileResult, vehicle=VEH):
+def recheck(res: pres.ProfileResult, vehicle=VEH):
     """The profile evaluated every 5 mm on its path by the checker (exact model)."""
     path = res.problem.path
     return K.evaluate_path_motion(vehicle, {n: P.terrain(n, vehicle=vehicle) for n in path.zone_terrain}, path, res.s, res.v, spacing_m=0.005)
@@ -39,10 +39,10 @@ def test_min_time_matches_toppra_with_only_speed_and_acceleration_bounds():
     big = dataclasses.replace(VEH, P_max=1e7, U_max=math.inf, i_max=math.inf, P_total_max=None)
     path = s_path()
     n = 200
-    pb = pr.ProfileProblem(path, big, objective="time", nodes=n, accel_max=0.5, decel_max=0.8)
+    pb = pq.ProfileProblem(path, big, objective="time", nodes=n, accel_max=0.5, decel_max=0.8)
     res = pr.solve_profile(pb)
     assert res.success, res.message
-    nd = pr.node_data(pb)
+    nd = pq.node_data(pb)
     s, cap = nd.s, nd.v_wheel_cap
     # toppra: a 1-D geometric path q(s) = s, the wheel-speed bound as a varying velocity limit
     geo = ta.SplineInterpolator(s, s.reshape(-1, 1))
@@ -60,13 +60,13 @@ def test_min_time_matches_toppra_with_only_speed_and_acceleration_bounds():
 @pytest.mark.parametrize("pitch", [0.0, 0.08])
 def test_min_energy_uses_no_more_energy_and_is_never_faster(pitch):
     path = pp.from_pieces([1.5, 0.8 * math.pi / 2, 1.5], [0, 1 / 0.8, 0], pitches=pitch)
-    fast = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="time", nodes=90))
-    slow = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="energy", nodes=90))
+    fast = pr.solve_profile(pq.ProfileProblem(path, VEH, objective="time", nodes=90))
+    slow = pr.solve_profile(pq.ProfileProblem(path, VEH, objective="energy", nodes=90))
     assert fast.success and slow.success
     assert slow.total_energy_J <= fast.total_energy_J * (1 + 1e-6)
     assert slow.total_time_s >= fast.total_time_s * (1 - 1e-6)
     # and the weighted objective lies between the two ends
-    mid = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="weighted", time_cost_W=20.0, nodes=90))
+    mid = pr.solve_profile(pq.ProfileProblem(path, VEH, objective="weighted", weight_w=20.0, nodes=90))
     assert fast.total_time_s * (1 - 1e-6) <= mid.total_time_s <= slow.total_time_s * (1 + 1e-6)
     assert slow.total_energy_J * (1 - 1e-6) <= mid.total_energy_J <= fast.total_energy_J * (1 + 1e-6)
 
@@ -74,7 +74,7 @@ def test_min_energy_uses_no_more_energy_and_is_never_faster(pitch):
 @pytest.mark.parametrize("objective,deadline", [("time", None), ("energy", None), ("weighted", None), ("energy", "mid")])
 def test_every_profile_passes_the_independent_check(objective, deadline):
     path = s_path()
-    base = pr.ProfileProblem(path, VEH, objective="time", nodes=100, v_end=0.2)
+    base = pq.ProfileProblem(path, VEH, objective="time", nodes=100, v_end=0.2)
     if deadline == "mid":
         t_min = pr.solve_profile(base).total_time_s
         deadline = 1.1 * t_min
@@ -97,23 +97,11 @@ def test_every_profile_passes_the_independent_check(objective, deadline):
     assert res.v[-1] == pytest.approx(0.2)
 
 
-def test_kinetic_energy_telescopes_and_energy_parts_add_up():
-    res = pr.solve_profile(pr.ProfileProblem(s_path(), VEH, objective="energy", nodes=80))
-    ep = res.energy_parts
-    # drawn = copper + work against resistance + inertia + discarded generation (eq 39, 47)
-    assert ep["drawn"] == pytest.approx(ep["copper"] + ep["resistance"] + ep["inertia"] + ep["discarded_generation"], rel=1e-9)
-    # rest to rest: the work of the inertial torques is the change of kinetic energy = 0
-    # (exact on constant-curvature intervals, where the wheel speeds are linear in time; on
-    # the curvature ramps they are not, and the two-half trapezoid in time is O(ds^2) there)
-    assert abs(ep["inertia"]) < 1e-5 * ep["drawn"]
-    assert res.total_energy_J == pytest.approx(ep["drawn"])
-
-
 def test_mirrored_path_swaps_motors_and_keeps_time_and_energy():
     a = pp.from_pieces([1.0, 1.0, 1.0], [0, 1.0, 0])
     b = pp.from_pieces([1.0, 1.0, 1.0], [0, -1.0, 0])
-    ra = pr.solve_profile(pr.ProfileProblem(a, VEH, objective="energy", nodes=70))
-    rb = pr.solve_profile(pr.ProfileProblem(b, VEH, objective="energy", nodes=70))
+    ra = pr.solve_profile(pq.ProfileProblem(a, VEH, objective="energy", nodes=70))
+    rb = pr.solve_profile(pq.ProfileProblem(b, VEH, objective="energy", nodes=70))
     assert ra.total_time_s == pytest.approx(rb.total_time_s, rel=1e-5)
     assert ra.total_energy_J == pytest.approx(rb.total_energy_J, rel=1e-5)
     assert np.allclose(ra.P_l, rb.P_r, atol=1e-3) and np.allclose(ra.P_r, rb.P_l, atol=1e-3)
@@ -123,7 +111,7 @@ def test_uphill_costs_more_than_flat_and_downhill():
     e = {}
     for pitch in (-0.05, 0.0, 0.05):
         path = pp.from_pieces([3.0], [0.0], pitches=pitch)
-        e[pitch] = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="energy", nodes=60)).total_energy_J
+        e[pitch] = pr.solve_profile(pq.ProfileProblem(path, VEH, objective="energy", nodes=60)).total_energy_J
     assert e[0.05] > e[0.0] > e[-0.05]
 
 
@@ -131,7 +119,7 @@ def test_infeasible_at_any_speed_names_motor_limit_and_place():
     # a 2.5 A current limit: the tight turn's resistance torque needs more even at rest
     weak = dataclasses.replace(VEH, i_max=2.5)
     path = pp.from_pieces([1.0, 0.3, 1.0], [0, 1 / 0.25, 0])
-    res = pr.solve_profile(pr.ProfileProblem(path, weak, objective="time", nodes=60))
+    res = pr.solve_profile(pq.ProfileProblem(path, weak, objective="time", nodes=60))
     assert res.status == "infeasible" and not res.success
     v = res.violations[0]
     assert v.quantity == "current" and v.required > 2.5 and v.limit == 2.5
@@ -141,50 +129,28 @@ def test_infeasible_at_any_speed_names_motor_limit_and_place():
 
 def test_start_speed_above_what_the_motors_allow_is_reported():
     path = pp.from_pieces([2.0], [1 / 0.5])
-    res = pr.solve_profile(pr.ProfileProblem(path, VEH, nodes=40, v_start=0.9))
+    res = pr.solve_profile(pq.ProfileProblem(path, VEH, nodes=40, v_start=0.9))
     assert res.status == "infeasible" and "start speed" in res.message
 
 
 def test_deadline_shorter_than_minimum_time_names_the_minimum_time():
     path = pp.from_pieces([2.0], [0.0])
-    t_min = pr.solve_profile(pr.ProfileProblem(path, VEH, nodes=40)).total_time_s
+    t_min = pr.solve_profile(pq.ProfileProblem(path, VEH, nodes=40)).total_time_s
     with pytest.raises(InputError, match=r"minimum time %.3f" % t_min):
-        pr.solve_profile(pr.ProfileProblem(path, VEH, objective="energy", nodes=40, deadline_s=0.5 * t_min))
+        pr.solve_profile(pq.ProfileProblem(path, VEH, objective="energy", nodes=40, deadline_s=0.5 * t_min))
 
 
 def test_warm_start_reproduces_the_solution_in_few_iterations():
-    pb = pr.ProfileProblem(s_path(), VEH, objective="time", nodes=80)
+    pb = pq.ProfileProblem(s_path(), VEH, objective="time", nodes=80)
     cold = pr.solve_profile(pb)
     warm = pr.solve_profile(pb, warm=cold)
     assert warm.success and warm.total_time_s == pytest.approx(cold.total_time_s, rel=1e-7)
     assert warm.iterations < cold.iterations
 
 
-def test_bad_problem_values_are_input_errors():
-    path = pp.from_pieces([2.0], [0.0])
-    for kw in ({"objective": "fast"}, {"v_start": -1.0}, {"nodes": 2}, {"deadline_s": -1.0}, {"accel_max": 0.0}):
-        with pytest.raises(InputError):
-            pr.solve_profile(pr.ProfileProblem(path, VEH, **kw))
-
-
 def test_unreachable_end_speed_is_reported_by_the_solver_not_a_traceback():
     # 0 -> 0.9 m/s in 1 m needs 0.405 m/s^2 on average; the bound is 0.1
-    res = pr.solve_profile(pr.ProfileProblem(pp.from_pieces([1.0], [0.0]), VEH, nodes=40, v_end=0.9, accel_max=0.1))
+    res = pr.solve_profile(pq.ProfileProblem(pp.from_pieces([1.0], [0.0]), VEH, nodes=40, v_end=0.9, accel_max=0.1))
     assert res.status == "infeasible"
     assert res.violations and res.violations[0].quantity == "acceleration"
     assert res.violations[0].required > 0.1
-
-
-def test_profile_result_gives_left_and_right_motor_states():
-    from skidsteer.model.power import MotorState
-
-    veh = P.vehicle("pioneer3at")
-    res = pr.solve_profile(pr.ProfileProblem(pp.from_pieces([1.0, 1.0], [0.0, 1.0]), veh, objective="time", nodes=20), verify_refine=False)
-    assert res.success
-    for side, st in (("l", res.left), ("r", res.right)):
-        assert isinstance(st, MotorState)
-        np.testing.assert_array_equal(st.i, res.arrays[f"i_{side}"])
-        # the motor model's identities at every evaluation point: P = U i, P_e = R_e i^2, U = E + R_e i
-        np.testing.assert_allclose(st.P, st.U * st.i, rtol=1e-9, atol=1e-9)
-        np.testing.assert_allclose(st.P_e, veh.R_e * st.i**2, rtol=1e-9, atol=1e-12)
-        np.testing.assert_allclose(st.U, st.E + veh.R_e * st.i, rtol=1e-9, atol=1e-12)

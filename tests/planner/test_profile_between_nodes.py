@@ -15,12 +15,11 @@ import pytest
 from skidsteer.model import dynamics as D
 from skidsteer.model import params as P
 from skidsteer.model import power as PW
-from skidsteer.model.steady import steady_state, turn_in_place
+from skidsteer.model.steady import steady_state
 from skidsteer.planner import maps as M
 from skidsteer.planner import paths as pp
-from skidsteer.planner import profile as pr
+from skidsteer.planner import profile as pr, profile_problem as pq
 from skidsteer.planner.paths import PathGrid
-from skidsteer.planner.route import Route
 
 VEH = P.vehicle("pioneer3at")
 VINYL = P.terrain("vinyl")
@@ -104,12 +103,12 @@ def old_grid(path: pp.GroundPath, n: int) -> PathGrid:
 def test_curvature_ramps_between_grid_nodes(objective):
     # ramp corners at 0.93, 1.13, 1.93, 2.13 m: between the 0.1 m grid's nodes
     path = pp.from_pieces([1.03, 1.0, 1.05], [0.0, 1 / 0.6, 0.0], transition_m=0.2)
-    res = pr.solve_profile(pr.ProfileProblem(path, VEH, objective=objective, nodes=31))
+    res = pr.solve_profile(pq.ProfileProblem(path, VEH, objective=objective, nodes=31))
     assert res.success, res.message
     assert set(np.round(path.s_knots, 9)) <= set(np.round(res.s, 9))  # nodes at every knot
     assert_holds(res, independent(path, res.s, res.v, {"vinyl": VINYL}))
     # the old grid, evaluated the same way on the true path, breaks the power limit
-    old = pr.solve_profile(pr.ProfileProblem(old_grid(path, 31), VEH, objective=objective))
+    old = pr.solve_profile(pq.ProfileProblem(old_grid(path, 31), VEH, objective=objective))
     assert old.success
     assert independent(path, old.s, old.v, {"vinyl": VINYL})["P"] > TOL * VEH.P_max
 
@@ -124,12 +123,12 @@ def test_path_over_a_hills_flank_uses_the_maps_grade_at_each_node():
     path = pp.with_map(flat, tmap)
     assert np.max(path.pitch_values) > 0.1 and np.min(path.pitch_values) < -0.1
     for objective in ("time", "energy"):
-        res = pr.solve_profile(pr.ProfileProblem(path, VEH, objective=objective))
+        res = pr.solve_profile(pq.ProfileProblem(path, VEH, objective=objective))
         assert res.success, res.message
         assert_holds(res, independent(path, res.s, res.v, {"vinyl": VINYL}, tmap=tmap))
     # the segment's mean grade instead (what the plan gave before): the limit breaks uphill
     mean = pp.from_pieces([12.0], [0.0], pitches=float(np.mean(path.pitch_values)), start=(4.0, 3.8, 0.0))
-    old = pr.solve_profile(pr.ProfileProblem(mean, VEH, objective="time"))
+    old = pr.solve_profile(pq.ProfileProblem(mean, VEH, objective="time"))
     assert independent(mean, old.s, old.v, {"vinyl": VINYL}, tmap=tmap)["P"] > TOL * VEH.P_max
 
 
@@ -153,11 +152,11 @@ def test_outdoor_energy_route_profiles_hold_between_nodes():
     terrains = {t.name: t for t in tmap.terrains}
     longest = max(range(len(runs)), key=lambda i: sum(float(g["length_m"]) for g in runs[i]))
     for i, segs in enumerate(runs):
-        path = pr.path_of_plan({"segments": segs}, tmap=tmap)
+        path = pq.path_of_plan({"segments": segs}, tmap=tmap)
         if path.length < 0.05:
             continue
         for objective in ("energy", "time"):
-            res = pr.solve_profile(pr.ProfileProblem(path, VEH, terrains=terrains, objective=objective))
+            res = pr.solve_profile(pq.ProfileProblem(path, VEH, terrains=terrains, objective=objective))
             assert res.success, res.message
             assert_holds(res, independent(path, res.s, res.v, terrains, tmap=tmap), reaches_limit=i == longest and objective == "time")
 
@@ -168,64 +167,11 @@ def test_refinement_adds_nodes_where_the_dense_check_finds_an_excess():
     # dense check finds the limit broken and nodes are added there until it holds
     x = np.linspace(0.0, 4.0, 17)
     path = pp.from_waypoints(x, 0.3 * np.sin(math.pi * x))
-    loose = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="time", nodes=8), verify_refine=False)
+    loose = pr.solve_profile(pq.ProfileProblem(path, VEH, objective="time", nodes=8), verify_refine=False)
     chk = pr.verify(loose)
     assert chk.max_excess_pct["power"] > 5.0
-    res = pr.solve_profile(pr.ProfileProblem(path, VEH, objective="time", nodes=8))
+    res = pr.solve_profile(pq.ProfileProblem(path, VEH, objective="time", nodes=8))
     assert res.refinements >= 1 and res.n > loose.n
     ex = res.verification.max_excess_pct
     assert ex["power"] <= 0.5 and ex["voltage"] <= 0.5
     assert_holds(res, independent(path, res.s, res.v, {"vinyl": VINYL}))
-
-
-def test_a_route_with_a_turn_in_place_stops_there_and_adds_the_turns_figures():
-    a = {"kind": "straight", "start": {"x": 0, "y": 0, "heading": 0}, "length_m": 1.5, "radius_m": "inf", "terrain": "vinyl", "speed_mps": 0.5}
-    turn = {"kind": "turn-in-place", "start": {"x": 1.5, "y": 0, "heading": 0}, "length_m": 0.0, "angle_rad": 1.2, "yaw_rate_rps": 0.6,
-            "energy_j": 7.0, "time_s": 2.0, "peak_power_w": {"left": 30.0, "right": 30.0}, "terrain": "vinyl"}
-    b = {"kind": "arc", "start": {"x": 1.5, "y": 0, "heading": 1.2}, "length_m": 1.0, "radius_m": -1.0, "terrain": "vinyl", "speed_mps": 0.4}
-    out = pr.profile_route(Route.from_dict({"segments": [a, turn, b]}), VEH, terrains={"vinyl": VINYL}, objective="energy")
-    assert out.success and len(out.runs) == 2 and len(out.turns) == 1
-    parts = [pr.solve_profile(pr.ProfileProblem(pr.path_of_plan({"segments": [x]}), VEH, objective="energy")) for x in (a, b)]
-    # the turn in place at its planned yaw rate, on the flat: constant power for angle / yaw rate
-    st = turn_in_place(VEH, VINYL, 0.6)
-    e_turn = float(np.ravel(PW.total_power(st.left.P, st.right.P, VEH))[0]) * 1.2 / 0.6
-    assert out.energy_j == pytest.approx(sum(p.total_energy_J for p in parts) + e_turn, rel=1e-6)
-    assert out.time_s == pytest.approx(sum(p.total_time_s for p in parts) + 2.0, rel=1e-6)
-    assert max(out.peak_power_w.values()) <= TOL * VEH.P_max
-    # the second run leaves in the turn's new heading
-    x, y, h = out.runs[1].problem.path.poses(np.array([1.0]))
-    assert float(h[0]) == pytest.approx(1.2 - 1.0)  # 1 m of a right turn of radius 1 m
-    d = out.to_dict()
-    assert d["runs"] == 2 and d["turns_in_place"] == 1 and [leg["kind"] for leg in d["legs"]] == ["run", "turn-in-place", "run"]
-
-
-def test_reversing_is_a_stop_and_a_mirror_run():
-    fwd = {"kind": "arc", "start": {"x": 0, "y": 0, "heading": 0}, "length_m": 1.2, "radius_m": 1.0, "terrain": "vinyl", "speed_mps": 0.4}
-    # back along the same arc: the direction of travel is the other way round, so it turns right
-    back = {"kind": "arc", "length_m": 1.2, "radius_m": -1.0, "terrain": "vinyl", "speed_mps": -0.4}
-    route = Route.from_dict({"segments": [fwd, back]})
-    out = pr.profile_route(route, VEH, terrains={"vinyl": VINYL}, objective="time")
-    one = pr.solve_profile(pr.ProfileProblem(pr.path_of_plan({"segments": [fwd]}), VEH, objective="time"))
-    assert len(out.runs) == 2 and out.reverse == (False, True)
-    # the reversed run retraces the arc: it ends where the route started
-    back_path = out.runs[1].problem.path
-    x, y, _ = back_path.poses(np.array([back_path.length]))
-    assert math.hypot(float(x[0]), float(y[0])) < 0.01
-    # front-back symmetric model: the reversed run costs what the forward one does
-    assert out.time_s == pytest.approx(2 * one.total_time_s, rel=1e-4)
-    assert out.energy_j == pytest.approx(2 * one.total_energy_J, rel=1e-4)
-
-
-def test_plan_compare_report_gets_profiled_routes():
-    seg = {"kind": "straight", "start": {"x": 0, "y": 0, "heading": 0}, "length_m": 2.0, "radius_m": "inf", "terrain": "vinyl", "speed_mps": 0.5}
-    report = {"routes": {"energy": {"status": "ok", "segments": [seg]}, "time": {"status": "ok", "segments": [seg]}}, "difference": {}}
-    pr.profile_routes(report, VEH, None)
-    e, t = report["routes"]["energy"]["profiled"], report["routes"]["time"]["profiled"]
-    assert e["status"] == t["status"] == "ok" and e["objective"] == "energy" and t["objective"] == "time"
-    assert set(e) >= {"time_s", "energy_j", "peak_power_w"}
-    # same path: minimum energy never costs more energy nor takes less time
-    assert e["energy_j"] <= t["energy_j"] * (1 + 1e-6) and e["time_s"] >= t["time_s"] * (1 - 1e-6)
-    assert report["difference"]["profiled"]["energy_saved_j"] == pytest.approx(t["energy_j"] - e["energy_j"])
-    assert "profiled (minimum energy" in pr.profiled_text(e)
-
-

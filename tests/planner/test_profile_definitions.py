@@ -1,6 +1,6 @@
 """The weighted velocity-profile objective against its definition.
 
-``objective="weighted"`` minimises J = E + c T over the feasible profiles (c = time_cost_W,
+``objective="weighted"`` minimises J = E + c T over the feasible profiles (c = weight_w,
 [W]). Two consequences that any correct implementation must satisfy and that the
 time-energy ordering alone does not test:
 
@@ -21,7 +21,7 @@ import pytest
 
 from skidsteer.model import params as P
 from skidsteer.planner import paths as pp
-from skidsteer.planner import profile as pr
+from skidsteer.planner import profile as pr, profile_problem as pq
 from skidsteer.planner.profile_pareto import pareto_front
 
 VEH = P.vehicle("pioneer3at")
@@ -30,7 +30,7 @@ NODES = 80
 
 
 def _problem(**kw):
-    return pr.ProfileProblem(PATH, VEH, nodes=NODES, **kw)
+    return pq.ProfileProblem(PATH, VEH, nodes=NODES, **kw)
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +44,7 @@ def ends():
 @pytest.mark.parametrize("c", [5.0, 20.0])
 def test_weighted_optimum_is_not_beaten_by_any_deadline(ends, c):
     tmin, emin = ends
-    w = pr.solve_profile(_problem(objective="weighted", time_cost_W=c))
+    w = pr.solve_profile(_problem(objective="weighted", weight_w=c))
     assert w.success, w.message
     J = w.total_energy_J + c * w.total_time_s
     # strictly inside the front: the price matters
@@ -60,7 +60,7 @@ def test_weighted_optimum_is_not_beaten_by_any_deadline(ends, c):
 
 @pytest.mark.parametrize("c", [5.0, 20.0])
 def test_pareto_slope_at_the_weighted_optimum_is_minus_c(c):
-    w = pr.solve_profile(_problem(objective="weighted", time_cost_W=c))
+    w = pr.solve_profile(_problem(objective="weighted", weight_w=c))
     T = w.total_time_s
     at = pr.solve_min_energy_at_time(_problem(), T)
     assert at.total_energy_J == pytest.approx(w.total_energy_J, rel=1e-6)  # on the front
@@ -73,7 +73,7 @@ def test_pareto_slope_at_the_weighted_optimum_is_minus_c(c):
 def test_pareto_front_points_never_beat_the_weighted_optimum(ends):
     """The CLI's front (``pareto_front``) against the same definition, for the default price."""
     c = 10.0
-    w = pr.solve_profile(_problem(objective="weighted", time_cost_W=c))
+    w = pr.solve_profile(_problem(objective="weighted", weight_w=c))
     J = w.total_energy_J + c * w.total_time_s
     front = pareto_front(_problem(objective="energy"), points=6)
     pts = [p for p in front.points if p.success]

@@ -1,4 +1,4 @@
-"""The profile NLP's derivatives, assembled from one interval's (``profile._build``), equal
+"""The profile NLP's derivatives, assembled from one interval's (``pn._build``), equal
 CasADi's own differentiation of the whole NLP, for every formulation (slacks, recovery,
 deadline, total-power rows) and at any node count: Ipopt sees the same problem as a
 symbolic build of the whole NLP would give it."""
@@ -13,7 +13,7 @@ import pytest
 
 from skidsteer.model import params as P
 from skidsteer.planner import paths as pp
-from skidsteer.planner import profile as pr
+from skidsteer.planner import profile as pr, profile_nlp as pn, profile_problem as pq
 
 
 def _reference(nlp):
@@ -36,13 +36,13 @@ def test_assembled_derivatives_equal_casadis_own(slacks, regen, deadline, total)
     veh = P.vehicle("pioneer3at")
     veh = dataclasses.replace(veh, recover_regen=regen, P_total_max=1.3 * veh.P_max if total else veh.P_total_max, i_max=6.0)
     path = pp.from_pieces([0.6, 0.8 * math.pi / 4, 0.5], [0, 1 / 0.8, 0])
-    pb = pr.ProfileProblem(path, veh, objective="energy", nodes=9)
-    nd = pr.node_data(pb)
+    pb = pq.ProfileProblem(path, veh, objective="energy", nodes=9)
+    nd = pq.node_data(pb)
     n = nd.s.size
-    nlp = pr._build(n, slacks, regen, veh, warm=False, deadline=deadline)
+    nlp = pn._build(n, slacks, regen, veh, warm=False, deadline=deadline)
     rng = np.random.default_rng(3)
     x = np.concatenate([rng.uniform(0.05, 0.6, n), rng.uniform(0.0, 40.0, nlp.n_x - n)])
-    p = pr._params(nd, (0.3, 0.7, 5.0, 100.0))
+    p = pn._params(nd, (0.3, 0.7, 5.0, 100.0))
     lam = rng.normal(size=nlp.n_g)
     grad, jac, hess = _reference(nlp)
     got_grad = np.asarray(nlp.solver.get_function("nlp_grad_f")(x, p)[1]).ravel()
@@ -69,7 +69,7 @@ def test_profiles_solved_in_threads_at_once_agree_with_one_solved_alone():
     import threading
 
     path = pp.from_pieces([1.0, 0.8 * math.pi / 2, 1.0], [0, 1 / 0.8, 0])
-    pb = pr.ProfileProblem(path, P.vehicle("pioneer3at"), objective="energy", nodes=60)
+    pb = pq.ProfileProblem(path, P.vehicle("pioneer3at"), objective="energy", nodes=60)
     alone = pr.solve_profile(pb).total_energy_J
     got: dict[int, float] = {}
 

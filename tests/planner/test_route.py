@@ -23,7 +23,7 @@ from skidsteer.model.errors import InputError
 from skidsteer.model.reporting import jsonable
 from skidsteer.model.steady import steady_state, turn_in_place
 from skidsteer.planner import maps as M
-from skidsteer.planner import profile as pr
+from skidsteer.planner import profile_drive as prt
 from skidsteer.planner.maps import Hill
 from skidsteer.planner.plan import solve
 from skidsteer.planner.route import Route, segment_end
@@ -189,7 +189,7 @@ def test_profile_of_a_plan_drives_the_plan_and_equals_plan_compare(tmp_path, cap
     f.write_text(json.dumps(plan))
     # plan --compare profiles its energy route so (profile_routes)
     report = {"routes": {"energy": dict(plan)}}
-    pr.profile_routes(report, veh, tmap)
+    prt.profile_routes(report, veh, tmap)
     cmp_ = report["routes"]["energy"]["profiled"]
     assert cmp_["status"] == "ok"
     assert main(["profile", str(f), "--objective", "energy", "--json"]) == 0
@@ -260,8 +260,8 @@ def test_a_routes_front_runs_from_its_minimum_time_to_its_minimum_energy():
     route = Route.from_dict({"segments": [a, turn, b]})
     front = route_pareto_front(route, veh, terrains={"vinyl": vinyl}, points=4)
     assert front.status == "ok" and len(front.fronts) == 2
-    fast = pr.profile_route(route, veh, terrains={"vinyl": vinyl}, objective="time")
-    slow = pr.profile_route(route, veh, terrains={"vinyl": vinyl}, objective="energy")
+    fast = prt.profile_route(route, veh, terrains={"vinyl": vinyl}, objective="time")
+    slow = prt.profile_route(route, veh, terrains={"vinyl": vinyl}, objective="energy")
     assert front.min_time.total_time_s == pytest.approx(fast.time_s, rel=0.005)
     assert front.min_energy.total_energy_J == pytest.approx(slow.energy_j, rel=0.005)
     T = [p.total_time_s for p in front.points]
@@ -279,7 +279,7 @@ def test_a_turn_too_fast_for_the_model_is_driven_at_the_fastest_rate_that_holds(
     veh, vinyl = P.vehicle("pioneer3at"), P.terrain("vinyl")
     a = {"kind": "straight", "start": {"x": 0, "y": 0, "heading": 0}, "length_m": 1.0, "radius_m": "inf", "terrain": "vinyl", "speed_mps": 0.5}
     turn = {"kind": "turn-in-place", "start": {"x": 1.0, "y": 0, "heading": 0}, "length_m": 0.0, "angle_rad": -1.0, "yaw_rate_rps": -3.0, "terrain": "vinyl"}
-    out = pr.profile_route(Route.from_dict({"segments": [a, turn]}), veh, terrains={"vinyl": vinyl}, objective="energy")
+    out = prt.profile_route(Route.from_dict({"segments": [a, turn]}), veh, terrains={"vinyl": vinyl}, objective="energy")
     assert out.success
     ev = out.turns[0]
     assert -3.0 < ev.yaw_rate_rps < 0

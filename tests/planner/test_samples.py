@@ -11,7 +11,7 @@ import pytest
 
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
-from skidsteer.model.feasibility import check_poses
+from skidsteer.model.feasibility_trajectory import check_poses
 from skidsteer.planner.samples import heading_radians, noise_sigma, quantum, smooth_samples
 from skidsteer.planner.trajectory_files import check_file
 
