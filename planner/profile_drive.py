@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 import threading
 from dataclasses import dataclass, replace
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -229,9 +229,31 @@ def _run_deadline(deadline_s: float | None, runs: int, turn_time: float) -> floa
     return deadline_s - turn_time
 
 
+def _driven(route: Any, obj: str, legs: Sequence[Any], turned: Mapping[int, Any], problems: Mapping[int, ProfileProblem],
+            solved: Mapping[int, ProfileResult]) -> RouteProfile:
+    """The route's legs in order (runs: their profiles; turns: their evaluations), or the
+    status of the first run that failed, with the legs before it."""
+    out: list[Any] = []
+    rev: list[bool] = []
+    k = 0
+    for i, x in enumerate(legs):
+        if i in turned:
+            out.append(turned[i])
+            rev.append(False)
+            continue
+        res = solved[i]
+        if not res.success:
+            return RouteProfile(route, obj, tuple(out), tuple(rev), res.status_text, f"run {k} ({problems[i].path.length:.2f} m from "
+                                f"({x.segments[0].start[0]:.2f}, {x.segments[0].start[1]:.2f})): {res.message}")
+        out.append(res)
+        rev.append(x.reverse)
+        k += 1
+    return RouteProfile(route, obj, tuple(out), tuple(rev))
+
+
 def profile_route(route: Any, vehicle: P.Vehicle, *, tmap: Any = None, objective: str = "time", terrains: Mapping[str, P.Terrain] | None = None,
                   settings: Mapping[str, Any] | None = None, deadline_s: float | None = None, with_min_time: bool = False,
-                  transition_m: float | None = None, robot: Any = None) -> RouteProfile:
+                  transition_m: float | None = None, robot: Any = None, parallel: bool = True) -> RouteProfile:
     """A planned route as a drivable trajectory: each run's speed profile from rest to rest, verified densely.
 
     Turns in place and changes between forward and reverse are stops: the route is split
@@ -266,6 +288,8 @@ def profile_route(route: Any, vehicle: P.Vehicle, *, tmap: Any = None, objective
     robot : RobotModel, optional
         The calibrated robot: the turns in place are evaluated with every effect that draws
         power (the runs take its smooth effects through ``settings``).
+    parallel : bool
+        Called from the main thread, solve the runs in two threads (``_solve_runs``).
 
     Returns
     -------
@@ -284,7 +308,7 @@ def profile_route(route: Any, vehicle: P.Vehicle, *, tmap: Any = None, objective
     st = dict(settings or {})
     v0, v1 = st.pop("v_start", 0.0), st.pop("v_end", 0.0)
     obj = objective if objective in OBJECTIVES else "energy"
-    out, rev, turned = [], [], {}  # legs, their reverse flags, the turns' evaluations by leg
+    turned = {}  # the turns' evaluations by leg
     for i, x in enumerate(legs):
         if not isinstance(x, RouteRun):
             turned[i] = _turn(x, vehicle, terr, tmap, st.get("law", "exponential"), robot)
@@ -292,23 +316,63 @@ def profile_route(route: Any, vehicle: P.Vehicle, *, tmap: Any = None, objective
                 return RouteProfile(route, obj, (), (), ProfileStatus.INFEASIBLE, f"the turn in place at ({x.start[0]:.2f}, {x.start[1]:.2f}) "
                                     f"of {math.degrees(x.angle_rad):+.1f} deg is infeasible at any yaw rate")
     run_deadline = _run_deadline(deadline_s, len(runs), float(sum(ev.time_s for ev in turned.values())))
-    k = 0
-    for i, x in enumerate(legs):
-        if isinstance(x, RouteRun):
-            path = x.path(tmap, transition_m=transition_m, source=f"route run {k}")
-            pb = ProfileProblem(path, vehicle, terrains=terr, objective=obj, deadline_s=run_deadline,  # type: ignore[arg-type]
-                                v_start=v0 if x is runs[0] else 0.0, v_end=v1 if x is runs[-1] else 0.0, **st)
-            res = solve_profile(pb, with_min_time=with_min_time)
-            if not res.success:
-                return RouteProfile(route, obj, tuple(out), tuple(rev), res.status_text, f"run {k} ({path.length:.2f} m from ({x.segments[0].start[0]:.2f}, "
-                                    f"{x.segments[0].start[1]:.2f})): {res.message}")
-            out.append(res)
-            rev.append(x.reverse)
-            k += 1
-        else:
-            out.append(turned[i])
-            rev.append(False)
-    return RouteProfile(route, obj, tuple(out), tuple(rev))
+    problems = {i: ProfileProblem(x.path(tmap, transition_m=transition_m, source=f"route run {k}"), vehicle, terrains=terr, objective=obj,  # type: ignore[arg-type]
+                                  deadline_s=run_deadline, v_start=v0 if x is runs[0] else 0.0, v_end=v1 if x is runs[-1] else 0.0, **st)
+                for k, (i, x) in enumerate((i, x) for i, x in enumerate(legs) if isinstance(x, RouteRun))}
+    return _driven(route, obj, legs, turned, problems, _solve_runs(problems, with_min_time, parallel))
+
+
+def _two_at_once(first: Callable[[], None], second: Callable[[], None], name: str) -> None:
+    """Run ``second`` in a thread of its own (named ``name``) beside ``first`` in this one.
+
+    CasADi releases the GIL while Ipopt works and each thread has its own solvers, so on two
+    cores the two take about as long as the longer one, with the results of one after the
+    other. A Ctrl-C (or an error) here stops the other's solve at its next iteration.
+    """
+    errors: list[BaseException] = []
+
+    def work() -> None:
+        try:
+            second()
+        except BaseException as e:  # noqa: BLE001  (re-raised below, in this thread)
+            errors.append(e)
+
+    worker = threading.Thread(target=work, name=name, daemon=True)
+    worker.start()
+    try:
+        first()
+        worker.join()
+    except BaseException:
+        _CANCEL.set()
+        worker.join()
+        _CANCEL.clear()
+        raise
+    if errors:
+        raise errors[0]
+
+
+def _solve_runs(problems: Mapping[int, ProfileProblem], with_min_time: bool, parallel: bool) -> dict[int, ProfileResult]:
+    """Each run's profile (by leg index). With ``parallel``, from the main thread and for more
+    than one run, in two lanes of about equal path length (the longest runs first), one
+    per thread; each run's solve is its own, so the results are those of one after another."""
+    ids = list(problems)
+    out: dict[int, ProfileResult] = {}
+
+    def lane(which: list[int]) -> None:
+        for i in which:
+            out[i] = solve_profile(problems[i], with_min_time=with_min_time)
+
+    if not parallel or len(ids) < 2 or threading.current_thread() is not threading.main_thread():
+        lane(ids)
+        return out
+    lanes: tuple[list[int], list[int]] = ([], [])
+    length = [0.0, 0.0]
+    for i in sorted(ids, key=lambda i: -problems[i].path.length):
+        k = int(length[1] < length[0])
+        lanes[k].append(i)
+        length[k] += problems[i].path.length
+    _two_at_once(lambda: lane(lanes[0]), lambda: lane(lanes[1]), "profile the route's second lane of runs")
+    return out
 
 
 def profile_routes(report: dict[str, Any], vehicle: P.Vehicle, tmap: Any, progress: Any = None, robot: Any = None) -> None:
@@ -341,7 +405,7 @@ def profile_routes(report: dict[str, Any], vehicle: P.Vehicle, tmap: Any, progre
     def one(name: str, rep: dict[str, Any]) -> None:
         try:
             prof = profile_route(Route.from_dict(rep, source=f"the {name} route"), vehicle, tmap=tmap, objective="time" if name == "time" else "energy",
-                                 settings=robot_profile_settings(robot), robot=robot)
+                                 settings=robot_profile_settings(robot), robot=robot, parallel=False)
             rep["profiled"] = prof.to_dict(legs=False)
         except InputError as e:  # a segment kind the profile cannot read: say so, keep the plan
             rep["profiled"] = {"status": ProfileStatus.NOT_PROFILED, "message": str(e)}
@@ -350,29 +414,8 @@ def profile_routes(report: dict[str, Any], vehicle: P.Vehicle, tmap: Any, progre
         if progress:
             progress(f"profiling the {name} route (minimum {'time' if name == 'time' else 'energy'}, rest to rest)")
     if len(jobs) == 2 and threading.current_thread() is threading.main_thread():
-        # the second route in a thread of its own beside this one: CasADi releases the GIL
-        # while Ipopt works and each thread has its own solvers, so on two cores the two
-        # profiles take about as long as the longer one; the results are the same
-        errors: list[BaseException] = []
-
-        def work() -> None:
-            try:
-                one(*jobs[1])
-            except BaseException as e:  # noqa: BLE001  (re-raised below, in this thread)
-                errors.append(e)
-
-        worker = threading.Thread(target=work, name=f"profile the {jobs[1][0]} route", daemon=True)
-        worker.start()
-        try:
-            one(*jobs[0])
-            worker.join()
-        except BaseException:  # Ctrl-C (or an error) here: stop the other solve at its next iteration
-            _CANCEL.set()
-            worker.join()
-            _CANCEL.clear()
-            raise
-        if errors:
-            raise errors[0]
+        # the second route in a thread of its own beside this one (each route's runs one after another)
+        _two_at_once(lambda: one(*jobs[0]), lambda: one(*jobs[1]), f"profile the {jobs[1][0]} route")
     else:
         for job in jobs:
             one(*job)

@@ -28,15 +28,15 @@ _.sat_voltage_l; _.sat_voltage_r    # simulate.Controller: the drive's voltage l
 _.end_x; _.end_y; _.kappa_cmd; _.worst_pct   # planner.arcs records
 _.free_radii          # LocalPlanner: the radii a free search may use
 _.accepted; _.seconds  # plan: the cost trace's points
-_.e_terrain; _.n_g; _.main_solve_time_s      # planner.profile: the NLP's records
+_.e_terrain; _.n_g; _.main_solve_time_s      # planner.profile_problem, profile_nlp, profile_result: the NLP's records
 _.trajectory          # trajectory_files: the trajectory checked
 _.shape_full          # worldmap.RasterWindow: the raster's whole size
 
 # plan.RefineStats: the vertex polish's counters, written to JSON stats["refine"] by to_dict
 _.polish_accepted; _.polish_removed
-# planner.profile.n_z: the interval model's size, a record field read when debugging
+# planner.profile_nlp.n_z: the interval model's size, a record field read when debugging
 _.n_z
 
-# CasADi calls these overrides of casadi.Callback (planner/profile.py's assembled NLP)
+# CasADi calls these overrides of casadi.Callback (planner/profile_nlp.py's assembled NLP)
 _.get_n_in; _.get_n_out; _.get_name_in; _.get_name_out; _.get_sparsity_in; _.eval
 _.on                  # robot.RobotModel.on: the DriveModel of one terrain (issue 26: measurement code moves onto it)

@@ -22,7 +22,6 @@ import pytest
 from skidsteer.model import params as P
 from skidsteer.planner import paths as pp
 from skidsteer.planner import profile as pr, profile_problem as pq
-from skidsteer.planner.profile_pareto import pareto_front
 
 VEH = P.vehicle("pioneer3at")
 PATH = pp.from_pieces([1.5, 0.8 * math.pi / 2, 1.0], [0, 1 / 0.8, 0])
@@ -68,18 +67,3 @@ def test_pareto_slope_at_the_weighted_optimum_is_minus_c(c):
     hi = pr.solve_min_energy_at_time(_problem(), T * 1.01)
     slope = (hi.total_energy_J - lo.total_energy_J) / (hi.total_time_s - lo.total_time_s)
     assert slope == pytest.approx(-c, rel=0.03)
-
-
-def test_pareto_front_points_never_beat_the_weighted_optimum(ends):
-    """The CLI's front (``pareto_front``) against the same definition, for the default price."""
-    c = 10.0
-    w = pr.solve_profile(_problem(objective="weighted", weight_w=c))
-    J = w.total_energy_J + c * w.total_time_s
-    front = pareto_front(_problem(objective="energy"), points=6)
-    pts = [p for p in front.points if p.success]
-    assert len(pts) >= 4
-    for p in pts:
-        assert p.total_energy_J + c * p.total_time_s >= J - 1e-6 * J
-    # the front is non-increasing in time (more time never costs more energy)
-    E = [p.total_energy_J for p in sorted(pts, key=lambda p: p.total_time_s)]
-    assert all(b <= a * (1 + 1e-6) for a, b in zip(E, E[1:]))

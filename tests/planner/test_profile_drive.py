@@ -69,3 +69,15 @@ def test_plan_compare_report_gets_profiled_routes():
     assert e["energy_j"] <= t["energy_j"] * (1 + 1e-6) and e["time_s"] >= t["time_s"] * (1 - 1e-6)
     assert report["difference"]["profiled"]["energy_saved_j"] == pytest.approx(t["energy_j"] - e["energy_j"])
     assert "profiled (minimum energy" in prt.profiled_text(e)
+
+
+def test_runs_solved_in_two_threads_are_those_solved_one_after_another():
+    fwd = {"kind": "arc", "start": {"x": 0, "y": 0, "heading": 0}, "length_m": 1.2, "radius_m": 1.0, "terrain": "vinyl", "speed_mps": 0.4}
+    back = {"kind": "straight", "length_m": 0.8, "radius_m": "inf", "terrain": "vinyl", "speed_mps": -0.4}
+    again = {"kind": "arc", "length_m": 0.9, "radius_m": -0.7, "terrain": "vinyl", "speed_mps": 0.4}
+    route = Route.from_dict({"segments": [fwd, back, again]})
+    one, two = (prt.profile_route(route, VEH, terrains={"vinyl": VINYL}, objective="energy", parallel=p) for p in (False, True))
+    assert one.success and two.success and len(one.runs) == 3
+    for a, b in zip(one.runs, two.runs):  # each run's own solve, bit for bit
+        assert a.total_energy_J == b.total_energy_J and a.total_time_s == b.total_time_s
+        np.testing.assert_array_equal(a.v, b.v)

@@ -82,3 +82,17 @@ def test_profiles_solved_in_threads_at_once_agree_with_one_solved_alone():
     for t in threads:
         t.join()
     assert sorted(got) == [0, 1, 2] and all(e == alone for e in got.values())
+
+
+@pytest.mark.parametrize("regen", [False, True])
+@pytest.mark.parametrize("total", [2 * 51.0, 80.0, math.inf])
+def test_the_nlp_has_a_total_power_row_exactly_where_the_total_binds(regen, total):
+    # each motor's P <= P_max already keeps the sum within 2 P_max: a total at or above it
+    # (or none) adds no row; below it, one row per evaluation point, on the power drawn
+    veh = dataclasses.replace(P.vehicle("pioneer3at"), recover_regen=regen, P_total_max=total)
+    slacks = not regen  # the epigraph slacks, the NLP's form of sigma(P) without recovery
+    it = pn._interval(slacks, regen, veh, ())
+    rows = {(q, motor): width for q, motor, width, _ in it.blocks}
+    assert (("total-power", "both") in rows) == (total < 2 * veh.P_max)
+    assert rows[("power-epigraph" if slacks else "power", "left")] == 3 == rows[("voltage", "right")]
+    assert ("current", "left") not in rows  # i_max = inf: no row
