@@ -153,17 +153,19 @@ def test_absurd_pitch_is_an_input_error():
 
 
 def test_the_model_level_checks_live_once():
-    """The model-level checks live once, in ``skidsteer.model.feasibility``: the planner's
-    module does not re-export them, the package ``skidsteer.planner`` exports those objects."""
+    """The model-level checks live once, in ``skidsteer.model.feasibility`` (arcs) and
+    ``feasibility_trajectory``: the planner's module does not re-export them, the package
+    ``skidsteer.planner`` exports those objects."""
     import skidsteer.planner as SP
 
-    for name in ("check_arc", "arc_speed_interval", "min_feasible_radius", "check_wheel_trajectory", "check_speed_radius",
-                 "check_speed_curvature", "check_poses", "evaluate_wheel_trajectory", "path_wheel_accelerations",
-                 "SpeedInterval", "ArcCheck", "TrajectoryCheck", "DENSE_SPACING_M"):
-        assert callable(getattr(F, name)) or name == "DENSE_SPACING_M", name
-        assert name not in K.__all__, name
-        if name in SP.__all__:
-            assert getattr(SP, name) is getattr(F, name), name
+    for mod, names in ((F, ("check_arc", "arc_speed_interval", "min_feasible_radius", "SpeedInterval", "ArcCheck")),
+                       (FT, ("check_wheel_trajectory", "check_speed_radius", "check_speed_curvature", "check_poses", "evaluate_wheel_trajectory",
+                             "path_wheel_accelerations", "TrajectoryCheck", "DENSE_SPACING_M"))):
+        for name in names:
+            assert callable(getattr(mod, name)) or name == "DENSE_SPACING_M", name
+            assert name not in K.__all__, name
+            if name in SP.__all__:
+                assert getattr(SP, name) is getattr(mod, name), name
 
 
 def test_check_results_carry_a_check_status():
