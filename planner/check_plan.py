@@ -13,7 +13,8 @@ import numpy as np
 
 from skidsteer.model import power as PW
 from skidsteer.model.errors import InputError
-from skidsteer.model.feasibility import DENSE_SPACING_M, violation_dict
+from skidsteer.model.feasibility_trajectory import DENSE_SPACING_M
+from skidsteer.model.feasibility import violation_dict
 from skidsteer.model.limits import check_limits, roles_from_speeds, traction_violations
 from skidsteer.model.params import Terrain, Vehicle
 from skidsteer.model.steady import steady_state

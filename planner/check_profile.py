@@ -14,7 +14,8 @@ from typing import Any, Mapping
 import numpy as np
 
 from skidsteer.model.errors import InputError
-from skidsteer.model.feasibility import DENSE_SPACING_M, violation_dict
+from skidsteer.model.feasibility_trajectory import DENSE_SPACING_M
+from skidsteer.model.feasibility import violation_dict
 from skidsteer.model.limits import traction_violations
 from skidsteer.model.params import Terrain, Vehicle
 

@@ -21,7 +21,7 @@ from .ground_path import DEFAULT_TRANSITION_M, with_map
 from .ground_path_files import load_path
 from .input_files import load_json
 from .maps import load_map
-from .profile import plan_scenario_route
+from .profile_scenario import plan_scenario_route
 from .route import Route
 from .route_read import is_route_file, read_route_plan
 

@@ -14,7 +14,7 @@ from .assessment import RouteAssessment, assess_trajectory
 from .assessment_routes import route_trajectory
 from .calibrated_map import robot_for_map
 from .plan import solve
-from .profile import profile_routes
+from .profile_drive import profile_routes
 
 
 @dataclass(frozen=True)
