@@ -30,13 +30,14 @@ import numpy as np
 
 import _checkout  # noqa: F401  (this checkout, not an installed copy)
 from skidsteer.model import params as P
-from skidsteer.planner import paths as pp
+from skidsteer.planner.ground_path import GroundPath
+from skidsteer.planner.ground_path import from_pieces
 from skidsteer.planner import profile as pr, profile_problem as pq
 
 
-def make_path(scale: float = 1.0) -> pp.Path:
+def make_path(scale: float = 1.0) -> GroundPath:
     r1, r2 = 0.8 / scale, 1.2 / scale
-    return pp.from_pieces([1.5, 0.8 * math.pi / 2, 1.0, 1.2 * math.pi / 3, 1.5], [0, 1 / r1, 0, -1 / r2, 0])
+    return from_pieces([1.5, 0.8 * math.pi / 2, 1.0, 1.2 * math.pi / 3, 1.5], [0, 1 / r1, 0, -1 / r2, 0])
 
 
 def toppra_time(nd: pq.NodeData, a_max: float, d_max: float) -> tuple[float, float]:

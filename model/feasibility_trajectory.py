@@ -190,7 +190,7 @@ def evaluate_wheel_trajectory(
         sel = names == name
         tr = terr[int(node[np.flatnonzero(sel)[0]])]
         # the resistance at the (rest-adjusted) speeds rl, rr; the motor state at el, er
-        tau_l[sel], tau_r[sel] = D.inverse_dynamics(rl[sel], rr[sel], acc_l[sel], acc_r[sel], vehicle, tr, pitch=ep[sel], law=law)  # type: ignore[arg-type]
+        tau_l[sel], tau_r[sel] = D.inverse_dynamics(rl[sel], rr[sel], acc_l[sel], acc_r[sel], vehicle, tr, contact=D.Contact(pitch=ep[sel], law=law))  # type: ignore[arg-type]
     left = PW.motor_state(tau_l, el, vehicle)
     right = PW.motor_state(tau_r, er, vehicle)
     return node, t[node], left, right

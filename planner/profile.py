@@ -24,7 +24,7 @@ from skidsteer.model.limits import Violation, limits_of, speed_interval
 from skidsteer.model.status import ProfileStatus
 
 from .check import evaluate_path_motion
-from .paths import GroundPath
+from .ground_path import GroundPath
 from .profile_nlp import _CANCEL, _NLP, _bounds, _build, _params
 from .profile_problem import NodeData, ProfileProblem, _stop_nodes, node_data
 from .profile_result import ProfileResult, _finish

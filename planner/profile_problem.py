@@ -17,7 +17,7 @@ from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
 from skidsteer.model.limits import limits_of
 
-from .paths import GroundPath, PathGrid
+from .ground_path import GroundPath, PathGrid
 
 Objective = Literal["time", "energy", "weighted"]
 OBJECTIVES = ("time", "energy", "weighted")
@@ -209,7 +209,7 @@ def _unit_resistance(pb: ProfileProblem, names: Sequence[str], kc: np.ndarray, p
         sel = arr == name
         # unit forward speed: the resistance is the same at every speed > 0 (rate independence)
         wl, wr = K.wheel_speeds_from_curvature(np.ones(int(sel.sum())), kc[sel], veh.r, veh.B)
-        rl, rr = D.resistance_torques(wl, wr, veh, tr, pitch=pitch[sel], law=pb.law)  # type: ignore[arg-type]
+        rl, rr = D.resistance_torques(wl, wr, veh, tr, contact=D.Contact(pitch=pitch[sel], law=pb.law))  # type: ignore[arg-type]
         gl, gr = D.gravity_torques(veh, pitch[sel])
         res_l[sel], res_r[sel] = rl + gl, rr + gr
         M = D.mass_matrix(veh, tr.alpha)
@@ -306,10 +306,11 @@ def path_of_plan(data: Mapping[str, Any], *, tmap: Any = None, source: str = "pl
     -------
     GroundPath
     """
-    from . import paths as pp
+    from .ground_path import DEFAULT_TRANSITION_M, with_map
+    from .ground_path_plan import from_plan
 
-    path = pp.from_plan(data, source=source, transition_m=pp.DEFAULT_TRANSITION_M if transition_m is None else transition_m)
-    return pp.with_map(path, tmap) if tmap is not None else path
+    path = from_plan(data, source=source, transition_m=DEFAULT_TRANSITION_M if transition_m is None else transition_m)
+    return with_map(path, tmap) if tmap is not None else path
 
 
 __all__ = ["OBJECTIVES", "ProfileProblem", "NodeData", "node_data", "path_of_plan"]

@@ -15,7 +15,7 @@ from skidsteer.model import power as PW
 from skidsteer.model.limits import Violation, limits_of, roles_from_speeds
 from skidsteer.model.status import ProfileStatus
 
-from .paths import GroundPath
+from .ground_path import GroundPath
 from .profile_nlp import _NLP
 from .profile_problem import NodeData, ProfileProblem, _interleave
 

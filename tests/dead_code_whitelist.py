@@ -29,10 +29,10 @@ _.end_x; _.end_y; _.kappa_cmd; _.worst_pct   # planner.arcs records
 _.free_radii          # LocalPlanner: the radii a free search may use
 _.accepted; _.seconds  # plan: the cost trace's points
 _.e_terrain; _.n_g; _.main_solve_time_s      # planner.profile_problem, profile_nlp, profile_result: the NLP's records
-_.trajectory          # trajectory_files: the trajectory checked
+_.trajectory          # check_files: the trajectory checked
 _.shape_full          # worldmap.RasterWindow: the raster's whole size
 
-# plan.RefineStats: the vertex polish's counters, written to JSON stats["refine"] by to_dict
+# plan_refine.RefineStats: the vertex polish's counters, written to JSON stats["refine"] by to_dict
 _.polish_accepted; _.polish_removed
 # planner.profile_nlp.n_z: the interval model's size, a record field read when debugging
 _.n_z

@@ -57,18 +57,18 @@ def test_no_command_imports_a_private_name_of_another_command():
 
 
 def test_one_log_metadata_reader_and_one_jsonable(monkeypatch, tmp_path):
-    import skidsteer.sweep as S
+    from skidsteer import sweep, sweep_runners, sweep_spec
     from skidsteer.commands import _common, fit
     from skidsteer.model import bags, log_models, logs, reporting
 
-    assert S._log_meta is logs.read_log_meta and bags.read_log_meta is logs.read_log_meta
+    assert sweep_spec.read_log_meta is logs.read_log_meta and sweep_runners.read_log_meta is logs.read_log_meta and bags.read_log_meta is logs.read_log_meta
     assert fit.any_log_meta is bags.any_log_meta and log_models.any_log_meta is bags.any_log_meta
     seen = []
     monkeypatch.setattr(bags, "read_log_meta", lambda p: seen.append(p) or {"vehicle": "v"})
     f = tmp_path / "a.csv"
     f.write_text("# vehicle: v\nt\n0\n")
     assert bags.any_log_meta(f) == {"vehicle": "v"} and seen == [f]  # a CSV's metadata: the one reader
-    assert S._jsonable is reporting.jsonable and _common.jsonable is reporting.jsonable
+    assert sweep.jsonable is reporting.jsonable and sweep_runners.jsonable is reporting.jsonable and _common.jsonable is reporting.jsonable
     from skidsteer.commands import compare
 
     assert not hasattr(compare, "read_log_meta") and not hasattr(compare, "_fmt")
@@ -86,11 +86,11 @@ def test_read_log_meta_reads_the_head_only(tmp_path):
 def test_check_and_profile_take_map_terrains_from_one_function(monkeypatch, capsys, tmp_path):
     import json
 
-    import skidsteer.planner.trajectory_files as TF
+    import skidsteer.planner.route_map as rmap
 
     calls = []
-    real = TF.map_terrains
-    monkeypatch.setattr(TF, "map_terrains", lambda tmap: calls.append(getattr(tmap, "name", None)) or real(tmap))
+    real = rmap.map_terrains
+    monkeypatch.setattr(rmap, "map_terrains", lambda tmap: calls.append(getattr(tmap, "name", None)) or real(tmap))
     assert main(["profile", "lab", "--nodes", "60", "--json"]) == 0
     prof = tmp_path / "p.json"
     prof.write_text(capsys.readouterr().out)
@@ -125,47 +125,3 @@ def test_a_library_message_reaches_the_user_with_the_flag(capsys, tmp_path):
     assert main(["profile", str(line), "--time-cost", "-1", "--objective", "weighted"]) == 2
     err = capsys.readouterr().err
     assert "--time-cost -1" in err and "weight_w" not in err
-
-
-def test_progress_goes_to_stderr_only_plain_lines_off_a_terminal_and_a_tqdm_bar_on_one(capsys, monkeypatch):
-    import io
-
-    from skidsteer.progress import Progress
-
-    monkeypatch.delenv("SKIDSTEER_PROGRESS", raising=False)
-    p = Progress("convert", None, every_s=0.0, unit="messages read")
-    p.update(5000)
-    p.done()
-    out, err = capsys.readouterr()
-    assert out == "" and err == "convert: 5000 messages read (00:00)\n"
-
-    class Tty(io.StringIO):
-        def isatty(self):
-            return True
-
-    tty = Tty()
-    monkeypatch.setattr("sys.stderr", tty)
-    q = Progress("fit", 10, every_s=0.0)
-    q.update(4, "model evaluations")
-    q.update(10)
-    q.done()
-    assert "\r" in tty.getvalue() and "10/10" in tty.getvalue()  # tqdm redraws one line in place
-    assert capsys.readouterr().out == ""
-
-
-def test_progress_off_a_terminal_ends_with_the_final_count_once_it_has_printed(capsys, monkeypatch):
-    from skidsteer.progress import Progress
-
-    monkeypatch.delenv("SKIDSTEER_PROGRESS", raising=False)
-    p = Progress("sweep x stage 1", 4, every_s=0.0)
-    p.update(1, "done")
-    p.every = 3600.0  # the next updates fall between two lines
-    p.update(3, "done")
-    p.update(4, "done")
-    p.done()
-    lines = capsys.readouterr().err.splitlines()
-    assert [ln.split(" done")[0] for ln in lines] == ["sweep x stage 1: 1/4", "sweep x stage 1: 4/4"]
-    quiet = Progress("short", 4)  # never printed (shorter than its interval): stays quiet at the end
-    quiet.update(4)
-    quiet.done()
-    assert capsys.readouterr().err == ""

@@ -10,6 +10,7 @@ import pytest
 from skidsteer.model import params as P
 from skidsteer.planner import ground_path as gp
 from skidsteer.planner import profile as pr
+from skidsteer.planner.profile_problem import ProfileProblem
 from skidsteer.plots import figure_problems
 from skidsteer.profile_figures import plot_profiles
 
@@ -18,7 +19,7 @@ from skidsteer.profile_figures import plot_profiles
 def profiles():
     v = P.vehicle("pioneer3at")
     path = gp.from_pieces([2.0, 1.5], [0.0, 1.0])  # a straight run, then a left arc of 1 m radius
-    out = [pr.solve_profile(pr.ProfileProblem(path, v, objective=o, nodes=30)) for o in ("time", "energy")]
+    out = [pr.solve_profile(ProfileProblem(path, v, objective=o, nodes=30)) for o in ("time", "energy")]
     assert all(r.success for r in out), [r.message for r in out]
     return out
 

@@ -28,12 +28,12 @@ def test_ctrl_c_stops_ipopt_at_its_next_iteration(monkeypatch):
     """A solve that would run into Ipopt's own 60 s cap (a tolerance it can never meet) is
     stopped by a Ctrl-C one second in: KeyboardInterrupt, long before the cap."""
     from skidsteer.model import params as P
-    from skidsteer.planner import paths as pp
+    from skidsteer.planner.ground_path import from_pieces
     from skidsteer.planner import profile as pr, profile_nlp as pn, profile_problem as pq
 
     monkeypatch.setattr(pn, "_CACHE", {})  # a solver built with the options below
     monkeypatch.setattr(pn, "_IPOPT_BASE", dict(pn._IPOPT_BASE, tol=1e-300, acceptable_iter=0, max_iter=10**6, max_cpu_time=60.0))
-    path = pp.from_pieces([1.5, 0.8 * math.pi / 2, 1.5], [0, 1 / 0.8, 0])
+    path = from_pieces([1.5, 0.8 * math.pi / 2, 1.5], [0, 1 / 0.8, 0])
     pb = pq.ProfileProblem(path, P.vehicle("pioneer3at"), objective="energy", nodes=200)
     started = threading.Event()
     real = pr._solve_once
@@ -83,12 +83,12 @@ def test_ctrl_c_during_a_profile_solve_exits_130_with_one_line(tmp_path):
 def _endless(monkeypatch):
     """A profile problem whose solve would run into Ipopt's 60 s cap (a tolerance it never meets)."""
     from skidsteer.model import params as P
-    from skidsteer.planner import paths as pp
+    from skidsteer.planner.ground_path import from_pieces
     from skidsteer.planner import profile_nlp as pn, profile_problem as pq
 
     monkeypatch.setattr(pn, "_CACHE", {})
     monkeypatch.setattr(pn, "_IPOPT_BASE", dict(pn._IPOPT_BASE, tol=1e-300, acceptable_iter=0, max_iter=10**6, max_cpu_time=60.0))
-    path = pp.from_pieces([1.5, 0.8 * math.pi / 2, 1.5], [0, 1 / 0.8, 0])
+    path = from_pieces([1.5, 0.8 * math.pi / 2, 1.5], [0, 1 / 0.8, 0])
     return pq.ProfileProblem(path, P.vehicle("pioneer3at"), objective="energy", nodes=200)
 
 

@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from skidsteer.model.dynamics import forward_dynamics, gravity_torques, inverse_dynamics, mass_matrix, resistance_torques
+from skidsteer.model.dynamics import Contact, forward_dynamics, gravity_torques, inverse_dynamics, mass_matrix, resistance_torques
 from skidsteer.model.kinematics import body_velocity
 from skidsteer.model.params import G
 
@@ -28,8 +28,8 @@ def test_mass_matrix_is_newton_euler_with_eq3(p3at, vinyl):
 @settings(max_examples=50, deadline=None)
 @given(wl=st.floats(-8, 8), wr=st.floats(-8, 8), al=st.floats(-5, 5), ar=st.floats(-5, 5), pitch=st.floats(-0.3, 0.3))
 def test_forward_inverts_inverse_dynamics(p3at, vinyl, wl, wr, al, ar, pitch):
-    tl, tr = inverse_dynamics(np.array([wl]), np.array([wr]), al, ar, p3at, vinyl, pitch=pitch)
-    a = forward_dynamics(np.array([wl]), np.array([wr]), tl, tr, p3at, vinyl, pitch=pitch)
+    tl, tr = inverse_dynamics(np.array([wl]), np.array([wr]), al, ar, p3at, vinyl, contact=Contact(pitch=pitch))
+    a = forward_dynamics(np.array([wl]), np.array([wr]), tl, tr, p3at, vinyl, contact=Contact(pitch=pitch))
     assert a[0][0] == pytest.approx(al, abs=1e-9)
     assert a[1][0] == pytest.approx(ar, abs=1e-9)
 
@@ -56,13 +56,13 @@ def test_linear_acceleration_needs_m_r_over_2_per_side(p3at, vinyl):
 def test_grade_adds_gravity_and_reduces_normal_load(p3at, vinyl, pitch):
     wl, wr = np.array([2.0, 4.0]), np.array([2.0, 6.0])
     flat = resistance_torques(wl, wr, p3at, vinyl)
-    slope = resistance_torques(wl, wr, p3at, vinyl, pitch=pitch)
+    slope = resistance_torques(wl, wr, p3at, vinyl, contact=Contact(pitch=pitch))
     # every normal-load term (sliding friction, rolling resistance) scales with cos(pitch)
     assert slope[0] == pytest.approx(flat[0] * math.cos(pitch), rel=1e-12)
     assert slope[1] == pytest.approx(flat[1] * math.cos(pitch), rel=1e-12)
     g = gravity_torques(p3at, pitch)
     assert g[0] == g[1] == pytest.approx(p3at.r * p3at.m * G * math.sin(pitch) / 2)
-    tl, tr = inverse_dynamics(wl, wr, 0, 0, p3at, vinyl, pitch=pitch)
+    tl, tr = inverse_dynamics(wl, wr, 0, 0, p3at, vinyl, contact=Contact(pitch=pitch))
     # uphill costs more torque on both sides, downhill less
     assert np.all(np.sign(pitch) * (tl - flat[0]) > 0)
 
@@ -82,7 +82,7 @@ def test_alpha_changes_inertia_and_friction_but_not_the_straight_line(p3at, viny
 def test_straight_line_gives_equal_torques(p3at, vinyl):
     # even loads, equal wheel speeds and accelerations: the two sides are the same problem
     w, a = np.array([1.0, 4.0, 7.0]), np.array([-2.0, 0.0, 3.0])
-    tl, tr = inverse_dynamics(w, w, a, a, p3at, vinyl, pitch=0.1)
+    tl, tr = inverse_dynamics(w, w, a, a, p3at, vinyl, contact=Contact(pitch=0.1))
     np.testing.assert_array_equal(tl, tr)
 
 
@@ -91,8 +91,8 @@ def test_cw_mirrors_ccw_with_sides_swapped(p3at, vinyl, pitch):
     rng = np.random.default_rng(4)
     wl, wr = rng.uniform(-6, 6, 30), rng.uniform(-6, 6, 30)
     al, ar = rng.normal(size=30) * 3, rng.normal(size=30) * 3
-    ccw = inverse_dynamics(wl, wr, al, ar, p3at, vinyl, pitch=pitch)
-    cw = inverse_dynamics(wr, wl, ar, al, p3at, vinyl, pitch=pitch)
+    ccw = inverse_dynamics(wl, wr, al, ar, p3at, vinyl, contact=Contact(pitch=pitch))
+    cw = inverse_dynamics(wr, wl, ar, al, p3at, vinyl, contact=Contact(pitch=pitch))
     np.testing.assert_allclose(cw[0], ccw[1], rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(cw[1], ccw[0], rtol=1e-12, atol=1e-12)
 
@@ -100,8 +100,8 @@ def test_cw_mirrors_ccw_with_sides_swapped(p3at, vinyl, pitch):
 def test_at_constant_speed_it_is_the_resistance_plus_gravity(p3at, vinyl):
     wl, wr = np.array([2.0, -1.0]), np.array([5.0, 3.0])
     pitch = np.array([0.1, -0.2])
-    tl, tr = inverse_dynamics(wl, wr, 0.0, 0.0, p3at, vinyl, pitch=pitch)
-    rl, rr = resistance_torques(wl, wr, p3at, vinyl, pitch=pitch)
+    tl, tr = inverse_dynamics(wl, wr, 0.0, 0.0, p3at, vinyl, contact=Contact(pitch=pitch))
+    rl, rr = resistance_torques(wl, wr, p3at, vinyl, contact=Contact(pitch=pitch))
     g = p3at.r * p3at.m * G * np.sin(pitch) / 2  # written out, not gravity_torques
     np.testing.assert_allclose(tl, rl + g, rtol=1e-13)
     np.testing.assert_allclose(tr, rr + g, rtol=1e-13)
@@ -124,10 +124,10 @@ def test_the_inertia_term_is_newton_euler(p3at, vinyl):
 
 def test_supplied_resistance_and_mass_replace_the_computed_ones(p3at, vinyl):
     wl, wr, al, ar = np.array([2.0]), np.array([4.0]), np.array([0.5]), np.array([-1.0])
-    ref = inverse_dynamics(wl, wr, al, ar, p3at, vinyl, pitch=0.05)
-    res = resistance_torques(wl, wr, p3at, vinyl, pitch=0.05)
+    ref = inverse_dynamics(wl, wr, al, ar, p3at, vinyl, contact=Contact(pitch=0.05))
+    res = resistance_torques(wl, wr, p3at, vinyl, contact=Contact(pitch=0.05))
     M = mass_matrix(p3at, vinyl.alpha)
-    got = inverse_dynamics(wl * 0 + 99, wr * 0 - 99, al, ar, p3at, None, pitch=0.05, resistance=res, mass=(M[0, 0], M[0, 1]))
+    got = inverse_dynamics(wl * 0 + 99, wr * 0 - 99, al, ar, p3at, None, contact=Contact(pitch=0.05), resistance=res, mass=(M[0, 0], M[0, 1]))
     np.testing.assert_allclose(got, ref, rtol=1e-14)
     with pytest.raises(ValueError, match="terrain"):
         inverse_dynamics(wl, wr, al, ar, p3at, None)
@@ -136,10 +136,10 @@ def test_supplied_resistance_and_mass_replace_the_computed_ones(p3at, vinyl):
 def test_casadi_symbols_build_the_same_torques(p3at, vinyl):
     ca = pytest.importorskip("casadi")
     x = ca.SX.sym("x", 5)
-    tl, tr = inverse_dynamics(x[0], x[1], x[2], x[3], p3at, vinyl, pitch=x[4])
+    tl, tr = inverse_dynamics(x[0], x[1], x[2], x[3], p3at, vinyl, contact=Contact(pitch=x[4]))
     f = ca.Function("f", [x], [tl, tr])
     for pt in ([2.0, 4.0, 0.5, -1.0, 0.1], [-3.0, 1.0, 2.0, 0.0, -0.2]):
-        num = inverse_dynamics(np.array([pt[0]]), np.array([pt[1]]), pt[2], pt[3], p3at, vinyl, pitch=pt[4])
+        num = inverse_dynamics(np.array([pt[0]]), np.array([pt[1]]), pt[2], pt[3], p3at, vinyl, contact=Contact(pitch=pt[4]))
         sym = f(pt)
         assert float(sym[0]) == pytest.approx(float(num[0][0]), rel=1e-9)
         assert float(sym[1]) == pytest.approx(float(num[1][0]), rel=1e-9)
@@ -155,7 +155,7 @@ def test_predict_check_and_profile_all_use_the_one_inverse_dynamics(monkeypatch,
     from skidsteer.model.logs import read_log, write_log
     from skidsteer.model import feasibility_trajectory
     from skidsteer.planner import check, profile_nlp as pn
-    from skidsteer.planner import paths as pp
+    from skidsteer.planner import ground_path as gp
 
     real = D.inverse_dynamics
     callers: list[str] = []
@@ -173,7 +173,7 @@ def test_predict_check_and_profile_all_use_the_one_inverse_dynamics(monkeypatch,
     assert np.all(pred.tau_l[pred.mask] > 500)
     node, _, left, _ = feasibility_trajectory.evaluate_wheel_trajectory(p3at, vinyl, t, wl, wr)
     assert np.all(left.tau > 500)
-    path = pp.from_pieces([1.0, 1.0], [0.0, 1.0])
+    path = gp.from_pieces([1.0, 1.0], [0.0, 1.0])
     mot = check.evaluate_path_motion(p3at, {path.zone_terrain[0]: vinyl}, path, [0.0, 1.0, 2.0], [0.1, 0.5, 0.2])
     assert np.all(mot.left.tau > 500)
     pn._CACHE.clear()
@@ -184,3 +184,19 @@ def test_predict_check_and_profile_all_use_the_one_inverse_dynamics(monkeypatch,
     # predict, the wheel-trajectory check, the path check (its motor states) and the profile's interval model
     assert {"one_step", "evaluate_wheel_trajectory", "_motor_states_on_path", "_interval"} <= set(callers)
     assert nlp.n == 5
+
+
+def test_the_default_contact_is_the_chapters_flat_even_exponential_ground(p3at, vinyl):
+    from skidsteer.model.dynamics import EVEN_LOADS, FLAT, Loads
+    from skidsteer.model.friction import DEFAULT_QUADRATURE
+
+    assert (FLAT.pitch, FLAT.law, FLAT.loads, FLAT.quadrature) == (0.0, "exponential", EVEN_LOADS, DEFAULT_QUADRATURE)
+    wl, wr = np.array([1.0, -2.0]), np.array([3.0, 2.5])
+    np.testing.assert_array_equal(resistance_torques(wl, wr, p3at, vinyl), resistance_torques(wl, wr, p3at, vinyl, Contact()))
+    # all the weight on the left side: the right side keeps no friction and no rolling resistance
+    left_only = Contact(loads=Loads(front_left=0.5, rear_left=0.5, front_right=0.0, rear_right=0.0))
+    tl, tr = resistance_torques(wl, wr, p3at, vinyl, left_only)
+    np.testing.assert_allclose(tr, 0.0, atol=1e-12)
+    assert np.all(np.abs(tl) > np.abs(resistance_torques(wl, wr, p3at, vinyl)[0]))
+    with pytest.raises(AttributeError):
+        FLAT.pitch = 0.1  # type: ignore[misc]

@@ -178,7 +178,7 @@ def test_the_planner_check_and_profile_share_the_one_speed_interval(monkeypatch)
     from skidsteer.model import feasibility as check
     from skidsteer.model import limits
     from skidsteer.planner import arcs
-    from skidsteer.planner import paths as pp
+    from skidsteer.planner.ground_path import from_pieces
     from skidsteer.planner import profile as pr, profile_problem as pq
 
     assert arcs.speed_interval is limits.speed_interval
@@ -192,7 +192,7 @@ def test_the_planner_check_and_profile_share_the_one_speed_interval(monkeypatch)
     monkeypatch.setattr(check, "speed_interval", spy)
     monkeypatch.setattr(pr, "speed_interval", spy)
     check.arc_speed_interval(VEH, TER, 2.0)
-    path = pp.from_pieces([1.0, 1.0], [0.0, 1.0])
+    path = from_pieces([1.0, 1.0], [0.0, 1.0])
     pb = pq.ProfileProblem(path, VEH, terrains={t: TER for t in path.zone_terrain}, nodes=5)
     pr._eval_steady_caps(pq.node_data(pb), pb)
     assert calls == [True, True]

@@ -41,7 +41,7 @@ FAST_FRICTION = "tests/model/test_friction.py -k not_quadrature"
 TARGETS: dict[str, tuple[str, list[str] | None, str]] = {  # in the order they run
     "power": ("model/power.py", None, "tests/model/test_power.py tests/model/test_power_functions.py tests/model/test_limits_regen.py tests/model/test_dynamics.py"),
     "limits": ("model/limits.py", None, "tests/model/test_limits.py tests/model/test_limits_regen.py tests/model/test_power_functions.py tests/planner/test_limits_variants.py tests/planner/test_check.py tests/planner/test_arcs_local.py -k not_profile"),
-    "fitting": ("model/fitting.py", ["fit"], "tests/model/test_fit_statistics.py tests/model/test_fit_diagnostics.py"),
+    "fitting": ("model/fitting.py", ["fit"], "tests/model/test_fitting_statistics.py tests/model/test_fitting_diagnostics.py"),
     "profile_nlp": (
         "planner/profile_nlp.py",
         ["_build", "_bounds", "_limit_rows"],  # the objective and the constraints

@@ -12,6 +12,7 @@ import pytest
 from skidsteer.model import params as P
 from skidsteer.model.status import CoverageStatus, IntervalStatus
 from skidsteer.planner import profile as pr
+from skidsteer.planner.profile_problem import ProfileProblem
 from skidsteer.planner.assessment_routes import assess_arc, profile_trajectory
 from skidsteer.planner.ground_path import from_pieces
 
@@ -30,7 +31,7 @@ mu = { value = 0.8, unit = "1", source = "test" }
 
 @pytest.fixture(scope="module")
 def straight():
-    res = pr.solve_profile(pr.ProfileProblem(from_pieces([1.5], [0.0], "vinyl"), VEH, objective="time", nodes=25))
+    res = pr.solve_profile(ProfileProblem(from_pieces([1.5], [0.0], "vinyl"), VEH, objective="time", nodes=25))
     assert res.success
     return res
 

@@ -27,7 +27,7 @@ from skidsteer.model.steady import steady_state
 from skidsteer.model import feasibility as K
 from skidsteer.model import feasibility_trajectory as FT
 from skidsteer.planner import arcs
-from skidsteer.planner import paths as pp
+from skidsteer.planner.ground_path import from_pieces
 from skidsteer.planner import profile as pr, profile_nlp as pn, profile_problem as pq
 
 from chapter_reference import straight_power
@@ -115,7 +115,7 @@ def test_planner_speed_interval_matches_brute_force(name, radius, pitch):
     ok = brute_force_feasible(veh, radius, pitch)
     # unit-speed wheel speeds and the (speed-independent) torques at them, as the planner uses
     w1l, w1r = commanded_wheel_speeds(1.0, radius, veh.r, veh.B)
-    tl, tr = D.resistance_torques(np.atleast_1d(w1l), np.atleast_1d(w1r), veh, TER, pitch=pitch)
+    tl, tr = D.resistance_torques(np.atleast_1d(w1l), np.atleast_1d(w1r), veh, TER, contact=D.Contact(pitch=pitch))
     g, _ = D.gravity_torques(veh, pitch)
     lo, hi = arcs.speed_interval(veh, np.atleast_1d(w1l), np.atleast_1d(w1r), tl + g, tr + g)
     assert_interval_matches(float(lo[0]), float(hi[0]), ok)
@@ -128,7 +128,7 @@ def test_planner_reserve_scales_every_limit(name, radius, pitch):
     falls below the arc's current)."""
     veh = VARIANTS[name]
     w1l, w1r = (np.atleast_1d(w) for w in commanded_wheel_speeds(1.0, radius, veh.r, veh.B))
-    tl, tr = D.resistance_torques(w1l, w1r, veh, TER, pitch=pitch)
+    tl, tr = D.resistance_torques(w1l, w1r, veh, TER, contact=D.Contact(pitch=pitch))
     g, _ = D.gravity_torques(veh, pitch)
     s = 0.8
     scaled = dataclasses.replace(veh, P_max=veh.P_max * s, U_max=veh.U_max * s, i_max=veh.i_max * s, v_max=veh.v_max * s,
@@ -227,7 +227,7 @@ def _power_arrays(res):
 
 
 def test_profile_keeps_regenerated_power_within_the_drive_and_uses_it():
-    path = pp.from_pieces([3.0], [0.0], pitches=-0.3)
+    path = from_pieces([3.0], [0.0], pitches=-0.3)
     res = pr.solve_profile(pq.ProfileProblem(path, REGEN, objective="time", nodes=60))
     assert res.success, res.message
     Pl, Pr = _power_arrays(res)
@@ -239,7 +239,7 @@ def test_profile_keeps_regenerated_power_within_the_drive_and_uses_it():
 
 @pytest.mark.parametrize("objective", ["time", "energy"])
 def test_profile_keeps_the_total_power_within_its_limit_and_uses_it(objective):
-    path = pp.from_pieces([3.0], [0.0], pitches=0.1)
+    path = from_pieces([3.0], [0.0], pitches=0.1)
     res = pr.solve_profile(pq.ProfileProblem(path, TOTAL, objective=objective, nodes=60, deadline_s=None))
     assert res.success, res.message
     Pl, Pr = _power_arrays(res)
@@ -254,7 +254,7 @@ def test_profile_keeps_the_total_power_within_its_limit_and_uses_it(objective):
 
 
 def test_profile_keeps_the_current_within_a_finite_limit_and_uses_it():
-    path = pp.from_pieces([2.0], [0.0], pitches=0.05)
+    path = from_pieces([2.0], [0.0], pitches=0.05)
     veh = dataclasses.replace(VEH, i_max=2.5)
     res = pr.solve_profile(pq.ProfileProblem(path, veh, objective="time", nodes=50))
     assert res.success, res.message
@@ -270,7 +270,7 @@ def test_profile_energy_with_recovery_is_the_integral_of_both_powers():
     the trapezoid of the profile's own power samples (start, middle, end of each interval)
     over the times of those samples, each half's time from its length and its end speeds at
     constant acceleration, 2 ds / (v_a + v_b)."""
-    path = pp.from_pieces([2.0, 0.8 * math.pi / 2], [0.0, 1 / 0.8], pitches=-0.1)
+    path = from_pieces([2.0, 0.8 * math.pi / 2], [0.0, 1 / 0.8], pitches=-0.1)
     res = pr.solve_profile(pq.ProfileProblem(path, REGEN, objective="energy", nodes=50))
     assert res.success, res.message
     # (3(n-1),): start, middle and end of each interval, as the robot drives it
@@ -334,7 +334,7 @@ def test_profile_that_ipopt_does_not_finish_is_a_failure_not_a_success(monkeypat
     status names Ipopt's return status (a fresh NLP is built with the lowered limit)."""
     monkeypatch.setitem(pn._IPOPT_BASE, "max_iter", 2)
     monkeypatch.setattr(pn, "_CACHE", {})
-    path = pp.from_pieces([2.0, 0.8 * math.pi / 2], [0.0, 1 / 0.8], pitches=0.05)
+    path = from_pieces([2.0, 0.8 * math.pi / 2], [0.0, 1 / 0.8], pitches=0.05)
     res = pr.solve_profile(pq.ProfileProblem(path, VEH, objective="time", nodes=30))
     assert not res.success and res.status == ProfileStatus.FAILED
     assert res.solver_status == "Maximum_Iterations_Exceeded", res.solver_status
@@ -356,7 +356,7 @@ def test_profile_the_solver_refuses_says_why(monkeypatch):
         return nlp
 
     monkeypatch.setattr(pr, "_build", refusing)  # where solve_profile calls it
-    path = pp.from_pieces([2.0], [0.0])
+    path = from_pieces([2.0], [0.0])
     res = pr.solve_profile(pq.ProfileProblem(path, VEH, objective="time", nodes=20))
     assert not res.success and res.status == ProfileStatus.FAILED and res.status_text == "failed: solver error"
     assert res.to_dict(samples=False)["status"] == "failed: solver error"
@@ -366,7 +366,7 @@ def test_profile_the_solver_refuses_says_why(monkeypatch):
 def test_profile_that_ipopt_solves_is_optimal():
     """Ipopt's ``Solve_Succeeded`` is the status ``optimal`` (``acceptable`` is only its
     reduced-tolerance stop)."""
-    res = pr.solve_profile(pq.ProfileProblem(pp.from_pieces([2.0], [0.0]), VEH, objective="time", nodes=20))
+    res = pr.solve_profile(pq.ProfileProblem(from_pieces([2.0], [0.0]), VEH, objective="time", nodes=20))
     assert res.success and res.status == "optimal", (res.status, res.message)
 
 
@@ -377,7 +377,7 @@ def test_profile_with_recovery_keeps_the_whole_vehicle_limit_and_reports_its_sol
     import time
 
     t0 = time.perf_counter()
-    res = pr.solve_profile(pq.ProfileProblem(pp.from_pieces([3.0], [0.0]), REGEN_T, objective="time", nodes=30))
+    res = pr.solve_profile(pq.ProfileProblem(from_pieces([3.0], [0.0]), REGEN_T, objective="time", nodes=30))
     wall = time.perf_counter() - t0
     assert res.success, res.message
     tot = np.asarray(res.P_l, float) + np.asarray(res.P_r, float)

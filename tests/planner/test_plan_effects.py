@@ -228,13 +228,13 @@ def test_exact_speeds_are_the_brute_force_least_energy_ones(R, grade):
 def test_profile_cruises_at_the_least_energy_speed(i0):
     """`profile --objective energy` with the robot's effects: on a long straight from rest to
     rest, the cruise in the middle is at the v* of dE/dv = 0 (independent energy per metre)."""
-    from skidsteer.planner import paths as pp
+    from skidsteer.planner.ground_path import from_pieces
     from skidsteer.planner import profile as pr, profile_problem as pq
 
     c = 0.45
     v_star = minimize_scalar(lambda v: _cruise_energy_per_m(v, c, i0), bounds=(0.06, 0.97), method="bounded", options={"xatol": 1e-6}).x
     lib = library()
-    path = pp.from_pieces([40.0], [0.0], "asphalt")
+    path = from_pieces([40.0], [0.0], "asphalt")
     pb = pq.ProfileProblem(path, VEH, terrains={"asphalt": P.terrain("asphalt", vehicle="husky-a200")}, objective="energy", nodes=60, accel_max=0.5, decel_max=0.5,
                            effects=(lib["viscous"], lib["no-load-current"]), effect_values={"visc_c": c, "i_0": i0},
                            effect_terrain=P.terrain("asphalt", vehicle="husky-a200"))
@@ -248,10 +248,10 @@ def test_profile_cruises_at_the_least_energy_speed(i0):
 
 def test_profile_refuses_load_effects_and_hooks_casadi_cannot_build():
     from skidsteer.model.errors import InputError
-    from skidsteer.planner import paths as pp
+    from skidsteer.planner.ground_path import from_pieces
     from skidsteer.planner import profile_problem as pq
 
-    path = pp.from_pieces([5.0], [0.0], "asphalt")
+    path = from_pieces([5.0], [0.0], "asphalt")
     TA = P.terrain("asphalt", vehicle=VEH)
     with pytest.raises(InputError, match="load-split.*normal loads"):
         pq.ProfileProblem(path, VEH, terrains={"asphalt": TA}, effects=(library()["load-split"],), effect_values={"cg_dy": 0.05},

@@ -12,16 +12,17 @@ import pytest
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
 from skidsteer.planner import check as K
-from skidsteer.planner import paths as pp
+from skidsteer.planner.ground_path import GroundPath
+from skidsteer.planner.ground_path import from_pieces
 from skidsteer.planner import profile as pr, profile_problem as pq, profile_result as pres
 
 VEH = P.vehicle("pioneer3at")
 TER = P.terrain("vinyl")
 
 
-def s_path(r1: float = 0.8) -> pp.Path:
+def s_path(r1: float = 0.8) -> GroundPath:
     """Straight, left turn, straight, right turn: both inner/outer roles, ramps between."""
-    return pp.from_pieces([1.5, r1 * math.pi / 2, 1.0, 1.2 * math.pi / 3, 1.0], [0, 1 / r1, 0, -1 / 1.2, 0])
+    return from_pieces([1.5, r1 * math.pi / 2, 1.0, 1.2 * math.pi / 3, 1.0], [0, 1 / r1, 0, -1 / 1.2, 0])
 
 
 def recheck(res: pres.ProfileResult, vehicle=VEH):
@@ -59,7 +60,7 @@ def test_min_time_matches_toppra_with_only_speed_and_acceleration_bounds():
 
 @pytest.mark.parametrize("pitch", [0.0, 0.08])
 def test_min_energy_uses_no_more_energy_and_is_never_faster(pitch):
-    path = pp.from_pieces([1.5, 0.8 * math.pi / 2, 1.5], [0, 1 / 0.8, 0], pitches=pitch)
+    path = from_pieces([1.5, 0.8 * math.pi / 2, 1.5], [0, 1 / 0.8, 0], pitches=pitch)
     fast = pr.solve_profile(pq.ProfileProblem(path, VEH, objective="time", nodes=90))
     slow = pr.solve_profile(pq.ProfileProblem(path, VEH, objective="energy", nodes=90))
     assert fast.success and slow.success
@@ -98,8 +99,8 @@ def test_every_profile_passes_the_independent_check(objective, deadline):
 
 
 def test_mirrored_path_swaps_motors_and_keeps_time_and_energy():
-    a = pp.from_pieces([1.0, 1.0, 1.0], [0, 1.0, 0])
-    b = pp.from_pieces([1.0, 1.0, 1.0], [0, -1.0, 0])
+    a = from_pieces([1.0, 1.0, 1.0], [0, 1.0, 0])
+    b = from_pieces([1.0, 1.0, 1.0], [0, -1.0, 0])
     ra = pr.solve_profile(pq.ProfileProblem(a, VEH, objective="energy", nodes=70))
     rb = pr.solve_profile(pq.ProfileProblem(b, VEH, objective="energy", nodes=70))
     assert ra.total_time_s == pytest.approx(rb.total_time_s, rel=1e-5)
@@ -110,7 +111,7 @@ def test_mirrored_path_swaps_motors_and_keeps_time_and_energy():
 def test_uphill_costs_more_than_flat_and_downhill():
     e = {}
     for pitch in (-0.05, 0.0, 0.05):
-        path = pp.from_pieces([3.0], [0.0], pitches=pitch)
+        path = from_pieces([3.0], [0.0], pitches=pitch)
         e[pitch] = pr.solve_profile(pq.ProfileProblem(path, VEH, objective="energy", nodes=60)).total_energy_J
     assert e[0.05] > e[0.0] > e[-0.05]
 
@@ -118,7 +119,7 @@ def test_uphill_costs_more_than_flat_and_downhill():
 def test_infeasible_at_any_speed_names_motor_limit_and_place():
     # a 2.5 A current limit: the tight turn's resistance torque needs more even at rest
     weak = dataclasses.replace(VEH, i_max=2.5)
-    path = pp.from_pieces([1.0, 0.3, 1.0], [0, 1 / 0.25, 0])
+    path = from_pieces([1.0, 0.3, 1.0], [0, 1 / 0.25, 0])
     res = pr.solve_profile(pq.ProfileProblem(path, weak, objective="time", nodes=60))
     assert res.status == "infeasible" and not res.success
     v = res.violations[0]
@@ -128,13 +129,13 @@ def test_infeasible_at_any_speed_names_motor_limit_and_place():
 
 
 def test_start_speed_above_what_the_motors_allow_is_reported():
-    path = pp.from_pieces([2.0], [1 / 0.5])
+    path = from_pieces([2.0], [1 / 0.5])
     res = pr.solve_profile(pq.ProfileProblem(path, VEH, nodes=40, v_start=0.9))
     assert res.status == "infeasible" and "start speed" in res.message
 
 
 def test_deadline_shorter_than_minimum_time_names_the_minimum_time():
-    path = pp.from_pieces([2.0], [0.0])
+    path = from_pieces([2.0], [0.0])
     t_min = pr.solve_profile(pq.ProfileProblem(path, VEH, nodes=40)).total_time_s
     with pytest.raises(InputError, match=r"minimum time %.3f" % t_min):
         pr.solve_profile(pq.ProfileProblem(path, VEH, objective="energy", nodes=40, deadline_s=0.5 * t_min))
@@ -150,7 +151,7 @@ def test_warm_start_reproduces_the_solution_in_few_iterations():
 
 def test_unreachable_end_speed_is_reported_by_the_solver_not_a_traceback():
     # 0 -> 0.9 m/s in 1 m needs 0.405 m/s^2 on average; the bound is 0.1
-    res = pr.solve_profile(pq.ProfileProblem(pp.from_pieces([1.0], [0.0]), VEH, nodes=40, v_end=0.9, accel_max=0.1))
+    res = pr.solve_profile(pq.ProfileProblem(from_pieces([1.0], [0.0]), VEH, nodes=40, v_end=0.9, accel_max=0.1))
     assert res.status == "infeasible"
     assert res.violations and res.violations[0].quantity == "acceleration"
     assert res.violations[0].required > 0.1

@@ -17,9 +17,10 @@ from skidsteer.model import params as P
 from skidsteer.model import power as PW
 from skidsteer.model.steady import steady_state
 from skidsteer.planner import maps as M
-from skidsteer.planner import paths as pp
+from skidsteer.planner.ground_path import GroundPath, from_pieces, with_map
+from skidsteer.planner.ground_path_waypoints import from_waypoints
 from skidsteer.planner import profile as pr, profile_problem as pq
-from skidsteer.planner.paths import PathGrid
+from skidsteer.planner.ground_path import PathGrid
 
 VEH = P.vehicle("pioneer3at")
 VINYL = P.terrain("vinyl")
@@ -92,7 +93,7 @@ def assert_holds(res, ind, reaches_limit=True):
     assert all(ver["max_excess_pct"][q] is None or ver["max_excess_pct"][q] <= 0.5 for q in ("power", "voltage", "current"))
 
 
-def old_grid(path: pp.GroundPath, n: int) -> PathGrid:
+def old_grid(path: GroundPath, n: int) -> PathGrid:
     """The old discretisation: equally spaced nodes, one curvature per node, linear between."""
     s = np.linspace(0.0, path.length, n)
     x, y, h = path.poses(s)
@@ -102,7 +103,7 @@ def old_grid(path: pp.GroundPath, n: int) -> PathGrid:
 @pytest.mark.parametrize("objective", ["time", "energy"])
 def test_curvature_ramps_between_grid_nodes(objective):
     # ramp corners at 0.93, 1.13, 1.93, 2.13 m: between the 0.1 m grid's nodes
-    path = pp.from_pieces([1.03, 1.0, 1.05], [0.0, 1 / 0.6, 0.0], transition_m=0.2)
+    path = from_pieces([1.03, 1.0, 1.05], [0.0, 1 / 0.6, 0.0], transition_m=0.2)
     res = pr.solve_profile(pq.ProfileProblem(path, VEH, objective=objective, nodes=31))
     assert res.success, res.message
     assert set(np.round(path.s_knots, 9)) <= set(np.round(res.s, 9))  # nodes at every knot
@@ -119,15 +120,15 @@ def hill_map() -> M.TerrainMap:
 
 def test_path_over_a_hills_flank_uses_the_maps_grade_at_each_node():
     tmap = hill_map()
-    flat = pp.from_pieces([12.0], [0.0], start=(4.0, 3.8, 0.0))  # 1.2 m beside the top
-    path = pp.with_map(flat, tmap)
+    flat = from_pieces([12.0], [0.0], start=(4.0, 3.8, 0.0))  # 1.2 m beside the top
+    path = with_map(flat, tmap)
     assert np.max(path.pitch_values) > 0.1 and np.min(path.pitch_values) < -0.1
     for objective in ("time", "energy"):
         res = pr.solve_profile(pq.ProfileProblem(path, VEH, objective=objective))
         assert res.success, res.message
         assert_holds(res, independent(path, res.s, res.v, {"vinyl": VINYL}, tmap=tmap))
     # the segment's mean grade instead (what the plan gave before): the limit breaks uphill
-    mean = pp.from_pieces([12.0], [0.0], pitches=float(np.mean(path.pitch_values)), start=(4.0, 3.8, 0.0))
+    mean = from_pieces([12.0], [0.0], pitches=float(np.mean(path.pitch_values)), start=(4.0, 3.8, 0.0))
     old = pr.solve_profile(pq.ProfileProblem(mean, VEH, objective="time"))
     assert independent(mean, old.s, old.v, {"vinyl": VINYL}, tmap=tmap)["P"] > TOL * VEH.P_max
 
@@ -166,7 +167,7 @@ def test_refinement_adds_nodes_where_the_dense_check_finds_an_excess():
     # nodes): the ends and middles of the long intervals miss the curvature peaks, so the
     # dense check finds the limit broken and nodes are added there until it holds
     x = np.linspace(0.0, 4.0, 17)
-    path = pp.from_waypoints(x, 0.3 * np.sin(math.pi * x))
+    path = from_waypoints(x, 0.3 * np.sin(math.pi * x))
     loose = pr.solve_profile(pq.ProfileProblem(path, VEH, objective="time", nodes=8), verify_refine=False)
     chk = pr.verify(loose)
     assert chk.max_excess_pct["power"] > 5.0

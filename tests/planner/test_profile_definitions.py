@@ -20,11 +20,11 @@ import math
 import pytest
 
 from skidsteer.model import params as P
-from skidsteer.planner import paths as pp
+from skidsteer.planner.ground_path import from_pieces
 from skidsteer.planner import profile as pr, profile_problem as pq
 
 VEH = P.vehicle("pioneer3at")
-PATH = pp.from_pieces([1.5, 0.8 * math.pi / 2, 1.0], [0, 1 / 0.8, 0])
+PATH = from_pieces([1.5, 0.8 * math.pi / 2, 1.0], [0, 1 / 0.8, 0])
 NODES = 80
 
 

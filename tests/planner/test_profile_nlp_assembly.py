@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from skidsteer.model import params as P
-from skidsteer.planner import paths as pp
+from skidsteer.planner.ground_path import from_pieces
 from skidsteer.planner import profile as pr, profile_nlp as pn, profile_problem as pq
 
 
@@ -35,7 +35,7 @@ def _reference(nlp):
 def test_assembled_derivatives_equal_casadis_own(slacks, regen, deadline, total):
     veh = P.vehicle("pioneer3at")
     veh = dataclasses.replace(veh, recover_regen=regen, P_total_max=1.3 * veh.P_max if total else veh.P_total_max, i_max=6.0)
-    path = pp.from_pieces([0.6, 0.8 * math.pi / 4, 0.5], [0, 1 / 0.8, 0])
+    path = from_pieces([0.6, 0.8 * math.pi / 4, 0.5], [0, 1 / 0.8, 0])
     pb = pq.ProfileProblem(path, veh, objective="energy", nodes=9)
     nd = pq.node_data(pb)
     n = nd.s.size
@@ -68,7 +68,7 @@ def test_profiles_solved_in_threads_at_once_agree_with_one_solved_alone():
     crashes): a Dask worker with several threads profiles safely."""
     import threading
 
-    path = pp.from_pieces([1.0, 0.8 * math.pi / 2, 1.0], [0, 1 / 0.8, 0])
+    path = from_pieces([1.0, 0.8 * math.pi / 2, 1.0], [0, 1 / 0.8, 0])
     pb = pq.ProfileProblem(path, P.vehicle("pioneer3at"), objective="energy", nodes=60)
     alone = pr.solve_profile(pb).total_energy_J
     got: dict[int, float] = {}

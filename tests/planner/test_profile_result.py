@@ -9,15 +9,16 @@ import numpy as np
 import pytest
 
 from skidsteer.model import params as P
-from skidsteer.planner import paths as pp
+from skidsteer.planner.ground_path import GroundPath
+from skidsteer.planner.ground_path import from_pieces
 from skidsteer.planner import profile as pr, profile_problem as pq
 
 VEH = P.vehicle("pioneer3at")
 
 
-def s_path(r1: float = 0.8) -> pp.Path:
+def s_path(r1: float = 0.8) -> GroundPath:
     """Straight, left turn, straight, right turn: both inner/outer roles, ramps between."""
-    return pp.from_pieces([1.5, r1 * math.pi / 2, 1.0, 1.2 * math.pi / 3, 1.0], [0, 1 / r1, 0, -1 / 1.2, 0])
+    return from_pieces([1.5, r1 * math.pi / 2, 1.0, 1.2 * math.pi / 3, 1.0], [0, 1 / r1, 0, -1 / 1.2, 0])
 
 
 def test_kinetic_energy_telescopes_and_energy_parts_add_up():
@@ -36,7 +37,7 @@ def test_profile_result_gives_left_and_right_motor_states():
     from skidsteer.model.power import MotorState
 
     veh = P.vehicle("pioneer3at")
-    res = pr.solve_profile(pq.ProfileProblem(pp.from_pieces([1.0, 1.0], [0.0, 1.0]), veh, objective="time", nodes=20), verify_refine=False)
+    res = pr.solve_profile(pq.ProfileProblem(from_pieces([1.0, 1.0], [0.0, 1.0]), veh, objective="time", nodes=20), verify_refine=False)
     assert res.success
     for side, st in (("l", res.left), ("r", res.right)):
         assert isinstance(st, MotorState)

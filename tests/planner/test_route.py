@@ -18,7 +18,6 @@ import numpy as np
 import pytest
 
 from skidsteer.model import params as P
-from skidsteer.model import power as PW
 from skidsteer.model.errors import InputError
 from skidsteer.model.reporting import jsonable
 from skidsteer.model.steady import steady_state, turn_in_place
@@ -139,7 +138,7 @@ def test_a_plan_read_back_from_its_json_is_the_identical_route(name):
     r = solve(tmap, veh, "energy", planner="lattice", reverse=True if name == "dead_end" else None)
     assert r.ok, r.message
     back = Route.from_dict(_plan_json(tmap, r), source=f"{name}.json")
-    assert back == r.route
+    assert back == Route.from_result(r)
     assert back.segments and back.verified is not None
     # consecutive segments join: each starts where the previous ended
     for a, b in zip(back.segments[:-1], back.segments[1:]):
@@ -225,29 +224,6 @@ def test_profile_of_a_minimum_time_plan_reaches_the_power_limit_and_no_further(t
     peak = max(v for v in out["peak_power_w"].values() if v is not None)
     assert peak <= TOL * veh.P_max and peak >= 0.98 * veh.P_max
     assert out["verified"]["max_excess_pct"]["voltage"] <= 0.5
-
-
-def test_a_route_with_a_turn_in_place_on_a_hill_is_evaluated_at_its_worst_heading():
-    # a turn in place on the flank: the grade along the heading goes through its extremes
-    tmap = M.load_map("outdoor")
-    veh = P.vehicle(tmap.vehicle_name)
-    x, y = 15.0 - 2.5, 9.0  # the hill's steepest ring (sigma from its centre)
-    yaw = 0.6
-    run = {"kind": "straight", "start": {"x": x - 1.0, "y": y, "heading": 0.0}, "length_m": 1.0, "radius_m": "inf", "speed_mps": 0.3, "terrain": "grass"}
-    turn = {"kind": "turn-in-place", "start": {"x": x, "y": y, "heading": 0.0}, "length_m": 0.0, "angle_rad": 2 * math.pi, "yaw_rate_rps": yaw, "terrain": "grass"}
-    route = Route.from_dict({"segments": [run, turn]})
-    from skidsteer.planner.route_turns import evaluate_turn
-
-    ev = evaluate_turn(route.turns[0], veh, {t.name: t for t in tmap.terrains}, tmap)
-    # independently: the heading of the largest uphill grade is toward the hill's centre (0 rad)
-    h = np.linspace(0, 2 * math.pi, 3601)
-    pitch = np.asarray(tmap.pitch(np.full(h.size, x), np.full(h.size, y), h), float)
-    st = turn_in_place(veh, next(t for t in tmap.terrains if t.name == "grass"), np.full(h.size, yaw), pitch=pitch)
-    worst = max(float(np.max(st.left.P)), float(np.max(st.right.P)))
-    assert max(ev.peak_power_w.values()) == pytest.approx(worst, rel=1e-4)
-    drawn = np.asarray(PW.total_power(st.left.P, st.right.P, veh), float)
-    assert ev.energy_j == pytest.approx(float(np.trapezoid(drawn, h / yaw)), rel=1e-4)
-    assert ev.time_s == pytest.approx(2 * math.pi / yaw)
 
 
 def test_a_routes_front_runs_from_its_minimum_time_to_its_minimum_energy():

@@ -9,6 +9,7 @@ import pytest
 from skidsteer.model import params as P
 from skidsteer.model.reporting import jsonable
 from skidsteer.planner import profile as pr
+from skidsteer.planner.profile_problem import ProfileProblem
 from skidsteer.planner.ground_path import from_pieces
 from skidsteer.planner.maps import map_from_dict
 from skidsteer.planner.plan import solve
@@ -47,7 +48,7 @@ def test_between_poses_at_one_speed_the_time_is_the_distance_over_the_speed(plan
 
 
 def test_a_profile_is_timed_at_its_nodes():
-    res = pr.solve_profile(pr.ProfileProblem(from_pieces([1.2], [0.0], "vinyl"), VEH, objective="time", nodes=20))
+    res = pr.solve_profile(ProfileProblem(from_pieces([1.2], [0.0], "vinyl"), VEH, objective="time", nodes=20))
     assert res.success
     tr = route_from_profile(res)
     assert np.array_equal(tr.t, np.asarray(res.t, float)) and np.array_equal(tr.speed, np.asarray(res.v, float))
