@@ -116,10 +116,10 @@ def test_point_turn_curvature_is_infinite_signed_by_the_yaw_direction():
 def test_every_pose_integration_goes_through_arc_pose(monkeypatch):
     """Single source: the simulator, the planner's pieces, samples and edges, the Dubins
     propagation and the ground paths all call kinematics.arc_pose."""
-    from skidsteer.model import simulate
+    from skidsteer.model import simulate, simulate_loop
     from skidsteer.planner import arcs, arcs_pieces, dubins, ground_path, local, local_costing
 
-    for mod in (simulate, arcs_pieces, dubins, local_costing, ground_path):
+    for mod in (simulate_loop, arcs_pieces, dubins, local_costing, ground_path):
         assert mod.arc_pose is K.arc_pose, mod.__name__
     calls: dict[str, int] = {}
     real = K.arc_pose
@@ -131,7 +131,7 @@ def test_every_pose_integration_goes_through_arc_pose(monkeypatch):
 
         return f
 
-    for mod in (simulate, arcs_pieces, dubins, local_costing, ground_path, K):
+    for mod in (simulate_loop, arcs_pieces, dubins, local_costing, ground_path, K):
         monkeypatch.setattr(mod, "arc_pose", spy(mod.__name__))
     from skidsteer.model.params import terrain, vehicle
     from skidsteer.planner.arcs_pieces import Piece, sample_pieces
@@ -146,7 +146,7 @@ def test_every_pose_integration_goes_through_arc_pose(monkeypatch):
     lp.connect((5.0, 5.0, 0.0), (8.0, 7.0, 1.0))
     prog = simulate_program()
     simulate.simulate(vehicle(), terrain("vinyl"), prog, dt=0.002)
-    assert set(calls) == {"skidsteer.model.kinematics", "skidsteer.planner.dubins", "skidsteer.planner.arcs_pieces", "skidsteer.planner.ground_path", "skidsteer.planner.local_costing", "skidsteer.model.simulate"}
+    assert set(calls) == {"skidsteer.model.kinematics", "skidsteer.planner.dubins", "skidsteer.planner.arcs_pieces", "skidsteer.planner.ground_path", "skidsteer.planner.local_costing", "skidsteer.model.simulate_loop"}
 
 
 def simulate_program():
