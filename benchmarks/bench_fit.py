@@ -13,7 +13,7 @@ times ``--minutes`` minutes, and times on each (one core):
 * ``diagnose``: ``skidsteer.model.diagnose.diagnose`` with the effects library;
 * ``record``: what the fit adds to the parameter file (operating region, parameter
   covariance, the correlated-noise model: ``logfit.calibration_record``), and
-  ``interval``: the 95 % charge interval of the log (``compare.log_charge_interval``:
+  ``interval``: the 95 % charge interval of the log (``compare_interval.log_charge_interval``:
   one-step sensitivities of the charge to each free parameter);
 * ``experiment``: designing a 120 s calibration drive (``model.experiment.design``; its
   cost does not depend on the log's length), once.
@@ -106,7 +106,8 @@ def main() -> int:
             res = fit_logs([log], v, start, ["mu", "K", "c_rr"])
             t_fit = time.perf_counter() - t0
             from skidsteer.model.predict import one_step, prepare
-            from skidsteer.model.compare import log_charge_interval
+            from skidsteer.model.robot import DriveModel
+            from skidsteer.model.compare_interval import log_charge_interval
             from skidsteer.model.logfit import calibration_record
 
             prep = prepare(log, res.vehicle)
@@ -114,7 +115,7 @@ def main() -> int:
             calibration_record([prep], res.vehicle, res.terrain, (), {}, res.free, res.fit.covariance)
             t_record = time.perf_counter() - t0
             t0 = time.perf_counter()
-            ci = log_charge_interval(prep, one_step(prep, res.vehicle, res.terrain), res.vehicle, res.terrain, (), {}, res.uncertainty)
+            ci = log_charge_interval(prep, one_step(prep, DriveModel(res.vehicle, res.terrain)), DriveModel(res.vehicle, res.terrain), res.uncertainty)
             t_interval = time.perf_counter() - t0
             row = {
                 "record_s": t_record, "interval_s": t_interval, "charge_interval_pct": list(ci.interval_pct),
@@ -228,6 +229,7 @@ def interval_coverage(reps: int, rho: float = 0.9, sigma: float = 0.3) -> dict:
     from scipy.signal import lfilter
 
     from skidsteer.model.predict import one_step
+    from skidsteer.model.robot import DriveModel
     from skidsteer.model.compare import compare_log
     from skidsteer.model.simulate import Noise, log_columns
 
@@ -236,7 +238,7 @@ def interval_coverage(reps: int, rho: float = 0.9, sigma: float = 0.3) -> dict:
     cols = log_columns(s, Noise(omega=0.01), seed=5)
     with tempfile.TemporaryDirectory() as d:
         log = read_log(write_log(Path(d) / "clean.csv", {k: cols[k] for k in ("t", "omega_l", "omega_r", "i_l", "i_r")}, {}), vehicle=v)
-    true = one_step(log, v, t)
+    true = one_step(log, DriveModel(v, t))
     n = len(log)
     halves = []
     for a, b in ((0, n // 2), (n // 2, n)):

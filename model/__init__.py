@@ -52,7 +52,7 @@ _EXPORTS = {
     **dict.fromkeys(["compare_log", "LogComparison"], ".compare"),
     **dict.fromkeys(["fit_logs", "LogFitResult", "split_holdout"], ".logfit"),
     **dict.fromkeys(["fit", "FitResult"], ".fitting"),
-    **dict.fromkeys(["DiagnoseResult"], ".diagnose"),
+    **dict.fromkeys(["DiagnoseResult"], ".diagnose_report"),
     **dict.fromkeys(["SimResult"], ".simulate"),
     **dict.fromkeys(["program", "random_program", "Program"], ".programs"),
 }

@@ -295,6 +295,7 @@ def jacobian(vehicle: Any, terrain: Any, program: Program, free: Sequence[str], 
         When the simulation of the drive fails.
     """
     from .predict import one_step, prepare, split_values
+    from .robot import DriveModel
     from .simulate import Noise, log_columns, simulate
     from .signals import DerivativeFilter
 
@@ -305,7 +306,7 @@ def jacobian(vehicle: Any, terrain: Any, program: Program, free: Sequence[str], 
     log = _as_log(sim)
     noisy = _as_log(sim, log_columns(sim, noise if noise is not None else Noise.realistic(), seed))
     pn = prepare(noisy, vehicle)
-    rn = one_step(pn, vehicle, terrain, effects, vals)
+    rn = one_step(pn, DriveModel(vehicle, terrain, effects, vals))
     mn = rn.mask
     r2 = ((rn.i_l[mn] - noisy["i_l"][mn]) ** 2 + (rn.i_r[mn] - noisy["i_r"][mn]) ** 2) / 2
     # a drive at its voltage or power limit reports a capped current the one-step model
@@ -331,7 +332,7 @@ def jacobian(vehicle: Any, terrain: Any, program: Program, free: Sequence[str], 
             raise InputError(f"experiment: parameter {k} = {x0[j]:g} has no room within its range [{lo_b:g}, {hi_b:g}] for a derivative", param="free")
         out = []
         for xx in (a, b):
-            p = one_step(prep, vehicle, terrain, effects, {**vals, k: xx})
+            p = one_step(prep, DriveModel(vehicle, terrain, effects, {**vals, k: xx}))
             out.append(np.r_[p.i_l[m], p.i_r[m]])
         cols.append((out[1] - out[0]) / (b - a))
     return np.column_stack(cols) if cols else np.zeros((2 * int(m.sum()), 0)), prep.t[m], x0, (pn.t[mn], r2)

@@ -23,6 +23,7 @@ import numpy as np
 
 from . import params as P
 from .predict import Prepared, V_STILL, one_step, prepare
+from .robot import DriveModel
 from .compare import LogComparison, compare_log
 from .effect_api import effect_params
 from .errors import InputError
@@ -202,7 +203,7 @@ def fit_parameters(
 def _residuals(preps: Sequence[Prepared], vehicle, terrain, effects, vals: Mapping[str, float]) -> np.ndarray:
     parts = []
     for prep in preps:
-        pred = one_step(prep, vehicle, terrain, effects, vals)
+        pred = one_step(prep, DriveModel(vehicle, terrain, effects, vals))
         m = pred.mask
         for s in ("l", "r"):
             ih = pred.channel(f"i_{s}")[m]
@@ -385,7 +386,7 @@ def _cross_validated_charge_errors(preps: Sequence[Prepared], vehicle: P.Vehicle
     """Relative charge error (Q_hat - Q)/Q_hat of each training log predicted by a fit on the
     other training logs (started at the full fit), when there are 3 or more: in-sample
     errors understate a run's discrepancy, most for the runs that dominate the fit."""
-    from .compare import predicted_charge
+    from .compare_interval import predicted_charge
 
     if len(preps) < 3:
         return None
@@ -400,7 +401,7 @@ def _cross_validated_charge_errors(preps: Sequence[Prepared], vehicle: P.Vehicle
                 return np.full(2 * n_used, 1e3)
 
         f = fit(residual, params, max_nfev=min(max_nfev, 60))
-        pred = one_step(prep, vehicle, terrain, effects, f.values)
+        pred = one_step(prep, DriveModel(vehicle, terrain, effects, f.values))
         m = pred.mask
         Qh = predicted_charge(pred, prep.weights)
         Q = float(np.sum(prep.weights[m] * (np.abs(prep.log["i_l"][m]) + np.abs(prep.log["i_r"][m]))))
@@ -446,7 +447,7 @@ def calibration_record(preps: Sequence[Prepared], vehicle: P.Vehicle, terrain: P
         The parameters' covariance (grown for correlated residuals) and the charge
         residual's noise model (see ``skidsteer.model.uncertainty``).
     """
-    from .compare import log_features
+    from .compare_interval import log_features
     from .coverage import region_of
     from .uncertainty import NoiseModel, Uncertainty, long_run_variance, run_variance
 
@@ -489,13 +490,13 @@ def _charge_terms(prep: Prepared, vehicle: P.Vehicle, terrain: P.Terrain, effect
     """One log's one-step prediction, its charge residual ``s`` and time weights ``w`` at the
     predicted samples, its predicted charge ``Q`` [C] and the parameters' variance of ``Q``
     (``g^T C g``, C^2)."""
-    from .compare import charge_sensitivity, predicted_charge
+    from .compare_interval import charge_sensitivity, predicted_charge
     from .uncertainty import charge_residual
 
-    pred = one_step(prep, vehicle, terrain, effects, values)
+    pred = one_step(prep, DriveModel(vehicle, terrain, effects, values))
     m = pred.mask
     s = charge_residual(pred.i_l[m], pred.i_r[m], prep.log["i_l"][m], prep.log["i_r"][m])
-    g = charge_sensitivity(prep, vehicle, terrain, effects, values, names, cov) if len(names) else np.zeros(0)
+    g = charge_sensitivity(prep, DriveModel(vehicle, terrain, effects, values), names, cov) if len(names) else np.zeros(0)
     C = np.where(np.isfinite(cov), cov, 0.0)
     return pred, s, prep.weights[m], predicted_charge(pred, prep.weights), float(g @ C @ g) if g.size else 0.0
 

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from collections import OrderedDict
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -37,6 +37,7 @@ from .effect_api import StepContext
 from .friction import shear_field
 from .logs import MeasurementLog
 from .params import G, PARAMETER_SPEC, Terrain, Vehicle, with_values
+from .robot import DriveModel
 from .signals import DerivativeFilter, quantum, smooth_derivative
 
 V_STILL = 0.03  # [m/s] wheel surface speed below which a side is at standstill
@@ -241,18 +242,37 @@ def prepare(log: MeasurementLog, vehicle: Vehicle, *, filt: DerivativeFilter = D
             exclusions.append(Exclusion("pitch-missing", int(bad.sum()), "excluded", "pitch is logged but empty at these samples"))
         mask &= ~np.isnan(pitch)
         pitch = np.where(np.isnan(pitch), 0.0, pitch)
-    # time each sample stands for (half the steps to its neighbours, within the segment)
-    wts = np.zeros(N)
+    wts = np.where(mask, sample_weights(log), 0.0)
+    wl = np.where(valid, sl.y, log["omega_l"])
+    wr = np.where(valid, sr.y, log["omega_r"])
+    return Prepared(log, t, wl, wr, np.nan_to_num(sl.dy), np.nan_to_num(sr.dy), pitch, mask, tuple(exclusions), ftext, sl.window, wts)
+
+
+def sample_weights(log: MeasurementLog) -> np.ndarray:
+    """The time each sample stands for: half the steps to its neighbours within its segment.
+
+    The trapezoidal rule's weights, so ``sum(w * y)`` is the integral of ``y`` over each
+    segment (a two-sample segment gives each sample half its span).
+
+    Parameters
+    ----------
+    log : MeasurementLog
+        Times [s] and contiguous segments.
+
+    Returns
+    -------
+    ndarray (N,)
+        [s]; 0 for a segment of one sample.
+    """
+    t = log.t
+    wts = np.zeros(t.size)
     for a, b in log.segments:
         tt = t[a:b]
         if tt.size > 1:
             wts[a:b] = np.gradient(tt) if tt.size > 2 else np.full(tt.size, (tt[-1] - tt[0]) / 2)
             wts[a] *= 0.5 if tt.size > 2 else 1.0
             wts[b - 1] *= 0.5 if tt.size > 2 else 1.0
-    wts = np.where(mask, wts, 0.0)
-    wl = np.where(valid, sl.y, log["omega_l"])
-    wr = np.where(valid, sr.y, log["omega_r"])
-    return Prepared(log, t, wl, wr, np.nan_to_num(sl.dy), np.nan_to_num(sr.dy), pitch, mask, tuple(exclusions), ftext, sl.window, wts)
+    return wts
 
 
 # Sliding friction per patch, cached per log. The shear-stress integral is linear in the
@@ -375,10 +395,7 @@ def split_values(values: Mapping[str, float] | None, vehicle: Vehicle, terrain: 
 
 def one_step(
     log: MeasurementLog | Prepared,
-    vehicle: Vehicle,
-    terrain: Terrain,
-    effects: Sequence[Any] = (),
-    values: Mapping[str, float] | None = None,
+    model: DriveModel,
     *,
     filt: DerivativeFilter = DerivativeFilter(),
     v_still: float = V_STILL,
@@ -392,13 +409,10 @@ def one_step(
     ----------
     log : MeasurementLog or Prepared
         A log, or the result of ``prepare`` (reused across a fit's evaluations).
-    vehicle, terrain : Vehicle, Terrain
-        The chapter's parameters.
-    effects : sequence of effects
-        Effects (``effect_api``), applied in order.
-    values : mapping, optional
-        Parameter values overriding the vehicle/terrain (chapter symbols) and giving the
-        effects' parameters (defaults: each effect parameter's ``value``).
+    model : DriveModel
+        The vehicle and terrain (the chapter's parameters), the effects (``effect_api``,
+        applied in order) and the values overriding the vehicle/terrain (chapter symbols)
+        and giving the effects' parameters (defaults: each effect parameter's ``value``).
     filt : DerivativeFilter
         Derivative filter of the wheel accelerations (used only when ``log`` is not
         ``Prepared``).
@@ -411,9 +425,10 @@ def one_step(
     Prediction
         ``kind="one-step"``; arrays (N,), NaN outside ``mask``.
     """
-    prep = log if isinstance(log, Prepared) else prepare(log, vehicle, filt=filt, v_still=v_still)
+    effects = model.effects
+    prep = log if isinstance(log, Prepared) else prepare(log, model.vehicle, filt=filt, v_still=v_still)
     defaults = {k: p.value for e in effects for k, p in dict(getattr(e, "params", {}) or {}).items()}
-    vehicle, terrain, vals = split_values({**defaults, **dict(values or {})}, vehicle, terrain)
+    vehicle, terrain, vals = split_values({**defaults, **dict(model.values or {})}, model.vehicle, model.terrain)
     m = prep.mask
     extra = {c: prep.log[c][m] for c in prep.log.data if c not in ("t", "omega_l", "omega_r", "pitch")}
     ctx = StepContext(prep.t[m], prep.omega_l[m], prep.omega_r[m], prep.domega_l[m], prep.domega_r[m], prep.pitch[m], vehicle, terrain, extra)
@@ -441,4 +456,4 @@ def one_step(
     return Prediction("one-step", prep.t, left, right, m.copy(), prep.exclusions, prep.filter_text)
 
 
-__all__ = ["V_STILL", "CHANNELS", "Exclusion", "Prepared", "Prediction", "prepare", "patch_basis", "resistance", "split_values", "one_step"]
+__all__ = ["V_STILL", "CHANNELS", "Exclusion", "Prepared", "Prediction", "prepare", "sample_weights", "patch_basis", "resistance", "split_values", "one_step"]

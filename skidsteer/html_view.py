@@ -418,7 +418,7 @@ def _stats(r: np.ndarray) -> tuple[float, float, int]:
 def _comparison_series(c: Any) -> tuple[np.ndarray, dict[str, tuple[np.ndarray, np.ndarray]]]:
     """The log's times and, per compared channel, measured and predicted where both are
     scored (``compare.channel_metrics``' samples: predicted samples, both finite)."""
-    from skidsteer.model.compare import measured_channels, predicted_for_comparison
+    from skidsteer.model.compare_metrics import measured_channels, predicted_for_comparison
 
     meas = measured_channels(c.log)
     out = {}
@@ -498,7 +498,7 @@ def comparison_view(results: Sequence[Any], title: str = "skidsteer compare") ->
 
 def diagnosis_windows(res: Any, window_s: float = 10.0) -> list[list[dict[str, Any]]]:
     """Per log of a diagnosis, consecutive windows of ``window_s`` seconds of its used samples,
-    as the report's worst windows (``diagnose._windows``): each channel's residual rms there.
+    as the report's worst windows (``diagnose_where.windows``): each channel's residual rms there.
 
     Parameters
     ----------

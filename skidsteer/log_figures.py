@@ -8,7 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from skidsteer.model.compare import LogComparison, measured_channels, predicted_for_comparison
+from skidsteer.model.compare import LogComparison
+from skidsteer.model.compare_metrics import measured_channels, predicted_for_comparison
 from skidsteer.model.logs import MeasurementLog
 from skidsteer.model.reporting import fmt as _fmt
 from skidsteer.plots import OUTSIDE, savefig

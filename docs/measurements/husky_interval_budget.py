@@ -103,16 +103,17 @@ def run_budget(path: Path, vehicle, terrain, effects, values: dict, filt=None) -
     """The held-out charge error of one run [% of the predicted charge, measured minus
     predicted] split by maneuver, by motor role and by side; the residual's block densities."""
     from skidsteer.model import params as P
-    from skidsteer.model.compare import log_features
+    from skidsteer.model.compare_interval import log_features
     from skidsteer.model.logs import read_log
     from skidsteer.model.predict import one_step, prepare
+    from skidsteer.model.robot import DriveModel
     from skidsteer.model.signals import DerivativeFilter
 
     veh, ter = P.with_values(vehicle, terrain, {k: x for k, x in values.items() if k in P.PARAMETER_SPEC})
     ev = {k: x for k, x in values.items() if k not in P.PARAMETER_SPEC}
     L = read_log(path, vehicle=vehicle)
     prep = prepare(L, veh, filt=filt or DerivativeFilter())
-    pr = one_step(prep, veh, ter, effects, ev)
+    pr = one_step(prep, DriveModel(veh, ter, effects, ev))
     m = pr.mask
     w = prep.weights[m]
     rl = np.abs(L["i_l"][m]) - np.abs(pr.i_l[m])

@@ -71,8 +71,9 @@ def own_noise_uncertainty(res, train, effects, eff_vals, cv_errors):
     every run: the alternative measured in docs/measurements.md."""
     from dataclasses import replace
 
-    from skidsteer.model.compare import charge_sensitivity, predicted_charge
+    from skidsteer.model.compare_interval import charge_sensitivity, predicted_charge
     from skidsteer.model.predict import one_step, prepare
+    from skidsteer.model.robot import DriveModel
     from skidsteer.model.uncertainty import charge_residual, long_run_variance, run_variance
 
     unc = res.uncertainty
@@ -83,14 +84,14 @@ def own_noise_uncertainty(res, train, effects, eff_vals, cv_errors):
     v = []
     for L in train:
         prep = prepare(L, res.vehicle)
-        pred = one_step(prep, res.vehicle, res.terrain, effects, eff_vals)
+        pred = one_step(prep, DriveModel(res.vehicle, res.terrain, effects, eff_vals))
         m = pred.mask
         s = charge_residual(pred.i_l[m], pred.i_r[m], L["i_l"][m], L["i_r"][m])
         idx = np.flatnonzero(m)
         cut = np.flatnonzero(np.diff(idx) > 1) + 1
         q, _, _ = long_run_variance(s, prep.weights[m], prep.t[m], list(zip(np.r_[0, cut], np.r_[cut, idx.size])))
         Q = predicted_charge(pred, prep.weights)
-        g = charge_sensitivity(prep, res.vehicle, res.terrain, effects, eff_vals, unc.names, unc.cov)
+        g = charge_sensitivity(prep, DriveModel(res.vehicle, res.terrain, effects, eff_vals), unc.names, unc.cov)
         v.append((q * float(prep.weights[m].sum()) + float(g @ C @ g)) / Q**2)
     tau2 = run_variance(cv_errors, v, cross_validated=True)
     return replace(unc, noise=replace(unc.noise, run_rel_sd=float(np.sqrt(tau2))))

@@ -42,6 +42,7 @@ def main(argv=None) -> int:
 
     from skidsteer.model import params as P
     from skidsteer.model.predict import one_step
+    from skidsteer.model.robot import DriveModel
     from skidsteer.model.effects import candidates
     from skidsteer.model.logfit import fit_logs
     from skidsteer.model.logs import read_log
@@ -59,7 +60,7 @@ def main(argv=None) -> int:
         ys, yh, reg, gen_meas = [], [], [], []
         for L, c in zip(logs, res.train):
             m = c.one_step.mask
-            raw = one_step(L, res.vehicle, res.terrain, [nl], vals)  # before the report rule
+            raw = one_step(L, DriveModel(res.vehicle, res.terrain, [nl], vals))  # before the report rule
             for s in "lr":
                 w = raw.channel(f"omega_{s}")[m]
                 gen = raw.channel(f"i_{s}")[m] * w < 0
@@ -102,8 +103,8 @@ def main(argv=None) -> int:
     logs = [read_log(f, vehicle=v) for f in sorted(glob.glob(os.path.join(a.data, "asphalt", "run_*.csv")))]
     res = fit_logs(logs, v, t, list(FREE), [nl, mo])
     vals = {k: x for k, x in res.values.items() if k not in P.PARAMETER_SPEC}
-    p = one_step(L, res.vehicle, res.terrain, [nl, mo], vals)
-    raw = one_step(L, res.vehicle, res.terrain, [nl], vals)
+    p = one_step(L, DriveModel(res.vehicle, res.terrain, [nl, mo], vals))
+    raw = one_step(L, DriveModel(res.vehicle, res.terrain, [nl], vals))
     sel = (L.t > 175) & (L.t < 245)
     fig, ax = plt.subplots(3, 1, figsize=(11, 7), sharex=True)
     ax[0].plot(L.t[sel], L["omega_l"][sel], "C0.-", ms=2, lw=0.6, label="omega_l")

@@ -179,15 +179,16 @@ def summarise(folds: dict) -> dict:
 def prediction(v, ter, run, values, effects):
     """One-step prediction of a run with a fold's values: (log, prepared, prediction, features)."""
     from skidsteer.model import params as P
-    from skidsteer.model.compare import log_features
+    from skidsteer.model.compare_interval import log_features
     from skidsteer.model.logs import read_log
     from skidsteer.model.predict import one_step, prepare
+    from skidsteer.model.robot import DriveModel
 
     veh, tt = P.with_values(v, P.terrain(ter, vehicle="husky-a200"), {k: x for k, x in values.items() if k in P.PARAMETER_SPEC})
     ev = {k: x for k, x in values.items() if k not in P.PARAMETER_SPEC}
     L = read_log(DATA / ter / run, vehicle=v)
     prep = prepare(L, veh)
-    pr = one_step(prep, veh, tt, effects, ev)
+    pr = one_step(prep, DriveModel(veh, tt, effects, ev))
     return L, prep, pr, log_features(prep, pr, veh), veh, tt, ev
 
 
@@ -196,6 +197,7 @@ def diagnostics(v, folds: dict, effects) -> dict:
     the module docstring), each run predicted with its own fold's values."""
     from scipy.stats import pearsonr, spearmanr
     from skidsteer.model.predict import one_step
+    from skidsteer.model.robot import DriveModel
 
     taus = (30.0, 60.0, 120.0, 300.0)
     warm = {tau: [] for tau in taus}
@@ -238,7 +240,7 @@ def diagnostics(v, folds: dict, effects) -> dict:
                 blocks[f"{ter}/{r['run']}"] = [float(np.sum(mw[k == j] * mot[k == j]) / np.sum(mw[k == j])) for j in range(k.max() + 1) if np.sum(mw[k == j]) > 20]
             # braking side: reported current of a generating motor (armature current of the
             # model without the motoring-only report)
-            base = one_step(prep, veh, tt, effects[:1], ev)
+            base = one_step(prep, DriveModel(veh, tt, effects[:1], ev))
             for side, om, ia, im in (("l", prep.omega_l, base.i_l, L["i_l"]), ("r", prep.omega_r, base.i_r, L["i_r"])):
                 g = base.mask & (ia * om < 0)
                 raw = L["omega_" + side]
@@ -348,6 +350,7 @@ def braking_two_stage(v, folds: dict, effects) -> dict:
     the held-out run's charge is predicted with it."""
     from scipy.optimize import least_squares
     from skidsteer.model.predict import one_step
+    from skidsteer.model.robot import DriveModel
 
     forms = {"constant": ([1.0], [0.0], [3.0]), "speed": ([1.0, 2.0, 0.5], [0.0, 0.0, 0.05], [3.0, 20.0, 5.0]),
              "speed x current": ([0.5, 0.3, 0.5], [0.0, 0.0, 0.05], [3.0, 2.0, 5.0])}
@@ -365,7 +368,7 @@ def braking_two_stage(v, folds: dict, effects) -> dict:
             runs = []
             for q in shared:
                 L, prep, _, _, veh, tt, ev = prediction(v, ter, q["run"], r["values"], effects)
-                base = one_step(prep, veh, tt, effects[:1], ev)  # armature currents, no motoring-only report
+                base = one_step(prep, DriveModel(veh, tt, effects[:1], ev))  # armature currents, no motoring-only report
                 runs.append([(base.mask, ia * om < 0, np.abs(om), np.abs(ia), np.abs(L[c]), prep.weights)
                              for om, ia, c in ((prep.omega_l, base.i_l, "i_l"), (prep.omega_r, base.i_r, "i_r"))])
             for form, (p0, lo, hi) in forms.items():
@@ -389,7 +392,7 @@ def braking_two_stage(v, folds: dict, effects) -> dict:
         key = (ter, run, id(values))
         if key not in cache:
             L, prep, _, _, veh, tt, ev = prediction(v, ter, run, values, effects)
-            base = one_step(prep, veh, tt, effects[:1], ev)
+            base = one_step(prep, DriveModel(veh, tt, effects[:1], ev))
             cache[key] = [(base.mask, ia * om < 0, np.abs(om), np.abs(ia), np.abs(L[c]), prep.weights)
                           for om, ia, c in ((prep.omega_l, base.i_l, "i_l"), (prep.omega_r, base.i_r, "i_r"))]
         return cache[key]

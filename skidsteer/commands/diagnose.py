@@ -9,7 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from skidsteer.model.diagnose import DiagnoseResult, diagnose, report_text
+from skidsteer.model.diagnose import diagnose
+from skidsteer.model.diagnose_report import DiagnoseResult, report_text
 from skidsteer.model.effects import candidates as effect_candidates
 from skidsteer.model.errors import InputError
 from skidsteer.model.params import PARAMETER_SPEC

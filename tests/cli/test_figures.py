@@ -106,10 +106,3 @@ def test_a_finished_progress_bar_ends_full(monkeypatch):
     q.update(48, "model evaluations")
     q.done()  # converged within 48 of up to 100 evaluations
     assert "48/48" in tty.getvalue() and "100%" in tty.getvalue()
-
-
-def test_a_held_out_gain_above_one_is_not_a_huge_percentage():
-    from skidsteer.model.diagnose import _gain_text
-
-    assert _gain_text(0.42) == "42 %"
-    assert _gain_text(28.59).startswith("> 100 % (ratio 28.6")

@@ -10,7 +10,9 @@ import pytest
 from skidsteer.model import dynamics as D
 from skidsteer.model import params as P
 from skidsteer.model.predict import one_step, prepare, resistance
-from skidsteer.model.compare import channel_metrics, compare_log
+from skidsteer.model.robot import DriveModel
+from skidsteer.model.compare import compare_log
+from skidsteer.model.compare_metrics import channel_metrics
 from skidsteer.model.logs import read_log, write_log
 from skidsteer.model.signals import DerivativeFilter, quantum, smooth_derivative
 
@@ -60,7 +62,7 @@ def test_left_right_mirror_symmetry(tmp_path):
     log = exact_log(tmp_path)
     cols = {"t": log.t, "omega_l": log["omega_r"], "omega_r": log["omega_l"], "i_l": log["i_r"], "i_r": log["i_l"]}
     mirrored = read_log(write_log(tmp_path / "mirror.csv", cols))
-    a, b = one_step(log, V, T), one_step(mirrored, V, T)
+    a, b = one_step(log, DriveModel(V, T)), one_step(mirrored, DriveModel(V, T))
     np.testing.assert_allclose(a.i_l[a.mask], b.i_r[b.mask], rtol=1e-9, atol=1e-9)
 
 
@@ -91,11 +93,11 @@ def test_gravity_is_counted_once(tmp_path):
     pitch = 0.08 * np.sin(2 * np.pi * log.t / 9.0)
     cols = {c: log[c] for c in ("t", "omega_l", "omega_r", "i_l", "i_r", "u_l", "u_r")} | {"pitch": pitch}
     plog = read_log(write_log(tmp_path / "pitched.csv", cols, {"vehicle": "pioneer3at"}))
-    flat, base = one_step(log, V, T), one_step(plog, V, T)
+    flat, base = one_step(log, DriveModel(V, T)), one_step(plog, DriveModel(V, T))
     m = flat.mask
     np.testing.assert_array_equal(base.i_l[m], flat.i_l[m])
     grade = library()["grade"]
-    g = one_step(plog, V, T, [grade], {"grade_k": 1.0})
+    g = one_step(plog, DriveModel(V, T, [grade], {"grade_k": 1.0}))
     gl, _ = D.gravity_torques(V, plog["pitch"])
     res_l, res_r = resistance(flat.omega_l, flat.omega_r, V, T)
     cos1 = np.cos(plog["pitch"]) - 1.0
@@ -251,7 +253,7 @@ def test_prediction_holds_left_and_right_motor_states(tmp_path):
     states obey the motor model's identities (U = E + R_e i, P = U i = P_m + P_e)."""
     from skidsteer.model.power import MotorState
 
-    p = one_step(exact_log(tmp_path), V, T)
+    p = one_step(exact_log(tmp_path), DriveModel(V, T))
     assert isinstance(p.left, MotorState) and isinstance(p.right, MotorState)
     assert p.i_l is p.left.i and p.u_r is p.right.U and p.P_l is p.left.P and p.omega_r is p.right.omega
     assert p.channel("tau_r") is p.right.tau
@@ -266,7 +268,7 @@ def test_prediction_holds_left_and_right_motor_states(tmp_path):
 def test_a_metric_that_is_not_a_number_says_why():
     import numpy as np
 
-    from skidsteer.model.compare import channel_metrics
+    from skidsteer.model.compare_metrics import channel_metrics
 
     m = channel_metrics(np.full(10, 2.0), np.linspace(1, 3, 10), "A")
     assert np.isnan(m.fit_pct) and "constant (2 A)" in m.note and m.to_dict()["note"] == m.note

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from skidsteer.model.predict import one_step
-from skidsteer.model.compare import channel_metrics
-from skidsteer.model.diagnose import diagnose, prepare_logs
+from skidsteer.model.robot import DriveModel
+from skidsteer.model.compare_metrics import channel_metrics
+from skidsteer.model.diagnose import diagnose
 from skidsteer.model.signals import noise_level
 from skidsteer.model.effects import library
 from skidsteer.model.logs import read_log
@@ -32,7 +33,7 @@ def _true_fit(res, pioneer, effects, values):
     for c in res.final:
         ys, yh = [], []
         for d in data:
-            p = one_step(d.prep, v, t, effects, values)
+            p = one_step(d.prep, DriveModel(v, t, effects, values))
             ys.append(d.measured[c])
             yh.append(np.asarray(p.channel(c))[d.prep.mask])
         out[c] = channel_metrics(np.concatenate(ys), np.concatenate(yh)).fit_pct
@@ -93,37 +94,6 @@ def test_unexplained_failure_says_where(simulated_log, pioneer):
     # the inner (generating) motors are where it fails
     assert any("generating" in s for s in res.unexplained["text"])
     assert res.unexplained["windows"]
-
-
-def test_diagnose_predicts_with_compare_one_step(simulated_log, pioneer):
-    """diagnose's predictions (predict.one_step with the cached per-patch friction) equal an
-    independent evaluation through dynamics.inverse_dynamics (full quadrature with each
-    effect's load split) and the motor model, for every effect of the library."""
-    from skidsteer.model import dynamics as D
-    from skidsteer.model import power as PW
-    from skidsteer.model.diagnose import Problem
-    from skidsteer.model.effect_api import StepContext
-    from skidsteer.model.effects import apply_electrical, combined_loads, extra_torques
-
-    path, _, _ = simulated_log("load-split")
-    v, t = pioneer
-    d = prepare_logs([read_log(path, vehicle=v)], v, t)[0]
-    prob = Problem([d], v, t)
-    p, m = d.prep, d.prep.mask
-    extra = {c: np.asarray(p.log[c])[m] for c in p.log.data if c not in ("t", "omega_l", "omega_r", "pitch")}
-    ctx = StepContext(p.t[m], p.omega_l[m], p.omega_r[m], p.domega_l[m], p.domega_r[m], p.pitch[m], v, t, extra)
-    for name, e in library().items():
-        vals = {k: p_.value * 1.3 + 0.01 for k, p_ in e.params.items()}
-        got = prob.predict([e], vals)[0]
-        loads = combined_loads([e], ctx, vals)
-        tl, tr = D.inverse_dynamics(ctx.omega_l, ctx.omega_r, ctx.domega_l, ctx.domega_r, v, t, loads=loads)
-        dl, dr = extra_torques([e], ctx, vals)
-        tl, tr = tl + dl, tr + dr
-        il, ir = PW.current(tl, v), PW.current(tr, v)
-        ul, ur = PW.voltage(tl, ctx.omega_l, v), PW.voltage(tr, ctx.omega_r, v)
-        want = dict(zip(("i_l", "i_r", "u_l", "u_r"), apply_electrical([e], ctx, vals, il, ir, ul, ur)))
-        for c in ("i_l", "i_r", "u_l", "u_r"):
-            np.testing.assert_allclose(got[c], np.broadcast_to(want[c], got[c].shape), rtol=1e-9, atol=1e-9, err_msg=name)
 
 
 def test_noise_level_of_white_noise_on_a_smooth_signal():
@@ -212,6 +182,6 @@ def test_verdict_is_inconclusive_when_the_noise_estimate_is_not_reliable(simulat
 
     assert res.status is Verdict.INCONCLUSIVE and res.to_dict()["status"] == "inconclusive"
     assert any("not reliable" in m for m in res.messages)
-    from skidsteer.model.diagnose import report_text
+    from skidsteer.model.diagnose_report import report_text
 
     assert "explains the log(s) to their noise level" not in report_text(res, [str(noisy.path)])

@@ -11,15 +11,13 @@ time window it was on board.
 
 from __future__ import annotations
 
-import math
 from dataclasses import replace
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from skidsteer.model import params as P
-from skidsteer.model.diagnose import CAP_Z, capped_rms, change_periods, diagnose
+from skidsteer.model.diagnose import diagnose
 from skidsteer.model.effects import library
 from skidsteer.model.logs import read_log, write_log
 from skidsteer.model.simulate import Noise, write_simulated_log
@@ -164,41 +162,3 @@ def test_what_the_poor_log_cannot_reveal_is_said(verdicts):
     assert any("could not reveal" in m and "winding-temperature" in m for m in r.messages)
     _, r50 = verdicts[("clean", "50hz")]
     assert r50.detectability["winding-temperature"]["detectable"]
-
-
-# ---------------------------------------------------------------------------------------
-# the pieces, on residuals made by hand
-
-
-def _problem(t, z):
-    d = SimpleNamespace(prep=SimpleNamespace(t=t, mask=np.ones(t.size, bool)), channels=("i_l",),
-                        scale={"i_l": np.ones(t.size)}, log=SimpleNamespace(path="run.csv"))
-    return SimpleNamespace(data=[d]), [{"i_l": z}]
-
-
-def test_change_periods_finds_a_shift_and_nothing_in_noise():
-    rng = np.random.default_rng(4)
-    t = np.arange(0.0, 200.0, 0.1)
-    noise = rng.normal(0.0, 1.0, t.size)
-    prob, res = _problem(t, noise)
-    assert change_periods(prob, res) == []
-    shifted = noise - 3.0 * (t >= 130.0)
-    prob, res = _problem(t, shifted)
-    (p,) = change_periods(prob, res)
-    assert p["start_s"] == pytest.approx(130.0, abs=0.5) and p["end_s"] == pytest.approx(t[-1])
-    assert p["shift"]["i_l"] == pytest.approx(-3.0, abs=0.2)
-    # a failure spread over the whole log is not a change during the run
-    prob, res = _problem(t, noise * 3.0)
-    assert change_periods(prob, res) == []
-
-
-def test_capped_rms_is_the_rms_of_gaussian_noise_and_ignores_a_few_outliers():
-    rng = np.random.default_rng(0)
-    z = rng.normal(0.0, 1.0, 200000)
-    # E[min(z^2, 9)] = 1 - 6 phi(3) + 16 P(z > 3) = 0.99501 for a standard normal
-    assert capped_rms(z) ** 2 == pytest.approx(0.99501, abs=0.007)
-    z[:1000] = 50.0  # 0.5 % of single-sample outliers
-    assert math.sqrt(np.mean(z**2)) > 3.0
-    assert capped_rms(z) < 1.05
-    assert capped_rms(np.full(100, 2.0)) == pytest.approx(2.0)
-    assert capped_rms(np.full(100, 100.0)) == pytest.approx(CAP_Z)

@@ -152,6 +152,7 @@ def test_predict_check_and_profile_all_use_the_one_inverse_dynamics(monkeypatch,
 
     from skidsteer.model import dynamics as D
     from skidsteer.model import predict
+    from skidsteer.model.robot import DriveModel
     from skidsteer.model.logs import read_log, write_log
     from skidsteer.model import feasibility
     from skidsteer.planner import check, profile
@@ -169,7 +170,7 @@ def test_predict_check_and_profile_all_use_the_one_inverse_dynamics(monkeypatch,
     t = np.arange(0.0, 4.0, 0.02)
     wl, wr = 3.0 + np.sin(t), 4.0 + 0.5 * np.cos(t)
     log = read_log(write_log(tmp_path / "l.csv", {"t": t, "omega_l": wl, "omega_r": wr, "i_l": 1.0 + 0 * t, "i_r": 1.0 + 0 * t}, {"vehicle": "pioneer3at", "terrain": "vinyl"}))
-    pred = predict.one_step(log, p3at, vinyl)
+    pred = predict.one_step(log, DriveModel(p3at, vinyl))
     assert np.all(pred.tau_l[pred.mask] > 500)
     node, _, left, _ = feasibility.evaluate_wheel_trajectory(p3at, vinyl, t, wl, wr)
     assert np.all(left.tau > 500)

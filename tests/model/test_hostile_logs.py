@@ -259,10 +259,11 @@ def test_motoring_rule_on_real_wheel_speeds(tmp_path, run, shared_data):
     copy of the log (its real magnitudes with the model's torque sign) negated on one side
     is repaired on exactly that side."""
     from skidsteer.model.predict import one_step
+    from skidsteer.model.robot import DriveModel
 
     veh, ter = P.vehicle("husky-a200"), P.terrain(run.split("/")[0], vehicle="husky-a200")
     log = read_log(shared_data / "borealtc" / run, vehicle=veh)
-    pred = one_step(log, veh, ter)
+    pred = one_step(log, DriveModel(veh, ter))
     for s in ("l", "r"):
         m = motoring_samples(log.data, log.t, s) & pred.mask
         assert m.sum() >= 20

@@ -17,7 +17,9 @@ import numpy as np
 import pytest
 
 from skidsteer.model.predict import one_step, prepare
-from skidsteer.model.compare import compare_log, log_coverage
+from skidsteer.model.robot import DriveModel
+from skidsteer.model.compare import compare_log
+from skidsteer.model.compare_interval import log_coverage
 from skidsteer.model.coverage import Region, coverage, features, read_region, region_of, route_coverage
 from skidsteer.model.logfit import fit_logs
 from skidsteer.model.params_file import params_file_text
@@ -47,7 +49,7 @@ def clean_pair(simulated_log, pioneer):
     v, t = pioneer
     path, _, _ = simulated_log("", seed=5)
     log = read_log(path, vehicle=v)
-    true = one_step(log, v, t)
+    true = one_step(log, DriveModel(v, t))
     halves = []
     n = len(log)
     for sl in (slice(0, n // 2), slice(n // 2, n)):
@@ -202,7 +204,7 @@ def test_compare_widens_the_interval_outside_the_coverage(clean_pair, pioneer):
     assert "outside the calibration's coverage" in out.charge_interval.note
     d = out.to_dict()
     assert set(d["coverage"]) >= {"outside_pct", "by"} and len(d["charge_interval_pct"]) == 2
-    assert log_coverage(prep, one_step(prep, res.vehicle, res.terrain), v, narrow).outside_pct == pytest.approx(out.coverage.outside_pct)
+    assert log_coverage(prep, one_step(prep, DriveModel(res.vehicle, res.terrain)), v, narrow).outside_pct == pytest.approx(out.coverage.outside_pct)
 
 
 def test_energy_interval_of_a_route(clean_pair, pioneer):
@@ -238,12 +240,12 @@ def test_point_turn_heavy_husky_run_is_flagged_outside_and_widened():
     names, ev = read_params_effects(pf)
     eff = effects_from_names(names)
     v, t = P.with_values(v0, P.terrain("asphalt", vehicle=v0), {k: x for k, x in vals.items() if k in P.PARAMETER_SPEC})
-    from skidsteer.model.compare import log_features
+    from skidsteer.model.compare_interval import log_features
 
     feats, wts = {}, {}
     for run in ("run_00", "run_01", "run_02", "run_03"):
         prep = prepare(read_log(HUSKY / f"{run}.csv", vehicle=v0), v)
-        feats[run] = log_features(prep, one_step(prep, v, t, eff, ev), v)
+        feats[run] = log_features(prep, one_step(prep, DriveModel(v, t, eff, ev)), v)
         wts[run] = prep.weights[prep.mask]
     # all four shared runs: the unseen run turned in place in 38 % of its samples, the
     # calibration in about 1 %: a mix like that one is outside (driven >= 3x more)
