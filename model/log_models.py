@@ -205,7 +205,7 @@ def compare_logs(paths: Sequence[str | Path], *, mapping: str | None = None, veh
     from .compare import compare_log
     from .coverage import read_region
     from .predict import V_STILL
-    from .uncertainty import read_uncertainty
+    from .uncertainty_file import read_uncertainty
 
     if not charge_window_s > 0:
         raise InputError(f"charge_window_s {charge_window_s}: must be positive", param="charge_window_s")

@@ -110,7 +110,7 @@ def load_params_file(path: str | Path) -> dict[str, Parameter]:
         out[key] = Parameter(key, val, unit, source=src or str(path), stderr=stderr)
     # the other tables are checked here too, so a bad one is refused before any work
     read_correlations(path, out)
-    from .uncertainty import read_uncertainty
+    from .uncertainty_file import read_uncertainty
 
     read_uncertainty(path)
     return out

@@ -603,7 +603,7 @@ def robot_from_params_file(path: str, vehicle: Vehicle, terrains: Sequence[Terra
         out[t.name] = t2 if t.name == fitted else t
     unc = None
     try:
-        from .uncertainty import read_uncertainty
+        from .uncertainty_file import read_uncertainty
 
         unc = read_uncertainty(path)
     except InputError:  # a malformed table is reported where the uncertainty is used (assessment)

@@ -31,7 +31,8 @@ from skidsteer.model.coverage import Coverage, read_region, route_coverage
 from skidsteer.model.errors import InputError
 from skidsteer.model.feasibility import evaluate_wheel_trajectory
 from skidsteer.model.status import CoverageStatus, IntervalStatus
-from skidsteer.model.uncertainty import MAX_HALF_WIDTH_PCT, Uncertainty, energy_interval, read_uncertainty
+from skidsteer.model.uncertainty import MAX_HALF_WIDTH_PCT, Uncertainty, energy_interval
+from skidsteer.model.uncertainty_file import read_uncertainty
 
 TERRAIN_KEYS = ("mu", "K", "c_rr", "alpha")  # the chapter's terrain symbols; the others are the vehicle's
 MAX_SAMPLES = 300  # a denser trajectory is assessed at every k-th sample: shares and relative sds do not need more

@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
     from skidsteer.model.logfit import effects_from_names
     from skidsteer.model.params_file import read_params_effects
     from skidsteer.model.simulate import Noise
-    from skidsteer.model.uncertainty import read_uncertainty
+    from skidsteer.model.uncertainty_file import read_uncertainty
 
     import numpy as np
 

@@ -20,7 +20,8 @@ from skidsteer.model.fitting import fit
 from skidsteer.model.logfit import FIT_BOUNDS, fit_logs
 from skidsteer.model.params_file import write_params_file
 from skidsteer.model.logs import read_log
-from skidsteer.model.uncertainty import MAX_HALF_WIDTH_PCT, NoiseModel, interval_from_parts, read_uncertainty
+from skidsteer.model.uncertainty import MAX_HALF_WIDTH_PCT, NoiseModel, interval_from_parts
+from skidsteer.model.uncertainty_file import read_uncertainty
 from skidsteer.planner.assessment import Trajectory, assess_trajectory
 
 

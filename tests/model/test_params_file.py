@@ -188,7 +188,7 @@ def _pfile(tmp_path, **kw):
 
 
 def test_a_consistent_file_reads(tmp_path):
-    from skidsteer.model.uncertainty import read_uncertainty
+    from skidsteer.model.uncertainty_file import read_uncertainty
 
     f = _pfile(tmp_path, extra="\n[correlations]\nmu.K = 0.5\n")
     assert set(params_file.load_params_file(f)) == {"mu", "K"}

@@ -24,7 +24,8 @@ from skidsteer.model.coverage import Region, coverage, features, read_region, re
 from skidsteer.model.logfit import fit_logs
 from skidsteer.model.params_file import params_file_text
 from skidsteer.model.logs import read_log
-from skidsteer.model.uncertainty import energy_interval, long_run_variance, read_uncertainty
+from skidsteer.model.uncertainty import energy_interval, long_run_variance
+from skidsteer.model.uncertainty_file import read_uncertainty
 
 RHO, SIGMA = 0.9, 0.3  # AR(1) current noise: lag-1 correlation, std [A]
 

@@ -13,7 +13,8 @@ from cli_inprocess import run_in_process
 
 from skidsteer.model import params as P
 from skidsteer.model import params_file as PF
-from skidsteer.model.uncertainty import energy_interval, read_uncertainty
+from skidsteer.model.uncertainty import energy_interval
+from skidsteer.model.uncertainty_file import read_uncertainty
 from skidsteer.planner.assessment import Trajectory, assess_trajectory, distinct_samples
 
 ROOT = Path(__file__).resolve().parents[2]
