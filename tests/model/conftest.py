@@ -14,6 +14,42 @@ def vinyl():
     return terrain("vinyl")
 
 
+def _exact_log(tmp_path, *, rate=50.0, duration=20.0, extra_torque=None, magnitude=False, stop=False, name="exact.csv"):
+    """A log whose currents are the chapter's inverse dynamics evaluated exactly (full
+    quadrature, analytic derivatives) on smooth wheel speeds: arcs of changing curvature."""
+    from skidsteer.model import dynamics as D
+    from skidsteer.model.logs import read_log, write_log
+
+    V, T = vehicle("pioneer3at"), terrain("vinyl")
+    t = np.arange(0.0, duration, 1.0 / rate)
+    wl = 3.0 + 1.5 * np.sin(2 * np.pi * t / 7.0)
+    wr = 3.0 + 1.5 * np.sin(2 * np.pi * t / 5.0 + 1.0)
+    dwl = 1.5 * 2 * np.pi / 7.0 * np.cos(2 * np.pi * t / 7.0)
+    dwr = 1.5 * 2 * np.pi / 5.0 * np.cos(2 * np.pi * t / 5.0 + 1.0)
+    if stop:  # a 2 s stop in the middle
+        s = (t > 8.0) & (t < 10.0)
+        wl, wr, dwl, dwr = (np.where(s, 0.0, a) for a in (wl, wr, dwl, dwr))
+    tl, tr = D.inverse_dynamics(wl, wr, dwl, dwr, V, T)
+    if extra_torque is not None:
+        tl, tr = tl + extra_torque * wl, tr + extra_torque * wr
+    il, ir = tl / V.motor_constant, tr / V.motor_constant
+    ke = V.K_T * V.gear
+    ul, ur = ke * wl + V.R_e * il, ke * wr + V.R_e * ir
+    cols = {"t": t, "omega_l": wl, "omega_r": wr, "i_l": np.abs(il) if magnitude else il, "i_r": np.abs(ir) if magnitude else ir}
+    if not magnitude:
+        cols |= {"u_l": ul, "u_r": ur}
+    meta = {"vehicle": "pioneer3at", "terrain": "vinyl"} | ({"current": "magnitude"} if magnitude else {})
+    return read_log(write_log(tmp_path / name, cols, meta))
+
+
+@pytest.fixture(scope="session")
+def exact_log():
+    """``exact_log(tmp_path, rate=50, duration=20, extra_torque=None, magnitude=False,
+    stop=False, name="exact.csv")``: a pioneer3at log on vinyl whose currents are the
+    chapter's inverse dynamics evaluated exactly (shared by the predict and compare tests)."""
+    return _exact_log
+
+
 HUSKY_HZ = 1000.0 / 154.0  # the BorealTC logs' rate
 # 2 ms: 50 Hz (every 10th sample) and the Husky's 154 ms (every 77th) are both its samples,
 # and the simulator only samples its 1 ms integration (model.simulate), so one run at this
