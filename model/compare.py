@@ -25,6 +25,7 @@ from .logs import MeasurementLog
 from .params import PARAMETER_SPEC, Terrain, Vehicle
 from .predict import CHANNELS, V_STILL, Prediction, one_step, prepare, split_values
 from .robot import DriveModel
+from .sanity import require_sane
 from .signals import DerivativeFilter
 
 
@@ -220,8 +221,6 @@ def compare_log(
         The one-step prediction, per-channel metrics, charge and energy errors [%], windowed
         charge errors, the rollout (if any), the coverage and the charge interval.
     """
-    from .sanity import require_sane
-
     # patterns that are not motion, units that disagree with the other channels: refused
     # before any number is computed from them (model.sanity)
     sanity = require_sane([log], vehicle, terrain)[0]

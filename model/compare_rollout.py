@@ -9,11 +9,13 @@ from typing import Any
 import numpy as np
 
 from . import power as PW
+from . import simulate as S
 from .compare_metrics import UNIT, ChannelMetrics, channel_metrics, predicted_for_comparison
 from .errors import InputError
 from .logs import MeasurementLog
 from .params import Vehicle
 from .predict import CHANNELS, Prediction
+from .programs import Program, Segment
 from .robot import DriveModel
 
 
@@ -38,8 +40,6 @@ def log_program(log: MeasurementLog) -> Any:
     InputError
         Empty ``cmd_v`` cells (a rollout needs a command at every sample).
     """
-    from .programs import Program, Segment
-
     t = log.t - log.t[0]
     v = log["cmd_v"]
     if np.isnan(v).any():
@@ -77,10 +77,6 @@ def rollout(log: MeasurementLog, model: DriveModel, meas: dict[str, np.ndarray])
     vehicle, effects = model.vehicle, model.effects
     if not log.has("cmd_v"):
         return None, {}, "no commands (cmd_v) logged"
-    try:
-        from . import simulate as S  # the closed-loop simulator
-    except ImportError:
-        return None, {}, "skidsteer.model.simulate is not available"
     if len(log.segments) > 1:
         return None, {}, "the log has gaps: a rollout from commands needs one contiguous run"
     prog = log_program(log)

@@ -37,6 +37,7 @@ import numpy as np
 
 from .errors import InputError
 from .kinematics import commanded_radius
+from .params_file import params_file_table
 from .status import CoverageStatus
 
 VARIABLES = ("maneuver", "speed", "acceleration", "pitch", "braking")
@@ -373,8 +374,6 @@ def read_region(path: str | Path | None) -> Region | None:
     InputError
         A malformed table, naming the file.
     """
-    from .params_file import params_file_table
-
     found = params_file_table(path, "coverage")
     if found is None:
         return None

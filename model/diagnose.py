@@ -62,6 +62,7 @@ from .logfit import fit_parameters
 from .logs import MeasurementLog
 from .params import PARAMETER_SPEC, Terrain, Vehicle
 from .robot import DriveModel
+from .sanity import require_sane
 from .status import Verdict
 
 
@@ -319,8 +320,6 @@ def _checked_inputs(logs: Sequence[MeasurementLog], vehicle: Vehicle, terrain: T
     """Refuse a bad ``search`` or ``free`` name, and any log the sanity checks refuse
     (patterns that are not motion, inconsistent units: before any fit); returns the logs'
     ``SanityReport``."""
-    from .sanity import require_sane
-
     if search not in ("lookahead", "greedy"):
         raise InputError(f"search {search!r}: must be 'lookahead' or 'greedy'", param="search")
     for k in free:

@@ -12,8 +12,12 @@ from . import params as P
 from . import params_file as PF
 from .errors import InputError
 from .bags import any_log_meta, read_any_log
+from .compare import compare_log
+from .coverage import read_region
 from .logs import MeasurementLog, require_terrain_column, terrain_labels
+from .predict import V_STILL
 from .signals import DerivativeFilter, require_window_fits
+from .uncertainty_file import read_uncertainty
 
 DEFAULT_VEHICLE, DEFAULT_TERRAIN = "pioneer3at", "vinyl"
 
@@ -202,11 +206,6 @@ def compare_logs(paths: Sequence[str | Path], *, mapping: str | None = None, veh
     InputError
         When ``charge_window_s`` is not positive, or a log cannot be read or modelled.
     """
-    from .compare import compare_log
-    from .coverage import read_region
-    from .predict import V_STILL
-    from .uncertainty_file import read_uncertainty
-
     if not charge_window_s > 0:
         raise InputError(f"charge_window_s {charge_window_s}: must be positive", param="charge_window_s")
     region, unc = read_region(params), read_uncertainty(params)

@@ -34,6 +34,7 @@ import numpy as np
 from . import dynamics as D
 from . import power as PW
 from .effect_api import StepContext
+from .effects import apply_electrical, combined_loads, extra_torques
 from .friction import shear_field
 from .logs import MeasurementLog
 from .params import G, PARAMETER_SPEC, Terrain, Vehicle, with_values
@@ -433,8 +434,6 @@ def one_step(
     extra = {c: prep.log[c][m] for c in prep.log.data if c not in ("t", "omega_l", "omega_r", "pitch")}
     ctx = StepContext(prep.t[m], prep.omega_l[m], prep.omega_r[m], prep.domega_l[m], prep.domega_r[m], prep.pitch[m], vehicle, terrain, extra)
     # the effects' hooks, through the same helpers as the closed-loop simulator
-    from .effects import apply_electrical, combined_loads, extra_torques
-
     loads = combined_loads(effects, ctx, vals)
     res = resistance(ctx.omega_l, ctx.omega_r, vehicle, terrain, loads)
     # flat ground unless an effect says otherwise: gravity from the logged pitch is the
