@@ -41,6 +41,11 @@ Method
    decide the verdict. Candidates that these logs could not reveal at their typical size
    (their signature is in a channel the logs lack, or below the noise) are named, so
    their absence is not read as evidence.
+
+Where each step lives: the prepared logs, the noise floor and the scaled residual in
+``diagnose_data`` (1), the bins and windows in ``diagnose_where`` (2), the search in
+``diagnose_search`` (3), the changes during a run in ``diagnose_changes``, the result and
+its text in ``diagnose_report``; this module runs them and gives the verdict (4).
 """
 
 from __future__ import annotations
