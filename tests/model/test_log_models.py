@@ -24,12 +24,12 @@ def test_an_unknown_vehicle_names_the_parameter_that_overrides_it():
 
 
 def test_compare_logs_goes_through_compare_log_once_per_log(simulated_log, monkeypatch):
-    import skidsteer.model.compare as C
+    import skidsteer.model.log_models as LM
 
     a, _, _ = simulated_log("")
     calls = []
-    real = C.compare_log
-    monkeypatch.setattr(C, "compare_log", lambda log, *args, **kw: calls.append(log.path) or real(log, *args, **kw))
+    real = LM.compare_log
+    monkeypatch.setattr(LM, "compare_log", lambda log, *args, **kw: calls.append(log.path) or real(log, *args, **kw))
     seen = []
     res = compare_logs([a, a], rollout=False, progress=lambda k, name: seen.append((k, name)))
     assert calls == [str(a), str(a)] and seen == [(1, a.name), (2, a.name)]
