@@ -322,7 +322,7 @@ def jacobian(model: DriveModel, program: Program, free: Sequence[str], rate_hz: 
             raise InputError(f"experiment: parameter {k} = {x0[j]:g} has no room within its range [{lo_b:g}, {hi_b:g}] for a derivative", param="free")
         out = []
         for xx in (a, b):
-            p = one_step(prep, vehicle, terrain, effects, {**vals, k: xx})
+            p = one_step(prep, DriveModel(vehicle, terrain, effects, {**vals, k: xx}))
             out.append(np.r_[p.left.i[m], p.right.i[m]])
         cols.append((out[1] - out[0]) / (b - a))
     return np.column_stack(cols) if cols else np.zeros((2 * int(m.sum()), 0)), prep.t[m], x0, residual
@@ -334,7 +334,7 @@ def _noisy_residual(model: DriveModel, sim: Any, noise: Any, seed: int) -> tuple
     values; negative where the drive is at its voltage or power limit."""
     noisy = _as_log(sim, log_columns(sim, noise if noise is not None else Noise.realistic(), seed))
     pn = prepare(noisy, model.vehicle)
-    rn = one_step(pn, model.vehicle, model.terrain, model.effects, dict(model.values))
+    rn = one_step(pn, model)
     mn = rn.mask
     r2 = ((rn.left.i[mn] - noisy["i_l"][mn]) ** 2 + (rn.right.i[mn] - noisy["i_r"][mn]) ** 2) / 2
     # a drive at its voltage or power limit reports a capped current the one-step model

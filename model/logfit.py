@@ -24,7 +24,8 @@ import numpy as np
 from . import params as P
 from .parameter import Parameter
 from . import uncertainty as U
-from .compare import LogComparison, charge_sensitivity, compare_log, log_features, predicted_charge
+from .compare import LogComparison, compare_log
+from .compare_interval import charge_sensitivity, log_features, predicted_charge
 from .coverage import region_of
 from .effect_api import effect_params
 from .effects import candidates
@@ -206,7 +207,7 @@ def _residuals(preps: Sequence[Prepared], model: DriveModel) -> np.ndarray:
     stacked (``|i_hat| - i`` for a log of current magnitudes)."""
     parts = []
     for prep in preps:
-        pred = one_step(prep, model.vehicle, model.terrain, model.effects, model.values)
+        pred = one_step(prep, model)
         m = pred.mask
         for side, col in ((pred.left, "i_l"), (pred.right, "i_r")):
             ih = side.i[m]
@@ -426,7 +427,7 @@ def _cross_validated_charge_errors(preps: Sequence[Prepared], start: DriveModel,
         rest = [p for j, p in enumerate(preps) if j != k]
         f = fit(_guarded_residuals(rest, start, n_used), params, max_nfev=min(max_nfev, 60))
         m_k = start.replace(values=f.values)
-        pred = one_step(prep, m_k.vehicle, m_k.terrain, m_k.effects, m_k.values)
+        pred = one_step(prep, m_k)
         m = pred.mask
         Qh = predicted_charge(pred, prep.weights)
         Q = float(np.sum(prep.weights[m] * (np.abs(prep.log["i_l"][m]) + np.abs(prep.log["i_r"][m]))))
@@ -505,10 +506,10 @@ def _charge_terms(prep: Prepared, model: DriveModel, names: Sequence[str], cov: 
     """One log's one-step prediction, its charge residual ``s`` and time weights ``w`` at the
     predicted samples, its predicted charge ``Q`` [C] and the parameters' variance of ``Q``
     (``g^T C g``, C^2)."""
-    pred = one_step(prep, model.vehicle, model.terrain, model.effects, model.values)
+    pred = one_step(prep, model)
     m = pred.mask
     s = U.charge_residual(pred.left.i[m], pred.right.i[m], prep.log["i_l"][m], prep.log["i_r"][m])
-    g = charge_sensitivity(prep, model.vehicle, model.terrain, model.effects, model.values, names, cov) if len(names) else np.zeros(0)
+    g = charge_sensitivity(prep, model, names, cov) if len(names) else np.zeros(0)
     C = np.where(np.isfinite(cov), cov, 0.0)
     return pred, s, prep.weights[m], predicted_charge(pred, prep.weights), float(g @ C @ g) if g.size else 0.0
 

@@ -45,7 +45,7 @@ from .fileio import write_text_atomic
 from .parameter import Parameter
 from .params import PARAMETER_SPEC, Terrain, Vehicle, entry_value, read_toml, with_values
 from .validate import known_keys, nearest, number
-from .uncertainty import read_uncertainty
+from .uncertainty_file import read_uncertainty
 
 #: the tables a parameter file may have (a misspelt one would be ignored)
 TABLES = ("fit", "parameters", "effects", "uncertainty", "coverage", "correlations")

@@ -34,7 +34,8 @@ from skidsteer.model.feasibility_trajectory import evaluate_wheel_trajectory
 from skidsteer.model.params_file import read_params_effects
 from skidsteer.model.robot import steady_wheels, wheel_states
 from skidsteer.model.status import CoverageStatus, IntervalStatus
-from skidsteer.model.uncertainty import MAX_HALF_WIDTH_PCT, Uncertainty, energy_interval, read_uncertainty
+from skidsteer.model.uncertainty import MAX_HALF_WIDTH_PCT, Uncertainty, energy_interval
+from skidsteer.model.uncertainty_file import read_uncertainty
 
 from .calibrated_map import TERRAIN_KEYS, power_effects
 

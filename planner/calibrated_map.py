@@ -17,7 +17,7 @@ from skidsteer.model.effects import candidates
 from skidsteer.model.errors import InputError
 from skidsteer.model.params_file import read_params_effects
 from skidsteer.model.robot import RobotModel
-from skidsteer.model.uncertainty import read_uncertainty
+from skidsteer.model.uncertainty_file import read_uncertainty
 
 from .maps import map_with_values
 

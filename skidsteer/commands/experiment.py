@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
     from skidsteer.model.logfit import effects_from_names, fit_parameters
     from skidsteer.model.params_file import read_params_effects
     from skidsteer.model.robot import DriveModel
-    from skidsteer.model.uncertainty import read_uncertainty
+    from skidsteer.model.uncertainty_file import read_uncertainty
 
     import numpy as np
 

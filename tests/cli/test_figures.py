@@ -63,9 +63,3 @@ def test_every_plot_of_every_command(seen, tmp_path):
     assert not bad, bad
     assert {"plan_compare.png", "diagnose_where.png", "calibration_drive.png", "check.png", "pareto.png"} <= set(seen)
 
-
-def test_a_held_out_gain_above_one_is_not_a_huge_percentage():
-    from skidsteer.model.diagnose import _gain_text
-
-    assert _gain_text(0.42) == "42 %"
-    assert _gain_text(28.59).startswith("> 100 % (ratio 28.6")

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from skidsteer.log_figures import plot_comparison
-from skidsteer.model.compare import compare_log, measured_channels, predicted_for_comparison
+from skidsteer.model.compare import compare_log
+from skidsteer.model.compare_metrics import measured_channels, predicted_for_comparison
 from skidsteer.model.logs import read_log
 from skidsteer.plots import figure_problems, use_agg
 
