@@ -23,9 +23,9 @@ import _checkout  # noqa: F401  (this checkout, not an installed copy)
 from skidsteer.model import params as P
 from skidsteer.model.effects import library
 from skidsteer.model.robot import RobotModel
-from skidsteer.planner.local import LocalPlanner
-from skidsteer.planner.maps import load_map, map_with_values
-from skidsteer.planner.plan import arc_model, solve
+from skidsteer.planner.search.local import LocalPlanner
+from skidsteer.planner.world.maps import load_map, map_with_values
+from skidsteer.planner.search.plan import arc_model, solve
 
 TARGET_RATIO = 0.5
 #: the README recipe's Husky asphalt fit (robot.toml), rounded

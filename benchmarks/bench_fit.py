@@ -10,7 +10,7 @@ times ``--minutes`` minutes, and times on each (one core):
 * ``read``: reading the CSV (bad-data rules included);
 * ``fit``: ``skidsteer fit`` of mu, K, c_rr from a perturbed start (one-step current
   residuals, trust-region least squares), with the number of model evaluations;
-* ``diagnose``: ``skidsteer.model.diagnose.diagnose`` with the effects library;
+* ``diagnose``: ``skidsteer.model.measurement.diagnose.diagnose`` with the effects library;
 * ``record``: what the fit adds to the parameter file (operating region, parameter
   covariance, the correlated-noise model: ``logfit.calibration_record``), and
   ``interval``: the 95 % charge interval of the log (``compare_interval.log_charge_interval``:
@@ -50,8 +50,8 @@ import numpy as np
 
 import _checkout  # noqa: F401  (this checkout, not an installed copy)
 from skidsteer.model import params as P
-from skidsteer.model.logfit import fit_logs
-from skidsteer.model.logs import read_log, write_log
+from skidsteer.model.measurement.logfit import fit_logs
+from skidsteer.model.measurement.logs import read_log, write_log
 from skidsteer.model.programs import random_program
 from skidsteer.model.robot import DriveModel
 from skidsteer.model.simulate import simulate
@@ -106,10 +106,10 @@ def main() -> int:
             t0 = time.perf_counter()
             res = fit_logs([log], v, start, ["mu", "K", "c_rr"])
             t_fit = time.perf_counter() - t0
-            from skidsteer.model.predict import one_step, prepare
+            from skidsteer.model.measurement.predict import one_step, prepare
             from skidsteer.model.robot import DriveModel
-            from skidsteer.model.compare_interval import log_charge_interval
-            from skidsteer.model.logfit import calibration_record
+            from skidsteer.model.measurement.compare_interval import log_charge_interval
+            from skidsteer.model.measurement.logfit import calibration_record
 
             prep = prepare(log, res.vehicle)
             t0 = time.perf_counter()
@@ -125,7 +125,7 @@ def main() -> int:
                 "mu": res.fit.values["mu"], "K": res.fit.values["K"], "c_rr": res.fit.values["c_rr"],
             }
             if not args.no_diagnose:
-                from skidsteer.model.diagnose import diagnose
+                from skidsteer.model.measurement.diagnose import diagnose
                 from skidsteer.model.effects import library
 
                 t0 = time.perf_counter()
@@ -147,7 +147,7 @@ def main() -> int:
         "fit_exponent": float(np.polyfit(n, np.log([r["fit_s"] for r in rows]), 1)[0]),
         "truth": {"mu": t.mu, "K": t.K, "c_rr": t.c_rr},
     }
-    from skidsteer.model.experiment import design
+    from skidsteer.model.measurement.experiment import design
 
     t0 = time.perf_counter()
     des = design(DriveModel(v, t), ["mu", "K", "c_rr"], budget_s=120.0)
@@ -185,7 +185,7 @@ def search_cost(minutes: float, rate: float) -> list[dict]:
     """``diagnose`` on a ``minutes`` log at ``rate`` Hz with the greedy and the look-ahead
     search, in this process: seconds, ratio, effects added (a clean log, and one with a
     grade and a viscous loss hidden together)."""
-    from skidsteer.model.diagnose import diagnose
+    from skidsteer.model.measurement.diagnose import diagnose
     from skidsteer.model.effects import library, parse_effect_specs
     from skidsteer.model.simulate import Noise, write_simulated_log
 
@@ -229,9 +229,9 @@ def interval_coverage(reps: int, rho: float = 0.9, sigma: float = 0.3) -> dict:
     predict, currents = true one-step currents + AR(1) noise (``rho``, ``sigma`` [A])."""
     from scipy.signal import lfilter
 
-    from skidsteer.model.predict import one_step
+    from skidsteer.model.measurement.predict import one_step
     from skidsteer.model.robot import DriveModel
-    from skidsteer.model.compare import compare_log
+    from skidsteer.model.measurement.compare import compare_log
     from skidsteer.model.simulate import Noise, log_columns
 
     v, t = P.vehicle("pioneer3at"), P.terrain("vinyl")

@@ -63,7 +63,7 @@ Pose3 = tuple[float, float, float]
 
 def load(name: str) -> Any:
     """A benchmark map by short name (``outdoor`` is the shipped scenario)."""
-    from skidsteer.planner.maps import load_map
+    from skidsteer.planner.world.maps import load_map
 
     p = MAP_DIR / f"{name}.toml"
     return load_map(p if p.exists() else name)
@@ -342,9 +342,9 @@ def reference_optimum(tmap: Any, veh: Any, *, res_m: float = 0.5, reach: int = 8
     """
     from scipy.sparse.csgraph import dijkstra
 
-    from skidsteer.planner.local import LocalPlanner
-    from skidsteer.planner.plan import arc_model
-    from skidsteer.planner.plan_verify import route_result
+    from skidsteer.planner.search.local import LocalPlanner
+    from skidsteer.planner.search.plan import arc_model
+    from skidsteer.planner.search.plan_verify import route_result
 
     t0 = time.monotonic()
     local = LocalPlanner(arc_model(veh, tmap), "energy")
@@ -382,7 +382,7 @@ def reference_optimum(tmap: Any, veh: Any, *, res_m: float = 0.5, reach: int = 8
 
 def plan_energy(tmap: Any, veh: Any, seed: int) -> dict[str, Any]:
     """The planner's energy route (``plan``'s defaults) with its figures."""
-    from skidsteer.planner.plan import solve
+    from skidsteer.planner.search.plan import solve
 
     t = time.monotonic()
     r = solve(tmap, veh, "energy", seed=seed)

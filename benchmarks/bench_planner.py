@@ -67,8 +67,8 @@ from typing import Any
 
 import _checkout  # noqa: F401  (this checkout, not an installed copy)
 from skidsteer.model import vehicle
-from skidsteer.planner.maps import load_map
-from skidsteer.planner.plan import solve
+from skidsteer.planner.world.maps import load_map
+from skidsteer.planner.search.plan import solve
 
 TARGET_RATIO = 0.5
 
@@ -134,9 +134,9 @@ def _alone_run(m: Any, local: Any, planner: str, cpu_s: float, seed: int) -> dic
     time (solved in 0.25 s increments; the planners continue across them)."""
     import time
 
-    from skidsteer.planner import ompl_adapter as oa
-    from skidsteer.planner.ompl_messages import ompl_log
-    from skidsteer.planner.plan_ompl import ompl_setup
+    from skidsteer.planner.search import ompl_adapter as oa
+    from skidsteer.planner.search.ompl_messages import ompl_log
+    from skidsteer.planner.search.plan_ompl import ompl_setup
 
     s0, g0 = (m.start.x, m.start.y, m.start.heading), (m.goal.x, m.goal.y, m.goal.heading)
     guard = oa.CallbackGuard()
@@ -166,8 +166,8 @@ def _alone_run(m: Any, local: Any, planner: str, cpu_s: float, seed: int) -> dic
 
 
 def _alone(scenarios: list[str], planners: list[str], seeds: int, cpu_s: float) -> list[dict[str, Any]]:
-    from skidsteer.planner.local import LocalPlanner
-    from skidsteer.planner.plan import arc_model
+    from skidsteer.planner.search.local import LocalPlanner
+    from skidsteer.planner.search.plan import arc_model
 
     rows = []
     for name in scenarios:
@@ -253,11 +253,11 @@ def _arena(scenarios: list[str], planners: list[str], time_s: float, dt: float, 
     from ompl import geometric as og
     from ompl import tools as ot
 
-    from skidsteer.planner import ompl_adapter as oa
-    from skidsteer.planner.local import LocalPlanner
-    from skidsteer.planner.ompl_messages import ompl_log
-    from skidsteer.planner.plan import arc_model
-    from skidsteer.planner.plan_ompl import ompl_setup
+    from skidsteer.planner.search import ompl_adapter as oa
+    from skidsteer.planner.search.local import LocalPlanner
+    from skidsteer.planner.search.ompl_messages import ompl_log
+    from skidsteer.planner.search.plan import arc_model
+    from skidsteer.planner.search.plan_ompl import ompl_setup
 
     out.mkdir(parents=True, exist_ok=True)
     logs = []

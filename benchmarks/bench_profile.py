@@ -30,9 +30,9 @@ import numpy as np
 
 import _checkout  # noqa: F401  (this checkout, not an installed copy)
 from skidsteer.model import params as P
-from skidsteer.planner.ground_path import GroundPath
-from skidsteer.planner.ground_path import from_pieces
-from skidsteer.planner import profile as pr, profile_problem as pq
+from skidsteer.planner.routes.ground_path import GroundPath
+from skidsteer.planner.routes.ground_path import from_pieces
+from skidsteer.planner.profiles import profile as pr, profile_problem as pq
 
 
 def make_path(scale: float = 1.0) -> GroundPath:

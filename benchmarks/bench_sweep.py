@@ -23,10 +23,10 @@ from pathlib import Path
 from typing import Any
 
 import _checkout  # noqa: F401  (this checkout, not an installed copy)
-from skidsteer.sweep import run_sweep
-from skidsteer.sweep_runners import run_task
-from skidsteer.sweep_spec import SweepSpec, load_spec
-from skidsteer.sweep_tasks import expand
+from skidsteer.sweeps.sweep import run_sweep
+from skidsteer.sweeps.sweep_runners import run_task
+from skidsteer.sweeps.sweep_spec import SweepSpec, load_spec
+from skidsteer.sweeps.sweep_tasks import expand
 
 TARGET = 1.6
 

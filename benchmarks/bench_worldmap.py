@@ -32,14 +32,14 @@ import json, resource, sys, time, tracemalloc
 sys.path.insert(0, {root!r})
 tracemalloc.start()
 t0 = time.perf_counter()
-from skidsteer.planner.maps import load_map
+from skidsteer.planner.world.maps import load_map
 m = load_map({toml!r})
 load_s = time.perf_counter() - t0
 cur, peak = tracemalloc.get_traced_memory()
 out = {{"load_s": load_s, "tracemalloc_peak_mb": peak / 2**20, "grid_cells": list(m.grid.z_m.shape)}}
 if {plan!r}:
     from skidsteer.model.params import vehicle
-    from skidsteer.planner.plan import solve
+    from skidsteer.planner.search.plan import solve
     t1 = time.perf_counter()
     r = solve(m, vehicle("pioneer3at"), "energy", time_s=20, iterations=600, seed=1)
     out.update(plan_status=r.status, plan_s=time.perf_counter() - t1, energy_j=r.exact.energy_j if r.ok else None)

@@ -7,7 +7,7 @@ A closed-loop run of the Pioneer 3-AT on vinyl (random circles and straights, 50
 noise; the same log as ``benchmarks/bench_fit.py``), fitted for mu, K, c_rr from a perturbed
 start with the one-step current residuals of ``skidsteer fit``, by
 
-* ``skidsteer``: ``skidsteer.model.fitting.fit`` (``scipy.optimize.least_squares``, TRF,
+* ``skidsteer``: ``skidsteer.model.measurement.fitting.fit`` (``scipy.optimize.least_squares``, TRF,
   ``x_scale="jac"``, ``diff_step=1e-6``; covariance from an SVD pseudo-inverse of J);
 * ``lmfit-least_squares``: ``lmfit.minimize(method="least_squares")`` with the same options
   (the same scipy solver behind lmfit's ``Parameters``);
@@ -34,11 +34,11 @@ import lmfit
 import numpy as np
 
 from skidsteer.model import params as P
-from skidsteer.model.fitting import fit
-from skidsteer.model.logfit import _residuals, fit_parameters
+from skidsteer.model.measurement.fitting import fit
+from skidsteer.model.measurement.logfit import _residuals, fit_parameters
 from skidsteer.model.robot import DriveModel
-from skidsteer.model.logs import read_log, write_log
-from skidsteer.model.predict import prepare
+from skidsteer.model.measurement.logs import read_log, write_log
+from skidsteer.model.measurement.predict import prepare
 from skidsteer.model.programs import random_program
 from skidsteer.model.simulate import simulate
 

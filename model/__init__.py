@@ -4,7 +4,7 @@ The names below are the public API of ``skidsteer.model``; each is imported on f
 (``import skidsteer.model`` loads no NumPy). The modules stay importable on their own
 (``skidsteer.model.power``, ...). Two functions are not re-exported here because a module
 of the same name exists: use ``skidsteer.simulate`` / ``skidsteer.diagnose`` (or
-``skidsteer.model.simulate.simulate``, ``skidsteer.model.diagnose.diagnose``).
+``skidsteer.model.simulate.simulate``, ``skidsteer.model.measurement.diagnose.diagnose``).
 
 Vehicles and terrains
     :func:`vehicle`, :func:`terrain` (embedded by name, or a TOML file), :func:`load_vehicle`,
@@ -49,11 +49,11 @@ _EXPORTS = {
     **dict.fromkeys(["inverse_dynamics"], ".dynamics"),
     **dict.fromkeys(["EffectBase", "StepContext", "has_hook", "param"], ".effect_api"),
     **dict.fromkeys(["library", "candidates", "load_effects_file"], ".effects"),
-    **dict.fromkeys(["read_log", "read_logs", "MeasurementLog"], ".logs"),
-    **dict.fromkeys(["compare_log", "LogComparison"], ".compare"),
-    **dict.fromkeys(["fit_logs", "LogFitResult", "split_holdout"], ".logfit"),
-    **dict.fromkeys(["fit", "FitResult"], ".fitting"),
-    **dict.fromkeys(["DiagnoseResult"], ".diagnose_report"),
+    **dict.fromkeys(["read_log", "read_logs", "MeasurementLog"], ".measurement.logs"),
+    **dict.fromkeys(["compare_log", "LogComparison"], ".measurement.compare"),
+    **dict.fromkeys(["fit_logs", "LogFitResult", "split_holdout"], ".measurement.logfit"),
+    **dict.fromkeys(["fit", "FitResult"], ".measurement.fitting"),
+    **dict.fromkeys(["DiagnoseResult"], ".measurement.diagnose_report"),
     **dict.fromkeys(["SimResult"], ".simulate"),
     **dict.fromkeys(["program", "random_program", "Program"], ".programs"),
 }

@@ -19,7 +19,7 @@ from typing import Any, Sequence
 import numpy as np
 from scipy.optimize import brentq
 
-from .fitting import FitResult, fit
+from .measurement.fitting import FitResult, fit
 from .parameter import Parameter
 from .params import DEFAULT_FREE, Terrain, Vehicle, with_values
 from .steady import steady_state

@@ -3,7 +3,7 @@
 An *effect* is a named, physically meaningful addition to the chapter's model (a CG offset,
 a speed-dependent loss, a drive's current limit, ...). ``skidsteer.model.effects`` holds the
 library of effects (one module per physical kind, ``effects_*``) and their registry; an effect's
-parameters are made with :func:`param`; ``skidsteer.model.predict.one_step`` (measured logs: ``compare``,
+parameters are made with :func:`param`; ``skidsteer.model.measurement.predict.one_step`` (measured logs: ``compare``,
 ``fit``, ``diagnose``) and the closed-loop simulation consume them through the hooks below.
 
 An effect subclasses :class:`EffectBase` and sets

@@ -1,6 +1,6 @@
 """Can this vehicle do this? Feasibility of constant arcs for each motor (power, current,
 voltage, wheel speed, and the vehicle's total power), with the exact model. Model-level: no
-paths, maps or plans (those are ``skidsteer.planner.check``); timed trajectories are
+paths, maps or plans (those are ``skidsteer.planner.checks.check``); timed trajectories are
 ``feasibility_trajectory``.
 
 Constant arcs. At a fixed commanded radius the steady wheel torques do not depend on the

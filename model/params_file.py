@@ -20,8 +20,8 @@ the ``[uncertainty]`` and ``[coverage]`` tables). A hand-written file needs only
     [effects.values]
     i_0 = { value = 1.3, unit = "A", source = "fit: ...", stderr = 0.01 }
 
-    [uncertainty]   # skidsteer.model.uncertainty
-    [coverage]      # skidsteer.model.coverage
+    [uncertainty]   # skidsteer.model.measurement.uncertainty
+    [coverage]      # skidsteer.model.measurement.coverage
 
 Every string and number is written by ``tomli_w`` (escaping of quotes, backslashes, control
 characters; ``nan``/``inf``); a parameter stays one inline table on one line, so the file
@@ -45,7 +45,7 @@ from .fileio import write_text_atomic
 from .parameter import Parameter
 from .params import PARAMETER_SPEC, Terrain, Vehicle, entry_value, read_toml, with_values
 from .validate import known_keys, nearest, number
-from .uncertainty_file import read_uncertainty
+from .measurement.uncertainty_file import read_uncertainty
 
 #: the tables a parameter file may have (a misspelt one would be ignored)
 TABLES = ("fit", "parameters", "effects", "uncertainty", "coverage", "correlations")
@@ -435,7 +435,7 @@ def params_file_text(result: Any, *, train_files: Sequence[str], held_out_files:
     Parameters
     ----------
     result : LogFitResult
-        The calibration (``skidsteer.model.logfit.fit_logs``).
+        The calibration (``skidsteer.model.measurement.logfit.fit_logs``).
     train_files : sequence of str
         The training logs' paths, recorded in the comments and each parameter's ``source``.
     held_out_files : sequence of str
@@ -487,9 +487,9 @@ def params_file_text(result: Any, *, train_files: Sequence[str], held_out_files:
                 lines.append(_entry(k, {"value": _number(result.values.get(k, p.value)), "unit": p.unit, "source": "fixed"}))
     # the operating region the training covered and the fit's uncertainty (compare --params)
     if result.uncertainty is not None:
-        lines += ["", "# parameter covariance and the charge residual's noise model (skidsteer.model.uncertainty)", result.uncertainty.to_toml().rstrip("\n")]
+        lines += ["", "# parameter covariance and the charge residual's noise model (skidsteer.model.measurement.uncertainty)", result.uncertainty.to_toml().rstrip("\n")]
     if result.region is not None:
-        lines += ["", "# time [s] the training samples spent in each operating label (skidsteer.model.coverage)", result.region.to_toml().rstrip("\n")]
+        lines += ["", "# time [s] the training samples spent in each operating label (skidsteer.model.measurement.coverage)", result.region.to_toml().rstrip("\n")]
     return "\n".join(lines) + "\n"
 
 

@@ -14,7 +14,7 @@ from .friction import FrictionLaw
 from .params import Terrain, Vehicle
 from .params_file import apply_params_file, params_file_terrain, params_file_vehicle, read_params_effects
 from .robot import RobotModel
-from .uncertainty_file import read_uncertainty
+from .measurement.uncertainty_file import read_uncertainty
 
 
 def params_effects(path: str | None) -> tuple[tuple[Any, ...], dict[str, float], list[str]]:

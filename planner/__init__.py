@@ -3,7 +3,7 @@ and checks of a given route or trajectory against the vehicle's limits.
 
 The names below are the public API of ``skidsteer.planner``; each is imported on first use,
 so ``import skidsteer.planner`` loads neither OMPL nor CasADi. The modules stay importable
-on their own (``skidsteer.planner.ompl_adapter``, ...).
+on their own (``skidsteer.planner.search.ompl_adapter``, ...).
 
 Maps and routes
     :func:`load_map`, :class:`TerrainMap`, :class:`Pose`, :func:`solve` (plan a route on a
@@ -27,25 +27,25 @@ The plugin in your own OMPL setup
 from skidsteer.model._lazy import lazy_exports
 
 _EXPORTS = {
-    **dict.fromkeys(["load_map", "TerrainMap", "Pose"], ".maps"),
-    **dict.fromkeys(["solve", "arc_model"], ".plan"),
-    **dict.fromkeys(["PlanResult"], ".plan_result"),
-    **dict.fromkeys(["refine_route"], ".plan_refine"),
-    **dict.fromkeys(["LocalPlanner"], ".local"),
-    **dict.fromkeys(["lattice_route"], ".lattice"),
-    **dict.fromkeys(["GroundPath"], ".ground_path"),
-    **dict.fromkeys(["load_path"], ".ground_path_files"),
-    **dict.fromkeys(["Route"], ".route"),
-    **dict.fromkeys(["profile_route"], ".profile_drive"),
-    **dict.fromkeys(["solve_profile"], ".profile"),
-    **dict.fromkeys(["ProfileProblem", "path_of_plan"], ".profile_problem"),
-    **dict.fromkeys(["ProfileResult"], ".profile_result"),
+    **dict.fromkeys(["load_map", "TerrainMap", "Pose"], ".world.maps"),
+    **dict.fromkeys(["solve", "arc_model"], ".search.plan"),
+    **dict.fromkeys(["PlanResult"], ".search.plan_result"),
+    **dict.fromkeys(["refine_route"], ".search.plan_refine"),
+    **dict.fromkeys(["LocalPlanner"], ".search.local"),
+    **dict.fromkeys(["lattice_route"], ".search.lattice"),
+    **dict.fromkeys(["GroundPath"], ".routes.ground_path"),
+    **dict.fromkeys(["load_path"], ".routes.ground_path_files"),
+    **dict.fromkeys(["Route"], ".routes.route"),
+    **dict.fromkeys(["profile_route"], ".profiles.profile_drive"),
+    **dict.fromkeys(["solve_profile"], ".profiles.profile"),
+    **dict.fromkeys(["ProfileProblem", "path_of_plan"], ".profiles.profile_problem"),
+    **dict.fromkeys(["ProfileResult"], ".profiles.profile_result"),
     **dict.fromkeys(["check_arc", "min_feasible_radius", "ArcCheck"], "skidsteer.model.feasibility"),
     **dict.fromkeys(["check_poses", "check_wheel_trajectory", "check_speed_radius", "check_speed_curvature", "TrajectoryCheck"],
                     "skidsteer.model.feasibility_trajectory"),
     **dict.fromkeys(["make_space", "MapValidityChecker", "ArcMotionValidator", "ArcObjective", "CallbackGuard", "CallbackError",
-                     "make_planner"], ".ompl_adapter"),
-    **dict.fromkeys(["quiet_ompl", "ompl_log"], ".ompl_messages"),
+                     "make_planner"], ".search.ompl_adapter"),
+    **dict.fromkeys(["quiet_ompl", "ompl_log"], ".search.ompl_messages"),
 }
 
 __all__ = list(_EXPORTS)

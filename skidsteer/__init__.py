@@ -39,7 +39,7 @@ _EXPORTS = {
     **{k: _home("skidsteer.model", v) for k, v in _MODEL.items()},
     **{k: _home("skidsteer.planner", v) for k, v in _PLANNER.items()},
     "simulate": "skidsteer.model.simulate",
-    "diagnose": "skidsteer.model.diagnose",
+    "diagnose": "skidsteer.model.measurement.diagnose",
 }
 
 __all__ = list(_EXPORTS)

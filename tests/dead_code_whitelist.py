@@ -5,10 +5,10 @@ attribute access vulture counts as a use; this file is parsed, never run.
 # ruff: noqa
 # fmt: off
 
-# OMPL calls these overrides of its C++ virtuals (planner/ompl_adapter.py)
+# OMPL calls these overrides of its C++ virtuals (planner/search/ompl_adapter.py)
 _.isValid; _.checkMotion; _.stateCost; _.motionCost; _.motionCostHeuristic; _.isSymmetric
 
-# Dask calls the worker preload's hook with the worker (skidsteer/_dask_worker.py)
+# Dask calls the worker preload's hook with the worker (skidsteer/sweeps/_dask_worker.py)
 _.dask_setup; _.worker
 
 # signatures a protocol fixes: a signal handler's (signum, frame), a descriptor's
@@ -37,6 +37,6 @@ _.polish_accepted; _.polish_removed
 # planner.profile_nlp.n_z: the interval model's size, a record field read when debugging
 _.n_z
 
-# CasADi calls these overrides of casadi.Callback (planner/profile_nlp.py's assembled NLP)
+# CasADi calls these overrides of casadi.Callback (planner/profiles/profile_nlp.py's assembled NLP)
 _.get_n_in; _.get_n_out; _.get_name_in; _.get_name_out; _.get_sparsity_in; _.eval
 _.on                  # robot.RobotModel.on: the DriveModel of one terrain (issue 26: measurement code moves onto it)

@@ -1,5 +1,5 @@
 """A headless Chromium driven over the Chrome DevTools Protocol on a pipe, for the tests of the
-HTML views (``skidsteer.html_view``).
+HTML views (``skidsteer.figures.html_view``).
 
 ``--remote-debugging-pipe`` makes Chromium read protocol commands from file descriptor 3 and
 write answers and events to 4, each a JSON object ended by a NUL byte: the standard library

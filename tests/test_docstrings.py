@@ -36,7 +36,7 @@ def _public_objects():
         mod = importlib.import_module(pkg)
         names += [(pkg, n) for n in mod.__all__]
         if pkg != "skidsteer":
-            names += [(f"{pkg}.{m.name}", None) for m in pkgutil.iter_modules(mod.__path__) if not m.name.startswith("_")]
+            names += [(m.name, None) for m in pkgutil.walk_packages(mod.__path__, prefix=f"{pkg}.") if not m.name.rsplit(".", 1)[-1].startswith("_")]
     seen, out = set(), []
     for modname, name in names:
         mod = importlib.import_module(modname)

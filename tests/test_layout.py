@@ -1,5 +1,6 @@
-"""The layout the project promises a maintainer: layers that import only downwards, functions
-short enough to read, command modules that only print, every equation written once.
+"""The layout the project promises a maintainer: layers that import only downwards, modules
+and functions short enough to hold in mind, no import cycle, every module with its own test
+file, command modules that only print.
 
 These read the source as text (``ast``): they fail the moment a change breaks the rule.
 """
@@ -13,7 +14,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 LIBRARY = ("model", "planner", "skidsteer")
-MAX_FUNCTION_LINES = 120
+MAX_FUNCTION_LINES = 80
+MAX_MODULE_LINES = 600
 MAX_COMMAND_MODULE_LINES = 200
 
 
@@ -44,7 +46,7 @@ def _imports(tree: ast.Module, path: Path) -> list[tuple[str, list[str]]]:
     return out
 
 
-def test_no_function_is_longer_than_120_lines():
+def test_no_function_is_longer_than_80_lines():
     long = []
     for p in _modules(*LIBRARY):
         for node in ast.walk(_tree(p)):
@@ -52,7 +54,34 @@ def test_no_function_is_longer_than_120_lines():
                 n = node.end_lineno - node.lineno + 1
                 if n > MAX_FUNCTION_LINES:
                     long.append(f"{p.relative_to(ROOT)}:{node.lineno} {node.name} ({n} lines)")
-    assert not long, "functions over 120 lines:\n" + "\n".join(long)
+    assert not long, f"functions over {MAX_FUNCTION_LINES} lines:\n" + "\n".join(long)
+
+
+def test_no_module_is_longer_than_600_lines():
+    big = [f"{p.relative_to(ROOT)} ({n} lines)" for p in _modules(*LIBRARY)
+           if (n := len(p.read_text(encoding="utf-8").splitlines())) > MAX_MODULE_LINES]
+    assert not big, f"modules over {MAX_MODULE_LINES} lines:\n" + "\n".join(big)
+
+
+# where a module's tests live: tests/model mirrors model/, tests/planner mirrors planner/, and
+# tests/cli holds the command line's package skidsteer/ (its commands and library modules)
+TEST_MIRROR = {"model": "tests/model", "planner": "tests/planner", "skidsteer": "tests/cli"}
+
+
+def _test_files_of(path: Path) -> list[Path]:
+    rel = path.relative_to(ROOT)
+    top = ROOT / TEST_MIRROR[rel.parts[0]]
+    where = top.joinpath(*rel.parts[1:-1]) if rel.parts[0] != "skidsteer" else top
+    return sorted(where.rglob(f"test_{path.stem}.py")) + sorted(where.rglob(f"test_{path.stem}_*.py"))
+
+
+def test_every_module_has_its_own_test_file():
+    """``model/x/y.py`` is tested in ``tests/model/x/test_y.py`` (or ``test_y_<aspect>.py``);
+    the command line's modules anywhere under ``tests/cli``. Private modules (``_name.py``)
+    are tested through the modules that use them."""
+    missing = [f"{p.relative_to(ROOT)} (expected {TEST_MIRROR[p.relative_to(ROOT).parts[0]]}/.../test_{p.stem}.py)"
+               for p in _modules(*LIBRARY) if not p.stem.startswith("_") and not _test_files_of(p)]
+    assert not missing, "modules without a test file of their own name:\n" + "\n".join(missing)
 
 
 def test_command_modules_are_short_printers():

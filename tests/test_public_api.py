@@ -19,7 +19,7 @@ PACKAGES = ("skidsteer", "skidsteer.model", "skidsteer.planner")
 
 def _modules(pkg):
     mod = importlib.import_module(pkg)
-    return [f"{pkg}.{m.name}" for m in pkgutil.iter_modules(mod.__path__) if not m.name.startswith("_")]
+    return [m.name for m in pkgutil.walk_packages(mod.__path__, prefix=f"{pkg}.") if not m.name.rsplit(".", 1)[-1].startswith("_")]
 
 
 MODULES = _modules("skidsteer.model") + _modules("skidsteer.planner")
@@ -51,10 +51,10 @@ def test_no_exported_name_is_also_a_submodule(pkg):
 
 
 def test_top_level_names_are_the_modules_objects():
-    from skidsteer.model import diagnose as diagnose_mod
+    from skidsteer.model.measurement import diagnose as diagnose_mod
     from skidsteer.model import simulate as simulate_mod
     from skidsteer.model import steady
-    from skidsteer.planner import plan
+    from skidsteer.planner.search import plan
 
     assert skidsteer.steady_state is skidsteer.model.steady_state is steady.steady_state
     assert skidsteer.solve is skidsteer.planner.solve is plan.solve

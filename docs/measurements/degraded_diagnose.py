@@ -62,7 +62,7 @@ def make(name: str, spec: str, d: Path, seed: int = 0, quality: str = "husky"):
     """Simulate case ``name`` and log it at ``quality``; returns (log, vehicle, terrain)."""
     from skidsteer.model import params as P
     from skidsteer.model.effects import library, parse_effect_specs
-    from skidsteer.model.logs import read_log, write_log
+    from skidsteer.model.measurement.logs import read_log, write_log
     from skidsteer.model.programs import random_program
     from skidsteer.model.simulate import Ground, Noise, simulate, write_simulated_log
 
@@ -93,7 +93,7 @@ def main(argv=None):
     ap.add_argument("--seeds", default="0,1,2")
     ap.add_argument("--qualities", default="50hz,husky")
     a = ap.parse_args(argv)
-    from skidsteer.model.diagnose import diagnose
+    from skidsteer.model.measurement.diagnose import diagnose
     from skidsteer.model.effects import library
 
     out = []

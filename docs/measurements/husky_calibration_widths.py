@@ -28,9 +28,9 @@ def main(argv=None) -> dict:
     ap.add_argument("--json", default=str(HERE / "husky_calibration_widths.json"))
     a = ap.parse_args(argv)
     from skidsteer.model import params as P
-    from skidsteer.model.compare import compare_log
-    from skidsteer.model.logfit import effects_from_names, fit_logs
-    from skidsteer.model.logs import read_log
+    from skidsteer.model.measurement.compare import compare_log
+    from skidsteer.model.measurement.logfit import effects_from_names, fit_logs
+    from skidsteer.model.measurement.logs import read_log
 
     v = P.vehicle("husky-a200")
     effects = effects_from_names(EFFECTS.split(","))

@@ -1,7 +1,7 @@
 """Leave-one-run-out cross-validation of the model on the BorealTC Husky logs.
 
 For every terrain and every model variant, each run in turn is held out: the free
-parameters are fitted (``skidsteer.model.logfit.fit_logs``, one-step currents, |predicted|
+parameters are fitted (``skidsteer.model.measurement.logfit.fit_logs``, one-step currents, |predicted|
 against the unsigned logged currents) on the other runs of that terrain, and the held-out
 run is scored: one-step current fit % per side and pooled, and the charge error.
 
@@ -52,8 +52,8 @@ def _pooled(c) -> float:
 def one_fold(job):
     terrain, variant, files, k = job
     from skidsteer.model import params as P
-    from skidsteer.model.logfit import fit_logs
-    from skidsteer.model.logs import read_log
+    from skidsteer.model.measurement.logfit import fit_logs
+    from skidsteer.model.measurement.logs import read_log
 
     v, t = P.vehicle("husky-a200"), P.terrain(terrain, vehicle="husky-a200")
     logs = [read_log(f, vehicle=v) for f in files]

@@ -103,11 +103,11 @@ def run_budget(path: Path, vehicle, terrain, effects, values: dict, filt=None) -
     """The held-out charge error of one run [% of the predicted charge, measured minus
     predicted] split by maneuver, by motor role and by side; the residual's block densities."""
     from skidsteer.model import params as P
-    from skidsteer.model.compare_interval import log_features
-    from skidsteer.model.logs import read_log
-    from skidsteer.model.predict import one_step, prepare
+    from skidsteer.model.measurement.compare_interval import log_features
+    from skidsteer.model.measurement.logs import read_log
+    from skidsteer.model.measurement.predict import one_step, prepare
     from skidsteer.model.robot import DriveModel
-    from skidsteer.model.signals import DerivativeFilter
+    from skidsteer.model.measurement.signals import DerivativeFilter
 
     veh, ter = P.with_values(vehicle, terrain, {k: x for k, x in values.items() if k in P.PARAMETER_SPEC})
     ev = {k: x for k, x in values.items() if k not in P.PARAMETER_SPEC}
@@ -145,8 +145,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--json", default=str(HERE / "husky_interval_budget.json"))
     a = ap.parse_args(argv)
     from skidsteer.model import params as P
-    from skidsteer.model.logfit import effects_from_names
-    from skidsteer.model.signals import DerivativeFilter
+    from skidsteer.model.measurement.logfit import effects_from_names
+    from skidsteer.model.measurement.signals import DerivativeFilter
 
     res = json.loads(Path(a.intervals).read_text())
     v = P.vehicle("husky-a200")

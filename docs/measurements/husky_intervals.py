@@ -34,7 +34,7 @@ def turn_heavy_run(src: Path, out: Path, vehicle) -> Path:
     """The stretches of ``src`` where |r_c| < 1 m (turns in place and pivots), with 2 s
     around each, as a log whose time gaps split it into segments."""
     from skidsteer.model.kinematics import commanded_radius
-    from skidsteer.model.logs import read_log, write_log
+    from skidsteer.model.measurement.logs import read_log, write_log
 
     L = read_log(src, vehicle=vehicle)
     rc = np.abs(commanded_radius(L["omega_l"], L["omega_r"], vehicle.B))
@@ -55,7 +55,7 @@ def choose_effects(vehicle, terrain, train):
     """The effects diagnose adds on the training runs (library candidates, the chapter
     symbols ``DIAGNOSE_FREE`` refitted), and the free parameters: mu, K, c_rr and the
     effects' own."""
-    from skidsteer.model.diagnose import diagnose
+    from skidsteer.model.measurement.diagnose import diagnose
     from skidsteer.model.effects import library
 
     lib = library()
@@ -71,10 +71,10 @@ def own_noise_uncertainty(res, train, effects, eff_vals, cv_errors):
     every run: the alternative measured in docs/measurements.md."""
     from dataclasses import replace
 
-    from skidsteer.model.compare_interval import charge_sensitivity, predicted_charge
-    from skidsteer.model.predict import one_step, prepare
+    from skidsteer.model.measurement.compare_interval import charge_sensitivity, predicted_charge
+    from skidsteer.model.measurement.predict import one_step, prepare
     from skidsteer.model.robot import DriveModel
-    from skidsteer.model.uncertainty import charge_residual, long_run_variance, run_variance
+    from skidsteer.model.measurement.uncertainty import charge_residual, long_run_variance, run_variance
 
     unc = res.uncertainty
     if not cv_errors:
@@ -98,8 +98,8 @@ def own_noise_uncertainty(res, train, effects, eff_vals, cv_errors):
 
 
 def fold(vehicle, terrain, train, test, effects, free):
-    import skidsteer.model.logfit as LF
-    from skidsteer.model.compare import compare_log
+    import skidsteer.model.measurement.logfit as LF
+    from skidsteer.model.measurement.compare import compare_log
 
     status = None
     if effects is None:
@@ -156,8 +156,8 @@ def main(argv=None):
     global DIAGNOSE_FREE
     DIAGNOSE_FREE = tuple(x for x in a.diagnose_free.split(",") if x)
     from skidsteer.model import params as P
-    from skidsteer.model.logfit import effects_from_names
-    from skidsteer.model.logs import read_log
+    from skidsteer.model.measurement.logfit import effects_from_names
+    from skidsteer.model.measurement.logs import read_log
 
     v = P.vehicle("husky-a200")
     effects = None if a.effects == "diagnose" else effects_from_names([e for e in a.effects.split(",") if e])

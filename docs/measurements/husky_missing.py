@@ -41,11 +41,11 @@ def main(argv=None) -> int:
     import matplotlib.pyplot as plt
 
     from skidsteer.model import params as P
-    from skidsteer.model.predict import one_step
+    from skidsteer.model.measurement.predict import one_step
     from skidsteer.model.robot import DriveModel
     from skidsteer.model.effects import candidates
-    from skidsteer.model.logfit import fit_logs
-    from skidsteer.model.logs import read_log
+    from skidsteer.model.measurement.logfit import fit_logs
+    from skidsteer.model.measurement.logs import read_log
 
     known = candidates()
     nl, mo = known["side-no-load-current"], known["motoring-only-current"]

@@ -136,7 +136,7 @@ def loo(v, terrains, effects, free, label) -> dict:
     """Leave-one-run-out folds (``husky_intervals.fold``) of one model on every terrain, with
     asphalt's constructed turn-heavy run."""
     from skidsteer.model import params as P
-    from skidsteer.model.logs import read_log
+    from skidsteer.model.measurement.logs import read_log
 
     out = {}
     for ter in terrains:
@@ -179,9 +179,9 @@ def summarise(folds: dict) -> dict:
 def prediction(v, ter, run, values, effects):
     """One-step prediction of a run with a fold's values: (log, prepared, prediction, features)."""
     from skidsteer.model import params as P
-    from skidsteer.model.compare_interval import log_features
-    from skidsteer.model.logs import read_log
-    from skidsteer.model.predict import one_step, prepare
+    from skidsteer.model.measurement.compare_interval import log_features
+    from skidsteer.model.measurement.logs import read_log
+    from skidsteer.model.measurement.predict import one_step, prepare
     from skidsteer.model.robot import DriveModel
 
     veh, tt = P.with_values(v, P.terrain(ter, vehicle="husky-a200"), {k: x for k, x in values.items() if k in P.PARAMETER_SPEC})
@@ -196,7 +196,7 @@ def diagnostics(v, folds: dict, effects) -> dict:
     """Warm-up regressions, braking-side report tables and per-run features (sections 2-4 of
     the module docstring), each run predicted with its own fold's values."""
     from scipy.stats import pearsonr, spearmanr
-    from skidsteer.model.predict import one_step
+    from skidsteer.model.measurement.predict import one_step
     from skidsteer.model.robot import DriveModel
 
     taus = (30.0, 60.0, 120.0, 300.0)
@@ -349,7 +349,7 @@ def braking_two_stage(v, folds: dict, effects) -> dict:
     (speed only) or ``i_gc + k |i_arm| exp(-|omega|/omega_c)`` (the candidate's form), and
     the held-out run's charge is predicted with it."""
     from scipy.optimize import least_squares
-    from skidsteer.model.predict import one_step
+    from skidsteer.model.measurement.predict import one_step
     from skidsteer.model.robot import DriveModel
 
     forms = {"constant": ([1.0], [0.0], [3.0]), "speed": ([1.0, 2.0, 0.5], [0.0, 0.0, 0.05], [3.0, 20.0, 5.0]),

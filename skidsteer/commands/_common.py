@@ -13,7 +13,7 @@ from typing import Any, Callable
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
 from skidsteer.model.reporting import fmt, jsonable
-from skidsteer.plots import OUTSIDE, savefig, use_agg
+from skidsteer.figures.plots import OUTSIDE, savefig, use_agg
 from skidsteer.progress import Progress
 
 __all__ = ["OUTSIDE", "Progress", "add_mapping_argument", "add_model_arguments", "add_output_arguments", "emit", "finite_arg", "fmt",

@@ -91,12 +91,12 @@ def check_io(args: argparse.Namespace) -> None:
         kind = reads.get(dest)
         found: list[str] = [v for v in vals if os.path.lexists(v)]
         if kind == "map":
-            from skidsteer.planner.worldmap import map_input_files
+            from skidsteer.planner.world.worldmap import map_input_files
 
             for v in vals:
                 found += [str(f) for f in map_input_files(v)] if not os.path.isfile(v) or v.endswith(".toml") else []
         elif kind == "spec":
-            from skidsteer.sweep_spec import load_spec, spec_input_files
+            from skidsteer.sweeps.sweep_spec import load_spec, spec_input_files
 
             for v in vals:
                 try:
@@ -111,7 +111,7 @@ def check_io(args: argparse.Namespace) -> None:
 
 
 def add_html_argument(p: argparse.ArgumentParser, shows: str) -> None:
-    """Add ``--html PATH``: one self-contained interactive HTML file (``skidsteer.html_view``)."""
+    """Add ``--html PATH``: one self-contained interactive HTML file (``skidsteer.figures.html_view``)."""
     p.add_argument("--html", default=None, metavar="PATH",
                    help=f"write one self-contained interactive HTML file (no network needed to open it): {shows} (none by default)")
 

@@ -8,12 +8,12 @@ from typing import Any
 
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
-from skidsteer.model.logfit import effects_from_names
+from skidsteer.model.measurement.logfit import effects_from_names
 from skidsteer.model.params_file import read_params_effects
-from skidsteer.model.log_models import log_models, read_log_models
-from skidsteer.model.logs import MeasurementLog
-from skidsteer.model.predict import V_STILL
-from skidsteer.model.signals import DerivativeFilter
+from skidsteer.model.measurement.log_models import log_models, read_log_models
+from skidsteer.model.measurement.logs import MeasurementLog
+from skidsteer.model.measurement.predict import V_STILL
+from skidsteer.model.measurement.signals import DerivativeFilter
 
 from ._common import add_mapping_argument, finite_arg
 

@@ -30,7 +30,7 @@ def add_path_arguments(p: argparse.ArgumentParser) -> None:
 def route_from_args(args: argparse.Namespace) -> Any:
     """The route (``route.RouteInput``) when ``PATHFILE|SCENARIO`` is a plan or a map scenario, else None."""
     from skidsteer.model.robot_files import params_vehicle
-    from skidsteer.planner.route_input import load_route_input
+    from skidsteer.planner.routes.route_input import load_route_input
 
     # the vehicle: --vehicle, else the one --params was fitted on, else the map's (or the plan's)
     vehicle, notes = params_vehicle(args.vehicle, args.params, None)
@@ -68,10 +68,10 @@ def problem_from_args(args: argparse.Namespace, objective: str | None = None, de
     -------
     ProfileProblem
     """
-    from skidsteer.planner import profile_problem as pq
-    from skidsteer.planner.route_map import scenario_map
-    from skidsteer.planner.route_input import load_profile_path
-    from skidsteer.planner.route_map import map_terrains, path_scenario
+    from skidsteer.planner.profiles import profile_problem as pq
+    from skidsteer.planner.routes.route_map import scenario_map
+    from skidsteer.planner.routes.route_input import load_profile_path
+    from skidsteer.planner.routes.route_map import map_terrains, path_scenario
 
     check_nodes(args.nodes)
     vehicle, terrain = C.load_model(args)

@@ -88,7 +88,7 @@ def _arc(args: argparse.Namespace, vehicle: P.Vehicle, terrain: P.Terrain) -> tu
     rmin = res.min_feasible_radius_m
     lines.append(f"smallest feasible radius at {speed:g} m/s: " + ("none" if rmin is None else f"{rmin:.4f} m") + (f" ({res.radius_note})" if res.radius_note else ""))
     if args.params:  # which share of the arc the calibration covers (an arc has no energy of its own)
-        from skidsteer.planner.assessment_routes import assess_arc
+        from skidsteer.planner.checks.assessment_routes import assess_arc
 
         a = assess_arc(args.params, vehicle, terrain, speed, rad[0], pitch=args.pitch, law=args.friction)
         d.update(a.to_dict())
@@ -151,7 +151,7 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
     """
-    from skidsteer.planner.check_files import check_file
+    from skidsteer.planner.checks.check_files import check_file
 
     vehicle, terrain = C.load_model(args)
     if args.file is None:

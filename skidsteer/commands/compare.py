@@ -10,8 +10,8 @@ from __future__ import annotations
 import argparse
 from typing import Sequence
 
-from skidsteer.log_figures import plot_comparison
-from skidsteer.model.compare import LogComparison
+from skidsteer.figures.log_figures import plot_comparison
+from skidsteer.model.measurement.compare import LogComparison
 from skidsteer.model.errors import InputError
 
 from ._io import add_html_argument, html_path
@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
     """
-    from skidsteer.model.log_models import compare_logs
+    from skidsteer.model.measurement.log_models import compare_logs
 
     filt, v_still = filter_from(args)
     window = finite_arg(args.window, "--window")
@@ -76,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
             plots[c.log.path] = plot_comparison(c, d)
     report = cmp.to_dict(plots)
     if html is not None:
-        from skidsteer.html_view import comparison_view, write_view
+        from skidsteer.figures.html_view import comparison_view, write_view
 
         report["html"] = write_view(html, comparison_view(results))
     emit(args, report, lambda: text_report(results, plots) + "".join(f"\nnote: {n}" for n in cmp.notes) + (f"\nhtml: {report['html']}" if html else ""))

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import argparse
 
-from skidsteer.model.bags import convert_bag
+from skidsteer.model.measurement.bags import convert_bag
 
-from skidsteer.model.bags import require_mapping
+from skidsteer.model.measurement.bags import require_mapping
 
 from ._common import Progress, add_mapping_argument, emit
 

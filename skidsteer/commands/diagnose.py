@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from skidsteer.model.diagnose import diagnose
-from skidsteer.model.diagnose_report import DiagnoseResult, report_text
+from skidsteer.model.measurement.diagnose import diagnose
+from skidsteer.model.measurement.diagnose_report import DiagnoseResult, report_text
 from skidsteer.model.effects import candidates as effect_candidates
 from skidsteer.model.errors import InputError
 from skidsteer.model.params import PARAMETER_SPEC
@@ -111,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
         "plots": plots,
     }
     if html is not None:
-        from skidsteer.html_view import diagnosis_view, write_view
+        from skidsteer.figures.html_view import diagnosis_view, write_view
 
         report["html"] = write_view(html, diagnosis_view(res))
     text = report_text(res, list(args.logs)) + "".join(f"\nplot: {p}" for p in plots) + (f"\nhtml: {report['html']}" if html else "")

@@ -12,8 +12,8 @@ import argparse
 import math
 
 from skidsteer.model.errors import InputError
-from skidsteer.model.experiment import commands_csv, design, program_toml
-from skidsteer.experiment_figures import plot_drive
+from skidsteer.model.measurement.experiment import commands_csv, design, program_toml
+from skidsteer.figures.experiment_figures import plot_drive
 from skidsteer.model.fileio import write_text_atomic
 
 from ._common import Progress, add_model_arguments, emit, finite_arg, load_model, out_dir
@@ -55,10 +55,10 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
     """
-    from skidsteer.model.logfit import effects_from_names, fit_parameters
+    from skidsteer.model.measurement.logfit import effects_from_names, fit_parameters
     from skidsteer.model.params_file import read_params_effects
     from skidsteer.model.robot import DriveModel
-    from skidsteer.model.uncertainty_file import read_uncertainty
+    from skidsteer.model.measurement.uncertainty_file import read_uncertainty
 
     import numpy as np
 
@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     d = design(model, free, budget_s=budget, noise=noise,
                ess_fraction=unc.noise.ess_fraction if unc else 1.0, rate_hz=rate, progress=say, prior_cov=prior)
     prog.done()
-    from skidsteer.model.command_bag import drive_space, write_twist_bag
+    from skidsteer.model.measurement.command_bag import drive_space, write_twist_bag
 
     files: list[str] = []
     od = out_dir(args)

@@ -12,15 +12,15 @@ import os
 import sys
 from typing import Any
 
-from skidsteer.log_figures import plot_comparison
+from skidsteer.figures.log_figures import plot_comparison
 from skidsteer.model import params as P
-from skidsteer.model.bags import any_log_meta, read_any_log
+from skidsteer.model.measurement.bags import any_log_meta, read_any_log
 from skidsteer.model.errors import InputError
-from skidsteer.model.logfit import LogFitResult, fit_logs, split_holdout
-from skidsteer.model.logs import require_terrain_column
+from skidsteer.model.measurement.logfit import LogFitResult, fit_logs, split_holdout
+from skidsteer.model.measurement.logs import require_terrain_column
 from skidsteer.model.params import DEFAULT_FREE
 from skidsteer.model.params_file import write_params_file
-from skidsteer.model.signals import require_window_fits
+from skidsteer.model.measurement.signals import require_window_fits
 from skidsteer.progress import FirstUse, Phases
 
 from ._common import Progress, emit, fmt, out_dir, say, use_agg

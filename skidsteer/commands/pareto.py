@@ -7,7 +7,7 @@ import argparse
 
 
 from . import _common as C
-from skidsteer.profile_figures import plot_profiles
+from skidsteer.figures.profile_figures import plot_profiles
 
 from ._path_args import add_path_arguments, problem_from_args, route_from_args, route_settings
 
@@ -86,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
     """
-    from skidsteer.planner.profile_pareto import pareto_front, route_pareto_front
+    from skidsteer.planner.profiles.profile_pareto import pareto_front, route_pareto_front
 
     found = route_from_args(args)
     if found is not None:  # a plan or a scenario: the route as planned, its runs from rest to rest

@@ -12,7 +12,7 @@ from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
 from skidsteer.model.status import PlanStatus
 
-from skidsteer.plan_figures import plot_routes
+from skidsteer.figures.plan_figures import plot_routes
 
 from ._io import add_html_argument, html_path
 from ._common import emit, out_dir, say, seed_type
@@ -34,8 +34,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p : argparse.ArgumentParser
         The sub-command's parser.
     """
-    from skidsteer.planner.maps import DEFAULT_MAP, available
-    from skidsteer.planner.ompl_adapter import DEFAULT_PLANNER, PLANNERS
+    from skidsteer.planner.world.maps import DEFAULT_MAP, available
+    from skidsteer.planner.search.ompl_adapter import DEFAULT_PLANNER, PLANNERS
 
     p.add_argument("scenario", nargs="?", default=DEFAULT_MAP, help=f"embedded map name or TOML file (default {DEFAULT_MAP}); known: {', '.join(available())}")
     p.add_argument("--objective", default="energy", help="energy | time | weighted | length (OMPL's path length: the shortest route) (default energy)")
@@ -75,9 +75,9 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
     """
-    from skidsteer.planner.calibrated_map import map_with_params_file
-    from skidsteer.planner.maps import load_map, parse_pose
-    from skidsteer.planner.route_plans import plan_routes
+    from skidsteer.planner.routes.calibrated_map import map_with_params_file
+    from skidsteer.planner.world.maps import load_map, parse_pose
+    from skidsteer.planner.routes.route_plans import plan_routes
 
     tmap = load_map(args.scenario, vehicle=args.vehicle)
     start = parse_pose(args.start, "--start") if args.start is not None else None
@@ -104,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
               lattice_check=not args.no_lattice, shortcut=not args.no_refine)
     d = out_dir(args)  # before planning: a bad --out fails at once, not after the search
     html = html_path(args, WRITES["out"])
-    from skidsteer.planner.route_write import parse_start_time
+    from skidsteer.planner.routes.route_write import parse_start_time
 
     t0_ns = parse_start_time(args.start_time)
     plans = plan_routes(tmap, veh, args.objective, compare=args.compare, params=args.params, calibrated_terrain=calibrated, progress=say("plan"), **kw)
@@ -117,12 +117,12 @@ def run(args: argparse.Namespace) -> int:
     if plot:
         report["plot"] = plot
     if d is not None and any(r.ok for r in results):
-        from skidsteer.planner.route_write import write_route_files
-        from skidsteer.planner.timed_route import route_from_plan
+        from skidsteer.planner.routes.route_write import write_route_files
+        from skidsteer.planner.routes.timed_route import route_from_plan
 
         report["route_files"] = write_route_files(d, [route_from_plan(r, tmap) for r in results if r.ok], crs=tmap.crs, start_time_ns=t0_ns)
     if html is not None:  # no route: no view (as no plot), said in the report
-        from skidsteer.html_view import plan_view, write_view
+        from skidsteer.figures.html_view import plan_view, write_view
 
         report["html"] = write_view(html, plan_view(tmap, results, plans.route_reports())) if any(r.ok for r in results) else None
     emit(args, report, lambda: _text(tmap, results, plans.route_reports(), plot, plans.assessments) + "".join(f"\nroute: {p}" for p in report.get("route_files", []))
@@ -164,7 +164,7 @@ def _text(tmap: Any, results: list[Any], reports: list[dict[str, Any]], plot: st
         if r.objective in assessed:
             lines += [f"  {line}" for line in assessed[r.objective].text().splitlines()]
         if "profiled" in rep:  # plan --compare profiles each route
-            from skidsteer.planner.profile_drive import profiled_text
+            from skidsteer.planner.profiles.profile_drive import profiled_text
 
             lines.append(profiled_text(rep["profiled"]))
     if len(reports) == 2 and all(r.ok for r in results):

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from skidsteer.profile_figures import plot_profiles
+from skidsteer.figures.profile_figures import plot_profiles
 
 from . import _common as C
 from ._limits import announce_build, check_nodes
@@ -114,15 +114,15 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from skidsteer.planner import assessment_routes as A
-    from skidsteer.planner.route_write import parse_start_time
+    from skidsteer.planner.checks import assessment_routes as A
+    from skidsteer.planner.routes.route_write import parse_start_time
 
     t0_ns = parse_start_time(args.start_time)  # a bad --start-time fails before the solve
-    from skidsteer.planner import profile as pr
-    from skidsteer.planner import profile_drive as prt
-    from skidsteer.planner import route_write as RW
-    from skidsteer.planner import timed_route as TR
-    from skidsteer.planner.route_map import path_scenario
+    from skidsteer.planner.profiles import profile as pr
+    from skidsteer.planner.profiles import profile_drive as prt
+    from skidsteer.planner.routes import route_write as RW
+    from skidsteer.planner.routes import timed_route as TR
+    from skidsteer.planner.routes.route_map import path_scenario
 
     check_nodes(args.nodes)
     found = route_from_args(args)
@@ -150,7 +150,7 @@ def _run(args: argparse.Namespace) -> int:
     d = C.out_dir(args)
     if d is not None and res.success:
         report["plots"] = [plot_profiles(runs, labels, d / f"profile_{res.objective}.png")]
-        from skidsteer.planner.route_map import scenario_map
+        from skidsteer.planner.routes.route_map import scenario_map
 
         tm = found.tmap if found is not None and found.tmap is not None else (scenario_map(scen) if scen else None)
         report["route_files"] = RW.write_route_files(d, [timed()], crs=getattr(tm, "crs", None), start_time_ns=t0_ns)

@@ -38,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
     """
-    from skidsteer.chapter_figures import make_figures
+    from skidsteer.figures.chapter_figures import make_figures
     from skidsteer.model.chapter import reproduce
 
     vehicle, terrain = load_model(args)

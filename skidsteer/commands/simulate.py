@@ -16,7 +16,7 @@ from skidsteer.model.simulate import HILLY, Ground, Noise, SimResult
 from skidsteer.model.simulate_control import Controller
 from skidsteer.model.status import SimStatus
 
-from skidsteer.simulate_figures import plot_run
+from skidsteer.figures.simulate_figures import plot_run
 
 from ._common import emit, finite_arg, seed_type
 

@@ -14,7 +14,7 @@ from ._common import Progress, emit, out_dir
 from ._io import check_io
 
 #: outputs checked against the inputs before the run (``_common.check_io``)
-WRITES = {"out": ("tasks/*.json", "results.parquet", "results.csv", "drift.parquet", "drift.csv", "route_energy.png", "planner_cost.png", "drift.png", "arena/*")}  # skidsteer.sweep.OUTPUT_NAMES
+WRITES = {"out": ("tasks/*.json", "results.parquet", "results.csv", "drift.parquet", "drift.csv", "route_energy.png", "planner_cost.png", "drift.png", "arena/*")}  # skidsteer.sweeps.sweep.OUTPUT_NAMES
 READS = {"spec": "spec"}
 NAME = "sweep"
 HELP = "run a sweep of tasks (plan, profile, check, fit, compare) from a spec on Dask distributed; results as Parquet/CSV and plots"
@@ -28,7 +28,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p : argparse.ArgumentParser
         The sub-command's parser.
     """
-    from skidsteer.sweep_spec import available_specs
+    from skidsteer.sweeps.sweep_spec import available_specs
 
     p.add_argument("spec", metavar="SPEC.toml", help=f"sweep spec: a TOML file or an embedded name ({', '.join(available_specs())})")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="run on an existing Dask cluster (e.g. tcp://host:8786) instead of a local one")
@@ -72,10 +72,10 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit status: 0 done, 1 a negative answer (infeasible, no route, failed), 2 bad input.
     """
-    from skidsteer.sweep import run_sweep
-    from skidsteer.sweep_cluster import check_scheduler_address, dashboard_of, dask_client, max_local_workers
-    from skidsteer.sweep_report import summarise
-    from skidsteer.sweep_spec import load_spec
+    from skidsteer.sweeps.sweep import run_sweep
+    from skidsteer.sweeps.sweep_cluster import check_scheduler_address, dashboard_of, dask_client, max_local_workers
+    from skidsteer.sweeps.sweep_report import summarise
+    from skidsteer.sweeps.sweep_spec import load_spec
 
     spec = load_spec(args.spec)  # every check before anything runs
     if args.workers is not None and args.workers < 0:

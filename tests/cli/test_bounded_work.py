@@ -55,7 +55,7 @@ def spec(tmp_path):
 
 
 def test_sweep_workers_beyond_the_cores_are_refused_before_anything_starts(capsys, tmp_path, spec):
-    from skidsteer.sweep_cluster import max_local_workers
+    from skidsteer.sweeps.sweep_cluster import max_local_workers
 
     n = max_local_workers() + 1
     code, _, err = run(capsys, "sweep", spec, "--workers", n, "--out", tmp_path / "o")
@@ -73,7 +73,7 @@ def test_sweep_scheduler_that_is_not_an_address(capsys, tmp_path, spec, address,
 
 
 def test_a_grid_of_too_many_tasks_is_refused(capsys, tmp_path):
-    from skidsteer.sweep_spec import MAX_TASKS
+    from skidsteer.sweeps.sweep_spec import MAX_TASKS
 
     f = tmp_path / "big.toml"
     vals = ", ".join(f"{0.01 * (k + 1):.2f}" for k in range(400))
@@ -84,8 +84,8 @@ def test_a_grid_of_too_many_tasks_is_refused(capsys, tmp_path):
 
 
 def test_sweep_expansion_reports_progress_and_reads_each_file_once(tmp_path, monkeypatch):
-    from skidsteer import sweep_tasks as T
-    from skidsteer.sweep_spec import load_spec
+    from skidsteer.sweeps import sweep_tasks as T
+    from skidsteer.sweeps.sweep_spec import load_spec
 
     f = tmp_path / "p.toml"
     (tmp_path / "params.toml").write_text('[fit]\nvehicle = "pioneer3at"\nterrain = "vinyl"\n\n[parameters]\nmu = { value = 0.5, unit = "1" }\n')
@@ -110,7 +110,7 @@ def test_sweep_expansion_reports_progress_and_reads_each_file_once(tmp_path, mon
 
 def test_sweep_command_declares_what_the_library_writes():
     import skidsteer.commands.sweep as cmd
-    from skidsteer import sweep as S
+    from skidsteer.sweeps import sweep as S
 
     assert cmd.WRITES["out"] == S.OUTPUT_NAMES
     assert Path(S.__file__).name == "sweep.py"
@@ -120,8 +120,8 @@ def test_fit_reports_progress_on_every_long_step(simulated_log, pioneer, capsys,
     """`fit` of a 1e6-row log showed one start line for minutes: reading (per cent of the
     rows, the columns, the checks), the data checks and preparing, the solver's evaluations,
     and each step after it (the scores, the uncertainty) are told, each bar ending at its end."""
-    from skidsteer.model.logfit import fit_logs
-    from skidsteer.model.logs import read_log
+    from skidsteer.model.measurement.logfit import fit_logs
+    from skidsteer.model.measurement.logs import read_log
 
     v, t = pioneer
     path, _, _ = simulated_log("")

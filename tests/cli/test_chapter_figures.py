@@ -1,4 +1,4 @@
-"""The chapter's figures (skidsteer/chapter_figures.py): the ten figures `reproduce --out`
+"""The chapter's figures (skidsteer/figures/chapter_figures.py): the ten figures `reproduce --out`
 draws, each readable (labelled axes with units, something drawn), and the closed-loop
 figure drawn from the run it is given."""
 
@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import pytest
 
-from skidsteer.chapter_figures import make_figures
+from skidsteer.figures.chapter_figures import make_figures
 from skidsteer.model import params as P
 from skidsteer.model.chapter import fig18_run
-from skidsteer.plots import figure_problems
+from skidsteer.figures.plots import figure_problems
 
 NAMES = ["fig04_resistance_torque.png", "fig06_torques.png", "fig07_wheel_speeds.png", "fig08_motor_power.png", "fig09_vehicle_power.png",
          "fig10_outer_power_parts.png", "fig11_inner_power_parts.png",

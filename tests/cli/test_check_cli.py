@@ -188,7 +188,7 @@ def test_a_stop_without_a_turn_is_checked_as_before(tmp_path, capsys):
 
 
 def test_turns_at_rest_finds_the_time_and_the_change():
-    from skidsteer.planner.check_files import turns_at_rest
+    from skidsteer.planner.checks.check_files import turns_at_rest
 
     t = np.arange(8.0)
     x = np.array([0, 1, 2, 2, 2, 2, 2, 2.0])
@@ -199,7 +199,7 @@ def test_turns_at_rest_finds_the_time_and_the_change():
 
 
 def test_a_stop_on_a_straight_with_position_noise_is_not_a_turn():
-    from skidsteer.planner.check_files import turns_at_rest
+    from skidsteer.planner.checks.check_files import turns_at_rest
 
     rng = np.random.default_rng(4)
     t = np.arange(0.0, 12.0, 0.05)

@@ -57,9 +57,10 @@ def test_no_command_imports_a_private_name_of_another_command():
 
 
 def test_one_log_metadata_reader_and_one_jsonable(monkeypatch, tmp_path):
-    from skidsteer import sweep, sweep_runners, sweep_spec
+    from skidsteer.sweeps import sweep, sweep_runners, sweep_spec
     from skidsteer.commands import _common, fit
-    from skidsteer.model import bags, log_models, logs, reporting
+    from skidsteer.model.measurement import bags, log_models, logs
+    from skidsteer.model import reporting
 
     assert sweep_spec.read_log_meta is logs.read_log_meta and sweep_runners.read_log_meta is logs.read_log_meta and bags.read_log_meta is logs.read_log_meta
     assert fit.any_log_meta is bags.any_log_meta and log_models.any_log_meta is bags.any_log_meta
@@ -75,7 +76,7 @@ def test_one_log_metadata_reader_and_one_jsonable(monkeypatch, tmp_path):
 
 
 def test_read_log_meta_reads_the_head_only(tmp_path):
-    from skidsteer.model.logs import read_log_meta
+    from skidsteer.model.measurement.logs import read_log_meta
 
     f = tmp_path / "l.csv"
     f.write_text("# Vehicle: husky\n\n# terrain: asphalt\nt,omega_l\n0,1\n# vehicle: not-this\n")
@@ -86,7 +87,7 @@ def test_read_log_meta_reads_the_head_only(tmp_path):
 def test_check_and_profile_take_map_terrains_from_one_function(monkeypatch, capsys, tmp_path):
     import json
 
-    import skidsteer.planner.route_map as rmap
+    import skidsteer.planner.routes.route_map as rmap
 
     calls = []
     real = rmap.map_terrains

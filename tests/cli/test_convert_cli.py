@@ -10,7 +10,7 @@ import json
 import numpy as np
 import pytest
 
-from skidsteer.model.logs import read_log
+from skidsteer.model.measurement.logs import read_log
 
 pytest.importorskip("rosbags")
 

@@ -1,13 +1,13 @@
-"""The figure of `skidsteer experiment` (skidsteer/experiment_figures.py): a drive's
+"""The figure of `skidsteer experiment` (skidsteer/figures/experiment_figures.py): a drive's
 commanded speed and curvature over its duration, zero curvature on straight lines."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from skidsteer.experiment_figures import plot_drive
+from skidsteer.figures.experiment_figures import plot_drive
 from skidsteer.model.programs import program
-from skidsteer.plots import figure_problems
+from skidsteer.figures.plots import figure_problems
 
 
 def test_the_drive_is_its_commands_with_curvature_one_over_the_radius(tmp_path, saved):

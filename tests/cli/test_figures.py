@@ -2,7 +2,7 @@
 with units (or named categories) and shows something, or a note saying why it is empty.
 
 The figures are checked as matplotlib objects at the moment they are saved
-(``skidsteer.plots.figure_problems``), for every command that writes plots.
+(``skidsteer.figures.plots.figure_problems``), for every command that writes plots.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ matplotlib.use("Agg")
 from matplotlib.figure import Figure  # noqa: E402
 
 from skidsteer.cli import main  # noqa: E402
-from skidsteer.plots import figure_problems  # noqa: E402
+from skidsteer.figures.plots import figure_problems  # noqa: E402
 
 
 @pytest.fixture

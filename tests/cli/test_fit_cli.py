@@ -9,7 +9,7 @@ import numpy as np
 
 from skidsteer.cli import main
 from skidsteer.model import params as P
-from skidsteer.model.logs import write_log
+from skidsteer.model.measurement.logs import write_log
 from skidsteer.model.programs import random_program
 from skidsteer.model.simulate import simulate
 

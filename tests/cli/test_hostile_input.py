@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from skidsteer.cli import EXIT_INTERNAL, main
-from skidsteer.model.logs import read_log, write_log
+from skidsteer.model.measurement.logs import read_log, write_log
 
 ROOT = Path(__file__).resolve().parents[2]
 MODEL = ["--vehicle", "pioneer3at", "--terrain", "vinyl"]

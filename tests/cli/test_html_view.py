@@ -176,9 +176,9 @@ def test_turns_in_place_back_to_back_are_each_shown(browser, tmp_path):
     """A turn in place is an arc about its spot; two at one spot are on two rings, each hovered."""
     from types import SimpleNamespace
 
-    from skidsteer.html_view import plan_view, write_view
-    from skidsteer.planner.maps import load_map
-    from skidsteer.planner.route import Segment
+    from skidsteer.figures.html_view import plan_view, write_view
+    from skidsteer.planner.world.maps import load_map
+    from skidsteer.planner.routes.route import Segment
 
     def turn(x, y, h, a, e):
         return Segment((x, y, h), 0.0, 0.0, 0.0, 0.0, "vinyl", 0.0, e, abs(a), {"left": -e, "right": e + 1.25}, "turn-in-place", a, math.copysign(1.0, a))

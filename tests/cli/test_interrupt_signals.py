@@ -51,7 +51,7 @@ def test_ctrl_c_inside_an_ompl_search_is_130_and_writes_nothing(tmp_path, planne
 
 
 def test_an_interrupt_recorded_by_the_callback_guard_leaves_as_itself():
-    from skidsteer.planner import ompl_adapter as oa
+    from skidsteer.planner.search import ompl_adapter as oa
 
     g = oa.CallbackGuard()
     g.record(ValueError("a bug in a callback"), "objective (motionCost)")
@@ -65,7 +65,7 @@ def test_an_interrupt_recorded_by_the_callback_guard_leaves_as_itself():
 
 
 def test_ctrl_c_in_the_termination_condition_stops_the_planner():
-    from skidsteer.planner import ompl_adapter as oa
+    from skidsteer.planner.search import ompl_adapter as oa
 
     g = oa.CallbackGuard()
     counter = [0, 0]

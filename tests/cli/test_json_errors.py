@@ -105,7 +105,7 @@ def test_internal_errors_and_interrupts_keep_their_exit_status(capsys, monkeypat
 
 def test_a_negative_answer_stays_the_command_report(capsys, tmp_path):
     """Exit 1 (no route) is an answer with the command's own JSON report, not an error object."""
-    from skidsteer.planner.maps import maps_dir
+    from skidsteer.planner.world.maps import maps_dir
 
     f = tmp_path / "narrow_no_tip.toml"
     f.write_text((maps_dir() / "narrow.toml").read_text().replace("radii_m = [", "turn_in_place = false\nradii_m = ["))

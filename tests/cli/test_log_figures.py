@@ -1,4 +1,4 @@
-"""The figures of a log comparison (skidsteer/log_figures.py, `compare` and `fit`): time
+"""The figures of a log comparison (skidsteer/figures/log_figures.py, `compare` and `fit`): time
 series, residuals and predicted against measured, each readable; the residuals are the
 prediction less the measurement, and the scatter's reference line is y = x."""
 
@@ -9,11 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from skidsteer.log_figures import plot_comparison
-from skidsteer.model.compare import compare_log
-from skidsteer.model.compare_metrics import measured_channels, predicted_for_comparison
-from skidsteer.model.logs import read_log
-from skidsteer.plots import figure_problems, use_agg
+from skidsteer.figures.log_figures import plot_comparison
+from skidsteer.model.measurement.compare import compare_log
+from skidsteer.model.measurement.compare_metrics import measured_channels, predicted_for_comparison
+from skidsteer.model.measurement.logs import read_log
+from skidsteer.figures.plots import figure_problems, use_agg
 
 
 @pytest.fixture(scope="module")

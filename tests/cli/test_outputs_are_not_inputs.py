@@ -136,7 +136,7 @@ def test_every_command_with_an_output_flag_is_covered():
     covered = {argv[0] for argv, _ in CASES.values()}
     assert with_outputs == covered
     import skidsteer.commands.sweep as cmd
-    from skidsteer import sweep as S
+    from skidsteer.sweeps import sweep as S
 
     assert cmd.WRITES["out"] == S.OUTPUT_NAMES  # the command declares what the library writes
 

@@ -23,7 +23,7 @@ def test_bad_arguments_exit_2(args, needle, cli_run):
 
 
 def test_start_in_obstacle_and_outside_map(tmp_path, cli_run):
-    base = open(__import__("skidsteer.planner.maps", fromlist=["x"]).maps_dir() / "lab.toml").read()
+    base = open(__import__("skidsteer.planner.world.maps", fromlist=["x"]).maps_dir() / "lab.toml").read()
     f = tmp_path / "m.toml"
     f.write_text(base.replace("start = { x = 1.0, y = 1.0", "start = { x = 2.8, y = 1.0"))
     r = cli_run("plan", str(f))
@@ -62,7 +62,7 @@ def test_json_contract_and_clean_stdout(cli_run):
 def test_no_route_exits_1_and_names_the_blocking_limit(tmp_path, cli_run):
     """narrow without turns in place at a fixed 0.7 m/s: every radius it lists breaks the
     outer motor's 51 W (81 W at 0.45 m on vinyl), and the message says so."""
-    from skidsteer.planner.maps import maps_dir
+    from skidsteer.planner.world.maps import maps_dir
 
     f = tmp_path / "narrow_no_tip.toml"
     f.write_text((maps_dir() / "narrow.toml").read_text().replace("radii_m = [", "turn_in_place = false\nradii_m = ["))

@@ -1,4 +1,4 @@
-"""The figure of `skidsteer plan` (skidsteer/plan_figures.py): one panel per route found, on
+"""The figure of `skidsteer plan` (skidsteer/figures/plan_figures.py): one panel per route found, on
 the map's terrains and obstacles; each motor's power coloured along a track on its own
 side of the route (the left motor's to the left of travel); turns in place marked."""
 
@@ -8,9 +8,9 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from skidsteer.plan_figures import plot_routes
-from skidsteer.planner.maps import load_map
-from skidsteer.plots import figure_problems
+from skidsteer.figures.plan_figures import plot_routes
+from skidsteer.planner.world.maps import load_map
+from skidsteer.figures.plots import figure_problems
 
 
 def _route(objective, ok=True):

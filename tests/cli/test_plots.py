@@ -1,4 +1,4 @@
-"""The figures' shared helpers (skidsteer/plots.py): a figure is saved whole or not at all
+"""The figures' shared helpers (skidsteer/figures/plots.py): a figure is saved whole or not at all
 and closed; the checker finds what a reader would miss (panels without labelled axes and
 units, empty panels without a note)."""
 
@@ -8,7 +8,7 @@ import os
 
 import pytest
 
-from skidsteer.plots import figure_problems, savefig, use_agg
+from skidsteer.figures.plots import figure_problems, savefig, use_agg
 
 use_agg()
 

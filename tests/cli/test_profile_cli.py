@@ -135,7 +135,7 @@ def test_profile_of_a_scenario_plans_with_the_fitted_vehicle_and_map(tmp_path, c
     # --params reaches the pre-plan: the route is planned with the fitted vehicle values and
     # the fitted terrain values on the map (before, the pre-plan reloaded the vehicle by name)
     from skidsteer.model import params as P
-    from skidsteer.planner import plan as PL
+    from skidsteer.planner.search import plan as PL
 
     f = tmp_path / "fit.toml"
     f.write_text('[fit]\nvehicle = "pioneer3at"\nterrain = "asphalt"\n\n[parameters]\n'

@@ -1,4 +1,4 @@
-"""The figure of `skidsteer profile` and `pareto` (skidsteer/profile_figures.py): speed,
+"""The figure of `skidsteer profile` and `pareto` (skidsteer/figures/profile_figures.py): speed,
 each motor's power against its limit and the cumulative energy along the path, one line
 per profile; the energy curve ends at the profile's total energy."""
 
@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from skidsteer.model import params as P
-from skidsteer.planner import ground_path as gp
-from skidsteer.planner import profile as pr
-from skidsteer.planner.profile_problem import ProfileProblem
-from skidsteer.plots import figure_problems
-from skidsteer.profile_figures import plot_profiles
+from skidsteer.planner.routes import ground_path as gp
+from skidsteer.planner.profiles import profile as pr
+from skidsteer.planner.profiles.profile_problem import ProfileProblem
+from skidsteer.figures.plots import figure_problems
+from skidsteer.figures.profile_figures import plot_profiles
 
 
 @pytest.fixture(scope="module")

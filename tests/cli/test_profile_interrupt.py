@@ -28,8 +28,8 @@ def test_ctrl_c_stops_ipopt_at_its_next_iteration(monkeypatch):
     """A solve that would run into Ipopt's own 60 s cap (a tolerance it can never meet) is
     stopped by a Ctrl-C one second in: KeyboardInterrupt, long before the cap."""
     from skidsteer.model import params as P
-    from skidsteer.planner.ground_path import from_pieces
-    from skidsteer.planner import profile as pr, profile_nlp as pn, profile_problem as pq
+    from skidsteer.planner.routes.ground_path import from_pieces
+    from skidsteer.planner.profiles import profile as pr, profile_nlp as pn, profile_problem as pq
 
     monkeypatch.setattr(pn, "_CACHE", {})  # a solver built with the options below
     monkeypatch.setattr(pn, "_IPOPT_BASE", dict(pn._IPOPT_BASE, tol=1e-300, acceptable_iter=0, max_iter=10**6, max_cpu_time=60.0))
@@ -83,8 +83,8 @@ def test_ctrl_c_during_a_profile_solve_exits_130_with_one_line(tmp_path):
 def _endless(monkeypatch):
     """A profile problem whose solve would run into Ipopt's 60 s cap (a tolerance it never meets)."""
     from skidsteer.model import params as P
-    from skidsteer.planner.ground_path import from_pieces
-    from skidsteer.planner import profile_nlp as pn, profile_problem as pq
+    from skidsteer.planner.routes.ground_path import from_pieces
+    from skidsteer.planner.profiles import profile_nlp as pn, profile_problem as pq
 
     monkeypatch.setattr(pn, "_CACHE", {})
     monkeypatch.setattr(pn, "_IPOPT_BASE", dict(pn._IPOPT_BASE, tol=1e-300, acceptable_iter=0, max_iter=10**6, max_cpu_time=60.0))
@@ -96,8 +96,8 @@ def test_ctrl_c_while_plan_compare_profiles_stops_the_other_routes_thread_too(mo
     """`plan --compare` profiles the time route in a second thread: a Ctrl-C in the main
     thread's profile cancels that thread's solve at its next Ipopt iteration, and the
     interrupt leaves profile_routes with no thread left running."""
-    from skidsteer.planner import profile as pr, profile_nlp as pn, profile_drive as prt
-    from skidsteer.planner import route as R
+    from skidsteer.planner.profiles import profile as pr, profile_nlp as pn, profile_drive as prt
+    from skidsteer.planner.routes import route as R
 
     pb = _endless(monkeypatch)
     seen: dict[str, BaseException] = {}

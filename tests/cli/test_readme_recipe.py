@@ -74,9 +74,9 @@ def test_readme_recipe_runs_as_printed(shared_data, tmp_path, monkeypatch, capsy
     from skidsteer.model.power import total_power
     from skidsteer.model.robot_files import params_effects
     from skidsteer.model.robot import steady_wheels
-    from skidsteer.planner.calibrated_map import map_with_params_file
-    from skidsteer.planner.dubins import propagate
-    from skidsteer.planner.maps import load_map
+    from skidsteer.planner.routes.calibrated_map import map_with_params_file
+    from skidsteer.planner.search.dubins import propagate
+    from skidsteer.planner.world.maps import load_map
 
     tmap, veh, _, _ = map_with_params_file(load_map("outdoor", vehicle="husky-a200"), P.vehicle("husky-a200"), "robot.toml")  # the Husky's terrain values
     effects, values, _ = params_effects("robot.toml")

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from skidsteer.cli import main
-from skidsteer.model.logs import read_log
+from skidsteer.model.measurement.logs import read_log
 
 
 def _json(capsys):

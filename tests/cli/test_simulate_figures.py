@@ -1,4 +1,4 @@
-"""The figures of `skidsteer simulate` (skidsteer/simulate_figures.py): a run's signals
+"""The figures of `skidsteer simulate` (skidsteer/figures/simulate_figures.py): a run's signals
 (wheel speeds against their commands, currents, power against the limit, voltages) and
 its path, both readable, the power panel marking where a drive is at its limit."""
 
@@ -9,8 +9,8 @@ import pytest
 
 from skidsteer.model import params as P
 from skidsteer.model.chapter import fig18_run
-from skidsteer.plots import figure_problems
-from skidsteer.simulate_figures import plot_run
+from skidsteer.figures.plots import figure_problems
+from skidsteer.figures.simulate_figures import plot_run
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""Sweeps on Dask distributed (skidsteer/sweep.py, skidsteer/commands/sweep.py).
+"""Sweeps on Dask distributed (skidsteer/sweeps/sweep.py, skidsteer/commands/sweep.py).
 
 Every row of a sweep on a 2-worker LocalCluster equals the same task run in this process;
 a worker killed mid-task and an interrupted-then-resumed sweep both end with a complete,
@@ -19,10 +19,10 @@ pytest.importorskip("distributed")
 pytest.importorskip("pyarrow")
 
 from skidsteer import cli  # noqa: E402
-from skidsteer import sweep as S  # noqa: E402
-from skidsteer.sweep_runners import run_task  # noqa: E402
-from skidsteer.sweep_spec import load_spec  # noqa: E402
-from skidsteer.sweep_tasks import expand  # noqa: E402
+from skidsteer.sweeps import sweep as S  # noqa: E402
+from skidsteer.sweeps.sweep_runners import run_task  # noqa: E402
+from skidsteer.sweeps.sweep_spec import load_spec  # noqa: E402
+from skidsteer.sweeps.sweep_tasks import expand  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -150,7 +150,7 @@ def test_killed_worker_task_is_retried_and_table_complete(tmp_path, cluster):
     assert len({r["key"] for r in res.records}) == 5
     assert all(r["status"] == "done" and r["result"] == "ok" for r in res.records)
     rows = expand(spec)
-    from skidsteer.sweep_report import write_table
+    from skidsteer.sweeps.sweep_report import write_table
 
     write_table(res.records, tmp_path / "o")
     keys = [r["key"] for r in _table(tmp_path / "o")]
@@ -278,7 +278,7 @@ seed = 3
     spec = load_spec(spec_path)
     res = S.run_sweep(spec, tmp_path / "o", client=client)
     assert len(res.records) == 2 + 2 * 5 and res.failed == 0
-    from skidsteer.sweep_report import route_summary, summarise
+    from skidsteer.sweeps.sweep_report import route_summary, summarise
 
     s = route_summary(res.records)
     assert s["samples"] == 4

@@ -1,4 +1,4 @@
-"""Where a sweep runs (skidsteer/sweep_cluster.py): scheduler addresses are checked before
+"""Where a sweep runs (skidsteer/sweeps/sweep_cluster.py): scheduler addresses are checked before
 anything connects, a local cluster has at most one worker per core, processes started
 while the cluster starts ignore Ctrl-C without this process losing one, and a scheduler
 without a dashboard (or one that does not answer) shows none."""
@@ -14,7 +14,7 @@ import threading
 import pytest
 
 from skidsteer.model.errors import InputError
-from skidsteer.sweep_cluster import _children_ignore_sigint, check_scheduler_address, dashboard_of, max_local_workers
+from skidsteer.sweeps.sweep_cluster import _children_ignore_sigint, check_scheduler_address, dashboard_of, max_local_workers
 
 pytest.importorskip("distributed")
 

@@ -1,4 +1,4 @@
-"""A sweep's report (skidsteer/sweep_report.py): one flat row per record in Parquet and
+"""A sweep's report (skidsteer/sweeps/sweep_report.py): one flat row per record in Parquet and
 CSV with one type per column; the route-uncertainty summary counts how often each
 candidate is cheapest and chooses the cheapest at the nominal values; plots say why a
 panel is empty."""
@@ -11,8 +11,8 @@ import math
 
 import pytest
 
-from skidsteer.plots import figure_problems
-from skidsteer.sweep_report import route_summary, rows, write_table
+from skidsteer.figures.plots import figure_problems
+from skidsteer.sweeps.sweep_report import route_summary, rows, write_table
 
 pytest.importorskip("pyarrow")
 
@@ -57,7 +57,7 @@ def test_route_summary_counts_the_cheapest_per_sample_and_chooses_at_the_nominal
 
 
 def test_sweep_panels_without_data_say_why(saved, tmp_path):
-    from skidsteer.sweep_report import plot_planner_cost
+    from skidsteer.sweeps.sweep_report import plot_planner_cost
 
     recs = [{"kind": "plan", "status": "done", "inputs": {"map": "lab", "objective": "energy", "planner": "lattice"}, "detail": {}},
             {"kind": "plan", "status": "done", "inputs": {"map": "lab", "objective": "time", "planner": "bitstar"},

@@ -1,4 +1,4 @@
-"""The planner-benchmark sweep's honesty (skidsteer/sweep_report.py):
+"""The planner-benchmark sweep's honesty (skidsteer/sweeps/sweep_report.py):
 OMPL alone, OMPL with the lattice check and the lattice are told apart and compared with
 the lattice; the Planner Arena log carries each run's own solved flag, status, seed and
 memory (a run with cost inf is never "Exact solution"). Synthetic records: no planning."""
@@ -10,7 +10,7 @@ import sqlite3
 
 import pytest
 
-from skidsteer.sweep_report import planner_summary, write_ompl_logs
+from skidsteer.sweeps.sweep_report import planner_summary, write_ompl_logs
 
 
 def _rec(planner, seed, check, result, ompl_solved, cost, mem, energy=500.0):

@@ -1,4 +1,4 @@
-"""Running one sweep task (skidsteer/sweep_runners.py): each kind's record carries the
+"""Running one sweep task (skidsteer/sweeps/sweep_runners.py): each kind's record carries the
 library's own answer, tested against the physics (mirror symmetry of a turn, a straight run
 loading both sides alike, a climb costing more than flat ground, a noise-free simulated log
 matching the model that made it and not another terrain's); a task that raises is a failed record with its message."""
@@ -11,7 +11,7 @@ import socket
 
 import pytest
 
-from skidsteer.sweep_runners import run_task
+from skidsteer.sweeps.sweep_runners import run_task
 
 
 def _run(kind, **inputs):

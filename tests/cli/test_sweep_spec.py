@@ -1,4 +1,4 @@
-"""A sweep's spec (skidsteer/sweep_spec.py): every problem a spec can have is refused with one
+"""A sweep's spec (skidsteer/sweeps/sweep_spec.py): every problem a spec can have is refused with one
 line naming the file, the key and the value (exit 2) before anything runs; paths resolve
 beside the spec; the embedded specs load; logs group by robot and day."""
 
@@ -10,8 +10,8 @@ import pytest
 
 from skidsteer import cli
 from skidsteer.model.errors import InputError
-from skidsteer.sweep_spec import available_specs, load_spec, log_groups, spec_input_files
-from skidsteer.sweep_tasks import expand
+from skidsteer.sweeps.sweep_spec import available_specs, load_spec, log_groups, spec_input_files
+from skidsteer.sweeps.sweep_tasks import expand
 
 REPO = Path(__file__).resolve().parents[2]
 

@@ -1,4 +1,4 @@
-"""A sweep's tasks (skidsteer/sweep_tasks.py): a key follows the inputs and the bytes of the
+"""A sweep's tasks (skidsteer/sweeps/sweep_tasks.py): a key follows the inputs and the bytes of the
 files they name; the grid expands to each distinct task once; the second stage of
 route-uncertainty profiles each feasible candidate at the nominal values and at every
 Monte Carlo sample, whose moments are the parameter file's."""
@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from skidsteer.model.errors import InputError
-from skidsteer.sweep_spec import load_spec
-from skidsteer.sweep_tasks import expand, plan_inputs, planner_label, route_stage, sample_parameters, task_key
+from skidsteer.sweeps.sweep_spec import load_spec
+from skidsteer.sweeps.sweep_tasks import expand, plan_inputs, planner_label, route_stage, sample_parameters, task_key
 
 REPO = Path(__file__).resolve().parents[2]
 FIT = REPO / "scenarios" / "sweeps" / "data" / "outdoor-asphalt-fit.toml"

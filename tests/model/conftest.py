@@ -18,7 +18,7 @@ def _exact_log(tmp_path, *, rate=50.0, duration=20.0, extra_torque=None, magnitu
     """A log whose currents are the chapter's inverse dynamics evaluated exactly (full
     quadrature, analytic derivatives) on smooth wheel speeds: arcs of changing curvature."""
     from skidsteer.model import dynamics as D
-    from skidsteer.model.logs import read_log, write_log
+    from skidsteer.model.measurement.logs import read_log, write_log
 
     V, T = vehicle("pioneer3at"), terrain("vinyl")
     t = np.arange(0.0, duration, 1.0 / rate)

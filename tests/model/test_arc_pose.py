@@ -117,7 +117,8 @@ def test_every_pose_integration_goes_through_arc_pose(monkeypatch):
     """Single source: the simulator, the planner's pieces, samples and edges, the Dubins
     propagation and the ground paths all call kinematics.arc_pose."""
     from skidsteer.model import simulate, simulate_loop
-    from skidsteer.planner import arcs, arcs_pieces, dubins, ground_path, local, local_costing
+    from skidsteer.planner.search import arcs, arcs_pieces, dubins, local, local_costing
+    from skidsteer.planner.routes import ground_path
 
     for mod in (simulate_loop, arcs_pieces, dubins, local_costing, ground_path):
         assert mod.arc_pose is K.arc_pose, mod.__name__
@@ -134,8 +135,8 @@ def test_every_pose_integration_goes_through_arc_pose(monkeypatch):
     for mod in (simulate_loop, arcs_pieces, dubins, local_costing, ground_path, K):
         monkeypatch.setattr(mod, "arc_pose", spy(mod.__name__))
     from skidsteer.model.params import terrain, vehicle
-    from skidsteer.planner.arcs_pieces import Piece, sample_pieces
-    from skidsteer.planner.maps import map_from_dict
+    from skidsteer.planner.search.arcs_pieces import Piece, sample_pieces
+    from skidsteer.planner.world.maps import map_from_dict
 
     K.integrate_pose(np.linspace(0, 1, 5), np.ones(5), np.ones(5))
     dubins.propagate((0.0, 0.0, 0.0), 1.0, 1.0)
@@ -146,7 +147,7 @@ def test_every_pose_integration_goes_through_arc_pose(monkeypatch):
     lp.connect((5.0, 5.0, 0.0), (8.0, 7.0, 1.0))
     prog = simulate_program()
     simulate.simulate(vehicle(), terrain("vinyl"), prog, dt=0.002)
-    assert set(calls) == {"skidsteer.model.kinematics", "skidsteer.planner.dubins", "skidsteer.planner.arcs_pieces", "skidsteer.planner.ground_path", "skidsteer.planner.local_costing", "skidsteer.model.simulate_loop"}
+    assert set(calls) == {"skidsteer.model.kinematics", "skidsteer.planner.search.dubins", "skidsteer.planner.search.arcs_pieces", "skidsteer.planner.routes.ground_path", "skidsteer.planner.search.local_costing", "skidsteer.model.simulate_loop"}
 
 
 def simulate_program():
@@ -157,7 +158,7 @@ def simulate_program():
 
 def test_a_ground_path_of_one_arc_lies_on_its_circle():
     """GroundPath poses are exact on constant curvature (a trapezoid rule is off by ~1e-7 m here)."""
-    from skidsteer.planner import ground_path as gp
+    from skidsteer.planner.routes import ground_path as gp
 
     p = gp.from_pieces([math.pi], [0.5], "vinyl", 0.0, start=(1.0, 2.0, 0.3))
     s = np.linspace(0.0, p.length, 7)

@@ -13,8 +13,8 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from skidsteer.model import params as P
-from skidsteer.model.bag_mapping import load_mapping
-from skidsteer.model.bags import read_bag
+from skidsteer.model.measurement.bag_mapping import load_mapping
+from skidsteer.model.measurement.bags import read_bag
 from skidsteer.model.errors import InputError
 
 NS = "/a200_0421"

@@ -151,12 +151,13 @@ def test_predict_check_and_profile_all_use_the_one_inverse_dynamics(monkeypatch,
     import inspect
 
     from skidsteer.model import dynamics as D
-    from skidsteer.model import predict
+    from skidsteer.model.measurement import predict
     from skidsteer.model.robot import DriveModel
-    from skidsteer.model.logs import read_log, write_log
+    from skidsteer.model.measurement.logs import read_log, write_log
     from skidsteer.model import feasibility_trajectory
-    from skidsteer.planner import check, profile_nlp as pn
-    from skidsteer.planner import ground_path as gp
+    from skidsteer.planner.checks import check
+    from skidsteer.planner.profiles import profile_nlp as pn
+    from skidsteer.planner.routes import ground_path as gp
 
     real = D.inverse_dynamics
     callers: list[str] = []

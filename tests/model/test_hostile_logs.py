@@ -14,7 +14,7 @@ import pytest
 from skidsteer.model import params as P
 from skidsteer.model import params_file as PF
 from skidsteer.model.errors import InputError
-from skidsteer.model.logs import read_log
+from skidsteer.model.measurement.logs import read_log
 
 
 # --- TOML and parameter files --------------------------------------------------------
@@ -62,7 +62,7 @@ def test_params_file_of_another_vehicle_is_refused(tmp_path):
 
 @pytest.mark.parametrize("fraction", [1.0, 0.5])
 def test_effect_returning_nan_is_refused(turns_log, fraction):
-    from skidsteer.model.compare import compare_log
+    from skidsteer.model.measurement.compare import compare_log
     from skidsteer.model.effect_api import EffectBase
 
     class Broken(EffectBase):

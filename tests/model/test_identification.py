@@ -13,16 +13,16 @@ import pytest
 
 from skidsteer.model.parameter import Parameter
 from skidsteer.model import params_file as PF
-from skidsteer.model.compare import compare_log
-from skidsteer.model.diagnose import diagnose
+from skidsteer.model.measurement.compare import compare_log
+from skidsteer.model.measurement.diagnose import diagnose
 from skidsteer.model.effects import library
-from skidsteer.model.fitting import fit
-from skidsteer.model.logfit import FIT_BOUNDS, fit_logs
+from skidsteer.model.measurement.fitting import fit
+from skidsteer.model.measurement.logfit import FIT_BOUNDS, fit_logs
 from skidsteer.model.params_file import write_params_file
-from skidsteer.model.logs import read_log
-from skidsteer.model.uncertainty import MAX_HALF_WIDTH_PCT, NoiseModel, interval_from_parts
-from skidsteer.model.uncertainty_file import read_uncertainty
-from skidsteer.planner.assessment import Trajectory, assess_trajectory
+from skidsteer.model.measurement.logs import read_log
+from skidsteer.model.measurement.uncertainty import MAX_HALF_WIDTH_PCT, NoiseModel, interval_from_parts
+from skidsteer.model.measurement.uncertainty_file import read_uncertainty
+from skidsteer.planner.checks.assessment import Trajectory, assess_trajectory
 
 
 def test_a_sum_the_data_fix_leaves_both_terms_not_identified():
@@ -135,7 +135,7 @@ def test_a_parameter_pushed_beyond_its_bound_is_held_there_and_its_partners_stay
     assert "held at its bound" in f.report() and f.to_dict()["identification"]["held_at_bound"] == ["c_rr"]
     assert np.all(f.covariance[0] == 0) and np.all(f.covariance[:, 0] == 0)
     # the interval of a calibration that holds a parameter says it is given it
-    from skidsteer.model.uncertainty import Uncertainty
+    from skidsteer.model.measurement.uncertainty import Uncertainty
 
     u = Uncertainty(("c_rr", "i_0l"), np.diag([0.0, 1e-4]), NoiseModel(0.1, 0.0, 0.01, 0.05, 3), held=f.held_at)
     assert "given c_rr = 0 (held at its bound" in u.held_note()

@@ -177,9 +177,9 @@ def test_the_planner_check_and_profile_share_the_one_speed_interval(monkeypatch)
 
     from skidsteer.model import feasibility as check
     from skidsteer.model import limits
-    from skidsteer.planner import arcs
-    from skidsteer.planner.ground_path import from_pieces
-    from skidsteer.planner import profile as pr, profile_problem as pq
+    from skidsteer.planner.search import arcs
+    from skidsteer.planner.routes.ground_path import from_pieces
+    from skidsteer.planner.profiles import profile as pr, profile_problem as pq
 
     assert arcs.speed_interval is limits.speed_interval
     calls = []

@@ -11,7 +11,8 @@ from types import SimpleNamespace
 
 import pytest
 
-from skidsteer.model import logfit, params, params_file
+from skidsteer.model.measurement import logfit
+from skidsteer.model import params, params_file
 from skidsteer.model.errors import InputError
 from skidsteer.model.parameter import Parameter
 
@@ -188,7 +189,7 @@ def _pfile(tmp_path, **kw):
 
 
 def test_a_consistent_file_reads(tmp_path):
-    from skidsteer.model.uncertainty_file import read_uncertainty
+    from skidsteer.model.measurement.uncertainty_file import read_uncertainty
 
     f = _pfile(tmp_path, extra="\n[correlations]\nmu.K = 0.5\n")
     assert set(params_file.load_params_file(f)) == {"mu", "K"}

@@ -39,7 +39,7 @@ def test_a_bad_scenario_file_names_the_file_and_field(tmp_path, body, needle):
 
 def test_the_simulated_log_reports_what_the_file_does_not_say(pioneer, tmp_path):
     from skidsteer.model.effects import library, parse_effect_specs
-    from skidsteer.model.logs import read_log
+    from skidsteer.model.measurement.logs import read_log
     from skidsteer.model.programs import program
     from skidsteer.model.simulate import Noise
     from skidsteer.model.simulate_control import Controller

@@ -127,7 +127,7 @@ def test_written_log_hides_effects(tmp_path, pioneer):
     header = [ln for ln in text.splitlines() if ln.startswith("#")]
     assert any(ln.startswith("# vehicle: pioneer3at") for ln in header)
     assert any(ln.startswith("# rate_hz: 50") for ln in header)
-    from skidsteer.model.logs import read_log
+    from skidsteer.model.measurement.logs import read_log
 
     log = read_log(p, vehicle=v)
     assert len(log) == res.t.size

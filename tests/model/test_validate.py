@@ -37,7 +37,8 @@ def test_good_numbers_pass_unchanged():
 
 def test_every_file_reader_checks_its_numbers_with_the_one_helper(monkeypatch, tmp_path):
     from skidsteer.model import programs
-    from skidsteer.planner import ground_path_plan, maps, worldmap_occupancy
+    from skidsteer.planner.routes import ground_path_plan
+    from skidsteer.planner.world import maps, worldmap_occupancy
 
     for mod in (programs, ground_path_plan, maps, worldmap_occupancy):
         assert mod.number is V.number, mod.__name__

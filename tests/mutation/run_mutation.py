@@ -40,22 +40,22 @@ FAST_FRICTION = "tests/model/test_friction.py -k not_quadrature"
 # name: (module, top-level functions or None for the whole module, tests)
 TARGETS: dict[str, tuple[str, list[str] | None, str]] = {  # in the order they run
     "power": ("model/power.py", None, "tests/model/test_power.py tests/model/test_power_functions.py tests/model/test_limits_regen.py tests/model/test_dynamics.py"),
-    "limits": ("model/limits.py", None, "tests/model/test_limits.py tests/model/test_limits_regen.py tests/model/test_power_functions.py tests/planner/test_limits_variants.py tests/planner/test_check.py tests/planner/test_arcs_local.py -k not_profile"),
-    "fitting": ("model/fitting.py", ["fit"], "tests/model/test_fitting_statistics.py tests/model/test_fitting_diagnostics.py"),
+    "limits": ("model/limits.py", None, "tests/model/test_limits.py tests/model/test_limits_regen.py tests/model/test_power_functions.py tests/planner/test_limits_variants.py tests/planner/checks/test_check.py tests/planner/search/test_arcs_local.py -k not_profile"),
+    "fitting": ("model/measurement/fitting.py", ["fit"], "tests/model/measurement/test_fitting_statistics.py tests/model/measurement/test_fitting_diagnostics.py"),
     "profile_nlp": (
-        "planner/profile_nlp.py",
+        "planner/profiles/profile_nlp.py",
         ["_build", "_bounds", "_limit_rows"],  # the objective and the constraints
-        "tests/planner/test_profile_definitions.py tests/planner/test_limits_variants.py tests/planner/test_profile.py -k profile_or_weighted_or_pareto",
+        "tests/planner/profiles/test_profile_definitions.py tests/planner/test_limits_variants.py tests/planner/profiles/test_profile.py -k profile_or_weighted_or_pareto",
     ),
     "profile": (
-        "planner/profile.py",
+        "planner/profiles/profile.py",
         ["_solve_once"],  # the objective's weights, the formulation chosen
-        "tests/planner/test_profile_definitions.py tests/planner/test_limits_variants.py tests/planner/test_profile.py -k profile_or_weighted_or_pareto",
+        "tests/planner/profiles/test_profile_definitions.py tests/planner/test_limits_variants.py tests/planner/profiles/test_profile.py -k profile_or_weighted_or_pareto",
     ),
     "dynamics": ("model/dynamics.py", None, "tests/model/test_dynamics.py tests/model/test_patch_loads.py"),
     "kinematics": ("model/kinematics.py", None, "tests/model/test_kinematics.py tests/model/test_kinematics_limits.py tests/model/test_patch_loads.py"),
     "friction": ("model/friction.py", None, "tests/model/test_friction.py tests/model/test_patch_loads.py tests/model/test_backends_and_fastpath.py --deselect tests/model/test_friction.py::test_quadrature_converges_over_the_envelope"),
-    "feasibility": ("model/feasibility.py", ["arc_speed_interval"], "tests/planner/test_limits_variants.py tests/planner/test_check.py -k not_profile"),
+    "feasibility": ("model/feasibility.py", ["arc_speed_interval"], "tests/planner/test_limits_variants.py tests/planner/checks/test_check.py -k not_profile"),
 }
 
 KEEP = [

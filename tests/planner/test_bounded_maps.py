@@ -57,16 +57,16 @@ def test_steep_dem_plans_under_a_memory_cap(tmp_path, step_m):
 
 def _tables(m: Path):
     from skidsteer.model import params as P
-    from skidsteer.planner.arcs import ArcModel
-    from skidsteer.planner.local import LocalPlanner
-    from skidsteer.planner.maps import load_map
+    from skidsteer.planner.search.arcs import ArcModel
+    from skidsteer.planner.search.local import LocalPlanner
+    from skidsteer.planner.world.maps import load_map
 
     tmap = load_map(m)
     return tmap, LocalPlanner(ArcModel(P.vehicle("pioneer3at"), tmap), "energy")
 
 
 def test_the_grade_table_stops_at_the_traction_limit_and_steeper_rows_are_no_go(tmp_path):
-    from skidsteer.planner.local_tables import EdgeTables
+    from skidsteer.planner.search.local_tables import EdgeTables
 
     tmap, lp = _tables(write_step_map(tmp_path, 50.0))
     tb = lp._tables
@@ -86,9 +86,9 @@ def test_the_grade_table_stops_at_the_traction_limit_and_steeper_rows_are_no_go(
 
 def test_a_mild_map_keeps_its_whole_grade_range():
     from skidsteer.model import params as P
-    from skidsteer.planner.arcs import ArcModel
-    from skidsteer.planner.local import LocalPlanner
-    from skidsteer.planner.maps import load_map
+    from skidsteer.planner.search.arcs import ArcModel
+    from skidsteer.planner.search.local import LocalPlanner
+    from skidsteer.planner.world.maps import load_map
 
     tmap = load_map("outdoor")
     tb = LocalPlanner(ArcModel(P.vehicle("pioneer3at"), tmap), "energy")._tables
@@ -104,9 +104,9 @@ def test_the_steepest_drivable_grade_matches_the_exact_model():
     up or down, and reaches the grades it can drive."""
     from skidsteer.model import params as P
     from skidsteer.model import feasibility as K
-    from skidsteer.planner.arcs import ArcModel
-    from skidsteer.planner.local_tables import EdgeTables
-    from skidsteer.planner.maps import load_map
+    from skidsteer.planner.search.arcs import ArcModel
+    from skidsteer.planner.search.local_tables import EdgeTables
+    from skidsteer.planner.world.maps import load_map
 
     from dataclasses import replace
 
@@ -176,7 +176,7 @@ def test_a_truncated_occupancy_image_is_refused_naming_what_is_missing(capsys, t
     bounds_m or without: every cut image is one line naming the file, the pixels its header
     declares and what the file holds; the whole PNG still reads."""
     from skidsteer.cli import main
-    from skidsteer.planner.worldmap_occupancy import read_occupancy
+    from skidsteer.planner.world.worldmap_occupancy import read_occupancy
 
     found = _cut_images(tmp_path)
     for name, holds in found.items():

@@ -1,7 +1,7 @@
 """The objectives' admissible bounds for OMPL (``LocalPlanner.bound``, the plug-in's
 ``motionCostHeuristic``): never above the true cost of a motion or of a route, at least the
 lattice's consistent ``heuristic``, and the least turning a route needs is geometry that
-every real connection respects (planner/local.py, planner/ompl_adapter.py)."""
+every real connection respects (planner/search/local.py, planner/search/ompl_adapter.py)."""
 
 import math
 import random
@@ -9,9 +9,9 @@ import random
 import pytest
 
 from skidsteer.model import vehicle
-from skidsteer.planner.local import LocalPlanner
-from skidsteer.planner.maps import load_map
-from skidsteer.planner.plan import arc_model, solve
+from skidsteer.planner.search.local import LocalPlanner
+from skidsteer.planner.world.maps import load_map
+from skidsteer.planner.search.plan import arc_model, solve
 
 
 @pytest.fixture(scope="module")

@@ -15,12 +15,12 @@ import pytest
 from skidsteer.model import vehicle
 from skidsteer.model.kinematics import arc_pose
 from skidsteer.model.status import PlanStatus
-from skidsteer.planner.plan import arc_model
-from skidsteer.planner.plan_verify import min_clearance_m, route_result
-from skidsteer.planner.local_tables import FREE_RADII_M
-from skidsteer.planner.local import LocalPlanner
-from skidsteer.planner.maps import map_from_dict
-from skidsteer.planner.maps_raster import sample_radius_m
+from skidsteer.planner.search.plan import arc_model
+from skidsteer.planner.search.plan_verify import min_clearance_m, route_result
+from skidsteer.planner.search.local_tables import FREE_RADII_M
+from skidsteer.planner.search.local import LocalPlanner
+from skidsteer.planner.world.maps import map_from_dict
+from skidsteer.planner.world.maps_raster import sample_radius_m
 
 R_ROBOT = 0.3
 DS = 0.2

@@ -26,9 +26,9 @@ from skidsteer.model.status import ProfileStatus
 from skidsteer.model.steady import steady_state
 from skidsteer.model import feasibility as K
 from skidsteer.model import feasibility_trajectory as FT
-from skidsteer.planner import arcs
-from skidsteer.planner.ground_path import from_pieces
-from skidsteer.planner import profile as pr, profile_nlp as pn, profile_problem as pq
+from skidsteer.planner.search import arcs
+from skidsteer.planner.routes.ground_path import from_pieces
+from skidsteer.planner.profiles import profile as pr, profile_nlp as pn, profile_problem as pq
 
 from chapter_reference import straight_power
 

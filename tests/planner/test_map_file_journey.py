@@ -12,10 +12,10 @@ from pathlib import Path
 
 from skidsteer.cli import main
 from skidsteer.model.params import resolve
-from skidsteer.planner.maps import load_map, map_file
-from skidsteer.planner.route_map import scenario_map
-from skidsteer.planner.route import Route
-from skidsteer.planner.route_map import path_scenario
+from skidsteer.planner.world.maps import load_map, map_file
+from skidsteer.planner.routes.route_map import scenario_map
+from skidsteer.planner.routes.route import Route
+from skidsteer.planner.routes.route_map import path_scenario
 
 
 def _user_map(tmp_path: Path) -> Path:

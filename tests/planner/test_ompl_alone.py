@@ -1,7 +1,7 @@
 """OMPL's own answer (``plan --no-lattice --no-refine``): the route is the planner's, costed
 by the objective OMPL minimised, verified densely like any plan; the statistics say whether
 OMPL itself found a route whatever the later stages did; BIT* is set up as the plug-in
-recommends (planner/ompl_adapter.py, planner/plan.py, skidsteer/commands/plan.py)."""
+recommends (planner/search/ompl_adapter.py, planner/search/plan.py, skidsteer/commands/plan.py)."""
 
 import json
 import math
@@ -9,9 +9,9 @@ import math
 import pytest
 
 from skidsteer.model import vehicle
-from skidsteer.planner import ompl_adapter as oa
-from skidsteer.planner.maps import load_map
-from skidsteer.planner.plan import solve
+from skidsteer.planner.search import ompl_adapter as oa
+from skidsteer.planner.world.maps import load_map
+from skidsteer.planner.search.plan import solve
 
 
 @pytest.fixture(scope="module")

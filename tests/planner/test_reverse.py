@@ -12,11 +12,11 @@ from cli_inprocess import run_in_process
 
 from skidsteer.model import terrain, vehicle
 from skidsteer.model.steady import steady_state
-from skidsteer.planner.arcs import ArcModel
-from skidsteer.planner.arcs_pieces import Piece
-from skidsteer.planner.local import LocalPlanner
-from skidsteer.planner.local_words import Word
-from skidsteer.planner.maps import map_from_dict
+from skidsteer.planner.search.arcs import ArcModel
+from skidsteer.planner.search.arcs_pieces import Piece
+from skidsteer.planner.search.local import LocalPlanner
+from skidsteer.planner.search.local_words import Word
+from skidsteer.planner.world.maps import map_from_dict
 
 
 def _flat(**kw):

@@ -11,12 +11,12 @@ import pytest
 from skidsteer.cli import main
 from skidsteer.model import terrain, vehicle
 from skidsteer.model.steady import steady_state, turn_in_place
-from skidsteer.planner.arcs import ArcModel
-from skidsteer.planner.arcs_pieces import Piece
+from skidsteer.planner.search.arcs import ArcModel
+from skidsteer.planner.search.arcs_pieces import Piece
 from skidsteer.model.limits import speed_interval
-from skidsteer.planner.local import LocalPlanner
-from skidsteer.planner.maps import map_from_dict
-from skidsteer.planner.plan_verify import route_result
+from skidsteer.planner.search.local import LocalPlanner
+from skidsteer.planner.world.maps import map_from_dict
+from skidsteer.planner.search.plan_verify import route_result
 
 
 def _flat(**extra):
@@ -140,7 +140,7 @@ def test_planner_turn_in_place_cost_agrees_with_the_exact_model_on_the_hill():
     """The fast path's turn-in-place rows (per unit yaw rate, grade on the table grid)
     against the exact model, turning on the outdoor hill's flank where the grade along the
     heading changes as the vehicle turns."""
-    from skidsteer.planner.maps import load_map
+    from skidsteer.planner.world.maps import load_map
 
     m = load_map("outdoor")
     am = ArcModel(vehicle(), m)

@@ -1,6 +1,6 @@
 """Regenerate the broken-log fixtures from a clean excerpt (run from this directory).
 
-Each file breaks one rule of ``shared/spec/measurement-log.md``; ``tests/model/test_logs.py``
+Each file breaks one rule of ``shared/spec/measurement-log.md``; ``tests/model/measurement/test_logs.py``
 and ``tests/cli/test_compare_cli.py`` check the documented refusal or repair of each.
 The clean base is 4 s (200 rows at 50 Hz) of a closed-loop run of a Pioneer 3-AT: a
 straight ramp to 0.4 m/s, then a left arc, with signed currents, voltages, pose and pitch.

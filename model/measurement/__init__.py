@@ -1,0 +1,1 @@
+"""The measurement loop on top of the chapter's physics: measurement logs and ROS bags (reading, topic mappings), signals, the one-step prediction and the comparison with a log, fitting and its statistics, diagnosis of what is missing, uncertainty and coverage, calibration-experiment design, sanity checks."""

@@ -1,0 +1,50 @@
+"""The route a scenario's name stands for: ``profile NAME`` and ``check NAME`` plan it with
+``skidsteer plan NAME``'s defaults and drive or check what was planned."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from skidsteer.model import params as P
+from skidsteer.model.errors import InputError
+
+
+def plan_scenario_route(name: str, vehicle: P.Vehicle | None = None, *, tmap: Any = None, seed: int = 1, progress: Any = None) -> tuple[Any, Any]:
+    """Plan the energy-optimal route on map ``name`` with ``skidsteer plan NAME``'s defaults.
+
+    Parameters
+    ----------
+    name : str
+        A scenario map (name or TOML file).
+    vehicle : Vehicle, optional
+        The vehicle as the caller has it (``--vehicle``, ``--params`` applied); default the map's.
+    tmap : TerrainMap, optional
+        The map as the caller has it (a parameter file's terrain values applied); default
+        ``load_map(name)``.
+    seed : int
+        The planner's seed.
+    progress : callable, optional
+        Called with a line of text as the planner proceeds.
+
+    Returns
+    -------
+    (Route, TerrainMap)
+
+    Raises
+    ------
+    InputError
+        An unknown map, or no route found.
+    """
+    from ..world.maps import load_map
+    from ..search.plan import solve
+    from ..routes.route import Route
+
+    tmap = tmap if tmap is not None else load_map(name)
+    veh = vehicle if vehicle is not None else P.vehicle(tmap.vehicle_name)
+    r = solve(tmap, veh, "energy", seed=seed, progress=progress)
+    if not r.ok:
+        raise InputError(f"scenario {name}: `skidsteer plan` found no route: {r.message}")
+    return Route.from_result(r), tmap
+
+
+__all__ = ["plan_scenario_route"]

@@ -1,0 +1,1 @@
+"""Route search with the chapter's model: the vehicle on the map (arcs, pieces, rates, exact re-evaluation), the local planner between two poses, the state lattice, the OMPL plug-in, and the plan that chooses, refines and verifies a route."""
