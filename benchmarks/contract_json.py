@@ -32,7 +32,8 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT.parent / "shared" / "data"
 
 # (label, argv); {W} is the tree's output folder, {D} the shared data folder
-JOBS: list[tuple[str, list[str]]] = [
+# (label, argv[, file]): with a file, the job's --json output is also saved as {W}/file for later jobs
+JOBS: list[tuple] = [
     ("steady pioneer", ["steady", "--vehicle", "pioneer3at", "--terrain", "vinyl", "--speed", "0.5", "--radius", "2"]),
     ("steady husky grade", ["steady", "--vehicle", "husky-a200", "--terrain", "asphalt", "--speed", "1.0", "--radius", "-3", "--pitch", "0.05"]),
     ("steady coulomb turn", ["steady", "--speed", "0", "--radius", "0", "--yaw-rate", "1.0", "--friction", "coulomb"]),
@@ -40,20 +41,20 @@ JOBS: list[tuple[str, list[str]]] = [
     ("check arc infeasible", ["check", "--speed", "1.5", "--radius", "0.3"]),
     ("calibrate", ["calibrate"]),
     ("reproduce", ["reproduce", "--out", "{W}/reproduce"]),
-    ("plan outdoor", ["plan", "outdoor", "--out", "{W}/plan_outdoor"]),
+    ("plan outdoor", ["plan", "outdoor", "--out", "{W}/plan_outdoor"], "plan_outdoor.json"),
     ("plan lab time", ["plan", "lab", "--objective", "time", "--out", "{W}/plan_lab"]),
     ("plan narrow", ["plan", "narrow", "--out", "{W}/plan_narrow"]),
     ("plan dead_end", ["plan", "dead_end", "--out", "{W}/plan_dead_end"]),
     ("plan compare", ["plan", "--compare", "--out", "{W}/plan_compare"]),
     ("plan husky weighted", ["plan", "outdoor", "--vehicle", "husky-a200", "--objective", "weighted", "--weight", "20", "--out", "{W}/plan_husky"]),
-    ("check plan", ["check", "{W}/plan_outdoor/plan.json"]),
+    ("check plan json", ["check", "{W}/plan_outdoor.json"]),
     ("check route.mcap", ["check", "{W}/plan_outdoor/route.mcap"]),
     ("profile outdoor", ["profile", "outdoor", "--out", "{W}/profile_outdoor"]),
-    ("profile of plan energy", ["profile", "{W}/plan_outdoor/plan.json", "--objective", "energy", "--out", "{W}/profile_plan"]),
-    ("profile deadline", ["profile", "lab", "--deadline", "40", "--out", "{W}/profile_deadline"]),
-    ("check profile", ["check", "{W}/profile_plan/profile.json"]),
+    ("profile plan json energy", ["profile", "{W}/plan_outdoor.json", "--objective", "energy", "--out", "{W}/profile_plan"], "profile_plan.json"),
+    ("profile weighted", ["profile", "lab", "--objective", "weighted", "--time-cost", "20", "--out", "{W}/profile_weighted"]),
+    ("check profile json", ["check", "{W}/profile_plan.json"]),
     ("pareto lab", ["pareto", "lab", "--points", "4", "--out", "{W}/pareto"]),
-    ("simulate mixed", ["simulate", "--program", "mixed-short", "--seed", "3", "--noise", "0.01", "--effect", "viscous", "--out", "{W}/sim.csv"]),
+    ("simulate mixed viscous", ["simulate", "--program", "mixed-short", "--seed", "3", "--noise", "realistic", "--effect", "viscous", "--out", "{W}/sim.csv"]),
     ("check log", ["check", "{W}/sim.csv"]),
     ("compare sim", ["compare", "{W}/sim.csv"]),
     ("fit sim", ["fit", "{W}/sim.csv", "--free", "mu,c_rr", "--out", "{W}/sim_params.toml"]),
@@ -85,7 +86,7 @@ def run_tree(tree: Path, out: Path, only: set[str] | None, cache: Path | None = 
     env = dict(os.environ, PYTHONPATH=str(tree), MPLBACKEND="Agg")
     saved = cache / f"{tree.name}.json" if cache else None
     res: dict[str, dict[str, Any]] = json.loads(saved.read_text()) if saved and saved.exists() else {}
-    for label, argv in JOBS:
+    for label, argv, *save in JOBS:
         if (only and label.split()[0] not in only and label not in only) or label in res:
             continue
         args = [a.replace("{W}", str(out)).replace("{D}", str(DATA)) for a in argv] + ["--json"]
@@ -94,6 +95,8 @@ def run_tree(tree: Path, out: Path, only: set[str] | None, cache: Path | None = 
             rc, stdout, stderr = p.returncode, p.stdout, p.stderr
         except subprocess.TimeoutExpired:
             rc, stdout, stderr = "timeout", "", f"over {JOB_TIMEOUT_S} s"
+        if save and stdout:
+            (out / save[0]).write_text(stdout)
         try:
             doc: Any = json.loads(stdout)
         except ValueError:

@@ -26,7 +26,7 @@ from scipy.interpolate import PchipInterpolator
 
 from .dynamics import Contact, EVEN_LOADS, gravity_torques, patch_area, resistance_torques
 from .kinematics import wheel_speeds_from_curvature
-from .power import MotorState, PerSide, back_emf, motor_state, torque_from_current
+from .power import MotorState, back_emf, motor_state, torque_from_current
 from .friction import DEFAULT_QUADRATURE, FrictionLaw, Quadrature, sliding_friction_side
 from .params import G, Terrain, Vehicle
 
@@ -37,15 +37,14 @@ _BREAKS = np.linspace(-math.pi, math.pi, 9)
 
 
 @dataclass(frozen=True)
-class ArcPower(PerSide):
+class ArcPower:
     """Steady per-motor quantities on an arc, numpy arrays of one shape (SI, wheel side).
 
     Attributes
     ----------
     left, right : MotorState
         Wheel speed [rad/s], torque [N m], current [A], voltage [V], power [W] (and its
-        parts) of each side. ``omega_l``, ``tau_l``, ``i_l``, ``u_l``, ``P_l`` and their
-        ``_r`` read them.
+        parts) of each side.
     """
 
     left: MotorState

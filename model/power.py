@@ -286,52 +286,6 @@ def motor_state(tau: Any, omega: Any, vehicle: Vehicle, *, i: Any = None, U: Any
     return MotorState(tau=tau, omega=omega, i=i, U=U, E=back_emf(omega, vehicle), P=P, P_m=P_m, P_e=P - P_m)
 
 
-class SideAttribute:
-    """A read-only per-side attribute (``i_l``, ``P_r``, ...) of a result.
-
-    The result holds ``left``/``right`` :class:`MotorState`: ``result.i_l`` is
-    ``result.left.i``.
-
-    Parameters
-    ----------
-    side : {"left", "right"}
-        Which side's :class:`MotorState` the attribute reads.
-    field : str
-        The :class:`MotorState` field.
-    """
-
-    def __init__(self, side: str, field: str) -> None:
-        self.side, self.field = side, field
-        self.__doc__ = f"``{side}.{field}`` (per-side attribute kept for existing callers)."
-
-    def __get__(self, obj: Any, objtype: Any = None) -> Any:
-        if obj is None:
-            return self
-        return getattr(getattr(obj, self.side), self.field)
-
-
-class PerSide:
-    """Mixin of a result with ``left``/``right`` :class:`MotorState`.
-
-    Attributes
-    ----------
-    omega_l, omega_r, tau_l, tau_r, i_l, i_r, u_l, u_r, P_l, P_r : SideAttribute
-        The per-side names that code and users read: ``left.omega``, ``right.omega``,
-        ``left.tau``, ..., ``left.U`` for ``u_l``, ``right.P`` for ``P_r``.
-    """
-
-    omega_l = SideAttribute("left", "omega")
-    omega_r = SideAttribute("right", "omega")
-    tau_l = SideAttribute("left", "tau")
-    tau_r = SideAttribute("right", "tau")
-    i_l = SideAttribute("left", "i")
-    i_r = SideAttribute("right", "i")
-    u_l = SideAttribute("left", "U")
-    u_r = SideAttribute("right", "U")
-    P_l = SideAttribute("left", "P")
-    P_r = SideAttribute("right", "P")
-
-
 def regime(P: Any, tau: Any, omega: Any) -> np.ndarray:
     """The chapter's case of a motor (section 4.1).
 
@@ -372,7 +326,5 @@ __all__ = [
     "total_power",
     "MotorState",
     "motor_state",
-    "SideAttribute",
-    "PerSide",
     "regime",
 ]

@@ -11,9 +11,8 @@ _.isValid; _.checkMotion; _.stateCost; _.motionCost; _.motionCostHeuristic; _.is
 # Dask calls the worker preload's hook with the worker (skidsteer/sweeps/_dask_worker.py)
 _.dask_setup; _.worker
 
-# signatures a protocol fixes: a signal handler's (signum, frame), a descriptor's
-# __get__(obj, objtype), the per-side attribute's __doc__ read by help(); os.walk's triple
-_.signum; _.frame; _.objtype; _.__doc__; _.dirs
+# signatures a protocol fixes: a signal handler's (signum, frame); os.walk's triple
+_.signum; _.frame; _.dirs
 
 # a status value users and JSON read (PlanStatus.NO_ROUTE, "no feasible route")
 _.NO_ROUTE

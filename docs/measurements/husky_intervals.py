@@ -86,7 +86,7 @@ def own_noise_uncertainty(res, train, effects, eff_vals, cv_errors):
         prep = prepare(L, res.vehicle)
         pred = one_step(prep, DriveModel(res.vehicle, res.terrain, effects, eff_vals))
         m = pred.mask
-        s = charge_residual(pred.i_l[m], pred.i_r[m], L["i_l"][m], L["i_r"][m])
+        s = charge_residual(pred.left.i[m], pred.right.i[m], L["i_l"][m], L["i_r"][m])
         idx = np.flatnonzero(m)
         cut = np.flatnonzero(np.diff(idx) > 1) + 1
         q, _, _ = long_run_variance(s, prep.weights[m], prep.t[m], list(zip(np.r_[0, cut], np.r_[cut, idx.size])))

@@ -65,7 +65,7 @@ def main(argv=None) -> int:
                 w = raw.channel(f"omega_{s}")[m]
                 gen = raw.channel(f"i_{s}")[m] * w < 0
 
-                acc = np.maximum(np.abs(np.gradient(raw.omega_l, L.t)), np.abs(np.gradient(raw.omega_r, L.t)))[m]
+                acc = np.maximum(np.abs(np.gradient(raw.left.omega, L.t)), np.abs(np.gradient(raw.right.omega, L.t)))[m]
                 r = np.where(gen, "braking side", np.where(acc > 2.0, "transient", "steady"))
                 ys.append(L[f"i_{s}"][m])
                 yh.append(np.abs(c.one_step.channel(f"i_{s}")[m]))

@@ -215,7 +215,7 @@ def diagnostics(v, folds: dict, effects) -> dict:
             w = prep.weights[m]
             tm = prep.t[m]
             il, ir = np.abs(L["i_l"][m]), np.abs(L["i_r"][m])
-            rl, rr = il - np.abs(pr.i_l[m]), ir - np.abs(pr.i_r[m])
+            rl, rr = il - np.abs(pr.left.i[m]), ir - np.abs(pr.right.i[m])
             man = np.asarray(F["maneuver"])
             brk = np.asarray(F["braking"])
             bl, br = np.isin(brk, ["left motor", "both"]), np.isin(brk, ["right motor", "both"])
@@ -241,7 +241,7 @@ def diagnostics(v, folds: dict, effects) -> dict:
             # braking side: reported current of a generating motor (armature current of the
             # model without the motoring-only report)
             base = one_step(prep, DriveModel(veh, tt, effects[:1], ev))
-            for side, om, ia, im in (("l", prep.omega_l, base.i_l, L["i_l"]), ("r", prep.omega_r, base.i_r, L["i_r"])):
+            for side, om, ia, im in (("l", prep.omega_l, base.left.i, L["i_l"]), ("r", prep.omega_r, base.right.i, L["i_r"])):
                 g = base.mask & (ia * om < 0)
                 raw = L["omega_" + side]
                 rip = np.zeros_like(raw)
@@ -257,7 +257,7 @@ def diagnostics(v, folds: dict, effects) -> dict:
             # white scatter of the reported current on steady straights (second differences / sqrt 6)
             scat = [np.abs(L[c]) for c in ("i_l", "i_r")]
             scat = float(np.sqrt(np.mean([np.mean((x[ok - 1] - 2 * x[ok] + x[ok + 1]) ** 2) / 6 for x in scat]))) if ok.size >= 20 else None
-            Qp = float(np.sum(w * (np.abs(pr.i_l[m]) + np.abs(pr.i_r[m]))))
+            Qp = float(np.sum(w * (np.abs(pr.left.i[m]) + np.abs(pr.right.i[m]))))
             piv = man == "turn in place"
             if piv.sum() >= 3:
                 sp_ = piv & (dom < 1.0)
@@ -266,7 +266,7 @@ def diagnostics(v, folds: dict, effects) -> dict:
                                 "mean_residual_a": float(np.mean(s[piv])), "steady_samples": int(sp_.sum())})
                 if sp_.any():
                     out_piv["steady_measured_a"] = float(np.mean((il + ir)[sp_]))
-                    out_piv["steady_predicted_a"] = float(np.mean((np.abs(pr.i_l[m]) + np.abs(pr.i_r[m]))[sp_]))
+                    out_piv["steady_predicted_a"] = float(np.mean((np.abs(pr.left.i[m]) + np.abs(pr.right.i[m]))[sp_]))
             feats[f"{ter}/{r['run']}"] = {
                 "terrain": ter, "index": idx, "error_pct": r["measured_vs_predicted_pct"],
                 "steady_offset_a": float(np.mean(s[steady])) if steady.sum() >= 20 else None,
@@ -370,7 +370,7 @@ def braking_two_stage(v, folds: dict, effects) -> dict:
                 L, prep, _, _, veh, tt, ev = prediction(v, ter, q["run"], r["values"], effects)
                 base = one_step(prep, DriveModel(veh, tt, effects[:1], ev))  # armature currents, no motoring-only report
                 runs.append([(base.mask, ia * om < 0, np.abs(om), np.abs(ia), np.abs(L[c]), prep.weights)
-                             for om, ia, c in ((prep.omega_l, base.i_l, "i_l"), (prep.omega_r, base.i_r, "i_r"))])
+                             for om, ia, c in ((prep.omega_l, base.left.i, "i_l"), (prep.omega_r, base.right.i, "i_r"))])
             for form, (p0, lo, hi) in forms.items():
                 def resid(p, form=form, runs=runs, k=k):
                     return np.concatenate([np.sqrt(w[mk & g]) * (im[mk & g] - report(p, form, om[mk & g], ia[mk & g]))
@@ -394,7 +394,7 @@ def braking_two_stage(v, folds: dict, effects) -> dict:
             L, prep, _, _, veh, tt, ev = prediction(v, ter, run, values, effects)
             base = one_step(prep, DriveModel(veh, tt, effects[:1], ev))
             cache[key] = [(base.mask, ia * om < 0, np.abs(om), np.abs(ia), np.abs(L[c]), prep.weights)
-                          for om, ia, c in ((prep.omega_l, base.i_l, "i_l"), (prep.omega_r, base.i_r, "i_r"))]
+                          for om, ia, c in ((prep.omega_l, base.left.i, "i_l"), (prep.omega_r, base.right.i, "i_r"))]
         return cache[key]
 
     for ter, r in allruns:
@@ -443,7 +443,7 @@ def regression_loo(v, folds: dict, effects, features: dict) -> dict:
                     m = pr.mask
                     wq = prep.weights[m]
                     meas = float(np.sum(wq * (np.abs(L["i_l"][m]) + np.abs(L["i_r"][m]))))
-                    pred = float(np.sum(wq * (np.abs(pr.i_l[m]) + np.abs(pr.i_r[m]))))
+                    pred = float(np.sum(wq * (np.abs(pr.left.i[m]) + np.abs(pr.right.i[m]))))
                     xs.append(features[f"{ter}/{q['run']}"][k])
                     es.append(meas / pred - 1.0)
                 if len(xs) >= 2 and np.ptp(xs) > 0:

@@ -157,7 +157,7 @@ def charge_error(pred: Prediction, log: MeasurementLog, weights: np.ndarray) -> 
     """
     m = pred.mask
     meas = np.abs(log["i_l"]) + np.abs(log["i_r"])
-    predq = np.abs(pred.i_l) + np.abs(pred.i_r)
+    predq = np.abs(pred.left.i) + np.abs(pred.right.i)
     err = _integral_error(np.where(m, meas, 0.0), np.where(m, predq, 0.0), weights)
     wall = np.zeros(len(log))
     for a, b in log.segments:
@@ -192,7 +192,7 @@ def window_errors(pred: Prediction, log: MeasurementLog, weights: np.ndarray, wi
     """
     t = log.t
     meas = np.abs(log["i_l"]) + np.abs(log["i_r"])
-    predq = np.abs(pred.i_l) + np.abs(pred.i_r)
+    predq = np.abs(pred.left.i) + np.abs(pred.right.i)
     edges = np.arange(t[0], t[-1] + window_s, window_s)
     errs, starts = [], []
     for a, b in zip(edges[:-1], edges[1:]):

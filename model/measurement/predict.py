@@ -123,7 +123,7 @@ class Prepared:
 
 
 @dataclass(frozen=True)
-class Prediction(PW.PerSide):
+class Prediction:
     """Predicted channels for one log, arrays (N,) over the log's rows (NaN where excluded).
 
     Attributes
@@ -142,8 +142,6 @@ class Prediction(PW.PerSide):
         With counts and reasons.
     filter_text : str
         The derivative filter, in words.
-
-    ``omega_l``, ``tau_l``, ``i_l``, ``u_l``, ``P_l`` and their ``_r`` read ``left``/``right``.
     """
 
     kind: str
@@ -160,13 +158,17 @@ class Prediction(PW.PerSide):
         Parameters
         ----------
         name : str
-            One of ``CHANNELS``.
+            A log column of a side: one of ``CHANNELS``, or ``tau_l``/``tau_r``.
 
         Returns
         -------
         ndarray (N,)
         """
-        return getattr(self, name)
+        quantity, _, side = name.rpartition("_")
+        field = {"omega": "omega", "tau": "tau", "i": "i", "u": "U", "P": "P"}.get(quantity)
+        if field is None or side not in ("l", "r"):
+            raise KeyError(f"{name!r} is not a predicted channel (one of {', '.join(CHANNELS)}, tau_l, tau_r)")
+        return getattr(self.left if side == "l" else self.right, field)
 
 
 # ---------------------------------------------------------------------------------------

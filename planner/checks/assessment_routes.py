@@ -47,7 +47,7 @@ def route_trajectory(result: Any, tmap: Any) -> Trajectory:
         dt = np.where(tip, dpsi / np.abs(np.asarray(ex.yaw_rate, float)[1:] if tip.any() else 1.0), ds / np.abs(ex.speed[1:]))
     dt = np.where(np.isfinite(dt), dt, 0.0)
     t = np.concatenate([[0.0], np.cumsum(dt)])
-    t, wl, wr, th, tid = distinct_samples(t, ex.omega_l, ex.omega_r, ex.pitch, ex.terrain)
+    t, wl, wr, th, tid = distinct_samples(t, ex.left.omega, ex.right.omega, ex.pitch, ex.terrain)
     return Trajectory(t, wl, wr, np.asarray(th, float), [tmap.terrains[int(k)] for k in tid], float(ex.energy_j))
 
 

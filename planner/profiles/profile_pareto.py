@@ -79,8 +79,8 @@ class ParetoFront:
                     "copper_J": ep.get("copper"),
                     "resistance_J": ep.get("resistance"),
                     "discarded_generation_J": ep.get("discarded_generation"),
-                    "peak_P_l_W": float(np.max(r.P_l)) if r.success else None,
-                    "peak_P_r_W": float(np.max(r.P_r)) if r.success else None,
+                    "peak_P_l_W": float(np.max(r.left.P)) if r.success else None,
+                    "peak_P_r_W": float(np.max(r.right.P)) if r.success else None,
                     "status": r.status_text,
                     "solve_time_s": r.solve_time_s,
                 }
@@ -257,8 +257,8 @@ class RoutePoint:
         parts = {k: float(sum(r.energy_parts.get(k, 0.0) for r in self.runs)) for k in ("copper", "resistance", "discarded_generation")}
         return {"time_limit_s": self.time_limit_s, "total_time_s": self.total_time_s, "total_energy_J": self.total_energy_J,
                 "copper_J": parts["copper"], "resistance_J": parts["resistance"], "discarded_generation_J": parts["discarded_generation"],
-                "peak_P_l_W": max([float(np.max(r.P_l)) for r in self.runs] + [self.turns_peak_w[0]]),
-                "peak_P_r_W": max([float(np.max(r.P_r)) for r in self.runs] + [self.turns_peak_w[1]]),
+                "peak_P_l_W": max([float(np.max(r.left.P)) for r in self.runs] + [self.turns_peak_w[0]]),
+                "peak_P_r_W": max([float(np.max(r.right.P)) for r in self.runs] + [self.turns_peak_w[1]]),
                 "status": "optimal" if all(r.success for r in self.runs) else "failed", "solve_time_s": float(sum(r.solve_time_s for r in self.runs)),
                 "run_time_limits_s": [r.deadline_s for r in self.runs]}
 

@@ -129,12 +129,6 @@ class ProfileResult:
             return f"failed: {self.solver_status or 'unknown'}"
         return str(self.status)
 
-    def __getattr__(self, name: str) -> Any:  # omega_l, tau_l, P_l, ... from ``arrays``
-        arrays = object.__getattribute__(self, "arrays")
-        if name in arrays:
-            return arrays[name]
-        raise AttributeError(name)
-
     @property
     def left(self) -> PW.MotorState:
         """The left motor at the evaluation points, arrays (3(N-1),) (a solved profile)."""

@@ -105,7 +105,7 @@ def route_from_plan(result: Any, tmap: Any) -> TimedRoute:
     else:  # pragma: no cover - samples that do not match their chunks
         t = np.concatenate([[0.0], np.cumsum(_pose_dt(s, heading, v, yaw))])
         energy = np.zeros(0)
-    pl, pr = np.asarray(ex.P_l, float), np.asarray(ex.P_r, float)
+    pl, pr = np.asarray(ex.left.P, float), np.asarray(ex.right.P, float)
     plan = jsonable({"kind": "plan", "scenario": result.map_name, **({"map_file": result.map_file} if result.map_file else {}), "objective": result.objective, "energy_j": float(ex.energy_j),
                      "time_s": float(ex.time_s), "length_m": float(ex.length_m), "segments": [sg.to_dict() for sg in result.segments]})
     return TimedRoute(result.objective, t, x, y, z, heading, pitch, v, props,

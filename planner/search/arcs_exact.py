@@ -76,7 +76,7 @@ class RouteVerification:
 
 
 @dataclass(frozen=True)
-class ExactEvaluation(PW.PerSide):
+class ExactEvaluation:
     """A route re-evaluated with the exact model at samples every ``ds`` metres.
 
     Attributes

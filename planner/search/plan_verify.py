@@ -134,7 +134,7 @@ def _segments(model: ArcModel, pieces: Sequence[Piece], speeds: Sequence[float],
     def peak(k: int, a: int, b: int) -> dict[str, float]:  # the dense verification's where there is one
         if ver is not None:
             return {"left": float(ver.chunk_peak_power_w[0][k]), "right": float(ver.chunk_peak_power_w[1][k])}
-        return {"left": float(np.max(ex.P_l[a:b])), "right": float(np.max(ex.P_r[a:b]))}
+        return {"left": float(np.max(ex.left.P[a:b])), "right": float(np.max(ex.right.P[a:b]))}
 
     for k in range(len(smp.chunk_starts)):
         a, b = bounds[k], bounds[k + 1]

@@ -80,7 +80,7 @@ def summary_text(res: Any) -> str:
         f"  = copper {ep['copper']:.2f} J + work against resistance {ep['resistance']:.2f} J + inertia {ep['inertia']:.2f} J"
         f" + generated-and-discarded {ep['discarded_generation']:.2f} J"
     )
-    lines.append(f"peak power   left {np.max(res.P_l):.2f} W, right {np.max(res.P_r):.2f} W (limit {pb.vehicle.P_max:g} W each)")
+    lines.append(f"peak power   left {np.max(res.left.P):.2f} W, right {np.max(res.right.P):.2f} W (limit {pb.vehicle.P_max:g} W each)")
     if _verified_text(res):
         lines.append(_verified_text(res))
     lines.append(f"solve time   {res.solve_time_s * 1e3:.1f} ms, {res.iterations} Ipopt iterations (model build {res.build_time_s * 1e3:.0f} ms, cached)")

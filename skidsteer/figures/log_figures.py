@@ -46,11 +46,11 @@ def plot_comparison(c: LogComparison, d: Path) -> list[str]:
     fig, ax = plt.subplots(n, 1, figsize=(11, 2.0 * n), sharex=True)
     ax[0].plot(L.t, L["omega_l"], ".", ms=2, color="C0", label="omega_l measured")
     ax[0].plot(L.t, L["omega_r"], ".", ms=2, color="C3", label="omega_r measured")
-    ax[0].plot(L.t, c.one_step.omega_l, "-", lw=0.8, color="C0", label="omega_l filtered")
-    ax[0].plot(L.t, c.one_step.omega_r, "-", lw=0.8, color="C3", label="omega_r filtered")
+    ax[0].plot(L.t, c.one_step.left.omega, "-", lw=0.8, color="C0", label="omega_l filtered")
+    ax[0].plot(L.t, c.one_step.right.omega, "-", lw=0.8, color="C3", label="omega_r filtered")
     if c.rollout is not None:
-        ax[0].plot(L.t, c.rollout.omega_l, "--", lw=0.8, color="C0", label="omega_l rollout")
-        ax[0].plot(L.t, c.rollout.omega_r, "--", lw=0.8, color="C3", label="omega_r rollout")
+        ax[0].plot(L.t, c.rollout.left.omega, "--", lw=0.8, color="C0", label="omega_l rollout")
+        ax[0].plot(L.t, c.rollout.right.omega, "--", lw=0.8, color="C3", label="omega_r rollout")
     ax[0].set_ylabel("wheel speed [rad/s]")
     ax[0].legend(fontsize=7, **OUTSIDE)
     for a, k in zip(ax[1:], chans):

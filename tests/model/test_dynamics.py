@@ -172,7 +172,7 @@ def test_predict_check_and_profile_all_use_the_one_inverse_dynamics(monkeypatch,
     wl, wr = 3.0 + np.sin(t), 4.0 + 0.5 * np.cos(t)
     log = read_log(write_log(tmp_path / "l.csv", {"t": t, "omega_l": wl, "omega_r": wr, "i_l": 1.0 + 0 * t, "i_r": 1.0 + 0 * t}, {"vehicle": "pioneer3at", "terrain": "vinyl"}))
     pred = predict.one_step(log, DriveModel(p3at, vinyl))
-    assert np.all(pred.tau_l[pred.mask] > 500)
+    assert np.all(pred.left.tau[pred.mask] > 500)
     node, _, left, _ = feasibility_trajectory.evaluate_wheel_trajectory(p3at, vinyl, t, wl, wr)
     assert np.all(left.tau > 500)
     path = gp.from_pieces([1.0, 1.0], [0.0, 1.0])

@@ -223,7 +223,7 @@ def test_trajectory_report_names_the_known_peak_value_and_time():
 
 
 def _power_arrays(res):
-    return np.asarray(res.P_l, float), np.asarray(res.P_r, float)
+    return np.asarray(res.left.P, float), np.asarray(res.right.P, float)
 
 
 def test_profile_keeps_regenerated_power_within_the_drive_and_uses_it():
@@ -258,7 +258,7 @@ def test_profile_keeps_the_current_within_a_finite_limit_and_uses_it():
     veh = dataclasses.replace(VEH, i_max=2.5)
     res = pr.solve_profile(pq.ProfileProblem(path, veh, objective="time", nodes=50))
     assert res.success, res.message
-    i = np.concatenate([np.asarray(res.i_l, float), np.asarray(res.i_r, float)])
+    i = np.concatenate([np.asarray(res.left.i, float), np.asarray(res.right.i, float)])
     assert np.abs(i).max() <= veh.i_max * (1 + 1e-4)
     assert np.abs(i).max() >= veh.i_max * (1 - 1e-3)  # accelerating uphill on the current limit
     chk = FT.check_speed_curvature(veh, TER, res.t, res.v, res.nodes.curvature_cmd, res.nodes.pitch, s=res.nodes.s)
@@ -274,7 +274,7 @@ def test_profile_energy_with_recovery_is_the_integral_of_both_powers():
     res = pr.solve_profile(pq.ProfileProblem(path, REGEN, objective="energy", nodes=50))
     assert res.success, res.message
     # (3(n-1),): start, middle and end of each interval, as the robot drives it
-    P = np.asarray(res.P_l, float) + np.asarray(res.P_r, float)
+    P = np.asarray(res.left.P, float) + np.asarray(res.right.P, float)
     P0, Pm, P1 = P[0::3], P[1::3], P[2::3]
     # times of the two halves from the node speeds alone (constant acceleration in s, so
     # v^2 is linear in s: the middle speed is the rms of the ends, each half takes
@@ -380,7 +380,7 @@ def test_profile_with_recovery_keeps_the_whole_vehicle_limit_and_reports_its_sol
     res = pr.solve_profile(pq.ProfileProblem(from_pieces([3.0], [0.0]), REGEN_T, objective="time", nodes=30))
     wall = time.perf_counter() - t0
     assert res.success, res.message
-    tot = np.asarray(res.P_l, float) + np.asarray(res.P_r, float)
+    tot = np.asarray(res.left.P, float) + np.asarray(res.right.P, float)
     lim = REGEN_T.total_power_limit
     assert tot.max() <= lim * (1 + 1e-4)
     assert tot.max() >= lim * (1 - 1e-3)  # accelerating on the total limit

@@ -37,9 +37,9 @@ def test_backwards_arc_is_the_model_at_negative_speed_and_mirrors_the_forward_ar
     eb, ef = am.exact(back, sb), am.exact(fwd, sf)
     assert eb.energy_j == pytest.approx(ef.energy_j, rel=1e-12) and eb.time_s == pytest.approx(ef.time_s, rel=1e-12)
     assert eb.peak_power_w["left"] == pytest.approx(ef.peak_power_w["right"]) and eb.peak_power_w["right"] == pytest.approx(ef.peak_power_w["left"])
-    assert np.all(eb.speed < 0) and np.all(eb.omega_l < 0) and np.all(eb.omega_r < 0)
+    assert np.all(eb.speed < 0) and np.all(eb.left.omega < 0) and np.all(eb.right.omega < 0)
     st = steady_state(v, t, -sb[0], -R / t.alpha)
-    assert eb.P_l[0] == pytest.approx(st.left.P[0], rel=1e-12) and eb.P_r[0] == pytest.approx(st.right.P[0], rel=1e-12)
+    assert eb.left.P[0] == pytest.approx(st.left.P[0], rel=1e-12) and eb.right.P[0] == pytest.approx(st.right.P[0], rel=1e-12)
     # the centre follows the travel curve: a quarter circle backwards ends a quarter turn on
     x, y, h = Piece((0, 0, 0.0), 1 / R, math.pi * R / 2, reverse=True).end()
     assert (x, y) == pytest.approx((-R, -R)) and math.remainder(h - math.pi / 2, 2 * math.pi) == pytest.approx(0, abs=1e-12)

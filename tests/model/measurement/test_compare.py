@@ -25,8 +25,8 @@ def test_one_step_reproduces_exact_inverse_dynamics(tmp_path, exact_log):
     # voltage identity of the motor model, re-evaluated here: u = K_T gear omega + R_e i
     p = c.one_step
     m = p.mask
-    np.testing.assert_allclose(p.u_l[m], V.K_T * V.gear * p.omega_l[m] + V.R_e * p.i_l[m], rtol=1e-12)
-    np.testing.assert_allclose(p.P_r[m], p.u_r[m] * p.i_r[m], rtol=1e-12)
+    np.testing.assert_allclose(p.left.U[m], V.K_T * V.gear * p.left.omega[m] + V.R_e * p.left.i[m], rtol=1e-12)
+    np.testing.assert_allclose(p.right.P[m], p.right.U[m] * p.right.i[m], rtol=1e-12)
 
 
 def test_magnitude_logs_compare_absolute_values(tmp_path, exact_log):

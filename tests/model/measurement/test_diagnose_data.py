@@ -36,7 +36,7 @@ def test_diagnose_predicts_with_compare_one_step(simulated_log, pioneer):
         vals = {k: p_.value * 1.3 + 0.01 for k, p_ in e.params.items()}
         got = prob.predict([e], vals)[0]
         loads = combined_loads([e], ctx, vals)
-        tl, tr = D.inverse_dynamics(ctx.omega_l, ctx.omega_r, ctx.domega_l, ctx.domega_r, v, t, loads=loads)
+        tl, tr = D.inverse_dynamics(ctx.omega_l, ctx.omega_r, ctx.domega_l, ctx.domega_r, v, t, contact=D.Contact(loads=loads))
         dl, dr = extra_torques([e], ctx, vals)
         tl, tr = tl + dl, tr + dr
         il, ir = PW.current(tl, v), PW.current(tr, v)

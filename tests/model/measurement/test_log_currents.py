@@ -128,13 +128,13 @@ def test_motoring_rule_on_real_wheel_speeds(tmp_path, run, shared_data):
     for s in ("l", "r"):
         m = motoring_samples(log.data, log.t, s) & pred.mask
         assert m.sum() >= 20
-        tau, w = getattr(pred, f"tau_{s}"), log[f"omega_{s}"]
+        tau, w = getattr(pred, {"l": "left", "r": "right"}[s]).tau, log[f"omega_{s}"]
         assert np.mean(np.sign(tau[m]) == np.sign(w[m])) > 0.97
 
     def signed(side_negated):
         cols = {c: np.array(log[c], float) for c in ("t", "omega_l", "omega_r")}
         for s in ("l", "r"):
-            sign = np.sign(np.nan_to_num(getattr(pred, f"tau_{s}"), nan=1.0))
+            sign = np.sign(np.nan_to_num(getattr(pred, {"l": "left", "r": "right"}[s]).tau, nan=1.0))
             cols[f"i_{s}"] = np.abs(log[f"i_{s}"]) * np.where(sign == 0, 1.0, sign) * (-1.0 if s == side_negated else 1.0)
         return read_log(write_log(tmp_path / f"signed_{side_negated}.csv", cols, {"vehicle": "husky-a200"}), vehicle=veh)
 

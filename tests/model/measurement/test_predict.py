@@ -25,7 +25,7 @@ def test_left_right_mirror_symmetry(tmp_path, exact_log):
     cols = {"t": log.t, "omega_l": log["omega_r"], "omega_r": log["omega_l"], "i_l": log["i_r"], "i_r": log["i_l"]}
     mirrored = read_log(write_log(tmp_path / "mirror.csv", cols))
     a, b = one_step(log, DriveModel(V, T)), one_step(mirrored, DriveModel(V, T))
-    np.testing.assert_allclose(a.i_l[a.mask], b.i_r[b.mask], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(a.left.i[a.mask], b.right.i[b.mask], rtol=1e-9, atol=1e-9)
 
 
 def test_resistance_is_the_quadrature_for_any_load_split():
@@ -40,7 +40,7 @@ def test_resistance_is_the_quadrature_for_any_load_split():
     for terr in (T, P.with_values(V, T, {"mu": 0.9, "K": 0.02, "c_rr": 0.01})[1]):
         for loads in (D.EVEN_LOADS, uneven):
             fast = resistance(wl, wr, V, terr, loads)
-            exact = D.resistance_torques(wl, wr, V, terr, loads=loads)
+            exact = D.resistance_torques(wl, wr, V, terr, contact=D.Contact(loads=loads))
             for f, e in zip(fast, exact):
                 np.testing.assert_allclose(f, e, rtol=1e-10, atol=1e-12)
 
@@ -57,14 +57,14 @@ def test_gravity_is_counted_once(tmp_path, exact_log):
     plog = read_log(write_log(tmp_path / "pitched.csv", cols, {"vehicle": "pioneer3at"}))
     flat, base = one_step(log, DriveModel(V, T)), one_step(plog, DriveModel(V, T))
     m = flat.mask
-    np.testing.assert_array_equal(base.i_l[m], flat.i_l[m])
+    np.testing.assert_array_equal(base.left.i[m], flat.left.i[m])
     grade = library()["grade"]
     g = one_step(plog, DriveModel(V, T, [grade], {"grade_k": 1.0}))
     gl, _ = D.gravity_torques(V, plog["pitch"])
-    res_l, res_r = resistance(flat.omega_l, flat.omega_r, V, T)
+    res_l, res_r = resistance(flat.left.omega, flat.right.omega, V, T)
     cos1 = np.cos(plog["pitch"]) - 1.0
-    np.testing.assert_allclose((g.tau_l - flat.tau_l)[m], (gl + cos1 * res_l)[m], rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose((g.i_r - flat.i_r)[m], ((gl + cos1 * res_r) / V.motor_constant)[m], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose((g.left.tau - flat.left.tau)[m], (gl + cos1 * res_l)[m], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose((g.right.i - flat.right.i)[m], ((gl + cos1 * res_r) / V.motor_constant)[m], rtol=1e-9, atol=1e-12)
     c = compare_log(plog, V, T, [grade], {"grade_k": 1.0}, rollout=False)
     assert c.to_dict()["ground"].startswith("logged pitch")
     assert compare_log(plog, V, T, rollout=False).to_dict()["ground"].startswith("flat: the logged pitch is not used")
@@ -86,7 +86,7 @@ def test_one_step_with_the_grade_effect_is_the_models_inverse_dynamics_on_a_grad
     # the grade effect makes the one-step prediction exactly model.dynamics with pitch:
     # gravity along the heading and every normal load times cos(pitch)
     from skidsteer.model import params as P
-    from skidsteer.model.dynamics import inverse_dynamics
+    from skidsteer.model.dynamics import Contact, inverse_dynamics
     from skidsteer.model.effect_api import StepContext
     from skidsteer.model.effects import combined_loads, extra_torques, library
 
@@ -106,7 +106,7 @@ def test_one_step_with_the_grade_effect_is_the_models_inverse_dynamics_on_a_grad
     gl, gr = extra_torques(grade, ctx, vals)
     tl = M[0, 0] * al + M[0, 1] * ar + rl + gl
     tr = M[1, 0] * al + M[1, 1] * ar + rr + gr
-    ref_l, ref_r = inverse_dynamics(wl, wr, al, ar, v, t, pitch=pitch)
+    ref_l, ref_r = inverse_dynamics(wl, wr, al, ar, v, t, contact=Contact(pitch=pitch))
     assert tl == pytest.approx(ref_l, rel=1e-9, abs=1e-12)
     assert tr == pytest.approx(ref_r, rel=1e-9, abs=1e-12)
 
@@ -118,7 +118,7 @@ def test_prediction_holds_left_and_right_motor_states(tmp_path, exact_log):
 
     p = one_step(exact_log(tmp_path), DriveModel(V, T))
     assert isinstance(p.left, MotorState) and isinstance(p.right, MotorState)
-    assert p.i_l is p.left.i and p.u_r is p.right.U and p.P_l is p.left.P and p.omega_r is p.right.omega
+    assert p.left.i is p.left.i and p.right.U is p.right.U and p.left.P is p.left.P and p.right.omega is p.right.omega
     assert p.channel("tau_r") is p.right.tau
     m = p.mask
     for s in (p.left, p.right):
@@ -146,5 +146,5 @@ def test_the_drive_model_values_override_the_terrain(exact_log, tmp_path):
     a = one_step(log, DriveModel(V, T, (), {"mu": 0.9, "c_rr": 0.03}))
     b = one_step(log, DriveModel(V, P.with_values(V, T, {"mu": 0.9, "c_rr": 0.03})[1]))
     m = a.mask
-    np.testing.assert_array_equal(a.i_l[m], b.i_l[m])
-    assert not np.allclose(a.i_l[m], one_step(log, DriveModel(V, T)).i_l[m])
+    np.testing.assert_array_equal(a.left.i[m], b.left.i[m])
+    assert not np.allclose(a.left.i[m], one_step(log, DriveModel(V, T)).left.i[m])

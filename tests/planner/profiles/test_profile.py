@@ -91,7 +91,7 @@ def test_every_profile_passes_the_independent_check(objective, deadline):
     for j, off in ((0, 0), (2, 1)):
         at = chk.s == res.s[chk.interval + off]
         idx = 3 * chk.interval[at] + j
-        assert np.allclose(chk.left.P[at], res.P_l[idx], atol=1e-6) and np.allclose(chk.right.P[at], res.P_r[idx], atol=1e-6)
+        assert np.allclose(chk.left.P[at], res.left.P[idx], atol=1e-6) and np.allclose(chk.right.P[at], res.right.P[idx], atol=1e-6)
     assert res.to_dict()["verified"]["points"] == chk.points
     if deadline is not None:
         assert res.total_time_s <= deadline * (1 + 1e-6)
@@ -105,7 +105,7 @@ def test_mirrored_path_swaps_motors_and_keeps_time_and_energy():
     rb = pr.solve_profile(pq.ProfileProblem(b, VEH, objective="energy", nodes=70))
     assert ra.total_time_s == pytest.approx(rb.total_time_s, rel=1e-5)
     assert ra.total_energy_J == pytest.approx(rb.total_energy_J, rel=1e-5)
-    assert np.allclose(ra.P_l, rb.P_r, atol=1e-3) and np.allclose(ra.P_r, rb.P_l, atol=1e-3)
+    assert np.allclose(ra.left.P, rb.right.P, atol=1e-3) and np.allclose(ra.right.P, rb.left.P, atol=1e-3)
 
 
 def test_uphill_costs_more_than_flat_and_downhill():

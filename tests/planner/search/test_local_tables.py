@@ -28,4 +28,4 @@ def test_free_radii_reach_below_half_the_track_with_the_inner_wheel_backwards():
     p = [Piece((10, 10, 0), 1 / r, math.pi * r / 2)]
     sp = am.exact_speeds(p, lp.max_speed_mps)
     ex = am.exact(p, sp)
-    assert ex.feasible and np.all(ex.omega_l < 0) and np.all(ex.omega_r > 0)
+    assert ex.feasible and np.all(ex.left.omega < 0) and np.all(ex.right.omega > 0)
