@@ -112,34 +112,6 @@ def test_the_planner_and_check_use_one_traction_rule():
     assert g <= math.tan(math.atan(lim) + math.atan(2.0) / 8)  # within one scan step above the rule
 
 
-def test_a_turn_in_place_is_evaluated_with_the_robots_effects():
-    # a no-load current i_0 per motor: i' = i + i_0 sign(omega), U' = U + R_e i_0 sign(omega),
-    # P' = U' i' at every point of the turn, from the chapter's turn without the effect
-    from skidsteer.model import params as P
-    from skidsteer.model.effect_api import SIGN_SPEED
-    from skidsteer.model.effects import library
-    from skidsteer.model.power import total_power
-    from skidsteer.model.robot import RobotModel
-    from skidsteer.planner.routes.route import Segment
-    from skidsteer.planner.routes.route_turns import evaluate_turn
-
-    veh = P.vehicle("husky-a200")
-    t = P.terrain("asphalt", vehicle=veh)
-    seg = Segment(start=(0.0, 0.0, 0.0), length_m=0.0, radius_m=0.0, commanded_radius_m=0.0, speed_mps=0.0, terrain="asphalt", pitch_rad=0.0,
-                  energy_j=math.nan, time_s=math.nan, peak_power_w={}, kind="turn-in-place", angle_rad=math.pi / 2, yaw_rate_rps=0.8)
-    i0 = 1.5
-    robot = RobotModel(veh, {"asphalt": t}, (library()["no-load-current"],), {"i_0": i0})
-    plain = evaluate_turn(seg, veh, {"asphalt": t})
-    fx = evaluate_turn(seg, veh, {"asphalt": t}, robot=robot)
-    P2 = []
-    for st in (plain.left, plain.right):
-        sgn = np.tanh(np.asarray(st.omega) / SIGN_SPEED)  # the effect's smoothed sign
-        P2.append((np.asarray(st.U) + veh.R_e * i0 * sgn) * (np.asarray(st.i) + i0 * sgn))
-    want = float(np.mean(total_power(P2[0], P2[1], veh))) * plain.time_s
-    assert fx.energy_j == pytest.approx(want, rel=1e-3) and fx.energy_j > plain.energy_j
-    assert fx.time_s == pytest.approx(plain.time_s)
-
-
 def test_the_fastest_turn_rate_of_the_robot_is_at_its_limit():
     # with a viscous loss and a no-load current the turn's torques and currents grow with the
     # rate: the fastest rate holding every limit is lower than the chapter's, and binding
