@@ -41,19 +41,19 @@ JOBS: list[tuple] = [
     ("check arc infeasible", ["check", "--speed", "1.5", "--radius", "0.3"]),
     ("calibrate", ["calibrate"]),
     ("reproduce", ["reproduce", "--out", "{W}/reproduce"]),
-    ("plan outdoor", ["plan", "outdoor", "--out", "{W}/plan_outdoor"], "plan_outdoor.json"),
-    ("plan lab time", ["plan", "lab", "--objective", "time", "--out", "{W}/plan_lab"]),
-    ("plan narrow", ["plan", "narrow", "--out", "{W}/plan_narrow"]),
-    ("plan dead_end", ["plan", "dead_end", "--out", "{W}/plan_dead_end"]),
-    ("plan compare", ["plan", "--compare", "--out", "{W}/plan_compare"]),
-    ("plan husky weighted", ["plan", "outdoor", "--vehicle", "husky-a200", "--objective", "weighted", "--weight", "20", "--out", "{W}/plan_husky"]),
+    ("plan outdoor 400 it", ["plan", "outdoor", "--iterations", "400", "--time", "120", "--out", "{W}/plan_outdoor"], "plan_outdoor.json"),
+    ("plan lab time 400 it", ["plan", "lab", "--objective", "time", "--iterations", "400", "--time", "120", "--out", "{W}/plan_lab"], "plan_lab.json"),
+    ("plan narrow 400 it", ["plan", "narrow", "--iterations", "400", "--time", "120", "--out", "{W}/plan_narrow"]),
+    ("plan dead_end 400 it", ["plan", "dead_end", "--iterations", "400", "--time", "120", "--out", "{W}/plan_dead_end"]),
+    ("plan compare 400 it", ["plan", "--compare", "--iterations", "400", "--time", "120", "--out", "{W}/plan_compare"]),
+    ("plan husky weighted 400 it", ["plan", "outdoor", "--vehicle", "husky-a200", "--objective", "weighted", "--weight", "20", "--iterations", "400", "--time", "120", "--out", "{W}/plan_husky"]),
     ("check plan json", ["check", "{W}/plan_outdoor.json"]),
     ("check route.mcap", ["check", "{W}/plan_outdoor/route.mcap"]),
     ("profile outdoor", ["profile", "outdoor", "--out", "{W}/profile_outdoor"]),
     ("profile plan json energy", ["profile", "{W}/plan_outdoor.json", "--objective", "energy", "--out", "{W}/profile_plan"], "profile_plan.json"),
-    ("profile weighted", ["profile", "lab", "--objective", "weighted", "--time-cost", "20", "--out", "{W}/profile_weighted"]),
+    ("profile plan lab weighted", ["profile", "{W}/plan_lab.json", "--objective", "weighted", "--time-cost", "20", "--out", "{W}/profile_weighted"]),
     ("check profile json", ["check", "{W}/profile_plan.json"]),
-    ("pareto lab", ["pareto", "lab", "--points", "4", "--out", "{W}/pareto"]),
+    ("pareto plan lab", ["pareto", "{W}/plan_lab.json", "--points", "4", "--out", "{W}/pareto"]),
     ("simulate mixed viscous", ["simulate", "--program", "mixed-short", "--seed", "3", "--noise", "realistic", "--effect", "viscous", "--out", "{W}/sim.csv"]),
     ("check log", ["check", "{W}/sim.csv"]),
     ("compare sim", ["compare", "{W}/sim.csv"]),
@@ -63,7 +63,7 @@ JOBS: list[tuple] = [
     ("compare husky", ["compare", "{D}/borealtc/asphalt/run_00.csv", "{D}/borealtc/asphalt/run_01.csv", "--vehicle", "husky-a200"]),
     ("fit husky", ["fit", "{D}/borealtc/asphalt/run_00.csv", "{D}/borealtc/asphalt/run_01.csv", "--vehicle", "husky-a200",
                    "--out", "{W}/husky.toml"]),
-    ("plan with fit", ["plan", "outdoor", "--params", "{W}/husky.toml", "--out", "{W}/plan_fit"]),
+    ("plan with fit 400 it", ["plan", "outdoor", "--params", "{W}/husky.toml", "--iterations", "400", "--time", "120", "--out", "{W}/plan_fit"]),
     ("check plan with fit", ["check", "{W}/plan_fit/route.mcap", "--params", "{W}/husky.toml"]),
     ("compare synthetic", ["compare", "{D}/synthetic/practice_viscous.csv", "--vehicle", "pioneer3at", "--terrain", "vinyl"]),
     ("experiment", ["experiment", "--vehicle", "pioneer3at", "--terrain", "vinyl", "--budget-s", "30", "--free", "mu,c_rr", "--out", "{W}/exp"]),
@@ -72,8 +72,10 @@ JOBS: list[tuple] = [
 
 JOB_TIMEOUT_S = 900
 
-# keys that measure the computer (wall or CPU time, memory, host), not the robot or the route
-WALL_CLOCK = ("seconds", "wall_s", "elapsed_s", "cpu_s", "solve_time_s", "main_solve_time_s", "build_time_s", "build_s", "t_solve_s",
+# keys that measure the computer (wall or CPU time, memory, host), not the robot or the route;
+# plans run iteration-bound (``--iterations`` within a generous ``--time``) so that OMPL's
+# result does not depend on the machine's load
+WALL_CLOCK = ("seconds", "solve_cpu_s", "verify_time_s", "search_s", "local_evaluation_s", "planning_s", "solve_s", "dispatch_s", "compute_s", "wall_s", "elapsed_s", "cpu_s", "solve_time_s", "main_solve_time_s", "build_time_s", "build_s", "t_solve_s",
               "time_s_wall", "memory_mb", "host", "started", "finished", "date")
 
 
