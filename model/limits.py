@@ -250,7 +250,7 @@ class TotalPowerLimit:
     def required(self, P_l: Any, P_r: Any) -> Any:
         """The power drawn, ``sigma(P_l) + sigma(P_r)`` (``P_l + P_r`` with recovery) [W];
         numpy or CasADi."""
-        return P_l + P_r if self.recover else PW.sigma(P_l) + PW.sigma(P_r)
+        return PW.battery_draw(P_l, self.recover) + PW.battery_draw(P_r, self.recover)
 
     def bounds(self) -> tuple[float, float]:
         """Bounds of the NLP row [W]."""
@@ -334,7 +334,7 @@ class Limits:
         return out
 
 def limits_of(vehicle: Vehicle) -> Limits:
-    """The limits of a vehicle, built once from its parameters.
+    """The limits of a vehicle, from its parameters (five small objects, cheap per call).
 
     Parameters
     ----------
@@ -349,6 +349,36 @@ def limits_of(vehicle: Vehicle) -> Limits:
     regen = bool(vehicle.recover_regen)
     return Limits(MotorPowerLimit(vehicle.P_max, regen), MotorVoltageLimit(vehicle.U_max), MotorCurrentLimit(vehicle.i_max),
                   WheelSpeedLimit(vehicle.omega_max), TotalPowerLimit(vehicle.total_power_limit, vehicle.P_max, regen))
+
+
+def excess_pct(left: MotorState, right: MotorState, vehicle: Vehicle) -> dict[str, np.ndarray]:
+    """Excess over each set limit at every point [%], the worse side (negative: headroom).
+
+    The one reading of "how far over a limit" that the dense route verification, the turn
+    evaluation and ``check`` report: each per-motor limit (``side_margins``) and the
+    vehicle's total drawn power (``TotalPowerLimit``), every finite positive one.
+
+    Parameters
+    ----------
+    left, right : MotorState
+        Arrays of one shape.
+    vehicle : Vehicle
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``power``, ``voltage``, ``current``, ``speed``, ``total-power``: the limits set.
+    """
+    out: dict[str, np.ndarray] = {}
+    for st in (left, right):
+        for q, (req, lim) in side_margins(st, vehicle).items():
+            if math.isfinite(lim) and lim > 0:
+                r = 100.0 * (np.asarray(req, float) / lim - 1.0)
+                out[q] = np.maximum(out[q], r) if q in out else r
+    total = limits_of(vehicle).total
+    if math.isfinite(total.limit) and total.limit > 0:
+        out[total.quantity] = 100.0 * (np.asarray(total.required(left.P, right.P), float) / total.limit - 1.0)
+    return out
 
 
 def side_margins(state: MotorState, vehicle: Vehicle) -> dict[str, Any]:
@@ -424,68 +454,6 @@ def check_limits(
     tot, lim = np.atleast_1d(lims.total.required(np.asarray(left.P, float), np.asarray(right.P, float))), lims.total.limit
     for k in _worst(tot, lim, rtol, first_only) if math.isfinite(lim) else []:
         out.append(Violation("both", "total-power", float(tot[k]), float(lim), None if at_arr is None else float(at_arr[k]), None, "W"))
-    return out
-
-
-def traction_grade(terrain: Any) -> float:
-    """The steepest grade the tyres can hold on a terrain, ``tan p = mu + c_rr`` [-].
-
-    Beyond it the ground's friction cannot hold the vehicle on the slope whatever the
-    motors do (downhill, the least strict direction: friction ``mu N`` and rolling
-    resistance ``c_rr N`` both oppose the slope's pull ``N tan p``); the steady model's
-    gravity is a torque load and has no such limit of its own. The one rule of traction on
-    grades: the planner's tables (``local.EdgeTables.drivable_grade``) and ``check``
-    (:func:`traction_violations`) both use it.
-
-    Parameters
-    ----------
-    terrain : Terrain
-        Its ``mu`` and ``c_rr``.
-
-    Returns
-    -------
-    float
-        ``tan`` of the steepest holdable grade.
-    """
-    return float(terrain.mu) + float(terrain.c_rr)
-
-
-def traction_violations(pitch: Any, terrains: Any, at: Iterable[float] | None = None, rtol: float = 1e-9) -> list[Violation]:
-    """The grades beyond the traction of the terrain under them (:func:`traction_grade`).
-
-    Parameters
-    ----------
-    pitch : array_like (N,)
-        Grade along the heading [rad].
-    terrains : Terrain or sequence of Terrain (N,)
-        The terrain under each sample.
-    at : array_like (N,), optional
-        Labels of the samples (time [s], arc length [m], heading change [rad]).
-    rtol : float
-        Relative tolerance on the limit.
-
-    Returns
-    -------
-    list of Violation
-        At most one per terrain, at its steepest sample: ``motor`` ``"both"``, ``quantity``
-        ``"grade"``, ``required`` ``|tan p|`` and ``limit`` ``mu + c_rr`` (unit ``"1"``).
-    """
-    th = np.atleast_1d(np.asarray(pitch, float))
-    terr = list(terrains) if isinstance(terrains, (list, tuple)) else [terrains] * th.size
-    if len(terr) == 1 and th.size > 1:
-        terr = terr * th.size
-    need = np.abs(np.tan(th))
-    lim = np.array([traction_grade(t) for t in terr], float)
-    bad = need > lim * (1 + rtol)
-    if not bad.any():
-        return []
-    at_arr = None if at is None else np.atleast_1d(np.asarray(list(at) if not isinstance(at, np.ndarray) else at, float))
-    out = []
-    names = np.array([t.name for t in terr], dtype=object)
-    for name in dict.fromkeys(names[bad]):
-        idx = np.flatnonzero(bad & (names == name))
-        k = int(idx[np.argmax(need[idx])])
-        out.append(Violation("both", "grade", float(need[k]), float(lim[k]), None if at_arr is None else float(at_arr[k]), None, "1"))
     return out
 
 
@@ -593,4 +561,4 @@ def within_limits(left: MotorState, right: MotorState, vehicle: Vehicle, scale: 
     return ok
 
 
-__all__ = ["Violation", "SpeedRow", "MotorPowerLimit", "MotorVoltageLimit", "MotorCurrentLimit", "WheelSpeedLimit", "TotalPowerLimit", "Limits", "limits_of", "check_limits", "side_margins", "roles_from_speeds", "speed_interval", "within_limits", "traction_grade", "traction_violations"]
+__all__ = ["Violation", "SpeedRow", "MotorPowerLimit", "MotorVoltageLimit", "MotorCurrentLimit", "WheelSpeedLimit", "TotalPowerLimit", "Limits", "limits_of", "check_limits", "side_margins", "roles_from_speeds", "speed_interval", "within_limits"]

@@ -195,7 +195,27 @@ def drawn_power(P: Any, vehicle: Vehicle, xp: Backend | None = None) -> Any:
     array_like
         Power drawn [W].
     """
-    return P if vehicle.recover_regen else sigma(P, xp)
+    return battery_draw(P, vehicle.recover_regen, xp)
+
+
+def battery_draw(P: Any, recover: bool, xp: Backend | None = None) -> Any:
+    """Eq 47 for one side: ``sigma(P)``, or ``P`` itself when generated power is recovered.
+
+    Parameters
+    ----------
+    P : array_like (N,) or CasADi expression
+        The side's power [W].
+    recover : bool
+        Whether generated power is recovered (a vehicle's ``recover_regen``).
+    xp : Backend, optional
+        Array back end (numpy or CasADi); default: the one of ``P``.
+
+    Returns
+    -------
+    array_like
+        Power drawn [W].
+    """
+    return P if recover else sigma(P, xp)
 
 
 def total_power(P_l: Any, P_r: Any, vehicle: Vehicle) -> Any:
@@ -323,6 +343,7 @@ __all__ = [
     "motor_power",
     "sigma",
     "drawn_power",
+    "battery_draw",
     "total_power",
     "MotorState",
     "motor_state",

@@ -27,7 +27,7 @@ from skidsteer.model.errors import InputError
 from skidsteer.model.feasibility import violation_dict
 from skidsteer.model.feasibility_trajectory import DENSE_SPACING_M, path_wheel_accelerations, peak_values
 from skidsteer.model.kinematics import wheel_speeds_from_curvature
-from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, side_margins
+from skidsteer.model.limits import Violation, check_limits, excess_pct, roles_from_speeds, side_margins
 from skidsteer.model.params import Terrain, Vehicle
 from skidsteer.model.robot import wheel_states, with_effects
 from skidsteer.model.status import CheckStatus
@@ -200,19 +200,12 @@ def _profile_nodes(s_nodes: Any, v_nodes: Any, length_m: float, spacing_m: float
     return s_n, v_n
 
 
-def _limit_excess(left: Any, right: Any, drawn: np.ndarray, vehicle: Vehicle) -> dict[str, float | None]:
+def _limit_excess(left: Any, right: Any, vehicle: Vehicle) -> dict[str, float | None]:
     """Largest excess [%] over each limit on either side (``None``: the limit is not set)."""
-    excess: dict[str, float | None] = {}
-    for q in ("power", "voltage", "current", "speed"):
-        worst = None
-        for st in (left, right):
-            req, lim = side_margins(st, vehicle)[q]
-            if math.isfinite(lim):
-                e = 100.0 * (float(np.max(req)) / lim - 1.0)
-                worst = e if worst is None else max(worst, e)
-        excess[q] = worst
-    if math.isfinite(vehicle.total_power_limit):
-        excess["total-power"] = 100.0 * (float(np.max(drawn)) / vehicle.total_power_limit - 1.0)
+    rel = excess_pct(left, right, vehicle)
+    excess: dict[str, float | None] = {q: float(np.max(rel[q])) if q in rel else None for q in ("power", "voltage", "current", "speed")}
+    if "total-power" in rel:
+        excess["total-power"] = float(np.max(rel["total-power"]))
     return excess
 
 
@@ -339,7 +332,7 @@ def evaluate_path_motion(
     energy = float(np.sum(e_pairs))
     per = np.zeros(s_n.size - 1)
     np.add.at(per, k[1:], e_pairs)
-    excess = _limit_excess(left, right, drawn, vehicle)
+    excess = _limit_excess(left, right, vehicle)
     viol = check_limits(left, right, vehicle, at=s, roles=roles_from_speeds(left.omega, right.omega), rtol=rtol)
     spacing = float(np.max(np.diff(s)[same])) if np.any(same) else 0.0
     return PathMotionCheck(s, t, v, k, left, right, spacing, excess, energy, float(t[-1]), tuple(viol), source, interval_energy_j=per)

@@ -20,7 +20,7 @@ import numpy as np
 
 from skidsteer.model import feasibility_trajectory as FT
 from skidsteer.model.errors import InputError
-from skidsteer.model.limits import traction_violations
+from skidsteer.model.traction import traction_violations
 from skidsteer.model.params import Terrain, Vehicle, available
 from skidsteer.model.params import terrain as load_terrain
 from skidsteer.model.status import CheckStatus
@@ -80,7 +80,7 @@ class FileCheck:
 
 def _with_traction(res: Any, t: Any, pitch: Any, terrain: Terrain) -> Any:
     """The trajectory check with the grades beyond the tyres' traction as violations
-    (``limits.traction_violations``, the planner's rule; ``at`` the sample's time [s])."""
+    (``traction.traction_violations``, the planner's rule; ``at`` the sample's time [s])."""
     t = np.asarray(t, float)
     th = np.broadcast_to(np.asarray(pitch, float), t.shape)
     ok = np.isfinite(th) & np.isfinite(t)

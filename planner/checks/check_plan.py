@@ -15,7 +15,8 @@ from skidsteer.model import power as PW
 from skidsteer.model.errors import InputError
 from skidsteer.model.feasibility_trajectory import DENSE_SPACING_M
 from skidsteer.model.feasibility import violation_dict
-from skidsteer.model.limits import check_limits, roles_from_speeds, traction_violations
+from skidsteer.model.limits import check_limits, roles_from_speeds
+from skidsteer.model.traction import traction_violations
 from skidsteer.model.params import Terrain, Vehicle
 from skidsteer.model.steady import steady_state
 
@@ -115,7 +116,7 @@ def check_plan_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terrain
     Each segment steady at its planned speed (its sign the direction of travel), every
     ``spacing_m`` along it, with the map's grade and terrain at each point when ``tmap`` is
     given (else the segment's), both ends of each segment included; a grade beyond the
-    traction of the terrain under it (``limits.traction_violations``, the planner's rule) is
+    traction of the terrain under it (``traction.traction_violations``, the planner's rule) is
     a violation. Each turn in place is checked at its planned yaw rate every 0.01 rad of
     heading, with the map's grade along the heading (``route_turns.evaluate_turn``). Speed changes
     between segments are instantaneous, as the plan states: the energy is each segment's

@@ -16,7 +16,7 @@ import numpy as np
 from skidsteer.model.errors import InputError
 from skidsteer.model.feasibility_trajectory import DENSE_SPACING_M
 from skidsteer.model.feasibility import violation_dict
-from skidsteer.model.limits import traction_violations
+from skidsteer.model.traction import traction_violations
 from skidsteer.model.params import Terrain, Vehicle
 
 from .check import PathMotionCheck, evaluate_path_motion, robot_notes, terrain_lookup
@@ -34,7 +34,7 @@ def check_profile_data(data: Mapping[str, Any], src: str, vehicle: Vehicle, terr
     The node speeds (``v^2`` linear in arc length between nodes) on the path's curvature
     knots, with the map's grade when ``tmap`` is given (else the grade stored with the path),
     evaluated every ``spacing_m`` with the exact model; a grade beyond the traction of the
-    terrain under it (``limits.traction_violations``, the planner's rule) is a violation.
+    terrain under it (``traction.traction_violations``, the planner's rule) is a violation.
 
     Parameters
     ----------

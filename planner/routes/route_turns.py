@@ -16,7 +16,8 @@ import numpy as np
 from skidsteer.model import params as P
 from skidsteer.model import power as PW
 from skidsteer.model.errors import InputError
-from skidsteer.model.limits import check_limits, roles_from_speeds, side_margins, speed_interval, traction_violations
+from skidsteer.model.limits import check_limits, excess_pct, roles_from_speeds, speed_interval
+from skidsteer.model.traction import traction_violations
 from skidsteer.model.steady import turn_in_place
 
 from ..search.arcs_exact import VERIFY_DPSI_RAD
@@ -36,15 +37,7 @@ def max_excess_pct(left: PW.MotorState, right: PW.MotorState, vehicle: P.Vehicle
     dict of str to float
         ``power``, ``voltage``, ``current``, ``speed`` and ``total-power`` (finite limits only).
     """
-    out: dict[str, float] = {}
-    for st in (left, right):
-        for q, (req, lim) in side_margins(st, vehicle).items():
-            if math.isfinite(lim) and lim > 0:
-                out[q] = max(out.get(q, -math.inf), 100.0 * (float(np.max(req)) / lim - 1.0))
-    if math.isfinite(vehicle.total_power_limit) and vehicle.total_power_limit > 0:
-        drawn = np.asarray(PW.total_power(left.P, right.P, vehicle), float)
-        out["total-power"] = 100.0 * (float(np.max(drawn)) / vehicle.total_power_limit - 1.0)
-    return out
+    return {q: float(np.max(e)) for q, e in excess_pct(left, right, vehicle).items()}
 
 
 def _robot_effects(robot: Any) -> tuple[tuple[Any, ...], Mapping[str, float] | None]:
@@ -62,7 +55,7 @@ def evaluate_turn(seg: Segment, vehicle: P.Vehicle, terrains: Mapping[str, P.Ter
     given, else the segment's. With ``robot`` (a calibrated ``RobotModel``) the motors' states
     are the robot's: every effect that draws power (``robot.steady_wheels``), as the planner
     and ``check`` evaluate a run. A grade beyond the terrain's traction limit
-    (``limits.traction_violations``) is a violation too.
+    (``traction.traction_violations``) is a violation too.
 
     Parameters
     ----------

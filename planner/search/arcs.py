@@ -53,7 +53,7 @@ from skidsteer.model.errors import InputError
 from skidsteer.model.fastpath import FastModel
 from skidsteer.model.dynamics import Contact, gravity_torques
 from skidsteer.model.kinematics import commanded_wheel_speeds, point_turn_wheel_speeds, wheel_speeds_from_curvature
-from skidsteer.model.limits import Violation, check_limits, roles_from_speeds, speed_interval, within_limits
+from skidsteer.model.limits import Violation, check_limits, excess_pct, roles_from_speeds, speed_interval, within_limits
 from skidsteer.model.params import Vehicle
 from skidsteer.model.steady import steady_state, turn_in_place
 
@@ -503,8 +503,6 @@ class ArcModel:
         RouteVerification
             The largest excess over each limit [%] (negative: headroom), also per chunk.
         """
-        from skidsteer.model.limits import side_margins
-
         smp = self.dense_samples(pieces, chunk_m)
         n_chunks = len(smp.chunk_starts)
         if len(speeds) != n_chunks:
@@ -515,15 +513,7 @@ class ArcModel:
         pitch = self.map.pitch(smp.x, smp.y, smp.heading)
         left, right, _ = self._exact_states(smp, rate, tid, pitch)
         veh = self.vehicle
-        rel: dict[str, np.ndarray] = {}
-        for st in (left, right):
-            for q, (req, lim) in side_margins(st, veh).items():
-                if math.isfinite(lim) and lim > 0:
-                    r = 100.0 * (np.asarray(req, float) / lim - 1.0)
-                    rel[q] = np.maximum(rel[q], r) if q in rel else r
-        if math.isfinite(veh.total_power_limit) and veh.total_power_limit > 0:
-            drawn = np.asarray(PW.total_power(left.P, right.P, veh), float)
-            rel["total-power"] = 100.0 * (drawn / veh.total_power_limit - 1.0)
+        rel = excess_pct(left, right, veh)
         worst = np.max(np.vstack(list(rel.values())), axis=0) if rel else np.full(len(smp.x), -100.0)
         tip = smp.dpsi != 0
         step = np.where(tip, 0.0, np.asarray([p.length_m for p in pieces])[smp.piece] / np.maximum(np.bincount(smp.piece, minlength=len(pieces))[smp.piece] - 1, 1))

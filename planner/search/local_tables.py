@@ -14,7 +14,7 @@ import numpy as np
 from skidsteer.model import power as PW
 from skidsteer.model.dynamics import gravity_torques
 from skidsteer.model.kinematics import wheel_speeds_from_curvature
-from skidsteer.model.limits import traction_grade
+from skidsteer.model.traction import traction_grade
 from skidsteer.model.steady import turn_in_place_wheel_speeds
 
 from .arcs_rates import MIN_SPEED, TURN_RATE_MAX, rate_grid
@@ -148,7 +148,7 @@ class EdgeTables:
         """The steepest grade [-] (uphill or downhill) the tables must hold, at most the map's.
 
         A grade is drivable when it is within the traction limit of some terrain of the map,
-        ``tan p <= mu + c_rr`` (``model.limits.traction_grade``, the rule ``check`` applies to
+        ``tan p <= mu + c_rr`` (``model.traction.traction_grade``, the rule ``check`` applies to
         the terrain under each point), and some piece
         (any terrain, curvature, direction, or a turn in place) is drivable there at some
         speed within every motor limit. The result is the steepest drivable grade plus one

@@ -79,7 +79,7 @@ def test_plan_profile_and_check_agree_on_the_energy(tmp_path, capsys, effects):
 
 def test_check_refuses_a_grade_beyond_the_tyres_traction(tmp_path, capsys):
     from skidsteer.model import params as P
-    from skidsteer.model.limits import traction_grade
+    from skidsteer.model.traction import traction_grade
 
     veh = P.vehicle("husky-a200")
     ice = P.terrain("ice", vehicle=veh)
@@ -98,7 +98,7 @@ def test_check_refuses_a_grade_beyond_the_tyres_traction(tmp_path, capsys):
 
 def test_the_planner_and_check_use_one_traction_rule():
     # the planner's tables stop at the steepest grade some terrain of the map can hold
-    from skidsteer.model.limits import traction_grade
+    from skidsteer.model.traction import traction_grade
     from skidsteer.planner.search.arcs import ArcModel
     from skidsteer.planner.search.local_tables import EdgeTables
     from skidsteer.planner.world.maps import map_from_dict
@@ -137,7 +137,7 @@ def test_the_fastest_turn_rate_of_the_robot_is_at_its_limit():
 
 def test_a_timed_trajectory_over_a_grade_beyond_traction_is_infeasible(tmp_path, capsys):
     from skidsteer.model import params as P
-    from skidsteer.model.limits import traction_grade
+    from skidsteer.model.traction import traction_grade
 
     g = traction_grade(P.terrain("ice", vehicle=P.vehicle("husky-a200")))
     for pitch, ok in ((0.9 * math.atan(g), True), (1.1 * math.atan(g), False)):
