@@ -55,6 +55,9 @@ from typing import Any, Sequence
 
 import numpy as np
 
+if "--plans-only" not in sys.argv:  # the --before subprocess plans with the checkout on its PYTHONPATH
+    import _checkout  # noqa: F401  (this checkout, not an installed copy)
+
 MAP_DIR = Path(__file__).resolve().parents[1] / "tests" / "data" / "optimum_maps"
 MAPS = ("outdoor", "maze", "band", "hill", "reverse")
 
