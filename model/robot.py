@@ -384,19 +384,6 @@ class RobotModel:
         return steady_wheels(self.vehicle, terrain, omega_l, omega_r, pitch=pitch, effects=self.effects, values=self.values, law=self.law,
                              reported=reported)
 
-    def on(self, terrain: Terrain) -> DriveModel:
-        """The robot on one terrain, as the model a comparison or simulation evaluates.
-
-        Parameters
-        ----------
-        terrain : Terrain
-
-        Returns
-        -------
-        DriveModel
-        """
-        return DriveModel(self.vehicle, terrain, tuple(self.effects), dict(self.values), self.law)
-
     def describe(self) -> dict[str, Any]:
         """The model as a JSON-ready dict.
 

@@ -38,4 +38,3 @@ _.n_z
 
 # CasADi calls these overrides of casadi.Callback (planner/profiles/profile_nlp.py's assembled NLP)
 _.get_n_in; _.get_n_out; _.get_name_in; _.get_name_out; _.get_sparsity_in; _.eval
-_.on                  # robot.RobotModel.on: the DriveModel of one terrain (issue 26: measurement code moves onto it)
