@@ -324,9 +324,13 @@ class FastModel:
         th = math.atan2(omega_r, omega_l)
         k = min(max(bisect_right(brk, th) - 1, 0), len(cp) - 1)
         d = th - brk[k]
-        c = cp[k]
-        vals = tuple(((c[4 * q] * d + c[4 * q + 1]) * d + c[4 * q + 2]) * d + c[4 * q + 3] for q in range(4))
-        slopes = tuple((3.0 * c[4 * q] * d + 2.0 * c[4 * q + 1]) * d + c[4 * q + 2] for q in range(4))
+        # each patch's cubic (Horner) and its derivative, written out: the simulator calls
+        # this at every step, and the generator expressions cost as much as the arithmetic
+        c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13, c14, c15 = cp[k]
+        vals = (((c0 * d + c1) * d + c2) * d + c3, ((c4 * d + c5) * d + c6) * d + c7,
+                ((c8 * d + c9) * d + c10) * d + c11, ((c12 * d + c13) * d + c14) * d + c15)
+        slopes = ((3.0 * c0 * d + 2.0 * c1) * d + c2, (3.0 * c4 * d + 2.0 * c5) * d + c6,
+                  (3.0 * c8 * d + 2.0 * c9) * d + c10, (3.0 * c12 * d + 2.0 * c13) * d + c14)
         return vals, slopes
 
     def arc_scalar(self, speed: float, curvature: float, pitch: float = 0.0) -> tuple[float, float, float, float, float, float]:

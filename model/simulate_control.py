@@ -108,9 +108,10 @@ class ElectricalMap:
     """The drive's view of the motors under the effects' ``electrical`` hooks.
 
     The hooks evaluated at two torques per side give their affine map torque -> reported
-    (U, i), ``(a_u, b_u, a_i, b_i)`` per side. The step loop refreshes it every
+    (U, i), ``(a_u, b_u, a_i, b_i)`` per side (``maps``). ``affine`` refreshes it every
     ``REFRESH`` steps, when a speed moved by more than ``MOVE`` [rad/s] or when a torque
-    changed sign (the hooks' kinks), and moves its back-EMF part with the speed in between.
+    changed sign (the hooks' kinks), and moves its back-EMF part with the speed in between;
+    the map and when it was last refreshed are its state between steps.
     """
 
     REFRESH = 10
@@ -123,6 +124,26 @@ class ElectricalMap:
         b = self.buf
         self.ctx = StepContext(t=b[0], omega_l=b[1], omega_r=b[2], domega_l=b[3], domega_r=b[4], pitch=b[5],
                                vehicle=model.vehicle, terrain=model.terrain, extra=extra)
+        self.last_eval, self.w_eval, self.off_l, self.off_r = -(10**9), (0.0, 0.0, 0.0, 0.0), 0.0, 0.0
+        self.affl = self.affr = (0.0, 0.0, 0.0, 0.0)
+
+    def affine(self, k: int, t: float, wl: float, wr: float, dwl: float, dwr: float, pitch: float, El: float, Er: float,
+               tau_l: float, tau_r: float) -> tuple[tuple[float, float, float, float], tuple[float, float, float, float]]:
+        """Both sides' maps at the step ``k``, time ``t`` [s]: refreshed (``maps``) when due,
+        else the last ones with their back-EMF part at the back-EMFs ``El``, ``Er`` [V]. The
+        arguments are those of ``maps``: the state at the step's start and the previous
+        step's torques ``tau_*`` [N m]."""
+        w_eval = self.w_eval
+        if (k - self.last_eval >= self.REFRESH or abs(wl - w_eval[0]) > self.MOVE or abs(wr - w_eval[1]) > self.MOVE
+                or tau_l * w_eval[2] <= 0.0 or tau_r * w_eval[3] <= 0.0):
+            self.last_eval, self.w_eval = k, (wl, wr, tau_l, tau_r)
+            affl, affr = self.maps(t, wl, wr, dwl, dwr, pitch, El, Er, tau_l, tau_r)
+            self.off_l, self.off_r = affl[0] - El, affr[0] - Er
+        else:  # the back-EMF part follows the speed between refreshes
+            a, b = self.affl, self.affr
+            affl, affr = (El + self.off_l, a[1], a[2], a[3]), (Er + self.off_r, b[1], b[2], b[3])
+        self.affl, self.affr = affl, affr
+        return affl, affr
 
     def maps(self, t: float, wl: float, wr: float, dwl: float, dwr: float, pitch: float, El: float, Er: float,
              tau_l: float, tau_r: float) -> tuple[tuple[float, float, float, float], tuple[float, float, float, float]]:
@@ -151,54 +172,4 @@ def _pair(a: Any) -> tuple[float, float]:
     return float(a[0]), float(a[1])
 
 
-class Drive:
-    """Both sides' speed loops and the drive over the run (their state between steps).
-
-    Holds each loop's integral and last error, and the drive's map torque -> reported
-    (U, i): the motor's own (``U = E + R_e tau / K_c``, ``i = tau / K_c``), or the
-    :class:`ElectricalMap` of the effects' ``electrical`` hooks, refreshed as it says and
-    with its back-EMF part following the speed in between.
-    """
-
-    def __init__(self, gains: Controller, plant: Plant, dt: float, emap: ElectricalMap | None) -> None:
-        self.gains, self.p, self.dt, self.emap = gains, plant, dt, emap
-        self.b_u, self.b_i = plant.Re / plant.Kc, 1.0 / plant.Kc  # the motor's own map tau -> (U, i) without electrical hooks
-        self.last_eval, self.w_eval, self.off_l, self.off_r = -(10**9), (0.0, 0.0, 0.0, 0.0), 0.0, 0.0
-        self.affl = self.affr = (0.0, 0.0, 0.0, 0.0)
-        self.Il = self.Ir = self.el_prev = self.er_prev = 0.0
-
-    def step(self, k: int, t: float, state: tuple[float, float, float, float, float], cmd: tuple[float, float],
-             tau: tuple[float, float]) -> tuple[float, float, float, float, float, float, tuple[bool, bool, bool, bool]]:
-        """The step ``k`` at time ``t`` [s] from the state at its start.
-
-        ``state = (omega_l, omega_r, domega_l, domega_r, pitch)`` [rad/s, rad/s^2, rad],
-        ``cmd`` the commanded wheel speeds [rad/s], ``tau`` the previous step's torques
-        [N m]. Returns the motor torques [N m], currents [A] and voltages [V] of the step
-        as ``(tau_l, tau_r, i_l, i_r, u_l, u_r)`` and the saturation flags
-        ``(voltage_l, power_l, voltage_r, power_r)``.
-        """
-        wl, wr, dwl, dwr, pitch = state
-        tau_l, tau_r = tau
-        p, emap = self.p, self.emap
-        El, Er = p.Ke * wl, p.Ke * wr
-        if emap is not None:
-            w_eval = self.w_eval
-            if (k - self.last_eval >= emap.REFRESH or abs(wl - w_eval[0]) > emap.MOVE or abs(wr - w_eval[1]) > emap.MOVE
-                    or tau_l * w_eval[2] <= 0.0 or tau_r * w_eval[3] <= 0.0):
-                self.last_eval, self.w_eval = k, (wl, wr, tau_l, tau_r)
-                affl, affr = emap.maps(t, wl, wr, dwl, dwr, pitch, El, Er, tau_l, tau_r)
-                self.off_l, self.off_r = affl[0] - El, affr[0] - Er
-            else:  # the back-EMF part follows the speed between refreshes
-                affl = (El + self.off_l, self.affl[1], self.affl[2], self.affl[3])
-                affr = (Er + self.off_r, self.affr[1], self.affr[2], self.affr[3])
-        else:
-            affl, affr = (El, self.b_u, 0.0, self.b_i), (Er, self.b_u, 0.0, self.b_i)
-        self.affl, self.affr = affl, affr
-        tau_l, sat_v_l, sat_p_l, self.Il, self.el_prev = control_side(cmd[0], wl, self.Il, self.el_prev, k == 0, affl, self.gains, p, self.dt)
-        tau_r, sat_v_r, sat_p_r, self.Ir, self.er_prev = control_side(cmd[1], wr, self.Ir, self.er_prev, k == 0, affr, self.gains, p, self.dt)
-        i_l, u_l = affl[2] + affl[3] * tau_l, affl[0] + affl[1] * tau_l
-        i_r, u_r = affr[2] + affr[3] * tau_r, affr[0] + affr[1] * tau_r
-        return tau_l, tau_r, i_l, i_r, u_l, u_r, (sat_v_l, sat_p_l, sat_v_r, sat_p_r)
-
-
-__all__ = ["Controller", "Drive", "ElectricalMap", "control_side"]
+__all__ = ["Controller", "ElectricalMap", "control_side"]

@@ -16,7 +16,7 @@ from .effects import combined_loads, extra_torques
 from .kinematics import arc_pose, body_velocity
 from .programs import Program
 from .robot import DriveModel
-from .simulate_control import Controller, Drive, ElectricalMap
+from .simulate_control import Controller, ElectricalMap, control_side
 from .simulate_plant import Plant, step_mechanics
 
 
@@ -66,10 +66,16 @@ RECORD = np.dtype([(n, float) for n in (
     "sat_l", "sat_r", "sat_power_l", "sat_power_r", "sat_voltage_l", "sat_voltage_r")])
 
 
-def _pitch_at(run: Run, k: int, x: float, y: float, h: float, flat: bool) -> float:
-    if run.pitch_steps is not None:
-        return run.pitch_steps[k]
-    return 0.0 if flat else run.ground.pitch(x, y, h)  # flat: what Ground.pitch returns, without the call
+def _effect_hooks(run: Run) -> tuple[bool, bool, list[Any], ElectricalMap | None, dict[str, Any]]:
+    """The effects' hooks the step loop calls: whether any has ``loads``, whether any has
+    ``torques``, those with ``advance``, the drive's ``ElectricalMap`` of those with
+    ``electrical`` (None without), and the steps' ``extra`` (its ``memory``: the state of
+    the effects with ``advance``)."""
+    effects = run.model.effects
+    elec = with_hook(effects, "electrical")
+    extra: dict[str, Any] = {"memory": {}}
+    return (any(has_hook(e, "loads") for e in effects), any(has_hook(e, "torques") for e in effects),
+            with_hook(effects, "advance"), ElectricalMap(elec, run.model, run.plant, extra) if elec else None, extra)
 
 
 def integrate(run: Run) -> tuple[np.ndarray, dict[str, float], list[str]]:
@@ -89,35 +95,36 @@ def integrate(run: Run) -> tuple[np.ndarray, dict[str, float], list[str]]:
     messages : list of str
         Why the run stopped early (divergence).
     """
-    p, dt, n_sub, n_steps = run.plant, run.dt, run.n_sub, run.n_steps
-    model = run.model
-    effects, vals, vehicle, terrain = model.effects, model.values, model.vehicle, model.terrain
-    r, B, alpha, Re = p.r, p.B, p.alpha, p.Re
-    has_torques = any(has_hook(e, "torques") for e in effects)
-    has_loads = any(has_hook(e, "loads") for e in effects)
-    stateful = with_hook(effects, "advance")
-    memory: dict[str, float] = {}
-    extra = {"memory": memory}
-    elec = with_hook(effects, "electrical")
-    drive = Drive(run.controller, p, dt, ElectricalMap(elec, model, p, extra) if elec else None)
+    # all the loop reads are locals, the speed loops' state too: it runs 1000 times per simulated second
+    p, dt, n_sub, n_steps, gains = run.plant, run.dt, run.n_sub, run.n_steps, run.controller
+    effects, vals, vehicle, terrain = run.model.effects, run.model.values, run.model.vehicle, run.model.terrain
+    r, B, alpha, Ke, Re, eta = p.r, p.B, p.alpha, p.Ke, p.Re, p.eta
+    b_u, b_i = Re / p.Kc, 1.0 / p.Kc  # the motor's own map tau -> (U, i) without electrical hooks
+    has_loads, has_torques, stateful, emap, extra = _effect_hooks(run)
+    memory = extra["memory"]
     loads = tuple(float(a) for a in (EVEN_LOADS.front_left, EVEN_LOADS.rear_left, EVEN_LOADS.front_right, EVEN_LOADS.rear_right))
-    wl = wr = dwl = dwr = x = y = h = 0.0  # state
-    tau_l = tau_r = 0.0
-    E_elec = E_mech = E_cu = W_motor = W_res = 0.0
+    wl = wr = dwl = dwr = x = y = h = tau_l = tau_r = dtl = dtr = 0.0  # state
+    Il = Ir = el_prev = er_prev = E_elec = E_mech = E_cu = W_motor = W_res = 0.0
     rec = np.zeros(n_steps // n_sub + 1, RECORD)
     messages: list[str] = []
-    ctx = None
-    flat = run.pitch_steps is None and run.ground.flat
-    wl_cmd, wr_cmd = run.wl_cmd, run.wr_cmd
-    dtl = dtr = 0.0
+    pitch_steps, ground, wl_cmd, wr_cmd, ctx = run.pitch_steps, run.ground, run.wl_cmd, run.wr_cmd, None
+    flat = pitch_steps is None and ground.flat
     for k in range(n_steps + 1):
         t = k * dt
-        pitch = _pitch_at(run, k, x, y, h, flat)
+        # flat: what Ground.pitch returns, without the call
+        pitch = pitch_steps[k] if pitch_steps is not None else 0.0 if flat else ground.pitch(x, y, h)
         cl, cr = wl_cmd[k], wr_cmd[k]
         if effects:  # the effects see the state at the step's start
             ctx = StepContext(t=t, omega_l=wl, omega_r=wr, domega_l=dwl, domega_r=dwr, pitch=pitch, vehicle=vehicle, terrain=terrain, extra=extra)
-        # --- controller and drive
-        tau_l, tau_r, i_l, i_r, u_l, u_r, (sat_v_l, sat_p_l, sat_v_r, sat_p_r) = drive.step(k, t, (wl, wr, dwl, dwr, pitch), (cl, cr), (tau_l, tau_r))
+        # --- controller and drive: the map torque -> reported (U, i) per side, then the loops
+        El, Er = Ke * wl, Ke * wr
+        if emap is not None:
+            affl, affr = emap.affine(k, t, wl, wr, dwl, dwr, pitch, El, Er, tau_l, tau_r)
+        else:
+            affl, affr = (El, b_u, 0.0, b_i), (Er, b_u, 0.0, b_i)
+        tau_l, sat_v_l, sat_p_l, Il, el_prev = control_side(cl, wl, Il, el_prev, k == 0, affl, gains, p, dt)
+        tau_r, sat_v_r, sat_p_r, Ir, er_prev = control_side(cr, wr, Ir, er_prev, k == 0, affr, gains, p, dt)
+        i_l, u_l, i_r, u_r = affl[2] + affl[3] * tau_l, affl[0] + affl[1] * tau_l, affr[2] + affr[3] * tau_r, affr[0] + affr[1] * tau_r
         # --- resistance and dynamics
         if has_loads:
             ld = combined_loads(effects, ctx, vals)
@@ -134,7 +141,7 @@ def integrate(run: Run) -> tuple[np.ndarray, dict[str, float], list[str]]:
             break
         # --- energy over the step (rectangle rule at its start; work: trapezoid in speed)
         E_elec += (u_l * i_l + u_r * i_r) * dt
-        E_mech += (tau_l * wl + tau_r * wr) / p.eta * dt
+        E_mech += (tau_l * wl + tau_r * wr) / eta * dt
         E_cu += Re * (i_l * i_l + i_r * i_r) * dt
         wml, wmr = 0.5 * (wl + wl_new), 0.5 * (wr + wr_new)
         W_motor += (tau_l * wml + tau_r * wmr) * dt
@@ -150,8 +157,7 @@ def integrate(run: Run) -> tuple[np.ndarray, dict[str, float], list[str]]:
             rec = rec[: k // n_sub + 1]
             break
     KE = 0.5 * (p.m11 * wl * wl + 2 * p.m12 * wl * wr + p.m22 * wr * wr)
-    energy = {"electrical": E_elec, "mechanical": E_mech, "copper": E_cu, "motor_work": W_motor, "resistance_work": W_res, "kinetic_final": KE}
-    return rec, energy, messages
+    return rec, {"electrical": E_elec, "mechanical": E_mech, "copper": E_cu, "motor_work": W_motor, "resistance_work": W_res, "kinetic_final": KE}, messages
 
 
 __all__ = ["RECORD", "Run", "integrate"]

@@ -1,5 +1,5 @@
 """Each side's speed loop and drive over one step: the PI law where nothing limits it, the
-voltage and power limits met exactly, anti-windup, and the drive's state over steps."""
+voltage and power limits met exactly, anti-windup, and the drive's view of the electrical hooks over steps."""
 
 from __future__ import annotations
 
@@ -8,7 +8,9 @@ import math
 import pytest
 
 from skidsteer.model.errors import InputError
-from skidsteer.model.simulate_control import Controller, Drive, control_side
+from skidsteer.model.effects_electrical import NoLoadCurrent
+from skidsteer.model.robot import DriveModel
+from skidsteer.model.simulate_control import Controller, ElectricalMap, control_side
 from skidsteer.model.simulate_plant import plant
 
 
@@ -67,9 +69,53 @@ def test_a_negative_or_non_finite_gain_is_refused(bad):
         Controller(**bad)
 
 
-def test_the_drive_is_symmetric_in_the_sides(drive_plant):
-    d = Drive(Controller(), drive_plant, 1e-3, None)
-    tl, tr, il, ir, ul, ur, sat = d.step(0, 0.0, (1.0, 1.0, 0.0, 0.0, 0.0), (1.5, 1.5), (0.0, 0.0))
-    assert (tl, il, ul) == (tr, ir, ur) and sat[0] == sat[2] and sat[1] == sat[3]
-    tl2, tr2, *_ = d.step(1, 1e-3, (1.0, 1.0, 0.0, 0.0, 0.0), (1.5, 1.5), (tl, tr))
-    assert tl2 > tl  # the integral has grown over the step: the loop pushes harder
+class _CountedNoLoad(NoLoadCurrent):
+    """The library's no-load current (affine in the torque), counting its evaluations."""
+
+    calls = 0
+
+    def electrical(self, ctx, values, i_l, i_r, u_l, u_r):
+        type(self).calls += 1
+        return super().electrical(ctx, values, i_l, i_r, u_l, u_r)
+
+
+def _emap(pioneer, p):
+    V, T = pioneer
+    _CountedNoLoad.calls = 0
+    return ElectricalMap([_CountedNoLoad()], DriveModel(V, T, (), {"i_0": 0.4}), p, {"memory": {}})
+
+
+def _no_load_map(p, w):
+    """Hand-derived map of a motor drawing i_0 = 0.4 A more while running (w >> SIGN_SPEED):
+    i = tau / K_c + i_0, U = E + R_e i (eqs 27, 36)."""
+    return (p.Ke * w + p.Re * 0.4, p.Re / p.Kc, 0.4, 1.0 / p.Kc)
+
+
+def test_the_electrical_map_of_an_affine_hook_is_the_hooks_exactly_and_alike_on_both_sides(pioneer, drive_plant):
+    p = drive_plant
+    emap = _emap(pioneer, p)
+    affl, affr = emap.affine(0, 0.0, 3.0, 3.0, 0.0, 0.0, 0.0, p.Ke * 3.0, p.Ke * 3.0, 0.5, 0.5)
+    assert affl == affr
+    assert affl == pytest.approx(_no_load_map(p, 3.0), rel=1e-9, abs=1e-12)
+
+
+def test_the_electrical_map_follows_the_speed_between_refreshes(pioneer, drive_plant):
+    """Refreshed at the first step, every REFRESH steps, when a speed moves by more than MOVE
+    and when a torque changes sign; in between its back-EMF part follows the speed."""
+    p = drive_plant
+    emap = _emap(pioneer, p)
+    w = 3.0
+    emap.affine(0, 0.0, w, w, 0.0, 0.0, 0.0, p.Ke * w, p.Ke * w, 0.5, 0.5)
+    assert _CountedNoLoad.calls == 1
+    for k in range(1, emap.REFRESH):  # small moves, same torque sign: no evaluation
+        w += 0.5 * emap.MOVE / emap.REFRESH
+        affl, _ = emap.affine(k, k * 1e-3, w, w, 0.0, 0.0, 0.0, p.Ke * w, p.Ke * w, 0.5, 0.5)
+        assert affl == pytest.approx(_no_load_map(p, w), rel=1e-9, abs=1e-12)
+    assert _CountedNoLoad.calls == 1
+    emap.affine(emap.REFRESH, 0.01, w, w, 0.0, 0.0, 0.0, p.Ke * w, p.Ke * w, 0.5, 0.5)
+    assert _CountedNoLoad.calls == 2
+    w += 2 * emap.MOVE  # a speed jump
+    emap.affine(emap.REFRESH + 1, 0.011, w, w, 0.0, 0.0, 0.0, p.Ke * w, p.Ke * w, 0.5, 0.5)
+    assert _CountedNoLoad.calls == 3
+    emap.affine(emap.REFRESH + 2, 0.012, w, w, 0.0, 0.0, 0.0, p.Ke * w, p.Ke * w, -0.5, 0.5)  # the left torque reverses
+    assert _CountedNoLoad.calls == 4
