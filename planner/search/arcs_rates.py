@@ -98,12 +98,17 @@ def choose_rates(e: np.ndarray, lo: np.ndarray, hi: np.ndarray, ds: np.ndarray, 
         return np.where(ok, top, 1.0), ok
     n_of = np.diff(np.append(starts, len(ds)))
     chunk = np.repeat(np.arange(len(starts)), n_of)
+    bottom = np.maximum(lo_c, MIN_SPEED)
     Ec = np.add.reduceat(ds[:, None] * e, starts, axis=0)
+    # the cost at both ends of the feasible rates: the least cost may lie at either bound,
+    # between grid rates (the grid rates inside the bounds alone miss it by up to a step)
     E_top = np.add.reduceat(ds * interp_rate(e, grid, top[chunk]), starts)
+    E_bottom = np.add.reduceat(ds * interp_rate(e, grid, bottom[chunk]), starts)
     if objective == "weighted":
         L = np.add.reduceat(ds, starts)
         Ec = Ec + weight_w * L[:, None] / grid[None, :]
         E_top = E_top + weight_w * L / np.where(top > 0, top, 1.0)
+        E_bottom = E_bottom + weight_w * L / bottom
     allowed = (grid[None, :] >= lo_c[:, None]) & (grid[None, :] <= top[:, None])
     Em = np.where(allowed, Ec, np.inf)
     k = np.argmin(Em, axis=1)
@@ -118,7 +123,8 @@ def choose_rates(e: np.ndarray, lo: np.ndarray, hi: np.ndarray, ds: np.ndarray, 
         du = np.where(inner, np.clip(0.5 * (a - c) / np.where(inner, curv, 1.0), -1.0, 1.0), 0.0)
     lr = math.log(grid[1] / grid[0])
     v = grid[k] * np.exp(du * lr)
-    v = np.where(E_top <= best, top, np.clip(v, np.maximum(lo_c, MIN_SPEED), top))
+    v = np.where(E_top <= best, top, np.clip(v, bottom, top))
+    v = np.where((E_bottom < best) & (E_bottom < E_top), bottom, v)
     return np.where(ok, v, 1.0), ok
 
 
