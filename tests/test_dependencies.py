@@ -20,7 +20,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 LIBRARY = ("model", "planner", "skidsteer", "scenarios")
 OTHER = ("tests", "benchmarks", "docs")
-OWN = {"skidsteer", "model", "planner", "scenarios", "conftest", "chapter_reference", "cli_inprocess", "headless_chromium", "_checkout", "husky_intervals", "run_mutation", "effect_ctx", "world_files"}
+OWN = {"skidsteer", "model", "planner", "scenarios", "conftest", "chapter_reference", "cli_inprocess", "headless_chromium", "_checkout", "husky_intervals", "run_mutation", "effect_ctx", "world_files", "pose_tables"}
 # import name -> distribution, for packages that need not be installed here (optional extras)
 KNOWN = {"PIL": "pillow", "ruamel": "ruamel.yaml", "bokeh": "bokeh", "cosmic_ray": "cosmic-ray", "lmfit": "lmfit",
          "mcap": "mcap", "mcap_ros2": "mcap-ros2-support", "geojson": "geojson", "yaml": "pyyaml"}

@@ -16,43 +16,32 @@ from skidsteer.model.feasibility import check_arc
 from skidsteer.model.steady import steady_state
 from skidsteer.planner.checks.check_files import check_file, turns_at_rest
 
+from pose_tables import circle, write_table
+
 VEH = P.vehicle("pioneer3at")
 TER = P.terrain("vinyl")
 
 
-def _circle(R: float, v: float, hz: float, turns: float = 1.0):
-    t = np.arange(0.0, turns * 2 * math.pi * R / v, 1.0 / hz)
-    phi = v * t / R
-    return t, R * np.sin(phi), R * (1 - np.cos(phi)), phi
-
-
-def _write(path, cols, fmt="{:.12g}", bom=False):
-    names = list(cols)
-    text = ",".join(names) + "\n" + "".join(",".join(fmt.format(cols[n][k]) for n in names) + "\n" for k in range(len(cols[names[0]])))
-    path.write_bytes(("\ufeff" if bom else "").encode() + text.encode())
-    return path
-
-
 def test_a_table_of_two_formats_is_ambiguous_and_a_bom_header_reads(tmp_path):
-    t, x, y, _ = _circle(1.0, 0.3, 10.0, 0.2)
+    t, x, y, _ = circle(1.0, 0.3, 10.0, 0.2)
     both = {"t": t, "x": x, "y": y, "v": np.full(t.size, 0.3), "radius": np.full(t.size, 1.0)}
     with pytest.raises(InputError, match=r"both\.csv: .*ambiguous"):
-        check_file(_write(tmp_path / "both.csv", both), VEH, TER)
-    plain = check_file(_write(tmp_path / "plain.csv", {"t": t, "x": x, "y": y}), VEH, TER)
-    bom = check_file(_write(tmp_path / "bom.csv", {"t": t, "x": x, "y": y}, bom=True), VEH, TER)
+        check_file(write_table(tmp_path / "both.csv", both), VEH, TER)
+    plain = check_file(write_table(tmp_path / "plain.csv", {"t": t, "x": x, "y": y}), VEH, TER)
+    bom = check_file(write_table(tmp_path / "bom.csv", {"t": t, "x": x, "y": y}, bom=True), VEH, TER)
     np.testing.assert_array_equal(bom.result.right.P, plain.result.right.P)
 
 
 def test_rows_in_reverse_time_order_are_named_as_such(tmp_path):
-    t, x, y, _ = _circle(1.0, 0.3, 10.0, 0.2)
-    f = _write(tmp_path / "rev.csv", {"t": t[::-1], "x": x[::-1], "y": y[::-1]})
+    t, x, y, _ = circle(1.0, 0.3, 10.0, 0.2)
+    f = write_table(tmp_path / "rev.csv", {"t": t[::-1], "x": x[::-1], "y": y[::-1]})
     with pytest.raises(InputError, match="reverse time order"):
         check_file(f, VEH, TER)
 
 
 def test_a_constant_command_table_is_the_steady_arc_it_commands(tmp_path):
     t = np.linspace(0.0, 5.0, 51)
-    f = _write(tmp_path / "cmd.csv", {"t": t, "v": np.full(t.size, 0.4), "radius": np.full(t.size, 1.2)})
+    f = write_table(tmp_path / "cmd.csv", {"t": t, "v": np.full(t.size, 0.4), "radius": np.full(t.size, 1.2)})
     got = check_file(f, VEH, TER)
     st = steady_state(VEH, TER, 0.4, np.array([1.2]))
     assert got.kind == "trajectory" and got.feasible == check_arc(VEH, TER, 0.4, 1.2).feasible
@@ -78,4 +67,4 @@ def test_a_turn_at_rest_is_found_and_refused_without_a_heading(tmp_path):
     (when, turn), = turns_at_rest(t, x, y)
     assert turn == pytest.approx(math.pi / 2, abs=1e-9) and when == pytest.approx(t[40])
     with pytest.raises(InputError, match=r"turn in place.*add a heading column"):
-        check_file(_write(tmp_path / "turn.csv", {"t": t, "x": x, "y": y}), VEH, TER)
+        check_file(write_table(tmp_path / "turn.csv", {"t": t, "x": x, "y": y}), VEH, TER)
