@@ -97,7 +97,14 @@ def test_readme_recipe_runs_as_printed(shared_data, tmp_path, monkeypatch, capsy
             pts = np.array([propagate((st["x"], st["y"], st["heading"]), kap, d) for d in np.linspace(0.0, seg["length_m"], 201)])
             ground = [tmap.terrains[int(i)] for i in np.asarray(tmap.terrain_index(pts[:, 0], pts[:, 1])).ravel()]
             pitch = np.asarray(tmap.pitch(pts[:, 0], pts[:, 1], pts[:, 2]), float)
-            wl, wr = (np.full(pitch.size, w) for w in commanded_wheel_speeds(seg["speed_mps"], rc, veh.r, veh.B))
+            # the ground track is the segment's arc on every terrain it crosses: on each, the
+            # wheels command the arc's radius over that terrain's ICR expansion (the reported
+            # commanded radius is the segment's own terrain's)
+            wl, wr = np.empty(pitch.size), np.empty(pitch.size)
+            for t in {g.name: g for g in ground}.values():
+                sel = np.array([g.name == t.name for g in ground])
+                rc_t = rc if rc == math.inf else math.copysign(seg["radius_m"], rc) / t.alpha
+                wl[sel], wr[sel] = commanded_wheel_speeds(seg["speed_mps"], rc_t, veh.r, veh.B)
         drawn, drawn0 = np.empty(pitch.size), np.empty(pitch.size)
         for t in {g.name: g for g in ground}.values():
             sel = np.array([g.name == t.name for g in ground])
