@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Sequence
 
 from skidsteer.model.errors import SolverError
 from skidsteer.model.kinematics import arc_pose
@@ -174,12 +175,52 @@ def shortest(start: tuple[float, float, float], goal: tuple[float, float, float]
     return t, l0 * radius_m, l1 * radius_m, l2 * radius_m
 
 
+def shortest_radii(start: tuple[float, float, float], goal: tuple[float, float, float], radii_m: Sequence[float]) -> list[tuple[str, float, float, float]]:
+    """:func:`shortest` at each of several radii, with the same arithmetic.
+
+    The bearing and both headings in Shkel & Lumelsky's frame (and their sines and cosines)
+    do not depend on the radius, so they are computed once.
+
+    Parameters
+    ----------
+    start, goal : (float, float, float)
+        Poses (x [m], y [m], heading [rad]).
+    radii_m : sequence of float
+        Turning radii [m].
+
+    Returns
+    -------
+    list of (str, float, float, float)
+        Per radius ``(types, l0, l1, l2)``, lengths [m].
+    """
+    dx, dy = goal[0] - start[0], goal[1] - start[1]
+    h = math.hypot(dx, dy)
+    th = mod2pi(math.atan2(dy, dx))
+    moving = (mod2pi(start[2] - th), mod2pi(goal[2] - th))
+    still = (mod2pi(start[2]), mod2pi(goal[2]))  # d == 0: the bearing is taken as 0
+    trig: dict[bool, tuple[float, ...]] = {}
+    out = []
+    for r in radii_m:
+        d = h / r
+        key = d > 0
+        ab = trig.get(key)
+        if ab is None:
+            a, b = moving if key else still
+            ab = trig[key] = (a, b, math.sin(a), math.sin(b), math.cos(a), math.cos(b), math.cos(a - b))
+        t, l0, l1, l2 = _shortest_trig(d, *ab)
+        out.append((t, l0 * r, l1 * r, l2 * r))
+    return out
+
+
 def _shortest(d: float, a: float, b: float) -> tuple[str, float, float, float]:
     """``min(_words(d, a, b))`` by total length (the first of equal ones, in ``_words``'s
     order), with the same arithmetic, without building the other words (the local planner
     asks for a dozen per motion)."""
-    sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
-    cab = math.cos(a - b)
+    return _shortest_trig(d, a, b, math.sin(a), math.sin(b), math.cos(a), math.cos(b), math.cos(a - b))
+
+
+def _shortest_trig(d: float, a: float, b: float, sa: float, sb: float, ca: float, cb: float, cab: float) -> tuple[str, float, float, float]:
+    """:func:`_shortest` given the sines and cosines of the headings and of their difference."""
     floor, atan2, sqrt = math.floor, math.atan2, math.sqrt
     best = ("", 0.0, 0.0, 0.0)
     top = math.inf
@@ -261,4 +302,4 @@ def propagate(pose: tuple[float, float, float], curvature: float, length: float)
     return arc_pose(pose[0], pose[1], pose[2], length, curvature * length)
 
 
-__all__ = ["DubinsWord", "dubins_words", "shortest_word", "shortest", "propagate", "mod2pi"]
+__all__ = ["DubinsWord", "dubins_words", "shortest_word", "shortest", "shortest_radii", "propagate", "mod2pi"]

@@ -30,7 +30,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-from .dubins import shortest
+from .dubins import shortest_radii
 from .local import LocalPlanner
 from .local_costing import Primitives
 from .local_words import wrap_angle
@@ -145,7 +145,7 @@ def _successors(local: LocalPlanner, pose: Callable[[int, int, int], Pose3], nod
             ex, ey = DIRECTIONS[k2]
             n2 = (i + dx + ex, j + dy + ey, k2)
             b = pose(*n2)
-            out.append((n2, b, [(t, (l0, l1, l2), r) for r in local.radii_m for t, l0, l1, l2 in [shortest(a, b, r)]]))
+            out.append((n2, b, [(t, (l0, l1, l2), r) for r, (t, l0, l1, l2) in zip(local.radii_m, shortest_radii(a, b, local.radii_m))]))
     return out
 
 

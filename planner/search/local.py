@@ -32,7 +32,7 @@ from skidsteer.model.params import G
 from .arcs_pieces import DEFAULT_CHUNK_M, DEFAULT_DS_M
 from .arcs_rates import MIN_SPEED, TURN_RATE_MAX
 from .arcs import ArcModel
-from .dubins import shortest
+from .dubins import shortest_radii
 from .local_costing import Primitives, WordCosting
 from .local_tables import EdgeTables, drivable_radii
 from .local_words import Connection, WordTuple, wrap_angle
@@ -407,8 +407,7 @@ class LocalPlanner:
         """
         out: list[WordTuple] = []
         radii = self.radii_m if radii_m is None else tuple(r for r in self.radii_m if r in radii_m)
-        for r in radii:
-            t, l0, l1, l2 = shortest(a, b, r)
+        for r, (t, l0, l1, l2) in zip(radii, shortest_radii(a, b, radii)):
             out.append((t, (l0, l1, l2), r))
         if self.turn_in_place:
             d = math.hypot(b[0] - a[0], b[1] - a[1])
@@ -418,18 +417,15 @@ class LocalPlanner:
                 phi = math.atan2(b[1] - a[1], b[0] - a[0])
                 t0, t1 = wrap_angle(phi - a[2]), wrap_angle(b[2] - phi)
                 out.append(("TST", (t0, d, t1), math.inf))
-                for r in radii:
-                    t, l0, l1, l2 = shortest((a[0], a[1], phi), b, r)
+                for r, (t, l0, l1, l2), (u, m0, m1, m2) in zip(radii, shortest_radii((a[0], a[1], phi), b, radii), shortest_radii(a, (b[0], b[1], phi), radii)):
                     out.append(("T" + t, (t0, l0, l1, l2), r))
-                    t, l0, l1, l2 = shortest(a, (b[0], b[1], phi), r)
-                    out.append((t + "T", (l0, l1, l2, t1), r))
+                    out.append((u + "T", (m0, m1, m2, t1), r))
                 if self.reverse:  # face away from b, back up to it, turn
                     out.append(("TsT", (wrap_angle(phi + math.pi - a[2]), d, wrap_angle(b[2] - phi - math.pi)), math.inf))
         if self.reverse:
             # Dubins words driven backwards: forward words between the flipped poses
             fa, fb = (a[0], a[1], a[2] + math.pi), (b[0], b[1], b[2] + math.pi)
-            for r in radii:
-                t, l0, l1, l2 = shortest(fa, fb, r)
+            for r, (t, l0, l1, l2) in zip(radii, shortest_radii(fa, fb, radii)):
                 out.append((t.lower(), (l0, l1, l2), r))
         return out
 
@@ -438,10 +434,9 @@ class LocalPlanner:
         free cells every word is infeasible, for the reason ``_evaluate`` gives (OMPL asks
         for many such motions, and costing their words is most of a connection's time)."""
         self.evaluations += 1
-        words = self.words(a, b)
         if math.hypot(b[0] - a[0], b[1] - a[1]) > 1e-6 and not self._tables.free_at(b[0], b[1]):
             return Connection(False, math.inf, reason="blocked by an obstacle or the map edge")
-        return self.costing.evaluate([(a, b, words)])[0]
+        return self.costing.evaluate([(a, b, self.words(a, b))])[0]
 
     def connect_many(self, queries: Sequence[tuple[Pose3, Pose3, Sequence[WordTuple] | None]]) -> list[Connection]:
         """Several connections in one vectorised pass (the lattice's successors).

@@ -8,7 +8,7 @@ successors of one heading are prepared once (:class:`Primitives`) and costed any
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Sequence
 
 import numpy as np
@@ -39,6 +39,36 @@ class _Pieces:
     back: np.ndarray  # driven backwards
     word: np.ndarray  # index of the word
     word_length: np.ndarray  # (W,) distance driven by each word [m]
+    n: np.ndarray  # samples of the piece
+    nc: np.ndarray  # chunks of the piece
+    need_own: np.ndarray  # the clearance its samples need [m] (``WordCosting._piece_needs``) ...
+    need_first: np.ndarray  # ... at its first sample
+    need_last: np.ndarray  # ... at its last sample
+
+
+#: values per piece in ``WordCosting._word_pieces``'s flat rows
+_NF = 11
+
+
+@dataclass(frozen=True)
+class _Constants:
+    """What a :class:`WordCosting` looks up per piece: the index of each radius, and per
+    curvature class (0 straight or a turn in place, ``1 + i`` an arc at ``radii_m[i]``) its
+    |curvature| [1/m] and the clearance a sample on it needs [m] (``sample_radius_m``)."""
+
+    ridx: dict[float, int]
+    kap_list: list[float]
+    need_list: list[float]
+    terrain_row: np.ndarray  # per raster cell: its terrain's first row of the tables, ``k n_curv n_grade``
+
+    @classmethod
+    def of(cls, robot_radius_m: float, ds: float, radii_m: Sequence[float], tables: EdgeTables) -> "_Constants":
+        """The constants of one planner's radii, sample spacing, robot and tables."""
+        # |curvature| as the pieces hold it (|+-1/r| times 1.0 driving; 0 straight)
+        kap = np.array([0.0] + [abs(1.0 / r) * 1.0 for r in radii_m])
+        with np.errstate(divide="ignore"):
+            need = np.asarray(sample_radius_m(robot_radius_m, ds, 1.0 / kap), float).reshape(-1)
+        return cls({r: i for i, r in enumerate(radii_m)}, kap.tolist(), need.tolist(), tables.terrain * (tables.n_curv * tables.n_grade))
 
 
 @dataclass(frozen=True)
@@ -84,9 +114,9 @@ class _EdgeSamples:
     turn: np.ndarray  # the sample is on a turn in place
     need: np.ndarray  # the clearance a driven sample must have [m] (``WordCosting._sample_radii``)
     # position-free, so computed once per batch (a primitive's are shared by every start):
-    cos_h: np.ndarray  # cos and sin of ``heading``
-    sin_h: np.ndarray
-    cid: np.ndarray  # the curvature id of the sample's piece
+    cos_h: np.ndarray | None  # cos and sin of ``heading`` (None without grades)
+    sin_h: np.ndarray | None
+    row0: np.ndarray  # the curvature id of the sample's piece times the tables' grades (its first row)
     word: np.ndarray  # the word of the sample's piece
     any_turn: bool  # some sample is on a turn in place
 
@@ -128,6 +158,10 @@ class WordCosting:
     ds: float
     chunk_m: float
     clear: np.ndarray
+    _consts: _Constants = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_consts", _Constants.of(self.model.map.robot_radius_m, self.ds, self.radii_m, self.tables))
 
     def evaluate(self, queries: Sequence[tuple[Pose3, Pose3, Sequence[WordTuple]]]) -> list[Connection]:
         """Cost every candidate word of every query in one vectorised pass and keep the
@@ -190,9 +224,9 @@ class WordCosting:
             v_c, ok_c, e = self._effect_chunks(row, sm)
             v = v_c[sm.chunk]
         else:
-            v_c, ok_c = self._chunk_speeds(row, sm.starts, sm.turn)
+            lo, hi, al, cl, ar, cr = self.tables.table[row].T
+            v_c, ok_c = self._chunk_speeds(lo, hi, sm.starts, sm.turn)
             v = v_c[sm.chunk]
-            _, _, al, cl, ar, cr = self.tables.table[row].T
             if self.tables.recover:
                 e = sm.ds * (al + ar + (cl + cr) / v)
             else:
@@ -244,85 +278,122 @@ class WordCosting:
 
     def _word_pieces(self, queries: Sequence[tuple[Pose3, Pose3, Sequence[WordTuple]]], words: Sequence[WordTuple], query_of: np.ndarray) -> "_Pieces":
         """The pieces of every word, each propagated from the end of the one before by
-        :func:`arc_pose` (on floats: a few pieces per word, cheaper than numpy calls)."""
+        :func:`arc_pose`, with their sample and chunk counts and the clearance their samples
+        need (on floats: a few pieces per word, cheaper than numpy calls). A sample needs
+        ``sample_radius_m`` at its piece's curvature; a piece's first (last) sample at the
+        dearer of its and the previous (next) piece's of the word (the path between them
+        runs on both), a piece of one sample both."""
         tb = self.tables
+        c = self._consts
+        ridx, kap, need = c.ridx, c.kap_list, c.need_list
         nr = len(self.radii_m)
-        ridx = {r: i for i, r in enumerate(self.radii_m)}
+        ds, chunk_m, ceil = self.ds, self.chunk_m, math.ceil
         # one row per piece: start in the direction of travel, heading change per unit
         # amount, translation per unit amount (0 turning in place), amount [m or rad],
-        # curvature id, word, backwards
-        rows: list[tuple[float, ...]] = []
+        # curvature id, word, backwards, samples, chunks; flat, _NF per piece
+        rows: list[float] = []
         lengths = []
+        # per piece: the clearance inside, at the first and last sample, and at the last
+        # before the next piece is known
+        own, fst, lst, base = [], [], [], []  # type: ignore[var-annotated]
+        start_of = [q[0] for q in queries]
+        qo = np.asarray(query_of).tolist()
         for w, (types, amts, r) in enumerate(words):
-            x, y, h = queries[query_of[w]][0]
+            x, y, h = start_of[qo[w]]
             driven = 0.0
+            prev = -1  # the curvature class of the word's piece before (-1: none yet)
             for t, L in zip(types, amts):
                 if t == "T":
-                    if abs(L) > 1e-9:
-                        rows.append((x, y, h, 1.0 if L > 0 else -1.0, 0.0, abs(L), tb.tip_ccw if L > 0 else tb.tip_cw, w, 0))
-                        h = h + L
-                    continue
-                driven += L
-                # lower case: backwards, geometry in the direction of travel (heading + pi)
-                back = t.islower()
-                T_ = t.upper()
-                k = 1.0 / r if T_ == "L" else -1.0 / r if T_ == "R" else 0.0
-                if back:
-                    h = h + math.pi
-                if L > 1e-9:
-                    cid = 0 if T_ == "S" else 1 + ridx[r] if T_ == "L" else 1 + nr + ridx[r]
-                    rows.append((x, y, h, k, 1.0, L, cid + tb.rev0 if back else cid, w, back))
-                # arc_pose on floats, inlined (same arithmetic): a dozen words per motion
-                turn = k * L
-                half = 0.5 * turn
-                chord = L * (1.0 - half * half / 6.0 if -1e-4 < half < 1e-4 else math.sin(half) / half)
-                mid = h + half
-                x, y, h = x + chord * math.cos(mid), y + chord * math.sin(mid), h + turn
-                if back:
-                    h = h - math.pi
+                    if abs(L) <= 1e-9:
+                        continue
+                    A = abs(L)
+                    n, cls = ceil(A / TURN_DPSI_RAD - 1e-9), 0
+                    n = n if n > 1 else 1
+                    rows += (x, y, h, 1.0 if L > 0 else -1.0, 0.0, A, tb.tip_ccw if L > 0 else tb.tip_cw, w, 0, n, 1)
+                    h = h + L
+                else:
+                    driven += L
+                    # lower case: backwards, geometry in the direction of travel (heading + pi)
+                    back = t.islower()
+                    T_ = t.upper()
+                    k = 1.0 / r if T_ == "L" else -1.0 / r if T_ == "R" else 0.0
+                    if back:
+                        h = h + math.pi
+                    n = 0
+                    if L > 1e-9:
+                        cls = 0 if T_ == "S" else 1 + ridx[r]
+                        cid = 0 if T_ == "S" else cls if T_ == "L" else nr + cls
+                        n = ceil(L / ds - 1e-9)
+                        n = n if n > 1 else 1
+                        m = ceil(L / chunk_m - 1e-9)
+                        m = 1 if m < 1 else m if m < n else n
+                        rows += (x, y, h, k, 1.0, L, cid + tb.rev0 if back else cid, w, back, n, m)
+                    # arc_pose on floats, inlined (same arithmetic): a dozen words per motion
+                    turn = k * L
+                    half = 0.5 * turn
+                    chord = L * (1.0 - half * half / 6.0 if -1e-4 < half < 1e-4 else math.sin(half) / half)
+                    mid = h + half
+                    x, y, h = x + chord * math.cos(mid), y + chord * math.sin(mid), h + turn
+                    if back:
+                        h = h - math.pi
+                    if not n:
+                        continue
+                o = need[cls]
+                rp = o
+                if prev >= 0:  # the junction with the piece before: both sides take the dearer curvature
+                    if kap[prev] > kap[cls]:
+                        rp = need[prev]
+                    rn, b = (o if kap[cls] > kap[prev] else own[-1]), base[-1]
+                    lst[-1] = b if b >= rn else rn
+                own.append(o)
+                fst.append(rp)
+                b = rp if n == 1 else o
+                base.append(b)
+                lst.append(b if b >= o else o)  # (max, without the call: no NaN here)
+                prev = cls
             lengths.append(driven)
-        # the ids and flags are small integers: exact as floats
-        px, py, ph, pk, pm, pL, pc, pw, pb = np.array(rows, float).reshape(-1, 9).T
-        return _Pieces(px, py, ph, pk, pm, pL, pc.astype(np.intp), pb.astype(bool), pw.astype(np.intp), np.array(lengths))
+        # the ids, flags and counts are small integers: exact as floats
+        px, py, ph, pk, pm, pL, pc, pw, pb, pn, pnc = np.array(rows, float).reshape(-1, _NF).T
+        return _Pieces(px, py, ph, pk, pm, pL, pc.astype(np.intp), pb.astype(bool), pw.astype(np.intp), np.array(lengths), pn.astype(np.intp), pnc.astype(np.intp),
+                       np.array(own), np.array(fst), np.array(lst))
 
     def _sample(self, pc: "_Pieces") -> "_EdgeSamples":
         """Midpoint samples of the pieces (every ``ds`` metres, a turn in place every
         ``TURN_DPSI_RAD``, as the exact evaluation does) and their chunks (at most
         ``chunk_m`` long; a turn in place is one chunk: one yaw rate)."""
-        mv = pc.moving == 1.0
-        n = np.maximum(1, np.ceil(pc.length / np.where(mv, self.ds, TURN_DPSI_RAD) - 1e-9)).astype(np.intp)
-        nc = np.where(mv, np.minimum(np.maximum(1, np.ceil(pc.length / self.chunk_m - 1e-9)).astype(np.intp), n), 1)
-        pid = np.repeat(np.arange(n.size), n)
+        n, nc = pc.n, pc.nc
         first = np.concatenate(([0], np.cumsum(n)[:-1]))
-        h = (pc.length / n)[pid]
-        loc = (np.arange(pid.size) - first[pid] + 0.5) * h
-        x, y, hh = arc_pose(pc.x[pid], pc.y[pid], pc.heading[pid], pc.moving[pid] * loc, pc.turn_per[pid] * loc)
+        N = int(first[-1] + n[-1])
+        # per piece, spread over its samples in one call: start, heading, translation and
+        # turn per unit amount, sample spacing, chunk length
+        back_pi = np.where(pc.back, math.pi, 0.0) if self.reverse else np.zeros(n.shape)
+        px, py, ph, pm, pk, h, clen, pbk, pfirst, pcid, pword, pnc1, pchunk0, pturn = np.repeat(np.array(
+            [pc.x, pc.y, pc.heading, pc.moving, pc.turn_per, pc.length / n, pc.length / nc, back_pi,
+             first, pc.cid, pc.word, nc - 1, np.concatenate(([0], np.cumsum(nc)[:-1])), pc.moving != 1.0]), n, axis=1)
+        loc = (np.arange(N) - pfirst + 0.5) * h
+        # arc_pose, inlined (the same arithmetic, without its dispatch)
+        length, turn_ = pm * loc, pk * loc
+        half = 0.5 * turn_
+        small = np.fabs(half) < 1e-4
+        zs = np.where(small, 1.0, half)
+        chord = length * np.where(small, 1.0 - half * half / 6.0, np.sin(zs) / zs)
+        mid = ph + half
+        x, y, hh = px + chord * np.cos(mid), py + chord * np.sin(mid), ph + turn_
         if self.reverse:  # the grade is along the vehicle's heading, not the travel direction
-            hh = hh - np.where(pc.back[pid], math.pi, 0.0)
+            hh = hh - pbk
         # chunk of each sample: equal geometric shares of its piece (as arcs.sample_pieces)
-        c_of = np.minimum((loc / (pc.length / nc)[pid]).astype(np.intp), nc[pid] - 1)
-        chunk = np.concatenate(([0], np.cumsum(nc)[:-1]))[pid] + c_of
+        c_of = np.minimum((loc / clen).astype(np.intp), pnc1.astype(np.intp))
+        chunk = pchunk0.astype(np.intp) + c_of
         starts = np.concatenate(([0], np.cumsum(np.bincount(chunk))[:-1]))
-        turn = ~mv[pid]
-        return _EdgeSamples(x, y, hh, h, pid, chunk, starts, turn, self._sample_radii(pid, pc), np.cos(hh), np.sin(hh), pc.cid[pid], pc.word[pid], bool(turn.any()))
-
-    def _sample_radii(self, pid: np.ndarray, pc: "_Pieces") -> np.ndarray:
-        """The clearance each sample must have [m]: ``sample_radius_m`` at its piece's
-        curvature, at a piece's first and last sample the larger of its and the
-        neighbouring piece's (the path between them runs on both)."""
-        kap = np.abs(pc.turn_per) * pc.moving
-        same_prev = np.concatenate(([False], pc.word[1:] == pc.word[:-1]))
-        same_next = np.concatenate((pc.word[:-1] == pc.word[1:], [False]))
-        # the neighbouring piece's curvature (where it is of the same word; position-free:
-        # computed once per batch of pieces, shared by every start of a primitive)
-        k_prev = np.maximum(kap, np.where(same_prev, np.concatenate((kap[-1:], kap[:-1])), 0.0))
-        k_next = np.maximum(kap, np.where(same_next, np.concatenate((kap[1:], kap[:1])), 0.0))
-        first = np.concatenate(([True], pid[1:] != pid[:-1]))
-        last = np.concatenate((pid[:-1] != pid[1:], [True]))
-        with np.errstate(divide="ignore"):  # per piece (the radius grows with the curvature), in one call
-            own, r_prev, r_next = np.split(sample_radius_m(self.model.map.robot_radius_m, self.ds, 1.0 / np.concatenate((kap, k_prev, k_next))), 3)
-        out = np.where(first, r_prev[pid], own[pid])
-        return np.where(last, np.maximum(out, r_next[pid]), out)
+        turn = pturn == 1.0
+        pid = np.repeat(np.arange(n.size), n)
+        # the clearance each sample needs: its piece's, the first and last its neighbours'
+        need = np.repeat(pc.need_own, n)
+        need[first] = pc.need_first
+        need[first + n - 1] = pc.need_last
+        graded = self.tables.n_grade > 1
+        return _EdgeSamples(x, y, hh, h, pid, chunk, starts, turn, need, np.cos(hh) if graded else None, np.sin(hh) if graded else None,
+                            pcid.astype(np.intp) * self.tables.n_grade, pword.astype(np.intp), bool(turn.any()))
 
     def _table_rows(self, sm: "_EdgeSamples", pc: "_Pieces") -> tuple[np.ndarray, np.ndarray]:
         """Each sample's row of the edge tables (terrain, curvature, grade along the
@@ -334,18 +405,21 @@ class WordCosting:
         cell = np.where(inside, fj.astype(np.intp) * tb.nx + fi.astype(np.intp), 0)
         # a driven sample clears the radius that makes the path to its neighbours clear
         # (the sagitta of the dearest curvature between them); a turn in place stays at its point
-        free = np.where(sm.turn, tb.free[cell], self.clear[cell] > sm.need) & inside
-        row = sm.cid
+        free = self.clear[cell] > sm.need
+        if sm.any_turn:
+            free = np.where(sm.turn, tb.free[cell], free)
+        free &= inside
+        # (cid + terrain n_curv) n_grade, in integers: the curvature's part per sample, the
+        # terrain's per cell
+        row = sm.row0
         if tb.n_terrain > 1:
-            row = row + tb.terrain[cell] * tb.n_curv
-        row = row * tb.n_grade
+            row = row + self._consts.terrain_row[cell]
         if tb.n_grade > 1:
             gx, gy = tb.gx[cell], tb.gy[cell]
             if self.turn_in_place and sm.any_turn:
                 # a turn in place stays at one point, and its top yaw rate is steep in the
                 # grade: the map's exact gradient there, not the raster cell centre's
                 ex_gx, ex_gy = self.model.map.gradient(sm.x[sm.turn], sm.y[sm.turn])
-                gx, gy = gx.copy(), gy.copy()
                 gx[sm.turn], gy[sm.turn] = ex_gx, ex_gy
             g = gx * sm.cos_h + gy * sm.sin_h
             row = row + np.minimum(np.maximum(np.rint((g + tb.g_max) * tb.inv_dg).astype(np.intp), 0), tb.n_grade - 1)
@@ -376,11 +450,11 @@ class WordCosting:
         e = sm.ds * interp_rate(eg, grid, v_c[sm.chunk])
         return v_c, ok_c, e
 
-    def _chunk_speeds(self, row: np.ndarray, starts: np.ndarray, turn: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _chunk_speeds(self, lo: np.ndarray, hi: np.ndarray, starts: np.ndarray, turn: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The speed of each chunk (its highest feasible speed within the cap, or the fixed
-        speed; a turn in place: its highest feasible yaw rate [rad/s]) and whether it is
-        feasible (infeasible chunks get speed 1, so their cost stays finite)."""
-        lo, hi = self.tables.table[row, 0], self.tables.table[row, 1]
+        speed; a turn in place: its highest feasible yaw rate [rad/s]) from its samples'
+        feasible speeds ``lo, hi``, and whether it is feasible (infeasible chunks get speed
+        1, so their cost stays finite)."""
         lo_c = np.maximum.reduceat(lo, starts)
         hi_c = np.minimum.reduceat(hi, starts)
         if self.speed_mps is None:
