@@ -47,7 +47,7 @@ class _Pieces:
 
 
 #: values per piece in ``WordCosting._word_pieces``'s flat rows
-_NF = 11
+_NF = 12
 
 
 @dataclass(frozen=True)
@@ -57,9 +57,10 @@ class _Constants:
     |curvature| [1/m] and the clearance a sample on it needs [m] (``sample_radius_m``)."""
 
     ridx: dict[float, int]
-    kap_list: list[float]
-    need_list: list[float]
+    kap: np.ndarray
+    need: np.ndarray
     terrain_row: np.ndarray  # per raster cell: its terrain's first row of the tables, ``k n_curv n_grade``
+    table_t: np.ndarray  # the tables' ``table`` transposed, contiguous: (6, rows)
 
     @classmethod
     def of(cls, robot_radius_m: float, ds: float, radii_m: Sequence[float], tables: EdgeTables) -> "_Constants":
@@ -68,7 +69,7 @@ class _Constants:
         kap = np.array([0.0] + [abs(1.0 / r) * 1.0 for r in radii_m])
         with np.errstate(divide="ignore"):
             need = np.asarray(sample_radius_m(robot_radius_m, ds, 1.0 / kap), float).reshape(-1)
-        return cls({r: i for i, r in enumerate(radii_m)}, kap.tolist(), need.tolist(), tables.terrain * (tables.n_curv * tables.n_grade))
+        return cls({r: i for i, r in enumerate(radii_m)}, kap, need, tables.terrain * (tables.n_curv * tables.n_grade), np.ascontiguousarray(tables.table.T))
 
 
 @dataclass(frozen=True)
@@ -224,7 +225,8 @@ class WordCosting:
             v_c, ok_c, e = self._effect_chunks(row, sm)
             v = v_c[sm.chunk]
         else:
-            lo, hi, al, cl, ar, cr = self.tables.table[row].T
+            # the columns gathered contiguous (a sample's row of the transposed table)
+            lo, hi, al, cl, ar, cr = np.take(self._consts.table_t, row, axis=1)
             v_c, ok_c = self._chunk_speeds(lo, hi, sm.starts, sm.turn)
             v = v_c[sm.chunk]
             if self.tables.recover:
@@ -235,8 +237,12 @@ class WordCosting:
         cand = sm.word
         E = np.bincount(cand, weights=e, minlength=nw)
         T = np.bincount(cand, weights=sm.ds / v, minlength=nw)
-        blocked = np.bincount(cand, weights=~free, minlength=nw) > 0
-        bad_chunk = np.bincount(cand[sm.starts], weights=~ok_c, minlength=nw) > 0
+        # some sample blocked, some chunk infeasible (marked where they occur: few do)
+        blocked = np.zeros(nw, bool)
+        blocked[cand[~free]] = True
+        chunk_word = cand[sm.starts]
+        bad_chunk = np.zeros(nw, bool)
+        bad_chunk[chunk_word[~ok_c]] = True
         if self.objective == "energy":
             cost = E
         elif self.objective == "time":
@@ -255,7 +261,6 @@ class WordCosting:
         first = np.concatenate(([0], np.cumsum(counts)[:-1])).astype(np.intp)
         best = order[np.minimum(first, max(nw - 1, 0))] if nw else first
         # a word's chunks are contiguous (pieces word-major, samples piece-major)
-        chunk_word = cand[sm.starts]
         c0 = np.searchsorted(chunk_word, best, side="left").tolist()
         c1 = np.searchsorted(chunk_word, best, side="right").tolist()
         v_list = v_c.tolist()
@@ -278,84 +283,79 @@ class WordCosting:
 
     def _word_pieces(self, queries: Sequence[tuple[Pose3, Pose3, Sequence[WordTuple]]], words: Sequence[WordTuple], query_of: np.ndarray) -> "_Pieces":
         """The pieces of every word, each propagated from the end of the one before by
-        :func:`arc_pose`, with their sample and chunk counts and the clearance their samples
-        need (on floats: a few pieces per word, cheaper than numpy calls). A sample needs
-        ``sample_radius_m`` at its piece's curvature; a piece's first (last) sample at the
-        dearer of its and the previous (next) piece's of the word (the path between them
-        runs on both), a piece of one sample both."""
+        :func:`arc_pose` (on floats: a few pieces per word, cheaper than numpy calls), with
+        their sample and chunk counts and the clearance their samples need
+        (:meth:`_piece_needs`)."""
         tb = self.tables
         c = self._consts
-        ridx, kap, need = c.ridx, c.kap_list, c.need_list
+        ridx = c.ridx
         nr = len(self.radii_m)
         ds, chunk_m, ceil = self.ds, self.chunk_m, math.ceil
         # one row per piece: start in the direction of travel, heading change per unit
         # amount, translation per unit amount (0 turning in place), amount [m or rad],
-        # curvature id, word, backwards, samples, chunks; flat, _NF per piece
+        # curvature id, word, backwards, samples, chunks, curvature class (0 straight or a
+        # turn in place, 1 + i an arc at radii_m[i]); flat, _NF per piece
         rows: list[float] = []
         lengths = []
-        # per piece: the clearance inside, at the first and last sample, and at the last
-        # before the next piece is known
-        own, fst, lst, base = [], [], [], []  # type: ignore[var-annotated]
         start_of = [q[0] for q in queries]
         qo = np.asarray(query_of).tolist()
         for w, (types, amts, r) in enumerate(words):
             x, y, h = start_of[qo[w]]
             driven = 0.0
-            prev = -1  # the curvature class of the word's piece before (-1: none yet)
             for t, L in zip(types, amts):
                 if t == "T":
-                    if abs(L) <= 1e-9:
-                        continue
-                    A = abs(L)
-                    n, cls = ceil(A / TURN_DPSI_RAD - 1e-9), 0
+                    if abs(L) > 1e-9:
+                        A = abs(L)
+                        n = ceil(A / TURN_DPSI_RAD - 1e-9)
+                        rows += (x, y, h, 1.0 if L > 0 else -1.0, 0.0, A, tb.tip_ccw if L > 0 else tb.tip_cw, w, 0, n if n > 1 else 1, 1, 0)
+                        h = h + L
+                    continue
+                driven += L
+                # lower case: backwards, geometry in the direction of travel (heading + pi)
+                back = t.islower()
+                T_ = t.upper()
+                k = 1.0 / r if T_ == "L" else -1.0 / r if T_ == "R" else 0.0
+                if back:
+                    h = h + math.pi
+                if L > 1e-9:
+                    cls = 0 if T_ == "S" else 1 + ridx[r]
+                    cid = 0 if T_ == "S" else cls if T_ == "L" else nr + cls
+                    n = ceil(L / ds - 1e-9)
                     n = n if n > 1 else 1
-                    rows += (x, y, h, 1.0 if L > 0 else -1.0, 0.0, A, tb.tip_ccw if L > 0 else tb.tip_cw, w, 0, n, 1)
-                    h = h + L
-                else:
-                    driven += L
-                    # lower case: backwards, geometry in the direction of travel (heading + pi)
-                    back = t.islower()
-                    T_ = t.upper()
-                    k = 1.0 / r if T_ == "L" else -1.0 / r if T_ == "R" else 0.0
-                    if back:
-                        h = h + math.pi
-                    n = 0
-                    if L > 1e-9:
-                        cls = 0 if T_ == "S" else 1 + ridx[r]
-                        cid = 0 if T_ == "S" else cls if T_ == "L" else nr + cls
-                        n = ceil(L / ds - 1e-9)
-                        n = n if n > 1 else 1
-                        m = ceil(L / chunk_m - 1e-9)
-                        m = 1 if m < 1 else m if m < n else n
-                        rows += (x, y, h, k, 1.0, L, cid + tb.rev0 if back else cid, w, back, n, m)
-                    # arc_pose on floats, inlined (same arithmetic): a dozen words per motion
-                    turn = k * L
-                    half = 0.5 * turn
-                    chord = L * (1.0 - half * half / 6.0 if -1e-4 < half < 1e-4 else math.sin(half) / half)
-                    mid = h + half
-                    x, y, h = x + chord * math.cos(mid), y + chord * math.sin(mid), h + turn
-                    if back:
-                        h = h - math.pi
-                    if not n:
-                        continue
-                o = need[cls]
-                rp = o
-                if prev >= 0:  # the junction with the piece before: both sides take the dearer curvature
-                    if kap[prev] > kap[cls]:
-                        rp = need[prev]
-                    rn, b = (o if kap[cls] > kap[prev] else own[-1]), base[-1]
-                    lst[-1] = b if b >= rn else rn
-                own.append(o)
-                fst.append(rp)
-                b = rp if n == 1 else o
-                base.append(b)
-                lst.append(b if b >= o else o)  # (max, without the call: no NaN here)
-                prev = cls
+                    m = ceil(L / chunk_m - 1e-9)
+                    m = 1 if m < 1 else m if m < n else n
+                    rows += (x, y, h, k, 1.0, L, cid + tb.rev0 if back else cid, w, back, n, m, cls)
+                # arc_pose on floats, inlined (same arithmetic): a dozen words per motion
+                turn = k * L
+                half = 0.5 * turn
+                chord = L * (1.0 - half * half / 6.0 if -1e-4 < half < 1e-4 else math.sin(half) / half)
+                mid = h + half
+                x, y, h = x + chord * math.cos(mid), y + chord * math.sin(mid), h + turn
+                if back:
+                    h = h - math.pi
             lengths.append(driven)
         # the ids, flags and counts are small integers: exact as floats
-        px, py, ph, pk, pm, pL, pc, pw, pb, pn, pnc = np.array(rows, float).reshape(-1, _NF).T
-        return _Pieces(px, py, ph, pk, pm, pL, pc.astype(np.intp), pb.astype(bool), pw.astype(np.intp), np.array(lengths), pn.astype(np.intp), pnc.astype(np.intp),
-                       np.array(own), np.array(fst), np.array(lst))
+        px, py, ph, pk, pm, pL, pc, pw, pb, pn, pnc, pcls = np.array(rows, float).reshape(-1, _NF).T
+        pw, pn = pw.astype(np.intp), pn.astype(np.intp)
+        return _Pieces(px, py, ph, pk, pm, pL, pc.astype(np.intp), pb.astype(bool), pw, np.array(lengths), pn, pnc.astype(np.intp), *self._piece_needs(pcls.astype(np.intp), pw, pn))
+
+    def _piece_needs(self, cls: np.ndarray, word: np.ndarray, n: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per piece, the clearance its samples need [m] inside, at its first and at its last
+        sample: ``sample_radius_m`` at its curvature; at a junction with the piece before or
+        after of the same word (the path between the two samples runs on both) at the
+        dearer curvature of the two; a piece of one sample takes both of its junctions."""
+        c = self._consts
+        own = c.need[cls]
+        if cls.size < 2:
+            return own, own, own
+        kap = c.kap[cls]
+        same = word[1:] == word[:-1]
+        # at the junction of pieces i and i + 1: the class of the larger curvature
+        joint = np.where(same, c.need[np.where(kap[1:] > kap[:-1], cls[1:], cls[:-1])], 0.0)
+        r_prev, r_next = own.copy(), own.copy()
+        r_prev[1:] = np.where(same, joint, own[1:])
+        r_next[:-1] = np.where(same, joint, own[:-1])
+        return own, r_prev, np.maximum(np.where(n == 1, r_prev, own), r_next)
 
     def _sample(self, pc: "_Pieces") -> "_EdgeSamples":
         """Midpoint samples of the pieces (every ``ds`` metres, a turn in place every
