@@ -34,6 +34,7 @@ from .arcs_rates import MIN_SPEED, TURN_RATE_MAX
 from .arcs import ArcModel
 from .dubins import shortest_radii
 from .local_costing import Primitives, WordCosting
+from .local_pruning import WordBound, evaluate_pruned, word_bound
 from .local_tables import EdgeTables, drivable_radii
 from .local_words import Connection, WordTuple, wrap_angle
 from ..world.maps_raster import sample_radius_m
@@ -113,6 +114,7 @@ class LocalPlanner:
         #: some line prices turning (else the turn term is skipped: it would add 0)
         self._turn_priced = any(l[2] > 0.0 for l in self._lines)
         self._zcache: dict[tuple[float, float], float] = {}
+        self._word_bound = self._pruning_bound()
 
     # ------------------------------------------------------------------ bounds
     def _bounds(self) -> tuple[float, float]:
@@ -429,10 +431,28 @@ class LocalPlanner:
                 out.append((t.lower(), (l0, l1, l2), r))
         return out
 
+    def _pruning_bound(self) -> WordBound | None:
+        """The admissible bound of a word's cost that lets a connection skip words
+        (``local_pruning``), or None where there is none: the time objective's (speed cap,
+        fastest turn in place of the tables); the energy's on flat ground (the one line of
+        ``_energy_lines``); no energy bound on graded ground (its lines hold for the route's
+        height gain, not for a word's samples), with recovered energy or with the robot's
+        effects (whose rate grid depends on the batch)."""
+        tb = self._tables
+        if tb.e_grid is not None or self.objective == "length":
+            return None
+        energy_line = (self._lines[0][0], self._lines[0][2]) if self._flat and not tb.recover else None
+        c = (np.arange(len(tb.table)) // tb.n_grade) % tb.n_curv
+        tip = (c == tb.tip_ccw) | (c == tb.tip_cw)
+        yaw_ub = float(np.max(tb.table[tip, 1], initial=0.0)) if self.turn_in_place else math.inf
+        return word_bound(self.objective, energy_line=energy_line, weight_w=self.weight_w, speed_ub_mps=self.speed_ub, yaw_rate_ub=yaw_ub if yaw_ub > 0 else math.inf)
+
     def _connect(self, a: Pose3, b: Pose3) -> Connection:
         """One connection: ``_evaluate`` over its words, after the end pose's cell: off the
         free cells every word is infeasible, for the reason ``_evaluate`` gives (OMPL asks
-        for many such motions, and costing their words is most of a connection's time)."""
+        for many such motions, and costing their words is most of a connection's time).
+        Every word in one pass: alone, a second pass (``local_pruning``) costs more in
+        numpy's fixed overhead than the words it skips."""
         self.evaluations += 1
         if math.hypot(b[0] - a[0], b[1] - a[1]) > 1e-6 and not self._tables.free_at(b[0], b[1]):
             return Connection(False, math.inf, reason="blocked by an obstacle or the map edge")
@@ -441,7 +461,9 @@ class LocalPlanner:
     def connect_many(self, queries: Sequence[tuple[Pose3, Pose3, Sequence[WordTuple] | None]]) -> list[Connection]:
         """Several connections in one vectorised pass (the lattice's successors).
 
-        Same costs as :meth:`connect` over the same words; not cached.
+        Same costs as :meth:`connect` over the same words; not cached. Where a word bound
+        holds (:meth:`_pruning_bound`) the words that cannot win are not costed
+        (``local_pruning.evaluate_pruned``: the same answer, in two passes).
 
         Parameters
         ----------
@@ -455,7 +477,12 @@ class LocalPlanner:
         """
         t0 = time.perf_counter()
         self.evaluations += len(queries)
-        out = self.costing.evaluate([(a, b, self.words(a, b) if w is None else w) for a, b, w in queries])
+        qs = [(a, b, self.words(a, b) if w is None else w) for a, b, w in queries]
+        # pruned where every query moves (two equal poses cost differently alone and in a batch)
+        if self._word_bound is not None and all(math.hypot(b[0] - a[0], b[1] - a[1]) > 1e-6 for a, b, _ in qs):
+            out = evaluate_pruned(self.costing, qs, self._word_bound)
+        else:
+            out = self.costing.evaluate(qs)
         self.evaluation_s += time.perf_counter() - t0
         return out
 
