@@ -8,12 +8,10 @@ successors of one heading are prepared once (:class:`Primitives`) and costed any
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
-
-from skidsteer.model.kinematics import arc_pose
 
 from .arcs_rates import MIN_SPEED, choose_rates, interp_rate
 from .arcs_pieces import TURN_DPSI_RAD
@@ -113,7 +111,7 @@ class _EdgeSamples:
     chunk: np.ndarray  # index of the chunk
     starts: np.ndarray  # first sample of each chunk
     turn: np.ndarray  # the sample is on a turn in place
-    need: np.ndarray  # the clearance a driven sample must have [m] (``WordCosting._sample_radii``)
+    need: np.ndarray  # the clearance a driven sample must have [m] (``WordCosting._piece_needs``)
     # position-free, so computed once per batch (a primitive's are shared by every start):
     cos_h: np.ndarray | None  # cos and sin of ``heading`` (None without grades)
     sin_h: np.ndarray | None
@@ -214,13 +212,20 @@ class WordCosting:
         list of Connection
             One per query of ``prim``, in order.
         """
-        sm = replace(prim.samples, x=prim.samples.x + x, y=prim.samples.y + y)
-        free_end = np.array([self.tables.free_at(x + ex, y + ey) for ex, ey in prim.ends], bool)
-        return self._score(prim.counts, prim.words, prim.query_of, prim.pieces, sm, free_end)
+        sm = prim.samples
+        tb = self.tables
+        # each end's cell (``EdgeTables.free_at``, for all ends at once)
+        i = np.floor((x + prim.ends[:, 0] - tb.x0) * tb.inv_res)
+        j = np.floor((y + prim.ends[:, 1] - tb.y0) * tb.inv_res)
+        inside = (i >= 0) & (i < tb.nx) & (j >= 0) & (j < tb.ny)
+        free_end = inside & tb.free[np.where(inside, j * tb.nx + i, 0).astype(np.intp)]
+        return self._score(prim.counts, prim.words, prim.query_of, prim.pieces, sm, free_end, (sm.x + x, sm.y + y))
 
-    def _score(self, counts: Sequence[int], words: Sequence[WordTuple], query_of: np.ndarray, pc: "_Pieces", sm: "_EdgeSamples", free_end: np.ndarray) -> list[Connection]:
-        """The cheapest feasible word of each query from the samples of every word."""
-        row, free = self._table_rows(sm, pc)
+    def _score(self, counts: Sequence[int], words: Sequence[WordTuple], query_of: np.ndarray, pc: "_Pieces", sm: "_EdgeSamples", free_end: np.ndarray,
+               xy: tuple[np.ndarray, np.ndarray] | None = None) -> list[Connection]:
+        """The cheapest feasible word of each query from the samples of every word (at the
+        points ``xy``, default the samples' own)."""
+        row, free = self._table_rows(sm, *(xy or (sm.x, sm.y)))
         if self.tables.e_grid is not None:
             v_c, ok_c, e = self._effect_chunks(row, sm)
             v = v_c[sm.chunk]
@@ -283,7 +288,7 @@ class WordCosting:
 
     def _word_pieces(self, queries: Sequence[tuple[Pose3, Pose3, Sequence[WordTuple]]], words: Sequence[WordTuple], query_of: np.ndarray) -> "_Pieces":
         """The pieces of every word, each propagated from the end of the one before by
-        :func:`arc_pose` (on floats: a few pieces per word, cheaper than numpy calls), with
+        :func:`~skidsteer.model.kinematics.arc_pose` (on floats: a few pieces per word, cheaper than numpy calls), with
         their sample and chunk counts and the clearance their samples need
         (:meth:`_piece_needs`)."""
         tb = self.tables
@@ -395,12 +400,12 @@ class WordCosting:
         return _EdgeSamples(x, y, hh, h, pid, chunk, starts, turn, need, np.cos(hh) if graded else None, np.sin(hh) if graded else None,
                             pcid.astype(np.intp) * self.tables.n_grade, pword.astype(np.intp), bool(turn.any()))
 
-    def _table_rows(self, sm: "_EdgeSamples", pc: "_Pieces") -> tuple[np.ndarray, np.ndarray]:
+    def _table_rows(self, sm: "_EdgeSamples", x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Each sample's row of the edge tables (terrain, curvature, grade along the
-        heading) and whether its raster cell is free."""
+        heading) and whether its raster cell is free, the samples at ``x, y`` [m]."""
         tb = self.tables
-        fi = (sm.x - tb.x0) * tb.inv_res
-        fj = (sm.y - tb.y0) * tb.inv_res
+        fi = (x - tb.x0) * tb.inv_res
+        fj = (y - tb.y0) * tb.inv_res
         inside = (fi >= 0) & (fi < tb.nx) & (fj >= 0) & (fj < tb.ny)
         cell = np.where(inside, fj.astype(np.intp) * tb.nx + fi.astype(np.intp), 0)
         # a driven sample clears the radius that makes the path to its neighbours clear
@@ -419,7 +424,7 @@ class WordCosting:
             if self.turn_in_place and sm.any_turn:
                 # a turn in place stays at one point, and its top yaw rate is steep in the
                 # grade: the map's exact gradient there, not the raster cell centre's
-                ex_gx, ex_gy = self.model.map.gradient(sm.x[sm.turn], sm.y[sm.turn])
+                ex_gx, ex_gy = self.model.map.gradient(x[sm.turn], y[sm.turn])
                 gx[sm.turn], gy[sm.turn] = ex_gx, ex_gy
             g = gx * sm.cos_h + gy * sm.sin_h
             row = row + np.minimum(np.maximum(np.rint((g + tb.g_max) * tb.inv_dg).astype(np.intp), 0), tb.n_grade - 1)
@@ -430,7 +435,7 @@ class WordCosting:
         tabulated energy per unit; a fixed ``speed_mps`` where given, turns in place at
         their own best rate), whether it is feasible, and each sample's energy [J]."""
         tb = self.tables
-        lo, hi = tb.table[row, 0], tb.table[row, 1]
+        lo, hi = self._consts.table_t[0][row], self._consts.table_t[1][row]
         # only the grid rates up to the first one above every sample's top rate are read
         top = float(np.max(np.minimum(hi, np.where(sm.turn, math.inf, self.max_speed_mps)), initial=0.0))
         top = max(top, self.speed_mps or 0.0)
