@@ -118,6 +118,8 @@ class _EdgeSamples:
     row0: np.ndarray  # the curvature id of the sample's piece times the tables' grades (its first row)
     word: np.ndarray  # the word of the sample's piece
     any_turn: bool  # some sample is on a turn in place
+    tip_first: np.ndarray  # per turn in place: its first sample (all its samples are at one point) ...
+    tip_n: np.ndarray  # ... and its samples
 
 
 @dataclass(frozen=True)
@@ -397,8 +399,9 @@ class WordCosting:
         need[first] = pc.need_first
         need[first + n - 1] = pc.need_last
         graded = self.tables.n_grade > 1
+        tips = pc.moving != 1.0
         return _EdgeSamples(x, y, hh, h, pid, chunk, starts, turn, need, np.cos(hh) if graded else None, np.sin(hh) if graded else None,
-                            pcid.astype(np.intp) * self.tables.n_grade, pword.astype(np.intp), bool(turn.any()))
+                            pcid.astype(np.intp) * self.tables.n_grade, pword.astype(np.intp), bool(tips.any()), first[tips], n[tips])
 
     def _table_rows(self, sm: "_EdgeSamples", x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Each sample's row of the edge tables (terrain, curvature, grade along the
@@ -423,9 +426,10 @@ class WordCosting:
             gx, gy = tb.gx[cell], tb.gy[cell]
             if self.turn_in_place and sm.any_turn:
                 # a turn in place stays at one point, and its top yaw rate is steep in the
-                # grade: the map's exact gradient there, not the raster cell centre's
-                ex_gx, ex_gy = self.model.map.gradient(x[sm.turn], y[sm.turn])
-                gx[sm.turn], gy[sm.turn] = ex_gx, ex_gy
+                # grade: the map's exact gradient there, not the raster cell centre's (once
+                # per turn: its samples share the point)
+                ex_gx, ex_gy = self.model.map.gradient(x[sm.tip_first], y[sm.tip_first])
+                gx[sm.turn], gy[sm.turn] = np.repeat(ex_gx, sm.tip_n), np.repeat(ex_gy, sm.tip_n)
             g = gx * sm.cos_h + gy * sm.sin_h
             row = row + np.minimum(np.maximum(np.rint((g + tb.g_max) * tb.inv_dg).astype(np.intp), 0), tb.n_grade - 1)
         return row, free
