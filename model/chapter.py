@@ -17,7 +17,6 @@ from dataclasses import dataclass, field
 from typing import Any, Sequence
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .measurement.fitting import FitResult, fit
 from .parameter import Parameter
@@ -89,6 +88,8 @@ def inner_transition_radii(vehicle: Vehicle, terrain: Terrain, speed: float = SW
 
     def f(x: float) -> float:
         return float(inner_power(vehicle, terrain, np.array([10.0**x]), speed)[0])
+
+    from scipy.optimize import brentq  # scipy.optimize only when a root is sought (start-up)
 
     roots = [brentq(f, e[k], e[k + 1], xtol=1e-6) for k in idx]
     neg_to_pos = [r for r, k in zip(roots, idx) if s[k] < 0]  # P < 0 below, > 0 above: r_upper

@@ -22,13 +22,13 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
 
 from .dynamics import Contact, EVEN_LOADS, gravity_torques, patch_area, resistance_torques
 from .kinematics import wheel_speeds_from_curvature
 from .power import MotorState, back_emf, motor_state, torque_from_current
 from .friction import DEFAULT_QUADRATURE, FrictionLaw, Quadrature, sliding_friction_side
 from .params import G, Terrain, Vehicle
+from .pchip import pchip_pieces
 
 # Directions of the wheel-speed vector where the friction law has kinks or jumps:
 # right wheel at rest (0, pi), left wheel at rest (+-pi/2), straight (pi/4, -3pi/4),
@@ -130,17 +130,17 @@ class FastModel:
         # one-sided evaluation at each end: nudge the end nodes inside their interval so a
         # jump at a break (Coulomb at straight motion) is represented on both sides
         eps = 1e-9
-        pieces: list[list[PchipInterpolator]] = [[], [], [], []]
+        pieces: list[list[tuple[np.ndarray, np.ndarray]]] = [[], [], [], []]  # (breaks, coefficients) per patch
         for th in th_nodes:
             th = th.copy()
             th[0] += eps
             th[-1] -= eps
             for k, F in enumerate(cls._patch_friction(vehicle, terrain, th, law, quadrature)):
-                pieces[k].append(PchipInterpolator(th, F))
+                pieces[k].append(pchip_pieces(th, F))
         # one global table: the pieces of all intervals, ends stretched to -pi and pi
-        x_all = np.append(np.concatenate([p.x[:-1] for p in pieces[0]]), math.pi)
+        x_all = np.append(np.concatenate([x[:-1] for x, _ in pieces[0]]), math.pi)
         x_all[0] = -math.pi
-        cp = np.stack([np.concatenate([p.c for p in pk], axis=1) for pk in pieces])
+        cp = np.stack([np.concatenate([c for _, c in pk], axis=1) for pk in pieces])
         # the first piece now starts eps earlier: re-expand its polynomial about -pi
         for k in range(4):
             cp[k][:, 0] = _shift_cubic(cp[k][:, 0], -eps)

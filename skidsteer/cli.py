@@ -40,14 +40,34 @@ class _Parser(argparse.ArgumentParser):
         raise e
 
 
-def build_parser() -> argparse.ArgumentParser:
+def command_names() -> list[str]:
+    """The names of the sub-commands: the public modules of ``skidsteer.commands``, sorted
+    (found without importing them; each module's ``NAME`` is its file's stem).
+
+    Returns
+    -------
+    list of str
+    """
+    import skidsteer.commands as pkg
+
+    return sorted(i.name for i in pkgutil.iter_modules(pkg.__path__) if not i.name.startswith("_"))
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """The ``skidsteer`` parser with one sub-parser per module of ``skidsteer.commands``.
+
+    Parameters
+    ----------
+    command : str, optional
+        A command's name: only its sub-parser is built, so the other commands' modules (and
+        the libraries they load) are not imported. A command line that starts with that
+        name parses as with the whole parser; ``--help``, no command or an unknown one need
+        the whole list (the default).
 
     Returns
     -------
     argparse.ArgumentParser
     """
-    import skidsteer.commands as pkg
     from skidsteer.commands._io import checked_run
 
     parser = _Parser(prog="skidsteer", description="skidsteer: energy and time costs for skid-steered wheeled robots (Yu, Collins & Chuy power model).")
@@ -55,10 +75,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser.add_argument("--version", action="version", version=f"skidsteer {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for info in sorted(pkgutil.iter_modules(pkg.__path__), key=lambda i: i.name):
-        if info.name.startswith("_"):
-            continue
-        mod = importlib.import_module(f"skidsteer.commands.{info.name}")
+    names = command_names()
+    for name in ([command] if command in names else names):
+        mod = importlib.import_module(f"skidsteer.commands.{name}")
         # argparse formats help strings with %: a literal "fit %" must not break --help
         text = mod.HELP.replace("%", "%%")
         p = sub.add_parser(mod.NAME, help=text, description=text)
@@ -144,7 +163,8 @@ def _parse(argv: list[str]) -> tuple[argparse.ArgumentParser, argparse.Namespace
     (a usage error, ``--help``, ``--version``, a Ctrl-C while the commands load)."""
     mask = _hold_sigint()
     try:
-        parser = build_parser()
+        # a command line that starts with a command's name needs that command's module alone
+        parser = build_parser(argv[0] if argv else None)
         try:
             return parser, parser.parse_args(argv)
         except SystemExit as e:  # argparse: usage errors (2, one line) and --help/--version (0)

@@ -34,7 +34,6 @@ from dataclasses import dataclass, field, replace
 from typing import Any, Callable, Mapping
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from ..parameter import Parameter
 from ..status import FitStatus, IdentStatus
@@ -353,6 +352,8 @@ def fit(
     def fun(x: np.ndarray) -> np.ndarray:
         r = np.asarray(residual(values_of(x)), float)
         return np.where(np.isfinite(r), r, 1e6)
+
+    from scipy.optimize import least_squares  # scipy.optimize only when a fit runs (start-up)
 
     try:
         sol = least_squares(fun, x0, bounds=(lo, hi), x_scale=x_scale, loss=loss, max_nfev=max_nfev, diff_step=diff_step)

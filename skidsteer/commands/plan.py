@@ -24,6 +24,10 @@ WRITES = {"out": ("*.png", "route.mcap", "route.geojson", "route.local.json"), "
 READS = {"scenario": "map"}
 NAME = "plan"
 HELP = "plan a route on a terrain map (energy, time or weighted cost) with OMPL"
+#: ``--planner``'s default and the OMPL planners its help names, as ``ompl_adapter.DEFAULT_PLANNER``
+#: and ``PLANNERS`` say (a test holds them equal): written out so that parsing loads no OMPL
+DEFAULT_PLANNER = "bitstar"
+OMPL_PLANNERS = ("rrtstar", "bitstar", "prmstar", "aorrtc")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -35,13 +39,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         The sub-command's parser.
     """
     from skidsteer.planner.world.maps import DEFAULT_MAP, available
-    from skidsteer.planner.search.ompl_adapter import DEFAULT_PLANNER, PLANNERS
 
     p.add_argument("scenario", nargs="?", default=DEFAULT_MAP, help=f"embedded map name or TOML file (default {DEFAULT_MAP}); known: {', '.join(available())}")
     p.add_argument("--objective", default="energy", help="energy | time | weighted | length (OMPL's path length: the shortest route) (default energy)")
     p.add_argument("--weight", type=float, default=20.0, help="weighted objective: joules charged per second of travel [J/s] (default 20)")
     p.add_argument("--speed", type=float, default=None, help="fixed planned speed [m/s] (default: the fastest feasible speed of each segment)")
-    p.add_argument("--planner", default=DEFAULT_PLANNER, help=f"OMPL planner (default {DEFAULT_PLANNER}); known: {', '.join(PLANNERS)}; or lattice (deterministic state lattice, A*: the reference)")
+    p.add_argument("--planner", default=DEFAULT_PLANNER, help=f"OMPL planner (default {DEFAULT_PLANNER}); known: {', '.join(OMPL_PLANNERS)}; or lattice (deterministic state lattice, A*: the reference)")
     p.add_argument("--time", type=float, default=2.0, help="planning time budget per route [s] (default 2): each route's OMPL search (75 %%) and its route refinement (25 %%); "
                    "the deterministic lattice check, the dense verification and --compare's speed profiles follow it, outside the budget, "
                    "each bounded by its own work (docs/planner.md, \"Time budget\")")
