@@ -5,16 +5,17 @@ calibration's coverage and an energy interval per route when a fit's parameter f
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 from skidsteer.model.params import Vehicle
 from skidsteer.model.status import PlanStatus
 
-from ..checks.assessment import RouteAssessment, assess_trajectory
-from ..checks.assessment_routes import route_trajectory
 from .calibrated_map import robot_for_map
 from ..search.plan import solve
 from ..profiles.profile_drive import profile_routes
+
+if TYPE_CHECKING:  # the assessment loads with a parameter file only (start-up)
+    from ..checks.assessment import RouteAssessment
 
 
 @dataclass(frozen=True)
@@ -105,6 +106,9 @@ def plan_routes(tmap: Any, vehicle: Vehicle, objective: str = "energy", *, compa
     assessed: dict[str, RouteAssessment] = {}
     for r, rep in zip(results, reports):
         if params and r.ok:  # the calibration's coverage and the energy interval of each route found
+            from ..checks.assessment import assess_trajectory
+            from ..checks.assessment_routes import route_trajectory
+
             assessed[r.objective] = assess_trajectory(params, route_trajectory(r, tmap), vehicle, calibrated_terrain=calibrated_terrain,
                                                       energy_has_effects=bool(robot is not None and robot.drawing_effects))
             rep.update(assessed[r.objective].to_dict())

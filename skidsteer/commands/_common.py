@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
@@ -12,7 +11,7 @@ from typing import Any, Callable
 
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
-from skidsteer.model.reporting import fmt, jsonable
+from skidsteer.model.reporting import fmt, json_text, jsonable
 from skidsteer.figures.plots import OUTSIDE, savefig, use_agg
 from skidsteer.progress import Progress
 
@@ -62,8 +61,7 @@ def emit(args: argparse.Namespace, report: dict[str, Any], text: str | Callable[
     ``args._stdout``: the CLI sends everything else printed during the run to stderr)."""
     out = getattr(args, "_stdout", None) or sys.stdout
     if getattr(args, "json", False):
-        json.dump(jsonable(report), out, indent=2, allow_nan=False)
-        out.write("\n")
+        out.write(json_text(jsonable(report)) + "\n")  # json.dump's text (indent 2), whole, in one write
     else:
         out.write((text() if callable(text) else text).rstrip() + "\n")
 

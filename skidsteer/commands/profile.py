@@ -113,8 +113,14 @@ def run(args: argparse.Namespace) -> int:
         return _run(args)
 
 
+def _assessment() -> Any:
+    # the calibration's coverage and energy interval: loaded with --params only (~50 ms of start-up)
+    from skidsteer.planner.checks import assessment_routes
+
+    return assessment_routes
+
+
 def _run(args: argparse.Namespace) -> int:
-    from skidsteer.planner.checks import assessment_routes as A
     from skidsteer.planner.routes.route_write import parse_start_time
 
     t0_ns = parse_start_time(args.start_time)  # a bad --start-time fails before the solve
@@ -136,7 +142,7 @@ def _run(args: argparse.Namespace) -> int:
         report = res.to_dict(samples=True) | {"route": found.route.to_dict()} | ({"notes": list(found.notes)} if found.notes else {})
         scen, runs, labels, summary = found.route.scenario, list(res.runs), [f"run {k}" for k in range(len(res.runs))], res.text
         timed = lambda: TR.route_from_route_profile(res, found.tmap)  # noqa: E731
-        assess = lambda: A.assess_route_profile(args.params, res, robot=found.robot, tmap=found.tmap)  # noqa: E731
+        assess = lambda: _assessment().assess_route_profile(args.params, res, robot=found.robot, tmap=found.tmap)  # noqa: E731
     else:
         pb = problem_from_args(args, deadline=args.deadline)
         announce_build(pb)
@@ -144,7 +150,7 @@ def _run(args: argparse.Namespace) -> int:
         report = res.to_dict()
         scen, runs, labels, summary = path_scenario(args.path), [res], [res.objective], lambda: summary_text(res)
         timed = lambda: TR.route_from_profile(res)  # noqa: E731
-        assess = lambda: A.assess_profile(args.params, res)  # noqa: E731
+        assess = lambda: _assessment().assess_profile(args.params, res)  # noqa: E731
     if scen:
         report["scenario"] = scen  # lets `check` find the map's terrains again
     d = C.out_dir(args)
