@@ -1,7 +1,11 @@
 """The ``skidsteer`` command: a thin layer over the library.
 
-Each sub-command lives in ``skidsteer/commands/<name>.py`` and defines ``NAME``, ``HELP``,
-``add_arguments(parser)`` and ``run(args) -> int``; they are found automatically. A command
+Each sub-command lives in ``skidsteer/commands/<name>.py`` and defines ``NAME`` (the file's
+stem), ``HELP``, ``add_arguments(parser)`` and ``run(args) -> int``; they are found
+automatically. A command line that starts with a command's name imports that command's module
+alone (start-up: the others' libraries are never loaded); ``--help``, no command or an unknown
+one build the whole list. A command module's top level stays light (heavy libraries such as
+SciPy's optimisers, CasADi, OMPL, Matplotlib and Dask are imported where they are used). A command
 may define ``FLAGS``, the library parameter names its flags stand for (``{"speed_mps":
 "--speed"}``): a library ``InputError(..., param=NAME)`` is shown naming the flag the user
 typed (by default ``--`` + NAME with dashes).
@@ -163,7 +167,11 @@ def _parse(argv: list[str]) -> tuple[argparse.ArgumentParser, argparse.Namespace
     (a usage error, ``--help``, ``--version``, a Ctrl-C while the commands load)."""
     mask = _hold_sigint()
     try:
-        # a command line that starts with a command's name needs that command's module alone
+        # a command line that starts with a command's name needs that command's module alone.
+        # NumPy (and its BLAS threads) still loads here, under the hold; a library loaded later
+        # starts its threads with SIGINT open, which is harmless while this thread takes the
+        # Ctrl-C (the kernel gives a process's signal to its main thread unless that blocks it;
+        # sweep_cluster, which blocks it while the cluster starts, loads no such library first)
         parser = build_parser(argv[0] if argv else None)
         try:
             return parser, parser.parse_args(argv)

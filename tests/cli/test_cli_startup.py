@@ -83,3 +83,38 @@ def test_plans_planner_names_are_the_ompl_adapters():
 
     assert plan.DEFAULT_PLANNER == ompl_adapter.DEFAULT_PLANNER
     assert plan.OMPL_PLANNERS == tuple(ompl_adapter.PLANNERS)
+
+
+_SWEEP_PROBE = """
+import contextlib, json, os, sys
+from skidsteer.sweeps import sweep_cluster
+
+@contextlib.contextmanager
+def probe():  # where the cluster would start: which native threads take a Ctrl-C (SIGINT not blocked)?
+    open_ = []
+    for t in os.listdir("/proc/self/task"):
+        if int(t) == os.getpid():
+            continue  # the main thread: it takes the Ctrl-C
+        blk = next(l for l in open(f"/proc/self/task/{t}/status") if l.startswith("SigBlk")).split()[1]
+        if not int(blk, 16) & (1 << 1):
+            open_.append(t)
+    os.write(1, json.dumps({"threads": len(os.listdir("/proc/self/task")), "sigint_open": open_}).encode())  # the CLI sends print() to stderr
+    os._exit(0)
+    yield
+
+sweep_cluster._children_ignore_sigint = probe
+from skidsteer.cli import main
+main(sys.argv[1:])
+"""
+
+
+def test_no_native_thread_takes_a_ctrl_c_when_a_sweeps_cluster_starts(tmp_path):
+    """The commands load lazily, so a library's threads may start after the CLI's hold on
+    Ctrl-C: where a sweep blocks Ctrl-C in its main thread (its cluster starting), every other
+    thread must block it too, or the Ctrl-C is lost (``sweep_cluster._children_ignore_sigint``)."""
+    spec = ROOT / "scenarios" / "sweeps" / "route-uncertainty.toml"
+    r = subprocess.run([sys.executable, "-c", _SWEEP_PROBE, "sweep", str(spec), "--workers", "1", "--out", str(tmp_path / "sw")],
+                       cwd=ROOT, capture_output=True, text=True, timeout=120)
+    found = json.loads(r.stdout.strip().splitlines()[-1])
+    assert found["threads"] >= 2  # NumPy's BLAS thread at least: the probe looks at real threads
+    assert found["sigint_open"] == []
