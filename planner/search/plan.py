@@ -32,6 +32,7 @@ from .local import OBJECTIVES, LocalPlanner
 from ..world.maps_model import Pose, TerrainMap
 from ..world.maps import map_file
 from .plan_ompl import DEFAULT_ITERATIONS, run_ompl
+from .plan_parallel import LatticeRun, LatticeWorker, replay, sequential_reason
 from .plan_refine import refine_route, route_cost, shortcut_route
 from .plan_result import PlanResult
 from .plan_verify import route_result
@@ -277,11 +278,25 @@ def solve_with(tmap: TerrainMap, vehicle: Vehicle, opts: PlanOptions, s0: Pose3,
     -------
     PlanResult
     """
-    objective, key = opts.objective, opts.key
-    local = LocalPlanner(arc_model(vehicle, tmap, robot), objective, weight_w=opts.weight_w, speed_mps=opts.speed_mps, reverse=opts.reverse)
+    local = LocalPlanner(arc_model(vehicle, tmap, robot), opts.objective, weight_w=opts.weight_w, speed_mps=opts.speed_mps, reverse=opts.reverse)
     limits = {"P_max": vehicle.P_max, "P_total_max": vehicle.total_power_limit, "U_max": vehicle.U_max, "i_max": vehicle.i_max}
+    # the lattice check needs nothing of OMPL's route but its cost (which only prunes it):
+    # it runs on the other core meanwhile where that is safe (plan_parallel)
+    worker = _start_lattice_worker(local, opts, s0, g0) if _lattice_checked(opts) else None
+    try:
+        return _stages(tmap, local, opts, s0, g0, progress, worker, limits)
+    finally:
+        if worker is not None:
+            worker.close()
+
+
+def _stages(tmap: TerrainMap, local: LocalPlanner, opts: PlanOptions, s0: Pose3, g0: Pose3, progress: Callable[[str], None] | None,
+            worker: LatticeWorker | None, limits: dict[str, float]) -> PlanResult:
+    """:func:`solve_with`'s search, refinement, lattice check and verification (``worker``:
+    the lattice check's process; None: the check runs here)."""
+    objective, key = opts.objective, opts.key
     t0 = time.monotonic()
-    poses, stats = _search(tmap, local, opts, s0, g0, progress)
+    poses, stats = _search(tmap, local, opts, s0, g0, progress, worker)
     stats["planning_s"] = time.monotonic() - t0
     common = dict(objective=objective, planner=key, map_name=tmap.name, map_file=map_file(tmap), start=s0, goal=g0, weight_w=opts.weight_w if objective == "weighted" else None,
                   speed_mps=opts.speed_mps, stats=stats, limits=limits)
@@ -293,8 +308,8 @@ def solve_with(tmap: TerrainMap, vehicle: Vehicle, opts: PlanOptions, s0: Pose3,
             # after OMPL: the remaining budget (and at most refine_trials trials) for a local descent
             poses, rs = refine_route(local, poses, max_trials=opts.refine_trials, deadline=None if key == "lattice" else t0 + opts.time_s)
             stats["refine"] = rs.to_dict()
-    if opts.shortcut and objective != "length" and key != "lattice" and opts.lattice_check:
-        best = _judge_against_lattice(local, opts, s0, g0, poses, stats, common, progress)
+    if _lattice_checked(opts):
+        best = _judge_against_lattice(local, opts, s0, g0, poses, stats, common, progress, worker)
         if best is not None:
             return best
     stats["local_evaluations"] = local.evaluations
@@ -305,8 +320,10 @@ def solve_with(tmap: TerrainMap, vehicle: Vehicle, opts: PlanOptions, s0: Pose3,
     return route_result(local, poses, common, progress, verify=opts.verify)
 
 
-def _search(tmap: TerrainMap, local: LocalPlanner, opts: PlanOptions, s0: Pose3, g0: Pose3, progress: Callable[[str], None] | None) -> tuple[list[Pose3] | None, dict[str, Any]]:
-    """The planner's route (None: none found) and its statistics."""
+def _search(tmap: TerrainMap, local: LocalPlanner, opts: PlanOptions, s0: Pose3, g0: Pose3, progress: Callable[[str], None] | None,
+            worker: LatticeWorker | None = None) -> tuple[list[Pose3] | None, dict[str, Any]]:
+    """The planner's route (None: none found) and its statistics (``worker``: the lattice
+    check's process, running meanwhile)."""
     key = opts.key
     if key == "lattice":
         if progress:
@@ -318,15 +335,16 @@ def _search(tmap: TerrainMap, local: LocalPlanner, opts: PlanOptions, s0: Pose3,
     # the rest (its unused share is not given back: keeps the budget a budget)
     refine_s = opts.time_s * opts.refine_share if opts.shortcut and opts.objective != "length" else 0.0
     if progress:
-        progress(f"planning {opts.objective} route with {key} on {tmap.name} (budget {iters} iterations / {opts.time_s:g} s)")
+        aside = "; the state lattice check meanwhile in a second process" if worker else ""
+        progress(f"planning {opts.objective} route with {key} on {tmap.name} (budget {iters} iterations / {opts.time_s:g} s{aside})")
     return run_ompl(tmap, local, key, s0, g0, opts.time_s - refine_s, iters, opts.seed, opts.trace_dt)
 
 
 def _judge_against_lattice(local: LocalPlanner, opts: PlanOptions, s0: Pose3, g0: Pose3, poses: list[Pose3] | None, stats: dict[str, Any],
-                           common: dict[str, Any], progress: Callable[[str], None] | None) -> PlanResult | None:
+                           common: dict[str, Any], progress: Callable[[str], None] | None, worker: LatticeWorker | None = None) -> PlanResult | None:
     """The cheaper by the exact model of the sampled route and the lattice check's route
     (None: the lattice found nothing cheaper, keep the sampled route)."""
-    lat_poses = _lattice_post_pass(local, s0, g0, poses, opts.refine_trials, stats, progress)
+    lat_poses = _lattice_post_pass(local, s0, g0, poses, opts.refine_trials, stats, progress, worker)
     if lat_poses is None:
         return None
     # judged by the exact model: the fast path's ~1 % error must not pick the route
@@ -350,16 +368,21 @@ def _exact_objective(r: PlanResult, objective: str, weight_w: float) -> float:
 
 
 def _lattice_post_pass(local: LocalPlanner, s0: Pose3, g0: Pose3, poses: list[Pose3] | None, refine_trials: int, stats: dict[str, Any],
-                       progress: Callable[[str], None] | None) -> list[Pose3] | None:
+                       progress: Callable[[str], None] | None, worker: LatticeWorker | None = None) -> list[Pose3] | None:
     """The deterministic check of a sampled route: A* over the state lattice, pruned by the
     sampled route's cost (so it only searches for something cheaper; with a 15 % allowance
     for the fast path's error against the exact model, which then judges both), then the
     same local descent without a deadline. Returns the refined lattice route (None: the
     lattice has nothing cheaper); ``stats["lattice_check"]`` says what it did. Seeds that
     differ only by where their sampled search stopped end at the same lattice route
-    unless they found one the exact model rates cheaper."""
+    unless they found one the exact model rates cheaper. With ``worker`` (the same stage run
+    unbounded in a second process, ``plan_parallel``): its result where it gives this one's."""
     c_ompl = route_cost(local, poses) if poses is not None else math.inf
-    if progress:
+    if worker is not None:
+        found = _from_worker(worker, local, c_ompl, stats, progress)
+        if found is not False:
+            return found  # type: ignore[return-value]
+    elif progress:
         progress("checking the route against the state lattice (deterministic)")
     t = time.monotonic()
     lat = lattice_route(local, s0, g0, upper_bound=c_ompl * LATTICE_CHECK_ALLOWANCE)
@@ -371,6 +394,42 @@ def _lattice_post_pass(local: LocalPlanner, s0: Pose3, g0: Pose3, poses: list[Po
     info["seconds"] = time.monotonic() - t
     stats["lattice_check"] = info
     return out
+
+
+def _lattice_checked(opts: PlanOptions) -> bool:
+    """Whether the plan checks its sampled route against the state lattice."""
+    return opts.shortcut and opts.objective != "length" and opts.key != "lattice" and opts.lattice_check
+
+
+def _start_lattice_worker(local: LocalPlanner, opts: PlanOptions, s0: Pose3, g0: Pose3) -> LatticeWorker | None:
+    """The lattice check's process, started now (before any OMPL object exists), or None
+    where the check runs in this process (``plan_parallel.sequential_reason``)."""
+    if sequential_reason() is not None:
+        return None
+    return LatticeWorker(local, s0, g0, opts.refine_trials)
+
+
+def _from_worker(worker: LatticeWorker, local: LocalPlanner, c_ompl: float, stats: dict[str, Any],
+                 progress: Callable[[str], None] | None) -> list[Pose3] | None | bool:
+    """The lattice check from its process: the refined lattice route or None, as
+    :func:`_lattice_post_pass` gives it; False where it has to run here after all (the
+    process failed, or the sampled route's cost prunes the search beyond what its notes tell)."""
+    if progress:
+        progress("checking the route against the state lattice (deterministic; " + ("computed meanwhile in a second process)" if worker.done() else "waiting for its second process)"))
+    run = worker.result()
+    derived = run.stats_below(c_ompl * LATTICE_CHECK_ALLOWANCE) if isinstance(run, LatticeRun) else None
+    if derived is None or not isinstance(run, LatticeRun):
+        if progress:
+            why = run if isinstance(run, str) else "the sampled route's cost prunes the lattice search"
+            progress(f"{why}: checking the route against the state lattice in this process (deterministic)")
+        return False
+    replay(local, run)  # its connections through this process's cache and counters
+    info: dict[str, Any] = {"sampled_cost": c_ompl, "lattice": derived}
+    if run.refined is not None:
+        info["lattice_refined_cost"] = run.refined_cost
+    info["seconds"] = run.seconds
+    stats["lattice_check"] = info
+    return run.refined
 
 
 #: the lattice check searches below this multiple of the sampled route's planner cost (a raw
