@@ -303,6 +303,7 @@ class LatticeWorker:
         self._proc = ctx.Process(target=_child, args=(send, local, s0, g0, refine_trials, os.getpid()), daemon=True, name="skidsteer-lattice")
         self._proc.start()
         send.close()  # the child's end: EOF here when it ends without an answer
+        self._answered = False
 
     def done(self) -> bool:
         """Whether the answer is ready (:meth:`result` will not wait)."""
@@ -317,6 +318,7 @@ class LatticeWorker:
         """
         try:
             status, value = self._recv.recv()
+            self._answered = True
         except (EOFError, OSError):
             self._proc.join()
             return f"the lattice process ended without an answer (exit status {self._proc.exitcode})"
@@ -326,6 +328,8 @@ class LatticeWorker:
 
     def close(self) -> None:
         """End the child if it still runs, and reap it."""
+        if self._answered:  # it is leaving by itself
+            self._proc.join(timeout=1.0)
         if self._proc.is_alive():
             self._proc.kill()
         self._proc.join()
