@@ -206,9 +206,8 @@ def solve(
         not for PRM*); used by ``benchmarks/bench_planner.py``.
     lattice_check : bool
         After an OMPL planner (energy, time, weighted): search the state lattice for a
-        cheaper route (``_lattice_post_pass``; deterministic, not bounded by ``time_s``:
-        in a second process during the OMPL search where ``plan_parallel`` allows, with
-        the same result) and keep the cheaper. ``planner="lattice"``: the lattice alone (``time_s``, ``iterations``, ``seed`` do not apply).
+        cheaper route (``_lattice_post_pass``; deterministic, not bounded by ``time_s``, run
+        during the OMPL search where ``plan_parallel`` allows) and keep the cheaper. ``planner="lattice"``: the lattice alone (``time_s``, ``iterations``, ``seed`` do not apply).
     reverse : bool, optional
         Allow driving backwards (negative speed; default: the map's ``reverse`` key).
     verify : bool
