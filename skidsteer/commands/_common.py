@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import sys
@@ -11,7 +12,7 @@ from typing import Any, Callable
 
 from skidsteer.model import params as P
 from skidsteer.model.errors import InputError
-from skidsteer.model.reporting import fmt, json_text, jsonable
+from skidsteer.model.reporting import fmt, jsonable
 from skidsteer.figures.plots import OUTSIDE, savefig, use_agg
 from skidsteer.progress import Progress
 
@@ -61,7 +62,8 @@ def emit(args: argparse.Namespace, report: dict[str, Any], text: str | Callable[
     ``args._stdout``: the CLI sends everything else printed during the run to stderr)."""
     out = getattr(args, "_stdout", None) or sys.stdout
     if getattr(args, "json", False):
-        out.write(json_text(jsonable(report)) + "\n")  # json.dump's text (indent 2), whole, in one write
+        # the whole text in one write: a reader of a pipe never sees half a report
+        out.write(json.dumps(jsonable(report), indent=2, allow_nan=False) + "\n")
     else:
         out.write((text() if callable(text) else text).rstrip() + "\n")
 
