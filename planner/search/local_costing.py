@@ -13,6 +13,8 @@ from typing import Sequence
 
 import numpy as np
 
+from skidsteer.model.kinematics import arc_pose
+
 from .arcs_rates import MIN_SPEED, choose_rates, interp_rate
 from .arcs_pieces import TURN_DPSI_RAD
 from .arcs import ArcModel
@@ -332,12 +334,7 @@ class WordCosting:
                     m = ceil(L / chunk_m - 1e-9)
                     m = 1 if m < 1 else m if m < n else n
                     rows += (x, y, h, k, 1.0, L, cid + tb.rev0 if back else cid, w, back, n, m, cls)
-                # arc_pose on floats, inlined (same arithmetic): a dozen words per motion
-                turn = k * L
-                half = 0.5 * turn
-                chord = L * (1.0 - half * half / 6.0 if -1e-4 < half < 1e-4 else math.sin(half) / half)
-                mid = h + half
-                x, y, h = x + chord * math.cos(mid), y + chord * math.sin(mid), h + turn
+                x, y, h = arc_pose(x, y, h, L, k * L)  # the one pose update (floats: its math path)
                 if back:
                     h = h - math.pi
             lengths.append(driven)
@@ -378,14 +375,7 @@ class WordCosting:
             [pc.x, pc.y, pc.heading, pc.moving, pc.turn_per, pc.length / n, pc.length / nc, back_pi,
              first, pc.cid, pc.word, nc - 1, np.concatenate(([0], np.cumsum(nc)[:-1])), pc.moving != 1.0]), n, axis=1)
         loc = (np.arange(N) - pfirst + 0.5) * h
-        # arc_pose, inlined (the same arithmetic, without its dispatch)
-        length, turn_ = pm * loc, pk * loc
-        half = 0.5 * turn_
-        small = np.fabs(half) < 1e-4
-        zs = np.where(small, 1.0, half)
-        chord = length * np.where(small, 1.0 - half * half / 6.0, np.sin(zs) / zs)
-        mid = ph + half
-        x, y, hh = px + chord * np.cos(mid), py + chord * np.sin(mid), ph + turn_
+        x, y, hh = arc_pose(px, py, ph, pm * loc, pk * loc)
         if self.reverse:  # the grade is along the vehicle's heading, not the travel direction
             hh = hh - pbk
         # chunk of each sample: equal geometric shares of its piece (as arcs.sample_pieces)
