@@ -157,11 +157,15 @@ def _alone_run(m: Any, local: Any, planner: str, cpu_s: float, seed: int) -> dic
         del pl
     del ss
     guard.reraise()
-    cost = math.inf
+    cost = refined = math.inf
     if poses:
         poses[0], poses[-1] = s0, g0
         cost = sum(local.connect(a, b).cost for a, b in zip(poses, poses[1:]))
-    return {"seed": seed, "cost": cost, "vertices": len(poses) if poses else 0, "iterations": counter[0], "cost_trace": trace,
+        # what the README example returns next: the plug-in's optional local descent
+        from skidsteer.planner.search.plan_refine import refine_route
+
+        refined = refine_route(local, poses)[1].cost_after
+    return {"seed": seed, "cost": cost, "refined_cost": refined, "vertices": len(poses) if poses else 0, "iterations": counter[0], "cost_trace": trace,
             "callbacks": dict(guard.calls), "local_evaluations": local.evaluations, "ompl_messages": log.to_dict()}
 
 
@@ -182,7 +186,8 @@ def _alone(scenarios: list[str], planners: list[str], seeds: int, cpu_s: float) 
                 print(f"bench_planner: alone {name} / {p} / seed {seed}", file=sys.stderr)
                 # a fresh local planner per run: no motion cached from an earlier search
                 runs.append(_alone_run(m, LocalPlanner(arc_model(v, m), "energy"), p, cpu_s, seed))
-            row["planners"][p] = {"runs": runs, "vs_lattice": [r["cost"] / ref.planner_cost for r in runs]}
+            row["planners"][p] = {"runs": runs, "vs_lattice": [r["cost"] / ref.planner_cost for r in runs],
+                                  "refined_vs_lattice": [r["refined_cost"] / ref.planner_cost for r in runs]}
         rows.append(row)
     return rows
 
@@ -191,9 +196,9 @@ def _print_alone(rows: list[dict[str, Any]]) -> None:
     for row in rows:
         print(f"{row['scenario']}: OMPL alone, {row['cpu_s']:g} CPU-s, README setup; lattice route {row['lattice_cost']:.1f} J (planner cost)")
         for p, d in row["planners"].items():
-            for r, q in zip(d["runs"], d["vs_lattice"]):
+            for r, q, qr in zip(d["runs"], d["vs_lattice"], d["refined_vs_lattice"]):
                 first = next((t for t, _, c in r["cost_trace"] if math.isfinite(c)), None)
-                print(f"  {p:8s} seed {r['seed']}: {r['cost']:.1f} J = {q:.3f} x lattice; {r['iterations']} iterations, "
+                print(f"  {p:8s} seed {r['seed']}: {r['cost']:.1f} J = {q:.3f} x lattice (after the plug-in's descent {r['refined_cost']:.1f} J = {qr:.3f} x); {r['iterations']} iterations, "
                       f"{r['local_evaluations']} motions evaluated, {r['callbacks']['motionCostHeuristic']} heuristic calls; "
                       f"first route at {first:.2f} CPU-s" if first is not None else f"  {p:8s} seed {r['seed']}: no route")
 
@@ -244,8 +249,27 @@ def _explain(L: dict[str, Any], E: dict[str, Any]) -> str:
         f"per iteration: {evE:.1f} local-planner evaluations with energy ({mcE:.1f} motionCost/checkMotion callbacks) "
         f"against {evL:.1f} with path length ({mcL:.1f} checkMotion; OMPL's own C++ path length costs the rest); "
         f"{us:.0f} us per evaluation (4 candidate radii, ~0.2 m samples); the Python evaluations take "
-        f"{100 * (E['python_share_of_solve'] or 0):.0f} % of the energy run's solve time"
+        f"{100 * (E['python_share_of_solve'] or 0):.0f} % of the energy run's solve time; "
+        + _callback_budget(L, E, mcE)
     )
+
+
+def _callback_budget(L: dict[str, Any], E: dict[str, Any], mcE: float) -> str:
+    """The most a Python callback of the energy run may take for the target ratio.
+
+    Even if OMPL's own work per iteration were free, the energy run's iteration (``mcE``
+    motionCost/checkMotion callbacks) must take at most ``t_L / TARGET_RATIO``, with ``t_L``
+    the path-length run's CPU time per iteration: so each callback at most
+    ``t_L / (TARGET_RATIO mcE)``. Measured per callback: the energy run's CPU time per
+    iteration over its callbacks (OMPL's own share included, so an upper estimate).
+    """
+    rL, rE = L["iterations_per_cpu_s"], E["iterations_per_cpu_s"]
+    if not (rL > 0 and rE > 0 and mcE > 0):
+        return "callback budget: n/a"
+    budget_us = 1e6 / (rL * TARGET_RATIO * mcE)
+    now_us = 1e6 / (rE * mcE)
+    return (f"for the target each callback may take at most {budget_us:.0f} us even with OMPL's own work free "
+            f"(now {now_us:.0f} us per callback, OMPL's share included)")
 
 
 def _arena(scenarios: list[str], planners: list[str], time_s: float, dt: float, runs: int, seed: int, out: Path) -> dict[str, Any]:
