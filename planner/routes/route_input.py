@@ -52,7 +52,8 @@ class RouteInput:
     robot: Any = None
 
 
-def load_route_input(arg: str, vehicle: str | None, terrain: str | None, params: str | None = None, *, seed: int = 1, progress: Any = None) -> RouteInput | None:
+def load_route_input(arg: str, vehicle: str | None, terrain: str | None, params: str | None = None, *, seed: int = 1, time_s: float | None = None,
+                     progress: Any = None) -> RouteInput | None:
     """The route of a plan's JSON or of a map scenario (planned first), with its model.
 
     Every option that changes the model reaches every stage alike: the vehicle (``vehicle``
@@ -72,6 +73,9 @@ def load_route_input(arg: str, vehicle: str | None, terrain: str | None, params:
         A fit's parameter file.
     seed : int
         The planner's seed for a scenario.
+    time_s : float, optional
+        A scenario's planning budget [s] (``plan.solve``'s ``time_s``; default its own). Only
+        for a scenario: given with a plan or a path file it is an error, not ignored.
     progress : callable(str), optional
 
     Returns
@@ -89,13 +93,17 @@ def load_route_input(arg: str, vehicle: str | None, terrain: str | None, params:
     data = None
     if fs.is_file() and fs.suffix == ".json":
         data = load_json(fs)
-        if not Route.is_route(data):
-            return None
+        kind = "plan" if Route.is_route(data) else "path"
     elif is_route_file(arg):  # a route.mcap of `plan`: the route as planned (its turns in place kept), else a path
         data = read_route_plan(arg)
-        if data is None:
-            return None
+        kind = "path" if data is None else "plan"
     elif fs.exists() or not (arg in P.available("maps") or fs.suffix == ".toml"):
+        kind = "path"
+    else:
+        kind = "scenario"
+    if time_s is not None and kind != "scenario":
+        raise InputError(f"{arg}: a planning budget (--plan-time) applies to a map scenario only, not to a {kind} file", param="plan_time")
+    if kind == "path":
         return None
     tmap = load_map(arg, vehicle=vehicle) if data is None else RM.scenario_map(RM.map_reference(data), vehicle=vehicle)
     notes: list[str] = []
@@ -113,7 +121,7 @@ def load_route_input(arg: str, vehicle: str | None, terrain: str | None, params:
         if params:
             robot = robot_from_params_file(params, veh, [terr])
     if data is None:
-        route, tmap = plan_scenario_route(arg, veh, tmap=tmap, seed=seed, progress=progress)
+        route, tmap = plan_scenario_route(arg, veh, tmap=tmap, seed=seed, time_s=time_s, progress=progress)
     else:
         route = Route.from_dict(data, source=str(fs))
     return RouteInput(route, tmap, veh, terrains, tuple(notes), robot)

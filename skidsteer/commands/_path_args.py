@@ -7,6 +7,8 @@ import argparse
 import math
 from typing import Any
 
+from skidsteer.model.errors import InputError
+
 from . import _common as C
 from ._limits import check_nodes
 
@@ -25,6 +27,8 @@ def add_path_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--transition", type=float, default=None, help="curvature ramp between the plan's constant-curvature pieces [m] (default 0.2)")
     p.add_argument("--smoothing", type=float, default=0.0, help="smoothing of a waypoint spline (scipy splprep s, m^2; default 0: interpolate)")
     p.add_argument("--friction", choices=("exponential", "coulomb"), default="exponential", help="friction law (default exponential, eq 9)")
+    p.add_argument("--plan-time", type=float, default=None, metavar="S",
+                   help="for a SCENARIO: the planning budget [s], as `skidsteer plan --time` (default plan's, 2 s); not for a plan or a path file")
 
 
 def route_from_args(args: argparse.Namespace) -> Any:
@@ -36,7 +40,10 @@ def route_from_args(args: argparse.Namespace) -> Any:
     vehicle, notes = params_vehicle(args.vehicle, args.params, None)
     for n in notes:
         C.say(getattr(args, "command", None) or "profile")(f"note: {n}")
-    return load_route_input(args.path, vehicle, args.terrain, args.params, progress=C.say(getattr(args, "command", None) or "profile"))
+    plan_time = getattr(args, "plan_time", None)
+    if plan_time is not None and not (math.isfinite(plan_time) and plan_time > 0):
+        raise InputError(f"--plan-time must be a positive number of seconds, got {plan_time}", param="plan_time")
+    return load_route_input(args.path, vehicle, args.terrain, args.params, time_s=plan_time, progress=C.say(getattr(args, "command", None) or "profile"))
 
 
 def route_settings(args: argparse.Namespace, effect_terrain: Any = None) -> dict[str, Any]:

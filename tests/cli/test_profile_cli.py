@@ -154,3 +154,22 @@ def test_profile_of_a_scenario_plans_with_the_fitted_vehicle_and_map(tmp_path, c
     assert seen["vehicle"].R_e == 0.9 and seen["vehicle"].R_e != P.vehicle("pioneer3at").R_e
     asphalt = next(t for t in seen["map"].terrains if t.name == "asphalt")
     assert asphalt.mu == 0.61
+
+
+def test_plan_time_bounds_a_scenarios_planning(capsys):
+    # --plan-time reaches the planner of a SCENARIO's route: its progress line names the budget
+    code, out, err = run(capsys, "profile", "lab", "--objective", "time", "--nodes", "80", "--plan-time", "0.4", "--json")
+    assert code == 0, err
+    assert "/ 0.4 s" in err and "(budget 4000 iterations / 2 s" not in err
+    assert json.loads(out)["kind"] == "route-profile"
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "nan", "inf"])
+def test_plan_time_must_be_positive_and_finite(capsys, value):
+    code, out, err = run(capsys, "profile", "lab", "--plan-time", value)
+    assert code == 2 and "--plan-time" in err and "Traceback" not in err
+
+
+def test_plan_time_is_refused_for_a_path_file_not_ignored(capsys, waypoints):
+    code, out, err = run(capsys, "profile", str(waypoints), "--plan-time", "1")
+    assert code == 2 and "--plan-time" in err and "map scenario only" in err
