@@ -10,7 +10,7 @@ from skidsteer.model.errors import InputError
 
 
 def plan_scenario_route(name: str, vehicle: P.Vehicle | None = None, *, tmap: Any = None, seed: int = 1, time_s: float | None = None,
-                        progress: Any = None) -> tuple[Any, Any]:
+                        robot: Any = None, progress: Any = None) -> tuple[Any, Any]:
     """Plan the energy-optimal route on map ``name`` with ``skidsteer plan NAME``'s defaults.
 
     Parameters
@@ -26,6 +26,8 @@ def plan_scenario_route(name: str, vehicle: P.Vehicle | None = None, *, tmap: An
         The planner's seed.
     time_s : float, optional
         The planning budget [s] (``plan.solve``'s ``time_s``); default ``skidsteer plan``'s.
+    robot : RobotModel, optional
+        The calibrated robot (a fit's effects), planned with as ``skidsteer plan --params`` plans.
     progress : callable, optional
         Called with a line of text as the planner proceeds.
 
@@ -45,7 +47,7 @@ def plan_scenario_route(name: str, vehicle: P.Vehicle | None = None, *, tmap: An
     tmap = tmap if tmap is not None else load_map(name)
     veh = vehicle if vehicle is not None else P.vehicle(tmap.vehicle_name)
     budget = {} if time_s is None else {"time_s": time_s}
-    r = solve(tmap, veh, "energy", seed=seed, progress=progress, **budget)
+    r = solve(tmap, veh, "energy", seed=seed, progress=progress, robot=robot, **budget)
     if not r.ok:
         raise InputError(f"scenario {name}: `skidsteer plan` found no route: {r.message}")
     return Route.from_result(r), tmap

@@ -121,7 +121,7 @@ def load_route_input(arg: str, vehicle: str | None, terrain: str | None, params:
         if params:
             robot = robot_from_params_file(params, veh, [terr])
     if data is None:
-        route, tmap = plan_scenario_route(arg, veh, tmap=tmap, seed=seed, time_s=time_s, progress=progress)
+        route, tmap = plan_scenario_route(arg, veh, tmap=tmap, seed=seed, time_s=time_s, robot=robot, progress=progress)
     else:
         route = Route.from_dict(data, source=str(fs))
     return RouteInput(route, tmap, veh, terrains, tuple(notes), robot)

@@ -173,3 +173,29 @@ def test_plan_time_must_be_positive_and_finite(capsys, value):
 def test_plan_time_is_refused_for_a_path_file_not_ignored(capsys, waypoints):
     code, out, err = run(capsys, "profile", str(waypoints), "--plan-time", "1")
     assert code == 2 and "--plan-time" in err and "map scenario only" in err
+
+
+def test_profile_of_a_scenario_plans_with_the_calibrated_robot(tmp_path, capsys, monkeypatch):
+    # --params with effects: the pre-plan gets the calibrated robot, as `plan --params` does,
+    # so `profile SCENARIO --params` drives the route `plan SCENARIO --params` plans
+    from skidsteer.planner.search import plan as PL
+
+    f = tmp_path / "fit.toml"
+    f.write_text('[fit]\nvehicle = "husky-a200"\nterrain = "asphalt"\n\n[parameters]\n'
+                 'mu = { value = 0.9, unit = "1", source = "test" }\n\n'
+                 '[effects]\nnames = ["side-no-load-current"]\n\n[effects.values]\n'
+                 'i_0l = { value = 1.8, unit = "A", source = "test" }\ni_0r = { value = 2.4, unit = "A", source = "test" }\n')
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def fake_solve(tmap, vehicle, objective="energy", **kw):
+        seen.update(kw)
+        raise Stop
+
+    monkeypatch.setattr(PL, "solve", fake_solve)
+    main(["profile", "outdoor", "--params", str(f), "--json"])  # the CLI reports the Stop as an internal error
+    robot = seen["robot"]
+    assert robot is not None and [e.name for e in robot.effects] == ["side-no-load-current"]
+    assert robot.values["i_0l"] == 1.8 and robot.values["i_0r"] == 2.4
