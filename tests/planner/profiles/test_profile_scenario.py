@@ -23,7 +23,7 @@ def test_the_map_and_vehicle_given_are_planned_and_a_failure_names_the_scenario(
     tmap, veh = load_map("lab"), P.vehicle("husky-a200")
     seen = {}
 
-    def solve(m, v, objective, *, seed, progress):
+    def solve(m, v, objective, *, seed, progress, robot=None):
         seen.update(map=m, vehicle=v, objective=objective, seed=seed)
         return types.SimpleNamespace(ok=False, message="the goal is walled in")
 
