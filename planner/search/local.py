@@ -36,7 +36,7 @@ from .dubins import shortest_radii
 from .local_costing import Primitives, WordCosting
 from .local_pruning import WordBound, evaluate_pruned, word_bound
 from .local_tables import EdgeTables, drivable_radii
-from .local_words import Connection, WordTuple, wrap_angle
+from .local_words import BLOCKED_END, Connection, WordTuple, wrap_angle
 from ..world.maps_raster import sample_radius_m
 
 OBJECTIVES = ("energy", "time", "weighted", "length")
@@ -455,7 +455,7 @@ class LocalPlanner:
         numpy's fixed overhead than the words it skips."""
         self.evaluations += 1
         if math.hypot(b[0] - a[0], b[1] - a[1]) > 1e-6 and not self._tables.free_at(b[0], b[1]):
-            return Connection(False, math.inf, reason="blocked by an obstacle or the map edge")
+            return BLOCKED_END
         return self.costing.evaluate([(a, b, self.words(a, b))])[0]
 
     def connect_many(self, queries: Sequence[tuple[Pose3, Pose3, Sequence[WordTuple] | None]]) -> list[Connection]:

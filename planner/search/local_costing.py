@@ -19,7 +19,7 @@ from .arcs_rates import MIN_SPEED, choose_rates, interp_rate
 from .arcs_pieces import TURN_DPSI_RAD
 from .arcs import ArcModel
 from .local_tables import EdgeTables
-from .local_words import Connection, Word, WordTuple
+from .local_words import BLOCKED_REASON, Connection, Word, WordTuple
 from ..world.maps_raster import sample_radius_m
 
 Pose3 = tuple[float, float, float]
@@ -277,7 +277,7 @@ class WordCosting:
         out = []
         for q, (ok, w) in enumerate(zip(any_ok.tolist(), best.tolist())):
             if not ok:
-                reason = "blocked by an obstacle or the map edge" if all_blocked[q] or not free_end[q] else "a motor limit is exceeded at every candidate radius"
+                reason = BLOCKED_REASON if all_blocked[q] or not free_end[q] else "a motor limit is exceeded at every candidate radius"
                 out.append(Connection(False, math.inf, reason=reason))
             else:
                 types, amts, r = words[w]

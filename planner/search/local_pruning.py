@@ -17,16 +17,13 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from .local_costing import WordCosting
-from .local_words import Connection, WordTuple
+from .local_words import BLOCKED_END, Connection, WordTuple
 
 Pose3 = tuple[float, float, float]
 
 #: relative slack of a bound before it prunes (the bound's and the costing's sums round
 #: differently, by ~1e-15 relative)
 SLACK = 1e-9
-
-#: the answer for an end off the free cells (``WordCosting.evaluate``'s)
-BLOCKED_END = Connection(False, math.inf, reason="blocked by an obstacle or the map edge")
 
 
 @dataclass(frozen=True)

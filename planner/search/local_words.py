@@ -145,5 +145,9 @@ class Connection:
 
 INFEASIBLE = Connection(False, math.inf, reason="no candidate")
 
+#: why no word reaches an end off the free cells (or crosses one); the connection that says so
+BLOCKED_REASON = "blocked by an obstacle or the map edge"
+BLOCKED_END = Connection(False, math.inf, reason=BLOCKED_REASON)
 
-__all__ = ["Word", "Connection", "INFEASIBLE", "wrap_angle"]
+
+__all__ = ["Word", "Connection", "INFEASIBLE", "BLOCKED_REASON", "BLOCKED_END", "wrap_angle"]
