@@ -46,8 +46,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--speed", type=float, default=None, help="fixed planned speed [m/s] (default: the fastest feasible speed of each segment)")
     p.add_argument("--planner", default=DEFAULT_PLANNER, help=f"OMPL planner (default {DEFAULT_PLANNER}); known: {', '.join(OMPL_PLANNERS)}; or lattice (deterministic state lattice, A*: the reference)")
     p.add_argument("--time", type=float, default=2.0, help="planning time budget per route [s] (default 2): each route's OMPL search (75 %%) and its route refinement (25 %%); "
-                   "the deterministic lattice check, the dense verification and --compare's speed profiles follow it, outside the budget, "
-                   "each bounded by its own work (docs/planner.md, \"Time budget\")")
+                   "the deterministic lattice check runs meanwhile in a second process where two cores allow (SKIDSTEER_PARALLEL=0: after it), "
+                   "the dense verification and --compare's speed profiles follow, each bounded by its own work (docs/planner.md, \"Time budget\")")
     p.add_argument("--iterations", type=int, default=None, help="iteration budget (default per planner); a seeded run that stops on it is reproducible")
     p.add_argument("--seed", type=seed_type(1), default=1, help="OMPL random seed (default 1)")
     p.add_argument("--start", default=None, help="start pose X,Y,HEADING_DEG [m, m, deg] (default: the map's); a heading like 1.57 is refused as radians-looking: write 90, or 1.57rad")
